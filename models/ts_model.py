@@ -1,0 +1,298 @@
+"""The T-S fuzzy model: local matrices per rule, memberships, uncertainty, domain, file format.
+
+Plant rule i (thesis eq. 1.1/2.1/4.33):  IF z_1 is N_i1 and ... THEN
+    E_i xdot = A_i x + B_i u + D_i w + a0_i,    y = C_i x
+(E_i only for descriptor models, Ch. 5; a0_i only for affine models, Table 2.3).
+The blended model is xdot = sum_i mu_i(z) (A_i x + B_i u + D_i w + a0_i) (eq. 1.2).
+
+File format (JSON, ``format: "tsfuzzy-model/1"``) -- see README "Model files".  ``save`` and
+``load`` round-trip exactly (floats are written with ``repr`` precision).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .fuzzy import RuleBase
+from .uncertainty import NormBounded, Parametric
+
+__all__ = ["TSModel", "Domain", "FORMAT"]
+
+FORMAT = "tsfuzzy-model/1"
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Operating domain: per-state box and per-input box (None entries mean unbounded)."""
+
+    state: tuple[tuple[float, float], ...] | None = None
+    input: tuple[tuple[float, float], ...] | None = None
+
+    def __post_init__(self):
+        for name in ("state", "input"):
+            box = getattr(self, name)
+            if box is None:
+                continue
+            box = tuple((float(lo), float(hi)) for lo, hi in box)
+            for k, (lo, hi) in enumerate(box):
+                if not lo <= hi:
+                    raise ValueError(f"domain.{name}[{k}] has lo={lo} > hi={hi}")
+            object.__setattr__(self, name, box)
+
+    def contains(self, x: np.ndarray) -> np.ndarray:
+        """Boolean mask: which states of the batch lie in the state box."""
+        x2 = np.atleast_2d(x)
+        if self.state is None:
+            return np.ones(x2.shape[0], dtype=bool)
+        lo, hi = np.array(self.state).T
+        return np.all((x2 >= lo) & (x2 <= hi), axis=1)
+
+    def to_dict(self) -> dict:
+        return {"state": None if self.state is None else [list(b) for b in self.state],
+                "input": None if self.input is None else [list(b) for b in self.input]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping | None) -> "Domain | None":
+        if d is None:
+            return None
+        return cls(state=None if d.get("state") is None else tuple(map(tuple, d["state"])),
+                   input=None if d.get("input") is None else tuple(map(tuple, d["input"])))
+
+
+def _first(name: str, mats, r: int) -> np.ndarray | None:
+    """The first rule's matrix (sizes are read from it), with a clear error for empty input."""
+    if mats is None:
+        return None
+    seq = list(mats)
+    if len(seq) != r:
+        raise ValueError(f"{name}: got {len(seq)} matrices for {r} rules")
+    return np.asarray(seq[0], dtype=float)
+
+
+def _stack(name: str, mats, r: int, shape: tuple[int, ...], *, ndim: int = 2) -> np.ndarray:
+    """Stack per-rule matrices, validating shape and finiteness with rule-level messages."""
+    mats = list(mats)
+    if len(mats) != r:
+        raise ValueError(f"{name}: got {len(mats)} matrices for {r} rules")
+    out = []
+    for i, a in enumerate(mats, start=1):
+        a = np.array(a, dtype=float)
+        if a.ndim != ndim or a.shape != shape:
+            raise ValueError(f"rule {i}: {name} has shape {a.shape}, expected {shape}")
+        if not np.all(np.isfinite(a)):
+            bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
+            raise ValueError(f"rule {i}: {name} has a non-finite entry at {list(bad)}: {a[bad]!r}")
+        out.append(a)
+    return np.stack(out)
+
+
+@dataclass(frozen=True)
+class TSModel:
+    """A (possibly uncertain) T-S fuzzy model.
+
+    Parameters
+    ----------
+    name : short identifier (library key or file stem).
+    rule_base : premises, fuzzy sets and rule antecedents.
+    A, B : per-rule local matrices, shapes (r, n, n) and (r, n, m).
+    D : optional disturbance matrices (r, n, nw)  (B_w in eq. 1.1, D_i in eq. 4.33).
+    C : optional output matrices (r, q, n).
+    a0 : optional affine terms (r, n) (thesis Table 2.3).
+    E : optional descriptor matrices (r, n, n) (Ch. 5).
+    norm_bounded, parametric : uncertainty (see ``models.uncertainty``).
+    domain : operating domain (states and inputs) on which the model is claimed valid.
+    state_names, input_names : labels, SI units in brackets.
+    source : citation of the seed section the data come from.
+    """
+
+    name: str
+    rule_base: RuleBase
+    A: np.ndarray
+    B: np.ndarray
+    D: np.ndarray | None = None
+    C: np.ndarray | None = None
+    a0: np.ndarray | None = None
+    E: np.ndarray | None = None
+    norm_bounded: NormBounded | None = None
+    parametric: Parametric | None = None
+    domain: Domain | None = None
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+    source: str = ""
+    notes: str = ""
+    meta: Mapping = field(default_factory=dict)
+
+    def __post_init__(self):
+        rb = self.rule_base
+        if not isinstance(rb, RuleBase):
+            raise ValueError("rule_base must be a models.fuzzy.RuleBase")
+        r = rb.n_rules
+        if r == 0:
+            raise ValueError("a T-S model needs at least one rule")
+        first = {k: _first(k, getattr(self, k), r) for k in ("A", "B", "D", "C", "E")}
+        A0 = first["A"]
+        if A0.ndim != 2 or A0.shape[0] != A0.shape[1] or A0.shape[0] == 0:
+            raise ValueError(f"rule 1: A must be square and non-empty, got shape {A0.shape}")
+        n = A0.shape[0]
+        A = _stack("A", self.A, r, (n, n))
+        if first["B"].ndim != 2 or first["B"].shape[0] != n:
+            raise ValueError(f"rule 1: B has shape {first['B'].shape}; it must be n x m with n={n}")
+        B = _stack("B", self.B, r, (n, first["B"].shape[1]))
+        m = B.shape[2]
+        D = None if self.D is None else _stack("D", self.D, r, (n, np.atleast_2d(first["D"]).shape[-1]))
+        C = None if self.C is None else _stack("C", self.C, r, (np.atleast_2d(first["C"]).shape[0], n))
+        E = None if self.E is None else _stack("E", self.E, r, (n, n))
+        a0 = None
+        if self.a0 is not None:
+            a0 = _stack("a0", self.a0, r, (n,), ndim=1)
+        if rb.max_state_index >= n:
+            raise ValueError(f"a premise reads state {rb.max_state_index} but the model has only {n} states")
+        nb = self.norm_bounded
+        if nb is not None:
+            if nb.n_rules != r or nb.M[0].shape[1] != n or nb.N1[0].shape[2] != n or nb.N2[0].shape[2] != m:
+                raise ValueError(
+                    f"norm-bounded uncertainty is for {nb.n_rules} rules, {nb.M[0].shape[1]} states and "
+                    f"{nb.N2[0].shape[2]} inputs; the model has {r}, {n}, {m}")
+        pm = self.parametric
+        if pm is not None and (pm.A.shape[1:] != (r, n, n) or pm.B.shape[1:] != (r, n, m)):
+            raise ValueError(f"parametric uncertainty shapes {pm.A.shape}, {pm.B.shape} do not match "
+                             f"{r} rules, {n} states, {m} inputs")
+        if self.domain is not None:
+            if self.domain.state is not None and len(self.domain.state) != n:
+                raise ValueError(f"domain.state has {len(self.domain.state)} boxes for {n} states")
+            if self.domain.input is not None and len(self.domain.input) != m:
+                raise ValueError(f"domain.input has {len(self.domain.input)} boxes for {m} inputs")
+        for key, names, size in (("state_names", self.state_names, n), ("input_names", self.input_names, m)):
+            if names and len(names) != size:
+                raise ValueError(f"{key} has {len(names)} labels for {size} entries")
+        for k, v in (("A", A), ("B", B), ("D", D), ("C", C), ("a0", a0), ("E", E)):
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "state_names", tuple(self.state_names))
+        object.__setattr__(self, "input_names", tuple(self.input_names))
+        object.__setattr__(self, "meta", dict(self.meta))
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_rules(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[2]
+
+    @property
+    def n_disturbances(self) -> int:
+        return 0 if self.D is None else self.D.shape[2]
+
+    # --------------------------------------------------------------- blending
+    def memberships(self, x: np.ndarray) -> np.ndarray:
+        """mu_i(z(x)), eq. (1.2)/(2.3); shape (N, r) for a batch, (r,) for one state."""
+        return self.rule_base.memberships(self._check_x(x))
+
+    def blended(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Blended A(mu) = sum_i mu_i A_i and B(mu) for each state: (N, n, n), (N, n, m)."""
+        mu = np.atleast_2d(self.memberships(x))
+        return np.einsum("kr,rij->kij", mu, self.A), np.einsum("kr,rij->kij", mu, self.B)
+
+    def rhs(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+        """Nominal blended right-hand side sum_i mu_i (A_i x + B_i u + D_i w + a0_i), eq. (1.2).
+
+        Vectorized: x (N, n), u (N, m), w (N, nw); a single state gives a (n,) result.
+        Descriptor models (E set) are not explicit ODEs: ask for ``descriptor_rhs``.
+        """
+        if self.E is not None:
+            raise ValueError(f"model {self.name!r} is a descriptor model; xdot needs E(mu)^-1")
+        single = np.ndim(x) == 1
+        X = np.atleast_2d(self._check_x(x))
+        U = np.atleast_2d(np.asarray(u, dtype=float))
+        if U.shape != (X.shape[0], self.n_inputs):
+            raise ValueError(f"u must have shape ({X.shape[0]}, {self.n_inputs}), got {U.shape}")
+        mu = np.atleast_2d(self.rule_base.memberships(X))
+        local = np.einsum("rij,kj->kri", self.A, X) + np.einsum("rij,kj->kri", self.B, U)
+        if w is not None:
+            if self.D is None:
+                raise ValueError(f"model {self.name!r} has no disturbance matrices D_i")
+            W = np.atleast_2d(np.asarray(w, dtype=float))
+            if W.shape != (X.shape[0], self.n_disturbances):
+                raise ValueError(f"w must have shape ({X.shape[0]}, {self.n_disturbances}), got {W.shape}")
+            local = local + np.einsum("rij,kj->kri", self.D, W)
+        if self.a0 is not None:
+            local = local + self.a0[None]
+        xdot = np.einsum("kr,kri->ki", mu, local)
+        return xdot[0] if single else xdot
+
+    def _check_x(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if x.shape[-1] != self.n_states or x.ndim > 2:
+            raise ValueError(f"state must have shape (n,) or (N, n) with n={self.n_states}, got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("state has non-finite entries")
+        return x
+
+    def with_(self, **changes) -> "TSModel":
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)
+
+    # ---------------------------------------------------------------- file io
+    def to_dict(self) -> dict:
+        def mats(a):
+            return None if a is None else a.tolist()
+        return {
+            "format": FORMAT,
+            "name": self.name,
+            "source": self.source,
+            "notes": self.notes,
+            "state_names": list(self.state_names),
+            "input_names": list(self.input_names),
+            "rule_base": self.rule_base.to_dict(),
+            "A": mats(self.A), "B": mats(self.B), "D": mats(self.D), "C": mats(self.C),
+            "a0": mats(self.a0), "E": mats(self.E),
+            "uncertainty": {
+                "norm_bounded": None if self.norm_bounded is None else self.norm_bounded.to_dict(),
+                "parametric": None if self.parametric is None else self.parametric.to_dict(),
+            },
+            "domain": None if self.domain is None else self.domain.to_dict(),
+            "meta": dict(self.meta),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "TSModel":
+        if d.get("format") != FORMAT:
+            raise ValueError(f"not a T-S model file: format is {d.get('format')!r}, expected {FORMAT!r}")
+        for key in ("name", "rule_base", "A", "B"):
+            if key not in d:
+                raise ValueError(f"T-S model file lacks the required key {key!r}")
+        unc = d.get("uncertainty") or {}
+        opt = {k: (None if d.get(k) is None else np.array(d[k], dtype=float)) for k in ("D", "C", "a0", "E")}
+        return cls(
+            name=d["name"], rule_base=RuleBase.from_dict(d["rule_base"]),
+            A=np.array(d["A"], dtype=float), B=np.array(d["B"], dtype=float), **opt,
+            norm_bounded=None if unc.get("norm_bounded") is None else NormBounded.from_dict(unc["norm_bounded"]),
+            parametric=None if unc.get("parametric") is None else Parametric.from_dict(unc["parametric"]),
+            domain=Domain.from_dict(d.get("domain")),
+            state_names=tuple(d.get("state_names", ())), input_names=tuple(d.get("input_names", ())),
+            source=d.get("source", ""), notes=d.get("notes", ""), meta=d.get("meta", {}))
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "TSModel":
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ValueError(f"model file {str(path)!r} does not exist") from None
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"model file {str(path)!r} is not valid JSON: {exc}") from None
+        return cls.from_dict(data)

@@ -1,0 +1,171 @@
+"""Uncertainty descriptions of T-S models, in the two forms the thesis uses.
+
+* ``NormBounded``: [dA_i(t) dB_i(t)] = sum_l M_il Delta_il(t) [N1_il N2_il] with
+  Delta_il(t)^T Delta_il(t) <= I (thesis eq. 4.3; eq. 2.4/3.3 is the one-term case with a
+  full F_i(t)).  A diagonal F as in eq. (2.36) is the special case of one scalar term per
+  nonzero entry, which is what ``NormBounded.from_interval_bounds`` builds (eq. 2.35-2.40 with
+  m = n = sqrt(delta)).
+* ``Parametric``: A_i(theta) = A_i0 + sum_l theta_l A_il, B_i(theta) likewise (eq. 4.7), with a
+  parameter box theta_l in [lo_l, hi_l] (eq. 4.17) and a rate box dtheta_l/dt in [v_l, V_l]
+  (eq. 4.18).  The nominal A_i0, B_i0 are the model's own A_i, B_i.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["NormBounded", "Parametric"]
+
+
+def _arr(name: str, value, ndim: int) -> np.ndarray:
+    a = np.array(value, dtype=float)
+    if a.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimensions, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} has non-finite entries")
+    return a
+
+
+@dataclass(frozen=True)
+class NormBounded:
+    """Norm-bounded uncertainty, per term l: M[l] (r, n, p_l), N1[l] (r, p_l, n), N2[l] (r, p_l, m).
+
+    Every rule has the same terms (a rule without a given uncertainty has zero matrices there),
+    so that theorems sharing epsilon_l across rules (Thm 4.1, 4.4) and theorems with one
+    epsilon per rule and term (Thm 2.1, 3.4, 4.6) both apply.
+    """
+
+    M: tuple[np.ndarray, ...]
+    N1: tuple[np.ndarray, ...]
+    N2: tuple[np.ndarray, ...]
+
+    def __post_init__(self):
+        if not (len(self.M) == len(self.N1) == len(self.N2)) or len(self.M) == 0:
+            raise ValueError("norm-bounded uncertainty needs the same positive number of M, N1, N2 terms")
+        M = tuple(_arr(f"uncertainty term {l + 1}: M", m, 3) for l, m in enumerate(self.M))
+        N1 = tuple(_arr(f"uncertainty term {l + 1}: N1", m, 3) for l, m in enumerate(self.N1))
+        N2 = tuple(_arr(f"uncertainty term {l + 1}: N2", m, 3) for l, m in enumerate(self.N2))
+        r, n = M[0].shape[:2]
+        m_in = N2[0].shape[2]
+        for l, (Ml, N1l, N2l) in enumerate(zip(M, N1, N2), start=1):
+            p = Ml.shape[2]
+            for name, a, want in (("M", Ml, (r, n, p)), ("N1", N1l, (r, p, n)), ("N2", N2l, (r, p, m_in))):
+                if a.shape != want:
+                    raise ValueError(f"uncertainty term {l}: {name} has shape {a.shape}, expected {want} "
+                                     f"(rules, rows, cols)")
+        object.__setattr__(self, "M", M)
+        object.__setattr__(self, "N1", N1)
+        object.__setattr__(self, "N2", N2)
+
+    @property
+    def n_terms(self) -> int:
+        return len(self.M)
+
+    @property
+    def n_rules(self) -> int:
+        return self.M[0].shape[0]
+
+    @classmethod
+    def from_interval_bounds(cls, dA, dB) -> "NormBounded":
+        """Eq. (2.35)-(2.40): |dA_i[j,k]| <= dA[i,j,k], |dB_i[j,k]| <= dB[i,j,k].
+
+        One scalar term per entry that is nonzero in some rule, with
+        m_ijk = n_ijk = sqrt(delta_ijk), so that m f n spans exactly [-delta, delta].
+        """
+        dA = _arr("dA", dA, 3)
+        dB = _arr("dB", dB, 3)
+        if (dA < 0).any() or (dB < 0).any():
+            raise ValueError("interval bounds must be non-negative")
+        r, n, _ = dA.shape
+        m = dB.shape[2]
+        if dA.shape != (r, n, n) or dB.shape[:2] != (r, n):
+            raise ValueError(f"dA must be (r, n, n) and dB (r, n, m), got {dA.shape} and {dB.shape}")
+        theta = np.concatenate([dA, dB], axis=2)  # (r, n, n + m): the [A B] layout of eq. 2.34
+        Ms, N1s, N2s = [], [], []
+        for j, k in zip(*np.nonzero(theta.max(axis=0))):
+            s = np.sqrt(theta[:, j, k])
+            M = np.zeros((r, n, 1))
+            M[:, j, 0] = s
+            N = np.zeros((r, 1, n + m))
+            N[:, 0, k] = s
+            Ms.append(M)
+            N1s.append(N[:, :, :n])
+            N2s.append(N[:, :, n:])
+        if not Ms:
+            raise ValueError("all interval bounds are zero: there is no uncertainty to describe")
+        return cls(tuple(Ms), tuple(N1s), tuple(N2s))
+
+    def delta_matrices(self, deltas) -> tuple[np.ndarray, np.ndarray]:
+        """dA_i, dB_i for given Delta_l (each (p_l, p_l) or a scalar when p_l = 1).
+
+        Returns arrays (r, n, n) and (r, n, m).
+        """
+        dA = np.zeros((self.n_rules, self.M[0].shape[1], self.N1[0].shape[2]))
+        dB = np.zeros((self.n_rules, self.M[0].shape[1], self.N2[0].shape[2]))
+        for Ml, N1l, N2l, D in zip(self.M, self.N1, self.N2, deltas):
+            D = np.atleast_2d(np.asarray(D, dtype=float))
+            dA += Ml @ D @ N1l
+            dB += Ml @ D @ N2l
+        return dA, dB
+
+    def to_dict(self) -> dict:
+        return {"M": [m.tolist() for m in self.M], "N1": [m.tolist() for m in self.N1],
+                "N2": [m.tolist() for m in self.N2]}
+
+    @classmethod
+    def from_dict(cls, d) -> "NormBounded":
+        return cls(tuple(map(np.array, d["M"])), tuple(map(np.array, d["N1"])),
+                   tuple(map(np.array, d["N2"])))
+
+
+@dataclass(frozen=True)
+class Parametric:
+    """Parametric uncertainty (eq. 4.7): A[l] (r, n, n), B[l] (r, n, m) for l = 1..L.
+
+    ``theta_box`` (L, 2) is the parameter box of eq. (4.17); ``rate_box`` (L, 2) the box of
+    eq. (4.18) for d(theta)/dt.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    theta_box: np.ndarray
+    rate_box: np.ndarray
+
+    def __post_init__(self):
+        A = _arr("parametric A_l", self.A, 4)
+        B = _arr("parametric B_l", self.B, 4)
+        box = _arr("theta_box", self.theta_box, 2)
+        rate = _arr("rate_box", self.rate_box, 2)
+        L, r, n, _ = A.shape
+        if A.shape != (L, r, n, n) or B.shape[:3] != (L, r, n):
+            raise ValueError(f"parametric A_l must be (L, r, n, n) and B_l (L, r, n, m), "
+                             f"got {A.shape} and {B.shape}")
+        for name, b in (("theta_box", box), ("rate_box", rate)):
+            if b.shape != (L, 2):
+                raise ValueError(f"{name} must have shape ({L}, 2), got {b.shape}")
+            bad = np.flatnonzero(b[:, 0] > b[:, 1])
+            if bad.size:
+                raise ValueError(f"{name}: parameter {bad[0] + 1} has lower bound {b[bad[0], 0]} "
+                                 f"above upper bound {b[bad[0], 1]}")
+        for k, v in (("A", A), ("B", B), ("theta_box", box), ("rate_box", rate)):
+            object.__setattr__(self, k, v)
+
+    @property
+    def n_params(self) -> int:
+        return self.A.shape[0]
+
+    def at(self, A0: np.ndarray, B0: np.ndarray, theta) -> tuple[np.ndarray, np.ndarray]:
+        """A_i(theta), B_i(theta) for all rules."""
+        th = np.asarray(theta, dtype=float).reshape(-1)
+        if th.size != self.n_params:
+            raise ValueError(f"theta must have {self.n_params} entries, got {th.size}")
+        return A0 + np.tensordot(th, self.A, axes=1), B0 + np.tensordot(th, self.B, axes=1)
+
+    def to_dict(self) -> dict:
+        return {"A": self.A.tolist(), "B": self.B.tolist(), "theta_box": self.theta_box.tolist(),
+                "rate_box": self.rate_box.tolist()}
+
+    @classmethod
+    def from_dict(cls, d) -> "Parametric":
+        return cls(np.array(d["A"]), np.array(d["B"]), np.array(d["theta_box"]), np.array(d["rate_box"]))
