@@ -1,0 +1,48 @@
+"""``TSFuzzy/FlexJoint-v0``: flexible-joint inverted pendulum (seed 001 eq. 17-22)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from models.plants.flexjoint import FlexJoint
+
+from .base import MujocoPlantEnv, apply_scenario
+
+
+class FlexJointEnv(MujocoPlantEnv):
+    """Flexible-joint inverted pendulum on MuJoCo (rotor + pendulum on a compliant shaft).
+
+    Parameters are the reading recovered from seed 001's surviving digits
+    (:mod:`models.plants.flexjoint`): I1 = 1, I2 = 4/3, m = l = 1, beta_s = 2, beta_d = 3,
+    eps = 0.1, g = 9.8.
+
+    ## Action space
+    | Num | Action       | Min | Max | Actuator (MJCF) | Unit |
+    |-----|--------------|-----|-----|-----------------|------|
+    | 0   | rotor torque | -20 | 20  | ``torque``      | N m  |
+
+    ## Observation space
+    ``Box(-inf, inf, (4,) or (8,), float64)``:
+
+    | Num | Observation                        | Joint (MJCF)             | Unit  |
+    |-----|------------------------------------|--------------------------|-------|
+    | 0   | x1 = th2, pendulum angle (upright) | ``rotor`` + ``shaft``    | rad   |
+    | 1   | x2 = th2'                          | ``rotor`` + ``shaft``    | rad/s |
+    | 2   | x3 = (th2 - th1)/eps^2             | ``shaft``                | rad   |
+    | 3   | x4 = (th2' - th1')/eps             | ``shaft``                | rad/s |
+    | 4-7 | reference (if set)                 | --                       |       |
+
+    ## Perturbations
+    Bodies ``"rotor"`` (I1 scales along) and ``"pendulum"`` (m and I2).  Scenario
+    ``"seed001"`` (x(0) = [1, 0, 0, 0], 10 s).
+
+    ## Termination
+    Pendulum angle outside [-pi, pi] or MuJoCo instability; truncation at ``t_final``
+    (10 s by default).
+    """
+
+    default_t_final = 10.0
+
+    def __init__(self, params: Any = None, scenario: str | None = None, **kwargs: Any) -> None:
+        params, kwargs = apply_scenario(FlexJoint.name, scenario, params, kwargs)
+        super().__init__(FlexJoint(params), **kwargs)

@@ -1,0 +1,50 @@
+"""``TSFuzzy/TORA-v0``: translational oscillator with rotational actuator (thesis eq. 2.52)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from models.plants.tora import Tora
+
+from .base import MujocoPlantEnv, apply_scenario
+
+
+class ToraEnv(MujocoPlantEnv):
+    """TORA on MuJoCo, horizontal plane; default parameters give eps = 0.1 and unit scales.
+
+    With the default :class:`~models.plants.tora.ToraParams` the time, length and torque scales
+    of the normalization are exactly 1, so observation and action *are* the normalized variables
+    of eq. (2.52) (see :mod:`models.plants.tora`).  A controller designed on the transformed
+    system (2.54) converts its ``v`` with :func:`models.plants.tora.torque_from_v`.
+
+    ## Action space
+    | Num | Action       | Min | Max | Actuator (MJCF) | Unit |
+    |-----|--------------|-----|-----|-----------------|------|
+    | 0   | rotor torque | -50 | 50  | ``torque``      | N m  |
+
+    ## Observation space
+    ``Box(-inf, inf, (4,) or (8,), float64)``:
+
+    | Num | Observation             | Joint (MJCF) | Unit  |
+    |-----|-------------------------|--------------|-------|
+    | 0   | x1: cart position       | ``slider``   | m     |
+    | 1   | x2: cart velocity       | ``slider``   | m/s   |
+    | 2   | x3: rotor angle         | ``rotor``    | rad   |
+    | 3   | x4: rotor rate          | ``rotor``    | rad/s |
+    | 4-7 | reference (if set)      | --           |       |
+
+    ## Perturbations
+    Bodies ``"cart"``, ``"rotor"`` (its inertia I scales along), ``"proof_mass"``; the analytic
+    eps and scales follow (``env.unwrapped.current_plant()``).  Scenario ``"thesis_2.5.3"``
+    (x(0) = [1, 0, 0, 0], 100 s).
+
+    ## Termination
+    Rotor angle outside [-pi, pi] (the rules of Sec. 2.5.3) or MuJoCo instability; truncation
+    at ``t_final`` (100 s by default).
+    """
+
+    default_t_final = 100.0
+
+    def __init__(self, params: Any = None, scenario: str | None = None, **kwargs: Any) -> None:
+        params, kwargs = apply_scenario(Tora.name, scenario, params, kwargs)
+        super().__init__(Tora(params), **kwargs)
