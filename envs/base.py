@@ -187,7 +187,10 @@ class TSFuzzyEnv(gym.Env):
         # ---- reward weights, domain, initial state
         self.Q = _square("Q", 1.0 if Q is None else Q, self.n_x)
         self.R = _square("R", 1.0 if R is None else R, self.n_u)
-        self._R_diag = np.diag(self.R).copy() if np.count_nonzero(self.R - np.diag(np.diag(self.R))) == 0 else None
+        qd = np.diag(self.Q)
+        self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
+        rd = np.diag(self.R)
+        self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
         if domain is None:
             dom = plant.domain
         elif domain is False:
@@ -199,6 +202,8 @@ class TSFuzzyEnv(gym.Env):
         self.domain = dom
         self._dom_lo = dom[:, 0].copy()
         self._dom_hi = dom[:, 1].copy()
+        self._dom_lo_l = self._dom_lo.tolist()
+        self._dom_hi_l = self._dom_hi.tolist()
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else float(init_noise)
         if not (np.isfinite(self.init_noise) and self.init_noise >= 0):
@@ -227,7 +232,7 @@ class TSFuzzyEnv(gym.Env):
             "extra": slice(self.n_x, self.n_state),
             "x_r": slice(self.n_state, n_obs) if self._has_reference else slice(n_obs, n_obs),
         }
-        self._ubuf = np.zeros(self.n_u)
+        self._u_shape = (self.n_u,)
         self._k = 0
         self._kphys = 0
         self._terminated = False
@@ -304,6 +309,7 @@ class TSFuzzyEnv(gym.Env):
         if spec.tau >= self.t_final:
             raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={self.t_final!r}")
         self.delay_line = DelayLine(n_d, self.n_u, spec.history, h)
+        self._delayed = n_d > 0
         self.tau = n_d * h
 
     # ---- disturbance
@@ -346,12 +352,27 @@ class TSFuzzyEnv(gym.Env):
     def _configure_disturbance_backend(self) -> None:
         """Backend hook: precompute what the disturbance entry needs."""
 
-    def _w_sequence(self, k0: int, n: int) -> np.ndarray:
-        t = (k0 + np.arange(n)) * self.physics_dt
+    def _w_at(self, t: np.ndarray) -> np.ndarray:
+        """Disturbance at the times ``t`` (vectorized), shape ``(len(t), n_w)``, gain applied."""
         W = _vectorized(self._w_signal, t, "disturbance signal")
         if W.ndim == 1:
             W = W[:, None]
+        if W.shape != (len(t), self._n_w) or not np.all(np.isfinite(W)):
+            raise ValueError(f"disturbance signal must give {self._n_w} finite values per time, got shape {W.shape}")
         return W * self._w_gain if self._w_gain != 1.0 else W
+
+    def _schedule_at(self, t: np.ndarray) -> np.ndarray:
+        """Scheduled values at times ``t``, shape ``(len(t), n_scheduled)``, checked positive."""
+        cols = []
+        for k in self._p_sched_names:
+            v = _vectorized(self._p_sched[k], t, f"schedule of {k!r}")
+            if v.shape != t.shape or not (np.all(np.isfinite(v)) and np.all(v > 0)):
+                raise ValueError(f"schedule of {k!r} must give one positive finite value per time")
+            cols.append(v)
+        return np.stack(cols, axis=1)
+
+    def _prepare_episode(self) -> None:
+        """Backend hook: precompute the episode's schedules and disturbances (vectorized)."""
 
     # ---- noise
     def _configure_noise(self, spec: NoiseSpec) -> None:
@@ -441,6 +462,7 @@ class TSFuzzyEnv(gym.Env):
         else:
             self._xr = np.zeros(self.n_x)
         self._backend_reset(x0, values)
+        self._prepare_episode()
         x = self._read_state()
         self._x = x
         obs = self._observe(x)
@@ -449,56 +471,91 @@ class TSFuzzyEnv(gym.Env):
         return obs, info
 
     def step(self, action):
+        # hot path: tiny vectors, so plain Python floats where numpy would cost ~1 us per call
         if self._terminated:
             raise RuntimeError("step() called after the episode terminated; call reset()")
         a = np.asarray(action, dtype=np.float64)
-        if a.shape != (self.n_u,):
-            if a.size == self.n_u:
-                a = a.reshape(self.n_u)
-            else:
+        if a.shape != self._u_shape:
+            if a.size != self.n_u:
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
-        u = self._ubuf
-        np.minimum(a, self._u_hi, out=u)
-        np.maximum(u, self._u_lo, out=u)
-        if not math.isfinite(u.sum()):
+            a = a.reshape(self.n_u)
+        u = np.minimum(np.maximum(a, self._u_lo), self._u_hi)  # fresh array, owned by the delay line
+        uu = 0.0
+        for v in u.tolist():
+            uu += v * v
+        if not math.isfinite(uu):
             raise ValueError(f"action must be finite, got {action!r}")
-        runs = self.delay_line.push(u, self.frame_skip)
+        n_f = self.frame_skip
+        runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
         k0 = self._kphys
         problem = self._advance(runs, k0)
-        self._kphys = k0 + self.frame_skip
+        self._kphys = k0 + n_f
         self._k += 1
-        self._u_applied = runs[-1][0]
-        if self.reference is not None:
-            self._xr = self.reference.step()
+        u_app = runs[-1][0]
+        self._u_applied = u_app
+        n = self.n_x
         x = self._read_state() if problem is None else self._x
-        e = x[: self.n_x] - self._xr
+        xl = x.tolist()
         # cost: right-endpoint rule for e, exact for the piecewise-constant applied input
-        cost = float(e @ self.Q @ e) * self.control_dt
-        h = self.physics_dt
-        if self._R_diag is not None:
-            rd = self._R_diag
-            for v, c in runs:
-                cost += c * h * float((v * v) @ rd)
+        if self.reference is not None:
+            xr = self._xr = self.reference.step()
+            e = x[:n] - xr
+            el = e.tolist()
         else:
-            for v, c in runs:
-                cost += c * h * float(v @ self.R @ v)
+            xr = self._xr
+            e = x[:n].copy()
+            el = xl
+        qd = self._Q_diag
+        if qd is not None:
+            c = 0.0
+            for i in range(n):
+                c += qd[i] * el[i] * el[i]
+        else:
+            c = float(e @ self.Q @ e)
+        cost = c * self.control_dt
+        h = self.physics_dt
+        rs = self._R_scalar
+        if rs is not None and not self._delayed:
+            cost += rs * h * n_f * uu
+        elif rs is not None:
+            for v, cnt in runs:
+                cost += rs * h * cnt * float(np.dot(v, v))
+        else:
+            for v, cnt in runs:
+                cost += h * cnt * float(v @ self.R @ v)
+        # termination (NaN compares False, so it is caught here too)
+        lo, hi = self._dom_lo_l, self._dom_hi_l
+        inside = True
+        for i in range(n):
+            if not (lo[i] <= xl[i] <= hi[i]):
+                inside = False
+                break
         reason = ""
         if problem is not None:
             reason = f"instability: {problem}"
-        elif not ((x[: self.n_x] >= self._dom_lo).all() and (x[: self.n_x] <= self._dom_hi).all()):
+        elif not inside:
             reason = self._domain_reason(x)
         if reason:
             self._terminated = True
-            if problem is not None:
-                obs = self._last_obs.copy()
-            else:
-                obs = self._observe(x)
+            obs = self._last_obs.copy() if problem is not None else self._observe(x)
         else:
             self._x = x
             obs = self._observe(x)
         self._last_obs = obs
         truncated = (not self._terminated) and self._k >= self.max_steps
-        info = self._info(x, u, cost, reason)
+        info = {
+            "t": self._kphys * h,
+            "x": x,
+            "x_r": xr.copy(),
+            "e": e,
+            "u": u_app.copy(),
+            "u_cmd": u.copy(),
+            "w": self._w_last,
+            "masses": self._current_values(),
+            "delay": self.tau,
+            "cost": cost,
+            "termination": reason,
+        }
         return obs, -cost, self._terminated, truncated, info
 
     def _domain_reason(self, x: np.ndarray) -> str:
@@ -512,9 +569,11 @@ class TSFuzzyEnv(gym.Env):
     def _observe(self, x: np.ndarray) -> np.ndarray:
         if self._noise_std is not None:
             x = x + self._noise_std * self.np_random.standard_normal(self.n_state)
+        elif not self._has_reference:
+            return x.copy()
         if self._has_reference:
             return np.concatenate((x, self._xr))
-        return x.copy()
+        return x
 
     def _info(self, x: np.ndarray, u_cmd: np.ndarray, cost: float, reason: str) -> dict:
         return {
@@ -690,73 +749,89 @@ class MujocoPlantEnv(TSFuzzyEnv):
             return f"MuJoCo reset the simulation at t={(k0 + n_f) * self.physics_dt:.6g} (bad qacc)"
         return None
 
+    def _prepare_episode(self) -> None:
+        h = self.physics_dt
+        N = self.max_steps * self.frame_skip
+        t = np.arange(N) * h
+        self._ep_masses = self._ep_inertia = None
+        if self._p_sched:
+            masses = self._schedule_at(t)  # (N, nb)
+            names = self._p_sched_names
+            ids = [self._body_ids[b] for b in names]
+            m0 = np.array([self._mass0[b] for b in names])
+            I0 = np.stack([self._inertia0[b] for b in names])  # (nb, 3)
+            self._ep_masses = masses
+            self._ep_inertia = (masses / m0)[:, :, None] * I0[None]  # inertia scales with mass
+            lo = min(ids)
+            if ids == list(range(lo, lo + len(ids))):  # contiguous bodies: write through views
+                self._sched_mass_view = self._body_mass[lo : lo + len(ids)]
+                self._sched_inertia_view = self._body_inertia[lo : lo + len(ids)]
+                self._sched_sel = None
+            else:
+                self._sched_sel = np.array(ids)
+        self._ep_qin = self._ep_qpos = self._ep_acc = None
+        mode = self._w_mode
+        if mode is not None:
+            W = self._w_at(t)  # zero-order hold at the start of each physics step
+            self._ep_W = W
+            if mode == "input":
+                self._ep_qin = W @ self._w_input_map.T  # generalized forces (N, nv)
+            else:
+                if self._w_pos is not None:
+                    self._ep_qpos = h * (W @ self._w_pos.T)  # position increments (N, nq)
+                if self._w_vel is not None:
+                    self._ep_acc = W @ self._w_vel_D.T  # extra seed accelerations (N, n_v)
+
     def _advance_per_step(self, runs: list, k0: int, n_f: int) -> None:
         m, d = self.model, self.data
         ctrl, qfrc = self._ctrl, self._qfrc
-        h = self.physics_dt
-        # ---- time-varying masses, evaluated vectorized for the whole control step
-        sched = self._p_sched
-        if sched:
-            t = (k0 + np.arange(n_f)) * h
-            ids = [self._body_ids[b] for b in self._p_sched_names]
-            masses = np.stack([_vectorized(sched[b], t, b) for b in self._p_sched_names], axis=1)  # (n_f, nb)
-            if not (np.all(np.isfinite(masses)) and np.all(masses > 0)):
-                raise ValueError(f"mass schedule produced non-positive or non-finite masses at t={t[0]:.6g}")
-            m0 = np.array([self._mass0[b] for b in self._p_sched_names])
-            I0 = np.stack([self._inertia0[b] for b in self._p_sched_names])  # (nb, 3)
-            inert = (masses / m0)[:, :, None] * I0[None]  # (n_f, nb, 3)
-            lo = min(ids)
-            if ids == list(range(lo, lo + len(ids))):
-                sel = slice(lo, lo + len(ids))
+        step, step1, step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+        masses, inert = self._ep_masses, self._ep_inertia
+        sel = None
+        if masses is not None:
+            sel = self._sched_sel
+            if sel is None:
+                mview, iview = self._sched_mass_view, self._sched_inertia_view
             else:
-                sel = np.array(ids)
-            bm, bi = self._body_mass, self._body_inertia
-            self._current.update({b: float(masses[-1, i]) for i, b in enumerate(self._p_sched_names)})
-        # ---- disturbances
-        mode = self._w_mode
-        if mode is not None:
-            W = self._w_sequence(k0, n_f)  # (n_f, n_w)
-            self._w_last = W[-1].copy()
-        qin = None
-        qpos_inc = None
-        acc = None
-        if mode == "input":
-            qin = W @ self._w_input_map.T  # (n_f, nv)
-        elif mode == "state":
-            if self._w_pos is not None:
-                qpos_inc = h * (W @ self._w_pos.T)  # (n_f, nq)
-            if self._w_vel is not None:
-                acc = W @ self._w_vel_D.T  # (n_f, n_v)
-        j = 0
+                bm, bi = self._body_mass, self._body_inertia
+        qin, qpos_inc, acc = self._ep_qin, self._ep_qpos, self._ep_acc
+        j = k0
         for v, c in runs:
             ctrl[:] = v
             for _ in range(c):
-                if sched:
-                    bm[sel] = masses[j]
-                    bi[sel] = inert[j]
+                if masses is not None:
+                    if sel is None:
+                        mview[:] = masses[j]
+                        iview[:] = inert[j]
+                    else:
+                        bm[sel] = masses[j]
+                        bi[sel] = inert[j]
                 if qin is not None:
                     qfrc[:] = qin[j]
                 if acc is None:
-                    mujoco.mj_step(m, d)
+                    step(m, d)
                 else:
-                    mujoco.mj_step1(m, d)
+                    step1(m, d)
                     # generalized force on the disturbance dofs giving the seed rates the
-                    # extra acceleration D w, with the mass matrix at the current state
+                    # extra acceleration D w, with the mass matrix of the current state
                     mujoco.mj_solveM(m, d, self._w_minv, self._w_unit)
                     G = self._w_Sv @ self._w_minv.T
                     qfrc[:] = 0.0
                     qfrc[self._w_dofs] = np.linalg.solve(G, acc[j])
-                    mujoco.mj_step2(m, d)
+                    step2(m, d)
                 if qpos_inc is not None:
                     d.qpos[:] += qpos_inc[j]
                 j += 1
+        if masses is not None:
+            last = masses[j - 1]
+            for i, b in enumerate(self._p_sched_names):
+                self._current[b] = float(last[i])
+        if self._w_mode is not None:
+            self._w_last = self._ep_W[j - 1].copy()
 
     def _read_state(self) -> np.ndarray:
-        qq = self._qq
-        nq = self._nq
-        qq[:nq] = self.data.qpos
-        qq[nq:] = self.data.qvel
-        return self._S @ qq
+        d = self.data
+        return self._S @ np.concatenate((d.qpos, d.qvel))
 
     def _current_values(self) -> dict[str, float]:
         return dict(self._current)

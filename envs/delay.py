@@ -74,13 +74,15 @@ class DelayLine:
     def push(self, u: np.ndarray, count: int) -> list[list]:
         """Enqueue command ``u`` for ``count`` physics steps; pop the next ``count`` applied steps.
 
+        The line keeps a reference to ``u`` (no copy): the caller must not modify it afterwards.
+
         Returns
         -------
         list of [value, count]
             Runs of the input to apply, in order, totalling ``count`` physics steps.
         """
         runs = self._runs
-        runs.append([u.copy(), count])
+        runs.append([u, count])
         out = []
         need = count
         while need:

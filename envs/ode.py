@@ -16,7 +16,7 @@ import numpy as np
 
 from models.plants.common import OdePlant
 
-from .base import TSFuzzyEnv, _vectorized
+from .base import TSFuzzyEnv
 
 
 class OdePlantEnv(TSFuzzyEnv):
@@ -52,56 +52,61 @@ class OdePlantEnv(TSFuzzyEnv):
         self._plant_now = self.plant.with_values(values)
         self._xs = x0[: self.n_x].copy()
 
+    def _prepare_episode(self) -> None:
+        h = self.physics_dt
+        N = self.max_steps * self.frame_skip
+        self._ep_sched = None
+        if self._p_sched:
+            self._ep_sched = self._schedule_at(np.arange(N) * h)  # held over each physics step
+        self._ep_W = self._ep_DW = None
+        if self._w_mode is not None:
+            # w on the half-step grid: RK4 stages of step j use points 2j, 2j+1, 2j+2
+            W = self._w_at(np.arange(2 * N + 1) * (0.5 * h))
+            self._ep_W = W
+            self._ep_DW = W @ self._w_D.T if self._w_mode == "state" else W
+
     def _advance(self, runs: list, k0: int) -> str | None:
         h = self.physics_dt
-        n_f = self.frame_skip
         mode = self._w_mode
-        W = None
-        if mode is not None:
-            # w at the RK4 stage times t, t + h/2, t + h of every physics step
-            tk = (k0 + np.arange(n_f)) * h
-            ts = np.stack([tk, tk + 0.5 * h, tk + h], axis=1).reshape(-1)
-            W = _vectorized(self._w_signal, ts, "disturbance signal")
-            if W.ndim == 1:
-                W = W[:, None]
-            W = (W * self._w_gain).reshape(n_f, 3, -1)
-            self._w_last = W[-1, 0].copy()
-            if mode == "state":
-                W = W @ self._w_D.T  # D w, (n_f, 3, n_x)
-        sched = self._p_sched
+        DW = self._ep_DW
+        sched = self._ep_sched
         x = self._xs
-        j = 0
+        j = k0
+        f = self._plant_now.dynamics
         for v, c in runs:
             for _ in range(c):
-                t = (k0 + j) * h
-                if sched:
-                    vals = {k: float(_vectorized(fn, np.array([t]), k)[0]) for k, fn in sched.items()}
-                    self._current.update(vals)
+                t = j * h
+                if sched is not None:
+                    for i, k in enumerate(self._p_sched_names):
+                        self._current[k] = float(sched[j, i])
                     self._plant_now = self.plant.with_values(self._current)
-                f = self._plant_now.dynamics
-                if W is None:
+                    f = self._plant_now.dynamics
+                if mode is None:
                     k1 = f(x, v, t)
                     k2 = f(x + 0.5 * h * k1, v, t + 0.5 * h)
                     k3 = f(x + 0.5 * h * k2, v, t + 0.5 * h)
                     k4 = f(x + h * k3, v, t + h)
                 elif mode == "input":
-                    w = W[j]
-                    k1 = f(x, v + w[0], t)
-                    k2 = f(x + 0.5 * h * k1, v + w[1], t + 0.5 * h)
-                    k3 = f(x + 0.5 * h * k2, v + w[1], t + 0.5 * h)
-                    k4 = f(x + h * k3, v + w[2], t + h)
+                    w0, w1, w2 = DW[2 * j], DW[2 * j + 1], DW[2 * j + 2]
+                    k1 = f(x, v + w0, t)
+                    k2 = f(x + 0.5 * h * k1, v + w1, t + 0.5 * h)
+                    k3 = f(x + 0.5 * h * k2, v + w1, t + 0.5 * h)
+                    k4 = f(x + h * k3, v + w2, t + h)
                 else:
-                    dw = W[j]
-                    k1 = f(x, v, t) + dw[0]
-                    k2 = f(x + 0.5 * h * k1, v, t + 0.5 * h) + dw[1]
-                    k3 = f(x + 0.5 * h * k2, v, t + 0.5 * h) + dw[1]
-                    k4 = f(x + h * k3, v, t + h) + dw[2]
+                    w0, w1, w2 = DW[2 * j], DW[2 * j + 1], DW[2 * j + 2]
+                    k1 = f(x, v, t) + w0
+                    k2 = f(x + 0.5 * h * k1, v, t + 0.5 * h) + w1
+                    k3 = f(x + 0.5 * h * k2, v, t + 0.5 * h) + w1
+                    k4 = f(x + h * k3, v, t + h) + w2
                 x_new = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 if not math.isfinite(float(x_new.sum())):
+                    self._xs = x
                     return f"non-finite state after t={t + h:.6g}"
                 x = x_new
                 j += 1
         self._xs = x
+        if mode is not None:
+            self._w_last = self._ep_W[2 * (j - 1)].copy()
         return None
 
     def _read_state(self) -> np.ndarray:

@@ -1,0 +1,26 @@
+#!/usr/bin/env python
+"""Benchmark the environments' step and render throughput against a raw mj_step loop and
+gymnasium's InvertedPendulum-v5 (thin CLI over envs.benchmark)."""
+
+import argparse
+import os
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+from envs import benchmark  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--env", default="TSFuzzy/CartPole-v0", help="a MuJoCo-backed TSFuzzy id")
+    ap.add_argument("--steps", type=int, default=20000, help="physics steps per timing repeat")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=30, help="frames for the render timing")
+    ap.add_argument("--size", type=int, default=480, help="render width and height, pixels")
+    args = ap.parse_args()
+    res = benchmark.run(args.env, args.steps, args.repeats, args.frames, args.size)
+    print(benchmark.report(res, args.env, args.size))
+
+
+if __name__ == "__main__":
+    main()
