@@ -56,6 +56,9 @@ from .specs import (
 _SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
 _RESET_OPTIONS = set(_SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
+_BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
+_BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 def _vectorized(fn, t: np.ndarray, name: str) -> np.ndarray:
@@ -665,6 +668,7 @@ class MujocoPlantEnv(TSFuzzyEnv):
         self._body_mass = m.body_mass  # cached views (attribute access allocates)
         self._body_inertia = m.body_inertia
         self._qfrc = self.data.qfrc_applied
+        self._warn = self.data.warning
         self._ctrl = self.data.ctrl
         self._ghost_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in plant.ghost_bodies]
         self._ghost_mocap = [int(m.body_mocapid[i]) for i in self._ghost_ids]
@@ -745,8 +749,11 @@ class MujocoPlantEnv(TSFuzzyEnv):
                 mujoco.mj_step(m, d, c)
         else:
             self._advance_per_step(runs, k0, n_f)
-        if d.time < (k0 + n_f - 0.5) * self.physics_dt:  # MuJoCo reset the data: instability
-            return f"MuJoCo reset the simulation at t={(k0 + n_f) * self.physics_dt:.6g} (bad qacc)"
+        nw = self._warn.number  # counters are cleared by mj_resetData at every env reset
+        if nw[_BADQPOS] or nw[_BADQVEL] or nw[_BADQACC]:
+            # MuJoCo detected a NaN/Inf/huge value and reset the data
+            which = [n for i, n in ((_BADQPOS, "qpos"), (_BADQVEL, "qvel"), (_BADQACC, "qacc")) if nw[i]]
+            return f"MuJoCo reports bad {'/'.join(which)} before t={(k0 + n_f) * self.physics_dt:.6g}"
         return None
 
     def _prepare_episode(self) -> None:

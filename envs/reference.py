@@ -3,7 +3,8 @@
 For a :class:`~envs.specs.Sinusoids` input the model is augmented with the exosystem that
 generates r (``s = [1, sin w_k t, cos w_k t, ...]``, itself known in closed form), so one
 matrix exponential gives the exact transition: ``x_r(t+dt) = Phi x_r(t) + Psi s(t)``.  For any
-other callable r the exact zero-order-hold map is used with r evaluated at the step midpoint.
+other callable r, r is interpolated by the quadratic through its values at the start, midpoint
+and end of the step and that polynomial input is integrated exactly (error O(dt^4) per step).
 """
 
 from __future__ import annotations
@@ -62,13 +63,20 @@ class ReferenceModel:
             self._s[0] = 1.0
             self._mode = "exo"
         else:
-            big = np.zeros((2 * n, 2 * n))
+            # input polynomial over the step, r(t + s) ~ c0 + c1 s + c2 s^2 (through r at the start,
+            # midpoint and end), integrated exactly: Van Loan's augmented exponential
+            nr = self.D_r.shape[1]
+            big = np.zeros((n + 3 * nr, n + 3 * nr))
             big[:n, :n] = self.A_r
-            big[:n, n:] = np.eye(n)
+            big[:n, n : n + nr] = self.D_r
+            big[n : n + nr, n + nr : n + 2 * nr] = np.eye(nr)
+            big[n + nr : n + 2 * nr, n + 2 * nr :] = np.eye(nr)
             E = expm(big * self.dt)
             self._Phi = E[:n, :n].copy()
-            self._Gam = E[:n, n:] @ self.D_r  # int_0^dt e^{A s} ds D_r
-            self._mode = "none" if r is None else "zoh"
+            self._G0 = E[:n, n : n + nr].copy()
+            self._G1 = E[:n, n + nr : n + 2 * nr].copy()
+            self._G2 = 2.0 * E[:n, n + 2 * nr :]  # the third block carries 2 c2
+            self._mode = "none" if r is None else "poly"
         self.reset()
 
     def reset(self, x0: np.ndarray | None = None) -> np.ndarray:
@@ -93,9 +101,14 @@ class ReferenceModel:
             s[1::2] = np.sin(ph)
             s[2::2] = np.cos(ph)
             self.x = self._Phi @ self.x + self._Psi @ s
-        elif self._mode == "zoh":
-            r = np.asarray(self.r(t + 0.5 * self.dt), dtype=float).reshape(-1)
-            self.x = self._Phi @ self.x + self._Gam @ r
+        elif self._mode == "poly":
+            dt = self.dt
+            r0 = np.asarray(self.r(t), dtype=float).reshape(-1)
+            rm = np.asarray(self.r(t + 0.5 * dt), dtype=float).reshape(-1)
+            r1 = np.asarray(self.r(t + dt), dtype=float).reshape(-1)
+            c1 = (4.0 * rm - 3.0 * r0 - r1) / dt
+            c2 = 2.0 * (r1 - 2.0 * rm + r0) / (dt * dt)
+            self.x = self._Phi @ self.x + self._G0 @ r0 + self._G1 @ c1 + self._G2 @ c2
         else:
             self.x = self._Phi @ self.x
         self._k += 1

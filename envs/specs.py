@@ -287,8 +287,8 @@ class ReferenceSpec:
     A_r : array (n_x, n_x), optional
     r : Sinusoids or callable, optional
         Reference input.  :class:`Sinusoids` is integrated exactly (augmented exosystem); a
-        general callable with the exact zero-order-hold map evaluated at the step midpoint
-        (error O(dt^3) per step).  Zero if omitted.
+        general callable through its quadratic interpolant over each step, integrated exactly
+        (error O(dt^4) per step).  Zero if omitted.
     D_r : array (n_x, n_r), optional
         Input matrix of r; identity if omitted (thesis eq. 3.53, 5.81, seed 003 eq. 5).
     x0 : sequence, optional

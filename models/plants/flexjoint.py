@@ -165,7 +165,7 @@ def mjcf(p: FlexJointParams = FlexJointParams()) -> str:
   </default>
   <worldbody>
     <light pos="0 -4 4" dir="0 0.7 -0.7" diffuse="0.5 0.5 0.5"/>
-    <camera name="frame" pos="0 {fmt(-3.2 * L)} 0" xyaxes="1 0 0 0 0 1"/>
+    <camera name="frame" pos="0 {fmt(-2.7 * L)} 0" xyaxes="1 0 0 0 0 1"/>
     <geom name="backdrop" type="plane" pos="0 1 0" zaxis="0 -1 0" size="{fmt(2 * L)} {fmt(2 * L)} 0.1" material="grid"/>
     <body name="rotor" pos="0 0 0">
       <!-- th1: rotor angle, driven by the motor -->
