@@ -104,6 +104,10 @@ class Trapezoidal:
                 out = min(out, (self.d - z) / (self.d - self.c))
         return out
 
+    def support(self) -> tuple[float, float]:
+        """Open interval outside which the membership is 0."""
+        return (-math.inf if self.a is None else self.a, math.inf if self.d is None else self.d)
+
     def to_dict(self) -> dict:
         return {"type": self.kind, "params": [self.a, self.b, self.c, self.d]}
 
@@ -149,6 +153,10 @@ class Triangular:
             return 1.0
         return 0.0 if z >= self.right else (self.right - z) / (self.right - self.center)
 
+    def support(self) -> tuple[float, float]:
+        """Open interval outside which the membership is 0."""
+        return (-math.inf if self.left is None else self.left, math.inf if self.right is None else self.right)
+
     def to_dict(self) -> dict:
         return {"type": self.kind, "params": [self.left, self.center, self.right]}
 
@@ -181,6 +189,10 @@ class SectorWeight:
         """Membership of one float (pure Python: the policy's per-step fast path)."""
         w = min(1.0, max(0.0, (z - self.f_min) / (self.f_max - self.f_min)))
         return 1.0 - w if self.complement else w
+
+    def support(self) -> tuple[float, float]:
+        """Open interval outside which the weight is 0."""
+        return (-math.inf, self.f_max) if self.complement else (self.f_min, math.inf)
 
     def to_dict(self) -> dict:
         return {"type": self.kind, "params": [self.f_min, self.f_max, self.complement]}
@@ -365,6 +377,29 @@ class RuleBase:
                 f"is {total[k, 0]!r}); the state is outside the rule base's support")
         mu = w / total
         return mu[0] if x.ndim == 1 else mu
+
+    def coactive_pairs(self) -> frozenset[tuple[int, int]]:
+        """Pairs (i, j), i < j, of rules that can fire at the same state.
+
+        Two rules can only be active together if, for every premise both test, the supports of
+        their sets overlap; pairs that never fire together have mu_i mu_j = 0 everywhere and drop
+        out of double-sum conditions (Tanaka & Wang: "for i < j with h_i and h_j overlapping").
+        Premises are treated as independent, which can only keep extra pairs (conservative).
+        """
+        pairs = set()
+        by_name = {p.name: p for p in self.premises}
+        for i in range(self.n_rules):
+            for j in range(i + 1, self.n_rules):
+                ok = True
+                for pname in set(self.rules[i]) & set(self.rules[j]):
+                    sets = by_name[pname].sets
+                    (lo1, hi1), (lo2, hi2) = sets[self.rules[i][pname]].support(), sets[self.rules[j][pname]].support()
+                    if not max(lo1, lo2) < min(hi1, hi2):
+                        ok = False
+                        break
+                if ok:
+                    pairs.add((i, j))
+        return frozenset(pairs)
 
     def memberships_one(self, x: Sequence[float]) -> list[float]:
         """mu(x) for a single state as a Python list: the allocation-light per-step path.

@@ -150,7 +150,7 @@ def tora_4rule(a: float = 1.0) -> TSModel:
         meta={"plant": "tora", "params": {"epsilon": 0.1, "a": a}})
 
 
-def pendulum_2rule(beta_deg: float = 88.0) -> TSModel:
+def pendulum_2rule(beta_deg: float = 75.0) -> TSModel:
     """Two-rule inverted pendulum of thesis eq. (4.81) (Sec. 4.5.2, from [93]).
 
     m = 2 kg, M = 8 kg, a = 1/(m + M), l = 0.5 m, g = 9.8, eta = 1000 (u in kN).

@@ -1,0 +1,151 @@
+"""Input-delay H-infinity tracking with a Lyapunov-Krasovskii functional: seed
+``003_656c0142f3d89a8c.txt`` ("T-S fuzzy H-infinity tracking control of input delayed robotic
+manipulators"), eq. (8)-(22).
+
+System (3)-(8): xdot = sum_i h_i (A_i x + B_i u(t - tau) + E w), reference xr' = A_r xr + r,
+u = sum_j h_j (K1_j x + K2_j xr) = sum_j h_j K_j x_bar, e = C_bar x_bar, 0 <= tau <= tau_bar,
+with A_bar_i = diag(A_i, A_r), B_hat_i = [B_i; 0], E_bar = diag(E, I), v_bar = (w, r).  With the
+LKF (11), Lemma 1 (10), the free-weighting equality (13)-(14), T2 = d2 T1, T3 = d3 T1,
+Q = T1^-1 and the congruence diag(Q, Q, Q, Q, I), the condition Sigma_ij < 0 of (16) becomes
+(17) and, by a Schur complement on Q C_bar^T C_bar Q^T, Xi_ij < 0 of (18):
+
+  Xi_ij = [[t^2 S11 - S22 + A Q^T + Q A^T,  *,  *,  *,  *,  *],
+           [S22 + d2 A Q^T + Kb_j^T B^T,   -S22 + d2 He(B Kb_j),  *,  *,  *,  *],
+           [-S12,                           S12,  -S11,  *,  *,  *],
+           [P + t^2 S12^T - Q + d3 A Q^T,   -d2 Q + d3 B Kb_j,  0,  t^2 S22 - d3 He(Q),  *,  *],
+           [E^T + d4 A Q^T,                 d2 E^T + d4 B Kb_j,  0,  d3 E^T - d4 Q^T,  d4 He(E) - g^2 I,  *],
+           [C Q^T,                          0,  0,  0,  0,  -I]]
+
+(A = A_bar_i, B = B_hat_i, E = E_bar, C = C_bar, t = tau_bar, bars on S, P dropped).  The
+extracted (17)/(18) lost the "-d2 Q^T" of block (2,4); it follows from the "-T_2" of (16) and is
+restored here.  LMIs (19) Xi_ii < 0, (20) Xi_ij + Xi_ji < 0, (21) [[S11, S12], [*, S22]] >= 0,
+with P, S11, S22 > 0; gains K_j = Kb_j (Q^T)^-1 (22).
+
+Premises.  The closed loop (8) weights Xi_ij by h_i(t) h_j(t - tau): the two sums use different
+membership values, so the symmetric pairing of (19)-(20) ("tanaka_wang", as printed) is not
+implied by the proof; ``relaxation="all_pairs"`` imposes Xi_ij < 0 for every ordered pair, which
+is.  ``gains="common"`` designs one gain for all rules (the "one-rule robust" controller of the
+seed's Sec. 4, the 9-rule model as a polytope): then Xi_i < 0 at every vertex suffices.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.ts_model import TSModel
+
+from .blocks import hurwitz
+from .core import LMIProblem, assemble, he
+from .relax import add_double_sum
+from .result import DesignResult
+
+__all__ = ["delay_hinf_tracking"]
+
+
+def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3: float, d4: float, *,
+                        E=None, gamma2: float | None = None, gains: str = "pdc", relaxation: str = "tanaka_wang",
+                        gain_limits: tuple[float, float] | None = None, solver: str = "CLARABEL",
+                        margin: float = 1e-6) -> DesignResult:
+    """Seed 003 eq. (17)-(22): delay-dependent H-infinity tracking design.
+
+    Parameters
+    ----------
+    model : T-S model (A_i, B_i); its rule base gives h_i.
+    Ar : reference model (5), Hurwitz.
+    C_bar : tracking-error output e = C_bar x_bar, shape (ne, 2n) (seed: rows [10 e_1, -10 e_1]...).
+    tau_bar : upper bound of the input delay [s]; d2, d3, d4 : the seed's free scalars.
+    E : disturbance matrix of (3), n x n (default I_n, w on every state as in (2)).
+    gamma2 : given H-infinity level gamma^2, or None to minimize it.
+    gains : "pdc" (one gain per rule) or "common" (one gain, vertices of the polytope).
+    relaxation : "tanaka_wang" (eq. 19-20 as printed) or "all_pairs".
+    gain_limits : optional (a1, a2): He(Q) >= 2 a1 I (so sigma_min(Q) >= a1) and ||Kb_j||^2 < a2,
+        hence ||K_j|| < sqrt(a2)/a1 (the analogue of Remark 4.1 for the non-symmetric Q).
+    """
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    Ar = hurwitz("A_r", Ar, n)
+    N = 2 * n
+    Cb = np.atleast_2d(np.asarray(C_bar, dtype=float))
+    if Cb.shape[1] != N:
+        raise ValueError(f"C_bar must have {N} columns (x and x_r), got shape {Cb.shape}")
+    E = np.eye(n) if E is None else np.atleast_2d(np.asarray(E, dtype=float))
+    if E.shape != (n, n):
+        # the free weighting d4 I of (13) multiplies v_bar against x_bar-sized blocks, so the
+        # seed's conditions only exist for v_bar of the size of x_bar, i.e. E square
+        raise ValueError(f"E must be {n}x{n} (seed 003 eq. 13 needs v_bar and x_bar of equal size), got {E.shape}")
+    if not tau_bar > 0:
+        raise ValueError(f"tau_bar must be positive, got {tau_bar!r}")
+    for name, d in (("d2", d2), ("d3", d3), ("d4", d4)):
+        if not np.isfinite(d):
+            raise ValueError(f"{name} must be a finite number, got {d!r}")
+    if gains not in ("pdc", "common"):
+        raise ValueError(f"gains must be 'pdc' or 'common', got {gains!r}")
+    if relaxation not in ("tanaka_wang", "all_pairs"):
+        raise ValueError(f"relaxation must be 'tanaka_wang' (eq. 19-20) or 'all_pairs', got {relaxation!r}")
+    if gamma2 is not None and not gamma2 > 0:
+        raise ValueError(f"gamma2 must be positive, got {gamma2!r}")
+    ne = Cb.shape[0]
+    Eb = np.zeros((N, N))
+    Eb[:n, :n] = E
+    Eb[n:, n:] = np.eye(n)
+    Ab = np.zeros((r, N, N))
+    Ab[:, :n, :n] = model.A
+    Ab[:, n:, n:] = Ar
+    Bh = np.zeros((r, N, m))
+    Bh[:, :n, :] = model.B
+    t2 = float(tau_bar) ** 2
+
+    theorem = "Seed 003 delay-dependent H-inf tracking (eq. 17-22)"
+    prob = LMIProblem(theorem, margin=margin)
+    Qv = prob.var("Q", (N, N))
+    P = prob.sym("P", N)
+    S11 = prob.sym("S11", N)
+    S22 = prob.sym("S22", N)
+    S12 = prob.var("S12", (N, N))
+    Kb = [prob.var(f"Kb{j + 1}", (m, N)) for j in range(1 if gains == "common" else r)]
+    g2 = prob.scalar("gamma2") if gamma2 is None else gamma2
+    for name, M in (("P", P), ("S11", S11), ("S22", S22)):
+        prob.lmi(f"{name} > 0", name, M, sense=">")
+    prob.lmi("(21) [[S11, S12], [*, S22]] >= 0", "S", [[S11], [S12.T, S22]], sense=">=")
+    Z = np.zeros((N, N))
+
+    def xi(i, j):
+        A, B, K = Ab[i], Bh[i], Kb[0 if gains == "common" else j]
+        AQ = A @ Qv.T
+        BK = B @ K
+        return assemble([
+            [t2 * S11 - S22 + he(AQ)],
+            [S22 + d2 * AQ + BK.T, -S22 + d2 * he(BK)],
+            [-S12, S12, -S11],
+            [P + t2 * S12.T - Qv + d3 * AQ, -d2 * Qv + d3 * BK, Z, t2 * S22 - d3 * he(Qv)],
+            [Eb.T + d4 * AQ, d2 * Eb.T + d4 * BK, Z, d3 * Eb.T - d4 * Qv.T, d4 * (Eb + Eb.T) - g2 * np.eye(N)],
+            [Cb @ Qv.T, None, None, None, None, -np.eye(ne)],
+        ])
+
+    if gains == "common":
+        for i in range(r):
+            prob.lmi("(19) Xi_i < 0 (vertex, common gain)", f"i={i + 1}", xi(i, i), sense="<")
+    else:
+        add_double_sum(prob, r, xi, relaxation=relaxation, eq_ii="(19) Xi_ii < 0", eq_ij="(20) Xi_ij + Xi_ji < 0")
+    if gain_limits is not None:
+        a1, a2 = gain_limits
+        if not (a1 > 0 and a2 > 0):
+            raise ValueError(f"gain limits need a1 > 0 and a2 > 0, got {gain_limits!r}")
+        prob.lmi("He(Q) >= 2 a1 I", "Q", he(Qv) - 2 * a1 * np.eye(N), sense=">=")
+        for j, K in enumerate(Kb):
+            prob.lmi("||Kb_j||^2 < a2", f"j={j + 1}", [[-a2 * np.eye(m)], [K.T, -np.eye(N)]], sense="<")
+    if gamma2 is None:
+        prob.minimize(g2)
+    sol = prob.solve(solver)
+    QT = sol["Q"].T
+    Ks = np.stack([np.linalg.solve(QT.T, sol[f"Kb{j + 1}"].T).T for j in range(len(Kb))])  # Kb (Q^T)^-1
+    if gains == "common":
+        Ks = np.repeat(Ks, r, axis=0)
+    g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
+    return DesignResult(
+        theorem=theorem, method="delay-hinf-tracking", law="tracking_x",
+        gains={"K1": Ks[:, :, :n], "K2": Ks[:, :, n:]},
+        lyapunov={"P_bar": sol["P"], "Q": sol["Q"], "S11": sol["S11"], "S12": sol["S12"], "S22": sol["S22"]},
+        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "tau_bar": float(tau_bar)},
+        params={"Ar": Ar, "C_bar": Cb, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
+                "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits},
+        info=sol.info, report=sol.report, model=model)
+

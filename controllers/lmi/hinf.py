@@ -1,0 +1,167 @@
+"""Robust H-infinity design with a fixed (common) Lyapunov function.
+
+* ``hinf_stabilize`` -- thesis Theorem 4.4 (eq. 4.34-4.35), for (4.33)
+  xdot = sum mu_i ((A_i + dA_i) x + (B_i + dB_i) u + D_i w), y = sum mu_i C_i x, certifying
+  int y'Qy <= gamma^2 int w'w from x(0) = 0 (4.32):
+
+      Phi_ij = [[He(A_i Y + B_i W_j) + sum_l eps_l M_il M_il^T, *, *, *],
+                [D_i^T,                  -gamma^2 I, *, *],
+                [Q^(1/2) C_i Y,          0, -I, *],
+                [N_i1l Y + N_i2l W_j,    0, 0, -eps_l I]]
+
+  (the thesis's -Q^-1 block is written as Q^(1/2) C_i Y with -I; the eps_l M^T rows are
+  Schur-complemented into the (1,1) block, and the printed "N_i11^T + W_j^T N_i21^T" is read
+  as N_i11 Y + N_i21 W_j, the only form the proof in Appendix A gives).
+* ``hinf_tracking`` -- thesis Theorem 4.6 (eq. 4.55-4.56) for the reference model
+  xr' = A_r xr + D_r r (4.48) and u = sum mu_j (K1_j e + K2_j xr) (4.52), certifying
+  int e'Qe <= rho^2 int (w'w + r'r) from zero initial state (4.50).  In x_tilde = (e, xr),
+  w_tilde = (w, r): A_tilde_i = [[A_i, A_i - A_r], [0, A_r]], B_tilde_i = [B_i; 0],
+  D_tilde_i = [[D_i, -D_r], [0, D_r]], dA_tilde_i = [[dA_i, dA_i], [0, 0]] (eq. 4.54), and
+
+      Phi_ij = [[He(A_tilde_i Y + B_tilde_i X_j) + sum_l eps_il M_bar M_bar^T, *, *, *],
+                [D_tilde_i^T, -rho^2 I, *, *], [Q^(1/2) [I 0] Y, 0, -I, *],
+                [N1_il [Y11 + Y21, Y21^T + Y22] + N2_il X_j, 0, 0, -eps_il I]],
+
+  the printed A11_ij/A21_ij/A31_ij blocks with X_j = [X1_j, X2_j].
+
+Both minimize gamma^2 (rho^2) unless a value is given, and take the gain limits of
+Remark 4.1 (eq. 4.77-4.78 / 4.79-4.80), which the thesis uses with a1 = 0.001, a2 = 100
+(Sec. 4.5.1) and a1 = 0.001, a2 = 10 (Sec. 4.5.2).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from models.ts_model import TSModel
+
+from .blocks import epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation, uncertainty_terms, weight
+from .core import LMIProblem, assemble, he
+from .relax import add_double_sum
+from .result import DesignResult
+
+__all__ = ["hinf_stabilize", "hinf_tracking"]
+
+
+def _level(name, value):
+    if value is None:
+        return None
+    v = float(value)
+    if not v > 0:
+        raise ValueError(f"{name} must be positive, got {value!r}")
+    return v
+
+
+def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust: bool | None = None,
+                   relaxation: str = "tuan", gain_limits=None, solver: str = "CLARABEL",
+                   margin: float = 1e-6) -> DesignResult:
+    """Theorem 4.4: robust H-infinity stabilization, minimum gamma^2 unless ``gamma2`` is given."""
+    if model.D is None:
+        raise ValueError(f"H-infinity design needs disturbance matrices D_i; model {model.name!r} has none")
+    if model.C is None:
+        raise ValueError(f"H-infinity design needs output matrices C_i; model {model.name!r} has none")
+    gamma2 = _level("gamma2", gamma2)
+    robust = model.norm_bounded is not None if robust is None else robust
+    if robust and model.norm_bounded is None:
+        raise ValueError(f"robust design needs norm-bounded uncertainty; model {model.name!r} has none")
+    n, m, r, nw, q = model.n_states, model.n_inputs, model.n_rules, model.n_disturbances, model.C.shape[1]
+    Q = weight("Q", Q, q)
+    Sq = psd_sqrt(Q)
+    theorem = "Theorem 4.4 (eq. 4.34-4.35)"
+    prob = LMIProblem(theorem, margin=margin)
+    Y = prob.sym("Y", n)
+    W = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
+    prob.lmi("Y > 0", "Y", Y, sense=">")
+    g2 = prob.scalar("gamma2") if gamma2 is None else gamma2
+    eps = epsilon_vars(prob, model, per_rule=False, eq="(4.34)") if robust else []
+
+    def phi(i, j):
+        terms = uncertainty_terms(model, i) if robust else []
+        H = he(model.A[i] @ Y + model.B[i] @ W[j])
+        for (M, _, _), e in zip(terms, eps):
+            H = H + e * (M @ M.T)
+        rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ model.C[i] @ Y, None, -np.eye(q)]]
+        for (M, N1, N2), e in zip(terms, eps):
+            rows.append([N1 @ Y + N2 @ W[j]] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.34) phi_ii < 0",
+                   eq_ij="(4.35) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs())
+    if gain_limits is not None:
+        gain_limit(prob, Y, W, *gain_limits, eq="(4.77)-(4.78)")
+    if gamma2 is None:
+        prob.lmi("gamma^2 > 0", "gamma2", [[g2]], sense=">")
+        prob.minimize(g2)
+    sol = prob.solve(solver)
+    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
+    g2v = float(sol["gamma2"]) if gamma2 is None else gamma2
+    return DesignResult(theorem=theorem, method="hinf", law="regulation", gains={"K": K},
+                        lyapunov={"P": np.linalg.inv(sol["Y"]), "eps": np.array([float(e.value) for e in eps])},
+                        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None},
+                        params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
+                                "gain_limits": gain_limits},
+                        info=sol.info, report=sol.report, model=model)
+
+
+def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
+                  relaxation: str = "tuan", gain_limits=None, solver: str = "CLARABEL",
+                  margin: float = 1e-6) -> DesignResult:
+    """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given."""
+    if model.D is None:
+        raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {model.name!r} has none")
+    rho2 = _level("rho2", rho2)
+    robust = model.norm_bounded is not None if robust is None else robust
+    if robust and model.norm_bounded is None:
+        raise ValueError(f"robust design needs norm-bounded uncertainty; model {model.name!r} has none")
+    n, m, r, nw = model.n_states, model.n_inputs, model.n_rules, model.n_disturbances
+    Ar = hurwitz("A_r", Ar, n)
+    Dr = np.eye(n) if Dr is None else np.atleast_2d(np.asarray(Dr, dtype=float))
+    if Dr.shape[0] != n:
+        raise ValueError(f"D_r must have {n} rows, got shape {Dr.shape}")
+    nr = Dr.shape[1]
+    Q = weight("Q", Q, n)
+    Sq = psd_sqrt(Q)
+    Ax, Bx, _ = tracking_augmentation(model, Ar)
+    N = 2 * n
+    Dx = np.zeros((r, N, nw + nr))
+    Dx[:, :n, :nw] = model.D
+    Dx[:, :n, nw:] = -Dr
+    Dx[:, n:, nw:] = Dr
+    theorem = "Theorem 4.6 (eq. 4.55-4.56)"
+    prob = LMIProblem(theorem, margin=margin)
+    Y = prob.sym("Y", N)
+    X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
+    prob.lmi("Y > 0", "Y", Y, sense=">")
+    p2 = prob.scalar("rho2") if rho2 is None else rho2
+    eps = epsilon_vars(prob, model, per_rule=True, eq="(4.55)") if robust else None
+    Ie = np.hstack([np.eye(n), np.zeros((n, n))])
+
+    def phi(i, j):
+        terms = uncertainty_terms(model, i, n_aug=N, repeat_n1=True) if robust else []
+        e_i = eps[i] if robust else []
+        H = he(Ax[i] @ Y + Bx[i] @ X[j])
+        for (M, _, _), e in zip(terms, e_i):
+            H = H + e * (M @ M.T)
+        rows = [[H], [Dx[i].T, -p2 * np.eye(nw + nr)], [Sq @ Ie @ Y, None, -np.eye(n)]]
+        for (M, N1, N2), e in zip(terms, e_i):
+            rows.append([N1 @ Y + N2 @ X[j]] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.55) phi_ii < 0",
+                   eq_ij="(4.56) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs())
+    if gain_limits is not None:
+        gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
+    if rho2 is None:
+        prob.lmi("rho^2 > 0", "rho2", [[p2]], sense=">")
+        prob.minimize(p2)
+    sol = prob.solve(solver)
+    Kx = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
+    p2v = float(sol["rho2"]) if rho2 is None else rho2
+    lyap = {"P": np.linalg.inv(sol["Y"])}
+    if robust:
+        lyap["eps"] = np.array([[float(e.value) for e in row] for row in eps])
+    return DesignResult(theorem=theorem, method="hinf-tracking", law="tracking_e",
+                        gains={"K1": Kx[:, :, :n], "K2": Kx[:, :, n:]}, lyapunov=lyap,
+                        bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None},
+                        params={"Q": Q, "Ar": Ar, "Dr": Dr, "rho2": rho2, "robust": robust,
+                                "relaxation": relaxation, "gain_limits": gain_limits},
+                        info=sol.info, report=sol.report, model=model)

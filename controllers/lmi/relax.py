@@ -1,0 +1,99 @@
+"""Relaxations of the double-sum condition  sum_i sum_j mu_i mu_j Phi_ij < 0.
+
+Every synthesis theorem of the thesis ends in such a parameterized LMI; the relaxation that
+turns it into finitely many LMIs is selectable per design:
+
+* ``"tanaka_wang"`` -- Phi_ii < 0 and Phi_ij + Phi_ji < 0 for i < j (Tanaka & Wang 2001,
+  the basic PDC conditions; seed 003 eq. (19)-(20)).
+* ``"tuan"`` -- thesis Lemma A.1 (eq. A.2-A.3, from Tuan et al. 2001): Phi_ii < 0 and
+  Phi_ii/(r - 1) + (Phi_ij + Phi_ji)/2 < 0 for 1 <= i != j <= r.  This is what the thesis
+  uses in eq. (3.24)-(3.25), (3.45)-(3.46), (4.5)-(4.6), (4.34)-(4.35), (4.55)-(4.56).
+* ``"liu_zhang"`` -- slack matrices (Liu & Zhang 2003): Phi_ii < X_ii,
+  Phi_ij + Phi_ji <= X_ij + X_ij^T (i < j) and [X_ij] < 0 with X_ji = X_ij^T.
+* ``"all_pairs"`` -- Phi_ij < 0 for every ordered pair: needed when the two sums use different
+  membership values, e.g. mu_i(t) mu_j(t - tau) in the input-delay system of seed 003 eq. (8),
+  where the symmetric pairing of the other relaxations is not justified.
+
+``pairs`` restricts the pair conditions of "tanaka_wang" and "liu_zhang" to rules that can fire
+together (``RuleBase.coactive_pairs``): for the others mu_i mu_j = 0 identically, so dropping
+their conditions is exact (for Liu-Zhang their slack X_ij stays free in [X_ij] < 0, which the
+same argument allows).  "tuan" always uses every ordered pair, as Lemma A.1 is stated for r rules,
+and "all_pairs" every pair by definition.
+
+Each relaxation adds its LMIs to an ``LMIProblem`` with family names that cite the theorem's
+equations (``eq_ii``, ``eq_ij``).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import cvxpy as cp
+
+from .core import LMIProblem
+
+__all__ = ["RELAXATIONS", "add_double_sum"]
+
+RELAXATIONS = ("tanaka_wang", "tuan", "liu_zhang", "all_pairs")
+
+
+def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expression], *,
+                   relaxation: str = "tuan", eq_ii: str = "phi_ii", eq_ij: str = "phi_ij",
+                   pairs=None) -> None:
+    """Add finitely many LMIs implying sum_ij mu_i mu_j phi(i, j) < 0 (rules 0-based here).
+
+    ``pairs``: set of (i, j), i < j, of rules that can be active together (default: all).
+    """
+    if relaxation not in RELAXATIONS:
+        raise ValueError(f"unknown relaxation {relaxation!r}; choose one of {RELAXATIONS}")
+    if r < 1:
+        raise ValueError(f"need at least one rule, got r={r}")
+    cache: dict[tuple[int, int], cp.Expression] = {}
+
+    def P(i, j):
+        if (i, j) not in cache:
+            cache[(i, j)] = phi(i, j)
+        return cache[(i, j)]
+
+    if relaxation == "all_pairs":
+        for i in range(r):
+            for j in range(r):
+                prob.lmi(f"{eq_ij} (all pairs)", f"i={i + 1},j={j + 1}", P(i, j), sense="<")
+        return
+    if relaxation != "liu_zhang":
+        for i in range(r):
+            prob.lmi(eq_ii, f"i={i + 1}", P(i, i), sense="<")
+    if r == 1:
+        if relaxation == "liu_zhang":
+            prob.lmi(eq_ii, "i=1", P(0, 0), sense="<")
+        return
+    def active(i, j):
+        return pairs is None or (i, j) in pairs
+
+    if relaxation == "tanaka_wang":
+        for i in range(r):
+            for j in range(i + 1, r):
+                if not active(i, j):
+                    continue
+                prob.lmi(f"{eq_ij} (Tanaka-Wang)", f"i={i + 1},j={j + 1}", P(i, j) + P(j, i), sense="<")
+    elif relaxation == "tuan":
+        for i in range(r):
+            for j in range(r):
+                if i != j:
+                    prob.lmi(eq_ij, f"i={i + 1},j={j + 1}",
+                             P(i, i) / (r - 1) + 0.5 * (P(i, j) + P(j, i)), sense="<")
+    else:  # liu_zhang
+        k = P(0, 0).shape[0]
+        X = {}
+        for i in range(r):
+            X[(i, i)] = prob.sym(f"slack_X{i + 1}{i + 1}", k)
+            for j in range(i + 1, r):
+                X[(i, j)] = prob.var(f"slack_X{i + 1}{j + 1}", (k, k))
+        for i in range(r):
+            prob.lmi(f"{eq_ii} (Liu-Zhang)", f"i={i + 1}", P(i, i) - X[(i, i)], sense="<")
+            for j in range(i + 1, r):
+                if not active(i, j):
+                    continue
+                prob.lmi(f"{eq_ij} (Liu-Zhang)", f"i={i + 1},j={j + 1}",
+                         P(i, j) + P(j, i) - X[(i, j)] - X[(i, j)].T, sense="<=")
+        big = [[X[(i, j)] if j == i else X[(j, i)].T for j in range(i + 1)] for i in range(r)]
+        prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<")

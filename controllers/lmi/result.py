@@ -1,0 +1,155 @@
+"""DesignResult: what a theorem certifies, with gains, Lyapunov matrices, solver info and checks.
+
+Saved as JSON (``format: "tsfuzzy-design/1"``) with everything needed to rebuild the PDC
+policy (gains, control-law form, the model's rule base) and to know what produced it (the
+whole model, the theorem, its parameters, solver and verification report).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from models.ts_model import TSModel
+
+from .core import SolveInfo, VerificationReport
+
+__all__ = ["DesignResult", "DESIGN_FORMAT", "model_fingerprint"]
+
+DESIGN_FORMAT = "tsfuzzy-design/1"
+
+#: Control-law forms: u = sum mu_i K_i x (eq. 2.45); u = sum mu_i (K1_i x + K2_i x_r) (eq. 3.10);
+#: u = sum mu_i (K1_i e + K2_i x_r) with e = x - x_r (eq. 4.52).
+LAWS = ("regulation", "tracking_x", "tracking_e")
+
+
+def model_fingerprint(model: TSModel) -> str:
+    """SHA-256 of the model's canonical JSON: identifies the model a design was made for."""
+    blob = json.dumps(model.to_dict(), sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def _tolist(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, Mapping):
+        return {k: _tolist(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_tolist(x) for x in v]
+    return v
+
+
+@dataclass
+class DesignResult:
+    """The outcome of one LMI design (or analysis).
+
+    Attributes
+    ----------
+    theorem : e.g. "Theorem 3.2 (eq. 3.23-3.26)".
+    method : the design method key (stabilize, decay, robust, guaranteed-cost, hinf, ...).
+    law : control-law form, one of ``LAWS``.
+    K : gains (r, m, n) for regulation; for tracking K1 (r, m, n) and K2 (r, m, n_r).
+    lyapunov : Lyapunov / LKF matrices by name (e.g. {"P": ...}).
+    bound : what the theorem certifies: {"kind": "J0" | "gamma2" | "rho2" | "decay_rate" |
+        "stable", "value": float, ...components}.
+    params : the design parameters (Q, R, gamma, relaxation, gain limits, ...).
+    info, report : solver info and the numpy verification report.
+    model : the T-S model the design was made for.
+    """
+
+    theorem: str
+    method: str
+    law: str
+    gains: dict[str, np.ndarray]
+    lyapunov: dict[str, np.ndarray]
+    bound: dict
+    params: dict
+    info: SolveInfo
+    report: VerificationReport
+    model: TSModel
+    extras: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.law not in LAWS:
+            raise ValueError(f"unknown control law {self.law!r}; expected one of {LAWS}")
+        need = ("K",) if self.law == "regulation" else ("K1", "K2")
+        for k in need:
+            if k not in self.gains:
+                raise ValueError(f"a {self.law} design needs gains {need}, missing {k!r}")
+        self.gains = {k: np.asarray(v, dtype=float) for k, v in self.gains.items()}
+        r = self.model.n_rules
+        for k, v in self.gains.items():
+            if v.ndim != 3 or v.shape[0] != r:
+                raise ValueError(f"gain {k} must be (rules={r}, m, n), got {v.shape}")
+
+    @property
+    def verified(self) -> bool:
+        return self.report.passed
+
+    def summary(self) -> str:
+        b = self.bound
+        val = b.get("value")
+        bstr = f"{b['kind']} = {val:.6g}" if isinstance(val, (int, float)) else b.get("kind", "")
+        extra = ", ".join(f"{k} = {v:.6g}" for k, v in b.items()
+                          if k not in ("kind", "value") and isinstance(v, (int, float)))
+        i = self.info
+        lines = [
+            f"{self.theorem} on model {self.model.name!r} ({self.model.n_rules} rules)",
+            f"  certificate: {bstr}" + (f" ({extra})" if extra else ""),
+            f"  {self.report.summary()}",
+            f"  solver {i.solver}: status {i.status}, {i.iterations} iterations, "
+            f"solve {i.solve_time:.3f} s, set-up {i.setup_time:.3f} s",
+        ]
+        return "\n".join(lines)
+
+    # ----------------------------------------------------------------- io
+    def to_dict(self) -> dict:
+        return {
+            "format": DESIGN_FORMAT,
+            "theorem": self.theorem, "method": self.method, "law": self.law,
+            "gains": _tolist(self.gains), "lyapunov": _tolist(self.lyapunov),
+            "bound": _tolist(self.bound), "params": _tolist(self.params),
+            "solver": self.info.to_dict(), "verification": self.report.to_dict(),
+            "model_fingerprint": model_fingerprint(self.model), "model": self.model.to_dict(),
+            "extras": _tolist(self.extras),
+        }
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1))
+        return path
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "DesignResult":
+        if d.get("format") != DESIGN_FORMAT:
+            raise ValueError(f"not a design file: format is {d.get('format')!r}, expected {DESIGN_FORMAT!r}")
+        for key in ("theorem", "method", "law", "gains", "model", "solver", "verification"):
+            if key not in d:
+                raise ValueError(f"design file lacks the required key {key!r}")
+        model = TSModel.from_dict(d["model"])
+        if d.get("model_fingerprint") and d["model_fingerprint"] != model_fingerprint(model):
+            raise ValueError("design file is corrupt: its model does not match its fingerprint")
+        return cls(
+            theorem=d["theorem"], method=d["method"], law=d["law"],
+            gains={k: np.array(v, dtype=float) for k, v in d["gains"].items()},
+            lyapunov={k: np.array(v, dtype=float) for k, v in d.get("lyapunov", {}).items()},
+            bound=dict(d.get("bound", {})), params=dict(d.get("params", {})),
+            info=SolveInfo(**d["solver"]), report=VerificationReport.from_dict(d["verification"]),
+            model=model, extras=dict(d.get("extras", {})))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "DesignResult":
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ValueError(f"design file {str(path)!r} does not exist") from None
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"design file {str(path)!r} is not valid JSON: {exc}") from None
+        return cls.from_dict(data)
