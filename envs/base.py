@@ -217,6 +217,7 @@ class TSFuzzyEnv(gym.Env):
         self.render_mode = render_mode
 
         # ---- backend, then specs (they may need the backend's sizes)
+        self._current: dict[str, float] = {}
         self._backend_init()
         self._specs: dict[str, Any] = {}
         self._has_reference = coerce_spec("reference", reference).active
@@ -374,8 +375,11 @@ class TSFuzzyEnv(gym.Env):
             cols.append(v)
         return np.stack(cols, axis=1)
 
+    #: physics steps of schedule / disturbance values precomputed at a time (vectorized)
+    _WINDOW = 1024
+
     def _prepare_episode(self) -> None:
-        """Backend hook: precompute the episode's schedules and disturbances (vectorized)."""
+        """Backend hook: called at reset, after the state is set."""
 
     # ---- noise
     def _configure_noise(self, spec: NoiseSpec) -> None:
@@ -385,6 +389,7 @@ class TSFuzzyEnv(gym.Env):
         if std.shape != (self.n_state,):
             raise ValueError(f"noise std must be a scalar or have length {self.n_state}, got {spec.std!r}")
         self._noise_std = std if np.any(std > 0) else None
+        self._plain_obs = self._noise_std is None and not self._has_reference
 
     # ---- reference
     def _configure_reference(self, spec: ReferenceSpec) -> None:
@@ -543,7 +548,7 @@ class TSFuzzyEnv(gym.Env):
             obs = self._last_obs.copy() if problem is not None else self._observe(x)
         else:
             self._x = x
-            obs = self._observe(x)
+            obs = x.copy() if self._plain_obs else self._observe(x)
         self._last_obs = obs
         truncated = (not self._terminated) and self._k >= self.max_steps
         info = {
@@ -554,7 +559,7 @@ class TSFuzzyEnv(gym.Env):
             "u": u_app.copy(),
             "u_cmd": u.copy(),
             "w": self._w_last,
-            "masses": self._current_values(),
+            "masses": dict(self._current),
             "delay": self.tau,
             "cost": cost,
             "termination": reason,
@@ -587,7 +592,7 @@ class TSFuzzyEnv(gym.Env):
             "u": self._u_applied.copy(),
             "u_cmd": u_cmd.copy(),
             "w": self._w_last,
-            "masses": self._current_values(),
+            "masses": dict(self._current),
             "delay": self.tau,
             "cost": cost,
             "termination": reason,
@@ -627,8 +632,6 @@ class TSFuzzyEnv(gym.Env):
     def _read_state(self) -> np.ndarray:
         raise NotImplementedError
 
-    def _current_values(self) -> dict[str, float]:
-        raise NotImplementedError
 
 
 class MujocoPlantEnv(TSFuzzyEnv):
@@ -661,7 +664,6 @@ class MujocoPlantEnv(TSFuzzyEnv):
         m = self.model
         self._S = plant.S
         self._nq = plant.nq
-        self._qq = np.zeros(2 * self._nq)
         self._body_ids = {b: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in plant.mass_bodies}
         self._mass0 = {b: float(m.body_mass[i]) for b, i in self._body_ids.items()}
         self._inertia0 = {b: m.body_inertia[i].copy() for b, i in self._body_ids.items()}
@@ -669,6 +671,7 @@ class MujocoPlantEnv(TSFuzzyEnv):
         self._body_inertia = m.body_inertia
         self._qfrc = self.data.qfrc_applied
         self._warn = self.data.warning
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, fixed for data's lifetime
         self._ctrl = self.data.ctrl
         self._ghost_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in plant.ghost_bodies]
         self._ghost_mocap = [int(m.body_mocapid[i]) for i in self._ghost_ids]
@@ -757,10 +760,18 @@ class MujocoPlantEnv(TSFuzzyEnv):
         return None
 
     def _prepare_episode(self) -> None:
-        h = self.physics_dt
-        N = self.max_steps * self.frame_skip
-        t = np.arange(N) * h
         self._ep_masses = self._ep_inertia = None
+        self._ep_qin = self._ep_qpos = self._ep_acc = None
+        self._win_start = self._win_end = 0
+        if self._p_sched or self._w_mode is not None:
+            self._fill_window(0)
+
+    def _fill_window(self, k0: int) -> None:
+        """Precompute scheduled masses and disturbance terms for physics steps k0, k0 + 1, ..."""
+        h = self.physics_dt
+        n = max(self._WINDOW, self.frame_skip)
+        t = (k0 + np.arange(n)) * h
+        self._win_start, self._win_end = k0, k0 + n
         if self._p_sched:
             masses = self._schedule_at(t)  # (N, nb)
             names = self._p_sched_names
@@ -776,7 +787,6 @@ class MujocoPlantEnv(TSFuzzyEnv):
                 self._sched_sel = None
             else:
                 self._sched_sel = np.array(ids)
-        self._ep_qin = self._ep_qpos = self._ep_acc = None
         mode = self._w_mode
         if mode is not None:
             W = self._w_at(t)  # zero-order hold at the start of each physics step
@@ -793,6 +803,8 @@ class MujocoPlantEnv(TSFuzzyEnv):
         m, d = self.model, self.data
         ctrl, qfrc = self._ctrl, self._qfrc
         step, step1, step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+        if k0 + n_f > self._win_end:
+            self._fill_window(k0)
         masses, inert = self._ep_masses, self._ep_inertia
         sel = None
         if masses is not None:
@@ -802,7 +814,7 @@ class MujocoPlantEnv(TSFuzzyEnv):
             else:
                 bm, bi = self._body_mass, self._body_inertia
         qin, qpos_inc, acc = self._ep_qin, self._ep_qpos, self._ep_acc
-        j = k0
+        j = k0 - self._win_start  # row of the window
         for v, c in runs:
             ctrl[:] = v
             for _ in range(c):
@@ -837,11 +849,7 @@ class MujocoPlantEnv(TSFuzzyEnv):
             self._w_last = self._ep_W[j - 1].copy()
 
     def _read_state(self) -> np.ndarray:
-        d = self.data
-        return self._S @ np.concatenate((d.qpos, d.qvel))
-
-    def _current_values(self) -> dict[str, float]:
-        return dict(self._current)
+        return np.dot(self._S, np.concatenate((self._qpos, self._qvel)))
 
     def current_plant(self) -> MujocoPlant:
         return self.plant.with_masses(self._current)

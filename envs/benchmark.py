@@ -1,6 +1,7 @@
 """Throughput measurements behind ``scripts/bench_env.py`` (not a timed test).
 
-All figures are wall-clock medians of several repeats on the current machine.
+Each figure is the minimum over several rounds in which all loops run in turn (so that load
+from other processes affects them alike); render throughput is one run of ``frames`` frames.
 """
 
 from __future__ import annotations
@@ -21,41 +22,41 @@ SCHEDULES = {
 }
 
 
-def _median_time(fn, repeats: int) -> float:
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return float(np.median(out))
-
-
-def raw_step_seconds(model: mujoco.MjModel, n: int, repeats: int = 5) -> float:
-    """Seconds per ``mj_step`` of a bare Python loop (one call per physics step)."""
-    data = mujoco.MjData(model)
+def _loop_raw(model: mujoco.MjModel, data: mujoco.MjData, n: int):
+    """A bare Python loop of ``n`` single ``mj_step`` calls."""
     step = mujoco.mj_step
 
     def loop():
         for _ in range(n):
             step(model, data)
 
-    return _median_time(loop, repeats) / n
+    return loop
 
 
-def env_step_seconds(env: gym.Env, n: int, repeats: int = 5, action: Any = None) -> float:
-    """Seconds per ``env.step`` (resetting on episode end, reset time excluded as far as possible)."""
-    a = np.zeros(env.action_space.shape, dtype=env.action_space.dtype) if action is None else action
+def _loop_env(env: gym.Env, n: int):
+    """``n`` calls of ``env.step`` with a zero action, resetting at episode ends."""
+    a = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
     env.reset(seed=0)
-    state = {"resets": 0}
 
     def loop():
         for _ in range(n):
             _, _, term, trunc, _ = env.step(a)
             if term or trunc:
                 env.reset()
-                state["resets"] += 1
 
-    return _median_time(loop, repeats) / n
+    return loop
+
+
+def time_interleaved(loops: dict[str, tuple[Any, int]], repeats: int) -> dict[str, float]:
+    """Seconds per call of each loop: the minimum over ``repeats`` rounds, the loops run in turn
+    within each round so that machine load affects all of them alike."""
+    best = {k: float("inf") for k in loops}
+    for _ in range(repeats):
+        for k, (fn, n) in loops.items():
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], (time.perf_counter() - t0) / n)
+    return best
 
 
 def render_fps(env: gym.Env, frames: int = 30) -> float:
@@ -68,30 +69,32 @@ def render_fps(env: gym.Env, frames: int = 30) -> float:
     return frames / (time.perf_counter() - t0)
 
 
-def run(env_id: str = "TSFuzzy/CartPole-v0", n: int = 20000, repeats: int = 5, frames: int = 30,
+def run(env_id: str = "TSFuzzy/CartPole-v0", n: int = 20000, repeats: int = 7, frames: int = 30,
         size: int = 480) -> dict[str, float]:
-    """Measure everything the benchmark prints; returns a dict of figures."""
+    """Measure everything the benchmark prints; returns a dict of figures (seconds per call)."""
     import envs  # noqa: F401  (registration)
 
     env = gym.make(env_id)
     u = env.unwrapped
     fs = u.frame_skip
     res: dict[str, float] = {"frame_skip": fs, "physics_dt": u.physics_dt, "control_dt": u.control_dt}
-    res["raw_step"] = raw_step_seconds(u.model, n, repeats)
-    res["env_step"] = env_step_seconds(env, max(1, n // fs), repeats)
-    env.close()
-    env = gym.make(env_id, delay=0.030, perturbation=SCHEDULES[u.plant.name])
-    res["env_step_delay_sched"] = env_step_seconds(env, max(1, n // fs), repeats)
-    env.close()
-    env = gym.make(env_id, control_dt=u.physics_dt)
-    res["env_step_fs1"] = env_step_seconds(env, n, repeats)
-    env.close()
+    delayed = gym.make(env_id, delay=0.030, perturbation=SCHEDULES[u.plant.name])
+    fs1 = gym.make(env_id, control_dt=u.physics_dt)
     ip = gym.make("InvertedPendulum-v5")
-    res["ip_step"] = env_step_seconds(ip, n // 2, repeats)
     res["ip_frame_skip"] = ip.unwrapped.frame_skip
     res["ip_dt"] = ip.unwrapped.dt
-    ip.close()
-    env = gym.make(env_id, render_mode="rgb_array", width=size, height=size, reference=None)
+    n_env = max(1, n // fs)
+    loops = {
+        "raw_step": (_loop_raw(u.model, mujoco.MjData(u.model), n), n),
+        "env_step": (_loop_env(env, n_env), n_env),
+        "env_step_delay_sched": (_loop_env(delayed, n_env), n_env),
+        "env_step_fs1": (_loop_env(fs1, n), n),
+        "ip_step": (_loop_env(ip, n // 2), n // 2),
+    }
+    res.update(time_interleaved(loops, repeats))
+    for e in (env, delayed, fs1, ip):
+        e.close()
+    env = gym.make(env_id, render_mode="rgb_array", width=size, height=size)
     res["render_fps"] = render_fps(env, frames)
     env.close()
     return res

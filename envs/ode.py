@@ -53,32 +53,42 @@ class OdePlantEnv(TSFuzzyEnv):
         self._xs = x0[: self.n_x].copy()
 
     def _prepare_episode(self) -> None:
+        self._ep_sched = self._ep_W = self._ep_DW = None
+        self._win_start = self._win_end = 0
+        if self._p_sched or self._w_mode is not None:
+            self._fill_window(0)
+
+    def _fill_window(self, k0: int) -> None:
+        """Precompute schedules (held per physics step) and w on the half-step grid from step k0."""
         h = self.physics_dt
-        N = self.max_steps * self.frame_skip
-        self._ep_sched = None
+        n = max(self._WINDOW, self.frame_skip)
+        self._win_start, self._win_end = k0, k0 + n
         if self._p_sched:
-            self._ep_sched = self._schedule_at(np.arange(N) * h)  # held over each physics step
-        self._ep_W = self._ep_DW = None
+            self._ep_sched = self._schedule_at((k0 + np.arange(n)) * h)
         if self._w_mode is not None:
-            # w on the half-step grid: RK4 stages of step j use points 2j, 2j+1, 2j+2
-            W = self._w_at(np.arange(2 * N + 1) * (0.5 * h))
+            # RK4 stages of window row j use half-step points 2j, 2j+1, 2j+2
+            W = self._w_at((2 * k0 + np.arange(2 * n + 1)) * (0.5 * h))
             self._ep_W = W
             self._ep_DW = W @ self._w_D.T if self._w_mode == "state" else W
 
     def _advance(self, runs: list, k0: int) -> str | None:
         h = self.physics_dt
         mode = self._w_mode
+        sched_or_w = bool(self._p_sched) or mode is not None
+        if sched_or_w and k0 + self.frame_skip > self._win_end:
+            self._fill_window(k0)
         DW = self._ep_DW
         sched = self._ep_sched
         x = self._xs
-        j = k0
+        j = k0 - self._win_start if sched_or_w else 0  # row of the window
+        k = k0
         f = self._plant_now.dynamics
         for v, c in runs:
             for _ in range(c):
-                t = j * h
+                t = k * h
                 if sched is not None:
-                    for i, k in enumerate(self._p_sched_names):
-                        self._current[k] = float(sched[j, i])
+                    for i, name in enumerate(self._p_sched_names):
+                        self._current[name] = float(sched[j, i])
                     self._plant_now = self.plant.with_values(self._current)
                     f = self._plant_now.dynamics
                 if mode is None:
@@ -104,6 +114,7 @@ class OdePlantEnv(TSFuzzyEnv):
                     return f"non-finite state after t={t + h:.6g}"
                 x = x_new
                 j += 1
+                k += 1
         self._xs = x
         if mode is not None:
             self._w_last = self._ep_W[2 * (j - 1)].copy()
@@ -111,9 +122,6 @@ class OdePlantEnv(TSFuzzyEnv):
 
     def _read_state(self) -> np.ndarray:
         return self._xs.copy()
-
-    def _current_values(self) -> dict[str, float]:
-        return dict(self._current)
 
     def current_plant(self) -> OdePlant:
         return self._plant_now

@@ -14,7 +14,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--env", default="TSFuzzy/CartPole-v0", help="a MuJoCo-backed TSFuzzy id")
     ap.add_argument("--steps", type=int, default=20000, help="physics steps per timing repeat")
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7, help="interleaved timing rounds (minimum kept)")
     ap.add_argument("--frames", type=int, default=30, help="frames for the render timing")
     ap.add_argument("--size", type=int, default=480, help="render width and height, pixels")
     args = ap.parse_args()

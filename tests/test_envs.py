@@ -377,9 +377,16 @@ def test_termination_outside_domain_with_reason():
 
 def test_mujoco_instability_terminates_without_nan():
     env = make("TSFuzzy/CartPole-v0", domain=False, init_noise=0.0)
-    obs0, _ = env.reset(seed=0, options={"x0": [0.5, 1e12, 0.0, 0.0]})
-    obs, _, term, _, info = env.step(np.zeros(1))
-    assert term and info["termination"].startswith("instability")
+    messages = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)  # keep MuJoCo from writing MUJOCO_LOG.TXT
+    try:
+        obs0, _ = env.reset(seed=0, options={"x0": [0.5, 1e12, 0.0, 0.0]})
+        obs, _, term, _, info = env.step(np.zeros(1))
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    assert messages and "unstable" in messages[0]
+    assert term and info["termination"].startswith("instability: MuJoCo reports bad qvel")
     assert np.all(np.isfinite(obs))
 
 
@@ -505,3 +512,34 @@ def test_bad_step_and_reset_input():
         NoiseSpec(std=[[5.0]])
     with pytest.raises(ValueError, match="no/such"):
         envs.make_env("no/such")
+
+
+def test_precomputed_windows_roll_over_seamlessly():
+    """Schedules and disturbances are precomputed in windows of physics steps; crossing a window
+    boundary changes nothing (compare with a window as long as the episode)."""
+    kw = dict(scenario="thesis_5.7.1", domain=False, t_final=2.5)
+    a, b = make("TSFuzzy/TwoLink-v0", **kw), make("TSFuzzy/TwoLink-v0", **kw)
+    b._WINDOW = 10**6
+    for env in (a, b):
+        env.reset(seed=0)
+    for _ in range(500):
+        ia, ib = a.step(np.array([0.5, -0.2]))[4], b.step(np.array([0.5, -0.2]))[4]
+    np.testing.assert_array_equal(ia["x"], ib["x"])
+    assert ia["masses"] == ib["masses"] and np.array_equal(ia["w"], ib["w"])
+    c = make("TSFuzzy/Buck-v0", perturbation={"schedule": {"V_in": lambda t: 30 + 3 * np.sin(300 * t)}},
+             domain=False, t_final=0.03)
+    c.reset(seed=0)
+    for _ in range(300):
+        info = c.step(np.array([0.45]))[4]
+    assert info["masses"]["V_in"] == pytest.approx(30 + 3 * math.sin(300 * (2999 * 1e-6)), rel=1e-12)
+
+
+def test_thesis_gain_tracks_reference_on_mujoco_cartpole():
+    """End-to-end sign check: the rule-1 gain of thesis Table 2.2, u = K (x - x_r), stabilizes the
+    MuJoCo cart-pole from x(0) = [pi/3, 0] under the Sec. 2.5.1 mass schedule and tracks eq. (2.49)."""
+    env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_2.5.1").unwrapped
+    K = np.array([780.0632, 244.1326])
+    out = envs.rollout(env, lambda o: np.array([K @ (o[:2] - o[4:6])]), seed=0)
+    assert out["termination"] == "" and out["t"][-1] == pytest.approx(20.0)
+    late = out["t"] > 10.0
+    assert np.abs(out["x"][late, 0] - out["x_r"][late, 0]).max() < 0.06
