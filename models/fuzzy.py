@@ -20,7 +20,7 @@ raises ``ValueError`` naming the state instead of dividing by zero.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import product
 import math
 from typing import Callable, Mapping, Sequence
@@ -306,14 +306,14 @@ class RuleBase:
     """
 
     premises: tuple[Premise, ...]
-    rules: tuple[Mapping[str, str], ...] = field(default=())
+    rules: tuple[Mapping[str, str], ...] | None = None  # None: the grid of all set combinations
 
     def __post_init__(self):
         premises = tuple(self.premises)
         by_name = {p.name: p for p in premises}
         if len(by_name) != len(premises):
             raise ValueError("premise names must be unique")
-        rules = tuple(dict(r) for r in (self.rules or grid_rules(premises)))
+        rules = tuple(dict(r) for r in (grid_rules(premises) if self.rules is None else self.rules))
         if not rules:
             raise ValueError("a rule base needs at least one rule")
         for i, rule in enumerate(rules, start=1):

@@ -1,0 +1,35 @@
+"""The LMI layer: theorems -> PDC gains with a verified certificate.
+
+Every theorem builds an ``LMIProblem`` (``core``), relaxes its double sums (``relax``),
+solves with Clarabel (SCS selectable) and checks each LMI in numpy before returning a
+``DesignResult`` (``result``).  ``METHODS`` maps the design-method names used by the scripts
+to the functions.
+"""
+from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
+from .cost import guaranteed_cost_tracking, reference_energy
+from .delay import delay_hinf_tracking
+from .hinf import hinf_stabilize, hinf_tracking
+from .relax import RELAXATIONS
+from .result import DesignResult
+from .robust import robust_stabilize
+from .stability import (analyze_quadratic, analyze_slack, max_decay_rate, max_decay_rate_analysis,
+                        quadratic_cost_regulation, stabilize)
+
+METHODS = {
+    "stabilize": stabilize,
+    "decay": max_decay_rate,
+    "quadratic-cost": quadratic_cost_regulation,
+    "robust": robust_stabilize,
+    "guaranteed-cost": guaranteed_cost_tracking,
+    "hinf": hinf_stabilize,
+    "hinf-tracking": hinf_tracking,
+    "delay-hinf-tracking": delay_hinf_tracking,
+}
+
+__all__ = [
+    "METHODS", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
+    "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
+    "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
+    "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking",
+    "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
+]

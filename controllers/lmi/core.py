@@ -22,6 +22,7 @@ carries the failing verification report.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -266,7 +267,10 @@ class LMIProblem:
             opts.setdefault("max_iters", 200_000)
         t1 = time.perf_counter()
         try:
-            prob.solve(solver=SOLVERS[key], **opts)
+            with warnings.catch_warnings():
+                # an inaccurate solve is reported through the status and the numpy check
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                prob.solve(solver=SOLVERS[key], **opts)
         except cp.error.SolverError as exc:
             raise SolverFailure(self.theorem, "solver_error", str(exc)) from None
         wall = time.perf_counter() - t1

@@ -34,7 +34,8 @@ from .core import InfeasibleDesign, LMIProblem, SolverFailure, he
 from .relax import add_double_sum
 from .result import DesignResult
 
-__all__ = ["stabilize", "max_decay_rate", "analyze_quadratic", "max_decay_rate_analysis", "analyze_slack"]
+__all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_quadratic",
+           "max_decay_rate_analysis", "analyze_slack"]
 
 
 def _scale(model: TSModel) -> float:
@@ -88,6 +89,56 @@ def stabilize(model: TSModel, *, relaxation: str = "tanaka_wang", gain_limits=No
                         lyapunov={"P": P}, bound={"kind": "stable", "value": float("nan"),
                                                   "gain_bound": float(sol["gain_bound"])},
                         params={"relaxation": relaxation, "gain_limits": gain_limits, "margin": margin},
+                        info=sol.info, report=sol.report, model=model)
+
+
+def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str = "tanaka_wang",
+                              gain_limits=None, solver: str = "CLARABEL", margin: float = 1e-6) -> DesignResult:
+    """Guaranteed quadratic cost for regulation (Theorem 3.2 with x_r = 0, r = 0):
+    J = int_0^inf x'Qx + u'Ru dt <= x(0)' P x(0) for u = sum mu_j K_j x, from
+
+        [[He(A_i Y + B_i X_j), *, *], [Q^(1/2) Y, -I, *], [R^(1/2) X_j, 0, -I]] < 0  (relaxed)
+
+    minimizing sum_k x0_k' Y^-1 x0_k through [[alpha_k, x0_k'], [x0_k, Y]] >= 0.  ``x0`` is one
+    initial state (n,) or several (n, K); the default, the identity, minimizes trace(P), whose
+    minimizer for one rule is the Riccati solution (the LQR cross-check of the tests).
+    """
+    from .blocks import psd_sqrt, weight
+
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    Q = weight("Q", Q, n)
+    R = weight("R", R, m)
+    X0 = np.eye(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n, -1)
+    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))
+    Sq, Sr = psd_sqrt(Q / s), psd_sqrt(R / s)
+    theorem = "Quadratic-cost PDC regulation (Thm 3.2 with x_r = 0)"
+    prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
+    Y = prob.sym("Y", n)
+    X = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
+    prob.lmi("Y > 0", "Y", Y, sense=">")
+    alphas = [prob.scalar(f"alpha{k + 1}") for k in range(X0.shape[1])]
+    for k, a in enumerate(alphas):
+        prob.lmi("[[alpha_k, x0_k'], [x0_k, Y]] >= 0", f"k={k + 1}", [[a * np.ones((1, 1))], [X0[:, k:k + 1], Y]],
+                 sense=">=")
+
+    def phi(i, j):
+        from .core import assemble
+        return assemble([[he(model.A[i] @ Y + model.B[i] @ X[j])], [Sq @ Y, -np.eye(n)],
+                         [Sr @ X[j], None, -np.eye(m)]])
+
+    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="cost phi_ii < 0", eq_ij="cost pair condition",
+                   pairs=_pairs(model, relaxation))
+    if gain_limits is not None:
+        gain_limit(prob, Y, X, *gain_limits)
+    prob.minimize(sum(alphas))
+    sol = prob.solve(solver)
+    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
+    P = s * np.linalg.inv(sol["Y"])
+    costs = [float(X0[:, k] @ P @ X0[:, k]) for k in range(X0.shape[1])]
+    bound = {"kind": "J0" if X0.shape[1] == 1 else "sum_J0", "value": float(sum(costs)), "per_x0": costs}
+    return DesignResult(theorem=theorem, method="quadratic-cost", law="regulation", gains={"K": K},
+                        lyapunov={"P": P}, bound=bound,
+                        params={"Q": Q, "R": R, "x0": X0, "relaxation": relaxation, "gain_limits": gain_limits},
                         info=sol.info, report=sol.report, model=model)
 
 

@@ -1,0 +1,148 @@
+"""PDC (parallel distributed compensation) policies: plain callables ``policy(obs) -> action``.
+
+Control laws (all gains per rule, memberships mu_i of the model's rule base evaluated at the
+plant state x):
+
+* regulation   u = sum_i mu_i K_i x                          (thesis eq. 2.45)
+* tracking_x   u = sum_i mu_i (K1_i x + K2_i x_r)            (eq. 3.10; seed 003 eq. 7)
+* tracking_e   u = sum_i mu_i (K1_i e + K2_i x_r), e = x - x_r  (eq. 4.52)
+
+plus an optional feed-forward term u_ff(obs) (e.g. the buck converter's eq. 2.51) and an optional
+actuator saturation.  Saturation is explicit: it is off unless bounds are given, and the policy
+counts the calls in which it clipped (``n_saturated``).
+
+Observation layout.  By default the first n entries of ``obs`` are x and, for tracking laws, the
+next n are x_r (the layout of this package's environments with a reference model).  Pass
+``state_index`` / ``reference_index`` for other layouts.
+
+The per-call path is allocation-light: memberships in pure Python on floats, then one stacked
+matrix-vector product; for the 9-rule manipulator one call costs a few microseconds
+(``scripts/bench_lmi.py`` prints the figure).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from models.fuzzy import RuleBase
+
+from .lmi.result import DesignResult
+
+__all__ = ["PDCPolicy", "load_policy"]
+
+
+class PDCPolicy:
+    """A PDC controller on observations.
+
+    Parameters
+    ----------
+    rule_base : the T-S model's rule base (premises read the plant state x).
+    law : "regulation", "tracking_x" or "tracking_e".
+    K : (r, m, n) gains for regulation; K1 (r, m, n) and K2 (r, m, n) for tracking.
+    state_index, reference_index : positions of x and x_r in the observation.
+    feedforward : optional callable obs -> (m,) added to the feedback.
+    saturation : optional (low, high) bounds (scalars or (m,) arrays) applied last.
+    """
+
+    def __init__(self, rule_base: RuleBase, law: str, *, K=None, K1=None, K2=None,
+                 state_index: Sequence[int] | None = None, reference_index: Sequence[int] | None = None,
+                 feedforward: Callable[[np.ndarray], np.ndarray] | None = None, saturation=None):
+        if law not in ("regulation", "tracking_x", "tracking_e"):
+            raise ValueError(f"unknown control law {law!r}")
+        if law == "regulation":
+            if K is None:
+                raise ValueError("a regulation policy needs gains K")
+            K = np.asarray(K, dtype=float)
+            r, m, n = K.shape
+            G = K
+        else:
+            if K1 is None or K2 is None:
+                raise ValueError(f"a {law} policy needs gains K1 and K2")
+            K1, K2 = np.asarray(K1, dtype=float), np.asarray(K2, dtype=float)
+            r, m, n = K1.shape
+            if K2.shape != (r, m, n):
+                raise ValueError(f"K2 must have the shape of K1 {K1.shape}, got {K2.shape}")
+            # K1 e + K2 x_r = K1 x + (K2 - K1) x_r
+            G = np.concatenate([K1, K2 - K1 if law == "tracking_e" else K2], axis=2)
+        if r != rule_base.n_rules:
+            raise ValueError(f"gains are for {r} rules, the rule base has {rule_base.n_rules}")
+        if not np.all(np.isfinite(G)):
+            raise ValueError("gains have non-finite entries")
+        sidx = list(range(n)) if state_index is None else [int(i) for i in state_index]
+        if len(sidx) != n:
+            raise ValueError(f"state_index must list {n} observation entries, got {len(sidx)}")
+        idx = list(sidx)
+        if law != "regulation":
+            ridx = list(range(n, 2 * n)) if reference_index is None else [int(i) for i in reference_index]
+            if len(ridx) != n:
+                raise ValueError(f"reference_index must list {n} observation entries, got {len(ridx)}")
+            idx += ridx
+        if rule_base.max_state_index >= n:
+            raise ValueError(f"the rule base reads state {rule_base.max_state_index}, the gains have n={n}")
+        self.rule_base, self.law = rule_base, law
+        self.n_rules, self.n_inputs, self.n_states = r, m, n
+        self.obs_index = np.array(idx, dtype=np.intp)
+        self._contiguous = idx == list(range(len(idx)))
+        self._min_obs = max(idx) + 1
+        self._G = np.ascontiguousarray(G.reshape(r * m, -1))          # stacked (r m, nz)
+        # premise plan on observation indices (state k of the model -> obs[sidx[k]])
+        self._plan = tuple((sidx[k], tf, fns, users) for k, tf, fns, users in rule_base._splan)
+        self.feedforward = feedforward
+        self.saturation = None
+        if saturation is not None:
+            lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), (m,)).copy() for b in saturation)
+            if np.any(lo > hi):
+                raise ValueError(f"saturation low {lo.tolist()} exceeds high {hi.tolist()}")
+            self.saturation = (lo, hi)
+        self.n_saturated = 0
+        self.n_calls = 0
+
+    def memberships(self, obs) -> list[float]:
+        """mu_i at this observation's plant state (pure Python)."""
+        w = [1.0] * self.n_rules
+        for k, tf, fns, users in self._plan:
+            z = tf(obs[k])
+            vals = [f(z) for f in fns]
+            for i, slot in users:
+                w[i] *= vals[slot]
+        total = math.fsum(w)
+        if not total > 0.0:
+            x = [float(obs[int(i)]) for i in self.obs_index[: self.n_states]]
+            raise ValueError(f"no rule fires at plant state {x}: outside the rule base's support "
+                             "(or the observation is not finite)")
+        return [v / total for v in w]
+
+    def __call__(self, obs) -> np.ndarray:
+        obs = np.asarray(obs, dtype=float)
+        if obs.ndim != 1 or obs.shape[0] < self._min_obs:
+            raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, got shape {obs.shape}")
+        mu = self.memberships(obs.tolist())
+        z = obs[: self._min_obs] if self._contiguous else obs[self.obs_index]
+        u = np.dot(mu, (self._G @ z).reshape(self.n_rules, self.n_inputs))
+        if self.feedforward is not None:
+            u = u + np.asarray(self.feedforward(obs), dtype=float)
+        if not math.isfinite(float(u.sum())):
+            raise ValueError(f"control is not finite ({u.tolist()}) at observation {obs.tolist()}")
+        self.n_calls += 1
+        if self.saturation is not None:
+            lo, hi = self.saturation
+            clipped = np.minimum(np.maximum(u, lo), hi)
+            if not np.array_equal(clipped, u):
+                self.n_saturated += 1
+            u = clipped
+        return u
+
+    @classmethod
+    def from_design(cls, design: DesignResult, **kwargs) -> "PDCPolicy":
+        g = design.gains
+        if design.law == "regulation":
+            return cls(design.model.rule_base, "regulation", K=g["K"], **kwargs)
+        return cls(design.model.rule_base, design.law, K1=g["K1"], K2=g["K2"], **kwargs)
+
+
+def load_policy(path: str | Path, **kwargs) -> PDCPolicy:
+    """Build a policy from a saved design file (see ``DesignResult.save``)."""
+    return PDCPolicy.from_design(DesignResult.load(path), **kwargs)
