@@ -49,7 +49,6 @@ from .specs import (
     NoiseSpec,
     PerturbationSpec,
     ReferenceSpec,
-    Sinusoids,
     coerce_spec,
 )
 
@@ -62,17 +61,30 @@ _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 def _vectorized(fn, t: np.ndarray, name: str) -> np.ndarray:
-    """Evaluate ``fn`` on an array of times; fall back to element-wise for scalar-only callables."""
+    """Evaluate ``fn`` at the times ``t``: shape ``(len(t),) + shape of fn(t0)``.
+
+    Tries one vectorized call (numpy-aware callables) and keeps it only if it has exactly that
+    shape; otherwise evaluates element by element (scalar-only callables).
+    """
+    t = np.asarray(t, dtype=float)
+    try:
+        first = np.asarray(fn(float(t[0])), dtype=float)
+    except Exception as exc:  # noqa: BLE001
+        raise ValueError(f"{name} could not be evaluated at t={float(t[0])!r}: {exc}") from exc
+    want = t.shape + first.shape
     try:
         out = np.asarray(fn(t), dtype=float)
-        if out.shape[:1] == t.shape and out.ndim >= 1:
+        if out.shape == want:
             return out
     except Exception:  # noqa: BLE001 - scalar-only callables raise on arrays
         pass
     try:
-        return np.asarray([np.asarray(fn(float(tj)), dtype=float) for tj in t])
+        out = np.asarray([np.asarray(fn(float(tj)), dtype=float) for tj in t])
     except Exception as exc:  # noqa: BLE001
-        raise ValueError(f"{name} could not be evaluated at t={float(t[0])!r}: {exc}") from exc
+        raise ValueError(f"{name} could not be evaluated on [{float(t[0])!r}, {float(t[-1])!r}]: {exc}") from exc
+    if out.shape != want:
+        raise ValueError(f"{name} must return values of one shape {first.shape}, got {out.shape[1:]}")
+    return out
 
 
 def _square(name: str, M: Any, n: int) -> np.ndarray:
@@ -318,9 +330,7 @@ class TSFuzzyEnv(gym.Env):
 
     # ---- disturbance
     def _configure_disturbance(self, spec: DisturbanceSpec) -> None:
-        self._w_mode = None
-        self._w_signal = None
-        self._n_w = 0
+        # validate everything first: a bad spec leaves the previous one in force
         if spec.preset is not None:
             preset = presets.DISTURBANCES.get(spec.preset)
             if preset is None:
@@ -331,6 +341,7 @@ class TSFuzzyEnv(gym.Env):
                 )
             spec = dataclasses.replace(preset.spec, gain=spec.gain)
         if spec.signal is None:
+            self._w_mode, self._w_signal, self._n_w = None, None, 0
             return
         w0 = _vectorized(spec.signal, np.array([0.0, self.control_dt]), "disturbance signal")
         if w0.ndim == 1:
@@ -398,8 +409,8 @@ class TSFuzzyEnv(gym.Env):
                 "a reference model cannot be added or removed after construction (it changes the "
                 f"observation space); got {spec!r}"
             )
-        self.reference = None
         if not spec.active:
+            self.reference = None
             return
         x0_override = spec.x0
         if spec.preset is not None:

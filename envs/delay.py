@@ -10,7 +10,7 @@ few runs, which the simulator can advance with one call each (``mj_step(m, d, co
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

@@ -9,7 +9,7 @@ and end of the step and that polynomial input is integrated exactly (error O(dt^
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from scipy.linalg import expm

@@ -543,3 +543,30 @@ def test_thesis_gain_tracks_reference_on_mujoco_cartpole():
     assert out["termination"] == "" and out["t"][-1] == pytest.approx(20.0)
     late = out["t"] > 10.0
     assert np.abs(out["x"][late, 0] - out["x_r"][late, 0]).max() < 0.06
+
+
+def test_signal_callables_scalar_only_and_list_returning_are_evaluated_correctly():
+    """A list-returning numpy callable must not be taken as transposed time series."""
+    sig_np = lambda t: [np.sin(t), 0.5 * np.cos(t)]  # noqa: E731  (shape (2, N) on arrays)
+    sig_math = lambda t: [math.sin(t), 0.5 * math.cos(t)]  # noqa: E731  (scalar only)
+    outs = []
+    for sig in (sig_np, sig_math):
+        env = make("TSFuzzy/TwoLink-v0", disturbance={"signal": sig}, control_dt=0.001)
+        env.reset(seed=0)
+        for _ in range(3):
+            info = env.step(np.zeros(2))[4]
+        outs.append(info["w"])
+    np.testing.assert_allclose(outs[0], [math.sin(0.002), 0.5 * math.cos(0.002)], rtol=1e-15)
+    np.testing.assert_array_equal(outs[0], outs[1])
+
+
+def test_rejected_reset_option_keeps_the_previous_spec():
+    env = make("TSFuzzy/TwoLink-v0", disturbance="thesis_5.7.1", reference="eq3.54")
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.reset(options={"disturbance": {"signal": lambda t: [t, t, t]}})
+    with pytest.raises(ValueError):
+        env.reset(options={"reference": {"A_r": np.eye(3)}})
+    _, info = env.reset(seed=0)
+    info = env.step(np.zeros(2))[4]
+    assert info["w"].shape == (2,) and info["x_r"].shape == (4,)
