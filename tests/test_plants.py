@@ -3,8 +3,9 @@
 The agreement tests evaluate MuJoCo's accelerations (mj_forward) and the analytic equations
 at 200 random states and inputs inside each operating domain, with nominal and perturbed
 masses, and require 1e-6 relative agreement (norm of the difference over the norm of the
-analytic state derivative).  Measured worst cases on this machine: cart-pole 4e-15, two-link
-2.5e-9 (the 1e-9 kg m^2/kg point-mass inertia), TORA 2e-10, flexible joint 9e-15.
+analytic state derivative).  Measured worst cases (nominal / perturbed masses): cart-pole
+1.5e-15 / 1.2e-15, two-link 2.6e-9 / 2.5e-9 (the 1e-9 kg m^2 per kg point-mass inertia), TORA
+2.0e-10 / 1.2e-10, flexible joint 2.8e-15 / 4.7e-15.
 """
 
 import os

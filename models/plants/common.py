@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Any, Callable, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -277,15 +277,6 @@ class OdePlant(Plant):
                     f"{self.name} has no perturbable parameter {k!r}; parameters: {self.perturbable}"
                 )
         return type(self)(dataclasses.replace(self.params, **{k: float(v) for k, v in values.items()}))
-
-
-def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:
-    """One classical Runge-Kutta step of ``xdot = f(t, x)``."""
-    k1 = f(t, x)
-    k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
-    k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
-    k4 = f(t + h, x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def write_mjcf_files(plants: Sequence[MujocoPlant], directory: Path = MJCF_DIR) -> list[Path]:
