@@ -362,11 +362,12 @@ def assemble(blocks) -> cp.Expression:
                 continue
             if isinstance(b, (int, float)):
                 b = np.array([[float(b)]])
+            lo = (max(i, j), min(i, j))       # the lower-triangular block the caller gave
+            s = _shape(b)
+            if s != (sizes[lo[0]], sizes[lo[1]]):
+                raise ValueError(f"block {lo} has shape {s}, expected {(sizes[lo[0]], sizes[lo[1]])}")
             if j > i:
                 b = b.T
-            s = _shape(b)
-            if s != (sizes[i], sizes[j]):
-                raise ValueError(f"block ({i}, {j}) has shape {s}, expected {(sizes[i], sizes[j])}")
             if isinstance(b, cp.Expression) and len(b.shape) < 2:
                 b = cp.reshape(b, (sizes[i], sizes[j]), order="F")
             row.append(b)

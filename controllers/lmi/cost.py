@@ -23,6 +23,7 @@ The transcription here is the same feasible set, written so that it is well cond
 """
 from __future__ import annotations
 
+import cvxpy as cp
 import numpy as np
 from scipy.integrate import quad
 
@@ -97,7 +98,10 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     t = prob.scalar("a2_bound")    # t >= a^2
     alpha = prob.scalar("alpha")
     prob.lmi("Y > 0", "Y", Y, sense=">")
-    prob.lmi("a^2 <= t: [[t, 1], [1, 1/a^2]] >= 0", "a2", [[t], [1.0, g]], sense=">=")
+    # epigraph of the objective only (t >= a^2 = 1/g); the certificate uses a^2 = 1/g itself,
+    # so this is a plain constraint, not one of the theorem's LMIs
+    prob.constraint(cp.bmat([[t, 1.0], [1.0, g]]) >> 0)
+    prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
     eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
     DDt = D @ D.T
