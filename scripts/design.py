@@ -1,0 +1,148 @@
+#!/usr/bin/env python
+"""Design a PDC controller by LMIs and write the design file.
+
+    python scripts/design.py MODEL METHOD [options] --out design.json
+
+MODEL is a library model (two_link_9rule, cartpole_5rule, tora_4rule, pendulum_2rule,
+lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
+
+  stabilize            PDC stabilization, common P (min gain bound)
+  decay                maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi
+  quadratic-cost       guaranteed quadratic cost for regulation (Thm 3.2 with x_r = 0)
+  robust               Theorem 4.1 (--epsilon shared) / Theorem 2.1 (--epsilon per_rule)
+  guaranteed-cost      Theorem 3.2 / 3.4 tracking (needs --reference, --x0, --tf)
+  hinf                 Theorem 4.4 robust H-infinity stabilization (min gamma^2 or --gamma2)
+  hinf-tracking        Theorem 4.6 robust H-infinity tracking (needs --reference)
+  delay-hinf-tracking  seed 003 eq. (17)-(22) (needs --reference, --tau-bar, --d, --cbar)
+
+Prints the certificate summary (bound, verified margin, solver status and times).
+Example (thesis Sec. 3.5.1):
+    python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 \\
+        --Q 25e3 --R 0.5 --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from _cli import CLIError, atomic_write, load_model, matrix, run_main, vector
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from controllers.lmi import METHODS, RELAXATIONS
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("model", help="library model name or model file (JSON)")
+    p.add_argument("method", choices=sorted(METHODS), help="design theorem")
+    p.add_argument("--out", required=True, help="design file to write (JSON)")
+    p.add_argument("--Q", help="state/error weight: scalar (x I), diagonal 1,2,.. or [[...]]")
+    p.add_argument("--R", help="input weight: scalar, diagonal or [[...]]")
+    p.add_argument("--reference", help="reference-model preset (envs.presets.REFERENCES), e.g. eq3.54")
+    p.add_argument("--x0", help="plant initial state for guaranteed cost, e.g. 0.5,0,-0.5,0")
+    p.add_argument("--xr0", help="reference initial state (default: the preset's)")
+    p.add_argument("--tf", type=float, help="horizon [s] of int r'r dt for guaranteed cost")
+    p.add_argument("--gamma2", type=float, help="given H-infinity level gamma^2 (default: minimize)")
+    p.add_argument("--rho2", type=float, help="given tracking level rho^2 (default: minimize)")
+    p.add_argument("--relaxation", choices=RELAXATIONS, help="double-sum relaxation (default: the theorem's)")
+    p.add_argument("--gain-limits", nargs=2, type=float, metavar=("A1", "A2"), help="Remark 4.1: Y > a1 I, ||X_j||^2 < a2")
+    p.add_argument("--mu", type=float, help="decay: input bound ||u|| <= mu")
+    p.add_argument("--phi", type=float, help="decay: initial-state radius ||x(0)|| <= phi")
+    p.add_argument("--epsilon", choices=("shared", "per_rule"), default="shared", help="robust: Thm 4.1 or 2.1")
+    p.add_argument("--robust", dest="robust", action="store_true", default=None, help="force the robust theorem")
+    p.add_argument("--nominal", dest="robust", action="store_false", help="ignore the model's uncertainty")
+    p.add_argument("--tau-bar", type=float, help="delay design: delay bound [s] (seed 003: 0.030)")
+    p.add_argument("--d", nargs=3, type=float, metavar=("D2", "D3", "D4"), default=(0.1, 0.1, 0.1),
+                   help="delay design: the free scalars d2 d3 d4 (default 0.1 0.1 0.1)")
+    p.add_argument("--cbar", help="delay design: C_bar as [[...]] (default: seed 003, 10 on x1 and x3 errors)")
+    p.add_argument("--gains", choices=("pdc", "common"), default="pdc", help="delay design: per-rule or one gain")
+    p.add_argument("--solver", choices=("CLARABEL", "SCS"), default="CLARABEL", help="SDP solver")
+    return p
+
+
+def _reference(args, n):
+    from envs.presets import REFERENCES
+    if args.reference is None:
+        raise CLIError(f"method {args.method} needs --reference (one of {', '.join(sorted(REFERENCES))})")
+    if args.reference not in REFERENCES:
+        raise CLIError(f"unknown reference preset {args.reference!r}; presets: {', '.join(sorted(REFERENCES))}")
+    spec = REFERENCES[args.reference].spec
+    Ar = np.asarray(spec.A_r, dtype=float)
+    if Ar.shape != (n, n):
+        raise CLIError(f"reference {args.reference!r} has {Ar.shape[0]} states, the model has {n}")
+    Dr = None if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
+    return spec, Ar, Dr
+
+
+def design(args):
+    """Map the parsed arguments to the theorem's keyword arguments and run it."""
+    from controllers.lmi import METHODS, reference_energy
+    model = load_model(args.model)
+    n, m = model.n_states, model.n_inputs
+    fn = METHODS[args.method]
+    kw = {"solver": args.solver}
+    if args.relaxation:
+        kw["relaxation"] = args.relaxation
+    if args.gain_limits:
+        kw["gain_limits"] = tuple(args.gain_limits)
+    Q = matrix(args.Q, n, "--Q")
+    R = matrix(args.R, m, "--R")
+    meth = args.method
+    if meth in ("robust", "guaranteed-cost", "hinf", "hinf-tracking") and args.robust is not None:
+        kw["robust"] = args.robust
+    if meth == "decay":
+        return fn(model, args.mu, args.phi, **kw)
+    if meth == "robust":
+        kw.pop("robust", None)
+        return fn(model, epsilon=args.epsilon, **kw)
+    if meth == "stabilize":
+        return fn(model, **kw)
+    if meth == "quadratic-cost":
+        if Q is None or R is None:
+            raise CLIError("quadratic-cost needs --Q and --R")
+        return fn(model, Q, R, vector(args.x0, n, "--x0"), **kw)
+    if meth == "hinf":
+        q = model.C.shape[1] if model.C is not None else 1
+        return fn(model, matrix(args.Q, q, "--Q") if args.Q else 1.0, gamma2=args.gamma2, **kw)
+    spec, Ar, Dr = _reference(args, n)
+    if meth == "hinf-tracking":
+        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
+    if meth == "guaranteed-cost":
+        if Q is None or R is None or args.x0 is None or args.tf is None:
+            raise CLIError("guaranteed-cost needs --Q, --R, --x0 and --tf")
+        x0 = vector(args.x0, n, "--x0")
+        xr0 = vector(args.xr0, n, "--xr0") if args.xr0 else np.asarray(spec.x0 if spec.x0 is not None else np.zeros(n), float)
+        if spec.r is None:
+            energy = 0.0
+        else:
+            Drm = np.eye(n) if Dr is None else Dr
+            energy = reference_energy(lambda t: Drm @ np.asarray(spec.r(t), dtype=float).reshape(-1), args.tf)
+        return fn(model, Q, R, Ar, x0, xr0, energy, **kw)
+    if meth == "delay-hinf-tracking":
+        if args.tau_bar is None:
+            raise CLIError("delay-hinf-tracking needs --tau-bar (seconds)")
+        if args.cbar:
+            cbar = np.array(json.loads(args.cbar), dtype=float)
+        else:
+            cbar = np.zeros((2, 2 * n))
+            if n != 4:
+                raise CLIError("the default --cbar is seed 003's (4 states); give --cbar for this model")
+            cbar[0, 0], cbar[0, 4], cbar[1, 2], cbar[1, 6] = 10, -10, 10, -10
+        kw.pop("robust", None)
+        return fn(model, Ar, cbar, args.tau_bar, *args.d, gamma2=args.gamma2, gains=args.gains, **kw)
+    raise CLIError(f"method {meth!r} is not wired into the CLI")  # pragma: no cover
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    res = design(args)
+    print(res.summary())
+    with atomic_write(args.out) as fh:
+        json.dump(res.to_dict(), fh, indent=1)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(lambda: main(sys.argv[1:]))
