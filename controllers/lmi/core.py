@@ -31,10 +31,17 @@ import numpy as np
 
 __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
-    "LMIProblem", "LMICheck", "VerificationReport", "SolveInfo", "Solution", "he", "SOLVERS",
+    "LMIProblem", "LMICheck", "VerificationReport", "SolveInfo", "Solution", "he", "SOLVERS", "SOLVER_DEFAULTS",
 ]
 
 SOLVERS = {"CLARABEL": cp.CLARABEL, "SCS": cp.SCS}
+
+#: Per-solver default options (a caller's explicit options win).  SCS is a first-order method:
+#: tight tolerances are needed for the margins of strict LMIs to survive the numpy check.
+SOLVER_DEFAULTS: dict[str, dict] = {
+    "CLARABEL": {},
+    "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 200_000, "time_limit_secs": 300.0},
+}
 
 
 class LMIError(Exception):
@@ -260,11 +267,7 @@ class LMIProblem:
         else:  # re-solve of a compiled (parametrized) problem, e.g. in a bisection
             build_time = 0.0
         prob, cons = self._problem, self._cons
-        opts = dict(solver_opts)
-        if key == "SCS":
-            opts.setdefault("eps_abs", 1e-9)
-            opts.setdefault("eps_rel", 1e-9)
-            opts.setdefault("max_iters", 200_000)
+        opts = {**SOLVER_DEFAULTS.get(key, {}), **solver_opts}
         t1 = time.perf_counter()
         try:
             with warnings.catch_warnings():
