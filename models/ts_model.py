@@ -20,9 +20,20 @@ import numpy as np
 from .fuzzy import RuleBase
 from .uncertainty import NormBounded, Parametric
 
-__all__ = ["TSModel", "Domain", "FORMAT"]
+__all__ = ["TSModel", "Domain", "FORMAT", "read_json"]
 
 FORMAT = "tsfuzzy-model/1"
+
+
+def read_json(path: str | Path, what: str) -> dict:
+    """Read a JSON file, turning a missing or unparsable file into one clear ValueError."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{what} file {str(path)!r} does not exist") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{what} file {str(path)!r} is not valid JSON: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -288,11 +299,4 @@ class TSModel:
 
     @classmethod
     def load(cls, path: str | Path) -> "TSModel":
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ValueError(f"model file {str(path)!r} does not exist") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"model file {str(path)!r} is not valid JSON: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(read_json(path, "model"))

@@ -9,7 +9,7 @@ from models.ts_model import TSModel
 from .core import LMIProblem
 
 __all__ = ["psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
-           "uncertainty_terms", "epsilon_vars", "gains_from"]
+           "uncertainty_terms", "epsilon_vars", "with_uncertainty", "gains_from"]
 
 
 def weight(name: str, W, size: int) -> np.ndarray:
@@ -83,6 +83,18 @@ def uncertainty_terms(model: TSModel, i: int, n_aug: int = 0, repeat_n1: bool = 
             N1 = np.hstack([N1, N1]) if repeat_n1 else np.hstack([N1, np.zeros((N1.shape[0], n_aug - n))])
         out.append((M, N1, N2))
     return out
+
+
+def with_uncertainty(rows: list, terms, eps, Y, X) -> list:
+    """Add one rule's norm-bounded uncertainty to a lower-triangular block list (in place):
+    sum_l eps_l M_l M_l^T to block (0, 0) and the Schur rows [N1_l Y + N2_l X, 0, ..., -eps_l I]
+    -- the S-procedure bound of Appendix A (eq. A.14/A.19) in Y coordinates, used by eq. (2.46),
+    (3.50), (4.5), (4.34) and (4.55)."""
+    for (M, _, _), e in zip(terms, eps):
+        rows[0][0] = rows[0][0] + e * (M @ M.T)
+    for (M, N1, N2), e in zip(terms, eps):
+        rows.append([N1 @ Y + N2 @ X] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+    return rows
 
 
 def epsilon_vars(prob: LMIProblem, model: TSModel, per_rule: bool, eq: str):

@@ -29,7 +29,8 @@ from scipy.integrate import quad
 
 from models.ts_model import TSModel
 
-from .blocks import epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation, uncertainty_terms, weight
+from .blocks import (epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation,
+                     uncertainty_terms, weight, with_uncertainty)
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
@@ -108,14 +109,9 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
 
     def phi(i, j):
         H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
-        extra = []
-        if robust:
-            for (M, N1, N2), e in zip(uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i]):
-                H = H + e * (M @ M.T)
-                extra.append((N1 @ Y + N2 @ X[j], -e * np.eye(M.shape[1])))
         rows = [[H], [Sq @ Ie @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
-        for blk, diag in extra:
-            rows.append([blk] + [None] * (len(rows) - 1) + [diag])
+        if robust:
+            with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=eq_ii, eq_ij=eq_ij,

@@ -34,7 +34,8 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation, uncertainty_terms, weight
+from .blocks import (epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation,
+                     uncertainty_terms, weight, with_uncertainty)
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
@@ -75,13 +76,10 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     eps = epsilon_vars(prob, model, per_rule=False, eq="(4.34)") if robust else []
 
     def phi(i, j):
-        terms = uncertainty_terms(model, i) if robust else []
         H = he(model.A[i] @ Y + model.B[i] @ W[j])
-        for (M, _, _), e in zip(terms, eps):
-            H = H + e * (M @ M.T)
         rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ model.C[i] @ Y, None, -np.eye(q)]]
-        for (M, N1, N2), e in zip(terms, eps):
-            rows.append([N1 @ Y + N2 @ W[j]] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+        if robust:
+            with_uncertainty(rows, uncertainty_terms(model, i), eps, Y, W[j])
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.34) phi_ii < 0",
@@ -136,14 +134,10 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
 
     def phi(i, j):
-        terms = uncertainty_terms(model, i, n_aug=N, repeat_n1=True) if robust else []
-        e_i = eps[i] if robust else []
         H = he(Ax[i] @ Y + Bx[i] @ X[j])
-        for (M, _, _), e in zip(terms, e_i):
-            H = H + e * (M @ M.T)
         rows = [[H], [Dx[i].T, -p2 * np.eye(nw + nr)], [Sq @ Ie @ Y, None, -np.eye(n)]]
-        for (M, N1, N2), e in zip(terms, e_i):
-            rows.append([N1 @ Y + N2 @ X[j]] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+        if robust:
+            with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.55) phi_ii < 0",

@@ -14,7 +14,7 @@ from typing import Mapping
 
 import numpy as np
 
-from models.ts_model import TSModel
+from models.ts_model import TSModel, read_json
 
 from .core import SolveInfo, VerificationReport
 
@@ -145,11 +145,4 @@ class DesignResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "DesignResult":
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ValueError(f"design file {str(path)!r} does not exist") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"design file {str(path)!r} is not valid JSON: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(read_json(path, "design"))

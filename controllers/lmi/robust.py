@@ -19,7 +19,7 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import epsilon_vars, gain_limit, gains_from, uncertainty_terms
+from .blocks import epsilon_vars, gain_limit, gains_from, uncertainty_terms, with_uncertainty
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
@@ -46,15 +46,8 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", relaxation: str
     eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
 
     def phi(i, j):
-        e_i = eps[i] if per_rule else eps
-        terms = uncertainty_terms(model, i)
-        H = he(model.A[i] @ Y + model.B[i] @ W[j])
-        for (M, _, _), e in zip(terms, e_i):
-            H = H + e * (M @ M.T)
-        rows = [[H]]
-        for (M, N1, N2), e in zip(terms, e_i):
-            rows.append([N1 @ Y + N2 @ W[j]] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
-        return assemble(rows)
+        rows = [[he(model.A[i] @ Y + model.B[i] @ W[j])]]
+        return assemble(with_uncertainty(rows, uncertainty_terms(model, i), eps[i] if per_rule else eps, Y, W[j]))
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} phi_ii < 0",
                    eq_ij=f"{'(2.46)' if per_rule else '(4.6)'} pair condition",

@@ -16,7 +16,7 @@
   </asset>
   <default>
     <geom contype="0" conaffinity="0"/>
-    <joint armature="0"/>
+    <joint damping="0" armature="0"/>
     <default class="ghost">
       <geom rgba="0.2 0.9 0.3 0.35"/>
     </default>

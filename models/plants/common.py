@@ -48,6 +48,32 @@ def fmt(v: float) -> str:
     return repr(float(v))
 
 
+def mjcf_preamble(gravity_z: float, *, texrepeat: int = 10, comment: str | None = None) -> str:
+    """The MJCF elements every plant shares: compiler, 1 ms semi-implicit Euler without contacts,
+    off-screen buffer and lights, the backdrop texture, and the defaults (no collisions, no
+    damping or armature, the translucent "ghost" class that draws the reference)."""
+    note = f"\n  <!-- {comment} -->" if comment else ""
+    return f"""<compiler angle="radian" inertiafromgeom="false" autolimits="true"/>{note}
+  <option timestep="0.001" gravity="0 0 {fmt(gravity_z)}" integrator="Euler">
+    <flag contact="disable"/>
+  </option>
+  <visual>
+    <global offwidth="1280" offheight="1280"/>
+    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".25 .3 .35" rgb2=".35 .4 .45" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="{texrepeat} {texrepeat}"/>
+  </asset>
+  <default>
+    <geom contype="0" conaffinity="0"/>
+    <joint damping="0" armature="0"/>
+    <default class="ghost">
+      <geom rgba="0.2 0.9 0.3 0.35"/>
+    </default>
+  </default>"""
+
+
 def _positive(name: str, value: float) -> None:
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
