@@ -276,7 +276,8 @@ class TSModel:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "TSModel":
-        if d.get("format") != FORMAT:
+        if not isinstance(d, Mapping) or d.get("format") != FORMAT:
+            d = d if isinstance(d, Mapping) else {}
             raise ValueError(f"not a T-S model file: format is {d.get('format')!r}, expected {FORMAT!r}")
         for key in ("name", "rule_base", "A", "B"):
             if key not in d:
@@ -299,4 +300,8 @@ class TSModel:
 
     @classmethod
     def load(cls, path: str | Path) -> "TSModel":
-        return cls.from_dict(read_json(path, "model"))
+        data = read_json(path, "model")
+        try:
+            return cls.from_dict(data)
+        except (KeyError, TypeError, IndexError, AttributeError) as exc:
+            raise ValueError(f"model file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None

@@ -127,6 +127,8 @@ class DesignResult:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "DesignResult":
+        if not isinstance(d, Mapping):
+            raise ValueError(f"not a design file: expected a JSON object, got {type(d).__name__}")
         if d.get("format") != DESIGN_FORMAT:
             raise ValueError(f"not a design file: format is {d.get('format')!r}, expected {DESIGN_FORMAT!r}")
         for key in ("theorem", "method", "law", "gains", "model", "solver", "verification"):
@@ -145,4 +147,8 @@ class DesignResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "DesignResult":
-        return cls.from_dict(read_json(path, "design"))
+        data = read_json(path, "design")
+        try:
+            return cls.from_dict(data)
+        except (KeyError, TypeError, IndexError, AttributeError) as exc:
+            raise ValueError(f"design file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
