@@ -27,7 +27,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from models.fuzzy import RuleBase
+from models.fuzzy import SCALAR_TRANSFORMS as SCALAR
+from models.fuzzy import RuleBase, grid_rules
 
 from .lmi.result import DesignResult
 
@@ -90,6 +91,12 @@ class PDCPolicy:
         self._G = np.ascontiguousarray(G.reshape(r * m, -1))          # stacked (r m, nz)
         # premise plan on observation indices (state k of the model -> obs[sidx[k]])
         self._plan = tuple((sidx[k], tf, fns, users) for k, tf, fns, users in rule_base._splan)
+        # full grid rule base (e.g. 3 x 3 = 9 rules, first premise slowest): the firing strengths
+        # are the outer product of the per-premise membership vectors
+        self._grid = None
+        if list(rule_base.rules) == grid_rules(rule_base.premises) and len(rule_base.premises) in (1, 2):
+            self._grid = tuple((sidx[p.state], SCALAR[p.transform], tuple(mf.scalar for mf in p.sets.values()))
+                               for p in rule_base.premises)
         self.feedforward = feedforward
         self.saturation = None
         if saturation is not None:
@@ -102,12 +109,23 @@ class PDCPolicy:
 
     def memberships(self, obs) -> list[float]:
         """mu_i at this observation's plant state (pure Python)."""
-        w = [1.0] * self.n_rules
-        for k, tf, fns, users in self._plan:
-            z = tf(obs[k])
-            vals = [f(z) for f in fns]
-            for i, slot in users:
-                w[i] *= vals[slot]
+        if self._grid is not None:
+            if len(self._grid) == 1:
+                (k, tf, fns), = self._grid
+                z = tf(obs[k])
+                w = [f(z) for f in fns]
+            else:
+                (k1, tf1, f1), (k2, tf2, f2) = self._grid
+                z1, z2 = tf1(obs[k1]), tf2(obs[k2])
+                v2 = [f(z2) for f in f2]
+                w = [a * b for a in [f(z1) for f in f1] for b in v2]
+        else:
+            w = [1.0] * self.n_rules
+            for k, tf, fns, users in self._plan:
+                z = tf(obs[k])
+                vals = [f(z) for f in fns]
+                for i, slot in users:
+                    w[i] *= vals[slot]
         total = math.fsum(w)
         if not total > 0.0:
             x = [float(obs[int(i)]) for i in self.obs_index[: self.n_states]]
