@@ -176,7 +176,7 @@ def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: fl
 
 
 def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, relaxation: str = "tanaka_wang",
-                   rel_tol: float = 1e-3, solver: str = "CLARABEL", max_rate: float = 1e6,
+                   rel_tol: float = 1e-3, gain_limits=None, solver: str = "CLARABEL", max_rate: float = 1e6,
                    margin: float = 1e-6) -> DesignResult:
     """Maximum decay rate alpha with ||u|| <= mu for ||x(0)|| <= phi (bisection on alpha)."""
     if mu is None or phi is None:
@@ -188,7 +188,8 @@ def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, relax
 
     def build():
         a = cp.Parameter(nonneg=True, name="alpha")
-        prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=a, input_bound=(mu, phi), margin=margin)
+        prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=a, input_bound=(mu, phi),
+                                   gain_limits=gain_limits, margin=margin)
         return prob, a
 
     (alpha, sol), hi, prob, _ = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
@@ -197,7 +198,8 @@ def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, relax
                         lyapunov={"P": np.linalg.inv(sol["Y"])},
                         bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi),
                                "mu": float(mu), "phi": float(phi)},
-                        params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol},
+                        params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol,
+                                "gain_limits": gain_limits},
                         info=sol.info, report=sol.report, model=model)
 
 
