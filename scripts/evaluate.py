@@ -1,0 +1,78 @@
+#!/usr/bin/env python
+"""Sweep designs over a grid of perturbations: episodes in parallel, certificate vs. measured.
+
+    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr]
+                               --grid mass=0.8:1.2:5 --grid delay_ms=0:40:5 [--episodes N]
+                               [--workers W] --out DIR [set-up flags]
+
+Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up flags:
+  mass                 scale of every perturbable body's mass     mass.<body>   one body's
+  delay_ms / delay     input delay (ms / s)                       noise_std     measurement noise
+  disturbance_gain     disturbance gain (needs --disturbance)     control_dt_ms control period
+  duration             episode length, s                          init_noise    x(0) noise
+  x0.<i>               initial-state component i                  param.<name>  plant parameter
+  <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
+
+Episode k of every grid point and design uses seed --seed + k.  Writes to DIR, all or nothing:
+  results.csv    one row per episode: design, grid values, seed, every metric, certificate
+                 kind/bound/measured/holds/applies/reasons (byte-identical for any --workers)
+  summary.json   per design: counts, where on the grid the certificate held / failed, where the
+                 loop stayed stable although the certificate did not apply, where it diverged
+  heatmap_<design>.png  --metric over two grid axes (mean over episodes and other axes)
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from _cli import run_main
+from _run_args import add_env_arg, add_episode_args, add_measure_args, add_policy_args, config_from_args, lqr_weights
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from envs.metrics import METRIC_DOC
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_env_arg(p)
+    add_policy_args(p, many=True)
+    g = p.add_argument_group("sweep")
+    g.add_argument("--grid", action="append", default=[], metavar="FIELD=SPEC",
+                   help="a grid axis (repeatable; fields above)")
+    g.add_argument("--episodes", type=int, default=1, help="episodes per grid point and design (default 1)")
+    g.add_argument("--workers", type=int, help="parallel processes (default: the CPU count)")
+    g.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    g.add_argument("--metric", default="error_after_transient", choices=sorted(METRIC_DOC), metavar="NAME",
+                   help="heat-map metric (default error_after_transient): " + ", ".join(sorted(METRIC_DOC)))
+    g.add_argument("--heatmap-axes", nargs="+", metavar="FIELD", help="one or two grid fields (default: the first two)")
+    g.add_argument("--log-color", dest="log_color", action="store_true", default=None, help="logarithmic colour scale")
+    g.add_argument("--linear-color", dest="log_color", action="store_false", help="linear colour scale")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_episode_args(p)
+    add_measure_args(p)
+    return p
+
+
+def main(argv=None) -> int:
+    import testbed
+
+    args = build_parser().parse_args(argv)
+    cfg = config_from_args(args)
+    Q, R = lqr_weights(args, args.env_id)
+    res = testbed.sweep(cfg, list(args.design) + list(args.baseline), args.grid, out_dir=args.out,
+                        episodes=args.episodes, workers=args.workers, metric=args.metric,
+                        heatmap_axes=args.heatmap_axes, transient=args.transient, converge_tol=args.converge_tol,
+                        progress=not args.no_progress, lqr_Q=Q, lqr_R=R, log_color=args.log_color)
+    s = res["summary"]
+    print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
+    for label, d in s["designs"].items():
+        c = d["counts"]
+        print(f"  {label} ({d['certificate_kind']}): certificate applied {c['certificate_applied']}/{d['episodes']}, "
+              f"held {c['applied_and_held']}, failed {c['applied_and_failed']}; not applicable but held "
+              f"{c['not_applicable_but_held']}, stable {c['not_applicable_but_stable']}; diverged {c['diverged']}")
+    for f in res["files"]:
+        print(f"wrote {f}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(lambda: main(sys.argv[1:]))
