@@ -243,18 +243,24 @@ class PolicySource:
     design: Any = None
     baseline: str | None = None
     path: str | None = None
+    policy: Callable | None = None
 
     @property
     def kind(self) -> str:
-        return "design" if self.design is not None else f"baseline:{self.baseline}"
+        if self.design is not None:
+            return "design"
+        return "policy" if self.policy is not None else f"baseline:{self.baseline}"
 
 
 def load_source(spec: Any, label: str | None = None) -> PolicySource:
-    """A design file path, a :class:`DesignResult`, or a baseline name (``"zero"``, ``"lqr"``)."""
+    """A design file path, a :class:`DesignResult`, a baseline name (``"zero"``, ``"lqr"``) or a
+    policy callable ``obs -> action`` (no certificate)."""
     from controllers.lmi import DesignResult
 
     if isinstance(spec, PolicySource):
         return spec
+    if callable(spec) and not isinstance(spec, (str, os.PathLike)):
+        return PolicySource(label=label or type(spec).__name__, policy=spec)
     if isinstance(spec, DesignResult):
         return PolicySource(label=label or spec.method, design=spec)
     if isinstance(spec, str) and spec in BASELINES:
@@ -360,6 +366,8 @@ def build_policy(source: PolicySource, env, *, lqr_Q=None, lqr_R=None) -> tuple[
     sl = u.obs_slices["x_r"]
     ri = list(range(sl.start, sl.stop)) if u.reference is not None else None
     desc: dict[str, Any] = {"label": source.label, "kind": source.kind}
+    if source.policy is not None:
+        return source.policy, desc
     if source.baseline == "zero":
         return ZeroPolicy(m), desc
     if source.baseline == "lqr":
@@ -428,23 +436,19 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     while k < N:
         try:
             a = policy(obs)
+            if type(a) is not np.ndarray or a.shape != (nu,):
+                a = np.asarray(a, dtype=float).reshape(nu)
+            obs, _, term, trunc, info = step(a)  # raises ValueError on a non-finite action
         except ValueError as exc:
             termination = f"policy: {' '.join(str(exc).split())}"
             break
-        a = np.asarray(a, dtype=float).reshape(nu)
-        if not np.all(np.isfinite(a)):
-            termination = f"policy: non-finite action {a.tolist()}"
-            break
-        obs, _, term, trunc, info = step(a)
         k += 1
         T[k] = info["t"]
         X[k] = info["x"]
         XR[k] = info["x_r"]
         U[k] = info["u"]
-        uc = info["u_cmd"]
-        UC[k] = uc
+        UC[k] = info["u_cmd"]
         UR[k] = a
-        SAT[k] = not np.array_equal(uc, a)
         W[k] = info["w"]
         ms = info["masses"]
         M[k] = [ms[b] for b in names]
@@ -454,6 +458,7 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
             termination = info["termination"]
             break
     s = slice(0, k + 1)
+    SAT[1 : k + 1] = np.any(UC[1 : k + 1] != UR[1 : k + 1], axis=1)
     return {"t": T[s], "x": X[s], "x_r": XR[s], "u": U[s], "u_cmd": UC[s], "u_raw": UR[s], "w": W[s],
             "masses": M[s], "mass_names": names, "saturated": SAT[s], "termination": termination,
             "steps": k, "max_steps": N, "wall_s": time.perf_counter() - t0}
@@ -551,7 +556,8 @@ def measure(traj: Mapping[str, Any], env, source: PolicySource | None = None, *,
             "noise": noise_on, "disturbance": bool(w.size and np.any(w != 0)),
             "termination": traj["termination"], "converge_tol": converge_tol}
     if design is None:
-        cert = no_certificate()
+        cert = no_certificate("baseline policy: no certificate" if source is None or source.policy is None
+                              else "user policy: no certificate")
     else:
         cond["mass_issue"] = mass_issue(env, design, traj["masses"], traj["mass_names"])
         r, Dr, Ar = _reference_input(env, t)
@@ -1082,6 +1088,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     t0 = time.perf_counter()
     try:
         initargs = (cfg.env_id, srcs, base_kw, axes, plant, transient, converge_tol, (lqr_Q, lqr_R))
+        t_run = time.perf_counter()
         results = []
         bar = None
         if progress:
@@ -1101,7 +1108,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
                     bar is not None and bar.update(1)
         if bar is not None:
             bar.close()
-        wall = time.perf_counter() - t0
+        run_s = time.perf_counter() - t_run
         results.sort(key=lambda r: r["index"])
         rows = [_row(r, srcs, axes) for r in results]
         cols: list[str] = []
@@ -1118,8 +1125,8 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
             "env_id": cfg.env_id, "config": cfg.to_dict(), "grid": {a: v for a, v in axes},
             "episodes_per_point": episodes, "seeds": [cfg.seed + e for e in range(episodes)],
             "metric": metric, "designs": summarize(rows, srcs, axes, metric),
-            "timing": {"workers": workers, "episodes": len(tasks), "wall_s": wall,
-                       "episodes_per_s": len(tasks) / wall if wall > 0 else None,
+            "timing": {"workers": workers, "episodes": len(tasks), "episodes_s": run_s,
+                       "episodes_per_s": len(tasks) / run_s if run_s > 0 else None,
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in results]))},
         }
         with open(stage.path("summary.json"), "w") as fh:
@@ -1134,7 +1141,8 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
                              title=f"{cfg.env_id} - {src.label}", log=log_color)
         files = stage.commit()
         ok = True
-        return {"rows": rows, "summary": summ, "files": [str(f) for f in files], "wall_s": wall}
+        wall = time.perf_counter() - t0
+        return {"rows": rows, "summary": summ, "files": [str(f) for f in files], "wall_s": wall, "run_s": run_s}
     finally:
         if not ok:
             stage.abort()
@@ -1188,3 +1196,133 @@ def quickstart(out_dir: str | Path = "runs/quickstart", *, relaxation: str = "tu
     res["design"] = des
     res["timing"] = {"design_s": t1 - t0, "rollout_s": t2 - t1, "total_s": t2 - t0}
     return res
+
+
+# =============================================================================== benchmark
+class _Replay:
+    """Replays recorded actions (row k+1 at call k)."""
+
+    def __init__(self, actions):
+        self.a = [np.array(r) for r in actions[1:]]
+        self.k = 0
+
+    def __call__(self, obs):
+        a = self.a[self.k]
+        self.k += 1
+        return a
+
+
+def benchmark(design=None, *, duration: float = 20.0, repeats: int = 3, sweep_episodes: int = 8,
+              video_frames: int = 60, size: int = 480, log=None) -> dict[str, Any]:
+    """Throughput figures behind ``scripts/bench_rollout.py`` (all measured in this one call).
+
+    * episodes/s of a ``duration`` s episode at 1 ms physics = 1 ms control with the 9-rule PDC
+      policy on TSFuzzy/TwoLink-v0 (thesis_3.5.1 set-up), one core: the loop alone, the loop with
+      a zero policy (the env's share), and loop + metrics + certificate (best of ``repeats``);
+    * sweep throughput (``sweep_episodes`` such episodes) with 1 and 2 workers and their ratio;
+    * video frames/s at ``size`` x ``size``: render only (fast and full quality) and the
+      recorder's render + overlay + H.264 encode.
+    """
+    from envs.video import VideoRecorder
+
+    say = log or (lambda *_: None)
+    if design is None:
+        say("designing the 9-rule guaranteed-cost controller (tanaka_wang relaxation) ...")
+        design = design_manipulator_gc(relaxation="tanaka_wang")
+    src = load_source(design, label="gc_9rule")
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    env, policy, _, _ = prepare(cfg, src)
+    res: dict[str, Any] = {"duration": duration, "physics_dt": env.unwrapped.physics_dt,
+                           "control_dt": env.unwrapped.control_dt, "steps": env.unwrapped.max_steps}
+    best = {"loop": math.inf, "zero": math.inf, "full": math.inf}
+    say(f"timing {repeats} x 3 episodes of {duration:g} s ...")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        traj = run_episode(env, policy, seed=0)
+        t1 = time.perf_counter()
+        measure(traj, env, src)
+        t2 = time.perf_counter()
+        replay = _Replay(traj["u_raw"])  # the same actions without the policy: the env's share
+        t2 = time.perf_counter()
+        run_episode(env, replay, seed=0)
+        t3 = time.perf_counter()
+        best["loop"] = min(best["loop"], t1 - t0)
+        best["full"] = min(best["full"], t2 - t0)
+        best["zero"] = min(best["zero"], t3 - t2)
+    env.close()
+    res.update({f"episode_s_{k}": v for k, v in best.items()})
+    res["policy_call_us"] = (best["loop"] - best["zero"]) / res["steps"] * 1e6
+    with tempfile.TemporaryDirectory() as tmp:
+        for w in (1, 2):
+            say(f"sweep of {sweep_episodes} episodes with {w} worker(s) ...")
+            k = max(1, sweep_episodes // 2)
+            out = sweep(cfg, [src], [f"mass=0.95:1.05:{k}"], out_dir=Path(tmp) / f"w{w}",
+                        episodes=max(1, sweep_episodes // k), workers=w, progress=False)
+            n = out["summary"]["timing"]["episodes"]
+            res[f"sweep_{w}_episodes"] = n
+            res[f"sweep_{w}_wall_s"] = out["wall_s"]
+            res[f"sweep_{w}_run_s"] = out["run_s"]
+            res[f"sweep_{w}_eps"] = n / out["run_s"]
+    res["sweep_scaling"] = res["sweep_2_eps"] / res["sweep_1_eps"]
+    say(f"video: {video_frames} frames at {size}x{size} ...")
+    for q in ("fast", "full"):
+        e = make_env(cfg.env_id, env_kwargs(cfg, design=src.design), render_mode="rgb_array", width=size, height=size)
+        u = e.unwrapped
+        if q == "fast":
+            u.model.vis.quality.offsamples = 0
+        u.reset(seed=0)
+        u.render()
+        if q == "fast":
+            import mujoco
+
+            u._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            u._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        a = np.zeros(u.n_u)
+        t0 = time.perf_counter()
+        for _ in range(video_frames):
+            u.step(a)
+            u.render()
+        res[f"render_fps_{q}"] = video_frames / (time.perf_counter() - t0)
+        e.close()
+    with tempfile.TemporaryDirectory() as tmp:
+        fps = 30.0
+        vcfg = dataclasses.replace(cfg, duration=(video_frames - 1) / fps)
+        env, policy, _, _ = prepare(vcfg, src, video={"width": size, "height": size})
+        rec = VideoRecorder(env, Path(tmp) / "bench.mp4", fps=fps, title="bench")
+        t0 = time.perf_counter()
+        run_episode(env, policy, seed=0, recorder=rec)
+        rec.close()
+        wall = time.perf_counter() - t0
+        env.close()
+        res["video_frames"] = rec.n_frames
+        res["video_fps_recorder"] = rec.fps_rendered
+        res["video_fps_wall"] = rec.n_frames / wall
+    return res
+
+
+def benchmark_report(res: Mapping[str, Any]) -> str:
+    """The figures of :func:`benchmark` side by side."""
+    d = res["duration"]
+    L = [f"TSFuzzy/TwoLink-v0, 9-rule PDC (guaranteed cost, Sec. 3.5.1), {d:g} s episodes, "
+         f"physics {res['physics_dt'] * 1e3:g} ms, control {res['control_dt'] * 1e3:g} ms ({res['steps']} steps)",
+         f"{'what':64s} {'s/episode':>10s} {'episodes/s':>11s} {'x real time':>11s}"]
+
+    def row(name, s):
+        L.append(f"{name:64s} {s:10.3f} {1 / s:11.3f} {d / s:11.1f}")
+
+    row("episode loop replaying the actions (env + recording), 1 core", res["episode_s_zero"])
+    row("episode loop, 9-rule PDC policy, 1 core", res["episode_s_loop"])
+    row("episode + metrics + certificate, 1 core", res["episode_s_full"])
+    L.append(f"PDC policy call: {res['policy_call_us']:.1f} us per step (PDC loop minus replay loop)")
+    L.append(f"{'sweep (rollout + metrics + certificate per episode)':46s} {'episodes':>9s} {'episodes/s':>11s} "
+             f"{'run s':>7s} {'total s':>8s}")
+    for w in (1, 2):
+        L.append(f"{'  ' + str(w) + ' worker(s)':46s} {res[f'sweep_{w}_episodes']:9d} {res[f'sweep_{w}_eps']:11.3f} "
+                 f"{res[f'sweep_{w}_run_s']:7.2f} {res[f'sweep_{w}_wall_s']:8.2f}")
+    L.append("  (episodes/s over the episode phase; total adds set-up, grid validation, CSV, summary, heat map)")
+    L.append(f"sweep scaling 2 workers / 1 worker: {res['sweep_scaling']:.2f} (ideal 2.00 on 2 free cores)")
+    L.append(f"video 480x480: render only {res['render_fps_fast']:.1f} frames/s (fast quality), "
+             f"{res['render_fps_full']:.1f} frames/s (full: shadows, reflections, 4x multisampling)")
+    L.append(f"video recorder (render + text overlay + H.264 encode + physics): {res['video_fps_recorder']:.1f} "
+             f"frames/s, {res['video_fps_wall']:.1f} frames/s wall ({res['video_frames']} frames)")
+    return "\n".join(L)
