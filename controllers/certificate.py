@@ -22,6 +22,7 @@ kind           bound (recomputed for this run)                  measured
 whether the run met the theorem's hypotheses; ``reasons`` lists those it broke (input delay
 beyond what the theorem covers, actuator saturation, measurement noise, a disturbance the
 theorem has none of, masses outside the model, the state leaving the model's domain, a
+zero-order hold longer than the physics step (the theorems are continuous-time), a
 reference model other than the design's, a nonzero initial state for the H-infinity bounds).
 A certificate that holds although it does not apply is reported as such: that is the
 physics-in-the-loop answer to "how conservative is the theorem".  H-infinity bounds from
@@ -114,7 +115,9 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
         holds the seed's states only.
     conditions : the run's conditions, all optional: ``delay`` (s), ``saturated_steps``,
         ``steps``, ``noise`` (bool), ``disturbance`` (bool), ``mass_issue`` (str, "" if the
-        masses are those the model covers), ``termination`` (str).
+        masses are those the model covers), ``termination`` (str), ``control_dt`` and
+        ``physics_dt`` (s; a hold longer than one physics step is a sampled-data loop, which the
+        continuous-time theorems do not cover), ``converge_tol`` (kind "stable").
 
     Returns
     -------
@@ -154,6 +157,10 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
     if sat:
         reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', N1 - 1))} control steps: "
                        "the theorem assumes none")
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
+        reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
+                       "step): the theorem is continuous-time")
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
     has_w = bool(cond.get("disturbance")) or (w.size > 0 and bool(np.any(w != 0)))

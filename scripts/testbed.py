@@ -554,7 +554,8 @@ def measure(traj: Mapping[str, Any], env, source: PolicySource | None = None, *,
     noise_on = bool(np.any(np.asarray(specs["noise"].std, dtype=float) > 0))
     cond = {"delay": u.tau, "saturated_steps": met["saturated_steps"], "steps": traj["steps"],
             "noise": noise_on, "disturbance": bool(w.size and np.any(w != 0)),
-            "termination": traj["termination"], "converge_tol": converge_tol}
+            "termination": traj["termination"], "converge_tol": converge_tol,
+            "control_dt": u.control_dt, "physics_dt": u.physics_dt}
     if design is None:
         cert = no_certificate("baseline policy: no certificate" if source is None or source.policy is None
                               else "user policy: no certificate")
