@@ -853,13 +853,13 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
                 scale[b] = v
         pert["scale"] = scale
         kw["perturbation"] = pert
-    elif head in ("delay_ms", "delay"):
+    elif head in ("delay_ms", "delay") and not rest:
         d = _normalize_spec("delay", kw.get("delay")) or {}
         d["tau"] = v / 1e3 if head == "delay_ms" else v
         kw["delay"] = d
     elif head in ("noise_std", "noise") and not rest:
         kw["noise"] = {**(_normalize_spec("noise", kw.get("noise")) or {}), "std": v}
-    elif head == "disturbance_gain":
+    elif head == "disturbance_gain" and not rest:
         if kw.get("disturbance") is None:
             raise ValueError("grid field 'disturbance_gain' needs a disturbance (--disturbance PRESET)")
         kw["disturbance"] = {**_normalize_spec("disturbance", kw["disturbance"]), "gain": v}

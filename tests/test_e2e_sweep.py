@@ -1,0 +1,89 @@
+"""evaluate.py's sweep: determinism across worker counts, summary.json, heat maps."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from test_e2e_common import delay_design, testbed
+
+GRID = ["mass=0.9:1.1:3", "delay_ms=0,30,45"]
+
+
+@pytest.fixture(scope="module")
+def sweeps(tmp_path_factory):
+    """3 masses x 3 delays, the seed-003 delay design and the zero baseline, from x(0) = 0 with
+    the seed's reference and disturbance (so the gamma^2 certificate can apply), 2 s episodes,
+    once with 1 worker and once with 2."""
+    cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=2.0)
+    out = {}
+    for w in (1, 2):
+        d = tmp_path_factory.mktemp(f"sweep_w{w}")
+        res = testbed.sweep(cfg, [testbed.PolicySource("delay30", design=delay_design()), "zero"], GRID,
+                            out_dir=d, workers=w, progress=False)
+        out[w] = (d, res)
+    return out
+
+
+def test_results_csv_is_identical_with_one_and_two_workers(sweeps):
+    (d1, r1), (d2, r2) = sweeps[1], sweeps[2]
+    assert r1["summary"]["timing"]["workers"] == 1 and r2["summary"]["timing"]["workers"] == 2
+    b1, b2 = (d1 / "results.csv").read_bytes(), (d2 / "results.csv").read_bytes()
+    assert b1 == b2
+    lines = b1.decode().splitlines()
+    assert len(lines) == 1 + 2 * 9          # header + designs x grid points
+    head = lines[0].split(",")
+    for col in ("episode", "design", "mass", "delay_ms", "seed", "ise", "iae", "control_energy", "cost_J",
+                "max_abs_u", "final_error", "converged", "diverged", "certificate_kind", "certificate_bound",
+                "certificate_measured", "certificate_holds", "certificate_applies", "certificate_reasons"):
+        assert col in head
+    # distinct physics per grid point: the 9 episodes of the design have 9 different costs
+    rows = r1["rows"][:9]
+    assert len({r["cost_J"] for r in rows}) == 9
+    assert [(r["mass"], r["delay_ms"]) for r in rows] == [(m, t) for m in (0.9, 1.0, 1.1) for t in (0.0, 30.0, 45.0)]
+
+
+def test_summary_reports_where_the_certificate_held_failed_or_did_not_apply(sweeps):
+    d, res = sweeps[1]
+    summ = json.loads((d / "summary.json").read_text())
+    s = summ["designs"]["delay30"]
+    assert s["certificate_kind"] == "gamma2" and s["episodes"] == 9
+    # applies only at the nominal masses with a delay within tau_bar = 30 ms
+    assert s["held_at"] == [{"mass": 1.0, "delay_ms": 0.0}, {"mass": 1.0, "delay_ms": 30.0}]
+    assert s["failed_at"] == []
+    c = s["counts"]
+    assert c["certificate_applied"] == 2 and c["applied_and_held"] == 2 and c["applied_and_failed"] == 0
+    assert c["not_applicable_but_held"] == 7       # measured ratio below gamma^2 everywhere on this grid
+    pts = {(p["grid"]["mass"], p["grid"]["delay_ms"]): p for p in s["points"]}
+    assert any("tau_bar" in r for r in pts[(1.0, 45.0)]["reasons_not_applicable"])
+    assert any("m2 = 0.9" in r for r in pts[(0.9, 0.0)]["reasons_not_applicable"])
+    # the zero baseline has no certificate and falls
+    z = summ["designs"]["zero"]
+    assert z["certificate_kind"] == "none" and z["counts"]["certificate_applied"] == 0
+    assert len(z["diverged_at"]) == 9
+    assert summ["grid"] == {"mass": [0.9, 1.0, 1.1], "delay_ms": [0.0, 30.0, 45.0]}
+
+
+def test_heat_maps_are_written_per_design(sweeps):
+    d, res = sweeps[2]
+    for name in ("heatmap_delay30.png", "heatmap_zero.png"):
+        p = d / name
+        assert p.exists() and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 5000
+    assert not list(d.parent.glob(".*partial"))      # the staging folder is gone
+
+
+def test_grid_field_errors(tmp_path):
+    base = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", duration=0.5)
+    for bad, msg in (("foo=1:2:3", "unknown grid field 'foo'"), ("mass.foo=1,2", "no perturbable 'foo'"),
+                     ("param.nope=1", "no parameter 'nope'"), ("delay.nope=0.01", "unknown field"),
+                     ("mass=1:2", "lo:hi:n"), ("delay_ms=0.5", "multiple of physics_dt")):
+        with pytest.raises(ValueError, match=msg):
+            testbed.sweep(base, ["zero"], [bad], out_dir=tmp_path / "never", progress=False)
+    assert list(tmp_path.iterdir()) == []          # nothing written, not even the folder
+    assert testbed.parse_values("0.8:1.2:5") == pytest.approx([0.8, 0.9, 1.0, 1.1, 1.2])
+    assert testbed.parse_values("0,24,30") == [0.0, 24.0, 30.0]
+    kw = testbed.apply_field({}, "perturbation.scale.link2", 1.3, {"perturbable": ("link1", "link2")})
+    assert kw == {"perturbation": {"scale": {"link2": 1.3}}}
+    assert np.isclose(testbed.apply_field({"delay": {"tau": 0.0, "history": 1.0}}, "delay_ms", 24, {})["delay"]["tau"],
+                      0.024)
