@@ -126,7 +126,8 @@ def _plant_info(env_id: str) -> dict:
     env = make_env(env_id, {})
     u = env.unwrapped
     info = {"plant": u.plant.name, "n_x": u.n_x, "n_u": u.n_u, "perturbable": tuple(u.perturbable),
-            "physics_dt": u.physics_dt, "params_fields": tuple(f.name for f in dataclasses.fields(u.plant.params))}
+            "physics_dt": u.physics_dt, "params_fields": tuple(f.name for f in dataclasses.fields(u.plant.params)),
+            "render": "rgb_array" in u.metadata.get("render_modes", ())}
     env.close()
     return info
 
@@ -642,6 +643,9 @@ def prepare(cfg: EpisodeConfig, source: PolicySource, *, video: dict | None = No
     plant = _plant_info(cfg.env_id)
     kw = env_kwargs(cfg, design=source.design, plant=plant)
     extra = {}
+    if video is not None and not plant["render"]:
+        raise ValueError(f"{cfg.env_id} has no renderer (plant {plant['plant']!r} is simulated without rigid "
+                         "bodies): no video")
     if video is not None:
         extra = {"render_mode": "rgb_array", "width": int(video.get("width", 480)),
                  "height": int(video.get("height", 480))}
