@@ -1,0 +1,154 @@
+"""The scripts: files written by rollout.py / evaluate.py / quickstart, every flag documented,
+and bad input -> one-line error, exit status 2, nothing written."""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from test_e2e_common import cartpole_design, gc_design, run_cli, saved, testbed
+
+import evaluate  # noqa: E402  (scripts/ is on sys.path via test_e2e_common)
+import quickstart as quickstart_cli  # noqa: E402
+import rollout  # noqa: E402
+import video  # noqa: E402
+from _cli import run_main  # noqa: E402
+
+
+def _run_main(capsys, fn, argv):
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: fn(argv))
+    out, err = capsys.readouterr()
+    return ex.value.code, out, err
+
+
+@pytest.mark.parametrize("mod", [rollout, evaluate, video])
+def test_every_flag_is_documented(mod):
+    p = mod.build_parser()
+    for a in p._actions:
+        if isinstance(a, argparse._HelpAction):
+            continue
+        assert a.help and len(a.help) > 8, a.option_strings or a.dest
+    text = p.format_help()
+    for flag in ("--design", "--mass-scale", "--mass-schedule", "--delay-ms", "--disturbance", "--reference",
+                 "--noise-std", "--duration", "--seed", "--control-dt-ms", "--scenario"):
+        assert flag in text
+    assert ("--grid" in text and "--workers" in text and "--episodes" in text) == (mod is evaluate)
+
+
+def test_rollout_cli_writes_metrics_trajectory_plot(tmp_path, capsys):
+    design = saved(gc_design(), tmp_path, "gc.json")
+    out = tmp_path / "run"
+    code, stdout, err = _run_main(capsys, rollout.main, [
+        "TSFuzzy/TwoLink-v0", "--design", str(design), "--reference", "eq3.54", "--duration", "3",
+        "--out", str(out)])
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.npz", "trajectory.png"]
+    m = json.loads((out / "metrics.json").read_text())
+    assert set(m["certificate"]) >= {"kind", "bound", "measured", "holds", "applies", "reasons"}
+    assert m["certificate"]["kind"] == "J0" and m["certificate"]["holds"] is True
+    for k in ("ise", "iae", "control_energy", "cost_J", "max_abs_u", "final_error", "diverged",
+              "divergence_reason", "error_after_transient"):
+        assert k in m
+    # x(0) came from the design file, the torque limits of the env clip the start
+    assert m["run"]["x0"] == [0.5, 0.0, -0.5, 0.0] and m["saturated_steps"] > 0
+    z = np.load(out / "trajectory.npz")
+    assert z["t"].shape == (3001,) and z["x"].shape == (3001, 4) and z["u"].shape == (3001, 2)
+    assert z["masses"].shape == (3001, 2) and list(z["mass_names"]) == ["link1", "link2"]
+    assert "certificate J0" in stdout and "holds" in stdout
+
+
+def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
+    """Baselines a user would pick instead of a fuzzy design, on the cart-pole from x(0) = [pi/3, 0]
+    (8 s, no domain termination), LQR with Q = 1e5 I, R = 1 on the analytic linearization at the
+    origin.  Measured: the LQR regulates the pole (late |e1| = 0.145 rad) but loses the eq. 3.59
+    reference, whose +-1.18 rad swing is far outside its linear region (it falls: error 60 rad);
+    the zero input lets the pole fall (it then swings about the hanging position).  The robust guaranteed-cost design tracks the same reference
+    within 0.071 rad (test_e2e_thesis)."""
+    def run(name, *argv):
+        out = tmp_path / name
+        code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--duration", "8",
+                                                        "--out", str(out), "--no-plot"])
+        assert code == 0, err
+        return json.loads((out / "metrics.json").read_text())
+
+    x0 = ["--x0", "1.0471975511965976,0"]
+    lqr_reg = run("lqr_reg", "--baseline", "lqr", "--lqr-Q", "1e5", "--lqr-R", "1", *x0)
+    lqr_trk = run("lqr_trk", "--baseline", "lqr", "--scenario", "thesis_3.5.2")
+    zero = run("zero", "--baseline", "zero", *x0)
+    assert lqr_reg["certificate"]["kind"] == "none" and lqr_reg["certificate"]["holds"] is None
+    assert lqr_reg["converged"] and lqr_reg["error_after_transient_per_state"][0] < 0.2
+    K = np.array(lqr_reg["policy"]["K"])
+    assert K.shape == (1, 2) and K[0, 0] > 0                      # pushes the cart under the falling pole
+    assert lqr_trk["policy"]["K"] == lqr_reg["policy"]["K"]       # the scenario's weights are the same
+    assert lqr_trk["diverged"] and "error grew" in lqr_trk["divergence_reason"]
+    # without domain termination the zero-input pole swings about the hanging position: bounded
+    assert not zero["converged"] and zero["error_after_transient_per_state"][0] > 2.0
+
+
+def test_quickstart_writes_design_metrics_plot_and_video(tmp_path, capsys):
+    out = tmp_path / "qs"
+    code, stdout, err = _run_main(capsys, quickstart_cli.main, [
+        "--out", str(out), "--relaxation", "tanaka_wang", "--duration", "2", "--fps", "10",
+        "--width", "160", "--height", "160"])
+    assert code == 0, err
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["design.json", "metrics.json", "trajectory.npz", "trajectory.png", "video.mp4"]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["env_id"] == "TSFuzzy/TwoLink-v0" and m["run"]["reference"] == "eq3.54"
+    assert m["video"]["frames"] == 21 and m["certificate"]["holds"] is True
+    assert testbed.load_source(str(out / "design.json")).design.verified
+
+
+def _assert_clean_error(code, out, err, pattern):
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and pattern in lines[0], err
+
+
+def test_bad_input_one_line_error_nothing_written(tmp_path, capsys):
+    good = saved(gc_design(), tmp_path, "gc.json")
+    corrupt = tmp_path / "corrupt.json"
+    corrupt.write_text(good.read_text()[:500])
+    tampered = tmp_path / "tampered.json"
+    d = json.loads(good.read_text())
+    d["model"]["A"][0][1][0] += 1.0
+    tampered.write_text(json.dumps(d))
+    cart = saved(cartpole_design(), tmp_path, "cart.json")
+    out = tmp_path / "out"
+    cases = [
+        (rollout.main, ["TSFuzzy/Nope-v0", "--design", str(good)], "unknown env id 'TSFuzzy/Nope-v0'"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(tmp_path / "missing.json")], "does not exist"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(corrupt)], "not valid JSON"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(tampered)], "corrupt"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(cart)], "is for model 'cartpole_5rule'"),
+        (rollout.main, ["TSFuzzy/CartPole-v0", "--design", str(good)], "2 states"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--mass-scale", "foot=2"], "no perturbable 'foot'"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--param", "nope=1"], "no parameter 'nope'"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--reference", "eq9.99"], "unknown reference preset"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--delay-ms", "0.5"], "multiple of physics_dt"),
+        (video.main, ["TSFuzzy/Buck-v0", "--baseline", "zero", "--out", str(out / "v.mp4")], "no renderer"),
+        (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "bogus=1:2:3"],
+         "unknown grid field 'bogus'"),
+        (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(cart), "--grid", "mass=1,2"], "cartpole_5rule"),
+        (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "mass.arm=1,2"], "no perturbable 'arm'"),
+    ]
+    for fn, argv, pattern in cases:
+        if "--out" not in argv:
+            argv = argv + ["--out", str(out)]
+        code, stdout, err = _run_main(capsys, fn, argv)
+        _assert_clean_error(code, stdout, err, pattern)
+        assert not out.exists(), argv
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cart.json", "corrupt.json", "gc.json", "tampered.json"]
+
+
+def test_cli_exit_status_in_a_real_process(tmp_path):
+    r = run_cli("evaluate.py", "TSFuzzy/TwoLink-v0", "--baseline", "zero", "--grid", "speed=1,2", "--out", tmp_path / "o")
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0
+    assert r.stderr.startswith("error: unknown grid field 'speed'")
+    assert not (tmp_path / "o").exists()
+    r = run_cli("rollout.py", "TSFuzzy/TORA-v0", "--baseline", "zero", "--duration", "0.2", "--out", tmp_path / "t")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "t" / "metrics.json").exists()
