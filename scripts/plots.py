@@ -99,19 +99,35 @@ def plot_trajectory(traj: Mapping[str, Any], env, path: str | Path, *, title: st
     return path
 
 
-_SYMBOL = {"certificate held": "\u2713", "certificate failed": "\u2717", "stable, certificate not applicable": "\u25cb",
-           "diverged": "div", "diverged in some episodes": "div?", "bounded, not converged": "~"}
+def _cell_mark(cell: Sequence[Mapping[str, Any]]) -> str:
+    """Stability mark and certificate mark of one heat-map cell (all its episodes)."""
+    if all(r["diverged"] for r in cell):
+        stab = "div"
+    elif any(r["diverged"] for r in cell):
+        stab = "div?"
+    elif all(r["converged"] for r in cell):
+        stab = "conv"
+    else:
+        stab = "~"
+    holds = [r["certificate_holds"] for r in cell]
+    applies = [bool(r["certificate_applies"]) for r in cell]
+    if all(h is None for h in holds):
+        cert = ""
+    elif all(applies):
+        cert = "\u2713" if all(h is True for h in holds) else "\u2717"
+    else:
+        cert = "(\u2713)" if all(h is True for h in holds) else "(\u2717)"
+    return f"{stab} {cert}".strip()
 
 
 def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric: str, path: str | Path, *,
                  title: str = "", log: bool | None = None) -> Path:
     """Mean of ``metric`` over episodes (and the other grid axes) on one or two grid axes.
 
-    Cell marks: \u2713 certificate applied and held in every episode, \u2717 applied and failed in one,
-    \u25cb stable although the certificate did not apply, ~ bounded but not converged, div diverged.
+    Cell marks: "conv" converged in every episode, "~" bounded, "div" diverged ("div?" in some);
+    \u2713 / \u2717 the certificate applied and held / failed, (\u2713) / (\u2717) it held / failed
+    although its hypotheses were not met.
     """
-    from testbed import _status  # the grid-point status used by summary.json
-
     axes = list(axes)[:2]
     xa = axes[0]
     ya = axes[1] if len(axes) > 1 else None
@@ -129,7 +145,7 @@ def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric:
                     and math.isfinite(float(v))]
             if vals:
                 Z[iy, ix] = float(np.mean(vals))
-            marks[iy][ix] = _SYMBOL.get(_status(list(cell)), "")
+            marks[iy][ix] = _cell_mark(cell)
     finite = Z[np.isfinite(Z)]
     if log is None:
         log = bool(finite.size) and finite.min() > 0 and finite.max() / finite.min() > 100
@@ -152,8 +168,8 @@ def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric:
             txt = ("n/a" if not math.isfinite(z) else f"{z:.3g}") + (f"\n{marks[iy][ix]}" if marks[iy][ix] else "")
             ax.text(ix, iy, txt, ha="center", va="center", fontsize=7, color="w" if math.isfinite(z) else "k")
     fig.colorbar(im, ax=ax, label=metric + (" (log)" if log else ""))
-    ax.set_title((title + "\n" if title else "") + "\u2713 held  \u2717 failed  \u25cb stable w/o certificate  "
-                 "~ bounded  div diverged", fontsize=8)
+    ax.set_title((title + "\n" if title else "") + "conv / ~ bounded / div;  \u2713 held, \u2717 failed; "
+                 "(\u2713), (\u2717) hypotheses not met", fontsize=8)
     path = Path(path)
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -188,6 +188,9 @@ def env_kwargs(cfg: EpisodeConfig, *, design=None, plant: dict | None = None) ->
                     for b in sched.bodies:
                         if b not in cfg.mass_scale:
                             pert["scale"].pop(b, None)
+                    if not pert["scale"]:
+                        raise ValueError(f"every perturbable body follows the mass schedule {cfg.mass_schedule!r}; "
+                                         "a mass scale would clash with it")
         kw["perturbation"] = pert
     if cfg.delay_ms is not None:
         kw["delay"] = {"tau": float(cfg.delay_ms) / 1e3}
@@ -852,9 +855,12 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
         elif isinstance(sched, Mapping):
             scheduled = set(sched)
         scale = dict(pert.get("scale") or {})
-        for b in bodies:
-            if rest or b not in scheduled:
-                scale[b] = v
+        free = [b for b in bodies if b not in scheduled]
+        if not free:
+            raise ValueError(f"grid field {name!r}: {', '.join(bodies)} follow the mass schedule {sched!r}; "
+                             "a scale would clash with it")
+        for b in free:
+            scale[b] = v
         pert["scale"] = scale
         kw["perturbation"] = pert
     elif head in ("delay_ms", "delay") and not rest:
