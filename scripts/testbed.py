@@ -49,8 +49,9 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "scripts"):   # the packages, and plots/_cli next to this file
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
@@ -543,7 +544,7 @@ def measure(traj: Mapping[str, Any], env, source: PolicySource | None = None, *,
         Q, R = design.params.get("Q"), design.params.get("R")
         Q = None if Q is None or np.asarray(Q).shape != (n, n) else np.asarray(Q, dtype=float)
         R = None if R is None or np.asarray(R).shape != (u.n_u, u.n_u) else np.asarray(R, dtype=float)
-    weights = "design" if Q is not None and R is not None else "env"
+    weights = f"Q: {'env' if Q is None else 'design'}, R: {'env' if R is None else 'design'}"
     Q = u.Q if Q is None else Q
     R = u.R if R is None else R
     t = traj["t"]
