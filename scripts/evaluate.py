@@ -41,8 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--episodes", type=int, default=1, help="episodes per grid point and design (default 1)")
     g.add_argument("--workers", type=int, help="parallel processes (default: the CPU count)")
     g.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    g.add_argument("--metric", default="error_after_transient", choices=sorted(METRIC_DOC), metavar="NAME",
-                   help="heat-map metric (default error_after_transient): " + ", ".join(sorted(METRIC_DOC)))
+    numeric = sorted(k for k in METRIC_DOC if k != "divergence_reason")
+    g.add_argument("--metric", default="error_after_transient", choices=numeric, metavar="NAME",
+                   help="heat-map metric (default error_after_transient; booleans give the fraction of "
+                        "episodes): " + ", ".join(numeric))
     g.add_argument("--heatmap-axes", nargs="+", metavar="FIELD", help="one or two grid fields (default: the first two)")
     g.add_argument("--log-color", dest="log_color", action="store_true", default=None, help="logarithmic colour scale")
     g.add_argument("--linear-color", dest="log_color", action="store_false", help="linear colour scale")

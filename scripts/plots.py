@@ -141,8 +141,7 @@ def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric:
             if not cell:
                 continue
             vals = [r.get(metric) for r in cell]
-            vals = [float(v) for v in vals if isinstance(v, (int, float)) and not isinstance(v, bool)
-                    and math.isfinite(float(v))]
+            vals = [float(v) for v in vals if isinstance(v, (int, float)) and math.isfinite(float(v))]  # bools: fraction
             if vals:
                 Z[iy, ix] = float(np.mean(vals))
             marks[iy][ix] = _cell_mark(cell)

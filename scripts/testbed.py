@@ -743,9 +743,13 @@ def _plot_title(cfg: EpisodeConfig, src: PolicySource, doc: dict) -> str:
 def summary_line(doc: Mapping[str, Any]) -> str:
     """One printable line per rollout."""
     c = doc["certificate"]
+
+    def g(v, f=".4g"):
+        return "n/a" if v is None else format(v, f)
+
     s = (f"{doc['env_id']} [{doc['policy']['label']}]: t = {doc['duration']:.4g} s, "
-         f"error after transient {doc['error_after_transient']:.4g}, final error {doc['final_error']:.3g}, "
-         f"J = {doc['cost_J']:.4g}, max|u| = {doc['max_abs_u']:.4g}, "
+         f"error after transient {g(doc['error_after_transient'])}, final error {g(doc['final_error'], '.3g')}, "
+         f"J = {g(doc['cost_J'])}, max|u| = {g(doc['max_abs_u'])}, "
          f"{'diverged (' + doc['divergence_reason'] + ')' if doc['diverged'] else ('converged' if doc['converged'] else 'bounded, not converged')}")
     if c["kind"] != "none":
         meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
@@ -1015,7 +1019,7 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
         for key, rs in pts.items():
             grid = {a: v for (a, _), v in zip(axes, key)}
             st = _status(rs)
-            vals = [r.get(metric) for r in rs if isinstance(r.get(metric), (int, float)) and not isinstance(r.get(metric), bool)]
+            vals = [r.get(metric) for r in rs if isinstance(r.get(metric), (int, float))]
             reasons = sorted({x for r in rs for x in (r["certificate_reasons"].split("; ") if r["certificate_reasons"] else [])})
             points.append({"grid": grid, "episodes": len(rs), "status": st,
                            "applies": sum(bool(r["certificate_applies"]) for r in rs),
@@ -1083,7 +1087,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         env.close()
     validate_grid(cfg.env_id, base_kw, axes, plant)
     points = list(itertools.product(*[v for _, v in axes])) if axes else [()]
-    if metric not in _metrics.METRIC_DOC:
+    if metric not in _metrics.METRIC_DOC or metric == "divergence_reason":
         raise ValueError(f"unknown metric {metric!r}; metrics: {', '.join(_metrics.METRIC_DOC)}")
     if heatmap_axes is not None:
         for a in heatmap_axes:
