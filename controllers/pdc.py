@@ -15,9 +15,10 @@ Observation layout.  By default the first n entries of ``obs`` are x and, for tr
 next n are x_r (the layout of this package's environments with a reference model).  Pass
 ``state_index`` / ``reference_index`` for other layouts.
 
-The per-call path is allocation-light: memberships in pure Python on floats, then one stacked
-matrix-vector product; for the 9-rule manipulator one call costs a few microseconds
-(``scripts/bench_lmi.py`` prints the figure).
+The per-call path is allocation-light: memberships in pure Python on floats (an outer product
+for grid rule bases), then one stacked matrix-vector product.  For the 9-rule manipulator one
+call measured 6.6 us here, 2.6 us of it the memberships (``scripts/bench_lmi.py``; the rest is
+numpy's per-call overhead on 8-vectors).
 """
 from __future__ import annotations
 

@@ -203,9 +203,12 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         "thesis_2.5.1": dict(
             perturbation="thesis_2.5.1", reference="eq2.49", x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0
         ),
+        # The eq. (3.59) reference swings to +-1.18 rad, beyond the model's domain |x1| <= pi/3
+        # (and the transient from pi/3 reaches |x2| > 4): the thesis's Fig. 3.9 runs outside the
+        # domain it designed for, so the scenario only ends the episode when the pole falls.
         "thesis_3.5.2": dict(
             perturbation="thesis_3.5.2", reference="eq3.59", x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0,
-            Q=1e5 * np.eye(2), R=np.eye(1),
+            Q=1e5 * np.eye(2), R=np.eye(1), domain=[[-math.pi / 2, math.pi / 2], [-math.inf, math.inf]],
         ),
         "thesis_4.5.2": dict(
             params=dict(m=2.0, M=8.0, eta=1000.0), disturbance="thesis_4.5.2", reference="eq4.82",

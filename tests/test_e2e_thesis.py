@@ -101,13 +101,14 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule():
 
     The seed's set-up cannot stay inside the model's domain |x1| <= pi/3, |x2| <= 4: the
     reference itself swings to +-1.18 rad (|H(j1)| 5 = 5/|3 + 3j|), and the transient from
-    pi/3 reaches x2 = -4.8 rad/s.  With the env's default domain the episode ends at 68 ms
-    (asserted below), so the tracking run uses domain=False; the certificate (J = 8.4e5 <= J0 =
+    pi/3 reaches x2 = -4.8 rad/s.  With the model's domain as termination the episode ends at
+    68 ms (asserted below), so the scenario terminates only when the pole falls (|x1| > pi/2);
+    the certificate (J = 8.4e5 <= J0 =
     5.26e7) then holds but does not apply (domain, 64 saturated steps at |u| = 1000 N).  The
     scheduled masses stay in the model's ranges m in [2, 3], M in [8, 10]: no mass reason."""
     d = cartpole_design()
     assert d.theorem.startswith("Theorem 3.4")
-    cfg = testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2", domain=False)
+    cfg = testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2")
     traj, met = episode(cfg, d, transient=5.0)
     assert traj["termination"] == "" and met["completed"]
     late = met["error_after_transient_per_state"]
@@ -123,7 +124,9 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule():
     assert c["holds"] and c["measured"] < 0.05 * c["bound"]
     assert not c["applies"]
     assert any("domain" in r for r in c["reasons"]) and not any("mass" in r for r in c["reasons"])
-    # with the operating domain on, the same run ends in the first transient
-    traj2, met2 = episode(testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2"), d)
+    # with the model's operating domain (Sec. 2.5.1) as termination, the run ends in the first transient
+    model_domain = [[-math.pi / 3, math.pi / 3], [-4.0, 4.0]]
+    traj2, met2 = episode(testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2",
+                                                extra={"domain": model_domain}), d)
     assert traj2["termination"].startswith("domain: x2") and traj2["t"][-1] < 0.1
     assert met2["diverged"] and met2["divergence_reason"].startswith("domain")

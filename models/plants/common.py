@@ -108,6 +108,12 @@ class Plant:
     params_type: ClassVar[type] = object
 
     def __init__(self, params: Any = None, **changes: float) -> None:
+        if dataclasses.is_dataclass(self.params_type):
+            known = {f.name for f in dataclasses.fields(self.params_type)}
+            given = set(params) if isinstance(params, Mapping) else set()
+            unknown = sorted((given | set(changes)) - known)
+            if unknown:
+                raise ValueError(f"{self.name} has no parameter {unknown[0]!r}; parameters: {', '.join(sorted(known))}")
         if params is None:
             params = self.params_type()
         elif isinstance(params, Mapping):
