@@ -177,14 +177,6 @@ class CartPole(MujocoPlant):
             raise ValueError("cartpole parameter eta must be nonzero, got 0")
 
     @property
-    def u_low(self) -> np.ndarray:
-        return np.array([-self.params.u_max])
-
-    @property
-    def u_high(self) -> np.ndarray:
-        return np.array([self.params.u_max])
-
-    @property
     def domain(self) -> np.ndarray:
         """Sec. 2.5.1: x1 in [-pi/3, pi/3], x2 in [-4, 4]."""
         return np.array([[-math.pi / 3, math.pi / 3], [-4.0, 4.0]])

@@ -158,13 +158,13 @@ class Plant:
     # --------------------------------------------------------------- limits
     @property
     def u_low(self) -> np.ndarray:
-        """Lower actuator limit (the action space's lower bound)."""
-        raise NotImplementedError
+        """Lower actuator limit (the action space's lower bound); default -u_high."""
+        return -self.u_high
 
     @property
     def u_high(self) -> np.ndarray:
-        """Upper actuator limit."""
-        raise NotImplementedError
+        """Upper actuator limit; default: the single input's ``params.u_max``."""
+        return np.array([self.params.u_max])
 
     @property
     def domain(self) -> np.ndarray:

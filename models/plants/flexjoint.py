@@ -206,14 +206,6 @@ class FlexJoint(MujocoPlant):
             raise ValueError(f"flexjoint needs I2 > m l^2 (inertia about the pivot), got I2={p.I2!r}")
 
     @property
-    def u_low(self) -> np.ndarray:
-        return np.array([-self.params.u_max])
-
-    @property
-    def u_high(self) -> np.ndarray:
-        return np.array([self.params.u_max])
-
-    @property
     def domain(self) -> np.ndarray:
         """The two-rule model covers x1 in [-pi, pi] (sin x1/x1 >= 0); others unbounded."""
         inf = np.inf

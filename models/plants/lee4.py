@@ -97,14 +97,6 @@ class Lee4(OdePlant):
                 raise ValueError(f"lee4 parameter {k} must be positive, got {getattr(p, k)!r}")
 
     @property
-    def u_low(self) -> np.ndarray:
-        return np.array([-self.params.u_max])
-
-    @property
-    def u_high(self) -> np.ndarray:
-        return np.array([self.params.u_max])
-
-    @property
     def domain(self) -> np.ndarray:
         p, inf = self.params, np.inf
         return np.array([[-p.a, p.a], [-inf, inf], [-p.b, p.b], [-inf, inf]])

@@ -241,14 +241,6 @@ class Tora(MujocoPlant):
         return self.params.eps
 
     @property
-    def u_low(self) -> np.ndarray:
-        return np.array([-self.params.u_max])
-
-    @property
-    def u_high(self) -> np.ndarray:
-        return np.array([self.params.u_max])
-
-    @property
     def domain(self) -> np.ndarray:
         """Rules of Sec. 2.5.3 cover y1 = x3 in [-pi, pi]; the other states are unbounded."""
         inf = np.inf

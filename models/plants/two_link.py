@@ -223,10 +223,6 @@ class TwoLink(MujocoPlant):
                 raise ValueError(f"two_link parameter {k} must be positive, got {getattr(p, k)!r}")
 
     @property
-    def u_low(self) -> np.ndarray:
-        return -self.u_high
-
-    @property
     def u_high(self) -> np.ndarray:
         return np.array([self.params.u1_max, self.params.u2_max])
 
