@@ -20,7 +20,7 @@ import numpy as np
 from .fuzzy import RuleBase
 from .uncertainty import NormBounded, Parametric
 
-__all__ = ["TSModel", "Domain", "FORMAT", "read_json"]
+__all__ = ["TSModel", "Domain", "FORMAT", "read_json", "load_json_file"]
 
 FORMAT = "tsfuzzy-model/1"
 
@@ -34,6 +34,16 @@ def read_json(path: str | Path, what: str) -> dict:
         raise ValueError(f"{what} file {str(path)!r} does not exist") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{what} file {str(path)!r} is not valid JSON: {exc}") from None
+
+
+def load_json_file(path: str | Path, what: str, from_dict):
+    """``from_dict(read_json(path))``, with a malformed file's KeyError/TypeError/... turned into a
+    ValueError naming the file (shared by model and design files)."""
+    data = read_json(path, what)
+    try:
+        return from_dict(data)
+    except (KeyError, TypeError, IndexError, AttributeError) as exc:
+        raise ValueError(f"{what} file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -300,8 +310,4 @@ class TSModel:
 
     @classmethod
     def load(cls, path: str | Path) -> "TSModel":
-        data = read_json(path, "model")
-        try:
-            return cls.from_dict(data)
-        except (KeyError, TypeError, IndexError, AttributeError) as exc:
-            raise ValueError(f"model file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
+        return load_json_file(path, "model", cls.from_dict)

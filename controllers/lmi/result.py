@@ -14,7 +14,7 @@ from typing import Mapping
 
 import numpy as np
 
-from models.ts_model import TSModel, read_json
+from models.ts_model import TSModel, load_json_file
 
 from .core import SolveInfo, VerificationReport
 
@@ -147,8 +147,4 @@ class DesignResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "DesignResult":
-        data = read_json(path, "design")
-        try:
-            return cls.from_dict(data)
-        except (KeyError, TypeError, IndexError, AttributeError) as exc:
-            raise ValueError(f"design file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
+        return load_json_file(path, "design", cls.from_dict)

@@ -29,8 +29,8 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import gain_limit, gains_from
-from .core import InfeasibleDesign, LMIProblem, SolverFailure, he
+from .blocks import gain_limit, gains_from, psd_sqrt, weight
+from .core import InfeasibleDesign, LMIProblem, SolverFailure, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
 
@@ -40,10 +40,6 @@ __all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_
 
 def _scale(model: TSModel) -> float:
     return float(max(1.0, max(np.linalg.norm(a, 2) for a in model.A)))
-
-
-def _pairs(model, relaxation):
-    return model.rule_base.coactive_pairs()
 
 
 def _stab_problem(model: TSModel, relaxation: str, theorem: str, alpha=None, input_bound=None,
@@ -66,7 +62,7 @@ def _stab_problem(model: TSModel, relaxation: str, theorem: str, alpha=None, inp
         return F if alpha is None else F + 2 * alpha * Y
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="He(A_i Y + B_i X_i) < 0",
-                   eq_ij="He(A_i Y + B_i X_j) pair condition", pairs=_pairs(model, relaxation))
+                   eq_ij="He(A_i Y + B_i X_j) pair condition", pairs=model.rule_base.coactive_pairs())
     if gain_limits is not None:
         gain_limit(prob, Y, X, *gain_limits)
     return prob, Y, X
@@ -103,8 +99,6 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str 
     initial state (n,) or several (n, K); the default, the identity, minimizes trace(P), whose
     minimizer for one rule is the Riccati solution (the LQR cross-check of the tests).
     """
-    from .blocks import psd_sqrt, weight
-
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     Q = weight("Q", Q, n)
     R = weight("R", R, m)
@@ -122,12 +116,11 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str 
                  sense=">=")
 
     def phi(i, j):
-        from .core import assemble
         return assemble([[he(model.A[i] @ Y + model.B[i] @ X[j])], [Sq @ Y, -np.eye(n)],
                          [Sr @ X[j], None, -np.eye(m)]])
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="cost phi_ii < 0", eq_ij="cost pair condition",
-                   pairs=_pairs(model, relaxation))
+                   pairs=model.rule_base.coactive_pairs())
     if gain_limits is not None:
         gain_limit(prob, Y, X, *gain_limits)
     prob.minimize(sum(alphas))
@@ -222,7 +215,7 @@ def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6):
         return F if alpha is None else F + 2 * alpha * P
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="G_ii' P + P G_ii < 0",
-                   eq_ij="G_ij' P + P G_ij pair condition", pairs=_pairs(model, relaxation))
+                   eq_ij="G_ij' P + P G_ij pair condition", pairs=model.rule_base.coactive_pairs())
     return prob
 
 
