@@ -6,13 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from test_e2e_common import delay_design, testbed
+import testbed
 
 GRID = ["mass=0.9:1.1:3", "delay_ms=0,30,45"]
 
 
 @pytest.fixture(scope="module")
-def sweeps(tmp_path_factory):
+def sweeps(tmp_path_factory, delay_design):
     """3 masses x 3 delays, the seed-003 delay design and the zero baseline, from x(0) = 0 with
     the seed's reference and disturbance (so the gamma^2 certificate can apply), 2 s episodes,
     once with 1 worker and once with 2."""
@@ -20,7 +20,7 @@ def sweeps(tmp_path_factory):
     out = {}
     for w in (1, 2):
         d = tmp_path_factory.mktemp(f"sweep_w{w}")
-        res = testbed.sweep(cfg, [testbed.PolicySource("delay30", design=delay_design()), "zero"], GRID,
+        res = testbed.sweep(cfg, [testbed.PolicySource("delay30", design=delay_design), "zero"], GRID,
                             out_dir=d, workers=w, progress=False)
         out[w] = (d, res)
     return out

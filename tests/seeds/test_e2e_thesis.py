@@ -11,17 +11,20 @@ import math
 import numpy as np
 import pytest
 
-from test_e2e_common import PI, cartpole_design, episode, gc_design, testbed
+import testbed
 
 UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 
 
-def _gc(**kw):
-    cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", **kw)
-    return episode(cfg, gc_design())
+@pytest.fixture
+def _gc(gc_design, episode):
+    def run(**kw):
+        cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", **kw)
+        return episode(cfg, gc_design)
+    return run
 
 
-def test_sec_3_5_1_tracking_error_after_transient_and_certificate_holds():
+def test_sec_3_5_1_tracking_error_after_transient_and_certificate_holds(_gc, gc_design):
     """Reference eq. 3.54/3.55 from x(0) = [0.5, 0, -0.5, 0], x_r(0) = [-0.5, 0, 0.5, 0], 30 s, the
     env's torque limits 25/15 N m.  Measured: max |e_i| for t >= 7.5 s = [0.0029 rad, 0.0063 rad/s,
     0.0055 rad, 0.0095 rad/s] (reference amplitude 1.13 rad); J = 2.53e5 <= J0 = 9.74e7.  The
@@ -39,13 +42,13 @@ def test_sec_3_5_1_tracking_error_after_transient_and_certificate_holds():
     assert 1e5 < c["measured"] < 1e6 and c["bound"] > 50 * c["measured"]
     assert not c["applies"] and any("saturation" in r for r in c["reasons"])
     # from the design's own x(0), x_r(0) and horizon the recomputed bound is the design's J0
-    d = gc_design()
+    d = gc_design
     assert c["r_energy"] == pytest.approx(1920.0, rel=1e-9)          # int_0^30 64 dt
     assert c["bound"] == pytest.approx(d.bound["J0_tight"], rel=1e-9)
     assert c["bound"] <= d.bound["value"]
 
 
-def test_sec_3_5_1_unsaturated_certificate_applies_and_holds():
+def test_sec_3_5_1_unsaturated_certificate_applies_and_holds(_gc):
     """Without torque limits (the thesis's Sec. 3.5.1 states none) every hypothesis holds:
     measured J = 3.91e5 <= J0 = 9.74e7, peak torques 1899 / 835 N m."""
     traj, met = _gc(params=UNSATURATED)
@@ -56,10 +59,10 @@ def test_sec_3_5_1_unsaturated_certificate_applies_and_holds():
     assert met["error_after_transient"] < 0.015
 
 
-def test_certificate_is_recomputed_for_another_initial_state_and_horizon():
+def test_certificate_is_recomputed_for_another_initial_state_and_horizon(_gc, gc_design):
     """x(0) = [0.3, 0, 0.2, 0], 12 s: bound = x_bar(0)' P x_bar(0) + a^2 * 64 * 12, checked by hand."""
     traj, met = _gc(x0=[0.3, 0.0, 0.2, 0.0], duration=12.0, params=UNSATURATED)
-    d = gc_design()
+    d = gc_design
     c = met["certificate"]
     xb = np.concatenate([[0.3, 0.0, 0.2, 0.0], [-0.5, 0.0, 0.5, 0.0]])
     expect = float(xb @ d.lyapunov["P"] @ xb) + d.bound["a2"] * 64.0 * 12.0
@@ -68,7 +71,7 @@ def test_certificate_is_recomputed_for_another_initial_state_and_horizon():
 
 
 @pytest.mark.parametrize("control_dt_ms, ok", [(1, True), (5, True), (20, False)])
-def test_control_period_sampled_data_limit(control_dt_ms, ok):
+def test_control_period_sampled_data_limit(control_dt_ms, ok, _gc):
     """Why the testbed holds the input for one 1 ms physics step by default: the gains are of
     order 1e3.  Measured (unsaturated): 1 and 5 ms track alike (late error 0.0095), 20 ms
     diverges (leaves the domain at 10.8 s) and J = 1.19e8 exceeds the bound 3.57e7 of that run
@@ -85,7 +88,7 @@ def test_control_period_sampled_data_limit(control_dt_ms, ok):
         assert c["holds"] is False
 
 
-def test_mass_perturbation_makes_the_nominal_certificate_not_applicable():
+def test_mass_perturbation_makes_the_nominal_certificate_not_applicable(_gc):
     """m2 x 1.1: the nominal Theorem 3.2 design no longer covers the plant (reported), the loop
     still tracks (15 s: measured late error 0.0094, J = 2.49e5 below the run's J0 = 4.91e7)."""
     traj, met = _gc(mass_scale={"link2": 1.1}, duration=15.0)
@@ -94,7 +97,7 @@ def test_mass_perturbation_makes_the_nominal_certificate_not_applicable():
     assert met["converged"] and met["error_after_transient"] < 0.015 and c["holds"]
 
 
-def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule():
+def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule(cartpole_design, episode):
     """Theorem 3.4 (Table 3.1 weights Q = 1e5 I, R = 1), m(t) = 2.5 + 0.5 sin^2 5t,
     M(t) = 9 + sin 4t, x(0) = [pi/3, 0], eq. (3.59), 20 s.  Measured for t >= 5 s:
     |e1| <= 0.0711 rad, |e2| <= 0.0957 rad/s, against a reference of amplitude 1.18 rad.
@@ -106,7 +109,7 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule():
     the certificate (J = 8.4e5 <= J0 =
     5.26e7) then holds but does not apply (domain, 64 saturated steps at |u| = 1000 N).  The
     scheduled masses stay in the model's ranges m in [2, 3], M in [8, 10]: no mass reason."""
-    d = cartpole_design()
+    d = cartpole_design
     assert d.theorem.startswith("Theorem 3.4")
     cfg = testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2")
     traj, met = episode(cfg, d, transient=5.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from test_e2e_common import testbed
+import testbed
 
 from controllers.certificate import check_certificate
 from envs.metrics import trajectory_metrics
@@ -134,11 +134,9 @@ def test_lqr_baseline_linearizes_the_analytic_plants():
     np.testing.assert_allclose(lin["B"], [[0], [-a / den]], rtol=1e-7)
 
 
-def test_mass_issue_uses_the_model_ranges_for_robust_designs():
-    from test_e2e_common import cartpole_design
-
+def test_mass_issue_uses_the_model_ranges_for_robust_designs(cartpole_design):
     env = testbed.make_env("TSFuzzy/CartPole-v0", {})
-    d = cartpole_design()
+    d = cartpole_design
     names = ("cart", "pole")
     assert testbed.mass_issue(env, d, np.array([[8.0, 2.0], [10.0, 3.0]]), names) == ""
     msg = testbed.mass_issue(env, d, np.array([[9.0, 2.5], [9.0, 3.5]]), names)

@@ -12,7 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_e2e_common import SEED003_K23, delay_design, episode, testbed
+import testbed
+
+#: seed 003 eq. (23): the one-rule "robust" gain of Sun et al. 2007, u = K x
+SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
+                        [14.6547, -3.4203, -62.7788, -22.1846]])
 
 UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 #: seed 003 eq. (24), printed: u = K [x; x_r]
@@ -20,7 +24,12 @@ SEED003_K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -
                         [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
 
 
-def _run(source, delay_ms, params=None):
+@pytest.fixture
+def _run(episode):
+    return lambda source, delay_ms, params=None: _run_one(episode, source, delay_ms, params)
+
+
+def _run_one(episode, source, delay_ms, params=None):
     cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", delay_ms=delay_ms,
                                 params=params or {})
     traj, met = episode(cfg, source)
@@ -28,7 +37,7 @@ def _run(source, delay_ms, params=None):
 
 
 @pytest.mark.parametrize("params", [None, UNSATURATED], ids=["limits_25_15", "unsaturated"])
-def test_gain_23_without_delay_brings_the_manipulator_to_rest(params):
+def test_gain_23_without_delay_brings_the_manipulator_to_rest(params, _run):
     """Seed Fig. 2: 'all the state variables converge to the equilibrium states quickly'.
     Measured: ||x(10 s)|| = 4.7e-10 (limits; saturated 4.9% of the steps) / 2.5e-10
     (unsaturated); settling (10% of |x(0)|_inf) at 1.8 s / 1.5 s; max |x_i| after 3 s 0.0096 / 0.0052."""
@@ -40,7 +49,7 @@ def test_gain_23_without_delay_brings_the_manipulator_to_rest(params):
 
 
 @pytest.mark.parametrize("params", [None, UNSATURATED], ids=["limits_25_15", "unsaturated"])
-def test_gain_23_with_24ms_delay_does_not_converge(params):
+def test_gain_23_with_24ms_delay_does_not_converge(params, _run):
     """Seed Fig. 3: with 24 ms on both torques 'the state variables do not converge'.  Measured:
     ||x(10 s)|| = 1.11 (limits) / 1.71 (unsaturated) from ||x(0)|| = 1.70; the peak of ||x|| over
     8-10 s equals that over 4-6 s (1.23 / 1.23 with limits: a limit cycle bounded by the
@@ -55,13 +64,13 @@ def test_gain_23_with_24ms_delay_does_not_converge(params):
 
 
 @pytest.mark.parametrize("which", ["lmi_common_gain", "printed_eq24"])
-def test_delay_dependent_design_converges_with_30ms_delay(which):
+def test_delay_dependent_design_converges_with_30ms_delay(which, _run, request):
     """Seed Fig. 4: the delay-dependent controller (one common gain, tau_bar = 30 ms, reference
     and disturbance zero) brings the manipulator to rest with 30 ms on both torques.  Measured,
     re-solved LMI design: ||x(10 s)|| = 1.0e-10 (limits) / 2.7e-11 (unsaturated); the printed
     gain (24): 7.6e-11 (limits).  K(23) with the same 30 ms keeps oscillating (||x(10 s)|| = 1.42)."""
     if which == "lmi_common_gain":
-        d = delay_design()
+        d = request.getfixturevalue("delay_design")
         assert d.verified and d.bound["tau_bar"] == pytest.approx(0.030)
         source, cases = d, (None, UNSATURATED)
     else:
@@ -81,12 +90,12 @@ def test_delay_dependent_design_converges_with_30ms_delay(which):
     assert np.linalg.norm(x23[-1]) > 0.5
 
 
-def test_delay_design_gamma_certificate_from_zero_state_with_seed_disturbance():
+def test_delay_design_gamma_certificate_from_zero_state_with_seed_disturbance(delay_design, episode):
     """Eq. (9) from x(0) = x_r(0) = 0, 30 ms delay, the seed's w = 0.1 [sin 2t, cos 2t, cos 2t,
     sin 2t] and r = [0, 8 sin t, 0, 8 cos t]: int |C_bar x_bar|^2 <= gamma^2 int (w'w + r'r).
     Measured over 10 s: 77.53 / (0.200 + 640.0) = 0.121 against gamma^2 = 45.1, no saturation,
     so the certificate applies and holds with a factor 370 to spare."""
-    d = delay_design()
+    d = delay_design
     cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=10.0)
     traj, met = episode(cfg, d)
     c = met["certificate"]

@@ -6,7 +6,7 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-from test_e2e_common import gc_design, testbed
+import testbed
 
 CFG = dict(env_id="TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=2.0, mass_scale={"link2": 1.05})
 
@@ -19,11 +19,11 @@ def _frames(path):
     return meta, frames
 
 
-def test_video_decodes_with_expected_frames_size_and_motion(tmp_path):
+def test_video_decodes_with_expected_frames_size_and_motion(tmp_path, gc_design):
     """2 s at 20 fps in real time -> floor(2 * 20) + 1 = 41 frames of 320x240; H.264."""
     cfg = testbed.EpisodeConfig(**CFG)
     path = tmp_path / "run.mp4"
-    res = testbed.rollout(cfg, gc_design(), video=path, fps=20, width=320, height=240)
+    res = testbed.rollout(cfg, gc_design, video=path, fps=20, width=320, height=240)
     assert res["video"]["frames"] == 41
     meta, frames = _frames(path)
     assert meta["codec"] == "h264" and meta["fps"] == pytest.approx(20.0)
@@ -38,22 +38,22 @@ def test_video_decodes_with_expected_frames_size_and_motion(tmp_path):
     assert not list(tmp_path.glob(".*partial*"))
 
 
-def test_recording_leaves_the_trajectory_unchanged_and_speed_sets_the_frame_count(tmp_path):
+def test_recording_leaves_the_trajectory_unchanged_and_speed_sets_the_frame_count(tmp_path, gc_design):
     cfg = testbed.EpisodeConfig(**CFG)
-    plain = testbed.rollout(cfg, gc_design())["traj"]
-    rec = testbed.rollout(cfg, gc_design(), video=tmp_path / "fast.mp4", fps=10, speed=2.0, width=160, height=160)
+    plain = testbed.rollout(cfg, gc_design)["traj"]
+    rec = testbed.rollout(cfg, gc_design, video=tmp_path / "fast.mp4", fps=10, speed=2.0, width=160, height=160)
     for k in ("t", "x", "x_r", "u", "u_cmd"):
         np.testing.assert_array_equal(plain[k], rec["traj"][k])
     assert rec["video"]["frames"] == 11                      # 2 s at 2x speed, 10 fps: 1 s of video
     assert len(_frames(tmp_path / "fast.mp4")[1]) == 11
 
 
-def test_video_bad_input_writes_nothing(tmp_path):
+def test_video_bad_input_writes_nothing(tmp_path, gc_design):
     cfg = testbed.EpisodeConfig(**CFG)
     with pytest.raises(ValueError, match="even frame sizes"):
-        testbed.rollout(cfg, gc_design(), video=tmp_path / "odd.mp4", width=161, height=160)
+        testbed.rollout(cfg, gc_design, video=tmp_path / "odd.mp4", width=161, height=160)
     with pytest.raises(ValueError, match="no renderer"):     # an ODE plant
         testbed.rollout(testbed.EpisodeConfig("TSFuzzy/Lee4-v0", duration=0.1), "zero", video=tmp_path / "x.mp4")
     with pytest.raises(ValueError, match=".mp4"):
-        testbed.rollout(cfg, gc_design(), video=tmp_path / "x.avi")
+        testbed.rollout(cfg, gc_design, video=tmp_path / "x.avi")
     assert list(tmp_path.iterdir()) == []

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from test_e2e_common import cartpole_design, gc_design, run_cli, saved, testbed
+import testbed
 
-import evaluate  # noqa: E402  (scripts/ is on sys.path via test_e2e_common)
+import evaluate  # noqa: E402  (scripts/ is on sys.path via conftest, transitional)
 import quickstart as quickstart_cli  # noqa: E402
 import rollout  # noqa: E402
 import video  # noqa: E402
@@ -38,8 +38,8 @@ def test_every_flag_is_documented(mod):
     assert ("--grid" in text and "--workers" in text and "--episodes" in text) == (mod is evaluate)
 
 
-def test_rollout_cli_writes_metrics_trajectory_plot(tmp_path, capsys):
-    design = saved(gc_design(), tmp_path, "gc.json")
+def test_rollout_cli_writes_metrics_trajectory_plot(tmp_path, capsys, saved, gc_design):
+    design = saved(gc_design, "gc.json")
     out = tmp_path / "run"
     code, stdout, err = _run_main(capsys, rollout.main, [
         "TSFuzzy/TwoLink-v0", "--design", str(design), "--reference", "eq3.54", "--duration", "3",
@@ -108,15 +108,15 @@ def _assert_clean_error(code, out, err, pattern):
     assert len(lines) == 1 and lines[0].startswith("error: ") and pattern in lines[0], err
 
 
-def test_bad_input_one_line_error_nothing_written(tmp_path, capsys):
-    good = saved(gc_design(), tmp_path, "gc.json")
+def test_bad_input_one_line_error_nothing_written(tmp_path, capsys, saved, gc_design, cartpole_design):
+    good = saved(gc_design, "gc.json")
     corrupt = tmp_path / "corrupt.json"
     corrupt.write_text(good.read_text()[:500])
     tampered = tmp_path / "tampered.json"
     d = json.loads(good.read_text())
     d["model"]["A"][0][1][0] += 1.0
     tampered.write_text(json.dumps(d))
-    cart = saved(cartpole_design(), tmp_path, "cart.json")
+    cart = saved(cartpole_design, "cart.json")
     out = tmp_path / "out"
     cases = [
         (rollout.main, ["TSFuzzy/Nope-v0", "--design", str(good)], "unknown env id 'TSFuzzy/Nope-v0'"),
@@ -144,7 +144,7 @@ def test_bad_input_one_line_error_nothing_written(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cart.json", "corrupt.json", "gc.json", "tampered.json"]
 
 
-def test_cli_exit_status_in_a_real_process(tmp_path):
+def test_cli_exit_status_in_a_real_process(tmp_path, run_cli):
     r = run_cli("evaluate.py", "TSFuzzy/TwoLink-v0", "--baseline", "zero", "--grid", "speed=1,2", "--out", tmp_path / "o")
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0
     assert r.stderr.startswith("error: unknown grid field 'speed'")

@@ -1,0 +1,99 @@
+"""Shared fixtures of the test suite: designs solved once per session, the CLI runner, markers.
+
+Markers (declared in pyproject.toml): ``slow`` (over ~10 s), ``seeds`` (reproductions of a seed
+document's published numbers, tests/seeds/).  Run ``pytest -m "not slow"`` for the quick subset.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "scripts"
+# transitional: the orchestration still lives in scripts/testbed.py (moves into envs/controllers)
+if str(SCRIPTS) not in sys.path:
+    sys.path.insert(0, str(SCRIPTS))
+
+AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], dtype=float)
+AR_359 = np.array([[0.0, 1.0], [-4.0, -3.0]])
+
+
+def seed003_cbar() -> np.ndarray:
+    C = np.zeros((2, 8))
+    C[0, 0], C[0, 4], C[1, 2], C[1, 6] = 10, -10, 10, -10
+    return C
+
+
+def pytest_collection_modifyitems(config, items):
+    """Everything under tests/seeds/ carries the ``seeds`` marker."""
+    seeds = ROOT / "tests" / "seeds"
+    for item in items:
+        if seeds in Path(str(item.fspath)).parents:
+            item.add_marker(pytest.mark.seeds)
+
+
+@pytest.fixture(scope="session")
+def gc_design():
+    """Thesis Sec. 3.5.1, Theorem 3.2 (Tanaka-Wang relaxation: ~2 s; same J0 as Lemma A.1 to 6 digits)."""
+    import testbed
+
+    return testbed.design_manipulator_gc(relaxation="tanaka_wang")
+
+
+@pytest.fixture(scope="session")
+def delay_design():
+    """Seed 003 eq. (17)-(22), tau_bar = 30 ms, d2 = d3 = d4 = 0.1, one common gain (~25 s)."""
+    from controllers.lmi import delay_hinf_tracking
+    from models.library import get_model
+
+    return delay_hinf_tracking(get_model("two_link_9rule"), AR_354, seed003_cbar(), 0.030, 0.1, 0.1, 0.1,
+                               gains="common")
+
+
+@pytest.fixture(scope="session")
+def cartpole_design():
+    """Thesis Sec. 3.5.2, Theorem 3.4, Table 3.1 weights Q = 1e5 I, R = 1, eq. (3.59), x(0) = [pi/3, 0]."""
+    from controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from models.library import get_model
+
+    E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
+    return guaranteed_cost_tracking(get_model("cartpole_5rule"), 1e5 * np.eye(2), 1.0, AR_359, [math.pi / 3, 0.0],
+                                    [0.0, 0.0], E)
+
+
+@pytest.fixture
+def saved(tmp_path):
+    """saved(design, name) -> path of the design written to tmp_path/name."""
+    def _saved(design, name: str) -> Path:
+        p = tmp_path / name
+        design.save(p)
+        return p
+    return _saved
+
+
+def _run_cli(script: str, *args, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPTS / script), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, env=dict(os.environ), cwd=str(ROOT))
+
+
+@pytest.fixture
+def run_cli():
+    """run_cli("rollout.py", *args) -> CompletedProcess of the script in a fresh interpreter."""
+    return _run_cli
+
+
+@pytest.fixture
+def episode():
+    """episode(cfg, source, **kw) -> (traj, metrics) of one episode without files."""
+    import testbed
+
+    def _episode(cfg, source, **kw):
+        res = testbed.rollout(cfg, source, **kw)
+        return res["traj"], res["metrics"]
+    return _episode
