@@ -259,6 +259,12 @@ class Premise:
         if not self.sets:
             raise ValueError(f"premise {self.name!r} has no fuzzy sets")
         object.__setattr__(self, "sets", dict(self.sets))
+        seen: dict = {}
+        for sname, mf in self.sets.items():
+            if mf in seen:
+                raise ValueError(f"premise {self.name!r}: fuzzy sets {seen[mf]!r} and {sname!r} are identical "
+                                 f"({mf.to_dict()}); give each set its own parameters or merge them")
+            seen[mf] = sname
         if self.domain is not None:
             lo, hi = map(float, self.domain)
             if not hi > lo:

@@ -20,16 +20,48 @@ import numpy as np
 from .fuzzy import RuleBase
 from .uncertainty import NormBounded, Parametric
 
-__all__ = ["TSModel", "Domain", "FORMAT", "read_json", "load_json_file"]
+__all__ = ["TSModel", "Domain", "FORMAT", "read_json", "load_json_file", "dumps_json"]
 
 FORMAT = "tsfuzzy-model/1"
 
 
+#: Non-finite floats are written as these strings: standard JSON has no NaN or Infinity literals,
+#: and strict parsers reject Python's bare ``NaN``.  ``read_json`` turns them back into floats
+#: (and still reads the bare literals of files written before).
+NONFINITE = {"NaN": float("nan"), "Infinity": float("inf"), "-Infinity": float("-inf")}
+
+
+def _encode_nonfinite(v):
+    if isinstance(v, float) and not np.isfinite(v):
+        return "NaN" if v != v else ("Infinity" if v > 0 else "-Infinity")
+    if isinstance(v, dict):
+        return {k: _encode_nonfinite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_encode_nonfinite(x) for x in v]
+    return v
+
+
+def _decode_nonfinite(v):
+    if isinstance(v, str):
+        return NONFINITE.get(v, v)
+    if isinstance(v, dict):
+        return {k: _decode_nonfinite(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_decode_nonfinite(x) for x in v]
+    return v
+
+
+def dumps_json(obj, **kw) -> str:
+    """Standard (strict) JSON: non-finite floats become the strings "NaN", "Infinity", "-Infinity"."""
+    return json.dumps(_encode_nonfinite(obj), allow_nan=False, **kw)
+
+
 def read_json(path: str | Path, what: str) -> dict:
-    """Read a JSON file, turning a missing or unparsable file into one clear ValueError."""
+    """Read a JSON file, turning a missing or unparsable file into one clear ValueError; the strings
+    "NaN", "Infinity", "-Infinity" written by ``dumps_json`` come back as floats."""
     path = Path(path)
     try:
-        return json.loads(path.read_text())
+        return _decode_nonfinite(json.loads(path.read_text()))
     except FileNotFoundError:
         raise ValueError(f"{what} file {str(path)!r} does not exist") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -44,6 +76,10 @@ def load_json_file(path: str | Path, what: str, from_dict):
         return from_dict(data)
     except (KeyError, TypeError, IndexError, AttributeError) as exc:
         raise ValueError(f"{what} file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
+    except ValueError as exc:
+        if str(path) in str(exc):
+            raise
+        raise ValueError(f"{what} file {str(path)!r}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -305,7 +341,7 @@ class TSModel:
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=1))
+        path.write_text(dumps_json(self.to_dict(), indent=1))
         return path
 
     @classmethod

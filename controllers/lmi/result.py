@@ -14,11 +14,11 @@ from typing import Mapping
 
 import numpy as np
 
-from models.ts_model import TSModel, load_json_file
+from models.ts_model import TSModel, dumps_json, load_json_file
 
 from .core import SolveInfo, VerificationReport
 
-__all__ = ["DesignResult", "DESIGN_FORMAT", "model_fingerprint"]
+__all__ = ["DesignResult", "DESIGN_FORMAT", "model_fingerprint", "design_digest"]
 
 DESIGN_FORMAT = "tsfuzzy-design/1"
 
@@ -31,6 +31,18 @@ def model_fingerprint(model: TSModel) -> str:
     """SHA-256 of the model's canonical JSON: identifies the model a design was made for."""
     blob = json.dumps(model.to_dict(), sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def design_digest(d: Mapping) -> str:
+    """SHA-256 of a design's canonical JSON without its ``integrity`` entry.
+
+    Stored as ``integrity`` by ``to_dict`` and re-computed by ``from_dict``: it binds the stored
+    verification report and bound to the gains, Lyapunov matrices, parameters and model they were
+    computed for, so a file edited afterwards (gains, "passed", fingerprint) is refused.  It makes
+    edits evident; it is not a signature (whoever edits a file can also recompute the hash).
+    """
+    body = {k: v for k, v in d.items() if k != "integrity"}
+    return hashlib.sha256(dumps_json(body, sort_keys=True).encode()).hexdigest()
 
 
 def _tolist(v):
@@ -110,7 +122,7 @@ class DesignResult:
 
     # ----------------------------------------------------------------- io
     def to_dict(self) -> dict:
-        return {
+        d = {
             "format": DESIGN_FORMAT,
             "theorem": self.theorem, "method": self.method, "law": self.law,
             "gains": _tolist(self.gains), "lyapunov": _tolist(self.lyapunov),
@@ -119,14 +131,18 @@ class DesignResult:
             "model_fingerprint": model_fingerprint(self.model), "model": self.model.to_dict(),
             "extras": _tolist(self.extras),
         }
+        d["integrity"] = design_digest(d)
+        return d
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=1))
+        path.write_text(dumps_json(self.to_dict(), indent=1))
         return path
 
     @classmethod
-    def from_dict(cls, d: Mapping) -> "DesignResult":
+    def from_dict(cls, d: Mapping, *, trust: bool = False) -> "DesignResult":
+        """Rebuild a design; refuses one whose integrity hash or model fingerprint is missing or
+        does not match (the file was edited after it was verified), unless ``trust=True``."""
         if not isinstance(d, Mapping):
             raise ValueError(f"not a design file: expected a JSON object, got {type(d).__name__}")
         if d.get("format") != DESIGN_FORMAT:
@@ -137,6 +153,16 @@ class DesignResult:
         model = TSModel.from_dict(d["model"])
         if d.get("model_fingerprint") and d["model_fingerprint"] != model_fingerprint(model):
             raise ValueError("design file is corrupt: its model does not match its fingerprint")
+        if not trust:
+            if not d.get("model_fingerprint"):
+                raise ValueError("design has no model fingerprint, so nothing ties it to its model; "
+                                 "load it with trust=True (CLI: --trust-design) if you know where it comes from")
+            if not d.get("integrity"):
+                raise ValueError("design has no integrity hash (written by an older version or edited); "
+                                 "load it with trust=True (CLI: --trust-design) if you know where it comes from")
+            if d["integrity"] != design_digest(d):
+                raise ValueError("design was modified after it was verified (integrity hash mismatch): "
+                                 "re-run the design, or load it with trust=True (CLI: --trust-design)")
         return cls(
             theorem=d["theorem"], method=d["method"], law=d["law"],
             gains={k: np.array(v, dtype=float) for k, v in d["gains"].items()},
@@ -146,5 +172,5 @@ class DesignResult:
             model=model, extras=dict(d.get("extras", {})))
 
     @classmethod
-    def load(cls, path: str | Path) -> "DesignResult":
-        return load_json_file(path, "design", cls.from_dict)
+    def load(cls, path: str | Path, *, trust: bool = False) -> "DesignResult":
+        return load_json_file(path, "design", lambda d: cls.from_dict(d, trust=trust))

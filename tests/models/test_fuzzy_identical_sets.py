@@ -1,0 +1,27 @@
+"""Two fuzzy sets with identical parameters: a clear ValueError naming them (issue 13, item 10)."""
+import json
+
+import pytest
+
+from models.fuzzy import Premise, RuleBase, Triangular
+from models.library import get_model
+from models.ts_model import TSModel
+
+
+def test_identical_sets_are_a_value_error_naming_them():
+    with pytest.raises(ValueError, match="sets 'a' and 'b' are identical"):
+        Premise("x1", 0, {"a": Triangular(None, 0.0, 1.0), "b": Triangular(None, 0.0, 1.0)})
+    # distinct parameters are fine, and so is one set shared by several rules
+    p = Premise("x1", 0, {"a": Triangular(None, 0.0, 1.0), "b": Triangular(0.0, 1.0, None)})
+    assert RuleBase((p,), ({"x1": "a"}, {"x1": "b"}, {"x1": "a"})).n_rules == 3
+
+
+def test_model_file_with_identical_sets_names_the_file(tmp_path):
+    d = get_model("pendulum_2rule").to_dict()
+    prem = d["rule_base"]["premises"][0]
+    names = list(prem["sets"])
+    prem["sets"][names[1]] = prem["sets"][names[0]]
+    path = tmp_path / "dup.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=f"model file '{path}'.*identical"):
+        TSModel.load(path)
