@@ -16,7 +16,7 @@ from .ts_model import Domain, TSModel
 from .uncertainty import NormBounded, Parametric
 
 __all__ = ["MODELS", "get_model", "two_link_9rule", "cartpole_5rule", "tora_4rule",
-           "pendulum_2rule", "lee4_4rule", "buck_2rule", "parametric_to_norm_bounded"]
+           "pendulum_2rule", "lee4_4rule", "buck_2rule", "flexjoint_2rule", "parametric_to_norm_bounded"]
 
 PI = math.pi
 
@@ -275,6 +275,31 @@ def buck_2rule(Vin: float = 30.0) -> TSModel:
                                            "Vin": Vin, "Vin_range": [27.0, 33.0]}})
 
 
+def flexjoint_2rule() -> TSModel:
+    """Flexible-joint inverted pendulum, the exact two-rule T-S model of seed 001 (eq. 19-22).
+
+    x = [th2, th2', (th2 - th1)/eps^2, (th2' - th1')/eps], u = rotor torque (N m).  With
+    sin x1 = (sin x1 / x1) x1, rule 1 (F1, mu1 = sin x1 / x1, Fig. 2) has sin x1/x1 = 1 and
+    rule 2 (F2, mu2 = 1 - mu1) has 0: A1 = [[0,1,0,0],[7.35,0,-1.5,-2.25],[0,0,0,10],
+    [73.5,0,-35,-52.5]], A2 = A1 without the gravity column, B1 = B2 = [0,0,0,-10]
+    (recovered parameters, ``models.plants.flexjoint``).  Exact on x1 in [-pi, pi], where
+    sin x1/x1 is in [0, 1].
+    """
+    from .plants.flexjoint import ts_matrices
+    A1, A2, B = ts_matrices()
+    sets = {"F1": SectorWeight(0.0, 1.0), "F2": SectorWeight(0.0, 1.0, complement=True)}
+    rb = RuleBase((Premise("sinc_x1", 0, sets, transform="sinc", domain=(0.0, 1.0)),))
+    inf = math.inf
+    return TSModel(
+        name="flexjoint_2rule", rule_base=rb, A=np.array([A1, A2]), B=np.array([B, B]),
+        domain=Domain(state=((-PI, PI), (-inf, inf), (-inf, inf), (-inf, inf))),
+        state_names=("th2 [rad]", "th2dot [rad/s]", "(th2-th1)/eps^2 [rad]", "(th2dot-th1dot)/eps [rad/s]"),
+        input_names=("u [N m]",),
+        source="seed 001 eq. (19)-(22), rules of Fig. 2 (mu1 = sin x1/x1), recovered parameters",
+        meta={"plant": "flexjoint", "params": {"I1": 1.0, "I2": 4.0 / 3.0, "m": 1.0, "l": 1.0, "g": 9.8,
+                                                "beta_s": 2.0, "beta_d": 3.0, "eps": 0.1}})
+
+
 def parametric_to_norm_bounded(A0: np.ndarray, B0: np.ndarray, par: Parametric, tol: float = 1e-12):
     """Turn A_i0 + sum_l theta_l A_il (theta in a box) into nominal + norm-bounded form (eq. 4.3).
 
@@ -315,6 +340,7 @@ MODELS: dict[str, Callable[..., TSModel]] = {
     "pendulum_2rule": pendulum_2rule,
     "lee4_4rule": lee4_4rule,
     "buck_2rule": buck_2rule,
+    "flexjoint_2rule": flexjoint_2rule,
 }
 
 
