@@ -164,6 +164,12 @@ class TSModel:
     domain : operating domain (states and inputs) on which the model is claimed valid.
     state_names, input_names : labels, SI units in brackets.
     source : citation of the seed section the data come from.
+    x_eq, u_eq : optional operating point (n,), (m,): the model is then in deviations,
+        d/dt(x - x_eq) = sum_i mu_i(x - x_eq) (A_i (x - x_eq) + B_i (u - u_eq)), and PDC
+        policies built from it act on x - x_eq and output u_eq + ... (file key
+        ``"operating_point": {"x": [...], "u": [...]}``, written only when set).
+
+    ``TSModel.linear(A, B, ...)`` builds the one-rule (linear) model.
     """
 
     name: str
@@ -182,6 +188,8 @@ class TSModel:
     source: str = ""
     notes: str = ""
     meta: Mapping = field(default_factory=dict)
+    x_eq: np.ndarray | None = None
+    u_eq: np.ndarray | None = None
 
     def __post_init__(self):
         rb = self.rule_base
@@ -231,6 +239,37 @@ class TSModel:
         object.__setattr__(self, "state_names", tuple(self.state_names))
         object.__setattr__(self, "input_names", tuple(self.input_names))
         object.__setattr__(self, "meta", dict(self.meta))
+        if (self.x_eq is None) != (self.u_eq is None):
+            raise ValueError("an operating point needs both x_eq and u_eq")
+        if self.x_eq is not None:
+            xe = np.array(self.x_eq, dtype=float).reshape(-1)
+            ue = np.array(self.u_eq, dtype=float).reshape(-1)
+            if xe.shape != (n,) or ue.shape != (m,) or not (np.all(np.isfinite(xe)) and np.all(np.isfinite(ue))):
+                raise ValueError(f"operating point must be finite with x_eq ({n},) and u_eq ({m},), "
+                                 f"got {xe.shape} and {ue.shape}")
+            object.__setattr__(self, "x_eq", xe)
+            object.__setattr__(self, "u_eq", ue)
+
+    @classmethod
+    def linear(cls, A, B, *, name: str = "linear", x_eq=None, u_eq=None, C=None, D=None, a0=None,
+               norm_bounded: NormBounded | None = None, domain: "Domain | None" = None,
+               state_names=(), input_names=(), source: str = "", notes: str = "", meta=None) -> "TSModel":
+        """A one-rule (linear) model xdot = A x + B u (no premises; mu_1 = 1 everywhere).
+
+        With ``x_eq``/``u_eq`` it is the linearization about that operating point, in deviations
+        (see the class docstring).  A (n, n), B (n, m) or (n,) for one input.
+        """
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        if B.ndim == 1:
+            B = B[:, None]
+        opt = {k: (None if v is None else np.asarray(v, dtype=float)[None]) for k, v in (("C", C), ("D", D), ("a0", a0))}
+        if (x_eq is None) != (u_eq is None):
+            raise ValueError("an operating point needs both x_eq and u_eq")
+        return cls(name=name, rule_base=RuleBase(premises=(), rules=({},)), A=A[None], B=B[None], **opt,
+                   norm_bounded=norm_bounded, domain=domain, state_names=tuple(state_names),
+                   input_names=tuple(input_names), source=source, notes=notes, meta=dict(meta or {}),
+                   x_eq=x_eq, u_eq=u_eq)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -302,7 +341,7 @@ class TSModel:
     def to_dict(self) -> dict:
         def mats(a):
             return None if a is None else a.tolist()
-        return {
+        d = {
             "format": FORMAT,
             "name": self.name,
             "source": self.source,
@@ -319,6 +358,9 @@ class TSModel:
             "domain": None if self.domain is None else self.domain.to_dict(),
             "meta": dict(self.meta),
         }
+        if self.x_eq is not None:  # only when set: files and fingerprints of other models unchanged
+            d["operating_point"] = {"x": self.x_eq.tolist(), "u": self.u_eq.tolist()}
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "TSModel":
@@ -337,7 +379,9 @@ class TSModel:
             parametric=None if unc.get("parametric") is None else Parametric.from_dict(unc["parametric"]),
             domain=Domain.from_dict(d.get("domain")),
             state_names=tuple(d.get("state_names", ())), input_names=tuple(d.get("input_names", ())),
-            source=d.get("source", ""), notes=d.get("notes", ""), meta=d.get("meta", {}))
+            source=d.get("source", ""), notes=d.get("notes", ""), meta=d.get("meta", {}),
+            x_eq=None if d.get("operating_point") is None else d["operating_point"]["x"],
+            u_eq=None if d.get("operating_point") is None else d["operating_point"]["u"])
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
