@@ -7,6 +7,11 @@ plant state x):
 * tracking_x   u = sum_i mu_i (K1_i x + K2_i x_r)            (eq. 3.10; seed 003 eq. 7)
 * tracking_e   u = sum_i mu_i (K1_i e + K2_i x_r), e = x - x_r  (eq. 4.52)
 
+Operating point.  A model identified about an equilibrium (``TSModel.x_eq``, ``u_eq``, e.g.
+``models.identify.linearize``) is in deviations; its policy then computes the law above on
+x - x_eq (and x_r - x_eq) -- memberships included -- and outputs u_eq + (feedback), so no
+hand-written feed-forward is needed.  ``from_design`` takes the operating point from the model.
+
 plus an optional feed-forward term u_ff(obs) (e.g. the buck converter's eq. 2.51) and an optional
 actuator saturation.  Saturation is explicit: it is off unless bounds are given, and the policy
 counts the calls in which it clipped (``n_saturated``).
@@ -47,11 +52,13 @@ class PDCPolicy:
     state_index, reference_index : positions of x and x_r in the observation.
     feedforward : optional callable obs -> (m,) added to the feedback.
     saturation : optional (low, high) bounds (scalars or (m,) arrays) applied last.
+    x_eq, u_eq : optional operating point: the law acts on x - x_eq (x_r - x_eq) and adds u_eq.
     """
 
     def __init__(self, rule_base: RuleBase, law: str, *, K=None, K1=None, K2=None,
                  state_index: Sequence[int] | None = None, reference_index: Sequence[int] | None = None,
-                 feedforward: Callable[[np.ndarray], np.ndarray] | None = None, saturation=None):
+                 feedforward: Callable[[np.ndarray], np.ndarray] | None = None, saturation=None,
+                 x_eq=None, u_eq=None):
         if law not in ("regulation", "tracking_x", "tracking_e"):
             raise ValueError(f"unknown control law {law!r}")
         if law == "regulation":
@@ -107,6 +114,22 @@ class PDCPolicy:
             self.saturation = (lo, hi)
         self.n_saturated = 0
         self.n_calls = 0
+        self.x_eq = self.u_eq = None
+        self._obs_offset = None
+        if (x_eq is None) != (u_eq is None):
+            raise ValueError("an operating point needs both x_eq and u_eq")
+        if x_eq is not None:
+            xe = np.asarray(x_eq, dtype=float).reshape(-1)
+            ue = np.asarray(u_eq, dtype=float).reshape(-1)
+            if xe.shape != (n,) or ue.shape != (m,) or not (np.all(np.isfinite(xe)) and np.all(np.isfinite(ue))):
+                raise ValueError(f"operating point must be finite with x_eq ({n},) and u_eq ({m},), "
+                                 f"got {xe.shape} and {ue.shape}")
+            self.x_eq, self.u_eq = xe, ue
+            off = np.zeros(self._min_obs)
+            off[sidx] = xe
+            if law != "regulation":
+                off[idx[n:]] = xe
+            self._obs_offset = off
 
     def memberships(self, obs) -> list[float]:
         """mu_i at this observation's plant state (pure Python)."""
@@ -138,9 +161,15 @@ class PDCPolicy:
         obs = np.asarray(obs, dtype=float)
         if obs.ndim != 1 or obs.shape[0] < self._min_obs:
             raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, got shape {obs.shape}")
-        mu = self.memberships(obs.tolist())
-        z = obs[: self._min_obs] if self._contiguous else obs[self.obs_index]
+        dev = obs
+        if self._obs_offset is not None:
+            dev = obs.copy()
+            dev[: self._min_obs] -= self._obs_offset
+        mu = self.memberships(dev.tolist())
+        z = dev[: self._min_obs] if self._contiguous else dev[self.obs_index]
         u = np.dot(mu, (self._G @ z).reshape(self.n_rules, self.n_inputs))
+        if self.u_eq is not None:
+            u = u + self.u_eq
         if self.feedforward is not None:
             u = u + np.asarray(self.feedforward(obs), dtype=float)
         if not math.isfinite(float(u.sum())):
@@ -157,6 +186,9 @@ class PDCPolicy:
     @classmethod
     def from_design(cls, design: DesignResult, **kwargs) -> "PDCPolicy":
         g = design.gains
+        if design.model.x_eq is not None:
+            kwargs.setdefault("x_eq", design.model.x_eq)
+            kwargs.setdefault("u_eq", design.model.u_eq)
         if design.law == "regulation":
             return cls(design.model.rule_base, "regulation", K=g["K"], **kwargs)
         return cls(design.model.rule_base, design.law, K1=g["K1"], K2=g["K2"], **kwargs)
