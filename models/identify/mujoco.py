@@ -1,0 +1,503 @@
+"""T-S fuzzy models of any MJCF by sampling MuJoCo (thesis Chapter 2's identification, with
+MuJoCo as the "nonlinear equation").
+
+The state is declared in terms of the model: ``"q:NAME"`` (position of the 1-dof hinge/slide
+joint NAME) and ``"v:NAME"`` (its velocity), optionally through a constant invertible linear map
+``x = T [q...; v...]`` (e.g. absolute angles = sums of relative ones).  Inputs are actuator
+names; u is the actuator's ``ctrl``, so the force on the joint is gear * u (MuJoCo applies the
+gear).  Degrees of freedom not in the state are held at their reference position ``qpos0`` with
+zero velocity at every sample (their accelerations are free: e.g. the cart of a cart-pole, which
+thesis eq. 2.47 eliminates, still accelerates); unlisted actuators get ctrl = 0.
+
+``MujocoSystem.xdot(X, U)`` gives x' from MuJoCo itself: set qpos, qvel, ctrl, ``mj_forward``,
+read ``qacc`` (passive forces, damping, gravity and any active constraint included).
+
+``identify_mujoco`` samples the domain (grid or Sobol, ``scipy.stats.qmc``), bounds x' over mass
+ranges by evaluating the model at their bounds (interval parameters, Sec. 2.3: the function's
+family is the set of mass values), fits each row by the Chapter 2 LP (2.17) or by
+membership-weighted least squares with the residual covered by interval bounds, turns the bounds
+into the norm-bounded form (2.35)-(2.40) and reports the coverage on a fresh validation set.
+
+``find_equilibrium`` solves x'(x, u) = 0 near a guess (minimum-norm Gauss-Newton steps, so free
+directions such as a cart's position stay at the guess); ``linearize`` returns the one-rule
+``TSModel`` about it (central differences of x'), with the operating point stored so that PDC
+policies act on deviations (``TSModel.x_eq``, ``u_eq``).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..fuzzy import Premise, RuleBase
+from ..ts_model import Domain, TSModel
+from .lp import identify_ts, regressors
+from .partition import uniform_premise
+
+__all__ = ["MujocoSystem", "identify_mujoco", "find_equilibrium", "linearize", "validate_coverage",
+           "sample_domain", "parse_premises"]
+
+
+def _mujoco():
+    import mujoco
+    return mujoco
+
+
+def _load(mjcf_or_model):
+    mj = _mujoco()
+    if isinstance(mj_model := mjcf_or_model, mj.MjModel):
+        return mj_model, "<MjModel>"
+    text = str(mjcf_or_model)
+    if text.lstrip().startswith("<"):
+        return mj.MjModel.from_xml_string(text), "<xml string>"
+    p = Path(text)
+    if not p.exists():
+        raise ValueError(f"MJCF file {text!r} does not exist")
+    try:
+        return mj.MjModel.from_xml_path(str(p)), str(p)
+    except Exception as exc:  # MuJoCo's own parse errors
+        raise ValueError(f"MJCF file {text!r} could not be loaded: {' '.join(str(exc).split())}") from None
+
+
+class MujocoSystem:
+    """x' = f(x, u) of an MJCF for a declared state and input (see module docstring).
+
+    Parameters
+    ----------
+    mjcf_or_model : path to an MJCF file, an MJCF string, or a ``mujoco.MjModel``.
+    state : entries "q:JOINT" / "v:JOINT" (raw coordinates), in the order of the raw vector.
+    inputs : actuator names.
+    state_map : optional (n, n) invertible T with x = T raw (default identity).
+    state_names : optional labels of x (default: the raw entries, mapped names "x1"...).
+    """
+
+    def __init__(self, mjcf_or_model, state: Sequence[str], inputs: Sequence[str], *, state_map=None,
+                 state_names: Sequence[str] | None = None):
+        mj = _mujoco()
+        self.model, self.source = _load(mjcf_or_model)
+        m = self.model
+        self.data = mj.MjData(m)
+        if not state:
+            raise ValueError("the state needs at least one entry ('q:JOINT' or 'v:JOINT')")
+        joint_names = [m.joint(k).name for k in range(m.njnt)]
+        self.raw = []
+        for s in state:
+            kind, _, jname = str(s).partition(":")
+            kind = {"qpos": "q", "qvel": "v"}.get(kind, kind)
+            if kind not in ("q", "v") or not jname:
+                raise ValueError(f"state entry {s!r}: use 'q:JOINT' (position) or 'v:JOINT' (velocity)")
+            if jname not in joint_names:
+                raise ValueError(f"state entry {s!r}: unknown joint {jname!r}; the model has joints {joint_names}")
+            j = joint_names.index(jname)
+            jtype = int(m.jnt_type[j])
+            if jtype not in (int(mj.mjtJoint.mjJNT_HINGE), int(mj.mjtJoint.mjJNT_SLIDE)):
+                raise ValueError(f"state entry {s!r}: joint {jname!r} is not a hinge or slide joint "
+                                 "(ball and free joints are not supported)")
+            self.raw.append((kind, jname, int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]), j))
+        if len({(k, n) for k, n, *_ in self.raw}) != len(self.raw):
+            raise ValueError(f"state entries repeat: {list(state)}")
+        act_names = [m.actuator(k).name for k in range(m.nu)]
+        self.inputs = []
+        for a in inputs:
+            if a not in act_names:
+                raise ValueError(f"unknown actuator {a!r}; the model has actuators {act_names}")
+            self.inputs.append(act_names.index(a))
+        if len(set(self.inputs)) != len(self.inputs):
+            raise ValueError(f"inputs repeat: {list(inputs)}")
+        n = len(self.raw)
+        T = np.eye(n) if state_map is None else np.asarray(state_map, dtype=float)
+        if T.shape != (n, n):
+            raise ValueError(f"state_map must be {n}x{n} for {n} state entries, got shape {T.shape}")
+        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
+            raise ValueError("state_map must be finite and invertible")
+        self.T, self.Tinv = T, np.linalg.inv(T)
+        self.identity_map = state_map is None
+        self.state_entries = tuple(state)
+        self.input_names = tuple(inputs)
+        if state_names is None:
+            state_names = self.state_entries if self.identity_map else tuple(f"x{k + 1}" for k in range(n))
+        if len(state_names) != n:
+            raise ValueError(f"state_names has {len(state_names)} labels for {n} states")
+        self.state_names = tuple(state_names)
+        self.n, self.m = n, len(self.inputs)
+        self.qpos0 = m.qpos0.copy()
+        self.n_evals = 0
+
+    # ------------------------------------------------------------------ info
+    def input_ranges(self) -> list[tuple[float, float] | None]:
+        m = self.model
+        return [tuple(map(float, m.actuator_ctrlrange[a])) if m.actuator_ctrllimited[a] else None
+                for a in self.inputs]
+
+    def check_domain(self, state_box, input_box) -> None:
+        """Domains outside joint ranges or actuator ctrl ranges raise ValueError naming them."""
+        m = self.model
+        sb = np.asarray(state_box, dtype=float)
+        if sb.shape != (self.n, 2) or np.any(sb[:, 0] > sb[:, 1]) or not np.all(np.isfinite(sb)):
+            raise ValueError(f"state domain must be {self.n} finite [lo, hi] pairs, got {np.asarray(state_box).tolist()}")
+        ib = np.asarray(input_box, dtype=float).reshape(-1, 2) if self.m else np.zeros((0, 2))
+        if ib.shape != (self.m, 2) or np.any(ib[:, 0] > ib[:, 1]) or not np.all(np.isfinite(ib)):
+            raise ValueError(f"input domain must be {self.m} finite [lo, hi] pairs, got {np.asarray(input_box).tolist()}")
+        corners = np.array(list(itertools.product(*sb)))
+        raw = corners @ self.Tinv.T
+        for k, (kind, jname, _, _, j) in enumerate(self.raw):
+            if kind == "q" and m.jnt_limited[j]:
+                lo, hi = map(float, m.jnt_range[j])
+                if raw[:, k].min() < lo - 1e-12 or raw[:, k].max() > hi + 1e-12:
+                    raise ValueError(f"the domain reaches joint {jname!r} positions "
+                                     f"[{raw[:, k].min():.6g}, {raw[:, k].max():.6g}] outside its range [{lo:.6g}, {hi:.6g}]")
+        for name, rng, (lo, hi) in zip(self.input_names, self.input_ranges(), ib):
+            if rng is not None and (lo < rng[0] - 1e-12 or hi > rng[1] + 1e-12):
+                raise ValueError(f"the input domain [{lo:.6g}, {hi:.6g}] of actuator {name!r} is outside its "
+                                 f"ctrlrange [{rng[0]:.6g}, {rng[1]:.6g}] (MuJoCo would clamp it)")
+
+    # ------------------------------------------------------------- dynamics
+    def xdot(self, X, U, *, model=None) -> np.ndarray:
+        """x' at each (x_j, u_j) from mj_forward (shape (N, n)); ``model`` overrides the MjModel
+        (used for mass ranges)."""
+        mj = _mujoco()
+        m = self.model if model is None else model
+        d = self.data if model is None else mj.MjData(m)
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        U = np.atleast_2d(np.asarray(U, dtype=float)).reshape(X.shape[0], self.m)
+        raw = X @ self.Tinv.T
+        out = np.empty((X.shape[0], self.n))
+        qa = [qa for kind, _, qa, _, _ in self.raw]
+        da = [da for *_, da, _ in self.raw]
+        is_q = np.array([kind == "q" for kind, *_ in self.raw])
+        for j in range(X.shape[0]):
+            d.qpos[:] = self.qpos0
+            d.qvel[:] = 0.0
+            d.ctrl[:] = 0.0
+            if m.na:
+                d.act[:] = 0.0
+            for k in range(self.n):
+                if is_q[k]:
+                    d.qpos[qa[k]] = raw[j, k]
+                else:
+                    d.qvel[da[k]] = raw[j, k]
+            for k, a in enumerate(self.inputs):
+                d.ctrl[a] = U[j, k]
+            mj.mj_forward(m, d)
+            rd = np.where(is_q, d.qvel[da], d.qacc[da])
+            out[j] = rd
+        self.n_evals += X.shape[0]
+        return out @ self.T.T
+
+    def scaled_models(self, mass_ranges: Mapping[str, tuple[float, float]] | None, points: int = 2):
+        """MjModel copies at the mass-range grid (bounds for points=2); inertias scale with mass."""
+        if not mass_ranges:
+            return [None]
+        mj = _mujoco()
+        m = self.model
+        bodies = [m.body(k).name for k in range(m.nbody)]
+        axes = []
+        for b, rng in mass_ranges.items():
+            if b not in bodies:
+                raise ValueError(f"mass range for unknown body {b!r}; the model has bodies {bodies[1:]}")
+            lo, hi = map(float, rng)
+            if not (0 < lo <= hi and math.isfinite(hi)):
+                raise ValueError(f"mass range of body {b!r} must satisfy 0 < lo <= hi, got [{lo}, {hi}]")
+            axes.append((bodies.index(b), np.linspace(lo, hi, max(int(points), 2))))
+        out = []
+        for combo in itertools.product(*(vals for _, vals in axes)):
+            mm = m.__copy__()
+            for (bid, _), mass in zip(axes, combo):
+                ratio = mass / float(m.body_mass[bid])
+                mm.body_mass[bid] = mass
+                mm.body_inertia[bid] = m.body_inertia[bid] * ratio
+            mj.mj_setConst(mm, mj.MjData(mm))
+            out.append(mm)
+        return out
+
+    def xdot_bounds(self, X, U, mass_ranges=None, points: int = 2):
+        """Lower/upper x' over the mass grid (equal when there are no mass ranges)."""
+        vals = np.stack([self.xdot(X, U, model=mm) for mm in self.scaled_models(mass_ranges, points)])
+        return vals.min(axis=0), vals.max(axis=0)
+
+
+def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = "sobol", grid=None,
+                  seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Samples (X, U) of the box: a Sobol sequence of n points (scrambled, ``seed``) or a grid
+    with ``grid`` points per dimension (states then inputs)."""
+    from scipy.stats import qmc
+    sb = np.asarray(state_box, dtype=float).reshape(-1, 2)
+    ib = np.asarray(input_box, dtype=float).reshape(-1, 2)
+    box = np.vstack([sb, ib])
+    d = box.shape[0]
+    if sampler == "grid":
+        ks = [int(grid)] * d if np.ndim(grid) == 0 else [int(k) for k in grid]
+        if len(ks) != d or min(ks) < 1:
+            raise ValueError(f"grid needs one positive count per dimension ({d}), got {grid!r}")
+        axes = [np.linspace(lo, hi, k) if k > 1 else np.array([0.5 * (lo + hi)]) for (lo, hi), k in zip(box, ks)]
+        P = np.array(list(itertools.product(*axes)))
+    elif sampler == "sobol":
+        if n is None or int(n) < 1:
+            raise ValueError(f"a Sobol sample needs a positive number of samples, got {n!r}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # balance warning for n not a power of 2
+            P = qmc.scale(qmc.Sobol(d, scramble=True, seed=seed).random(int(n)), box[:, 0],
+                          np.where(box[:, 1] > box[:, 0], box[:, 1], box[:, 0] + 1e-300)) if d else np.zeros((int(n), 0))
+    else:
+        raise ValueError(f"sampler must be 'sobol' or 'grid', got {sampler!r}")
+    return P[:, :sb.shape[0]], P[:, sb.shape[0]:]
+
+
+def parse_premises(premises, state_names: Sequence[str], state_box) -> RuleBase:
+    """A RuleBase from premise specs: a RuleBase as is; otherwise a list of
+    "STATE:K" (K uniform triangles over the state's domain), "STATE:abs:K" (on |x|, over
+    [0, max |x|]), "STATE:c1,c2,..." / "STATE:abs:c1,..." (given centres), or tuples
+    (STATE, K | centres[, transform]).  STATE is a state name or index.  An empty list gives
+    one rule (the linear model)."""
+    if isinstance(premises, RuleBase):
+        return premises
+    if not premises:
+        return RuleBase(premises=(), rules=({},))
+    sb = np.asarray(state_box, dtype=float)
+    out: list[Premise] = []
+    for spec in premises:
+        if isinstance(spec, Premise):
+            out.append(spec)
+            continue
+        if isinstance(spec, str):
+            parts = spec.rsplit(":", 2) if spec.count(":") >= 2 and spec.rsplit(":", 2)[1] in ("abs", "identity") \
+                else spec.rsplit(":", 1)
+            if len(parts) == 3:
+                name, transform, sets = parts
+            elif len(parts) == 2:
+                (name, sets), transform = parts, "identity"
+            else:
+                raise ValueError(f"premise {spec!r}: use STATE:K, STATE:abs:K or STATE:c1,c2,...")
+            sets = sets.split(",") if "," in sets else sets
+        else:
+            name, sets, *rest = spec
+            transform = rest[0] if rest else "identity"
+        if isinstance(name, (int, np.integer)):
+            k = int(name)
+        elif name in state_names:
+            k = list(state_names).index(name)
+        elif str(name).isdigit():
+            k = int(name)
+        else:
+            raise ValueError(f"premise on unknown state {name!r}; states are {list(state_names)}")
+        if not 0 <= k < len(state_names):
+            raise ValueError(f"premise state index {k} out of range for {len(state_names)} states")
+        lo, hi = sb[k]
+        if transform == "abs":
+            lo, hi = (0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi))), max(abs(lo), abs(hi))
+        elif transform != "identity":
+            raise ValueError(f"premise {spec!r}: transform must be 'identity' or 'abs', got {transform!r}")
+        pname = f"{'abs_' if transform == 'abs' else ''}{state_names[k]}"
+        try:
+            if isinstance(sets, (list, tuple, np.ndarray)):
+                p = uniform_premise(pname, k, lo, hi, 0, transform=transform, centers=[float(c) for c in sets])
+            else:
+                p = uniform_premise(pname, k, lo, hi, int(sets), transform=transform)
+        except ValueError as exc:
+            raise ValueError(f"degenerate premise {spec!r}: {exc}") from None
+        out.append(p)
+    return RuleBase(tuple(out))
+
+
+def find_equilibrium(system: MujocoSystem, x_guess=None, u_guess=None, *, free_states=None, free_inputs=True,
+                     tol: float = 1e-10, max_iter: int = 50, step: float = 1e-6, mass_model=None):
+    """(x_eq, u_eq) with x'(x_eq, u_eq) = 0 near the guess (default zeros).
+
+    Unknowns: the states in ``free_states`` (default: the positions "q:..." entries when the
+    map is the identity, all states otherwise) and, if ``free_inputs``, the inputs; the others
+    stay at the guess.  Minimum-norm Gauss-Newton steps on central-difference Jacobians, so
+    directions that do not affect x' (a cart's position) do not move.  Raises ValueError if
+    the residual does not fall below ``tol`` (scaled) in ``max_iter`` steps.
+    """
+    n, m = system.n, system.m
+    x = np.zeros(n) if x_guess is None else np.asarray(x_guess, dtype=float).reshape(n).copy()
+    u = np.zeros(m) if u_guess is None else np.asarray(u_guess, dtype=float).reshape(m).copy()
+    if free_states is None:
+        free_states = [k for k, (kind, *_) in enumerate(system.raw) if kind == "q"] if system.identity_map \
+            else list(range(n))
+    fs = [int(k) for k in free_states]
+    fu = list(range(m)) if free_inputs else []
+
+    def f(x, u):
+        return system.xdot(x[None], u[None], model=mass_model)[0]
+
+    r = f(x, u)
+    scale = 1.0 + np.abs(r).max()
+    for _ in range(max_iter):
+        if np.abs(r).max() <= tol * scale:
+            break
+        A, B = _jacobians(f, x, u, step)
+        J = np.hstack([A[:, fs], B[:, fu]])
+        dz = np.linalg.lstsq(J, -r, rcond=1e-10)[0]
+        if not np.all(np.isfinite(dz)):
+            raise ValueError("equilibrium search diverged (non-finite step)")
+        # backtracking on |r|
+        for alpha in (1.0, 0.5, 0.25, 0.125, 0.0625):
+            xn, un = x.copy(), u.copy()
+            xn[fs] += alpha * dz[:len(fs)]
+            un[fu] += alpha * dz[len(fs):]
+            rn = f(xn, un)
+            if np.abs(rn).max() < np.abs(r).max():
+                break
+        x, u, r = xn, un, rn
+    if not np.abs(r).max() <= tol * scale:
+        raise ValueError(f"no equilibrium found near the guess: |x'| = {np.abs(r).max():.3g} after {max_iter} "
+                         f"steps (free states {fs}, free inputs {fu}); give another guess or free more variables")
+    return x, u
+
+
+def _jacobians(f, x, u, step):
+    n, m = x.size, u.size
+    A = np.zeros((n, n))
+    B = np.zeros((n, m))
+    for k in range(n):
+        h = step * max(1.0, abs(x[k]))
+        e = np.zeros(n)
+        e[k] = h
+        A[:, k] = (f(x + e, u) - f(x - e, u)) / (2 * h)
+    for k in range(m):
+        h = step * max(1.0, abs(u[k]))
+        e = np.zeros(m)
+        e[k] = h
+        B[:, k] = (f(x, u + e) - f(x, u - e)) / (2 * h)
+    return A, B
+
+
+def linearize(system_or_mjcf, state=None, inputs=None, *, x_guess=None, u_guess=None, free_states=None,
+              free_inputs=True, state_map=None, step: float = 1e-6, name: str = "linearized", **kw) -> TSModel:
+    """One-rule ``TSModel`` about the model's actual equilibrium (found, not assumed):
+    dx' = A (x - x_eq) + B (u - u_eq), A, B by central differences of MuJoCo's x', with
+    ``x_eq``/``u_eq`` stored so that PDC policies act on deviations."""
+    system = system_or_mjcf if isinstance(system_or_mjcf, MujocoSystem) else \
+        MujocoSystem(system_or_mjcf, state, inputs, state_map=state_map, **kw)
+    x_eq, u_eq = find_equilibrium(system, x_guess, u_guess, free_states=free_states, free_inputs=free_inputs)
+
+    def f(x, u):
+        return system.xdot(x[None], u[None])[0]
+
+    A, B = _jacobians(f, x_eq, u_eq, step)
+    return TSModel.linear(A, B, x_eq=x_eq, u_eq=u_eq, name=name, state_names=system.state_names,
+                          input_names=system.input_names,
+                          source=f"linearized from MuJoCo ({system.source}) about its equilibrium",
+                          meta={"identification": {"method": "linearize", "mjcf": system.source,
+                                                   "state": list(system.state_entries),
+                                                   "inputs": list(system.input_names),
+                                                   "state_map": system.T.tolist(),
+                                                   "residual": float(np.abs(f(x_eq, u_eq)).max())}})
+
+
+def validate_coverage(model: TSModel, X, U, f_lo, f_hi, *, tol: float = 1e-9) -> dict:
+    """Does the norm-bounded model contain x' at every sample?
+
+    The blended residual f - sum mu_i (A_i x + B_i u [+ a0_i]) must lie in the set reachable by
+    sum_i mu_i M_i Delta_i (N1_i x + N2_i u), |Delta| <= 1; for the scalar terms of eq. (2.35)-
+    (2.40) the reachable half-width of row l is sum_i mu_i sum_t |M_t[i, l]| |N1_t[i] x + N2_t[i] u|,
+    computed here from the M, N matrices themselves (not from the LP's dtheta).
+    Works in the model's coordinates (deviations when it has an operating point).
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    U = np.atleast_2d(np.asarray(U, dtype=float))
+    if model.x_eq is not None:
+        X = X - model.x_eq
+        U = U - model.u_eq
+    mu = np.atleast_2d(model.memberships(X))
+    nom = np.einsum("jr,rik,jk->ji", mu, model.A, X) + np.einsum("jr,rik,jk->ji", mu, model.B, U)
+    if model.a0 is not None:
+        nom = nom + mu @ model.a0
+    half = np.zeros_like(nom)
+    nb = model.norm_bounded
+    if nb is not None:
+        for M, N1, N2 in zip(nb.M, nb.N1, nb.N2):
+            if M.shape[2] != 1:
+                raise ValueError("validate_coverage handles the scalar terms of eq. (2.35)-(2.40) only")
+            nv = np.einsum("rk,jk->jr", N1[:, 0, :], X) + np.einsum("rk,jk->jr", N2[:, 0, :], U)
+            half += np.einsum("jr,ri,jr->ji", mu, np.abs(M[:, :, 0]), np.abs(nv))
+    if "delta_a0" in model.meta:
+        half += mu @ np.asarray(model.meta["delta_a0"], dtype=float)
+    over = np.maximum(f_hi - (nom + half), (nom - half) - f_lo)
+    scale = tol * (1.0 + np.abs(f_hi))
+    outside = np.any(over > scale, axis=1)
+    return {"n_samples": int(X.shape[0]), "coverage": float(1.0 - outside.mean()),
+            "n_outside": int(outside.sum()), "worst_excess": float(over.max()),
+            "mean_half_width": np.mean(half, axis=0).tolist()}
+
+
+def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str], domain,
+                    input_domain=None, premises=(), state_map=None, state_names=None, samples: int = 2048,
+                    sampler: str = "sobol", grid=None, method: str = "interval", affine: bool = False,
+                    about_equilibrium: bool = False, x_guess=None, u_guess=None,
+                    mass_ranges: Mapping[str, tuple[float, float]] | None = None, mass_points: int = 2,
+                    inflate: float = 0.0, validation_samples: int = 1024, seed: int = 0,
+                    name: str = "identified", known_rows=None) -> TSModel:
+    """A T-S model of an MJCF by sampling MuJoCo (see module docstring).
+
+    domain : (n, 2) state box; input_domain : (m, 2) input box (default: the actuators'
+    ctrlrange).  premises : see ``parse_premises`` (empty: one rule).  method : "interval"
+    (LP 2.17) or "ls" (weighted least squares + residual covering).  about_equilibrium : find
+    the equilibrium first and identify the homogeneous model in deviations (x - x_eq, u - u_eq),
+    stored in the model; otherwise absolute coordinates (as the thesis's models).
+    mass_ranges : {body: (lo, hi)} interval parameters, bounds of x' from the model at their
+    grid (``mass_points`` per range; 2 = the bounds).  inflate : relative widening of the
+    identified half-widths (safety margin for unseen samples).  The model's meta records the
+    LP sizes, lambda per row, the training and validation coverage and timings.
+    """
+    system = MujocoSystem(mjcf_or_model, state, inputs, state_map=state_map, state_names=state_names)
+    sb = np.asarray(domain, dtype=float)
+    if input_domain is None:
+        rngs = system.input_ranges()
+        if any(r is None for r in rngs):
+            missing = [nm for nm, r in zip(system.input_names, rngs) if r is None]
+            raise ValueError(f"actuators {missing} have no ctrlrange: give input_domain")
+        input_domain = rngs
+    ib = np.asarray(input_domain, dtype=float).reshape(-1, 2)
+    system.check_domain(sb, ib)
+    if not inflate >= 0:
+        raise ValueError(f"inflate must be >= 0, got {inflate!r}")
+    x_eq = u_eq = None
+    if about_equilibrium:
+        x_eq, u_eq = find_equilibrium(system, x_guess, u_guess)
+    rb = parse_premises(premises, system.state_names, sb - (0 if x_eq is None else x_eq[:, None]))
+    t0 = time.perf_counter()
+    X, U = sample_domain(sb, ib, samples, sampler=sampler, grid=grid, seed=seed)
+    f_lo, f_hi = system.xdot_bounds(X, U, mass_ranges, mass_points)
+    t_sample = time.perf_counter() - t0
+    Xd, Ud = (X, U) if x_eq is None else (X - x_eq, U - u_eq)
+    try:
+        model = identify_ts(name, rb, Xd, Ud, f_lo, f_hi, affine=affine, method=method, rows=known_rows,
+                            state_names=system.state_names, input_names=system.input_names,
+                            domain=Domain(state=tuple(map(tuple, sb - (0 if x_eq is None else x_eq[:, None]))),
+                                          input=tuple(map(tuple, ib - (0 if u_eq is None else u_eq[:, None])))),
+                            source=f"identified from MuJoCo ({system.source}), thesis Ch. 2 "
+                                   f"({'LP eq. 2.17' if method == 'interval' else 'weighted least squares'})")
+    except ValueError as exc:
+        raise ValueError(f"identification of {system.source}: {exc}") from None
+    if inflate > 0 and model.norm_bounded is not None:
+        from ..uncertainty import NormBounded
+        ident = model.meta["identification"]
+        dA = np.asarray(ident["delta_A"]) * (1 + inflate)
+        dB = np.asarray(ident["delta_B"]) * (1 + inflate)
+        meta = dict(model.meta)
+        meta["identification"] = dict(ident, delta_A=dA.tolist(), delta_B=dB.tolist(), inflate=inflate)
+        if "delta_a0" in meta:
+            meta["delta_a0"] = (np.asarray(meta["delta_a0"]) * (1 + inflate)).tolist()
+        model = model.with_(norm_bounded=NormBounded.from_interval_bounds(dA, dB), meta=meta)
+    if x_eq is not None:
+        model = model.with_(x_eq=x_eq, u_eq=u_eq)
+    train = validate_coverage(model, X, U, f_lo, f_hi)
+    Xv, Uv = sample_domain(sb, ib, validation_samples, sampler="sobol", seed=seed + 7919)
+    v_lo, v_hi = system.xdot_bounds(Xv, Uv, mass_ranges, mass_points)
+    val = validate_coverage(model, Xv, Uv, v_lo, v_hi)
+    meta = dict(model.meta)
+    meta["identification"] = dict(meta["identification"], mjcf=system.source, state=list(system.state_entries),
+                                  inputs=list(system.input_names), state_map=system.T.tolist(),
+                                  mass_ranges={k: list(v) for k, v in (mass_ranges or {}).items()},
+                                  sampler=sampler, seed=seed, sample_time_s=t_sample,
+                                  samples_per_s=system.n_evals / max(t_sample, 1e-12) if t_sample else None,
+                                  train_coverage=train, validation=val)
+    return model.with_(meta=meta)
