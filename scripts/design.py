@@ -14,6 +14,9 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   hinf                 Theorem 4.4 robust H-infinity stabilization (min gamma^2 or --gamma2)
   hinf-tracking        Theorem 4.6 robust H-infinity tracking (needs --reference)
   delay-hinf-tracking  seed 003 eq. (17)-(22) (needs --reference, --tau-bar, --d, --cbar)
+  plf-stabilize        Theorem 4.3 + Algorithm 4.1, parametric Lyapunov function (ILMI)
+  plf-hinf             Theorem 4.5 + Algorithm 4.2 (min gamma^2 or --gamma2; --sigma)
+  plf-hinf-tracking    Theorem 4.7 + Algorithm 4.2 (needs --reference; min rho^2 or --rho2)
 
 Prints the certificate summary (bound, verified margin, solver status and times).
 Example (thesis Sec. 3.5.1):
@@ -57,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="delay design: the free scalars d2 d3 d4 (default 0.1 0.1 0.1)")
     p.add_argument("--cbar", help="delay design: C_bar as [[...]] (default: seed 003, 10 on x1 and x3 errors)")
     p.add_argument("--gains", choices=("pdc", "common"), default="pdc", help="delay design: per-rule or one gain")
+    p.add_argument("--sigma", type=float, default=0.05, help="plf-*: ILMI shrink step sigma of Alg. 4.1/4.2")
     p.add_argument("--solver", choices=("CLARABEL", "SCS"), default="CLARABEL", help="SDP solver")
     return p
 
@@ -102,10 +106,19 @@ def design(args):
         if Q is None or R is None:
             raise CLIError("quadratic-cost needs --Q and --R")
         return fn(model, Q, R, vector(args.x0, n, "--x0"), **kw)
+    if meth.startswith("plf-"):
+        kw["sigma"] = args.sigma
+    if meth == "plf-stabilize":
+        return fn(model, **kw)
+    if meth == "plf-hinf":
+        q = model.C.shape[1] if model.C is not None else 1
+        return fn(model, matrix(args.Q, q, "--Q") if args.Q else 1.0, gamma2=args.gamma2, **kw)
     if meth == "hinf":
         q = model.C.shape[1] if model.C is not None else 1
         return fn(model, matrix(args.Q, q, "--Q") if args.Q else 1.0, gamma2=args.gamma2, **kw)
     spec, Ar, Dr = _reference(args, n)
+    if meth == "plf-hinf-tracking":
+        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
     if meth == "hinf-tracking":
         return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
     if meth == "guaranteed-cost":

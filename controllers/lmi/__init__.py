@@ -9,6 +9,7 @@ from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFai
 from .cost import guaranteed_cost_tracking, reference_energy
 from .delay import delay_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
+from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
@@ -24,12 +25,15 @@ METHODS = {
     "hinf": hinf_stabilize,
     "hinf-tracking": hinf_tracking,
     "delay-hinf-tracking": delay_hinf_tracking,
+    "plf-stabilize": plf_stabilize,
+    "plf-hinf": plf_hinf,
+    "plf-hinf-tracking": plf_hinf_tracking,
 }
 
 __all__ = [
     "METHODS", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
-    "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking",
+    "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
 ]

@@ -397,10 +397,17 @@ def _result(method, law, gains, an: PLFAnalysis, sysd, history, fixed, model, pa
                         info=an.info, report=an.report, model=model, extras=extras)
 
 
-def plf_stabilize(model: TSModel, *, sigma: float = 0.05, gain_limits=None, mode: str = "first",
+def _tuan(relaxation):
+    if relaxation != "tuan":
+        raise ValueError(f"the parametric-Lyapunov theorems are stated with the Lemma A.1 (Tuan) relaxation; "
+                         f"relaxation={relaxation!r} is not implemented for them")
+
+
+def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None, mode: str = "first",
                   solver: str = "CLARABEL", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1."""
     from .robust import robust_stabilize
+    _tuan(relaxation)
     sysd = plf_system(model, "stability")
     K, an, hist, fixed = ilmi(lambda m: robust_stabilize(m, gain_limits=gain_limits, solver=solver),
                               sysd, model, sigma=sigma, mode=mode, solver=solver, margin=margin)
@@ -408,7 +415,7 @@ def plf_stabilize(model: TSModel, *, sigma: float = 0.05, gain_limits=None, mode
                    {"sigma": sigma, "gain_limits": gain_limits, "mode": mode}, "stable", n_samples)
 
 
-def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, gain_limits=None,
+def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None,
              mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "CLARABEL",
              margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
@@ -418,6 +425,7 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
     Step 3 minimizes the fixed-LF gamma^2 on the shrunk box, Step 4 minimizes the PLF gamma^2
     with those gains, over every factor (``mode="best"``)."""
     from .hinf import hinf_stabilize
+    _tuan(relaxation)
     if gamma2 is not None and not gamma2 > 0:
         raise ValueError(f"gamma2 must be positive, got {gamma2!r}")
     mode = mode or ("best" if gamma2 is None else "first")
@@ -431,11 +439,12 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
                     "fixed_gamma2": fg2}, "gamma2", n_samples)
 
 
-def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05,
+def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
                       gain_limits=None, mode: str | None = None, fixed_rho2: float | None = None,
                       solver: str = "CLARABEL", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6."""
     from .hinf import hinf_tracking
+    _tuan(relaxation)
     if rho2 is not None and not rho2 > 0:
         raise ValueError(f"rho2 must be positive, got {rho2!r}")
     mode = mode or ("best" if rho2 is None else "first")
