@@ -17,6 +17,7 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   plf-stabilize        Theorem 4.3 + Algorithm 4.1, parametric Lyapunov function (ILMI)
   plf-hinf             Theorem 4.5 + Algorithm 4.2 (min gamma^2 or --gamma2; --sigma)
   plf-hinf-tracking    Theorem 4.7 + Algorithm 4.2 (needs --reference; min rho^2 or --rho2)
+  partial-state        seed 001 Algorithm 1: gains on --measured states only, by homotopy (--N, --N-max)
 
 Prints the certificate summary (bound, verified margin, solver status and times).
 Example (thesis Sec. 3.5.1):
@@ -60,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="delay design: the free scalars d2 d3 d4 (default 0.1 0.1 0.1)")
     p.add_argument("--cbar", help="delay design: C_bar as [[...]] (default: seed 003, 10 on x1 and x3 errors)")
     p.add_argument("--gains", choices=("pdc", "common"), default="pdc", help="delay design: per-rule or one gain")
+    p.add_argument("--measured", help="partial-state: fed-back state indices, e.g. 0,1 (seed 001)")
+    p.add_argument("--N", type=int, default=8, help="partial-state: initial homotopy grid N (default 8)")
+    p.add_argument("--N-max", type=int, default=256, help="partial-state: largest grid before giving up")
     p.add_argument("--sigma", type=float, default=0.05, help="plf-*: ILMI shrink step sigma of Alg. 4.1/4.2")
     p.add_argument("--solver", choices=("CLARABEL", "SCS"), default="CLARABEL", help="SDP solver")
     return p
@@ -102,6 +106,17 @@ def design(args):
         return fn(model, epsilon=args.epsilon, **kw)
     if meth == "stabilize":
         return fn(model, **kw)
+    if meth == "partial-state":
+        if args.measured is None:
+            raise CLIError("partial-state needs --measured (the fed-back state indices, e.g. 0,1)")
+        try:
+            measured = [int(v) for v in args.measured.split(",")]
+        except ValueError:
+            raise CLIError(f"--measured must be comma-separated state indices, got {args.measured!r}") from None
+        kw.pop("robust", None)
+        if "gain_limits" in kw:
+            raise CLIError("partial-state does not take --gain-limits")
+        return fn(model, measured=measured, N=args.N, N_max=args.N_max, **kw)
     if meth == "quadratic-cost":
         if Q is None or R is None:
             raise CLIError("quadratic-cost needs --Q and --R")

@@ -10,6 +10,7 @@ from .cost import guaranteed_cost_tracking, reference_energy
 from .delay import delay_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
 from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
+from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
@@ -28,6 +29,7 @@ METHODS = {
     "plf-stabilize": plf_stabilize,
     "plf-hinf": plf_hinf,
     "plf-hinf-tracking": plf_hinf_tracking,
+    "partial-state": partial_state_homotopy,
 }
 
 __all__ = [
@@ -35,5 +37,6 @@ __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
+    "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
 ]

@@ -1,0 +1,214 @@
+"""Output-feedback PDC policies: structured (partial-state) feedback and a stateful fuzzy-observer PDC.
+
+* ``partial_state_policy(design, obs_index)`` -- u = sum_i mu_i Kbar_i x_meas (seed 001 eq. (12)):
+  a ``PDCPolicy`` on the measured entries only.  It reads nothing else of the observation; a gain
+  on an unmeasured state or a premise on an unmeasured state is an error.
+* ``ObserverPDCPolicy`` -- the fuzzy observer (thesis Ch. 1 observers; seed 002 eq. (18) with
+  L_i = -G_i)
+
+      xhat' = sum_i mu_i(xhat) [A_i xhat + Ad_i xhat(t - tau) + B_i u + a0_i + L_i (y - C_i xhat)]
+
+  with the PDC law on the estimate, regulation u = sum_i mu_i(xhat) K_i xhat, or tracking
+  u = sum_i mu_i(xhat) K_i (xhat - x_r) (seed 002 eq. (19)-(20)), x_r read from the observation
+  (the reference model runs in the controller's environment and is known).  Stateful: ``reset()``
+  starts an episode (xhat(0) = ``x_hat0``, zero by default), each call takes the measurement of one
+  control period, returns u and advances the observer over ``dt`` (RK4, ``substeps`` per period,
+  u and y held).  ``estimate`` is xhat at the time of the NEXT observation (the time of
+  ``info["x"]`` after ``env.step``), ``estimate_prev`` the one u was computed from.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+from models.fuzzy import RuleBase
+
+from .lmi.result import DesignResult
+from .pdc import PDCPolicy
+
+__all__ = ["partial_state_policy", "ObserverPDCPolicy"]
+
+
+def _remap_rule_base(rule_base: RuleBase, positions: dict[int, int]) -> RuleBase:
+    prem = []
+    for p in rule_base.premises:
+        if p.state not in positions:
+            raise ValueError(f"premise {p.name!r} reads state {p.state}, which is not measured "
+                             f"(measured states {sorted(positions)}); a partial-state PDC needs measured premises")
+        prem.append(dataclasses.replace(p, state=positions[p.state]))
+    return RuleBase(tuple(prem), rules=rule_base.rules)
+
+
+def partial_state_policy(design: DesignResult, obs_index: Sequence[int] | None = None, *,
+                         measured: Sequence[int] | None = None, **kwargs) -> PDCPolicy:
+    """PDC policy on the measured states only (seed 001: u = sum mu_i [Kbar_i, 0] x).
+
+    ``measured``: the plant states the gains may use (default: the design's ``params["measured"]``,
+    else the states with a nonzero gain column).  ``obs_index``: where those states sit in the
+    observation (default: the same indices, the layout of the full-state observation; with a
+    measurement wrapper that returns only the measured entries pass ``range(len(measured))``).
+    """
+    if design.law != "regulation":
+        raise ValueError(f"partial_state_policy needs a regulation design, got law {design.law!r}")
+    K = np.asarray(design.gains["K"], dtype=float)
+    r, m, n = K.shape
+    if measured is None:
+        measured = design.params.get("measured")
+    if measured is None:
+        measured = [int(c) for c in np.flatnonzero(np.abs(K).sum(axis=(0, 1)) > 0)]
+    meas = [int(i) for i in measured]
+    if not meas or any(not 0 <= i < n for i in meas) or len(set(meas)) != len(meas):
+        raise ValueError(f"measured states must be distinct indices in 0..{n - 1}, got {list(measured)}")
+    un = [c for c in range(n) if c not in meas]
+    if un and np.abs(K[:, :, un]).max() > 0:
+        raise ValueError(f"the design's gains feed back unmeasured states {un} "
+                         f"(max |K| there {np.abs(K[:, :, un]).max():.3g}); not a partial-state design")
+    idx = meas if obs_index is None else [int(i) for i in obs_index]
+    if len(idx) != len(meas):
+        raise ValueError(f"obs_index must list {len(meas)} entries (one per measured state), got {len(idx)}")
+    rb = _remap_rule_base(design.model.rule_base, {s: k for k, s in enumerate(meas)})
+    return PDCPolicy(rb, "regulation", K=K[:, :, meas], state_index=idx, **kwargs)
+
+
+class ObserverPDCPolicy:
+    """Fuzzy-observer-based PDC controller (stateful; see the module docstring).
+
+    Parameters
+    ----------
+    rule_base : premises read the estimate xhat (state indices of the model).
+    A, B, C : (r, n, n), (r, n, m), (r, q, n) or (q, n) -- the T-S model and its outputs.
+    K : (r, m, n) controller gains;  L : (r, n, q) observer gains.
+    dt : control period [s] (the time between calls).
+    measured_index : observation entries holding y (default 0..q-1).
+    reference_index : observation entries of x_r (tracking law); None = regulation.
+    Ad, tau : optional delayed term Ad_i xhat(t - tau), tau a multiple of dt.
+    a0 : optional affine terms (r, n).
+    x_hat0 : initial estimate at ``reset()`` (default 0).
+    substeps : RK4 steps per control period.
+    saturation : optional (low, high) applied to u (the observer is fed the applied u).
+    """
+
+    def __init__(self, rule_base: RuleBase, A, B, C, K, L, *, dt: float, measured_index=None,
+                 reference_index=None, Ad=None, tau: float = 0.0, a0=None, x_hat0=None, substeps: int = 1,
+                 saturation=None):
+        A = np.asarray(A, dtype=float)
+        r, n, _ = A.shape
+        B = np.asarray(B, dtype=float)
+        C = np.asarray(C, dtype=float)
+        if C.ndim == 2:
+            C = np.broadcast_to(C, (r,) + C.shape)
+        K = np.asarray(K, dtype=float)
+        L = np.asarray(L, dtype=float)
+        m, q = B.shape[2], C.shape[1]
+        for name, M, shape in (("A", A, (r, n, n)), ("B", B, (r, n, m)), ("C", C, (r, q, n)),
+                               ("K", K, (r, m, n)), ("L", L, (r, n, q))):
+            if M.shape != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {M.shape}")
+            if not np.all(np.isfinite(M)):
+                raise ValueError(f"{name} has non-finite entries")
+        if rule_base.n_rules != r:
+            raise ValueError(f"the rule base has {rule_base.n_rules} rules, the matrices {r}")
+        if rule_base.max_state_index >= n:
+            raise ValueError(f"the rule base reads state {rule_base.max_state_index}, the model has n={n}")
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive control period, got {dt!r}")
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+        self.rule_base, self.A, self.B, self.C, self.K, self.L = rule_base, A, B, C, K, L
+        self.n_rules, self.n_states, self.n_inputs, self.n_outputs = r, n, m, q
+        self.dt, self.substeps = float(dt), int(substeps)
+        self.measured_index = np.arange(q) if measured_index is None else np.asarray(measured_index, dtype=np.intp)
+        if self.measured_index.shape != (q,):
+            raise ValueError(f"measured_index must list q={q} observation entries, got {self.measured_index.tolist()}")
+        self.reference_index = None if reference_index is None else np.asarray(reference_index, dtype=np.intp)
+        if self.reference_index is not None and self.reference_index.shape != (n,):
+            raise ValueError(f"reference_index must list n={n} observation entries")
+        self.Ad = None if Ad is None else np.asarray(Ad, dtype=float)
+        if self.Ad is not None and self.Ad.shape != (r, n, n):
+            raise ValueError(f"Ad must have shape {(r, n, n)}, got {self.Ad.shape}")
+        self.a0 = None if a0 is None else np.asarray(a0, dtype=float).reshape(r, n)
+        if tau < 0:
+            raise ValueError(f"tau must be >= 0, got {tau!r}")
+        self.tau = float(tau)
+        self._lag = int(round(self.tau / self.dt))
+        if self.Ad is not None and abs(self._lag * self.dt - self.tau) > 1e-9 * max(1.0, self.tau):
+            raise ValueError(f"tau = {tau} must be a multiple of the control period dt = {dt}")
+        self.x_hat0 = np.zeros(n) if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(n)
+        self.saturation = None
+        if saturation is not None:
+            lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), (m,)).copy() for b in saturation)
+            self.saturation = (lo, hi)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, x_hat0=None) -> None:
+        """Start an episode: xhat = x_hat0 (the constructor's by default), empty delay history."""
+        x0 = self.x_hat0 if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(self.n_states)
+        self.estimate = x0.copy()
+        self.estimate_prev = x0.copy()
+        self._hist = [x0.copy()] * (self._lag + 1)      # xhat at t - lag dt ... t
+        self.n_calls = 0
+
+    def memberships(self, xhat) -> list[float]:
+        return self.rule_base.memberships_one(xhat)
+
+    def _control(self, xhat, xr, mu):
+        z = xhat if xr is None else xhat - xr
+        u = np.einsum("i,imn,n->m", np.asarray(mu), self.K, z)
+        if self.saturation is not None:
+            u = np.minimum(np.maximum(u, self.saturation[0]), self.saturation[1])
+        return u
+
+    def _rhs(self, xh, xd, u, y):
+        mu = np.asarray(self.memberships(xh))
+        dx = np.einsum("i,ink,k->n", mu, self.A, xh) + np.einsum("i,inm,m->n", mu, self.B, u)
+        innov = y[None, :] - np.einsum("iqn,n->iq", self.C, xh)
+        dx = dx + np.einsum("i,inq,iq->n", mu, self.L, innov)
+        if self.Ad is not None:
+            dx = dx + np.einsum("i,ink,k->n", mu, self.Ad, xd)
+        if self.a0 is not None:
+            dx = dx + mu @ self.a0
+        return dx
+
+    def __call__(self, obs) -> np.ndarray:
+        obs = np.asarray(obs, dtype=float)
+        y = obs[self.measured_index]
+        xr = None if self.reference_index is None else obs[self.reference_index]
+        xh = self.estimate
+        u = self._control(xh, xr, self.memberships(xh))
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"control is not finite at estimate {xh.tolist()}")
+        xd = self._hist[0]
+        h = self.dt / self.substeps
+        x = xh.copy()
+        for _ in range(self.substeps):
+            k1 = self._rhs(x, xd, u, y)
+            k2 = self._rhs(x + 0.5 * h * k1, xd, u, y)
+            k3 = self._rhs(x + 0.5 * h * k2, xd, u, y)
+            k4 = self._rhs(x + h * k3, xd, u, y)
+            x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not np.all(np.isfinite(x)):
+            raise ValueError("the observer diverged (non-finite estimate); check L, dt and substeps")
+        self.estimate_prev = xh
+        self.estimate = x
+        self._hist = self._hist[1:] + [x.copy()]
+        self.n_calls += 1
+        return u
+
+    @classmethod
+    def from_design(cls, design: DesignResult, *, dt: float, **kwargs) -> "ObserverPDCPolicy":
+        """From a design with gains ``K`` and observer gains ``L`` (``controllers.lmi.observer``)."""
+        g = design.gains
+        if "L" not in g:
+            raise ValueError(f"design {design.method!r} has no observer gains L (gains: {sorted(g)})")
+        model = design.model
+        C = design.extras.get("C")
+        C = np.asarray(C, dtype=float) if C is not None else model.C
+        if C is None:
+            raise ValueError("the design names no output matrix C (extras['C'] or the model's C)")
+        if design.extras.get("observer", {}).get("tracking") and kwargs.get("reference_index") is None:
+            raise ValueError("a tracking observer design needs reference_index= (where x_r sits in the observation)")
+        return cls(model.rule_base, model.A, model.B, C, g["K"], g["L"], dt=dt, **kwargs)
