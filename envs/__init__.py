@@ -21,11 +21,9 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")  # before mujoco is first imported
 
-from typing import Any, Callable
+from typing import Any
 
 import gymnasium as gym
-import numpy as np
-
 from .specs import (
     DelaySpec,
     DisturbanceSpec,
@@ -64,34 +62,37 @@ def make_env(env_id: str, **spec_fields: Any) -> gym.Env:
     return gym.make(env_id, **spec_fields)
 
 
-def rollout(env: gym.Env, policy: Callable[[np.ndarray], Any], seed: int | None = None,
-            options: dict | None = None, max_steps: int | None = None) -> dict[str, np.ndarray]:
-    """Run one episode with ``policy(obs) -> action``; return stacked time series.
+#: lazily imported public names (PEP 562): name -> module
+_LAZY = {
+    "run_episode": "episode",
+    "EpisodeConfig": "config", "env_kwargs": "config", "plant_info": "config",
+    "Source": "testbed", "PolicySource": "testbed", "rollout": "testbed", "measure": "testbed",
+    "summary_line": "testbed",
+    "sweep": "sweep",
+    "GRID_FIELDS": "grid", "parse_grid": "grid", "apply_field": "grid",
+    "trajectory_metrics": "metrics", "METRIC_DOC": "metrics",
+    "VideoRecorder": "video",
+    "plot_trajectory": "plots", "plot_heatmap": "plots",
+}
 
-    Returns a dict with ``t``, ``x`` (true states), ``x_r``, ``u`` (applied input), ``u_cmd``,
-    ``w``, ``reward`` and ``termination`` (the last step's reason, "" if none).
-    """
-    obs, info = env.reset(seed=seed, options=options)
-    keys = ("t", "x", "x_r", "u", "u_cmd", "w")
-    series: dict[str, list] = {k: [info[k]] for k in keys}
-    rewards = []
-    n = 0
-    while True:
-        obs, r, term, trunc, info = env.step(policy(obs))
-        for k in keys:
-            series[k].append(info[k])
-        rewards.append(r)
-        n += 1
-        if term or trunc or (max_steps is not None and n >= max_steps):
-            break
-    out = {k: np.asarray(v) for k, v in series.items()}
-    out["reward"] = np.asarray(rewards)
-    out["termination"] = info["termination"]
-    return out
+
+def __getattr__(name: str):
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'envs' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = [
-    "ENV_IDS", "make_env", "rollout", "spec_from_dict", "coerce_spec",
+    "ENV_IDS", "make_env", "spec_from_dict", "coerce_spec",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
-    "Sinusoids",
+    "Sinusoids", *_LAZY,
 ]

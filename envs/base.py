@@ -41,6 +41,7 @@ from gymnasium import spaces
 from models.plants.common import MujocoPlant, Plant
 
 from . import presets
+from .presets import apply_scenario  # noqa: F401  (re-exported)
 from .delay import DelayLine
 from .reference import ReferenceModel
 from .specs import (
@@ -99,28 +100,6 @@ def _square(name: str, M: Any, n: int) -> np.ndarray:
     if A.shape != (n, n) or not np.all(np.isfinite(A)):
         raise ValueError(f"{name} must be a scalar, a length-{n} vector or a finite ({n}, {n}) matrix, got {M!r}")
     return A
-
-
-def apply_scenario(plant_name: str, scenario: str | None, params: Any, kwargs: dict) -> tuple[Any, dict]:
-    """Merge a scenario of :data:`envs.presets.SCENARIOS` under explicit keywords.
-
-    Explicit keywords win; a ``params`` dict is merged field by field over the scenario's.
-    """
-    if scenario is None:
-        return params, kwargs
-    table = presets.SCENARIOS.get(plant_name, {})
-    if scenario not in table:
-        raise ValueError(f"unknown scenario {scenario!r} for {plant_name}; scenarios: {sorted(table)}")
-    merged = dict(table[scenario])
-    sc_params = merged.pop("params", None)
-    for k, v in kwargs.items():
-        if v is not None:
-            merged[k] = v
-    if params is None:
-        params = sc_params
-    elif isinstance(params, Mapping) and sc_params is not None:
-        params = {**sc_params, **params}
-    return params, merged
 
 
 class TSFuzzyEnv(gym.Env):

@@ -1,6 +1,6 @@
 """Trajectory metrics of one episode (pure numpy; no controller knowledge).
 
-Conventions of the arrays (what :func:`scripts.testbed.run_episode` records, one row per
+Conventions of the arrays (what :func:`envs.episode.run_episode` records, one row per
 control step plus the initial row at ``t = 0``):
 
 * ``t`` (N+1,): times, s.

@@ -256,3 +256,25 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         ),
     },
 }
+
+
+def apply_scenario(plant_name: str, scenario: str | None, params: Any, kwargs: dict) -> tuple[Any, dict]:
+    """Merge a scenario of :data:`envs.presets.SCENARIOS` under explicit keywords.
+
+    Explicit keywords win; a ``params`` dict is merged field by field over the scenario's.
+    """
+    if scenario is None:
+        return params, kwargs
+    table = SCENARIOS.get(plant_name, {})
+    if scenario not in table:
+        raise ValueError(f"unknown scenario {scenario!r} for {plant_name}; scenarios: {sorted(table)}")
+    merged = dict(table[scenario])
+    sc_params = merged.pop("params", None)
+    for k, v in kwargs.items():
+        if v is not None:
+            merged[k] = v
+    if params is None:
+        params = sc_params
+    elif isinstance(params, Mapping) and sc_params is not None:
+        params = {**sc_params, **params}
+    return params, merged

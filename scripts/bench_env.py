@@ -3,11 +3,8 @@
 gymnasium's InvertedPendulum-v5 (thin CLI over envs.benchmark)."""
 
 import argparse
-import os
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
-
-from envs import benchmark  # noqa: E402
+from envs import benchmark
 
 
 def main() -> None:

@@ -25,8 +25,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from _cli import run_main
-from _run_args import add_env_arg, add_episode_args, add_measure_args, add_policy_args, config_from_args, lqr_weights
+from controllers.cli import add_policy_args, sources_from_args, user_errors
+from envs.cli import add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,15 +55,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    import testbed
+    from envs.sweep import sweep
 
     args = build_parser().parse_args(argv)
     cfg = config_from_args(args)
-    Q, R = lqr_weights(args, args.env_id)
-    res = testbed.sweep(cfg, list(args.design) + list(args.baseline), args.grid, out_dir=args.out,
-                        episodes=args.episodes, workers=args.workers, metric=args.metric,
-                        heatmap_axes=args.heatmap_axes, transient=args.transient, converge_tol=args.converge_tol,
-                        progress=not args.no_progress, lqr_Q=Q, lqr_R=R, log_color=args.log_color)
+    res = sweep(cfg, sources_from_args(args, *lqr_weights(args)), args.grid, out_dir=args.out,
+                episodes=args.episodes, workers=args.workers, metric=args.metric, heatmap_axes=args.heatmap_axes,
+                transient=args.transient, converge_tol=args.converge_tol, progress=not args.no_progress,
+                log_color=args.log_color)
     s = res["summary"]
     print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
     for label, d in s["designs"].items():
@@ -77,4 +76,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

@@ -13,14 +13,16 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import time
+from pathlib import Path
 
-from _cli import run_main
+from controllers.cli import user_errors
+from envs.cli import run_main
 
 
-def main(argv=None) -> int:
-    import testbed
-
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="runs/quickstart", metavar="DIR", help="output folder (default runs/quickstart)")
     p.add_argument("--relaxation", default="tuan", choices=("tuan", "tanaka_wang", "liu_zhang"),
@@ -30,11 +32,49 @@ def main(argv=None) -> int:
     p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--width", type=int, default=480, help="video width (default 480)")
     p.add_argument("--height", type=int, default=480, help="video height (default 480)")
-    args = p.parse_args(argv)
-    testbed.quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps,
-                       width=args.width, height=args.height)
+    return p
+
+
+def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480, height=480, log=print) -> dict:
+    """Design (Sec. 3.5.1), roll out on TSFuzzy/TwoLink-v0 with eq. 3.54/3.55, write design.json,
+    metrics.json, trajectory.npz, trajectory.png and video.mp4 into ``out_dir``."""
+    from controllers.evaluation import DesignSource
+    from controllers.examples import design_manipulator_gc
+    from envs.config import EpisodeConfig
+    from envs.testbed import rollout, summary_line
+    from models.io import atomic_write
+
+    out = Path(out_dir)
+    t0 = time.perf_counter()
+    log("designing the 9-rule guaranteed-cost controller (thesis Sec. 3.5.1, Theorem 3.2) ...")
+    des = design_manipulator_gc(relaxation=relaxation)
+    t1 = time.perf_counter()
+    log(des.summary())
+    log(f"  ({t1 - t0:.1f} s)")
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    log("rolling out on TSFuzzy/TwoLink-v0 (reference eq. 3.54/3.55, 1 ms physics and control) with video ...")
+    res = rollout(cfg, DesignSource(des, "gc_9rule", path=str(out / "design.json")), out_dir=out,
+                  video=out / "video.mp4", fps=fps, width=width, height=height, title="9-rule GC (Sec. 3.5.1)")
+    with atomic_write(out / "design.json") as fh:
+        json.dump(des.to_dict(), fh, indent=1)
+    t2 = time.perf_counter()
+    log(summary_line(res["metrics"]))
+    v = res["video"]
+    log(f"  video: {v['frames']} frames {v['size'][0]}x{v['size'][1]} at {v['fps']:g} fps "
+        f"(rendered at {v['frames_per_s']:.0f} frames/s)")
+    files = sorted({str(out / "design.json"), str(out / "video.mp4"), *res["files"]})
+    log(f"wrote {', '.join(files)} in {t2 - t0:.1f} s")
+    res["design"] = des
+    res["timing"] = {"design_s": t1 - t0, "rollout_s": t2 - t1, "total_s": t2 - t0}
+    return res
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
+               height=args.height)
     return 0
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

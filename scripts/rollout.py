@@ -25,9 +25,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from _cli import run_main
-from _run_args import (add_env_arg, add_episode_args, add_measure_args, add_policy_args, add_video_args,
-                       config_from_args, lqr_weights, source_from_args)
+from controllers.cli import add_policy_args, source_from_args, user_errors
+from envs.cli import (add_env_arg, add_episode_args, add_measure_args, add_video_args, config_from_args, lqr_weights,
+                      run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,20 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    import testbed
+    from envs.testbed import rollout, summary_line
 
     args = build_parser().parse_args(argv)
     cfg = config_from_args(args)
-    Q, R = lqr_weights(args, args.env_id)
-    res = testbed.rollout(cfg, source_from_args(args), out_dir=args.out, video=args.video, fps=args.fps,
-                          speed=args.speed, width=args.width, height=args.height, quality=args.quality,
-                          plot=not args.no_plot, transient=args.transient, converge_tol=args.converge_tol,
-                          lqr_Q=Q, lqr_R=R)
-    print(testbed.summary_line(res["metrics"]))
+    res = rollout(cfg, source_from_args(args, *lqr_weights(args)), out_dir=args.out, video=args.video, fps=args.fps,
+                  speed=args.speed, width=args.width, height=args.height, quality=args.quality,
+                  plot=not args.no_plot, transient=args.transient, converge_tol=args.converge_tol)
+    print(summary_line(res["metrics"]))
     for f in res["files"]:
         print(f"wrote {f}")
     return 0
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

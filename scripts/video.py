@@ -15,9 +15,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from _cli import run_main
-from _run_args import (add_env_arg, add_episode_args, add_policy_args, add_video_args, config_from_args,
-                       lqr_weights, source_from_args)
+from controllers.cli import add_policy_args, source_from_args, user_errors
+from envs.cli import add_env_arg, add_episode_args, add_video_args, config_from_args, lqr_weights, run_main
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,19 +30,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    import testbed
+    from envs.testbed import rollout, summary_line
 
     args = build_parser().parse_args(argv)
     cfg = config_from_args(args)
-    Q, R = lqr_weights(args, args.env_id)
-    res = testbed.rollout(cfg, source_from_args(args), video=args.out, fps=args.fps, speed=args.speed,
-                          width=args.width, height=args.height, quality=args.quality, plot=False, lqr_Q=Q, lqr_R=R)
+    res = rollout(cfg, source_from_args(args, *lqr_weights(args)), video=args.out, fps=args.fps, speed=args.speed,
+                  width=args.width, height=args.height, quality=args.quality, plot=False)
     v = res["video"]
-    print(testbed.summary_line(res["metrics"]))
+    print(summary_line(res["metrics"]))
     print(f"wrote {v['path']}: {v['frames']} frames {v['size'][0]}x{v['size'][1]} at {v['fps']:g} fps "
           f"(speed {v['speed']:g}); rendered {v['frames_per_s']:.1f} frames/s")
     return 0
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

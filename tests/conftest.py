@@ -16,9 +16,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
-# transitional: the orchestration still lives in scripts/testbed.py (moves into envs/controllers)
-if str(SCRIPTS) not in sys.path:
-    sys.path.insert(0, str(SCRIPTS))
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], dtype=float)
 AR_359 = np.array([[0.0, 1.0], [-4.0, -3.0]])
@@ -41,9 +38,9 @@ def pytest_collection_modifyitems(config, items):
 @pytest.fixture(scope="session")
 def gc_design():
     """Thesis Sec. 3.5.1, Theorem 3.2 (Tanaka-Wang relaxation: ~2 s; same J0 as Lemma A.1 to 6 digits)."""
-    import testbed
+    from controllers.examples import design_manipulator_gc
 
-    return testbed.design_manipulator_gc(relaxation="tanaka_wang")
+    return design_manipulator_gc(relaxation="tanaka_wang")
 
 
 @pytest.fixture(scope="session")
@@ -90,10 +87,12 @@ def run_cli():
 
 @pytest.fixture
 def episode():
-    """episode(cfg, source, **kw) -> (traj, metrics) of one episode without files."""
-    import testbed
+    """episode(cfg, source, **kw) -> (traj, metrics) of one episode without files; ``source``:
+    anything :func:`controllers.evaluation.load_source` takes."""
+    from controllers.evaluation import load_source
+    from envs.testbed import rollout
 
     def _episode(cfg, source, **kw):
-        res = testbed.rollout(cfg, source, **kw)
+        res = rollout(cfg, load_source(source), **kw)
         return res["traj"], res["metrics"]
     return _episode

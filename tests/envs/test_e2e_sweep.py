@@ -6,7 +6,10 @@ import json
 import numpy as np
 import pytest
 
-import testbed
+from controllers.evaluation import DesignSource, load_source
+from envs.config import EpisodeConfig
+from envs.grid import apply_field, parse_values
+from envs.sweep import sweep
 
 GRID = ["mass=0.9:1.1:3", "delay_ms=0,30,45"]
 
@@ -16,11 +19,11 @@ def sweeps(tmp_path_factory, delay_design):
     """3 masses x 3 delays, the seed-003 delay design and the zero baseline, from x(0) = 0 with
     the seed's reference and disturbance (so the gamma^2 certificate can apply), 2 s episodes,
     once with 1 worker and once with 2."""
-    cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=2.0)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=2.0)
     out = {}
     for w in (1, 2):
         d = tmp_path_factory.mktemp(f"sweep_w{w}")
-        res = testbed.sweep(cfg, [testbed.PolicySource("delay30", design=delay_design), "zero"], GRID,
+        res = sweep(cfg, [DesignSource(delay_design, "delay30"), load_source("zero")], GRID,
                             out_dir=d, workers=w, progress=False)
         out[w] = (d, res)
     return out
@@ -74,16 +77,16 @@ def test_heat_maps_are_written_per_design(sweeps):
 
 
 def test_grid_field_errors(tmp_path):
-    base = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", duration=0.5)
+    base = EpisodeConfig("TSFuzzy/TwoLink-v0", duration=0.5)
     for bad, msg in (("foo=1:2:3", "unknown grid field 'foo'"), ("mass.foo=1,2", "no perturbable 'foo'"),
                      ("param.nope=1", "no parameter 'nope'"), ("delay.nope=0.01", "unknown field"),
                      ("mass=1:2", "lo:hi:n"), ("delay_ms=0.5", "multiple of physics_dt")):
         with pytest.raises(ValueError, match=msg):
-            testbed.sweep(base, ["zero"], [bad], out_dir=tmp_path / "never", progress=False)
+            sweep(base, [load_source("zero")], [bad], out_dir=tmp_path / "never", progress=False)
     assert list(tmp_path.iterdir()) == []          # nothing written, not even the folder
-    assert testbed.parse_values("0.8:1.2:5") == pytest.approx([0.8, 0.9, 1.0, 1.1, 1.2])
-    assert testbed.parse_values("0,24,30") == [0.0, 24.0, 30.0]
-    kw = testbed.apply_field({}, "perturbation.scale.link2", 1.3, {"perturbable": ("link1", "link2")})
+    assert parse_values("0.8:1.2:5") == pytest.approx([0.8, 0.9, 1.0, 1.1, 1.2])
+    assert parse_values("0,24,30") == [0.0, 24.0, 30.0]
+    kw = apply_field({}, "perturbation.scale.link2", 1.3, {"perturbable": ("link1", "link2")})
     assert kw == {"perturbation": {"scale": {"link2": 1.3}}}
-    assert np.isclose(testbed.apply_field({"delay": {"tau": 0.0, "history": 1.0}}, "delay_ms", 24, {})["delay"]["tau"],
+    assert np.isclose(apply_field({"delay": {"tau": 0.0, "history": 1.0}}, "delay_ms", 24, {})["delay"]["tau"],
                       0.024)

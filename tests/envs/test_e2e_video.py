@@ -6,7 +6,9 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-import testbed
+from controllers.evaluation import load_source
+from envs.config import EpisodeConfig
+from envs.testbed import rollout
 
 CFG = dict(env_id="TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=2.0, mass_scale={"link2": 1.05})
 
@@ -21,9 +23,9 @@ def _frames(path):
 
 def test_video_decodes_with_expected_frames_size_and_motion(tmp_path, gc_design):
     """2 s at 20 fps in real time -> floor(2 * 20) + 1 = 41 frames of 320x240; H.264."""
-    cfg = testbed.EpisodeConfig(**CFG)
+    cfg = EpisodeConfig(**CFG)
     path = tmp_path / "run.mp4"
-    res = testbed.rollout(cfg, gc_design, video=path, fps=20, width=320, height=240)
+    res = rollout(cfg, load_source(gc_design), video=path, fps=20, width=320, height=240)
     assert res["video"]["frames"] == 41
     meta, frames = _frames(path)
     assert meta["codec"] == "h264" and meta["fps"] == pytest.approx(20.0)
@@ -39,9 +41,9 @@ def test_video_decodes_with_expected_frames_size_and_motion(tmp_path, gc_design)
 
 
 def test_recording_leaves_the_trajectory_unchanged_and_speed_sets_the_frame_count(tmp_path, gc_design):
-    cfg = testbed.EpisodeConfig(**CFG)
-    plain = testbed.rollout(cfg, gc_design)["traj"]
-    rec = testbed.rollout(cfg, gc_design, video=tmp_path / "fast.mp4", fps=10, speed=2.0, width=160, height=160)
+    cfg = EpisodeConfig(**CFG)
+    plain = rollout(cfg, load_source(gc_design))["traj"]
+    rec = rollout(cfg, load_source(gc_design), video=tmp_path / "fast.mp4", fps=10, speed=2.0, width=160, height=160)
     for k in ("t", "x", "x_r", "u", "u_cmd"):
         np.testing.assert_array_equal(plain[k], rec["traj"][k])
     assert rec["video"]["frames"] == 11                      # 2 s at 2x speed, 10 fps: 1 s of video
@@ -49,11 +51,11 @@ def test_recording_leaves_the_trajectory_unchanged_and_speed_sets_the_frame_coun
 
 
 def test_video_bad_input_writes_nothing(tmp_path, gc_design):
-    cfg = testbed.EpisodeConfig(**CFG)
+    cfg = EpisodeConfig(**CFG)
     with pytest.raises(ValueError, match="even frame sizes"):
-        testbed.rollout(cfg, gc_design, video=tmp_path / "odd.mp4", width=161, height=160)
+        rollout(cfg, load_source(gc_design), video=tmp_path / "odd.mp4", width=161, height=160)
     with pytest.raises(ValueError, match="no renderer"):     # an ODE plant
-        testbed.rollout(testbed.EpisodeConfig("TSFuzzy/Lee4-v0", duration=0.1), "zero", video=tmp_path / "x.mp4")
+        rollout(EpisodeConfig("TSFuzzy/Lee4-v0", duration=0.1), load_source("zero"), video=tmp_path / "x.mp4")
     with pytest.raises(ValueError, match=".mp4"):
-        testbed.rollout(cfg, gc_design, video=tmp_path / "x.avi")
+        rollout(cfg, load_source(gc_design), video=tmp_path / "x.avi")
     assert list(tmp_path.iterdir()) == []

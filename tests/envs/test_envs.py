@@ -539,7 +539,7 @@ def test_thesis_gain_tracks_reference_on_mujoco_cartpole():
     MuJoCo cart-pole from x(0) = [pi/3, 0] under the Sec. 2.5.1 mass schedule and tracks eq. (2.49)."""
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_2.5.1").unwrapped
     K = np.array([780.0632, 244.1326])
-    out = envs.rollout(env, lambda o: np.array([K @ (o[:2] - o[4:6])]), seed=0)
+    out = envs.run_episode(env, lambda o: np.array([K @ (o[:2] - o[4:6])]), seed=0)
     assert out["termination"] == "" and out["t"][-1] == pytest.approx(20.0)
     late = out["t"] > 10.0
     assert np.abs(out["x"][late, 0] - out["x_r"][late, 0]).max() < 0.06

@@ -8,13 +8,31 @@ import json
 import numpy as np
 import pytest
 
-import testbed
+from controllers.cli import user_errors
+from controllers.evaluation import load_source
+from envs.cli import run_main as _envs_run_main
 
-import evaluate  # noqa: E402  (scripts/ is on sys.path via conftest, transitional)
-import quickstart as quickstart_cli  # noqa: E402
-import rollout  # noqa: E402
-import video  # noqa: E402
-from _cli import run_main  # noqa: E402
+import importlib.util
+from pathlib import Path
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def load_script(name: str):
+    """Import scripts/<name>.py as a module (the scripts import only the installed packages)."""
+    spec = importlib.util.spec_from_file_location(f"_script_{name}", SCRIPTS / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+evaluate = load_script("evaluate")
+quickstart_cli = load_script("quickstart")
+rollout = load_script("rollout")
+video = load_script("video")
+
+
+def run_main(fn):
+    _envs_run_main(fn, user_errors())
 
 
 def _run_main(capsys, fn, argv):
@@ -99,7 +117,7 @@ def test_quickstart_writes_design_metrics_plot_and_video(tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     assert m["env_id"] == "TSFuzzy/TwoLink-v0" and m["run"]["reference"] == "eq3.54"
     assert m["video"]["frames"] == 21 and m["certificate"]["holds"] is True
-    assert testbed.load_source(str(out / "design.json")).design.verified
+    assert load_source(str(out / "design.json")).design.verified
 
 
 def _assert_clean_error(code, out, err, pattern):

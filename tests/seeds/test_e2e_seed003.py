@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import testbed
+from controllers.baselines import regulation_policy
+from envs.config import EpisodeConfig
 
 #: seed 003 eq. (23): the one-rule "robust" gain of Sun et al. 2007, u = K x
 SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
@@ -30,7 +31,7 @@ def _run(episode):
 
 
 def _run_one(episode, source, delay_ms, params=None):
-    cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", delay_ms=delay_ms,
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", delay_ms=delay_ms,
                                 params=params or {})
     traj, met = episode(cfg, source)
     return traj, met, traj["x"][:, :4], traj["t"]
@@ -41,7 +42,7 @@ def test_gain_23_without_delay_brings_the_manipulator_to_rest(params, _run):
     """Seed Fig. 2: 'all the state variables converge to the equilibrium states quickly'.
     Measured: ||x(10 s)|| = 4.7e-10 (limits; saturated 4.9% of the steps) / 2.5e-10
     (unsaturated); settling (10% of |x(0)|_inf) at 1.8 s / 1.5 s; max |x_i| after 3 s 0.0096 / 0.0052."""
-    traj, met, x, t = _run(testbed.regulation_policy(SEED003_K23), 0.0, params)
+    traj, met, x, t = _run(regulation_policy(SEED003_K23), 0.0, params)
     assert traj["termination"] == "" and t[-1] == pytest.approx(10.0)
     assert np.linalg.norm(x[-1]) < 1e-6
     assert met["converged"] and met["settling_time"] < 2.5
@@ -54,7 +55,7 @@ def test_gain_23_with_24ms_delay_does_not_converge(params, _run):
     ||x(10 s)|| = 1.11 (limits) / 1.71 (unsaturated) from ||x(0)|| = 1.70; the peak of ||x|| over
     8-10 s equals that over 4-6 s (1.23 / 1.23 with limits: a limit cycle bounded by the
     saturation; 13.2 / 22.8 unsaturated, mostly the rates), never a slow decay."""
-    traj, met, x, t = _run(testbed.regulation_policy(SEED003_K23), 24.0, params)
+    traj, met, x, t = _run(regulation_policy(SEED003_K23), 24.0, params)
     assert traj["termination"] == ""
     peak_late = np.linalg.norm(x[t >= 8.0], axis=1).max()
     peak_mid = np.linalg.norm(x[(t >= 4.0) & (t < 6.0)], axis=1).max()
@@ -74,7 +75,7 @@ def test_delay_dependent_design_converges_with_30ms_delay(which, _run, request):
         assert d.verified and d.bound["tau_bar"] == pytest.approx(0.030)
         source, cases = d, (None, UNSATURATED)
     else:
-        source, cases = testbed.regulation_policy(SEED003_K24[:, :4]), (None,)  # x_r = 0: u = K1 x
+        source, cases = regulation_policy(SEED003_K24[:, :4]), (None,)  # x_r = 0: u = K1 x
     for params in cases:
         traj, met, x, t = _run(source, 30.0, params)
         assert traj["termination"] == ""
@@ -86,7 +87,7 @@ def test_delay_dependent_design_converges_with_30ms_delay(which, _run, request):
             assert c["kind"] == "gamma2" and not c["applies"] and c["measured"] is None
             assert any("nonzero initial state" in r for r in c["reasons"])
             assert not any("delay" in r for r in c["reasons"])   # 30 ms <= tau_bar
-    _, _, x23, _ = _run(testbed.regulation_policy(SEED003_K23), 30.0)
+    _, _, x23, _ = _run(regulation_policy(SEED003_K23), 30.0)
     assert np.linalg.norm(x23[-1]) > 0.5
 
 
@@ -96,7 +97,7 @@ def test_delay_design_gamma_certificate_from_zero_state_with_seed_disturbance(de
     Measured over 10 s: 77.53 / (0.200 + 640.0) = 0.121 against gamma^2 = 45.1, no saturation,
     so the certificate applies and holds with a factor 370 to spare."""
     d = delay_design
-    cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=10.0)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=10.0)
     traj, met = episode(cfg, d)
     c = met["certificate"]
     assert traj["termination"] == "" and met["saturated_steps"] == 0

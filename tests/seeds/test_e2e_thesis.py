@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-import testbed
+from envs.config import EpisodeConfig
 
 UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 
@@ -19,7 +19,7 @@ UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 @pytest.fixture
 def _gc(gc_design, episode):
     def run(**kw):
-        cfg = testbed.EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", **kw)
+        cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", **kw)
         return episode(cfg, gc_design)
     return run
 
@@ -111,7 +111,7 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule(car
     scheduled masses stay in the model's ranges m in [2, 3], M in [8, 10]: no mass reason."""
     d = cartpole_design
     assert d.theorem.startswith("Theorem 3.4")
-    cfg = testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2")
+    cfg = EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2")
     traj, met = episode(cfg, d, transient=5.0)
     assert traj["termination"] == "" and met["completed"]
     late = met["error_after_transient_per_state"]
@@ -129,7 +129,7 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule(car
     assert any("domain" in r for r in c["reasons"]) and not any("mass" in r for r in c["reasons"])
     # with the model's operating domain (Sec. 2.5.1) as termination, the run ends in the first transient
     model_domain = [[-math.pi / 3, math.pi / 3], [-4.0, 4.0]]
-    traj2, met2 = episode(testbed.EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2",
+    traj2, met2 = episode(EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2",
                                                 extra={"domain": model_domain}), d)
     assert traj2["termination"].startswith("domain: x2") and traj2["t"][-1] < 0.1
     assert met2["diverged"] and met2["divergence_reason"].startswith("domain")

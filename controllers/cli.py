@@ -1,0 +1,71 @@
+"""Command-line pieces of the design side: the policy flags (``--design`` / ``--baseline`` /
+``--lqr-Q`` / ``--lqr-R``) and their translation into policy sources
+(:func:`controllers.evaluation.load_source`), model and design loading, and the error types a
+script reports as one line (:data:`USER_ERRORS`, for :func:`envs.cli.run_main`-style handlers)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["add_policy_args", "sources_from_args", "source_from_args", "load_model", "load_design", "user_errors"]
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """The design layer's user-facing errors (LMIError and subclasses)."""
+    from .lmi.core import LMIError
+
+    return (LMIError,)
+
+
+def add_policy_args(p: argparse.ArgumentParser, *, many: bool = False) -> None:
+    g = p.add_argument_group("policy")
+    if many:
+        g.add_argument("--design", action="append", default=[], metavar="FILE",
+                       help="design file from scripts/design.py (repeatable)")
+        g.add_argument("--baseline", action="append", default=[], choices=("zero", "lqr"),
+                       help="also evaluate a baseline: zero input, or LQR on the plant's linearization at the "
+                            "origin (repeatable)")
+    else:
+        x = g.add_mutually_exclusive_group(required=True)
+        x.add_argument("--design", metavar="FILE", help="design file from scripts/design.py")
+        x.add_argument("--baseline", choices=("zero", "lqr"),
+                       help="instead of a design: zero input, or LQR on the plant's analytic linearization at the "
+                            "origin, u = K (x - x_r)")
+    g.add_argument("--lqr-Q", metavar="Q", help="LQR state weight (scalar, diagonal or [[...]]; default: the env's Q)")
+    g.add_argument("--lqr-R", metavar="R", help="LQR input weight (default: the env's R)")
+
+
+def sources_from_args(args, lqr_Q=None, lqr_R=None) -> list:
+    """The policy sources of ``--design`` / ``--baseline`` (one or repeated), the LQR baseline
+    with the weights ``lqr_Q`` / ``lqr_R`` (parsed by :func:`envs.cli.lqr_weights`)."""
+    from .evaluation import load_source
+
+    Q, R = lqr_Q, lqr_R
+    items = args.design if isinstance(args.design, list) else ([args.design] if args.design else [])
+    base = args.baseline if isinstance(args.baseline, list) else ([args.baseline] if args.baseline else [])
+    return [load_source(s, lqr_Q=Q, lqr_R=R) for s in list(items) + list(base)]
+
+
+def source_from_args(args, lqr_Q=None, lqr_R=None):
+    """The single policy source of rollout.py / video.py."""
+    return sources_from_args(args, lqr_Q, lqr_R)[0]
+
+
+def load_model(spec: str):
+    """A library model name or a model file (JSON)."""
+    from models.library import MODELS, get_model
+    from models.ts_model import TSModel
+
+    if spec in MODELS:
+        return get_model(spec)
+    p = Path(spec)
+    if p.suffix == ".json" or p.exists():
+        return TSModel.load(p)
+    raise ValueError(f"unknown model {spec!r}: not a library model ({', '.join(sorted(MODELS))}) and not a file")
+
+
+def load_design(path: str):
+    from .lmi.result import DesignResult
+
+    return DesignResult.load(path)
+

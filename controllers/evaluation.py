@@ -1,0 +1,240 @@
+"""Policy sources for the testbed: what drives the plant, and how a run is judged.
+
+A *source* is the design side of an episode.  It satisfies the duck-typed protocol that
+:mod:`envs.testbed` defines (``envs.testbed.Source``), so this module never imports ``envs``:
+
+* ``label`` (str), ``kind`` ("design", "baseline:zero", "baseline:lqr", "policy"), ``path``;
+* ``defaults(n_x) -> dict`` -- env keywords the source suggests (a design's x(0));
+* ``cost_weights(n_x, n_u) -> (Q, R)`` -- the weights of the realized cost J (None: the env's);
+* ``policy_for(env) -> (policy, description)`` -- the callable ``obs -> action`` on ``env``'s
+  observation layout (read from ``env.unwrapped``: ``n_x, n_u, obs_slices, reference, plant,
+  Q, R``), ``ValueError`` if the source does not fit the plant;
+* ``assess(traj, conditions) -> dict`` -- the certificate entry of metrics.json
+  (:func:`controllers.certificate.check_certificate` for designs, "no certificate" otherwise).
+
+:func:`load_source` turns a design file, a :class:`~controllers.lmi.result.DesignResult`, a
+baseline name or a callable into a source.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .baselines import BASELINES, LinearPolicy, ZeroPolicy, lqr_gain
+from .certificate import check_certificate, no_certificate
+
+__all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible", "mass_issue"]
+
+
+def _layout(env) -> tuple[list[int], list[int] | None]:
+    u = env.unwrapped
+    xi = list(range(u.n_x))
+    sl = u.obs_slices["x_r"]
+    ri = list(range(sl.start, sl.stop)) if u.reference is not None else None
+    return xi, ri
+
+
+def check_compatible(design, env, label: str = "design") -> None:
+    """ValueError unless ``design``'s model is for this env's plant (states, inputs, plant name)."""
+    u = env.unwrapped
+    m = design.model
+    plant = (m.meta or {}).get("plant")
+    if m.n_states != u.n_x or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
+        raise ValueError(
+            f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
+            f"{u.spec.id if u.spec else type(u).__name__} is plant {u.plant.name!r} with {u.n_x} states "
+            f"and {u.n_u} inputs")
+
+
+def _mass_fields(plant, body: str, nominal: Mapping[str, float]) -> set[str]:
+    """The parameter fields that follow ``body``'s mass."""
+    p0 = plant.params_for_masses(dict(nominal))
+    p1 = plant.params_for_masses({**nominal, body: nominal[body] * 1.5})
+    return {f.name for f in dataclasses.fields(p0) if getattr(p0, f.name) != getattr(p1, f.name)}
+
+
+def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, names: Sequence[str]) -> str:
+    """"" if the run's masses are those the design's model covers, else why not.
+
+    Robust designs (norm-bounded uncertainty) cover the model's ``<param>_range`` entries of
+    ``model.meta["params"]``; nominal designs the nominal values there.  Masses map to the
+    analytic parameters through the plant's ``params_for_masses`` (``nominal``: the env's
+    nominal masses).  Plants without that map (ODE plants) or models without
+    ``meta["params"]`` are not checked.
+    """
+    meta = (design.model.meta or {}).get("params") or {}
+    if not meta or not hasattr(plant, "params_for_masses") or masses.size == 0:
+        return ""
+    robust = design.params.get("robust", design.method == "robust") is True
+    issues = []
+    lo, hi = masses.min(axis=0), masses.max(axis=0)
+    for i, b in enumerate(names):
+        fields = [f for f in _mass_fields(plant, b, nominal) if f in meta]
+        for v in sorted({float(lo[i]), float(hi[i])}):
+            p = plant.params_for_masses({**nominal, b: v})
+            for f in fields:
+                val = float(getattr(p, f))
+                rng = meta.get(f"{f}_range")
+                if robust and rng is not None:
+                    if not (rng[0] - 1e-12 <= val <= rng[1] + 1e-12):
+                        issues.append(f"{b} mass gives {f} = {val:.4g}, outside the model's range "
+                                      f"[{rng[0]:g}, {rng[1]:g}]")
+                else:
+                    ref = float(meta[f])
+                    if abs(val - ref) > 1e-9 * max(1.0, abs(ref)):
+                        issues.append(f"{b} mass gives {f} = {val:.4g}, the model's is {ref:g}"
+                                      + ("" if robust else " (nominal design)"))
+    issues = list(dict.fromkeys(issues))
+    if not issues:
+        return ""
+    return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
+
+
+@dataclass
+class DesignSource:
+    """An LMI design: its PDC policy, its x(0), its cost weights and its certificate."""
+
+    design: Any
+    label: str | None = None
+    path: str | None = None
+
+    def __post_init__(self):
+        if self.label is None:
+            self.label = self.design.method
+
+    kind = "design"
+
+    def defaults(self, n_x: int) -> dict[str, Any]:
+        x0 = self.design.params.get("x0")
+        if x0 is not None and np.asarray(x0).size == n_x:
+            return {"x0": [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]}
+        return {}
+
+    def cost_weights(self, n_x: int, n_u: int):
+        Q, R = self.design.params.get("Q"), self.design.params.get("R")
+        Q = None if Q is None or np.asarray(Q).shape != (n_x, n_x) else np.asarray(Q, dtype=float)
+        R = None if R is None or np.asarray(R).shape != (n_u, n_u) else np.asarray(R, dtype=float)
+        return Q, R
+
+    def policy_for(self, env) -> tuple[Callable, dict]:
+        """Tracking designs read x_r from the observation; on an env without a reference model
+        x_r = 0, so the law reduces to u = sum mu_i K1_i x (built as a regulation policy)."""
+        from .pdc import PDCPolicy
+
+        d = self.design
+        check_compatible(d, env, self.label)
+        xi, ri = _layout(env)
+        desc: dict[str, Any] = {"label": self.label, "kind": self.kind, "theorem": d.theorem, "method": d.method,
+                                "law": d.law, "model": d.model.name, "verified": bool(d.verified), "bound": d.bound}
+        if d.law == "regulation":
+            pol = PDCPolicy.from_design(d, state_index=xi)
+            if ri:
+                desc["note"] = "regulation law u = sum mu_i K_i x ignores the reference"
+        elif ri is None:
+            pol = PDCPolicy(d.model.rule_base, "regulation", K=d.gains["K1"], state_index=xi)
+            desc["note"] = "no reference model: x_r = 0, u = sum mu_i K1_i x"
+        else:
+            pol = PDCPolicy.from_design(d, state_index=xi, reference_index=ri)
+        return pol, desc
+
+    def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict[str, Any]:
+        """The certificate entry: ``conditions`` as :func:`envs.testbed.run_conditions` gives them
+        (plant, nominal masses for the mass check; delay, saturation, noise, ... for the rest)."""
+        cond = dict(conditions)
+        plant, nominal = cond.pop("plant", None), cond.pop("nominal_masses", None)
+        if plant is not None:
+            cond["mass_issue"] = mass_issue(plant, nominal, self.design, traj["masses"], traj["mass_names"])
+        return check_certificate(self.design, traj, cond)
+
+
+@dataclass
+class BaselineSource:
+    """``"zero"`` (u = 0) or ``"lqr"`` (u = K (x - x_r), K from :func:`lqr_gain` with weights
+    ``Q``/``R``, else the env's reward weights)."""
+
+    name: str
+    Q: Any = None
+    R: Any = None
+    label: str | None = None
+    path = None
+
+    def __post_init__(self):
+        if self.name not in BASELINES:
+            raise ValueError(f"unknown baseline {self.name!r}; baselines: {', '.join(BASELINES)}")
+        if self.label is None:
+            self.label = self.name
+
+    @property
+    def kind(self) -> str:
+        return f"baseline:{self.name}"
+
+    def defaults(self, n_x: int) -> dict[str, Any]:
+        return {}
+
+    def cost_weights(self, n_x: int, n_u: int):
+        return None, None
+
+    def policy_for(self, env) -> tuple[Callable, dict]:
+        u = env.unwrapped
+        desc: dict[str, Any] = {"label": self.label, "kind": self.kind}
+        if self.name == "zero":
+            return ZeroPolicy(u.n_u), desc
+        xi, ri = _layout(env)
+        Q = u.Q if self.Q is None else np.asarray(self.Q, dtype=float)
+        R = u.R if self.R is None else np.asarray(self.R, dtype=float)
+        K, _ = lqr_gain(u.plant, Q, R)
+        desc.update(law="u = K (x - x_r)" if ri else "u = K x", K=K.tolist(), Q=np.asarray(Q).tolist(),
+                    R=np.asarray(R).tolist())
+        return LinearPolicy(K, xi, ri), desc
+
+    def assess(self, traj, conditions) -> dict[str, Any]:
+        return no_certificate("baseline policy: no certificate")
+
+
+@dataclass
+class CallableSource:
+    """Any callable ``policy(obs) -> action`` (no certificate)."""
+
+    policy: Callable
+    label: str | None = None
+    path = None
+    kind = "policy"
+
+    def __post_init__(self):
+        if self.label is None:
+            self.label = type(self.policy).__name__
+
+    def defaults(self, n_x: int) -> dict[str, Any]:
+        return {}
+
+    def cost_weights(self, n_x: int, n_u: int):
+        return None, None
+
+    def policy_for(self, env) -> tuple[Callable, dict]:
+        return self.policy, {"label": self.label, "kind": self.kind}
+
+    def assess(self, traj, conditions) -> dict[str, Any]:
+        return no_certificate("user policy: no certificate")
+
+
+def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None):
+    """A source from a design file path, a :class:`DesignResult`, a baseline name (``"zero"``,
+    ``"lqr"``; ``lqr_Q``/``lqr_R`` its weights) or a policy callable ``obs -> action``.
+    Anything that already has ``policy_for`` and ``assess`` is returned as it is."""
+    from .lmi.result import DesignResult
+
+    if hasattr(spec, "policy_for") and hasattr(spec, "assess"):
+        return spec
+    if isinstance(spec, DesignResult):
+        return DesignSource(spec, label=label)
+    if isinstance(spec, str) and spec in BASELINES:
+        return BaselineSource(spec, Q=lqr_Q, R=lqr_R, label=label)
+    if callable(spec) and not isinstance(spec, (str, os.PathLike)):
+        return CallableSource(spec, label=label)
+    path = Path(str(spec))
+    return DesignSource(DesignResult.load(path), label=label or path.stem, path=str(path))

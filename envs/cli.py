@@ -1,0 +1,162 @@
+"""Command-line pieces shared by the scripts (``scripts/rollout.py``, ``evaluate.py``,
+``video.py``, ...): the one-line error convention, vector/matrix flags, and the episode set-up
+flags with their translation into :class:`envs.config.EpisodeConfig` (the flag <-> env keyword
+table is in :mod:`envs.config`).  The policy flags are in :mod:`controllers.cli`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["CLIError", "run_main", "vector", "matrix", "add_env_arg", "add_episode_args", "add_measure_args",
+           "add_video_args", "config_from_args", "pairs", "lqr_weights"]
+
+
+class CLIError(Exception):
+    """A user error: reported as one line, exit status 2."""
+
+
+def run_main(main: Callable[[], int | None], errors: tuple[type[BaseException], ...] = ()) -> None:
+    """Call ``main()``; turn user errors (CLIError, ValueError, FileNotFoundError and ``errors``)
+    into a one-line message on stderr and exit status 2."""
+    try:
+        rc = main()
+    except (CLIError, ValueError, FileNotFoundError, *errors) as exc:
+        msg = " ".join(str(exc).split())
+        print(f"error: {msg}", file=sys.stderr)
+        sys.exit(2)
+    sys.exit(rc or 0)
+
+
+def vector(text: str | None, n: int | None = None, name: str = "vector") -> np.ndarray | None:
+    """'0.5,0,-0.5,0' or '[0.5, 0, -0.5, 0]' -> array."""
+    if text is None:
+        return None
+    try:
+        v = np.array(json.loads(text) if text.strip().startswith("[") else [float(s) for s in text.split(",")],
+                     dtype=float).reshape(-1)
+    except (ValueError, json.JSONDecodeError):
+        raise CLIError(f"{name}: cannot read {text!r} as numbers (use 1,2,3 or [1,2,3])") from None
+    if n is not None and v.size != n:
+        raise CLIError(f"{name} needs {n} entries, got {v.size}: {text!r}")
+    return v
+
+
+def matrix(text: str | None, n: int, name: str) -> np.ndarray | None:
+    """'25e3' -> 25e3 I; '1,2' -> diag(1, 2); '[[...]]' -> the matrix."""
+    if text is None:
+        return None
+    try:
+        if text.strip().startswith("[["):
+            M = np.array(json.loads(text), dtype=float)
+        else:
+            v = [float(s) for s in text.split(",")]
+            M = v[0] * np.eye(n) if len(v) == 1 else np.diag(v)
+    except (ValueError, json.JSONDecodeError):
+        raise CLIError(f"{name}: cannot read {text!r} (use a scalar, a diagonal 1,2,3 or [[...]])") from None
+    if M.shape != (n, n):
+        raise CLIError(f"{name} must be {n}x{n}, got shape {M.shape}")
+    return M
+
+
+def add_env_arg(p: argparse.ArgumentParser) -> None:
+    from . import ENV_IDS
+
+    p.add_argument("env_id", metavar="ENV_ID", help="environment id: " + ", ".join(sorted(ENV_IDS)))
+
+
+def add_episode_args(p: argparse.ArgumentParser) -> None:
+    """The episode's set-up: scenario, perturbation, delay, disturbance, reference, noise, time."""
+    from . import presets as pr
+
+    g = p.add_argument_group("episode set-up (each flag replaces the scenario's spec of that kind)")
+    scen = sorted({f"{k}" for table in pr.SCENARIOS.values() for k in table})
+    g.add_argument("--scenario", help="a seed's set-up for this plant (envs.presets.SCENARIOS): " + ", ".join(scen))
+    g.add_argument("--mass-scale", action="append", default=[], metavar="[BODY=]FACTOR",
+                   help="scale masses (and inertias): FACTOR for every perturbable body, BODY=FACTOR for one "
+                        "(repeatable; bodies e.g. link1, link2, cart, pole)")
+    g.add_argument("--mass-schedule", metavar="PRESET",
+                   help="time-varying masses: " + ", ".join(sorted(pr.PERTURBATION_SCHEDULES)))
+    g.add_argument("--delay-ms", type=float, metavar="MS", help="input delay on every input, ms (e.g. 24, 30)")
+    g.add_argument("--disturbance", metavar="PRESET", help="disturbance preset: " + ", ".join(sorted(pr.DISTURBANCES)))
+    g.add_argument("--disturbance-gain", type=float, metavar="G", help="multiply the disturbance by G")
+    g.add_argument("--reference", metavar="PRESET", help="reference model: " + ", ".join(sorted(pr.REFERENCES)))
+    g.add_argument("--noise-std", type=float, metavar="S", help="measurement-noise standard deviation (plant states)")
+    g.add_argument("--duration", type=float, metavar="S", help="episode length, s (default: the scenario's / env's)")
+    g.add_argument("--control-dt-ms", type=float, metavar="MS",
+                   help="control period (zero-order hold), ms; default: one physics step (1 ms on MuJoCo)")
+    g.add_argument("--physics-dt-ms", type=float, metavar="MS", help="physics step, ms (default: the env's, 1 ms on MuJoCo)")
+    g.add_argument("--x0", metavar="V,V,..", help="initial seed state (default: scenario's, else the design's x0, else 0)")
+    g.add_argument("--init-noise", type=float, metavar="W", help="uniform noise of half-width W on x(0) (default 0)")
+    g.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="plant parameter, e.g. u1_max=1e4 (repeatable)")
+    g.add_argument("--no-domain", action="store_true",
+                   help="do not terminate when the state leaves the plant's operating domain")
+    g.add_argument("--seed", type=int, default=0, help="episode seed (noise, random mass ranges); default 0")
+
+
+def add_measure_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("metrics")
+    g.add_argument("--transient", type=float, metavar="S",
+                   help="'after the transient' starts at S seconds (default: a quarter of the run)")
+    g.add_argument("--converge-tol", type=float, default=0.1, metavar="F",
+                   help="converged: max_i |e_i| in the last 10%% of the run <= F x max(|e(0)|, |x_r|) (default 0.1)")
+
+
+def add_video_args(p: argparse.ArgumentParser, *, out_flag: bool) -> None:
+    g = p.add_argument_group("video (H.264 MP4, off-screen MuJoCo rendering)")
+    if out_flag:
+        g.add_argument("--video", metavar="FILE.mp4", help="also record the episode to this MP4 file")
+    g.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
+    g.add_argument("--speed", type=float, default=1.0, help="simulated seconds per video second (default 1: real time)")
+    g.add_argument("--width", type=int, default=480, help="frame width, pixels (even; default 480)")
+    g.add_argument("--height", type=int, default=480, help="frame height, pixels (even; default 480)")
+    g.add_argument("--quality", choices=("fast", "full"), default="fast",
+                   help="fast: no shadows/reflections/multisampling (about 10x faster in software); full: the MJCF's")
+
+
+def pairs(items, name: str) -> dict[str, float]:
+    """["link2=1.1", "0.9"] -> {"link2": 1.1, "*": 0.9}."""
+    out = {}
+    for it in items:
+        if "=" in it:
+            k, v = it.split("=", 1)
+            k = k.strip()
+        else:
+            k, v = "*", it
+        try:
+            out[k] = float(v)
+        except ValueError:
+            raise CLIError(f"{name}: cannot read {it!r} (use NAME=VALUE)") from None
+    return out
+
+
+def config_from_args(args):
+    """The :class:`~envs.config.EpisodeConfig` of the set-up flags."""
+    from .config import EpisodeConfig
+
+    params = pairs(args.param, "--param")
+    if "*" in params:
+        raise CLIError("--param needs NAME=VALUE")
+    return EpisodeConfig(
+        env_id=args.env_id, scenario=args.scenario, mass_scale=pairs(args.mass_scale, "--mass-scale"),
+        mass_schedule=args.mass_schedule, delay_ms=args.delay_ms, disturbance=args.disturbance,
+        disturbance_gain=args.disturbance_gain, reference=args.reference, noise_std=args.noise_std,
+        duration=args.duration, control_dt_ms=args.control_dt_ms, physics_dt_ms=args.physics_dt_ms,
+        x0=None if args.x0 is None else vector(args.x0, name="--x0").tolist(), init_noise=args.init_noise,
+        params=params, domain=not args.no_domain, seed=args.seed)
+
+
+def lqr_weights(args):
+    """(Q, R) arrays from ``--lqr-Q`` / ``--lqr-R`` sized for ``args.env_id``'s plant (None where
+    not given)."""
+    if args.lqr_Q is None and args.lqr_R is None:
+        return None, None
+    from .config import plant_info
+
+    info = plant_info(args.env_id)
+    return (matrix(args.lqr_Q, info["n_x"], "--lqr-Q"), matrix(args.lqr_R, info["n_u"], "--lqr-R"))

@@ -1,0 +1,238 @@
+"""One episode's set-up as plain data (:class:`EpisodeConfig`) and its translation into env keywords.
+
+Vocabulary and defaults
+-----------------------
+The env keywords (``gymnasium.make(id, **kw)``, :func:`envs.make_env`, ``reset(options=)``
+for the specs) are the canonical names; :class:`EpisodeConfig`, the CLI flags and the sweep's
+grid fields (:mod:`envs.grid`) map onto them as follows:
+
+=====================  ==========================  ======================  ==================  ==========================
+env keyword            EpisodeConfig field         CLI flag                grid field          default: gym.make / testbed
+=====================  ==========================  ======================  ==================  ==========================
+``perturbation``       ``mass_scale``,             ``--mass-scale``,       ``mass``,           none / none
+                       ``mass_schedule``           ``--mass-schedule``     ``mass.<body>``,
+                                                                           ``perturbation.*``
+``delay`` (s)          ``delay_ms``                ``--delay-ms``          ``delay_ms``,       0 / 0
+                                                                           ``delay.tau``
+``disturbance``        ``disturbance``,            ``--disturbance``,      ``disturbance_gain``, none / none
+                       ``disturbance_gain``        ``--disturbance-gain``  ``disturbance.*``
+``reference``          ``reference``               ``--reference``         ``reference.*``     none / none
+``noise`` (std)        ``noise_std``               ``--noise-std``         ``noise_std``,      0 / 0
+                                                                           ``noise.std``
+``t_final`` (s)        ``duration``                ``--duration``          ``duration``        10 s (plant's) / scenario's
+``control_dt`` (s)     ``control_dt_ms``           ``--control-dt-ms``     ``control_dt_ms``   5 ms (plant's) / **physics_dt**
+``physics_dt`` (s)     ``physics_dt_ms``           ``--physics-dt-ms``     --                  1 ms (plant's) / same
+``x0``                 ``x0``                      ``--x0``                ``x0.<i>``          plant's / **design's x(0)**
+``init_noise``         ``init_noise``              ``--init-noise``        ``init_noise``      **0.01** / **0**
+``params``             ``params``                  ``--param NAME=V``      ``param.<name>``    plant's / same
+``domain``             ``domain``                  ``--no-domain``         --                  plant's / same
+``scenario``           ``scenario``                ``--scenario``          --                  none / none
+=====================  ==========================  ======================  ==================  ==========================
+
+The testbed's defaults differ from ``gym.make``'s in three places, for these reasons:
+``control_dt`` is one physics step because the LMI designs are continuous-time (a 20 ms
+zero-order hold destabilizes the 9-rule manipulator design; 5 ms is a reasonable RL step);
+``init_noise`` is 0 because a rollout should start where the user says (the certificates are
+recomputed for the actual x(0) either way; RL training wants a spread of starts); and x(0)
+falls back to the design's ``params["x0"]``.  The ms-valued CLI names exist because delays
+and periods are written in ms in the seeds; each maps to exactly one env keyword in seconds.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import functools
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["EpisodeConfig", "env_kwargs", "plant_info", "make_env", "normalize_spec", "SPEC_KINDS"]
+
+SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
+
+
+@dataclass
+class EpisodeConfig:
+    """One episode's set-up, with the fields of the module table.
+
+    Attributes
+    ----------
+    env_id : registered id (``envs.ENV_IDS``).
+    scenario : a scenario of :data:`envs.presets.SCENARIOS` for this plant (the seed's
+        set-up); the other fields override it kind by kind (a mass field replaces the
+        scenario's perturbation, a delay field its delay, ...).
+    mass_scale : body -> factor; the key ``"*"`` scales every perturbable body.
+    mass_schedule : a preset of :data:`envs.presets.PERTURBATION_SCHEDULES` (time-varying masses).
+    delay_ms : input delay on every input, ms.
+    disturbance, disturbance_gain : preset of :data:`envs.presets.DISTURBANCES` and its gain.
+    reference : preset of :data:`envs.presets.REFERENCES`.
+    noise_std : measurement-noise standard deviation (plant states).
+    duration : episode length, s (the env's / scenario's by default).
+    control_dt_ms, physics_dt_ms : control period and physics step, ms (control = physics by default).
+    x0 : initial seed state (default: the scenario's, else the source's, else the env's).
+    init_noise : half-width of uniform noise on x(0) (default 0).
+    params : plant parameters (e.g. ``{"u1_max": 1e4}``), merged over the scenario's.
+    domain : terminate outside the plant's operating domain (default True).
+    seed : the episode's seed.
+    extra : further env keywords (``Q``, ``R``, specs as dicts) passed as they are.
+    """
+
+    env_id: str
+    scenario: str | None = None
+    mass_scale: dict[str, float] = field(default_factory=dict)
+    mass_schedule: str | None = None
+    delay_ms: float | None = None
+    disturbance: str | None = None
+    disturbance_gain: float | None = None
+    reference: str | None = None
+    noise_std: float | None = None
+    duration: float | None = None
+    control_dt_ms: float | None = None
+    physics_dt_ms: float | None = None
+    x0: Sequence[float] | None = None
+    init_noise: float | None = None
+    params: dict[str, float] = field(default_factory=dict)
+    domain: bool = True
+    seed: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["x0"] = None if self.x0 is None else [float(v) for v in self.x0]
+        return d
+
+
+def make_env(env_id: str, kwargs: Mapping[str, Any], **extra):
+    """:func:`envs.make_env` with every user error a ValueError (unknown id, keyword or parameter)."""
+    from . import ENV_IDS
+    from . import make_env as _make
+
+    if env_id not in ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}; ids: {', '.join(sorted(ENV_IDS))}")
+    try:
+        return _make(env_id, **dict(kwargs), **extra)
+    except TypeError as exc:  # unknown keyword or parameter name
+        raise ValueError(f"{env_id}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def _plant_info(env_id: str) -> tuple:
+    env = make_env(env_id, {})
+    u = env.unwrapped
+    info = {"plant": u.plant.name, "n_x": u.n_x, "n_u": u.n_u, "perturbable": tuple(u.perturbable),
+            "physics_dt": u.physics_dt, "params_fields": tuple(f.name for f in dataclasses.fields(u.plant.params)),
+            "render": "rgb_array" in u.metadata.get("render_modes", ())}
+    env.close()
+    return tuple(info.items())
+
+
+def plant_info(env_id: str) -> dict:
+    """Plant name, sizes, perturbable names, default physics step, parameter names and whether
+    the env renders (built once per id and cached)."""
+    return dict(_plant_info(env_id))
+
+
+def normalize_spec(kind: str, value: Any) -> Any:
+    """Spec shorthands -> dicts of fields, so grid paths can set fields inside them."""
+    if value is None or isinstance(value, Mapping):
+        return None if value is None else copy.deepcopy(dict(value))
+    if dataclasses.is_dataclass(value):
+        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+    if kind == "perturbation" and isinstance(value, str):
+        return {"schedule": value}
+    if kind == "delay" and isinstance(value, (int, float)):
+        return {"tau": float(value)}
+    if kind == "disturbance" and isinstance(value, str):
+        return {"preset": value}
+    if kind == "disturbance" and callable(value):
+        return {"signal": value}
+    if kind == "noise" and not isinstance(value, str):
+        return {"std": value}
+    if kind == "reference" and isinstance(value, str):
+        return {"preset": value}
+    return value
+
+
+def _perturbation(cfg: EpisodeConfig, plant: Mapping[str, Any]) -> dict[str, Any]:
+    pert: dict[str, Any] = {}
+    if cfg.mass_scale:
+        scale = {}
+        for k, v in cfg.mass_scale.items():
+            if k == "*":
+                for b in plant["perturbable"]:
+                    scale.setdefault(b, float(v))
+            else:
+                scale[k] = float(v)
+        pert["scale"] = scale
+    if cfg.mass_schedule:
+        pert["schedule"] = cfg.mass_schedule
+        if cfg.mass_scale and "*" in cfg.mass_scale:  # "every body" means every unscheduled body
+            from .presets import PERTURBATION_SCHEDULES
+
+            sched = PERTURBATION_SCHEDULES.get(cfg.mass_schedule)
+            if sched is not None:
+                for b in sched.bodies:
+                    if b not in cfg.mass_scale:
+                        pert["scale"].pop(b, None)
+                if not pert["scale"]:
+                    raise ValueError(f"every perturbable body follows the mass schedule {cfg.mass_schedule!r}; "
+                                     "a mass scale would clash with it")
+    return pert
+
+
+def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
+               plant: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The env keywords of ``cfg`` (module table): the scenario resolved, specs as dicts.
+
+    ``defaults`` are keywords a policy source suggests (``source.defaults(n_x)``, e.g. the
+    design's ``x0``); they apply where neither ``cfg`` nor the scenario sets the keyword.
+    """
+    from .presets import apply_scenario
+
+    plant = plant or plant_info(cfg.env_id)
+    kw: dict[str, Any] = {}
+    if cfg.mass_scale or cfg.mass_schedule:
+        kw["perturbation"] = _perturbation(cfg, plant)
+    if cfg.delay_ms is not None:
+        kw["delay"] = {"tau": float(cfg.delay_ms) / 1e3}
+    if cfg.disturbance is not None:
+        kw["disturbance"] = {"preset": cfg.disturbance}
+    if cfg.reference is not None:
+        kw["reference"] = {"preset": cfg.reference}
+    if cfg.noise_std is not None:
+        kw["noise"] = {"std": float(cfg.noise_std)}
+    if cfg.duration is not None:
+        kw["t_final"] = float(cfg.duration)
+    if cfg.physics_dt_ms is not None:
+        kw["physics_dt"] = float(cfg.physics_dt_ms) / 1e3
+    if cfg.x0 is not None:
+        kw["x0"] = [float(v) for v in cfg.x0]
+    if not cfg.domain:
+        kw["domain"] = False
+    kw.update(copy.deepcopy(cfg.extra))
+    params = dict(cfg.params) or None
+    for name in (params or {}):
+        if name not in plant["params_fields"]:
+            raise ValueError(f"{plant['plant']} has no parameter {name!r}; parameters: {', '.join(plant['params_fields'])}")
+    params, kw = apply_scenario(plant["plant"], cfg.scenario, params, kw)
+    if params is not None:
+        kw["params"] = dict(params) if isinstance(params, Mapping) else params
+    if cfg.disturbance_gain is not None:
+        if kw.get("disturbance") is None:
+            raise ValueError("a disturbance gain needs a disturbance (--disturbance PRESET or a scenario with one)")
+        kw["disturbance"] = normalize_spec("disturbance", kw["disturbance"])
+        kw["disturbance"]["gain"] = float(cfg.disturbance_gain)
+    for kind in SPEC_KINDS:
+        if kind in kw:
+            kw[kind] = normalize_spec(kind, kw[kind])
+    for k, v in (defaults or {}).items():
+        kw.setdefault(k, v)
+    if cfg.init_noise is not None or "init_noise" not in kw:
+        kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)
+    if "control_dt" not in kw:
+        h = kw.get("physics_dt", plant["physics_dt"])
+        kw["control_dt"] = h if cfg.control_dt_ms is None else float(cfg.control_dt_ms) / 1e3
+    elif cfg.control_dt_ms is not None:
+        kw["control_dt"] = float(cfg.control_dt_ms) / 1e3
+    return kw

@@ -1,0 +1,178 @@
+"""Sweep grids: ``FIELD=lo:hi:n`` / ``FIELD=a,b,c`` axes over env keywords.
+
+A grid field names one env keyword (or a field inside a spec); :data:`GRID_FIELDS` lists
+them, with the module table of :mod:`envs.config` for how they relate to the env keywords and
+the CLI flags.  :func:`parse_grid` checks the syntax, :func:`apply_field` sets one value in a
+copy of the env keywords, :func:`validate_grid` builds the env for every value before any
+episode runs.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .config import SPEC_KINDS, make_env, normalize_spec
+
+__all__ = ["GRID_FIELDS", "parse_values", "parse_grid", "apply_field", "validate_grid"]
+
+#: Grid fields (``--grid FIELD=SPEC``) and what they set.
+GRID_FIELDS = {
+    "mass": "scale of every perturbable body's mass (perturbation.scale.<all bodies>)",
+    "mass.<body>": "scale of one body's mass",
+    "delay_ms": "input delay, ms (delay.tau / 1000)",
+    "delay": "input delay, s",
+    "noise_std": "measurement-noise standard deviation",
+    "disturbance_gain": "gain of the disturbance (needs --disturbance or a scenario with one)",
+    "control_dt_ms": "control period, ms",
+    "duration": "episode length, s",
+    "init_noise": "half-width of uniform noise on x(0)",
+    "x0.<i>": "component i (0-based) of the initial state",
+    "param.<name>": "plant parameter (e.g. param.u1_max, param.g)",
+    "<kind>.<field>[.<key>]": "any field of a spec: perturbation, delay, disturbance, noise, reference "
+                              "(e.g. delay.tau, disturbance.gain, perturbation.scale.link2)",
+}
+
+
+def parse_values(text: str) -> list[float]:
+    """``lo:hi:n`` (n points, ends included), ``a,b,c`` or one number."""
+    s = text.strip()
+    try:
+        if ":" in s:
+            parts = s.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, k = float(parts[0]), float(parts[1]), int(parts[2])
+            if k < 1:
+                raise ValueError
+            vals = np.linspace(lo, hi, k).tolist()
+        else:
+            vals = [float(v) for v in s.split(",")]
+    except ValueError:
+        raise ValueError(f"grid values {text!r}: use lo:hi:n, a,b,c or a number") from None
+    if not vals or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"grid values {text!r} must be finite numbers")
+    return [float(v) for v in vals]
+
+
+def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
+    """``["mass=0.8:1.2:5", "delay_ms=0,24,30"]`` -> [(field, values), ...] (fields checked
+    syntactically here, against the env by :func:`validate_grid`)."""
+    axes = []
+    for it in items:
+        if "=" not in it:
+            raise ValueError(f"grid {it!r}: use FIELD=lo:hi:n or FIELD=a,b,c")
+        name, spec = it.split("=", 1)
+        name = name.strip()
+        _field_kind(name)
+        if any(a == name for a, _ in axes):
+            raise ValueError(f"grid field {name!r} given twice")
+        axes.append((name, parse_values(spec)))
+    return axes
+
+
+def _field_kind(name: str) -> str:
+    simple = {"mass", "delay_ms", "delay", "noise_std", "noise", "disturbance_gain", "control_dt_ms", "duration",
+              "t_final", "init_noise"}
+    if name in simple:
+        return name
+    head, _, rest = name.partition(".")
+    if rest and head in ("mass", "x0", "param", "params") or (rest and head in SPEC_KINDS):
+        return head
+    raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS))
+
+
+def _set_path(d: dict, path: Sequence[str], value) -> None:
+    for k in path[:-1]:
+        nxt = d.get(k)
+        if not isinstance(nxt, dict):
+            nxt = {} if nxt is None else normalize_spec(k, nxt) if k in SPEC_KINDS else {}
+            d[k] = nxt
+        d = nxt
+    d[path[-1]] = value
+
+
+def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> dict:
+    """A copy of env keywords ``kw`` with grid field ``name`` set to ``value``."""
+    kw = copy.deepcopy(kw)
+    head = _field_kind(name)
+    rest = name.partition(".")[2]
+    v = float(value)
+    if head == "mass":
+        bodies = plant["perturbable"] if not rest else [rest]
+        for b in rest and [rest] or bodies:
+            if b not in plant["perturbable"]:
+                raise ValueError(f"grid field {name!r}: {plant['plant']} has no perturbable {b!r}; "
+                                 f"names: {', '.join(plant['perturbable'])}")
+        pert = normalize_spec("perturbation", kw.get("perturbation")) or {}
+        sched = pert.get("schedule")
+        scheduled = set()
+        if isinstance(sched, str):
+            from .presets import PERTURBATION_SCHEDULES
+
+            if sched in PERTURBATION_SCHEDULES:
+                scheduled = set(PERTURBATION_SCHEDULES[sched].bodies)
+        elif isinstance(sched, Mapping):
+            scheduled = set(sched)
+        scale = dict(pert.get("scale") or {})
+        free = [b for b in bodies if b not in scheduled]
+        if not free:
+            raise ValueError(f"grid field {name!r}: {', '.join(bodies)} follow the mass schedule {sched!r}; "
+                             "a scale would clash with it")
+        for b in free:
+            scale[b] = v
+        pert["scale"] = scale
+        kw["perturbation"] = pert
+    elif head in ("delay_ms", "delay") and not rest:
+        d = normalize_spec("delay", kw.get("delay")) or {}
+        d["tau"] = v / 1e3 if head == "delay_ms" else v
+        kw["delay"] = d
+    elif head in ("noise_std", "noise") and not rest:
+        kw["noise"] = {**(normalize_spec("noise", kw.get("noise")) or {}), "std": v}
+    elif head == "disturbance_gain" and not rest:
+        if kw.get("disturbance") is None:
+            raise ValueError("grid field 'disturbance_gain' needs a disturbance (--disturbance PRESET)")
+        kw["disturbance"] = {**normalize_spec("disturbance", kw["disturbance"]), "gain": v}
+    elif head == "control_dt_ms":
+        kw["control_dt"] = v / 1e3
+    elif head in ("duration", "t_final"):
+        kw["t_final"] = v
+    elif head == "init_noise":
+        kw["init_noise"] = v
+    elif head == "x0":
+        try:
+            i = int(rest)
+        except ValueError:
+            raise ValueError(f"grid field {name!r}: the index after 'x0.' must be an integer") from None
+        x0 = list(kw.get("x0") or [0.0] * plant["n_x"])
+        if not 0 <= i < len(x0):
+            raise ValueError(f"grid field {name!r}: x0 has {len(x0)} entries")
+        x0[i] = v
+        kw["x0"] = x0
+    elif head in ("param", "params"):
+        if rest not in plant["params_fields"]:
+            raise ValueError(f"grid field {name!r}: {plant['plant']} has no parameter {rest!r}; "
+                             f"parameters: {', '.join(plant['params_fields'])}")
+        p = kw.get("params") or {}
+        p = dict(p) if isinstance(p, Mapping) else {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+        p[rest] = v
+        kw["params"] = p
+    else:  # <kind>.<field>[.<key>]
+        _set_path(kw, [head] + rest.split("."), v)
+    return kw
+
+
+def validate_grid(env_id: str, base_kw: dict, axes, plant) -> None:
+    """Build the env once per grid value (each axis on the base set-up): bad fields or values
+    raise ValueError before any episode runs."""
+    for name, values in axes:
+        for v in values:
+            kw = apply_field(base_kw, name, v, plant)
+            try:
+                env = make_env(env_id, kw)
+            except ValueError as exc:
+                raise ValueError(f"grid field {name}={v:g}: {exc}") from None
+            env.close()

@@ -1,0 +1,294 @@
+"""The testbed's end-to-end path for one episode: source -> policy -> env -> episode -> metrics
+-> certificate -> files.  Sweeps over grids: :mod:`envs.sweep`.
+
+``envs`` never imports ``controllers``: what drives the plant is a *source* with the duck-typed
+:class:`Source` protocol below (``controllers.evaluation`` provides the design and baseline
+sources, ``controllers.evaluation.load_source`` builds one from a design file or a name).
+
+Control period.  The designs are continuous-time; the testbed holds the policy's output over
+one *physics* step by default (control_dt = physics_dt = 1 ms for the MuJoCo plants), so the
+sampled-data loop is the designed one to within O(1 ms).  Measured with the 9-rule
+guaranteed-cost manipulator design (Sec. 3.5.1): 1, 5 and 10 ms zero-order hold give the
+same tracking error (0.0095 rad), 20 ms diverges; pass ``control_dt_ms`` to study it.  The
+defaults and their differences from ``gym.make``'s: :mod:`envs.config`.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Callable, Mapping, Protocol, runtime_checkable
+
+import numpy as np
+
+from models.io import StagingDir, to_jsonable
+
+from . import metrics as _metrics
+from .config import EpisodeConfig, env_kwargs, make_env, plant_info
+from .episode import run_episode
+
+__all__ = ["Source", "PolicySource", "prepare", "run_conditions", "measure", "describe_run", "rollout", "summary_line"]
+
+
+@runtime_checkable
+class Source(Protocol):
+    """What drives the plant in a testbed episode (implemented by ``controllers.evaluation``).
+
+    ``label``/``kind``/``path`` name it in results; ``defaults(n_x)`` gives env keywords it
+    suggests (e.g. ``{"x0": ...}``); ``cost_weights(n_x, n_u)`` the (Q, R) of the realized cost
+    (None: the env's); ``policy_for(env)`` -> (``policy(obs) -> action``, description dict),
+    raising ValueError if it does not fit the env's plant; ``assess(traj, conditions)`` -> the
+    certificate entry ``{kind, bound, measured, holds, applies, reasons, ...}``.
+    """
+
+    label: str
+    kind: str
+
+    def defaults(self, n_x: int) -> dict: ...
+
+    def cost_weights(self, n_x: int, n_u: int) -> tuple: ...
+
+    def policy_for(self, env) -> tuple[Callable, dict]: ...
+
+    def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict: ...
+
+
+class PolicySource:
+    """A plain callable ``policy(obs) -> action`` as a source (no certificate)."""
+
+    kind = "policy"
+    path = None
+
+    def __init__(self, policy: Callable, label: str | None = None):
+        self.policy = policy
+        self.label = label or type(policy).__name__
+
+    def defaults(self, n_x: int) -> dict:
+        return {}
+
+    def cost_weights(self, n_x: int, n_u: int) -> tuple:
+        return None, None
+
+    def policy_for(self, env) -> tuple[Callable, dict]:
+        return self.policy, {"label": self.label, "kind": self.kind}
+
+    def assess(self, traj, conditions) -> dict:
+        return {"kind": "none", "bound": None, "measured": None, "holds": None, "applies": False,
+                "reasons": ["user policy: no certificate"]}
+
+
+def _as_source(source: Any) -> Source:
+    """``source`` itself if it is a :class:`Source`; a callable becomes a :class:`PolicySource`."""
+    if isinstance(source, Source):
+        return source
+    if callable(source):
+        return PolicySource(source)
+    raise TypeError(f"{source!r} is not a policy source (needs label, kind, defaults, cost_weights, policy_for, "
+                    "assess); build one with controllers.evaluation.load_source")
+
+
+def prepare(cfg: EpisodeConfig, source: Source, *, video: Mapping | None = None):
+    """(env, policy, policy description, env keywords) for one episode of ``source``."""
+    plant = plant_info(cfg.env_id)
+    kw = env_kwargs(cfg, defaults=source.defaults(plant["n_x"]), plant=plant)
+    extra = {}
+    if video is not None and not plant["render"]:
+        raise ValueError(f"{cfg.env_id} has no renderer (plant {plant['plant']!r} is simulated without rigid "
+                         "bodies): no video")
+    if video is not None:
+        extra = {"render_mode": "rgb_array", "width": int(video.get("width", 480)),
+                 "height": int(video.get("height", 480))}
+    env = make_env(cfg.env_id, kw, **extra)
+    try:
+        policy, desc = source.policy_for(env)
+    except BaseException:
+        env.close()
+        raise
+    return env, policy, desc, kw
+
+
+def _reference_input(env, t: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """(r(t) samples, D_r, A_r) of the env's reference model, or Nones."""
+    ref = env.unwrapped.reference
+    if ref is None:
+        return None, None, None
+    if ref.r is None:
+        return np.zeros((len(t), ref.D_r.shape[1])), ref.D_r, ref.A_r
+    try:
+        r = np.asarray(ref.r(t), dtype=float)
+        if r.shape[0] != len(t) or r.ndim != 2:
+            raise ValueError
+    except Exception:  # noqa: BLE001 - scalar-only callables
+        r = np.asarray([np.asarray(ref.r(float(s)), dtype=float).reshape(-1) for s in t])
+    return r.reshape(len(t), -1), ref.D_r, ref.A_r
+
+
+def run_conditions(env, traj: Mapping[str, Any], met: Mapping[str, Any], converge_tol: float) -> dict[str, Any]:
+    """The run's conditions a certificate check needs (delay, saturation, noise, disturbance,
+    termination, timing; the analytic plant and nominal masses for the mass check)."""
+    u = env.unwrapped
+    w = traj["w"]
+    noise_on = bool(np.any(np.asarray(u.specs["noise"].std, dtype=float) > 0))
+    return {"delay": u.tau, "saturated_steps": met["saturated_steps"], "steps": traj["steps"],
+            "noise": noise_on, "disturbance": bool(w.size and np.any(w != 0)),
+            "termination": traj["termination"], "converge_tol": converge_tol,
+            "control_dt": u.control_dt, "physics_dt": u.physics_dt,
+            "plant": u.plant, "nominal_masses": u.nominal_values()}
+
+
+def measure(traj: Mapping[str, Any], env, source: Source | None = None, *, transient: float | None = None,
+            converge_tol: float = 0.1, diverge_factor: float = 10.0) -> dict[str, Any]:
+    """Metrics of a recorded episode (:func:`envs.metrics.trajectory_metrics`) and the source's
+    assessment of it (``metrics.json``'s content)."""
+    u = env.unwrapped
+    n = u.n_x
+    Q, R = (None, None) if source is None else source.cost_weights(n, u.n_u)
+    weights = f"Q: {'env' if Q is None else 'design'}, R: {'env' if R is None else 'design'}"
+    Q = u.Q if Q is None else Q
+    R = u.R if R is None else R
+    t = traj["t"]
+    x = traj["x"][:, :n]
+    met = _metrics.trajectory_metrics(
+        t, x, traj["x_r"], traj["u"], Q=Q, R=R, transient=transient, t_final=u.t_final,
+        termination=traj["termination"], saturated=traj["saturated"], converge_tol=converge_tol,
+        diverge_factor=diverge_factor)
+    met["weights"] = weights
+    if source is None:
+        met["certificate"] = {"kind": "none", "bound": None, "measured": None, "holds": None, "applies": False,
+                              "reasons": ["baseline policy: no certificate"]}
+        return met
+    r, Dr, Ar = _reference_input(env, t)
+    tr = {"t": t, "x": x, "x_r": traj["x_r"], "u": traj["u"], "w": traj["w"], "r": r, "D_r": Dr, "A_r": Ar,
+          "masses": traj["masses"], "mass_names": traj["mass_names"]}
+    met["certificate"] = source.assess(tr, run_conditions(env, traj, met, converge_tol))
+    return met
+
+
+def describe_run(env, traj) -> dict[str, Any]:
+    """The run's conditions for metrics.json (env id, specs in words, timing)."""
+    u = env.unwrapped
+    specs = u.specs
+    pert = specs["perturbation"]
+    nominal = u.nominal_values()
+    m = traj["masses"]
+    masses = {b: {"nominal": nominal[b], "min": float(m[:, i].min()), "max": float(m[:, i].max())}
+              for i, b in enumerate(traj["mass_names"])}
+    dist = specs["disturbance"]
+    ref = specs["reference"]
+    return {
+        "plant": u.plant.name, "control_dt": u.control_dt, "physics_dt": u.physics_dt, "t_final": u.t_final,
+        "delay": u.tau, "masses": masses,
+        "perturbation": {"scale": dict(pert.scale), "scale_range": {k: list(v) for k, v in pert.scale_range.items()},
+                         "schedule": pert.schedule if isinstance(pert.schedule, str) or pert.schedule is None
+                         else sorted(pert.schedule)},
+        "disturbance": None if not dist.active else {"preset": dist.preset, "entry": dist.entry, "gain": dist.gain},
+        "reference": None if not ref.active else (ref.preset or "custom"),
+        "noise_std": np.asarray(specs["noise"].std, dtype=float).tolist(),
+        "x0": traj["x"][0].tolist(), "x_r0": traj["x_r"][0].tolist(),
+        "steps": traj["steps"], "termination": traj["termination"], "wall_s": traj["wall_s"],
+    }
+
+
+def _write_files(stage: StagingDir, traj, env, doc, plot: bool, title: str) -> None:
+    with open(stage.path("metrics.json"), "w") as fh:
+        json.dump(doc, fh, indent=1)
+    np.savez_compressed(stage.path("trajectory.npz"), t=traj["t"], x=traj["x"], x_r=traj["x_r"], u=traj["u"],
+                        u_cmd=traj["u_cmd"], u_raw=traj["u_raw"], w=traj["w"], masses=traj["masses"],
+                        mass_names=np.array(traj["mass_names"]), saturated=traj["saturated"],
+                        termination=np.array(traj["termination"]),
+                        **({"x_hat": traj["x_hat"]} if "x_hat" in traj else {}))
+    if plot:
+        from .plots import plot_trajectory
+
+        plot_trajectory(traj, env, stage.path("trajectory.png"), title=title)
+
+
+def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = None, video: str | Path | None = None,
+            fps: float = 30.0, speed: float = 1.0, width: int = 480, height: int = 480, quality: str = "fast",
+            plot: bool = True, transient: float | None = None, converge_tol: float = 0.1,
+            title: str | None = None) -> dict[str, Any]:
+    """One headless episode of ``source`` (a :class:`Source`); with ``out_dir`` write
+    ``metrics.json``, ``trajectory.npz`` and ``trajectory.png`` there (and the video to
+    ``video``), all or nothing.
+
+    Returns ``{"metrics": ..., "traj": ..., "files": [...], "video": stats or None, "env_kwargs": ...}``.
+    """
+    from .video import VideoRecorder
+
+    src = _as_source(source)
+    vopt = None if video is None else {"width": width, "height": height}
+    env, policy, desc, kw = prepare(cfg, src, video=vopt)
+    stage = StagingDir(out_dir) if out_dir is not None else None
+    rec = None
+    ok = False
+    try:
+        if video is not None:
+            vpath = Path(video)
+            if stage is not None and vpath.resolve().parent == Path(out_dir).resolve():
+                vpath = stage.path(vpath.name)  # committed with the other files
+            rec = VideoRecorder(env, vpath, fps=fps, speed=speed, quality=quality, title=title or src.label)
+        traj = run_episode(env, policy, seed=cfg.seed, recorder=rec)
+        met = measure(traj, env, src, transient=transient, converge_tol=converge_tol)
+        doc = to_jsonable({"env_id": cfg.env_id, "config": cfg.to_dict(), "policy": desc,
+                           "run": describe_run(env, traj), **met})
+        vstats = None
+        if rec is not None:
+            rec.close(ok=True)
+            vstats = rec.stats()
+            vstats["path"] = str(video)
+            doc["video"] = to_jsonable(vstats)
+        files = []
+        if stage is not None:
+            _write_files(stage, traj, env, doc, plot, plot_title(cfg, src.label, doc))
+            files = stage.commit()
+        ok = True
+        return {"metrics": doc, "traj": traj, "files": [str(f) for f in files], "video": vstats, "env_kwargs": kw}
+    finally:
+        if not ok:
+            if rec is not None:
+                rec.close(ok=False)
+            if stage is not None:
+                stage.abort()
+        env.close()
+
+
+def plot_title(cfg: EpisodeConfig, label: str, doc: Mapping[str, Any]) -> str:
+    """The trajectory figure's title: set-up on line 1, certificate on line 2."""
+    c = doc["certificate"]
+    run = doc["run"]
+    bits = [f"{cfg.env_id}", label]
+    if cfg.scenario:
+        bits.append(f"scenario {cfg.scenario}")
+    if run["delay"]:
+        bits.append(f"delay {run['delay'] * 1e3:g} ms")
+    if run["perturbation"]["scale"] or run["perturbation"]["schedule"]:
+        bits.append("masses perturbed")
+    if run["disturbance"]:
+        bits.append(f"disturbance {run['disturbance']['preset'] or 'signal'}")
+    line2 = ""
+    if c["kind"] != "none" and c["bound"] is not None:
+        meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
+        line2 = (f"certificate {c['kind']}: measured {meas} vs bound {c['bound']:.4g} -> "
+                 f"{'holds' if c['holds'] else ('fails' if c['holds'] is False else 'n/a')}"
+                 f"{'' if c['applies'] else ' (hypotheses not met)'}")
+    return " | ".join(bits) + ("\n" + line2 if line2 else "")
+
+
+def summary_line(doc: Mapping[str, Any]) -> str:
+    """One printable line per rollout (two with a certificate)."""
+    c = doc["certificate"]
+
+    def g(v, f=".4g"):
+        return "n/a" if v is None else format(v, f)
+
+    state = ("diverged (" + doc["divergence_reason"] + ")" if doc["diverged"]
+             else ("converged" if doc["converged"] else "bounded, not converged"))
+    s = (f"{doc['env_id']} [{doc['policy']['label']}]: t = {doc['duration']:.4g} s, "
+         f"error after transient {g(doc['error_after_transient'])}, final error {g(doc['final_error'], '.3g')}, "
+         f"J = {g(doc['cost_J'])}, max|u| = {g(doc['max_abs_u'])}, {state}")
+    if c["kind"] != "none":
+        meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
+        bound = "n/a" if c["bound"] is None else f"{c['bound']:.4g}"
+        s += (f"\n  certificate {c['kind']}: measured {meas} <= bound {bound}: "
+              f"{ {True: 'holds', False: 'FAILS', None: 'n/a'}[c['holds']] }"
+              + ("" if c["applies"] else f" (does not apply: {'; '.join(c['reasons'])})"))
+    return s
