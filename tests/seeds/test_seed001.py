@@ -1,0 +1,195 @@
+"""Seed 001 (Liu, Sun, Sun, Li): partial-state PDC by homotopy on the flexible-joint pendulum.
+
+Printed data (signs lost in extraction; Table I row 8 prints them negative):
+    partial-state K1 = [2.4222 2.287 0 0], K2 = [24.7666 2.548 0 0], N = 8, 8 iterations (Table I).
+
+Label resolution.  The model's rule 1 is sin x1/x1 = 1 (mu1 = sin x1/x1, Fig. 2; A1 carries the
+gravity column 7.35 / 73.5).  For K = [k1, k2, 0, 0] the characteristic polynomial of A1 + B K has
+the constant term det(-(A1 + B K)) = -150 (k1 + 9.8) (B = [0, 0, 0, -10]): rule 1 needs
+k1 < -m g l = -9.8 N m/rad (the loop must out-stiffen gravity), whatever k2.  |2.4222| < 9.8, so
+no sign choice makes rule 1 Hurwitz with the gains as labelled (best max Re = +1.3609), and the
+nonlinear loop from x0 = [1, 0, 0, 0] does not converge; with the labels swapped (K1 <-> K2, the
+signs of Table I row 8) both local loops are Hurwitz and the loop converges.  Our own homotopy
+design puts the large gain on rule 1 too.  The printed digits still admit no common P under (6)-(7)
+(a common-P analysis fails for either labelling), while a lost leading "1" (12.4222, the extraction
+drops every digit 1) with the swap has one -- the printed gains are not exactly a certificate.
+
+Table I's iterates are one feasible point each of LMIs with infinitely many solutions (the
+seed's solver picks one); what is reproduced is the run: N = 8, lambda_k = k/8, 8 iterations,
+no refinement, a verified structured solution at lambda = 1.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from controllers.lmi import InfeasibleDesign, NotVerified, analyze_quadratic
+from controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
+from controllers.observer_policy import partial_state_policy
+from controllers.pdc import PDCPolicy
+from models.library import get_model
+from models.plants.flexjoint import FlexJointParams, dynamics, ts_matrices
+
+K1_PRINTED = np.array([2.4222, 2.287])
+K2_PRINTED = np.array([24.7666, 2.548])
+
+
+@pytest.fixture(scope="module")
+def model():
+    return get_model("flexjoint_2rule")
+
+
+@pytest.fixture(scope="module")
+def designs(model):
+    fs = full_state_min_trace(model)
+    return fs, partial_state_homotopy(model, measured=[0, 1], N=8, start=fs)
+
+
+def _max_re(A, B, k):
+    K = np.zeros((1, 4))
+    K[0, :2] = k
+    return float(np.linalg.eigvals(A + B @ K).real.max())
+
+
+def test_library_model_is_the_exact_two_rule_model(model):
+    A1, A2, B = ts_matrices()
+    assert np.array_equal(model.A[0], A1) and np.array_equal(model.A[1], A2)
+    assert model.A[0][1, 0] == pytest.approx(7.35) and model.A[0][3, 0] == pytest.approx(73.5)
+    assert np.allclose(model.B[:, :, 0], [0, 0, 0, -10])
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        x = rng.uniform([-3, -3, -3, -3], [3, 3, 3, 3])
+        u = rng.uniform(-5, 5)
+        mu = model.rule_base.memberships(x)
+        assert mu[0] == pytest.approx(math.sin(x[0]) / x[0], rel=1e-12)     # Fig. 2
+        xdot = sum(mu[i] * (model.A[i] @ x + model.B[i][:, 0] * u) for i in range(2))
+        assert np.allclose(xdot, dynamics(x, u), atol=1e-12)                 # exact on |x1| < pi
+
+
+def test_table_I_run_8_iterations_at_N_8_and_verified_partial_gains(designs, model):
+    fs, d = designs
+    hist = d.extras["homotopy"]
+    acc = [s for s in hist["steps"] if s["feasible"]]
+    assert hist["converged"] and hist["N_final"] == 8 and hist["iterations"] == 8       # Table I: k = 1..8
+    assert [s["lambda"] for s in acc] == [k / 8 for k in range(1, 9)]
+    K, P = d.gains["K"], d.lyapunov["P"]
+    assert np.all(K[:, :, 2:] == 0.0)                                                   # (12)
+    # independent numpy check of (6)-(7) at lambda = 1
+    G = lambda i, j: model.A[i] + model.B[i] @ K[j]
+    for F in (G(0, 0).T @ P + P @ G(0, 0), G(1, 1).T @ P + P @ G(1, 1),
+              (G(0, 1) + G(1, 0)).T @ P + P @ (G(0, 1) + G(1, 0))):
+        assert np.linalg.eigvalsh(F)[-1] < -1e-6
+    assert np.linalg.eigvalsh(P)[0] > 0 and d.verified
+    # the resolved labelling: the rule with sin x1/x1 = 1 carries the gain beyond m g l
+    assert K[0, 0, 0] < -9.8
+    # and the full-state start satisfies (10)-(11) with min trace(P) under P >= I
+    assert fs.verified and np.linalg.eigvalsh(fs.lyapunov["P"])[0] >= 1 - 1e-6
+
+
+def test_printed_labels_cannot_stabilize_rule_1_swapped_labels_do(model):
+    A1, A2, B = model.A[0], model.A[1], model.B[0]
+    # the characteristic polynomial's constant term is -150 (k1 + 9.8)
+    for k1 in (-20.0, -9.0, 3.0):
+        K = np.array([[k1, 1.0, 0, 0]])
+        assert np.poly(A1 + B @ K)[-1] == pytest.approx(-150 * (k1 + 9.8), rel=1e-9)
+    best_printed = min(max(_max_re(A1, B, s[:2] * K1_PRINTED), _max_re(A2, B, s[2:] * K2_PRINTED))
+                       for s in map(np.array, itertools.product((1, -1), repeat=4)))
+    rule1_printed = min(_max_re(A1, B, np.array(s) * K1_PRINTED) for s in itertools.product((1, -1), repeat=2))
+    assert rule1_printed == pytest.approx(1.3609, abs=1e-3) and best_printed > 0
+    # swapped, with Table I row 8's negative signs: both local loops Hurwitz
+    assert _max_re(A1, B, -K2_PRINTED) == pytest.approx(-0.5590, abs=1e-3)
+    assert _max_re(A2, B, -K1_PRINTED) == pytest.approx(-0.4918, abs=1e-3)
+
+
+def _nonlinear(K, t_final=10.0):
+    from scipy.integrate import solve_ivp
+
+    def f(t, x):
+        mu1 = math.sin(x[0]) / x[0] if x[0] != 0 else 1.0
+        return dynamics(x, (mu1 * K[0] + (1 - mu1) * K[1]) @ x)
+    return solve_ivp(f, (0, t_final), [1.0, 0, 0, 0], rtol=1e-8, atol=1e-10).y[:, -1]
+
+
+def _K(k_rule1, k_rule2):
+    K = np.zeros((2, 1, 4))
+    K[0, 0, :2], K[1, 0, :2] = k_rule1, k_rule2
+    return K
+
+
+def test_nonlinear_loop_from_x0_converges_only_with_swapped_labels():
+    # printed labels with the signs that make rule 2 Hurwitz: the pendulum does not come up
+    x_printed = _nonlinear(_K(-K1_PRINTED, -K2_PRINTED)[:, 0, :])
+    assert abs(x_printed[0]) > 1.0
+    x_swapped = _nonlinear(_K(-K2_PRINTED, -K1_PRINTED)[:, 0, :])
+    assert np.linalg.norm(x_swapped) < 0.05 and abs(x_swapped[0]) < 0.005
+
+
+def test_printed_digits_are_not_a_common_P_certificate_but_a_lost_leading_1_is(model):
+    for K in (_K(-K1_PRINTED, -K2_PRINTED), _K(-K2_PRINTED, -K1_PRINTED)):
+        with pytest.raises((InfeasibleDesign, NotVerified)):
+            analyze_quadratic(model, K)
+    d = analyze_quadratic(model, _K(-K2_PRINTED, -np.array([12.4222, 2.287])))
+    assert d.verified
+
+
+@pytest.fixture(scope="module")
+def mujoco_runs(designs):
+    from envs import make_env
+    fs, d = designs
+    out = {}
+    for name, pol in (("full", PDCPolicy.from_design(fs)), ("partial", partial_state_policy(d))):
+        env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=0.001, t_final=6.0,
+                       params=FlexJointParams(u_max=200.0))
+        obs, _ = env.reset(seed=0)
+        X, U = [], []
+        while True:
+            u = pol(obs)
+            obs, _, term, trunc, info = env.step(u)
+            X.append(info["x"][:4])
+            U.append(info["u"][0])
+            if term or trunc:
+                break
+        out[name] = (np.array(X), np.array(U), term)
+    return out
+
+
+def test_mujoco_full_and_partial_state_bring_the_pendulum_up(mujoco_runs):
+    for name, (X, U, term) in mujoco_runs.items():
+        assert not term, name
+        assert np.abs(X[-1]).max() < 5e-3, (name, X[-1])
+        assert np.abs(U).max() < 200.0                     # never at the actuator range
+    # the partial-state loop settles x1 within 2% in under 3 s (its slowest pole)
+    X = mujoco_runs["partial"][0]
+    assert np.abs(X[3000:, 0]).max() < 0.02
+
+
+def test_partial_state_policy_reads_only_the_measured_entries(designs):
+    pol = partial_state_policy(designs[1])
+    obs = np.array([0.3, -0.2, 5.0, -7.0])
+    u = pol(obs)
+    assert np.array_equal(u, pol(np.array([0.3, -0.2, -100.0, 42.0])))
+    K = designs[1].gains["K"]
+    mu1 = math.sin(0.3) / 0.3
+    assert u[0] == pytest.approx((mu1 * K[0, 0, :2] + (1 - mu1) * K[1, 0, :2]) @ obs[:2], rel=1e-12)
+    # a measurement wrapper that returns only [x1, x2]
+    pol2 = partial_state_policy(designs[1], obs_index=[0, 1])
+    assert pol2(obs[:2]) == pytest.approx(u)
+    with pytest.raises(ValueError, match="unmeasured"):
+        partial_state_policy(designs[0], measured=[0, 1])      # full-state gains
+
+
+def test_design_cli_partial_state(run_cli, tmp_path):
+    out = tmp_path / "ps.json"
+    r = run_cli("design.py", "flexjoint_2rule", "partial-state", "--measured", "0,1", "--out", out)
+    assert r.returncode == 0, r.stderr
+    from controllers.lmi import DesignResult
+    d = DesignResult.load(out)
+    assert d.method == "partial-state" and np.all(d.gains["K"][:, :, 2:] == 0)
+    r = run_cli("design.py", "flexjoint_2rule", "partial-state", "--measured", "1", "--N-max", "16",
+                "--out", tmp_path / "bad.json")
+    assert r.returncode == 2 and "lambda =" in r.stderr and not (tmp_path / "bad.json").exists()
+    r = run_cli("design.py", "flexjoint_2rule", "partial-state", "--out", tmp_path / "bad2.json")
+    assert r.returncode == 2 and "--measured" in r.stderr
