@@ -1,0 +1,296 @@
+"""Thesis Chapter 2 reproductions: Example 2.3.2, Table 2.1 (homogeneous cart-pole), Tables 2.3/2.4
+(affine cart-pole, proposed and Skrjanc et al.), the buck converter of Sec. 2.5.2 and the TORA
+model of Table 2.5, all identified from their equations by the LP (2.17) with interval bounds
+from ``models.interval``.  Run with -s to see ours beside the printed values."""
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from models.fuzzy import RuleBase
+from models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
+from models.interval import bounds, cos, sin
+from models.library import buck_2rule, cartpole_5rule, tora_4rule
+
+PI = math.pi
+
+# ------------------------------------------------------------------ Example 2.3.2
+V232 = 0.021 * np.arange(-47, 48)           # v_j = 0.021 k, k = -47..47 (N = 95)
+
+
+def g232(v, p):
+    (x,), (gam,) = v, p
+    return cos(x) * sin(x) + gam * sin(8 * x)   # g_nom = cos v sin v, dg = gamma sin 8v, 0 <= gamma <= 0.2
+
+
+@pytest.fixture(scope="module")
+def ex232():
+    lo, hi = bounds(g232, [V232], [(0.0, 0.2)])
+    out = {"lo": lo, "hi": hi}
+    for label, nsets in (("I", 8), ("II", 7)):          # Fig. 2.1: 8 and 7 equidistant triangles
+        mu = RuleBase((uniform_premise("v", 0, -1.0, 1.0, nsets),)).memberships(V232[:, None])
+        out[label] = (mu, identify_interval(V232[:, None], lo, hi, mu),
+                      skrjanc_interval(V232[:, None], lo, hi, mu, norm="l1"),
+                      skrjanc_interval(V232[:, None], lo, hi, mu, norm="linf"))
+    return out
+
+
+def test_ex232_interval_bounds_exact(ex232):
+    # the family's envelope in closed form: gamma sin 8v spans [min(0, .2 sin 8v), max(0, .2 sin 8v)]
+    s = 0.2 * np.sin(8 * V232)
+    base = np.cos(V232) * np.sin(V232)
+    assert np.allclose(ex232["lo"], base + np.minimum(0, s), atol=1e-15)
+    assert np.allclose(ex232["hi"], base + np.maximum(0, s), atol=1e-15)
+
+
+def test_ex232_constraint_counts(ex232):
+    # Sec. 2.3.2: 3N + r nv = 293 (set I) and 292 (set II); [1] with the l-inf norm: 4N + 2 = 382
+    assert ex232["I"][1].n_constraints == 293
+    assert ex232["II"][1].n_constraints == 292
+    assert ex232["I"][3].n_constraints == ex232["II"][3].n_constraints == 382
+
+
+@pytest.mark.parametrize("label, lam, err", [("I", 0.2081296, 0.1605180), ("II", 0.2164655, 0.1569306)])
+def test_ex232_bands(ex232, label, lam, err):
+    """Our lambda and error band beside Figs. 2.2-2.5.  The thesis prints no lambda; its
+    Figs. 2.3(a)/2.5(a) show sup/inf(psi - g) of the proposed model inside +-0.2 (set I axis) and
+    Fig. 2.3(b) the Skrjanc bounds reaching +-0.8 near the origin (set I), Fig. 2.4/2.5(b) up to
+    the +-5 axis (set II).  Asserted: our lambda (to 1e-6, regression of an LP optimum checked
+    below by a second HiGHS solve), enclosure of every sample, lambda = max(e_lo + e_hi), the
+    proposed error band < 0.2, and Skrjanc's error band far larger and at the origin."""
+    lo, hi = ex232["lo"], ex232["hi"]
+    mu, fit, sk1, skinf = ex232[label]
+    v = V232[:, None]
+    p_lo, p_hi = fit.lower(v, mu), fit.upper(v, mu)
+    assert np.all(p_lo <= lo + 1e-9) and np.all(p_hi >= hi - 1e-9)            # (2.9), (2.10)
+    assert fit.lam == pytest.approx(lam, abs=1e-6)
+    assert fit.lam == pytest.approx(np.max((lo - p_lo) + (p_hi - hi)), abs=1e-9)   # (2.13)
+    e = max(np.max(lo - p_lo), np.max(p_hi - hi))
+    assert e == pytest.approx(err, abs=1e-5) and e < 0.2
+    # the band refinement keeps the optimal lambda of the plain first stage
+    fit_plain = identify_interval(v, lo, hi, mu, refine=None)
+    assert fit_plain.lam == pytest.approx(fit.lam, abs=1e-9)
+    for sk in (sk1, skinf):
+        s_lo, s_hi = sk.lower(v, mu), sk.upper(v, mu)
+        assert np.all(s_lo <= lo + 1e-9) and np.all(s_hi >= hi - 1e-9)
+        err_s = np.maximum(lo - s_lo, s_hi - hi)
+        assert err_s.max() > 4 * e                                   # "very high near the origin"
+    # the l1 fit (the thesis's figures): largest error inside the supports of the rules about the
+    # origin (set I: the two central rules, |v| < 3/7; set II: the central rule and its neighbours,
+    # |v| < 2/3); the l-inf fit spreads its worst error
+    err_s = np.maximum(lo - sk1.lower(v, mu), sk1.upper(v, mu) - hi)
+    assert abs(V232[np.argmax(err_s)]) < (3 / 7 if label == "I" else 2 / 3)
+    if label == "I":   # Fig. 2.3(b): the Skrjanc error reaches the +-0.8 of its axis
+        assert np.max(np.maximum(lo - sk1.lower(v, mu), sk1.upper(v, mu) - hi)) == pytest.approx(0.80, abs=0.01)
+    print(f"\nEx. 2.3.2 set {label}: lambda {fit.lam:.6f}, max error {e:.4f} (Fig. 2.3/2.5(a): within 0.2); "
+          f"Skrjanc l1 {np.max(np.maximum(lo - sk1.lower(v, mu), sk1.upper(v, mu) - hi)):.3f}, "
+          f"l-inf {np.max(np.maximum(lo - skinf.lower(v, mu), skinf.upper(v, mu) - hi)):.3f}")
+
+
+# ------------------------------------------------------------------ cart-pole, Sec. 2.5.1
+def g248(v, p):
+    """Eq. (2.48): the interval-valued x2' with m in [2, 3], M in [8, 10], l = 0.5, g_r = 9.8."""
+    (x1, x2, u), (m, M) = v, p
+    l, a = 0.5, 1 / (m + M)
+    return (9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u) / (
+        4 * l / 3 - m * a * l * cos(x1) ** 2)
+
+
+TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
+    (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195),
+    (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
+    (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158),
+    (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
+    (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
+
+
+@pytest.fixture(scope="module")
+def cartpole_data():
+    # Sec. 2.5.1: x1 = 0.0698 l1 (l1 = -15..15), x2 = 2 l2 (l2 = -2..2), u = 500 l3 (l3 = -2..2)
+    G = np.array(list(itertools.product(0.0698 * np.arange(-15, 16), 2.0 * np.arange(-2, 3),
+                                        500.0 * np.arange(-2, 3))))
+    lo, hi = bounds(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], splits=32)
+    mu = cartpole_5rule().rule_base.memberships(G[:, :2])    # triangles on |x1| at 0, pi/12, ..., pi/3
+    return G, lo, hi, mu
+
+
+def test_cartpole_bounds_enclose_family(cartpole_data):
+    from models.interval import sampled_range
+    G, lo, hi, _ = cartpole_data
+    s_lo, s_hi = sampled_range(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], points=9)
+    assert np.all(lo <= s_lo + 1e-12) and np.all(hi >= s_hi - 1e-12)
+    over32 = np.max((s_lo - lo) + (hi - s_hi))
+    lo4, hi4 = bounds(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], splits=4)
+    over4 = np.max((s_lo - lo4) + (hi4 - s_hi))
+    # subdividing the box (Sec. 2.3.3) shrinks the overestimation ~ 1/k: 4 x 4 -> 32 x 32 boxes
+    assert over32 < over4 / 5
+    assert over32 < 0.01 * np.max(np.abs(hi))                # below 1 % of |x2'| max (~90 rad/s^2)
+
+
+def test_table_2_1(cartpole_data):
+    """Table 2.1 from eq. (2.48): nominal entries within 1 % (a21) / 0.5 % (b21), a22 = 0,
+    delta a21 within 12 %, delta b21 within 3 %, delta a22 within 0.011 absolute.
+    The optimum of (2.17) is a min-max whose optimal face is not a point: SeDuMi (the thesis)
+    returns an interior point of it, HiGHS a vertex refined to the least mean band; entries
+    that only the worst samples pin (a21, b21) agree closely, the half-widths of the weakly
+    excited a22 only to their order of magnitude (both ~1e-2 against a21's ~1)."""
+    G, lo, hi, mu = cartpole_data
+    fit = identify_interval(G, lo, hi, mu)
+    a21, a22, b21 = fit.theta.T
+    da21, da22, db21 = fit.dtheta.T
+    T = TABLE_2_1
+    print("\nTable 2.1  ours | thesis")
+    for i in range(5):
+        print(f"  rule {i + 1}: a21 {a21[i]:8.4f} | {T[i, 0]:8.4f}   b21 {b21[i]:8.4f} | {T[i, 2]:8.4f}   "
+              f"da21 {da21[i]:7.4f} | {T[i, 3]:7.4f}   da22 {da22[i]:7.4f} | {T[i, 4]:7.4f}   "
+              f"db21 {db21[i]:7.4f} | {T[i, 5]:7.4f}")
+    assert fit.n_constraints == 3 * 775 + 5 * 3
+    assert np.allclose(a21, T[:, 0], rtol=0.01)
+    assert np.allclose(a22, 0.0, atol=1e-9)
+    assert np.allclose(b21, T[:, 2], rtol=0.005)
+    assert np.allclose(da21, T[:, 3], rtol=0.12)
+    assert np.allclose(db21, T[:, 5], rtol=0.03)
+    assert np.allclose(da22, T[:, 4], atol=0.011)
+    assert fit.lam == pytest.approx(2.1139, abs=2e-3)
+    # the norm-bounded form of eq. (2.35)-(2.40) spans exactly the identified intervals
+    model = identify_ts("cp", cartpole_5rule().rule_base, G[:, :2], G[:, 2:],
+                        np.c_[G[:, 1], lo], np.c_[G[:, 1], hi])
+    nb = model.norm_bounded
+    dA, dB = nb.delta_matrices([1.0] * nb.n_terms)
+    assert np.allclose(dA[:, 1, 0], da21, atol=1e-6) and np.allclose(dB[:, 1, 0], db21, atol=1e-6)
+    assert np.allclose(model.A[:, 0], [[0.0, 1.0]] * 5, atol=1e-9)          # x1' = x2 exactly
+
+
+def test_skrjanc_homogeneous_cartpole_infeasible(cartpole_data):
+    """Sec. 2.5.1, "Comparison": the LP of [1] is infeasible for the homogeneous cart-pole model."""
+    G, lo, hi, mu = cartpole_data
+    with pytest.raises(ValueError, match="infeasible"):
+        skrjanc_interval(G, lo, hi, mu, norm="l1")
+
+
+TABLE_2_3 = np.array([  # a20, a21, a22, b21, d a20, d a21, d a22, d b21
+    (0, 16.1512, 0, -0.159, 0.9193, 2.2547, 0.00795, 0.01851),
+    (0, 15.6940, 0, -0.1516, 0.8973, 0.5043, 0.00119, 0.01780),
+    (0, 14.8059, 0, -0.1313, 0.7528, 0.6499, 0.00320, 0.01577),
+    (0, 13.5023, 0, -0.1022, 0.5162, 0.7425, 0.00173, 0.01257),
+    (0, 12.1046, 0, -0.0692, 0.4747, 0.5381, 0.01352, 0.00874)])
+TABLE_2_4_UPPER = np.array([  # a20, a21, a22, b21 of the upper model of [1] (lower: -a20, same rest)
+    (19.2785, 15.7798, 0, -0.1588), (18.9953, 15.4289, 0, -0.1520), (18.6558, 14.9082, 0, -0.1292),
+    (16.4215, 13.4449, 0, -0.1031), (14.6018, 12.1523, 0, -0.0689)])
+
+
+def test_tables_2_3_2_4_affine(cartpole_data):
+    """Affine cart-pole models (Tables 2.3, 2.4).  Nominal a21 within 1 %, b21 within 0.5 %,
+    a20 = a22 = 0 (the table's zeros) and lambda no larger than the homogeneous model's.  The
+    half-widths split differently between the affine term and a21: with the constant 1 in v the
+    band at |x1| ~ 0 can be carried by either, the optimal face is large (the sum
+    d a20 + d a21 |x1| is what is pinned), and the thesis's interior-point split is not
+    reproducible from (2.17) alone; we assert the pinned sum at the rule centres to 5 % (measured: 3 %).
+    Table 2.4 (Skrjanc, l1): a21 within 2.5 %, b21 within 2 %, |a20| of rules 1-2 within 4 %
+    (rules 3-5: see below)."""
+    G, lo, hi, mu = cartpole_data
+    fit = identify_interval(G, lo, hi, mu, affine=True)
+    hom = identify_interval(G, lo, hi, mu)
+    a21, a22, b21, a20 = fit.theta.T
+    da21, da22, db21, da20 = fit.dtheta.T
+    T = TABLE_2_3
+    assert np.allclose(a21, T[:, 1], rtol=0.01) and np.allclose(b21, T[:, 3], rtol=0.005)
+    assert np.allclose(a20, 0, atol=1e-6) and np.allclose(a22, 0, atol=1e-9)
+    assert fit.lam <= hom.lam + 1e-9
+    centres = np.array([0, PI / 12, PI / 6, PI / 4, PI / 3])
+    ours = da20 + da21 * centres + da22 * 4 + db21 * 1000
+    theirs = T[:, 4] + T[:, 5] * centres + T[:, 6] * 4 + T[:, 7] * 1000
+    print("\nTable 2.3 pinned half-band at the rule centres (x2 = 4, u = 1000): ours", ours.round(3),
+          "thesis", theirs.round(3))
+    assert np.allclose(ours, theirs, rtol=0.05)
+    sk = skrjanc_interval(G, lo, hi, mu, affine=True, norm="l1")
+    U = TABLE_2_4_UPPER
+    print("Table 2.4 upper a20 ours", sk.theta_hi[:, 3].round(3), "thesis", U[:, 0])
+    assert np.allclose(sk.theta_hi[:, 0], U[:, 1], rtol=0.025)
+    assert np.allclose(sk.theta_lo[:, 0], U[:, 1], rtol=0.025)
+    assert np.allclose(sk.theta_hi[:, 2], U[:, 3], rtol=0.02)
+    # affine terms: rules 1-2 within 4 %; rules 3-5 are smaller here (17.1, 13.7, 9.5 against
+    # 18.7, 16.4, 14.6).  Independent check that the printed model is not the l1 optimum for
+    # eq. (2.48)'s bounds: it does not even enclose them (it cuts the band by ~0.56 rad/s^2 at
+    # some samples), and our model, which does, has a smaller objective (2.18).
+    assert np.allclose(sk.theta_hi[:2, 3], U[:2, 0], rtol=0.04)
+    assert np.allclose(sk.theta_lo[:2, 3], -U[:2, 0], rtol=0.04)
+    from models.identify.lp import regressors
+    Xr = regressors(G, affine=True)
+    printed_hi = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], U[:, 0]].T)
+    printed_lo = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], -U[:, 0]].T)
+    assert min(np.min(printed_hi - hi), np.min(lo - printed_lo)) < -0.4
+    assert sk.objective < np.sum(printed_hi - hi) + np.sum(lo - printed_lo)
+    assert np.all(sk.upper(G, mu) >= hi - 1e-9) and np.all(sk.lower(G, mu) <= lo + 1e-9)
+
+
+# ------------------------------------------------------------------ buck converter, Sec. 2.5.2
+def test_buck_sec_2_5_2():
+    """Eq. (2.50) with V_in in [27, 33] V, premise N1 = x1/4 A (library ``buck_2rule``).
+    B_1 = 301.68e3 and B_2 = 312.64e3 are reproduced to 5 digits and A(1,2) = -10.14e3 to the
+    printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it cannot follow from (2.50): the printed
+    delta B_i = 211.5 / 209.9.  The u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by
+    exactly +-3 V / L = +-30.43e3 (computed independently below), so any interval model that
+    contains the family needs delta B >= 30.43e3 (ours: equal).  The affine term: (2.50) has
+    a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
+    column are interchangeable, so we check the blended model, not the split."""
+    b = buck_2rule()
+    L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
+    G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
+
+    def g1(v, p):
+        (x1, x2, u), (vin,) = v, p
+        return -x2 / L - (RM * x1 - vin - VD) * u / L - VD / L
+
+    lo, hi = bounds(g1, G.T, [(27.0, 33.0)])
+    f2 = G[:, 0] / C - G[:, 1] / (R * C)
+    # Remark 2.3: the linear row x2' = x1/C - x2/(RC) is written directly, not identified
+    model = identify_ts("buck", b.rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2], affine=True,
+                        rows={1: [1 / C, -1 / (R * C), 0.0]})
+    assert model.B[:, 0, 0] == pytest.approx([301.68e3, 312.64e3], rel=2e-5)
+    assert np.allclose(model.A[:, 1], 1e3 * np.array([4.938, -0.823]), rtol=2e-4)   # printed, 4 digits
+    assert np.allclose(model.A[:, 0, 1], -10.14e3, rtol=5e-4)                       # -1/L = -10144.05
+    dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
+    assert dB == pytest.approx([3.0 / L] * 2, rel=1e-6)            # ours; printed 211.5, 209.9
+    assert 3.0 / L == pytest.approx(30432.1, rel=1e-5)
+    mid = 0.5 * (lo + hi)
+    blended = model.rhs(G[:, :2], G[:, 2:])[:, 0]
+    assert np.allclose(blended, mid, atol=1e-6 * np.abs(mid).max())   # = (2.50) at V_in = 30 V
+
+
+# ------------------------------------------------------------------ TORA, Sec. 2.5.3
+def test_table_2_5_tora():
+    """TORA in the coordinates of (2.54) for rows 1-3 and the original x4' of (2.52) written in
+    them for row 4 (that is what Table 2.5's a41 ~ eps cos y1/(1 - eps^2 cos^2 y1) and
+    b41 ~ 1/(1 - eps^2 cos^2 y1) are).  No uncertain parameter: only the approximation error
+    enters delta.  The thesis takes the premises "as defined in [8]" and states no domain; with
+    the library's sets (triangles on |y1| at 0, pi/2, pi and on |y2| at 0, 1) and the domain
+    z1, z2, y2, u in [-1, 1], y1 in [-pi, pi] the entries agree to the tolerances below, which
+    are set by that unknown: a23 0.02, a41 0.01, a43 0.035, b41 0.005 (absolute)."""
+    eps = 0.1
+    G = np.array(list(itertools.product(np.linspace(-1, 1, 3), np.linspace(-1, 1, 3), np.linspace(-PI, PI, 37),
+                                        np.linspace(-1, 1, 9), np.linspace(-1, 1, 3))))
+    z1, z2, y1, y2, u = G.T
+    f4 = (eps * np.cos(y1) * (z1 - (1 + y2 ** 2) * eps * np.sin(y1)) + u) / (1 - eps ** 2 * np.cos(y1) ** 2)
+    F = np.c_[z2, -z1 + eps * np.sin(y1), y2, f4]
+    # rows 1 and 3 are linear (z1' = z2, y1' = y2): written directly (Remark 2.3)
+    model = identify_ts("tora", tora_4rule().rule_base, G[:, :4], G[:, 4:], F, F,
+                        rows={0: [0, 1, 0, 0, 0], 2: [0, 0, 0, 1, 0]})
+    T = np.array([(0.0047, -0.1140, 0.0012, 1.0095), (0.0663, 0.0041, 0.0061, 0.9993),
+                  (0.1116, 0.1132, -0.0127, 1.0112), (0.0982, 0.1114, -0.0627, 1.0076)])
+    ours = np.c_[model.A[:, 1, 2], model.A[:, 3, 0], model.A[:, 3, 2], model.B[:, 3, 0]]
+    print("\nTable 2.5 (a23, a41, a43, b41) ours\n", ours.round(4), "\nthesis\n", T)
+    assert np.allclose(ours[:, 0], T[:, 0], atol=0.02)
+    assert np.allclose(ours[:, 1], T[:, 1], atol=0.01)
+    assert np.allclose(ours[:, 2], T[:, 2], atol=0.035)
+    assert np.allclose(ours[:, 3], T[:, 3], atol=0.005)
+    # structure of (2.55): the other entries are the exact ones
+    A = model.A
+    assert np.allclose(A[:, 0], [[0, 1, 0, 0]] * 4, atol=1e-8) and np.allclose(A[:, 2], [[0, 0, 0, 1]] * 4, atol=1e-8)
+    assert np.allclose(A[:, 1, 0], -1, atol=1e-8)
+    # every sample inside the interval model (training coverage by construction of (2.17))
+    from models.identify.mujoco import validate_coverage
+    assert validate_coverage(model, G[:, :4], G[:, 4:], F, F, tol=1e-7)["coverage"] == 1.0
