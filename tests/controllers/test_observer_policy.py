@@ -1,0 +1,115 @@
+"""Stateful observer-based PDC (controllers/observer_policy.py, controllers/lmi/observer.py) in a plain
+loop over env.step, with the measurement wrapper envs/measurement.py (position-only outputs + noise)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_lyapunov
+
+from controllers.lmi import DesignResult
+from controllers.lmi.homotopy import full_state_min_trace
+from controllers.lmi.observer import observer_gains, observer_pdc, output_matrix
+from controllers.observer_policy import ObserverPDCPolicy
+from models.library import get_model
+from models.plants.flexjoint import FlexJointParams
+
+DT = 1e-3
+NOISE = 1e-3
+
+
+@pytest.fixture(scope="module")
+def flex():
+    m = get_model("flexjoint_2rule")
+    d = observer_pdc(m, measured=[0, 2], controller=full_state_min_trace(m), alpha=2.0)
+    return m, d
+
+
+def test_observer_lmis_hold_in_numpy(flex):
+    m, d = flex
+    L, Po = d.gains["L"], d.lyapunov["P_o"]
+    C = output_matrix(m, measured=[0, 2])
+    a = d.bound["observer_decay_rate"]
+    F = lambda i, j: Po @ (m.A[i] - L[j] @ C[i])
+    for i in range(2):
+        assert np.linalg.eigvalsh(F(i, i) + F(i, i).T + 2 * a * Po)[-1] < 0
+    S = F(0, 1) + F(1, 0)
+    assert np.linalg.eigvalsh(S + S.T + 4 * a * Po)[-1] < 0
+    # so every frozen error dynamics decays at least at rate alpha
+    for i in range(2):
+        assert np.linalg.eigvals(m.A[i] - L[i] @ C[i]).real.max() < -a + 1e-9
+
+
+def _episode(design, seed=0, t_final=8.0, x_hat0=None):
+    from envs import make_env
+    from envs.measurement import MeasuredObservation
+    env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
+                                       params=FlexJointParams(u_max=200.0)), index=[0, 2], noise_std=NOISE)
+    pol = ObserverPDCPolicy.from_design(design, dt=DT)
+    obs, _ = env.reset(seed=seed)
+    assert obs.shape == (2,)                  # the policy sees x1 and x3 (+ noise) only
+    pol.reset(x_hat0)
+    X, E = [], []
+    while True:
+        u = pol(obs)
+        obs, _, term, trunc, info = env.step(u)
+        X.append(info["x"][:4])
+        E.append(info["x"][:4] - pol.estimate)    # estimate is at the time of info["x"]
+        if term or trunc:
+            break
+    return np.array(X), np.array(E), term, pol
+
+
+def test_estimation_error_converges_on_mujoco_within_the_noise_bound(flex):
+    m, d = flex
+    X, E, term, pol = _episode(d)
+    assert not term
+    assert np.abs(E[0]).max() > 0.9                 # xhat(0) = 0, x(0) = [1, 0, 0, 0]
+    # bound after the transient t0 = 3 s, two parts.  (i) The deterministic decay certified by the
+    # LMIs: ||e(t)|| <= sqrt(cond P_o) e^(-alpha t) ||e(0)||.  (ii) The noise: near upright (mu1 ~ 1)
+    # e' = (A1 - L1 C) e - L1 n with n white, held over dt; its stationary covariance S solves
+    # (A1 - L1 C) S + S (A1 - L1 C)' + L1 W L1' = 0, W = NOISE^2 dt I, and over 5000 samples the
+    # largest deviation stays below 6 standard deviations.
+    t0, a = 3.0, d.bound["observer_decay_rate"]
+    Po = d.lyapunov["P_o"]
+    transient = np.sqrt(np.linalg.cond(Po)) * np.exp(-a * t0) * np.linalg.norm(E[0])
+    C = output_matrix(m, measured=[0, 2])[0]
+    F = m.A[0] - d.gains["L"][0] @ C
+    S = solve_continuous_lyapunov(F, -d.gains["L"][0] @ (NOISE ** 2 * DT * np.eye(2)) @ d.gains["L"][0].T)
+    bound = 6 * np.sqrt(np.diag(S)) + transient
+    late = np.abs(E[int(t0 / DT):]).max(axis=0)
+    assert np.all(late < bound), (late, bound)
+    assert np.all(late < 0.05)
+    # the observer-based loop brings the pendulum up (the min-trace full-state K settles in ~6 s)
+    assert np.abs(X[-1000:, 0]).max() < 0.01 and np.abs(X[-1000:]).max() < 0.05
+    # reset() starts a new episode from the given estimate
+    pol.reset([1.0, 0, 0, 0])
+    assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and pol.n_calls == 0
+
+
+def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
+    m, d = flex
+    p = d.save(tmp_path / "obs.json")
+    d2 = DesignResult.load(p)
+    assert np.allclose(d2.gains["L"], d.gains["L"]) and d2.method == "observer-pdc"
+    pol = ObserverPDCPolicy.from_design(d2, dt=DT)
+    u = pol(np.array([0.1, 0.0]))
+    assert u.shape == (1,) and np.isfinite(u).all()
+    with pytest.raises(ValueError, match="no observer gains"):
+        ObserverPDCPolicy.from_design(full_state_min_trace(m), dt=DT)
+    with pytest.raises(ValueError, match="dt"):
+        ObserverPDCPolicy.from_design(d, dt=0.0)
+    with pytest.raises(ValueError, match="multiple of the control period"):
+        ObserverPDCPolicy(m.rule_base, m.A, m.B, d.extras["C"], d.gains["K"], d.gains["L"], dt=DT,
+                          Ad=np.zeros((2, 4, 4)), tau=0.0015)
+    with pytest.raises(ValueError, match="shape"):
+        ObserverPDCPolicy(m.rule_base, m.A, m.B, d.extras["C"], d.gains["K"], d.gains["L"][:, :, :1], dt=DT)
+    with pytest.raises(ValueError, match="measured states"):
+        output_matrix(m, measured=[0, 7])
+
+
+def test_undetectable_outputs_are_an_infeasible_observer_design():
+    # the lee4 example: x4 enters nothing but its own derivative, so (x1, x3) cannot estimate it
+    from controllers.lmi import InfeasibleDesign
+    m = get_model("lee4_4rule")
+    with pytest.raises(InfeasibleDesign, match="observer"):
+        observer_gains(m, output_matrix(m, measured=[0, 2]), alpha=0.1)
