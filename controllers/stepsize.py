@@ -1,0 +1,84 @@
+"""The integration step is part of the physics: fastest closed-loop mode and the step it needs.
+
+High-gain designs have very fast closed-loop modes: the fixed-LF gains of thesis Table 4.2 give
+the pendulum (4.81) a real mode near -4.8e3 1/s, so an explicit 1 ms step (h |lambda| = 4.8)
+diverges while 0.2 ms (0.95) tracks.  ``fastest_mode`` computes max |lambda| over the local
+closed loops of a design; ``required_step`` turns it into a step by the rule
+
+    h * |lambda|_max <= STEP_BOUNDS[integrator]
+
+with the bounds set at three quarters of the integrator's stability limit on the negative real axis
+(explicit / semi-implicit Euler: limit 2, bound 1.5; classical RK4: limit 2.785, bound 2.0).
+``check_step`` raises a ValueError naming the step needed (or returns the report when the step
+resolves the mode).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step"]
+
+#: Real-axis stability limit of h |lambda| for each integrator.
+STABILITY_LIMITS = {"euler": 2.0, "semi_implicit_euler": 2.0, "rk4": 2.785}
+#: The documented rule: h |lambda|_max must stay below these (3/4 of the stability limit, rounded).
+STEP_BOUNDS = {"euler": 1.5, "semi_implicit_euler": 1.5, "rk4": 2.0}
+
+
+def _closed_loops(A, B, K, Ar=None, law="regulation"):
+    """All local closed loops A_i + B_i K_j (i, j over rules) of the state (or error) dynamics."""
+    A, B, K = np.asarray(A, float), np.asarray(B, float), np.asarray(K, float)
+    return A[:, None] + np.einsum("inm,jmk->ijnk", B, K)
+
+
+def fastest_mode(model, gains: dict, law: str = "regulation") -> dict:
+    """max |lambda| over the closed loops A_i + B_i K_j (all rule pairs; nominal matrices).
+
+    ``gains``: {"K": (r, m, n)} for regulation, {"K1", "K2"} for tracking (the error feedback K1
+    sets the fast modes; x_r is driven by the stable reference model).  Parametric models are
+    also evaluated at the vertices of their parameter box.
+    """
+    K = gains["K"] if law == "regulation" else gains["K1"]
+    mats = [(model.A, model.B)]
+    par = getattr(model, "parametric", None)
+    if par is not None:
+        import itertools
+        for v in itertools.product(*par.theta_box.tolist()):
+            mats.append(par.at(model.A, model.B, v))
+    best, where = 0.0, None
+    for k, (A, B) in enumerate(mats):
+        cl = _closed_loops(A, B, K)
+        ev = np.linalg.eigvals(cl.reshape(-1, cl.shape[-2], cl.shape[-1]))
+        mag = np.abs(ev)
+        idx = np.unravel_index(np.argmax(mag), mag.shape)
+        if mag[idx] > best:
+            best = float(mag[idx])
+            r = K.shape[0]
+            where = {"rules": (int(idx[0] // r) + 1, int(idx[0] % r) + 1), "eigenvalue": complex(ev[idx]),
+                     "theta_vertex": k}
+    return {"lambda_max": best, **(where or {})}
+
+
+def required_step(lambda_max: float, integrator: str = "semi_implicit_euler") -> float:
+    """Largest step h with h * lambda_max <= STEP_BOUNDS[integrator]."""
+    if integrator not in STEP_BOUNDS:
+        raise ValueError(f"unknown integrator {integrator!r}; choose one of {sorted(STEP_BOUNDS)}")
+    lam = float(lambda_max)
+    if not lam >= 0:
+        raise ValueError(f"lambda_max must be non-negative, got {lambda_max!r}")
+    return float("inf") if lam == 0 else STEP_BOUNDS[integrator] / lam
+
+
+def check_step(model, gains: dict, step: float, *, law: str = "regulation",
+               integrator: str = "semi_implicit_euler", raise_error: bool = True) -> dict:
+    """Compare a physics step with the design's fastest mode; ValueError naming the step needed."""
+    fm = fastest_mode(model, gains, law)
+    need = required_step(fm["lambda_max"], integrator)
+    rep = {"step": float(step), "required_step": need, "lambda_max": fm["lambda_max"],
+           "h_lambda": float(step) * fm["lambda_max"], "bound": STEP_BOUNDS[integrator],
+           "integrator": integrator, "resolved": float(step) <= need, "fastest": fm}
+    if raise_error and not rep["resolved"]:
+        raise ValueError(f"physics step {step:g} s does not resolve the design's fastest closed-loop mode "
+                         f"|lambda| = {fm['lambda_max']:.4g} 1/s (rules {fm.get('rules')}): "
+                         f"h |lambda| = {rep['h_lambda']:.3g} > {rep['bound']} for {integrator}; "
+                         f"use a step of at most {need:.3g} s")
+    return rep

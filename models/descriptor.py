@@ -1,0 +1,253 @@
+"""T-S fuzzy descriptor models (thesis Ch. 5, eq. 5.1-5.2) and their simulation.
+
+    sum_k mu^e_k(z^e) E_k xdot = sum_i mu_i(z) (A_i x + B_i u + D_i w),   y = sum_i mu_i C_i x
+
+The right-hand side has its own rules (``plant``: a ``TSModel`` with A_i, B_i, D_i, C_i, the
+parametric uncertainty of Sec. 5.4 and the premises mu_i) and the left-hand side has r_e rules
+with their own premises (``e_rule_base``: mu^e_k) and matrices E_k (``E``, shape (r_e, n, n)).
+Uncertainty of E (Sec. 5.4, eq. 5.25-5.29: E_k(theta) = E_k0 + sum_l theta_l E_kl) is ``E_param``
+(shape (L, r_e, n, n), same theta as the plant's ``Parametric``).
+
+Simulation: ``rhs`` solves E(mu^e(x), theta) xdot = f for xdot at every call (numpy
+``linalg.solve``), and refuses a state where E is singular; ``check_regular`` samples the
+operating domain and raises ValueError naming the state where E(x) is (numerically) singular;
+``simulate`` integrates with classical RK4 at a fixed step.
+
+File format (JSON, ``format: "tsfuzzy-descriptor/1"``):
+    {"format": "tsfuzzy-descriptor/1", "plant": <tsfuzzy-model/1 object>,
+     "E": [[[...]]], "e_rule_base": <rule base as in the model format>, "E_param": null | [...]}
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .fuzzy import RuleBase
+from .ts_model import TSModel, load_json_file
+
+__all__ = ["DescriptorModel", "DESCRIPTOR_FORMAT", "simulate"]
+
+DESCRIPTOR_FORMAT = "tsfuzzy-descriptor/1"
+
+
+@dataclass(frozen=True)
+class DescriptorModel:
+    plant: TSModel
+    E: np.ndarray
+    e_rule_base: RuleBase
+    E_param: np.ndarray | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.plant, TSModel):
+            raise ValueError("plant must be a models.ts_model.TSModel")
+        if self.plant.E is not None:
+            raise ValueError("give the E matrices to DescriptorModel (with their own premises), not to the plant")
+        if not isinstance(self.e_rule_base, RuleBase):
+            raise ValueError("e_rule_base must be a models.fuzzy.RuleBase")
+        n = self.plant.n_states
+        E = np.array(self.E, dtype=float)
+        re = self.e_rule_base.n_rules
+        if E.shape != (re, n, n):
+            raise ValueError(f"E must have shape (r_e={re}, {n}, {n}), got {E.shape}")
+        if not np.all(np.isfinite(E)):
+            raise ValueError("E has non-finite entries")
+        object.__setattr__(self, "E", E)
+        if self.E_param is not None:
+            Ep = np.array(self.E_param, dtype=float)
+            par = self.plant.parametric
+            if par is None:
+                raise ValueError("E_param needs the plant's parametric uncertainty (the same theta)")
+            if Ep.shape != (par.n_params, re, n, n):
+                raise ValueError(f"E_param must have shape (L={par.n_params}, r_e={re}, {n}, {n}), got {Ep.shape}")
+            object.__setattr__(self, "E_param", Ep)
+
+    # ------------------------------------------------------------- sizes
+    @property
+    def name(self) -> str:
+        return self.plant.name
+
+    @property
+    def n_states(self) -> int:
+        return self.plant.n_states
+
+    @property
+    def n_rules(self) -> int:
+        return self.plant.n_rules
+
+    @property
+    def n_e_rules(self) -> int:
+        return self.E.shape[0]
+
+    # ----------------------------------------------------------- blending
+    def e_memberships(self, x) -> np.ndarray:
+        return self.e_rule_base.memberships(np.asarray(x, dtype=float))
+
+    def E_at(self, x, theta=None) -> np.ndarray:
+        """E(mu^e(x), theta) = sum_k mu^e_k (E_k + sum_l theta_l E_kl)."""
+        mu = self.e_memberships(x)
+        Ek = self.E
+        if theta is not None and self.E_param is not None:
+            Ek = Ek + np.tensordot(np.asarray(theta, dtype=float), self.E_param, axes=1)
+        return np.einsum("...k,kij->...ij", mu, Ek)
+
+    def rhs(self, x, u, w=None, theta=None) -> np.ndarray:
+        """xdot from E(x) xdot = sum_i mu_i (A_i(theta) x + B_i(theta) u + D_i w) for one state."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        mu = self.plant.memberships(x)
+        A, B = self.plant.A, self.plant.B
+        if theta is not None and self.plant.parametric is not None:
+            A, B = self.plant.parametric.at(A, B, theta)
+        f = np.einsum("i,ijk,k->j", mu, A, x) + np.einsum("i,ijk,k->j", mu, B, u)
+        if w is not None and self.plant.D is not None:
+            f = f + np.einsum("i,ijk,k->j", mu, self.plant.D, np.atleast_1d(np.asarray(w, dtype=float)))
+        E = self.E_at(x, theta)
+        s = np.linalg.svd(E, compute_uv=False)
+        if s[-1] <= 1e-12 * max(s[0], 1.0):
+            raise ValueError(f"E(x) is singular at x = {x.tolist()} (smallest singular value {s[-1]:.3g}): "
+                             "the descriptor model has no explicit xdot there")
+        return np.linalg.solve(E, f)
+
+    def check_regular(self, n_grid: int = 9, tol: float = 1e-9) -> float:
+        """Smallest singular value of E(x) over a grid of the operating domain (and the theta box's
+        vertices); ValueError naming the state where E is singular (relative to ``tol``)."""
+        dom = self.plant.domain
+        if dom is None or dom.state is None:
+            raise ValueError(f"model {self.name!r} has no state domain to check E on")
+        axes = [np.linspace(lo, hi, n_grid) if np.isfinite([lo, hi]).all() else np.zeros(1) for lo, hi in dom.state]
+        X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.n_states)
+        thetas = [None]
+        if self.E_param is not None:
+            import itertools
+            thetas = [np.array(v) for v in itertools.product(*self.plant.parametric.theta_box.tolist())]
+        worst, where = np.inf, None
+        for th in thetas:
+            E = self.E_at(X, th)
+            s = np.linalg.svd(E, compute_uv=False)
+            rel = s[:, -1] / np.maximum(s[:, 0], 1.0)
+            k = int(np.argmin(rel))
+            if rel[k] < worst:
+                worst, where = float(rel[k]), (X[k], th)
+        if worst <= tol:
+            raise ValueError(f"E(x) is singular on the domain of {self.name!r}: at x = {where[0].tolist()}"
+                             f"{'' if where[1] is None else f', theta = {where[1].tolist()}'} the smallest "
+                             f"relative singular value is {worst:.3g}")
+        return worst
+
+    # ----------------------------------------------------------------- io
+    def to_dict(self) -> dict:
+        return {"format": DESCRIPTOR_FORMAT, "plant": self.plant.to_dict(), "E": self.E.tolist(),
+                "e_rule_base": self.e_rule_base.to_dict(),
+                "E_param": None if self.E_param is None else self.E_param.tolist()}
+
+    @classmethod
+    def from_dict(cls, d) -> "DescriptorModel":
+        if d.get("format") != DESCRIPTOR_FORMAT:
+            raise ValueError(f"not a descriptor model: format is {d.get('format')!r}, expected {DESCRIPTOR_FORMAT!r}")
+        return cls(TSModel.from_dict(d["plant"]), np.array(d["E"], dtype=float), RuleBase.from_dict(d["e_rule_base"]),
+                   None if d.get("E_param") is None else np.array(d["E_param"], dtype=float))
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1))
+        return path
+
+    @classmethod
+    def load(cls, path) -> "DescriptorModel":
+        return load_json_file(path, "descriptor model", cls.from_dict)
+
+
+def simulate(model: DescriptorModel, control: Callable, x0, t_final: float, dt: float, *,
+             w: Callable | None = None, theta: Callable | None = None, reference=None):
+    """RK4 at a fixed step of E(x) xdot = f(x, u, w) with u = control(t, x, x_r) held over the step.
+
+    ``reference`` = (A_r, D_r, r(t), x_r0) integrates x_r' = A_r x_r + D_r r(t) beside the plant.
+    Returns dict t (N+1,), x (N+1, n), x_r (N+1, n) or None, u (N, m).
+    """
+    if not (dt > 0 and t_final > 0):
+        raise ValueError(f"need dt > 0 and t_final > 0, got dt={dt!r}, t_final={t_final!r}")
+    steps = int(round(t_final / dt))
+    x = np.asarray(x0, dtype=float).reshape(-1).copy()
+    if x.size != model.n_states:
+        raise ValueError(f"x0 must have {model.n_states} entries, got {x.size}")
+    if reference is not None:
+        Ar, Dr, rfun, xr0 = reference
+        Ar, Dr = np.asarray(Ar, float), np.atleast_2d(np.asarray(Dr, float))
+        xr = np.asarray(xr0, dtype=float).reshape(-1).copy()
+    else:
+        xr = None
+    ts, xs, xrs, us = [0.0], [x.copy()], [None if xr is None else xr.copy()], []
+    wf = (lambda t: None) if w is None else w
+    thf = (lambda t: None) if theta is None else theta
+
+    def f(t, xx, u):
+        return model.rhs(xx, u, wf(t), thf(t))
+
+    def fr(t, z):
+        return Ar @ z + Dr @ np.atleast_1d(rfun(t))
+
+    for k in range(steps):
+        t = k * dt
+        u = np.atleast_1d(np.asarray(control(t, x, xr), dtype=float))
+        k1 = f(t, x, u)
+        k2 = f(t + dt / 2, x + dt / 2 * k1, u)
+        k3 = f(t + dt / 2, x + dt / 2 * k2, u)
+        k4 = f(t + dt, x + dt * k3, u)
+        if xr is not None:
+            r1 = fr(t, xr)
+            r2 = fr(t + dt / 2, xr + dt / 2 * r1)
+            r3 = fr(t + dt / 2, xr + dt / 2 * r2)
+            r4 = fr(t + dt, xr + dt * r3)
+            xr = xr + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not np.all(np.isfinite(x)):
+            raise FloatingPointError(f"descriptor simulation diverged at t = {t + dt:.4g} s")
+        ts.append((k + 1) * dt)
+        xs.append(x.copy())
+        xrs.append(None if xr is None else xr.copy())
+        us.append(u)
+    return {"t": np.array(ts), "x": np.array(xs), "x_r": None if xr is None else np.array(xrs), "u": np.array(us)}
+
+
+def descriptor_1dof(a: float = 0.2, b: float = 1.0, c: float = -1.0, d: float = 10.0, phi: float = 4.0) -> DescriptorModel:
+    """Thesis example (5.23)/(5.24) (Sec. 5.3.3, from [86]):
+
+        (1 + a cos theta) theta'' = -b theta'^3 + c theta + d u + 0.1 w,   x = [theta, theta'].
+
+    The extraction lost the dots and phi: the printed A_1 = [[0, 1], [c, -b phi^2]] is the
+    sector form of -b theta'^3 = -b (theta'^2) theta' with theta'^2 in [0, phi^2] -- so the bound
+    |.| < phi = 4 is on theta' = x2, and the printed "mu_1 = x2^2/2" is x2^2/phi^2 (the "2" is
+    phi's exponent).  Rules: mu_1 = x2^2/phi^2, mu_2 = 1 - mu_1; A_2 = [[0, 1], [c, 0]];
+    B_1 = B_2 = [0, d]; D_i = [0, 0.1].  Left-hand side: mu^e_1 = (1 + cos x1)/2, mu^e_2 =
+    (1 - cos x1)/2, E_1 = diag(1, 1 + a), E_2 = diag(1, 1 - a), so sum_k mu^e_k E_k =
+    diag(1, 1 + a cos x1) exactly.
+    """
+    from .fuzzy import Premise, SectorWeight
+    from .ts_model import Domain
+    for name, v in (("a", a), ("phi", phi)):
+        if not v > 0:
+            raise ValueError(f"{name} must be positive, got {v!r}")
+    if not a < 1:
+        raise ValueError(f"a must be below 1 (E = diag(1, 1 + a cos x1) must stay regular), got {a!r}")
+    A = np.array([[[0.0, 1.0], [c, -b * phi ** 2]], [[0.0, 1.0], [c, 0.0]]])
+    B = np.array([[[0.0], [d]], [[0.0], [d]]])
+    D = np.array([[[0.0], [0.1]], [[0.0], [0.1]]])
+    rb = RuleBase((Premise("x2sq", 1, {"big": SectorWeight(0.0, phi ** 2),
+                                        "small": SectorWeight(0.0, phi ** 2, complement=True)},
+                           transform="square", domain=(0.0, phi ** 2)),), rules=({"x2sq": "big"}, {"x2sq": "small"}))
+    erb = RuleBase((Premise("cosx1", 0, {"e1": SectorWeight(-1.0, 1.0), "e2": SectorWeight(-1.0, 1.0, complement=True)},
+                            transform="cos"),), rules=({"cosx1": "e1"}, {"cosx1": "e2"}))
+    plant = TSModel(name="descriptor_1dof", rule_base=rb, A=A, B=B, D=D, C=np.tile([[[1.0, 0.0]]], (2, 1, 1)),
+                    domain=Domain(state=((-np.pi, np.pi), (-phi, phi))),
+                    state_names=("theta [rad]", "thetadot [rad/s]"), input_names=("u",),
+                    source="thesis eq. (5.23)-(5.24), Sec. 5.3.3 (from [86])",
+                    meta={"plant": "descriptor_1dof", "params": {"a": a, "b": b, "c": c, "d": d, "phi": phi}})
+    E = np.array([np.diag([1.0, 1.0 + a]), np.diag([1.0, 1.0 - a])])
+    return DescriptorModel(plant, E, erb)
+
+
+DESCRIPTOR_MODELS = {"descriptor_1dof": descriptor_1dof}
