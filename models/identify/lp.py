@@ -251,21 +251,33 @@ def skrjanc_interval(V, g_lo, g_hi, mu, *, affine: bool = False, norm: str = "l1
                       solve_time=dt, status=res.message)
 
 
-def fit_weighted_ls(V, f, mu, *, affine: bool = False, ridge: float = 1e-10) -> np.ndarray:
-    """Nominal consequents by membership-weighted least squares, one local fit per rule:
-    theta_i = argmin sum_j mu_ij (f_j - theta' v_j)^2 (the local criterion of T-S identification).
-    Returns (r, nv)."""
+def fit_weighted_ls(V, f, mu, *, affine: bool = False, mode: str = "global", ridge: float = 1e-10) -> np.ndarray:
+    """Nominal consequents by membership-weighted least squares.  Returns (r, nv).
+
+    ``mode="global"``: min sum_j (f_j - sum_i mu_ij theta_i' v_j)^2, the regressors weighted by
+    the memberships (the blended model's best fit: least RMS error of x').  ``mode="local"``:
+    one fit per rule, theta_i = argmin sum_j mu_ij (f_j - theta' v_j)^2 (interpretable local
+    models, worse blended fit).
+    """
     X = regressors(V, affine)
     f = np.asarray(f, dtype=float).reshape(-1)
     mu = np.atleast_2d(np.asarray(mu, dtype=float))
     if f.shape[0] != X.shape[0] or mu.shape[0] != X.shape[0]:
         raise ValueError("samples, values and memberships must have the same number of rows")
     r, nv = mu.shape[1], X.shape[1]
+    dead = np.flatnonzero(mu.sum(axis=0) <= 0)
+    if dead.size:
+        raise ValueError(f"degenerate premises: rule {int(dead[0]) + 1} fires on no sample")
+    if mode == "global":
+        Phi = (mu[:, :, None] * X[:, None, :]).reshape(X.shape[0], r * nv)
+        G = Phi.T @ Phi
+        scale = max(np.trace(G) / (r * nv), 1e-300)
+        return np.linalg.solve(G + ridge * scale * np.eye(r * nv), Phi.T @ f).reshape(r, nv)
+    if mode != "local":
+        raise ValueError(f"mode must be 'global' or 'local', got {mode!r}")
     theta = np.zeros((r, nv))
     for i in range(r):
         w = mu[:, i]
-        if not w.sum() > 0:
-            raise ValueError(f"degenerate premises: rule {i + 1} fires on no sample")
         G = (X * w[:, None]).T @ X
         scale = max(np.trace(G) / nv, 1e-300)
         theta[i] = np.linalg.solve(G + ridge * scale * np.eye(nv), (X * w[:, None]).T @ f)
@@ -293,7 +305,13 @@ def cover_residual(V, f_lo, f_hi, mu, theta, *, affine: bool = False) -> tuple[n
     r, nv = mu.shape[1], X.shape[1]
     c = np.asarray(The.sum(axis=0)).ravel() / X.shape[0]
     res, dt = _solve(c, -The, -need_pos, [(0, None)] * (r * nv), "residual covering")
-    return np.maximum(res.x.reshape(r, nv), 0.0), dt
+    dtheta = np.maximum(res.x.reshape(r, nv), 0.0)
+    # remove the LP's feasibility slack (~1e-9): scale up so that every sample is covered exactly
+    band = The @ dtheta.ravel()
+    pos = band > 0
+    if pos.any():
+        dtheta *= max(1.0, float(np.max(need_pos[pos] / band[pos])))
+    return dtheta, dt
 
 
 def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False, method: str = "interval",

@@ -168,25 +168,25 @@ class MujocoSystem:
         U = np.atleast_2d(np.asarray(U, dtype=float)).reshape(X.shape[0], self.m)
         raw = X @ self.Tinv.T
         out = np.empty((X.shape[0], self.n))
-        qa = [qa for kind, _, qa, _, _ in self.raw]
-        da = [da for *_, da, _ in self.raw]
         is_q = np.array([kind == "q" for kind, *_ in self.raw])
+        q_adr = np.array([qa for kind, _, qa, _, _ in self.raw if kind == "q"], dtype=int)
+        v_adr = np.array([da for kind, _, _, da, _ in self.raw if kind == "v"], dtype=int)
+        da = np.array([da for *_, da, _ in self.raw], dtype=int)
+        acts = np.array(self.inputs, dtype=int)
+        raw_q, raw_v = raw[:, is_q], raw[:, ~is_q]
+        qpos0 = self.qpos0
+        forward = mj.mj_forward
         for j in range(X.shape[0]):
-            d.qpos[:] = self.qpos0
+            d.qpos[:] = qpos0
             d.qvel[:] = 0.0
             d.ctrl[:] = 0.0
             if m.na:
                 d.act[:] = 0.0
-            for k in range(self.n):
-                if is_q[k]:
-                    d.qpos[qa[k]] = raw[j, k]
-                else:
-                    d.qvel[da[k]] = raw[j, k]
-            for k, a in enumerate(self.inputs):
-                d.ctrl[a] = U[j, k]
-            mj.mj_forward(m, d)
-            rd = np.where(is_q, d.qvel[da], d.qacc[da])
-            out[j] = rd
+            d.qpos[q_adr] = raw_q[j]
+            d.qvel[v_adr] = raw_v[j]
+            d.ctrl[acts] = U[j]
+            forward(m, d)
+            out[j] = np.where(is_q, d.qvel[da], d.qacc[da])
         self.n_evals += X.shape[0]
         return out @ self.T.T
 
@@ -392,14 +392,16 @@ def linearize(system_or_mjcf, state=None, inputs=None, *, x_guess=None, u_guess=
                                                    "residual": float(np.abs(f(x_eq, u_eq)).max())}})
 
 
-def validate_coverage(model: TSModel, X, U, f_lo, f_hi, *, tol: float = 1e-9) -> dict:
+def validate_coverage(model: TSModel, X, U, f_lo, f_hi, *, tol: float = 1e-7) -> dict:
     """Does the norm-bounded model contain x' at every sample?
 
     The blended residual f - sum mu_i (A_i x + B_i u [+ a0_i]) must lie in the set reachable by
     sum_i mu_i M_i Delta_i (N1_i x + N2_i u), |Delta| <= 1; for the scalar terms of eq. (2.35)-
     (2.40) the reachable half-width of row l is sum_i mu_i sum_t |M_t[i, l]| |N1_t[i] x + N2_t[i] u|,
     computed here from the M, N matrices themselves (not from the LP's dtheta).
-    Works in the model's coordinates (deviations when it has an operating point).
+    Works in the model's coordinates (deviations when it has an operating point).  A sample
+    counts as outside if it exceeds the band by more than ``tol`` (1 + |x'|) (the LP solver's
+    feasibility tolerance is ~1e-7 relative).
     """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     U = np.atleast_2d(np.asarray(U, dtype=float))

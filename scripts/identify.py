@@ -1,0 +1,157 @@
+#!/usr/bin/env python
+"""Identify a T-S fuzzy model of an MJCF by sampling MuJoCo and write a model file.
+
+    python scripts/identify.py MJCF --state q:J1,v:J1,... --inputs ACT[,ACT] --out model.json
+        [--linearize | --domain lo:hi,... [--premise STATE:K ...]] [options]
+
+State entries are "q:JOINT" (position of a hinge/slide joint) and "v:JOINT" (its velocity),
+optionally mapped by --state-map '[[...]]' (x = T [entries]); inputs are actuator names (u =
+ctrl, MuJoCo applies the gear).  --linearize writes the one-rule model about the equilibrium
+found near --x-guess (thesis-free, the usual first model of a new robot); otherwise the model is
+identified on --domain by the thesis's LP (eq. 2.17, --method interval) or by weighted least
+squares (--method ls), with premises "STATE:K" (K uniform triangles over the state's domain),
+"STATE:abs:K" (on |x|) or "STATE:c1,c2,..." (given centres).  --mass BODY=lo:hi makes body
+masses interval parameters.  The written file is a `tsfuzzy-model/1` model that
+`scripts/design.py` takes in place of a library name.
+
+Example (gymnasium's InvertedPendulum, an MJCF this project did not write):
+    python scripts/identify.py .../gymnasium/envs/mujoco/assets/inverted_pendulum.xml \\
+        --state q:slider,q:hinge,v:slider,v:hinge --inputs slide --linearize --out pend.json
+    python scripts/design.py pend.json quadratic-cost --Q 1,10,1,1 --R 1 --out pend_design.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from _cli import CLIError, atomic_write, run_main, vector
+
+
+def _list(text: str | None) -> list[str]:
+    return [] if text is None else [s.strip() for s in text.split(",") if s.strip()]
+
+
+def _box(text: str | None, n: int, name: str):
+    """'lo:hi,lo:hi,...' -> (n, 2) array."""
+    if text is None:
+        return None
+    try:
+        pairs = [tuple(float(v) for v in item.split(":")) for item in text.split(",")]
+    except ValueError:
+        raise CLIError(f"{name}: cannot read {text!r} (use lo:hi,lo:hi,...)") from None
+    if any(len(p) != 2 for p in pairs) or len(pairs) != n:
+        raise CLIError(f"{name} needs {n} lo:hi pairs, got {text!r}")
+    return np.array(pairs)
+
+
+def _masses(items) -> dict:
+    out = {}
+    for item in items or ():
+        body, sep, rng = item.partition("=")
+        try:
+            lo, hi = (float(v) for v in rng.split(":"))
+        except ValueError:
+            raise CLIError(f"--mass: cannot read {item!r} (use BODY=lo:hi)") from None
+        if not sep or not body:
+            raise CLIError(f"--mass: cannot read {item!r} (use BODY=lo:hi)")
+        out[body] = (lo, hi)
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("mjcf", help="MJCF file (any MuJoCo model)")
+    p.add_argument("--state", required=True, help="comma-separated q:JOINT / v:JOINT entries")
+    p.add_argument("--inputs", required=True, help="comma-separated actuator names")
+    p.add_argument("--out", required=True, help="model file to write (JSON, tsfuzzy-model/1)")
+    p.add_argument("--state-map", help="x = T [entries]: T as [[...]] (default identity)")
+    p.add_argument("--state-names", help="comma-separated labels of x")
+    p.add_argument("--linearize", action="store_true", help="one-rule model about the equilibrium")
+    p.add_argument("--x-guess", help="equilibrium guess for x (default zeros)")
+    p.add_argument("--u-guess", help="equilibrium guess for u (default zeros)")
+    p.add_argument("--domain", help="state box lo:hi per state (identification)")
+    p.add_argument("--input-domain", help="input box lo:hi per input (default: actuator ctrlrange)")
+    p.add_argument("--premise", action="append", default=[], help="STATE:K, STATE:abs:K or STATE:c1,c2,... (repeatable)")
+    p.add_argument("--method", choices=("interval", "ls"), default="interval", help="LP (2.17) or weighted LS")
+    p.add_argument("--affine", action="store_true", help="affine consequents (constant term)")
+    p.add_argument("--about-equilibrium", action="store_true", help="identify in deviations from the equilibrium")
+    p.add_argument("--samples", type=int, default=2048, help="Sobol samples (default 2048)")
+    p.add_argument("--sampler", choices=("sobol", "grid"), default="sobol")
+    p.add_argument("--grid", help="grid points per dimension (states then inputs), e.g. 31,5,5")
+    p.add_argument("--mass", action="append", help="BODY=lo:hi mass range [kg] (repeatable)")
+    p.add_argument("--inflate", type=float, default=0.0, help="relative widening of the uncertainty bounds")
+    p.add_argument("--validation-samples", type=int, default=1024)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--name", default=None, help="model name (default: the output file's stem)")
+    return p
+
+
+def identify(args):
+    from pathlib import Path
+    from models.identify.mujoco import MujocoSystem, identify_mujoco, linearize
+    state = _list(args.state)
+    inputs = _list(args.inputs)
+    n, m = len(state), len(inputs)
+    T = None
+    if args.state_map:
+        try:
+            T = np.array(json.loads(args.state_map), dtype=float)
+        except (ValueError, json.JSONDecodeError):
+            raise CLIError(f"--state-map: cannot read {args.state_map!r} as [[...]]") from None
+    names = _list(args.state_names) or None
+    name = args.name or Path(args.out).stem
+    if args.linearize:
+        if args.domain or args.premise:
+            raise CLIError("--linearize makes a one-rule model: drop --domain/--premise")
+        system = MujocoSystem(args.mjcf, state, inputs, state_map=T, state_names=names)
+        return linearize(system, x_guess=vector(args.x_guess, n, "--x-guess"),
+                         u_guess=vector(args.u_guess, m, "--u-guess"), name=name)
+    if args.domain is None:
+        raise CLIError("give --domain lo:hi,... (identification) or --linearize")
+    grid = [int(v) for v in _list(args.grid)] if args.grid else None
+    if args.sampler == "grid" and grid is None:
+        raise CLIError("--sampler grid needs --grid k1,k2,...")
+    return identify_mujoco(
+        args.mjcf, state=state, inputs=inputs, state_map=T, state_names=names,
+        domain=_box(args.domain, n, "--domain"), input_domain=_box(args.input_domain, m, "--input-domain"),
+        premises=args.premise, samples=args.samples, sampler=args.sampler, grid=grid, method=args.method,
+        affine=args.affine, about_equilibrium=args.about_equilibrium,
+        x_guess=vector(args.x_guess, n, "--x-guess"), u_guess=vector(args.u_guess, m, "--u-guess"),
+        mass_ranges=_masses(args.mass), inflate=args.inflate, validation_samples=args.validation_samples,
+        seed=args.seed, name=name)
+
+
+def summary(model) -> str:
+    ident = model.meta.get("identification", {})
+    lines = [f"model {model.name!r}: {model.n_rules} rules, {model.n_states} states, {model.n_inputs} inputs "
+             f"({ident.get('method', '?')})"]
+    if model.x_eq is not None:
+        lines.append(f"  operating point x_eq = {np.array2string(model.x_eq, precision=6)}, "
+                     f"u_eq = {np.array2string(model.u_eq, precision=6)}")
+    if "lambda" in ident:
+        lines.append(f"  lambda per row {np.round(ident['lambda'], 6).tolist()}, {ident['n_constraints']} LP "
+                     f"conditions, LP {ident['solve_time_s']:.3f} s, sampling {ident.get('sample_time_s', 0):.3f} s")
+    val = ident.get("validation")
+    if val:
+        lines.append(f"  coverage: training {ident['train_coverage']['coverage']:.4f}, validation "
+                     f"{val['coverage']:.4f} ({val['n_outside']} of {val['n_samples']} outside, worst excess "
+                     f"{val['worst_excess']:.3g})")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    model = identify(args)
+    print(summary(model))
+    from models.ts_model import dumps_json
+    with atomic_write(args.out) as fh:
+        fh.write(dumps_json(model.to_dict(), indent=1))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(lambda: main(sys.argv[1:]))
