@@ -6,7 +6,7 @@ from typing import Any
 
 from models.plants.buck import Buck
 
-from .base import apply_scenario
+from .presets import apply_scenario
 from .ode import OdePlantEnv
 
 

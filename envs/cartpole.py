@@ -6,7 +6,8 @@ from typing import Any
 
 from models.plants.cartpole import CartPole
 
-from .base import MujocoPlantEnv, apply_scenario
+from .mujoco_env import MujocoPlantEnv
+from .presets import apply_scenario
 
 
 class CartPoleEnv(MujocoPlantEnv):

@@ -6,7 +6,7 @@ from typing import Any
 
 from models.plants.lee4 import Lee4
 
-from .base import apply_scenario
+from .presets import apply_scenario
 from .ode import OdePlantEnv
 
 

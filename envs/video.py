@@ -152,17 +152,11 @@ class VideoRecorder:
 
     def _prepare(self) -> None:
         u = self.env.unwrapped
-        if self.quality == "fast" and getattr(u, "_renderer", None) is None and hasattr(u, "model"):
-            u.model.vis.quality.offsamples = 0  # before the renderer allocates its buffers
-        frame = self.env.unwrapped.render()
+        if hasattr(u, "set_render_quality"):
+            u.set_render_quality(self.quality)
+        frame = u.render()
         if frame is None:
             raise ValueError("env.render() returned no frame")
-        renderer = getattr(u, "_renderer", None)
-        if self.quality == "fast" and renderer is not None:
-            import mujoco
-
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self._prepared = True
 
     def _open(self, shape) -> None:

@@ -6,13 +6,14 @@ document's published numbers, tests/seeds/).  Run ``pytest -m "not slow"`` for t
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+import envs  # noqa: F401  (first: envs/__init__.py defaults MUJOCO_GL before mujoco is imported)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
@@ -76,7 +77,7 @@ def saved(tmp_path):
 
 def _run_cli(script: str, *args, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(SCRIPTS / script), *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=dict(os.environ), cwd=str(ROOT))
+                          timeout=timeout, cwd=str(ROOT))
 
 
 @pytest.fixture

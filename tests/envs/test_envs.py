@@ -1,9 +1,6 @@
 """Environments: gymnasium compliance, seeding, delay, mass schedules, disturbances, reference,
 rendering, vector envs and input validation."""
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import math
 import warnings

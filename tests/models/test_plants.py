@@ -8,9 +8,6 @@ analytic state derivative).  Measured worst cases (nominal / perturbed masses): 
 2.0e-10 / 1.2e-10, flexible joint 2.8e-15 / 4.7e-15.
 """
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import math
 from pathlib import Path

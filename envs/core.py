@@ -1,0 +1,469 @@
+"""The core environment: everything that does not depend on how the plant is simulated.
+
+:class:`TSFuzzyEnv` owns the time grid, the specs (perturbation, delay, disturbance, noise,
+reference; :mod:`envs.specs`, bound to the plant by :mod:`envs.injection`), the delay line,
+the reference model, reward, observation, ``info``, termination and seeding.  A backend
+subclass advances the physics: :class:`envs.mujoco_env.MujocoPlantEnv` (rigid bodies, the name
+mirrors gymnasium's ``mujoco_env.py``) and :class:`envs.ode.OdePlantEnv` (plants without rigid
+bodies).  Each plant's environment is a few lines on top (``envs/cartpole.py`` ...).
+
+Conventions
+-----------
+* Observation: ``[x, extras, x_r]`` -- the seed's state vector, then the simulation's extra
+  states (e.g. cart position), then the reference state when a reference model is set.
+  ``env.obs_slices`` gives the three slices.  Measurement noise affects ``x, extras`` only.
+* Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
+  non-finite action (NaN or +-inf) raises ValueError.
+* Reward: ``-(e' Q e dt + sum_j u_j' R u_j h)``: the guaranteed-cost integrand over the control
+  period ``dt``, with ``e = x - x_r`` (``x_r = 0`` without reference) at the end of the step and
+  the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input).
+* ``info``: ``t`` (time at the end of the step, s), ``x`` (true full state, noise-free),
+  ``x_r``, ``e``, ``u`` (input applied at the last physics step, after delay and clipping),
+  ``u_cmd`` (the clipped command), ``w`` (disturbance at the last physics step), ``masses``
+  (current masses / perturbed parameter values), ``delay`` (s), ``cost`` (= -reward) and
+  ``termination`` ("" or the reason: "domain: x1=..." or "instability: ...").
+* Episode end: terminated outside the domain or when the simulation becomes unstable
+  (non-finite or overflowing state, cost or observation; the observation returned is then the
+  last finite one and ``step`` never raises for it); truncated at ``t_final``.
+
+Defaults.  ``gym.make`` uses the plant's control period (5 ms on MuJoCo) and ``init_noise =
+0.01``; the testbed (:mod:`envs.config`, the CLIs) uses one physics step and 0 -- the reasons
+are in the table of :mod:`envs.config`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from models.plants.common import Plant
+
+from . import presets
+from .delay import DelayLine
+from .injection import Disturbance, MeasurementNoise, ParameterSchedule
+from .reference import ReferenceModel
+from .specs import DelaySpec, ReferenceSpec, coerce_spec
+
+__all__ = ["TSFuzzyEnv", "SPEC_KINDS", "RESET_OPTIONS"]
+
+SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
+RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
+_EMPTY = np.zeros(0)
+
+
+def _square(name: str, M: Any, n: int) -> np.ndarray:
+    """Weight matrix from a scalar, a diagonal vector or an (n, n) matrix."""
+    A = np.asarray(M, dtype=float)
+    if A.ndim == 0:
+        A = float(A) * np.eye(n)
+    elif A.ndim == 1:
+        if A.shape != (n,):
+            raise ValueError(f"{name} diagonal must have length {n}, got {A.shape}")
+        A = np.diag(A)
+    if A.shape != (n, n) or not np.all(np.isfinite(A)):
+        raise ValueError(f"{name} must be a scalar, a length-{n} vector or a finite ({n}, {n}) matrix, got {M!r}")
+    return A
+
+
+class TSFuzzyEnv(gym.Env):
+    """Shared core of the testbed's environments (see the module docstring).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (parameters and analytic model).  Subclasses build it from ``params``.
+    scenario : str, optional
+        A name of :data:`envs.presets.SCENARIOS` for this plant: a bundle of the keywords below
+        reproducing a seed's set-up; explicit keywords override it.
+    control_dt : float
+        Control period, s (a multiple of ``physics_dt``).
+    physics_dt : float
+        Physics (integration) step, s.
+    t_final : float
+        Episode length, s; the episode is truncated when it is reached.
+    perturbation, delay, disturbance, noise, reference
+        Specs (:mod:`envs.specs`): dataclass, dict of fields, or shorthand.
+    Q, R : float, vector or matrix
+        Weights of the reward (default identity).
+    domain : array (n_x, 2), False or None
+        Operating domain of the seed states (terminate outside); None: the plant's; False: none.
+    x0 : sequence
+        Initial state (seed states, optionally followed by the extras); default zero.
+    init_noise : float
+        Half-width of the uniform noise added to ``x0`` at reset (seeded); default 0.01.
+
+    Backend protocol (what a subclass implements): ``_backend_init()``, ``perturbable``,
+    ``nominal_values()``, ``_backend_disturbance(dist)`` (precompute, without side effects),
+    ``_backend_reset(x0, values)``, ``_prepare_episode()``, ``_advance(runs, k0) -> problem or
+    None``, ``_read_state()``, ``current_plant()``; it keeps ``self._current`` (current masses /
+    parameter values) and ``self._w_last`` (disturbance at the last physics step) up to date.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 100}
+
+    #: defaults a backend may override
+    default_physics_dt = 1e-3
+    default_control_dt = 5e-3
+    default_t_final = 10.0
+
+    def __init__(self, plant: Plant, *, control_dt: float | None = None, physics_dt: float | None = None,
+                 t_final: float | None = None, perturbation: Any = None, delay: Any = None, disturbance: Any = None,
+                 noise: Any = None, reference: Any = None, Q: Any = None, R: Any = None, domain: Any = None,
+                 x0: Any = None, init_noise: float | None = None, render_mode: str | None = None) -> None:
+        super().__init__()
+        self.plant = plant
+        self.n_x, self.n_extra, self.n_u = plant.n_x, plant.n_extra, plant.n_u
+        self.n_state = self.n_x + self.n_extra
+        self._init_time_grid(physics_dt, control_dt, t_final)
+        self.Q = _square("Q", 1.0 if Q is None else Q, self.n_x)
+        self.R = _square("R", 1.0 if R is None else R, self.n_u)
+        self._init_domain(domain)
+        self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
+        self.init_noise = 0.01 if init_noise is None else float(init_noise)
+        if not (np.isfinite(self.init_noise) and self.init_noise >= 0):
+            raise ValueError(f"init_noise must be >= 0, got {init_noise!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+
+        # backend, then specs (they may need the backend's sizes)
+        self._current: dict[str, float] = {}
+        self._backend_init()
+        self._specs: dict[str, Any] = {}
+        self._has_reference = coerce_spec("reference", reference).active
+        values = dict(zip(SPEC_KINDS, (perturbation, delay, disturbance, noise, reference)))
+        self._apply_specs({kind: self._build_spec(kind, v) for kind, v in values.items()})
+        self._init_spaces()
+
+    # ================================================================= configuration
+    def _init_time_grid(self, physics_dt, control_dt, t_final) -> None:
+        h = self.default_physics_dt if physics_dt is None else physics_dt
+        dt = self.default_control_dt if control_dt is None else control_dt
+        tf = self.default_t_final if t_final is None else t_final
+        for name, v in (("physics_dt", h), ("control_dt", dt), ("t_final", tf)):
+            if not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number of seconds, got {v!r}")
+        n_f = round(dt / h)
+        if n_f < 1 or abs(n_f * h - dt) > 1e-9 * dt:
+            raise ValueError(f"control_dt={dt!r} must be a multiple of physics_dt={h!r}")
+        self.physics_dt = float(h)
+        self.frame_skip = int(n_f)
+        self.control_dt = self.frame_skip * self.physics_dt
+        self.t_final = float(tf)
+        self.max_steps = max(1, math.ceil(self.t_final / self.control_dt - 1e-9))
+        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.control_dt)))
+
+    def _init_domain(self, domain) -> None:
+        if domain is None:
+            dom = self.plant.domain
+        elif domain is False:
+            dom = np.tile([-np.inf, np.inf], (self.n_x, 1))
+        else:
+            dom = np.asarray(domain, dtype=float)
+        if dom.shape != (self.n_x, 2) or np.any(dom[:, 0] > dom[:, 1]) or np.any(np.isnan(dom)):
+            raise ValueError(f"domain must be an ({self.n_x}, 2) array of [low, high] rows, got {domain!r}")
+        self.domain = dom
+        self._dom_lo = dom[:, 0].copy()
+        self._dom_hi = dom[:, 1].copy()
+        self._dom_lo_l = self._dom_lo.tolist()
+        self._dom_hi_l = self._dom_hi.tolist()
+
+    def _init_spaces(self) -> None:
+        lo = np.asarray(self.plant.u_low, dtype=np.float64)
+        hi = np.asarray(self.plant.u_high, dtype=np.float64)
+        self.action_space = spaces.Box(lo, hi, dtype=np.float64)
+        self._u_lo, self._u_hi = lo.copy(), hi.copy()
+        n_obs = self.n_state + (self.n_x if self._has_reference else 0)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
+        self.obs_slices = {
+            "x": slice(0, self.n_x),
+            "extra": slice(self.n_x, self.n_state),
+            "x_r": slice(self.n_state, n_obs) if self._has_reference else slice(n_obs, n_obs),
+        }
+        self._u_shape = (self.n_u,)
+        self._k = 0
+        self._kphys = 0
+        self._terminated = False
+        self._last_obs = np.zeros(n_obs)
+        self._x = self.x0.copy()
+
+    def _full_state(self, x: Any, name: str) -> np.ndarray:
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if x.shape == (self.n_x,):
+            x = np.concatenate([x, np.zeros(self.n_extra)])
+        if x.shape != (self.n_state,) or not np.all(np.isfinite(x)):
+            raise ValueError(
+                f"{name} must be {self.n_x} seed states (or {self.n_state} with extras), finite, got {x!r}"
+            )
+        return x
+
+    @property
+    def perturbable(self) -> tuple[str, ...]:
+        """Names the perturbation spec may use (bodies or parameters)."""
+        raise NotImplementedError
+
+    def nominal_values(self) -> dict[str, float]:
+        """Nominal mass (kg) / parameter value for each perturbable name."""
+        raise NotImplementedError
+
+    @property
+    def specs(self) -> dict[str, Any]:
+        """The resolved specs in force, by kind (read-only copies are cheap: they are frozen)."""
+        return dict(self._specs)
+
+    # ---- specs: build (validate, no side effects), then apply
+    def _build_spec(self, kind: str, value: Any) -> tuple[Any, Any]:
+        """(spec, runtime object) of one spec keyword; raises ValueError and changes nothing."""
+        spec = coerce_spec(kind, value)
+        if kind == "perturbation":
+            rt = ParameterSchedule.build(spec, self.plant.name, self.perturbable, self.nominal_values(), self.t_final)
+        elif kind == "delay":
+            rt = self._build_delay(spec)
+        elif kind == "disturbance":
+            dist = Disturbance.build(spec, self.plant.name, self.n_x, self.n_u, self.control_dt)
+            rt = (dist, self._backend_disturbance(dist) if dist.mode is not None else None)
+        elif kind == "noise":
+            rt = MeasurementNoise.build(spec, self.n_state)
+        else:
+            rt = self._build_reference(spec)
+        return spec, rt
+
+    def _apply_specs(self, staged: Mapping[str, tuple[Any, Any]]) -> None:
+        for kind, (spec, rt) in staged.items():
+            if kind == "perturbation":
+                self._pert = rt
+            elif kind == "delay":
+                self.delay_line, self.tau = rt
+                self._delayed = self.delay_line.n_delay > 0
+            elif kind == "disturbance":
+                self._dist, self._dist_rt = rt
+            elif kind == "noise":
+                self._noise = rt
+            else:
+                self.reference = rt
+                self._on_reference(rt)
+            self._specs[kind] = spec
+        self._plain_obs = self._noise.std is None and not self._has_reference
+
+    def _build_delay(self, spec: DelaySpec) -> tuple[DelayLine, float]:
+        h = self.physics_dt
+        n_d = round(spec.tau / h)
+        if abs(n_d * h - spec.tau) > 1e-9 * max(spec.tau, h):
+            raise ValueError(f"delay tau={spec.tau!r} must be a multiple of physics_dt={h!r}")
+        if spec.tau >= self.t_final:
+            raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={self.t_final!r}")
+        return DelayLine(n_d, self.n_u, spec.history, h), n_d * h
+
+    def _build_reference(self, spec: ReferenceSpec) -> ReferenceModel | None:
+        if spec.active != self._has_reference:
+            raise ValueError(
+                "a reference model cannot be added or removed after construction (it changes the "
+                f"observation space); got {spec!r}"
+            )
+        if not spec.active:
+            return None
+        x0_override = spec.x0
+        if spec.preset is not None:
+            preset = presets.REFERENCES.get(spec.preset)
+            if preset is None:
+                raise ValueError(f"unknown reference preset {spec.preset!r}; presets: {sorted(presets.REFERENCES)}")
+            spec = preset.spec
+        A = np.asarray(spec.A_r, dtype=float)
+        n = self.n_x
+        if A.shape != (n, n):
+            raise ValueError(f"reference A_r must be ({n}, {n}) for {self.plant.name}, got {A.shape}")
+        if spec.r is not None:
+            r0 = np.asarray(spec.r(0.0), dtype=float).reshape(-1)
+            n_r = r0.shape[0]
+            if not np.all(np.isfinite(r0)):
+                raise ValueError(f"reference input must be finite, got r(0)={r0!r}")
+        else:
+            n_r = n
+        D_r = np.eye(n, n_r) if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
+        if D_r.shape != (n, n_r):
+            raise ValueError(f"reference D_r must have shape ({n}, {n_r}), got {D_r.shape}")
+        x0 = spec.x0 if x0_override is None else x0_override
+        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (n,):
+            raise ValueError(f"reference x0 must have length {n}, got {x0.shape}")
+        return ReferenceModel(A, D_r, spec.r, x0, self.control_dt)
+
+    # ================================================================= gym API
+    def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
+        """Start an episode.
+
+        ``options`` may hold any spec keyword (the new spec stays in force for later episodes)
+        and ``x0`` / ``x_r0`` (initial states for this episode only).  Every option is validated
+        before any is applied: a rejected call changes nothing.
+        """
+        options = dict(options or {})
+        unknown = set(options) - RESET_OPTIONS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {sorted(RESET_OPTIONS)}")
+        staged = {kind: self._build_spec(kind, options[kind]) for kind in SPEC_KINDS if kind in options}
+        x0 = self.x0 if options.get("x0") is None else self._full_state(options["x0"], "x0")
+        xr0 = options.get("x_r0")
+        if xr0 is not None and self._has_reference:
+            xr0 = np.asarray(xr0, dtype=float).reshape(-1)
+            if xr0.shape != (self.n_x,) or not np.all(np.isfinite(xr0)):
+                raise ValueError(f"x_r0 must be {self.n_x} finite numbers, got {options['x_r0']!r}")
+        # ---- everything is valid: apply
+        super().reset(seed=seed)
+        self._apply_specs(staged)
+        if self.init_noise > 0:
+            x0 = x0 + self.np_random.uniform(-self.init_noise, self.init_noise, size=self.n_state)
+        values = self._pert.episode_values(self.np_random)
+        self._episode_values = values
+        self.delay_line.reset()
+        self._k = 0
+        self._kphys = 0
+        self._terminated = False
+        self._u_applied = np.zeros(self.n_u)
+        self._w_last = np.zeros(self._dist.n_w) if self._dist.n_w else _EMPTY
+        self._xr = self.reference.reset(xr0) if self.reference is not None else np.zeros(self.n_x)
+        self._backend_reset(x0, values)
+        self._prepare_episode()
+        x = self._read_state()
+        self._x = x
+        obs = self._observe(x)
+        self._last_obs = obs
+        return obs, self._info(x, np.zeros(self.n_u), 0.0, "")
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._u_shape:
+            if a.size != self.n_u:
+                raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
+            a = a.reshape(self.n_u)
+        for v in a.tolist():
+            if not math.isfinite(v):
+                raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
+        return a
+
+    def step(self, action):
+        if self._terminated:
+            raise RuntimeError("step() called after the episode terminated; call reset()")
+        a = self._check_action(action)
+        u = np.minimum(np.maximum(a, self._u_lo), self._u_hi)  # fresh array, owned by the delay line
+        n_f = self.frame_skip
+        runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
+        k0 = self._kphys
+        problem = self._advance(runs, k0)
+        self._kphys = k0 + n_f
+        self._k += 1
+        u_app = runs[-1][0]
+        self._u_applied = u_app
+        n = self.n_x
+        x = self._read_state() if problem is None else self._x
+        if self.reference is not None:
+            xr = self._xr = self.reference.step()
+            e = x[:n] - xr
+        else:
+            xr = self._xr
+            e = x[:n].copy()
+        # cost: right-endpoint rule for e, exact for the piecewise-constant applied input
+        with np.errstate(over="ignore", invalid="ignore"):
+            cost = float(e @ self.Q @ e) * self.control_dt
+            h = self.physics_dt
+            for v, cnt in runs:
+                cost += h * cnt * float(v @ self.R @ v)
+        reason = f"instability: {problem}" if problem is not None else self._domain_reason(x)
+        if not reason and not math.isfinite(cost):
+            reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
+        obs = None if problem is not None else self._observe(x)
+        if obs is not None and not reason and not np.all(np.isfinite(obs)):
+            reason = "instability: non-finite observation (measurement noise overflows)"
+        if reason:
+            self._terminated = True
+            if obs is None or not np.all(np.isfinite(obs)):
+                obs = self._last_obs.copy()
+        else:
+            self._x = x
+        self._last_obs = obs
+        truncated = (not self._terminated) and self._k >= self.max_steps
+        info = {"t": self._kphys * h, "x": x, "x_r": xr.copy(), "e": e, "u": u_app.copy(), "u_cmd": u.copy(),
+                "w": self._w_last, "masses": dict(self._current), "delay": self.tau, "cost": cost,
+                "termination": reason}
+        return obs, -cost, self._terminated, truncated, info
+
+    def _domain_reason(self, x: np.ndarray) -> str:
+        """"" inside the domain; else why not (NaN compares False, so it is caught here too)."""
+        lo, hi = self._dom_lo_l, self._dom_hi_l
+        xl = x.tolist()
+        n = self.n_x
+        for i in range(n):
+            if not (lo[i] <= xl[i] <= hi[i]):
+                break
+        else:
+            if all(math.isfinite(v) for v in xl):  # (an infinite domain admits +-inf)
+                return ""
+        if not np.all(np.isfinite(x)):
+            return f"instability: non-finite state {x!r}"
+        for i in range(self.n_x):
+            if not (self._dom_lo[i] <= x[i] <= self._dom_hi[i]):
+                return f"domain: x{i + 1}={x[i]:.6g} outside [{self._dom_lo[i]:.6g}, {self._dom_hi[i]:.6g}]"
+        return "domain"
+
+    def _observe(self, x: np.ndarray) -> np.ndarray:
+        if self._plain_obs:
+            return x.copy()
+        if self._noise.std is not None:
+            x = self._noise.apply(x, self.np_random)
+        if self._has_reference:
+            return np.concatenate((x, self._xr))
+        return x
+
+    def _info(self, x: np.ndarray, u_cmd: np.ndarray, cost: float, reason: str) -> dict:
+        return {
+            "t": self._kphys * self.physics_dt, "x": x.copy(), "x_r": self._xr.copy(), "e": x[: self.n_x] - self._xr,
+            "u": self._u_applied.copy(), "u_cmd": u_cmd.copy(), "w": self._w_last, "masses": dict(self._current),
+            "delay": self.tau, "cost": cost, "termination": reason,
+        }
+
+    # ---- convenience for scripts
+    @property
+    def time(self) -> float:
+        """Simulation time, s."""
+        return self._kphys * self.physics_dt
+
+    @property
+    def state(self) -> np.ndarray:
+        """True full state (seed states then extras), noise-free."""
+        return self._x.copy()
+
+    @property
+    def reference_state(self) -> np.ndarray:
+        """Current reference state (zeros without a reference model)."""
+        return self._xr.copy()
+
+    def current_plant(self) -> Plant:
+        """The analytic plant with the current masses / parameter values."""
+        raise NotImplementedError
+
+    # ================================================================= backend hooks
+    def _backend_init(self) -> None:
+        raise NotImplementedError
+
+    def _backend_disturbance(self, dist: Disturbance) -> Any:
+        """What the backend precomputes for a disturbance (no side effects; ValueError if unsupported)."""
+        return None
+
+    def _on_reference(self, reference: ReferenceModel | None) -> None:
+        """Backend hook: a reference model was set (e.g. show or hide its ghost)."""
+
+    def _backend_reset(self, x0: np.ndarray, values: dict[str, float]) -> None:
+        raise NotImplementedError
+
+    def _prepare_episode(self) -> None:
+        """Backend hook: called at reset, after the state is set."""
+
+    def _advance(self, runs: list, k0: int) -> str | None:
+        """Advance ``frame_skip`` physics steps applying ``runs``; return a problem string or None."""
+        raise NotImplementedError
+
+    def _read_state(self) -> np.ndarray:
+        raise NotImplementedError
