@@ -103,9 +103,12 @@ def identify(args):
             raise CLIError(f"--state-map: cannot read {args.state_map!r} as [[...]]") from None
     names = _list(args.state_names) or None
     name = args.name or Path(args.out).stem
+    masses = _masses(args.mass)
     if args.linearize:
         if args.domain or args.premise:
             raise CLIError("--linearize makes a one-rule model: drop --domain/--premise")
+        if masses:
+            raise CLIError("--linearize uses the MJCF's masses: drop --mass")
         system = MujocoSystem(args.mjcf, state, inputs, state_map=T, state_names=names)
         return linearize(system, x_guess=vector(args.x_guess, n, "--x-guess"),
                          u_guess=vector(args.u_guess, m, "--u-guess"), name=name)
@@ -120,7 +123,7 @@ def identify(args):
         premises=args.premise, samples=args.samples, sampler=args.sampler, grid=grid, method=args.method,
         affine=args.affine, about_equilibrium=args.about_equilibrium,
         x_guess=vector(args.x_guess, n, "--x-guess"), u_guess=vector(args.u_guess, m, "--u-guess"),
-        mass_ranges=_masses(args.mass), inflate=args.inflate, validation_samples=args.validation_samples,
+        mass_ranges=masses, inflate=args.inflate, validation_samples=args.validation_samples,
         seed=args.seed, name=name)
 
 
