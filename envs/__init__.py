@@ -46,9 +46,12 @@ ENV_IDS = {
     "TSFuzzy/Buck-v0": "envs.buck:BuckEnv",
 }
 
+# Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first
+# reset() raises (e.g. a bad option) is broken for good behind it (every later step raises
+# TypeError).  The API compliance it would check is tested with gymnasium's check_env.
 for _id, _entry in ENV_IDS.items():
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=_entry)
+        gym.register(id=_id, entry_point=_entry, disable_env_checker=True)
 
 
 def make_env(env_id: str, **spec_fields: Any) -> gym.Env:

@@ -32,6 +32,8 @@ __all__ = ["MujocoPlantEnv", "MujocoDisturbance"]
 _BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
 _BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_BADCTRL = int(mujoco.mjtWarning.mjWARN_BADCTRL)
+_BAD = ((_BADQPOS, "qpos"), (_BADQVEL, "qvel"), (_BADQACC, "qacc"), (_BADCTRL, "ctrl"))
 _WARNING_HOOK: list = []
 
 
@@ -184,9 +186,9 @@ class MujocoPlantEnv(TSFuzzyEnv):
         else:
             self._advance_per_step(runs, k0, n_f)
         nw = self._warn.number  # counters are cleared by mj_resetData at every env reset
-        if nw[_BADQPOS] or nw[_BADQVEL] or nw[_BADQACC]:
-            # MuJoCo detected a NaN/Inf/huge value and reset the data
-            which = [n for i, n in ((_BADQPOS, "qpos"), (_BADQVEL, "qvel"), (_BADQACC, "qacc")) if nw[i]]
+        if nw[_BADQPOS] or nw[_BADQVEL] or nw[_BADQACC] or nw[_BADCTRL]:
+            # MuJoCo detected a NaN/Inf/huge value and reset the data (or zeroed the control)
+            which = [n for i, n in _BAD if nw[i]]
             return f"MuJoCo reports bad {'/'.join(which)} before t={(k0 + n_f) * self.physics_dt:.6g}"
         return None
 
