@@ -1,0 +1,57 @@
+"""Step size from the fastest closed-loop mode (controllers/stepsize.py) and the feasibility map
+(controllers/lmi/feasibility_map.py)."""
+import numpy as np
+import pytest
+
+from controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
+from controllers.stepsize import STEP_BOUNDS, check_step, fastest_mode, required_step
+from models.library import get_model
+
+K42_FLF = np.array([[[58.624, 27.700, 0.2215, 0.2055]], [[63.365, 29.703, 0.4579, 0.2542]]])
+K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
+
+
+def _g(K):
+    return {"K1": K[:, :, :2], "K2": K[:, :, 2:]}
+
+
+def test_fastest_mode_matches_the_closed_form_eigenvalue():
+    m = get_model("pendulum_2rule")
+    fm = fastest_mode(m, _g(K42_FLF), "tracking_e")
+    # independent: the largest |eigenvalue| of every A_i(theta) + B_i(theta) K1_j over the box vertices
+    best = 0.0
+    import itertools
+    for v in itertools.product(*m.parametric.theta_box.tolist()):
+        A, B = m.parametric.at(m.A, m.B, v)
+        for i in range(2):
+            for j in range(2):
+                best = max(best, np.abs(np.linalg.eigvals(A[i] + B[i] @ K42_FLF[j, :, :2])).max())
+    assert fm["lambda_max"] == pytest.approx(best, rel=1e-12)
+    assert fm["lambda_max"] == pytest.approx(5507, rel=1e-3)
+
+
+def test_table_4_2_fixed_gains_need_a_sub_millisecond_step():
+    m = get_model("pendulum_2rule")
+    with pytest.raises(ValueError, match=r"physics step 0.001 s does not resolve.*at most 0.000272 s"):
+        check_step(m, _g(K42_FLF), 1e-3, law="tracking_e")
+    assert check_step(m, _g(K42_FLF), 2e-4, law="tracking_e")["resolved"]     # tracks at 0.2 ms (TARGETS.md)
+    assert check_step(m, _g(K42_PLF), 1e-3, law="tracking_e")["resolved"]     # the PLF gains at 1 ms
+    assert required_step(1000.0, "rk4") == pytest.approx(STEP_BOUNDS["rk4"] / 1000.0)
+    with pytest.raises(ValueError, match="unknown integrator"):
+        required_step(1.0, "leapfrog")
+
+
+def test_feasibility_map_grid_parallel_and_plot(tmp_path):
+    grid = {"ad1": [0.5, 30.0], "ad2": [0.5]}
+    fm1 = feasibility_map(design_check("lee4_4rule", "hinf", gain_limits=(0.001, 100.0)), grid, workers=1)
+    fm2 = feasibility_map(design_check("lee4_4rule", "hinf", gain_limits=(0.001, 100.0)), grid, workers=2)
+    assert fm1.feasible.tolist() == [[True], [False]] == fm2.feasible.tolist()
+    assert fm1.outcome[1, 0].startswith("InfeasibleDesign")
+    with pytest.raises(ValueError, match="two-parameter"):
+        plot_feasibility_map(feasibility_map(design_check("lee4_4rule", "hinf"), {"ad1": [0.5]}), tmp_path / "x.png")
+    p = plot_feasibility_map(fm1, tmp_path / "map.png", title="test")
+    assert p.stat().st_size > 1000
+    with pytest.raises(ValueError, match="unknown method"):
+        design_check("lee4_4rule", "nope")
+    with pytest.raises(ValueError, match="empty"):
+        feasibility_map(design_check("lee4_4rule", "hinf"), {"ad1": []})

@@ -1,0 +1,59 @@
+"""Thesis Chapter 5, example (5.23)/(5.24) (Sec. 5.3.3): the printed X and K of Theorem 5.2 at
+Q = 0.1 I, rho^2 = 0.01, and Fig. 5.1 (x0 = [0.5, 0], x_r0 = 0, w = sin 5t, r = 2 sin(t/2)).
+
+Printed matrices (independent check, ``check_descriptor_lmis``): with the model as printed
+(phi = 4, A_1 = [[0, 1], [c, -b phi^2]] = [[0, 1], [-1, -16]]) the i = 2 conditions M_2k < 0 hold
+(lambda_max -0.0026 and -0.0066) but the i = 1 conditions fail (lambda_max +10.4 and +13.5); the
+failure does not come from the 3-digit rounding of X31/X33 = -/+4.92e8 (moving those entries
+over their rounding interval leaves lambda_max at 13.46).  Scanning phi, the printed point
+satisfies every condition of Thm 5.2 exactly for phi in [3.18, 3.77] (b phi^2 in [10.1, 14.2]):
+the printed X and K were computed for a smaller cubic-term sector than the printed phi = 4.
+The mu_1 = "x2^2/2" of the extraction is x2^2/phi^2 (phi's symbol lost), see
+models.descriptor.descriptor_1dof.
+"""
+import numpy as np
+import pytest
+
+from controllers.lmi.descriptor import DescriptorDesign, check_descriptor_lmis, descriptor_control
+from models.descriptor import descriptor_1dof, simulate
+
+AR = np.array([[0.0, 1.0], [-2.0, -3.0]])
+DR = np.array([[0.0], [1.0]])
+X_PRINTED = {"X11": [[3.6783, -9.2633], [-9.2633, 109.4131]], "X21": [[0.5044, 0.9124], [-0.5114, -2.8609]],
+             "X22": [[362.01, -71.42], [-71.42, 227.28]], "X31": [[-4.92e8, 112.29], [-0.6444, -81775]],
+             "X32": [[1.0239, -2.8364], [79.828, -352.48]], "X33": [[4.92e8, -3.107], [-3.1071, 81291]]}
+
+
+def printed_gains():
+    K1, K2 = np.zeros((2, 2, 1, 2)), np.zeros((2, 2, 1, 2))
+    K1[0, 0], K1[0, 1], K1[1, 0], K1[1, 1] = [-8.5519, -1.7772], [-8.7643, -1.8713], [-6.9749, -2.7477], [-6.8766, -2.7285]
+    K2[0, 0], K2[0, 1], K2[1, 0], K2[1, 1] = [-0.0271, 1.0333], [-0.0201, 1.0119], [-0.0111, -0.2714], [0.0302, -0.1605]
+    return K1, K2
+
+
+def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
+    K1, K2 = printed_gains()
+    c = check_descriptor_lmis(descriptor_1dof(), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)
+    vals = dict(c["conditions"])
+    print(f"\nprinted (5.23) point at phi = 4, lambda_max per (i, j, k): {vals}")
+    assert c["min_eig_S"] > 0
+    assert vals[(2, 2, 1)] == pytest.approx(-0.0026, abs=2e-4) and vals[(2, 2, 2)] == pytest.approx(-0.0066, abs=2e-4)
+    assert vals[(1, 1, 1)] == pytest.approx(10.41, abs=0.05) and vals[(1, 1, 2)] == pytest.approx(13.46, abs=0.05)
+    for phi in (3.2, 3.5, 3.75):
+        assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] < 0
+    for phi in (3.1, 3.8):
+        assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] > 0
+
+
+def test_fig_5_1_printed_gains_track_short_horizon():
+    m = descriptor_1dof()
+    K1, K2 = printed_gains()
+    d = DescriptorDesign("printed (5.23)", K1, K2, X_PRINTED, 0.01, False, {}, None, None, m)
+    res = simulate(m, descriptor_control(d), [0.5, 0.0], 12.0, 4e-3, w=lambda t: [np.sin(5 * t)],
+                   reference=(AR, DR, lambda t: [2 * np.sin(t / 2)], [0.0, 0.0]))
+    e = res["x"] - res["x_r"]
+    late = res["t"] > 8.0
+    # measured over 10-50 s at 2 ms: max |e1| 0.019, |e2| 0.013, max |u| 3.5 (scripts/thesis_ch5.py)
+    assert np.abs(e[late, 0]).max() < 0.03 and np.abs(e[late, 1]).max() < 0.03
+    assert np.abs(e[0]).max() == pytest.approx(0.5)
+    assert np.abs(res["u"]).max() < 6.0
