@@ -11,7 +11,8 @@ kind           bound (recomputed for this run)                  measured
                the run's x(0), x_r(0), r(t) and horizon T;       J <= bound
                regulation (quadratic cost): x(0)' P x(0)
 ``gamma2``     gamma^2 (Thm 4.4, eq. 4.32)                       int y'Qy / int w'w, y = C x
-               seed-003 delay design (eq. 9)                     int |C_bar x_bar|^2 / int (w'w + r'r)
+               seed-003 delay design (eq. 9), recognized by      int |C_bar x_bar|^2 / int (w'w + r'r)
+               ``params["C_bar"]``
 ``rho2``       rho^2 (Thm 4.6, eq. 4.50)                         int e'Qe / int (w'w + r'r)
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
@@ -32,19 +33,23 @@ Trajectory arrays: as in :mod:`envs.metrics` (``t`` (N+1,), ``x``, ``x_r`` (N+1,
 (N+1, m) held on (t[k-1], t[k]], ``w`` (N+1, n_w)); ``r`` (N+1, n_r) the reference input at the
 sample times and ``D_r`` its input matrix; ``A_r`` the run's reference model.  This module
 knows designs, not environments: the caller measures the run's conditions.
+
+Dispatch.  :data:`CHECKS` maps a certificate kind (``design.bound["kind"]``) to its check
+``check(design, run) -> dict`` (``run``: the arrays and conditions above, :class:`_Run`); a new
+theorem with a new kind of bound adds its check with :func:`register_check`.  The hypotheses
+(delay, saturation, noise, ...) are checked the same way for every kind (:func:`hypotheses`).
 """
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
 from models.ts_model import TSModel
 
-__all__ = ["check_certificate", "CERTIFICATE_KINDS", "no_certificate"]
-
-CERTIFICATE_KINDS = ("J0", "sum_J0", "gamma2", "rho2", "decay_rate", "stable", "none")
+__all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate"]
 
 #: relative slack on the comparisons (quadrature of 1 ms samples is far more accurate)
 _REL = 1e-9
@@ -105,6 +110,199 @@ def _energy_r(t, r, Dr) -> tuple[float, float]:
     return rr, _quad(t, r @ np.asarray(Dr, dtype=float).T)
 
 
+@dataclass
+class _Run:
+    """One run's arrays (``x`` the seed states) and conditions, as a check reads them."""
+
+    t: np.ndarray
+    x: np.ndarray
+    xr: np.ndarray
+    u: np.ndarray
+    w: np.ndarray
+    r: Any
+    Dr: Any
+    A_r: Any
+    cond: dict
+    finite: bool
+    reasons: list = field(default_factory=list)
+
+    @property
+    def e(self) -> np.ndarray:
+        return self.x - self.xr
+
+    @property
+    def xb0(self) -> np.ndarray:
+        return np.concatenate([self.x[0], self.xr[0]])
+
+
+def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
+    model: TSModel = design.model
+    t = np.asarray(traj["t"], dtype=float).reshape(-1)
+    N1 = len(t)
+    n = model.n_states
+    x = np.asarray(traj["x"], dtype=float).reshape(N1, -1)
+    if x.shape[1] != n:
+        raise ValueError(f"trajectory has {x.shape[1]} states, the design's model {model.name!r} has {n}")
+    xr = traj.get("x_r")
+    xr = np.zeros_like(x) if xr is None else np.asarray(xr, dtype=float).reshape(N1, n)
+    u = np.asarray(traj["u"], dtype=float).reshape(N1, -1)
+    w = traj.get("w")
+    w = np.zeros((N1, 0)) if w is None else np.asarray(w, dtype=float).reshape(N1, -1)
+    finite = bool(np.all(np.isfinite(x))) and bool(np.all(np.isfinite(u)))
+    return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
+
+
+def hypotheses(design, run: _Run) -> list[str]:
+    """The theorem's hypotheses this run broke (empty: the certificate applies)."""
+    cond, b, params = run.cond, dict(design.bound or {}), design.params or {}
+    kind = b.get("kind", "none")
+    reasons: list[str] = []
+    delay = float(cond.get("delay", 0.0) or 0.0)
+    tau_bar = b.get("tau_bar", params.get("tau_bar"))
+    if delay > 0:
+        if tau_bar is None:
+            reasons.append(f"input delay {delay * 1e3:g} ms: the theorem assumes none")
+        elif delay > float(tau_bar) * (1 + 1e-12):
+            reasons.append(f"input delay {delay * 1e3:g} ms exceeds the design's tau_bar {float(tau_bar) * 1e3:g} ms")
+    sat = int(cond.get("saturated_steps", 0) or 0)
+    if sat:
+        reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', len(run.t) - 1))} control steps: "
+                       "the theorem assumes none")
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
+        reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
+                       "step): the theorem is continuous-time")
+    if cond.get("noise"):
+        reasons.append("measurement noise: the theorem assumes exact state feedback")
+    w = run.w
+    has_w = bool(cond.get("disturbance")) or (w.size > 0 and bool(np.any(w != 0)))
+    if has_w and kind in ("J0", "sum_J0", "decay_rate", "stable"):
+        reasons.append("disturbance: the theorem has none")
+    if cond.get("mass_issue"):
+        reasons.append(str(cond["mass_issue"]))
+    exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
+    if exit_msg:
+        reasons.append(exit_msg)
+    Ar_design = _arr(params, "Ar")
+    if design.law != "regulation" and Ar_design is not None and run.A_r is not None:
+        Ar_run = np.asarray(run.A_r, dtype=float)
+        if Ar_run.shape != Ar_design.shape or not np.allclose(Ar_run, Ar_design, rtol=1e-9, atol=1e-12):
+            reasons.append("the run's reference model A_r differs from the design's")
+    return reasons
+
+
+def _check_j0(design, run: _Run) -> dict[str, Any]:
+    """Guaranteed cost (Thm 3.2/3.4 eq. 3.15/3.30 tracking; quadratic-cost regulation)."""
+    b, params = dict(design.bound), design.params or {}
+    n, t, x, u = design.model.n_states, run.t, run.x, run.u
+    P = np.asarray(design.lyapunov["P"], dtype=float)
+    Q, R = _arr(params, "Q"), _arr(params, "R")
+    Q = np.eye(n) if Q is None else Q
+    R = np.eye(u.shape[1]) if R is None else R
+    out: dict[str, Any] = {}
+    if P.shape == (2 * n, 2 * n):
+        a2 = float(b["a2"])
+        _, r_en = _energy_r(t, run.r, run.Dr)
+        quad0 = float(run.xb0 @ P @ run.xb0)
+        out["bound"] = quad0 + a2 * r_en
+        out.update(x0_P_x0=quad0, a2=a2, r_energy=r_en, horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+    else:
+        if design.law != "regulation":
+            raise ValueError(f"design has P of shape {P.shape}, expected ({2 * n}, {2 * n})")
+        out["bound"] = float(x[0] @ P @ x[0])
+        out.update(x0_P_x0=out["bound"], horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+        if np.any(run.xr != 0):
+            run.reasons.append("a reference is set: the regulation bound is for x_r = 0")
+    if run.finite:
+        out["measured"] = _quad(t, run.e, Q) + _hold(t, u, R)
+        out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
+    return out
+
+
+def _check_ratio(design, run: _Run) -> dict[str, Any]:
+    """L2-gain bounds from x(0) = 0: gamma^2 (Thm 4.4 output y = C x, or seed 003 eq. 9 with
+    ``params["C_bar"]``) and rho^2 (Thm 4.6, the tracking error)."""
+    model, params, t = design.model, design.params or {}, run.t
+    n = model.n_states
+    out: dict[str, Any] = {"bound": float(design.bound["value"])}
+    if float(np.abs(run.xb0).max()) > 1e-9:
+        run.reasons.append("nonzero initial state: the bound is for x(0) = 0 (and x_r(0) = 0)")
+    rr, _ = _energy_r(t, run.r, run.Dr)
+    ww = _quad(t, run.w) if run.w.size else 0.0
+    if design.bound["kind"] == "gamma2" and "C_bar" not in params:   # Thm 4.4: y = C x over w
+        C = model.C if model.C is not None else np.eye(n)[None].repeat(model.n_rules, 0)
+        if np.allclose(C, C[0]):
+            y = run.x @ C[0].T
+        else:
+            mu = model.rule_base.memberships(run.x)
+            y = np.einsum("kr,rqn,kn->kq", mu, C, run.x)
+        num, den = _quad(t, y, _arr(params, "Q")), ww
+        out.update(output_energy=num, disturbance_energy=den)
+    elif design.bound["kind"] == "gamma2":                            # seed 003 eq. (9)
+        Cb = np.asarray(params["C_bar"], dtype=float)
+        num, den = _quad(t, np.hstack([run.x, run.xr]) @ Cb.T), ww + rr
+        out.update(error_energy=num, disturbance_energy=ww, reference_energy=rr)
+    else:                                                             # rho2, Thm 4.6
+        Q = _arr(params, "Q")
+        num, den = _quad(t, run.e, np.eye(n) if Q is None else Q), ww + rr
+        out.update(error_energy=num, disturbance_energy=ww, reference_energy=rr)
+    if den <= 0:
+        run.reasons.append("no disturbance and no reference input: the ratio is undefined")
+    elif run.finite:
+        out["measured"] = num / den
+        out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
+    return out
+
+
+def _check_decay(design, run: _Run) -> dict[str, Any]:
+    """Decay rate alpha: min over t of -ln(V(t)/V(0)) / (2t), V = e'Pe."""
+    b, t, x = design.bound, run.t, run.x
+    alpha = float(b["value"])
+    out: dict[str, Any] = {"bound": alpha}
+    P = np.asarray(design.lyapunov["P"], dtype=float)
+    V = np.einsum("ij,jk,ik->i", run.e, P, run.e) if run.finite else None
+    phi = b.get("phi")
+    if phi is not None and float(np.linalg.norm(x[0])) > float(phi) * (1 + 1e-12):
+        run.reasons.append(f"||x(0)|| = {np.linalg.norm(x[0]):.4g} exceeds the design's phi = {float(phi):.4g}")
+    if V is not None and V[0] > 0 and len(t) > 1:
+        ok = (t > t[0]) & (V > 1e-16 * V[0])
+        if ok.any():
+            rates = -np.log(np.maximum(V[ok], 1e-300) / V[0]) / (2 * (t[ok] - t[0]))
+            out["measured"] = float(rates.min())
+            out["holds"] = bool(out["measured"] >= alpha * (1 - 1e-6))
+    return out
+
+
+def _check_stable(design, run: _Run) -> dict[str, Any]:
+    """Stability only: the late error relative to the initial one against the convergence tolerance."""
+    t = run.t
+    tol = float(run.cond.get("converge_tol", 0.1))
+    out: dict[str, Any] = {"bound": tol}
+    einf = np.abs(run.e).max(axis=1) if run.finite else None
+    if einf is not None and len(t) > 1:
+        tail = t >= t[0] + 0.9 * (t[-1] - t[0])
+        scale = max(float(einf[0]), 1e-12)
+        out["measured"] = float(einf[tail].max() / scale)
+        out["holds"] = bool(out["measured"] <= tol and not run.cond.get("termination"))
+    elif not run.finite:
+        out["measured"] = math.inf
+        out["holds"] = False
+    return out
+
+
+#: certificate kind -> check(design, run) -> {bound, measured, holds, details}
+CHECKS: dict[str, Callable[[Any, _Run], dict]] = {
+    "J0": _check_j0, "sum_J0": _check_j0, "gamma2": _check_ratio, "rho2": _check_ratio,
+    "decay_rate": _check_decay, "stable": _check_stable,
+}
+CERTIFICATE_KINDS = (*CHECKS, "none")
+
+
+def register_check(kind: str, check: Callable[[Any, _Run], dict]) -> None:
+    """Add the check of a new certificate kind (a theorem whose ``bound["kind"]`` is ``kind``)."""
+    CHECKS[kind] = check
+
+
 def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Compare ``design``'s certificate with the trajectory ``traj`` (module docstring).
 
@@ -124,153 +322,21 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
     dict with ``kind, bound, measured, holds, applies, reasons`` and the components used
     (``ratio`` = measured / bound, kind-specific details).
     """
-    cond = dict(conditions or {})
-    model: TSModel = design.model
-    b = dict(design.bound or {})
-    kind = b.get("kind", "none")
-    params = design.params or {}
-    t = np.asarray(traj["t"], dtype=float).reshape(-1)
-    N1 = len(t)
-    n = model.n_states
-    x = np.asarray(traj["x"], dtype=float).reshape(N1, -1)
-    if x.shape[1] != n:
-        raise ValueError(f"trajectory has {x.shape[1]} states, the design's model {model.name!r} has {n}")
-    xr = traj.get("x_r")
-    xr = np.zeros_like(x) if xr is None else np.asarray(xr, dtype=float).reshape(N1, n)
-    u = np.asarray(traj["u"], dtype=float).reshape(N1, -1)
-    w = traj.get("w")
-    w = np.zeros((N1, 0)) if w is None else np.asarray(w, dtype=float).reshape(N1, -1)
-    r, Dr = traj.get("r"), traj.get("D_r")
-    e = x - xr
-    finite = bool(np.all(np.isfinite(x))) and bool(np.all(np.isfinite(u)))
-
-    reasons: list[str] = []
-    notes: list[str] = []
-    delay = float(cond.get("delay", 0.0) or 0.0)
-    tau_bar = b.get("tau_bar", params.get("tau_bar"))
-    if delay > 0:
-        if tau_bar is None:
-            reasons.append(f"input delay {delay * 1e3:g} ms: the theorem assumes none")
-        elif delay > float(tau_bar) * (1 + 1e-12):
-            reasons.append(f"input delay {delay * 1e3:g} ms exceeds the design's tau_bar {float(tau_bar) * 1e3:g} ms")
-    sat = int(cond.get("saturated_steps", 0) or 0)
-    if sat:
-        reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', N1 - 1))} control steps: "
-                       "the theorem assumes none")
-    hold, step = cond.get("control_dt"), cond.get("physics_dt")
-    if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
-        reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
-                       "step): the theorem is continuous-time")
-    if cond.get("noise"):
-        reasons.append("measurement noise: the theorem assumes exact state feedback")
-    has_w = bool(cond.get("disturbance")) or (w.size > 0 and bool(np.any(w != 0)))
-    if has_w and kind in ("J0", "sum_J0", "decay_rate", "stable"):
-        reasons.append("disturbance: the theorem has none")
-    if cond.get("mass_issue"):
-        reasons.append(str(cond["mass_issue"]))
-    exit_msg = _domain_exit(model, t, x) if finite else "non-finite state"
-    if exit_msg:
-        reasons.append(exit_msg)
-    Ar_design = _arr(params, "Ar")
-    Ar_run = traj.get("A_r")
-    tracking = design.law != "regulation"
-    if tracking and Ar_design is not None and Ar_run is not None:
-        Ar_run = np.asarray(Ar_run, dtype=float)
-        if Ar_run.shape != Ar_design.shape or not np.allclose(Ar_run, Ar_design, rtol=1e-9, atol=1e-12):
-            reasons.append("the run's reference model A_r differs from the design's")
-    term = str(cond.get("termination", "") or "")
-    if term:
-        notes.append(f"episode ended early at t = {t[-1]:.4g} s ({term}); measured over the simulated part")
-
+    run = _run_of(design, traj, dict(conditions or {}))
+    kind = dict(design.bound or {}).get("kind", "none")
+    run.reasons = hypotheses(design, run)
+    term = str(run.cond.get("termination", "") or "")
+    notes = [f"episode ended early at t = {run.t[-1]:.4g} s ({term}); measured over the simulated part"] if term else []
     out: dict[str, Any] = {"kind": kind, "bound": None, "measured": None, "holds": None}
-    xb0 = np.concatenate([x[0], xr[0]])
-    if kind in ("J0", "sum_J0"):
-        P = np.asarray(design.lyapunov["P"], dtype=float)
-        Q = _arr(params, "Q")
-        R = _arr(params, "R")
-        Q = np.eye(n) if Q is None else Q
-        R = np.eye(u.shape[1]) if R is None else R
-        if P.shape == (2 * n, 2 * n):
-            a2 = float(b["a2"])
-            _, r_en = _energy_r(t, r, Dr)
-            quad0 = float(xb0 @ P @ xb0)
-            out["bound"] = quad0 + a2 * r_en
-            out.update(x0_P_x0=quad0, a2=a2, r_energy=r_en, horizon=float(t[-1] - t[0]),
-                       design_bound=b.get("value"))
-        else:
-            if tracking:
-                raise ValueError(f"design has P of shape {P.shape}, expected ({2 * n}, {2 * n})")
-            out["bound"] = float(x[0] @ P @ x[0])
-            out.update(x0_P_x0=out["bound"], horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
-            if np.any(xr != 0):
-                reasons.append("a reference is set: the regulation bound is for x_r = 0")
-        if finite:
-            out["measured"] = _quad(t, e, Q) + _hold(t, u, R)
-            out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
-    elif kind in ("gamma2", "rho2"):
-        out["bound"] = float(b["value"])
-        if float(np.abs(xb0).max()) > 1e-9:
-            reasons.append("nonzero initial state: the bound is for x(0) = 0 (and x_r(0) = 0)")
-        rr, _ = _energy_r(t, r, Dr)
-        ww = _quad(t, w) if w.size else 0.0
-        if design.method == "hinf":
-            C = model.C if model.C is not None else np.eye(n)[None].repeat(model.n_rules, 0)
-            if np.allclose(C, C[0]):
-                y = x @ C[0].T
-            else:
-                mu = model.rule_base.memberships(x)
-                y = np.einsum("kr,rqn,kn->kq", mu, C, x)
-            Qy = _arr(params, "Q")
-            num = _quad(t, y, Qy)
-            den = ww
-            out.update(output_energy=num, disturbance_energy=den)
-        elif design.method == "delay-hinf-tracking":
-            Cb = np.asarray(params["C_bar"], dtype=float)
-            num = _quad(t, np.hstack([x, xr]) @ Cb.T)
-            den = ww + rr
-            out.update(error_energy=num, disturbance_energy=ww, reference_energy=rr)
-        else:  # rho2, Theorem 4.6
-            Q = _arr(params, "Q")
-            num = _quad(t, e, np.eye(n) if Q is None else Q)
-            den = ww + rr
-            out.update(error_energy=num, disturbance_energy=ww, reference_energy=rr)
-        if den <= 0:
-            reasons.append("no disturbance and no reference input: the ratio is undefined")
-        elif finite:
-            out["measured"] = num / den
-            out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
-    elif kind == "decay_rate":
-        alpha = float(b["value"])
-        out["bound"] = alpha
-        P = np.asarray(design.lyapunov["P"], dtype=float)
-        V = np.einsum("ij,jk,ik->i", e, P, e) if finite else None
-        phi = b.get("phi")
-        if phi is not None and float(np.linalg.norm(x[0])) > float(phi) * (1 + 1e-12):
-            reasons.append(f"||x(0)|| = {np.linalg.norm(x[0]):.4g} exceeds the design's phi = {float(phi):.4g}")
-        if V is not None and V[0] > 0 and N1 > 1:
-            ok = (t > t[0]) & (V > 1e-16 * V[0])
-            if ok.any():
-                rates = -np.log(np.maximum(V[ok], 1e-300) / V[0]) / (2 * (t[ok] - t[0]))
-                out["measured"] = float(rates.min())
-                out["holds"] = bool(out["measured"] >= alpha * (1 - 1e-6))
-    elif kind == "stable":
-        tol = float(cond.get("converge_tol", 0.1))
-        out["bound"] = tol
-        einf = np.abs(e).max(axis=1) if finite else None
-        if einf is not None and N1 > 1:
-            tail = t >= t[0] + 0.9 * (t[-1] - t[0])
-            scale = max(float(einf[0]), 1e-12)
-            out["measured"] = float(einf[tail].max() / scale)
-            out["holds"] = bool(out["measured"] <= tol and not term)
-        elif not finite:
-            out["measured"] = math.inf
-            out["holds"] = False
+    check = CHECKS.get(kind)
+    if check is None:
+        run.reasons.append(f"certificate kind {kind!r} has no measurement in this testbed")
     else:
-        reasons.append(f"certificate kind {kind!r} has no measurement in this testbed")
+        out.update(check(design, run))
     if out["measured"] is not None and out["bound"]:
         out["ratio"] = float(out["measured"] / out["bound"]) if math.isfinite(out["measured"]) else None
-    out["applies"] = not reasons
-    out["reasons"] = reasons
+    out["applies"] = not run.reasons
+    out["reasons"] = run.reasons
     if notes:
         out["notes"] = notes
     return out
