@@ -1,0 +1,219 @@
+"""Certified margins of given gains: bisection on LMIs (the design side of issue 12, section 1).
+
+Beside the measured margins of :mod:`envs.margins` (bisection on the physics), the largest
+delay and mass scale at which a *theorem* still certifies the closed loop of a T-S model with
+given PDC gains, by :func:`controllers.lmi.search.bisect_max` on the LMIs (a failed probe is
+"not certified", the search never aborts on one numerical failure).
+
+Delay (:func:`delay_stability`, :func:`certified_delay_margin`).  Seed 003 eq. (18) with the
+gains fixed: Kb_j = K_j Q^T (the change of variables of eq. (22) read backwards) makes Xi_ij
+linear in (Q, P, S11, S12, S22).  With w = r = 0 and no performance output the proof of (16)
+needs only the leading four block rows of Xi_ij (the rows of x, x(t - tau), the integral term
+and xdot of the LKF (11)); those are imposed, with (21) and P, S11, S22 > 0.  The closed loop
+weights Xi_ij by h_i(t) h_j(t - tau), so every ordered pair (i, j) is imposed (no symmetric
+pairing; a common gain needs the vertices i only).  For a tracking design (u = K1 x + K2 x_r)
+the reference model is autonomous and Hurwitz, so the loop is stable iff the x-loop with K1
+is: the analysis uses K1 on the plant's states.  d2, d3 are the seed's free scalars (0.1 in
+its Sec. 4); ``d_grid`` tries several and keeps the best.
+
+Mass scale (:func:`mass_scale_stability`, :func:`certified_mass_margin`).  For a rigid-body
+plant whose only non-input forces are inertial and gravitational (two-link manipulator,
+cart-pole), scaling every mass and inertia by s scales M(q), C(q, qdot) and G(q) by s, so
+qddot = M^-1 (tau/s - C qdot - G): the T-S model at scale s has the same A_i and B_i / s --
+exact, from the plant's equations.  With theta = 1/s in [1/s_hi, 1/s_lo] the closed loop
+sum h_i h_j (A_i + theta B_i K_j) is affine in theta, so a common P with
+He(P (A_i + theta B_i K_j)) < 0 at both theta vertices (thesis eq. 2.45's PDC with the
+Tanaka-Wang pairing G_ii < 0, G_ij + G_ji < 0 for i < j) certifies the whole mass box, for
+the T-S model.  Combined: :func:`delay_stability` accepts ``theta_box`` (the delay LMIs at
+both theta vertices with common variables).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from models.ts_model import TSModel
+
+from .lmi.core import LMIProblem, assemble, he
+from .lmi.search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
+
+__all__ = ["CertifiedMargin", "gains_of", "delay_stability", "certified_delay_margin", "mass_scale_stability",
+           "certified_mass_margin", "RIGID_BODY_PLANTS"]
+
+#: plants whose non-input forces all scale with the masses (B -> B / s is exact)
+RIGID_BODY_PLANTS = ("two_link", "cartpole")
+
+
+@dataclass
+class CertifiedMargin:
+    parameter: str
+    theorem: str
+    value: float | None
+    bracket: tuple
+    message: str
+    probes: list = field(default_factory=list)
+    settings: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"parameter": self.parameter, "theorem": self.theorem, "value": self.value,
+                "bracket": [None if b is None or (isinstance(b, float) and not math.isfinite(b)) else float(b)
+                            for b in self.bracket],
+                "message": self.message, "probes": [[float(a), str(o)] for a, o in self.probes],
+                "settings": self.settings}
+
+
+def gains_of(model: TSModel, K) -> np.ndarray:
+    """Per-rule feedback gains (r, m, n) on the plant's states from a common (m, n) gain, per-rule
+    (r, m, n) gains, or a design (its K, or K1 of a tracking law -- module docstring)."""
+    if hasattr(K, "gains") and hasattr(K, "law"):
+        g = K.gains
+        K = g["K"] if K.law == "regulation" else g["K1"]
+        if getattr(K, "ndim", 0) == 3 and K.shape[0] == model.n_rules and False:
+            pass
+    K = np.asarray(K, dtype=float)
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    if K.ndim == 2:
+        K = np.repeat(K[None], r, axis=0)
+    if K.shape != (r, m, n) or not np.all(np.isfinite(K)):
+        raise ValueError(f"gains must be finite, ({m}, {n}) or ({r}, {m}, {n}) for {model.name}, got {K.shape}")
+    return K
+
+
+def _common(K: np.ndarray) -> bool:
+    return bool(np.all(K == K[0]))
+
+
+def delay_stability(model: TSModel, K, tau_bar: float, *, d2: float = 0.1, d3: float = 0.1,
+                    theta_box: tuple[float, float] = (1.0, 1.0), margin: float = 1e-7, solver: str = "auto"):
+    """Solve seed 003 eq. (18), leading four block rows, (21) for fixed gains K at delay bound
+    ``tau_bar`` (module docstring); B_i scaled by each theta of ``theta_box``.  Returns the
+    verified Solution; raises the engine's LMIError when not certified."""
+    Ks = gains_of(model, K)
+    if not (tau_bar >= 0 and math.isfinite(tau_bar)):
+        raise ValueError(f"tau_bar must be a finite number >= 0, got {tau_bar!r}")
+    th = sorted({float(v) for v in theta_box})
+    if th[0] <= 0:
+        raise ValueError(f"theta_box must be positive (theta = 1 / mass scale), got {theta_box!r}")
+    n, r = model.n_states, model.n_rules
+    t2 = float(tau_bar) ** 2
+    theorem = "Seed 003 eq. (18) rows 1-4, (21), fixed gains (delay-dependent stability)"
+    prob = LMIProblem(theorem, scale=max(1.0, max(np.linalg.norm(a, 2) for a in model.A)), margin=margin)
+    Qv = prob.var("Q", (n, n))
+    P, S11, S22 = prob.sym("P", n), prob.sym("S11", n), prob.sym("S22", n)
+    S12 = prob.var("S12", (n, n))
+    for name, M in (("P", P), ("S11", S11), ("S22", S22)):
+        prob.lmi(f"{name} > 0", name, M, sense=">")
+    prob.lmi("(21) [[S11, S12], [*, S22]] >= 0", "S", [[S11], [S12.T, S22]], sense=">=")
+    Z = np.zeros((n, n))
+    common = _common(Ks)
+    pairs = [(i, i) for i in range(r)] if common else [(i, j) for i in range(r) for j in range(r)]
+    for theta in th:
+        for i, j in pairs:
+            A, BK = model.A[i], theta * model.B[i] @ Ks[j]
+            AQ = A @ Qv.T
+            BKb = BK @ Qv.T          # B Kb_j with Kb_j = K_j Q^T
+            blocks = assemble([
+                [t2 * S11 - S22 + he(AQ)],
+                [S22 + d2 * AQ + BKb.T, -S22 + d2 * he(BKb)],
+                [-S12, S12, -S11],
+                [P + t2 * S12.T - Qv + d3 * AQ, -d2 * Qv + d3 * BKb, Z, t2 * S22 - d3 * he(Qv)],
+            ])
+            prob.lmi("(18) Xi_ij < 0, rows 1-4", f"theta={theta:.6g}, i={i + 1}, j={j + 1}", blocks, sense="<")
+    return prob.solve(solver)
+
+
+def certified_delay_margin(model: TSModel, K, *, d2: float = 0.1, d3: float = 0.1, hi: float = 0.05,
+                           rel_tol: float = 1e-3, theta_box: tuple[float, float] = (1.0, 1.0),
+                           d_grid: Sequence[tuple[float, float]] | None = None, max_tau: float = 10.0,
+                           solver: str = "auto") -> CertifiedMargin:
+    """Largest tau_bar (s) certified by :func:`delay_stability`, by bisection from 0 (``hi`` the
+    first upper probe, doubled while certified).  ``d_grid``: several (d2, d3) pairs, the best kept."""
+    grid = list(d_grid) if d_grid else [(d2, d3)]
+    best = None
+    for a, b in grid:
+        def probe(tau, a=a, b=b):
+            return probe_solution(lambda: delay_stability(model, K, tau, d2=a, d3=b, theta_box=theta_box,
+                                                          solver=solver))
+        theorem = "Seed 003 eq. (18) rows 1-4, (21), fixed gains"
+        settings = {"d2": a, "d3": b, "theta_box": list(theta_box), "rel_tol": rel_tol}
+        try:
+            res = bisect_max(probe, 0.0, hi, rel_tol=rel_tol, max_hi=max_tau)
+            cm = CertifiedMargin("delay_s", theorem, res.value, res.bracket,
+                                 f"certified up to tau_bar = {res.value * 1e3:.4g} ms, not at {res.bracket[1] * 1e3:.4g} ms",
+                                 res.probes, settings)
+        except NotCertifiedAtStart as exc:
+            cm = CertifiedMargin("delay_s", theorem, None, (None, 0.0),
+                                 "not certified even without delay (tau_bar = 0): the LMIs have no solution for "
+                                 "these gains", exc.probes, settings)
+        except Unbounded as exc:
+            cm = CertifiedMargin("delay_s", theorem, exc.level, (exc.level, None),
+                                 f"certified for every tau_bar up to {exc.level:g} s (search limit)", exc.probes,
+                                 settings)
+        if best is None or (cm.value or -1) > (best.value or -1):
+            best = cm
+    return best
+
+
+def mass_scale_stability(model: TSModel, K, s_lo: float, s_hi: float, *, margin: float = 1e-7,
+                         solver: str = "auto"):
+    """Common P > 0 with He(P (A_i + theta B_i K_j)) < 0 (Tanaka-Wang pairs) at theta = 1/s_hi and
+    1/s_lo (module docstring).  Raises the engine's LMIError when not certified."""
+    Ks = gains_of(model, K)
+    if not (0 < s_lo <= s_hi and math.isfinite(s_hi)):
+        raise ValueError(f"mass scales need 0 < s_lo <= s_hi < inf, got ({s_lo!r}, {s_hi!r})")
+    n, r = model.n_states, model.n_rules
+    theorem = "Quadratic stability of the PDC loop over a mass box (B_i / s, thesis eq. 2.45, Tanaka-Wang pairs)"
+    prob = LMIProblem(theorem, scale=max(1.0, max(np.linalg.norm(a, 2) for a in model.A)), margin=margin)
+    P = prob.sym("P", n)
+    prob.lmi("P > 0", "P", P - 1e-3 * np.eye(n), sense=">=")  # normalization (homogeneous LMIs)
+    common = _common(Ks)
+    for s in sorted({float(s_lo), float(s_hi)}):
+        theta = 1.0 / s
+        G = [[model.A[i] + theta * model.B[i] @ Ks[j] for j in range(r)] for i in range(r)]
+        for i in range(r):
+            prob.lmi("G_ii < 0", f"s={s:.6g}, i={i + 1}", he(P @ G[i][i]), sense="<")
+            if common:
+                continue
+            for j in range(i + 1, r):
+                prob.lmi("G_ij + G_ji < 0", f"s={s:.6g}, i={i + 1}, j={j + 1}", he(P @ (G[i][j] + G[j][i])), sense="<")
+    return prob.solve(solver)
+
+
+def certified_mass_margin(model: TSModel, K, *, direction: str = "up", rel_tol: float = 1e-3,
+                          max_scale: float = 1e3, solver: str = "auto") -> CertifiedMargin:
+    """Largest s >= 1 (``direction="up"``: every mass in [1, s] x nominal) or smallest s <= 1
+    (``"down"``: [s, 1]) certified by :func:`mass_scale_stability`.  Only for the plants of
+    :data:`RIGID_BODY_PLANTS` (the B_i / s model is exact there; module docstring)."""
+    plant = (model.meta or {}).get("plant")
+    if plant not in RIGID_BODY_PLANTS:
+        raise ValueError(f"certified mass margins need a model of a plant whose forces all scale with the masses "
+                         f"({', '.join(RIGID_BODY_PLANTS)}); {model.name!r} is for plant {plant!r}")
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
+    theorem = "Quadratic stability over the mass box (B_i / s)"
+    if direction == "up":
+        probe = lambda s: probe_solution(lambda: mass_scale_stability(model, K, 1.0, s, solver=solver))  # noqa: E731
+        lo, hi = 1.0, 2.0
+    else:  # search over 1/s upwards
+        probe = lambda q: probe_solution(lambda: mass_scale_stability(model, K, 1.0 / q, 1.0, solver=solver))  # noqa: E731
+        lo, hi = 1.0, 2.0
+    try:
+        res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=max_scale)
+    except NotCertifiedAtStart as exc:
+        return CertifiedMargin(f"mass_scale_{direction}", theorem, None, (None, 1.0),
+                               "not certified at the nominal masses", exc.probes)
+    except Unbounded as exc:
+        v = exc.level if direction == "up" else 1.0 / exc.level
+        return CertifiedMargin(f"mass_scale_{direction}", theorem, v, (v, None),
+                               f"certified up to the search limit ({v:g})", exc.probes)
+    if direction == "up":
+        return CertifiedMargin("mass_scale_up", theorem, res.value, res.bracket,
+                               f"certified for mass scales in [1, {res.value:.5g}], not [1, {res.bracket[1]:.5g}]",
+                               res.probes)
+    v, b = 1.0 / res.value, 1.0 / res.bracket[1]
+    return CertifiedMargin("mass_scale_down", theorem, v, (v, b),
+                           f"certified for mass scales in [{v:.5g}, 1], not [{b:.5g}, 1]",
+                           [(1.0 / q, o) for q, o in res.probes])
