@@ -467,8 +467,10 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
     rb = parse_premises(premises, system.state_names, sb - (0 if x_eq is None else x_eq[:, None]))
     t0 = time.perf_counter()
     X, U = sample_domain(sb, ib, samples, sampler=sampler, grid=grid, seed=seed)
+    n_before = system.n_evals
     f_lo, f_hi = system.xdot_bounds(X, U, mass_ranges, mass_points)
     t_sample = time.perf_counter() - t0
+    n_sampled = system.n_evals - n_before
     Xd, Ud = (X, U) if x_eq is None else (X - x_eq, U - u_eq)
     try:
         model = identify_ts(name, rb, Xd, Ud, f_lo, f_hi, affine=affine, method=method, rows=known_rows,
@@ -500,6 +502,6 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
                                   inputs=list(system.input_names), state_map=system.T.tolist(),
                                   mass_ranges={k: list(v) for k, v in (mass_ranges or {}).items()},
                                   sampler=sampler, seed=seed, sample_time_s=t_sample,
-                                  samples_per_s=system.n_evals / max(t_sample, 1e-12) if t_sample else None,
+                                  n_mujoco_evals=int(n_sampled), samples_per_s=n_sampled / max(t_sample, 1e-12),
                                   train_coverage=train, validation=val)
     return model.with_(meta=meta)

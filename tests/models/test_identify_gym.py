@@ -96,8 +96,10 @@ def test_cli_identify_design_run(tmp_path):
                         "--Q", "1,10,1,1", "--R", "1", "--out", str(design_path)],
                        capture_output=True, text=True, env=env, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    res = run_episodes(load_policy(design_path, saturation=(-3.0, 3.0)), seeds=range(3))
-    assert all(steps == 1000 for steps, *_ in res)
+    policy = load_policy(design_path, saturation=(-3.0, 3.0))
+    assert np.array_equal(policy.x_eq, np.array(saved["operating_point"]["x"]))   # via the design file
+    res = run_episodes(policy, seeds=range(3))
+    assert all(steps == 1000 and abs(s) < 1e-6 for steps, _, _, s in res)
 
 
 def _cli_in_process(argv, capsys):
