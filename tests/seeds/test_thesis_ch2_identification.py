@@ -294,3 +294,18 @@ def test_table_2_5_tora():
     # every sample inside the interval model (training coverage by construction of (2.17))
     from models.identify.mujoco import validate_coverage
     assert validate_coverage(model, G[:, :4], G[:, 4:], F, F, tol=1e-7)["coverage"] == 1.0
+
+
+def test_identified_cartpole_feeds_theorem_2_1(cartpole_data):
+    """Algorithm 2.1 steps 3-5: the identified model (eq. 2.48 -> LP 2.17 -> eq. 2.35-2.40) goes
+    straight into Theorem 2.1 (eq. 2.46, one epsilon per rule); the design verifies, and its PDC
+    gains agree within 3 % with the same theorem on the printed Table 2.1 model (measured: 1 %)."""
+    from controllers.lmi import robust_stabilize
+    G, lo, hi, _ = cartpole_data
+    printed = cartpole_5rule()
+    model = identify_ts("cartpole_identified", printed.rule_base, G[:, :2], G[:, 2:], np.c_[G[:, 1], lo],
+                        np.c_[G[:, 1], hi], domain=printed.domain)
+    ours = robust_stabilize(model, epsilon="per_rule")
+    theirs = robust_stabilize(printed, epsilon="per_rule")
+    assert ours.verified and theirs.verified
+    assert np.allclose(ours.gains["K"], theirs.gains["K"], rtol=0.03)
