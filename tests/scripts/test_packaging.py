@@ -1,0 +1,42 @@
+"""The wheel holds everything a user calls from Python (the testbed is importable after
+``pip install``), and the package data it declares exists."""
+from __future__ import annotations
+
+import glob
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_declared_package_data_exists():
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    for pkg, patterns in conf["tool"]["setuptools"]["package-data"].items():
+        for pat in patterns:
+            assert glob.glob(str(ROOT / pkg / pat)), f"{pkg}/{pat} matches no file"
+
+
+@pytest.mark.slow
+def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "-w", str(tmp_path), "--no-deps",
+                    "-q"], check=True, capture_output=True, timeout=300)
+    (whl,) = tmp_path.glob("*.whl")
+    names = set(zipfile.ZipFile(whl).namelist())
+    for f in ("envs/testbed.py", "envs/sweep.py", "envs/episode.py", "envs/config.py", "envs/grid.py",
+              "envs/plots.py", "envs/rendering.py", "controllers/evaluation.py", "controllers/baselines.py",
+              "controllers/certificate.py", "models/io.py", "models/mjcf/two_link.xml"):
+        assert f in names, f
+    assert not any(n.startswith(("scripts/", "tests/")) for n in names)
+    site = tmp_path / "site"
+    with zipfile.ZipFile(whl) as z:
+        z.extractall(site)
+    code = ("import envs, controllers; from envs import rollout, sweep, run_episode; "
+            "assert envs.__file__.startswith(%r), envs.__file__; print('ok')" % str(site))
+    out = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(site)!r}); {code}"],
+                         capture_output=True, text=True, timeout=120, cwd=str(tmp_path))
+    assert out.stdout.strip() == "ok", out.stderr
