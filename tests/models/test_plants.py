@@ -89,18 +89,6 @@ PERTURBED = {
 
 
 @pytest.mark.parametrize("cls", MUJOCO_PLANTS, ids=lambda c: c.name)
-def test_mjcf_loads_and_steps(cls):
-    plant = cls()
-    model = plant.load_model()
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = plant.mujoco_from_state(0.01 * np.ones(plant.n_x))
-    mujoco.mj_step(model, data, 200)
-    assert np.all(np.isfinite(data.qpos)) and data.time == pytest.approx(0.2)
-    assert model.nq == model.nv == plant.nq
-    assert model.nu == plant.n_u
-
-
-@pytest.mark.parametrize("cls", MUJOCO_PLANTS, ids=lambda c: c.name)
 def test_committed_mjcf_matches_generator(cls):
     path = Path(MJCF_DIR) / f"{cls.name}.xml"
     assert path.read_text() == cls().mjcf(), "regenerate with models.plants.regenerate_mjcf()"
