@@ -17,6 +17,10 @@ computes them the way Sec. 2.3.3 describes:
   box, made tighter by subdividing the box into k^p sub-boxes (the "splitting boxes" of the
   branch-and-bound technique, Sec. 2.3.3) and taking the union; the result always encloses the
   true range and shrinks towards it as k grows (overestimation O(1/k) for Lipschitz f).
+* ``bounds_bb(f, v, box, tol=...)``: the adaptive branch and bound of Sec. 2.3.3 -- per sample,
+  bisect only the boxes that can still hold the minimum (maximum) until the enclosure is within
+  ``tol`` of a value f actually takes (box midpoints), so the overestimation is certified
+  ``<= tol`` where it converges.
 
 Functions are written once for floats and intervals with the module's ``sin``, ``cos``, ``sqr``
 ... (they dispatch on the argument type), e.g.::
@@ -41,7 +45,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["Interval", "MultiInterval", "sin", "cos", "sqr", "sqrt", "iabs", "bounds", "sampled_range"]
+__all__ = ["Interval", "MultiInterval", "sin", "cos", "sqr", "sqrt", "iabs", "bounds", "bounds_bb",
+           "sampled_range"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -342,3 +347,71 @@ def sampled_range(f: Callable, v: Sequence, box: Sequence[tuple[float, float]], 
     vals = np.asarray(f(cols, [combos[:, d] for d in range(combos.shape[1])]), dtype=float)
     vals = np.broadcast_to(vals, (max(c.shape[0] for c in cols), combos.shape[0]))
     return vals.min(axis=1), vals.max(axis=1)
+
+
+def _bb_side(f, cols, lo0, hi0, sign: float, tol: float, max_iter: int, max_boxes: int):
+    """One side of the branch and bound, on h = sign * f: per sample a certified lower bound of
+    min h over the box, and the least value of h found (at box midpoints)."""
+    N, p = cols[0].shape[0], lo0.size
+    width0 = np.where(hi0 > lo0, hi0 - lo0, 1.0)
+    idx = np.arange(N)
+    blo = np.tile(lo0, (N, 1))
+    bhi = np.tile(hi0, (N, 1))
+    best = np.full(N, np.inf)        # least h found: min h <= best
+    settled = np.full(N, np.inf)     # least interval bound of the boxes set aside as tight enough
+    low = np.zeros(0)
+    for it in range(max_iter):
+        args = [c[idx] for c in cols]
+        out = f(args, [Interval(blo[:, d], bhi[:, d]) for d in range(p)])
+        h = out.hull() if isinstance(out, (Interval, MultiInterval)) else Interval(out, out)
+        low = np.broadcast_to(h.lo if sign > 0 else -h.hi, idx.shape).copy()
+        mid = np.asarray(f(args, [0.5 * (blo[:, d] + bhi[:, d]) for d in range(p)]), dtype=float)
+        np.minimum.at(best, idx, np.broadcast_to(sign * mid, idx.shape))
+        b = best[idx]
+        # low > best: the box cannot hold the minimum (dropped); low >= best - tol: tight enough
+        tight = (low >= b - tol) & (low <= b)
+        np.minimum.at(settled, idx[tight], low[tight])
+        split = low < b - tol
+        if not split.any() or it == max_iter - 1 or 2 * int(split.sum()) > max_boxes:
+            idx, low = idx[split], low[split]
+            break
+        k_lo, k_hi = blo[split], bhi[split]
+        d = np.argmax((k_hi - k_lo) / width0, axis=1)
+        r = np.arange(d.size)
+        m = 0.5 * (k_lo[r, d] + k_hi[r, d])
+        a_hi, b_lo = k_hi.copy(), k_lo.copy()
+        a_hi[r, d] = m
+        b_lo[r, d] = m
+        idx = np.concatenate([idx[split], idx[split]])
+        blo = np.vstack([k_lo, b_lo])
+        bhi = np.vstack([a_hi, k_hi])
+    bound = settled.copy()
+    np.minimum.at(bound, idx, low)       # boxes still open when the budget ran out
+    return bound, best
+
+
+def bounds_bb(f: Callable, v: Sequence, box: Sequence[tuple[float, float]], *, tol: float = 1e-6,
+              max_iter: int = 60, max_boxes: int = 2_000_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Branch-and-bound enclosure of f(v_j, p) over the parameter box (thesis Sec. 2.3.3).
+
+    ``f`` is called with v-components of shape (K,) and parameters as Interval batches (or
+    floats, for the midpoint values) of shape (K,), elementwise.  Returns (g_lo, g_hi, gap): the
+    enclosure and, per sample, its certified overestimation bound (g_lo is within gap_lo of a
+    value f takes, likewise g_hi; gap = max of the two).  Where the iteration or box budget ran
+    out the gap exceeds ``tol`` but the enclosure is still valid.
+    """
+    lo0 = np.array([float(a) for a, _ in box])
+    hi0 = np.array([float(b) for _, b in box])
+    if not (np.all(np.isfinite(lo0)) and np.all(np.isfinite(hi0)) and np.all(lo0 <= hi0)):
+        raise ValueError(f"parameter box must be finite with lo <= hi, got {list(box)}")
+    if not tol > 0:
+        raise ValueError(f"tol must be positive, got {tol!r}")
+    cols = [np.asarray(c, dtype=float).reshape(-1) for c in v]
+    lb, best_lo = _bb_side(f, cols, lo0, hi0, 1.0, tol, max_iter, max_boxes)
+    ub_neg, best_hi = _bb_side(f, cols, lo0, hi0, -1.0, tol, max_iter, max_boxes)
+    g_lo, g_hi = lb, -ub_neg
+    if not (np.all(np.isfinite(g_lo)) and np.all(np.isfinite(g_hi))):
+        j = int(np.flatnonzero(~(np.isfinite(g_lo) & np.isfinite(g_hi)))[0])
+        raise ValueError(f"the interval bound is unbounded at sample {j}: a divisor's interval contains zero")
+    gap = np.maximum(best_lo - g_lo, g_hi + best_hi)   # found min - g_lo, g_hi - found max
+    return g_lo, g_hi, gap

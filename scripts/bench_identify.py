@@ -42,7 +42,7 @@ def main(argv=None) -> int:
     from models.fuzzy import RuleBase
     from models.identify import identify_interval, skrjanc_interval, uniform_premise
     from models.identify.mujoco import MujocoSystem, sample_domain
-    from models.interval import bounds, cos, sin
+    from models.interval import bounds, bounds_bb, cos, sin
     from models.library import cartpole_5rule
     from models.plants.cartpole import CartPoleParams, mjcf
     rows = []
@@ -75,9 +75,11 @@ def main(argv=None) -> int:
         return (9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u) / (
             4 * l / 3 - m * a * l * cos(x1) ** 2)
 
-    t, (clo, chi) = best(lambda: bounds(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], splits=32), args.repeat)
-    row("cart-pole (2.48): interval bounds, 775 samples x 32x32 boxes", t, THESIS_S["cartpole_bounds"],
-        "thesis: interval arithmetic + branch and bound")
+    t, _ = best(lambda: bounds(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], splits=32), args.repeat)
+    row("cart-pole (2.48): interval bounds, 775 samples x 32x32 uniform boxes", t)
+    t, (clo, chi, gap) = best(lambda: bounds_bb(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], tol=1e-6), args.repeat)
+    row("cart-pole (2.48): branch and bound, 775 samples, gap <= 1e-6", t, THESIS_S["cartpole_bounds"],
+        f"thesis: interval arithmetic + branch and bound; max gap {gap.max():.1e}")
     mu = cartpole_5rule().rule_base.memberships(G[:, :2])
     t, fit = best(lambda: identify_interval(G, clo, chi, mu, refine=None), args.repeat)
     row(f"cart-pole: LP (2.17), {fit.n_constraints} conditions", t, THESIS_S["cartpole_lp"])
@@ -107,10 +109,10 @@ def main(argv=None) -> int:
     t, _ = best(lambda: gsys.xdot(X, U), args.repeat)
     row("MuJoCo x' samples (gymnasium InvertedPendulum), 5000 samples", t, None, f"{5000 / t:.0f} samples/s")
 
-    print(f"{'case':<66} {'ours [s]':>10} {'thesis [s]':>11}  note")
+    print(f"{'case':<72} {'ours [s]':>10} {'thesis [s]':>11}  note")
     for r in rows:
         th = "" if r["thesis_s"] is None else f"{r['thesis_s']:.2f}"
-        print(f"{r['case']:<66} {r['ours_s']:10.4f} {th:>11}  {r['note']}")
+        print(f"{r['case']:<72} {r['ours_s']:10.4f} {th:>11}  {r['note']}")
     print("thesis times: MATLAB (SeDuMi/YALMIP) on a Pentium IV 3.4 GHz, 1 GB RAM (Sec. 2.3.2, 2.5.1); "
           "ours: HiGHS via scipy, numpy interval batches, this machine, best of", args.repeat)
     if args.out:

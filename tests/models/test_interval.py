@@ -97,3 +97,23 @@ def test_bounds_errors():
         bounds(h, [np.ones(2)], [(-1.0, 1.0)])
     with pytest.raises(ValueError, match="lo > hi"):
         Interval(2.0, 1.0)
+
+
+def test_branch_and_bound_is_certified_and_tight():
+    """Sec. 2.3.3's branch and bound: the enclosure holds, and it lies within its reported gap of
+    values f takes -- checked against a dense parameter grid computed independently."""
+    from models.interval import bounds_bb
+    x = np.linspace(-1.5, 1.5, 31)
+    box = [(0.5, 2.0), (0.1, 0.4)]
+    lo, hi, gap = bounds_bb(_g, [x], box, tol=1e-7)
+    assert gap.max() <= 1e-7
+    m, k = np.meshgrid(np.linspace(0.5, 2.0, 401), np.linspace(0.1, 0.4, 401))
+    vals = (np.sin(x)[:, None, None] * m - k * x[:, None, None] ** 2) / (1 + m * np.cos(x)[:, None, None] ** 2)
+    d_lo, d_hi = vals.min(axis=(1, 2)), vals.max(axis=(1, 2))
+    assert np.all(lo <= d_lo + 1e-12) and np.all(hi >= d_hi - 1e-12)
+    assert np.all(d_lo - lo <= 1e-6) and np.all(hi - d_hi <= 1e-6)     # the grid's own resolution ~1e-6
+    # uniform splitting at 16 x 16 is looser than the certified bound
+    u_lo, u_hi = bounds(_g, [x], box, splits=16)
+    assert np.all(u_lo <= lo + 1e-12) and np.max(lo - u_lo) > 1e-3
+    with pytest.raises(ValueError, match="tol"):
+        bounds_bb(_g, [x], box, tol=0)
