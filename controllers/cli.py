@@ -31,6 +31,10 @@ def add_policy_args(p: argparse.ArgumentParser, *, many: bool = False) -> None:
         x.add_argument("--baseline", choices=("zero", "lqr"),
                        help="instead of a design: zero input, or LQR on the plant's analytic linearization at the "
                             "origin, u = K (x - x_r)")
+    g.add_argument("--trust-design", action="store_true",
+                   help="load design files without their integrity check (edited files, files of older versions "
+                        "without fingerprint or hash); the design must still fit the env's plant (states, inputs, "
+                        "state units, rule-base states, gain shapes)")
     g.add_argument("--lqr-Q", metavar="Q", help="LQR state weight (scalar, diagonal or [[...]]; default: the env's Q)")
     g.add_argument("--lqr-R", metavar="R", help="LQR input weight (default: the env's R)")
 
@@ -43,7 +47,8 @@ def sources_from_args(args, lqr_Q=None, lqr_R=None) -> list:
     Q, R = lqr_Q, lqr_R
     items = args.design if isinstance(args.design, list) else ([args.design] if args.design else [])
     base = args.baseline if isinstance(args.baseline, list) else ([args.baseline] if args.baseline else [])
-    return [load_source(s, lqr_Q=Q, lqr_R=R) for s in list(items) + list(base)]
+    trust = bool(getattr(args, "trust_design", False))
+    return [load_source(s, lqr_Q=Q, lqr_R=R, trust=trust) for s in list(items) + list(base)]
 
 
 def source_from_args(args, lqr_Q=None, lqr_R=None):
@@ -64,8 +69,9 @@ def load_model(spec: str):
     raise ValueError(f"unknown model {spec!r}: not a library model ({', '.join(sorted(MODELS))}) and not a file")
 
 
-def load_design(path: str):
+def load_design(path: str, trust: bool = False):
+    """A design file (``trust``: without its integrity check, CLI ``--trust-design``)."""
     from .lmi.result import DesignResult
 
-    return DesignResult.load(path)
+    return DesignResult.load(path, trust=trust)
 

@@ -39,16 +39,52 @@ def _layout(env) -> tuple[list[int], list[int] | None]:
     return xi, ri
 
 
+def _unit(name: str) -> str | None:
+    """The unit in a model state name "theta [rad]" -> "rad" (None without one)."""
+    name = str(name)
+    if name.endswith("]") and "[" in name:
+        return name[name.rindex("[") + 1:-1].strip().replace(" ", "")
+    return None
+
+
 def check_compatible(design, env, label: str = "design") -> None:
-    """ValueError unless ``design``'s model is for this env's plant (states, inputs, plant name)."""
+    """ValueError unless ``design`` fits this env's plant -- always, however the design was
+    loaded (``trust=True`` / ``--trust-design`` skips only the file's integrity check):
+
+    * the model's states and inputs are the plant's (counts), its plant name (``meta.plant``,
+      where given) is the env's;
+    * the state units of the model's state names ("i_L [A]") are the env's (catches a design
+      for another plant of the same size whose plant name was removed);
+    * the rule base's premises read plant states that the observation has;
+    * the feedback gains K / K1 / K2 are (rules, inputs, states).
+    """
     u = env.unwrapped
     m = design.model
+    env_name = u.spec.id if u.spec else type(u).__name__
     plant = (m.meta or {}).get("plant")
+    what = (f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
+            f"{env_name} is plant {u.plant.name!r} with {u.n_x} states and {u.n_u} inputs")
     if m.n_states != u.n_x or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
-        raise ValueError(
-            f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
-            f"{u.spec.id if u.spec else type(u).__name__} is plant {u.plant.name!r} with {u.n_x} states "
-            f"and {u.n_u} inputs")
+        raise ValueError(what)
+    units = getattr(u.plant, "state_units", None)
+    if units and m.state_names and len(m.state_names) == len(units):
+        for i, (nm, eu) in enumerate(zip(m.state_names, units)):
+            mu = _unit(nm)
+            eu = str(eu).strip().replace(" ", "")
+            if mu is not None and eu and mu not in ("-", "") and eu != "-" and mu != eu:
+                raise ValueError(f"{what}; state {i + 1} is {nm!r} in the model but in {eu} on the plant")
+    top = m.rule_base.max_state_index
+    if top >= u.n_x:
+        raise ValueError(f"{label}: the rule base of model {m.name!r} reads state {top} (0-based), "
+                         f"but {env_name}'s observation has {u.n_x} plant states")
+    r = m.rule_base.n_rules
+    for k in ("K", "K1", "K2"):
+        if k not in design.gains:
+            continue
+        K = np.asarray(design.gains[k])
+        if K.shape != (r, u.n_u, u.n_x):
+            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {u.n_x}) "
+                             f"(rules, inputs, states)")
 
 
 def _mass_fields(plant, body: str, nominal: Mapping[str, float]) -> set[str]:
@@ -222,10 +258,12 @@ class CallableSource:
         return no_certificate("user policy: no certificate")
 
 
-def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None):
+def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None, trust: bool = False):
     """A source from a design file path, a :class:`DesignResult`, a baseline name (``"zero"``,
     ``"lqr"``; ``lqr_Q``/``lqr_R`` its weights) or a policy callable ``obs -> action``.
-    Anything that already has ``policy_for`` and ``assess`` is returned as it is."""
+    Anything that already has ``policy_for`` and ``assess`` is returned as it is.  ``trust``:
+    load a design file without its integrity check (``DesignResult.load(..., trust=True)``;
+    the plant check of :func:`check_compatible` still applies)."""
     from .lmi.result import DesignResult
 
     if hasattr(spec, "policy_for") and hasattr(spec, "assess"):
@@ -237,4 +275,4 @@ def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None):
     if callable(spec) and not isinstance(spec, (str, os.PathLike)):
         return CallableSource(spec, label=label)
     path = Path(str(spec))
-    return DesignSource(DesignResult.load(path), label=label or path.stem, path=str(path))
+    return DesignSource(DesignResult.load(path, trust=trust), label=label or path.stem, path=str(path))

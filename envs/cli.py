@@ -2,33 +2,110 @@
 ``video.py``, ...): the one-line error convention, vector/matrix flags, and the episode set-up
 flags with their translation into :class:`envs.config.EpisodeConfig` (the flag <-> env keyword
 table is in :mod:`envs.config`).  The policy flags are in :mod:`controllers.cli`.
+
+The error convention (:func:`run_main`, :class:`Parser`): every failure the user can cause
+ends with one line on stderr and a fixed exit status --
+
+=====================================================  ======  ===================================
+what                                                   status  line
+=====================================================  ======  ===================================
+bad flag or value (argparse, ValueError, CLIError)     2       ``error: <what>, naming the value``
+file system (missing, a directory, disk full,          2       ``error: <path>: <reason>``
+read-only, permission)
+out of memory                                          2       ``error: out of memory ...``
+Ctrl-C (SIGINT)                                        130     ``interrupted; nothing written``
+SIGTERM                                                143     ``terminated; nothing written``
+=====================================================  ======  ===================================
+
+(on an interrupt the line names the files that were complete and kept instead, if any).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["CLIError", "run_main", "vector", "matrix", "add_env_arg", "add_episode_args", "add_measure_args",
-           "add_video_args", "config_from_args", "pairs", "lqr_weights"]
+__all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "add_env_arg", "add_episode_args",
+           "add_measure_args", "add_video_args", "config_from_args", "pairs", "lqr_weights",
+           "OUT_DIR_HELP"]
+
+#: What ``--out DIR`` does with an existing folder (:class:`models.io.StagingDir`).
+OUT_DIR_HELP = ("output folder; it holds exactly this run afterwards: an earlier run's folder there is replaced "
+                "as a whole (atomically), a folder with other files is refused, nothing is written on an error")
 
 
 class CLIError(Exception):
     """A user error: reported as one line, exit status 2."""
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that clean-up (``finally``, staging folders) runs."""
+
+
+class Parser(argparse.ArgumentParser):
+    """``argparse.ArgumentParser`` whose errors are one line (``error: ... (see PROG --help)``,
+    exit status 2) instead of the whole usage."""
+
+    def error(self, message: str):  # noqa: D102 - argparse API
+        msg = " ".join(str(message).split())
+        self.exit(2, f"error: {msg} (see {self.prog} --help)\n")
+
+
+def _os_message(exc: OSError) -> str:
+    where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f is not None)
+    why = exc.strerror or str(exc)
+    return f"{where}: {why}" if where else why
+
+
+def _kept_line(kind: str) -> str:
+    from models.io import written
+
+    kept = written()
+    if not kept:
+        return f"{kind}; nothing written"
+    return f"{kind}; kept {', '.join(kept)} (complete), nothing else written"
+
+
 def run_main(main: Callable[[], int | None], errors: tuple[type[BaseException], ...] = ()) -> None:
-    """Call ``main()``; turn user errors (CLIError, ValueError, FileNotFoundError and ``errors``)
-    into a one-line message on stderr and exit status 2."""
+    """Call ``main()`` under the error convention of the module docstring: user errors
+    (CLIError, ValueError, OSError, MemoryError and ``errors``) as one line with exit status 2,
+    Ctrl-C as one line with 130, SIGTERM as one line with 143 (clean-up runs first: staged
+    output is removed)."""
+    import threading
+
+    prev = None
+    if threading.current_thread() is threading.main_thread():
+        def _term(signum, frame):
+            raise Terminated(signum)
+
+        prev = signal.signal(signal.SIGTERM, _term)
     try:
         rc = main()
-    except (CLIError, ValueError, FileNotFoundError, *errors) as exc:
+    except KeyboardInterrupt:
+        print(_kept_line("interrupted"), file=sys.stderr)
+        sys.exit(130)
+    except Terminated:
+        print(_kept_line("terminated"), file=sys.stderr)
+        sys.exit(143)
+    except (CLIError, ValueError, *errors) as exc:
         msg = " ".join(str(exc).split())
         print(f"error: {msg}", file=sys.stderr)
         sys.exit(2)
+    except OSError as exc:
+        print(f"error: {' '.join(_os_message(exc).split())}", file=sys.stderr)
+        sys.exit(2)
+    except MemoryError as exc:
+        detail = " ".join(str(exc).split())
+        print(f"error: out of memory{': ' + detail if detail else ''} (shorten --duration or use fewer --workers)",
+              file=sys.stderr)
+        sys.exit(2)
+    finally:
+        if prev is not None:
+            signal.signal(signal.SIGTERM, prev)
     sys.exit(rc or 0)
 
 
@@ -102,9 +179,11 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
 def add_measure_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("metrics")
     g.add_argument("--transient", type=float, metavar="S",
-                   help="'after the transient' starts at S seconds (default: a quarter of the run)")
+                   help="'after the transient' starts at S seconds, 0 <= S < the episode's duration "
+                        "(default: a quarter of the run)")
     g.add_argument("--converge-tol", type=float, default=0.1, metavar="F",
-                   help="converged: max_i |e_i| in the last 10%% of the run <= F x max(|e(0)|, |x_r|) (default 0.1)")
+                   help="converged: max_i |e_i| in the last 10%% of the run <= F x max(|e(0)|, |x_r|), F > 0 "
+                        "(default 0.1)")
 
 
 def add_video_args(p: argparse.ArgumentParser, *, out_flag: bool) -> None:

@@ -165,10 +165,21 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
     return kw
 
 
+#: Grid values per axis that :func:`validate_grid` builds the env for (longer axes: this many,
+#: evenly spaced, both ends included).
+VALIDATE_PER_AXIS = 256
+
+
 def validate_grid(env_id: str, base_kw: dict, axes, plant) -> None:
     """Build the env once per grid value (each axis on the base set-up): bad fields or values
-    raise ValueError before any episode runs."""
+    raise ValueError before any episode runs.  O(sum of axis lengths), not O(grid points);
+    an axis longer than :data:`VALIDATE_PER_AXIS` is checked at that many evenly spaced values
+    (ends included) -- a bad value in between still stops the sweep with its ValueError when
+    its episode runs."""
     for name, values in axes:
+        if len(values) > VALIDATE_PER_AXIS:
+            idx = np.unique(np.linspace(0, len(values) - 1, VALIDATE_PER_AXIS).round().astype(int))
+            values = [values[i] for i in idx]
         for v in values:
             kw = apply_field(base_kw, name, v, plant)
             try:

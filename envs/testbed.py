@@ -14,13 +14,12 @@ defaults and their differences from ``gym.make``'s: :mod:`envs.config`.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from models.io import StagingDir, to_jsonable
+from models.io import StagingDir, check_file_target, to_jsonable, write_json
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
@@ -189,8 +188,7 @@ def describe_run(env, traj) -> dict[str, Any]:
 
 
 def _write_files(stage: StagingDir, traj, env, doc, plot: bool, title: str) -> None:
-    with open(stage.path("metrics.json"), "w") as fh:
-        json.dump(doc, fh, indent=1)
+    write_json(stage.path("metrics.json"), doc)
     np.savez_compressed(stage.path("trajectory.npz"), t=traj["t"], x=traj["x"], x_r=traj["x_r"], u=traj["u"],
                         u_cmd=traj["u_cmd"], u_raw=traj["u_raw"], w=traj["w"], masses=traj["masses"],
                         mass_names=np.array(traj["mass_names"]), saturated=traj["saturated"],
@@ -208,21 +206,32 @@ def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = 
             title: str | None = None) -> dict[str, Any]:
     """One headless episode of ``source`` (a :class:`Source`); with ``out_dir`` write
     ``metrics.json``, ``trajectory.npz`` and ``trajectory.png`` there (and the video to
-    ``video``), all or nothing.
+    ``video``), all or nothing; ``out_dir`` holds exactly this run afterwards
+    (:class:`models.io.StagingDir`: an earlier run there is replaced, other content refused).
+    Before the episode runs: ``transient`` within the episode and ``converge_tol`` > 0
+    (:func:`envs.guards.check_measure_options`), the video path not a special file, and the
+    memory the episode needs against what is free (:func:`envs.guards.check_memory`).
 
     Returns ``{"metrics": ..., "traj": ..., "files": [...], "video": stats or None, "env_kwargs": ...}``.
     """
     from .video import VideoRecorder
 
+    from .guards import check_measure_options, check_memory, episode_bytes
+
     src = _as_source(source)
+    if video is not None:
+        check_file_target(video)
     vopt = None if video is None else {"width": width, "height": height}
     env, policy, desc, kw = prepare(cfg, src, video=vopt)
-    stage = StagingDir(out_dir) if out_dir is not None else None
+    stage = None
     rec = None
     ok = False
     try:
+        check_measure_options(transient, converge_tol, [env.unwrapped.t_final])
+        check_memory(*episode_bytes(env))
+        stage = StagingDir(out_dir) if out_dir is not None else None
         if video is not None:
-            vpath = Path(video)
+            vpath = check_file_target(video)  # a symlink is written through
             if stage is not None and vpath.resolve().parent == Path(out_dir).resolve():
                 vpath = stage.path(vpath.name)  # committed with the other files
             rec = VideoRecorder(env, vpath, fps=fps, speed=speed, quality=quality, title=title or src.label)

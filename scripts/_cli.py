@@ -5,14 +5,15 @@ convention (message on stderr, exit status 2, nothing half-written)."""
 from __future__ import annotations
 
 from controllers.cli import load_design, load_model, user_errors
-from envs.cli import CLIError, matrix, vector
+from envs.cli import CLIError, Parser, matrix, vector
 from envs.cli import run_main as _run_main
-from models.io import atomic_write
+from models.io import atomic_write, write_json
 
-__all__ = ["CLIError", "run_main", "vector", "matrix", "load_model", "load_design", "atomic_write"]
+__all__ = ["CLIError", "Parser", "run_main", "vector", "matrix", "load_model", "load_design", "atomic_write",
+           "write_json"]
 
 
 def run_main(main) -> None:
-    """Call ``main()``; turn user errors (ValueError, CLIError, LMIError, FileNotFoundError) into
-    a one-line message and exit status 2."""
+    """Call ``main()`` under :func:`envs.cli.run_main`'s convention (user errors -- ValueError,
+    CLIError, LMIError, OSError, MemoryError -- one line, exit 2; Ctrl-C 130; SIGTERM 143)."""
     _run_main(main, user_errors())

@@ -32,15 +32,16 @@ import sys
 
 import numpy as np
 
-from _cli import CLIError, atomic_write, load_model, matrix, run_main, vector
+from _cli import CLIError, Parser, load_model, matrix, run_main, vector, write_json
 
 
 def build_parser() -> argparse.ArgumentParser:
     from controllers.lmi import METHODS, RELAXATIONS
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("model", help="library model name or model file (JSON)")
     p.add_argument("method", choices=sorted(METHODS), help="design theorem")
-    p.add_argument("--out", required=True, help="design file to write (JSON)")
+    p.add_argument("--out", required=True, help="design file to write (JSON; replaced if it is a regular file, "
+                                                 "a symlink is written through, anything else is refused)")
     p.add_argument("--Q", help="state/error weight: scalar (x I), diagonal 1,2,.. or [[...]]")
     p.add_argument("--R", help="input weight: scalar, diagonal or [[...]]")
     p.add_argument("--reference", help="reference-model preset (envs.presets.REFERENCES), e.g. eq3.54")
@@ -163,11 +164,13 @@ def design(args):
 
 
 def main(argv=None) -> int:
+    from models.io import check_file_target
+
     args = build_parser().parse_args(argv)
+    check_file_target(args.out)  # refuse a special file before the solve, not after
     res = design(args)
     print(res.summary())
-    with atomic_write(args.out) as fh:
-        json.dump(res.to_dict(), fh, indent=1)
+    write_json(args.out, res.to_dict())
     print(f"wrote {args.out}")
     return 0
 

@@ -13,7 +13,13 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
   x0.<i>               initial-state component i                  param.<name>  plant parameter
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
-Episode k of every grid point and design uses seed --seed + k.  Writes to DIR, all or nothing:
+Episode k of every grid point and design uses seed --seed + k.  --backend ray [--address auto]
+runs the same episodes as Ray tasks (a local Ray, or a cluster); an episode that fails there is a
+failed row, not a crash.  A worker process that dies (OOM
+kill, segfault) has its episode run again on a fresh worker once, then the episode is a failed
+row (column "failed"; a warning names it); --task-timeout fails episodes that run too long.
+Grids of more than 100000 episodes need --yes.  Writes to DIR, all or nothing (DIR holds exactly
+this run afterwards: an earlier run's folder is replaced, a folder with other files refused):
   results.csv    one row per episode: design, grid values, seed, every metric, certificate
                  kind/bound/measured/holds/applies/reasons (byte-identical for any --workers)
   summary.json   per design: counts, where on the grid the certificate held / failed, where the
@@ -26,21 +32,31 @@ import argparse
 import sys
 
 from controllers.cli import add_policy_args, sources_from_args, user_errors
-from envs.cli import add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
+from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args,
+                      lqr_weights, run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
     from envs.metrics import METRIC_DOC
 
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_env_arg(p)
     add_policy_args(p, many=True)
     g = p.add_argument_group("sweep")
     g.add_argument("--grid", action="append", default=[], metavar="FIELD=SPEC",
                    help="a grid axis (repeatable; fields above)")
     g.add_argument("--episodes", type=int, default=1, help="episodes per grid point and design (default 1)")
-    g.add_argument("--workers", type=int, help="parallel processes (default: the CPU count)")
-    g.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    g.add_argument("--workers", type=int, help="parallel processes, >= 1 (default: the CPU count)")
+    g.add_argument("--task-timeout", type=float, metavar="S",
+                   help="fail an episode that runs longer than S seconds (its worker is killed; default: no limit)")
+    g.add_argument("--yes", action="store_true", help="run grids of more than 100000 episodes")
+    g.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: worker processes here (default); ray: Ray tasks (needs pip install -e '.[cluster]'; "
+                        "results.csv identical)")
+    g.add_argument("--address", metavar="ADDR",
+                   help="with --backend ray: the Ray cluster (auto: the cluster of this node; ray://HOST:10001); "
+                        "default: a local Ray with --workers CPUs")
+    g.add_argument("--out", required=True, metavar="DIR", help=OUT_DIR_HELP)
     numeric = sorted(k for k in METRIC_DOC if k != "divergence_reason")
     g.add_argument("--metric", default="error_after_transient", choices=numeric, metavar="NAME",
                    help="heat-map metric (default error_after_transient; booleans give the fraction of "
@@ -62,7 +78,8 @@ def main(argv=None) -> int:
     res = sweep(cfg, sources_from_args(args, *lqr_weights(args)), args.grid, out_dir=args.out,
                 episodes=args.episodes, workers=args.workers, metric=args.metric, heatmap_axes=args.heatmap_axes,
                 transient=args.transient, converge_tol=args.converge_tol, progress=not args.no_progress,
-                log_color=args.log_color)
+                log_color=args.log_color, task_timeout=args.task_timeout, yes=args.yes, backend=args.backend,
+                address=args.address)
     s = res["summary"]
     print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
     for label, d in s["designs"].items():
@@ -72,6 +89,10 @@ def main(argv=None) -> int:
               f"{c['not_applicable_but_held']}, stable {c['not_applicable_but_stable']}; diverged {c['diverged']}")
     for f in res["files"]:
         print(f"wrote {f}")
+    if res["failed"]:
+        print(f"warning: {len(res['failed'])} episode(s) failed (column 'failed' of results.csv): "
+              + "; ".join(f"episode {r['episode']} ({r['design']}): {r['failed']}" for r in res["failed"][:3])
+              + ("; ..." if len(res["failed"]) > 3 else ""), file=sys.stderr)
     return 0
 
 

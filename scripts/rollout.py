@@ -4,7 +4,8 @@
     python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr}) [set-up flags]
                               [--out DIR] [--video out.mp4]
 
-Writes to DIR (default runs/rollout), all or nothing:
+Writes to DIR (default runs/rollout), all or nothing; DIR holds exactly this run afterwards (an
+earlier run's folder is replaced as a whole, a folder with other files is refused):
   metrics.json    ISE/IAE of the tracking error, control energy, realized J = int e'Qe + u'Ru dt,
                   max |u|, final error, error after the transient, converged/diverged and why,
                   saturation, and certificate: {kind, bound, measured, holds, applies, reasons}
@@ -26,17 +27,17 @@ import argparse
 import sys
 
 from controllers.cli import add_policy_args, source_from_args, user_errors
-from envs.cli import (add_env_arg, add_episode_args, add_measure_args, add_video_args, config_from_args, lqr_weights,
-                      run_main)
+from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_video_args,
+                      config_from_args, lqr_weights, run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_env_arg(p)
     add_policy_args(p)
     add_episode_args(p)
     add_measure_args(p)
-    p.add_argument("--out", default="runs/rollout", metavar="DIR", help="output folder (default runs/rollout)")
+    p.add_argument("--out", default="runs/rollout", metavar="DIR", help=OUT_DIR_HELP + " (default runs/rollout)")
     p.add_argument("--no-plot", action="store_true", help="skip trajectory.png")
     add_video_args(p, out_flag=True)
     return p

@@ -16,15 +16,17 @@ import argparse
 import sys
 
 from controllers.cli import add_policy_args, source_from_args, user_errors
-from envs.cli import add_env_arg, add_episode_args, add_video_args, config_from_args, lqr_weights, run_main
+from envs.cli import Parser, add_env_arg, add_episode_args, add_video_args, config_from_args, lqr_weights, run_main
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_env_arg(p)
     add_policy_args(p)
     add_episode_args(p)
-    p.add_argument("--out", required=True, metavar="FILE.mp4", help="video file to write")
+    p.add_argument("--out", required=True, metavar="FILE.mp4",
+                   help="video file to write (replaced if it is a regular file; a symlink is written through; "
+                        "anything else is refused)")
     add_video_args(p, out_flag=False)
     return p
 
