@@ -87,8 +87,9 @@ TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
 def test_cartpole_mjcf_identified_against_table_2_1():
     """Thesis Sec. 2.5.1 from the project's MJCF instead of eq. (2.48): the same grid (31 x 5 x 5),
     the same premises (triangles on |x1| at 0 .. pi/3) and the masses m in [2, 3], M in [8, 10]
-    as interval parameters (MuJoCo evaluated at the mass bounds).  Same tolerances as the
-    equation-based reproduction (tests/seeds/test_thesis_ch2_identification.py)."""
+    as interval parameters (MuJoCo evaluated at the mass bounds; x2' is monotone in each mass,
+    so the corners give the exact range, the same as the branch and bound on eq. 2.48).  Same
+    tolerances as the equation-based reproduction (tests/seeds/test_thesis_ch2_identification.py)."""
     model = identify_mujoco(
         cartpole_mjcf(CartPoleParams()), state=["q:hinge", "v:hinge"], inputs=["force"],
         domain=[[-PI / 3, PI / 3], [-4, 4]], input_domain=[[-1000, 1000]],
@@ -100,12 +101,12 @@ def test_cartpole_mjcf_identified_against_table_2_1():
     print("\nMJCF cart-pole: a21", model.A[:, 1, 0].round(4), "thesis", T[:, 0])
     print("                da21", dA[:, 1, 0].round(4), "thesis", T[:, 3])
     assert np.allclose(model.A[:, 0], [[0, 1]] * 5, atol=1e-9)
-    assert np.allclose(model.A[:, 1, 0], T[:, 0], rtol=0.01)
+    assert np.allclose(model.A[:, 1, 0], T[:, 0], rtol=0.007)
     assert np.allclose(model.A[:, 1, 1], 0, atol=1e-9)
-    assert np.allclose(model.B[:, 1, 0], T[:, 2], rtol=0.005)
-    assert np.allclose(dA[:, 1, 0], T[:, 3], rtol=0.12)
-    assert np.allclose(dB[:, 1, 0], T[:, 5], rtol=0.03)
-    assert np.allclose(dA[:, 1, 1], T[:, 4], atol=0.011)
+    assert np.allclose(model.B[:, 1, 0], T[:, 2], atol=1.2e-4)
+    assert np.allclose(dB[:, 1, 0], T[:, 5], atol=1.2e-4)
+    assert np.allclose(dA[1:4, 1, 0], T[1:4, 3], rtol=0.03) and np.allclose(dA[:, 1, 0], T[:, 3], rtol=0.12)
+    assert np.allclose(dA[1:4, 1, 1], T[1:4, 4], atol=0.0011) and np.allclose(dA[:, 1, 1], T[:, 4], atol=0.0063)
     assert ident["train_coverage"]["coverage"] == 1.0
     assert ident["n_constraints"] == 2 * (3 * 775 + 5 * 3)
 
