@@ -87,8 +87,8 @@ TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
 def test_cartpole_mjcf_identified_against_table_2_1():
     """Thesis Sec. 2.5.1 from the project's MJCF instead of eq. (2.48): the same grid (31 x 5 x 5),
     the same premises (triangles on |x1| at 0 .. pi/3) and the masses m in [2, 3], M in [8, 10]
-    as interval parameters (MuJoCo evaluated at the mass bounds; x2' is monotone in each mass,
-    so the corners give the exact range, the same as the branch and bound on eq. 2.48).  Same
+    as interval parameters (MuJoCo evaluated at the mass bounds; on the thesis's grid these
+    corner values agree with the branch and bound of eq. 2.48 to 1e-6 rad/s^2).  Same
     tolerances as the equation-based reproduction (tests/seeds/test_thesis_ch2_identification.py)."""
     model = identify_mujoco(
         cartpole_mjcf(CartPoleParams()), state=["q:hinge", "v:hinge"], inputs=["force"],
