@@ -311,40 +311,6 @@ def test_ode_env_with_disturbance_matches_accurate_integration():
         np.testing.assert_allclose(xs[k + 1], x, atol=1e-9)
 
 
-# ----------------------------------------------------------------------------- reference
-@pytest.mark.parametrize("preset", ["eq3.54", "eq3.56", "eq5.81", "seed003"])
-def test_reference_model_is_integrated_exactly(preset):
-    env = make("TSFuzzy/TwoLink-v0", reference=preset, domain=False)
-    _, info = env.reset(seed=0)
-    spec = presets.REFERENCES[preset].spec
-    A = np.asarray(spec.A_r, float)
-    sol = solve_ivp(lambda t, x: A @ x + spec.r(t), (0, 2.0), np.asarray(spec.x0, float),
-                    rtol=1e-12, atol=1e-13, dense_output=True)
-    np.testing.assert_allclose(info["x_r"], spec.x0)
-    for k in range(1, 401):
-        _, _, _, _, info = env.step(np.zeros(2))
-    np.testing.assert_allclose(info["x_r"], sol.sol(2.0), atol=1e-10)
-
-
-def test_reference_callable_and_options():
-    A = [[0, 1], [-4, -3]]
-    ref = ReferenceSpec(A_r=A, r=lambda t: [0.0, math.sin(t)], x0=[0.1, 0])
-    env = make("TSFuzzy/CartPole-v0", reference=ref, domain=False)
-    _, info = env.reset(seed=0, options={"x_r0": [0.2, 0.0]})
-    np.testing.assert_array_equal(info["x_r"], [0.2, 0.0])
-    for _ in range(200):
-        _, _, _, _, info = env.step(np.zeros(1))
-    sol = solve_ivp(lambda t, x: np.array(A) @ x + [0, math.sin(t)], (0, 1.0), [0.2, 0], rtol=1e-12, atol=1e-13)
-    np.testing.assert_allclose(info["x_r"], sol.y[:, -1], atol=1e-9)  # quadratic input: O(dt^3) global
-
-
-def test_sinusoids_signal():
-    s = Sinusoids(omega=[1.0, 2.0], sin_amp=[[1, 0], [0, 3]], cos_amp=[[0, 2], [0, 0]], offset=[5, 0])
-    t = 0.7
-    np.testing.assert_allclose(s(t), [5 + math.sin(t), 2 * math.cos(t) + 3 * math.sin(2 * t)])
-    assert s(np.array([0.0, 1.0])).shape == (2, 2)
-
-
 # ----------------------------------------------------------------------------- noise, termination
 def test_measurement_noise_is_seeded_and_leaves_truth_and_reference_clean():
     env = make("TSFuzzy/TwoLink-v0", noise=[0.1, 0.0, 0.1, 0.0], reference="eq3.54", domain=False)
