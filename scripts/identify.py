@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from _cli import CLIError, atomic_write, run_main, vector
+from _cli import CLIError, Parser, run_main, vector, write_json
 
 
 def _list(text: str | None) -> list[str]:
@@ -62,7 +62,7 @@ def _masses(items) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mjcf", help="MJCF file (any MuJoCo model)")
     p.add_argument("--state", required=True, help="comma-separated q:JOINT / v:JOINT entries")
     p.add_argument("--inputs", required=True, help="comma-separated actuator names")
@@ -146,12 +146,12 @@ def summary(model) -> str:
 
 
 def main(argv=None) -> int:
+    from models.io import check_file_target
     args = build_parser().parse_args(argv)
+    check_file_target(args.out)  # refuse a special file before the sampling, not after
     model = identify(args)
     print(summary(model))
-    from models.ts_model import dumps_json
-    with atomic_write(args.out) as fh:
-        fh.write(dumps_json(model.to_dict(), indent=1))
+    write_json(args.out, model.to_dict())
     print(f"wrote {args.out}")
     return 0
 
