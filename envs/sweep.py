@@ -199,6 +199,8 @@ def _worker_main(conn, initargs, parent_pid: int) -> None:
 
     _signal.signal(_signal.SIGINT, _signal.SIG_IGN)
     _signal.signal(_signal.SIGTERM, _signal.SIG_DFL)
+    if hasattr(_signal, "pthread_sigmask"):  # blocked by the parent around the start (see _Worker)
+        _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {_signal.SIGINT, _signal.SIGTERM})
     _worker_init(*initargs)
     while True:
         try:
@@ -230,8 +232,18 @@ class _Worker:
 
     def __init__(self, ctx, initargs):
         self.conn, child = ctx.Pipe(duplex=True)
+        import signal as _signal
+        import threading
+
         self.proc = ctx.Process(target=_worker_main, args=(child, initargs, os.getpid()), daemon=True)
-        self.proc.start()
+        hold = hasattr(_signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+        # a Ctrl-C during the fork must not reach the child before it ignores SIGINT (a traceback)
+        old = _signal.pthread_sigmask(_signal.SIG_BLOCK, {_signal.SIGINT, _signal.SIGTERM}) if hold else None
+        try:
+            self.proc.start()
+        finally:
+            if hold:
+                _signal.pthread_sigmask(_signal.SIG_SETMASK, old)
         child.close()
         self.task: _Task | None = None
         self.deadline: float | None = None

@@ -1,0 +1,296 @@
+"""The scripts under faults (issue 13 items 1, 2, 3, 4, 5, 9, 11, 14): a killed worker, signals,
+special and read-only outputs, reruns into the same folder, tampered or foreign designs, values
+that must be refused -- one line on stderr, a fixed exit status, nothing half-written."""
+from __future__ import annotations
+
+import errno
+import importlib.util
+import json
+import os
+import signal
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from controllers.cli import user_errors
+from envs.cli import run_main
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPTS = ROOT / "scripts"
+LEE4 = "TSFuzzy/Lee4-v0"
+
+
+def _load(name: str):
+    if str(SCRIPTS) not in sys.path:
+        sys.path.insert(0, str(SCRIPTS))      # design.py imports _cli
+    spec = importlib.util.spec_from_file_location(f"_faults_{name}", SCRIPTS / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+rollout, evaluate, design_cli = _load("rollout"), _load("evaluate"), _load("design")
+
+
+def call(capsys, mod, argv):
+    """(exit status, stdout, stderr) of ``mod.main(argv)`` under the scripts' error handler."""
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: mod.main([str(a) for a in argv]), user_errors())
+    out, err = capsys.readouterr()
+    return ex.value.code, out, err
+
+
+def one_line(code, err, pattern, status=2):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == status and len(lines) == 1 and pattern in lines[0], (code, err)
+    return lines[0]
+
+
+def popen(script, *args, **kw):
+    return subprocess.Popen([sys.executable, str(SCRIPTS / script), *map(str, args)], cwd=str(ROOT),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def children(pid: int) -> list[int]:
+    """The forked worker processes of ``pid`` (children with its command line) from /proc
+    (no psutil; other short-lived children, e.g. of library imports, are left out)."""
+    out = []
+    try:
+        me = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return out
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            kids = [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            continue
+        for c in kids:
+            try:
+                if Path(f"/proc/{c}/cmdline").read_bytes() == me:
+                    out.append(c)
+            except OSError:
+                pass
+    return out
+
+
+def wait_for(pred, timeout=60.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        v = pred()
+        if v:
+            return v
+        time.sleep(0.05)
+    raise AssertionError("timed out waiting")
+
+
+def leftovers(folder: Path) -> list[str]:
+    return [p.name for p in folder.iterdir() if p.name.endswith((".partial", ".old", ".tmp"))]
+
+
+# ----------------------------------------------------------------- item 1: dead workers
+def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
+    out = tmp_path / "sw"
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "10",
+              "--workers", "2", "--no-progress", "--out", out)
+    try:
+        kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
+        time.sleep(0.5)                      # both are inside an episode now
+        os.kill(kids[0], signal.SIGKILL)
+        stdout, stderr = p.communicate(timeout=120)
+    finally:
+        p.kill()
+    assert p.returncode == 0, stderr
+    assert f"worker {kids[0]} killed by signal SIGKILL during episode" in stderr and "running it again" in stderr
+    lines = (out / "results.csv").read_text().splitlines()
+    assert len(lines) == 5 and "failed" not in lines[0]          # the lost episode was re-run
+    assert not leftovers(tmp_path) and "4 episodes in" in stdout
+
+
+# ----------------------------------------------------------------- item 4: signals
+@pytest.mark.parametrize("sig, status, line", [(signal.SIGTERM, 143, "terminated; nothing written"),
+                                               (signal.SIGINT, 130, "interrupted; nothing written")])
+def test_a_signal_gives_one_line_its_status_and_no_partial_folder(tmp_path, sig, status, line):
+    out = tmp_path / "run"
+    p = popen("rollout.py", LEE4, "--baseline", "lqr", "--duration", "500", "--out", out)
+    try:
+        wait_for(lambda: leftovers(tmp_path))          # the staging folder exists: the episode runs
+        time.sleep(0.3)
+        p.send_signal(sig)
+        _, stderr = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == status and stderr.strip() == line, stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_on_a_parallel_sweep_is_one_line_and_stops_the_workers(tmp_path):
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "200",
+              "--workers", "2", "--no-progress", "--out", tmp_path / "sw", start_new_session=True)
+    try:
+        kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
+        time.sleep(0.5)
+        os.killpg(p.pid, signal.SIGINT)                  # what Ctrl-C in a terminal does
+        _, stderr = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130 and stderr.strip() == "interrupted; nothing written", stderr
+    wait_for(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), timeout=10)
+    assert list(tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------- item 14: argparse
+def test_argparse_errors_are_one_line(tmp_path):
+    r = subprocess.run([sys.executable, str(SCRIPTS / "evaluate.py"), LEE4, "--workers", "two", "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True, cwd=str(ROOT))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("error: argument --workers: invalid int value: 'two' (see evaluate.py --help)")
+    r = subprocess.run([sys.executable, str(SCRIPTS / "rollout.py")], capture_output=True, text=True, cwd=str(ROOT))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "required: ENV_ID" in r.stderr
+
+
+# ----------------------------------------------------------------- item 11: values refused
+@pytest.mark.parametrize("extra, pattern", [
+    (["--workers", "0"], "--workers must be a positive integer, got 0"),
+    (["--workers", "-3"], "--workers must be a positive integer, got -3"),
+    (["--converge-tol", "-1"], "--converge-tol must be > 0, got -1.0"),
+    (["--transient", "100"], "--transient 100 s is not within the episode (duration 0.2 s)"),
+    (["--transient", "nan"], "--transient must be finite, got nan"),
+    (["--task-timeout", "-1"], "--task-timeout must be > 0 s, got -1.0"),
+    (["--grid", "x0.1=0:1:1000", "--grid", "x0.2=0:1:200"], "= 400000 episodes, more than 100000; pass --yes"),
+])
+def test_evaluate_refuses_bad_values(tmp_path, capsys, extra, pattern):
+    code, _, err = call(capsys, evaluate, [LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--duration", "0.2",
+                                           *extra, "--out", tmp_path / "o"])
+    one_line(code, err, pattern)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("extra, pattern", [
+    (["--transient", "5", "--duration", "1"], "--transient 5 s is not within the episode (duration 1 s)"),
+    (["--converge-tol", "0"], "--converge-tol must be > 0"),
+    (["--duration", "1e9"], "the episode needs about"),
+])
+def test_rollout_refuses_bad_values_and_runs_that_do_not_fit_in_memory(tmp_path, capsys, extra, pattern):
+    t0 = time.monotonic()
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", *extra, "--out", tmp_path / "o"])
+    line = one_line(code, err, pattern)
+    assert time.monotonic() - t0 < 10 and list(tmp_path.iterdir()) == []
+    if "memory" in line:
+        assert "1e+09 s at 1 ms: 1000000000001 steps" in line and "is available" in line
+
+
+# ----------------------------------------------------------------- items 2, 3: what is written over
+def test_outputs_that_are_files_directories_devices_or_fifos(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("keep")
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", f])
+    one_line(code, err, f"refusing to write the folder {f}: it is not a regular file")
+    d = tmp_path / "adir"
+    d.mkdir()
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--design", d, "--out", tmp_path / "o"])
+    assert code == 2          # argparse: --design and --baseline exclude each other
+    code, _, err = call(capsys, rollout, [LEE4, "--design", d, "--out", tmp_path / "o"])
+    one_line(code, err, f"{d}: Is a directory")
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    code, _, err = call(capsys, design_cli, ["pendulum_2rule", "stabilize", "--out", fifo])
+    one_line(code, err, f"refusing to write {fifo}: it is a FIFO, not a regular file")
+    if os.geteuid() == 0:      # a device node like /dev/full (1, 7), made in tmp_path
+        dev = tmp_path / "full"
+        os.mknod(dev, stat.S_IFCHR | 0o666, os.makedev(1, 7))
+        code, _, err = call(capsys, design_cli, ["pendulum_2rule", "stabilize", "--out", dev])
+        one_line(code, err, f"refusing to write {dev}: it is a character device")
+        assert stat.S_ISCHR(os.stat(dev).st_mode)
+    assert f.read_text() == "keep" and not list(d.iterdir()) and not (tmp_path / "o").exists()
+    assert not leftovers(tmp_path)
+
+
+def test_design_file_through_a_symlink_with_the_umask_mode(tmp_path, capsys):
+    real = tmp_path / "real.json"
+    link = tmp_path / "d.json"
+    link.symlink_to(real)
+    old = os.umask(0o022)
+    try:
+        code, out, err = call(capsys, design_cli, ["pendulum_2rule", "stabilize", "--out", link])
+    finally:
+        os.umask(old)
+    assert code == 0, err
+    assert link.is_symlink() and stat.S_IMODE(os.stat(real).st_mode) == 0o644
+    json.loads(real.read_text(), parse_constant=lambda c: pytest.fail(f"bare {c} in the design file"))
+
+
+@pytest.mark.parametrize("code_", [errno.ENOSPC, errno.EROFS])
+def test_disk_full_or_read_only_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch, code_):
+    from models import io
+
+    def full(fd):
+        raise OSError(code_, os.strerror(code_))
+    monkeypatch.setattr(io.os, "fsync", full)
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", tmp_path / "o"])
+    line = one_line(code, err, os.strerror(code_))
+    assert "Traceback" not in err and line.startswith("error: ")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_out_of_memory_error_is_one_line(tmp_path, capsys, monkeypatch):
+    import envs.testbed as tb
+
+    def oom(*a, **k):
+        raise MemoryError("Unable to allocate 7.45 TiB for an array")
+    monkeypatch.setattr(tb, "run_episode", oom)
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", tmp_path / "o"])
+    one_line(code, err, "error: out of memory: Unable to allocate 7.45 TiB")
+    assert list(tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------- item 5: reruns
+def test_reruns_replace_the_folder_and_foreign_folders_are_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    base = [LEE4, "--baseline", "zero", "--duration", "0.2", "--out", out]
+    assert call(capsys, rollout, base)[0] == 0
+    assert (out / "trajectory.png").exists()
+    assert call(capsys, rollout, base + ["--no-plot"])[0] == 0
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.npz"]   # no stale plot
+
+    sw = tmp_path / "sw"
+    grid = [LEE4, "--grid", "x0.0=0.1,0.2", "--duration", "0.2", "--workers", "1", "--no-progress", "--out", sw]
+    assert call(capsys, evaluate, grid[:1] + ["--baseline", "zero"] + grid[1:])[0] == 0
+    assert call(capsys, evaluate, grid[:1] + ["--baseline", "lqr"] + grid[1:])[0] == 0
+    assert sorted(p.name for p in sw.iterdir()) == ["heatmap_lqr.png", "results.csv", "summary.json"]
+
+    (out / "notes.txt").write_text("mine")
+    code, _, err = call(capsys, rollout, base)
+    one_line(code, err, f"refusing to replace {out}: it holds notes.txt")
+    assert (out / "notes.txt").read_text() == "mine" and not leftovers(tmp_path)
+
+
+# ----------------------------------------------------------------- item 9: --trust-design, plant check
+def test_trust_design_flag_and_the_plant_check_that_it_never_skips(tmp_path, capsys):
+    from controllers.lmi import METHODS
+    from models.library import get_model
+
+    d = METHODS["stabilize"](get_model("pendulum_2rule")).to_dict()    # plant cartpole: 2 states, 1 input
+    no_fp = dict(d, model_fingerprint=None)
+    stripped = dict(no_fp, model={**d["model"], "meta": {k: v for k, v in d["model"]["meta"].items()
+                                                         if k != "plant"}})
+    paths = {}
+    for name, doc in (("no_fp", no_fp), ("stripped", stripped)):
+        paths[name] = tmp_path / f"{name}.json"
+        paths[name].write_text(json.dumps(doc))
+    run = ["--duration", "0.1", "--no-plot", "--out", tmp_path / "o"]
+
+    code, _, err = call(capsys, rollout, ["TSFuzzy/CartPole-v0", "--design", paths["no_fp"], *run])
+    one_line(code, err, "no model fingerprint")
+    code, out, err = call(capsys, rollout, ["TSFuzzy/CartPole-v0", "--design", paths["no_fp"], "--trust-design", *run])
+    assert code == 0, err
+    # the same size as the buck converter: the plant name is gone, the state units still differ
+    code, _, err = call(capsys, rollout, ["TSFuzzy/Buck-v0", "--design", paths["stripped"], "--trust-design", *run])
+    one_line(code, err, "state 1 is 'theta [rad]' in the model but in A on the plant")
+    code, _, err = call(capsys, evaluate, ["TSFuzzy/Buck-v0", "--design", paths["stripped"], "--trust-design",
+                                           "--grid", "x0.0=0.1", "--duration", "0.1", "--out", tmp_path / "e"])
+    one_line(code, err, "in A on the plant")
+    assert "--trust-design" in rollout.build_parser().format_help()
