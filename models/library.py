@@ -190,7 +190,8 @@ def pendulum_2rule(beta_deg: float = 75.0) -> TSModel:
                                                "beta_deg": beta_deg}})
 
 
-def lee4_4rule(a: float = 0.8, b: float = 0.6, ad1: float = 1.0, ad2: float = 1.0) -> TSModel:
+def lee4_4rule(a: float = 0.8, b: float = 0.6, ad1: float = 1.0, ad2: float = 1.0,
+               d1_factor: str = "exact") -> TSModel:
     """Four-state example of thesis eq. (4.30) (Sec. 4.3.5/4.5.1, from [2, 40]).
 
     The nominal system (d1 = d2 = 0) is
@@ -207,10 +208,16 @@ def lee4_4rule(a: float = 0.8, b: float = 0.6, ad1: float = 1.0, ad2: float = 1.
     the printed A_11 = A_21, A_31 = A_41, A_12 = A_32, A_22 = A_42 and B_11 = B_21.  Boxes:
     theta_1 in ad1 [-1, 1]/sqrt(8), rate ad1 [-1, 1]/(2 sqrt(8)); theta_2 in ad2 [-1, 1]/2, rate
     ad2 [-1, 1]/4.  D_i = [[0,0],[0.1,0],[0,0],[0,0.1]] (Sec. 4.5.1), C = [0, 0.1, 0, 0.1].
-    The norm-bounded form used by the fixed-Lyapunov theorems is the exact rank factorization of
-    each theta_l-term (``parametric_to_norm_bounded``); the thesis prints a rank-one factor for
-    the d1-term that over-bounds row 3, so its gamma^2 is not expected to match to the digit.
+    The norm-bounded form used by the fixed-Lyapunov theorems is, with ``d1_factor="exact"``, the exact
+    rank factorization of each theta_l-term (``parametric_to_norm_bounded``).  ``d1_factor="thesis"``
+    uses the factors printed on p. 75 instead: for the rules with z1 = a^2,
+    dA = [0, 1/a, a, 0]' d1 [a/2, a, 3a/4, 0] (rank one; its row 3 is not the model's [0, a^2, 0, 0]) and
+    dB = [a, 0, 0, 0]' d1 [a] as a term of its own; for z1 = 0 the exact [0, 1, 0, 0]' d1 [0.5, 1, 0.75, 0];
+    the d2-term [1, 0, 0, 1]' d2 [0, 0, z2, 0]; every factor scaled by sqrt of the box half-width
+    (|Delta| <= 1).  With it Thm 4.4 gives the thesis's min gamma^2 = 0.087 to 3 %.
     """
+    if d1_factor not in ("exact", "thesis"):
+        raise ValueError(f"d1_factor must be 'exact' or 'thesis', got {d1_factor!r}")
     for name, v in (("a", a), ("b", b)):
         if not v > 0:
             raise ValueError(f"{name} must be positive, got {v!r}")
@@ -240,9 +247,27 @@ def lee4_4rule(a: float = 0.8, b: float = 0.6, ad1: float = 1.0, ad2: float = 1.
                          {"x1sq": "small", "sinc3": "one"}, {"x1sq": "small", "sinc3": "low"}))
     D = np.tile([[[0.0, 0.0], [0.1, 0.0], [0.0, 0.0], [0.0, 0.1]]], (4, 1, 1))
     inf = math.inf
+    if d1_factor == "exact":
+        nb = parametric_to_norm_bounded(A, B, par)[2]
+    else:
+        s1 = math.sqrt(ad1 / math.sqrt(8))
+        s2 = math.sqrt(ad2 / 2)
+        M1, N11 = np.zeros((4, 4, 1)), np.zeros((4, 1, 4))
+        Mb, N2b = np.zeros((4, 4, 1)), np.zeros((4, 1, 1))
+        M2, N12 = np.zeros((4, 4, 1)), np.zeros((4, 1, 4))
+        for i in range(4):
+            if z1[i + 1] > 0:
+                M1[i, :, 0], N11[i, 0] = [0, 1 / a, a, 0], [a / 2, a, 3 * a / 4, 0]
+                Mb[i, :, 0], N2b[i, 0, 0] = [a, 0, 0, 0], a
+            else:
+                M1[i, :, 0], N11[i, 0] = [0, 1, 0, 0], [0.5, 1, 0.75, 0]
+            M2[i, :, 0], N12[i, 0] = [1, 0, 0, 1], [0, 0, z2[i + 1], 0]
+        nb = NormBounded((s1 * M1, s1 * Mb, s2 * M2), (s1 * N11, np.zeros((4, 1, 4)), s2 * N12),
+                         (np.zeros((4, 1, 1)), s1 * N2b, np.zeros((4, 1, 1))))
     return TSModel(
-        name="lee4_4rule", rule_base=rb, A=A, B=B, D=D, C=np.tile([[[0.0, 0.1, 0.0, 0.1]]], (4, 1, 1)),
-        parametric=par, norm_bounded=parametric_to_norm_bounded(A, B, par)[2],
+        name="lee4_4rule" if d1_factor == "exact" else "lee4_4rule_thesis_factor", rule_base=rb, A=A, B=B, D=D,
+        C=np.tile([[[0.0, 0.1, 0.0, 0.1]]], (4, 1, 1)),
+        parametric=par, norm_bounded=nb,
         domain=Domain(state=((-a, a), (-inf, inf), (-b, b), (-inf, inf))),
         state_names=("x1", "x2", "x3", "x4"), input_names=("u",),
         source="thesis eq. (4.30), Sec. 4.3.5 and 4.5.1 (rules by sector nonlinearity)",

@@ -9,7 +9,8 @@ from models.ts_model import TSModel
 from .core import LMIProblem
 
 __all__ = ["psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
-           "uncertainty_terms", "epsilon_vars", "with_uncertainty", "gains_from"]
+           "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "gains_from",
+           "model_terms", "operating_point", "feedforward", "trace_of"]
 
 
 def weight(name: str, W, size: int) -> np.ndarray:
@@ -99,17 +100,24 @@ def with_uncertainty(rows: list, terms, eps, Y, X) -> list:
 
 def epsilon_vars(prob: LMIProblem, model: TSModel, per_rule: bool, eq: str):
     """Scalar multipliers eps (shared over rules: eps[l]; per rule: eps[i][l]), each > 0."""
-    nb = model.norm_bounded
-    L = nb.n_terms
+    names = epsilon_names(model, per_rule)
     if per_rule:
-        eps = [[prob.scalar(f"eps_{i + 1}_{l + 1}") for l in range(L)] for i in range(model.n_rules)]
-        flat = [e for row in eps for e in row]
+        eps = [[prob.scalar(nm) for nm in row] for row in names]
+        flat = [(nm, e) for row_n, row in zip(names, eps) for nm, e in zip(row_n, row)]
     else:
-        eps = [prob.scalar(f"eps_{l + 1}") for l in range(L)]
-        flat = eps
-    for k, e in enumerate(flat):
-        prob.lmi(f"{eq} epsilon > 0", f"{e.name()}", [[e]], sense=">")
+        eps = [prob.scalar(nm) for nm in names]
+        flat = list(zip(names, eps))
+    for nm, e in flat:
+        prob.lmi(f"{eq} epsilon > 0", nm, [[e]], sense=">")
     return eps
+
+
+def epsilon_names(model: TSModel, per_rule: bool):
+    """Variable names of ``epsilon_vars`` (nested per rule when ``per_rule``), for ``finish``."""
+    L = model.norm_bounded.n_terms
+    if per_rule:
+        return [[f"eps_{i + 1}_{l + 1}" for l in range(L)] for i in range(model.n_rules)]
+    return [f"eps_{l + 1}" for l in range(L)]
 
 
 def gain_limit(prob: LMIProblem, Y, Xs, a1: float, a2: float, eq: str = "(4.77)-(4.78)"):
@@ -129,3 +137,101 @@ def gains_from(Xs, Y) -> np.ndarray:
     """K_j = X_j Y^-1 for all j (solved, not inverted)."""
     Y = 0.5 * (Y + Y.T)
     return np.stack([np.linalg.solve(Y, X.T).T for X in Xs])
+
+
+def trace_of(V):
+    """trace(V) of a square expression as sum_k e_k' V e_k (only ``@`` and ``+``, so it stays within
+    the engine's expression contract)."""
+    n = V.shape[0]
+    eye = np.eye(n)
+    return sum(eye[k:k + 1] @ V @ eye[:, k:k + 1] for k in range(n))
+
+
+def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can_robust: bool = True,
+                affine: bool = False, operating_point=None) -> bool:
+    """Refuse every model term a theorem would otherwise drop without a word; return the resolved
+    ``robust`` flag.
+
+    * descriptor matrices E_i (thesis Ch. 5): no theorem here uses them -> ValueError;
+    * affine terms a0_i (Table 2.3, eq. 2.50): only theorems with ``affine=True`` accept them, and
+      only with an ``operating_point`` (the virtual desired state x_d of Appendix A, eq. A.4-A.8);
+    * uncertainty (norm-bounded or parametric): ``robust=None`` means "use it if the model has it";
+      a theorem without a robust form (``can_robust=False``) refuses an uncertain model unless the
+      caller says ``robust=False`` (design for the nominal model, recorded in the result);
+      ``robust=True`` needs norm-bounded data (parametric-only models must be converted with
+      ``models.library.parametric_to_norm_bounded`` first).
+    """
+    name = model.name
+    if model.E is not None:
+        raise ValueError(f"{theorem}: model {name!r} is a descriptor model (E_i given); this theorem assumes "
+                         "E = I and would ignore E -- use a descriptor theorem (thesis Ch. 5)")
+    if model.a0 is not None:
+        if not affine:
+            raise ValueError(f"{theorem}: model {name!r} has affine terms a0_i, which this theorem cannot use "
+                             "(its conditions are for x' = A x + B u); stabilize, robust_stabilize, "
+                             "analyze_quadratic and analyze_slack accept them with operating_point=x_d "
+                             "(thesis Appendix A, eq. A.4-A.8)")
+        if operating_point is None:
+            raise ValueError(f"{theorem}: model {name!r} has affine terms a0_i; regulation to x = 0 is not "
+                             "possible with them -- give operating_point=x_d (the virtual desired state of "
+                             "thesis Appendix A, eq. A.4-A.8)")
+    has_nb, has_par = model.norm_bounded is not None, model.parametric is not None
+    if robust is None:
+        if (has_nb or has_par) and not can_robust:
+            kind = "norm-bounded" if has_nb else "parametric"
+            raise ValueError(f"{theorem}: model {name!r} carries {kind} uncertainty that this theorem does not "
+                             "use; pass robust=False to design for the nominal model, or use a robust theorem")
+        robust = has_nb or has_par
+    if robust:
+        if not can_robust:
+            raise ValueError(f"{theorem} has no robust form; robust=True is not available")
+        if not has_nb:
+            what = "only parametric uncertainty (convert it with parametric_to_norm_bounded)" if has_par \
+                else "no uncertainty"
+            raise ValueError(f"{theorem}: the robust form needs norm-bounded uncertainty; model {name!r} has {what}")
+    return bool(robust)
+
+
+def operating_point(model: TSModel, x_d, tol: float = 1e-9) -> dict:
+    """Virtual desired state of thesis Appendix A (eq. A.4-A.8) for x' = sum mu_i (A_i x + B_i u + a0_i).
+
+    With the feedforward u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu) (B_mu = sum mu_i B_i, ^+ the
+    pseudo-inverse) and u = sum mu_j K_j (x - x_d) + u_d, the error e = x - x_d obeys exactly
+    e' = sum_i sum_j mu_i mu_j (A_i + B_i K_j) e (eq. A.8), provided A_mu x_d + a0_mu lies in the range
+    of B_mu for every mu.  That is checked here for input matrices with a common range (then the
+    residual is affine in mu and vanishes everywhere iff it vanishes at every rule); other models
+    raise ValueError.  For the buck converter (eq. 2.50) this u_d is the feedforward
+    (x2d + V_D)/(V_in + V_D - R_M x1) of eq. (2.51) and forces x1d = x2d/R.
+    Returns {"x_d", "u_d_at_rules" (u_d at mu = e_i), "residual"}.
+    """
+    n, r = model.n_states, model.n_rules
+    x_d = np.asarray(x_d, dtype=float).reshape(-1)
+    if x_d.size != n or not np.all(np.isfinite(x_d)):
+        raise ValueError(f"operating_point must be {n} finite numbers, got {x_d.tolist()}")
+    a0 = np.zeros((r, n)) if model.a0 is None else model.a0
+    Bs = np.concatenate(list(model.B), axis=1)
+    rank_all = np.linalg.matrix_rank(Bs)
+    if any(np.linalg.matrix_rank(B) != rank_all for B in model.B):
+        raise ValueError(f"operating point: the input matrices B_i of model {model.name!r} do not share one "
+                         "range, so the feedforward of Appendix A cannot be checked at the rules")
+    U, S, _ = np.linalg.svd(Bs)
+    Ur = U[:, :rank_all]
+    f = np.einsum("rij,j->ri", model.A, x_d) + a0                    # A_i x_d + a0_i
+    res = f - f @ Ur @ Ur.T
+    scale = max(1.0, float(np.abs(f).max()))
+    worst = float(np.abs(res).max())
+    if worst > tol * scale:
+        i = int(np.argmax(np.abs(res).max(axis=1)))
+        raise ValueError(f"operating point x_d = {x_d.tolist()} cannot be held: A_i x_d + a0_i leaves the range of "
+                         f"B_i (rule {i + 1}, residual {res[i].tolist()})")
+    u_d = np.stack([-np.linalg.lstsq(model.B[i], f[i], rcond=None)[0] for i in range(r)])
+    return {"x_d": x_d, "u_d_at_rules": u_d, "residual": worst}
+
+
+def feedforward(model: TSModel, x_d, mu) -> np.ndarray:
+    """u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu) of ``operating_point`` at memberships ``mu`` (r,)."""
+    mu = np.asarray(mu, dtype=float)
+    x_d = np.asarray(x_d, dtype=float).reshape(-1)
+    a0 = 0.0 if model.a0 is None else mu @ model.a0
+    f = np.einsum("r,rij,j->i", mu, model.A, x_d) + a0
+    return -np.linalg.lstsq(np.einsum("r,rij->ij", mu, model.B), f, rcond=None)[0]

@@ -23,17 +23,16 @@ The transcription here is the same feasible set, written so that it is well cond
 """
 from __future__ import annotations
 
-import cvxpy as cp
 import numpy as np
 from scipy.integrate import quad
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation,
+from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
                      uncertainty_terms, weight, with_uncertainty)
-from .core import LMIProblem, assemble, he
+from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he
 from .relax import add_double_sum
-from .result import DesignResult
+from .result import DesignResult, finish
 
 __all__ = ["guaranteed_cost_tracking", "reference_energy"]
 
@@ -46,26 +45,58 @@ def reference_energy(r, tf: float, t0: float = 0.0) -> float:
     return float(val)
 
 
+def _u_max(u_max, m: int):
+    if u_max is None:
+        return None
+    u = np.atleast_1d(np.asarray(u_max, dtype=float)).reshape(-1)
+    if u.size == 1 and m > 1:
+        u = np.repeat(u, m)
+    if u.size != m or not np.all(np.isfinite(u)) or not np.all(u > 0):
+        raise ValueError(f"u_max must be {m} positive finite bounds (one per input), got {np.ravel(u_max).tolist()}")
+    return u
+
+
 def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float, *,
                              robust: bool | None = None, relaxation: str = "tuan",
                              reference_channel: str = "thesis", gain_limits: tuple[float, float] | None = None,
-                             solver: str = "CLARABEL", margin: float = 1e-6) -> DesignResult:
+                             u_max=None, u_level: float | None = None, u_search: int = 12,
+                             solver: str = "auto", margin: float = 1e-6) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
     ----------
-    model : T-S model (n states, m inputs); for ``robust`` it needs ``norm_bounded``.
+    model : T-S model (n states, m inputs); for ``robust`` it needs ``norm_bounded``.  Models with
+        affine terms a0 or descriptor matrices E are refused (ValueError).
     Q, R : weights of the cost (3.6), n x n and m x m (scalars are multiples of I).
     Ar : reference-model matrix (Hurwitz), eq. (3.4).
     x0, xr0 : initial plant and reference states (the bound depends on them, Remark 3.1).
     r_energy : int_0^tf r'r dt of the reference input over the horizon (see ``reference_energy``).
-    robust : Theorem 3.4 if True; default True when the model carries norm-bounded uncertainty.
+    robust : Theorem 3.4 if True; default True when the model carries norm-bounded uncertainty;
+        ``robust=False`` designs for the nominal model of an uncertain one (recorded in ``params``).
     relaxation : double-sum relaxation (see ``relax``); the thesis uses Lemma A.1 ("tuan").
     reference_channel : "thesis" keeps the I/a^2 of eq. (3.13) on all 2n augmented states;
         "reference" uses only the reference-input channel [0; I] (tighter, same proof).
     gain_limits : optional (a1, a2) of Remark 4.1.
+    u_max : optional input bounds (m,) [input units], an addition to the thesis (not one of its
+        equations): |u_k(t)| <= u_max_k for 0 <= t <= tf, so that actuator limits are never reached
+        and the certificate's hypotheses hold.  Derivation: the LMIs give
+        V' <= -e'Qe - u'Ru + a^2 r'r with V = xi' P xi (proof of Thm 3.2, eq. 3.13-3.17), hence for
+        t <= tf  V(xi(t)) <= V(xi(0)) + a^2 int_0^tf r'r <= alpha + a^2 int_0^tf r'r =: level (the
+        J0-type bound; (3.26) gives V(xi(0)) <= alpha).  On the ellipsoid xi' P xi <= L (L >= level)
+        |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(L K_jk P^-1 K_jk'), and with P = s Y^-1, K_j = X_j Y^-1
+        and l = L / s this is <= u_max_k iff  [[u_max_k^2 / l, X_jk], [X_jk', Y]] >= 0  (X_jk the k-th
+        row of X_j), imposed per rule j and input channel k together with alpha + t int r'r <= l.
+        The product of l and (X, Y) is not jointly convex, so l is searched: ``u_level`` fixes L
+        (original units); otherwise L runs over J0_free * 2^k (J0_free the bound without input
+        limits, ``u_search`` steps) and the smallest feasible L is refined by bisection (5 steps).
+        The bound assumes the trajectory stays in the model's domain (where the T-S model holds).
+    u_level : the level L of the input-bound ellipsoid (original units of J0), skipping the search.
     """
     n, m, r = model.n_states, model.n_inputs, model.n_rules
+    if robust is None and model.norm_bounded is None and model.parametric is not None:
+        raise ValueError(f"Theorem 3.4 needs norm-bounded uncertainty; model {model.name!r} has only parametric "
+                         "uncertainty (convert it with parametric_to_norm_bounded, or pass robust=False)")
+    robust = model_terms(model, "Theorem 3.2/3.4 guaranteed-cost tracking", robust=robust)
     Q = weight("Q", Q, n)
     R = weight("R", R, m)
     Ar = hurwitz("A_r", Ar, n)
@@ -75,12 +106,13 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         raise ValueError(f"x0 and xr0 must have {n} entries, got {x0.size} and {xr0.size}")
     if not (np.isfinite(r_energy) and r_energy >= 0):
         raise ValueError(f"r_energy must be a non-negative number, got {r_energy!r}")
-    if robust is None:
-        robust = model.norm_bounded is not None
-    if robust and model.norm_bounded is None:
-        raise ValueError(f"Theorem 3.4 needs norm-bounded uncertainty; model {model.name!r} has none")
     if reference_channel not in ("thesis", "reference"):
         raise ValueError(f"reference_channel must be 'thesis' or 'reference', got {reference_channel!r}")
+    umax = _u_max(u_max, m)
+    if u_level is not None and (umax is None or not (np.isfinite(u_level) and u_level > 0)):
+        raise ValueError(f"u_level needs u_max and must be a positive number, got {u_level!r}")
+    if not (isinstance(u_search, int) and u_search >= 1):
+        raise ValueError(f"u_search must be a positive integer, got {u_search!r}")
     theorem = "Theorem 3.4 (eq. 3.44-3.47)" if robust else "Theorem 3.2 (eq. 3.23-3.26)"
     eq_ii, eq_ij, eq_x0 = (("(3.45) phi_ii < 0", "(3.46) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.47)")
                            if robust else ("(3.24) phi_ii < 0", "(3.25) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.26)"))
@@ -91,54 +123,111 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     N = 2 * n
     D = T if reference_channel == "thesis" else T @ np.vstack([np.zeros((n, n)), np.eye(n)])
     xi0 = T @ np.concatenate([x0, xr0])
-
-    prob = LMIProblem(theorem, margin=margin)
-    Y = prob.sym("Y", N)
-    X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
-    g = prob.scalar("inv_a2")      # 1/a^2
-    t = prob.scalar("a2_bound")    # t >= a^2
-    alpha = prob.scalar("alpha")
-    prob.lmi("Y > 0", "Y", Y, sense=">")
-    # epigraph of the objective only (t >= a^2 = 1/g); the certificate uses a^2 = 1/g itself,
-    # so this is a plain constraint, not one of the theorem's LMIs
-    prob.constraint(cp.bmat([[t, 1.0], [1.0, g]]) >> 0)
-    prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
-    eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
     DDt = D @ D.T
+    Em = np.eye(m)
 
-    def phi(i, j):
-        H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
-        rows = [[H], [Sq @ Ie @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
-        if robust:
-            with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
-        return assemble(rows)
+    def build(level):
+        name = theorem if level is None else theorem + " with input bounds |u_k| <= u_max_k (addition)"
+        prob = LMIProblem(name, margin=margin)
+        Y = prob.sym("Y", N)
+        X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
+        g = prob.scalar("inv_a2")      # 1/a^2
+        t = prob.scalar("a2_bound")    # t >= a^2
+        alpha = prob.scalar("alpha")
+        prob.lmi("Y > 0", "Y", Y, sense=">")
+        # epigraph of the objective (t >= a^2 = 1/g), strict so that it passes the numpy check; the
+        # certificate uses a^2 = 1/g itself
+        prob.lmi("[[t, 1], [1, 1/a^2]] > 0 (objective epigraph t >= a^2)", "t", [[t], [1.0, g]], sense=">")
+        prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
+        eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
 
-    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
-                   pairs=model.rule_base.coactive_pairs())
-    prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0", [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
-    if gain_limits is not None:
-        gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
-    prob.minimize(alpha + t * r_energy)
-    sol = prob.solve(solver)
+        def phi(i, j):
+            H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
+            rows = [[H], [Sq @ Ie @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
+            if robust:
+                with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
+            return assemble(rows)
 
-    Yv = sol["Y"]
-    Kxi = gains_from([sol[f"X{j + 1}"] for j in range(r)], Yv)
-    K1 = Kxi[:, :, :n]
-    K2 = Kxi[:, :, n:] - K1
-    P_xi = s * np.linalg.inv(0.5 * (Yv + Yv.T))
-    P = T.T @ P_xi @ T                                   # back to x_bar = (x, xr)
+        add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
+                       pairs=model.rule_base.coactive_pairs())
+        prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
+                 [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
+        if gain_limits is not None:
+            gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
+        if level is not None:
+            lv = level / s
+            prob.lmi("alpha + t int r'r <= L/s (input-bound level)", "level",
+                     [[lv - alpha - t * r_energy]], sense=">=")
+            for j in range(r):
+                for k in range(m):
+                    prob.lmi("[[u_max_k^2 s/L, X_jk], [X_jk', Y]] > 0 (|u_k| <= u_max_k)", f"j={j + 1},k={k + 1}",
+                             [[umax[k] ** 2 / lv * np.ones((1, 1))], [(Em[k:k + 1] @ X[j]).T, Y]], sense=">")
+        prob.minimize(alpha + t * r_energy)
+        return prob
+
+    search = None
+    if umax is None:
+        sol = build(None).solve(solver)
+        level = None
+    elif u_level is not None:
+        level = float(u_level)
+        sol = build(level).solve(solver)
+    else:
+        free = build(None).solve(solver)
+        J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
+        tried, sol, level, lo = [], None, None, None
+        for k in range(u_search):
+            L = J0_free * 2.0 ** k
+            try:
+                cand = build(L).solve(solver)
+            except LMIError as exc:
+                tried.append((L, type(exc).__name__))
+                lo = L
+                continue
+            tried.append((L, "feasible"))
+            sol, level = cand, L
+            break
+        if sol is None:
+            raise InfeasibleDesign(theorem + " with input bounds", "infeasible",
+                                   [(f"|u_k| <= {umax.tolist()} on the level set L in [{J0_free:.4g}, "
+                                     f"{J0_free * 2.0 ** (u_search - 1):.4g}] (J0_free * 2^k; outcomes "
+                                     f"{sorted(set(st for _, st in tried))})", 1.0)])
+        if lo is not None:
+            hi = level
+            for _ in range(5):
+                mid = float(np.sqrt(lo * hi))
+                try:
+                    cand = build(mid).solve(solver)
+                except LMIError as exc:
+                    tried.append((mid, type(exc).__name__))
+                    lo = mid
+                    continue
+                tried.append((mid, "feasible"))
+                sol, level, hi = cand, mid, mid
+        search = {"J0_free": J0_free, "levels_tried": [[float(L), st] for L, st in tried]}
+
     a2 = s / float(sol["inv_a2"])
     alpha_v = s * float(sol["alpha"])
     xb0 = np.concatenate([x0, xr0])
-    quad0 = float(xb0 @ P @ xb0)
-    bound = {"kind": "J0", "value": alpha_v + a2 * r_energy, "alpha": alpha_v, "a2": a2, "a": float(np.sqrt(a2)),
-             "x0_P_x0": quad0, "J0_tight": quad0 + a2 * r_energy, "r_energy": float(r_energy)}
-    params = {"Q": Q, "R": R, "Ar": Ar, "x0": x0, "xr0": xr0, "relaxation": relaxation, "robust": robust,
-              "reference_channel": reference_channel, "gain_limits": gain_limits, "cost_scale": s, "margin": margin}
-    lyap = {"P": P, "Y_xi": Yv}
-    if robust:
-        lyap["eps"] = np.array([[float(e.value) for e in row] for row in eps])
-    return DesignResult(theorem=theorem, method="guaranteed-cost", law="tracking_x", gains={"K1": K1, "K2": K2},
-                        lyapunov=lyap, bound=bound, params=params, info=sol.info, report=sol.report, model=model)
-
+    res = finish(sol, model, theorem=theorem if umax is None else theorem + " with input bounds (addition)",
+                 method="guaranteed-cost", law="tracking_x", coords="e_xr->x", P_scale=s, T=T,
+                 lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if robust else None,
+                 bound={}, params={})
+    quad0 = float(xb0 @ res.lyapunov["P"] @ xb0)
+    res.bound.update({"kind": "J0", "value": alpha_v + a2 * r_energy, "alpha": alpha_v, "a2": a2,
+                      "a": float(np.sqrt(a2)), "x0_P_x0": quad0, "J0_tight": quad0 + a2 * r_energy,
+                      "r_energy": float(r_energy)})
+    if umax is not None:
+        # a posteriori: the certified input bound max_j sqrt(L K_jk P_xi^-1 K_jk') per channel
+        Yv = 0.5 * (sol["Y"] + sol["Y"].T)
+        Kxi = np.concatenate([res.gains["K1"], res.gains["K1"] + res.gains["K2"]], axis=2)
+        ub = [max(float(np.sqrt(level / s * Kxi[j, k] @ Yv @ Kxi[j, k])) for j in range(r)) for k in range(m)]
+        res.bound.update({"u_max": umax.tolist(), "u_level": float(level), "u_bound": ub})
+        if search is not None:
+            res.extras["u_level_search"] = search
+    res.params.update({"Q": Q, "R": R, "Ar": Ar, "x0": x0, "xr0": xr0, "relaxation": relaxation, "robust": robust,
+                       "reference_channel": reference_channel, "gain_limits": gain_limits, "cost_scale": s,
+                       "margin": margin, "u_max": None if umax is None else umax.tolist(),
+                       "u_level": None if level is None else float(level)})
+    return res

@@ -33,18 +33,18 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import hurwitz
+from .blocks import hurwitz, model_terms
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
-from .result import DesignResult
+from .result import DesignResult, finish
 
 __all__ = ["delay_hinf_tracking"]
 
 
 def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3: float, d4: float, *,
                         E=None, gamma2: float | None = None, gains: str = "pdc", relaxation: str = "tanaka_wang",
-                        gain_limits: tuple[float, float] | None = None, solver: str = "CLARABEL",
-                        margin: float = 1e-6) -> DesignResult:
+                        gain_limits: tuple[float, float] | None = None, robust: bool | None = None,
+                        solver: str = "auto", margin: float = 1e-6) -> DesignResult:
     """Seed 003 eq. (17)-(22): delay-dependent H-infinity tracking design.
 
     Parameters
@@ -59,7 +59,11 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     relaxation : "tanaka_wang" (eq. 19-20 as printed) or "all_pairs".
     gain_limits : optional (a1, a2): He(Q) >= 2 a1 I (so sigma_min(Q) >= a1) and ||Kb_j||^2 < a2,
         hence ||K_j|| < sqrt(a2)/a1 (the analogue of Remark 4.1 for the non-symmetric Q).
+    robust : the seed's conditions have no uncertainty terms: a model with norm-bounded or
+        parametric uncertainty is refused unless ``robust=False`` (design for the nominal model);
+        affine terms and descriptor matrices are refused.
     """
+    model_terms(model, "Seed 003 delay-dependent H-inf tracking (eq. 17-22)", robust=robust, can_robust=False)
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     Ar = hurwitz("A_r", Ar, n)
     N = 2 * n
@@ -140,12 +144,11 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     if gains == "common":
         Ks = np.repeat(Ks, r, axis=0)
     g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
-    return DesignResult(
-        theorem=theorem, method="delay-hinf-tracking", law="tracking_x",
+    return finish(
+        sol, model, theorem=theorem, method="delay-hinf-tracking", law="tracking_x", Y=None,
         gains={"K1": Ks[:, :, :n], "K2": Ks[:, :, n:]},
         lyapunov={"P_bar": sol["P"], "Q": sol["Q"], "S11": sol["S11"], "S12": sol["S12"], "S22": sol["S22"]},
         bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "tau_bar": float(tau_bar)},
         params={"Ar": Ar, "C_bar": Cb, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
-                "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits},
-        info=sol.info, report=sol.report, model=model)
+                "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits})
 

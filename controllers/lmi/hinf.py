@@ -34,11 +34,11 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_vars, gain_limit, gains_from, hurwitz, psd_sqrt, tracking_augmentation,
+from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
                      uncertainty_terms, weight, with_uncertainty)
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
-from .result import DesignResult
+from .result import DesignResult, finish
 
 __all__ = ["hinf_stabilize", "hinf_tracking"]
 
@@ -53,7 +53,7 @@ def _level(name, value):
 
 
 def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust: bool | None = None,
-                   relaxation: str = "tuan", gain_limits=None, solver: str = "CLARABEL",
+                   relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
                    margin: float = 1e-6) -> DesignResult:
     """Theorem 4.4: robust H-infinity stabilization, minimum gamma^2 unless ``gamma2`` is given."""
     if model.D is None:
@@ -61,9 +61,7 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     if model.C is None:
         raise ValueError(f"H-infinity design needs output matrices C_i; model {model.name!r} has none")
     gamma2 = _level("gamma2", gamma2)
-    robust = model.norm_bounded is not None if robust is None else robust
-    if robust and model.norm_bounded is None:
-        raise ValueError(f"robust design needs norm-bounded uncertainty; model {model.name!r} has none")
+    robust = model_terms(model, "Theorem 4.4 (eq. 4.34-4.35)", robust=robust)
     n, m, r, nw, q = model.n_states, model.n_inputs, model.n_rules, model.n_disturbances, model.C.shape[1]
     Q = weight("Q", Q, q)
     Sq = psd_sqrt(Q)
@@ -90,26 +88,22 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         prob.lmi("gamma^2 > 0", "gamma2", [[g2]], sense=">")
         prob.minimize(g2)
     sol = prob.solve(solver)
-    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
     g2v = float(sol["gamma2"]) if gamma2 is None else gamma2
-    return DesignResult(theorem=theorem, method="hinf", law="regulation", gains={"K": K},
-                        lyapunov={"P": np.linalg.inv(sol["Y"]), "eps": np.array([float(e.value) for e in eps])},
-                        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None},
-                        params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
-                                "gain_limits": gain_limits},
-                        info=sol.info, report=sol.report, model=model)
+    return finish(sol, model, theorem=theorem, method="hinf",
+                  bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None},
+                  params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
+                          "gain_limits": gain_limits},
+                  eps=epsilon_names(model, False) if robust else [])
 
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
-                  relaxation: str = "tuan", gain_limits=None, solver: str = "CLARABEL",
+                  relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
                   margin: float = 1e-6) -> DesignResult:
     """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given."""
     if model.D is None:
         raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {model.name!r} has none")
     rho2 = _level("rho2", rho2)
-    robust = model.norm_bounded is not None if robust is None else robust
-    if robust and model.norm_bounded is None:
-        raise ValueError(f"robust design needs norm-bounded uncertainty; model {model.name!r} has none")
+    robust = model_terms(model, "Theorem 4.6 (eq. 4.55-4.56)", robust=robust)
     n, m, r, nw = model.n_states, model.n_inputs, model.n_rules, model.n_disturbances
     Ar = hurwitz("A_r", Ar, n)
     Dr = np.eye(n) if Dr is None else np.atleast_2d(np.asarray(Dr, dtype=float))
@@ -148,14 +142,9 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
         prob.lmi("rho^2 > 0", "rho2", [[p2]], sense=">")
         prob.minimize(p2)
     sol = prob.solve(solver)
-    Kx = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
     p2v = float(sol["rho2"]) if rho2 is None else rho2
-    lyap = {"P": np.linalg.inv(sol["Y"])}
-    if robust:
-        lyap["eps"] = np.array([[float(e.value) for e in row] for row in eps])
-    return DesignResult(theorem=theorem, method="hinf-tracking", law="tracking_e",
-                        gains={"K1": Kx[:, :, :n], "K2": Kx[:, :, n:]}, lyapunov=lyap,
-                        bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None},
-                        params={"Q": Q, "Ar": Ar, "Dr": Dr, "rho2": rho2, "robust": robust,
-                                "relaxation": relaxation, "gain_limits": gain_limits},
-                        info=sol.info, report=sol.report, model=model)
+    return finish(sol, model, theorem=theorem, method="hinf-tracking", law="tracking_e", coords="e_xr",
+                  bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None},
+                  params={"Q": Q, "Ar": Ar, "Dr": Dr, "rho2": rho2, "robust": robust,
+                          "relaxation": relaxation, "gain_limits": gain_limits},
+                  eps=epsilon_names(model, True) if robust else None)

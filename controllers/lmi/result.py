@@ -16,6 +16,7 @@ import numpy as np
 
 from models.ts_model import TSModel, dumps_json, load_json_file
 
+from .blocks import gains_from
 from .core import SolveInfo, VerificationReport
 
 __all__ = ["DesignResult", "DESIGN_FORMAT", "model_fingerprint", "design_digest"]
@@ -23,8 +24,10 @@ __all__ = ["DesignResult", "DESIGN_FORMAT", "model_fingerprint", "design_digest"
 DESIGN_FORMAT = "tsfuzzy-design/1"
 
 #: Control-law forms: u = sum mu_i K_i x (eq. 2.45); u = sum mu_i (K1_i x + K2_i x_r) (eq. 3.10);
-#: u = sum mu_i (K1_i e + K2_i x_r) with e = x - x_r (eq. 4.52).
-LAWS = ("regulation", "tracking_x", "tracking_e")
+#: u = sum mu_i (K1_i e + K2_i x_r) with e = x - x_r (eq. 4.52); u = sum mu_i K_i (x - x_d) + u_d(mu)
+#: about a virtual desired state x_d (thesis Appendix A, eq. A.7, eq. 2.51; x_d and the feedforward in
+#: ``extras["operating_point"]``, u_d from ``blocks.feedforward``).
+LAWS = ("regulation", "tracking_x", "tracking_e", "operating_point")
 
 
 def model_fingerprint(model: TSModel) -> str:
@@ -90,7 +93,7 @@ class DesignResult:
     def __post_init__(self):
         if self.law not in LAWS:
             raise ValueError(f"unknown control law {self.law!r}; expected one of {LAWS}")
-        need = ("K",) if self.law == "regulation" else ("K1", "K2")
+        need = ("K",) if self.law in ("regulation", "operating_point") else ("K1", "K2")
         for k in need:
             if k not in self.gains:
                 raise ValueError(f"a {self.law} design needs gains {need}, missing {k!r}")
@@ -168,9 +171,47 @@ class DesignResult:
             gains={k: np.array(v, dtype=float) for k, v in d["gains"].items()},
             lyapunov={k: np.array(v, dtype=float) for k, v in d.get("lyapunov", {}).items()},
             bound=dict(d.get("bound", {})), params=dict(d.get("params", {})),
-            info=SolveInfo(**d["solver"]), report=VerificationReport.from_dict(d["verification"]),
+            info=SolveInfo.from_dict(d["solver"]), report=VerificationReport.from_dict(d["verification"]),
             model=model, extras=dict(d.get("extras", {})))
 
     @classmethod
     def load(cls, path: str | Path, *, trust: bool = False) -> "DesignResult":
         return load_json_file(path, "design", lambda d: cls.from_dict(d, trust=trust))
+
+
+def finish(sol, model: TSModel, *, theorem: str, method: str, bound: dict, params: dict, law: str = "regulation",
+           gains: dict | None = None, X: str = "X", Y: str | None = "Y", coords: str = "x", P_scale: float = 1.0,
+           T=None, lyapunov: dict | None = None, eps=None, extras: dict | None = None) -> DesignResult:
+    """The end of every theorem: gains, Lyapunov matrix, multipliers -> ``DesignResult``.
+
+    * gains (unless given): K_j = X_j Y^-1 from the solution's ``{X}1..{X}r`` and ``Y``; for tracking
+      laws the columns split by ``coords``: "e_xr" -> K1 = K[:, :, :n], K2 = K[:, :, n:] (eq. 4.52);
+      "e_xr->x" -> the same gain read back in x_bar = (x, x_r): K1 = K_e, K2 = K_r - K_e (eq. 3.10).
+    * ``lyapunov["P"] = P_scale * Y^-1`` (``T' P T`` if a congruence ``T`` is given) when ``Y`` names a
+      variable; more matrices by ``lyapunov``; ``eps`` = names (nested lists) of multipliers, whose
+      values become ``lyapunov["eps"]``.
+    """
+    n, r = model.n_states, model.n_rules
+    if gains is None:
+        Yv = sol[Y]
+        Kall = gains_from([sol[f"{X}{j + 1}"] for j in range(r)], Yv)
+        if law in ("regulation", "operating_point"):
+            gains = {"K": Kall}
+        elif coords == "e_xr":
+            gains = {"K1": Kall[:, :, :n], "K2": Kall[:, :, n:]}
+        elif coords == "e_xr->x":
+            gains = {"K1": Kall[:, :, :n], "K2": Kall[:, :, n:] - Kall[:, :, :n]}
+        else:
+            raise ValueError(f"finish: unknown gain coordinates {coords!r} for law {law!r}")
+    lyap = {}
+    if Y is not None:
+        Yv = sol[Y]
+        P = P_scale * np.linalg.inv(0.5 * (Yv + Yv.T))
+        lyap["P"] = P if T is None else T.T @ P @ T
+    lyap.update(lyapunov or {})
+    if eps is not None:
+        def val(e):
+            return [val(x) for x in e] if isinstance(e, (list, tuple)) else float(sol[e])
+        lyap["eps"] = np.array(val(eps), dtype=float)
+    return DesignResult(theorem=theorem, method=method, law=law, gains=gains, lyapunov=lyap, bound=bound,
+                        params=params, info=sol.info, report=sol.report, model=model, extras=extras or {})

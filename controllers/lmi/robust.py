@@ -19,24 +19,39 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import epsilon_vars, gain_limit, gains_from, uncertainty_terms, with_uncertainty
+from .blocks import epsilon_names, epsilon_vars, gain_limit, model_terms, uncertainty_terms, with_uncertainty
+from .blocks import operating_point as _operating_point
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
-from .result import DesignResult
-from .stability import _scale
+from .result import DesignResult, finish
+from .stability import _op_extras, _scale, _uncertain_offset, default_decay_rate
 
 __all__ = ["robust_stabilize"]
 
 
-def robust_stabilize(model: TSModel, *, epsilon: str = "shared", relaxation: str = "tuan", gain_limits=None,
-                     solver: str = "CLARABEL", margin: float = 1e-6) -> DesignResult:
-    """Theorem 4.1 (``epsilon="shared"``) or Theorem 2.1 (``epsilon="per_rule"``)."""
-    if model.norm_bounded is None:
-        raise ValueError(f"robust stabilization needs norm-bounded uncertainty; model {model.name!r} has none")
+def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: float | None = None,
+                     operating_point=None, relaxation: str = "tuan", gain_limits=None,
+                     solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+    """Theorem 4.1 (``epsilon="shared"``) or Theorem 2.1 (``epsilon="per_rule"``).
+
+    As in ``stabilize``, a decay rate alpha (default ``default_decay_rate``) is required,
+    He(A_i Y + B_i W_j) + 2 alpha Y + ... < 0, so that the minimum-gain optimum keeps a margin from
+    the stability boundary.  ``operating_point`` = x_d (needed for affine models such as the buck
+    converter of Sec. 2.5.2): regulation about a virtual desired state (Appendix A, eq. A.4-A.8); the
+    nominal feedforward leaves the offset dA x_d + dB u_d, whose bound is reported in
+    ``bound["uncertain_offset"]`` and is not covered by the certificate."""
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
     per_rule = epsilon == "per_rule"
     theorem = "Theorem 2.1 (eq. 2.46)" if per_rule else "Theorem 4.1 (eq. 4.5-4.6)"
+    if model.norm_bounded is None:
+        raise ValueError(f"robust stabilization needs norm-bounded uncertainty; model {model.name!r} has none")
+    model_terms(model, theorem, robust=True, affine=True, operating_point=operating_point)
+    alpha = default_decay_rate(model) if decay_rate is None else decay_rate
+    if not (isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha) and alpha > 0):
+        raise ValueError(f"decay_rate must be a positive number, got {decay_rate!r}")
+    alpha = float(alpha)
+    op = None if operating_point is None else _operating_point(model, operating_point)
     eq = "(2.46)" if per_rule else "(4.5)"
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
@@ -46,10 +61,10 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", relaxation: str
     eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
 
     def phi(i, j):
-        rows = [[he(model.A[i] @ Y + model.B[i] @ W[j])]]
+        rows = [[he(model.A[i] @ Y + model.B[i] @ W[j]) + 2 * alpha * Y]]
         return assemble(with_uncertainty(rows, uncertainty_terms(model, i), eps[i] if per_rule else eps, Y, W[j]))
 
-    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} phi_ii < 0",
+    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} phi_ii + 2 alpha Y < 0",
                    eq_ij=f"{'(2.46)' if per_rule else '(4.6)'} pair condition",
                    pairs=model.rule_base.coactive_pairs())
     tk = prob.scalar("gain_bound")
@@ -59,11 +74,11 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", relaxation: str
         gain_limit(prob, Y, W, *gain_limits)
     prob.minimize(tk)
     sol = prob.solve(solver)
-    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
-    eps_v = (np.array([[float(e.value) for e in row] for row in eps]) if per_rule
-             else np.array([float(e.value) for e in eps]))
-    return DesignResult(theorem=theorem, method="robust", law="regulation", gains={"K": K},
-                        lyapunov={"P": np.linalg.inv(sol["Y"]), "eps": eps_v},
-                        bound={"kind": "stable", "value": float("nan"), "gain_bound": float(sol["gain_bound"])},
-                        params={"epsilon": epsilon, "relaxation": relaxation, "gain_limits": gain_limits},
-                        info=sol.info, report=sol.report, model=model)
+    law, extras = _op_extras(model, op)
+    bound = {"kind": "decay_rate", "value": alpha, "gain_bound": float(sol["gain_bound"])}
+    if op is not None:
+        bound["uncertain_offset"] = _uncertain_offset(model, op)
+    return finish(sol, model, theorem=theorem, method="robust", law=law, bound=bound,
+                  params={"epsilon": epsilon, "decay_rate": alpha, "relaxation": relaxation,
+                          "gain_limits": gain_limits, "operating_point": None if op is None else op["x_d"]},
+                  eps=epsilon_names(model, per_rule), extras=extras)

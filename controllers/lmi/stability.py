@@ -8,7 +8,7 @@ Synthesis (Y = P^-1, X_j = K_j Y):
   point.
 * ``max_decay_rate`` -- the largest alpha with He(A_i Y + B_i X_j) + 2 alpha Y < 0 (so
   ||x(t)|| <= c e^(-alpha t) ||x(0)||), a generalized-eigenvalue problem solved by bisection on a
-  compiled problem (alpha a cvxpy Parameter), together with the input constraint of Tanaka &
+  compiled problem (alpha an engine Parameter), together with the input constraint of Tanaka &
   Wang (2001, Thm 3.? "constraint on the control input"): Y >= phi^2 I and
   [[Y, X_i^T], [X_i, mu^2 I]] >= 0 give ||u(t)|| <= mu for every ||x(0)|| <= phi; without it the
   rate is unbounded for controllable local models.
@@ -24,15 +24,17 @@ Analysis of given gains u = sum_j mu_j K_j x (G_ij = A_i + B_i K_j):
 """
 from __future__ import annotations
 
-import cvxpy as cp
 import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import gain_limit, gains_from, psd_sqrt, weight
-from .core import InfeasibleDesign, LMIProblem, SolverFailure, assemble, he
+from .blocks import (epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt, trace_of, uncertainty_terms,
+                     weight, with_uncertainty)
+from .blocks import operating_point as _operating_point
+from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he
 from .relax import add_double_sum
-from .result import DesignResult
+from .result import DesignResult, finish
+from .search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
 
 __all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_quadratic",
            "max_decay_rate_analysis", "analyze_slack"]
@@ -42,70 +44,167 @@ def _scale(model: TSModel) -> float:
     return float(max(1.0, max(np.linalg.norm(a, 2) for a in model.A)))
 
 
+#: Objectives of ``stabilize``.
+STABILIZE_OBJECTIVES = ("min_gain", "min_trace_P")
+
+
+def default_decay_rate(model: TSModel) -> float:
+    """The decay rate ``stabilize`` requires by default: 0.02 max(1, max_i ||A_i||_2) [1/s], 2 % of the
+    fastest open-loop rate the data can produce (at least 0.02 /s).  Small enough that common-P designs of
+    typical plants stay feasible with moderate gains (a 4-state cart-pendulum: 0.43 /s, ||K|| ~ 100; its
+    common-P limit is ~1.8 /s), large enough to keep the loop off the stability boundary."""
+    return 0.02 * _scale(model)
+
+
 def _stab_problem(model: TSModel, relaxation: str, theorem: str, alpha=None, input_bound=None,
-                  gain_limits=None, margin=1e-6):
+                  gain_limits=None, margin=1e-6, robust: bool = False, normalize: str = "Y >= I"):
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     X = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
-    if input_bound is None:
-        prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
-    else:
+    if input_bound is not None:
         mu, phi0 = input_bound
         prob.lmi("Y >= phi^2 I (||x(0)|| <= phi)", "Y", Y - phi0 ** 2 * np.eye(n), sense=">=")
         for j in range(r):
             prob.lmi("[[Y, X_j'], [X_j, mu^2 I]] >= 0 (||u|| <= mu)", f"j={j + 1}",
                      [[Y], [X[j], mu ** 2 * np.eye(m)]], sense=">=")
+    elif normalize == "Y >= I":
+        prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    else:   # "Y <= I": P >= I, with Y > 0
+        prob.lmi("Y <= I (normalization, P >= I)", "Y", np.eye(n) - Y, sense=">=")
+        prob.lmi("Y > 0", "Y>0", Y, sense=">")
+    eps = epsilon_vars(prob, model, per_rule=False, eq="(4.5)") if robust else None
 
     def phi(i, j):
         F = he(model.A[i] @ Y + model.B[i] @ X[j])
-        return F if alpha is None else F + 2 * alpha * Y
+        if alpha is not None:
+            F = F + 2 * alpha * Y
+        if not robust:
+            return F
+        return assemble(with_uncertainty([[F]], uncertainty_terms(model, i), eps, Y, X[j]))
 
-    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="He(A_i Y + B_i X_i) < 0",
-                   eq_ij="He(A_i Y + B_i X_j) pair condition", pairs=model.rule_base.coactive_pairs())
+    name = "He(A_i Y + B_i X_i)" + (" + 2 alpha Y" if alpha is not None else "")
+    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{name} < 0",
+                   eq_ij=f"{name} pair condition", pairs=model.rule_base.coactive_pairs())
     if gain_limits is not None:
         gain_limit(prob, Y, X, *gain_limits)
     return prob, Y, X
 
 
-def stabilize(model: TSModel, *, relaxation: str = "tanaka_wang", gain_limits=None,
-              solver: str = "CLARABEL", margin: float = 1e-6) -> DesignResult:
-    """PDC stabilization with a common quadratic Lyapunov function (minimum gain bound)."""
-    theorem = "PDC stabilization (Tanaka-Wang Thm 2.2, LMI form)"
-    prob, Y, X = _stab_problem(model, relaxation, theorem, gain_limits=gain_limits, margin=margin)
-    n, m = model.n_states, model.n_inputs
-    tk = prob.scalar("gain_bound")
-    for j, Xj in enumerate(X):
-        prob.lmi("||X_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Xj.T, tk * np.eye(n)]], sense=">=")
-    prob.minimize(tk)
+def _op_extras(model: TSModel, op):
+    """(law, extras) for a design about an operating point (or plain regulation)."""
+    if op is None:
+        return "regulation", {}
+    return "operating_point", {"operating_point": {
+        "x_d": op["x_d"], "u_d_at_rules": op["u_d_at_rules"],
+        "law": "u = sum_j mu_j K_j (x - x_d) + u_d(mu), u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu) (App. A, eq. A.7)"}}
+
+
+def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float | None = None,
+              robust: bool | None = None, operating_point=None, relaxation: str = "tanaka_wang",
+              gain_limits=None, solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+    """PDC stabilization with a common quadratic Lyapunov function and a required decay rate.
+
+    Conditions (Tanaka-Wang Thm 2.2 in LMI form, Y = P^-1, X_j = K_j Y; seed 001 eq. (10)-(11)):
+        He(A_i Y + B_i X_j) + 2 alpha Y < 0   (relaxed),   so  V' <= -2 alpha V,  ||x(t)|| <= c e^(-alpha t).
+    ``decay_rate`` alpha (default ``default_decay_rate``: 0.02 max(1, max_i ||A_i||)) keeps the loop a
+    stated distance from the stability boundary: without it the minimum-gain objective drives the
+    closed loop onto the boundary (x' = x + u gave K = -1.0000005, eigenvalue -5e-7).
+
+    objective:
+    * "min_gain" (default) -- Y >= I (the LMIs are homogeneous in (Y, X)) and minimize t with
+      ||X_j|| <= t, a bound on max_j ||K_j|| (since ||Y^-1|| <= 1); the optimum has the slowest
+      closed-loop mode at about -alpha.
+    * "min_trace_P" -- seed 001's start point (Algorithm step 1): min trace(V) with
+      [[V, I], [I, Y]] >= 0, i.e. V >= Y^-1 = P.  Homogeneity makes inf trace(P) = 0 as Y -> inf, so the
+      scale is fixed by Y <= I (P >= I); then trace(P) >= n and the optimum is the roundest P
+      certifying the decay rate.  Gains are not penalized (add ``gain_limits`` to bound them).
+
+    ``robust``: with norm-bounded uncertainty (default: used when the model has it) the conditions
+    get the S-procedure rows of Thm 4.1 (eq. 4.5, shared eps_l).  ``operating_point`` = x_d:
+    regulation about a virtual desired state (thesis Appendix A, eq. A.4-A.8; required for models with
+    affine terms a0_i, see ``blocks.operating_point``): the error e = x - x_d has exactly the dynamics
+    (A_i, B_i) under u = sum mu_j K_j e + u_d(mu).  With uncertainty the feedforward is nominal, so
+    dA x_d + dB u_d enters the error dynamics as a bounded offset that the certificate does not cover
+    (its bound is reported as ``bound["uncertain_offset"]``).
+    """
+    if objective not in STABILIZE_OBJECTIVES:
+        raise ValueError(f"objective must be one of {STABILIZE_OBJECTIVES}, got {objective!r}")
+    alpha = default_decay_rate(model) if decay_rate is None else decay_rate
+    if not (isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha) and alpha > 0):
+        raise ValueError(f"decay_rate must be a positive number, got {decay_rate!r} (a zero rate puts the "
+                         "minimum-gain optimum on the stability boundary)")
+    alpha = float(alpha)
+    theorem = (f"PDC stabilization with decay rate {alpha:.4g} (Tanaka-Wang Thm 2.2, LMI form; "
+               f"objective {objective})")
+    robust = model_terms(model, theorem, robust=robust, affine=True, operating_point=operating_point)
+    if robust:
+        theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
+    op = None if operating_point is None else _operating_point(model, operating_point)
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=alpha, gain_limits=gain_limits, margin=margin,
+                               robust=robust, normalize="Y >= I" if objective == "min_gain" else "Y <= I")
+    bound = {"kind": "decay_rate", "value": alpha}
+    if objective == "min_gain":
+        tk = prob.scalar("gain_bound")
+        for j, Xj in enumerate(X):
+            prob.lmi("||X_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Xj.T, tk * np.eye(n)]], sense=">=")
+        prob.minimize(tk)
+    else:
+        V = prob.sym("V", n)
+        prob.lmi("[[V, I], [I, Y]] >= 0 (V >= P, seed 001 step 1)", "V", [[V], [np.eye(n), Y]], sense=">=")
+        prob.minimize(trace_of(V))
     sol = prob.solve(solver)
-    K = gains_from([sol[f"X{j + 1}"] for j in range(model.n_rules)], sol["Y"])
-    P = np.linalg.inv(sol["Y"])
-    return DesignResult(theorem=theorem, method="stabilize", law="regulation", gains={"K": K},
-                        lyapunov={"P": P}, bound={"kind": "stable", "value": float("nan"),
-                                                  "gain_bound": float(sol["gain_bound"])},
-                        params={"relaxation": relaxation, "gain_limits": gain_limits, "margin": margin},
-                        info=sol.info, report=sol.report, model=model)
+    if objective == "min_gain":
+        bound["gain_bound"] = float(sol["gain_bound"])
+    else:
+        bound["trace_P"] = float(np.trace(np.linalg.inv(sol["Y"])))
+    law, extras = _op_extras(model, op)
+    if op is not None and robust:
+        bound["uncertain_offset"] = _uncertain_offset(model, op)
+    return finish(sol, model, theorem=theorem, method="stabilize", law=law, bound=bound,
+                  params={"objective": objective, "decay_rate": alpha, "robust": robust, "relaxation": relaxation,
+                          "gain_limits": gain_limits, "margin": margin,
+                          "operating_point": None if op is None else op["x_d"]},
+                  eps=epsilon_names(model, False) if robust else None, extras=extras)
 
 
-def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str = "tanaka_wang",
-                              gain_limits=None, solver: str = "CLARABEL", margin: float = 1e-6) -> DesignResult:
-    """Guaranteed quadratic cost for regulation (Theorem 3.2 with x_r = 0, r = 0):
-    J = int_0^inf x'Qx + u'Ru dt <= x(0)' P x(0) for u = sum mu_j K_j x, from
+def _uncertain_offset(model: TSModel, op) -> float:
+    """max_i sum_l ||M_il|| ||N1_il x_d + N2_il u_d,i||: a bound on |dA x_d + dB u_d| at the rules."""
+    worst = 0.0
+    for i in range(model.n_rules):
+        tot = 0.0
+        for M, N1, N2 in uncertainty_terms(model, i):
+            tot += np.linalg.norm(M, 2) * np.linalg.norm(N1 @ op["x_d"] + N2 @ op["u_d_at_rules"][i])
+        worst = max(worst, tot)
+    return float(worst)
+
+
+def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | None = None,
+                              relaxation: str = "tanaka_wang", gain_limits=None, solver: str = "auto",
+                              margin: float = 1e-6) -> DesignResult:
+    """Guaranteed quadratic cost for regulation (Theorem 3.2 with x_r = 0, r = 0; Theorem 3.4 rows with
+    norm-bounded uncertainty): J = int_0^inf x'Qx + u'Ru dt <= x(0)' P x(0) for u = sum mu_j K_j x, from
 
         [[He(A_i Y + B_i X_j), *, *], [Q^(1/2) Y, -I, *], [R^(1/2) X_j, 0, -I]] < 0  (relaxed)
 
-    minimizing sum_k x0_k' Y^-1 x0_k through [[alpha_k, x0_k'], [x0_k, Y]] >= 0.  ``x0`` is one
-    initial state (n,) or several (n, K); the default, the identity, minimizes trace(P), whose
-    minimizer for one rule is the Riccati solution (the LQR cross-check of the tests).
+    (plus the S-procedure rows N1_il Y + N2_il X_j against -eps_il I and eps_il M_il M_il' in the
+    (1,1) block when ``robust``, eq. 3.45), minimizing sum_k x0_k' Y^-1 x0_k through
+    [[alpha_k, x0_k'], [x0_k, Y]] >= 0.  ``x0`` is one initial state (n,) or several (n, K); the
+    default, the identity, minimizes trace(P), whose minimizer for one rule is the Riccati solution
+    (the LQR cross-check of the tests).  Models with affine terms or E are refused; an uncertain model
+    is designed robustly unless ``robust=False``.
     """
     n, m, r = model.n_states, model.n_inputs, model.n_rules
+    theorem = "Quadratic-cost PDC regulation (Thm 3.2 with x_r = 0)"
+    robust = model_terms(model, theorem, robust=robust)
+    if robust:
+        theorem = "Robust quadratic-cost PDC regulation (Thm 3.4 with x_r = 0)"
     Q = weight("Q", Q, n)
     R = weight("R", R, m)
     X0 = np.eye(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n, -1)
     s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))
     Sq, Sr = psd_sqrt(Q / s), psd_sqrt(R / s)
-    theorem = "Quadratic-cost PDC regulation (Thm 3.2 with x_r = 0)"
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     X = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
@@ -114,10 +213,13 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str 
     for k, a in enumerate(alphas):
         prob.lmi("[[alpha_k, x0_k'], [x0_k, Y]] >= 0", f"k={k + 1}", [[a * np.ones((1, 1))], [X0[:, k:k + 1], Y]],
                  sense=">=")
+    eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
 
     def phi(i, j):
-        return assemble([[he(model.A[i] @ Y + model.B[i] @ X[j])], [Sq @ Y, -np.eye(n)],
-                         [Sr @ X[j], None, -np.eye(m)]])
+        rows = [[he(model.A[i] @ Y + model.B[i] @ X[j])], [Sq @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
+        if robust:
+            with_uncertainty(rows, uncertainty_terms(model, i), eps[i], Y, X[j])
+        return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="cost phi_ii < 0", eq_ij="cost pair condition",
                    pairs=model.rule_base.coactive_pairs())
@@ -125,75 +227,68 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, relaxation: str 
         gain_limit(prob, Y, X, *gain_limits)
     prob.minimize(sum(alphas))
     sol = prob.solve(solver)
-    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
     P = s * np.linalg.inv(sol["Y"])
     costs = [float(X0[:, k] @ P @ X0[:, k]) for k in range(X0.shape[1])]
     bound = {"kind": "J0" if X0.shape[1] == 1 else "sum_J0", "value": float(sum(costs)), "per_x0": costs}
-    return DesignResult(theorem=theorem, method="quadratic-cost", law="regulation", gains={"K": K},
-                        lyapunov={"P": P}, bound=bound,
-                        params={"Q": Q, "R": R, "x0": X0, "relaxation": relaxation, "gain_limits": gain_limits},
-                        info=sol.info, report=sol.report, model=model)
+    return finish(sol, model, theorem=theorem, method="quadratic-cost", bound=bound, P_scale=s,
+                  params={"Q": Q, "R": R, "x0": X0, "robust": robust, "relaxation": relaxation,
+                          "gain_limits": gain_limits},
+                  eps=epsilon_names(model, True) if robust else None)
 
 
 def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: float):
-    """Largest alpha in [lo, hi] for which build(alpha) is feasible; grows hi while feasible."""
+    """Largest alpha in [lo, hi] for which build()'s problem, with its parameter set to alpha, is
+    certified; grows hi while certified.  The problem is built once (``build`` returns it and its
+    ``Parameter``) and re-solved per probe; a probe that fails numerically counts as "not
+    certified" and the search goes on (``search.bisect_max``).  Returns ((alpha, solution),
+    lowest probed level not certified, problem, parameter, search result)."""
     prob, par = build()
 
-    def feasible(a):
+    def probe(a):
         par.value = a
-        sol = prob.solve(solver, raise_on_fail=False)
-        return sol.info.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and sol.report.passed, sol
+        return probe_solution(lambda: prob.solve(solver))
 
-    ok, sol = feasible(lo)
-    if not ok:
-        raise InfeasibleDesign(prob.theorem, sol.info.status, [("conditions at the lower bracket "
-                                                                  f"alpha = {lo}", 1.0)])
-    best = (lo, sol)
-    while True:
-        ok, s2 = feasible(hi)
-        if not ok:
-            break
-        best = (hi, s2)
-        lo, hi = hi, 2 * hi
-        if hi > max_hi:
-            raise SolverFailure(prob.theorem, "unbounded", f"decay rate feasible beyond {lo:.3g}; "
-                                "add an input constraint (mu, phi)")
-    while hi - lo > rel_tol * max(hi, 1e-12):
-        mid = 0.5 * (lo + hi)
-        ok, s2 = feasible(mid)
-        if ok:
-            lo, best = mid, (mid, s2)
-        else:
-            hi = mid
-    return best, hi, prob, par
+    try:
+        res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=max_hi)
+    except NotCertifiedAtStart as exc:
+        raise InfeasibleDesign(prob.theorem, exc.probes[-1][1] if exc.probes else "not certified",
+                               [(f"conditions at the lower bracket alpha = {lo}", 1.0)]) from None
+    except Unbounded as exc:
+        raise SolverFailure(prob.theorem, "unbounded", f"decay rate certified beyond {exc.level:.3g}; "
+                            "add an input constraint (mu, phi)") from None
+    return (res.value, res.solution), res.bracket[1], prob, par, res
 
 
-def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, relaxation: str = "tanaka_wang",
-                   rel_tol: float = 1e-3, gain_limits=None, solver: str = "CLARABEL", max_rate: float = 1e6,
-                   margin: float = 1e-6) -> DesignResult:
-    """Maximum decay rate alpha with ||u|| <= mu for ||x(0)|| <= phi (bisection on alpha)."""
+def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, robust: bool | None = None,
+                   relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, gain_limits=None, solver: str = "auto",
+                   max_rate: float = 1e6, margin: float = 1e-6) -> DesignResult:
+    """Maximum decay rate alpha with ||u|| <= mu for ||x(0)|| <= phi (bisection on alpha).
+
+    Norm-bounded uncertainty is used (the rows of Thm 4.1, eq. 4.5) unless ``robust=False``;
+    affine terms and descriptor matrices are refused."""
     if mu is None or phi is None:
         raise ValueError("the maximum decay rate needs an input constraint: give mu (input bound) "
                          "and phi (initial-state radius)")
     if not (mu > 0 and phi > 0):
         raise ValueError(f"mu and phi must be positive, got mu={mu!r}, phi={phi!r}")
     theorem = "Maximum decay rate with input constraint (Tanaka-Wang, GEVP by bisection)"
+    robust = model_terms(model, theorem, robust=robust)
+    if robust:
+        theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
 
     def build():
-        a = cp.Parameter(nonneg=True, name="alpha")
+        a = Parameter("alpha")
         prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=a, input_bound=(mu, phi),
-                                   gain_limits=gain_limits, margin=margin)
+                                   gain_limits=gain_limits, margin=margin, robust=robust)
         return prob, a
 
-    (alpha, sol), hi, prob, _ = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    K = gains_from([sol[f"X{j + 1}"] for j in range(model.n_rules)], sol["Y"])
-    return DesignResult(theorem=theorem, method="decay", law="regulation", gains={"K": K},
-                        lyapunov={"P": np.linalg.inv(sol["Y"])},
-                        bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi),
-                               "mu": float(mu), "phi": float(phi)},
-                        params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol,
-                                "gain_limits": gain_limits},
-                        info=sol.info, report=sol.report, model=model)
+    (alpha, sol), hi, prob, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
+    return finish(sol, model, theorem=theorem, method="decay",
+                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi),
+                         "mu": float(mu), "phi": float(phi)},
+                  params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol, "robust": robust,
+                          "gain_limits": gain_limits},
+                  eps=epsilon_names(model, False) if robust else None)
 
 
 def _closed_loop(model: TSModel, K) -> np.ndarray:
@@ -203,54 +298,89 @@ def _closed_loop(model: TSModel, K) -> np.ndarray:
     return model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, K)   # G[i, j] = A_i + B_i K_j
 
 
-def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6):
+def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6, robust=False):
     G = _closed_loop(model, K)
+    K = np.asarray(K, dtype=float)
     n, r = model.n_states, model.n_rules
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     P = prob.sym("P", n)
     prob.lmi("P >= I (normalization)", "P", P - np.eye(n), sense=">=")
+    eps = epsilon_vars(prob, model, per_rule=False, eq="(A.13)") if robust else None
 
     def phi(i, j):
         F = he(G[i, j].T @ P)
-        return F if alpha is None else F + 2 * alpha * P
+        if alpha is not None:
+            F = F + 2 * alpha * P
+        if not robust:
+            return F
+        # He(P M Delta N) <= eps N'N + P M M' P / eps (Appendix A, eq. A.13-A.14), by a Schur complement
+        terms = uncertainty_terms(model, i)
+        for (M, N1, N2), e in zip(terms, eps):
+            Nij = N1 + N2 @ K[j]
+            F = F + e * (Nij.T @ Nij)
+        rows = [[F]]
+        for (M, _, _), e in zip(terms, eps):
+            rows.append([M.T @ P] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
+        return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="G_ii' P + P G_ii < 0",
                    eq_ij="G_ij' P + P G_ij pair condition", pairs=model.rule_base.coactive_pairs())
     return prob
 
 
-def analyze_quadratic(model: TSModel, K, *, alpha: float | None = None, relaxation: str = "tanaka_wang",
-                      solver: str = "CLARABEL") -> DesignResult:
-    """Is there a common P proving stability (decay rate ``alpha`` if given) of given gains?"""
+def _analysis_terms(model, theorem, robust, operating_point, can_robust=True):
+    robust = model_terms(model, theorem, robust=robust, can_robust=can_robust, affine=True,
+                         operating_point=operating_point)
+    op = None if operating_point is None else _operating_point(model, operating_point)
+    law, extras = _op_extras(model, op)
+    return robust, op, law, extras
+
+
+def analyze_quadratic(model: TSModel, K, *, alpha: float | None = None, robust: bool | None = None,
+                      operating_point=None, relaxation: str = "tanaka_wang", solver: str = "auto") -> DesignResult:
+    """Is there a common P proving stability (decay rate ``alpha`` if given) of given gains?
+
+    Norm-bounded uncertainty is included (S-procedure, eq. A.13-A.14) unless ``robust=False``; an
+    ``operating_point`` x_d (required for affine models) analyses the error e = x - x_d of
+    Appendix A (eq. A.8)."""
     theorem = "Quadratic stability analysis (common P)" + ("" if alpha is None else f", decay rate {alpha}")
-    sol = _analysis_problem(model, K, relaxation, theorem, alpha=alpha).solve(solver)
-    return DesignResult(theorem=theorem, method="analysis", law="regulation", gains={"K": np.asarray(K, float)},
-                        lyapunov={"P": sol["P"]},
-                        bound={"kind": "decay_rate" if alpha else "stable", "value": float(alpha or 0.0)},
-                        params={"relaxation": relaxation, "alpha": alpha}, info=sol.info, report=sol.report,
-                        model=model)
+    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
+    sol = _analysis_problem(model, K, relaxation, theorem, alpha=alpha, robust=robust).solve(solver)
+    return finish(sol, model, theorem=theorem + (", robust" if robust else ""), method="analysis", law=law,
+                  gains={"K": np.asarray(K, float)}, Y=None, lyapunov={"P": sol["P"]},
+                  bound={"kind": "decay_rate" if alpha else "stable", "value": float(alpha or 0.0)},
+                  params={"relaxation": relaxation, "alpha": alpha, "robust": robust},
+                  eps=epsilon_names(model, False) if robust else None, extras=extras)
 
 
-def max_decay_rate_analysis(model: TSModel, K, *, relaxation: str = "tanaka_wang", rel_tol: float = 1e-3,
-                            solver: str = "CLARABEL", max_rate: float = 1e6) -> DesignResult:
+def max_decay_rate_analysis(model: TSModel, K, *, robust: bool | None = None, operating_point=None,
+                            relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, solver: str = "auto",
+                            max_rate: float = 1e6) -> DesignResult:
     """Largest decay rate a common P certifies for given gains (bisection)."""
     theorem = "Decay-rate analysis of given gains (common P, bisection)"
+    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
 
     def build():
-        a = cp.Parameter(nonneg=True, name="alpha")
-        return _analysis_problem(model, K, relaxation, theorem, alpha=a), a
+        a = Parameter("alpha")
+        return _analysis_problem(model, K, relaxation, theorem, alpha=a, robust=robust), a
 
-    (alpha, sol), hi, _, _ = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    return DesignResult(theorem=theorem, method="analysis-decay", law="regulation", gains={"K": np.asarray(K, float)},
-                        lyapunov={"P": sol["P"]}, bound={"kind": "decay_rate", "value": float(alpha),
-                                                        "infeasible_above": float(hi)},
-                        params={"relaxation": relaxation, "rel_tol": rel_tol}, info=sol.info,
-                        report=sol.report, model=model)
+    (alpha, sol), hi, _, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
+    return finish(sol, model, theorem=theorem, method="analysis-decay", law=law, gains={"K": np.asarray(K, float)},
+                  Y=None, lyapunov={"P": sol["P"]},
+                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi)},
+                  params={"relaxation": relaxation, "rel_tol": rel_tol, "robust": robust},
+                  eps=epsilon_names(model, False) if robust else None, extras=extras)
 
 
-def analyze_slack(model: TSModel, K, *, D=None, solver: str = "CLARABEL") -> DesignResult:
-    """Thesis Theorem A.1 (eq. A.9-A.11) for given gains (slack matrices Q_ij)."""
+def analyze_slack(model: TSModel, K, *, D=None, robust: bool | None = None, operating_point=None,
+                  solver: str = "auto") -> DesignResult:
+    """Thesis Theorem A.1 (eq. A.9-A.11) for given gains (slack matrices Q_ij).
+
+    Theorem A.1 is stated for the nominal error system (A.8): an uncertain model needs
+    ``robust=False`` (analysis of the nominal model, recorded in the result); affine models need the
+    ``operating_point`` x_d of eq. (A.7)."""
     theorem = "Theorem A.1 (eq. A.9-A.11)"
+    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point, can_robust=False)
     G = _closed_loop(model, K)
     n, r = model.n_states, model.n_rules
     prob = LMIProblem(theorem, scale=_scale(model))
@@ -270,6 +400,8 @@ def analyze_slack(model: TSModel, K, *, D=None, solver: str = "CLARABEL") -> Des
     big = [[Qs[(min(i, j), max(i, j))] for j in range(i + 1)] for i in range(r)]
     prob.lmi("(A.11) [Q_ij] > 0", "all", big, sense=">")
     sol = prob.solve(solver)
-    return DesignResult(theorem=theorem, method="analysis-slack", law="regulation", gains={"K": np.asarray(K, float)},
-                        lyapunov={"P": sol["P"]}, bound={"kind": "stable", "value": float("nan")},
-                        params={"D": Dm}, info=sol.info, report=sol.report, model=model)
+    return finish(sol, model, theorem=theorem + ("" if model.norm_bounded is None and model.parametric is None
+                                                 else " (nominal model)"),
+                  method="analysis-slack", law=law, gains={"K": np.asarray(K, float)}, Y=None,
+                  lyapunov={"P": sol["P"]}, bound={"kind": "stable", "value": float("nan")},
+                  params={"D": Dm, "robust": False}, extras=extras)

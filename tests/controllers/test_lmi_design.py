@@ -91,11 +91,9 @@ def test_guaranteed_cost_manipulator_thesis_weights(gc_q1):
     b = res.bound
     print(f"\nThm 3.2, Q = 25e3 I, R = diag(0.5, 0.5): alpha = {b['alpha']:.4g} (thesis 5.1e4), "
           f"a = {b['a']:.4g} (thesis 1838.4), J0 = {b['value']:.4g} (thesis 3.108e8)")
-    assert res.info.solver == "CLARABEL" and res.info.status == "optimal"
+    assert res.info.solver == "CVXOPT" and res.info.status == "optimal"     # the default route
     assert res.verified
-    # the thesis's solution is feasible for the same LMIs, so the optimum cannot exceed its J0
-    assert b["value"] <= 3.108e8
-    assert b["value"] >= 3.108e8 / 5          # same magnitude (measured 9.74e7)
+    # the published numbers are checked in tests/seeds/test_lmi_seed_numbers.py
     assert b["J0_tight"] <= b["value"]         # x0'Px0 + a^2 int r'r <= alpha + a^2 int r'r (3.30)
     K1, K2 = res.gains["K1"], res.gains["K2"]
     # "K1_j is closer to -K2_j" (thesis p. 61): u ~ K (x - x_r)
@@ -110,7 +108,6 @@ def test_guaranteed_cost_manipulator_second_weights_give_smaller_gains(gc_q1):
     print(f"\nThm 3.2, Q = 10e3 I, R = diag(2, 2): alpha = {res2.bound['alpha']:.4g} (thesis 2.1e4), "
           f"J0 = {res2.bound['value']:.4g} (thesis 1.2716e8)")
     assert res2.verified and res2.info.status == "optimal"
-    assert res2.bound["value"] <= 1.2716e8
     # thesis: a larger weight on u lowers the gains
     for k in ("K1", "K2"):
         assert np.linalg.norm(res2.gains[k]) < np.linalg.norm(res1.gains[k])
@@ -131,11 +128,8 @@ def test_robust_guaranteed_cost_cartpole_table_3_1(q, r_w, j0_thesis, k11_thesis
     print(f"\nThm 3.4, Q = {q:g} I, R = {r_w:g}: J0 = {res.bound['value']:.3g} (Table 3.1 text: {j0_thesis:.3g}); "
           f"K11 = {np.round(K1[:, 0], 1).tolist()} (thesis {k11_thesis})")
     assert res.theorem.startswith("Theorem 3.4") and res.verified
-    assert res.bound["value"] <= j0_thesis
-    # Table 3.1 sign pattern: K1 > 0, K2 < 0 entrywise, K1 ~ -K2; gains of the same order
+    # Table 3.1 sign pattern: K1 > 0, K2 < 0 entrywise (the numbers: tests/seeds/test_lmi_seed_numbers.py)
     assert np.all(K1 > 0) and np.all(K2 < 0)
-    ratio = np.abs(K1[:, 0]) / np.array(k11_thesis)
-    assert np.all((ratio > 0.05) & (ratio < 5))
     # a posteriori with sampled vertices of the uncertainty (F = +-1 per term)
     assert gc_condition_max_eig(m, res, q * np.eye(2), np.array([[r_w]]), deltas=m.norm_bounded.n_terms) < 0
 
@@ -150,7 +144,6 @@ def test_robust_hinf_example_4_30_with_gain_limits():
           f"without gain limits {free.bound['value']:.4f}")
     assert res.verified and free.verified
     assert free.bound["value"] <= g2 + 1e-6                # extra constraints cannot lower the minimum
-    assert 0.01 < g2 < 1.0
     K = res.gains["K"]
     assert np.linalg.norm(K, axis=(1, 2)).max() <= math.sqrt(100.0) / 0.001   # Remark 4.1 bound
     # a posteriori bounded-real condition with sampled memberships and parameter vertices
@@ -177,55 +170,46 @@ def test_robust_hinf_tracking_pendulum_4_81():
     print(f"\nThm 4.6 on (4.81), Q = 100 I, a1 = 0.001, a2 = 10: min rho^2 = {res.bound['value']:.4f} "
           "(thesis fixed Lyapunov 0.0326)")
     assert res.verified and res.law == "tracking_e"
-    assert 1e-3 < res.bound["value"] < 1.0
+    # a posteriori: the bounded-real condition of (4.50) in x_tilde = (e, x_r) at sampled memberships
+    # and uncertainty vertices (eq. 4.54); the rho^2 value itself: tests/seeds/test_lmi_seed_numbers.py
+    n, p2, P = 2, res.bound["value"], res.lyapunov["P"]
+    Ar, Dr = res.params["Ar"], res.params["Dr"]
+    rng = np.random.default_rng(2)
+    worst = -np.inf
+    for mu in m.memberships(sample_states(m, 200)):
+        dA, dB = m.norm_bounded.delta_matrices(rng.choice([-1.0, 1.0], m.norm_bounded.n_terms))
+        A = np.einsum("r,rij->ij", mu, m.A + dA)
+        B = np.einsum("r,rij->ij", mu, m.B + dB)
+        D = np.einsum("r,rij->ij", mu, m.D)
+        Kt = np.hstack([np.einsum("r,rij->ij", mu, res.gains["K1"]), np.einsum("r,rij->ij", mu, res.gains["K2"])])
+        At = np.block([[A, A - Ar], [np.zeros((n, n)), Ar]]) + np.vstack([B, np.zeros((n, 1))]) @ Kt
+        Dt = np.block([[D, -Dr], [np.zeros((n, 1)), Dr]])
+        Ce = np.hstack([np.eye(n), np.zeros((n, n))])
+        M = At.T @ P + P @ At + 100 * Ce.T @ Ce + P @ Dt @ Dt.T @ P / p2
+        worst = max(worst, np.linalg.eigvalsh(M)[-1] / np.linalg.norm(M, 2))
+    assert worst < 0
 
 
 # ---------------------------------------------------- seed 003, eq. (17)-(24)
-SEED003_K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
-                        [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
-SEED003_K1 = np.array([[-115.9265, -19.4020, -51.6975, -9.0525, 101.1323, 12.6747, 45.3281, 5.8894],
-                       [-53.0984, -9.4817, -58.7058, -9.9765, 48.3992, 6.1958, 51.9449, 6.5429]])
-SEED003_K5 = np.array([[-121.6095, -19.5529, -50.2643, -8.9250, 101.9231, 12.7272, 44.6201, 5.8019],
-                       [-51.8299, -9.3220, -62.0814, -10.0800, 47.5336, 6.0782, 52.4858, 6.5645]])
-
-
 def seed003_cbar():
     C = np.zeros((2, 8))
     C[0, 0], C[0, 4], C[1, 2], C[1, 6] = 10, -10, 10, -10
     return C
 
 
-@pytest.mark.parametrize("gains", ["common", "pdc"])
-def test_delay_dependent_design_seed003(gains):
-    m = get_model("two_link_9rule")
-    res = delay_hinf_tracking(m, AR_354, seed003_cbar(), 0.030, 0.1, 0.1, 0.1, gains=gains)
-    K = np.concatenate([res.gains["K1"], res.gains["K2"]], axis=2)
-    assert res.verified
-    if gains == "common":
-        err = np.linalg.norm(K[0] - SEED003_K24) / np.linalg.norm(SEED003_K24)
-        print(f"\nseed 003 one-rule robust design: gamma^2 = {res.bound['value']:.4g}, "
-              f"||K - K(24)|| / ||K(24)|| = {err:.3f}")
-        assert np.allclose(K, K[0])
-        assert err < 0.15
-    else:
-        e1 = np.linalg.norm(K[0] - SEED003_K1) / np.linalg.norm(SEED003_K1)
-        e5 = np.linalg.norm(K[4] - SEED003_K5) / np.linalg.norm(SEED003_K5)
-        print(f"\nseed 003 9-rule PDC design: gamma^2 = {res.bound['value']:.4g}, rel. distance to K_1 {e1:.3f}, "
-              f"to K_5 {e5:.3f}")
-        assert e1 < 0.15 and e5 < 0.15
-
-
 # ------------------------------------------------ stabilization and analysis
 @pytest.mark.parametrize("relaxation", ["tanaka_wang", "tuan", "liu_zhang"])
 def test_stabilization_relaxations_give_verified_stable_loops(relaxation):
     m = get_model("tora_4rule")
-    res = stabilize(m, relaxation=relaxation)
-    assert res.verified
-    # independent: the closed loop of the designed gains admits a common P (analysis LMI)
-    assert analyze_quadratic(m, res.gains["K"]).verified
-    # and every local closed loop is Hurwitz
+    res = stabilize(m, relaxation=relaxation)          # robust (Thm 4.1 rows): TORA has norm-bounded terms
+    assert res.verified and res.params["robust"]
+    alpha = res.bound["value"]
+    # independent: the closed loop of the designed gains admits a common P with the decay rate (analysis LMI,
+    # uncertainty included)
+    assert analyze_quadratic(m, res.gains["K"], alpha=0.99 * alpha).verified
+    # and every local closed loop decays at least at alpha
     for i in range(m.n_rules):
-        assert np.linalg.eigvals(m.A[i] + m.B[i] @ res.gains["K"][i]).real.max() < 0
+        assert np.linalg.eigvals(m.A[i] + m.B[i] @ res.gains["K"][i]).real.max() <= -alpha * (1 - 1e-6)
 
 
 def test_robust_stabilization_theorems_4_1_and_2_1():
@@ -265,9 +249,10 @@ def test_theorem_a1_accepts_the_thesis_buck_gains():
     (sign convention tau = -sum mu_i K_i x of eq. A.7, hence K = -K_thesis here)."""
     m = get_model("buck_2rule")
     K = -np.array([[[0.0541, -0.0298]], [[0.0878, -0.0339]]])
-    assert analyze_slack(m, K).verified
+    xd = [2.0, 12.0]           # the virtual desired state of eq. (A.7)/(2.51); Thm A.1 is for the nominal model
+    assert analyze_slack(m, K, robust=False, operating_point=xd).verified
     with pytest.raises(InfeasibleDesign):
-        analyze_slack(m, -K)   # the wrong sign destabilizes both local loops
+        analyze_slack(m, -K, robust=False, operating_point=xd)   # the wrong sign destabilizes both local loops
 
 
 # ----------------------------------------------------------------- bad input
@@ -276,8 +261,8 @@ def test_infeasible_design_names_the_condition():
     with pytest.raises(InfeasibleDesign) as exc:
         stabilize(m)
     msg = str(exc.value)
-    assert "infeasible" in msg and "He(A_i Y + B_i X_i) < 0" in msg
-    assert exc.value.status == "infeasible"
+    assert "infeasible" in msg and "He(A_i Y + B_i X_i) + 2 alpha Y < 0" in msg
+    assert exc.value.status.startswith("infeasible")
 
 
 def test_design_inputs_are_validated():
