@@ -29,7 +29,6 @@ import itertools
 import math
 import time
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -37,7 +36,7 @@ import numpy as np
 
 from ..fuzzy import Premise, RuleBase
 from ..ts_model import Domain, TSModel
-from .lp import identify_ts, regressors
+from .lp import identify_ts
 from .partition import uniform_premise
 
 __all__ = ["MujocoSystem", "identify_mujoco", "find_equilibrium", "linearize", "validate_coverage",

@@ -62,8 +62,13 @@ def test_linearize_against_independent_finite_differences():
     B[:, 0] = (_xdot_raw(m, d, q0, v0, u0 + h) - _xdot_raw(m, d, q0, v0, u0 - h)) / (2 * h)
     assert np.allclose(lin.A[0], A, rtol=1e-5, atol=1e-6)
     assert np.allclose(lin.B[0], B, rtol=1e-5, atol=1e-6)
-    # gear 100 respected: u = 1 is 100 N on the cart
-    assert abs(lin.B[0, 2, 0]) > 1.0
+    # gear respected: u = 1 is gear = 100 N on the slider, so [q''] = M(q)^-1 [100, 0] (mj_fullM)
+    d.qpos[:] = q0
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)          # MuJoCo 4 API: (m, d, dst); d.qM is gone
+    assert m.actuator_gear[0, 0] == 100.0
+    assert np.allclose(lin.B[0, 2:, 0], np.linalg.solve(M, [100.0, 0.0]), rtol=1e-6)
 
 
 def test_linearize_cartpole_mjcf_matches_eq_2_47():
