@@ -101,6 +101,9 @@ class MujocoSystem:
             self.raw.append((kind, jname, int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]), j))
         if len({(k, n) for k, n, *_ in self.raw}) != len(self.raw):
             raise ValueError(f"state entries repeat: {list(state)}")
+        if m.na:
+            raise ValueError(f"the model has {m.na} actuator activation state(s) (dyntype filter/muscle/...): "
+                             "x' would depend on them; only stateless actuators are supported")
         act_names = [m.actuator(k).name for k in range(m.nu)]
         self.inputs = []
         for a in inputs:
@@ -179,8 +182,6 @@ class MujocoSystem:
             d.qpos[:] = qpos0
             d.qvel[:] = 0.0
             d.ctrl[:] = 0.0
-            if m.na:
-                d.act[:] = 0.0
             d.qpos[q_adr] = raw_q[j]
             d.qvel[v_adr] = raw_v[j]
             d.ctrl[acts] = U[j]

@@ -250,3 +250,11 @@ def test_mass_range_payload_widens_bounds():
     n = np.sum(narrow.meta["identification"]["delta_B"])
     assert w > n
     assert wide.meta["identification"]["mass_ranges"] == {"pole": [0.8 * pole, 1.2 * pole]}
+
+
+def test_activation_states_are_refused():
+    xml = """<mujoco><worldbody><body><joint name="j" type="hinge" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 0 1" size="0.05"/></body></worldbody>
+      <actuator><general name="a" joint="j" dyntype="filter" dynprm="0.1"/></actuator></mujoco>"""
+    with pytest.raises(ValueError, match="activation state"):
+        MujocoSystem(xml, ["q:j", "v:j"], ["a"])
