@@ -315,8 +315,8 @@ def cover_residual(V, f_lo, f_hi, mu, theta, *, affine: bool = False) -> tuple[n
 
 
 def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False, method: str = "interval",
-                rows=None, refine: str | None = "band", state_names=(), input_names=(), domain=None,
-                source: str = "", meta=None):
+                rows=None, auto_linear: bool = True, refine: str | None = "band", state_names=(), input_names=(),
+                domain=None, source: str = "", meta=None):
     """A ``TSModel`` from samples of xdot: each row l of xdot = g_l(x, u) is one uncertain
     function (eq. 2.30-2.34) identified with the consequent variables v = [x, u] (and 1 if
     affine) and the memberships of ``rule_base`` at x.
@@ -324,7 +324,10 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     f_lo, f_hi : (N, n) bounds of xdot at the samples (equal for a certain system).
     method : "interval" (LP 2.17 per row) or "ls" (membership-weighted least squares, the
     residual covered by ``cover_residual``).  rows : optional dict {row: (n + m [+1],) vector}
-    of rows known exactly (Remark 2.3, e.g. x1' = x2); they are not identified.
+    of rows known exactly (Remark 2.3, e.g. x1' = x2); they are not identified.  With
+    ``auto_linear`` a row whose samples are certain (f_lo = f_hi) and exactly linear in v (least
+    squares residual below 1e-10 of its scale, e.g. q' = v of a MuJoCo state) is written
+    directly too (Remark 2.3), the same in every rule.
     The interval half-widths become M, N by eq. (2.35)-(2.40) (``NormBounded.from_interval_bounds``);
     affine half-widths (no slot in the norm-bounded form) are kept in ``meta["delta_a0"]``.
     """
@@ -348,6 +351,17 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     lam = [0.0] * n
     n_cons, t_solve = 0, 0.0
     rows = dict(rows or {})
+    auto = []
+    if auto_linear:
+        Xr = regressors(V, affine)
+        for l in range(n):
+            if l in rows or not np.array_equal(f_lo[:, l], f_hi[:, l]):
+                continue
+            coef, *_ = np.linalg.lstsq(Xr, f_lo[:, l], rcond=None)
+            scale = 1.0 + np.abs(f_lo[:, l]).max()
+            if np.abs(Xr @ coef - f_lo[:, l]).max() <= 1e-10 * scale:
+                rows[l] = np.where(np.abs(coef) <= 1e-12 * scale, 0.0, coef)
+                auto.append(l)
     for l in range(n):
         if l in rows:
             vec = np.asarray(rows[l], dtype=float).reshape(-1)
@@ -383,7 +397,7 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     info = dict(meta or {})
     info["identification"] = {
         "method": method, "affine": affine, "n_samples": int(N), "lambda": lam,
-        "n_constraints": int(n_cons), "solve_time_s": t_solve,
+        "n_constraints": int(n_cons), "solve_time_s": t_solve, "linear_rows": sorted(rows),
         "delta_A": dA.tolist(), "delta_B": dB.tolist()}
     if affine:
         info["delta_a0"] = dtheta[:, :, -1].T.tolist()

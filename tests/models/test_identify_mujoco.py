@@ -113,7 +113,8 @@ def test_cartpole_mjcf_identified_against_table_2_1():
     assert np.allclose(dA[1:4, 1, 0], T[1:4, 3], rtol=0.03) and np.allclose(dA[:, 1, 0], T[:, 3], rtol=0.12)
     assert np.allclose(dA[1:4, 1, 1], T[1:4, 4], atol=0.0011) and np.allclose(dA[:, 1, 1], T[:, 4], atol=0.0063)
     assert ident["train_coverage"]["coverage"] == 1.0
-    assert ident["n_constraints"] == 2 * (3 * 775 + 5 * 3)
+    # x1' = x2 is exact and linear: written directly (Remark 2.3); only x2' goes through the LP
+    assert ident["linear_rows"] == [0] and ident["n_constraints"] == 3 * 775 + 5 * 3
 
 
 def test_two_link_mjcf_against_sec_3_5_1():
