@@ -75,7 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--domain", help="state box lo:hi per state (identification)")
     p.add_argument("--input-domain", help="input box lo:hi per input (default: actuator ctrlrange)")
     p.add_argument("--premise", action="append", default=[], help="STATE:K, STATE:abs:K or STATE:c1,c2,... (repeatable)")
-    p.add_argument("--method", choices=("interval", "ls"), default="interval", help="LP (2.17) or weighted LS")
+    p.add_argument("--method", choices=("interval", "ls", "skrjanc"), default="interval",
+                   help="LP (2.17), weighted least squares, or the Skrjanc et al. baseline")
     p.add_argument("--affine", action="store_true", help="affine consequents (constant term)")
     p.add_argument("--about-equilibrium", action="store_true", help="identify in deviations from the equilibrium")
     p.add_argument("--samples", type=int, default=2048, help="Sobol samples (default 2048)")

@@ -322,8 +322,9 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     affine) and the memberships of ``rule_base`` at x.
 
     f_lo, f_hi : (N, n) bounds of xdot at the samples (equal for a certain system).
-    method : "interval" (LP 2.17 per row) or "ls" (membership-weighted least squares, the
-    residual covered by ``cover_residual``).  rows : optional dict {row: (n + m [+1],) vector}
+    method : "interval" (LP 2.17 per row), "ls" (membership-weighted least squares, the
+    residual covered by ``cover_residual``) or "skrjanc" (the baseline of [1], eq. 2.18-2.24:
+    nominal = mean of its lower and upper models, half-widths = half their difference).  rows : optional dict {row: (n + m [+1],) vector}
     of rows known exactly (Remark 2.3, e.g. x1' = x2); they are not identified.  With
     ``auto_linear`` a row whose samples are certain (f_lo = f_hi) and exactly linear in v (least
     squares residual below 1e-10 of its scale, e.g. q' = v of a MuJoCo state) is written
@@ -383,8 +384,18 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
             Xr = regressors(V, affine)
             band = np.einsum("jr,jr->j", mu, np.abs(Xr) @ dtheta[l].T)
             lam[l] = float(np.max(2 * band - (f_hi[:, l] - f_lo[:, l])))
+        elif method == "skrjanc":
+            sk = skrjanc_interval(V, f_lo[:, l], f_hi[:, l], mu, affine=affine, norm="l1")
+            theta[l] = 0.5 * (sk.theta_lo + sk.theta_hi)
+            # |(theta_hi - theta_lo)/2 . v| <= |theta_hi - theta_lo|/2 . |v|: the interval form contains
+            # the lower/upper pair of [1] (conservatively where the difference changes sign in v)
+            dtheta[l] = 0.5 * np.abs(sk.theta_hi - sk.theta_lo)
+            n_cons += sk.n_constraints
+            t_solve += sk.solve_time
+            band = np.einsum("jr,jr->j", mu, np.abs(regressors(V, affine)) @ dtheta[l].T)
+            lam[l] = float(np.max(2 * band - (f_hi[:, l] - f_lo[:, l])))
         else:
-            raise ValueError(f"method must be 'interval' or 'ls', got {method!r}")
+            raise ValueError(f"method must be 'interval', 'ls' or 'skrjanc', got {method!r}")
     # (2.34): theta_li = row l of [A_i B_i (a0_i)]
     A = np.transpose(theta[:, :, :n], (1, 0, 2))
     B = np.transpose(theta[:, :, n:n + m], (1, 0, 2))

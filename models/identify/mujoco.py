@@ -441,7 +441,7 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
 
     domain : (n, 2) state box; input_domain : (m, 2) input box (default: the actuators'
     ctrlrange).  premises : see ``parse_premises`` (empty: one rule).  method : "interval"
-    (LP 2.17) or "ls" (weighted least squares + residual covering).  about_equilibrium : find
+    (LP 2.17), "ls" (weighted least squares + residual covering) or "skrjanc" (baseline).  about_equilibrium : find
     the equilibrium first and identify the homogeneous model in deviations (x - x_eq, u - u_eq),
     stored in the model; otherwise absolute coordinates (as the thesis's models).
     mass_ranges : {body: (lo, hi)} interval parameters, bounds of x' from the model at their
@@ -478,7 +478,7 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
                             domain=Domain(state=tuple(map(tuple, sb - (0 if x_eq is None else x_eq[:, None]))),
                                           input=tuple(map(tuple, ib - (0 if u_eq is None else u_eq[:, None])))),
                             source=f"identified from MuJoCo ({system.source}), thesis Ch. 2 "
-                                   f"({'LP eq. 2.17' if method == 'interval' else 'weighted least squares'})")
+                                   f"({ {'interval': 'LP eq. 2.17', 'ls': 'weighted least squares'}.get(method, 'Skrjanc et al. LP') })")
     except ValueError as exc:
         raise ValueError(f"identification of {system.source}: {exc}") from None
     if inflate > 0 and model.norm_bounded is not None:

@@ -151,3 +151,18 @@ def test_pdc_policy_acts_on_deviations():
     assert p(np.array([0.2, 1.0])) == pytest.approx([0.3 - 5 * 0.1 - 2 * 1.0])
     with pytest.raises(ValueError, match="both"):
         PDCPolicy(m.rule_base, "regulation", K=K, x_eq=m.x_eq)
+
+
+def test_skrjanc_method_in_identify_ts_contains_its_lower_upper_pair():
+    """method="skrjanc": the baseline's lower/upper models as an interval model that contains
+    them (and so every sample), with the l1 condition count 6N."""
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1, 1, size=(200, 1))
+    U = rng.uniform(-1, 1, size=(200, 1))
+    rb = RuleBase((uniform_premise("x1", 0, -1, 1, 3),))
+    f = np.sin(2 * X) + 0.5 * U
+    lo, hi = f - 0.1 * np.abs(X), f + 0.1 * np.abs(X)
+    model = identify_ts("sk", rb, X, U, lo, hi, method="skrjanc", affine=True, auto_linear=False)
+    assert model.meta["identification"]["n_constraints"] == 6 * 200
+    from models.identify.mujoco import validate_coverage
+    assert validate_coverage(model, X, U, lo, hi)["coverage"] == 1.0
