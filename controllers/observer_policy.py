@@ -212,3 +212,68 @@ class ObserverPDCPolicy:
         if design.extras.get("observer", {}).get("tracking") and kwargs.get("reference_index") is None:
             raise ValueError("a tracking observer design needs reference_index= (where x_r sits in the observation)")
         return cls(model.rule_base, model.A, model.B, C, g["K"], g["L"], dt=dt, **kwargs)
+
+
+class SpatialObserverPolicy:
+    """Seed 002's fuzzy-observer-based tracking controller (18)-(20) on the fuzzy-spatial model.
+
+        yhat' = sum_i mu_i(yhat) (I (x) A_i) yhat + T yhat + B u + sum_i mu_i(yhat) G_i (C yhat - z)
+        u     = sum_i K_i mu_i(yhat) (yhat - y_R)
+
+    with node-wise memberships mu_i(yhat) = diag(mu_i(yhat_j)).  The observation is [z, y_R] (the
+    layout of ``TSFuzzy/NerveHH-v0``); y_R on the env's grid ``x_env`` is interpolated to the design
+    grid.  Over each control period the memberships are frozen at the start and the linear observer
+    is integrated exactly (matrix exponential, zero-order hold of u and z): stable for any observer
+    gain, however stiff.  ``estimate`` is yhat after the call (the time of the next observation).
+    """
+
+    def __init__(self, sm, K, G, *, dt: float, x_env=None, x_hat0=None, saturation=None):
+        self.sm = sm
+        self.K = np.asarray(K, dtype=float)
+        self.G = np.asarray(G, dtype=float)
+        N, q = sm.N, sm.C.shape[0]
+        p = sm.B.shape[1]
+        M = len(sm.A_local)
+        if self.K.shape != (M, p, N) or self.G.shape != (M, N, q):
+            raise ValueError(f"K must be {(M, p, N)} and G {(M, N, q)}, got {self.K.shape} and {self.G.shape}")
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive control period, got {dt!r}")
+        self.dt = float(dt)
+        self.q, self.N, self.p = q, N, p
+        self.x_env = sm.x if x_env is None else np.asarray(x_env, dtype=float)
+        if self.x_env.min() > sm.x.min() + 1e-12 or self.x_env.max() < sm.x.max() - 1e-12:
+            raise ValueError("the env grid must cover the design grid")
+        self.x_hat0 = np.zeros(N) if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(N)
+        self.saturation = saturation
+        self.reset()
+
+    def reset(self, x_hat0=None) -> None:
+        self.estimate = (self.x_hat0 if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(self.N)).copy()
+        self.estimate_prev = self.estimate.copy()
+        self.n_calls = 0
+
+    def __call__(self, obs) -> np.ndarray:
+        from scipy.linalg import expm
+        obs = np.asarray(obs, dtype=float)
+        sm = self.sm
+        z = obs[: self.q]
+        yr_env = obs[self.q:]
+        yr = np.interp(sm.x, self.x_env, yr_env) if yr_env.size else np.zeros(self.N)
+        yh = self.estimate
+        mu = sm.memberships(yh)                                     # (N, M)
+        u = sum(self.K[i] @ (mu[:, i] * (yh - yr)) for i in range(len(sm.A_local)))
+        if self.saturation is not None:
+            u = np.clip(u, *self.saturation)
+        Gm = sum(mu[:, i:i + 1] * self.G[i] for i in range(len(sm.A_local)))
+        F = np.diag(mu @ sm.A_local) + sm.T + Gm @ sm.C
+        g = sm.B @ u - Gm @ z
+        Aug = np.zeros((self.N + 1, self.N + 1))
+        Aug[: self.N, : self.N] = F
+        Aug[: self.N, self.N] = g
+        E = expm(Aug * self.dt)
+        x = E[: self.N, : self.N] @ yh + E[: self.N, self.N]
+        if not np.all(np.isfinite(x)):
+            raise ValueError("the spatial observer diverged (non-finite estimate)")
+        self.estimate_prev, self.estimate = yh, x
+        self.n_calls += 1
+        return u

@@ -44,6 +44,7 @@ ENV_IDS = {
     "TSFuzzy/FlexJoint-v0": "envs.flexjoint:FlexJointEnv",
     "TSFuzzy/Lee4-v0": "envs.lee4:Lee4Env",
     "TSFuzzy/Buck-v0": "envs.buck:BuckEnv",
+    "TSFuzzy/NerveHH-v0": "envs.nerve_hh:NerveHHEnv",
 }
 
 # Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first

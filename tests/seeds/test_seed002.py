@@ -1,0 +1,154 @@
+"""Seed 002 (Chang & Chen 2010): Hodgkin-Huxley fibre, fuzzy-spatial model, observer-based H-inf tracking.
+
+Published: A1 = -0.8089, A2 = -2.6473, sigma = 1.67e-2 (Sec. V), rho0 = 0.0440 (eq. 37), N = 10,
+dx = 0.1111.  A1 is reproduced as the secant f(-5)/(-5) of the printed f.  A2 and sigma are not:
+the same secant at the other operating point (30 mV) is -11.901; -2.6473 is the secant at 9.665 mV,
+and with the printed A1, A2 no membership in [0, 1] brings the fuzzy model within 9.25 |y| of
+f(30) -- the printed sigma = 1.67e-2 cannot follow from the printed f.  rho0 is not reproduced
+(our alternating LMI design certifies rho ~ 12 on the printed model; scripts/seed002_nerve.py).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from models.plants.nerve_hh import (NerveHH, NerveHHParams, approximation_bound, grid, ionic_current, laplacian,
+                                    patch_influence, point_sampling, secant_models, spatial_model,
+                                    truncation_check)
+
+
+def test_local_model_A1_reproduced_A2_and_sigma_inconsistent_with_printed_f():
+    A = secant_models()
+    assert A[0] == pytest.approx(-0.8089, abs=5e-5)
+    assert A[1] == pytest.approx(-11.9012, abs=1e-3)
+    y_star = brentq(lambda y: ionic_current(y) / y + 2.6473, 5.0, 9.9)
+    assert y_star == pytest.approx(9.665, abs=2e-3)          # where the printed A2 is a secant
+    b = approximation_bound([-0.8089, -2.6473])
+    assert b["sigma"] >= 9.25 and b["argmax_y"] == pytest.approx(30.0)
+    assert b["sigma"] / 1.67e-2 > 500
+    # f(0, 0) = 0 of eq. (1) holds up to the rounding of V_leak
+    assert abs(ionic_current(0.0)) == pytest.approx(4.22e-3, abs=1e-4)
+
+
+def test_finite_difference_operators_and_seed_grid():
+    x, dx = grid(10, "neumann")
+    assert dx == pytest.approx(0.1111, abs=1e-4) and x[0] == 0 and x[-1] == pytest.approx(1.0)
+    L = laplacian(10, "neumann")
+    assert np.allclose(L @ np.ones(10), 0)                   # y_x = 0: constants are steady
+    k = np.arange(1, 10)
+    ev = np.sort(np.linalg.eigvals(L).real)[::-1][1:]
+    assert np.allclose(np.sort(-4 * np.sin(k * np.pi * dx / 2) ** 2 / dx ** 2)[::-1], ev)
+    xd, dxd = grid(9, "dirichlet")
+    Ld = laplacian(9, "dirichlet")
+    f = np.sin(np.pi * xd)
+    assert np.allclose(Ld @ f, -4 * np.sin(np.pi * dxd / 2) ** 2 / dxd ** 2 * f)
+    # O(dx^2): the truncation error of the slowest modes falls 4x when dx halves
+    e1 = truncation_check(11, modes=2, tol=1.0)
+    e2 = truncation_check(21, modes=2, tol=1.0)
+    assert e1 / e2 == pytest.approx(4.0, rel=0.05)
+
+
+def test_grid_too_coarse_and_points_outside_the_fibre_are_errors():
+    with pytest.raises(ValueError, match="grid too coarse"):
+        spatial_model(NerveHHParams(n_grid=10), check_modes=3, tol=0.05)
+    spatial_model(NerveHHParams(n_grid=31), check_modes=3, tol=0.05)
+    with pytest.raises(ValueError, match=r"sensors at x = \[1.2\] lie outside"):
+        NerveHH(NerveHHParams(sensors=(0.2, 0.4, 0.6, 1.2)))
+    with pytest.raises(ValueError, match="actuators"):
+        NerveHH(NerveHHParams(actuators=(-0.1, 0.3, 0.5, 0.7, 0.9)))
+    with pytest.raises(ValueError, match="at least 3 nodes"):
+        grid(2)
+
+
+def test_influence_functions():
+    # patches conserve their integral (g times the patch width) on any grid that resolves them
+    for n in (10, 19, 37):
+        x, dx = grid(n)
+        B = patch_influence([0.3, 0.5], n, gain=200.0)
+        cell = np.minimum(x + dx / 2, 1) - np.maximum(x - dx / 2, 0)
+        assert np.allclose(cell @ B, 200.0 / 9.0)
+    # on the seed grid a point on a node with the seed's cell is g at that node (eq. (10))
+    B = patch_influence([1 / 3], 10, gain=200.0)
+    assert B[3, 0] == pytest.approx(200.0) and np.count_nonzero(np.round(B, 12)) == 1
+    # sensors interpolate: exact on linear profiles
+    C = point_sampling([0.2, 0.4, 0.6, 0.8], 10)
+    x, _ = grid(10)
+    assert np.allclose(C @ (3 * x - 1), 3 * np.array([0.2, 0.4, 0.6, 0.8]) - 1)
+
+
+@pytest.fixture(scope="module")
+def small_design():
+    from controllers.lmi.observer import observer_hinf_tracking
+    sm = spatial_model(NerveHHParams(n_grid=5), A_local=[-0.8089, -2.6473])
+    sm.sigma = 1.67e-2
+    return sm, observer_hinf_tracking(sm, iterations=1, k0=20.0, gain_bound=200.0)
+
+
+def test_observer_tracking_design_certifies_27_at_every_membership(small_design):
+    from controllers.lmi.observer import tracking_condition
+    sm, d = small_design
+    rho = [h["rho"] for h in d["history"]]
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(rho, rho[1:]))        # alternation never loses
+    assert np.isfinite(d["rho"]) and d["rho"] == rho[-1]
+    rng = np.random.default_rng(3)
+    worst = -np.inf
+    for k in range(60):
+        mu, mh = rng.uniform(size=sm.N), rng.uniform(size=sm.N)
+        if k < 4:   # uniform vertices
+            mu, mh = np.full(sm.N, float(k & 1)), np.full(sm.N, float(k >> 1))
+        worst = max(worst, tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], d["rho2"],
+                                              np.c_[mu, 1 - mu], np.c_[mh, 1 - mh]))
+    assert worst < 0
+    # and a smaller rho fails the same condition somewhere (the bound is tight for this P, gains)
+    assert tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], 1e-4 * d["rho2"],
+                              np.full((sm.N, 2), 0.5), np.full((sm.N, 2), 0.5)) > 0
+
+
+def test_env_observation_is_sensors_plus_noise_and_state_is_in_info():
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+    env = gym.make("TSFuzzy/NerveHH-v0", render_mode="rgb_array").unwrapped
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (4 + 10,) and env.obs_slices["z"] == slice(0, 4)
+    for _ in range(20):
+        obs, _, term, trunc, info = env.step(np.full(5, 2.0))
+    z = env.C @ info["x"] + np.array([0, 1, 0, 1]) * math.sin(info["t"])
+    assert np.allclose(obs[:4], z) and np.allclose(obs[4:], info["x_r"])
+    assert info["x"].shape == (10,) and not term
+    img = env.render()
+    assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8 and img.std() > 0
+    with pytest.raises(ValueError, match="stability bound"):
+        gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 41}, physics_dt=0.01)
+    # the default step follows the grid: stable RK4 on a fine grid
+    env41 = gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 41}).unwrapped
+    assert env41.physics_dt <= env41.plant.stable_step()
+
+
+def test_observer_based_loop_on_the_env(small_design):
+    """The N = 5 design on a 5-node fibre, noise and disturbance off: the estimation error of
+    the fuzzy observer (18) converges and the loop stays in the domain."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+    from controllers.observer_policy import SpatialObserverPolicy
+    sm, d = small_design
+    env = gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 5, "u_max": 1e7}, control_dt=0.01,
+                   noise_signal=lambda t: 0.0, disturbance=None, t_final=12.0).unwrapped
+    env.noise_signal = None
+    pol = SpatialObserverPolicy(sm, d["K"], d["G"], dt=env.control_dt, x_env=env.x_nodes)
+    obs, info = env.reset(seed=0)
+    pol.reset(np.full(5, 3.0))           # a wrong initial estimate
+    E = []
+    while True:
+        u = pol(obs)
+        obs, _, term, trunc, info = env.step(u)
+        E.append(np.abs(info["x"] - pol.estimate).max())
+        if term or trunc:
+            break
+    assert not term, info["termination"]
+    E = np.array(E)
+    assert E[0] > 2.0 and E[-1] < 0.05 * E[0]
