@@ -95,6 +95,47 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
+def _arrays(t, x, x_r, u, Q, R):
+    """(t, x_r, e, u, Q, R) as float arrays of consistent shapes (None weights stay None)."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    N1 = t.shape[0]
+    if N1 < 1:
+        raise ValueError("a trajectory needs at least one sample")
+    x = np.asarray(x, dtype=float).reshape(N1, -1)
+    n = x.shape[1]
+    xr = np.zeros_like(x) if x_r is None else np.asarray(x_r, dtype=float).reshape(N1, n)
+    u = np.zeros((N1, 0)) if u is None else np.asarray(u, dtype=float).reshape(N1, -1)
+    m = u.shape[1]
+    Qm = None if Q is None else np.asarray(Q, dtype=float)
+    Rm = None if R is None else np.asarray(R, dtype=float)
+    if Qm is not None and Qm.shape != (n, n):
+        raise ValueError(f"Q must be ({n}, {n}), got {Qm.shape}")
+    if Rm is not None and m and Rm.shape != (m, m):
+        raise ValueError(f"R must be ({m}, {m}), got {Rm.shape}")
+    return t, xr, x - xr, u, Qm, Rm
+
+
+def _settling_time(t: np.ndarray, einf: np.ndarray, tol: float) -> float:
+    """The first time after which max_i |e_i| stays <= tol (NaN if it never does)."""
+    above = np.flatnonzero(~(einf <= tol))
+    if above.size == 0:
+        return float(t[0])
+    if above[-1] == len(t) - 1:
+        return math.nan
+    return float(t[above[-1] + 1])
+
+
+def _divergence(termination: str, finite: bool, e_end: float, factor: float, scale: float) -> str:
+    """Why the run diverged ("" if it did not): an early end, non-finite values, a grown error."""
+    if termination and not termination.startswith("truncat"):
+        return termination
+    if not finite:
+        return "non-finite state or input"
+    if e_end > factor * scale:
+        return f"error grew: max_i |e_i(T)| = {e_end:.4g} > {factor:g} x {scale:.4g}"
+    return ""
+
+
 def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: float | None = None,
                        t_final: float | None = None, termination: str = "", saturated=None,
                        converge_tol: float = 0.1, diverge_factor: float = 10.0) -> dict[str, Any]:
@@ -116,22 +157,9 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
     per-state / per-input lists ``error_after_transient_per_state``, ``ise_per_state`` and
     ``max_abs_u_per_input``.
     """
-    t = np.asarray(t, dtype=float).reshape(-1)
-    N1 = t.shape[0]
-    if N1 < 1:
-        raise ValueError("a trajectory needs at least one sample")
-    x = np.asarray(x, dtype=float).reshape(N1, -1)
-    n = x.shape[1]
-    xr = np.zeros_like(x) if x_r is None else np.asarray(x_r, dtype=float).reshape(N1, n)
-    e = x - xr
-    u = np.zeros((N1, 0)) if u is None else np.asarray(u, dtype=float).reshape(N1, -1)
+    t, xr, e, u, Qm, Rm = _arrays(t, x, x_r, u, Q, R)
+    N1, n = e.shape
     m = u.shape[1]
-    Qm = None if Q is None else np.asarray(Q, dtype=float)
-    Rm = None if R is None else np.asarray(R, dtype=float)
-    if Qm is not None and Qm.shape != (n, n):
-        raise ValueError(f"Q must be ({n}, {n}), got {Qm.shape}")
-    if Rm is not None and m and Rm.shape != (m, m):
-        raise ValueError(f"R must be ({m}, {m}), got {Rm.shape}")
 
     duration = float(t[-1] - t[0])
     tf = duration if t_final is None else float(t_final)
@@ -152,29 +180,13 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
     scale = max(float(einf[0]) if math.isfinite(einf[0]) else 0.0, xr_peak, 1e-3)
     tol = converge_tol * scale
 
-    # settling time: first t after which einf stays <= tol
-    above = np.flatnonzero(~(einf <= tol))
-    if above.size == 0:
-        settling = float(t[0])
-    elif above[-1] == N1 - 1:
-        settling = math.nan
-    else:
-        settling = float(t[above[-1] + 1])
-
+    settling = _settling_time(t, einf, tol)
     sat = np.zeros(0, dtype=bool) if saturated is None else np.asarray(saturated, dtype=bool).reshape(-1)
     if sat.shape[0] == N1:
         sat = sat[1:]
     n_steps = N1 - 1
     sat_steps = int(sat.sum())
-
-    # divergence
-    reason = ""
-    if termination and not termination.startswith("truncat"):
-        reason = termination
-    elif not finite:
-        reason = "non-finite state or input"
-    elif float(einf[-1]) > diverge_factor * scale:
-        reason = f"error grew: max_i |e_i(T)| = {float(einf[-1]):.4g} > {diverge_factor:g} x {scale:.4g}"
+    reason = _divergence(termination, finite, float(einf[-1]), diverge_factor, scale)
     converged = (not reason) and bool(np.all(einf[tail] <= tol))
 
     with np.errstate(invalid="ignore", over="ignore"):
