@@ -22,12 +22,10 @@ import argparse
 import itertools
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 #: Seed 001 as printed (signs as in Table I row 8; digits as extracted).
 PRINTED_FULL = {"K1": [4.593, 8.4985, 3.9974, 2.927], "K2": [6.8366, 27.489, 6.85, 4.2573]}
