@@ -29,7 +29,7 @@ from models.fuzzy import RuleBase
 from .lmi.result import DesignResult
 from .pdc import PDCPolicy
 
-__all__ = ["partial_state_policy", "ObserverPDCPolicy"]
+__all__ = ["partial_state_policy", "ObserverPDCPolicy", "SpatialObserverPolicy"]
 
 
 def _remap_rule_base(rule_base: RuleBase, positions: dict[int, int]) -> RuleBase:
@@ -246,6 +246,11 @@ class SpatialObserverPolicy:
         self.x_hat0 = np.zeros(N) if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(N)
         self.saturation = saturation
         self.reset()
+
+    @classmethod
+    def from_design(cls, design, *, dt: float, **kwargs) -> "SpatialObserverPolicy":
+        """From a ``SpatialDesign`` (``controllers.lmi.observer.design_nerve_fibre`` or its file)."""
+        return cls(design.spatial_model(), design["K"], design["G"], dt=dt, **kwargs)
 
     def reset(self, x_hat0=None) -> None:
         self.estimate = (self.x_hat0 if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(self.N)).copy()

@@ -18,6 +18,8 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   plf-hinf             Theorem 4.5 + Algorithm 4.2 (min gamma^2 or --gamma2; --sigma)
   plf-hinf-tracking    Theorem 4.7 + Algorithm 4.2 (needs --reference; min rho^2 or --rho2)
   partial-state        seed 001 Algorithm 1: gains on --measured states only, by homotopy (--N, --N-max)
+  observer-pdc         fuzzy observer (outputs = --measured states, decay --alpha) + min-trace PDC
+  observer-hinf-tracking  seed 002 eq. (22)-(31) on MODEL nerve_hh (--grid, --fibre-model, --iterations)
 
 Prints the certificate summary (bound, verified margin, solver status and times).
 Example (thesis Sec. 3.5.1):
@@ -66,6 +68,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--N", type=int, default=8, help="partial-state: initial homotopy grid N (default 8)")
     p.add_argument("--N-max", type=int, default=256, help="partial-state: largest grid before giving up")
     p.add_argument("--sigma", type=float, default=0.05, help="plf-*: ILMI shrink step sigma of Alg. 4.1/4.2")
+    p.add_argument("--alpha", type=float, default=1.0, help="observer-pdc: estimation-error decay rate")
+    p.add_argument("--grid", type=int, default=10, help="observer-hinf-tracking: fibre grid nodes (seed: 10)")
+    p.add_argument("--fibre-model", choices=("printed", "secant"), default="printed",
+                   help="observer-hinf-tracking: printed A_i, sigma or the secants of the printed f")
+    p.add_argument("--iterations", type=int, default=3, help="observer-hinf-tracking: alternations")
     p.add_argument("--solver", choices=("CLARABEL", "SCS"), default="CLARABEL", help="SDP solver")
     return p
 
@@ -87,6 +94,13 @@ def _reference(args, n):
 def design(args):
     """Map the parsed arguments to the theorem's keyword arguments and run it."""
     from controllers.lmi import METHODS, reference_energy
+    if args.method == "observer-hinf-tracking":
+        if args.model != "nerve_hh":
+            raise CLIError("observer-hinf-tracking designs seed 002's fuzzy-spatial fibre: MODEL must be nerve_hh")
+        if args.grid < 3:
+            raise CLIError(f"--grid must be at least 3 nodes, got {args.grid}")
+        return METHODS[args.method](grid=args.grid, model=args.fibre_model, iterations=args.iterations,
+                                    solver=args.solver)
     model = load_model(args.model)
     n, m = model.n_states, model.n_inputs
     fn = METHODS[args.method]
@@ -107,6 +121,16 @@ def design(args):
         return fn(model, epsilon=args.epsilon, **kw)
     if meth == "stabilize":
         return fn(model, **kw)
+    if meth == "observer-pdc":
+        if args.measured is None:
+            raise CLIError("observer-pdc needs --measured (the measured state indices, e.g. 0,2)")
+        try:
+            measured = [int(v) for v in args.measured.split(",")]
+        except ValueError:
+            raise CLIError(f"--measured must be comma-separated state indices, got {args.measured!r}") from None
+        kw.pop("robust", None)
+        kw.pop("gain_limits", None)
+        return fn(model, measured=measured, alpha=args.alpha, **kw)
     if meth == "partial-state":
         if args.measured is None:
             raise CLIError("partial-state needs --measured (the fed-back state indices, e.g. 0,1)")

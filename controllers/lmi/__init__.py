@@ -11,6 +11,7 @@ from .delay import delay_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
 from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
+from .observer import design_nerve_fibre, observer_pdc
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
@@ -30,6 +31,8 @@ METHODS = {
     "plf-hinf": plf_hinf,
     "plf-hinf-tracking": plf_hinf_tracking,
     "partial-state": partial_state_homotopy,
+    "observer-pdc": observer_pdc,
+    "observer-hinf-tracking": design_nerve_fibre,
 }
 
 __all__ = [
@@ -37,6 +40,6 @@ __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
-    "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged",
+    "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged", "observer_pdc", "design_nerve_fibre",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
 ]

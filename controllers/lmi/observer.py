@@ -24,7 +24,8 @@ from .core import LMIProblem, he
 from .relax import add_double_sum
 from .result import DesignResult
 
-__all__ = ["observer_gains", "observer_pdc", "output_matrix"]
+__all__ = ["observer_gains", "observer_pdc", "output_matrix", "observer_hinf_tracking", "tracking_condition",
+           "design_nerve_fibre", "SpatialDesign"]
 
 
 def _scale(model: TSModel) -> float:
@@ -351,3 +352,70 @@ def observer_hinf_tracking(sm, *, R1: float = 1.0, R2: float = 1.0, iterations: 
             break
     return {"K": np.stack(K), "G": np.stack(G), "P": P, "xi": xi, "rho": float(np.sqrt(rho2)), "rho2": rho2,
             "history": hist, "infos": infos, "report": sol.report}
+
+
+SPATIAL_DESIGN_FORMAT = "tsfuzzy-spatial-design/1"
+
+
+class SpatialDesign(dict):
+    """The result of ``observer_hinf_tracking`` as a file-able record (a dict with a summary).
+
+    Keys: K (M, p, N), G (M, N, q), P, xi, rho, rho2, history; ``spatial_params`` (the
+    ``NerveHHParams`` fields of the design grid), ``A_local``, ``sigma`` rebuild the model."""
+
+    def summary(self) -> str:
+        h = ", ".join(f"{x['rho']:.4g}" for x in self.get("history", []))
+        return (f"Seed 002 observer-based H-inf tracking (eq. 22-31, alternating LMIs) on a {self['grid']}-node grid, "
+                f"A_i = {np.round(self['A_local'], 4).tolist()}, sigma = {self['sigma']:.3g}\n"
+                f"  certificate: rho = {self['rho']:.6g} (rho^2 = {self['rho2']:.6g}), xi = {self['xi']:.4g}\n"
+                f"  rho along the alternation: {h}")
+
+    def to_dict(self) -> dict:
+        keep = ("K", "G", "P", "xi", "rho", "rho2", "history", "spatial_params", "A_local", "sigma", "grid")
+        out = {"format": SPATIAL_DESIGN_FORMAT}
+        for k in keep:
+            v = self.get(k)
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+    @classmethod
+    def from_dict(cls, d) -> "SpatialDesign":
+        if not isinstance(d, dict) or d.get("format") != SPATIAL_DESIGN_FORMAT:
+            raise ValueError(f"not a spatial design file (format {d.get('format') if isinstance(d, dict) else None!r}, "
+                             f"expected {SPATIAL_DESIGN_FORMAT!r})")
+        out = cls(d)
+        for k in ("K", "G", "P", "A_local"):
+            out[k] = np.asarray(d[k], dtype=float)
+        return out
+
+    def spatial_model(self):
+        from models.plants.nerve_hh import NerveHHParams, spatial_model
+        p = dict(self["spatial_params"])
+        for k in ("sensors", "actuators", "disturbance", "noise_map", "y_range"):
+            if k in p:
+                p[k] = tuple(p[k])
+        sm = spatial_model(NerveHHParams(**p), A_local=self["A_local"])
+        sm.sigma = float(self["sigma"])
+        return sm
+
+
+def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: int = 3, k0: float = 20.0,
+                       gain_bound: float | None = 200.0, solver: str = "CLARABEL") -> SpatialDesign:
+    """Seed 002 Sec. V design on the fibre: ``model="printed"`` uses A_1 = -0.8089, A_2 = -2.6473,
+    sigma = 1.67e-2 as printed; ``"secant"`` the secants of the printed f at -5 and 30 mV and
+    their Theorem 1 bound (``models.plants.nerve_hh``)."""
+    import dataclasses as _dc
+
+    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    if model not in ("printed", "secant"):
+        raise ValueError(f"model must be 'printed' or 'secant', got {model!r}")
+    p = NerveHHParams(n_grid=grid)
+    if model == "printed":
+        sm = spatial_model(p, A_local=[-0.8089, -2.6473])
+        sm.sigma = 1.67e-2
+    else:
+        sm = spatial_model(p)
+    d = observer_hinf_tracking(sm, iterations=iterations, k0=k0, gain_bound=gain_bound, solver=solver)
+    out = SpatialDesign(d)
+    out.update(spatial_params=_dc.asdict(p), A_local=np.asarray(sm.A_local), sigma=float(sm.sigma), grid=sm.N)
+    return out
