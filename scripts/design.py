@@ -73,7 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fibre-model", choices=("printed", "secant"), default="printed",
                    help="observer-hinf-tracking: printed A_i, sigma or the secants of the printed f")
     p.add_argument("--iterations", type=int, default=3, help="observer-hinf-tracking: alternations")
-    p.add_argument("--solver", choices=("CLARABEL", "SCS"), default="CLARABEL", help="SDP solver")
+    p.add_argument("--solver", choices=("auto", "CVXOPT", "CLARABEL", "SCS"), default="auto",
+                   help="SDP route: auto = CVXOPT (structured, active set) with Clarabel as fallback")
     return p
 
 

@@ -10,6 +10,13 @@ turns it into finitely many LMIs is selectable per design:
   uses in eq. (3.24)-(3.25), (3.45)-(3.46), (4.5)-(4.6), (4.34)-(4.35), (4.55)-(4.56).
 * ``"liu_zhang"`` -- slack matrices (Liu & Zhang 2003): Phi_ii < X_ii,
   Phi_ij + Phi_ji <= X_ij + X_ij^T (i < j) and [X_ij] < 0 with X_ji = X_ij^T.
+* ``"tuan_coactive"`` -- Lemma A.1 applied at each state to the rules active there: Phi_ii < 0
+  and Phi_ii/(c - 1) + (Phi_ij + Phi_ji)/2 < 0 only for rules i != j that can fire together,
+  c = the largest number of rules that can fire together (the largest clique of ``pairs``;
+  4 for a 3 x 3 grid of triangular sets).  At a state with active set S (|S| <= c, every pair
+  of S co-active) Lemma A.1 for the |S| rules of S needs Phi_ii/(|S| - 1) + ... < 0, which
+  this implies as Phi_ii < 0.  A different, less conservative theorem than "tuan" (which the
+  thesis states for all r rules), so a named choice, never the default.
 * ``"all_pairs"`` -- Phi_ij < 0 for every ordered pair: needed when the two sums use different
   membership values, e.g. mu_i(t) mu_j(t - tau) in the input-delay system of seed 003 eq. (8),
   where the symmetric pairing of the other relaxations is not justified.
@@ -21,22 +28,49 @@ same argument allows).  "tuan" always uses every ordered pair, as Lemma A.1 is s
 and "all_pairs" every pair by definition.
 
 Each relaxation adds its LMIs to an ``LMIProblem`` with family names that cite the theorem's
-equations (``eq_ii``, ``eq_ij``).
+equations (``eq_ii``, ``eq_ij``).  The pair conditions are added ``lazy``: the engine's active
+set imposes them only once a solution violates them (the final point satisfies all of them).
 """
 from __future__ import annotations
 
 from typing import Callable
 
-import cvxpy as cp
+from .core import Affine, LMIProblem
 
-from .core import LMIProblem
+__all__ = ["RELAXATIONS", "add_double_sum", "max_coactive"]
 
-__all__ = ["RELAXATIONS", "add_double_sum"]
-
-RELAXATIONS = ("tanaka_wang", "tuan", "liu_zhang", "all_pairs")
+RELAXATIONS = ("tanaka_wang", "tuan", "tuan_coactive", "liu_zhang", "all_pairs")
 
 
-def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expression], *,
+def max_coactive(r: int, pairs) -> int:
+    """Largest number of rules that can fire together: the largest clique of the graph with
+    edges ``pairs`` (Bron-Kerbosch with pivoting; r is small)."""
+    if pairs is None:
+        return r
+    nb = {i: set() for i in range(r)}
+    for i, j in pairs:
+        nb[i].add(j)
+        nb[j].add(i)
+    best = 1 if r else 0
+
+    def bk(R, P, X):
+        nonlocal best
+        if not P and not X:
+            best = max(best, len(R))
+            return
+        if len(R) + len(P) <= best:
+            return
+        u = max(P | X, key=lambda v: len(nb[v] & P))
+        for v in list(P - nb[u]):
+            bk(R | {v}, P & nb[v], X & nb[v])
+            P = P - {v}
+            X = X | {v}
+
+    bk(set(), set(range(r)), set())
+    return best
+
+
+def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], Affine], *,
                    relaxation: str = "tuan", eq_ii: str = "phi_ii", eq_ij: str = "phi_ij",
                    pairs=None) -> None:
     """Add finitely many LMIs implying sum_ij mu_i mu_j phi(i, j) < 0 (rules 0-based here).
@@ -47,7 +81,7 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expres
         raise ValueError(f"unknown relaxation {relaxation!r}; choose one of {RELAXATIONS}")
     if r < 1:
         raise ValueError(f"need at least one rule, got r={r}")
-    cache: dict[tuple[int, int], cp.Expression] = {}
+    cache: dict[tuple[int, int], Affine] = {}
 
     def P(i, j):
         if (i, j) not in cache:
@@ -57,7 +91,7 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expres
     if relaxation == "all_pairs":
         for i in range(r):
             for j in range(r):
-                prob.lmi(f"{eq_ij} (all pairs)", f"i={i + 1},j={j + 1}", P(i, j), sense="<")
+                prob.lmi(f"{eq_ij} (all pairs)", f"i={i + 1},j={j + 1}", P(i, j), sense="<", lazy=i != j)
         return
     if relaxation != "liu_zhang":
         for i in range(r):
@@ -74,13 +108,21 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expres
             for j in range(i + 1, r):
                 if not active(i, j):
                     continue
-                prob.lmi(f"{eq_ij} (Tanaka-Wang)", f"i={i + 1},j={j + 1}", P(i, j) + P(j, i), sense="<")
+                prob.lmi(f"{eq_ij} (Tanaka-Wang)", f"i={i + 1},j={j + 1}", P(i, j) + P(j, i), sense="<",
+                         lazy=True)
     elif relaxation == "tuan":
         for i in range(r):
             for j in range(r):
                 if i != j:
                     prob.lmi(eq_ij, f"i={i + 1},j={j + 1}",
-                             P(i, i) / (r - 1) + 0.5 * (P(i, j) + P(j, i)), sense="<")
+                             P(i, i) / (r - 1) + 0.5 * (P(i, j) + P(j, i)), sense="<", lazy=True)
+    elif relaxation == "tuan_coactive":
+        c = max_coactive(r, pairs)
+        for i in range(r):
+            for j in range(r):
+                if i != j and c > 1 and active(min(i, j), max(i, j)):
+                    prob.lmi(f"{eq_ij} (Lemma A.1 on co-active rules, c={c})", f"i={i + 1},j={j + 1}",
+                             P(i, i) / (c - 1) + 0.5 * (P(i, j) + P(j, i)), sense="<", lazy=True)
     else:  # liu_zhang
         k = P(0, 0).shape[0]
         X = {}
@@ -94,6 +136,6 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], cp.Expres
                 if not active(i, j):
                     continue
                 prob.lmi(f"{eq_ij} (Liu-Zhang)", f"i={i + 1},j={j + 1}",
-                         P(i, j) + P(j, i) - X[(i, j)] - X[(i, j)].T, sense="<=")
+                         P(i, j) + P(j, i) - X[(i, j)] - X[(i, j)].T, sense="<=", lazy=True)
         big = [[X[(i, j)] if j == i else X[(j, i)].T for j in range(i + 1)] for i in range(r)]
         prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<")

@@ -11,8 +11,7 @@ from models.library import get_model
 
 
 def test_assemble_is_symmetric_from_lower_blocks():
-    import cvxpy as cp
-    X = cp.Variable((2, 3))
+    X = LMIProblem("assemble").var("X", (2, 3))
     X.value = np.arange(6.0).reshape(2, 3)
     F = assemble([[np.eye(3)], [X, -2 * np.eye(2)]])
     v = F.value
@@ -42,7 +41,7 @@ def test_not_verified_is_raised_when_the_margin_is_not_met(monkeypatch):
     prob = LMIProblem("toy2", margin=1e-6)
     Y = prob.sym("Y", 1)
     prob.lmi("Y < 0 with margin", "Y", Y, sense="<")
-    prob.constraint(Y >= -1e-12)                         # forces Y into (-1e-12, 0]: no margin left
+    prob.constraint_lmi("Y >= -1e-12", "Y", Y + 1e-12, sense=">=")   # forces Y into [-1e-12, 0): no margin left
     with pytest.raises(Exception) as exc:
         prob.solve()
     assert exc.type.__name__ in ("InfeasibleDesign", "NotVerified", "SolverFailure")
@@ -59,7 +58,7 @@ def test_design_file_round_trip_rebuilds_the_same_policy(tmp_path):
     obs = np.array([0.3, -0.2, 0.9, 0.1])
     np.testing.assert_array_equal(p1(obs), p2(obs))
     data = json.loads(path.read_text())
-    assert data["model"]["name"] == "two_link_9rule" and data["solver"]["solver"] == "CLARABEL"
+    assert data["model"]["name"] == "two_link_9rule" and data["solver"]["solver"] == res.info.solver == "CVXOPT"
     # corrupt: change the model but keep the fingerprint
     data["model"]["A"][0][1][0] = 99.0
     (tmp_path / "bad.json").write_text(json.dumps(data))
@@ -76,7 +75,8 @@ def test_solver_info_and_timings_are_reported():
     m = get_model("lee4_4rule")
     res = quadratic_cost_regulation(m, np.eye(4), 1.0, x0=[1.0, 0.0, 0.0, 0.0])
     i = res.info
-    assert i.solver == "CLARABEL" and i.status == "optimal" and i.iterations > 0
+    assert i.solver == "CVXOPT" and i.status == "optimal" and i.iterations > 0
+    assert i.attempts and i.attempts[-1][1] == "optimal, verified"
     assert i.solve_time > 0 and i.setup_time > 0
     assert res.report.worst_margin > 0
     assert "verified" in res.summary()
