@@ -113,3 +113,25 @@ def test_undetectable_outputs_are_an_infeasible_observer_design():
     m = get_model("lee4_4rule")
     with pytest.raises(InfeasibleDesign, match="observer"):
         observer_gains(m, output_matrix(m, measured=[0, 2]), alpha=0.1)
+
+
+@pytest.mark.slow
+def test_design_cli_observer_methods(run_cli, tmp_path):
+    import json
+
+    from controllers.lmi.observer import SpatialDesign
+    from controllers.observer_policy import SpatialObserverPolicy
+    out = tmp_path / "op.json"
+    r = run_cli("design.py", "flexjoint_2rule", "observer-pdc", "--measured", "0,2", "--alpha", "2", "--out", out)
+    assert r.returncode == 0, r.stderr
+    d = DesignResult.load(out)
+    assert d.gains["L"].shape == (2, 4, 2) and d.method == "observer-pdc"
+    out2 = tmp_path / "sd.json"
+    r = run_cli("design.py", "nerve_hh", "observer-hinf-tracking", "--grid", "3", "--iterations", "0", "--out", out2)
+    assert r.returncode == 0, r.stderr
+    sd = SpatialDesign.from_dict(json.loads(out2.read_text()))
+    assert sd["K"].shape == (2, 5, 3) and sd["G"].shape == (2, 3, 4) and np.isfinite(sd["rho"])
+    pol = SpatialObserverPolicy.from_design(sd, dt=0.01)
+    assert pol(np.zeros(4 + 3)).shape == (5,)
+    r = run_cli("design.py", "flexjoint_2rule", "observer-hinf-tracking", "--out", tmp_path / "bad.json")
+    assert r.returncode == 2 and "nerve_hh" in r.stderr and not (tmp_path / "bad.json").exists()

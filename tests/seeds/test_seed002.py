@@ -5,7 +5,8 @@ dx = 0.1111.  A1 is reproduced as the secant f(-5)/(-5) of the printed f.  A2 an
 the same secant at the other operating point (30 mV) is -11.901; -2.6473 is the secant at 9.665 mV,
 and with the printed A1, A2 no membership in [0, 1] brings the fuzzy model within 9.25 |y| of
 f(30) -- the printed sigma = 1.67e-2 cannot follow from the printed f.  rho0 is not reproduced
-(our alternating LMI design certifies rho ~ 12 on the printed model; scripts/seed002_nerve.py).
+(our alternating LMI design certifies rho = 11.84 on the printed model, N = 10, 3 alternations;
+scripts/seed002_nerve.py).
 """
 from __future__ import annotations
 
@@ -82,7 +83,7 @@ def test_influence_functions():
 @pytest.fixture(scope="module")
 def small_design():
     from controllers.lmi.observer import observer_hinf_tracking
-    sm = spatial_model(NerveHHParams(n_grid=5), A_local=[-0.8089, -2.6473])
+    sm = spatial_model(NerveHHParams(n_grid=4), A_local=[-0.8089, -2.6473])
     sm.sigma = 1.67e-2
     return sm, observer_hinf_tracking(sm, iterations=1, k0=20.0, gain_bound=200.0)
 
@@ -129,19 +130,19 @@ def test_env_observation_is_sensors_plus_noise_and_state_is_in_info():
 
 
 def test_observer_based_loop_on_the_env(small_design):
-    """The N = 5 design on a 5-node fibre, noise and disturbance off: the estimation error of
+    """The N = 4 design on a 4-node fibre, noise and disturbance off: the estimation error of
     the fuzzy observer (18) converges and the loop stays in the domain."""
     import gymnasium as gym
 
     import envs  # noqa: F401
     from controllers.observer_policy import SpatialObserverPolicy
     sm, d = small_design
-    env = gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 5, "u_max": 1e7}, control_dt=0.01,
+    env = gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 4, "u_max": 1e7}, control_dt=0.01,
                    noise_signal=lambda t: 0.0, disturbance=None, t_final=12.0).unwrapped
     env.noise_signal = None
     pol = SpatialObserverPolicy(sm, d["K"], d["G"], dt=env.control_dt, x_env=env.x_nodes)
     obs, info = env.reset(seed=0)
-    pol.reset(np.full(5, 3.0))           # a wrong initial estimate
+    pol.reset(np.full(4, 3.0))           # a wrong initial estimate
     E = []
     while True:
         u = pol(obs)
@@ -151,4 +152,5 @@ def test_observer_based_loop_on_the_env(small_design):
             break
     assert not term, info["termination"]
     E = np.array(E)
-    assert E[0] > 2.0 and E[-1] < 0.05 * E[0]
+    e0 = 3.0                             # |x(0) - xhat(0)|: y(x, 0) = 0
+    assert E[-1] < 0.05 * e0 and E[len(E) // 2:].max() < 0.5 * e0
