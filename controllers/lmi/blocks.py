@@ -6,9 +6,9 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .core import LMIProblem
+from .core import LMIProblem, problem_scale
 
-__all__ = ["psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
+__all__ = ["problem_scale", "psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
            "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "gains_from",
            "model_terms", "operating_point", "feedforward", "trace_of"]
 

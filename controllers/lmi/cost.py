@@ -30,7 +30,7 @@ from models.ts_model import TSModel
 
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
                      uncertainty_terms, weight, with_uncertainty)
-from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he
+from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
 
@@ -129,7 +129,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
 
     def build(level):
         name = theorem if level is None else theorem + " with input bounds |u_k| <= u_max_k (addition)"
-        prob = LMIProblem(name, margin=margin)
+        prob = LMIProblem(name, scale=problem_scale(model, Ar), margin=margin)
         Y = prob.sym("Y", N)
         X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
         g = prob.scalar("inv_a2")      # 1/a^2

@@ -34,7 +34,7 @@ import numpy as np
 from models.ts_model import TSModel
 
 from .blocks import hurwitz, model_terms
-from .core import LMIProblem, assemble, he
+from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
 
@@ -98,7 +98,7 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     t2 = float(tau_bar) ** 2
 
     theorem = "Seed 003 delay-dependent H-inf tracking (eq. 17-22)"
-    prob = LMIProblem(theorem, margin=margin)
+    prob = LMIProblem(theorem, scale=problem_scale(model, Ar), margin=margin)
     Qv = prob.var("Q", (N, N))
     P = prob.sym("P", N)
     S11 = prob.sym("S11", N)

@@ -36,7 +36,7 @@ from models.ts_model import TSModel
 
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
                      uncertainty_terms, weight, with_uncertainty)
-from .core import LMIProblem, assemble, he
+from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
 
@@ -66,7 +66,7 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     Q = weight("Q", Q, q)
     Sq = psd_sqrt(Q)
     theorem = "Theorem 4.4 (eq. 4.34-4.35)"
-    prob = LMIProblem(theorem, margin=margin)
+    prob = LMIProblem(theorem, scale=problem_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     W = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
     prob.lmi("Y > 0", "Y", Y, sense=">")
@@ -119,7 +119,7 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
     Dx[:, :n, nw:] = -Dr
     Dx[:, n:, nw:] = Dr
     theorem = "Theorem 4.6 (eq. 4.55-4.56)"
-    prob = LMIProblem(theorem, margin=margin)
+    prob = LMIProblem(theorem, scale=problem_scale(model, Ar), margin=margin)
     Y = prob.sym("Y", N)
     X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
     prob.lmi("Y > 0", "Y", Y, sense=">")

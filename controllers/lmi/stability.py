@@ -31,7 +31,7 @@ from models.ts_model import TSModel
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt, trace_of, uncertainty_terms,
                      weight, with_uncertainty)
 from .blocks import operating_point as _operating_point
-from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he
+from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
 from .search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
@@ -41,7 +41,8 @@ __all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_
 
 
 def _scale(model: TSModel) -> float:
-    return float(max(1.0, max(np.linalg.norm(a, 2) for a in model.A)))
+    """The margin scale of every theorem: ``core.problem_scale`` (max(1, max_i ||A_i||_2))."""
+    return problem_scale(model)
 
 
 #: Objectives of ``stabilize``.
