@@ -1,15 +1,28 @@
 #!/usr/bin/env python
-"""Benchmark of the LMI layer, measured side by side in one run.
+"""Benchmark of the LMI engine, every route measured side by side in one run.
 
-For the 9-rule manipulator guaranteed-cost design (thesis Sec. 3.5.1, Thm 3.2) and the example
-(4.30) H-infinity design (Thm 4.4 with the gain limits of Sec. 4.5.1), prints set-up time
-(building the LMIs + cvxpy compilation), solver time, total, and the ratio set-up/solver, for
-Clarabel and SCS, plus the cost of one PDC policy evaluation (9 rules).
+Cases: the 9-rule manipulator guaranteed-cost design of thesis Sec. 3.5.1 (Thm 3.2, Q = 25e3 I,
+R = diag(0.5, 0.5), A_r of eq. 3.54, x0 = (0.5, 0, -0.5, 0), x_r0 = (-0.5, 0, 0.5, 0),
+int r'r = 64 * 30) with the relaxations Lemma A.1 ("tuan", the default), "tuan_coactive",
+"tanaka_wang" and "liu_zhang"; and the example (4.30) H-infinity design (Thm 4.4 with the gain
+limits of Sec. 4.5.1).  Routes:
 
-    python scripts/bench_lmi.py [--repeat 3] [--no-scs] [--relaxations tanaka_wang,tuan]
+  default        solver="auto": CVXOPT, structured KKT step, active set over the pair conditions
+  no-active-set  CVXOPT structured on the whole problem
+  cvxopt-generic CVXOPT with its own dense-Cholesky KKT solver, whole problem
+  clarabel       Clarabel through its own API, whole problem
+  cvxpy+clarabel the LMI data as a cvxpy problem solved by Clarabel (the reference: what the
+                 layer did before the numpy engine, cvxpy compilation included)
+  scs            SCS through its own API (only with --scs: slow, and it does not verify the GC case)
 
-Targets (issue 2): the 9-rule guaranteed-cost design end to end in under 3 s here, set-up at
-most half of the solver's time.
+For each: set-up (building the LMIs and their data; cvxpy compilation for the cvxpy route),
+solver time, total wall time (best of --repeat), iterations, verified, J0 / objective, and the
+speed-up of the total against the cvxpy+clarabel route of the same case in this run.
+
+    python scripts/bench_lmi.py [--repeat 2] [--quick] [--scs] [--relaxations tuan,tanaka_wang]
+
+``--quick`` skips the Liu-Zhang case on the routes that solve the whole Liu-Zhang problem
+(hundreds of seconds); BLAS is limited to one thread inside every solve.
 """
 from __future__ import annotations
 
@@ -24,6 +37,16 @@ from _cli import run_main
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 
+ROUTES = {   # name: (solver, active_set)
+    "default": ("auto", None),
+    "no-active-set": ("CVXOPT", False),
+    "cvxopt-generic": ("CVXOPT_GENERIC", False),
+    "clarabel": ("CLARABEL", False),
+    "cvxpy+clarabel": ("CVXPY_CLARABEL", False),
+    "scs": ("SCS", False),
+}
+REFERENCE = "cvxpy+clarabel"
+
 
 def cases(relaxations):
     from controllers.lmi import guaranteed_cost_tracking, hinf_stabilize
@@ -31,28 +54,31 @@ def cases(relaxations):
     two, lee = get_model("two_link_9rule"), get_model("lee4_4rule")
     out = []
     for rel in relaxations:
-        out.append((f"manipulator GC, Thm 3.2, {rel}",
-                    lambda solver, rel=rel: guaranteed_cost_tracking(
+        out.append((f"GC Thm 3.2, 9 rules, {rel}", rel,
+                    lambda rel=rel: guaranteed_cost_tracking(
                         two, 25e3 * np.eye(4), np.diag([0.5, 0.5]), AR_354, [0.5, 0, -0.5, 0], [-0.5, 0, 0.5, 0],
-                        1920.0, relaxation=rel, solver=solver)))
-    out.append(("example (4.30) H-inf, Thm 4.4, tuan",
-                lambda solver: hinf_stabilize(lee, 1.0, gain_limits=(0.001, 100.0), solver=solver)))
+                        64.0 * 30.0, relaxation=rel)))
+    out.append(("H-inf Thm 4.4, (4.30), tuan", "tuan",
+                lambda: hinf_stabilize(lee, 1.0, gain_limits=(0.001, 100.0))))
     return out
 
 
-def run_case(fn, solver, repeat):
+def run_case(fn, route, repeat):
     from controllers.lmi import LMIError
+    from controllers.lmi.core import solve_options
+    solver, active = ROUTES[route]
     best = None
     for _ in range(repeat):
         t0 = time.perf_counter()
         try:
-            res = fn(solver)
+            with solve_options(solver=solver, active_set=active):
+                res = fn()
         except LMIError as exc:
-            return {"error": " ".join(str(exc).split())[:120], "total": time.perf_counter() - t0}
+            return {"error": " ".join(str(exc).split())[:110], "total": time.perf_counter() - t0}
         total = time.perf_counter() - t0
         row = {"setup": res.info.setup_time, "solve": res.info.solve_time, "total": total,
                "status": res.info.status, "iters": res.info.iterations, "verified": res.verified,
-               "bound": res.bound["value"]}
+               "bound": res.bound["value"], "route": res.info.attempts[-1][0] if res.info.attempts else ""}
         if best is None or total < best["total"]:
             best = row
     return best
@@ -60,22 +86,34 @@ def run_case(fn, solver, repeat):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--repeat", type=int, default=3, help="runs per case; the fastest is reported (noisy machine)")
-    p.add_argument("--no-scs", action="store_true", help="skip the SCS cross-check runs (slow)")
-    p.add_argument("--relaxations", default="tanaka_wang,tuan",
+    p.add_argument("--repeat", type=int, default=2, help="runs per fast route; the fastest is reported (noisy machine)")
+    p.add_argument("--quick", action="store_true", help="skip Liu-Zhang on the whole-problem routes")
+    p.add_argument("--scs", action="store_true", help="add the SCS route (slow)")
+    p.add_argument("--relaxations", default="tuan,tuan_coactive,tanaka_wang,liu_zhang",
                    help="relaxations for the guaranteed-cost case (comma list)")
     args = p.parse_args(argv)
-    solvers = ["CLARABEL"] + ([] if args.no_scs else ["SCS"])
-    print(f"{'case':42s} {'solver':8s} {'set-up s':>9s} {'solve s':>9s} {'total s':>8s} {'setup/solve':>11s}  result")
-    for name, fn in cases(args.relaxations.split(",")):
-        for solver in solvers:
-            r = run_case(fn, solver, 1 if solver == "SCS" else args.repeat)
-            if "error" in r:
-                print(f"{name:42s} {solver:8s} {'':9s} {'':9s} {r['total']:8.2f} {'':11s}  FAILED: {r['error']}")
+    routes = [r for r in ROUTES if r != "scs" or args.scs]
+    hdr = (f"{'case':34s} {'route':15s} {'set-up s':>9s} {'solve s':>9s} {'total s':>8s} {'iters':>6s} "
+           f"{'verified':>8s} {'J0 / objective':>15s} {'speed-up':>8s}  status")
+    print(hdr)
+    print("-" * len(hdr))
+    for name, rel, fn in cases(args.relaxations.split(",")):
+        rows = {}
+        for route in routes:
+            if rel == "liu_zhang" and args.quick and route != "default":
                 continue
-            print(f"{name:42s} {solver:8s} {r['setup']:9.3f} {r['solve']:9.3f} {r['total']:8.2f} "
-                  f"{r['setup'] / r['solve']:11.2f}  {r['status']}, {r['iters']} it, "
-                  f"{'verified' if r['verified'] else 'NOT verified'}, bound {r['bound']:.5g}")
+            slow = route in ("cvxpy+clarabel", "cvxopt-generic", "scs", "clarabel") or rel == "liu_zhang"
+            rows[route] = run_case(fn, route, 1 if slow else args.repeat)
+        ref = rows.get(REFERENCE)
+        for route, r in rows.items():
+            if "error" in r:
+                print(f"{name:34s} {route:15s} {'':9s} {'':9s} {r['total']:8.2f} {'':6s} {'':8s} {'':15s} {'':8s}  "
+                      f"FAILED: {r['error']}")
+                continue
+            up = (f"{ref['total'] / r['total']:7.1f}x" if ref and "error" not in ref else "   -    ")
+            print(f"{name:34s} {route:15s} {r['setup']:9.3f} {r['solve']:9.3f} {r['total']:8.2f} {r['iters']:6d} "
+                  f"{'yes' if r['verified'] else 'NO':>8s} {r['bound']:15.7g} {up:>8s}  {r['status']} ({r['route']})")
+        sys.stdout.flush()
     # PDC policy evaluation, 9 rules, tracking law
     from controllers.pdc import PDCPolicy
     from models.library import get_model
@@ -85,8 +123,7 @@ def main(argv=None) -> int:
     obs = np.array([0.3, 0.1, -0.4, 0.2, 0.1, 0.0, 0.2, 0.0])
     n = 20000
     t = min(timeit.repeat(lambda: pol(obs), number=n, repeat=5)) / n
-    t_mu = min(timeit.repeat(lambda: m.rule_base.memberships_one(obs), number=n, repeat=5)) / n
-    print(f"\nPDC policy, 9 rules, tracking law: {t * 1e6:.2f} us per call (memberships alone {t_mu * 1e6:.2f} us)")
+    print(f"\nPDC policy, 9 rules, tracking law: {t * 1e6:.2f} us per call")
     return 0
 
 

@@ -29,22 +29,44 @@ import numpy as np
 __all__ = ["Block", "ConicResult", "solve_cvxopt", "solve_clarabel", "solve_cvxpy", "single_thread"]
 
 
-@dataclass
 class Block:
-    idx: np.ndarray          # (K,) global variable indices
-    F: np.ndarray            # (K, s, s) coefficients
-    F0: np.ndarray           # (s, s) constant part
-    delta: float             # strictness margin (0 for non-strict)
+    """One LMI  F0 + sum_k x[idx[k]] F[k] <= -delta I.  ``F`` is dense (K, s, s) or a scipy
+    sparse (K, s*s) matrix (large assembled LMIs); ``.F`` always gives the dense array (made on
+    first use), ``value`` works on either."""
+
+    def __init__(self, idx, F, F0, delta):
+        self.idx, self.F0, self.delta = np.asarray(idx, dtype=int), F0, float(delta)
+        self._sparse = None if isinstance(F, np.ndarray) else F
+        self._dense = F if isinstance(F, np.ndarray) else None
+
+    @property
+    def F(self) -> np.ndarray:
+        if self._dense is None:
+            s = self.F0.shape[0]
+            self._dense = self._sparse.toarray().reshape(-1, s, s)
+        return self._dense
+
+    @property
+    def raw_F(self):
+        return self._sparse if self._sparse is not None else self._dense
 
     @property
     def size(self) -> int:
         return self.F0.shape[0]
 
+    def has_variables(self) -> bool:
+        if self.idx.size == 0:
+            return False
+        return bool(self._sparse.nnz) if self._sparse is not None else bool(np.any(self._dense))
+
     def value(self, x: np.ndarray) -> np.ndarray:
         """F0 + sum_k x[idx[k]] F[k] at a full variable vector x."""
         if self.idx.size == 0:
             return self.F0.copy()
-        return self.F0 + np.tensordot(x[self.idx], self.F, axes=(0, 0))
+        if self._sparse is not None:
+            s = self.size
+            return self.F0 + (self._sparse.T @ x[self.idx]).reshape(s, s)
+        return self.F0 + np.tensordot(x[self.idx], self._dense, axes=(0, 0))
 
 
 @dataclass

@@ -55,7 +55,7 @@ from .backends import Block, ConicResult
 __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "LMIProblem", "LMICheck", "VerificationReport", "SolveInfo", "Solution", "he", "assemble", "trace",
-    "Affine", "Variable", "Parameter", "problem_scale", "SOLVERS", "SOLVER_DEFAULTS", "DEFAULT_SOLVER",
+    "Affine", "Variable", "Parameter", "problem_scale", "solve_options", "SOLVERS", "SOLVER_DEFAULTS", "DEFAULT_SOLVER",
 ]
 
 DEFAULT_SOLVER = "auto"
@@ -72,6 +72,28 @@ SOLVER_DEFAULTS: dict[str, dict] = {
     "CVXOPT_GENERIC": {},
     "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 200_000, "time_limit_secs": 300.0},
 }
+
+
+_OPTIONS: dict = {"active_set": None, "solver": None}
+
+
+class solve_options:
+    """Context manager overriding, for every ``LMIProblem.solve`` inside it, the route (``solver``)
+    and the active-set switch (``active_set``) -- for benchmarks and cross-checks that call whole
+    theorems:  ``with solve_options(solver="CVXOPT", active_set=False): design = theorem(...)``."""
+
+    def __init__(self, solver: str | None = None, active_set: bool | None = None):
+        self.new = {"solver": solver, "active_set": active_set}
+
+    def __enter__(self):
+        self.old = dict(_OPTIONS)
+        _OPTIONS.update({k: v for k, v in self.new.items() if v is not None})
+        return self
+
+    def __exit__(self, *exc):
+        _OPTIONS.clear()
+        _OPTIONS.update(self.old)
+        return False
 
 
 def problem_scale(model, *extra) -> float:
@@ -228,6 +250,8 @@ class _LMI:
     size: int
     lazy: bool = False
     report: bool = True
+    group: str | None = None     # LMIs a completion can stand in for
+    shadow: bool = False         # only in the completion's reduced problem
 
 
 @dataclass
@@ -264,6 +288,7 @@ class LMIProblem:
         self._params: dict[str, Parameter] = {}
         self._lmis: list[_LMI] = []
         self._objective = None
+        self._completions: list = []
         self._compiled: list[_Compiled] = []
         self._offsets: dict = {}
         self._nvar = 0
@@ -300,7 +325,7 @@ class LMIProblem:
 
     # ----------------------------------------------------------------- LMIs
     def lmi(self, family: str, label: str, blocks, *, sense: str = "<", strict: bool | None = None,
-            lazy: bool = False, report: bool = True) -> Affine:
+            lazy: bool = False, report: bool = True, group: str | None = None, shadow: bool = False) -> Affine:
         """Add the symmetric block LMI given by its lower-triangular ``blocks``.
 
         ``blocks[i][j]`` for j <= i is a numpy array, an affine expression, a scalar, or None
@@ -309,6 +334,7 @@ class LMIProblem:
         candidate of the active set (imposed only once a solution violates it; the final
         point is checked against every LMI).  ``report=False``: a plain constraint (e.g. an
         objective's epigraph), solved and checked but not part of the theorem's report.
+        ``group``/``shadow``: see ``add_completion``.
         """
         if sense not in ("<", "<=", ">", ">="):
             raise ValueError(f"sense must be one of <, <=, >, >=; got {sense!r}")
@@ -318,8 +344,19 @@ class LMIProblem:
             raise ValueError(f"{family} [{label}]: an LMI needs a square matrix, got shape {expr.shape}")
         sign = 1.0 if sense.startswith("<") else -1.0
         delta = self.margin * self.scale if strict else 0.0
-        self._lmis.append(_LMI(family, label, expr, sign, strict, delta, expr.shape[0], lazy, report))
+        self._lmis.append(_LMI(family, label, expr, sign, strict, delta, expr.shape[0], lazy, report, group, shadow))
         return expr
+
+    def add_completion(self, group: str, complete, variables: Sequence[str]):
+        """A short cut for the LMIs of ``group``: solve the problem with them replaced by the
+        ``shadow`` LMIs of that group, then call ``complete()`` (the variables hold the reduced
+        solution) which returns values for ``variables`` (the group's own variables, e.g. slack
+        matrices).  The completed point is checked against every non-shadow LMI.  It is accepted
+        as *optimal* only when its objective meets a lower bound: the first active-set round
+        (the problem without the lazy shadow LMIs), which must be a relaxation of the group
+        (the caller's responsibility: its non-lazy shadow LMIs must be implied by the group's
+        LMIs).  Otherwise the whole problem is solved as usual."""
+        self._completions.append((group, complete, tuple(variables)))
 
     def constraint_lmi(self, family: str, label: str, blocks, *, sense: str = ">=") -> Affine:
         """A plain (non-reported) LMI constraint, e.g. ``[[t, 1], [1, g]] >= 0``."""
@@ -360,6 +397,8 @@ class LMIProblem:
 
     def _compile_one(self, expr: Affine, sign: float, where: str) -> _Compiled:
         s = expr.shape[0] if expr.shape else 1
+        if isinstance(expr, _SparseAffine):
+            return self._compile_sparse(expr, sign, where)
         varkeys = []
         for (p, v) in expr.terms:
             if v is not None and v not in varkeys:
@@ -397,6 +436,24 @@ class LMIProblem:
         sym = lambda A: 0.5 * (A + np.swapaxes(A, -1, -2))
         return _Compiled(idx, sym(F), sym(F0), [(p, sym(Fp), sym(F0p)) for p, (Fp, F0p) in pt.items()])
 
+    def _compile_sparse(self, expr, sign, where) -> _Compiled:
+        import scipy.sparse as sp
+
+        s = expr.shape[0]
+        varkeys = sorted({v for (_, v) in expr.terms if v is not None}, key=lambda v: self._offsets[v])
+        if any(p is not None for (p, _) in expr.terms):
+            raise ValueError(f"{self.theorem}: {where}: parameters are not supported in large LMIs")
+        for v in varkeys:
+            if v not in self._offsets:
+                raise ValueError(f"{self.theorem}: {where} uses variable {v.name()!r} of another problem")
+        mats = [sign * expr.terms[(None, v)] for v in varkeys]
+        idx = np.concatenate([np.arange(self._offsets[v], self._offsets[v] + v.nfree) for v in varkeys]) \
+            if varkeys else np.zeros(0, dtype=int)
+        F = sp.vstack(mats).tocsr() if mats else sp.csr_matrix((0, s * s))
+        F0 = sign * np.asarray(expr.terms[(None, None)].toarray()).reshape(s, s) if (None, None) in expr.terms \
+            else np.zeros((s, s))
+        return _Compiled(idx, F, 0.5 * (F0 + F0.T), [])
+
     def _blocks(self) -> list[Block]:
         self._compile()
         out = []
@@ -407,7 +464,7 @@ class LMIProblem:
                 for p, Fp, F0p in C.pterms:
                     F += p._get() * Fp
                     F0 += p._get() * F0p
-            out.append(Block(C.idx, F, F0, L.delta))
+            out.append(Block(C.idx, F, F0, L.delta))      # F may be sparse (large LMIs)
         return out
 
     def _objective_vector(self):
@@ -442,6 +499,9 @@ class LMIProblem:
         ``raise_on_fail=False`` returns a Solution whatever the outcome (status "infeasible",
         "unbounded", "solver_error", or "not_verified"), for searches that probe many levels.
         """
+        solver = _OPTIONS["solver"] or solver
+        if active_set is None:
+            active_set = _OPTIONS["active_set"]
         key = solver.upper()
         if key not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {[s.lower() if s == 'AUTO' else s for s in SOLVERS]}")
@@ -454,11 +514,64 @@ class LMIProblem:
         use_active = lazy.any() and (active_set is True or (active_set is None and key in ("AUTO", "CVXOPT")))
         plan = _PLANS[key]
         st = {"attempts": [], "solve_time": 0.0, "iters": 0, "setup": setup}
+        if self._completions and verify and key in ("AUTO", "CVXOPT", "CLARABEL") and active_set is not False:
+            done = self._try_completions(plan, blocks, c, c0, lazy, solver_opts, st)
+            if done is not None:
+                return done
+        blocks = [None if L.shadow else b for L, b in zip(self._lmis, blocks)]
         out = self._chain(plan, blocks, c, lazy if use_active else None, verify, solver_opts, st)
         if out["final"] is None and out["infeasible"] is None and out["unbounded"] is None and fallback \
                 and verify and key not in ("SCS", "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"):
             self._fallback(plan, blocks, c, c0, solver_opts, st, out)
         return self._finish(out, st, c, c0, raise_on_fail)
+
+    def _try_completions(self, plan, blocks, c, c0, lazy, solver_opts, st):
+        groups = {g for g, _, _ in self._completions}
+        sub = [b if (L.group is None or L.shadow) and (L.group in groups or L.group is None) else None
+               for L, b in zip(self._lmis, blocks)]
+        route, backend, opts = plan[0]
+        opts = {**_defaults(backend), **opts, **solver_opts}
+        equil = opts.pop("equilibrate", False)
+        t1 = time.perf_counter()
+        res, note = self._run(backend, opts, sub, c, lazy)
+        dt = time.perf_counter() - t1
+        st["solve_time"] += res.solve_time or dt
+        st["iters"] += int(res.iterations or 0)
+        label = f"{route} (completion of {', '.join(sorted(groups))}; {note})"
+        if res.status != "optimal":
+            st["attempts"].append((label, f"{res.status}; whole problem next", round(dt, 4)))
+            return None
+        self._set_values(res.x)
+        for _, complete, names in self._completions:
+            vals = complete()
+            for nm in names:
+                self._vars[nm].value = vals[nm]
+        report = self.verify()
+        obj = float(c @ res.x)           # the group's variables do not enter the objective
+        lb = res.extra.get("lower_bound")
+        gap_ok = lb is not None and obj - lb <= 1e-6 * max(1.0, abs(obj))
+        if not (report.passed and gap_ok and not np.any(c[self._group_var_index()])):
+            why = "not verified" if not report.passed else f"objective {obj:.7g} above the lower bound {lb}"
+            st["attempts"].append((label, f"{why}; whole problem next", round(dt, 4)))
+            return None
+        st["attempts"].append((label, f"optimal, verified (lower bound {lb:.7g})", round(dt, 4)))
+        values = {k: np.array(v.value, dtype=float) for k, v in self._vars.items()}
+        return self._finish({"final": ("optimal", values, report, self._current_x(), route)}, st, c, c0, True)
+
+    def _group_var_index(self):
+        idx = []
+        for _, _, names in self._completions:
+            for nm in names:
+                v = self._vars[nm]
+                idx.extend(range(self._offsets[v], self._offsets[v] + v.nfree))
+        return np.array(idx, dtype=int)
+
+    def _current_x(self):
+        x = np.zeros(self._nvar)
+        for v in self._vars.values():
+            o = self._offsets[v]
+            x[o:o + v.nfree] = v._flat_value()
+        return x
 
     def _chain(self, plan, blocks, c, lazy, verify, solver_opts, st, extra_ok=None):
         """Run the attempts of ``plan`` until one gives a verified optimal point."""
@@ -513,8 +626,8 @@ class LMIProblem:
         objective level (see ``solve``)."""
         n = self._nvar
         # ---- phase 1: min t  s.t.  F_b(x) - t I <= -delta_b I,  t >= -1
-        pb = [Block(np.append(b.idx, n), np.concatenate([b.F, -np.eye(b.size)[None]]), b.F0, b.delta)
-              for b in blocks]
+        pb = [None if b is None else Block(np.append(b.idx, n), np.concatenate([b.F, -np.eye(b.size)[None]]),
+                                           b.F0, b.delta) for b in blocks]
         pb.append(Block(np.array([n]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
         cp1 = np.zeros(n + 1)
         cp1[n] = 1.0
@@ -536,7 +649,7 @@ class LMIProblem:
         if p1 is None:
             return
         tval = float(p1.x[n])
-        delta_min = min([b.delta for b in blocks if b.delta > 0] or [self.margin * self.scale])
+        delta_min = min([b.delta for b in blocks if b is not None and b.delta > 0] or [self.margin * self.scale])
         if tval > 0.5 * delta_min and p1.duals is not None:
             # the dual of phase 1 is a certificate: no x satisfies the LMIs with their margins
             cert = ConicResult("infeasible", None, duals=p1.duals[:len(blocks)],
@@ -645,11 +758,14 @@ class LMIProblem:
         equil = opts.pop("equilibrate", False)
         if lazy is None or not lazy.any():
             return self._call(backend, opts, blocks, c, equil), ""
-        active = [i for i in range(len(blocks)) if not lazy[i]]
-        pending = [i for i in range(len(blocks)) if lazy[i]]
+        first = None
+        active = [i for i in range(len(blocks)) if blocks[i] is not None and not lazy[i]]
+        pending = [i for i in range(len(blocks)) if blocks[i] is not None and lazy[i]]
         total, iters = 0.0, 0
         for rnd in range(1, 11):
             res = self._call(backend, opts, [blocks[i] for i in active], c, equil)
+            if rnd == 1 and res.status == "optimal":
+                first = float(c @ res.x)     # the problem without the lazy LMIs: a lower bound
             total += res.solve_time
             iters += int(res.iterations or 0)
             if res.status == "infeasible":     # a subset is infeasible: so is the whole problem
@@ -669,6 +785,7 @@ class LMIProblem:
                     viol.append(i)
             if not viol:
                 res.solve_time, res.iterations = total, iters
+                res.extra["lower_bound"] = first
                 return res, f"active set, {rnd} rounds, {len(active)}/{len(blocks)} LMIs"
             active += viol
             pending = [i for i in pending if i not in set(viol)]
@@ -684,7 +801,9 @@ class LMIProblem:
         n = c.size
         keep, const_bad = [], []
         for i, b in enumerate(blocks):
-            if b.idx.size == 0 or not np.any(b.F):
+            if b is None:
+                continue
+            if not b.has_variables():
                 lam = np.linalg.eigvalsh(b.F0)[-1]
                 if lam > -0.5 * b.delta + (0 if b.delta > 0 else self.tol * self.scale):
                     const_bad.append(i)
@@ -704,7 +823,7 @@ class LMIProblem:
             return ConicResult("optimal", np.zeros(n), iterations=0, raw_status="no LMI", objective=0.0)
         cmap = -np.ones(n, dtype=int)
         cmap[used] = np.arange(int(used.sum()))
-        sub = [Block(cmap[blocks[i].idx], blocks[i].F, blocks[i].F0, blocks[i].delta) for i in keep]
+        sub = [Block(cmap[blocks[i].idx], blocks[i].raw_F, blocks[i].F0, blocks[i].delta) for i in keep]
         cc = c[used]
         colscale = None
         rowscale = None
@@ -760,6 +879,8 @@ class LMIProblem:
             x[o:o + v.nfree] = v._flat_value()
         checks = []
         for L, b in zip(self._lmis, self._blocks()):
+            if L.shadow:
+                continue
             F = b.value(x)
             lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
             thr = -0.5 * L.delta if L.strict else self.tol * self.scale
@@ -841,6 +962,10 @@ def assemble(blocks) -> Affine:
                 raise ValueError(f"block {(i, j)} has shape {B[i][j].shape}, expected {(sizes[i], sizes[j])}")
     offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
     S = int(offs[-1])
+    nterm = sum(C.shape[0] for i in range(k) for j in range(i + 1) if B[i][j] is not None
+                for C in as_affine(B[i][j]).terms.values())
+    if S * S * nterm > _DENSE_LIMIT:
+        return _assemble_sparse(B, offs)
     terms: dict = {}
     for i in range(k):
         for j in range(i + 1):
@@ -855,3 +980,65 @@ def assemble(blocks) -> Affine:
                 if i != j:
                     T[:, offs[j]:offs[j + 1], offs[i]:offs[i + 1]] += np.swapaxes(C, 1, 2)
     return Affine((S, S), terms)
+
+
+#: Above this many coefficient entries an assembled LMI is stored sparse (e.g. Liu-Zhang's
+#: [X_ij] over all slack matrices).
+_DENSE_LIMIT = 4_000_000
+
+
+class _SparseAffine(Affine):
+    """An assembled LMI kept as scipy sparse coefficient rows (k, S*S) per term; it supports
+    ``.value`` and ``.shape`` (it is only compiled and evaluated, not combined further)."""
+
+    @property
+    def value(self):
+        S = self.shape[0]
+        out = np.zeros(S * S)
+        for (p, v), C in self.terms.items():
+            if v is None:
+                out += np.asarray(C.toarray()).reshape(-1)
+            else:
+                x = v._flat_value()
+                if x is None:
+                    return None
+                out += C.T @ x
+        return out.reshape(S, S)
+
+    def _unsupported(self, *a, **k):
+        raise TypeError("a large assembled LMI (stored sparse) cannot be combined further; "
+                        "combine the blocks before assembling")
+
+    __add__ = __radd__ = __sub__ = __rsub__ = __mul__ = __rmul__ = __matmul__ = __rmatmul__ = _unsupported
+    __getitem__ = _unsupported
+
+
+def _assemble_sparse(B, offs) -> _SparseAffine:
+    import scipy.sparse as sp
+
+    S = int(offs[-1])
+    parts: dict = {}
+    k = len(B)
+    for i in range(k):
+        for j in range(i + 1):
+            b = B[i][j]
+            if b is None:
+                continue
+            for key, C in as_affine(b).terms.items():
+                if any(p is not None for p in key[:1]):
+                    raise ValueError("parameters are not supported in large LMIs")
+                kk, r, c = np.nonzero(C)
+                vals = C[kk, r, c]
+                rr, cc = r + offs[i], c + offs[j]
+                lst = parts.setdefault(key, ([], [], [], C.shape[0]))
+                lst[0].append(kk)
+                lst[1].append(rr * S + cc)
+                lst[2].append(vals)
+                if i != j:
+                    lst[0].append(kk)
+                    lst[1].append(cc * S + rr)
+                    lst[2].append(vals)
+    terms = {}
+    for key, (ks, pos, vals, nk) in parts.items():
+        terms[key] = sp.csr_matrix((np.concatenate(vals), (np.concatenate(ks), np.concatenate(pos))), shape=(nk, S * S))
+    return _SparseAffine((S, S), terms)

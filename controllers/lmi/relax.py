@@ -35,6 +35,8 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numpy as np
+
 from .core import Affine, LMIProblem
 
 __all__ = ["RELAXATIONS", "add_double_sum", "max_coactive"]
@@ -125,17 +127,49 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], Affine], 
                              P(i, i) / (c - 1) + 0.5 * (P(i, j) + P(j, i)), sense="<", lazy=True)
     else:  # liu_zhang
         k = P(0, 0).shape[0]
+        group = f"liu_zhang {eq_ii}"
         X = {}
         for i in range(r):
             X[(i, i)] = prob.sym(f"slack_X{i + 1}{i + 1}", k)
             for j in range(i + 1, r):
                 X[(i, j)] = prob.var(f"slack_X{i + 1}{j + 1}", (k, k))
         for i in range(r):
-            prob.lmi(f"{eq_ii} (Liu-Zhang)", f"i={i + 1}", P(i, i) - X[(i, i)], sense="<")
+            prob.lmi(f"{eq_ii} (Liu-Zhang)", f"i={i + 1}", P(i, i) - X[(i, i)], sense="<", group=group)
             for j in range(i + 1, r):
                 if not active(i, j):
                     continue
                 prob.lmi(f"{eq_ij} (Liu-Zhang)", f"i={i + 1},j={j + 1}",
-                         P(i, j) + P(j, i) - X[(i, j)] - X[(i, j)].T, sense="<=", lazy=True)
+                         P(i, j) + P(j, i) - X[(i, j)] - X[(i, j)].T, sense="<=", lazy=True, group=group)
         big = [[X[(i, j)] if j == i else X[(j, i)].T for j in range(i + 1)] for i in range(r)]
-        prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<")
+        prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<", group=group)
+        _liu_zhang_completion(prob, r, P, X, k, group, eq_ii, eq_ij, active)
+
+
+def _liu_zhang_completion(prob, r, P, X, k, group, eq_ii, eq_ij, active):
+    """Short cut for the Liu-Zhang slacks (``LMIProblem.add_completion``): solve with
+    Phi_ii < -2 delta I (implied by Phi_ii < X_ii - delta I and X_ii < -delta I, so the first
+    active-set round is a lower bound) and the Tanaka-Wang pairs Phi_ij + Phi_ji < 0 (lazy), then
+    X_ii = Phi_ii + delta I and X_ij = 0 satisfy every Liu-Zhang LMI: Phi_ii - X_ii = -delta I,
+    Phi_ij + Phi_ji - 0 <= 0, [X_ij] = diag(X_ii) <= -delta I.  When the lower bound meets the
+    objective this is the Liu-Zhang optimum; otherwise the engine solves the whole problem."""
+    delta = prob.margin * prob.scale
+    I = np.eye(k)
+    for i in range(r):
+        prob.lmi(f"{eq_ii} (Liu-Zhang completion: Phi_ii < -2 delta I)", f"i={i + 1}", P(i, i) + delta * I,
+                 sense="<", group=group, shadow=True)
+        for j in range(i + 1, r):
+            if active(i, j):
+                prob.lmi(f"{eq_ij} (Liu-Zhang completion: Tanaka-Wang pair)", f"i={i + 1},j={j + 1}",
+                         P(i, j) + P(j, i), sense="<", lazy=True, group=group, shadow=True)
+
+    def complete():
+        vals = {}
+        for i in range(r):
+            Pii = P(i, i).value
+            vals[f"slack_X{i + 1}{i + 1}"] = 0.5 * (Pii + Pii.T) + delta * I
+            for j in range(i + 1, r):
+                vals[f"slack_X{i + 1}{j + 1}"] = np.zeros((k, k))
+        return vals
+
+    names = [f"slack_X{i + 1}{j + 1}" for i in range(r) for j in range(i, r)]
+    prob.add_completion(group, complete, names)
