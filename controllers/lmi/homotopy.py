@@ -178,12 +178,13 @@ def check_structured(model: TSModel, K, P, *, relaxation: str = "tanaka_wang", m
 
 
 # ---------------------------------------------------------------- Step 1: full state
-def full_state_min_trace(model: TSModel, *, relaxation: str = "tanaka_wang", solver: str = "CLARABEL",
+def full_state_min_trace(model: TSModel, *, relaxation: str = "tanaka_wang", solver: str = "auto",
                          margin: float = 1e-6) -> DesignResult:
     """Algorithm 1, Step 1: LMIs (10)-(11) with min trace(V), [[V, I], [I, X]] > 0, X <= I.
 
     Returns the full-state gains K*_i = M_i X^-1 and P = X^-1 (see the module docstring for the
-    congruence and the normalization)."""
+    congruence and the normalization).  trace(P) determines X but not the M_i; among the points within
+    1e-3 of the minimal trace a second LMI takes the smallest gain bound max_j ||M_j||."""
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     if relaxation not in RELAXATIONS:
         raise ValueError(f"unknown relaxation {relaxation!r}; choose one of {RELAXATIONS}")
@@ -199,8 +200,30 @@ def full_state_min_trace(model: TSModel, *, relaxation: str = "tanaka_wang", sol
     add_double_sum(prob, r, lambda i, j: he(model.A[i] @ X + model.B[i] @ M[j]), relaxation=relaxation,
                    eq_ii="(10) He(A_i X + B_i M_i) < 0", eq_ij="(11) He(A_i X + B_i M_j) pair condition",
                    pairs=model.rule_base.coactive_pairs())
-    prob.minimize(sum(I[:, k:k + 1].T @ V @ I[:, k:k + 1] for k in range(n)))
+    trV = sum(I[:, k:k + 1].T @ V @ I[:, k:k + 1] for k in range(n))
+    prob.minimize(trV)
     sol = prob.solve(solver)
+    # trace(P) fixes X but not the M_i (any M feasible at the optimal X will do): a second stage
+    # picks, among the min-trace points, the one with the smallest gain bound ||M_j|| <= t, so
+    # the result does not depend on which interior point a solver returns
+    tau = float(np.trace(sol["V"]))
+    prob2 = LMIProblem(theorem + " (stage 2: min ||M_j|| at min trace)", scale=_scale(model), margin=margin)
+    X = prob2.sym("X", n)
+    V = prob2.sym("V", n)
+    M = [prob2.var(f"M{j + 1}", (m, n)) for j in range(r)]
+    t = prob2.scalar("t")
+    prob2.lmi("X > 0", "X", X, sense=">")
+    prob2.lmi("X <= I (normalization, P >= I)", "X", I - X, sense=">=")
+    prob2.lmi("[[V, I], [I, X]] > 0 (V > P)", "V", [[V], [I, X]], sense=">")
+    add_double_sum(prob2, r, lambda i, j: he(model.A[i] @ X + model.B[i] @ M[j]), relaxation=relaxation,
+                   eq_ii="(10) He(A_i X + B_i M_i) < 0", eq_ij="(11) He(A_i X + B_i M_j) pair condition",
+                   pairs=model.rule_base.coactive_pairs())
+    trV2 = sum(I[:, k:k + 1].T @ V @ I[:, k:k + 1] for k in range(n))
+    prob2.lmi("trace(V) <= (1 + 1e-3) min trace(V)", "trace", [[(1 + 1e-3) * tau - trV2]], sense=">=")
+    for j in range(r):
+        prob2.lmi("||M_j|| <= t", f"j={j + 1}", [[t * np.eye(m)], [M[j].T, t * np.eye(n)]], sense=">=")
+    prob2.minimize(t)
+    sol = prob2.solve(solver)
     Xv = 0.5 * (sol["X"] + sol["X"].T)
     K = np.stack([np.linalg.solve(Xv, sol[f"M{j + 1}"].T).T for j in range(r)])
     P = np.linalg.inv(Xv)
@@ -345,7 +368,7 @@ def _max_eig(model, K, P, relaxation) -> float:
 
 def homotopy_path(model: TSModel, mask, K_full, P0, *, N: int = 8, N_max: int = 256,
                   relaxation: str = "tanaka_wang", gain_bound: float | None = None, p_min: float = 1e-4,
-                  solver: str = "CLARABEL", margin: float = 1e-6) -> HomotopyRun:
+                  solver: str = "auto", margin: float = 1e-6) -> HomotopyRun:
     """Algorithm 1, Steps 2-4, from the full-state point (K_full, P0); never raises on divergence.
 
     ``mask`` (r, m, n) boolean (``structure_mask``); ``K_full`` (r, m, n); ``P0`` (n, n) > 0.
@@ -422,7 +445,7 @@ def homotopy_path(model: TSModel, mask, K_full, P0, *, N: int = 8, N_max: int = 
 
 def partial_state_homotopy(model: TSModel, *, measured=None, mask=None, N: int = 8, N_max: int = 256,
                            relaxation: str = "tanaka_wang", start: DesignResult | None = None,
-                           gain_bound: float | None = None, solver: str = "CLARABEL",
+                           gain_bound: float | None = None, solver: str = "auto",
                            margin: float = 1e-6) -> DesignResult:
     """Seed 001 Algorithm 1: structured PDC gains (only ``measured`` states, or a general ``mask``)
     with a common P, by homotopy from the min-trace(P) full-state design (LMIs (10)-(11)).

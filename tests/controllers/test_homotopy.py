@@ -78,7 +78,7 @@ def test_not_converged_reports_history_and_last_feasible_point():
     # -150 (k1 + 9.8)), so no structured gain exists and the path must stop short of lambda = 1
     m = get_model("flexjoint_2rule")
     with pytest.raises(HomotopyNotConverged) as ei:
-        partial_state_homotopy(m, measured=[1], N=4, N_max=16)
+        partial_state_homotopy(m, measured=[1], N=4, N_max=16, solver="CLARABEL")
     e = ei.value
     assert 0.0 < e.lambda_reached < 1.0
     assert e.run.N > 16 and not e.run.converged

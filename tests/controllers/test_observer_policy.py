@@ -20,7 +20,8 @@ NOISE = 1e-3
 @pytest.fixture(scope="module")
 def flex():
     m = get_model("flexjoint_2rule")
-    d = observer_pdc(m, measured=[0, 2], controller=full_state_min_trace(m), alpha=2.0)
+    d = observer_pdc(m, measured=[0, 2], controller=full_state_min_trace(m, solver="CLARABEL"), alpha=2.0,
+                     solver="CLARABEL")
     return m, d
 
 
@@ -39,7 +40,7 @@ def test_observer_lmis_hold_in_numpy(flex):
         assert np.linalg.eigvals(m.A[i] - L[i] @ C[i]).real.max() < -a + 1e-9
 
 
-def _episode(design, seed=0, t_final=8.0, x_hat0=None):
+def _episode(design, seed=0, t_final=10.0, x_hat0=None):
     from envs import make_env
     from envs.measurement import MeasuredObservation
     env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
@@ -67,7 +68,7 @@ def test_estimation_error_converges_on_mujoco_within_the_noise_bound(flex):
     # bound after the transient t0 = 3 s, two parts.  (i) The deterministic decay certified by the
     # LMIs: ||e(t)|| <= sqrt(cond P_o) e^(-alpha t) ||e(0)||.  (ii) The noise: near upright (mu1 ~ 1)
     # e' = (A1 - L1 C) e - L1 n with n white, held over dt; its stationary covariance S solves
-    # (A1 - L1 C) S + S (A1 - L1 C)' + L1 W L1' = 0, W = NOISE^2 dt I, and over 5000 samples the
+    # (A1 - L1 C) S + S (A1 - L1 C)' + L1 W L1' = 0, W = NOISE^2 dt I, and over 7000 samples the
     # largest deviation stays below 6 standard deviations.
     t0, a = 3.0, d.bound["observer_decay_rate"]
     Po = d.lyapunov["P_o"]
@@ -95,7 +96,7 @@ def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
     u = pol(np.array([0.1, 0.0]))
     assert u.shape == (1,) and np.isfinite(u).all()
     with pytest.raises(ValueError, match="no observer gains"):
-        ObserverPDCPolicy.from_design(full_state_min_trace(m), dt=DT)
+        ObserverPDCPolicy.from_design(full_state_min_trace(m, solver="CLARABEL"), dt=DT)
     with pytest.raises(ValueError, match="dt"):
         ObserverPDCPolicy.from_design(d, dt=0.0)
     with pytest.raises(ValueError, match="multiple of the control period"):
@@ -122,12 +123,14 @@ def test_design_cli_observer_methods(run_cli, tmp_path):
     from controllers.lmi.observer import SpatialDesign
     from controllers.observer_policy import SpatialObserverPolicy
     out = tmp_path / "op.json"
-    r = run_cli("design.py", "flexjoint_2rule", "observer-pdc", "--measured", "0,2", "--alpha", "2", "--out", out)
+    r = run_cli("design.py", "flexjoint_2rule", "observer-pdc", "--measured", "0,2", "--alpha", "2",
+                "--solver", "CLARABEL", "--out", out)
     assert r.returncode == 0, r.stderr
     d = DesignResult.load(out)
     assert d.gains["L"].shape == (2, 4, 2) and d.method == "observer-pdc"
     out2 = tmp_path / "sd.json"
-    r = run_cli("design.py", "nerve_hh", "observer-hinf-tracking", "--grid", "3", "--iterations", "0", "--out", out2)
+    r = run_cli("design.py", "nerve_hh", "observer-hinf-tracking", "--grid", "3", "--iterations", "0",
+                "--solver", "CLARABEL", "--out", out2)
     assert r.returncode == 0, r.stderr
     sd = SpatialDesign.from_dict(json.loads(out2.read_text()))
     assert sd["K"].shape == (2, 5, 3) and sd["G"].shape == (2, 3, 4) and np.isfinite(sd["rho"])
