@@ -121,6 +121,9 @@ class TSFuzzyEnv(gym.Env):
         self._init_time_grid(physics_dt, control_dt, t_final)
         self.Q = _square("Q", 1.0 if Q is None else Q, self.n_x)
         self.R = _square("R", 1.0 if R is None else R, self.n_u)
+        qd, rd = np.diag(self.Q), np.diag(self.R)
+        self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
+        self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
         self._init_domain(domain)
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else float(init_noise)
@@ -333,21 +336,18 @@ class TSFuzzyEnv(gym.Env):
         self._last_obs = obs
         return obs, self._info(x, np.zeros(self.n_u), 0.0, "")
 
-    def _check_action(self, action) -> np.ndarray:
+    def step(self, action):
+        # hot path: tiny vectors, so plain Python floats where numpy would cost ~1 us per call
+        if self._terminated:
+            raise RuntimeError("step() called after the episode terminated; call reset()")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._u_shape:
             if a.size != self.n_u:
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
         for v in a.tolist():
-            if not math.isfinite(v):
+            if v - v != 0.0:  # NaN or +-inf
                 raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
-        return a
-
-    def step(self, action):
-        if self._terminated:
-            raise RuntimeError("step() called after the episode terminated; call reset()")
-        a = self._check_action(action)
         u = np.minimum(np.maximum(a, self._u_lo), self._u_hi)  # fresh array, owned by the delay line
         n_f = self.frame_skip
         runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
@@ -365,18 +365,19 @@ class TSFuzzyEnv(gym.Env):
         else:
             xr = self._xr
             e = x[:n].copy()
-        # cost: right-endpoint rule for e, exact for the piecewise-constant applied input
-        with np.errstate(over="ignore", invalid="ignore"):
-            cost = float(e @ self.Q @ e) * self.control_dt
-            h = self.physics_dt
-            for v, cnt in runs:
-                cost += h * cnt * float(v @ self.R @ v)
+        h = self.physics_dt
+        cost = self._cost(e, runs)
         reason = f"instability: {problem}" if problem is not None else self._domain_reason(x)
         if not reason and not math.isfinite(cost):
             reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
-        obs = None if problem is not None else self._observe(x)
-        if obs is not None and not reason and not np.all(np.isfinite(obs)):
-            reason = "instability: non-finite observation (measurement noise overflows)"
+        if problem is not None:
+            obs = None
+        elif self._plain_obs:
+            obs = x.copy()
+        else:
+            obs = self._observe(x)
+            if self._noise.std is not None and not reason and not np.all(np.isfinite(obs)):
+                reason = "instability: non-finite observation (measurement noise overflows)"
         if reason:
             self._terminated = True
             if obs is None or not np.all(np.isfinite(obs)):
@@ -390,6 +391,32 @@ class TSFuzzyEnv(gym.Env):
                 "termination": reason}
         return obs, -cost, self._terminated, truncated, info
 
+    def _cost(self, e: np.ndarray, runs) -> float:
+        """e'Qe dt + sum_j u_j'R u_j h: right-endpoint rule for e, exact for the piecewise-constant
+        applied input.  Diagonal Q and scalar R (the usual case) in plain Python floats: measured
+        with ``scripts/bench_env.py``-style timing, two numpy quadratic forms on 4-vectors cost
+        about as much as the rest of a MuJoCo step (71 vs 147 us per 1 ms step here, loaded machine)."""
+        n, h = self.n_x, self.physics_dt
+        qd = self._Q_diag
+        if qd is not None:
+            el = e.tolist()
+            c = 0.0
+            for i in range(n):
+                c += qd[i] * el[i] * el[i]
+        else:
+            c = float(e @ self.Q @ e)
+        cost = c * self.control_dt
+        rs = self._R_scalar
+        for v, cnt in runs:
+            if rs is not None:
+                uu = 0.0
+                for a in v.tolist():
+                    uu += a * a
+                cost += rs * h * cnt * uu
+            else:
+                cost += h * cnt * float(v @ self.R @ v)
+        return cost
+
     def _domain_reason(self, x: np.ndarray) -> str:
         """"" inside the domain; else why not (NaN compares False, so it is caught here too)."""
         lo, hi = self._dom_lo_l, self._dom_hi_l
@@ -399,7 +426,10 @@ class TSFuzzyEnv(gym.Env):
             if not (lo[i] <= xl[i] <= hi[i]):
                 break
         else:
-            if all(math.isfinite(v) for v in xl):  # (an infinite domain admits +-inf)
+            for v in xl:  # finite (an infinite domain admits +-inf): v - v is NaN for +-inf and NaN
+                if v - v != 0.0:
+                    break
+            else:
                 return ""
         if not np.all(np.isfinite(x)):
             return f"instability: non-finite state {x!r}"
