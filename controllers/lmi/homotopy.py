@@ -374,7 +374,8 @@ def homotopy_path(model: TSModel, mask, K_full, P0, *, N: int = 8, N_max: int = 
     ``mask`` (r, m, n) boolean (``structure_mask``); ``K_full`` (r, m, n); ``P0`` (n, n) > 0.
     ``gain_bound`` bounds ||Kbar_j||_2 in the K-steps (default 100 max(1, ||K_full||)).
     A step is accepted when its margin t is below -margin * scale * ||P|| and the numpy check of
-    L(K, P, lambda) confirms it.
+    L(K, P, lambda) confirms it with the threshold of ``check_structured`` (lambda_max <=
+    -margin * scale * ||P|| / 2), so every accepted point passes that check.
     """
     r, m, n = model.n_rules, model.n_inputs, model.n_states
     if relaxation not in ("tanaka_wang", "tuan", "all_pairs"):
@@ -411,7 +412,7 @@ def homotopy_path(model: TSModel, mask, K_full, P0, *, N: int = 8, N_max: int = 
         Kn, t, sol = _k_step(model, Kf, P, lam, mask, relaxation, gain_bound, solver, margin)
         run.solve_time += sol.info.solve_time
         ok = Kn is not None and t < thr * float(np.linalg.norm(P, 2)) and \
-            _max_eig(model, (1 - lam) * Kf + lam * Kn, P, relaxation) < 0
+            _max_eig(model, (1 - lam) * Kf + lam * Kn, P, relaxation) <= 0.5 * thr * float(np.linalg.norm(P, 2))
         run.steps.append(HomotopyStep(k, Ncur, lam, "K", bool(ok), t, sol.info.status, Kn if ok else None))
         if ok:
             K = Kn
@@ -420,7 +421,8 @@ def homotopy_path(model: TSModel, mask, K_full, P0, *, N: int = 8, N_max: int = 
             Kmix = (1 - lam) * Kf + lam * K
             Pn, t, sol = _p_step(model, Kmix, lam, relaxation, p_min, solver, margin)
             run.solve_time += sol.info.solve_time
-            ok = Pn is not None and t < thr and _max_eig(model, Kmix, Pn, relaxation) < 0
+            ok = Pn is not None and t < thr and \
+                _max_eig(model, Kmix, Pn, relaxation) <= 0.5 * thr * float(np.linalg.norm(Pn, 2))
             run.steps.append(HomotopyStep(k, Ncur, lam, "P", bool(ok), t, sol.info.status, K.copy() if ok else None))
             if ok:
                 P = Pn
