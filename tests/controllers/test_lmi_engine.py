@@ -161,6 +161,7 @@ def test_singular_hinf_minimum_within_2_percent_of_riccati_and_gain_certified():
     print(f"\nsingular H-inf: LMI gamma^2 = {g2:.5f}, Riccati infimum {ric:.5f}, status {res.info.status}, "
           f"||K|| = {np.linalg.norm(res.gains['K'][0]):.3g}")
     assert res.verified and ric * (1 - 1e-3) <= g2 <= 1.02 * ric
+    assert res.bound["gain_norm"] == pytest.approx(np.linalg.norm(res.gains["K"][0], 2)) and res.bound["gain_norm"] > 1e3
     Acl = A_S + B_S @ res.gains["K"][0]
     assert hinf_norm2(Acl, D_S, sl.sqrtm(Q_S).real) <= g2 * (1 + 1e-6)
     # a fixed level 3 % above the infimum is certified, one 3 % below is proven infeasible
