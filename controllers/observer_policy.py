@@ -13,8 +13,10 @@
   (the reference model runs in the controller's environment and is known).  Stateful: ``reset()``
   starts an episode (xhat(0) = ``x_hat0``, zero by default), each call takes the measurement of one
   control period, returns u and advances the observer over ``dt`` (RK4, ``substeps`` per period,
-  u and y held).  ``estimate`` is xhat at the time of the NEXT observation (the time of
-  ``info["x"]`` after ``env.step``), ``estimate_prev`` the one u was computed from.
+  u and y held).  After a call, ``estimate`` is xhat at the time of that observation (the estimate
+  u was computed from, aligned with the state the observation came from: the episode loop's
+  ``x_hat[k]`` beside ``x[k]``), ``estimate_next`` the propagated xhat at the time of the next
+  observation (the time of ``info["x"]`` after ``env.step``).
 """
 from __future__ import annotations
 
@@ -148,7 +150,7 @@ class ObserverPDCPolicy:
         """Start an episode: xhat = x_hat0 (the constructor's by default), empty delay history."""
         x0 = self.x_hat0 if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(self.n_states)
         self.estimate = x0.copy()
-        self.estimate_prev = x0.copy()
+        self.estimate_next = x0.copy()
         self._hist = [x0.copy()] * (self._lag + 1)      # xhat at t - lag dt ... t
         self.n_calls = 0
 
@@ -177,7 +179,7 @@ class ObserverPDCPolicy:
         obs = np.asarray(obs, dtype=float)
         y = obs[self.measured_index]
         xr = None if self.reference_index is None else obs[self.reference_index]
-        xh = self.estimate
+        xh = self.estimate_next
         u = self._control(xh, xr, self.memberships(xh))
         if not np.all(np.isfinite(u)):
             raise ValueError(f"control is not finite at estimate {xh.tolist()}")
@@ -192,15 +194,18 @@ class ObserverPDCPolicy:
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if not np.all(np.isfinite(x)):
             raise ValueError("the observer diverged (non-finite estimate); check L, dt and substeps")
-        self.estimate_prev = xh
-        self.estimate = x
+        self.estimate = xh
+        self.estimate_next = x
         self._hist = self._hist[1:] + [x.copy()]
         self.n_calls += 1
         return u
 
     @classmethod
     def from_design(cls, design: DesignResult, *, dt: float, **kwargs) -> "ObserverPDCPolicy":
-        """From a design with gains ``K`` and observer gains ``L`` (``controllers.lmi.observer``)."""
+        """From a design with gains ``K`` and observer gains ``L`` (``controllers.lmi.observer``).
+
+        ``measured_index`` defaults to the design's measured states (their entries in the env's
+        full-state observation, as ``envs.run_episode`` passes it)."""
         g = design.gains
         if "L" not in g:
             raise ValueError(f"design {design.method!r} has no observer gains L (gains: {sorted(g)})")
@@ -209,6 +214,11 @@ class ObserverPDCPolicy:
         C = np.asarray(C, dtype=float) if C is not None else model.C
         if C is None:
             raise ValueError("the design names no output matrix C (extras['C'] or the model's C)")
+        meas = design.extras.get("observer", {}).get("measured_index")
+        if meas is not None and kwargs.get("measured_index") is None:
+            # default: the measured states' entries of a full-state observation (a measurement
+            # wrapper that returns only y needs measured_index=range(q))
+            kwargs["measured_index"] = list(meas)
         if design.extras.get("observer", {}).get("tracking") and kwargs.get("reference_index") is None:
             raise ValueError("a tracking observer design needs reference_index= (where x_r sits in the observation)")
         return cls(model.rule_base, model.A, model.B, C, g["K"], g["L"], dt=dt, **kwargs)
@@ -224,7 +234,7 @@ class SpatialObserverPolicy:
     layout of ``TSFuzzy/NerveHH-v0``); y_R on the env's grid ``x_env`` is interpolated to the design
     grid.  Over each control period the memberships are frozen at the start and the linear observer
     is integrated exactly (matrix exponential, zero-order hold of u and z): stable for any observer
-    gain, however stiff.  ``estimate`` is yhat after the call (the time of the next observation).
+    gain, however stiff.  ``estimate`` / ``estimate_next``: as for ``ObserverPDCPolicy``.
     """
 
     def __init__(self, sm, K, G, *, dt: float, x_env=None, x_hat0=None, saturation=None):
@@ -254,7 +264,7 @@ class SpatialObserverPolicy:
 
     def reset(self, x_hat0=None) -> None:
         self.estimate = (self.x_hat0 if x_hat0 is None else np.asarray(x_hat0, dtype=float).reshape(self.N)).copy()
-        self.estimate_prev = self.estimate.copy()
+        self.estimate_next = self.estimate.copy()
         self.n_calls = 0
 
     def __call__(self, obs) -> np.ndarray:
@@ -264,7 +274,7 @@ class SpatialObserverPolicy:
         z = obs[: self.q]
         yr_env = obs[self.q:]
         yr = np.interp(sm.x, self.x_env, yr_env) if yr_env.size else np.zeros(self.N)
-        yh = self.estimate
+        yh = self.estimate_next
         mu = sm.memberships(yh)                                     # (N, M)
         u = sum(self.K[i] @ (mu[:, i] * (yh - yr)) for i in range(len(sm.A_local)))
         if self.saturation is not None:
@@ -279,6 +289,6 @@ class SpatialObserverPolicy:
         x = E[: self.N, : self.N] @ yh + E[: self.N, self.N]
         if not np.all(np.isfinite(x)):
             raise ValueError("the spatial observer diverged (non-finite estimate)")
-        self.estimate_prev, self.estimate = yh, x
+        self.estimate, self.estimate_next = yh, x
         self.n_calls += 1
         return u

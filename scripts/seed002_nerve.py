@@ -95,7 +95,7 @@ def main(argv=None) -> int:
     while True:
         u = pol(obs)
         obs, _, term, trunc, info = env.step(u)
-        T.append(info["t"]); Y.append(info["x"]); YR.append(info["x_r"]); YH.append(pol.estimate.copy())
+        T.append(info["t"]); Y.append(info["x"]); YR.append(info["x_r"]); YH.append(pol.estimate_next.copy())
         U.append(info["u"])
         if term or trunc:
             break

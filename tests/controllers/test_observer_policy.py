@@ -45,7 +45,7 @@ def _episode(design, seed=0, t_final=10.0, x_hat0=None):
     from envs.measurement import MeasuredObservation
     env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
                                        params=FlexJointParams(u_max=200.0)), index=[0, 2], noise_std=NOISE)
-    pol = ObserverPDCPolicy.from_design(design, dt=DT)
+    pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the wrapper's y
     obs, _ = env.reset(seed=seed)
     assert obs.shape == (2,)                  # the policy sees x1 and x3 (+ noise) only
     pol.reset(x_hat0)
@@ -54,7 +54,7 @@ def _episode(design, seed=0, t_final=10.0, x_hat0=None):
         u = pol(obs)
         obs, _, term, trunc, info = env.step(u)
         X.append(info["x"][:4])
-        E.append(info["x"][:4] - pol.estimate)    # estimate is at the time of info["x"]
+        E.append(info["x"][:4] - pol.estimate_next)    # estimate_next is at the time of info["x"]
         if term or trunc:
             break
     return np.array(X), np.array(E), term, pol
@@ -85,6 +85,8 @@ def test_estimation_error_converges_on_mujoco_within_the_noise_bound(flex):
     # reset() starts a new episode from the given estimate
     pol.reset([1.0, 0, 0, 0])
     assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and pol.n_calls == 0
+    x_next = pol(np.array([1.0, 0.0]))                 # estimate: the one u came from (wrapper layout)
+    assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and not np.array_equal(pol.estimate_next, pol.estimate)
 
 
 def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
@@ -93,7 +95,8 @@ def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
     d2 = DesignResult.load(p)
     assert np.allclose(d2.gains["L"], d.gains["L"]) and d2.method == "observer-pdc"
     pol = ObserverPDCPolicy.from_design(d2, dt=DT)
-    u = pol(np.array([0.1, 0.0]))
+    assert pol.measured_index.tolist() == [0, 2]          # entries of a full-state observation
+    u = pol(np.array([0.1, 0.0, 0.0, 0.0]))
     assert u.shape == (1,) and np.isfinite(u).all()
     with pytest.raises(ValueError, match="no observer gains"):
         ObserverPDCPolicy.from_design(full_state_min_trace(m, solver="CLARABEL"), dt=DT)
@@ -138,3 +141,19 @@ def test_design_cli_observer_methods(run_cli, tmp_path):
     assert pol(np.zeros(4 + 3)).shape == (5,)
     r = run_cli("design.py", "flexjoint_2rule", "observer-hinf-tracking", "--out", tmp_path / "bad.json")
     assert r.returncode == 2 and "nerve_hh" in r.stderr and not (tmp_path / "bad.json").exists()
+
+
+def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
+    """envs.run_episode (full-state observation with the env's measurement noise): the observer
+    reads obs[[0, 2]] only; x_hat[k] sits beside x[k]."""
+    from envs import make_env, run_episode
+    m, d = flex
+    env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=6.0, noise=NOISE,
+                   params=FlexJointParams(u_max=200.0))
+    pol = ObserverPDCPolicy.from_design(d, dt=DT)
+    pol.estimate_next = np.ones(4)          # a stale estimate from an earlier episode: reset() clears it
+    out = run_episode(env, pol, seed=1)
+    assert out["termination"] == "" and out["x_hat"].shape == out["x"][:, :4].shape
+    assert np.array_equal(out["x_hat"][0], np.zeros(4))
+    err = np.abs(out["x"][:, :4] - out["x_hat"])
+    assert err[0].max() > 0.9 and err[-1000:].max() < 0.05

@@ -147,7 +147,7 @@ def test_observer_based_loop_on_the_env(small_design):
     while True:
         u = pol(obs)
         obs, _, term, trunc, info = env.step(u)
-        E.append(np.abs(info["x"] - pol.estimate).max())
+        E.append(np.abs(info["x"] - pol.estimate_next).max())
         if term or trunc:
             break
     assert not term, info["termination"]
