@@ -29,7 +29,8 @@ import numpy as np
 from .fuzzy import RuleBase
 from .ts_model import TSModel, load_json_file
 
-__all__ = ["DescriptorModel", "DESCRIPTOR_FORMAT", "simulate"]
+__all__ = ["DescriptorModel", "DESCRIPTOR_FORMAT", "DESCRIPTOR_MODELS", "simulate", "descriptor_1dof",
+           "two_link_descriptor_9rule", "two_link_descriptor_dE"]
 
 DESCRIPTOR_FORMAT = "tsfuzzy-descriptor/1"
 
@@ -251,3 +252,98 @@ def descriptor_1dof(a: float = 0.2, b: float = 1.0, c: float = -1.0, d: float = 
 
 
 DESCRIPTOR_MODELS = {"descriptor_1dof": descriptor_1dof}
+
+
+def two_link_descriptor_9rule() -> DescriptorModel:
+    """Thesis Sec. 5.7.1, Tables 5.1-5.4: the two-link manipulator as an uncertain descriptor model.
+
+    x = [q1, q1dot, q2, q2dot]; rule i = (x1 set, x3 set) in Table 5.1's order (N, Z, P each,
+    x1 slowest), triangular sets with centres -pi/3, 0, pi/3 (shoulders beyond), mu^e = mu (r = r_e).
+    (E_i(theta) + dE_i) x' = (A_i(theta) + dA_i) x + B u + D_i w with theta_1, theta_2 in
+    [-0.05, 0.05] (the mass perturbations dm1, dm2; rates of 0.05 sin 2t, 0.05 cos 2t: [-0.1, 0.1]):
+      A_i0 rows 2/4 = (a21, a23), (a41, a43) of Table 5.2 (row 1 = e2', row 3 = e4'),
+      A_i1 = only row 2 (a121, a123); A_i2 rows 2 and 4 (a221, a223, a241, a243);
+      E_i0 = [[1,0,0,0],[0,2,0,e24],[0,0,1,0],[0,e42,0,1]] with e24 = e42 = Table 5.4 row 1,
+      E_i1 = e2 e2', E_i2 = [[0..],[0,1,0,e],[0..],[0,e,0,1]] with e = Table 5.4 row 2,
+      B = D_i = [[0,0],[1,0],[0,0],[0,1]].
+    Norm-bounded parts: |dA_i[row, col]| <= delta a of Table 5.3 (rows 2 and 4) and
+    |dE_i[2,4]|, |dE_i[4,2]| <= delta e of Table 5.4 row 3, each as one scalar term per entry
+    (``NormBounded.from_interval_bounds``); the dE terms are returned in ``meta["dE"]`` as a
+    NormBounded over the E-rules (see ``two_link_descriptor_dE``).
+    Domain: x1, x3 in [-pi/3, pi/3], x2, x4 in [-5, 5]; u1 in [-25, 25], u2 in [-15, 15].
+    """
+    import math
+
+    from .fuzzy import Premise, Triangular
+    from .ts_model import Domain
+    from .uncertainty import NormBounded, Parametric
+    t52 = {
+        "a021": [13.85, 14.52, 14.50, 19.28, 18.53, 19.28, 14.50, 14.52, 13.85],
+        "a023": [2.41, 1.155, -0.085, 2.01, 2.488, 2.01, -0.085, 1.155, 2.41],
+        "a041": [-2.34, -1.88, -1.259, -1.91, -1.78, -1.91, -1.259, -1.88, -2.34],
+        "a043": [10.49, 12.08, 8.531, 10.10, 12.19, 10.10, 8.531, 12.08, 10.49],
+        "a121": [9.244, 7.775, 7.25, 10.29, 10.98, 10.29, 7.25, 7.775, 9.244],
+        "a123": [-0.975, -0.963, -0.881, 0.196, 0.385, 0.196, -0.881, -0.963, -0.975],
+        "a221": [19.99, 4.645, 2.719, 13.68, 10.95, 13.68, 2.719, 4.645, 19.99],
+        "a223": [-11.72, -8.13, -3.93, 3.913, 6.144, 3.913, -3.93, -8.13, -11.72],
+        "a241": [17.37, -6.08, -0.069, 5.564, -5.65, 5.564, -0.069, -6.08, 17.37],
+        "a243": [-8.967, 3.193, 9.147, 13.92, 14.44, 13.92, 9.147, 3.193, -8.967]}
+    t53 = {(1, 0): [0.835, 1.489, 1.152, 1.331, 1.588, 1.331, 1.152, 1.489, 0.835],
+           (1, 1): [0.067, 0, 0, 0, 0, 0, 0, 0, 0.067],
+           (1, 2): [0.209, 0.894, 0.66, 1.489, 1.678, 1.489, 0.66, 0.894, 0.209],
+           (1, 3): [0.057, 0, 0, 0, 0, 0, 0, 0, 0.057],
+           (3, 0): [0.463, 1.502, 0.925, 1.13, 1.464, 1.13, 0.925, 1.502, 0.463],
+           (3, 1): [0.05, 0, 0, 0, 0.66, 0, 0, 0, 0.05],
+           (3, 2): [0.68, 1.283, 0.94, 1.508, 1.516, 1.508, 0.94, 1.283, 0.68],
+           (3, 3): [0.068, 0, 0, 0, 0, 0, 0, 0, 0.068]}
+    e0 = [1.061, 0.641, -0.574, 0.641, 1.206, 0.641, -0.574, 0.641, 1.061]
+    e2 = [1.024, 0.653, 0.037, 0.653, 1.149, 0.653, 0.037, 0.653, 1.024]
+    de = [0.256, 0.386, 0.386, 0.386, 0.386, 0.386, 0.386, 0.386, 0.256]
+    r = 9
+    A0, A1, A2 = np.zeros((r, 4, 4)), np.zeros((r, 4, 4)), np.zeros((r, 4, 4))
+    E0, E1, E2 = np.zeros((r, 4, 4)), np.zeros((r, 4, 4)), np.zeros((r, 4, 4))
+    dA = np.zeros((r, 4, 4))
+    for i in range(r):
+        A0[i, 0, 1] = A0[i, 2, 3] = 1.0
+        A0[i, 1, 0], A0[i, 1, 2] = t52["a021"][i], t52["a023"][i]
+        A0[i, 3, 0], A0[i, 3, 2] = t52["a041"][i], t52["a043"][i]
+        A1[i, 1, 0], A1[i, 1, 2] = t52["a121"][i], t52["a123"][i]
+        A2[i, 1, 0], A2[i, 1, 2] = t52["a221"][i], t52["a223"][i]
+        A2[i, 3, 0], A2[i, 3, 2] = t52["a241"][i], t52["a243"][i]
+        E0[i] = [[1, 0, 0, 0], [0, 2, 0, e0[i]], [0, 0, 1, 0], [0, e0[i], 0, 1]]
+        E1[i, 1, 1] = 1.0
+        E2[i] = [[0, 0, 0, 0], [0, 1, 0, e2[i]], [0, 0, 0, 0], [0, e2[i], 0, 1]]
+        for (a, b), vals in t53.items():
+            dA[i, a, b] = vals[i]
+    B = np.tile(np.array([[0.0, 0], [1, 0], [0, 0], [0, 1]]), (r, 1, 1))
+    par = Parametric(np.array([A1, A2]), np.zeros((2, r, 4, 2)), theta_box=[[-0.05, 0.05], [-0.05, 0.05]],
+                     rate_box=[[-0.1, 0.1], [-0.1, 0.1]])
+    nb = NormBounded.from_interval_bounds(dA, np.zeros((r, 4, 2)))
+    c = math.pi / 3
+    sets = {"neg": Triangular(None, -c, 0.0), "zero": Triangular(-c, 0.0, c), "pos": Triangular(0.0, c, None)}
+    rb = RuleBase((Premise("x1", 0, sets, domain=(-c, c)), Premise("x3", 2, sets, domain=(-c, c))))
+    plant = TSModel(name="two_link_descriptor_9rule", rule_base=rb, A=A0, B=B, D=B.copy(),
+                    C=np.tile(np.array([[0.0, 1, 0, 0], [0, 0, 0, 1]]), (r, 1, 1)), parametric=par, norm_bounded=nb,
+                    domain=Domain(state=((-c, c), (-5.0, 5.0), (-c, c), (-5.0, 5.0)), input=((-25.0, 25.0), (-15.0, 15.0))),
+                    state_names=("q1 [rad]", "q1dot [rad/s]", "q2 [rad]", "q2dot [rad/s]"),
+                    input_names=("tau1 [N m]", "tau2 [N m]"),
+                    source="thesis Sec. 5.7.1, Tables 5.1-5.4 (descriptor model, masses +-5 %)",
+                    meta={"plant": "two_link", "params": {"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81},
+                          "dE_bounds": de})
+    return DescriptorModel(plant, np.array(E0), rb, E_param=np.array([E1, E2]))
+
+
+def two_link_descriptor_dE(model: DescriptorModel | None = None):
+    """The norm-bounded dE_i of Table 5.4 row 3: |dE_i[2,4]|, |dE_i[4,2]| <= delta e_i, as a
+    NormBounded over the E-rules (terms M (r_e, n, 1), N1 (r_e, 1, n), N2 = 0)."""
+    from .uncertainty import NormBounded
+    model = model or two_link_descriptor_9rule()
+    de = model.plant.meta["dE_bounds"]
+    r = len(de)
+    dE = np.zeros((r, 4, 4))
+    for i in range(r):
+        dE[i, 1, 3] = dE[i, 3, 1] = de[i]
+    return NormBounded.from_interval_bounds(dE, np.zeros((r, 4, 1)))
+
+
+DESCRIPTOR_MODELS["two_link_descriptor_9rule"] = two_link_descriptor_9rule

@@ -6,8 +6,8 @@ What is asserted, and against what:
   box; the first ILMI iterate of Alg. 4.2): 0.0731 vs the thesis's 0.076 (tolerance 5 %), and
   strictly below the fixed-LF value of the same design.
 * Table 4.1: the printed *fixed-LF* gains pass Thm 4.5 (our implementation, our model (4.30)) at
-  gamma^2 = 0.1 -- an independent consistency check of model and theorem.  The printed *PLF*
-  gains do not: their minimum gamma^2 under (4.37)-(4.41) is 0.527; frozen parameters
+  gamma^2 = 0.1 (min 0.096-0.098) -- an independent consistency check of model and theorem.  The
+  printed *PLF* gains do not: their minimum gamma^2 under (4.37)-(4.41) is 0.50 (0.4956 CVXOPT); frozen parameters
   (rate box 0) already need 0.275 while the nominal model (theta = 0) gives 0.0137, so the
   printed gains only miss the level through the theta-dependence.  The printed P0, P1, P2 with
   those gains violate (4.38) at samples of the box (lambda_max ~ +0.09).  We cannot make the
@@ -60,18 +60,21 @@ def test_plf_min_gamma2_example_4_30_beats_fixed(lee4):
 def test_table_4_1_printed_fixed_gains_pass_thm_4_5_at_0_1(lee4):
     _, sysd = lee4
     an = plf_analysis(sysd, K41_FLF)
-    assert an.gamma2 == pytest.approx(0.0979, abs=0.002) and an.gamma2 < 0.1
+    # 0.0963 (CVXOPT) / 0.0979 (Clarabel, stops earlier); both verified
+    assert 0.095 < an.gamma2 < 0.099
 
 
 @pytest.mark.slow
 def test_table_4_1_printed_plf_gains_do_not_reach_0_1(lee4):
     from dataclasses import replace
     _, sysd = lee4
-    assert plf_analysis(sysd, K41_PLF).gamma2 == pytest.approx(0.527, rel=0.02)
+    # the optimum of this SDP is 0.4956 (CVXOPT); Clarabel stops at 0.527 -- both verified points,
+    # both five times the printed level 0.1
+    assert 0.49 < plf_analysis(sysd, K41_PLF).gamma2 < 0.53
     frozen = replace(sysd, rate_box=np.zeros((2, 2)))
-    assert plf_analysis(frozen, K41_PLF).gamma2 == pytest.approx(0.275, rel=0.02)
+    assert 0.25 < plf_analysis(frozen, K41_PLF).gamma2 < 0.28
     nominal = replace(sysd, theta_box=np.zeros((2, 2)), rate_box=np.zeros((2, 2)))
-    assert plf_analysis(nominal, K41_PLF).gamma2 == pytest.approx(0.0137, rel=0.02)
+    assert plf_analysis(nominal, K41_PLF).gamma2 == pytest.approx(0.0137, rel=0.03)
     P0 = _sym([[0.1814], [1.6846, 23.09], [-0.6131, -9.4643, 4.2464], [-0.1211, -1.873, 0.8597, 0.263]])
     P1 = 1e-6 * _sym([[-0.743], [-7.247, 25.319], [3.6347, 20.19, 93.15], [0.5971, -0.992, 10.07, 5004]])
     P2 = _sym([[0.0202], [0.2603, 3.0825], [-0.0986, -1.3846, 0.6414], [-0.0196, -0.2604, 0.12, 0.0191]])
