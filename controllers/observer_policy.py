@@ -85,7 +85,12 @@ class ObserverPDCPolicy:
     K : (r, m, n) controller gains;  L : (r, n, q) observer gains.
     dt : control period [s] (the time between calls).
     measured_index : observation entries holding y (default 0..q-1).
-    reference_index : observation entries of x_r (tracking law); None = regulation.
+    reference_index : observation entries of x_r (tracking laws); None = regulation.
+    law : "regulation" (u = sum mu K xhat), "tracking_x" (sum mu (K xhat + K2 x_r)) or "tracking_e"
+        (sum mu (K (xhat - x_r) + K2 x_r)); default regulation, or tracking_e with K2 = 0 when
+        reference_index is given.
+    input_delay : a known input delay (multiple of dt): the observer is fed the command issued that
+        long before (seed 003's actuator delay), zero before the first.
     Ad, tau : optional delayed term Ad_i xhat(t - tau), tau a multiple of dt.
     a0 : optional affine terms (r, n).
     x_hat0 : initial estimate at ``reset()`` (default 0).
@@ -94,8 +99,8 @@ class ObserverPDCPolicy:
     """
 
     def __init__(self, rule_base: RuleBase, A, B, C, K, L, *, dt: float, measured_index=None,
-                 reference_index=None, Ad=None, tau: float = 0.0, a0=None, x_hat0=None, substeps: int = 1,
-                 saturation=None):
+                 reference_index=None, K2=None, law: str | None = None, Ad=None, tau: float = 0.0, a0=None,
+                 x_hat0=None, substeps: int = 1, saturation=None, input_delay: float = 0.0):
         A = np.asarray(A, dtype=float)
         r, n, _ = A.shape
         B = np.asarray(B, dtype=float)
@@ -143,6 +148,22 @@ class ObserverPDCPolicy:
         if saturation is not None:
             lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), (m,)).copy() for b in saturation)
             self.saturation = (lo, hi)
+        if law is None:
+            law = "regulation" if self.reference_index is None else "tracking_e"
+        if law not in ("regulation", "tracking_x", "tracking_e"):
+            raise ValueError(f"unknown control law {law!r}")
+        if law != "regulation" and self.reference_index is None:
+            raise ValueError(f"a {law} observer policy needs reference_index= (where x_r sits in the observation)")
+        self.law = law
+        self.K2 = np.zeros_like(K) if K2 is None else np.asarray(K2, dtype=float)
+        if self.K2.shape != K.shape:
+            raise ValueError(f"K2 must have the shape of K {K.shape}, got {self.K2.shape}")
+        if input_delay < 0:
+            raise ValueError(f"input_delay must be >= 0, got {input_delay!r}")
+        self._ulag = int(round(input_delay / self.dt))
+        if abs(self._ulag * self.dt - input_delay) > 1e-9 * max(1.0, input_delay):
+            raise ValueError(f"input_delay = {input_delay} must be a multiple of the control period dt = {dt}")
+        self.input_delay = float(input_delay)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -152,14 +173,19 @@ class ObserverPDCPolicy:
         self.estimate = x0.copy()
         self.estimate_next = x0.copy()
         self._hist = [x0.copy()] * (self._lag + 1)      # xhat at t - lag dt ... t
+        self._uhist = [np.zeros(self.n_inputs)] * self._ulag   # commands not yet applied (input delay)
         self.n_calls = 0
 
     def memberships(self, xhat) -> list[float]:
         return self.rule_base.memberships_one(xhat)
 
     def _control(self, xhat, xr, mu):
-        z = xhat if xr is None else xhat - xr
-        u = np.einsum("i,imn,n->m", np.asarray(mu), self.K, z)
+        mu = np.asarray(mu)
+        if self.law == "regulation":
+            u = np.einsum("i,imn,n->m", mu, self.K, xhat)
+        else:
+            z = xhat if self.law == "tracking_x" else xhat - xr
+            u = np.einsum("i,imn,n->m", mu, self.K, z) + np.einsum("i,imn,n->m", mu, self.K2, xr)
         if self.saturation is not None:
             u = np.minimum(np.maximum(u, self.saturation[0]), self.saturation[1])
         return u
@@ -184,13 +210,17 @@ class ObserverPDCPolicy:
         if not np.all(np.isfinite(u)):
             raise ValueError(f"control is not finite at estimate {xh.tolist()}")
         xd = self._hist[0]
+        u_obs = u
+        if self._ulag:                    # the plant receives the command issued input_delay earlier
+            self._uhist.append(u)
+            u_obs = self._uhist.pop(0)
         h = self.dt / self.substeps
         x = xh.copy()
         for _ in range(self.substeps):
-            k1 = self._rhs(x, xd, u, y)
-            k2 = self._rhs(x + 0.5 * h * k1, xd, u, y)
-            k3 = self._rhs(x + 0.5 * h * k2, xd, u, y)
-            k4 = self._rhs(x + h * k3, xd, u, y)
+            k1 = self._rhs(x, xd, u_obs, y)
+            k2 = self._rhs(x + 0.5 * h * k1, xd, u_obs, y)
+            k3 = self._rhs(x + 0.5 * h * k2, xd, u_obs, y)
+            k4 = self._rhs(x + h * k3, xd, u_obs, y)
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if not np.all(np.isfinite(x)):
             raise ValueError("the observer diverged (non-finite estimate); check L, dt and substeps")

@@ -157,3 +157,66 @@ def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
     assert np.array_equal(out["x_hat"][0], np.zeros(4))
     err = np.abs(out["x"][:, :4] - out["x_hat"])
     assert err[0].max() > 0.9 and err[-1000:].max() < 0.05
+
+
+#: seed 003 eq. (24), printed: u = K [x; x_r] (one gain for all rules)
+K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
+                [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
+
+
+def _l1_norm_delayed_loop(A, B, K1, tau_steps, dt, T=20.0):
+    """Peak-to-peak gain max_i sum_j int |h_ij| of delta_u -> x for x' = A x + B (K1 x + delta_u)(t - tau)
+    (Euler at dt, the env's step), i.e. ||x_ob - x_sf||_inf <= this * ||K1 eps||_inf for the linear loop."""
+    n, m = A.shape[0], B.shape[1]
+    H = np.zeros((n, m))
+    for j in range(m):
+        x = np.zeros(n)
+        hist = [np.zeros(m)] * tau_steps
+        for k in range(int(T / dt)):
+            du = np.eye(m)[j] / dt if k == 0 else np.zeros(m)
+            hist.append(K1 @ x + du)
+            x = x + dt * (A @ x + B @ hist.pop(0))
+            H[:, j] += np.abs(x) * dt
+    return H.sum(axis=1)          # per state: sum over inputs
+
+
+@pytest.mark.slow
+def test_manipulator_joint_angles_only_with_noise_and_30ms_delay_vs_state_feedback():
+    """Beyond the seeds: seed 003's tracking set-up (30 ms input delay, its disturbances and
+    reference, x0 = [0.5, 0, -0.5, 0]) on MuJoCo with gain (24), once with the full (noisy) state
+    and once through a T-S observer that reads the two joint angles only (noise std 1e-3 rad) and
+    knows the input delay.  Bound: the observer loop is the state-feedback loop plus the input
+    disturbance delta_u = -K1 eps (eps = x - xhat) through the delay, so on the linearization at the
+    rule-5 centre |e_ob - e_sf|_inf <= G |K1 eps|_inf with G the loop's peak-to-peak gain
+    (``_l1_norm_delayed_loop``); after the transient (t >= 10 s) the test asserts
+    max |e_ob| <= max |e_sf| + G max |K1 eps| per state."""
+    from envs import make_env, run_episode
+    from controllers.pdc import PDCPolicy
+    m = get_model("two_link_9rule")
+    C = output_matrix(m)
+    L, Po, _ = observer_gains(m, C, alpha=10.0, solver="CLARABEL")
+    K1, K2 = np.tile(K24[:, :4], (9, 1, 1)), np.tile(K24[:, 4:], (9, 1, 1))
+    runs = {}
+    for name in ("state", "observer"):
+        env = make_env("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", control_dt=DT, noise=NOISE)
+        if name == "state":
+            pol = PDCPolicy(m.rule_base, "tracking_x", K1=K1, K2=K2)
+        else:
+            pol = ObserverPDCPolicy(m.rule_base, m.A, m.B, C, K1, L, dt=DT, measured_index=[0, 2],
+                                    reference_index=[4, 5, 6, 7], K2=K2, law="tracking_x", input_delay=0.030)
+        out = run_episode(env, pol, seed=0)
+        assert out["termination"] == "", (name, out["termination"])
+        runs[name] = out
+    late = runs["state"]["t"] >= 10.0
+    e_sf = np.abs(runs["state"]["x"][:, :4] - runs["state"]["x_r"])[late].max(axis=0)
+    ob = runs["observer"]
+    e_ob = np.abs(ob["x"][:, :4] - ob["x_r"])[late].max(axis=0)
+    eps = (ob["x"][:, :4] - ob["x_hat"])[late]
+    Keps = np.abs(eps @ K24[:, :4].T).max()
+    G = _l1_norm_delayed_loop(m.A[4], m.B[4], K24[:, :4], 30, DT)
+    bound = e_sf + G * Keps
+    print(f"\nmanipulator, t >= 10 s: max|e| state feedback {np.round(e_sf, 4)}, observer {np.round(e_ob, 4)}, "
+          f"bound {np.round(bound, 4)} (G = {np.round(G, 4)}, max|K1 eps| = {Keps:.3f})")
+    assert np.all(e_ob <= bound), (e_ob, bound)
+    assert np.all(e_ob >= 0.5 * e_sf)                 # the comparison is not vacuous: same order
+    assert np.abs(eps[:, [0, 2]]).max() < 0.05        # the measured angles are estimated closely
