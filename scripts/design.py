@@ -6,7 +6,7 @@
 MODEL is a library model (two_link_9rule, cartpole_5rule, tora_4rule, pendulum_2rule,
 lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
 
-  stabilize            PDC stabilization, common P (min gain bound)
+  stabilize            PDC stabilization, common P, required decay rate (min gain bound or min trace P)
   decay                maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi
   quadratic-cost       guaranteed quadratic cost for regulation (Thm 3.2 with x_r = 0)
   robust               Theorem 4.1 (--epsilon shared) / Theorem 2.1 (--epsilon per_rule)
@@ -54,6 +54,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rho2", type=float, help="given tracking level rho^2 (default: minimize)")
     p.add_argument("--relaxation", choices=RELAXATIONS, help="double-sum relaxation (default: the theorem's)")
     p.add_argument("--gain-limits", nargs=2, type=float, metavar=("A1", "A2"), help="Remark 4.1: Y > a1 I, ||X_j||^2 < a2")
+    p.add_argument("--u-max", help="guaranteed-cost: input bounds |u_k| <= u_max_k certified on [0, tf], e.g. 25,15 "
+                   "(an addition to the thesis; see guaranteed_cost_tracking)")
+    p.add_argument("--reference-channel", choices=("thesis", "reference"),
+                   help="guaranteed-cost: I/a^2 on all augmented states (thesis, default) or on r only")
+    p.add_argument("--decay-rate", type=float, help="stabilize/robust: required decay rate [1/s] (default 0.02 max ||A_i||)")
+    p.add_argument("--objective", choices=("min_gain", "min_trace_P"), help="stabilize: objective (default min_gain)")
+    p.add_argument("--operating-point", help="stabilize/robust: virtual desired state x_d (needed for affine models), "
+                   "e.g. 2,12")
     p.add_argument("--mu", type=float, help="decay: input bound ||u|| <= mu")
     p.add_argument("--phi", type=float, help="decay: initial-state radius ||x(0)|| <= phi")
     p.add_argument("--epsilon", choices=("shared", "per_rule"), default="shared", help="robust: Thm 4.1 or 2.1")
@@ -113,8 +121,16 @@ def design(args):
     Q = matrix(args.Q, n, "--Q")
     R = matrix(args.R, m, "--R")
     meth = args.method
-    if meth in ("robust", "guaranteed-cost", "hinf", "hinf-tracking") and args.robust is not None:
+    if meth in ("robust", "guaranteed-cost", "hinf", "hinf-tracking", "stabilize", "quadratic-cost",
+                "decay") and args.robust is not None:
         kw["robust"] = args.robust
+    if meth in ("stabilize", "robust"):
+        if args.decay_rate is not None:
+            kw["decay_rate"] = args.decay_rate
+        if args.operating_point:
+            kw["operating_point"] = vector(args.operating_point, n, "--operating-point")
+        if args.objective and meth == "stabilize":
+            kw["objective"] = args.objective
     if meth == "decay":
         return fn(model, args.mu, args.phi, **kw)
     if meth == "robust":
@@ -172,6 +188,10 @@ def design(args):
         else:
             Drm = np.eye(n) if Dr is None else Dr
             energy = reference_energy(lambda t: Drm @ np.asarray(spec.r(t), dtype=float).reshape(-1), args.tf)
+        if args.u_max:
+            kw["u_max"] = vector(args.u_max, m, "--u-max")
+        if args.reference_channel:
+            kw["reference_channel"] = args.reference_channel
         return fn(model, Q, R, Ar, x0, xr0, energy, **kw)
     if meth == "delay-hinf-tracking":
         if args.tau_bar is None:
