@@ -42,8 +42,7 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .core import (InfeasibleDesign, LMICheck, LMIError, LMIProblem, SolveInfo, SolverFailure,
-                   VerificationReport, he)
+from .core import InfeasibleDesign, LMICheck, LMIError, LMIProblem, SolveInfo, VerificationReport, he
 from .relax import RELAXATIONS, add_double_sum
 from .result import DesignResult
 

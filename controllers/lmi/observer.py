@@ -156,8 +156,6 @@ def _is_expr(v) -> bool:
 def _hstack(parts):
     if not any(_is_expr(p) for p in parts):
         return np.hstack(parts)
-    from .core import assemble as _asm  # noqa: F401  (expressions are combined by block selection below)
-    rows = parts[0].shape[0]
     cols = [p.shape[1] for p in parts]
     out = 0
     c0 = 0

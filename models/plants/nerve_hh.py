@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar, Sequence
 
 import numpy as np
 
