@@ -9,6 +9,14 @@
 2. runs it on TSFuzzy/TwoLink-v0 (MuJoCo, 1 ms physics and control, scenario thesis_3.5.1);
 3. writes design.json, metrics.json (with the certificate J <= J0), trajectory.npz,
    trajectory.png (thesis Figs. 3.4-3.6) and video.mp4 into the folder.
+
+The env keeps the manipulator's torque limits 25/15 N m (thesis Sec. 5.7.1), which the thesis's
+design ignores: the command saturates early on, so the certificate holds without applying.
+``--input-limits`` also designs with |u_k| <= 25/15 N m imposed in the LMIs (the ``u_max``
+option of the guaranteed-cost theorem, its reference-channel form; a few minutes) and prints
+both runs side by side.  Measured here: that design keeps |u| below the limits (max 19.4 N m)
+but is too weak against gravity from this x(0): the arm leaves the model's domain (x3 < -pi/2)
+at t = 1.3 s, so its certificate does not apply either.
 """
 from __future__ import annotations
 
@@ -32,6 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--width", type=int, default=480, help="video width (default 480)")
     p.add_argument("--height", type=int, default=480, help="video height (default 480)")
+    p.add_argument("--input-limits", action="store_true",
+                   help="also design with the env's torque limits in the LMIs (u_max = 25, 15 N m) and print "
+                        "both runs side by side (writes design_limits.json, metrics_limits.json)")
     return p
 
 
@@ -69,10 +80,35 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
     return res
 
 
+def with_input_limits(out_dir, res, *, relaxation="tanaka_wang", duration=None, log=print) -> dict:
+    """The same set-up designed with |u_k| <= u_max_k (the env's limits): its rollout beside ``res``."""
+    from controllers.evaluation import DesignSource
+    from controllers.examples import design_manipulator_gc
+    from envs.config import EpisodeConfig
+    from envs.testbed import rollout, summary_line
+    from models.io import atomic_write
+
+    out = Path(out_dir)
+    log("designing again with the torque limits |u| <= [25, 15] N m in the LMIs ...")
+    des = design_manipulator_gc(relaxation=relaxation, u_max=[25.0, 15.0], reference_channel="reference")
+    log(des.summary())
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    lim = rollout(cfg, DesignSource(des, "gc_9rule_limits"), plot=False)
+    with atomic_write(out / "design_limits.json") as fh:
+        json.dump(des.to_dict(), fh, indent=1)
+    with atomic_write(out / "metrics_limits.json") as fh:
+        json.dump(lim["metrics"], fh, indent=1)
+    log("without input limits in the design:\n" + summary_line(res["metrics"]))
+    log("with input limits in the design:\n" + summary_line(lim["metrics"]))
+    return lim
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
-               height=args.height)
+    res = quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
+                     height=args.height)
+    if args.input_limits:
+        with_input_limits(args.out, res, duration=args.duration)
     return 0
 
 

@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 
 import envs
 from envs import presets
-from envs.specs import DelaySpec, DisturbanceSpec, NoiseSpec, PerturbationSpec, ReferenceSpec, Sinusoids
+from envs.specs import DelaySpec, DisturbanceSpec, NoiseSpec, PerturbationSpec
 from models.plants import cartpole as cp_mod
 from models.plants import lee4 as lee4_mod
 
