@@ -220,7 +220,8 @@ def config_from_args(args):
 
     params = pairs(args.param, "--param")
     if "*" in params:
-        raise CLIError("--param needs NAME=VALUE")
+        bad = next(it for it in args.param if "=" not in it)
+        raise CLIError(f"--param needs NAME=VALUE, got {bad!r}")
     return EpisodeConfig(
         env_id=args.env_id, scenario=args.scenario, mass_scale=pairs(args.mass_scale, "--mass-scale"),
         mass_schedule=args.mass_schedule, delay_ms=args.delay_ms, disturbance=args.disturbance,

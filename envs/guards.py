@@ -5,8 +5,6 @@ report it as one line, exit status 2).
 from __future__ import annotations
 
 import math
-import os
-from typing import Mapping
 
 __all__ = ["check_measure_options", "check_workers", "check_task_timeout", "check_grid_size", "MAX_EPISODES",
            "episode_bytes", "available_memory", "check_memory", "fmt_bytes"]

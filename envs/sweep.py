@@ -19,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from models.io import StagingDir, to_jsonable, write_json
+from models.io import StagingDir, to_jsonable
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
@@ -500,7 +500,8 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         run_s = time.perf_counter() - t_run
         rows = [_row(r, srcs, axes) for r in results]
         done = [r for r in results if "failed" not in r]
-        _write_csv(stage.path("results.csv"), rows)
+        with stage.naming("results.csv"):
+            _write_csv(stage.path("results.csv"), rows)
         summ = {
             "env_id": cfg.env_id, "config": cfg.to_dict(), "grid": {a: v for a, v in axes},
             "episodes_per_point": episodes, "seeds": [cfg.seed + e for e in range(episodes)],
@@ -510,7 +511,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in done])) if done else None,
                        "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done)},
         }
-        write_json(stage.path("summary.json"), to_jsonable(summ))
+        stage.write_json("summary.json", to_jsonable(summ))
         if axes:
             from .plots import plot_heatmap
 
@@ -518,8 +519,9 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
             for src in srcs:
                 mine = [r for r in rows if r["design"] == src.label and not r.get("failed")]
                 if mine:
-                    plot_heatmap(mine, hx, metric, stage.path(f"heatmap_{_safe(src.label)}.png"),
-                                 title=f"{cfg.env_id} - {src.label}", log=log_color)
+                    with stage.naming(f"heatmap_{_safe(src.label)}.png"):
+                        plot_heatmap(mine, hx, metric, stage.path(f"heatmap_{_safe(src.label)}.png"),
+                                     title=f"{cfg.env_id} - {src.label}", log=log_color)
         stage.commit()
     except BaseException:
         stage.abort()

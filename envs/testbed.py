@@ -19,7 +19,7 @@ from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from models.io import StagingDir, check_file_target, to_jsonable, write_json
+from models.io import StagingDir, check_file_target, to_jsonable
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
@@ -188,16 +188,22 @@ def describe_run(env, traj) -> dict[str, Any]:
 
 
 def _write_files(stage: StagingDir, traj, env, doc, plot: bool, title: str) -> None:
-    write_json(stage.path("metrics.json"), doc)
+    stage.write_json("metrics.json", doc)
+    with stage.naming("trajectory.npz"):
+        _save_npz(stage, traj)
+    if plot:
+        from .plots import plot_trajectory
+
+        with stage.naming("trajectory.png"):
+            plot_trajectory(traj, env, stage.path("trajectory.png"), title=title)
+
+
+def _save_npz(stage: StagingDir, traj) -> None:
     np.savez_compressed(stage.path("trajectory.npz"), t=traj["t"], x=traj["x"], x_r=traj["x_r"], u=traj["u"],
                         u_cmd=traj["u_cmd"], u_raw=traj["u_raw"], w=traj["w"], masses=traj["masses"],
                         mass_names=np.array(traj["mass_names"]), saturated=traj["saturated"],
                         termination=np.array(traj["termination"]),
                         **({"x_hat": traj["x_hat"]} if "x_hat" in traj else {}))
-    if plot:
-        from .plots import plot_trajectory
-
-        plot_trajectory(traj, env, stage.path("trajectory.png"), title=title)
 
 
 def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = None, video: str | Path | None = None,

@@ -34,7 +34,7 @@ from typing import Any, Iterable, Iterator
 import numpy as np
 
 __all__ = ["to_jsonable", "atomic_write", "write_json", "dumps_json", "StagingDir", "UnsafeTarget",
-           "resolve_target", "check_file_target", "RUN_OUTPUTS", "normal_mode", "written"]
+           "resolve_target", "check_file_target", "RUN_OUTPUTS", "normal_mode", "written", "naming"]
 
 _WRITTEN: list[str] = []
 
@@ -118,6 +118,18 @@ def _check_file_target(path: Path, shown: str) -> os.stat_result | None:
     return st
 
 
+@contextmanager
+def naming(path: str | Path) -> Iterator[None]:
+    """Re-raise an OSError of the block that names no file (``write()`` failing with ENOSPC,
+    EFBIG, EROFS, ...) as the same error naming ``path``: one-line messages say which file."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None and exc.errno is not None:
+            raise type(exc)(exc.errno, exc.strerror or str(exc), str(path)) from None
+        raise
+
+
 def check_file_target(path: str | Path) -> Path:
     """The path a file write to ``path`` replaces (:func:`resolve_target`); UnsafeTarget if that
     exists and is not a regular file.  For writers that do their own temporary-file dance."""
@@ -140,7 +152,7 @@ def atomic_write(path: str | Path, mode: str = "w") -> Iterator[Any]:
         os.fchmod(fd, stat.S_IMODE(st.st_mode) if st is not None else normal_mode())
         os.close(fd)
         fd = -1
-        with open(tmp, mode) as fh:
+        with naming(shown), open(tmp, mode) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
@@ -257,6 +269,17 @@ class StagingDir:
     def path(self, name: str) -> Path:
         """Where to write file ``name`` now (it moves to ``out_dir / name`` on commit)."""
         return self.tmp / name
+
+    def naming(self, name: str):
+        """Context: an OSError of the block names ``out_dir / name`` (:func:`naming`)."""
+        return naming(Path(self.shown) / name)
+
+    def write_json(self, name: str, obj: Any, indent: int | None = 1) -> Path:
+        """Stage ``obj`` as standard JSON (:func:`dumps_json`) under ``name``."""
+        text = dumps_json(obj, indent=indent)
+        with self.naming(name), open(self.path(name), "w") as fh:
+            fh.write(text)
+        return self.path(name)
 
     def commit(self) -> list[Path]:
         """Make the staged folder ``out_dir`` (replacing an earlier run there)."""

@@ -81,7 +81,7 @@ def test_disk_full_or_read_only_leaves_the_old_file_and_no_temporary(tmp_path, m
     monkeypatch.setattr(io.os, "fsync", fail)
     with pytest.raises(OSError) as ex:
         write_json(target, {"new": True})
-    assert ex.value.errno == code
+    assert ex.value.errno == code and ex.value.filename == str(target)      # the message names the file
     assert target.read_text() == '{"old": true}'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]
 

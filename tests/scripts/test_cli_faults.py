@@ -227,12 +227,23 @@ def test_design_file_through_a_symlink_with_the_umask_mode(tmp_path, capsys):
 def test_disk_full_or_read_only_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch, code_):
     from models import io
 
-    def full(fd):
-        raise OSError(code_, os.strerror(code_))
-    monkeypatch.setattr(io.os, "fsync", full)
+    class Full:
+        """A file whose writes fail like a full disk / a read-only file system."""
+        def __init__(self, fh):
+            self.fh = fh
+
+        def write(self, text):
+            raise OSError(code_, os.strerror(code_))
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+    monkeypatch.setattr(io, "open", lambda *a, **k: Full(open(*a, **k)), raising=False)
     code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", tmp_path / "o"])
-    line = one_line(code, err, os.strerror(code_))
-    assert "Traceback" not in err and line.startswith("error: ")
+    one_line(code, err, f"error: {tmp_path / 'o' / 'metrics.json'}: {os.strerror(code_)}")
     assert list(tmp_path.iterdir()) == []
 
 
