@@ -16,7 +16,7 @@ limits of Sec. 4.5.1).  Routes:
   scs            SCS through its own API (only with --scs: slow, and it does not verify the GC case)
 
 For each: set-up (building the LMIs and their data; cvxpy compilation for the cvxpy route),
-solver time, total wall time (best of --repeat), iterations, verified, J0 / objective, and the
+solver time, total wall time (best of --repeat rounds, routes interleaved), iterations, verified, J0 / objective, and the
 speed-up of the total against the cvxpy+clarabel route of the same case in this run.
 
     python scripts/bench_lmi.py [--repeat 2] [--quick] [--scs] [--relaxations tuan,tanaka_wang]
@@ -63,25 +63,20 @@ def cases(relaxations):
     return out
 
 
-def run_case(fn, route, repeat):
+def run_once(fn, route):
     from controllers.lmi import LMIError
     from controllers.lmi.core import solve_options
     solver, active = ROUTES[route]
-    best = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        try:
-            with solve_options(solver=solver, active_set=active):
-                res = fn()
-        except LMIError as exc:
-            return {"error": " ".join(str(exc).split())[:110], "total": time.perf_counter() - t0}
-        total = time.perf_counter() - t0
-        row = {"setup": res.info.setup_time, "solve": res.info.solve_time, "total": total,
-               "status": res.info.status, "iters": res.info.iterations, "verified": res.verified,
-               "bound": res.bound["value"], "route": res.info.attempts[-1][0] if res.info.attempts else ""}
-        if best is None or total < best["total"]:
-            best = row
-    return best
+    t0 = time.perf_counter()
+    try:
+        with solve_options(solver=solver, active_set=active):
+            res = fn()
+    except LMIError as exc:
+        return {"error": " ".join(str(exc).split())[:110], "total": time.perf_counter() - t0}
+    total = time.perf_counter() - t0
+    return {"setup": res.info.setup_time, "solve": res.info.solve_time, "total": total,
+            "status": res.info.status, "iters": res.info.iterations, "verified": res.verified,
+            "bound": res.bound["value"], "route": res.info.attempts[-1][0] if res.info.attempts else ""}
 
 
 def main(argv=None) -> int:
@@ -99,11 +94,18 @@ def main(argv=None) -> int:
     print("-" * len(hdr))
     for name, rel, fn in cases(args.relaxations.split(",")):
         rows = {}
-        for route in routes:
-            if rel == "liu_zhang" and args.quick and route != "default":
-                continue
-            slow = route in ("cvxpy+clarabel", "cvxopt-generic", "scs", "clarabel") or rel == "liu_zhang"
-            rows[route] = run_case(fn, route, 1 if slow else args.repeat)
+        # the routes run interleaved, round after round, so that a load change on a shared
+        # machine hits all of them alike; the slow routes run in the first round only
+        for rnd in range(args.repeat):
+            for route in routes:
+                if rel == "liu_zhang" and args.quick and route != "default":
+                    continue
+                slow = route in ("cvxopt-generic", "scs", "clarabel") or rel == "liu_zhang"
+                if rnd > 0 and slow:
+                    continue
+                r = run_once(fn, route)
+                if route not in rows or ("error" not in r and ("error" in rows[route] or r["total"] < rows[route]["total"])):
+                    rows[route] = r
         ref = rows.get(REFERENCE)
         for route, r in rows.items():
             if "error" in r:

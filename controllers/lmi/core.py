@@ -23,9 +23,16 @@ Solving (``solve(solver="auto")``).  Route, in order, until one gives a verified
   2. CVXOPT on the equilibrated data (variables and blocks scaled to unit size), whole problem;
   3. Clarabel (its own API, PSD triangle cones).
 ``solver="CVXOPT"`` runs 1-2, ``"CLARABEL"`` Clarabel then Clarabel on equilibrated data,
-``"SCS"`` and ``"CVXPY_CLARABEL"`` go through cvxpy (imported only then), ``"CVXOPT_GENERIC"``
-is CVXOPT with its own dense-Cholesky KKT solver (benchmarks).  Every attempt is listed in
-``SolveInfo.attempts`` as (route, status, seconds).  BLAS runs single-threaded during a solve.
+``"SCS"`` is SCS through its own API, ``"CVXPY_CLARABEL"`` / ``"CVXPY_SCS"`` go through cvxpy
+(imported only then), ``"CVXOPT_GENERIC"`` is CVXOPT with its own KKT solver (benchmarks).
+When no attempt verifies: a phase-1 problem (infeasibility certificate or a feasible point), then
+for a minimization a bisection on the objective level (see ``solve``).  ``add_completion``: a
+relaxation may supply a short cut that solves a reduced problem and completes its own variables
+in closed form (Liu-Zhang slacks, ``relax.py``), accepted only when verified and optimal by a
+lower bound.  Every attempt is listed in ``SolveInfo.attempts`` as (route, status, seconds);
+``solve_options(solver=..., active_set=...)`` overrides the route for whole theorems (benchmarks).
+BLAS runs single-threaded during a solve.  Large assembled LMIs (more than 4e6 coefficient
+entries, e.g. the Liu-Zhang slack matrix) are stored sparse.
 
 Verification.  After the solver returns, every LMI is evaluated in numpy at the solution and
 its extreme eigenvalue compared with the margin: a strict LMI passes if
