@@ -101,3 +101,58 @@ def test_pendulum_plf_of_fixed_gains_beats_fixed_rho2():
           f"{an.gamma2:.2e} (thesis PLF 0.01)")
     assert fixed.bound["value"] == pytest.approx(0.0286, rel=0.02)
     assert check["passed"] and an.gamma2 < fixed.bound["value"]
+
+
+# ------------------------------------------------ the printed gains on the ODE / MuJoCo plants
+def _run_regulation(env, model, K, clip):
+    obs, _ = env.reset(seed=0)
+    xs, us = [], []
+    while True:
+        x = obs[:model.n_states]
+        mu = model.memberships(np.clip(x, *clip))
+        u = (mu @ K[:, 0, :]) @ x
+        xs.append(x)
+        us.append(u)
+        obs, _, term, trunc, info = env.step(np.array([u]))
+        if term or trunc:
+            return np.array(xs), np.array(us), info, term
+
+
+def test_fig_4_4_scenario_runs_the_printed_gains():
+    """Scenario lee4/thesis_4.5.1_x0 (Figs. 4.4-4.5): no longer ends at 14-25 ms (actuator limit
+    lifted to 1000, domain widened; see envs/presets.py)."""
+    import envs
+    m = get_model("lee4_4rule")
+    clip = ([-0.8, -1e9, -0.6, -1e9], [0.8, 1e9, 0.6, 1e9])   # memberships hold their edge values outside
+    env = envs.make_env("TSFuzzy/Lee4-v0", scenario="thesis_4.5.1_x0", control_dt=1e-3, t_final=3.0)
+    xs, us, info, term = _run_regulation(env, m, K41_PLF, clip)
+    assert not term and info["t"] == pytest.approx(3.0)
+    # measured: |u| <= 98.4; x(3 s) = [-0.033, 0.001, 0.111, -0.600] (x4 decays slowly; |x| < 0.011 at 15 s)
+    assert np.abs(us).max() < 100 and np.abs(info["x"][:2]).max() < 0.05 and np.abs(info["x"]).max() < 0.65
+    # fixed-LF gains: u(0) = K x(0) = -357 (Fig. 4.5's inset reaches about -300), x1 swings to -2 (Fig. 4.4)
+    env = envs.make_env("TSFuzzy/Lee4-v0", scenario="thesis_4.5.1_x0", physics_dt=1e-4, control_dt=1e-4, t_final=0.3)
+    xs, us, info, term = _run_regulation(env, m, K41_FLF, clip)
+    assert not term
+    assert us[0] == pytest.approx(-357.2, abs=0.5) and xs[:, 0].min() == pytest.approx(-1.99, abs=0.03)
+
+
+@pytest.mark.slow
+def test_fig_4_9_pendulum_printed_plf_gains_track_on_mujoco():
+    """cartpole/thesis_4.5.2 with Table 4.2's PLF gains at the 1 ms step (the fixed-LF gains need
+    <= 0.27 ms by controllers.stepsize and track at 0.2 ms)."""
+    import envs
+    m = get_model("pendulum_2rule")
+    env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=5.0)
+    obs, _ = env.reset(seed=0)
+    sl = env.unwrapped.obs_slices
+    es = []
+    while True:
+        x, xr = obs[sl["x"]], obs[sl["x_r"]]
+        Kmu = np.einsum("i,imn->mn", m.memberships(x), K42_PLF)
+        obs, _, term, trunc, info = env.step(Kmu[:, :2] @ (x - xr) + Kmu[:, 2:] @ xr)
+        es.append(info["e"])
+        if term or trunc:
+            break
+    es = np.array(es)
+    assert not term and info["t"] == pytest.approx(5.0)
+    assert np.abs(es[3000:]).max() < 0.015        # measured 0.0083 over 3-6 s
