@@ -105,6 +105,21 @@ class PDCPolicy:
         if list(rule_base.rules) == grid_rules(rule_base.premises) and len(rule_base.premises) in (1, 2):
             self._grid = tuple((sidx[p.state], SCALAR[p.transform], tuple(mf.scalar for mf in p.sets.values()))
                                for p in rule_base.premises)
+        self._batch_grid = None  # the batch path's vectorized plan (triangular grid rule bases)
+        if self._grid is not None:
+            from models.fuzzy import TRANSFORMS, Triangular
+
+            plan = []
+            for p in rule_base.premises:
+                sets = list(p.sets.values())
+                if not all(isinstance(mf, Triangular) for mf in sets):
+                    plan = None
+                    break
+                l = np.array([np.nan if mf.left is None else mf.left for mf in sets])
+                r = np.array([np.nan if mf.right is None else mf.right for mf in sets])
+                c = np.array([mf.center for mf in sets])
+                plan.append((sidx[p.state], TRANSFORMS[p.transform], (l, c, r, np.isnan(l), np.isnan(r))))
+            self._batch_grid = None if plan is None else tuple(plan)
         self.feedforward = feedforward
         self.saturation = None
         if saturation is not None:
@@ -182,6 +197,83 @@ class PDCPolicy:
                 self.n_saturated += 1
             u = clipped
         return u
+
+    def batch(self, obs) -> np.ndarray:
+        """The law for N observations at once: ``obs`` (N, >= n_obs) -> actions (N, m).
+
+        Memberships vectorized (``RuleBase.firing_strengths`` on the N plant states), then one
+        stacked product; the same values as N calls of the policy to rounding (the per-call
+        path sums the firing strengths with ``math.fsum``).  Saturation and feed-forward as in
+        ``__call__`` (the feed-forward is called per row); ``n_calls`` / ``n_saturated`` count rows.
+        A row where no rule fires or the control is not finite raises ValueError naming the row.
+        """
+        O = np.asarray(obs, dtype=float)
+        if O.ndim != 2 or O.shape[1] < self._min_obs:
+            raise ValueError(f"observations must be an (N, >= {self._min_obs}) array, got shape {O.shape}")
+        D = O
+        if self._obs_offset is not None:
+            D = O.copy()
+            D[:, : self._min_obs] -= self._obs_offset
+        Xs = D[:, self.obs_index[: self.n_states]]
+        w = self._batch_firing(D) if self._batch_grid is not None else self.rule_base.firing_strengths(Xs)
+        total = w.sum(axis=1)
+        bad = ~(total > 0.0)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"row {k}: no rule fires at plant state {Xs[k].tolist()}: outside the rule base's "
+                             "support (or the observation is not finite)")
+        mu = w / total[:, None]
+        Z = D[:, : self._min_obs] if self._contiguous else D[:, self.obs_index]
+        GZ = (Z @ self._G.T).reshape(O.shape[0], self.n_rules, self.n_inputs)
+        u = np.einsum("nr,nrm->nm", mu, GZ)
+        if self.u_eq is not None:
+            u = u + self.u_eq
+        if self.feedforward is not None:
+            u = u + np.array([np.asarray(self.feedforward(o), dtype=float).reshape(self.n_inputs) for o in O])
+        fin = np.isfinite(u).all(axis=1)
+        if not fin.all():
+            k = int(np.flatnonzero(~fin)[0])
+            raise ValueError(f"row {k}: control is not finite ({u[k].tolist()}) at observation {O[k].tolist()}")
+        self.n_calls += O.shape[0]
+        if self.saturation is not None:
+            lo, hi = self.saturation
+            clipped = np.minimum(np.maximum(u, lo), hi)
+            self.n_saturated += int(np.any(clipped != u, axis=1).sum())
+            u = clipped
+        return u
+
+    def _batch_firing(self, D: np.ndarray) -> np.ndarray:
+        """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of a
+        premise at once: the formulas of ``Triangular.scalar`` (so the memberships equal the
+        per-call path's), w = outer product of the premise memberships (first premise slowest)."""
+        out = None
+        for k, tf, (l, c, r, lnone, rnone) in self._batch_grid:
+            z = tf(D[:, k])[:, None]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                up = np.where(lnone, 1.0, np.where(z <= l, 0.0, (z - l) / (c - l)))
+                down = np.where(rnone, 1.0, np.where(z >= r, 0.0, (r - z) / (r - c)))
+            mu = np.where(z <= c, up, down)
+            out = mu if out is None else (out[:, :, None] * mu[:, None, :]).reshape(len(D), -1)
+        return out
+
+    def same_law(self, other) -> bool:
+        """True if ``other`` is a PDC policy computing the same law (rule base, gains, layout,
+        operating point, saturation; no feed-forward on either) -- so one batch call serves both."""
+        if not isinstance(other, PDCPolicy) or self.feedforward is not None or other.feedforward is not None:
+            return False
+        if self.rule_base is not other.rule_base and self.rule_base != other.rule_base:
+            return False
+        pairs = [(self._G, other._G), (self.obs_index, other.obs_index)]
+        for a, b in ((self.x_eq, other.x_eq), (self.u_eq, other.u_eq)):
+            if (a is None) != (b is None):
+                return False
+            if a is not None:
+                pairs.append((a, b))
+        if (self.saturation is None) != (other.saturation is None):
+            return False
+        if self.saturation is not None:
+            pairs += list(zip(self.saturation, other.saturation))
+        return self.law == other.law and all(x.shape == y.shape and np.array_equal(x, y) for x, y in pairs)
 
     @classmethod
     def from_design(cls, design: DesignResult, **kwargs) -> "PDCPolicy":

@@ -52,7 +52,9 @@ ENV_IDS = {
 # TypeError).  The API compliance it would check is tested with gymnasium's check_env.
 for _id, _entry in ENV_IDS.items():
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=_entry, disable_env_checker=True)
+        # vector entry point: envs.vector.<Name>_v0VectorEnv, N envs in lockstep (gym.make_vec)
+        gym.register(id=_id, entry_point=_entry, disable_env_checker=True,
+                     vector_entry_point="envs.vector:" + _id.split("/")[-1].replace("-", "_") + "VectorEnv")
 
 
 def make_env(env_id: str, **spec_fields: Any) -> gym.Env:

@@ -1,0 +1,145 @@
+"""The native vector env (envs.vector): gym.make_vec for every id, trajectories equal to the
+single env's for the same per-env settings and seeds, gymnasium's NEXT_STEP autoreset, the
+batched PDC policy, bad input.  Short episodes (0.3-1 s at 1 ms) keep it fast."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs
+from controllers.baselines import regulation_policy
+from controllers.pdc import PDCPolicy
+from envs.episode import run_episode
+from envs.vector import TSFuzzyVectorEnv, run_episodes
+from models.library import get_model
+
+K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
+KEYS = ("t", "x", "x_r", "u", "u_cmd", "u_raw", "w", "masses", "saturated")
+
+
+def _single(env_id, kw, policy, seed):
+    env = envs.make_env(env_id, **kw)
+    try:
+        return run_episode(env, policy, seed=seed)
+    finally:
+        env.close()
+
+
+def _assert_same(a, b, *, exact=True, atol=1e-12):
+    assert a["termination"] == b["termination"] and a["steps"] == b["steps"]
+    for k in KEYS:
+        if exact:
+            assert np.array_equal(a[k], b[k]), k
+        else:
+            np.testing.assert_allclose(a[k], b[k], rtol=0, atol=atol, err_msg=k)
+    np.testing.assert_allclose(a["reward"], b["reward"], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("env_id", sorted(envs.ENV_IDS))
+def test_make_vec_with_the_vector_entry_point(env_id):
+    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", t_final=0.05)
+    try:
+        assert isinstance(venv, TSFuzzyVectorEnv) and venv.num_envs == 3
+        obs, info = venv.reset(seed=5)
+        assert obs.shape == (3,) + venv.single_observation_space.shape
+        assert venv.action_space.shape == (3,) + venv.single_action_space.shape
+        obs2, rew, term, trunc, info = venv.step(np.zeros(venv.action_space.shape))
+        assert obs2.shape == obs.shape and rew.shape == (3,) and info["x"].shape[0] == 3
+    finally:
+        venv.close()
+
+
+def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_bit():
+    """Seed 003 K(23), 0.6 s, per env: link-2 mass, delay, x(0).  Per-row policy calls: states,
+    inputs, masses are the single env's exactly; rewards to rounding."""
+    pol = regulation_policy(K23)
+    common = dict(scenario="seed003_stabilization", control_dt=0.001, t_final=0.6)
+    per = [{"delay": 0.0}, {"delay": 0.012, "perturbation": {"scale": {"link2": 1.2}}},
+           {"delay": 0.024, "x0": [0.3, 0, -0.3, 0]}, {"perturbation": {"scale": {"link1": 0.7}}, "init_noise": 0.05}]
+    venv = gym.make_vec("TSFuzzy/TwoLink-v0", num_envs=4, vectorization_mode="vector_entry_point", per_env=per,
+                        **common)
+    _, trajs = run_episodes(venv, None, lambda o: pol(o), seeds=[3, 4, 5, 6])
+    for i, p in enumerate(per):
+        _assert_same(trajs[i], _single("TSFuzzy/TwoLink-v0", {**common, **p}, pol, 3 + i))
+    # the batched PDC law (one call per step for all envs): the same to rounding
+    venv2 = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 4, per_env=per, **common)
+    _, trajs2 = run_episodes(venv2, None, pol, seeds=[3, 4, 5, 6])
+    for a, b in zip(trajs, trajs2):
+        _assert_same(a, b, exact=False, atol=1e-10)
+        np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("env_id, common, per", [
+    ("TSFuzzy/TwoLink-v0", dict(scenario="seed003_tracking", t_final=0.4, control_dt=0.001),
+     [{"noise": 0.001}, {"delay": 0.005, "disturbance": {"preset": "seed003", "gain": 2.0}}, {}]),
+    ("TSFuzzy/CartPole-v0", dict(scenario="thesis_3.5.2", t_final=0.4, control_dt=0.005), [{}, {"delay": 0.012}]),
+    ("TSFuzzy/Lee4-v0", dict(scenario="thesis_4.5.1", t_final=0.4), [{}, {"delay": 0.02, "noise": 0.01}]),
+    ("TSFuzzy/NerveHH-v0", dict(t_final=0.01), [{}, {"noise": 0.01}]),       # its own observation
+])
+def test_disturbances_noise_schedules_references_and_ode_plants_equal_the_single_env(env_id, common, per):
+    """The per-env (slow) paths: disturbances, measurement noise (each env's own generator),
+    time-varying mass schedules (cart-pole Sec. 3.5.2), delays with frame skip > 1 (5 ms control,
+    the delay line's runs), an ODE plant; a zero-gain linear policy on the observation."""
+    u = envs.make_env(env_id, **common).unwrapped
+    rng = np.random.default_rng(0)
+    G = 0.1 * rng.standard_normal((u.n_u, u.observation_space.shape[0]))
+
+    def pol(o):
+        return G @ o
+
+    venv = TSFuzzyVectorEnv(env_id, len(per), per_env=per, **common)
+    _, trajs = run_episodes(venv, None, pol, seeds=list(range(len(per))))
+    for i, p in enumerate(per):
+        _assert_same(trajs[i], _single(env_id, {**common, **p}, pol, i))
+
+
+def test_next_step_autoreset_and_non_finite_actions():
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 3, t_final=0.003, control_dt=0.001)
+    obs0, _ = venv.reset(seed=0)
+    a = np.zeros((3, 2))
+    for k in range(2):
+        _, _, term, trunc, _ = venv.step(a)
+        assert not term.any() and not trunc.any()
+    bad = a.copy()
+    bad[1, 0] = np.nan
+    _, rew, term, trunc, info = venv.step(bad)                        # step 3: t_final reached
+    assert trunc.tolist() == [True, False, True] and term.tolist() == [False, True, False]
+    assert info["termination"][1].startswith("policy: action must be finite")
+    obs, rew, term, trunc, info = venv.step(a)                        # every env restarts
+    assert not term.any() and not trunc.any() and np.all(rew == 0.0)
+    np.testing.assert_array_equal(info["t"], 0.0)
+    assert obs.shape == obs0.shape
+    with pytest.raises(ValueError, match="actions must have shape"):
+        venv.step(np.zeros(2))
+
+
+def test_batched_pdc_equals_the_per_call_law():
+    rng = np.random.default_rng(1)
+    gains = rng.normal(size=(9, 2, 8))
+    pol = PDCPolicy(get_model("two_link_9rule").rule_base, "tracking_x", K1=gains[:, :, :4], K2=gains[:, :, 4:])
+    O = rng.uniform(-1.5, 1.5, size=(200, 8))
+    U = pol.batch(O)
+    ref = np.array([pol(o) for o in O])
+    np.testing.assert_allclose(U, ref, rtol=1e-13, atol=1e-13)
+    assert pol.same_law(PDCPolicy(get_model("two_link_9rule").rule_base, "tracking_x", K1=gains[:, :, :4],
+                                  K2=gains[:, :, 4:]))
+    assert not pol.same_law(regulation_policy(K23))
+    lin = regulation_policy(K23)
+    np.testing.assert_allclose(lin.batch(O[:, :4]), O[:, :4] @ K23.T, rtol=1e-14)
+    with pytest.raises(ValueError, match="observations must be"):
+        pol.batch(O[0])
+
+
+def test_bad_input_is_a_clear_error():
+    with pytest.raises(ValueError, match="num_envs"):
+        TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 0)
+    with pytest.raises(ValueError, match="per_env must list 2"):
+        TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=[{}])
+    with pytest.raises(ValueError, match="differs from env 0"):
+        TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=[{"t_final": 1.0}, {"t_final": 2.0}])
+    with pytest.raises(ValueError, match="env 1:"):
+        TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=[{}, {"delay": 0.0005}])
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2)
+    with pytest.raises(ValueError, match="seed must be"):
+        venv.reset(seed=[1, 2, 3])
