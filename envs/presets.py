@@ -230,6 +230,13 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
             x0=[0.0, 0.0, 0.0, 0.0], init_noise=0.0, t_final=20.0, Q=0.01 * np.eye(4),
             domain=[[-_PI3, _PI3], [-5.0, 5.0], [-_PI3, _PI3], [-5.0, 5.0]],
         ),
+        # Figs. 5.6-5.8: the same set-up from x(0) = [0.5, 0, -0.5, 0], x_r(0) = [-0.5, 0, 0.5, 0]
+        "thesis_5.7.1_x0": dict(
+            perturbation="thesis_5.7.1", disturbance="thesis_5.7.1",
+            reference=ReferenceSpec(A_r=_AR_354, r=_sin_cos(4, 1.0, {1: 7.0}, {3: 7.0}), x0=[-0.5, 0.0, 0.5, 0.0]),
+            x0=[0.5, 0.0, -0.5, 0.0], init_noise=0.0, t_final=20.0, Q=0.01 * np.eye(4),
+            domain=[[-_PI3, _PI3], [-5.0, 5.0], [-_PI3, _PI3], [-5.0, 5.0]],
+        ),
         "seed003_stabilization": dict(
             params=dict(g=9.8), delay=0.024, x0=[1.2, 0.0, -1.2, 0.0], init_noise=0.0, t_final=10.0,
         ),
