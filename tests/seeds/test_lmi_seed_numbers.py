@@ -1,0 +1,367 @@
+"""The seeds' published LMI design numbers: reproduced at a stated tolerance, or shown by an independent
+computation not to follow from the printed LMIs.  (Marker ``seeds`` from tests/conftest.py.)
+
+Independent computations used here, none of which runs the synthesis code under test:
+* the printed solution (P, K, a, alpha) evaluated in the theorem's matrix inequality in numpy;
+* fixed-gain analysis LMIs (the printed gains K given, P and the multipliers free) that give the best
+  bound the printed gains can certify under a reading of the model -- a different LMI from the synthesis
+  one (solved with the project's LMIProblem as a plain SDP solver).
+"""
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from controllers.lmi import delay_hinf_tracking, guaranteed_cost_tracking, hinf_stabilize, hinf_tracking
+from controllers.lmi import reference_energy
+from controllers.lmi.core import InfeasibleDesign, LMIProblem, assemble, he
+from controllers.lmi.relax import add_double_sum
+from models.library import get_model
+
+from . import _lmi_seed_data as S
+
+pytestmark = pytest.mark.seeds
+
+AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
+AR_359 = np.array([[0.0, 1.0], [-4.0, -3.0]])
+X0_351, XR0_351 = np.array([0.5, 0, -0.5, 0]), np.array([-0.5, 0, 0.5, 0])
+E_355 = 64.0 * 30.0        # int_0^30 |[0, 8 sin t, 0, 8 cos t]|^2 dt, eq. (3.55)
+
+
+# --------------------------------------------------------------- independent analysis LMIs
+def gc_fixed_gain_bound(model, K1, K2, Q, R, Ar, x0, xr0, r_energy, robust, relaxation="tuan"):
+    """Smallest alpha + a^2 int r'r that the given gains certify (Thm 3.2/3.4 in P coordinates, K fixed):
+    [[He(P Acl_ij) + Qbar + K_j' R K_j (+ eps N'N), P D, (P M)], [D'P, -a^2 I], ...] <= 0 relaxed by Lemma A.1,
+    alpha >= x_bar0' P x_bar0, D = I_2n (the thesis's I/a^2 channel of eq. 3.13)."""
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    N = 2 * n
+    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))   # normalize: P, a^2, J0 scale by s
+    Q, R = Q / s, R / s
+    prob = LMIProblem("fixed-gain guaranteed-cost analysis", margin=1e-9)
+    P = prob.sym("P", N)
+    h = prob.scalar("a2")
+    al = prob.scalar("alpha")
+    prob.lmi("P > 0", "P", P, sense=">")
+    xb = np.concatenate([x0, xr0]).reshape(-1, 1)
+    prob.lmi("alpha >= x0' P x0", "x0", [[al - xb.T @ P @ xb]], sense=">=")
+    Qb = np.block([[Q, -Q], [-Q, Q]])
+    nb = model.norm_bounded if robust else None
+    L = 0 if nb is None else nb.n_terms
+    eps = [[prob.scalar(f"e{i}_{l}") for l in range(L)] for i in range(r)]
+    for i in range(r):
+        for l in range(L):
+            prob.lmi("eps > 0", f"{i},{l}", [[eps[i][l]]], sense=">")
+
+    def phi(i, j):
+        Kb = np.hstack([K1[j], K2[j]])
+        Ab = sl.block_diag(model.A[i], Ar)
+        Bb = np.vstack([model.B[i], np.zeros((n, m))])
+        F = he(P @ (Ab + Bb @ Kb)) + Qb + Kb.T @ R @ Kb
+        rows_M = []
+        for l in range(L):
+            Nl = np.hstack([nb.N1[l][i] + nb.N2[l][i] @ K1[j], nb.N2[l][i] @ K2[j]])
+            F = F + eps[i][l] * (Nl.T @ Nl)
+            rows_M.append(np.vstack([nb.M[l][i], np.zeros((n, nb.M[l].shape[2]))]))
+        rows = [[F], [P, -h * np.eye(N)]]
+        for l, Mb in enumerate(rows_M):
+            rows.append([Mb.T @ P] + [None] * (len(rows) - 1) + [-eps[i][l] * np.eye(Mb.shape[1])])
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs())
+    prob.minimize(al + h * r_energy)
+    sol = prob.solve(raise_on_fail=False)
+    if sol["alpha"] is None:
+        return math.inf, sol.info.status
+    return s * (float(sol["alpha"]) + float(sol["a2"]) * r_energy), sol.info.status
+
+
+def hinf_fixed_gain_min_gamma2(model, K):
+    """Smallest gamma^2 of Thm 4.4 (eq. 4.34-4.35) that the given gains certify (P coordinates, K fixed):
+    [[He(P Acl_ij) + C'C + sum_l eps_l N_l'N_l, *, *], [D'P, -gamma^2 I, *], [M_l'P, 0, -eps_l I]] < 0."""
+    nb, r = model.norm_bounded, model.n_rules
+    prob = LMIProblem("fixed-gain H-inf analysis", margin=1e-9)
+    P = prob.sym("P", model.n_states)
+    prob.lmi("P > 0", "P", P, sense=">")
+    eps = [prob.scalar(f"e{l}") for l in range(nb.n_terms)]
+    for l, e in enumerate(eps):
+        prob.lmi("eps > 0", str(l), [[e]], sense=">")
+    g2 = prob.scalar("g2")
+
+    def phi(i, j):
+        C, D = model.C[i], model.D[i]
+        F = he(P @ (model.A[i] + model.B[i] @ K[j])) + C.T @ C
+        for l, e in enumerate(eps):
+            Nl = nb.N1[l][i] + nb.N2[l][i] @ K[j]
+            F = F + e * (Nl.T @ Nl)
+        rows = [[F], [D.T @ P, -g2 * np.eye(D.shape[1])]]
+        for l, e in enumerate(eps):
+            rows.append([nb.M[l][i].T @ P] + [None] * (len(rows) - 1) + [-e * np.eye(nb.M[l].shape[2])])
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation="tuan")
+    prob.minimize(g2)
+    sol = prob.solve(raise_on_fail=False)
+    return (math.inf if sol["g2"] is None else float(sol["g2"])), sol.info.status
+
+
+def hinf_tracking_fixed_gain_min_rho2(model, K1, K2, Ar, Dr, Q):
+    """Smallest rho^2 of Thm 4.6 (eq. 4.55-4.56) that the given gains u = K1 e + K2 x_r certify, in
+    x_tilde = (e, x_r): A_tilde = [[A, A - A_r], [0, A_r]], D_tilde = [[D, -D_r], [0, D_r]],
+    dA_tilde = [[dA, dA], [0, 0]] (eq. 4.54), eps per rule and term."""
+    nb, r, n = model.norm_bounded, model.n_rules, model.n_states
+    N = 2 * n
+    prob = LMIProblem("fixed-gain H-inf tracking analysis", margin=1e-9)
+    P = prob.sym("P", N)
+    prob.lmi("P > 0", "P", P, sense=">")
+    eps = [[prob.scalar(f"e{i}_{l}") for l in range(nb.n_terms)] for i in range(r)]
+    for i in range(r):
+        for l in range(nb.n_terms):
+            prob.lmi("eps > 0", f"{i},{l}", [[eps[i][l]]], sense=">")
+    p2 = prob.scalar("p2")
+    Ce = np.hstack([np.eye(n), np.zeros((n, n))])
+
+    def phi(i, j):
+        A, B, D = model.A[i], model.B[i], model.D[i]
+        At = np.block([[A, A - Ar], [np.zeros((n, n)), Ar]])
+        Bt = np.vstack([B, np.zeros((n, B.shape[1]))])
+        Dt = np.block([[D, -Dr], [np.zeros((n, D.shape[1])), Dr]])
+        Kt = np.hstack([K1[j], K2[j]])
+        F = he(P @ (At + Bt @ Kt)) + Ce.T @ Q @ Ce
+        Ms = []
+        for l in range(nb.n_terms):
+            N1, N2 = nb.N1[l][i], nb.N2[l][i]
+            Nl = np.hstack([N1, N1]) + N2 @ Kt
+            F = F + eps[i][l] * (Nl.T @ Nl)
+            Ms.append(np.vstack([nb.M[l][i], np.zeros((n, nb.M[l].shape[2]))]))
+        rows = [[F], [Dt.T @ P, -p2 * np.eye(Dt.shape[1])]]
+        for l, Mb in enumerate(Ms):
+            rows.append([Mb.T @ P] + [None] * (len(rows) - 1) + [-eps[i][l] * np.eye(Mb.shape[1])])
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation="tuan")
+    prob.minimize(p2)
+    sol = prob.solve(raise_on_fail=False)
+    return (math.inf if sol["p2"] is None else float(sol["p2"])), sol.info.status
+
+
+# --------------------------------------------------------------------------- designs (cached)
+@pytest.fixture(scope="module")
+def manipulator():
+    return get_model("two_link_9rule")
+
+
+@pytest.fixture(scope="module")
+def gc351(manipulator):
+    """Theorem 3.2, Sec. 3.5.1 case 1 (Tanaka-Wang relaxation: the same J0 as Lemma A.1 to 6 digits, ~2 s)."""
+    return guaranteed_cost_tracking(manipulator, 25e3 * np.eye(4), np.diag([0.5, 0.5]), AR_354, X0_351, XR0_351,
+                                    E_355, relaxation="tanaka_wang")
+
+
+# ------------------------------------------------- Theorem 3.2, thesis Sec. 3.5.1
+def test_sec351_printed_solution_satisfies_thm_3_2_but_its_J0_is_not_alpha_plus_a2_int_rr(manipulator, gc351):
+    """The printed P, K1_j, K2_j, a, alpha (pp. 58-61) satisfy the conditions of Thm 3.2 to print precision:
+    x_bar0' P x_bar0 = 50968 vs alpha = 5.1e4, and eq. (3.13) at every rule vertex,
+    Acl' P + P Acl + Qbar + K'RK + P P / a^2 <= 0, to 4e-9 of its terms' size.  Their bound
+    J0 = alpha + a^2 int r'r (eq. 3.30) is then 5.1e4 + 1838.4^2 * 1920 = 6.489e9, not the printed 3.108e8
+    (that would need int_0^30 r'r = 91.9 instead of the 1920 of eq. 3.55).  Our optimum over the same LMIs
+    is below the printed solution's own bound, as it must be."""
+    xb = np.concatenate([X0_351, XR0_351])
+    P, a = S.SEC351_P, S.SEC351_A
+    assert xb @ P @ xb == pytest.approx(S.SEC351_ALPHA, rel=1e-3)
+    Q, R = 25e3 * np.eye(4), np.diag([0.5, 0.5])
+    Qb = np.block([[Q, -Q], [-Q, Q]])
+    worst = -np.inf
+    for i in range(9):
+        Ab = sl.block_diag(manipulator.A[i], AR_354)
+        Bb = np.vstack([manipulator.B[i], np.zeros((4, 2))])
+        K = np.hstack([S.SEC351_K1[i], S.SEC351_K2[i]])
+        Acl = Ab + Bb @ K
+        M = Acl.T @ P + P @ Acl + Qb + K.T @ R @ K + P @ P / a ** 2
+        worst = max(worst, np.linalg.eigvalsh(M)[-1] / np.linalg.norm(Acl.T @ P, 2))
+    assert worst < 1e-8                                     # feasible up to the printed digits
+    j0_printed_solution = S.SEC351_ALPHA + a ** 2 * E_355
+    assert j0_printed_solution == pytest.approx(6.489e9, rel=1e-3)
+    assert j0_printed_solution / S.SEC351_J0 > 20           # the printed J0 is not its own bound
+    assert (S.SEC351_J0 - S.SEC351_ALPHA) / a ** 2 == pytest.approx(91.9, rel=1e-3)
+    b = gc351.bound
+    print(f"\nSec. 3.5.1: printed a = {a}, alpha = {S.SEC351_ALPHA:.4g}, J0 = {S.SEC351_J0:.4g}; printed solution's "
+          f"alpha + a^2 int r'r = {j0_printed_solution:.4g}; ours: a = {b['a']:.4g}, alpha = {b['alpha']:.4g}, "
+          f"J0 = {b['value']:.4g}")
+    assert gc351.verified and b["value"] < j0_printed_solution
+    assert b["value"] == pytest.approx(9.736e7, rel=0.01)   # our optimum (regression, not a seed number)
+
+
+@pytest.mark.slow
+def test_sec351_printed_gains_certify_no_lower_bound_than_our_optimum(manipulator, gc351):
+    """Fixed-gain analysis (Tanaka-Wang pairs, as our design): the best J0 the printed gains can certify
+    (P, a free) is 1.96e8, between our optimum 9.74e7 and the printed solution's own bound 6.489e9 -- the
+    printed point is feasible but not the optimum, and the printed J0 = 3.108e8 is not its bound either."""
+    j0, status = gc_fixed_gain_bound(manipulator, S.SEC351_K1, S.SEC351_K2, 25e3 * np.eye(4), np.diag([0.5, 0.5]),
+                                     AR_354, X0_351, XR0_351, E_355, robust=False, relaxation="tanaka_wang")
+    assert j0 == pytest.approx(1.956e8, rel=0.01)
+    print(f"\nSec. 3.5.1 printed gains: best certified J0 = {j0:.4g} ({status}); ours {gc351.bound['value']:.4g}")
+    assert gc351.bound["value"] <= j0 * (1 + 1e-3)
+    assert j0 <= (S.SEC351_ALPHA + S.SEC351_A ** 2 * E_355) * (1 + 1e-3)
+
+
+# ------------------------------------------------- Theorem 3.4, Table 3.1
+@pytest.mark.parametrize("q, r_w", [(1e5, 1.0), (5e4, 2.0)])
+def test_table_3_1_gains_against_their_own_best_bound(q, r_w):
+    """Table 3.1 prints gains and J0 but not P or a.  Independent: the best J0 that the printed gains
+    certify under Thm 3.4 (K fixed, P, a, eps free) compared with the printed J0, and with our optimum."""
+    m = get_model("cartpole_5rule")
+    Kt, j0_printed = S.TABLE31[(q, r_w)]
+    K1 = np.stack([Kt[0:2, i][None] for i in range(5)])
+    K2 = np.stack([Kt[2:4, i][None] for i in range(5)])
+    E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
+    x0, xr0 = np.array([math.pi / 3, 0.0]), np.zeros(2)
+    j0_fixed, status = gc_fixed_gain_bound(m, K1, K2, q * np.eye(2), np.array([[r_w]]), AR_359, x0, xr0, E,
+                                           robust=True)
+    ours = guaranteed_cost_tracking(m, q * np.eye(2), r_w, AR_359, x0, xr0, E)
+    print(f"\nTable 3.1, Q = {q:g} I, R = {r_w:g}: printed J0 = {j0_printed:.4g}; best J0 of the printed gains = "
+          f"{j0_fixed:.4g} ({status}); our optimum {ours.bound['value']:.4g}, K11 ours "
+          f"{np.round(ours.gains['K1'][:, 0, 0], 1).tolist()} vs printed {Kt[0].tolist()}")
+    assert ours.verified
+    # the printed gains are near-optimal for Thm 3.4: their best bound is within 5 % of our optimum
+    # (measured 5.32e7 vs 5.26e7 and 2.77e7 vs 2.75e7) ...
+    assert ours.bound["value"] <= j0_fixed * (1 + 1e-3) and j0_fixed <= 1.05 * ours.bound["value"]
+    # ... but the printed J0 is 24x the best bound its own gains admit: it does not follow from (3.44)-(3.47)
+    assert j0_printed / j0_fixed > 20
+    # the optimum is flat in K: our gains differ from the printed ones (K11 x0.17-0.60) at the same J0
+    assert not np.allclose(ours.gains["K1"][:, 0, 0], Kt[0], rtol=0.1)
+
+
+# ------------------------------------------------- Theorem 4.4, example (4.30), Table 4.1
+def test_thm_4_4_min_gamma2_is_reproduced_with_the_thesis_rank_one_factor():
+    """Sec. 4.5.1 (a1 = 0.001, a2 = 100, Q = 1): min gamma^2 = 0.087 printed.  With the thesis's printed
+    norm-bounded factors of p. 75 (``d1_factor="thesis"``) Thm 4.4 gives 0.0896 (3 %); with the exact rank
+    factorization of the d1-term 0.155.  The reading of the gain limit (4.78) is the printed LMI
+    ||X_j||^2 < a2 (||X_j|| < a2, i.e. a2^2 in the LMI, gives 0.023 / 0.049)."""
+    thesis = hinf_stabilize(get_model("lee4_4rule", d1_factor="thesis"), 1.0, gain_limits=(0.001, 100.0))
+    exact = hinf_stabilize(get_model("lee4_4rule"), 1.0, gain_limits=(0.001, 100.0))
+    print(f"\nThm 4.4 min gamma^2: thesis factor {thesis.bound['value']:.4f}, exact factor {exact.bound['value']:.4f} "
+          "(printed 0.087)")
+    assert thesis.verified and exact.verified
+    assert thesis.bound["value"] == pytest.approx(0.087, rel=0.05)
+    assert exact.bound["value"] == pytest.approx(0.1554, rel=0.01)
+
+
+def test_table_4_1_fixed_lyapunov_gains_certify_0_1_only_with_the_thesis_factor():
+    """Table 4.1's fixed-Lyapunov gains (designed at gamma^2 = 0.1): the best gamma^2 they certify under
+    Thm 4.4 is 0.076 <= 0.1 with the thesis's factors, but 0.375 > 0.1 with the exact factorization --
+    a second, independent sign that the thesis used its printed rank-one factor."""
+    g_thesis, st1 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule", d1_factor="thesis"), S.TABLE41_FLF)
+    g_exact, st2 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule"), S.TABLE41_FLF)
+    print(f"\nTable 4.1 FLF gains: best gamma^2 {g_thesis:.4f} ({st1}) with the thesis factor, {g_exact:.4f} ({st2}) "
+          "exact")
+    assert g_thesis <= 0.1 and g_thesis == pytest.approx(0.0758, rel=0.02)
+    assert g_exact > 0.3
+
+
+# ------------------------------------------------- Theorem 4.6, pendulum (4.81), Table 4.2
+AR_482, DR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]]), np.array([[0.0], [1.0]])
+
+
+def test_thm_4_6_min_rho2_pendulum_4_81_not_reproduced_but_within_the_beta_sensitivity():
+    """Sec. 4.5.2 (Q = 100 I, a1 = 0.001, a2 = 10): printed min rho^2 = 0.0326; ours 0.0286 (12 % lower).
+    Readings tried without closing the gap: the relaxation (Tanaka-Wang 0.0295), D_r = I (101), the gain
+    limit as ||X|| < a2 (0.0091), Q on e1 only (0.0273), beta = cos 88 deg (infeasible: the printed input
+    uncertainty 8.9697 exceeds B_02).  The thesis does not define beta; min rho^2 moves from 0.019 to
+    0.058 between beta = cos 70 and cos 80 deg, which brackets the printed value -- the gap is attributed
+    to the undefined beta, not asserted away."""
+    ours = hinf_tracking(get_model("pendulum_2rule"), AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
+    lo = hinf_tracking(get_model("pendulum_2rule", beta_deg=70.0), AR_482, 100 * np.eye(2), Dr=DR_482,
+                       gain_limits=(0.001, 10.0))
+    hi = hinf_tracking(get_model("pendulum_2rule", beta_deg=80.0), AR_482, 100 * np.eye(2), Dr=DR_482,
+                       gain_limits=(0.001, 10.0))
+    print(f"\nThm 4.6 min rho^2: ours {ours.bound['value']:.4f} (printed 0.0326); beta 70 deg "
+          f"{lo.bound['value']:.4f}, 80 deg {hi.bound['value']:.4f}")
+    assert ours.verified and ours.bound["value"] == pytest.approx(0.0286, rel=0.02)
+    assert lo.bound["value"] < 0.0326 < hi.bound["value"]
+
+
+def test_table_4_2_fixed_lyapunov_gains_certify_0_05():
+    """Table 4.2's fixed-Lyapunov gains (designed at rho^2 = 0.05) certify rho^2 <= 0.05 under Thm 4.6 with
+    our model of (4.81) (fixed-gain analysis, no gain limits): the printed gains are consistent."""
+    r2, status = hinf_tracking_fixed_gain_min_rho2(get_model("pendulum_2rule"), S.TABLE42_FLF_K1, S.TABLE42_FLF_K2,
+                                                   AR_482, DR_482, 100 * np.eye(2))
+    print(f"\nTable 4.2 FLF gains: best rho^2 = {r2:.4g} ({status})")
+    assert r2 <= 0.05
+
+
+# ------------------------------------------------- seed 003
+C_BAR = np.zeros((2, 8))
+C_BAR[0, 0], C_BAR[0, 4], C_BAR[1, 2], C_BAR[1, 6] = 10, -10, 10, -10
+
+
+def _rel(K, Ks):
+    return float(np.linalg.norm(K - Ks) / np.linalg.norm(Ks))
+
+
+def test_seed003_common_gain_24_within_9_percent(delay_design):
+    """Seed 003 eq. (24) (one common gain, tau_bar = 30 ms, d2 = d3 = d4 = 0.1): the seed prints neither a
+    gamma nor an objective ("the LMIs (19-21) are feasible to find a solution"), so its gain is one point of
+    a feasible set; our min-gamma^2 design (gamma^2 = 45.1) is 8.3 % (Frobenius) from it."""
+    K = np.concatenate([delay_design.gains["K1"], delay_design.gains["K2"]], axis=2)
+    err = _rel(K[0], S.SEED003_K24)
+    print(f"\nseed 003 K(24): ours gamma^2 = {delay_design.bound['value']:.4g}, relative distance {err:.3f}")
+    assert delay_design.verified and np.allclose(K, K[0])
+    assert err < 0.09
+
+
+def seed003_fixed_gain_min_gamma2(model, K, tau_bar=0.030, d2=0.1, d3=0.1, d4=0.1, relaxation="tanaka_wang"):
+    """Smallest gamma^2 of seed 003 eq. (18)-(21) that the given gains certify: with K_j fixed,
+    Kb_j = K_j Q^T is linear in Q, so (18) is an LMI in (Q, P, S11, S12, S22, gamma^2).  Written here from
+    the seed's equations (with the -d2 Q^T of block (2,4) restored from eq. 16, as in delay.py)."""
+    n, r = model.n_states, model.n_rules
+    N = 2 * n
+    Ab = np.zeros((r, N, N))
+    Ab[:, :n, :n] = model.A
+    Ab[:, n:, n:] = AR_354
+    Bh = np.zeros((r, N, 2))
+    Bh[:, :n, :] = model.B
+    Eb, C = np.eye(N), np.zeros((2, N))
+    C[0, 0], C[0, 4], C[1, 2], C[1, 6] = 10, -10, 10, -10
+    prob = LMIProblem("seed 003 fixed-gain analysis", margin=1e-9)
+    Qv = prob.var("Q", (N, N))
+    P, S11, S22 = prob.sym("P", N), prob.sym("S11", N), prob.sym("S22", N)
+    S12 = prob.var("S12", (N, N))
+    g2 = prob.scalar("g2")
+    for name, Mx in (("P", P), ("S11", S11), ("S22", S22)):
+        prob.lmi(f"{name} > 0", name, Mx, sense=">")
+    prob.lmi("(21)", "S", [[S11], [S12.T, S22]], sense=">=")
+    t2 = tau_bar ** 2
+    Z = np.zeros((N, N))
+
+    def xi(i, j):
+        A, B = Ab[i], Bh[i]
+        AQ = A @ Qv.T
+        BK = B @ K[j] @ Qv.T
+        return assemble([
+            [t2 * S11 - S22 + he(AQ)],
+            [S22 + d2 * AQ + BK.T, -S22 + d2 * he(BK)],
+            [-S12, S12, -S11],
+            [P + t2 * S12.T - Qv + d3 * AQ, -d2 * Qv + d3 * BK, Z, t2 * S22 - d3 * he(Qv)],
+            [Eb.T + d4 * AQ, d2 * Eb.T + d4 * BK, Z, d3 * Eb.T - d4 * Qv.T, d4 * (Eb + Eb.T) - g2 * np.eye(N)],
+            [C @ Qv.T, None, None, None, None, -np.eye(2)]])
+
+    add_double_sum(prob, r, xi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs())
+    prob.minimize(g2)
+    sol = prob.solve(raise_on_fail=False)
+    return (math.inf if sol["g2"] is None else float(sol["g2"])), sol.info.status
+
+
+@pytest.mark.slow
+def test_seed003_pdc_gains_K1_to_K9(manipulator):
+    """Seed 003 K_1..K_9 (9-rule PDC design, same parameters): our min-gamma^2 design is within 7 % of the
+    printed gains of the rules with cos(q1 - q2) = +-1 (odd rules) and 15.5-16.5 % of the others (even rules,
+    B_i = [0; M^-1] with a diagonal M^-1).  With no gamma and no objective printed the seed's gains are one
+    feasible point; the distances are asserted as measured (+1 point), not as a reproduction."""
+    res = delay_hinf_tracking(manipulator, AR_354, C_BAR, 0.030, 0.1, 0.1, 0.1, gains="pdc")
+    K = np.concatenate([res.gains["K1"], res.gains["K2"]], axis=2)
+    err = np.array([_rel(K[j], S.SEED003_K[j]) for j in range(9)])
+    print(f"\nseed 003 K_1..K_9: gamma^2 = {res.bound['value']:.4g}, relative distances {np.round(err, 3).tolist()}")
+    assert res.verified
+    assert np.all(err[0::2] < 0.08)
+    assert np.all(err[1::2] < 0.175) and np.all(err[1::2] > 0.14)
