@@ -356,9 +356,10 @@ class NerveHH(OdePlant):
         return np.tile([-200.0, 200.0], (self.params.n_grid, 1))
 
     def stable_step(self) -> float:
-        """Largest RK4 step with h * rho(J) <= 2.5 for every y in [-20, 120] mV: rho(J) <=
-        (4 kappa_m / dx^2 + max |f'|) / c_m (Gershgorin; RK4's real stability limit is 2.785)."""
-        y = np.linspace(-20.0, 120.0, 2801)
+        """Largest RK4 step with h * rho(J) <= 2.5 for every y in the env's domain [-200, 200] mV:
+        rho(J) <= (4 kappa_m / dx^2 + max |f'|) / c_m (Gershgorin: the Neumann boundary rows have
+        2/dx^2 + 2/dx^2; RK4's stability limit on the negative real axis is 2.785)."""
+        y = np.linspace(-200.0, 200.0, 8001)
         fp = np.abs(np.gradient(ionic_current(y, self.params), y)).max()
         return 2.5 * self.params.c_m / (4 * self.params.kappa_m / self.dx ** 2 + fp)
 
