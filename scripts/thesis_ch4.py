@@ -70,6 +70,19 @@ def lee4_part():
     out["plf_min_gamma2"] = {"seed": 0.076, "ours": plf.bound["value"], "ilmi_time_s": time.perf_counter() - t,
                              "best_factor": [h["factor"] for h in plf.extras["ilmi"] if h["gamma2"] == plf.bound["value"]],
                              "history": plf.extras["ilmi"], "sample_check": plf.extras["sample_check"]}
+    # H2's reading of the fixed-LF number: the thesis's rank-one factor of the d1-term (p. 75)
+    mt = get_model("lee4_4rule", d1_factor="thesis")
+    t = time.perf_counter()
+    fixed_t = hinf_stabilize(mt, 1.0, gain_limits=(0.001, 100.0))
+    an_t = _try(lambda: plf_analysis(sysd, fixed_t.gains["K"]))
+    plf_t = _try(lambda: plf_hinf(mt, 1.0, gain_limits=(0.001, 100.0)))
+    out["thesis_factor"] = {
+        "fixed_min_gamma2": {"seed": 0.087, "ours": fixed_t.bound["value"]},
+        "plf_of_those_gains": an_t if isinstance(an_t, dict) else an_t.gamma2,
+        "plf_ilmi_best": plf_t if isinstance(plf_t, dict) else {"ours": plf_t.bound["value"], "history": plf_t.extras["ilmi"]},
+        "time_s": time.perf_counter() - t,
+        "note": "the rank-one factor d1 [0, 1/a, a, 0]' [a/2, a, 3a/4, 0] is not a superset of the true d1-term "
+                "(row 3 differs), so its Thm 4.4 certificate does not cover (4.30); the PLF analysis uses (4.30)"}
     t = time.perf_counter()
     d41 = _try(lambda: plf_hinf(m, 1.0, gamma2=0.1, gain_limits=(0.001, 100.0)))
     if isinstance(d41, dict):

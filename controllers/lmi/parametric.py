@@ -47,7 +47,7 @@ import numpy as np
 
 from models.library import parametric_to_norm_bounded
 from models.ts_model import TSModel
-from models.uncertainty import Parametric
+from models.uncertainty import NormBounded, Parametric
 
 from .blocks import hurwitz, weight
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he
@@ -89,11 +89,18 @@ def shrink_box(box, factor: float) -> np.ndarray:
 
 
 def shrunk_model(model: TSModel, factor: float) -> TSModel:
-    """The model of Algorithm 4.1 Step 5: parameter box scaled by ``factor``, the norm-bounded
-    form (eq. 4.3) that the fixed-Lyapunov theorems use rebuilt for that box (exact rank
-    factorization, ``models.library.parametric_to_norm_bounded``), nominal at the box centre."""
+    """The model of Algorithm 4.1 Step 5: parameter box scaled by ``factor`` and the norm-bounded
+    form (eq. 4.3) that the fixed-Lyapunov theorems use shrunk with it: for a box symmetric about
+    0 the model's own factors with N scaled by ``factor`` (exact); otherwise rebuilt by the exact
+    rank factorization (``models.library.parametric_to_norm_bounded``), nominal at the centre."""
     par = _par(model)
     small = Parametric(par.A, par.B, shrink_box(par.theta_box, factor), par.rate_box)
+    nb0 = model.norm_bounded
+    if nb0 is not None and np.allclose(par.theta_box[:, 0], -par.theta_box[:, 1]):
+        # box symmetric about 0: the model's own factorization scaled (keeps e.g. the thesis's
+        # rank-one factor of (4.30), ``lee4_4rule(d1_factor="thesis")``)
+        nb = NormBounded(nb0.M, tuple(factor * N for N in nb0.N1), tuple(factor * N for N in nb0.N2))
+        return model.with_(parametric=small, norm_bounded=nb)
     An, Bn, nb = parametric_to_norm_bounded(model.A, model.B, small)
     return model.with_(A=An, B=Bn, parametric=small, norm_bounded=nb)
 
@@ -216,7 +223,7 @@ _EQS = {"stability": ("(4.21)", "(4.22)", "(4.23)", "(4.24)", "(4.25)", "Theorem
         "tracking": ("(4.68)", "(4.69)", "(4.70)", "(4.71)", "(4.72)", "Theorem 4.7 (eq. 4.68-4.72)")}
 
 
-def plf_analysis(sysd: PLFSystem, K, *, gamma2: float | None = None, solver: str = "CLARABEL",
+def plf_analysis(sysd: PLFSystem, K, *, gamma2: float | None = None, solver: str = "auto",
                  margin: float = 1e-6, scale: float = 1.0, pairs=None) -> PLFAnalysis:
     """Solve the PLF conditions of Thm 4.3 / 4.5 / 4.7 for fixed gains K (r, m, N).
 
@@ -321,7 +328,7 @@ def check_plf(sysd: PLFSystem, K, P0, Pl, gamma2: float | None = None, *, n_samp
 
 # ------------------------------------------------------------------ ILMI
 def ilmi(fixed_design, sysd: PLFSystem, model: TSModel, *, sigma: float = 0.05, gamma2: float | None = None,
-         mode: str = "first", solver: str = "CLARABEL", margin: float = 1e-6, theorem: str = "",
+         mode: str = "first", solver: str = "auto", margin: float = 1e-6, theorem: str = "",
          gain_of=None) -> tuple[np.ndarray, PLFAnalysis, list[dict], DesignResult]:
     """Algorithm 4.1 / 4.2: iterate factor = 1 - c sigma (c = 0, 1, ... while factor > 0).
 
@@ -404,7 +411,7 @@ def _tuan(relaxation):
 
 
 def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None, mode: str = "first",
-                  solver: str = "CLARABEL", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
+                  solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1."""
     from .robust import robust_stabilize
     _tuan(relaxation)
@@ -416,7 +423,7 @@ def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tua
 
 
 def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None,
-             mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "CLARABEL",
+             mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "auto",
              margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
 
@@ -441,7 +448,7 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
 
 def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
                       gain_limits=None, mode: str | None = None, fixed_rho2: float | None = None,
-                      solver: str = "CLARABEL", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
+                      solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6."""
     from .hinf import hinf_tracking
     _tuan(relaxation)
