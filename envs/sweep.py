@@ -324,7 +324,10 @@ def run_tasks(tasks: Sequence[_Task], workers: int, initargs: tuple, progress: b
                 bar is not None and bar.update(1)
 
             while pending or any(w.task is not None for w in pool):
-                for w in pool:
+                for i, w in enumerate(pool):
+                    if w.task is None and pending and not w.proc.is_alive():  # died while idle
+                        w.stop(force=True)
+                        pool[i] = w = _Worker(ctx, initargs)
                     if w.task is None and pending:
                         try:
                             w.give(pending.popleft(), task_timeout)
