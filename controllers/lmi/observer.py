@@ -181,7 +181,7 @@ def _vstack(parts):
     return out
 
 
-def _tracking_lmi(prob, sm, P, K, G, xi, rho2, R1, R2, X1, X2):
+def _tracking_lmi(prob, sm, P, K, G, xi, rho2, R1, R2, X1, X2, Q=None):
     """Eq. (27) for every node-wise membership (mu, muhat), as one LMI.
 
     With the split of ``_split_blocks`` and P commuting with the diagonal D (structure (28)),
@@ -191,7 +191,12 @@ def _tracking_lmi(prob, sm, P, K, G, xi, rho2, R1, R2, X1, X2):
     X > 0 (commuting with D, D^2 <= I): He(F D E') <= F X^-1 F' + E X E'.  So
     [[Pi_mid + E (X1 + X2) E', F_d, F_dh], [F_d', -X1, 0], [F_dh', 0, -X2]] < 0 implies (27) for all
     memberships; it stands in for the seed's relaxed matrices Xi (Lemma 3) and the bounding of
-    Lemma 5 / Theorem 5.  Rows: [ybar (3N), v, P (1/rho^2 term), P (1/xi term), R, w_d, w_dh]."""
+    Lemma 5 / Theorem 5.  Rows: [ybar (3N), v, P (1/rho^2 term), P (1/xi term), R, w_d, w_dh].
+
+    State delay (``Q`` given): Theta_11 gains +Q, a row block ybar(t - tau) with
+    A_tau(mu, muhat)' P and xi Sigma_tau - Q is inserted after ybar (eq. (27)); A_tau(mu, muhat) =
+    diag(0, mu (x) A_tau,i1, muhat (x) A_tau,i2) splits like A (left-multiplied memberships), so F_d
+    and F_dh gain the rows A_tau,d' P and A_tau,dh' P."""
     N = sm.N
     n3 = 3 * N
     A_mid, A_d, A_L, A_R, B_mid, B_dh = _split_blocks(sm, K, G)
@@ -204,13 +209,38 @@ def _tracking_lmi(prob, sm, P, K, G, xi, rho2, R1, R2, X1, X2):
     Fd = (P @ A_d).T                     # He(P D_d A_d) = He((P A_d)' D_d)... with D P = P D
     Fdh = (P @ A_L).T + P @ A_R
     Fdh_v = (P @ B_dh).T                 # v rows of F_dh
-    return [[yy],
-            [(P @ B_mid).T, -rho2 * np.eye(nv)],
-            [P, None, -rho2 * np.eye(n3)],
-            [P, None, None, -xi * np.eye(n3)],
-            [R, None, None, None, -np.eye(R.shape[0])],
-            [Fd.T, None, None, None, None, -X1],
-            [Fdh.T, Fdh_v.T, None, None, None, None, -X2]]
+    if Q is None:
+        return [[yy],
+                [(P @ B_mid).T, -rho2 * np.eye(nv)],
+                [P, None, -rho2 * np.eye(n3)],
+                [P, None, None, -xi * np.eye(n3)],
+                [R, None, None, None, -np.eye(R.shape[0])],
+                [Fd.T, None, None, None, None, -X1],
+                [Fdh.T, Fdh_v.T, None, None, None, None, -X2]]
+    Tm, Td, Tdh = _delay_split(sm)
+    Sig_t = np.zeros((n3, n3))
+    Sig_t[N:2 * N, N:2 * N] = 2.0 * sm.sigma_tau ** 2 * np.eye(N)
+    return [[yy + Q],
+            [(P @ Tm).T, xi * Sig_t - Q],
+            [(P @ B_mid).T, None, -rho2 * np.eye(nv)],
+            [P, None, None, -rho2 * np.eye(n3)],
+            [P, None, None, None, -xi * np.eye(n3)],
+            [R, None, None, None, None, -np.eye(R.shape[0])],
+            [Fd.T, P @ Td, None, None, None, None, -X1],
+            [Fdh.T, P @ Tdh, Fdh_v.T, None, None, None, None, -X2]]
+
+
+def _delay_split(sm):
+    """A_tau(mu, muhat) = T_mid + D_d T_d + D_dh T_dh (two rules, memberships as in _split_blocks)."""
+    N = sm.N
+    Z = np.zeros((N, N))
+    I = np.eye(N)
+    t1, t2 = float(sm.A_delay[0]), float(sm.A_delay[1])
+    tm, th = 0.5 * (t1 + t2), 0.5 * (t1 - t2)
+    Tm = np.block([[Z, Z, Z], [Z, tm * I, Z], [Z, Z, tm * I]])
+    Td = np.block([[Z, Z, Z], [Z, th * I, Z], [Z, Z, Z]])
+    Tdh = np.block([[Z, Z, Z], [Z, Z, Z], [Z, Z, th * I]])
+    return Tm, Td, Tdh
 
 
 def _weights(sm, R1, R2) -> np.ndarray:
@@ -261,10 +291,16 @@ def _tracking_step(sm, *, P=None, K=None, G=None, R1=1.0, R2=1.0, margin=1e-7, s
     X2 = _diag_var(prob, "Xdh", 3 * N)
     prob.lmi("X > 0 (membership relaxation)", "X_d", X1, sense=">")
     prob.lmi("X > 0 (membership relaxation)", "X_dh", X2, sense=">")
-    blocks = _tracking_lmi(prob, sm, Pv, Kv, Gv, xi, rho2, R1, R2, X1, X2)
+    Q = None
+    if np.any(np.asarray(sm.A_delay) != 0):
+        Q = _sym_P(prob, N, name="Q")
+        prob.lmi("Q > 0 (28)", "Q", Q, sense=">")
+    blocks = _tracking_lmi(prob, sm, Pv, Kv, Gv, xi, rho2, R1, R2, X1, X2, Q)
     prob.lmi("(27) for all node-wise memberships (Lemma 3 + Young relaxation)", "all", blocks, sense="<")
     prob.minimize(rho2)
     sol = prob.solve(solver)
+    if Q is not None:
+        sol.values["Q_matrix"] = _value_P(sol, N, name="Q")
     if P is None:
         Pn = _value_P(sol, N)
         return Pn, K, G, float(sol["xi"]), float(sol["rho2"]), sol
@@ -272,13 +308,13 @@ def _tracking_step(sm, *, P=None, K=None, G=None, R1=1.0, R2=1.0, margin=1e-7, s
         float(sol["rho2"]), sol
 
 
-def _value_P(sol, N):
-    d = {ab: np.diag([float(sol[f"P{ab}_{j + 1}"]) for j in range(N)]) for ab in ("11", "12", "22", "33")}
+def _value_P(sol, N, name="P"):
+    d = {ab: np.diag([float(sol[f"{name}{ab}_{j + 1}"]) for j in range(N)]) for ab in ("11", "12", "22", "33")}
     Z = np.zeros((N, N))
     return np.block([[d["11"], d["12"], Z], [d["12"], d["22"], Z], [Z, Z, d["33"]]])
 
 
-def tracking_condition(sm, P, K, G, xi, rho2, mu, muhat, R1=1.0, R2=1.0) -> float:
+def tracking_condition(sm, P, K, G, xi, rho2, mu, muhat, R1=1.0, R2=1.0, Q=None) -> float:
     """lambda_max of Theorem 3's matrix (27) built directly from eq. (22) at node-wise memberships
     mu (of y) and muhat (of yhat), (N, 2) each: the independent numpy check of the design.  (The
     (1/rho^2 + 1/xi) P P term is added as a matrix, not by a Schur complement.)"""
@@ -299,7 +335,15 @@ def tracking_condition(sm, P, K, G, xi, rho2, mu, muhat, R1=1.0, R2=1.0) -> floa
     Sigma[N:2 * N, N:2 * N] = 2 * sm.sigma ** 2 * np.eye(N)
     R = _weights(sm, R1, R2)
     Th = A.T @ P + P @ A + (1 / rho2 + 1 / xi) * P @ P + xi * Sigma + R.T @ R
-    Pi = np.block([[Th, P @ Bv], [Bv.T @ P, -rho2 * np.eye(Bv.shape[1])]])
+    if Q is None:
+        Pi = np.block([[Th, P @ Bv], [Bv.T @ P, -rho2 * np.eye(Bv.shape[1])]])
+    else:
+        At = np.block([[Z, Z, Z], [Z, np.diag(mu @ sm.A_delay), Z], [Z, Z, np.diag(muhat @ sm.A_delay)]])
+        St = np.zeros((n3, n3))
+        St[N:2 * N, N:2 * N] = 2 * sm.sigma_tau ** 2 * np.eye(N)
+        nv = Bv.shape[1]
+        Pi = np.block([[Th + Q, P @ At, P @ Bv], [At.T @ P, xi * St - Q, np.zeros((n3, nv))],
+                       [Bv.T @ P, np.zeros((nv, n3)), -rho2 * np.eye(nv)]])
     return float(np.linalg.eigvalsh(0.5 * (Pi + Pi.T))[-1])
 
 
@@ -318,13 +362,11 @@ def observer_hinf_tracking(sm, *, R1: float = 1.0, R2: float = 1.0, iterations: 
     is open-loop stable, so every k0 >= 0 is a feasible start).  rho^2 never increases along the
     iterations (each LMI contains the previous point).
     P has the block structure of (28) with P_22 free (a superset of (28), which ties P_22 = P_11).
-    The state delay is not in the nerve example (A_tau,i = 0, sigma_tau = 0) and not in these LMIs.
+    A state delay (A_tau,i != 0, Lyapunov-Krasovskii term Q of eq. (26)) adds its blocks
+    (``_tracking_lmi``); the nerve example has none (A_tau,i = 0, sigma_tau = 0), so Q drops out.
 
     Returns a dict: K (M, p, N), G (M, N, q), P, xi, rho (= sqrt(rho^2)), history of rho, solver infos.
     """
-    if np.any(np.asarray(sm.A_delay) != 0):
-        raise ValueError("observer_hinf_tracking: the state-delay terms A_tau,i are not supported (the nerve "
-                         "example has none)")
     N, M = sm.N, len(sm.A_local)
     p, q = sm.B.shape[1], sm.C.shape[0]
     if len(sm.A_local) != 2:
@@ -349,7 +391,7 @@ def observer_hinf_tracking(sm, *, R1: float = 1.0, R2: float = 1.0, iterations: 
         if done:
             break
     return {"K": np.stack(K), "G": np.stack(G), "P": P, "xi": xi, "rho": float(np.sqrt(rho2)), "rho2": rho2,
-            "history": hist, "infos": infos, "report": sol.report}
+            "Q": sol.values.get("Q_matrix"), "history": hist, "infos": infos, "report": sol.report}
 
 
 SPATIAL_DESIGN_FORMAT = "tsfuzzy-spatial-design/1"

@@ -154,3 +154,18 @@ def test_observer_based_loop_on_the_env(small_design):
     E = np.array(E)
     e0 = 3.0                             # |x(0) - xhat(0)|: y(x, 0) = 0
     assert E[-1] < 0.05 * e0 and E[len(E) // 2:].max() < 0.5 * e0
+
+
+def test_state_delay_terms_of_eq_27_are_certified():
+    """The fibre has no delayed term; with A_tau,i = (-0.2, -0.4) and sigma_tau = 0.01 the design
+    adds the Lyapunov-Krasovskii Q of eq. (26) and the check of (27) with its delay blocks holds."""
+    from controllers.lmi.observer import observer_hinf_tracking, tracking_condition
+    sm = spatial_model(NerveHHParams(n_grid=3), A_local=[-0.8089, -2.6473])
+    sm.sigma, sm.A_delay, sm.sigma_tau = 1.67e-2, np.array([-0.2, -0.4]), 0.01
+    d = observer_hinf_tracking(sm, iterations=0, k0=20.0, gain_bound=200.0)
+    assert d["Q"] is not None and np.linalg.eigvalsh(d["Q"])[0] > 0
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        mu, mh = rng.uniform(size=3), rng.uniform(size=3)
+        assert tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], d["rho2"], np.c_[mu, 1 - mu],
+                                  np.c_[mh, 1 - mh], Q=d["Q"]) < 0
