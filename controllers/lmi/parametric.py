@@ -63,7 +63,8 @@ class ILMIFailed(LMIError):
 
     def __init__(self, theorem: str, history: list[dict]):
         self.theorem, self.history = theorem, history
-        lines = "; ".join(f"factor {h['factor']:.2f}: fixed-LF {h['fixed_status']}, PLF {h['plf_status']}"
+        lines = "; ".join(f"factor {h['factor']:.2f}: fixed-LF {h['fixed_status']}"
+                          + (f", PLF {h['plf_status']}" if h['plf_status'] else " (PLF step not reached)")
                           for h in history)
         super().__init__(f"{theorem}: ILMI did not converge in {len(history)} iterations "
                          f"(no gains passed the parametric-Lyapunov conditions): {lines}")
