@@ -165,13 +165,19 @@ def main(argv=None):
     a = p.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = {"lee4": lee4_part()}
-    print(json.dumps(_j({k: v for k, v in res["lee4"].items() if k != "table_4_1"}), default=str)[:2000])
+    res = {}
+
+    def save():   # after every part, so that a long run leaves what it has
+        (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
+
     res["pendulum"] = pendulum_part()
+    save()
+    res["lee4"] = lee4_part()
+    save()
     if not a.skip_map:
         nx, ny = (int(v) for v in a.map_grid.lower().split("x"))
         res["fig_4_1"] = map_part(out, (nx, ny), a.workers)
-    (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
+        save()
     print(f"wrote {out / 'results.json'}")
 
 
