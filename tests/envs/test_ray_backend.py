@@ -47,6 +47,7 @@ def ray_local():
     ray.shutdown()
 
 
+@pytest.mark.slow
 def test_ray_sweep_is_byte_identical_to_the_local_one(tmp_path, ray_local):
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=1.0)
     srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
