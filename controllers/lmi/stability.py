@@ -1,11 +1,13 @@
 """Common-Lyapunov stabilization, decay rate, and closed-loop analysis of given gains.
 
 Synthesis (Y = P^-1, X_j = K_j Y):
-* ``stabilize`` -- PDC stabilization (Tanaka & Wang 2001, Thm 2.2 in LMI form):
-  Y > 0, Phi_ij = He(A_i Y + B_i X_j) < 0 (relaxed).  The LMIs are homogeneous, so Y >= I
-  is a normalization, and the solver minimizes t with ||X_j|| <= t: since ||Y^-1|| <= 1 this
-  minimizes a bound on max_j ||K_j|| instead of returning an arbitrary (often huge) feasible
-  point.
+* ``stabilize`` -- PDC stabilization (Tanaka & Wang 2001, Thm 2.2 in LMI form) with a required
+  decay rate alpha: Phi_ij = He(A_i Y + B_i X_j) + 2 alpha Y < 0 (relaxed).  The LMIs are
+  homogeneous, so Y >= I is a normalization, and the solver minimizes t with ||X_j|| <= t: since
+  ||Y^-1|| <= 1 this minimizes a bound on max_j ||K_j||; alpha > 0 keeps that optimum off the
+  stability boundary.  ``objective="min_trace_P"`` instead minimizes trace(P) (seed 001, step 1)
+  with P >= I.  Norm-bounded uncertainty adds the rows of Thm 4.1; affine models need an
+  ``operating_point`` (thesis Appendix A).
 * ``max_decay_rate`` -- the largest alpha with He(A_i Y + B_i X_j) + 2 alpha Y < 0 (so
   ||x(t)|| <= c e^(-alpha t) ||x(0)||), a generalized-eigenvalue problem solved by bisection on a
   compiled problem (alpha an engine Parameter), together with the input constraint of Tanaka &
