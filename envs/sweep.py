@@ -452,13 +452,14 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     exactly this run afterwards (:class:`models.io.StagingDir`).
 
     ``backend="ray"`` runs the same tasks on Ray (:mod:`envs.ray_backend`; ``address`` None:
-    a local Ray with ``workers`` CPUs, ``"auto"``: the cluster this node belongs to); results.csv
-    is byte-identical to the local backend's.
+    a local Ray with ``workers`` CPUs, ``"auto"``: the cluster this node belongs to);
+    ``backend="vector"`` runs them in lockstep batches on the vector env in this process
+    (:func:`envs.vector.run_tasks_vector`).  results.csv is byte-identical to the local backend's.
 
     Returns ``{"rows", "summary", "files", "wall_s", "run_s", "failed"}``.
     """
-    if backend not in ("local", "ray"):
-        raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
+    if backend not in ("local", "ray", "vector"):
+        raise ValueError(f"backend must be 'local', 'ray' or 'vector', got {backend!r}")
     if address is not None and backend != "ray":
         raise ValueError("--address needs --backend ray")
     if backend == "ray":
@@ -498,6 +499,10 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
 
             results = run_tasks_ray(tasks, workers, initargs, progress, address=address,
                                     task_timeout=task_timeout, retries=retries)
+        elif backend == "vector":  # lockstep batches on the vector env in this process (envs.vector)
+            from .vector import run_tasks_vector
+
+            results = run_tasks_vector(tasks, initargs, progress)
         else:
             results = run_tasks(tasks, workers, initargs, progress, task_timeout=task_timeout, retries=retries)
         run_s = time.perf_counter() - t_run

@@ -620,7 +620,7 @@ def _batch_policy(policies: list):
 
 
 def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None, source_or_policies: Any, *,
-                 seeds: Sequence[int | None] | None = None, max_steps: int | None = None):
+                 seeds: Sequence[int | None] | None = None, max_steps: int | None = None, batch: bool = True):
     """Run one episode per env in lockstep; return (sub-envs, trajectories) with each trajectory
     in the format of :func:`envs.run_episode` (same keys; ``wall_s`` is the batch's wall time
     divided by N).
@@ -629,7 +629,9 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     :class:`TSFuzzyVectorEnv`.  ``source_or_policies``: a source (``policy_for(env)`` per env),
     one callable for all, or N callables.  If every env's policy is the same PDC law with a
     ``batch`` method it is called once per step for all live envs; otherwise each policy is
-    called per row (stateful policies: ``reset()`` at the start, as in ``run_episode``).  A
+    called per row (stateful policies: ``reset()`` at the start, as in ``run_episode``;
+    ``batch=False`` forces the per-row calls: then every trajectory is the single env's bit for
+    bit, not only to rounding).  A
     policy raising ValueError or returning a non-finite action ends that env's episode with
     termination "policy: <message>".
     """
@@ -657,7 +659,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
         if id(p) not in seen and callable(getattr(p, "reset", None)):
             p.reset()
         seen.add(id(p))
-    batch = _batch_policy(policies)
+    batch = _batch_policy(policies) if batch else None
     T = venv.max_steps if max_steps is None else min(int(max_steps), venv.max_steps)
     ns, nx, nu = venv.n_state, venv.n_x, venv.n_u
     nb = len(venv.mass_names)
@@ -758,3 +760,63 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
                       "saturated": sat, "termination": term_reason[i], "steps": n1 - 1, "max_steps": T,
                       "wall_s": wall})
     return envs, trajs
+
+
+# ---------------------------------------------------------------------- sweeps
+def run_tasks_vector(tasks: Sequence[Any], initargs: tuple, progress: bool = True, *, batch_size: int = 64,
+                     log=None) -> list[dict[str, Any]]:
+    """The sweep's tasks (:mod:`envs.sweep`, ``backend="vector"``) in lockstep batches of up to
+    ``batch_size`` episodes of one source and one time grid, in this process.  Policies are called
+    per row, so every episode is the single env's bit for bit and results.csv is byte-identical
+    to the local backend's.  A task whose env or policy cannot be built is a failed result."""
+    import sys
+
+    from models.io import to_jsonable
+
+    from .grid import apply_field
+    from .testbed import measure
+
+    env_id, sources, base_kw, axes, plant, transient, converge_tol = initargs
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), desc="episodes (vector)", unit="ep", file=sys.stderr, dynamic_ncols=True)
+    groups: dict[tuple, list] = {}
+    kws = {}
+    for tk in tasks:
+        kw = base_kw
+        for (name, _), v in zip(axes, tk.point):
+            kw = apply_field(kw, name, v, plant)
+        kws[tk.index] = kw
+        key = (tk.source, repr(kw.get("t_final")), repr(kw.get("control_dt")), repr(kw.get("physics_dt")))
+        groups.setdefault(key, []).append(tk)
+    results = []
+    try:
+        for (si, *_), tks in groups.items():
+            src = sources[si]
+            for c in range(0, len(tks), int(batch_size)):
+                chunk = tks[c: c + int(batch_size)]
+                try:
+                    venv = TSFuzzyVectorEnv(env_id, len(chunk), per_env=[kws[t.index] for t in chunk])
+                except ValueError as exc:
+                    for t in chunk:
+                        results.append({"index": t.index, "source": t.source, "point": t.point, "seed": t.seed,
+                                        "failed": f"ValueError: {exc}"})
+                    continue
+                try:
+                    pols = [src.policy_for(e)[0] for e in venv.envs]
+                    subs, trajs = run_episodes(venv, None, pols, seeds=[t.seed for t in chunk], batch=False)
+                    for t, env, tr in zip(chunk, subs, trajs):
+                        met = measure(tr, env, src, transient=transient, converge_tol=converge_tol)
+                        results.append({"index": t.index, "source": t.source, "point": t.point, "seed": t.seed,
+                                        "metrics": to_jsonable(met), "wall_s": tr["wall_s"]})
+                finally:
+                    venv.close()
+                if bar is not None:
+                    bar.update(len(chunk))
+    finally:
+        if bar is not None:
+            bar.close()
+    results.sort(key=lambda r: r["index"])
+    return results

@@ -2,11 +2,16 @@
 """Benchmark the end-to-end path (thin CLI over envs.benchmark.rollout_benchmark): episodes per
 second of a 20 s TSFuzzy/TwoLink-v0 episode at 1 ms physics with the 9-rule PDC policy on one
 core, sweep throughput with 1 and 2 workers (scaling ratio), video rendering frames per second
-at 480x480.  All figures come from the same run and are printed side by side."""
+at 480x480; then the vector env (envs.vector) beside the single-env loop and the raw mj_step
+loop, and the same sweep on Ray with 1 and 2 workers.  All figures come from the same run and
+are printed side by side."""
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from controllers.cli import load_design, user_errors
 from envs.cli import run_main
@@ -24,6 +29,11 @@ def main(argv=None) -> int:
     p.add_argument("--sweep-episodes", type=int, default=8, help="episodes per sweep timing (default 8)")
     p.add_argument("--frames", type=int, default=60, help="video frames timed (default 60)")
     p.add_argument("--size", type=int, default=480, help="video width and height (default 480)")
+    p.add_argument("--vector-envs", default="16,64", help="vector env sizes N timed (default 16,64)")
+    p.add_argument("--vector-duration", type=float, default=5.0,
+                   help="episode length of the vector-env rows, s (default 5; memory grows as N x steps)")
+    p.add_argument("--ray-episodes", type=int, default=8, help="episodes per Ray sweep timing (default 8; 0: skip)")
+    p.add_argument("--only-new", action="store_true", help="only the vector-env and Ray rows")
     args = p.parse_args(argv)
     log = lambda s: print(s, file=sys.stderr)  # noqa: E731
     if args.design:
@@ -31,10 +41,120 @@ def main(argv=None) -> int:
     else:
         log("designing the 9-rule guaranteed-cost controller (tanaka_wang relaxation) ...")
         design = design_manipulator_gc(relaxation="tanaka_wang")
-    res = rollout_benchmark(DesignSource(design, "gc_9rule"), duration=args.duration, repeats=args.repeats,
-                            sweep_episodes=args.sweep_episodes, video_frames=args.frames, size=args.size, log=log)
-    print(rollout_report(res))
+    src = DesignSource(design, "gc_9rule")
+    if not args.only_new:
+        res = rollout_benchmark(src, duration=args.duration, repeats=args.repeats,
+                                sweep_episodes=args.sweep_episodes, video_frames=args.frames, size=args.size, log=log)
+        print(rollout_report(res))
+    sizes = [int(v) for v in args.vector_envs.split(",") if v.strip()]
+    print(vector_report(vector_benchmark(src, sizes, args.vector_duration, args.repeats, log)))
+    if args.ray_episodes > 0:
+        print(ray_report(ray_benchmark(src, args.ray_episodes, args.vector_duration, log)))
     return 0
+
+
+def _cfg(duration):
+    from envs.config import EpisodeConfig
+
+    # domain=False: the thesis_3.5.1 loop of the tanaka_wang design leaves the operating domain at
+    # 0.68 s (x3 > pi/2; the env then ends the episode), so the rows would time 0.68 s episodes
+    return EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration, domain=False)
+
+
+def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
+    """Per core, 1 ms physics and control, 9-rule PDC: the raw mj_step loop, today's single-env
+    episode loop (envs.run_episode) and the vector env (envs.vector.run_episodes, batched PDC) at
+    each N; best of ``repeats``, interleaved, CPU time of this process (the machine is shared)."""
+    import time
+
+    import mujoco
+
+    from envs.config import make_env
+    from envs.episode import run_episode
+    from envs.testbed import prepare
+    from envs.vector import TSFuzzyVectorEnv, run_episodes
+
+    cfg = _cfg(duration)
+    env, policy, _, kw = prepare(cfg, src)
+    u = env.unwrapped
+    best = {"raw": float("inf"), "single": float("inf"), **{f"vec{N}": float("inf") for N in sizes}}
+    steps = {}
+    for r in range(repeats):
+        log(f"vector rows: round {r + 1}/{repeats} ...")
+        u.reset(seed=0)
+        t = time.process_time()
+        for _ in range(u.max_steps):
+            mujoco.mj_step(u.model, u.data)
+        best["raw"] = min(best["raw"], time.process_time() - t)
+        t = time.process_time()
+        tr = run_episode(env, policy, seed=0)
+        best["single"] = min(best["single"], time.process_time() - t)
+        steps["single"] = tr["steps"]
+        for N in sizes:
+            venv = TSFuzzyVectorEnv(cfg.env_id, N, **kw)
+            t = time.process_time()
+            _, trs = run_episodes(venv, None, src, seeds=[0] * N)
+            best[f"vec{N}"] = min(best[f"vec{N}"], (time.process_time() - t) / N)
+            steps[f"vec{N}"] = trs[0]["steps"]
+            diff = float(np.max(np.abs(trs[0]["x"] - tr["x"]))) if trs[0]["x"].shape == tr["x"].shape else None
+            venv.close()
+    env.close()
+    return {"duration": duration, "steps": steps, "best": best, "sizes": sizes, "max_state_diff": diff,
+            "physics_dt": u.physics_dt, "control_dt": u.control_dt}
+
+
+def vector_report(res) -> str:
+    b, d = res["best"], res["duration"]
+    L = [f"vector env vs single-env loop: TSFuzzy/TwoLink-v0 thesis_3.5.1 (domain off), 9-rule PDC, {d:g} s at "
+         f"{res['physics_dt'] * 1e3:g} ms physics / {res['control_dt'] * 1e3:g} ms control, CPU s per episode "
+         "(best of rounds), one core",
+         f"{'loop':44s} {'s/episode':>10s} {'episodes/s':>11s} {'vs single':>10s} {'vs raw':>8s}"]
+
+    def row(name, s):
+        L.append(f"{name:44s} {s:10.4f} {1 / s:11.2f} {b['single'] / s:10.2f} {s / b['raw']:8.2f}")
+
+    row("raw mj_step loop (no env, no policy)", b["raw"])
+    row("single env + run_episode (today)", b["single"])
+    for N in res["sizes"]:
+        row(f"vector env N={N} + run_episodes, batched PDC", b[f"vec{N}"])
+    L.append(f"(vs single: speed-up over today's loop; vs raw: times the raw mj_step floor; max |x - x_single| of "
+             f"episode 0: {res['max_state_diff']:.2g})")
+    return "\n".join(L)
+
+
+def ray_benchmark(src, episodes, duration, log) -> dict:
+    """The same small sweep on the local backend and on a local Ray with 1 and 2 workers."""
+    import tempfile
+    import time
+
+    from envs.sweep import sweep
+
+    cfg = _cfg(duration)
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for backend, w in (("local", 1), ("local", 2), ("ray", 1), ("ray", 2)):
+            log(f"sweep of {episodes} episodes, backend {backend}, {w} worker(s) ...")
+            t = time.perf_counter()
+            res = sweep(cfg, [src], [f"mass=0.95:1.05:{episodes}"], out_dir=Path(tmp) / f"{backend}{w}", workers=w,
+                        progress=False, backend=backend)
+            out[(backend, w)] = {"run_s": res["run_s"], "wall_s": time.perf_counter() - t,
+                                 "eps": episodes / res["run_s"],
+                                 "csv": (Path(tmp) / f"{backend}{w}" / "results.csv").read_bytes()}
+    same = len({v["csv"] for v in out.values()}) == 1
+    return {"episodes": episodes, "rows": out, "identical": same}
+
+
+def ray_report(res) -> str:
+    r = res["rows"]
+    L = [f"sweep of {res['episodes']} episodes (rollout + metrics + certificate): local processes vs Ray "
+         "(local Ray started per run)", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
+         f"{'total s':>8s}"]
+    for (b, w), v in r.items():
+        L.append(f"{b:10s} {w:7d} {v['eps']:11.3f} {v['run_s']:7.2f} {v['wall_s']:8.2f}")
+    L.append(f"scaling 2/1 workers: local {r[('local', 2)]['eps'] / r[('local', 1)]['eps']:.2f}, "
+             f"ray {r[('ray', 2)]['eps'] / r[('ray', 1)]['eps']:.2f} (ideal 2.00 on 2 free cores); results.csv "
+             f"identical across all four: {res['identical']}")
+    return "\n".join(L)
 
 
 if __name__ == "__main__":

@@ -50,9 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--task-timeout", type=float, metavar="S",
                    help="fail an episode that runs longer than S seconds (its worker is killed; default: no limit)")
     g.add_argument("--yes", action="store_true", help="run grids of more than 100000 episodes")
-    g.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="local: worker processes here (default); ray: Ray tasks (needs pip install -e '.[cluster]'; "
-                        "results.csv identical)")
+    g.add_argument("--backend", choices=("local", "ray", "vector"), default="local",
+                   help="local: worker processes here (default); ray: Ray tasks (needs pip install -e '.[cluster]'); "
+                        "vector: lockstep batches on the vector env in this process; results.csv identical")
     g.add_argument("--address", metavar="ADDR",
                    help="with --backend ray: the Ray cluster (auto: the cluster of this node; ray://HOST:10001); "
                         "default: a local Ray with --workers CPUs")

@@ -143,3 +143,17 @@ def test_bad_input_is_a_clear_error():
     venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2)
     with pytest.raises(ValueError, match="seed must be"):
         venv.reset(seed=[1, 2, 3])
+
+
+def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path):
+    from controllers.evaluation import load_source
+    from envs.config import EpisodeConfig
+    from envs.sweep import sweep
+
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=0.5)
+    srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
+    grid = ["mass=0.9,1.1", "delay_ms=0,12"]
+    sweep(cfg, srcs, grid, out_dir=tmp_path / "local", workers=1, progress=False)
+    res = sweep(cfg, srcs, grid, out_dir=tmp_path / "vec", progress=False, backend="vector")
+    assert (tmp_path / "local" / "results.csv").read_bytes() == (tmp_path / "vec" / "results.csv").read_bytes()
+    assert res["summary"]["timing"]["backend"] == "vector"
