@@ -169,3 +169,86 @@ def test_state_delay_terms_of_eq_27_are_certified():
         mu, mh = rng.uniform(size=3), rng.uniform(size=3)
         assert tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], d["rho2"], np.c_[mu, 1 - mu],
                                   np.c_[mh, 1 - mh], Q=d["Q"]) < 0
+
+
+# ---- rho0 = 0.0440 of eq. (37): a gain-independent lower bound (controllers/lmi/spatial_tracking.py) ----
+# Theorem 5's LMI (36) is sufficient for (27) at every membership pair, so rho0 >= the smallest rho
+# for which (27) holds at the vertex mu = muhat = (0, 1) with ANY gains.  There (27) implies
+# ||R (jw - A)^-1 [I, B_v]|| < rho, and its reference channel (r, 200-gain patches at 0.3 and 0.7)
+# cannot be tracked by the five patch actuators better than the projection bound.
+_OM = np.array([0.0, 0.1, 1.0, 10.0, 100.0])
+
+
+def _printed(n=10):
+    sm = spatial_model(NerveHHParams(n_grid=n), A_local=[-0.8089, -2.6473])
+    sm.sigma = 1.67e-2
+    return sm
+
+
+def test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27():
+    from controllers.lmi.spatial_tracking import tracking_lower_bound
+    sm = _printed()                                    # N = 10, dx = 0.1111 as printed, R_1 = R_2 = 1
+    b = tracking_lower_bound(sm, weight="dx", omegas=_OM)          # R_1 = diag(dx R_1) as in (23)
+    assert b["bound"] == pytest.approx(0.088568, rel=1e-4)
+    assert b["reference"]["membership"] == [0.0, 1.0] and b["reference"]["omega"] == 0.0
+    assert b["estimation"]["value"] == pytest.approx(3.9597e-3, rel=1e-3)   # the e channel is weak
+    assert b["bound"] > 2.0 * 0.0440                   # printed rho0 cannot satisfy (27), hence not (36)
+    # rho0 = 0.0440 would need R_1 <= 0.0440 / 0.08857 = 0.497 (R_1, R_2 are not printed)
+    assert 0.0440 / b["bound"] == pytest.approx(0.4968, abs=1e-3)
+    # with the 1-D Riemann weight sqrt(dx) (observer._weights) and on the secant model (A_2 = -11.90)
+    assert tracking_lower_bound(sm, weight="sqrt_dx", omegas=_OM)["bound"] == pytest.approx(0.26570, rel=1e-4)
+    assert tracking_lower_bound(spatial_model(NerveHHParams(n_grid=10)), omegas=_OM)["bound"] == \
+        pytest.approx(0.46688, rel=1e-4)
+    # interior memberships (same at every node) do not raise it: the vertex (0, 1) is the worst
+    mus = np.c_[np.linspace(0, 1, 6), 1 - np.linspace(0, 1, 6)]
+    assert tracking_lower_bound(sm, memberships=mus, omegas=_OM)["bound"] == pytest.approx(b["bound"], rel=1e-12)
+
+
+def test_seed_simulated_ratio_0_01712_is_not_below_rho0_squared():
+    """Sec. V prints int ||R ybar||^2 / int ||v||^2 = 0.01712 < rho0^2 = 0.0440^2; but 0.0440^2 =
+    0.001936, so the printed ratio exceeds the certified bound (24) by 8.8x (y(0) = 0: V(0) = 0);
+    it would need the truncation energy int ||O(dx^2)||^2 >= 7.8 int ||v||^2.  The printed ratio alone
+    implies rho >= 0.1308, itself above 0.0440 and consistent with the lower bound 0.0886."""
+    assert 0.0440 ** 2 == pytest.approx(1.936e-3)
+    assert 0.01712 / 0.0440 ** 2 == pytest.approx(8.843, abs=1e-3)
+    assert math.sqrt(0.01712) == pytest.approx(0.13084, abs=1e-5)
+
+
+def test_lower_bound_holds_for_concrete_gains_and_the_alternating_design(small_design):
+    """Independent check of the bound: the frozen closed loop of (22) with any stabilizing gains has
+    ||R (jw - A)^-1 [I, B_v]|| >= the bound at the same w and vertex; and the alternating design's
+    certified rho (R_1 = R_2 = 1, sqrt(dx) weights) exceeds both."""
+    from controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
+    sm = _printed()
+    rng = np.random.default_rng(11)
+    for k0 in (0.0, 5.0, 50.0, 500.0):
+        K = np.stack([-k0 * sm.B.T + rng.normal(scale=0.3, size=sm.B.T.shape) for _ in range(2)])
+        G = np.stack([-k0 * sm.C.T + rng.normal(scale=0.3, size=sm.C.T.shape) for _ in range(2)])
+        for mu in ([1.0, 0.0], [0.0, 1.0]):
+            g = frozen_hinf_gain(sm, K, G, mu, omegas=_OM)["per_omega"]
+            for w, gw in zip(_OM, g):
+                lb = tracking_lower_bound(sm, memberships=[mu], omegas=[w])["bound"]
+                assert gw >= lb * (1 - 1e-9), (k0, mu, w)
+    sm4, d = small_design
+    for mu in ([1.0, 0.0], [0.0, 1.0]):
+        g = frozen_hinf_gain(sm4, d["K"], d["G"], mu, weight="sqrt_dx", omegas=_OM)["value"]
+        lb = tracking_lower_bound(sm4, weight="sqrt_dx", memberships=[mu], omegas=_OM)["bound"]
+        assert lb <= g < d["rho"]
+
+
+def test_lower_bound_rejects_bad_input():
+    from controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
+    sm = _printed(4)
+    with pytest.raises(ValueError, match="weight must be"):
+        tracking_lower_bound(sm, weight="dx2")
+    with pytest.raises(ValueError, match="R1 must be"):
+        tracking_lower_bound(sm, R1=-1.0)
+    with pytest.raises(ValueError, match="memberships must be"):
+        tracking_lower_bound(sm, memberships=[[0.7, 0.7]])
+    with pytest.raises(ValueError, match="omegas must be"):
+        tracking_lower_bound(sm, omegas=[-1.0])
+    K = np.zeros((2, 5, 4))
+    G = np.zeros((2, 4, 4))
+    K[:, 0, 0] = 1e4                                   # positive feedback at node 0: unstable
+    with pytest.raises(ValueError, match="not Hurwitz"):
+        frozen_hinf_gain(sm, K, G, [1.0, 0.0])
