@@ -2,7 +2,7 @@
 """Seed 002 reproduction: fuzzy-observer H-infinity tracking of the Hodgkin-Huxley nerve fibre.
 
     python scripts/seed002_nerve.py [--out runs/seed002] [--grid 10] [--env-grid 10] [--iterations 3]
-                                    [--model printed|secant]
+                                    [--model printed|secant] [--bound-only]
 
 1. The fuzzy model of Sec. V: A_1 = f(-5)/(-5) (seed -0.8089), A_2 (seed -2.6473; the secant at
    30 mV is -11.90), the approximation bound sigma of Theorem 1 for both readings (seed 1.67e-2).
@@ -15,6 +15,11 @@
    under the observer-based controller: the measured attenuation
    sqrt(int ||R ybar||^2 / int ||v||^2) (seed: 0.01712 vs rho_0 = 0.0440), Fig. 3 (reference,
    system, tracking error, estimation error) as ``fig3.png``, ``metrics.json``, ``design.json``.
+0. (first, and alone with ``--bound-only``) the gain-independent lower bound on rho of (27) -- hence on
+   rho_0 of (36)-(37) -- of ``controllers.lmi.spatial_tracking.tracking_lower_bound`` for the printed
+   and the secant model, R_1 = R_2 = 1, the weights dx (eq. (23)) and sqrt(dx), and the influence
+   functions read as unit-density patches (``models.plants.nerve_hh``) or as unit-mass deltas
+   (1/dx in the cell holding the point); the seed's simulated ratio 0.01712 beside rho_0^2.
 """
 from __future__ import annotations
 
@@ -31,6 +36,56 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 SEED = {"A1": -0.8089, "A2": -2.6473, "sigma": 1.67e-2, "rho0": 0.0440, "ratio": 0.01712}
 
 
+def _delta_reading(sm):
+    """The same model with the influence functions as unit-mass deltas: gain / |cell| at the node
+    whose cell holds the point (g(x) = delta(x - p) of Sec. V integrated over the cells)."""
+    import copy
+
+    from models.plants.nerve_hh import NerveHHParams
+    p = NerveHHParams(n_grid=sm.N)
+    lo = np.maximum(sm.x - sm.dx / 2, 0.0)
+    hi = np.minimum(sm.x + sm.dx / 2, 1.0)
+
+    def delta(points, gain=1.0):
+        B = np.zeros((sm.N, len(points)))
+        for i, q in enumerate(points):
+            k = int(np.flatnonzero((lo <= q) & (q < hi) | ((q == 1.0) & (hi == 1.0)))[0])
+            B[k, i] = gain / (hi[k] - lo[k])
+        return B
+    out = copy.copy(sm)
+    out.B = delta(p.actuators) / p.c_m
+    out.Bd = delta(p.disturbance) / p.c_m
+    out.B_R = delta((0.3, 0.7), 200.0)
+    return out
+
+
+def bound_report(grid: int) -> tuple[list[str], dict]:
+    """Step 0 of the module docstring."""
+    from controllers.lmi.spatial_tracking import tracking_lower_bound
+    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    p = NerveHHParams(n_grid=grid)
+    printed = spatial_model(p, A_local=[SEED["A1"], SEED["A2"]])
+    printed.sigma = SEED["sigma"]
+    models = {"printed": printed, "secant": spatial_model(p)}
+    lines = [f"lower bound on rho of (27) for every K_i, G_i (so on rho_0 of (37)); N = {grid}, dx = {printed.dx:.4f}, "
+             f"R_1 = R_2 = 1 (seed rho_0 = {SEED['rho0']}):"]
+    res = {}
+    for name, sm in models.items():
+        for infl, m in (("patch", sm), ("delta", _delta_reading(sm))):
+            for w in ("dx", "sqrt_dx"):
+                b = tracking_lower_bound(m, weight=w)
+                res[f"{name}/{infl}/{w}"] = b
+                lines.append(f"  {name:7s} model, {infl} influences, weight {w:7s}: rho > {b['bound']:.4f} "
+                             f"(reference channel at mu = {b['reference']['membership']}, w = "
+                             f"{b['reference']['omega']:.3g} rad/ms; estimation channel {b['estimation']['value']:.4g}); "
+                             f"rho_0 = {SEED['rho0']} needs R_1 <= {SEED['rho0'] / b['reference']['value']:.3g}")
+    lines.append(f"seed's simulated ratio {SEED['ratio']} vs rho_0^2 = {SEED['rho0'] ** 2:.6f}: "
+                 f"{SEED['ratio'] / SEED['rho0'] ** 2:.2f}x above the certified bound (24); it implies rho >= "
+                 f"{np.sqrt(SEED['ratio']):.4f} unless int ||O(dx^2)||^2 >= "
+                 f"{SEED['ratio'] / SEED['rho0'] ** 2 - 1:.2f} int ||v||^2")
+    return lines, res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="runs/seed002")
@@ -43,9 +98,18 @@ def main(argv=None) -> int:
                     help="bound on ||K_i||, ||G_i|| (keeps the loop implementable at the control period)")
     ap.add_argument("--control-dt", type=float, default=0.005, help="control period [ms]")
     ap.add_argument("--u-max", type=float, default=1e7, help="actuator bound [uA/cm^2] (the seed gives none)")
+    ap.add_argument("--bound-only", action="store_true", help="only step 0 (the lower bound on rho; seconds)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    b_lines, b_res = bound_report(args.grid)
+    b_lines.append(f"(bound computed in {time.perf_counter() - t0:.2f} s)")
+    print("\n".join(b_lines))
+    (out / "lower_bound.txt").write_text("\n".join(b_lines) + "\n")
+    (out / "lower_bound.json").write_text(json.dumps(b_res, indent=1, default=float))
+    if args.bound_only:
+        return 0
 
     import envs  # noqa: F401  (registers the ids)
     import gymnasium as gym
