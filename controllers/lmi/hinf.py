@@ -34,7 +34,7 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_names, epsilon_vars, gain_limit, gains_from, hurwitz, model_terms, psd_sqrt,
+from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt,
                      tracking_augmentation, uncertainty_terms, weight, with_uncertainty)
 from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
@@ -43,12 +43,14 @@ from .result import DesignResult, finish
 __all__ = ["hinf_stabilize", "hinf_tracking"]
 
 
-def _gain_norm(sol, r) -> dict:
-    """max_j ||K_j||_2 of the solution: a minimum level that needs unbounded gain (the singular
-    problems, where the engine brackets the infimum by bisection on the level, status
-    "bisection") is reached with a large gain, reported beside the level."""
-    K = gains_from([sol[f"X{j + 1}"] for j in range(r)], sol["Y"])
-    return {"gain_norm": float(max(np.linalg.norm(k, 2) for k in K))}
+def _with_gain_norm(res):
+    """Adds max_j ||K_j||_2 (K_j = [K1_j, K2_j] for tracking) to the bound: a minimum level that
+    needs unbounded gain (the singular problems, where the engine brackets the infimum by
+    bisection on the level, status "bisection") is reached with a large gain, reported beside
+    the level."""
+    K = res.gains["K"] if "K" in res.gains else np.concatenate([res.gains["K1"], res.gains["K2"]], axis=2)
+    res.bound["gain_norm"] = float(max(np.linalg.norm(k, 2) for k in K))
+    return res
 
 
 def _level(name, value):
@@ -97,12 +99,11 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         prob.minimize(g2)
     sol = prob.solve(solver)
     g2v = float(sol["gamma2"]) if gamma2 is None else gamma2
-    return finish(sol, model, theorem=theorem, method="hinf",
-                  bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None,
-                         "search": sol.info.status, **_gain_norm(sol, r)},
+    return _with_gain_norm(finish(sol, model, theorem=theorem, method="hinf",
+                  bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "search": sol.info.status},
                   params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
                           "gain_limits": gain_limits},
-                  eps=epsilon_names(model, False) if robust else [])
+                  eps=epsilon_names(model, False) if robust else []))
 
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
@@ -152,9 +153,9 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
         prob.minimize(p2)
     sol = prob.solve(solver)
     p2v = float(sol["rho2"]) if rho2 is None else rho2
-    return finish(sol, model, theorem=theorem, method="hinf-tracking", law="tracking_e", coords="e_xr",
-                  bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None,
-                         "search": sol.info.status, **_gain_norm(sol, r)},
+    return _with_gain_norm(finish(sol, model, theorem=theorem, method="hinf-tracking", law="tracking_e",
+                  coords="e_xr", bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None,
+                                        "search": sol.info.status},
                   params={"Q": Q, "Ar": Ar, "Dr": Dr, "rho2": rho2, "robust": robust,
                           "relaxation": relaxation, "gain_limits": gain_limits},
-                  eps=epsilon_names(model, True) if robust else None)
+                  eps=epsilon_names(model, True) if robust else None))
