@@ -134,6 +134,32 @@ def _thm32(ctx):
                   details={"alpha": d.bound["alpha"], "a": d.bound["a"]})
 
 
+@item("thm3.2-J0-case2", "thesis Sec. 3.5.1", "Theorem 3.2, manipulator, case 2 (Q = 10e3 I, R = 2 I): J0")
+def _thm32b(ctx):
+    from controllers.examples import A_R_354, X_R0_351, reference_354
+    from controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from models.library import get_model
+
+    d = guaranteed_cost_tracking(get_model("two_link_9rule"), 10e3 * np.eye(4), 2.0 * np.eye(2), A_R_354,
+                                 [0.5, 0.0, -0.5, 0.0], list(X_R0_351), reference_energy(reference_354, 30.0))
+    return Result(1.2716e8, float(d.bound["value"]), ("rel", 0.05),
+                  "ours is lower, as in case 1: the printed J0 is an upper bound from a non-optimal solution "
+                  "(the thesis prints alpha and J0 only for this case)", details={"alpha": d.bound["alpha"]})
+
+
+@item("thm3.4-J0", "thesis Sec. 3.5.2", "Theorem 3.4, cart-pole, Table 3.1 weights Q = 1e5 I, R = 1: J0")
+def _thm34(ctx):
+    from controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from models.library import get_model
+
+    E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
+    d = guaranteed_cost_tracking(get_model("cartpole_5rule"), 1e5 * np.eye(2), 1.0,
+                                 np.array([[0.0, 1.0], [-4.0, -3.0]]), [math.pi / 3, 0.0], [0.0, 0.0], E)
+    return Result(1.26e9, float(d.bound["value"]), ("rel", 0.05),
+                  "ours is 24x lower; Table 3.1's gains are 0.17-0.60 x ours and certify only a higher bound "
+                  "(tests/seeds/test_lmi_seed_numbers.py::test_table_3_1_gains_against_their_own_best_bound)")
+
+
 # ============================================================== thesis Ch. 4 (H-infinity)
 @item("thm4.4-gamma2", "thesis Sec. 4.5.1", "Theorem 4.4, example (4.30): min gamma^2 (a1 = 1e-3, a2 = 100)")
 def _thm44(ctx):

@@ -129,9 +129,17 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
 
     from envs.sweep import sweep
 
+    from envs.ray_backend import require_ray
+
+    ray = require_ray()
     cfg = _cfg(duration)
     out = {}
+    t = time.perf_counter()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    ray_start = time.perf_counter() - t
     with tempfile.TemporaryDirectory() as tmp:
+        log("warming up Ray's workers (imports) ...")
+        sweep(cfg, [src], ["mass=1.0,1.01"], out_dir=Path(tmp) / "warm", workers=2, progress=False, backend="ray")
         for backend, w in (("local", 1), ("local", 2), ("ray", 1), ("ray", 2)):
             log(f"sweep of {episodes} episodes, backend {backend}, {w} worker(s) ...")
             t = time.perf_counter()
@@ -140,14 +148,15 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
             out[(backend, w)] = {"run_s": res["run_s"], "wall_s": time.perf_counter() - t,
                                  "eps": episodes / res["run_s"],
                                  "csv": (Path(tmp) / f"{backend}{w}" / "results.csv").read_bytes()}
+    ray.shutdown()
     same = len({v["csv"] for v in out.values()}) == 1
-    return {"episodes": episodes, "rows": out, "identical": same}
+    return {"episodes": episodes, "rows": out, "identical": same, "ray_start_s": ray_start}
 
 
 def ray_report(res) -> str:
     r = res["rows"]
     L = [f"sweep of {res['episodes']} episodes (rollout + metrics + certificate): local processes vs Ray "
-         "(local Ray started per run)", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
+         f"(a local 2-CPU Ray started once, {res['ray_start_s']:.1f} s, workers warmed up)", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
          f"{'total s':>8s}"]
     for (b, w), v in r.items():
         L.append(f"{b:10s} {w:7d} {v['eps']:11.3f} {v['run_s']:7.2f} {v['wall_s']:8.2f}")
