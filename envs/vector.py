@@ -58,6 +58,9 @@ class TSFuzzyVectorEnv(gym.vector.VectorEnv):
     """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+    #: inputs above this (in any unit) take the env's own MuJoCo path, which reports MuJoCo's
+    #: bad-control warning (|ctrl| > mjMAXVAL = 1e10) and the accelerations such inputs cause
+    HUGE_INPUT = 1e8
     env_id: str | None = None
 
     def __init__(self, env_id: str | None = None, num_envs: int = 1, *,
@@ -370,8 +373,6 @@ class TSFuzzyVectorEnv(gym.vector.VectorEnv):
             models = [self._roll_models[i] for i in il]
         ctrl = np.repeat(Uapp[rows][:, None, :], n_f, axis=1)
         d = self._roll_data
-        wn = d.warning.number
-        before = [int(wn[b]) for b in self._bad]
         st0 = self._ST[ii]
         out = self._roll_out
         if out is None or out.shape[0] < len(il):
@@ -380,15 +381,21 @@ class TSFuzzyVectorEnv(gym.vector.VectorEnv):
         self._roll(models, d, st0, ctrl, nstep=n_f, state=out, skip_checks=True)
         self._ST[ii] = out[:, -1, :]
         self._insync[ii] = False
-        if any(int(wn[b]) != v for b, v in zip(self._bad, before)):
-            for b in self._bad:
-                wn[b] = 0
-            for r, i in zip(rows, il):           # redo on the env's own data, with its report
-                e = self.envs[i]
-                mujoco.mj_setState(e.model, e.data, st0[rows.index(r)], self._spec)
-                e.data.warning.number[:] = 0
-                problems[r] = e._advance(((Uapp[r].copy(), n_f),), int(self._kphys[i]))
-                mujoco.mj_getState(e.model, e.data, self._ST[i], self._spec)
+        # rollout reports no MuJoCo warnings; a bad qpos/qvel/qacc makes MuJoCo reset the data,
+        # which shows in the time: rows whose time did not advance by n_f steps are redone on
+        # the env's own data, with its problem report (huge inputs never come here: _step_idx)
+        t = st0[:, 0].copy()
+        h = self.physics_dt
+        for _ in range(n_f):
+            t = t + h
+        bad = np.flatnonzero(out[:, -1, 0] != t)
+        for k in bad.tolist():
+            r, i = rows[k], il[k]
+            e = self.envs[i]
+            mujoco.mj_setState(e.model, e.data, st0[k], self._spec)
+            e.data.warning.number[:] = 0
+            problems[r] = e._advance(((Uapp[r].copy(), n_f),), int(self._kphys[i]))
+            mujoco.mj_getState(e.model, e.data, self._ST[i], self._spec)
 
     def sync(self) -> None:
         """Write the fast-path envs' physics states back into their own MjData (``mj_forward``
@@ -441,11 +448,24 @@ class TSFuzzyVectorEnv(gym.vector.VectorEnv):
             fast_rows = [j for j, i in enumerate(il) if simple[i] and (all_finite or finite[j])]
             slow_rows = [j for j, i in enumerate(il) if not simple[i] and (all_finite or finite[j])]
         if fast_rows:
+            big = np.abs(Uapp[fast_rows]).max(axis=1) > self.HUGE_INPUT if Uapp.size else None
+            if big is not None and big.any():   # (MuJoCo may zero such inputs: the env's own path)
+                slow_rows = sorted(slow_rows + [j for j, b in zip(fast_rows, big) if b])
+                fast_rows = [j for j, b in zip(fast_rows, big) if not b]
+        if fast_rows:
             self._rollout(idx, fast_rows, Uapp, problems)
         for j in slow_rows:
             i = il[j]
             e = envs[i]
-            if self._nd[i] == 0 or self._ring_ok[i]:
+            if simple[i]:                        # a fast-path env this step on its own data
+                import mujoco
+
+                if not self._insync[i]:
+                    mujoco.mj_setState(e.model, e.data, self._ST[i], self._spec)
+                problems[j] = e._advance(((Uapp[j].copy(), n_f),), int(self._kphys[i]))
+                mujoco.mj_getState(e.model, e.data, self._ST[i], self._spec)
+                self._insync[i] = True
+            elif self._nd[i] == 0 or self._ring_ok[i]:
                 problems[j] = e._advance(((Uapp[j].copy(), n_f),), int(self._kphys[i]))
             else:
                 runs = e.delay_line.push(U[j].copy(), n_f)   # the line keeps the array

@@ -157,3 +157,20 @@ def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path
     res = sweep(cfg, srcs, grid, out_dir=tmp_path / "vec", progress=False, backend="vector")
     assert (tmp_path / "local" / "results.csv").read_bytes() == (tmp_path / "vec" / "results.csv").read_bytes()
     assert res["summary"]["timing"]["backend"] == "vector"
+
+
+def test_mujoco_instability_reports_equal_the_single_env():
+    """Inputs MuJoCo rejects (|ctrl| > 1e10: bad ctrl) or that blow up the accelerations (bad qacc)
+    end the episode with the single env's reason at the same step; the other envs run on."""
+    kw = dict(control_dt=0.001, t_final=0.02, domain=False, params={"u1_max": 1e15, "u2_max": 1e15})
+    per = [{}, {"x0": [-2.0, 0, 0, 0]}, {"x0": [-1.5, 0, 0, 0]}]
+
+    def pol(o):
+        return np.array([1e14 if o[0] > -1 else (3e9 if o[0] > -1.8 else 0.0), 0.0])
+
+    _, trajs = run_episodes(TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 3, per_env=per, **kw), None, pol, seeds=[0, 1, 2])
+    with pytest.warns(RuntimeWarning):
+        singles = [_single("TSFuzzy/TwoLink-v0", {**kw, **p}, pol, i) for i, p in enumerate(per)]
+    for a, b in zip(trajs, singles):
+        _assert_same(a, b)
+    assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == "" and "bad qacc" in trajs[2]["termination"]
