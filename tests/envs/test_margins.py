@@ -166,3 +166,20 @@ def test_measured_delay_margin_of_seed003_gain_23_is_below_24ms():
     lo, hi = res.bracket
     assert hi is not None and hi <= 24.0 and hi - lo == pytest.approx(1.0)
     assert MEASURED_K23_BRACKET == (lo, hi)
+
+
+def test_env_probe_on_the_vector_env_gives_the_single_env_metrics():
+    """EnvProbe(vector=True) runs a round's points in lockstep (envs.vector, batched PDC): the same
+    metrics as one env per point, to rounding."""
+    from controllers.baselines import regulation_policy
+    from envs.config import EpisodeConfig
+    from envs.margins import EnvProbe
+
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=1.0)
+    pts = [{"delay_ms": 0.0, "mass": 1.0}, {"delay_ms": 12.0, "mass": 1.2}, {"delay_ms": 24.0, "mass": 0.8}]
+    a = EnvProbe(cfg, regulation_policy(SEED003_K23))(pts)
+    b = EnvProbe(cfg, regulation_policy(SEED003_K23), vector=True)(pts)
+    for ma, mb in zip(a, b):
+        for k in ("cost_J", "error_after_transient", "final_error", "envelope_ratio"):
+            assert mb[k] == pytest.approx(ma[k], rel=1e-9, abs=1e-12), k
+        assert ma["converged"] == mb["converged"] and ma["diverged"] == mb["diverged"]
