@@ -7,7 +7,9 @@ int r'r = 64 * 30) with the relaxations Lemma A.1 ("tuan", the default), "tuan_c
 "tanaka_wang" and "liu_zhang"; and the example (4.30) H-infinity design (Thm 4.4 with the gain
 limits of Sec. 4.5.1).  Routes:
 
-  default        solver="auto": CVXOPT, structured KKT step, active set over the pair conditions
+  default        solver="auto": CVXOPT, structured KKT step, active set over the pair conditions;
+                 the GC designs then take a central point within 1e-5 of the minimum (cost.CENTER)
+  no-centring    the same without that last feasibility solve (the exact minimum)
   no-active-set  CVXOPT structured on the whole problem
   cvxopt-generic CVXOPT with its own dense-Cholesky KKT solver, whole problem
   clarabel       Clarabel through its own API, whole problem
@@ -37,13 +39,15 @@ from _cli import run_main
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 
-ROUTES = {   # name: (solver, active_set)
-    "default": ("auto", None),
-    "no-active-set": ("CVXOPT", False),
-    "cvxopt-generic": ("CVXOPT_GENERIC", False),
-    "clarabel": ("CLARABEL", False),
-    "cvxpy+clarabel": ("CVXPY_CLARABEL", False),
-    "scs": ("SCS", False),
+KEEP = object()
+ROUTES = {   # name: (solver, active_set, centring)
+    "default": ("auto", None, KEEP),
+    "no-centring": ("auto", None, None),
+    "no-active-set": ("CVXOPT", False, None),
+    "cvxopt-generic": ("CVXOPT_GENERIC", False, None),
+    "clarabel": ("CLARABEL", False, None),
+    "cvxpy+clarabel": ("CVXPY_CLARABEL", False, None),
+    "scs": ("SCS", False, None),
 }
 REFERENCE = "cvxpy+clarabel"
 
@@ -66,10 +70,11 @@ def cases(relaxations):
 def run_once(fn, route):
     from controllers.lmi import LMIError
     from controllers.lmi.core import solve_options
-    solver, active = ROUTES[route]
+    solver, active, center = ROUTES[route]
+    kw = {} if center is KEEP else {"center": center}
     t0 = time.perf_counter()
     try:
-        with solve_options(solver=solver, active_set=active):
+        with solve_options(solver=solver, active_set=active, **kw):
             res = fn()
     except LMIError as exc:
         return {"error": " ".join(str(exc).split())[:110], "total": time.perf_counter() - t0}
@@ -98,7 +103,7 @@ def main(argv=None) -> int:
         # machine hits all of them alike; the slow routes run in the first round only
         for rnd in range(args.repeat):
             for route in routes:
-                if rel == "liu_zhang" and args.quick and route != "default":
+                if rel == "liu_zhang" and args.quick and route not in ("default", "no-centring"):
                     continue
                 slow = route in ("cvxopt-generic", "scs", "clarabel") or rel == "liu_zhang"
                 if rnd > 0 and slow:

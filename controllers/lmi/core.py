@@ -81,7 +81,7 @@ SOLVER_DEFAULTS: dict[str, dict] = {
 }
 
 
-_OPTIONS: dict = {"active_set": None, "solver": None}
+_OPTIONS: dict = {"active_set": None, "solver": None, "center": "param"}
 
 
 class solve_options:
@@ -89,12 +89,17 @@ class solve_options:
     and the active-set switch (``active_set``) -- for benchmarks and cross-checks that call whole
     theorems:  ``with solve_options(solver="CVXOPT", active_set=False): design = theorem(...)``."""
 
-    def __init__(self, solver: str | None = None, active_set: bool | None = None):
+    _KEEP = object()
+
+    def __init__(self, solver: str | None = None, active_set: bool | None = None, center=_KEEP):
         self.new = {"solver": solver, "active_set": active_set}
+        self.center = center
 
     def __enter__(self):
         self.old = dict(_OPTIONS)
         _OPTIONS.update({k: v for k, v in self.new.items() if v is not None})
+        if self.center is not solve_options._KEEP:
+            _OPTIONS["center"] = self.center
         return self
 
     def __exit__(self, *exc):
@@ -492,7 +497,8 @@ class LMIProblem:
 
     # ---------------------------------------------------------------- solve
     def solve(self, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_fail: bool = True,
-              active_set: bool | None = None, fallback: bool = True, **solver_opts) -> Solution:
+              active_set: bool | None = None, fallback: bool = True, center: float | None = None,
+              **solver_opts) -> Solution:
         """Solve (route of the module docstring), check every LMI in numpy, and return values,
         solver info (with every attempt) and the report.
 
@@ -503,6 +509,11 @@ class LMIProblem:
         point; (2) with an objective, the minimum is then bracketed by bisection on the level
         L of c'x <= L over feasibility problems (status "bisection": verified, within
         ``level_rel_tol`` = 1e-3 of the best level the solvers could certify).
+        ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of
+        {LMIs, c'x <= J* + center |J*|} (a feasibility solve: the interior-point method ends
+        near that set's analytic centre).  For objectives that are flat in most variables (the
+        guaranteed-cost bound barely depends on the gains) the exact optimum sits on a face
+        with fragile gains; the central point certifies a bound within ``center`` of J*.
         ``raise_on_fail=False`` returns a Solution whatever the outcome (status "infeasible",
         "unbounded", "solver_error", or "not_verified"), for searches that probe many levels.
         """
@@ -527,6 +538,11 @@ class LMIProblem:
                 return done
         blocks = [None if L.shadow else b for L, b in zip(self._lmis, blocks)]
         out = self._chain(plan, blocks, c, lazy if use_active else None, verify, solver_opts, st)
+        if _OPTIONS["center"] != "param":
+            center = _OPTIONS["center"]
+        if center and out["final"] is not None and out["final"][0] == "optimal" and np.any(c):
+            self._center(plan, blocks, c, out, solver_opts, st, float(center),
+                         lazy if use_active else None)
         if out["final"] is None and out["infeasible"] is None and out["unbounded"] is None and fallback \
                 and verify and key not in ("SCS", "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"):
             self._fallback(plan, blocks, c, c0, solver_opts, st, out)
@@ -580,15 +596,16 @@ class LMIProblem:
             x[o:o + v.nfree] = v._flat_value()
         return x
 
-    def _chain(self, plan, blocks, c, lazy, verify, solver_opts, st, extra_ok=None):
+    def _chain(self, plan, blocks, c, lazy, verify, solver_opts, st, extra_ok=None, start=()):
         """Run the attempts of ``plan`` until one gives a verified optimal point."""
         out = {"final": None, "infeasible": None, "unbounded": None, "unverified": None, "fallback": None,
                "estimate": None}
         for n_try, (route, backend, opts) in enumerate(plan):
             opts = {**_defaults(backend), **opts, **solver_opts}
             t1 = time.perf_counter()
-            res, note = self._run(backend, opts, blocks, c, lazy if n_try == 0 else None)
+            res, note = self._run(backend, opts, blocks, c, lazy if n_try == 0 else None, start)
             dt = time.perf_counter() - t1
+            st["last_active"] = res.extra.get("active", ())
             st["solve_time"] += res.solve_time if res.solve_time else dt
             st["setup"] += float(res.extra.get("setup", 0.0))
             st["iters"] += int(res.iterations or 0)
@@ -627,6 +644,31 @@ class LMIProblem:
             self._set_values_from(values)
             out["final"] = ("inaccurate", values, report, x, label)
         return out
+
+    def _center(self, plan, blocks, c, out, solver_opts, st, rel, lazy=None):
+        """Replace the optimal point by a central point of {LMIs, c'x <= J* + rel |J*|}: a
+        feasibility solve from the interior-point method's start lands near that set's
+        analytic centre, away from the optimal face (larger margins, same bound within rel)."""
+        x = out["final"][3]
+        J = float(c @ x)
+        level = J + rel * max(abs(J), 1e-12)
+        cnz = np.flatnonzero(c)
+        lb = Block(cnz, c[cnz][:, None, None], np.array([[-level]]), 0.0)
+        sub = {"attempts": [], "solve_time": 0.0, "iters": 0, "setup": 0.0}
+        lz = None if lazy is None else np.append(lazy, False)
+        # a feasibility problem: any verified point will do, so the duality gap needs no accuracy
+        copts = {**solver_opts, **({"abstol": 1e-3, "reltol": 1e-3} if plan[0][1] == "CVXOPT" else {})}
+        o = self._chain(plan[:1], blocks + [lb], np.zeros(c.size), lz, True, copts, sub,
+                        extra_ok=lambda y: float(c @ y) <= level + 1e-9 * max(1.0, abs(level)),
+                        start=st.get("last_active", ()))
+        st["solve_time"] += sub["solve_time"]
+        st["iters"] += sub["iters"]
+        if o["final"] is not None:
+            st["attempts"].append((f"centring within {rel:g} of the optimum", "verified",
+                                   sub["attempts"][-1][2] if sub["attempts"] else 0.0))
+            out["final"] = ("optimal",) + tuple(o["final"][1:4]) + (out["final"][4],)
+        else:
+            self._set_values_from(out["final"][1])
 
     def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
         """Phase 1 (infeasibility certificate or a feasible point), then bisection on the
@@ -759,15 +801,16 @@ class LMIProblem:
         for name, v in self._vars.items():
             v.value = values[name]
 
-    def _run(self, backend: str, opts: dict, blocks: list[Block], c: np.ndarray, lazy):
+    def _run(self, backend: str, opts: dict, blocks: list[Block], c: np.ndarray, lazy, start=()):
         """One attempt: optional equilibration, the active set, the back end."""
         opts = dict(opts)
         equil = opts.pop("equilibrate", False)
         if lazy is None or not lazy.any():
             return self._call(backend, opts, blocks, c, equil), ""
         first = None
-        active = [i for i in range(len(blocks)) if blocks[i] is not None and not lazy[i]]
-        pending = [i for i in range(len(blocks)) if blocks[i] is not None and lazy[i]]
+        start = set(start)
+        active = [i for i in range(len(blocks)) if blocks[i] is not None and (not lazy[i] or i in start)]
+        pending = [i for i in range(len(blocks)) if blocks[i] is not None and lazy[i] and i not in start]
         total, iters = 0.0, 0
         for rnd in range(1, 11):
             res = self._call(backend, opts, [blocks[i] for i in active], c, equil)
@@ -792,7 +835,8 @@ class LMIProblem:
                     viol.append(i)
             if not viol:
                 res.solve_time, res.iterations = total, iters
-                res.extra["lower_bound"] = first
+                res.extra["lower_bound"] = first if not start else None
+                res.extra["active"] = list(active)
                 return res, f"active set, {rnd} rounds, {len(active)}/{len(blocks)} LMIs"
             active += viol
             pending = [i for i in pending if i not in set(viol)]

@@ -36,6 +36,12 @@ from .result import DesignResult, finish
 
 __all__ = ["guaranteed_cost_tracking", "reference_energy"]
 
+#: The guaranteed-cost bound is flat in most directions of the gains, so the exact optimum lies on
+#: a face whose gains are fragile (on MuJoCo the Sec. 3.5.1 loop then leaves the model's domain by
+#: 1-3 mrad); the design is taken at a central point certifying J0 within this fraction of the
+#: minimum (``LMIProblem.solve(center=...)``).
+CENTER = 1e-5
+
 
 def reference_energy(r, tf: float, t0: float = 0.0) -> float:
     """int_t0^tf r(t)' r(t) dt for a callable r(t) -> vector (adaptive quadrature)."""
@@ -168,19 +174,19 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
 
     search = None
     if umax is None:
-        sol = build(None).solve(solver)
+        sol = build(None).solve(solver, center=CENTER)
         level = None
     elif u_level is not None:
         level = float(u_level)
-        sol = build(level).solve(solver)
+        sol = build(level).solve(solver, center=CENTER)
     else:
-        free = build(None).solve(solver)
+        free = build(None).solve(solver, center=CENTER)
         J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
         tried, sol, level, lo = [], None, None, None
         for k in range(u_search):
             L = J0_free * 2.0 ** k
             try:
-                cand = build(L).solve(solver)
+                cand = build(L).solve(solver, center=CENTER)
             except LMIError as exc:
                 tried.append((L, type(exc).__name__))
                 lo = L
@@ -198,7 +204,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             for _ in range(5):
                 mid = float(np.sqrt(lo * hi))
                 try:
-                    cand = build(mid).solve(solver)
+                    cand = build(mid).solve(solver, center=CENTER)
                 except LMIError as exc:
                     tried.append((mid, type(exc).__name__))
                     lo = mid
