@@ -172,6 +172,17 @@ def hypotheses(design, run: _Run) -> list[str]:
     if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
         reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
                        "step): the theorem is continuous-time")
+    if step is not None:   # the step must resolve the fastest closed-loop mode (controllers.stepsize)
+        from .stepsize import check_step
+        try:
+            rep = check_step(design.model, design.gains, float(step), law=design.law, raise_error=False,
+                             integrator=str(cond.get("integrator", "semi_implicit_euler")))
+        except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
+            rep = None
+        if rep is not None and not rep["resolved"]:
+            reasons.append(f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
+                           f"|lambda| = {rep['lambda_max']:.4g} 1/s (h |lambda| = {rep['h_lambda']:.3g} > {rep['bound']}); "
+                           f"a step of at most {rep['required_step'] * 1e3:.3g} ms is needed")
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
     w = run.w

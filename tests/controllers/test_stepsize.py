@@ -55,3 +55,19 @@ def test_feasibility_map_grid_parallel_and_plot(tmp_path):
         design_check("lee4_4rule", "nope")
     with pytest.raises(ValueError, match="empty"):
         feasibility_map(design_check("lee4_4rule", "hinf"), {"ad1": []})
+
+
+def test_certificate_reports_an_unresolved_step_as_a_broken_hypothesis():
+    from controllers.certificate import hypotheses, _run_of
+    from types import SimpleNamespace
+    m = get_model("pendulum_2rule")
+    d = SimpleNamespace(model=m, gains=_g(K42_FLF), law="tracking_e", bound={"kind": "rho2", "value": 0.05},
+                        params={})
+    t = np.linspace(0, 1, 11)
+    x = np.zeros((11, 2))
+    traj = {"t": t, "x": x, "u": np.zeros((11, 1)), "x_r": x}
+    r1 = hypotheses(d, _run_of(d, traj, {"physics_dt": 1e-3, "control_dt": 1e-3}))
+    assert any(r.startswith("physics step 1 ms does not resolve the fastest closed-loop mode |lambda| = 5507")
+               and "at most 0.272 ms" in r for r in r1)
+    r2 = hypotheses(d, _run_of(d, traj, {"physics_dt": 2e-4, "control_dt": 2e-4}))
+    assert not any("physics step" in r for r in r2)
