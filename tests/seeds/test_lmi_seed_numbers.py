@@ -310,48 +310,6 @@ def test_seed003_common_gain_24_within_9_percent(delay_design):
     assert err < 0.09
 
 
-def seed003_fixed_gain_min_gamma2(model, K, tau_bar=0.030, d2=0.1, d3=0.1, d4=0.1, relaxation="tanaka_wang"):
-    """Smallest gamma^2 of seed 003 eq. (18)-(21) that the given gains certify: with K_j fixed,
-    Kb_j = K_j Q^T is linear in Q, so (18) is an LMI in (Q, P, S11, S12, S22, gamma^2).  Written here from
-    the seed's equations (with the -d2 Q^T of block (2,4) restored from eq. 16, as in delay.py)."""
-    n, r = model.n_states, model.n_rules
-    N = 2 * n
-    Ab = np.zeros((r, N, N))
-    Ab[:, :n, :n] = model.A
-    Ab[:, n:, n:] = AR_354
-    Bh = np.zeros((r, N, 2))
-    Bh[:, :n, :] = model.B
-    Eb, C = np.eye(N), np.zeros((2, N))
-    C[0, 0], C[0, 4], C[1, 2], C[1, 6] = 10, -10, 10, -10
-    prob = LMIProblem("seed 003 fixed-gain analysis", margin=1e-9)
-    Qv = prob.var("Q", (N, N))
-    P, S11, S22 = prob.sym("P", N), prob.sym("S11", N), prob.sym("S22", N)
-    S12 = prob.var("S12", (N, N))
-    g2 = prob.scalar("g2")
-    for name, Mx in (("P", P), ("S11", S11), ("S22", S22)):
-        prob.lmi(f"{name} > 0", name, Mx, sense=">")
-    prob.lmi("(21)", "S", [[S11], [S12.T, S22]], sense=">=")
-    t2 = tau_bar ** 2
-    Z = np.zeros((N, N))
-
-    def xi(i, j):
-        A, B = Ab[i], Bh[i]
-        AQ = A @ Qv.T
-        BK = B @ K[j] @ Qv.T
-        return assemble([
-            [t2 * S11 - S22 + he(AQ)],
-            [S22 + d2 * AQ + BK.T, -S22 + d2 * he(BK)],
-            [-S12, S12, -S11],
-            [P + t2 * S12.T - Qv + d3 * AQ, -d2 * Qv + d3 * BK, Z, t2 * S22 - d3 * he(Qv)],
-            [Eb.T + d4 * AQ, d2 * Eb.T + d4 * BK, Z, d3 * Eb.T - d4 * Qv.T, d4 * (Eb + Eb.T) - g2 * np.eye(N)],
-            [C @ Qv.T, None, None, None, None, -np.eye(2)]])
-
-    add_double_sum(prob, r, xi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs())
-    prob.minimize(g2)
-    sol = prob.solve(raise_on_fail=False)
-    return (math.inf if sol["g2"] is None else float(sol["g2"])), sol.info.status
-
-
 @pytest.mark.slow
 def test_seed003_pdc_gains_K1_to_K9(manipulator):
     """Seed 003 K_1..K_9 (9-rule PDC design, same parameters): our min-gamma^2 design is within 7 % of the
