@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sl
 
-__all__ = ["tracking_lower_bound", "frozen_closed_loop", "frozen_hinf_gain", "riemann_weight"]
+__all__ = ["tracking_lower_bound", "frozen_closed_loop", "frozen_hinf_gain", "riemann_weight", "theorem5_lmi"]
 
 
 def riemann_weight(dx: float, weight: str) -> float:
@@ -147,3 +147,189 @@ def frozen_hinf_gain(sm, K, G, mu, *, R1: float = 1.0, R2: float = 1.0, weight: 
     vals = [np.linalg.norm(R @ np.linalg.solve(1j * wk * np.eye(3 * N) - A, Bfull), 2) for wk in om]
     k = int(np.argmax(vals))
     return {"value": float(vals[k]), "omega": float(om[k]), "per_omega": np.asarray(vals)}
+
+
+# =============================================================================================
+# Theorem 5, LMI (36)-(37): the seed's own linearization of (31)
+# =============================================================================================
+def _place(E, i, j, rs, cs):
+    """E as block (i, j) of a matrix with row-block sizes rs and column-block sizes cs."""
+    R = np.zeros((sum(rs), rs[i]))
+    R[sum(rs[:i]):sum(rs[:i + 1]), :] = np.eye(rs[i])
+    C = np.zeros((cs[j], sum(cs)))
+    C[:, sum(cs[:j]):sum(cs[:j + 1])] = np.eye(cs[j])
+    return R @ E @ C
+
+
+def _bmat(entries, rs, cs):
+    """Block matrix from {(i, j): E} (numpy or affine), zero elsewhere."""
+    out = np.zeros((sum(rs), sum(cs)))
+    for (i, j), E in entries.items():
+        out = out + _place(E, i, j, rs, cs)
+    return out
+
+
+def _diag(prob, name, n):
+    E = np.eye(n)
+    return sum(prob.scalar(f"{name}_{k + 1}") * np.outer(E[k], E[k]) for k in range(n))
+
+
+def _null_relaxation(prob, name, L, block, w3_diagonal_only: bool = False):
+    """Xi of Appendix B (proof of Lemma 3): L x L blocks with M^T Xi M = 0 for every membership
+    (M = [I; M_11; ...; M_MM], sum M_i = I):  (0,0) = -U - V + W3, (0,j) = U - W1_j,
+    (i,0) = V - W2_i, (i,j) = W1_j + W2_i - W3 (the seed's V = U', W2_i = Xi_2,i' -- here free,
+    a superset).  ``block(name)`` makes one parameter matrix.  ``w3_diagonal_only``: -W3 only in
+    the diagonal blocks (i, i), as Appendix B's matrix is printed; then M' Xi M = W3 - sum_k M_k W3 M_k
+    (not 0).  Returns (blocks, W3)."""
+    U, V, W3 = block(f"{name}_U"), block(f"{name}_V"), block(f"{name}_W3")
+    W1 = [None] + [block(f"{name}_W1_{j}") for j in range(1, L)]
+    W2 = [None] + [block(f"{name}_W2_{i}") for i in range(1, L)]
+    ent = {(0, 0): -1.0 * U - V + W3}
+    for j in range(1, L):
+        ent[(0, j)] = U - W1[j]
+        ent[(j, 0)] = V - W2[j]
+        for i in range(1, L):
+            ent[(i, j)] = W1[j] + W2[i] - (W3 if (i == j or not w3_diagonal_only) else 0.0)
+    return ent, W3
+
+
+def theorem5_lmi(sm, *, varsigma: float = 1.0, R1: float = 1.0, R2: float = 1.0, weight: str = "dx",
+                 relax: bool = True, lemma3: str = "printed", solver: str = "CLARABEL",
+                 margin: float = 1e-7):
+    """Seed 002 Theorem 5, LMI (36), minimizing rho^2 (the EVP (37)), for the two-rule
+    fuzzy-spatial model ``sm`` without state delay (the nerve example: A_tau,i = 0, sigma_tau = 0).
+
+    Lifting (Lemma 3, Appendix B): M = [I; M_11; M_12; M_21; M_22] (1 + M^2 = 5 blocks),
+    M_(i1 i2) = mu_i1(y) mu_i2(yhat) node-wise; the (11) part acts on [y_R; y] (2N per block), the
+    (22) part on e (N per block).  First block column of A^(11): diag(A_R, 0), diag(0, A_i1 + T);
+    of A^(21): [0, (A_i1 - A_i2) I]; of A^(22): 0, A_i2 I + T; first block row of K^(11):
+    [-K_i2, K_i2], of K^(12): -K_i2; first block column of G^(22): G_i2.  Variables (Theorem 5):
+    X^(11) = [[X11, X12], [X12, X11]] = P^(11)^-1 (diagonal X11, X12 by (28)), X^(22) = X11 - X12,
+    P_33 (diagonal), Y_i = K_i (X11 - X12), Z_i = P_33 G_i, the relaxed matrices Xi^(11) X, P Xi^(22)
+    (``_null_relaxation``, 2 x 2 diagonal sub-blocks; ``relax=False``: Xi = 0), xi, xi_2, rho^2;
+    varsigma (the Lemma 5 scalar) is fixed -- the LMI is bilinear in it.
+
+    Rows of (36): [ybar^(11) (5 x 2N), e in X^(22) coordinates (5N), Lemma 5 row of (11) (5 x 2N),
+    Lemma 5 row of e (5N, P coordinates), Sigma^1/2 row (2N, -2 + xi), then Omega_44,1 (R^(11),
+    X^(11)/xi_2, H/rho^2, H/xi, B_v^(11)/(rho^2/2)) and Omega_44,2 (R^(22), P H/rho^2, P H/xi,
+    P B_v^(21)/(rho^2/2), Z_v D_n/rho^2)].  The Lyapunov-Krasovskii S^(11), Q^(22) enter only with
+    A_tau = 0 and are dropped (they can only tighten (36) there).
+
+    ``lemma3``: "identity" -- Xi with -Xi_3 in every block (i, j), i, j >= 1, as the fifth equality
+    of the proof of Lemma 3 needs for M' Xi M = 0.  Then every term of (31) and of (36) vanishes or is
+    positive on the subspace {u_0 = 0, sum_k u_k = 0} of the lifted vector (the A, K, G blocks sit in
+    the first block row/column, Xi's form is zero there), so (36) is infeasible for M >= 2 whatever
+    the data (tests/seeds/test_seed002.py checks the vanishing in numpy).  "printed" -- -Xi_3 only in the diagonal blocks,
+    as Appendix B prints the matrix; M' Xi M = He(Xi_3) - sum_k M_k He(Xi_3) M_k is then >= 0 when
+    He(Xi_3) >= 0 commutes with the memberships (2 x 2 diagonal sub-blocks: imposed), so (36) still
+    implies (27) (an inequality instead of Lemma 3's equality) and can be feasible.
+
+    Returns a dict: K (M, p, N), G (M, N, q), P (3N, the (28) form), xi, xi2, rho, rho2, solution."""
+    from .core import LMIProblem, he
+    if len(sm.A_local) != 2:
+        raise ValueError(f"theorem5_lmi handles the two-rule model of seed 002, got {len(sm.A_local)} rules")
+    if np.any(np.asarray(sm.A_delay) != 0) or sm.sigma_tau != 0:
+        raise ValueError("theorem5_lmi implements (36) without state delay (A_tau,i = 0, sigma_tau = 0); "
+                         f"got A_tau = {list(np.asarray(sm.A_delay))}, sigma_tau = {sm.sigma_tau}")
+    if not (np.isfinite(varsigma) and varsigma > 0):
+        raise ValueError(f"varsigma must be a positive number, got {varsigma!r}")
+    _check(sm, R1, R2, None)
+    if lemma3 not in ("identity", "printed"):
+        raise ValueError(f"lemma3 must be 'identity' or 'printed', got {lemma3!r}")
+    w3d = lemma3 == "printed"
+    w = riemann_weight(sm.dx, weight)
+    N = sm.N
+    p, q = sm.B.shape[1], sm.C.shape[0]
+    a = np.asarray(sm.A_local, dtype=float)
+    pairs = [(i1, i2) for i1 in range(2) for i2 in range(2)]
+    L = 1 + len(pairs)
+    I, Z = np.eye(N), np.zeros((N, N))
+    n1 = 2 * N
+    scale = float(max(1.0, np.linalg.norm(sm.T, 2), np.abs(a).max()))
+    prob = LMIProblem("Seed 002 Thm 5 (LMI 36, EVP 37)", scale=scale, margin=margin)
+    X11, X12 = _diag(prob, "X11", N), _diag(prob, "X12", N)
+    P33 = _diag(prob, "P33", N)
+    Y = [prob.var(f"Y{i + 1}", (p, N)) for i in range(2)]
+    Zg = [prob.var(f"Z{i + 1}", (N, q)) for i in range(2)]
+    xi, xi2, rho2 = prob.scalar("xi"), prob.scalar("xi2"), prob.scalar("rho2")
+    Xa = _bmat({(0, 0): X11, (0, 1): X12, (1, 0): X12, (1, 1): X11}, [N, N], [N, N])     # X^(11)
+    Xe = X11 - X12                                                                        # X^(22)
+    prob.lmi("X^(11) > 0", "X", Xa, sense=">")
+    prob.lmi("P_33 > 0", "P33", P33, sense=">")
+    prob.lmi("xi > 0", "xi", [[xi]], sense=">")
+    prob.lmi("xi_2 > 0", "xi2", [[xi2]], sense=">")
+    r1 = [n1] * L
+    r2 = [N] * L
+    Xbar = _bmat({(k, k): Xa for k in range(L)}, r1, r1)
+    Xebar = _bmat({(k, k): Xe for k in range(L)}, r2, r2)
+    Btil = np.vstack([np.zeros((N, p)), sm.B])
+    # (11): A^(11) X + B Y^(11) + Xi~^(11)
+    ent = {(0, 0): np.block([[sm.A_R, Z], [Z, Z]]) @ Xa}
+    for k, (i1, i2) in enumerate(pairs, start=1):
+        ent[(k, 0)] = np.block([[Z, Z], [Z, a[i1] * I + sm.T]]) @ Xa
+        ent[(0, k)] = Btil @ _bmat({(0, 0): -1.0 * Y[i2], (0, 1): Y[i2]}, [p], [N, N])
+    if relax:
+        def blk11(nm):
+            return _bmat({(r, c): _diag(prob, f"{nm}{r}{c}", N) for r in range(2) for c in range(2)}, [N, N], [N, N])
+        xi11, W3 = _null_relaxation(prob, "Xi11", L, blk11, w3d)
+        for key, E in xi11.items():
+            ent[key] = ent.get(key, 0) + E
+        if w3d:
+            prob.lmi("He(Xi_3^(11)) >= 0 (printed Appendix B form)", "Xi3_11", he(W3), sense=">=")
+    Th11 = he(_bmat(ent, r1, r1)) - 2.0 * varsigma * Xbar
+    # (12): B Y^(12), Y^(12) first block row -Y_i2
+    BY12 = _bmat({(0, k): Btil @ (-1.0 * Y[i2]) for k, (i1, i2) in enumerate(pairs, start=1)}, r1, r2)
+    # (22): P A^(22) + Z^(22) C + Xi~^(22)
+    ent = {}
+    for k, (i1, i2) in enumerate(pairs, start=1):
+        ent[(k, 0)] = P33 @ (a[i2] * I + sm.T) + Zg[i2] @ sm.C
+    if relax:
+        xi22, W3e = _null_relaxation(prob, "Xi22", L, lambda nm: _diag(prob, nm, N), w3d)
+        for key, E in xi22.items():
+            ent[key] = ent.get(key, 0) + E
+        if w3d:
+            prob.lmi("He(Xi_3^(22)) >= 0 (printed Appendix B form)", "Xi3_22", he(W3e), sense=">=")
+    Th22 = he(_bmat(ent, r2, r2))
+    PA21 = _bmat({(k, 0): _bmat({(0, 1): (a[i1] - a[i2]) * P33}, [N], [N, N])
+                  for k, (i1, i2) in enumerate(pairs, start=1) if i1 != i2}, r2, r1)       # P^(22) A^(21)
+    H1 = _place(np.eye(n1), 0, 0, [n1], r1)                                               # H^(11)
+    H2 = _place(I, 0, 0, [N], r2)                                                         # H^(22)
+    Sig_half = np.block([[Z, Z], [Z, np.sqrt(2.0) * sm.sigma * I]])
+    R11 = w * np.hstack([R1 * I, -R1 * I])
+    Bv11 = np.block([[sm.B_R, np.zeros((N, sm.Bd.shape[1]))], [np.zeros((N, sm.B_R.shape[1])), sm.Bd]])
+    Bv21 = np.hstack([np.zeros((N, sm.B_R.shape[1])), sm.Bd])
+    nv = Bv11.shape[1]
+    ZvDn = _bmat({(k, 0): Zg[i2] @ sm.Dn for k, (i1, i2) in enumerate(pairs, start=1)}, r2, [sm.Dn.shape[1]])
+    HXbar = H1 @ Xbar
+    blocks = [
+        [Th11],
+        [BY12.T, -2.0 * varsigma * Xebar],
+        [varsigma * np.eye(L * n1), None, (xi2 - 2.0) * np.eye(L * n1)],
+        [None, varsigma * np.eye(L * N), PA21, Th22],
+        [Sig_half @ HXbar, None, None, None, (xi - 2.0) * np.eye(n1)],
+        [R11 @ HXbar, None, None, None, None, -np.eye(N)],
+        [Xbar, None, None, None, None, None, -xi2 * np.eye(L * n1)],
+        [H1, None, None, None, None, None, None, -rho2 * np.eye(n1)],
+        [H1, None, None, None, None, None, None, None, -xi * np.eye(n1)],
+        [Bv11.T @ H1, None, None, None, None, None, None, None, None, -0.5 * rho2 * np.eye(nv)],
+        [None, None, None, R2 * w * H2] + [None] * 6 + [-np.eye(N)],
+        [None, None, None, P33 @ H2] + [None] * 7 + [-rho2 * np.eye(N)],
+        [None, None, None, P33 @ H2] + [None] * 8 + [-xi * np.eye(N)],
+        [None, None, None, Bv21.T @ P33 @ H2] + [None] * 9 + [-0.5 * rho2 * np.eye(nv)],
+        [None, None, None, ZvDn.T] + [None] * 10 + [-rho2 * np.eye(sm.Dn.shape[1])],
+    ]
+    prob.lmi("(36)", f"varsigma={varsigma:g}", blocks, sense="<")
+    prob.minimize(rho2)
+    sol = prob.solve(solver)
+    Xv = np.asarray(Xa.value, dtype=float)
+    Xe_v = Xv[:N, :N] - Xv[:N, N:]
+    P33v = np.diag([float(sol[f"P33_{k + 1}"]) for k in range(N)])
+    K = np.stack([np.linalg.solve(Xe_v.T, sol[f"Y{i + 1}"].T).T for i in range(2)])
+    G = np.stack([np.linalg.solve(P33v, sol[f"Z{i + 1}"]) for i in range(2)])
+    Pa = np.linalg.inv(Xv)
+    P = np.block([[Pa, np.zeros((n1, N))], [np.zeros((N, n1)), P33v]])
+    rho2v = float(sol["rho2"])
+    return {"K": K, "G": G, "P": P, "xi": float(sol["xi"]), "xi2": float(sol["xi2"]), "rho2": rho2v,
+            "rho": float(np.sqrt(rho2v)), "varsigma": float(varsigma), "weight": weight, "lemma3": lemma3,
+            "solution": sol}
+

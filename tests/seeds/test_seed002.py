@@ -252,3 +252,104 @@ def test_lower_bound_rejects_bad_input():
     K[:, 0, 0] = 1e4                                   # positive feedback at node 0: unstable
     with pytest.raises(ValueError, match="not Hurwitz"):
         frozen_hinf_gain(sm, K, G, [1.0, 0.0])
+
+
+# ---- Theorem 5, LMI (36): controllers.lmi.spatial_tracking.theorem5_lmi ----
+def _lifted(sm, K, G, P11, P12, P33, rng, w3_diagonal_only=False):
+    """Lifted (11)/(22) matrices of Lemma 3 (Appendix B) with a random relaxation Xi, and P-bar."""
+    from controllers.lmi.spatial_tracking import _bmat, _null_relaxation
+    N = sm.N
+    a, I, Z = sm.A_local, np.eye(N), np.zeros((N, N))
+    pairs = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    L = 5
+    Bt = np.vstack([np.zeros_like(sm.B), sm.B])
+    e11 = {(0, 0): np.block([[sm.A_R, Z], [Z, Z]])}
+    e12, e21, e22 = {}, {}, {}
+    for k, (i1, i2) in enumerate(pairs, 1):
+        e11[(k, 0)] = np.block([[Z, Z], [Z, a[i1] * I + sm.T]])
+        e11[(0, k)] = Bt @ np.hstack([-K[i2], K[i2]])
+        e12[(0, k)] = Bt @ (-K[i2])
+        e21[(k, 0)] = np.hstack([Z, (a[i1] - a[i2]) * I])
+        e22[(k, 0)] = a[i2] * I + sm.T + G[i2] @ sm.C
+    for e, n, nm in ((e11, 2 * N, "x"), (e22, N, "y")):
+        xi, _ = _null_relaxation(None, nm, L, lambda _n: rng.normal(size=(n, n)), w3_diagonal_only)
+        for key, E in xi.items():
+            e[key] = e.get(key, 0) + E
+    r1, r2 = [2 * N] * L, [N] * L
+    A = np.block([[_bmat(e11, r1, r1), _bmat(e12, r1, r2)], [_bmat(e21, r2, r1), _bmat(e22, r2, r2)]])
+    Pa = np.block([[P11, P12], [P12, P11]])
+    Pbar = np.block([[np.kron(np.eye(L), Pa), np.zeros((L * 2 * N, L * N))],
+                     [np.zeros((L * N, L * 2 * N)), np.kron(np.eye(L), P33)]])
+    return A, Pbar
+
+
+def test_lemma3_lifting_and_why_the_identity_form_of_31_and_36_is_infeasible():
+    """M' (A + Xi) M reproduces A(mu, muhat) of (22) at random memberships; and on the lifted
+    subspace {u_0 = 0, sum_k u_k = 0} (dimension (M^2 - 1) 3N) the quadratic form of Pi_11 in (31)
+    is exactly 0 for any P, K_i, G_i, Xi -- so (31) < 0, and (36) which implies it, is infeasible for
+    M >= 2 when Xi satisfies Lemma 3's identity M' Xi M = 0."""
+    from controllers.lmi.observer import tracking_condition  # noqa: F401  (same eq. (22) source)
+    sm = _printed(4)
+    N = sm.N
+    rng = np.random.default_rng(2)
+    K = [rng.normal(size=(5, N)) for _ in range(2)]
+    G = [rng.normal(size=(N, 4)) for _ in range(2)]
+    P11, P12, P33 = (np.diag(rng.uniform(1, 2, N)) for _ in range(3))
+    P12 = 0.3 * P12
+    A, Pbar = _lifted(sm, K, G, P11, P12, P33, rng)
+    for _ in range(5):
+        mu, mh = rng.uniform(size=N), rng.uniform(size=N)
+        MU, MH = np.c_[mu, 1 - mu], np.c_[mh, 1 - mh]
+        Mk = [np.diag(MU[:, i1] * MH[:, i2]) for i1, i2 in [(0, 0), (0, 1), (1, 0), (1, 1)]]
+        M11 = np.vstack([np.eye(2 * N)] + [np.kron(np.eye(2), m) for m in Mk])
+        M22 = np.vstack([np.eye(N)] + Mk)
+        Mb = np.block([[M11, np.zeros((M11.shape[0], N))], [np.zeros((M22.shape[0], 2 * N)), M22]])
+        Am, Ah = np.diag(MU @ sm.A_local), np.diag(MH @ sm.A_local)
+        BK = sm.B @ sum(K[i] @ np.diag(MH[:, i]) for i in range(2))
+        Gm = sum(np.diag(MH[:, i]) @ G[i] for i in range(2))
+        Z = np.zeros((N, N))
+        A22 = np.block([[sm.A_R, Z, Z], [-BK, Am + sm.T + BK, -BK], [Z, Am - Ah, Ah + sm.T + Gm @ sm.C]])
+        assert np.allclose(Mb.T @ A @ Mb, A22, atol=1e-10)
+        assert np.allclose(Pbar @ Mb, Mb @ np.block([[np.block([[P11, P12], [P12, P11]]), np.zeros((2 * N, N))],
+                                                     [np.zeros((N, 2 * N)), P33]]))          # Lemma 4
+    # the null subspace: zero first block, lifted blocks summing to zero, in (11) and (22) parts
+    L = 5
+    for _ in range(5):
+        u11 = rng.normal(size=(L, 2 * N))
+        u11[0] = 0
+        u11[1:] -= u11[1:].mean(axis=0)
+        u22 = rng.normal(size=(L, N))
+        u22[0] = 0
+        u22[1:] -= u22[1:].mean(axis=0)
+        u = np.concatenate([u11.ravel(), u22.ravel()])
+        Pi11 = Pbar @ A + A.T @ Pbar            # H' (...) H and P H' H P vanish there too (H u = 0)
+        assert abs(u @ Pi11 @ u) < 1e-9 * (u @ u)
+    # Appendix B as printed (-Xi_3 only in the diagonal blocks): not an identity
+    A_p, _ = _lifted(sm, K, G, P11, P12, P33, np.random.default_rng(2), w3_diagonal_only=True)
+    assert not np.allclose(Mb.T @ A_p @ Mb, A22, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_theorem5_printed_form_is_feasible_on_a_coarse_grid_and_certifies_27():
+    """(36) with Appendix B's printed Xi (He(Xi_3) >= 0, so (36) still implies (27)) on the printed
+    model, N = 3, varsigma = 3: feasible; the gains satisfy (27) at random memberships (checked with
+    observer.tracking_condition, eq. (22) built directly); rho above the lower bound; the identity
+    form is infeasible (certificate)."""
+    from controllers.lmi.core import InfeasibleDesign
+    from controllers.lmi.observer import tracking_condition
+    from controllers.lmi.spatial_tracking import theorem5_lmi, tracking_lower_bound
+    sm = _printed(3)
+    d = theorem5_lmi(sm, varsigma=3.0, lemma3="printed")
+    assert d["rho"] == pytest.approx(42.47, rel=2e-2)
+    assert 0 < d["xi"] < 2 and 0 < d["xi2"] < 2                     # Remark 11
+    assert d["rho"] > tracking_lower_bound(sm)["bound"]
+    rng = np.random.default_rng(7)
+    w = math.sqrt(sm.dx)                                             # (23)'s dx R_1 in _weights' sqrt(dx) form
+    for _ in range(40):
+        mu, mh = rng.uniform(size=3), rng.uniform(size=3)
+        assert tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], d["rho2"], np.c_[mu, 1 - mu],
+                                  np.c_[mh, 1 - mh], R1=w, R2=w) < 0
+    with pytest.raises(InfeasibleDesign):
+        theorem5_lmi(sm, varsigma=1.0, lemma3="identity")
+    with pytest.raises(ValueError, match="lemma3 must be"):
+        theorem5_lmi(sm, lemma3="both")
