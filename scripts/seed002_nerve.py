@@ -3,6 +3,7 @@
 
     python scripts/seed002_nerve.py [--out runs/seed002] [--grid 10] [--env-grid 10] [--iterations 3]
                                     [--model printed|secant] [--bound-only]
+                                    [--theorem5 VARSIGMA ...] [--theorem5-grid N]
 
 1. The fuzzy model of Sec. V: A_1 = f(-5)/(-5) (seed -0.8089), A_2 (seed -2.6473; the secant at
    30 mV is -11.90), the approximation bound sigma of Theorem 1 for both readings (seed 1.67e-2).
@@ -20,6 +21,9 @@
    and the secant model, R_1 = R_2 = 1, the weights dx (eq. (23)) and sqrt(dx), and the influence
    functions read as unit-density patches (``models.plants.nerve_hh``) or as unit-mass deltas
    (1/dx in the cell holding the point); the seed's simulated ratio 0.01712 beside rho_0^2.
+   With ``--theorem5``: Theorem 5's LMI (36)-(37) (``spatial_tracking.theorem5_lmi``, Appendix B's
+   printed relaxation) on the printed model for each varsigma given, rho and (27) checked in numpy
+   at 100 random node-wise memberships (the identity form of Lemma 3 is infeasible for M >= 2).
 """
 from __future__ import annotations
 
@@ -57,6 +61,38 @@ def _delta_reading(sm):
     out.Bd = delta(p.disturbance) / p.c_m
     out.B_R = delta((0.3, 0.7), 200.0)
     return out
+
+
+def theorem5_report(grid: int, varsigmas) -> tuple[list[str], list]:
+    """Theorem 5 (36)-(37) on the printed model for each varsigma, checked against (27)."""
+    from controllers.lmi.core import LMIError
+    from controllers.lmi.observer import tracking_condition
+    from controllers.lmi.spatial_tracking import theorem5_lmi
+    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    sm = spatial_model(NerveHHParams(n_grid=grid), A_local=[SEED["A1"], SEED["A2"]])
+    sm.sigma = SEED["sigma"]
+    lines, res = [f"Theorem 5, LMI (36) with Appendix B's printed Xi, printed model, N = {grid}, weight dx R_1, "
+                  f"R_1 = R_2 = 1:"], []
+    rng = np.random.default_rng(0)
+    w = float(np.sqrt(sm.dx))
+    for vs in varsigmas:
+        t0 = time.perf_counter()
+        try:
+            d = theorem5_lmi(sm, varsigma=vs, lemma3="printed")
+        except LMIError as e:
+            lines.append(f"  varsigma = {vs:g}: no certificate ({type(e).__name__}: {str(e)[:160]}) "
+                         f"[{time.perf_counter() - t0:.1f} s]")
+            res.append({"varsigma": vs, "error": str(e)})
+            continue
+        dt = time.perf_counter() - t0
+        worst = max(tracking_condition(sm, d["P"], d["K"], d["G"], d["xi"], d["rho2"],
+                                       np.c_[mu, 1 - mu], np.c_[mh, 1 - mh], R1=w, R2=w)
+                    for mu, mh in (rng.uniform(size=(2, sm.N)) for _ in range(100)))
+        lines.append(f"  varsigma = {vs:g}: rho = {d['rho']:.4f} (seed rho_0 = {SEED['rho0']}), xi = {d['xi']:.4g}, "
+                     f"xi_2 = {d['xi2']:.4g}; (27) at 100 random memberships: max eig {worst:.3e}; {dt:.1f} s")
+        res.append({"varsigma": vs, "rho": d["rho"], "xi": d["xi"], "xi2": d["xi2"], "max_eig_27": worst,
+                    "seconds": dt})
+    return lines, res
 
 
 def bound_report(grid: int) -> tuple[list[str], dict]:
@@ -99,6 +135,9 @@ def main(argv=None) -> int:
     ap.add_argument("--control-dt", type=float, default=0.005, help="control period [ms]")
     ap.add_argument("--u-max", type=float, default=1e7, help="actuator bound [uA/cm^2] (the seed gives none)")
     ap.add_argument("--bound-only", action="store_true", help="only step 0 (the lower bound on rho; seconds)")
+    ap.add_argument("--theorem5", type=float, nargs="*", default=None, metavar="VARSIGMA",
+                    help="also solve Theorem 5's LMI (36) for these varsigma (Lemma 5 scalar)")
+    ap.add_argument("--theorem5-grid", type=int, default=None, help="grid for --theorem5 (default --grid)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -108,6 +147,13 @@ def main(argv=None) -> int:
     print("\n".join(b_lines))
     (out / "lower_bound.txt").write_text("\n".join(b_lines) + "\n")
     (out / "lower_bound.json").write_text(json.dumps(b_res, indent=1, default=float))
+    if args.theorem5:
+        t5 = theorem5_report(args.theorem5_grid or args.grid, args.theorem5)
+        b_lines += t5[0]
+        b_res["theorem5"] = t5[1]
+        print("\n".join(t5[0]))
+        (out / "lower_bound.txt").write_text("\n".join(b_lines) + "\n")
+        (out / "lower_bound.json").write_text(json.dumps(b_res, indent=1, default=float))
     if args.bound_only:
         return 0
 
