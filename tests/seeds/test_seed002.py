@@ -6,7 +6,11 @@ the same secant at the other operating point (30 mV) is -11.901; -2.6473 is the 
 and with the printed A1, A2 no membership in [0, 1] brings the fuzzy model within 9.25 |y| of
 f(30) -- the printed sigma = 1.67e-2 cannot follow from the printed f.  rho0 is not reproduced
 (our alternating LMI design certifies rho = 11.84 on the printed model, N = 10, 3 alternations;
-scripts/seed002_nerve.py).
+scripts/seed002_nerve.py).  It cannot follow from (27) with R_1 = 1: a gain-independent lower bound
+(reference channel at the vertex mu = muhat = (0, 1)) is 0.0886 with (23)'s weight dx; the seed's own
+simulated ratio 0.01712 exceeds its rho0^2 = 0.001936.  Theorem 5's (36) (controllers/lmi/
+spatial_tracking.py): infeasible for M >= 2 with Lemma 3's identity form of Xi; with Appendix B's
+printed Xi, rho = 42.47 at N = 3 (slow test) and 63.96 at N = 10 (script).
 """
 from __future__ import annotations
 
