@@ -97,6 +97,12 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
+# ``envs.sweep`` names both a submodule and its main function: bind the function now (the import
+# system sets the package attribute only when a submodule is first loaded, so a later
+# ``import envs.sweep`` cannot shadow it and ``from envs import sweep`` is always the function).
+from .sweep import sweep  # noqa: E402
+
+
 __all__ = [
     "ENV_IDS", "make_env", "spec_from_dict", "coerce_spec",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
