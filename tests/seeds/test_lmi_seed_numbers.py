@@ -312,14 +312,13 @@ def test_seed003_common_gain_24_within_9_percent(delay_design):
 
 @pytest.mark.slow
 def test_seed003_pdc_gains_K1_to_K9(manipulator):
-    """Seed 003 K_1..K_9 (9-rule PDC design, same parameters): our min-gamma^2 design is within 7 % of the
-    printed gains of the rules with cos(q1 - q2) = +-1 (odd rules) and 15.5-16.5 % of the others (even rules,
-    B_i = [0; M^-1] with a diagonal M^-1).  With no gamma and no objective printed the seed's gains are one
-    feasible point; the distances are asserted as measured (+1 point), not as a reproduction."""
+    """Seed 003 K_1..K_9 (9-rule PDC design, same parameters, ~35 min here): our min-gamma^2 design
+    (gamma^2 = 10.46) is within 2.4-6.5 % (Frobenius) of every printed K_j (measured 0.024, 0.056, 0.048,
+    0.065, 0.032, 0.065, 0.048, 0.056, 0.033).  The seed prints no gamma and no objective, so this is the
+    distance to one feasible point, asserted at 7.5 %."""
     res = delay_hinf_tracking(manipulator, AR_354, C_BAR, 0.030, 0.1, 0.1, 0.1, gains="pdc")
     K = np.concatenate([res.gains["K1"], res.gains["K2"]], axis=2)
     err = np.array([_rel(K[j], S.SEED003_K[j]) for j in range(9)])
     print(f"\nseed 003 K_1..K_9: gamma^2 = {res.bound['value']:.4g}, relative distances {np.round(err, 3).tolist()}")
     assert res.verified
-    assert np.all(err[0::2] < 0.08)
-    assert np.all(err[1::2] < 0.175) and np.all(err[1::2] > 0.14)
+    assert np.all(err < 0.075)
