@@ -10,7 +10,7 @@ scripts/seed002_nerve.py).  It cannot follow from (27) with R_1 = 1: a gain-inde
 (reference channel at the vertex mu = muhat = (0, 1)) is 0.0886 with (23)'s weight dx; the seed's own
 simulated ratio 0.01712 exceeds its rho0^2 = 0.001936.  Theorem 5's (36) (controllers/lmi/
 spatial_tracking.py): infeasible for M >= 2 with Lemma 3's identity form of Xi; with Appendix B's
-printed Xi, rho = 42.47 at N = 3 (slow test) and 63.96 at N = 10 (script).
+printed Xi, rho = 42.47 at N = 3 (slow test) and 44.53 at N = 10, varsigma = 10 (script).
 """
 from __future__ import annotations
 
