@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import glob
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -23,7 +24,13 @@ def test_declared_package_data_exists():
 
 @pytest.mark.slow
 def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
-    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "-w", str(tmp_path), "--no-deps",
+    src = tmp_path / "src"                      # a copy, so that setuptools' build/ stays out of the checkout
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    for pkg in ("models", "controllers", "envs"):
+        shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "-w", str(tmp_path), "--no-deps",
                     "-q"], check=True, capture_output=True, timeout=300)
     (whl,) = tmp_path.glob("*.whl")
     names = set(zipfile.ZipFile(whl).namelist())
