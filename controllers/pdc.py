@@ -277,7 +277,24 @@ class PDCPolicy:
 
     @classmethod
     def from_design(cls, design: DesignResult, **kwargs) -> "PDCPolicy":
+        """The design's law; an ``operating_point`` design (affine models, thesis App. A) gives
+        u = sum_j mu_j K_j (x - x_d) + u_d(mu) with u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu) (eq. A.7),
+        written as regulation on x plus the feed-forward u_d(mu) - sum_j mu_j K_j x_d (memberships
+        at x)."""
         g = design.gains
+        if design.law == "operating_point":
+            if "feedforward" in kwargs:
+                raise ValueError("an operating-point design brings its own feed-forward u_d(mu)")
+            model, K = design.model, g["K"]
+            x_d = np.asarray(design.extras["operating_point"]["x_d"], dtype=float)
+            sidx = list(range(model.n_states)) if kwargs.get("state_index") is None else list(kwargs["state_index"])
+            Kx_d = K @ x_d                                           # (r, m)
+
+            def u_ff(obs):
+                mu = model.rule_base.memberships(np.asarray(obs, dtype=float)[sidx])
+                return model.holding_input(x_d, mu) - mu @ Kx_d
+
+            return cls(model.rule_base, "regulation", K=K, feedforward=u_ff, **kwargs)
         if design.model.x_eq is not None:
             kwargs.setdefault("x_eq", design.model.x_eq)
             kwargs.setdefault("u_eq", design.model.u_eq)

@@ -298,6 +298,14 @@ class TSModel:
         mu = np.atleast_2d(self.memberships(x))
         return np.einsum("kr,rij->kij", mu, self.A), np.einsum("kr,rij->kij", mu, self.B)
 
+    def holding_input(self, x_d, mu) -> np.ndarray:
+        """u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu): the input that holds x at x_d under memberships ``mu``
+        (r,), the feedforward of thesis Appendix A (eq. A.7; eq. 2.51 for the buck converter)."""
+        mu = np.asarray(mu, dtype=float)
+        x_d = np.asarray(x_d, dtype=float).reshape(-1)
+        f = np.einsum("r,rij,j->i", mu, self.A, x_d) + (0.0 if self.a0 is None else mu @ self.a0)
+        return -np.linalg.lstsq(np.einsum("r,rij->ij", mu, self.B), f, rcond=None)[0]
+
     def rhs(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         """Nominal blended right-hand side sum_i mu_i (A_i x + B_i u + D_i w + a0_i), eq. (1.2).
 

@@ -230,8 +230,4 @@ def operating_point(model: TSModel, x_d, tol: float = 1e-9) -> dict:
 
 def feedforward(model: TSModel, x_d, mu) -> np.ndarray:
     """u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu) of ``operating_point`` at memberships ``mu`` (r,)."""
-    mu = np.asarray(mu, dtype=float)
-    x_d = np.asarray(x_d, dtype=float).reshape(-1)
-    a0 = 0.0 if model.a0 is None else mu @ model.a0
-    f = np.einsum("r,rij,j->i", mu, model.A, x_d) + a0
-    return -np.linalg.lstsq(np.einsum("r,rij->ij", mu, model.B), f, rcond=None)[0]
+    return model.holding_input(x_d, mu)
