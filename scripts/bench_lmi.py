@@ -7,9 +7,10 @@ int r'r = 64 * 30) with the relaxations Lemma A.1 ("tuan", the default), "tuan_c
 "tanaka_wang" and "liu_zhang"; and the example (4.30) H-infinity design (Thm 4.4 with the gain
 limits of Sec. 4.5.1).  Routes:
 
-  default        solver="auto": CVXOPT, structured KKT step, active set over the pair conditions;
-                 the GC designs then take a central point within 1e-5 of the minimum (cost.CENTER)
-  no-centring    the same without that last feasibility solve (the exact minimum)
+  default        solver="auto": CVXOPT, structured KKT step, active set over the pair conditions
+                 (the theorem's default: the exact minimizer)
+  centred        the same, then a central point within 1e-5 of the minimum (center=1e-5, one more
+                 feasibility solve; what controllers.examples and the quickstart use)
   no-active-set  CVXOPT structured on the whole problem
   cvxopt-generic CVXOPT with its own dense-Cholesky KKT solver, whole problem
   clarabel       Clarabel through its own API, whole problem
@@ -42,7 +43,7 @@ AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], 
 KEEP = object()
 ROUTES = {   # name: (solver, active_set, centring)
     "default": ("auto", None, KEEP),
-    "no-centring": ("auto", None, None),
+    "centred": ("auto", None, 1e-5),
     "no-active-set": ("CVXOPT", False, None),
     "cvxopt-generic": ("CVXOPT_GENERIC", False, None),
     "clarabel": ("CLARABEL", False, None),
@@ -103,7 +104,7 @@ def main(argv=None) -> int:
         # machine hits all of them alike; the slow routes run in the first round only
         for rnd in range(args.repeat):
             for route in routes:
-                if rel == "liu_zhang" and args.quick and route not in ("default", "no-centring"):
+                if rel == "liu_zhang" and args.quick and route not in ("default", "centred"):
                     continue
                 slow = route in ("cvxopt-generic", "scs", "clarabel") or rel == "liu_zhang"
                 if rnd > 0 and slow:

@@ -36,10 +36,11 @@ from .result import DesignResult, finish
 
 __all__ = ["guaranteed_cost_tracking", "reference_energy"]
 
-#: The guaranteed-cost bound is flat in most directions of the gains, so the exact optimum lies on
-#: a face whose gains are fragile (on MuJoCo the Sec. 3.5.1 loop then leaves the model's domain by
-#: 1-3 mrad); the design is taken at a central point certifying J0 within this fraction of the
-#: minimum (``LMIProblem.solve(center=...)``).
+#: Suggested ``center`` for designs that go to physics: the guaranteed-cost bound is flat in most
+#: directions of the gains, so the exact optimum lies on a face whose gains can be fragile (on MuJoCo
+#: the Sec. 3.5.1 loop under the 25/15 N m torque limits then leaves the model's domain by 1-3 mrad);
+#: a central point certifying J0 within this fraction of the minimum does not
+#: (``LMIProblem.solve(center=...)``, one more solve).  ``controllers.examples`` uses it.
 CENTER = 1e-5
 
 
@@ -66,7 +67,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                              robust: bool | None = None, relaxation: str = "tuan",
                              reference_channel: str = "thesis", gain_limits: tuple[float, float] | None = None,
                              u_max=None, u_level: float | None = None, u_search: int = 12,
-                             solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+                             center: float | None = None, solver: str = "auto", margin: float = 1e-6) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -97,6 +98,10 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         limits, ``u_search`` steps) and the smallest feasible L is refined by bisection (5 steps).
         The bound assumes the trajectory stays in the model's domain (where the T-S model holds).
     u_level : the level L of the input-bound ellipsoid (original units of J0), skipping the search.
+    center : None (default) returns the minimizer of the thesis's objective alpha + a^2 int r'r;
+        a fraction (e.g. ``CENTER`` = 1e-5) returns instead a central point of {LMIs, J0 <= J0_min
+        (1 + center)} -- an addition to the thesis, one more solve, recorded in ``params`` -- whose gains
+        are less fragile on physics (see ``CENTER``).
     """
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     if robust is None and model.norm_bounded is None and model.parametric is not None:
@@ -174,19 +179,19 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
 
     search = None
     if umax is None:
-        sol = build(None).solve(solver, center=CENTER)
+        sol = build(None).solve(solver, center=center)
         level = None
     elif u_level is not None:
         level = float(u_level)
-        sol = build(level).solve(solver, center=CENTER)
+        sol = build(level).solve(solver, center=center)
     else:
-        free = build(None).solve(solver, center=CENTER)
+        free = build(None).solve(solver, center=center)
         J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
         tried, sol, level, lo = [], None, None, None
         for k in range(u_search):
             L = J0_free * 2.0 ** k
             try:
-                cand = build(L).solve(solver, center=CENTER)
+                cand = build(L).solve(solver, center=center)
             except LMIError as exc:
                 tried.append((L, type(exc).__name__))
                 lo = L
@@ -204,7 +209,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             for _ in range(5):
                 mid = float(np.sqrt(lo * hi))
                 try:
-                    cand = build(mid).solve(solver, center=CENTER)
+                    cand = build(mid).solve(solver, center=center)
                 except LMIError as exc:
                     tried.append((mid, type(exc).__name__))
                     lo = mid
@@ -234,6 +239,6 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             res.extras["u_level_search"] = search
     res.params.update({"Q": Q, "R": R, "Ar": Ar, "x0": x0, "xr0": xr0, "relaxation": relaxation, "robust": robust,
                        "reference_channel": reference_channel, "gain_limits": gain_limits, "cost_scale": s,
-                       "margin": margin, "u_max": None if umax is None else umax.tolist(),
+                       "margin": margin, "center": center, "u_max": None if umax is None else umax.tolist(),
                        "u_level": None if level is None else float(level)})
     return res
