@@ -17,7 +17,9 @@ import warnings
 
 import numpy as np
 
-from _cli import atomic_write, run_main
+from controllers.cli import user_errors
+from envs.cli import run_main
+from models.io import atomic_write
 
 THESIS_S = {"ex232_set_I_lp": 3.12, "ex232_set_II_lp": 3.04, "ex232_skrjanc_linf_set_I": 3.35,
             "ex232_skrjanc_linf_set_II": 3.32, "cartpole_bounds": 69.29, "cartpole_lp": 33.25}
@@ -121,4 +123,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

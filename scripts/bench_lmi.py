@@ -36,7 +36,8 @@ import timeit
 
 import numpy as np
 
-from _cli import run_main
+from controllers.cli import user_errors
+from envs.cli import run_main
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 
@@ -136,4 +137,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

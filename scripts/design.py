@@ -34,7 +34,9 @@ import sys
 
 import numpy as np
 
-from _cli import CLIError, Parser, load_model, matrix, run_main, vector, write_json
+from controllers.cli import load_model, user_errors
+from envs.cli import CLIError, Parser, matrix, run_main, vector
+from models.io import write_json
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -221,4 +223,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

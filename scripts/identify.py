@@ -27,7 +27,9 @@ import sys
 
 import numpy as np
 
-from _cli import CLIError, Parser, run_main, vector, write_json
+from controllers.cli import user_errors
+from envs.cli import CLIError, Parser, run_main, vector
+from models.io import write_json
 
 
 def _list(text: str | None) -> list[str]:
@@ -158,4 +160,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    run_main(lambda: main(sys.argv[1:]))
+    run_main(lambda: main(sys.argv[1:]), user_errors())

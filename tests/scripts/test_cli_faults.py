@@ -25,8 +25,6 @@ LEE4 = "TSFuzzy/Lee4-v0"
 
 
 def _load(name: str):
-    if str(SCRIPTS) not in sys.path:
-        sys.path.insert(0, str(SCRIPTS))      # design.py imports _cli
     spec = importlib.util.spec_from_file_location(f"_faults_{name}", SCRIPTS / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
