@@ -33,9 +33,22 @@ from __future__ import annotations
 import time
 from typing import Any, Callable, Mapping
 
+import gymnasium as gym
 import numpy as np
 
 __all__ = ["run_episode"]
+
+
+def _stepper(env):
+    """What the loop resets and steps: the bare env (no per-step wrapper overhead) unless a wrapper
+    changes what the policy observes (an ``ObservationWrapper`` such as
+    :class:`envs.measurement.MeasuredObservation`), in which case the whole wrapped env."""
+    e = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, gym.ObservationWrapper):
+            return env
+        e = e.env
+    return env.unwrapped
 
 
 def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapping | None = None,
@@ -48,8 +61,9 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     "policy: <message>".  ``max_steps`` stops earlier than the env's horizon.
     """
     u = env.unwrapped
+    top = _stepper(env)
     t0 = time.perf_counter()
-    obs, info = u.reset(seed=seed, options=options)
+    obs, info = top.reset(seed=seed, options=options)
     if callable(getattr(policy, "reset", None)):
         policy.reset()
     N = u.max_steps if max_steps is None else min(int(max_steps), u.max_steps)
@@ -72,7 +86,7 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     M[0] = [info["masses"][k] for k in names]
     if recorder is not None:
         recorder.on_step(0, info)
-    step = u.step
+    step = top.step
     termination = ""
     k = 0
     while k < N:
