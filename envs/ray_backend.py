@@ -50,7 +50,10 @@ _TOKEN: dict[str, Any] = {}
 
 def _ray_task(token: str, initargs_box: list, task) -> dict[str, Any]:
     """Body of one Ray task: initialize this worker for the sweep ``token`` once, run the task."""
-    from . import sweep as _sweep
+    import importlib
+
+    # the module (``from . import sweep`` may give envs.sweep, the lazily exported function)
+    _sweep = importlib.import_module("envs.sweep")
 
     if _TOKEN.get("token") != token:
         import ray
