@@ -20,9 +20,19 @@ import traceback
 from pathlib import Path
 from types import SimpleNamespace
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+def _load_items():
+    """scripts/_reproduce_items.py, the registry beside this script (loaded by path: scripts are not
+    a package, and nothing is added to sys.path)."""
+    import importlib.util
 
-import _reproduce_items as R  # noqa: E402
+    spec = importlib.util.spec_from_file_location("_reproduce_items", Path(__file__).resolve().with_name("_reproduce_items.py"))
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod          # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+R = _load_items()
 
 
 def _fmt(v) -> str:
