@@ -310,9 +310,10 @@ def test_seed003_common_gain_24_within_9_percent(delay_design):
     assert err < 0.09
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_seed003_pdc_gains_K1_to_K9(manipulator):
-    """Seed 003 K_1..K_9 (9-rule PDC design, same parameters, ~35 min here): our min-gamma^2 design
+    """Seed 003 K_1..K_9 (9-rule PDC design, same parameters, about 5 min on an idle machine, so
+    marked ``long`` and left out of the default run: ``pytest -m long tests``): our min-gamma^2 design
     (gamma^2 = 10.46) is within 2.4-6.5 % (Frobenius) of every printed K_j (measured 0.024, 0.056, 0.048,
     0.065, 0.032, 0.065, 0.048, 0.056, 0.033).  The seed prints no gamma and no objective, so this is the
     distance to one feasible point, asserted at 7.5 %."""
