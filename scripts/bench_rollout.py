@@ -56,8 +56,8 @@ def main(argv=None) -> int:
 def _cfg(duration):
     from envs.config import EpisodeConfig
 
-    # domain=False: the thesis_3.5.1 loop of the tanaka_wang design leaves the operating domain at
-    # 0.68 s (x3 > pi/2; the env then ends the episode), so the rows would time 0.68 s episodes
+    # domain=False: every episode lasts its full duration whatever the design does (an exact-minimizer
+    # design leaves the operating domain at 0.68 s, and the rows would then time 0.68 s episodes)
     return EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration, domain=False)
 
 
