@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import os
 import sys
 import time
@@ -17,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from models.ts_model import dumps_json
 from controllers.cli import user_errors
 from envs.cli import run_main
 from models.io import atomic_write
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
           "ours: HiGHS via scipy, numpy interval batches, this machine, best of", args.repeat)
     if args.out:
         with atomic_write(args.out) as fh:
-            json.dump({"rows": rows, "repeat": args.repeat}, fh, indent=1)
+            fh.write(dumps_json({"rows": rows, "repeat": args.repeat}, indent=1))
     return 0
 
 

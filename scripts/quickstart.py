@@ -21,11 +21,11 @@ at t = 1.3 s, so its certificate does not apply either.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
+from models.ts_model import dumps_json
 from controllers.cli import user_errors
 from envs.cli import run_main
 
@@ -67,7 +67,7 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
     res = rollout(cfg, DesignSource(des, "gc_9rule", path=str(out / "design.json")), out_dir=out,
                   video=out / "video.mp4", fps=fps, width=width, height=height, title="9-rule GC (Sec. 3.5.1)")
     with atomic_write(out / "design.json") as fh:
-        json.dump(des.to_dict(), fh, indent=1)
+        fh.write(dumps_json(des.to_dict(), indent=1))
     t2 = time.perf_counter()
     log(summary_line(res["metrics"]))
     v = res["video"]
@@ -95,9 +95,9 @@ def with_input_limits(out_dir, res, *, relaxation="tanaka_wang", duration=None, 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
     lim = rollout(cfg, DesignSource(des, "gc_9rule_limits"), plot=False)
     with atomic_write(out / "design_limits.json") as fh:
-        json.dump(des.to_dict(), fh, indent=1)
+        fh.write(dumps_json(des.to_dict(), indent=1))
     with atomic_write(out / "metrics_limits.json") as fh:
-        json.dump(lim["metrics"], fh, indent=1)
+        fh.write(dumps_json(lim["metrics"], indent=1))
     log("without input limits in the design:\n" + summary_line(res["metrics"]))
     log("with input limits in the design:\n" + summary_line(lim["metrics"]))
     return lim

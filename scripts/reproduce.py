@@ -13,12 +13,13 @@ item that raises is reported with verdict "error" and the message; the others st
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 import traceback
 from pathlib import Path
 from types import SimpleNamespace
+
+from models.ts_model import dumps_json
 
 def _load_items():
     """scripts/_reproduce_items.py, the registry beside this script (loaded by path: scripts are not
@@ -121,7 +122,7 @@ def write_report(rows, out: Path, quick: bool) -> Path:
             return v.item()
         return v
 
-    (out / "report.json").write_text(json.dumps(jsonable(rows), indent=1))
+    (out / "report.json").write_text(dumps_json(jsonable(rows), indent=1))
     return path
 
 
@@ -145,4 +146,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    run_main(lambda: main(sys.argv[1:]), user_errors())

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import math
 from pathlib import Path
 
 import numpy as np
+
+from models.ts_model import dumps_json
 
 
 #: Seed 001 as printed (signs as in Table I row 8; digits as extracted).
@@ -161,7 +162,7 @@ def main(argv=None) -> int:
                                                               if np.all(np.abs(X[i:, 0]) <= 0.02)), float("nan")))}
         print(f"MuJoCo {name}: x(T) = {np.round(X[-1], 5).tolist()}, max|u| = {metrics[name]['max_abs_u']:.2f} N m, "
               f"settling(2%) = {metrics[name]['settling_time_x1_2pct']:.3f} s")
-    (out / "metrics.json").write_text(json.dumps({"design": {"K_full": fs.gains["K"].tolist(),
+    (out / "metrics.json").write_text(dumps_json({"design": {"K_full": fs.gains["K"].tolist(),
                                                              "K_partial": d.gains["K"].tolist(),
                                                              "P": d.lyapunov["P"].tolist(), "homotopy": hist},
                                                   "labelling": ev, "mujoco": metrics, "u_max": args.u_max},
@@ -191,4 +192,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    run_main(main, user_errors())

@@ -28,12 +28,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from models.ts_model import dumps_json
 
 SEED = {"A1": -0.8089, "A2": -2.6473, "sigma": 1.67e-2, "rho0": 0.0440, "ratio": 0.01712}
 
@@ -144,14 +145,14 @@ def main(argv=None) -> int:
     b_lines.append(f"(bound computed in {time.perf_counter() - t0:.2f} s)")
     print("\n".join(b_lines))
     (out / "lower_bound.txt").write_text("\n".join(b_lines) + "\n")
-    (out / "lower_bound.json").write_text(json.dumps(b_res, indent=1, default=float))
+    (out / "lower_bound.json").write_text(dumps_json(b_res, indent=1, default=float))
     if args.theorem5:
         t5 = theorem5_report(args.theorem5_grid or args.grid, args.theorem5)
         b_lines += t5[0]
         b_res["theorem5"] = t5[1]
         print("\n".join(t5[0]))
         (out / "lower_bound.txt").write_text("\n".join(b_lines) + "\n")
-        (out / "lower_bound.json").write_text(json.dumps(b_res, indent=1, default=float))
+        (out / "lower_bound.json").write_text(dumps_json(b_res, indent=1, default=float))
     if args.bound_only:
         return 0
 
@@ -223,11 +224,11 @@ def main(argv=None) -> int:
                  f"max |e| after 5 ms = {np.abs((Yd - YH)[T >= 5]).max():.4f} mV, max |u| = {np.abs(U).max():.1f}")
     print("\n".join(lines))
     (out / "summary.txt").write_text("\n".join(lines) + "\n")
-    (out / "metrics.json").write_text(json.dumps({
+    (out / "metrics.json").write_text(dumps_json({
         "model": rep, "rho": des["rho"], "rho_history": des["history"], "xi": des["xi"], "design_time_s": t_design,
         "condition27_max_eig": worst, "ratio": ratio, "terminated": bool(term), "max_abs_u": float(np.abs(U).max()),
         "grid": sm.N, "env_grid": args.env_grid}, indent=1, default=float))
-    (out / "design.json").write_text(json.dumps({"format": "tsfuzzy-spatial-design/1", "model": args.model,
+    (out / "design.json").write_text(dumps_json({"format": "tsfuzzy-spatial-design/1", "model": args.model,
                                                  "A_local": sm.A_local.tolist(), "sigma": sm.sigma, "grid": sm.N,
                                                  "K": des["K"].tolist(), "G": des["G"].tolist(),
                                                  "P": des["P"].tolist(), "rho": des["rho"], "xi": des["xi"]}))
@@ -259,4 +260,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    run_main(main, user_errors())

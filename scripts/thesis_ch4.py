@@ -182,4 +182,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    run_main(main, user_errors())
