@@ -92,7 +92,8 @@ def leftovers(folder: Path) -> list[str]:
 # ----------------------------------------------------------------- item 1: dead workers
 def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
     out = tmp_path / "sw"
-    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "10",
+    # 100 s episodes (about 2 s of work each here): a worker is surely inside one when it is killed
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "100",
               "--workers", "2", "--no-progress", "--out", out)
     try:
         kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
