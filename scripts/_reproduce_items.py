@@ -205,7 +205,47 @@ def _s001(ctx):
                   details={"N_final": h["N_final"], "converged": h["converged"]})
 
 
+@item("001-labels", "seed 001 Sec. 5", "printed partial-state gains as labelled: rule 1's best max Re(lambda)",
+      quick=True)
+def _s001_labels(ctx):
+    import itertools
+
+    from models.library import get_model
+
+    m = get_model("flexjoint_2rule")
+    A1, A2, B = m.A[0], m.A[1], m.B[0]
+    k1, k2 = np.array([2.4222, 2.287]), np.array([24.7666, 2.548])   # printed (signs lost)
+
+    def max_re(A, k):
+        K = np.zeros((1, 4))
+        K[0, :2] = k
+        return float(np.linalg.eigvals(A + B @ K).real.max())
+
+    best = min(max_re(A1, np.array(sg) * k1) for sg in itertools.product((1, -1), repeat=2))
+    swapped = max(max_re(A1, -k2), max_re(A2, -k1))
+    return Result("rule 1 stabilized (Figs. 3-7)", best, ("below", 0.0),
+                  "rule 1 (sin x1 / x1 = 1) needs k1 < -m g l = -9.8 (constant term -150 (k1 + 9.8) of its "
+                  "characteristic polynomial), which 2.4222 cannot meet with any sign; with the labels swapped "
+                  f"both local loops are Hurwitz (max Re = {swapped:.4f}): the printed labels are swapped "
+                  "(tests/seeds/test_seed001.py)", details={"swapped_max_re": swapped})
+
+
 # ============================================================== seed 002
+@item("002-rho0", "seed 002 Sec. V", "HH cable: attenuation level rho0 against a gain-independent lower bound",
+      quick=True)
+def _s002_rho0(ctx):
+    from controllers.lmi.spatial_tracking import tracking_lower_bound
+    from models.plants.nerve_hh import NerveHHParams, spatial_model
+
+    sm = spatial_model(NerveHHParams(n_grid=10), A_local=[-0.8089, -2.6473])   # the printed model
+    sm.sigma = 1.67e-2
+    b = tracking_lower_bound(sm, weight="dx", omegas=np.array([0.0, 0.1, 1.0, 10.0, 100.0]))["bound"]
+    return Result(0.0440, b, ("rel", 0.05),
+                  "ours is a lower bound on any rho satisfying (27), hence (36)-(37), for any gains (R1 = R2 = 1; "
+                  f"the seed prints neither): 0.0440 would need R1 <= {0.0440 / b:.3f}; Theorem 5 itself gives "
+                  "rho = 44.5 at N = 10 (tests/seeds/test_seed002.py)")
+
+
 @item("002-A1", "seed 002 eq. (12)", "HH cable: local linear model A1", quick=True)
 def _s002(ctx):
     from models.plants.nerve_hh import secant_models

@@ -49,6 +49,9 @@ def test_quick_report_table_matches_the_seed_tests(quick):
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
     assert float(t["003-fig3"][3]) == pytest.approx(1.11, rel=0.01) and t["003-fig3"][5] == "reproduced"
+    # seed 001 labels and seed 002 rho0: the numbers test_seed001 / test_seed002 assert, verdict "differs"
+    assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "differs"
+    assert float(t["002-rho0"][3]) == pytest.approx(0.088568, rel=1e-4) and t["002-rho0"][5] == "differs"
     rows = {r["id"]: r for r in json.loads((quick / "report.json").read_text())}
     for i in ("003-fig2", "003-fig3"):
         assert rows[i]["run_s"] > 0 and all((quick / f).is_file() for f in rows[i]["figures"])
