@@ -188,15 +188,23 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         free = build(None).solve(solver, center=center)
         J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
         tried, sol, level, lo = [], None, None, None
-        for k in range(u_search):
-            L = J0_free * 2.0 ** k
+
+        def probe(L):
+            """The design at level L, or None when it fails (outcome recorded in ``tried``)."""
             try:
                 cand = build(L).solve(solver, center=center)
             except LMIError as exc:
                 tried.append((L, type(exc).__name__))
+                return None
+            tried.append((L, "feasible"))
+            return cand
+
+        for k in range(u_search):
+            L = J0_free * 2.0 ** k
+            cand = probe(L)
+            if cand is None:
                 lo = L
                 continue
-            tried.append((L, "feasible"))
             sol, level = cand, L
             break
         if sol is None:
@@ -208,13 +216,10 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             hi = level
             for _ in range(5):
                 mid = float(np.sqrt(lo * hi))
-                try:
-                    cand = build(mid).solve(solver, center=center)
-                except LMIError as exc:
-                    tried.append((mid, type(exc).__name__))
+                cand = probe(mid)
+                if cand is None:
                     lo = mid
                     continue
-                tried.append((mid, "feasible"))
                 sol, level, hi = cand, mid, mid
         search = {"J0_free": J0_free, "levels_tried": [[float(L), st] for L, st in tried]}
 
