@@ -176,7 +176,21 @@ class Affine:
         return Affine((), {k: C.reshape(C.shape[0], -1).sum(axis=1) for k, C in self.terms.items()})
 
 
-class Variable(Affine):
+class _Leaf(Affine):
+    """A named leaf of the expression tree (variable or parameter): hashed and compared by identity,
+    so it can key coefficient dictionaries."""
+
+    def __hash__(self):
+        return self._id
+
+    def __eq__(self, other):
+        return self is other
+
+    def name(self) -> str:
+        return self._name
+
+
+class Variable(_Leaf):
     """A decision variable: matrix (m, n), symmetric n x n, or scalar (shape ())."""
 
     def __init__(self, name: str, shape, symmetric: bool = False):
@@ -197,15 +211,6 @@ class Variable(Affine):
             C = np.eye(k).reshape((k,) + shape)
         self.nfree = C.shape[0]
         super().__init__(shape, {(None, self): C})
-
-    def __hash__(self):
-        return self._id
-
-    def __eq__(self, other):
-        return self is other
-
-    def name(self) -> str:
-        return self._name
 
     def __repr__(self):
         return f"Variable({self._name!r}, shape={self.shape}{', symmetric' if self.symmetric else ''})"
@@ -247,21 +252,12 @@ class Variable(Affine):
         return x.reshape(self.shape)
 
 
-class Parameter(Affine):
+class Parameter(_Leaf):
     """A scalar whose value is set before each solve (e.g. the decay rate of a bisection)."""
 
     def __init__(self, name: str, value: float | None = None):
         self._name, self._value, self._id = name, value, next(_ids)
         super().__init__((), {(self, None): np.ones(1)})
-
-    def __hash__(self):
-        return self._id
-
-    def __eq__(self, other):
-        return self is other
-
-    def name(self) -> str:
-        return self._name
 
     def __repr__(self):
         return f"Parameter({self._name!r}, value={self._value})"
