@@ -102,6 +102,23 @@ def _reference(args, n):
     return spec, Ar, Dr
 
 
+def _plf_reference_input(spec, Dr, n):
+    """D_r of the reference model (4.48) for plf-hinf-tracking: the preset's own D_r, else the
+    columns of I on which the preset's r(t) is not identically zero (sampled on t in [0, 100] s).
+    The H-infinity level of Thm 4.7 covers every channel of w~ = (w, r): a preset written as
+    r = [0, 5 sin t] with D_r = I (eq. 4.82) has D_r = [0; 1] in the thesis; keeping the zero
+    channel of r as a disturbance input entering e1 makes every ILMI factor infeasible."""
+    if Dr is not None:
+        return Dr
+    if spec.r is None:
+        return np.zeros((n, 0))
+    t = np.linspace(0.0, 100.0, 20001) + 1e-3 * np.sqrt(2.0)
+    vals = np.asarray(spec.r(t), dtype=float).reshape(len(t), -1)
+    if vals.shape[1] != n:
+        raise CLIError(f"reference input r has {vals.shape[1]} channels, the model has {n} states (D_r = I)")
+    return np.eye(n)[:, np.abs(vals).max(axis=0) > 0]
+
+
 def design(args):
     """Map the parsed arguments to the theorem's keyword arguments and run it."""
     from controllers.lmi import METHODS, reference_energy
@@ -177,7 +194,8 @@ def design(args):
         return fn(model, matrix(args.Q, q, "--Q") if args.Q else 1.0, gamma2=args.gamma2, **kw)
     spec, Ar, Dr = _reference(args, n)
     if meth == "plf-hinf-tracking":
-        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
+        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=_plf_reference_input(spec, Dr, n),
+                  rho2=args.rho2, **kw)
     if meth == "hinf-tracking":
         return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
     if meth == "guaranteed-cost":
