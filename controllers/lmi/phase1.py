@@ -1,0 +1,90 @@
+"""The fallback when no attempt gives a verified point: a phase-1 problem (infeasibility
+certificate or a feasible point), then bisection on the objective level (see ``LMIProblem.solve``)."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .attempts import _defaults
+from .backends import Block, ConicResult
+
+
+class _Phase1Mixin:
+    """``LMIProblem``'s fallback (uses ``_call``, ``_chain``, ``verify``, ``_set_values``)."""
+
+    def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
+        """Phase 1 (infeasibility certificate or a feasible point), then bisection on the
+        objective level (see ``solve``)."""
+        n = self._nvar
+        # ---- phase 1: min t  s.t.  F_b(x) - t I <= -delta_b I,  t >= -1
+        pb = [None if b is None else Block(np.append(b.idx, n), np.concatenate([b.F, -np.eye(b.size)[None]]),
+                                           b.F0, b.delta) for b in blocks]
+        pb.append(Block(np.array([n]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+        cp1 = np.zeros(n + 1)
+        cp1[n] = 1.0
+        p1 = None
+        for route, backend, opts in plan:
+            opts = {**_defaults(backend), **opts, **solver_opts}
+            equil = opts.pop("equilibrate", False)
+            t1 = time.perf_counter()
+            res = self._call(backend, opts, pb, cp1, equil)
+            dt = time.perf_counter() - t1
+            st["solve_time"] += res.solve_time or dt
+            st["iters"] += int(res.iterations or 0)
+            tval = None if res.x is None else float(res.x[n])
+            st["attempts"].append((f"phase 1 via {route}", f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}"),
+                                   round(dt, 4)))
+            if res.status == "optimal":
+                p1 = res
+                break
+        if p1 is None:
+            return
+        tval = float(p1.x[n])
+        delta_min = min([b.delta for b in blocks if b is not None and b.delta > 0] or [self.margin * self.scale])
+        if tval > 0.5 * delta_min and p1.duals is not None:
+            # the dual of phase 1 is a certificate: no x satisfies the LMIs with their margins
+            cert = ConicResult("infeasible", None, duals=p1.duals[:len(blocks)],
+                               raw_status=f"phase-1 optimum t* = {tval:.3g} > 0")
+            out["infeasible"] = cert
+            return
+        x1 = p1.x[:n]
+        values = self._set_values(x1)
+        report = self.verify()
+        if not report.passed:
+            return
+        best = ("feasible (phase 1)", values, report, x1, "phase 1")
+        if not np.any(c):
+            out["final"] = best
+            return
+        # ---- bisection on the objective level over feasibility problems
+        from .search import bisect_min
+
+        cnz = np.flatnonzero(c)
+        zero = np.zeros(n)
+        known_level = float(c @ x1)
+        est = out["estimate"] if out["estimate"] is not None else known_level
+        lo = min(est, known_level) - 1e-3 * max(abs(known_level), 1e-12)
+        fplan = [p for p in plan if "equilibrated" not in p[0]] or plan
+
+        def probe(level):
+            lb = Block(cnz, c[cnz][:, None, None], np.array([[-level]]), 0.0)      # c'x - level <= 0
+            sub = {"attempts": [], "solve_time": 0.0, "iters": 0, "setup": 0.0}
+            o = self._chain(fplan, blocks + [lb], zero, None, True, solver_opts, sub,
+                            extra_ok=lambda x: float(c @ x) <= level + 1e-9 * max(1.0, abs(level)))
+            st["solve_time"] += sub["solve_time"]
+            st["iters"] += sub["iters"]
+            if o["final"] is not None:
+                return True, o["final"], f"level {level:.6g}: verified"
+            what = "infeasible" if o["infeasible"] is not None else "not certified"
+            return False, None, f"level {level:.6g}: {what}"
+
+        t1 = time.perf_counter()
+        res = bisect_min(probe, lo, known_level, rel_tol=1e-3, known=(known_level, ("known",) + tuple(best[1:])))
+        f = res.solution
+        st["attempts"].append((f"bisection on the objective level, {len(res.probes)} probes",
+                               f"best verified level {res.value:.6g}, not certified at {res.bracket[1]:.6g}",
+                               round(time.perf_counter() - t1, 4)))
+        self._set_values_from(f[1])
+        out["final"] = ("bisection",) + tuple(f[1:4]) + ("level bisection",)
+        out["level_bracket"] = res.bracket

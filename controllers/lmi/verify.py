@@ -1,0 +1,122 @@
+"""A-posteriori verification of an LMI solution in numpy (see the ``core.py`` docstring,
+"Verification"): the per-LMI check, the report, and the problem's ``verify`` method with the
+helpers that move a flat solution vector in and out of the variables."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LMICheck", "VerificationReport"]
+
+
+@dataclass(frozen=True)
+class LMICheck:
+    """Result of checking one LMI at the solution (sense normalized to "F <= 0")."""
+
+    family: str
+    label: str
+    size: int
+    strict: bool
+    delta: float
+    lambda_max: float
+    threshold: float
+    passed: bool
+
+    @property
+    def margin(self) -> float:
+        """-lambda_max: how far inside the cone the LMI is (>= delta/2 for a strict pass)."""
+        return -self.lambda_max
+
+    def to_dict(self) -> dict:
+        return {"family": self.family, "label": self.label, "size": self.size, "strict": self.strict,
+                "delta": self.delta, "lambda_max": self.lambda_max, "threshold": self.threshold,
+                "passed": self.passed}
+
+
+@dataclass(frozen=True)
+class VerificationReport:
+    checks: tuple[LMICheck, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    @property
+    def worst(self) -> LMICheck:
+        """The LMI closest to (or furthest past) its threshold, relative to its margin."""
+        def slack(c: LMICheck) -> float:
+            return (c.threshold - c.lambda_max) / max(c.delta, 1e-300) if c.strict else c.threshold - c.lambda_max
+        failing = [c for c in self.checks if not c.passed]
+        pool = failing or list(self.checks)
+        return min(pool, key=slack)
+
+    @property
+    def worst_margin(self) -> float:
+        """Smallest -lambda_max over the strict LMIs."""
+        strict = [c.margin for c in self.checks if c.strict]
+        return min(strict) if strict else float("nan")
+
+    def summary(self) -> str:
+        w = self.worst
+        state = "verified" if self.passed else "NOT verified"
+        return (f"{state}: {len(self.checks)} LMIs, worst {w.family} [{w.label}] "
+                f"lambda_max = {w.lambda_max:.3e} (threshold {w.threshold:.3e})")
+
+    def to_dict(self) -> dict:
+        w = self.worst
+        return {"passed": self.passed, "n_lmis": len(self.checks), "worst_margin": self.worst_margin,
+                "worst": w.to_dict(), "checks": [c.to_dict() for c in self.checks]}
+
+    @classmethod
+    def from_dict(cls, d) -> "VerificationReport":
+        return cls(tuple(LMICheck(**c) for c in d["checks"]))
+
+
+def _violation(report: VerificationReport) -> float:
+    return max((c.lambda_max - c.threshold for c in report.checks), default=np.inf)
+
+
+class _VerifyMixin:
+    """``LMIProblem``'s check in numpy (uses its ``_vars``, ``_offsets``, ``_lmis``, ``_blocks``)."""
+
+    def verify(self) -> VerificationReport:
+        """Evaluate every LMI at the current variable values and check it in numpy (LMIs added
+        with ``report=False`` are checked too; a failing one is reported)."""
+        if any(v.value is None for v in self._vars.values()):
+            return VerificationReport(())
+        self._compile()
+        x = np.zeros(self._nvar)
+        for v in self._vars.values():
+            o = self._offsets[v]
+            x[o:o + v.nfree] = v._flat_value()
+        checks = []
+        for L, b in zip(self._lmis, self._blocks()):
+            if L.shadow:
+                continue
+            F = b.value(x)
+            lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
+            thr = -0.5 * L.delta if L.strict else self.tol * self.scale
+            ok = lam <= thr
+            if L.report or not ok:
+                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok))
+        return VerificationReport(tuple(checks))
+
+    def _current_x(self):
+        x = np.zeros(self._nvar)
+        for v in self._vars.values():
+            o = self._offsets[v]
+            x[o:o + v.nfree] = v._flat_value()
+        return x
+
+    def _set_values(self, x: np.ndarray) -> dict:
+        vals = {}
+        for name, v in self._vars.items():
+            o = self._offsets[v]
+            v.value = v._from_flat(x[o:o + v.nfree])
+            vals[name] = np.array(v.value, dtype=float)
+        return vals
+
+    def _set_values_from(self, values: dict):
+        for name, v in self._vars.items():
+            v.value = values[name]
