@@ -24,6 +24,9 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")  # before mujoco is first imported
 from typing import Any
 
 import gymnasium as gym
+
+from models.lazy import lazy_exports
+
 from .specs import (
     DelaySpec,
     DisturbanceSpec,
@@ -82,19 +85,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    mod = _LAZY.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'envs' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 
 
 # ``envs.sweep`` names both a submodule and its main function: bind the function now (the import

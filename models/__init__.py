@@ -13,7 +13,7 @@ MJCF), :mod:`models.io` (atomic file writes), and the identification tools.
 """
 from __future__ import annotations
 
-import importlib
+from .lazy import lazy_exports
 
 #: public name -> submodule
 _LAZY = {
@@ -28,14 +28,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str):
-    mod = _LAZY.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'models' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
