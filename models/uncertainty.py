@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NormBounded", "Parametric"]
+__all__ = ["NormBounded", "Parametric", "interval_hull"]
 
 
 def _arr(name: str, value, ndim: int) -> np.ndarray:
@@ -96,6 +96,27 @@ class NormBounded:
             raise ValueError("all interval bounds are zero: there is no uncertainty to describe")
         return cls(tuple(Ms), tuple(N1s), tuple(N2s))
 
+    @classmethod
+    def scaled_input(cls, B, theta_lo: float, theta_hi: float) -> tuple[np.ndarray, "NormBounded"]:
+        """B_i(theta) = theta B_i for one scalar theta in [theta_lo, theta_hi] (e.g. theta = 1/s for a
+        common mass scale s): returns the centre B_c = theta_c B_i and the one-term description
+        dB_i = M_i F N2 with M_i = sqrt(theta_r) B_i, N1 = 0, N2 = sqrt(theta_r) I_m,
+        theta_c, theta_r the interval's centre and half-width.  F = f I_m with |f| <= 1 spans the
+        interval exactly; the theorems allow any ||F|| <= 1 (exact for one input, conservative
+        for several)."""
+        B = _arr("B", B, 3)
+        lo, hi = float(theta_lo), float(theta_hi)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise ValueError(f"scaled_input needs finite theta_lo <= theta_hi, got ({theta_lo!r}, {theta_hi!r})")
+        tc, tr = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        if tr == 0:
+            raise ValueError(f"scaled_input: the interval [{lo!r}, {hi!r}] is a point, there is no uncertainty")
+        r, n, m = B.shape
+        M = np.sqrt(tr) * B
+        N1 = np.zeros((r, m, n))
+        N2 = np.repeat(np.sqrt(tr) * np.eye(m)[None], r, axis=0)
+        return tc * B, cls((M,), (N1,), (N2,))
+
     def delta_matrices(self, deltas) -> tuple[np.ndarray, np.ndarray]:
         """dA_i, dB_i for given Delta_l (each (p_l, p_l) or a scalar when p_l = 1).
 
@@ -117,6 +138,21 @@ class NormBounded:
     def from_dict(cls, d) -> "NormBounded":
         return cls(tuple(map(np.array, d["M"])), tuple(map(np.array, d["N1"])),
                    tuple(map(np.array, d["N2"])))
+
+
+def interval_hull(A_samples, B_samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Entry-wise hull of sampled models: A_samples (k, r, n, n), B_samples (k, r, n, m) ->
+    (A_c, B_c, dA, dB) with centres A_c, B_c and half-widths dA, dB >= 0, so that every sample
+    satisfies |A - A_c| <= dA entry-wise (eq. 2.33-2.34); ``NormBounded.from_interval_bounds(dA, dB)``
+    turns the bounds into eq. (2.35)-(2.40).  Bounds over the samples only: the caller states why
+    the samples contain the extremes (e.g. entries monotone in each parameter, samples at the
+    vertices of the box)."""
+    A = _arr("A_samples", A_samples, 4)
+    B = _arr("B_samples", B_samples, 4)
+    if A.shape[0] == 0 or A.shape[0] != B.shape[0] or A.shape[1:3] != B.shape[1:3]:
+        raise ValueError(f"interval_hull needs k >= 1 samples of (r, n, n) and (r, n, m), got {A.shape} and {B.shape}")
+    a_lo, a_hi, b_lo, b_hi = A.min(0), A.max(0), B.min(0), B.max(0)
+    return 0.5 * (a_lo + a_hi), 0.5 * (b_lo + b_hi), 0.5 * (a_hi - a_lo), 0.5 * (b_hi - b_lo)
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from .relax import add_double_sum
 from .result import DesignResult, finish
 from .stability import _op_extras, _scale, _uncertain_offset, default_decay_rate
 
-__all__ = ["robust_stabilize"]
+__all__ = ["robust_stabilize", "robust_stability_of_gains"]
 
 
 def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: float | None = None,
@@ -82,3 +82,67 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
                   params={"epsilon": epsilon, "decay_rate": alpha, "relaxation": relaxation,
                           "gain_limits": gain_limits, "operating_point": None if op is None else op["x_d"]},
                   eps=epsilon_names(model, per_rule), extras=extras)
+
+
+def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", relaxation: str = "tanaka_wang",
+                              decay_rate: float = 0.0, solver: str = "auto", margin: float = 1e-7):
+    """Fixed-gain analysis of Theorem 4.1 / 2.1: the given PDC gains K_j (``(r, m, n)``, or one
+    ``(m, n)`` gain for every rule) keep the norm-bounded model (4.2) quadratically stable.
+
+    Phi_ij of ``robust_stabilize`` with W_j = K_j Y (K fixed, so linear in Y and eps):
+    [[He((A_i + B_i K_j) Y) + 2 alpha Y + sum_l eps_l M_il M_il^T, *], [(N_i1l + N_i2l K_j) Y, -eps_l I]]
+    < 0 over the relaxation's pairs, Y >= I (the conditions are homogeneous).  By the S-procedure
+    of Appendix A (eq. A.14-A.20) this proves V = x^T Y^-1 x decreasing for every Delta(t) with
+    ||Delta|| <= 1.  Returns the verified Solution (``Y``, eps); raises the engine's LMIError when
+    not certified."""
+    if epsilon not in ("shared", "per_rule"):
+        raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
+    if model.norm_bounded is None:
+        raise ValueError(f"robust analysis needs norm-bounded uncertainty; model {model.name!r} has none")
+    if not (np.isfinite(decay_rate) and decay_rate >= 0):
+        raise ValueError(f"decay_rate must be a number >= 0, got {decay_rate!r}")
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    Ks = np.asarray(K, dtype=float)
+    if Ks.ndim == 2:
+        Ks = np.repeat(Ks[None], r, axis=0)
+    if Ks.shape != (r, m, n) or not np.all(np.isfinite(Ks)):
+        raise ValueError(f"gains must be finite, ({m}, {n}) or ({r}, {m}, {n}) for {model.name}, got {Ks.shape}")
+    per_rule = epsilon == "per_rule"
+    eq = "(2.46)" if per_rule else "(4.5)"
+    theorem = f"{'Theorem 2.1 (eq. 2.46)' if per_rule else 'Theorem 4.1 (eq. 4.5-4.6)'}, fixed gains (analysis)"
+    prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
+    Y = prob.sym("Y", n)
+    prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
+    common = bool(np.all(Ks == Ks[0]))
+    pairs = model.rule_base.coactive_pairs()
+
+    def cond(ij):
+        """He(sum over (i, j) in ij of (A_i + B_i K_j) Y) + 2 alpha |ij| Y + sum eps M_i M_i^T, with
+        one Schur row (N_i1 + N_i2 K_j) Y per (i, j) kept apart (each term of the double sum gets
+        its own S-procedure bound, so the pair condition implies the weighted sum)."""
+        top = 0
+        rows = []
+        for i, j in ij:
+            top = top + he((model.A[i] + model.B[i] @ Ks[j]) @ Y) + 2 * float(decay_rate) * Y
+        for i, j in ij:
+            for l, (M, N1, N2) in enumerate(uncertainty_terms(model, i)):
+                e = eps[i][l] if per_rule else eps[l]
+                top = top + e * (M @ M.T)
+                rows.append(((N1 + N2 @ Ks[j]) @ Y, e, M.shape[1]))
+        blocks = [[top]]
+        for k, (row, e, p) in enumerate(rows):
+            blocks.append([row] + [None] * k + [-e * np.eye(p)])
+        return assemble(blocks)
+
+    for i in range(r):
+        prob.lmi(f"{eq} Phi_ii < 0 (K fixed)", f"i={i + 1}", cond([(i, i)]), sense="<")
+    if not common:  # Tanaka-Wang pairs Phi_ij + Phi_ji < 0 over the co-active pairs
+        if relaxation != "tanaka_wang":
+            raise ValueError(f"robust_stability_of_gains supports relaxation='tanaka_wang' only, got {relaxation!r}")
+        for i in range(r):
+            for j in range(i + 1, r):
+                if pairs is None or (i, j) in pairs:
+                    prob.lmi(f"{eq} Phi_ij + Phi_ji < 0 (K fixed, Tanaka-Wang)", f"i={i + 1},j={j + 1}",
+                             cond([(i, j), (j, i)]), sense="<")
+    return prob.solve(solver)
