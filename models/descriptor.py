@@ -30,6 +30,7 @@ from .fuzzy import RuleBase
 from .ts_model import TSModel, load_json_file
 
 __all__ = ["DescriptorModel", "DESCRIPTOR_FORMAT", "DESCRIPTOR_MODELS", "simulate", "descriptor_1dof",
+           "descriptor_1dof_uncertain",
            "two_link_descriptor_9rule", "two_link_descriptor_dE"]
 
 DESCRIPTOR_FORMAT = "tsfuzzy-descriptor/1"
@@ -113,31 +114,104 @@ class DescriptorModel:
                              "the descriptor model has no explicit xdot there")
         return np.linalg.solve(E, f)
 
-    def check_regular(self, n_grid: int = 9, tol: float = 1e-9) -> float:
-        """Smallest singular value of E(x) over a grid of the operating domain (and the theta box's
-        vertices); ValueError naming the state where E is singular (relative to ``tol``)."""
+    def check_regular(self, n_grid: int = 9, tol: float = 1e-9, dE=None) -> float:
+        """Smallest relative singular value of E(x, theta) + dE over a grid of the operating domain,
+        the theta box's vertices and (with ``dE``, a NormBounded over the E-rules: dE_k =
+        sum_l M_l[k] delta_l N_l[k], |delta_l| <= 1) the vertices of the delta box.
+
+        ValueError naming the point where E is (numerically) singular, or -- since the set of
+        admissible (x, theta, delta) is connected -- where det E changes sign between two points
+        (then E is singular somewhere between them, e.g. Table 5.4's dE on rule 5)."""
+        import itertools
         dom = self.plant.domain
         if dom is None or dom.state is None:
             raise ValueError(f"model {self.name!r} has no state domain to check E on")
+        if not (isinstance(n_grid, int) and n_grid >= 2):
+            raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
         axes = [np.linspace(lo, hi, n_grid) if np.isfinite([lo, hi]).all() else np.zeros(1) for lo, hi in dom.state]
+        # only the states the E premises read matter; the others are held at their centre
+        used = {pr.state for pr in self.e_rule_base.premises}
+        axes = [a if k in used else a[len(a) // 2:len(a) // 2 + 1] for k, a in enumerate(axes)]
         X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.n_states)
         thetas = [None]
         if self.E_param is not None:
-            import itertools
             thetas = [np.array(v) for v in itertools.product(*self.plant.parametric.theta_box.tolist())]
+        deltas = [None]
+        if dE is not None:
+            if len(dE.M) and np.asarray(dE.M[0]).shape[0] != self.n_e_rules:
+                raise ValueError(f"dE must be given per E-rule ({self.n_e_rules}), got {np.asarray(dE.M[0]).shape[0]}")
+            deltas = [np.array(v) for v in itertools.product(*[[-1.0, 1.0]] * len(dE.M))]
+        mu = self.e_memberships(X)
         worst, where = np.inf, None
+        dmin, dmax = (np.inf, None), (-np.inf, None)
         for th in thetas:
-            E = self.E_at(X, th)
-            s = np.linalg.svd(E, compute_uv=False)
-            rel = s[:, -1] / np.maximum(s[:, 0], 1.0)
-            k = int(np.argmin(rel))
-            if rel[k] < worst:
-                worst, where = float(rel[k]), (X[k], th)
+            Ek = self.E if th is None else self.E + np.tensordot(th, self.E_param, axes=1)
+            for de in deltas:
+                Ed = Ek
+                if de is not None:
+                    Ed = Ek + sum(dl * np.einsum("kip,kpj->kij", np.asarray(M, float), np.asarray(N, float))
+                                  for dl, M, N in zip(de, dE.M, dE.N1))
+                E = np.einsum("xk,kij->xij", mu, Ed)
+                s = np.linalg.svd(E, compute_uv=False)
+                rel = s[:, -1] / np.maximum(s[:, 0], 1.0)
+                k = int(np.argmin(rel))
+                if rel[k] < worst:
+                    worst, where = float(rel[k]), (X[k], th, de)
+                det = np.linalg.det(E)
+                a, b = int(np.argmin(det)), int(np.argmax(det))
+                if det[a] < dmin[0]:
+                    dmin = (float(det[a]), (X[a], th, de))
+                if det[b] > dmax[0]:
+                    dmax = (float(det[b]), (X[b], th, de))
+
+        def at(w):
+            x, th, de = w
+            return (f"x = {np.round(x, 4).tolist()}" + ("" if th is None else f", theta = {th.tolist()}")
+                    + ("" if de is None else f", dE delta = {de.tolist()}"))
         if worst <= tol:
-            raise ValueError(f"E(x) is singular on the domain of {self.name!r}: at x = {where[0].tolist()}"
-                             f"{'' if where[1] is None else f', theta = {where[1].tolist()}'} the smallest "
+            raise ValueError(f"E(x) is singular on the domain of {self.name!r}: at {at(where)} the smallest "
                              f"relative singular value is {worst:.3g}")
+        if dmin[0] < 0 < dmax[0]:
+            raise ValueError(f"E(x) is singular on the domain of {self.name!r}: det E changes sign, "
+                             f"{dmax[0]:.4g} at {at(dmax[1])} and {dmin[0]:.4g} at {at(dmin[1])}, "
+                             "so E is singular between them")
         return worst
+
+    def product_plant(self, force: bool = False):
+        """The plant with the r * r_e product rules (i, k), memberships mu_i mu^e_k and the matrices
+        of rule i: the PDC law (5.6) u = sum_ik mu_i mu^e_k (K1_ik e + K2_ik x_r) is an ordinary
+        PDC law on it.  When the E premises are the plant's (mu^e = mu) the plant itself, unless
+        ``force`` (gains that depend on k although mu^e = mu)."""
+        import dataclasses
+        if self.same_premises and not force:
+            return self.plant
+        p = self.plant
+        names = {pr.name for pr in p.rule_base.premises}
+        ren = {pr.name: (f"e:{pr.name}" if pr.name in names else pr.name) for pr in self.e_rule_base.premises}
+        eprem = tuple(dataclasses.replace(pr, name=ren[pr.name]) for pr in self.e_rule_base.premises)
+        rules = tuple({**dict(ri), **{ren[a]: b for a, b in dict(rk).items()}}
+                      for ri in p.rule_base.rules for rk in self.e_rule_base.rules)
+        rb = RuleBase(tuple(p.rule_base.premises) + eprem, rules=rules)
+        re = self.n_e_rules
+
+        def rep(a):
+            return None if a is None else np.repeat(np.asarray(a), re, axis=0)
+        par = p.parametric
+        if par is not None:
+            from .uncertainty import Parametric
+            par = Parametric(np.repeat(par.A, re, axis=1), np.repeat(par.B, re, axis=1), par.theta_box, par.rate_box)
+        nb = p.norm_bounded
+        if nb is not None:
+            from .uncertainty import NormBounded
+            nb = NormBounded(tuple(rep(M) for M in nb.M), tuple(rep(N) for N in nb.N1), tuple(rep(N) for N in nb.N2))
+        return dataclasses.replace(p, name=f"{p.name}_x_E", rule_base=rb, A=rep(p.A), B=rep(p.B), D=rep(p.D),
+                                   C=rep(p.C), a0=rep(p.a0), parametric=par, norm_bounded=nb,
+                                   source=f"{p.source}; product rules (i, k) of the descriptor model's premises")
+
+    @property
+    def same_premises(self) -> bool:
+        """mu^e = mu: the E rule base is the plant's (r = r_e, thesis Thm 5.5/5.6/5.8)."""
+        return self.e_rule_base.to_dict() == self.plant.rule_base.to_dict()
 
     # ----------------------------------------------------------------- io
     def to_dict(self) -> dict:
@@ -251,7 +325,43 @@ def descriptor_1dof(a: float = 0.2, b: float = 1.0, c: float = -1.0, d: float = 
     return DescriptorModel(plant, E, erb)
 
 
-DESCRIPTOR_MODELS = {"descriptor_1dof": descriptor_1dof}
+def descriptor_1dof_uncertain(*, theta: float = 0.5, rate: float = 1.0, general_B: bool = True,
+                              same_premises: bool = False, dA: float = 0.1, dB: float = 0.05,
+                              input_theta: bool = True) -> DescriptorModel:
+    """A test-scale uncertain descriptor model built on example (5.23)/(5.24) (not a thesis model):
+    every ingredient of (5.25)-(5.27) on two states, for Theorems 5.3-5.8.
+
+    theta_1 scales the inertia term: E_k(theta) = E_k + theta_1 E_k1, E_11 = diag(0, a),
+    E_21 = diag(0, -a), so E = diag(1, 1 + a (1 + theta_1) cos x1); theta_2 the input gain:
+    B_i(theta) = B_i + theta_2 [0, 0.2 d]; theta in [-theta, theta]^2, rates in [-rate, rate]^2.
+    ``general_B``: B_2 = [0, 0.8 d] instead of B_1 = B_2 (so the common-B theorems do not apply).
+    Norm-bounded: |dc| <= dA on the x1 entry of row 2 with dB = [0, dB d] (dB = 0 gives dB = 0).
+    ``same_premises``: E_k on the plant's premises (mu^e = mu, r = r_e) with E_1 = diag(1, 1 + a),
+    E_2 = diag(1, 1 - a).  ``input_theta=False``: theta_2 left out (L = 1, fewer vertices)."""
+    from .uncertainty import NormBounded, Parametric
+    base = descriptor_1dof()
+    p, a, d = base.plant, 0.2, 10.0
+    B = p.B.copy()
+    if general_B:
+        B[1] = [[0.0], [0.8 * d]]
+    Bl = np.zeros((2, 2, 2, 1))
+    Bl[1, :, 1, 0] = 0.2 * d
+    L = 2 if input_theta else 1
+    par = Parametric(np.zeros((L, 2, 2, 2)), Bl[:L], theta_box=[[-theta, theta]] * L, rate_box=[[-rate, rate]] * L)
+    M = np.tile(np.array([[[0.0], [1.0]]]), (2, 1, 1))
+    N1 = np.tile(np.array([[[dA, 0.0]]]), (2, 1, 1))
+    N2 = np.tile(np.array([[[dB * d]]]), (2, 1, 1))
+    nb = NormBounded((M,), (N1,), (N2,)) if (dA or dB) else None
+    from dataclasses import replace
+    plant = replace(p, name="descriptor_1dof_uncertain", B=B, parametric=par, norm_bounded=nb,
+                    source="test-scale model built on thesis eq. (5.23)-(5.24); not a thesis model")
+    El = np.zeros((L, 2, 2, 2))
+    El[0, 0, 1, 1], El[0, 1, 1, 1] = a, -a
+    erb = plant.rule_base if same_premises else base.e_rule_base
+    return DescriptorModel(plant, base.E, erb, E_param=El)
+
+
+DESCRIPTOR_MODELS = {"descriptor_1dof": descriptor_1dof, "descriptor_1dof_uncertain": descriptor_1dof_uncertain}
 
 
 def two_link_descriptor_9rule() -> DescriptorModel:
