@@ -12,8 +12,11 @@ protocol; ``envs`` never imports ``controllers``):
   once (a k-section; the vector env of :mod:`envs.vector` runs them in lockstep).
 * :func:`worst_case` -- the worst performance over a box of parameters (masses x delay x
   disturbance gain ...): a coarse mesh, then adaptive subdivision around the worst cells
-  (``top_k`` cells, halving the spacing ``levels`` times).  Deterministic: the points depend
-  only on the box, the mesh and the values found, and every episode uses the same seed.
+  (``top_k`` cells, halving the spacing ``levels`` times), or a ``scipy.optimize`` refinement
+  (``method=``: bounded Nelder-Mead / L-BFGS-B from the worst mesh points, or DIRECT /
+  differential evolution over the box, with an evaluation budget).  Deterministic: the points
+  depend only on the box, the settings (the seed) and the values found, and every episode uses
+  the same seed.
 
 Criteria (``criterion=``): ``"converged"`` (the metric of :mod:`envs.metrics`),
 ``"error<=B"`` (error after the transient at most B), ``"certificate"`` (the source's
@@ -45,7 +48,7 @@ from .episode import run_episode
 from .grid import apply_field
 
 __all__ = ["MarginResult", "WorstCaseResult", "EnvProbe", "FactoryProbe", "criterion", "performance", "margin",
-           "worst_case", "envelope_ratio"]
+           "worst_case", "envelope_ratio", "WORST_CASE_METHODS"]
 
 
 # ----------------------------------------------------------------------------- criteria
@@ -362,25 +365,51 @@ class WorstCaseResult:
     points: list = field(default_factory=list)    # [(point, value)] every point evaluated, in order
     levels: int = 0
     episodes: int = 0
+    method: str = "subdivision"
 
     def to_dict(self) -> dict:
-        return to_jsonable({"performance": self.performance, "box": {k: list(v) for k, v in self.box.items()},
+        return to_jsonable({"performance": self.performance, "method": self.method,
+                            "box": {k: list(v) for k, v in self.box.items()},
                             "worst": self.worst, "worst_value": self.worst_value, "nominal_value": self.nominal_value,
                             "levels": self.levels, "episodes": self.episodes,
                             "points": [{"point": p, "value": v} for p, v in self.points]})
 
 
+#: refinement methods of :func:`worst_case` after the coarse mesh
+WORST_CASE_METHODS = ("subdivision", "nelder-mead", "l-bfgs-b", "direct", "differential_evolution")
+
+#: what the scipy optimizers see for a diverged (+inf) point: a large finite value (recorded as inf)
+_INF_STANDIN = 1e30
+
+
 def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapping[str, Sequence[float]], *,
                performance: Any = "J_ratio", mesh: int = 3, levels: int = 3, top_k: int = 2,
-               nominal: Mapping[str, float] | None = None, steps: Mapping[str, float] | None = None) -> WorstCaseResult:
+               nominal: Mapping[str, float] | None = None, steps: Mapping[str, float] | None = None,
+               method: str = "subdivision", max_evals: int = 60, seed: int = 0) -> WorstCaseResult:
     """Worst (largest) performance over ``box`` = ``{field: (lo, hi)}`` (module docstring).
 
-    Level 0 evaluates the ``mesh``-point grid per axis (corners included); each further level
-    takes the ``top_k`` worst points so far and evaluates the 3^d neighbours at half the last
-    spacing (clipped to the box; delays snapped to ``steps[field]``, default one physics step
-    for ``delay_ms``).  ``nominal`` (a point) is evaluated too, for the ratio worst / nominal.
+    Level 0 evaluates the ``mesh``-point grid per axis (corners included).  Then, by ``method``:
+
+    * ``"subdivision"`` -- each further level (``levels``) takes the ``top_k`` worst points so
+      far and evaluates the 3^d neighbours at half the last spacing;
+    * ``"nelder-mead"`` / ``"l-bfgs-b"`` -- ``scipy.optimize.minimize`` of -performance with
+      the box as bounds, from each of the ``top_k`` worst mesh points (L-BFGS-B differentiates
+      by finite steps: for smooth measures on continuous axes only);
+    * ``"direct"`` / ``"differential_evolution"`` -- the global searches of ``scipy.optimize``
+      over the whole box (DE with ``seed``, Sobol initialization, no polishing);
+
+    at most ``max_evals`` further evaluations for the scipy methods (``levels`` is theirs
+    unused).  Every point is clipped to the box and delays are snapped to ``steps[field]``
+    (default one physics step for ``delay_ms``); repeated points are evaluated once.  A diverged
+    point (+inf) is seen by the optimizers as -1e30 and recorded as inf.  Deterministic for a
+    seed: the points depend only on the box, the settings and the values found.  ``nominal``
+    (a point) is evaluated too, for the ratio worst / nominal.
     """
     pname, perf = globals()["performance"](performance)
+    if method not in WORST_CASE_METHODS:
+        raise ValueError(f"unknown worst-case method {method!r}; methods: {', '.join(WORST_CASE_METHODS)}")
+    if int(max_evals) < 1:
+        raise ValueError(f"max_evals must be >= 1, got {max_evals!r}")
     if not box:
         raise ValueError("empty perturbation box: give at least one field with (lo, hi)")
     axes = []
@@ -437,7 +466,9 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
         p, v = item
         return (-v if not math.isnan(v) else math.inf, p)
 
-    for _ in range(int(levels)):
+    if method != "subdivision":
+        _scipy_refine(method, axes, snap, evaluate, seen, rank, int(top_k), int(max_evals), int(seed))
+    for _ in range(int(levels) if method == "subdivision" else 0):
         spacing = [s / 2 for s in spacing]
         worst = sorted(seen.items(), key=rank)[: int(top_k)]
         pts = []
@@ -449,4 +480,58 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
     wp, wv = sorted(seen.items(), key=rank)[0]
     return WorstCaseResult(pname, {a: (lo, hi) for a, lo, hi in axes}, dict(zip([a for a, _, _ in axes], wp)), wv,
                            nominal_value, [(dict(zip([a for a, _, _ in axes], p)), v) for p, v in order],
-                           int(levels), getattr(probe, "episodes", 0) - n0)
+                           int(levels) if method == "subdivision" else 0, getattr(probe, "episodes", 0) - n0,
+                           method)
+
+
+class _Budget(Exception):
+    pass
+
+
+def _scipy_refine(method, axes, snap, evaluate, seen, rank, top_k, max_evals, seed) -> None:
+    """The scipy refinements of :func:`worst_case` (its docstring), in the unit cube of the
+    box's non-degenerate axes, at most ``max_evals`` new points."""
+    from scipy import optimize
+
+    free = [k for k, (_, lo, hi) in enumerate(axes) if hi > lo]
+    if not free:
+        return
+    start = len(seen)
+    fixed = [lo for _, lo, _ in axes]
+
+    def point(u) -> tuple:
+        x = list(fixed)
+        for k, uk in zip(free, np.clip(np.asarray(u, dtype=float), 0.0, 1.0)):
+            name, lo, hi = axes[k]
+            x[k] = lo + float(uk) * (hi - lo)
+        return tuple(snap(name, v, lo, hi) for (name, lo, hi), v in zip(axes, x))
+
+    def f(u) -> float:
+        p = point(u)
+        if p not in seen:
+            if len(seen) - start >= max_evals:
+                raise _Budget
+            evaluate([p])
+        v = seen[p]
+        if math.isnan(v):
+            return _INF_STANDIN          # an unmeasurable point is not a worst case
+        return -min(v, _INF_STANDIN)
+
+    def unit(p) -> np.ndarray:
+        return np.array([(p[k] - axes[k][1]) / (axes[k][2] - axes[k][1]) for k in free])
+
+    bounds = [(0.0, 1.0)] * len(free)
+    try:
+        if method in ("nelder-mead", "l-bfgs-b"):
+            for p, _ in sorted(seen.items(), key=rank)[:top_k]:
+                opts = {"maxfev": max_evals, "xatol": 1e-4, "fatol": 1e-6} if method == "nelder-mead" else \
+                    {"maxfun": max_evals}
+                optimize.minimize(f, unit(p), method="Nelder-Mead" if method == "nelder-mead" else "L-BFGS-B",
+                                  bounds=bounds, options=opts)
+        elif method == "direct":
+            optimize.direct(f, bounds, maxfun=max_evals, locally_biased=True)
+        else:
+            optimize.differential_evolution(f, bounds, seed=seed, maxiter=max(1, max_evals // (15 * len(free))),
+                                            popsize=15, init="sobol", polish=False, tol=0.0)
+    except _Budget:
+        pass
