@@ -10,7 +10,10 @@ A *source* is the design side of an episode.  It satisfies the duck-typed protoc
   observation layout (read from ``env.unwrapped``: ``n_x, n_u, obs_slices, reference, plant,
   Q, R``), ``ValueError`` if the source does not fit the plant;
 * ``assess(traj, conditions) -> dict`` -- the certificate entry of metrics.json
-  (:func:`controllers.certificate.check_certificate` for designs, "no certificate" otherwise).
+  (:func:`controllers.certificate.check_certificate` for designs, "no certificate" otherwise);
+* optional ``step_requirement(integrator) -> dict | None`` -- the largest physics step that
+  resolves the loop (designs: :func:`controllers.stepsize.step_requirement`); the testbed picks
+  or refuses the step with it (``envs.testbed.resolve_step``).
 
 :func:`load_source` turns a design file, a :class:`~controllers.lmi.result.DesignResult`, a
 baseline name or a callable into a source.
@@ -177,6 +180,14 @@ class DesignSource:
         else:
             pol = PDCPolicy.from_design(d, state_index=xi, reference_index=ri)
         return pol, desc
+
+    def step_requirement(self, integrator: str = "semi_implicit_euler") -> dict[str, Any] | None:
+        """``{"max_step", "lambda_max", "bound", "rules", ...}``: the largest physics step with
+        h |lambda|_max <= bound for ``integrator`` (:func:`controllers.stepsize.step_requirement`),
+        None for a design without state-feedback gains."""
+        from .stepsize import step_requirement
+
+        return step_requirement(self.design.model, self.design.gains, self.design.law, integrator)
 
     def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict[str, Any]:
         """The certificate entry: ``conditions`` as :func:`envs.testbed.run_conditions` gives them

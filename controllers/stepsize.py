@@ -10,13 +10,15 @@ closed loops of a design; ``required_step`` turns it into a step by the rule
 with the bounds set at three quarters of the integrator's stability limit on the negative real axis
 (explicit / semi-implicit Euler: limit 2, bound 1.5; classical RK4: limit 2.785, bound 2.0).
 ``check_step`` raises a ValueError naming the step needed (or returns the report when the step
-resolves the mode).
+resolves the mode); ``step_requirement`` is what a design source hands the testbed
+(``envs.testbed.resolve_step`` picks a step h0 / k that meets it, or refuses a coarser step the
+user forced).
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step"]
+__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step", "step_requirement"]
 
 #: Real-axis stability limit of h |lambda| for each integrator.
 STABILITY_LIMITS = {"euler": 2.0, "semi_implicit_euler": 2.0, "rk4": 2.785}
@@ -37,7 +39,7 @@ def fastest_mode(model, gains: dict, law: str = "regulation") -> dict:
     sets the fast modes; x_r is driven by the stable reference model).  Parametric models are
     also evaluated at the vertices of their parameter box.
     """
-    K = gains["K"] if law == "regulation" else gains["K1"]
+    K = gains["K"] if law == "regulation" or "K1" not in gains else gains["K1"]
     mats = [(model.A, model.B)]
     par = getattr(model, "parametric", None)
     if par is not None:
@@ -82,3 +84,17 @@ def check_step(model, gains: dict, step: float, *, law: str = "regulation",
                          f"h |lambda| = {rep['h_lambda']:.3g} > {rep['bound']} for {integrator}; "
                          f"use a step of at most {need:.3g} s")
     return rep
+
+
+def step_requirement(model, gains: dict, law: str = "regulation", integrator: str = "semi_implicit_euler") -> dict | None:
+    """What the testbed needs to pick a physics step: ``{"max_step": required_step(...),
+    "lambda_max", "bound", "integrator", "rules", "eigenvalue" [re, im]}``; None when the gains are not
+    state feedback of the model's size (nothing to resolve)."""
+    try:
+        fm = fastest_mode(model, gains, law)
+    except (KeyError, ValueError, TypeError):
+        return None
+    return {"max_step": required_step(fm["lambda_max"], integrator), "lambda_max": fm["lambda_max"],
+            "bound": STEP_BOUNDS[integrator], "integrator": integrator, "rules": fm.get("rules"),
+            "eigenvalue": None if fm.get("eigenvalue") is None else [float(fm["eigenvalue"].real),
+                                                                     float(fm["eigenvalue"].imag)]}

@@ -30,7 +30,7 @@ from typing import Callable
 import numpy as np
 
 __all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "add_env_arg", "add_episode_args",
-           "add_measure_args", "add_video_args", "config_from_args", "pairs", "lqr_weights",
+           "add_measure_args", "add_video_args", "add_step_arg", "config_from_args", "pairs", "lqr_weights",
            "OUT_DIR_HELP"]
 
 #: What ``--out DIR`` does with an existing folder (:class:`models.io.StagingDir`).
@@ -174,6 +174,16 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-domain", action="store_true",
                    help="do not terminate when the state leaves the plant's operating domain")
     g.add_argument("--seed", type=int, default=0, help="episode seed (noise, random mass ranges); default 0")
+
+
+def add_step_arg(p: argparse.ArgumentParser) -> None:
+    """``--allow-coarse-step``: run a physics step the design's fastest closed-loop mode needs
+    smaller (``envs.testbed.resolve_step``; without the flag such a step is refused, and an
+    unset step is refined automatically)."""
+    p.add_argument("--allow-coarse-step", action="store_true",
+                   help="run the --physics-dt-ms given even if it does not resolve the design's fastest closed-loop "
+                        "mode (default: refuse it with the step needed; an unset step is refined to 1 ms / k "
+                        "automatically); the certificate then lists the unresolved step as a broken hypothesis")
 
 
 def add_measure_args(p: argparse.ArgumentParser) -> None:

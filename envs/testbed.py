@@ -11,9 +11,32 @@ sampled-data loop is the designed one to within O(1 ms).  Measured with the 9-ru
 guaranteed-cost manipulator design (Sec. 3.5.1): 1, 5 and 10 ms zero-order hold give the
 same tracking error (0.0095 rad), 20 ms diverges; pass ``control_dt_ms`` to study it.  The
 defaults and their differences from ``gym.make``'s: :mod:`envs.config`.
+
+Physics step (thesis issue "step size is part of the physics").  A source may state the largest
+physics step that resolves its closed loop: ``source.step_requirement(integrator)`` (optional; a
+design's, from its fastest closed-loop mode |lambda|_max, is ``h <= bound / |lambda|_max`` by
+``controllers.stepsize``) -> ``{"max_step": h, ...}`` or None.  :func:`resolve_step` applies it
+before the env is built, by this rule:
+
+* the step in force (``h``; the env's default, 1 ms on MuJoCo, unless set) already resolves the
+  loop (``h <= max_step``): nothing changes;
+* the user did not set the physics step: it becomes ``h0 / k`` with the smallest integer ``k``
+  such that ``h0 / k <= max_step`` (``h0`` the step in force), so every period that was a whole
+  number of steps stays one; a control period left at its default (one physics step) follows
+  it, an explicit control period must be a whole number of new steps (a hold longer than one
+  step is a sampled-data study; the certificate reports it as such);
+* the user set the physics step (``physics_dt_ms``, a scenario's or an ``extra`` ``physics_dt``)
+  above ``max_step``: ``ValueError`` naming the step needed, unless
+  ``allow_coarse_step=True`` (CLI ``--allow-coarse-step``): then the run goes ahead as set and the
+  certificate lists the unresolved step among its broken hypotheses.
+
+The decision is recorded in ``metrics.json`` under ``"physics_step"``.
 """
 from __future__ import annotations
 
+import dataclasses
+import functools
+import math
 from pathlib import Path
 from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
@@ -25,7 +48,8 @@ from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .episode import run_episode
 
-__all__ = ["Source", "PolicySource", "prepare", "run_conditions", "measure", "describe_run", "rollout", "summary_line"]
+__all__ = ["Source", "PolicySource", "prepare", "run_conditions", "measure", "describe_run", "rollout", "summary_line",
+           "resolve_step", "integrator_of"]
 
 
 @runtime_checkable
@@ -37,6 +61,10 @@ class Source(Protocol):
     (None: the env's); ``policy_for(env)`` -> (``policy(obs) -> action``, description dict),
     raising ValueError if it does not fit the env's plant; ``assess(traj, conditions)`` -> the
     certificate entry ``{kind, bound, measured, holds, applies, reasons, ...}``.
+
+    Optional (read with ``getattr``, not part of the structural check):
+    ``step_requirement(integrator) -> {"max_step": s, ...} | None`` -- the largest physics step
+    (s) that resolves the source's closed loop with that integrator (module docstring).
     """
 
     label: str
@@ -85,6 +113,93 @@ def _as_source(source: Any) -> Source:
                     "assess); build one with controllers.evaluation.load_source")
 
 
+def _env_integrator(u) -> str:
+    """The integrator of a built env in ``controllers.stepsize``'s names (see :func:`integrator_of`)."""
+    model = getattr(u, "model", None)
+    if model is not None and hasattr(model, "opt"):
+        return "rk4" if int(model.opt.integrator) == 1 else "semi_implicit_euler"
+    return "rk4"
+
+
+@functools.lru_cache(maxsize=None)
+def integrator_of(env_id: str) -> str:
+    """The integrator of ``env_id``'s physics in ``controllers.stepsize``'s names: MuJoCo's
+    "Euler" is semi-implicit Euler, its "RK4" and the ODE plants' fixed-step RK4 are "rk4";
+    MuJoCo's implicit integrators treat damping implicitly but the held control input explicitly,
+    so they count as "semi_implicit_euler"."""
+    env = make_env(env_id, {})
+    try:
+        return _env_integrator(env.unwrapped)
+    finally:
+        env.close()
+
+
+def _forced(cfg: EpisodeConfig, kw: Mapping[str, Any]) -> str:
+    """Who set the physics step ("" if nobody: the env's default is in force)."""
+    if cfg.physics_dt_ms is not None:
+        return f"physics_dt_ms = {cfg.physics_dt_ms:g}"
+    if "physics_dt" in cfg.extra:
+        return f"physics_dt = {cfg.extra['physics_dt']!r}"
+    if "physics_dt" in kw:
+        return f"scenario {cfg.scenario!r}"
+    return ""
+
+
+def resolve_step(cfg: EpisodeConfig, sources, *, allow_coarse_step: bool = False) -> tuple[EpisodeConfig, dict | None]:
+    """(config, record): ``cfg`` with the physics step (and a defaulted control period) the
+    sources' ``step_requirement`` needs, by the rule of the module docstring; ``sources`` one
+    source or several (the smallest requirement wins).  ``record`` (None when no source states a
+    requirement) says what was required, chosen and why.  ``ValueError`` names the step needed
+    when the user's step is too coarse, unless ``allow_coarse_step``."""
+    srcs = [_as_source(s) for s in (sources if isinstance(sources, (list, tuple)) else [sources])]
+    integ = None
+    reqs = []
+    for src in srcs:
+        fn = getattr(src, "step_requirement", None)
+        if fn is None:
+            continue
+        integ = integ or integrator_of(cfg.env_id)
+        req = fn(integ)
+        if req is not None and math.isfinite(float(req["max_step"])):
+            reqs.append((float(req["max_step"]), src.label, req))
+    if not reqs:
+        return cfg, None
+    need, label, req = min(reqs, key=lambda t: t[0])
+    plant = plant_info(cfg.env_id)
+    kw = env_kwargs(cfg, defaults=srcs[0].defaults(plant["n_x"]), plant=plant)
+    h = float(kw.get("physics_dt", plant["physics_dt"]))
+    hold = float(kw["control_dt"])
+    hold_default = cfg.control_dt_ms is None and "control_dt" not in cfg.extra and abs(hold - h) <= 1e-12 * h
+    rec = {"required_max_step": need, "source": label, "integrator": integ, "physics_dt": h, "control_dt": hold,
+           **{k: v for k, v in req.items() if k != "max_step"}}
+    need_txt = (f"{label} needs a physics step of at most {need:.4g} s ({need * 1e3:.4g} ms) with {integ} "
+                f"(fastest closed-loop mode |lambda| = {req.get('lambda_max', float('nan')):.4g} 1/s, "
+                f"h |lambda| <= {req.get('bound', '?')})")
+    if h <= need * (1 + 1e-12):
+        rec["decision"] = "resolved"
+        return cfg, rec
+    who = _forced(cfg, kw)
+    if not who:
+        k = math.ceil(h / need * (1 - 1e-12))
+        new = h / k
+        if not hold_default:
+            m = hold / new
+            if abs(m - round(m)) > 1e-9 * m:
+                raise ValueError(f"{need_txt}: the step would be {new:.4g} s, but the control period {hold:g} s is not "
+                                 f"a whole number of such steps; set --physics-dt-ms to a divisor of it")
+        out = dataclasses.replace(cfg, physics_dt_ms=new * 1e3, control_dt_ms=new * 1e3 if hold_default else cfg.control_dt_ms)
+        rec.update(decision=f"physics step {h:g} s -> {new:.4g} s (= {h:g} s / {k})"
+                            + (", control period with it" if hold_default else ""),
+                   physics_dt=new, control_dt=new if hold_default else hold)
+        return out, rec
+    if not allow_coarse_step:
+        raise ValueError(f"{need_txt}; the run's physics step is {h:g} s (set by {who}): use --physics-dt-ms "
+                         f"{need * 1e3:.4g} or smaller, or --allow-coarse-step to run it anyway (the certificate "
+                         "then lists the unresolved step as a broken hypothesis)")
+    rec["decision"] = f"coarse step kept ({who}; allow_coarse_step)"
+    return cfg, rec
+
+
 def prepare(cfg: EpisodeConfig, source: Source, *, video: Mapping | None = None):
     """(env, policy, policy description, env keywords) for one episode of ``source``."""
     plant = plant_info(cfg.env_id)
@@ -130,7 +245,7 @@ def run_conditions(env, traj: Mapping[str, Any], met: Mapping[str, Any], converg
     return {"delay": u.tau, "saturated_steps": met["saturated_steps"], "steps": traj["steps"],
             "noise": noise_on, "disturbance": bool(w.size and np.any(w != 0)),
             "termination": traj["termination"], "converge_tol": converge_tol,
-            "control_dt": u.control_dt, "physics_dt": u.physics_dt,
+            "control_dt": u.control_dt, "physics_dt": u.physics_dt, "integrator": _env_integrator(u),
             "plant": u.plant, "nominal_masses": u.nominal_values()}
 
 
@@ -209,7 +324,7 @@ def _save_npz(stage: StagingDir, traj) -> None:
 def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = None, video: str | Path | None = None,
             fps: float = 30.0, speed: float = 1.0, width: int = 480, height: int = 480, quality: str = "fast",
             plot: bool = True, transient: float | None = None, converge_tol: float = 0.1,
-            title: str | None = None) -> dict[str, Any]:
+            title: str | None = None, allow_coarse_step: bool = False) -> dict[str, Any]:
     """One headless episode of ``source`` (a :class:`Source`); with ``out_dir`` write
     ``metrics.json``, ``trajectory.npz`` and ``trajectory.png`` there (and the video to
     ``video``), all or nothing; ``out_dir`` holds exactly this run afterwards
@@ -217,6 +332,8 @@ def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = 
     Before the episode runs: ``transient`` within the episode and ``converge_tol`` > 0
     (:func:`envs.guards.check_measure_options`), the video path not a special file, and the
     memory the episode needs against what is free (:func:`envs.guards.check_memory`).
+    The physics step follows the source's requirement (:func:`resolve_step`; ``allow_coarse_step``
+    runs a user's coarser step anyway, recorded as a broken hypothesis of the certificate).
 
     Returns ``{"metrics": ..., "traj": ..., "files": [...], "video": stats or None, "env_kwargs": ...}``.
     """
@@ -225,6 +342,7 @@ def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = 
     from .guards import check_measure_options, check_memory, episode_bytes
 
     src = _as_source(source)
+    cfg, step_rec = resolve_step(cfg, src, allow_coarse_step=allow_coarse_step)
     if video is not None:
         check_file_target(video)
     vopt = None if video is None else {"width": width, "height": height}
@@ -245,6 +363,8 @@ def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = 
         met = measure(traj, env, src, transient=transient, converge_tol=converge_tol)
         doc = to_jsonable({"env_id": cfg.env_id, "config": cfg.to_dict(), "policy": desc,
                            "run": describe_run(env, traj), **met})
+        if step_rec is not None:
+            doc["physics_step"] = to_jsonable(step_rec)
         vstats = None
         if rec is not None:
             rec.close(ok=True)

@@ -13,7 +13,9 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
   x0.<i>               initial-state component i                  param.<name>  plant parameter
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
-Episode k of every grid point and design uses seed --seed + k.  --backend ray [--address auto]
+Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up
+follows the designs' fastest closed-loop modes (the smallest requirement; envs.testbed.resolve_step,
+--allow-coarse-step to keep a coarser --physics-dt-ms; grid axes are not re-checked).  --backend ray [--address auto]
 runs the same episodes as Ray tasks (a local Ray, or a cluster); an episode that fails there is a
 failed row, not a crash.  A worker process that dies (OOM
 kill, segfault) has its episode run again on a fresh worker once, then the episode is a failed
@@ -32,8 +34,8 @@ import argparse
 import sys
 
 from controllers.cli import add_policy_args, sources_from_args, user_errors
-from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args,
-                      lqr_weights, run_main)
+from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
+                      config_from_args, lqr_weights, run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -66,16 +68,21 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--linear-color", dest="log_color", action="store_false", help="linear colour scale")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_episode_args(p)
+    add_step_arg(p)
     add_measure_args(p)
     return p
 
 
 def main(argv=None) -> int:
     from envs.sweep import sweep
+    from envs.testbed import resolve_step
 
     args = build_parser().parse_args(argv)
-    cfg = config_from_args(args)
-    res = sweep(cfg, sources_from_args(args, *lqr_weights(args)), args.grid, out_dir=args.out,
+    sources = sources_from_args(args, *lqr_weights(args))
+    cfg, step = resolve_step(config_from_args(args), sources, allow_coarse_step=args.allow_coarse_step)
+    if step is not None and step["decision"] != "resolved":
+        print(f"physics step: {step['decision']} ({step['source']} needs <= {step['required_max_step']:.4g} s)")
+    res = sweep(cfg, sources, args.grid, out_dir=args.out,
                 episodes=args.episodes, workers=args.workers, metric=args.metric, heatmap_axes=args.heatmap_axes,
                 transient=args.transient, converge_tol=args.converge_tol, progress=not args.no_progress,
                 log_color=args.log_color, task_timeout=args.task_timeout, yes=args.yes, backend=args.backend,

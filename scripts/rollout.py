@@ -14,7 +14,9 @@ earlier run's folder is replaced as a whole, a folder with other files is refuse
   trajectory.png  states and references, tracking errors, control inputs (thesis Figs. 3.4-3.6)
 
 The control period defaults to one physics step (1 ms on MuJoCo): the designs are continuous-time
-(the 9-rule manipulator design goes unstable with a 20 ms zero-order hold).  Example (thesis
+(the 9-rule manipulator design goes unstable with a 20 ms zero-order hold).  The physics step is
+refined (1 ms / k) when the design's fastest closed-loop mode needs it; a --physics-dt-ms that is too
+coarse is refused with the step needed unless --allow-coarse-step (envs.testbed.resolve_step).  Example (thesis
 Sec. 3.5.1):
     python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 --Q 25e3 --R 0.5 \\
         --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json
@@ -27,8 +29,8 @@ import argparse
 import sys
 
 from controllers.cli import add_policy_args, source_from_args, user_errors
-from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_video_args,
-                      config_from_args, lqr_weights, run_main)
+from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
+                      add_video_args, config_from_args, lqr_weights, run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_env_arg(p)
     add_policy_args(p)
     add_episode_args(p)
+    add_step_arg(p)
     add_measure_args(p)
     p.add_argument("--out", default="runs/rollout", metavar="DIR", help=OUT_DIR_HELP + " (default runs/rollout)")
     p.add_argument("--no-plot", action="store_true", help="skip trajectory.png")
@@ -50,7 +53,8 @@ def main(argv=None) -> int:
     cfg = config_from_args(args)
     res = rollout(cfg, source_from_args(args, *lqr_weights(args)), out_dir=args.out, video=args.video, fps=args.fps,
                   speed=args.speed, width=args.width, height=args.height, quality=args.quality,
-                  plot=not args.no_plot, transient=args.transient, converge_tol=args.converge_tol)
+                  plot=not args.no_plot, transient=args.transient, converge_tol=args.converge_tol,
+                  allow_coarse_step=args.allow_coarse_step)
     print(summary_line(res["metrics"]))
     for f in res["files"]:
         print(f"wrote {f}")

@@ -1,0 +1,113 @@
+"""The testbed picks or refuses the physics step a design's fastest closed-loop mode needs
+(envs.testbed.resolve_step, controllers.stepsize.step_requirement, rollout.py --allow-coarse-step).
+
+The design: fixed-LF H-infinity tracking (Thm 4.6) for the pendulum (4.81) at rho^2 = 0.05 with
+the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains diverge at 1 ms).
+"""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controllers.evaluation import DesignSource
+from controllers.lmi import hinf_tracking
+from controllers.stepsize import STEP_BOUNDS
+from envs.config import EpisodeConfig
+from envs.testbed import integrator_of, resolve_step, rollout
+from models.library import get_model
+
+AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
+DR_482 = np.array([[0.0], [1.0]])
+ENV = "TSFuzzy/CartPole-v0"
+
+
+@pytest.fixture(scope="module")
+def fast_design():
+    m = get_model("pendulum_2rule")
+    return hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, rho2=0.05, gain_limits=(0.001, 10.0))
+
+
+def _lambda_max(d) -> float:
+    """Independent: max |eig(A_i(theta) + B_i(theta) K1_j)| over rules and the parameter box."""
+    import itertools
+    m = d.model
+    best = 0.0
+    for v in itertools.product(*m.parametric.theta_box.tolist()):
+        A, B = m.parametric.at(m.A, m.B, v)
+        for i in range(m.n_rules):
+            for j in range(m.n_rules):
+                best = max(best, np.abs(np.linalg.eigvals(A[i] + B[i] @ d.gains["K1"][j])).max())
+    return float(best)
+
+
+def test_unset_step_is_refined_to_a_divisor_of_the_default(fast_design):
+    lam = _lambda_max(fast_design)
+    assert lam > 1.5e3                       # a 1 ms explicit step cannot resolve it (h |lambda| > 1.5)
+    assert integrator_of(ENV) == "semi_implicit_euler"
+    src = DesignSource(fast_design, "fixed_lf")
+    cfg0 = EpisodeConfig(ENV, scenario="thesis_4.5.2", duration=0.05)
+    cfg, rec = resolve_step(cfg0, src)
+    need = STEP_BOUNDS["semi_implicit_euler"] / lam
+    assert rec["required_max_step"] == pytest.approx(need, rel=1e-9)
+    k = int(np.ceil(1e-3 / need))            # the rule: 1 ms / k, k the smallest integer that resolves it
+    assert cfg.physics_dt_ms == pytest.approx(1.0 / k) and cfg.control_dt_ms == pytest.approx(1.0 / k)
+    assert (1e-3 / k) * lam <= 1.5 < (1e-3 / (k - 1)) * lam
+    res = rollout(cfg0, src, plot=False)      # the rollout applies the same rule itself
+    doc = res["metrics"]
+    assert doc["run"]["physics_dt"] == pytest.approx(1e-3 / k) and doc["run"]["control_dt"] == pytest.approx(1e-3 / k)
+    assert doc["physics_step"]["decision"].startswith("physics step 0.001 s -> ")
+    assert not any("does not resolve" in r for r in doc["certificate"]["reasons"])
+
+
+def test_explicit_control_period_stays_a_whole_number_of_steps(fast_design):
+    src = DesignSource(fast_design, "fixed_lf")
+    cfg, rec = resolve_step(EpisodeConfig(ENV, duration=0.05, control_dt_ms=1.0), src)
+    assert cfg.control_dt_ms == 1.0 and 1.0 / cfg.physics_dt_ms == pytest.approx(round(1.0 / cfg.physics_dt_ms))
+    with pytest.raises(ValueError, match="not a whole number"):
+        resolve_step(EpisodeConfig(ENV, duration=0.05, control_dt_ms=0.7), src)
+
+
+def test_forced_coarse_step_is_refused_or_reported(fast_design):
+    src = DesignSource(fast_design, "fixed_lf")
+    cfg = EpisodeConfig(ENV, scenario="thesis_4.5.2", duration=0.02, physics_dt_ms=1.0)
+    with pytest.raises(ValueError, match=r"fixed_lf needs a physics step of at most 0\.000510\d* s.*"
+                                         r"physics_dt_ms = 1.*--allow-coarse-step"):
+        rollout(cfg, src, plot=False)
+    res = rollout(cfg, src, plot=False, allow_coarse_step=True)
+    doc = res["metrics"]
+    assert doc["run"]["physics_dt"] == pytest.approx(1e-3)
+    assert "allow_coarse_step" in doc["physics_step"]["decision"]
+    cert = doc["certificate"]
+    assert cert["applies"] is False
+    assert any("physics step 1 ms does not resolve the fastest closed-loop mode" in r for r in cert["reasons"])
+
+
+def test_resolved_step_changes_nothing(gc_design):
+    """The Sec. 3.5.1 design's fastest mode (|lambda| ~ 7e2 1/s) is resolved at 1 ms: config as given."""
+    cfg0 = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
+    cfg, rec = resolve_step(cfg0, DesignSource(gc_design))
+    assert cfg is cfg0 and rec["decision"] == "resolved" and rec["required_max_step"] > 1e-3
+
+
+def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
+    path = tmp_path / "fast.json"
+    fast_design.save(path)
+    spec = importlib.util.spec_from_file_location(
+        "_script_rollout_step", Path(__file__).resolve().parents[2] / "scripts" / "rollout.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    out = tmp_path / "run"
+    argv = [ENV, "--design", str(path), "--duration", "0.02", "--physics-dt-ms", "1", "--out", str(out), "--no-plot"]
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: mod.main(argv), user_errors())
+    assert ex.value.code == 2 and not out.exists()
+    assert "needs a physics step of at most" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: mod.main(argv + ["--allow-coarse-step"]), user_errors())
+    assert ex.value.code == 0 and (out / "metrics.json").exists()
