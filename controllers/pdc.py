@@ -109,17 +109,21 @@ class PDCPolicy:
         if self._grid is not None:
             from models.fuzzy import TRANSFORMS, Triangular
 
-            plan = []
-            for p in rule_base.premises:
-                sets = list(p.sets.values())
-                if not all(isinstance(mf, Triangular) for mf in sets):
-                    plan = None
-                    break
-                l = np.array([np.nan if mf.left is None else mf.left for mf in sets])
-                r = np.array([np.nan if mf.right is None else mf.right for mf in sets])
-                c = np.array([mf.center for mf in sets])
-                plan.append((sidx[p.state], TRANSFORMS[p.transform], (l, c, r, np.isnan(l), np.isnan(r))))
-            self._batch_grid = None if plan is None else tuple(plan)
+            sets = [list(p.sets.values()) for p in rule_base.premises]
+            if all(isinstance(mf, Triangular) for ss in sets for mf in ss):
+                # all sets of all premises side by side; a missing left (right) side is -inf (+inf)
+                # over a width of 1, so that its ramp saturates at 1 (see _batch_firing)
+                flat = [mf for ss in sets for mf in ss]
+                L = np.array([-np.inf if mf.left is None else mf.left for mf in flat])
+                C = np.array([mf.center for mf in flat])
+                R = np.array([np.inf if mf.right is None else mf.right for mf in flat])
+                CL = np.array([1.0 if mf.left is None else mf.center - mf.left for mf in flat])
+                RC = np.array([1.0 if mf.right is None else mf.right - mf.center for mf in flat])
+                tfs = [TRANSFORMS[p.transform] for p in rule_base.premises]
+                cols = np.array([sidx[p.state] for p, ss in zip(rule_base.premises, sets) for _ in ss])
+                ident = all(p.transform == "identity" for p in rule_base.premises)
+                per = tuple((sidx[p.state], tf, len(ss)) for p, tf, ss in zip(rule_base.premises, tfs, sets))
+                self._batch_grid = (cols, ident, per, L, C, R, CL, RC, len(sets[0]))
         self.feedforward = feedforward
         self.saturation = None
         if saturation is not None:
@@ -214,12 +218,12 @@ class PDCPolicy:
         if self._obs_offset is not None:
             D = O.copy()
             D[:, : self._min_obs] -= self._obs_offset
-        Xs = D[:, self.obs_index[: self.n_states]]
-        w = self._batch_firing(D) if self._batch_grid is not None else self.rule_base.firing_strengths(Xs)
+        Xs = None if self._batch_grid is not None else D[:, self.obs_index[: self.n_states]]
+        w = self._batch_firing(D) if Xs is None else self.rule_base.firing_strengths(Xs)
         total = w.sum(axis=1)
-        bad = ~(total > 0.0)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
+        if not (total > 0.0).all():
+            Xs = D[:, self.obs_index[: self.n_states]]
+            k = int(np.flatnonzero(~(total > 0.0))[0])
             raise ValueError(f"row {k}: no rule fires at plant state {Xs[k].tolist()}: outside the rule base's "
                              "support (or the observation is not finite)")
         mu = w / total[:, None]
@@ -230,9 +234,8 @@ class PDCPolicy:
             u = u + self.u_eq
         if self.feedforward is not None:
             u = u + np.array([np.asarray(self.feedforward(o), dtype=float).reshape(self.n_inputs) for o in O])
-        fin = np.isfinite(u).all(axis=1)
-        if not fin.all():
-            k = int(np.flatnonzero(~fin)[0])
+        if not np.isfinite(u).all():
+            k = int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])
             raise ValueError(f"row {k}: control is not finite ({u[k].tolist()}) at observation {O[k].tolist()}")
         self.n_calls += O.shape[0]
         if self.saturation is not None:
@@ -243,18 +246,33 @@ class PDCPolicy:
         return u
 
     def _batch_firing(self, D: np.ndarray) -> np.ndarray:
-        """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of a
-        premise at once: the formulas of ``Triangular.scalar`` (so the memberships equal the
-        per-call path's), w = outer product of the premise memberships (first premise slowest)."""
-        out = None
-        for k, tf, (l, c, r, lnone, rnone) in self._batch_grid:
-            z = tf(D[:, k])[:, None]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                up = np.where(lnone, 1.0, np.where(z <= l, 0.0, (z - l) / (c - l)))
-                down = np.where(rnone, 1.0, np.where(z >= r, 0.0, (r - z) / (r - c)))
-            mu = np.where(z <= c, up, down)
-            out = mu if out is None else (out[:, :, None] * mu[:, None, :]).reshape(len(D), -1)
-        return out
+        """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of
+        all premises in one pass: ramps (z - l)/(c - l) and (r - z)/(r - c) clipped to [0, 1]
+        (the values of ``Triangular.scalar``: 0 beyond the foot, the same quotient between; a
+        missing side has its ramp at 1), the rising one where z <= c; w = outer product of the
+        premise memberships (first premise slowest)."""
+        cols, ident, per, L, C, R, CL, RC, s1 = self._batch_grid
+        if ident:
+            Z = np.ascontiguousarray(D[:, cols])    # (column indexing gives a Fortran-ordered array)
+        else:
+            Z = np.empty((len(D), len(cols)))
+            j = 0
+            for k, tf, s in per:
+                Z[:, j: j + s] = tf(D[:, k])[:, None]
+                j += s
+        with np.errstate(invalid="ignore"):      # (an infinite z on a missing side: NaN)
+            up = np.subtract(Z, L)
+            up /= CL
+            np.maximum(up, 0.0, out=up)
+            np.minimum(up, 1.0, out=up)
+            down = np.subtract(R, Z)
+            down /= RC
+            np.maximum(down, 0.0, out=down)
+            np.minimum(down, 1.0, out=down)
+        mu = np.where(Z <= C, up, down)
+        if len(per) == 1:
+            return mu
+        return (mu[:, :s1, None] * mu[:, None, s1:]).reshape(len(D), -1)
 
     def same_law(self, other) -> bool:
         """True if ``other`` is a PDC policy computing the same law (rule base, gains, layout,

@@ -1,0 +1,251 @@
+"""Episodes and sweeps on the vector env: :func:`run_episodes` (N episodes in lockstep, each
+trajectory in the format of :func:`envs.run_episode`) and :func:`run_tasks_vector` (the sweep's
+``backend="vector"``)."""
+from __future__ import annotations
+
+import time
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .env import TSFuzzyVectorEnv
+
+__all__ = ["run_episodes", "run_tasks_vector"]
+
+
+def _batch_policy(policies: list):
+    """One callable (M, n_obs) -> (M, m) for the rows, if every policy is the same batched PDC law."""
+    p0 = policies[0]
+    batch = getattr(p0, "batch", None)
+    if batch is None or any(getattr(p, "estimate", None) is not None for p in policies):
+        return None
+    same = getattr(p0, "same_law", None)
+    if same is None or not all(p is p0 or same(p) for p in policies[1:]):
+        return None
+    return batch
+
+
+def _policies(source_or_policies, envs) -> list:
+    N = len(envs)
+    if hasattr(source_or_policies, "policy_for"):
+        return [source_or_policies.policy_for(e)[0] for e in envs]
+    if callable(source_or_policies):
+        return [source_or_policies] * N
+    policies = list(source_or_policies)
+    if len(policies) != N:
+        raise ValueError(f"give one policy or {N}, got {len(policies)}")
+    return policies
+
+
+def _actions(batch, policies, O, idx, nu):
+    """Actions of the rows ``idx`` (observations ``O``) and {row: reason} of failing policies."""
+    fail: dict[int, str] = {}
+    if batch is not None:
+        try:
+            return np.asarray(batch(O), dtype=float).reshape(idx.size, nu), fail
+        except ValueError:
+            pass                             # find the failing rows with the per-row calls
+    A = np.empty((idx.size, nu))
+    for j, i in enumerate(idx.tolist()):
+        try:
+            A[j] = np.asarray(policies[i](O[j]), dtype=float).reshape(nu)
+        except ValueError as exc:
+            fail[j] = f"policy: {' '.join(str(exc).split())}"
+            A[j] = 0.0
+    return A, fail
+
+
+def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None, source_or_policies: Any, *,
+                 seeds: Sequence[int | None] | None = None, max_steps: int | None = None, batch: bool = True):
+    """Run one episode per env in lockstep; return (sub-envs, trajectories) with each trajectory
+    in the format of :func:`envs.run_episode` (same keys; ``wall_s`` is the batch's wall time
+    divided by N).
+
+    ``env_id_or_venv``: an id (then ``env_kwargs`` lists the N envs' keywords) or a
+    :class:`TSFuzzyVectorEnv`.  ``source_or_policies``: a source (``policy_for(env)`` per env),
+    one callable for all, or N callables.  If every env's policy is the same PDC law with a
+    ``batch`` method it is called once per step for all live envs; otherwise each policy is
+    called per row (stateful policies: ``reset()`` at the start, as in ``run_episode``;
+    ``batch=False`` forces the per-row calls: then every trajectory is the single env's bit for
+    bit, not only to rounding).  A policy raising ValueError or returning a non-finite action
+    ends that env's episode with termination "policy: <message>".  The episodes last at most
+    the env's horizon, its ``max_episode_steps`` and ``max_steps``.
+    """
+    t0 = time.perf_counter()
+    if isinstance(env_id_or_venv, TSFuzzyVectorEnv):
+        venv = env_id_or_venv
+    else:
+        kws = list(env_kwargs or [])
+        if not kws:
+            raise ValueError("run_episodes needs at least one env's keywords")
+        venv = TSFuzzyVectorEnv(env_id_or_venv, len(kws), per_env=kws)
+    N = venv.num_envs
+    envs = venv.envs
+    policies = _policies(source_or_policies, envs)
+    _, info = venv.reset(seed=list(seeds) if seeds is not None else None)
+    seen = set()
+    for p in policies:
+        if id(p) not in seen and callable(getattr(p, "reset", None)):
+            p.reset()
+        seen.add(id(p))
+    batch = _batch_policy(policies) if batch else None
+    T = venv.max_steps if max_steps is None else min(int(max_steps), venv.max_steps)
+    if venv.max_episode_steps is not None:
+        T = min(T, venv.max_episode_steps)
+    ns, nx, nu = venv.n_state, venv.n_x, venv.n_u
+    nb = len(venv.mass_names)
+    nw = info["w"].shape[1] if "w" in info else 0
+    # env-major records (each trajectory contiguous; a step writes column kk)
+    Tt = np.empty((N, T + 1))
+    X = np.empty((N, T + 1, ns))
+    XR = np.empty((N, T + 1, nx))
+    U = np.empty((N, T + 1, nu))
+    UC = np.empty((N, T + 1, nu))
+    UR = np.empty((N, T + 1, nu))
+    W = np.zeros((N, T + 1, nw))
+    RW = np.zeros((N, T + 1))
+    Mrec = np.empty((N, T + 1, nb))
+    Tt[:, 0], X[:, 0], XR[:, 0], U[:, 0], UC[:, 0], UR[:, 0] = info["t"], info["x"], info["x_r"], info["u"], 0.0, 0.0
+    if nw:
+        W[:, 0] = info["w"]
+    Mrec[:, 0] = info["masses"]
+    steps = np.zeros(N, dtype=np.int64)      # steps taken by the envs that ended (set at the end)
+    term_reason = [""] * N
+    active = np.ones(N, dtype=bool)
+    n_active = N
+    sched = [i for i, e in enumerate(envs) if e._pert.sched]
+    dist = [i for i, e in enumerate(envs) if e._dist.mode is not None]
+    all_idx = np.arange(N)
+    tph = venv.physics_dt
+    k = 0
+    while k < T and n_active:
+        full = n_active == N
+        idx = all_idx if full else np.flatnonzero(active)
+        O = venv._obs.copy() if full else venv._obs[idx]
+        A, fail = _actions(batch, policies, O, idx, nu)
+        if fail:
+            for j, msg in fail.items():
+                i = int(idx[j])
+                term_reason[i] = msg
+                active[i] = False
+                steps[i] = k
+            n_active -= len(fail)
+            keep = np.array([j not in fail for j in range(idx.size)])
+            idx, A = idx[keep], A[keep]
+            if idx.size == 0:
+                continue
+        cost, te, tr, uc = venv._step_idx(idx, A)
+        kk = k + 1
+        nonfinite = None if np.isfinite(A).all() else ~np.isfinite(A).all(axis=1)
+        if nonfinite is None and idx.size == N:  # every env stepped: whole blocks
+            np.multiply(venv._kphys, tph, out=Tt[:, kk])
+            X[:, kk], XR[:, kk], U[:, kk], UC[:, kk], UR[:, kk] = venv._Xinfo, venv._XR, venv._U_app, uc, A
+            np.negative(cost, out=RW[:, kk])
+        else:
+            stepped = slice(None) if nonfinite is None else ~nonfinite
+            si = idx[stepped]
+            Tt[si, kk] = venv._kphys[si] * tph
+            X[si, kk] = venv._Xinfo[si]
+            XR[si, kk] = venv._XR[si]
+            U[si, kk] = venv._U_app[si]
+            UC[si, kk] = uc[stepped]
+            UR[si, kk] = A[stepped]
+            RW[si, kk] = -cost[stepped]
+        if sched:
+            Mrec[:, kk] = Mrec[:, kk - 1]
+            for i in sched:
+                Mrec[i, kk] = venv._masses[i]
+        if nw and dist:
+            W[:, kk] = W[:, kk - 1]
+            for i in dist:
+                W[i, kk] = envs[i]._w_last
+        if nonfinite is not None or te.any() or tr.any():
+            done = te | tr
+            if nonfinite is not None:
+                done |= nonfinite
+            for j in np.flatnonzero(done).tolist():
+                i = int(idx[j])
+                term_reason[i] = venv._reason[i]
+                active[i] = False
+                steps[i] = k if (nonfinite is not None and nonfinite[j]) else kk
+                n_active -= 1
+        k += 1
+    steps[active] = k
+    if not sched:                            # masses constant over each episode
+        Mrec[:, 1:] = Mrec[:, :1]
+    if nw and not dist:                      # no disturbance: w stays at its first value
+        W[:, 1:] = W[:, :1]
+    venv.sync()
+    wall = (time.perf_counter() - t0) / N
+    trajs = []
+    for i in range(N):
+        n1 = int(steps[i]) + 1
+        uc_i, ur_i = UC[i, :n1], UR[i, :n1]
+        sat = np.zeros(n1, dtype=bool)
+        sat[1:] = np.any(uc_i[1:] != ur_i[1:], axis=1)
+        trajs.append({"t": Tt[i, :n1].copy(), "x": X[i, :n1].copy(), "x_r": XR[i, :n1].copy(),
+                      "u": U[i, :n1].copy(), "u_cmd": uc_i.copy(), "u_raw": ur_i.copy(), "w": W[i, :n1].copy(),
+                      "reward": RW[i, :n1].copy(), "masses": Mrec[i, :n1].copy(), "mass_names": venv.mass_names,
+                      "saturated": sat, "termination": term_reason[i], "steps": n1 - 1, "max_steps": T,
+                      "wall_s": wall})
+    return envs, trajs
+
+
+# ---------------------------------------------------------------------- sweeps
+def run_tasks_vector(tasks: Sequence[Any], initargs: tuple, progress: bool = True, *, batch_size: int = 64,
+                     log=None) -> list[dict[str, Any]]:
+    """The sweep's tasks (:mod:`envs.sweep`, ``backend="vector"``) in lockstep batches of up to
+    ``batch_size`` episodes of one source and one time grid, in this process.  Policies are called
+    per row, so every episode is the single env's bit for bit and results.csv is byte-identical
+    to the local backend's.  A task whose env or policy cannot be built is a failed result."""
+    import sys
+
+    from models.io import to_jsonable
+
+    from ..grid import apply_field
+    from ..testbed import measure
+
+    env_id, sources, base_kw, axes, plant, transient, converge_tol = initargs
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), desc="episodes (vector)", unit="ep", file=sys.stderr, dynamic_ncols=True)
+    groups: dict[tuple, list] = {}
+    kws = {}
+    for tk in tasks:
+        kw = base_kw
+        for (name, _), v in zip(axes, tk.point):
+            kw = apply_field(kw, name, v, plant)
+        kws[tk.index] = kw
+        key = (tk.source, repr(kw.get("t_final")), repr(kw.get("control_dt")), repr(kw.get("physics_dt")))
+        groups.setdefault(key, []).append(tk)
+    results = []
+    try:
+        for (si, *_), tks in groups.items():
+            src = sources[si]
+            for c in range(0, len(tks), int(batch_size)):
+                chunk = tks[c: c + int(batch_size)]
+                try:
+                    venv = TSFuzzyVectorEnv(env_id, len(chunk), per_env=[kws[t.index] for t in chunk])
+                except ValueError as exc:
+                    for t in chunk:
+                        results.append({"index": t.index, "source": t.source, "point": t.point, "seed": t.seed,
+                                        "failed": f"ValueError: {exc}"})
+                    continue
+                try:
+                    pols = [src.policy_for(e)[0] for e in venv.envs]
+                    subs, trajs = run_episodes(venv, None, pols, seeds=[t.seed for t in chunk], batch=False)
+                    for t, env, tr in zip(chunk, subs, trajs):
+                        met = measure(tr, env, src, transient=transient, converge_tol=converge_tol)
+                        results.append({"index": t.index, "source": t.source, "point": t.point, "seed": t.seed,
+                                        "metrics": to_jsonable(met), "wall_s": tr["wall_s"]})
+                finally:
+                    venv.close()
+                if bar is not None:
+                    bar.update(len(chunk))
+    finally:
+        if bar is not None:
+            bar.close()
+    results.sort(key=lambda r: r["index"])
+    return results
