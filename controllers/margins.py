@@ -50,6 +50,11 @@ form B_i(theta) = theta_c B_i + sqrt(theta_r) B_i F sqrt(theta_r), ||F|| <= 1
 cart-pole's identification bounds) keeps it: the mass terms are appended.  The robust theorem
 with the gains fixed (:func:`controllers.lmi.robust.robust_stability_of_gains`, Thm 4.1) then
 certifies the whole box; :func:`certified_mass_margin` bisects its upper (or lower) end.
+
+Disturbance gain (:func:`certified_disturbance_margin`): closed form from an H-infinity
+design's dissipation inequality (Thm 4.4 eq. 4.32, Thm 4.6 eq. 4.50) -- the gain at which a
+stated bound on the output energy, and the model's state domain, are still certified (the
+function's docstring has the equations).
 """
 from __future__ import annotations
 
@@ -69,7 +74,7 @@ from .lmi.search import NotCertifiedAtStart, Unbounded, bisect_max, probe_soluti
 
 __all__ = ["CertifiedMargin", "gains_of", "delay_stability", "certified_delay_margin", "mass_scale_stability",
            "certified_mass_margin", "RIGID_BODY_PLANTS", "mass_bodies", "mass_scaled_matrices", "mass_box_model",
-           "mass_box_stability"]
+           "mass_box_stability", "certified_disturbance_margin"]
 
 #: plants whose non-input forces all scale with the masses (B -> B / s is exact)
 RIGID_BODY_PLANTS = ("two_link", "cartpole")
@@ -433,3 +438,87 @@ def certified_mass_margin(model: TSModel, K, *, direction: str = "up", body: str
     return CertifiedMargin(key, theorem_txt, v, (v, b),
                            f"certified for {body} mass scales in [{v:.5g}, 1], not [{b:.5g}, 1]",
                            [(1.0 / q, o) for q, o in res.probes], settings)
+
+
+# ----------------------------------------------------------------------------- disturbance gain
+def certified_disturbance_margin(design, w_energy: float, *, energy_bound: float | None = None,
+                                 x0=None, r_energy: float = 0.0, domain: bool = True) -> CertifiedMargin:
+    """Largest disturbance gain g (w = g w0) certified by an H-infinity design's L2-gain bound.
+
+    Thm 4.4 (eq. 4.32, bound kind ``gamma2``) and Thm 4.6 (eq. 4.50, ``rho2``) prove, with
+    V = xb' P xb their Lyapunov function, the dissipation inequality
+    dV/dt + z'Qz - gamma^2 (w'w + r'r) <= 0 (z = C x for Thm 4.4, the tracking error for 4.6;
+    r'r only for 4.6), so over any horizon
+
+        int z'Qz dt <= V(0) + gamma^2 (g^2 E_w + E_r)                                  (E)
+        V(xb(t))    <= V(0) + gamma^2 (g^2 E_w + E_r)  for every t                     (V)
+
+    with E_w = int w0'w0 dt (``w_energy``, the disturbance at gain 1 over the run) and E_r the
+    reference energy (``r_energy``).  An energy bound B on int z'Qz (``energy_bound``) is
+    therefore certified for g <= g_E = sqrt((B - V(0) - gamma^2 E_r) / (gamma^2 E_w)).  The
+    theorem covers the plant only where the T-S model does, inside its state domain; by (V)
+    the state stays in the ellipsoid V <= c(g), whose extent along x_k is sqrt(c (P^-1)_kk), so
+    (Thm 4.4, ``domain=True``) the domain |x_k| <= d_k (bounded coordinates) is certified for
+    g <= g_D = sqrt((min_k d_k^2 / (P^-1)_kk - V(0)) / (gamma^2 E_w)).  The certified margin is
+    min(g_E, g_D) (either alone if only one applies).  ``x0``: xb(0) in the design's Lyapunov
+    coordinates (default 0, the theorems' own L2-gain setting)."""
+    kind = (design.bound or {}).get("kind")
+    if kind not in ("gamma2", "rho2") or "C_bar" in (design.params or {}):
+        raise ValueError(f"certified disturbance margins need an H-infinity bound of Thm 4.4 (gamma2) or Thm 4.6 "
+                         f"(rho2); design {design.theorem!r} has bound kind {kind!r}")
+    if not (isinstance(w_energy, (int, float, np.floating)) and math.isfinite(w_energy) and w_energy > 0):
+        raise ValueError(f"w_energy must be a positive number (the disturbance's energy at gain 1), got {w_energy!r}")
+    if energy_bound is not None and not (math.isfinite(energy_bound) and energy_bound > 0):
+        raise ValueError(f"energy_bound must be a positive number, got {energy_bound!r}")
+    if not (math.isfinite(r_energy) and r_energy >= 0):
+        raise ValueError(f"r_energy must be a number >= 0, got {r_energy!r}")
+    g2 = float(design.bound["value"])
+    P = np.asarray(design.lyapunov["P"], dtype=float)
+    xb0 = np.zeros(P.shape[0]) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    if xb0.shape != (P.shape[0],):
+        raise ValueError(f"x0 must have {P.shape[0]} entries (the design's Lyapunov coordinates), got {xb0.shape}")
+    V0 = float(xb0 @ P @ xb0)
+    eq = "Thm 4.4 (eq. 4.32)" if kind == "gamma2" else "Thm 4.6 (eq. 4.50)"
+    settings = {"gamma2": g2, "w_energy": float(w_energy), "r_energy": float(r_energy), "V0": V0,
+                "energy_bound": energy_bound}
+    cands = {}
+    notes = []
+    if energy_bound is not None:
+        num = energy_bound - V0 - g2 * r_energy
+        cands["energy"] = math.sqrt(num / (g2 * w_energy)) if num > 0 else None
+        if num <= 0:
+            notes.append(f"the energy bound {energy_bound:g} is not certified even without disturbance "
+                         f"(V(0) + gamma^2 E_r = {V0 + g2 * r_energy:.4g})")
+    if domain and kind == "gamma2":
+        Pinv = np.linalg.inv(P)
+        box = design.model.domain.state if design.model.domain is not None else None
+        lim = []
+        if box is not None:
+            for k, (lo, hi) in enumerate(box):
+                d = min(-float(lo), float(hi))
+                if math.isfinite(d):
+                    lim.append((d * d / Pinv[k, k], k))
+        if lim:
+            cmax, kmin = min(lim)
+            num = cmax - V0
+            cands["domain"] = math.sqrt(num / (g2 * w_energy)) if num > 0 else None
+            settings["domain_state"] = int(kmin)
+            if num <= 0:
+                notes.append("x(0) is not inside a level set of V within the model's domain")
+        else:
+            notes.append("the model's domain bounds no state: only the energy bound applies")
+    elif domain:
+        notes.append("the domain ellipsoid is in tracking coordinates (Thm 4.6): not used")
+    if not cands:
+        raise ValueError("nothing to certify: give energy_bound and/or a model with a bounded state domain")
+    settings.update({f"g_{k}": v for k, v in cands.items()})
+    if any(v is None for v in cands.values()):
+        return CertifiedMargin("disturbance_gain", eq + ", L2-gain dissipation", None, (None, 0.0),
+                               "; ".join(notes) or "not certified", [], settings)
+    which = min(cands, key=cands.get)
+    v = cands[which]
+    msg = (f"certified for disturbance gains up to {v:.5g} (limited by the {which} bound; "
+           + ", ".join(f"g_{k} = {c:.5g}" for k, c in cands.items()) + ")")
+    if notes:
+        msg += "; " + "; ".join(notes)
+    return CertifiedMargin("disturbance_gain", eq + ", L2-gain dissipation", v, (v, v), msg, [], settings)

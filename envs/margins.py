@@ -20,7 +20,9 @@ protocol; ``envs`` never imports ``controllers``):
 
 Criteria (``criterion=``): ``"converged"`` (the metric of :mod:`envs.metrics`),
 ``"error<=B"`` (error after the transient at most B), ``"certificate"`` (the source's
-certificate holds), ``"decaying"`` (the peak of max_i |e_i| over the last quarter of the run is
+certificate holds), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
+certificate's measured output / error energy, int z'Qz dt, is at most B -- the quantity
+:func:`controllers.margins.certified_disturbance_margin` certifies), ``"decaying"`` (the peak of max_i |e_i| over the last quarter of the run is
 below that over the second quarter: the loop is asymptotically stable however slowly, the
 criterion a closed-form stability margin refers to), ``"not_diverged"``, or a callable
 ``metrics -> bool``.  Performance measures (``performance=``): ``"J_ratio"`` (the certificate's
@@ -99,8 +101,24 @@ def criterion(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], bool]]:
             raise ValueError(f"criterion {spec!r}: the bound must be a positive number")
         return s, lambda m: (not m["diverged"]) and m["error_after_transient"] is not None \
             and m["error_after_transient"] <= bound
+    if s.startswith("energy<="):
+        try:
+            bound = float(s[len("energy<="):])
+        except ValueError:
+            raise ValueError(f"criterion {spec!r}: use energy<=B with a number B") from None
+        if not (bound > 0 and math.isfinite(bound)):
+            raise ValueError(f"criterion {spec!r}: the bound must be a positive number")
+
+        def energy(m):
+            c = m.get("certificate") or {}
+            e = c.get("output_energy", c.get("error_energy"))
+            if c.get("kind") not in ("gamma2", "rho2"):
+                raise ValueError(f"criterion {spec!r} needs an H-infinity certificate (gamma2 / rho2), got "
+                                 f"{c.get('kind')!r}")
+            return bool(m.get("completed", True)) and e is not None and math.isfinite(e) and e <= bound
+        return s, energy
     raise ValueError(f"unknown criterion {spec!r}; criteria: converged, not_diverged, decaying, certificate, "
-                     "error<=B, or a callable metrics -> bool")
+                     "error<=B, energy<=B, or a callable metrics -> bool")
 
 
 def performance(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], float]]:
