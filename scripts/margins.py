@@ -3,21 +3,30 @@
 worst case over a perturbation box.
 
     python scripts/margins.py ENV_ID --design a.json [--design b.json] [--gain "[[...]]" --model NAME]
-        [--parameter delay_ms|mass|mass.<body>|disturbance_gain] [--start 0] --limit 40 [--resolution 1]
-        [--criterion converged|decaying|not_diverged|certificate|error<=B]
+        [--parameter delay_ms|mass|mass.<body>|disturbance_gain ...] [--start 0] --limit 40 [--resolution 1]
+        [--criterion converged|decaying|not_diverged|certificate|error<=B|energy<=B]
+        [--theorem both|quadratic|robust] [--energy-bound B]
         [--worst-case FIELD=lo:hi ...] [--performance J_ratio|METRIC] [--mesh 3] [--levels 2]
+        [--worst-method subdivision|nelder-mead|l-bfgs-b|direct|differential_evolution] [--max-evals 60]
         [--points-per-round K] [--vector] [set-up flags] --out DIR
 
-Measured (envs.margins.margin): the furthest value from --start towards --limit at which the
-criterion holds, on a lattice of --resolution (one physics step for delays by default), with the
-bracket [held, failed].  Certified (controllers.margins): for --parameter delay_ms, the largest
-tau_bar for which seed 003 eq. (18) (rows 1-4, (21)) holds with the design's gains fixed (K1 for
-a tracking law), best over a few (d2, d3); for --parameter mass, the largest scale s with every
-mass in [1, s] x nominal certified by quadratic stability of the B_i / s models (two-link,
-cart-pole).  Worst case (envs.margins.worst_case): a mesh over the box, then adaptive
-subdivision around the worst cells.  --vector runs each round's points in lockstep on the vector
-env (envs.vector).  Writes DIR/margins.json and DIR/margins.png; prints the table "certified vs
-measured".
+Measured (envs.margins.margin): for each --parameter (repeatable; --start/--limit/--resolution
+given once for all or once per parameter), the furthest value from --start towards --limit at
+which the criterion holds, on a lattice of --resolution (one physics step for delays by default),
+with the bracket [held, failed].  A --limit below --start searches downwards (lighter masses).
+Certified (controllers.margins), with the design's gains fixed (K1 for a tracking law):
+delay_ms -- the largest tau_bar of seed 003 eq. (18) (rows 1-4, (21)), best over a few (d2, d3);
+mass -- every mass times s in [1, s] (or [s, 1]): quadratic stability of the B_i / s models
+(--theorem quadratic) and Thm 4.1 over the box as norm-bounded uncertainty (robust);
+mass.<body> -- one body, Thm 4.1 over the box from the plant's equations at the rule centres
+(two-link, cart-pole); disturbance_gain -- for an H-infinity design (Thm 4.4 / 4.6) the gain up
+to which the energy bound --energy-bound B on int z'Qz dt and the model's domain are certified
+by the dissipation inequality (E_w measured from the run at gain 1; use --criterion energy<=B
+for the measured side).  Worst case (envs.margins.worst_case): a mesh over the box, then
+adaptive subdivision or a scipy.optimize refinement (--worst-method, --max-evals, --seed).
+--vector runs each round's points in lockstep on the vector env (envs.vector).  Writes
+DIR/margins.json and DIR/margins.png; prints the table "certified vs measured" (one row per
+design and parameter).
 """
 from __future__ import annotations
 
@@ -42,14 +51,20 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--gain", action="append", default=[], metavar="K",
                    help="a regulation gain u = K x as [[...], ...] (repeatable); with --model for its certificate")
     g.add_argument("--model", help="library model to certify --gain against (e.g. two_link_9rule)")
-    g.add_argument("--parameter", default="delay_ms", help="searched grid field (default delay_ms)")
-    g.add_argument("--start", type=float, default=None, help="where the criterion should hold (default 0 for "
-                   "delays, 1 for mass and gains)")
-    g.add_argument("--limit", type=float, help="where to stop searching (required unless only --worst-case)")
-    g.add_argument("--resolution", type=float, help="lattice step (default: one physics step for delays, else "
-                   "1e-3 of the interval)")
+    g.add_argument("--parameter", action="append", default=[], help="searched grid field (repeatable; default "
+                   "delay_ms)")
+    g.add_argument("--start", type=float, action="append", default=[], help="where the criterion should hold "
+                   "(default 0 for delays, 1 for mass and gains); once, or once per --parameter")
+    g.add_argument("--limit", type=float, action="append", default=[], help="where to stop searching (required "
+                   "unless only --worst-case); once, or once per --parameter")
+    g.add_argument("--resolution", type=float, action="append", default=[], help="lattice step (default: one "
+                   "physics step for delays, else 1e-3 of the interval); once, or once per --parameter")
     g.add_argument("--criterion", default="converged",
-                   help="converged (default), decaying, not_diverged, certificate, error<=B")
+                   help="converged (default), decaying, not_diverged, certificate, error<=B, energy<=B")
+    g.add_argument("--theorem", default="both", choices=("both", "quadratic", "robust"),
+                   help="certified mass margin (all bodies): quadratic stability of B_i/s, Thm 4.1 over the "
+                   "norm-bounded box, or both (default); one body: always robust")
+    g.add_argument("--energy-bound", type=float, help="disturbance_gain: the bound B on int z'Qz dt to certify")
     g.add_argument("--points-per-round", type=int, default=1, help="points per bisection round (k-section)")
     g.add_argument("--vector", action="store_true", help="run a round's points in lockstep on the vector env")
     g.add_argument("--no-certified", action="store_true", help="skip the LMI (certified) margins")
@@ -59,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "bound) or a metric name (default J_ratio)")
     g.add_argument("--mesh", type=int, default=3, help="worst case: points per axis of the coarse mesh (default 3)")
     g.add_argument("--levels", type=int, default=2, help="worst case: refinement levels (default 2)")
+    g.add_argument("--worst-method", default="subdivision", help="worst case refinement: subdivision (default), "
+                   "nelder-mead, l-bfgs-b, direct, differential_evolution")
+    g.add_argument("--max-evals", type=int, default=60, help="worst case: evaluation budget of the scipy methods")
     g.add_argument("--out", required=True, metavar="DIR", help="output folder (margins.json, margins.png)")
     add_episode_args(p)
     add_measure_args(p)
@@ -76,27 +94,63 @@ def _box(items) -> dict:
     return box
 
 
-def _certified(parameter, model, K, limit):
-    from controllers.margins import certified_delay_margin, certified_mass_margin
+def _per_parameter(values, params, name, default):
+    if not values:
+        return [default(p) for p in params]
+    if len(values) == 1:
+        return values * len(params)
+    if len(values) != len(params):
+        raise ValueError(f"--{name}: give it once, or once per --parameter ({len(params)}), got {len(values)}")
+    return list(values)
+
+
+def _certified(parameter, model, K, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None):
+    """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies)."""
+    from controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
 
     if parameter == "delay_ms":
         c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 40.0) / 4e3), rel_tol=1e-2, d_grid=D_GRID)
         d = c.to_dict()
         d["value_ms"] = None if c.value is None else c.value * 1e3
-        return d
-    if parameter == "mass":
-        return certified_mass_margin(model, K, rel_tol=1e-3).to_dict()
-    return None
+        d["label"] = "seed 003 eq. (18)"
+        return [d]
+    if parameter == "mass" or parameter.startswith("mass."):
+        body = "all" if parameter == "mass" else parameter.split(".", 1)[1]
+        direction = "down" if limit is not None and limit < start else "up"
+        ths = ("quadratic", "robust") if theorem == "both" else (theorem,)
+        if body != "all":
+            ths = ("robust",)
+        out = []
+        for th in ths:
+            d = certified_mass_margin(model, K, body=body, theorem=th, direction=direction, rel_tol=1e-3).to_dict()
+            d["label"] = "quadratic (B/s)" if th == "quadratic" else "Thm 4.1 (norm-bounded box)"
+            out.append(d)
+        return out
+    if parameter == "disturbance_gain":
+        if design is None or (design.bound or {}).get("kind") not in ("gamma2", "rho2"):
+            return []
+        if energy_bound is None:
+            raise ValueError("--parameter disturbance_gain with an H-infinity design: give --energy-bound B")
+        m1 = probe([{"disturbance_gain": 1.0}])[0]
+        c = m1.get("certificate") or {}
+        if not m1.get("completed") or not c.get("disturbance_energy"):
+            raise ValueError("the run at disturbance gain 1 did not complete (or had no disturbance): E_w unknown "
+                             f"({m1.get('divergence_reason')!r})")
+        d = certified_disturbance_margin(design, float(c["disturbance_energy"]), energy_bound=energy_bound).to_dict()
+        d["label"] = "L2 gain (dissipation)"
+        return [d]
+    return []
 
 
-def _plot(results, parameter, path: Path) -> None:
+def _plot(rows, path: Path) -> None:
+    """One panel per (design, parameter): the measured probes and bracket, the certified values."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(results), 1, figsize=(7, 1.8 + 1.2 * len(results)), squeeze=False)
-    for ax, (label, r) in zip(axes[:, 0], results.items()):
+    fig, axes = plt.subplots(len(rows), 1, figsize=(7, 1.8 + 1.2 * len(rows)), squeeze=False)
+    for ax, (label, parameter, r) in zip(axes[:, 0], rows):
         m = r.get("measured")
         if m:
             for p in m["probes"]:
@@ -106,22 +160,27 @@ def _plot(results, parameter, path: Path) -> None:
                 ax.axvline(lo, color="tab:green", lw=1, label=f"measured: holds at {lo:g}")
             if hi is not None:
                 ax.axvline(hi, color="tab:red", lw=1, label=f"fails at {hi:g}")
-        c = r.get("certified")
-        if c and c.get("value") is not None:
-            v = c["value_ms"] if "value_ms" in c else c["value"]
-            ax.axvline(v, color="tab:blue", ls="--", label=f"certified {v:.4g}")
+        for c, ls in zip(r.get("certified") or [], ("--", ":", "-.")):
+            if c.get("value") is not None:
+                v = c["value_ms"] if "value_ms" in c else c["value"]
+                ax.axvline(v, color="tab:blue", ls=ls, label=f"certified {v:.4g} ({c['label']})")
         ax.set_yticks([])
-        ax.set_title(label, fontsize=9)
+        ax.set_title(f"{label}: {parameter}", fontsize=9)
+        ax.set_xlabel(parameter, fontsize=8)
         ax.legend(fontsize=7, loc="upper right")
-    axes[-1, 0].set_xlabel(parameter)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+def _fmt(v) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
 def main(argv=None) -> int:
     from controllers.baselines import regulation_policy
     from controllers.cli import load_model
+    from controllers.evaluation import load_source
     from envs.margins import EnvProbe, margin, worst_case
     from models.io import StagingDir, to_jsonable
 
@@ -132,53 +191,64 @@ def main(argv=None) -> int:
     for i, text in enumerate(args.gain):
         K = np.atleast_2d(eval_matrix(text))
         gains.append(K)
-        src = regulation_policy(K)
-        from controllers.evaluation import load_source
-
-        sources.append(load_source(src, f"gain{i + 1}"))
+        sources.append(load_source(regulation_policy(K), f"gain{i + 1}"))
     if not sources:
         raise ValueError("nothing to evaluate: give --design, --baseline or --gain")
     box = _box(args.worst_case)
-    if args.limit is None and not box:
+    params = args.parameter or ["delay_ms"]
+    if not args.limit and not box:
         raise ValueError("give --limit (the margin search) and/or --worst-case boxes")
-    start = args.start if args.start is not None else (0.0 if args.parameter.startswith("delay") else 1.0)
+    if args.limit:
+        limits = _per_parameter(args.limit, params, "limit", None)
+        starts = _per_parameter(args.start, params, "start", lambda p: 0.0 if p.startswith("delay") else 1.0)
+        resols = _per_parameter(args.resolution, params, "resolution", lambda p: None)
     model = load_model(args.model) if args.model else None
-    results = {}
-    for si, src in enumerate(sources):
-        r: dict = {"source": getattr(src, "path", None) or src.kind}
+    results, rows = {}, []
+    for src in sources:
+        r: dict = {"source": getattr(src, "path", None) or src.kind, "margins": {}}
         probe = EnvProbe(cfg, src, transient=args.transient, converge_tol=args.converge_tol, vector=args.vector)
-        if args.limit is not None:
-            m = margin(probe, args.parameter, start, args.limit, criterion=args.criterion,
-                       resolution=args.resolution, points_per_round=args.points_per_round)
-            r["measured"] = m.to_dict()
-            print(f"{src.label}: measured {m.message}", file=sys.stderr)
-            design = getattr(src, "design", None)
-            cert_model, K = None, None
-            if design is not None:
-                cert_model, K = design.model, design
-            elif src.label.startswith("gain") and model is not None:
-                cert_model, K = model, gains[int(src.label[4:]) - 1]
+        design = getattr(src, "design", None)
+        cert_model, K = None, None
+        if design is not None:
+            cert_model, K = design.model, design
+        elif src.label.startswith("gain") and model is not None:
+            cert_model, K = model, gains[int(src.label[4:]) - 1]
+        for pi, parameter in enumerate(params if args.limit else []):
+            m = margin(probe, parameter, starts[pi], limits[pi], criterion=args.criterion,
+                       resolution=resols[pi], points_per_round=args.points_per_round)
+            entry = {"measured": m.to_dict()}
+            print(f"{src.label}: {parameter}: measured {m.message}", file=sys.stderr)
             if cert_model is not None and not args.no_certified:
-                r["certified"] = _certified(args.parameter, cert_model, K, args.limit)
+                entry["certified"] = _certified(parameter, cert_model, K, starts[pi], limits[pi],
+                                                theorem=args.theorem, energy_bound=args.energy_bound, probe=probe,
+                                                design=design)
+            r["margins"][parameter] = entry
+            rows.append((src.label, parameter, entry))
         if box:
-            w = worst_case(probe, box, performance=args.performance, mesh=args.mesh, levels=args.levels)
+            w = worst_case(probe, box, performance=args.performance, mesh=args.mesh, levels=args.levels,
+                           method=args.worst_method, max_evals=args.max_evals, seed=args.seed)
             r["worst_case"] = w.to_dict()
             print(f"{src.label}: worst {args.performance} = {w.worst_value:.4g} at {w.worst} "
-                  f"({w.episodes} episodes)", file=sys.stderr)
+                  f"({w.episodes} episodes, {args.worst_method})", file=sys.stderr)
         results[src.label] = r
-    print(f"{'design':24s} {'certified':>14s} {'measured: holds':>16s} {'fails':>10s}  ({args.parameter}, "
-          f"criterion {args.criterion})")
-    for label, r in results.items():
-        m, c = r.get("measured"), r.get("certified")
-        cv = "-" if not c or c.get("value") is None else f"{(c.get('value_ms') or c['value']):.4g}"
-        lo, hi = (m["bracket"] if m else (None, None))
-        print(f"{label:24s} {cv:>14s} {('-' if lo is None else f'{lo:g}'):>16s} {('-' if hi is None else f'{hi:g}'):>10s}")
+    if rows:
+        print(f"certified vs measured (criterion {args.criterion}; measured: last value that held, first that failed)")
+        print(f"{'design':16s} {'parameter':18s} {'certified':>10s}  {'theorem':30s} {'holds':>8s} {'fails':>8s}")
+        for label, parameter, e in rows:
+            m = e["measured"]
+            lo, hi = m["bracket"]
+            certs = e.get("certified") or [{}]
+            for k, c in enumerate(certs):
+                v = c.get("value_ms", c.get("value")) if c else None
+                print(f"{label if k == 0 else '':16s} {parameter if k == 0 else '':18s} {_fmt(v):>10s}  "
+                      f"{c.get('label', '-') if c else '-':30s} {(_fmt(lo) if k == 0 else ''):>8s} "
+                      f"{(_fmt(hi) if k == 0 else ''):>8s}")
     with StagingDir(args.out, outputs=("margins.json", "margins.png")) as stage:
         stage.write_json("margins.json", to_jsonable({"env_id": cfg.env_id, "config": cfg.to_dict(),
-                                                      "parameter": args.parameter, "criterion": args.criterion,
-                                                      "designs": results}))
-        if args.limit is not None:
-            _plot(results, args.parameter, stage.path("margins.png"))
+                                                      "parameters": params if args.limit else [],
+                                                      "criterion": args.criterion, "designs": results}))
+        if rows:
+            _plot(rows, stage.path("margins.png"))
     print(f"wrote {Path(args.out) / 'margins.json'}")
     return 0
 
