@@ -180,6 +180,7 @@ class TSFuzzyEnv(gym.Env):
         hi = np.asarray(self.plant.u_high, dtype=np.float64)
         self.action_space = spaces.Box(lo, hi, dtype=np.float64)
         self._u_lo, self._u_hi = lo.copy(), hi.copy()
+        self._u_lo_l, self._u_hi_l = lo.tolist(), hi.tolist()
         n_obs = self.n_state + (self.n_x if self._has_reference else 0)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         self.obs_slices = {
@@ -337,7 +338,9 @@ class TSFuzzyEnv(gym.Env):
         return obs, self._info(x, np.zeros(self.n_u), 0.0, "")
 
     def step(self, action):
-        # hot path: tiny vectors, so plain Python floats where numpy would cost ~1 us per call
+        """One control period.  Hot path, measured by ``scripts/bench_env.py``: the vectors are tiny,
+        so the checks (finite action, state, cost, observation) and the clip run on Python floats
+        of one ``tolist()`` each, where a numpy call would cost about 1 us."""
         if self._terminated:
             raise RuntimeError("step() called after the episode terminated; call reset()")
         a = np.asarray(action, dtype=np.float64)
@@ -345,10 +348,12 @@ class TSFuzzyEnv(gym.Env):
             if a.size != self.n_u:
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
-        for v in a.tolist():
+        ul = []
+        for v, lo, hi in zip(a.tolist(), self._u_lo_l, self._u_hi_l):
             if v - v != 0.0:  # NaN or +-inf
                 raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
-        u = np.minimum(np.maximum(a, self._u_lo), self._u_hi)  # fresh array, owned by the delay line
+            ul.append(hi if v > hi else lo if v < lo else v)
+        u = np.array(ul)  # clipped to the action space; a fresh array, owned by the delay line
         n_f = self.frame_skip
         runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
         k0 = self._kphys
@@ -359,15 +364,17 @@ class TSFuzzyEnv(gym.Env):
         self._u_applied = u_app
         n = self.n_x
         x = self._read_state() if problem is None else self._x
+        xl = x.tolist()
         if self.reference is not None:
             xr = self._xr = self.reference.step()
             e = x[:n] - xr
+            el = e.tolist()
         else:
             xr = self._xr
-            e = x[:n].copy()
-        h = self.physics_dt
-        cost = self._cost(e, runs)
-        reason = f"instability: {problem}" if problem is not None else self._domain_reason(x)
+            e = x.copy() if self.n_extra == 0 else x[:n].copy()
+            el = xl
+        cost = self._cost(e, el, runs)
+        reason = f"instability: {problem}" if problem is not None else self._domain_reason(x, xl)
         if not reason and not math.isfinite(cost):
             reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
         if problem is not None:
@@ -386,23 +393,24 @@ class TSFuzzyEnv(gym.Env):
             self._x = x
         self._last_obs = obs
         truncated = (not self._terminated) and self._k >= self.max_steps
-        info = {"t": self._kphys * h, "x": x, "x_r": xr.copy(), "e": e, "u": u_app.copy(), "u_cmd": u.copy(),
-                "w": self._w_last, "masses": dict(self._current), "delay": self.tau, "cost": cost,
-                "termination": reason}
+        # u_cmd: without a delay line nothing else holds u (self._u_applied is only read at reset)
+        info = {"t": self._kphys * self.physics_dt, "x": x, "x_r": xr.copy(), "e": e, "u": u_app.copy(),
+                "u_cmd": u.copy() if self._delayed else u, "w": self._w_last, "masses": dict(self._current),
+                "delay": self.tau, "cost": cost, "termination": reason}
         return obs, -cost, self._terminated, truncated, info
 
-    def _cost(self, e: np.ndarray, runs) -> float:
-        """e'Qe dt + sum_j u_j'R u_j h: right-endpoint rule for e, exact for the piecewise-constant
-        applied input.  Diagonal Q and scalar R (the usual case) in plain Python floats: measured
-        with ``scripts/bench_env.py``-style timing, two numpy quadratic forms on 4-vectors cost
-        about as much as the rest of a MuJoCo step (71 vs 147 us per 1 ms step here, loaded machine)."""
-        n, h = self.n_x, self.physics_dt
+    def _cost(self, e: np.ndarray, el: list, runs) -> float:
+        """e'Qe dt + sum_j u_j'R u_j h: right-endpoint rule for e (``el`` = ``e.tolist()``), exact
+        for the piecewise-constant applied input.  Diagonal Q and scalar R (the usual case) in
+        plain Python floats: measured with ``scripts/bench_env.py``-style timing, two numpy
+        quadratic forms on 4-vectors cost about as much as the rest of a MuJoCo step (71 vs 147 us
+        per 1 ms step here, loaded machine)."""
+        h = self.physics_dt
         qd = self._Q_diag
         if qd is not None:
-            el = e.tolist()
             c = 0.0
-            for i in range(n):
-                c += qd[i] * el[i] * el[i]
+            for q, v in zip(qd, el):
+                c += q * v * v
         else:
             c = float(e @ self.Q @ e)
         cost = c * self.control_dt
@@ -417,13 +425,13 @@ class TSFuzzyEnv(gym.Env):
                 cost += h * cnt * float(v @ self.R @ v)
         return cost
 
-    def _domain_reason(self, x: np.ndarray) -> str:
-        """"" inside the domain; else why not (NaN compares False, so it is caught here too)."""
-        lo, hi = self._dom_lo_l, self._dom_hi_l
-        xl = x.tolist()
-        n = self.n_x
-        for i in range(n):
-            if not (lo[i] <= xl[i] <= hi[i]):
+    def _domain_reason(self, x: np.ndarray, xl: list | None = None) -> str:
+        """"" inside the domain; else why not (NaN compares False, so it is caught here too).
+        ``xl``: ``x.tolist()`` if the caller has it."""
+        if xl is None:
+            xl = x.tolist()
+        for lo, v, hi in zip(self._dom_lo_l, xl, self._dom_hi_l):  # the first n_x entries
+            if not (lo <= v <= hi):
                 break
         else:
             for v in xl:  # finite (an infinite domain admits +-inf): v - v is NaN for +-inf and NaN

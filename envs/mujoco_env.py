@@ -107,9 +107,15 @@ class MujocoPlantEnv(TSFuzzyEnv):
         self._body_mass = m.body_mass  # cached views (attribute access allocates)
         self._body_inertia = m.body_inertia
         self._qfrc = self.data.qfrc_applied
-        self._warn = self.data.warning
+        self._warn_number = self.data.warning.number  # a view: counters of mjData, cleared by mj_resetData
         self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, fixed for data's lifetime
         self._ctrl = self.data.ctrl
+        # the seed state x = S [qpos; qvel]: an index list when S only selects (one 1 per row),
+        # else a product with a preallocated [qpos; qvel] buffer
+        S = np.asarray(self._S, dtype=float)
+        rows_select = np.all((S == 0) | (S == 1), axis=1) & (np.count_nonzero(S, axis=1) == 1)
+        self._state_index = np.argmax(S, axis=1).tolist() if bool(np.all(rows_select)) else None
+        self._qbuf = np.empty(S.shape[1])
         self._ghost_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in plant.ghost_bodies]
         self._ghost_mocap = [int(m.body_mocapid[i]) for i in self._ghost_ids]
         self._win = Window()
@@ -185,7 +191,7 @@ class MujocoPlantEnv(TSFuzzyEnv):
                 mujoco.mj_step(m, d, c)
         else:
             self._advance_per_step(runs, k0, n_f)
-        nw = self._warn.number  # counters are cleared by mj_resetData at every env reset
+        nw = self._warn_number.tolist()  # counters are cleared by mj_resetData at every env reset
         if nw[_BADQPOS] or nw[_BADQVEL] or nw[_BADQACC] or nw[_BADCTRL]:
             # MuJoCo detected a NaN/Inf/huge value and reset the data (or zeroed the control)
             which = [n for i, n in _BAD if nw[i]]
@@ -286,7 +292,14 @@ class MujocoPlantEnv(TSFuzzyEnv):
             self._w_last = self._ep_W[j - 1].copy()
 
     def _read_state(self) -> np.ndarray:
-        return np.dot(self._S, np.concatenate((self._qpos, self._qvel)))
+        idx = self._state_index
+        if idx is not None:  # hot path (see _backend_init): Python lists beat numpy on 4 entries
+            q = self._qpos.tolist() + self._qvel.tolist()
+            return np.array([q[i] for i in idx])
+        buf, nq = self._qbuf, self._nq
+        buf[:nq] = self._qpos
+        buf[nq:] = self._qvel
+        return np.dot(self._S, buf)
 
     def current_plant(self) -> MujocoPlant:
         return self.plant.with_masses(self._current)
