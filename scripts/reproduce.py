@@ -5,8 +5,8 @@
 
 Writes OUT/report.md (one table: item, published, ours, tolerance, verdict, run time; then the
 explanations and the figures, which lie beside it in OUT) and OUT/report.json (the same rows as
-data).  Items are the functions of scripts/_reproduce_items.py (one per number or figure);
-``--only`` selects items by id or by a substring of their section (e.g. ``--only 003`` or
+data).  Items are the functions of the package scripts/reproduce_items/ (one per number or figure,
+one module per chapter or seed); ``--only`` selects items by id or by a substring of their section (e.g. ``--only 003`` or
 ``--only "Sec. 4.5"``); ``--quick`` runs only the items marked quick (a few seconds each).  An
 item that raises is reported with verdict "error" and the message; the others still run.
 """
@@ -21,14 +21,20 @@ from types import SimpleNamespace
 
 from models.ts_model import dumps_json
 
+
 def _load_items():
-    """scripts/_reproduce_items.py, the registry beside this script (loaded by path: scripts are not
-    a package, and nothing is added to sys.path)."""
+    """scripts/reproduce_items/, the registry package beside this script (loaded by path: scripts are
+    not a package, and nothing is added to sys.path; the package's relative imports resolve through
+    its entry in sys.modules)."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("_reproduce_items", Path(__file__).resolve().with_name("_reproduce_items.py"))
+    pkg = Path(__file__).resolve().with_name("reproduce_items")
+    spec = importlib.util.spec_from_file_location("reproduce_items", pkg / "__init__.py",
+                                                  submodule_search_locations=[str(pkg)])
     mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod          # dataclasses look their module up there
+    for name in [k for k in sys.modules if k == spec.name or k.startswith(spec.name + ".")]:
+        del sys.modules[name]              # a second load (tests) registers the items afresh
+    sys.modules[spec.name] = mod           # dataclasses and relative imports look the package up there
     spec.loader.exec_module(mod)
     return mod
 
@@ -39,6 +45,8 @@ R = _load_items()
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
+    if isinstance(v, (list, tuple)) and v and all(isinstance(x, (int, float)) for x in v):
+        return "[" + ", ".join(f"{x:.5g}" for x in v) + "]"      # a table column
     return str(v)
 
 

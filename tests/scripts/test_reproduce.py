@@ -1,6 +1,7 @@
 """scripts/reproduce.py: the --quick report's table carries the numbers the seed tests assert
-(tests/seeds/test_e2e_seed003.py, test_thesis_ch2_identification.py, test_seed002.py), with
-verdicts computed from them; --only selects; figures lie beside the report."""
+(tests/seeds/), with verdicts computed from them; the published values of the items are the seed
+tests' printed constants (imported from those test modules, not retyped here); --only selects;
+figures lie beside the report."""
 from __future__ import annotations
 
 import importlib.util
@@ -8,17 +9,31 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+SEEDS = ROOT / "tests" / "seeds"
+
+
+def _load(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 @pytest.fixture(scope="module")
 def reproduce():
-    spec = importlib.util.spec_from_file_location("reproduce_script", ROOT / "scripts" / "reproduce.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return _load("reproduce_script", ROOT / "scripts" / "reproduce.py")
+
+
+@pytest.fixture(scope="module")
+def seed():
+    """The seed test modules whose printed constants the items must carry."""
+    names = ("_lmi_seed_data", "test_thesis_ch2_identification", "test_thesis_ch4", "test_thesis_ch5",
+             "test_seed001", "test_e2e_seed003")
+    return {n: _load(f"_reproduce_seed_{n}", SEEDS / f"{n}.py") for n in names}
 
 
 @pytest.fixture(scope="module")
@@ -37,24 +52,117 @@ def _table(md: str) -> dict[str, list[str]]:
     return rows
 
 
+def _num(cell: str) -> np.ndarray:
+    """A report cell as numbers: '0.0412' or a column '[16.183, 15.556, ...]'."""
+    return np.array([float(x) for x in cell.strip("[]").split(",")])
+
+
+def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
+    """One source of truth: the printed tables in the items equal the seed tests' constants."""
+    R, S = reproduce.R, seed["_lmi_seed_data"]
+    ch2 = seed["test_thesis_ch2_identification"]
+    np.testing.assert_array_equal(R.ch2.TABLE_2_1, ch2.TABLE_2_1)
+    np.testing.assert_array_equal(R.ch2.TABLE_2_3, ch2.TABLE_2_3)
+    np.testing.assert_array_equal(R.ch2.TABLE_2_4_UPPER, ch2.TABLE_2_4_UPPER)
+    for (q, r), (Kt, j0) in S.TABLE31.items():
+        assert R.ch3.TABLE31_K11[(q, r)] == Kt[0].tolist() and R.ch3.TABLE31_J0[(q, r)] == j0
+    assert (R.ch3.SEC351["a"], R.ch3.SEC351["alpha"], R.ch3.SEC351["J0"]) == (S.SEC351_A, S.SEC351_ALPHA, S.SEC351_J0)
+    assert (R.ch3.SEC351["case2_alpha"], R.ch3.SEC351["case2_J0"]) == (S.SEC351_CASE2_ALPHA, S.SEC351_CASE2_J0)
+    ch4 = seed["test_thesis_ch4"]
+    for k in ("K41_PLF", "K41_FLF", "K42_PLF"):
+        np.testing.assert_array_equal(getattr(R.ch4, k), getattr(ch4, k))
+    np.testing.assert_array_equal(R.ch4.K41_FLF, S.TABLE41_FLF)
+    ch5 = seed["test_thesis_ch5"]
+    assert R.ch5.X_PRINTED == ch5.X_PRINTED and R.ch5.PLF_K1 == ch5.PLF_K1 and R.ch5.PLF_K2 == ch5.PLF_K2
+    for a, b in zip(R.ch5.printed_gains(), ch5.printed_gains()):
+        np.testing.assert_array_equal(a, b)
+    s001 = seed["test_seed001"]
+    np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
+    np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)
+    e2e = seed["test_e2e_seed003"]
+    np.testing.assert_array_equal(R.seed003.K23, e2e.SEED003_K23)
+    np.testing.assert_array_equal(R.seed003.K24, e2e.SEED003_K24)
+    np.testing.assert_array_equal(R.seed003.K24, S.SEED003_K24)
+    np.testing.assert_array_equal(R.seed003.K_PDC, S.SEED003_K)
+
+
 @pytest.mark.slow
-def test_quick_report_table_matches_the_seed_tests(quick):
+def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     md = (quick / "report.md").read_text()
     t = _table(md)
-    assert {"ch2-ex232-constraints", "002-A1", "003-fig2", "003-fig3"} <= set(t)
+    R = reproduce.R
+    quick_ids = {it.id for it in R.ITEMS if it.quick}
+    assert set(t) == quick_ids and "error" not in {c[5] for c in t.values()}
+
+    def check(i, published, tol, verdict):
+        """published cell = the seed constant, the tolerance of the seed test, and the verdict follows."""
+        c = t[i]
+        if isinstance(published, str):
+            assert c[2] == published, i
+        else:
+            np.testing.assert_allclose(_num(c[2]), np.ravel(published), rtol=1e-4, err_msg=i)
+        assert c[4] == tol and c[5] == verdict, (i, c)
+        if c[3][:1] not in "[-0123456789":
+            return c[3]
+        return _num(c[3]) if c[3].startswith("[") else float(c[3])
+
+    ch2, S = seed["test_thesis_ch2_identification"], seed["_lmi_seed_data"]
+    T21 = ch2.TABLE_2_1
     # Example 2.3.2: the counts test_ex232_constraint_counts asserts
     assert t["ch2-ex232-constraints"][2:6] == ["293 / 292 / 382", "293 / 292 / 382", "equal", "reproduced"]
-    # seed 002 A1 = -0.8089 at 5e-5 (test_local_model_A1_reproduced_...)
-    assert float(t["002-A1"][3]) == pytest.approx(-0.8089, abs=5e-5) and t["002-A1"][5] == "reproduced"
+    # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 12 % (rules 2-4: 3 %),
+    # delta a22 of rules 2-4 within 0.0011 (rules 1, 5 are 0: "differs")
+    a21 = check("ch2-t2.1-a21", T21[:, 0], "rel 0.007", "reproduced")
+    np.testing.assert_allclose(a21, T21[:, 0], rtol=0.007)
+    np.testing.assert_allclose(check("ch2-t2.1-b21", T21[:, 2], "abs 0.00012", "reproduced"), T21[:, 2], atol=1.2e-4)
+    np.testing.assert_allclose(check("ch2-t2.1-db21", T21[:, 5], "abs 0.00012", "reproduced"), T21[:, 5], atol=1.2e-4)
+    da21 = check("ch2-t2.1-da21", T21[:, 3], "rel 0.12", "reproduced")
+    np.testing.assert_allclose(da21[1:4], T21[1:4, 3], rtol=0.03)
+    da22 = check("ch2-t2.1-da22", T21[:, 4], "abs 0.0011", "differs")
+    np.testing.assert_allclose(da22[1:4], T21[1:4, 4], atol=0.0011)
+    assert da22[0] == da22[4] == 0.0
+    assert t["ch2-t2.1-bb-time"][5] == "not applicable" and float(t["ch2-t2.1-bb-time"][3]) > 0
+    # buck (test_buck_sec_2_5_2): B to 2e-5, A12 = -1/L, delta B = 3 V / L against the printed 211.5 / 209.9
+    check("ch2-buck-B", [301.68e3, 312.64e3], "rel 2e-05", "reproduced")
+    check("ch2-buck-A12", [-10.14e3] * 2, "rel 0.0005", "reproduced")
+    L = 0.09858e-3
+    np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "differs"), 3.0 / L, rtol=1e-4)
+    # Table 2.5 (test_table_2_5_tora): its absolute tolerances per column
+    for col, tol in (("a23", "abs 0.02"), ("a41", "abs 0.01"), ("a43", "abs 0.035"), ("b41", "abs 0.005")):
+        assert t[f"ch2-t2.5-{col}"][4:6] == [tol, "reproduced"]
+    # Thm 4.4 (test_thm_4_4_min_gamma2_...): 0.087 within 5 %; Thm 4.6 (test_thm_4_6_...): 0.0286, not 0.0326
+    g2 = check("thm4.4-gamma2", 0.087, "rel 0.05", "reproduced")
+    assert g2 == pytest.approx(0.087, rel=0.05)
+    rho2 = check("thm4.6-rho2", 0.0326, "rel 0.05", "differs")
+    assert rho2 == pytest.approx(0.0286, rel=0.02)
+    # Table 4.2 printed PLF gains (test_table_4_2_printed_plf_gains_pass_thm_4_7_at_0_05): 0.0412 < 0.05
+    assert check("table4.2-plf", 0.05, "< 0.05", "reproduced") == pytest.approx(0.0412, rel=0.03)
+    # Ch. 5 (test_thesis_ch5.py): the printed point fails at phi = 4 (lambda_max 13.46), Fig. 5.1 tracks,
+    # Table 5.4's dE makes E singular
+    lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "differs")
+    assert lam == pytest.approx(13.46, abs=0.05)
+    assert t["ch5-ex5.23-design"][2:6] == ["feasible", "feasible", "equal", "reproduced"]
+    assert t["ch5-fig5.1"][5] == "reproduced" and float(t["ch5-fig5.1"][3]) < 0.03
+    assert t["ch5-t5.4-dE"][5] == "differs" and float(t["ch5-t5.4-dE"][3]) < 0
+    # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
+    assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
+    assert float(check("002-A2", -2.6473, "abs 5e-05", "differs")) == pytest.approx(-11.9012, abs=1e-3)
+    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "differs")) >= 9.25
+    # seed 002 rho0 (test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27): bound 0.088568
+    assert float(check("002-rho0", 0.0440, "rel 0.05", "differs")) == pytest.approx(0.088568, rel=1e-4)
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
     assert float(t["003-fig3"][3]) == pytest.approx(1.11, rel=0.01) and t["003-fig3"][5] == "reproduced"
-    # seed 001 labels and seed 002 rho0: the numbers test_seed001 / test_seed002 assert, verdict "differs"
+    # seed 001 labels (test_printed_labels_cannot_stabilize_rule_1_...): 1.3609, verdict "differs";
+    # the swapped labels' nonlinear loop converges (test_nonlinear_loop_from_x0_converges_only_with_swapped_labels)
     assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "differs"
-    assert float(t["002-rho0"][3]) == pytest.approx(0.088568, rel=1e-4) and t["002-rho0"][5] == "differs"
+    assert float(t["001-swapped-nonlinear"][3]) < 0.05 and t["001-swapped-nonlinear"][5] == "reproduced"
+    # every row's verdict is the one its published value, ours and tolerance give
     rows = {r["id"]: r for r in json.loads((quick / "report.json").read_text())}
+    for i, r in rows.items():
+        assert r["run_s"] > 0 and r["tolerance"] == t[i][4]
     for i in ("003-fig2", "003-fig3"):
-        assert rows[i]["run_s"] > 0 and all((quick / f).is_file() for f in rows[i]["figures"])
+        assert all((quick / f).is_file() for f in rows[i]["figures"])
         assert f"]({rows[i]['figures'][0]})" in md
 
 
@@ -64,7 +172,31 @@ def test_verdicts_and_selection(reproduce):
     assert R.verdict(R.Result(1.0, 1.06, ("rel", 0.05))) == "differs"
     assert R.verdict(R.Result("x", 3.0, ("below", 2.0))) == "differs"
     assert R.verdict(R.Result(None, 3.0, ("na", None))) == "not applicable"
+    # table columns: every entry within the tolerance
+    assert R.verdict(R.Result([1.0, 2.0], [1.01, 2.02], ("rel", 0.011))) == "reproduced"
+    assert R.verdict(R.Result([1.0, 2.0], [1.01, 2.1], ("rel", 0.011))) == "differs"
+    with pytest.raises(ValueError, match="different shapes"):
+        R.verdict(R.Result([1.0, 2.0], [1.0], ("abs", 0.1)))
+    assert reproduce._fmt([16.2703, -0.0]) == "[16.27, -0]" and reproduce._fmt(0.5) == "0.5"
+    assert R.column([-0.0, 1.5]) == [0.0, 1.5]
     assert [it.id for it in reproduce.select(["003-fig2"], False)] == ["003-fig2"]
-    assert {it.id for it in reproduce.select(["seed 003"], False)} >= {"003-fig2", "003-fig3", "003-K24", "003-margin"}
+    assert {it.id for it in reproduce.select(["seed 003"], False)} >= {"003-fig2", "003-fig3", "003-K24", "003-margin",
+                                                                       "003-K1-K9"}
+    assert {it.id for it in reproduce.select(["Table 2.1"], True)} == {"ch2-t2.1-a21", "ch2-t2.1-b21", "ch2-t2.1-db21",
+                                                                       "ch2-t2.1-da21", "ch2-t2.1-da22"}
     with pytest.raises(SystemExit, match="matches no item"):
         reproduce.select(["nothing-like-this"], False)
+
+
+def test_registry_is_a_package_of_small_modules(reproduce):
+    """scripts/reproduce_items/ is loaded by path (no sys.path entry); ids are unique; each module stays small."""
+    import sys
+    R = reproduce.R
+    assert R.__name__ == "reproduce_items" and sys.modules["reproduce_items"] is R
+    assert str(ROOT / "scripts") not in sys.path
+    ids = [it.id for it in R.ITEMS]
+    assert len(ids) == len(set(ids)) and len(ids) >= 60
+    for f in (ROOT / "scripts" / "reproduce_items").glob("*.py"):
+        assert len(f.read_text().splitlines()) < 500, f
+    with pytest.raises(ValueError, match="duplicate reproduce item id"):
+        R.item("003-fig2", "x", "y")

@@ -1,0 +1,10 @@
+"""The registry of scripts/reproduce.py: one small function per reproduced table entry, number or
+figure of the seeds, grouped by chapter / seed (ch2 .. ch5, seed001 .. seed003; the report lists
+them in this order).  ``core`` holds ``Result``, ``item`` and the verdict rule (read its docstring
+before adding an item).  scripts/ is not a package: reproduce.py loads this folder by path."""
+from __future__ import annotations
+
+from .core import ITEMS, Item, Result, cached, column, item, verdict
+from . import ch2, ch3, ch4, ch5, seed001, seed002, seed003  # noqa: E402,F401  (registration order)
+
+__all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column"]

@@ -1,0 +1,281 @@
+"""Thesis Chapter 2: interval identification (Example 2.3.2, Tables 2.1, 2.3, 2.4, 2.5, the buck
+converter of Sec. 2.5.2), by the LP (2.17) with interval bounds from ``models.interval``.  The same
+computations and tolerances as tests/seeds/test_thesis_ch2_identification.py."""
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import numpy as np
+
+from .core import Result, cached, column, item
+
+PI = math.pi
+
+# Table 2.1 (printed): a21, a22, b21, delta a21, delta a22, delta b21 for rules 1..5
+TABLE_2_1 = np.array([(16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195), (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
+                      (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158), (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
+                      (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
+# Table 2.3 (printed): a20, a21, a22, b21, d a20, d a21, d a22, d b21
+TABLE_2_3 = np.array([(0, 16.1512, 0, -0.159, 0.9193, 2.2547, 0.00795, 0.01851),
+                      (0, 15.6940, 0, -0.1516, 0.8973, 0.5043, 0.00119, 0.01780),
+                      (0, 14.8059, 0, -0.1313, 0.7528, 0.6499, 0.00320, 0.01577),
+                      (0, 13.5023, 0, -0.1022, 0.5162, 0.7425, 0.00173, 0.01257),
+                      (0, 12.1046, 0, -0.0692, 0.4747, 0.5381, 0.01352, 0.00874)])
+# Table 2.4 (printed), upper model of Skrjanc et al.: a20, a21, a22, b21 (lower: -a20, the rest equal)
+TABLE_2_4_UPPER = np.array([(19.2785, 15.7798, 0, -0.1588), (18.9953, 15.4289, 0, -0.1520),
+                            (18.6558, 14.9082, 0, -0.1292), (16.4215, 13.4449, 0, -0.1031),
+                            (14.6018, 12.1523, 0, -0.0689)])
+# Table 2.5 (printed): a23, a41, a43, b41 for rules 1..4
+TABLE_2_5 = np.array([(0.0047, -0.1140, 0.0012, 1.0095), (0.0663, 0.0041, 0.0061, 0.9993),
+                      (0.1116, 0.1132, -0.0127, 1.0112), (0.0982, 0.1114, -0.0627, 1.0076)])
+REF = "tests/seeds/test_thesis_ch2_identification.py"
+
+
+# ------------------------------------------------------------------ Example 2.3.2
+@item("ch2-ex232-constraints", "thesis Sec. 2.3.2", "Example 2.3.2: LP constraint counts (sets I, II; [1] l-inf)",
+      quick=True)
+def _ex232(ctx):
+    from models.fuzzy import RuleBase
+    from models.identify import identify_interval, skrjanc_interval, uniform_premise
+    from models.interval import bounds, cos, sin
+
+    V = 0.021 * np.arange(-47, 48)
+
+    def g(v, p):
+        (x,), (gam,) = v, p
+        return cos(x) * sin(x) + gam * sin(8 * x)
+
+    lo, hi = bounds(g, [V], [(0.0, 0.2)])
+    counts = []
+    for nsets in (8, 7):
+        mu = RuleBase((uniform_premise("v", 0, -1.0, 1.0, nsets),)).memberships(V[:, None])
+        counts.append(identify_interval(V[:, None], lo, hi, mu).n_constraints)
+        if nsets == 8:
+            linf = skrjanc_interval(V[:, None], lo, hi, mu, norm="linf").n_constraints
+    counts.append(linf)
+    return Result("293 / 292 / 382", " / ".join(map(str, counts)), ("equal", None),
+                  "3N + r nv for the proposed LP (2.17), 4N + 2 for Skrjanc et al. with the l-inf norm")
+
+
+# ------------------------------------------------------------------ cart-pole, Sec. 2.5.1
+def _g248(v, p):
+    """Eq. (2.48): x2' with m in [2, 3], M in [8, 10], l = 0.5, g = 9.8."""
+    from models.interval import cos, sin
+    (x1, x2, u), (m, M) = v, p
+    l, a = 0.5, 1 / (m + M)
+    return (9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u) / (4 * l / 3 - m * a * l * cos(x1) ** 2)
+
+
+def _cartpole(ctx):
+    """Sec. 2.5.1's 775 samples, branch-and-bound bounds (tol 1e-6), memberships of ``cartpole_5rule``."""
+    def make():
+        from models.interval import bounds_bb
+        from models.library import cartpole_5rule
+        G = np.array(list(itertools.product(0.0698 * np.arange(-15, 16), 2.0 * np.arange(-2, 3),
+                                            500.0 * np.arange(-2, 3))))
+        t = time.perf_counter()
+        lo, hi, gap = bounds_bb(_g248, G.T, [(2.0, 3.0), (8.0, 10.0)], tol=1e-6)
+        t_bb = time.perf_counter() - t
+        mu = cartpole_5rule().rule_base.memberships(G[:, :2])
+        return {"G": G, "lo": lo, "hi": hi, "gap": float(gap.max()), "mu": mu, "t_bb": t_bb}
+    return cached(ctx, "ch2-cartpole", make)
+
+
+def _fit(ctx, key, **kw):
+    from models.identify import identify_interval, skrjanc_interval
+    d = _cartpole(ctx)
+    if key == "skrjanc-affine":
+        return cached(ctx, "ch2-fit-" + key, lambda: skrjanc_interval(d["G"], d["lo"], d["hi"], d["mu"], affine=True,
+                                                                       norm="l1"))
+    return cached(ctx, "ch2-fit-" + key, lambda: identify_interval(d["G"], d["lo"], d["hi"], d["mu"], **kw))
+
+
+def _t21(ctx):
+    return _fit(ctx, "homogeneous")
+
+
+@item("ch2-t2.1-a21", "thesis Table 2.1", "cart-pole interval model (2.48) by LP (2.17): a21, rules 1-5", quick=True)
+def _t21_a21(ctx):
+    f = _t21(ctx)
+    return Result(column(TABLE_2_1[:, 0]), column(f.theta[:, 0]), ("rel", 0.007),
+                  details={"lambda": f.lam, "n_constraints": f.n_constraints, "bb_gap": _cartpole(ctx)["gap"]})
+
+
+@item("ch2-t2.1-b21", "thesis Table 2.1", "cart-pole interval model: b21, rules 1-5", quick=True)
+def _t21_b21(ctx):
+    return Result(column(TABLE_2_1[:, 2]), column(_t21(ctx).theta[:, 2]), ("abs", 1.2e-4),
+                  "to the printed 4 decimals")
+
+
+@item("ch2-t2.1-db21", "thesis Table 2.1", "cart-pole interval model: delta b21, rules 1-5", quick=True)
+def _t21_db21(ctx):
+    return Result(column(TABLE_2_1[:, 5]), column(_t21(ctx).dtheta[:, 2]), ("abs", 1.2e-4),
+                  "to the printed 4 decimals")
+
+
+@item("ch2-t2.1-da21", "thesis Table 2.1", "cart-pole interval model: delta a21, rules 1-5", quick=True)
+def _t21_da21(ctx):
+    return Result(column(TABLE_2_1[:, 3]), column(_t21(ctx).dtheta[:, 0]), ("rel", 0.12),
+                  "rules 2-4 within 3 %, rules 1 and 5 within 12 % (measured 6 %, 11 %): the optimum of the min-max "
+                  f"LP (2.17) is a face, not a point; SeDuMi returns an interior point, HiGHS a vertex ({REF})")
+
+
+@item("ch2-t2.1-da22", "thesis Table 2.1", "cart-pole interval model: delta a22, rules 1-5", quick=True)
+def _t21_da22(ctx):
+    return Result(column(TABLE_2_1[:, 4]), column(_t21(ctx).dtheta[:, 1]), ("abs", 0.0011),
+                  "rules 2-4 within 0.0011; rules 1 and 5 give 0 against the printed 0.0062 / 0.0040: the weakly "
+                  "excited a22 half-widths are not pinned by the min-max objective (the optimal face of (2.17) is "
+                  f"large; both ~1e-2 against a21's ~1), so the thesis's interior point cannot be recovered ({REF})")
+
+
+@item("ch2-t2.1-bb-time", "thesis Sec. 2.5.1", "branch-and-bound bounds of (2.48) on 775 samples: run time [s]",
+      quick=True)
+def _t21_time(ctx):
+    d = _cartpole(ctx)
+    return Result(69.29, d["t_bb"], ("na", None),
+                  f"a time on another machine and language (MATLAB); ours certifies the enclosure within "
+                  f"{d['gap']:.1e} of the true range", details={"bb_gap": d["gap"]})
+
+
+@item("ch2-skrjanc-homogeneous", "thesis Sec. 2.5.1", "Comparison: the LP of Skrjanc et al. on the homogeneous "
+      "cart-pole model")
+def _skrjanc_hom(ctx):
+    from models.identify import skrjanc_interval
+    d = _cartpole(ctx)
+    try:
+        skrjanc_interval(d["G"], d["lo"], d["hi"], d["mu"], norm="l1")
+        ours = "feasible"
+    except ValueError as exc:
+        ours = "infeasible" if "infeasible" in str(exc) else f"error: {exc}"
+    return Result("infeasible", ours, ("equal", None))
+
+
+@item("ch2-t2.3-a21", "thesis Table 2.3", "affine cart-pole model (proposed): a21, rules 1-5")
+def _t23_a21(ctx):
+    f = _fit(ctx, "affine", affine=True)
+    return Result(column(TABLE_2_3[:, 1]), column(f.theta[:, 0]), ("rel", 0.01),
+                  details={"a20": column(f.theta[:, 3]), "lambda": f.lam})
+
+
+@item("ch2-t2.3-b21", "thesis Table 2.3", "affine cart-pole model (proposed): b21, rules 1-5")
+def _t23_b21(ctx):
+    return Result(column(TABLE_2_3[:, 3]), column(_fit(ctx, "affine", affine=True).theta[:, 2]), ("rel", 0.005))
+
+
+_CENTRES = np.array([0, PI / 12, PI / 6, PI / 4, PI / 3])
+
+
+@item("ch2-t2.3-band", "thesis Table 2.3", "affine model: half-band d a20 + d a21 |x1| + 4 d a22 + 1000 d b21 at the "
+      "rule centres")
+def _t23_band(ctx):
+    f = _fit(ctx, "affine", affine=True)
+    da21, da22, db21, da20 = f.dtheta.T
+    T = TABLE_2_3
+    return Result(column(T[:, 4] + T[:, 5] * _CENTRES + T[:, 6] * 4 + T[:, 7] * 1000),
+                  column(da20 + da21 * _CENTRES + da22 * 4 + db21 * 1000), ("rel", 0.05),
+                  "the sum the LP pins (x2 = 4, u = 1000); its split between d a20 and d a21 is not unique (next item)")
+
+
+@item("ch2-t2.3-da20", "thesis Table 2.3", "affine model: delta a20 (the split of the band), rules 1-5")
+def _t23_da20(ctx):
+    return Result(column(TABLE_2_3[:, 4]), column(_fit(ctx, "affine", affine=True).dtheta[:, 3]), ("rel", 0.05),
+                  "with the constant 1 among the regressors the band at |x1| ~ 0 can be carried by d a20 or d a21: "
+                  "the optimal face is large and only the pinned sum (previous item) follows from (2.17); the "
+                  f"thesis's interior-point split is not reproducible from (2.17) alone ({REF})")
+
+
+@item("ch2-t2.4-a21", "thesis Table 2.4", "affine lower/upper models of Skrjanc et al. (l1): a21 of the upper model")
+def _t24_a21(ctx):
+    return Result(column(TABLE_2_4_UPPER[:, 1]), column(_fit(ctx, "skrjanc-affine").theta_hi[:, 0]), ("rel", 0.025))
+
+
+@item("ch2-t2.4-b21", "thesis Table 2.4", "Skrjanc et al. (l1): b21 of the upper model")
+def _t24_b21(ctx):
+    return Result(column(TABLE_2_4_UPPER[:, 3]), column(_fit(ctx, "skrjanc-affine").theta_hi[:, 2]), ("rel", 0.02))
+
+
+@item("ch2-t2.4-a20", "thesis Table 2.4", "Skrjanc et al. (l1): affine term a20 of the upper model, rules 1-5")
+def _t24_a20(ctx):
+    from models.identify.lp import regressors
+    d, sk = _cartpole(ctx), _fit(ctx, "skrjanc-affine")
+    U, G, mu = TABLE_2_4_UPPER, d["G"], d["mu"]
+    Xr = regressors(G, affine=True)
+    p_hi = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], U[:, 0]].T)
+    p_lo = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], -U[:, 0]].T)
+    cut = float(min(np.min(p_hi - d["hi"]), np.min(d["lo"] - p_lo)))
+    obj_printed = float(np.sum(p_hi - d["hi"]) + np.sum(d["lo"] - p_lo))
+    return Result(column(U[:, 0]), column(sk.theta_hi[:, 3]), ("rel", 0.04),
+                  f"rules 1-2 within 4 %, rules 3-5 smaller here.  Independent check: the printed model does not "
+                  f"enclose the bounds of (2.48) (it cuts the band by {-cut:.3f} rad/s^2 at some samples), and ours, "
+                  f"which does, has the smaller objective (2.18) ({sk.objective:.1f} vs {obj_printed:.1f}): the "
+                  f"printed a20 is not the l1 optimum for (2.48) ({REF})",
+                  details={"printed_cut": cut, "objective_ours": sk.objective, "objective_printed": obj_printed})
+
+
+# ------------------------------------------------------------------ buck converter, Sec. 2.5.2
+def _buck(ctx):
+    def make():
+        from models.identify import identify_ts
+        from models.interval import bounds
+        from models.library import buck_2rule
+        L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
+        G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
+
+        def g1(v, p):
+            (x1, x2, u), (vin,) = v, p
+            return -x2 / L - (RM * x1 - vin - VD) * u / L - VD / L
+
+        lo, hi = bounds(g1, G.T, [(27.0, 33.0)])
+        f2 = G[:, 0] / C - G[:, 1] / (R * C)
+        return identify_ts("buck", buck_2rule().rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2],
+                           affine=True, rows={1: [1 / C, -1 / (R * C), 0.0]}), L
+    return cached(ctx, "ch2-buck", make)
+
+
+@item("ch2-buck-B", "thesis Sec. 2.5.2", "buck converter (2.50), V_in in [27, 33] V: B_1, B_2", quick=True)
+def _buck_B(ctx):
+    model, _ = _buck(ctx)
+    return Result([301.68e3, 312.64e3], column(model.B[:, 0, 0]), ("rel", 2e-5), "to the printed 5 digits")
+
+
+@item("ch2-buck-A12", "thesis Sec. 2.5.2", "buck converter: A_i(1,2), rules 1-2", quick=True)
+def _buck_A12(ctx):
+    model, _ = _buck(ctx)
+    return Result([-10.14e3, -10.14e3], column(model.A[:, 0, 1]), ("rel", 5e-4), "-1/L to the printed 4 digits")
+
+
+@item("ch2-buck-dB", "thesis Sec. 2.5.2", "buck converter: delta B_1, delta B_2", quick=True)
+def _buck_dB(ctx):
+    model, L = _buck(ctx)
+    dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
+    return Result([211.5, 209.9], column(dB), ("rel", 0.05),
+                  f"cannot follow from (2.50): the u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by exactly "
+                  f"+-3 V / L = {3.0 / L:.5g}, so any interval model containing the family needs delta B >= that "
+                  f"(ours: equal) ({REF})", details={"lower_bound_3V_over_L": 3.0 / L})
+
+
+# ------------------------------------------------------------------ TORA, Sec. 2.5.3
+def _tora(ctx):
+    def make():
+        from models.identify import identify_ts
+        from models.library import tora_4rule
+        eps = 0.1
+        G = np.array(list(itertools.product(np.linspace(-1, 1, 3), np.linspace(-1, 1, 3), np.linspace(-PI, PI, 37),
+                                            np.linspace(-1, 1, 9), np.linspace(-1, 1, 3))))
+        z1, z2, y1, y2, u = G.T
+        f4 = (eps * np.cos(y1) * (z1 - (1 + y2 ** 2) * eps * np.sin(y1)) + u) / (1 - eps ** 2 * np.cos(y1) ** 2)
+        F = np.c_[z2, -z1 + eps * np.sin(y1), y2, f4]
+        m = identify_ts("tora", tora_4rule().rule_base, G[:, :4], G[:, 4:], F, F,
+                        rows={0: [0, 1, 0, 0, 0], 2: [0, 0, 0, 1, 0]})
+        return np.c_[m.A[:, 1, 2], m.A[:, 3, 0], m.A[:, 3, 2], m.B[:, 3, 0]]
+    return cached(ctx, "ch2-tora", make)
+
+
+_TORA_EXPL = ("the thesis takes the premises 'as defined in [8]' and states no domain; with the library's sets and "
+              "the domain z1, z2, y2, u in [-1, 1], y1 in [-pi, pi] the tolerance is set by that unknown")
+for _k, (_name, _tol) in enumerate((("a23", 0.02), ("a41", 0.01), ("a43", 0.035), ("b41", 0.005))):
+    def _tora_item(ctx, k=_k, tol=_tol):
+        return Result(column(TABLE_2_5[:, k]), column(_tora(ctx)[:, k]), ("abs", tol), _TORA_EXPL)
+    item(f"ch2-t2.5-{_name}", "thesis Table 2.5", f"TORA model (2.52)/(2.54): {_name}, rules 1-4", quick=True)(_tora_item)

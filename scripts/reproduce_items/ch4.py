@@ -1,0 +1,163 @@
+"""Thesis Chapter 4: robust H-infinity stabilization and tracking with fixed (Thm 4.4, 4.6) and
+parametric Lyapunov functions (Thm 4.5, 4.7; ``controllers.lmi.parametric``) on example (4.30)
+(Sec. 4.5.1, Table 4.1) and the pendulum (4.81) (Sec. 4.5.2, Table 4.2)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .core import Result, cached, item
+
+AR_482, DR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]]), np.array([[0.0], [1.0]])
+# Table 4.1 (gamma^2 = 0.1): K_i = [K1i .. K4i], parametric and fixed Lyapunov function
+K41_PLF = np.array([[-41.87, -379.3, 135.8, 26.85], [-42.09, -381.6, 136.7, 27.02],
+                    [-34.73, -310.3, 110.0, 21.76], [-35.12, -314.1, 111.4, 22.06]])[:, None, :]
+K41_FLF = np.array([[-124.7, -1472, 604.2, 99.60], [-124.5, -1469, 603.3, 99.44],
+                    [-105.4, -1238, 506.7, 83.60], [-107.6, -1265, 517.7, 85.42]])[:, None, :]
+# Table 4.2 (rho^2 = 0.05), PLF: [K1i | K2i] per rule
+K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
+PUBLISHED = {"fixed_gamma2": 0.087, "plf_gamma2": 0.076, "fixed_rho2": 0.0326, "plf_rho2": 0.01,
+             "table41_gamma2": 0.1, "table42_rho2": 0.05}
+REF = "tests/seeds/test_thesis_ch4.py"
+
+
+def _lee4(ctx):
+    def make():
+        from controllers.lmi.parametric import plf_system
+        from models.library import get_model
+        m = get_model("lee4_4rule")
+        return m, plf_system(m, "hinf", Q=1.0)
+    return cached(ctx, "ch4-lee4", make)
+
+
+def _pend(ctx):
+    def make():
+        from controllers.lmi.parametric import plf_system
+        from models.library import get_model
+        m = get_model("pendulum_2rule")
+        return m, plf_system(m, "tracking", Q=100 * np.eye(2), Ar=AR_482, Dr=DR_482)
+    return cached(ctx, "ch4-pend", make)
+
+
+@item("thm4.4-gamma2", "thesis Sec. 4.5.1", "Theorem 4.4, example (4.30): min gamma^2 (a1 = 1e-3, a2 = 100)", quick=True)
+def _thm44(ctx):
+    from controllers.lmi import hinf_stabilize
+    from models.library import get_model
+
+    thesis = hinf_stabilize(get_model("lee4_4rule", d1_factor="thesis"), 1.0, gain_limits=(0.001, 100.0))
+    exact = hinf_stabilize(get_model("lee4_4rule"), 1.0, gain_limits=(0.001, 100.0))
+    return Result(PUBLISHED["fixed_gamma2"], float(thesis.bound["value"]), ("rel", 0.05),
+                  f"with the thesis's printed rank-one factor of the d1 term; the exact factorization gives "
+                  f"{exact.bound['value']:.4f} (tests/seeds/test_lmi_seed_numbers.py)",
+                  details={"exact_factor": float(exact.bound["value"])})
+
+
+@item("thm4.5-plf-gamma2", "thesis Sec. 4.5.1", "Theorem 4.5 (PLF), example (4.30): min gamma^2 for the gains of "
+      "the fixed-LF design (first ILMI iterate of Alg. 4.2)")
+def _thm45(ctx):
+    from controllers.lmi.hinf import hinf_stabilize
+    from controllers.lmi.parametric import check_plf, plf_analysis
+    m, sysd = _lee4(ctx)
+    fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
+    an = plf_analysis(sysd, fixed.gains["K"])
+    chk = check_plf(sysd, fixed.gains["K"], an.P0, an.Pl, an.gamma2, n_samples=300)
+    return Result(PUBLISHED["plf_gamma2"], float(an.gamma2), ("rel", 0.05),
+                  f"below the fixed-LF value {fixed.bound['value']:.4f} of the same design (exact factor), as the thesis "
+                  f"states; sampled check off the vertices {'passed' if chk['passed'] else 'FAILED'} ({REF})",
+                  details={"fixed_gamma2": float(fixed.bound["value"]), "sample_check_passed": bool(chk["passed"])})
+
+
+@item("table4.1-flf", "thesis Table 4.1", "printed fixed-LF gains: min gamma^2 under Thm 4.5 (designed for 0.1)")
+def _t41_flf(ctx):
+    from controllers.lmi.parametric import plf_analysis
+    _, sysd = _lee4(ctx)
+    return Result(PUBLISHED["table41_gamma2"], float(plf_analysis(sysd, K41_FLF).gamma2),
+                  ("below", PUBLISHED["table41_gamma2"]),
+                  "the printed gains pass at the printed level: an independent consistency check of model (4.30) and "
+                  f"Thm 4.5 ({REF})")
+
+
+@item("table4.1-plf", "thesis Table 4.1", "printed PLF gains: min gamma^2 under Thm 4.5 (designed for 0.1)")
+def _t41_plf(ctx):
+    from dataclasses import replace
+
+    from controllers.lmi.parametric import plf_analysis
+    _, sysd = _lee4(ctx)
+    g = float(plf_analysis(sysd, K41_PLF).gamma2)
+    nominal = float(plf_analysis(replace(sysd, theta_box=np.zeros((2, 2)), rate_box=np.zeros((2, 2))), K41_PLF).gamma2)
+    return Result(PUBLISHED["table41_gamma2"], g, ("below", PUBLISHED["table41_gamma2"]),
+                  f"cannot follow from (4.37)-(4.41): the printed PLF gains need 5x the printed level (frozen "
+                  f"parameters already 0.275, the nominal model theta = 0 only {nominal:.4f}: the gap is the "
+                  f"theta-dependence), and the printed P0, P1, P2 violate (4.38) at samples of the box ({REF})",
+                  details={"nominal_gamma2": nominal})
+
+
+@item("thm4.6-rho2", "thesis Sec. 4.5.2", "Theorem 4.6, pendulum (4.81): min rho^2 (Q = 100 I, a1 = 1e-3, a2 = 10)",
+      quick=True)
+def _thm46(ctx):
+    from controllers.lmi import hinf_tracking
+    from models.library import get_model
+
+    vals = {}
+    for beta in (75.0, 70.0, 80.0):
+        d = hinf_tracking(get_model("pendulum_2rule", beta_deg=beta), AR_482, 100 * np.eye(2), Dr=DR_482,
+                          gain_limits=(0.001, 10.0))
+        vals[beta] = float(d.bound["value"])
+    return Result(PUBLISHED["fixed_rho2"], vals[75.0], ("rel", 0.05),
+                  f"beta of eq. (4.81) is not defined in the thesis (cos 75 deg used); min rho^2 is "
+                  f"{vals[70.0]:.4f} at 70 deg and {vals[80.0]:.4f} at 80 deg, which brackets the printed value",
+                  details={"beta_70": vals[70.0], "beta_80": vals[80.0]})
+
+
+@item("thm4.7-plf-rho2", "thesis Sec. 4.5.2", "Theorem 4.7 (PLF), pendulum (4.81): min rho^2 for the gains of the "
+      "fixed-LF design (first ILMI iterate of Alg. 4.2)")
+def _thm47(ctx):
+    from controllers.lmi import hinf_tracking
+    from controllers.lmi.parametric import check_plf, plf_analysis
+    m, sysd = _pend(ctx)
+    fixed = hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
+    K = np.concatenate([fixed.gains["K1"], fixed.gains["K2"]], axis=2)
+    an = plf_analysis(sysd, K)
+    chk = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)
+    return Result(PUBLISHED["plf_rho2"], float(an.gamma2), ("rel", 0.05),
+                  f"ours is lower than the printed 'minimum possible' 0.01: a PLF certificate (sampled check "
+                  f"{'passed' if chk['passed'] else 'FAILED'}) already exists for the fixed-LF gains (rho^2 = "
+                  f"{fixed.bound['value']:.4f} with the fixed LF), so Alg. 4.2's minimum is at most this; with beta "
+                  f"undefined (cos 75 deg used) the printed value is not checkable beyond that ({REF})",
+                  details={"fixed_rho2": float(fixed.bound["value"])})
+
+
+@item("table4.2-plf", "thesis Table 4.2", "printed PLF gains: min rho^2 under Thm 4.7 (designed for 0.05)", quick=True)
+def _t42_plf(ctx):
+    from controllers.lmi.parametric import plf_analysis
+    _, sysd = _pend(ctx)
+    return Result(PUBLISHED["table42_rho2"], float(plf_analysis(sysd, K42_PLF).gamma2),
+                  ("below", PUBLISHED["table42_rho2"]), f"the printed gains are consistent with Thm 4.7 ({REF})")
+
+
+@item("fig4.9", "thesis Figs. 4.9-4.11", "Table 4.2 PLF gains on MuJoCo (scenario thesis_4.5.2, 1 ms, 6 s): "
+      "max |e| over 3-6 s")
+def _fig49(ctx):
+    import envs
+    m, _ = _pend(ctx)
+    env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=6.0)
+    try:
+        obs, _ = env.reset(seed=0)
+        sl = env.unwrapped.obs_slices
+        es, ts, term = [], [], False
+        while True:
+            x, xr = obs[sl["x"]], obs[sl["x_r"]]
+            Kmu = np.einsum("i,imn->mn", m.memberships(x), K42_PLF)
+            obs, _, term, trunc, info = env.step(Kmu[:, :2] @ (x - xr) + Kmu[:, 2:] @ xr)
+            es.append(info["e"])
+            ts.append(info["t"])
+            if term or trunc:
+                break
+    finally:
+        env.close()
+    es, ts = np.array(es), np.array(ts)
+    amp = 5.0 / abs(complex(3.0, 3.0))      # |H(j1)| of the reference model (4.82) driven at 1 rad/s
+    err = float(np.abs(es[ts >= 3.0]).max()) if not term else float("inf")
+    return Result("tracks (Figs. 4.9-4.11)", err, ("below", 0.1 * amp),
+                  f"'tracks' read as: |e| after 3 s below 10 % of the reference amplitude bound {amp:.3f} "
+                  "(the fixed-LF gains need <= 0.27 ms by controllers.stepsize; tests/seeds/test_thesis_ch4.py)",
+                  details={"terminated": bool(term), "t_end": float(ts[-1])})

@@ -1,0 +1,164 @@
+"""Seed 003 (input-delayed manipulator): gains (23), (24) and K_1..K_9 with the 24 ms / 30 ms delay
+results of its Figs. 2-6 on MuJoCo, and the delay margin of gain (23) (issue 12)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .core import Result, cached, item
+
+K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
+K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
+                [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
+K_PDC = np.array([   # K_1..K_9 of the 9-rule PDC design, u = K_j [x; x_r]
+    [[-115.9265, -19.4020, -51.6975, -9.0525, 101.1323, 12.6747, 45.3281, 5.8894],
+     [-53.0984, -9.4817, -58.7058, -9.9765, 48.3992, 6.1958, 51.9449, 6.5429]],
+    [[-141.9683, -23.5791, 0.2777, -0.3129, 124.8768, 15.4512, -2.2731, 0.0976],
+     [-3.4846, -0.5815, -88.7399, -14.9675, 0.2146, 0.2869, 80.2204, 9.8727]],
+    [[-115.5704, -19.0475, 55.4697, 9.1381, 102.6000, 12.5192, -52.2332, -6.1268],
+     [54.2377, 9.4285, -55.4358, -9.5060, -51.7672, -6.2518, 52.6118, 6.3387]],
+    [[-146.4229, -23.9600, 0.6201, -0.1205, 126.9068, 15.6729, -3.3843, -0.0513],
+     [1.2587, -0.3380, -90.8831, -15.0851, -0.9041, 0.1750, 80.8721, 9.9366]],
+    [[-121.6095, -19.5529, -50.2643, -8.9250, 101.9231, 12.7272, 44.6201, 5.8019],
+     [-51.8299, -9.3220, -62.0814, -10.0800, 47.5336, 6.0782, 52.4858, 6.5645]],
+    [[-145.5178, -23.8434, -0.1544, -0.2041, 126.2843, 15.5980, -2.9193, 0.0002],
+     [0.3571, -0.4417, -90.2942, -15.0410, -0.5286, 0.2197, 80.6263, 9.9110]],
+    [[-115.6616, -19.0441, 55.1637, 9.1441, 102.6047, 12.5166, -52.2722, -6.1372],
+     [54.5435, 9.4487, -55.3558, -9.5095, -51.7828, -6.2513, 52.6340, 6.3439]],
+    [[-142.5607, -23.6137, 0.4674, -0.2926, 125.0556, 15.4695, -2.3887, 0.0840],
+     [-2.8051, -0.5295, -89.1068, -14.9940, 0.1127, 0.2772, 80.3652, 9.8887]],
+    [[-116.9415, -19.5309, -50.5115, -8.8252, 101.8508, 12.7564, 44.0836, 5.7350],
+     [-52.3753, -9.3980, -59.5804, -10.1199, 47.9301, 6.1423, 52.7279, 6.6383]]])
+AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
+#: tolerance on the relative (Frobenius) distance to the printed gains (TARGETS.md: < 0.15)
+GAIN_TOL = 0.15
+_GAIN_EXPL = ("the seed prints no gamma and no objective ('the LMIs are feasible to find a solution'): its gains are "
+              "one point of a feasible set, ours the min-gamma^2 point; the printed (17)/(18) lost the -d2 Q^T of "
+              "block (2,4), restored from (16)")
+
+
+def _cbar():
+    C = np.zeros((2, 8))
+    C[0, 0], C[0, 4], C[1, 2], C[1, 6] = 10, -10, 10, -10
+    return C
+
+
+def _episode(ctx, source, name, title, scenario="seed003_stabilization", transient=None, **kw):
+    from envs.config import EpisodeConfig
+    from envs.testbed import rollout
+
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario=scenario, **kw)
+    return rollout(cfg, source, out_dir=ctx.out / name, title=title, transient=transient), [f"{name}/trajectory.png"]
+
+
+def _seed003_episode(ctx, K, delay_ms, name, title):
+    """One 10 s seed-003 Sec. 4 episode (scenario seed003_stabilization) of u = K x; figure."""
+    from controllers.baselines import regulation_policy
+    out, figs = _episode(ctx, regulation_policy(K), name, title, delay_ms=delay_ms)
+    return out, float(np.linalg.norm(out["traj"]["x"][-1, :4])), figs
+
+
+@item("003-fig2", "seed 003 Fig. 2", "K(23), no delay: ||x(10 s)|| (the seed: converges quickly)", quick=True)
+def _fig2(ctx):
+    _, nx, figs = _seed003_episode(ctx, K23, 0.0, "seed003_fig2", "seed 003 Fig. 2: K(23), no delay")
+    return Result("converges", nx, ("below", 1e-6), "converged: ||x(10 s)|| below 1e-6", figs)
+
+
+@item("003-fig3", "seed 003 Fig. 3", "K(23), 24 ms delay: ||x(10 s)|| (the seed: does not converge)", quick=True)
+def _fig3(ctx):
+    _, nx, figs = _seed003_episode(ctx, K23, 24.0, "seed003_fig3", "seed 003 Fig. 3: K(23), 24 ms")
+    return Result("does not converge", nx, ("above", 0.5),
+                  "a limit cycle bounded by the torque limits: ||x(10 s)|| stays of the order of ||x(0)|| = 1.70", figs)
+
+
+@item("003-fig4", "seed 003 Fig. 4", "printed K(24) (x_r = 0), 30 ms delay: ||x(10 s)|| (the seed: converges)")
+def _fig4(ctx):
+    _, nx, figs = _seed003_episode(ctx, K24[:, :4], 30.0, "seed003_fig4", "seed 003 Fig. 4: K(24), 30 ms")
+    return Result("converges", nx, ("below", 1e-6), "converged: ||x(10 s)|| below 1e-6", figs)
+
+
+def _tracking(ctx, which):
+    """Scenario seed003_tracking (x0 = [0.5, 0, -0.5, 0], r, w, 30 ms, 20 s) with the printed K(24)
+    (one rule) or K_1..K_9 (9-rule PDC), u = K_j [x; x_r]: max |e1|, |e3| after 5 s (cached)."""
+    def make():
+        from controllers.pdc import PDCPolicy
+        from models.fuzzy import RuleBase
+        from models.library import get_model
+        if which == "K24":
+            rb, K, name, title = RuleBase(premises=(), rules=({},)), K24[None], "seed003_fig5", "seed 003 Fig. 5: K(24)"
+        else:
+            rb, K, name, title = get_model("two_link_9rule").rule_base, K_PDC, "seed003_fig6", "seed 003 Fig. 6: K1..K9"
+        pol = PDCPolicy(rb, "tracking_x", K1=K[:, :, :4], K2=K[:, :, 4:])
+        out, figs = _episode(ctx, pol, name, title + " tracking, 30 ms", scenario="seed003_tracking", transient=5.0)
+        late = np.asarray(out["metrics"]["error_after_transient_per_state"], float)
+        done = out["traj"]["termination"] == ""
+        amp = float(np.abs(out["traj"]["x_r"][:, [0, 2]]).max())
+        return {"e1": float(late[0]) if done else float("inf"), "e3": float(late[2]) if done else float("inf"),
+                "amp": amp, "figs": figs, "termination": out["traj"]["termination"]}
+    return cached(ctx, f"seed003-tracking-{which}", make)
+
+
+@item("003-fig5", "seed 003 Fig. 5", "printed K(24) tracking (scenario seed003_tracking: r, w, 30 ms, 20 s): "
+      "max |e1|, |e3| after 5 s [rad]")
+def _fig5(ctx):
+    r = _tracking(ctx, "K24")
+    return Result("basically tracks; poor, x1 worst", [r["e1"], r["e3"]], ("below", r["amp"]),
+                  f"the seed: 'can stabilise ... and can basically track', 'the differences ... can be easily "
+                  f"identified, in particular, for x1'; read as: bounded errors below the reference amplitude "
+                  f"({r['amp']:.3f} rad), and e1 > e3 here too ({r['e1']:.3f} vs {r['e3']:.3f}); x_r(0) = 0 assumed "
+                  "(not printed)", r["figs"])
+
+
+@item("003-fig6", "seed 003 Fig. 6", "printed K_1..K_9 PDC tracking (seed003_tracking, 30 ms, 20 s): max |e_angle| "
+      "after 5 s relative to K(24)'s (Fig. 5)")
+def _fig6(ctx):
+    r, r5 = _tracking(ctx, "K1-K9"), _tracking(ctx, "K24")
+    ratio = max(r["e1"], r["e3"]) / max(r5["e1"], r5["e3"])
+    return Result("errors largely reduced vs Fig. 5", ratio, ("below", 0.5),
+                  f"'largely reduced' read as: the largest angle error after 5 s at most half of K(24)'s; "
+                  f"max |e1|, |e3| = {r['e1']:.3f}, {r['e3']:.3f} rad (K(24): {r5['e1']:.3f}, {r5['e3']:.3f})",
+                  r["figs"], details={"e1": r["e1"], "e3": r["e3"]})
+
+
+def _rel(K, Ks):
+    return float(np.linalg.norm(K - Ks) / np.linalg.norm(Ks))
+
+
+@item("003-K24", "seed 003 eq. (24)", "delay-dependent common gain, tau_bar = 30 ms: ||K - K(24)|| / ||K(24)||")
+def _k24(ctx):
+    from controllers.lmi import delay_hinf_tracking
+    from models.library import get_model
+
+    d = delay_hinf_tracking(get_model("two_link_9rule"), AR_354, _cbar(), 0.030, 0.1, 0.1, 0.1, gains="common")
+    K = np.concatenate([d.gains["K1"][0], d.gains["K2"][0]], axis=1)
+    return Result(0.0, _rel(K, K24), ("abs", GAIN_TOL), _GAIN_EXPL, details={"gamma2": float(d.bound["value"])})
+
+
+@item("003-K1-K9", "seed 003 Sec. 4", "9-rule PDC delay design, tau_bar = 30 ms: largest ||K_j - K_j printed|| / "
+      "||K_j printed|| (several minutes)")
+def _k1_9(ctx):
+    from controllers.lmi import delay_hinf_tracking
+    from models.library import get_model
+
+    d = delay_hinf_tracking(get_model("two_link_9rule"), AR_354, _cbar(), 0.030, 0.1, 0.1, 0.1, gains="pdc")
+    K = np.concatenate([d.gains["K1"], d.gains["K2"]], axis=2)
+    err = [_rel(K[j], K_PDC[j]) for j in range(9)]
+    return Result(0.0, max(err), ("abs", GAIN_TOL), _GAIN_EXPL,
+                  details={"per_rule": err, "gamma2": float(d.bound["value"])})
+
+
+@item("003-margin", "seed 003 Sec. 4 (issue 12)", "K(23) delay margin: measured (MuJoCo) vs the seed's 24 ms; "
+      "certified (eq. 18 with K fixed)")
+def _margin(ctx):
+    from controllers.baselines import regulation_policy
+    from controllers.margins import certified_delay_margin
+    from envs.config import EpisodeConfig
+    from envs.margins import EnvProbe, margin
+    from models.library import get_model
+
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization")
+    m = margin(EnvProbe(cfg, regulation_policy(K23)), "delay_ms", 0.0, 24.0, criterion="converged", resolution=1.0)
+    c = certified_delay_margin(get_model("two_link_9rule"), K23, d2=0.1, d3=0.01, hi=0.01, rel_tol=1e-2)
+    return Result("fails at 24 ms", m.bracket[1], ("below", 24.0 + 1e-9),
+                  f"the loop converges up to {m.bracket[0]:g} ms and not from {m.bracket[1]:g} ms on (1 ms "
+                  f"resolution, 10 s, criterion converged); the LMI certifies {c.value * 1e3:.2f} ms",
+                  details={"measured_bracket_ms": list(m.bracket), "certified_ms": c.value * 1e3})
