@@ -174,3 +174,24 @@ def test_mujoco_instability_reports_equal_the_single_env():
     for a, b in zip(trajs, singles):
         _assert_same(a, b)
     assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == "" and "bad qacc" in trajs[2]["termination"]
+
+
+def test_mujoco_instability_on_the_whole_array_step_equals_the_single_env():
+    """Inputs of 1e8 N m (under the rollout path's 1e8 bound, so every env takes the whole-array
+    step) make MuJoCo report a bad qacc at step 2: the row is redone on the env's own data and ends
+    with the single env's reason and trajectory; the other env runs on."""
+    kw = dict(control_dt=0.001, t_final=0.01, domain=False, params={"u1_max": 1e8, "u2_max": 1e8})
+
+    def pol(o):
+        return np.array([1e8, -1e8]) if o[0] > 0.2 else np.zeros(2)
+
+    per = [{"x0": [0.3, 0, 0, 0]}, {"x0": [0.1, 0, 0, 0]}]
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=per, **kw)
+    venv.reset(seed=0)
+    assert venv._all_simple
+    _, trajs = run_episodes(venv, None, pol, seeds=[0, 1])
+    with pytest.warns(RuntimeWarning):
+        singles = [_single("TSFuzzy/TwoLink-v0", {**kw, **p}, pol, i) for i, p in enumerate(per)]
+    for a, b in zip(trajs, singles):
+        _assert_same(a, b)
+    assert "bad qacc" in trajs[0]["termination"] and trajs[0]["steps"] == 2 and trajs[1]["steps"] == 10
