@@ -7,7 +7,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["add_policy_args", "sources_from_args", "source_from_args", "load_model", "load_design", "user_errors"]
+__all__ = ["add_policy_args", "sources_from_args", "source_from_args", "load_model", "load_design", "user_errors",
+           "DESCRIPTOR_METHODS", "load_descriptor_model", "descriptor_method_kwargs"]
 
 
 def user_errors() -> tuple[type[BaseException], ...]:
@@ -74,4 +75,40 @@ def load_design(path: str, trust: bool = False):
     from .lmi.result import DesignResult
 
     return DesignResult.load(path, trust=trust)
+
+
+# ------------------------------------------------------------------ descriptor designs (thesis Ch. 5)
+#: design.py methods whose MODEL is a descriptor model (models.descriptor)
+DESCRIPTOR_METHODS = ("descriptor-hinf-tracking", "plf-descriptor-hinf-tracking")
+
+
+def load_descriptor_model(spec: str):
+    """A descriptor library model (``models.descriptor.DESCRIPTOR_MODELS``) or a
+    ``tsfuzzy-descriptor/1`` file."""
+    from models.descriptor import DESCRIPTOR_MODELS, DescriptorModel
+
+    if spec in DESCRIPTOR_MODELS:
+        return DESCRIPTOR_MODELS[spec]()
+    p = Path(spec)
+    if p.suffix == ".json" or p.exists():
+        return DescriptorModel.load(p)
+    raise ValueError(f"unknown descriptor model {spec!r}: not a descriptor library model "
+                     f"({', '.join(sorted(DESCRIPTOR_MODELS))}) and not a file")
+
+
+def descriptor_method_kwargs(args) -> dict:
+    """Keyword arguments of the descriptor methods from design.py's flags (rho^2, sigma, solver,
+    --nominal/--robust)."""
+    kw = {"solver": args.solver, "rho2": args.rho2}
+    if args.method == "plf-descriptor-hinf-tracking":
+        kw["sigma"] = args.sigma
+        if getattr(args, "robust", None) is False:
+            raise ValueError("plf-descriptor-hinf-tracking is the robust PLF design; --nominal does not apply")
+    elif getattr(args, "robust", None) is not None:
+        kw["robust"] = args.robust
+    for flag in ("relaxation", "gain_limits", "u_max"):
+        if getattr(args, flag, None):
+            raise ValueError(f"{args.method} does not take --{flag.replace('_', '-')} (Lemma A.1 pairs are part "
+                             "of Theorems 5.1-5.8)")
+    return kw
 

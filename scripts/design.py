@@ -20,6 +20,9 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   partial-state        seed 001 Algorithm 1: gains on --measured states only, by homotopy (--N, --N-max)
   observer-pdc         fuzzy observer (outputs = --measured states, decay --alpha) + min-trace PDC
   observer-hinf-tracking  seed 002 eq. (22)-(31) on MODEL nerve_hh (--grid, --fibre-model, --iterations)
+  descriptor-hinf-tracking      thesis Thm 5.1/5.2 (nominal) or 5.3-5.6 (uncertain, fixed LF) on a
+                                descriptor MODEL (descriptor_1dof, two_link_descriptor_9rule, file); --reference
+  plf-descriptor-hinf-tracking  Thm 5.7/5.8 + Algorithm 5.1 (--rho2, --sigma) on a descriptor MODEL
 
 Prints the certificate summary (bound, verified margin, solver status and times).
 Example (thesis Sec. 3.5.1):
@@ -34,7 +37,7 @@ import sys
 
 import numpy as np
 
-from controllers.cli import load_model, user_errors
+from controllers.cli import DESCRIPTOR_METHODS, load_model, user_errors
 from envs.cli import CLIError, Parser, matrix, run_main, vector
 from models.io import write_json
 
@@ -119,6 +122,18 @@ def _plf_reference_input(spec, Dr, n):
     return np.eye(n)[:, np.abs(vals).max(axis=0) > 0]
 
 
+def _descriptor(args):
+    """descriptor-hinf-tracking / plf-descriptor-hinf-tracking on a descriptor model (thesis Ch. 5)."""
+    from controllers.cli import descriptor_method_kwargs, load_descriptor_model
+    from controllers.lmi import METHODS
+    model = load_descriptor_model(args.model)
+    n = model.n_states
+    spec, Ar, Dr = _reference(args, n)
+    Q = matrix(args.Q, n, "--Q")
+    return METHODS[args.method](model, Ar, Q if Q is not None else np.eye(n), Dr=_plf_reference_input(spec, Dr, n),
+                                **descriptor_method_kwargs(args))
+
+
 def design(args):
     """Map the parsed arguments to the theorem's keyword arguments and run it."""
     from controllers.lmi import METHODS, reference_energy
@@ -129,6 +144,8 @@ def design(args):
             raise CLIError(f"--grid must be at least 3 nodes, got {args.grid}")
         return METHODS[args.method](grid=args.grid, model=args.fibre_model, iterations=args.iterations,
                                     solver=args.solver)
+    if args.method in DESCRIPTOR_METHODS:
+        return _descriptor(args)
     model = load_model(args.model)
     n, m = model.n_states, model.n_inputs
     fn = METHODS[args.method]

@@ -8,6 +8,7 @@ to the functions.
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
 from .cost import guaranteed_cost_tracking, reference_energy
 from .delay import delay_hinf_tracking
+from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
 from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
@@ -33,6 +34,8 @@ METHODS = {
     "partial-state": partial_state_homotopy,
     "observer-pdc": observer_pdc,
     "observer-hinf-tracking": design_nerve_fibre,
+    "descriptor-hinf-tracking": descriptor_hinf_tracking_method,
+    "plf-descriptor-hinf-tracking": plf_descriptor_hinf_tracking,
 }
 
 __all__ = [
