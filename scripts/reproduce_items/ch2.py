@@ -48,15 +48,26 @@ def _ex232(ctx):
         return cos(x) * sin(x) + gam * sin(8 * x)
 
     lo, hi = bounds(g, [V], [(0.0, 0.2)])
-    counts = []
+    counts, times = [], []
     for nsets in (8, 7):
         mu = RuleBase((uniform_premise("v", 0, -1.0, 1.0, nsets),)).memberships(V[:, None])
+        t = time.perf_counter()
         counts.append(identify_interval(V[:, None], lo, hi, mu).n_constraints)
+        times.append(time.perf_counter() - t)
         if nsets == 8:
             linf = skrjanc_interval(V[:, None], lo, hi, mu, norm="linf").n_constraints
     counts.append(linf)
+    ctx.cache["ch2-ex232-times"] = times
     return Result("293 / 292 / 382", " / ".join(map(str, counts)), ("equal", None),
                   "3N + r nv for the proposed LP (2.17), 4N + 2 for Skrjanc et al. with the l-inf norm")
+
+
+@item("ch2-ex232-time", "thesis Sec. 2.3.2", "Example 2.3.2: LP (2.17) times for sets I / II [s]", quick=True)
+def _ex232_time(ctx):
+    if "ch2-ex232-times" not in ctx.cache:
+        _ex232(ctx)
+    return Result([3.12, 3.04], ctx.cache["ch2-ex232-times"], ("na", None),
+                  "times on another machine and solver (MATLAB; [1] with l-inf: 3.35 / 3.32 s)")
 
 
 # ------------------------------------------------------------------ cart-pole, Sec. 2.5.1
@@ -84,12 +95,19 @@ def _cartpole(ctx):
 
 
 def _fit(ctx, key, **kw):
+    """One LP of Sec. 2.5.1 on the cart-pole data (cached; its solve time in ``ctx.cache["ch2-time-" + key]``)."""
     from models.identify import identify_interval, skrjanc_interval
     d = _cartpole(ctx)
-    if key == "skrjanc-affine":
-        return cached(ctx, "ch2-fit-" + key, lambda: skrjanc_interval(d["G"], d["lo"], d["hi"], d["mu"], affine=True,
-                                                                       norm="l1"))
-    return cached(ctx, "ch2-fit-" + key, lambda: identify_interval(d["G"], d["lo"], d["hi"], d["mu"], **kw))
+
+    def make():
+        t = time.perf_counter()
+        if key == "skrjanc-affine":
+            f = skrjanc_interval(d["G"], d["lo"], d["hi"], d["mu"], affine=True, norm="l1")
+        else:
+            f = identify_interval(d["G"], d["lo"], d["hi"], d["mu"], **kw)
+        ctx.cache["ch2-time-" + key] = time.perf_counter() - t
+        return f
+    return cached(ctx, "ch2-fit-" + key, make)
 
 
 def _t21(ctx):
@@ -137,6 +155,14 @@ def _t21_time(ctx):
     return Result(69.29, d["t_bb"], ("na", None),
                   f"a time on another machine and language (MATLAB); ours certifies the enclosure within "
                   f"{d['gap']:.1e} of the true range", details={"bb_gap": d["gap"]})
+
+
+@item("ch2-t2.1-lp-time", "thesis Sec. 2.5.1", "LP (2.17) for Table 2.1's nominal model and bounds: run time [s]",
+      quick=True)
+def _t21_lp_time(ctx):
+    _t21(ctx)
+    return Result(33.25, ctx.cache["ch2-time-homogeneous"], ("na", None),
+                  "a time on another machine and solver (MATLAB); ours: HiGHS, with the band refinement")
 
 
 @item("ch2-skrjanc-homogeneous", "thesis Sec. 2.5.1", "Comparison: the LP of Skrjanc et al. on the homogeneous "

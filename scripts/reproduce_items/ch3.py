@@ -45,14 +45,22 @@ def _thm32_alpha(ctx):
                   f"consistent with the printed alpha ({REF})")
 
 
+def _gc351_case2(ctx):
+    """Case 2 (Q = 10e3 I, R = 2 I), taken at the central point (J0 within 1e-5 of the minimum) as case 1."""
+    def make():
+        from controllers.examples import A_R_354, X_R0_351, reference_354
+        from controllers.lmi import guaranteed_cost_tracking, reference_energy
+        from controllers.lmi.cost import CENTER
+        from models.library import get_model
+        return guaranteed_cost_tracking(get_model("two_link_9rule"), 10e3 * np.eye(4), 2.0 * np.eye(2), A_R_354,
+                                        [0.5, 0.0, -0.5, 0.0], list(X_R0_351), reference_energy(reference_354, 30.0),
+                                        center=CENTER)
+    return cached(ctx, "gc351-case2", make)
+
+
 @item("thm3.2-J0-case2", "thesis Sec. 3.5.1", "Theorem 3.2, manipulator, case 2 (Q = 10e3 I, R = 2 I): J0")
 def _thm32b(ctx):
-    from controllers.examples import A_R_354, X_R0_351, reference_354
-    from controllers.lmi import guaranteed_cost_tracking, reference_energy
-    from models.library import get_model
-
-    d = guaranteed_cost_tracking(get_model("two_link_9rule"), 10e3 * np.eye(4), 2.0 * np.eye(2), A_R_354,
-                                 [0.5, 0.0, -0.5, 0.0], list(X_R0_351), reference_energy(reference_354, 30.0))
+    d = _gc351_case2(ctx)
     return Result(SEC351["case2_J0"], float(d.bound["value"]), ("rel", 0.05),
                   "ours is lower, as in case 1: the printed J0 is an upper bound from a non-optimal solution "
                   "(the thesis prints alpha and J0 only for this case; a and P not printed, 3 of 9 gains)",
@@ -100,28 +108,42 @@ def _tracks(out, angles, amplitude):
     return float(late[angles].max()), 0.1 * amplitude
 
 
+def _fig34_run(ctx, d, name, title, ref="tests/seeds/test_e2e_thesis.py"):
+    from controllers.evaluation import load_source
+    from envs.config import EpisodeConfig
+    from envs.testbed import rollout
+    out = rollout(EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1"), load_source(d), out_dir=ctx.out / name,
+                  title=title)
+    amp = float(np.abs(out["traj"]["x_r"][:, [0, 2]]).max())
+    err, bound = _tracks(out, [0, 2], amp)
+    c = out["metrics"]["certificate"]
+    if out["traj"]["termination"]:
+        err = float("inf")
+    return Result("tracks (Figs. 3.4-3.6)", err, ("below", bound),
+                  f"'tracks' read as: angle errors after the transient below 10 % of the reference amplitude "
+                  f"({amp:.3f} rad); measured J = {c['measured']:.3g} <= J0 = {c['bound']:.3g} ({ref})",
+                  [f"{name}/trajectory.png"],
+                  details={"per_state": out["metrics"]["error_after_transient_per_state"], "J": c["measured"],
+                           "termination": out["traj"]["termination"]})
+
+
 @item("fig3.4", "thesis Figs. 3.4-3.6", "Thm 3.2 case 1 on MuJoCo (eq. 3.54/3.55, 30 s, limits 25/15 N m): "
       "max |e_angle| after 7.5 s [rad]")
 def _fig34(ctx):
-    from controllers.evaluation import load_source
     from controllers.examples import design_manipulator_gc
     from controllers.lmi.core import solve_options
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout
 
     # the design tests/seeds/test_e2e_thesis.py runs (conftest gc_design: the point cvxpy + Clarabel returns)
     with solve_options(solver="CVXPY_CLARABEL", center=None):
         d = design_manipulator_gc(relaxation="tanaka_wang")
-    out = rollout(EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1"), load_source(d), out_dir=ctx.out / "fig3_4",
-                  title="thesis Fig. 3.4: Thm 3.2 case 1 on MuJoCo")
-    amp = float(np.abs(out["traj"]["x_r"][:, [0, 2]]).max())
-    err, bound = _tracks(out, [0, 2], amp)
-    c = out["metrics"]["certificate"]
-    return Result("tracks (Figs. 3.4-3.6)", err, ("below", bound),
-                  f"'tracks' read as: angle errors after the transient below 10 % of the reference amplitude "
-                  f"({amp:.3f} rad); measured J = {c['measured']:.3g} <= J0 = {c['bound']:.3g} "
-                  "(tests/seeds/test_e2e_thesis.py)", ["fig3_4/trajectory.png"],
-                  details={"per_state": out["metrics"]["error_after_transient_per_state"], "J": c["measured"]})
+    return _fig34_run(ctx, d, "fig3_4", "thesis Fig. 3.4: Thm 3.2 case 1 on MuJoCo")
+
+
+@item("fig3.4-case2", "thesis Figs. 3.4-3.6", "Thm 3.2 case 2 (Q = 10e3 I, R = 2 I) on MuJoCo (eq. 3.54/3.55, 30 s, "
+      "limits 25/15 N m): max |e_angle| after 7.5 s [rad]")
+def _fig34b(ctx):
+    return _fig34_run(ctx, _gc351_case2(ctx), "fig3_4_case2", "thesis Figs. 3.4-3.6: Thm 3.2 case 2 on MuJoCo",
+                      ref="no seed test runs case 2")
 
 
 @item("fig3.9", "thesis Fig. 3.9", "Thm 3.4 (Table 3.1 weights) on MuJoCo, m = 2.5 + 0.5 sin^2 5t, M = 9 + sin 4t, "
