@@ -63,3 +63,13 @@ def test_bad_input_is_a_clear_error():
         delay_stability(m, SEED003_K23, -1.0)
     r = certified_delay_margin(_scalar(), np.array([[5.0]]))        # u = +5 x: unstable at tau = 0
     assert r.value is None and "without delay" in r.message
+
+
+def test_certified_margins_that_hold_up_to_the_search_limit_say_so():
+    """x' = -x + u(t - tau) with u = 0: stable for every delay and every mass scale -- the searches
+    stop at their limits with the bracket (value, None) and a message, not a loop."""
+    m = TSModel.linear(np.array([[-1.0]]), np.array([[1.0]]), name="stable", meta={"plant": "two_link"})
+    r = certified_delay_margin(m, np.array([[0.0]]), hi=0.05, max_tau=0.3)
+    assert r.bracket[1] is None and r.value == pytest.approx(0.2) and "search limit" in r.message
+    q = certified_mass_margin(m, np.array([[0.0]]), max_scale=10.0)
+    assert q.bracket[1] is None and q.value == pytest.approx(8.0) and "search limit" in q.message
