@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     p.add_argument("--sweep-episodes", type=int, default=8, help="episodes per sweep timing (default 8)")
     p.add_argument("--frames", type=int, default=60, help="video frames timed (default 60)")
     p.add_argument("--size", type=int, default=480, help="video width and height (default 480)")
-    p.add_argument("--vector-envs", default="16,64", help="vector env sizes N timed (default 16,64)")
+    p.add_argument("--vector-envs", default="16,64,128,256", help="vector env sizes N timed (default 16,64,128,256)")
     p.add_argument("--vector-duration", type=float, default=5.0,
                    help="episode length of the vector-env rows, s (default 5; memory grows as N x steps)")
     p.add_argument("--ray-episodes", type=int, default=8, help="episodes per Ray sweep timing (default 8; 0: skip)")
@@ -49,7 +49,12 @@ def main(argv=None) -> int:
     sizes = [int(v) for v in args.vector_envs.split(",") if v.strip()]
     print(vector_report(vector_benchmark(src, sizes, args.vector_duration, args.repeats, log)))
     if args.ray_episodes > 0:
-        print(ray_report(ray_benchmark(src, args.ray_episodes, args.vector_duration, log)))
+        from envs.ray_backend import RayUnavailable
+
+        try:
+            print(ray_report(ray_benchmark(src, args.ray_episodes, args.vector_duration, log)))
+        except RayUnavailable as exc:          # the rows need the optional extra
+            print(f"Ray rows skipped: {exc}")
     return 0
 
 
@@ -64,7 +69,9 @@ def _cfg(duration):
 def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
     """Per core, 1 ms physics and control, 9-rule PDC: the raw mj_step loop, today's single-env
     episode loop (envs.run_episode) and the vector env (envs.vector.run_episodes, batched PDC) at
-    each N; best of ``repeats``, interleaved, CPU time of this process (the machine is shared)."""
+    each N, and at N = 64 (or the first N) with per-row policy calls (``batch=False``, what the
+    sweep backend "vector" runs: trajectories bit-identical to the single env's); best of
+    ``repeats``, interleaved, CPU time of this process (the machine is shared)."""
     import time
 
     import mujoco
@@ -77,8 +84,11 @@ def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
     cfg = _cfg(duration)
     env, policy, _, kw = prepare(cfg, src)
     u = env.unwrapped
-    best = {"raw": float("inf"), "single": float("inf"), **{f"vec{N}": float("inf") for N in sizes}}
+    n_row = 64 if 64 in sizes else sizes[0]
+    best = {"raw": float("inf"), "single": float("inf"), "rows": float("inf"),
+            **{f"vec{N}": float("inf") for N in sizes}}
     steps = {}
+    diff = {}
     for r in range(repeats):
         log(f"vector rows: round {r + 1}/{repeats} ...")
         u.reset(seed=0)
@@ -96,10 +106,16 @@ def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
             _, trs = run_episodes(venv, None, src, seeds=[0] * N)
             best[f"vec{N}"] = min(best[f"vec{N}"], (time.process_time() - t) / N)
             steps[f"vec{N}"] = trs[0]["steps"]
-            diff = float(np.max(np.abs(trs[0]["x"] - tr["x"]))) if trs[0]["x"].shape == tr["x"].shape else None
+            diff["batched"] = float(np.max(np.abs(trs[0]["x"] - tr["x"]))) if trs[0]["x"].shape == tr["x"].shape else None
             venv.close()
+        venv = TSFuzzyVectorEnv(cfg.env_id, n_row, **kw)
+        t = time.process_time()
+        _, trs = run_episodes(venv, None, src, seeds=[0] * n_row, batch=False)
+        best["rows"] = min(best["rows"], (time.process_time() - t) / n_row)
+        diff["rows"] = bool(np.array_equal(trs[0]["x"], tr["x"]) and np.array_equal(trs[0]["u"], tr["u"]))
+        venv.close()
     env.close()
-    return {"duration": duration, "steps": steps, "best": best, "sizes": sizes, "max_state_diff": diff,
+    return {"duration": duration, "steps": steps, "best": best, "sizes": sizes, "n_rows": n_row, "diff": diff,
             "physics_dt": u.physics_dt, "control_dt": u.control_dt}
 
 
@@ -117,13 +133,17 @@ def vector_report(res) -> str:
     row("single env + run_episode (today)", b["single"])
     for N in res["sizes"]:
         row(f"vector env N={N} + run_episodes, batched PDC", b[f"vec{N}"])
-    L.append(f"(vs single: speed-up over today's loop; vs raw: times the raw mj_step floor; max |x - x_single| of "
-             f"episode 0: {res['max_state_diff']:.2g})")
+    row(f"vector env N={res['n_rows']}, per-row policy calls (sweeps)", b["rows"])
+    d = res["diff"]
+    L.append(f"(vs single: speed-up over today's loop; vs raw: times the raw mj_step floor; episode 0 against the "
+             f"single env: batched PDC max |x - x_single| = {d['batched']:.2g} (rounding of the batched law), "
+             f"per-row calls bit-identical: {d['rows']})")
     return "\n".join(L)
 
 
 def ray_benchmark(src, episodes, duration, log) -> dict:
-    """The same small sweep on the local backend and on a local Ray with 1 and 2 workers."""
+    """The same small sweep on the local backend and on a local Ray with 1 and 2 workers, and on
+    the vector backend (lockstep batches in this process)."""
     import tempfile
     import time
 
@@ -140,7 +160,7 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         log("warming up Ray's workers (imports) ...")
         sweep(cfg, [src], ["mass=1.0,1.01"], out_dir=Path(tmp) / "warm", workers=2, progress=False, backend="ray")
-        for backend, w in (("local", 1), ("local", 2), ("ray", 1), ("ray", 2)):
+        for backend, w in (("local", 1), ("local", 2), ("ray", 1), ("ray", 2), ("vector", 1)):
             log(f"sweep of {episodes} episodes, backend {backend}, {w} worker(s) ...")
             t = time.perf_counter()
             res = sweep(cfg, [src], [f"mass=0.95:1.05:{episodes}"], out_dir=Path(tmp) / f"{backend}{w}", workers=w,
@@ -156,13 +176,13 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
 def ray_report(res) -> str:
     r = res["rows"]
     L = [f"sweep of {res['episodes']} episodes (rollout + metrics + certificate): local processes vs Ray "
-         f"(a local 2-CPU Ray started once, {res['ray_start_s']:.1f} s, workers warmed up)", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
+         f"(a local 2-CPU Ray started once, {res['ray_start_s']:.1f} s, workers warmed up) vs the vector env", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
          f"{'total s':>8s}"]
     for (b, w), v in r.items():
         L.append(f"{b:10s} {w:7d} {v['eps']:11.3f} {v['run_s']:7.2f} {v['wall_s']:8.2f}")
     L.append(f"scaling 2/1 workers: local {r[('local', 2)]['eps'] / r[('local', 1)]['eps']:.2f}, "
              f"ray {r[('ray', 2)]['eps'] / r[('ray', 1)]['eps']:.2f} (ideal 2.00 on 2 free cores); results.csv "
-             f"identical across all four: {res['identical']}")
+             f"identical across all {len(r)}: {res['identical']}")
     return "\n".join(L)
 
 
