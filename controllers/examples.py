@@ -8,12 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["A_R_354", "reference_354", "design_manipulator_gc"]
+__all__ = ["A_R_354", "reference_354", "design_manipulator_gc", "design_manipulator_gc_limited", "U_MAX_TWO_LINK",
+           "R_PEAK_355"]
 
 #: thesis eq. (3.54): the reference model x_r' = A_r x_r + r of Sec. 3.5.1
 A_R_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], dtype=float)
 #: x_r(0) of Sec. 3.5.1
 X_R0_351 = (-0.5, 0.0, 0.5, 0.0)
+#: the torque limits of the two-link plant (models.plants.two_link.TwoLinkParams u1_max, u2_max), N m
+U_MAX_TWO_LINK = (25.0, 15.0)
+#: sup_t r(t)' r(t) of eq. (3.55): 64 sin^2 t + 64 cos^2 t = 64
+R_PEAK_355 = 64.0
 
 
 def reference_354(t):
@@ -43,3 +48,24 @@ def design_manipulator_gc(relaxation: str = "tuan", x0=(0.5, 0.0, -0.5, 0.0), tf
     kw.setdefault("center", CENTER)   # a central point within 1e-5 of min J0: its gains survive MuJoCo's limits
     return guaranteed_cost_tracking(get_model("two_link_9rule"), 25e3 * np.eye(4), np.diag([0.5, 0.5]),
                                     A_R_354, list(x0), list(X_R0_351), energy, relaxation=relaxation, **kw)
+
+
+def design_manipulator_gc_limited(relaxation: str = "tanaka_wang", x0=(0.5, 0.0, -0.5, 0.0), tf: float = 30.0, *,
+                                  u_max=U_MAX_TWO_LINK, inv_rate: float = 3.0, u_refine: int = 0, **kw):
+    """The Sec. 3.5.1 design of :func:`design_manipulator_gc` with the plant's torque limits as an
+    input constraint -- an addition to the thesis: ``u_bound="invariant"`` of
+    :func:`controllers.lmi.guaranteed_cost_tracking` (an invariant ellipsoid around (e(0), x_r(0))
+    for every reference input with r'r <= 64 (eq. 3.55), on which |u_k| <= u_max_k and |q1|, |q2| <=
+    pi/2), the reference-channel form of the cost LMIs (``reference_channel="reference"``; the
+    thesis's I/a^2 on every state is infeasible with these limits) and Tanaka-Wang relaxation.
+
+    ``inv_rate`` = 3 (lambda of the invariance LMI): measured here on MuJoCo with the 30 s scenario,
+    lambda = 3 keeps the arm inside the domain (|q| <= 0.5 rad, no saturation), lambda = 1 and 0.5
+    leave it at 2-3 s (x3 -> -pi/2: the T-S model carries about 60 % of the point-mass arm's gravity
+    torque at x(0)), lambda >= 5 is infeasible.  ``u_refine`` = 0: the level is the first feasible
+    one of the doubling search (within a factor 2 of the smallest; 5 bisection steps cost about
+    15 s more and change J0 by a few per cent).  Further keywords go to the theorem."""
+    kw.setdefault("reference_channel", "reference")
+    kw.setdefault("center", None)
+    return design_manipulator_gc(relaxation, x0, tf, u_max=list(u_max), u_bound="invariant", r_peak=R_PEAK_355,
+                                 inv_rate=inv_rate, u_refine=u_refine, **kw)

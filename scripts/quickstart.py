@@ -5,18 +5,22 @@
 
 1. designs the 9-rule two-link manipulator guaranteed-cost tracking controller of thesis
    Sec. 3.5.1 (Theorem 3.2, Q = 25e3 I, R = diag(0.5, 0.5), x(0) = [0.5, 0, -0.5, 0],
-   reference eq. 3.54/3.55 with x_r(0) = [-0.5, 0, 0.5, 0], horizon 30 s);
-2. runs it on TSFuzzy/TwoLink-v0 (MuJoCo, 1 ms physics and control, scenario thesis_3.5.1);
-3. writes design.json, metrics.json (with the certificate J <= J0), trajectory.npz,
-   trajectory.png (thesis Figs. 3.4-3.6) and video.mp4 into the folder.
+   reference eq. 3.54/3.55 with x_r(0) = [-0.5, 0, 0.5, 0], horizon 30 s) with the env's torque
+   limits |u| <= [25, 15] N m as an input constraint (an addition to the thesis: the LMIs keep an
+   invariant ellipsoid around x(0) on which |u_k| <= u_max_k and the state stays in the model's
+   domain, for every reference input with r'r <= 64 -- ``u_bound="invariant"`` of
+   ``controllers.lmi.guaranteed_cost_tracking``), and the thesis's design without them;
+2. runs both on TSFuzzy/TwoLink-v0 (MuJoCo, 1 ms physics and control, scenario thesis_3.5.1);
+3. writes the input-limited design's design.json, metrics.json (with the certificate J <= J0),
+   trajectory.npz, trajectory.png (thesis Figs. 3.4-3.6) and video.mp4 into the folder, and
+   prints both runs' results.
 
-The env keeps the manipulator's torque limits 25/15 N m (thesis Sec. 5.7.1), which the thesis's
-design ignores: the command saturates early on, so the certificate holds without applying.
-``--input-limits`` also designs with |u_k| <= 25/15 N m imposed in the LMIs (the ``u_max``
-option of the guaranteed-cost theorem, its reference-channel form; a few minutes) and prints
-both runs side by side.  Measured here: that design keeps |u| below the limits (max 19.4 N m)
-but is too weak against gravity from this x(0): the arm leaves the model's domain (x3 < -pi/2)
-at t = 1.3 s, so its certificate does not apply either.
+Measured here: the input-limited loop never saturates and stays in the domain, so its certificate
+applies, and it holds (J = 1.8e6 <= J0 = 1.6e8), but the loop does not track eq. 3.55 (error after
+the transient 1.13 rad: the certified input bound leaves only low gains, and the arm stays within
+|q| <= 0.5 rad, on the T-S model as on MuJoCo).  The thesis's design tracks (0.0069 rad) but
+saturates the torques for about 1 s, so its certificate holds without applying.  ``--thesis-only``
+runs the thesis's design alone (the files are then its).
 """
 from __future__ import annotations
 
@@ -34,81 +38,86 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="runs/quickstart", metavar="DIR", help="output folder (default runs/quickstart)")
     p.add_argument("--relaxation", default="tuan", choices=("tuan", "tanaka_wang", "liu_zhang"),
-                   help="double-sum relaxation of the design (default tuan = thesis Lemma A.1, ~10 s; "
-                        "tanaka_wang ~2 s, same J0 to 6 digits)")
+                   help="double-sum relaxation of the thesis's design (default tuan = thesis Lemma A.1; "
+                        "tanaka_wang: same J0 to 6 digits); the input-limited design uses tanaka_wang")
     p.add_argument("--duration", type=float, help="episode length, s (default 30, as in the thesis)")
     p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--width", type=int, default=480, help="video width (default 480)")
     p.add_argument("--height", type=int, default=480, help="video height (default 480)")
-    p.add_argument("--input-limits", action="store_true",
-                   help="also design with the env's torque limits in the LMIs (u_max = 25, 15 N m) and print "
-                        "both runs side by side (writes design_limits.json, metrics_limits.json)")
+    p.add_argument("--thesis-only", action="store_true",
+                   help="only the thesis's design without the torque limits in the LMIs (its files are written)")
     return p
 
 
-def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480, height=480, log=print) -> dict:
-    """Design (Sec. 3.5.1), roll out on TSFuzzy/TwoLink-v0 with eq. 3.54/3.55, write design.json,
-    metrics.json, trajectory.npz, trajectory.png and video.mp4 into ``out_dir``."""
+def _designs(relaxation, thesis_only, log):
+    """[(label, design, seconds)]: the input-limited design first (it gets the files), then the thesis's."""
+    from controllers.examples import U_MAX_TWO_LINK, design_manipulator_gc, design_manipulator_gc_limited
+
+    out = []
+    if not thesis_only:
+        t = time.perf_counter()
+        log(f"designing the 9-rule guaranteed-cost controller with |u| <= {U_MAX_TWO_LINK} N m in the LMIs "
+            "(thesis Sec. 3.5.1, Theorem 3.2 + invariant-set input and domain bounds) ...")
+        d = design_manipulator_gc_limited()
+        out.append(("gc_9rule_limits", d, time.perf_counter() - t))
+        log(d.summary())
+        b = d.bound
+        log(f"  certified on the T-S model: |u| <= {b['u_bound'][0]:.4g} / {b['u_bound'][1]:.4g} N m, |x1| <= "
+            f"{b['state_bound']['x1']:.4g}, |x3| <= {b['state_bound']['x3']:.4g} rad (domain pi/2)  "
+            f"({out[-1][2]:.1f} s)")
+    t = time.perf_counter()
+    log(f"designing {'the' if thesis_only else 'also the'} thesis's controller (Theorem 3.2, no input limits) ...")
+    d = design_manipulator_gc(relaxation=relaxation)
+    out.append(("gc_9rule", d, time.perf_counter() - t))
+    log(d.summary() if thesis_only else f"  J0 = {d.bound['value']:.6g}  ({out[-1][2]:.1f} s)")
+    return out
+
+
+def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480, height=480, thesis_only=False,
+               log=print) -> dict:
+    """Design (Sec. 3.5.1, with and without the torque limits), roll out on TSFuzzy/TwoLink-v0 with
+    eq. 3.54/3.55, write design.json, metrics.json, trajectory.npz, trajectory.png and video.mp4 of
+    the first design (the input-limited one unless ``thesis_only``) into ``out_dir``; the other
+    design's rollout is measured and printed (``res["others"]``), not written."""
     from controllers.evaluation import DesignSource
-    from controllers.examples import design_manipulator_gc
     from envs.config import EpisodeConfig
     from envs.testbed import rollout, summary_line
     from models.io import atomic_write
 
     out = Path(out_dir)
     t0 = time.perf_counter()
-    log("designing the 9-rule guaranteed-cost controller (thesis Sec. 3.5.1, Theorem 3.2) ...")
-    des = design_manipulator_gc(relaxation=relaxation)
+    designs = _designs(relaxation, thesis_only, log)
     t1 = time.perf_counter()
-    log(des.summary())
-    log(f"  ({t1 - t0:.1f} s)")
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    (label, des, _), others = designs[0], designs[1:]
     log("rolling out on TSFuzzy/TwoLink-v0 (reference eq. 3.54/3.55, 1 ms physics and control) with video ...")
-    res = rollout(cfg, DesignSource(des, "gc_9rule", path=str(out / "design.json")), out_dir=out,
-                  video=out / "video.mp4", fps=fps, width=width, height=height, title="9-rule GC (Sec. 3.5.1)")
+    res = rollout(cfg, DesignSource(des, label, path=str(out / "design.json")), out_dir=out,
+                  video=out / "video.mp4", fps=fps, width=width, height=height,
+                  title="9-rule GC (Sec. 3.5.1)" + ("" if thesis_only else ", |u| limits in the LMIs"))
     with atomic_write(out / "design.json") as fh:
         fh.write(dumps_json(des.to_dict(), indent=1))
+    res["others"] = {lab: rollout(cfg, DesignSource(d, lab), plot=False)["metrics"] for lab, d, _ in others}
     t2 = time.perf_counter()
+    if others:
+        log("with the torque limits in the design:")
     log(summary_line(res["metrics"]))
+    for lab, met in res["others"].items():
+        log("without them (the thesis's design):\n" + summary_line(met))
     v = res["video"]
-    log(f"  video: {v['frames']} frames {v['size'][0]}x{v['size'][1]} at {v['fps']:g} fps "
+    log(f"  video ({label}): {v['frames']} frames {v['size'][0]}x{v['size'][1]} at {v['fps']:g} fps "
         f"(rendered at {v['frames_per_s']:.0f} frames/s)")
     files = sorted({str(out / "design.json"), str(out / "video.mp4"), *res["files"]})
     log(f"wrote {', '.join(files)} in {t2 - t0:.1f} s")
     res["design"] = des
+    res["designs"] = {lab: d for lab, d, _ in designs}
     res["timing"] = {"design_s": t1 - t0, "rollout_s": t2 - t1, "total_s": t2 - t0}
     return res
 
 
-def with_input_limits(out_dir, res, *, relaxation="tanaka_wang", duration=None, log=print) -> dict:
-    """The same set-up designed with |u_k| <= u_max_k (the env's limits): its rollout beside ``res``."""
-    from controllers.evaluation import DesignSource
-    from controllers.examples import design_manipulator_gc
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout, summary_line
-    from models.io import atomic_write
-
-    out = Path(out_dir)
-    log("designing again with the torque limits |u| <= [25, 15] N m in the LMIs ...")
-    des = design_manipulator_gc(relaxation=relaxation, u_max=[25.0, 15.0], reference_channel="reference")
-    log(des.summary())
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
-    lim = rollout(cfg, DesignSource(des, "gc_9rule_limits"), plot=False)
-    with atomic_write(out / "design_limits.json") as fh:
-        fh.write(dumps_json(des.to_dict(), indent=1))
-    with atomic_write(out / "metrics_limits.json") as fh:
-        fh.write(dumps_json(lim["metrics"], indent=1))
-    log("without input limits in the design:\n" + summary_line(res["metrics"]))
-    log("with input limits in the design:\n" + summary_line(lim["metrics"]))
-    return lim
-
-
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    res = quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
-                     height=args.height)
-    if args.input_limits:
-        with_input_limits(args.out, res, duration=args.duration)
+    quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
+               height=args.height, thesis_only=args.thesis_only)
     return 0
 
 

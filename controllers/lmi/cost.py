@@ -63,11 +63,34 @@ def _u_max(u_max, m: int):
     return u
 
 
+def _domain_rows(model: TSModel) -> list:
+    """(i, c_i (1, 2n), d_i) for every state the model's domain bounds: x_i = c_i xi with xi = (e, x_r),
+    |x_i| <= d_i = min(-lo_i, hi_i) (a centred ellipsoid fits only the symmetric part of the box)."""
+    dom = model.domain
+    if dom is None or dom.state is None:
+        return []
+    n = model.n_states
+    rows = []
+    for i, (lo, hi) in enumerate(dom.state):
+        d = min(-float(lo), float(hi))
+        if not np.isfinite(d):
+            continue
+        if d <= 0:
+            raise ValueError(f"model {model.name!r}: the domain of x{i + 1} [{lo}, {hi}] does not contain 0; "
+                             "the invariant input bound needs the origin inside the domain")
+        c = np.zeros((1, 2 * n))
+        c[0, i] = c[0, n + i] = 1.0
+        rows.append((i, c, d))
+    return rows
+
+
 def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float, *,
                              robust: bool | None = None, relaxation: str = "tuan",
                              reference_channel: str = "thesis", gain_limits: tuple[float, float] | None = None,
                              u_max=None, u_level: float | None = None, u_search: int = 12,
-                             center: float | None = None, solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+                             u_bound: str = "horizon", r_peak: float | None = None, inv_rate: float = 3.0,
+                             u_refine: int = 5, center: float | None = None, solver: str = "auto",
+                             margin: float = 1e-6) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -97,6 +120,31 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         (original units); otherwise L runs over J0_free * 2^k (J0_free the bound without input
         limits, ``u_search`` steps) and the smallest feasible L is refined by bisection (5 steps).
         The bound assumes the trajectory stays in the model's domain (where the T-S model holds).
+        This is ``u_bound="horizon"``; ``u_bound="invariant"`` is the horizon-free form below.
+    u_bound : "horizon" (above) or "invariant" -- the standard invariant-ellipsoid bound, also an
+        addition to the thesis: for every reference input with r(t)' r(t) <= ``r_peak`` (all t >= 0),
+        with l = L / s, D_r = T [0; I] (the reference channel in xi coordinates) and lambda = ``inv_rate``,
+
+            Psi_ij = [[He(A_xi_i Y + B_xi_i X_j) + lambda Y, D_r], [D_r', -(lambda l / r_peak) I]] < 0
+                     (relaxed over (i, j) like (3.24)-(3.25), same relaxation and pairs),
+            [[l, xi(0)'], [xi(0), Y]] >= 0,
+            [[u_max_k^2 / l, X_jk], [X_jk', Y]] > 0              (every rule j, input k),
+            l c_i' Y c_i <= d_i^2                                (every bounded state |x_i| <= d_i),
+
+        where c_i picks x_i = e_i + x_r,i and d_i = min(-lo_i, hi_i) of the model's domain box.  The
+        first gives, for V_l = xi' Y^-1 xi (congruence by diag(Y^-1, I)),
+        V_l' <= -lambda V_l + (lambda l / r_peak) r'r <= -lambda (V_l - l), so the ellipsoid
+        E_l = {xi' Y^-1 xi <= l} = {xi' P xi <= L} is invariant; the second puts xi(0) in it; on E_l
+        |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(l K_jk Y K_jk') <= u_max_k and |x_i| <= sqrt(l c_i' Y c_i)
+        <= d_i.  So for all t >= 0 the input never reaches its limits and the state never leaves the
+        model's domain -- on the T-S model (the plant it is an approximation of needs margin; the
+        testbed measures both).  The same (Y, X_j) carry the thesis's cost LMIs, so J <= J0 as in
+        Theorem 3.2.  l and lambda enter products with the variables: lambda is fixed (``inv_rate``),
+        l is searched as for "horizon" but from below (L = x0'Px0 of the unconstrained design x 2^k, then
+        ``u_refine`` bisection steps) or fixed by ``u_level``.  Robust designs are refused in this form.
+    r_peak : sup_t r(t)' r(t) of the reference input (needed by ``u_bound="invariant"``; 64 for eq. 3.55).
+    inv_rate : lambda of the invariance condition (``u_bound="invariant"``), > 0.
+    u_refine : bisection steps of the level search (default 5).
     u_level : the level L of the input-bound ellipsoid (original units of J0), skipping the search.
     center : None (default) returns the minimizer of the thesis's objective alpha + a^2 int r'r;
         a fraction (e.g. ``CENTER`` = 1e-5) returns instead a central point of {LMIs, J0 <= J0_min
@@ -124,6 +172,18 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         raise ValueError(f"u_level needs u_max and must be a positive number, got {u_level!r}")
     if not (isinstance(u_search, int) and u_search >= 1):
         raise ValueError(f"u_search must be a positive integer, got {u_search!r}")
+    if not (isinstance(u_refine, int) and u_refine >= 0):
+        raise ValueError(f"u_refine must be a non-negative integer, got {u_refine!r}")
+    if u_bound not in ("horizon", "invariant"):
+        raise ValueError(f"u_bound must be 'horizon' or 'invariant', got {u_bound!r}")
+    invariant = umax is not None and u_bound == "invariant"
+    if invariant:
+        if r_peak is None or not (np.isfinite(r_peak) and r_peak > 0):
+            raise ValueError(f"u_bound='invariant' needs r_peak = sup r(t)'r(t) > 0, got {r_peak!r}")
+        if not (np.isfinite(inv_rate) and inv_rate > 0):
+            raise ValueError(f"inv_rate must be a positive number, got {inv_rate!r}")
+        if robust:
+            raise ValueError("u_bound='invariant' is for the nominal Theorem 3.2 (pass robust=False)")
     theorem = "Theorem 3.4 (eq. 3.44-3.47)" if robust else "Theorem 3.2 (eq. 3.23-3.26)"
     eq_ii, eq_ij, eq_x0 = (("(3.45) phi_ii < 0", "(3.46) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.47)")
                            if robust else ("(3.24) phi_ii < 0", "(3.25) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.26)"))
@@ -137,9 +197,13 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
     DDt = D @ D.T
     Em = np.eye(m)
+    Dr = T @ np.vstack([np.zeros((n, n)), np.eye(n)])   # r enters xi' = A_xi xi + B_xi u + D_r r
+    dom_rows = _domain_rows(model) if invariant else []
 
     def build(level):
-        name = theorem if level is None else theorem + " with input bounds |u_k| <= u_max_k (addition)"
+        name = theorem if level is None else theorem + (" with input bounds |u_k| <= u_max_k on an invariant set "
+                                                        "(addition)" if invariant else
+                                                        " with input bounds |u_k| <= u_max_k (addition)")
         prob = LMIProblem(name, scale=problem_scale(model, Ar), margin=margin)
         Y = prob.sym("Y", N)
         X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
@@ -166,10 +230,27 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                  [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
         if gain_limits is not None:
             gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
-        if level is not None:
+        if level is not None and invariant:
+            lv = level / s
+            qd = Dr.shape[1]
+
+            def psi(i, j):
+                return assemble([[he(Ax[i] @ Y + Bx[i] @ X[j]) + inv_rate * Y],
+                                 [Dr.T, -(inv_rate * lv / r_peak) * np.eye(qd)]])
+
+            add_double_sum(prob, r, psi, relaxation=relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
+                           eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
+                           pairs=model.rule_base.coactive_pairs())
+            prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0",
+                     [[lv * np.ones((1, 1))], [xi0.reshape(-1, 1), Y]], sense=">=")
+            for i, c_i, d_i in dom_rows:
+                prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
+                         [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
+        elif level is not None:
             lv = level / s
             prob.lmi("alpha + t int r'r <= L/s (input-bound level)", "level",
                      [[lv - alpha - t * r_energy]], sense=">=")
+        if level is not None:
             for j in range(r):
                 for k in range(m):
                     prob.lmi("[[u_max_k^2 s/L, X_jk], [X_jk', Y]] > 0 (|u_k| <= u_max_k)", f"j={j + 1},k={k + 1}",
@@ -187,12 +268,16 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     else:
         free = build(None).solve(solver, center=center)
         J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
+        Yf = 0.5 * (free["Y"] + free["Y"].T)
+        # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
+        start = s * float(xi0 @ np.linalg.solve(Yf, xi0)) if invariant else J0_free
+        probe_center = None if invariant else center     # invariant form: centre the chosen level only
         tried, sol, level, lo = [], None, None, None
 
         def probe(L):
             """The design at level L, or None when it fails (outcome recorded in ``tried``)."""
             try:
-                cand = build(L).solve(solver, center=center)
+                cand = build(L).solve(solver, center=probe_center)
             except LMIError as exc:
                 tried.append((L, type(exc).__name__))
                 return None
@@ -200,7 +285,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             return cand
 
         for k in range(u_search):
-            L = J0_free * 2.0 ** k
+            L = start * 2.0 ** k
             cand = probe(L)
             if cand is None:
                 lo = L
@@ -208,25 +293,30 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
             sol, level = cand, L
             break
         if sol is None:
+            form = "invariant set" if invariant else "level set"
             raise InfeasibleDesign(theorem + " with input bounds", "infeasible",
-                                   [(f"|u_k| <= {umax.tolist()} on the level set L in [{J0_free:.4g}, "
-                                     f"{J0_free * 2.0 ** (u_search - 1):.4g}] (J0_free * 2^k; outcomes "
-                                     f"{sorted(set(st for _, st in tried))})", 1.0)])
+                                   [(f"|u_k| <= {umax.tolist()} on the {form} L in [{start:.4g}, "
+                                     f"{start * 2.0 ** (u_search - 1):.4g}] ({'x0_P_x0' if invariant else 'J0_free'}"
+                                     f" * 2^k; outcomes {sorted(set(st for _, st in tried))})", 1.0)])
         if lo is not None:
             hi = level
-            for _ in range(5):
+            for _ in range(u_refine):
                 mid = float(np.sqrt(lo * hi))
                 cand = probe(mid)
                 if cand is None:
                     lo = mid
                     continue
                 sol, level, hi = cand, mid, mid
-        search = {"J0_free": J0_free, "levels_tried": [[float(L), st] for L, st in tried]}
+        if invariant and center is not None:
+            sol = build(level).solve(solver, center=center)
+        search = {"J0_free": J0_free, "start": start, "levels_tried": [[float(L), st] for L, st in tried]}
 
     a2 = s / float(sol["inv_a2"])
     alpha_v = s * float(sol["alpha"])
     xb0 = np.concatenate([x0, xr0])
-    res = finish(sol, model, theorem=theorem if umax is None else theorem + " with input bounds (addition)",
+    suffix = (" with invariant-set input and domain bounds (addition)" if invariant
+              else " with input bounds (addition)")
+    res = finish(sol, model, theorem=theorem if umax is None else theorem + suffix,
                  method="guaranteed-cost", law="tracking_x", coords="e_xr->x", P_scale=s, T=T,
                  lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if robust else None,
                  bound={}, params={})
@@ -239,11 +329,17 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         Yv = 0.5 * (sol["Y"] + sol["Y"].T)
         Kxi = np.concatenate([res.gains["K1"], res.gains["K1"] + res.gains["K2"]], axis=2)
         ub = [max(float(np.sqrt(level / s * Kxi[j, k] @ Yv @ Kxi[j, k])) for j in range(r)) for k in range(m)]
-        res.bound.update({"u_max": umax.tolist(), "u_level": float(level), "u_bound": ub})
+        res.bound.update({"u_max": umax.tolist(), "u_level": float(level), "u_bound": ub, "u_form": u_bound})
+        if invariant:
+            res.bound.update({"r_peak": float(r_peak), "inv_rate": float(inv_rate),
+                              "state_bound": {f"x{i + 1}": float(np.sqrt(level / s * c_i @ Yv @ c_i.T).item())
+                                              for i, c_i, _ in dom_rows}})
         if search is not None:
             res.extras["u_level_search"] = search
     res.params.update({"Q": Q, "R": R, "Ar": Ar, "x0": x0, "xr0": xr0, "relaxation": relaxation, "robust": robust,
                        "reference_channel": reference_channel, "gain_limits": gain_limits, "cost_scale": s,
                        "margin": margin, "center": center, "u_max": None if umax is None else umax.tolist(),
-                       "u_level": None if level is None else float(level)})
+                       "u_level": None if level is None else float(level),
+                       "u_bound": None if umax is None else u_bound,
+                       "r_peak": None if not invariant else float(r_peak), "inv_rate": None if not invariant else inv_rate})
     return res
