@@ -1,47 +1,11 @@
-"""Parametric Lyapunov functions: thesis Chapter 4, Sec. 4.3-4.4.
-
-Model (4.7)/(4.8)/(4.36): xdot = sum_i mu_i (A_i(theta) x + B_i(theta) u + D_i w) with
-A_i(theta) = A_i0 + sum_l theta_l A_il, B_i(theta) likewise (``models.uncertainty.Parametric``),
-theta in the parameter box (4.17) and dtheta/dt in the rate box (4.18); V and W are their 2^L
-vertex sets (4.19)-(4.20).  Lyapunov function V = x' P(theta) x, P(theta) = P0 + sum_l theta_l P_l
-(4.9).
-
-For fixed PDC gains K_j the conditions of the theorems are LMIs in (P0, P_l, gamma^2):
-
-* Theorem 4.3 (stabilization, eq. 4.21-4.25):
-      P(nu) > 0 for nu in V                                              (4.21)
-      Gamma_ij(nu, w) = He((A_i(nu) + B_i(nu) K_j)' P(nu)) + (P(w) - P0),  Tuan relaxation
-      of Gamma at every (nu, w) in V x W                                  (4.22)-(4.23)
-      Pi_lij = He((A_il + B_il K_j)' P_l) >= 0, Tuan relaxation           (4.24)-(4.25)
-  (P(w) - P0 = sum_l w_l P_l is dP/dt at the rate vertex w; the Pi conditions make the condition
-  multiconvex in theta, so the vertices suffice).
-* Theorem 4.5 (H-infinity, eq. 4.37-4.41): Gamma_ij = [[Lambda_ij, *], [D_i' P(nu), -gamma^2 I]]
-  with Lambda_ij = He((A_i(nu) + B_i(nu) K_j)' P(nu)) + (P(w) - P0) + C_i' Q C_i; certifies
-  int y'Qy <= gamma^2 int w'w from x(0) = 0 (4.32), (4.42)-(4.47).
-* Theorem 4.7 (H-infinity tracking, eq. 4.67-4.72) on the augmented system (4.67) in
-  x~ = (e, x_r), w~ = (w, r): A~_0i = [[A_0i, A_0i - A_r], [0, A_r]], A~_li = [[A_li, A_li], [0, 0]],
-  B~ = [B; 0], D~_i = [[D_i, -D_r], [0, D_r]], Q~ = diag(Q, 0), K~_j = [K1_j, K2_j].  The printed
-  Lambda of Thm 4.7 has "- (P(w) - P0)"; the proof (4.74) has "+ dP/dt", which is what is
-  implemented (the minus sign is a typo: with it the rate term would have the wrong sign in
-  dV/dt).
-
-The bilinear coupling of K_j and P(theta) is broken by Algorithm 4.1/4.2 (ILMI, ``ilmi``):
-gains from the fixed-Lyapunov theorem (Thm 4.1 / 4.4 / 4.6) on the parameter box shrunk by
-(1 - c sigma), then the PLF conditions above on the full box, for c = 0, 1, 2, ... while
-1 - c sigma > 0.  The iteration history (factor, fixed-LF status, PLF status, gamma^2, times)
-is kept in ``DesignResult.extras["ilmi"]``.
-
-Verification: every vertex LMI is checked in numpy by the LMI layer, and ``check_plf`` checks
-the blended condition sum_ij mu_i mu_j Gamma_ij(theta, w) < 0 and P(theta) > 0 on a random
-sample of the theta box, the rate box and the membership simplex (the multiconvexity argument
-says the vertex LMIs imply it; the sample is an independent check of that argument and of the
-assembly).
-"""
+"""The conditions of Thm 4.3 / 4.5 / 4.7 for fixed gains (see the package docstring): parameter and
+rate boxes (4.17)-(4.20), the closed-loop data, the vertex LMIs with the multiconvexity terms, and
+the sampled numpy check."""
 from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,25 +13,24 @@ from models.library import parametric_to_norm_bounded
 from models.ts_model import TSModel
 from models.uncertainty import NormBounded, Parametric
 
-from .blocks import hurwitz, weight
-from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he
-from .result import DesignResult
+from ..blocks import hurwitz, weight
+from ..core import (
+    LMIProblem,
+    SolveInfo,
+    assemble,
+    he,
+)
 
-__all__ = ["box_vertices", "shrink_box", "shrunk_model", "PLFSystem", "plf_system", "plf_analysis",
-           "PLFAnalysis", "check_plf", "ilmi", "ILMIFailed", "plf_stabilize", "plf_hinf",
-           "plf_hinf_tracking"]
-
-
-class ILMIFailed(LMIError):
-    """Algorithm 4.1/4.2 found no gains that pass the PLF conditions; carries the history."""
-
-    def __init__(self, theorem: str, history: list[dict]):
-        self.theorem, self.history = theorem, history
-        lines = "; ".join(f"factor {h['factor']:.2f}: fixed-LF {h['fixed_status']}"
-                          + (f", PLF {h['plf_status']}" if h['plf_status'] else " (PLF step not reached)")
-                          for h in history)
-        super().__init__(f"{theorem}: ILMI did not converge in {len(history)} iterations "
-                         f"(no gains passed the parametric-Lyapunov conditions): {lines}")
+__all__ = [
+    "PLFAnalysis",
+    "PLFSystem",
+    "box_vertices",
+    "check_plf",
+    "plf_analysis",
+    "plf_system",
+    "shrink_box",
+    "shrunk_model",
+]
 
 
 # ------------------------------------------------------------------ boxes
@@ -327,142 +290,3 @@ def check_plf(sysd: PLFSystem, K, P0, Pl, gamma2: float | None = None, *, n_samp
             "min_eig_P": worst_P, "passed": bool(worst_gamma < 0 and worst_P > 0)}
 
 
-# ------------------------------------------------------------------ ILMI
-def ilmi(fixed_design, sysd: PLFSystem, model: TSModel, *, sigma: float = 0.05, gamma2: float | None = None,
-         mode: str = "first", solver: str = "auto", margin: float = 1e-6, theorem: str = "",
-         gain_of=None) -> tuple[np.ndarray, PLFAnalysis, list[dict], DesignResult]:
-    """Algorithm 4.1 / 4.2: iterate factor = 1 - c sigma (c = 0, 1, ... while factor > 0).
-
-    Step 3: ``fixed_design(shrunk_model(model, factor))`` -> DesignResult with fixed-LF gains
-    (InfeasibleDesign -> next factor).  Step 4: PLF conditions with those gains on the full box
-    (``plf_analysis``).  ``mode="first"`` stops at the first factor whose gains pass Step 4 (the
-    reading under which the thesis's "feasible with c sigma = 0.9" is the outcome of the loop);
-    ``mode="best"`` runs every factor and keeps the smallest gamma^2 (the minimum-gamma^2
-    problem).  Returns (gains, analysis, history, fixed design); raises ILMIFailed with the
-    history when no factor passes.
-    """
-    if not 0 < sigma < 1:
-        raise ValueError(f"sigma must be in (0, 1), got {sigma!r}")
-    if mode not in ("first", "best"):
-        raise ValueError(f"mode must be 'first' or 'best', got {mode!r}")
-    gain_of = gain_of or (lambda d: d.gains["K"])
-    history, best = [], None
-    c = 0
-    while True:
-        factor = 1.0 - c * sigma
-        if factor <= 1e-12:
-            break
-        h = {"c": c, "factor": round(factor, 12), "fixed_status": "", "plf_status": "", "gamma2": None,
-             "fixed_bound": None, "fixed_time": 0.0, "plf_time": 0.0, "plf_build_time": 0.0, "K_norm": None}
-        t0 = time.perf_counter()
-        try:
-            fixed = fixed_design(shrunk_model(model, factor))
-            h["fixed_status"] = "feasible"
-            h["fixed_bound"] = fixed.bound.get("value")
-        except (InfeasibleDesign, SolverFailure, NotVerified) as exc:
-            h["fixed_status"] = f"{type(exc).__name__}"
-            h["fixed_time"] = time.perf_counter() - t0
-            history.append(h)
-            c += 1
-            continue
-        h["fixed_time"] = time.perf_counter() - t0
-        K = gain_of(fixed)
-        h["K_norm"] = float(np.max(np.abs(K)))
-        t1 = time.perf_counter()
-        try:
-            an = plf_analysis(sysd, K, gamma2=gamma2, solver=solver, margin=margin)
-            h["plf_status"] = "feasible"
-            h["gamma2"] = an.gamma2
-            h["plf_build_time"] = an.build_time
-        except (InfeasibleDesign, SolverFailure, NotVerified) as exc:
-            an = None
-            h["plf_status"] = f"{type(exc).__name__}"
-        h["plf_time"] = time.perf_counter() - t1
-        history.append(h)
-        if an is not None:
-            if best is None or (mode == "best" and an.gamma2 is not None and an.gamma2 < best[1].gamma2):
-                best = (K, an, fixed)
-            if mode == "first":
-                break
-        c += 1
-    if best is None:
-        raise ILMIFailed(theorem or _EQS[sysd.kind][-1], history)
-    return best[0], best[1], history, best[2]
-
-
-def _result(method, law, gains, an: PLFAnalysis, sysd, history, fixed, model, params, bound_kind, n_samples):
-    K = np.concatenate([gains["K1"], gains["K2"]], axis=2) if law == "tracking_e" else gains["K"]
-    check = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=n_samples)
-    lyap = {"P0": an.P0, "Pl": an.Pl}
-    bound = {"kind": bound_kind, "value": float("nan") if an.gamma2 is None else an.gamma2,
-             "minimized": params.get("gamma2", params.get("rho2")) is None}
-    extras = {"ilmi": history, "sample_check": check,
-              "ilmi_time_s": float(sum(h["fixed_time"] + h["plf_time"] for h in history)),
-              "final_iteration_time_s": float(history[-1]["fixed_time"] + history[-1]["plf_time"]) if history else 0.0,
-              "fixed_lf_bound": fixed.bound.get("value"), "fixed_lf_gains": {k: v for k, v in fixed.gains.items()}}
-    return DesignResult(theorem=_EQS[sysd.kind][-1] + " with Algorithm " + ("4.1" if sysd.kind == "stability" else "4.2"),
-                        method=method, law=law, gains=gains, lyapunov=lyap, bound=bound, params=params,
-                        info=an.info, report=an.report, model=model, extras=extras)
-
-
-def _tuan(relaxation):
-    if relaxation != "tuan":
-        raise ValueError(f"the parametric-Lyapunov theorems are stated with the Lemma A.1 (Tuan) relaxation; "
-                         f"relaxation={relaxation!r} is not implemented for them")
-
-
-def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None, mode: str = "first",
-                  solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
-    """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1."""
-    from .robust import robust_stabilize
-    _tuan(relaxation)
-    sysd = plf_system(model, "stability")
-    K, an, hist, fixed = ilmi(lambda m: robust_stabilize(m, gain_limits=gain_limits, solver=solver),
-                              sysd, model, sigma=sigma, mode=mode, solver=solver, margin=margin)
-    return _result("plf-stabilize", "regulation", {"K": K}, an, sysd, hist, fixed, model,
-                   {"sigma": sigma, "gain_limits": gain_limits, "mode": mode}, "stable", n_samples)
-
-
-def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None,
-             mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "auto",
-             margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
-    """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
-
-    ``gamma2`` given: Step 3 designs at that level (``fixed_gamma2`` overrides it) and Step 4
-    checks it; the loop stops at the first passing factor (``mode="first"``).  ``gamma2=None``:
-    Step 3 minimizes the fixed-LF gamma^2 on the shrunk box, Step 4 minimizes the PLF gamma^2
-    with those gains, over every factor (``mode="best"``)."""
-    from .hinf import hinf_stabilize
-    _tuan(relaxation)
-    if gamma2 is not None and not gamma2 > 0:
-        raise ValueError(f"gamma2 must be positive, got {gamma2!r}")
-    mode = mode or ("best" if gamma2 is None else "first")
-    fg2 = fixed_gamma2 if fixed_gamma2 is not None else gamma2
-    sysd = plf_system(model, "hinf", Q=Q)
-    K, an, hist, fixed = ilmi(lambda m: hinf_stabilize(m, Q, gamma2=fg2, robust=True, gain_limits=gain_limits,
-                                                        solver=solver),
-                              sysd, model, sigma=sigma, gamma2=gamma2, mode=mode, solver=solver, margin=margin)
-    return _result("plf-hinf", "regulation", {"K": K}, an, sysd, hist, fixed, model,
-                   {"Q": Q, "gamma2": gamma2, "sigma": sigma, "gain_limits": gain_limits, "mode": mode,
-                    "fixed_gamma2": fg2}, "gamma2", n_samples)
-
-
-def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
-                      gain_limits=None, mode: str | None = None, fixed_rho2: float | None = None,
-                      solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
-    """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6."""
-    from .hinf import hinf_tracking
-    _tuan(relaxation)
-    if rho2 is not None and not rho2 > 0:
-        raise ValueError(f"rho2 must be positive, got {rho2!r}")
-    mode = mode or ("best" if rho2 is None else "first")
-    fr2 = fixed_rho2 if fixed_rho2 is not None else rho2
-    sysd = plf_system(model, "tracking", Q=Q, Ar=Ar, Dr=Dr)
-    n = model.n_states
-    K, an, hist, fixed = ilmi(lambda m: hinf_tracking(m, Ar, Q, Dr=Dr, rho2=fr2, robust=True, gain_limits=gain_limits,
-                                                       solver=solver),
-                              sysd, model, sigma=sigma, gamma2=rho2, mode=mode, solver=solver, margin=margin,
-                              gain_of=lambda d: np.concatenate([d.gains["K1"], d.gains["K2"]], axis=2))
-    return _result("plf-hinf-tracking", "tracking_e", {"K1": K[:, :, :n], "K2": K[:, :, n:]}, an, sysd, hist,
-                   fixed, model, {"Q": Q, "Ar": np.asarray(Ar, float), "Dr": Dr, "rho2": rho2, "sigma": sigma,
-                                  "gain_limits": gain_limits, "mode": mode, "fixed_rho2": fr2}, "rho2", n_samples)
