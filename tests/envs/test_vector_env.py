@@ -195,3 +195,26 @@ def test_mujoco_instability_on_the_whole_array_step_equals_the_single_env():
     for a, b in zip(trajs, singles):
         _assert_same(a, b)
     assert "bad qacc" in trajs[0]["termination"] and trajs[0]["steps"] == 2 and trajs[1]["steps"] == 10
+
+
+@pytest.mark.parametrize("env_id", ["TSFuzzy/CartPole-v0", "TSFuzzy/TwoLink-v0", "TSFuzzy/TORA-v0",
+                                    "TSFuzzy/FlexJoint-v0"])
+def test_whole_array_step_equals_the_single_env_on_every_mujoco_plant(env_id):
+    """Control at the physics step, so every env takes the whole-array step (rollout for all,
+    the delay ring, the state product with the plant's S, whose FlexJoint rows scale and mix two
+    coordinates): states, inputs and observations are the single env's bit for bit."""
+    dt = envs.make_env(env_id).unwrapped.physics_dt
+    common = dict(control_dt=dt, t_final=100 * dt)
+    u = envs.make_env(env_id, **common).unwrapped
+    G = 0.1 * np.random.default_rng(2).standard_normal((u.n_u, u.observation_space.shape[0]))
+
+    def pol(o):
+        return G @ o
+
+    per = [{}, {"delay": 7 * dt}, {"init_noise": 0.05}]
+    venv = TSFuzzyVectorEnv(env_id, 3, per_env=per, **common)
+    venv.reset(seed=0)
+    assert venv._all_simple
+    _, trajs = run_episodes(venv, None, pol, seeds=[0, 1, 2])
+    for i, p in enumerate(per):
+        _assert_same(trajs[i], _single(env_id, {**common, **p}, pol, i))
