@@ -1,16 +1,28 @@
 #!/usr/bin/env python
 """Thesis Chapter 5 (fuzzy descriptor systems): the long reproductions.
 
-    python scripts/thesis_ch5.py [--out runs/thesis_ch5] [--manipulator] [--solver auto|CLARABEL]
+    python scripts/thesis_ch5.py [--out runs/thesis_ch5] [--manipulator] [--scenario] [--solver auto|CLARABEL]
+        [--t-final 20]
 
-Writes results.json (and fig5_1.png):
+Writes results.json (and fig5_1.png, fig5_6_8.png):
 
 1. Example (5.23)/(5.24): Thm 5.2 at Q = 0.1 I, rho^2 = 0.01 (our X, K) beside the printed X, K;
    the printed point checked against Thm 5.2 for phi = 4 and over a scan of phi; Fig. 5.1
    (x0 = [0.5, 0], x_r0 = 0, w = sin 5t, r = 2 sin(t/2), 50 s, RK4 at 2 ms) with both gain sets.
-2. ``--manipulator`` (slow: the PLF problem has 144 LMIs of size 24): Sec. 5.7.1, the fixed-LF
-   min rho^2 (dA only, r on the velocity rows) and the printed PLF / fixed gains analysed by
-   Thm 5.8 at rho^2 = 0.001, then Algorithm 5.1.
+2. ``--manipulator`` (slow): Sec. 5.7.1 at rho^2 = 0.001, Q = 0.01 I, D_r on the velocity rows
+   (r = [0, 7 sin t, 0, 7 cos t]), dA of Table 5.3 (dE of Table 5.4 makes E singular, see
+   tests/seeds/test_thesis_ch5.py): the printed X0, X1, X2 with the printed PLF gains checked in
+   numpy (``printed_plf_point``: S(nu), the dissipation inequality on the box without multipliers,
+   the level it certifies, the multiconvexity conditions (5.79)); the printed PLF and fixed-LF gains
+   in Thm 5.6 for given gains; our Algorithm 5.1 (Thm 5.6 -> Thm 5.8), with its time.
+3. ``--scenario``: two_link/thesis_5.7.1_x0 on MuJoCo (Figs. 5.6-5.8; x0 = [0.5, 0, -0.5, 0],
+   x_r0 = [-0.5, 0, 0.5, 0], masses 1 + 0.05 sin 2t / 1 + 0.05 cos 2t, torques w1/w2, (5.81)) for
+   the printed PLF gains, our PLF gains (from ``--manipulator`` of the same run, or the file
+   given by --ours) and the printed fixed-LF gains, each at the physics step its fastest
+   closed-loop mode needs (``descriptor_fastest_mode`` with the semi-implicit Euler rule of
+   controllers.stepsize), with the actuator limits of the scenario (25/15 N m) and lifted (the
+   thesis's figures are unsaturated), velocity bounds of the episode's domain lifted (``DOMAIN_5_6``):
+   tracking error after the transient, control effort.
 """
 from __future__ import annotations
 
@@ -93,53 +105,225 @@ def example_5_23(out: Path):
     return res
 
 
-def manipulator(solver: str):
+def _printed():
     import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "ch5_printed", Path(__file__).resolve().parents[1] / "tests/seeds/_thesis_ch5_printed.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
-    from controllers.lmi.descriptor import descriptor_ilmi, descriptor_plf_analysis, descriptor_robust_fixed
+
+def printed_plf_point(n_samples: int = 300) -> dict:
+    """Independent numpy check of the printed Sec. 5.7.1 PLF point (X0, X1, X2, PLF gains) on the
+    descriptor model of Tables 5.1-5.3: S(nu) > 0, the dissipation inequality (5.66) on the box
+    (``check_descriptor_robust``: vertices + random theta, rates, memberships, Delta vertices), the
+    smallest rho^2 of a decade grid at which it holds, and Pi*_li of (5.79)."""
+    from controllers.lmi.descriptor import check_descriptor_robust
+    from controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
     from models.descriptor import two_link_descriptor_9rule
-    spec = importlib.util.spec_from_file_location("ch5", Path(__file__).resolve().parents[1] / "tests/seeds/test_thesis_ch5.py")
-    ch5 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ch5)
+    pr = _printed()
+    m = two_link_descriptor_9rule()
+    X0, Xl = pr.X_PRINTED[0], pr.X_PRINTED[1:]
+    K1, K2 = pr.per_rule(pr.PLF_K1), pr.per_rule(pr.PLF_K2)
+    res = {}
+    for r2 in (1e-3, 1e-4, 3e-5, 1e-5):
+        c = check_descriptor_robust(m, K1, K2, X0, Xl, AR_581, 0.01 * np.eye(4), DR_581, r2, pairing="same",
+                                    n_samples=n_samples)
+        res[f"rho2={r2:g}"] = {"max_eig": c["max_eig"], "passed": c["passed"], "min_eig_S": c["min_eig_S"],
+                               "n_points": c["n_points"]}
+    data = uncertain_descriptor_data(m)
+    n = 4
+    pis = {}
+    for l in range(2):
+        Xf = _full_X(Xl[l])
+        for i in range(9):
+            Al = np.zeros((3 * n, 3 * n))
+            Al[2 * n:, :n] = data.Al[l, i]
+            Al[2 * n:, n:2 * n] = data.Al[l, i] - data.El[l, i] @ AR_581
+            Al[2 * n:, 2 * n:] = -data.El[l, i]
+            P = Al @ Xf
+            pis[f"l={l + 1},i={i + 1}"] = float(np.linalg.eigvalsh(P + P.T)[0])
+    res["pi_min_eig"] = pis
+    res["pi_min_eig_worst"] = min(pis.values())
+    return res
+
+
+def manipulator(solver: str) -> dict:
+    from controllers.lmi.descriptor import descriptor_fastest_mode, descriptor_fixed_analysis, descriptor_ilmi
+    from controllers.stepsize import required_step
+    from models.descriptor import two_link_descriptor_9rule
+    pr = _printed()
     m = two_link_descriptor_9rule()
     Q = 0.01 * np.eye(4)
-    res = {}
-    t = time.perf_counter()
-    try:
-        d = descriptor_robust_fixed(m, AR_581, Q, Dr=DR_581, solver=solver)
-        res["fixed_min_rho2"] = {"ours": d.rho2, "max_abs_K1": float(np.abs(d.K1).max()), "time_s": time.perf_counter() - t}
-    except Exception as exc:
-        res["fixed_min_rho2"] = {"error": f"{type(exc).__name__}: {exc}"}
-    K1 = np.repeat(np.array(ch5.PLF_K1)[:, None], 9, axis=1)
-    K2 = np.repeat(np.array(ch5.PLF_K2)[:, None], 9, axis=1)
-    t = time.perf_counter()
-    try:
-        an = descriptor_plf_analysis(m, K1, K2, AR_581, Q, Dr=DR_581, rho2=0.001, solver=solver)
-        res["printed_plf_gains_thm_5_8_at_0.001"] = {"passed": an["report"].passed, "time_s": time.perf_counter() - t}
-    except Exception as exc:
-        res["printed_plf_gains_thm_5_8_at_0.001"] = {"error": f"{type(exc).__name__}: {str(exc)[:400]}",
-                                                      "time_s": time.perf_counter() - t}
+    res = {"printed_plf_point": printed_plf_point()}
+    for name, (K1, K2) in (("printed_plf", (pr.PLF_K1, pr.PLF_K2)), ("printed_flf", (pr.FLF_K1, pr.FLF_K2))):
+        fm = descriptor_fastest_mode(m, pr.per_rule(K1))
+        res[f"{name}_fastest_mode"] = {**fm, "euler_step": required_step(fm["lambda_max"])}
+        t = time.perf_counter()
+        try:
+            an = descriptor_fixed_analysis(m, pr.per_rule(K1), pr.per_rule(K2), AR_581, Q, Dr=DR_581, rho2=0.001,
+                                           solver=solver)
+            res[f"{name}_thm_5_6_given_gains_rho2_0.001"] = {"feasible": an["report"].passed,
+                                                               "time_s": time.perf_counter() - t}
+        except Exception as exc:
+            res[f"{name}_thm_5_6_given_gains_rho2_0.001"] = {"error": f"{type(exc).__name__}: {str(exc)[:300]}",
+                                                               "time_s": time.perf_counter() - t}
     t = time.perf_counter()
     try:
         out = descriptor_ilmi(m, AR_581, Q, Dr=DR_581, rho2=0.001, solver=solver)
+        d, an = out["design"], out["analysis"]
+        fm = descriptor_fastest_mode(m, d.K1)
         res["algorithm_5_1"] = {"history": out["history"], "time_s": time.perf_counter() - t,
-                                "K1": out["design"].K1[:, 0], "K2": out["design"].K2[:, 0]}
+                                "theorem": out["theorem"], "verified": an["report"].passed,
+                                "sample_check": an["sample_check"], "K1": d.K1[:, 0], "K2": d.K2[:, 0],
+                                "X0": an["X0"], "Xl": an["Xl"], "fastest_mode": fm,
+                                "euler_step": required_step(fm["lambda_max"]),
+                                "K1_rel_diff_to_printed": float(np.abs(d.K1[:, 0] - pr.PLF_K1).max()
+                                                                / np.abs(pr.PLF_K1).max())}
     except Exception as exc:
         res["algorithm_5_1"] = {"error": f"{type(exc).__name__}: {str(exc)[:600]}", "time_s": time.perf_counter() - t}
     return res
+
+
+#: the scenario's domain with the velocity bounds lifted: the thesis's own Fig. 5.6 transient reaches
+#: |x2|, |x4| of about 6 rad/s, beyond the scenario's [-5, 5] (which ends that episode at once)
+DOMAIN_5_6 = [[-np.pi / 3, np.pi / 3], [-np.inf, np.inf], [-np.pi / 3, np.pi / 3], [-np.inf, np.inf]]
+
+
+def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transient: float = 2.0,
+              keep_every: int = 0, domain=None) -> dict:
+    """Scenario two_link/thesis_5.7.1_x0 on MuJoCo with the PDC law (5.28), mu^e = mu: u =
+    sum_i mu_i (K1_i e + K2_i x_r), K1, K2 of shape (9, 2, 4); control period = physics step.
+    ``limits`` = (u1_max, u2_max) replaces the scenario's 25/15 N m, ``domain`` its domain (episode
+    end; e.g. ``DOMAIN_5_6``).  Returns the tracking error
+    after ``transient`` (max |e_k| and RMS per state), the control effort (int u'u dt of the applied
+    input, max |u| commanded and applied), the episode's end and, with ``keep_every``, the series."""
+    import envs
+    from controllers.pdc import PDCPolicy
+    from models.descriptor import two_link_descriptor_9rule
+    if not (physics_dt > 0 and t_final > transient >= 0):
+        raise ValueError(f"need physics_dt > 0 and t_final > transient >= 0, got {physics_dt!r}, {t_final!r}, "
+                         f"{transient!r}")
+    rb = two_link_descriptor_9rule().plant.rule_base
+    kw = dict(scenario="thesis_5.7.1_x0", physics_dt=physics_dt, control_dt=physics_dt, t_final=t_final)
+    if limits is not None:
+        kw["params"] = dict(u1_max=float(limits[0]), u2_max=float(limits[1]))
+    if domain is not None:
+        kw["domain"] = domain
+    env = envs.make_env("TSFuzzy/TwoLink-v0", **kw)
+    sl = env.unwrapped.obs_slices
+    pol = PDCPolicy(rb, "tracking_e", K1=np.asarray(K1, float), K2=np.asarray(K2, float),
+                    state_index=list(range(sl["x"].start, sl["x"].stop)),
+                    reference_index=list(range(sl["x_r"].start, sl["x_r"].stop)))
+    obs, _ = env.reset(seed=0)
+    ts, es, ucmd, uapp, xs, xrs = [], [], [], [], [], []
+    term = trunc = False
+    info = {}
+    while not (term or trunc):
+        u = pol(obs)
+        obs, _, term, trunc, info = env.step(u)
+        ts.append(info["t"])
+        es.append(np.asarray(info["e"], float))
+        ucmd.append(np.asarray(u, float))
+        uapp.append(np.asarray(info["u"], float))
+        if keep_every:
+            xs.append(np.asarray(info["x"], float))
+            xrs.append(np.asarray(info["x_r"], float))
+    t, e, uc, ua = np.array(ts), np.array(es), np.array(ucmd), np.array(uapp)
+    late = t >= transient
+    out = {"physics_dt": physics_dt, "limits": None if limits is None else list(limits), "t_end": float(t[-1]),
+           "completed": bool(trunc and not term), "termination": info.get("termination"),
+           "max_abs_e_after_transient": np.abs(e[late]).max(axis=0) if late.any() else None,
+           "rms_e_after_transient": np.sqrt((e[late] ** 2).mean(axis=0)) if late.any() else None,
+           "control_energy": float((ua ** 2).sum() * physics_dt), "max_abs_u_cmd": np.abs(uc).max(axis=0),
+           "max_abs_u_applied": np.abs(ua).max(axis=0), "e0": e[0], "transient_s": transient}
+    if keep_every:
+        k = slice(None, None, keep_every)
+        out["series"] = {"t": t[k], "x": np.array(xs)[k], "x_r": np.array(xrs)[k], "e": e[k], "u": ua[k]}
+    return out
+
+
+def scenario(ours, t_final: float) -> dict:
+    """Printed PLF, our PLF and printed fixed-LF gains on two_link/thesis_5.7.1_x0 (module docstring)."""
+    from controllers.lmi.descriptor import descriptor_fastest_mode
+    from controllers.stepsize import required_step
+    from models.descriptor import two_link_descriptor_9rule
+    pr = _printed()
+    m = two_link_descriptor_9rule()
+    sets = {"printed_plf": (pr.PLF_K1, pr.PLF_K2), "printed_flf": (pr.FLF_K1, pr.FLF_K2)}
+    if ours is not None:
+        sets["ours_plf"] = (np.asarray(ours[0], float), np.asarray(ours[1], float))
+    res = {}
+    for name, (K1, K2) in sets.items():
+        lam = descriptor_fastest_mode(m, pr.per_rule(K1))["lambda_max"]
+        need = required_step(lam)
+        # the largest of 1, 0.5, 0.2, 0.1, ... ms that the rule allows
+        h = next(s for s in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5) if s <= need)
+        for lim_name, lim in (("limits_25_15", None), ("unsaturated", (1e6, 1e6))):
+            t0 = time.perf_counter()
+            r = run_5_7_1(K1, K2, t_final=t_final, physics_dt=h, limits=lim, domain=DOMAIN_5_6,
+                          keep_every=max(1, int(round(0.01 / h))))
+            r.update({"lambda_max": lam, "required_step": need, "wall_s": time.perf_counter() - t0})
+            res[f"{name}/{lim_name}"] = r
+    return res
+
+
+def _plot_5_6_8(res, out: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(3, 4, figsize=(13, 8))
+    for name, st in (("printed_plf/unsaturated", "--"), ("printed_flf/unsaturated", ":"), ("ours_plf/unsaturated", "-.")):
+        if name not in res:
+            continue
+        s = res[name]["series"]
+        for k in range(4):
+            ax[0, k].plot(s["t"], s["x"][:, k], st, label=name.split("/")[0])
+            ax[1, k].plot(s["t"], s["e"][:, k], st)
+        for k in range(2):
+            ax[2, k].plot(s["t"], s["u"][:, k], st)
+    s = next(iter(res.values()))["series"]
+    for k in range(4):
+        ax[0, k].plot(s["t"], s["x_r"][:, k], "k-", lw=0.8)
+        ax[0, k].set_ylabel(f"x{k + 1}, x_r{k + 1}")
+        ax[1, k].set_ylabel(f"e{k + 1}")
+    ax[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig5_6_8.png", dpi=100)
+    plt.close(fig)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="runs/thesis_ch5")
     p.add_argument("--manipulator", action="store_true")
+    p.add_argument("--scenario", action="store_true")
+    p.add_argument("--ours", help="npz with K1, K2 (9, 2, 4) of our PLF gains for --scenario without --manipulator")
+    p.add_argument("--t-final", type=float, default=20.0)
+    p.add_argument("--skip-example", action="store_true")
     p.add_argument("--solver", default="auto")
     a = p.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = {"example_5_23": example_5_23(out)}
+    res = {} if a.skip_example else {"example_5_23": example_5_23(out)}
+    ours = None
     if a.manipulator:
         res["manipulator_5_7_1"] = manipulator(a.solver)
+        alg = res["manipulator_5_7_1"].get("algorithm_5_1", {})
+        if "K1" in alg:
+            ours = (alg["K1"], alg["K2"])
+    if a.ours:
+        z = np.load(a.ours)
+        ours = (z["K1"], z["K2"])
+    if a.scenario:
+        res["scenario_5_7_1_x0"] = scenario(ours, a.t_final)
+        try:
+            _plot_5_6_8(res["scenario_5_7_1_x0"], out)
+        except Exception as exc:  # plotting is optional
+            res["plot_error_5_6_8"] = str(exc)
+        for v in res["scenario_5_7_1_x0"].values():
+            v.pop("series", None)
     (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
     print(f"wrote {out / 'results.json'}")
 

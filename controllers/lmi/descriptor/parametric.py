@@ -31,7 +31,7 @@ from models.descriptor import DescriptorModel
 from ..core import LMIProblem, assemble
 from .uncertain import X_at, _add, _times_X, check_descriptor_robust, combine, eps_vars, phi_parts, setup, xvars
 
-__all__ = ["descriptor_plf_analysis", "PLF_THEOREMS"]
+__all__ = ["descriptor_plf_analysis", "descriptor_fixed_analysis", "PLF_THEOREMS", "descriptor_fastest_mode"]
 
 PLF_THEOREMS = {("all", False): "Theorem 5.7 (eq. 5.58-5.62)",
                 ("all", True): "Theorem 5.7 with common B (eq. 5.58-5.62, single sum)",
@@ -74,6 +74,10 @@ def descriptor_plf_analysis(model: DescriptorModel, K1, K2, Ar, Q, *, Dr=None, d
     from ..parametric import box_vertices
     if rho2 is not None and not rho2 > 0:
         raise ValueError(f"rho2 must be positive, got {rho2!r}")
+    par = getattr(getattr(model, "plant", None), "parametric", None)
+    if par is not None and par.rate_box.size == 0:
+        raise ValueError(f"model {model.name!r}: the rate box (eq. 5.32) is empty; the parametric Lyapunov "
+                         "function needs bounds on d(theta)/dt")
     pairing = pairing or ("same" if model.same_premises else "all")
     data, Ar, Dr, Qm, Sq, common_B, conds = setup(model, Ar, Q, Dr, dE, pairing, common_B)
     n, m, L = model.n_states, data.B0.shape[2], data.Al.shape[0]
@@ -82,9 +86,6 @@ def descriptor_plf_analysis(model: DescriptorModel, K1, K2, Ar, Q, *, Dr=None, d
     if K1.shape != (r, re, m, n) or K2.shape != (r, re, m, n):
         raise ValueError(f"K1, K2 must have shape (r={r}, r_e={re}, m={m}, n={n}), got {K1.shape}, {K2.shape}")
     rates = np.asarray(data.rate_box, float)
-    if rates.size == 0:
-        raise ValueError(f"model {model.name!r}: the rate box (eq. 5.32) is empty; the parametric Lyapunov "
-                         "function needs bounds on d(theta)/dt")
     theorem = PLF_THEOREMS[(pairing, common_B)]
     prob = LMIProblem(theorem, margin=margin)
     X0 = xvars(prob, n, "_0")
@@ -135,3 +136,70 @@ def descriptor_plf_analysis(model: DescriptorModel, K1, K2, Ar, Q, *, Dr=None, d
                                     n_samples=n_samples)
     return {"theorem": theorem, "rho2": rv, "X0": X0v, "Xl": Xlv, "info": sol.info, "report": sol.report,
             "n_lmis": prob.n_lmis, "sample_check": check, "pairing": pairing, "common_B": common_B}
+
+
+def descriptor_fixed_analysis(model: DescriptorModel, K1, K2, Ar, Q, *, Dr=None, dE=None, rho2: float | None = None,
+                              pairing: str | None = None, common_B: bool | None = None, theta_scale: float = 1.0,
+                              solver: str = "auto", margin: float = 1e-6, x_bound: float | None = 1e9) -> dict:
+    """The fixed-LF Theorems 5.3-5.6 for *given* gains (W*_jk = K*_jk X is then linear in X): is
+    there a constant X (5.35) for these gains on the parameter box scaled by ``theta_scale``?
+    ``rho2=None`` minimizes rho^2.  Used to place printed gains (which box, which level)."""
+    from ..parametric import box_vertices
+    from .uncertain import FIXED_THEOREMS
+    pairing = pairing or ("same" if model.same_premises else "all")
+    data, Ar, Dr, Qm, Sq, common_B, conds = setup(model, Ar, Q, Dr, dE, pairing, common_B)
+    n, m = model.n_states, data.B0.shape[2]
+    r, re = model.n_rules, model.n_e_rules
+    K1, K2 = np.asarray(K1, float), np.asarray(K2, float)
+    if K1.shape != (r, re, m, n) or K2.shape != (r, re, m, n):
+        raise ValueError(f"K1, K2 must have shape (r={r}, r_e={re}, m={m}, n={n}), got {K1.shape}, {K2.shape}")
+    theorem = FIXED_THEOREMS[(pairing, common_B)] + " for given gains"
+    prob = LMIProblem(theorem, margin=margin)
+    X = xvars(prob, n, "")
+    g2 = prob.scalar("rho2") if rho2 is None else float(rho2)
+    prob.lmi("S > 0", "S", [[X["X11"]], [X["X21"], X["X22"]]], sense=">")
+    if x_bound is not None:
+        for key in ("X31", "X32", "X33"):
+            prob.lmi("|X3.| bound (keeps the problem bounded; not in the thesis)", key,
+                     [[x_bound * np.eye(n)], [X[key].T, x_bound * np.eye(n)]], sense=">=")
+    ea, ee = eps_vars(prob, data, range(r), range(re))
+    for v in box_vertices(np.asarray(data.theta_box) * theta_scale):
+        cache = {}
+        for fam, label, comb, lazy in conds:
+            parts = []
+            for c, (i, k, g) in comb:
+                if (i, k, g) not in cache:
+                    gs = (g, g) if pairing == "same" else g
+                    cache[(i, k, g)] = phi_parts(data, i, k, v, None, X, None, _Kstar(K1, K2, gs, m, n), Ar, Dr, Sq,
+                                                 ea, ee, True)
+                parts.append((c, cache[(i, k, g)]))
+            prob.lmi(f"{fam}(nu) < 0", f"{label},nu={np.round(v, 4).tolist()}", combine(parts, g2), sense="<", lazy=lazy)
+    if rho2 is None:
+        prob.lmi("rho^2 > 0", "rho2", [[g2]], sense=">")
+        prob.minimize(g2)
+    sol = prob.solve(solver)
+    return {"theorem": theorem, "rho2": float(sol["rho2"]) if rho2 is None else float(rho2),
+            "X": {k: sol[k] for k in X}, "info": sol.info, "report": sol.report, "theta_scale": theta_scale}
+
+
+def descriptor_fastest_mode(model: DescriptorModel, K1) -> dict:
+    """max |lambda| of the descriptor closed loops E_k(nu)^-1 (A_i(nu) + B_i(nu) K1_jk) (error
+    dynamics, every rule/E-rule/gain index and theta vertex): the mode the integration step must
+    resolve (``controllers.stepsize.required_step``).  K1: (r, r_e, m, n)."""
+    import itertools
+    p = model.plant
+    par = p.parametric
+    K1 = np.asarray(K1, float)
+    thetas = [None] if par is None else [np.array(v) for v in itertools.product(*par.theta_box.tolist())]
+    best, where = 0.0, None
+    for th in thetas:
+        A, B = (p.A, p.B) if th is None else par.at(p.A, p.B, th)
+        E = model.E if th is None or model.E_param is None else model.E + np.tensordot(th, model.E_param, axes=1)
+        for i in range(p.n_rules):
+            for k in range(model.n_e_rules):
+                for j in range(p.n_rules):
+                    lam = np.abs(np.linalg.eigvals(np.linalg.solve(E[k], A[i] + B[i] @ K1[j, k]))).max()
+                    if lam > best:
+                        best, where = float(lam), {"i": i + 1, "k": k + 1, "j": j + 1,
+                                                   "theta": None if th is None else th.tolist()}
+    return {"lambda_max": best, **(where or {})}

@@ -92,6 +92,9 @@ def uncertain_descriptor_data(model: DescriptorModel, dE=None) -> UncertainDescr
     if p.D is None:
         raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {p.name!r} has none")
     n, r, re, L = p.n_states, p.n_rules, model.n_e_rules, par.n_params
+    if L == 0:
+        raise ValueError(f"model {p.name!r}: the parametric uncertainty has no parameters (the parameter box, "
+                         "eq. 5.31, is empty)")
     if p.domain is not None and p.domain.state is not None:
         model.check_regular(dE=dE)      # ValueError naming where E(x, theta) + dE is singular
     El = np.zeros((L, re, n, n)) if model.E_param is None else model.E_param

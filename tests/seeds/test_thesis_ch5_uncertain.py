@@ -1,0 +1,119 @@
+"""Thesis Sec. 5.7.1 (two-link descriptor manipulator, Tables 5.1-5.4, rho^2 = 0.001, Q = 0.01 I)
+and the bad inputs of the uncertain descriptor theorems.
+
+The printed PLF point (X0, X1, X2 and the PLF gains, tests/seeds/_thesis_ch5_printed.py) checked
+independently in numpy on the model of Tables 5.1-5.3 (dA only: Table 5.4's dE makes E singular,
+tests/seeds/test_thesis_ch5.py), with D_r on the velocity rows (r = [0, 7 sin t, 0, 7 cos t]):
+
+* S(nu) > 0 at the four vertices (lambda_min 27.92);
+* the dissipation inequality (5.66) without multipliers (``check_descriptor_robust``: 4 x 4
+  vertices + 200 random theta, rates, memberships, Delta at vertices) holds at rho^2 = 0.001
+  (lambda_max -9.84e-4) and at 1e-4, fails at 1e-5 (+5.5e-6): the printed point certifies
+  rho^2 between 1e-5 and 1e-4, below the printed 0.001;
+* the multiconvexity conditions (5.79) Pi*_li = He((A*_il + B*_l K*_i) X_l) >= 0 FAIL for every
+  l, i (the largest lambda_min over (l, i) is -3.8e4, the worst -5.6e6): the printed X1, X2 cannot
+  be a solution of Theorem 5.8 as printed, although the inequality it is meant to certify holds on
+  the sampled box.  The printed gains are not unique outputs of a feasibility problem (ours differ,
+  scripts/thesis_ch5.py --manipulator), so they are placed rather than reproduced: they pass the
+  fixed-LF Thm 5.6 for given gains on the full box at 0.001 (slow test), i.e. Algorithm 5.1 could
+  have stopped at c = 1 with them.
+"""
+import numpy as np
+import pytest
+
+from controllers.lmi.descriptor import (check_descriptor_robust, descriptor_fastest_mode, descriptor_fixed_analysis,
+                                        descriptor_hinf_tracking, descriptor_plf_analysis, descriptor_robust_fixed)
+from controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
+from controllers.stepsize import required_step
+from models.descriptor import two_link_descriptor_9rule, two_link_descriptor_dE
+
+from ._thesis_ch5_printed import FLF_K1, PLF_K1, PLF_K2, X_PRINTED, per_rule
+
+AR = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
+DR = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
+Q = 0.01 * np.eye(4)
+
+pytestmark = pytest.mark.seeds
+
+
+@pytest.fixture(scope="module")
+def model():
+    return two_link_descriptor_9rule()
+
+
+def test_printed_plf_point_certifies_the_level_on_the_box(model):
+    X0, Xl = X_PRINTED[0], X_PRINTED[1:]
+    K1, K2 = per_rule(PLF_K1), per_rule(PLF_K2)
+    c = check_descriptor_robust(model, K1, K2, X0, Xl, AR, Q, DR, 1e-3, pairing="same", n_samples=200)
+    assert c["passed"] and c["n_points"] == 216
+    assert c["min_eig_S"] == pytest.approx(27.92, abs=0.01)
+    assert c["max_eig"] == pytest.approx(-9.84e-4, abs=1e-5)
+    assert check_descriptor_robust(model, K1, K2, X0, Xl, AR, Q, DR, 1e-4, pairing="same", n_samples=200)["passed"]
+    low = check_descriptor_robust(model, K1, K2, X0, Xl, AR, Q, DR, 1e-5, pairing="same", n_samples=200)
+    assert not low["passed"] and low["max_eig"] == pytest.approx(5.5e-6, rel=0.05)
+
+
+def test_printed_X_slopes_violate_multiconvexity_5_79(model):
+    data = uncertain_descriptor_data(model)
+    mins = []
+    for l in range(2):
+        Xf = _full_X(X_PRINTED[l + 1])
+        for i in range(9):
+            Al = np.zeros((12, 12))
+            Al[8:, :4] = data.Al[l, i]
+            Al[8:, 4:8] = data.Al[l, i] - data.El[l, i] @ AR
+            Al[8:, 8:] = -data.El[l, i]
+            P = Al @ Xf                     # B is certain and common: B*_l = 0
+            mins.append(np.linalg.eigvalsh(P + P.T)[0])
+    assert max(mins) == pytest.approx(-3.81e4, rel=0.01) and min(mins) == pytest.approx(-5.65e6, rel=0.01)
+
+
+def test_fastest_modes_set_the_physics_step(model):
+    plf = descriptor_fastest_mode(model, per_rule(PLF_K1))
+    flf = descriptor_fastest_mode(model, per_rule(FLF_K1))
+    # E_k^-1 (A_i + B K1_j) over rules and theta vertices; semi-implicit Euler rule h |lambda| <= 1.5
+    assert plf["lambda_max"] == pytest.approx(1846.2, rel=1e-3) and flf["lambda_max"] == pytest.approx(45573, rel=1e-3)
+    assert 5e-4 < required_step(plf["lambda_max"]) < 1e-3          # 0.81 ms: 0.5 ms resolves it
+    assert 2e-5 < required_step(flf["lambda_max"]) < 5e-5          # 33 us: 20 us resolves it
+
+
+@pytest.mark.slow
+def test_printed_plf_gains_pass_fixed_lf_thm_5_6_on_the_full_box(model):
+    an = descriptor_fixed_analysis(model, per_rule(PLF_K1), per_rule(PLF_K2), AR, Q, Dr=DR, rho2=1e-3)
+    assert an["report"].passed and an["theorem"].startswith("Theorem 5.6")
+
+
+# ------------------------------------------------------------------------- bad input
+def test_table_5_4_dE_refused_by_the_robust_theorems(model):
+    dE = two_link_descriptor_dE(model)
+    with pytest.raises(ValueError, match=r"det E changes sign.*so E is singular between them"):
+        descriptor_robust_fixed(model, AR, Q, Dr=DR, dE=dE, rho2=1e-3)
+    with pytest.raises(ValueError, match=r"det E changes sign"):
+        descriptor_plf_analysis(model, per_rule(PLF_K1), per_rule(PLF_K2), AR, Q, Dr=DR, dE=dE, rho2=1e-3)
+
+
+def test_singular_E_and_empty_boxes_refused():
+    from models.descriptor import DescriptorModel, descriptor_1dof, descriptor_1dof_uncertain
+    from models.fuzzy import Premise, RuleBase, SectorWeight
+    from models.uncertainty import Parametric
+    p = descriptor_1dof().plant
+    erb = RuleBase((Premise("c", 0, {"e1": SectorWeight(-1.0, 1.0), "e2": SectorWeight(-1.0, 1.0, complement=True)},
+                            transform="cos"),), rules=({"c": "e1"}, {"c": "e2"}))
+    sing = DescriptorModel(p, np.array([np.diag([1.0, 1.0]), np.diag([1.0, -1.0])]), erb)    # E = diag(1, cos x1)
+    ar2, dr2 = np.array([[0.0, 1.0], [-2.0, -3.0]]), np.array([[0.0], [1.0]])
+    with pytest.raises(ValueError, match=r"E\(x\) is singular on the domain"):
+        descriptor_hinf_tracking(sing, ar2, 0.1, Dr=dr2, rho2=0.01)
+    # E(theta) singular only at a vertex of the parameter box: E = diag(1, 1 + a (1 + theta) cos x1), a = 0.2
+    with pytest.raises(ValueError, match=r"singular on the domain.*theta"):
+        descriptor_robust_fixed(descriptor_1dof_uncertain(theta=5.0, input_theta=False), ar2, 0.1, Dr=dr2, rho2=0.05)
+    with pytest.raises(ValueError, match="rate_box: parameter 1 has lower bound"):
+        Parametric(np.zeros((1, 2, 2, 2)), np.zeros((1, 2, 2, 1)), [[-1, 1]], [[1, -1]])
+    m0 = descriptor_1dof_uncertain(input_theta=False)
+    empty = DescriptorModel(m0.plant.with_(parametric=Parametric(np.zeros((0, 2, 2, 2)), np.zeros((0, 2, 2, 1)),
+                                                                 np.zeros((0, 2)), np.zeros((0, 2)))), m0.E,
+                            m0.e_rule_base)
+    K = np.zeros((2, 2, 1, 2))
+    with pytest.raises(ValueError, match=r"the rate box \(eq. 5.32\) is empty"):
+        descriptor_plf_analysis(empty, K, K, ar2, 0.1, Dr=dr2, rho2=0.05)
+    with pytest.raises(ValueError, match=r"parameter box, eq. 5.31, is empty"):
+        descriptor_robust_fixed(empty, ar2, 0.1, Dr=dr2, rho2=0.05)
