@@ -56,15 +56,15 @@ def design_manipulator_gc_limited(relaxation: str = "tanaka_wang", x0=(0.5, 0.0,
     input constraint -- an addition to the thesis: ``u_bound="invariant"`` of
     :func:`controllers.lmi.guaranteed_cost_tracking` (an invariant ellipsoid around (e(0), x_r(0))
     for every reference input with r'r <= 64 (eq. 3.55), on which |u_k| <= u_max_k and |q1|, |q2| <=
-    pi/2), the reference-channel form of the cost LMIs (``reference_channel="reference"``; the
-    thesis's I/a^2 on every state is infeasible with these limits) and Tanaka-Wang relaxation.
+    pi/2), the reference-channel form of the cost LMIs (``reference_channel="reference"``: tighter,
+    same proof) and Tanaka-Wang relaxation.
 
-    ``inv_rate`` = 3 (lambda of the invariance LMI): measured here on MuJoCo with the 30 s scenario,
-    lambda = 3 keeps the arm inside the domain (|q| <= 0.5 rad, no saturation), lambda = 1 and 0.5
-    leave it at 2-3 s (x3 -> -pi/2: the T-S model carries about 60 % of the point-mass arm's gravity
-    torque at x(0)), lambda >= 5 is infeasible.  ``u_refine`` = 0: the level is the first feasible
-    one of the doubling search (within a factor 2 of the smallest; 5 bisection steps cost about
-    15 s more and change J0 by a few per cent).  Further keywords go to the theorem."""
+    ``inv_rate`` = 3 (lambda of the invariance LMI), measured here with the 30 s scenario on
+    MuJoCo: no saturation, the arm stays in the domain (|q| <= 0.54 rad), the certificate applies
+    and holds, but the low-gain loop (max |K1| = 27) does not track (error after the transient
+    1.65 rad; lambda = 1 with the bisected level: 1.38 rad, also in the domain).  ``u_refine`` = 0: the level is the first feasible one
+    of the doubling search (within a factor 2 of the smallest; bisection costs one solve per step).
+    Further keywords go to the theorem."""
     kw.setdefault("reference_channel", "reference")
     kw.setdefault("center", None)
     return design_manipulator_gc(relaxation, x0, tf, u_max=list(u_max), u_bound="invariant", r_peak=R_PEAK_355,

@@ -181,7 +181,7 @@ def add_step_arg(p: argparse.ArgumentParser) -> None:
     smaller (``envs.testbed.resolve_step``; without the flag such a step is refused, and an
     unset step is refined automatically)."""
     p.add_argument("--allow-coarse-step", action="store_true",
-                   help="run the --physics-dt-ms given even if it does not resolve the design's fastest closed-loop "
+                   help="run the physics step given even if it does not resolve the design's fastest closed-loop "
                         "mode (default: refuse it with the step needed; an unset step is refined to 1 ms / k "
                         "automatically); the certificate then lists the unresolved step as a broken hypothesis")
 

@@ -25,7 +25,7 @@ before the env is built, by this rule:
   number of steps stays one; a control period left at its default (one physics step) follows
   it, an explicit control period must be a whole number of new steps (a hold longer than one
   step is a sampled-data study; the certificate reports it as such);
-* the user set the physics step (``physics_dt_ms``, a scenario's or an ``extra`` ``physics_dt``)
+* the user set the physics step (the config's physics step, a scenario's or an ``extra`` ``physics_dt``)
   above ``max_step``: ``ValueError`` naming the step needed, unless
   ``allow_coarse_step=True`` (CLI ``--allow-coarse-step``): then the run goes ahead as set and the
   certificate lists the unresolved step among its broken hypotheses.
@@ -134,12 +134,29 @@ def integrator_of(env_id: str) -> str:
         env.close()
 
 
+def _steps(cfg: EpisodeConfig) -> tuple[float | None, float | None]:
+    """(physics step, control period) the config sets, s (None: not set).  Reads either spelling
+    of the fields (``physics_dt`` in s, or the older ``physics_dt_ms`` in ms)."""
+    names = {f.name for f in dataclasses.fields(cfg)}
+    if "physics_dt" in names:
+        return cfg.physics_dt, cfg.control_dt
+    ms = lambda v: None if v is None else float(v) / 1e3  # noqa: E731
+    return ms(cfg.physics_dt_ms), ms(cfg.control_dt_ms)
+
+
+def _with_steps(cfg: EpisodeConfig, physics: float, control: float | None) -> EpisodeConfig:
+    names = {f.name for f in dataclasses.fields(cfg)}
+    if "physics_dt" in names:
+        return dataclasses.replace(cfg, physics_dt=physics, control_dt=control)
+    return dataclasses.replace(cfg, physics_dt_ms=physics * 1e3, control_dt_ms=None if control is None else control * 1e3)
+
+
 def _forced(cfg: EpisodeConfig, kw: Mapping[str, Any]) -> str:
     """Who set the physics step ("" if nobody: the env's default is in force)."""
-    if cfg.physics_dt_ms is not None:
-        return f"physics_dt_ms = {cfg.physics_dt_ms:g}"
+    if _steps(cfg)[0] is not None:
+        return "the set-up's physics step"
     if "physics_dt" in cfg.extra:
-        return f"physics_dt = {cfg.extra['physics_dt']!r}"
+        return "extra physics_dt"
     if "physics_dt" in kw:
         return f"scenario {cfg.scenario!r}"
     return ""
@@ -169,7 +186,7 @@ def resolve_step(cfg: EpisodeConfig, sources, *, allow_coarse_step: bool = False
     kw = env_kwargs(cfg, defaults=srcs[0].defaults(plant["n_x"]), plant=plant)
     h = float(kw.get("physics_dt", plant["physics_dt"]))
     hold = float(kw["control_dt"])
-    hold_default = cfg.control_dt_ms is None and "control_dt" not in cfg.extra and abs(hold - h) <= 1e-12 * h
+    hold_default = _steps(cfg)[1] is None and "control_dt" not in cfg.extra and abs(hold - h) <= 1e-12 * h
     rec = {"required_max_step": need, "source": label, "integrator": integ, "physics_dt": h, "control_dt": hold,
            **{k: v for k, v in req.items() if k != "max_step"}}
     need_txt = (f"{label} needs a physics step of at most {need:.4g} s ({need * 1e3:.4g} ms) with {integ} "
@@ -186,16 +203,16 @@ def resolve_step(cfg: EpisodeConfig, sources, *, allow_coarse_step: bool = False
             m = hold / new
             if abs(m - round(m)) > 1e-9 * m:
                 raise ValueError(f"{need_txt}: the step would be {new:.4g} s, but the control period {hold:g} s is not "
-                                 f"a whole number of such steps; set --physics-dt-ms to a divisor of it")
-        out = dataclasses.replace(cfg, physics_dt_ms=new * 1e3, control_dt_ms=new * 1e3 if hold_default else cfg.control_dt_ms)
+                                 f"a whole number of such steps; set a physics step that divides it")
+        out = _with_steps(cfg, new, new if hold_default else _steps(cfg)[1])
         rec.update(decision=f"physics step {h:g} s -> {new:.4g} s (= {h:g} s / {k})"
                             + (", control period with it" if hold_default else ""),
                    physics_dt=new, control_dt=new if hold_default else hold)
         return out, rec
     if not allow_coarse_step:
-        raise ValueError(f"{need_txt}; the run's physics step is {h:g} s (set by {who}): use --physics-dt-ms "
-                         f"{need * 1e3:.4g} or smaller, or --allow-coarse-step to run it anyway (the certificate "
-                         "then lists the unresolved step as a broken hypothesis)")
+        raise ValueError(f"{need_txt}; the run's physics step is {h:g} s (set by {who}): use a physics step of at "
+                         f"most {need:.4g} s, or --allow-coarse-step (allow_coarse_step=True) to run it anyway (the "
+                         "certificate then lists the unresolved step as a broken hypothesis)")
     rec["decision"] = f"coarse step kept ({who}; allow_coarse_step)"
     return cfg, rec
 

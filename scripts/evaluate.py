@@ -15,7 +15,7 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
 
 Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up
 follows the designs' fastest closed-loop modes (the smallest requirement; envs.testbed.resolve_step,
---allow-coarse-step to keep a coarser --physics-dt-ms; grid axes are not re-checked).  --backend ray [--address auto]
+--allow-coarse-step to keep a coarser physics step given; grid axes are not re-checked).  --backend ray [--address auto]
 runs the same episodes as Ray tasks (a local Ray, or a cluster); an episode that fails there is a
 failed row, not a crash.  A worker process that dies (OOM
 kill, segfault) has its episode run again on a fresh worker once, then the episode is a failed

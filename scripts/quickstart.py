@@ -7,7 +7,7 @@
    Sec. 3.5.1 (Theorem 3.2, Q = 25e3 I, R = diag(0.5, 0.5), x(0) = [0.5, 0, -0.5, 0],
    reference eq. 3.54/3.55 with x_r(0) = [-0.5, 0, 0.5, 0], horizon 30 s) with the env's torque
    limits |u| <= [25, 15] N m as an input constraint (an addition to the thesis: the LMIs keep an
-   invariant ellipsoid around x(0) on which |u_k| <= u_max_k and the state stays in the model's
+   invariant ellipsoid around (e(0), x_r(0)) on which |u_k| <= u_max_k and the state stays in the model's
    domain, for every reference input with r'r <= 64 -- ``u_bound="invariant"`` of
    ``controllers.lmi.guaranteed_cost_tracking``), and the thesis's design without them;
 2. runs both on TSFuzzy/TwoLink-v0 (MuJoCo, 1 ms physics and control, scenario thesis_3.5.1);
@@ -16,11 +16,11 @@
    prints both runs' results.
 
 Measured here: the input-limited loop never saturates and stays in the domain, so its certificate
-applies, and it holds (J = 1.8e6 <= J0 = 1.6e8), but the loop does not track eq. 3.55 (error after
-the transient 1.13 rad: the certified input bound leaves only low gains, and the arm stays within
-|q| <= 0.5 rad, on the T-S model as on MuJoCo).  The thesis's design tracks (0.0069 rad) but
-saturates the torques for about 1 s, so its certificate holds without applying.  ``--thesis-only``
-runs the thesis's design alone (the files are then its).
+applies, and it holds (J = 2.16e6 <= J0 = 1.04e8), but the loop does not track eq. 3.55 (error after
+the transient 1.65 rad: the certified input bound leaves only low gains, max |K1| = 27, and the arm
+stays within |q| <= 0.54 rad, on the T-S model as on MuJoCo).  The thesis's design (max |K1| = 1.3e4)
+tracks (0.0069 rad) but saturates the torques in 1091 of 30000 steps, so its certificate holds
+without applying.  ``--thesis-only`` runs the thesis's design alone (the files are then its).
 """
 from __future__ import annotations
 

@@ -6,6 +6,7 @@ the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 from pathlib import Path
 
@@ -16,12 +17,21 @@ from controllers.evaluation import DesignSource
 from controllers.lmi import hinf_tracking
 from controllers.stepsize import STEP_BOUNDS
 from envs.config import EpisodeConfig
-from envs.testbed import integrator_of, resolve_step, rollout
+from envs.testbed import _steps, integrator_of, resolve_step, rollout
 from models.library import get_model
 
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 DR_482 = np.array([[0.0], [1.0]])
 ENV = "TSFuzzy/CartPole-v0"
+_FIELDS = {f.name for f in dataclasses.fields(EpisodeConfig)}
+
+
+def _cfg(env_id=ENV, t_final=None, physics_dt=None, control_dt=None, **kw):
+    """An EpisodeConfig in seconds, whichever spelling of the time fields envs.config has."""
+    if "physics_dt" in _FIELDS:
+        return EpisodeConfig(env_id, t_final=t_final, physics_dt=physics_dt, control_dt=control_dt, **kw)
+    ms = lambda v: None if v is None else v * 1e3  # noqa: E731
+    return EpisodeConfig(env_id, duration=t_final, physics_dt_ms=ms(physics_dt), control_dt_ms=ms(control_dt), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -48,12 +58,12 @@ def test_unset_step_is_refined_to_a_divisor_of_the_default(fast_design):
     assert lam > 1.5e3                       # a 1 ms explicit step cannot resolve it (h |lambda| > 1.5)
     assert integrator_of(ENV) == "semi_implicit_euler"
     src = DesignSource(fast_design, "fixed_lf")
-    cfg0 = EpisodeConfig(ENV, scenario="thesis_4.5.2", duration=0.05)
+    cfg0 = _cfg(scenario="thesis_4.5.2", t_final=0.05)
     cfg, rec = resolve_step(cfg0, src)
     need = STEP_BOUNDS["semi_implicit_euler"] / lam
     assert rec["required_max_step"] == pytest.approx(need, rel=1e-9)
     k = int(np.ceil(1e-3 / need))            # the rule: 1 ms / k, k the smallest integer that resolves it
-    assert cfg.physics_dt_ms == pytest.approx(1.0 / k) and cfg.control_dt_ms == pytest.approx(1.0 / k)
+    assert _steps(cfg)[0] == pytest.approx(1e-3 / k) and _steps(cfg)[1] == pytest.approx(1e-3 / k)
     assert (1e-3 / k) * lam <= 1.5 < (1e-3 / (k - 1)) * lam
     res = rollout(cfg0, src, plot=False)      # the rollout applies the same rule itself
     doc = res["metrics"]
@@ -64,17 +74,19 @@ def test_unset_step_is_refined_to_a_divisor_of_the_default(fast_design):
 
 def test_explicit_control_period_stays_a_whole_number_of_steps(fast_design):
     src = DesignSource(fast_design, "fixed_lf")
-    cfg, rec = resolve_step(EpisodeConfig(ENV, duration=0.05, control_dt_ms=1.0), src)
-    assert cfg.control_dt_ms == 1.0 and 1.0 / cfg.physics_dt_ms == pytest.approx(round(1.0 / cfg.physics_dt_ms))
+    cfg, rec = resolve_step(_cfg(t_final=0.05, control_dt=1e-3), src)
+    h, hold = _steps(cfg)
+    assert hold == 1e-3 and h < 1e-3 and hold / h == pytest.approx(round(hold / h))
     with pytest.raises(ValueError, match="not a whole number"):
-        resolve_step(EpisodeConfig(ENV, duration=0.05, control_dt_ms=0.7), src)
+        resolve_step(_cfg(t_final=0.05, control_dt=0.7e-3), src)
 
 
 def test_forced_coarse_step_is_refused_or_reported(fast_design):
     src = DesignSource(fast_design, "fixed_lf")
-    cfg = EpisodeConfig(ENV, scenario="thesis_4.5.2", duration=0.02, physics_dt_ms=1.0)
+    cfg = _cfg(scenario="thesis_4.5.2", t_final=0.02, physics_dt=1e-3)
     with pytest.raises(ValueError, match=r"fixed_lf needs a physics step of at most 0\.000510\d* s.*"
-                                         r"physics_dt_ms = 1.*--allow-coarse-step"):
+                                         r"physics step is 0.001 s \(set by the set-up's physics step\).*"
+                                         r"--allow-coarse-step"):
         rollout(cfg, src, plot=False)
     res = rollout(cfg, src, plot=False, allow_coarse_step=True)
     doc = res["metrics"]
@@ -87,7 +99,7 @@ def test_forced_coarse_step_is_refused_or_reported(fast_design):
 
 def test_resolved_step_changes_nothing(gc_design):
     """The Sec. 3.5.1 design's fastest mode (|lambda| ~ 7e2 1/s) is resolved at 1 ms: config as given."""
-    cfg0 = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
+    cfg0 = _cfg("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
     cfg, rec = resolve_step(cfg0, DesignSource(gc_design))
     assert cfg is cfg0 and rec["decision"] == "resolved" and rec["required_max_step"] > 1e-3
 
