@@ -247,10 +247,11 @@ class PDCPolicy:
 
     def _batch_firing(self, D: np.ndarray) -> np.ndarray:
         """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of
-        all premises in one pass: ramps (z - l)/(c - l) and (r - z)/(r - c) clipped to [0, 1]
-        (the values of ``Triangular.scalar``: 0 beyond the foot, the same quotient between; a
-        missing side has its ramp at 1), the rising one where z <= c; w = outer product of the
-        premise memberships (first premise slowest)."""
+        all premises in one pass: mu = min((z - l)/(c - l), (r - z)/(r - c)) clipped to [0, 1],
+        which is ``Triangular.scalar``'s value bit for bit (for z <= c the falling ramp is >= 1,
+        so the min is the rising quotient, 0 at or beyond the foot; symmetrically for z > c; a
+        missing side is -inf/+inf over a width of 1: its ramp is +inf); w = outer product of
+        the premise memberships (first premise slowest)."""
         cols, ident, per, L, C, R, CL, RC, s1 = self._batch_grid
         if ident:
             Z = np.ascontiguousarray(D[:, cols])    # (column indexing gives a Fortran-ordered array)
@@ -261,15 +262,13 @@ class PDCPolicy:
                 Z[:, j: j + s] = tf(D[:, k])[:, None]
                 j += s
         with np.errstate(invalid="ignore"):      # (an infinite z on a missing side: NaN)
-            up = np.subtract(Z, L)
-            up /= CL
-            np.maximum(up, 0.0, out=up)
-            np.minimum(up, 1.0, out=up)
+            mu = np.subtract(Z, L)
+            mu /= CL
             down = np.subtract(R, Z)
             down /= RC
-            np.maximum(down, 0.0, out=down)
-            np.minimum(down, 1.0, out=down)
-        mu = np.where(Z <= C, up, down)
+        np.minimum(mu, down, out=mu)
+        np.maximum(mu, 0.0, out=mu)
+        np.minimum(mu, 1.0, out=mu)
         if len(per) == 1:
             return mu
         return (mu[:, :s1, None] * mu[:, None, s1:]).reshape(len(D), -1)

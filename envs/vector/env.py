@@ -110,6 +110,7 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
                 np.array_equal(q0, np.diag(np.diag(q0))) and np.array_equal(r0, np.diag(np.diag(r0))):
             self._qr_diag = (np.diag(q0).copy(), np.diag(r0).copy())
         self._all_idx = np.arange(N)
+        self._no_term = np.zeros(N, dtype=bool)
         self._X = np.zeros((N, self.n_state))       # the last state inside (the single env's _x)
         self._Xinfo = np.zeros((N, self.n_state))   # info["x"] of the last step
         self._XR = np.zeros((N, self.n_x))
@@ -226,11 +227,12 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
             trunc |= k >= self.max_episode_steps
         return trunc
 
-    def _step_idx(self, idx: np.ndarray, A: np.ndarray):
+    def _step_idx(self, idx: np.ndarray, A: np.ndarray, finite: bool | None = None):
         """Advance the envs ``idx`` by one control step with actions ``A`` (len(idx), m); updates
         the state arrays; returns (cost, terminated, truncated, u_cmd) for those envs.  The same
-        operations as :meth:`envs.core.TSFuzzyEnv.step`, batched where they do not depend on the env."""
-        if self._all_simple and len(idx) == self.num_envs and np.isfinite(A).all():
+        operations as :meth:`envs.core.TSFuzzyEnv.step`, batched where they do not depend on the env.
+        ``finite``: whether every action is finite, if the caller knows."""
+        if self._all_simple and len(idx) == self.num_envs and (np.isfinite(A).all() if finite is None else finite):
             return self._step_all(A)
         return self._step_general(idx, A)
 
@@ -288,7 +290,7 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
             term = self._finish(self._all_idx, A, Xn, obs_rows, cost, np.ones(N, dtype=bool), problems)
             self._obs[:] = obs_rows
         else:
-            term = np.zeros(N, dtype=bool)
+            term = self._no_term
             self._X[:] = Xn
             ns = self.n_state
             self._obs[:, :ns] = Xn
@@ -297,7 +299,13 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
         self._Xinfo[:] = Xn
         self._U_app[:] = Uapp
         self._terminated[:] = term
-        return cost, term, self._truncated(None, term), U
+        if ok:                                   # nothing terminated
+            trunc = self._k >= self.max_steps
+            if self.max_episode_steps is not None:
+                trunc |= self._k >= self.max_episode_steps
+        else:
+            trunc = self._truncated(None, term)
+        return cost, term.copy(), trunc, U
 
     def _step_general(self, idx: np.ndarray, A: np.ndarray):
         """:meth:`_step_idx` for any rows: per-env paths where an env needs them."""

@@ -134,9 +134,10 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
             idx, A = idx[keep], A[keep]
             if idx.size == 0:
                 continue
-        cost, te, tr, uc = venv._step_idx(idx, A)
+        fin = bool(np.isfinite(A).all())
+        cost, te, tr, uc = venv._step_idx(idx, A, fin)
         kk = k + 1
-        nonfinite = None if np.isfinite(A).all() else ~np.isfinite(A).all(axis=1)
+        nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
         if nonfinite is None and idx.size == N:  # every env stepped: whole blocks
             np.multiply(venv._kphys, tph, out=Tt[:, kk])
             X[:, kk], XR[:, kk], U[:, kk], UC[:, kk], UR[:, kk] = venv._Xinfo, venv._XR, venv._U_app, uc, A
@@ -159,8 +160,8 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
             W[:, kk] = W[:, kk - 1]
             for i in dist:
                 W[i, kk] = envs[i]._w_last
-        if nonfinite is not None or te.any() or tr.any():
-            done = te | tr
+        done = te | tr
+        if nonfinite is not None or done.any():
             if nonfinite is not None:
                 done |= nonfinite
             for j in np.flatnonzero(done).tolist():

@@ -218,3 +218,28 @@ def test_whole_array_step_equals_the_single_env_on_every_mujoco_plant(env_id):
     _, trajs = run_episodes(venv, None, pol, seeds=[0, 1, 2])
     for i, p in enumerate(per):
         _assert_same(trajs[i], _single(env_id, {**common, **p}, pol, i))
+
+
+@pytest.mark.parametrize("name", ["two_link_9rule", "cartpole_5rule"])
+def test_batched_memberships_equal_the_scalar_sets_bit_for_bit(name):
+    """PDCPolicy.batch's firing strengths (all sets in one pass) against Triangular.scalar per set
+    and row, at every foot and centre, one ulp either side of them, and at random points."""
+    from models.fuzzy import TRANSFORMS
+
+    m = get_model(name)
+    rb = m.rule_base
+    rng = np.random.default_rng(3)
+    pol = PDCPolicy(rb, "regulation", K=rng.normal(size=(len(rb.rules), m.n_inputs, m.n_states)))
+    pts = np.array(sorted({v for p in rb.premises for mf in p.sets.values()
+                           for v in (mf.left, mf.center, mf.right) if v is not None}))
+    zs = np.concatenate([pts, np.nextafter(pts, -np.inf), np.nextafter(pts, np.inf), -pts,
+                         rng.uniform(2 * pts.min() - 1, 2 * pts.max() + 1, 400)])
+    O = np.zeros((zs.size, m.n_states))
+    for p in rb.premises:
+        O[:, p.state] = rng.permutation(zs)
+    ref = []
+    for o in O:
+        vals = [[mf.scalar(float(TRANSFORMS[p.transform](o[p.state]))) for mf in p.sets.values()] for p in rb.premises]
+        ref.append(vals[0] if len(vals) == 1 else [a * b for a in vals[0] for b in vals[1]])
+    assert pol._batch_grid is not None
+    assert np.array_equal(pol._batch_firing(O), np.array(ref))
