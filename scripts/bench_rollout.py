@@ -76,7 +76,6 @@ def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
 
     import mujoco
 
-    from envs.config import make_env
     from envs.episode import run_episode
     from envs.testbed import prepare
     from envs.vector import TSFuzzyVectorEnv, run_episodes
