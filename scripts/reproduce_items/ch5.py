@@ -37,6 +37,46 @@ PLF_K2 = [[[-25.65, -9.785, -8.67, -5.192], [-3.919, -5.192, -16.38, -4.891]],
 REF = "tests/seeds/test_thesis_ch5.py"
 
 
+def _sym(rows):
+    n = len(rows)
+    M = np.zeros((n, n))
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            M[i, j] = M[j, i] = v
+    return M
+
+
+X571_PRINTED = [   # Sec. 5.7.1 X0, X1, X2 (eq. 5.57, blocks X_ab of (5.35); "*" blocks symmetric)
+    {"X11": _sym([[31.58], [-89.05, 3013], [0.1910, -0.8244, 31.28], [-0.3849, -1060, -88.50, 3770]]),
+     "X21": np.array([[-19.48, 69.32, -1.425, -5.683], [26.69, -202.6, 3.350, 48.24],
+                      [-0.6686, 0.0216, -16.96, 64.95], [-1.635, -0.4088, 19.38, -177.9]]),
+     "X22": _sym([[5555], [-10467, 40977], [6.500, -11.89, 5692], [-11.30, 43.15, -11272, 42848]]),
+     "X31": np.array([[-79387, 2923, -0.7348, -1078], [-136.5, -208310, 181.7, 53738],
+                      [-0.2953, -1082, -79386, 3706], [151.0, 64491, -276.9, -259494]]),
+     "X32": np.array([[43.21, -163.7, 0.4827, -2.134], [-1494, 9731, 105.8, 3391],
+                      [-6.524, 52.24, 43.47, -157.1], [552.5, -974.7, -1722, 6579]]),
+     "X33": _sym([[79342], [-11.68, 342555], [0.0299, -3.466, 79342], [-4.752, -185278, -8.180, 489497]])},
+    {"X11": _sym([[0.1535], [0.1777, -198.4], [-0.0489, -0.6233, 0.062], [0.4618, 373.1, 0.043, -659.9]]),
+     "X21": np.array([[13.83, 70.81, 26.19, 137.1], [-32.0, -76.24, -70.5, -217.7],
+                      [-24.5, -128.5, 13.21, 66.28], [64.19, 208.4, -32.87, -96.30]]),
+     "X22": _sym([[-7.720], [14.38, -66.65], [15.80, -18.46, -35.88], [-91.38, 73.75, 142.1, -531.1]]),
+     "X31": np.array([[0.04473, -171.0, -0.5668, 315.3], [86.84, 7927, -160.8, -25798],
+                      [0.5195, 318.0, 0.0211, -565.7], [-175.1, 13624, 333.2, 7505]]),
+     "X32": np.array([[52.50, -78.52, -97.82, 196.0], [2293, -4402, 14046, -27490],
+                      [101.8, -203.2, 52.03, -99.04], [670.6, 1504, -11478, 19024]]),
+     "X33": _sym([[-0.042], [-4.465, -49635], [0.0159, 5.389, -0.0027], [5.052, 59452, -4.524, -96536]])},
+    {"X11": _sym([[4.296], [5.364, 6974], [-3.150, -11.38, 2.616], [4.677, -8983, 1.840, 13072]]),
+     "X21": np.array([[18.13, 137.8, -21.64, -167.7], [-86.53, -508.9, 106.0, 648.3],
+                      [-28.44, -181.2, 59.78, 326.7], [109.0, 561.9, -180.5, -711.6]]),
+     "X22": _sym([[4.499], [-80.16, 682.1], [0.07371, 120.9, -14.32], [19.9, -563.2, -78.70, 489.0]]),
+     "X31": np.array([[0.8063, 6613, -8.033, -8354], [-5539, -47038, 7172, 227228],
+                      [8.033, -8581, -0.8477, 12217], [6612, -53504, -9766, -123222]]),
+     "X32": np.array([[113.7, -425.2, -144.0, 461.5], [-13484, 52214, 15979, -53224],
+                      [-139.3, 536.6, 253.7, -624.6], [16363, -50661, -30390, 102718]]),
+     "X33": _sym([[-1.52], [-0.21, 1124456], [1.118, -9.794, -0.895], [-7.92, -1374376, 20.915, 1872734]])},
+]
+
+
 def printed_gains():
     K1, K2 = np.zeros((2, 2, 1, 2)), np.zeros((2, 2, 1, 2))
     for (i, k), v in _K1.items():
@@ -138,3 +178,60 @@ def _fig56(ctx):
     return Result("tracks (Figs. 5.6-5.8)", err, ("below", 0.1 * amp),
                   f"'tracks' read as: |e| after 2 s below 10 % of the reference amplitude ({amp:.3f} rad); masses "
                   f"1 + 0.05 sin 2t / 1 + 0.05 cos 2t, torques w1/w2 ({REF})", details={"terminated": bool(term)})
+
+
+# ------------------------------------------------------------------ Sec. 5.7.1, the printed PLF point
+AR_581 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
+DR_581 = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
+REF571 = "tests/seeds/test_thesis_ch5_uncertain.py"
+
+
+def _per_rule(K):
+    """(r, m, n) rule gains -> the (r, r_e, m, n) layout of the descriptor designs (mu^e = mu)."""
+    K = np.asarray(K, float)
+    return np.repeat(K[:, None], K.shape[0], axis=1)
+
+
+@item("ch5-5.7.1-plf-level", "thesis Sec. 5.7.1", "printed X0, X1, X2 and PLF gains, dissipation inequality (5.66) "
+      "at rho^2 = 0.001 on the box (numpy, dA only): largest eigenvalue", quick=True)
+def _s571_level(ctx):
+    from controllers.lmi.descriptor import check_descriptor_robust
+    from models.descriptor import two_link_descriptor_9rule
+    m = two_link_descriptor_9rule()
+    K1, K2 = _per_rule(PLF_K1), _per_rule(PLF_K2)
+    X0, Xl = X571_PRINTED[0], X571_PRINTED[1:]
+
+    def chk(rho2):
+        return check_descriptor_robust(m, K1, K2, X0, Xl, AR_581, 0.01 * np.eye(4), DR_581, rho2, pairing="same",
+                                       n_samples=200)
+    c, c4, c5 = chk(1e-3), chk(1e-4), chk(1e-5)
+    return Result("certifies rho^2 = 0.001", float(c["max_eig"]), ("below", 0.0),
+                  f"S(nu) > 0 (lambda_min {c['min_eig_S']:.2f}); at 216 points (vertices + random theta, rates, "
+                  f"memberships) it also holds at 1e-4 ({'passed' if c4['passed'] else 'failed'}) and "
+                  f"{'holds' if c5['passed'] else 'fails'} at 1e-5 (max eig {c5['max_eig']:.2g}): the printed point "
+                  f"certifies more than printed; Table 5.4's dE is left out (it makes E singular, item ch5-t5.4-dE) "
+                  f"({REF571})", details={"passed_1e-4": bool(c4["passed"]), "max_eig_1e-5": float(c5["max_eig"])})
+
+
+@item("ch5-5.7.1-multiconvexity", "thesis Sec. 5.7.1", "printed X1, X2: multiconvexity (5.79) Pi_li = He(A*_il X_l) "
+      ">= 0, largest lambda_min over l, i", quick=True)
+def _s571_multiconvex(ctx):
+    from controllers.lmi.descriptor.uncertain import uncertain_descriptor_data
+    from models.descriptor import two_link_descriptor_9rule
+    data = uncertain_descriptor_data(two_link_descriptor_9rule())
+    mins = []
+    for l in range(2):
+        X = {k: np.asarray(v, float) for k, v in X571_PRINTED[l + 1].items()}
+        Z = np.zeros((4, 4))
+        Xf = np.block([[X["X11"], X["X21"].T, Z], [X["X21"], X["X22"], Z], [X["X31"], X["X32"], X["X33"]]])
+        for i in range(9):
+            Al = np.zeros((12, 12))          # A*_il on x* = (e, x_r, e'), eq. (5.7); B is certain: B*_l = 0
+            Al[8:, :4] = data.Al[l, i]
+            Al[8:, 4:8] = data.Al[l, i] - data.El[l, i] @ AR_581
+            Al[8:, 8:] = -data.El[l, i]
+            P = Al @ Xf
+            mins.append(float(np.linalg.eigvalsh(P + P.T)[0]))
+    return Result("Pi_li >= 0 (Thm 5.8)", max(mins), ("above", 0.0),
+                  f"fails for every l, i (worst {min(mins):.3g}): the printed X1, X2 cannot be a solution of Theorem "
+                  f"5.8 as printed, although the inequality it certifies holds on the sampled box (previous item) "
+                  f"({REF571})", details={"worst": min(mins)})

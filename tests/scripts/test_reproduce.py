@@ -32,8 +32,16 @@ def reproduce():
 def seed():
     """The seed test modules whose printed constants the items must carry."""
     names = ("_lmi_seed_data", "test_thesis_ch2_identification", "test_thesis_ch4", "test_thesis_ch5",
-             "test_seed001", "test_e2e_seed003")
-    return {n: _load(f"_reproduce_seed_{n}", SEEDS / f"{n}.py") for n in names}
+             "_thesis_ch5_printed", "test_seed001", "test_e2e_seed003", "_ch4_data")
+    return {n: _load(f"_reproduce_seed_{n}", SEEDS / f"{n}.py") for n in names if (SEEDS / f"{n}.py").is_file()}
+
+
+def _const(seed, name, *modules):
+    """``name`` from the first of ``modules`` that defines it (the Ch. 4 data may move to _ch4_data.py)."""
+    for m in modules:
+        if m in seed and hasattr(seed[m], name):
+            return getattr(seed[m], name)
+    raise AssertionError(f"no seed test module of {modules} defines {name}")
 
 
 @pytest.fixture(scope="module")
@@ -68,14 +76,19 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
         assert R.ch3.TABLE31_K11[(q, r)] == Kt[0].tolist() and R.ch3.TABLE31_J0[(q, r)] == j0
     assert (R.ch3.SEC351["a"], R.ch3.SEC351["alpha"], R.ch3.SEC351["J0"]) == (S.SEC351_A, S.SEC351_ALPHA, S.SEC351_J0)
     assert (R.ch3.SEC351["case2_alpha"], R.ch3.SEC351["case2_J0"]) == (S.SEC351_CASE2_ALPHA, S.SEC351_CASE2_J0)
-    ch4 = seed["test_thesis_ch4"]
     for k in ("K41_PLF", "K41_FLF", "K42_PLF"):
-        np.testing.assert_array_equal(getattr(R.ch4, k), getattr(ch4, k))
+        np.testing.assert_array_equal(getattr(R.ch4, k), _const(seed, k, "test_thesis_ch4", "_ch4_data"))
     np.testing.assert_array_equal(R.ch4.K41_FLF, S.TABLE41_FLF)
     ch5 = seed["test_thesis_ch5"]
-    assert R.ch5.X_PRINTED == ch5.X_PRINTED and R.ch5.PLF_K1 == ch5.PLF_K1 and R.ch5.PLF_K2 == ch5.PLF_K2
+    assert R.ch5.X_PRINTED == ch5.X_PRINTED
     for a, b in zip(R.ch5.printed_gains(), ch5.printed_gains()):
         np.testing.assert_array_equal(a, b)
+    p571 = seed["_thesis_ch5_printed"]
+    for ours, theirs in zip(R.ch5.X571_PRINTED, p571.X_PRINTED, strict=True):
+        assert ours.keys() == theirs.keys() and all(np.array_equal(ours[k], theirs[k]) for k in ours)
+    for k in ("PLF_K1", "PLF_K2"):       # Sec. 5.7.1's printed PLF gains
+        np.testing.assert_array_equal(getattr(R.ch5, k), getattr(p571, k))
+    np.testing.assert_array_equal(R.ch5._per_rule(R.ch5.PLF_K1), p571.per_rule(p571.PLF_K1))
     s001 = seed["test_seed001"]
     np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
     np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)
@@ -144,6 +157,12 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     assert t["ch5-ex5.23-design"][2:6] == ["feasible", "feasible", "equal", "reproduced"]
     assert t["ch5-fig5.1"][5] == "reproduced" and float(t["ch5-fig5.1"][3]) < 0.03
     assert t["ch5-t5.4-dE"][5] == "differs" and float(t["ch5-t5.4-dE"][3]) < 0
+    # Sec. 5.7.1 (test_thesis_ch5_uncertain.py): the printed PLF point holds at 1e-3 (max eig -9.84e-4), the
+    # multiconvexity conditions (5.79) fail (largest lambda_min -3.81e4)
+    lev = check("ch5-5.7.1-plf-level", "certifies rho^2 = 0.001", "< 0", "reproduced")
+    assert lev == pytest.approx(-9.84e-4, abs=1e-5)
+    mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "differs")
+    assert mc == pytest.approx(-3.81e4, rel=0.01)
     # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
     assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
     assert float(check("002-A2", -2.6473, "abs 5e-05", "differs")) == pytest.approx(-11.9012, abs=1e-3)
