@@ -25,6 +25,7 @@ import argparse
 import json
 import signal
 import sys
+import warnings
 from typing import Callable
 
 import numpy as np
@@ -140,6 +141,11 @@ def matrix(text: str | None, n: int, name: str) -> np.ndarray | None:
     return M
 
 
+#: Deprecated set-up flag -> (flag, factor to its unit): ``--delay-ms 30`` is ``--delay 0.03``.
+_RENAMED_FLAGS = {"--delay-ms": ("--delay", 1e3), "--noise-std": ("--noise", 1.0), "--duration": ("--t-final", 1.0),
+                  "--control-dt-ms": ("--control-dt", 1e3), "--physics-dt-ms": ("--physics-dt", 1e3)}
+
+
 def add_env_arg(p: argparse.ArgumentParser) -> None:
     from . import ENV_IDS
 
@@ -158,16 +164,21 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
                         "(repeatable; bodies e.g. link1, link2, cart, pole)")
     g.add_argument("--mass-schedule", metavar="PRESET",
                    help="time-varying masses: " + ", ".join(sorted(pr.PERTURBATION_SCHEDULES)))
-    g.add_argument("--delay-ms", type=float, metavar="MS", help="input delay on every input, ms (e.g. 24, 30)")
+    g.add_argument("--delay", type=float, metavar="S", help="input delay on every input, s (e.g. 0.024, 0.03)")
     g.add_argument("--disturbance", metavar="PRESET", help="disturbance preset: " + ", ".join(sorted(pr.DISTURBANCES)))
     g.add_argument("--disturbance-gain", type=float, metavar="G", help="multiply the disturbance by G")
     g.add_argument("--reference", metavar="PRESET", help="reference model: " + ", ".join(sorted(pr.REFERENCES)))
-    g.add_argument("--noise-std", type=float, metavar="S", help="measurement-noise standard deviation (plant states)")
-    g.add_argument("--duration", type=float, metavar="S", help="episode length, s (default: the scenario's / env's)")
-    g.add_argument("--control-dt-ms", type=float, metavar="MS",
-                   help="control period (zero-order hold), ms; default: one physics step (1 ms on MuJoCo)")
-    g.add_argument("--physics-dt-ms", type=float, metavar="MS", help="physics step, ms (default: the env's, 1 ms on MuJoCo)")
-    g.add_argument("--x0", metavar="V,V,..", help="initial seed state (default: scenario's, else the design's x0, else 0)")
+    g.add_argument("--noise", type=float, metavar="S", help="measurement-noise standard deviation (plant states)")
+    g.add_argument("--t-final", type=float, metavar="S", help="episode length, s (default: the scenario's / env's)")
+    g.add_argument("--control-dt", type=float, metavar="S",
+                   help="control period (zero-order hold), s; default: one physics step (1 ms on MuJoCo)")
+    g.add_argument("--physics-dt", type=float, metavar="S", help="physics step, s (default: the env's, 1 ms on MuJoCo)")
+    for old, (new, factor) in _RENAMED_FLAGS.items():  # deprecated spellings (envs.config module table)
+        unit = "S" if factor == 1.0 else "MS"
+        g.add_argument(old, type=float, metavar=unit, dest=old[2:].replace("-", "_"),
+                       help=f"deprecated: {new}" + ("" if factor == 1.0 else " in seconds (this flag: ms)"))
+    g.add_argument("--x0", metavar="V,V,..",
+                   help="initial seed state (default: scenario's, else the design's x0, else 0)")
     g.add_argument("--init-noise", type=float, metavar="W", help="uniform noise of half-width W on x(0) (default 0)")
     g.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="plant parameter, e.g. u1_max=1e4 (repeatable)")
@@ -232,11 +243,21 @@ def config_from_args(args):
     if "*" in params:
         bad = next(it for it in args.param if "=" not in it)
         raise CLIError(f"--param needs NAME=VALUE, got {bad!r}")
+    times = {}
+    for old, (new, factor) in _RENAMED_FLAGS.items():
+        name = new[2:].replace("-", "_")
+        v, v_old = getattr(args, name, None), getattr(args, old[2:].replace("-", "_"), None)
+        if v_old is not None:
+            if v is not None:
+                raise CLIError(f"{old} and {new} give the same quantity: use {new} only")
+            warnings.warn(f"{old} is deprecated: use {new}" + ("" if factor == 1.0 else f" {v_old / factor:g} (s)"),
+                          DeprecationWarning, stacklevel=1)  # hidden by default: scripts' stderr stays one line
+            v = v_old if factor == 1.0 else v_old / factor
+        times[name] = v
     return EpisodeConfig(
         env_id=args.env_id, scenario=args.scenario, mass_scale=pairs(args.mass_scale, "--mass-scale"),
-        mass_schedule=args.mass_schedule, delay_ms=args.delay_ms, disturbance=args.disturbance,
-        disturbance_gain=args.disturbance_gain, reference=args.reference, noise_std=args.noise_std,
-        duration=args.duration, control_dt_ms=args.control_dt_ms, physics_dt_ms=args.physics_dt_ms,
+        mass_schedule=args.mass_schedule, disturbance=args.disturbance, disturbance_gain=args.disturbance_gain,
+        reference=args.reference, **times,
         x0=None if args.x0 is None else vector(args.x0, name="--x0").tolist(), init_noise=args.init_noise,
         params=params, domain=not args.no_domain, seed=args.seed)
 

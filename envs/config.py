@@ -2,58 +2,70 @@
 
 Vocabulary and defaults
 -----------------------
-The env keywords (``gymnasium.make(id, **kw)``, :func:`envs.make_env`, ``reset(options=)``
-for the specs) are the canonical names; :class:`EpisodeConfig`, the CLI flags and the sweep's
-grid fields (:mod:`envs.grid`) map onto them as follows:
+One name per quantity: the env keyword (``gymnasium.make(id, **kw)``, :func:`envs.make_env`,
+``reset(options=)`` for the specs) is also the :class:`EpisodeConfig` field, the CLI flag
+(``_`` written ``-``) and the sweep's grid field (:mod:`envs.grid`); every time is in seconds.
+Where a keyword is a spec (a dict), the grid reaches into it with a path (``delay.tau``,
+``perturbation.scale.link2``) and the config and CLI have the named shorthands of the table:
 
-=====================  ==========================  ======================  ==================  ==========================
-env keyword            EpisodeConfig field         CLI flag                grid field          default: gym.make / testbed
-=====================  ==========================  ======================  ==================  ==========================
-``perturbation``       ``mass_scale``,             ``--mass-scale``,       ``mass``,           none / none
-                       ``mass_schedule``           ``--mass-schedule``     ``mass.<body>``,
-                                                                           ``perturbation.*``
-``delay`` (s)          ``delay_ms``                ``--delay-ms``          ``delay_ms``,       0 / 0
-                                                                           ``delay.tau``
-``disturbance``        ``disturbance``,            ``--disturbance``,      ``disturbance_gain``, none / none
-                       ``disturbance_gain``        ``--disturbance-gain``  ``disturbance.*``
-``reference``          ``reference``               ``--reference``         ``reference.*``     none / none
-``noise`` (std)        ``noise_std``               ``--noise-std``         ``noise_std``,      0 / 0
-                                                                           ``noise.std``
-``t_final`` (s)        ``duration``                ``--duration``          ``duration``        10 s (plant's) / scenario's
-``control_dt`` (s)     ``control_dt_ms``           ``--control-dt-ms``     ``control_dt_ms``   5 ms (plant's) / **physics_dt**
-``physics_dt`` (s)     ``physics_dt_ms``           ``--physics-dt-ms``     --                  1 ms (plant's) / same
-``x0``                 ``x0``                      ``--x0``                ``x0.<i>``          plant's / **design's x(0)**
-``init_noise``         ``init_noise``              ``--init-noise``        ``init_noise``      **0.01** / **0**
-``params``             ``params``                  ``--param NAME=V``      ``param.<name>``    plant's / same
-``domain``             ``domain``                  ``--no-domain``         --                  plant's / same
-``scenario``           ``scenario``                ``--scenario``          --                  none / none
-=====================  ==========================  ======================  ==================  ==========================
+==================  ====================  ======================  ========================  ===========================
+env keyword         EpisodeConfig field   CLI flag                grid field                default: gym.make / testbed
+==================  ====================  ======================  ========================  ===========================
+``perturbation``    ``mass_scale``,       ``--mass-scale``,       ``mass``,                 none / none
+                    ``mass_schedule``     ``--mass-schedule``     ``mass.<body>``,
+                                                                  ``perturbation.*``
+``delay`` (s)       ``delay``             ``--delay``             ``delay``, ``delay.*``    0 / 0
+``disturbance``     ``disturbance``,      ``--disturbance``,      ``disturbance_gain``,     none / none
+                    ``disturbance_gain``  ``--disturbance-gain``  ``disturbance.*``
+``reference``       ``reference``         ``--reference``         ``reference.*``           none / none
+``noise`` (std)     ``noise``             ``--noise``             ``noise``, ``noise.std``  0 / 0
+``t_final`` (s)     ``t_final``           ``--t-final``           ``t_final``               10 s / scenario's
+``control_dt`` (s)  ``control_dt``        ``--control-dt``        ``control_dt``            5 ms / **physics_dt**
+``physics_dt`` (s)  ``physics_dt``        ``--physics-dt``        --                        1 ms / same
+``x0``              ``x0``                ``--x0``                ``x0.<i>``                plant's / **design's x(0)**
+``init_noise``      ``init_noise``        ``--init-noise``        ``init_noise``            **0.01** / **0**
+``params``          ``params``            ``--param NAME=V``      ``params.<name>``         plant's / same
+``domain``          ``domain``            ``--no-domain``         --                        plant's / same
+``scenario``        ``scenario``          ``--scenario``          --                        none / none
+==================  ====================  ======================  ========================  ===========================
+
+(``gym.make``'s times and ``init_noise`` are the plant's defaults, e.g. 5 ms control on MuJoCo.)
+
+Older spellings, still accepted as deprecated aliases (a ``DeprecationWarning``; the value is
+converted once, so results are unchanged): the config fields ``delay_ms``, ``noise_std``,
+``duration``, ``control_dt_ms``, ``physics_dt_ms`` (:data:`RENAMED`; readable as properties),
+the CLI flags ``--delay-ms``, ``--noise-std``, ``--duration``, ``--control-dt-ms``,
+``--physics-dt-ms``, and the grid fields ``delay_ms``, ``noise_std``, ``duration``,
+``control_dt_ms``, ``param.<name>`` (a grid column keeps the name the sweep was given).
 
 The testbed's defaults differ from ``gym.make``'s in three places, for these reasons:
 ``control_dt`` is one physics step because the LMI designs are continuous-time (a 20 ms
 zero-order hold destabilizes the 9-rule manipulator design; 5 ms is a reasonable RL step);
 ``init_noise`` is 0 because a rollout should start where the user says (the certificates are
 recomputed for the actual x(0) either way; RL training wants a spread of starts); and x(0)
-falls back to the design's ``params["x0"]``.  The ms-valued CLI names exist because delays
-and periods are written in ms in the seeds; each maps to exactly one env keyword in seconds.
+falls back to the design's ``params["x0"]``.
 """
 from __future__ import annotations
 
 import copy
 import dataclasses
 import functools
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
-import numpy as np
-
-__all__ = ["EpisodeConfig", "env_kwargs", "plant_info", "make_env", "normalize_spec", "SPEC_KINDS"]
+__all__ = ["EpisodeConfig", "env_kwargs", "plant_info", "make_env", "normalize_spec", "SPEC_KINDS", "RENAMED"]
 
 SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
 
 
+#: Deprecated EpisodeConfig field -> (field, factor to its unit): ``delay_ms=30`` is ``delay=30 / 1e3``.
+RENAMED = {"delay_ms": ("delay", 1e3), "noise_std": ("noise", 1.0), "duration": ("t_final", 1.0),
+           "control_dt_ms": ("control_dt", 1e3), "physics_dt_ms": ("physics_dt", 1e3)}
+
+
 @dataclass
-class EpisodeConfig:
+class _Fields:
     """One episode's set-up, with the fields of the module table.
 
     Attributes
@@ -64,12 +76,12 @@ class EpisodeConfig:
         scenario's perturbation, a delay field its delay, ...).
     mass_scale : body -> factor; the key ``"*"`` scales every perturbable body.
     mass_schedule : a preset of :data:`envs.presets.PERTURBATION_SCHEDULES` (time-varying masses).
-    delay_ms : input delay on every input, ms.
+    delay : input delay on every input, s.
     disturbance, disturbance_gain : preset of :data:`envs.presets.DISTURBANCES` and its gain.
     reference : preset of :data:`envs.presets.REFERENCES`.
-    noise_std : measurement-noise standard deviation (plant states).
-    duration : episode length, s (the env's / scenario's by default).
-    control_dt_ms, physics_dt_ms : control period and physics step, ms (control = physics by default).
+    noise : measurement-noise standard deviation (plant states).
+    t_final : episode length, s (the env's / scenario's by default).
+    control_dt, physics_dt : control period and physics step, s (control = physics by default).
     x0 : initial seed state (default: the scenario's, else the source's, else the env's).
     init_noise : half-width of uniform noise on x(0) (default 0).
     params : plant parameters (e.g. ``{"u1_max": 1e4}``), merged over the scenario's.
@@ -82,14 +94,14 @@ class EpisodeConfig:
     scenario: str | None = None
     mass_scale: dict[str, float] = field(default_factory=dict)
     mass_schedule: str | None = None
-    delay_ms: float | None = None
+    delay: float | None = None
     disturbance: str | None = None
     disturbance_gain: float | None = None
     reference: str | None = None
-    noise_std: float | None = None
-    duration: float | None = None
-    control_dt_ms: float | None = None
-    physics_dt_ms: float | None = None
+    noise: float | None = None
+    t_final: float | None = None
+    control_dt: float | None = None
+    physics_dt: float | None = None
     x0: Sequence[float] | None = None
     init_noise: float | None = None
     params: dict[str, float] = field(default_factory=dict)
@@ -101,6 +113,40 @@ class EpisodeConfig:
         d = dataclasses.asdict(self)
         d["x0"] = None if self.x0 is None else [float(v) for v in self.x0]
         return d
+
+
+class EpisodeConfig(_Fields):
+    __doc__ = _Fields.__doc__ + """
+    The deprecated field names of :data:`RENAMED` are accepted as keywords (converted, with a
+    ``DeprecationWarning``; given with the new name as well, the old one wins, so that
+    ``dataclasses.replace(cfg, duration=2.0)`` works) and read back as properties.
+    """
+
+    def __init__(self, *args: Any, **kw: Any) -> None:
+        for old, (new, factor) in RENAMED.items():
+            if old in kw:
+                v = kw.pop(old)
+                warnings.warn(f"EpisodeConfig({old}=...) is deprecated: use {new}="
+                              + ("..." if factor == 1.0 else f"... (s; {old} / {factor:g})"),
+                              DeprecationWarning, stacklevel=2)
+                w = kw.get(new)
+                if not (w is not None and v is not None and w * factor == v):  # else: a read-back, kept exact
+                    kw[new] = v if v is None or factor == 1.0 else float(v) / factor
+        super().__init__(*args, **kw)
+
+
+def _old_name(old: str) -> property:
+    new, factor = RENAMED[old]
+
+    def get(self):
+        v = getattr(self, new)
+        return v if v is None or factor == 1.0 else v * factor
+
+    return property(get, doc=f"Deprecated: ``{new}``" + ("" if factor == 1.0 else f" x {factor:g}") + ".")
+
+
+for _old in RENAMED:
+    setattr(EpisodeConfig, _old, _old_name(_old))
 
 
 def make_env(env_id: str, kwargs: Mapping[str, Any], **extra):
@@ -194,18 +240,18 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
     kw: dict[str, Any] = {}
     if cfg.mass_scale or cfg.mass_schedule:
         kw["perturbation"] = _perturbation(cfg, plant)
-    if cfg.delay_ms is not None:
-        kw["delay"] = {"tau": float(cfg.delay_ms) / 1e3}
+    if cfg.delay is not None:
+        kw["delay"] = {"tau": float(cfg.delay)}
     if cfg.disturbance is not None:
         kw["disturbance"] = {"preset": cfg.disturbance}
     if cfg.reference is not None:
         kw["reference"] = {"preset": cfg.reference}
-    if cfg.noise_std is not None:
-        kw["noise"] = {"std": float(cfg.noise_std)}
-    if cfg.duration is not None:
-        kw["t_final"] = float(cfg.duration)
-    if cfg.physics_dt_ms is not None:
-        kw["physics_dt"] = float(cfg.physics_dt_ms) / 1e3
+    if cfg.noise is not None:
+        kw["noise"] = {"std": float(cfg.noise)}
+    if cfg.t_final is not None:
+        kw["t_final"] = float(cfg.t_final)
+    if cfg.physics_dt is not None:
+        kw["physics_dt"] = float(cfg.physics_dt)
     if cfg.x0 is not None:
         kw["x0"] = [float(v) for v in cfg.x0]
     if not cfg.domain:
@@ -214,7 +260,8 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
     params = dict(cfg.params) or None
     for name in (params or {}):
         if name not in plant["params_fields"]:
-            raise ValueError(f"{plant['plant']} has no parameter {name!r}; parameters: {', '.join(plant['params_fields'])}")
+            raise ValueError(f"{plant['plant']} has no parameter {name!r}; "
+                             f"parameters: {', '.join(plant['params_fields'])}")
     params, kw = apply_scenario(plant["plant"], cfg.scenario, params, kw)
     if params is not None:
         kw["params"] = dict(params) if isinstance(params, Mapping) else params
@@ -232,7 +279,7 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
         kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)
     if "control_dt" not in kw:
         h = kw.get("physics_dt", plant["physics_dt"])
-        kw["control_dt"] = h if cfg.control_dt_ms is None else float(cfg.control_dt_ms) / 1e3
-    elif cfg.control_dt_ms is not None:
-        kw["control_dt"] = float(cfg.control_dt_ms) / 1e3
+        kw["control_dt"] = h if cfg.control_dt is None else float(cfg.control_dt)
+    elif cfg.control_dt is not None:
+        kw["control_dt"] = float(cfg.control_dt)
     return kw

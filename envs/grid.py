@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import warnings
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -19,22 +20,27 @@ from .config import SPEC_KINDS, make_env, normalize_spec
 
 __all__ = ["GRID_FIELDS", "parse_values", "parse_grid", "apply_field", "validate_grid"]
 
-#: Grid fields (``--grid FIELD=SPEC``) and what they set.
+#: Grid fields (``--grid FIELD=SPEC``) and what they set: the env keywords' names (module table
+#: of :mod:`envs.config`), times in seconds.
 GRID_FIELDS = {
     "mass": "scale of every perturbable body's mass (perturbation.scale.<all bodies>)",
     "mass.<body>": "scale of one body's mass",
-    "delay_ms": "input delay, ms (delay.tau / 1000)",
-    "delay": "input delay, s",
-    "noise_std": "measurement-noise standard deviation",
+    "delay": "input delay, s (delay.tau)",
+    "noise": "measurement-noise standard deviation (noise.std)",
     "disturbance_gain": "gain of the disturbance (needs --disturbance or a scenario with one)",
-    "control_dt_ms": "control period, ms",
-    "duration": "episode length, s",
+    "control_dt": "control period, s",
+    "t_final": "episode length, s",
     "init_noise": "half-width of uniform noise on x(0)",
     "x0.<i>": "component i (0-based) of the initial state",
-    "param.<name>": "plant parameter (e.g. param.u1_max, param.g)",
+    "params.<name>": "plant parameter (e.g. params.u1_max, params.g)",
     "<kind>.<field>[.<key>]": "any field of a spec: perturbation, delay, disturbance, noise, reference "
                               "(e.g. delay.tau, disturbance.gain, perturbation.scale.link2)",
 }
+
+#: Deprecated grid fields -> the field they stand for (``delay_ms`` in ms); still accepted, with a
+#: ``DeprecationWarning``, and the results.csv column keeps the name given.
+GRID_ALIASES = {"delay_ms": "delay", "noise_std": "noise", "duration": "t_final", "control_dt_ms": "control_dt",
+                "param.<name>": "params.<name>"}
 
 
 def parse_values(text: str) -> list[float]:
@@ -59,7 +65,7 @@ def parse_values(text: str) -> list[float]:
 
 
 def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
-    """``["mass=0.8:1.2:5", "delay_ms=0,24,30"]`` -> [(field, values), ...] (fields checked
+    """``["mass=0.8:1.2:5", "delay=0,0.024,0.03"]`` -> [(field, values), ...] (fields checked
     syntactically here, against the env by :func:`validate_grid`)."""
     axes = []
     for it in items:
@@ -67,7 +73,11 @@ def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
             raise ValueError(f"grid {it!r}: use FIELD=lo:hi:n or FIELD=a,b,c")
         name, spec = it.split("=", 1)
         name = name.strip()
-        _field_kind(name)
+        kind = _field_kind(name)
+        if kind in GRID_ALIASES or kind == "param":
+            canon = GRID_ALIASES.get(kind, "params.<name>")
+            warnings.warn(f"grid field {name!r} is deprecated: use {canon!r}" +
+                          (" in seconds" if kind.endswith("_ms") else ""), DeprecationWarning, stacklevel=2)
         if any(a == name for a, _ in axes):
             raise ValueError(f"grid field {name!r} given twice")
         axes.append((name, parse_values(spec)))
@@ -75,14 +85,15 @@ def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
 
 
 def _field_kind(name: str) -> str:
-    simple = {"mass", "delay_ms", "delay", "noise_std", "noise", "disturbance_gain", "control_dt_ms", "duration",
-              "t_final", "init_noise"}
+    simple = {"mass", "delay_ms", "delay", "noise_std", "noise", "disturbance_gain", "control_dt_ms", "control_dt",
+              "duration", "t_final", "init_noise"}
     if name in simple:
         return name
     head, _, rest = name.partition(".")
     if rest and head in ("mass", "x0", "param", "params") or (rest and head in SPEC_KINDS):
         return head
-    raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS))
+    raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS)
+                     + " (deprecated: " + ", ".join(GRID_ALIASES) + ")")
 
 
 def _set_path(d: dict, path: Sequence[str], value) -> None:
@@ -136,8 +147,8 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
         if kw.get("disturbance") is None:
             raise ValueError("grid field 'disturbance_gain' needs a disturbance (--disturbance PRESET)")
         kw["disturbance"] = {**normalize_spec("disturbance", kw["disturbance"]), "gain": v}
-    elif head == "control_dt_ms":
-        kw["control_dt"] = v / 1e3
+    elif head in ("control_dt_ms", "control_dt"):
+        kw["control_dt"] = v / 1e3 if head == "control_dt_ms" else v
     elif head in ("duration", "t_final"):
         kw["t_final"] = v
     elif head == "init_noise":

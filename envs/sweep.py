@@ -24,8 +24,14 @@ from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .episode import run_episode
 from .grid import apply_field, parse_grid, validate_grid
-from .guards import (check_grid_size, check_measure_options, check_memory, check_task_timeout, check_workers,
-                     episode_bytes)
+from .guards import (
+    check_grid_size,
+    check_measure_options,
+    check_memory,
+    check_task_timeout,
+    check_workers,
+    episode_bytes,
+)
 from .pool import TaskError, run_pool
 from .results import _row, _write_csv, summarize
 from .testbed import _as_source, measure
@@ -228,7 +234,8 @@ def _check_run(cfg: EpisodeConfig, base_kw, axes, transient, converge_tol, worke
         u = env.unwrapped
         durations = [u.t_final] + [v for a, vals in axes if a in ("duration", "t_final") for v in vals]
         check_measure_options(transient, converge_tol, durations)
-        periods = [u.control_dt] + [v / 1e3 for a, vals in axes if a == "control_dt_ms" for v in vals]
+        periods = [u.control_dt] + [v / 1e3 if a == "control_dt_ms" else v
+                                    for a, vals in axes if a in ("control_dt_ms", "control_dt") for v in vals]
         need, how = episode_bytes(env, t_final=max(durations), control_dt=min(p for p in periods if p > 0))
     finally:
         env.close()
