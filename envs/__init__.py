@@ -91,8 +91,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 # ``envs.sweep`` names both a submodule and its main function: bind the function now (the import
 # system sets the package attribute only when a submodule is first loaded, so a later
 # ``import envs.sweep`` cannot shadow it and ``from envs import sweep`` is always the function).
-from .sweep import sweep  # noqa: E402
-
+from .sweep import sweep  # noqa: E402, F401 (exported through _LAZY in __all__)
 
 __all__ = [
     "ENV_IDS", "make_env", "spec_from_dict", "coerce_spec",

@@ -83,7 +83,8 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
             grid = {a: v for (a, _), v in zip(axes, key)}
             st = _status(rs)
             vals = [r.get(metric) for r in rs if isinstance(r.get(metric), (int, float))]
-            reasons = sorted({x for r in rs for x in (r["certificate_reasons"].split("; ") if r["certificate_reasons"] else [])})
+            reasons = sorted({x for r in rs
+                              for x in (r["certificate_reasons"].split("; ") if r["certificate_reasons"] else [])})
             points.append({"grid": grid, "episodes": len(rs), "status": st,
                            "applies": sum(bool(r["certificate_applies"]) for r in rs),
                            "holds": sum(r["certificate_holds"] is True for r in rs),
@@ -94,6 +95,8 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
             lists[st].append(grid)
         kind = mine[0]["certificate_kind"] if mine else None
         n_app = sum(bool(r["certificate_applies"]) for r in mine)
+        app = [bool(r["certificate_applies"]) for r in mine]
+        held = [r["certificate_holds"] for r in mine]
         out[src.label] = {
             "source": getattr(src, "path", None) or src.kind, "certificate_kind": kind, "episodes": len(mine),
             "episodes_failed": len(lost),
@@ -101,10 +104,10 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
                                    for r in lost],
             "counts": {
                 "certificate_applied": n_app,
-                "applied_and_held": sum(bool(r["certificate_applies"]) and r["certificate_holds"] is True for r in mine),
-                "applied_and_failed": sum(bool(r["certificate_applies"]) and r["certificate_holds"] is False for r in mine),
-                "not_applicable_but_held": sum((not r["certificate_applies"]) and r["certificate_holds"] is True for r in mine),
-                "not_applicable_but_stable": sum((not r["certificate_applies"]) and bool(r["converged"]) for r in mine),
+                "applied_and_held": sum(a and h is True for a, h in zip(app, held)),
+                "applied_and_failed": sum(a and h is False for a, h in zip(app, held)),
+                "not_applicable_but_held": sum((not a) and h is True for a, h in zip(app, held)),
+                "not_applicable_but_stable": sum((not a) and bool(r["converged"]) for a, r in zip(app, mine)),
                 "converged": sum(bool(r["converged"]) for r in mine),
                 "diverged": sum(bool(r["diverged"]) for r in mine),
             },

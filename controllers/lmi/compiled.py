@@ -89,7 +89,9 @@ class _CompileMixin:
             asym = np.abs(A - np.swapaxes(A, 1, 2)).max() if A.size else 0.0
             if asym > 1e-9 * max(1.0, np.abs(A).max()):
                 raise ValueError(f"{self.theorem}: {where} is not symmetric (asymmetry {asym:.3g})")
-        sym = lambda A: 0.5 * (A + np.swapaxes(A, -1, -2))
+        def sym(A):
+            return 0.5 * (A + np.swapaxes(A, -1, -2))
+
         return _Compiled(idx, sym(F), sym(F0), [(p, sym(Fp), sym(F0p)) for p, (Fp, F0p) in pt.items()])
 
     def _compile_sparse(self, expr, sign, where) -> _Compiled:

@@ -66,7 +66,7 @@ import numpy as np
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he
 from .attempts import SOLVER_DEFAULTS, _AttemptsMixin
-from .compiled import _LMI, _CompileMixin
+from .compiled import _LMI, _Compiled, _CompileMixin
 from .errors import InfeasibleDesign, LMIError, NotVerified, SolverFailure
 from .phase1 import _Phase1Mixin
 from .solve import DEFAULT_SOLVER, SOLVERS, Solution, SolveInfo, _SolveMixin, solve_options

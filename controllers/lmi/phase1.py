@@ -33,8 +33,8 @@ class _Phase1Mixin:
             st["solve_time"] += res.solve_time or dt
             st["iters"] += int(res.iterations or 0)
             tval = None if res.x is None else float(res.x[n])
-            st["attempts"].append((f"phase 1 via {route}", f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}"),
-                                   round(dt, 4)))
+            status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
+            st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
             if res.status == "optimal":
                 p1 = res
                 break

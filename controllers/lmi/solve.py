@@ -121,7 +121,8 @@ class _SolveMixin:
             active_set = _OPTIONS["active_set"]
         key = solver.upper()
         if key not in SOLVERS:
-            raise ValueError(f"unknown solver {solver!r}; choose one of {[s.lower() if s == 'AUTO' else s for s in SOLVERS]}")
+            names = [s.lower() if s == "AUTO" else s for s in SOLVERS]
+            raise ValueError(f"unknown solver {solver!r}; choose one of {names}")
         t_start = time.perf_counter()
         blocks = self._blocks()
         c, c0 = self._objective_vector()
@@ -153,7 +154,7 @@ class _SolveMixin:
                for L, b in zip(self._lmis, blocks)]
         route, backend, opts = plan[0]
         opts = {**_defaults(backend), **opts, **solver_opts}
-        equil = opts.pop("equilibrate", False)
+        opts.pop("equilibrate", False)   # _run equilibrates itself
         t1 = time.perf_counter()
         res, note = self._run(backend, opts, sub, c, lazy)
         dt = time.perf_counter() - t1
