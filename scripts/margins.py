@@ -232,7 +232,8 @@ def main(argv=None) -> int:
                   f"({w.episodes} episodes, {args.worst_method})", file=sys.stderr)
         results[src.label] = r
     if rows:
-        print(f"certified vs measured (criterion {args.criterion}; measured: last value that held, first that failed)")
+        print(f"certified vs measured (criterion {args.criterion}; measured: last value that held, first that failed; "
+              ">= / <=: certified up to the search limit)")
         print(f"{'design':16s} {'parameter':18s} {'certified':>10s}  {'theorem':30s} {'holds':>8s} {'fails':>8s}")
         for label, parameter, e in rows:
             m = e["measured"]
@@ -240,7 +241,10 @@ def main(argv=None) -> int:
             certs = e.get("certified") or [{}]
             for k, c in enumerate(certs):
                 v = c.get("value_ms", c.get("value")) if c else None
-                print(f"{label if k == 0 else '':16s} {parameter if k == 0 else '':18s} {_fmt(v):>10s}  "
+                cv = _fmt(v)
+                if c and v is not None and c["bracket"][1] is None:   # certified up to the search limit
+                    cv = ("<=" if str(c.get("parameter", "")).endswith("_down") else ">=") + cv
+                print(f"{label if k == 0 else '':16s} {parameter if k == 0 else '':18s} {cv:>10s}  "
                       f"{c.get('label', '-') if c else '-':30s} {(_fmt(lo) if k == 0 else ''):>8s} "
                       f"{(_fmt(hi) if k == 0 else ''):>8s}")
     with StagingDir(args.out, outputs=("margins.json", "margins.png")) as stage:

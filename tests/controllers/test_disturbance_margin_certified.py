@@ -92,7 +92,7 @@ def test_lee4_hinf_certified_disturbance_margin_is_below_the_measured_one():
     assert c.settings["g_energy"] == pytest.approx(0.2536, rel=0.01)
     assert c.value == pytest.approx(0.1911, rel=0.01) and c.value == c.settings["g_domain"]
     probe = EnvProbe(EpisodeConfig("TSFuzzy/Lee4-v0", scenario="thesis_4.5.1"), load_source(d, "hinf"))
-    r = margin(probe, "disturbance_gain", 1.0, 1000.0, criterion="energy<=0.1", resolution=0.5)
+    r = margin(probe, "disturbance_gain", 1.0, 10.0, criterion="energy<=0.1", resolution=0.5)
     print(f"\nLee4 Thm 4.4: certified {c.value:.4f}, measured bracket {r.bracket} ({r.episodes} episodes)")
     assert r.bracket == (3.0, 3.5) and c.value < r.bracket[0]
     assert any("domain" in (p[2]["termination"] or "") for p in r.probes if not p[1])

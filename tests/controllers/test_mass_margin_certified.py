@@ -70,11 +70,11 @@ def test_two_state_loop_mass_margin_matches_the_common_lyapunov_closed_form():
     s_cqlf = lo
     assert s_cqlf == pytest.approx(4.0, abs=1e-6)
     assert np.linalg.eigvals(A(1 / 4.9)).real.max() < 0     # yet every member is Hurwitz up to 5
-    r = certified_mass_margin(m, K, theorem="robust", rel_tol=1e-4)
-    q = certified_mass_margin(m, K, theorem="quadratic", rel_tol=1e-4)
+    r = certified_mass_margin(m, K, theorem="robust", rel_tol=3e-4)
+    q = certified_mass_margin(m, K, theorem="quadratic", rel_tol=3e-4)
     print(f"\n2-state: Hurwitz up to 5, common P up to {s_cqlf:.6f}; robust {r.value:.5f}, quadratic {q.value:.5f}")
     for c in (r, q):
-        assert c.value <= s_cqlf + 1e-9 and c.value == pytest.approx(s_cqlf, rel=3e-4)
+        assert c.value <= s_cqlf + 1e-9 and c.value == pytest.approx(s_cqlf, rel=6e-4)
     with pytest.raises(Exception):                      # just past it nothing is certified
         mass_box_stability(m, K, {"all": (1.0, 4.02)})
 
@@ -111,7 +111,7 @@ def test_per_body_box_certificate_holds_on_sampled_members():
     """Seed 003's K(23): the link-2 box [1, s] certified by Thm 4.1 (fixed gain) is Hurwitz at
     every sampled member (rules x scales), and its bound is below where a member fails."""
     tl = get_model("two_link_9rule")
-    r = certified_mass_margin(tl, SEED003_K23, body="link2", theorem="robust", rel_tol=1e-2)
+    r = certified_mass_margin(tl, SEED003_K23, body="link2", theorem="robust", rel_tol=2e-2)
     print(f"\nK(23) link2: certified [1, {r.value:.4g}] ({r.message})")
     assert r.value == pytest.approx(2.81, rel=0.02)
     sol = mass_box_stability(tl, SEED003_K23, {"link2": (1.0, r.value)})

@@ -22,7 +22,7 @@ def margins_cli():
 
 def test_margins_cli_writes_measured_certified_and_worst_case(margins_cli, tmp_path):
     out = tmp_path / "m"
-    rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--duration", "1",
+    rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "1",
                            "--gain", K23, "--model", "two_link_9rule", "--parameter", "mass", "--limit", "1.2",
                            "--resolution", "0.1", "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10",
                            "--performance", "cost_J", "--mesh", "2", "--levels", "0", "--out", str(out)])
@@ -41,7 +41,7 @@ def test_margins_cli_writes_measured_certified_and_worst_case(margins_cli, tmp_p
 
 def test_margins_cli_several_parameters_per_body_and_scipy_worst_case(margins_cli, tmp_path, capsys):
     out = tmp_path / "p"
-    rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--duration", "1",
+    rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "1",
                            "--gain", K23, "--model", "two_link_9rule", "--parameter", "mass.link2",
                            "--parameter", "mass.link1", "--limit", "1.2", "--limit", "0.8", "--resolution", "0.1",
                            "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10", "--worst-case",
