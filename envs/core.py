@@ -41,6 +41,7 @@ import numpy as np
 from gymnasium import spaces
 
 from models.plants.common import Plant
+from models.validate import nonnegative, positive, weight_matrix
 
 from . import presets
 from .delay import DelayLine
@@ -53,20 +54,6 @@ __all__ = ["TSFuzzyEnv", "SPEC_KINDS", "RESET_OPTIONS"]
 SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
 RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
-
-
-def _square(name: str, M: Any, n: int) -> np.ndarray:
-    """Weight matrix from a scalar, a diagonal vector or an (n, n) matrix."""
-    A = np.asarray(M, dtype=float)
-    if A.ndim == 0:
-        A = float(A) * np.eye(n)
-    elif A.ndim == 1:
-        if A.shape != (n,):
-            raise ValueError(f"{name} diagonal must have length {n}, got {A.shape}")
-        A = np.diag(A)
-    if A.shape != (n, n) or not np.all(np.isfinite(A)):
-        raise ValueError(f"{name} must be a scalar, a length-{n} vector or a finite ({n}, {n}) matrix, got {M!r}")
-    return A
 
 
 class TSFuzzyEnv(gym.Env):
@@ -119,16 +106,14 @@ class TSFuzzyEnv(gym.Env):
         self.n_x, self.n_extra, self.n_u = plant.n_x, plant.n_extra, plant.n_u
         self.n_state = self.n_x + self.n_extra
         self._init_time_grid(physics_dt, control_dt, t_final)
-        self.Q = _square("Q", 1.0 if Q is None else Q, self.n_x)
-        self.R = _square("R", 1.0 if R is None else R, self.n_u)
+        self.Q = weight_matrix("Q", 1.0 if Q is None else Q, self.n_x)
+        self.R = weight_matrix("R", 1.0 if R is None else R, self.n_u)
         qd, rd = np.diag(self.Q), np.diag(self.R)
         self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
         self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
         self._init_domain(domain)
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
-        self.init_noise = 0.01 if init_noise is None else float(init_noise)
-        if not (np.isfinite(self.init_noise) and self.init_noise >= 0):
-            raise ValueError(f"init_noise must be >= 0, got {init_noise!r}")
+        self.init_noise = 0.01 if init_noise is None else nonnegative("init_noise", float(init_noise))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -148,8 +133,7 @@ class TSFuzzyEnv(gym.Env):
         dt = self.default_control_dt if control_dt is None else control_dt
         tf = self.default_t_final if t_final is None else t_final
         for name, v in (("physics_dt", h), ("control_dt", dt), ("t_final", tf)):
-            if not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number of seconds, got {v!r}")
+            positive(name, v, "a positive number of seconds")
         n_f = round(dt / h)
         if n_f < 1 or abs(n_f * h - dt) > 1e-9 * dt:
             raise ValueError(f"control_dt={dt!r} must be a multiple of physics_dt={h!r}")

@@ -63,6 +63,8 @@ from typing import Sequence
 
 import numpy as np
 
+from models.validate import nonnegative, positive
+
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he
 from .attempts import SOLVER_DEFAULTS, _AttemptsMixin
@@ -108,10 +110,8 @@ class LMIProblem(_SolveMixin, _Phase1Mixin, _AttemptsMixin, _CompileMixin, _Veri
                  model=None):
         if scale is None:
             scale = problem_scale(model) if model is not None else 1.0
-        if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(f"scale must be a positive number, got {scale!r}")
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"margin must be a non-negative number, got {margin!r}")
+        positive("scale", scale, "a positive number")
+        nonnegative("margin", margin, "a non-negative number")
         self.theorem, self.scale, self.margin, self.tol = theorem, float(scale), float(margin), float(tol)
         self._vars: dict[str, Variable] = {}
         self._params: dict[str, Parameter] = {}

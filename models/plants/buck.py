@@ -22,6 +22,7 @@ import dataclasses
 
 import numpy as np
 
+from ..validate import positive
 from .common import OdePlant
 
 
@@ -77,8 +78,7 @@ class Buck(OdePlant):
     def _validate(self, p: BuckParams) -> None:
         super()._validate(p)
         for k in ("R_M", "V_D", "L", "C", "R", "V_in", "i_max", "v_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"buck parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"buck parameter {k}", getattr(p, k))
 
     @property
     def u_low(self) -> np.ndarray:

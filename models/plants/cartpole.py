@@ -37,7 +37,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .common import mjcf_preamble, MujocoPlant, fmt, quat_y
+from ..validate import positive
+from .common import MujocoPlant, fmt, mjcf_preamble, quat_y
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,8 +172,7 @@ class CartPole(MujocoPlant):
     def _validate(self, p: CartPoleParams) -> None:
         super()._validate(p)
         for k in ("m", "M", "l", "g", "u_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"cartpole parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"cartpole parameter {k}", getattr(p, k))
         if p.eta == 0:
             raise ValueError("cartpole parameter eta must be nonzero, got 0")
 

@@ -26,6 +26,8 @@ from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
+from ..validate import positive
+
 MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf"
 
 #: Rotational inertia given to point masses so that MuJoCo accepts them, per kg.
@@ -75,8 +77,7 @@ def mjcf_preamble(gravity_z: float, *, texrepeat: int = 10, comment: str | None 
 
 
 def _positive(name: str, value: float) -> None:
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    positive(name, value, "a positive finite number")
 
 
 class Plant:

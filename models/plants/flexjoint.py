@@ -52,7 +52,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .common import mjcf_preamble, MujocoPlant, fmt, quat_y
+from ..validate import positive
+from .common import MujocoPlant, fmt, mjcf_preamble, quat_y
 
 
 @dataclasses.dataclass(frozen=True)
@@ -200,8 +201,7 @@ class FlexJoint(MujocoPlant):
     def _validate(self, p: FlexJointParams) -> None:
         super()._validate(p)
         for k in ("I1", "I2", "m", "l", "g", "beta_s", "beta_d", "eps", "m_rotor", "u_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"flexjoint parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"flexjoint parameter {k}", getattr(p, k))
         if not p.I2 > p.m * p.l**2:
             raise ValueError(f"flexjoint needs I2 > m l^2 (inertia about the pivot), got I2={p.I2!r}")
 

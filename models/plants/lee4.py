@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from ..validate import positive
 from .common import OdePlant
 
 #: Disturbance input matrix of Sec. 4.5.1 (w1 into x2', w2 into x4').
@@ -93,8 +94,7 @@ class Lee4(OdePlant):
     def _validate(self, p: Lee4Params) -> None:
         super()._validate(p)
         for k in ("a", "b", "u_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"lee4 parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"lee4 parameter {k}", getattr(p, k))
 
     @property
     def domain(self) -> np.ndarray:

@@ -35,7 +35,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .common import mjcf_preamble, POINT_INERTIA_PER_KG, MujocoPlant, fmt, quat_z
+from ..validate import positive
+from .common import POINT_INERTIA_PER_KG, MujocoPlant, fmt, mjcf_preamble, quat_z
 
 
 @dataclasses.dataclass(frozen=True)
@@ -233,8 +234,7 @@ class Tora(MujocoPlant):
     def _validate(self, p: ToraParams) -> None:
         super()._validate(p)
         for k in ("m_cart", "m_rotor", "I", "m", "e", "k", "u_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"tora parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"tora parameter {k}", getattr(p, k))
 
     @property
     def eps(self) -> float:

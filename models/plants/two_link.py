@@ -43,7 +43,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .common import mjcf_preamble, POINT_INERTIA_PER_KG, MujocoPlant, fmt, quat_y
+from ..validate import positive
+from .common import POINT_INERTIA_PER_KG, MujocoPlant, fmt, mjcf_preamble, quat_y
 
 #: q_abs = T @ q_mujoco
 T = np.array([[1.0, 0.0], [1.0, 1.0]])
@@ -219,8 +220,7 @@ class TwoLink(MujocoPlant):
     def _validate(self, p: TwoLinkParams) -> None:
         super()._validate(p)
         for k in ("m1", "m2", "l1", "l2", "g", "u1_max", "u2_max"):
-            if not getattr(p, k) > 0:
-                raise ValueError(f"two_link parameter {k} must be positive, got {getattr(p, k)!r}")
+            positive(f"two_link parameter {k}", getattr(p, k))
 
     @property
     def u_high(self) -> np.ndarray:
