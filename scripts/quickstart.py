@@ -49,6 +49,31 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _compare(lim, free) -> str:
+    """One line: what the input constraint bought and cost (from the two runs' metrics)."""
+    def cert(c):
+        return f"{'applies' if c['applies'] else 'does not apply'} and {'holds' if c['holds'] else 'fails'}"
+
+    def err(m):
+        return "n/a" if m["error_after_transient"] is None else f"{m['error_after_transient']:.3g} rad"
+
+    return (f"side by side: certificate {cert(lim['certificate'])} with the limits in the LMIs, "
+            f"{cert(free['certificate'])} without; error after the transient {err(lim)} vs {err(free)}, "
+            f"saturated steps {lim['saturated_steps']} vs {free['saturated_steps']}")
+
+
+def _config(EpisodeConfig, duration):
+    """The thesis_3.5.1 set-up, its episode length replaced by ``duration`` (s) when given (the
+    field is ``t_final``, ``duration`` in older versions of envs.config)."""
+    import dataclasses
+
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
+    if duration is None:
+        return cfg
+    name = "t_final" if "t_final" in {f.name for f in dataclasses.fields(cfg)} else "duration"
+    return dataclasses.replace(cfg, **{name: float(duration)})
+
+
 def _designs(relaxation, thesis_only, log):
     """[(label, design, seconds)]: the input-limited design first (it gets the files), then the thesis's."""
     from controllers.examples import U_MAX_TWO_LINK, design_manipulator_gc, design_manipulator_gc_limited
@@ -88,7 +113,7 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
     t0 = time.perf_counter()
     designs = _designs(relaxation, thesis_only, log)
     t1 = time.perf_counter()
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    cfg = _config(EpisodeConfig, duration)
     (label, des, _), others = designs[0], designs[1:]
     log("rolling out on TSFuzzy/TwoLink-v0 (reference eq. 3.54/3.55, 1 ms physics and control) with video ...")
     res = rollout(cfg, DesignSource(des, label, path=str(out / "design.json")), out_dir=out,
@@ -103,6 +128,7 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
     log(summary_line(res["metrics"]))
     for lab, met in res["others"].items():
         log("without them (the thesis's design):\n" + summary_line(met))
+        log(_compare(res["metrics"], met))
     v = res["video"]
     log(f"  video ({label}): {v['frames']} frames {v['size'][0]}x{v['size'][1]} at {v['fps']:g} fps "
         f"(rendered at {v['frames_per_s']:.0f} frames/s)")
