@@ -97,7 +97,9 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     """CVXOPT conelp; ``opts``: abstol, reltol, feastol, maxiters, refinement (CVXOPT's defaults).
 
     The structured route orders the blocks by (size, number of variables) and does every
-    per-block operation batched over the blocks of one such group."""
+    per-block operation batched over the blocks of one such group.  Longer than 80 lines on
+    purpose: the KKT solver is a closure over the batched block data (CVXOPT's ``kktsolver`` API
+    calls it with the scaling of each iteration), and the groups' index arrays are shared by it."""
     import cvxopt
     from cvxopt import solvers
 

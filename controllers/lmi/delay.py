@@ -62,6 +62,9 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     robust : the seed's conditions have no uncertainty terms: a model with norm-bounded or
         parametric uncertainty is refused unless ``robust=False`` (design for the nominal model);
         affine terms and descriptor matrices are refused.
+
+    Longer than 80 lines on purpose: the body is the seed's conditions (17)-(22) written out block by
+    block in the printed order, so that each block can be checked against the paper side by side.
     """
     model_terms(model, "Seed 003 delay-dependent H-inf tracking (eq. 17-22)", robust=robust, can_robust=False)
     n, m, r = model.n_states, model.n_inputs, model.n_rules

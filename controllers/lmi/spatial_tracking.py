@@ -224,7 +224,10 @@ def theorem5_lmi(sm, *, varsigma: float = 1.0, R1: float = 1.0, R2: float = 1.0,
     He(Xi_3) >= 0 commutes with the memberships (2 x 2 diagonal sub-blocks: imposed), so (36) still
     implies (27) (an inequality instead of Lemma 3's equality) and can be feasible.
 
-    Returns a dict: K (M, p, N), G (M, N, q), P (3N, the (28) form), xi, xi2, rho, rho2, solution."""
+    Returns a dict: K (M, p, N), G (M, N, q), P (3N, the (28) form), xi, xi2, rho, rho2, solution.
+
+    Longer than 80 lines on purpose: one LMI (36) assembled row by row in the order of the rows above,
+    which keeps it comparable with the printed matrix; splitting it would scatter one condition."""
     from .core import LMIProblem, he
     if len(sm.A_local) != 2:
         raise ValueError(f"theorem5_lmi handles the two-rule model of seed 002, got {len(sm.A_local)} rules")

@@ -331,6 +331,9 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     directly too (Remark 2.3), the same in every rule.
     The interval half-widths become M, N by eq. (2.35)-(2.40) (``NormBounded.from_interval_bounds``);
     affine half-widths (no slot in the norm-bounded form) are kept in ``meta["delta_a0"]``.
+
+    Longer than 80 lines: the input checks, the loop over rows (one LP or fit per row) and the
+    assembly of eq. (2.34)-(2.40) share the sample arrays; split, each part would take them all.
     """
     from ..ts_model import TSModel
     from ..uncertainty import NormBounded
