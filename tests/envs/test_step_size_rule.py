@@ -123,3 +123,24 @@ def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
     with pytest.raises(SystemExit) as ex:
         run_main(lambda: mod.main(argv + ["--allow-coarse-step"]), user_errors())
     assert ex.value.code == 0 and (out / "metrics.json").exists()
+
+
+def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys):
+    path = tmp_path / "fast.json"
+    fast_design.save(path)
+    spec = importlib.util.spec_from_file_location(
+        "_script_evaluate_step", Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    from controllers.cli import user_errors
+    from envs.cli import run_main
+
+    base = [ENV, "--design", str(path), "--duration", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: mod.main(base + ["--physics-dt-ms", "1", "--out", str(tmp_path / "a")]), user_errors())
+    assert ex.value.code == 2 and "needs a physics step of at most" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ex:
+        run_main(lambda: mod.main(base + ["--out", str(tmp_path / "b")]), user_errors())
+    out = capsys.readouterr().out
+    k = int(np.ceil(1e-3 * _lambda_max(fast_design) / STEP_BOUNDS["semi_implicit_euler"]))
+    assert ex.value.code == 0 and f"physics step: physics step 0.001 s -> {1e-3 / k:.4g} s (= 0.001 s / {k})" in out
