@@ -244,7 +244,7 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
     return out
 
 
-def scenario(ours, t_final: float) -> dict:
+def scenario(ours, t_final: float, only=None) -> dict:
     """Printed PLF, our PLF and printed fixed-LF gains on two_link/thesis_5.7.1_x0 (module docstring)."""
     from controllers.lmi.descriptor import descriptor_fastest_mode
     from controllers.stepsize import required_step
@@ -254,6 +254,8 @@ def scenario(ours, t_final: float) -> dict:
     sets = {"printed_plf": (pr.PLF_K1, pr.PLF_K2), "printed_flf": (pr.FLF_K1, pr.FLF_K2)}
     if ours is not None:
         sets["ours_plf"] = (np.asarray(ours[0], float), np.asarray(ours[1], float))
+    if only:
+        sets = {k: v for k, v in sets.items() if k in only}
     res = {}
     for name, (K1, K2) in sets.items():
         lam = descriptor_fastest_mode(m, pr.per_rule(K1))["lambda_max"]
@@ -301,6 +303,7 @@ def main(argv=None):
     p.add_argument("--scenario", action="store_true")
     p.add_argument("--ours", help="npz with K1, K2 (9, 2, 4) of our PLF gains for --scenario without --manipulator")
     p.add_argument("--t-final", type=float, default=20.0)
+    p.add_argument("--sets", help="--scenario: comma-separated subset of printed_plf,printed_flf,ours_plf")
     p.add_argument("--skip-example", action="store_true")
     p.add_argument("--solver", default="auto")
     a = p.parse_args(argv)
@@ -317,7 +320,7 @@ def main(argv=None):
         z = np.load(a.ours)
         ours = (z["K1"], z["K2"])
     if a.scenario:
-        res["scenario_5_7_1_x0"] = scenario(ours, a.t_final)
+        res["scenario_5_7_1_x0"] = scenario(ours, a.t_final, a.sets.split(",") if a.sets else None)
         try:
             _plot_5_6_8(res["scenario_5_7_1_x0"], out)
         except Exception as exc:  # plotting is optional

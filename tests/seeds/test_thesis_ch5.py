@@ -60,24 +60,7 @@ def test_fig_5_1_printed_gains_track_short_horizon():
 
 
 # ---------------------------------------------------- Sec. 5.7.1, the two-link descriptor model
-PLF_K1 = [[[-811.3, -282.5, -256.1, -89.72], [-235.4, -84.05, -628.8, -219.2]],
-          [[-814.2, -283.3, -126.3, -44.2], [-107.3, -38.53, -628.2, -218.4]],
-          [[-820.7, -285.6, 247.0, 87.48], [264.1, 93.15, -618.1, -216.1]],
-          [[-819.0, -283.3, -127.1, -44.2], [-107.2, -38.53, -626.2, -218.4]],
-          [[-815.2, -282.2, -300.4, -105.4], [-280.2, -99.71, -631.3, -219.5]],
-          [[-819.0, -283.3, -127.1, -44.2], [-107.3, -38.53, -626.2, -218.4]],
-          [[-820.7, -285.6, 247.0, 87.48], [264.1, 93.15, -618.1, -216.1]],
-          [[-814.2, -283.3, -126.3, -44.2], [-107.3, -38.53, -628.2, -218.4]],
-          [[-811.3, -282.5, -256.1, -89.72], [-235.4, -84.05, -628.8, -219.2]]]
-PLF_K2 = [[[-25.65, -9.785, -8.67, -5.192], [-3.919, -5.192, -16.38, -4.891]],
-          [[-26.31, -9.782, -4.937, -3.137], [-1.9, -3.137, -17.98, -4.888]],
-          [[-26.3, -9.78, 3.472, 2.808], [4.646, 2.809, -14.42, -4.886]],
-          [[-31.08, -9.782, -5.793, -3.137], [-1.876, -3.137, -15.99, -4.888]],
-          [[-30.33, -9.787, -9.603, -5.9], [-5.336, -5.9, -18.09, -4.892]],
-          [[-31.08, -9.782, -5.793, -3.137], [-1.876, -3.137, -15.99, -4.888]],
-          [[-26.3, -9.8, 3.472, 2.808], [4.646, 2.809, -14.42, -4.886]],
-          [[-26.31, -9.782, -4.937, -3.137], [-1.9, -3.137, -17.98, -4.888]],
-          [[-25.65, -9.785, -8.7, -5.192], [-3.919, -5.192, -16.38, -4.89]]]
+# the printed Sec. 5.7.1 gains and X matrices: tests/seeds/_thesis_ch5_printed.py
 
 
 def test_two_link_descriptor_model_tables_5_1_to_5_4():
@@ -98,8 +81,8 @@ def test_table_5_4_delta_E_makes_E_singular():
     """Independent computation: with Table 5.4's |dE_24| = |dE_42| <= 0.386 the velocity block of
     E_5 = [[2, 1.206], [1.206, 1]] (theta = 0) can become [[2, 1.592], [1.592, 1]], whose determinant
     2 - 1.592^2 = -0.53 < 0: E + dE passes through a singular matrix inside the uncertainty set, so
-    no robust certificate with the exact dE term exists (our fixed-LF conditions with dE are
-    infeasible; the designs and checks here use dA only)."""
+    no robust certificate with the exact dE term exists: every robust descriptor theorem refuses it
+    (ValueError, test_thesis_ch5_uncertain.py); the designs and checks here use dA only)."""
     from models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     Ev = m.E[4][np.ix_([1, 3], [1, 3])]
@@ -107,28 +90,4 @@ def test_table_5_4_delta_E_makes_E_singular():
     assert np.linalg.det(Ev) > 0 and np.linalg.det(Ev + dE * np.array([[0, 1], [1, 0]])) < 0
 
 
-def test_fig_5_6_printed_plf_gains_track_on_mujoco():
-    """two_link/thesis_5.7.1_x0 (x0 = [0.5, 0, -0.5, 0], x_r0 = [-0.5, 0, 0.5, 0], masses 1 + 0.05 sin 2t /
-    1 + 0.05 cos 2t, torques w1/w2, reference (5.81)) with the printed PLF gains at 1 ms."""
-    import envs
-    from models.descriptor import two_link_descriptor_9rule
-    m = two_link_descriptor_9rule()
-    K1, K2 = np.array(PLF_K1), np.array(PLF_K2)
-    env = envs.make_env("TSFuzzy/TwoLink-v0", scenario="thesis_5.7.1_x0", control_dt=1e-3, t_final=3.0)
-    obs, _ = env.reset(seed=0)
-    sl = env.unwrapped.obs_slices
-    es, us = [], []
-    while True:
-        x, xr = obs[sl["x"]], obs[sl["x_r"]]
-        mu = m.plant.memberships(x)
-        u = np.einsum("i,imn->mn", mu, K1) @ (x - xr) + np.einsum("i,imn->mn", mu, K2) @ xr
-        obs, _, term, trunc, info = env.step(u)
-        es.append(info["e"])
-        us.append(u)
-        if term or trunc:
-            break
-    es = np.array(es)
-    assert not term and info["t"] == pytest.approx(3.0)
-    np.testing.assert_allclose(es[0], [1.0, 0.0, -1.0, 0.0], atol=0.02)
-    assert np.abs(es[2000:]).max() < 0.04          # measured 0.026 over 2-4 s (0.060 at 1.5 s)
-    assert np.abs(us).max() < 800                  # measured 716 N m at t = 0 (K1 e(0))
+# Figs. 5.6-5.8 on MuJoCo (printed PLF gains beside ours, explicit physics step): test_thesis_ch5_uncertain.py

@@ -117,3 +117,39 @@ def test_singular_E_and_empty_boxes_refused():
         descriptor_plf_analysis(empty, K, K, ar2, 0.1, Dr=dr2, rho2=0.05)
     with pytest.raises(ValueError, match=r"parameter box, eq. 5.31, is empty"):
         descriptor_robust_fixed(empty, ar2, 0.1, Dr=dr2, rho2=0.05)
+
+
+# ------------------------------------------------- Figs. 5.6-5.8: two_link/thesis_5.7.1_x0 on MuJoCo
+def _runner():
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location("thesis_ch5_script",
+                                                  Path(__file__).resolve().parents[2] / "scripts/thesis_ch5.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def printed_run():
+    """Printed PLF gains, 3 s at a 0.5 ms physics step (h |lambda|_max = 0.92 <= 1.5), the scenario's
+    25/15 N m limits, velocity bounds of the episode's domain lifted (the thesis's own Fig. 5.6
+    transient leaves [-5, 5])."""
+    ch5 = _runner()
+    return ch5.run_5_7_1(PLF_K1, PLF_K2, t_final=3.0, physics_dt=5e-4, transient=2.0, domain=ch5.DOMAIN_5_6)
+
+
+def test_fig_5_6_printed_plf_gains_track_on_mujoco(model, printed_run):
+    r = printed_run
+    assert r["completed"] and r["t_end"] == pytest.approx(3.0)
+    np.testing.assert_allclose(r["e0"][[0, 2]], [1.0, -1.0], atol=1e-4)     # e(0) = x0 - x_r0 = [1, 0, -1, 0]
+    # the command at t = 0 is the PDC law at x0, x_r0 (independent numpy evaluation), saturated to 25/15
+    x0, xr0 = np.array([0.5, 0, -0.5, 0]), np.array([-0.5, 0, 0.5, 0])
+    mu = model.plant.memberships(x0)
+    u0 = np.einsum("i,imn->mn", mu, PLF_K1) @ (x0 - xr0) + np.einsum("i,imn->mn", mu, PLF_K2) @ xr0
+    np.testing.assert_allclose(r["max_abs_u_cmd"], np.abs(u0), rtol=1e-9)
+    np.testing.assert_allclose(r["max_abs_u_applied"], [25.0, 15.0])
+    # bounds = 1.2 x the values of this run measured on the development machine (MuJoCo 3, 0.5 ms):
+    # max |e| over 2-3 s [0.0111, 0.0155, 0.0105, 0.0253], int u'u dt = 658.5 (N m)^2 s
+    assert np.all(r["max_abs_e_after_transient"] <= 1.2 * np.array([0.0111, 0.0155, 0.0105, 0.0253]))
+    assert r["control_energy"] <= 1.2 * 658.5
