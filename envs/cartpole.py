@@ -13,14 +13,14 @@ from .presets import apply_scenario
 class CartPoleEnv(MujocoPlantEnv):
     """Cart-pole of thesis Sec. 2.5.1, 3.5.2, 4.5.2 on MuJoCo (uniform rod on a sliding cart).
 
-    ## Action space
+    ## Action Space
     ``Box(-u_max, u_max, (1,), float64)``; the force on the cart is ``eta * u``.
 
     | Num | Action              | Min   | Max  | Actuator (MJCF) | Unit                  |
     |-----|---------------------|-------|------|-----------------|-----------------------|
     | 0   | force on the cart u | -1000 | 1000 | ``force``       | N (kN with eta=1000)  |
 
-    ## Observation space
+    ## Observation Space
     ``Box(-inf, inf, (4,) or (6,), float64)``:
 
     | Num | Observation                          | Joint (MJCF)      | Unit  |
@@ -41,9 +41,30 @@ class CartPoleEnv(MujocoPlantEnv):
     presets ``"eq2.49"``, ``"eq3.59"``, ``"eq4.82"``; scenarios ``"thesis_2.5.1"``,
     ``"thesis_3.5.2"``, ``"thesis_4.5.2"``.
 
-    ## Termination
+    ## Episode End
     Outside the operating domain x1 in [-pi/3, pi/3], x2 in [-4, 4] (Sec. 2.5.1) or on
     MuJoCo instability; truncation at ``t_final`` (20 s by default).
+
+    ## Rewards
+    ``-(e' Q e dt + sum_j u_j' R u_j h)`` per control period ``dt`` (:mod:`envs.core`): the
+    guaranteed-cost integrand with ``e = x - x_r`` (``x_r = 0`` without a reference) and the
+    applied input over each physics step ``h``; ``info["cost"]`` is its negative.
+
+    ## Starting State
+    ``x0`` (default zero; a scenario's or ``reset(options={"x0": ...})`` otherwise) plus uniform
+    noise of half-width ``init_noise`` on every state (0.01 with ``gym.make``, 0 in the testbed).
+
+    ## Arguments
+    | Argument | Default | Meaning |
+    |----------|---------|---------|
+    | ``params`` | ``CartPoleParams()`` | plant parameters (:mod:`models.plants.cartpole`; dataclass or dict) |
+    | ``scenario`` | None | a seed's set-up (:data:`envs.presets.SCENARIOS`), keywords override it |
+    | ``physics_dt``, ``control_dt``, ``t_final`` | 1 ms, 5 ms, 20 s | time grid, s |
+    | ``perturbation``, ``delay``, ``disturbance``, ``noise``, ``reference`` | none | specs (:mod:`envs.specs`) |
+    | ``Q``, ``R`` | I, I | reward weights (scalar, diagonal or matrix) |
+    | ``domain`` | the plant's | ``(n_x, 2)`` bounds of the seed states, or False (no domain) |
+    | ``x0``, ``init_noise`` | 0, 0.01 | starting state (above) |
+    | ``width``, ``height``, ``render_quality`` | 480, 480, ``"full"`` | ``render_mode="rgb_array"`` frames |
     """
 
     default_t_final = 20.0

@@ -13,7 +13,7 @@ from .presets import apply_scenario
 class TwoLinkEnv(MujocoPlantEnv):
     """Two-link manipulator with point masses on MuJoCo; torques at both joints.
 
-    ## Action space
+    ## Action Space
     ``Box([-25, -15], [25, 15], (2,), float64)`` (limits of thesis Sec. 5.7.1): the generalized
     forces conjugate to the absolute angles of eq. (3.52).  The MJCF applies ``tau2`` through
     the fixed tendon ``q2_abs`` so that MuJoCo's joint torques are ``T^T tau``.
@@ -23,7 +23,7 @@ class TwoLinkEnv(MujocoPlantEnv):
     | 0   | tau1   | -25 | 25  | ``tau1`` (shoulder)    | N m  |
     | 1   | tau2   | -15 | 15  | ``tau2`` (tendon q2_abs)| N m |
 
-    ## Observation space
+    ## Observation Space
     ``Box(-inf, inf, (4,) or (8,), float64)``:
 
     | Num | Observation                              | Joint (MJCF)               | Unit  |
@@ -43,9 +43,30 @@ class TwoLinkEnv(MujocoPlantEnv):
     ``"thesis_5.7.1"``, ``"seed003_stabilization"`` (24 ms delay), ``"seed003_tracking"``
     (30 ms delay).
 
-    ## Termination
+    ## Episode End
     Outside q1, q2 in [-pi/2, pi/2] (thesis Sec. 3.5.1) or on MuJoCo instability; truncation
     at ``t_final`` (30 s by default).
+
+    ## Rewards
+    ``-(e' Q e dt + sum_j u_j' R u_j h)`` per control period ``dt`` (:mod:`envs.core`): the
+    guaranteed-cost integrand with ``e = x - x_r`` (``x_r = 0`` without a reference) and the
+    applied input over each physics step ``h``; ``info["cost"]`` is its negative.
+
+    ## Starting State
+    ``x0`` (default zero; a scenario's or ``reset(options={"x0": ...})`` otherwise) plus uniform
+    noise of half-width ``init_noise`` on every state (0.01 with ``gym.make``, 0 in the testbed).
+
+    ## Arguments
+    | Argument | Default | Meaning |
+    |----------|---------|---------|
+    | ``params`` | ``TwoLinkParams()`` | plant parameters (:mod:`models.plants.two_link`; dataclass or dict) |
+    | ``scenario`` | None | a seed's set-up (:data:`envs.presets.SCENARIOS`), keywords override it |
+    | ``physics_dt``, ``control_dt``, ``t_final`` | 1 ms, 5 ms, 30 s | time grid, s |
+    | ``perturbation``, ``delay``, ``disturbance``, ``noise``, ``reference`` | none | specs (:mod:`envs.specs`) |
+    | ``Q``, ``R`` | I, I | reward weights (scalar, diagonal or matrix) |
+    | ``domain`` | the plant's | ``(n_x, 2)`` bounds of the seed states, or False (no domain) |
+    | ``x0``, ``init_noise`` | 0, 0.01 | starting state (above) |
+    | ``width``, ``height``, ``render_quality`` | 480, 480, ``"full"`` | ``render_mode="rgb_array"`` frames |
     """
 
     default_t_final = 30.0
