@@ -63,7 +63,7 @@ def _cfg(duration):
 
     # domain=False: every episode lasts its full duration whatever the design does (an exact-minimizer
     # design leaves the operating domain at 0.68 s, and the rows would then time 0.68 s episodes)
-    return EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration, domain=False)
+    return EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", t_final=duration, domain=False)
 
 
 def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
