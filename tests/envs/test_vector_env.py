@@ -152,7 +152,7 @@ def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=0.5)
     srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
-    grid = ["mass=0.9,1.1", "delay_ms=0,12"]
+    grid = ["mass=0.9,1.1", "delay=0,0.012"]
     sweep(cfg, srcs, grid, out_dir=tmp_path / "local", workers=1, progress=False)
     res = sweep(cfg, srcs, grid, out_dir=tmp_path / "vec", progress=False, backend="vector")
     assert (tmp_path / "local" / "results.csv").read_bytes() == (tmp_path / "vec" / "results.csv").read_bytes()
