@@ -53,7 +53,7 @@ def _episode(ctx, source, name, title, scenario="seed003_stabilization", transie
 def _seed003_episode(ctx, K, delay_ms, name, title):
     """One 10 s seed-003 Sec. 4 episode (scenario seed003_stabilization) of u = K x; figure."""
     from controllers.baselines import regulation_policy
-    out, figs = _episode(ctx, regulation_policy(K), name, title, delay_ms=delay_ms)
+    out, figs = _episode(ctx, regulation_policy(K), name, title, delay=delay_ms / 1e3)
     return out, float(np.linalg.norm(out["traj"]["x"][-1, :4])), figs
 
 
@@ -156,9 +156,10 @@ def _margin(ctx):
     from models.library import get_model
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization")
-    m = margin(EnvProbe(cfg, regulation_policy(K23)), "delay_ms", 0.0, 24.0, criterion="converged", resolution=1.0)
+    m = margin(EnvProbe(cfg, regulation_policy(K23)), "delay", 0.0, 0.024, criterion="converged", resolution=1e-3)
+    lo_ms, hi_ms = m.bracket[0] * 1e3, m.bracket[1] * 1e3
     c = certified_delay_margin(get_model("two_link_9rule"), K23, d2=0.1, d3=0.01, hi=0.01, rel_tol=1e-2)
-    return Result("fails at 24 ms", m.bracket[1], ("below", 24.0 + 1e-9),
-                  f"the loop converges up to {m.bracket[0]:g} ms and not from {m.bracket[1]:g} ms on (1 ms "
-                  f"resolution, 10 s, criterion converged); the LMI certifies {c.value * 1e3:.2f} ms",
-                  details={"measured_bracket_ms": list(m.bracket), "certified_ms": c.value * 1e3})
+    return Result("fails at 24 ms", hi_ms, ("below", 24.0 + 1e-9),
+                  f"the loop converges up to {lo_ms:g} ms and not from {hi_ms:g} ms on (1 ms resolution, 10 s, "
+                  f"criterion converged); the LMI certifies {c.value * 1e3:.2f} ms",
+                  details={"measured_bracket_ms": [lo_ms, hi_ms], "certified_ms": c.value * 1e3})
