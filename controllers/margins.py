@@ -236,7 +236,8 @@ def _rule_centres(model: TSModel) -> np.ndarray:
             c = getattr(prem.sets[set_name], "center", None)
             if c is None or prem.transform not in ("identity", "abs"):
                 raise ValueError(f"per-body mass maps need triangular sets on the states (or |states|); "
-                                 f"{model.name!r} premise {name!r} is {prem.transform!r} / {type(prem.sets[set_name]).__name__}")
+                                 f"{model.name!r} premise {name!r} is {prem.transform!r} / "
+                                 f"{type(prem.sets[set_name]).__name__}")
             out[i, prem.state] = float(c)
     return out
 
@@ -254,8 +255,8 @@ def _two_link_map(model: TSModel):
     for i in range(model.n_rules):
         M0 = mass_matrix((C[i, 0], C[i, 2]), base)
         if not np.allclose(model.B[i][acc], np.linalg.inv(M0), atol=1e-9) or np.abs(model.B[i][[0, 2]]).max() > 0:
-            raise ValueError(f"{model.name!r} rule {i + 1}: B_i is not [0; M(q_c)^-1] at the rule centre {C[i, [0, 2]]}; "
-                             "the per-body mass map needs the equations' input rows")
+            raise ValueError(f"{model.name!r} rule {i + 1}: B_i is not [0; M(q_c)^-1] at the rule centre "
+                             f"{C[i, [0, 2]]}; the per-body mass map needs the equations' input rows")
         F.append(M0 @ model.A[i][acc])
 
     def at(scales):
@@ -432,8 +433,8 @@ def certified_mass_margin(model: TSModel, K, *, direction: str = "up", body: str
                                f"certified up to the search limit ({v:g})", exc.probes, settings)
     if direction == "up":
         return CertifiedMargin(key, theorem_txt, res.value, res.bracket,
-                               f"certified for {body} mass scales in [1, {res.value:.5g}], not [1, {res.bracket[1]:.5g}]",
-                               res.probes, settings)
+                               f"certified for {body} mass scales in [1, {res.value:.5g}], "
+                               f"not [1, {res.bracket[1]:.5g}]", res.probes, settings)
     v, b = 1.0 / res.value, 1.0 / res.bracket[1]
     return CertifiedMargin(key, theorem_txt, v, (v, b),
                            f"certified for {body} mass scales in [{v:.5g}, 1], not [{b:.5g}, 1]",

@@ -37,8 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.cli import add_policy_args, sources_from_args, user_errors
-from envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, \
-    run_main
+from envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
 
 D_GRID = [(0.1, 0.1), (0.1, 0.01), (0.01, 0.01), (1.0, 0.1)]
 

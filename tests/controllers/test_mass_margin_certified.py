@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 
 from controllers.lmi.robust import robust_stability_of_gains
-from controllers.margins import (certified_mass_margin, mass_box_model, mass_box_stability,
-                                 mass_scaled_matrices)
+from controllers.margins import certified_mass_margin, mass_box_model, mass_box_stability, mass_scaled_matrices
 from models.library import get_model
 from models.plants.two_link import TwoLinkParams, mass_matrix
 from models.ts_model import TSModel

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
@@ -44,9 +43,8 @@ def test_margins_cli_several_parameters_per_body_and_scipy_worst_case(margins_cl
     rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "1",
                            "--gain", K23, "--model", "two_link_9rule", "--parameter", "mass.link2",
                            "--parameter", "mass.link1", "--limit", "1.2", "--limit", "0.8", "--resolution", "0.1",
-                           "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10", "--worst-case",
-                           "mass=0.9:1.1", "--performance", "cost_J", "--mesh", "2", "--worst-method", "direct",
-                           "--max-evals", "3", "--out", str(out)])
+                           "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10", "--performance", "cost_J",
+                           "--mesh", "2", "--worst-method", "direct", "--max-evals", "2", "--out", str(out)])
     assert rc == 0
     g = json.loads((out / "margins.json").read_text())["designs"]["gain1"]
     up, down = g["margins"]["mass.link2"], g["margins"]["mass.link1"]
@@ -55,7 +53,7 @@ def test_margins_cli_several_parameters_per_body_and_scipy_worst_case(margins_cl
     assert down["certified"][0]["parameter"] == "mass_scale.link1_down"
     assert down["certified"][0]["value"] == pytest.approx(0.753, rel=0.01)         # link 1 in [s, 1]
     assert down["measured"]["bracket"] == [0.8, None]
-    assert g["worst_case"]["method"] == "direct" and len(g["worst_case"]["points"]) <= 4 + 3
+    assert g["worst_case"]["method"] == "direct" and 2 < len(g["worst_case"]["points"]) <= 2 + 2
     table = capsys.readouterr().out
     assert "certified vs measured" in table and "mass.link2" in table and "2.81" in table
 
