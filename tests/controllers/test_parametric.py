@@ -100,16 +100,4 @@ def test_plf_stabilize_scalar_design_verified_off_vertices():
     assert 1 + 0.5 + K < 0      # closed loop stable at the worst frozen theta
 
 
-def test_plf_hinf_tracking_design_pendulum_saves_and_verifies(tmp_path):
-    """Thm 4.7 + Alg. 4.2 on (4.81) at rho^2 = 0.05 (Table 4.2's level): the first factor passes
-    (the thesis reports its PLF design feasible at the first iteration too)."""
-    from controllers.lmi import DesignResult
-    from controllers.lmi.parametric import plf_hinf_tracking
-    m = get_model("pendulum_2rule")
-    d = plf_hinf_tracking(m, np.array([[0.0, 1.0], [-4.0, -3.0]]), 100 * np.eye(2), Dr=np.array([[0.0], [1.0]]),
-                          rho2=0.05, gain_limits=(0.001, 10.0), n_samples=200)
-    assert d.verified and d.extras["sample_check"]["passed"] and d.bound["value"] == 0.05
-    assert d.extras["ilmi"][0]["factor"] == 1.0 and d.extras["ilmi"][0]["plf_status"] == "feasible"
-    d2 = DesignResult.load(d.save(tmp_path / "plf.json"))
-    np.testing.assert_allclose(d2.gains["K1"], d.gains["K1"])
-    assert d2.extras["ilmi"][0]["plf_status"] == "feasible"
+# Thm 4.7 + Alg. 4.2 on the pendulum at rho^2 = 0.05, saved and loaded: tests/scripts/test_cli_plf_tracking.py

@@ -1,25 +1,40 @@
 """Thesis Chapter 4 with parametric Lyapunov functions: example (4.30) (Sec. 4.5.1, Table 4.1)
-and the pendulum (4.81) (Sec. 4.5.2, Table 4.2).
+and the pendulum (4.81) (Sec. 4.5.2, Table 4.2).  The minimum levels (0.076, 0.01) and which
+procedure gives them: tests/seeds/test_thesis_ch4_readings.py.
 
-What is asserted, and against what:
-* min gamma^2 of Thm 4.5 for the gains of the fixed-LF design (Thm 4.4, a1 = 0.001, a2 = 100, full
-  box; the first ILMI iterate of Alg. 4.2): 0.0731 vs the thesis's 0.076 (tolerance 5 %), and
-  strictly below the fixed-LF value of the same design.
-* Table 4.1: the printed *fixed-LF* gains pass Thm 4.5 (our implementation, our model (4.30)) at
-  gamma^2 = 0.1 (min 0.096-0.098) -- an independent consistency check of model and theorem.  The
-  printed *PLF* gains do not: their minimum gamma^2 under (4.37)-(4.41) is 0.50 (0.4956 CVXOPT); frozen parameters
-  (rate box 0) already need 0.275 while the nominal model (theta = 0) gives 0.0137, so the
-  printed gains only miss the level through the theta-dependence.  The printed P0, P1, P2 with
-  those gains violate (4.38) at samples of the box (lambda_max ~ +0.09).  We cannot make the
-  printed PLF column follow from the printed equations.
-* Table 4.2: the printed PLF gains pass Thm 4.7 at rho^2 = 0.05 (their min rho^2 is 0.0412).
+What is asserted, and against what (bounds from feasibility solves of one compiled problem,
+``PLFLevelCheck``; lower bounds from the frozen-parameter H-infinity norms, numpy, which no
+Lyapunov function can beat):
+* Reading (B) of the minimum (Step 4 minimizing gamma^2 for the gains of the fixed-LF minimum
+  design, a1 = 0.001, a2 = 100, full box): gamma^2 in (0.0725, 0.0735], 4 % below the thesis's
+  0.076 and strictly below the fixed-LF value of the same design (0.1555).  The same reading gives
+  2.3e-4 against 0.01 on the pendulum, so the match here is not evidence for it.
+* Table 4.1: the printed *fixed-LF* gains pass Thm 4.5 on our model (4.30) at gamma^2 = 0.1 (their
+  minimum is in (0.095, 0.097]) -- an independent consistency check of model and theorem.  The
+  printed *PLF* gains cannot: their frozen-parameter closed loops alone have H-infinity norm^2
+  0.157 > 0.1 at a vertex of the theta box, so no P(theta) of any form certifies 0.1 (Thm 4.5 gives
+  them 0.50: they pass at 0.53).  The printed P0, P1, P2 with those gains violate (4.38) at
+  samples of the box (lambda_max ~ +0.09).  The printed PLF column cannot follow from the printed
+  equations and model.
+* Table 4.2: the printed PLF gains pass Thm 4.7 at rho^2 = 0.05 (their min rho^2 is 0.0412, the
+  frozen lower bound 0.0256).  The printed P0..P3 violate (4.69) at theta = (1, 1, 1), rate
+  (-4, -4, -4), rule 2 by lambda_max = +5.7; not a rounding effect: our certificate for the same
+  gains rounded to 3 significant digits keeps its margin (-3.8e-4).
 """
 import numpy as np
 import pytest
 
-from controllers.lmi.hinf import hinf_stabilize, hinf_tracking
-from controllers.lmi.parametric import check_plf, plf_analysis, plf_system
+from controllers.lmi.parametric import PLFLevelCheck, check_plf, plf_analysis, plf_system
 from models.library import get_model
+
+try:
+    from . import _ch4_data as D
+except ImportError:   # loaded by path (tests/scripts/test_reproduce.py reads the printed constants)
+    import importlib.util
+    from pathlib import Path
+    _spec = importlib.util.spec_from_file_location("_ch4_data", Path(__file__).with_name("_ch4_data.py"))
+    D = importlib.util.module_from_spec(_spec)
+    _spec.loader.exec_module(D)
 
 K41_PLF = np.array([[-41.87, -379.3, 135.8, 26.85], [-42.09, -381.6, 136.7, 27.02],
                     [-34.73, -310.3, 110.0, 21.76], [-35.12, -314.1, 111.4, 22.06]])[:, None, :]
@@ -30,54 +45,51 @@ AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 DR_482 = np.array([[0.0], [1.0]])
 
 
-def _sym(rows):
-    n = len(rows)
-    M = np.zeros((n, n))
-    for i, row in enumerate(rows):
-        for j, v in enumerate(row):
-            M[i, j] = M[j, i] = v
-    return M
-
-
 @pytest.fixture(scope="module")
 def lee4():
     m = get_model("lee4_4rule")
     return m, plf_system(m, "hinf", Q=1.0)
 
 
-def test_plf_min_gamma2_example_4_30_beats_fixed(lee4):
+def _lee4_frozen_hinf2(m, K):
+    """max over theta vertices and rules of the frozen (A_i(theta) + B_i(theta) K_i, D_i, C_i)
+    H-infinity norm^2 (numpy frequency grid; a lower bound of any certified gamma^2)."""
+    import itertools
+    best = 0.0
+    for v in itertools.product(*m.parametric.theta_box.tolist()):
+        A, B = m.parametric.at(m.A, m.B, np.array(v))
+        for i in range(m.n_rules):
+            best = max(best, D.frozen_hinf2_lower(A[i] + B[i] @ K[i], m.D[i], m.C[i]))
+    return best
+
+
+def test_plf_reading_B_example_4_30_below_fixed(lee4):
     m, sysd = lee4
-    fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
-    an = plf_analysis(sysd, fixed.gains["K"])
-    check = check_plf(sysd, fixed.gains["K"], an.P0, an.Pl, an.gamma2, n_samples=300)
-    print(f"\n(4.30) min gamma^2: PLF {an.gamma2:.4f} (thesis 0.076), fixed {fixed.bound['value']:.4f} "
-          f"(thesis 0.087); PLF sample check max eig {check['max_eig_condition']:.2e}")
+    fixed = D.lee4_fixed_min()
+    K = fixed.gains["K"]
+    chk = PLFLevelCheck(sysd, K)
+    an = chk.check(0.0735)
+    check = check_plf(sysd, K, an.P0, an.Pl, 0.0735, n_samples=300)
     assert an.report.passed and check["passed"]
-    assert an.gamma2 == pytest.approx(0.076, rel=0.05)
-    assert an.gamma2 < fixed.bound["value"]
+    assert not chk.passes(0.0725)
+    assert 0.0735 == pytest.approx(0.076, rel=0.04)
+    assert 0.0735 < fixed.bound["value"] == pytest.approx(0.1555, rel=0.01)
+    assert _lee4_frozen_hinf2(m, K) == pytest.approx(0.0620, rel=0.03)     # < 0.0725: consistent
 
 
 def test_table_4_1_printed_fixed_gains_pass_thm_4_5_at_0_1(lee4):
-    _, sysd = lee4
-    an = plf_analysis(sysd, K41_FLF)
-    # 0.0963 (CVXOPT) / 0.0979 (Clarabel, stops earlier); both verified
-    assert 0.095 < an.gamma2 < 0.099
+    m, sysd = lee4
+    chk = PLFLevelCheck(sysd, K41_FLF)
+    assert chk.passes(0.1) and chk.passes(0.097) and not chk.passes(0.095)
+    assert _lee4_frozen_hinf2(m, K41_FLF) == pytest.approx(0.0486, rel=0.03)
 
 
-@pytest.mark.slow
-def test_table_4_1_printed_plf_gains_do_not_reach_0_1(lee4):
-    from dataclasses import replace
-    _, sysd = lee4
-    # the optimum of this SDP is 0.4956 (CVXOPT); Clarabel stops at 0.527 -- both verified points,
-    # both five times the printed level 0.1
-    assert 0.49 < plf_analysis(sysd, K41_PLF).gamma2 < 0.53
-    frozen = replace(sysd, rate_box=np.zeros((2, 2)))
-    assert 0.25 < plf_analysis(frozen, K41_PLF).gamma2 < 0.28
-    nominal = replace(sysd, theta_box=np.zeros((2, 2)), rate_box=np.zeros((2, 2)))
-    assert plf_analysis(nominal, K41_PLF).gamma2 == pytest.approx(0.0137, rel=0.03)
-    P0 = _sym([[0.1814], [1.6846, 23.09], [-0.6131, -9.4643, 4.2464], [-0.1211, -1.873, 0.8597, 0.263]])
-    P1 = 1e-6 * _sym([[-0.743], [-7.247, 25.319], [3.6347, 20.19, 93.15], [0.5971, -0.992, 10.07, 5004]])
-    P2 = _sym([[0.0202], [0.2603, 3.0825], [-0.0986, -1.3846, 0.6414], [-0.0196, -0.2604, 0.12, 0.0191]])
+def test_table_4_1_printed_plf_gains_cannot_reach_0_1(lee4):
+    m, sysd = lee4
+    low = _lee4_frozen_hinf2(m, K41_PLF)
+    assert low == pytest.approx(0.157, rel=0.03) and low > 0.1
+    assert PLFLevelCheck(sysd, K41_PLF).passes(0.53)
+    P0, P1, P2 = D.P41
     c = check_plf(sysd, K41_PLF, P0, np.stack([P1, P2]), 0.1, n_samples=100)
     assert c["min_eig_P"] > 0 and c["max_eig_condition"] > 0.05
 
@@ -88,19 +100,13 @@ def test_table_4_2_printed_plf_gains_pass_thm_4_7_at_0_05():
     an = plf_analysis(sysd, K42_PLF)
     print(f"\nTable 4.2 PLF gains: min rho^2 under Thm 4.7 = {an.gamma2:.4f} (designed for 0.05)")
     assert an.report.passed and an.gamma2 == pytest.approx(0.0412, rel=0.03) and an.gamma2 < 0.05
-
-
-def test_pendulum_plf_of_fixed_gains_beats_fixed_rho2():
-    m = get_model("pendulum_2rule")
-    fixed = hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
-    K = np.concatenate([fixed.gains["K1"], fixed.gains["K2"]], axis=2)
-    sysd = plf_system(m, "tracking", Q=100 * np.eye(2), Ar=AR_482, Dr=DR_482)
-    an = plf_analysis(sysd, K)
-    check = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)
-    print(f"\n(4.81) min rho^2: fixed {fixed.bound['value']:.4f} (thesis 0.0326), PLF with those gains "
-          f"{an.gamma2:.2e} (thesis PLF 0.01)")
-    assert fixed.bound["value"] == pytest.approx(0.0286, rel=0.02)
-    assert check["passed"] and an.gamma2 < fixed.bound["value"]
+    assert D.pendulum_frozen_hinf2(K42_PLF[:, 0]) == pytest.approx(0.0256, rel=0.03)
+    # the printed P(theta): (4.69) fails at a vertex; our P for the same gains survives rounding
+    worst, where = D.pendulum_vertex_worst(K42_PLF[:, 0], D.P42[0], np.stack(D.P42[1:]), 0.05)
+    assert worst == pytest.approx(5.72, rel=0.01) and where == ((1.0, 1.0, 1.0), (-4.0, -4.0, -4.0), "ii,i=2")
+    ours = plf_analysis(sysd, K42_PLF, gamma2=0.05)
+    r3 = [np.array([float(f"{x:.3g}") for x in M.ravel()]).reshape(M.shape) for M in (ours.P0, ours.Pl)]
+    assert D.pendulum_vertex_worst(K42_PLF[:, 0], r3[0], r3[1], 0.05)[0] < -1e-4
 
 
 # ------------------------------------------------ the printed gains on the ODE / MuJoCo plants
