@@ -173,16 +173,15 @@ def hypotheses(design, run: _Run) -> list[str]:
         reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
                        "step): the theorem is continuous-time")
     if step is not None:   # the step must resolve the fastest closed-loop mode (controllers.stepsize)
-        from .stepsize import check_step
+        from .stepsize import design_step_requirement
         try:
-            rep = check_step(design.model, design.gains, float(step), law=design.law, raise_error=False,
-                             integrator=str(cond.get("integrator", "semi_implicit_euler")))
+            req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
         except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
-            rep = None
-        if rep is not None and not rep["resolved"]:
+            req = None
+        if req is not None and float(step) > req["max_step"]:
             reasons.append(f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
-                           f"|lambda| = {rep['lambda_max']:.4g} 1/s (h |lambda| = {rep['h_lambda']:.3g} > {rep['bound']}); "
-                           f"a step of at most {rep['required_step'] * 1e3:.3g} ms is needed")
+                           f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "
+                           f"{req['bound']}); a step of at most {req['max_step'] * 1e3:.3g} ms is needed")
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
     w = run.w

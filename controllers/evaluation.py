@@ -183,11 +183,12 @@ class DesignSource:
 
     def step_requirement(self, integrator: str = "semi_implicit_euler") -> dict[str, Any] | None:
         """``{"max_step", "lambda_max", "bound", "rules", ...}``: the largest physics step with
-        h |lambda|_max <= bound for ``integrator`` (:func:`controllers.stepsize.step_requirement`),
-        None for a design without state-feedback gains."""
-        from .stepsize import step_requirement
+        h |lambda|_max <= bound for ``integrator`` (:func:`controllers.stepsize.design_step_requirement`;
+        descriptor designs by their E_k^-1 (A_i + B_i K_j) loops), None for a design without
+        state-feedback gains."""
+        from .stepsize import design_step_requirement
 
-        return step_requirement(self.design.model, self.design.gains, self.design.law, integrator)
+        return design_step_requirement(self.design, integrator)
 
     def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict[str, Any]:
         """The certificate entry: ``conditions`` as :func:`envs.testbed.run_conditions` gives them

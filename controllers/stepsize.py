@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step", "step_requirement"]
+__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step", "step_requirement",
+           "design_step_requirement"]
 
 #: Real-axis stability limit of h |lambda| for each integrator.
 STABILITY_LIMITS = {"euler": 2.0, "semi_implicit_euler": 2.0, "rk4": 2.785}
@@ -98,3 +99,25 @@ def step_requirement(model, gains: dict, law: str = "regulation", integrator: st
             "bound": STEP_BOUNDS[integrator], "integrator": integrator, "rules": fm.get("rules"),
             "eigenvalue": None if fm.get("eigenvalue") is None else [float(fm["eigenvalue"].real),
                                                                      float(fm["eigenvalue"].imag)]}
+
+
+def design_step_requirement(design, integrator: str = "semi_implicit_euler") -> dict | None:
+    """:func:`step_requirement` of a :class:`~controllers.lmi.result.DesignResult`: descriptor
+    designs (Ch. 5, ``extras["descriptor_model"]`` and ``extras["K1_ik"]``) by the descriptor closed
+    loops E_k^-1 (A_i + B_i K1_jk) (``controllers.lmi.descriptor.descriptor_fastest_mode``), every
+    other design by :func:`fastest_mode` of its model and gains.  The testbed's step choice and the
+    certificate's step hypothesis both use this one function."""
+    ex = getattr(design, "extras", None) or {}
+    if "descriptor_model" in ex and "K1_ik" in ex:
+        from models.descriptor import DescriptorModel
+
+        from .lmi.descriptor import descriptor_fastest_mode
+
+        try:
+            fm = descriptor_fastest_mode(DescriptorModel.from_dict(ex["descriptor_model"]), ex["K1_ik"])
+        except (KeyError, ValueError, TypeError, np.linalg.LinAlgError):
+            return None
+        return {"max_step": required_step(fm["lambda_max"], integrator), "lambda_max": fm["lambda_max"],
+                "bound": STEP_BOUNDS[integrator], "integrator": integrator, "descriptor": True,
+                "rules": [fm.get("i"), fm.get("k"), fm.get("j")]}
+    return step_requirement(design.model, design.gains, design.law, integrator)

@@ -144,3 +144,30 @@ def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys)
     out = capsys.readouterr().out
     k = int(np.ceil(1e-3 * _lambda_max(fast_design) / STEP_BOUNDS["semi_implicit_euler"]))
     assert ex.value.code == 0 and f"physics step: physics step 0.001 s -> {1e-3 / k:.4g} s (= 0.001 s / {k})" in out
+
+
+def test_descriptor_design_step_uses_the_descriptor_loops():
+    """A Ch. 5 design as DesignResult: the step requirement (testbed and certificate) is that of
+    E_k^-1 (A_i + B_i K1_jk), computed here independently, not that of the plant's A_i + B_i K_j."""
+    from controllers.certificate import check_certificate
+    from controllers.lmi.descriptor import descriptor_hinf_tracking
+    from controllers.lmi.descriptor.methods import descriptor_design_result
+    from controllers.stepsize import design_step_requirement
+    from models.descriptor import descriptor_1dof
+
+    m = descriptor_1dof()
+    dd = descriptor_hinf_tracking(m, np.array([[0.0, 1.0], [-2.0, -3.0]]), 0.1 * np.eye(2), Dr=DR_482, rho2=0.01)
+    d = descriptor_design_result(dd, "descriptor-hinf-tracking")
+    assert m.plant.parametric is None and m.E_param is None   # constant E_k, no parameter box
+    lam = max(np.abs(np.linalg.eigvals(np.linalg.solve(m.E[k], m.plant.A[i] + m.plant.B[i] @ dd.K1[j, k]))).max()
+              for i in range(m.n_rules) for j in range(m.n_rules) for k in range(m.n_e_rules))
+    req = design_step_requirement(d)
+    assert req["descriptor"] and req["lambda_max"] == pytest.approx(lam, rel=1e-12)
+    assert DesignSource(d).step_requirement("semi_implicit_euler")["max_step"] == pytest.approx(1.5 / lam)
+    n = d.model.n_states
+    t = np.linspace(0, 0.01, 3)
+    traj = {"t": t, "x": np.zeros((3, n)), "x_r": np.zeros((3, n)), "u": np.zeros((3, d.model.n_inputs))}
+    too_coarse = check_certificate(d, traj, {"physics_dt": 2 * req["max_step"]})
+    fine = check_certificate(d, traj, {"physics_dt": 0.5 * req["max_step"]})
+    assert any("does not resolve" in r for r in too_coarse["reasons"])
+    assert not any("does not resolve" in r for r in fine["reasons"])
