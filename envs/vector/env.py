@@ -73,15 +73,12 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
             raise
         self.envs = envs
         e0 = envs[0]
-        for i, e in enumerate(envs[1:], 1):
-            for attr in ("n_x", "n_extra", "n_u", "physics_dt", "frame_skip", "max_steps", "_has_reference",
-                         "render_mode"):
-                if getattr(e, attr) != getattr(e0, attr):
-                    raise ValueError(f"env {i}: {attr} = {getattr(e, attr)!r} differs from env 0's "
-                                     f"{getattr(e0, attr)!r}; a vector env needs one time grid and one layout")
-            if type(e.plant) is not type(e0.plant) or not (np.array_equal(e._u_lo, e0._u_lo)
-                                                           and np.array_equal(e._u_hi, e0._u_hi)):
-                raise ValueError(f"env {i}: another plant or other actuator limits than env 0")
+        try:
+            self._check_layout()
+        except ValueError:
+            for e in envs:
+                e.close()
+            raise
         self.render_mode = e0.render_mode
         self.metadata = dict(type(self).metadata, render_modes=list(e0.metadata.get("render_modes", [])),
                              render_fps=e0.metadata.get("render_fps"))
@@ -126,6 +123,19 @@ class TSFuzzyVectorEnv(VectorPhysics, gym.vector.VectorEnv):
         self._reason = [""] * N
         self._init_physics()
         self._closed = False
+
+    def _check_layout(self) -> None:
+        """One time grid, one observation/action layout, one plant type and actuator limits."""
+        e0 = self.envs[0]
+        for i, e in enumerate(self.envs[1:], 1):
+            for attr in ("n_x", "n_extra", "n_u", "physics_dt", "frame_skip", "max_steps", "_has_reference",
+                         "render_mode"):
+                if getattr(e, attr) != getattr(e0, attr):
+                    raise ValueError(f"env {i}: {attr} = {getattr(e, attr)!r} differs from env 0's "
+                                     f"{getattr(e0, attr)!r}; a vector env needs one time grid and one layout")
+            if type(e.plant) is not type(e0.plant) or not (np.array_equal(e._u_lo, e0._u_lo)
+                                                           and np.array_equal(e._u_hi, e0._u_hi)):
+                raise ValueError(f"env {i}: another plant or other actuator limits than env 0")
 
     # ------------------------------------------------------------------ reset
     def _seeds(self, seed) -> list:
