@@ -3,24 +3,17 @@
 
     python scripts/quickstart.py [--out runs/quickstart]
 
-1. designs the 9-rule two-link manipulator guaranteed-cost tracking controller of thesis
-   Sec. 3.5.1 (Theorem 3.2, Q = 25e3 I, R = diag(0.5, 0.5), x(0) = [0.5, 0, -0.5, 0],
-   reference eq. 3.54/3.55 with x_r(0) = [-0.5, 0, 0.5, 0], horizon 30 s) with the env's torque
-   limits |u| <= [25, 15] N m as an input constraint (an addition to the thesis: the LMIs keep an
-   invariant ellipsoid around (e(0), x_r(0)) on which |u_k| <= u_max_k and the state stays in the model's
-   domain, for every reference input with r'r <= 64 -- ``u_bound="invariant"`` of
-   ``controllers.lmi.guaranteed_cost_tracking``), and the thesis's design without them;
+1. designs the 9-rule manipulator guaranteed-cost tracking controller of thesis Sec. 3.5.1
+   (Theorem 3.2, eq. 3.54/3.55) with the env's torque limits |u| <= [25, 15] N m as an input
+   constraint (an addition: ``controllers.examples.design_manipulator_gc_limited``, an invariant
+   ellipsoid with |u_k| <= u_max_k and the state in the model's domain on it), and without them;
 2. runs both on TSFuzzy/TwoLink-v0 (MuJoCo, 1 ms physics and control, scenario thesis_3.5.1);
-3. writes the input-limited design's design.json, metrics.json (with the certificate J <= J0),
-   trajectory.npz, trajectory.png (thesis Figs. 3.4-3.6) and video.mp4 into the folder, and
-   prints both runs' results.
+3. writes the input-limited run's design.json, metrics.json, trajectory.npz, trajectory.png and
+   video.mp4 into the folder and prints both runs (``--thesis-only``: the thesis's design alone).
 
-Measured here: the input-limited loop never saturates and stays in the domain, so its certificate
-applies, and it holds (J = 2.16e6 <= J0 = 1.04e8), but the loop does not track eq. 3.55 (error after
-the transient 1.65 rad: the certified input bound leaves only low gains, max |K1| = 27, and the arm
-stays within |q| <= 0.54 rad, on the T-S model as on MuJoCo).  The thesis's design (max |K1| = 1.3e4)
-tracks (0.0069 rad) but saturates the torques in 1091 of 30000 steps, so its certificate holds
-without applying.  ``--thesis-only`` runs the thesis's design alone (the files are then its).
+Measured here: with the limits the certificate applies and holds (J = 2.16e6 <= J0 = 1.04e8) but the
+low-gain loop (max |K1| = 27) does not track (error after the transient 1.65 rad); the thesis's
+design (max |K1| = 1.3e4) tracks (0.0069 rad) but saturates in 1091 of 30000 steps.
 """
 from __future__ import annotations
 
