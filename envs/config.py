@@ -50,6 +50,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import inspect
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -147,6 +148,7 @@ def _old_name(old: str) -> property:
 
 for _old in RENAMED:
     setattr(EpisodeConfig, _old, _old_name(_old))
+EpisodeConfig.__signature__ = inspect.signature(_Fields)  # help() and IDEs show the fields, not (*args, **kw)
 
 
 def make_env(env_id: str, kwargs: Mapping[str, Any], **extra):
