@@ -51,6 +51,17 @@ def _stepper(env):
     return env.unwrapped
 
 
+def _time_limit(env) -> int | None:
+    """The step limit of a ``gymnasium.wrappers.TimeLimit`` in the wrapper chain (``gym.make(...,
+    max_episode_steps=K)``), or None: the loop steps the bare env, so it applies the limit itself."""
+    e = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, gym.wrappers.TimeLimit):
+            return int(e._max_episode_steps)
+        e = e.env
+    return None
+
+
 def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapping | None = None,
                 recorder=None, max_steps: int | None = None) -> dict[str, Any]:
     """Run one episode of ``policy`` on ``env``; return the trajectory (module docstring).
@@ -58,7 +69,9 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     ``recorder.on_step(k, info)`` (e.g. :class:`envs.video.VideoRecorder`) is called at the reset
     (k = 0) and after every step.  A policy that raises ``ValueError`` -- or returns a
     non-finite action, which the env rejects -- ends the episode with termination
-    "policy: <message>".  ``max_steps`` stops earlier than the env's horizon.
+    "policy: <message>".  ``max_steps`` stops earlier than the env's horizon, and so does a
+    ``TimeLimit`` wrapper (``gym.make(..., max_episode_steps=K)``); a run cut by either ends with
+    an empty termination, as at the horizon.
     """
     u = env.unwrapped
     top = _stepper(env)
@@ -67,6 +80,9 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     if callable(getattr(policy, "reset", None)):
         policy.reset()
     N = u.max_steps if max_steps is None else min(int(max_steps), u.max_steps)
+    limit = _time_limit(env)
+    if limit is not None:
+        N = min(N, limit)
     ns, nx, nu = u.n_state, u.n_x, u.n_u
     names = tuple(info["masses"])
     nw = np.asarray(info["w"]).size
