@@ -90,10 +90,11 @@ for _q, _r, _case, _ql in ((1e5, 1.0, 1, "1e5"), (5e4, 2.0, 2, "5e4")):
     def _k11(ctx, q=_q, r=_r):
         d = _gc352(ctx, q, r)
         ours = np.asarray(d.gains["K1"])[:, 0, 0]
+        ratio = ours / np.array(TABLE31_K11[(q, r)])
         return Result(TABLE31_K11[(q, r)], column(ours), ("rel", 0.1),
-                      "not identifiable: the optimum of Thm 3.4 is flat in K (ours K11 = 0.17-0.60 x the printed at a "
-                      "lower J0; the printed gains certify within 1.2 % of our optimum) " + f"({REF})",
-                      details={"ratio_ours_over_printed": column(ours / np.array(TABLE31_K11[(q, r)]))})
+                      f"not identifiable: the optimum of Thm 3.4 is flat in K (ours K11 = {ratio.min():.2f}-"
+                      f"{ratio.max():.2f} x the printed at a lower J0; the printed gains certify within 1.2 % of our "
+                      f"optimum) ({REF})", details={"ratio_ours_over_printed": column(ratio)})
 
     item(f"thm3.4-J0-case{_case}", "thesis Sec. 3.5.2",
          f"Theorem 3.4, cart-pole, Table 3.1 weights Q = {_ql} I, R = {_r:g}: J0")(_j0)

@@ -51,9 +51,50 @@ def _thm44(ctx):
                   details={"exact_factor": float(exact.bound["value"])})
 
 
-@item("thm4.5-plf-gamma2", "thesis Sec. 4.5.1", "Theorem 4.5 (PLF), example (4.30): min gamma^2 for the gains of "
-      "the fixed-LF design (first ILMI iterate of Alg. 4.2)")
-def _thm45(ctx):
+def _lee4_fixed(m, level=None):
+    from controllers.lmi import hinf_stabilize
+    return hinf_stabilize(m, 1.0, gamma2=level, robust=True, gain_limits=(0.001, 100.0))
+
+
+def _pend_fixed(m, level=None):
+    from controllers.lmi import hinf_tracking
+    return hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, rho2=level, robust=True, gain_limits=(0.001, 10.0))
+
+
+def _tracking_gains(d):
+    return np.concatenate([d.gains["K1"], d.gains["K2"]], axis=2)
+
+
+def _reading_a(model, sysd, fixed, gain_of=None):
+    """Reading (A) of the printed minimum: Algorithm 4.2 run at a given level (Step 3 fixed-LF gains
+    on the box shrunk by 1 - c sigma, Step 4 the PLF theorem at the same level), bisected between
+    the Step-3 lower bound and the full-box fixed-LF minimum (which passes at c = 0)."""
+    from controllers.lmi.parametric.level import ilmi_min_level
+    hi = float(fixed(model).bound["value"])
+    return ilmi_min_level(fixed, fixed, sysd, model, hi=hi * (1 + 1e-6), rel_tol=0.02, gain_of=gain_of), hi
+
+
+_READINGS = "tests/seeds/test_thesis_ch4_readings.py"
+
+
+@item("thm4.5-plf-gamma2", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30): Algorithm 4.2 run at a given level "
+      "(reading A), exact factors; bisection to 2 %")
+def _thm45a(ctx):
+    m, sysd = _lee4(ctx)
+    s, fixed_min = _reading_a(m, sysd, _lee4_fixed)
+    return Result(PUBLISHED["plf_gamma2"], s.value, ("rel", 0.05),
+                  f"not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] (Step-3 lower "
+                  f"bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) but above 0.076; "
+                  f"with the thesis's rank-one d1 factor (fixed-LF 0.0896 = 0.087 to 3 %) Step 4 fails at 0.09 -- that "
+                  f"factor's uncertainty set does not contain the model's d1-term, so the printed ordering PLF < fixed "
+                  f"cannot be obtained under it ({_READINGS})",
+                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
+                           "factor": s.best.factor, "probes": len(s.probes)})
+
+
+@item("thm4.5-plf-gamma2-B", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30), reading B: Step 4 minimizing "
+      "gamma^2 for the gains of the fixed-LF minimum design")
+def _thm45b(ctx):
     from controllers.lmi.hinf import hinf_stabilize
     from controllers.lmi.parametric import check_plf, plf_analysis
     m, sysd = _lee4(ctx)
@@ -61,8 +102,10 @@ def _thm45(ctx):
     an = plf_analysis(sysd, fixed.gains["K"])
     chk = check_plf(sysd, fixed.gains["K"], an.P0, an.Pl, an.gamma2, n_samples=300)
     return Result(PUBLISHED["plf_gamma2"], float(an.gamma2), ("rel", 0.05),
-                  f"below the fixed-LF value {fixed.bound['value']:.4f} of the same design (exact factor), as the thesis "
-                  f"states; sampled check off the vertices {'passed' if chk['passed'] else 'FAILED'} ({REF})",
+                  f"the number matches, but reading B is not the thesis's procedure: on the pendulum it gives 2.3e-4 "
+                  f"against the printed 0.01 (item thm4.7-plf-rho2-B), so this match is not evidence for it; below the "
+                  f"fixed-LF {fixed.bound['value']:.4f} of the same design; sampled check off the vertices "
+                  f"{'passed' if chk['passed'] else 'FAILED'} ({REF})",
                   details={"fixed_gamma2": float(fixed.bound["value"]), "sample_check_passed": bool(chk["passed"])})
 
 
@@ -84,11 +127,32 @@ def _t41_plf(ctx):
     _, sysd = _lee4(ctx)
     g = float(plf_analysis(sysd, K41_PLF).gamma2)
     nominal = float(plf_analysis(replace(sysd, theta_box=np.zeros((2, 2)), rate_box=np.zeros((2, 2))), K41_PLF).gamma2)
+    frozen = _frozen_hinf2(_lee4(ctx)[0], K41_PLF)
     return Result(PUBLISHED["table41_gamma2"], g, ("below", PUBLISHED["table41_gamma2"]),
-                  f"cannot follow from (4.37)-(4.41): the printed PLF gains need 5x the printed level (frozen "
-                  f"parameters already 0.275, the nominal model theta = 0 only {nominal:.4f}: the gap is the "
-                  f"theta-dependence), and the printed P0, P1, P2 violate (4.38) at samples of the box ({REF})",
-                  details={"nominal_gamma2": nominal})
+                  f"cannot follow from the printed equations and model: independently of any Lyapunov function, the "
+                  f"frozen-parameter closed loops of the printed PLF gains have H-infinity norm^2 {frozen:.3f} > 0.1 at "
+                  f"a vertex of the theta box (numpy frequency grid); the nominal model theta = 0 needs only "
+                  f"{nominal:.4f}; the printed P0, P1, P2 violate (4.38) at samples of the box ({REF})",
+                  details={"nominal_gamma2": nominal, "frozen_hinf2": frozen})
+
+
+def _frozen_hinf2(m, K, omegas=np.logspace(-3, 4, 1500)):
+    """max over the theta-box vertices and rules i (mu = e_i) of sigma_max(C_i (j w - A_i - B_i K_i)^-1 D_i)^2
+    on a frequency grid: a lower bound of any gamma^2 that Thm 4.4 or 4.5 certifies for K (constant theta is
+    admissible: 0 is in the rate box)."""
+    import itertools
+    best = 0.0
+    for v in itertools.product(*m.parametric.theta_box.tolist()):
+        A, B = m.parametric.at(m.A, m.B, np.array(v))
+        for i in range(m.n_rules):
+            Acl = A[i] + B[i] @ K[i]
+            if np.max(np.linalg.eigvals(Acl).real) >= 0:
+                return float("inf")
+            n = Acl.shape[0]
+            for w in omegas:
+                T = m.C[i] @ np.linalg.solve(1j * w * np.eye(n) - Acl, m.D[i])
+                best = max(best, float(np.linalg.svd(T, compute_uv=False)[0] ** 2))
+    return best
 
 
 @item("thm4.6-rho2", "thesis Sec. 4.5.2", "Theorem 4.6, pendulum (4.81): min rho^2 (Q = 100 I, a1 = 1e-3, a2 = 10)",
@@ -108,21 +172,34 @@ def _thm46(ctx):
                   details={"beta_70": vals[70.0], "beta_80": vals[80.0]})
 
 
-@item("thm4.7-plf-rho2", "thesis Sec. 4.5.2", "Theorem 4.7 (PLF), pendulum (4.81): min rho^2 for the gains of the "
-      "fixed-LF design (first ILMI iterate of Alg. 4.2)")
-def _thm47(ctx):
+@item("thm4.7-plf-rho2", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81): Algorithm 4.2 run at a given level "
+      "(reading A); bisection to 2 %")
+def _thm47a(ctx):
+    m, sysd = _pend(ctx)
+    s, fixed_min = _reading_a(m, sysd, _pend_fixed, gain_of=_tracking_gains)
+    return Result(PUBLISHED["plf_rho2"], s.value, ("abs", 0.005),
+                  f"to the printed one digit: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] and "
+                  f"no level below the Step-3 lower bound {s.lower_bound:.4g} (fixed-LF minimum on the factor-0.05 box) "
+                  f"can pass; fixed-LF on the full box {fixed_min:.4f} ({_READINGS})",
+                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
+                           "factor": s.best.factor, "probes": len(s.probes)})
+
+
+@item("thm4.7-plf-rho2-B", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81), reading B: Step 4 minimizing rho^2 "
+      "for the gains of the fixed-LF minimum design")
+def _thm47b(ctx):
     from controllers.lmi import hinf_tracking
     from controllers.lmi.parametric import check_plf, plf_analysis
     m, sysd = _pend(ctx)
     fixed = hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
-    K = np.concatenate([fixed.gains["K1"], fixed.gains["K2"]], axis=2)
+    K = _tracking_gains(fixed)
     an = plf_analysis(sysd, K)
     chk = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)
     return Result(PUBLISHED["plf_rho2"], float(an.gamma2), ("rel", 0.05),
-                  f"ours is lower than the printed 'minimum possible' 0.01: a PLF certificate (sampled check "
-                  f"{'passed' if chk['passed'] else 'FAILED'}) already exists for the fixed-LF gains (rho^2 = "
-                  f"{fixed.bound['value']:.4f} with the fixed LF), so Alg. 4.2's minimum is at most this; with beta "
-                  f"undefined (cos 75 deg used) the printed value is not checkable beyond that ({REF})",
+                  f"a real property of those gains, not the thesis's procedure: they sit on the gain limit (max |K| = "
+                  f"{np.abs(K).max():.0f}) and their frozen-parameter H-infinity norm^2 alone is ~2.3e-4, so a P(theta) "
+                  f"certifies far below 0.01 (sampled check {'passed' if chk['passed'] else 'FAILED'}); reading A "
+                  f"(item thm4.7-plf-rho2) gives the printed value ({_READINGS})",
                   details={"fixed_rho2": float(fixed.bound["value"])})
 
 
