@@ -1,17 +1,23 @@
 #!/usr/bin/env python
 """Thesis Chapter 4 with parametric Lyapunov functions: the long reproductions.
 
-    python scripts/thesis_ch4.py [--out runs/thesis_ch4] [--skip-map] [--map-grid 5x3] [--workers 2]
+    python scripts/thesis_ch4.py [--out runs/thesis_ch4] [--parts pendulum,lee4,map] [--skip-map]
+                                 [--map-grid 5x3 | --full-map] [--workers 2]
+
+``--full-map`` runs Fig. 4.1 at the thesis's resolution (11 x 11 on a_d1 in [1, 3], a_d2 in
+[1, 2]); ``--parts map --full-map`` runs only that.
 
 Writes results.json (every number below, seed value beside ours) and fig4_1_plf.png /
 fig4_1_fixed.png (the stabilization region over (a_d1, a_d2) in [1, 3] x [1, 2]):
 
 1. Example (4.30), Sec. 4.5.1: min gamma^2 with the fixed LF (Thm 4.4, a1 = 0.001, a2 = 100) and
-   with the PLF (Thm 4.5 + Algorithm 4.2, sigma = 0.05, every factor, best kept); ILMI times.
-2. Table 4.1: Algorithm 4.2 at gamma^2 = 0.1 (first factor whose fixed-LF gains pass Thm 4.5);
-   our gains, P0, P1, P2 beside the printed ones; the printed gains analysed by Thm 4.5.
+   with the PLF under reading (A) (the smallest level Algorithm 4.2 passes, run at that level)
+   and (B) (Step 4 minimizing gamma^2 for the fixed-LF minimum design's gains), for the exact
+   and the thesis's rank-one factor of the d1-term; ILMI times.
+2. Table 4.1: Algorithm 4.2 at gamma^2 = 0.1, mode "first" and "thesis" (Steps 3-6 as printed);
+   our gains, P0, P1, P2 beside the printed ones; the printed gains under Thm 4.5.
 3. Pendulum (4.81), Sec. 4.5.2: min rho^2 fixed (Thm 4.6, a1 = 0.001, a2 = 10) and PLF
-   (Thm 4.7 + Alg. 4.2); Table 4.2 at rho^2 = 0.05; the printed gains analysed by Thm 4.7.
+   (readings (A), (B)); Table 4.2 at rho^2 = 0.05 (both modes); the printed gains under Thm 4.7.
 4. Fig. 4.1: ``controllers.lmi.feasibility_map`` with Thm 4.3 + Alg. 4.1 vs Thm 4.1.
 5. The physics step each design needs (``controllers.stepsize``).
 """
@@ -55,55 +61,66 @@ def _try(fn):
         return {"error": f"{type(exc).__name__}: {exc}"}
 
 
+def _reading_a(fixed_at_level, fixed_min, sysd, model, hi, gain_of=None):
+    """Reading (A) of the minimum: the smallest level at which Algorithm 4.2 (run at that level)
+    passes, by bisection (controllers.lmi.parametric.level)."""
+    from controllers.lmi.parametric.level import ilmi_min_level
+    r = ilmi_min_level(fixed_at_level, fixed_min, sysd, model, hi=hi, gain_of=gain_of)
+    return r.to_dict()
+
+
+def _table(design, kind, t0, seed_time, extra):
+    h = design.extras["ilmi"]
+    return {"ilmi_time_s": time.perf_counter() - t0, "seed_final_iteration_time_s": seed_time,
+            "final_iteration_time_s": design.extras["final_iteration_time_s"],
+            "c_sigma": round(1 - h[-1]["factor"], 10) if kind == "first" else
+            round(1 - [x for x in h if x["plf_status"] == "feasible"][-1]["factor"], 10),
+            "history": h, "P0": design.lyapunov["P0"], "Pl": design.lyapunov["Pl"],
+            "sample_check": design.extras["sample_check"], **extra}
+
+
 def lee4_part():
+    """Example (4.30): fixed-LF minimum (Thm 4.4), the PLF minimum under readings (A) and (B)
+    (tests/seeds/test_thesis_ch4_readings.py), both factorizations of the d1-term, Table 4.1."""
     from controllers.lmi import hinf_stabilize
     from controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
     from models.library import get_model
     m = get_model("lee4_4rule")
     sysd = plf_system(m, "hinf", Q=1.0)
     out = {}
-    t = time.perf_counter()
-    fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
-    out["fixed_min_gamma2"] = {"seed": 0.087, "ours": fixed.bound["value"], "time_s": time.perf_counter() - t}
-    t = time.perf_counter()
-    plf = plf_hinf(m, 1.0, gain_limits=(0.001, 100.0))
-    out["plf_min_gamma2"] = {"seed": 0.076, "ours": plf.bound["value"], "ilmi_time_s": time.perf_counter() - t,
-                             "best_factor": [h["factor"] for h in plf.extras["ilmi"] if h["gamma2"] == plf.bound["value"]],
-                             "history": plf.extras["ilmi"], "sample_check": plf.extras["sample_check"]}
-    # H2's reading of the fixed-LF number: the thesis's rank-one factor of the d1-term (p. 75)
-    mt = get_model("lee4_4rule", d1_factor="thesis")
-    t = time.perf_counter()
-    fixed_t = hinf_stabilize(mt, 1.0, gain_limits=(0.001, 100.0))
-    an_t = _try(lambda: plf_analysis(sysd, fixed_t.gains["K"]))
-    plf_t = _try(lambda: plf_hinf(mt, 1.0, gain_limits=(0.001, 100.0)))
-    out["thesis_factor"] = {
-        "fixed_min_gamma2": {"seed": 0.087, "ours": fixed_t.bound["value"]},
-        "plf_of_those_gains": an_t if isinstance(an_t, dict) else an_t.gamma2,
-        "plf_ilmi_best": plf_t if isinstance(plf_t, dict) else {"ours": plf_t.bound["value"], "history": plf_t.extras["ilmi"]},
-        "time_s": time.perf_counter() - t,
-        "note": "the rank-one factor d1 [0, 1/a, a, 0]' [a/2, a, 3a/4, 0] is not a superset of the true d1-term "
-                "(row 3 differs), so its Thm 4.4 certificate does not cover (4.30); the PLF analysis uses (4.30)"}
-    t = time.perf_counter()
-    d41 = _try(lambda: plf_hinf(m, 1.0, gamma2=0.1, gain_limits=(0.001, 100.0)))
-    if isinstance(d41, dict):
-        out["table_4_1"] = d41
-    else:
-        h = d41.extras["ilmi"]
-        out["table_4_1"] = {"ilmi_time_s": time.perf_counter() - t,
-                            "seed_final_iteration_time_s": 92.64,
-                            "final_iteration_time_s": d41.extras["final_iteration_time_s"],
-                            "seed_c_sigma": 0.9, "c_sigma": round(1 - h[-1]["factor"], 10),
-                            "K_plf_ours": d41.gains["K"][:, 0, :], "K_plf_seed": K41_PLF,
-                            "K_fixed_ours_at_that_factor": d41.extras["fixed_lf_gains"]["K"][:, 0, :],
-                            "K_fixed_seed": K41_FLF, "P0": d41.lyapunov["P0"], "P1": d41.lyapunov["Pl"][0],
-                            "P2": d41.lyapunov["Pl"][1], "history": h, "sample_check": d41.extras["sample_check"]}
-    out["table_4_1"]["printed_gains_min_gamma2_thm_4_5"] = {
-        "plf_column": _try(lambda: plf_analysis(sysd, np.array(K41_PLF)[:, None, :]).gamma2),
-        "fixed_column": _try(lambda: plf_analysis(sysd, np.array(K41_FLF)[:, None, :]).gamma2)}
+    for fac in ("exact", "thesis"):
+        mf = get_model("lee4_4rule", d1_factor=fac)
+        t = time.perf_counter()
+        fixed = hinf_stabilize(mf, 1.0, gain_limits=(0.001, 100.0))
+        o = {"fixed_min_gamma2": {"seed": 0.087, "ours": fixed.bound["value"], "time_s": time.perf_counter() - t}}
+        t = time.perf_counter()
+        b = _try(lambda: plf_analysis(sysd, fixed.gains["K"]).gamma2)
+        o["plf_min_gamma2_reading_B"] = {"seed": 0.076, "ours": b, "time_s": time.perf_counter() - t}
+        t = time.perf_counter()
+        o["plf_min_gamma2_reading_A"] = {"seed": 0.076, "time_s": None, **_try(lambda: _reading_a(
+            lambda mm, lv: hinf_stabilize(mm, 1.0, gamma2=lv, robust=True, gain_limits=(0.001, 100.0)),
+            lambda mm: hinf_stabilize(mm, 1.0, robust=True, gain_limits=(0.001, 100.0)), sysd, mf, 0.1))}
+        o["plf_min_gamma2_reading_A"]["time_s"] = time.perf_counter() - t
+        out[f"d1_factor_{fac}"] = o
+    out["note"] = ("d1_factor 'thesis': the printed rank-one factor of the d1-term (p. 75) is not a superset of the "
+                   "model's d1-term (row 3 differs), so its Thm 4.4 certificate does not cover (4.30); "
+                   "Step 4 uses (4.30)")
+    for mode in ("first", "thesis"):
+        t = time.perf_counter()
+        d41 = _try(lambda: plf_hinf(m, 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode=mode))
+        out[f"table_4_1_{mode}"] = d41 if isinstance(d41, dict) else _table(d41, mode, t, 92.64, {
+            "seed_c_sigma": 0.9, "K_plf_ours": d41.gains["K"][:, 0, :], "K_plf_seed": K41_PLF,
+            "K_fixed_ours_at_that_factor": d41.extras["fixed_lf_gains"]["K"][:, 0, :], "K_fixed_seed": K41_FLF})
+    out["table_4_1_printed_gains"] = {
+        "plf_column_passes_0.53": _try(lambda: plf_analysis(sysd, np.array(K41_PLF)[:, None, :],
+                                                            gamma2=0.53).gamma2),
+        "fixed_column_passes_0.1": _try(lambda: plf_analysis(sysd, np.array(K41_FLF)[:, None, :], gamma2=0.1).gamma2)}
     return out
 
 
 def pendulum_part():
+    """Pendulum (4.81): fixed-LF minimum (Thm 4.6), PLF minimum under readings (A) and (B),
+    Table 4.2 (both ILMI modes), the printed gains under Thm 4.7, the physics step each needs."""
     from controllers.lmi import hinf_tracking
     from controllers.lmi.parametric import plf_analysis, plf_hinf_tracking, plf_system
     from controllers.stepsize import check_step
@@ -111,48 +128,63 @@ def pendulum_part():
     m = get_model("pendulum_2rule")
     Q = 100 * np.eye(2)
     sysd = plf_system(m, "tracking", Q=Q, Ar=AR_482, Dr=DR_482)
+    gl = (0.001, 10.0)
+
+    def gain_of(d):
+        return np.concatenate([d.gains["K1"], d.gains["K2"]], axis=2)
+
     out = {}
     t = time.perf_counter()
-    fixed = hinf_tracking(m, AR_482, Q, Dr=DR_482, gain_limits=(0.001, 10.0))
+    fixed = hinf_tracking(m, AR_482, Q, Dr=DR_482, gain_limits=gl)
     out["fixed_min_rho2"] = {"seed": 0.0326, "ours": fixed.bound["value"], "time_s": time.perf_counter() - t}
     t = time.perf_counter()
-    plf = _try(lambda: plf_hinf_tracking(m, AR_482, Q, Dr=DR_482, gain_limits=(0.001, 10.0)))
-    out["plf_min_rho2"] = plf if isinstance(plf, dict) else {
-        "seed": 0.01, "ours": plf.bound["value"], "ilmi_time_s": time.perf_counter() - t, "history": plf.extras["ilmi"]}
+    out["plf_min_rho2_reading_B"] = {"seed": 0.01, "ours": _try(lambda: plf_analysis(sysd, gain_of(fixed)).gamma2),
+                                     "time_s": time.perf_counter() - t}
     t = time.perf_counter()
-    d42 = _try(lambda: plf_hinf_tracking(m, AR_482, Q, Dr=DR_482, rho2=0.05, gain_limits=(0.001, 10.0)))
-    if isinstance(d42, dict):
-        out["table_4_2"] = d42
-    else:
-        K = np.concatenate([d42.gains["K1"], d42.gains["K2"]], axis=2)[:, 0, :]
-        out["table_4_2"] = {"ilmi_time_s": time.perf_counter() - t, "seed_final_iteration_time_s": 272.6,
-                            "final_iteration_time_s": d42.extras["final_iteration_time_s"],
-                            "c_sigma": round(1 - d42.extras["ilmi"][-1]["factor"], 10),
-                            "K_plf_ours": K, "K_plf_seed": K42_PLF,
-                            "K_fixed_ours": np.concatenate([d42.extras["fixed_lf_gains"]["K1"],
-                                                            d42.extras["fixed_lf_gains"]["K2"]], axis=2)[:, 0, :],
-                            "K_fixed_seed": K42_FLF, "P0": d42.lyapunov["P0"], "Pl": d42.lyapunov["Pl"],
-                            "sample_check": d42.extras["sample_check"],
-                            "step": check_step(m, d42.gains, 1e-3, law="tracking_e", raise_error=False)}
-    out["table_4_2"]["printed_gains_min_rho2_thm_4_7"] = {
+    out["plf_min_rho2_reading_A"] = {"seed": 0.01, **_try(lambda: _reading_a(
+        lambda mm, lv: hinf_tracking(mm, AR_482, Q, Dr=DR_482, rho2=lv, robust=True, gain_limits=gl),
+        lambda mm: hinf_tracking(mm, AR_482, Q, Dr=DR_482, robust=True, gain_limits=gl), sysd, m, 0.05, gain_of))}
+    out["plf_min_rho2_reading_A"]["time_s"] = time.perf_counter() - t
+    for mode in ("first", "thesis"):
+        t = time.perf_counter()
+        d42 = _try(lambda: plf_hinf_tracking(m, AR_482, Q, Dr=DR_482, rho2=0.05, gain_limits=gl, mode=mode))
+        out[f"table_4_2_{mode}"] = d42 if isinstance(d42, dict) else _table(d42, mode, t, 272.6, {
+            "K_plf_ours": gain_of(d42)[:, 0, :], "K_plf_seed": K42_PLF,
+            "K_fixed_ours": np.concatenate([d42.extras["fixed_lf_gains"]["K1"],
+                                            d42.extras["fixed_lf_gains"]["K2"]], axis=2)[:, 0, :],
+            "K_fixed_seed": K42_FLF, "step": check_step(m, d42.gains, 1e-3, law="tracking_e", raise_error=False)})
+    out["table_4_2_printed_gains_min_rho2_thm_4_7"] = {
         "plf_column": _try(lambda: plf_analysis(sysd, np.array(K42_PLF)[:, None, :]).gamma2),
         "fixed_column": _try(lambda: plf_analysis(sysd, np.array(K42_FLF)[:, None, :]).gamma2)}
     for name, K in (("printed_plf", K42_PLF), ("printed_fixed", K42_FLF)):
         K = np.array(K)[:, None, :]
-        out["table_4_2"][f"step_{name}"] = check_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3,
-                                                      law="tracking_e", raise_error=False)
+        out[f"step_{name}"] = check_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3,
+                                         law="tracking_e", raise_error=False)
     return out
 
 
-def map_part(outdir: Path, grid: tuple[int, int], workers: int):
+def map_part(outdir: Path, grid: tuple[int, int], workers: int, mode: str = "thesis"):
+    """Fig. 4.1 (a) PLF (Thm 4.3 + Alg. 4.1) and (b) constant LF (Thm 4.1) over (a_d1, a_d2);
+    with the region counts and the points feasible for one and not the other."""
     from controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
     g = {"ad1": np.linspace(1, 3, grid[0]), "ad2": np.linspace(1, 2, grid[1])}
-    res = {}
-    for key, method, title in (("plf", "plf-stabilize", "Thm 4.3 + Alg. 4.1 (PLF)"),
-                               ("fixed", "robust", "Thm 4.1 (constant LF)")):
-        fm = feasibility_map(design_check("lee4_4rule", method), g, workers=workers)
+    res, fms = {}, {}
+    for key, method, title, kw in (("plf", "plf-stabilize", "Thm 4.3 + Alg. 4.1 (PLF)",
+                                    {"mode": mode, "n_samples": 50}),
+                                   ("fixed", "robust", "Thm 4.1 (constant LF)", {})):
+        fm = feasibility_map(design_check("lee4_4rule", method, **kw), g, workers=workers)
         plot_feasibility_map(fm, outdir / f"fig4_1_{key}.png", title=f"(4.30): {title}")
         res[key] = fm.to_dict()
+        fms[key] = fm
+        print(f"Fig. 4.1 {key}: {int(fm.feasible.sum())}/{fm.feasible.size} feasible, {fm.wall_time:.1f} s", flush=True)
+    p, f = fms["plf"].feasible, fms["fixed"].feasible
+    res["summary"] = {"grid": list(grid), "n_points": int(p.size), "plf_feasible": int(p.sum()),
+                      "fixed_feasible": int(f.sum()), "both": int((p & f).sum()),
+                      "plf_only": int((p & ~f).sum()), "fixed_only": int((f & ~p).sum()),
+                      "fixed_only_points": [[float(fms["plf"].axes[0][i]), float(fms["plf"].axes[1][j])]
+                                            for i, j in zip(*np.nonzero(f & ~p))],
+                      "plf_wall_time_s": fms["plf"].wall_time, "fixed_wall_time_s": fms["fixed"].wall_time,
+                      "workers": workers, "plf_mode": mode}
     return res
 
 
@@ -161,7 +193,11 @@ def main(argv=None):
     p.add_argument("--out", default="runs/thesis_ch4")
     p.add_argument("--skip-map", action="store_true")
     p.add_argument("--map-grid", default="5x3", help="points on a_d1 x a_d2 (thesis Fig. 4.1: 11x11)")
+    p.add_argument("--full-map", action="store_true", help="Fig. 4.1 at the thesis's 11 x 11 grid")
+    p.add_argument("--parts", default="pendulum,lee4,map", help="comma-separated subset of pendulum,lee4,map")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--map-mode", choices=("thesis", "first"), default="thesis",
+                   help="Algorithm 4.1 as printed (stop at the first Step-4 failure) or try every factor")
     a = p.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -170,13 +206,19 @@ def main(argv=None):
     def save():   # after every part, so that a long run leaves what it has
         (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
 
-    res["pendulum"] = pendulum_part()
-    save()
-    res["lee4"] = lee4_part()
-    save()
-    if not a.skip_map:
-        nx, ny = (int(v) for v in a.map_grid.lower().split("x"))
-        res["fig_4_1"] = map_part(out, (nx, ny), a.workers)
+    parts = {x.strip() for x in a.parts.split(",") if x.strip()}
+    bad = parts - {"pendulum", "lee4", "map"}
+    if bad:
+        raise ValueError(f"unknown --parts {sorted(bad)}; choose from pendulum, lee4, map")
+    if "pendulum" in parts:
+        res["pendulum"] = pendulum_part()
+        save()
+    if "lee4" in parts:
+        res["lee4"] = lee4_part()
+        save()
+    if "map" in parts and not a.skip_map:
+        nx, ny = (11, 11) if a.full_map else (int(v) for v in a.map_grid.lower().split("x"))
+        res["fig_4_1"] = map_part(out, (nx, ny), a.workers, a.map_mode)
         save()
     print(f"wrote {out / 'results.json'}")
 
