@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .core import Result, item
+from .core import Result, column, item
 
 AR_5, DR_5 = np.array([[0.0, 1.0], [-2.0, -3.0]]), np.array([[0.0], [1.0]])
 # (5.23)/(5.24), Q = 0.1 I, rho^2 = 0.01: the printed X blocks and gains K1_ik, K2_ik
@@ -148,14 +148,18 @@ def _t54(ctx):
                   f"set and no robust certificate with the exact dE term exists; the designs here use dA only ({REF})")
 
 
-@item("ch5-fig5.6", "thesis Figs. 5.6-5.8", "printed PLF gains on MuJoCo (scenario thesis_5.7.1_x0, 1 ms, 3 s): "
-      "max |e| over 2-3 s")
+@item("ch5-fig5.6", "thesis Figs. 5.6-5.8", "printed PLF gains on MuJoCo (scenario thesis_5.7.1_x0, 0.5 ms step, 3 s, "
+      "velocity bounds lifted): max |e| over 2-3 s")
 def _fig56(ctx):
     import envs
     from models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     K1, K2 = np.array(PLF_K1), np.array(PLF_K2)
-    env = envs.make_env("TSFuzzy/TwoLink-v0", scenario="thesis_5.7.1_x0", control_dt=1e-3, t_final=3.0)
+    # the PLF gains' fastest mode is 1846 1/s: h |lambda| = 0.92 <= 1.5 at 0.5 ms (1 ms does not resolve it); the
+    # thesis's own Fig. 5.6 transient leaves the velocity bounds [-5, 5] of the scenario's domain
+    domain = [[-np.pi / 3, np.pi / 3], [-np.inf, np.inf], [-np.pi / 3, np.pi / 3], [-np.inf, np.inf]]
+    env = envs.make_env("TSFuzzy/TwoLink-v0", scenario="thesis_5.7.1_x0", physics_dt=5e-4, control_dt=5e-4,
+                        t_final=3.0, domain=domain)
     try:
         obs, _ = env.reset(seed=0)
         sl = env.unwrapped.obs_slices
@@ -177,8 +181,8 @@ def _fig56(ctx):
     err = float(np.abs(es[ts >= 2.0]).max()) if not term else float("inf")
     return Result("tracks (Figs. 5.6-5.8)", err, ("below", 0.1 * amp),
                   f"'tracks' read as: |e| after 2 s below 10 % of the reference amplitude ({amp:.3f} rad); masses "
-                  f"1 + 0.05 sin 2t / 1 + 0.05 cos 2t, torques w1/w2 ({REF})", details={"terminated": bool(term)})
-
+                  f"1 + 0.05 sin 2t / 1 + 0.05 cos 2t, torques w1/w2, the scenario's 25/15 N m limits ({REF571})",
+                  details={"terminated": bool(term), "per_state": column(np.abs(es[ts >= 2.0]).max(axis=0))})
 
 # ------------------------------------------------------------------ Sec. 5.7.1, the printed PLF point
 AR_581 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
