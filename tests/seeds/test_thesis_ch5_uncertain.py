@@ -153,3 +153,43 @@ def test_fig_5_6_printed_plf_gains_track_on_mujoco(model, printed_run):
     # max |e| over 2-3 s [0.0111, 0.0155, 0.0105, 0.0253], int u'u dt = 658.5 (N m)^2 s
     assert np.all(r["max_abs_e_after_transient"] <= 1.2 * np.array([0.0111, 0.0155, 0.0105, 0.0253]))
     assert r["control_energy"] <= 1.2 * 658.5
+
+
+def _ours():
+    import json
+    from pathlib import Path
+    return json.loads((Path(__file__).parent / "_thesis_ch5_ours.json").read_text())
+
+
+def test_our_gains_certificate_rechecked(model):
+    """Our Algorithm 5.1 gains (stored in _thesis_ch5_ours.json with the fixed-LF X of Thm 5.6 at
+    c = 0, rho^2 = 0.001; step 4, Thm 5.8 with them, passed: scripts/thesis_ch5.py --manipulator,
+    1153 s on the loaded 2-core machine) re-checked here without the solver: the dissipation
+    inequality on the box at 0.001 with the stored X (and not at 1e-6)."""
+    o = _ours()
+    K1, K2 = per_rule(o["K1"]), per_rule(o["K2"])
+    X = {k: np.array(v) for k, v in o["X"].items()}
+    c = check_descriptor_robust(model, K1, K2, X, None, AR, Q, DR, 1e-3, pairing="same", n_samples=200)
+    assert c["passed"] and c["max_eig"] < -9e-4
+    assert not check_descriptor_robust(model, K1, K2, X, None, AR, Q, DR, 1e-6, pairing="same", n_samples=50)["passed"]
+    # ours are high-gain (|K1| up to 2.2e4, like the printed fixed-LF gains), the printed PLF gains are not
+    assert np.abs(o["K1"]).max() == pytest.approx(21943, rel=1e-3) and np.abs(PLF_K1).max() == 820.7
+    lam = descriptor_fastest_mode(model, K1)["lambda_max"]
+    assert lam == pytest.approx(23899, rel=1e-3) and 5e-5 <= required_step(lam) < 1e-4      # 62.8 us
+
+
+def test_fig_5_6_ours_beside_the_printed_plf_gains(model, printed_run):
+    """Same scenario, 3 s, at 50 us (h |lambda|_max = 1.19 <= 1.5 for our gains), 25/15 N m limits.
+    Measured (development machine): ours max |e| over 2-3 s [2.3e-4, 6.0e-4, 1.17e-3, 1.33e-3],
+    int u'u dt = 743.3, vs printed [0.0111, 0.0155, 0.0105, 0.0253], 658.5; bounds 1.2 x measured."""
+    ch5 = _runner()
+    o = _ours()
+    r = ch5.run_5_7_1(np.array(o["K1"]), np.array(o["K2"]), t_final=3.0, physics_dt=5e-5, transient=2.0,
+                      domain=ch5.DOMAIN_5_6)
+    assert r["completed"]
+    ours_e = r["max_abs_e_after_transient"]
+    assert np.all(ours_e <= 1.2 * np.array([2.3e-4, 6.0e-4, 1.17e-3, 1.33e-3]))
+    assert r["control_energy"] <= 1.2 * 743.3
+    # the comparison: ours tracks at least 8x closer after the transient, for at most 1.3x the effort
+    assert np.all(ours_e * 8 < printed_run["max_abs_e_after_transient"])
+    assert r["control_energy"] < 1.3 * printed_run["control_energy"]
