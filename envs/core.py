@@ -332,12 +332,14 @@ class TSFuzzyEnv(gym.Env):
             if a.size != self.n_u:
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
+        al = a.tolist()
         ul = []
-        for v, lo, hi in zip(a.tolist(), self._u_lo_l, self._u_hi_l):
+        for v, lo, hi in zip(al, self._u_lo_l, self._u_hi_l):
             if v - v != 0.0:  # NaN or +-inf
                 raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
             ul.append(hi if v > hi else lo if v < lo else v)
-        u = np.array(ul)  # clipped to the action space; a fresh array, owned by the delay line
+        # clipped to the action space; a fresh array (never the caller's), owned by the delay line
+        u = a.copy() if ul == al else np.array(ul)
         n_f = self.frame_skip
         runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
         k0 = self._kphys
