@@ -6,10 +6,11 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .core import LMIProblem, problem_scale
+from .core import LMIProblem, assemble, problem_scale
 
 __all__ = ["problem_scale", "psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
-           "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "gains_from",
+           "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "UncertainPhi",
+           "uncertain_phi", "rule_independent_terms", "gains_from",
            "model_terms", "operating_point", "feedforward", "trace_of"]
 
 
@@ -96,6 +97,121 @@ def with_uncertainty(rows: list, terms, eps, Y, X) -> list:
     for (M, N1, N2), e in zip(terms, eps):
         rows.append([N1 @ Y + N2 @ X] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
     return rows
+
+
+def rule_independent_terms(model: TSModel, which: str = "MN") -> tuple[bool, ...]:
+    """Per norm-bounded term l: True when its matrices are the same in every rule (``which="MN"``:
+    M_il, N_i1l and N_i2l; ``which="M"``: M_il only).  Exact equality, no tolerance."""
+    nb = model.norm_bounded
+    if nb is None:
+        return ()
+    mats = {"MN": (nb.M, nb.N1, nb.N2), "M": (nb.M,)}[which]
+    return tuple(all(np.array_equal(a[l][i], a[l][0]) for a in mats for i in range(nb.n_rules))
+                 for l in range(nb.n_terms))
+
+
+class UncertainPhi:
+    """One term phi(i, j) of a double sum with norm-bounded uncertainty, kept in two parts so that
+    ``relax.add_double_sum`` can build *sound* pair conditions:
+
+    * ``head``: the lower-triangular block list of the nominal condition, the linear parts of the
+      S-procedure bounds included (eps_l M_il M_il^T in block (0, 0) in Y coordinates);
+    * ``rows``: one S-procedure Schur row per uncertainty term, ``(key, R, e, p)``: R (p x k0, on the
+      first block column) over -e I_p.  The Schur complement is R^T R / e.
+
+    Each term mu_i mu_j He(M_i Delta_i N_ij) of the closed loop has its own bound
+    eps M_i M_i^T + N_ij^T N_ij / eps (Appendix A, eq. A.14/A.19), so a pair condition
+    c_1 phi_a + c_2 phi_b (Tanaka-Wang, Lemma A.1, ...) needs the rows of phi_a and of phi_b
+    *stacked*, each over its own -c e I block (the relaxation lemmas then hold for the Schur
+    complements G_ij).  Summing them entry-wise (the printed eq. 4.6, 2.46, ...) gives
+    (N_a + N_b)^T (N_a + N_b) / (2 e) instead of N_a^T N_a / e + N_b^T N_b / e: weaker, not
+    sufficient when the uncertainty is rule-dependent (tests/controllers/test_robust_pair_soundness.py
+    has a model the printed form certifies whose frozen closed loop is unstable).
+
+    Rows with the same ``key`` (not None) may be summed: the caller gives a key only for a term
+    whose summed rows are exact, e.g. in Y coordinates a term with M_il, N_i1l, N_i2l the same in
+    every rule (then sum_i mu_i M Delta_i N(mu) = M Delta_bar N(mu), ||Delta_bar|| <= 1, one
+    uncertainty with output N(mu) x, and the summed form is its S-procedure bound with
+    eps(mu) = sum_i mu_i eps_i).  ``matrix()`` is the printed one-matrix form."""
+
+    def __init__(self, head: list, rows: list):
+        self.head = head
+        self.rows = rows
+        self._head_matrix = None
+
+    @property
+    def head_size(self) -> int:
+        return int(self.head_matrix().shape[0])
+
+    def head_matrix(self):
+        if self._head_matrix is None:
+            self._head_matrix = assemble(self.head)
+        return self._head_matrix
+
+    def matrix(self):
+        """The printed form: head with every row appended (Schur rows summed when phis are summed)."""
+        blocks = [list(r) for r in self.head]
+        for _, R, e, p in self.rows:
+            blocks.append([R] + [None] * (len(blocks) - 1) + [-e * np.eye(p)])
+        return assemble(blocks)
+
+    @staticmethod
+    def combine(terms, extra=None):
+        """sum_k c_k phi_k with the uncertainty rows stacked (sound), rows of equal ``key`` summed;
+        ``extra`` (head-sized) is added to the head (Liu-Zhang slacks).  terms: [(c, UncertainPhi)]."""
+        head = None
+        merged: dict = {}
+        stacked = []
+        for c, v in terms:
+            if c == 0:
+                continue
+            h = c * v.head_matrix()
+            head = h if head is None else head + h
+            for key, R, e, p in v.rows:
+                if key is None:
+                    stacked.append((c * R, c * e, p))
+                elif key in merged:
+                    R0, e0, _ = merged[key]
+                    merged[key] = (R0 + c * R, e0 + c * e, p)
+                else:
+                    merged[key] = (c * R, c * e, p)
+        if extra is not None:
+            head = head + extra
+        k = head.shape[0]
+        blocks = [[head]]
+        for R, e, p in list(merged.values()) + stacked:
+            k0 = R.shape[1]
+            Rk = R if k0 == k else R @ np.hstack([np.eye(k0), np.zeros((k0, k - k0))])
+            blocks.append([Rk] + [None] * (len(blocks) - 1) + [-e * np.eye(p)])
+        return assemble(blocks)
+
+    def completion_slack(self, delta: float) -> np.ndarray:
+        """Value of X = H + delta I + R^T (E - delta I)^-1 R (H head, R the stacked rows, E their
+        diagonal blocks): if the whole phi <= -2 delta I then X <= -delta I and
+        [[H - X, R^T], [R, -E]] <= -delta I (the Liu-Zhang completion of ``relax``)."""
+        H = self.head_matrix().value
+        X = 0.5 * (H + H.T) + delta * np.eye(H.shape[0])
+        for _, R, e, p in self.rows:
+            Rv = np.asarray(R.value if hasattr(R, "value") else R, dtype=float)
+            Rv = np.hstack([Rv, np.zeros((Rv.shape[0], H.shape[0] - Rv.shape[1]))])
+            ev = float(np.asarray(e.value if hasattr(e, "value") else e).reshape(-1)[0])
+            X = X + Rv.T @ Rv / (ev - delta)
+        return X
+
+
+def uncertain_phi(rows: list, model: TSModel, i: int, eps, Y, X, *, n_aug: int = 0,
+                  repeat_n1: bool = False) -> UncertainPhi:
+    """``with_uncertainty`` for phi(i, j), kept as an ``UncertainPhi`` for ``relax.add_double_sum``:
+    sum_l eps_l M_il M_il^T in block (0, 0) and one row N_i1l Y + N_i2l X over -eps_l I per term;
+    a term whose M, N1, N2 are the same in every rule gets a key (its rows may be summed)."""
+    terms = uncertainty_terms(model, i, n_aug=n_aug, repeat_n1=repeat_n1)
+    common = rule_independent_terms(model, "MN")
+    head = [list(r) for r in rows]
+    for (M, _, _), e in zip(terms, eps):
+        head[0][0] = head[0][0] + e * (M @ M.T)
+    unc = [(("rule-independent term", l) if common[l] else None, N1 @ Y + N2 @ X, e, M.shape[1])
+           for l, ((M, N1, N2), e) in enumerate(zip(terms, eps))]
+    return UncertainPhi(head, unc)
 
 
 def epsilon_vars(prob: LMIProblem, model: TSModel, per_rule: bool, eq: str):

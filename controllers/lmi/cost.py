@@ -29,7 +29,7 @@ from scipy.integrate import quad
 from models.ts_model import TSModel
 
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
-                     uncertainty_terms, weight, with_uncertainty)
+                     uncertain_phi, weight)
 from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
@@ -220,8 +220,8 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         def phi(i, j):
             H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
             rows = [[H], [Sq @ Ie @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
-            if robust:
-                with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
+            if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+                return uncertain_phi(rows, model, i, eps[i], Y, X[j], n_aug=N, repeat_n1=True)
             return assemble(rows)
 
         add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=eq_ii, eq_ij=eq_ij,

@@ -35,7 +35,7 @@ import numpy as np
 from models.ts_model import TSModel
 
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt,
-                     tracking_augmentation, uncertainty_terms, weight, with_uncertainty)
+                     tracking_augmentation, uncertain_phi, weight)
 from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
@@ -86,8 +86,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     def phi(i, j):
         H = he(model.A[i] @ Y + model.B[i] @ W[j])
         rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ model.C[i] @ Y, None, -np.eye(q)]]
-        if robust:
-            with_uncertainty(rows, uncertainty_terms(model, i), eps, Y, W[j])
+        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+            return uncertain_phi(rows, model, i, eps, Y, W[j])
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.34) phi_ii < 0",
@@ -140,8 +140,8 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
     def phi(i, j):
         H = he(Ax[i] @ Y + Bx[i] @ X[j])
         rows = [[H], [Dx[i].T, -p2 * np.eye(nw + nr)], [Sq @ Ie @ Y, None, -np.eye(n)]]
-        if robust:
-            with_uncertainty(rows, uncertainty_terms(model, i, n_aug=N, repeat_n1=True), eps[i], Y, X[j])
+        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+            return uncertain_phi(rows, model, i, eps[i], Y, X[j], n_aug=N, repeat_n1=True)
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.55) phi_ii < 0",

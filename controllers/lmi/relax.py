@@ -27,6 +27,16 @@ their conditions is exact (for Liu-Zhang their slack X_ij stays free in [X_ij] <
 same argument allows).  "tuan" always uses every ordered pair, as Lemma A.1 is stated for r rules,
 and "all_pairs" every pair by definition.
 
+Norm-bounded uncertainty: a theorem whose phi(i, j) carries S-procedure rows returns it as a
+``blocks.UncertainPhi``.  By default (``uncertainty_pairs="sound"``) a pair condition stacks the
+rows of its terms, each over its own -c eps I block, so each term mu_i mu_j M_i Delta_i N_ij keeps its
+own bound eps M_i M_i^T + N_ij^T N_ij / eps and the relaxation lemma applies to the Schur
+complements; rows of a term that is the same in every rule are summed (exact, see
+``UncertainPhi``).  ``uncertainty_pairs="thesis"`` sums the whole matrices entry-wise as the
+thesis prints eq. (2.46), (3.45)-(3.46), (4.5)-(4.6), (4.34)-(4.35), (4.55)-(4.56): the rows of
+(i, j) and (j, i) then share one block row, which is not sufficient for rule-dependent
+uncertainty (tests/controllers/test_robust_pair_soundness.py); kept to reproduce printed numbers.
+
 Each relaxation adds its LMIs to an ``LMIProblem`` with family names that cite the theorem's
 equations (``eq_ii``, ``eq_ij``).  The pair conditions are added ``lazy``: the engine's active
 set imposes them only once a solution violates them (the final point satisfies all of them).
@@ -37,11 +47,13 @@ from typing import Callable
 
 import numpy as np
 
+from .blocks import UncertainPhi
 from .core import Affine, LMIProblem
 
-__all__ = ["RELAXATIONS", "add_double_sum", "max_coactive"]
+__all__ = ["RELAXATIONS", "UNCERTAINTY_PAIRS", "add_double_sum", "max_coactive"]
 
 RELAXATIONS = ("tanaka_wang", "tuan", "tuan_coactive", "liu_zhang", "all_pairs")
+UNCERTAINTY_PAIRS = ("sound", "thesis")
 
 
 def max_coactive(r: int, pairs) -> int:
@@ -74,21 +86,33 @@ def max_coactive(r: int, pairs) -> int:
 
 def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], Affine], *,
                    relaxation: str = "tuan", eq_ii: str = "phi_ii", eq_ij: str = "phi_ij",
-                   pairs=None) -> None:
+                   pairs=None, uncertainty_pairs: str = "sound") -> None:
     """Add finitely many LMIs implying sum_ij mu_i mu_j phi(i, j) < 0 (rules 0-based here).
 
     ``pairs``: set of (i, j), i < j, of rules that can be active together (default: all).
+    ``phi`` returns an affine matrix, or a ``blocks.UncertainPhi`` (norm-bounded uncertainty); for
+    the latter ``uncertainty_pairs`` is "sound" (rows stacked per term, default) or "thesis" (the
+    printed entry-wise sum, not sufficient for rule-dependent uncertainty; see the module docstring).
     """
     if relaxation not in RELAXATIONS:
         raise ValueError(f"unknown relaxation {relaxation!r}; choose one of {RELAXATIONS}")
+    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
     if r < 1:
         raise ValueError(f"need at least one rule, got r={r}")
     cache: dict[tuple[int, int], Affine] = {}
 
     def P(i, j):
         if (i, j) not in cache:
-            cache[(i, j)] = phi(i, j)
+            v = phi(i, j)
+            if isinstance(v, UncertainPhi) and uncertainty_pairs == "thesis":
+                v = v.matrix()
+            cache[(i, j)] = v
         return cache[(i, j)]
+
+    if isinstance(P(0, 0), UncertainPhi):
+        _add_double_sum_uncertain(prob, r, P, relaxation, eq_ii, eq_ij, pairs)
+        return
 
     if relaxation == "all_pairs":
         for i in range(r):
@@ -143,6 +167,81 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], Affine], 
         big = [[X[(i, j)] if j == i else X[(j, i)].T for j in range(i + 1)] for i in range(r)]
         prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<", group=group)
         _liu_zhang_completion(prob, r, P, X, k, group, eq_ii, eq_ij, active)
+
+
+def _add_double_sum_uncertain(prob, r, P, relaxation, eq_ii, eq_ij, pairs):
+    """``add_double_sum`` for ``UncertainPhi`` terms: the same conditions, with each term's
+    S-procedure rows kept apart (``UncertainPhi.combine``).  A single term phi_ii < 0 is its whole
+    matrix (its rows are its own)."""
+    comb = UncertainPhi.combine
+
+    def active(i, j):
+        return pairs is None or (i, j) in pairs
+
+    if relaxation == "all_pairs":
+        for i in range(r):
+            for j in range(r):
+                prob.lmi(f"{eq_ij} (all pairs)", f"i={i + 1},j={j + 1}", P(i, j).matrix(), sense="<", lazy=i != j)
+        return
+    if relaxation != "liu_zhang":
+        for i in range(r):
+            prob.lmi(eq_ii, f"i={i + 1}", P(i, i).matrix(), sense="<")
+    if r == 1:
+        if relaxation == "liu_zhang":
+            prob.lmi(eq_ii, "i=1", P(0, 0).matrix(), sense="<")
+        return
+    if relaxation == "tanaka_wang":
+        for i in range(r):
+            for j in range(i + 1, r):
+                if active(i, j):
+                    prob.lmi(f"{eq_ij} (Tanaka-Wang)", f"i={i + 1},j={j + 1}",
+                             comb([(1.0, P(i, j)), (1.0, P(j, i))]), sense="<", lazy=True)
+    elif relaxation in ("tuan", "tuan_coactive"):
+        c = r if relaxation == "tuan" else max_coactive(r, pairs)
+        fam = eq_ij if relaxation == "tuan" else f"{eq_ij} (Lemma A.1 on co-active rules, c={c})"
+        for i in range(r):
+            for j in range(r):
+                if i == j or c < 2 or (relaxation == "tuan_coactive" and not active(min(i, j), max(i, j))):
+                    continue
+                prob.lmi(fam, f"i={i + 1},j={j + 1}",
+                         comb([(1.0 / (c - 1), P(i, i)), (0.5, P(i, j)), (0.5, P(j, i))]), sense="<", lazy=True)
+    else:  # liu_zhang: slacks on the head (the G_ij of the lemma are the Schur complements on the rows)
+        k = P(0, 0).head_size
+        group = f"liu_zhang {eq_ii}"
+        X = {}
+        for i in range(r):
+            X[(i, i)] = prob.sym(f"slack_X{i + 1}{i + 1}", k)
+            for j in range(i + 1, r):
+                X[(i, j)] = prob.var(f"slack_X{i + 1}{j + 1}", (k, k))
+        for i in range(r):
+            prob.lmi(f"{eq_ii} (Liu-Zhang)", f"i={i + 1}", comb([(1.0, P(i, i))], extra=-X[(i, i)]), sense="<",
+                     group=group)
+            for j in range(i + 1, r):
+                if active(i, j):
+                    prob.lmi(f"{eq_ij} (Liu-Zhang)", f"i={i + 1},j={j + 1}",
+                             comb([(1.0, P(i, j)), (1.0, P(j, i))], extra=-X[(i, j)] - X[(i, j)].T), sense="<=",
+                             lazy=True, group=group)
+        big = [[X[(i, j)] if j == i else X[(j, i)].T for j in range(i + 1)] for i in range(r)]
+        prob.lmi("Liu-Zhang slack [X_ij] < 0", "all", big, sense="<", group=group)
+        delta = prob.margin * prob.scale
+        for i in range(r):
+            prob.lmi(f"{eq_ii} (Liu-Zhang completion: Phi_ii < -2 delta I)", f"i={i + 1}",
+                     P(i, i).matrix() + delta * np.eye(P(i, i).matrix().shape[0]), sense="<", group=group,
+                     shadow=True)
+            for j in range(i + 1, r):
+                if active(i, j):
+                    prob.lmi(f"{eq_ij} (Liu-Zhang completion: Tanaka-Wang pair)", f"i={i + 1},j={j + 1}",
+                             comb([(1.0, P(i, j)), (1.0, P(j, i))]), sense="<", lazy=True, group=group, shadow=True)
+
+        def complete():
+            vals = {}
+            for i in range(r):
+                vals[f"slack_X{i + 1}{i + 1}"] = P(i, i).completion_slack(delta)
+                for j in range(i + 1, r):
+                    vals[f"slack_X{i + 1}{j + 1}"] = np.zeros((k, k))
+            return vals
+
+        prob.add_completion(group, complete, [f"slack_X{i + 1}{j + 1}" for i in range(r) for j in range(i, r)])
 
 
 def _liu_zhang_completion(prob, r, P, X, k, group, eq_ii, eq_ij, active):

@@ -12,6 +12,14 @@ Schur complement is exactly eps_l M_il M_il^T).  Theorem 4.1 shares eps_l over t
 Theorem 2.1 has one diagonal eps_i per rule (``epsilon="per_rule"``).  The conditions are
 homogeneous in (Y, W, eps), so Y >= I normalizes them, and the gain bound max ||W_j|| is
 minimized as in ``stabilize``.
+
+Pair conditions (``uncertainty_pairs``): the printed eq. (4.6)/(2.46) sum Phi_ij + Phi_ji entry-wise,
+so the rows of (i, j) and (j, i) share one block row and their Schur complement is
+(N_ij + N_ji)^T (N_ij + N_ji) / (2 eps); the closed loop's terms mu_i mu_j M_i Delta_i N_ij need
+N_ij^T N_ij / eps + N_ji^T N_ji / eps.  The default "sound" keeps the two rows apart
+(``blocks.UncertainPhi``, ``relax.add_double_sum``); "thesis" is the printed form, not sufficient for
+rule-dependent uncertainty (a 2-rule model it certifies has an unstable frozen closed loop:
+tests/controllers/test_robust_pair_soundness.py).  Terms equal in every rule are summed in both.
 """
 from __future__ import annotations
 
@@ -19,10 +27,10 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import epsilon_names, epsilon_vars, gain_limit, model_terms, uncertainty_terms, with_uncertainty
+from .blocks import epsilon_names, epsilon_vars, gain_limit, model_terms, uncertain_phi
 from .blocks import operating_point as _operating_point
-from .core import LMIProblem, assemble, he
-from .relax import add_double_sum
+from .core import LMIProblem, he
+from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish
 from .stability import _op_extras, _scale, _uncertain_offset, default_decay_rate
 
@@ -31,8 +39,11 @@ __all__ = ["robust_stabilize", "robust_stability_of_gains"]
 
 def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: float | None = None,
                      operating_point=None, relaxation: str = "tuan", gain_limits=None,
-                     solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+                     solver: str = "auto", margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
     """Theorem 4.1 (``epsilon="shared"``) or Theorem 2.1 (``epsilon="per_rule"``).
+
+    ``uncertainty_pairs``: "sound" (default, pair rows kept apart) or "thesis" (printed eq. 4.6/2.46,
+    not sufficient for rule-dependent uncertainty; see the module docstring).
 
     As in ``stabilize``, a decay rate alpha (default ``default_decay_rate``) is required,
     He(A_i Y + B_i W_j) + 2 alpha Y + ... < 0, so that the minimum-gain optimum keeps a margin from
@@ -42,8 +53,12 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     ``bound["uncertain_offset"]`` and is not covered by the certificate."""
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
+    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
     per_rule = epsilon == "per_rule"
     theorem = "Theorem 2.1 (eq. 2.46)" if per_rule else "Theorem 4.1 (eq. 4.5-4.6)"
+    if uncertainty_pairs == "thesis":
+        theorem += ", printed pair form"
     if model.norm_bounded is None:
         raise ValueError(f"robust stabilization needs norm-bounded uncertainty; model {model.name!r} has none")
     model_terms(model, theorem, robust=True, affine=True, operating_point=operating_point)
@@ -62,11 +77,11 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
 
     def phi(i, j):
         rows = [[he(model.A[i] @ Y + model.B[i] @ W[j]) + 2 * alpha * Y]]
-        return assemble(with_uncertainty(rows, uncertainty_terms(model, i), eps[i] if per_rule else eps, Y, W[j]))
+        return uncertain_phi(rows, model, i, eps[i] if per_rule else eps, Y, W[j])
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} phi_ii + 2 alpha Y < 0",
                    eq_ij=f"{'(2.46)' if per_rule else '(4.6)'} pair condition",
-                   pairs=model.rule_base.coactive_pairs())
+                   pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=uncertainty_pairs)
     tk = prob.scalar("gain_bound")
     for j, Wj in enumerate(W):
         prob.lmi("||W_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Wj.T, tk * np.eye(n)]], sense=">=")
@@ -80,23 +95,31 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
         bound["uncertain_offset"] = _uncertain_offset(model, op)
     return finish(sol, model, theorem=theorem, method="robust", law=law, bound=bound,
                   params={"epsilon": epsilon, "decay_rate": alpha, "relaxation": relaxation,
+                          "uncertainty_pairs": uncertainty_pairs,
                           "gain_limits": gain_limits, "operating_point": None if op is None else op["x_d"]},
                   eps=epsilon_names(model, per_rule), extras=extras)
 
 
 def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", relaxation: str = "tanaka_wang",
-                              decay_rate: float = 0.0, solver: str = "auto", margin: float = 1e-7):
+                              decay_rate: float = 0.0, solver: str = "auto", margin: float = 1e-7,
+                              uncertainty_pairs: str = "sound"):
     """Fixed-gain analysis of Theorem 4.1 / 2.1: the given PDC gains K_j (``(r, m, n)``, or one
     ``(m, n)`` gain for every rule) keep the norm-bounded model (4.2) quadratically stable.
 
     Phi_ij of ``robust_stabilize`` with W_j = K_j Y (K fixed, so linear in Y and eps):
     [[He((A_i + B_i K_j) Y) + 2 alpha Y + sum_l eps_l M_il M_il^T, *], [(N_i1l + N_i2l K_j) Y, -eps_l I]]
-    < 0 over the relaxation's pairs, Y >= I (the conditions are homogeneous).  By the S-procedure
+    < 0 over the relaxation's pairs, Y >= I (the conditions are homogeneous).  The pair conditions
+    keep one Schur row (N_i1 + N_i2 K_j) Y per (i, j) (``uncertainty_pairs="sound"``, each term of
+    the double sum has its own S-procedure bound; rows of a term equal in every rule are summed,
+    which is exact); "thesis" sums them as printed (not sufficient in general).  With one gain for
+    every rule Phi_ij = Phi_ii for all j, so the diagonal conditions suffice.  By the S-procedure
     of Appendix A (eq. A.14-A.20) this proves V = x^T Y^-1 x decreasing for every Delta(t) with
     ||Delta|| <= 1.  Returns the verified Solution (``Y``, eps); raises the engine's LMIError when
     not certified."""
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
+    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
     if model.norm_bounded is None:
         raise ValueError(f"robust analysis needs norm-bounded uncertainty; model {model.name!r} has none")
     if not (np.isfinite(decay_rate) and decay_rate >= 0):
@@ -110,39 +133,23 @@ def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", rel
     per_rule = epsilon == "per_rule"
     eq = "(2.46)" if per_rule else "(4.5)"
     theorem = f"{'Theorem 2.1 (eq. 2.46)' if per_rule else 'Theorem 4.1 (eq. 4.5-4.6)'}, fixed gains (analysis)"
+    if uncertainty_pairs == "thesis":
+        theorem += ", printed pair form"
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
     eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
     common = bool(np.all(Ks == Ks[0]))
-    pairs = model.rule_base.coactive_pairs()
 
-    def cond(ij):
-        """He(sum over (i, j) in ij of (A_i + B_i K_j) Y) + 2 alpha |ij| Y + sum eps M_i M_i^T, with
-        one Schur row (N_i1 + N_i2 K_j) Y per (i, j) kept apart (each term of the double sum gets
-        its own S-procedure bound, so the pair condition implies the weighted sum)."""
-        top = 0
-        rows = []
-        for i, j in ij:
-            top = top + he((model.A[i] + model.B[i] @ Ks[j]) @ Y) + 2 * float(decay_rate) * Y
-        for i, j in ij:
-            for l, (M, N1, N2) in enumerate(uncertainty_terms(model, i)):
-                e = eps[i][l] if per_rule else eps[l]
-                top = top + e * (M @ M.T)
-                rows.append(((N1 + N2 @ Ks[j]) @ Y, e, M.shape[1]))
-        blocks = [[top]]
-        for k, (row, e, p) in enumerate(rows):
-            blocks.append([row] + [None] * k + [-e * np.eye(p)])
-        return assemble(blocks)
+    def phi(i, j):
+        rows = [[he((model.A[i] + model.B[i] @ Ks[j]) @ Y) + 2 * float(decay_rate) * Y]]
+        return uncertain_phi(rows, model, i, eps[i] if per_rule else eps, Y, Ks[j] @ Y)
 
-    for i in range(r):
-        prob.lmi(f"{eq} Phi_ii < 0 (K fixed)", f"i={i + 1}", cond([(i, i)]), sense="<")
-    if not common:  # Tanaka-Wang pairs Phi_ij + Phi_ji < 0 over the co-active pairs
-        if relaxation != "tanaka_wang":
-            raise ValueError(f"robust_stability_of_gains supports relaxation='tanaka_wang' only, got {relaxation!r}")
+    if common:
         for i in range(r):
-            for j in range(i + 1, r):
-                if pairs is None or (i, j) in pairs:
-                    prob.lmi(f"{eq} Phi_ij + Phi_ji < 0 (K fixed, Tanaka-Wang)", f"i={i + 1},j={j + 1}",
-                             cond([(i, j), (j, i)]), sense="<")
+            prob.lmi(f"{eq} Phi_ii < 0 (K fixed)", f"i={i + 1}", phi(i, i).matrix(), sense="<")
+    else:
+        add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} Phi_ii < 0 (K fixed)",
+                       eq_ij=f"{eq} pair condition (K fixed)", pairs=model.rule_base.coactive_pairs(),
+                       uncertainty_pairs=uncertainty_pairs)
     return prob.solve(solver)

@@ -30,8 +30,8 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt, trace_of, uncertainty_terms,
-                     weight, with_uncertainty)
+from .blocks import (epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt, trace_of, uncertain_phi,
+                     uncertainty_terms, weight)
 from .blocks import operating_point as _operating_point
 from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
 from .relax import add_double_sum
@@ -84,7 +84,7 @@ def _stab_problem(model: TSModel, relaxation: str, theorem: str, alpha=None, inp
             F = F + 2 * alpha * Y
         if not robust:
             return F
-        return assemble(with_uncertainty([[F]], uncertainty_terms(model, i), eps, Y, X[j]))
+        return uncertain_phi([[F]], model, i, eps, Y, X[j])   # rows kept per (i, j) in the pairs
 
     name = "He(A_i Y + B_i X_i)" + (" + 2 alpha Y" if alpha is not None else "")
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{name} < 0",
@@ -220,8 +220,8 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
 
     def phi(i, j):
         rows = [[he(model.A[i] @ Y + model.B[i] @ X[j])], [Sq @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
-        if robust:
-            with_uncertainty(rows, uncertainty_terms(model, i), eps[i], Y, X[j])
+        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+            return uncertain_phi(rows, model, i, eps[i], Y, X[j])
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="cost phi_ii < 0", eq_ij="cost pair condition",
