@@ -182,7 +182,7 @@ def rollout_benchmark(source, *, duration: float = 20.0, repeats: int = 3, sweep
 
     say = log or (lambda *_: None)
     src = source
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=duration)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", t_final=duration)
     env, policy, _, _ = prepare(cfg, src)
     res: dict[str, Any] = {"duration": duration, "physics_dt": env.unwrapped.physics_dt,
                            "control_dt": env.unwrapped.control_dt, "steps": env.unwrapped.max_steps}
@@ -232,7 +232,7 @@ def rollout_benchmark(source, *, duration: float = 20.0, repeats: int = 3, sweep
         e.close()
     with tempfile.TemporaryDirectory() as tmp:
         fps = 30.0
-        vcfg = dataclasses.replace(cfg, duration=(video_frames - 1) / fps)
+        vcfg = dataclasses.replace(cfg, t_final=(video_frames - 1) / fps)
         env, policy, _, _ = prepare(vcfg, src, video={"width": size, "height": size})
         rec = VideoRecorder(env, Path(tmp) / "bench.mp4", fps=fps, title="bench")
         t0 = time.perf_counter()
