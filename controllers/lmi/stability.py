@@ -30,8 +30,8 @@ import numpy as np
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt, trace_of, uncertain_phi,
-                     uncertainty_terms, weight)
+from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt,
+                     rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
 from .blocks import operating_point as _operating_point
 from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
 from .relax import add_double_sum
@@ -321,10 +321,11 @@ def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6, ro
         for (M, N1, N2), e in zip(terms, eps):
             Nij = N1 + N2 @ K[j]
             F = F + e * (Nij.T @ Nij)
-        rows = [[F]]
-        for (M, _, _), e in zip(terms, eps):
-            rows.append([M.T @ P] + [None] * (len(rows) - 1) + [-e * np.eye(M.shape[1])])
-        return assemble(rows)
+        # rows M_il^T P kept per (i, j) in the pair conditions (relax.add_double_sum); summed only for
+        # an M_l common to the rules (then the summed row is exact)
+        common = rule_independent_terms(model, "M")
+        return UncertainPhi([[F]], [(("M", l) if common[l] else None, M.T @ P, e, M.shape[1])
+                                    for l, ((M, _, _), e) in enumerate(zip(terms, eps))])
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="G_ii' P + P G_ii < 0",
                    eq_ij="G_ij' P + P G_ij pair condition", pairs=model.rule_base.coactive_pairs())

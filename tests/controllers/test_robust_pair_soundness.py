@@ -202,3 +202,49 @@ def test_uncertainty_pairs_bad_value():
         robust_stabilize(_counter_model(), uncertainty_pairs="printed")
     with pytest.raises(ValueError, match="uncertainty_pairs"):
         robust_stability_of_gains(_counter_model(), np.stack([K_CEX, -K_CEX]), uncertainty_pairs="x")
+
+
+def _transposed_model():
+    """The counter-example transposed (A^T, B'_i = +-k^T, gains +-b^T, M'_i = N_i^T, N'_i = M_i^T): the
+    closed loops are the transposes (same eigenvalues), the sign is now in M'_2 = -n^T, and the
+    P-coordinate analysis rows M_i'^T P (eq. A.13-A.14) of (1, 2) and (2, 1) cancel when summed; its
+    printed P-form is the printed Y-form of the original with P = Y."""
+    nb = NormBounded((np.stack([N_CEX.T, -N_CEX.T]),), (np.stack([M_CEX.T, M_CEX.T]),), (np.zeros((2, 1, 1)),))
+    model = TSModel(name="pair_cex_t", rule_base=RB, A=np.stack([A_CEX.T, A_CEX.T]), B=np.stack([K_CEX.T, -K_CEX.T]),
+                    norm_bounded=nb)
+    return model, np.stack([B_CEX.T, -B_CEX.T])
+
+
+def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
+    from controllers.lmi.blocks import UncertainPhi
+    from controllers.lmi.core import LMIProblem, he
+    from controllers.lmi.relax import add_double_sum
+    from controllers.lmi.stability import analyze_quadratic
+
+    model, K = _transposed_model()
+    Acl = closed_loop(model, K, np.array([0.5, 0.5]), np.array([[-1.0], [1.0]]))
+    assert np.linalg.eigvals(Acl).real.max() == pytest.approx(0.0659, abs=5e-5)   # same loop as before
+
+    def printed(uncertainty_pairs):
+        prob = LMIProblem("P-form analysis", scale=2.0, margin=1e-7)
+        P = prob.sym("P", 2)
+        prob.lmi("P >= I", "P", P - np.eye(2), sense=">=")
+        e = prob.scalar("eps")
+        prob.lmi("eps > 0", "eps", [[e]], sense=">")
+        nb = model.norm_bounded
+
+        def phi(i, j):
+            Nij = nb.N1[0][i] + nb.N2[0][i] @ K[j]
+            F = he((model.A[i] + model.B[i] @ K[j]).T @ P) + e * (Nij.T @ Nij)
+            return UncertainPhi([[F]], [(None, nb.M[0][i].T @ P, e, 1)])
+
+        add_double_sum(prob, 2, phi, relaxation="tanaka_wang", uncertainty_pairs=uncertainty_pairs)
+        return prob.solve("auto")
+
+    sol = printed("thesis")                      # rows (M_1 + M_2)^T P = 0: certified
+    worst, _, _ = worst_derivative(model, K, sol["P"])
+    assert worst > 0.05
+    with pytest.raises(InfeasibleDesign):
+        printed("sound")
+    with pytest.raises(InfeasibleDesign):
+        analyze_quadratic(model, K)              # the library's analysis (robust by default)
