@@ -120,13 +120,16 @@ class EpisodeConfig(_Fields):
     __doc__ = _Fields.__doc__ + """
     The deprecated field names of :data:`RENAMED` are accepted as keywords (converted, with a
     ``DeprecationWarning``; given with the new name as well, the old one wins, so that
-    ``dataclasses.replace(cfg, duration=2.0)`` works) and read back as properties.
+    ``dataclasses.replace(cfg, duration=2.0)`` works; ``None`` sets nothing) and read back as
+    properties.
     """
 
     def __init__(self, *args: Any, **kw: Any) -> None:
         for old, (new, factor) in RENAMED.items():
             if old in kw:
                 v = kw.pop(old)
+                if v is None:  # passed through from a signature: sets nothing
+                    continue
                 warnings.warn(f"EpisodeConfig({old}=...) is deprecated: use {new}="
                               + ("..." if factor == 1.0 else f"... (s; {old} / {factor:g})"),
                               DeprecationWarning, stacklevel=2)
