@@ -23,6 +23,20 @@ Writes results.json (and fig5_1.png, fig5_6_8.png):
    controllers.stepsize), with the actuator limits of the scenario (25/15 N m) and lifted (the
    thesis's figures are unsaturated), velocity bounds of the episode's domain lifted (``DOMAIN_5_6``):
    tracking error after the transient, control effort.
+
+Measured on the 2-core development machine (heavily shared; MuJoCo, semi-implicit Euler):
+
+* printed PLF point: S(nu) >= 27.92; (5.66) on 16 vertices + 200 samples holds at rho^2 = 1e-3
+  (lambda_max -9.84e-4) and 1e-4, fails at 1e-5; (5.79) fails for every (l, i) (lambda_min from
+  -3.8e4 to -5.6e6).  Printed PLF gains pass Thm 5.6 for given gains on the full box at 1e-3.
+* fastest modes |eig E^-1 (A + B K1)|: printed PLF 1846 1/s (step <= 0.81 ms), printed fixed-LF
+  45573 1/s (<= 33 us), ours 23899 1/s (<= 63 us).
+* Algorithm 5.1, rho^2 = 0.001: c = 0 passes (Thm 5.6 9.3 s, Thm 5.8 1153 s wall under load;
+  sample check lambda_max -9.2e-4); our |K1| up to 2.19e4 (printed PLF: 821, printed fixed-LF: 4.3e4).
+* two_link/thesis_5.7.1_x0, 20 s, transient 2 s, limits 25/15 N m (unsaturated in brackets):
+  printed PLF at 0.5 ms: max |e| [0.0165, 0.0185, 0.0146, 0.0253], int u'u dt 4139 (6009);
+  printed fixed-LF at 20 us: [0.0036, 0.0037, 0.0039, 0.0039], 4360 (3.87e5; |u(0)| 5.0e4/5.2e4);
+  ours at 50 us: [3.4e-4, 6.4e-4, 1.25e-3, 1.33e-3], 4291 (7.7e4; |u(0)| 1.4e4/1.9e4).
 """
 from __future__ import annotations
 
