@@ -19,6 +19,7 @@ fig4_1_fixed.png (the stabilization region over (a_d1, a_d2) in [1, 3] x [1, 2])
 3. Pendulum (4.81), Sec. 4.5.2: min rho^2 fixed (Thm 4.6, a1 = 0.001, a2 = 10) and PLF
    (readings (A), (B)); Table 4.2 at rho^2 = 0.05 (both modes); the printed gains under Thm 4.7.
 4. Fig. 4.1: ``controllers.lmi.feasibility_map`` with Thm 4.3 + Alg. 4.1 vs Thm 4.1.
+   Figs. 4.6-4.9 (``--parts scenario``): our PLF design on MuJoCo for 15 s, its bound checked.
 5. The physics step each design needs (``controllers.stepsize``).
 """
 from __future__ import annotations
@@ -163,6 +164,53 @@ def pendulum_part():
     return out
 
 
+def scenario_part(t_final: float = 15.0):
+    """Figs. 4.6-4.9 on MuJoCo (cartpole/thesis_4.5.2, x0 = [pi/3, 0], 15 s) with our PLF design at
+    rho^2 = 0.05: Algorithm 4.2's final iteration as printed (Step 3 on the factor-0.05 box, Step 4
+    on the full box) and, beside it, the full-box Step-3 gains; int e'Qe against the bound
+    rho^2 int |w~|^2 + max_nu x~0' P(nu) x~0, the late error and the peak input."""
+    import itertools
+
+    import envs
+    from controllers.lmi import hinf_tracking
+    from controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
+    from models.library import get_model
+    m = get_model("pendulum_2rule")
+    Q = 100 * np.eye(2)
+    sysd = plf_system(m, "tracking", Q=Q, Ar=AR_482, Dr=DR_482)
+    out = {}
+    for factor in (0.05, 1.0):
+        f = hinf_tracking(shrunk_model(m, factor), AR_482, Q, Dr=DR_482, rho2=0.05, robust=True,
+                          gain_limits=(0.001, 10.0))
+        K = np.concatenate([f.gains["K1"], f.gains["K2"]], axis=2)
+        an = plf_analysis(sysd, K, gamma2=0.05)
+        env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=t_final)
+        obs, _ = env.reset(seed=0)
+        sl = env.unwrapped.obs_slices
+        xt0 = np.concatenate([obs[sl["x"]] - obs[sl["x_r"]], obs[sl["x_r"]]])
+        Je = Jw = umax = 0.0
+        es = []
+        while True:
+            x, xr = obs[sl["x"]], obs[sl["x_r"]]
+            Kmu = np.einsum("i,imn->mn", m.memberships(x), K)
+            u = Kmu[:, :2] @ (x - xr) + Kmu[:, 2:] @ xr
+            obs, _, term, trunc, info = env.step(u)
+            e = info["e"]
+            es.append(e)
+            umax = max(umax, float(np.abs(u).max()))
+            Je += float(e @ Q @ e) * 1e-3
+            Jw += (float(np.sum(np.square(info["w"]))) + (5.0 * np.sin(info["t"])) ** 2) * 1e-3
+            if term or trunc:
+                break
+        es = np.array(es)
+        V0 = max(xt0 @ (an.P0 + np.tensordot(v, an.Pl, axes=1)) @ xt0 for v in itertools.product([-1.0, 1.0], repeat=3))
+        out[f"factor_{factor}"] = {"K": K[:, 0, :], "t_end": info["t"], "terminated": bool(term),
+                                   "termination": info.get("termination"), "int_eQe": Je, "bound": 0.05 * Jw + V0,
+                                   "late_abs_e_max_after_3s": np.abs(es[3000:]).max(axis=0) if len(es) > 3000 else None,
+                                   "u_max": umax}
+    return out
+
+
 def map_part(outdir: Path, grid: tuple[int, int], workers: int, mode: str = "thesis"):
     """Fig. 4.1 (a) PLF (Thm 4.3 + Alg. 4.1) and (b) constant LF (Thm 4.1) over (a_d1, a_d2);
     with the region counts and the points feasible for one and not the other."""
@@ -194,7 +242,8 @@ def main(argv=None):
     p.add_argument("--skip-map", action="store_true")
     p.add_argument("--map-grid", default="5x3", help="points on a_d1 x a_d2 (thesis Fig. 4.1: 11x11)")
     p.add_argument("--full-map", action="store_true", help="Fig. 4.1 at the thesis's 11 x 11 grid")
-    p.add_argument("--parts", default="pendulum,lee4,map", help="comma-separated subset of pendulum,lee4,map")
+    p.add_argument("--parts", default="pendulum,lee4,scenario,map",
+                   help="comma-separated subset of pendulum,lee4,scenario,map")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--map-mode", choices=("thesis", "first"), default="thesis",
                    help="Algorithm 4.1 as printed (stop at the first Step-4 failure) or try every factor")
@@ -207,14 +256,17 @@ def main(argv=None):
         (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
 
     parts = {x.strip() for x in a.parts.split(",") if x.strip()}
-    bad = parts - {"pendulum", "lee4", "map"}
+    bad = parts - {"pendulum", "lee4", "map", "scenario"}
     if bad:
-        raise ValueError(f"unknown --parts {sorted(bad)}; choose from pendulum, lee4, map")
+        raise ValueError(f"unknown --parts {sorted(bad)}; choose from pendulum, lee4, map, scenario")
     if "pendulum" in parts:
         res["pendulum"] = pendulum_part()
         save()
     if "lee4" in parts:
         res["lee4"] = lee4_part()
+        save()
+    if "scenario" in parts:
+        res["scenario_fig_4_9"] = scenario_part()
         save()
     if "map" in parts and not a.skip_map:
         nx, ny = (11, 11) if a.full_map else (int(v) for v in a.map_grid.lower().split("x"))
