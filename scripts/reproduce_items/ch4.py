@@ -15,6 +15,25 @@ K41_FLF = np.array([[-124.7, -1472, 604.2, 99.60], [-124.5, -1469, 603.3, 99.44]
                     [-105.4, -1238, 506.7, 83.60], [-107.6, -1265, 517.7, 85.42]])[:, None, :]
 # Table 4.2 (rho^2 = 0.05), PLF: [K1i | K2i] per rule
 K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
+def sym(rows):
+    """Symmetric matrix from its printed lower triangle."""
+    n = len(rows)
+    M = np.zeros((n, n))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            M[i, j] = M[j, i] = v
+    return M
+
+
+# Table 4.1 text, p. 88: P(theta) of the PLF design at gamma^2 = 0.1
+P41 = (sym([[0.1814], [1.6846, 23.09], [-0.6131, -9.4643, 4.2464], [-0.1211, -1.873, 0.8597, 0.263]]),
+       1e-6 * sym([[-0.743], [-7.247, 25.319], [3.6347, 20.19, 93.15], [0.5971, -0.992, 10.07, 5004]]),
+       sym([[0.0202], [0.2603, 3.0825], [-0.0986, -1.3846, 0.6414], [-0.0196, -0.2604, 0.12, 0.0191]]))
+# Table 4.2 text, p. 94: P(theta) of the PLF tracking design at rho^2 = 0.05
+P42 = (sym([[791.26], [2.5845, 0.9442], [-0.4872, 0.0088, 0.3973], [1.7213, 0.00528, 0.0843, 0.1047]]),
+       sym([[-19.747], [-0.00658, 0], [-1.6611, -0.00658, 0.01407], [0.03455, 0, -0.00262, 0.00297]]),
+       sym([[4.9563], [0, -0.00216], [-0.3686, 0, -0.0002], [-0.4591, -0.00216, -0.00024, -0.00103]]),
+       sym([[-119.09], [0, 0], [-0.8038, 0, 0.0155], [-0.3571, 0, -0.0014, 0.001275]]))
 PUBLISHED = {"fixed_gamma2": 0.087, "plf_gamma2": 0.076, "fixed_rho2": 0.0326, "plf_rho2": 0.01,
              "table41_gamma2": 0.1, "table42_rho2": 0.05}
 REF = "tests/seeds/test_thesis_ch4.py"
@@ -238,3 +257,20 @@ def _fig49(ctx):
                   f"'tracks' read as: |e| after 3 s below 10 % of the reference amplitude bound {amp:.3f} "
                   "(the fixed-LF gains need <= 0.27 ms by controllers.stepsize; tests/seeds/test_thesis_ch4.py)",
                   details={"terminated": bool(term), "t_end": float(ts[-1])})
+
+
+for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38)"),
+                                        ("4.2", _pend, P42, K42_PLF, 0.05, "(4.69)-(4.70)")):
+    def _printed_P(ctx, system=_sys, P=_P, K=_K, level=_level, eq=_eq, tab=_tab):
+        from controllers.lmi.parametric import check_plf
+        _, sysd = system(ctx)
+        c = check_plf(sysd, K, P[0], np.stack(P[1:]), level, n_samples=100)
+        extra = ("; the worst vertex (theta = (1, 1, 1), rate (-4, -4, -4), rule 2) reaches +5.7, and our own certificate "
+                 "for the same gains rounded to 3 digits keeps its margin: not a rounding effect") if tab == "4.2" else ""
+        return Result(f"P(theta) certifies {level:g}", float(c["max_eig_condition"]), ("below", 0.0),
+                      f"the printed P(theta) with the printed PLF gains violates {eq} at sampled points of the box "
+                      f"(P(theta) > 0 holds: lambda_min {c['min_eig_P']:.3g}){extra} ({REF})",
+                      details={"min_eig_P": float(c["min_eig_P"]), "n_samples": int(c["n_samples"])})
+    item(f"table{_tab}-printed-P", f"thesis Table {_tab}", f"printed P0..P{len(_P) - 1} with the printed PLF gains at "
+         f"level {_level:g}: largest lambda_max of the blended condition (numpy, 100 samples + vertices)",
+         quick=True)(_printed_P)
