@@ -90,8 +90,9 @@ def uncertainty_terms(model: TSModel, i: int, n_aug: int = 0, repeat_n1: bool = 
 def with_uncertainty(rows: list, terms, eps, Y, X) -> list:
     """Add one rule's norm-bounded uncertainty to a lower-triangular block list (in place):
     sum_l eps_l M_l M_l^T to block (0, 0) and the Schur rows [N1_l Y + N2_l X, 0, ..., -eps_l I]
-    -- the S-procedure bound of Appendix A (eq. A.14/A.19) in Y coordinates, used by eq. (2.46),
-    (3.50), (4.5), (4.34) and (4.55)."""
+    -- the S-procedure bound of Appendix A (eq. A.14/A.19) in Y coordinates, as eq. (2.46), (3.50),
+    (4.5), (4.34) and (4.55) print it.  One matrix per phi(i, j): summed in pair conditions it is the
+    printed (not sufficient) form; the theorems use ``uncertain_phi`` instead."""
     for (M, _, _), e in zip(terms, eps):
         rows[0][0] = rows[0][0] + e * (M @ M.T)
     for (M, N1, N2), e in zip(terms, eps):
