@@ -133,5 +133,5 @@ def check_memory(need: int, how: str, what: str = "the episode", available: int 
     free = available_memory() if available is None else available
     if free is not None and need > free:
         raise ValueError(f"{what} needs about {fmt_bytes(need)} of memory ({how}), but only {fmt_bytes(free)} "
-                         "is available: shorten --duration, lengthen --control-dt-ms or use fewer --workers")
+                         "is available: shorten --t-final, lengthen --control-dt or use fewer --workers")
 

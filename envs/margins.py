@@ -318,7 +318,7 @@ def margin(probe: Callable[[Sequence[Mapping[str, float]]], list], parameter: st
     lattice ``start + k * resolution`` (module docstring).
 
     ``probe(points) -> metrics`` (an :class:`EnvProbe` / :class:`FactoryProbe`); ``parameter`` a
-    grid field (``delay_ms``, ``mass``, ``mass.<body>``, ``disturbance_gain``, ...); ``fixed``
+    grid field (``delay`` in s, ``mass``, ``mass.<body>``, ``disturbance_gain``, ...); ``fixed``
     other fields held at a value.  The criterion is assumed to switch once (hold up to the
     margin, fail beyond); the bracket is exact for that assumption and the probes are returned
     so it can be checked.  ``resolution`` defaults to one physics step for delays, else 1e-3 of
@@ -418,7 +418,7 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
 
     at most ``max_evals`` further evaluations for the scipy methods (``levels`` is theirs
     unused).  Every point is clipped to the box and delays are snapped to ``steps[field]``
-    (default one physics step for ``delay_ms``); repeated points are evaluated once.  A diverged
+    (default one physics step for ``delay``, s, or ``delay_ms``); repeated points are evaluated once.  A diverged
     point (+inf) is seen by the optimizers as -1e30 and recorded as inf.  Deterministic for a
     seed: the points depend only on the box, the settings and the values found.  ``nominal``
     (a point) is evaluated too, for the ratio worst / nominal.
@@ -444,8 +444,8 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
     steps = dict(steps or {})
     h = getattr(probe, "physics_dt", None)
     for name, _, _ in axes:
-        if name == "delay_ms" and name not in steps and h:
-            steps[name] = h * 1e3
+        if name in ("delay", "delay_ms") and name not in steps and h:
+            steps[name] = h * (1e3 if name == "delay_ms" else 1.0)
     seen: dict[tuple, float] = {}
     order: list = []
     n0 = getattr(probe, "episodes", 0)

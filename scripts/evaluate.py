@@ -2,15 +2,17 @@
 """Sweep designs over a grid of perturbations: episodes in parallel, certificate vs. measured.
 
     python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr]
-                               --grid mass=0.8:1.2:5 --grid delay_ms=0:40:5 [--episodes N]
+                               --grid mass=0.8:1.2:5 --grid delay=0:0.04:5 [--episodes N]
                                [--workers W] --out DIR [set-up flags]
 
 Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up flags:
   mass                 scale of every perturbable body's mass     mass.<body>   one body's
-  delay_ms / delay     input delay (ms / s)                       noise_std     measurement noise
-  disturbance_gain     disturbance gain (needs --disturbance)     control_dt_ms control period
-  duration             episode length, s                          init_noise    x(0) noise
-  x0.<i>               initial-state component i                  param.<name>  plant parameter
+  delay                input delay, s                             noise         measurement noise std
+  disturbance_gain     disturbance gain (needs --disturbance)     control_dt    control period, s
+  t_final              episode length, s                          init_noise    x(0) noise
+  x0.<i>               initial-state component i                  params.<name> plant parameter
+  (the older spellings delay_ms, noise_std, control_dt_ms, duration, param.<name> still work,
+  with a DeprecationWarning: envs/config.py has the table)
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
 Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up

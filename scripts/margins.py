@@ -3,7 +3,7 @@
 worst case over a perturbation box.
 
     python scripts/margins.py ENV_ID --design a.json [--design b.json] [--gain "[[...]]" --model NAME]
-        [--parameter delay_ms|mass|mass.<body>|disturbance_gain ...] [--start 0] --limit 40 [--resolution 1]
+        [--parameter delay|mass|mass.<body>|disturbance_gain ...] [--start 0] --limit 0.04 [--resolution 1e-3]
         [--criterion converged|decaying|not_diverged|certificate|error<=B|energy<=B]
         [--theorem both|quadratic|robust] [--energy-bound B]
         [--worst-case FIELD=lo:hi ...] [--performance J_ratio|METRIC] [--mesh 3] [--levels 2]
@@ -15,7 +15,8 @@ given once for all or once per parameter), the furthest value from --start towar
 which the criterion holds, on a lattice of --resolution (one physics step for delays by default),
 with the bracket [held, failed].  A --limit below --start searches downwards (lighter masses).
 Certified (controllers.margins), with the design's gains fixed (K1 for a tracking law):
-delay_ms -- the largest tau_bar of seed 003 eq. (18) (rows 1-4, (21)), best over a few (d2, d3);
+delay (s; the deprecated spelling delay_ms is in ms, as in --grid) -- the largest tau_bar of seed 003
+eq. (18) (rows 1-4, (21)), best over a few (d2, d3);
 mass -- every mass times s in [1, s] (or [s, 1]): quadratic stability of the B_i / s models
 (--theorem quadratic) and Thm 4.1 over the box as norm-bounded uncertainty (robust);
 mass.<body> -- one body, Thm 4.1 over the box from the plant's equations at the rule centres
@@ -50,8 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--gain", action="append", default=[], metavar="K",
                    help="a regulation gain u = K x as [[...], ...] (repeatable); with --model for its certificate")
     g.add_argument("--model", help="library model to certify --gain against (e.g. two_link_9rule)")
-    g.add_argument("--parameter", action="append", default=[], help="searched grid field (repeatable; default "
-                   "delay_ms)")
+    g.add_argument("--parameter", action="append", default=[], help="searched grid field, named as in --grid "
+                   "(repeatable; default delay, in s)")
     g.add_argument("--start", type=float, action="append", default=[], help="where the criterion should hold "
                    "(default 0 for delays, 1 for mass and gains); once, or once per --parameter")
     g.add_argument("--limit", type=float, action="append", default=[], help="where to stop searching (required "
@@ -107,10 +108,13 @@ def _certified(parameter, model, K, start, limit, *, theorem="both", energy_boun
     """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies)."""
     from controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
 
-    if parameter == "delay_ms":
-        c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 40.0) / 4e3), rel_tol=1e-2, d_grid=D_GRID)
+    if parameter in ("delay", "delay_ms"):
+        to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
+        c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 0.04 / to_s) * to_s / 4), rel_tol=1e-2,
+                                   d_grid=D_GRID)
         d = c.to_dict()
         d["value_ms"] = None if c.value is None else c.value * 1e3
+        d["value_in_unit"] = None if c.value is None else c.value / to_s  # in the searched parameter's unit
         d["label"] = "seed 003 eq. (18)"
         return [d]
     if parameter == "mass" or parameter.startswith("mass."):
@@ -161,7 +165,7 @@ def _plot(rows, path: Path) -> None:
                 ax.axvline(hi, color="tab:red", lw=1, label=f"fails at {hi:g}")
         for c, ls in zip(r.get("certified") or [], ("--", ":", "-.")):
             if c.get("value") is not None:
-                v = c["value_ms"] if "value_ms" in c else c["value"]
+                v = c.get("value_in_unit", c["value"])
                 ax.axvline(v, color="tab:blue", ls=ls, label=f"certified {v:.4g} ({c['label']})")
         ax.set_yticks([])
         ax.set_title(f"{label}: {parameter}", fontsize=9)
@@ -194,7 +198,7 @@ def main(argv=None) -> int:
     if not sources:
         raise ValueError("nothing to evaluate: give --design, --baseline or --gain")
     box = _box(args.worst_case)
-    params = args.parameter or ["delay_ms"]
+    params = args.parameter or ["delay"]
     if not args.limit and not box:
         raise ValueError("give --limit (the margin search) and/or --worst-case boxes")
     if args.limit:
@@ -239,7 +243,7 @@ def main(argv=None) -> int:
             lo, hi = m["bracket"]
             certs = e.get("certified") or [{}]
             for k, c in enumerate(certs):
-                v = c.get("value_ms", c.get("value")) if c else None
+                v = c.get("value_in_unit", c.get("value")) if c else None
                 cv = _fmt(v)
                 if c and v is not None and c["bracket"][1] is None:   # certified up to the search limit
                     cv = ("<=" if str(c.get("parameter", "")).endswith("_down") else ">=") + cv

@@ -66,3 +66,17 @@ def test_margins_cli_needs_a_search(margins_cli, tmp_path):
                           "--parameter", "mass.link1", "--limit", "1", "--limit", "2", "--out", str(tmp_path / "x")])
     with pytest.raises(ValueError, match="FIELD=lo:hi"):
         margins_cli.main(["TSFuzzy/TwoLink-v0", "--gain", K23, "--worst-case", "mass", "--out", str(tmp_path / "x")])
+
+
+def test_margins_cli_delay_in_seconds_is_the_grid_name_with_its_certificate(margins_cli, tmp_path):
+    """--parameter delay (s, as in --grid) searches and certifies the same margin as delay_ms did:
+    seed 003 eq. (18) certifies K(23) up to 11.17 ms (controllers.margins)."""
+    out = tmp_path / "d"
+    rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "0.3",
+                           "--gain", K23, "--model", "two_link_9rule", "--parameter", "delay", "--limit", "0.004",
+                           "--resolution", "0.002", "--criterion", "not_diverged", "--out", str(out)])
+    assert rc == 0
+    m = json.loads((out / "margins.json").read_text())["designs"]["gain1"]["margins"]["delay"]
+    (c,) = m["certified"]
+    assert c["value"] == pytest.approx(0.01117, rel=0.02) and c["value_in_unit"] == c["value"]
+    assert m["measured"]["bracket"] == [0.004, None]
