@@ -14,15 +14,11 @@ from models.ts_model import TSModel
 from models.uncertainty import NormBounded, Parametric
 
 from ..blocks import hurwitz, weight
-from ..core import (
-    LMIProblem,
-    SolveInfo,
-    assemble,
-    he,
-)
+from ..core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he
 
 __all__ = [
     "PLFAnalysis",
+    "PLFLevelCheck",
     "PLFSystem",
     "box_vertices",
     "check_plf",
@@ -187,26 +183,21 @@ _EQS = {"stability": ("(4.21)", "(4.22)", "(4.23)", "(4.24)", "(4.25)", "Theorem
         "tracking": ("(4.68)", "(4.69)", "(4.70)", "(4.71)", "(4.72)", "Theorem 4.7 (eq. 4.68-4.72)")}
 
 
-def plf_analysis(sysd: PLFSystem, K, *, gamma2: float | None = None, solver: str = "auto",
-                 margin: float = 1e-6, scale: float = 1.0, pairs=None) -> PLFAnalysis:
-    """Solve the PLF conditions of Thm 4.3 / 4.5 / 4.7 for fixed gains K (r, m, N).
-
-    For the H-infinity kinds, ``gamma2=None`` minimizes gamma^2 (the "min gamma^2 subject to
-    (4.37)-(4.41)" after Thm 4.7); otherwise gamma^2 is the given level.  Raises
-    InfeasibleDesign / SolverFailure / NotVerified from the LMI layer.
-    """
+def _build(sysd: PLFSystem, K, level, margin: float, scale: float, pairs):
+    """The LMIProblem of Thm 4.3 / 4.5 / 4.7 for fixed gains; ``level``: None (minimize gamma^2),
+    a number, or the string "parameter" (gamma^2 as a parameter set before each solve)."""
     K = np.asarray(K, dtype=float)
     r, N, L = sysd.r, sysd.n, sysd.L
-    if K.shape[0] != r or K.shape[2] != N:
+    if K.ndim != 3 or K.shape[0] != r or K.shape[2] != N:
         raise ValueError(f"gains must be (rules={r}, m, {N}), got {K.shape}")
     e_pos, e_ii, e_ij, e_pii, e_pij, theorem = _EQS[sysd.kind]
-    t0 = time.perf_counter()
     prob = LMIProblem(theorem, scale=scale, margin=margin)
     P0 = prob.sym("P0", N)
     Pl = [prob.sym(f"P{l + 1}", N) for l in range(L)]
     g2 = None
     if sysd.D is not None:
-        g2 = prob.scalar("gamma2") if gamma2 is None else float(gamma2)
+        g2 = (prob.scalar("gamma2") if level is None else
+              prob.parameter("gamma2_level") if isinstance(level, str) else float(level))
     V = box_vertices(sysd.theta_box)
     W = box_vertices(sysd.rate_box)
     for v in V:
@@ -241,14 +232,81 @@ def plf_analysis(sysd: PLFSystem, K, *, gamma2: float | None = None, solver: str
                 if i != j and (pairs is None or (min(i, j), max(i, j)) in pairs):
                     prob.lmi(f"{e_pij} Pi_lii/(r-1) + (Pi_lij + Pi_lji)/2 >= 0", f"l={l + 1},i={i + 1},j={j + 1}",
                              Pi[(i, i)] * (1.0 / (r - 1)) + 0.5 * (Pi[(i, j)] + Pi[(j, i)]), sense=">=")
-    if g2 is not None and gamma2 is None:
+    if g2 is not None and level is None:
         prob.lmi("gamma^2 > 0", "gamma2", [[g2]], sense=">")
         prob.minimize(g2)
+    return prob, g2
+
+
+def _analysis(sysd, prob, sol, g2v, build) -> PLFAnalysis:
+    return PLFAnalysis(P0=sol["P0"], Pl=np.stack([sol[f"P{l + 1}"] for l in range(sysd.L)]), gamma2=g2v,
+                       info=sol.info, report=sol.report, n_lmis=prob.n_lmis, build_time=build)
+
+
+def plf_analysis(sysd: PLFSystem, K, *, gamma2: float | None = None, solver: str = "auto",
+                 margin: float = 1e-6, scale: float = 1.0, pairs=None) -> PLFAnalysis:
+    """Solve the PLF conditions of Thm 4.3 / 4.5 / 4.7 for fixed gains K (r, m, N).
+
+    For the H-infinity kinds, ``gamma2=None`` minimizes gamma^2 (the "min gamma^2 subject to
+    (4.37)-(4.41)" after Thm 4.7); otherwise gamma^2 is the given level.  Raises
+    InfeasibleDesign / SolverFailure / NotVerified from the LMI layer.
+    """
+    t0 = time.perf_counter()
+    prob, _ = _build(sysd, K, gamma2, margin, scale, pairs)
     build = time.perf_counter() - t0
     sol = prob.solve(solver)
     g2v = None if sysd.D is None else (float(sol["gamma2"]) if gamma2 is None else float(gamma2))
-    return PLFAnalysis(P0=sol["P0"], Pl=np.stack([sol[f"P{l + 1}"] for l in range(L)]), gamma2=g2v,
-                       info=sol.info, report=sol.report, n_lmis=prob.n_lmis, build_time=build)
+    return _analysis(sysd, prob, sol, g2v, build)
+
+
+class PLFLevelCheck:
+    """The conditions of Thm 4.5 / 4.7 for fixed gains K, compiled once with gamma^2 (rho^2) as a
+    parameter: ``check(level)`` re-solves the compiled problem at that level (PLFAnalysis, or
+    InfeasibleDesign / SolverFailure / NotVerified); ``passes(level)`` -> bool;
+    ``bracket(lo, hi, rel_tol)`` bisects the smallest passing level (``hi`` must pass, ``lo`` not)
+    with feasibility solves only -- on ill-conditioned gains (Table 4.1) much cheaper than the
+    minimization, whose solvers stop at 'inaccurate' points."""
+
+    def __init__(self, sysd: PLFSystem, K, *, solver: str = "auto", margin: float = 1e-6, scale: float = 1.0,
+                 pairs=None):
+        if sysd.D is None:
+            raise ValueError("a level check needs an H-infinity system (kind 'hinf' or 'tracking')")
+        t0 = time.perf_counter()
+        self.sysd, self.solver = sysd, solver
+        self.prob, self.param = _build(sysd, K, "parameter", margin, scale, pairs)
+        self.build_time = time.perf_counter() - t0
+        self.history: list[tuple[float, str]] = []
+
+    def check(self, level: float) -> PLFAnalysis:
+        if not (np.isfinite(level) and level > 0):
+            raise ValueError(f"level must be a positive number, got {level!r}")
+        self.param.value = float(level)
+        try:
+            sol = self.prob.solve(self.solver)
+        except LMIError as exc:
+            self.history.append((float(level), type(exc).__name__))
+            raise
+        self.history.append((float(level), "feasible"))
+        return _analysis(self.sysd, self.prob, sol, float(level), self.build_time)
+
+    def passes(self, level: float) -> bool:
+        try:
+            self.check(level)
+            return True
+        except (InfeasibleDesign, SolverFailure, NotVerified):
+            return False
+
+    def bracket(self, lo: float, hi: float, rel_tol: float = 0.01) -> tuple[float, float]:
+        """(not passing, passing) with (hi - lo) <= rel_tol * hi; ValueError if ``hi`` does not
+        pass or ``lo`` does."""
+        if not self.passes(hi):
+            raise ValueError(f"the upper level {hi!r} does not pass")
+        if self.passes(lo):
+            raise ValueError(f"the lower level {lo!r} passes")
+        while hi - lo > rel_tol * hi:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if self.passes(mid) else (mid, hi)
+        return lo, hi
 
 
 def check_plf(sysd: PLFSystem, K, P0, Pl, gamma2: float | None = None, *, n_samples: int = 2000,
