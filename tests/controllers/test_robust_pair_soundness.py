@@ -248,3 +248,16 @@ def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
         printed("sound")
     with pytest.raises(InfeasibleDesign):
         analyze_quadratic(model, K)              # the library's analysis (robust by default)
+
+
+def test_library_model_sound_form_costs_little():
+    """lee4_4rule (rule-dependent uncertainty, 4 rules, Thm 4.1 with the default decay rate): the sound
+    pair rows raise the minimum gain bound by 0.025 % (measured 1197.03 sound vs 1196.73 printed)."""
+    from models.library import get_model
+
+    m = get_model("lee4_4rule")
+    sound = robust_stabilize(m)
+    printed = robust_stabilize(m, uncertainty_pairs="thesis")
+    assert printed.bound["gain_bound"] == pytest.approx(1196.73, rel=2e-4)
+    assert sound.bound["gain_bound"] == pytest.approx(1197.03, rel=2e-4)
+    assert sound.bound["gain_bound"] > printed.bound["gain_bound"]
