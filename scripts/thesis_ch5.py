@@ -26,13 +26,15 @@ Writes results.json (and fig5_1.png, fig5_6_8.png):
 
 Measured on the 2-core development machine (heavily shared; MuJoCo, semi-implicit Euler):
 
-* printed PLF point: S(nu) >= 27.92; (5.66) on 16 vertices + 200 samples holds at rho^2 = 1e-3
-  (lambda_max -9.84e-4) and 1e-4, fails at 1e-5; (5.79) fails for every (l, i) (lambda_min from
-  -3.8e4 to -5.6e6).  Printed PLF gains pass Thm 5.6 for given gains on the full box at 1e-3.
+* printed PLF point: S(nu) >= 27.92; (5.66) on 16 vertices + 300 samples holds at rho^2 = 1e-3
+  (lambda_max -9.84e-4), 1e-4 and 3e-5, fails at 1e-5; (5.79) fails for every (l, i) (lambda_min
+  from -3.8e4 to -5.6e6).  The printed PLF and the printed fixed-LF gains both pass Thm 5.6 for
+  given gains on the full box at 1e-3 (9.0 s, 9.9 s).
 * fastest modes |eig E^-1 (A + B K1)|: printed PLF 1846 1/s (step <= 0.81 ms), printed fixed-LF
   45573 1/s (<= 33 us), ours 23899 1/s (<= 63 us).
-* Algorithm 5.1, rho^2 = 0.001: c = 0 passes (Thm 5.6 9.3 s, Thm 5.8 1153 s wall under load;
-  sample check lambda_max -9.2e-4); our |K1| up to 2.19e4 (printed PLF: 821, printed fixed-LF: 4.3e4).
+* Algorithm 5.1, rho^2 = 0.001: c = 0 passes (Thm 5.6 15.6 s, Thm 5.8 463 s wall, 479 s in all;
+  1153 s in a more loaded run; sample check lambda_max -9.2e-4, S(theta) >= 0.36); our |K1| up to
+  2.19e4 (printed PLF: 821, printed fixed-LF: 4.3e4), max |K1 - K1_printed| = 26 x max |K1_printed|.
 * two_link/thesis_5.7.1_x0, 20 s, transient 2 s, limits 25/15 N m (unsaturated in brackets):
   printed PLF at 0.5 ms: max |e| [0.0165, 0.0185, 0.0146, 0.0253], int u'u dt 4139 (6009);
   printed fixed-LF at 20 us: [0.0036, 0.0037, 0.0039, 0.0039], 4360 (3.87e5; |u(0)| 5.0e4/5.2e4);

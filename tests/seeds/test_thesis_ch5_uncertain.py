@@ -8,15 +8,17 @@ tests/seeds/test_thesis_ch5.py), with D_r on the velocity rows (r = [0, 7 sin t,
 * S(nu) > 0 at the four vertices (lambda_min 27.92);
 * the dissipation inequality (5.66) without multipliers (``check_descriptor_robust``: 4 x 4
   vertices + 200 random theta, rates, memberships, Delta at vertices) holds at rho^2 = 0.001
-  (lambda_max -9.84e-4) and at 1e-4, fails at 1e-5 (+5.5e-6): the printed point certifies
-  rho^2 between 1e-5 and 1e-4, below the printed 0.001;
+  (lambda_max -9.84e-4) and at 1e-4 (and 3e-5, scripts/thesis_ch5.py), fails at 1e-5 (+5.5e-6):
+  the printed point certifies rho^2 between 1e-5 and 3e-5, below the printed 0.001;
 * the multiconvexity conditions (5.79) Pi*_li = He((A*_il + B*_l K*_i) X_l) >= 0 FAIL for every
   l, i (the largest lambda_min over (l, i) is -3.8e4, the worst -5.6e6): the printed X1, X2 cannot
   be a solution of Theorem 5.8 as printed, although the inequality it is meant to certify holds on
   the sampled box.  The printed gains are not unique outputs of a feasibility problem (ours differ,
   scripts/thesis_ch5.py --manipulator), so they are placed rather than reproduced: they pass the
-  fixed-LF Thm 5.6 for given gains on the full box at 0.001 (slow test), i.e. Algorithm 5.1 could
-  have stopped at c = 1 with them.
+  fixed-LF Thm 5.6 for given gains on the full box at 0.001 (slow test; the printed fixed-LF gains
+  too), i.e. Algorithm 5.1 could have stopped at c = 1 with them.  Ours (Algorithm 5.1 stops at
+  c = 1 as well) are 26x larger (|K1| 2.2e4): a feasibility problem has a continuum of solutions,
+  and the thesis does not say which point its solver returned.
 """
 import numpy as np
 import pytest
