@@ -6,8 +6,8 @@
 Writes OUT/report.md (one table: item, published, ours, tolerance, verdict, run time; then the
 explanations and the figures, which lie beside it in OUT) and OUT/report.json (the same rows as
 data).  Items are the functions of the package scripts/reproduce_items/ (one per number or figure,
-one module per chapter or seed); ``--only`` selects items by id or by a substring of their section (e.g. ``--only 003`` or
-``--only "Sec. 4.5"``); ``--quick`` runs only the items marked quick (a few seconds each).  An
+one module per chapter or seed); ``--only`` selects items by id or by a substring of their section
+(e.g. ``--only 003`` or ``--only "Sec. 4.5"``); ``--quick`` runs only the items marked quick (a few seconds each).  An
 item that raises is reported with verdict "error" and the message; the others still run.
 """
 from __future__ import annotations

@@ -76,7 +76,8 @@ def _g248(v, p):
     from models.interval import cos, sin
     (x1, x2, u), (m, M) = v, p
     l, a = 0.5, 1 / (m + M)
-    return (9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u) / (4 * l / 3 - m * a * l * cos(x1) ** 2)
+    return ((9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u)
+            / (4 * l / 3 - m * a * l * cos(x1) ** 2))
 
 
 def _cartpole(ctx):
@@ -304,4 +305,5 @@ _TORA_EXPL = ("the thesis takes the premises 'as defined in [8]' and states no d
 for _k, (_name, _tol) in enumerate((("a23", 0.02), ("a41", 0.01), ("a43", 0.035), ("b41", 0.005))):
     def _tora_item(ctx, k=_k, tol=_tol):
         return Result(column(TABLE_2_5[:, k]), column(_tora(ctx)[:, k]), ("abs", tol), _TORA_EXPL)
-    item(f"ch2-t2.5-{_name}", "thesis Table 2.5", f"TORA model (2.52)/(2.54): {_name}, rules 1-4", quick=True)(_tora_item)
+    item(f"ch2-t2.5-{_name}", "thesis Table 2.5", f"TORA model (2.52)/(2.54): {_name}, rules 1-4",
+         quick=True)(_tora_item)

@@ -41,7 +41,8 @@ def _thm32_a(ctx):
 @item("thm3.2-alpha", "thesis Sec. 3.5.1", "Theorem 3.2, manipulator, case 1: alpha >= x_bar0' P x_bar0")
 def _thm32_alpha(ctx):
     return Result(SEC351["alpha"], float(_gc351(ctx).bound["alpha"]), ("rel", 0.05),
-                  "as for a: ours trades a larger alpha for a 8x smaller a; the printed P gives x_bar0' P x_bar0 = 50968, "
+                  "as for a: ours trades a larger alpha for a 8x smaller a; the printed P gives "
+                  "x_bar0' P x_bar0 = 50968, "
                   f"consistent with the printed alpha ({REF})")
 
 
@@ -80,7 +81,8 @@ def _gc352(ctx, q, r):
 
 _T31_EXPL = ("Table 3.1's gains are near-optimal for Thm 3.4: the best J0 they certify (fixed-gain analysis, P, a, "
              "eps free) is 5.32e7 / 2.77e7, within 1.2 % of our optimum -- the printed J0 is 24x what its own gains "
-             f"certify and does not follow from (3.44)-(3.47) ({REF}::test_table_3_1_gains_against_their_own_best_bound)")
+             f"certify and does not follow from (3.44)-(3.47) "
+             f"({REF}::test_table_3_1_gains_against_their_own_best_bound)")
 
 for _q, _r, _case, _ql in ((1e5, 1.0, 1, "1e5"), (5e4, 2.0, 2, "5e4")):
     def _j0(ctx, q=_q, r=_r):
@@ -104,7 +106,8 @@ for _q, _r, _case, _ql in ((1e5, 1.0, 1, "1e5"), (5e4, 2.0, 2, "5e4")):
 
 # ------------------------------------------------------------------ Figs. 3.4-3.6 and 3.9 (MuJoCo)
 def _tracks(out, angles, amplitude):
-    """max |e| of the angle states after the transient, and 10 % of the reference amplitude (the bound it is held to)."""
+    """max |e| of the angle states after the transient, and 10 % of the reference amplitude (the bound it is
+    held to)."""
     late = np.asarray(out["metrics"]["error_after_transient_per_state"], float)
     return float(late[angles].max()), 0.1 * amplitude
 
@@ -161,6 +164,7 @@ def _fig39(ctx):
     err, bound = _tracks(out, [0], amp)
     return Result("tracks (Fig. 3.9)", err, ("below", bound),
                   f"'tracks' read as: |e1| after 5 s below 10 % of the reference amplitude ({amp:.3f} rad, "
-                  "= 5/|3 + 3j|); the set-up leaves the model's domain |x1| <= pi/3, |x2| <= 4 in the transient, so the "
-                  "certificate holds but does not apply (tests/seeds/test_e2e_thesis.py)", ["fig3_9/trajectory.png"],
+                  "= 5/|3 + 3j|); the set-up leaves the model's domain |x1| <= pi/3, |x2| <= 4 in the transient, "
+                  "so the certificate holds but does not apply (tests/seeds/test_e2e_thesis.py)",
+                  ["fig3_9/trajectory.png"],
                   details={"per_state": out["metrics"]["error_after_transient_per_state"]})

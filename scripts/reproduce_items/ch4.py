@@ -57,7 +57,8 @@ def _pend(ctx):
     return cached(ctx, "ch4-pend", make)
 
 
-@item("thm4.4-gamma2", "thesis Sec. 4.5.1", "Theorem 4.4, example (4.30): min gamma^2 (a1 = 1e-3, a2 = 100)", quick=True)
+@item("thm4.4-gamma2", "thesis Sec. 4.5.1", "Theorem 4.4, example (4.30): min gamma^2 (a1 = 1e-3, a2 = 100)",
+      quick=True)
 def _thm44(ctx):
     from controllers.lmi import hinf_stabilize
     from models.library import get_model
@@ -103,7 +104,8 @@ def _thm45a(ctx):
     s, fixed_min = _reading_a(m, sysd, _lee4_fixed)
     return Result(PUBLISHED["plf_gamma2"], s.value, ("rel", 0.05),
                   f"not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] (Step-3 lower "
-                  f"bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) but above 0.076; "
+                  f"bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) but above "
+                  f"0.076; "
                   f"with the thesis's rank-one d1 factor (fixed-LF 0.0896 = 0.087 to 3 %) Step 4 fails at 0.09 -- that "
                   f"factor's uncertainty set does not contain the model's d1-term, so the printed ordering PLF < fixed "
                   f"cannot be obtained under it ({_READINGS})",
@@ -149,7 +151,8 @@ def _t41_plf(ctx):
     frozen = _frozen_hinf2(_lee4(ctx)[0], K41_PLF)
     return Result(PUBLISHED["table41_gamma2"], g, ("below", PUBLISHED["table41_gamma2"]),
                   f"cannot follow from the printed equations and model: independently of any Lyapunov function, the "
-                  f"frozen-parameter closed loops of the printed PLF gains have H-infinity norm^2 {frozen:.3f} > 0.1 at "
+                  f"frozen-parameter closed loops of the printed PLF gains have H-infinity norm^2 {frozen:.3f} > 0.1 "
+                  f"at "
                   f"a vertex of the theta box (numpy frequency grid); the nominal model theta = 0 needs only "
                   f"{nominal:.4f}; the printed P0, P1, P2 violate (4.38) at samples of the box ({REF})",
                   details={"nominal_gamma2": nominal, "frozen_hinf2": frozen})
@@ -198,7 +201,8 @@ def _thm47a(ctx):
     s, fixed_min = _reading_a(m, sysd, _pend_fixed, gain_of=_tracking_gains)
     return Result(PUBLISHED["plf_rho2"], s.value, ("abs", 0.005),
                   f"to the printed one digit: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] and "
-                  f"no level below the Step-3 lower bound {s.lower_bound:.4g} (fixed-LF minimum on the factor-0.05 box) "
+                  f"no level below the Step-3 lower bound {s.lower_bound:.4g} (fixed-LF minimum on the factor-0.05 "
+                  f"box) "
                   f"can pass; fixed-LF on the full box {fixed_min:.4f} ({_READINGS})",
                   details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
                            "factor": s.best.factor, "probes": len(s.probes)})
@@ -216,7 +220,8 @@ def _thm47b(ctx):
     chk = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)
     return Result(PUBLISHED["plf_rho2"], float(an.gamma2), ("rel", 0.05),
                   f"a real property of those gains, not the thesis's procedure: they sit on the gain limit (max |K| = "
-                  f"{np.abs(K).max():.0f}) and their frozen-parameter H-infinity norm^2 alone is ~2.3e-4, so a P(theta) "
+                  f"{np.abs(K).max():.0f}) and their frozen-parameter H-infinity norm^2 alone is ~2.3e-4, so a "
+                  f"P(theta) "
                   f"certifies far below 0.01 (sampled check {'passed' if chk['passed'] else 'FAILED'}); reading A "
                   f"(item thm4.7-plf-rho2) gives the printed value ({_READINGS})",
                   details={"fixed_rho2": float(fixed.bound["value"])})
@@ -265,8 +270,9 @@ for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38
         from controllers.lmi.parametric import check_plf
         _, sysd = system(ctx)
         c = check_plf(sysd, K, P[0], np.stack(P[1:]), level, n_samples=100)
-        extra = ("; the worst vertex (theta = (1, 1, 1), rate (-4, -4, -4), rule 2) reaches +5.7, and our own certificate "
-                 "for the same gains rounded to 3 digits keeps its margin: not a rounding effect") if tab == "4.2" else ""
+        extra = ("; the worst vertex (theta = (1, 1, 1), rate (-4, -4, -4), rule 2) reaches +5.7, and our own "
+                 "certificate for the same gains rounded to 3 digits keeps its margin: not a rounding effect"
+                 if tab == "4.2" else "")
         return Result(f"P(theta) certifies {level:g}", float(c["max_eig_condition"]), ("below", 0.0),
                       f"the printed P(theta) with the printed PLF gains violates {eq} at sampled points of the box "
                       f"(P(theta) > 0 holds: lambda_min {c['min_eig_P']:.3g}){extra} ({REF})",

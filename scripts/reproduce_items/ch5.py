@@ -94,8 +94,8 @@ def _printed(ctx):
     K1, K2 = printed_gains()
     c = check_descriptor_lmis(descriptor_1dof(), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)
     phis = np.round(np.arange(3.0, 4.001, 0.01), 3)
-    ok = [float(p) for p in phis
-          if check_descriptor_lmis(descriptor_1dof(phi=p), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)["max_condition"] < 0]
+    ok = [float(p) for p in phis if check_descriptor_lmis(descriptor_1dof(phi=p), AR_5, 0.1, DR_5, 0.01, X_PRINTED,
+                                                          K1, K2)["max_condition"] < 0]
     rng = f"[{min(ok):.2f}, {max(ok):.2f}]" if ok else "no phi in [3, 4]"
     return Result("satisfies Thm 5.2", float(c["max_condition"]), ("below", 0.0),
                   f"with the printed phi = 4 the i = 1 conditions fail (the i = 2 ones hold); not the 3-digit "
@@ -144,7 +144,8 @@ def _t54(ctx):
     det = float(np.linalg.det(Ev + dE * np.array([[0, 1], [1, 0]])))
     return Result("E + dE regular (robust design with dE, Thms 5.4-5.8)", det, ("above", 0.0),
                   f"independent computation: with |dE_24| = |dE_42| <= {dE:.3f} the velocity block of E_5 (theta = 0, "
-                  f"det {np.linalg.det(Ev):.3f}) reaches det {det:.3f} < 0, so E + dE is singular inside the uncertainty "
+                  f"det {np.linalg.det(Ev):.3f}) reaches det {det:.3f} < 0, so E + dE is singular inside the "
+                  f"uncertainty "
                   f"set and no robust certificate with the exact dE term exists; the designs here use dA only ({REF})")
 
 

@@ -67,7 +67,8 @@ def _s002_thm5(ctx):
     d = theorem5_lmi(sm, varsigma=3.0, lemma3="printed")
     lb = tracking_lower_bound(sm)["bound"]
     return Result(SEED["rho0"], float(d["rho"]), ("rel", 0.05),
-                  f"on the slow test's grid N = 3 (scripts/seed002_nerve.py --theorem5 10: 44.53 at N = 10) the printed form gives "
-                  f"rho = {d['rho']:.2f} (above the gain-independent lower bound {lb:.3g} on this grid; the identity form of "
-                  f"Lemma 3 is infeasible for M >= 2); 0.0440 is below the lower bound at N = 10 (item 002-rho0) ({REF})",
+                  f"on the slow test's grid N = 3 (scripts/seed002_nerve.py --theorem5 10: 44.53 at N = 10) the "
+                  f"printed form gives rho = {d['rho']:.2f} (above the gain-independent lower bound {lb:.3g} on this "
+                  f"grid; the identity form of Lemma 3 is infeasible for M >= 2); 0.0440 is below the lower bound at "
+                  f"N = 10 (item 002-rho0) ({REF})",
                   details={"xi": float(d["xi"]), "xi2": float(d["xi2"]), "lower_bound": lb})

@@ -122,7 +122,7 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
             return c[3]
         return _num(c[3]) if c[3].startswith("[") else float(c[3])
 
-    ch2, S = seed["test_thesis_ch2_identification"], seed["_lmi_seed_data"]
+    ch2 = seed["test_thesis_ch2_identification"]
     T21 = ch2.TABLE_2_1
     # Example 2.3.2: the counts test_ex232_constraint_counts asserts
     assert t["ch2-ex232-constraints"][2:6] == ["293 / 292 / 382", "293 / 292 / 382", "equal", "reproduced"]
