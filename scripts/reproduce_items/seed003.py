@@ -76,6 +76,14 @@ def _fig4(ctx):
     return Result("converges", nx, ("below", 1e-6), "converged: ||x(10 s)|| below 1e-6", figs)
 
 
+@item("003-K23-30ms", "seed 003 Sec. 4", "K(23) with the 30 ms delay of Fig. 4: ||x(10 s)|| (the robust gain the "
+      "delay-dependent design replaces)")
+def _k23_30(ctx):
+    _, nx, figs = _seed003_episode(ctx, K23, 30.0, "seed003_k23_30ms", "seed 003: K(23), 30 ms")
+    return Result("does not converge (24 ms already fails, Fig. 3)", nx, ("above", 0.5),
+                  "keeps oscillating where K(24) converges (item 003-fig4) (tests/seeds/test_e2e_seed003.py)", figs)
+
+
 def _tracking(ctx, which):
     """Scenario seed003_tracking (x0 = [0.5, 0, -0.5, 0], r, w, 30 ms, 20 s) with the printed K(24)
     (one rule) or K_1..K_9 (9-rule PDC), u = K_j [x; x_r]: max |e1|, |e3| after 5 s (cached)."""
