@@ -106,7 +106,7 @@ def _reference(args, n):
 
 
 def _plf_reference_input(spec, Dr, n):
-    """D_r of the reference model (4.48) for plf-hinf-tracking: the preset's own D_r, else the
+    """D_r of the reference model (4.48) for hinf-tracking and plf-hinf-tracking: the preset's own D_r, else the
     columns of I on which the preset's r(t) is not identically zero (sampled on t in [0, 100] s).
     The H-infinity level of Thm 4.7 covers every channel of w~ = (w, r): a preset written as
     r = [0, 5 sin t] with D_r = I (eq. 4.82) has D_r = [0; 1] in the thesis; keeping the zero
@@ -214,7 +214,10 @@ def design(args):
         return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=_plf_reference_input(spec, Dr, n),
                   rho2=args.rho2, **kw)
     if meth == "hinf-tracking":
-        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=Dr, rho2=args.rho2, **kw)
+        # Thm 4.6 covers every channel of w~ = (w, r) as Thm 4.7 does; Sec. 4.5.2 uses the same
+        # (4.82) with D_r = [0; 1] for the fixed-LF design (its printed min rho^2 0.0326)
+        return fn(model, Ar, Q if Q is not None else np.eye(n), Dr=_plf_reference_input(spec, Dr, n),
+                  rho2=args.rho2, **kw)
     if meth == "guaranteed-cost":
         if Q is None or R is None or args.x0 is None or args.tf is None:
             raise CLIError("guaranteed-cost needs --Q, --R, --x0 and --tf")
