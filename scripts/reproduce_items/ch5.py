@@ -186,6 +186,20 @@ def _fig56(ctx):
                   details={"terminated": bool(term), "per_state": column(np.abs(es[ts >= 2.0]).max(axis=0))})
 
 # ------------------------------------------------------------------ Sec. 5.7.1, the printed PLF point
+# Sec. 5.7.1, printed fixed-LF gains K1_i, K2_i (rules 1..5; 6..9 printed equal to 4, 3, 2, 1)
+_F1 = {1: [[-41645, -5611, 5096, 689.2], [5168, 696.5, -42911, -5797]],
+       2: [[-40740, -5488, 8444, 1141], [8371, 1128, -41958, -5668]],
+       3: [[-40395, -5442, 19120, 2584], [18959, 2555, -41742, -5640]],
+       4: [[-40770, -5492, 8431, 1139], [8386, 1130, -41926, -5664]],
+       5: [[-41141, -5542, 3755, 508], [3542, 477.3, -43014, -5811]]}
+_F2 = {1: [[-166.5, -34.51, 9.151, -1.881], [13.26, -2.127, -169.1, -33.34]],
+       2: [[-163.7, -33.47, 24.68, 2.191], [25.93, 1.532, -166.7, -32.17]],
+       3: [[-162.2, -33.06, 70.99, 15.17], [68.16, 13.62, -162.2, -31.90]],
+       4: [[-168.5, -33.50, 23.84, 2.175], [25.99, 1.549, -164.6, -32.14]],
+       5: [[-169.7, -33.93, 3.713, -3.511], [6.451, -3.984, -171.6, -33.46]]}
+# rules 6..9 are printed equal to rules 4, 3, 2, 1
+FLF_K1 = np.array([_F1[min(i, 10 - i)] for i in range(1, 10)], dtype=float)
+FLF_K2 = np.array([_F2[min(i, 10 - i)] for i in range(1, 10)], dtype=float)
 AR_581 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 DR_581 = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
 REF571 = "tests/seeds/test_thesis_ch5_uncertain.py"
@@ -209,13 +223,36 @@ def _s571_level(ctx):
     def chk(rho2):
         return check_descriptor_robust(m, K1, K2, X0, Xl, AR_581, 0.01 * np.eye(4), DR_581, rho2, pairing="same",
                                        n_samples=200)
-    c, c4, c5 = chk(1e-3), chk(1e-4), chk(1e-5)
+    c = chk(1e-3)
+    lower = {lv: bool(chk(lv)["passed"]) for lv in (1e-4, 3e-5, 1e-5)}
+    passing = min([1e-3] + [lv for lv, ok in lower.items() if ok])
+    failing = max([0.0] + [lv for lv, ok in lower.items() if not ok])
     return Result("certifies rho^2 = 0.001", float(c["max_eig"]), ("below", 0.0),
                   f"S(nu) > 0 (lambda_min {c['min_eig_S']:.2f}); at 216 points (vertices + random theta, rates, "
-                  f"memberships) it also holds at 1e-4 ({'passed' if c4['passed'] else 'failed'}) and "
-                  f"{'holds' if c5['passed'] else 'fails'} at 1e-5 (max eig {c5['max_eig']:.2g}): the printed point "
-                  f"certifies more than printed; Table 5.4's dE is left out (it makes E singular, item ch5-t5.4-dE) "
-                  f"({REF571})", details={"passed_1e-4": bool(c4["passed"]), "max_eig_1e-5": float(c5["max_eig"])})
+                  f"memberships) the inequality holds down to {passing:g} and fails at {failing:g}: the printed point "
+                  f"is good for a lower level than printed (between {failing:g} and {passing:g} on these points); "
+                  f"Table 5.4's dE is left out (it makes E singular, item ch5-t5.4-dE) ({REF571})",
+                  details={"passed": {f"{k:g}": v for k, v in lower.items()}})
+
+
+@item("ch5-5.7.1-fixed-gains", "thesis Sec. 5.7.1", "printed fixed-LF gains (rho^2 = 0.001): fixed-LF Thm 5.6 for "
+      "given gains on the full box at 0.001 (dA only)")
+def _s571_fixed(ctx):
+    from controllers.lmi.descriptor import descriptor_fixed_analysis
+    from models.descriptor import two_link_descriptor_9rule
+    m = two_link_descriptor_9rule()
+    res = {}
+    for name, (K1, K2) in (("fixed-LF", (FLF_K1, FLF_K2)), ("PLF", (PLF_K1, PLF_K2))):
+        try:
+            an = descriptor_fixed_analysis(m, _per_rule(K1), _per_rule(K2), AR_581, 0.01 * np.eye(4), Dr=DR_581,
+                                           rho2=1e-3)
+            res[name] = "feasible" if an["report"].passed else "not verified"
+        except Exception as exc:     # noqa: BLE001 - an infeasible certificate is a result here
+            res[name] = f"{type(exc).__name__}"
+    return Result("feasible", res["fixed-LF"], ("equal", None),
+                  f"a consistency check of the model of Tables 5.1-5.3 and Thm 5.6: the printed fixed-LF gains pass; "
+                  f"so do the printed PLF gains ({res['PLF']}): Algorithm 5.1 could have stopped at c = 1 with them "
+                  f"({REF571})", details=res)
 
 
 @item("ch5-5.7.1-multiconvexity", "thesis Sec. 5.7.1", "printed X1, X2: multiconvexity (5.79) Pi_li = He(A*_il X_l) "

@@ -89,7 +89,7 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
     p571 = seed["_thesis_ch5_printed"]
     for ours, theirs in zip(R.ch5.X571_PRINTED, p571.X_PRINTED, strict=True):
         assert ours.keys() == theirs.keys() and all(np.array_equal(ours[k], theirs[k]) for k in ours)
-    for k in ("PLF_K1", "PLF_K2"):       # Sec. 5.7.1's printed PLF gains
+    for k in ("PLF_K1", "PLF_K2", "FLF_K1", "FLF_K2"):       # Sec. 5.7.1's printed PLF and fixed-LF gains
         np.testing.assert_array_equal(getattr(R.ch5, k), getattr(p571, k))
     np.testing.assert_array_equal(R.ch5._per_rule(R.ch5.PLF_K1), p571.per_rule(p571.PLF_K1))
     s001 = seed["test_seed001"]
