@@ -20,16 +20,67 @@ The transcription here is the same feasible set, written so that it is well cond
   linear and every Phi_ij stays (2n + n + m)-square as in the thesis;
 * Q and R normalized by s = max(lambda_max(Q), lambda_max(R)) (the optimal gains do not
   change; alpha, a^2, P, J0 scale by s and are reported in the original units).
+
+Input bounds (``u_max``; both forms are additions to the thesis, not its equations), so that
+actuator limits are never reached and the certificate's hypotheses hold:
+
+* ``u_bound="horizon"``: |u_k(t)| <= u_max_k for 0 <= t <= tf.  The LMIs give
+  V' <= -e'Qe - u'Ru + a^2 r'r with V = xi' P xi (proof of Thm 3.2, eq. 3.13-3.17), hence for
+  t <= tf  V(xi(t)) <= V(xi(0)) + a^2 int_0^tf r'r <= alpha + a^2 int_0^tf r'r =: level (the
+  J0-type bound; (3.26) gives V(xi(0)) <= alpha).  On the ellipsoid xi' P xi <= L (L >= level)
+  |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(L K_jk P^-1 K_jk'), and with P = s Y^-1, K_j = X_j Y^-1
+  and l = L / s this is <= u_max_k iff  [[u_max_k^2 / l, X_jk], [X_jk', Y]] >= 0  (X_jk the k-th
+  row of X_j), imposed per rule j and input channel k together with alpha + t int r'r <= l.
+  The product of l and (X, Y) is not jointly convex, so l is searched: ``u_level`` fixes L
+  (original units); otherwise L runs over J0_free * 2^k (J0_free the bound without input
+  limits, ``u_search`` steps) and the smallest feasible L is refined by bisection (5 steps).
+  The bound assumes the trajectory stays in the model's domain (where the T-S model holds).
+* ``u_bound="invariant"``: the standard invariant-ellipsoid bound, horizon-free: for every
+  reference input with r(t)' r(t) <= ``r_peak`` (all t >= 0), with l = L / s, D_r = T [0; I] (the
+  reference channel in xi coordinates) and lambda = ``inv_rate``,
+
+      Psi_ij = [[He(A_xi_i Y + B_xi_i X_j) + lambda Y, D_r], [D_r', -(lambda l / r_peak) I]] < 0
+               (relaxed over (i, j) like (3.24)-(3.25), same relaxation and pairs),
+      [[l, xi(0)'], [xi(0), Y]] >= 0,
+      [[u_max_k^2 / l, X_jk], [X_jk', Y]] > 0              (every rule j, input k),
+      l c_i' Y c_i <= d_i^2                                (every bounded state |x_i| <= d_i),
+
+  where c_i picks x_i = e_i + x_r,i and d_i = min(-lo_i, hi_i) of the model's domain box.  The
+  first gives, for V_l = xi' Y^-1 xi (congruence by diag(Y^-1, I)),
+  V_l' <= -lambda V_l + (lambda l / r_peak) r'r <= -lambda (V_l - l), so the ellipsoid
+  E_l = {xi' Y^-1 xi <= l} = {xi' P xi <= L} is invariant; the second puts xi(0) in it; on E_l
+  |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(l K_jk Y K_jk') <= u_max_k and |x_i| <= sqrt(l c_i' Y c_i)
+  <= d_i.  So for all t >= 0 the input never reaches its limits and the state never leaves the
+  model's domain -- on the T-S model (the plant it is an approximation of needs margin; the
+  testbed measures both).  The same (Y, X_j) carry the thesis's cost LMIs, so J <= J0 as in
+  Theorem 3.2.  l and lambda enter products with the variables: lambda is fixed (``inv_rate``),
+  l is searched as for "horizon" but from below (L = x0'Px0 of the unconstrained design x 2^k, then
+  ``u_refine`` bisection steps) or fixed by ``u_level``.  Robust designs are refused in this form.
+
+:func:`guaranteed_cost_tracking` runs in named steps: ``_setup`` (checks and the transcription's
+constants), ``_build`` (the LMI problem at an input-bound level), ``_solve_levels`` (the level
+search) and ``_result`` (the certificate in original units).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import quad
 
 from models.ts_model import TSModel
 
-from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt, tracking_augmentation,
-                     uncertain_phi, weight)
+from .blocks import (
+    epsilon_names,
+    epsilon_vars,
+    gain_limit,
+    hurwitz,
+    model_terms,
+    psd_sqrt,
+    tracking_augmentation,
+    uncertain_phi,
+    weight,
+)
 from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
@@ -107,43 +158,13 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     reference_channel : "thesis" keeps the I/a^2 of eq. (3.13) on all 2n augmented states;
         "reference" uses only the reference-input channel [0; I] (tighter, same proof).
     gain_limits : optional (a1, a2) of Remark 4.1.
-    u_max : optional input bounds (m,) [input units], an addition to the thesis (not one of its
-        equations): |u_k(t)| <= u_max_k for 0 <= t <= tf, so that actuator limits are never reached
-        and the certificate's hypotheses hold.  Derivation: the LMIs give
-        V' <= -e'Qe - u'Ru + a^2 r'r with V = xi' P xi (proof of Thm 3.2, eq. 3.13-3.17), hence for
-        t <= tf  V(xi(t)) <= V(xi(0)) + a^2 int_0^tf r'r <= alpha + a^2 int_0^tf r'r =: level (the
-        J0-type bound; (3.26) gives V(xi(0)) <= alpha).  On the ellipsoid xi' P xi <= L (L >= level)
-        |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(L K_jk P^-1 K_jk'), and with P = s Y^-1, K_j = X_j Y^-1
-        and l = L / s this is <= u_max_k iff  [[u_max_k^2 / l, X_jk], [X_jk', Y]] >= 0  (X_jk the k-th
-        row of X_j), imposed per rule j and input channel k together with alpha + t int r'r <= l.
-        The product of l and (X, Y) is not jointly convex, so l is searched: ``u_level`` fixes L
-        (original units); otherwise L runs over J0_free * 2^k (J0_free the bound without input
-        limits, ``u_search`` steps) and the smallest feasible L is refined by bisection (5 steps).
-        The bound assumes the trajectory stays in the model's domain (where the T-S model holds).
-        This is ``u_bound="horizon"``; ``u_bound="invariant"`` is the horizon-free form below.
-    u_bound : "horizon" (above) or "invariant" -- the standard invariant-ellipsoid bound, also an
-        addition to the thesis: for every reference input with r(t)' r(t) <= ``r_peak`` (all t >= 0),
-        with l = L / s, D_r = T [0; I] (the reference channel in xi coordinates) and lambda = ``inv_rate``,
-
-            Psi_ij = [[He(A_xi_i Y + B_xi_i X_j) + lambda Y, D_r], [D_r', -(lambda l / r_peak) I]] < 0
-                     (relaxed over (i, j) like (3.24)-(3.25), same relaxation and pairs),
-            [[l, xi(0)'], [xi(0), Y]] >= 0,
-            [[u_max_k^2 / l, X_jk], [X_jk', Y]] > 0              (every rule j, input k),
-            l c_i' Y c_i <= d_i^2                                (every bounded state |x_i| <= d_i),
-
-        where c_i picks x_i = e_i + x_r,i and d_i = min(-lo_i, hi_i) of the model's domain box.  The
-        first gives, for V_l = xi' Y^-1 xi (congruence by diag(Y^-1, I)),
-        V_l' <= -lambda V_l + (lambda l / r_peak) r'r <= -lambda (V_l - l), so the ellipsoid
-        E_l = {xi' Y^-1 xi <= l} = {xi' P xi <= L} is invariant; the second puts xi(0) in it; on E_l
-        |u_k| = |sum_j mu_j K_jk xi| <= max_j sqrt(l K_jk Y K_jk') <= u_max_k and |x_i| <= sqrt(l c_i' Y c_i)
-        <= d_i.  So for all t >= 0 the input never reaches its limits and the state never leaves the
-        model's domain -- on the T-S model (the plant it is an approximation of needs margin; the
-        testbed measures both).  The same (Y, X_j) carry the thesis's cost LMIs, so J <= J0 as in
-        Theorem 3.2.  l and lambda enter products with the variables: lambda is fixed (``inv_rate``),
-        l is searched as for "horizon" but from below (L = x0'Px0 of the unconstrained design x 2^k, then
-        ``u_refine`` bisection steps) or fixed by ``u_level``.  Robust designs are refused in this form.
+    u_max : optional input bounds (m,) [input units], an addition to the thesis: |u_k| <= u_max_k
+        over the horizon or on an invariant set (module docstring, "Input bounds").
+    u_bound : "horizon" (|u_k| <= u_max_k for 0 <= t <= tf) or "invariant" (for all t >= 0, and the
+        state inside the model's domain box), both in the module docstring.
     r_peak : sup_t r(t)' r(t) of the reference input (needed by ``u_bound="invariant"``; 64 for eq. 3.55).
     inv_rate : lambda of the invariance condition (``u_bound="invariant"``), > 0.
+    u_search : doubling steps of the level search (L = start * 2^k, k < u_search).
     u_refine : bisection steps of the level search (default 5).
     u_level : the level L of the input-bound ellipsoid (original units of J0), skipping the search.
     center : None (default) returns the minimizer of the thesis's objective alpha + a^2 int r'r;
@@ -151,7 +172,54 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         (1 + center)} -- an addition to the thesis, one more solve, recorded in ``params`` -- whose gains
         are less fragile on physics (see ``CENTER``).
     """
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    st = _setup(model, Q, R, Ar, x0, xr0, r_energy, robust=robust, relaxation=relaxation,
+                reference_channel=reference_channel, gain_limits=gain_limits, u_max=u_max, u_level=u_level,
+                u_search=u_search, u_bound=u_bound, r_peak=r_peak, inv_rate=inv_rate, u_refine=u_refine,
+                margin=margin)
+    sol, level, search = _solve_levels(st, solver, center, u_level, u_search, u_refine)
+    return _result(st, sol, level, search, center)
+
+
+@dataclass
+class _Setup:
+    """The checked inputs of :func:`guaranteed_cost_tracking` and the constants of its transcription
+    (module docstring): xi = (e, x_r) coordinates, the cost normalization s and the Schur factors."""
+    model: TSModel
+    Q: np.ndarray
+    R: np.ndarray
+    Ar: np.ndarray
+    x0: np.ndarray
+    xr0: np.ndarray
+    r_energy: float
+    robust: bool
+    relaxation: str
+    reference_channel: str
+    gain_limits: tuple | None
+    umax: np.ndarray | None
+    u_bound: str
+    invariant: bool
+    r_peak: float | None
+    inv_rate: float
+    margin: float
+    theorem: str
+    eqs: tuple                # (eq_ii, eq_ij, eq_x0) labels
+    s: float                  # cost normalization max(lambda_max(Q), lambda_max(R))
+    Sq: np.ndarray
+    Sr: np.ndarray
+    Ax: np.ndarray
+    Bx: np.ndarray
+    T: np.ndarray
+    D: np.ndarray             # the I/a^2 channel (all of xi, or the reference input's)
+    xi0: np.ndarray
+    Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
+    dom_rows: list
+
+
+def _setup(model, Q, R, Ar, x0, xr0, r_energy, *, robust, relaxation, reference_channel, gain_limits, u_max,
+           u_level, u_search, u_bound, r_peak, inv_rate, u_refine, margin) -> _Setup:
+    """Check the arguments of :func:`guaranteed_cost_tracking` (ValueError naming the value) and
+    compute the constants of the transcription."""
+    n, m = model.n_states, model.n_inputs
     if robust is None and model.norm_bounded is None and model.parametric is not None:
         raise ValueError(f"Theorem 3.4 needs norm-bounded uncertainty; model {model.name!r} has only parametric "
                          "uncertainty (convert it with parametric_to_norm_bounded, or pass robust=False)")
@@ -185,140 +253,163 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         if robust:
             raise ValueError("u_bound='invariant' is for the nominal Theorem 3.2 (pass robust=False)")
     theorem = "Theorem 3.4 (eq. 3.44-3.47)" if robust else "Theorem 3.2 (eq. 3.23-3.26)"
-    eq_ii, eq_ij, eq_x0 = (("(3.45) phi_ii < 0", "(3.46) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.47)")
-                           if robust else ("(3.24) phi_ii < 0", "(3.25) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.26)"))
+    eqs = (("(3.45) phi_ii < 0", "(3.46) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.47)")
+           if robust else ("(3.24) phi_ii < 0", "(3.25) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.26)"))
 
     s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))
     Sq, Sr = psd_sqrt(Q / s), psd_sqrt(R / s)
     Ax, Bx, T = tracking_augmentation(model, Ar)
-    N = 2 * n
     D = T if reference_channel == "thesis" else T @ np.vstack([np.zeros((n, n)), np.eye(n)])
     xi0 = T @ np.concatenate([x0, xr0])
-    Ie = np.hstack([np.eye(n), np.zeros((n, n))])
-    DDt = D @ D.T
-    Em = np.eye(m)
-    Dr = T @ np.vstack([np.zeros((n, n)), np.eye(n)])   # r enters xi' = A_xi xi + B_xi u + D_r r
+    Dr = T @ np.vstack([np.zeros((n, n)), np.eye(n)])
     dom_rows = _domain_rows(model) if invariant else []
+    return _Setup(model, Q, R, Ar, x0, xr0, r_energy, robust, relaxation, reference_channel, gain_limits, umax,
+                  u_bound, invariant, r_peak, inv_rate, margin, theorem, eqs, s, Sq, Sr, Ax, Bx, T, D, xi0, Dr,
+                  dom_rows)
 
-    def build(level):
-        name = theorem if level is None else theorem + (" with input bounds |u_k| <= u_max_k on an invariant set "
-                                                        "(addition)" if invariant else
-                                                        " with input bounds |u_k| <= u_max_k (addition)")
-        prob = LMIProblem(name, scale=problem_scale(model, Ar), margin=margin)
-        Y = prob.sym("Y", N)
-        X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
-        g = prob.scalar("inv_a2")      # 1/a^2
-        t = prob.scalar("a2_bound")    # t >= a^2
-        alpha = prob.scalar("alpha")
-        prob.lmi("Y > 0", "Y", Y, sense=">")
-        # epigraph of the objective (t >= a^2 = 1/g), strict so that it passes the numpy check; the
-        # certificate uses a^2 = 1/g itself
-        prob.lmi("[[t, 1], [1, 1/a^2]] > 0 (objective epigraph t >= a^2)", "t", [[t], [1.0, g]], sense=">")
-        prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
-        eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
 
-        def phi(i, j):
-            H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
-            rows = [[H], [Sq @ Ie @ Y, -np.eye(n)], [Sr @ X[j], None, -np.eye(m)]]
-            if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
-                return uncertain_phi(rows, model, i, eps[i], Y, X[j], n_aug=N, repeat_n1=True)
-            return assemble(rows)
+def _build(st: _Setup, level) -> LMIProblem:
+    """The LMI problem of :func:`guaranteed_cost_tracking`: the thesis's conditions, and at an
+    input-bound ``level`` L (None: none) the horizon or invariant-set input bounds (module docstring)."""
+    model, r_energy, umax, invariant = st.model, st.r_energy, st.umax, st.invariant
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    N = 2 * n
+    Ax, Bx, s, xi0, Dr = st.Ax, st.Bx, st.s, st.xi0, st.Dr
+    eq_ii, eq_ij, eq_x0 = st.eqs
+    Ie = np.hstack([np.eye(n), np.zeros((n, n))])
+    DDt = st.D @ st.D.T
+    Em = np.eye(m)
+    theorem = st.theorem
+    name = theorem if level is None else theorem + (" with input bounds |u_k| <= u_max_k on an invariant set "
+                                                    "(addition)" if invariant else
+                                                    " with input bounds |u_k| <= u_max_k (addition)")
+    prob = LMIProblem(name, scale=problem_scale(model, st.Ar), margin=st.margin)
+    Y = prob.sym("Y", N)
+    X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
+    g = prob.scalar("inv_a2")      # 1/a^2
+    t = prob.scalar("a2_bound")    # t >= a^2
+    alpha = prob.scalar("alpha")
+    prob.lmi("Y > 0", "Y", Y, sense=">")
+    # epigraph of the objective (t >= a^2 = 1/g), strict so that it passes the numpy check; the
+    # certificate uses a^2 = 1/g itself
+    prob.lmi("[[t, 1], [1, 1/a^2]] > 0 (objective epigraph t >= a^2)", "t", [[t], [1.0, g]], sense=">")
+    prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
+    robust = st.robust
+    eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
 
-        add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
+    def phi(i, j):
+        H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
+        rows = [[H], [st.Sq @ Ie @ Y, -np.eye(n)], [st.Sr @ X[j], None, -np.eye(m)]]
+        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+            return uncertain_phi(rows, model, i, eps[i], Y, X[j], n_aug=N, repeat_n1=True)
+        return assemble(rows)
+
+    add_double_sum(prob, r, phi, relaxation=st.relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
+                   pairs=model.rule_base.coactive_pairs())
+    prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
+             [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
+    if st.gain_limits is not None:
+        gain_limit(prob, Y, X, *st.gain_limits, eq="(4.79)-(4.80)")
+    if level is not None and invariant:
+        lv = level / s
+        qd = Dr.shape[1]
+        inv_rate, r_peak = st.inv_rate, st.r_peak
+
+        def psi(i, j):
+            return assemble([[he(Ax[i] @ Y + Bx[i] @ X[j]) + inv_rate * Y],
+                             [Dr.T, -(inv_rate * lv / r_peak) * np.eye(qd)]])
+
+        add_double_sum(prob, r, psi, relaxation=st.relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
+                       eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
                        pairs=model.rule_base.coactive_pairs())
-        prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
-                 [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
-        if gain_limits is not None:
-            gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
-        if level is not None and invariant:
-            lv = level / s
-            qd = Dr.shape[1]
+        prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0",
+                 [[lv * np.ones((1, 1))], [xi0.reshape(-1, 1), Y]], sense=">=")
+        for i, c_i, d_i in st.dom_rows:
+            prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
+                     [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
+    elif level is not None:
+        lv = level / s
+        prob.lmi("alpha + t int r'r <= L/s (input-bound level)", "level",
+                 [[lv - alpha - t * r_energy]], sense=">=")
+    if level is not None:
+        for j in range(r):
+            for k in range(m):
+                prob.lmi("[[u_max_k^2 s/L, X_jk], [X_jk', Y]] > 0 (|u_k| <= u_max_k)", f"j={j + 1},k={k + 1}",
+                         [[umax[k] ** 2 / lv * np.ones((1, 1))], [(Em[k:k + 1] @ X[j]).T, Y]], sense=">")
+    prob.minimize(alpha + t * r_energy)
+    return prob
 
-            def psi(i, j):
-                return assemble([[he(Ax[i] @ Y + Bx[i] @ X[j]) + inv_rate * Y],
-                                 [Dr.T, -(inv_rate * lv / r_peak) * np.eye(qd)]])
 
-            add_double_sum(prob, r, psi, relaxation=relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
-                           eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
-                           pairs=model.rule_base.coactive_pairs())
-            prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0",
-                     [[lv * np.ones((1, 1))], [xi0.reshape(-1, 1), Y]], sense=">=")
-            for i, c_i, d_i in dom_rows:
-                prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
-                         [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
-        elif level is not None:
-            lv = level / s
-            prob.lmi("alpha + t int r'r <= L/s (input-bound level)", "level",
-                     [[lv - alpha - t * r_energy]], sense=">=")
-        if level is not None:
-            for j in range(r):
-                for k in range(m):
-                    prob.lmi("[[u_max_k^2 s/L, X_jk], [X_jk', Y]] > 0 (|u_k| <= u_max_k)", f"j={j + 1},k={k + 1}",
-                             [[umax[k] ** 2 / lv * np.ones((1, 1))], [(Em[k:k + 1] @ X[j]).T, Y]], sense=">")
-        prob.minimize(alpha + t * r_energy)
-        return prob
-
-    search = None
+def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: int):
+    """(solution, level L or None, search record or None): one solve without input bounds or at
+    ``u_level``, otherwise the level search of the module docstring (doubling from J0_free --
+    horizon form -- or from x0'P x0 of the free design -- invariant form --, then bisection)."""
+    s, r_energy, xi0, umax, invariant = st.s, st.r_energy, st.xi0, st.umax, st.invariant
     if umax is None:
-        sol = build(None).solve(solver, center=center)
-        level = None
-    elif u_level is not None:
+        return _build(st, None).solve(solver, center=center), None, None
+    if u_level is not None:
         level = float(u_level)
-        sol = build(level).solve(solver, center=center)
-    else:
-        free = build(None).solve(solver, center=center)
-        J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
-        Yf = 0.5 * (free["Y"] + free["Y"].T)
-        # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
-        start = s * float(xi0 @ np.linalg.solve(Yf, xi0)) if invariant else J0_free
-        probe_center = None if invariant else center     # invariant form: centre the chosen level only
-        tried, sol, level, lo = [], None, None, None
+        return _build(st, level).solve(solver, center=center), level, None
+    free = _build(st, None).solve(solver, center=center)
+    J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
+    Yf = 0.5 * (free["Y"] + free["Y"].T)
+    # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
+    start = s * float(xi0 @ np.linalg.solve(Yf, xi0)) if invariant else J0_free
+    probe_center = None if invariant else center     # invariant form: centre the chosen level only
+    tried, sol, level, lo = [], None, None, None
 
-        def probe(L):
-            """The design at level L, or None when it fails (outcome recorded in ``tried``)."""
-            try:
-                cand = build(L).solve(solver, center=probe_center)
-            except LMIError as exc:
-                tried.append((L, type(exc).__name__))
-                return None
-            tried.append((L, "feasible"))
-            return cand
+    def probe(L):
+        """The design at level L, or None when it fails (outcome recorded in ``tried``)."""
+        try:
+            cand = _build(st, L).solve(solver, center=probe_center)
+        except LMIError as exc:
+            tried.append((L, type(exc).__name__))
+            return None
+        tried.append((L, "feasible"))
+        return cand
 
-        for k in range(u_search):
-            L = start * 2.0 ** k
-            cand = probe(L)
+    for k in range(u_search):
+        L = start * 2.0 ** k
+        cand = probe(L)
+        if cand is None:
+            lo = L
+            continue
+        sol, level = cand, L
+        break
+    if sol is None:
+        form = "invariant set" if invariant else "level set"
+        raise InfeasibleDesign(st.theorem + " with input bounds", "infeasible",
+                               [(f"|u_k| <= {umax.tolist()} on the {form} L in [{start:.4g}, "
+                                 f"{start * 2.0 ** (u_search - 1):.4g}] ({'x0_P_x0' if invariant else 'J0_free'}"
+                                 f" * 2^k; outcomes {sorted(set(o for _, o in tried))})", 1.0)])
+    if lo is not None:
+        hi = level
+        for _ in range(u_refine):
+            mid = float(np.sqrt(lo * hi))
+            cand = probe(mid)
             if cand is None:
-                lo = L
+                lo = mid
                 continue
-            sol, level = cand, L
-            break
-        if sol is None:
-            form = "invariant set" if invariant else "level set"
-            raise InfeasibleDesign(theorem + " with input bounds", "infeasible",
-                                   [(f"|u_k| <= {umax.tolist()} on the {form} L in [{start:.4g}, "
-                                     f"{start * 2.0 ** (u_search - 1):.4g}] ({'x0_P_x0' if invariant else 'J0_free'}"
-                                     f" * 2^k; outcomes {sorted(set(st for _, st in tried))})", 1.0)])
-        if lo is not None:
-            hi = level
-            for _ in range(u_refine):
-                mid = float(np.sqrt(lo * hi))
-                cand = probe(mid)
-                if cand is None:
-                    lo = mid
-                    continue
-                sol, level, hi = cand, mid, mid
-        if invariant and center is not None:
-            sol = build(level).solve(solver, center=center)
-        search = {"J0_free": J0_free, "start": start, "levels_tried": [[float(L), st] for L, st in tried]}
+            sol, level, hi = cand, mid, mid
+    if invariant and center is not None:
+        sol = _build(st, level).solve(solver, center=center)
+    search = {"J0_free": J0_free, "start": start, "levels_tried": [[float(L), o] for L, o in tried]}
+    return sol, level, search
 
+
+def _result(st: _Setup, sol, level, search, center) -> DesignResult:
+    """The :class:`DesignResult` of :func:`guaranteed_cost_tracking`: J0 = alpha + a^2 int r'r (3.30)
+    in original units and, with input bounds, the certified |u_k| (and |x_i|) bounds a posteriori."""
+    model, s, r_energy, umax, invariant = st.model, st.s, st.r_energy, st.umax, st.invariant
+    r, m = model.n_rules, model.n_inputs
     a2 = s / float(sol["inv_a2"])
     alpha_v = s * float(sol["alpha"])
-    xb0 = np.concatenate([x0, xr0])
+    xb0 = np.concatenate([st.x0, st.xr0])
     suffix = (" with invariant-set input and domain bounds (addition)" if invariant
               else " with input bounds (addition)")
-    res = finish(sol, model, theorem=theorem if umax is None else theorem + suffix,
-                 method="guaranteed-cost", law="tracking_x", coords="e_xr->x", P_scale=s, T=T,
-                 lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if robust else None,
+    res = finish(sol, model, theorem=st.theorem if umax is None else st.theorem + suffix,
+                 method="guaranteed-cost", law="tracking_x", coords="e_xr->x", P_scale=s, T=st.T,
+                 lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if st.robust else None,
                  bound={}, params={})
     quad0 = float(xb0 @ res.lyapunov["P"] @ xb0)
     res.bound.update({"kind": "J0", "value": alpha_v + a2 * r_energy, "alpha": alpha_v, "a2": a2,
@@ -329,17 +420,19 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         Yv = 0.5 * (sol["Y"] + sol["Y"].T)
         Kxi = np.concatenate([res.gains["K1"], res.gains["K1"] + res.gains["K2"]], axis=2)
         ub = [max(float(np.sqrt(level / s * Kxi[j, k] @ Yv @ Kxi[j, k])) for j in range(r)) for k in range(m)]
-        res.bound.update({"u_max": umax.tolist(), "u_level": float(level), "u_bound": ub, "u_form": u_bound})
+        res.bound.update({"u_max": umax.tolist(), "u_level": float(level), "u_bound": ub, "u_form": st.u_bound})
         if invariant:
-            res.bound.update({"r_peak": float(r_peak), "inv_rate": float(inv_rate),
+            res.bound.update({"r_peak": float(st.r_peak), "inv_rate": float(st.inv_rate),
                               "state_bound": {f"x{i + 1}": float(np.sqrt(level / s * c_i @ Yv @ c_i.T).item())
-                                              for i, c_i, _ in dom_rows}})
+                                              for i, c_i, _ in st.dom_rows}})
         if search is not None:
             res.extras["u_level_search"] = search
-    res.params.update({"Q": Q, "R": R, "Ar": Ar, "x0": x0, "xr0": xr0, "relaxation": relaxation, "robust": robust,
-                       "reference_channel": reference_channel, "gain_limits": gain_limits, "cost_scale": s,
-                       "margin": margin, "center": center, "u_max": None if umax is None else umax.tolist(),
+    res.params.update({"Q": st.Q, "R": st.R, "Ar": st.Ar, "x0": st.x0, "xr0": st.xr0, "relaxation": st.relaxation,
+                       "robust": st.robust, "reference_channel": st.reference_channel,
+                       "gain_limits": st.gain_limits, "cost_scale": s,
+                       "margin": st.margin, "center": center, "u_max": None if umax is None else umax.tolist(),
                        "u_level": None if level is None else float(level),
-                       "u_bound": None if umax is None else u_bound,
-                       "r_peak": None if not invariant else float(r_peak), "inv_rate": None if not invariant else inv_rate})
+                       "u_bound": None if umax is None else st.u_bound,
+                       "r_peak": None if not invariant else float(st.r_peak),
+                       "inv_rate": None if not invariant else st.inv_rate})
     return res
