@@ -61,34 +61,12 @@ class PDCPolicy:
                  x_eq=None, u_eq=None):
         if law not in ("regulation", "tracking_x", "tracking_e"):
             raise ValueError(f"unknown control law {law!r}")
-        if law == "regulation":
-            if K is None:
-                raise ValueError("a regulation policy needs gains K")
-            K = np.asarray(K, dtype=float)
-            r, m, n = K.shape
-            G = K
-        else:
-            if K1 is None or K2 is None:
-                raise ValueError(f"a {law} policy needs gains K1 and K2")
-            K1, K2 = np.asarray(K1, dtype=float), np.asarray(K2, dtype=float)
-            r, m, n = K1.shape
-            if K2.shape != (r, m, n):
-                raise ValueError(f"K2 must have the shape of K1 {K1.shape}, got {K2.shape}")
-            # K1 e + K2 x_r = K1 x + (K2 - K1) x_r
-            G = np.concatenate([K1, K2 - K1 if law == "tracking_e" else K2], axis=2)
+        G, (r, m, n) = _stacked_gains(law, K, K1, K2)
         if r != rule_base.n_rules:
             raise ValueError(f"gains are for {r} rules, the rule base has {rule_base.n_rules}")
         if not np.all(np.isfinite(G)):
             raise ValueError("gains have non-finite entries")
-        sidx = list(range(n)) if state_index is None else [int(i) for i in state_index]
-        if len(sidx) != n:
-            raise ValueError(f"state_index must list {n} observation entries, got {len(sidx)}")
-        idx = list(sidx)
-        if law != "regulation":
-            ridx = list(range(n, 2 * n)) if reference_index is None else [int(i) for i in reference_index]
-            if len(ridx) != n:
-                raise ValueError(f"reference_index must list {n} observation entries, got {len(ridx)}")
-            idx += ridx
+        sidx, idx = _observation_index(law, n, state_index, reference_index)
         if rule_base.max_state_index >= n:
             raise ValueError(f"the rule base reads state {rule_base.max_state_index}, the gains have n={n}")
         self.rule_base, self.law = rule_base, law
@@ -105,25 +83,8 @@ class PDCPolicy:
         if list(rule_base.rules) == grid_rules(rule_base.premises) and len(rule_base.premises) in (1, 2):
             self._grid = tuple((sidx[p.state], SCALAR[p.transform], tuple(mf.scalar for mf in p.sets.values()))
                                for p in rule_base.premises)
-        self._batch_grid = None  # the batch path's vectorized plan (triangular grid rule bases)
-        if self._grid is not None:
-            from models.fuzzy import TRANSFORMS, Triangular
-
-            sets = [list(p.sets.values()) for p in rule_base.premises]
-            if all(isinstance(mf, Triangular) for ss in sets for mf in ss):
-                # all sets of all premises side by side; a missing left (right) side is -inf (+inf)
-                # over a width of 1, so that its ramp saturates at 1 (see _batch_firing)
-                flat = [mf for ss in sets for mf in ss]
-                L = np.array([-np.inf if mf.left is None else mf.left for mf in flat])
-                C = np.array([mf.center for mf in flat])
-                R = np.array([np.inf if mf.right is None else mf.right for mf in flat])
-                CL = np.array([1.0 if mf.left is None else mf.center - mf.left for mf in flat])
-                RC = np.array([1.0 if mf.right is None else mf.right - mf.center for mf in flat])
-                tfs = [TRANSFORMS[p.transform] for p in rule_base.premises]
-                cols = np.array([sidx[p.state] for p, ss in zip(rule_base.premises, sets) for _ in ss])
-                ident = all(p.transform == "identity" for p in rule_base.premises)
-                per = tuple((sidx[p.state], tf, len(ss)) for p, tf, ss in zip(rule_base.premises, tfs, sets))
-                self._batch_grid = (cols, ident, per, L, C, R, CL, RC, len(sets[0]))
+        # the batch path's vectorized plan (triangular grid rule bases)
+        self._batch_grid = None if self._grid is None else _batch_grid_plan(rule_base, sidx)
         self.feedforward = feedforward
         self.saturation = None
         if saturation is not None:
@@ -138,17 +99,8 @@ class PDCPolicy:
         if (x_eq is None) != (u_eq is None):
             raise ValueError("an operating point needs both x_eq and u_eq")
         if x_eq is not None:
-            xe = np.asarray(x_eq, dtype=float).reshape(-1)
-            ue = np.asarray(u_eq, dtype=float).reshape(-1)
-            if xe.shape != (n,) or ue.shape != (m,) or not (np.all(np.isfinite(xe)) and np.all(np.isfinite(ue))):
-                raise ValueError(f"operating point must be finite with x_eq ({n},) and u_eq ({m},), "
-                                 f"got {xe.shape} and {ue.shape}")
-            self.x_eq, self.u_eq = xe, ue
-            off = np.zeros(self._min_obs)
-            off[sidx] = xe
-            if law != "regulation":
-                off[idx[n:]] = xe
-            self._obs_offset = off
+            self.x_eq, self.u_eq, self._obs_offset = _operating_point(x_eq, u_eq, n, m, self._min_obs, sidx, idx,
+                                                                      law)
 
     def memberships(self, obs) -> list[float]:
         """mu_i at this observation's plant state (pure Python)."""
@@ -318,6 +270,74 @@ class PDCPolicy:
         if design.law == "regulation":
             return cls(design.model.rule_base, "regulation", K=g["K"], **kwargs)
         return cls(design.model.rule_base, design.law, K1=g["K1"], K2=g["K2"], **kwargs)
+
+
+def _stacked_gains(law: str, K, K1, K2):
+    """(G, (r, m, n)): the law's gains stacked on z = x (regulation) or z = (x, x_r) (tracking;
+    K1 e + K2 x_r = K1 x + (K2 - K1) x_r for ``tracking_e``)."""
+    if law == "regulation":
+        if K is None:
+            raise ValueError("a regulation policy needs gains K")
+        K = np.asarray(K, dtype=float)
+        return K, K.shape
+    if K1 is None or K2 is None:
+        raise ValueError(f"a {law} policy needs gains K1 and K2")
+    K1, K2 = np.asarray(K1, dtype=float), np.asarray(K2, dtype=float)
+    r, m, n = K1.shape
+    if K2.shape != (r, m, n):
+        raise ValueError(f"K2 must have the shape of K1 {K1.shape}, got {K2.shape}")
+    return np.concatenate([K1, K2 - K1 if law == "tracking_e" else K2], axis=2), (r, m, n)
+
+
+def _observation_index(law: str, n: int, state_index, reference_index) -> tuple[list, list]:
+    """(positions of x, positions of z = x or (x, x_r)) in the observation (module docstring)."""
+    sidx = list(range(n)) if state_index is None else [int(i) for i in state_index]
+    if len(sidx) != n:
+        raise ValueError(f"state_index must list {n} observation entries, got {len(sidx)}")
+    idx = list(sidx)
+    if law != "regulation":
+        ridx = list(range(n, 2 * n)) if reference_index is None else [int(i) for i in reference_index]
+        if len(ridx) != n:
+            raise ValueError(f"reference_index must list {n} observation entries, got {len(ridx)}")
+        idx += ridx
+    return sidx, idx
+
+
+def _batch_grid_plan(rule_base: RuleBase, sidx: list):
+    """The vectorized plan of :meth:`PDCPolicy.batch` for a grid rule base of triangular sets
+    (None for other sets): all sets of all premises side by side; a missing left (right) side is
+    -inf (+inf) over a width of 1, so that its ramp saturates at 1 (see ``_batch_firing``)."""
+    from models.fuzzy import TRANSFORMS, Triangular
+
+    sets = [list(p.sets.values()) for p in rule_base.premises]
+    if not all(isinstance(mf, Triangular) for ss in sets for mf in ss):
+        return None
+    flat = [mf for ss in sets for mf in ss]
+    L = np.array([-np.inf if mf.left is None else mf.left for mf in flat])
+    C = np.array([mf.center for mf in flat])
+    R = np.array([np.inf if mf.right is None else mf.right for mf in flat])
+    CL = np.array([1.0 if mf.left is None else mf.center - mf.left for mf in flat])
+    RC = np.array([1.0 if mf.right is None else mf.right - mf.center for mf in flat])
+    tfs = [TRANSFORMS[p.transform] for p in rule_base.premises]
+    cols = np.array([sidx[p.state] for p, ss in zip(rule_base.premises, sets) for _ in ss])
+    ident = all(p.transform == "identity" for p in rule_base.premises)
+    per = tuple((sidx[p.state], tf, len(ss)) for p, tf, ss in zip(rule_base.premises, tfs, sets))
+    return (cols, ident, per, L, C, R, CL, RC, len(sets[0]))
+
+
+def _operating_point(x_eq, u_eq, n: int, m: int, min_obs: int, sidx: list, idx: list, law: str):
+    """(x_eq, u_eq, observation offset): the checked operating point and what the law subtracts
+    from the observation (x_eq at the x and x_r positions)."""
+    xe = np.asarray(x_eq, dtype=float).reshape(-1)
+    ue = np.asarray(u_eq, dtype=float).reshape(-1)
+    if xe.shape != (n,) or ue.shape != (m,) or not (np.all(np.isfinite(xe)) and np.all(np.isfinite(ue))):
+        raise ValueError(f"operating point must be finite with x_eq ({n},) and u_eq ({m},), "
+                         f"got {xe.shape} and {ue.shape}")
+    off = np.zeros(min_obs)
+    off[sidx] = xe
+    if law != "regulation":
+        off[idx[n:]] = xe
+    return xe, ue, off
 
 
 def load_policy(path: str | Path, **kwargs) -> PDCPolicy:
