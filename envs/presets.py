@@ -262,6 +262,11 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         # at the default step (measured: |u| <= 98, |x| < 0.011 at 15 s).
         "thesis_4.5.1_x0": dict(x0=[0.8, 0.1, -0.1, -0.5], init_noise=0.0, t_final=15.0, params=dict(u_max=1000.0),
                                 domain=[[-2.5, 2.5], [-math.inf, math.inf], [-1.5, 1.5], [-math.inf, math.inf]]),
+        # the same start with the square waves of Sec. 4.5.1 on (the text does not say whether
+        # Figs. 4.4-4.5 had them; scripts/thesis_ch4.py --parts figs_4_2_5 runs both)
+        "thesis_4.5.1_x0_w": dict(disturbance="thesis_4.5.1", x0=[0.8, 0.1, -0.1, -0.5], init_noise=0.0, t_final=15.0,
+                                  params=dict(u_max=1000.0),
+                                  domain=[[-2.5, 2.5], [-math.inf, math.inf], [-1.5, 1.5], [-math.inf, math.inf]]),
     },
     "buck": {
         "thesis_2.5.2": dict(
