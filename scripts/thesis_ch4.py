@@ -473,14 +473,16 @@ def figs_4_6_8_part(outdir: Path, t_final: float = 15.0) -> dict:
         res["rho2_0.01"] = {"refused": False}
     except ILMIFailed as exc:
         res["rho2_0.01"] = {"refused": True, "message": str(exc)[:400],
-                            "history": [{k: h[k] for k in ("factor", "fixed_status", "plf_status")} for h in exc.history]}
+                            "history": [{k: h[k] for k in ("factor", "fixed_status", "plf_status")}
+                                        for h in exc.history]}
     series = {}
     for r2, factor in ((0.011, 0.05), (0.05, 0.05), (0.1, 0.05), (0.1, 1.0)):
         g = pendulum_plf_gains(r2, factor)
         t0 = time.perf_counter()
         run = pendulum_run(g["K"], g["P0"], g["Pl"], r2, t_final=t_final, keep_every=10)
         series[r2, factor] = run.pop("series")
-        run.update({"K": g["K"][:, 0, :], "factor": factor, "verified": g["verified"], "wall_s": time.perf_counter() - t0})
+        run.update({"K": g["K"][:, 0, :], "factor": factor, "verified": g["verified"],
+                    "wall_s": time.perf_counter() - t0})
         res[f"rho2_{r2:g}_factor_{factor:g}"] = run
         print(f"Figs. 4.6-4.8 rho^2 {r2:g} (factor {factor:g}): t_end {run['t_end']:.3f} "
               f"{run['termination'] or ''} int e'Qe {run['int_eQe']:.4g} <= {run['bound']:.4g}: {run['holds']}; "
