@@ -38,8 +38,9 @@ ends that env's episode (termination "policy: action must be finite ...", the re
 ``render()`` returns a tuple of N frames, one per sub-env, gymnasium's ``VectorEnv.render``
 convention.
 
-Modules: :mod:`envs.vector.env` (the class), :mod:`envs.vector.physics` (rollout path, delay
-ring, ``sync``), :mod:`envs.vector.episodes` (:func:`run_episodes`, :func:`run_tasks_vector`).
+Modules: :mod:`envs.vector.env` (the class), :mod:`envs.vector.stepping` (its step),
+:mod:`envs.vector.physics` (rollout path, delay ring, ``sync``), :mod:`envs.vector.episodes`
+(:func:`run_episodes`, :func:`run_tasks_vector`).
 """
 from __future__ import annotations
 

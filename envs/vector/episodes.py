@@ -72,13 +72,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     the env's horizon, its ``max_episode_steps`` and ``max_steps``.
     """
     t0 = time.perf_counter()
-    if isinstance(env_id_or_venv, TSFuzzyVectorEnv):
-        venv = env_id_or_venv
-    else:
-        kws = list(env_kwargs or [])
-        if not kws:
-            raise ValueError("run_episodes needs at least one env's keywords")
-        venv = TSFuzzyVectorEnv(env_id_or_venv, len(kws), per_env=kws)
+    venv = _vector_env(env_id_or_venv, env_kwargs)
     N = venv.num_envs
     envs = venv.envs
     policies = _policies(source_or_policies, envs)
@@ -92,37 +86,18 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     T = venv.max_steps if max_steps is None else min(int(max_steps), venv.max_steps)
     if venv.max_episode_steps is not None:
         T = min(T, venv.max_episode_steps)
-    ns, nx, nu = venv.n_state, venv.n_x, venv.n_u
-    nb = len(venv.mass_names)
-    nw = info["w"].shape[1] if "w" in info else 0
-    # env-major records (each trajectory contiguous; a step writes column kk)
-    Tt = np.empty((N, T + 1))
-    X = np.empty((N, T + 1, ns))
-    XR = np.empty((N, T + 1, nx))
-    U = np.empty((N, T + 1, nu))
-    UC = np.empty((N, T + 1, nu))
-    UR = np.empty((N, T + 1, nu))
-    W = np.zeros((N, T + 1, nw))
-    RW = np.zeros((N, T + 1))
-    Mrec = np.empty((N, T + 1, nb))
-    Tt[:, 0], X[:, 0], XR[:, 0], U[:, 0], UC[:, 0], UR[:, 0] = info["t"], info["x"], info["x_r"], info["u"], 0.0, 0.0
-    if nw:
-        W[:, 0] = info["w"]
-    Mrec[:, 0] = info["masses"]
+    rec = _Records(venv, info, T)
     steps = np.zeros(N, dtype=np.int64)      # steps taken by the envs that ended (set at the end)
     term_reason = [""] * N
     active = np.ones(N, dtype=bool)
     n_active = N
-    sched = [i for i, e in enumerate(envs) if e._pert.sched]
-    dist = [i for i, e in enumerate(envs) if e._dist.mode is not None]
     all_idx = np.arange(N)
-    tph = venv.physics_dt
     k = 0
     while k < T and n_active:
         full = n_active == N
         idx = all_idx if full else np.flatnonzero(active)
         O = venv._obs.copy() if full else venv._obs[idx]
-        A, fail = _actions(batch, policies, O, idx, nu)
+        A, fail = _actions(batch, policies, O, idx, venv.n_u)
         if fail:
             for j, msg in fail.items():
                 i = int(idx[j])
@@ -138,28 +113,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
         cost, te, tr, uc = venv._step_idx(idx, A, fin)
         kk = k + 1
         nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
-        if nonfinite is None and idx.size == N:  # every env stepped: whole blocks
-            np.multiply(venv._kphys, tph, out=Tt[:, kk])
-            X[:, kk], XR[:, kk], U[:, kk], UC[:, kk], UR[:, kk] = venv._Xinfo, venv._XR, venv._U_app, uc, A
-            np.negative(cost, out=RW[:, kk])
-        else:
-            stepped = slice(None) if nonfinite is None else ~nonfinite
-            si = idx[stepped]
-            Tt[si, kk] = venv._kphys[si] * tph
-            X[si, kk] = venv._Xinfo[si]
-            XR[si, kk] = venv._XR[si]
-            U[si, kk] = venv._U_app[si]
-            UC[si, kk] = uc[stepped]
-            UR[si, kk] = A[stepped]
-            RW[si, kk] = -cost[stepped]
-        if sched:
-            Mrec[:, kk] = Mrec[:, kk - 1]
-            for i in sched:
-                Mrec[i, kk] = venv._masses[i]
-        if nw and dist:
-            W[:, kk] = W[:, kk - 1]
-            for i in dist:
-                W[i, kk] = envs[i]._w_last
+        rec.write(kk, idx, A, cost, uc, nonfinite)
         done = te | tr
         if nonfinite is not None or done.any():
             if nonfinite is not None:
@@ -172,24 +126,96 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
                 n_active -= 1
         k += 1
     steps[active] = k
-    if not sched:                            # masses constant over each episode
-        Mrec[:, 1:] = Mrec[:, :1]
-    if nw and not dist:                      # no disturbance: w stays at its first value
-        W[:, 1:] = W[:, :1]
     venv.sync()
     wall = (time.perf_counter() - t0) / N
-    trajs = []
-    for i in range(N):
-        n1 = int(steps[i]) + 1
-        uc_i, ur_i = UC[i, :n1], UR[i, :n1]
-        sat = np.zeros(n1, dtype=bool)
-        sat[1:] = np.any(uc_i[1:] != ur_i[1:], axis=1)
-        trajs.append({"t": Tt[i, :n1].copy(), "x": X[i, :n1].copy(), "x_r": XR[i, :n1].copy(),
-                      "u": U[i, :n1].copy(), "u_cmd": uc_i.copy(), "u_raw": ur_i.copy(), "w": W[i, :n1].copy(),
-                      "reward": RW[i, :n1].copy(), "masses": Mrec[i, :n1].copy(), "mass_names": venv.mass_names,
-                      "saturated": sat, "termination": term_reason[i], "steps": n1 - 1, "max_steps": T,
-                      "wall_s": wall})
-    return envs, trajs
+    return envs, rec.trajectories(steps, term_reason, wall)
+
+
+def _vector_env(env_id_or_venv, env_kwargs) -> TSFuzzyVectorEnv:
+    """The vector env of :func:`run_episodes`: the one given, or one built from an id and the N
+    envs' keywords."""
+    if isinstance(env_id_or_venv, TSFuzzyVectorEnv):
+        return env_id_or_venv
+    kws = list(env_kwargs or [])
+    if not kws:
+        raise ValueError("run_episodes needs at least one env's keywords")
+    return TSFuzzyVectorEnv(env_id_or_venv, len(kws), per_env=kws)
+
+
+class _Records:
+    """The records of :func:`run_episodes`, env-major (each trajectory contiguous; a step writes
+    column kk), and the trajectories cut from them in the format of :func:`envs.run_episode`."""
+
+    def __init__(self, venv: TSFuzzyVectorEnv, info: Mapping[str, Any], T: int) -> None:
+        self.venv, self.T = venv, T
+        N = venv.num_envs
+        ns, nx, nu = venv.n_state, venv.n_x, venv.n_u
+        nb = len(venv.mass_names)
+        self.nw = nw = info["w"].shape[1] if "w" in info else 0
+        self.Tt = np.empty((N, T + 1))
+        self.X = np.empty((N, T + 1, ns))
+        self.XR = np.empty((N, T + 1, nx))
+        self.U = np.empty((N, T + 1, nu))
+        self.UC = np.empty((N, T + 1, nu))
+        self.UR = np.empty((N, T + 1, nu))
+        self.W = np.zeros((N, T + 1, nw))
+        self.RW = np.zeros((N, T + 1))
+        self.M = np.empty((N, T + 1, nb))
+        self.Tt[:, 0], self.X[:, 0], self.XR[:, 0] = info["t"], info["x"], info["x_r"]
+        self.U[:, 0], self.UC[:, 0], self.UR[:, 0] = info["u"], 0.0, 0.0
+        if nw:
+            self.W[:, 0] = info["w"]
+        self.M[:, 0] = info["masses"]
+        self.sched = [i for i, e in enumerate(venv.envs) if e._pert.sched]
+        self.dist = [i for i, e in enumerate(venv.envs) if e._dist.mode is not None]
+
+    def write(self, kk: int, idx, A, cost, uc, nonfinite) -> None:
+        """Column kk after a step of the envs ``idx`` (rows with a non-finite action did not step)."""
+        venv = self.venv
+        tph = venv.physics_dt
+        if nonfinite is None and idx.size == venv.num_envs:  # every env stepped: whole blocks
+            np.multiply(venv._kphys, tph, out=self.Tt[:, kk])
+            self.X[:, kk], self.XR[:, kk], self.U[:, kk] = venv._Xinfo, venv._XR, venv._U_app
+            self.UC[:, kk], self.UR[:, kk] = uc, A
+            np.negative(cost, out=self.RW[:, kk])
+        else:
+            stepped = slice(None) if nonfinite is None else ~nonfinite
+            si = idx[stepped]
+            self.Tt[si, kk] = venv._kphys[si] * tph
+            self.X[si, kk] = venv._Xinfo[si]
+            self.XR[si, kk] = venv._XR[si]
+            self.U[si, kk] = venv._U_app[si]
+            self.UC[si, kk] = uc[stepped]
+            self.UR[si, kk] = A[stepped]
+            self.RW[si, kk] = -cost[stepped]
+        if self.sched:
+            self.M[:, kk] = self.M[:, kk - 1]
+            for i in self.sched:
+                self.M[i, kk] = venv._masses[i]
+        if self.nw and self.dist:
+            self.W[:, kk] = self.W[:, kk - 1]
+            for i in self.dist:
+                self.W[i, kk] = venv.envs[i]._w_last
+
+    def trajectories(self, steps, term_reason: list, wall: float) -> list[dict]:
+        """One trajectory per env, its first ``steps[i]`` steps."""
+        if not self.sched:                       # masses constant over each episode
+            self.M[:, 1:] = self.M[:, :1]
+        if self.nw and not self.dist:            # no disturbance: w stays at its first value
+            self.W[:, 1:] = self.W[:, :1]
+        trajs = []
+        for i in range(self.venv.num_envs):
+            n1 = int(steps[i]) + 1
+            uc_i, ur_i = self.UC[i, :n1], self.UR[i, :n1]
+            sat = np.zeros(n1, dtype=bool)
+            sat[1:] = np.any(uc_i[1:] != ur_i[1:], axis=1)
+            trajs.append({"t": self.Tt[i, :n1].copy(), "x": self.X[i, :n1].copy(), "x_r": self.XR[i, :n1].copy(),
+                          "u": self.U[i, :n1].copy(), "u_cmd": uc_i.copy(), "u_raw": ur_i.copy(),
+                          "w": self.W[i, :n1].copy(), "reward": self.RW[i, :n1].copy(),
+                          "masses": self.M[i, :n1].copy(), "mass_names": self.venv.mass_names,
+                          "saturated": sat, "termination": term_reason[i], "steps": n1 - 1, "max_steps": self.T,
+                          "wall_s": wall})
+        return trajs
 
 
 # ---------------------------------------------------------------------- sweeps
