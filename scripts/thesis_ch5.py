@@ -15,6 +15,9 @@ Writes results.json (and fig5_1.png, fig5_6_8.png):
    numpy (``printed_plf_point``: S(nu), the dissipation inequality on the box without multipliers,
    the level it certifies, the multiconvexity conditions (5.79)); the printed PLF and fixed-LF gains
    in Thm 5.6 for given gains; our Algorithm 5.1 (Thm 5.6 -> Thm 5.8), with its time.
+4. ``--figs-5-3-5``: Figs. 5.3-5.5 on two_link/thesis_5.7.1 (zero initial state, the rest as in 3.)
+   for the printed PLF and fixed-LF gains (rho^2 = 0.001), our stored gains (0.001) and our Thm 5.6
+   design at 0.01 (``figs_5_3_5``): int e'Qe / int (w'w + r'r) against rho^2, errors, inputs.
 3. ``--scenario``: two_link/thesis_5.7.1_x0 on MuJoCo (Figs. 5.6-5.8; x0 = [0.5, 0, -0.5, 0],
    x_r0 = [-0.5, 0, 0.5, 0], masses 1 + 0.05 sin 2t / 1 + 0.05 cos 2t, torques w1/w2, (5.81)) for
    the printed PLF gains, our PLF gains (from ``--manipulator`` of the same run, or the file
@@ -208,13 +211,17 @@ DOMAIN_5_6 = [[-np.pi / 3, np.pi / 3], [-np.inf, np.inf], [-np.pi / 3, np.pi / 3
 
 
 def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transient: float = 2.0,
-              keep_every: int = 0, domain=None) -> dict:
-    """Scenario two_link/thesis_5.7.1_x0 on MuJoCo with the PDC law (5.28), mu^e = mu: u =
+              keep_every: int = 0, domain=None, scenario: str = "thesis_5.7.1_x0") -> dict:
+    """Scenario two_link/thesis_5.7.1_x0 (or ``scenario``, e.g. thesis_5.7.1: zero initial state,
+    Figs. 5.3-5.5) on MuJoCo with the PDC law (5.28), mu^e = mu: u =
     sum_i mu_i (K1_i e + K2_i x_r), K1, K2 of shape (9, 2, 4); control period = physics step.
     ``limits`` = (u1_max, u2_max) replaces the scenario's 25/15 N m, ``domain`` its domain (episode
     end; e.g. ``DOMAIN_5_6``).  Returns the tracking error
     after ``transient`` (max |e_k| and RMS per state), the control effort (int u'u dt of the applied
-    input, max |u| commanded and applied), the episode's end and, with ``keep_every``, the series."""
+    input, max |u| commanded and applied), the episode's end, the H-infinity integrals of (5.5) with
+    Q = 0.01 I: ``int_eQe`` = int e'Qe dt and ``int_w2_r2`` = int (w'w + r'r) dt (w the applied torque
+    disturbance, r = [7 sin t, 7 cos t] the reference input on D_r = [e2 e4], so r'r = 49), both as
+    sums over the physics steps, and, with ``keep_every``, the series."""
     import envs
     from controllers.pdc import PDCPolicy
     from models.descriptor import two_link_descriptor_9rule
@@ -222,7 +229,7 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
         raise ValueError(f"need physics_dt > 0 and t_final > transient >= 0, got {physics_dt!r}, {t_final!r}, "
                          f"{transient!r}")
     rb = two_link_descriptor_9rule().plant.rule_base
-    kw = dict(scenario="thesis_5.7.1_x0", physics_dt=physics_dt, control_dt=physics_dt, t_final=t_final)
+    kw = dict(scenario=scenario, physics_dt=physics_dt, control_dt=physics_dt, t_final=t_final)
     if limits is not None:
         kw["params"] = dict(u1_max=float(limits[0]), u2_max=float(limits[1]))
     if domain is not None:
@@ -233,7 +240,7 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
                     state_index=list(range(sl["x"].start, sl["x"].stop)),
                     reference_index=list(range(sl["x_r"].start, sl["x_r"].stop)))
     obs, _ = env.reset(seed=0)
-    ts, es, ucmd, uapp, xs, xrs = [], [], [], [], [], []
+    ts, es, ucmd, uapp, xs, xrs, ws = [], [], [], [], [], [], []
     term = trunc = False
     info = {}
     while not (term or trunc):
@@ -243,6 +250,7 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
         es.append(np.asarray(info["e"], float))
         ucmd.append(np.asarray(u, float))
         uapp.append(np.asarray(info["u"], float))
+        ws.append(np.asarray(info["w"], float).reshape(-1))
         if keep_every:
             xs.append(np.asarray(info["x"], float))
             xrs.append(np.asarray(info["x_r"], float))
@@ -253,7 +261,10 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
            "max_abs_e_after_transient": np.abs(e[late]).max(axis=0) if late.any() else None,
            "rms_e_after_transient": np.sqrt((e[late] ** 2).mean(axis=0)) if late.any() else None,
            "control_energy": float((ua ** 2).sum() * physics_dt), "max_abs_u_cmd": np.abs(uc).max(axis=0),
-           "max_abs_u_applied": np.abs(ua).max(axis=0), "e0": e[0], "transient_s": transient}
+           "max_abs_u_applied": np.abs(ua).max(axis=0), "e0": e[0], "transient_s": transient,
+           "int_eQe": float(0.01 * (e ** 2).sum() * physics_dt),
+           "int_w2_r2": float(((np.array(ws) ** 2).sum() + 49.0 * len(t)) * physics_dt)}
+    out["ratio"] = out["int_eQe"] / out["int_w2_r2"]
     if keep_every:
         k = slice(None, None, keep_every)
         out["series"] = {"t": t[k], "x": np.array(xs)[k], "x_r": np.array(xrs)[k], "e": e[k], "u": ua[k]}
@@ -287,6 +298,95 @@ def scenario(ours, t_final: float, only=None) -> dict:
     return res
 
 
+def physics_step_for(K1) -> dict:
+    """The largest of 1, 0.5, 0.2, 0.1, ... ms that the semi-implicit Euler rule of controllers.stepsize
+    allows for the loops E_k^-1 (A_i + B_i K1_j) of the Sec. 5.7.1 model (K1 (9, 2, 4))."""
+    from controllers.lmi.descriptor import descriptor_fastest_mode
+    from controllers.stepsize import required_step
+    from models.descriptor import two_link_descriptor_9rule
+    pr = _printed()
+    lam = descriptor_fastest_mode(two_link_descriptor_9rule(), pr.per_rule(K1))["lambda_max"]
+    need = required_step(lam)
+    h = next((s for s in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5) if s <= need), None)
+    if h is None:
+        raise ValueError(f"fastest mode {lam:.4g} 1/s needs a step <= {need:.3g} s, below 10 us")
+    return {"physics_dt": h, "required_step": need, "lambda_max": lam}
+
+
+def our_fixed_lf_design(rho2: float, solver: str = "auto"):
+    """Thm 5.6 (fixed LF, full box) at rho2 for Sec. 5.7.1 (Q = 0.01 I, D_r = [e2 e4], dA of
+    Table 5.3): Algorithm 5.1's step 3 at c = 0, a certified design by itself.  -> (K1, K2) (9, 2, 4)."""
+    from controllers.lmi.descriptor import descriptor_robust_fixed
+    from models.descriptor import two_link_descriptor_9rule
+    d = descriptor_robust_fixed(two_link_descriptor_9rule(), AR_581, 0.01 * np.eye(4), Dr=DR_581, rho2=rho2,
+                                solver=solver)
+    if not d.verified:
+        raise RuntimeError(f"Thm 5.6 at rho^2 = {rho2}: the design did not verify")
+    return d.K1[:, 0], d.K2[:, 0]
+
+
+def figs_5_3_5(t_final: float, solver: str = "auto", only=None) -> dict:
+    """Figs. 5.3-5.5: scenario two_link/thesis_5.7.1 (zero initial state, masses 1 + 0.05 sin 2t /
+    1 + 0.05 cos 2t, torques w1/w2, reference (5.81)) on MuJoCo for the printed PLF and fixed-LF gains
+    (rho^2 = 0.001), our stored gains (tests/seeds/_thesis_ch5_ours.json, 0.001) and our Thm 5.6
+    design at 0.01, each at the step its fastest mode needs, with the scenario's 25/15 N m limits and
+    unsaturated.  The certificate's claim from the zero state (V(0) = x*'E*'X^-1 x* = 0 since e(0) =
+    x_r(0) = 0): int e'Qe <= rho^2 int (w'w + r'r) (5.5)."""
+    pr = _printed()
+    o = json.loads((Path(__file__).resolve().parents[1] / "tests/seeds/_thesis_ch5_ours.json").read_text())
+    sets = {"printed_plf": (pr.PLF_K1, pr.PLF_K2, 1e-3), "printed_flf": (pr.FLF_K1, pr.FLF_K2, 1e-3),
+            "ours_0.001": (np.asarray(o["K1"], float), np.asarray(o["K2"], float), 1e-3)}
+    res = {}
+    if not only or "ours_0.01" in only:
+        t0 = time.perf_counter()
+        K1, K2 = our_fixed_lf_design(0.01, solver)
+        sets["ours_0.01"] = (K1, K2, 1e-2)
+        res["ours_0.01_design_time_s"] = time.perf_counter() - t0
+    if only:
+        sets = {k: v for k, v in sets.items() if k in only}
+    for name, (K1, K2, rho2) in sets.items():
+        st = physics_step_for(K1)
+        for lim_name, lim in (("limits_25_15", None), ("unsaturated", (1e6, 1e6))):
+            t0 = time.perf_counter()
+            r = run_5_7_1(K1, K2, t_final=t_final, physics_dt=st["physics_dt"], limits=lim, transient=2.0,
+                          scenario="thesis_5.7.1", keep_every=max(1, int(round(0.01 / st["physics_dt"]))))
+            r.update({"rho2": rho2, "holds": bool(r["ratio"] <= rho2), **st,
+                      "wall_s": time.perf_counter() - t0, "max_abs_e": np.abs(r["series"]["e"]).max(axis=0)})
+            res[f"{name}/{lim_name}"] = r
+            print(f"Figs. 5.3-5.5 {name}/{lim_name} at {st['physics_dt']:g} s: int e'Qe / int (w'w + r'r) = "
+                  f"{r['ratio']:.3g} (rho^2 {rho2:g}); "
+                  f"max |e| after 2 s {np.round(r['max_abs_e_after_transient'], 5)}; "
+                  f"max |u| {np.round(r['max_abs_u_cmd'], 2)}; int u'u {r['control_energy']:.4g}; "
+                  f"{'completed' if r['completed'] else r['termination']}", flush=True)
+    return res
+
+
+def _plot_5_3_5(res, out: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(3, 4, figsize=(13, 8))
+    runs = {k: v for k, v in res.items() if k.endswith("/unsaturated")}
+    for name, r in runs.items():
+        s = r["series"]
+        for k in range(4):
+            ax[0, k].plot(s["t"], s["x"][:, k], label=name.split("/")[0])
+            ax[1, k].plot(s["t"], s["e"][:, k])
+        for k in range(2):
+            ax[2, k].plot(s["t"], s["u"][:, k])
+    s = next(iter(runs.values()))["series"]
+    for k in range(4):
+        ax[0, k].plot(s["t"], s["x_r"][:, k], "k-", lw=0.8)
+        ax[0, k].set_ylabel(f"x{k + 1}, x_r{k + 1}")
+        ax[1, k].set_ylabel(f"e{k + 1}")
+    ax[2, 0].set_ylabel("u1 [N m]")
+    ax[2, 1].set_ylabel("u2 [N m]")
+    ax[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig5_3_5.png", dpi=100)
+    plt.close(fig)
+
+
 def _plot_5_6_8(res, out: Path):
     import matplotlib
     matplotlib.use("Agg")
@@ -317,9 +417,12 @@ def main(argv=None):
     p.add_argument("--out", default="runs/thesis_ch5")
     p.add_argument("--manipulator", action="store_true")
     p.add_argument("--scenario", action="store_true")
+    p.add_argument("--figs-5-3-5", action="store_true",
+                   help="Figs. 5.3-5.5: two_link/thesis_5.7.1 (zero initial state) for the printed and our gains")
     p.add_argument("--ours", help="npz with K1, K2 (9, 2, 4) of our PLF gains for --scenario without --manipulator")
     p.add_argument("--t-final", type=float, default=20.0)
-    p.add_argument("--sets", help="--scenario: comma-separated subset of printed_plf,printed_flf,ours_plf")
+    p.add_argument("--sets", help="--scenario: comma-separated subset of printed_plf,printed_flf,ours_plf; "
+                   "--figs-5-3-5: of printed_plf,printed_flf,ours_0.001,ours_0.01")
     p.add_argument("--skip-example", action="store_true")
     p.add_argument("--solver", default="auto")
     a = p.parse_args(argv)
@@ -343,6 +446,17 @@ def main(argv=None):
             res["plot_error_5_6_8"] = str(exc)
         for v in res["scenario_5_7_1_x0"].values():
             v.pop("series", None)
+    if a.figs_5_3_5:
+        if not a.t_final > 2.0:
+            raise ValueError(f"--t-final must exceed the 2 s transient, got {a.t_final!r}")
+        res["figs_5_3_5"] = figs_5_3_5(a.t_final, a.solver, a.sets.split(",") if a.sets else None)
+        try:
+            _plot_5_3_5(res["figs_5_3_5"], out)
+        except Exception as exc:  # plotting is optional
+            res["plot_error_5_3_5"] = str(exc)
+        for v in res["figs_5_3_5"].values():
+            if isinstance(v, dict):
+                v.pop("series", None)
     (out / "results.json").write_text(json.dumps(_j(res), indent=1, default=str))
     print(f"wrote {out / 'results.json'}")
 
