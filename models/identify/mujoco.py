@@ -9,8 +9,9 @@ gear).  Degrees of freedom not in the state are held at their reference position
 zero velocity at every sample (their accelerations are free: e.g. the cart of a cart-pole, which
 thesis eq. 2.47 eliminates, still accelerates); unlisted actuators get ctrl = 0.
 
-``MujocoSystem.xdot(X, U)`` gives x' from MuJoCo itself: set qpos, qvel, ctrl, ``mj_forward``,
-read ``qacc`` (passive forces, damping, gravity and any active constraint included).
+``MujocoSystem.xdot(X, U)`` (:mod:`models.identify.mujoco_system`) gives x' from MuJoCo itself:
+set qpos, qvel, ctrl, ``mj_forward``, read ``qacc`` (passive forces, damping, gravity and any
+active constraint included).
 
 ``identify_mujoco`` samples the domain (grid or Sobol, ``scipy.stats.qmc``), bounds x' over mass
 ranges by evaluating the model at their bounds (interval parameters, Sec. 2.3: the function's
@@ -26,10 +27,8 @@ policies act on deviations (``TSModel.x_eq``, ``u_eq``).
 from __future__ import annotations
 
 import itertools
-import math
 import time
 import warnings
-from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -37,189 +36,11 @@ import numpy as np
 from ..fuzzy import Premise, RuleBase
 from ..ts_model import Domain, TSModel
 from .lp import identify_ts
+from .mujoco_system import MujocoSystem, _load, _mujoco  # noqa: F401
 from .partition import uniform_premise
 
 __all__ = ["MujocoSystem", "identify_mujoco", "find_equilibrium", "linearize", "validate_coverage",
            "sample_domain", "parse_premises"]
-
-
-def _mujoco():
-    import mujoco
-    return mujoco
-
-
-def _load(mjcf_or_model):
-    mj = _mujoco()
-    if isinstance(mj_model := mjcf_or_model, mj.MjModel):
-        return mj_model, "<MjModel>"
-    text = str(mjcf_or_model)
-    if text.lstrip().startswith("<"):
-        return mj.MjModel.from_xml_string(text), "<xml string>"
-    p = Path(text)
-    if not p.exists():
-        raise ValueError(f"MJCF file {text!r} does not exist")
-    try:
-        return mj.MjModel.from_xml_path(str(p)), str(p)
-    except Exception as exc:  # MuJoCo's own parse errors
-        raise ValueError(f"MJCF file {text!r} could not be loaded: {' '.join(str(exc).split())}") from None
-
-
-class MujocoSystem:
-    """x' = f(x, u) of an MJCF for a declared state and input (see module docstring).
-
-    Parameters
-    ----------
-    mjcf_or_model : path to an MJCF file, an MJCF string, or a ``mujoco.MjModel``.
-    state : entries "q:JOINT" / "v:JOINT" (raw coordinates), in the order of the raw vector.
-    inputs : actuator names.
-    state_map : optional (n, n) invertible T with x = T raw (default identity).
-    state_names : optional labels of x (default: the raw entries, mapped names "x1"...).
-    """
-
-    def __init__(self, mjcf_or_model, state: Sequence[str], inputs: Sequence[str], *, state_map=None,
-                 state_names: Sequence[str] | None = None):
-        mj = _mujoco()
-        self.model, self.source = _load(mjcf_or_model)
-        m = self.model
-        self.data = mj.MjData(m)
-        if not state:
-            raise ValueError("the state needs at least one entry ('q:JOINT' or 'v:JOINT')")
-        joint_names = [m.joint(k).name for k in range(m.njnt)]
-        self.raw = []
-        for s in state:
-            kind, _, jname = str(s).partition(":")
-            kind = {"qpos": "q", "qvel": "v"}.get(kind, kind)
-            if kind not in ("q", "v") or not jname:
-                raise ValueError(f"state entry {s!r}: use 'q:JOINT' (position) or 'v:JOINT' (velocity)")
-            if jname not in joint_names:
-                raise ValueError(f"state entry {s!r}: unknown joint {jname!r}; the model has joints {joint_names}")
-            j = joint_names.index(jname)
-            jtype = int(m.jnt_type[j])
-            if jtype not in (int(mj.mjtJoint.mjJNT_HINGE), int(mj.mjtJoint.mjJNT_SLIDE)):
-                raise ValueError(f"state entry {s!r}: joint {jname!r} is not a hinge or slide joint "
-                                 "(ball and free joints are not supported)")
-            self.raw.append((kind, jname, int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]), j))
-        if len({(k, n) for k, n, *_ in self.raw}) != len(self.raw):
-            raise ValueError(f"state entries repeat: {list(state)}")
-        if m.na:
-            raise ValueError(f"the model has {m.na} actuator activation state(s) (dyntype filter/muscle/...): "
-                             "x' would depend on them; only stateless actuators are supported")
-        act_names = [m.actuator(k).name for k in range(m.nu)]
-        self.inputs = []
-        for a in inputs:
-            if a not in act_names:
-                raise ValueError(f"unknown actuator {a!r}; the model has actuators {act_names}")
-            self.inputs.append(act_names.index(a))
-        if len(set(self.inputs)) != len(self.inputs):
-            raise ValueError(f"inputs repeat: {list(inputs)}")
-        n = len(self.raw)
-        T = np.eye(n) if state_map is None else np.asarray(state_map, dtype=float)
-        if T.shape != (n, n):
-            raise ValueError(f"state_map must be {n}x{n} for {n} state entries, got shape {T.shape}")
-        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > 1e12:
-            raise ValueError("state_map must be finite and invertible")
-        self.T, self.Tinv = T, np.linalg.inv(T)
-        self.identity_map = state_map is None
-        self.state_entries = tuple(state)
-        self.input_names = tuple(inputs)
-        if state_names is None:
-            state_names = self.state_entries if self.identity_map else tuple(f"x{k + 1}" for k in range(n))
-        if len(state_names) != n:
-            raise ValueError(f"state_names has {len(state_names)} labels for {n} states")
-        self.state_names = tuple(state_names)
-        self.n, self.m = n, len(self.inputs)
-        self.qpos0 = m.qpos0.copy()
-        self.n_evals = 0
-
-    # ------------------------------------------------------------------ info
-    def input_ranges(self) -> list[tuple[float, float] | None]:
-        m = self.model
-        return [tuple(map(float, m.actuator_ctrlrange[a])) if m.actuator_ctrllimited[a] else None
-                for a in self.inputs]
-
-    def check_domain(self, state_box, input_box) -> None:
-        """Domains outside joint ranges or actuator ctrl ranges raise ValueError naming them."""
-        m = self.model
-        sb = np.asarray(state_box, dtype=float)
-        if sb.shape != (self.n, 2) or np.any(sb[:, 0] > sb[:, 1]) or not np.all(np.isfinite(sb)):
-            raise ValueError(f"state domain must be {self.n} finite [lo, hi] pairs, got {np.asarray(state_box).tolist()}")
-        ib = np.asarray(input_box, dtype=float).reshape(-1, 2) if self.m else np.zeros((0, 2))
-        if ib.shape != (self.m, 2) or np.any(ib[:, 0] > ib[:, 1]) or not np.all(np.isfinite(ib)):
-            raise ValueError(f"input domain must be {self.m} finite [lo, hi] pairs, got {np.asarray(input_box).tolist()}")
-        corners = np.array(list(itertools.product(*sb)))
-        raw = corners @ self.Tinv.T
-        for k, (kind, jname, _, _, j) in enumerate(self.raw):
-            if kind == "q" and m.jnt_limited[j]:
-                lo, hi = map(float, m.jnt_range[j])
-                if raw[:, k].min() < lo - 1e-12 or raw[:, k].max() > hi + 1e-12:
-                    raise ValueError(f"the domain reaches joint {jname!r} positions "
-                                     f"[{raw[:, k].min():.6g}, {raw[:, k].max():.6g}] outside its range [{lo:.6g}, {hi:.6g}]")
-        for name, rng, (lo, hi) in zip(self.input_names, self.input_ranges(), ib):
-            if rng is not None and (lo < rng[0] - 1e-12 or hi > rng[1] + 1e-12):
-                raise ValueError(f"the input domain [{lo:.6g}, {hi:.6g}] of actuator {name!r} is outside its "
-                                 f"ctrlrange [{rng[0]:.6g}, {rng[1]:.6g}] (MuJoCo would clamp it)")
-
-    # ------------------------------------------------------------- dynamics
-    def xdot(self, X, U, *, model=None) -> np.ndarray:
-        """x' at each (x_j, u_j) from mj_forward (shape (N, n)); ``model`` overrides the MjModel
-        (used for mass ranges)."""
-        mj = _mujoco()
-        m = self.model if model is None else model
-        d = self.data if model is None else mj.MjData(m)
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        U = np.atleast_2d(np.asarray(U, dtype=float)).reshape(X.shape[0], self.m)
-        raw = X @ self.Tinv.T
-        out = np.empty((X.shape[0], self.n))
-        is_q = np.array([kind == "q" for kind, *_ in self.raw])
-        q_adr = np.array([qa for kind, _, qa, _, _ in self.raw if kind == "q"], dtype=int)
-        v_adr = np.array([da for kind, _, _, da, _ in self.raw if kind == "v"], dtype=int)
-        da = np.array([da for *_, da, _ in self.raw], dtype=int)
-        acts = np.array(self.inputs, dtype=int)
-        raw_q, raw_v = raw[:, is_q], raw[:, ~is_q]
-        qpos0 = self.qpos0
-        forward = mj.mj_forward
-        for j in range(X.shape[0]):
-            d.qpos[:] = qpos0
-            d.qvel[:] = 0.0
-            d.ctrl[:] = 0.0
-            d.qpos[q_adr] = raw_q[j]
-            d.qvel[v_adr] = raw_v[j]
-            d.ctrl[acts] = U[j]
-            forward(m, d)
-            out[j] = np.where(is_q, d.qvel[da], d.qacc[da])
-        self.n_evals += X.shape[0]
-        return out @ self.T.T
-
-    def scaled_models(self, mass_ranges: Mapping[str, tuple[float, float]] | None, points: int = 2):
-        """MjModel copies at the mass-range grid (bounds for points=2); inertias scale with mass."""
-        if not mass_ranges:
-            return [None]
-        mj = _mujoco()
-        m = self.model
-        bodies = [m.body(k).name for k in range(m.nbody)]
-        axes = []
-        for b, rng in mass_ranges.items():
-            if b not in bodies:
-                raise ValueError(f"mass range for unknown body {b!r}; the model has bodies {bodies[1:]}")
-            lo, hi = map(float, rng)
-            if not (0 < lo <= hi and math.isfinite(hi)):
-                raise ValueError(f"mass range of body {b!r} must satisfy 0 < lo <= hi, got [{lo}, {hi}]")
-            axes.append((bodies.index(b), np.linspace(lo, hi, max(int(points), 2))))
-        out = []
-        for combo in itertools.product(*(vals for _, vals in axes)):
-            mm = m.__copy__()
-            for (bid, _), mass in zip(axes, combo):
-                ratio = mass / float(m.body_mass[bid])
-                mm.body_mass[bid] = mass
-                mm.body_inertia[bid] = m.body_inertia[bid] * ratio
-            mj.mj_setConst(mm, mj.MjData(mm))
-            out.append(mm)
-        return out
-
-    def xdot_bounds(self, X, U, mass_ranges=None, points: int = 2):
-        """Lower/upper x' over the mass grid (equal when there are no mass ranges)."""
-        vals = np.stack([self.xdot(X, U, model=mm) for mm in self.scaled_models(mass_ranges, points)])
-        return vals.min(axis=0), vals.max(axis=0)
 
 
 def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = "sobol", grid=None,
