@@ -28,6 +28,21 @@ fig4_1_fixed.png (the stabilization region over (a_d1, a_d2) in [1, 3] x [1, 2])
 7. ``--parts figs_4_6_8`` (Figs. 4.6-4.8, pendulum on MuJoCo, x(0) = [pi/3, 0]): our PLF designs at
    rho^2 = 0.1 and at 0.011 (0.01 is refused: below our minimum [0.01078, 0.0110]) beside 0.05;
    int e'Qe against rho^2 int |w~|^2 + V(0), late error.  Writes fig4_6_8.png.
+
+Measured (15 s, 2-core development machine):
+
+* figs_4_2_5, x(0) = 0 with the square waves (int w'w = 10.002), RK4 at 1 ms (the step rule allows
+  9-28 ms): int z'z / int w'w = 6.0e-6 (ours 0.1, |K| 1217, Step 3 factor 0.85), 6.4e-6 (ours 0.5,
+  |K| 618, factor 1.0), 9.4e-6 (printed PLF, Thm 4.5 level 0.496), 6.9e-6 (printed fixed-LF, level
+  0.1); peak |x1| 0.23-0.26 (Fig. 4.2: 0.25), |u| 1.7-2.7 (Fig. 4.3: 2).  x(0) = [0.8, 0.1, -0.1,
+  -0.5], no w: int z'z 0.0327 / 0.0355 / 0.0300 / 0.0309 <= V(0) 0.453 / 0.405 / 10.48 / 0.507;
+  every set swings x1 out of the domain (peak |x1| 2.31 / 2.21 / 1.44 / 2.01; Fig. 4.4: -2), peak
+  |u| 232.6 / 117.8 / 98.4 / 357.2 (Fig. 4.5 inset: about -300 for the fixed LF).  gamma^2 = 0.08:
+  refused, 20 ILMI iterations (factors 1-0.85 Step 3 infeasible, 0.8-0.05 Step 4 infeasible).
+* figs_4_6_8 (MuJoCo): rho^2 = 0.01 refused (Step 3 infeasible at all 20 factors); int e'Qe <=
+  bound: 0.011 132.6 <= 256.7 (0.2 ms step), 0.05 137.0 <= 438.8 (0.5 ms), 0.1 134.2 <= 621.5
+  (1 ms), 0.1 at factor 1.0 141.2 <= 633.0 (0.5 ms); late (3-15 s) |e| [0.0082, 0.0112],
+  [0.0028, 0.0081], [0.0046, 0.0095], [0.0082, 0.0088]; peak |u| = |u(0)| 36.3 / 20.2 / 14.7 / 24.7.
 """
 from __future__ import annotations
 

@@ -42,6 +42,11 @@ Measured on the 2-core development machine (heavily shared; MuJoCo, semi-implici
   printed PLF at 0.5 ms: max |e| [0.0165, 0.0185, 0.0146, 0.0253], int u'u dt 4139 (6009);
   printed fixed-LF at 20 us: [0.0036, 0.0037, 0.0039, 0.0039], 4360 (3.87e5; |u(0)| 5.0e4/5.2e4);
   ours at 50 us: [3.4e-4, 6.4e-4, 1.25e-3, 1.33e-3], 4291 (7.7e4; |u(0)| 1.4e4/1.9e4).
+* --figs-5-3-5, two_link/thesis_5.7.1, 20 s (never saturated: max |u| 17.4 / 8.4 N m < 25 / 15),
+  int e'Qe / int (w'w + r'r) and max |e| after 2 s: printed PLF (0.5 ms) 1.01e-7,
+  [0.0165, 0.0185, 0.0147, 0.0161]; printed fixed-LF (20 us) 5.5e-9, [0.0036, 0.0037, 0.0039,
+  0.0039]; ours 0.001 (50 us) 3.5e-10, [3.4e-4, 6.4e-4, 1.25e-3, 1.30e-3]; ours Thm 5.6 at 0.01
+  (2.9 s design, 50 us) 3.4e-10, [3.4e-4, 6.6e-4, 1.23e-3, 1.28e-3]; int u'u 4038-4120.
 """
 from __future__ import annotations
 
