@@ -107,7 +107,7 @@ def main(argv=None) -> int:
 
     # 1: SIGKILL one of two workers
     out = tmp / "sw"
-    p = P.popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "10",
+    p = P.popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "10",
                 "--workers", "2", "--no-progress", "--out", out, start_new_session=True)
     t0 = time.monotonic()
     while len(workers_of(p.pid)) < 2 and time.monotonic() - t0 < 30:
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
     # 3: OS and memory errors
     f = tmp / "afile"
     f.write_text("x")
-    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "zero", "--duration", "0.1", "--out", f)
+    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "zero", "--t-final", "0.1", "--out", f)
     row("rollout.py --out <existing file>", f"exit {rc}, {nlines(err)} stderr line(s): {last(err)}")
     dd = tmp / "adir"
     dd.mkdir()
@@ -156,19 +156,19 @@ def main(argv=None) -> int:
     row("rollout.py --design <directory>", f"exit {rc}, {nlines(err)} stderr line(s): {last(err)}")
     fs = tmp / "fsize"
     fs.mkdir()
-    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "lqr", "--duration", "2", "--out", fs / "run", fsize=20000)
+    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "lqr", "--t-final", "2", "--out", fs / "run", fsize=20000)
     row("rollout.py with a 20 kB file-size limit (EFBIG: 'disk full')",
         f"exit {rc}, {nlines(err)} stderr line(s): {last(err)}{left(fs)}")
     t0 = time.monotonic()
-    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "zero", "--duration", "1e9", "--out", tmp / "o2")
-    row("rollout.py --duration 1e9 (6 GB address space)",
+    rc, _, err = P.run("rollout.py", LEE4, "--baseline", "zero", "--t-final", "1e9", "--out", tmp / "o2")
+    row("rollout.py --t-final 1e9 (6 GB address space)",
         f"exit {rc} after {time.monotonic() - t0:.1f} s, {nlines(err)} line(s): {last(err)[:80]}")
 
     # 4: signals
     for sig in (signal.SIGINT, signal.SIGTERM):
         sub = tmp / f"sig{int(sig)}"
         sub.mkdir()
-        p = P.popen("rollout.py", LEE4, "--baseline", "lqr", "--duration", "500", "--out", sub / "run")
+        p = P.popen("rollout.py", LEE4, "--baseline", "lqr", "--t-final", "500", "--out", sub / "run")
         t0 = time.monotonic()
         while not any(sub.iterdir()) and time.monotonic() - t0 < 30:
             time.sleep(0.05)
@@ -180,13 +180,13 @@ def main(argv=None) -> int:
 
     # 5: reruns
     run = tmp / "rerun"
-    P.run("rollout.py", LEE4, "--baseline", "zero", "--duration", "0.2", "--out", run)
-    P.run("rollout.py", LEE4, "--baseline", "zero", "--duration", "0.2", "--no-plot", "--out", run)
+    P.run("rollout.py", LEE4, "--baseline", "zero", "--t-final", "0.2", "--out", run)
+    P.run("rollout.py", LEE4, "--baseline", "zero", "--t-final", "0.2", "--no-plot", "--out", run)
     row("rollout.py rerun with --no-plot into the same --out",
         "stale trajectory.png kept" if (run / "trajectory.png").exists() else "trajectory.png gone (one run)")
     sw = tmp / "rerun_sw"
     for b in ("zero", "lqr"):
-        P.run("evaluate.py", LEE4, "--baseline", b, "--grid", "x0.0=0.1,0.2", "--duration", "0.2", "--workers", "1",
+        P.run("evaluate.py", LEE4, "--baseline", b, "--grid", "x0.0=0.1,0.2", "--t-final", "0.2", "--workers", "1",
               "--no-progress", "--out", sw)
     row("evaluate.py rerun with another design label", f"files: {sorted(p.name for p in sw.iterdir())}")
 
@@ -196,17 +196,17 @@ def main(argv=None) -> int:
     doc["model"]["meta"].pop("plant", None)
     s = tmp / "stripped.json"
     s.write_text(json.dumps(doc))
-    rc, _, err = P.run("rollout.py", "TSFuzzy/Buck-v0", "--design", s, "--duration", "0.1", "--no-plot",
+    rc, _, err = P.run("rollout.py", "TSFuzzy/Buck-v0", "--design", s, "--t-final", "0.1", "--no-plot",
                        "--out", tmp / "o3")
     row("stripped pendulum design on Buck", f"exit {rc}: {last(err)[:90]}")
-    rc, _, err = P.run("rollout.py", "TSFuzzy/Buck-v0", "--design", s, "--trust-design", "--duration", "0.1",
+    rc, _, err = P.run("rollout.py", "TSFuzzy/Buck-v0", "--design", s, "--trust-design", "--t-final", "0.1",
                        "--no-plot", "--out", tmp / "o4")
     row("  ... with --trust-design", f"exit {rc}: {last(err)[:90]}")
 
     # 11: values
     for extra in (["--workers", "0"], ["--workers", "-3"], ["--converge-tol", "-1"], ["--transient", "100"],
                   ["--transient", "nan"]):
-        rc, _, err = P.run("evaluate.py", LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--duration", "0.2",
+        rc, _, err = P.run("evaluate.py", LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--t-final", "0.2",
                            "--no-progress", *extra, "--out", tmp / "o5")
         row(f"evaluate.py {' '.join(extra)}", f"exit {rc}: {last(err)[:90]}")
         if (tmp / "o5").exists():
@@ -215,7 +215,7 @@ def main(argv=None) -> int:
             shutil.rmtree(tmp / "o5")
     t0 = time.monotonic()
     rc, _, err = P.run("evaluate.py", LEE4, "--baseline", "zero", "--grid", "x0.0=0:1:1000", "--grid", "x0.1=0:1:1000",
-                       "--duration", "0.01", "--no-progress", "--out", tmp / "o6", timeout=20)
+                       "--t-final", "0.01", "--no-progress", "--out", tmp / "o6", timeout=20)
     row("evaluate.py with a 10^6-point grid", f"{rc if rc == 'hung' else 'exit ' + str(rc)} after "
         f"{time.monotonic() - t0:.1f} s: {last(err)[:80]}")
 

@@ -10,7 +10,7 @@ from controllers.evaluation import load_source
 from envs.config import EpisodeConfig
 from envs.testbed import rollout
 
-CFG = dict(env_id="TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", duration=2.0, mass_scale={"link2": 1.05})
+CFG = dict(env_id="TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", t_final=2.0, mass_scale={"link2": 1.05})
 
 
 def _frames(path):
@@ -55,7 +55,7 @@ def test_video_bad_input_writes_nothing(tmp_path, gc_design):
     with pytest.raises(ValueError, match="even frame sizes"):
         rollout(cfg, load_source(gc_design), video=tmp_path / "odd.mp4", width=161, height=160)
     with pytest.raises(ValueError, match="no renderer"):     # an ODE plant
-        rollout(EpisodeConfig("TSFuzzy/Lee4-v0", duration=0.1), load_source("zero"), video=tmp_path / "x.mp4")
+        rollout(EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.1), load_source("zero"), video=tmp_path / "x.mp4")
     with pytest.raises(ValueError, match=".mp4"):
         rollout(cfg, load_source(gc_design), video=tmp_path / "x.avi")
     assert list(tmp_path.iterdir()) == []

@@ -26,9 +26,9 @@ def test_parse_values_rejects(text):
 
 
 def test_parse_grid_fields_and_errors():
-    axes = parse_grid(["mass=0.9:1.1:3", "delay_ms=0,30", "mass.link2=1.2", "x0.0=0.1", "param.g=9.81",
+    axes = parse_grid(["mass=0.9:1.1:3", "delay=0,0.03", "mass.link2=1.2", "x0.0=0.1", "params.g=9.81",
                        "perturbation.scale.link1=1.1", "noise.std=0.01"])
-    assert [a for a, _ in axes] == ["mass", "delay_ms", "mass.link2", "x0.0", "param.g", "perturbation.scale.link1",
+    assert [a for a, _ in axes] == ["mass", "delay", "mass.link2", "x0.0", "params.g", "perturbation.scale.link1",
                                     "noise.std"]
     with pytest.raises(ValueError, match="use FIELD=lo:hi:n"):
         parse_grid(["mass"])
@@ -41,16 +41,16 @@ def test_parse_grid_fields_and_errors():
 
 def test_apply_field_sets_exactly_one_env_keyword():
     base = {"delay": {"tau": 0.0, "history": 1.0}, "x0": [0.5, 0, -0.5, 0]}
-    assert apply_field(base, "delay_ms", 24, TWO_LINK)["delay"] == {"tau": 0.024, "history": 1.0}
+    assert apply_field(base, "delay", 0.024, TWO_LINK)["delay"] == {"tau": 0.024, "history": 1.0}
     assert apply_field(base, "delay", 0.03, TWO_LINK)["delay"]["tau"] == 0.03
     assert apply_field(base, "x0.2", 0.1, TWO_LINK)["x0"] == [0.5, 0, 0.1, 0]
     assert apply_field({}, "x0.1", 0.2, TWO_LINK)["x0"] == [0, 0.2, 0, 0]
     assert apply_field({}, "mass", 1.1, TWO_LINK)["perturbation"] == {"scale": {"link1": 1.1, "link2": 1.1}}
     assert apply_field({}, "mass.link2", 0.9, TWO_LINK)["perturbation"] == {"scale": {"link2": 0.9}}
-    assert apply_field({}, "param.g", 9.0, TWO_LINK)["params"] == {"g": 9.0}
-    assert apply_field({}, "control_dt_ms", 5, TWO_LINK)["control_dt"] == 0.005
-    assert apply_field({}, "duration", 2, TWO_LINK)["t_final"] == 2.0
-    assert apply_field({"noise": 0.1}, "noise_std", 0.2, TWO_LINK)["noise"] == {"std": 0.2}
+    assert apply_field({}, "params.g", 9.0, TWO_LINK)["params"] == {"g": 9.0}
+    assert apply_field({}, "control_dt", 0.005, TWO_LINK)["control_dt"] == 0.005
+    assert apply_field({}, "t_final", 2, TWO_LINK)["t_final"] == 2.0
+    assert apply_field({"noise": 0.1}, "noise", 0.2, TWO_LINK)["noise"] == {"std": 0.2}
     assert apply_field({"disturbance": "thesis_5.7.1"}, "disturbance_gain", 2, TWO_LINK)["disturbance"] == \
         {"preset": "thesis_5.7.1", "gain": 2.0}
     assert apply_field({}, "perturbation.scale.link2", 1.3, TWO_LINK)["perturbation"] == {"scale": {"link2": 1.3}}
@@ -59,7 +59,7 @@ def test_apply_field_sets_exactly_one_env_keyword():
 
 @pytest.mark.parametrize("name, match", [
     ("mass.link3", "no perturbable 'link3'"), ("x0.7", "x0 has 4 entries"), ("x0.a", "must be an integer"),
-    ("param.mass", "no parameter 'mass'"), ("disturbance_gain", "needs a disturbance"),
+    ("params.mass", "no parameter 'mass'"), ("disturbance_gain", "needs a disturbance"),
 ])
 def test_apply_field_errors_name_the_field(name, match):
     with pytest.raises(ValueError, match=match):
@@ -76,10 +76,10 @@ def test_mass_grid_skips_scheduled_bodies_and_refuses_a_clash():
 
 
 def test_validate_grid_builds_the_env_for_every_value():
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", duration=0.1)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", t_final=0.1)
     plant = plant_info(cfg.env_id)
     kw = env_kwargs(cfg, plant=plant)
-    validate_grid(cfg.env_id, kw, [("delay_ms", [0.0, 10.0])], plant)
-    with pytest.raises(ValueError, match=r"grid field delay_ms=0.5: .*multiple of physics_dt"):
-        validate_grid(cfg.env_id, kw, [("delay_ms", [0.0, 0.5])], plant)
+    validate_grid(cfg.env_id, kw, [("delay", [0.0, 0.01])], plant)
+    with pytest.raises(ValueError, match=r"grid field delay=0.0005: .*multiple of physics_dt"):
+        validate_grid(cfg.env_id, kw, [("delay", [0.0, 0.0005])], plant)
     assert np.isclose(kw["control_dt"], plant["physics_dt"])             # the testbed's default

@@ -52,7 +52,7 @@ class ScalarPlant(OdePlant):
 
 def _make(point):
     return OdePlantEnv(ScalarPlant(), x0=[1.0], init_noise=0.0, control_dt=1e-3, physics_dt=1e-3,
-                       delay={"tau": point.get("delay_ms", 0.0) / 1e3},
+                       delay={"tau": point.get("delay", 0.0)},
                        perturbation={"scale": {"b": point.get("b_scale", 1.0)}})
 
 
@@ -62,20 +62,20 @@ def _policy(obs):
 
 def test_delay_margin_of_a_scalar_loop_matches_the_closed_form():
     probe = FactoryProbe(_make, _policy, physics_dt=1e-3)
-    res = margin(probe, "delay_ms", 0.0, 150.0, criterion="decaying", resolution=1.0)
-    lo, hi = res.bracket
+    res = margin(probe, "delay", 0.0, 0.150, criterion="decaying", resolution=0.001)
+    lo, hi = (v * 1e3 for v in res.bracket)                       # ms
     print(f"\nclosed form tau* = {TAU_STAR * 1e3:.3f} ms (minus h/2: {TAU_STAR * 1e3 - 0.5:.3f}); "
           f"measured bracket [{lo}, {hi}] ms after {res.episodes} episodes")
     assert hi - lo == pytest.approx(1.0)
     assert lo <= TAU_STAR * 1e3 - 0.5 + 1.0 and hi >= TAU_STAR * 1e3 - 0.5 - 1.0
-    assert res.value == lo and res.episodes <= 12
+    assert res.value == res.bracket[0] and res.episodes <= 12
     # every probe agrees with the closed form where the decay rate is not tiny (|tau - tau*| > 2 ms)
     for v, held, _ in res.probes:
-        if abs(v - TAU_STAR * 1e3) > 2.0:
-            assert held == (v < TAU_STAR * 1e3), v
+        if abs(v - TAU_STAR) > 0.002:
+            assert held == (v < TAU_STAR), v
     # a k-section (3 points per round, what the vector env runs in lockstep) gives the same bracket
-    r3 = margin(FactoryProbe(_make, _policy, physics_dt=1e-3), "delay_ms", 0.0, 150.0, criterion="decaying",
-                resolution=1.0, points_per_round=3)
+    r3 = margin(FactoryProbe(_make, _policy, physics_dt=1e-3), "delay", 0.0, 0.150, criterion="decaying",
+                resolution=0.001, points_per_round=3)
     assert r3.bracket == res.bracket
 
 
@@ -87,7 +87,7 @@ def test_gain_margin_in_b_scale_matches_the_closed_form():
     tau = 0.050 + 0.0005
     g = brentq(lambda g: math.acos(A / g) / math.sqrt(g * g - A * A) - tau, 1.5, 100.0)
     s_star = g / (B * K)
-    probe = FactoryProbe(lambda p: _make({"delay_ms": 50.0, **p}), _policy, physics_dt=1e-3)
+    probe = FactoryProbe(lambda p: _make({"delay": 0.050, **p}), _policy, physics_dt=1e-3)
     res = margin(probe, "b_scale", 1.0, 3.0, criterion="decaying", resolution=0.01)
     lo, hi = res.bracket
     print(f"\ngain margin: closed form {s_star:.4f}, measured [{lo:.3f}, {hi:.3f}]")
@@ -96,17 +96,17 @@ def test_gain_margin_in_b_scale_matches_the_closed_form():
 
 def test_criteria_that_hold_everywhere_or_nowhere_return_the_bracket_with_a_message():
     probe = FactoryProbe(_make, _policy, physics_dt=1e-3)
-    r = margin(probe, "delay_ms", 0.0, 40.0, criterion="decaying")
-    assert r.value == 40.0 and r.bracket == (40.0, None) and "holds at both ends" in r.message
+    r = margin(probe, "delay", 0.0, 0.040, criterion="decaying")
+    assert r.value == 0.040 and r.bracket == (0.040, None) and "holds at both ends" in r.message
     assert r.episodes == 2
-    r = margin(probe, "delay_ms", 100.0, 150.0, criterion="decaying")
-    assert r.value is None and r.bracket == (None, 100.0) and "fails already at start" in r.message
+    r = margin(probe, "delay", 0.100, 0.150, criterion="decaying")
+    assert r.value is None and r.bracket == (None, 0.100) and "fails already at start" in r.message
     with pytest.raises(ValueError, match="empty search interval"):
-        margin(probe, "delay_ms", 10.0, 10.0)
+        margin(probe, "delay", 0.010, 0.010)
     with pytest.raises(ValueError, match="multiple of the physics step"):
-        margin(probe, "delay_ms", 0.0, 10.0, resolution=0.5)
+        margin(probe, "delay", 0.0, 0.010, resolution=0.0005)
     with pytest.raises(ValueError, match="unknown criterion"):
-        margin(probe, "delay_ms", 0.0, 10.0, criterion="fast")
+        margin(probe, "delay", 0.0, 0.010, criterion="fast")
     with pytest.raises(ValueError, match="positive number"):
         criterion("error<=-1")
 
@@ -138,9 +138,9 @@ def test_worst_case_on_the_physics_is_the_largest_delay_and_gain_corner():
     grows with the delay and with the loop gain's distance from its optimum; the worst corner
     is the largest delay with the largest gain (both push the root pair towards the axis)."""
     probe = FactoryProbe(_make, _policy, physics_dt=1e-3)
-    r = worst_case(probe, {"delay_ms": (0.0, 40.0), "b_scale": (0.8, 1.2)}, performance="cost_J", mesh=3,
+    r = worst_case(probe, {"delay": (0.0, 0.040), "b_scale": (0.8, 1.2)}, performance="cost_J", mesh=3,
                    levels=1, top_k=1)
-    assert r.worst == {"delay_ms": 40.0, "b_scale": 1.2}
+    assert r.worst == {"delay": 0.040, "b_scale": 1.2}
 
 
 #: seed 003 eq. (23), u = K x
@@ -148,8 +148,8 @@ SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
                         [14.6547, -3.4203, -62.7788, -22.1846]])
 
 
-#: measured here (10 s episodes, 1 ms physics and control): held at 21 ms, not at 22 ms
-MEASURED_K23_BRACKET = (21.0, 22.0)
+#: measured here (10 s episodes, 1 ms physics and control): held at 21 ms, not at 22 ms (s)
+MEASURED_K23_BRACKET = (0.021, 0.022)
 
 
 def test_measured_delay_margin_of_seed003_gain_23_is_below_24ms():
@@ -161,11 +161,11 @@ def test_measured_delay_margin_of_seed003_gain_23_is_below_24ms():
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization")
     probe = EnvProbe(cfg, regulation_policy(SEED003_K23))
-    res = margin(probe, "delay_ms", 0.0, 24.0, criterion="converged", resolution=1.0)
-    print(f"\nK(23) measured delay margin: bracket {res.bracket} ms ({res.episodes} episodes)")
+    res = margin(probe, "delay", 0.0, 0.024, criterion="converged", resolution=0.001)
+    print(f"\nK(23) measured delay margin: bracket {res.bracket} s ({res.episodes} episodes)")
     lo, hi = res.bracket
-    assert hi is not None and hi <= 24.0 and hi - lo == pytest.approx(1.0)
-    assert MEASURED_K23_BRACKET == (lo, hi)
+    assert hi is not None and hi <= 0.024 and hi - lo == pytest.approx(0.001)
+    assert (lo, hi) == pytest.approx(MEASURED_K23_BRACKET, rel=1e-12)
 
 
 def test_env_probe_on_the_vector_env_gives_the_single_env_metrics():
@@ -175,8 +175,8 @@ def test_env_probe_on_the_vector_env_gives_the_single_env_metrics():
     from envs.config import EpisodeConfig
     from envs.margins import EnvProbe
 
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=1.0)
-    pts = [{"delay_ms": 0.0, "mass": 1.0}, {"delay_ms": 12.0, "mass": 1.2}, {"delay_ms": 24.0, "mass": 0.8}]
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=1.0)
+    pts = [{"delay": 0.0, "mass": 1.0}, {"delay": 0.012, "mass": 1.2}, {"delay": 0.024, "mass": 0.8}]
     a = EnvProbe(cfg, regulation_policy(SEED003_K23))(pts)
     b = EnvProbe(cfg, regulation_policy(SEED003_K23), vector=True)(pts)
     for ma, mb in zip(a, b):

@@ -42,7 +42,7 @@ def test_margin_bad_numbers_are_errors_naming_the_value():
     with pytest.raises(ValueError, match="margin limit must be a finite number"):
         margin(p, "mass", 1.0, math.inf)
     with pytest.raises(ValueError, match="delays are >= 0"):
-        margin(Fake(key="delay_ms"), "delay_ms", 0.0, -5.0)
+        margin(Fake(key="delay"), "delay", 0.0, -0.005)
     with pytest.raises(ValueError, match="criterion must be a name or a callable"):
         margin(p, "mass", 1.0, 3.0, criterion=3)
     with pytest.raises(ValueError, match="use energy<=B with a number"):

@@ -13,7 +13,7 @@ from controllers.evaluation import load_source
 from envs.config import EpisodeConfig
 from envs.sweep import sweep
 
-GRID = ["mass=0.9,1.1", "delay_ms=0,24"]
+GRID = ["mass=0.9,1.1", "delay=0,0.024"]
 K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
 
 
@@ -49,7 +49,7 @@ def ray_local():
 
 @pytest.mark.slow
 def test_ray_sweep_is_byte_identical_to_the_local_one(tmp_path, ray_local):
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=1.0)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=1.0)
     srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
     loc = sweep(cfg, srcs, GRID, out_dir=tmp_path / "local", workers=1, progress=False)
     ray_ = sweep(cfg, srcs, GRID, out_dir=tmp_path / "ray", workers=2, progress=False, backend="ray")
@@ -61,7 +61,7 @@ def test_ray_sweep_is_byte_identical_to_the_local_one(tmp_path, ray_local):
 
 
 def test_a_failing_episode_is_a_failed_row_not_a_crash(tmp_path, ray_local):
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", duration=0.5)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=0.5)
     res = sweep(cfg, [Fragile()], ["mass=1.0,1.1"], out_dir=tmp_path / "r", workers=2, progress=False,
                 backend="ray")
     failed = res["failed"]
@@ -80,7 +80,7 @@ def test_without_ray_the_error_names_the_extra(tmp_path, monkeypatch):
         return real(name, *a, **k)
 
     monkeypatch.setattr(builtins, "__import__", no_ray)
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", duration=0.1)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", t_final=0.1)
     with pytest.raises(ValueError, match=r"\.\[cluster\]"):
         sweep(cfg, [load_source("zero")], ["mass=1.0"], out_dir=tmp_path / "x", backend="ray", progress=False)
     assert not (tmp_path / "x").exists()

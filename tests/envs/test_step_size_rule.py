@@ -6,7 +6,6 @@ the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains
 """
 from __future__ import annotations
 
-import dataclasses
 import importlib.util
 from pathlib import Path
 
@@ -23,15 +22,11 @@ from models.library import get_model
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 DR_482 = np.array([[0.0], [1.0]])
 ENV = "TSFuzzy/CartPole-v0"
-_FIELDS = {f.name for f in dataclasses.fields(EpisodeConfig)}
 
 
 def _cfg(env_id=ENV, t_final=None, physics_dt=None, control_dt=None, **kw):
-    """An EpisodeConfig in seconds, whichever spelling of the time fields envs.config has."""
-    if "physics_dt" in _FIELDS:
-        return EpisodeConfig(env_id, t_final=t_final, physics_dt=physics_dt, control_dt=control_dt, **kw)
-    ms = lambda v: None if v is None else v * 1e3  # noqa: E731
-    return EpisodeConfig(env_id, duration=t_final, physics_dt_ms=ms(physics_dt), control_dt_ms=ms(control_dt), **kw)
+    """An EpisodeConfig in seconds."""
+    return EpisodeConfig(env_id, t_final=t_final, physics_dt=physics_dt, control_dt=control_dt, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +110,7 @@ def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
     from envs.cli import run_main
 
     out = tmp_path / "run"
-    argv = [ENV, "--design", str(path), "--duration", "0.02", "--physics-dt-ms", "1", "--out", str(out), "--no-plot"]
+    argv = [ENV, "--design", str(path), "--t-final", "0.02", "--physics-dt", "0.001", "--out", str(out), "--no-plot"]
     with pytest.raises(SystemExit) as ex:
         run_main(lambda: mod.main(argv), user_errors())
     assert ex.value.code == 2 and not out.exists()
@@ -135,9 +130,9 @@ def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys)
     from controllers.cli import user_errors
     from envs.cli import run_main
 
-    base = [ENV, "--design", str(path), "--duration", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
+    base = [ENV, "--design", str(path), "--t-final", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
     with pytest.raises(SystemExit) as ex:
-        run_main(lambda: mod.main(base + ["--physics-dt-ms", "1", "--out", str(tmp_path / "a")]), user_errors())
+        run_main(lambda: mod.main(base + ["--physics-dt", "0.001", "--out", str(tmp_path / "a")]), user_errors())
     assert ex.value.code == 2 and "needs a physics step of at most" in capsys.readouterr().err
     with pytest.raises(SystemExit) as ex:
         run_main(lambda: mod.main(base + ["--out", str(tmp_path / "b")]), user_errors())

@@ -15,7 +15,7 @@ sw = importlib.import_module("envs.sweep")   # envs.sweep is also the name of th
 from envs.config import EpisodeConfig
 from envs.guards import MAX_EPISODES, check_memory
 
-FAST = EpisodeConfig("TSFuzzy/Lee4-v0", duration=0.3)
+FAST = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.3)
 DUMMY_INIT = (None,) * 7
 
 
@@ -148,7 +148,7 @@ def test_a_transient_beyond_a_duration_axis_value_is_refused(tmp_path):
     from controllers.evaluation import load_source
 
     with pytest.raises(ValueError, match=r"--transient 0.5 s is not within the episode \(duration 0.2 s\)"):
-        sw.sweep(FAST, [load_source("zero")], ["duration=0.2,1"], transient=0.5, out_dir=tmp_path / "o",
+        sw.sweep(FAST, [load_source("zero")], ["t_final=0.2,1"], transient=0.5, out_dir=tmp_path / "o",
                  progress=False)
 
 
@@ -176,7 +176,7 @@ def test_a_long_axis_validates_in_bounded_time(tmp_path, monkeypatch):
 def test_memory_need_is_estimated_and_refused_with_the_figure(tmp_path):
     from controllers.evaluation import load_source
 
-    cfg = EpisodeConfig("TSFuzzy/Lee4-v0", duration=1e9)
+    cfg = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=1e9)
     t0 = time.monotonic()
     with pytest.raises(ValueError, match=r"the sweep needs about [\d.]+ [PT]B of memory \(2 worker\(s\) x 1e\+09 s at "
                                          r"1 ms: 1000000000001 steps"):

@@ -56,12 +56,13 @@ def test_scipy_methods_respect_the_budget_snap_delays_and_survive_divergence():
 
     def probe(points):
         calls.extend(points)
-        return [{"diverged": p["delay_ms"] > 30, "cost_J": p["delay_ms"] * (2.0 - p["mass"]) ** 2} for p in points]
+        return [{"diverged": p["delay"] > 0.030, "cost_J": 1e3 * p["delay"] * (2.0 - p["mass"]) ** 2}
+                for p in points]
 
-    r = worst_case(probe, {"delay_ms": (0.0, 40.0), "mass": (0.8, 1.2)}, performance="cost_J", mesh=2,
-                   method="nelder-mead", max_evals=15, steps={"delay_ms": 1.0}, top_k=2)
-    assert len(r.points) <= 4 + 15 and all(float(p["delay_ms"]).is_integer() for p in calls)
-    assert r.worst_value == math.inf and r.worst["delay_ms"] > 30
+    r = worst_case(probe, {"delay": (0.0, 0.040), "mass": (0.8, 1.2)}, performance="cost_J", mesh=2,
+                   method="nelder-mead", max_evals=15, steps={"delay": 0.001}, top_k=2)
+    assert len(r.points) <= 4 + 15 and all(abs(p["delay"] / 0.001 - round(p["delay"] / 0.001)) < 1e-9 for p in calls)
+    assert r.worst_value == math.inf and r.worst["delay"] > 0.030
     # a degenerate axis (lo = hi) stays fixed; nothing to refine when every axis is a point
     r = worst_case(_probe, {"x": (0.5, 0.5), "y": (-1.0, 1.0)}, performance="f", mesh=2, method="direct",
                    max_evals=20)

@@ -93,7 +93,7 @@ def leftovers(folder: Path) -> list[str]:
 def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
     out = tmp_path / "sw"
     # 100 s episodes (about 2 s of work each here): a worker is surely inside one when it is killed
-    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "100",
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "100",
               "--workers", "2", "--no-progress", "--out", out)
     try:
         kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
@@ -114,7 +114,7 @@ def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
                                                (signal.SIGINT, 130, "interrupted; nothing written")])
 def test_a_signal_gives_one_line_its_status_and_no_partial_folder(tmp_path, sig, status, line):
     out = tmp_path / "run"
-    p = popen("rollout.py", LEE4, "--baseline", "lqr", "--duration", "500", "--out", out)
+    p = popen("rollout.py", LEE4, "--baseline", "lqr", "--t-final", "500", "--out", out)
     try:
         wait_for(lambda: leftovers(tmp_path))          # the staging folder exists: the episode runs
         time.sleep(0.3)
@@ -127,7 +127,7 @@ def test_a_signal_gives_one_line_its_status_and_no_partial_folder(tmp_path, sig,
 
 
 def test_ctrl_c_on_a_parallel_sweep_is_one_line_and_stops_the_workers(tmp_path):
-    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--duration", "200",
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "200",
               "--workers", "2", "--no-progress", "--out", tmp_path / "sw", start_new_session=True)
     try:
         kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
@@ -162,16 +162,16 @@ def test_argparse_errors_are_one_line(tmp_path):
     (["--grid", "x0.1=0:1:1000", "--grid", "x0.2=0:1:200"], "= 400000 episodes, more than 100000; pass --yes"),
 ])
 def test_evaluate_refuses_bad_values(tmp_path, capsys, extra, pattern):
-    code, _, err = call(capsys, evaluate, [LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--duration", "0.2",
+    code, _, err = call(capsys, evaluate, [LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--t-final", "0.2",
                                            *extra, "--out", tmp_path / "o"])
     one_line(code, err, pattern)
     assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("extra, pattern", [
-    (["--transient", "5", "--duration", "1"], "--transient 5 s is not within the episode (duration 1 s)"),
+    (["--transient", "5", "--t-final", "1"], "--transient 5 s is not within the episode (duration 1 s)"),
     (["--converge-tol", "0"], "--converge-tol must be > 0"),
-    (["--duration", "1e9"], "the episode needs about"),
+    (["--t-final", "1e9"], "the episode needs about"),
 ])
 def test_rollout_refuses_bad_values_and_runs_that_do_not_fit_in_memory(tmp_path, capsys, extra, pattern):
     t0 = time.monotonic()
@@ -186,7 +186,7 @@ def test_rollout_refuses_bad_values_and_runs_that_do_not_fit_in_memory(tmp_path,
 def test_outputs_that_are_files_directories_devices_or_fifos(tmp_path, capsys):
     f = tmp_path / "afile"
     f.write_text("keep")
-    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", f])
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--t-final", "0.1", "--out", f])
     one_line(code, err, f"refusing to write the folder {f}: it is not a regular file")
     d = tmp_path / "adir"
     d.mkdir()
@@ -241,7 +241,7 @@ def test_disk_full_or_read_only_is_one_line_and_nothing_written(tmp_path, capsys
             self.fh.close()
 
     monkeypatch.setattr(io, "open", lambda *a, **k: Full(open(*a, **k)), raising=False)
-    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", tmp_path / "o"])
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--t-final", "0.1", "--out", tmp_path / "o"])
     one_line(code, err, f"error: {tmp_path / 'o' / 'metrics.json'}: {os.strerror(code_)}")
     assert list(tmp_path.iterdir()) == []
 
@@ -252,7 +252,7 @@ def test_an_out_of_memory_error_is_one_line(tmp_path, capsys, monkeypatch):
     def oom(*a, **k):
         raise MemoryError("Unable to allocate 7.45 TiB for an array")
     monkeypatch.setattr(tb, "run_episode", oom)
-    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--duration", "0.1", "--out", tmp_path / "o"])
+    code, _, err = call(capsys, rollout, [LEE4, "--baseline", "zero", "--t-final", "0.1", "--out", tmp_path / "o"])
     one_line(code, err, "error: out of memory: Unable to allocate 7.45 TiB")
     assert list(tmp_path.iterdir()) == []
 
@@ -260,14 +260,14 @@ def test_an_out_of_memory_error_is_one_line(tmp_path, capsys, monkeypatch):
 # ----------------------------------------------------------------- item 5: reruns
 def test_reruns_replace_the_folder_and_foreign_folders_are_refused(tmp_path, capsys):
     out = tmp_path / "run"
-    base = [LEE4, "--baseline", "zero", "--duration", "0.2", "--out", out]
+    base = [LEE4, "--baseline", "zero", "--t-final", "0.2", "--out", out]
     assert call(capsys, rollout, base)[0] == 0
     assert (out / "trajectory.png").exists()
     assert call(capsys, rollout, base + ["--no-plot"])[0] == 0
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.npz"]   # no stale plot
 
     sw = tmp_path / "sw"
-    grid = [LEE4, "--grid", "x0.0=0.1,0.2", "--duration", "0.2", "--workers", "1", "--no-progress", "--out", sw]
+    grid = [LEE4, "--grid", "x0.0=0.1,0.2", "--t-final", "0.2", "--workers", "1", "--no-progress", "--out", sw]
     assert call(capsys, evaluate, grid[:1] + ["--baseline", "zero"] + grid[1:])[0] == 0
     assert call(capsys, evaluate, grid[:1] + ["--baseline", "lqr"] + grid[1:])[0] == 0
     assert sorted(p.name for p in sw.iterdir()) == ["heatmap_lqr.png", "results.csv", "summary.json"]
@@ -291,7 +291,7 @@ def test_trust_design_flag_and_the_plant_check_that_it_never_skips(tmp_path, cap
     for name, doc in (("no_fp", no_fp), ("stripped", stripped)):
         paths[name] = tmp_path / f"{name}.json"
         paths[name].write_text(json.dumps(doc))
-    run = ["--duration", "0.1", "--no-plot", "--out", tmp_path / "o"]
+    run = ["--t-final", "0.1", "--no-plot", "--out", tmp_path / "o"]
 
     code, _, err = call(capsys, rollout, ["TSFuzzy/CartPole-v0", "--design", paths["no_fp"], *run])
     one_line(code, err, "no model fingerprint")
@@ -301,6 +301,6 @@ def test_trust_design_flag_and_the_plant_check_that_it_never_skips(tmp_path, cap
     code, _, err = call(capsys, rollout, ["TSFuzzy/Buck-v0", "--design", paths["stripped"], "--trust-design", *run])
     one_line(code, err, "state 1 is 'theta [rad]' in the model but in A on the plant")
     code, _, err = call(capsys, evaluate, ["TSFuzzy/Buck-v0", "--design", paths["stripped"], "--trust-design",
-                                           "--grid", "x0.0=0.1", "--duration", "0.1", "--out", tmp_path / "e"])
+                                           "--grid", "x0.0=0.1", "--t-final", "0.1", "--out", tmp_path / "e"])
     one_line(code, err, "in A on the plant")
     assert "--trust-design" in rollout.build_parser().format_help()

@@ -50,8 +50,8 @@ def test_every_flag_is_documented(mod):
             continue
         assert a.help and len(a.help) > 8, a.option_strings or a.dest
     text = p.format_help()
-    for flag in ("--design", "--mass-scale", "--mass-schedule", "--delay-ms", "--disturbance", "--reference",
-                 "--noise-std", "--duration", "--seed", "--control-dt-ms", "--scenario"):
+    for flag in ("--design", "--mass-scale", "--mass-schedule", "--delay", "--disturbance", "--reference",
+                 "--noise", "--t-final", "--seed", "--control-dt", "--physics-dt", "--scenario"):
         assert flag in text
     assert ("--grid" in text and "--workers" in text and "--episodes" in text) == (mod is evaluate)
 
@@ -60,7 +60,7 @@ def test_rollout_cli_writes_metrics_trajectory_plot(tmp_path, capsys, saved, gc_
     design = saved(gc_design, "gc.json")
     out = tmp_path / "run"
     code, stdout, err = _run_main(capsys, rollout.main, [
-        "TSFuzzy/TwoLink-v0", "--design", str(design), "--reference", "eq3.54", "--duration", "3",
+        "TSFuzzy/TwoLink-v0", "--design", str(design), "--reference", "eq3.54", "--t-final", "3",
         "--out", str(out)])
     assert code == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.npz", "trajectory.png"]
@@ -87,7 +87,7 @@ def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
     within 0.071 rad (test_e2e_thesis)."""
     def run(name, *argv):
         out = tmp_path / name
-        code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--duration", "8",
+        code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--t-final", "8",
                                                         "--out", str(out), "--no-plot"])
         assert code == 0, err
         return json.loads((out / "metrics.json").read_text())
@@ -109,7 +109,7 @@ def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
 def test_quickstart_writes_design_metrics_plot_and_video(tmp_path, capsys):
     out = tmp_path / "qs"
     code, stdout, err = _run_main(capsys, quickstart_cli.main, [
-        "--out", str(out), "--relaxation", "tanaka_wang", "--duration", "2", "--fps", "10",
+        "--out", str(out), "--relaxation", "tanaka_wang", "--t-final", "2", "--fps", "10",
         "--width", "160", "--height", "160"])
     assert code == 0, err
     names = sorted(p.name for p in out.iterdir())
@@ -146,7 +146,7 @@ def test_bad_input_one_line_error_nothing_written(tmp_path, capsys, saved, gc_de
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--mass-scale", "foot=2"], "no perturbable 'foot'"),
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--param", "nope=1"], "no parameter 'nope'"),
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--reference", "eq9.99"], "unknown reference preset"),
-        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--delay-ms", "0.5"], "multiple of physics_dt"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--delay", "0.0005"], "multiple of physics_dt"),
         (video.main, ["TSFuzzy/Buck-v0", "--baseline", "zero", "--out", str(out / "v.mp4")], "no renderer"),
         (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "bogus=1:2:3"],
          "unknown grid field 'bogus'"),
@@ -167,6 +167,6 @@ def test_cli_exit_status_in_a_real_process(tmp_path, run_cli):
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0
     assert r.stderr.startswith("error: unknown grid field 'speed'")
     assert not (tmp_path / "o").exists()
-    r = run_cli("rollout.py", "TSFuzzy/TORA-v0", "--baseline", "zero", "--duration", "0.2", "--out", tmp_path / "t")
+    r = run_cli("rollout.py", "TSFuzzy/TORA-v0", "--baseline", "zero", "--t-final", "0.2", "--out", tmp_path / "t")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "t" / "metrics.json").exists()

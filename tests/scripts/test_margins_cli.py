@@ -23,7 +23,7 @@ def test_margins_cli_writes_measured_certified_and_worst_case(margins_cli, tmp_p
     out = tmp_path / "m"
     rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "1",
                            "--gain", K23, "--model", "two_link_9rule", "--parameter", "mass", "--limit", "1.2",
-                           "--resolution", "0.1", "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10",
+                           "--resolution", "0.1", "--criterion", "not_diverged", "--worst-case", "delay=0:0.01",
                            "--performance", "cost_J", "--mesh", "2", "--levels", "0", "--out", str(out)])
     assert rc == 0 and (out / "margins.png").is_file()
     doc = json.loads((out / "margins.json").read_text())
@@ -34,7 +34,7 @@ def test_margins_cli_writes_measured_certified_and_worst_case(margins_cli, tmp_p
     # norm-bounded box (a full 2x2 F: more conservative) up to 3.28 (controllers.margins)
     quad, rob = m["certified"]
     assert quad["value"] == pytest.approx(6.19, rel=0.01) and rob["value"] == pytest.approx(3.28, rel=0.01)
-    assert g["worst_case"]["worst"] == {"delay_ms": 10.0} and len(g["worst_case"]["points"]) == 2
+    assert g["worst_case"]["worst"] == {"delay": 0.01} and len(g["worst_case"]["points"]) == 2
     assert g["worst_case"]["method"] == "subdivision"
 
 
@@ -43,7 +43,7 @@ def test_margins_cli_several_parameters_per_body_and_scipy_worst_case(margins_cl
     rc = margins_cli.main(["TSFuzzy/TwoLink-v0", "--scenario", "seed003_stabilization", "--t-final", "1",
                            "--gain", K23, "--model", "two_link_9rule", "--parameter", "mass.link2",
                            "--parameter", "mass.link1", "--limit", "1.2", "--limit", "0.8", "--resolution", "0.1",
-                           "--criterion", "not_diverged", "--worst-case", "delay_ms=0:10", "--performance", "cost_J",
+                           "--criterion", "not_diverged", "--worst-case", "delay=0:0.01", "--performance", "cost_J",
                            "--mesh", "2", "--worst-method", "direct", "--max-evals", "2", "--out", str(out)])
     assert rc == 0
     g = json.loads((out / "margins.json").read_text())["designs"]["gain1"]
@@ -62,7 +62,7 @@ def test_margins_cli_needs_a_search(margins_cli, tmp_path):
     with pytest.raises(ValueError, match="give --limit"):
         margins_cli.main(["TSFuzzy/TwoLink-v0", "--gain", K23, "--out", str(tmp_path / "x")])
     with pytest.raises(ValueError, match="once per --parameter"):
-        margins_cli.main(["TSFuzzy/TwoLink-v0", "--gain", K23, "--parameter", "mass", "--parameter", "delay_ms",
+        margins_cli.main(["TSFuzzy/TwoLink-v0", "--gain", K23, "--parameter", "mass", "--parameter", "delay",
                           "--parameter", "mass.link1", "--limit", "1", "--limit", "2", "--out", str(tmp_path / "x")])
     with pytest.raises(ValueError, match="FIELD=lo:hi"):
         margins_cli.main(["TSFuzzy/TwoLink-v0", "--gain", K23, "--worst-case", "mass", "--out", str(tmp_path / "x")])

@@ -27,12 +27,11 @@ SEED003_K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -
 
 @pytest.fixture
 def _run(episode):
-    return lambda source, delay_ms, params=None: _run_one(episode, source, delay_ms, params)
+    return lambda source, delay, params=None: _run_one(episode, source, delay, params)
 
 
-def _run_one(episode, source, delay_ms, params=None):
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", delay_ms=delay_ms,
-                                params=params or {})
+def _run_one(episode, source, delay, params=None):
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", delay=delay, params=params or {})
     traj, met = episode(cfg, source)
     return traj, met, traj["x"][:, :4], traj["t"]
 
@@ -55,7 +54,7 @@ def test_gain_23_with_24ms_delay_does_not_converge(params, _run):
     ||x(10 s)|| = 1.11 (limits) / 1.71 (unsaturated) from ||x(0)|| = 1.70; the peak of ||x|| over
     8-10 s equals that over 4-6 s (1.23 / 1.23 with limits: a limit cycle bounded by the
     saturation; 13.2 / 22.8 unsaturated, mostly the rates), never a slow decay."""
-    traj, met, x, t = _run(regulation_policy(SEED003_K23), 24.0, params)
+    traj, met, x, t = _run(regulation_policy(SEED003_K23), 0.024, params)
     assert traj["termination"] == ""
     peak_late = np.linalg.norm(x[t >= 8.0], axis=1).max()
     peak_mid = np.linalg.norm(x[(t >= 4.0) & (t < 6.0)], axis=1).max()
@@ -77,7 +76,7 @@ def test_delay_dependent_design_converges_with_30ms_delay(which, _run, request):
     else:
         source, cases = regulation_policy(SEED003_K24[:, :4]), (None,)  # x_r = 0: u = K1 x
     for params in cases:
-        traj, met, x, t = _run(source, 30.0, params)
+        traj, met, x, t = _run(source, 0.030, params)
         assert traj["termination"] == ""
         assert np.linalg.norm(x[-1]) < 1e-6
         assert met["converged"] and met["settling_time"] < 2.5
@@ -87,7 +86,7 @@ def test_delay_dependent_design_converges_with_30ms_delay(which, _run, request):
             assert c["kind"] == "gamma2" and not c["applies"] and c["measured"] is None
             assert any("nonzero initial state" in r for r in c["reasons"])
             assert not any("delay" in r for r in c["reasons"])   # 30 ms <= tau_bar
-    _, _, x23, _ = _run(regulation_policy(SEED003_K23), 30.0)
+    _, _, x23, _ = _run(regulation_policy(SEED003_K23), 0.030)
     assert np.linalg.norm(x23[-1]) > 0.5
 
 
@@ -97,7 +96,7 @@ def test_delay_design_gamma_certificate_from_zero_state_with_seed_disturbance(de
     Measured over 10 s: 77.53 / (0.200 + 640.0) = 0.121 against gamma^2 = 45.1, no saturation,
     so the certificate applies and holds with a factor 370 to spare."""
     d = delay_design
-    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], duration=10.0)
+    cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_tracking", x0=[0, 0, 0, 0], t_final=10.0)
     traj, met = episode(cfg, d)
     c = met["certificate"]
     assert traj["termination"] == "" and met["saturated_steps"] == 0

@@ -61,7 +61,7 @@ def test_sec_3_5_1_unsaturated_certificate_applies_and_holds(_gc):
 
 def test_certificate_is_recomputed_for_another_initial_state_and_horizon(_gc, gc_design):
     """x(0) = [0.3, 0, 0.2, 0], 12 s: bound = x_bar(0)' P x_bar(0) + a^2 * 64 * 12, checked by hand."""
-    traj, met = _gc(x0=[0.3, 0.0, 0.2, 0.0], duration=12.0, params=UNSATURATED)
+    traj, met = _gc(x0=[0.3, 0.0, 0.2, 0.0], t_final=12.0, params=UNSATURATED)
     d = gc_design
     c = met["certificate"]
     xb = np.concatenate([[0.3, 0.0, 0.2, 0.0], [-0.5, 0.0, 0.5, 0.0]])
@@ -70,18 +70,18 @@ def test_certificate_is_recomputed_for_another_initial_state_and_horizon(_gc, gc
     assert c["applies"] and c["holds"]
 
 
-@pytest.mark.parametrize("control_dt_ms, ok", [(1, True), (5, True), (20, False)])
-def test_control_period_sampled_data_limit(control_dt_ms, ok, _gc):
+@pytest.mark.parametrize("control_dt, ok", [(0.001, True), (0.005, True), (0.020, False)])
+def test_control_period_sampled_data_limit(control_dt, ok, _gc):
     """Why the testbed holds the input for one 1 ms physics step by default: the gains are of
     order 1e3.  Measured (unsaturated): 1 and 5 ms track alike (late error 0.0095), 20 ms
     diverges (leaves the domain at 10.8 s) and J = 1.19e8 exceeds the bound 3.57e7 of that run
     -- reported as not applicable (a 20 ms hold is not the continuous-time loop)."""
-    traj, met = _gc(control_dt_ms=control_dt_ms, params=UNSATURATED)
+    traj, met = _gc(control_dt=control_dt, params=UNSATURATED)
     c = met["certificate"]
     if ok:
         assert met["converged"] and met["error_after_transient"] < 0.015
         assert c["holds"]
-        assert c["applies"] == (control_dt_ms == 1)
+        assert c["applies"] == (control_dt == 0.001)
     else:
         assert met["diverged"] and traj["termination"].startswith("domain")
         assert not c["applies"] and any("zero-order hold of 20 ms" in r for r in c["reasons"])
@@ -91,7 +91,7 @@ def test_control_period_sampled_data_limit(control_dt_ms, ok, _gc):
 def test_mass_perturbation_makes_the_nominal_certificate_not_applicable(_gc):
     """m2 x 1.1: the nominal Theorem 3.2 design no longer covers the plant (reported), the loop
     still tracks (15 s: measured late error 0.0094, J = 2.49e5 below the run's J0 = 4.91e7)."""
-    traj, met = _gc(mass_scale={"link2": 1.1}, duration=15.0)
+    traj, met = _gc(mass_scale={"link2": 1.1}, t_final=15.0)
     c = met["certificate"]
     assert any("m2 = 1.1" in r for r in c["reasons"])
     assert met["converged"] and met["error_after_transient"] < 0.015 and c["holds"]
