@@ -257,9 +257,10 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         # Figs. 4.4-4.5 start at x1(0) = 0.8 = a, on the model's domain bound, and the fixed-LF
         # gains of Table 4.1 need |u| ~ 360 at t = 0 and swing x1 to about -2 (the axis of
         # Fig. 4.4): the actuator limit is lifted to 1000 and the episode ends only outside
-        # |x1| <= 2.5, |x3| <= 1.5.  Those gains also need physics_dt <= 1e-4 (at 1 ms RK4 diverges
-        # once x1 leaves the domain, where B = 1 + x1^2 grows fivefold); Table 4.1's PLF gains run
-        # at the default step (measured: |u| <= 98, |x| < 0.011 at 15 s).
+        # |x1| <= 2.5, |x3| <= 1.5.  Those gains also need a control period of about 1 ms: at the
+        # env's default 10 ms hold they diverge within a few periods, while control_dt = physics_dt
+        # = 1 ms (RK4) completes and matches a 0.1 ms run (measured: |u|max 357.2 N both ways, 2 s);
+        # Table 4.1's PLF gains run at the default step (measured: |u| <= 98, |x| < 0.011 at 15 s).
         "thesis_4.5.1_x0": dict(x0=[0.8, 0.1, -0.1, -0.5], init_noise=0.0, t_final=15.0, params=dict(u_max=1000.0),
                                 domain=[[-2.5, 2.5], [-math.inf, math.inf], [-1.5, 1.5], [-math.inf, math.inf]]),
         # the same start with the square waves of Sec. 4.5.1 on (the text does not say whether
