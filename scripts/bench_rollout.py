@@ -24,7 +24,8 @@ def main(argv=None) -> int:
 
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--design", help="a 9-rule manipulator design file (default: design one, ~2 s)")
-    p.add_argument("--duration", type=float, default=20.0, help="episode length, s (default 20)")
+    p.add_argument("--t-final", "--duration", dest="t_final", type=float, default=20.0,
+                   help="episode length, s (default 20; --duration: the older spelling)")
     p.add_argument("--repeats", type=int, default=3, help="timing rounds, best kept (default 3)")
     p.add_argument("--sweep-episodes", type=int, default=8, help="episodes per sweep timing (default 8)")
     p.add_argument("--frames", type=int, default=60, help="video frames timed (default 60)")
@@ -43,7 +44,7 @@ def main(argv=None) -> int:
         design = design_manipulator_gc(relaxation="tanaka_wang")
     src = DesignSource(design, "gc_9rule")
     if not args.only_new:
-        res = rollout_benchmark(src, duration=args.duration, repeats=args.repeats,
+        res = rollout_benchmark(src, duration=args.t_final, repeats=args.repeats,
                                 sweep_episodes=args.sweep_episodes, video_frames=args.frames, size=args.size, log=log)
         print(rollout_report(res))
     sizes = [int(v) for v in args.vector_envs.split(",") if v.strip()]

@@ -33,7 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--relaxation", default="tuan", choices=("tuan", "tanaka_wang", "liu_zhang"),
                    help="double-sum relaxation of the thesis's design (default tuan = thesis Lemma A.1; "
                         "tanaka_wang: same J0 to 6 digits); the input-limited design uses tanaka_wang")
-    p.add_argument("--duration", type=float, help="episode length, s (default 30, as in the thesis)")
+    p.add_argument("--t-final", "--duration", dest="t_final", type=float,
+                   help="episode length, s (default 30, as in the thesis; --duration: the older spelling)")
     p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--width", type=int, default=480, help="video width (default 480)")
     p.add_argument("--height", type=int, default=480, help="video height (default 480)")
@@ -56,15 +57,13 @@ def _compare(lim, free) -> str:
 
 
 def _config(EpisodeConfig, duration):
-    """The thesis_3.5.1 set-up, its episode length replaced by ``duration`` (s) when given (the
-    field is ``t_final``, ``duration`` in older versions of envs.config)."""
+    """The thesis_3.5.1 set-up, its episode length ``t_final`` replaced by ``duration`` (s) when given."""
     import dataclasses
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
     if duration is None:
         return cfg
-    name = "t_final" if "t_final" in {f.name for f in dataclasses.fields(cfg)} else "duration"
-    return dataclasses.replace(cfg, **{name: float(duration)})
+    return dataclasses.replace(cfg, t_final=float(duration))
 
 
 def _designs(relaxation, thesis_only, log):
@@ -135,7 +134,7 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    quickstart(args.out, relaxation=args.relaxation, duration=args.duration, fps=args.fps, width=args.width,
+    quickstart(args.out, relaxation=args.relaxation, duration=args.t_final, fps=args.fps, width=args.width,
                height=args.height, thesis_only=args.thesis_only)
     return 0
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Seed 001 reproduction: partial-state PDC by homotopy on the flexible-joint pendulum.
 
-    python scripts/seed001_homotopy.py [--out runs/seed001] [--N 8] [--duration 10] [--u-max 200]
+    python scripts/seed001_homotopy.py [--out runs/seed001] [--N 8] [--t-final 10] [--u-max 200]
 
 1. Step 1: full-state gains by LMIs (10)-(11) with min trace(P) (``full_state_min_trace``).
 2. Algorithm 1 with K_i = [Kbar_i, 0] (x1, x2 measured), N = 8: the iteration history beside
@@ -93,7 +93,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="runs/seed001")
     ap.add_argument("--N", type=int, default=8)
-    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--t-final", "--duration", dest="t_final", type=float, default=10.0,
+                    help="episode length, s (default 10; --duration: the older spelling)")
     ap.add_argument("--u-max", type=float, default=200.0)
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -152,9 +153,9 @@ def main(argv=None) -> int:
             "partial-state (printed, labels swapped)": PDCPolicy(model.rule_base, "regulation", K=Kp)}
     runs, metrics = {}, {}
     for name, pol in pols.items():
-        T, X, U, term = rollout(pol, args.u_max, args.duration)
+        T, X, U, term = rollout(pol, args.u_max, args.t_final)
         runs[name] = (T, X, U)
-        after = T[1:] >= args.duration / 2
+        after = T[1:] >= args.t_final / 2
         metrics[name] = {"terminated": term, "x_final": X[-1].tolist(), "max_abs_u": float(np.abs(U).max()),
                          "control_energy": float(np.sum(U ** 2) * 0.001),
                          "max_abs_x1_after_half": float(np.abs(X[1:][after, 0]).max()),
