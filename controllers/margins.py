@@ -286,7 +286,8 @@ def certified_disturbance_margin(design, w_energy: float, *, energy_bound: float
     (Thm 4.4, ``domain=True``) the domain |x_k| <= d_k (bounded coordinates) is certified for
     g <= g_D = sqrt((min_k d_k^2 / (P^-1)_kk - V(0)) / (gamma^2 E_w)).  The certified margin is
     min(g_E, g_D) (either alone if only one applies).  ``x0``: xb(0) in the design's Lyapunov
-    coordinates (default 0, the theorems' own L2-gain setting)."""
+    coordinates (default 0, the theorems' own L2-gain setting).  (Over 80 lines because of this
+    derivation; the code is one straight pass: checks, g_E, g_D, the result.)"""
     kind = (design.bound or {}).get("kind")
     if kind not in ("gamma2", "rho2") or "C_bar" in (design.params or {}):
         raise ValueError(f"certified disturbance margins need an H-infinity bound of Thm 4.4 (gamma2) or Thm 4.6 "

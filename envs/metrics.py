@@ -155,7 +155,8 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
     -------
     dict of scalars (floats, ints, bools, strings; ``None`` for undefined values) plus the
     per-state / per-input lists ``error_after_transient_per_state``, ``ise_per_state`` and
-    ``max_abs_u_per_input``.
+    ``max_abs_u_per_input``.  (Over 80 lines with this docstring, which defines every metric; the
+    code, about 65 lines, computes them in the order listed.)
     """
     t, xr, e, u, Qm, Rm = _arrays(t, x, x_r, u, Q, R)
     N1, n = e.shape

@@ -214,7 +214,8 @@ def lee4_4rule(a: float = 0.8, b: float = 0.6, ad1: float = 1.0, ad2: float = 1.
     dA = [0, 1/a, a, 0]' d1 [a/2, a, 3a/4, 0] (rank one; its row 3 is not the model's [0, a^2, 0, 0]) and
     dB = [a, 0, 0, 0]' d1 [a] as a term of its own; for z1 = 0 the exact [0, 1, 0, 0]' d1 [0.5, 1, 0.75, 0];
     the d2-term [1, 0, 0, 1]' d2 [0, 0, z2, 0]; every factor scaled by sqrt of the box half-width
-    (|Delta| <= 1).  With it Thm 4.4 gives the thesis's min gamma^2 = 0.087 to 3 %.
+    (|Delta| <= 1).  With it Thm 4.4 gives the thesis's min gamma^2 = 0.087 to 3 %.  (Over 80 lines:
+    this derivation and the printed matrices as data.)
     """
     if d1_factor not in ("exact", "thesis"):
         raise ValueError(f"d1_factor must be 'exact' or 'thesis', got {d1_factor!r}")

@@ -93,6 +93,8 @@ def add_double_sum(prob: LMIProblem, r: int, phi: Callable[[int, int], Affine], 
     ``phi`` returns an affine matrix, or a ``blocks.UncertainPhi`` (norm-bounded uncertainty); for
     the latter ``uncertainty_pairs`` is "sound" (rows stacked per term, default) or "thesis" (the
     printed entry-wise sum, not sufficient for rule-dependent uncertainty; see the module docstring).
+    Over 80 lines on purpose: one dispatch over the relaxations, each a few lines that read as its
+    conditions; split apart they would no longer sit side by side.
     """
     if relaxation not in RELAXATIONS:
         raise ValueError(f"unknown relaxation {relaxation!r}; choose one of {RELAXATIONS}")
