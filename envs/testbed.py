@@ -9,7 +9,7 @@ Control period.  The designs are continuous-time; the testbed holds the policy's
 one *physics* step by default (control_dt = physics_dt = 1 ms for the MuJoCo plants), so the
 sampled-data loop is the designed one to within O(1 ms).  Measured with the 9-rule
 guaranteed-cost manipulator design (Sec. 3.5.1): 1, 5 and 10 ms zero-order hold give the
-same tracking error (0.0095 rad), 20 ms diverges; pass ``control_dt_ms`` to study it.  The
+same tracking error (0.0095 rad), 20 ms diverges; pass ``control_dt`` (s) to study it.  The
 defaults and their differences from ``gym.make``'s: :mod:`envs.config`.
 
 Physics step (thesis issue "step size is part of the physics").  A source may state the largest
@@ -135,20 +135,12 @@ def integrator_of(env_id: str) -> str:
 
 
 def _steps(cfg: EpisodeConfig) -> tuple[float | None, float | None]:
-    """(physics step, control period) the config sets, s (None: not set).  Reads either spelling
-    of the fields (``physics_dt`` in s, or the older ``physics_dt_ms`` in ms)."""
-    names = {f.name for f in dataclasses.fields(cfg)}
-    if "physics_dt" in names:
-        return cfg.physics_dt, cfg.control_dt
-    ms = lambda v: None if v is None else float(v) / 1e3  # noqa: E731
-    return ms(cfg.physics_dt_ms), ms(cfg.control_dt_ms)
+    """(physics step, control period) the config sets, s (None: not set)."""
+    return cfg.physics_dt, cfg.control_dt
 
 
 def _with_steps(cfg: EpisodeConfig, physics: float, control: float | None) -> EpisodeConfig:
-    names = {f.name for f in dataclasses.fields(cfg)}
-    if "physics_dt" in names:
-        return dataclasses.replace(cfg, physics_dt=physics, control_dt=control)
-    return dataclasses.replace(cfg, physics_dt_ms=physics * 1e3, control_dt_ms=None if control is None else control * 1e3)
+    return dataclasses.replace(cfg, physics_dt=physics, control_dt=control)
 
 
 def _forced(cfg: EpisodeConfig, kw: Mapping[str, Any]) -> str:
