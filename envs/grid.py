@@ -64,6 +64,16 @@ def parse_values(text: str) -> list[float]:
     return [float(v) for v in vals]
 
 
+def warn_deprecated_field(name: str, stacklevel: int = 3) -> None:
+    """DeprecationWarning for an older spelling of a grid field (:data:`GRID_ALIASES`, ``param.*``),
+    shared by the grid parser, margin searches and worst-case boxes."""
+    kind = name if name in GRID_ALIASES else name.split(".", 1)[0]
+    if kind in GRID_ALIASES or kind == "param":
+        canon = GRID_ALIASES.get(kind, "params.<name>")
+        warnings.warn(f"grid field {name!r} is deprecated: use {canon!r}" +
+                      (" in seconds" if kind.endswith("_ms") else ""), DeprecationWarning, stacklevel=stacklevel)
+
+
 def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
     """``["mass=0.8:1.2:5", "delay=0,0.024,0.03"]`` -> [(field, values), ...] (fields checked
     syntactically here, against the env by :func:`validate_grid`)."""
@@ -73,11 +83,8 @@ def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
             raise ValueError(f"grid {it!r}: use FIELD=lo:hi:n or FIELD=a,b,c")
         name, spec = it.split("=", 1)
         name = name.strip()
-        kind = _field_kind(name)
-        if kind in GRID_ALIASES or kind == "param":
-            canon = GRID_ALIASES.get(kind, "params.<name>")
-            warnings.warn(f"grid field {name!r} is deprecated: use {canon!r}" +
-                          (" in seconds" if kind.endswith("_ms") else ""), DeprecationWarning, stacklevel=2)
+        _field_kind(name)  # syntax check: ValueError for an unknown field
+        warn_deprecated_field(name, stacklevel=3)
         if any(a == name for a, _ in axes):
             raise ValueError(f"grid field {name!r} given twice")
         axes.append((name, parse_values(spec)))

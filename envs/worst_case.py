@@ -12,6 +12,7 @@ import numpy as np
 from models.io import to_jsonable
 
 from .criteria import performance as _performance
+from .grid import warn_deprecated_field
 
 __all__ = ["WorstCaseResult", "worst_case", "WORST_CASE_METHODS"]
 
@@ -71,6 +72,8 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
         raise ValueError(f"unknown worst-case method {method!r}; methods: {', '.join(WORST_CASE_METHODS)}")
     if int(max_evals) < 1:
         raise ValueError(f"max_evals must be >= 1, got {max_evals!r}")
+    for name in box:
+        warn_deprecated_field(name)
     axes = _box_axes(box)
     if int(mesh) < 2:
         raise ValueError(f"mesh must be >= 2 points per axis, got {mesh!r}")

@@ -78,3 +78,23 @@ def test_grid_alias_warns_and_sets_what_the_new_field_sets(old):
     plant = plant_info(ENV)
     base = {"delay": {"tau": 0.0, "history": 1.0}, "noise": 0.1}
     assert apply_field(base, old, v_old, plant) == apply_field(base, new, v_new, plant)
+
+
+def test_margin_and_worst_case_searches_warn_on_delay_ms_and_search_in_its_unit():
+    """``delay_ms`` in a margin search or a worst-case box warns like the grid field, and still
+    searches in ms: the same lattice as ``delay`` in s, scaled by 1e3."""
+    from envs.margins import margin, worst_case
+
+    class Probe:
+        physics_dt = 1e-3
+
+        def __call__(self, points):
+            tau = [p.get("delay", p.get("delay_ms", 0.0) / 1e3) for p in points]
+            return [{"converged": t <= 0.0105, "diverged": False, "cost_J": t} for t in tau]
+
+    with pytest.warns(DeprecationWarning, match="grid field 'delay_ms' is deprecated"):
+        old = margin(Probe(), "delay_ms", 0.0, 20.0, criterion="converged")
+    new = margin(Probe(), "delay", 0.0, 0.02, criterion="converged")
+    assert tuple(old.bracket) == (10.0, 11.0) and tuple(new.bracket) == pytest.approx((0.010, 0.011))
+    with pytest.warns(DeprecationWarning, match="grid field 'delay_ms' is deprecated"):
+        worst_case(Probe(), {"delay_ms": (0.0, 10.0)}, performance="cost_J", mesh=2, levels=0)
