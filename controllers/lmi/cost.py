@@ -82,7 +82,7 @@ from .blocks import (
     weight,
 )
 from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
-from .relax import add_double_sum
+from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish
 
 __all__ = ["guaranteed_cost_tracking", "reference_energy"]
@@ -141,7 +141,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                              u_max=None, u_level: float | None = None, u_search: int = 12,
                              u_bound: str = "horizon", r_peak: float | None = None, inv_rate: float = 3.0,
                              u_refine: int = 5, center: float | None = None, solver: str = "auto",
-                             margin: float = 1e-6) -> DesignResult:
+                             margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -171,11 +171,18 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         a fraction (e.g. ``CENTER`` = 1e-5) returns instead a central point of {LMIs, J0 <= J0_min
         (1 + center)} -- an addition to the thesis, one more solve, recorded in ``params`` -- whose gains
         are less fragile on physics (see ``CENTER``).
+    uncertainty_pairs : "sound" (default) or the printed pair form "thesis" of the robust pair
+        conditions (``relax.add_double_sum``; Theorem 3.4 only).
     """
     st = _setup(model, Q, R, Ar, x0, xr0, r_energy, robust=robust, relaxation=relaxation,
                 reference_channel=reference_channel, gain_limits=gain_limits, u_max=u_max, u_level=u_level,
                 u_search=u_search, u_bound=u_bound, r_peak=r_peak, inv_rate=inv_rate, u_refine=u_refine,
                 margin=margin)
+    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
+    st.uncertainty_pairs = uncertainty_pairs
+    if st.robust and uncertainty_pairs == "thesis":
+        st.theorem += ", printed pair form"
     sol, level, search = _solve_levels(st, solver, center, u_level, u_search, u_refine)
     return _result(st, sol, level, search, center)
 
@@ -213,6 +220,7 @@ class _Setup:
     xi0: np.ndarray
     Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
     dom_rows: list
+    uncertainty_pairs: str = "sound"  # relax.add_double_sum (Theorem 3.4)
 
 
 def _setup(model, Q, R, Ar, x0, xr0, r_energy, *, robust, relaxation, reference_channel, gain_limits, u_max,
@@ -305,7 +313,7 @@ def _build(st: _Setup, level) -> LMIProblem:
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=st.relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
-                   pairs=model.rule_base.coactive_pairs())
+                   pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=st.uncertainty_pairs)
     prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
              [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
     if st.gain_limits is not None:
@@ -429,6 +437,7 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
             res.extras["u_level_search"] = search
     res.params.update({"Q": st.Q, "R": st.R, "Ar": st.Ar, "x0": st.x0, "xr0": st.xr0, "relaxation": st.relaxation,
                        "robust": st.robust, "reference_channel": st.reference_channel,
+                       **({"uncertainty_pairs": st.uncertainty_pairs} if st.robust else {}),
                        "gain_limits": st.gain_limits, "cost_scale": s,
                        "margin": st.margin, "center": center, "u_max": None if umax is None else umax.tolist(),
                        "u_level": None if level is None else float(level),

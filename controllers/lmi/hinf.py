@@ -37,7 +37,7 @@ from models.ts_model import TSModel
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt,
                      tracking_augmentation, uncertain_phi, weight)
 from .core import LMIProblem, assemble, he, problem_scale
-from .relax import add_double_sum
+from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish
 
 __all__ = ["hinf_stabilize", "hinf_tracking"]
@@ -53,6 +53,16 @@ def _with_gain_norm(res):
     return res
 
 
+def _pairs_arg(value) -> None:
+    if value not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {value!r}")
+
+
+def _pairs_param(robust: bool, value: str) -> dict:
+    """``params`` entry of the pair form, for robust designs only (nominal design files unchanged)."""
+    return {"uncertainty_pairs": value} if robust else {}
+
+
 def _level(name, value):
     if value is None:
         return None
@@ -64,8 +74,10 @@ def _level(name, value):
 
 def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust: bool | None = None,
                    relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
-                   margin: float = 1e-6) -> DesignResult:
-    """Theorem 4.4: robust H-infinity stabilization, minimum gamma^2 unless ``gamma2`` is given."""
+                   margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+    """Theorem 4.4: robust H-infinity stabilization, minimum gamma^2 unless ``gamma2`` is given.
+    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum)."""
+    _pairs_arg(uncertainty_pairs)
     if model.D is None:
         raise ValueError(f"H-infinity design needs disturbance matrices D_i; model {model.name!r} has none")
     if model.C is None:
@@ -76,6 +88,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     Q = weight("Q", Q, q)
     Sq = psd_sqrt(Q)
     theorem = "Theorem 4.4 (eq. 4.34-4.35)"
+    if robust and uncertainty_pairs == "thesis":
+        theorem += ", printed pair form"
     prob = LMIProblem(theorem, scale=problem_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     W = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
@@ -91,7 +105,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.34) phi_ii < 0",
-                   eq_ij="(4.35) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs())
+                   eq_ij="(4.35) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs(),
+                   uncertainty_pairs=uncertainty_pairs)
     if gain_limits is not None:
         gain_limit(prob, Y, W, *gain_limits, eq="(4.77)-(4.78)")
     if gamma2 is None:
@@ -102,14 +117,16 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     return _with_gain_norm(finish(sol, model, theorem=theorem, method="hinf",
                   bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "search": sol.info.status},
                   params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
-                          "gain_limits": gain_limits},
+                          "gain_limits": gain_limits, **_pairs_param(robust, uncertainty_pairs)},
                   eps=epsilon_names(model, False) if robust else []))
 
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
                   relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
-                  margin: float = 1e-6) -> DesignResult:
-    """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given."""
+                  margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+    """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given.
+    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum)."""
+    _pairs_arg(uncertainty_pairs)
     if model.D is None:
         raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {model.name!r} has none")
     rho2 = _level("rho2", rho2)
@@ -129,6 +146,8 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
     Dx[:, :n, nw:] = -Dr
     Dx[:, n:, nw:] = Dr
     theorem = "Theorem 4.6 (eq. 4.55-4.56)"
+    if robust and uncertainty_pairs == "thesis":
+        theorem += ", printed pair form"
     prob = LMIProblem(theorem, scale=problem_scale(model, Ar), margin=margin)
     Y = prob.sym("Y", N)
     X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
@@ -145,7 +164,8 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
         return assemble(rows)
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.55) phi_ii < 0",
-                   eq_ij="(4.56) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs())
+                   eq_ij="(4.56) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs(),
+                   uncertainty_pairs=uncertainty_pairs)
     if gain_limits is not None:
         gain_limit(prob, Y, X, *gain_limits, eq="(4.79)-(4.80)")
     if rho2 is None:
@@ -157,5 +177,6 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
                   coords="e_xr", bound={"kind": "rho2", "value": p2v, "minimized": rho2 is None,
                                         "search": sol.info.status},
                   params={"Q": Q, "Ar": Ar, "Dr": Dr, "rho2": rho2, "robust": robust,
-                          "relaxation": relaxation, "gain_limits": gain_limits},
+                          "relaxation": relaxation, "gain_limits": gain_limits,
+                          **_pairs_param(robust, uncertainty_pairs)},
                   eps=epsilon_names(model, True) if robust else None))

@@ -261,3 +261,22 @@ def test_library_model_sound_form_costs_little():
     assert printed.bound["gain_bound"] == pytest.approx(1196.73, rel=2e-4)
     assert sound.bound["gain_bound"] == pytest.approx(1197.03, rel=2e-4)
     assert sound.bound["gain_bound"] > printed.bound["gain_bound"]
+
+
+def test_hinf_and_guaranteed_cost_take_the_pair_form_as_a_keyword():
+    """Thm 4.4 on eq. (4.30) (gain limits 0.001/100): the printed pair form can only certify a level
+    at or below the sound form's (it is the weaker condition); both verify, the choice is recorded
+    in params and in the theorem's name, and a bad value is a ValueError."""
+    from controllers.lmi import hinf_stabilize
+    from models.library import get_model
+
+    m = get_model("lee4_4rule")
+    sound = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
+    printed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0), uncertainty_pairs="thesis")
+    assert sound.verified and printed.verified
+    assert sound.params["uncertainty_pairs"] == "sound" and printed.params["uncertainty_pairs"] == "thesis"
+    assert "printed pair form" in printed.theorem and "printed pair form" not in sound.theorem
+    assert printed.bound["value"] <= sound.bound["value"] * (1 + 1e-4)
+    assert sound.bound["value"] == pytest.approx(0.1555, rel=2e-3)
+    with pytest.raises(ValueError, match="uncertainty_pairs"):
+        hinf_stabilize(m, 1.0, uncertainty_pairs="summed")
