@@ -280,3 +280,30 @@ for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38
     item(f"table{_tab}-printed-P", f"thesis Table {_tab}", f"printed P0..P{len(_P) - 1} with the printed PLF gains at "
          f"level {_level:g}: largest lambda_max of the blended condition (numpy, 100 samples + vertices)",
          quick=True)(_printed_P)
+
+
+def _thesis_ch4():
+    """scripts/thesis_ch4.py's scenario runners (loaded by path, as the seed tests do)."""
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location("_reproduce_thesis_ch4",
+                                                  Path(__file__).resolve().parents[1] / "thesis_ch4.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@item("fig4.2", "thesis Figs. 4.2-4.3", "printed Table 4.1 fixed-LF gains on the (4.30) ODE env (scenario "
+      "thesis_4.5.1: x(0) = 0, square waves, RK4 1 ms, 15 s): int z'z / int w'w against gamma^2 = 0.1")
+def _fig42(ctx):
+    ch4 = _thesis_ch4()
+    r = ch4.lee4_run(np.array(ch4.K41_FLF, float)[:, None, :], scenario="thesis_4.5.1", t_final=15.0,
+                     physics_dt=1e-3)
+    ratio = float(r["ratio"]) if r["completed"] else float("inf")
+    return Result("int z'z / int w'w <= gamma^2 = 0.1 (x(0) = 0)", ratio, ("below", 0.1),
+                  f"from x(0) = 0 the certificate (Thm 4.4, these gains pass at 0.1) reads int z'z + V(T) <= "
+                  f"gamma^2 int w'w; the square waves are far from the worst case, so the ratio sits decades below "
+                  f"the level. Peak |x1| {r['max_abs_x'][0]:.3g} (Fig. 4.2: about 0.25), peak |u| "
+                  f"{r['max_abs_u']:.3g} (Fig. 4.3: about 2) (tests/seeds/test_thesis_ch4_figs_2_5.py)",
+                  details={"max_abs_x1": float(r["max_abs_x"][0]), "max_abs_u": float(r["max_abs_u"]),
+                           "int_ww": float(r["int_ww"])})
