@@ -57,8 +57,9 @@ from pathlib import Path
 
 import numpy as np
 
-AR_5 = np.array([[0.0, 1.0], [-2.0, -3.0]])
-DR_5 = np.array([[0.0], [1.0]])
+from models.printed.thesis_5_3_3 import AR as AR_5  # the reference model of (5.23)
+from models.printed.thesis_5_3_3 import DR as DR_5
+
 AR_581 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 DR_581 = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
 
@@ -76,14 +77,10 @@ def _j(v):
 
 
 def example_5_23(out: Path):
-    import importlib.util
-
     from controllers.lmi.descriptor import (DescriptorDesign, check_descriptor_lmis, descriptor_control,
                                             descriptor_hinf_tracking)
     from models.descriptor import descriptor_1dof, simulate
-    spec = importlib.util.spec_from_file_location("ch5", Path(__file__).resolve().parents[1] / "tests/seeds/test_thesis_ch5.py")
-    ch5 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ch5)
+    from models.printed import thesis_5_3_3 as ch5
     m = descriptor_1dof()
     K1p, K2p = ch5.printed_gains()
     res = {"printed_check_phi4": check_descriptor_lmis(m, AR_5, 0.1, DR_5, 0.01, ch5.X_PRINTED, K1p, K2p)}
@@ -130,12 +127,9 @@ def example_5_23(out: Path):
 
 
 def _printed():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(
-        "ch5_printed", Path(__file__).resolve().parents[1] / "tests/seeds/_thesis_ch5_printed.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The printed Sec. 5.7.1 numbers (``models.printed.thesis_5_7_1``)."""
+    from models.printed import thesis_5_7_1
+    return thesis_5_7_1
 
 
 def printed_plf_point(n_samples: int = 300) -> dict:

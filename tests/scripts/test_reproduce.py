@@ -82,16 +82,14 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
     for k in ("P41", "P42"):            # the printed P(theta) of Tables 4.1 / 4.2
         for ours, theirs in zip(getattr(R.ch4, k), _const(seed, k, "_ch4_data"), strict=True):
             np.testing.assert_array_equal(ours, theirs)
-    ch5 = seed["test_thesis_ch5"]
-    assert R.ch5.X_PRINTED == ch5.X_PRINTED
-    for a, b in zip(R.ch5.printed_gains(), ch5.printed_gains()):
-        np.testing.assert_array_equal(a, b)
-    p571 = seed["_thesis_ch5_printed"]
-    for ours, theirs in zip(R.ch5.X571_PRINTED, p571.X_PRINTED, strict=True):
-        assert ours.keys() == theirs.keys() and all(np.array_equal(ours[k], theirs[k]) for k in ours)
+    # Ch. 5: the items read the printed numbers from models.printed, as the seed tests do (one copy)
+    from models.printed import thesis_5_3_3, thesis_5_7_1
+    assert R.ch5.X_PRINTED is thesis_5_3_3.X_PRINTED and R.ch5.printed_gains is thesis_5_3_3.printed_gains
+    assert seed["test_thesis_ch5"].X_PRINTED is thesis_5_3_3.X_PRINTED
+    assert R.ch5.X571_PRINTED is thesis_5_7_1.X_PRINTED and R.ch5._per_rule is thesis_5_7_1.per_rule
     for k in ("PLF_K1", "PLF_K2", "FLF_K1", "FLF_K2"):       # Sec. 5.7.1's printed PLF and fixed-LF gains
-        np.testing.assert_array_equal(getattr(R.ch5, k), getattr(p571, k))
-    np.testing.assert_array_equal(R.ch5._per_rule(R.ch5.PLF_K1), p571.per_rule(p571.PLF_K1))
+        assert getattr(R.ch5, k) is getattr(thesis_5_7_1, k)
+        assert getattr(seed["_thesis_ch5_printed"], k) is getattr(thesis_5_7_1, k)
     s001 = seed["test_seed001"]
     np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
     np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)

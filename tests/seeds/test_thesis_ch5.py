@@ -16,20 +16,7 @@ import pytest
 
 from controllers.lmi.descriptor import DescriptorDesign, check_descriptor_lmis, descriptor_control
 from models.descriptor import descriptor_1dof, simulate
-
-AR = np.array([[0.0, 1.0], [-2.0, -3.0]])
-DR = np.array([[0.0], [1.0]])
-X_PRINTED = {"X11": [[3.6783, -9.2633], [-9.2633, 109.4131]], "X21": [[0.5044, 0.9124], [-0.5114, -2.8609]],
-             "X22": [[362.01, -71.42], [-71.42, 227.28]], "X31": [[-4.92e8, 112.29], [-0.6444, -81775]],
-             "X32": [[1.0239, -2.8364], [79.828, -352.48]], "X33": [[4.92e8, -3.107], [-3.1071, 81291]]}
-
-
-def printed_gains():
-    K1, K2 = np.zeros((2, 2, 1, 2)), np.zeros((2, 2, 1, 2))
-    K1[0, 0], K1[0, 1], K1[1, 0], K1[1, 1] = [-8.5519, -1.7772], [-8.7643, -1.8713], [-6.9749, -2.7477], [-6.8766, -2.7285]
-    K2[0, 0], K2[0, 1], K2[1, 0], K2[1, 1] = [-0.0271, 1.0333], [-0.0201, 1.0119], [-0.0111, -0.2714], [0.0302, -0.1605]
-    return K1, K2
-
+from models.printed.thesis_5_3_3 import AR, DR, X_PRINTED, printed_gains
 
 def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
     K1, K2 = printed_gains()
