@@ -4,12 +4,12 @@ checks and the policy sources the testbed runs (imports ``models``, never ``envs
 Main names (imported on first use, PEP 562, so ``import controllers`` is cheap and
 ``from controllers import PDCPolicy`` does not load the LMI solvers)::
 
-    from controllers import load_source, PDCPolicy, METHODS, DesignResult
+    from tsfuzzy.controllers import load_source, PDCPolicy, METHODS, DesignResult
     source = load_source("design.json")          # for envs.rollout / envs.sweep
 """
 from __future__ import annotations
 
-from models.lazy import lazy_exports
+from tsfuzzy.models.lazy import lazy_exports
 
 #: public name -> submodule
 _LAZY = {

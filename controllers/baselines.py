@@ -73,7 +73,7 @@ def lqr_gain(plant, Q, R, eps: float = 1e-6) -> tuple[np.ndarray, dict]:
 
 def regulation_policy(K, rule_base=None, **kw):
     """A PDC regulation policy u = sum mu_i K_i x; ``K`` (m, n) with no rule base: one rule."""
-    from models.fuzzy import RuleBase
+    from tsfuzzy.models.fuzzy import RuleBase
 
     from .pdc import PDCPolicy
 

@@ -47,7 +47,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 __all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate"]
 

@@ -59,8 +59,8 @@ def source_from_args(args, lqr_Q=None, lqr_R=None):
 
 def load_model(spec: str):
     """A library model name or a model file (JSON)."""
-    from models.library import MODELS, get_model
-    from models.ts_model import TSModel
+    from tsfuzzy.models.library import MODELS, get_model
+    from tsfuzzy.models.ts_model import TSModel
 
     if spec in MODELS:
         return get_model(spec)
@@ -85,7 +85,7 @@ DESCRIPTOR_METHODS = ("descriptor-hinf-tracking", "plf-descriptor-hinf-tracking"
 def load_descriptor_model(spec: str):
     """A descriptor library model (``models.descriptor.DESCRIPTOR_MODELS``) or a
     ``tsfuzzy-descriptor/1`` file."""
-    from models.descriptor import DESCRIPTOR_MODELS, DescriptorModel
+    from tsfuzzy.models.descriptor import DESCRIPTOR_MODELS, DescriptorModel
 
     if spec in DESCRIPTOR_MODELS:
         return DESCRIPTOR_MODELS[spec]()

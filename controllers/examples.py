@@ -37,7 +37,7 @@ def design_manipulator_gc(relaxation: str = "tuan", x0=(0.5, 0.0, -0.5, 0.0), tf
     the thesis's example); further keywords go to that function.  The design is taken at a central
     point certifying J0 within 1e-5 of the minimum (``center``, see ``controllers.lmi.cost.CENTER``):
     the exact minimizer's gains leave the model's domain on MuJoCo under the env's torque limits."""
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
 
     from .lmi import guaranteed_cost_tracking, reference_energy
     from .lmi.cost import CENTER

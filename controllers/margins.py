@@ -46,7 +46,7 @@ from typing import Sequence
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .lmi.core import LMIProblem, assemble, he
 from .lmi.search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution

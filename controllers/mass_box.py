@@ -34,8 +34,8 @@ import math
 
 import numpy as np
 
-from models.ts_model import TSModel
-from models.uncertainty import NormBounded, interval_hull
+from tsfuzzy.models.ts_model import TSModel
+from tsfuzzy.models.uncertainty import NormBounded, interval_hull
 
 __all__ = ["RIGID_BODY_PLANTS", "mass_bodies", "mass_scaled_matrices", "mass_box_model"]
 
@@ -72,7 +72,7 @@ def _rule_centres(model: TSModel) -> np.ndarray:
 
 
 def _two_link_map(model: TSModel):
-    from models.plants.two_link import TwoLinkParams, mass_matrix
+    from tsfuzzy.models.plants.two_link import TwoLinkParams, mass_matrix
 
     p = model.meta.get("params") or {}
     base = TwoLinkParams(m1=p.get("m1", 1.0), m2=p.get("m2", 1.0), l1=p.get("l1", 1.0), l2=p.get("l2", 1.0))

@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from models.fuzzy import RuleBase
+from tsfuzzy.models.fuzzy import RuleBase
 
 from .lmi.result import DesignResult
 from .pdc import PDCPolicy

@@ -33,8 +33,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from models.fuzzy import SCALAR_TRANSFORMS as SCALAR
-from models.fuzzy import RuleBase, grid_rules
+from tsfuzzy.models.fuzzy import SCALAR_TRANSFORMS as SCALAR
+from tsfuzzy.models.fuzzy import RuleBase, grid_rules
 
 from .lmi.result import DesignResult
 
@@ -307,7 +307,7 @@ def _batch_grid_plan(rule_base: RuleBase, sidx: list):
     """The vectorized plan of :meth:`PDCPolicy.batch` for a grid rule base of triangular sets
     (None for other sets): all sets of all premises side by side; a missing left (right) side is
     -inf (+inf) over a width of 1, so that its ramp saturates at 1 (see ``_batch_firing``)."""
-    from models.fuzzy import TRANSFORMS, Triangular
+    from tsfuzzy.models.fuzzy import TRANSFORMS, Triangular
 
     sets = [list(p.sets.values()) for p in rule_base.premises]
     if not all(isinstance(mf, Triangular) for ss in sets for mf in ss):

@@ -109,7 +109,7 @@ def design_step_requirement(design, integrator: str = "semi_implicit_euler") -> 
     certificate's step hypothesis both use this one function."""
     ex = getattr(design, "extras", None) or {}
     if "descriptor_model" in ex and "K1_ik" in ex:
-        from models.descriptor import DescriptorModel
+        from tsfuzzy.models.descriptor import DescriptorModel
 
         from .lmi.descriptor import descriptor_fastest_mode
 

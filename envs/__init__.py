@@ -25,7 +25,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from models.lazy import lazy_exports
+from tsfuzzy.models.lazy import lazy_exports
 
 from .specs import (
     DelaySpec,
@@ -41,13 +41,13 @@ from .specs import (
 
 #: Registered id -> entry point.
 ENV_IDS = {
-    "TSFuzzy/CartPole-v0": "envs.cartpole:CartPoleEnv",
-    "TSFuzzy/TwoLink-v0": "envs.two_link:TwoLinkEnv",
-    "TSFuzzy/TORA-v0": "envs.tora:ToraEnv",
-    "TSFuzzy/FlexJoint-v0": "envs.flexjoint:FlexJointEnv",
-    "TSFuzzy/Lee4-v0": "envs.lee4:Lee4Env",
-    "TSFuzzy/Buck-v0": "envs.buck:BuckEnv",
-    "TSFuzzy/NerveHH-v0": "envs.nerve_hh:NerveHHEnv",
+    "TSFuzzy/CartPole-v0": f"{__name__}.cartpole:CartPoleEnv",
+    "TSFuzzy/TwoLink-v0": f"{__name__}.two_link:TwoLinkEnv",
+    "TSFuzzy/TORA-v0": f"{__name__}.tora:ToraEnv",
+    "TSFuzzy/FlexJoint-v0": f"{__name__}.flexjoint:FlexJointEnv",
+    "TSFuzzy/Lee4-v0": f"{__name__}.lee4:Lee4Env",
+    "TSFuzzy/Buck-v0": f"{__name__}.buck:BuckEnv",
+    "TSFuzzy/NerveHH-v0": f"{__name__}.nerve_hh:NerveHHEnv",
 }
 
 # Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first
@@ -57,7 +57,7 @@ for _id, _entry in ENV_IDS.items():
     if _id not in gym.registry:
         # vector entry point: envs.vector.<Name>_v0VectorEnv, N envs in lockstep (gym.make_vec)
         gym.register(id=_id, entry_point=_entry, disable_env_checker=True,
-                     vector_entry_point="envs.vector:" + _id.split("/")[-1].replace("-", "_") + "VectorEnv")
+                     vector_entry_point=f"{__name__}.vector:" + _id.split("/")[-1].replace("-", "_") + "VectorEnv")
 
 
 def make_env(env_id: str, **spec_fields: Any) -> gym.Env:

@@ -77,7 +77,7 @@ def render_fps(env: gym.Env, frames: int = 30) -> float:
 def run(env_id: str = "TSFuzzy/CartPole-v0", n: int = 20000, repeats: int = 7, frames: int = 30,
         size: int = 480) -> dict[str, float]:
     """Measure everything the benchmark prints; returns a dict of figures (seconds per call)."""
-    import envs  # noqa: F401  (registration)
+    from tsfuzzy import envs  # noqa: F401  (registration)
 
     env = gym.make(env_id)
     u = env.unwrapped

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.plants.buck import Buck
+from tsfuzzy.models.plants.buck import Buck
 
 from .ode import OdePlantEnv
 from .presets import apply_scenario

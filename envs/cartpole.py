@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.plants.cartpole import CartPole
+from tsfuzzy.models.plants.cartpole import CartPole
 
 from .mujoco_env import MujocoPlantEnv
 from .presets import apply_scenario

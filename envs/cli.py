@@ -63,7 +63,7 @@ def _os_message(exc: OSError) -> str:
 
 
 def _kept_line(kind: str) -> str:
-    from models.io import written
+    from tsfuzzy.models.io import written
 
     kept = written()
     if not kept:

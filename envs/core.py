@@ -40,8 +40,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from models.plants.common import Plant
-from models.validate import nonnegative, positive, weight_matrix
+from tsfuzzy.models.plants.common import Plant
+from tsfuzzy.models.validate import nonnegative, positive, weight_matrix
 
 from . import presets
 from .delay import DelayLine

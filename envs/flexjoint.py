@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.plants.flexjoint import FlexJoint
+from tsfuzzy.models.plants.flexjoint import FlexJoint
 
 from .mujoco_env import MujocoPlantEnv
 from .presets import apply_scenario

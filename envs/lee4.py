@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.plants.lee4 import Lee4
+from tsfuzzy.models.plants.lee4 import Lee4
 
 from .ode import OdePlantEnv
 from .presets import apply_scenario

@@ -43,7 +43,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-from models.io import to_jsonable
+from tsfuzzy.models.io import to_jsonable
 
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .criteria import criterion, envelope_ratio, performance

@@ -20,7 +20,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from models.plants.common import MujocoPlant
+from tsfuzzy.models.plants.common import MujocoPlant
 
 from .core import TSFuzzyEnv
 from .injection import Disturbance, Window

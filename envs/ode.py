@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from models.plants.common import OdePlant
+from tsfuzzy.models.plants.common import OdePlant
 
 from .core import TSFuzzyEnv
 from .injection import Window

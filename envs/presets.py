@@ -22,7 +22,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from models.plants import lee4
+from tsfuzzy.models.plants import lee4
 
 from .specs import DisturbanceSpec, ReferenceSpec, Sinusoids
 

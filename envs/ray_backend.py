@@ -53,7 +53,7 @@ def _ray_task(token: str, initargs_box: list, task) -> dict[str, Any]:
     import importlib
 
     # the module (``from . import sweep`` may give envs.sweep, the lazily exported function)
-    _sweep = importlib.import_module("envs.sweep")
+    _sweep = importlib.import_module("tsfuzzy.envs.sweep")
 
     if _TOKEN.get("token") != token:
         import ray

@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from models.io import StagingDir, to_jsonable
+from tsfuzzy.models.io import StagingDir, to_jsonable
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info

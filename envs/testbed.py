@@ -42,7 +42,7 @@ from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from models.io import StagingDir, check_file_target, to_jsonable
+from tsfuzzy.models.io import StagingDir, check_file_target, to_jsonable
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.plants.two_link import TwoLink
+from tsfuzzy.models.plants.two_link import TwoLink
 
 from .mujoco_env import MujocoPlantEnv
 from .presets import apply_scenario

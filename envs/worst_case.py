@@ -9,7 +9,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from models.io import to_jsonable
+from tsfuzzy.models.io import to_jsonable
 
 from .criteria import performance as _performance
 from .grid import warn_deprecated_field

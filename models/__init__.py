@@ -3,7 +3,7 @@ file formats (numpy only; imports neither ``controllers`` nor ``envs``).
 
 Main names (imported on first use, PEP 562)::
 
-    from models import TSModel, RuleBase, Premise, Triangular, get_model, MODELS
+    from tsfuzzy.models import TSModel, RuleBase, Premise, Triangular, get_model, MODELS
     model = get_model("two_link_9rule")
 
 Modules: :mod:`models.fuzzy` (memberships, rule bases), :mod:`models.ts_model` (the T-S model

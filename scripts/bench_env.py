@@ -4,7 +4,7 @@ gymnasium's InvertedPendulum-v5 (thin CLI over envs.benchmark)."""
 
 import argparse
 
-from envs import benchmark
+from tsfuzzy.envs import benchmark
 
 
 def main() -> None:
@@ -20,7 +20,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(main, user_errors())

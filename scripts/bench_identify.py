@@ -16,10 +16,10 @@ import warnings
 
 import numpy as np
 
-from models.ts_model import dumps_json
-from controllers.cli import user_errors
-from envs.cli import run_main
-from models.io import atomic_write
+from tsfuzzy.models.ts_model import dumps_json
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.envs.cli import run_main
+from tsfuzzy.models.io import atomic_write
 
 THESIS_S = {"ex232_set_I_lp": 3.12, "ex232_set_II_lp": 3.04, "ex232_skrjanc_linf_set_I": 3.35,
             "ex232_skrjanc_linf_set_II": 3.32, "cartpole_bounds": 69.29, "cartpole_lp": 33.25}
@@ -40,12 +40,12 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=3, help="best of N runs (default 3)")
     p.add_argument("--out", help="also write the numbers as JSON")
     args = p.parse_args(argv)
-    from models.fuzzy import RuleBase
-    from models.identify import identify_interval, skrjanc_interval, uniform_premise
-    from models.identify.mujoco import MujocoSystem, sample_domain
-    from models.interval import bounds, bounds_bb, cos, sin
-    from models.library import cartpole_5rule
-    from models.plants.cartpole import CartPoleParams, mjcf
+    from tsfuzzy.models.fuzzy import RuleBase
+    from tsfuzzy.models.identify import identify_interval, skrjanc_interval, uniform_premise
+    from tsfuzzy.models.identify.mujoco import MujocoSystem, sample_domain
+    from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
+    from tsfuzzy.models.library import cartpole_5rule
+    from tsfuzzy.models.plants.cartpole import CartPoleParams, mjcf
     rows = []
 
     def row(name, ours, thesis=None, note=""):

@@ -36,8 +36,8 @@ import timeit
 
 import numpy as np
 
-from controllers.cli import user_errors
-from envs.cli import run_main
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.envs.cli import run_main
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 
@@ -55,8 +55,8 @@ REFERENCE = "cvxpy+clarabel"
 
 
 def cases(relaxations):
-    from controllers.lmi import guaranteed_cost_tracking, hinf_stabilize
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, hinf_stabilize
+    from tsfuzzy.models.library import get_model
     two, lee = get_model("two_link_9rule"), get_model("lee4_4rule")
     out = []
     for rel in relaxations:
@@ -70,8 +70,8 @@ def cases(relaxations):
 
 
 def run_once(fn, route):
-    from controllers.lmi import LMIError
-    from controllers.lmi.core import solve_options
+    from tsfuzzy.controllers.lmi import LMIError
+    from tsfuzzy.controllers.lmi.core import solve_options
     solver, active, center = ROUTES[route]
     kw = {} if center is KEEP else {"center": center}
     t0 = time.perf_counter()
@@ -124,8 +124,8 @@ def main(argv=None) -> int:
                   f"{'yes' if r['verified'] else 'NO':>8s} {r['bound']:15.7g} {up:>8s}  {r['status']} ({r['route']})")
         sys.stdout.flush()
     # PDC policy evaluation, 9 rules, tracking law
-    from controllers.pdc import PDCPolicy
-    from models.library import get_model
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
     m = get_model("two_link_9rule")
     rng = np.random.default_rng(0)
     pol = PDCPolicy(m.rule_base, "tracking_x", K1=rng.normal(size=(9, 2, 4)), K2=rng.normal(size=(9, 2, 4)))

@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.cli import load_design, user_errors
-from envs.cli import run_main
+from tsfuzzy.controllers.cli import load_design, user_errors
+from tsfuzzy.envs.cli import run_main
 
 
 def main(argv=None) -> int:
-    from controllers.evaluation import DesignSource
-    from controllers.examples import design_manipulator_gc
-    from envs.benchmark import rollout_benchmark, rollout_report
+    from tsfuzzy.controllers.evaluation import DesignSource
+    from tsfuzzy.controllers.examples import design_manipulator_gc
+    from tsfuzzy.envs.benchmark import rollout_benchmark, rollout_report
 
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--design", help="a 9-rule manipulator design file (default: design one, ~2 s)")
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     sizes = [int(v) for v in args.vector_envs.split(",") if v.strip()]
     print(vector_report(vector_benchmark(src, sizes, args.vector_duration, args.repeats, log)))
     if args.ray_episodes > 0:
-        from envs.ray_backend import RayUnavailable
+        from tsfuzzy.envs.ray_backend import RayUnavailable
 
         try:
             print(ray_report(ray_benchmark(src, args.ray_episodes, args.vector_duration, log)))
@@ -60,7 +60,7 @@ def main(argv=None) -> int:
 
 
 def _cfg(duration):
-    from envs.config import EpisodeConfig
+    from tsfuzzy.envs.config import EpisodeConfig
 
     # domain=False: every episode lasts its full duration whatever the design does (an exact-minimizer
     # design leaves the operating domain at 0.68 s, and the rows would then time 0.68 s episodes)
@@ -77,9 +77,9 @@ def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
 
     import mujoco
 
-    from envs.episode import run_episode
-    from envs.testbed import prepare
-    from envs.vector import TSFuzzyVectorEnv, run_episodes
+    from tsfuzzy.envs.episode import run_episode
+    from tsfuzzy.envs.testbed import prepare
+    from tsfuzzy.envs.vector import TSFuzzyVectorEnv, run_episodes
 
     cfg = _cfg(duration)
     env, policy, _, kw = prepare(cfg, src)
@@ -147,9 +147,9 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
     import tempfile
     import time
 
-    from envs.sweep import sweep
+    from tsfuzzy.envs.sweep import sweep
 
-    from envs.ray_backend import require_ray
+    from tsfuzzy.envs.ray_backend import require_ray
 
     ray = require_ray()
     cfg = _cfg(duration)

@@ -37,13 +37,13 @@ import sys
 
 import numpy as np
 
-from controllers.cli import DESCRIPTOR_METHODS, load_model, user_errors
-from envs.cli import CLIError, Parser, matrix, run_main, vector
-from models.io import write_json
+from tsfuzzy.controllers.cli import DESCRIPTOR_METHODS, load_model, user_errors
+from tsfuzzy.envs.cli import CLIError, Parser, matrix, run_main, vector
+from tsfuzzy.models.io import write_json
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from controllers.lmi import METHODS, RELAXATIONS
+    from tsfuzzy.controllers.lmi import METHODS, RELAXATIONS
     p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("model", help="library model name or model file (JSON)")
     p.add_argument("method", choices=sorted(METHODS), help="design theorem")
@@ -92,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _reference(args, n):
-    from envs.presets import REFERENCES
+    from tsfuzzy.envs.presets import REFERENCES
     if args.reference is None:
         raise CLIError(f"method {args.method} needs --reference (one of {', '.join(sorted(REFERENCES))})")
     if args.reference not in REFERENCES:
@@ -124,8 +124,8 @@ def _plf_reference_input(spec, Dr, n):
 
 def _descriptor(args):
     """descriptor-hinf-tracking / plf-descriptor-hinf-tracking on a descriptor model (thesis Ch. 5)."""
-    from controllers.cli import descriptor_method_kwargs, load_descriptor_model
-    from controllers.lmi import METHODS
+    from tsfuzzy.controllers.cli import descriptor_method_kwargs, load_descriptor_model
+    from tsfuzzy.controllers.lmi import METHODS
     model = load_descriptor_model(args.model)
     n = model.n_states
     spec, Ar, Dr = _reference(args, n)
@@ -136,7 +136,7 @@ def _descriptor(args):
 
 def design(args):
     """Map the parsed arguments to the theorem's keyword arguments and run it."""
-    from controllers.lmi import METHODS, reference_energy
+    from tsfuzzy.controllers.lmi import METHODS, reference_energy
     if args.method == "observer-hinf-tracking":
         if args.model != "nerve_hh":
             raise CLIError("observer-hinf-tracking designs seed 002's fuzzy-spatial fibre: MODEL must be nerve_hh")
@@ -249,7 +249,7 @@ def design(args):
 
 
 def main(argv=None) -> int:
-    from models.io import check_file_target
+    from tsfuzzy.models.io import check_file_target
 
     args = build_parser().parse_args(argv)
     check_file_target(args.out)  # refuse a special file before the solve, not after

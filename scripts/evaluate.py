@@ -35,13 +35,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.cli import add_policy_args, sources_from_args, user_errors
-from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
+from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
+from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
                       config_from_args, lqr_weights, run_main)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from envs.metrics import METRIC_DOC
+    from tsfuzzy.envs.metrics import METRIC_DOC
 
     p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_env_arg(p)
@@ -76,8 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from envs.sweep import sweep
-    from envs.testbed import resolve_step
+    from tsfuzzy.envs.sweep import sweep
+    from tsfuzzy.envs.testbed import resolve_step
 
     args = build_parser().parse_args(argv)
     sources = sources_from_args(args, *lqr_weights(args))

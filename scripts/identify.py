@@ -27,9 +27,9 @@ import sys
 
 import numpy as np
 
-from controllers.cli import user_errors
-from envs.cli import CLIError, Parser, run_main, vector
-from models.io import write_json
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.envs.cli import CLIError, Parser, run_main, vector
+from tsfuzzy.models.io import write_json
 
 
 def _list(text: str | None) -> list[str]:
@@ -94,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def identify(args):
     from pathlib import Path
-    from models.identify.mujoco import MujocoSystem, identify_mujoco, linearize
+    from tsfuzzy.models.identify.mujoco import MujocoSystem, identify_mujoco, linearize
     state = _list(args.state)
     inputs = _list(args.inputs)
     n, m = len(state), len(inputs)
@@ -149,7 +149,7 @@ def summary(model) -> str:
 
 
 def main(argv=None) -> int:
-    from models.io import check_file_target
+    from tsfuzzy.models.io import check_file_target
     args = build_parser().parse_args(argv)
     check_file_target(args.out)  # refuse a special file before the sampling, not after
     model = identify(args)

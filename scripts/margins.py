@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.cli import add_policy_args, sources_from_args, user_errors
-from envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
+from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
+from tsfuzzy.envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
 
 D_GRID = [(0.1, 0.1), (0.1, 0.01), (0.01, 0.01), (1.0, 0.1)]
 
@@ -106,7 +106,7 @@ def _per_parameter(values, params, name, default):
 
 def _certified(parameter, model, K, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None):
     """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies)."""
-    from controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
+    from tsfuzzy.controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
 
     if parameter in ("delay", "delay_ms"):
         to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
@@ -181,11 +181,11 @@ def _fmt(v) -> str:
 
 
 def main(argv=None) -> int:
-    from controllers.baselines import regulation_policy
-    from controllers.cli import load_model
-    from controllers.evaluation import load_source
-    from envs.margins import EnvProbe, margin, worst_case
-    from models.io import StagingDir, to_jsonable
+    from tsfuzzy.controllers.baselines import regulation_policy
+    from tsfuzzy.controllers.cli import load_model
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.margins import EnvProbe, margin, worst_case
+    from tsfuzzy.models.io import StagingDir, to_jsonable
 
     args = build_parser().parse_args(argv)
     cfg = config_from_args(args)

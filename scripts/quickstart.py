@@ -22,9 +22,9 @@ import sys
 import time
 from pathlib import Path
 
-from models.ts_model import dumps_json
-from controllers.cli import user_errors
-from envs.cli import run_main
+from tsfuzzy.models.ts_model import dumps_json
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.envs.cli import run_main
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,7 +68,7 @@ def _config(EpisodeConfig, duration):
 
 def _designs(relaxation, thesis_only, log):
     """[(label, design, seconds)]: the input-limited design first (it gets the files), then the thesis's."""
-    from controllers.examples import U_MAX_TWO_LINK, design_manipulator_gc, design_manipulator_gc_limited
+    from tsfuzzy.controllers.examples import U_MAX_TWO_LINK, design_manipulator_gc, design_manipulator_gc_limited
 
     out = []
     if not thesis_only:
@@ -96,10 +96,10 @@ def quickstart(out_dir, *, relaxation="tuan", duration=None, fps=30.0, width=480
     eq. 3.54/3.55, write design.json, metrics.json, trajectory.npz, trajectory.png and video.mp4 of
     the first design (the input-limited one unless ``thesis_only``) into ``out_dir``; the other
     design's rollout is measured and printed (``res["others"]``), not written."""
-    from controllers.evaluation import DesignSource
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout, summary_line
-    from models.io import atomic_write
+    from tsfuzzy.controllers.evaluation import DesignSource
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.testbed import rollout, summary_line
+    from tsfuzzy.models.io import atomic_write
 
     out = Path(out_dir)
     t0 = time.perf_counter()

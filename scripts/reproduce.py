@@ -19,7 +19,7 @@ import traceback
 from pathlib import Path
 from types import SimpleNamespace
 
-from models.ts_model import dumps_json
+from tsfuzzy.models.ts_model import dumps_json
 
 
 def _load_items():
@@ -154,7 +154,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(lambda: main(sys.argv[1:]), user_errors())

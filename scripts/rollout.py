@@ -28,8 +28,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.cli import add_policy_args, source_from_args, user_errors
-from envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
+from tsfuzzy.controllers.cli import add_policy_args, source_from_args, user_errors
+from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
                       add_video_args, config_from_args, lqr_weights, run_main)
 
 
@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from envs.testbed import rollout, summary_line
+    from tsfuzzy.envs.testbed import rollout, summary_line
 
     args = build_parser().parse_args(argv)
     cfg = config_from_args(args)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.ts_model import dumps_json
+from tsfuzzy.models.ts_model import dumps_json
 
 
 #: Seed 001 as printed (signs as in Table I row 8; digits as extracted).
@@ -62,7 +62,7 @@ def nonlinear_loop(K, x0, t_final=10.0):
     """Seed 001 eq. (19)-(22) under u = sum mu_i K_i x (scipy, rtol 1e-8)."""
     from scipy.integrate import solve_ivp
 
-    from models.plants.flexjoint import dynamics
+    from tsfuzzy.models.plants.flexjoint import dynamics
 
     def f(t, x):
         mu1 = math.sin(x[0]) / x[0] if x[0] != 0 else 1.0
@@ -73,8 +73,8 @@ def nonlinear_loop(K, x0, t_final=10.0):
 
 
 def rollout(policy, u_max, duration):
-    from envs import make_env
-    from models.plants.flexjoint import FlexJointParams
+    from tsfuzzy.envs import make_env
+    from tsfuzzy.models.plants.flexjoint import FlexJointParams
     env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=0.001, t_final=duration,
                    params=FlexJointParams(u_max=u_max))
     obs, _ = env.reset(seed=0)
@@ -100,10 +100,10 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    from controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
-    from controllers.observer_policy import partial_state_policy
-    from controllers.pdc import PDCPolicy
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
+    from tsfuzzy.controllers.observer_policy import partial_state_policy
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
 
     model = get_model("flexjoint_2rule")
     fs = full_state_min_trace(model)
@@ -131,7 +131,7 @@ def main(argv=None) -> int:
         K = np.zeros((2, 1, 4))
         K[0, 0, :2], K[1, 0, :2] = np.multiply(s[:2], np.abs(k1)), np.multiply(s[2:], np.abs(k2))
         t, y = nonlinear_loop(K[:, 0, :], np.array([1.0, 0, 0, 0]))
-        from controllers.lmi import analyze_quadratic
+        from tsfuzzy.controllers.lmi import analyze_quadratic
         try:
             analyze_quadratic(model, K)
             commonP = True
@@ -193,7 +193,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(main, user_errors())

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.ts_model import dumps_json
+from tsfuzzy.models.ts_model import dumps_json
 
 SEED = {"A1": -0.8089, "A2": -2.6473, "sigma": 1.67e-2, "rho0": 0.0440, "ratio": 0.01712}
 
@@ -44,7 +44,7 @@ def _delta_reading(sm):
     whose cell holds the point (g(x) = delta(x - p) of Sec. V integrated over the cells)."""
     import copy
 
-    from models.plants.nerve_hh import NerveHHParams
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams
     p = NerveHHParams(n_grid=sm.N)
     lo = np.maximum(sm.x - sm.dx / 2, 0.0)
     hi = np.minimum(sm.x + sm.dx / 2, 1.0)
@@ -64,10 +64,10 @@ def _delta_reading(sm):
 
 def theorem5_report(grid: int, varsigmas) -> tuple[list[str], list]:
     """Theorem 5 (36)-(37) on the printed model for each varsigma, checked against (27)."""
-    from controllers.lmi.core import LMIError
-    from controllers.lmi.observer import tracking_condition
-    from controllers.lmi.spatial_tracking import theorem5_lmi
-    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    from tsfuzzy.controllers.lmi.core import LMIError
+    from tsfuzzy.controllers.lmi.observer import tracking_condition
+    from tsfuzzy.controllers.lmi.spatial_tracking import theorem5_lmi
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
     sm = spatial_model(NerveHHParams(n_grid=grid), A_local=[SEED["A1"], SEED["A2"]])
     sm.sigma = SEED["sigma"]
     lines, res = [f"Theorem 5, LMI (36) with Appendix B's printed Xi, printed model, N = {grid}, weight dx R_1, "
@@ -96,8 +96,8 @@ def theorem5_report(grid: int, varsigmas) -> tuple[list[str], list]:
 
 def bound_report(grid: int) -> tuple[list[str], dict]:
     """Step 0 of the module docstring."""
-    from controllers.lmi.spatial_tracking import tracking_lower_bound
-    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
     p = NerveHHParams(n_grid=grid)
     printed = spatial_model(p, A_local=[SEED["A1"], SEED["A2"]])
     printed.sigma = SEED["sigma"]
@@ -156,12 +156,12 @@ def main(argv=None) -> int:
     if args.bound_only:
         return 0
 
-    import envs  # noqa: F401  (registers the ids)
+    from tsfuzzy import envs  # noqa: F401  (registers the ids)
     import gymnasium as gym
 
-    from controllers.lmi.observer import observer_hinf_tracking, tracking_condition
-    from controllers.observer_policy import SpatialObserverPolicy
-    from models.plants.nerve_hh import NerveHHParams, approximation_bound, secant_models, spatial_model
+    from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking, tracking_condition
+    from tsfuzzy.controllers.observer_policy import SpatialObserverPolicy
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams, approximation_bound, secant_models, spatial_model
 
     p = NerveHHParams(n_grid=args.grid)
     sec = secant_models(p)
@@ -209,7 +209,7 @@ def main(argv=None) -> int:
         if term or trunc:
             break
     T, Y, YR, YH, U = map(np.asarray, (T, Y, YR, YH, U))
-    from models.plants.nerve_hh import reference_input
+    from tsfuzzy.models.plants.nerve_hh import reference_input
     # performance ratio of eq. (24)/(25) on the design grid (Riemann sums, dx weights)
     Yd = np.array([np.interp(sm.x, env.x_nodes, y) for y in Y])
     YRd = np.array([np.interp(sm.x, env.x_nodes, y) for y in YR])
@@ -260,7 +260,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(main, user_errors())

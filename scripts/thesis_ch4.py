@@ -87,7 +87,7 @@ def _try(fn):
 def _reading_a(fixed_at_level, fixed_min, sysd, model, hi, gain_of=None):
     """Reading (A) of the minimum: the smallest level at which Algorithm 4.2 (run at that level)
     passes, by bisection (controllers.lmi.parametric.level)."""
-    from controllers.lmi.parametric.level import ilmi_min_level
+    from tsfuzzy.controllers.lmi.parametric.level import ilmi_min_level
     r = ilmi_min_level(fixed_at_level, fixed_min, sysd, model, hi=hi, gain_of=gain_of)
     return r.to_dict()
 
@@ -105,9 +105,9 @@ def _table(design, kind, t0, seed_time, extra):
 def lee4_part():
     """Example (4.30): fixed-LF minimum (Thm 4.4), the PLF minimum under readings (A) and (B)
     (tests/seeds/test_thesis_ch4_readings.py), both factorizations of the d1-term, Table 4.1."""
-    from controllers.lmi import hinf_stabilize
-    from controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_stabilize
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     sysd = plf_system(m, "hinf", Q=1.0)
     out = {}
@@ -144,10 +144,10 @@ def lee4_part():
 def pendulum_part():
     """Pendulum (4.81): fixed-LF minimum (Thm 4.6), PLF minimum under readings (A) and (B),
     Table 4.2 (both ILMI modes), the printed gains under Thm 4.7, the physics step each needs."""
-    from controllers.lmi import hinf_tracking
-    from controllers.lmi.parametric import plf_analysis, plf_hinf_tracking, plf_system
-    from controllers.stepsize import check_step
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_hinf_tracking, plf_system
+    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     Q = 100 * np.eye(2)
     sysd = plf_system(m, "tracking", Q=Q, Ar=AR_482, Dr=DR_482)
@@ -193,10 +193,10 @@ def scenario_part(t_final: float = 15.0):
     rho^2 int |w~|^2 + max_nu x~0' P(nu) x~0, the late error and the peak input."""
     import itertools
 
-    import envs
-    from controllers.lmi import hinf_tracking
-    from controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
-    from models.library import get_model
+    from tsfuzzy import envs
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
+    from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     Q = 100 * np.eye(2)
     sysd = plf_system(m, "tracking", Q=Q, Ar=AR_482, Dr=DR_482)
@@ -242,8 +242,8 @@ LEE4_CLIP = ([-0.8, -1e9, -0.6, -1e9], [0.8, 1e9, 0.6, 1e9])   # premises held a
 def lee4_step(K, integrator: str = "rk4") -> dict:
     """The largest of :data:`STEPS` that resolves the regulation loops A_i + B_i K_j of (4.30)
     (``controllers.stepsize``, the rule the testbed's ``resolve_step`` applies; RK4 plant)."""
-    from controllers.stepsize import check_step
-    from models.library import get_model
+    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     rep = check_step(m, {"K": np.asarray(K, float)}, STEPS[0], integrator=integrator, raise_error=False)
     h = next((s for s in STEPS if s <= rep["required_step"]), None)
@@ -260,8 +260,8 @@ def lee4_run(K, *, scenario: str, t_final: float, physics_dt: float | None = Non
     from :func:`lee4_step` unless given).  Returns int_0^T z'z dt with z = y = C x = 0.1 x2 + 0.1 x4
     (Q = 1; trapezoid on the physics-step samples), int_0^T w'w dt (the applied w of each step),
     their ratio, x(0), the peak |u|, |x| and the episode's end; with ``keep_every`` the series."""
-    import envs
-    from models.library import get_model
+    from tsfuzzy import envs
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     K = np.asarray(K, float)
     h = physics_dt if physics_dt is not None else lee4_step(K)["physics_dt"]
@@ -298,7 +298,7 @@ def lee4_run(K, *, scenario: str, t_final: float, physics_dt: float | None = Non
 
 def lee4_V0(P0, Pl, x0, t0: float = 0.0) -> float:
     """V(0) = x0' P(theta(0)) x0 with theta = (d1, d2)(t0) of Sec. 4.5.1 (models.plants.lee4)."""
-    from models.plants.lee4 import uncertainties
+    from tsfuzzy.models.plants.lee4 import uncertainties
     th = np.array(uncertainties(t0))
     x0 = np.asarray(x0, float)
     return float(x0 @ (np.asarray(P0) + np.tensordot(th, np.asarray(Pl), axes=1)) @ x0)
@@ -309,8 +309,8 @@ def lee4_designs(levels=(0.1, 0.5)) -> dict:
     the levels, and the printed Table 4.1 gains with the PLF certificate (Thm 4.5) each carries:
     the printed fixed-LF gains at 0.1, the printed PLF gains at their own minimum level.  Values:
     {"K", "gamma2", "P0", "Pl", "source", ...}."""
-    from controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     sysd = plf_system(m, "hinf", Q=1.0)
     out = {}
@@ -332,9 +332,9 @@ def lee4_designs(levels=(0.1, 0.5)) -> dict:
 
 def lee4_refusal(level: float = 0.08) -> dict:
     """Algorithm 4.2 at a level below our minimum (0.0853-0.0866): the ILMIFailed history."""
-    from controllers.lmi.parametric import plf_hinf
-    from controllers.lmi.parametric.ilmi import ILMIFailed
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf
+    from tsfuzzy.controllers.lmi.parametric.ilmi import ILMIFailed
+    from tsfuzzy.models.library import get_model
     try:
         d = plf_hinf(get_model("lee4_4rule"), 1.0, gamma2=level, gain_limits=(0.001, 100.0), n_samples=100)
     except ILMIFailed as exc:
@@ -410,9 +410,9 @@ def pendulum_plf_gains(rho2: float, factor: float = 0.05) -> dict:
     Factor 0.05 is the final iteration of the algorithm as printed (``ilmi(mode="thesis")`` passes
     every factor at rho^2 = 0.05 and 0.1) and the only passing one at 0.011.  Raises the LMI layer's
     InfeasibleDesign when either step fails."""
-    from controllers.lmi import hinf_tracking
-    from controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
+    from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     Q = 100 * np.eye(2)
     f = hinf_tracking(shrunk_model(m, factor), AR_482, Q, Dr=DR_482, rho2=rho2, robust=True, gain_limits=(0.001, 10.0))
@@ -430,9 +430,9 @@ def pendulum_run(K, P0, Pl, rho2: float, *, t_final: float, transient: float = 3
     which the scenario enforces by ending the episode)."""
     import itertools
 
-    import envs
-    from controllers.stepsize import check_step
-    from models.library import get_model
+    from tsfuzzy import envs
+    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     K = np.asarray(K, float)
     step = check_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3, law="tracking_e", raise_error=False)
@@ -478,9 +478,9 @@ def pendulum_run(K, P0, Pl, rho2: float, *, t_final: float, transient: float = 3
 
 def figs_4_6_8_part(outdir: Path, t_final: float = 15.0) -> dict:
     """Figs. 4.6-4.8 (rho^2 = 0.01, 0.05, 0.1) on MuJoCo with our PLF designs (module docstring, 7)."""
-    from controllers.lmi.parametric import plf_hinf_tracking
-    from controllers.lmi.parametric.ilmi import ILMIFailed
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric.ilmi import ILMIFailed
+    from tsfuzzy.models.library import get_model
     res = {}
     try:
         plf_hinf_tracking(get_model("pendulum_2rule"), AR_482, 100 * np.eye(2), Dr=DR_482, rho2=0.01,
@@ -533,7 +533,7 @@ def figs_4_6_8_part(outdir: Path, t_final: float = 15.0) -> dict:
 def map_part(outdir: Path, grid: tuple[int, int], workers: int, mode: str = "thesis"):
     """Fig. 4.1 (a) PLF (Thm 4.3 + Alg. 4.1) and (b) constant LF (Thm 4.1) over (a_d1, a_d2);
     with the region counts and the points feasible for one and not the other."""
-    from controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
+    from tsfuzzy.controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
     g = {"ad1": np.linspace(1, 3, grid[0]), "ad2": np.linspace(1, 2, grid[1])}
     res, fms = {}, {}
     for key, method, title, kw in (("plf", "plf-stabilize", "Thm 4.3 + Alg. 4.1 (PLF)",
@@ -605,7 +605,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(main, user_errors())

@@ -57,8 +57,8 @@ from pathlib import Path
 
 import numpy as np
 
-from models.printed.thesis_5_3_3 import AR as AR_5  # the reference model of (5.23)
-from models.printed.thesis_5_3_3 import DR as DR_5
+from tsfuzzy.models.printed.thesis_5_3_3 import AR as AR_5  # the reference model of (5.23)
+from tsfuzzy.models.printed.thesis_5_3_3 import DR as DR_5
 
 AR_581 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 DR_581 = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
@@ -77,10 +77,10 @@ def _j(v):
 
 
 def example_5_23(out: Path):
-    from controllers.lmi.descriptor import (DescriptorDesign, check_descriptor_lmis, descriptor_control,
+    from tsfuzzy.controllers.lmi.descriptor import (DescriptorDesign, check_descriptor_lmis, descriptor_control,
                                             descriptor_hinf_tracking)
-    from models.descriptor import descriptor_1dof, simulate
-    from models.printed import thesis_5_3_3 as ch5
+    from tsfuzzy.models.descriptor import descriptor_1dof, simulate
+    from tsfuzzy.models.printed import thesis_5_3_3 as ch5
     m = descriptor_1dof()
     K1p, K2p = ch5.printed_gains()
     res = {"printed_check_phi4": check_descriptor_lmis(m, AR_5, 0.1, DR_5, 0.01, ch5.X_PRINTED, K1p, K2p)}
@@ -128,7 +128,7 @@ def example_5_23(out: Path):
 
 def _printed():
     """The printed Sec. 5.7.1 numbers (``models.printed.thesis_5_7_1``)."""
-    from models.printed import thesis_5_7_1
+    from tsfuzzy.models.printed import thesis_5_7_1
     return thesis_5_7_1
 
 
@@ -137,9 +137,9 @@ def printed_plf_point(n_samples: int = 300) -> dict:
     descriptor model of Tables 5.1-5.3: S(nu) > 0, the dissipation inequality (5.66) on the box
     (``check_descriptor_robust``: vertices + random theta, rates, memberships, Delta vertices), the
     smallest rho^2 of a decade grid at which it holds, and Pi*_li of (5.79)."""
-    from controllers.lmi.descriptor import check_descriptor_robust
-    from controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import check_descriptor_robust
+    from tsfuzzy.controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     pr = _printed()
     m = two_link_descriptor_9rule()
     X0, Xl = pr.X_PRINTED[0], pr.X_PRINTED[1:]
@@ -168,9 +168,9 @@ def printed_plf_point(n_samples: int = 300) -> dict:
 
 
 def manipulator(solver: str) -> dict:
-    from controllers.lmi.descriptor import descriptor_fastest_mode, descriptor_fixed_analysis, descriptor_ilmi
-    from controllers.stepsize import required_step
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_fastest_mode, descriptor_fixed_analysis, descriptor_ilmi
+    from tsfuzzy.controllers.stepsize import required_step
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     pr = _printed()
     m = two_link_descriptor_9rule()
     Q = 0.01 * np.eye(4)
@@ -221,9 +221,9 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
     Q = 0.01 I: ``int_eQe`` = int e'Qe dt and ``int_w2_r2`` = int (w'w + r'r) dt (w the applied torque
     disturbance, r = [7 sin t, 7 cos t] the reference input on D_r = [e2 e4], so r'r = 49), both as
     sums over the physics steps, and, with ``keep_every``, the series."""
-    import envs
-    from controllers.pdc import PDCPolicy
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy import envs
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     if not (physics_dt > 0 and t_final > transient >= 0):
         raise ValueError(f"need physics_dt > 0 and t_final > transient >= 0, got {physics_dt!r}, {t_final!r}, "
                          f"{transient!r}")
@@ -272,9 +272,9 @@ def run_5_7_1(K1, K2, *, t_final: float, physics_dt: float, limits=None, transie
 
 def scenario(ours, t_final: float, only=None) -> dict:
     """Printed PLF, our PLF and printed fixed-LF gains on two_link/thesis_5.7.1_x0 (module docstring)."""
-    from controllers.lmi.descriptor import descriptor_fastest_mode
-    from controllers.stepsize import required_step
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_fastest_mode
+    from tsfuzzy.controllers.stepsize import required_step
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     pr = _printed()
     m = two_link_descriptor_9rule()
     sets = {"printed_plf": (pr.PLF_K1, pr.PLF_K2), "printed_flf": (pr.FLF_K1, pr.FLF_K2)}
@@ -300,9 +300,9 @@ def scenario(ours, t_final: float, only=None) -> dict:
 def physics_step_for(K1) -> dict:
     """The largest of 1, 0.5, 0.2, 0.1, ... ms that the semi-implicit Euler rule of controllers.stepsize
     allows for the loops E_k^-1 (A_i + B_i K1_j) of the Sec. 5.7.1 model (K1 (9, 2, 4))."""
-    from controllers.lmi.descriptor import descriptor_fastest_mode
-    from controllers.stepsize import required_step
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_fastest_mode
+    from tsfuzzy.controllers.stepsize import required_step
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     pr = _printed()
     lam = descriptor_fastest_mode(two_link_descriptor_9rule(), pr.per_rule(K1))["lambda_max"]
     need = required_step(lam)
@@ -315,8 +315,8 @@ def physics_step_for(K1) -> dict:
 def our_fixed_lf_design(rho2: float, solver: str = "auto"):
     """Thm 5.6 (fixed LF, full box) at rho2 for Sec. 5.7.1 (Q = 0.01 I, D_r = [e2 e4], dA of
     Table 5.3): Algorithm 5.1's step 3 at c = 0, a certified design by itself.  -> (K1, K2) (9, 2, 4)."""
-    from controllers.lmi.descriptor import descriptor_robust_fixed
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_robust_fixed
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     d = descriptor_robust_fixed(two_link_descriptor_9rule(), AR_581, 0.01 * np.eye(4), Dr=DR_581, rho2=rho2,
                                 solver=solver)
     if not d.verified:
@@ -461,7 +461,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     run_main(main, user_errors())

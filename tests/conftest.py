@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import envs  # noqa: F401  (first: envs/__init__.py defaults MUJOCO_GL before mujoco is imported)
+from tsfuzzy import envs  # noqa: F401  (first: envs/__init__.py defaults MUJOCO_GL before mujoco is imported)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
@@ -39,8 +39,8 @@ def pytest_collection_modifyitems(config, items):
 @pytest.fixture(scope="session")
 def gc_design():
     """Thesis Sec. 3.5.1, Theorem 3.2 (Tanaka-Wang relaxation: ~2 s; same J0 as Lemma A.1 to 6 digits)."""
-    from controllers.examples import design_manipulator_gc
-    from controllers.lmi.core import solve_options
+    from tsfuzzy.controllers.examples import design_manipulator_gc
+    from tsfuzzy.controllers.lmi.core import solve_options
 
     # The end-to-end numbers of tests/seeds/test_e2e_thesis.py (late tracking error, J) were measured
     # on the point cvxpy + Clarabel returns from this bound's flat optimal set; the default CVXOPT
@@ -53,8 +53,8 @@ def gc_design():
 @pytest.fixture(scope="session")
 def delay_design():
     """Seed 003 eq. (17)-(22), tau_bar = 30 ms, d2 = d3 = d4 = 0.1, one common gain (~25 s)."""
-    from controllers.lmi import delay_hinf_tracking
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import delay_hinf_tracking
+    from tsfuzzy.models.library import get_model
 
     return delay_hinf_tracking(get_model("two_link_9rule"), AR_354, seed003_cbar(), 0.030, 0.1, 0.1, 0.1,
                                gains="common")
@@ -63,8 +63,8 @@ def delay_design():
 @pytest.fixture(scope="session")
 def cartpole_design():
     """Thesis Sec. 3.5.2, Theorem 3.4, Table 3.1 weights Q = 1e5 I, R = 1, eq. (3.59), x(0) = [pi/3, 0]."""
-    from controllers.lmi import guaranteed_cost_tracking, reference_energy
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from tsfuzzy.models.library import get_model
 
     E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
     return guaranteed_cost_tracking(get_model("cartpole_5rule"), 1e5 * np.eye(2), 1.0, AR_359, [math.pi / 3, 0.0],
@@ -96,8 +96,8 @@ def run_cli():
 def episode():
     """episode(cfg, source, **kw) -> (traj, metrics) of one episode without files; ``source``:
     anything :func:`controllers.evaluation.load_source` takes."""
-    from controllers.evaluation import load_source
-    from envs.testbed import rollout
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.testbed import rollout
 
     def _episode(cfg, source, **kw):
         res = rollout(cfg, load_source(source), **kw)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .core import LMIProblem, assemble, problem_scale
 

@@ -63,7 +63,7 @@ from typing import Sequence
 
 import numpy as np
 
-from models.validate import nonnegative, positive
+from tsfuzzy.models.validate import nonnegative, positive
 
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he

@@ -68,7 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import quad
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import (
     epsilon_names,

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import hurwitz, model_terms
 from .core import LMIProblem, assemble, he, problem_scale

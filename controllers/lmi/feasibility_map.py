@@ -83,7 +83,7 @@ def feasibility_map(check, grid: dict, *, workers: int = 1, meta: dict | None = 
 
 
 def _design_point(model: str, method: str, model_kwargs: dict, method_kwargs: dict, **point) -> bool:
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
 
     from . import METHODS
     m = get_model(model, **{**model_kwargs, **point})
@@ -94,7 +94,7 @@ def _design_point(model: str, method: str, model_kwargs: dict, method_kwargs: di
 def design_check(model: str, method: str, *, model_kwargs: dict | None = None, **method_kwargs):
     """A picklable check: build library ``model`` with the grid point as keyword arguments, run
     ``METHODS[method]`` with ``method_kwargs``; feasible iff the design is verified."""
-    from models.library import MODELS
+    from tsfuzzy.models.library import MODELS
 
     from . import METHODS
     if model not in MODELS:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt,
                      tracking_augmentation, uncertain_phi, weight)

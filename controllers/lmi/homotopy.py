@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .core import InfeasibleDesign, LMICheck, LMIError, LMIProblem, SolveInfo, VerificationReport, he
 from .relax import RELAXATIONS, add_double_sum

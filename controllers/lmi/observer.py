@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .core import LMIProblem, he
 from .relax import add_double_sum
@@ -429,7 +429,7 @@ class SpatialDesign(dict):
         return out
 
     def spatial_model(self):
-        from models.plants.nerve_hh import NerveHHParams, spatial_model
+        from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
         p = dict(self["spatial_params"])
         for k in ("sensors", "actuators", "disturbance", "noise_map", "y_range"):
             if k in p:
@@ -446,7 +446,7 @@ def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: in
     their Theorem 1 bound (``models.plants.nerve_hh``)."""
     import dataclasses as _dc
 
-    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
     if model not in ("printed", "secant"):
         raise ValueError(f"model must be 'printed' or 'secant', got {model!r}")
     p = NerveHHParams(n_grid=grid)

@@ -14,7 +14,7 @@ from typing import Mapping
 
 import numpy as np
 
-from models.ts_model import TSModel, dumps_json, load_json_file
+from tsfuzzy.models.ts_model import TSModel, dumps_json, load_json_file
 
 from .blocks import gains_from
 from .core import SolveInfo, VerificationReport

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import epsilon_names, epsilon_vars, gain_limit, model_terms, uncertain_phi
 from .blocks import operating_point as _operating_point

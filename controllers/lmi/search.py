@@ -7,7 +7,7 @@ numerical failure, and after a failure that proves nothing (anything but an infe
 certificate) it probes once beyond it before narrowing the bracket.  The result is the best certified level, its solution, and the bracket
 [certified, not certified] around the true threshold.
 
-    from controllers.lmi.search import bisect_max, bisect_min
+    from tsfuzzy.controllers.lmi.search import bisect_max, bisect_min
     res = bisect_max(lambda a: prob_at(a), lo=0.0, hi=1.0, rel_tol=1e-3)
     res.value, res.solution, res.bracket, res.probes
 """

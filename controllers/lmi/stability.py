@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt,
                      rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)

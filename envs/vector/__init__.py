@@ -63,7 +63,7 @@ def _entries() -> dict[str, str]:
     for env_id in ENV_IDS:
         cls = _make_entry(env_id)
         globals()[cls.__name__] = cls
-        out[env_id] = f"envs.vector:{cls.__name__}"
+        out[env_id] = f"{__name__}:{cls.__name__}"
     return out
 
 

@@ -227,7 +227,7 @@ def run_tasks_vector(tasks: Sequence[Any], initargs: tuple, progress: bool = Tru
     to the local backend's.  A task whose env or policy cannot be built is a failed result."""
     import sys
 
-    from models.io import to_jsonable
+    from tsfuzzy.models.io import to_jsonable
 
     from ..grid import apply_field
     from ..testbed import measure

@@ -37,9 +37,9 @@ REF = "tests/seeds/test_thesis_ch2_identification.py"
 @item("ch2-ex232-constraints", "thesis Sec. 2.3.2", "Example 2.3.2: LP constraint counts (sets I, II; [1] l-inf)",
       quick=True)
 def _ex232(ctx):
-    from models.fuzzy import RuleBase
-    from models.identify import identify_interval, skrjanc_interval, uniform_premise
-    from models.interval import bounds, cos, sin
+    from tsfuzzy.models.fuzzy import RuleBase
+    from tsfuzzy.models.identify import identify_interval, skrjanc_interval, uniform_premise
+    from tsfuzzy.models.interval import bounds, cos, sin
 
     V = 0.021 * np.arange(-47, 48)
 
@@ -73,7 +73,7 @@ def _ex232_time(ctx):
 # ------------------------------------------------------------------ cart-pole, Sec. 2.5.1
 def _g248(v, p):
     """Eq. (2.48): x2' with m in [2, 3], M in [8, 10], l = 0.5, g = 9.8."""
-    from models.interval import cos, sin
+    from tsfuzzy.models.interval import cos, sin
     (x1, x2, u), (m, M) = v, p
     l, a = 0.5, 1 / (m + M)
     return ((9.8 * sin(x1) - m * a * l * x2 ** 2 * sin(2 * x1) / 2 - a * cos(x1) * u)
@@ -83,8 +83,8 @@ def _g248(v, p):
 def _cartpole(ctx):
     """Sec. 2.5.1's 775 samples, branch-and-bound bounds (tol 1e-6), memberships of ``cartpole_5rule``."""
     def make():
-        from models.interval import bounds_bb
-        from models.library import cartpole_5rule
+        from tsfuzzy.models.interval import bounds_bb
+        from tsfuzzy.models.library import cartpole_5rule
         G = np.array(list(itertools.product(0.0698 * np.arange(-15, 16), 2.0 * np.arange(-2, 3),
                                             500.0 * np.arange(-2, 3))))
         t = time.perf_counter()
@@ -97,7 +97,7 @@ def _cartpole(ctx):
 
 def _fit(ctx, key, **kw):
     """One LP of Sec. 2.5.1 on the cart-pole data (cached; its solve time in ``ctx.cache["ch2-time-" + key]``)."""
-    from models.identify import identify_interval, skrjanc_interval
+    from tsfuzzy.models.identify import identify_interval, skrjanc_interval
     d = _cartpole(ctx)
 
     def make():
@@ -169,7 +169,7 @@ def _t21_lp_time(ctx):
 @item("ch2-skrjanc-homogeneous", "thesis Sec. 2.5.1", "Comparison: the LP of Skrjanc et al. on the homogeneous "
       "cart-pole model")
 def _skrjanc_hom(ctx):
-    from models.identify import skrjanc_interval
+    from tsfuzzy.models.identify import skrjanc_interval
     d = _cartpole(ctx)
     try:
         skrjanc_interval(d["G"], d["lo"], d["hi"], d["mu"], norm="l1")
@@ -225,7 +225,7 @@ def _t24_b21(ctx):
 
 @item("ch2-t2.4-a20", "thesis Table 2.4", "Skrjanc et al. (l1): affine term a20 of the upper model, rules 1-5")
 def _t24_a20(ctx):
-    from models.identify.lp import regressors
+    from tsfuzzy.models.identify.lp import regressors
     d, sk = _cartpole(ctx), _fit(ctx, "skrjanc-affine")
     U, G, mu = TABLE_2_4_UPPER, d["G"], d["mu"]
     Xr = regressors(G, affine=True)
@@ -244,9 +244,9 @@ def _t24_a20(ctx):
 # ------------------------------------------------------------------ buck converter, Sec. 2.5.2
 def _buck(ctx):
     def make():
-        from models.identify import identify_ts
-        from models.interval import bounds
-        from models.library import buck_2rule
+        from tsfuzzy.models.identify import identify_ts
+        from tsfuzzy.models.interval import bounds
+        from tsfuzzy.models.library import buck_2rule
         L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
         G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
 
@@ -286,8 +286,8 @@ def _buck_dB(ctx):
 # ------------------------------------------------------------------ TORA, Sec. 2.5.3
 def _tora(ctx):
     def make():
-        from models.identify import identify_ts
-        from models.library import tora_4rule
+        from tsfuzzy.models.identify import identify_ts
+        from tsfuzzy.models.library import tora_4rule
         eps = 0.1
         G = np.array(list(itertools.product(np.linspace(-1, 1, 3), np.linspace(-1, 1, 3), np.linspace(-PI, PI, 37),
                                             np.linspace(-1, 1, 9), np.linspace(-1, 1, 3))))

@@ -17,7 +17,7 @@ REF = "tests/seeds/test_lmi_seed_numbers.py"
 
 
 def _gc351(ctx):
-    from controllers.examples import design_manipulator_gc
+    from tsfuzzy.controllers.examples import design_manipulator_gc
     return cached(ctx, "gc351", design_manipulator_gc)
 
 
@@ -49,10 +49,10 @@ def _thm32_alpha(ctx):
 def _gc351_case2(ctx):
     """Case 2 (Q = 10e3 I, R = 2 I), taken at the central point (J0 within 1e-5 of the minimum) as case 1."""
     def make():
-        from controllers.examples import A_R_354, X_R0_351, reference_354
-        from controllers.lmi import guaranteed_cost_tracking, reference_energy
-        from controllers.lmi.cost import CENTER
-        from models.library import get_model
+        from tsfuzzy.controllers.examples import A_R_354, X_R0_351, reference_354
+        from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, reference_energy
+        from tsfuzzy.controllers.lmi.cost import CENTER
+        from tsfuzzy.models.library import get_model
         return guaranteed_cost_tracking(get_model("two_link_9rule"), 10e3 * np.eye(4), 2.0 * np.eye(2), A_R_354,
                                         [0.5, 0.0, -0.5, 0.0], list(X_R0_351), reference_energy(reference_354, 30.0),
                                         center=CENTER)
@@ -69,8 +69,8 @@ def _thm32b(ctx):
 
 
 def _gc352(ctx, q, r):
-    from controllers.lmi import guaranteed_cost_tracking, reference_energy
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from tsfuzzy.models.library import get_model
 
     def make():
         E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
@@ -113,9 +113,9 @@ def _tracks(out, angles, amplitude):
 
 
 def _fig34_run(ctx, d, name, title, ref="tests/seeds/test_e2e_thesis.py"):
-    from controllers.evaluation import load_source
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.testbed import rollout
     out = rollout(EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1"), load_source(d), out_dir=ctx.out / name,
                   title=title)
     amp = float(np.abs(out["traj"]["x_r"][:, [0, 2]]).max())
@@ -134,8 +134,8 @@ def _fig34_run(ctx, d, name, title, ref="tests/seeds/test_e2e_thesis.py"):
 @item("fig3.4", "thesis Figs. 3.4-3.6", "Thm 3.2 case 1 on MuJoCo (eq. 3.54/3.55, 30 s, limits 25/15 N m): "
       "max |e_angle| after 7.5 s [rad]")
 def _fig34(ctx):
-    from controllers.examples import design_manipulator_gc
-    from controllers.lmi.core import solve_options
+    from tsfuzzy.controllers.examples import design_manipulator_gc
+    from tsfuzzy.controllers.lmi.core import solve_options
 
     # the design tests/seeds/test_e2e_thesis.py runs (conftest gc_design: the point cvxpy + Clarabel returns)
     with solve_options(solver="CVXPY_CLARABEL", center=None):
@@ -153,9 +153,9 @@ def _fig34b(ctx):
 @item("fig3.9", "thesis Fig. 3.9", "Thm 3.4 (Table 3.1 weights) on MuJoCo, m = 2.5 + 0.5 sin^2 5t, M = 9 + sin 4t, "
       "eq. (3.59), 20 s: max |e1| after 5 s [rad]")
 def _fig39(ctx):
-    from controllers.evaluation import load_source
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.testbed import rollout
 
     d = _gc352(ctx, 1e5, 1.0)
     out = rollout(EpisodeConfig("TSFuzzy/CartPole-v0", scenario="thesis_3.5.2"), load_source(d), transient=5.0,

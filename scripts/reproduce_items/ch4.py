@@ -41,8 +41,8 @@ REF = "tests/seeds/test_thesis_ch4.py"
 
 def _lee4(ctx):
     def make():
-        from controllers.lmi.parametric import plf_system
-        from models.library import get_model
+        from tsfuzzy.controllers.lmi.parametric import plf_system
+        from tsfuzzy.models.library import get_model
         m = get_model("lee4_4rule")
         return m, plf_system(m, "hinf", Q=1.0)
     return cached(ctx, "ch4-lee4", make)
@@ -50,8 +50,8 @@ def _lee4(ctx):
 
 def _pend(ctx):
     def make():
-        from controllers.lmi.parametric import plf_system
-        from models.library import get_model
+        from tsfuzzy.controllers.lmi.parametric import plf_system
+        from tsfuzzy.models.library import get_model
         m = get_model("pendulum_2rule")
         return m, plf_system(m, "tracking", Q=100 * np.eye(2), Ar=AR_482, Dr=DR_482)
     return cached(ctx, "ch4-pend", make)
@@ -60,8 +60,8 @@ def _pend(ctx):
 @item("thm4.4-gamma2", "thesis Sec. 4.5.1", "Theorem 4.4, example (4.30): min gamma^2 (a1 = 1e-3, a2 = 100)",
       quick=True)
 def _thm44(ctx):
-    from controllers.lmi import hinf_stabilize
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_stabilize
+    from tsfuzzy.models.library import get_model
 
     thesis = hinf_stabilize(get_model("lee4_4rule", d1_factor="thesis"), 1.0, gain_limits=(0.001, 100.0))
     exact = hinf_stabilize(get_model("lee4_4rule"), 1.0, gain_limits=(0.001, 100.0))
@@ -72,12 +72,12 @@ def _thm44(ctx):
 
 
 def _lee4_fixed(m, level=None):
-    from controllers.lmi import hinf_stabilize
+    from tsfuzzy.controllers.lmi import hinf_stabilize
     return hinf_stabilize(m, 1.0, gamma2=level, robust=True, gain_limits=(0.001, 100.0))
 
 
 def _pend_fixed(m, level=None):
-    from controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi import hinf_tracking
     return hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, rho2=level, robust=True, gain_limits=(0.001, 10.0))
 
 
@@ -89,7 +89,7 @@ def _reading_a(model, sysd, fixed, gain_of=None):
     """Reading (A) of the printed minimum: Algorithm 4.2 run at a given level (Step 3 fixed-LF gains
     on the box shrunk by 1 - c sigma, Step 4 the PLF theorem at the same level), bisected between
     the Step-3 lower bound and the full-box fixed-LF minimum (which passes at c = 0)."""
-    from controllers.lmi.parametric.level import ilmi_min_level
+    from tsfuzzy.controllers.lmi.parametric.level import ilmi_min_level
     hi = float(fixed(model).bound["value"])
     return ilmi_min_level(fixed, fixed, sysd, model, hi=hi * (1 + 1e-6), rel_tol=0.02, gain_of=gain_of), hi
 
@@ -116,8 +116,8 @@ def _thm45a(ctx):
 @item("thm4.5-plf-gamma2-B", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30), reading B: Step 4 minimizing "
       "gamma^2 for the gains of the fixed-LF minimum design")
 def _thm45b(ctx):
-    from controllers.lmi.hinf import hinf_stabilize
-    from controllers.lmi.parametric import check_plf, plf_analysis
+    from tsfuzzy.controllers.lmi.hinf import hinf_stabilize
+    from tsfuzzy.controllers.lmi.parametric import check_plf, plf_analysis
     m, sysd = _lee4(ctx)
     fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
     an = plf_analysis(sysd, fixed.gains["K"])
@@ -132,7 +132,7 @@ def _thm45b(ctx):
 
 @item("table4.1-flf", "thesis Table 4.1", "printed fixed-LF gains: min gamma^2 under Thm 4.5 (designed for 0.1)")
 def _t41_flf(ctx):
-    from controllers.lmi.parametric import plf_analysis
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis
     _, sysd = _lee4(ctx)
     return Result(PUBLISHED["table41_gamma2"], float(plf_analysis(sysd, K41_FLF).gamma2),
                   ("below", PUBLISHED["table41_gamma2"]),
@@ -144,7 +144,7 @@ def _t41_flf(ctx):
 def _t41_plf(ctx):
     from dataclasses import replace
 
-    from controllers.lmi.parametric import plf_analysis
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis
     _, sysd = _lee4(ctx)
     g = float(plf_analysis(sysd, K41_PLF).gamma2)
     nominal = float(plf_analysis(replace(sysd, theta_box=np.zeros((2, 2)), rate_box=np.zeros((2, 2))), K41_PLF).gamma2)
@@ -180,8 +180,8 @@ def _frozen_hinf2(m, K, omegas=np.logspace(-3, 4, 1500)):
 @item("thm4.6-rho2", "thesis Sec. 4.5.2", "Theorem 4.6, pendulum (4.81): min rho^2 (Q = 100 I, a1 = 1e-3, a2 = 10)",
       quick=True)
 def _thm46(ctx):
-    from controllers.lmi import hinf_tracking
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.models.library import get_model
 
     vals = {}
     for beta in (75.0, 70.0, 80.0):
@@ -211,8 +211,8 @@ def _thm47a(ctx):
 @item("thm4.7-plf-rho2-B", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81), reading B: Step 4 minimizing rho^2 "
       "for the gains of the fixed-LF minimum design")
 def _thm47b(ctx):
-    from controllers.lmi import hinf_tracking
-    from controllers.lmi.parametric import check_plf, plf_analysis
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric import check_plf, plf_analysis
     m, sysd = _pend(ctx)
     fixed = hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
     K = _tracking_gains(fixed)
@@ -229,7 +229,7 @@ def _thm47b(ctx):
 
 @item("table4.2-plf", "thesis Table 4.2", "printed PLF gains: min rho^2 under Thm 4.7 (designed for 0.05)", quick=True)
 def _t42_plf(ctx):
-    from controllers.lmi.parametric import plf_analysis
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis
     _, sysd = _pend(ctx)
     return Result(PUBLISHED["table42_rho2"], float(plf_analysis(sysd, K42_PLF).gamma2),
                   ("below", PUBLISHED["table42_rho2"]), f"the printed gains are consistent with Thm 4.7 ({REF})")
@@ -238,7 +238,7 @@ def _t42_plf(ctx):
 @item("fig4.9", "thesis Figs. 4.9-4.11", "Table 4.2 PLF gains on MuJoCo (scenario thesis_4.5.2, 1 ms, 6 s): "
       "max |e| over 3-6 s")
 def _fig49(ctx):
-    import envs
+    from tsfuzzy import envs
     m, _ = _pend(ctx)
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=6.0)
     try:
@@ -267,7 +267,7 @@ def _fig49(ctx):
 for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38)"),
                                         ("4.2", _pend, P42, K42_PLF, 0.05, "(4.69)-(4.70)")):
     def _printed_P(ctx, system=_sys, P=_P, K=_K, level=_level, eq=_eq, tab=_tab):
-        from controllers.lmi.parametric import check_plf
+        from tsfuzzy.controllers.lmi.parametric import check_plf
         _, sysd = system(ctx)
         c = check_plf(sysd, K, P[0], np.stack(P[1:]), level, n_samples=100)
         extra = ("; the worst vertex (theta = (1, 1, 1), rate (-4, -4, -4), rule 2) reaches +5.7, and our own "

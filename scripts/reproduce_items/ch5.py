@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.printed.thesis_5_3_3 import AR as AR_5
-from models.printed.thesis_5_3_3 import DR as DR_5
-from models.printed.thesis_5_3_3 import X_PRINTED, printed_gains
-from models.printed.thesis_5_7_1 import FLF_K1, FLF_K2, PLF_K1, PLF_K2
-from models.printed.thesis_5_7_1 import X_PRINTED as X571_PRINTED
-from models.printed.thesis_5_7_1 import per_rule as _per_rule
+from tsfuzzy.models.printed.thesis_5_3_3 import AR as AR_5
+from tsfuzzy.models.printed.thesis_5_3_3 import DR as DR_5
+from tsfuzzy.models.printed.thesis_5_3_3 import X_PRINTED, printed_gains
+from tsfuzzy.models.printed.thesis_5_7_1 import FLF_K1, FLF_K2, PLF_K1, PLF_K2
+from tsfuzzy.models.printed.thesis_5_7_1 import X_PRINTED as X571_PRINTED
+from tsfuzzy.models.printed.thesis_5_7_1 import per_rule as _per_rule
 
 from .core import Result, column, item
 
@@ -21,8 +21,8 @@ REF = "tests/seeds/test_thesis_ch5.py"
 @item("ch5-ex5.23-printed", "thesis Sec. 5.3.3", "printed X, K of (5.23)/(5.24) in Thm 5.2 (phi = 4, rho^2 = 0.01): "
       "largest lambda_max of the conditions", quick=True)
 def _printed(ctx):
-    from controllers.lmi.descriptor import check_descriptor_lmis
-    from models.descriptor import descriptor_1dof
+    from tsfuzzy.controllers.lmi.descriptor import check_descriptor_lmis
+    from tsfuzzy.models.descriptor import descriptor_1dof
     K1, K2 = printed_gains()
     c = check_descriptor_lmis(descriptor_1dof(), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)
     phis = np.round(np.arange(3.0, 4.001, 0.01), 3)
@@ -39,8 +39,8 @@ def _printed(ctx):
 @item("ch5-ex5.23-design", "thesis Sec. 5.3.3", "Theorem 5.2 on (5.23)/(5.24), Q = 0.1 I: feasible at rho^2 = 0.01",
       quick=True)
 def _design(ctx):
-    from controllers.lmi.descriptor import descriptor_hinf_tracking
-    from models.descriptor import descriptor_1dof
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_hinf_tracking
+    from tsfuzzy.models.descriptor import descriptor_1dof
     d = descriptor_hinf_tracking(descriptor_1dof(), AR_5, 0.1 * np.eye(2), Dr=DR_5, rho2=0.01)
     dmin = descriptor_hinf_tracking(descriptor_1dof(), AR_5, 0.1 * np.eye(2), Dr=DR_5)
     return Result("feasible", "feasible" if d.verified else "not verified", ("equal", None),
@@ -51,8 +51,8 @@ def _design(ctx):
 @item("ch5-fig5.1", "thesis Fig. 5.1", "printed (5.23) gains, x0 = [0.5, 0], w = sin 5t, r = 2 sin(t/2), RK4 4 ms, "
       "12 s: max |e| after 8 s", quick=True)
 def _fig51(ctx):
-    from controllers.lmi.descriptor import DescriptorDesign, descriptor_control
-    from models.descriptor import descriptor_1dof, simulate
+    from tsfuzzy.controllers.lmi.descriptor import DescriptorDesign, descriptor_control
+    from tsfuzzy.models.descriptor import descriptor_1dof, simulate
     m = descriptor_1dof()
     K1, K2 = printed_gains()
     d = DescriptorDesign("printed (5.23)", K1, K2, X_PRINTED, 0.01, False, {}, None, None, m)
@@ -69,7 +69,7 @@ def _fig51(ctx):
 @item("ch5-t5.4-dE", "thesis Table 5.4", "two-link descriptor model: det of the velocity block of E_5 + dE at the "
       "printed |dE_24| bound", quick=True)
 def _t54(ctx):
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     Ev = m.E[4][np.ix_([1, 3], [1, 3])]
     dE = m.plant.meta["dE_bounds"][4]
@@ -84,8 +84,8 @@ def _t54(ctx):
 @item("ch5-fig5.6", "thesis Figs. 5.6-5.8", "printed PLF gains on MuJoCo (scenario thesis_5.7.1_x0, 0.5 ms step, 3 s, "
       "velocity bounds lifted): max |e| over 2-3 s")
 def _fig56(ctx):
-    import envs
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy import envs
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     K1, K2 = np.array(PLF_K1), np.array(PLF_K2)
     # the PLF gains' fastest mode is 1846 1/s: h |lambda| = 0.92 <= 1.5 at 0.5 ms (1 ms does not resolve it); the
@@ -126,8 +126,8 @@ REF571 = "tests/seeds/test_thesis_ch5_uncertain.py"
 @item("ch5-5.7.1-plf-level", "thesis Sec. 5.7.1", "printed X0, X1, X2 and PLF gains, dissipation inequality (5.66) "
       "at rho^2 = 0.001 on the box (numpy, dA only): largest eigenvalue", quick=True)
 def _s571_level(ctx):
-    from controllers.lmi.descriptor import check_descriptor_robust
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import check_descriptor_robust
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     K1, K2 = _per_rule(PLF_K1), _per_rule(PLF_K2)
     X0, Xl = X571_PRINTED[0], X571_PRINTED[1:]
@@ -150,8 +150,8 @@ def _s571_level(ctx):
 @item("ch5-5.7.1-fixed-gains", "thesis Sec. 5.7.1", "printed fixed-LF gains (rho^2 = 0.001): fixed-LF Thm 5.6 for "
       "given gains on the full box at 0.001 (dA only)")
 def _s571_fixed(ctx):
-    from controllers.lmi.descriptor import descriptor_fixed_analysis
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_fixed_analysis
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     res = {}
     for name, (K1, K2) in (("fixed-LF", (FLF_K1, FLF_K2)), ("PLF", (PLF_K1, PLF_K2))):
@@ -170,8 +170,8 @@ def _s571_fixed(ctx):
 @item("ch5-5.7.1-multiconvexity", "thesis Sec. 5.7.1", "printed X1, X2: multiconvexity (5.79) Pi_li = He(A*_il X_l) "
       ">= 0, largest lambda_min over l, i", quick=True)
 def _s571_multiconvex(ctx):
-    from controllers.lmi.descriptor.uncertain import uncertain_descriptor_data
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.controllers.lmi.descriptor.uncertain import uncertain_descriptor_data
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     data = uncertain_descriptor_data(two_link_descriptor_9rule())
     mins = []
     for l in range(2):

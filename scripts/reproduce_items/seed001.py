@@ -16,8 +16,8 @@ REF = "tests/seeds/test_seed001.py"
 
 def _designs(ctx):
     def make():
-        from controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
-        from models.library import get_model
+        from tsfuzzy.controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
+        from tsfuzzy.models.library import get_model
         m = get_model("flexjoint_2rule")
         fs = full_state_min_trace(m, solver="CLARABEL")
         return fs, partial_state_homotopy(m, measured=[0, 1], N=8, start=fs, solver="CLARABEL")
@@ -36,7 +36,7 @@ def _s001(ctx):
 @item("001-labels", "seed 001 Sec. 5", "printed partial-state gains as labelled: rule 1's best max Re(lambda)",
       quick=True)
 def _s001_labels(ctx):
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
 
     m = get_model("flexjoint_2rule")
     A1, A2, B = m.A[0], m.A[1], m.B[0]
@@ -60,7 +60,7 @@ def _s001_labels(ctx):
 def _s001_nonlinear(ctx):
     from scipy.integrate import solve_ivp
 
-    from models.plants.flexjoint import dynamics
+    from tsfuzzy.models.plants.flexjoint import dynamics
 
     def final(k_rule1, k_rule2):
         def f(t, x):
@@ -80,10 +80,10 @@ def _s001_nonlinear(ctx):
 @item("001-mujoco", "seed 001 Figs. 3-7", "our homotopy partial-state gains on MuJoCo (scenario seed001, 1 ms, "
       "10 s, |u| <= 200 N m): max |x_i(10 s)|")
 def _s001_mujoco(ctx):
-    from controllers.observer_policy import partial_state_policy
-    from controllers.pdc import PDCPolicy
-    from envs import make_env
-    from models.plants.flexjoint import FlexJointParams
+    from tsfuzzy.controllers.observer_policy import partial_state_policy
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.envs import make_env
+    from tsfuzzy.models.plants.flexjoint import FlexJointParams
     fs, d = _designs(ctx)
     res = {}
     for name, pol in (("full", PDCPolicy.from_design(fs)), ("partial", partial_state_policy(d))):

@@ -11,7 +11,7 @@ REF = "tests/seeds/test_seed002.py"
 
 
 def _printed(n):
-    from models.plants.nerve_hh import NerveHHParams, spatial_model
+    from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
     sm = spatial_model(NerveHHParams(n_grid=n), A_local=[SEED["A1"], SEED["A2"]])   # the printed model
     sm.sigma = SEED["sigma"]
     return sm
@@ -20,7 +20,7 @@ def _printed(n):
 @item("002-rho0", "seed 002 Sec. V", "HH cable: attenuation level rho0 against a gain-independent lower bound",
       quick=True)
 def _s002_rho0(ctx):
-    from controllers.lmi.spatial_tracking import tracking_lower_bound
+    from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
 
     b = tracking_lower_bound(_printed(10), weight="dx", omegas=np.array([0.0, 0.1, 1.0, 10.0, 100.0]))["bound"]
     return Result(SEED["rho0"], b, ("rel", 0.05),
@@ -31,7 +31,7 @@ def _s002_rho0(ctx):
 
 @item("002-A1", "seed 002 eq. (12)", "HH cable: local linear model A1", quick=True)
 def _s002(ctx):
-    from models.plants.nerve_hh import secant_models
+    from tsfuzzy.models.plants.nerve_hh import secant_models
 
     return Result(SEED["A1"], float(secant_models()[0]), ("abs", 5e-5), "the secant f(-5)/(-5) of the printed f")
 
@@ -41,7 +41,7 @@ def _s002(ctx):
 def _s002_a2(ctx):
     from scipy.optimize import brentq
 
-    from models.plants.nerve_hh import ionic_current, secant_models
+    from tsfuzzy.models.plants.nerve_hh import ionic_current, secant_models
     y_star = brentq(lambda y: ionic_current(y) / y - SEED["A2"], 5.0, 9.9)
     return Result(SEED["A2"], float(secant_models()[1]), ("abs", 5e-5),
                   f"cannot follow from the printed f: the secant at 30 mV is the value here; -2.6473 is the secant "
@@ -51,7 +51,7 @@ def _s002_a2(ctx):
 @item("002-sigma", "seed 002 Sec. V", "HH cable: approximation bound sigma of the printed A1, A2 (Theorem 1)",
       quick=True)
 def _s002_sigma(ctx):
-    from models.plants.nerve_hh import approximation_bound
+    from tsfuzzy.models.plants.nerve_hh import approximation_bound
     b = approximation_bound([SEED["A1"], SEED["A2"]])
     return Result(SEED["sigma"], float(b["sigma"]), ("rel", 0.05),
                   f"cannot follow from the printed f: with the printed A1, A2 no membership in [0, 1] brings the "
@@ -62,7 +62,7 @@ def _s002_sigma(ctx):
 @item("002-theorem5", "seed 002 Theorem 5", "Theorem 5 (36)-(37) with Appendix B's printed Xi, printed model, N = 3, "
       "varsigma = 3: rho")
 def _s002_thm5(ctx):
-    from controllers.lmi.spatial_tracking import theorem5_lmi, tracking_lower_bound
+    from tsfuzzy.controllers.lmi.spatial_tracking import theorem5_lmi, tracking_lower_bound
     sm = _printed(3)
     d = theorem5_lmi(sm, varsigma=3.0, lemma3="printed")
     lb = tracking_lower_bound(sm)["bound"]

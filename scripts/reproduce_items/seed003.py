@@ -43,8 +43,8 @@ def _cbar():
 
 
 def _episode(ctx, source, name, title, scenario="seed003_stabilization", transient=None, **kw):
-    from envs.config import EpisodeConfig
-    from envs.testbed import rollout
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.testbed import rollout
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario=scenario, **kw)
     return rollout(cfg, source, out_dir=ctx.out / name, title=title, transient=transient), [f"{name}/trajectory.png"]
@@ -52,7 +52,7 @@ def _episode(ctx, source, name, title, scenario="seed003_stabilization", transie
 
 def _seed003_episode(ctx, K, delay_ms, name, title):
     """One 10 s seed-003 Sec. 4 episode (scenario seed003_stabilization) of u = K x; figure."""
-    from controllers.baselines import regulation_policy
+    from tsfuzzy.controllers.baselines import regulation_policy
     out, figs = _episode(ctx, regulation_policy(K), name, title, delay=delay_ms / 1e3)
     return out, float(np.linalg.norm(out["traj"]["x"][-1, :4])), figs
 
@@ -88,9 +88,9 @@ def _tracking(ctx, which):
     """Scenario seed003_tracking (x0 = [0.5, 0, -0.5, 0], r, w, 30 ms, 20 s) with the printed K(24)
     (one rule) or K_1..K_9 (9-rule PDC), u = K_j [x; x_r]: max |e1|, |e3| after 5 s (cached)."""
     def make():
-        from controllers.pdc import PDCPolicy
-        from models.fuzzy import RuleBase
-        from models.library import get_model
+        from tsfuzzy.controllers.pdc import PDCPolicy
+        from tsfuzzy.models.fuzzy import RuleBase
+        from tsfuzzy.models.library import get_model
         if which == "K24":
             rb, K, name, title = RuleBase(premises=(), rules=({},)), K24[None], "seed003_fig5", "seed 003 Fig. 5: K(24)"
         else:
@@ -133,8 +133,8 @@ def _rel(K, Ks):
 
 @item("003-K24", "seed 003 eq. (24)", "delay-dependent common gain, tau_bar = 30 ms: ||K - K(24)|| / ||K(24)||")
 def _k24(ctx):
-    from controllers.lmi import delay_hinf_tracking
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import delay_hinf_tracking
+    from tsfuzzy.models.library import get_model
 
     d = delay_hinf_tracking(get_model("two_link_9rule"), AR_354, _cbar(), 0.030, 0.1, 0.1, 0.1, gains="common")
     K = np.concatenate([d.gains["K1"][0], d.gains["K2"][0]], axis=1)
@@ -144,8 +144,8 @@ def _k24(ctx):
 @item("003-K1-K9", "seed 003 Sec. 4", "9-rule PDC delay design, tau_bar = 30 ms: largest ||K_j - K_j printed|| / "
       "||K_j printed|| (several minutes)")
 def _k1_9(ctx):
-    from controllers.lmi import delay_hinf_tracking
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import delay_hinf_tracking
+    from tsfuzzy.models.library import get_model
 
     d = delay_hinf_tracking(get_model("two_link_9rule"), AR_354, _cbar(), 0.030, 0.1, 0.1, 0.1, gains="pdc")
     K = np.concatenate([d.gains["K1"], d.gains["K2"]], axis=2)
@@ -157,11 +157,11 @@ def _k1_9(ctx):
 @item("003-margin", "seed 003 Sec. 4 (issue 12)", "K(23) delay margin: measured (MuJoCo) vs the seed's 24 ms; "
       "certified (eq. 18 with K fixed)")
 def _margin(ctx):
-    from controllers.baselines import regulation_policy
-    from controllers.margins import certified_delay_margin
-    from envs.config import EpisodeConfig
-    from envs.margins import EnvProbe, margin
-    from models.library import get_model
+    from tsfuzzy.controllers.baselines import regulation_policy
+    from tsfuzzy.controllers.margins import certified_delay_margin
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.margins import EnvProbe, margin
+    from tsfuzzy.models.library import get_model
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization")
     m = margin(EnvProbe(cfg, regulation_policy(K23)), "delay", 0.0, 0.024, criterion="converged", resolution=1e-3)

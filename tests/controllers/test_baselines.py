@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.baselines import lqr_gain
-from controllers.evaluation import mass_issue
-from envs.config import make_env
+from tsfuzzy.controllers.baselines import lqr_gain
+from tsfuzzy.controllers.evaluation import mass_issue
+from tsfuzzy.envs.config import make_env
 
 
 def test_lqr_baseline_linearizes_the_analytic_plants():
     """Two-link at upright: A = [[0,1,0,0],[2g,0,-g,0],[0,0,0,1],[-2g,0,2g,0]], B = [0; M(0)^-1]
     (M(0) = [[2, 1], [1, 1]]).  B equals the 9-rule model's B5; A differs from its A5
     (a21 = 11.13 vs 2g = 19.62): the Tseng et al. local models are not Jacobians."""
-    from models.library import get_model
-    from models.plants.cartpole import CartPole
-    from models.plants.two_link import TwoLink
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.plants.cartpole import CartPole
+    from tsfuzzy.models.plants.two_link import TwoLink
 
     g = 9.81
     K, lin = lqr_gain(TwoLink(), np.eye(4), np.eye(2))

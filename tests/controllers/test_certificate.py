@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from controllers.certificate import CHECKS, check_certificate, register_check
+from tsfuzzy.controllers.certificate import CHECKS, check_certificate, register_check
 
 
 def _linear_closed_loop(A, B, K, x0, T=30.0, h=1e-3):
@@ -29,9 +29,9 @@ def test_j0_certificate_of_the_quadratic_cost_design_is_tight_for_one_rule():
     exact samples of the plant), the measured J exceeds the tight bound by O(h): 7.1e-4 at
     h = 1 ms, 6.9e-5 at 0.1 ms -- the verdict "fails" there is the sampled-data loop's, which is
     why the testbed flags holds longer than the physics step as a broken hypothesis."""
-    from controllers.lmi import quadratic_cost_regulation
-    from models.fuzzy import RuleBase
-    from models.ts_model import TSModel
+    from tsfuzzy.controllers.lmi import quadratic_cost_regulation
+    from tsfuzzy.models.fuzzy import RuleBase
+    from tsfuzzy.models.ts_model import TSModel
 
     A = np.array([[0.0, 1.0], [2.0, -0.5]])
     B = np.array([[0.0], [1.0]])
@@ -56,9 +56,9 @@ def test_j0_certificate_of_the_quadratic_cost_design_is_tight_for_one_rule():
 
 def test_decay_rate_certificate_measures_the_lyapunov_rate():
     """V = x'Px along x' = -a x (scalar model): measured rate a for any P; holds iff a >= alpha."""
-    from controllers.lmi import max_decay_rate
-    from models.fuzzy import RuleBase
-    from models.ts_model import TSModel
+    from tsfuzzy.controllers.lmi import max_decay_rate
+    from tsfuzzy.models.fuzzy import RuleBase
+    from tsfuzzy.models.ts_model import TSModel
 
     rb = RuleBase(premises=(), rules=({},))
     d = max_decay_rate(TSModel("one", rb, np.array([[[1.0]]]), np.array([[[1.0]]])), mu=5.0, phi=1.0)

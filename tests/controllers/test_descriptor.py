@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from controllers.lmi.descriptor import check_descriptor_lmis, descriptor_control, descriptor_hinf_tracking
-from models.descriptor import DescriptorModel, descriptor_1dof, simulate
-from models.fuzzy import Premise, RuleBase, SectorWeight
+from tsfuzzy.controllers.lmi.descriptor import check_descriptor_lmis, descriptor_control, descriptor_hinf_tracking
+from tsfuzzy.models.descriptor import DescriptorModel, descriptor_1dof, simulate
+from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
 
 AR = np.array([[0.0, 1.0], [-2.0, -3.0]])
 DR = np.array([[0.0], [1.0]])

@@ -7,10 +7,10 @@ rates, memberships and Delta vertices)."""
 import numpy as np
 import pytest
 
-from controllers.lmi.descriptor import (check_descriptor_robust, descriptor_ilmi, descriptor_plf_analysis,
+from tsfuzzy.controllers.lmi.descriptor import (check_descriptor_robust, descriptor_ilmi, descriptor_plf_analysis,
                                         descriptor_robust_fixed)
-from controllers.lmi.parametric import ILMIFailed
-from models.descriptor import descriptor_1dof_uncertain
+from tsfuzzy.controllers.lmi.parametric import ILMIFailed
+from tsfuzzy.models.descriptor import descriptor_1dof_uncertain
 
 AR = np.array([[0.0, 1.0], [-2.0, -3.0]])
 DR = np.array([[0.0], [1.0]])

@@ -4,8 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from controllers.lmi import DesignResult, stabilize
-from models.library import get_model
+from tsfuzzy.controllers.lmi import DesignResult, stabilize
+from tsfuzzy.models.library import get_model
 
 
 def _strict_loads(text):
@@ -23,10 +23,10 @@ def test_design_and_model_files_are_standard_json_and_round_trip(design, tmp_pat
     d = design.to_dict()
     d["bound"]["probe_nan"] = float("nan")        # what stabilize's "value" used to carry
     d["bound"]["probe_inf"] = float("-inf")
-    from controllers.lmi.result import design_digest
+    from tsfuzzy.controllers.lmi.result import design_digest
     d["integrity"] = design_digest(d)
     path = tmp_path / "d.json"
-    from models.ts_model import dumps_json
+    from tsfuzzy.models.ts_model import dumps_json
     path.write_text(dumps_json(d))
     raw = _strict_loads(path.read_text())        # a strict parser accepts it
     assert raw["bound"]["probe_nan"] == "NaN" and raw["bound"]["probe_inf"] == "-Infinity"

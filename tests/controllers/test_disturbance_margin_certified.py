@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from controllers.lmi import hinf_stabilize
-from controllers.margins import certified_disturbance_margin
-from models.ts_model import Domain, TSModel
+from tsfuzzy.controllers.lmi import hinf_stabilize
+from tsfuzzy.controllers.margins import certified_disturbance_margin
+from tsfuzzy.models.ts_model import Domain, TSModel
 
 A_, D_, XBAR = 2.0, 1.0, 1.0
 
@@ -66,7 +66,7 @@ def test_disturbance_margin_bad_input():
         certified_disturbance_margin(d, 1.0, energy_bound=1.0, x0=[0.0, 0.0])
     r = certified_disturbance_margin(d, 1.0, energy_bound=1e-9, x0=[0.5])     # V(0) alone exceeds B
     assert r.value is None and "not certified even without disturbance" in r.message
-    from controllers.lmi import stabilize
+    from tsfuzzy.controllers.lmi import stabilize
     m = TSModel.linear([[1.0]], [[1.0]])
     with pytest.raises(ValueError, match="H-infinity bound"):
         certified_disturbance_margin(stabilize(m), 1.0, energy_bound=1.0)
@@ -77,11 +77,11 @@ def test_lee4_hinf_certified_disturbance_margin_is_below_the_measured_one():
     of Sec. 4.5.1 (E_w = 10 over the 15 s run): certified for int z'z <= 0.1 up to g = 0.191
     (the domain |x1| <= 0.8, |x3| <= 0.6 limits it; the energy alone would allow 0.254); on the
     Lee4 env the bound holds up to g = 3 and fails at 3.5 (the state leaves the domain)."""
-    from controllers.evaluation import load_source
-    from envs.config import EpisodeConfig
-    from envs.margins import EnvProbe, margin
-    from envs.presets import DISTURBANCES
-    from models.library import get_model
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.margins import EnvProbe, margin
+    from tsfuzzy.envs.presets import DISTURBANCES
+    from tsfuzzy.models.library import get_model
 
     d = hinf_stabilize(get_model("lee4_4rule"), 1.0, gain_limits=(0.001, 100.0))
     t = np.arange(0.0, 15.0 + 5e-4, 1e-3)

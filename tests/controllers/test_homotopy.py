@@ -4,11 +4,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.lmi.homotopy import (HomotopyNotConverged, check_structured, full_state_min_trace,
+from tsfuzzy.controllers.lmi.homotopy import (HomotopyNotConverged, check_structured, full_state_min_trace,
                                       homotopy_path, partial_state_homotopy, structure_mask)
-from models.fuzzy import Premise, RuleBase, SectorWeight
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 
 def _two_rule(A1, A2, B):

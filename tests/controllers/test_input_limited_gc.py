@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.lmi import InfeasibleDesign, guaranteed_cost_tracking
-from models.library import get_model
+from tsfuzzy.controllers.lmi import InfeasibleDesign, guaranteed_cost_tracking
+from tsfuzzy.models.library import get_model
 
 AR = np.array([[0.0, 1.0], [-4.0, -3.0]])
 X0, XR0 = [0.3, 0.0], [0.0, 0.0]
@@ -92,7 +92,7 @@ def test_invariance_inequality_at_random_points(limited):
 
 
 def test_closed_loop_simulation_stays_inside(limited):
-    from controllers.pdc import PDCPolicy
+    from tsfuzzy.controllers.pdc import PDCPolicy
 
     d = limited
     m = d.model

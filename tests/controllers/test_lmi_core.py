@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from controllers.lmi import DesignResult, NotVerified, quadratic_cost_regulation, stabilize
-from controllers.lmi.core import LMIProblem, assemble
-from controllers.pdc import PDCPolicy, load_policy
-from models.library import get_model
+from tsfuzzy.controllers.lmi import DesignResult, NotVerified, quadratic_cost_regulation, stabilize
+from tsfuzzy.controllers.lmi.core import LMIProblem, assemble
+from tsfuzzy.controllers.pdc import PDCPolicy, load_policy
+from tsfuzzy.models.library import get_model
 
 
 def test_assemble_is_symmetric_from_lower_blocks():

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from controllers.lmi import (InfeasibleDesign, analyze_quadratic, analyze_slack, delay_hinf_tracking,
+from tsfuzzy.controllers.lmi import (InfeasibleDesign, analyze_quadratic, analyze_slack, delay_hinf_tracking,
                              guaranteed_cost_tracking, hinf_stabilize, hinf_tracking, max_decay_rate,
                              quadratic_cost_regulation, reference_energy, robust_stabilize, stabilize)
-from models.fuzzy import Premise, RuleBase, Triangular
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 PI = math.pi
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)   # eq. (3.54)

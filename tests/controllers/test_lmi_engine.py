@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from controllers.lmi import (InfeasibleDesign, SolverFailure, hinf_stabilize, max_decay_rate,
+from tsfuzzy.controllers.lmi import (InfeasibleDesign, SolverFailure, hinf_stabilize, max_decay_rate,
                              quadratic_cost_regulation)
-from controllers.lmi.core import LMIProblem, Parameter, SolveInfo, assemble, he, problem_scale, trace
-from controllers.lmi.relax import add_double_sum, max_coactive
-from controllers.lmi.search import bisect_max, probe_solution
-from models.fuzzy import Premise, RuleBase, Triangular
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.controllers.lmi.core import LMIProblem, Parameter, SolveInfo, assemble, he, problem_scale, trace
+from tsfuzzy.controllers.lmi.relax import add_double_sum, max_coactive
+from tsfuzzy.controllers.lmi.search import bisect_max, probe_solution
+from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 # the singular H-infinity reproducer of issue 7 (Riccati infimum gamma^2 = 4.781)
 A_S = np.array([[0.034, 1.36, 1.225], [-0.51, -0.298, -0.527], [0.57, -0.056, 0.747]])
@@ -98,7 +98,7 @@ def test_affine_expressions_match_numpy():
 
 
 def test_importing_policies_and_results_does_not_import_cvxpy():
-    code = ("import sys; from controllers.pdc import PDCPolicy; import controllers.lmi.result; "
+    code = ("import sys; from tsfuzzy.controllers.pdc import PDCPolicy; import controllers.lmi.result; "
             "import controllers.lmi; print('cvxpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

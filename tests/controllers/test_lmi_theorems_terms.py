@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import controllers.lmi as lmi
-from controllers.lmi import (analyze_quadratic, analyze_slack, delay_hinf_tracking, guaranteed_cost_tracking,
+import tsfuzzy.controllers.lmi as lmi
+from tsfuzzy.controllers.lmi import (analyze_quadratic, analyze_slack, delay_hinf_tracking, guaranteed_cost_tracking,
                              hinf_stabilize, hinf_tracking, max_decay_rate, quadratic_cost_regulation,
                              robust_stabilize, stabilize)
-from controllers.lmi.blocks import feedforward, operating_point
-from controllers.lmi.stability import default_decay_rate
-from models.fuzzy import Premise, RuleBase, Triangular
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.controllers.lmi.blocks import feedforward, operating_point
+from tsfuzzy.controllers.lmi.stability import default_decay_rate
+from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
 
@@ -184,7 +184,7 @@ def test_robust_analysis_includes_the_uncertainty():
     tora = get_model("tora_4rule")
     res = stabilize(tora)
     assert analyze_quadratic(tora, res.gains["K"]).verified
-    from models.uncertainty import NormBounded
+    from tsfuzzy.models.uncertainty import NormBounded
     m = one_rule([[1.0]], [[1.0]], norm_bounded=NormBounded.from_interval_bounds(np.zeros((1, 1, 1)),
                                                                                   np.array([[[2.0]]])))
     K = np.array([[[-1.5]]])                     # stable for b = 1, unstable for b = -1 in [1 - 2, 1 + 2]
@@ -195,7 +195,7 @@ def test_robust_analysis_includes_the_uncertainty():
 
 # ------------------------------------------------------------ part 5b: one end-of-theorem helper
 def test_every_theorem_ends_in_the_finish_helper():
-    from controllers.lmi import cost, delay, hinf, robust, stability
+    from tsfuzzy.controllers.lmi import cost, delay, hinf, robust, stability
     for mod in (stability, cost, robust, hinf, delay):
         src = inspect.getsource(mod)
         assert "return DesignResult(" not in src, mod.__name__

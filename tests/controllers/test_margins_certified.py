@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from controllers.margins import certified_delay_margin, certified_mass_margin, delay_stability, gains_of
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.controllers.margins import certified_delay_margin, certified_mass_margin, delay_stability, gains_of
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
                         [14.6547, -3.4203, -62.7788, -22.1846]])

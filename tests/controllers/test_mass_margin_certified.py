@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.lmi.robust import robust_stability_of_gains
-from controllers.margins import certified_mass_margin, mass_box_model, mass_box_stability, mass_scaled_matrices
-from models.library import get_model
-from models.plants.two_link import TwoLinkParams, mass_matrix
-from models.ts_model import TSModel
+from tsfuzzy.controllers.lmi.robust import robust_stability_of_gains
+from tsfuzzy.controllers.margins import certified_mass_margin, mass_box_model, mass_box_stability, mass_scaled_matrices
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.plants.two_link import TwoLinkParams, mass_matrix
+from tsfuzzy.models.ts_model import TSModel
 
 SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
                         [14.6547, -3.4203, -62.7788, -22.1846]])
@@ -83,7 +83,7 @@ def test_mass_maps_follow_the_plant_equations():
     A, B = mass_scaled_matrices(tl, {"link1": 1.7, "link2": 1.7})
     np.testing.assert_allclose(A, tl.A, atol=1e-12)
     np.testing.assert_allclose(B, tl.B / 1.7, atol=1e-12)
-    from controllers.margins import _two_link_map
+    from tsfuzzy.controllers.margins import _two_link_map
     A2, B2 = _two_link_map(tl)({"link1": 1.7, "link2": 1.7})     # the per-body formula at equal scales
     np.testing.assert_allclose(A2, tl.A, atol=1e-12)
     np.testing.assert_allclose(B2, tl.B / 1.7, atol=1e-12)

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from controllers.lmi import DesignResult
-from controllers.lmi.homotopy import full_state_min_trace
-from controllers.lmi.observer import observer_gains, observer_pdc, output_matrix
-from controllers.observer_policy import ObserverPDCPolicy
-from models.library import get_model
-from models.plants.flexjoint import FlexJointParams
+from tsfuzzy.controllers.lmi import DesignResult
+from tsfuzzy.controllers.lmi.homotopy import full_state_min_trace
+from tsfuzzy.controllers.lmi.observer import observer_gains, observer_pdc, output_matrix
+from tsfuzzy.controllers.observer_policy import ObserverPDCPolicy
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.plants.flexjoint import FlexJointParams
 
 DT = 1e-3
 NOISE = 1e-3
@@ -41,8 +41,8 @@ def test_observer_lmis_hold_in_numpy(flex):
 
 
 def _episode(design, seed=0, t_final=10.0, x_hat0=None):
-    from envs import make_env
-    from envs.measurement import MeasuredObservation
+    from tsfuzzy.envs import make_env
+    from tsfuzzy.envs.measurement import MeasuredObservation
     env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
                                        params=FlexJointParams(u_max=200.0)), index=[0, 2], noise_std=NOISE)
     pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the wrapper's y
@@ -113,7 +113,7 @@ def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
 
 def test_undetectable_outputs_are_an_infeasible_observer_design():
     # the lee4 example: x4 enters nothing but its own derivative, so (x1, x3) cannot estimate it
-    from controllers.lmi import InfeasibleDesign
+    from tsfuzzy.controllers.lmi import InfeasibleDesign
     m = get_model("lee4_4rule")
     with pytest.raises(InfeasibleDesign, match="observer"):
         observer_gains(m, output_matrix(m, measured=[0, 2]), alpha=0.1)
@@ -123,8 +123,8 @@ def test_undetectable_outputs_are_an_infeasible_observer_design():
 def test_design_cli_observer_methods(run_cli, tmp_path):
     import json
 
-    from controllers.lmi.observer import SpatialDesign
-    from controllers.observer_policy import SpatialObserverPolicy
+    from tsfuzzy.controllers.lmi.observer import SpatialDesign
+    from tsfuzzy.controllers.observer_policy import SpatialObserverPolicy
     out = tmp_path / "op.json"
     r = run_cli("design.py", "flexjoint_2rule", "observer-pdc", "--measured", "0,2", "--alpha", "2",
                 "--solver", "CLARABEL", "--out", out)
@@ -146,7 +146,7 @@ def test_design_cli_observer_methods(run_cli, tmp_path):
 def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
     """envs.run_episode (full-state observation with the env's measurement noise): the observer
     reads obs[[0, 2]] only; x_hat[k] sits beside x[k]."""
-    from envs import make_env, run_episode
+    from tsfuzzy.envs import make_env, run_episode
     m, d = flex
     env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=6.0, noise=NOISE,
                    params=FlexJointParams(u_max=200.0))
@@ -190,8 +190,8 @@ def test_manipulator_joint_angles_only_with_noise_and_30ms_delay_vs_state_feedba
     rule-5 centre |e_ob - e_sf|_inf <= G |K1 eps|_inf with G the loop's peak-to-peak gain
     (``_l1_norm_delayed_loop``); after the transient (t >= 10 s) the test asserts
     max |e_ob| <= max |e_sf| + G max |K1 eps| per state."""
-    from envs import make_env, run_episode
-    from controllers.pdc import PDCPolicy
+    from tsfuzzy.envs import make_env, run_episode
+    from tsfuzzy.controllers.pdc import PDCPolicy
     m = get_model("two_link_9rule")
     C = output_matrix(m)
     L, Po, _ = observer_gains(m, C, alpha=10.0, solver="CLARABEL")

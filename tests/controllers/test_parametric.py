@@ -3,13 +3,13 @@ Thm 4.3 on systems with known answers, the sampled numpy check, and bad input.""
 import numpy as np
 import pytest
 
-from controllers.lmi import InfeasibleDesign
-from controllers.lmi.parametric import (ILMIFailed, PLFSystem, box_vertices, check_plf, plf_analysis, plf_stabilize,
+from tsfuzzy.controllers.lmi import InfeasibleDesign
+from tsfuzzy.controllers.lmi.parametric import (ILMIFailed, PLFSystem, box_vertices, check_plf, plf_analysis, plf_stabilize,
                                         plf_system, shrink_box, shrunk_model)
-from models.fuzzy import Premise, RuleBase, SectorWeight
-from models.library import get_model
-from models.ts_model import TSModel
-from models.uncertainty import Parametric
+from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
+from tsfuzzy.models.uncertainty import Parametric
 
 
 def _scalar_system(lo, hi, rate=0.5):
@@ -91,7 +91,7 @@ def test_shrunk_model_scales_box_and_norm_bounded_form():
 def test_plf_stabilize_scalar_design_verified_off_vertices():
     # x' = (1 + 0.5 theta) x + u: Thm 4.1 gives a gain, Thm 4.3 certifies it on the full box
     m = _one_rule_model(a0=1.0, b=1.0)
-    from models.library import parametric_to_norm_bounded
+    from tsfuzzy.models.library import parametric_to_norm_bounded
     m = m.with_(norm_bounded=parametric_to_norm_bounded(m.A, m.B, m.parametric)[2])
     d = plf_stabilize(m)
     assert d.verified and d.extras["sample_check"]["passed"]

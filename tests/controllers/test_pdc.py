@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from controllers.pdc import PDCPolicy
-from models.library import get_model
+from tsfuzzy.controllers.pdc import PDCPolicy
+from tsfuzzy.models.library import get_model
 
 
 @pytest.fixture()

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controllers.lmi import stabilize
-from controllers.pdc import PDCPolicy
-from models.library import get_model
+from tsfuzzy.controllers.lmi import stabilize
+from tsfuzzy.controllers.pdc import PDCPolicy
+from tsfuzzy.models.library import get_model
 
 
 def test_buck_operating_point_policy_holds_x_d_on_the_affine_model():

@@ -7,12 +7,11 @@ import sys
 
 import pytest
 
-import controllers
-import envs
-import models
+import tsfuzzy
+from tsfuzzy import controllers, envs, models
 
 
-@pytest.mark.parametrize("pkg", [models, controllers, envs], ids=lambda p: p.__name__)
+@pytest.mark.parametrize("pkg", [tsfuzzy, models, controllers, envs], ids=lambda p: p.__name__)
 def test_every_exported_name_resolves(pkg):
     missing = [n for n in pkg.__all__ if getattr(pkg, n, None) is None]
     assert not missing and len(pkg.__all__) >= 10
@@ -25,20 +24,39 @@ def _modules_after(code: str) -> set[str]:
 
 
 def test_pdc_policy_import_does_not_load_cvxpy():
-    mods = _modules_after("from controllers.pdc import PDCPolicy")
+    mods = _modules_after("from tsfuzzy.controllers.pdc import PDCPolicy")
     assert "cvxpy" not in mods and "controllers" in mods
 
 
 def test_importing_the_packages_is_lazy():
-    mods = _modules_after("import controllers, models")
-    assert not {"cvxpy", "controllers.pdc", "controllers.lmi", "mujoco", "gymnasium"} & mods
+    mods = _modules_after("import tsfuzzy, tsfuzzy.controllers, tsfuzzy.models")
+    assert not {"cvxpy", "tsfuzzy.controllers.pdc", "tsfuzzy.controllers.lmi", "mujoco", "gymnasium"} & mods
 
 
 def test_layering_envs_never_import_controllers_models_import_neither():
     """Run a rollout, a sweep's grid parsing and the episode loop (envs) and build a model
     (models): no controllers module may appear; models alone loads no envs either."""
-    mods = _modules_after("import envs, envs.testbed, envs.sweep, envs.grid, envs.episode, envs.video, envs.plots, "
-                          "envs.benchmark, envs.cli")
-    assert not any(m == "controllers" or m.startswith("controllers.") for m in mods)
-    mods = _modules_after("import models.library, models.io; models.library.get_model('two_link_9rule')")
-    assert not any(m.split(".")[0] in ("controllers", "envs") for m in mods)
+    mods = _modules_after("import tsfuzzy.envs, tsfuzzy.envs.testbed, tsfuzzy.envs.sweep, tsfuzzy.envs.grid, "
+                          "tsfuzzy.envs.episode, tsfuzzy.envs.video, tsfuzzy.envs.plots, tsfuzzy.envs.benchmark, "
+                          "tsfuzzy.envs.cli")
+    assert "tsfuzzy.envs.testbed" in mods
+    assert not any(m == "tsfuzzy.controllers" or m.startswith("tsfuzzy.controllers.") for m in mods)
+    mods = _modules_after("import tsfuzzy.models.library, tsfuzzy.models.io; "
+                          "tsfuzzy.models.library.get_model('two_link_9rule')")
+    assert "tsfuzzy.models.library" in mods
+    assert not any(m.split(".")[:2] in (["tsfuzzy", "controllers"], ["tsfuzzy", "envs"]) for m in mods)
+
+
+def test_a_users_own_envs_models_controllers_folders_shadow_nothing(tmp_path):
+    """In a project with its own ``envs/``, ``models/`` and ``controllers/`` (common in RL code),
+    ``import tsfuzzy`` still finds its own layers and every env id makes an env."""
+    for name in ("envs", "models", "controllers"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "__init__.py").write_text(f"raise ImportError('the user\\'s own {name} package')\n")
+    code = ("import sys; sys.path.insert(0, '.'); import gymnasium as gym; import tsfuzzy as ts\n"
+            "for env_id in sorted(ts.ENV_IDS):\n"
+            "    env = gym.make(env_id); env.reset(seed=0); env.close()\n"
+            "print(len(ts.ENV_IDS), ts.get_model('cartpole_5rule').n_rules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["7", "5"]

@@ -23,11 +23,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from controllers.lmi.core import InfeasibleDesign
-from controllers.lmi.robust import robust_stability_of_gains, robust_stabilize
-from models.fuzzy import Premise, RuleBase, SectorWeight
-from models.ts_model import TSModel
-from models.uncertainty import NormBounded
+from tsfuzzy.controllers.lmi.core import InfeasibleDesign
+from tsfuzzy.controllers.lmi.robust import robust_stability_of_gains, robust_stabilize
+from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
+from tsfuzzy.models.ts_model import TSModel
+from tsfuzzy.models.uncertainty import NormBounded
 
 RB = RuleBase((Premise("x1", 0, {"a": SectorWeight(-1.0, 1.0), "b": SectorWeight(-1.0, 1.0, complement=True)}),))
 
@@ -216,10 +216,10 @@ def _transposed_model():
 
 
 def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
-    from controllers.lmi.blocks import UncertainPhi
-    from controllers.lmi.core import LMIProblem, he
-    from controllers.lmi.relax import add_double_sum
-    from controllers.lmi.stability import analyze_quadratic
+    from tsfuzzy.controllers.lmi.blocks import UncertainPhi
+    from tsfuzzy.controllers.lmi.core import LMIProblem, he
+    from tsfuzzy.controllers.lmi.relax import add_double_sum
+    from tsfuzzy.controllers.lmi.stability import analyze_quadratic
 
     model, K = _transposed_model()
     Acl = closed_loop(model, K, np.array([0.5, 0.5]), np.array([[-1.0], [1.0]]))
@@ -253,7 +253,7 @@ def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
 def test_library_model_sound_form_costs_little():
     """lee4_4rule (rule-dependent uncertainty, 4 rules, Thm 4.1 with the default decay rate): the sound
     pair rows raise the minimum gain bound by 0.025 % (measured 1197.03 sound vs 1196.73 printed)."""
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
 
     m = get_model("lee4_4rule")
     sound = robust_stabilize(m)
@@ -267,8 +267,8 @@ def test_hinf_and_guaranteed_cost_take_the_pair_form_as_a_keyword():
     """Thm 4.4 on eq. (4.30) (gain limits 0.001/100): the printed pair form can only certify a level
     at or below the sound form's (it is the weaker condition); both verify, the choice is recorded
     in params and in the theorem's name, and a bad value is a ValueError."""
-    from controllers.lmi import hinf_stabilize
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_stabilize
+    from tsfuzzy.models.library import get_model
 
     m = get_model("lee4_4rule")
     sound = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))

@@ -8,9 +8,9 @@ import argparse
 
 import pytest
 
-from envs.cli import add_env_arg, add_episode_args, config_from_args
-from envs.config import RENAMED, EpisodeConfig, env_kwargs, plant_info
-from envs.grid import GRID_ALIASES, apply_field, parse_grid
+from tsfuzzy.envs.cli import add_env_arg, add_episode_args, config_from_args
+from tsfuzzy.envs.config import RENAMED, EpisodeConfig, env_kwargs, plant_info
+from tsfuzzy.envs.grid import GRID_ALIASES, apply_field, parse_grid
 
 ENV = "TSFuzzy/TwoLink-v0"
 
@@ -83,7 +83,7 @@ def test_grid_alias_warns_and_sets_what_the_new_field_sets(old):
 def test_margin_and_worst_case_searches_warn_on_delay_ms_and_search_in_its_unit():
     """``delay_ms`` in a margin search or a worst-case box warns like the grid field, and still
     searches in ms: the same lattice as ``delay`` in s, scaled by 1e3."""
-    from envs.margins import margin, worst_case
+    from tsfuzzy.envs.margins import margin, worst_case
 
     class Probe:
         physics_dt = 1e-3

@@ -5,10 +5,10 @@ import json
 
 import pytest
 
-from controllers.evaluation import DesignSource, load_source
-from envs.config import EpisodeConfig
-from envs.grid import apply_field, parse_values
-from envs.sweep import sweep
+from tsfuzzy.controllers.evaluation import DesignSource, load_source
+from tsfuzzy.envs.config import EpisodeConfig
+from tsfuzzy.envs.grid import apply_field, parse_values
+from tsfuzzy.envs.sweep import sweep
 
 GRID = ["mass=0.9:1.1:3", "delay=0,0.03,0.045"]
 

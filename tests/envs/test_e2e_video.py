@@ -6,9 +6,9 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-from controllers.evaluation import load_source
-from envs.config import EpisodeConfig
-from envs.testbed import rollout
+from tsfuzzy.controllers.evaluation import load_source
+from tsfuzzy.envs.config import EpisodeConfig
+from tsfuzzy.envs.testbed import rollout
 
 CFG = dict(env_id="TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1", t_final=2.0, mass_scale={"link2": 1.05})
 

@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs
+from tsfuzzy import envs
 
 ODE_IDS = ["TSFuzzy/Lee4-v0", "TSFuzzy/Buck-v0"]
 

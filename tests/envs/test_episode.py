@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import envs
-from envs.episode import run_episode
+from tsfuzzy import envs
+from tsfuzzy.envs.episode import run_episode
 
 
 class _Integrator:

@@ -2,9 +2,9 @@
 y = x[index] + noise, while the trajectory records the true state."""
 import numpy as np
 
-import envs
-from envs.episode import run_episode
-from envs.measurement import MeasuredObservation
+from tsfuzzy import envs
+from tsfuzzy.envs.episode import run_episode
+from tsfuzzy.envs.measurement import MeasuredObservation
 
 
 class _Recorder:

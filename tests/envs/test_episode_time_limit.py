@@ -2,8 +2,8 @@
 import gymnasium as gym
 import numpy as np
 
-import envs  # noqa: F401  (registers the ids)
-from envs.episode import run_episode
+from tsfuzzy import envs  # noqa: F401  (registers the ids)
+from tsfuzzy.envs.episode import run_episode
 
 
 def test_run_episode_stops_at_the_time_limit_of_gym_make():

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.config import EpisodeConfig, env_kwargs, plant_info
-from envs.grid import GRID_FIELDS, apply_field, parse_grid, parse_values, validate_grid
+from tsfuzzy.envs.config import EpisodeConfig, env_kwargs, plant_info
+from tsfuzzy.envs.grid import GRID_FIELDS, apply_field, parse_grid, parse_values, validate_grid
 
 TWO_LINK = {"plant": "two_link", "perturbable": ("link1", "link2"), "n_x": 4, "params_fields": ("g", "u1_max")}
 

@@ -17,9 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from envs.margins import FactoryProbe, criterion, margin, performance, worst_case
-from envs.ode import OdePlantEnv
-from models.plants.common import OdePlant
+from tsfuzzy.envs.margins import FactoryProbe, criterion, margin, performance, worst_case
+from tsfuzzy.envs.ode import OdePlantEnv
+from tsfuzzy.models.plants.common import OdePlant
 
 A, B, K = 1.0, 1.0, 20.0
 TAU_STAR = math.acos(A / (B * K)) / math.sqrt((B * K) ** 2 - A ** 2)   # 0.076134 s
@@ -155,9 +155,9 @@ MEASURED_K23_BRACKET = (0.021, 0.022)
 def test_measured_delay_margin_of_seed003_gain_23_is_below_24ms():
     """Seed 003 Fig. 3: K(23) does not converge with 24 ms on both torques (a limit cycle).
     The measured margin (criterion: converged, 10 s, the env's torque limits) lies below it."""
-    from controllers.baselines import regulation_policy
-    from envs.config import EpisodeConfig
-    from envs.margins import EnvProbe
+    from tsfuzzy.controllers.baselines import regulation_policy
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.margins import EnvProbe
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization")
     probe = EnvProbe(cfg, regulation_policy(SEED003_K23))
@@ -171,9 +171,9 @@ def test_measured_delay_margin_of_seed003_gain_23_is_below_24ms():
 def test_env_probe_on_the_vector_env_gives_the_single_env_metrics():
     """EnvProbe(vector=True) runs a round's points in lockstep (envs.vector, batched PDC): the same
     metrics as one env per point, to rounding."""
-    from controllers.baselines import regulation_policy
-    from envs.config import EpisodeConfig
-    from envs.margins import EnvProbe
+    from tsfuzzy.controllers.baselines import regulation_policy
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.margins import EnvProbe
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=1.0)
     pts = [{"delay": 0.0, "mass": 1.0}, {"delay": 0.012, "mass": 1.2}, {"delay": 0.024, "mass": 0.8}]

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from envs.margins import criterion, margin, worst_case
+from tsfuzzy.envs.margins import criterion, margin, worst_case
 
 
 class Fake:

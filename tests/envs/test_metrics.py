@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from envs.metrics import integrate_abs, integrate_hold, integrate_quadratic, trajectory_metrics
+from tsfuzzy.envs.metrics import integrate_abs, integrate_hold, integrate_quadratic, trajectory_metrics
 
 
 def test_metrics_of_exponential_error_match_closed_forms():

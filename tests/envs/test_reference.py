@@ -10,10 +10,10 @@ import pytest
 import scipy.linalg as sl
 from scipy.integrate import solve_ivp
 
-import envs  # noqa: F401  (registration)
-from envs import presets
-from envs.reference import ReferenceModel
-from envs.specs import ReferenceSpec, Sinusoids
+from tsfuzzy import envs  # noqa: F401  (registration)
+from tsfuzzy.envs import presets
+from tsfuzzy.envs.reference import ReferenceModel
+from tsfuzzy.envs.specs import ReferenceSpec, Sinusoids
 
 
 def make(env_id, **kw):

@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.evaluation import DesignSource
-from controllers.lmi import hinf_tracking
-from controllers.stepsize import STEP_BOUNDS
-from envs.config import EpisodeConfig
-from envs.testbed import _steps, integrator_of, resolve_step, rollout
-from models.library import get_model
+from tsfuzzy.controllers.evaluation import DesignSource
+from tsfuzzy.controllers.lmi import hinf_tracking
+from tsfuzzy.controllers.stepsize import STEP_BOUNDS
+from tsfuzzy.envs.config import EpisodeConfig
+from tsfuzzy.envs.testbed import _steps, integrator_of, resolve_step, rollout
+from tsfuzzy.models.library import get_model
 
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 DR_482 = np.array([[0.0], [1.0]])
@@ -106,8 +106,8 @@ def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
         "_script_rollout_step", Path(__file__).resolve().parents[2] / "scripts" / "rollout.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     out = tmp_path / "run"
     argv = [ENV, "--design", str(path), "--t-final", "0.02", "--physics-dt", "0.001", "--out", str(out), "--no-plot"]
@@ -127,8 +127,8 @@ def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys)
         "_script_evaluate_step", Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    from controllers.cli import user_errors
-    from envs.cli import run_main
+    from tsfuzzy.controllers.cli import user_errors
+    from tsfuzzy.envs.cli import run_main
 
     base = [ENV, "--design", str(path), "--t-final", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
     with pytest.raises(SystemExit) as ex:
@@ -144,11 +144,11 @@ def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys)
 def test_descriptor_design_step_uses_the_descriptor_loops():
     """A Ch. 5 design as DesignResult: the step requirement (testbed and certificate) is that of
     E_k^-1 (A_i + B_i K1_jk), computed here independently, not that of the plant's A_i + B_i K_j."""
-    from controllers.certificate import check_certificate
-    from controllers.lmi.descriptor import descriptor_hinf_tracking
-    from controllers.lmi.descriptor.methods import descriptor_design_result
-    from controllers.stepsize import design_step_requirement
-    from models.descriptor import descriptor_1dof
+    from tsfuzzy.controllers.certificate import check_certificate
+    from tsfuzzy.controllers.lmi.descriptor import descriptor_hinf_tracking
+    from tsfuzzy.controllers.lmi.descriptor.methods import descriptor_design_result
+    from tsfuzzy.controllers.stepsize import design_step_requirement
+    from tsfuzzy.models.descriptor import descriptor_1dof
 
     m = descriptor_1dof()
     dd = descriptor_hinf_tracking(m, np.array([[0.0, 1.0], [-2.0, -3.0]]), 0.1 * np.eye(2), Dr=DR_482, rho2=0.01)

@@ -11,9 +11,9 @@ import time
 
 import pytest
 
-sw = importlib.import_module("envs.sweep")   # envs.sweep is also the name of the function in envs
-from envs.config import EpisodeConfig
-from envs.guards import MAX_EPISODES, check_memory
+sw = importlib.import_module("tsfuzzy.envs.sweep")   # envs.sweep is also the name of the function in envs
+from tsfuzzy.envs.config import EpisodeConfig
+from tsfuzzy.envs.guards import MAX_EPISODES, check_memory
 
 FAST = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.3)
 DUMMY_INIT = (None,) * 7
@@ -91,7 +91,7 @@ def test_an_exception_in_an_episode_stops_the_sweep_with_that_exception(fake_tas
 
 
 def test_failed_cells_in_results_csv_and_summary(tmp_path, monkeypatch):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     real = sw._run_task
 
@@ -117,7 +117,7 @@ def test_failed_cells_in_results_csv_and_summary(tmp_path, monkeypatch):
 
 
 def test_results_csv_byte_identical_for_one_and_three_workers_with_the_own_pool(tmp_path):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     csv = []
     for w in (1, 3):
@@ -137,7 +137,7 @@ def test_results_csv_byte_identical_for_one_and_three_workers_with_the_own_pool(
     ({"episodes": 0}, "--episodes must be a positive integer, got 0"),
 ])
 def test_bad_sweep_options_are_refused_before_any_episode(tmp_path, kw, pattern):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     with pytest.raises(ValueError, match=pattern):
         sw.sweep(FAST, [load_source("zero")], ["x0.0=0.1,0.2"], out_dir=tmp_path / "o", progress=False, **kw)
@@ -145,7 +145,7 @@ def test_bad_sweep_options_are_refused_before_any_episode(tmp_path, kw, pattern)
 
 
 def test_a_transient_beyond_a_duration_axis_value_is_refused(tmp_path):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     with pytest.raises(ValueError, match=r"--transient 0.5 s is not within the episode \(duration 0.2 s\)"):
         sw.sweep(FAST, [load_source("zero")], ["t_final=0.2,1"], transient=0.5, out_dir=tmp_path / "o",
@@ -153,7 +153,7 @@ def test_a_transient_beyond_a_duration_axis_value_is_refused(tmp_path):
 
 
 def test_huge_grids_are_refused_at_once_without_yes(tmp_path):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     t0 = time.monotonic()
     with pytest.raises(ValueError, match=r"has 1000000 grid point\(s\) x 1 design\(s\) x 1 episode\(s\) = 1000000 episodes"):
@@ -163,7 +163,7 @@ def test_huge_grids_are_refused_at_once_without_yes(tmp_path):
 
 
 def test_a_long_axis_validates_in_bounded_time(tmp_path, monkeypatch):
-    from envs import grid
+    from tsfuzzy.envs import grid
 
     built = []
     real = grid.make_env
@@ -174,7 +174,7 @@ def test_a_long_axis_validates_in_bounded_time(tmp_path, monkeypatch):
 
 
 def test_memory_need_is_estimated_and_refused_with_the_figure(tmp_path):
-    from controllers.evaluation import load_source
+    from tsfuzzy.controllers.evaluation import load_source
 
     cfg = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=1e9)
     t0 = time.monotonic()

@@ -7,12 +7,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs
-from controllers.baselines import regulation_policy
-from controllers.pdc import PDCPolicy
-from envs.episode import run_episode
-from envs.vector import TSFuzzyVectorEnv, run_episodes
-from models.library import get_model
+from tsfuzzy import envs
+from tsfuzzy.controllers.baselines import regulation_policy
+from tsfuzzy.controllers.pdc import PDCPolicy
+from tsfuzzy.envs.episode import run_episode
+from tsfuzzy.envs.vector import TSFuzzyVectorEnv, run_episodes
+from tsfuzzy.models.library import get_model
 
 K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
 KEYS = ("t", "x", "x_r", "u", "u_cmd", "u_raw", "w", "masses", "saturated")
@@ -146,9 +146,9 @@ def test_bad_input_is_a_clear_error():
 
 
 def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path):
-    from controllers.evaluation import load_source
-    from envs.config import EpisodeConfig
-    from envs.sweep import sweep
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.config import EpisodeConfig
+    from tsfuzzy.envs.sweep import sweep
 
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=0.5)
     srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
@@ -224,7 +224,7 @@ def test_whole_array_step_equals_the_single_env_on_every_mujoco_plant(env_id):
 def test_batched_memberships_equal_the_scalar_sets_bit_for_bit(name):
     """PDCPolicy.batch's firing strengths (all sets in one pass) against Triangular.scalar per set
     and row, at every foot and centre, one ulp either side of them, and at random points."""
-    from models.fuzzy import TRANSFORMS
+    from tsfuzzy.models.fuzzy import TRANSFORMS
 
     m = get_model(name)
     rb = m.rule_base

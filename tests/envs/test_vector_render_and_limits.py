@@ -10,8 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs
-from envs.vector import TSFuzzyVectorEnv, run_episodes
+from tsfuzzy import envs
+from tsfuzzy.envs.vector import TSFuzzyVectorEnv, run_episodes
 
 ID = "TSFuzzy/TwoLink-v0"
 RENDER = dict(scenario="thesis_3.5.1", control_dt=0.001, t_final=0.05, render_mode="rgb_array", width=32, height=32)

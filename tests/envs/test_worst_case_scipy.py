@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from envs.margins import WORST_CASE_METHODS, worst_case
+from tsfuzzy.envs.margins import WORST_CASE_METHODS, worst_case
 
 BOX = {"x": (-1.0, 1.0), "y": (-1.0, 1.0)}
 

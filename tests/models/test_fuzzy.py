@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from models.fuzzy import Premise, RuleBase, SectorWeight, Trapezoidal, Triangular
-from models.library import MODELS, get_model
-from models.ts_model import TSModel
+from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight, Trapezoidal, Triangular
+from tsfuzzy.models.library import MODELS, get_model
+from tsfuzzy.models.ts_model import TSModel
 
 PI = math.pi
 

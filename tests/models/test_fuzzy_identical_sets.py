@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from models.fuzzy import Premise, RuleBase, Triangular
-from models.library import get_model
-from models.ts_model import TSModel
+from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.ts_model import TSModel
 
 
 def test_identical_sets_are_a_value_error_naming_them():

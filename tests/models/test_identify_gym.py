@@ -19,9 +19,9 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
-from controllers.lmi import quadratic_cost_regulation, robust_stabilize  # noqa: E402
-from controllers.pdc import PDCPolicy, load_policy  # noqa: E402
-from models.identify import identify_mujoco, linearize  # noqa: E402
+from tsfuzzy.controllers.lmi import quadratic_cost_regulation, robust_stabilize  # noqa: E402
+from tsfuzzy.controllers.pdc import PDCPolicy, load_policy  # noqa: E402
+from tsfuzzy.models.identify import identify_mujoco, linearize  # noqa: E402
 
 XML = os.path.join(os.path.dirname(gymnasium.__file__), "envs/mujoco/assets/inverted_pendulum.xml")
 STATE = ["q:slider", "q:hinge", "v:slider", "v:hinge"]     # = the env's observation [qpos, qvel]
@@ -106,7 +106,7 @@ def _cli_in_process(argv, capsys):
     """scripts/identify.py's main under its own error wrapper, in this process (fast)."""
     import importlib.util
 
-    from controllers.cli import user_errors
+    from tsfuzzy.controllers.cli import user_errors
     spec = importlib.util.spec_from_file_location("identify_cli", ROOT / "scripts/identify.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.fuzzy import RuleBase
-from models.identify import (cover_residual, fit_weighted_ls, identify_interval, identify_ts, skrjanc_interval,
+from tsfuzzy.models.fuzzy import RuleBase
+from tsfuzzy.models.identify import (cover_residual, fit_weighted_ls, identify_interval, identify_ts, skrjanc_interval,
                              uniform_premise, uniform_triangular)
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 
 def _rb(n=3, lo=-1.0, hi=1.0):
@@ -143,7 +143,7 @@ def test_tsmodel_linear_one_rule(tmp_path):
 
 
 def test_pdc_policy_acts_on_deviations():
-    from controllers.pdc import PDCPolicy
+    from tsfuzzy.controllers.pdc import PDCPolicy
     m = TSModel.linear([[0.0, 1.0], [2.0, 0.0]], [0.0, 1.0], x_eq=[0.1, 0.0], u_eq=[0.3])
     K = np.array([[[-5.0, -2.0]]])
     p = PDCPolicy(m.rule_base, "regulation", K=K, x_eq=m.x_eq, u_eq=m.u_eq)
@@ -164,5 +164,5 @@ def test_skrjanc_method_in_identify_ts_contains_its_lower_upper_pair():
     lo, hi = f - 0.1 * np.abs(X), f + 0.1 * np.abs(X)
     model = identify_ts("sk", rb, X, U, lo, hi, method="skrjanc", affine=True, auto_linear=False)
     assert model.meta["identification"]["n_constraints"] == 6 * 200
-    from models.identify.mujoco import validate_coverage
+    from tsfuzzy.models.identify.mujoco import validate_coverage
     assert validate_coverage(model, X, U, lo, hi)["coverage"] == 1.0

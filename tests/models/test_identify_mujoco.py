@@ -11,12 +11,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from models.identify import identify_mujoco, linearize
-from models.identify.mujoco import MujocoSystem, find_equilibrium, validate_coverage
-from models.plants.cartpole import CartPoleParams
-from models.plants.cartpole import mjcf as cartpole_mjcf
-from models.plants.two_link import TwoLinkParams
-from models.plants.two_link import mjcf as two_link_mjcf
+from tsfuzzy.models.identify import identify_mujoco, linearize
+from tsfuzzy.models.identify.mujoco import MujocoSystem, find_equilibrium, validate_coverage
+from tsfuzzy.models.plants.cartpole import CartPoleParams
+from tsfuzzy.models.plants.cartpole import mjcf as cartpole_mjcf
+from tsfuzzy.models.plants.two_link import TwoLinkParams
+from tsfuzzy.models.plants.two_link import mjcf as two_link_mjcf
 
 PI = math.pi
 gymnasium = pytest.importorskip("gymnasium")
@@ -125,7 +125,7 @@ def test_two_link_mjcf_against_sec_3_5_1():
     [0; M^-1] at the rule centres), so we compare predictions: on fresh samples of the domain
     our model's x' error against MuJoCo is well below the printed model's, and our B_i keep the
     printed sign pattern of M(q)^-1."""
-    from models.library import two_link_9rule
+    from tsfuzzy.models.library import two_link_9rule
     T = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [1, 1, 0, 0], [0, 0, 1, 1]], float)
     dom = [[-PI / 2, PI / 2], [-1, 1], [-PI / 2, PI / 2], [-1, 1]]
     kw = dict(state=["q:shoulder", "q:elbow", "v:shoulder", "v:elbow"], inputs=["tau1", "tau2"], state_map=T,
@@ -194,7 +194,7 @@ def test_ls_nominal_on_a_small_domain_is_the_linearization():
 
 
 def test_model_file_round_trip_with_operating_point(tmp_path):
-    from models.ts_model import TSModel
+    from tsfuzzy.models.ts_model import TSModel
     lin = linearize(PENDULUM_XML, PEND_STATE, ["slide"])
     path = lin.save(tmp_path / "pend.json")
     back = TSModel.load(path)

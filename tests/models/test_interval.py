@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from models.interval import Interval, MultiInterval, bounds, cos, sampled_range, sin, sqr
+from tsfuzzy.models.interval import Interval, MultiInterval, bounds, cos, sampled_range, sin, sqr
 
 
 def iv(lo, hi):
@@ -102,7 +102,7 @@ def test_bounds_errors():
 def test_branch_and_bound_is_certified_and_tight():
     """Sec. 2.3.3's branch and bound: the enclosure holds, and it lies within its reported gap of
     values f takes -- checked against a dense parameter grid computed independently."""
-    from models.interval import bounds_bb
+    from tsfuzzy.models.interval import bounds_bb
     x = np.linspace(-1.5, 1.5, 31)
     box = [(0.5, 2.0), (0.1, 0.4)]
     lo, hi, gap = bounds_bb(_g, [x], box, tol=1e-7)

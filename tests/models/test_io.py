@@ -11,8 +11,8 @@ import sys
 
 import pytest
 
-from models import io
-from models.io import StagingDir, UnsafeTarget, atomic_write, check_file_target, write_json
+from tsfuzzy.models import io
+from tsfuzzy.models.io import StagingDir, UnsafeTarget, atomic_write, check_file_target, write_json
 
 
 def _strict_load(text: str):
@@ -89,7 +89,7 @@ def test_disk_full_or_read_only_leaves_the_old_file_and_no_temporary(tmp_path, m
 def test_written_json_is_standard(tmp_path):
     p = write_json(tmp_path / "m.json", {"a": float("nan"), "b": [float("inf"), -float("inf"), 1.5]})
     assert _strict_load(p.read_text()) == {"a": "NaN", "b": ["Infinity", "-Infinity", 1.5]}
-    from models.ts_model import dumps_json, read_json
+    from tsfuzzy.models.ts_model import dumps_json, read_json
 
     assert io.dumps_json is not dumps_json and io.dumps_json({"x": float("nan")}) == dumps_json({"x": float("nan")})
     d = read_json(p, "metrics")

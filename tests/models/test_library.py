@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from models.library import get_model, parametric_to_norm_bounded
+from tsfuzzy.models.library import get_model, parametric_to_norm_bounded
 
 PI = math.pi
 

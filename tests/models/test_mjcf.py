@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from models.plants import CartPole, FlexJoint, Tora, TwoLink
-from models.plants.common import MJCF_DIR
+from tsfuzzy.models.plants import CartPole, FlexJoint, Tora, TwoLink
+from tsfuzzy.models.plants.common import MJCF_DIR
 
 FILES = sorted(Path(MJCF_DIR).glob("*.xml"))
 PLANTS = [CartPole, TwoLink, Tora, FlexJoint]

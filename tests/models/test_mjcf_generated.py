@@ -7,8 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from models.plants import MUJOCO_PLANTS
-from models.plants.common import MJCF_DIR
+from tsfuzzy.models.plants import MUJOCO_PLANTS
+from tsfuzzy.models.plants.common import MJCF_DIR
 
 
 @pytest.mark.parametrize("cls", MUJOCO_PLANTS, ids=lambda c: c.name)

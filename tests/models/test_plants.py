@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from models.plants import (
+from tsfuzzy.models.plants import (
     MUJOCO_PLANTS,
     Buck,
     CartPole,
@@ -26,13 +26,13 @@ from models.plants import (
     ToraParams,
     TwoLink,
 )
-from models.plants import buck as buck_mod
-from models.plants import cartpole as cp_mod
-from models.plants import flexjoint as fj_mod
-from models.plants import lee4 as lee4_mod
-from models.plants import tora as tora_mod
-from models.plants import two_link as tl_mod
-from models.plants.common import MJCF_DIR
+from tsfuzzy.models.plants import buck as buck_mod
+from tsfuzzy.models.plants import cartpole as cp_mod
+from tsfuzzy.models.plants import flexjoint as fj_mod
+from tsfuzzy.models.plants import lee4 as lee4_mod
+from tsfuzzy.models.plants import tora as tora_mod
+from tsfuzzy.models.plants import two_link as tl_mod
+from tsfuzzy.models.plants.common import MJCF_DIR
 
 N_SAMPLES = 200
 RTOL = 1e-6

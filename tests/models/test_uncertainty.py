@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from models.uncertainty import NormBounded, Parametric
+from tsfuzzy.models.uncertainty import NormBounded, Parametric
 
 
 def test_interval_bounds_are_spanned_exactly_by_one_scalar_term_per_entry():

@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 
-from controllers.lmi.descriptor import DescriptorDesign, descriptor_control
-from controllers.lmi.result import DesignResult
-from controllers.pdc import PDCPolicy
-from models.descriptor import descriptor_1dof, descriptor_1dof_uncertain
+from tsfuzzy.controllers.lmi.descriptor import DescriptorDesign, descriptor_control
+from tsfuzzy.controllers.lmi.result import DesignResult
+from tsfuzzy.controllers.pdc import PDCPolicy
+from tsfuzzy.models.descriptor import descriptor_1dof, descriptor_1dof_uncertain
 
 
 def test_descriptor_hinf_tracking_cli_policy_is_law_5_6(tmp_path, run_cli):

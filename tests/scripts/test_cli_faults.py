@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from controllers.cli import user_errors
-from envs.cli import run_main
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.envs.cli import run_main
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = ROOT / "scripts"
@@ -224,7 +224,7 @@ def test_design_file_through_a_symlink_with_the_umask_mode(tmp_path, capsys):
 
 @pytest.mark.parametrize("code_", [errno.ENOSPC, errno.EROFS])
 def test_disk_full_or_read_only_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch, code_):
-    from models import io
+    from tsfuzzy.models import io
 
     class Full:
         """A file whose writes fail like a full disk / a read-only file system."""
@@ -247,7 +247,7 @@ def test_disk_full_or_read_only_is_one_line_and_nothing_written(tmp_path, capsys
 
 
 def test_an_out_of_memory_error_is_one_line(tmp_path, capsys, monkeypatch):
-    import envs.testbed as tb
+    import tsfuzzy.envs.testbed as tb
 
     def oom(*a, **k):
         raise MemoryError("Unable to allocate 7.45 TiB for an array")
@@ -280,8 +280,8 @@ def test_reruns_replace_the_folder_and_foreign_folders_are_refused(tmp_path, cap
 
 # ----------------------------------------------------------------- item 9: --trust-design, plant check
 def test_trust_design_flag_and_the_plant_check_that_it_never_skips(tmp_path, capsys):
-    from controllers.lmi import METHODS
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import METHODS
+    from tsfuzzy.models.library import get_model
 
     d = METHODS["stabilize"](get_model("pendulum_2rule")).to_dict()    # plant cartpole: 2 states, 1 input
     no_fp = dict(d, model_fingerprint=None)

@@ -15,8 +15,8 @@ AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 
 
 def test_hinf_tracking_cli_uses_dr_0_1_and_reproduces_the_library_minimum(tmp_path, run_cli):
-    from controllers.lmi import hinf_tracking
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import hinf_tracking
+    from tsfuzzy.models.library import get_model
     out = tmp_path / "ht.json"
     p = run_cli("design.py", "pendulum_2rule", "hinf-tracking", "--reference", "eq4.82", "--Q", "100",
                 "--gain-limits", "0.001", "10", "--out", out)

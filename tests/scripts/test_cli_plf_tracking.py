@@ -25,7 +25,7 @@ def test_plf_hinf_tracking_cli_designs_the_pendulum_at_table_4_2_level(tmp_path,
     assert d["extras"]["sample_check"]["passed"]
     K1 = np.array(d["gains"]["K1"])
     assert K1.shape == (2, 1, 2) and np.all(K1[:, 0, 0] > 0)   # u in kN, B < 0: K1 pushes x1 back
-    from controllers.lmi import DesignResult
+    from tsfuzzy.controllers.lmi import DesignResult
     d2 = DesignResult.load(out)      # the file round-trips with its ILMI history
     np.testing.assert_allclose(d2.gains["K1"], K1)
     assert d2.extras["ilmi"][0]["plf_status"] == "feasible" and d2.theorem.startswith("Theorem 4.7")

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from controllers.cli import user_errors
-from controllers.evaluation import load_source
-from envs.cli import run_main as _envs_run_main
+from tsfuzzy.controllers.cli import user_errors
+from tsfuzzy.controllers.evaluation import load_source
+from tsfuzzy.envs.cli import run_main as _envs_run_main
 
 import importlib.util
 from pathlib import Path

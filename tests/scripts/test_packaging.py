@@ -16,10 +16,22 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_declared_package_data_exists():
-    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    for pkg, patterns in conf["tool"]["setuptools"]["package-data"].items():
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    for pkg, patterns in conf["package-data"].items():
+        folder = conf["package-dir"][pkg]
         for pat in patterns:
-            assert glob.glob(str(ROOT / pkg / pat)), f"{pkg}/{pat} matches no file"
+            assert glob.glob(str(ROOT / folder / pat)), f"{folder}/{pat} matches no file"
+
+
+def test_every_package_folder_is_declared():
+    """Each folder with an __init__.py under the mapped top-level folders is an installed package."""
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = set()
+    for pkg, folder in conf["package-dir"].items():
+        for init in (ROOT / folder).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT / folder).parts
+            found.add(".".join((pkg, *rel)))
+    assert found == set(conf["packages"])
 
 
 @pytest.mark.slow
@@ -28,7 +40,7 @@ def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
-    for pkg in ("models", "controllers", "envs"):
+    for pkg in ("tsfuzzy", "models", "controllers", "envs"):
         shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "-w", str(tmp_path), "--no-deps",
                     "-q"], check=True, capture_output=True, timeout=300)
@@ -36,14 +48,15 @@ def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
     names = set(zipfile.ZipFile(whl).namelist())
     for f in ("envs/testbed.py", "envs/sweep.py", "envs/episode.py", "envs/config.py", "envs/grid.py",
               "envs/plots.py", "envs/rendering.py", "controllers/evaluation.py", "controllers/baselines.py",
-              "controllers/certificate.py", "models/io.py", "models/mjcf/two_link.xml"):
-        assert f in names, f
-    assert not any(n.startswith(("scripts/", "tests/")) for n in names)
+              "controllers/certificate.py", "models/io.py", "models/mjcf/two_link.xml", "__init__.py"):
+        assert "tsfuzzy/" + f in names, f
+    assert all(n.startswith(("tsfuzzy/", "tsfuzzy_testbed-")) for n in names), sorted(names)[:5]
     site = tmp_path / "site"
     with zipfile.ZipFile(whl) as z:
         z.extractall(site)
-    code = ("import envs, controllers; from envs import rollout, sweep, run_episode; "
-            "assert envs.__file__.startswith(%r), envs.__file__; print('ok')" % str(site))
+    code = ("import tsfuzzy as ts; from tsfuzzy import envs, controllers; from tsfuzzy.envs import rollout, sweep, "
+            "run_episode; assert envs.__file__.startswith(%r), envs.__file__; ts.get_model('two_link_9rule'); "
+            "ts.make_env('TSFuzzy/TwoLink-v0').close(); print('ok')" % str(site))
     out = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(site)!r}); {code}"],
                          capture_output=True, text=True, timeout=120, cwd=str(tmp_path))
     assert out.stdout.strip() == "ok", out.stderr

@@ -47,7 +47,7 @@ def scratch(tmp_path, monkeypatch):
 
 
 def test_readme_has_an_architecture_section_with_a_runnable_example(scratch):
-    code = next(c for c, _ in _blocks() if "from envs import" in c and "sweep(" in c)
+    code = next(c for c, _ in _blocks() if "from tsfuzzy.envs import" in c and "sweep(" in c)
     ns: dict = {}
     _exec(code, "", ns, scratch)
     assert ns["res"]["metrics"]["converged"] and (scratch / "runs/readme_sweep/results.csv").exists()

@@ -83,7 +83,7 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
         for ours, theirs in zip(getattr(R.ch4, k), _const(seed, k, "_ch4_data"), strict=True):
             np.testing.assert_array_equal(ours, theirs)
     # Ch. 5: the items read the printed numbers from models.printed, as the seed tests do (one copy)
-    from models.printed import thesis_5_3_3, thesis_5_7_1
+    from tsfuzzy.models.printed import thesis_5_3_3, thesis_5_7_1
     assert R.ch5.X_PRINTED is thesis_5_3_3.X_PRINTED and R.ch5.printed_gains is thesis_5_3_3.printed_gains
     assert seed["test_thesis_ch5"].X_PRINTED is thesis_5_3_3.X_PRINTED
     assert R.ch5.X571_PRINTED is thesis_5_7_1.X_PRINTED and R.ch5._per_rule is thesis_5_7_1.per_rule

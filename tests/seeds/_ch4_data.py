@@ -36,27 +36,27 @@ P42 = (sym([[791.26], [2.5845, 0.9442], [-0.4872, 0.0088, 0.3973], [1.7213, 0.00
 # --------------------------------------------------------------------------- shared designs
 @functools.cache
 def pendulum():
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
     return get_model("pendulum_2rule")
 
 
 @functools.cache
 def lee4(d1_factor: str = "exact"):
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
     return get_model("lee4_4rule", d1_factor=d1_factor)
 
 
 @functools.cache
 def pendulum_fixed_min():
     """Thm 4.6 min rho^2 on the full box, a1 = 0.001, a2 = 10 (Sec. 4.5.2)."""
-    from controllers.lmi import hinf_tracking
+    from tsfuzzy.controllers.lmi import hinf_tracking
     return hinf_tracking(pendulum(), AR_482, Q_452, Dr=DR_482, gain_limits=(0.001, 10.0))
 
 
 @functools.cache
 def lee4_fixed_min(d1_factor: str = "exact"):
     """Thm 4.4 min gamma^2 on the full box, a1 = 0.001, a2 = 100 (Sec. 4.5.1)."""
-    from controllers.lmi import hinf_stabilize
+    from tsfuzzy.controllers.lmi import hinf_stabilize
     return hinf_stabilize(lee4(d1_factor), 1.0, gain_limits=(0.001, 100.0))
 
 

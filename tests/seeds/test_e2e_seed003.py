@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.baselines import regulation_policy
-from envs.config import EpisodeConfig
+from tsfuzzy.controllers.baselines import regulation_policy
+from tsfuzzy.envs.config import EpisodeConfig
 
 #: seed 003 eq. (23): the one-rule "robust" gain of Sun et al. 2007, u = K x
 SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],

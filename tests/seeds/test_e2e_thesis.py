@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from envs.config import EpisodeConfig
+from tsfuzzy.envs.config import EpisodeConfig
 
 UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from controllers.lmi import delay_hinf_tracking, guaranteed_cost_tracking, hinf_stabilize, hinf_tracking
-from controllers.lmi import reference_energy
-from controllers.lmi.core import InfeasibleDesign, LMIProblem, assemble, he
-from controllers.lmi.relax import add_double_sum
-from models.library import get_model
+from tsfuzzy.controllers.lmi import delay_hinf_tracking, guaranteed_cost_tracking, hinf_stabilize, hinf_tracking
+from tsfuzzy.controllers.lmi import reference_energy
+from tsfuzzy.controllers.lmi.core import InfeasibleDesign, LMIProblem, assemble, he
+from tsfuzzy.controllers.lmi.relax import add_double_sum
+from tsfuzzy.models.library import get_model
 
 from . import _lmi_seed_data as S
 

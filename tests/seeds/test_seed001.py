@@ -26,12 +26,12 @@ import math
 import numpy as np
 import pytest
 
-from controllers.lmi import InfeasibleDesign, NotVerified, analyze_quadratic
-from controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
-from controllers.observer_policy import partial_state_policy
-from controllers.pdc import PDCPolicy
-from models.library import get_model
-from models.plants.flexjoint import FlexJointParams, dynamics, ts_matrices
+from tsfuzzy.controllers.lmi import InfeasibleDesign, NotVerified, analyze_quadratic
+from tsfuzzy.controllers.lmi.homotopy import full_state_min_trace, partial_state_homotopy
+from tsfuzzy.controllers.observer_policy import partial_state_policy
+from tsfuzzy.controllers.pdc import PDCPolicy
+from tsfuzzy.models.library import get_model
+from tsfuzzy.models.plants.flexjoint import FlexJointParams, dynamics, ts_matrices
 
 K1_PRINTED = np.array([2.4222, 2.287])
 K2_PRINTED = np.array([24.7666, 2.548])
@@ -137,7 +137,7 @@ def test_printed_digits_are_not_a_common_P_certificate_but_a_lost_leading_1_is(m
 
 @pytest.fixture(scope="module")
 def mujoco_runs(designs):
-    from envs import make_env
+    from tsfuzzy.envs import make_env
     fs, d = designs
     out = {}
     for name, pol in (("full", PDCPolicy.from_design(fs)), ("partial", partial_state_policy(d))):
@@ -187,7 +187,7 @@ def test_design_cli_partial_state(run_cli, tmp_path):
     r = run_cli("design.py", "flexjoint_2rule", "partial-state", "--measured", "0,1", "--solver", "CLARABEL",
                 "--out", out)
     assert r.returncode == 0, r.stderr
-    from controllers.lmi import DesignResult
+    from tsfuzzy.controllers.lmi import DesignResult
     d = DesignResult.load(out)
     assert d.method == "partial-state" and np.all(d.gains["K"][:, :, 2:] == 0)
     r = run_cli("design.py", "flexjoint_2rule", "partial-state", "--measured", "1", "--N-max", "16",

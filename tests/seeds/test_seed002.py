@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from models.plants.nerve_hh import (NerveHH, NerveHHParams, approximation_bound, grid, ionic_current, laplacian,
+from tsfuzzy.models.plants.nerve_hh import (NerveHH, NerveHHParams, approximation_bound, grid, ionic_current, laplacian,
                                     patch_influence, point_sampling, secant_models, spatial_model,
                                     truncation_check)
 
@@ -86,14 +86,14 @@ def test_influence_functions():
 
 @pytest.fixture(scope="module")
 def small_design():
-    from controllers.lmi.observer import observer_hinf_tracking
+    from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking
     sm = spatial_model(NerveHHParams(n_grid=4), A_local=[-0.8089, -2.6473])
     sm.sigma = 1.67e-2
     return sm, observer_hinf_tracking(sm, iterations=1, k0=20.0, gain_bound=200.0)
 
 
 def test_observer_tracking_design_certifies_27_at_every_membership(small_design):
-    from controllers.lmi.observer import tracking_condition
+    from tsfuzzy.controllers.lmi.observer import tracking_condition
     sm, d = small_design
     rho = [h["rho"] for h in d["history"]]
     assert all(b <= a * (1 + 1e-6) for a, b in zip(rho, rho[1:]))        # alternation never loses
@@ -115,7 +115,7 @@ def test_observer_tracking_design_certifies_27_at_every_membership(small_design)
 def test_env_observation_is_sensors_plus_noise_and_state_is_in_info():
     import gymnasium as gym
 
-    import envs  # noqa: F401
+    from tsfuzzy import envs  # noqa: F401
     env = gym.make("TSFuzzy/NerveHH-v0", render_mode="rgb_array").unwrapped
     obs, info = env.reset(seed=0)
     assert obs.shape == (4 + 10,) and env.obs_slices["z"] == slice(0, 4)
@@ -138,8 +138,8 @@ def test_observer_based_loop_on_the_env(small_design):
     the fuzzy observer (18) converges and the loop stays in the domain."""
     import gymnasium as gym
 
-    import envs  # noqa: F401
-    from controllers.observer_policy import SpatialObserverPolicy
+    from tsfuzzy import envs  # noqa: F401
+    from tsfuzzy.controllers.observer_policy import SpatialObserverPolicy
     sm, d = small_design
     env = gym.make("TSFuzzy/NerveHH-v0", params={"n_grid": 4, "u_max": 1e7}, control_dt=0.01,
                    noise_signal=lambda t: 0.0, disturbance=None, t_final=12.0).unwrapped
@@ -163,7 +163,7 @@ def test_observer_based_loop_on_the_env(small_design):
 def test_state_delay_terms_of_eq_27_are_certified():
     """The fibre has no delayed term; with A_tau,i = (-0.2, -0.4) and sigma_tau = 0.01 the design
     adds the Lyapunov-Krasovskii Q of eq. (26) and the check of (27) with its delay blocks holds."""
-    from controllers.lmi.observer import observer_hinf_tracking, tracking_condition
+    from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking, tracking_condition
     sm = spatial_model(NerveHHParams(n_grid=3), A_local=[-0.8089, -2.6473])
     sm.sigma, sm.A_delay, sm.sigma_tau = 1.67e-2, np.array([-0.2, -0.4]), 0.01
     d = observer_hinf_tracking(sm, iterations=0, k0=20.0, gain_bound=200.0)
@@ -190,7 +190,7 @@ def _printed(n=10):
 
 
 def test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27():
-    from controllers.lmi.spatial_tracking import tracking_lower_bound
+    from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
     sm = _printed()                                    # N = 10, dx = 0.1111 as printed, R_1 = R_2 = 1
     b = tracking_lower_bound(sm, weight="dx", omegas=_OM)          # R_1 = diag(dx R_1) as in (23)
     assert b["bound"] == pytest.approx(0.088568, rel=1e-4)
@@ -222,7 +222,7 @@ def test_lower_bound_holds_for_concrete_gains_and_the_alternating_design(small_d
     """Independent check of the bound: the frozen closed loop of (22) with any stabilizing gains has
     ||R (jw - A)^-1 [I, B_v]|| >= the bound at the same w and vertex; and the alternating design's
     certified rho (R_1 = R_2 = 1, sqrt(dx) weights) exceeds both."""
-    from controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
+    from tsfuzzy.controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
     sm = _printed()
     rng = np.random.default_rng(11)
     for k0 in (0.0, 5.0, 50.0, 500.0):
@@ -241,7 +241,7 @@ def test_lower_bound_holds_for_concrete_gains_and_the_alternating_design(small_d
 
 
 def test_lower_bound_rejects_bad_input():
-    from controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
+    from tsfuzzy.controllers.lmi.spatial_tracking import frozen_hinf_gain, tracking_lower_bound
     sm = _printed(4)
     with pytest.raises(ValueError, match="weight must be"):
         tracking_lower_bound(sm, weight="dx2")
@@ -261,7 +261,7 @@ def test_lower_bound_rejects_bad_input():
 # ---- Theorem 5, LMI (36): controllers.lmi.spatial_tracking.theorem5_lmi ----
 def _lifted(sm, K, G, P11, P12, P33, rng, w3_diagonal_only=False):
     """Lifted (11)/(22) matrices of Lemma 3 (Appendix B) with a random relaxation Xi, and P-bar."""
-    from controllers.lmi.spatial_tracking import _bmat, _null_relaxation
+    from tsfuzzy.controllers.lmi.spatial_tracking import _bmat, _null_relaxation
     N = sm.N
     a, I, Z = sm.A_local, np.eye(N), np.zeros((N, N))
     pairs = [(0, 0), (0, 1), (1, 0), (1, 1)]
@@ -292,7 +292,7 @@ def test_lemma3_lifting_and_why_the_identity_form_of_31_and_36_is_infeasible():
     subspace {u_0 = 0, sum_k u_k = 0} (dimension (M^2 - 1) 3N) the quadratic form of Pi_11 in (31)
     is exactly 0 for any P, K_i, G_i, Xi -- so (31) < 0, and (36) which implies it, is infeasible for
     M >= 2 when Xi satisfies Lemma 3's identity M' Xi M = 0."""
-    from controllers.lmi.observer import tracking_condition  # noqa: F401  (same eq. (22) source)
+    from tsfuzzy.controllers.lmi.observer import tracking_condition  # noqa: F401  (same eq. (22) source)
     sm = _printed(4)
     N = sm.N
     rng = np.random.default_rng(2)
@@ -339,9 +339,9 @@ def test_theorem5_printed_form_is_feasible_on_a_coarse_grid_and_certifies_27():
     model, N = 3, varsigma = 3: feasible; the gains satisfy (27) at random memberships (checked with
     observer.tracking_condition, eq. (22) built directly); rho above the lower bound; the identity
     form is infeasible (certificate)."""
-    from controllers.lmi.core import InfeasibleDesign
-    from controllers.lmi.observer import tracking_condition
-    from controllers.lmi.spatial_tracking import theorem5_lmi, tracking_lower_bound
+    from tsfuzzy.controllers.lmi.core import InfeasibleDesign
+    from tsfuzzy.controllers.lmi.observer import tracking_condition
+    from tsfuzzy.controllers.lmi.spatial_tracking import theorem5_lmi, tracking_lower_bound
     sm = _printed(3)
     d = theorem5_lmi(sm, varsigma=3.0, lemma3="printed")
     assert d["rho"] == pytest.approx(42.47, rel=2e-2)

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from models.fuzzy import RuleBase
-from models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
-from models.interval import bounds, bounds_bb, cos, sin
-from models.library import buck_2rule, cartpole_5rule, tora_4rule
+from tsfuzzy.models.fuzzy import RuleBase
+from tsfuzzy.models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
+from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
+from tsfuzzy.models.library import buck_2rule, cartpole_5rule, tora_4rule
 
 PI = math.pi
 
@@ -120,7 +120,7 @@ def cartpole_data():
 
 
 def test_cartpole_bounds_enclose_family(cartpole_data):
-    from models.interval import sampled_range
+    from tsfuzzy.models.interval import sampled_range
     G, lo, hi, _ = cartpole_data
     s_lo, s_hi = sampled_range(g248, G.T, [(2.0, 3.0), (8.0, 10.0)], points=9)
     # branch and bound: encloses the sampled family and is within its 1e-6 certificate of it
@@ -226,7 +226,7 @@ def test_tables_2_3_2_4_affine(cartpole_data):
     # some samples), and our model, which does, has a smaller objective (2.18).
     assert np.allclose(sk.theta_hi[:2, 3], U[:2, 0], rtol=0.04)
     assert np.allclose(sk.theta_lo[:2, 3], -U[:2, 0], rtol=0.04)
-    from models.identify.lp import regressors
+    from tsfuzzy.models.identify.lp import regressors
     Xr = regressors(G, affine=True)
     printed_hi = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], U[:, 0]].T)
     printed_lo = np.einsum("jr,jr->j", mu, Xr @ np.c_[U[:, 1:], -U[:, 0]].T)
@@ -300,7 +300,7 @@ def test_table_2_5_tora():
     assert np.allclose(A[:, 0], [[0, 1, 0, 0]] * 4, atol=1e-8) and np.allclose(A[:, 2], [[0, 0, 0, 1]] * 4, atol=1e-8)
     assert np.allclose(A[:, 1, 0], -1, atol=1e-8)
     # every sample inside the interval model (training coverage by construction of (2.17))
-    from models.identify.mujoco import validate_coverage
+    from tsfuzzy.models.identify.mujoco import validate_coverage
     assert validate_coverage(model, G[:, :4], G[:, 4:], F, F, tol=1e-7)["coverage"] == 1.0
 
 
@@ -310,7 +310,7 @@ def test_identified_cartpole_feeds_theorem_2_1(cartpole_data):
     largest PDC gain agrees within 3 % with the same theorem on the printed Table 2.1 model
     (measured 0.8 %), every gain within 10 % (measured 6.6 %; the other rules' gains are not
     pinned by the min-max objective)."""
-    from controllers.lmi import robust_stabilize
+    from tsfuzzy.controllers.lmi import robust_stabilize
     G, lo, hi, _ = cartpole_data
     printed = cartpole_5rule()
     model = identify_ts("cartpole_identified", printed.rule_base, G[:, :2], G[:, 2:], np.c_[G[:, 1], lo],

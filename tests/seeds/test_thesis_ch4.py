@@ -24,8 +24,8 @@ Lyapunov function can beat):
 import numpy as np
 import pytest
 
-from controllers.lmi.parametric import PLFLevelCheck, check_plf, plf_analysis, plf_system
-from models.library import get_model
+from tsfuzzy.controllers.lmi.parametric import PLFLevelCheck, check_plf, plf_analysis, plf_system
+from tsfuzzy.models.library import get_model
 
 try:
     from . import _ch4_data as D
@@ -127,7 +127,7 @@ def _run_regulation(env, model, K, clip):
 def test_fig_4_4_scenario_runs_the_printed_gains():
     """Scenario lee4/thesis_4.5.1_x0 (Figs. 4.4-4.5): no longer ends at 14-25 ms (actuator limit
     lifted to 1000, domain widened; see envs/presets.py)."""
-    import envs
+    from tsfuzzy import envs
     m = get_model("lee4_4rule")
     clip = ([-0.8, -1e9, -0.6, -1e9], [0.8, 1e9, 0.6, 1e9])   # memberships hold their edge values outside
     env = envs.make_env("TSFuzzy/Lee4-v0", scenario="thesis_4.5.1_x0", control_dt=1e-3, t_final=3.0)
@@ -146,7 +146,7 @@ def test_fig_4_4_scenario_runs_the_printed_gains():
 def test_fig_4_9_pendulum_printed_plf_gains_track_on_mujoco():
     """cartpole/thesis_4.5.2 with Table 4.2's PLF gains at the 1 ms step (the fixed-LF gains need
     <= 0.27 ms by controllers.stepsize and track at 0.2 ms)."""
-    import envs
+    from tsfuzzy import envs
     m = get_model("pendulum_2rule")
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=5.0)
     obs, _ = env.reset(seed=0)

@@ -36,8 +36,8 @@ _spec.loader.exec_module(ch4)
 def designs():
     """Our designs at 0.1 and 0.5 and the printed fixed-LF gains with their Thm 4.5 certificate at 0.1
     (the printed PLF gains certify only 0.496: tests/seeds/test_thesis_ch4.py)."""
-    from controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_hinf, plf_system
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     out = {}
     for g in (0.1, 0.5):
@@ -78,7 +78,7 @@ def test_fig_4_2_3_l2_ratio_below_the_design_level(designs, key, gamma2, factor)
 def test_fig_4_4_5_nonzero_start(designs, key, u0, umax):
     """x(0) = [0.8, 0.1, -0.1, -0.5] with the square waves (scenario thesis_4.5.1_x0_w), 3 s."""
     K, P0, Pl, _ = designs[key]
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
     x0 = np.array([0.8, 0.1, -0.1, -0.5])
     assert float(m.memberships(x0) @ K[:, 0, :] @ x0) == pytest.approx(u0, abs=0.2)   # Fig. 4.5 inset: ~ -300

@@ -27,9 +27,9 @@ _spec.loader.exec_module(ch4)
 
 
 def test_rho2_0_01_is_refused_with_the_ilmi_history():
-    from controllers.lmi.parametric import plf_hinf_tracking
-    from controllers.lmi.parametric.ilmi import ILMIFailed
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf_tracking
+    from tsfuzzy.controllers.lmi.parametric.ilmi import ILMIFailed
+    from tsfuzzy.models.library import get_model
     with pytest.raises(ILMIFailed, match="did not converge in 20 iterations") as exc:
         plf_hinf_tracking(get_model("pendulum_2rule"), ch4.AR_482, 100 * np.eye(2), Dr=ch4.DR_482, rho2=0.01,
                           gain_limits=(0.001, 10.0), n_samples=20)
@@ -59,6 +59,6 @@ def test_figs_4_6_8_our_plf_design_on_mujoco(rho2, factor):
     # kN, the peak is at t = 0: |K1_1 e(0)| (ours 14.7-36.3); Fig. 4.8's axis (-0.2 to 0.6) cannot hold
     # u(0) of the printed Table 4.2 PLF gains either (10.139 * pi/3 = 10.6), so it shows no t = 0 peak
     x0 = np.array([np.pi / 3, 0.0])
-    from models.library import get_model
+    from tsfuzzy.models.library import get_model
     u0 = abs(float(get_model("pendulum_2rule").memberships(x0) @ g["K"][:, 0, :2] @ x0))
     assert r["max_abs_u"] == pytest.approx(u0, rel=0.02)

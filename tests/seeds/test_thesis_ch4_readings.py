@@ -32,9 +32,9 @@ the printed ordering PLF < fixed cannot be obtained.
 import numpy as np
 import pytest
 
-from controllers.lmi import hinf_stabilize, hinf_tracking
-from controllers.lmi.parametric import PLFLevelCheck, plf_system, shrunk_model
-from controllers.lmi.parametric.level import ilmi_level_probe, step3_lower_bound
+from tsfuzzy.controllers.lmi import hinf_stabilize, hinf_tracking
+from tsfuzzy.controllers.lmi.parametric import PLFLevelCheck, plf_system, shrunk_model
+from tsfuzzy.controllers.lmi.parametric.level import ilmi_level_probe, step3_lower_bound
 
 from . import _ch4_data as D
 
@@ -130,9 +130,9 @@ def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
     rate) is infeasible, Algorithm 4.1 with Thm 4.3 passes (Step 3 first feasible at factor 0.85).
     The full 11 x 11 map (scripts/thesis_ch4.py --parts map --full-map): PLF 25/121 points,
     constant LF 9/121, every constant-LF point also PLF-feasible (16 PLF-only, 0 fixed-only)."""
-    from controllers.lmi import InfeasibleDesign, robust_stabilize
-    from controllers.lmi.parametric import plf_stabilize
-    from models.library import get_model
+    from tsfuzzy.controllers.lmi import InfeasibleDesign, robust_stabilize
+    from tsfuzzy.controllers.lmi.parametric import plf_stabilize
+    from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule", ad1=1.6, ad2=1.2)
     with pytest.raises(InfeasibleDesign, match="Theorem 4.1"):
         robust_stabilize(m)

@@ -16,8 +16,8 @@ import itertools
 import numpy as np
 import pytest
 
-from controllers.lmi import hinf_tracking
-from controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
+from tsfuzzy.controllers.lmi import hinf_tracking
+from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
 
 try:
     from . import _ch4_data as D
@@ -40,7 +40,7 @@ def _gains_at(factor):
 
 
 def _run(K, t_final):
-    import envs
+    from tsfuzzy import envs
     m = D.pendulum()
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", control_dt=1e-3, t_final=t_final)
     obs, _ = env.reset(seed=0)

@@ -14,9 +14,9 @@ models.descriptor.descriptor_1dof.
 import numpy as np
 import pytest
 
-from controllers.lmi.descriptor import DescriptorDesign, check_descriptor_lmis, descriptor_control
-from models.descriptor import descriptor_1dof, simulate
-from models.printed.thesis_5_3_3 import AR, DR, X_PRINTED, printed_gains
+from tsfuzzy.controllers.lmi.descriptor import DescriptorDesign, check_descriptor_lmis, descriptor_control
+from tsfuzzy.models.descriptor import descriptor_1dof, simulate
+from tsfuzzy.models.printed.thesis_5_3_3 import AR, DR, X_PRINTED, printed_gains
 
 def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
     K1, K2 = printed_gains()
@@ -51,7 +51,7 @@ def test_fig_5_1_printed_gains_track_short_horizon():
 
 
 def test_two_link_descriptor_model_tables_5_1_to_5_4():
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     assert m.n_rules == m.n_e_rules == 9
     # Table 5.2 is symmetric in i <-> 10 - i, rule 5 is the centre (x1 = x3 = 0)
@@ -70,7 +70,7 @@ def test_table_5_4_delta_E_makes_E_singular():
     2 - 1.592^2 = -0.53 < 0: E + dE passes through a singular matrix inside the uncertainty set, so
     no robust certificate with the exact dE term exists: every robust descriptor theorem refuses it
     (ValueError, test_thesis_ch5_uncertain.py); the designs and checks here use dA only)."""
-    from models.descriptor import two_link_descriptor_9rule
+    from tsfuzzy.models.descriptor import two_link_descriptor_9rule
     m = two_link_descriptor_9rule()
     Ev = m.E[4][np.ix_([1, 3], [1, 3])]
     dE = m.plant.meta["dE_bounds"][4]

@@ -23,11 +23,11 @@ tests/seeds/test_thesis_ch5.py), with D_r on the velocity rows (r = [0, 7 sin t,
 import numpy as np
 import pytest
 
-from controllers.lmi.descriptor import (check_descriptor_robust, descriptor_fastest_mode, descriptor_fixed_analysis,
+from tsfuzzy.controllers.lmi.descriptor import (check_descriptor_robust, descriptor_fastest_mode, descriptor_fixed_analysis,
                                         descriptor_hinf_tracking, descriptor_plf_analysis, descriptor_robust_fixed)
-from controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
-from controllers.stepsize import required_step
-from models.descriptor import two_link_descriptor_9rule, two_link_descriptor_dE
+from tsfuzzy.controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
+from tsfuzzy.controllers.stepsize import required_step
+from tsfuzzy.models.descriptor import two_link_descriptor_9rule, two_link_descriptor_dE
 
 from ._thesis_ch5_printed import FLF_K1, PLF_K1, PLF_K2, X_PRINTED, per_rule
 
@@ -95,9 +95,9 @@ def test_table_5_4_dE_refused_by_the_robust_theorems(model):
 
 
 def test_singular_E_and_empty_boxes_refused():
-    from models.descriptor import DescriptorModel, descriptor_1dof, descriptor_1dof_uncertain
-    from models.fuzzy import Premise, RuleBase, SectorWeight
-    from models.uncertainty import Parametric
+    from tsfuzzy.models.descriptor import DescriptorModel, descriptor_1dof, descriptor_1dof_uncertain
+    from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
+    from tsfuzzy.models.uncertainty import Parametric
     p = descriptor_1dof().plant
     erb = RuleBase((Premise("c", 0, {"e1": SectorWeight(-1.0, 1.0), "e2": SectorWeight(-1.0, 1.0, complement=True)},
                             transform="cos"),), rules=({"c": "e1"}, {"c": "e2"}))

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from models.descriptor import DescriptorModel
+from tsfuzzy.models.descriptor import DescriptorModel
 
 from .parametric import descriptor_plf_analysis
 from .uncertain import descriptor_robust_fixed

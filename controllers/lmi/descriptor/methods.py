@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.descriptor import DescriptorModel
+from tsfuzzy.models.descriptor import DescriptorModel
 
 from ..result import DesignResult
 from .ilmi import descriptor_ilmi

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.descriptor import DescriptorModel
+from tsfuzzy.models.descriptor import DescriptorModel
 
 from ..blocks import hurwitz, psd_sqrt, weight
 from ..core import LMIProblem, assemble, he

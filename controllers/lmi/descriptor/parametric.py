@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.descriptor import DescriptorModel
+from tsfuzzy.models.descriptor import DescriptorModel
 
 from ..core import LMIProblem, assemble
 from .uncertain import X_at, _add, _times_X, check_descriptor_robust, combine, eps_vars, phi_parts, setup, xvars

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.library import parametric_to_norm_bounded
-from models.ts_model import TSModel
-from models.uncertainty import NormBounded, Parametric
+from tsfuzzy.models.library import parametric_to_norm_bounded
+from tsfuzzy.models.ts_model import TSModel
+from tsfuzzy.models.uncertainty import NormBounded, Parametric
 
 from ..blocks import hurwitz, weight
 from ..core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he

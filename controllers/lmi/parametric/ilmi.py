@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from models.ts_model import TSModel
+from tsfuzzy.models.ts_model import TSModel
 
 from ..core import InfeasibleDesign, LMIError, NotVerified, SolverFailure
 from ..result import DesignResult
