@@ -25,7 +25,7 @@ def _modules_after(code: str) -> set[str]:
 
 def test_pdc_policy_import_does_not_load_cvxpy():
     mods = _modules_after("from tsfuzzy.controllers.pdc import PDCPolicy")
-    assert "cvxpy" not in mods and "controllers" in mods
+    assert "cvxpy" not in mods and "tsfuzzy.controllers.pdc" in mods
 
 
 def test_importing_the_packages_is_lazy():
