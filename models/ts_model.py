@@ -298,13 +298,32 @@ class TSModel:
         mu = np.atleast_2d(self.memberships(x))
         return np.einsum("kr,rij->kij", mu, self.A), np.einsum("kr,rij->kij", mu, self.B)
 
+    def matching_input(self, x_r, xr_dot, mu, *, residual: bool = False):
+        """The model-matching feed-forward along a reference: u_ff = B_mu^+ (x_r' - A_mu x_r - a0_mu).
+
+        With memberships ``mu`` (r,) (evaluated at the plant state), x_r (n,) and its derivative
+        ``xr_dot`` (n,) (for a reference model x_r' = A_r x_r + D_r r: ``A_r @ x_r + D_r @ r``), in
+        the model's coordinates.  Where B_mu spans the residual f = x_r' - A_mu x_r - a0_mu (the
+        matched case: B invertible on the actuated rows, as for the manipulator), the input
+        u = u_ff + v makes the tracking error e = x - x_r obey e' = A_mu e + B_mu v exactly; what
+        B_mu cannot reach, ``(I - B_mu B_mu^+) f``, is returned with ``residual=True`` as
+        ``(u_ff, unmatched)`` and enters the error equation as a disturbance.  With x_r' = 0 it is
+        the input that holds x at x_r, the virtual-desired-state feed-forward of thesis App. A
+        (eq. A.7; :meth:`holding_input`).
+        """
+        mu = np.asarray(mu, dtype=float)
+        x_r = np.asarray(x_r, dtype=float).reshape(-1)
+        f = np.einsum("r,rij,j->i", mu, self.A, x_r) + (0.0 if self.a0 is None else mu @ self.a0)
+        f = np.asarray(xr_dot, dtype=float).reshape(-1) - f
+        B = np.einsum("r,rij->ij", mu, self.B)
+        u = np.linalg.lstsq(B, f, rcond=None)[0]
+        return (u, f - B @ u) if residual else u
+
     def holding_input(self, x_d, mu) -> np.ndarray:
         """u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu): the input that holds x at x_d under memberships ``mu``
-        (r,), the feedforward of thesis Appendix A (eq. A.7; eq. 2.51 for the buck converter)."""
-        mu = np.asarray(mu, dtype=float)
-        x_d = np.asarray(x_d, dtype=float).reshape(-1)
-        f = np.einsum("r,rij,j->i", mu, self.A, x_d) + (0.0 if self.a0 is None else mu @ self.a0)
-        return -np.linalg.lstsq(np.einsum("r,rij->ij", mu, self.B), f, rcond=None)[0]
+        (r,), the feedforward of thesis Appendix A (eq. A.7; eq. 2.51 for the buck converter):
+        :meth:`matching_input` with x_r = x_d and x_r' = 0."""
+        return self.matching_input(x_d, np.zeros(self.n_states), mu)
 
     def rhs(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         """Nominal blended right-hand side sum_i mu_i (A_i x + B_i u + D_i w + a0_i), eq. (1.2).
