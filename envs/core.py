@@ -12,6 +12,8 @@ Conventions
 * Observation: ``[x, extras, x_r]`` -- the seed's state vector, then the simulation's extra
   states (e.g. cart position), then the reference state when a reference model is set.
   ``env.obs_slices`` gives the three slices.  Measurement noise affects ``x, extras`` only.
+  With ``reference_rate=True`` (and a reference model) ``x_r' = A_r x_r + D_r r(t)`` follows x_r
+  (slice ``"xr_dot"``): what a two-degree-of-freedom tracking law needs for its feed-forward.
 * Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
   non-finite action (NaN or +-inf) raises ValueError.
 * Reward: ``-(e' Q e dt + sum_j u_j' R u_j h)``: the guaranteed-cost integrand over the control
@@ -100,7 +102,8 @@ class TSFuzzyEnv(gym.Env):
     def __init__(self, plant: Plant, *, control_dt: float | None = None, physics_dt: float | None = None,
                  t_final: float | None = None, perturbation: Any = None, delay: Any = None, disturbance: Any = None,
                  noise: Any = None, reference: Any = None, Q: Any = None, R: Any = None, domain: Any = None,
-                 x0: Any = None, init_noise: float | None = None, render_mode: str | None = None) -> None:
+                 x0: Any = None, init_noise: float | None = None, render_mode: str | None = None,
+                 reference_rate: bool = False) -> None:
         super().__init__()
         self.plant = plant
         self.n_x, self.n_extra, self.n_u = plant.n_x, plant.n_extra, plant.n_u
@@ -123,6 +126,9 @@ class TSFuzzyEnv(gym.Env):
         self._backend_init()
         self._specs: dict[str, Any] = {}
         self._has_reference = coerce_spec("reference", reference).active
+        self._reference_rate = bool(reference_rate)
+        if self._reference_rate and not self._has_reference:
+            raise ValueError("reference_rate=True observes x_r' and needs a reference model (reference=...)")
         values = dict(zip(SPEC_KINDS, (perturbation, delay, disturbance, noise, reference)))
         self._apply_specs({kind: self._build_spec(kind, v) for kind, v in values.items()})
         self._init_spaces()
@@ -165,13 +171,16 @@ class TSFuzzyEnv(gym.Env):
         self.action_space = spaces.Box(lo, hi, dtype=np.float64)
         self._u_lo, self._u_hi = lo.copy(), hi.copy()
         self._u_lo_l, self._u_hi_l = lo.tolist(), hi.tolist()
-        n_obs = self.n_state + (self.n_x if self._has_reference else 0)
+        n_ref = self.n_state + (self.n_x if self._has_reference else 0)
+        n_obs = n_ref + (self.n_x if self._reference_rate else 0)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
         self.obs_slices = {
             "x": slice(0, self.n_x),
             "extra": slice(self.n_x, self.n_state),
-            "x_r": slice(self.n_state, n_obs) if self._has_reference else slice(n_obs, n_obs),
+            "x_r": slice(self.n_state, n_ref),
         }
+        if self._reference_rate:
+            self.obs_slices["xr_dot"] = slice(n_ref, n_obs)
         self._u_shape = (self.n_u,)
         self._k = 0
         self._kphys = 0
@@ -437,6 +446,8 @@ class TSFuzzyEnv(gym.Env):
             return x.copy()
         if self._noise.std is not None:
             x = self._noise.apply(x, self.np_random)
+        if self._reference_rate:
+            return np.concatenate((x, self._xr, self.reference.rate(self._xr, self._kphys * self.physics_dt)))
         if self._has_reference:
             return np.concatenate((x, self._xr))
         return x

@@ -86,6 +86,10 @@ class ReferenceModel:
         self._k = 0
         return self.x
 
+    def rate(self, x_r: np.ndarray, t: float) -> np.ndarray:
+        """``x_r' = A_r x_r + D_r r(t)`` (what a model-matching feed-forward needs besides x_r)."""
+        return self.A_r @ x_r + self.input(t)
+
     def input(self, t: float) -> np.ndarray:
         """``D_r r(t)``."""
         if self.r is None:

@@ -76,7 +76,8 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._n_obs = e0.observation_space.shape[0]
         self.mass_names = tuple(e0._current) if e0._current else tuple(e0.nominal_values())
         self.info_names = {"masses": self.mass_names}
-        self._custom_obs = type(e0)._observe is not TSFuzzyEnv._observe
+        # the env's own observation per row: a subclass's, or x_r' after x_r (needs each row's time)
+        self._custom_obs = type(e0)._observe is not TSFuzzyEnv._observe or e0._reference_rate
         self._same_domain = [bool(np.array_equal(e._dom_lo, e0._dom_lo) and np.array_equal(e._dom_hi, e0._dom_hi))
                              for e in envs]
         self._dom = (e0._dom_lo, e0._dom_hi)
@@ -112,7 +113,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         e0 = self.envs[0]
         for i, e in enumerate(self.envs[1:], 1):
             for attr in ("n_x", "n_extra", "n_u", "physics_dt", "frame_skip", "max_steps", "_has_reference",
-                         "render_mode"):
+                         "_reference_rate", "render_mode"):
                 if getattr(e, attr) != getattr(e0, attr):
                     raise ValueError(f"env {i}: {attr} = {getattr(e, attr)!r} differs from env 0's "
                                      f"{getattr(e0, attr)!r}; a vector env needs one time grid and one layout")

@@ -257,6 +257,7 @@ class VectorStepping:
             for j, i in enumerate(il):
                 e = envs[i]
                 e._xr = XR[j]
+                e._kphys = int(self._kphys[i])
                 obs_rows[j] = e._observe(Xn[j]) if (finite[j] and problems[j] is None) else self._obs[i]
             return obs_rows
         return np.concatenate((Xn, XR), axis=1) if envs[0]._has_reference else Xn.copy()

@@ -68,3 +68,31 @@ def test_quadratic_input_is_integrated_exactly_and_no_input_is_the_matrix_expone
     np.testing.assert_allclose(x, sl.expm(2.0 * A) @ [0.3, 0.0], rtol=1e-12)
     assert ref.reset()[0] == 0.3 and ref.t == 0.0
     np.testing.assert_allclose(ref.input(1.0), [0.0, 2.0])
+
+
+def test_reference_rate_observation_is_the_reference_models_derivative_in_single_and_vector_envs():
+    """``reference_rate=True`` appends x_r' = A_r x_r + D_r r(t) (eq. 3.54/3.55) after x_r; the
+    vector env's rows equal the single env's (one with a delay, so the per-row path runs)."""
+    import gymnasium as gym
+
+    from tsfuzzy.envs.vector import TSFuzzyVectorEnv
+
+    kw = dict(scenario="thesis_3.5.1", control_dt=0.001, reference_rate=True)
+    env = gym.make("TSFuzzy/TwoLink-v0", **kw)
+    obs, _ = env.reset(seed=0)
+    sl = env.unwrapped.obs_slices
+    assert obs.shape == (12,) and (sl["x_r"], sl["xr_dot"]) == (slice(4, 8), slice(8, 12))
+    Ar = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], dtype=float)
+    got = [obs]
+    for _ in range(5):
+        obs, _, _, _, info = env.step(np.array([1.0, -0.5]))
+        got.append(obs)
+    t = info["t"]
+    np.testing.assert_allclose(obs[8:], Ar @ obs[4:8] + [0, 8 * np.sin(t), 0, 8 * np.cos(t)], rtol=0, atol=1e-12)
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=[{}, {"delay": 0.002}], **kw)
+    O, _ = venv.reset(seed=0)
+    for _ in range(5):
+        O, *_ = venv.step(np.array([[1.0, -0.5]] * 2))
+    np.testing.assert_array_equal(O[0], got[-1])
+    with pytest.raises(ValueError, match="needs a reference model"):
+        gym.make("TSFuzzy/TwoLink-v0", reference_rate=True)
