@@ -17,6 +17,10 @@ kind           bound (recomputed for this run)                  measured
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
 ``stable``     convergence tolerance (ratio)                     late max_i |e_i| / max_i |e_i(0)|
+``funnel``     v(t) = e^(-lam t) V(e(0)) + 1 - e^(-lam t)        max_t V(e(t)) / v(t), V = e'Pe;
+               (two-DOF law under saturation,                    held if <= 1; the measured
+               ``lmi.saturated_tracking``)                       mismatch, feed-forward and the
+                                                                 initial region are hypotheses
 =============  ===============================================  ============================
 
 ``holds`` compares measured with bound (None if nothing could be measured).  ``applies`` says
@@ -48,6 +52,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
+
+from .funnel import check_funnel
 
 __all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate"]
 
@@ -152,10 +158,17 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 
 
+#: what a funnel certificate (two-DOF law under saturation) absorbs into its measured mismatch
+#: delta instead of assuming it away: delay, zero-order hold, saturation, noise, disturbances, masses
+_ABSORBED_BY_MISMATCH = ("funnel",)
+
+
 def hypotheses(design, run: _Run) -> list[str]:
     """The theorem's hypotheses this run broke (empty: the certificate applies)."""
     cond, b, params = run.cond, dict(design.bound or {}), design.params or {}
     kind = b.get("kind", "none")
+    if kind in _ABSORBED_BY_MISMATCH:
+        return _funnel_hypotheses(design, run)
     reasons: list[str] = []
     delay = float(cond.get("delay", 0.0) or 0.0)
     tau_bar = b.get("tau_bar", params.get("tau_bar"))
@@ -172,16 +185,7 @@ def hypotheses(design, run: _Run) -> list[str]:
     if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
         reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
                        "step): the theorem is continuous-time")
-    if step is not None:   # the step must resolve the fastest closed-loop mode (controllers.stepsize)
-        from .stepsize import design_step_requirement
-        try:
-            req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
-        except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
-            req = None
-        if req is not None and float(step) > req["max_step"]:
-            reasons.append(f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
-                           f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "
-                           f"{req['bound']}); a step of at most {req['max_step'] * 1e3:.3g} ms is needed")
+    reasons += _step_hypothesis(design, cond)
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
     w = run.w
@@ -190,6 +194,37 @@ def hypotheses(design, run: _Run) -> list[str]:
         reasons.append("disturbance: the theorem has none")
     if cond.get("mass_issue"):
         reasons.append(str(cond["mass_issue"]))
+    reasons += _common_hypotheses(design, run)
+    return reasons
+
+
+def _step_hypothesis(design, cond: Mapping) -> list[str]:
+    """The physics step must resolve the fastest closed-loop mode (controllers.stepsize)."""
+    step = cond.get("physics_dt")
+    if step is None:
+        return []
+    from .stepsize import design_step_requirement
+    try:
+        req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
+    except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
+        req = None
+    if req is not None and float(step) > req["max_step"]:
+        return [f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
+                f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "
+                f"{req['bound']}); a step of at most {req['max_step'] * 1e3:.3g} ms is needed"]
+    return []
+
+
+def _funnel_hypotheses(design, run: _Run) -> list[str]:
+    """A funnel certificate's hypotheses that are not measured by its check: the physics step,
+    the domain and the reference model (delay, hold, saturation, noise, disturbances and masses
+    are in the measured mismatch, which ``_check_funnel`` compares with the certified bound)."""
+    return _step_hypothesis(design, run.cond) + _common_hypotheses(design, run)
+
+
+def _common_hypotheses(design, run: _Run) -> list[str]:
+    """The domain and the reference model: hypotheses of every kind."""
+    reasons, params = [], design.params or {}
     exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
     if exit_msg:
         reasons.append(exit_msg)
@@ -303,7 +338,7 @@ def _check_stable(design, run: _Run) -> dict[str, Any]:
 #: certificate kind -> check(design, run) -> {bound, measured, holds, details}
 CHECKS: dict[str, Callable[[Any, _Run], dict]] = {
     "J0": _check_j0, "sum_J0": _check_j0, "gamma2": _check_ratio, "rho2": _check_ratio,
-    "decay_rate": _check_decay, "stable": _check_stable,
+    "decay_rate": _check_decay, "stable": _check_stable, "funnel": check_funnel,
 }
 CERTIFICATE_KINDS = (*CHECKS, "none")
 

@@ -149,10 +149,15 @@ class DesignSource:
     kind = "design"
 
     def defaults(self, n_x: int) -> dict[str, Any]:
+        """The design's x(0) (where it has one); a two-DOF law also asks to observe x_r'
+        (``reference_rate``, used only where the run has a reference model)."""
+        out: dict[str, Any] = {}
         x0 = self.design.params.get("x0")
         if x0 is not None and np.asarray(x0).size == n_x:
-            return {"x0": [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]}
-        return {}
+            out["x0"] = [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]
+        if self.design.law == "two_dof":
+            out["reference_rate"] = True
+        return out
 
     def cost_weights(self, n_x: int, n_u: int):
         Q, R = self.design.params.get("Q"), self.design.params.get("R")
@@ -174,12 +179,34 @@ class DesignSource:
             pol = PDCPolicy.from_design(d, state_index=xi)
             if ri:
                 desc["note"] = "regulation law u = sum mu_i K_i x ignores the reference"
+        elif d.law == "two_dof":
+            pol = self._two_dof_policy(env, xi, ri, desc)
         elif ri is None:
             pol = PDCPolicy(d.model.rule_base, "regulation", K=d.gains["K1"], state_index=xi)
             desc["note"] = "no reference model: x_r = 0, u = sum mu_i K1_i x"
         else:
             pol = PDCPolicy.from_design(d, state_index=xi, reference_index=ri)
         return pol, desc
+
+    def _two_dof_policy(self, env, xi, ri, desc):
+        """u = sat(sum mu_j K_j e + u_ff): x_r and x_r' from the observation; without a reference
+        model x_r = x_r' = 0 and the law is u = sat(sum mu_j K_j x) (the model has no a0 then)."""
+        from .pdc import PDCPolicy
+
+        d, u = self.design, env.unwrapped
+        if ri is None:
+            if d.model.a0 is not None:
+                raise ValueError(f"{self.label}: a two-DOF design of a model with affine terms needs a reference "
+                                 "model (its feed-forward holds x_r)")
+            umax = np.asarray(d.bound["u_max"], dtype=float)
+            desc["note"] = "no reference model: x_r = 0, u = sat(sum mu_i K_i x)"
+            return PDCPolicy(d.model.rule_base, "regulation", K=d.gains["K"], state_index=xi,
+                             saturation=(-umax, umax))
+        sl = u.obs_slices.get("xr_dot")
+        if sl is None:
+            raise ValueError(f"{self.label}: a two-DOF design's feed-forward needs x_r' in the observation: make "
+                             "the env with reference_rate=True")
+        return PDCPolicy.from_design(d, state_index=xi, reference_index=ri, rate_index=list(range(sl.start, sl.stop)))
 
     def step_requirement(self, integrator: str = "semi_implicit_euler") -> dict[str, Any] | None:
         """``{"max_step", "lambda_max", "bound", "rules", ...}``: the largest physics step with

@@ -6,6 +6,9 @@ plant state x):
 * regulation   u = sum_i mu_i K_i x                          (thesis eq. 2.45)
 * tracking_x   u = sum_i mu_i (K1_i x + K2_i x_r)            (eq. 3.10; seed 003 eq. 7)
 * tracking_e   u = sum_i mu_i (K1_i e + K2_i x_r), e = x - x_r  (eq. 4.52)
+* two_dof      u = sat(sum_i mu_i K_i e + u_ff), u_ff = B_mu^+ (x_r' - A_mu x_r - a0_mu)
+               (the model-matching feed-forward of ``TSModel.matching_input``; x_r' observed after x_r,
+               envs' ``reference_rate=True``; ``controllers.lmi.saturated_tracking``)
 
 Operating point.  A model identified about an equilibrium (``TSModel.x_eq``, ``u_eq``, e.g.
 ``models.identify.linearize``) is in deviations; its policy then computes the law above on
@@ -47,9 +50,11 @@ class PDCPolicy:
     Parameters
     ----------
     rule_base : the T-S model's rule base (premises read the plant state x).
-    law : "regulation", "tracking_x" or "tracking_e".
-    K : (r, m, n) gains for regulation; K1 (r, m, n) and K2 (r, m, n) for tracking.
+    law : "regulation", "tracking_x", "tracking_e" or "two_dof".
+    K : (r, m, n) gains for regulation and two_dof (on e); K1 (r, m, n) and K2 (r, m, n) for tracking.
     state_index, reference_index : positions of x and x_r in the observation.
+    model : the T-S model whose feed-forward a two_dof law adds (``TSModel.matching_input``).
+    rate_index : positions of x_r' in the observation (two_dof; default the n entries after x_r).
     feedforward : optional callable obs -> (m,) added to the feedback.
     saturation : optional (low, high) bounds (scalars or (m,) arrays) applied last.
     x_eq, u_eq : optional operating point: the law acts on x - x_eq (x_r - x_eq) and adds u_eq.
@@ -58,22 +63,40 @@ class PDCPolicy:
     def __init__(self, rule_base: RuleBase, law: str, *, K=None, K1=None, K2=None,
                  state_index: Sequence[int] | None = None, reference_index: Sequence[int] | None = None,
                  feedforward: Callable[[np.ndarray], np.ndarray] | None = None, saturation=None,
-                 x_eq=None, u_eq=None):
-        if law not in ("regulation", "tracking_x", "tracking_e"):
+                 x_eq=None, u_eq=None, model=None, rate_index: Sequence[int] | None = None):
+        if law not in ("regulation", "tracking_x", "tracking_e", "two_dof"):
             raise ValueError(f"unknown control law {law!r}")
-        G, (r, m, n) = _stacked_gains(law, K, K1, K2)
+        self._ff_model = None
+        if law == "two_dof":          # e-feedback K e = K x - K x_r, plus the model-matching feed-forward
+            if model is None:
+                raise ValueError("a two_dof policy needs the T-S model of its feed-forward (model=...)")
+            if K is None:
+                raise ValueError("a two_dof policy needs gains K")
+            K = np.asarray(K, dtype=float)
+            G, (r, m, n) = _stacked_gains("tracking_e", None, K, np.zeros_like(K))
+            self._ff_model = model
+        else:
+            G, (r, m, n) = _stacked_gains(law, K, K1, K2)
         if r != rule_base.n_rules:
             raise ValueError(f"gains are for {r} rules, the rule base has {rule_base.n_rules}")
         if not np.all(np.isfinite(G)):
             raise ValueError("gains have non-finite entries")
         sidx, idx = _observation_index(law, n, state_index, reference_index)
+        if law == "two_dof":
+            ridx = list(range(idx[-1] + 1, idx[-1] + 1 + n)) if rate_index is None else [int(i) for i in rate_index]
+            if len(ridx) != n:
+                raise ValueError(f"rate_index must list {n} observation entries, got {len(ridx)}")
+            self._rate_index = np.array(ridx, dtype=np.intp)
         if rule_base.max_state_index >= n:
             raise ValueError(f"the rule base reads state {rule_base.max_state_index}, the gains have n={n}")
         self.rule_base, self.law = rule_base, law
         self.n_rules, self.n_inputs, self.n_states = r, m, n
         self.obs_index = np.array(idx, dtype=np.intp)
         self._contiguous = idx == list(range(len(idx)))
+        self._nz = len(idx)                        # the law's z = x or (x, x_r)
         self._min_obs = max(idx) + 1
+        if law == "two_dof":
+            self._min_obs = max(self._min_obs, int(self._rate_index.max()) + 1)
         self._G = np.ascontiguousarray(G.reshape(r * m, -1))          # stacked (r m, nz)
         # premise plan on observation indices (state k of the model -> obs[sidx[k]])
         self._plan = tuple((sidx[k], tf, fns, users) for k, tf, fns, users in rule_base._splan)
@@ -137,8 +160,10 @@ class PDCPolicy:
             dev = obs.copy()
             dev[: self._min_obs] -= self._obs_offset
         mu = self.memberships(dev.tolist())
-        z = dev[: self._min_obs] if self._contiguous else dev[self.obs_index]
+        z = dev[: self._nz] if self._contiguous else dev[self.obs_index]
         u = np.dot(mu, (self._G @ z).reshape(self.n_rules, self.n_inputs))
+        if self._ff_model is not None:
+            u = u + self._u_ff(mu, dev)
         if self.u_eq is not None:
             u = u + self.u_eq
         if self.feedforward is not None:
@@ -179,9 +204,11 @@ class PDCPolicy:
             raise ValueError(f"row {k}: no rule fires at plant state {Xs[k].tolist()}: outside the rule base's "
                              "support (or the observation is not finite)")
         mu = w / total[:, None]
-        Z = D[:, : self._min_obs] if self._contiguous else D[:, self.obs_index]
+        Z = D[:, : self._nz] if self._contiguous else D[:, self.obs_index]
         GZ = (Z @ self._G.T).reshape(O.shape[0], self.n_rules, self.n_inputs)
         u = np.einsum("nr,nrm->nm", mu, GZ)
+        if self._ff_model is not None:
+            u = u + np.array([self._u_ff(mu[k], D[k]) for k in range(len(D))])
         if self.u_eq is not None:
             u = u + self.u_eq
         if self.feedforward is not None:
@@ -196,6 +223,11 @@ class PDCPolicy:
             self.n_saturated += int(np.any(clipped != u, axis=1).sum())
             u = clipped
         return u
+
+    def _u_ff(self, mu, dev) -> np.ndarray:
+        """The two_dof feed-forward B_mu^+ (x_r' - A_mu x_r - a0_mu) at one (deviation) observation."""
+        n = self.n_states
+        return self._ff_model.matching_input(dev[self.obs_index[n:]], dev[self._rate_index], mu)
 
     def _batch_firing(self, D: np.ndarray) -> np.ndarray:
         """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of
@@ -230,6 +262,9 @@ class PDCPolicy:
         operating point, saturation; no feed-forward on either) -- so one batch call serves both."""
         if not isinstance(other, PDCPolicy) or self.feedforward is not None or other.feedforward is not None:
             return False
+        if self._ff_model is not None or other._ff_model is not None:
+            if self._ff_model is not other._ff_model or not np.array_equal(self._rate_index, other._rate_index):
+                return False
         if self.rule_base is not other.rule_base and self.rule_base != other.rule_base:
             return False
         pairs = [(self._G, other._G), (self.obs_index, other.obs_index)]
@@ -269,6 +304,11 @@ class PDCPolicy:
             kwargs.setdefault("u_eq", design.model.u_eq)
         if design.law == "regulation":
             return cls(design.model.rule_base, "regulation", K=g["K"], **kwargs)
+        if design.law == "two_dof":
+            umax = design.bound.get("u_max")
+            if umax is not None:
+                kwargs.setdefault("saturation", (-np.asarray(umax, dtype=float), np.asarray(umax, dtype=float)))
+            return cls(design.model.rule_base, "two_dof", K=g["K"], model=design.model, **kwargs)
         return cls(design.model.rule_base, design.law, K1=g["K1"], K2=g["K2"], **kwargs)
 
 

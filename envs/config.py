@@ -280,6 +280,8 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
             kw[kind] = normalize_spec(kind, kw[kind])
     for k, v in (defaults or {}).items():
         kw.setdefault(k, v)
+    if (defaults or {}).get("reference_rate") and kw.get("reference") is None and "reference_rate" not in cfg.extra:
+        kw.pop("reference_rate")      # a source's wish to observe x_r' applies only to runs with a reference
     if cfg.init_noise is not None or "init_noise" not in kw:
         kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)
     if "control_dt" not in kw:

@@ -15,7 +15,7 @@ from .fuzzy import Premise, RuleBase, SectorWeight, Triangular
 from .ts_model import Domain, TSModel
 from .uncertainty import NormBounded, Parametric
 
-__all__ = ["MODELS", "get_model", "two_link_9rule", "cartpole_5rule", "tora_4rule",
+__all__ = ["MODELS", "get_model", "two_link_9rule", "two_link_plant_25rule", "cartpole_5rule", "tora_4rule",
            "pendulum_2rule", "lee4_4rule", "buck_2rule", "flexjoint_2rule", "parametric_to_norm_bounded"]
 
 PI = math.pi
@@ -70,6 +70,47 @@ def two_link_9rule() -> TSModel:
         input_names=("tau1 [N m]", "tau2 [N m]"),
         source="thesis Sec. 3.5.1, A_1..A_9, B_1..B_9, Fig. 3.3 (Tseng, Chen, Uang 2001)",
         meta={"plant": "two_link", "params": {"m1": 1.0, "m2": 1.0, "l1": 1.0, "l2": 1.0, "g": 9.81}})
+
+
+def two_link_plant_25rule(m1: float = 1.0, m2: float = 1.0, sets: int = 5) -> TSModel:
+    """Two-link manipulator, T-S model of the plant's own equations (the MJCF's dynamics, not the
+    thesis's table): ``sets`` x ``sets`` rules on (q1, q2) in [-pi/2, pi/2] (default 5 x 5 = 25).
+
+    The Lagrangian equations of :mod:`models.plants.two_link` without the Coriolis terms are
+    exactly x' = A(q) x + B(q) u with (sector form of gravity, sinc q = sin q / q)::
+
+        A(q) = [[0, 1, 0, 0], M(q)^-1 [[G1 sinc q1, 0, 0, 0]], [0, 0, 0, 1], M(q)^-1 [[0, 0, G2 sinc q2, 0]]],
+        B(q) = [0; M(q)^-1]  (rows 2 and 4),   G1 = (m1 + m2) g l1,  G2 = m2 g l2,
+
+    and rule (a, b) takes A, B at the grid node (q1, q2) = (c_a, c_b); the triangular memberships
+    on the node grid blend them bilinearly.  What the model leaves out -- the Coriolis terms
+    m2 l1 l2 sin(q1 - q2) q_k'^2 and the interpolation error between nodes -- enters the input
+    rows only (B is invertible there), so it is a torque-equivalent mismatch that a certificate
+    bounds and a run measures (``controllers.lmi.saturated_tracking``).  ``m1``, ``m2``: the
+    masses the model is built for (kg; e.g. the centre of a mass box).
+    """
+    from .plants.two_link import TwoLinkParams, ts_coefficients
+
+    if int(sets) != sets or sets < 2:
+        raise ValueError(f"sets must be an integer >= 2, got {sets!r}")
+    p = TwoLinkParams(m1=float(m1), m2=float(m2))
+    c = np.linspace(-PI / 2, PI / 2, int(sets))
+    names = [f"c{k + 1}" for k in range(len(c))]
+    sets_ = {nm: Triangular(None if k == 0 else c[k - 1], c[k], None if k == len(c) - 1 else c[k + 1])
+             for k, nm in enumerate(names)}
+    rb = RuleBase((Premise("x1", 0, sets_, domain=(-PI / 2, PI / 2)),
+                   Premise("x3", 2, sets_, domain=(-PI / 2, PI / 2))))
+    AB = [ts_coefficients(a, b, p) for a in c for b in c]
+    inf = math.inf
+    return TSModel(
+        name=f"two_link_plant_{len(c) ** 2}rule", rule_base=rb, A=np.array([a for a, _ in AB]),
+        B=np.array([b for _, b in AB]),
+        domain=Domain(state=((-PI / 2, PI / 2), (-inf, inf), (-PI / 2, PI / 2), (-inf, inf))),
+        state_names=("q1 [rad]", "q1dot [rad/s]", "q2 [rad]", "q2dot [rad/s]"),
+        input_names=("tau1 [N m]", "tau2 [N m]"),
+        source=("models.plants.two_link equations (Lagrange, absolute angles) without Coriolis terms, "
+                f"sector form at a {len(c)} x {len(c)} node grid on [-pi/2, pi/2]^2"),
+        meta={"plant": "two_link", "params": {"m1": p.m1, "m2": p.m2, "l1": p.l1, "l2": p.l2, "g": p.g}})
 
 
 def cartpole_5rule() -> TSModel:
@@ -361,6 +402,7 @@ def parametric_to_norm_bounded(A0: np.ndarray, B0: np.ndarray, par: Parametric, 
 
 MODELS: dict[str, Callable[..., TSModel]] = {
     "two_link_9rule": two_link_9rule,
+    "two_link_plant_25rule": two_link_plant_25rule,
     "cartpole_5rule": cartpole_5rule,
     "tora_4rule": tora_4rule,
     "pendulum_2rule": pendulum_2rule,

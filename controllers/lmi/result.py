@@ -26,8 +26,9 @@ DESIGN_FORMAT = "tsfuzzy-design/1"
 #: Control-law forms: u = sum mu_i K_i x (eq. 2.45); u = sum mu_i (K1_i x + K2_i x_r) (eq. 3.10);
 #: u = sum mu_i (K1_i e + K2_i x_r) with e = x - x_r (eq. 4.52); u = sum mu_i K_i (x - x_d) + u_d(mu)
 #: about a virtual desired state x_d (thesis Appendix A, eq. A.7, eq. 2.51; x_d and the feedforward in
-#: ``extras["operating_point"]``, u_d from ``blocks.feedforward``).
-LAWS = ("regulation", "tracking_x", "tracking_e", "operating_point")
+#: ``extras["operating_point"]``, u_d from ``blocks.feedforward``); u = sat(sum mu_i K_i e + u_ff), u_ff =
+#: B_mu^+ (x_r' - A_mu x_r - a0_mu), the two-degree-of-freedom law of ``lmi.tracking`` (sector gains G).
+LAWS = ("regulation", "tracking_x", "tracking_e", "operating_point", "two_dof")
 
 
 def model_fingerprint(model: TSModel) -> str:
@@ -93,7 +94,7 @@ class DesignResult:
     def __post_init__(self):
         if self.law not in LAWS:
             raise ValueError(f"unknown control law {self.law!r}; expected one of {LAWS}")
-        need = ("K",) if self.law in ("regulation", "operating_point") else ("K1", "K2")
+        need = ("K",) if self.law in ("regulation", "operating_point", "two_dof") else ("K1", "K2")
         for k in need:
             if k not in self.gains:
                 raise ValueError(f"a {self.law} design needs gains {need}, missing {k!r}")

@@ -113,6 +113,26 @@ def dynamics(x: np.ndarray, u: np.ndarray, p: TwoLinkParams = TwoLinkParams()) -
     return np.array([w1, a1, w2, a2])
 
 
+def ts_coefficients(q1: float, q2: float, p: TwoLinkParams = TwoLinkParams()) -> tuple[np.ndarray, np.ndarray]:
+    """(A(q), B(q)) with ``dynamics(x, u) = A(q) x + B(q) u`` exactly when q1' = q2' = 0 (no
+    Coriolis terms): the gravity terms in sector form, ``G sin q = (G sinc q) q``, through M(q)^-1.
+    The rule matrices of ``models.library.two_link_plant_25rule``."""
+    Mi = np.linalg.inv(mass_matrix((q1, q2), p))
+
+    def sinc(q):
+        return 1.0 if q == 0.0 else math.sin(q) / q
+
+    g1 = (p.m1 + p.m2) * p.g * p.l1 * sinc(q1)
+    g2 = p.m2 * p.g * p.l2 * sinc(q2)
+    N = np.array([[g1, 0.0, 0.0, 0.0], [0.0, 0.0, g2, 0.0]])
+    A = np.zeros((4, 4))
+    A[0, 1] = A[2, 3] = 1.0
+    A[[1, 3]] = Mi @ N
+    B = np.zeros((4, 2))
+    B[[1, 3]] = Mi
+    return A, B
+
+
 def dynamics_printed(
     x: np.ndarray, u: np.ndarray, p: TwoLinkParams = TwoLinkParams(), source: str = "thesis"
 ) -> np.ndarray:
