@@ -8,7 +8,7 @@ import argparse
 from pathlib import Path
 
 __all__ = ["add_policy_args", "sources_from_args", "source_from_args", "load_model", "load_design", "user_errors",
-           "DESCRIPTOR_METHODS", "load_descriptor_model", "descriptor_method_kwargs"]
+           "DESCRIPTOR_METHODS", "load_descriptor_model", "descriptor_method_kwargs", "BASELINE_HELP"]
 
 
 def user_errors() -> tuple[type[BaseException], ...]:
@@ -18,38 +18,58 @@ def user_errors() -> tuple[type[BaseException], ...]:
     return (LMIError,)
 
 
+BASELINE_HELP = ("zero: u = 0; lqr: u = K (x - x_r), LQR on the plant's analytic linearization at the origin; "
+                 "lqr-ff: the same K plus the model-matching feed-forward u_ff = B_mu^+ (x_r' - A_mu x_r) of a T-S "
+                 "model (the model of the first --design, else the model library's model of the plant, e.g. "
+                 "two_link_9rule); computed-torque: inverse dynamics of the plant's nominal MJCF (mj_inverse) with "
+                 "a critically damped PD on the error (--ct-bandwidth), saturated at the actuator limits (fully "
+                 "actuated MuJoCo plants: the two-link)")
+
+
 def add_policy_args(p: argparse.ArgumentParser, *, many: bool = False) -> None:
+    from .baselines import BASELINES, CT_BANDWIDTH
+
     g = p.add_argument_group("policy")
     if many:
         g.add_argument("--design", action="append", default=[], metavar="FILE",
                        help="design file from scripts/design.py (repeatable)")
-        g.add_argument("--baseline", action="append", default=[], choices=("zero", "lqr"),
-                       help="also evaluate a baseline: zero input, or LQR on the plant's linearization at the "
-                            "origin (repeatable)")
+        g.add_argument("--baseline", action="append", default=[], choices=BASELINES,
+                       help="also evaluate a baseline (repeatable): " + BASELINE_HELP)
     else:
         x = g.add_mutually_exclusive_group(required=True)
         x.add_argument("--design", metavar="FILE", help="design file from scripts/design.py")
-        x.add_argument("--baseline", choices=("zero", "lqr"),
-                       help="instead of a design: zero input, or LQR on the plant's analytic linearization at the "
-                            "origin, u = K (x - x_r)")
+        x.add_argument("--baseline", choices=BASELINES, help="instead of a design: " + BASELINE_HELP)
     g.add_argument("--trust-design", action="store_true",
                    help="load design files without their integrity check (edited files, files of older versions "
                         "without fingerprint or hash); the design must still fit the env's plant (states, inputs, "
                         "state units, rule-base states, gain shapes)")
-    g.add_argument("--lqr-Q", metavar="Q", help="LQR state weight (scalar, diagonal or [[...]]; default: the env's Q)")
-    g.add_argument("--lqr-R", metavar="R", help="LQR input weight (default: the env's R)")
+    g.add_argument("--lqr-Q", metavar="Q", help="LQR state weight of lqr and lqr-ff (scalar, diagonal or [[...]]; "
+                                                "default: the env's Q)")
+    g.add_argument("--lqr-R", metavar="R", help="LQR input weight of lqr and lqr-ff (default: the env's R)")
+    g.add_argument("--ct-bandwidth", type=float, metavar="RAD_S",
+                   help=f"computed-torque PD bandwidth omega: Kp = omega^2, Kd = 2 omega, a double error pole at "
+                        f"-omega (default {CT_BANDWIDTH:g} rad/s)")
 
 
 def sources_from_args(args, lqr_Q=None, lqr_R=None) -> list:
-    """The policy sources of ``--design`` / ``--baseline`` (one or repeated), the LQR baseline
-    with the weights ``lqr_Q`` / ``lqr_R`` (parsed by :func:`envs.cli.lqr_weights`)."""
+    """The policy sources of ``--design`` / ``--baseline`` (one or repeated), the LQR baselines
+    with the weights ``lqr_Q`` / ``lqr_R`` (parsed by :func:`envs.cli.lqr_weights`).  lqr-ff's
+    feed-forward model is the first design's model (the certified design it is compared with);
+    without a design, the library's model of the env's plant (:class:`controllers.evaluation.BaselineSource`)."""
     from .evaluation import load_source
 
     Q, R = lqr_Q, lqr_R
     items = args.design if isinstance(args.design, list) else ([args.design] if args.design else [])
     base = args.baseline if isinstance(args.baseline, list) else ([args.baseline] if args.baseline else [])
     trust = bool(getattr(args, "trust_design", False))
-    return [load_source(s, lqr_Q=Q, lqr_R=R, trust=trust) for s in list(items) + list(base)]
+    designs = [load_source(s, trust=trust) for s in items]
+    ff = ff_from = None
+    if designs:
+        ff = designs[0].design.model
+        ff_from = f"the model of design {designs[0].label!r}"
+    bw = getattr(args, "ct_bandwidth", None)
+    return designs + [load_source(s, lqr_Q=Q, lqr_R=R, ff_model=ff, ff_model_from=ff_from, ct_bandwidth=bw)
+                      for s in base]
 
 
 def source_from_args(args, lqr_Q=None, lqr_R=None):

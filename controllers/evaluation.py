@@ -3,8 +3,10 @@
 A *source* is the design side of an episode.  It satisfies the duck-typed protocol that
 :mod:`envs.testbed` defines (``envs.testbed.Source``), so this module never imports ``envs``:
 
-* ``label`` (str), ``kind`` ("design", "baseline:zero", "baseline:lqr", "policy"), ``path``;
-* ``defaults(n_x) -> dict`` -- env keywords the source suggests (a design's x(0));
+* ``label`` (str), ``kind`` ("design", "baseline:<name>" for the names of
+  :data:`controllers.baselines.BASELINES`, "policy"), ``path``;
+* ``defaults(n_x) -> dict`` -- env keywords the source suggests (a design's x(0); the
+  feed-forward baselines' ``reference_rate=True``);
 * ``cost_weights(n_x, n_u) -> (Q, R)`` -- the weights of the realized cost J (None: the env's);
 * ``policy_for(env) -> (policy, description)`` -- the callable ``obs -> action`` on ``env``'s
   observation layout (read from ``env.unwrapped``: ``n_x, n_u, obs_slices, reference, plant,
@@ -21,6 +23,7 @@ baseline name or a callable into a source.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,10 +31,12 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .baselines import BASELINES, LinearPolicy, ZeroPolicy, lqr_gain
+from .baselines import (BASELINES, CT_BANDWIDTH, ComputedTorquePolicy, FeedforwardLinearPolicy, LinearPolicy,
+                        ZeroPolicy, check_full_actuation, library_model_for, lqr_gain)
 from .certificate import check_certificate, no_certificate
 
-__all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible", "mass_issue"]
+__all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible",
+           "check_model_compatible", "mass_issue"]
 
 
 def _layout(env) -> tuple[list[int], list[int] | None]:
@@ -40,6 +45,18 @@ def _layout(env) -> tuple[list[int], list[int] | None]:
     sl = u.obs_slices["x_r"]
     ri = list(range(sl.start, sl.stop)) if u.reference is not None else None
     return xi, ri
+
+
+def _rate_layout(env, ri, name: str) -> list[int] | None:
+    """Observation positions of x_r' (None without a reference, or where the env does not observe
+    it); ValueError for the feed-forward baselines on a reference env without it."""
+    sl = env.unwrapped.obs_slices.get("xr_dot")
+    if ri is None or name not in ("computed-torque", "lqr-ff"):
+        return None
+    if sl is None:
+        raise ValueError(f"the {name} baseline's feed-forward needs x_r' in the observation: build the env with "
+                         "reference_rate=True (the testbed does, from the source's defaults)")
+    return list(range(sl.start, sl.stop))
 
 
 def _unit(name: str) -> str | None:
@@ -54,15 +71,32 @@ def check_compatible(design, env, label: str = "design") -> None:
     """ValueError unless ``design`` fits this env's plant -- always, however the design was
     loaded (``trust=True`` / ``--trust-design`` skips only the file's integrity check):
 
-    * the model's states and inputs are the plant's (counts), its plant name (``meta.plant``,
-      where given) is the env's;
-    * the state units of the model's state names ("i_L [A]") are the env's (catches a design
-      for another plant of the same size whose plant name was removed);
-    * the rule base's premises read plant states that the observation has;
+    * its model fits the plant (:func:`check_model_compatible`);
     * the feedback gains K / K1 / K2 are (rules, inputs, states).
     """
     u = env.unwrapped
     m = design.model
+    env_name = check_model_compatible(m, env, label)
+    r = m.rule_base.n_rules
+    for k in ("K", "K1", "K2"):
+        if k not in design.gains:
+            continue
+        K = np.asarray(design.gains[k])
+        if K.shape != (r, u.n_u, u.n_x):
+            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {u.n_x}) "
+                             f"(rules, inputs, states)")
+
+
+def check_model_compatible(m, env, label: str = "design") -> str:
+    """ValueError unless the T-S model ``m`` fits this env's plant; returns the env's name.
+
+    * the model's states and inputs are the plant's (counts), its plant name (``meta.plant``,
+      where given) is the env's;
+    * the state units of the model's state names ("i_L [A]") are the env's (catches a model
+      for another plant of the same size whose plant name was removed);
+    * the rule base's premises read plant states that the observation has.
+    """
+    u = env.unwrapped
     env_name = u.spec.id if u.spec else type(u).__name__
     plant = (m.meta or {}).get("plant")
     what = (f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
@@ -80,14 +114,7 @@ def check_compatible(design, env, label: str = "design") -> None:
     if top >= u.n_x:
         raise ValueError(f"{label}: the rule base of model {m.name!r} reads state {top} (0-based), "
                          f"but {env_name}'s observation has {u.n_x} plant states")
-    r = m.rule_base.n_rules
-    for k in ("K", "K1", "K2"):
-        if k not in design.gains:
-            continue
-        K = np.asarray(design.gains[k])
-        if K.shape != (r, u.n_u, u.n_x):
-            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {u.n_x}) "
-                             f"(rules, inputs, states)")
+    return env_name
 
 
 def _mass_fields(plant, body: str, nominal: Mapping[str, float]) -> set[str]:
@@ -202,13 +229,34 @@ class DesignSource:
 
 @dataclass
 class BaselineSource:
-    """``"zero"`` (u = 0) or ``"lqr"`` (u = K (x - x_r), K from :func:`lqr_gain` with weights
-    ``Q``/``R``, else the env's reward weights)."""
+    """A baseline policy (:mod:`controllers.baselines`), by name:
+
+    * ``"zero"``: u = 0;
+    * ``"lqr"``: u = K (x - x_r), K from :func:`lqr_gain` with weights ``Q``/``R``, else the env's
+      reward weights;
+    * ``"lqr-ff"``: u = u_ff + K (x - x_r), the same K plus the model-matching feed-forward
+      u_ff = B_mu^+ (x_r' - A_mu x_r - a0_mu) of the T-S model ``model``
+      (:class:`FeedforwardLinearPolicy`).  Which model: ``model`` if given (a
+      :class:`~models.ts_model.TSModel` or a library name) -- the CLI passes the model of the
+      first ``--design``, the certified design the baseline is compared with -- else the
+      library's model of the env's plant (:func:`library_model_for`: ``two_link_9rule`` for the
+      two-link); ``model_from`` says where it came from in the policy description;
+    * ``"computed-torque"``: inverse dynamics of the plant's nominal MJCF plus a critically
+      damped PD of bandwidth ``bandwidth`` rad/s (:class:`ComputedTorquePolicy`; fully actuated
+      MuJoCo plants only).
+
+    The two feed-forward baselines need x_r' in the observation: :meth:`defaults` asks for the
+    env keyword ``reference_rate=True`` (:func:`envs.config.env_kwargs` applies it only where
+    the set-up has a reference model; without one they regulate to the origin).
+    """
 
     name: str
     Q: Any = None
     R: Any = None
     label: str | None = None
+    model: Any = None
+    model_from: str | None = None
+    bandwidth: float | None = None
     path = None
 
     def __post_init__(self):
@@ -216,13 +264,18 @@ class BaselineSource:
             raise ValueError(f"unknown baseline {self.name!r}; baselines: {', '.join(BASELINES)}")
         if self.label is None:
             self.label = self.name
+        if self.bandwidth is not None:
+            w = self.bandwidth
+            if isinstance(w, bool) or not isinstance(w, (int, float, np.floating)) or not (math.isfinite(w) and w > 0):
+                raise ValueError(f"the computed-torque bandwidth must be a positive number of rad/s, got {w!r}")
+            self.bandwidth = float(w)
 
     @property
     def kind(self) -> str:
         return f"baseline:{self.name}"
 
     def defaults(self, n_x: int) -> dict[str, Any]:
-        return {}
+        return {"reference_rate": True} if self.name in ("computed-torque", "lqr-ff") else {}
 
     def cost_weights(self, n_x: int, n_u: int):
         return None, None
@@ -233,12 +286,58 @@ class BaselineSource:
         if self.name == "zero":
             return ZeroPolicy(u.n_u), desc
         xi, ri = _layout(env)
+        di = _rate_layout(env, ri, self.name)
+        if self.name == "computed-torque":
+            return self._computed_torque(env, ri, di, desc)
         Q = u.Q if self.Q is None else np.asarray(self.Q, dtype=float)
         R = u.R if self.R is None else np.asarray(self.R, dtype=float)
         K, _ = lqr_gain(u.plant, Q, R)
-        desc.update(law="u = K (x - x_r)" if ri else "u = K x", K=K.tolist(), Q=np.asarray(Q).tolist(),
-                    R=np.asarray(R).tolist())
-        return LinearPolicy(K, xi, ri), desc
+        desc.update(K=K.tolist(), Q=np.asarray(Q).tolist(), R=np.asarray(R).tolist())
+        if self.name == "lqr":
+            desc["law"] = "u = K (x - x_r)" if ri else "u = K x"
+            return LinearPolicy(K, xi, ri), desc
+        model, origin = self._ff_model(env)
+        pol = FeedforwardLinearPolicy(K, model, xi, ri, di)
+        desc.update(law="u = u_ff + K (x - x_r), u_ff = B_mu^+ (x_r' - A_mu x_r - a0_mu)" if ri
+                    else "u = u_ff + K x, u_ff = -B_mu^+ a0_mu (no reference: x_r = x_r' = 0)",
+                    feedforward_model=model.name, feedforward_model_from=origin)
+        return pol, desc
+
+    def _computed_torque(self, env, ri, di, desc):
+        u = env.unwrapped
+        check_full_actuation(u.plant)
+        m = u.plant.load_model()
+        lim = m.actuator_ctrllimited.astype(bool)
+        lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+        if np.any(lim & ((lo != u.plant.u_low) | (hi != u.plant.u_high))):
+            raise ValueError(f"the MJCF ctrlrange of {u.plant.name} ({m.actuator_ctrlrange.tolist()}) is not the env's "
+                             f"action limits ({np.asarray(u.plant.u_low).tolist()}, "
+                             f"{np.asarray(u.plant.u_high).tolist()}): computed torque saturates at the ctrlrange")
+        w = CT_BANDWIDTH if self.bandwidth is None else self.bandwidth
+        pol = ComputedTorquePolicy(u.plant, list(range(u.n_state)), ri, di, bandwidth=w)
+        desc.update(law="u = B_act^-1 ID(q, q', q''_r + Kd (q'_r - q') + Kp (q_r - q)) (mj_inverse, nominal MJCF), "
+                        "saturated at the ctrlrange" if ri else
+                        "u = B_act^-1 ID(q, q', -Kd q' - Kp q) (mj_inverse, nominal MJCF; no reference: regulation "
+                        "to the origin), saturated at the ctrlrange",
+                    bandwidth=w, Kp=pol.Kp, Kd=pol.Kd, model="nominal MJCF of the plant (no perturbation)")
+        return pol, desc
+
+    def _ff_model(self, env):
+        """(model, where it came from) of the lqr-ff feed-forward, checked against the env."""
+        from .cli import load_model
+
+        u = env.unwrapped
+        model, origin = self.model, self.model_from
+        if model is None:
+            model, origin = library_model_for(u.plant.name), "the model library's model of the plant"
+        elif isinstance(model, str):
+            model, origin = load_model(model), origin or f"model {model!r}"
+        origin = origin or "given"
+        if getattr(model, "E", None) is not None or not hasattr(model, "matching_input"):
+            raise ValueError(f"the lqr-ff feed-forward needs an explicit T-S model x' = sum mu_i (A_i x + B_i u); "
+                             f"{getattr(model, 'name', type(model).__name__)!r} ({origin}) is a descriptor model")
+        check_model_compatible(model, env, f"the lqr-ff feed-forward model ({origin})")
+        return model, origin
 
     def assess(self, traj, conditions) -> dict[str, Any]:
         return no_certificate("baseline policy: no certificate")
@@ -270,12 +369,17 @@ class CallableSource:
         return no_certificate("user policy: no certificate")
 
 
-def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None, trust: bool = False):
+def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None, trust: bool = False,
+                ff_model=None, ff_model_from: str | None = None, ct_bandwidth: float | None = None):
     """A source from a design file path, a :class:`DesignResult`, a baseline name (``"zero"``,
-    ``"lqr"``; ``lqr_Q``/``lqr_R`` its weights) or a policy callable ``obs -> action``.
-    Anything that already has ``policy_for`` and ``assess`` is returned as it is.  ``trust``:
-    load a design file without its integrity check (``DesignResult.load(..., trust=True)``;
-    the plant check of :func:`check_compatible` still applies)."""
+    ``"lqr"``, ``"lqr-ff"``, ``"computed-torque"``; :class:`BaselineSource`) or a policy callable
+    ``obs -> action``.  Anything that already has ``policy_for`` and ``assess`` is returned as it
+    is.  Baseline options: ``lqr_Q``/``lqr_R`` the LQR weights (lqr, lqr-ff); ``ff_model`` the
+    T-S model of lqr-ff's feed-forward (a TSModel or library name; None: the library's model of
+    the env's plant) and ``ff_model_from`` a note on where it came from; ``ct_bandwidth`` the
+    computed-torque PD bandwidth, rad/s (default :data:`controllers.baselines.CT_BANDWIDTH`).
+    ``trust``: load a design file without its integrity check (``DesignResult.load(...,
+    trust=True)``; the plant check of :func:`check_compatible` still applies)."""
     from .lmi.result import DesignResult
 
     if hasattr(spec, "policy_for") and hasattr(spec, "assess"):
@@ -283,7 +387,10 @@ def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None, 
     if isinstance(spec, DesignResult):
         return DesignSource(spec, label=label)
     if isinstance(spec, str) and spec in BASELINES:
-        return BaselineSource(spec, Q=lqr_Q, R=lqr_R, label=label)
+        return BaselineSource(spec, Q=lqr_Q, R=lqr_R, label=label,
+                              model=ff_model if spec == "lqr-ff" else None,
+                              model_from=ff_model_from if spec == "lqr-ff" else None,
+                              bandwidth=ct_bandwidth if spec == "computed-torque" else None)
     if callable(spec) and not isinstance(spec, (str, os.PathLike)):
         return CallableSource(spec, label=label)
     path = Path(str(spec))

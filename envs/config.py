@@ -232,12 +232,21 @@ def _perturbation(cfg: EpisodeConfig, plant: Mapping[str, Any]) -> dict[str, Any
     return pert
 
 
+def _has_reference(kw: Mapping[str, Any]) -> bool:
+    """True if the env keywords ``kw`` define a reference model."""
+    from .specs import coerce_spec
+
+    return coerce_spec("reference", kw.get("reference")).active
+
+
 def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
                plant: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The env keywords of ``cfg`` (module table): the scenario resolved, specs as dicts.
 
     ``defaults`` are keywords a policy source suggests (``source.defaults(n_x)``, e.g. the
-    design's ``x0``); they apply where neither ``cfg`` nor the scenario sets the keyword.
+    design's ``x0``); they apply where neither ``cfg`` nor the scenario sets the keyword
+    (``reference_rate``, the feed-forward baselines' request to observe x_r', only where the
+    set-up has a reference model).
     """
     from .presets import apply_scenario
 
@@ -279,6 +288,8 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
         if kind in kw:
             kw[kind] = normalize_spec(kind, kw[kind])
     for k, v in (defaults or {}).items():
+        if k == "reference_rate" and not _has_reference(kw):
+            continue  # x_r' exists only with a reference model (a regulation set-up has none)
         kw.setdefault(k, v)
     if cfg.init_noise is not None or "init_noise" not in kw:
         kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)

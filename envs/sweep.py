@@ -90,13 +90,24 @@ def _unique_labels(srcs) -> None:
             srcs[i].label = f"{lab}#{labels[:i + 1].count(lab)}"
 
 
+def _shared_defaults(srcs, n_x: int) -> dict[str, Any]:
+    """The env keywords every source's episodes share: the first design's suggestions (its x(0)),
+    and ``reference_rate=True`` if any source asks for it (it only appends x_r' to the
+    observation; the other sources read their slices and do not see it)."""
+    first = next((s for s in srcs if s.kind == "design"), None)
+    out = {} if first is None else dict(first.defaults(n_x))
+    if any(s.defaults(n_x).get("reference_rate") for s in srcs):
+        out["reference_rate"] = True
+    return out
+
+
 def _check_setup(cfg: EpisodeConfig, srcs, axes, plant, base_kw, metric, heatmap_axes) -> None:
     """Everything that can be wrong, before any episode runs: plant compatibility of every
     source, every grid value, the metric and the heat-map axes."""
     env = make_env(cfg.env_id, base_kw)
     try:
         for s in srcs:
-            if s.kind == "design" or s.kind == "baseline:lqr":
+            if s.kind == "design" or s.kind.startswith("baseline:"):
                 s.policy_for(env)
     finally:
         env.close()
@@ -158,8 +169,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         n_points *= len(v)
     check_grid_size(n_points, len(srcs), episodes, yes=yes)
     plant = plant_info(cfg.env_id)
-    first = next((s for s in srcs if s.kind == "design"), None)
-    base_kw = env_kwargs(cfg, defaults=None if first is None else first.defaults(plant["n_x"]), plant=plant)
+    base_kw = env_kwargs(cfg, defaults=_shared_defaults(srcs, plant["n_x"]), plant=plant)
     n_tasks = n_points * len(srcs) * episodes
     workers = max(1, min(int(workers or os.cpu_count() or 1), n_tasks))
     _check_setup(cfg, srcs, axes, plant, base_kw, metric, heatmap_axes)
