@@ -23,7 +23,8 @@ from typing import Sequence
 import numpy as np
 
 __all__ = ["LinearPolicy", "ZeroPolicy", "ComputedTorquePolicy", "FeedforwardLinearPolicy", "lqr_gain",
-           "regulation_policy", "library_model_for", "check_full_actuation", "BASELINES", "CT_BANDWIDTH"]
+           "regulation_policy", "library_model_for", "check_full_actuation", "ct_step_limit", "BASELINES",
+           "CT_BANDWIDTH"]
 
 #: baseline names accepted by :func:`controllers.evaluation.load_source`
 BASELINES = ("zero", "lqr", "computed-torque", "lqr-ff")
@@ -294,3 +295,21 @@ def check_full_actuation(plant) -> None:
     if np.linalg.matrix_rank(M * m.actuator_gainprm[:, :1]) < m.nv:
         raise ValueError(f"computed torque needs full actuation: the actuator transmission of {plant.name} is "
                          "singular")
+
+
+def ct_step_limit(integrator: str = "semi_implicit_euler") -> float:
+    """The stability limit of h omega for the computed-torque error loop (a double pole at -omega)
+    integrated with step h and the input held over the step.
+
+    Per dof the loop is q'' = -Kp q - Kd q' (Kp = omega^2, Kd = 2 omega).  Semi-implicit Euler
+    (MuJoCo's "Euler": v+ = v + h a(q, v), q+ = q + h v+) gives the characteristic polynomial
+    z^2 - (2 - a^2 - 2a) z + (1 - 2a), a = h omega; by Jury's test it is stable iff
+    4 - 4a - a^2 > 0, i.e. a < 2 sqrt(2) - 2 = 0.828 -- well below the real-axis limit 2 of
+    explicit Euler (z = 1 - a, double), because the position update uses the new velocity.
+    (Measured on the two-link, 1 ms: omega = 800 rad/s decays, 850 rad/s oscillates at the torque
+    limits.)  RK4: its real-axis limit 2.785 (a defective eigenvalue has the same region).
+    """
+    limits = {"semi_implicit_euler": 2.0 * math.sqrt(2.0) - 2.0, "euler": 2.0, "rk4": 2.785}
+    if integrator not in limits:
+        raise ValueError(f"unknown integrator {integrator!r}; choose one of {sorted(limits)}")
+    return limits[integrator]

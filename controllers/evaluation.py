@@ -32,7 +32,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .baselines import (BASELINES, CT_BANDWIDTH, ComputedTorquePolicy, FeedforwardLinearPolicy, LinearPolicy,
-                        ZeroPolicy, check_full_actuation, library_model_for, lqr_gain)
+                        ZeroPolicy, check_full_actuation, ct_step_limit, library_model_for, lqr_gain)
 from .certificate import check_certificate, no_certificate
 
 __all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible",
@@ -302,6 +302,18 @@ class BaselineSource:
                     else "u = u_ff + K x, u_ff = -B_mu^+ a0_mu (no reference: x_r = x_r' = 0)",
                     feedforward_model=model.name, feedforward_model_from=origin)
         return pol, desc
+
+    def step_requirement(self, integrator: str = "semi_implicit_euler") -> dict[str, Any] | None:
+        """computed-torque: the largest physics step that keeps its nominal error loop
+        e'' + 2 omega e' + omega^2 e = 0 stable with the input held over one step
+        (:func:`controllers.baselines.ct_step_limit`, three quarters of the limit, the margin of
+        :data:`controllers.stepsize.STEP_BOUNDS`); None for the other baselines."""
+        if self.name != "computed-torque":
+            return None
+        w = CT_BANDWIDTH if self.bandwidth is None else self.bandwidth
+        bound = 0.75 * ct_step_limit(integrator)
+        return {"max_step": bound / w, "lambda_max": w, "bound": bound, "integrator": integrator,
+                "modes": "nominal error poles at -omega (double)"}
 
     def _computed_torque(self, env, ri, di, desc):
         u = env.unwrapped

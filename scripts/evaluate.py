@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Sweep designs over a grid of perturbations: episodes in parallel, certificate vs. measured.
 
-    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr]
+    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr] [--baseline computed-torque]
                                --grid mass=0.8:1.2:5 --grid delay=0:0.04:5 [--episodes N]
                                [--workers W] --out DIR [set-up flags]
 

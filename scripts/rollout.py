@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Run one headless episode of a design (or a baseline) on a testbed env and write the results.
 
-    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr}) [set-up flags]
+    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque}) [set-up flags]
                               [--out DIR] [--video out.mp4]
 
 Writes to DIR (default runs/rollout), all or nothing; DIR holds exactly this run afterwards (an

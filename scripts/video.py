@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Record one episode of a design (or a baseline) to an H.264 MP4, off-screen.
 
-    python scripts/video.py ENV_ID (--design design.json | --baseline {zero,lqr}) [set-up flags]
+    python scripts/video.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque}) [set-up flags]
                             --out run.mp4 [--fps 30] [--speed 1] [--width 480 --height 480]
 
 MuJoCo renders off-screen (MUJOCO_GL=osmesa unless set; EGL works too), imageio-ffmpeg encodes

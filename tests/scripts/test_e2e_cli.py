@@ -106,6 +106,37 @@ def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
     assert not zero["converged"] and zero["error_after_transient_per_state"][0] > 2.0
 
 
+def test_computed_torque_and_lqr_ff_baselines_in_rollout_and_sweep(tmp_path, capsys):
+    """rollout.py --baseline computed-torque and evaluate.py --baseline computed-torque --baseline
+    lqr-ff on the Sec. 3.5.1 set-up: the sources reach worker processes (--workers 2), every episode is
+    a row, the baselines' laws are in metrics.json; an underactuated plant is one line, exit 2."""
+    import csv
+
+    out = tmp_path / "ct"
+    code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/TwoLink-v0", "--baseline", "computed-torque",
+                                                    "--scenario", "thesis_3.5.1", "--t-final", "1", "--ct-bandwidth",
+                                                    "8", "--out", str(out), "--no-plot"])
+    assert code == 0, err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["policy"]["kind"] == "baseline:computed-torque" and m["policy"]["Kp"] == 64.0
+    assert m["saturated_steps"] > 0 and m["max_abs_u_per_input"] == [25.0, 15.0]
+    sw = tmp_path / "sweep"
+    code, _, err = _run_main(capsys, evaluate.main, ["TSFuzzy/TwoLink-v0", "--baseline", "computed-torque",
+                                                     "--baseline", "lqr-ff", "--scenario", "thesis_3.5.1",
+                                                     "--t-final", "1", "--grid", "mass=1.0,1.2", "--workers", "2",
+                                                     "--no-progress", "--out", str(sw)])
+    assert code == 0, err
+    with open(sw / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["design"], r["mass"]) for r in rows] == [("computed-torque", "1.0"), ("computed-torque", "1.2"),
+                                                        ("lqr-ff", "1.0"), ("lqr-ff", "1.2")]
+    assert all(not r.get("failed") and r["completed"] == "true" for r in rows)
+    code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", "--baseline", "computed-torque",
+                                                    "--t-final", "0.1", "--out", str(tmp_path / "cp")])
+    _assert_clean_error(code, None, err, "computed torque needs full actuation")
+    assert not (tmp_path / "cp").exists()
+
+
 def test_quickstart_writes_design_metrics_plot_and_video(tmp_path, capsys):
     out = tmp_path / "qs"
     code, stdout, err = _run_main(capsys, quickstart_cli.main, [
