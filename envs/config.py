@@ -291,8 +291,6 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
         if k == "reference_rate" and not _has_reference(kw):
             continue  # x_r' exists only with a reference model (a regulation set-up has none)
         kw.setdefault(k, v)
-    if (defaults or {}).get("reference_rate") and kw.get("reference") is None and "reference_rate" not in cfg.extra:
-        kw.pop("reference_rate")      # a source's wish to observe x_r' applies only to runs with a reference
     if cfg.init_noise is not None or "init_noise" not in kw:
         kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)
     if "control_dt" not in kw:
