@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["A_R_354", "reference_354", "design_manipulator_gc", "design_manipulator_gc_limited", "U_MAX_TWO_LINK",
-           "R_PEAK_355"]
+           "R_PEAK_355", "X_R0_351", "design_manipulator_certified", "CERTIFIED_TRACKING"]
 
 #: thesis eq. (3.54): the reference model x_r' = A_r x_r + r of Sec. 3.5.1
 A_R_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], dtype=float)
@@ -69,3 +69,31 @@ def design_manipulator_gc_limited(relaxation: str = "tanaka_wang", x0=(0.5, 0.0,
     kw.setdefault("center", None)
     return design_manipulator_gc(relaxation, x0, tf, u_max=list(u_max), u_bound="invariant", r_peak=R_PEAK_355,
                                  inv_rate=inv_rate, u_refine=u_refine, **kw)
+
+
+#: the certified tracking design of the main job: decay lam of V (1/s), the torque-equivalent
+#: mismatch it absorbs (N m per joint; the largest with 25/15 N m and these settings is 1.75), the
+#: half-width of the tube around q_r over which the feed-forward is bounded (rad)
+CERTIFIED_TRACKING = {"decay": 12.0, "mismatch": 1.6, "tube": 0.02}
+
+
+def design_manipulator_certified(x0=None, *, objective: str = "precision", m2: float = 1.0, **kw):
+    """The Sec. 3.5.1 tracking task (eq. 3.54/3.55, 30 s, |u| <= 25/15 N m) with a certificate
+    that survives saturation and model mismatch -- an addition to the thesis:
+    :func:`controllers.lmi.saturated_tracking` on the 25-rule T-S model of the arm's own
+    equations (``models.library.two_link_plant_25rule``, link-2 mass ``m2``), the two-DOF law
+    u = sat(sum mu_j K_j e + u_ff) with the model-matching feed-forward, settings
+    :data:`CERTIFIED_TRACKING` (overridden by keywords).  ``x0`` (default x_r(0) of the thesis):
+    the plant's initial state, which the certified ellipsoid must contain (objective
+    "precision"), or along whose error the region is maximized (objective "region")."""
+    from tsfuzzy.models.library import get_model
+
+    from .lmi.tracking import saturated_tracking
+
+    opts = {**CERTIFIED_TRACKING, **kw}
+    tube = float(opts.pop("tube"))
+    mis = float(opts.pop("mismatch"))
+    return saturated_tracking(get_model("two_link_plant_25rule", m2=m2), A_R_354, u_max=list(U_MAX_TWO_LINK),
+                              reference=reference_354, xr0=list(X_R0_351),
+                              x0=list(X_R0_351) if x0 is None else list(x0), t_final=30.0,
+                              mismatch=[mis, mis], tube=[tube, np.inf, tube, np.inf], objective=objective, **opts)

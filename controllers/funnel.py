@@ -62,7 +62,7 @@ def two_dof_inputs(design, x: np.ndarray, xr: np.ndarray, xrd: np.ndarray):
     (model coordinates) with references ``xr``, ``xrd``: u_law = sat(sum mu_j K_j e + u_ff)."""
     model = design.model
     mu = np.atleast_2d(model.rule_base.memberships(x))
-    uff = np.array([model.matching_input(a, b, w) for a, b, w in zip(xr, xrd, mu)]).reshape(len(x), -1)
+    uff = model.matching_input(xr, xrd, mu)
     K = np.asarray(design.gains["K"], dtype=float)
     v = np.einsum("kr,rmn,kn->km", mu, K, x - xr) + uff
     umax = np.asarray(design.bound["u_max"], dtype=float)
@@ -115,15 +115,14 @@ def _supply(design, delta: np.ndarray, x, xr, xrd, mu) -> np.ndarray:
             q += ch["gamma"] * delta[:, ch["index"]] ** 2
         else:
             if w is None:
-                w = np.array([design.model.matching_input(a, b, m_, residual=True)[1]
-                              for a, b, m_ in zip(xr[:-1], xrd[:-1], mu[:-1])])
+                w = design.model.matching_input(xr[:-1], xrd[:-1], mu[:-1], residual=True)[1]
             q += ch["gamma"] * w[:, ch["index"]] ** 2
     return q
 
 
 def check_funnel(design, run) -> dict[str, Any]:
     """The funnel check of ``certificate.CHECKS`` (module docstring): bound 1, measured
-    max_t V(e(t)) / v(t); appends the broken hypotheses to ``run.reasons``."""
+    max_{t > t0} V(e(t)) / v(t) (at t0 they are equal); appends the broken hypotheses to ``run.reasons``."""
     b = design.bound
     out: dict[str, Any] = {"bound": 1.0}
     if len(run.t) < 2:
@@ -153,6 +152,7 @@ def check_funnel(design, run) -> dict[str, Any]:
     v = funnel_level(t, float(V[0]), lam, _supply(design, delta, x, xr, xrd, mu))
     tiny = 1e-12
     ratio = np.where(v > tiny, V / np.maximum(v, tiny), np.where(V <= tiny, 0.0, np.inf))
+    ratio = ratio[1:]                # V(t0) = v(t0) by construction: the ratio says something only after
     eb = np.sqrt(np.diag(np.linalg.inv(P)))
     out.update(measured=float(ratio.max()), holds=bool(ratio.max() <= 1 + _REL), V0=float(V[0]), from_t=float(t[0]),
                level_max=float(v.max()), error_bound_final=(eb * math.sqrt(max(v[-1], 0.0))).tolist(),

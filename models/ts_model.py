@@ -301,7 +301,8 @@ class TSModel:
     def matching_input(self, x_r, xr_dot, mu, *, residual: bool = False):
         """The model-matching feed-forward along a reference: u_ff = B_mu^+ (x_r' - A_mu x_r - a0_mu).
 
-        With memberships ``mu`` (r,) (evaluated at the plant state), x_r (n,) and its derivative
+        Vectorized: ``mu`` (N, r), ``x_r`` and ``xr_dot`` (N, n) give (N, m).  With memberships
+        ``mu`` (r,) (evaluated at the plant state), x_r (n,) and its derivative
         ``xr_dot`` (n,) (for a reference model x_r' = A_r x_r + D_r r: ``A_r @ x_r + D_r @ r``), in
         the model's coordinates.  Where B_mu spans the residual f = x_r' - A_mu x_r - a0_mu (the
         matched case: B invertible on the actuated rows, as for the manipulator), the input
@@ -312,12 +313,33 @@ class TSModel:
         (eq. A.7; :meth:`holding_input`).
         """
         mu = np.asarray(mu, dtype=float)
-        x_r = np.asarray(x_r, dtype=float).reshape(-1)
-        f = np.einsum("r,rij,j->i", mu, self.A, x_r) + (0.0 if self.a0 is None else mu @ self.a0)
-        f = np.asarray(xr_dot, dtype=float).reshape(-1) - f
-        B = np.einsum("r,rij->ij", mu, self.B)
-        u = np.linalg.lstsq(B, f, rcond=None)[0]
-        return (u, f - B @ u) if residual else u
+        single = mu.ndim == 1
+        if single and not residual:          # the per-call path of a policy: small dense products
+            n, m = self.n_states, self.n_inputs
+            A = (mu @ self.A.reshape(len(mu), -1)).reshape(n, n)
+            B = (mu @ self.B.reshape(len(mu), -1)).reshape(n, m)
+            f = np.asarray(xr_dot, dtype=float).reshape(-1) - A @ np.asarray(x_r, dtype=float).reshape(-1)
+            if self.a0 is not None:
+                f = f - mu @ self.a0
+            try:
+                return np.linalg.solve(B.T @ B, B.T @ f)
+            except np.linalg.LinAlgError:
+                return np.linalg.lstsq(B, f, rcond=None)[0]
+        MU = np.atleast_2d(mu)
+        XR = np.asarray(x_r, dtype=float).reshape(MU.shape[0], -1)
+        F = np.asarray(xr_dot, dtype=float).reshape(MU.shape[0], -1) - np.einsum("kij,kj->ki", np.tensordot(MU, self.A, 1), XR)
+        if self.a0 is not None:
+            F = F - MU @ self.a0
+        B = np.tensordot(MU, self.B, 1)                       # (N, n, m)
+        Bt = np.swapaxes(B, 1, 2)
+        try:    # least squares through the normal equations (B_mu has full column rank)
+            U = np.linalg.solve(Bt @ B, np.einsum("kmi,ki->km", Bt, F)[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            U = np.stack([np.linalg.lstsq(b, f, rcond=None)[0] for b, f in zip(B, F)])
+        if single:
+            U, F, B = U[0], F[0], B[0]
+            return (U, F - B @ U) if residual else U
+        return (U, F - np.einsum("kij,kj->ki", B, U)) if residual else U
 
     def holding_input(self, x_d, mu) -> np.ndarray:
         """u_d(mu) = -B_mu^+ (A_mu x_d + a0_mu): the input that holds x at x_d under memberships ``mu``

@@ -140,14 +140,15 @@ def test_computed_torque_and_lqr_ff_baselines_in_rollout_and_sweep(tmp_path, cap
 def test_quickstart_writes_design_metrics_plot_and_video(tmp_path, capsys):
     out = tmp_path / "qs"
     code, stdout, err = _run_main(capsys, quickstart_cli.main, [
-        "--out", str(out), "--relaxation", "tanaka_wang", "--t-final", "2", "--fps", "10",
-        "--width", "160", "--height", "160"])
+        "--out", str(out), "--no-comparison", "--t-final", "2", "--fps", "10", "--width", "160", "--height", "160"])
     assert code == 0, err
     names = sorted(p.name for p in out.iterdir())
     assert names == ["design.json", "metrics.json", "trajectory.npz", "trajectory.png", "video.mp4"]
     m = json.loads((out / "metrics.json").read_text())
     assert m["env_id"] == "TSFuzzy/TwoLink-v0" and m["run"]["reference"] == "eq3.54"
-    assert m["video"]["frames"] == 21 and m["certificate"]["holds"] is True
+    assert m["video"]["frames"] == 21 and m["certificate"]["kind"] == "funnel"
+    assert m["certificate"]["holds"] is True and m["certificate"]["applies"] is True
+    assert m["verdict"]["applies"] and m["verdict"]["broken"] == []
     assert load_source(str(out / "design.json")).design.verified
 
 
@@ -201,3 +202,30 @@ def test_cli_exit_status_in_a_real_process(tmp_path, run_cli):
     r = run_cli("rollout.py", "TSFuzzy/TORA-v0", "--baseline", "zero", "--t-final", "0.2", "--out", tmp_path / "t")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "t" / "metrics.json").exists()
+
+
+@pytest.mark.slow
+def test_quickstart_main_job_numbers(tmp_path, capsys):
+    """Issue 17 item 6 on the metrics the main job writes (30 s, the thesis's task on MuJoCo):
+    the certified design tracks (joint-angle error after 7.5 s <= 0.01 rad; measured 0.0041),
+    its certificate applies and holds with no broken hypothesis and no saturation; with the
+    link-2 mass x 1.2 and a 10 ms delay it still tracks (0.0056) and the funnel holds, but the
+    measured mismatch (up to 5.5 / 2.5 N m) exceeds what the certificate absorbs, and it says so;
+    the thesis's design saturates (1091 steps) and its certificate does not apply."""
+    out = tmp_path / "qs"
+    code, stdout, err = _run_main(capsys, quickstart_cli.main, [
+        "--out", str(out), "--fps", "2", "--width", "64", "--height", "64"])
+    assert code == 0, err
+    m = json.loads((out / "metrics.json").read_text())
+    v = m["verdict"]
+    assert v["tracks"] and v["angle_error"] <= 0.01 and v["transient"] == 7.5
+    assert v["applies"] and v["holds"] and v["broken"] == [] and v["saturated_steps"] == 0
+    assert 0 < m["region_scale"] < 0.05               # the thesis's e(0) is far outside the certified region
+    rows = m["comparison"]
+    pert = rows["certified, link-2 mass x1.2, 10 ms delay"]
+    assert pert["tracks"] and pert["holds"] and not pert["applies"]
+    assert any("model mismatch above what the certificate absorbs" in r for r in pert["broken"])
+    thesis = rows["thesis Thm 3.2 (from the thesis's x(0))"]
+    assert thesis["saturated_steps"] > 1000 and not thesis["applies"]
+    assert rows["baseline computed-torque"]["tracks"] and rows["baseline lqr-ff"]["certificate"]["kind"] == "none"
+    assert "tracks (joint-angle error after 7.5 s" in stdout
