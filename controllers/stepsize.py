@@ -1,4 +1,4 @@
-"""The integration step is part of the physics: fastest closed-loop mode and the step it needs.
+"""The physics integrator's step rule: fastest closed-loop mode and the integration step it needs.
 
 High-gain designs have very fast closed-loop modes: the fixed-LF gains of thesis Table 4.2 give
 the pendulum (4.81) a real mode near -4.8e3 1/s, so an explicit 1 ms step (h |lambda| = 4.8)
@@ -9,17 +9,24 @@ closed loops of a design; ``required_step`` turns it into a step by the rule
 
 with the bounds set at three quarters of the integrator's stability limit on the negative real axis
 (explicit / semi-implicit Euler: limit 2, bound 1.5; classical RK4: limit 2.785, bound 2.0).
-``check_step`` raises a ValueError naming the step needed (or returns the report when the step
-resolves the mode); ``step_requirement`` is what a design source hands the testbed
+``check_integrator_step`` raises a ValueError naming the step needed (or returns the report when
+the step resolves the mode); ``step_requirement`` is what a design source hands the testbed
 (``envs.testbed.resolve_step`` picks a step h0 / k that meets it, or refuses a coarser step the
 user forced).
+
+Scope: this is a rule for the *integration step of the simulated plant* (a numerical method
+resolving a continuous-time loop), not for the *control period*.  A controller that samples the
+state and holds its input for h seconds (a zero-order hold, e.g. gymnasium's MuJoCo v5 envs hold
+each action for 50 ms) is a sampled-data loop, which can be unstable at a period this rule calls
+resolved: that is checked by :mod:`controllers.sampled` (``zoh_check``, the exact discretization
+of every frozen loop, and ``sampled_data_certificate``, the Lyapunov-Krasovskii certificate).
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_step", "step_requirement",
-           "design_step_requirement"]
+__all__ = ["STEP_BOUNDS", "STABILITY_LIMITS", "fastest_mode", "required_step", "check_integrator_step",
+           "step_requirement", "design_step_requirement"]
 
 #: Real-axis stability limit of h |lambda| for each integrator.
 STABILITY_LIMITS = {"euler": 2.0, "semi_implicit_euler": 2.0, "rk4": 2.785}
@@ -71,19 +78,26 @@ def required_step(lambda_max: float, integrator: str = "semi_implicit_euler") ->
     return float("inf") if lam == 0 else STEP_BOUNDS[integrator] / lam
 
 
-def check_step(model, gains: dict, step: float, *, law: str = "regulation",
-               integrator: str = "semi_implicit_euler", raise_error: bool = True) -> dict:
-    """Compare a physics step with the design's fastest mode; ValueError naming the step needed."""
+def check_integrator_step(model, gains: dict, step: float, *, law: str = "regulation",
+                          integrator: str = "semi_implicit_euler", raise_error: bool = True) -> dict:
+    """Compare a physics integration step with the design's fastest mode; ValueError naming the step
+    needed.  The report's ``resolved`` is about the integrator only: it says nothing about holding
+    the input over a control period of that length (a zero-order hold), which
+    ``controllers.sampled.zoh_check`` / ``sampled_data_certificate`` check; the report says so in
+    ``"covers"``."""
     fm = fastest_mode(model, gains, law)
     need = required_step(fm["lambda_max"], integrator)
     rep = {"step": float(step), "required_step": need, "lambda_max": fm["lambda_max"],
            "h_lambda": float(step) * fm["lambda_max"], "bound": STEP_BOUNDS[integrator],
-           "integrator": integrator, "resolved": float(step) <= need, "fastest": fm}
+           "integrator": integrator, "resolved": float(step) <= need, "fastest": fm,
+           "covers": "the physics integrator's step only, not the control period (zero-order hold): "
+                     "see controllers.sampled"}
     if raise_error and not rep["resolved"]:
         raise ValueError(f"physics step {step:g} s does not resolve the design's fastest closed-loop mode "
                          f"|lambda| = {fm['lambda_max']:.4g} 1/s (rules {fm.get('rules')}): "
                          f"h |lambda| = {rep['h_lambda']:.3g} > {rep['bound']} for {integrator}; "
-                         f"use a step of at most {need:.3g} s")
+                         f"use a step of at most {need:.3g} s (the integrator's step rule; the control period, a "
+                         "zero-order hold, is checked by controllers.sampled)")
     return rep
 
 

@@ -146,7 +146,7 @@ def pendulum_part():
     Table 4.2 (both ILMI modes), the printed gains under Thm 4.7, the physics step each needs."""
     from tsfuzzy.controllers.lmi import hinf_tracking
     from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_hinf_tracking, plf_system
-    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.controllers.stepsize import check_integrator_step
     from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     Q = 100 * np.eye(2)
@@ -175,14 +175,15 @@ def pendulum_part():
             "K_plf_ours": gain_of(d42)[:, 0, :], "K_plf_seed": K42_PLF,
             "K_fixed_ours": np.concatenate([d42.extras["fixed_lf_gains"]["K1"],
                                             d42.extras["fixed_lf_gains"]["K2"]], axis=2)[:, 0, :],
-            "K_fixed_seed": K42_FLF, "step": check_step(m, d42.gains, 1e-3, law="tracking_e", raise_error=False)})
+            "K_fixed_seed": K42_FLF,
+            "step": check_integrator_step(m, d42.gains, 1e-3, law="tracking_e", raise_error=False)})
     out["table_4_2_printed_gains_min_rho2_thm_4_7"] = {
         "plf_column": _try(lambda: plf_analysis(sysd, np.array(K42_PLF)[:, None, :]).gamma2),
         "fixed_column": _try(lambda: plf_analysis(sysd, np.array(K42_FLF)[:, None, :]).gamma2)}
     for name, K in (("printed_plf", K42_PLF), ("printed_fixed", K42_FLF)):
         K = np.array(K)[:, None, :]
-        out[f"step_{name}"] = check_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3,
-                                         law="tracking_e", raise_error=False)
+        out[f"step_{name}"] = check_integrator_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3,
+                                                    law="tracking_e", raise_error=False)
     return out
 
 
@@ -242,10 +243,10 @@ LEE4_CLIP = ([-0.8, -1e9, -0.6, -1e9], [0.8, 1e9, 0.6, 1e9])   # premises held a
 def lee4_step(K, integrator: str = "rk4") -> dict:
     """The largest of :data:`STEPS` that resolves the regulation loops A_i + B_i K_j of (4.30)
     (``controllers.stepsize``, the rule the testbed's ``resolve_step`` applies; RK4 plant)."""
-    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.controllers.stepsize import check_integrator_step
     from tsfuzzy.models.library import get_model
     m = get_model("lee4_4rule")
-    rep = check_step(m, {"K": np.asarray(K, float)}, STEPS[0], integrator=integrator, raise_error=False)
+    rep = check_integrator_step(m, {"K": np.asarray(K, float)}, STEPS[0], integrator=integrator, raise_error=False)
     h = next((s for s in STEPS if s <= rep["required_step"]), None)
     if h is None:
         raise ValueError(f"no step of {STEPS} resolves |lambda| = {rep['lambda_max']:.4g} 1/s; "
@@ -431,11 +432,11 @@ def pendulum_run(K, P0, Pl, rho2: float, *, t_final: float, transient: float = 3
     import itertools
 
     from tsfuzzy import envs
-    from tsfuzzy.controllers.stepsize import check_step
+    from tsfuzzy.controllers.stepsize import check_integrator_step
     from tsfuzzy.models.library import get_model
     m = get_model("pendulum_2rule")
     K = np.asarray(K, float)
-    step = check_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3, law="tracking_e", raise_error=False)
+    step = check_integrator_step(m, {"K1": K[:, :, :2], "K2": K[:, :, 2:]}, 1e-3, law="tracking_e", raise_error=False)
     h = next(s for s in STEPS if s <= step["required_step"])
     Q = 100 * np.eye(2)
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_4.5.2", physics_dt=h, control_dt=h, t_final=t_final)

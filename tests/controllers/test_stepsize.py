@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tsfuzzy.controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
-from tsfuzzy.controllers.stepsize import STEP_BOUNDS, check_step, fastest_mode, required_step
+from tsfuzzy.controllers.stepsize import STEP_BOUNDS, check_integrator_step, fastest_mode, required_step
 from tsfuzzy.models.library import get_model
 
 K42_FLF = np.array([[[58.624, 27.700, 0.2215, 0.2055]], [[63.365, 29.703, 0.4579, 0.2542]]])
@@ -33,9 +33,9 @@ def test_fastest_mode_matches_the_closed_form_eigenvalue():
 def test_table_4_2_fixed_gains_need_a_sub_millisecond_step():
     m = get_model("pendulum_2rule")
     with pytest.raises(ValueError, match=r"physics step 0.001 s does not resolve.*at most 0.000272 s"):
-        check_step(m, _g(K42_FLF), 1e-3, law="tracking_e")
-    assert check_step(m, _g(K42_FLF), 2e-4, law="tracking_e")["resolved"]     # tracks at 0.2 ms (TARGETS.md)
-    assert check_step(m, _g(K42_PLF), 1e-3, law="tracking_e")["resolved"]     # the PLF gains at 1 ms
+        check_integrator_step(m, _g(K42_FLF), 1e-3, law="tracking_e")
+    assert check_integrator_step(m, _g(K42_FLF), 2e-4, law="tracking_e")["resolved"]     # tracks at 0.2 ms (TARGETS.md)
+    assert check_integrator_step(m, _g(K42_PLF), 1e-3, law="tracking_e")["resolved"]     # the PLF gains at 1 ms
     assert required_step(1000.0, "rk4") == pytest.approx(STEP_BOUNDS["rk4"] / 1000.0)
     with pytest.raises(ValueError, match="unknown integrator"):
         required_step(1.0, "leapfrog")
