@@ -32,12 +32,15 @@ above it a frozen loop is unstable (a window of stability beyond the crossing is
 period of anything, so it is not looked for).
 
 Uncertainty in the necessary check: a parametric model (eq. 4.7) at every vertex of its
-parameter box (A_i(theta), B_i(theta) affine in theta); norm-bounded uncertainty (eq. 4.3) at the
-constant realizations Delta_il = 0 and Delta_il = s_l I for every sign vector s when the model has
-at most 6 terms (2^L vertices; beyond that the two uniform signs only) -- each is an admissible
-time-invariant Delta, so an unstable one is a genuine counterexample; for a model built by
-``NormBounded.from_interval_bounds`` (scalar terms) the sign vectors are exactly the vertices of the
-interval box.  ``robust=False`` checks the nominal matrices only.
+parameter box (A_i(theta), B_i(theta) affine in theta); a model that carries both forms has its
+norm-bounded one as a cover of the same parameter box (``models.library.parametric_to_norm_bounded``,
+lee4, pendulum), so the vertices alone are used, here and in the certificate.  Norm-bounded
+uncertainty alone (eq. 4.3) is checked at the constant realizations Delta_il = 0 and Delta_il = s_l I
+for every sign vector s when the model has at most 6 terms (2^L vertices; beyond that the two
+uniform signs only) -- each is an admissible time-invariant Delta, so an unstable one is a genuine
+counterexample; for a model built by ``NormBounded.from_interval_bounds`` (scalar terms, e.g. the
+cart-pole) the sign vectors are exactly the vertices of the interval box.  ``robust=False`` checks
+the nominal matrices only.
 
 Sufficient (:func:`sampled_data_certificate`).  The input delay approach (Fridman, Seuret, Richard,
 "Robust sampled-data stabilization of linear systems: an input delay approach", Automatica 40
@@ -53,8 +56,8 @@ seed 003's delay theorem needs for the same reason.  With tau0 = tau, tau1 = tau
 x0 = x(t - tau0), x_eta = x(t - eta), x1 = x(t - tau1), the Lyapunov-Krasovskii functional
 
     V = x'Px + int_{t-tau0}^t x'S0 x + int_{t-tau1}^{t-tau0} x'S1 x
-        + tau0 int_{-tau0}^0 int_{t+s}^t x''R0 x' + h int_{-tau1}^{-tau0} int_{t+s}^t x''R1 x'
-        + V_W,   V_W = h^2 int_{t_k-tau}^t x''W x' - (pi^2/4) int_{t_k-tau}^{t-tau} (x(s) - x(t_k-tau))'W(...)
+        + tau0 int_{-tau0}^0 int_{t+s}^t xdot'R0 xdot + h int_{-tau1}^{-tau0} int_{t+s}^t xdot'R1 xdot
+        + V_W,   V_W = h^2 int_{t_k-tau}^t xdot'W xdot - (pi^2/4) int_{t_k-tau}^{t-tau} (x(s) - x(t_k-tau))'W(...)
 
 has no term whose derivative involves eta', so it allows eta' = 1 (a functional with
 int_{t-eta(t)}^t x'Qx would need eta' < 1).  V_W is the sawtooth term of Liu & Fridman ("Wirtinger's
@@ -74,23 +77,24 @@ xi = (x, x0, x_eta, x1) and, with norm-bounded uncertainty, chi = (xi, p), p_il 
     Omega_ij = [[Psi_ij,                *,       *             ],
                 [Z G_ij,               -Z,       *             ],
                 [diag(eps_il I) Q_ij,   0,  -diag(eps_il I)    ]]  < 0,
-    Z = tau0^2 R0 + h^2 (R1 + W),  G_ij = A_i E1 + B_i K_j E3 + [M_i1 .. M_iL] Ep  (x' = G_ij chi),
+    Z = tau0^2 R0 + h^2 (R1 + W),  G_ij = A_i E1 + B_i K_j E3 + [M_i1 .. M_iL] Ep  (xdot = G_ij chi),
     Q_ij = stacked N1_il E1 + N2_il K_j E3  (q_il = Q_ij chi),
 
 with P >= I (the LMIs are homogeneous), S0, S1, R0, W >= 0, [[R1, X], [X', R1]] >= 0; E_k select the
 blocks of chi.  The engine imposes the Schur block as [[Psi, *], [tau1 Zs G, -Zs]] with
 Z = tau1^2 Zs (an equivalent form): the strictness margin of -Z < 0 would otherwise force
-R1, W >= margin / h^2 and fail for short periods.  The x'Wx' terms are convex in x' (Z >= 0), so the weighted sum of the pair bounds is
-a bound of the mixed loop; the S-procedure term sum_i mu_i sum_l eps_il (|q_il|^2 - |p_il|^2) >= 0
-holds because q_il = sum_j mu_j(t_k - tau) q_ijl and |q_il|^2 <= sum_j mu_j |q_ijl|^2.  For
-tau = 0, x0 = x: the S0, R0 blocks vanish and xi = (x, x_eta, x1).  ``sawtooth=False`` drops V_W
-(W = 0): the plain interval-delay bound, which covers any delay in [tau, tau + h] however it varies.
-Parametric models: the LMIs at every vertex of the parameter box (they are affine in A_i, B_i for
-fixed decision variables, and the functional is parameter independent, so time-varying theta in the
-box is covered).  Certified at (h, tau), the loop is exponentially stable for every sampling
-sequence with intervals at most h (variable, aperiodic sampling included) and this delay; a
-certified period is never above the necessary bound (the LMI of pair (i, j) alone proves that
-frozen loop stable), which the search checks.
+R1, W >= margin / h^2 and fail for short periods.  The xdot' Z xdot terms are convex in xdot
+(Z >= 0), so the weighted sum of the pair bounds bounds the mixed loop; the S-procedure term
+sum_i mu_i sum_l eps_il (|q_il|^2 - |p_il|^2) >= 0 holds because q_il = sum_j mu_j(t_k - tau) q_ijl
+and |q_il|^2 <= sum_j mu_j |q_ijl|^2.  For tau = 0, x0 = x: the S0, R0 blocks vanish and
+xi = (x, x_eta, x1).  ``sawtooth=False`` drops V_W (W = 0): the plain interval-delay bound, which
+covers any delay in [tau, tau + h] however it varies.  Parametric models: the LMIs at every vertex
+of the parameter box (they are affine in A_i, B_i for fixed decision variables, and the functional
+is parameter independent, so time-varying theta in the box is covered); no norm-bounded rows then
+(the model's norm-bounded form covers the same box).  Certified at (h, tau), the loop is
+exponentially stable for every sampling sequence with intervals at most h (variable, aperiodic
+sampling included) and this delay; a certified period is never above the necessary bound (the LMI
+of pair (i, j) alone proves that frozen loop stable), which the search checks.
 
 Control laws: regulation and operating-point designs use K (the error e = x - x_d of thesis
 Appendix A; the feed-forward u_d(mu) held with the sample cancels the affine terms exactly only
@@ -243,17 +247,14 @@ def _realizations(model, robust) -> list:
         base = [(f"theta={tuple(float(t) for t in v)}", *par.at(model.A, model.B, v))
                 for v in itertools.product(*par.theta_box.tolist())]
     nb = model.norm_bounded
-    if nb is None:
+    if nb is None or par is not None:     # with a parameter box, nb is its cover (parametric_to_norm_bounded)
         return base
     L = nb.n_terms
     signs = list(itertools.product((1.0, -1.0), repeat=L)) if L <= SIGN_VERTEX_LIMIT else [(1.0,) * L, (-1.0,) * L]
-    out = []
-    for lab, A, B in base:
-        out.append((lab if par is not None else "Delta=0", A, B))
-        for s in signs:
-            dA, dB = nb.delta_matrices([sl * np.eye(Ml.shape[2]) for sl, Ml in zip(s, nb.M)])
-            tag = "Delta=(" + ",".join("+" if sl > 0 else "-" for sl in s) + ")"
-            out.append((tag if par is None else f"{lab},{tag}", A + dA, B + dB))
+    out = [("Delta=0", model.A, model.B)]
+    for s in signs:
+        dA, dB = nb.delta_matrices([sl * np.eye(Ml.shape[2]) for sl, Ml in zip(s, nb.M)])
+        out.append(("Delta=(" + ",".join("+" if sl > 0 else "-" for sl in s) + ")", model.A + dA, model.B + dB))
     return out
 
 
@@ -477,8 +478,8 @@ def _lkf_problem(model, K, h: float, tau: float, *, robust: bool, sawtooth: bool
         par = model.parametric
         verts = [(f"theta={tuple(float(t) for t in v)}", *par.at(model.A, model.B, v))
                  for v in itertools.product(*par.theta_box.tolist())]
-    terms = [uncertainty_terms(model, i) for i in range(r)] if robust and model.norm_bounded is not None \
-        else [[] for _ in range(r)]
+    nb_rows = robust and model.norm_bounded is not None and model.parametric is None
+    terms = [uncertainty_terms(model, i) for i in range(r)] if nb_rows else [[] for _ in range(r)]
     p_sizes = [M.shape[1] for M, _, _ in terms[0]]
     ptot = int(sum(p_sizes))
     k = 4 if delayed else 3
@@ -500,37 +501,38 @@ def _lkf_problem(model, K, h: float, tau: float, *, robust: bool, sawtooth: bool
     Rt = assemble([[R1], [X.T, R1]])
     F = np.vstack([E2 - E3, E3 - E4])
     Psi0 = -(E4.T @ S1 @ E4) - F.T @ Rt @ F
-    t1 = tau + h          # Z = t1^2 Zs: the Schur block -Zs is O(R) for any h (see the docstring)
-    Z = (h / t1) ** 2 * R1
+    t1 = tau + h          # Z = t1^2 Zs: the Schur block -Zs is O(R) for any h (module docstring)
+    Zs = (h / t1) ** 2 * R1
     if delayed:
         S0 = prob.sym("S0", n)
         R0 = prob.sym("R0", n)
         prob.lmi("S0 >= 0", "S0", S0, sense=">=")
         prob.lmi("R0 >= 0", "R0", R0, sense=">=")
         Psi0 = Psi0 + E1.T @ S0 @ E1 - E2.T @ (S0 - S1) @ E2 - (E1 - E2).T @ R0 @ (E1 - E2)
-        Z = Z + (tau / t1) ** 2 * R0
+        Zs = Zs + (tau / t1) ** 2 * R0
     else:
         Psi0 = Psi0 + E1.T @ S1 @ E1
     if sawtooth:
         W = prob.sym("W", n)
         prob.lmi("W >= 0 (Wirtinger sawtooth term)", "W", W, sense=">=")
         Psi0 = Psi0 - (math.pi ** 2 / 4) * ((E2 - E3).T @ W @ (E2 - E3))
-        Z = Z + (h / t1) ** 2 * W
+        Zs = Zs + (h / t1) ** 2 * W
     eps = [[prob.scalar(f"eps_{i + 1}_{l + 1}") for l in range(len(p_sizes))] for i in range(r)]
     offs = np.concatenate([[0], np.cumsum(p_sizes)]).astype(int)
-    sel = [np.diag([1.0 if offs[l] <= q < offs[l + 1] else 0.0 for q in range(ptot)]) for l in range(len(p_sizes))]
+    sel = [np.diag([1.0 if offs[l] <= q < offs[l + 1] else 0.0 for q in range(ptot)])
+           for l in range(len(p_sizes))]   # diag(eps_il I_pl) = sum_l eps_il sel_l
 
     for lab, A, B in verts:
         def omega(i, j, A=A, B=B):
             G = A[i] @ E1 + B[i] @ K[j] @ E3            # x' = G chi
             if not ptot:
-                return assemble([[Psi0 + he(E1.T @ P @ G)], [t1 * (Z @ G), -Z]])
+                return assemble([[Psi0 + he(E1.T @ P @ G)], [t1 * (Zs @ G), -Zs]])
             Mi = np.hstack([M for M, _, _ in terms[i]])
             G = G + Mi @ Ep
             Q = np.vstack([N1 @ E1 + N2 @ K[j] @ E3 for _, N1, N2 in terms[i]])
             Ed = sum(e * s for e, s in zip(eps[i], sel))
             Psi = Psi0 + he(E1.T @ P @ G) - Ep.T @ Ed @ Ep
-            return assemble([[Psi], [t1 * (Z @ G), -Z], [Ed @ Q, None, -Ed]])
+            return assemble([[Psi], [t1 * (Zs @ G), -Zs], [Ed @ Q, None, -Ed]])
 
         add_double_sum(prob, r, omega, relaxation="all_pairs",
                        eq_ij=f"Omega_ij < 0 [{lab}]" if len(verts) > 1 else "Omega_ij < 0")
@@ -543,25 +545,34 @@ def _certify(model, K, h, tau, robust, sawtooth, solver, margin):
                                                margin=margin).solve(solver))
 
 
-def _levels(exc) -> list:
-    return [[float(a), str(o)] for a, o in exc.probes]
-
-
-def _search(probe, lo: float, hi: float, cap: float, rel_tol: float):
+def _search(probe, lo: float, hi: float, cap: float, rel_tol: float, geometric: bool = False):
     """Largest certified level in [lo, hi) by ``search.bisect_max``: ``lo`` is probed first (0 is
     returned when it is not certified); ``hi`` is the first unstable level of the frozen loops (or
     the search limit ``cap`` when none was found), which no certificate can reach -- one that does
-    is reported as a defect, except at ``cap`` where the result is ``cap`` (certified that far)."""
+    is reported as a defect, except at ``cap`` where the result is ``cap`` (certified that far).
+    ``geometric``: bisect ln(level / lo) (lo > 0), for brackets that span decades."""
+    if geometric:
+        to, back = (lambda v: math.log(v / lo)), (lambda L: lo * math.exp(L))
+        kw = {"rel_tol": 0.0, "abs_tol": math.log1p(rel_tol)}
+    else:
+        to, back = (lambda v: v), (lambda L: L)
+        kw = {"rel_tol": rel_tol}
+
+    def levels(probes):
+        return [[float(back(a)), str(o)] for a, o in probes]
+
     try:
-        res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=1.5 * hi)
+        res = bisect_max(lambda L: probe(back(L)), to(lo), to(hi), max_hi=to(hi) + 0.5 * abs(to(hi)), **kw)
     except NotCertifiedAtStart as exc:
-        return 0.0, {"value": 0.0, "probes": _levels(exc)}
+        return 0.0, {"value": 0.0, "probes": levels(exc.probes)}
     except Unbounded as exc:
         if hi >= cap:
-            return float(exc.level), {"value": float(exc.level), "probes": _levels(exc), "note": "search limit"}
-        raise RuntimeError(f"sampled-data certificate: certified at {exc.level:.6g}, beyond the level {hi:.6g} "
+            return float(back(exc.level)), {"value": float(back(exc.level)), "probes": levels(exc.probes),
+                                            "note": "certified up to the search limit"}
+        raise RuntimeError(f"sampled-data certificate: certified at {back(exc.level):.6g}, beyond the level {hi:.6g} "
                            "where a frozen sampled loop is unstable -- a defect, please report it") from None
-    return float(res.value), res.to_dict()
+    return float(back(res.value)), {"value": float(back(res.value)), "bracket": [back(v) for v in res.bracket],
+                                    "probes": levels(res.probes)}
 
 
 def sampled_data_certificate(model, gains, law: str, h: float, tau: float = 0.0, *, robust: bool | None = None,
@@ -612,7 +623,8 @@ def sampled_data_certificate(model, gains, law: str, h: float, tau: float = 0.0,
         if nec_hi == 0.0:
             hmax, searches["period"] = 0.0, {"value": 0.0, "probes": []}
         else:
-            hmax, searches["period"] = _search(probe_h, h if ok else 1e-3 * nec_hi, nec_hi, CAP, rel_tol)
+            hmax, searches["period"] = _search(probe_h, h if ok else 1e-3 * nec_hi, nec_hi, CAP, rel_tol,
+                                               geometric=not ok)
     if max_delay:
         nec_t = zoh_max_delay(model, gains, law, h, robust=rob)
         cap_t = 64 * h
@@ -657,10 +669,11 @@ def _not_covered(design) -> str | None:
     return None
 
 
-def certified_period(design, delay: float = 0.0, *, rel_tol: float = 1e-3) -> dict:
+def certified_period(design, delay: float = 0.0, *, rel_tol: float = 1e-2) -> dict:
     """Largest control period the sampled-data certificate covers for ``design`` at input delay
     ``delay``, and the frozen-loop bound: {"max_period", "necessary_period", "delay", "robust",
-    "outcome"}.  Solves the LMIs once per design and delay (a bisection, ~10-15 solves) and caches
+    "search"}.  Solves the LMIs once per design and delay (a bisection on ln h from 1e-3 of the
+    frozen-loop bound, relative ``rel_tol``: ~12 solves) and caches
     the answer (keyed by the model's fingerprint, the law, the gains and the delay).  The design's
     own ``params["robust"]`` is followed (a design made for the nominal model is checked on it)."""
     nonnegative("delay", delay, "a non-negative delay [s]")
@@ -681,7 +694,7 @@ def certified_period(design, delay: float = 0.0, *, rel_tol: float = 1e-3) -> di
         hmax, search = 0.0, {"value": 0.0, "probes": []}
     else:
         hmax, search = _search(lambda level: _certify(model, K, level, delay, rob, True, "auto", 1e-6),
-                               1e-3 * top, top, 1e3, rel_tol)
+                               1e-3 * top, top, 1e3, rel_tol, geometric=True)
     out = {"max_period": hmax, "necessary_period": nec["max_period"], "delay": float(delay), "robust": rob,
            "search": search}
     _CACHE[key] = out

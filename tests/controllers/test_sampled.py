@@ -114,13 +114,20 @@ def test_delay_lifting_matches_the_characteristic_polynomial_and_certificate_sta
     assert c.max_period <= c.necessary_period
 
 
-def _simulate_hold(A, B, K, h, x0, periods):
-    """Integrate x' = A x + B u with u = K x(t_k) held over [t_k, t_k + h) (RK45, tight tolerances)."""
+def _simulate_hold(A, B, K, h, x0, periods, tau=0.0):
+    """Integrate x' = A x + B u (RK45, tight tolerances) where the input computed from the sample
+    x(kh) is applied from kh + tau until the next one is (zero before the first); x at the samples."""
     x = np.asarray(x0, float)
-    xs = [x]
-    for _ in range(periods):
-        u = K @ x
-        x = solve_ivp(lambda t, y: A @ y + B @ u, (0.0, h), x, rtol=1e-11, atol=1e-14).y[:, -1]
+    xs, queue, u = [x], [], np.zeros(B.shape[1])
+    for k in range(periods):
+        queue.append((k * h + tau, K @ x))
+        t = k * h
+        for t_next in sorted({a for a, _ in queue if t <= a < (k + 1) * h} | {(k + 1) * h}):
+            while queue and queue[0][0] <= t + 1e-12 * h:
+                u = queue.pop(0)[1]
+            if t_next > t:
+                x = solve_ivp(lambda s, y: A @ y + B @ u, (t, t_next), x, rtol=1e-11, atol=1e-14).y[:, -1]
+            t = t_next
         xs.append(x)
     return np.array(xs)
 
@@ -162,6 +169,24 @@ def test_cartpole_frozen_loops_against_a_simulation_of_the_sampled_loop(fast_car
             assert np.allclose(xs, exact, rtol=1e-6, atol=1e-9 * np.abs(xs).max())
             growth = np.linalg.norm(xs[-1]) / np.linalg.norm(x0)
             assert (growth > 1) == grows and (growth > 10 or growth < 0.1)
+
+
+def test_delayed_hold_of_a_frozen_cartpole_loop_against_a_simulation(fast_cartpole):
+    """The worst frozen pair (1, 5) at h = 55 ms (above its 48.5 ms bound without delay): unstable
+    without delay, stable with a 5 ms delay (radius 1.353 and 0.613), a case where the lifted delay
+    matters; the lifting is checked against a simulation for tau = 5 ms (d = 0) and 60 ms (d = 1)."""
+    m, d = fast_cartpole
+    A, B, K = m.A[0], m.B[0], d.gains["K"][4]
+    h, x0, N = 0.055, np.array([0.1, 0.0]), 60
+    radius = {}
+    for tau in (0.0, 0.005, 0.06):
+        F = sampled.zoh_loop_matrix(A, B, K, h, tau)
+        radius[tau] = np.abs(np.linalg.eigvals(F)).max()
+        z0 = np.concatenate([x0, np.zeros(F.shape[0] - 2)])
+        exact = np.array([(np.linalg.matrix_power(F, k) @ z0)[:2] for k in range(N + 1)])
+        xs = _simulate_hold(A, B, K, h, x0, N, tau)
+        assert np.allclose(xs, exact, rtol=1e-6, atol=1e-8 * np.abs(xs).max())
+    assert radius[0.0] == pytest.approx(1.353, abs=1e-3) and radius[0.005] == pytest.approx(0.613, abs=1e-3)
 
 
 def test_cartpole_certified_period_and_delay(fast_cartpole):
