@@ -208,6 +208,19 @@ def test_cartpole_certified_period_and_delay(fast_cartpole):
     assert np.linalg.norm(x) < 1e-3 * 0.5
 
 
+def test_norm_bounded_rows_of_the_certificate(fast_cartpole):
+    """The same gains on the uncertain cart-pole (Table 2.1 interval bounds): the frozen loops at
+    the interval-box vertices cross at 43.1 ms (48.5 ms nominal); the S-procedure certificate holds
+    at 30 ms, not at 36 ms, which the nominal one certifies (measured: robust 33.4 ms, nominal 38.0)."""
+    m, d = fast_cartpole
+    c30 = sampled_data_certificate(m, d.gains, "regulation", 0.030, max_period=False, max_delay=False)
+    assert c30.robust and c30.certified and "eps_5_3" in c30.lyapunov
+    assert c30.necessary_period == pytest.approx(0.04315, abs=1e-5)
+    assert not sampled_data_certificate(m, d.gains, "regulation", 0.036, max_period=False, max_delay=False).certified
+    assert sampled_data_certificate(m, d.gains, "regulation", 0.036, robust=False, max_period=False,
+                                    max_delay=False).certified
+
+
 def test_robust_cartpole_design_has_an_unstable_uncertain_off_diagonal_pair():
     """stabilize(cartpole_5rule) (robust, Thm 4.1 rows, symmetric relaxation) leaves the frozen loop
     plant rule 5 at its upper interval vertex with controller rule 2 unstable in continuous time, so
