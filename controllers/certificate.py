@@ -181,10 +181,7 @@ def hypotheses(design, run: _Run) -> list[str]:
     if sat:
         reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', len(run.t) - 1))} control steps: "
                        "the theorem assumes none")
-    hold, step = cond.get("control_dt"), cond.get("physics_dt")
-    if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
-        reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
-                       "step): the theorem is continuous-time")
+    reasons += _hold_hypothesis(design, cond, kind, delay)
     reasons += _step_hypothesis(design, cond)
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
@@ -196,6 +193,31 @@ def hypotheses(design, run: _Run) -> list[str]:
         reasons.append(str(cond["mass_issue"]))
     reasons += _common_hypotheses(design, run)
     return reasons
+
+
+def _hold_hypothesis(design, cond: Mapping, kind: str, delay: float) -> list[str]:
+    """A zero-order hold longer than the physics step: the sampled-data check of
+    :mod:`controllers.sampled` (stability of the held loop, all ordered rule pairs, with the run's
+    delay).  A period beyond the certified one is a broken hypothesis; within it the loop is
+    certified stable, which covers kind "stable" -- the bounds of the other kinds are
+    continuous-time and the hold still breaks them (the message gives the certified period)."""
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    if hold is None or step is None or float(hold) <= float(step) * (1 + 1e-9):
+        return []
+    from .sampled import certified_period, control_period_hypothesis
+
+    try:
+        why = control_period_hypothesis(design, float(hold), float(delay), physics_dt=float(step))
+        cp = None if why is not None or kind == "stable" else certified_period(design, float(delay))["max_period"]
+    except (AttributeError, KeyError, TypeError):      # not a design the sampled-data check can read
+        return [f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
+                "step): the theorem is continuous-time"]
+    if why is not None:
+        return [why]
+    if kind == "stable":
+        return []
+    return [f"zero-order hold of {float(hold) * 1e3:g} ms: the {kind} bound is continuous-time (the held loop is "
+            f"certified stable up to {cp * 1e3:.4g} ms, controllers.sampled)"]
 
 
 def _step_hypothesis(design, cond: Mapping) -> list[str]:
