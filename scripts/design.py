@@ -23,6 +23,9 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   descriptor-hinf-tracking      thesis Thm 5.1/5.2 (nominal) or 5.3-5.6 (uncertain, fixed LF) on a
                                 descriptor MODEL (descriptor_1dof, two_link_descriptor_9rule, file); --reference
   plf-descriptor-hinf-tracking  Thm 5.7/5.8 + Algorithm 5.1 (--rho2, --sigma) on a descriptor MODEL
+  saturated-tracking   two-DOF PDC with feed-forward under input saturation, funnel certificate
+                       (needs --reference, --u-max, --tf; --decay-rate, --mismatch, --tube, --x0,
+                       --objective precision|region; an addition to the thesis)
 
 Prints the certificate summary (bound, verified margin, solver status and times).
 Example (thesis Sec. 3.5.1):
@@ -64,7 +67,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reference-channel", choices=("thesis", "reference"),
                    help="guaranteed-cost: I/a^2 on all augmented states (thesis, default) or on r only")
     p.add_argument("--decay-rate", type=float, help="stabilize/robust: required decay rate [1/s] (default 0.02 max ||A_i||)")
-    p.add_argument("--objective", choices=("min_gain", "min_trace_P"), help="stabilize: objective (default min_gain)")
+    p.add_argument("--objective", choices=("min_gain", "min_trace_P", "precision", "region"),
+                   help="stabilize: min_gain (default) or min_trace_P; saturated-tracking: precision (default, the "
+                        "certified error bound) or region (the largest certified region along x(0) - x_r(0))")
+    p.add_argument("--mismatch", help="saturated-tracking: torque-equivalent model mismatch the certificate absorbs, "
+                   "per input, e.g. 1.6,1.6 (default 0)")
+    p.add_argument("--tube", type=float, help="saturated-tracking: half-width of the tube around the reference on the "
+                   "premise states over which the feed-forward is bounded (default: the domain margin)")
     p.add_argument("--operating-point", help="stabilize/robust: virtual desired state x_d (needed for affine models), "
                    "e.g. 2,12")
     p.add_argument("--mu", type=float, help="decay: input bound ||u|| <= mu")
@@ -233,6 +242,25 @@ def design(args):
         if args.reference_channel:
             kw["reference_channel"] = args.reference_channel
         return fn(model, Q, R, Ar, x0, xr0, energy, **kw)
+    if meth == "saturated-tracking":
+        if args.u_max is None or args.tf is None:
+            raise CLIError("saturated-tracking needs --u-max and --tf (the reference horizon, s)")
+        xr0 = vector(args.xr0, n, "--xr0") if args.xr0 else np.asarray(spec.x0 if spec.x0 is not None else np.zeros(n), float)
+        opts = {k: v for k, v in kw.items() if k in ("solver", "relaxation", "robust")}
+        if args.decay_rate is not None:
+            opts["decay"] = args.decay_rate
+        if args.mismatch:
+            opts["mismatch"] = vector(args.mismatch, m, "--mismatch")
+        if args.tube is not None:
+            prem = {p.state for p in model.rule_base.premises}
+            opts["tube"] = [args.tube if i in prem else np.inf for i in range(n)]
+        if args.objective in ("precision", "region"):
+            opts["objective"] = args.objective
+        elif args.objective is not None:
+            raise CLIError(f"saturated-tracking's --objective is precision or region, got {args.objective!r}")
+        r_fn = None if spec.r is None else (lambda t: np.asarray(spec.r(t), dtype=float).reshape(-1))
+        return fn(model, Ar, u_max=vector(args.u_max, m, "--u-max"), reference=r_fn, Dr=Dr, xr0=xr0,
+                  x0=vector(args.x0, n, "--x0") if args.x0 else None, t_final=args.tf, **opts)
     if meth == "delay-hinf-tracking":
         if args.tau_bar is None:
             raise CLIError("delay-hinf-tracking needs --tau-bar (seconds)")

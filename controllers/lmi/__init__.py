@@ -16,6 +16,7 @@ from .observer import design_nerve_fibre, observer_pdc
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
+from .tracking import saturated_tracking
 from .stability import (analyze_quadratic, analyze_slack, max_decay_rate, max_decay_rate_analysis,
                         quadratic_cost_regulation, stabilize)
 
@@ -36,6 +37,7 @@ METHODS = {
     "observer-hinf-tracking": design_nerve_fibre,
     "descriptor-hinf-tracking": descriptor_hinf_tracking_method,
     "plf-descriptor-hinf-tracking": plf_descriptor_hinf_tracking,
+    "saturated-tracking": saturated_tracking,
 }
 
 __all__ = [
@@ -45,4 +47,5 @@ __all__ = [
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
     "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged", "observer_pdc", "design_nerve_fibre",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
+    "saturated_tracking",
 ]
