@@ -273,6 +273,19 @@ def _check_j0(design, run: _Run) -> dict[str, Any]:
         quad0 = float(run.xb0 @ P @ run.xb0)
         out["bound"] = quad0 + a2 * r_en
         out.update(x0_P_x0=quad0, a2=a2, r_energy=r_en, horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+    elif design.law == "two_dof":     # guaranteed cost on the error system (lmi.feedforward): v = u - u_ff
+        from .funnel import reference_rate, two_dof_inputs
+
+        e0 = run.e[0]
+        out["bound"] = float(e0 @ P @ e0)
+        out.update(e0_P_e0=out["bound"], horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+        if run.finite:
+            _, uff, _ = two_dof_inputs(design, x, run.xr, reference_rate(run, n))
+            v = u.copy()
+            v[1:] -= uff[:-1]            # u[k] is held on (t[k-1], t[k]]: its feed-forward is that of t[k-1]
+            out["measured"] = _quad(t, run.e, Q) + _hold(t, v, R)
+            out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
+        return out
     else:
         if design.law != "regulation":
             raise ValueError(f"design has P of shape {P.shape}, expected ({2 * n}, {2 * n})")
@@ -292,7 +305,10 @@ def _check_ratio(design, run: _Run) -> dict[str, Any]:
     model, params, t = design.model, design.params or {}, run.t
     n = model.n_states
     out: dict[str, Any] = {"bound": float(design.bound["value"])}
-    if float(np.abs(run.xb0).max()) > 1e-9:
+    if design.law == "two_dof":          # the error system of the feed-forward law: e(0) = 0 is what counts
+        if float(np.abs(run.e[0]).max()) > 1e-9:
+            run.reasons.append("nonzero initial error: the bound is for e(0) = 0")
+    elif float(np.abs(run.xb0).max()) > 1e-9:
         run.reasons.append("nonzero initial state: the bound is for x(0) = 0 (and x_r(0) = 0)")
     rr, _ = _energy_r(t, run.r, run.Dr)
     ww = _quad(t, run.w) if run.w.size else 0.0

@@ -38,13 +38,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["two_dof_inputs", "measured_mismatch", "funnel_level", "check_funnel"]
+__all__ = ["two_dof_inputs", "measured_mismatch", "funnel_level", "check_funnel", "reference_rate"]
 
 #: relative slack of the comparisons (the LMIs were verified with a margin)
 _REL = 1e-6
 
 
-def _reference_rate(run, n: int) -> np.ndarray:
+def reference_rate(run, n: int) -> np.ndarray:
     """x_r' = A_r x_r + D_r r(t) at the samples (A_r of the run; x_r' = 0 without a reference)."""
     if run.A_r is None:
         return np.zeros_like(run.xr)
@@ -65,6 +65,8 @@ def two_dof_inputs(design, x: np.ndarray, xr: np.ndarray, xrd: np.ndarray):
     uff = model.matching_input(xr, xrd, mu)
     K = np.asarray(design.gains["K"], dtype=float)
     v = np.einsum("kr,rmn,kn->km", mu, K, x - xr) + uff
+    if design.bound.get("u_max") is None:          # a two-DOF law without saturation (lmi.feedforward)
+        return mu, uff, v
     umax = np.asarray(design.bound["u_max"], dtype=float)
     return mu, uff, np.clip(v, -umax, umax)
 
@@ -140,7 +142,7 @@ def check_funnel(design, run) -> dict[str, Any]:
         return out
     t = run.t[k0:]
     x, xr = run.x[k0:], run.xr[k0:]
-    xrd = _reference_rate(run, n)[k0:]
+    xrd = reference_rate(run, n)[k0:]
     if model.x_eq is not None:                      # a model in deviations from its operating point
         x, xr = x - model.x_eq, xr - model.x_eq
     P = np.asarray(design.lyapunov["P"], dtype=float)

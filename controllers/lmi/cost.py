@@ -141,7 +141,8 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                              u_max=None, u_level: float | None = None, u_search: int = 12,
                              u_bound: str = "horizon", r_peak: float | None = None, inv_rate: float = 3.0,
                              u_refine: int = 5, center: float | None = None, solver: str = "auto",
-                             margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+                             margin: float = 1e-6, uncertainty_pairs: str = "sound", feedforward: bool = False,
+                             reference=None, t_final: float | None = None) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -173,7 +174,24 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         are less fragile on physics (see ``CENTER``).
     uncertainty_pairs : "sound" (default) or the printed pair form "thesis" of the robust pair
         conditions (``relax.add_double_sum``; Theorem 3.4 only).
+    feedforward : the two-DOF law u = sum mu_j K_j e + u_ff with the model-matching feed-forward (an
+        addition, ``lmi.feedforward``): the theorem on the error system, J = int e'Qe + v'Rv <=
+        e(0)'P e(0) for the feedback part v (``r_energy`` unused); ``reference`` r(t) and ``t_final``
+        give the feed-forward budget along the reference (``bound["u_ff_max"]``, ``u_fb_max``).
+
+    Returns
+    -------
+    DesignResult: law ``tracking_x`` (eq. 3.10; ``two_dof`` with ``feedforward``), gains K1, K2 (K),
+    ``lyapunov["P"]`` on (x, x_r) (on e), bound of kind ``"J0"``.
+
+    Examples
+    --------
+    The thesis's 9-rule example: ``controllers.examples.design_manipulator_gc``.
     """
+    if feedforward:
+        return _with_feedforward(model, Q, R, Ar, x0, xr0, robust=robust, relaxation=relaxation,
+                                 gain_limits=gain_limits, u_max=u_max, solver=solver, margin=margin,
+                                 reference=reference, t_final=t_final)
     st = _setup(model, Q, R, Ar, x0, xr0, r_energy, robust=robust, relaxation=relaxation,
                 reference_channel=reference_channel, gain_limits=gain_limits, u_max=u_max, u_level=u_level,
                 u_search=u_search, u_bound=u_bound, r_peak=r_peak, inv_rate=inv_rate, u_refine=u_refine,
@@ -221,6 +239,27 @@ class _Setup:
     Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
     dom_rows: list
     uncertainty_pairs: str = "sound"  # relax.add_double_sum (Theorem 3.4)
+
+
+def _with_feedforward(model, Q, R, Ar, x0, xr0, *, robust, relaxation, gain_limits, u_max, solver, margin,
+                      reference, t_final):
+    """Theorem 3.2 / 3.4 with the feed-forward: quadratic-cost regulation of e from e(0) = x0 - xr0."""
+    from .feedforward import check_matched, with_feedforward
+    from .stability import quadratic_cost_regulation
+
+    theorem = "guaranteed-cost tracking with the feed-forward"
+    if u_max is not None:
+        raise ValueError(f"{theorem}: input bounds with the feed-forward are the saturated_tracking theorem's "
+                         "(it also allows saturation)")
+    check_matched(model, Ar, None, theorem)
+    n = model.n_states
+    x0_ = np.asarray(x0, dtype=float).reshape(n)
+    xr0_ = np.asarray(xr0, dtype=float).reshape(n)
+    base = quadratic_cost_regulation(model, Q, R, x0_ - xr0_, robust=robust, relaxation=relaxation,
+                                     gain_limits=gain_limits, solver=solver, margin=margin)
+    d = with_feedforward(base, model, Ar, reference=reference, xr0=xr0_, x0=x0_, t_final=t_final)
+    d.method = "guaranteed-cost"
+    return d
 
 
 def _setup(model, Q, R, Ar, x0, xr0, r_energy, *, robust, relaxation, reference_channel, gain_limits, u_max,

@@ -123,10 +123,34 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
                   relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
-                  margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+                  margin: float = 1e-6, uncertainty_pairs: str = "sound", feedforward: bool = False,
+                  reference=None, xr0=None, t_final: float | None = None) -> DesignResult:
     """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given.
-    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum)."""
+    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum).
+
+    ``feedforward``: the two-DOF law u = sum mu_j K_j e + u_ff with the model-matching feed-forward
+    (an addition, ``lmi.feedforward``): Theorem 4.4 on the error system, int e'Qe <= rho^2 int w'w
+    from e(0) = 0 (r is cancelled); ``reference``, ``xr0``, ``t_final`` give the feed-forward budget.
+
+    Returns
+    -------
+    DesignResult: law ``tracking_e`` (eq. 4.52; ``two_dof`` with ``feedforward``), bound of kind
+    ``"rho2"`` (minimum rho^2 or the given level).
+    """
     _pairs_arg(uncertainty_pairs)
+    if feedforward:
+        from .feedforward import check_matched, error_output_model, with_feedforward
+
+        check_matched(model, Ar, Dr, "Theorem 4.6 with the feed-forward")
+        if model.D is None:
+            raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {model.name!r} has none")
+        base = hinf_stabilize(error_output_model(model), Q, gamma2=rho2, robust=robust, relaxation=relaxation,
+                              gain_limits=gain_limits, solver=solver, margin=margin,
+                              uncertainty_pairs=uncertainty_pairs)
+        base.bound["kind"] = "rho2"
+        d = with_feedforward(base, model, Ar, reference=reference, Dr=Dr, xr0=xr0, t_final=t_final)
+        d.method = "hinf-tracking"
+        return d
     if model.D is None:
         raise ValueError(f"H-infinity tracking needs disturbance matrices D_i; model {model.name!r} has none")
     rho2 = _level("rho2", rho2)

@@ -116,3 +116,75 @@ def test_a_wrong_mass_breaks_the_mismatch_hypothesis(manipulator_design):
     assert not c["applies"]
     assert any("model mismatch above what the certificate absorbs" in r for r in c["reasons"]), c["reasons"]
     assert max(c["mismatch_max"]) > 1.5
+
+
+def test_guaranteed_cost_with_feedforward_is_the_regulation_theorem_on_the_error():
+    """Thm 3.2 with the feed-forward (lmi.feedforward): the gains and P of quadratic-cost regulation of
+    e from e(0) = x0 - xr0, law two_dof; one rule: J0 = e(0)' P_Riccati e(0) and K the LQR gain (to the
+    LMI solution's 2e-3).  On a 2-rule plant the realized J = int e'Qe + v'Rv (v the feedback part)
+    of the simulated two-DOF loop stays below the certificate's e(0)' P e(0)."""
+    from scipy.linalg import solve_continuous_are
+
+    from tsfuzzy.controllers.certificate import check_certificate
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking
+    from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
+
+    A = np.array([[0.0, 1.0], [2.0, -0.3]])
+    B = np.array([[0.0], [1.0]])
+    Ar = np.array([[0.0, 1.0], [-4.0, -2.0]])
+    Q, R = np.diag([3.0, 1.0]), np.array([[0.5]])
+    x0, xr0 = np.array([0.4, 0.0]), np.array([0.0, 0.0])
+
+    def r(t):
+        return np.array([0.0, np.sin(t)])
+
+    d = guaranteed_cost_tracking(TSModel.linear(A, B), Q, R, Ar, x0, xr0, 0.0, feedforward=True, reference=r,
+                                 t_final=10.0, relaxation="tanaka_wang")
+    assert d.law == "two_dof" and d.bound["kind"] == "J0" and d.verified
+    P = solve_continuous_are(A, B, Q, R)
+    e0 = x0 - xr0
+    assert d.bound["value"] == pytest.approx(e0 @ P @ e0, rel=2e-3)
+    np.testing.assert_allclose(d.gains["K"][0], -np.linalg.solve(R, B.T @ P), rtol=2e-3, atol=1e-3)
+    assert len(d.bound["u_ff_max"]) == 1 and d.bound["u_total_max"][0] > d.bound["u_ff_max"][0]
+    # a 2-rule plant (a21 from 1 to 3 over x1 in [-1, 1]): simulate the two-DOF loop, check the certificate
+    sets = {"lo": Triangular(None, -1.0, 1.0), "hi": Triangular(-1.0, 1.0, None)}
+    A2 = np.array([A + [[0, 0], [-1.0, 0]], A + [[0, 0], [1.0, 0]]])
+    m2 = TSModel(name="two_rule", rule_base=RuleBase((Premise("x1", 0, sets),)), A=A2, B=np.array([B, B]))
+    d2 = guaranteed_cost_tracking(m2, Q, R, Ar, x0, xr0, 0.0, feedforward=True, reference=r, t_final=10.0,
+                                  relaxation="tanaka_wang")
+    pol = PDCPolicy.from_design(d2)
+
+    def rhs(t, z):
+        x, xr = z[:2], z[2:]
+        xrd = Ar @ xr + r(t)
+        return np.concatenate([m2.rhs(x, pol(np.concatenate([x, xr, xrd]))), xrd])
+
+    ts = np.linspace(0, 20, 20001)
+    sol = solve_ivp(rhs, (0, 20), np.concatenate([x0, xr0]), t_eval=ts, rtol=1e-10, atol=1e-12)
+    X, XR = sol.y[:2].T, sol.y[2:].T
+    U = np.array([pol(np.concatenate([x, xr, Ar @ xr + r(t)])) for t, x, xr in zip(ts, X, XR)])
+    U = np.vstack([U[:1], U[:-1]])            # the certificate reads u[k] as held on (t[k-1], t[k]]
+    c = check_certificate(d2, {"t": ts, "x": X, "x_r": XR, "u": U, "r": np.array([r(t) for t in ts]), "A_r": Ar})
+    assert c["applies"], c["reasons"]
+    assert c["holds"] and 0.2 < c["measured"] / c["bound"] < 1.0, (c["measured"], c["bound"])
+
+
+def test_hinf_tracking_with_feedforward_is_theorem_4_4_on_the_error_and_refuses_unmatched_references():
+    """Thm 4.6 with the feed-forward: min rho^2 equals Thm 4.4's gamma^2 with output e (pendulum 4.81,
+    nominal), law two_dof, feed-forward budget along r = [0, 5 sin t]; a reference that moves a state
+    no input reaches (x1' = x2 + r1) is refused with the reason."""
+    from tsfuzzy.controllers.lmi import hinf_stabilize, hinf_tracking
+    from tsfuzzy.controllers.lmi.feedforward import error_output_model
+
+    m = get_model("pendulum_2rule")
+    Ar = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    d = hinf_tracking(m, Ar, np.eye(2), feedforward=True, reference=lambda t: [0.0, 5 * np.sin(t)], xr0=[0, 0],
+                      t_final=10.0, robust=False)
+    base = hinf_stabilize(error_output_model(m), np.eye(2), robust=False)
+    assert d.law == "two_dof" and d.bound["kind"] == "rho2" and d.verified
+    assert d.bound["value"] == pytest.approx(base.bound["value"], rel=1e-9)
+    np.testing.assert_array_equal(d.gains["K"], base.gains["K"])
+    assert d.bound["u_ff_max"][0] > 0
+    with pytest.raises(ValueError, match="which no input reaches"):
+        hinf_tracking(m, Ar, np.eye(2), feedforward=True, reference=lambda t: [np.sin(t), 0.0], xr0=[0, 0],
+                      t_final=5.0, robust=False)
