@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
+from tsfuzzy.models.validate import weight_matrix
 
 from .core import LMIProblem, assemble, problem_scale
 
@@ -15,19 +16,9 @@ __all__ = ["problem_scale", "psd_sqrt", "weight", "hurwitz", "tracking_augmentat
 
 
 def weight(name: str, W, size: int) -> np.ndarray:
-    """Validate a symmetric positive-definite weight of the given size (scalars allowed)."""
-    W = np.atleast_2d(np.asarray(W, dtype=float))
-    if W.shape == (1, 1) and size > 1:
-        W = W[0, 0] * np.eye(size)
-    if W.shape != (size, size):
-        raise ValueError(f"{name} must be {size}x{size}, got shape {W.shape}")
-    if not np.all(np.isfinite(W)):
-        raise ValueError(f"{name} has non-finite entries")
-    if not np.allclose(W, W.T, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(W).max())):
-        raise ValueError(f"{name} must be symmetric")
-    lam = np.linalg.eigvalsh(0.5 * (W + W.T))
-    if lam[0] <= 0:
-        raise ValueError(f"{name} must be positive definite, smallest eigenvalue is {lam[0]:.3g}")
+    """A symmetric positive-definite weight of the given size: a scalar (times I), a length-``size``
+    diagonal or a matrix (``models.validate.weight_matrix``, the validator the envs use too)."""
+    W = weight_matrix(name, W, size, definite="positive")
     return 0.5 * (W + W.T)
 
 

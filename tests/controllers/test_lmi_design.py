@@ -283,3 +283,24 @@ def test_design_inputs_are_validated():
         stabilize(m, gain_limits=(0.0, 1.0))
     with pytest.raises(ValueError, match="tau_bar must be positive"):
         delay_hinf_tracking(m, AR_354, seed003_cbar(), -0.01, 0.1, 0.1, 0.1)
+
+
+def test_one_weight_validator_for_envs_and_theorems():
+    """Q = [1, 10, 1, 1] is a diagonal for the envs and for every theorem (models.validate.weight_matrix);
+    a negative definite or asymmetric weight is refused by both with the name of the weight."""
+    import gymnasium as gym
+
+    from tsfuzzy import envs  # noqa: F401
+    from tsfuzzy.controllers.lmi import quadratic_cost_regulation
+    from tsfuzzy.controllers.lmi.blocks import weight
+
+    np.testing.assert_array_equal(weight("Q", [1, 10, 1, 1], 4), np.diag([1.0, 10.0, 1.0, 1.0]))
+    env = gym.make("TSFuzzy/CartPole-v0", Q=[1, 10])
+    np.testing.assert_array_equal(env.unwrapped.Q, np.diag([1.0, 10.0]))
+    d = quadratic_cost_regulation(get_model("cartpole_5rule"), [1, 10], 0.1, robust=False)
+    np.testing.assert_array_equal(d.params["Q"], np.diag([1.0, 10.0]))
+    for bad, msg in (([[1, 2], [0, 1]], "symmetric"), ([-1, 1], "semidefinite")):
+        with pytest.raises(ValueError, match=msg):
+            gym.make("TSFuzzy/CartPole-v0", Q=bad)
+    with pytest.raises(ValueError, match="Q must be positive definite"):
+        quadratic_cost_regulation(get_model("cartpole_5rule"), [0, 1], 0.1, robust=False)
