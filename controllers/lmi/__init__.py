@@ -20,28 +20,13 @@ from .tracking import saturated_tracking
 from .stability import (analyze_quadratic, analyze_slack, max_decay_rate, max_decay_rate_analysis,
                         quadratic_cost_regulation, stabilize)
 
-METHODS = {
-    "stabilize": stabilize,
-    "decay": max_decay_rate,
-    "quadratic-cost": quadratic_cost_regulation,
-    "robust": robust_stabilize,
-    "guaranteed-cost": guaranteed_cost_tracking,
-    "hinf": hinf_stabilize,
-    "hinf-tracking": hinf_tracking,
-    "delay-hinf-tracking": delay_hinf_tracking,
-    "plf-stabilize": plf_stabilize,
-    "plf-hinf": plf_hinf,
-    "plf-hinf-tracking": plf_hinf_tracking,
-    "partial-state": partial_state_homotopy,
-    "observer-pdc": observer_pdc,
-    "observer-hinf-tracking": design_nerve_fibre,
-    "descriptor-hinf-tracking": descriptor_hinf_tracking_method,
-    "plf-descriptor-hinf-tracking": plf_descriptor_hinf_tracking,
-    "saturated-tracking": saturated_tracking,
-}
+from .registry import REGISTRY, methods  # noqa: E402  (every theorem module above registered its records)
+
+#: design method name -> library function, from the theorem records (``registry.REGISTRY``)
+METHODS = methods()
 
 __all__ = [
-    "METHODS", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
+    "METHODS", "REGISTRY", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",

@@ -484,3 +484,31 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
                        "r_peak": None if not invariant else float(st.r_peak),
                        "inv_rate": None if not invariant else st.inv_rate})
     return res
+
+
+# ------------------------------------------------------------------ design record (lmi.registry)
+from .registry import COMMON, Theorem, register  # noqa: E402
+
+
+def _design_call(inp):
+    """design.py guaranteed-cost: int r'r over --tf from the reference (D_r r), or the feed-forward form."""
+    ref, n = inp.reference, inp.model.n_states
+    Drm = np.eye(n) if ref.D_r is None else ref.D_r
+    r = ref.signal()
+    rin = None if r is None else (lambda t: Drm @ r(t))
+    kw = {**inp.common(), **inp.kwargs("u_max", "reference_channel")}
+    if inp.get("feedforward"):
+        kw.update(feedforward=True, reference=rin, t_final=inp.get("tf"))
+        energy = 0.0
+    else:
+        energy = 0.0 if rin is None else reference_energy(rin, inp.get("tf"))
+    return guaranteed_cost_tracking(inp.model, inp.get("Q"), inp.get("R"), ref.A_r, inp.get("x0"),
+                                    ref.initial(inp.get("xr0")), energy, **kw)
+
+
+register(Theorem(
+    method="guaranteed-cost", function=guaranteed_cost_tracking, bound="J0", law="tracking_x",
+    cite="thesis Thm 3.2 (eq. 3.23-3.26), Thm 3.4 (eq. 3.44-3.47); input bounds and the feed-forward: additions",
+    summary="guaranteed-cost tracking (--u-max input bounds, --feedforward two-DOF law)",
+    flags=("Q", "R", "x0", "xr0", "tf", "u_max", "reference_channel", "feedforward", *COMMON),
+    needs=("Q", "R", "reference", "x0", "tf"), call=_design_call))

@@ -155,3 +155,25 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         params={"Ar": Ar, "C_bar": Cb, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
                 "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits})
 
+
+# ------------------------------------------------------------------ design record (lmi.registry)
+from .registry import Theorem, register  # noqa: E402
+
+
+def _design_call(inp):
+    n = inp.model.n_states
+    cbar = inp.get("cbar")
+    if cbar is None:
+        if n != 4:
+            raise ValueError("the default --cbar is seed 003's (4 states); give --cbar for this model")
+        cbar = np.zeros((2, 2 * n))
+        cbar[0, 0], cbar[0, 4], cbar[1, 2], cbar[1, 6] = 10, -10, 10, -10
+    return delay_hinf_tracking(inp.model, inp.reference.A_r, cbar, inp.get("tau_bar"), *inp.get("d"),
+                               gains=inp.get("gains"), **inp.common(robust=False), **inp.kwargs("gamma2"))
+
+
+register(Theorem(
+    method="delay-hinf-tracking", function=delay_hinf_tracking, bound="gamma2", law="tracking_x",
+    cite="seed 003 eq. (17)-(22)", summary="input-delay H-infinity tracking (Lyapunov-Krasovskii), min gamma^2",
+    flags=("tau_bar", "d", "cbar", "gains", "gamma2", "relaxation", "gain_limits", "solver"),
+    needs=("reference", "tau_bar"), call=_design_call))

@@ -204,3 +204,37 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
                           "relaxation": relaxation, "gain_limits": gain_limits,
                           **_pairs_param(robust, uncertainty_pairs)},
                   eps=epsilon_names(model, True) if robust else None))
+
+
+# ------------------------------------------------------------------ design records (lmi.registry)
+from .registry import COMMON, Theorem, register  # noqa: E402
+
+
+def _q_weight(inp):
+    return 1.0 if inp.get("Q") is None else inp.get("Q")
+
+
+def _tracking_call(inp):
+    ref, n = inp.reference, inp.model.n_states
+    kw = {**inp.common(), **inp.kwargs("rho2")}
+    if inp.get("feedforward"):
+        Dr = ref.input_matrix()
+        r = ref.signal()
+        kw.update(feedforward=True, reference=None if r is None else (lambda t: r(t)), xr0=ref.initial(inp.get("xr0")),
+                  t_final=inp.get("tf"))
+        return hinf_tracking(inp.model, ref.A_r, np.eye(n) if inp.get("Q") is None else inp.get("Q"),
+                             Dr=None if ref.D_r is None else Dr, **kw)
+    return hinf_tracking(inp.model, ref.A_r, np.eye(n) if inp.get("Q") is None else inp.get("Q"),
+                         Dr=ref.input_matrix(), **kw)
+
+
+register(Theorem(
+    method="hinf", function=hinf_stabilize, bound="gamma2", law="regulation",
+    cite="thesis Thm 4.4 (eq. 4.34-4.35)", summary="robust H-infinity stabilization, min gamma^2 (or --gamma2)",
+    flags=("Q", "gamma2", *COMMON), output_sized=("Q",),
+    call=lambda inp: hinf_stabilize(inp.model, _q_weight(inp), **inp.common(), **inp.kwargs("gamma2"))))
+register(Theorem(
+    method="hinf-tracking", function=hinf_tracking, bound="rho2", law="tracking_e",
+    cite="thesis Thm 4.6 (eq. 4.55-4.56); the feed-forward form: an addition",
+    summary="robust H-infinity tracking, min rho^2 (or --rho2); D_r from the preset's non-zero channels",
+    flags=("Q", "rho2", "feedforward", "xr0", "tf", *COMMON), needs=("reference",), call=_tracking_call))

@@ -476,3 +476,14 @@ def partial_state_homotopy(model: TSModel, *, measured=None, mask=None, N: int =
         params={"measured": meas, "mask": M.astype(int), "N0": int(N), "N_max": int(N_max),
                 "relaxation": relaxation, "margin": margin},
         info=info, report=report, model=model, extras={"homotopy": run.to_dict()})
+
+
+# ------------------------------------------------------------------ design record (lmi.registry)
+from .registry import Theorem, register  # noqa: E402
+
+register(Theorem(
+    method="partial-state", function=partial_state_homotopy, bound="stable", law="regulation",
+    cite="seed 001 Algorithm 1", summary="gains on the --measured states only, by homotopy (--N, --N-max)",
+    flags=("measured", "N", "N_max", "relaxation", "solver"), needs=("measured",),
+    call=lambda inp: partial_state_homotopy(inp.model, measured=inp.get("measured"), N=inp.get("N"),
+                                            N_max=inp.get("N_max"), **inp.common(robust=False, gain_limits=False))))

@@ -459,3 +459,27 @@ def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: in
     out = SpatialDesign(d)
     out.update(spatial_params=_dc.asdict(p), A_local=np.asarray(sm.A_local), sigma=float(sm.sigma), grid=sm.N)
     return out
+
+
+# ------------------------------------------------------------------ design records (lmi.registry)
+from .registry import Theorem, register  # noqa: E402
+
+
+def _nerve_call(inp):
+    if inp.get("grid") < 3:
+        raise ValueError(f"--grid must be at least 3 nodes, got {inp.get('grid')}")
+    return design_nerve_fibre(grid=inp.get("grid"), model=inp.get("fibre_model"), iterations=inp.get("iterations"),
+                              solver=inp.get("solver"))
+
+
+register(Theorem(
+    method="observer-pdc", function=observer_pdc, bound="decay_rate", law="regulation",
+    cite="thesis Ch. 1 survey (separation); seed 001 Step 1 for K",
+    summary="fuzzy observer (outputs = --measured states, decay --alpha) + min-trace PDC",
+    flags=("measured", "alpha", "relaxation", "solver"), needs=("measured",),
+    call=lambda inp: observer_pdc(inp.model, measured=inp.get("measured"), alpha=inp.get("alpha"),
+                                  **inp.common(robust=False, gain_limits=False))))
+register(Theorem(
+    method="observer-hinf-tracking", function=design_nerve_fibre, bound="rho2", law="tracking_e",
+    cite="seed 002 eq. (22)-(31)", summary="seed 002's fuzzy-spatial fibre (MODEL nerve_hh; --grid, --fibre-model)",
+    flags=("grid", "fibre_model", "iterations", "solver"), model="nerve_hh", call=_nerve_call))

@@ -153,3 +153,15 @@ def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", rel
                        eq_ij=f"{eq} pair condition (K fixed)", pairs=model.rule_base.coactive_pairs(),
                        uncertainty_pairs=uncertainty_pairs)
     return prob.solve(solver)
+
+
+# ------------------------------------------------------------------ design record (lmi.registry)
+from .registry import Theorem, register  # noqa: E402
+
+register(Theorem(
+    method="robust", function=robust_stabilize, bound="decay_rate", law="regulation",
+    cite="thesis Thm 4.1 (eq. 4.5-4.6, --epsilon shared), Thm 2.1 (eq. 2.46, --epsilon per_rule)",
+    summary="robust PDC stabilization with the norm-bounded uncertainty and a decay rate",
+    flags=("epsilon", "decay_rate", "operating_point", "relaxation", "gain_limits", "solver"),
+    call=lambda inp: robust_stabilize(inp.model, epsilon=inp.get("epsilon"), **inp.common(robust=False),
+                                      **inp.kwargs("decay_rate", "operating_point"))))

@@ -409,3 +409,26 @@ def analyze_slack(model: TSModel, K, *, D=None, robust: bool | None = None, oper
                   method="analysis-slack", law=law, gains={"K": np.asarray(K, float)}, Y=None,
                   lyapunov={"P": sol["P"]}, bound={"kind": "stable", "value": float("nan")},
                   params={"D": Dm, "robust": False}, extras=extras)
+
+
+# ------------------------------------------------------------------ design records (lmi.registry)
+from .registry import COMMON, Theorem, register  # noqa: E402  (records after the functions they name)
+
+register(Theorem(
+    method="stabilize", function=stabilize, bound="decay_rate", law="regulation",
+    cite="Tanaka & Wang 2001, Thm 2.2 in LMI form; seed 001 eq. (10)-(11); thesis App. A (operating point)",
+    summary="PDC stabilization, common P, required decay rate (min gain bound or min trace P)",
+    flags=("decay_rate", "objective", "operating_point", *COMMON),
+    call=lambda inp: stabilize(inp.model, **inp.common(), **inp.kwargs("decay_rate", "objective", "operating_point"))))
+register(Theorem(
+    method="decay", function=max_decay_rate, bound="decay_rate", law="regulation",
+    cite="Tanaka & Wang 2001 (decay rate, input constraint)",
+    summary="maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi",
+    flags=("mu", "phi", *COMMON),
+    call=lambda inp: max_decay_rate(inp.model, inp.get("mu"), inp.get("phi"), **inp.common())))
+register(Theorem(
+    method="quadratic-cost", function=quadratic_cost_regulation, bound="J0", law="regulation",
+    cite="thesis Thm 3.2 with x_r = 0 (Thm 3.4 rows with uncertainty)",
+    summary="guaranteed quadratic cost for regulation (LQR for one rule)",
+    flags=("Q", "R", "x0", *COMMON), needs=("Q", "R"),
+    call=lambda inp: quadratic_cost_regulation(inp.model, inp.get("Q"), inp.get("R"), inp.get("x0"), **inp.common())))

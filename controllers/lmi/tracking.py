@@ -345,3 +345,29 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
     return finish(sol, model, theorem=theorem, method="saturated-tracking", law="two_dof", bound=bound,
                   params=params, gains={"K": K, "G": G}, Y=None, lyapunov={"P": P, "W": Wv},
                   extras={"state_scale": dsc.tolist()})
+
+
+# ------------------------------------------------------------------ design record (lmi.registry)
+from .registry import Theorem, register  # noqa: E402
+
+
+def _design_call(inp):
+    model, ref, n = inp.model, inp.reference, inp.model.n_states
+    kw = inp.kwargs("mismatch", "objective", decay_rate="decay")
+    if inp.get("tube") is not None:
+        prem = {p.state for p in model.rule_base.premises}
+        kw["tube"] = [inp.get("tube") if i in prem else np.inf for i in range(n)]
+    return saturated_tracking(model, ref.A_r, u_max=inp.get("u_max"), reference=ref.signal(), Dr=ref.D_r,
+                              xr0=ref.initial(inp.get("xr0")), x0=inp.get("x0"), t_final=inp.get("tf"),
+                              **inp.common(gain_limits=False), **kw)
+
+
+register(Theorem(
+    method="saturated-tracking", function=saturated_tracking, bound="funnel", law="two_dof",
+    cite="addition: generalized sector condition (Tarbouriech et al. 2011, Lemma 1.6) with the model-matching "
+         "feed-forward",
+    summary="two-DOF PDC under input saturation with a funnel certificate (--u-max, --tf, --decay-rate, "
+            "--mismatch, --tube, --objective precision|region)",
+    flags=("u_max", "tf", "x0", "xr0", "decay_rate", "mismatch", "tube", "objective", "relaxation", "robust",
+           "solver"),
+    needs=("reference", "u_max", "tf"), call=_design_call))

@@ -93,3 +93,35 @@ def plf_descriptor_hinf_tracking(model: DescriptorModel, Ar, Q, *, Dr=None, rho2
     return descriptor_design_result(fixed, "plf-descriptor-hinf-tracking", info=an["info"], report=an["report"],
                                     lyapunov=lyap, rho2=an["rho2"], extras=extras,
                                     theorem=f"{an['theorem']} with {out['theorem']}")
+
+
+# ------------------------------------------------------------------ design records (lmi.registry)
+from ..registry import Theorem, register  # noqa: E402
+
+
+def _descriptor_call(fn, plf: bool):
+    def call(inp):
+        n = inp.model.n_states
+        kw = {"solver": inp.get("solver"), **inp.kwargs("rho2")}
+        if plf:
+            kw["sigma"] = inp.get("sigma")
+            if inp.get("robust") is False:
+                raise ValueError("plf-descriptor-hinf-tracking is the robust PLF design; --nominal does not apply")
+        elif inp.get("robust") is not None:
+            kw["robust"] = inp.get("robust")
+        return fn(inp.model, inp.reference.A_r, np.eye(n) if inp.get("Q") is None else inp.get("Q"),
+                  Dr=inp.reference.input_matrix(), **kw)
+    return call
+
+
+register(Theorem(
+    method="descriptor-hinf-tracking", function=descriptor_hinf_tracking_method, bound="rho2", law="tracking_e",
+    cite="thesis Thm 5.1/5.2 (nominal), Thm 5.3-5.6 (uncertain, fixed LF)",
+    summary="H-infinity tracking on a descriptor MODEL (descriptor_1dof, two_link_descriptor_9rule, file)",
+    flags=("Q", "rho2", "robust", "solver"), needs=("reference",), model="descriptor",
+    call=_descriptor_call(descriptor_hinf_tracking_method, False)))
+register(Theorem(
+    method="plf-descriptor-hinf-tracking", function=plf_descriptor_hinf_tracking, bound="rho2", law="tracking_e",
+    cite="thesis Thm 5.7/5.8 with Algorithm 5.1", summary="PLF H-infinity tracking on a descriptor MODEL (--rho2, --sigma)",
+    flags=("Q", "rho2", "sigma", "robust", "solver"), needs=("reference",), model="descriptor",
+    call=_descriptor_call(plf_descriptor_hinf_tracking, True)))

@@ -179,3 +179,28 @@ def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = No
     return _result("plf-hinf-tracking", "tracking_e", {"K1": K[:, :, :n], "K2": K[:, :, n:]}, an, sysd, hist,
                    fixed, model, {"Q": Q, "Ar": np.asarray(Ar, float), "Dr": Dr, "rho2": rho2, "sigma": sigma,
                                   "gain_limits": gain_limits, "mode": mode, "fixed_rho2": fr2}, "rho2", n_samples)
+
+
+# ------------------------------------------------------------------ design records (lmi.registry)
+from ..registry import Theorem, register  # noqa: E402
+
+_PLF = ("sigma", "relaxation", "gain_limits", "solver")
+
+register(Theorem(
+    method="plf-stabilize", function=plf_stabilize, bound="stable", law="regulation",
+    cite="thesis Thm 4.3 (eq. 4.21-4.25) with Algorithm 4.1", summary="parametric Lyapunov function stabilization (ILMI)",
+    flags=_PLF, call=lambda inp: plf_stabilize(inp.model, sigma=inp.get("sigma"), **inp.common(robust=False))))
+register(Theorem(
+    method="plf-hinf", function=plf_hinf, bound="gamma2", law="regulation",
+    cite="thesis Thm 4.5 (eq. 4.37-4.41) with Algorithm 4.2", summary="PLF H-infinity, min gamma^2 (or --gamma2)",
+    flags=("Q", "gamma2", *_PLF), output_sized=("Q",),
+    call=lambda inp: plf_hinf(inp.model, 1.0 if inp.get("Q") is None else inp.get("Q"), sigma=inp.get("sigma"),
+                              **inp.common(robust=False), **inp.kwargs("gamma2"))))
+register(Theorem(
+    method="plf-hinf-tracking", function=plf_hinf_tracking, bound="rho2", law="tracking_e",
+    cite="thesis Thm 4.7 (eq. 4.67-4.72) with Algorithm 4.2", summary="PLF H-infinity tracking, min rho^2 (or --rho2)",
+    flags=("Q", "rho2", *_PLF), needs=("reference",),
+    call=lambda inp: plf_hinf_tracking(inp.model, inp.reference.A_r,
+                                       np.eye(inp.model.n_states) if inp.get("Q") is None else inp.get("Q"),
+                                       Dr=inp.reference.input_matrix(), sigma=inp.get("sigma"),
+                                       **inp.common(robust=False), **inp.kwargs("rho2"))))
