@@ -48,6 +48,8 @@ ENV_IDS = {
     "TSFuzzy/Lee4-v0": f"{__name__}.lee4:Lee4Env",
     "TSFuzzy/Buck-v0": f"{__name__}.buck:BuckEnv",
     "TSFuzzy/NerveHH-v0": f"{__name__}.nerve_hh:NerveHHEnv",
+    "TSFuzzy/MJCF-v0": f"{__name__}.mjcf_env:MjcfEnv",
+    "TSFuzzy/GymMujoco-v0": f"{__name__}.gym_adapter:GymMujocoEnv",
 }
 
 # Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first
@@ -61,14 +63,32 @@ for _id, _entry in ENV_IDS.items():
 
 
 def make_env(env_id: str, **spec_fields: Any) -> gym.Env:
-    """``gymnasium.make(env_id, **spec_fields)`` with a check of the id.
+    """``gymnasium.make(env_id, **spec_fields)`` with a check of the id; ``env_id`` may also be a
+    plant spec file or a gymnasium MuJoCo id (:mod:`envs.targets`).  The ``TimeLimit`` follows the
+    env's own horizon (:func:`align_time_limit`).
 
     Every spec keyword accepts a dataclass, a dict of its fields or a shorthand, so a sweep can
     be written as plain data: ``make_env(id, perturbation={"scale": {"pole": 1.2}}, delay=0.03)``.
     """
-    if env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; ids: {sorted(ENV_IDS)}")
-    return gym.make(env_id, **spec_fields)
+    from .targets import resolve
+
+    gid, fixed = resolve(env_id)
+    for k in fixed:
+        if k in spec_fields:
+            raise ValueError(f"env id {env_id!r} sets {k!r} itself; do not pass {k}=")
+    return align_time_limit(gym.make(gid, **fixed, **spec_fields))
+
+
+def align_time_limit(env: gym.Env) -> gym.Env:
+    """Set the ``TimeLimit`` that ``gym.make`` adds (the registered ``max_episode_steps``, the
+    default horizon) to this env's own horizon ``t_final / control_dt``: an env made with another
+    ``t_final`` or ``control_dt`` is truncated where its own clock says, not at the default."""
+    e = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, gym.wrappers.TimeLimit):
+            e._max_episode_steps = int(env.unwrapped.max_steps)
+        e = e.env
+    return env
 
 
 #: lazily imported public names (PEP 562): name -> module
@@ -94,7 +114,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 from .sweep import sweep  # noqa: E402, F401 (exported through _LAZY in __all__)
 
 __all__ = [
-    "ENV_IDS", "make_env", "spec_from_dict", "coerce_spec",
+    "ENV_IDS", "make_env", "align_time_limit", "spec_from_dict", "coerce_spec",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
     "Sinusoids", *_LAZY,
 ]

@@ -156,11 +156,10 @@ EpisodeConfig.__signature__ = inspect.signature(_Fields)  # help() and IDEs show
 
 def make_env(env_id: str, kwargs: Mapping[str, Any], **extra):
     """:func:`envs.make_env` with every user error a ValueError (unknown id, keyword or parameter)."""
-    from . import ENV_IDS
     from . import make_env as _make
+    from .targets import resolve
 
-    if env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; ids: {', '.join(sorted(ENV_IDS))}")
+    resolve(env_id)  # ValueError naming an unknown id
     try:
         return _make(env_id, **dict(kwargs), **extra)
     except TypeError as exc:  # unknown keyword or parameter name
@@ -173,14 +172,17 @@ def _plant_info(env_id: str) -> tuple:
     u = env.unwrapped
     info = {"plant": u.plant.name, "n_x": u.n_x, "n_u": u.n_u, "perturbable": tuple(u.perturbable),
             "physics_dt": u.physics_dt, "params_fields": tuple(f.name for f in dataclasses.fields(u.plant.params)),
-            "render": "rgb_array" in u.metadata.get("render_modes", ())}
+            "render": "rgb_array" in u.metadata.get("render_modes", ()),
+            # a plant spec's (or gymnasium env's) control period is part of the plant: the default
+            "control_dt": u.control_dt if getattr(u.plant, "spec", None) is not None else None}
     env.close()
     return tuple(info.items())
 
 
 def plant_info(env_id: str) -> dict:
-    """Plant name, sizes, perturbable names, default physics step, parameter names and whether
-    the env renders (built once per id and cached)."""
+    """Plant name, sizes, perturbable names, default physics step, parameter names, whether
+    the env renders and the plant's own control period (plant specs and gymnasium targets; None:
+    the testbed's one physics step) -- built once per id and cached."""
     return dict(_plant_info(env_id))
 
 
@@ -295,7 +297,7 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
         kw["init_noise"] = 0.0 if cfg.init_noise is None else float(cfg.init_noise)
     if "control_dt" not in kw:
         h = kw.get("physics_dt", plant["physics_dt"])
-        kw["control_dt"] = h if cfg.control_dt is None else float(cfg.control_dt)
+        kw["control_dt"] = (plant.get("control_dt") or h) if cfg.control_dt is None else float(cfg.control_dt)
     elif cfg.control_dt is not None:
         kw["control_dt"] = float(cfg.control_dt)
     return kw

@@ -67,6 +67,19 @@ class MujocoDisturbance:
     unit: np.ndarray | None = None
 
 
+class _CtrlMap:
+    """``ctrl[:] = v`` writes the inputs into their actuators' entries (a plant whose inputs are
+    some of the model's actuators, :class:`models.plants.mjcf_spec.MjcfPlant`); the others stay 0."""
+
+    __slots__ = ("ctrl", "acts")
+
+    def __init__(self, ctrl: np.ndarray, acts) -> None:
+        self.ctrl, self.acts = ctrl, np.asarray(acts, dtype=int)
+
+    def __setitem__(self, key, v) -> None:
+        self.ctrl[self.acts] = v
+
+
 class MujocoPlantEnv(TSFuzzyEnv):
     """Environment backed by MuJoCo for a :class:`~models.plants.common.MujocoPlant`.
 
@@ -95,9 +108,9 @@ class MujocoPlantEnv(TSFuzzyEnv):
     # ---- backend
     def _backend_init(self) -> None:
         plant: MujocoPlant = self.plant
-        self.model = plant.load_model()
+        self.model = self._load_model()
         self.model.opt.timestep = self.physics_dt
-        self.data = mujoco.MjData(self.model)
+        self.data = self._make_data(self.model)
         m = self.model
         self._S = plant.S
         self._nq = plant.nq
@@ -110,6 +123,10 @@ class MujocoPlantEnv(TSFuzzyEnv):
         self._warn_number = self.data.warning.number  # a view: counters of mjData, cleared by mj_resetData
         self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, fixed for data's lifetime
         self._ctrl = self.data.ctrl
+        acts = getattr(plant, "actuators", None)
+        if acts is not None and list(acts) != list(range(m.nu)):  # the inputs are some of the actuators
+            self._ctrl = _CtrlMap(self.data.ctrl, acts)
+            self.rollout_twin = False  # the vector env's rollout takes one control per actuator
         # the seed state x = S [qpos; qvel]: an index list when S only selects (one 1 per row),
         # else a product with a preallocated [qpos; qvel] buffer
         S = np.asarray(self._S, dtype=float)
@@ -121,6 +138,17 @@ class MujocoPlantEnv(TSFuzzyEnv):
         self._win = Window()
         # the nominal masses are those of the compiled model
         assert all(abs(self._mass0[b] - v) < 1e-12 for b, v in plant.masses().items())
+
+    def _load_model(self):
+        """The MjModel this env steps (backend hook: the plant's compiled MJCF)."""
+        return self.plant.load_model()
+
+    def _make_data(self, model):
+        """The MjData this env steps (backend hook)."""
+        return mujoco.MjData(model)
+
+    #: the vector env may step this env with ``mujoco.rollout`` on a twin of its model
+    rollout_twin = True
 
     @property
     def perturbable(self) -> tuple[str, ...]:

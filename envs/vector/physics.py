@@ -77,7 +77,8 @@ class VectorPhysics:
         N = self.num_envs
         for i in idx:
             e = self.envs[i]
-            self._fast[i] = isinstance(e, MujocoPlantEnv) and not e._pert.sched and e._dist.mode is None
+            self._fast[i] = (isinstance(e, MujocoPlantEnv) and e.rollout_twin and not e._pert.sched
+                             and e._dist.mode is None)
             # nothing in the observation but the state (and reference), a domain like env 0's
             self._plain[i] = e._noise.std is None and self._same_domain[i]
             dl = e.delay_line
@@ -108,7 +109,8 @@ class VectorPhysics:
         xml = e.plant.mjcf()
         base = self._lean_base.get(xml)
         if base is None:
-            spec = mujoco.MjSpec.from_string(xml)
+            # an MJCF file resolves its assets from its folder (MjcfPlant.mjspec)
+            spec = e.plant.mjspec() if hasattr(e.plant, "mjspec") else mujoco.MjSpec.from_string(xml)
             for g in spec.geoms:
                 g.material = ""
             for mat in list(spec.materials):
