@@ -154,6 +154,11 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     u = np.asarray(traj["u"], dtype=float).reshape(N1, -1)
     w = traj.get("w")
     w = np.zeros((N1, 0)) if w is None else np.asarray(w, dtype=float).reshape(N1, -1)
+    if model.x_eq is not None and traj.get("A_r") is None and dict(design.bound or {}).get("kind") != "funnel":
+        # regulation of a model in deviations from its operating point (TSModel.x_eq, u_eq, e.g.
+        # identified about an equilibrium): the theorem's x and u are x - x_eq, u - u_eq (the funnel
+        # check shifts its own tracking coordinates)
+        x, u = x - model.x_eq, u - model.u_eq
     finite = bool(np.all(np.isfinite(x))) and bool(np.all(np.isfinite(u)))
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 
@@ -172,7 +177,10 @@ def hypotheses(design, run: _Run) -> list[str]:
     reasons: list[str] = []
     delay = float(cond.get("delay", 0.0) or 0.0)
     tau_bar = b.get("tau_bar", params.get("tau_bar"))
-    if delay > 0:
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    # a held loop's stability is certified with the run's delay (controllers.sampled, below)
+    sampled = kind == "stable" and hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9)
+    if delay > 0 and not sampled:
         if tau_bar is None:
             reasons.append(f"input delay {delay * 1e3:g} ms: the theorem assumes none")
         elif delay > float(tau_bar) * (1 + 1e-12):

@@ -103,6 +103,10 @@ def check_model_compatible(m, env, label: str = "design") -> str:
             f"{env_name} is plant {u.plant.name!r} with {u.n_x} states and {u.n_u} inputs")
     if m.n_states != u.n_x or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
         raise ValueError(what)
+    entries = ((m.meta or {}).get("identification") or {}).get("state")
+    env_entries = getattr(u.plant, "state_entries", None)
+    if entries and env_entries and list(entries) != list(env_entries):   # an MJCF plant: the same state map
+        raise ValueError(f"{what}; the model's state is {list(entries)}, the plant's {list(env_entries)}")
     units = getattr(u.plant, "state_units", None)
     if units and m.state_names and len(m.state_names) == len(units):
         for i, (nm, eu) in enumerate(zip(m.state_names, units)):
@@ -133,6 +137,9 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     nominal masses).  Plants without that map (ODE plants) or models without
     ``meta["params"]`` are not checked.
     """
+    ident = (design.model.meta or {}).get("identification") or {}
+    if "mjcf" in ident and masses.size:
+        return _identified_mass_issue(ident, nominal, design, masses, names)
     meta = (design.model.meta or {}).get("params") or {}
     if not meta or not hasattr(plant, "params_for_masses") or masses.size == 0:
         return ""
@@ -161,6 +168,32 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
 
 
+def _identified_mass_issue(ident: Mapping, nominal: Mapping[str, float], design, masses: np.ndarray,
+                           names: Sequence[str]) -> str:
+    """A model identified from MuJoCo covers the masses it was sampled at: the MJCF's (nominal),
+    and -- for a robust design, which uses the identified bands -- each ``mass_ranges`` body
+    anywhere in its range (``identify_mujoco(mass_ranges=...)``, ``--mass BODY=lo:hi``)."""
+    ranges = {b: tuple(map(float, r)) for b, r in (ident.get("mass_ranges") or {}).items()}
+    robust = (design.params or {}).get("robust") is not False and design.model.norm_bounded is not None
+    lo, hi = masses.min(axis=0), masses.max(axis=0)
+    issues = []
+    for i, b in enumerate(names):
+        m0 = float(nominal.get(b, lo[i]))
+        rng = ranges.get(b) if robust else None
+        if rng is not None:
+            if lo[i] < rng[0] * (1 - 1e-12) or hi[i] > rng[1] * (1 + 1e-12):
+                issues.append(f"{b} mass {lo[i]:.4g}..{hi[i]:.4g} kg outside the identified range "
+                              f"[{rng[0]:.4g}, {rng[1]:.4g}]")
+        elif abs(lo[i] - m0) > 1e-9 * abs(m0) or abs(hi[i] - m0) > 1e-9 * abs(m0):
+            where = (" (a nominal design covers the nominal masses only)" if b in ranges else
+                     " (identified at the MJCF's mass; --mass BODY=lo:hi identifies a range)")
+            issues.append(f"{b} mass {hi[i] if abs(hi[i] - m0) > abs(lo[i] - m0) else lo[i]:.4g} kg, the model's "
+                          f"is {m0:.4g}{where}")
+    if not issues:
+        return ""
+    return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
+
+
 @dataclass
 class DesignSource:
     """An LMI design: its PDC policy, its x(0), its cost weights and its certificate."""
@@ -181,10 +214,21 @@ class DesignSource:
         out: dict[str, Any] = {}
         x0 = self.design.params.get("x0")
         if x0 is not None and np.asarray(x0).size == n_x:
-            out["x0"] = [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]
+            x0 = np.asarray(x0, dtype=float).reshape(-1)
+            if self.design.model.x_eq is not None:   # the design's x(0) is a deviation from x_eq
+                x0 = x0 + np.asarray(self.design.model.x_eq, dtype=float)
+            out["x0"] = [float(v) for v in x0]
         if self.design.law == "two_dof":
             out["reference_rate"] = True
         return out
+
+    def operating_point(self, n_x: int):
+        """(x_eq, u_eq) of a model in deviations from its operating point (regulation drives the
+        plant there: the metrics measure from it), else None."""
+        m = self.design.model
+        if m.x_eq is None or np.asarray(m.x_eq).size != n_x:
+            return None
+        return np.asarray(m.x_eq, dtype=float), np.asarray(m.u_eq, dtype=float)
 
     def cost_weights(self, n_x: int, n_u: int):
         Q, R = self.design.params.get("Q"), self.design.params.get("R")

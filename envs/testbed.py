@@ -64,7 +64,9 @@ class Source(Protocol):
 
     Optional (read with ``getattr``, not part of the structural check):
     ``step_requirement(integrator) -> {"max_step": s, ...} | None`` -- the largest physics step
-    (s) that resolves the source's closed loop with that integrator (module docstring).
+    (s) that resolves the source's closed loop with that integrator (module docstring);
+    ``operating_point(n_x) -> (x_eq, u_eq) | None`` -- the equilibrium a regulation law drives the
+    plant to (a model identified about it): the metrics measure e = x - x_eq, u - u_eq there.
     """
 
     label: str
@@ -270,8 +272,13 @@ def measure(traj: Mapping[str, Any], env, source: Source | None = None, *, trans
     R = u.R if R is None else R
     t = traj["t"]
     x = traj["x"][:, :n]
+    target = traj["x_r"]
+    op = _operating_point(source, n) if u.reference is None else None
+    if op is not None:  # regulation to the design's operating point: e = x - x_eq (and u - u_eq)
+        target = target + op[0]
     met = _metrics.trajectory_metrics(
-        t, x, traj["x_r"], traj["u"], Q=Q, R=R, transient=transient, t_final=u.t_final,
+        t, x, target, traj["u"] if op is None else traj["u"] - op[1], Q=Q, R=R, transient=transient,
+        t_final=u.t_final,
         termination=traj["termination"], saturated=traj["saturated"], converge_tol=converge_tol,
         diverge_factor=diverge_factor)
     met["weights"] = weights
@@ -284,6 +291,15 @@ def measure(traj: Mapping[str, Any], env, source: Source | None = None, *, trans
           "masses": traj["masses"], "mass_names": traj["mass_names"]}
     met["certificate"] = source.assess(tr, run_conditions(env, traj, met, converge_tol))
     return met
+
+
+def _operating_point(source, n: int):
+    """(x_eq, u_eq) the source regulates to (``source.operating_point(n_x)``, optional), or None."""
+    fn = getattr(source, "operating_point", None)
+    op = fn(n) if callable(fn) else None
+    if op is None:
+        return None
+    return np.asarray(op[0], dtype=float).reshape(n), np.asarray(op[1], dtype=float).reshape(-1)
 
 
 def describe_run(env, traj) -> dict[str, Any]:

@@ -25,6 +25,14 @@ lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
   plf-descriptor-hinf-tracking  Thm 5.7/5.8 + Algorithm 5.1 (--rho2, --sigma) on a descriptor MODEL
 
 Prints the certificate summary (bound, verified margin, solver status and times).
+
+A model identified from an MJCF (scripts/identify.py) carries its plant spec: the design is then
+checked against the plant's control period (--control-dt overrides it; controllers.sampled: the
+frozen sampled loops and the sampled-data certificate), and with --certificate sampled (the
+default when the plant holds the input longer than its physics step) the design's certificate is
+the held loop's stability at that period, which every run re-checks with its own period and
+delay.  An infeasible design on an identified model is diagnosed: which rows' bands or which
+rules carry the infeasibility, what to shrink, and the next command (--no-diagnose skips it).
 Example (thesis Sec. 3.5.1):
     python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 \\
         --Q 25e3 --R 0.5 --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json
@@ -88,6 +96,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=int, default=3, help="observer-hinf-tracking: alternations")
     p.add_argument("--solver", choices=("auto", "CVXOPT", "CLARABEL", "SCS"), default="auto",
                    help="SDP route: auto = CVXOPT (structured, active set) with Clarabel as fallback")
+    g = p.add_argument_group("plant (a model identified from an MJCF carries its plant spec)")
+    g.add_argument("--control-dt", type=float, metavar="S",
+                   help="the plant's control period to check the design against (default: the model's plant spec's)")
+    g.add_argument("--certificate", choices=("theorem", "sampled"),
+                   help="the design's certificate: the theorem's bound (continuous-time), or the held loop's "
+                        "stability at the control period (default: sampled when the plant's control period is "
+                        "longer than its physics step, else theorem)")
+    g.add_argument("--no-diagnose", action="store_true", help="on an infeasible design, skip the diagnosis")
     return p
 
 
@@ -134,8 +150,9 @@ def _descriptor(args):
                                 **descriptor_method_kwargs(args))
 
 
-def design(args):
-    """Map the parsed arguments to the theorem's keyword arguments and run it."""
+def design(args, model=None):
+    """Map the parsed arguments to the theorem's keyword arguments and run it (on ``model``
+    instead of MODEL where given: the infeasibility diagnosis re-solves on variants)."""
     from tsfuzzy.controllers.lmi import METHODS, reference_energy
     if args.method == "observer-hinf-tracking":
         if args.model != "nerve_hh":
@@ -146,7 +163,7 @@ def design(args):
                                     solver=args.solver)
     if args.method in DESCRIPTOR_METHODS:
         return _descriptor(args)
-    model = load_model(args.model)
+    model = load_model(args.model) if model is None else model
     n, m = model.n_states, model.n_inputs
     fn = METHODS[args.method]
     kw = {"solver": args.solver}
@@ -248,13 +265,96 @@ def design(args):
     raise CLIError(f"method {meth!r} is not wired into the CLI")  # pragma: no cover
 
 
+def _plant_periods(args, model):
+    """(control period, physics step) to check the design against: --control-dt, else the plant
+    spec the model carries (scripts/identify.py); (None, None) without either."""
+    spec = (getattr(model, "meta", None) or {}).get("plant_spec")
+    h = None
+    if spec is not None:
+        from tsfuzzy.models.plants.mjcf_spec import MjcfPlant, PlantSpec
+        try:
+            plant = MjcfPlant(PlantSpec.from_dict(spec))
+            dt, h = plant.control_dt, plant.physics_dt
+        except ValueError as exc:
+            raise CLIError(f"the plant spec in {args.model}: {exc}") from None
+    else:
+        dt = None
+    if args.control_dt is not None:
+        if not (np.isfinite(args.control_dt) and args.control_dt > 0):
+            raise CLIError(f"--control-dt must be a positive number of seconds, got {args.control_dt!r}")
+        dt = float(args.control_dt)
+    return dt, h
+
+
+def _diagnose(args, exc) -> None:
+    """Print what carries the infeasibility of a design on an identified model and the next command."""
+    from tsfuzzy.controllers.guidance import diagnose_infeasible, next_identify_command
+    from tsfuzzy.controllers.lmi import METHODS
+    from tsfuzzy.controllers.lmi.core import LMIError
+    model = load_model(args.model)
+    if "identification" not in (model.meta or {}) or args.method in DESCRIPTOR_METHODS:
+        return
+
+    def solve(mod, method=None):
+        a = argparse.Namespace(**vars(args))
+        if method is not None:
+            a.method = method
+        try:
+            design(a, model=mod)
+            return True
+        except (LMIError, ValueError):
+            return False
+
+    def solve_nominal(mod):
+        if args.method == "robust":           # Thm 4.1 without bands is PDC stabilization with its decay rate
+            return solve(mod, "stabilize")
+        return solve(mod)
+
+    print(f"diagnosis: {exc}")
+    d = diagnose_infeasible(model, solve, solve_nominal=solve_nominal)
+    print(f"diagnosis ({d['solves']} re-solves of {args.method} on variants of the model): {d['text']}")
+    nxt = next_identify_command(model, d["change"], out_path=None)
+    if nxt is not None:
+        print(f"next: {nxt}")
+        print(f"      python scripts/design.py {args.model} {args.method} ... --out {args.out}")
+    elif d["cause"] == "bands":
+        print(f"next: python scripts/design.py {args.model} {args.method} --nominal ... (a design without the bands: "
+              "no robust certificate)")
+
+
 def main(argv=None) -> int:
+    from tsfuzzy.controllers.lmi import InfeasibleDesign
     from tsfuzzy.models.io import check_file_target
 
     args = build_parser().parse_args(argv)
     check_file_target(args.out)  # refuse a special file before the solve, not after
-    res = design(args)
+    try:
+        res = design(args)
+    except InfeasibleDesign as exc:
+        if not args.no_diagnose:
+            _diagnose(args, exc)
+        raise
     print(res.summary())
+    gains = getattr(res, "gains", None) or {}
+    dt, h = _plant_periods(args, res.model) if gains else (None, None)
+    if dt is not None and ("K" in gains or "K1" in gains):
+        from tsfuzzy.controllers.guidance import as_sampled_design, sampled_report
+        rep = sampled_report(res, dt)
+        print(f"  {rep['text']}", file=sys.stdout if rep["certified"] else sys.stderr)
+        if not rep["certified"]:
+            print(f"warning: the design is not certified at the plant's control period {dt:g} s", file=sys.stderr)
+        held = h is not None and dt > h * (1 + 1e-9)
+        choice = args.certificate or ("sampled" if held else "theorem")
+        if choice == "sampled":
+            if not rep["certified"]:
+                raise CLIError(f"--certificate sampled: the held loop at {dt:g} s is not certified "
+                               f"(certified up to {rep['certified_period']:.4g} s); use --certificate theorem or "
+                               "smaller gains")
+            res = as_sampled_design(res, rep)
+            print(f"  certificate: stable under the {dt * 1e3:g} ms zero-order hold (sampled-data; the theorem's "
+                  f"{res.bound['theorem'].get('kind')} bound is kept as bound.theorem)")
+    elif args.certificate == "sampled":
+        raise CLIError("--certificate sampled needs a control period: --control-dt, or a model with a plant spec")
     write_json(args.out, res.to_dict())
     print(f"wrote {args.out}")
     return 0

@@ -12,7 +12,15 @@ identified on --domain by the thesis's LP (eq. 2.17, --method interval) or by we
 squares (--method ls), with premises "STATE:K" (K uniform triangles over the state's domain),
 "STATE:abs:K" (on |x|) or "STATE:c1,c2,..." (given centres).  --mass BODY=lo:hi makes body
 masses interval parameters.  The written file is a `tsfuzzy-model/1` model that
-`scripts/design.py` takes in place of a library name.
+`scripts/design.py` takes in place of a library name; beside it, OUT.plant.json (--plant-out) is
+the plant spec (tsfuzzy-plant/1: the MJCF, the state map, the inputs, the operating point, the
+control period --control-dt, the domain and input limits) that rollout.py, evaluate.py,
+margins.py and video.py take as their ENV_ID, and design.py reads from the model (embedded).
+
+Identification that guides: for a fuzzy model the same samples are also fitted by the other
+method (interval <-> ls, --no-advice skips it) and each is measured on the user's model: the
+centre rule's error against the true linearization, the band widths, the coverage; the line
+"method advice" says which fits control design and why, and coverage < 1 is a warning.
 
 Example (gymnasium's InvertedPendulum, an MJCF this project did not write):
     python scripts/identify.py .../gymnasium/envs/mujoco/assets/inverted_pendulum.xml \\
@@ -89,10 +97,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--validation-samples", type=int, default=1024)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--name", default=None, help="model name (default: the output file's stem)")
+    g = p.add_argument_group("plant spec (OUT.plant.json: the ENV_ID of rollout/evaluate/margins/video)")
+    g.add_argument("--plant-out", help="plant spec file to write (default: OUT with .plant.json)")
+    g.add_argument("--control-dt", type=float, metavar="S",
+                   help="control period of the plant (zero-order hold), a multiple of the MJCF timestep "
+                        "(default: the timestep)")
+    g.add_argument("--t-final", type=float, default=10.0, metavar="S", help="default episode length (default 10 s)")
+    g.add_argument("--plant-domain", help="operating domain lo:hi per state where episodes end (default: --domain, "
+                   "else the joint ranges)")
+    g.add_argument("--extras", default="auto", help="simulated states after the model's: auto (every other "
+                   "hinge/slide dof), none, or q:JOINT,v:JOINT,...")
+    p.add_argument("--no-advice", action="store_true", help="skip the method comparison (the other method's fit)")
     return p
 
 
-def identify(args):
+def identify(args, method=None):
+    """The model of the flags (``method`` overrides --method: the advice's second fit), and the
+    MuJoCo system it was sampled from."""
     from pathlib import Path
     from tsfuzzy.models.identify.mujoco import MujocoSystem, identify_mujoco, linearize
     state = _list(args.state)
@@ -114,20 +135,71 @@ def identify(args):
             raise CLIError("--linearize uses the MJCF's masses: drop --mass")
         system = MujocoSystem(args.mjcf, state, inputs, state_map=T, state_names=names)
         return linearize(system, x_guess=vector(args.x_guess, n, "--x-guess"),
-                         u_guess=vector(args.u_guess, m, "--u-guess"), name=name)
+                         u_guess=vector(args.u_guess, m, "--u-guess"), name=name), system
     if args.domain is None:
         raise CLIError("give --domain lo:hi,... (identification) or --linearize")
     grid = [int(v) for v in _list(args.grid)] if args.grid else None
     if args.sampler == "grid" and grid is None:
         raise CLIError("--sampler grid needs --grid k1,k2,...")
-    return identify_mujoco(
+    model = identify_mujoco(
         args.mjcf, state=state, inputs=inputs, state_map=T, state_names=names,
         domain=_box(args.domain, n, "--domain"), input_domain=_box(args.input_domain, m, "--input-domain"),
-        premises=args.premise, samples=args.samples, sampler=args.sampler, grid=grid, method=args.method,
+        premises=args.premise, samples=args.samples, sampler=args.sampler, grid=grid, method=method or args.method,
         affine=args.affine, about_equilibrium=args.about_equilibrium,
         x_guess=vector(args.x_guess, n, "--x-guess"), u_guess=vector(args.u_guess, m, "--u-guess"),
         mass_ranges=masses, inflate=args.inflate, validation_samples=args.validation_samples,
         seed=args.seed, name=name)
+    return model, MujocoSystem(args.mjcf, state, inputs, state_map=T, state_names=names)
+
+
+def plant_spec(args, model):
+    """The plant spec of the identified MJCF (checked by building the plant: the control period
+    must be a multiple of the timestep, the operating point an equilibrium, ...)."""
+    from pathlib import Path
+
+    from tsfuzzy.models.plants.mjcf_spec import MjcfPlant, PlantSpec
+
+    n = model.n_states
+    if args.plant_domain:
+        dom = _box(args.plant_domain, n, "--plant-domain").tolist()
+    elif args.domain:
+        dom = _box(args.domain, n, "--domain").tolist()
+    else:
+        dom = None
+    ex = args.extras.strip()
+    extras = "auto" if ex == "auto" else [] if ex == "none" else _list(ex)
+    op = None if model.x_eq is None else {"x": model.x_eq.tolist(), "u": model.u_eq.tolist()}
+    ident = model.meta.get("identification", {})
+    T = ident.get("state_map")
+    identity = T is None or np.array_equal(np.asarray(T), np.eye(n))
+    spec = PlantSpec(mjcf=str(Path(args.mjcf).resolve()), state=tuple(_list(args.state)),
+                     inputs=tuple(_list(args.inputs)), state_map=None if identity else tuple(map(tuple, T)),
+                     state_names=None if identity else tuple(model.state_names), extras=extras, operating_point=op,
+                     control_dt=args.control_dt, domain=dom, t_final=args.t_final,
+                     source=f"scripts/identify.py ({ident.get('method', '?')} model {model.name!r})")
+    MjcfPlant(spec)   # every check of the spec (one-line ValueError naming the value)
+    return spec
+
+
+def advise(args, model, system) -> list[str]:
+    """Diagnostics of the model (and of the other method's fit on the same samples) and the advice."""
+    from tsfuzzy.models.identify.diagnostics import advice, format_diagnostics, identification_diagnostics
+
+    d = identification_diagnostics(model, system)
+    lines = format_diagnostics(d)
+    warn = [f"warning: {w}" for w in d["warnings"]]
+    method = d["method"]
+    if not args.no_advice and method in ("interval", "ls"):
+        other = "ls" if method == "interval" else "interval"
+        om, osys = identify(args, method=other)
+        od = identification_diagnostics(om, osys)
+        lines.append(f"  {other} on the same samples:")
+        lines += ["  " + ln for ln in format_diagnostics(od)]
+        cov = od.get("coverage_validation")
+        if cov is not None:
+            lines.append(f"    coverage: validation {cov:.4f}")
+        lines.append(advice({method: d, other: od}))
+    return lines + warn
 
 
 def summary(model) -> str:
@@ -148,14 +220,33 @@ def summary(model) -> str:
     return "\n".join(lines)
 
 
+def _plant_out(args) -> str:
+    if args.plant_out:
+        return args.plant_out
+    out = str(args.out)
+    return (out[:-5] if out.endswith(".json") else out) + ".plant.json"
+
+
 def main(argv=None) -> int:
     from tsfuzzy.models.io import check_file_target
     args = build_parser().parse_args(argv)
+    plant_out = _plant_out(args)
     check_file_target(args.out)  # refuse a special file before the sampling, not after
-    model = identify(args)
+    check_file_target(plant_out)
+    model, system = identify(args)
+    spec = plant_spec(args, model)
+    ident = dict(model.meta.get("identification", {}), command=["scripts/identify.py", *(argv or [])])
+    model = model.with_(meta={**model.meta, "identification": ident, "plant": spec.plant_name,
+                              "plant_spec": spec.absolute().to_dict()})
     print(summary(model))
+    if model.n_rules > 1 or ident.get("method") != "linearize":
+        for line in advise(args, model, system):
+            print(line, file=sys.stderr if line.startswith("warning:") else sys.stdout)
     write_json(args.out, model.to_dict())
-    print(f"wrote {args.out}")
+    spec.save(plant_out)
+    print(f"wrote {args.out} (model: the MODEL of scripts/design.py)")
+    print(f"wrote {plant_out} (plant spec, control period {spec.control_dt or system.model.opt.timestep:g} s: the ENV_ID "
+          "of scripts/rollout.py, evaluate.py, margins.py, video.py)")
     return 0
 
 
