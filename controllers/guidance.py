@@ -80,23 +80,33 @@ def _premise_state(model: TSModel, i: int) -> int | None:
 
 
 def diagnose_infeasible(model: TSModel, solve: Callable[[TSModel], bool], *,
-                        solve_nominal: Callable[[TSModel], bool] | None = None, bisections: int = 3) -> dict:
+                        solve_nominal: Callable[[TSModel], bool] | None = None, bisections: int = 3,
+                        alternatives: Sequence[tuple[str, Callable[[TSModel], bool]]] = ()) -> dict:
     """What carries the infeasibility of a design on ``model`` (module docstring).
 
     ``solve(model) -> bool``: the same theorem on a model variant (True: feasible);
-    ``solve_nominal`` the theorem's nominal form (default ``solve``) for variants without bands.
-    Returns {"cause": "bands" | "rules" | "coupling", "rows", "band_scale", "rules", "shrink",
-    "change", "solves"} ("change": the identify flags to change, :func:`next_identify_command`).
+    ``solve_nominal`` the theorem's nominal form (default ``solve``) for variants without bands;
+    ``alternatives``: (design flags, solve) tried first on the model as it is (e.g. a smaller
+    decay rate): the first feasible one is the cause ("parameter").
+    Returns {"cause": "parameter" | "bands" | "rules" | "coupling", "rows", "band_scale", "rules",
+    "shrink", "change", "design_flags", "solves"} ("change": the identify flags to change,
+    :func:`next_identify_command`).
     """
     nominal = solve_nominal or solve
     names = list(model.state_names)
-    out: dict = {"rows": [], "rules": [], "band_scale": None, "solves": 0, "change": {}}
+    out: dict = {"rows": [], "rules": [], "band_scale": None, "solves": 0, "change": {}, "design_flags": None}
     ident = (model.meta or {}).get("identification") or {}
     has_bands = model.norm_bounded is not None and "delta_A" in ident
 
     def run(fn, m):
         out["solves"] += 1
         return fn(m)
+
+    for flags, fn in alternatives:
+        if run(fn, model):
+            out.update(cause="parameter", design_flags=flags, shrink=[flags],
+                       text=f"the theorem's parameters carry the infeasibility: the same model is feasible with {flags}")
+            return out
 
     if has_bands and run(nominal, band_model(model, 0.0)):
         out["cause"] = "bands"

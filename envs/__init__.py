@@ -52,6 +52,17 @@ ENV_IDS = {
     "TSFuzzy/GymMujoco-v0": f"{__name__}.gym_adapter:GymMujocoEnv",
 }
 
+#: Registered id -> ``max_episode_steps`` (gymnasium's ``TimeLimit``): the default horizon,
+#: t_final / control_dt of the env's defaults (tests/envs/test_gym_conventions.py checks each).
+#: An env made with another t_final or control_dt by :func:`make_env` (and the testbed) gets a
+#: TimeLimit at its own horizon; ``gym.make(id, t_final=...)`` keeps the registered one unless
+#: ``max_episode_steps=`` is given too.
+DEFAULT_MAX_EPISODE_STEPS = {
+    "TSFuzzy/CartPole-v0": 4000, "TSFuzzy/TwoLink-v0": 6000, "TSFuzzy/TORA-v0": 20000, "TSFuzzy/FlexJoint-v0": 2000,
+    "TSFuzzy/Lee4-v0": 1500, "TSFuzzy/Buck-v0": 2000, "TSFuzzy/NerveHH-v0": 600, "TSFuzzy/MJCF-v0": 4000,
+    "TSFuzzy/GymMujoco-v0": 1000,
+}
+
 # Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first
 # reset() raises (e.g. a bad option) is broken for good behind it (every later step raises
 # TypeError).  The API compliance it would check is tested with gymnasium's check_env.
@@ -59,6 +70,7 @@ for _id, _entry in ENV_IDS.items():
     if _id not in gym.registry:
         # vector entry point: envs.vector.<Name>_v0VectorEnv, N envs in lockstep (gym.make_vec)
         gym.register(id=_id, entry_point=_entry, disable_env_checker=True,
+                     max_episode_steps=DEFAULT_MAX_EPISODE_STEPS[_id],
                      vector_entry_point=f"{__name__}.vector:" + _id.split("/")[-1].replace("-", "_") + "VectorEnv")
 
 
@@ -76,7 +88,8 @@ def make_env(env_id: str, **spec_fields: Any) -> gym.Env:
     for k in fixed:
         if k in spec_fields:
             raise ValueError(f"env id {env_id!r} sets {k!r} itself; do not pass {k}=")
-    return align_time_limit(gym.make(gid, **fixed, **spec_fields))
+    env = gym.make(gid, **fixed, **spec_fields)
+    return env if "max_episode_steps" in spec_fields else align_time_limit(env)
 
 
 def align_time_limit(env: gym.Env) -> gym.Env:
@@ -114,7 +127,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 from .sweep import sweep  # noqa: E402, F401 (exported through _LAZY in __all__)
 
 __all__ = [
-    "ENV_IDS", "make_env", "align_time_limit", "spec_from_dict", "coerce_spec",
+    "ENV_IDS", "DEFAULT_MAX_EPISODE_STEPS", "make_env", "align_time_limit", "spec_from_dict", "coerce_spec",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
     "Sinusoids", *_LAZY,
 ]

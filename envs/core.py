@@ -15,10 +15,17 @@ Conventions
   With ``reference_rate=True`` (and a reference model) ``x_r' = A_r x_r + D_r r(t)`` follows x_r
   (slice ``"xr_dot"``): what a two-degree-of-freedom tracking law needs for its feed-forward.
 * Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
-  non-finite action (NaN or +-inf) raises ValueError.
+  non-finite action (NaN or +-inf) raises ValueError.  ``normalize_actions=True``: the action
+  space is ``[-1, 1]`` per input, scaled onto the limits (u = (hi + lo)/2 + a (hi - lo)/2; the
+  limits must be finite); ``info["u"]``/``["u_cmd"]`` stay physical.
 * Reward: ``-(e' Q e dt + sum_j u_j' R u_j h)``: the guaranteed-cost integrand over the control
   period ``dt``, with ``e = x - x_r`` (``x_r = 0`` without reference) at the end of the step and
   the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input).
+  Its scale is physical, not normalized: with the default ``Q = I``, ``R = I`` the input term
+  dominates for large actuator ranges -- on ``TSFuzzy/CartPole-v0`` (|u| <= 1000 N, 5 ms) a
+  uniformly random action costs E[u^2] dt = 1000^2/3 x 0.005 = 1667 per step, so a random episode
+  of ~100 steps sums to about -2e5; a stabilized pole costs ~1e-3 per step.  Rescale with ``R``
+  (e.g. ``R = 1 / u_max^2``) or ``Q`` for learning; normalizing the actions does not change it.
 * ``info``: ``t`` (time at the end of the step, s), ``x`` (true full state, noise-free),
   ``x_r``, ``e``, ``u`` (input applied at the last physics step, after delay and clipping),
   ``u_cmd`` (the clipped command), ``w`` (disturbance at the last physics step), ``masses``
@@ -103,8 +110,11 @@ class TSFuzzyEnv(gym.Env):
                  t_final: float | None = None, perturbation: Any = None, delay: Any = None, disturbance: Any = None,
                  noise: Any = None, reference: Any = None, Q: Any = None, R: Any = None, domain: Any = None,
                  x0: Any = None, init_noise: float | None = None, render_mode: str | None = None,
-                 reference_rate: bool = False) -> None:
+                 reference_rate: bool = False, normalize_actions: bool = False) -> None:
         super().__init__()
+        if not isinstance(normalize_actions, (bool, np.bool_)):
+            raise ValueError(f"normalize_actions must be True or False, got {normalize_actions!r}")
+        self.normalize_actions = bool(normalize_actions)
         self.plant = plant
         self.n_x, self.n_extra, self.n_u = plant.n_x, plant.n_extra, plant.n_u
         self.n_state = self.n_x + self.n_extra
@@ -169,6 +179,12 @@ class TSFuzzyEnv(gym.Env):
         lo = np.asarray(self.plant.u_low, dtype=np.float64)
         hi = np.asarray(self.plant.u_high, dtype=np.float64)
         self.action_space = spaces.Box(lo, hi, dtype=np.float64)
+        if self.normalize_actions:
+            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+                raise ValueError(f"normalize_actions=True scales [-1, 1] onto the input limits, which must be finite; "
+                                 f"{self.plant.name} has {lo.tolist()} .. {hi.tolist()}")
+            self.action_space = spaces.Box(-np.ones_like(lo), np.ones_like(hi), dtype=np.float64)
+            self._a_mid, self._a_half = ((hi + lo) / 2).tolist(), ((hi - lo) / 2).tolist()
         self._u_lo, self._u_hi = lo.copy(), hi.copy()
         self._u_lo_l, self._u_hi_l = lo.tolist(), hi.tolist()
         n_ref = self.n_state + (self.n_x if self._has_reference else 0)
@@ -342,6 +358,12 @@ class TSFuzzyEnv(gym.Env):
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
         al = a.tolist()
+        if self.normalize_actions:   # [-1, 1] -> the input limits (clipped to [-1, 1] first)
+            for v in al:
+                if v - v != 0.0:
+                    raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
+            al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v) for v, c, h in zip(al, self._a_mid, self._a_half)]
+            a = np.array(al)
         ul = []
         for v, lo, hi in zip(al, self._u_lo_l, self._u_hi_l):
             if v - v != 0.0:  # NaN or +-inf
@@ -464,6 +486,12 @@ class TSFuzzyEnv(gym.Env):
     def time(self) -> float:
         """Simulation time, s."""
         return self._kphys * self.physics_dt
+
+    @property
+    def dt(self) -> float:
+        """The time one ``step()`` covers: the control period ``control_dt``, s (gymnasium's
+        MuJoCo envs name it ``dt``: frame_skip x timestep)."""
+        return self.control_dt
 
     @property
     def state(self) -> np.ndarray:

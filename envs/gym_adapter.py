@@ -171,6 +171,8 @@ class GymMujocoEnv(MjcfEnv):
             env.close()
             raise
         self._exact_obs = self._map.exact
+        #: gymnasium's termination is more than the domain box (the vector env refuses such envs)
+        self.extra_termination = target.terminated is not _pendulum_terminated
 
     # ---- backend: gymnasium's model, data and stepping
     def _load_model(self):
@@ -206,7 +208,8 @@ class GymMujocoEnv(MjcfEnv):
         return super()._observe(x)
 
     def _domain_reason(self, x, xl=None) -> str:
-        return super()._domain_reason(x, xl) or self._target.terminated(self.gym_env)
+        reason = super()._domain_reason(x, xl)
+        return reason or (self._target.terminated(self.gym_env) if self.extra_termination else "")
 
     def close(self) -> None:
         super().close()

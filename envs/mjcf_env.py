@@ -24,7 +24,21 @@ from tsfuzzy.models.plants.mjcf_spec import MjcfPlant, load_plant_spec
 
 from .mujoco_env import MujocoPlantEnv
 
-__all__ = ["MjcfEnv"]
+__all__ = ["MjcfEnv", "default_plant_spec"]
+
+
+def default_plant_spec() -> dict:
+    """The plant ``gym.make("TSFuzzy/MJCF-v0")`` builds without ``plant=``: the project's own
+    cart-pole MJCF (``models/mjcf/cartpole.xml``) with ``TSFuzzy/CartPole-v0``'s layout (pole angle
+    and rate, then the cart as extras; 5 ms control, 1 ms physics, 20 s, the seed's domain)."""
+    import math
+
+    from tsfuzzy.models.plants.common import MJCF_DIR
+
+    return {"format": "tsfuzzy-plant/1", "name": "mjcf:cartpole", "mjcf": str(MJCF_DIR / "cartpole.xml"),
+            "state": ["q:hinge", "v:hinge"], "extras": ["q:slider", "v:slider"], "inputs": ["force"],
+            "control_dt": 0.005, "physics_dt": 0.001, "domain": [[-math.pi / 3, math.pi / 3], [-4.0, 4.0]],
+            "t_final": 20.0, "source": "the project's cart-pole MJCF (TSFuzzy/CartPole-v0's layout)"}
 
 
 class MjcfEnv(MujocoPlantEnv):
@@ -47,13 +61,14 @@ class MjcfEnv(MujocoPlantEnv):
     or read ``info["x"]``).
 
     ## Arguments
-    ``plant``: the spec (file path, dict or :class:`~models.plants.mjcf_spec.PlantSpec`); the
-    other keywords are those of every testbed env (:class:`envs.core.TSFuzzyEnv`).
+    ``plant``: the spec (file path, dict or :class:`~models.plants.mjcf_spec.PlantSpec`; default
+    :func:`default_plant_spec`, the project's cart-pole MJCF); the other keywords are those of
+    every testbed env (:class:`envs.core.TSFuzzyEnv`).
     """
 
     def __init__(self, plant: Any = None, scenario: str | None = None, params: Any = None, **kwargs: Any) -> None:
         if plant is None:
-            raise ValueError("TSFuzzy/MJCF-v0 needs plant=... (a plant spec: file path, dict or PlantSpec)")
+            plant = default_plant_spec()
         if scenario is not None:
             raise ValueError(f"an MJCF plant has no scenarios, got scenario={scenario!r}")
         if params:

@@ -5,6 +5,9 @@ recorder and the benchmarks (nothing else touches ``mujoco.Renderer``).
 """
 from __future__ import annotations
 
+import atexit
+import weakref
+
 import mujoco
 import numpy as np
 
@@ -13,6 +16,20 @@ __all__ = ["OffscreenRenderer", "QUALITIES"]
 #: "fast": no shadows, reflections or multisampling (about 10x faster in software rendering);
 #: "full": the MJCF's visual settings
 QUALITIES = ("fast", "full")
+
+
+#: renderers with an open GL context: closed at interpreter exit, before the GL library is torn
+#: down (an env nobody closed would otherwise print an OSMesa ``Renderer.__del__`` traceback)
+_OPEN: "weakref.WeakSet[OffscreenRenderer]" = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_renderers() -> None:
+    for r in list(_OPEN):
+        try:
+            r.close()
+        except Exception:  # noqa: BLE001 - best effort at exit
+            pass
 
 
 class OffscreenRenderer:
@@ -43,6 +60,7 @@ class OffscreenRenderer:
         """A frame of ``data``'s current positions (call ``mj_forward`` first)."""
         if self._r is None:
             self._r = self._open()
+            _OPEN.add(self)
         self._r.update_scene(data, camera=self.camera)
         return self._r.render()
 
@@ -50,3 +68,4 @@ class OffscreenRenderer:
         if self._r is not None:
             self._r.close()
             self._r = None
+        _OPEN.discard(self)

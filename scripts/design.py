@@ -310,9 +310,27 @@ def _diagnose(args, exc) -> None:
             return solve(mod, "stabilize")
         return solve(mod)
 
+    alts = []
+    if args.method in ("robust", "stabilize"):
+        from tsfuzzy.controllers.lmi.stability import default_decay_rate
+        alpha = (args.decay_rate if args.decay_rate is not None else default_decay_rate(model)) / 10
+
+        def smaller_decay(mod):
+            a = argparse.Namespace(**vars(args))
+            a.decay_rate = alpha
+            try:
+                design(a, model=mod)
+                return True
+            except (LMIError, ValueError):
+                return False
+        alts.append((f"--decay-rate {alpha:.3g} (a tenth of the required decay rate)", smaller_decay))
     print(f"diagnosis: {exc}")
-    d = diagnose_infeasible(model, solve, solve_nominal=solve_nominal)
+    d = diagnose_infeasible(model, solve, solve_nominal=solve_nominal, alternatives=alts)
     print(f"diagnosis ({d['solves']} re-solves of {args.method} on variants of the model): {d['text']}")
+    if d["cause"] == "parameter":
+        flag = d["design_flags"].split(" (")[0]
+        print(f"next: python scripts/design.py {args.model} {args.method} {flag} ... --out {args.out}")
+        return
     nxt = next_identify_command(model, d["change"], out_path=None)
     if nxt is not None:
         print(f"next: {nxt}")

@@ -111,13 +111,18 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
     def _check_layout(self) -> None:
         """One time grid, one observation/action layout, one plant type and actuator limits."""
         e0 = self.envs[0]
+        if e0.normalize_actions:
+            raise ValueError("the vector env takes physical actions: build it without normalize_actions=True")
+        if getattr(e0, "extra_termination", False):
+            raise ValueError(f"{e0.plant.name}: the env ends episodes by a rule of its own beyond the domain box "
+                             "(a gymnasium termination), which the vector env does not evaluate: use single envs")
         for i, e in enumerate(self.envs[1:], 1):
             for attr in ("n_x", "n_extra", "n_u", "physics_dt", "frame_skip", "max_steps", "_has_reference",
                          "_reference_rate", "render_mode"):
                 if getattr(e, attr) != getattr(e0, attr):
                     raise ValueError(f"env {i}: {attr} = {getattr(e, attr)!r} differs from env 0's "
                                      f"{getattr(e0, attr)!r}; a vector env needs one time grid and one layout")
-            if type(e.plant) is not type(e0.plant) or not (np.array_equal(e._u_lo, e0._u_lo)
+            if type(e.plant) is not type(e0.plant) or e.plant.name != e0.plant.name or not (np.array_equal(e._u_lo, e0._u_lo)
                                                            and np.array_equal(e._u_hi, e0._u_hi)):
                 raise ValueError(f"env {i}: another plant or other actuator limits than env 0")
 

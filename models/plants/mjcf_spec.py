@@ -447,7 +447,7 @@ class MjcfPlant(MujocoPlant):
             res, worst = equilibrium_residual(self, m, self._x_eq, self._u_eq)
             if res > EQUILIBRIUM_TOL:
                 raise ValueError(f"plant spec: the operating point is not an equilibrium: residual max |x'| = "
-                                 f"{res:.3g} (at {worst}) > {EQUILIBRIUM_TOL:g}; x = {x}, u = {list(self._u_eq)}")
+                                 f"{res:.3g} (at {worst}) > {EQUILIBRIUM_TOL:g}; x = {x}, u = {self._u_eq.tolist()}")
 
     # ---------------------------------------------------------------- model
     def _compile(self):

@@ -59,4 +59,4 @@ def test_a_users_own_envs_models_controllers_folders_shadow_nothing(tmp_path):
             "print(len(ts.ENV_IDS), ts.get_model('cartpole_5rule').n_rules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["7", "5"]
+    assert out.stdout.split() == [str(len(envs.ENV_IDS)), "5"] == ["9", "5"]
