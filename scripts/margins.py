@@ -104,19 +104,39 @@ def _per_parameter(values, params, name, default):
     return list(values)
 
 
-def _certified(parameter, model, K, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None):
-    """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies)."""
+def _certified(parameter, model, K, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None,
+               hold=None, step=None):
+    """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies).
+    ``hold``, ``step``: the run's control period and physics step (a longer hold adds the
+    sampled-data margins of a design, controllers.mjcf_margins)."""
     from tsfuzzy.controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
+    from tsfuzzy.controllers.mjcf_margins import (certified_mjcf_mass_margin, certified_sampled_delay_margin,
+                                                  is_mjcf_model)
 
+    sampled = design is not None and hold is not None and step is not None and hold > step * (1 + 1e-9)
     if parameter in ("delay", "delay_ms"):
         to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
         c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 0.04 / to_s) * to_s / 4), rel_tol=1e-2,
                                    d_grid=D_GRID)
-        d = c.to_dict()
-        d["value_ms"] = None if c.value is None else c.value * 1e3
-        d["value_in_unit"] = None if c.value is None else c.value / to_s  # in the searched parameter's unit
-        d["label"] = "seed 003 eq. (18)"
-        return [d]
+        out = []
+        for c, label in [(c, "seed 003 eq. (18)")] + ([(certified_sampled_delay_margin(design, hold),
+                                                         f"sampled-data, h = {hold * 1e3:g} ms")] if sampled else []):
+            d = c.to_dict()
+            d["value_ms"] = None if c.value is None else c.value * 1e3
+            d["value_in_unit"] = None if c.value is None else c.value / to_s  # in the searched parameter's unit
+            d["label"] = label
+            out.append(d)
+        return out
+    if (parameter == "mass" or parameter.startswith("mass.")) and design is not None and is_mjcf_model(model):
+        body = "all" if parameter == "mass" else parameter.split(".", 1)[1]
+        direction = "down" if limit is not None and limit < start else "up"
+        out = []
+        for h, label in [(None, "Thm 4.1 (MuJoCo mass box)")] + (
+                [(hold, f"sampled-data h = {hold * 1e3:g} ms (MuJoCo box)")] if sampled else []):
+            d = certified_mjcf_mass_margin(design, body=body, direction=direction, control_dt=h).to_dict()
+            d["label"] = label
+            out.append(d)
+        return out
     if parameter == "mass" or parameter.startswith("mass."):
         body = "all" if parameter == "mass" else parameter.split(".", 1)[1]
         direction = "down" if limit is not None and limit < start else "up"
@@ -206,6 +226,10 @@ def main(argv=None) -> int:
         starts = _per_parameter(args.start, params, "start", lambda p: 0.0 if p.startswith("delay") else 1.0)
         resols = _per_parameter(args.resolution, params, "resolution", lambda p: None)
     model = load_model(args.model) if args.model else None
+    from tsfuzzy.envs.config import env_kwargs, plant_info
+    info = plant_info(cfg.env_id)
+    kw = env_kwargs(cfg, plant=info)
+    hold, step = float(kw["control_dt"]), float(kw.get("physics_dt", info["physics_dt"]))
     results, rows = {}, []
     for src in sources:
         r: dict = {"source": getattr(src, "path", None) or src.kind, "margins": {}}
@@ -224,7 +248,7 @@ def main(argv=None) -> int:
             if cert_model is not None and not args.no_certified:
                 entry["certified"] = _certified(parameter, cert_model, K, starts[pi], limits[pi],
                                                 theorem=args.theorem, energy_bound=args.energy_bound, probe=probe,
-                                                design=design)
+                                                design=design, hold=hold, step=step)
             r["margins"][parameter] = entry
             rows.append((src.label, parameter, entry))
         if box:
