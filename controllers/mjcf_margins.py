@@ -12,6 +12,10 @@ extremes, eq. 2.33-2.34), as norm-bounded terms (eq. 2.35-2.40) appended to the 
 identified bands.  Unlike the B_i / s form this includes what does not scale with mass (joint
 damping, armature, springs).
 
+A model identified over mass ranges (``--mass BODY=lo:hi``) already holds its box in its bands:
+a robust design on it certifies those ranges (:func:`identified_mass_margin`), and the MuJoCo box
+is for models without ranges.
+
 Certified margins (:func:`certified_mjcf_mass_margin`, :func:`certified_sampled_delay_margin`),
 gains fixed, by :func:`controllers.lmi.search.bisect_max`: the mass scale up to which Thm 4.1
 (``robust_stability_of_gains``) -- or, for a control period h longer than the physics step, the
@@ -31,7 +35,8 @@ from tsfuzzy.models.uncertainty import NormBounded, interval_hull
 from .lmi.search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
 from .margins import CertifiedMargin, gains_of
 
-__all__ = ["is_mjcf_model", "mujoco_mass_box_model", "certified_mjcf_mass_margin", "certified_sampled_delay_margin"]
+__all__ = ["is_mjcf_model", "mujoco_mass_box_model", "certified_mjcf_mass_margin", "certified_sampled_delay_margin",
+           "identified_mass_margin"]
 
 
 def is_mjcf_model(model: TSModel) -> bool:
@@ -139,6 +144,46 @@ def mujoco_mass_box_model(model: TSModel, box, *, grid: int = 5, step: float = 1
     meta = {**(model.meta or {}), "mass_box": {str(b): list(map(float, v)) for b, v in dict(box).items()},
             "mass_box_form": "MuJoCo Jacobians at the rule centres, interval hull over the grid"}
     return model.with_(A=np.asarray(Ac), B=np.asarray(Bc), norm_bounded=nb, meta=meta)
+
+
+def identified_mass_margin(design, *, body: str = "all", direction: str = "up",
+                           nominal: dict | None = None) -> CertifiedMargin | None:
+    """The mass scales a robust design on a model identified over mass ranges
+    (``identify_mujoco(mass_ranges=...)``) certifies by construction: its bands contain x' for
+    every mass in the ranges, and the design (Thm 4.1 / the sampled-data LKF with the bands) is
+    verified on them.  ``body="all"``: every body scaled by one s, so every body with a positive
+    mass must have a range and s is limited by the narrowest; None when the model has no ranges
+    (or the design is nominal)."""
+    model = design.model
+    ident = (model.meta or {}).get("identification") or {}
+    ranges = ident.get("mass_ranges") or {}
+    if not ranges or (design.params or {}).get("robust") is False or model.norm_bounded is None:
+        return None
+    sysm = _system(model)
+    m = sysm.model
+    masses = {m.body(k).name: float(m.body_mass[k]) for k in range(1, m.nbody) if m.body_mass[k] > 0}
+    if nominal:
+        masses.update({b: float(v) for b, v in nominal.items() if b in masses})
+    bodies = list(masses) if body == "all" else [body]
+    theorem = "the identified mass range (the design's bands contain it)"
+    key = f"mass_scale{'' if body == 'all' else '.' + body}_{direction}"
+    missing = [b for b in bodies if b not in ranges]
+    if missing:
+        return CertifiedMargin(key, theorem, None, (None, 1.0), f"bodies {missing} were identified at their nominal "
+                               "mass only (no --mass range)", [], {"body": body, "ranges": ranges})
+    if direction == "up":
+        v = min(float(ranges[b][1]) / masses[b] for b in bodies)
+        ok = v >= 1.0
+    else:
+        v = max(float(ranges[b][0]) / masses[b] for b in bodies)
+        ok = v <= 1.0
+    if not ok:
+        return CertifiedMargin(key, theorem, None, (None, 1.0), "the nominal masses are outside the identified ranges",
+                               [], {"body": body, "ranges": ranges})
+    return CertifiedMargin(key, theorem, v, (v, None), f"certified for {body} mass scales in "
+                           + (f"[1, {v:.5g}]" if direction == "up" else f"[{v:.5g}, 1]")
+                           + " (" + ", ".join(f"{b} {ranges[b][0]:g}-{ranges[b][1]:g} kg" for b in bodies) + ")",
+                           [], {"body": body, "ranges": ranges, "nominal": {b: masses[b] for b in bodies}})
 
 
 def _law(design) -> str:

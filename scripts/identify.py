@@ -26,6 +26,8 @@ Example (gymnasium's InvertedPendulum, an MJCF this project did not write):
     python scripts/identify.py .../gymnasium/envs/mujoco/assets/inverted_pendulum.xml \\
         --state q:slider,q:hinge,v:slider,v:hinge --inputs slide --linearize --out pend.json
     python scripts/design.py pend.json quadratic-cost --Q 1,10,1,1 --R 1 --out pend_design.json
+or, with the env's own state, actuator and 40 ms control period as defaults:
+    python scripts/identify.py InvertedPendulum-v5 --linearize --out pend.json
 """
 from __future__ import annotations
 
@@ -73,9 +75,10 @@ def _masses(items) -> dict:
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("mjcf", help="MJCF file (any MuJoCo model)")
-    p.add_argument("--state", required=True, help="comma-separated q:JOINT / v:JOINT entries")
-    p.add_argument("--inputs", required=True, help="comma-separated actuator names")
+    p.add_argument("mjcf", help="MJCF file (any MuJoCo model), or a gymnasium MuJoCo id (InvertedPendulum-v5, ...): "
+                                "its MJCF, with --state, --inputs and --control-dt defaulting to the env's")
+    p.add_argument("--state", help="comma-separated q:JOINT / v:JOINT entries (required for an MJCF file)")
+    p.add_argument("--inputs", help="comma-separated actuator names (required for an MJCF file)")
     p.add_argument("--out", required=True, help="model file to write (JSON, tsfuzzy-model/1)")
     p.add_argument("--state-map", help="x = T [entries]: T as [[...]] (default identity)")
     p.add_argument("--state-names", help="comma-separated labels of x")
@@ -227,9 +230,31 @@ def _plant_out(args) -> str:
     return (out[:-5] if out.endswith(".json") else out) + ".plant.json"
 
 
+def _gym_defaults(args) -> None:
+    """A gymnasium MuJoCo id as MJCF: the env's MJCF file, and its state (the adapter's observation
+    map, envs.gym_adapter), actuators and control period (frame_skip x timestep) as defaults."""
+    from tsfuzzy.envs.gym_adapter import GYM_TARGETS, _make_gym
+
+    if args.mjcf not in GYM_TARGETS:
+        if args.state is None or args.inputs is None:
+            raise CLIError(f"give --state and --inputs for the MJCF file {args.mjcf!r} (defaults exist only for the "
+                           f"gymnasium ids {', '.join(sorted(GYM_TARGETS))})")
+        return
+    env = _make_gym(args.mjcf, None)
+    g = env.unwrapped
+    target = GYM_TARGETS[args.mjcf]
+    args.state = args.state or ",".join(target.obs_map.entries)
+    args.inputs = args.inputs or ",".join(g.model.actuator(k).name for k in range(g.model.nu))
+    if args.control_dt is None:
+        args.control_dt = float(g.dt)
+    args.mjcf = str(g.fullpath)
+    env.close()
+
+
 def main(argv=None) -> int:
     from tsfuzzy.models.io import check_file_target
     args = build_parser().parse_args(argv)
+    _gym_defaults(args)
     plant_out = _plant_out(args)
     check_file_target(args.out)  # refuse a special file before the sampling, not after
     check_file_target(plant_out)

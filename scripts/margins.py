@@ -20,7 +20,13 @@ eq. (18) (rows 1-4, (21)), best over a few (d2, d3);
 mass -- every mass times s in [1, s] (or [s, 1]): quadratic stability of the B_i / s models
 (--theorem quadratic) and Thm 4.1 over the box as norm-bounded uncertainty (robust);
 mass.<body> -- one body, Thm 4.1 over the box from the plant's equations at the rule centres
-(two-link, cart-pole); disturbance_gain -- for an H-infinity design (Thm 4.4 / 4.6) the gain up
+(two-link, cart-pole).  A design on a model identified from an MJCF (scripts/identify.py; the
+ENV_ID a plant spec or a gymnasium id) gets its mass margins from MuJoCo (controllers.mjcf_margins):
+the identified mass ranges when the model was identified over them (--mass BODY=lo:hi; a robust
+design's bands contain them), else the MuJoCo mass box (Jacobians at the rule centres) under
+Thm 4.1 and, for a control period longer than the physics step, under the sampled-data
+certificate at that period; the delay margin of such a held loop is the sampled-data
+certificate's (the continuous-time eq. (18) does not cover the hold); disturbance_gain -- for an H-infinity design (Thm 4.4 / 4.6) the gain up
 to which the energy bound --energy-bound B on int z'Qz dt and the model's domain are certified
 by the dissipation inequality (E_w measured from the run at gain 1; use --criterion energy<=B
 for the measured side).  Worst case (envs.margins.worst_case): a mesh over the box, then
@@ -116,11 +122,13 @@ def _certified(parameter, model, K, start, limit, *, theorem="both", energy_boun
     sampled = design is not None and hold is not None and step is not None and hold > step * (1 + 1e-9)
     if parameter in ("delay", "delay_ms"):
         to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
-        c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 0.04 / to_s) * to_s / 4), rel_tol=1e-2,
-                                   d_grid=D_GRID)
+        # a hold longer than the physics step breaks the continuous-time theorem's hypothesis: the
+        # sampled-data certificate at the run's control period replaces it
+        cands = ([(certified_sampled_delay_margin(design, hold), f"sampled-data, h = {hold * 1e3:g} ms")] if sampled
+                 else [(certified_delay_margin(model, K, hi=max(1e-3, (limit or 0.04 / to_s) * to_s / 4), rel_tol=1e-2,
+                                               d_grid=D_GRID), "seed 003 eq. (18)")])
         out = []
-        for c, label in [(c, "seed 003 eq. (18)")] + ([(certified_sampled_delay_margin(design, hold),
-                                                         f"sampled-data, h = {hold * 1e3:g} ms")] if sampled else []):
+        for c, label in cands:
             d = c.to_dict()
             d["value_ms"] = None if c.value is None else c.value * 1e3
             d["value_in_unit"] = None if c.value is None else c.value / to_s  # in the searched parameter's unit
@@ -128,8 +136,14 @@ def _certified(parameter, model, K, start, limit, *, theorem="both", energy_boun
             out.append(d)
         return out
     if (parameter == "mass" or parameter.startswith("mass.")) and design is not None and is_mjcf_model(model):
+        from tsfuzzy.controllers.mjcf_margins import identified_mass_margin
         body = "all" if parameter == "mass" else parameter.split(".", 1)[1]
         direction = "down" if limit is not None and limit < start else "up"
+        ident = identified_mass_margin(design, body=body, direction=direction)
+        if ident is not None:
+            d = ident.to_dict()
+            d["label"] = "identified range" + (f" (+ sampled h = {hold * 1e3:g} ms)" if sampled else " (Thm 4.1)")
+            return [d]
         out = []
         for h, label in [(None, "Thm 4.1 (MuJoCo mass box)")] + (
                 [(hold, f"sampled-data h = {hold * 1e3:g} ms (MuJoCo box)")] if sampled else []):
@@ -269,7 +283,7 @@ def main(argv=None) -> int:
             for k, c in enumerate(certs):
                 v = c.get("value_in_unit", c.get("value")) if c else None
                 cv = _fmt(v)
-                if c and v is not None and c["bracket"][1] is None:   # certified up to the search limit
+                if c and v is not None and c["bracket"][1] is None and "search limit" in c.get("message", ""):
                     cv = ("<=" if str(c.get("parameter", "")).endswith("_down") else ">=") + cv
                 print(f"{label if k == 0 else '':16s} {parameter if k == 0 else '':18s} {cv:>10s}  "
                       f"{c.get('label', '-') if c else '-':30s} {(_fmt(lo) if k == 0 else ''):>8s} "
