@@ -16,7 +16,8 @@ kind           bound (recomputed for this run)                  measured
 ``rho2``       rho^2 (Thm 4.6, eq. 4.50)                         int e'Qe / int (w'w + r'r)
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
-``stable``     convergence tolerance (ratio)                     late max_i |e_i| / max_i |e_i(0)|
+``stable``     convergence tolerance (ratio); 1 with             late max_i |e_i| / max_i |e_i(0)|;
+               ``measure = "decaying"`` (sampled-data)           last / second quarter's envelope
 ``funnel``     v(t) = e^(-lam t) V(e(0)) + 1 - e^(-lam t)        max_t V(e(t)) / v(t), V = e'Pe;
                (two-DOF law under saturation,                    held if <= 1; the measured
                ``lmi.saturated_tracking``)                       mismatch, feed-forward and the
@@ -348,8 +349,31 @@ def _check_decay(design, run: _Run) -> dict[str, Any]:
     return out
 
 
+def _check_decaying(design, run: _Run) -> dict[str, Any]:
+    """Stability at an unknown rate (the sampled-data certificate, ``bound["measure"] = "decaying"``):
+    the envelope max_i |e_i| over the last quarter of the run below that over the second quarter
+    (measured = their ratio, held if < 1: asymptotic stability however slow)."""
+    t = run.t
+    out: dict[str, Any] = {"bound": 1.0}
+    if not run.finite:
+        out.update(measured=math.inf, holds=False)
+        return out
+    a = np.abs(run.e).max(axis=1)
+    T0, T1 = t[0], t[-1]
+    q2 = a[(t >= T0 + 0.25 * (T1 - T0)) & (t < T0 + 0.5 * (T1 - T0))]
+    q4 = a[t >= T0 + 0.75 * (T1 - T0)]
+    if q2.size and q4.size:
+        p2, p4 = float(q2.max()), float(q4.max())
+        ratio = (0.0 if p4 == 0.0 else math.inf) if p2 == 0.0 else p4 / p2
+        out.update(measured=ratio, holds=bool(ratio < 1.0 and not run.cond.get("termination")))
+    return out
+
+
 def _check_stable(design, run: _Run) -> dict[str, Any]:
-    """Stability only: the late error relative to the initial one against the convergence tolerance."""
+    """Stability only: the late error relative to the initial one against the convergence
+    tolerance (``bound["measure"] == "decaying"``: :func:`_check_decaying`)."""
+    if dict(design.bound or {}).get("measure") == "decaying":
+        return _check_decaying(design, run)
     t = run.t
     tol = float(run.cond.get("converge_tol", 0.1))
     out: dict[str, Any] = {"bound": tol}

@@ -23,7 +23,9 @@ Control period (:func:`sampled_report`).  ``controllers.sampled.zoh_check`` (nec
 frozen sampled loop stable at period h) and ``certified_period`` (sufficient: the sampled-data
 LKF certificate) at the plant's control period; :func:`as_sampled_design` makes the held loop's
 stability the design's certificate (kind ``"stable"``, checked per run with the run's delay by
-``controllers.certificate``), keeping the theorem's bound under ``bound["theorem"]``.
+``controllers.certificate``; measured as a decaying envelope, ``bound["measure"] = "decaying"``:
+the certificate proves stability at an unknown rate), keeping the theorem's bound under
+``bound["theorem"]``.
 """
 from __future__ import annotations
 
@@ -273,7 +275,7 @@ def as_sampled_design(design, report: dict):
     """``design`` whose certificate is its held loop's stability at the plant's control period
     (kind ``"stable"``; ``controllers.certificate`` re-checks each run's period and delay with
     ``controllers.sampled``); the theorem's own bound is kept as ``bound["theorem"]``."""
-    bound = {"kind": "stable", "value": float("nan"),
+    bound = {"kind": "stable", "value": float("nan"), "measure": "decaying",
              "sampled_data": {k: report[k] for k in ("control_dt", "delay", "certified_period", "necessary_period",
                                                       "spectral_radius", "robust")},
              "theorem": dict(design.bound or {})}
