@@ -155,11 +155,12 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     u = np.asarray(traj["u"], dtype=float).reshape(N1, -1)
     w = traj.get("w")
     w = np.zeros((N1, 0)) if w is None else np.asarray(w, dtype=float).reshape(N1, -1)
-    if model.x_eq is not None and traj.get("A_r") is None and dict(design.bound or {}).get("kind") != "funnel":
+    x_eq = getattr(model, "x_eq", None)
+    if x_eq is not None and traj.get("A_r") is None and dict(design.bound or {}).get("kind") != "funnel":
         # regulation of a model in deviations from its operating point (TSModel.x_eq, u_eq, e.g.
         # identified about an equilibrium): the theorem's x and u are x - x_eq, u - u_eq (the funnel
         # check shifts its own tracking coordinates)
-        x, u = x - model.x_eq, u - model.u_eq
+        x, u = x - x_eq, u - model.u_eq
     finite = bool(np.all(np.isfinite(x))) and bool(np.all(np.isfinite(u)))
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 

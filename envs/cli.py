@@ -147,9 +147,9 @@ _RENAMED_FLAGS = {"--delay-ms": ("--delay", 1e3), "--noise-std": ("--noise", 1.0
 
 
 def add_env_arg(p: argparse.ArgumentParser) -> None:
-    from . import ENV_IDS
+    from .targets import describe_targets
 
-    p.add_argument("env_id", metavar="ENV_ID", help="environment id: " + ", ".join(sorted(ENV_IDS)))
+    p.add_argument("env_id", metavar="ENV_ID", help="the plant: " + describe_targets().replace("%", "%%"))
 
 
 def add_episode_args(p: argparse.ArgumentParser) -> None:
