@@ -3,7 +3,12 @@
 Registered ids (``import envs`` registers them)::
 
     TSFuzzy/CartPole-v0   TSFuzzy/TwoLink-v0   TSFuzzy/TORA-v0   TSFuzzy/FlexJoint-v0   (MuJoCo)
-    TSFuzzy/Lee4-v0       TSFuzzy/Buck-v0                                                (ODE, RK4)
+    TSFuzzy/Lee4-v0       TSFuzzy/Buck-v0      TSFuzzy/NerveHH-v0                        (ODE, RK4)
+    TSFuzzy/MJCF-v0       (any MJCF from a plant spec, plant=...; envs.mjcf_env)
+    TSFuzzy/GymMujoco-v0  (gymnasium's MuJoCo envs, gym_id=...; envs.gym_adapter)
+
+:func:`make_env` (and every script's ENV_ID) also takes a plant spec file or a gymnasium
+MuJoCo id directly (:mod:`envs.targets`).
 
 Build one with ``gymnasium.make(env_id, **kwargs)`` or :func:`make_env`, which also accepts
 the specs as plain dicts (e.g. from a JSON sweep file)::
