@@ -107,7 +107,8 @@ def diagnose_infeasible(model: TSModel, solve: Callable[[TSModel], bool], *,
     for flags, fn in alternatives:
         if run(fn, model):
             out.update(cause="parameter", design_flags=flags, shrink=[flags],
-                       text=f"the theorem's parameters carry the infeasibility: the same model is feasible with {flags}")
+                       text="the theorem's parameters carry the infeasibility: the same model is feasible with "
+                            + flags)
             return out
 
     if has_bands and run(nominal, band_model(model, 0.0)):
@@ -115,7 +116,6 @@ def diagnose_infeasible(model: TSModel, solve: Callable[[TSModel], bool], *,
         dA = np.asarray(ident["delta_A"], dtype=float)
         dB = np.asarray(ident["delta_B"], dtype=float)
         band_rows = [l for l in range(model.n_states) if (dA[:, l] > 0).any() or (dB[:, l] > 0).any()]
-        others = lambda l: [k for k in band_rows if k != l]  # noqa: E731
         alone = [l for l in band_rows if len(band_rows) > 1 and run(solve, band_model(model, 1.0, [l]))]
         out["rows"] = [names[l] for l in (alone or band_rows)]
         lo, hi = 0.0, 1.0
@@ -148,7 +148,7 @@ def diagnose_infeasible(model: TSModel, solve: Callable[[TSModel], bool], *,
                         f"{', '.join(names[l] for l in rows)} grow with it)")
             out["change"].setdefault("domain_scale", {k: scale})
         out["shrink"] = tips
-        out["text"] = (f"the identified uncertainty bands carry the infeasibility: the nominal model is feasible, "
+        out["text"] = ("the identified uncertainty bands carry the infeasibility: the nominal model is feasible, "
                        + (f"dropping the bands of {', '.join(out['rows'])} alone makes it feasible, " if alone else
                           f"the bands of rows {', '.join(out['rows'])} together carry it, ")
                        + (f"and it is feasible with the bands scaled by {lo:.3g} (not {hi:.3g})" if lo > 0 else

@@ -241,12 +241,11 @@ def certified_mjcf_mass_margin(design, *, body: str = "all", direction: str = "u
         return CertifiedMargin(key, theorem, v, (v, None), f"certified up to the search limit ({v:g})", exc.probes,
                                settings)
     if direction == "up":
-        return CertifiedMargin(key, theorem, res.value, res.bracket,
-                               f"certified for {body} mass scales in [1, {res.value:.5g}], not [1, {res.bracket[1]:.5g}]",
-                               res.probes, settings)
+        msg = f"certified for {body} mass scales in [1, {res.value:.5g}], not [1, {res.bracket[1]:.5g}]"
+        return CertifiedMargin(key, theorem, res.value, res.bracket, msg, res.probes, settings)
     v, b = 1.0 / res.value, 1.0 / res.bracket[1]
-    return CertifiedMargin(key, theorem, v, (v, b), f"certified for {body} mass scales in [{v:.5g}, 1], not [{b:.5g}, 1]",
-                           [(1.0 / q, o) for q, o in res.probes], settings)
+    msg = f"certified for {body} mass scales in [{v:.5g}, 1], not [{b:.5g}, 1]"
+    return CertifiedMargin(key, theorem, v, (v, b), msg, [(1.0 / q, o) for q, o in res.probes], settings)
 
 
 def certified_sampled_delay_margin(design, control_dt: float, *, rel_tol: float = 1e-2,

@@ -116,14 +116,15 @@ GYM_TARGETS: dict[str, GymTarget] = {"InvertedPendulum-v4": _IP, "InvertedPendul
 
 def gym_target(gym_id: str) -> GymTarget:
     if gym_id not in GYM_TARGETS:
-        raise ValueError(f"gymnasium env {gym_id!r} has no adapter; gymnasium targets: {', '.join(sorted(GYM_TARGETS))}")
+        raise ValueError(f"gymnasium env {gym_id!r} has no adapter; gymnasium targets: "
+                         f"{', '.join(sorted(GYM_TARGETS))}")
     return GYM_TARGETS[gym_id]
 
 
 def _make_gym(gym_id: str, gym_kwargs: Mapping[str, Any] | None):
-    import gymnasium.envs.mujoco  # noqa: F401  (registers gymnasium's MuJoCo ids)
-
     import warnings
+
+    import gymnasium.envs.mujoco  # noqa: F401  (registers gymnasium's MuJoCo ids)
 
     try:
         with warnings.catch_warnings():

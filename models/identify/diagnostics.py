@@ -79,8 +79,8 @@ def identification_diagnostics(model: TSModel, system, *, x_eq=None, u_eq=None, 
     val = ident.get("validation") or {}
     train = ident.get("train_coverage") or {}
     bw = band_widths(model)
-    out = {"method": ident.get("method"), "operating_point": {"x": np.asarray(xe).tolist(), "u": np.asarray(ue).tolist(),
-                                                              "where": where},
+    op = {"x": np.asarray(xe).tolist(), "u": np.asarray(ue).tolist(), "where": where}
+    out = {"method": ident.get("method"), "operating_point": op,
            "centre_rule": c, "linearization": {"A": A.tolist(), "B": B.tolist()},
            "centre_error_A": float(dA.max()), "centre_error_B": float(dB.max()),
            "centre_error_A_rel": float(dA.max() / max(np.abs(A).max(), 1e-300)),

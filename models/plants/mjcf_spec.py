@@ -41,7 +41,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -300,8 +300,8 @@ class _Layout:
         if len(set(self.inputs)) != len(self.inputs):
             raise ValueError(f"plant spec: inputs repeat: {list(spec.inputs)}")
         if m.na:
-            raise ValueError(f"plant spec: the MJCF has {m.na} actuator activation state(s) (dyntype filter/muscle/...): "
-                             "only stateless actuators are supported")
+            raise ValueError(f"plant spec: the MJCF has {m.na} actuator activation state(s) (dyntype filter/"
+                             "muscle/...): only stateless actuators are supported")
         # generalized force per unit ctrl at qpos0 (exact for the affine actuators MuJoCo's motors are)
         d = mj.MjData(m)
         mj.mj_forward(m, d)

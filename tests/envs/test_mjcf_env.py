@@ -11,7 +11,6 @@ import json
 import math
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -121,7 +120,8 @@ FREE_BALL = """<mujoco>
   <worldbody>
     <body name="ball_body"><joint name="ball" type="ball"/><geom type="sphere" size="0.1"/></body>
     <body name="box" pos="1 0 0"><freejoint name="root"/><geom type="box" size="0.1 0.1 0.1"/></body>
-    <body name="arm" pos="2 0 0"><joint name="hinge" type="hinge"/><geom type="capsule" fromto="0 0 0 0 0 1" size="0.05"/></body>
+    <body name="arm" pos="2 0 0"><joint name="hinge" type="hinge"/>
+      <geom type="capsule" fromto="0 0 0 0 0 1" size="0.05"/></body>
   </worldbody>
   <actuator><motor name="m" joint="hinge"/></actuator>
 </mujoco>

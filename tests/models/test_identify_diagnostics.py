@@ -4,8 +4,6 @@ the reported centre-rule error and coverage equal an independent computation; an
 design names what carries it."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
