@@ -289,7 +289,6 @@ def _plant_periods(args, model):
 def _diagnose(args, exc) -> None:
     """Print what carries the infeasibility of a design on an identified model and the next command."""
     from tsfuzzy.controllers.guidance import diagnose_infeasible, next_identify_command
-    from tsfuzzy.controllers.lmi import METHODS
     from tsfuzzy.controllers.lmi.core import LMIError
     model = load_model(args.model)
     if "identification" not in (model.meta or {}) or args.method in DESCRIPTOR_METHODS:
