@@ -3,7 +3,12 @@
 Registered ids (``import envs`` registers them)::
 
     TSFuzzy/CartPole-v0   TSFuzzy/TwoLink-v0   TSFuzzy/TORA-v0   TSFuzzy/FlexJoint-v0   (MuJoCo)
-    TSFuzzy/Lee4-v0       TSFuzzy/Buck-v0                                                (ODE, RK4)
+    TSFuzzy/Lee4-v0       TSFuzzy/Buck-v0      TSFuzzy/NerveHH-v0                        (ODE, RK4)
+    TSFuzzy/MJCF-v0       (any MJCF from a plant spec, plant=...; envs.mjcf_env)
+    TSFuzzy/GymMujoco-v0  (gymnasium's MuJoCo envs, gym_id=...; envs.gym_adapter)
+
+:func:`make_env` (and every script's ENV_ID) also takes a plant spec file or a gymnasium
+MuJoCo id directly (:mod:`envs.targets`).
 
 Build one with ``gymnasium.make(env_id, **kwargs)`` or :func:`make_env`, which also accepts
 the specs as plain dicts (e.g. from a JSON sweep file)::
@@ -48,6 +53,19 @@ ENV_IDS = {
     "TSFuzzy/Lee4-v0": f"{__name__}.lee4:Lee4Env",
     "TSFuzzy/Buck-v0": f"{__name__}.buck:BuckEnv",
     "TSFuzzy/NerveHH-v0": f"{__name__}.nerve_hh:NerveHHEnv",
+    "TSFuzzy/MJCF-v0": f"{__name__}.mjcf_env:MjcfEnv",
+    "TSFuzzy/GymMujoco-v0": f"{__name__}.gym_adapter:GymMujocoEnv",
+}
+
+#: Registered id -> ``max_episode_steps`` (gymnasium's ``TimeLimit``): the default horizon,
+#: t_final / control_dt of the env's defaults (tests/envs/test_gym_conventions.py checks each).
+#: An env made with another t_final or control_dt by :func:`make_env` (and the testbed) gets a
+#: TimeLimit at its own horizon; ``gym.make(id, t_final=...)`` keeps the registered one unless
+#: ``max_episode_steps=`` is given too.
+DEFAULT_MAX_EPISODE_STEPS = {
+    "TSFuzzy/CartPole-v0": 4000, "TSFuzzy/TwoLink-v0": 6000, "TSFuzzy/TORA-v0": 20000, "TSFuzzy/FlexJoint-v0": 2000,
+    "TSFuzzy/Lee4-v0": 1500, "TSFuzzy/Buck-v0": 2000, "TSFuzzy/NerveHH-v0": 600, "TSFuzzy/MJCF-v0": 4000,
+    "TSFuzzy/GymMujoco-v0": 1000,
 }
 
 # Registered without gymnasium's passive env checker: in gymnasium 1.4.0 an env whose first
@@ -57,18 +75,38 @@ for _id, _entry in ENV_IDS.items():
     if _id not in gym.registry:
         # vector entry point: envs.vector.<Name>_v0VectorEnv, N envs in lockstep (gym.make_vec)
         gym.register(id=_id, entry_point=_entry, disable_env_checker=True,
+                     max_episode_steps=DEFAULT_MAX_EPISODE_STEPS[_id],
                      vector_entry_point=f"{__name__}.vector:" + _id.split("/")[-1].replace("-", "_") + "VectorEnv")
 
 
 def make_env(env_id: str, **spec_fields: Any) -> gym.Env:
-    """``gymnasium.make(env_id, **spec_fields)`` with a check of the id.
+    """``gymnasium.make(env_id, **spec_fields)`` with a check of the id; ``env_id`` may also be a
+    plant spec file or a gymnasium MuJoCo id (:mod:`envs.targets`).  The ``TimeLimit`` follows the
+    env's own horizon (:func:`align_time_limit`).
 
     Every spec keyword accepts a dataclass, a dict of its fields or a shorthand, so a sweep can
     be written as plain data: ``make_env(id, perturbation={"scale": {"pole": 1.2}}, delay=0.03)``.
     """
-    if env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; ids: {sorted(ENV_IDS)}")
-    return gym.make(env_id, **spec_fields)
+    from .targets import resolve
+
+    gid, fixed = resolve(env_id)
+    for k in fixed:
+        if k in spec_fields:
+            raise ValueError(f"env id {env_id!r} sets {k!r} itself; do not pass {k}=")
+    env = gym.make(gid, **fixed, **spec_fields)
+    return env if "max_episode_steps" in spec_fields else align_time_limit(env)
+
+
+def align_time_limit(env: gym.Env) -> gym.Env:
+    """Set the ``TimeLimit`` that ``gym.make`` adds (the registered ``max_episode_steps``, the
+    default horizon) to this env's own horizon ``t_final / control_dt``: an env made with another
+    ``t_final`` or ``control_dt`` is truncated where its own clock says, not at the default."""
+    e = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, gym.wrappers.TimeLimit):
+            e._max_episode_steps = int(env.unwrapped.max_steps)
+        e = e.env
+    return env
 
 
 #: lazily imported public names (PEP 562): name -> module
@@ -94,7 +132,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 from .sweep import sweep  # noqa: E402, F401 (exported through _LAZY in __all__)
 
 __all__ = [
-    "ENV_IDS", "make_env", "spec_from_dict", "coerce_spec",
+    "ENV_IDS", "DEFAULT_MAX_EPISODE_STEPS", "make_env", "align_time_limit", "spec_from_dict", "coerce_spec",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
     "Sinusoids", *_LAZY,
 ]

@@ -10,6 +10,14 @@ descriptor methods, or a model file; METHOD one of the LMI layer's theorems (the
 {methods}
 
 Prints the certificate summary (bound, verified margin, solver status and times).
+
+A model identified from an MJCF (scripts/identify.py) carries its plant spec: the design is then
+checked against the plant's control period (--control-dt overrides it; controllers.sampled: the
+frozen sampled loops and the sampled-data certificate), and with --certificate sampled (the
+default when the plant holds the input longer than its physics step) the design's certificate is
+the held loop's stability at that period, which every run re-checks with its own period and
+delay.  An infeasible design on an identified model is diagnosed: which rows' bands or which
+rules carry the infeasibility, what to shrink, and the next command (--no-diagnose skips it).
 Example (thesis Sec. 3.5.1):
     python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 \\
         --Q 25e3 --R 0.5 --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json
@@ -67,6 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument(f.option, dest=name, type=int, help=text)
         else:
             p.add_argument(f.option, dest=name, help=text)
+    g = p.add_argument_group("plant (a model identified from an MJCF carries its plant spec)")
+    g.add_argument("--control-dt", type=float, metavar="S",
+                   help="the plant's control period to check the design against (default: the model's plant spec's)")
+    g.add_argument("--certificate", choices=("theorem", "sampled"),
+                   help="the design's certificate: the theorem's bound (continuous-time), or the held loop's "
+                        "stability at the control period (default: sampled when the plant's control period is "
+                        "longer than its physics step, else theorem)")
+    g.add_argument("--no-diagnose", action="store_true", help="on an infeasible design, skip the diagnosis")
     return p
 
 
@@ -128,8 +144,10 @@ def _load(rec, spec: str):
     return load_model(spec)
 
 
-def design(args):
-    """The method's record maps the parsed flags to the theorem (``controllers.lmi.registry``)."""
+def design(args, model=None):
+    """The method's record maps the parsed flags to the theorem (``controllers.lmi.registry``);
+    on ``model`` instead of MODEL where given (the infeasibility diagnosis re-solves on variants,
+    also with another method: flags that do not apply to it are then dropped, not refused)."""
     from tsfuzzy.controllers.lmi import REGISTRY
     from tsfuzzy.controllers.lmi.registry import FLAGS, Inputs
 
@@ -138,10 +156,12 @@ def design(args):
     stray = [FLAGS[f].option for f in given if f not in rec.flags]
     if args.reference is not None and "reference" not in rec.needs:
         stray.append("--reference")
-    if stray:
+    if model is not None:
+        given = [f for f in given if f in rec.flags]
+    elif stray:
         raise CLIError(f"{', '.join(stray)} do{'es' if len(stray) == 1 else ''} not apply to method {rec.method} "
                        f"(its flags: {', '.join(FLAGS[f].option for f in rec.flags)})")
-    model = _load(rec, args.model)
+    model = _load(rec, args.model) if model is None else model
     missing = [("--" + f.replace("_", "-")) for f in rec.needs
                if (args.reference is None if f == "reference" else getattr(args, f, None) is None)]
     if missing:
@@ -156,13 +176,114 @@ def design(args):
     return rec.call(Inputs(rec.method, model, values, ref))
 
 
+def _plant_periods(args, model):
+    """(control period, physics step) to check the design against: --control-dt, else the plant
+    spec the model carries (scripts/identify.py); (None, None) without either."""
+    spec = (getattr(model, "meta", None) or {}).get("plant_spec")
+    h = None
+    if spec is not None:
+        from tsfuzzy.models.plants.mjcf_spec import MjcfPlant, PlantSpec
+        try:
+            plant = MjcfPlant(PlantSpec.from_dict(spec))
+            dt, h = plant.control_dt, plant.physics_dt
+        except ValueError as exc:
+            raise CLIError(f"the plant spec in {args.model}: {exc}") from None
+    else:
+        dt = None
+    if args.control_dt is not None:
+        if not (np.isfinite(args.control_dt) and args.control_dt > 0):
+            raise CLIError(f"--control-dt must be a positive number of seconds, got {args.control_dt!r}")
+        dt = float(args.control_dt)
+    return dt, h
+
+
+def _diagnose(args, exc) -> None:
+    """Print what carries the infeasibility of a design on an identified model and the next command."""
+    from tsfuzzy.controllers.guidance import diagnose_infeasible, next_identify_command
+    from tsfuzzy.controllers.lmi import REGISTRY
+    from tsfuzzy.controllers.lmi.core import LMIError
+    model = load_model(args.model)
+    if "identification" not in (model.meta or {}) or REGISTRY[args.method].model != "ts":
+        return
+
+    def solve(mod, method=None):
+        a = argparse.Namespace(**vars(args))
+        if method is not None:
+            a.method = method
+        try:
+            design(a, model=mod)
+            return True
+        except (LMIError, ValueError):
+            return False
+
+    def solve_nominal(mod):
+        if args.method == "robust":           # Thm 4.1 without bands is PDC stabilization with its decay rate
+            return solve(mod, "stabilize")
+        return solve(mod)
+
+    alts = []
+    if args.method in ("robust", "stabilize"):
+        from tsfuzzy.controllers.lmi.stability import default_decay_rate
+        alpha = (args.decay_rate if args.decay_rate is not None else default_decay_rate(model)) / 10
+
+        def smaller_decay(mod):
+            a = argparse.Namespace(**vars(args))
+            a.decay_rate = alpha
+            try:
+                design(a, model=mod)
+                return True
+            except (LMIError, ValueError):
+                return False
+        alts.append((f"--decay-rate {alpha:.3g} (a tenth of the required decay rate)", smaller_decay))
+    print(f"diagnosis: {exc}")
+    d = diagnose_infeasible(model, solve, solve_nominal=solve_nominal, alternatives=alts)
+    print(f"diagnosis ({d['solves']} re-solves of {args.method} on variants of the model): {d['text']}")
+    if d["cause"] == "parameter":
+        flag = d["design_flags"].split(" (")[0]
+        print(f"next: python scripts/design.py {args.model} {args.method} {flag} ... --out {args.out}")
+        return
+    nxt = next_identify_command(model, d["change"], out_path=None)
+    if nxt is not None:
+        print(f"next: {nxt}")
+        print(f"      python scripts/design.py {args.model} {args.method} ... --out {args.out}")
+    elif d["cause"] == "bands":
+        print(f"next: python scripts/design.py {args.model} {args.method} --nominal ... (a design without the bands: "
+              "no robust certificate)")
+
+
 def main(argv=None) -> int:
+    from tsfuzzy.controllers.lmi import InfeasibleDesign
     from tsfuzzy.models.io import check_file_target
 
     args = build_parser().parse_args(argv)
     check_file_target(args.out)  # refuse a special file before the solve, not after
-    res = design(args)
+    try:
+        res = design(args)
+    except InfeasibleDesign as exc:
+        if not args.no_diagnose:
+            _diagnose(args, exc)
+        raise
     print(res.summary())
+    gains = getattr(res, "gains", None) or {}
+    dt, h = _plant_periods(args, res.model) if gains else (None, None)
+    if dt is not None and ("K" in gains or "K1" in gains):
+        from tsfuzzy.controllers.guidance import as_sampled_design, sampled_report
+        rep = sampled_report(res, dt)
+        print(f"  {rep['text']}", file=sys.stdout if rep["certified"] else sys.stderr)
+        if not rep["certified"]:
+            print(f"warning: the design is not certified at the plant's control period {dt:g} s", file=sys.stderr)
+        held = h is not None and dt > h * (1 + 1e-9)
+        choice = args.certificate or ("sampled" if held else "theorem")
+        if choice == "sampled":
+            if not rep["certified"]:
+                raise CLIError(f"--certificate sampled: the held loop at {dt:g} s is not certified "
+                               f"(certified up to {rep['certified_period']:.4g} s); use --certificate theorem or "
+                               "smaller gains")
+            res = as_sampled_design(res, rep)
+            print(f"  certificate: stable under the {dt * 1e3:g} ms zero-order hold (sampled-data; the theorem's "
+                  f"{res.bound['theorem'].get('kind')} bound is kept as bound.theorem)")
+    elif args.certificate == "sampled":
+        raise CLIError("--certificate sampled needs a control period: --control-dt, or a model with a plant spec")
     write_json(args.out, res.to_dict())
     print(f"wrote {args.out}")
     return 0
