@@ -84,7 +84,8 @@ def test_control_period_sampled_data_limit(control_dt, ok, _gc):
         assert c["applies"] == (control_dt == 0.001)
     else:
         assert met["diverged"] and traj["termination"].startswith("domain")
-        assert not c["applies"] and any("zero-order hold of 20 ms" in r for r in c["reasons"])
+        # the sampled-data check (controllers.sampled) of the 20 ms hold: not certified for these gains
+        assert not c["applies"] and any(r.startswith("control period 20 ms") for r in c["reasons"]), c["reasons"]
         assert c["holds"] is False
 
 
