@@ -31,7 +31,8 @@ import numpy as np
 from .baselines import BASELINES, LinearPolicy, ZeroPolicy, lqr_gain
 from .certificate import check_certificate, no_certificate
 
-__all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible", "mass_issue"]
+__all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible", "mass_issue",
+           "integrity_issue"]
 
 
 def _layout(env) -> tuple[list[int], list[int] | None]:
@@ -134,13 +135,34 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
 
 
+def integrity_issue(doc: Mapping) -> str:
+    """Why the design file ``doc`` (its JSON) fails the integrity check of
+    ``DesignResult.from_dict`` ("" if it passes): no fingerprint, no integrity hash, or a hash
+    that does not match (the file was edited after it was verified).  What ``--trust-design``
+    skips, recorded instead of enforced."""
+    from .lmi.result import design_digest
+
+    if not doc.get("model_fingerprint"):
+        return "the design has no model fingerprint"
+    if not doc.get("integrity"):
+        return "the design has no integrity hash"
+    if doc["integrity"] != design_digest(doc):
+        return "the design was modified after it was verified (integrity hash mismatch)"
+    return ""
+
+
 @dataclass
 class DesignSource:
-    """An LMI design: its PDC policy, its x(0), its cost weights and its certificate."""
+    """An LMI design: its PDC policy, its x(0), its cost weights and its certificate.
+
+    ``integrity``: why the file failed its integrity check when it was loaded anyway
+    (``trust=True``, ``--trust-design``; "" if it passed): such a design is never reported as
+    verified, and its certificate does not apply (the gains may not be those verified)."""
 
     design: Any
     label: str | None = None
     path: str | None = None
+    integrity: str = ""
 
     def __post_init__(self):
         if self.label is None:
@@ -169,7 +191,10 @@ class DesignSource:
         check_compatible(d, env, self.label)
         xi, ri = _layout(env)
         desc: dict[str, Any] = {"label": self.label, "kind": self.kind, "theorem": d.theorem, "method": d.method,
-                                "law": d.law, "model": d.model.name, "verified": bool(d.verified), "bound": d.bound}
+                                "law": d.law, "model": d.model.name,
+                                "verified": bool(d.verified) and not self.integrity, "bound": d.bound}
+        if self.integrity:
+            desc["integrity"] = f"failed: {self.integrity} (loaded with --trust-design)"
         if d.law == "regulation":
             pol = PDCPolicy.from_design(d, state_index=xi)
             if ri:
@@ -197,7 +222,12 @@ class DesignSource:
         plant, nominal = cond.pop("plant", None), cond.pop("nominal_masses", None)
         if plant is not None:
             cond["mass_issue"] = mass_issue(plant, nominal, self.design, traj["masses"], traj["mass_names"])
-        return check_certificate(self.design, traj, cond)
+        cert = check_certificate(self.design, traj, cond)
+        if self.integrity:   # the file's verification is not evidence for these gains
+            cert["reasons"] = [f"design integrity check failed: {self.integrity} (loaded with --trust-design); "
+                               "its verification does not cover the gains run"] + list(cert["reasons"])
+            cert["applies"] = False
+        return cert
 
 
 @dataclass
@@ -287,4 +317,8 @@ def load_source(spec: Any, label: str | None = None, *, lqr_Q=None, lqr_R=None, 
     if callable(spec) and not isinstance(spec, (str, os.PathLike)):
         return CallableSource(spec, label=label)
     path = Path(str(spec))
-    return DesignSource(DesignResult.load(path, trust=trust), label=label or path.stem, path=str(path))
+    from tsfuzzy.models.ts_model import load_json_file
+
+    design, issue = load_json_file(path, "design", lambda d: (DesignResult.from_dict(d, trust=trust),
+                                                              integrity_issue(d) if trust else ""))
+    return DesignSource(design, label=label or path.stem, path=str(path), integrity=issue)

@@ -30,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "add_env_arg", "add_episode_args",
+__all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "json_array", "add_env_arg", "add_episode_args",
            "add_measure_args", "add_video_args", "add_step_arg", "config_from_args", "pairs", "lqr_weights",
            "OUT_DIR_HELP"]
 
@@ -53,6 +53,8 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D102 - argparse API
         msg = " ".join(str(message).split())
+        if msg.endswith("expected one argument"):   # e.g. --domain -1:1: argparse reads -1:1 as an option
+            msg += " (a value that starts with '-' needs the form --flag=VALUE)"
         self.exit(2, f"error: {msg} (see {self.prog} --help)\n")
 
 
@@ -110,35 +112,60 @@ def run_main(main: Callable[[], int | None], errors: tuple[type[BaseException], 
     sys.exit(rc or 0)
 
 
+def json_array(text: str, name: str, use: str = "[[a, b], [c, d]]") -> np.ndarray:
+    """The JSON array ``text`` of flag ``name`` as a float array; CLIError naming the flag, the
+    text and what is wrong (JSON syntax with its position, a ragged or non-numeric array, nesting
+    too deep to parse), with ``use`` as the form to write."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CLIError(f"{name}: cannot read {text!r} as JSON ({exc.msg} at character {exc.pos}); "
+                       f"use {use}") from None
+    except RecursionError:
+        raise CLIError(f"{name}: {text[:40]!r}... is nested too deeply to read; use {use}") from None
+    try:
+        return np.array(data, dtype=float)
+    except (ValueError, TypeError, RecursionError):
+        raise CLIError(f"{name}: {text!r} is not a rectangular array of numbers; use {use}") from None
+
+
+def _finite_array(M: np.ndarray, text: str, name: str) -> np.ndarray:
+    if not np.all(np.isfinite(M)):
+        raise CLIError(f"{name} must be finite, got {text!r}")
+    return M
+
+
 def vector(text: str | None, n: int | None = None, name: str = "vector") -> np.ndarray | None:
     """'0.5,0,-0.5,0' or '[0.5, 0, -0.5, 0]' -> array."""
     if text is None:
         return None
-    try:
-        v = np.array(json.loads(text) if text.strip().startswith("[") else [float(s) for s in text.split(",")],
-                     dtype=float).reshape(-1)
-    except (ValueError, json.JSONDecodeError):
-        raise CLIError(f"{name}: cannot read {text!r} as numbers (use 1,2,3 or [1,2,3])") from None
+    if text.strip().startswith("["):
+        v = json_array(text, name, "1,2,3 or [1,2,3]").reshape(-1)
+    else:
+        try:
+            v = np.array([float(s) for s in text.split(",")], dtype=float)
+        except ValueError:
+            raise CLIError(f"{name}: cannot read {text!r} as numbers (use 1,2,3 or [1,2,3])") from None
     if n is not None and v.size != n:
         raise CLIError(f"{name} needs {n} entries, got {v.size}: {text!r}")
     return v
 
 
 def matrix(text: str | None, n: int, name: str) -> np.ndarray | None:
-    """'25e3' -> 25e3 I; '1,2' -> diag(1, 2); '[[...]]' -> the matrix."""
+    """'25e3' -> 25e3 I; '1,2' -> diag(1, 2); '[[...]]' -> the matrix (finite entries)."""
     if text is None:
         return None
-    try:
-        if text.strip().startswith("[["):
-            M = np.array(json.loads(text), dtype=float)
-        else:
-            v = [float(s) for s in text.split(",")]
-            M = v[0] * np.eye(n) if len(v) == 1 else np.diag(v)
-    except (ValueError, json.JSONDecodeError):
-        raise CLIError(f"{name}: cannot read {text!r} (use a scalar, a diagonal 1,2,3 or [[...]])") from None
+    if text.strip().startswith("["):
+        M = json_array(text, name, "a scalar, a diagonal 1,2,3 or [[...]]")
+    else:
+        try:
+            v = _finite_array(np.array([float(s) for s in text.split(",")]), text, name)
+        except ValueError:
+            raise CLIError(f"{name}: cannot read {text!r} (use a scalar, a diagonal 1,2,3 or [[...]])") from None
+        M = v[0] * np.eye(n) if len(v) == 1 else np.diag(v)
     if M.shape != (n, n):
         raise CLIError(f"{name} must be {n}x{n}, got shape {M.shape}")
-    return M
+    return _finite_array(M, text, name)
 
 
 #: Deprecated set-up flag -> (flag, factor to its unit): ``--delay-ms 30`` is ``--delay 0.03``.

@@ -184,12 +184,21 @@ class TSFuzzyEnv(gym.Env):
         self._u_shape = (self.n_u,)
         self._k = 0
         self._kphys = 0
-        self._terminated = False
+        self._terminated = True    # no episode yet: step() asks for reset() (gymnasium's order)
+        self._started = False
         self._last_obs = np.zeros(n_obs)
         self._x = self.x0.copy()
 
     def _full_state(self, x: Any, name: str) -> np.ndarray:
-        x = np.asarray(x, dtype=float).reshape(-1)
+        try:
+            x = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be {self.n_x} seed states (or {self.n_state} with extras), "
+                             f"finite numbers, got {x!r}") from None
+        if x.ndim > 1:   # e.g. one row per vector-env row: never read as one long state
+            raise ValueError(f"{name} must be one state of {self.n_x} numbers (or {self.n_state} with extras), "
+                             f"got an array of shape {x.shape}: {x.tolist()!r}")
+        x = x.reshape(-1)
         if x.shape == (self.n_x,):
             x = np.concatenate([x, np.zeros(self.n_extra)])
         if x.shape != (self.n_state,) or not np.all(np.isfinite(x)):
@@ -297,6 +306,14 @@ class TSFuzzyEnv(gym.Env):
         and ``x0`` / ``x_r0`` (initial states for this episode only).  Every option is validated
         before any is applied: a rejected call changes nothing.
         """
+        return self._start(seed, self._stage_reset(options))
+
+    def _stage_reset(self, options: Mapping[str, Any] | None) -> tuple:
+        """Validate the reset ``options`` and build what they set, changing nothing: ``(specs,
+        x0, x_r0)`` for :meth:`_start` (the vector env stages every row before it starts any)."""
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict of reset options ({', '.join(sorted(RESET_OPTIONS))}), "
+                             f"got {options!r}")
         options = dict(options or {})
         unknown = set(options) - RESET_OPTIONS
         if unknown:
@@ -305,10 +322,15 @@ class TSFuzzyEnv(gym.Env):
         x0 = self.x0 if options.get("x0") is None else self._full_state(options["x0"], "x0")
         xr0 = options.get("x_r0")
         if xr0 is not None and self._has_reference:
-            xr0 = np.asarray(xr0, dtype=float).reshape(-1)
+            xr0 = np.asarray(xr0, dtype=float)
+            xr0 = xr0.reshape(-1) if xr0.ndim == 0 else xr0
             if xr0.shape != (self.n_x,) or not np.all(np.isfinite(xr0)):
                 raise ValueError(f"x_r0 must be {self.n_x} finite numbers, got {options['x_r0']!r}")
-        # ---- everything is valid: apply
+        return staged, x0, xr0
+
+    def _start(self, seed: int | None, staged_reset: tuple):
+        """Apply a reset staged by :meth:`_stage_reset` and start the episode (obs, info)."""
+        staged, x0, xr0 = staged_reset
         super().reset(seed=seed)
         self._apply_specs(staged)
         if self.init_noise > 0:
@@ -319,6 +341,7 @@ class TSFuzzyEnv(gym.Env):
         self._k = 0
         self._kphys = 0
         self._terminated = False
+        self._started = True
         self._u_applied = np.zeros(self.n_u)
         self._w_last = np.zeros(self._dist.n_w) if self._dist.n_w else _EMPTY
         self._xr = self.reference.reset(xr0) if self.reference is not None else np.zeros(self.n_x)
@@ -335,7 +358,8 @@ class TSFuzzyEnv(gym.Env):
         so the checks (finite action, state, cost, observation) and the clip run on Python floats
         of one ``tolist()`` each, where a numpy call would cost about 1 us."""
         if self._terminated:
-            raise RuntimeError("step() called after the episode terminated; call reset()")
+            raise RuntimeError("step() called after the episode terminated; call reset()" if self._started
+                               else "step() called before reset(); call reset() first")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._u_shape:
             if a.size != self.n_u:

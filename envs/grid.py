@@ -18,7 +18,7 @@ import numpy as np
 
 from .config import SPEC_KINDS, make_env, normalize_spec
 
-__all__ = ["GRID_FIELDS", "parse_values", "parse_grid", "apply_field", "validate_grid"]
+__all__ = ["GRID_FIELDS", "parse_values", "parse_grid", "apply_field", "validate_grid", "check_field"]
 
 #: Grid fields (``--grid FIELD=SPEC``) and what they set: the env keywords' names (module table
 #: of :mod:`envs.config`), times in seconds.
@@ -101,6 +101,13 @@ def _field_kind(name: str) -> str:
         return head
     raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS)
                      + " (deprecated: " + ", ".join(GRID_ALIASES) + ")")
+
+
+def check_field(name: str) -> str:
+    """``name`` if it is a grid field (:data:`GRID_FIELDS`, or a deprecated alias), else a
+    ValueError naming it and the fields (for searches over one field: ``envs.margins``)."""
+    _field_kind(name)
+    return name
 
 
 def _set_path(d: dict, path: Sequence[str], value) -> None:

@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["check_measure_options", "check_workers", "check_task_timeout", "check_grid_size", "MAX_EPISODES",
+from tsfuzzy.models.resources import available_memory, cpu_count, fmt_bytes, resident_bytes
+from tsfuzzy.models.resources import check_memory as _check_memory
+
+__all__ = ["check_measure_options", "check_workers", "cap_workers", "check_task_timeout", "check_grid_size", "MAX_EPISODES",
            "episode_bytes", "available_memory", "check_memory", "fmt_bytes"]
 
 #: Sweeps with more episodes than this need ``yes=True`` (CLI ``--yes``).
@@ -55,6 +58,20 @@ def check_workers(workers) -> int | None:
     return workers
 
 
+def cap_workers(workers: int | None, n_tasks: int, *, cpus: int | None = None) -> tuple[int, str]:
+    """(processes to start, note): ``workers`` (None: the CPU count) at most the CPU count
+    ``cpus`` (default: the CPUs this process may use, :func:`models.resources.cpu_count`) -- more
+    processes than CPUs only add memory (each worker holds its own interpreter, MuJoCo and
+    episode) -- and at most ``n_tasks``; ``note`` says why fewer than requested run ("" if not)."""
+    cpus = cpu_count() if cpus is None else max(1, int(cpus))
+    w = cpus if workers is None else int(workers)
+    note = ""
+    if w > cpus:
+        note = f"--workers {w} capped at the CPU count ({cpus})"
+        w = cpus
+    return max(1, min(w, int(n_tasks) or 1)), note
+
+
 def check_task_timeout(timeout) -> float | None:
     if timeout is None:
         return None
@@ -74,14 +91,6 @@ def check_grid_size(n_points: int, n_sources: int, episodes: int, *, yes: bool =
     return n
 
 
-def fmt_bytes(b: float) -> str:
-    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
-        if abs(b) < 1000 or unit == "PB":
-            return f"{b:.3g} {unit}"
-        b /= 1000.0
-    return f"{b:.3g} PB"  # pragma: no cover
-
-
 def episode_bytes(env, t_final: float | None = None, control_dt: float | None = None) -> tuple[int, str]:
     """(bytes, how) an episode of ``env`` needs at its peak (estimate: recorded arrays x
     :data:`_PEAK_FACTOR`); ``t_final`` / ``control_dt`` (s) another horizon / period than the env's."""
@@ -94,44 +103,8 @@ def episode_bytes(env, t_final: float | None = None, control_dt: float | None = 
     return need, f"{T:g} s at {dt * 1e3:g} ms: {steps} steps x {cols} values x 8 bytes x {_PEAK_FACTOR}"
 
 
-def _read_int(path: str) -> int | None:
-    try:
-        with open(path) as fh:
-            s = fh.read().strip()
-    except OSError:
-        return None
-    return int(s) if s.isdigit() else None
-
-
-def available_memory() -> int | None:
-    """Bytes this process may still allocate: MemAvailable, the cgroup's limit and RLIMIT_AS
-    (the smallest; None if none is known)."""
-    cands = []
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    cands.append(int(line.split()[1]) * 1024)
-    except OSError:
-        pass
-    lim, cur = _read_int("/sys/fs/cgroup/memory.max"), _read_int("/sys/fs/cgroup/memory.current")
-    if lim is not None and cur is not None:
-        cands.append(max(lim - cur, 0))
-    try:
-        import resource
-
-        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
-        if soft != resource.RLIM_INFINITY:
-            cands.append(soft)
-    except (ImportError, ValueError, OSError):
-        pass
-    return min(cands) if cands else None
-
-
 def check_memory(need: int, how: str, what: str = "the episode", available: int | None = None) -> None:
-    """ValueError if ``need`` bytes exceed what is free (``available``: measured if None)."""
-    free = available_memory() if available is None else available
-    if free is not None and need > free:
-        raise ValueError(f"{what} needs about {fmt_bytes(need)} of memory ({how}), but only {fmt_bytes(free)} "
-                         "is available: shorten --t-final, lengthen --control-dt or use fewer --workers")
-
+    """ValueError if ``need`` bytes exceed what is free (``available``: measured if None;
+    :func:`models.resources.check_memory`)."""
+    _check_memory(need, how, what, "shorten --t-final, lengthen --control-dt or use fewer --workers",
+                  available_memory() if available is None else available)

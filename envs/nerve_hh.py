@@ -114,9 +114,9 @@ class NerveHHEnv(OdePlantEnv):
             return np.concatenate((z, self._xr))
         return z
 
-    def reset(self, *, seed=None, options=None):
-        self._hist_y, self._hist_r = [], []
-        return super().reset(seed=seed, options=options)
+    def _start(self, seed, staged_reset):
+        self._hist_y, self._hist_r = [], []   # a new episode's profile (not on a rejected reset)
+        return super()._start(seed, staged_reset)
 
     # ---- rendering: the spatiotemporal profile as an image (Fig. 3)
     def render(self):

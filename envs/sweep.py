@@ -29,8 +29,11 @@ from .guards import (
     check_measure_options,
     check_memory,
     check_task_timeout,
+    cap_workers,
     check_workers,
     episode_bytes,
+    fmt_bytes,
+    resident_bytes,
 )
 from .pool import TaskError, run_pool
 from .results import _row, _write_csv, summarize
@@ -161,9 +164,13 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     first = next((s for s in srcs if s.kind == "design"), None)
     base_kw = env_kwargs(cfg, defaults=None if first is None else first.defaults(plant["n_x"]), plant=plant)
     n_tasks = n_points * len(srcs) * episodes
-    workers = max(1, min(int(workers or os.cpu_count() or 1), n_tasks))
+    requested = workers
+    if backend == "ray" and address:   # a cluster: its CPU count caps the tasks in flight (envs.ray_backend)
+        workers, workers_note = (None if workers is None else min(workers, n_tasks)), ""
+    else:   # at most the CPU count here: more processes add memory (an interpreter and an episode each)
+        workers, workers_note = cap_workers(workers, n_tasks)
     _check_setup(cfg, srcs, axes, plant, base_kw, metric, heatmap_axes)
-    _check_run(cfg, base_kw, axes, transient, converge_tol, workers)
+    _check_run(cfg, base_kw, axes, transient, converge_tol, workers or 1)
     stage = StagingDir(out_dir)  # refuses a bad --out before any episode runs
     try:
         points = list(itertools.product(*[v for _, v in axes])) if axes else [()]
@@ -183,7 +190,8 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
             "env_id": cfg.env_id, "config": cfg.to_dict(), "grid": {a: v for a, v in axes},
             "episodes_per_point": episodes, "seeds": [cfg.seed + e for e in range(episodes)],
             "metric": metric, "designs": summarize(rows, srcs, axes, metric),
-            "timing": {"backend": backend, "workers": workers, "episodes": len(tasks), "episodes_s": run_s,
+            "timing": {"backend": backend, "workers": workers, "workers_requested": requested,
+                       "workers_note": workers_note, "episodes": len(tasks), "episodes_s": run_s,
                        "episodes_per_s": len(tasks) / run_s if run_s > 0 else None,
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in done])) if done else None,
                        "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done)},
@@ -240,7 +248,9 @@ def _check_run(cfg: EpisodeConfig, base_kw, axes, transient, converge_tol, worke
         need, how = episode_bytes(env, t_final=max(durations), control_dt=min(p for p in periods if p > 0))
     finally:
         env.close()
-    check_memory(need * workers, f"{workers} worker(s) x {how}", what="the sweep")
+    base = resident_bytes() or 0   # a forked worker's own copy of this process, at most
+    check_memory((need + base) * workers, f"{workers} worker(s) x {how} + {fmt_bytes(base)} per worker process",
+                 what="the sweep")
 
 
 def _safe(label: str) -> str:

@@ -24,7 +24,11 @@ before the env is built, by this rule:
   such that ``h0 / k <= max_step`` (``h0`` the step in force), so every period that was a whole
   number of steps stays one; a control period left at its default (one physics step) follows
   it, an explicit control period must be a whole number of new steps (a hold longer than one
-  step is a sampled-data study; the certificate reports it as such);
+  step is a sampled-data study; the certificate reports it as such); at most
+  :data:`MAX_STEP_REFINEMENT` times finer, though: a design that needs more (a loop of
+  |lambda| ~ 1e7 1/s would make a 0.5 s episode 3.4 million MuJoCo steps, two minutes) is
+  refused with the step it needs -- set that step explicitly to run it anyway -- or, with
+  ``allow_coarse_step=True``, run at ``h0`` and reported as unresolved;
 * the user set the physics step (the config's physics step, a scenario's or an ``extra`` ``physics_dt``)
   above ``max_step``: ``ValueError`` naming the step needed, unless
   ``allow_coarse_step=True`` (CLI ``--allow-coarse-step``): then the run goes ahead as set and the
@@ -134,6 +138,11 @@ def integrator_of(env_id: str) -> str:
         env.close()
 
 
+#: the automatic refinement h0 -> h0 / k stops at this k (1 ms -> 10 us on MuJoCo: a 10 s episode
+#: is then 10^6 physics steps, about 10 s of MuJoCo here); a finer step must be set explicitly
+MAX_STEP_REFINEMENT = 100
+
+
 def _steps(cfg: EpisodeConfig) -> tuple[float | None, float | None]:
     """(physics step, control period) the config sets, s (None: not set)."""
     return cfg.physics_dt, cfg.control_dt
@@ -191,6 +200,18 @@ def resolve_step(cfg: EpisodeConfig, sources, *, allow_coarse_step: bool = False
     if not who:
         k = math.ceil(h / need * (1 - 1e-12))
         new = h / k
+        if k > MAX_STEP_REFINEMENT:
+            T = float(kw.get("t_final", plant.get("t_final", 0.0)) or 0.0)
+            cost = f" ({T / new:.3g} physics steps for the {T:g} s episode)" if T > 0 else ""
+            if not allow_coarse_step:
+                raise ValueError(f"{need_txt}: a step of {new:.4g} s (= {h:g} s / {k}){cost} is finer than the "
+                                 f"automatic refinement goes (down to {h:g} s / {MAX_STEP_REFINEMENT}); set the "
+                                 f"physics step (--physics-dt {new:.4g}, physics_dt=...) to run it anyway, or "
+                                 "--allow-coarse-step (allow_coarse_step=True) to keep "
+                                 f"{h:g} s (the certificate then lists the unresolved step)")
+            rec["decision"] = (f"coarse step kept ({h:g} s; the design needs {new:.4g} s = {h:g} s / {k}, beyond "
+                               f"the automatic refinement's {MAX_STEP_REFINEMENT}; allow_coarse_step)")
+            return cfg, rec
         if not hold_default:
             m = hold / new
             if abs(m - round(m)) > 1e-9 * m:

@@ -322,6 +322,7 @@ class RuleBase:
         rules = tuple(dict(r) for r in (grid_rules(premises) if self.rules is None else self.rules))
         if not rules:
             raise ValueError("a rule base needs at least one rule")
+        seen: dict[frozenset, int] = {}
         for i, rule in enumerate(rules, start=1):
             if not rule and len(rules) > 1:
                 raise ValueError(f"rule {i} has an empty antecedent but the base has several rules")
@@ -331,6 +332,14 @@ class RuleBase:
                 if sname not in by_name[pname].sets:
                     raise ValueError(f"rule {i}: premise {pname!r} has no set {sname!r} "
                                      f"(has {sorted(by_name[pname].sets)})")
+            # the same antecedent twice weighs its region double in mu (eq. 2.3) and, with other
+            # consequents, makes the model two models at once: refused, naming both
+            key = frozenset(rule.items())
+            if key in seen:
+                ante = " and ".join(f"{p} is {s}" for p, s in rule.items())
+                raise ValueError(f"rules {seen[key]} and {i} have the same antecedent (IF {ante}): each "
+                                 "combination of sets may appear in one rule only")
+            seen[key] = i
         object.__setattr__(self, "premises", premises)
         object.__setattr__(self, "rules", rules)
         # Precompiled evaluation plan: for each premise, the (rule index, set) pairs it feeds.

@@ -158,7 +158,7 @@ def atomic_write(path: str | Path, mode: str = "w") -> Iterator[Any]:
             os.fsync(fh.fileno())
         _check_file_target(target, shown)  # nothing special appeared meanwhile
         os.replace(tmp, target)
-        if not target.parent.name.endswith(".partial"):
+        if not _inside_staging(target):
             _WRITTEN.append(shown)
     except BaseException:
         if fd >= 0:
@@ -166,6 +166,12 @@ def atomic_write(path: str | Path, mode: str = "w") -> Iterator[Any]:
         if os.path.lexists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _inside_staging(path: Path) -> bool:
+    """Whether ``path`` lies in a staging folder (a ``.partial`` folder of :class:`StagingDir`):
+    it is not complete until that folder is committed."""
+    return any(p.name.endswith(".partial") for p in Path(path).parents)
 
 
 def write_json(path: str | Path, obj: Any, indent: int | None = 1) -> Path:
@@ -227,7 +233,9 @@ class StagingDir:
 
     ``out_dir`` holds exactly one run afterwards: if it does not exist or is empty it becomes
     the staged folder; if it holds an earlier run (only file names matching ``outputs``, by
-    default :data:`RUN_OUTPUTS`) it is replaced as a whole; anything else -- a folder with
+    default :data:`RUN_OUTPUTS`; and subfolders whose names match ``folders`` holding only
+    such files or :data:`RUN_OUTPUTS`, for a run that writes runs into subfolders, as
+    ``scripts/reproduce.py`` does) it is replaced as a whole; anything else -- a folder with
     other files or subfolders, or a path that is not a folder -- raises :class:`UnsafeTarget`
     here, before any work is done.  A symbolic link to a folder is followed (the folder it
     points to is replaced).
@@ -236,9 +244,10 @@ class StagingDir:
     normal exit and aborts on any exception (KeyboardInterrupt included).
     """
 
-    def __init__(self, out_dir: str | Path, outputs: Iterable[str] = RUN_OUTPUTS):
+    def __init__(self, out_dir: str | Path, outputs: Iterable[str] = RUN_OUTPUTS, folders: Iterable[str] = ()):
         self.shown = str(out_dir)
         self.outputs = tuple(outputs)
+        self.folders = tuple(folders)
         self.out = resolve_target(out_dir)
         self._check_out()
         self.out.parent.mkdir(parents=True, exist_ok=True)
@@ -255,16 +264,31 @@ class StagingDir:
             return False
         if not stat.S_ISDIR(st.st_mode):
             raise UnsafeTarget(f"refusing to write the folder {self.shown}: it is {_kind(st.st_mode)}")
-        foreign = []
-        for e in os.scandir(self.out):
-            if not (e.is_file(follow_symlinks=False) and any(fnmatch.fnmatchcase(e.name, p) for p in self.outputs)):
-                foreign.append(e.name + ("/" if e.is_dir(follow_symlinks=False) else ""))
+        foreign = self._foreign(self.out, self.outputs, self.folders)
         if foreign:
             raise UnsafeTarget(
                 f"refusing to replace {self.shown}: it holds {', '.join(sorted(foreign)[:3])}"
                 f"{', ...' if len(foreign) > 3 else ''}, which no testbed run writes; choose another --out "
                 f"or empty it (an earlier run's folder is replaced as a whole)")
         return True
+
+    @staticmethod
+    def _foreign(folder: Path, outputs: tuple, folders: tuple, prefix: str = "") -> list[str]:
+        """The entries of ``folder`` no testbed run of this kind writes (module docstring)."""
+        out = []
+        with os.scandir(folder) as it:
+            entries = list(it)
+        for e in entries:
+            if e.is_file(follow_symlinks=False) and any(fnmatch.fnmatchcase(e.name, p) for p in outputs):
+                continue
+            if e.is_dir(follow_symlinks=False) and any(fnmatch.fnmatchcase(e.name, p) for p in folders):
+                inner = StagingDir._foreign(Path(e.path), outputs + RUN_OUTPUTS, (), prefix + e.name + "/")
+                if not inner:
+                    continue
+                out.extend(inner)
+                continue
+            out.append(prefix + e.name + ("/" if e.is_dir(follow_symlinks=False) else ""))
+        return out
 
     def path(self, name: str) -> Path:
         """Where to write file ``name`` now (it moves to ``out_dir / name`` on commit)."""
@@ -285,7 +309,10 @@ class StagingDir:
         """Make the staged folder ``out_dir`` (replacing an earlier run there)."""
         os.chmod(self.tmp, normal_mode(directory=True))
         exists = self._check_out()
-        if exists and not any(os.scandir(self.out)):
+        if exists:
+            with os.scandir(self.out) as it:
+                empty = next(it, None) is None
+        if exists and empty:
             try:
                 os.rmdir(self.out)
                 exists = False
@@ -294,7 +321,7 @@ class StagingDir:
                     os.replace(p, self.out / p.name)
                 shutil.rmtree(self.tmp, ignore_errors=True)
                 self.files = sorted(self.out.iterdir())
-                _WRITTEN.append(self.shown)
+                self._record()
                 return self.files
         if not exists:
             os.rename(self.tmp, self.out)
@@ -311,8 +338,14 @@ class StagingDir:
                     raise
             shutil.rmtree(old, ignore_errors=True)
         self.files = sorted(self.out.iterdir())
-        _WRITTEN.append(self.shown)
+        self._record()
         return self.files
+
+    def _record(self) -> None:
+        """Count the folder as complete (:func:`written`) unless it lies in another staging
+        folder, which is not complete yet."""
+        if not _inside_staging(self.out):
+            _WRITTEN.append(self.shown)
 
     def abort(self) -> None:
         shutil.rmtree(self.tmp, ignore_errors=True)

@@ -66,6 +66,9 @@ def read_json(path: str | Path, what: str) -> dict:
         raise ValueError(f"{what} file {str(path)!r} does not exist") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{what} file {str(path)!r} is not valid JSON: {exc}") from None
+    except RecursionError:   # '[' * 100000: the decoder's recursion limit
+        raise ValueError(f"{what} file {str(path)!r} is nested too deeply to read (arrays or objects inside "
+                         f"each other beyond Python's recursion limit); a {what} file nests a few levels") from None
 
 
 def load_json_file(path: str | Path, what: str, from_dict):
@@ -76,6 +79,8 @@ def load_json_file(path: str | Path, what: str, from_dict):
         return from_dict(data)
     except (KeyError, TypeError, IndexError, AttributeError) as exc:
         raise ValueError(f"{what} file {str(path)!r} is malformed: {type(exc).__name__} {exc}") from None
+    except RecursionError:
+        raise ValueError(f"{what} file {str(path)!r} is malformed: nested too deeply") from None
     except ValueError as exc:
         if str(path) in str(exc):
             raise
@@ -118,6 +123,34 @@ class Domain:
             return None
         return cls(state=None if d.get("state") is None else tuple(map(tuple, d["state"])),
                    input=None if d.get("input") is None else tuple(map(tuple, d["input"])))
+
+
+def _ragged(v, where: str = "") -> str:
+    """Where the nested lists ``v`` stop being rectangular: "A[1] has 1 entries, A[0] has 2"
+    (or "" if they are rectangular down to the numbers)."""
+    if not isinstance(v, (list, tuple)) or not v:
+        return ""
+    lens = [len(x) if isinstance(x, (list, tuple)) else None for x in v]
+    for k, n in enumerate(lens):
+        if n != lens[0]:
+            what = lambda n: "a number" if n is None else f"{n} entries"  # noqa: E731
+            return f"{where}[{k}] has {what(n)}, {where}[0] has {what(lens[0])}"
+    for k, x in enumerate(v):
+        inner = _ragged(x, f"{where}[{k}]")
+        if inner:
+            return inner
+    return ""
+
+
+def array_field(name: str, value) -> np.ndarray:
+    """``value`` (a field ``name`` of a model or design file) as a float array; ValueError naming
+    the field and where it is ragged or not a number."""
+    try:
+        return np.array(value, dtype=float)
+    except (ValueError, TypeError) as exc:
+        where = _ragged(value, name) if isinstance(value, (list, tuple)) else ""
+        why = f"{where}" if where else " ".join(str(exc).split())[:120]
+        raise ValueError(f"{name} is not a rectangular array of numbers: {why}") from None
 
 
 def _first(name: str, mats, r: int) -> np.ndarray | None:
@@ -398,10 +431,10 @@ class TSModel:
             if key not in d:
                 raise ValueError(f"T-S model file lacks the required key {key!r}")
         unc = d.get("uncertainty") or {}
-        opt = {k: (None if d.get(k) is None else np.array(d[k], dtype=float)) for k in ("D", "C", "a0", "E")}
+        opt = {k: (None if d.get(k) is None else array_field(k, d[k])) for k in ("D", "C", "a0", "E")}
         return cls(
             name=d["name"], rule_base=RuleBase.from_dict(d["rule_base"]),
-            A=np.array(d["A"], dtype=float), B=np.array(d["B"], dtype=float), **opt,
+            A=array_field("A", d["A"]), B=array_field("B", d["B"]), **opt,
             norm_bounded=None if unc.get("norm_bounded") is None else NormBounded.from_dict(unc["norm_bounded"]),
             parametric=None if unc.get("parametric") is None else Parametric.from_dict(unc["parametric"]),
             domain=Domain.from_dict(d.get("domain")),

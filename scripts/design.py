@@ -32,13 +32,12 @@ Example (thesis Sec. 3.5.1):
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
 from tsfuzzy.controllers.cli import DESCRIPTOR_METHODS, load_model, user_errors
-from tsfuzzy.envs.cli import CLIError, Parser, matrix, run_main, vector
+from tsfuzzy.envs.cli import CLIError, Parser, json_array, matrix, run_main, vector
 from tsfuzzy.models.io import write_json
 
 
@@ -237,7 +236,7 @@ def design(args):
         if args.tau_bar is None:
             raise CLIError("delay-hinf-tracking needs --tau-bar (seconds)")
         if args.cbar:
-            cbar = np.array(json.loads(args.cbar), dtype=float)
+            cbar = json_array(args.cbar, "--cbar", "[[...], [...]] (2 x 2n)")
         else:
             cbar = np.zeros((2, 2 * n))
             if n != 4:

@@ -50,7 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--grid", action="append", default=[], metavar="FIELD=SPEC",
                    help="a grid axis (repeatable; fields above)")
     g.add_argument("--episodes", type=int, default=1, help="episodes per grid point and design (default 1)")
-    g.add_argument("--workers", type=int, help="parallel processes, >= 1 (default: the CPU count)")
+    g.add_argument("--workers", type=int, help="parallel processes, >= 1, at most the CPU count (more are capped "
+                   "at it, with a note; default: the CPU count)")
     g.add_argument("--task-timeout", type=float, metavar="S",
                    help="fail an episode that runs longer than S seconds (its worker is killed; default: no limit)")
     g.add_argument("--yes", action="store_true", help="run grids of more than 100000 episodes")
@@ -66,8 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="heat-map metric (default error_after_transient; booleans give the fraction of "
                         "episodes): " + ", ".join(numeric))
     g.add_argument("--heatmap-axes", nargs="+", metavar="FIELD", help="one or two grid fields (default: the first two)")
-    g.add_argument("--log-color", dest="log_color", action="store_true", default=None, help="logarithmic colour scale")
-    g.add_argument("--linear-color", dest="log_color", action="store_false", help="linear colour scale")
+    color = g.add_mutually_exclusive_group()
+    color.add_argument("--log-color", dest="log_color", action="store_true", default=None,
+                       help="logarithmic colour scale")
+    color.add_argument("--linear-color", dest="log_color", action="store_false", help="linear colour scale")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_episode_args(p)
     add_step_arg(p)
@@ -90,7 +93,10 @@ def main(argv=None) -> int:
                 log_color=args.log_color, task_timeout=args.task_timeout, yes=args.yes, backend=args.backend,
                 address=args.address)
     s = res["summary"]
-    print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
+    if s["timing"].get("workers_note"):
+        print(f"note: {s['timing']['workers_note']}")
+    workers = s["timing"]["workers"] or "the cluster's CPUs as"
+    print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {workers} worker(s)")
     for label, d in s["designs"].items():
         c = d["counts"]
         print(f"  {label} ({d['certificate_kind']}): certificate applied {c['certificate_applied']}/{d['episodes']}, "

@@ -22,13 +22,12 @@ Example (gymnasium's InvertedPendulum, an MJCF this project did not write):
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
 from tsfuzzy.controllers.cli import user_errors
-from tsfuzzy.envs.cli import CLIError, Parser, run_main, vector
+from tsfuzzy.envs.cli import CLIError, Parser, json_array, run_main, vector
 from tsfuzzy.models.io import write_json
 
 
@@ -74,8 +73,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--linearize", action="store_true", help="one-rule model about the equilibrium")
     p.add_argument("--x-guess", help="equilibrium guess for x (default zeros)")
     p.add_argument("--u-guess", help="equilibrium guess for u (default zeros)")
-    p.add_argument("--domain", help="state box lo:hi per state (identification)")
-    p.add_argument("--input-domain", help="input box lo:hi per input (default: actuator ctrlrange)")
+    p.add_argument("--domain", metavar="LO:HI,...",
+                   help="state box lo:hi per state (identification); write --domain=-1:1,... (with '=') when the "
+                        "first value is negative, or the shell word reads as an option")
+    p.add_argument("--input-domain", metavar="LO:HI,...",
+                   help="input box lo:hi per input (default: actuator ctrlrange); --input-domain=-5:5 when negative")
     p.add_argument("--premise", action="append", default=[], help="STATE:K, STATE:abs:K or STATE:c1,c2,... (repeatable)")
     p.add_argument("--method", choices=("interval", "ls", "skrjanc"), default="interval",
                    help="LP (2.17), weighted least squares, or the Skrjanc et al. baseline")
@@ -100,10 +102,7 @@ def identify(args):
     n, m = len(state), len(inputs)
     T = None
     if args.state_map:
-        try:
-            T = np.array(json.loads(args.state_map), dtype=float)
-        except (ValueError, json.JSONDecodeError):
-            raise CLIError(f"--state-map: cannot read {args.state_map!r} as [[...]]") from None
+        T = json_array(args.state_map, "--state-map", "[[...], ...]")
     names = _list(args.state_names) or None
     name = args.name or Path(args.out).stem
     masses = _masses(args.mass)
@@ -117,7 +116,10 @@ def identify(args):
                          u_guess=vector(args.u_guess, m, "--u-guess"), name=name)
     if args.domain is None:
         raise CLIError("give --domain lo:hi,... (identification) or --linearize")
-    grid = [int(v) for v in _list(args.grid)] if args.grid else None
+    try:
+        grid = [int(v) for v in _list(args.grid)] if args.grid else None
+    except ValueError:
+        raise CLIError(f"--grid: cannot read {args.grid!r} as whole numbers k1,k2,...") from None
     if args.sampler == "grid" and grid is None:
         raise CLIError("--sampler grid needs --grid k1,k2,...")
     return identify_mujoco(

@@ -32,6 +32,7 @@ design and parameter).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -187,7 +188,17 @@ def main(argv=None) -> int:
     from tsfuzzy.envs.margins import EnvProbe, margin, worst_case
     from tsfuzzy.models.io import StagingDir, to_jsonable
 
+    from tsfuzzy.envs.grid import check_field
+
     args = build_parser().parse_args(argv)
+    for name in args.parameter:          # every value checked before any episode runs
+        try:
+            check_field(name)
+        except ValueError as exc:
+            raise ValueError(f"--parameter: {exc}") from None
+    if args.energy_bound is not None and not (math.isfinite(args.energy_bound) and args.energy_bound > 0):
+        raise ValueError(f"--energy-bound must be a positive finite number (the bound B on int z'Qz dt), "
+                         f"got {args.energy_bound!r}")
     cfg = config_from_args(args)
     sources = sources_from_args(args, *lqr_weights(args)) if (args.design or args.baseline) else []
     gains = []
@@ -262,12 +273,9 @@ def main(argv=None) -> int:
 
 def eval_matrix(text: str) -> np.ndarray:
     """A matrix literal [[a, b], [c, d]] (numbers only)."""
-    import json
+    from tsfuzzy.envs.cli import json_array
 
-    try:
-        return np.asarray(json.loads(text), dtype=float)
-    except (ValueError, TypeError):
-        raise ValueError(f"--gain {text!r}: give a matrix as [[a, b, ...], ...]") from None
+    return json_array(text, "--gain", "a matrix [[a, b, ...], ...]")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,11 @@ explanations and the figures, which lie beside it in OUT) and OUT/report.json (t
 data).  Items are the functions of the package scripts/reproduce_items/ (one per number or figure,
 one module per chapter or seed); ``--only`` selects items by id or by a substring of their section
 (e.g. ``--only 003`` or ``--only "Sec. 4.5"``); ``--quick`` runs only the items marked quick (a few seconds each).  An
-item that raises is reported with verdict "error" and the message; the others still run.
+item that raises is reported with verdict "error" and the message; the others still run (exit
+status 1 then).  OUT follows the other scripts' output rules (models.io.StagingDir): it holds exactly
+this report afterwards -- an earlier report there, with its figure folders, is replaced as a whole,
+a folder with other files is refused -- and nothing is written on an error or an interrupt (Ctrl-C:
+exit 130, SIGTERM: 143); a bad --only is exit status 2.
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ import traceback
 from pathlib import Path
 from types import SimpleNamespace
 
+from tsfuzzy.models.io import naming
 from tsfuzzy.models.ts_model import dumps_json
 
 
@@ -67,15 +72,16 @@ def select(only, quick: bool) -> list:
         keys = list(only)
         items = [it for it in items if any(k == it.id or k in it.section or k in it.id for k in keys)]
         if not items:
-            raise SystemExit(f"error: --only {' '.join(keys)} matches no item; ids: "
-                             + ", ".join(it.id for it in R.ITEMS))
+            from tsfuzzy.envs.cli import CLIError
+
+            raise CLIError(f"--only {' '.join(keys)} matches no item; ids: " + ", ".join(it.id for it in R.ITEMS))
     if quick:
         items = [it for it in items if it.quick]
     return items
 
 
 def run(items, out: Path, log=print) -> list[dict]:
-    out.mkdir(parents=True, exist_ok=True)
+    """Run ``items``; their figures go into ``out`` (an existing folder: main's staging folder)."""
     ctx = SimpleNamespace(out=out, cache={})
     rows = []
     for it in items:
@@ -119,7 +125,8 @@ def write_report(rows, out: Path, quick: bool) -> Path:
         for i, f in figs:
             L.append(f"* {i}: ![{i}]({f})")
     path = out / "report.md"
-    path.write_text("\n".join(L) + "\n")
+    with naming(path), open(path, "w") as fh:
+        fh.write("\n".join(L) + "\n")
 
     def jsonable(v):
         if isinstance(v, dict):
@@ -130,15 +137,24 @@ def write_report(rows, out: Path, quick: bool) -> Path:
             return v.item()
         return v
 
-    (out / "report.json").write_text(dumps_json(jsonable(rows), indent=1))
+    with naming(out / "report.json"), open(out / "report.json", "w") as fh:
+        fh.write(dumps_json(jsonable(rows), indent=1))
     return path
 
 
+#: what a report folder holds (StagingDir replaces a folder of these; item figure folders are
+#: rollout folders, models.io.RUN_OUTPUTS)
+REPORT_OUTPUTS = ("report.md", "report.json")
+
+
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from tsfuzzy.envs.cli import OUT_DIR_HELP, Parser
+    from tsfuzzy.models.io import StagingDir
+
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--only", nargs="+", metavar="ID|SECTION", help="items by id or section substring")
     p.add_argument("--quick", action="store_true", help="only the quick items")
-    p.add_argument("--out", default="runs/reproduce", help="report folder (default runs/reproduce)")
+    p.add_argument("--out", default="runs/reproduce", help="report folder (default runs/reproduce); " + OUT_DIR_HELP)
     p.add_argument("--list", action="store_true", help="list the items and exit")
     args = p.parse_args(argv)
     if args.list:
@@ -147,9 +163,10 @@ def main(argv=None) -> int:
         return 0
     items = select(args.only, args.quick)
     out = Path(args.out)
-    rows = run(items, out, log=lambda s: print(s, file=sys.stderr))
-    path = write_report(rows, out, args.quick)
-    print(f"wrote {path} ({len(rows)} items)")
+    with StagingDir(out, outputs=REPORT_OUTPUTS, folders=("*",)) as stage:   # refuses a foreign --out now
+        rows = run(items, stage.tmp, log=lambda s: print(s, file=sys.stderr))
+        write_report(rows, stage.tmp, args.quick)
+    print(f"wrote {out / 'report.md'} ({len(rows)} items)")
     return 1 if any(r["verdict"] == "error" for r in rows) else 0
 
 

@@ -53,6 +53,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._init_layout()
         self._init_state_arrays()
         self._init_physics()
+        self._was_reset = False    # step() needs a reset() first (the single env's rule)
         self._closed = False
 
     def _init_layout(self) -> None:
@@ -140,21 +141,33 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         N = self.num_envs
         seeds = self._seeds(seed)
         if options is None or isinstance(options, Mapping):
+            x0 = None if options is None else options.get("x0")
+            if x0 is not None and np.ndim(x0) > 1:
+                raise ValueError(f"options['x0'] has shape {np.shape(x0)}: one options dict sets every env's "
+                                 f"x0 to one state; give a list of {N} dicts for one initial state per env")
             opts = [options] * N
-        else:
+        elif isinstance(options, (list, tuple)):
             opts = list(options)
             if len(opts) != N:
                 raise ValueError(f"options must be one dict or {N} dicts, got {len(opts)}")
+        else:
+            raise ValueError(f"options must be one dict or a list of {N} dicts, got {options!r}")
         self._reset_envs(np.arange(N), seeds, opts)
+        self._was_reset = True
         return self._obs.copy(), self._info_all(np.zeros(N), np.zeros((N, self.n_u)))
 
     def _reset_envs(self, idx, seeds, opts) -> None:
+        """Reset the envs ``idx``: every row's options are validated first (a rejected row
+        changes no env: the single env's rule, :meth:`envs.core.TSFuzzyEnv.reset`)."""
+        staged = []
         for j, i in enumerate(idx):
-            e = self.envs[i]
             try:
-                obs, info = e.reset(seed=seeds[j], options=opts[j])
+                staged.append(self.envs[i]._stage_reset(opts[j]))
             except ValueError as exc:
                 raise ValueError(f"env {i}: {exc}") from None
+        for j, i in enumerate(idx):
+            e = self.envs[i]
+            obs, info = e._start(seeds[j], staged[j])
             self._obs[i] = obs
             if self._roller is not None:
                 self._capture(i)
@@ -246,14 +259,51 @@ def _check_arguments(env_id, num_envs, per_env, max_episode_steps) -> tuple[int,
     return N, per_env
 
 
+#: envs built before the memory of all N is estimated from them (:func:`_check_env_memory`)
+_MEASURED_ENVS = 4
+
+
+def env_bytes(e, measured: float | None) -> int:
+    """Bytes one sub-env holds (an estimate, upwards): the resident growth ``measured`` per env
+    while the first few were built, at least 4 x MuJoCo's model and data buffers (measured: a
+    vector env of 200 cart-poles holds 0.79 MB per env, 4 x (212 + 7) kB = 0.88 MB) or 20 kB for
+    an ODE plant; the vector env's own per-env arrays besides."""
+    floor = 20_000
+    model, data = getattr(e, "model", None), getattr(e, "data", None)
+    if model is not None and hasattr(model, "nbuffer"):
+        floor = 4 * (int(model.nbuffer) + int(getattr(data, "nbuffer", 0) or 0))
+    own = 8 * (4 * e.n_state + 3 * e.n_x + 2 * e.n_u + e.observation_space.shape[0] + 16)
+    return int(max(measured or 0, floor)) + own
+
+
+def _check_env_memory(envs: list, N: int, rss0: int | None) -> None:
+    """ValueError with the figure when N envs like the first ones would not fit in memory."""
+    from ..guards import available_memory
+    from tsfuzzy.models.resources import check_memory, fmt_bytes, resident_bytes
+
+    k = len(envs)
+    rss = resident_bytes()
+    measured = None if rss is None or rss0 is None or k < 2 else max(0, rss - rss0) / (k - 1)
+    per = env_bytes(envs[0], measured)
+    check_memory((N - k) * per, f"{N - k} more envs x {fmt_bytes(per)} each, estimated from the first {k}",
+                 f"a vector env of {N} envs", "use fewer envs (num_envs)", available_memory())
+
+
 def _make_envs(env_id: str, N: int, per_env: list | None, kwargs: Mapping[str, Any]) -> list:
     """The N unwrapped single envs (common ``kwargs`` updated by ``per_env[i]``); the envs made
-    so far are closed when one fails."""
+    so far are closed when one fails.  After the first :data:`_MEASURED_ENVS` the memory of
+    the rest is estimated and refused with the figure if it is not available."""
     from .. import make_env
+    from tsfuzzy.models.resources import resident_bytes
 
     envs = []
+    rss0 = None
     try:
         for i in range(N):
+            if i == 1:
+                rss0 = resident_bytes()   # after env 0, which loads the libraries
+            if i == _MEASURED_ENVS and N > i:
+                _check_env_memory(envs, N, rss0)
             kw = dict(kwargs)
             if per_env is not None:
                 if not isinstance(per_env[i], Mapping):

@@ -17,6 +17,8 @@ class VectorStepping:
 
     def step(self, actions):
         """Step every env (NEXT_STEP autoreset for envs whose episode ended at the last step)."""
+        if not self._was_reset:
+            raise RuntimeError("step() called before reset(); call reset() first")
         A = np.asarray(actions, dtype=np.float64)
         N = self.num_envs
         if A.shape != (N, self.n_u):

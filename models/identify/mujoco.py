@@ -26,7 +26,7 @@ policies act on deviations (``TSModel.x_eq``, ``u_eq``).
 """
 from __future__ import annotations
 
-import itertools
+import math
 import time
 import warnings
 from typing import Mapping, Sequence
@@ -34,13 +34,14 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..fuzzy import Premise, RuleBase
+from ..resources import check_memory
 from ..ts_model import Domain, TSModel
 from .lp import identify_ts
 from .mujoco_system import MujocoSystem, _load, _mujoco  # noqa: F401
 from .partition import uniform_premise
 
 __all__ = ["MujocoSystem", "identify_mujoco", "find_equilibrium", "linearize", "validate_coverage",
-           "sample_domain", "parse_premises"]
+           "sample_domain", "sample_count", "identification_bytes", "parse_premises"]
 
 
 def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = "sobol", grid=None,
@@ -57,7 +58,8 @@ def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = 
         if len(ks) != d or min(ks) < 1:
             raise ValueError(f"grid needs one positive count per dimension ({d}), got {grid!r}")
         axes = [np.linspace(lo, hi, k) if k > 1 else np.array([0.5 * (lo + hi)]) for (lo, hi), k in zip(box, ks)]
-        P = np.array(list(itertools.product(*axes)))
+        # the product in itertools.product order (last axis fastest), as one (N, d) array
+        P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, d) if d else np.zeros((1, 0))
     elif sampler == "sobol":
         if n is None or int(n) < 1:
             raise ValueError(f"a Sobol sample needs a positive number of samples, got {n!r}")
@@ -68,6 +70,45 @@ def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = 
     else:
         raise ValueError(f"sampler must be 'sobol' or 'grid', got {sampler!r}")
     return P[:, :sb.shape[0]], P[:, sb.shape[0]:]
+
+
+def sample_count(d: int, n: int | None = None, *, sampler: str = "sobol", grid=None) -> int:
+    """How many samples :func:`sample_domain` draws in ``d`` dimensions (without drawing them):
+    ``n`` for Sobol, the product of the ``grid`` counts for a grid (ValueError naming a bad one)."""
+    if sampler == "grid":
+        ks = [grid] * d if np.ndim(grid) == 0 else list(grid)
+        try:
+            ks = [int(k) for k in ks]
+        except (TypeError, ValueError):
+            raise ValueError(f"grid needs one positive count per dimension ({d}), got {grid!r}") from None
+        if len(ks) != d or (ks and min(ks) < 1):
+            raise ValueError(f"grid needs one positive count per dimension ({d}), got {grid!r}")
+        return math.prod(ks)
+    if sampler == "sobol":
+        if n is None or int(n) < 1:
+            raise ValueError(f"a Sobol sample needs a positive number of samples, got {n!r}")
+        return int(n)
+    raise ValueError(f"sampler must be 'sobol' or 'grid', got {sampler!r}")
+
+
+def identification_bytes(n_samples: int, n: int, m: int, rules: int, *, affine: bool = False,
+                         mass_models: int = 1, validation_samples: int = 0) -> tuple[int, str]:
+    """(bytes, how): the peak memory of identifying ``n_samples`` samples of ``n`` states and
+    ``m`` inputs with ``rules`` rules (an estimate, upwards): the samples and x' bounds (one
+    (N, n) array per mass-grid model, ``mass_models``), the memberships, the dense regressor
+    products mu_j (x) v_j of :func:`models.identify.lp._kron_rows` and the LP's 3N sparse rows
+    of at most 2 r nv + 1 entries, 160 bytes per entry: the blocks, their stacking and HiGHS's
+    row- and column-wise copies for both LP stages (measured: 200000 grid samples of a 3-rule
+    cart-pole pendulum, 2 states and 1 input, peak 1.9 GB = 8.6 kB per sample; this estimate
+    9.3 kB); the validation set's samples, bounds and memberships besides."""
+    nv = n + m + (1 if affine else 0)
+    dense = 8 * ((n + m) + n * (mass_models + 2) + rules + rules * nv)
+    per = dense + 3 * (2 * rules * nv + 1) * 160
+    need = int(n_samples) * per + int(validation_samples) * dense
+    how = f"{n_samples} samples x {per} bytes ({rules} rules, {nv} regressors)"
+    if validation_samples:
+        how += f" + {validation_samples} validation samples x {dense} bytes"
+    return need, how
 
 
 def parse_premises(premises, state_names: Sequence[str], state_box) -> RuleBase:
@@ -286,6 +327,13 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
     if about_equilibrium:
         x_eq, u_eq = find_equilibrium(system, x_guess, u_guess)
     rb = parse_premises(premises, system.state_names, sb - (0 if x_eq is None else x_eq[:, None]))
+    n_samples = sample_count(sb.shape[0] + ib.shape[0], samples, sampler=sampler, grid=grid)
+    n_mass = int(mass_points) ** len(mass_ranges or {})
+    need, how = identification_bytes(n_samples, sb.shape[0], ib.shape[0], rb.n_rules, affine=affine,
+                                     mass_models=n_mass,
+                                     validation_samples=sample_count(0, validation_samples))
+    check_memory(need, how, "the identification",
+                 "use fewer --samples or a coarser --grid (the count is the product of its entries)")
     t0 = time.perf_counter()
     X, U = sample_domain(sb, ib, samples, sampler=sampler, grid=grid, seed=seed)
     n_before = system.n_evals

@@ -18,20 +18,93 @@ def _mujoco():
     return mujoco
 
 
+#: MJCF attributes that hold names, not numbers (never read as a non-finite number)
+_NAME_ATTRIBUTES = frozenset({"name", "class", "childclass", "joint", "joint1", "joint2", "body", "body1", "body2",
+                              "site", "tendon", "actuator", "file", "texture", "material", "mesh", "hfield",
+                              "target", "objname", "prefix", "model", "geom", "geom1", "geom2", "cranksite",
+                              "slidersite", "jointinparent", "refsite", "key"})
+
+
+def _scan_nonfinite(xml: str, source: str) -> None:
+    """ValueError naming the element and attribute of a non-finite number in the MJCF text
+    (``gear="nan"``): before MuJoCo's parser, which only warns on stderr and then computes with
+    it.  An included file is checked after loading (:func:`_check_finite`)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError:
+        return   # MuJoCo's parser reports the syntax error
+    for el in root.iter():
+        for key, val in el.attrib.items():
+            if key in _NAME_ATTRIBUTES:
+                continue
+            try:
+                nums = [float(t) for t in val.split()]
+            except ValueError:
+                continue
+            if nums and not all(math.isfinite(v) for v in nums):
+                who = f"<{el.tag}" + (f" name={el.get('name')!r}" if el.get("name") else "") + ">"
+                raise ValueError(f"MJCF {source!r}: {who} has a non-finite {key}={val!r}; give finite numbers")
+
+
 def _load(mjcf_or_model):
     mj = _mujoco()
     if isinstance(mj_model := mjcf_or_model, mj.MjModel):
         return mj_model, "<MjModel>"
     text = str(mjcf_or_model)
     if text.lstrip().startswith("<"):
+        _scan_nonfinite(text, "<xml string>")
         return mj.MjModel.from_xml_string(text), "<xml string>"
     p = Path(text)
     if not p.exists():
         raise ValueError(f"MJCF file {text!r} does not exist")
     try:
+        _scan_nonfinite(p.read_text(), str(p))
+    except (OSError, UnicodeDecodeError):
+        pass   # MuJoCo reports what it cannot read
+    try:
         return mj.MjModel.from_xml_path(str(p)), str(p)
     except Exception as exc:  # MuJoCo's own parse errors
         raise ValueError(f"MJCF file {text!r} could not be loaded: {' '.join(str(exc).split())}") from None
+
+
+#: MjModel array prefix -> (MJCF element, accessor); dof_* arrays are their joint's attributes
+_ELEMENTS = (("actuator_", "actuator", "actuator"), ("jnt_", "joint", "joint"), ("dof_", "joint", None),
+             ("body_", "body", "body"), ("geom_", "geom", "geom"), ("site_", "site", "site"),
+             ("tendon_", "tendon", "tendon"))
+#: arrays MuJoCo derives from others (a non-finite one is reported through its source attribute)
+_DERIVED = ("actuator_acc0", "actuator_length0", "body_subtreemass", "body_invweight0", "dof_invweight0",
+            "tendon_length0", "tendon_invweight0", "geom_rbound", "body_ipos", "body_iquat")
+
+
+def _check_finite(m, source: str) -> None:
+    """ValueError naming the element and MJCF attribute of the first non-finite number of the
+    loaded model (``gear="nan"``, ``mass="inf"``, ...), before any MuJoCo call computes with it."""
+    first_derived = None
+    for name in dir(m):
+        prefix = next((e for e in _ELEMENTS if name.startswith(e[0])), None)
+        if prefix is None:
+            continue
+        try:
+            v = getattr(m, name)
+        except Exception:  # noqa: BLE001 - properties MuJoCo refuses to read
+            continue
+        if not isinstance(v, np.ndarray) or v.dtype.kind != "f" or np.all(np.isfinite(v)):
+            continue
+        row = int(np.argwhere(~np.isfinite(v.reshape(v.shape[0], -1)))[0][0])
+        pre, element, accessor = prefix
+        if accessor is None:   # a dof: its joint
+            row, element = int(m.dof_jntid[row]), "joint"
+            accessor = "joint"
+        label = getattr(m, accessor)(row).name or f"#{row}"
+        msg = (f"MJCF {source!r}: {element} {label!r} has a non-finite {name[len(pre):]} "
+               f"{np.asarray(getattr(m, name)[row]).tolist()}; give finite numbers")
+        if name not in _DERIVED:
+            raise ValueError(msg)
+        first_derived = first_derived or msg
+    if first_derived:
+        raise ValueError(first_derived)
 
 
 class MujocoSystem:
@@ -51,6 +124,7 @@ class MujocoSystem:
         mj = _mujoco()
         self.model, self.source = _load(mjcf_or_model)
         m = self.model
+        _check_finite(m, self.source)
         self.data = mj.MjData(m)
         if not state:
             raise ValueError("the state needs at least one entry ('q:JOINT' or 'v:JOINT')")

@@ -154,3 +154,43 @@ def test_coactive_pairs_of_the_3x3_grid():
     # king-move neighbours on a 3 x 3 grid: 12 orthogonal + 8 diagonal
     assert len(pairs) == 20
     assert (0, 8) not in pairs and (0, 4) in pairs and (3, 5) not in pairs
+
+
+# ----------------------------------------------------------------- issue 21, items 8, 9, 12
+def test_duplicate_rules_are_refused_naming_both():
+    """Two rules on the same sets would weigh that region double in mu (eq. 2.3): 2 rules over 1
+    set give mu = (1/2, 1/2) where the rule base means one rule; refused, both rules named."""
+    p = Premise("x1", 0, {"a": Triangular(None, 0.0, 1.0), "b": Triangular(0.0, 1.0, None)})
+    q = Premise("x2", 1, {"c": Triangular(None, 0.0, 1.0), "d": Triangular(0.0, 1.0, None)})
+    with pytest.raises(ValueError, match=r"rules 1 and 3 have the same antecedent \(IF x1 is a\)"):
+        RuleBase((p,), ({"x1": "a"}, {"x1": "b"}, {"x1": "a"}))
+    with pytest.raises(ValueError, match=r"rules 2 and 4 have the same antecedent \(IF x1 is b and x2 is d\)"):
+        RuleBase((p, q), ({"x1": "a", "x2": "c"}, {"x2": "d", "x1": "b"}, {"x1": "a", "x2": "d"},
+                          {"x1": "b", "x2": "d"}))     # the same rule with its premises in another order
+    d = get_model("pendulum_2rule").to_dict()        # in a model file: the file is named
+    d["rule_base"]["rules"].append(d["rule_base"]["rules"][0])
+    d["A"].append(d["A"][1])
+    d["B"].append(d["B"][1])
+    with pytest.raises(ValueError, match="rules 1 and 3 have the same antecedent"):
+        TSModel.from_dict(d)
+
+
+def test_a_ragged_matrix_in_a_model_file_names_the_field_and_where(tmp_path):
+    d = get_model("pendulum_2rule").to_dict()
+    d["A"][1][1] = [1.0]                               # rule 2's second row has one entry
+    path = tmp_path / "ragged.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=rf"model file '{path}': A is not a rectangular array of numbers: "
+                                         r"A\[1\]\[1\] has 1 entries, A\[1\]\[0\] has 2 entries$"):
+        TSModel.load(path)
+    d["A"][1][1] = [1.0, "x"]
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="A is not a rectangular array of numbers: could not convert string"):
+        TSModel.load(path)
+
+
+def test_deeply_nested_json_is_one_clear_error(tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100000 + "]" * 100000)
+    with pytest.raises(ValueError, match=rf"model file '{path}' is nested too deeply to read"):
+        TSModel.load(path)

@@ -11,9 +11,12 @@ from tsfuzzy.models.ts_model import TSModel
 def test_identical_sets_are_a_value_error_naming_them():
     with pytest.raises(ValueError, match="sets 'a' and 'b' are identical"):
         Premise("x1", 0, {"a": Triangular(None, 0.0, 1.0), "b": Triangular(None, 0.0, 1.0)})
-    # distinct parameters are fine, and so is one set shared by several rules
+    # distinct parameters are fine, and so is one set shared by several rules (on another premise's
+    # different sets: the same antecedent twice is refused, tests/models/test_fuzzy.py)
     p = Premise("x1", 0, {"a": Triangular(None, 0.0, 1.0), "b": Triangular(0.0, 1.0, None)})
-    assert RuleBase((p,), ({"x1": "a"}, {"x1": "b"}, {"x1": "a"})).n_rules == 3
+    q = Premise("x2", 1, {"c": Triangular(None, 0.0, 1.0), "d": Triangular(0.0, 1.0, None)})
+    rb = RuleBase((p, q), ({"x1": "a", "x2": "c"}, {"x1": "b"}, {"x1": "a", "x2": "d"}))
+    assert rb.n_rules == 3
 
 
 def test_model_file_with_identical_sets_names_the_file(tmp_path):

@@ -207,7 +207,9 @@ def test_verdicts_and_selection(reproduce):
                                                                        "003-K1-K9"}
     assert {it.id for it in reproduce.select(["Table 2.1"], True)} == {"ch2-t2.1-a21", "ch2-t2.1-b21", "ch2-t2.1-db21",
                                                                        "ch2-t2.1-da21", "ch2-t2.1-da22"}
-    with pytest.raises(SystemExit, match="matches no item"):
+    from tsfuzzy.envs.cli import CLIError
+
+    with pytest.raises(CLIError, match="matches no item"):     # the CLI's exit status 2
         reproduce.select(["nothing-like-this"], False)
 
 
