@@ -1,0 +1,202 @@
+"""What a cluster user meets (issue 21, item 4): two Ray nodes on this machine -- ``ray start
+--head`` and a second ``ray start --address=...`` on loopback --, a sweep across both through
+``scripts/evaluate.py --backend ray --address``, and the second node killed (SIGKILL, its raylet
+and workers) while it runs episodes.  Ray re-runs the lost tasks on the head (one retry), the
+sweep ends normally and results.csv is byte-identical to the local backend's.
+
+Marked ``ray_cluster`` (pyproject.toml); it takes about 50-70 s here (two Ray starts on a
+shared 2-core machine), so it is also ``slow``: ``pytest -m ray_cluster`` runs it.  The nodes
+keep their session in a temporary folder and are stopped, with every process they started,
+whatever the outcome.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+LEE4 = "TSFuzzy/Lee4-v0"
+GRID = "x0.0=0.1:0.6:6"          # 6 episodes of 40 s (about 4 s of work each here)
+
+pytestmark = [pytest.mark.ray_cluster, pytest.mark.slow]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out += [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _kill_tree(proc: subprocess.Popen) -> None:
+    """SIGKILL a node: the `ray start --block` process, its group and every process below it
+    (Ray's workers run in their own process groups)."""
+    pids = _descendants(proc.pid)
+    for sig_target in [proc.pid] + pids:
+        try:
+            os.kill(sig_target, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(timeout=30)
+
+
+def _wait_log(path: Path, text: str, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if path.exists() and text in path.read_text(errors="replace"):
+            return
+        if proc.poll() is not None:
+            raise AssertionError(f"ray start exited ({proc.returncode}): {path.read_text(errors='replace')[-2000:]}")
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {text!r} in {path}")
+
+
+def _ray_start(args: list[str], log: Path, env: dict) -> subprocess.Popen:
+    fh = open(log, "w")
+    try:
+        return subprocess.Popen([sys.executable, "-m", "ray.scripts.scripts", "start", "--block",
+                                 "--disable-usage-stats", *args], stdout=fh, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True, cwd=str(ROOT))
+    finally:
+        fh.close()
+
+
+def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
+    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
+    t_start = time.monotonic()
+    port = _free_port()
+    temp = tempfile.mkdtemp(prefix="tsfz-rc-", dir="/tmp")      # short: Ray's socket paths
+    env = dict(os.environ, PYTHONPATH=str(ROOT), RAY_USAGE_STATS_ENABLED="0", OMP_NUM_THREADS="1")
+    nodes = []
+    try:
+        head = _ray_start([f"--head", f"--port={port}", "--num-cpus=1", "--include-dashboard=false",
+                           f"--temp-dir={temp}"], tmp_path / "head.log", env)
+        nodes.append(head)
+        _wait_log(tmp_path / "head.log", "Ray runtime started", head)
+        second = _ray_start([f"--address=127.0.0.1:{port}", "--num-cpus=2"], tmp_path / "second.log", env)
+        nodes.append(second)
+        _wait_log(tmp_path / "second.log", "Ray runtime started", second)
+        t_nodes = time.monotonic() - t_start
+
+        out = tmp_path / "ray"
+        sweep = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "evaluate.py"), LEE4, "--baseline", "lqr",
+                                  "--grid", GRID, "--t-final", "40", "--backend", "ray", "--address",
+                                  f"127.0.0.1:{port}", "--workers", "3", "--no-progress", "--out", str(out)],
+                                 cwd=str(ROOT), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            # the second node runs an episode: a worker below its raylet executes _ray_task
+            t0 = time.monotonic()
+            busy = []
+            while not busy and time.monotonic() - t0 < 120:
+                busy = [p for p in _descendants(second.pid) if "_ray_task" in _cmdline(p)]
+                assert sweep.poll() is None, sweep.communicate()
+                time.sleep(0.1)
+            assert busy, "no episode ever ran on the second node"
+            time.sleep(0.5)
+            _kill_tree(second)
+            stdout, stderr = sweep.communicate(timeout=300)
+        finally:
+            if sweep.poll() is None:
+                sweep.kill()
+                sweep.communicate()
+        assert sweep.returncode == 0, stderr
+        assert "6 episodes in" in stdout
+
+        local = tmp_path / "local"
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "evaluate.py"), LEE4, "--baseline", "lqr",
+                            "--grid", GRID, "--t-final", "40", "--workers", "1", "--no-progress", "--out",
+                            str(local)], cwd=str(ROOT), env=env, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        a, b = (out / "results.csv").read_bytes(), (local / "results.csv").read_bytes()
+        assert a == b and len(a.decode().splitlines()) == 7 and "failed" not in a.decode().splitlines()[0]
+        print(f"nodes up in {t_nodes:.1f} s, whole test {time.monotonic() - t_start:.1f} s")
+    finally:
+        for node in nodes:
+            if node.poll() is None:
+                _kill_tree(node)
+        import shutil
+
+        shutil.rmtree(temp, ignore_errors=True)
+
+
+def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
+    """A local Ray's ``ray::DashboardAgent`` killed mid-sweep: Ray ends its driver (exit 1 from
+    C++, raw log lines); the sweep reports one line, exit status 2, no staging folder, and the
+    local Ray's session folder (in a temporary folder, not /tmp/ray) and processes are gone."""
+    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1")
+    p = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "evaluate.py"), LEE4, "--baseline", "lqr",
+                          "--grid", "x0.0=0.1:0.4:8", "--t-final", "40", "--workers", "2", "--backend", "ray",
+                          "--no-progress", "--out", str(tmp_path / "sw")], cwd=str(ROOT), env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = time.monotonic()
+        agent, session = None, None
+        while agent is None and time.monotonic() - t0 < 120:
+            kids = _descendants(p.pid)
+            agent = next((k for k in kids if _cmdline(k).startswith("ray::DashboardAgent")), None)
+            raylet = next((_cmdline(k) for k in kids if "/raylet " in _cmdline(k)), "")
+            if "--session_dir=" in raylet:
+                session = raylet.split("--session_dir=", 1)[1].split()[0]
+            assert p.poll() is None, p.communicate()
+            time.sleep(0.1)
+        assert agent is not None and session is not None
+        assert "/tsfuzzy-ray-" in session and not session.startswith("/tmp/ray/")   # not in /tmp/ray
+        time.sleep(2.0)                          # episodes are running
+        os.kill(agent, signal.SIGKILL)
+        _, stderr = p.communicate(timeout=180)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1, stderr
+    assert lines[0].startswith("error: the Ray driver of a local Ray died (exit status 1) during the sweep")
+    assert lines[0].endswith("; nothing written")
+    assert list(tmp_path.iterdir()) == []
+    root = str(Path(session).parent)
+    assert not os.path.exists(root)
+    t0 = time.monotonic()                        # the local Ray's processes end (workers follow their raylet)
+    while time.monotonic() - t0 < 60:
+        left = [pid for pid in map(int, filter(str.isdigit, os.listdir("/proc"))) if root in _cmdline(pid)]
+        if not left:
+            break
+        time.sleep(0.5)
+    assert not left, [_cmdline(q) for q in left]
