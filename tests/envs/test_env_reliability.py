@@ -5,6 +5,7 @@ warnings become the termination reason and one Python warning."""
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import gymnasium as gym
@@ -125,3 +126,86 @@ def test_mujoco_warning_becomes_termination_reason_and_one_warning_line(capfd):
     assert mj and all(issubclass(w.category, RuntimeWarning) for w in mj)
     err = capfd.readouterr().err
     assert "WARNING" not in err, err
+
+
+# ----------------------------------------------------------------- issue 21, items 1, 6, 10, 11, 12
+def _venv(n=2, env_id="TSFuzzy/CartPole-v0", **kw):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+
+
+def test_a_rejected_per_row_vector_reset_changes_no_row():
+    """Row 1's options are refused after row 0's were valid: before the fix row 0 got its delay
+    and was reset, so the rows ran out of step; now every row is validated first."""
+    v = _venv()
+    v.reset(seed=0)
+    v.step(np.zeros((2, 1)))
+    with pytest.raises(ValueError, match=r"env 1: .*noise"):
+        v.reset(options=[{"delay": 0.03}, {"noise": -1}])
+    assert [e.tau for e in v.envs] == [0.0, 0.0]                     # row 0's delay was not applied
+    assert v._k.tolist() == [1, 1]                                   # nor was it reset
+    _, _, _, _, info = v.step(np.zeros((2, 1)))
+    assert info["t"].tolist() == [2 * v.control_dt, 2 * v.control_dt]
+    v.close()
+
+
+def test_an_initial_state_of_the_wrong_shape_is_refused_not_flattened():
+    e = envs.make_env("TSFuzzy/CartPole-v0").unwrapped                # 2 seed states (4 with the cart)
+    with pytest.raises(ValueError, match=r"x0 must be one state of 2 numbers \(or 4 with extras\), got an array "
+                                         r"of shape \(2, 2\)"):
+        e.reset(options={"x0": [[0.1, 0], [0.2, 0]]})
+    with pytest.raises(ValueError, match=r"x0 must be one state .* shape \(1, 4\)"):
+        envs.make_env("TSFuzzy/CartPole-v0", x0=[[0.1, 0, 0, 0]])
+    v = _venv()
+    with pytest.raises(ValueError, match=r"options\['x0'\] has shape \(2, 2\): one options dict sets every env's x0 "
+                                         r"to one state; give a list of 2 dicts"):
+        v.reset(options={"x0": [[0.1, 0], [0.2, 0]]})
+    _, info = v.reset(options=[{"x0": [0.1, 0]}, {"x0": [0.2, 0]}], seed=0)   # one per row: fine
+    assert abs(info["x"][0, 0] - 0.1) < 0.05 and abs(info["x"][1, 0] - 0.2) < 0.05
+    v.close()
+
+
+def test_step_before_reset_is_a_clear_runtime_error():
+    e = envs.make_env("TSFuzzy/CartPole-v0").unwrapped
+    with pytest.raises(RuntimeError, match=r"step\(\) called before reset\(\); call reset\(\) first"):
+        e.step(np.zeros(1))
+    e.reset(seed=0)
+    e.step(np.zeros(1))                                               # then it steps
+    v = _venv()
+    with pytest.raises(RuntimeError, match=r"step\(\) called before reset\(\)"):
+        v.step(np.zeros((2, 1)))
+    v.reset(seed=0)
+    v.step(np.zeros((2, 1)))
+    v.close()
+
+
+@pytest.mark.parametrize("bad", [[1, 2], "x0", 3.0])
+def test_reset_options_that_are_not_a_dict_name_the_value(bad):
+    e = envs.make_env("TSFuzzy/Lee4-v0").unwrapped
+    with pytest.raises(ValueError, match=rf"options must be a dict of reset options \(.*\), got {re.escape(repr(bad))}"):
+        e.reset(options=bad)
+    e.reset(seed=0)                                                   # nothing changed: still usable
+    v = _venv(env_id="TSFuzzy/Lee4-v0")
+    with pytest.raises(ValueError, match="options must be one dict" if isinstance(bad, (str, float))
+                       else r"env 0: options must be a dict of reset options"):
+        v.reset(options=bad)
+    v.close()
+
+
+def test_a_vector_env_that_would_not_fit_in_memory_is_refused_with_the_figure(monkeypatch):
+    """num_envs = 10**6 cart-poles: about 0.8 MB each (measured), 800 GB; refused after the first
+    few envs, in about a second, with the estimate and what is available."""
+    import time
+
+    from tsfuzzy.envs import guards
+
+    t0 = time.monotonic()
+    with pytest.raises(ValueError, match=r"a vector env of 1000000 envs needs about [\d.]+ [GT]B of memory \(999996 "
+                                         r"more envs x [\d.]+ [kK]B each, estimated from the first 4\), but only"):
+        _venv(10**6)
+    assert time.monotonic() - t0 < 10
+    monkeypatch.setattr(guards, "available_memory", lambda: 10 * 10**6)          # 10 MB free
+    with pytest.raises(ValueError, match=r"a vector env of 64 envs needs about .* but only 10 MB is available: use "
+                                         r"fewer envs \(num_envs\)"):
+        _venv(64)
+    monkeypatch.setattr(guards, "available_memory", lambda: 10**12)
+    _venv(8).close()

@@ -304,3 +304,175 @@ def test_trust_design_flag_and_the_plant_check_that_it_never_skips(tmp_path, cap
                                            "--grid", "x0.0=0.1", "--t-final", "0.1", "--out", tmp_path / "e"])
     one_line(code, err, "in A on the plant")
     assert "--trust-design" in rollout.build_parser().format_help()
+
+
+# ================================================================= issue 21 (reliability round 3)
+identify_cli, margins_cli, reproduce_cli = _load("identify"), _load("margins"), _load("reproduce")
+CARTPOLE_XML = ROOT / "models" / "mjcf" / "cartpole.xml"
+PEND_ID = ["--state", "q:hinge,v:hinge", "--inputs", "force"]
+
+
+# ----------------------------------------------------------------- item 1: sizes checked up front
+def test_identify_grid_that_would_not_fit_in_memory_is_refused_with_the_figure(tmp_path, capsys):
+    """--grid 3000,3000,300 is 2.7e9 samples: before the fix the product was built as one list
+    (24 GB in 63 s, then the kernel's kill); now refused at once with the estimate."""
+    t0 = time.monotonic()
+    code, _, err = call(capsys, identify_cli, [CARTPOLE_XML, *PEND_ID, "--domain=-0.5:0.5,-1:1", "--premise",
+                                               "q:hinge:3", "--sampler", "grid", "--grid", "3000,3000,300",
+                                               "--out", tmp_path / "m.json"])
+    line = one_line(code, err, "the identification needs about")
+    assert "(2700000000 samples x" in line and "is available: use fewer --samples or a coarser --grid" in line
+    assert time.monotonic() - t0 < 10 and list(tmp_path.iterdir()) == []
+
+
+def test_identify_grid_is_the_product_in_order_without_a_list_of_tuples():
+    import itertools
+
+    import numpy as np
+
+    from tsfuzzy.models.identify.mujoco import identification_bytes, sample_count, sample_domain
+
+    X, U = sample_domain([[0, 1], [-1, 1]], [[-2, 2]], sampler="grid", grid=[3, 2, 4])
+    axes = [np.linspace(0, 1, 3), np.linspace(-1, 1, 2), np.linspace(-2, 2, 4)]
+    assert np.array_equal(np.hstack([X, U]), np.array(list(itertools.product(*axes))))
+    assert sample_count(3, sampler="grid", grid=[3000, 3000, 300]) == 2_700_000_000
+    need, how = identification_bytes(200_000, 2, 1, 3)
+    assert 1.7e9 <= need <= 3e9          # measured: 200000 grid samples of that pendulum peak at 1.9 GB
+
+
+def test_workers_are_capped_at_the_cpu_count_with_a_note(tmp_path, capsys, monkeypatch):
+    from tsfuzzy.envs import guards
+
+    assert guards.cap_workers(1000, 41, cpus=2) == (2, "--workers 1000 capped at the CPU count (2)")
+    assert guards.cap_workers(None, 41, cpus=2) == (2, "") and guards.cap_workers(8, 3, cpus=16) == (3, "")
+    monkeypatch.setattr(guards, "cpu_count", lambda: 1)
+    code, out, err = call(capsys, evaluate, [LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--t-final", "0.1",
+                                             "--workers", "1000", "--no-progress", "--out", tmp_path / "o"])
+    assert code == 0, err
+    assert "note: --workers 1000 capped at the CPU count (1)" in out and "with 1 worker(s)" in out
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["timing"]["workers"] == 1 and summary["timing"]["workers_requested"] == 1000
+
+
+# ----------------------------------------------------------------- item 5: reproduce.py's output rules
+def test_reproduce_rerun_replaces_the_report_and_refuses_a_bad_only(tmp_path, capsys):
+    out = tmp_path / "rep"
+    code, _, err = call(capsys, reproduce_cli, ["--only", "003-fig2", "--out", out])
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "report.md", "seed003_fig2"]
+    code, _, err = call(capsys, reproduce_cli, ["--only", "ch2-t2.1-a21", "--out", out])
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "report.md"]     # no stale figure folder
+    code, _, err = call(capsys, reproduce_cli, ["--only", "nosuch", "--out", tmp_path / "other"])
+    one_line(code, err, "error: --only nosuch matches no item; ids: ")
+    (out / "notes.txt").write_text("mine")
+    code, _, err = call(capsys, reproduce_cli, ["--only", "ch2-t2.1-a21", "--out", out])
+    one_line(code, err, f"refusing to replace {out}: it holds notes.txt")
+    assert not (tmp_path / "other").exists() and not leftovers(tmp_path)
+
+
+@pytest.mark.parametrize("sig, status, line", [(signal.SIGTERM, 143, "terminated; nothing written"),
+                                               (signal.SIGINT, 130, "interrupted; nothing written")])
+def test_reproduce_interrupted_leaves_no_folder(tmp_path, sig, status, line):
+    p = popen("reproduce.py", "--only", "003-fig2", "--out", tmp_path / "rep")   # a 10 s episode
+    try:
+        wait_for(lambda: leftovers(tmp_path))          # the staging folder exists: an item runs
+        time.sleep(1.0)
+        p.send_signal(sig)
+        _, stderr = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == status, stderr
+    assert stderr.strip().splitlines()[-1] == line, stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------- item 7: --trust-design
+def test_trust_design_never_reports_a_tampered_design_as_verified(tmp_path, capsys):
+    import numpy as np
+
+    from tsfuzzy.controllers.lmi import METHODS
+    from tsfuzzy.models.library import get_model
+
+    d = METHODS["stabilize"](get_model("pendulum_2rule")).to_dict()
+    d["gains"]["K"] = (np.asarray(d["gains"]["K"]) * 1e6).tolist()         # edited after verification
+    path = tmp_path / "tampered.json"
+    path.write_text(json.dumps(d))
+    run = ["TSFuzzy/CartPole-v0", "--design", path, "--trust-design", "--t-final", "0.5", "--no-plot"]
+    # |lambda| ~ 3e7 1/s: 1 ms / 21383; before the fix the step became 4.7e-8 s silently (minutes of MuJoCo)
+    t0 = time.monotonic()
+    code, _, err = call(capsys, rollout, [*run, "--out", tmp_path / "o"])
+    line = one_line(code, err, "is finer than the automatic refinement goes (down to 0.001 s / 100)")
+    assert "set the physics step (--physics-dt" in line and time.monotonic() - t0 < 20
+    code, _, err = call(capsys, rollout, [*run, "--allow-coarse-step", "--out", tmp_path / "o"])
+    assert code == 0, err
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert doc["policy"]["verified"] is False
+    assert doc["policy"]["integrity"].startswith("failed: the design was modified after it was verified")
+    assert doc["certificate"]["applies"] is False
+    assert doc["certificate"]["reasons"][0].startswith("design integrity check failed")
+    assert "beyond the automatic refinement" in doc["physics_step"]["decision"]
+
+
+# ----------------------------------------------------------------- items 8, 12: files and flags
+def test_deeply_nested_json_design_or_model_is_one_line(tmp_path, capsys):
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100000 + "]" * 100000)
+    code, _, err = call(capsys, rollout, [LEE4, "--design", deep, "--out", tmp_path / "o"])
+    one_line(code, err, f"design file '{deep}' is nested too deeply to read")
+    code, _, err = call(capsys, design_cli, [deep, "stabilize", "--out", tmp_path / "d.json"])
+    one_line(code, err, f"model file '{deep}' is nested too deeply to read")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["deep.json"]
+
+
+def test_a_ragged_model_file_names_the_matrix(tmp_path, capsys):
+    from tsfuzzy.models.library import get_model
+
+    d = get_model("pendulum_2rule").to_dict()
+    d["A"][0][1] = [1.0]
+    path = tmp_path / "ragged.json"
+    path.write_text(json.dumps(d))
+    code, _, err = call(capsys, design_cli, [path, "stabilize", "--out", tmp_path / "d.json"])
+    one_line(code, err, "A is not a rectangular array of numbers: A[0][1] has 1 entries, A[0][0] has 2 entries")
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["--cbar", "[[1,2"], "--cbar: cannot read '[[1,2' as JSON (Expecting ',' delimiter at character 5)"),
+    (["--cbar", "[[1,2],[3]]"], "--cbar: '[[1,2],[3]]' is not a rectangular array of numbers"),
+    (["--R", "inf"], "--R must be finite, got 'inf'"),
+    (["--R", "[[NaN, 0], [0, 1]]"], "--R must be finite, got '[[NaN, 0], [0, 1]]'"),
+])
+def test_matrix_flags_name_the_flag_and_the_value(tmp_path, capsys, argv, pattern):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # no numpy RuntimeWarning before the error
+        code, _, err = call(capsys, design_cli, ["two_link_9rule", "delay-hinf-tracking", "--tau-bar", "0.01",
+                                                 "--reference", "seed003", *argv, "--out", tmp_path / "d.json"])
+    one_line(code, err, pattern)
+
+
+def test_nonsense_flag_combinations_are_refused(tmp_path, capsys):
+    code, _, err = call(capsys, evaluate, [LEE4, "--baseline", "zero", "--grid", "x0.0=0.1", "--log-color",
+                                           "--linear-color", "--out", tmp_path / "o"])
+    one_line(code, err, "argument --linear-color: not allowed with argument --log-color")
+    code, _, err = call(capsys, margins_cli, [LEE4, "--baseline", "lqr", "--parameter", "delay", "--energy-bound",
+                                              "-1", "--limit", "0.01", "--out", tmp_path / "m"])
+    one_line(code, err, "--energy-bound must be a positive finite number (the bound B on int z'Qz dt), got -1.0")
+    code, _, err = call(capsys, margins_cli, [LEE4, "--baseline", "lqr", "--parameter", "nosuch", "--limit", "1",
+                                              "--out", tmp_path / "m"])
+    one_line(code, err, "--parameter: unknown grid field 'nosuch'; fields: mass")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_identify_negative_domain_and_non_finite_mjcf_attributes(tmp_path, capsys):
+    assert "--domain=-1:1" in identify_cli.build_parser().format_help().replace("\n", " ").replace("  ", "")
+    code, _, err = call(capsys, identify_cli, [CARTPOLE_XML, *PEND_ID, "--domain", "-0.5:0.5,-1:1",
+                                               "--out", tmp_path / "m.json"])
+    one_line(code, err, "argument --domain: expected one argument (a value that starts with '-' needs the form "
+                        "--flag=VALUE)")
+    bad = tmp_path / "gear_nan.xml"
+    bad.write_text(CARTPOLE_XML.read_text().replace('gear="1.0"', 'gear="nan"'))
+    code, _, err = call(capsys, identify_cli, [bad, *PEND_ID, "--linearize", "--out", tmp_path / "m.json"])
+    one_line(code, err, f"MJCF '{bad}': <motor name='force'> has a non-finite gear='nan'; give finite numbers")
+    assert not (tmp_path / "m.json").exists()
