@@ -35,6 +35,17 @@ def _scan_nonfinite(xml: str, source: str) -> None:
         root = ET.fromstring(xml)
     except ET.ParseError:
         return   # MuJoCo's parser reports the syntax error
+    parent = {c: p for p in root.iter() for c in p}
+
+    def who(el) -> str:
+        text = f"<{el.tag}" + (f" name={el.get('name')!r}" if el.get("name") else "") + ">"
+        up = parent.get(el)
+        while not el.get("name") and up is not None:   # an unnamed element: of its nearest named ancestor
+            if up.get("name"):
+                return f"{text} of <{up.tag} name={up.get('name')!r}>"
+            up = parent.get(up)
+        return text
+
     for el in root.iter():
         for key, val in el.attrib.items():
             if key in _NAME_ATTRIBUTES:
@@ -44,8 +55,7 @@ def _scan_nonfinite(xml: str, source: str) -> None:
             except ValueError:
                 continue
             if nums and not all(math.isfinite(v) for v in nums):
-                who = f"<{el.tag}" + (f" name={el.get('name')!r}" if el.get("name") else "") + ">"
-                raise ValueError(f"MJCF {source!r}: {who} has a non-finite {key}={val!r}; give finite numbers")
+                raise ValueError(f"MJCF {source!r}: {who(el)} has a non-finite {key}={val!r}; give finite numbers")
 
 
 def _load(mjcf_or_model):

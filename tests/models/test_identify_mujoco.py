@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import mujoco
 import numpy as np
@@ -259,3 +260,20 @@ def test_activation_states_are_refused():
       <actuator><general name="a" joint="j" dyntype="filter" dynprm="0.1"/></actuator></mujoco>"""
     with pytest.raises(ValueError, match="activation state"):
         MujocoSystem(xml, ["q:j", "v:j"], ["a"])
+
+
+def test_non_finite_mjcf_attributes_are_named_before_mujoco_computes_with_them(capfd):
+    """gear="nan" gave a LAPACK message (or an LP's "g_lo is not finite") after MuJoCo's own
+    stderr warning; now the element and attribute are named, from the text (no MuJoCo warning)
+    or, for a model MuJoCo already compiled, from its arrays."""
+    xml = cartpole_mjcf(CartPoleParams())
+    bad = re.sub(r'gear="[^"]*"', 'gear="nan"', xml, count=1)
+    assert bad != xml
+    with pytest.raises(ValueError, match=r"<motor name='[^']+'> has a non-finite gear='nan'"):
+        MujocoSystem(bad, ["q:hinge", "v:hinge"], ["force"])
+    assert "NaN" not in capfd.readouterr().err          # refused before MuJoCo's parser warned
+    model = mujoco.MjModel.from_xml_string(bad)
+    with pytest.raises(ValueError, match=r"MJCF '<MjModel>': actuator '[^']+' has a non-finite gear \[nan, "):
+        MujocoSystem(model, ["q:hinge", "v:hinge"], ["force"])
+    with pytest.raises(ValueError, match=r"<inertial> of <body name='cart'> has a non-finite mass='inf'"):
+        MujocoSystem(re.sub(r'mass="[^"]*"', 'mass="inf"', xml, count=1), ["q:hinge"], ["force"])

@@ -158,3 +158,46 @@ def test_interrupt_aborts_the_staging_folder_and_records_nothing(tmp_path):
             st.path("results.csv").write_text("half")
             raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == [] and io.written() == before
+
+
+# ----------------------------------------------------------------- issue 21, items 5, 12
+def test_staging_leaks_no_scandir_iterator(tmp_path):
+    """StagingDir read the output folder with a bare os.scandir (``any(os.scandir(...))`` stops
+    early and leaves the iterator open: a ResourceWarning when it is collected)."""
+    import gc
+    import warnings
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "metrics.json").write_text("{}")            # an earlier run: replaced
+    empty = tmp_path / "empty"
+    empty.mkdir()                                       # an empty folder: becomes the staged one
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for target in (out, empty):
+            with StagingDir(target) as st:
+                st.write_json("metrics.json", {"a": 1})
+        gc.collect()
+    assert [str(w.message) for w in caught if issubclass(w.category, ResourceWarning)] == []
+    assert json.loads((out / "metrics.json").read_text()) == {"a": 1}
+
+
+def test_a_report_with_run_subfolders_is_replaced_as_a_whole(tmp_path):
+    """scripts/reproduce.py: report files at the top, item figure folders (rollout folders)
+    inside; a rerun replaces the whole report, a folder with anything else is refused."""
+    out = tmp_path / "rep"
+    with StagingDir(out, outputs=("report.md",), folders=("*",)) as st:
+        st.path("report.md").write_text("one")
+        with StagingDir(st.path("fig_a")) as inner:        # an item's rollout inside the staged report
+            inner.write_json("metrics.json", {})
+    assert sorted(p.name for p in out.iterdir()) == ["fig_a", "report.md"]
+    # the inner folder was not complete when it was committed (its parent was staged): never "kept"
+    assert not [w for w in io.written() if ".partial" in w] and str(out) in io.written()
+    with StagingDir(out, outputs=("report.md",), folders=("*",)) as st:
+        st.path("report.md").write_text("two")
+    assert sorted(p.name for p in out.iterdir()) == ["report.md"]               # fig_a went with the old report
+    (out / "mine").mkdir()
+    (out / "mine" / "notes.txt").write_text("x")
+    with pytest.raises(UnsafeTarget, match=r"it holds mine/notes.txt, which no testbed run writes"):
+        StagingDir(out, outputs=("report.md",), folders=("*",))
+    assert (out / "mine" / "notes.txt").read_text() == "x"
