@@ -1,13 +1,19 @@
 #!/usr/bin/env python
-"""Run the reliability probes of issue 13 against a checkout and print one line per probe.
+"""Run the reliability probes of issues 13 and 21 against a checkout and print one line per probe.
 
-    python scripts/probe_reliability.py [--root DIR] [--timeout S]
+    python scripts/probe_reliability.py [--root DIR] [--timeout S] [--round 13|21|all] [--no-ray]
 
 Each probe runs the scripts of ``--root`` (default: this checkout) in a fresh process with
-``PYTHONPATH=ROOT``, an address-space limit of 6 GB and a time limit, so an old checkout that
-hangs or runs away is stopped; the line gives the exit status, the number of stderr lines, and
-what was left on disk.  Use it to compare a checkout before and after a change (the table of the
-issue's report); the tests are tests/scripts/test_cli_faults.py and friends.
+``PYTHONPATH=ROOT``, an address-space limit of 6 GB (not for the Ray probes: Ray reserves more
+address space than that) and a time limit, so an old checkout that hangs or runs away is
+stopped; the line gives the exit status, the number of stderr lines, and what was left on disk.
+Use it to compare a checkout before and after a change (the table of the issue's report); the
+tests are tests/scripts/test_cli_faults.py, tests/envs/test_env_reliability.py,
+tests/envs/test_ray_backend.py, tests/envs/test_ray_cluster.py and friends.  Round 21 (issue 21)
+adds: sizes checked up front (identification grid, vector env, --workers), Ray faults (an
+address where nothing listens, a killed ``ray::DashboardAgent``, session folders), reproduce.py's
+output rules, per-row vector resets, --trust-design, nested JSON, duplicate rules, flattened
+shapes, step before reset, and messages that must name the value.
 """
 from __future__ import annotations
 
@@ -31,21 +37,23 @@ class Probe:
         self.root, self.timeout = root, timeout
         self.env = dict(os.environ, PYTHONPATH=str(root), OPENBLAS_NUM_THREADS="1")
 
-    def _limits(self, fsize=None):
+    def _limits(self, fsize=None, aslimit=True):
         def f():
-            resource.setrlimit(resource.RLIMIT_AS, (6 << 30, 6 << 30))
+            if aslimit:
+                resource.setrlimit(resource.RLIMIT_AS, (6 << 30, 6 << 30))
             if fsize is not None:
                 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
                 resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
         return f
 
-    def popen(self, script, *args, fsize=None, **kw):
-        return subprocess.Popen([sys.executable, str(self.root / "scripts" / script), *map(str, args)],
-                                cwd=str(self.root), env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True, preexec_fn=self._limits(fsize), **kw)
+    def popen(self, script, *args, fsize=None, aslimit=True, **kw):
+        cmd = [sys.executable, "-c", args[0]] if script == "-c" else \
+            [sys.executable, str(self.root / "scripts" / script), *map(str, args)]
+        return subprocess.Popen(cmd, cwd=str(self.root), env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, preexec_fn=self._limits(fsize, aslimit), **kw)
 
-    def run(self, script, *args, fsize=None, timeout=None):
-        p = self.popen(script, *args, fsize=fsize, start_new_session=True)
+    def run(self, script, *args, fsize=None, timeout=None, aslimit=True):
+        p = self.popen(script, *args, fsize=fsize, aslimit=aslimit, start_new_session=True)
         try:
             out, err = p.communicate(timeout=timeout or self.timeout)
             return p.returncode, out, err
@@ -91,6 +99,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", default=str(Path(__file__).resolve().parents[1]), help="checkout to probe")
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds before a probe counts as hung")
+    ap.add_argument("--round", choices=("13", "21", "all"), default="all", help="which issue's probes (default all)")
+    ap.add_argument("--no-ray", action="store_true", help="skip the Ray probes (about two minutes)")
     args = ap.parse_args(argv)
     P = Probe(Path(args.root).resolve(), args.timeout)
     tmp = Path(tempfile.mkdtemp(prefix="probe_"))
@@ -99,6 +109,12 @@ def main(argv=None) -> int:
     def row(name, res):
         rows.append((name, res))
         print(f"{name:58s} | {res}", flush=True)
+
+    if args.round in ("21", "all"):
+        round21(P, tmp, row, ray=not args.no_ray)
+    if args.round == "21":
+        print(f"(files under {tmp})")
+        return 0
 
     # a design to work with (pendulum_2rule: plant cartpole, 2 states, 1 input)
     d = tmp / "pend.json"
@@ -224,6 +240,202 @@ def main(argv=None) -> int:
     row("evaluate.py --workers two (argparse)", f"exit {rc}, {nlines(err)} stderr line(s)")
     print(f"(files under {tmp})")
     return 0
+
+
+def _line(rc, err) -> str:
+    return f"{rc if rc == 'hung' else 'exit ' + str(rc)}, {nlines(err)} stderr line(s): {last(err)[:100]}"
+
+
+def _peak_workers(p, until_exit=True) -> int:
+    peak = 0
+    while p.poll() is None:
+        peak = max(peak, len(workers_of(p.pid)))
+        time.sleep(0.05)
+    return peak
+
+
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        q = todo.pop()
+        for t in Path(f"/proc/{q}/task").glob("*"):
+            try:
+                kids = [int(c) for c in (t / "children").read_text().split()]
+            except OSError:
+                continue
+            out += kids
+            todo += kids
+    return out
+
+
+def _cmd(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _ray_sessions() -> set:
+    return {p.name for p in Path("/tmp/ray").glob("session_2*")} if Path("/tmp/ray").is_dir() else set()
+
+
+def round21(P: Probe, tmp: Path, row, ray: bool = True) -> None:
+    """The probes of issue 21 (module docstring)."""
+    cart = P.root / "models" / "mjcf" / "cartpole.xml"
+    pend = ["--state", "q:hinge,v:hinge", "--inputs", "force"]
+    # 1: sizes
+    t0 = time.monotonic()
+    rc, _, err = P.run("identify.py", cart, *pend, "--domain=-0.5:0.5,-1:1", "--premise", "q:hinge:3", "--sampler",
+                       "grid", "--grid", "3000,3000,300", "--out", tmp / "id.json")
+    row("21.1 identify.py --sampler grid --grid 3000,3000,300", f"{_line(rc, err)} ({time.monotonic() - t0:.1f} s)")
+    t0 = time.monotonic()
+    rc, _, err = P.run("-c", "import gymnasium as gym, tsfuzzy.envs; gym.make_vec('TSFuzzy/CartPole-v0', "
+                             "num_envs=10**6, vectorization_mode='vector_entry_point')")
+    row("21.1 make_vec(CartPole, num_envs=10**6)", f"{_line(rc, err)} ({time.monotonic() - t0:.1f} s)")
+    p = P.popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0:0.4:41", "--t-final", "2", "--workers",
+                "1000", "--no-progress", "--out", tmp / "w1000", start_new_session=True)
+    peak = _peak_workers(p)
+    out, err = p.communicate()
+    note = next((ln for ln in out.splitlines() if ln.startswith("note:")), "no note")
+    row("21.1 evaluate.py --workers 1000 (41 episodes)", f"exit {p.returncode}, peak {peak} worker processes; {note}")
+
+    # 4: Ray
+    if ray:
+        t0 = time.monotonic()
+        rc, _, err = P.run("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1", "--t-final", "0.2",
+                           "--backend", "ray", "--address", "127.0.0.1:1", "--no-progress", "--out", tmp / "ray1",
+                           aslimit=False)
+        row("21.4 --backend ray --address 127.0.0.1:1", f"{_line(rc, err)} ({time.monotonic() - t0:.1f} s)")
+        before = _ray_sessions()
+        sub = tmp / "rayk"
+        sub.mkdir()
+        p = P.popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1:0.4:8", "--t-final", "40",
+                    "--workers", "2", "--backend", "ray", "--no-progress", "--out", sub / "sw", aslimit=False,
+                    start_new_session=True)
+        t0, agent = time.monotonic(), None
+        while agent is None and time.monotonic() - t0 < 120 and p.poll() is None:
+            agent = next((k for k in _descendants(p.pid) if _cmd(k).startswith("ray::DashboardAgent")), None)
+            time.sleep(0.1)
+        if agent is not None:
+            time.sleep(3.0)
+            os.kill(agent, signal.SIGKILL)
+        try:
+            _, err = p.communicate(timeout=180)
+            res = _line(p.returncode, err)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            _, err = p.communicate()
+            res = "hung (180 s, killed)"
+        new = sorted(_ray_sessions() - before)
+        row("21.4 ray::DashboardAgent killed mid-sweep", f"{res}{left(sub)}; new /tmp/ray session folders: {len(new)}")
+
+    # 5: reproduce.py
+    rep = tmp / "rep"
+    P.run("reproduce.py", "--only", "003-fig2", "--out", rep)
+    P.run("reproduce.py", "--only", "ch2-t2.1-a21", "--out", rep)
+    row("21.5 reproduce.py rerun with another --only", f"folder holds {sorted(q.name for q in rep.iterdir())}")
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        sub = tmp / f"repsig{int(sig)}"
+        sub.mkdir()
+        p = P.popen("reproduce.py", "--only", "003-fig2", "--out", sub / "rep")
+        t0 = time.monotonic()
+        while not any(sub.iterdir()) and time.monotonic() - t0 < 60:
+            time.sleep(0.05)
+        time.sleep(1.0)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+        row(f"21.5 reproduce.py, {signal.Signals(sig).name}",
+            f"exit {p.returncode}, {nlines(err)} stderr line(s), left {sorted(q.name for q in sub.iterdir())}")
+    rc, _, err = P.run("reproduce.py", "--only", "nosuch", "--out", tmp / "rep2")
+    row("21.5 reproduce.py --only nosuch", f"exit {rc}, {nlines(err)} stderr line(s)")
+
+    # 6, 10, 11, 12: the envs
+    env_code = {
+        "21.6 vector reset [{delay: 0.03}, {noise: -1}], then a step":
+            "import numpy as np, gymnasium as gym, tsfuzzy.envs\n"
+            "v = gym.make_vec('TSFuzzy/CartPole-v0', num_envs=2, vectorization_mode='vector_entry_point')\n"
+            "v.reset(seed=0)\n"
+            "try:\n    v.reset(options=[{'delay': 0.03}, {'noise': -1}])\nexcept ValueError:\n    pass\n"
+            "print('delays', [e.tau for e in v.envs])",
+        "21.10 reset(options={x0: [[0.1, 0], [0.2, 0]]})":
+            "import tsfuzzy.envs as E\ne = E.make_env('TSFuzzy/CartPole-v0').unwrapped\n"
+            "print('x', e.reset(options={'x0': [[0.1, 0], [0.2, 0]]})[1]['x'].round(2).tolist())",
+        "21.11 step() before reset() (unwrapped)":
+            "import numpy as np, tsfuzzy.envs as E\nE.make_env('TSFuzzy/CartPole-v0').unwrapped.step(np.zeros(1))",
+        "21.11 vector step() before reset()":
+            "import numpy as np, gymnasium as gym, tsfuzzy.envs\n"
+            "gym.make_vec('TSFuzzy/CartPole-v0', num_envs=2, vectorization_mode='vector_entry_point')"
+            ".step(np.zeros((2, 1)))",
+        "21.12 reset(options=[1, 2])":
+            "import tsfuzzy.envs as E\nE.make_env('TSFuzzy/CartPole-v0').unwrapped.reset(options=[1, 2])",
+        "21.9 RuleBase with a duplicate rule":
+            "from tsfuzzy.models.library import get_model\nfrom tsfuzzy.models.fuzzy import RuleBase\n"
+            "rb = get_model('pendulum_2rule').rule_base\n"
+            "print('rules', RuleBase(rb.premises, tuple(rb.rules) + (rb.rules[0],)).n_rules)",
+        "21.12 StagingDir ResourceWarning (python -W always)":
+            "import warnings, gc, tempfile, pathlib\nwarnings.simplefilter('always')\n"
+            "from tsfuzzy.models.io import StagingDir\nd = pathlib.Path(tempfile.mkdtemp()) / 'o'\nd.mkdir()\n"
+            "st = StagingDir(d)\nst.write_json('metrics.json', {})\nst.commit()\ngc.collect()\nprint('done')",
+    }
+    for name, code in env_code.items():
+        rc, out, err = P.run("-c", code)
+        ws = sum("ResourceWarning" in ln for ln in err.splitlines())
+        row(name, f"exit {rc}: {(last(err) if rc else out.strip())[:90]}" + (f" ({ws} ResourceWarning)" if ws else ""))
+
+    # 7: --trust-design
+    d = tmp / "pend.json"
+    P.run("design.py", "pendulum_2rule", "stabilize", "--out", d)
+    doc = json.loads(d.read_text())
+    doc["gains"]["K"] = [[[v * 1e6 for v in r] for r in K] for K in doc["gains"]["K"]]
+    tampered = tmp / "tampered.json"
+    tampered.write_text(json.dumps(doc))
+    t0 = time.monotonic()
+    rc, _, err = P.run("rollout.py", "TSFuzzy/CartPole-v0", "--design", tampered, "--trust-design", "--t-final", "0.5",
+                       "--no-plot", "--out", tmp / "t1")
+    row("21.7 tampered design (K x 1e6) with --trust-design", f"{_line(rc, err)[:80]} ({time.monotonic() - t0:.1f} s)")
+    rc, _, err = P.run("rollout.py", "TSFuzzy/CartPole-v0", "--design", tampered, "--trust-design", "--t-final", "0.5",
+                       "--allow-coarse-step", "--no-plot", "--out", tmp / "t2")
+    m = json.loads((tmp / "t2" / "metrics.json").read_text()) if (tmp / "t2" / "metrics.json").exists() else {}
+    row("  ... with --allow-coarse-step: policy.verified, certificate applies",
+        f"exit {rc}: {m.get('policy', {}).get('verified')}, {m.get('certificate', {}).get('applies')}")
+
+    # 8, 11, 12: files and flags
+    deep = tmp / "deep.json"
+    deep.write_text("[" * 100000 + "]" * 100000)
+    rc, _, err = P.run("rollout.py", LEE4, "--design", deep, "--out", tmp / "o8")
+    row("21.8 rollout.py --design <'[' * 100000>", _line(rc, err))
+    rc, _, err = P.run("design.py", deep, "stabilize", "--out", tmp / "o8.json")
+    row("21.8 design.py <'[' * 100000 as the model>", _line(rc, err))
+    mdoc = json.loads(json.dumps(doc["model"]))
+    mdoc["A"][0][1] = [1.0]
+    ragged = tmp / "ragged.json"
+    ragged.write_text(json.dumps(mdoc))
+    flag_runs = {
+        "21.11 evaluate.py --log-color --linear-color":
+            ("evaluate.py", LEE4, "--baseline", "zero", "--grid", "x0.0=0.1,0.2", "--t-final", "0.1", "--no-progress",
+             "--log-color", "--linear-color", "--out", tmp / "o11"),
+        "21.11 margins.py --parameter delay --energy-bound -1":
+            ("margins.py", LEE4, "--baseline", "lqr", "--parameter", "delay", "--energy-bound", "-1", "--limit",
+             "0.01", "--t-final", "0.2", "--out", tmp / "o12"),
+        "21.12 design.py <model file with a ragged A>": ("design.py", ragged, "stabilize", "--out", tmp / "o13.json"),
+        "21.12 design.py --cbar '[[1,2'":
+            ("design.py", "two_link_9rule", "delay-hinf-tracking", "--tau-bar", "0.01", "--reference", "seed003",
+             "--cbar", "[[1,2", "--out", tmp / "o14.json"),
+        "21.12 design.py --R inf":
+            ("design.py", "two_link_9rule", "quadratic-cost", "--Q", "1", "--R", "inf", "--out", tmp / "o15.json"),
+        "21.12 margins.py --parameter nosuch":
+            ("margins.py", LEE4, "--baseline", "lqr", "--parameter", "nosuch", "--limit", "1", "--t-final", "0.2",
+             "--out", tmp / "o16"),
+        "21.12 identify.py --domain -0.5:0.5,-1:1":
+            ("identify.py", cart, *pend, "--domain", "-0.5:0.5,-1:1", "--out", tmp / "o17.json"),
+    }
+    gear = tmp / "gear_nan.xml"
+    gear.write_text(cart.read_text().replace('gear="1.0"', 'gear="nan"'))
+    flag_runs["21.12 identify.py <MJCF with gear=\"nan\"> --linearize"] = \
+        ("identify.py", gear, *pend, "--linearize", "--out", tmp / "o18.json")
+    for name, (script, *a) in flag_runs.items():
+        rc, _, err = P.run(script, *a)
+        row(name, _line(rc, err))
 
 
 if __name__ == "__main__":

@@ -4,10 +4,14 @@
 and workers) while it runs episodes.  Ray re-runs the lost tasks on the head (one retry), the
 sweep ends normally and results.csv is byte-identical to the local backend's.
 
-Marked ``ray_cluster`` (pyproject.toml); it takes about 50-70 s here (two Ray starts on a
-shared 2-core machine), so it is also ``slow``: ``pytest -m ray_cluster`` runs it.  The nodes
-keep their session in a temporary folder and are stopped, with every process they started,
-whatever the outcome.
+Marked ``ray_cluster`` (pyproject.toml): it takes about 80 s here (two Ray starts and a
+node-death detection on a shared 2-core machine), more than the ~60 s a default test run
+allows, so the default run (addopts) leaves it out; ``pytest -m ray_cluster`` runs it.  The
+nodes keep their session in a temporary folder and are stopped, with every process they
+started, whatever the outcome.
+
+Also here (in the default run, ``slow``, about 20 s): a local Ray's system process killed
+mid-sweep.
 """
 from __future__ import annotations
 
@@ -26,7 +30,6 @@ ROOT = Path(__file__).resolve().parents[2]
 LEE4 = "TSFuzzy/Lee4-v0"
 GRID = "x0.0=0.1:0.6:6"          # 6 episodes of 40 s (about 4 s of work each here)
 
-pytestmark = [pytest.mark.ray_cluster, pytest.mark.slow]
 
 
 def _free_port() -> int:
@@ -98,6 +101,8 @@ def _ray_start(args: list[str], log: Path, env: dict) -> subprocess.Popen:
         fh.close()
 
 
+@pytest.mark.ray_cluster
+@pytest.mark.slow
 def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
     pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
     t_start = time.monotonic()
@@ -156,6 +161,7 @@ def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
         shutil.rmtree(temp, ignore_errors=True)
 
 
+@pytest.mark.slow
 def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
     """A local Ray's ``ray::DashboardAgent`` killed mid-sweep: Ray ends its driver (exit 1 from
     C++, raw log lines); the sweep reports one line, exit status 2, no staging folder, and the
