@@ -1,5 +1,5 @@
-"""Checks a run passes before it starts: the metric options, the worker count, the grid's size
-and the memory the episodes need.  Each raises ValueError naming the offending value (the CLIs
+"""Checks a run passes before it starts: the metric options, the worker count (capped at the
+CPU count), the grid's size and the memory the episodes need (:mod:`models.resources`).  Each raises ValueError naming the offending value (the CLIs
 report it as one line, exit status 2).
 """
 from __future__ import annotations

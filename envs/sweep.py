@@ -25,11 +25,11 @@ from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .episode import run_episode
 from .grid import apply_field, parse_grid, validate_grid
 from .guards import (
+    cap_workers,
     check_grid_size,
     check_measure_options,
     check_memory,
     check_task_timeout,
-    cap_workers,
     check_workers,
     episode_bytes,
     fmt_bytes,
@@ -122,7 +122,9 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     (``controllers.evaluation.load_source``); ``grid``: ``["mass=0.8:1.2:5", ...]`` or
     ``[(field, values), ...]`` (:mod:`envs.grid`).
 
-    ``workers``: a positive integer (None: the CPU count).  A worker that dies has its episode
+    ``workers``: a positive integer (None: the CPU count; more than the CPU count is capped at
+    it, :func:`envs.guards.cap_workers`, noted in ``timing.workers_note``; on a Ray cluster the
+    cluster's CPU count caps it instead).  A worker that dies has its episode
     re-run ``retries`` times on a fresh one, then the episode is a failed row (``failed``
     column of results.csv, ``episodes_failed`` in summary.json); ``task_timeout`` (s) kills
     and fails an episode that runs longer (:func:`run_tasks`).  Before any episode runs:

@@ -246,7 +246,7 @@ def _line(rc, err) -> str:
     return f"{rc if rc == 'hung' else 'exit ' + str(rc)}, {nlines(err)} stderr line(s): {last(err)[:100]}"
 
 
-def _peak_workers(p, until_exit=True) -> int:
+def _peak_workers(p) -> int:
     peak = 0
     while p.poll() is None:
         peak = max(peak, len(workers_of(p.pid)))
@@ -375,6 +375,7 @@ def round21(P: Probe, tmp: Path, row, ray: bool = True) -> None:
         "21.12 StagingDir ResourceWarning (python -W always)":
             "import warnings, gc, tempfile, pathlib\nwarnings.simplefilter('always')\n"
             "from tsfuzzy.models.io import StagingDir\nd = pathlib.Path(tempfile.mkdtemp()) / 'o'\nd.mkdir()\n"
+            "(d / 'metrics.json').write_text('{}')\n"
             "st = StagingDir(d)\nst.write_json('metrics.json', {})\nst.commit()\ngc.collect()\nprint('done')",
     }
     for name, code in env_code.items():
@@ -394,9 +395,9 @@ def round21(P: Probe, tmp: Path, row, ray: bool = True) -> None:
                        "--no-plot", "--out", tmp / "t1")
     row("21.7 tampered design (K x 1e6) with --trust-design", f"{_line(rc, err)[:80]} ({time.monotonic() - t0:.1f} s)")
     rc, _, err = P.run("rollout.py", "TSFuzzy/CartPole-v0", "--design", tampered, "--trust-design", "--t-final", "0.5",
-                       "--allow-coarse-step", "--no-plot", "--out", tmp / "t2")
+                       "--physics-dt", "0.001", "--allow-coarse-step", "--no-plot", "--out", tmp / "t2")
     m = json.loads((tmp / "t2" / "metrics.json").read_text()) if (tmp / "t2" / "metrics.json").exists() else {}
-    row("  ... with --allow-coarse-step: policy.verified, certificate applies",
+    row("  ... at --physics-dt 0.001: policy.verified, cert. applies",
         f"exit {rc}: {m.get('policy', {}).get('verified')}, {m.get('certificate', {}).get('applies')}")
 
     # 8, 11, 12: files and flags
