@@ -48,7 +48,7 @@ from tsfuzzy.models.io import to_jsonable
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .criteria import criterion, envelope_ratio, performance
 from .episode import run_episode
-from .grid import apply_field, check_field, warn_deprecated_field
+from .grid import apply_field, warn_deprecated_field
 from .worst_case import WORST_CASE_METHODS, WorstCaseResult, worst_case
 
 __all__ = ["MarginResult", "WorstCaseResult", "EnvProbe", "FactoryProbe", "criterion", "performance", "margin",
@@ -232,7 +232,6 @@ def margin(probe: Callable[[Sequence[Mapping[str, float]]], list], parameter: st
     cname, ok = globals()["criterion"](criterion)
     if int(points_per_round) < 1:
         raise ValueError(f"points_per_round must be >= 1, got {points_per_round!r}")
-    check_field(parameter)   # an unknown field is named before any search
     warn_deprecated_field(parameter)
     res, K, val = _lattice(parameter, float(start), float(limit), resolution, getattr(probe, "physics_dt", None))
     fixed = dict(fixed or {})

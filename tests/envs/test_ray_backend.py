@@ -4,7 +4,6 @@ dashboard, shut down afterwards (about 10-20 s here, mostly Ray's start)."""
 from __future__ import annotations
 
 import builtins
-import os
 
 import numpy as np
 import pytest
@@ -95,81 +94,3 @@ def test_without_ray_the_error_names_the_extra(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="backend must be"):
         sweep(cfg, [load_source("zero")], ["mass=1.0"], out_dir=tmp_path / "x", backend="dask", progress=False)
 
-
-# ----------------------------------------------------------------- issue 21, item 4: Ray faults
-def _listening_socket():
-    import socket
-
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    s.listen(8)
-    return s
-
-
-def test_an_address_where_nothing_listens_is_one_error_at_once(tmp_path):
-    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
-    import socket
-    import time
-
-    with socket.socket() as s:          # a port that was free a moment ago: nothing listens there
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    cfg = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.1)
-    t0 = time.monotonic()
-    with pytest.raises(ValueError, match=rf"no Ray cluster at --address 127.0.0.1:{port}: Connection refused"):
-        sweep(cfg, [load_source("zero")], ["x0.0=0.1"], out_dir=tmp_path / "o", backend="ray",
-              address=f"127.0.0.1:{port}", progress=False)
-    assert time.monotonic() - t0 < 10 and list(tmp_path.iterdir()) == []
-    with pytest.raises(ValueError, match=r"--address 'localhost': use HOST:PORT"):
-        sweep(cfg, [load_source("zero")], ["x0.0=0.1"], out_dir=tmp_path / "o", backend="ray", address="localhost",
-              progress=False)
-
-
-def test_a_cluster_that_never_answers_times_out_with_one_error(tmp_path):
-    """Something listens at the address but is no Ray (Ray itself retries for minutes): the
-    driver child is stopped after connect_timeout, one error, nothing written, no temp folder."""
-    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
-    import time
-
-    from tsfuzzy.envs import ray_backend as rb
-    from tsfuzzy.envs.sweep import _Task
-
-    made = []
-    real_root = rb._temp_root
-    with _listening_socket() as s:
-        port = s.getsockname()[1]
-        t0 = time.monotonic()
-        rb_root = lambda: made.append(real_root()) or made[-1]   # noqa: E731
-        try:
-            rb._temp_root = rb_root
-            with pytest.raises(rb.RayFailure, match=rf"the Ray cluster at 127.0.0.1:{port} did not answer within 3 s"):
-                rb.run_tasks_ray([_Task(0, 0, (), 0)], 1, (), progress=False, address=f"127.0.0.1:{port}",
-                                 connect_timeout=3)
-        finally:
-            rb._temp_root = real_root
-    assert time.monotonic() - t0 < 20
-    assert made and not any(os.path.exists(p) for p in made)
-
-
-def test_a_driver_that_dies_is_one_error_and_the_sweep_writes_nothing(tmp_path, monkeypatch):
-    """What Ray's core does when the driver's node dies (a killed raylet or DashboardAgent):
-    exit(1) with its log lines on stderr.  Simulated here in the forked driver (the real fault:
-    tests/envs/test_ray_cluster.py); the sweep's process reports it in one line, its staging
-    folder is removed."""
-    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
-    from tsfuzzy.envs import ray_backend as rb
-
-    def dies(ray, *a, **k):
-        os.write(2, b"[2026-01-01 00:00:00,000 E 1 2] core_worker.cc:609: :info_message: lost objects\n"
-                    b"\x1b[33m(raylet)\x1b[0m The node with node id: abc and address: 10.0.0.1 has been marked "
-                    b"dead because the detector has missed too many heartbeats from it. This can happen ...\n")
-        os._exit(1)           # as Ray's C++ core does: its lines on fd 2, no Python clean-up
-
-    monkeypatch.setattr(rb, "_drive", dies)
-    cfg = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.1)
-    with pytest.raises(rb.RayFailure, match=r"^the Ray driver of a local Ray died \(exit status 1\) during the sweep: "
-                                            r"The node with node id: abc and address: 10.0.0.1 has been marked dead "
-                                            r"because the detector has missed too many heartbeats from it.; nothing "
-                                            r"written$"):
-        sweep(cfg, [load_source("zero")], ["x0.0=0.1"], out_dir=tmp_path / "o", backend="ray", progress=False)
-    assert list(tmp_path.iterdir()) == []

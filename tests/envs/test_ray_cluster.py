@@ -10,8 +10,8 @@ allows, so the default run (addopts) leaves it out; ``pytest -m ray_cluster`` ru
 nodes keep their session in a temporary folder and are stopped, with every process they
 started, whatever the outcome.
 
-Also here (in the default run, ``slow``, about 20 s): a local Ray's system process killed
-mid-sweep.
+Ray's faults on one machine (an address where nothing listens, a cluster that never answers, a
+driver whose node dies, a killed Ray system process): tests/envs/test_ray_faults.py.
 """
 from __future__ import annotations
 
@@ -160,49 +160,3 @@ def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
 
         shutil.rmtree(temp, ignore_errors=True)
 
-
-@pytest.mark.slow
-def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
-    """A local Ray's ``ray::DashboardAgent`` killed mid-sweep: Ray ends its driver (exit 1 from
-    C++, raw log lines); the sweep reports one line, exit status 2, no staging folder, and the
-    local Ray's session folder (in a temporary folder, not /tmp/ray) and processes are gone."""
-    pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
-    env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1")
-    p = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "evaluate.py"), LEE4, "--baseline", "lqr",
-                          "--grid", "x0.0=0.1:0.4:8", "--t-final", "40", "--workers", "2", "--backend", "ray",
-                          "--no-progress", "--out", str(tmp_path / "sw")], cwd=str(ROOT), env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        t0 = time.monotonic()
-        agent, session = None, None
-        while agent is None and time.monotonic() - t0 < 120:
-            kids = _descendants(p.pid)
-            agent = next((k for k in kids if _cmdline(k).startswith("ray::DashboardAgent")), None)
-            raylet = next((_cmdline(k) for k in kids if "/raylet " in _cmdline(k)), "")
-            if "--session_dir=" in raylet:
-                session = raylet.split("--session_dir=", 1)[1].split()[0]
-            assert p.poll() is None, p.communicate()
-            time.sleep(0.1)
-        assert agent is not None and session is not None
-        assert "/tsfuzzy-ray-" in session and not session.startswith("/tmp/ray/")   # not in /tmp/ray
-        time.sleep(2.0)                          # episodes are running
-        os.kill(agent, signal.SIGKILL)
-        _, stderr = p.communicate(timeout=180)
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.communicate()
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert p.returncode == 2 and len(lines) == 1, stderr
-    assert lines[0].startswith("error: the Ray driver of a local Ray died (exit status 1) during the sweep")
-    assert lines[0].endswith("; nothing written")
-    assert list(tmp_path.iterdir()) == []
-    root = str(Path(session).parent)
-    assert not os.path.exists(root)
-    t0 = time.monotonic()                        # the local Ray's processes end (workers follow their raylet)
-    while time.monotonic() - t0 < 60:
-        left = [pid for pid in map(int, filter(str.isdigit, os.listdir("/proc"))) if root in _cmdline(pid)]
-        if not left:
-            break
-        time.sleep(0.5)
-    assert not left, [_cmdline(q) for q in left]
