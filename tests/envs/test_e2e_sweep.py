@@ -30,7 +30,10 @@ def sweeps(tmp_path_factory, delay_design):
 
 def test_results_csv_is_identical_with_one_and_two_workers(sweeps):
     (d1, r1), (d2, r2) = sweeps[1], sweeps[2]
-    assert r1["summary"]["timing"]["workers"] == 1 and r2["summary"]["timing"]["workers"] == 2
+    from tsfuzzy.models.resources import cpu_count
+
+    # --workers is capped at the CPU count: two workers where there are two CPUs
+    assert r1["summary"]["timing"]["workers"] == 1 and r2["summary"]["timing"]["workers"] == min(2, cpu_count())
     b1, b2 = (d1 / "results.csv").read_bytes(), (d2 / "results.csv").read_bytes()
     assert b1 == b2
     lines = b1.decode().splitlines()

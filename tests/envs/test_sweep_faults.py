@@ -178,8 +178,9 @@ def test_memory_need_is_estimated_and_refused_with_the_figure(tmp_path):
 
     cfg = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=1e9)
     t0 = time.monotonic()
-    with pytest.raises(ValueError, match=r"the sweep needs about [\d.]+ [PT]B of memory \(2 worker\(s\) x 1e\+09 s at "
-                                         r"1 ms: 1000000000001 steps"):
+    # 2 workers, or 1 on a 1-CPU machine (--workers is capped at the CPU count)
+    with pytest.raises(ValueError, match=r"the sweep needs about [\d.]+ [PT]B of memory \([12] worker\(s\) x 1e\+09 s "
+                                         r"at 1 ms: 1000000000001 steps"):
         sw.sweep(cfg, [load_source("zero")], ["x0.0=0.1,0.2"], out_dir=tmp_path / "o", workers=2, progress=False)
     assert time.monotonic() - t0 < 5 and list(tmp_path.iterdir()) == []
     with pytest.raises(ValueError, match=r"needs about 2 GB of memory \(x\), but only 1 GB is available"):

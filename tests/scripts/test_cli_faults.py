@@ -89,7 +89,18 @@ def leftovers(folder: Path) -> list[str]:
     return [p.name for p in folder.iterdir() if p.name.endswith((".partial", ".old", ".tmp"))]
 
 
+def _two_cpus():
+    from tsfuzzy.models.resources import cpu_count
+
+    return cpu_count() >= 2
+
+
+#: the tests that kill one of two sweep workers need two: --workers is capped at the CPU count
+needs_two_cpus = pytest.mark.skipif(not _two_cpus(), reason="needs 2 CPUs (--workers is capped at the CPU count)")
+
+
 # ----------------------------------------------------------------- item 1: dead workers
+@needs_two_cpus
 def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
     out = tmp_path / "sw"
     # 100 s episodes (about 2 s of work each here): a worker is surely inside one when it is killed
@@ -126,6 +137,7 @@ def test_a_signal_gives_one_line_its_status_and_no_partial_folder(tmp_path, sig,
     assert list(tmp_path.iterdir()) == []
 
 
+@needs_two_cpus
 def test_ctrl_c_on_a_parallel_sweep_is_one_line_and_stops_the_workers(tmp_path):
     p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "200",
               "--workers", "2", "--no-progress", "--out", tmp_path / "sw", start_new_session=True)
