@@ -25,13 +25,12 @@ Example (thesis Sec. 3.5.1):
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
 from tsfuzzy.controllers.cli import load_model, user_errors
-from tsfuzzy.envs.cli import CLIError, Parser, matrix, run_main, vector
+from tsfuzzy.envs.cli import CLIError, Parser, json_array, matrix, run_main, vector
 from tsfuzzy.models.io import write_json
 
 
@@ -125,10 +124,7 @@ def _parse(name: str, text, model, rec):
         except ValueError:
             raise CLIError(f"{opt} must be comma-separated state indices, got {text!r}") from None
     if kind == "json_matrix":
-        try:
-            return np.array(json.loads(text), dtype=float)
-        except (ValueError, json.JSONDecodeError):
-            raise CLIError(f"{opt}: cannot read {text!r} as a matrix [[...]]") from None
+        return json_array(text, opt, "[[...], [...]]")
     return text
 
 

@@ -41,10 +41,17 @@ class Fragile:
 
 @pytest.fixture(scope="module")
 def ray_local():
+    """A Ray of this test process (the caller's Ray: the backend runs its driver in here), with
+    its session folder in a temporary folder, removed afterwards (not in /tmp/ray)."""
+    import shutil
+    import tempfile
+
     ray = pytest.importorskip("ray", reason="the Ray extra is not installed: pip install -e '.[cluster]'")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    temp = tempfile.mkdtemp(prefix="tsfz-ray-", dir="/tmp")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False, _temp_dir=temp)
     yield ray
     ray.shutdown()
+    shutil.rmtree(temp, ignore_errors=True)
 
 
 @pytest.mark.slow
@@ -86,3 +93,4 @@ def test_without_ray_the_error_names_the_extra(tmp_path, monkeypatch):
     assert not (tmp_path / "x").exists()
     with pytest.raises(ValueError, match="backend must be"):
         sweep(cfg, [load_source("zero")], ["mass=1.0"], out_dir=tmp_path / "x", backend="dask", progress=False)
+
