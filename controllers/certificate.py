@@ -49,7 +49,8 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-__all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate"]
+__all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate",
+           "verdict"]
 
 #: relative slack on the comparisons (quadrature of 1 ms samples is far more accurate)
 _REL = 1e-9
@@ -58,7 +59,7 @@ _REL = 1e-9
 def no_certificate(reason: str = "baseline policy: no certificate") -> dict[str, Any]:
     """The certificate entry of a policy without a design."""
     return {"kind": "none", "bound": None, "measured": None, "holds": None, "applies": False,
-            "reasons": [reason]}
+            "reasons": [reason], "verdict": "no certificate"}
 
 
 def _trap(t: np.ndarray, q: np.ndarray) -> float:
@@ -125,6 +126,7 @@ class _Run:
     cond: dict
     finite: bool
     reasons: list = field(default_factory=list)
+    covered: list = field(default_factory=list)   # margin certificates covering broken design hypotheses
 
     @property
     def e(self) -> np.ndarray:
@@ -152,18 +154,28 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 
 
+def _delay_and_masses(design, run: _Run) -> dict[str, list[str]]:
+    """The delay and mass hypotheses, ``{"delay": [...], "masses": [...]}``: ``cond["coverage"]``
+    (the design's theorem and its margin certificates, :func:`controllers.coverage.coverage`; sets
+    ``run.covered``), else the design's theorem alone (a delay beyond its tau_bar, or any delay
+    without one; ``cond["mass_issue"]``)."""
+    cond = run.cond
+    cover = cond.get("coverage")
+    if cover is None:
+        from .coverage import coverage
+
+        cover = coverage(design, None, delay=float(cond.get("delay", 0.0) or 0.0), scales={},
+                         model_issue=str(cond.get("mass_issue") or ""))
+    run.covered = list(cover.get("covered") or [])
+    return cover
+
+
 def hypotheses(design, run: _Run) -> list[str]:
     """The theorem's hypotheses this run broke (empty: the certificate applies)."""
     cond, b, params = run.cond, dict(design.bound or {}), design.params or {}
     kind = b.get("kind", "none")
-    reasons: list[str] = []
-    delay = float(cond.get("delay", 0.0) or 0.0)
-    tau_bar = b.get("tau_bar", params.get("tau_bar"))
-    if delay > 0:
-        if tau_bar is None:
-            reasons.append(f"input delay {delay * 1e3:g} ms: the theorem assumes none")
-        elif delay > float(tau_bar) * (1 + 1e-12):
-            reasons.append(f"input delay {delay * 1e3:g} ms exceeds the design's tau_bar {float(tau_bar) * 1e3:g} ms")
+    dm = _delay_and_masses(design, run)
+    reasons: list[str] = list(dm["delay"])
     sat = int(cond.get("saturated_steps", 0) or 0)
     if sat:
         reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', len(run.t) - 1))} control steps: "
@@ -188,11 +200,13 @@ def hypotheses(design, run: _Run) -> list[str]:
     has_w = bool(cond.get("disturbance")) or (w.size > 0 and bool(np.any(w != 0)))
     if has_w and kind in ("J0", "sum_J0", "decay_rate", "stable"):
         reasons.append("disturbance: the theorem has none")
-    if cond.get("mass_issue"):
-        reasons.append(str(cond["mass_issue"]))
+    reasons.extend(dm["masses"])
     exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
     if exit_msg:
         reasons.append(exit_msg)
+    term = str(cond.get("termination", "") or "")
+    if term.startswith("rail"):      # the cart's rail (envs.core): its end is outside every theorem here
+        reasons.append(f"the episode ended at the end of the cart's rail ({term[6:]}): the theorem has no rail")
     Ar_design = _arr(params, "Ar")
     if design.law != "regulation" and Ar_design is not None and run.A_r is not None:
         Ar_run = np.asarray(run.A_r, dtype=float)
@@ -280,6 +294,7 @@ def _check_decay(design, run: _Run) -> dict[str, Any]:
             rates = -np.log(np.maximum(V[ok], 1e-300) / V[0]) / (2 * (t[ok] - t[0]))
             out["measured"] = float(rates.min())
             out["holds"] = bool(out["measured"] >= alpha * (1 - 1e-6))
+    out["sense"] = ">="   # a decay rate holds when the measured rate is at least the bound
     return out
 
 
@@ -343,10 +358,32 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
         run.reasons.append(f"certificate kind {kind!r} has no measurement in this testbed")
     else:
         out.update(check(design, run))
+    if run.covered and not run.reasons:
+        out = _margin_claim(design, run, out)
     if out["measured"] is not None and out["bound"]:
         out["ratio"] = float(out["measured"] / out["bound"]) if math.isfinite(out["measured"]) else None
     out["applies"] = not run.reasons
     out["reasons"] = run.reasons
+    out["verdict"] = verdict(out)
     if notes:
         out["notes"] = notes
     return out
+
+
+def _margin_claim(design, run: _Run, design_out: dict[str, Any]) -> dict[str, Any]:
+    """A run the design's theorem does not cover but margin certificates of its gains do
+    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as the ``stable``
+    kind; the design's own comparison is kept under ``design_check`` for information."""
+    keep = {k: design_out.get(k) for k in ("kind", "bound", "measured", "holds")}
+    out = {"kind": "stable", "bound": None, "measured": None, "holds": None, **_check_stable(design, run)}
+    out.update(design_check=keep, covered_by=list(run.covered),
+               claim="asymptotic stability (margin certificates of the design's gains)")
+    return out
+
+
+def verdict(c: Mapping[str, Any]) -> str:
+    """One word for a certificate entry: "certified" (applies and holds), "FAILED" (applies, does
+    not hold), "not covered" (a hypothesis broken), "n/a" (applies, nothing measured)."""
+    if not c.get("applies"):
+        return "not covered"
+    return {True: "certified", False: "FAILED"}.get(c.get("holds"), "n/a")

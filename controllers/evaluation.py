@@ -104,7 +104,8 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     ``model.meta["params"]``; nominal designs the nominal values there.  Masses map to the
     analytic parameters through the plant's ``params_for_masses`` (``nominal``: the env's
     nominal masses).  Plants without that map (ODE plants) or models without
-    ``meta["params"]`` are not checked.
+    ``meta["params"]`` are not checked; a body whose mass no parameter of ``meta["params"]``
+    follows is covered only at its nominal mass.
     """
     meta = (design.model.meta or {}).get("params") or {}
     if not meta or not hasattr(plant, "params_for_masses") or masses.size == 0:
@@ -114,6 +115,10 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     lo, hi = masses.min(axis=0), masses.max(axis=0)
     for i, b in enumerate(names):
         fields = [f for f in _mass_fields(plant, b, nominal) if f in meta]
+        off = [float(v) for v in (lo[i], hi[i]) if abs(float(v) - float(nominal[b])) > 1e-9 * float(nominal[b])]
+        if not fields and off:
+            issues.append(f"{b} mass {max(off, key=lambda v: abs(v - nominal[b])):.4g} (nominal {nominal[b]:g}): "
+                          "the model states no parameter that follows it")
         for v in sorted({float(lo[i]), float(hi[i])}):
             p = plant.params_for_masses({**nominal, b: v})
             for f in fields:
@@ -134,13 +139,38 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
 
 
+def model_masses(plant, nominal: Mapping[str, float], design) -> dict[str, float]:
+    """The design model's nominal mass of each body (``model.meta["params"]``: the field that
+    follows the body's mass and equals it at the env's nominal masses, e.g. the cart-pole's M
+    and m), else the env's nominal mass."""
+    meta = (design.model.meta or {}).get("params") or {}
+    out = {}
+    for b, v in nominal.items():
+        out[b] = float(v)
+        if meta and hasattr(plant, "params_for_masses"):
+            p0 = plant.params_for_masses(dict(nominal))
+            for f in sorted(_mass_fields(plant, b, nominal)):
+                if f in meta and abs(float(getattr(p0, f)) - float(v)) <= 1e-12 * max(1.0, abs(float(v))):
+                    out[b] = float(meta[f])
+                    break
+    return out
+
+
 @dataclass
 class DesignSource:
-    """An LMI design: its PDC policy, its x(0), its cost weights and its certificate."""
+    """An LMI design: its PDC policy, its x(0), its cost weights and its certificate.
+
+    ``margins`` (:class:`controllers.coverage.MarginCertificates`, built on first need): the
+    certified delay and mass margins of the design's gains, computed once and cached here, so
+    that a run outside the design theorem's delay / mass hypotheses is judged against the same
+    certified box as ``scripts/margins.py`` prints (:mod:`controllers.coverage`);
+    ``margin_d_grid`` overrides its (d2, d3) pairs (:data:`controllers.coverage.D_GRID`)."""
 
     design: Any
     label: str | None = None
     path: str | None = None
+    margin_d_grid: Any = None
+    margins: Any = None
 
     def __post_init__(self):
         if self.label is None:
@@ -190,14 +220,48 @@ class DesignSource:
 
         return design_step_requirement(self.design, integrator)
 
+    def margin_certificates(self):
+        """The design's :class:`controllers.coverage.MarginCertificates` (nothing is solved until
+        a margin is asked for; then it is cached)."""
+        if self.margins is None:
+            from .coverage import D_GRID, MarginCertificates
+            from .margins import gains_of
+
+            d = self.design
+            self.margins = MarginCertificates(d.model, gains_of(d.model, d),
+                                              d_grid=self.margin_d_grid or D_GRID)
+        return self.margins
+
+    def coverage(self, plant, nominal: Mapping[str, float], masses, names, delay: float) -> dict[str, list[str]]:
+        """:func:`controllers.coverage.coverage` of a run with these masses ((N+1, bodies) over
+        ``names``) and this delay (s), computing the margins it needs (once)."""
+        from .coverage import coverage, mass_scales
+
+        masses = np.asarray(masses, dtype=float)
+        issue = mass_issue(plant, nominal, self.design, masses, names) if plant is not None else ""
+        scales = mass_scales(masses, names, model_masses(plant, nominal, self.design)) if plant is not None else {}
+        margins = self.margin_certificates() if ("K" in self.design.gains or "K1" in self.design.gains) else None
+        return coverage(self.design, margins, delay=delay, scales=scales, model_issue=issue)
+
+    def prepare_margins(self, runs) -> None:
+        """Compute the margins a list of planned runs needs, before they are sent to workers
+        (the sweep calls it with one ``{"plant", "nominal_masses", "masses", "mass_names",
+        "delay"}`` per grid point; ``masses`` (k, bodies) the values the run will see)."""
+        for r in runs:
+            self.coverage(r["plant"], r["nominal_masses"], r["masses"], r["mass_names"], r["delay"])
+
     def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict[str, Any]:
         """The certificate entry: ``conditions`` as :func:`envs.testbed.run_conditions` gives them
         (plant, nominal masses for the mass check; delay, saturation, noise, ... for the rest)."""
         cond = dict(conditions)
         plant, nominal = cond.pop("plant", None), cond.pop("nominal_masses", None)
         if plant is not None:
-            cond["mass_issue"] = mass_issue(plant, nominal, self.design, traj["masses"], traj["mass_names"])
-        return check_certificate(self.design, traj, cond)
+            cond["coverage"] = self.coverage(plant, nominal, traj["masses"], traj["mass_names"],
+                                             float(cond.get("delay", 0.0) or 0.0))
+        out = check_certificate(self.design, traj, cond)
+        if self.margins is not None and (out.get("covered_by") or any("not covered" in r for r in out["reasons"])):
+            out["margins"] = self.margins.to_dict()
+        return out
 
 
 @dataclass

@@ -105,10 +105,19 @@ def _common(K: np.ndarray) -> bool:
 
 
 def delay_stability(model: TSModel, K, tau_bar: float, *, d2: float = 0.1, d3: float = 0.1,
-                    theta_box: tuple[float, float] = (1.0, 1.0), margin: float = 1e-7, solver: str = "auto"):
+                    theta_box: tuple[float, float] = (1.0, 1.0), margin: float = 1e-7, solver: str = "auto",
+                    uncertainty: bool = False):
     """Solve seed 003 eq. (18), leading four block rows, (21) for fixed gains K at delay bound
     ``tau_bar`` (module docstring); B_i scaled by each theta of ``theta_box``.  Returns the
-    verified Solution; raises the engine's LMIError when not certified."""
+    verified Solution; raises the engine's LMIError when not certified.
+
+    ``uncertainty=True`` (a model with norm-bounded terms, eq. 4.3): the LMIs hold for every
+    A_i + M_il Delta_l N1_il, B_i + M_il Delta_l N2_il with ||Delta_l|| <= 1.  The proof of (16)
+    enters A and B K_j only through He(L (A [Q^T 0 0 0] + B K_j [0 Q^T 0 0])), L = [I; d2 I; 0;
+    d3 I] (the multipliers of the descriptor equation), so each term adds He(L M Delta N_l) with
+    N_l = [N1 Q^T, theta N2 K_j Q^T, 0, 0]; the S-procedure (thesis App. A, eq. A.14-A.20) bounds it
+    by eps_l L M M^T L^T + N_l^T N_l / eps_l, i.e. one Schur row [N_l, 0, ..., -eps_l I] per term and
+    eps_l L M M^T L^T in rows 1-4, with multipliers eps_l > 0 of their own in every Xi_ij."""
     Ks = gains_of(model, K)
     if not (tau_bar >= 0 and math.isfinite(tau_bar)):
         raise ValueError(f"tau_bar must be a finite number >= 0, got {tau_bar!r}")
@@ -118,6 +127,8 @@ def delay_stability(model: TSModel, K, tau_bar: float, *, d2: float = 0.1, d3: f
     n, r = model.n_states, model.n_rules
     t2 = float(tau_bar) ** 2
     theorem = "Seed 003 eq. (18) rows 1-4, (21), fixed gains (delay-dependent stability)"
+    if uncertainty:
+        theorem += ", with the model's norm-bounded uncertainty (S-procedure)"
     prob = LMIProblem(theorem, scale=max(1.0, max(np.linalg.norm(a, 2) for a in model.A)), margin=margin)
     Qv = prob.var("Q", (n, n))
     P, S11, S22 = prob.sym("P", n), prob.sym("S11", n), prob.sym("S22", n)
@@ -128,35 +139,61 @@ def delay_stability(model: TSModel, K, tau_bar: float, *, d2: float = 0.1, d3: f
     Z = np.zeros((n, n))
     common = _common(Ks)
     pairs = [(i, i) for i in range(r)] if common else [(i, j) for i in range(r) for j in range(r)]
+    if uncertainty and model.norm_bounded is None:
+        raise ValueError(f"uncertainty=True needs norm-bounded uncertainty; model {model.name!r} has none")
     for theta in th:
         for i, j in pairs:
             A, BK = model.A[i], theta * model.B[i] @ Ks[j]
             AQ = A @ Qv.T
             BKb = BK @ Qv.T          # B Kb_j with Kb_j = K_j Q^T
-            blocks = assemble([
+            rows = [
                 [t2 * S11 - S22 + he(AQ)],
                 [S22 + d2 * AQ + BKb.T, -S22 + d2 * he(BKb)],
                 [-S12, S12, -S11],
                 [P + t2 * S12.T - Qv + d3 * AQ, -d2 * Qv + d3 * BKb, Z, t2 * S22 - d3 * he(Qv)],
-            ])
-            prob.lmi("(18) Xi_ij < 0, rows 1-4", f"theta={theta:.6g}, i={i + 1}, j={j + 1}", blocks, sense="<")
+            ]
+            where = f"theta={theta:.6g}, i={i + 1}, j={j + 1}"
+            if uncertainty:
+                _delay_uncertainty_rows(prob, rows, model, i, theta * Ks[j], Qv, (1.0, d2, 0.0, d3), where)
+            prob.lmi("(18) Xi_ij < 0, rows 1-4", where, assemble(rows), sense="<")
     return prob.solve(solver)
+
+
+def _delay_uncertainty_rows(prob: LMIProblem, rows: list, model: TSModel, i: int, K, Qv, c, where: str) -> None:
+    """The S-procedure rows of :func:`delay_stability` (``uncertainty=True``) for rule ``i`` and
+    the gain ``K`` (theta K_j), in place: eps_l c_a c_b M M^T in block (a, b) of rows 1-4 and the
+    row [N1 Q^T, N2 K Q^T, 0, 0, 0 ..., -eps_l I] per term l."""
+    from .lmi.blocks import uncertainty_terms
+
+    for l, (M, N1, N2) in enumerate(uncertainty_terms(model, i)):
+        e = prob.scalar(f"eps_{where}_{l + 1}")
+        prob.lmi("epsilon > 0", f"{where}, term {l + 1}", [[e]], sense=">")
+        MM = M @ M.T
+        for a in range(4):
+            for b in range(a + 1):
+                if c[a] * c[b] != 0:
+                    rows[a][b] = rows[a][b] + (c[a] * c[b]) * e * MM
+        k = len(rows)
+        rows.append([N1 @ Qv.T, N2 @ K @ Qv.T, None, None] + [None] * (k - 4) + [-e * np.eye(M.shape[1])])
 
 
 def certified_delay_margin(model: TSModel, K, *, d2: float = 0.1, d3: float = 0.1, hi: float = 0.05,
                            rel_tol: float = 1e-3, theta_box: tuple[float, float] = (1.0, 1.0),
                            d_grid: Sequence[tuple[float, float]] | None = None, max_tau: float = 10.0,
-                           solver: str = "auto") -> CertifiedMargin:
+                           solver: str = "auto", uncertainty: bool = False) -> CertifiedMargin:
     """Largest tau_bar (s) certified by :func:`delay_stability`, by bisection from 0 (``hi`` the
-    first upper probe, doubled while certified).  ``d_grid``: several (d2, d3) pairs, the best kept."""
+    first upper probe, doubled while certified).  ``d_grid``: several (d2, d3) pairs, the best kept.
+    ``uncertainty=True``: over the model's norm-bounded uncertainty (:func:`delay_stability`)."""
     grid = list(d_grid) if d_grid else [(d2, d3)]
     best = None
     for a, b in grid:
         def probe(tau, a=a, b=b):
             return probe_solution(lambda: delay_stability(model, K, tau, d2=a, d3=b, theta_box=theta_box,
-                                                          solver=solver))
+                                                          solver=solver, uncertainty=uncertainty))
         theorem = "Seed 003 eq. (18) rows 1-4, (21), fixed gains"
-        settings = {"d2": a, "d3": b, "theta_box": list(theta_box), "rel_tol": rel_tol}
+        if uncertainty:
+            theorem += ", over the model's norm-bounded uncertainty"
+        settings = {"d2": a, "d3": b, "theta_box": list(theta_box), "rel_tol": rel_tol, "uncertainty": uncertainty}
         try:
             res = bisect_max(probe, 0.0, hi, rel_tol=rel_tol, max_hi=max_tau)
             cm = CertifiedMargin("delay_s", theorem, res.value, res.bracket,

@@ -184,6 +184,10 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
                    help="plant parameter, e.g. u1_max=1e4 (repeatable)")
     g.add_argument("--no-domain", action="store_true",
                    help="do not terminate when the state leaves the plant's operating domain")
+    g.add_argument("--rail", type=float, metavar="M",
+                   help="half-length of the cart's rail, m (cart-pole; default 2.4, the episode ends at its ends)")
+    g.add_argument("--no-rail", action="store_true",
+                   help="no rail: the cart runs freely (the seed's cart-pole model has no cart coordinate)")
     g.add_argument("--seed", type=int, default=0, help="episode seed (noise, random mass ranges); default 0")
 
 
@@ -259,7 +263,17 @@ def config_from_args(args):
         mass_schedule=args.mass_schedule, disturbance=args.disturbance, disturbance_gain=args.disturbance_gain,
         reference=args.reference, **times,
         x0=None if args.x0 is None else vector(args.x0, name="--x0").tolist(), init_noise=args.init_noise,
-        params=params, domain=not args.no_domain, seed=args.seed)
+        params=params, domain=not args.no_domain, seed=args.seed, extra=_rail(args))
+
+
+def _rail(args) -> dict:
+    """``{"rail": ...}`` of ``--rail`` / ``--no-rail`` (empty: the plant's)."""
+    rail, off = getattr(args, "rail", None), getattr(args, "no_rail", False)
+    if rail is not None and off:
+        raise CLIError("--rail and --no-rail contradict each other: give one")
+    if rail is not None and not (rail > 0 and rail < float("inf")):
+        raise CLIError(f"--rail must be a half-length > 0 in m, got {rail!r}")
+    return {"rail": False} if off else ({"rail": rail} if rail is not None else {})
 
 
 def lqr_weights(args):

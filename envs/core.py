@@ -80,6 +80,10 @@ class TSFuzzyEnv(gym.Env):
         Weights of the reward (default identity).
     domain : array (n_x, 2), False or None
         Operating domain of the seed states (terminate outside); None: the plant's; False: none.
+    rail : float, False or None
+        Half-length (m) of the rail a plant's cart runs on (the cart-pole's, +-2.4 m by default):
+        the episode ends when the cart passes an end ("rail: cart at x = ... m beyond ...");
+        None: the plant's; False: no rail.  Plants without a cart refuse a number.
     x0 : sequence
         Initial state (seed states, optionally followed by the extras); default zero.
     init_noise : float
@@ -103,7 +107,7 @@ class TSFuzzyEnv(gym.Env):
                  t_final: float | None = None, perturbation: Any = None, delay: Any = None, disturbance: Any = None,
                  noise: Any = None, reference: Any = None, Q: Any = None, R: Any = None, domain: Any = None,
                  x0: Any = None, init_noise: float | None = None, render_mode: str | None = None,
-                 reference_rate: bool = False) -> None:
+                 reference_rate: bool = False, rail: Any = None) -> None:
         super().__init__()
         self.plant = plant
         self.n_x, self.n_extra, self.n_u = plant.n_x, plant.n_extra, plant.n_u
@@ -114,7 +118,7 @@ class TSFuzzyEnv(gym.Env):
         qd, rd = np.diag(self.Q), np.diag(self.R)
         self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
         self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
-        self._init_domain(domain)
+        self._init_domain(domain, rail)
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else nonnegative("init_noise", float(init_noise))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -150,7 +154,22 @@ class TSFuzzyEnv(gym.Env):
         self.max_steps = max(1, math.ceil(self.t_final / self.control_dt - 1e-9))
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.control_dt)))
 
-    def _init_domain(self, domain) -> None:
+    def _init_rail(self, rail) -> tuple[int, float] | None:
+        """(full-state index of the cart position, half-length in m) of the plant's rail, or None:
+        ``rail`` None is the plant's (``plant.rail_half_length``, on its ``rail_state``), False
+        none, a number > 0 that half-length.  Its end ends the episode ("rail: ...")."""
+        index = getattr(self.plant, "rail_state", None)
+        if rail is None:
+            rail = getattr(self.plant, "rail_half_length", None)
+        if rail is None or rail is False:
+            return None
+        if index is None:
+            raise ValueError(f"plant {self.plant.name!r} has no cart on a rail: rail={rail!r} needs one")
+        if isinstance(rail, bool) or not (isinstance(rail, (int, float)) and 0 < float(rail) < math.inf):
+            raise ValueError(f"rail must be a half-length > 0 in m, or False (no rail), got {rail!r}")
+        return int(index), float(rail)
+
+    def _init_domain(self, domain, rail=None) -> None:
         if domain is None:
             dom = self.plant.domain
         elif domain is False:
@@ -160,8 +179,12 @@ class TSFuzzyEnv(gym.Env):
         if dom.shape != (self.n_x, 2) or np.any(dom[:, 0] > dom[:, 1]) or np.any(np.isnan(dom)):
             raise ValueError(f"domain must be an ({self.n_x}, 2) array of [low, high] rows, got {domain!r}")
         self.domain = dom
-        self._dom_lo = dom[:, 0].copy()
-        self._dom_hi = dom[:, 1].copy()
+        self.rail = self._init_rail(rail)
+        full = np.vstack([dom, np.tile([-np.inf, np.inf], (self.n_extra, 1))]) if self.rail else dom
+        if self.rail:                            # the rail bounds the cart position (an extra state)
+            full[self.rail[0]] = (-self.rail[1], self.rail[1])
+        self._dom_lo = full[:, 0].copy()        # the checked bounds: seed states (then extras with a rail)
+        self._dom_hi = full[:, 1].copy()
         self._dom_lo_l = self._dom_lo.tolist()
         self._dom_hi_l = self._dom_hi.tolist()
 
@@ -425,7 +448,7 @@ class TSFuzzyEnv(gym.Env):
         ``xl``: ``x.tolist()`` if the caller has it."""
         if xl is None:
             xl = x.tolist()
-        for lo, v, hi in zip(self._dom_lo_l, xl, self._dom_hi_l):  # the first n_x entries
+        for lo, v, hi in zip(self._dom_lo_l, xl, self._dom_hi_l):  # the seed states (and the rail's)
             if not (lo <= v <= hi):
                 break
         else:
@@ -439,6 +462,8 @@ class TSFuzzyEnv(gym.Env):
         for i in range(self.n_x):
             if not (self._dom_lo[i] <= x[i] <= self._dom_hi[i]):
                 return f"domain: x{i + 1}={x[i]:.6g} outside [{self._dom_lo[i]:.6g}, {self._dom_hi[i]:.6g}]"
+        if self.rail and not abs(x[self.rail[0]]) <= self.rail[1]:
+            return f"rail: cart at x = {x[self.rail[0]]:.4g} m beyond the end of the rail at +-{self.rail[1]:g} m"
         return "domain"
 
     def _observe(self, x: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ __all__ = [
     "integrate_abs",
     "integrate_hold",
     "trajectory_metrics",
+    "cart_drift",
     "METRIC_DOC",
 ]
 
@@ -54,6 +55,11 @@ METRIC_DOC: dict[str, str] = {
     "divergence_reason": "why it diverged ('' if it did not)",
     "saturated_steps": "control steps in which the policy's command was clipped to the actuator limits",
     "saturated_fraction": "saturated_steps / control steps",
+    "tracking_tolerance": "the tolerance 'tracks' is judged against: converge_tol x scale (as 'converged')",
+    "tracks": "the run did not diverge and error_after_transient <= tracking_tolerance",
+    "cart_max_abs_position": "plants with a cart: max |cart position| over the run, m",
+    "cart_final_position": "plants with a cart: the cart position at the last step, m",
+    "cart_final_velocity": "plants with a cart: the cart velocity at the last step, m/s",
 }
 
 
@@ -211,6 +217,8 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
             "divergence_reason": reason,
             "saturated_steps": sat_steps,
             "saturated_fraction": sat_steps / n_steps if n_steps else 0.0,
+            "tracking_tolerance": tol,
+            "tracks": (not reason) and bool(einf[late].max() <= tol),
             "error_after_transient_per_state": [float(np.abs(ef[late, i]).max()) for i in range(n)],
             "ise_per_state": [float(v) for v in ise_ps],
             "max_abs_u_per_input": [float(np.abs(u[1:, j]).max()) if N1 > 1 else 0.0 for j in range(m)],
@@ -220,3 +228,19 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
         if not math.isfinite(out[k]):
             out[k] = None
     return out
+
+
+def cart_drift(x_full, labels) -> dict[str, float]:
+    """``cart_max_abs_position``, ``cart_final_position``, ``cart_final_velocity`` of a plant with
+    a cart (``labels``: the plant's state then extra labels, the cart's ending in "cart position"
+    and "cart velocity"); {} for a plant without one.  ``x_full`` (N+1, states + extras)."""
+    labels = [str(s) for s in labels]
+    pos = next((i for i, s in enumerate(labels) if s.endswith("cart position")), None)
+    vel = next((i for i, s in enumerate(labels) if s.endswith("cart velocity")), None)
+    x = np.asarray(x_full, dtype=float)
+    if pos is None or vel is None or x.ndim != 2 or x.shape[1] <= max(pos, vel):
+        return {}
+    p = x[:, pos]
+    return {"cart_max_abs_position": float(np.abs(p).max()) if np.all(np.isfinite(p)) else None,
+            "cart_final_position": float(p[-1]) if math.isfinite(p[-1]) else None,
+            "cart_final_velocity": float(x[-1, vel]) if math.isfinite(x[-1, vel]) else None}

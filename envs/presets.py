@@ -199,9 +199,13 @@ _PI3 = math.pi / 3
 #: Per plant: named bundles of environment keywords reproducing a seed's simulation set-up.
 #: Pass ``scenario=<name>`` to an environment; explicit keywords override the bundle.
 SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
+    # The thesis's cart-pole model has no cart coordinate (eq. 2.47 eliminates it), so its figures
+    # are reproduced without the env's rail (rail=False): the cart runs freely, and the drift is
+    # reported in the metrics (cart_max_abs_position, cart_final_velocity).
     "cartpole": {
         "thesis_2.5.1": dict(
-            perturbation="thesis_2.5.1", reference="eq2.49", x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0
+            perturbation="thesis_2.5.1", reference="eq2.49", x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0,
+            rail=False,
         ),
         # The eq. (3.59) reference swings to +-1.18 rad, beyond the model's domain |x1| <= pi/3
         # (and the transient from pi/3 reaches |x2| > 4): the thesis's Fig. 3.9 runs outside the
@@ -209,11 +213,12 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         "thesis_3.5.2": dict(
             perturbation="thesis_3.5.2", reference="eq3.59", x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0,
             Q=1e5 * np.eye(2), R=np.eye(1), domain=[[-math.pi / 2, math.pi / 2], [-math.inf, math.inf]],
+            rail=False,
         ),
         "thesis_4.5.2": dict(
             params=dict(m=2.0, M=8.0, eta=1000.0), disturbance="thesis_4.5.2", reference="eq4.82",
             x0=[_PI3, 0.0], init_noise=0.0, t_final=15.0,
-            domain=[[-75 * math.pi / 180, 75 * math.pi / 180], [-6.0, 6.0]], Q=100 * np.eye(2),
+            domain=[[-75 * math.pi / 180, 75 * math.pi / 180], [-6.0, 6.0]], Q=100 * np.eye(2), rail=False,
         ),
     },
     "two_link": {

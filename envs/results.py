@@ -35,7 +35,19 @@ def _row(res: dict, sources, axes) -> dict[str, Any]:
     for k in ("kind", "bound", "measured", "holds", "applies"):
         row[f"certificate_{k}"] = c.get(k)
     row["certificate_reasons"] = "; ".join(c.get("reasons") or [])
+    row["certificate_verdict"] = c.get("verdict") or _verdict(c)
+    row["certificate_covered_by"] = "; ".join(c.get("covered_by") or [])
     return row
+
+
+def _verdict(c: dict) -> str:
+    """A certificate entry's verdict (:func:`controllers.certificate.verdict`) for entries
+    without one (a source's own): "no certificate" for kind none."""
+    if c.get("kind", "none") == "none":
+        return "no certificate"
+    if not c.get("applies"):
+        return "not covered"
+    return {True: "certified", False: "FAILED"}.get(c.get("holds"), "n/a")
 
 
 def _fmt(v) -> str:
@@ -85,7 +97,11 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
             vals = [r.get(metric) for r in rs if isinstance(r.get(metric), (int, float))]
             reasons = sorted({x for r in rs
                               for x in (r["certificate_reasons"].split("; ") if r["certificate_reasons"] else [])})
+            verdicts = sorted({r.get("certificate_verdict", "") for r in rs})
             points.append({"grid": grid, "episodes": len(rs), "status": st,
+                           "verdict": verdicts[0] if len(verdicts) == 1 else "mixed: " + ", ".join(verdicts),
+                           "covered_by": sorted({r["certificate_covered_by"] for r in rs
+                                                 if r.get("certificate_covered_by")}),
                            "applies": sum(bool(r["certificate_applies"]) for r in rs),
                            "holds": sum(r["certificate_holds"] is True for r in rs),
                            "converged": sum(bool(r["converged"]) for r in rs),
@@ -103,6 +119,11 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
             "episodes_failed_at": [{**{a: r[a] for a, _ in axes}, "seed": r["seed"], "reason": r["failed"]}
                                    for r in lost],
             "counts": {
+                "certified": sum(r.get("certificate_verdict") == "certified" for r in mine),
+                "certified_by_margins": sum(r.get("certificate_verdict") == "certified"
+                                            and bool(r.get("certificate_covered_by")) for r in mine),
+                "certificate_failed": sum(r.get("certificate_verdict") == "FAILED" for r in mine),
+                "not_covered": sum(r.get("certificate_verdict") == "not covered" for r in mine),
                 "certificate_applied": n_app,
                 "applied_and_held": sum(a and h is True for a, h in zip(app, held)),
                 "applied_and_failed": sum(a and h is False for a, h in zip(app, held)),
@@ -111,6 +132,8 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
                 "converged": sum(bool(r["converged"]) for r in mine),
                 "diverged": sum(bool(r["diverged"]) for r in mine),
             },
+            "certified_at": [p["grid"] for p in points if p["verdict"] == "certified"],
+            "not_covered_at": [p["grid"] for p in points if p["verdict"] == "not covered"],
             "held_at": lists["certificate held"], "failed_at": lists["certificate failed"],
             "stable_without_certificate_at": lists["stable, certificate not applicable"],
             "diverged_at": lists["diverged"] + lists["diverged in some episodes"],

@@ -164,6 +164,7 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     workers = max(1, min(int(workers or os.cpu_count() or 1), n_tasks))
     _check_setup(cfg, srcs, axes, plant, base_kw, metric, heatmap_axes)
     _check_run(cfg, base_kw, axes, transient, converge_tol, workers)
+    _prepare_margins(cfg, srcs, axes, plant, base_kw)
     stage = StagingDir(out_dir)  # refuses a bad --out before any episode runs
     try:
         points = list(itertools.product(*[v for _, v in axes])) if axes else [()]
@@ -188,6 +189,10 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in done])) if done else None,
                        "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done)},
         }
+        for src in srcs:   # the certified margins the grid was judged against (computed before the run)
+            margins = getattr(src, "margins", None)
+            if margins is not None and margins.to_dict():
+                summ["designs"][src.label]["margins"] = margins.to_dict()
         stage.write_json("summary.json", to_jsonable(summ))
         if axes:
             _heatmaps(stage, cfg.env_id, srcs, axes, rows, metric, heatmap_axes, log_color)
@@ -197,6 +202,32 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         raise
     return {"rows": rows, "summary": summ, "files": [str(f) for f in stage.files],
             "wall_s": time.perf_counter() - t0, "run_s": run_s, "failed": [r for r in rows if r.get("failed")]}
+
+
+def _prepare_margins(cfg: EpisodeConfig, srcs, axes, plant, base_kw) -> None:
+    """Sources that judge runs by certificates computed from their gains (a design's certified
+    delay and mass margins, ``source.prepare_margins``) compute what the grid needs here, once,
+    before the tasks go to the workers (each gets the source with its cache: forked, pickled for
+    Ray, the same object on the vector backend)."""
+    srcs = [s for s in srcs if hasattr(s, "prepare_margins")]
+    if not srcs:
+        return
+    from .testbed import planned_run
+
+    runs = []
+    for point in (itertools.product(*[v for _, v in axes]) if axes else [()]):
+        kw = base_kw
+        for (name, _), v in zip(axes, point):
+            kw = apply_field(kw, name, v, plant)
+        env = make_env(cfg.env_id, kw)
+        try:
+            run = planned_run(env)
+        finally:
+            env.close()
+        if run is not None:
+            runs.append(run)
+    for s in srcs:
+        s.prepare_margins(runs)
 
 
 def _run_on(backend: str, tasks, workers: int, initargs: tuple, progress: bool, *, address, task_timeout,

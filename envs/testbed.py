@@ -49,7 +49,7 @@ from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .episode import run_episode
 
 __all__ = ["Source", "PolicySource", "prepare", "run_conditions", "measure", "describe_run", "rollout", "summary_line",
-           "resolve_step", "integrator_of"]
+           "resolve_step", "integrator_of", "run_report", "planned_run"]
 
 
 @runtime_checkable
@@ -258,6 +258,27 @@ def run_conditions(env, traj: Mapping[str, Any], met: Mapping[str, Any], converg
             "plant": u.plant, "nominal_masses": u.nominal_values()}
 
 
+def planned_run(env) -> dict[str, Any] | None:
+    """What a source needs to judge a run before it runs (``source.prepare_margins``: a design
+    computes the margin certificates the sweep's grid needs once, before the workers start):
+    ``{"plant", "nominal_masses", "masses" (k, bodies), "mass_names", "delay"}`` with the masses
+    the run will see (a constant scale; both ends of a random scale range).  None for a mass
+    schedule (known only as the run goes)."""
+    u = env.unwrapped
+    pert = u.specs["perturbation"]
+    if pert.schedule is not None:
+        return None
+    nominal = u.nominal_values()
+    names = tuple(nominal)
+    rows = [[], []]
+    for b in names:
+        lo, hi = pert.scale_range.get(b, (pert.scale.get(b, 1.0),) * 2)
+        rows[0].append(nominal[b] * float(lo))
+        rows[1].append(nominal[b] * float(hi))
+    return {"plant": u.plant, "nominal_masses": nominal, "masses": np.array(rows), "mass_names": names,
+            "delay": float(u.tau)}
+
+
 def measure(traj: Mapping[str, Any], env, source: Source | None = None, *, transient: float | None = None,
             converge_tol: float = 0.1, diverge_factor: float = 10.0) -> dict[str, Any]:
     """Metrics of a recorded episode (:func:`envs.metrics.trajectory_metrics`) and the source's
@@ -275,13 +296,14 @@ def measure(traj: Mapping[str, Any], env, source: Source | None = None, *, trans
         termination=traj["termination"], saturated=traj["saturated"], converge_tol=converge_tol,
         diverge_factor=diverge_factor)
     met["weights"] = weights
+    met.update(_metrics.cart_drift(traj["x"], tuple(u.plant.state_labels) + tuple(u.plant.extra_labels)))
     if source is None:
         met["certificate"] = {"kind": "none", "bound": None, "measured": None, "holds": None, "applies": False,
                               "reasons": ["baseline policy: no certificate"]}
         return met
     r, Dr, Ar = _reference_input(env, t)
     tr = {"t": t, "x": x, "x_r": traj["x_r"], "u": traj["u"], "w": traj["w"], "r": r, "D_r": Dr, "A_r": Ar,
-          "masses": traj["masses"], "mass_names": traj["mass_names"]}
+          "masses": traj["masses"], "mass_names": traj["mass_names"], "x_full": traj["x"]}
     met["certificate"] = source.assess(tr, run_conditions(env, traj, met, converge_tol))
     return met
 
@@ -395,9 +417,59 @@ def rollout(cfg: EpisodeConfig, source: Source, *, out_dir: str | Path | None = 
         env.close()
 
 
-def plot_title(cfg: EpisodeConfig, label: str, doc: Mapping[str, Any]) -> str:
-    """The trajectory figure's title: set-up on line 1, certificate on line 2."""
+def _relation(c: Mapping[str, Any]) -> str:
+    """"measured M >= bound B" with the relation that is true (a check states its ``sense``:
+    ">=" for a decay rate, "<=" for a bound the measurement must stay under)."""
+    sense = c.get("sense", "<=")
+    meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
+    bound = "n/a" if c["bound"] is None else f"{c['bound']:.4g}"
+    op = sense if c["holds"] is not False else {"<=": ">", ">=": "<"}.get(sense, "vs")
+    return f"measured {meas} {op if c['holds'] is not None else 'vs'} bound {bound}"
+
+
+def _verdict(c: Mapping[str, Any]) -> str:
+    if c["kind"] == "none":
+        return c.get("verdict", "no certificate")
+    v = c.get("verdict") or ("not covered" if not c["applies"] else
+                             {True: "certified", False: "FAILED", None: "n/a"}[c["holds"]])
+    return (f"{v} (applies: {'yes' if c['applies'] else 'no'}, holds: "
+            f"{ {True: 'yes', False: 'NO', None: 'n/a'}[c['holds']] })")
+
+
+def run_report(doc: Mapping[str, Any]) -> dict[str, str]:
+    """The run's verdicts in words, one entry per line of :func:`summary_line` (also the plot
+    title's): ``tracks`` (error after the transient against the stated tolerance), ``saturation``,
+    ``cart`` (plants with a cart), ``certificate`` (claim, measured against bound, applies / holds)
+    and ``hypotheses`` (the broken ones, or the margin certificates that cover the run)."""
+    def g(v, f=".4g"):
+        return "n/a" if v is None else format(v, f)
+
+    out = {}
+    tol = doc.get("tracking_tolerance")
+    out["tracks"] = (f"tracks: {'yes' if doc.get('tracks') else 'NO'} (error after the transient "
+                     f"{g(doc.get('error_after_transient'))} vs tolerance {g(tol)})")
+    steps = (doc.get("run") or {}).get("steps")
+    out["saturation"] = f"saturated steps: {doc.get('saturated_steps', 0)}" + (f" of {steps}" if steps else "")
+    if doc.get("cart_max_abs_position") is not None:
+        out["cart"] = (f"cart: max |position| {g(doc['cart_max_abs_position'])} m, final position "
+                       f"{g(doc.get('cart_final_position'))} m, final velocity {g(doc.get('cart_final_velocity'))} m/s")
     c = doc["certificate"]
+    if c["kind"] != "none":
+        claim = c["kind"] + (f" (margin certificates; the design's {c['design_check']['kind']} does not apply)"
+                             if c.get("covered_by") else "")
+        out["certificate"] = f"certificate {claim}: {_relation(c)}: {_verdict(c)}"
+    else:
+        out["certificate"] = f"certificate: none ({'; '.join(c.get('reasons') or [])})"
+    if c["kind"] != "none" and c.get("reasons"):
+        out["hypotheses"] = "broken hypotheses: " + "; ".join(c["reasons"])
+    elif c.get("covered_by"):
+        out["hypotheses"] = "covered by: " + "; ".join(c["covered_by"])
+    return out
+
+
+def plot_title(cfg: EpisodeConfig, label: str, doc: Mapping[str, Any]) -> str:
+    """The trajectory figure's title: set-up on line 1, then tracks / saturation / certificate
+    and the broken hypotheses (:func:`run_report`)."""
     run = doc["run"]
     bits = [f"{cfg.env_id}", label]
     if cfg.scenario:
@@ -408,19 +480,18 @@ def plot_title(cfg: EpisodeConfig, label: str, doc: Mapping[str, Any]) -> str:
         bits.append("masses perturbed")
     if run["disturbance"]:
         bits.append(f"disturbance {run['disturbance']['preset'] or 'signal'}")
-    line2 = ""
-    if c["kind"] != "none" and c["bound"] is not None:
-        meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
-        line2 = (f"certificate {c['kind']}: measured {meas} vs bound {c['bound']:.4g} -> "
-                 f"{'holds' if c['holds'] else ('fails' if c['holds'] is False else 'n/a')}"
-                 f"{'' if c['applies'] else ' (hypotheses not met)'}")
-    return " | ".join(bits) + ("\n" + line2 if line2 else "")
+    rep = run_report(doc)
+    lines = [" | ".join(bits), f"{rep['tracks']}; {rep['saturation']}" + (f"; {rep['cart']}" if "cart" in rep else ""),
+             rep["certificate"]]
+    if "hypotheses" in rep:
+        h = rep["hypotheses"]
+        lines.append(h if len(h) <= 160 else h[:157] + "...")
+    return "\n".join(lines)
 
 
 def summary_line(doc: Mapping[str, Any]) -> str:
-    """One printable line per rollout (two with a certificate)."""
-    c = doc["certificate"]
-
+    """The rollout's printout: one line of results, then tracks, saturation, the cart's drift
+    (plants with a cart), the certificate and the broken hypotheses (:func:`run_report`)."""
     def g(v, f=".4g"):
         return "n/a" if v is None else format(v, f)
 
@@ -429,10 +500,4 @@ def summary_line(doc: Mapping[str, Any]) -> str:
     s = (f"{doc['env_id']} [{doc['policy']['label']}]: t = {doc['duration']:.4g} s, "
          f"error after transient {g(doc['error_after_transient'])}, final error {g(doc['final_error'], '.3g')}, "
          f"J = {g(doc['cost_J'])}, max|u| = {g(doc['max_abs_u'])}, {state}")
-    if c["kind"] != "none":
-        meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
-        bound = "n/a" if c["bound"] is None else f"{c['bound']:.4g}"
-        s += (f"\n  certificate {c['kind']}: measured {meas} <= bound {bound}: "
-              f"{ {True: 'holds', False: 'FAILS', None: 'n/a'}[c['holds']] }"
-              + ("" if c["applies"] else f" (does not apply: {'; '.join(c['reasons'])})"))
-    return s
+    return s + "".join(f"\n  {v}" for v in run_report(doc).values())

@@ -93,9 +93,14 @@ def main(argv=None) -> int:
     print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
     for label, d in s["designs"].items():
         c = d["counts"]
-        print(f"  {label} ({d['certificate_kind']}): certificate applied {c['certificate_applied']}/{d['episodes']}, "
-              f"held {c['applied_and_held']}, failed {c['applied_and_failed']}; not applicable but held "
-              f"{c['not_applicable_but_held']}, stable {c['not_applicable_but_stable']}; diverged {c['diverged']}")
+        print(f"  {label} ({d['certificate_kind']}): {d['episodes']} episodes: certified {c['certified']} "
+              f"({c['certified_by_margins']} by the margin certificates), certificate FAILED "
+              f"{c['certificate_failed']}, not covered {c['not_covered']} (of which stable "
+              f"{c['not_applicable_but_stable']}); converged {c['converged']}, diverged {c['diverged']}")
+        if d.get("margins"):
+            for name, m in d["margins"].items():
+                for e in (m if isinstance(m, list) else [m]):
+                    print(f"    certified {name}: {e['message']} ({e['label']})")
     for f in res["files"]:
         print(f"wrote {f}")
     if res["failed"]:

@@ -100,7 +100,7 @@ class VectorStepping:
             E = Xn[:, :n] - XR
             cost = self._cost(E, Uapp, None)
         lo, hi = self._dom
-        Xs = Xn[:, :n]
+        Xs = Xn[:, :lo.size]                     # seed states (and the cart position on a rail)
         ok = (not nbad and bool((Xs >= lo).all()) and bool((Xs <= hi).all()) and bool(np.isfinite(cost).all())
               and (self.n_extra == 0 or bool(np.isfinite(Xn[:, n:]).all())))
         if not ok:
@@ -268,7 +268,7 @@ class VectorStepping:
         from each env's own generator, the kept state updated; returns terminated (len(idx),)."""
         envs, n = self.envs, self.n_x
         lo, hi = self._dom
-        inside = np.all((Xn[:, :n] >= lo) & (Xn[:, :n] <= hi), axis=1) & np.all(np.isfinite(Xn), axis=1)
+        inside = np.all((Xn[:, :lo.size] >= lo) & (Xn[:, :lo.size] <= hi), axis=1) & np.all(np.isfinite(Xn), axis=1)
         plain = inside & np.isfinite(cost) & self._plain[idx] & finite
         plain &= np.array([p is None for p in problems], dtype=bool)
         term = np.zeros(len(idx), dtype=bool)

@@ -24,7 +24,10 @@
   <worldbody>
     <light pos="0 -3 4" dir="0 0.6 -0.8" diffuse="0.5 0.5 0.5"/>
     <geom name="floor" type="plane" pos="0 0 -0.3" size="50 50 0.1" material="grid"/>
-    <geom name="rail" type="capsule" fromto="-50 0 -0.06 50 0 -0.06" size="0.015" rgba="0.6 0.6 0.6 1"/>
+    <!-- rail of half-length 2.4 m (the env ends the episode at its ends) -->
+    <geom name="rail" type="capsule" fromto="-2.4 0 -0.06 2.4 0 -0.06" size="0.015" rgba="0.6 0.6 0.6 1"/>
+    <geom name="rail_end_left" type="box" pos="-2.4 0 -0.06" size="0.02 0.08 0.08" rgba="0.8 0.2 0.2 1"/>
+    <geom name="rail_end_right" type="box" pos="2.4 0 -0.06" size="0.02 0.08 0.08" rgba="0.8 0.2 0.2 1"/>
     <body name="cart" pos="0 0 0">
       <camera name="frame" mode="trackcom" pos="0 -3.2 0.45" xyaxes="1 0 0 0 0 1"/>
       <joint name="slider" type="slide" axis="1 0 0"/>

@@ -27,6 +27,13 @@ the ``u`` term would flip.
 
 The MuJoCo model has the cart's slider, which the seed eliminates; the cart position and
 velocity are appended after the seed's states (``extra_labels``).
+
+Rail.  The seed states no rail (its model has no cart coordinate).  The cart runs on a rail of
+half-length ``RAIL_HALF_LENGTH`` = 2.4 m, the track of the classic cart-pole benchmark (Barto,
+Sutton and Anderson 1983; gymnasium's CartPole): the env ends the episode when the cart passes
+an end (``rail=`` of :class:`envs.core.TSFuzzyEnv`; ``rail=False`` lets it run freely, as the
+seed's model does).  The MJCF draws the rail and its end stops at that length (visual only:
+the model has no contacts).
 """
 
 from __future__ import annotations
@@ -108,6 +115,10 @@ def cart_acceleration(x: np.ndarray, u: float, p: CartPoleParams = CartPoleParam
     return a * (p.eta * u + p.m * p.l * math.sin(x1) * x2 * x2 - p.m * p.l * math.cos(x1) * th_dd)
 
 
+#: half-length of the rail, m (module docstring)
+RAIL_HALF_LENGTH = 2.4
+
+
 def mjcf(p: CartPoleParams = CartPoleParams()) -> str:
     """MJCF of the cart-pole generated from ``p`` (the single source of truth)."""
     L = 2.0 * p.l
@@ -121,7 +132,10 @@ def mjcf(p: CartPoleParams = CartPoleParams()) -> str:
   <worldbody>
     <light pos="0 -3 4" dir="0 0.6 -0.8" diffuse="0.5 0.5 0.5"/>
     <geom name="floor" type="plane" pos="0 0 -0.3" size="50 50 0.1" material="grid"/>
-    <geom name="rail" type="capsule" fromto="-50 0 -0.06 50 0 -0.06" size="0.015" rgba="0.6 0.6 0.6 1"/>
+    <!-- rail of half-length {fmt(RAIL_HALF_LENGTH)} m (the env ends the episode at its ends) -->
+    <geom name="rail" type="capsule" fromto="{fmt(-RAIL_HALF_LENGTH)} 0 -0.06 {fmt(RAIL_HALF_LENGTH)} 0 -0.06" size="0.015" rgba="0.6 0.6 0.6 1"/>
+    <geom name="rail_end_left" type="box" pos="{fmt(-RAIL_HALF_LENGTH)} 0 -0.06" size="0.02 0.08 0.08" rgba="0.8 0.2 0.2 1"/>
+    <geom name="rail_end_right" type="box" pos="{fmt(RAIL_HALF_LENGTH)} 0 -0.06" size="0.02 0.08 0.08" rgba="0.8 0.2 0.2 1"/>
     <body name="cart" pos="0 0 0">
       <camera name="frame" mode="trackcom" pos="0 -3.2 0.45" xyaxes="1 0 0 0 0 1"/>
       <joint name="slider" type="slide" axis="1 0 0"/>
@@ -168,6 +182,9 @@ class CartPole(MujocoPlant):
     # a disturbance on x2' (eq. 4.81) is realized as a torque on the pole's hinge
     disturbance_dofs = (1,)
     ghost_bodies = ("ghost_pole",)
+    # the cart position (full state [x1, x2, s, s']) runs on a rail of this half-length, m
+    rail_state = 2
+    rail_half_length = RAIL_HALF_LENGTH
 
     def _validate(self, p: CartPoleParams) -> None:
         super()._validate(p)
