@@ -34,9 +34,12 @@ from .certificate import check_certificate, no_certificate
 __all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "check_compatible", "mass_issue"]
 
 
-def _layout(env) -> tuple[list[int], list[int] | None]:
+def _layout(env, n_model: int | None = None) -> tuple[list[int], list[int] | None]:
+    """(observation indices of the policy's state, of x_r or None).  ``n_model``: the design
+    model's state count -- the seed states, or the seed states and the extras (a model with the
+    cart-pole's cart, observation [x, extras, x_r])."""
     u = env.unwrapped
-    xi = list(range(u.n_x))
+    xi = list(range(u.n_x if n_model is None else n_model))
     sl = u.obs_slices["x_r"]
     ri = list(range(sl.start, sl.stop)) if u.reference is not None else None
     return xi, ri
@@ -67,9 +70,15 @@ def check_compatible(design, env, label: str = "design") -> None:
     plant = (m.meta or {}).get("plant")
     what = (f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
             f"{env_name} is plant {u.plant.name!r} with {u.n_x} states and {u.n_u} inputs")
-    if m.n_states != u.n_x or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
+    full = _full_state_model(design, env)
+    if (m.n_states != u.n_x and not full) or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
         raise ValueError(what)
+    if full and design.law != "regulation":
+        raise ValueError(f"{label}: model {m.name!r} has the plant's extra states too ({m.n_states} = {u.n_x} + "
+                         f"{u.n_extra}); only regulation laws are run on such models (the reference has {u.n_x} states)")
     units = getattr(u.plant, "state_units", None)
+    if full:
+        units = tuple(units or ()) + tuple(getattr(u.plant, "extra_units", ()) or ())
     if units and m.state_names and len(m.state_names) == len(units):
         for i, (nm, eu) in enumerate(zip(m.state_names, units)):
             mu = _unit(nm)
@@ -77,17 +86,25 @@ def check_compatible(design, env, label: str = "design") -> None:
             if mu is not None and eu and mu not in ("-", "") and eu != "-" and mu != eu:
                 raise ValueError(f"{what}; state {i + 1} is {nm!r} in the model but in {eu} on the plant")
     top = m.rule_base.max_state_index
-    if top >= u.n_x:
+    if top >= (m.n_states if full else u.n_x):
         raise ValueError(f"{label}: the rule base of model {m.name!r} reads state {top} (0-based), "
                          f"but {env_name}'s observation has {u.n_x} plant states")
     r = m.rule_base.n_rules
+    n = m.n_states if full else u.n_x
     for k in ("K", "K1", "K2"):
         if k not in design.gains:
             continue
         K = np.asarray(design.gains[k])
-        if K.shape != (r, u.n_u, u.n_x):
-            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {u.n_x}) "
+        if K.shape != (r, u.n_u, n):
+            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {n}) "
                              f"(rules, inputs, states)")
+
+
+def _full_state_model(design, env) -> bool:
+    """The design's model has the plant's seed states and its extras (e.g. the cart-pole's cart
+    position and velocity), in the observation's order."""
+    u = env.unwrapped
+    return u.n_extra > 0 and design.model.n_states == u.n_x + u.n_extra
 
 
 def _mass_fields(plant, body: str, nominal: Mapping[str, float]) -> set[str]:
@@ -180,7 +197,7 @@ class DesignSource:
 
     def defaults(self, n_x: int) -> dict[str, Any]:
         x0 = self.design.params.get("x0")
-        if x0 is not None and np.asarray(x0).size == n_x:
+        if x0 is not None and np.asarray(x0).size in (n_x, self.design.model.n_states):
             return {"x0": [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]}
         return {}
 
@@ -197,7 +214,7 @@ class DesignSource:
 
         d = self.design
         check_compatible(d, env, self.label)
-        xi, ri = _layout(env)
+        xi, ri = _layout(env, d.model.n_states)
         desc: dict[str, Any] = {"label": self.label, "kind": self.kind, "theorem": d.theorem, "method": d.method,
                                 "law": d.law, "model": d.model.name, "verified": bool(d.verified), "bound": d.bound}
         if d.law == "regulation":
@@ -258,10 +275,27 @@ class DesignSource:
         if plant is not None:
             cond["coverage"] = self.coverage(plant, nominal, traj["masses"], traj["mass_names"],
                                              float(cond.get("delay", 0.0) or 0.0))
-        out = check_certificate(self.design, traj, cond)
+        out = check_certificate(self.design, _model_states(self.design, traj), cond)
         if self.margins is not None and (out.get("covered_by") or any("not covered" in r for r in out["reasons"])):
             out["margins"] = self.margins.to_dict()
         return out
+
+
+def _model_states(design, traj: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``traj`` with ``x`` (and ``x_r``, zero-padded) of the design model's states: the seed
+    states, or the seed states and the extras (``traj["x_full"]``) for a model that has them."""
+    n = design.model.n_states
+    x = np.asarray(traj["x"])
+    full = traj.get("x_full")
+    if x.shape[1] == n or full is None or np.asarray(full).shape[1] < n:
+        return traj
+    out = dict(traj)
+    out["x"] = np.asarray(full)[:, :n]
+    xr = traj.get("x_r")
+    if xr is not None:
+        xr = np.asarray(xr)
+        out["x_r"] = np.hstack([xr, np.zeros((xr.shape[0], n - xr.shape[1]))])
+    return out
 
 
 @dataclass

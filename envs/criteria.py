@@ -48,6 +48,13 @@ def criterion(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], bool]]:
                 raise ValueError("criterion 'certificate': the source has no certificate")
             return c.get("holds") is True
         return s, cert
+    if s == "certified":      # the certificate applies (the design's, or its margin certificates) and holds
+        def certified(m):
+            c = m.get("certificate") or {}
+            if c.get("kind", "none") == "none":
+                raise ValueError("criterion 'certified': the source has no certificate")
+            return c.get("applies") is True and c.get("holds") is True
+        return s, certified
     if s.startswith("error<="):
         try:
             bound = float(s[len("error<="):])
@@ -73,7 +80,7 @@ def criterion(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], bool]]:
                                  f"{c.get('kind')!r}")
             return bool(m.get("completed", True)) and e is not None and math.isfinite(e) and e <= bound
         return s, energy
-    raise ValueError(f"unknown criterion {spec!r}; criteria: converged, not_diverged, decaying, certificate, "
+    raise ValueError(f"unknown criterion {spec!r}; criteria: converged, not_diverged, decaying, certificate, certified, "
                      "error<=B, energy<=B, or a callable metrics -> bool")
 
 

@@ -20,7 +20,8 @@ protocol; ``envs`` never imports ``controllers``):
 
 Criteria (``criterion=``): ``"converged"`` (the metric of :mod:`envs.metrics`),
 ``"error<=B"`` (error after the transient at most B), ``"certificate"`` (the source's
-certificate holds), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
+certificate holds), ``"certified"`` (it applies -- the design's theorem or the margin certificates
+of its gains cover the run, :mod:`controllers.coverage` -- and holds: the verdict "certified"), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
 certificate's measured output / error energy, int z'Qz dt, is at most B -- the quantity
 :func:`controllers.margins.certified_disturbance_margin` certifies), ``"decaying"`` (the peak of
 max_i |e_i| over the last quarter of the run is below that over the second quarter: the loop is asymptotically stable however slowly, the
@@ -174,7 +175,8 @@ def _short(m: Mapping[str, Any]) -> dict:
     c = m.get("certificate") or {}
     return {"converged": m.get("converged"), "diverged": m.get("diverged"),
             "error_after_transient": m.get("error_after_transient"), "envelope_ratio": m.get("envelope_ratio"),
-            "cost_J": m.get("cost_J"), "certificate_holds": c.get("holds"), "termination": m.get("divergence_reason")}
+            "cost_J": m.get("cost_J"), "certificate_holds": c.get("holds"), "certificate_verdict": c.get("verdict"),
+            "termination": m.get("divergence_reason")}
 
 
 def _lattice(parameter: str, start: float, limit: float, resolution: float | None, physics_dt: float | None):

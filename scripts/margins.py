@@ -4,7 +4,7 @@ worst case over a perturbation box.
 
     python scripts/margins.py ENV_ID --design a.json [--design b.json] [--gain "[[...]]" --model NAME]
         [--parameter delay|mass|mass.<body>|disturbance_gain ...] [--start 0] --limit 0.04 [--resolution 1e-3]
-        [--criterion converged|decaying|not_diverged|certificate|error<=B|energy<=B]
+        [--criterion converged|decaying|not_diverged|certificate|certified|error<=B|energy<=B]
         [--theorem both|quadratic|robust] [--energy-bound B]
         [--worst-case FIELD=lo:hi ...] [--performance J_ratio|METRIC] [--mesh 3] [--levels 2]
         [--worst-method subdivision|nelder-mead|l-bfgs-b|direct|differential_evolution] [--max-evals 60]
@@ -40,9 +40,6 @@ import numpy as np
 from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
 from tsfuzzy.envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
 
-D_GRID = [(0.1, 0.1), (0.1, 0.01), (0.01, 0.01), (1.0, 0.1)]
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_env_arg(p)
@@ -60,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--resolution", type=float, action="append", default=[], help="lattice step (default: one "
                    "physics step for delays, else 1e-3 of the interval); once, or once per --parameter")
     g.add_argument("--criterion", default="converged",
-                   help="converged (default), decaying, not_diverged, certificate, error<=B, energy<=B")
+                   help="converged (default), decaying, not_diverged, certificate (holds), certified (applies and "
+                   "holds: inside the certified box), error<=B, energy<=B")
     g.add_argument("--theorem", default="both", choices=("both", "quadratic", "robust"),
                    help="certified mass margin (all bodies): quadratic stability of B_i/s, Thm 4.1 over the "
                    "norm-bounded box, or both (default); one body: always robust")
@@ -104,30 +102,34 @@ def _per_parameter(values, params, name, default):
     return list(values)
 
 
-def _certified(parameter, model, K, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None):
-    """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none applies)."""
-    from tsfuzzy.controllers.margins import certified_delay_margin, certified_disturbance_margin, certified_mass_margin
+_SHORT = {"quadratic": "quadratic (B/s)", "robust": "Thm 4.1 (norm-bounded box)"}
+
+
+def _certified(parameter, certs, start, limit, *, theorem="both", energy_bound=None, probe=None, design=None):
+    """The certified margins of ``parameter`` (a list of dicts, one per theorem; [] if none
+    applies), from ``certs`` (:class:`controllers.coverage.MarginCertificates`: the same cached
+    margins the rollouts and sweeps judge their runs against)."""
+    from tsfuzzy.controllers.margins import certified_disturbance_margin
 
     if parameter in ("delay", "delay_ms"):
         to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
-        c = certified_delay_margin(model, K, hi=max(1e-3, (limit or 0.04 / to_s) * to_s / 4), rel_tol=1e-2,
-                                   d_grid=D_GRID)
-        d = c.to_dict()
-        d["value_ms"] = None if c.value is None else c.value * 1e3
-        d["value_in_unit"] = None if c.value is None else c.value / to_s  # in the searched parameter's unit
-        d["label"] = "seed 003 eq. (18)"
-        return [d]
+        out = []
+        for unc in ((False, True) if certs.model.norm_bounded is not None else (False,)):
+            d = dict(certs.delay(unc))
+            d["value_ms"] = None if d["value"] is None else d["value"] * 1e3
+            d["value_in_unit"] = None if d["value"] is None else d["value"] / to_s  # in the searched unit
+            d["label"] = "seed 003 eq. (18)" + (" + uncertainty" if unc else "")
+            out.append(d)
+        return out
     if parameter == "mass" or parameter.startswith("mass."):
         body = "all" if parameter == "mass" else parameter.split(".", 1)[1]
         direction = "down" if limit is not None and limit < start else "up"
-        ths = ("quadratic", "robust") if theorem == "both" else (theorem,)
-        if body != "all":
-            ths = ("robust",)
+        ths = ("quadratic", "robust") if theorem == "both" or body != "all" else (theorem,)
         out = []
-        for th in ths:
-            d = certified_mass_margin(model, K, body=body, theorem=th, direction=direction, rel_tol=1e-3).to_dict()
-            d["label"] = "quadratic (B/s)" if th == "quadratic" else "Thm 4.1 (norm-bounded box)"
-            out.append(d)
+        for d in certs.mass(body, direction):
+            th = (d.get("settings") or {}).get("theorem")
+            if th in ths:
+                out.append({**d, "label": _SHORT[th]})
         return out
     if parameter == "disturbance_gain":
         if design is None or (design.bound or {}).get("kind") not in ("gamma2", "rho2"):
@@ -211,18 +213,21 @@ def main(argv=None) -> int:
         r: dict = {"source": getattr(src, "path", None) or src.kind, "margins": {}}
         probe = EnvProbe(cfg, src, transient=args.transient, converge_tol=args.converge_tol, vector=args.vector)
         design = getattr(src, "design", None)
-        cert_model, K = None, None
-        if design is not None:
-            cert_model, K = design.model, design
+        certs = None
+        if design is not None and hasattr(src, "margin_certificates"):
+            certs = src.margin_certificates()      # shared with the probes' certificates
         elif src.label.startswith("gain") and model is not None:
-            cert_model, K = model, gains[int(src.label[4:]) - 1]
+            from tsfuzzy.controllers.coverage import MarginCertificates
+            from tsfuzzy.controllers.margins import gains_of
+
+            certs = MarginCertificates(model, gains_of(model, gains[int(src.label[4:]) - 1]))
         for pi, parameter in enumerate(params if args.limit else []):
             m = margin(probe, parameter, starts[pi], limits[pi], criterion=args.criterion,
                        resolution=resols[pi], points_per_round=args.points_per_round)
             entry = {"measured": m.to_dict()}
             print(f"{src.label}: {parameter}: measured {m.message}", file=sys.stderr)
-            if cert_model is not None and not args.no_certified:
-                entry["certified"] = _certified(parameter, cert_model, K, starts[pi], limits[pi],
+            if certs is not None and not args.no_certified:
+                entry["certified"] = _certified(parameter, certs, starts[pi], limits[pi],
                                                 theorem=args.theorem, energy_bound=args.energy_bound, probe=probe,
                                                 design=design)
             r["margins"][parameter] = entry
@@ -233,6 +238,8 @@ def main(argv=None) -> int:
             r["worst_case"] = w.to_dict()
             print(f"{src.label}: worst {args.performance} = {w.worst_value:.4g} at {w.worst} "
                   f"({w.episodes} episodes, {args.worst_method})", file=sys.stderr)
+        if certs is not None and certs.to_dict():
+            r["certified_box"] = certs.to_dict()   # what the probes' certificates were judged against
         results[src.label] = r
     if rows:
         print(f"certified vs measured (criterion {args.criterion}; measured: last value that held, first that failed; "
