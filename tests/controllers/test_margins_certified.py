@@ -73,3 +73,28 @@ def test_certified_margins_that_hold_up_to_the_search_limit_say_so():
     assert r.bracket[1] is None and r.value == pytest.approx(0.2) and "search limit" in r.message
     q = certified_mass_margin(m, np.array([[0.0]]), max_scale=10.0)
     assert q.bracket[1] is None and q.value == pytest.approx(8.0) and "search limit" in q.message
+
+
+
+def test_delay_margin_over_norm_bounded_uncertainty_equals_the_vertex_lmis():
+    """q'' = q + (1 + 0.3 Delta) u(t - tau), u = -20 q - 5 q', |Delta| <= 1: one full-block term on B,
+    so the S-procedure rows of ``uncertainty=True`` are lossless (Petersen's lemma) and the LMIs
+    over the uncertainty are the nominal LMIs at the vertices B (1 +- 0.3) with common variables
+    -- which ``theta_box=(0.7, 1.3)`` builds by another path.  Both bisections must give the same
+    margin; it is below the nominal one and below the worst vertex's alone."""
+    from tsfuzzy.models.uncertainty import NormBounded
+
+    m = TSModel.linear(np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([[0.0], [1.0]]), name="dbl", meta={})
+    unc = m.with_(norm_bounded=NormBounded.from_interval_bounds(np.zeros((1, 2, 2)), np.array([[[0.0], [0.3]]])))
+    K = np.array([[-20.0, -5.0]])
+    kw = dict(hi=0.03, rel_tol=1e-3, d_grid=[(0.1, 0.1)])
+    robust = certified_delay_margin(unc, K, uncertainty=True, **kw)
+    vertices = certified_delay_margin(m, K, theta_box=(0.7, 1.3), **kw)
+    nominal = certified_delay_margin(m, K, **kw)
+    worst = certified_delay_margin(m, K, theta_box=(1.3, 1.3), **kw)
+    print(f"\nrobust {robust.value * 1e3:.2f} ms, vertices {vertices.value * 1e3:.2f} ms, worst vertex alone "
+          f"{worst.value * 1e3:.2f} ms, nominal {nominal.value * 1e3:.2f} ms")
+    assert robust.value == pytest.approx(vertices.value, rel=2e-3)
+    assert robust.value < 0.9 * worst.value and worst.value < 0.95 * nominal.value
+    with pytest.raises(ValueError, match="norm-bounded"):
+        delay_stability(m, K, 0.01, uncertainty=True)
