@@ -17,14 +17,22 @@ kind           bound (recomputed for this run)                  measured
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
 ``stable``     convergence tolerance (ratio)                     late max_i |e_i| / max_i |e_i(0)|
+``decaying``   1 (margin certificates: asymptotic stability)     peak max_i |e_i| last quarter /
+                                                                 second quarter, held if < 1
 =============  ===============================================  ============================
 
-``holds`` compares measured with bound (None if nothing could be measured).  ``applies`` says
-whether the run met the theorem's hypotheses; ``reasons`` lists those it broke (input delay
-beyond what the theorem covers, actuator saturation, measurement noise, a disturbance the
-theorem has none of, masses outside the model, the state leaving the model's domain, a
-zero-order hold longer than the physics step (the theorems are continuous-time), a
-reference model other than the design's, a nonzero initial state for the H-infinity bounds).
+``holds`` compares measured with bound (None if nothing could be measured; ``sense`` says which
+way: "<=" unless the check states ">=", the decay rate).  ``applies`` says whether the run met the
+theorem's hypotheses; ``reasons`` lists those it broke (input delay beyond what the theorem
+covers, actuator saturation, measurement noise, a disturbance the theorem has none of, masses
+outside the model, the state or the input leaving the model's domain, the end of a cart's rail,
+a zero-order hold longer than the physics step (the theorems are continuous-time), a reference
+model other than the design's, a nonzero initial state for the H-infinity bounds).  Delay and
+masses are judged by ``conditions["coverage"]`` when the caller gives it
+(:mod:`controllers.coverage`: the design's theorem, else the certified margins of its gains): a
+run the margin certificates cover is checked for what they prove, asymptotic stability (kind
+``decaying``: the error's envelope over the last quarter below that over the second; ``covered_by`` naming them, the design's own comparison under ``design_check``).
+``verdict``: "certified" (applies and holds), "FAILED", "not covered", "n/a".
 A certificate that holds although it does not apply is reported as such: that is the
 physics-in-the-loop answer to "how conservative is the theorem".  H-infinity bounds from
 x(0) = 0 hold for every finite horizon (V(T) >= 0), so a finite run is a valid check.
@@ -96,6 +104,22 @@ def _domain_exit(model: TSModel, t: np.ndarray, x: np.ndarray) -> str:
     k, i = np.argwhere(bad)[0]
     return (f"state left the model's domain (x{i + 1} = {x[k, i]:.4g} outside [{lo[i]:.4g}, {hi[i]:.4g}] "
             f"at t = {t[k]:.4g} s)")
+
+
+def _input_exit(model: TSModel, t: np.ndarray, u: np.ndarray) -> str:
+    """"" while the applied input stays in the model's input domain (an identified model holds
+    only over the inputs it was identified on), else where it left it."""
+    dom = model.domain
+    if dom is None or getattr(dom, "input", None) is None or len(t) < 2:
+        return ""
+    lo, hi = np.array(dom.input, dtype=float).T
+    uu = u[1:]
+    bad = ~((uu >= lo) & (uu <= hi))
+    if not bad.any():
+        return ""
+    k, j = np.argwhere(bad)[0]
+    return (f"input left the model's domain (u{j + 1} = {uu[k, j]:.4g} outside [{lo[j]:.4g}, {hi[j]:.4g}] "
+            f"at t = {t[k + 1]:.4g} s)")
 
 
 def _energy_r(t, r, Dr) -> tuple[float, float]:
@@ -204,6 +228,9 @@ def hypotheses(design, run: _Run) -> list[str]:
     exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
     if exit_msg:
         reasons.append(exit_msg)
+    in_msg = _input_exit(design.model, run.t, run.u) if run.finite else ""
+    if in_msg:
+        reasons.append(in_msg)
     term = str(cond.get("termination", "") or "")
     if term.startswith("rail"):      # the cart's rail (envs.core): its end is outside every theorem here
         reasons.append(f"the episode ended at the end of the cart's rail ({term[6:]}): the theorem has no rail")
@@ -315,10 +342,32 @@ def _check_stable(design, run: _Run) -> dict[str, Any]:
     return out
 
 
+def _check_decaying(design, run: _Run) -> dict[str, Any]:
+    """Asymptotic stability, however slow, over a finite run (the claim of the margin
+    certificates, :mod:`controllers.coverage`): the peak of max_i |e_i| over the last quarter of
+    the run below the peak over the second quarter (envelope ratio < 1; a run already at the
+    noise floor, second-quarter peak <= 1e-9 of the initial error, holds), and no early end."""
+    t = run.t
+    out: dict[str, Any] = {"bound": 1.0, "sense": "<"}
+    if not run.finite:
+        return {**out, "measured": math.inf, "holds": False}
+    a = np.abs(run.e).max(axis=1)
+    T0, T1 = t[0], t[-1]
+    q2 = a[(t >= T0 + 0.25 * (T1 - T0)) & (t < T0 + 0.5 * (T1 - T0))]
+    q4 = a[t >= T0 + 0.75 * (T1 - T0)]
+    if len(t) < 4 or q2.size == 0 or q4.size == 0:
+        return out
+    p2, p4 = float(q2.max()), float(q4.max())
+    floor = p2 <= 1e-9 * max(float(a[0]), 1e-300)
+    out["measured"] = 0.0 if floor else (p4 / p2 if p2 > 0 else math.inf)
+    out["holds"] = bool((floor or p4 < p2) and not run.cond.get("termination"))
+    return out
+
+
 #: certificate kind -> check(design, run) -> {bound, measured, holds, details}
 CHECKS: dict[str, Callable[[Any, _Run], dict]] = {
     "J0": _check_j0, "sum_J0": _check_j0, "gamma2": _check_ratio, "rho2": _check_ratio,
-    "decay_rate": _check_decay, "stable": _check_stable,
+    "decay_rate": _check_decay, "stable": _check_stable, "decaying": _check_decaying,
 }
 CERTIFICATE_KINDS = (*CHECKS, "none")
 
@@ -372,10 +421,11 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
 
 def _margin_claim(design, run: _Run, design_out: dict[str, Any]) -> dict[str, Any]:
     """A run the design's theorem does not cover but margin certificates of its gains do
-    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as the ``stable``
-    kind; the design's own comparison is kept under ``design_check`` for information."""
+    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as the ``decaying``
+    kind (the error's envelope shrinks over the run); the design's own comparison is kept under
+    ``design_check`` for information."""
     keep = {k: design_out.get(k) for k in ("kind", "bound", "measured", "holds")}
-    out = {"kind": "stable", "bound": None, "measured": None, "holds": None, **_check_stable(design, run)}
+    out = {"kind": "decaying", "bound": None, "measured": None, "holds": None, **_check_decaying(design, run)}
     out.update(design_check=keep, covered_by=list(run.covered),
                claim="asymptotic stability (margin certificates of the design's gains)")
     return out

@@ -20,7 +20,8 @@ covered, for its input delay and its masses, by
     or Thm 4.1 over the box, the wider), or one body's mass (Thm 4.1);
 
   such a run is *certified* for what those certificates prove, asymptotic stability (not the
-  design's bound): the check is the ``stable`` kind's (:mod:`controllers.certificate`).
+  design's bound): the check is the ``decaying`` kind's (:mod:`controllers.certificate`: the
+  error's envelope over the last quarter of the run below that over the second quarter).
 
 Outside every box the run is *not covered*, and the reason names the numbers ("not covered:
 delay 0.1 s exceeds the certified 0.0914 s (...)").  A delay together with masses outside the

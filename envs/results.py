@@ -109,7 +109,8 @@ def summarize(rows: list[dict], sources, axes, metric: str) -> dict[str, Any]:
                            metric: float(np.mean(vals)) if vals else None,
                            "reasons_not_applicable": reasons})
             lists[st].append(grid)
-        kind = mine[0]["certificate_kind"] if mine else None
+        own = [r for r in mine if not r.get("certificate_covered_by")]   # the design's own kind, not "stable"
+        kind = (own or mine)[0]["certificate_kind"] if mine else None
         n_app = sum(bool(r["certificate_applies"]) for r in mine)
         app = [bool(r["certificate_applies"]) for r in mine]
         held = [r["certificate_holds"] for r in mine]

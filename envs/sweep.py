@@ -164,7 +164,9 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
     workers = max(1, min(int(workers or os.cpu_count() or 1), n_tasks))
     _check_setup(cfg, srcs, axes, plant, base_kw, metric, heatmap_axes)
     _check_run(cfg, base_kw, axes, transient, converge_tol, workers)
+    t_margins = time.perf_counter()
     _prepare_margins(cfg, srcs, axes, plant, base_kw)
+    t_margins = time.perf_counter() - t_margins
     stage = StagingDir(out_dir)  # refuses a bad --out before any episode runs
     try:
         points = list(itertools.product(*[v for _, v in axes])) if axes else [()]
@@ -187,7 +189,8 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
             "timing": {"backend": backend, "workers": workers, "episodes": len(tasks), "episodes_s": run_s,
                        "episodes_per_s": len(tasks) / run_s if run_s > 0 else None,
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in done])) if done else None,
-                       "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done)},
+                       "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done),
+                       "margins_s": t_margins},
         }
         for src in srcs:   # the certified margins the grid was judged against (computed before the run)
             margins = getattr(src, "margins", None)

@@ -423,7 +423,7 @@ def _relation(c: Mapping[str, Any]) -> str:
     sense = c.get("sense", "<=")
     meas = "n/a" if c["measured"] is None else f"{c['measured']:.4g}"
     bound = "n/a" if c["bound"] is None else f"{c['bound']:.4g}"
-    op = sense if c["holds"] is not False else {"<=": ">", ">=": "<"}.get(sense, "vs")
+    op = sense if c["holds"] is not False else {"<=": ">", ">=": "<", "<": ">="}.get(sense, "vs")
     return f"measured {meas} {op if c['holds'] is not None else 'vs'} bound {bound}"
 
 

@@ -90,7 +90,8 @@ def main(argv=None) -> int:
                 log_color=args.log_color, task_timeout=args.task_timeout, yes=args.yes, backend=args.backend,
                 address=args.address)
     s = res["summary"]
-    print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)")
+    print(f"{s['timing']['episodes']} episodes in {res['wall_s']:.1f} s with {s['timing']['workers']} worker(s)"
+          f" (certified margins of the designs' gains: {s['timing']['margins_s']:.1f} s before them)")
     for label, d in s["designs"].items():
         c = d["counts"]
         print(f"  {label} ({d['certificate_kind']}): {d['episodes']} episodes: certified {c['certified']} "

@@ -83,7 +83,8 @@ def test_mass_cells_inside_the_certified_box_are_certified_and_hold(tmp_path, cf
     assert any(r.startswith(f"not covered: mass scale 1.5 exceeds the certified {s_up:.4g}")
                for r in cells[(1.5,)]["reasons_not_applicable"])
     rows = {r["mass"]: r for r in res["rows"]}
-    assert rows[1.2]["certificate_kind"] == "stable" and rows[1.2]["certificate_holds"] is True
+    assert rows[1.2]["certificate_kind"] == "decaying" and rows[1.2]["certificate_holds"] is True
+    assert rows[1.2]["certificate_measured"] < 1.0
     summ = json.loads((tmp_path / "m" / "summary.json").read_text())
     assert summ["designs"]["thm41"]["margins"]["mass.up"][0]["value"] == s_up
 
