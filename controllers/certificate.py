@@ -31,7 +31,8 @@ model other than the design's, a nonzero initial state for the H-infinity bounds
 masses are judged by ``conditions["coverage"]`` when the caller gives it
 (:mod:`controllers.coverage`: the design's theorem, else the certified margins of its gains): a
 run the margin certificates cover is checked for what they prove, asymptotic stability (kind
-``decaying``: the error's envelope over the last quarter below that over the second; ``covered_by`` naming them, the design's own comparison under ``design_check``).
+``decaying``: the error's envelope over the last quarter below that over the second;
+``covered_by`` naming them, the design's own comparison under ``design_check``).
 ``verdict``: "certified" (applies and holds), "FAILED", "not covered", "n/a".
 A certificate that holds although it does not apply is reported as such: that is the
 physics-in-the-loop answer to "how conservative is the theorem".  H-infinity bounds from

@@ -197,7 +197,9 @@ class DesignSource:
 
     def defaults(self, n_x: int) -> dict[str, Any]:
         x0 = self.design.params.get("x0")
-        if x0 is not None and np.asarray(x0).size in (n_x, self.design.model.n_states):
+        n_model = self.design.model.n_states   # a model with the plant's extras (cart) takes them in x0 too
+        size = None if x0 is None else np.asarray(x0).size
+        if size == n_x or (size == n_model and n_model > n_x):
             return {"x0": [float(v) for v in np.asarray(x0, dtype=float).reshape(-1)]}
         return {}
 

@@ -20,8 +20,9 @@ protocol; ``envs`` never imports ``controllers``):
 
 Criteria (``criterion=``): ``"converged"`` (the metric of :mod:`envs.metrics`),
 ``"error<=B"`` (error after the transient at most B), ``"certificate"`` (the source's
-certificate holds), ``"certified"`` (it applies -- the design's theorem or the margin certificates
-of its gains cover the run, :mod:`controllers.coverage` -- and holds: the verdict "certified"), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
+certificate holds), ``"certified"`` (it applies -- the design's theorem or the margin
+certificates of its gains cover the run, :mod:`controllers.coverage` -- and holds: the verdict
+"certified"), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
 certificate's measured output / error energy, int z'Qz dt, is at most B -- the quantity
 :func:`controllers.margins.certified_disturbance_margin` certifies), ``"decaying"`` (the peak of
 max_i |e_i| over the last quarter of the run is below that over the second quarter: the loop is asymptotically stable however slowly, the

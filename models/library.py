@@ -224,7 +224,8 @@ def tora_si_3rule() -> TSModel:
                         mass_ranges={"cart": (0.54, 0.66), "proof_mass": (0.19, 0.21)}, inflate=0.3)
 
     (cart body 0.6 kg +- 10 %, proof mass 0.2 kg +- 5 %; the rotor nominal; bands widened by
-    30 %, the most Thm 4.1 still stabilizes (50 % is infeasible at any decay rate); 8192 fresh samples covered, ``tests/models/test_cartpole4_model.py``).  Stored here as
+    30 %, the most Thm 4.1 still stabilizes (50 % is infeasible at any decay rate); 8192 fresh
+    samples covered, ``tests/models/test_cartpole4_model.py``).  Stored here as
     data (A, B to 6 decimals, half-widths rounded up to 4), eq. (2.35)-(2.40) for M_i, N_i.
     """
     th = PI / 3
@@ -242,7 +243,8 @@ def tora_si_3rule() -> TSModel:
         B.append([[0.0], [b2], [0.0], [b4]])
         dA.append([[0.0] * 4, d2, [0.0] * 4, d4])
         dB.append([[0.0], [e2], [0.0], [e4]])
-    sets = {"0": Triangular(None, 0.0, th / 2), "mid": Triangular(0.0, th / 2, th), "edge": Triangular(th / 2, th, None)}
+    sets = {"0": Triangular(None, 0.0, th / 2), "mid": Triangular(0.0, th / 2, th),
+            "edge": Triangular(th / 2, th, None)}
     rb = RuleBase((Premise("absx3", 2, sets, transform="abs", domain=(0.0, th)),))
     return TSModel(
         name="tora_si_3rule", rule_base=rb, A=np.array(A), B=np.array(B),
@@ -251,8 +253,8 @@ def tora_si_3rule() -> TSModel:
         state_names=("x1 [m]", "x2 [m/s]", "x3 [rad]", "x4 [rad/s]"), input_names=("N [N m]",),
         source="identified from the TORA MJCF (models/plants/tora.py) over cart 0.54-0.66 kg, proof mass "
                "0.19-0.21 kg (thesis Ch. 2, LP eq. 2.17); uncertainty form eq. (2.35)-(2.40)",
-        meta={"plant": "tora", "params": {"m_cart": 0.6, "m_cart_range": [0.54, 0.66], "m": 0.2, "m_range": [0.19, 0.21],
-                                           "m_rotor": 0.2, "I": 0.95, "e": 0.5, "k": 1.0},
+        meta={"plant": "tora", "params": {"m_cart": 0.6, "m_cart_range": [0.54, 0.66], "m": 0.2,
+                                           "m_range": [0.19, 0.21], "m_rotor": 0.2, "I": 0.95, "e": 0.5, "k": 1.0},
               "identification": {"mass_ranges": {"cart": [0.54, 0.66], "proof_mass": [0.19, 0.21]},
                                  "input_domain": [[-3.0, 3.0]], "samples": 4096, "inflate": 0.3}})
 

@@ -3,8 +3,8 @@
 
     python scripts/design.py MODEL METHOD [options] --out design.json
 
-MODEL is a library model (two_link_9rule, cartpole_5rule, tora_4rule, pendulum_2rule,
-lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
+MODEL is a library model (two_link_9rule, cartpole_5rule, cartpole4_5rule, tora_4rule, tora_si_3rule,
+pendulum_2rule, lee4_4rule, buck_2rule) or a model file; METHOD one of the LMI layer's theorems:
 
   stabilize            PDC stabilization, common P, required decay rate (min gain bound or min trace P)
   decay                maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi

@@ -155,3 +155,13 @@ def test_unknown_kind_is_reported_and_new_kinds_can_register_a_check():
         assert c["holds"] and c["ratio"] == 0.5 and c["applies"]
     finally:
         CHECKS.pop("toy_bound")
+
+
+def test_decaying_kind_compares_the_envelope_of_the_last_quarter_with_the_second():
+    """e = exp(-t) on [0, 2]: peaks exp(-1.5) (last quarter) over exp(-0.5) (second) = exp(-1);
+    e = exp(t) grows: exp(1), fails; the margin claim's check (controllers.coverage)."""
+    d = _design("decaying", value=float("nan"))
+    c = check_certificate(d, {"t": T, "x": np.exp(-T)[:, None], "u": 0 * ONE})
+    assert c["bound"] == 1.0 and c["measured"] == pytest.approx(math.exp(-1), rel=1e-3) and c["holds"] is True
+    c = check_certificate(d, {"t": T, "x": np.exp(T)[:, None], "u": 0 * ONE})
+    assert c["measured"] == pytest.approx(math.exp(1), rel=2e-3) and c["holds"] is False and c["verdict"] == "FAILED"

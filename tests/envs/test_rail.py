@@ -21,7 +21,8 @@ def test_the_end_of_the_rail_terminates_the_episode_with_a_reason():
     env = make_env("TSFuzzy/CartPole-v0", {"domain": False, "t_final": 5.0, "control_dt": 0.001, "init_noise": 0.0})
     tr = run_episode(env, _push, seed=0)
     s = tr["x"][:, 2]
-    assert tr["termination"].startswith("rail: cart at x = ") and "beyond the end of the rail at +-2.4 m" in tr["termination"]
+    assert tr["termination"].startswith("rail: cart at x = ")
+    assert "beyond the end of the rail at +-2.4 m" in tr["termination"]
     assert abs(s[-1]) > 2.4 and np.all(np.abs(s[:-1]) <= 2.4)
     # the cart's free motion under a constant force: s ~ F t^2 / (2 (m + M)) while the pole is near upright
     t_end = tr["t"][-1]

@@ -80,14 +80,16 @@ def test_rollout_cli_writes_metrics_trajectory_plot(tmp_path, capsys, saved, gc_
 
 def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
     """Baselines a user would pick instead of a fuzzy design, on the cart-pole from x(0) = [pi/3, 0]
-    (8 s, no domain termination), LQR with Q = 1e5 I, R = 1 on the analytic linearization at the
+    (8 s, no domain termination, no rail: the 2-state linearization has no cart, which runs off the
+    env's +-2.4 m rail), LQR with Q = 1e5 I, R = 1 on the analytic linearization at the
     origin.  Measured: the LQR regulates the pole (late |e1| = 0.145 rad) but loses the eq. 3.59
     reference, whose +-1.18 rad swing is far outside its linear region (it falls: error 60 rad);
     the zero input lets the pole fall (it then swings about the hanging position).  The robust guaranteed-cost design tracks the same reference
     within 0.071 rad (test_e2e_thesis)."""
     def run(name, *argv):
         out = tmp_path / name
-        code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--t-final", "8",
+        code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--no-rail",
+                                                        "--t-final", "8",
                                                         "--out", str(out), "--no-plot"])
         assert code == 0, err
         return json.loads((out / "metrics.json").read_text())
