@@ -410,6 +410,8 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
         out.update(check(design, run))
     if run.covered and not run.reasons:
         out = _margin_claim(design, run, out)
+    elif run.covered:                    # covered for delay / masses, but another hypothesis is broken
+        out["covered_by"] = list(run.covered)
     if out["measured"] is not None and out["bound"]:
         out["ratio"] = float(out["measured"] / out["bound"]) if math.isfinite(out["measured"]) else None
     out["applies"] = not run.reasons
