@@ -90,13 +90,13 @@ def test_control_period_sampled_data_limit(control_dt, ok, _gc):
 
 def test_mass_perturbation_is_covered_by_the_certified_mass_margin_not_by_the_nominal_theorem(_gc):
     """m2 x 1.1: the nominal Theorem 3.2 design no longer covers the plant, but the certified
-    link2 mass margin of its gains (Thm 4.1 over the box, 4.641; controllers.coverage) does, so the
+    link2 mass margin of its gains (Thm 4.1 over the box, 3.758; controllers.coverage) does, so the
     masses are no broken hypothesis; the torque limits still are.  The loop still tracks (15 s:
     measured late error 0.0094, J = 2.49e5 below the run's J0 = 4.91e7)."""
     traj, met = _gc(mass_scale={"link2": 1.1}, t_final=15.0)
     c = met["certificate"]
     assert not any("m2 = 1.1" in r for r in c["reasons"]) and any("saturation" in r for r in c["reasons"])
-    assert any(r.startswith("link2 mass scale 1.1 within the certified [1, 4.6") for r in c["covered_by"])
+    assert any(r.startswith("link2 mass scale 1.1 within the certified [1, 3.758]") for r in c["covered_by"])
     assert met["converged"] and met["error_after_transient"] < 0.015 and c["holds"]
 
 
