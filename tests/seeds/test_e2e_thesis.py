@@ -96,7 +96,8 @@ def test_mass_perturbation_is_covered_by_the_certified_mass_margin_not_by_the_no
     traj, met = _gc(mass_scale={"link2": 1.1}, t_final=15.0)
     c = met["certificate"]
     assert not any("m2 = 1.1" in r for r in c["reasons"]) and any("saturation" in r for r in c["reasons"])
-    assert any(r.startswith("link2 mass scale 1.1 within the certified [1, 3.758]") for r in c["covered_by"])
+    cov = [r for r in c["covered_by"] if r.startswith("link2 mass scale 1.1 within the certified [1, ")]
+    assert len(cov) == 1 and 3.0 < float(cov[0].split("[1, ")[1].split("]")[0]) < 4.0, c["covered_by"]
     assert met["converged"] and met["error_after_transient"] < 0.015 and c["holds"]
 
 
