@@ -64,7 +64,9 @@ class Source(Protocol):
 
     Optional (read with ``getattr``, not part of the structural check):
     ``step_requirement(integrator) -> {"max_step": s, ...} | None`` -- the largest physics step
-    (s) that resolves the source's closed loop with that integrator (module docstring).
+    (s) that resolves the source's closed loop with that integrator (module docstring);
+    ``prepare_margins(runs)`` -- compute what judging these planned runs needs (:func:`planned_run`;
+    a design's certified margins) before a sweep sends the source to its workers.
     """
 
     label: str
@@ -481,8 +483,8 @@ def plot_title(cfg: EpisodeConfig, label: str, doc: Mapping[str, Any]) -> str:
     if run["disturbance"]:
         bits.append(f"disturbance {run['disturbance']['preset'] or 'signal'}")
     rep = run_report(doc)
-    lines = [" | ".join(bits), f"{rep['tracks']}; {rep['saturation']}" + (f"; {rep['cart']}" if "cart" in rep else ""),
-             rep["certificate"]]
+    lines = [" | ".join(bits), f"{rep['tracks']}; {rep['saturation']}"] + ([rep["cart"]] if "cart" in rep else [])
+    lines.append(rep["certificate"])
     if "hypotheses" in rep:
         h = rep["hypotheses"]
         lines.append(h if len(h) <= 160 else h[:157] + "...")
