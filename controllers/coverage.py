@@ -32,6 +32,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 __all__ = ["D_GRID", "MarginCertificates", "coverage", "mass_scales"]
 
 #: (d2, d3) pairs of seed 003 eq. (18) tried by every certified delay margin (the best is kept)
@@ -72,7 +74,7 @@ class MarginCertificates:
                 d = certified_delay_margin(self.model, self.gains, hi=DELAY_FIRST_PROBE, rel_tol=DELAY_REL_TOL,
                                            d_grid=self.d_grid, solver=self.solver,
                                            uncertainty=bool(uncertainty)).to_dict()
-            except ValueError as exc:
+            except (ValueError, np.linalg.LinAlgError) as exc:   # a model these LMIs do not take
                 d = {"parameter": "delay_s", "value": None, "bracket": [None, None], "message": str(exc)}
             d["label"] = _DELAY_LABELS[bool(uncertainty)]
             self._cache[key] = d
@@ -88,7 +90,7 @@ class MarginCertificates:
                 try:
                     d = certified_mass_margin(self.model, self.gains, body=body, theorem=th, direction=direction,
                                               rel_tol=MASS_REL_TOL, solver=self.solver).to_dict()
-                except ValueError as exc:
+                except (ValueError, np.linalg.LinAlgError) as exc:   # no mass map for this plant / model
                     d = {"parameter": f"mass_scale_{direction}", "value": None, "bracket": [None, None],
                          "message": str(exc), "settings": {"body": body, "theorem": th}}
                 d["label"] = _MASS_LABELS[th]
@@ -120,8 +122,6 @@ def _brief(d: Mapping) -> dict:
 
 def mass_scales(masses, names: Sequence[str], nominal: Mapping[str, float]) -> dict[str, tuple[float, float]]:
     """{body: (min, max)} of the run's masses over ``nominal`` (arrays (N+1, bodies))."""
-    import numpy as np
-
     m = np.asarray(masses, dtype=float).reshape(-1, len(names)) if len(names) else np.zeros((0, 0))
     if m.size == 0:
         return {}

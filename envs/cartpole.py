@@ -42,8 +42,10 @@ class CartPoleEnv(MujocoPlantEnv):
     ``"thesis_3.5.2"``, ``"thesis_4.5.2"``.
 
     ## Episode End
-    Outside the operating domain x1 in [-pi/3, pi/3], x2 in [-4, 4] (Sec. 2.5.1) or on
-    MuJoCo instability; truncation at ``t_final`` (20 s by default).
+    Outside the operating domain x1 in [-pi/3, pi/3], x2 in [-4, 4] (Sec. 2.5.1), at the end of
+    the cart's rail (|cart position| > 2.4 m: "rail: cart at x = ... m beyond ..."; ``rail=`` sets
+    the half-length, ``rail=False`` removes it, as the thesis scenarios do) or on MuJoCo
+    instability; truncation at ``t_final`` (20 s by default).
 
     ## Rewards
     ``-(e' Q e dt + sum_j u_j' R u_j h)`` per control period ``dt`` (:mod:`envs.core`): the
@@ -63,6 +65,7 @@ class CartPoleEnv(MujocoPlantEnv):
     | ``perturbation``, ``delay``, ``disturbance``, ``noise``, ``reference`` | none | specs (:mod:`envs.specs`) |
     | ``Q``, ``R`` | I, I | reward weights (scalar, diagonal or matrix) |
     | ``domain`` | the plant's | ``(n_x, 2)`` bounds of the seed states, or False (no domain) |
+    | ``rail`` | 2.4 | half-length of the cart's rail, m, or False (no rail) |
     | ``x0``, ``init_noise`` | 0, 0.01 | starting state (above) |
     | ``width``, ``height``, ``render_quality`` | 480, 480, ``"full"`` | ``render_mode="rgb_array"`` frames |
     """
