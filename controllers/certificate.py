@@ -16,9 +16,13 @@ kind           bound (recomputed for this run)                  measured
 ``rho2``       rho^2 (Thm 4.6, eq. 4.50)                         int e'Qe / int (w'w + r'r)
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
-``stable``     convergence tolerance (ratio)                     late max_i |e_i| / max_i |e_i(0)|
-``decaying``   1 (margin certificates: asymptotic stability)     peak max_i |e_i| last quarter /
-                                                                 second quarter, held if < 1
+``stable``     convergence tolerance (ratio); 1 with             late max_i |e_i| / max_i |e_i(0)|;
+               ``measure = "decaying"`` (sampled-data; the       last / second quarter's envelope
+               margin certificates' claim)
+``funnel``     v(t) = e^(-lam t) V(e(0)) + 1 - e^(-lam t)        max_t V(e(t)) / v(t), V = e'Pe;
+               (two-DOF law under saturation,                    held if <= 1; the measured
+               ``lmi.saturated_tracking``)                       mismatch, feed-forward and the
+                                                                 initial region are hypotheses
 =============  ===============================================  ============================
 
 ``holds`` compares measured with bound (None if nothing could be measured; ``sense`` says which
@@ -31,8 +35,8 @@ model other than the design's, a nonzero initial state for the H-infinity bounds
 masses are judged by ``conditions["coverage"]`` when the caller gives it
 (:mod:`controllers.coverage`: the design's theorem, else the certified margins of its gains): a
 run the margin certificates cover is checked for what they prove, asymptotic stability (kind
-``decaying``: the error's envelope over the last quarter below that over the second;
-``covered_by`` naming them, the design's own comparison under ``design_check``).
+``stable`` with ``measure`` "decaying": the error's envelope over the last quarter below that over
+the second; ``covered_by`` naming them, the design's own comparison under ``design_check``).
 ``verdict``: "certified" (applies and holds), "FAILED", "not covered", "n/a".
 A certificate that holds although it does not apply is reported as such: that is the
 physics-in-the-loop answer to "how conservative is the theorem".  H-infinity bounds from
@@ -57,6 +61,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
+
+from .funnel import check_funnel
 
 __all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate",
            "verdict"]
@@ -175,50 +181,59 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     u = np.asarray(traj["u"], dtype=float).reshape(N1, -1)
     w = traj.get("w")
     w = np.zeros((N1, 0)) if w is None else np.asarray(w, dtype=float).reshape(N1, -1)
+    x_eq = getattr(model, "x_eq", None)
+    if x_eq is not None and traj.get("A_r") is None and dict(design.bound or {}).get("kind") != "funnel":
+        # regulation of a model in deviations from its operating point (TSModel.x_eq, u_eq, e.g.
+        # identified about an equilibrium): the theorem's x and u are x - x_eq, u - u_eq (the funnel
+        # check shifts its own tracking coordinates)
+        x, u = x - x_eq, u - model.u_eq
     finite = bool(np.all(np.isfinite(x))) and bool(np.all(np.isfinite(u)))
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 
 
-def _delay_and_masses(design, run: _Run) -> dict[str, list[str]]:
+def _delay_and_masses(design, run: _Run, sampled: bool = False) -> dict[str, list[str]]:
     """The delay and mass hypotheses, ``{"delay": [...], "masses": [...]}``: ``cond["coverage"]``
     (the design's theorem and its margin certificates, :func:`controllers.coverage.coverage`; sets
     ``run.covered``), else the design's theorem alone (a delay beyond its tau_bar, or any delay
-    without one; ``cond["mass_issue"]``)."""
+    without one; ``cond["mass_issue"]``).  ``sampled``: a held loop whose delay the sampled-data
+    check judges (:func:`_hold_hypothesis`): no delay entries here."""
     cond = run.cond
     cover = cond.get("coverage")
     if cover is None:
         from .coverage import coverage
 
-        cover = coverage(design, None, delay=float(cond.get("delay", 0.0) or 0.0), scales={},
+        cover = coverage(design, None, delay=0.0 if sampled else float(cond.get("delay", 0.0) or 0.0), scales={},
                          model_issue=str(cond.get("mass_issue") or ""))
+    elif sampled:
+        cover = {"delay": [], "masses": list(cover.get("masses") or []),
+                 "covered": [c for c in cover.get("covered") or [] if not c.startswith("delay")]}
     run.covered = list(cover.get("covered") or [])
     return cover
+
+
+#: what a funnel certificate (two-DOF law under saturation) absorbs into its measured mismatch
+#: delta instead of assuming it away: delay, zero-order hold, saturation, noise, disturbances, masses
+_ABSORBED_BY_MISMATCH = ("funnel",)
 
 
 def hypotheses(design, run: _Run) -> list[str]:
     """The theorem's hypotheses this run broke (empty: the certificate applies)."""
     cond, b, params = run.cond, dict(design.bound or {}), design.params or {}
     kind = b.get("kind", "none")
-    dm = _delay_and_masses(design, run)
+    if kind in _ABSORBED_BY_MISMATCH:
+        return _funnel_hypotheses(design, run)
+    delay = float(cond.get("delay", 0.0) or 0.0)
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    # a held loop's stability is certified with the run's delay (controllers.sampled, below)
+    sampled = kind == "stable" and hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9)
+    dm = _delay_and_masses(design, run, sampled)
     reasons: list[str] = list(dm["delay"])
     sat = int(cond.get("saturated_steps", 0) or 0)
     if sat:
         reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', len(run.t) - 1))} control steps: "
                        "the theorem assumes none")
-    hold, step = cond.get("control_dt"), cond.get("physics_dt")
-    if hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9):
-        reasons.append(f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
-                       "step): the theorem is continuous-time")
-    if step is not None:   # the step must resolve the fastest closed-loop mode (controllers.stepsize)
-        from .stepsize import design_step_requirement
-        try:
-            req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
-        except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
-            req = None
-        if req is not None and float(step) > req["max_step"]:
-            reasons.append(f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
-                           f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "
-                           f"{req['bound']}); a step of at most {req['max_step'] * 1e3:.3g} ms is needed")
+    reasons += _hold_hypothesis(design, cond, kind, delay)
+    reasons += _step_hypothesis(design, cond)
     if cond.get("noise"):
         reasons.append("measurement noise: the theorem assumes exact state feedback")
     w = run.w
@@ -226,6 +241,63 @@ def hypotheses(design, run: _Run) -> list[str]:
     if has_w and kind in ("J0", "sum_J0", "decay_rate", "stable"):
         reasons.append("disturbance: the theorem has none")
     reasons.extend(dm["masses"])
+    reasons += _common_hypotheses(design, run)
+    return reasons
+
+
+def _hold_hypothesis(design, cond: Mapping, kind: str, delay: float) -> list[str]:
+    """A zero-order hold longer than the physics step: the sampled-data check of
+    :mod:`controllers.sampled` (stability of the held loop, all ordered rule pairs, with the run's
+    delay).  A period beyond the certified one is a broken hypothesis; within it the loop is
+    certified stable, which covers kind "stable" -- the bounds of the other kinds are
+    continuous-time and the hold still breaks them (the message gives the certified period)."""
+    hold, step = cond.get("control_dt"), cond.get("physics_dt")
+    if hold is None or step is None or float(hold) <= float(step) * (1 + 1e-9):
+        return []
+    from .sampled import certified_period, control_period_hypothesis
+
+    try:
+        why = control_period_hypothesis(design, float(hold), float(delay), physics_dt=float(step))
+        cp = None if why is not None or kind == "stable" else certified_period(design, float(delay))["max_period"]
+    except (AttributeError, KeyError, TypeError):      # not a design the sampled-data check can read
+        return [f"zero-order hold of {float(hold) * 1e3:g} ms (longer than the {float(step) * 1e3:g} ms physics "
+                "step): the theorem is continuous-time"]
+    if why is not None:
+        return [why]
+    if kind == "stable":
+        return []
+    return [f"zero-order hold of {float(hold) * 1e3:g} ms: the {kind} bound is continuous-time (the held loop is "
+            f"certified stable up to {cp * 1e3:.4g} ms, controllers.sampled)"]
+
+
+def _step_hypothesis(design, cond: Mapping) -> list[str]:
+    """The physics step must resolve the fastest closed-loop mode (controllers.stepsize)."""
+    step = cond.get("physics_dt")
+    if step is None:
+        return []
+    from .stepsize import design_step_requirement
+    try:
+        req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
+    except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
+        req = None
+    if req is not None and float(step) > req["max_step"]:
+        return [f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
+                f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "
+                f"{req['bound']}); a step of at most {req['max_step'] * 1e3:.3g} ms is needed"]
+    return []
+
+
+def _funnel_hypotheses(design, run: _Run) -> list[str]:
+    """A funnel certificate's hypotheses that are not measured by its check: the physics step,
+    the domain and the reference model (delay, hold, saturation, noise, disturbances and masses
+    are in the measured mismatch, which ``_check_funnel`` compares with the certified bound)."""
+    return _step_hypothesis(design, run.cond) + _common_hypotheses(design, run)
+
+
+def _common_hypotheses(design, run: _Run) -> list[str]:
+    """The state and input domain, the end of a cart's rail and the reference model: hypotheses
+    of every kind."""
+    reasons, params, cond = [], design.params or {}, run.cond
     exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
     if exit_msg:
         reasons.append(exit_msg)
@@ -258,6 +330,19 @@ def _check_j0(design, run: _Run) -> dict[str, Any]:
         quad0 = float(run.xb0 @ P @ run.xb0)
         out["bound"] = quad0 + a2 * r_en
         out.update(x0_P_x0=quad0, a2=a2, r_energy=r_en, horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+    elif design.law == "two_dof":     # guaranteed cost on the error system (lmi.feedforward): v = u - u_ff
+        from .funnel import reference_rate, two_dof_inputs
+
+        e0 = run.e[0]
+        out["bound"] = float(e0 @ P @ e0)
+        out.update(e0_P_e0=out["bound"], horizon=float(t[-1] - t[0]), design_bound=b.get("value"))
+        if run.finite:
+            _, uff, _ = two_dof_inputs(design, x, run.xr, reference_rate(run, n))
+            v = u.copy()
+            v[1:] -= uff[:-1]            # u[k] is held on (t[k-1], t[k]]: its feed-forward is that of t[k-1]
+            out["measured"] = _quad(t, run.e, Q) + _hold(t, v, R)
+            out["holds"] = bool(out["measured"] <= out["bound"] * (1 + _REL))
+        return out
     else:
         if design.law != "regulation":
             raise ValueError(f"design has P of shape {P.shape}, expected ({2 * n}, {2 * n})")
@@ -277,7 +362,10 @@ def _check_ratio(design, run: _Run) -> dict[str, Any]:
     model, params, t = design.model, design.params or {}, run.t
     n = model.n_states
     out: dict[str, Any] = {"bound": float(design.bound["value"])}
-    if float(np.abs(run.xb0).max()) > 1e-9:
+    if design.law == "two_dof":          # the error system of the feed-forward law: e(0) = 0 is what counts
+        if float(np.abs(run.e[0]).max()) > 1e-9:
+            run.reasons.append("nonzero initial error: the bound is for e(0) = 0")
+    elif float(np.abs(run.xb0).max()) > 1e-9:
         run.reasons.append("nonzero initial state: the bound is for x(0) = 0 (and x_r(0) = 0)")
     rr, _ = _energy_r(t, run.r, run.Dr)
     ww = _quad(t, run.w) if run.w.size else 0.0
@@ -326,8 +414,34 @@ def _check_decay(design, run: _Run) -> dict[str, Any]:
     return out
 
 
+def _check_decaying(design, run: _Run) -> dict[str, Any]:
+    """Stability at an unknown rate (the sampled-data certificate, ``bound["measure"] = "decaying"``):
+    the envelope max_i |e_i| over the last quarter of the run below that over the second quarter
+    (measured = their ratio, held if < 1: asymptotic stability however slow)."""
+    t = run.t
+    out: dict[str, Any] = {"bound": 1.0}
+    if not run.finite:
+        out.update(measured=math.inf, holds=False)
+        return out
+    a = np.abs(run.e).max(axis=1)
+    T0, T1 = t[0], t[-1]
+    q2 = a[(t >= T0 + 0.25 * (T1 - T0)) & (t < T0 + 0.5 * (T1 - T0))]
+    q4 = a[t >= T0 + 0.75 * (T1 - T0)]
+    if q2.size and q4.size:
+        p2, p4 = float(q2.max()), float(q4.max())
+        ratio = (0.0 if p4 == 0.0 else math.inf) if p2 == 0.0 else p4 / p2
+        if p2 <= 1e-9 * max(float(a[0]), 1e-300):      # already at the noise floor: converged
+            ratio = 0.0
+        out.update(measured=ratio, holds=bool(ratio < 1.0 and not run.cond.get("termination")))
+    out["sense"] = "<"
+    return out
+
+
 def _check_stable(design, run: _Run) -> dict[str, Any]:
-    """Stability only: the late error relative to the initial one against the convergence tolerance."""
+    """Stability only: the late error relative to the initial one against the convergence
+    tolerance (``bound["measure"] == "decaying"``: :func:`_check_decaying`)."""
+    if dict(design.bound or {}).get("measure") == "decaying":
+        return _check_decaying(design, run)
     t = run.t
     tol = float(run.cond.get("converge_tol", 0.1))
     out: dict[str, Any] = {"bound": tol}
@@ -343,32 +457,10 @@ def _check_stable(design, run: _Run) -> dict[str, Any]:
     return out
 
 
-def _check_decaying(design, run: _Run) -> dict[str, Any]:
-    """Asymptotic stability, however slow, over a finite run (the claim of the margin
-    certificates, :mod:`controllers.coverage`): the peak of max_i |e_i| over the last quarter of
-    the run below the peak over the second quarter (envelope ratio < 1; a run already at the
-    noise floor, second-quarter peak <= 1e-9 of the initial error, holds), and no early end."""
-    t = run.t
-    out: dict[str, Any] = {"bound": 1.0, "sense": "<"}
-    if not run.finite:
-        return {**out, "measured": math.inf, "holds": False}
-    a = np.abs(run.e).max(axis=1)
-    T0, T1 = t[0], t[-1]
-    q2 = a[(t >= T0 + 0.25 * (T1 - T0)) & (t < T0 + 0.5 * (T1 - T0))]
-    q4 = a[t >= T0 + 0.75 * (T1 - T0)]
-    if len(t) < 4 or q2.size == 0 or q4.size == 0:
-        return out
-    p2, p4 = float(q2.max()), float(q4.max())
-    floor = p2 <= 1e-9 * max(float(a[0]), 1e-300)
-    out["measured"] = 0.0 if floor else (p4 / p2 if p2 > 0 else math.inf)
-    out["holds"] = bool((floor or p4 < p2) and not run.cond.get("termination"))
-    return out
-
-
 #: certificate kind -> check(design, run) -> {bound, measured, holds, details}
 CHECKS: dict[str, Callable[[Any, _Run], dict]] = {
     "J0": _check_j0, "sum_J0": _check_j0, "gamma2": _check_ratio, "rho2": _check_ratio,
-    "decay_rate": _check_decay, "stable": _check_stable, "decaying": _check_decaying,
+    "decay_rate": _check_decay, "stable": _check_stable, "funnel": check_funnel,
 }
 CERTIFICATE_KINDS = (*CHECKS, "none")
 
@@ -424,11 +516,12 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
 
 def _margin_claim(design, run: _Run, design_out: dict[str, Any]) -> dict[str, Any]:
     """A run the design's theorem does not cover but margin certificates of its gains do
-    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as the ``decaying``
-    kind (the error's envelope shrinks over the run); the design's own comparison is kept under
+    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as kind ``stable``
+    with the ``decaying`` measure (the error's envelope shrinks over the run); the design's own comparison is kept under
     ``design_check`` for information."""
     keep = {k: design_out.get(k) for k in ("kind", "bound", "measured", "holds")}
-    out = {"kind": "decaying", "bound": None, "measured": None, "holds": None, **_check_decaying(design, run)}
+    out = {"kind": "stable", "measure": "decaying", "bound": None, "measured": None, "holds": None,
+           **_check_decaying(design, run)}
     out.update(design_check=keep, covered_by=list(run.covered),
                claim="asymptotic stability (margin certificates of the design's gains)")
     return out
