@@ -17,19 +17,27 @@ kind           bound (recomputed for this run)                  measured
 ``decay_rate`` alpha                                             min_t -ln(V(t)/V(0)) / (2t),
                                                                  V = x'Px; held if >= alpha
 ``stable``     convergence tolerance (ratio); 1 with             late max_i |e_i| / max_i |e_i(0)|;
-               ``measure = "decaying"`` (sampled-data)           last / second quarter's envelope
+               ``measure = "decaying"`` (sampled-data; the       last / second quarter's envelope
+               margin certificates' claim)
 ``funnel``     v(t) = e^(-lam t) V(e(0)) + 1 - e^(-lam t)        max_t V(e(t)) / v(t), V = e'Pe;
                (two-DOF law under saturation,                    held if <= 1; the measured
                ``lmi.saturated_tracking``)                       mismatch, feed-forward and the
                                                                  initial region are hypotheses
 =============  ===============================================  ============================
 
-``holds`` compares measured with bound (None if nothing could be measured).  ``applies`` says
-whether the run met the theorem's hypotheses; ``reasons`` lists those it broke (input delay
-beyond what the theorem covers, actuator saturation, measurement noise, a disturbance the
-theorem has none of, masses outside the model, the state leaving the model's domain, a
-zero-order hold longer than the physics step (the theorems are continuous-time), a
-reference model other than the design's, a nonzero initial state for the H-infinity bounds).
+``holds`` compares measured with bound (None if nothing could be measured; ``sense`` says which
+way: "<=" unless the check states ">=", the decay rate).  ``applies`` says whether the run met the
+theorem's hypotheses; ``reasons`` lists those it broke (input delay beyond what the theorem
+covers, actuator saturation, measurement noise, a disturbance the theorem has none of, masses
+outside the model, the state or the input leaving the model's domain, the end of a cart's rail,
+a zero-order hold longer than the physics step (the theorems are continuous-time), a reference
+model other than the design's, a nonzero initial state for the H-infinity bounds).  Delay and
+masses are judged by ``conditions["coverage"]`` when the caller gives it
+(:mod:`controllers.coverage`: the design's theorem, else the certified margins of its gains): a
+run the margin certificates cover is checked for what they prove, asymptotic stability (kind
+``stable`` with ``measure`` "decaying": the error's envelope over the last quarter below that over
+the second; ``covered_by`` naming them, the design's own comparison under ``design_check``).
+``verdict``: "certified" (applies and holds), "FAILED", "not covered", "n/a".
 A certificate that holds although it does not apply is reported as such: that is the
 physics-in-the-loop answer to "how conservative is the theorem".  H-infinity bounds from
 x(0) = 0 hold for every finite horizon (V(T) >= 0), so a finite run is a valid check.
@@ -56,7 +64,8 @@ from tsfuzzy.models.ts_model import TSModel
 
 from .funnel import check_funnel
 
-__all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate"]
+__all__ = ["check_certificate", "CERTIFICATE_KINDS", "CHECKS", "register_check", "hypotheses", "no_certificate",
+           "verdict"]
 
 #: relative slack on the comparisons (quadrature of 1 ms samples is far more accurate)
 _REL = 1e-9
@@ -65,7 +74,7 @@ _REL = 1e-9
 def no_certificate(reason: str = "baseline policy: no certificate") -> dict[str, Any]:
     """The certificate entry of a policy without a design."""
     return {"kind": "none", "bound": None, "measured": None, "holds": None, "applies": False,
-            "reasons": [reason]}
+            "reasons": [reason], "verdict": "no certificate"}
 
 
 def _trap(t: np.ndarray, q: np.ndarray) -> float:
@@ -104,6 +113,22 @@ def _domain_exit(model: TSModel, t: np.ndarray, x: np.ndarray) -> str:
             f"at t = {t[k]:.4g} s)")
 
 
+def _input_exit(model: TSModel, t: np.ndarray, u: np.ndarray) -> str:
+    """"" while the applied input stays in the model's input domain (an identified model holds
+    only over the inputs it was identified on), else where it left it."""
+    dom = model.domain
+    if dom is None or getattr(dom, "input", None) is None or len(t) < 2:
+        return ""
+    lo, hi = np.array(dom.input, dtype=float).T
+    uu = u[1:]
+    bad = ~((uu >= lo) & (uu <= hi))
+    if not bad.any():
+        return ""
+    k, j = np.argwhere(bad)[0]
+    return (f"input left the model's domain (u{j + 1} = {uu[k, j]:.4g} outside [{lo[j]:.4g}, {hi[j]:.4g}] "
+            f"at t = {t[k + 1]:.4g} s)")
+
+
 def _energy_r(t, r, Dr) -> tuple[float, float]:
     """(int r'r, int (D_r r)'(D_r r)) over the samples."""
     if r is None:
@@ -132,6 +157,7 @@ class _Run:
     cond: dict
     finite: bool
     reasons: list = field(default_factory=list)
+    covered: list = field(default_factory=list)   # margin certificates covering broken design hypotheses
 
     @property
     def e(self) -> np.ndarray:
@@ -165,6 +191,26 @@ def _run_of(design, traj: Mapping[str, Any], cond: dict) -> _Run:
     return _Run(t, x, xr, u, w, traj.get("r"), traj.get("D_r"), traj.get("A_r"), cond, finite)
 
 
+def _delay_and_masses(design, run: _Run, sampled: bool = False) -> dict[str, list[str]]:
+    """The delay and mass hypotheses, ``{"delay": [...], "masses": [...]}``: ``cond["coverage"]``
+    (the design's theorem and its margin certificates, :func:`controllers.coverage.coverage`; sets
+    ``run.covered``), else the design's theorem alone (a delay beyond its tau_bar, or any delay
+    without one; ``cond["mass_issue"]``).  ``sampled``: a held loop whose delay the sampled-data
+    check judges (:func:`_hold_hypothesis`): no delay entries here."""
+    cond = run.cond
+    cover = cond.get("coverage")
+    if cover is None:
+        from .coverage import coverage
+
+        cover = coverage(design, None, delay=0.0 if sampled else float(cond.get("delay", 0.0) or 0.0), scales={},
+                         model_issue=str(cond.get("mass_issue") or ""))
+    elif sampled:
+        cover = {"delay": [], "masses": list(cover.get("masses") or []),
+                 "covered": [c for c in cover.get("covered") or [] if not c.startswith("delay")]}
+    run.covered = list(cover.get("covered") or [])
+    return cover
+
+
 #: what a funnel certificate (two-DOF law under saturation) absorbs into its measured mismatch
 #: delta instead of assuming it away: delay, zero-order hold, saturation, noise, disturbances, masses
 _ABSORBED_BY_MISMATCH = ("funnel",)
@@ -176,17 +222,12 @@ def hypotheses(design, run: _Run) -> list[str]:
     kind = b.get("kind", "none")
     if kind in _ABSORBED_BY_MISMATCH:
         return _funnel_hypotheses(design, run)
-    reasons: list[str] = []
     delay = float(cond.get("delay", 0.0) or 0.0)
-    tau_bar = b.get("tau_bar", params.get("tau_bar"))
     hold, step = cond.get("control_dt"), cond.get("physics_dt")
     # a held loop's stability is certified with the run's delay (controllers.sampled, below)
     sampled = kind == "stable" and hold is not None and step is not None and float(hold) > float(step) * (1 + 1e-9)
-    if delay > 0 and not sampled:
-        if tau_bar is None:
-            reasons.append(f"input delay {delay * 1e3:g} ms: the theorem assumes none")
-        elif delay > float(tau_bar) * (1 + 1e-12):
-            reasons.append(f"input delay {delay * 1e3:g} ms exceeds the design's tau_bar {float(tau_bar) * 1e3:g} ms")
+    dm = _delay_and_masses(design, run, sampled)
+    reasons: list[str] = list(dm["delay"])
     sat = int(cond.get("saturated_steps", 0) or 0)
     if sat:
         reasons.append(f"actuator saturation in {sat} of {int(cond.get('steps', len(run.t) - 1))} control steps: "
@@ -199,8 +240,7 @@ def hypotheses(design, run: _Run) -> list[str]:
     has_w = bool(cond.get("disturbance")) or (w.size > 0 and bool(np.any(w != 0)))
     if has_w and kind in ("J0", "sum_J0", "decay_rate", "stable"):
         reasons.append("disturbance: the theorem has none")
-    if cond.get("mass_issue"):
-        reasons.append(str(cond["mass_issue"]))
+    reasons.extend(dm["masses"])
     reasons += _common_hypotheses(design, run)
     return reasons
 
@@ -255,11 +295,18 @@ def _funnel_hypotheses(design, run: _Run) -> list[str]:
 
 
 def _common_hypotheses(design, run: _Run) -> list[str]:
-    """The domain and the reference model: hypotheses of every kind."""
-    reasons, params = [], design.params or {}
+    """The state and input domain, the end of a cart's rail and the reference model: hypotheses
+    of every kind."""
+    reasons, params, cond = [], design.params or {}, run.cond
     exit_msg = _domain_exit(design.model, run.t, run.x) if run.finite else "non-finite state"
     if exit_msg:
         reasons.append(exit_msg)
+    in_msg = _input_exit(design.model, run.t, run.u) if run.finite else ""
+    if in_msg:
+        reasons.append(in_msg)
+    term = str(cond.get("termination", "") or "")
+    if term.startswith("rail"):      # the cart's rail (envs.core): its end is outside every theorem here
+        reasons.append(f"the episode ended at the end of the cart's rail ({term[6:]}): the theorem has no rail")
     Ar_design = _arr(params, "Ar")
     if design.law != "regulation" and Ar_design is not None and run.A_r is not None:
         Ar_run = np.asarray(run.A_r, dtype=float)
@@ -363,6 +410,7 @@ def _check_decay(design, run: _Run) -> dict[str, Any]:
             rates = -np.log(np.maximum(V[ok], 1e-300) / V[0]) / (2 * (t[ok] - t[0]))
             out["measured"] = float(rates.min())
             out["holds"] = bool(out["measured"] >= alpha * (1 - 1e-6))
+    out["sense"] = ">="   # a decay rate holds when the measured rate is at least the bound
     return out
 
 
@@ -382,7 +430,10 @@ def _check_decaying(design, run: _Run) -> dict[str, Any]:
     if q2.size and q4.size:
         p2, p4 = float(q2.max()), float(q4.max())
         ratio = (0.0 if p4 == 0.0 else math.inf) if p2 == 0.0 else p4 / p2
+        if p2 <= 1e-9 * max(float(a[0]), 1e-300):      # already at the noise floor: converged
+            ratio = 0.0
         out.update(measured=ratio, holds=bool(ratio < 1.0 and not run.cond.get("termination")))
+    out["sense"] = "<"
     return out
 
 
@@ -449,10 +500,36 @@ def check_certificate(design, traj: Mapping[str, Any], conditions: Mapping[str, 
         run.reasons.append(f"certificate kind {kind!r} has no measurement in this testbed")
     else:
         out.update(check(design, run))
+    if run.covered and not run.reasons:
+        out = _margin_claim(design, run, out)
+    elif run.covered:                    # covered for delay / masses, but another hypothesis is broken
+        out["covered_by"] = list(run.covered)
     if out["measured"] is not None and out["bound"]:
         out["ratio"] = float(out["measured"] / out["bound"]) if math.isfinite(out["measured"]) else None
     out["applies"] = not run.reasons
     out["reasons"] = run.reasons
+    out["verdict"] = verdict(out)
     if notes:
         out["notes"] = notes
     return out
+
+
+def _margin_claim(design, run: _Run, design_out: dict[str, Any]) -> dict[str, Any]:
+    """A run the design's theorem does not cover but margin certificates of its gains do
+    (:mod:`controllers.coverage`): their claim, asymptotic stability, checked as kind ``stable``
+    with the ``decaying`` measure (the error's envelope shrinks over the run); the design's own comparison is kept under
+    ``design_check`` for information."""
+    keep = {k: design_out.get(k) for k in ("kind", "bound", "measured", "holds")}
+    out = {"kind": "stable", "measure": "decaying", "bound": None, "measured": None, "holds": None,
+           **_check_decaying(design, run)}
+    out.update(design_check=keep, covered_by=list(run.covered),
+               claim="asymptotic stability (margin certificates of the design's gains)")
+    return out
+
+
+def verdict(c: Mapping[str, Any]) -> str:
+    """One word for a certificate entry: "certified" (applies and holds), "FAILED" (applies, does
+    not hold), "not covered" (a hypothesis broken), "n/a" (applies, nothing measured)."""
+    if not c.get("applies"):
+        return "not covered"
+    return {True: "certified", False: "FAILED"}.get(c.get("holds"), "n/a")

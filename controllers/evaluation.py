@@ -39,9 +39,12 @@ __all__ = ["DesignSource", "BaselineSource", "CallableSource", "load_source", "c
            "check_model_compatible", "mass_issue", "integrity_issue"]
 
 
-def _layout(env) -> tuple[list[int], list[int] | None]:
+def _layout(env, n_model: int | None = None) -> tuple[list[int], list[int] | None]:
+    """(observation indices of the policy's state, of x_r or None).  ``n_model``: the design
+    model's state count -- the seed states, or the seed states and the extras (a model with the
+    cart-pole's cart, observation [x, extras, x_r])."""
     u = env.unwrapped
-    xi = list(range(u.n_x))
+    xi = list(range(u.n_x if n_model is None else n_model))
     sl = u.obs_slices["x_r"]
     ri = list(range(sl.start, sl.stop)) if u.reference is not None else None
     return xi, ri
@@ -77,13 +80,18 @@ def check_compatible(design, env, label: str = "design") -> None:
     u = env.unwrapped
     m = design.model
     env_name = check_model_compatible(m, env, label)
+    full = _full_state_model(m, env)
+    if full and design.law != "regulation":
+        raise ValueError(f"{label}: model {m.name!r} has the plant's extra states too ({m.n_states} = {u.n_x} + "
+                         f"{u.n_extra}); only regulation laws are run on such models (the reference has {u.n_x} states)")
     r = m.rule_base.n_rules
+    n = m.n_states if full else u.n_x
     for k in ("K", "K1", "K2"):
         if k not in design.gains:
             continue
         K = np.asarray(design.gains[k])
-        if K.shape != (r, u.n_u, u.n_x):
-            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {u.n_x}) "
+        if K.shape != (r, u.n_u, n):
+            raise ValueError(f"{label}: gain {k} has shape {K.shape}; {env_name} needs ({r}, {u.n_u}, {n}) "
                              f"(rules, inputs, states)")
 
 
@@ -101,13 +109,16 @@ def check_model_compatible(m, env, label: str = "design") -> str:
     plant = (m.meta or {}).get("plant")
     what = (f"{label} is for model {m.name!r} (plant {plant or '?'}, {m.n_states} states, {m.n_inputs} inputs); "
             f"{env_name} is plant {u.plant.name!r} with {u.n_x} states and {u.n_u} inputs")
-    if m.n_states != u.n_x or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
+    full = _full_state_model(m, env)
+    if (m.n_states != u.n_x and not full) or m.n_inputs != u.n_u or (plant is not None and plant != u.plant.name):
         raise ValueError(what)
     entries = ((m.meta or {}).get("identification") or {}).get("state")
     env_entries = getattr(u.plant, "state_entries", None)
     if entries and env_entries and list(entries) != list(env_entries):   # an MJCF plant: the same state map
         raise ValueError(f"{what}; the model's state is {list(entries)}, the plant's {list(env_entries)}")
     units = getattr(u.plant, "state_units", None)
+    if full:
+        units = tuple(units or ()) + tuple(getattr(u.plant, "extra_units", ()) or ())
     if units and m.state_names and len(m.state_names) == len(units):
         for i, (nm, eu) in enumerate(zip(m.state_names, units)):
             mu = _unit(nm)
@@ -115,10 +126,17 @@ def check_model_compatible(m, env, label: str = "design") -> str:
             if mu is not None and eu and mu not in ("-", "") and eu != "-" and mu != eu:
                 raise ValueError(f"{what}; state {i + 1} is {nm!r} in the model but in {eu} on the plant")
     top = m.rule_base.max_state_index
-    if top >= u.n_x:
+    if top >= (m.n_states if full else u.n_x):
         raise ValueError(f"{label}: the rule base of model {m.name!r} reads state {top} (0-based), "
                          f"but {env_name}'s observation has {u.n_x} plant states")
     return env_name
+
+
+def _full_state_model(model, env) -> bool:
+    """The model has the plant's seed states and its extras (e.g. the cart-pole's cart position
+    and velocity), in the observation's order."""
+    u = env.unwrapped
+    return u.n_extra > 0 and model.n_states == u.n_x + u.n_extra
 
 
 def _mass_fields(plant, body: str, nominal: Mapping[str, float]) -> set[str]:
@@ -135,7 +153,8 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     ``model.meta["params"]``; nominal designs the nominal values there.  Masses map to the
     analytic parameters through the plant's ``params_for_masses`` (``nominal``: the env's
     nominal masses).  Plants without that map (ODE plants) or models without
-    ``meta["params"]`` are not checked.
+    ``meta["params"]`` are not checked; a body whose mass no parameter of ``meta["params"]``
+    follows is covered only at its nominal mass.
     """
     ident = (design.model.meta or {}).get("identification") or {}
     if "mjcf" in ident and masses.size:
@@ -148,6 +167,10 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     lo, hi = masses.min(axis=0), masses.max(axis=0)
     for i, b in enumerate(names):
         fields = [f for f in _mass_fields(plant, b, nominal) if f in meta]
+        off = [float(v) for v in (lo[i], hi[i]) if abs(float(v) - float(nominal[b])) > 1e-9 * float(nominal[b])]
+        if not fields and off:
+            issues.append(f"{b} mass {max(off, key=lambda v: abs(v - nominal[b])):.4g} (nominal {nominal[b]:g}): "
+                          "the model states no parameter that follows it")
         for v in sorted({float(lo[i]), float(hi[i])}):
             p = plant.params_for_masses({**nominal, b: v})
             for f in fields:
@@ -166,6 +189,23 @@ def mass_issue(plant, nominal: Mapping[str, float], design, masses: np.ndarray, 
     if not issues:
         return ""
     return "masses outside the model: " + "; ".join(issues[:3]) + ("; ..." if len(issues) > 3 else "")
+
+
+def model_masses(plant, nominal: Mapping[str, float], design) -> dict[str, float]:
+    """The design model's nominal mass of each body (``model.meta["params"]``: the field that
+    follows the body's mass and equals it at the env's nominal masses, e.g. the cart-pole's M
+    and m), else the env's nominal mass."""
+    meta = (design.model.meta or {}).get("params") or {}
+    out = {}
+    for b, v in nominal.items():
+        out[b] = float(v)
+        if meta and hasattr(plant, "params_for_masses"):
+            p0 = plant.params_for_masses(dict(nominal))
+            for f in sorted(_mass_fields(plant, b, nominal)):
+                if f in meta and abs(float(getattr(p0, f)) - float(v)) <= 1e-12 * max(1.0, abs(float(v))):
+                    out[b] = float(meta[f])
+                    break
+    return out
 
 
 def _identified_mass_issue(ident: Mapping, nominal: Mapping[str, float], design, masses: np.ndarray,
@@ -216,12 +256,19 @@ class DesignSource:
 
     ``integrity``: why the file failed its integrity check when it was loaded anyway
     (``trust=True``, ``--trust-design``; "" if it passed): such a design is never reported as
-    verified, and its certificate does not apply (the gains may not be those verified)."""
+    verified, and its certificate does not apply (the gains may not be those verified);
+    ``margins`` (:class:`controllers.coverage.MarginCertificates`, built on first need): the
+    certified delay and mass margins of the design's gains, computed once and cached here, so
+    that a run outside the design theorem's delay / mass hypotheses is judged against the same
+    certified box as ``scripts/margins.py`` prints (:mod:`controllers.coverage`);
+    ``margin_d_grid`` overrides its (d2, d3) pairs (:data:`controllers.coverage.D_GRID`)."""
 
     design: Any
     label: str | None = None
     path: str | None = None
     integrity: str = ""
+    margin_d_grid: Any = None
+    margins: Any = None
 
     def __post_init__(self):
         if self.label is None:
@@ -234,7 +281,9 @@ class DesignSource:
         (``reference_rate``, used only where the run has a reference model)."""
         out: dict[str, Any] = {}
         x0 = self.design.params.get("x0")
-        if x0 is not None and np.asarray(x0).size == n_x:
+        n_model = self.design.model.n_states   # a model with the plant's extras (cart) takes them in x0 too
+        size = None if x0 is None else np.asarray(x0).size
+        if size == n_x or (size == n_model and n_model > n_x and self.design.model.x_eq is None):
             x0 = np.asarray(x0, dtype=float).reshape(-1)
             if self.design.model.x_eq is not None:   # the design's x(0) is a deviation from x_eq
                 x0 = x0 + np.asarray(self.design.model.x_eq, dtype=float)
@@ -264,7 +313,7 @@ class DesignSource:
 
         d = self.design
         check_compatible(d, env, self.label)
-        xi, ri = _layout(env)
+        xi, ri = _layout(env, d.model.n_states)
         desc: dict[str, Any] = {"label": self.label, "kind": self.kind, "theorem": d.theorem, "method": d.method,
                                 "law": d.law, "model": d.model.name,
                                 "verified": bool(d.verified) and not self.integrity, "bound": d.bound}
@@ -312,19 +361,77 @@ class DesignSource:
 
         return design_step_requirement(self.design, integrator)
 
+    def margin_certificates(self):
+        """The design's :class:`controllers.coverage.MarginCertificates` (nothing is solved until
+        a margin is asked for; then it is cached)."""
+        if self.margins is None:
+            from .coverage import D_GRID, MarginCertificates
+            from .margins import gains_of
+
+            d = self.design
+            self.margins = MarginCertificates(d.model, gains_of(d.model, d),
+                                              d_grid=self.margin_d_grid or D_GRID)
+        return self.margins
+
+    def coverage(self, plant, nominal: Mapping[str, float], masses, names, delay: float) -> dict[str, list[str]]:
+        """:func:`controllers.coverage.coverage` of a run with these masses ((N+1, bodies) over
+        ``names``) and this delay (s), computing the margins it needs (once)."""
+        from .coverage import coverage, mass_scales
+
+        masses = np.asarray(masses, dtype=float)
+        issue = mass_issue(plant, nominal, self.design, masses, names) if plant is not None else ""
+        scales = mass_scales(masses, names, model_masses(plant, nominal, self.design)) if plant is not None else {}
+        return coverage(self.design, self.margin_certificates() if self._has_margins() else None, delay=delay,
+                        scales=scales, model_issue=issue)
+
+    def _has_margins(self) -> bool:
+        """Margin certificates exist for state-feedback PDC gains (K of a regulation law, K1 of a
+        tracking law); a funnel certificate measures delay and masses in its mismatch instead."""
+        d = self.design
+        if dict(d.bound or {}).get("kind") == "funnel" or d.law == "two_dof":
+            return False
+        return ("K" if d.law == "regulation" else "K1") in d.gains
+
+    def prepare_margins(self, runs) -> None:
+        """Compute the margins a list of planned runs needs, before they are sent to workers
+        (the sweep calls it with one ``{"plant", "nominal_masses", "masses", "mass_names",
+        "delay"}`` per grid point; ``masses`` (k, bodies) the values the run will see)."""
+        for r in runs:
+            self.coverage(r["plant"], r["nominal_masses"], r["masses"], r["mass_names"], r["delay"])
+
     def assess(self, traj: Mapping[str, Any], conditions: Mapping[str, Any]) -> dict[str, Any]:
         """The certificate entry: ``conditions`` as :func:`envs.testbed.run_conditions` gives them
         (plant, nominal masses for the mass check; delay, saturation, noise, ... for the rest)."""
         cond = dict(conditions)
         plant, nominal = cond.pop("plant", None), cond.pop("nominal_masses", None)
         if plant is not None:
-            cond["mass_issue"] = mass_issue(plant, nominal, self.design, traj["masses"], traj["mass_names"])
-        cert = check_certificate(self.design, traj, cond)
+            cond["coverage"] = self.coverage(plant, nominal, traj["masses"], traj["mass_names"],
+                                             float(cond.get("delay", 0.0) or 0.0))
+        out = check_certificate(self.design, _model_states(self.design, traj), cond)
         if self.integrity:   # the file's verification is not evidence for these gains
-            cert["reasons"] = [f"design integrity check failed: {self.integrity} (loaded with --trust-design); "
-                               "its verification does not cover the gains run"] + list(cert["reasons"])
-            cert["applies"] = False
-        return cert
+            out["reasons"] = [f"design integrity check failed: {self.integrity} (loaded with --trust-design); "
+                              "its verification does not cover the gains run"] + list(out["reasons"])
+            out["applies"] = False
+        if self.margins is not None and (out.get("covered_by") or any("not covered" in r for r in out["reasons"])):
+            out["margins"] = self.margins.to_dict()
+        return out
+
+
+def _model_states(design, traj: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``traj`` with ``x`` (and ``x_r``, zero-padded) of the design model's states: the seed
+    states, or the seed states and the extras (``traj["x_full"]``) for a model that has them."""
+    n = design.model.n_states
+    x = np.asarray(traj["x"])
+    full = traj.get("x_full")
+    if x.shape[1] == n or full is None or np.asarray(full).shape[1] < n:
+        return traj
+    out = dict(traj)
+    out["x"] = np.asarray(full)[:, :n]
+    xr = traj.get("x_r")
+    if xr is not None:
+        xr = np.asarray(xr)
+        out["x_r"] = np.hstack([xr, np.zeros((xr.shape[0], n - xr.shape[1]))])
+    return out
 
 
 @dataclass

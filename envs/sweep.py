@@ -183,6 +183,9 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         workers, workers_note = cap_workers(workers, n_tasks)
     _check_setup(cfg, srcs, axes, plant, base_kw, metric, heatmap_axes)
     _check_run(cfg, base_kw, axes, transient, converge_tol, workers or 1)
+    t_margins = time.perf_counter()
+    _prepare_margins(cfg, srcs, axes, plant, base_kw)
+    t_margins = time.perf_counter() - t_margins
     stage = StagingDir(out_dir)  # refuses a bad --out before any episode runs
     try:
         points = list(itertools.product(*[v for _, v in axes])) if axes else [()]
@@ -206,8 +209,13 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
                        "workers_note": workers_note, "episodes": len(tasks), "episodes_s": run_s,
                        "episodes_per_s": len(tasks) / run_s if run_s > 0 else None,
                        "episode_wall_s_mean": float(np.mean([r["wall_s"] for r in done])) if done else None,
-                       "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done)},
+                       "task_timeout_s": task_timeout, "episodes_failed": len(results) - len(done),
+                       "margins_s": t_margins},
         }
+        for src in srcs:   # the certified margins the grid was judged against (computed before the run)
+            margins = getattr(src, "margins", None)
+            if margins is not None and margins.to_dict():
+                summ["designs"][src.label]["margins"] = margins.to_dict()
         stage.write_json("summary.json", to_jsonable(summ))
         if axes:
             _heatmaps(stage, cfg.env_id, srcs, axes, rows, metric, heatmap_axes, log_color)
@@ -217,6 +225,32 @@ def sweep(cfg: EpisodeConfig, sources: Sequence[Any], grid: Sequence[str] | Sequ
         raise
     return {"rows": rows, "summary": summ, "files": [str(f) for f in stage.files],
             "wall_s": time.perf_counter() - t0, "run_s": run_s, "failed": [r for r in rows if r.get("failed")]}
+
+
+def _prepare_margins(cfg: EpisodeConfig, srcs, axes, plant, base_kw) -> None:
+    """Sources that judge runs by certificates computed from their gains (a design's certified
+    delay and mass margins, ``source.prepare_margins``) compute what the grid needs here, once,
+    before the tasks go to the workers (each gets the source with its cache: forked, pickled for
+    Ray, the same object on the vector backend)."""
+    srcs = [s for s in srcs if hasattr(s, "prepare_margins")]
+    if not srcs:
+        return
+    from .testbed import planned_run
+
+    runs = []
+    for point in (itertools.product(*[v for _, v in axes]) if axes else [()]):
+        kw = base_kw
+        for (name, _), v in zip(axes, point):
+            kw = apply_field(kw, name, v, plant)
+        env = make_env(cfg.env_id, kw)
+        try:
+            run = planned_run(env)
+        finally:
+            env.close()
+        if run is not None:
+            runs.append(run)
+    for s in srcs:
+        s.prepare_margins(runs)
 
 
 def _run_on(backend: str, tasks, workers: int, initargs: tuple, progress: bool, *, address, task_timeout,

@@ -15,7 +15,8 @@ from .fuzzy import Premise, RuleBase, SectorWeight, Triangular
 from .ts_model import Domain, TSModel
 from .uncertainty import NormBounded, Parametric
 
-__all__ = ["MODELS", "get_model", "two_link_9rule", "two_link_plant_25rule", "cartpole_5rule", "tora_4rule",
+__all__ = ["MODELS", "get_model", "two_link_9rule", "two_link_plant_25rule", "cartpole_5rule", "cartpole4_5rule",
+           "tora_4rule", "tora_si_3rule",
            "pendulum_2rule", "lee4_4rule", "buck_2rule", "flexjoint_2rule", "parametric_to_norm_bounded"]
 
 PI = math.pi
@@ -151,6 +152,62 @@ def cartpole_5rule() -> TSModel:
                                                "m_range": [2.0, 3.0], "M_range": [8.0, 10.0]}})
 
 
+def cartpole4_5rule() -> TSModel:
+    """Inverted pendulum on a cart with the cart's states: a 4-state, 5-rule uncertain model
+    identified from the project's MJCF over the seed's mass ranges (thesis Ch. 2 method, LP 2.17).
+
+    x = [pole angle from upright (rad), its rate (rad/s), cart position (m), cart velocity (m/s)]
+    -- the env's observation order (seed states, then the extras) --, u = force on the cart (N).
+    The seed's model (Table 2.1, :func:`cartpole_5rule`) eliminates the cart; with it the PDC
+    law can hold the cart near the middle of the rail.  Rules and memberships as Table 2.1's
+    (triangles on |x1| at 0, pi/12, ..., pi/3).  Rows x1' = x2 and s' = s'dot are exact; rows x2'
+    and s'' were identified by::
+
+        identify_mujoco(models.plants.cartpole.mjcf(), state=["q:hinge", "v:hinge", "q:slider", "v:slider"],
+                        inputs=["force"], domain=[[-pi/3, pi/3], [-4, 4], [-2.4, 2.4], [-3, 3]],
+                        input_domain=[[-300, 300]], premises=cartpole_5rule().rule_base,
+                        mass_ranges={"pole": (2, 3), "cart": (8, 10)}, samples=4096, method="interval",
+                        inflate=0.25)
+
+    (MuJoCo 3 at m in [2, 3] kg, M in [8, 10] kg, the seed's ranges; bands widened by 25 %;
+    training and 4096 fresh samples covered, ``tests/models/test_cartpole4_model.py``).  Stored
+    here as data: A and B to 6 decimals, the half-widths rounded up to 4.  The x2' row's nominal
+    values agree with Table 2.1 (a_i21 17.04 / 16.27, b_i21 -0.1595 / -0.1590 in rule 1).  The
+    half-widths become M_i, N_i by eq. (2.35)-(2.40).  Domain: x1 in [-pi/3, pi/3], x2 in [-4, 4],
+    the cart on the env's rail |s| <= 2.4 m, |s'| <= 3 m/s, |u| <= 300 N (the identified range).
+    """
+    table = [  # per rule: (row x2': A, b, delta A, delta b), (row s'': A, b, delta A, delta b)
+        (([17.044624, 0.001406, -0.004901, 0.01706], -0.159491, [0.0000, 0.0121, 0.0067, 0.0410], 0.0246),
+         ([-1.819593, -0.000916, 0.007765, 0.000971], 0.105561, [0.0069, 0.0003, 0.0082, 0.0155], 0.0156)),
+        (([16.475674, 0.001365, -0.022746, -0.030563], -0.151443, [2.1057, 0.1196, 0.0100, 0.0000], 0.0222),
+         ([-1.676813, 0.0036, 0.004013, -0.006765], 0.104199, [0.7015, 0.1396, 0.0000, 0.0002], 0.0151)),
+        (([15.077615, -0.00427, 0.030025, 0.007863], -0.131231, [1.7953, 0.0293, 0.0000, 0.0000], 0.0199),
+         ([-0.841868, -0.002034, 0.010612, 0.016605], 0.100633, [1.1804, 0.0796, 0.0007, 0.0208], 0.0148)),
+        (([13.621197, 0.002089, -0.024321, 0.00596], -0.102102, [1.2763, 0.0102, 0.0000, 0.0021], 0.0159),
+         ([-0.35773, -0.001765, -0.008235, -0.018593], 0.095806, [1.2538, 0.0143, 0.0000, 0.0003], 0.0147)),
+        (([11.988976, -0.094983, 0.002161, 0.001919], -0.0691, [1.0195, 0.0000, 0.0026, 0.0000], 0.0108),
+         ([-0.009934, 0.00047, 0.015926, 0.008226], 0.091778, [0.9702, 0.0000, 0.0000, 0.0000], 0.0147)),
+    ]
+    A, B, dA, dB = [], [], [], []
+    for (a2, b2, d2, e2), (a4, b4, d4, e4) in table:
+        A.append([[0.0, 1.0, 0.0, 0.0], a2, [0.0, 0.0, 0.0, 1.0], a4])
+        B.append([[0.0], [b2], [0.0], [b4]])
+        dA.append([[0.0] * 4, d2, [0.0] * 4, d4])
+        dB.append([[0.0], [e2], [0.0], [e4]])
+    rb = cartpole_5rule().rule_base
+    return TSModel(
+        name="cartpole4_5rule", rule_base=rb, A=np.array(A), B=np.array(B),
+        norm_bounded=NormBounded.from_interval_bounds(np.array(dA), np.array(dB)),
+        domain=Domain(state=((-PI / 3, PI / 3), (-4.0, 4.0), (-2.4, 2.4), (-3.0, 3.0)), input=((-300.0, 300.0),)),
+        state_names=("theta [rad]", "thetadot [rad/s]", "s [m]", "sdot [m/s]"), input_names=("F [N]",),
+        source="identified from the cart-pole MJCF (models/plants/cartpole.py) over m in [2, 3] kg, M in [8, 10] kg "
+               "(thesis Ch. 2, LP eq. 2.17; Table 2.1's rules); uncertainty form eq. (2.35)-(2.40)",
+        meta={"plant": "cartpole", "params": {"m": 2.5, "M": 9.0, "l": 0.5, "g": 9.8,
+                                               "m_range": [2.0, 3.0], "M_range": [8.0, 10.0]},
+              "identification": {"mass_ranges": {"pole": [2.0, 3.0], "cart": [8.0, 10.0]},
+                                 "input_domain": [[-300.0, 300.0]], "samples": 4096, "inflate": 0.25}})
+
+
 def tora_4rule(a: float = 1.0) -> TSModel:
     """TORA 4-rule uncertain model, thesis Table 2.5 and eq. (2.55)-(2.56) (Sec. 2.5.3).
 
@@ -189,6 +246,59 @@ def tora_4rule(a: float = 1.0) -> TSModel:
         state_names=("z1", "z2", "y1 [rad]", "y2 [rad/s]"), input_names=("u",),
         source="thesis Table 2.5, eq. (2.55)-(2.56), Sec. 2.5.3",
         meta={"plant": "tora", "params": {"epsilon": 0.1, "a": a}})
+
+
+def tora_si_3rule() -> TSModel:
+    """TORA in the env's own coordinates: a 3-rule uncertain model identified from the project's
+    MJCF over a mass range (thesis Ch. 2 method, LP 2.17), for PDC on the measured state.
+
+    x = [cart position (m), cart velocity (m/s), rotor angle (rad), rotor rate (rad/s)] (the
+    SI state of ``TSFuzzy/TORA-v0``, eq. 2.52 at the default parameters), u = rotor torque (N m).
+    The thesis designs on the transformed system (2.54) (:func:`tora_4rule`); in the measured
+    coordinates the cart is driven by the torque's reaction, -eps cos(x3) u / den, which vanishes
+    at x3 = +-pi/2 (a local model there is not stabilizable), so this model keeps the rotor within
+    |x3| <= pi/3: triangles on |x3| at 0, pi/6, pi/3.  Rows x1' = x2, x3' = x4 exact; rows x2' and
+    x4' identified by::
+
+        identify_mujoco(models.plants.tora.mjcf(), state=["q:slider", "v:slider", "q:rotor", "v:rotor"],
+                        inputs=["torque"], domain=[[-1.5, 1.5], [-1.5, 1.5], [-pi/3, pi/3], [-1, 1]],
+                        input_domain=[[-3, 3]], premises=<these rules>, samples=4096, method="interval",
+                        mass_ranges={"cart": (0.54, 0.66), "proof_mass": (0.19, 0.21)}, inflate=0.3)
+
+    (cart body 0.6 kg +- 10 %, proof mass 0.2 kg +- 5 %; the rotor nominal; bands widened by
+    30 %, the most Thm 4.1 still stabilizes (50 % is infeasible at any decay rate); 8192 fresh
+    samples covered, ``tests/models/test_cartpole4_model.py``).  Stored here as
+    data (A, B to 6 decimals, half-widths rounded up to 4), eq. (2.35)-(2.40) for M_i, N_i.
+    """
+    th = PI / 3
+    table = [  # per rule: (row x2': A, b, delta A, delta b), (row x4': A, b, delta A, delta b)
+        (([-1.014504, 0.003989, 0.079199, 0.000415], -0.104563, [0.0879, 0.0091, 0.1100, 0.0015], 0.0148),
+         ([0.102824, 0.00011, -0.005184, 0.000082], 1.010171, [0.0138, 0.0006, 0.0277, 0.0014], 0.0024)),
+        (([-1.018788, -0.002137, 0.040507, -0.003394], -0.088502, [0.0923, 0.0000, 0.0813, 0.0000], 0.0057),
+         ([0.088869, 0.000155, -0.003806, -0.000062], 1.007875, [0.0090, 0.0000, 0.0171, 0.0000], 0.0007)),
+        (([-1.005222, -0.001535, 0.043074, 0.003828], -0.05142, [0.0808, 0.0000, 0.0715, 0.0000], 0.0000),
+         ([0.052313, -0.000355, -0.001471, -0.000101], 1.002096, [0.0010, 0.0000, 0.0128, 0.0000], 0.0028)),
+    ]
+    A, B, dA, dB = [], [], [], []
+    for (a2, b2, d2, e2), (a4, b4, d4, e4) in table:
+        A.append([[0.0, 1.0, 0.0, 0.0], a2, [0.0, 0.0, 0.0, 1.0], a4])
+        B.append([[0.0], [b2], [0.0], [b4]])
+        dA.append([[0.0] * 4, d2, [0.0] * 4, d4])
+        dB.append([[0.0], [e2], [0.0], [e4]])
+    sets = {"0": Triangular(None, 0.0, th / 2), "mid": Triangular(0.0, th / 2, th),
+            "edge": Triangular(th / 2, th, None)}
+    rb = RuleBase((Premise("absx3", 2, sets, transform="abs", domain=(0.0, th)),))
+    return TSModel(
+        name="tora_si_3rule", rule_base=rb, A=np.array(A), B=np.array(B),
+        norm_bounded=NormBounded.from_interval_bounds(np.array(dA), np.array(dB)),
+        domain=Domain(state=((-1.5, 1.5), (-1.5, 1.5), (-th, th), (-1.0, 1.0)), input=((-3.0, 3.0),)),
+        state_names=("x1 [m]", "x2 [m/s]", "x3 [rad]", "x4 [rad/s]"), input_names=("N [N m]",),
+        source="identified from the TORA MJCF (models/plants/tora.py) over cart 0.54-0.66 kg, proof mass "
+               "0.19-0.21 kg (thesis Ch. 2, LP eq. 2.17); uncertainty form eq. (2.35)-(2.40)",
+        meta={"plant": "tora", "params": {"m_cart": 0.6, "m_cart_range": [0.54, 0.66], "m": 0.2,
+                                           "m_range": [0.19, 0.21], "m_rotor": 0.2, "I": 0.95, "e": 0.5, "k": 1.0},
+              "identification": {"mass_ranges": {"cart": [0.54, 0.66], "proof_mass": [0.19, 0.21]},
+                                 "input_domain": [[-3.0, 3.0]], "samples": 4096, "inflate": 0.3}})
 
 
 def pendulum_2rule(beta_deg: float = 75.0) -> TSModel:
@@ -404,7 +514,9 @@ MODELS: dict[str, Callable[..., TSModel]] = {
     "two_link_9rule": two_link_9rule,
     "two_link_plant_25rule": two_link_plant_25rule,
     "cartpole_5rule": cartpole_5rule,
+    "cartpole4_5rule": cartpole4_5rule,
     "tora_4rule": tora_4rule,
+    "tora_si_3rule": tora_si_3rule,
     "pendulum_2rule": pendulum_2rule,
     "lee4_4rule": lee4_4rule,
     "buck_2rule": buck_2rule,
