@@ -107,8 +107,9 @@ class _AttemptsMixin:
                 keep.append(i)
         if const_bad:
             duals = [None] * len(blocks)
-            for i in const_bad:
-                duals[i] = np.eye(blocks[i].size)
+            for i in const_bad:        # the top eigenvector: <F0, v v'> = lambda_max(F0)
+                v = np.linalg.eigh(blocks[i].F0)[1][:, -1]
+                duals[i] = np.outer(v, v)
             return ConicResult("infeasible", None, duals=duals, raw_status="constant LMI violated")
         used = np.zeros(n, dtype=bool)
         for i in keep:

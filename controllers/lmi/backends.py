@@ -249,7 +249,8 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     if st == "dual infeasible":
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = None if sol.get("x") is None else np.array(sol["x"]).reshape(-1)
-    return ConicResult("failed", x, iterations=it, solve_time=dt, raw_status=st,
+    z = None if sol.get("z") is None else duals_of(sol["z"])     # the last dual iterate: a candidate certificate
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st,
                        detail=f"primal infeasibility {sol.get('primal infeasibility')}, "
                               f"dual infeasibility {sol.get('dual infeasibility')}, gap {sol.get('gap')}")
 
@@ -325,7 +326,8 @@ def solve_clarabel(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
     if st in ("DualInfeasible", "AlmostDualInfeasible"):
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = np.array(sol.x) if sol.x is not None and len(sol.x) == n else None
-    return ConicResult("failed", x, iterations=it, solve_time=dt, raw_status=st)
+    z = duals_of(sol.z) if sol.z is not None and len(sol.z) == off else None
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st)
 
 
 # --------------------------------------------------------------------------- SCS

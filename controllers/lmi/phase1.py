@@ -1,5 +1,6 @@
 """The fallback when no attempt gives a verified point: a phase-1 problem (infeasibility
-certificate or a feasible point), then bisection on the objective level (see ``LMIProblem.solve``)."""
+certificate or a feasible point), then bisection on the objective level (see ``LMIProblem.solve``);
+and ``_certify``, the numpy check of every infeasibility claim (``certificate.py``)."""
 from __future__ import annotations
 
 import time
@@ -7,22 +8,44 @@ import time
 import numpy as np
 
 from .attempts import _defaults
-from .backends import Block, ConicResult
+from .backends import Block, ConicResult, single_thread
+from .certificate import Certificate, certify
 
 
 class _Phase1Mixin:
     """``LMIProblem``'s fallback (uses ``_call``, ``_chain``, ``verify``, ``_set_values``)."""
 
+    def _thresholds(self, nblocks: int) -> list[float]:
+        """theta_b of the numpy check per block (``verify``): -delta/2 (strict), tol * scale
+        (non-strict); 0 for blocks beyond the problem's LMIs (a bisection's level c'x <= L)."""
+        th = [-0.5 * L.delta if L.strict else self.tol * self.scale for L in self._lmis]
+        return (th + [0.0] * nblocks)[:nblocks]
+
+    def _certify(self, blocks, duals) -> Certificate:
+        """Check dual matrices as an infeasibility certificate of ``blocks`` (``certificate.certify``)."""
+        with single_thread():
+            return certify(blocks, duals, self._thresholds(len(blocks)), self._nvar)
+
+    @staticmethod
+    def _keep_best(out, cert: Certificate):
+        """Remember the best certificate that did not pass (reported with the failure)."""
+        old = out.get("certificate")
+        if old is None or (cert.value > 0 and not (old.value > 0 and old.radius >= cert.radius)):
+            out["certificate"] = cert
+
     def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
         """Phase 1 (infeasibility certificate or a feasible point), then bisection on the
-        objective level (see ``solve``)."""
+        objective level (see ``solve``).  Phase 1 is min t s.t. F_b(x) <= (t - delta_b) I, t >= -1:
+        its dual is the best normalized Farkas certificate (its value is t*), so every route's dual
+        (even from a stalled solve: singular problems have no primal minimizer) is checked with
+        ``_certify``; a point with t* <= delta/2 is checked with ``verify``."""
         n = self._nvar
-        # ---- phase 1: min t  s.t.  F_b(x) - t I <= -delta_b I,  t >= -1
         pb = [None if b is None else Block(np.append(b.idx, n), np.concatenate([b.F, -np.eye(b.size)[None]]),
                                            b.F0, b.delta) for b in blocks]
         pb.append(Block(np.array([n]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
         cp1 = np.zeros(n + 1)
         cp1[n] = 1.0
+        delta_min = min([b.delta for b in blocks if b is not None and b.delta > 0] or [self.margin * self.scale])
         p1 = None
         for route, backend, opts in plan:
             opts = {**_defaults(backend), **opts, **solver_opts}
@@ -34,19 +57,25 @@ class _Phase1Mixin:
             st["iters"] += int(res.iterations or 0)
             tval = None if res.x is None else float(res.x[n])
             status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
-            st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
-            if res.status == "optimal":
+            if res.status == "optimal" and tval <= 0.5 * delta_min:
+                st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
                 p1 = res
                 break
+            if res.duals is not None:
+                t2 = time.perf_counter()
+                cert = self._certify(blocks, res.duals[:len(blocks)])
+                status += f"; {cert.summary()}"
+                if cert.passed:
+                    st["attempts"].append((f"phase 1 via {route}", status, round(time.perf_counter() - t1, 4)))
+                    out["infeasible"] = ConicResult("infeasible", None, duals=list(cert.duals),
+                                                    raw_status=f"phase 1 via {route}, t* = "
+                                                    + ("n/a" if tval is None else f"{tval:.3g}"),
+                                                    extra={"certificate": cert})
+                    return
+                self._keep_best(out, cert)
+                dt += time.perf_counter() - t2
+            st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
         if p1 is None:
-            return
-        tval = float(p1.x[n])
-        delta_min = min([b.delta for b in blocks if b is not None and b.delta > 0] or [self.margin * self.scale])
-        if tval > 0.5 * delta_min and p1.duals is not None:
-            # the dual of phase 1 is a certificate: no x satisfies the LMIs with their margins
-            cert = ConicResult("infeasible", None, duals=p1.duals[:len(blocks)],
-                               raw_status=f"phase-1 optimum t* = {tval:.3g} > 0")
-            out["infeasible"] = cert
             return
         x1 = p1.x[:n]
         values = self._set_values(x1)

@@ -192,7 +192,7 @@ class _SolveMixin:
     def _chain(self, plan, blocks, c, lazy, verify, solver_opts, st, extra_ok=None, start=()):
         """Run the attempts of ``plan`` until one gives a verified optimal point."""
         out = {"final": None, "infeasible": None, "unbounded": None, "unverified": None, "fallback": None,
-               "estimate": None}
+               "estimate": None, "certificate": None}
         for n_try, (route, backend, opts) in enumerate(plan):
             opts = {**_defaults(backend), **opts, **solver_opts}
             t1 = time.perf_counter()
@@ -204,9 +204,18 @@ class _SolveMixin:
             st["iters"] += int(res.iterations or 0)
             label = route + (f" ({note})" if note else "")
             if res.status == "infeasible":
-                st["attempts"].append((label, "infeasible", round(dt, 4)))
-                out["infeasible"] = res
-                return out
+                # a solver's claim: accepted only with a certificate that passes the numpy check
+                t2 = time.perf_counter()
+                cert = self._certify(blocks, res.duals)
+                dt += time.perf_counter() - t2
+                if cert.passed:
+                    st["attempts"].append((label, f"infeasible, {cert.summary()}", round(dt, 4)))
+                    res.extra["certificate"] = cert
+                    out["infeasible"] = res
+                    return out
+                st["attempts"].append((label, f"infeasible claimed, {cert.summary()}", round(dt, 4)))
+                self._keep_best(out, cert)
+                continue
             if res.status == "unbounded":
                 st["attempts"].append((label, "unbounded", round(dt, 4)))
                 out["unbounded"] = res
@@ -279,16 +288,14 @@ class _SolveMixin:
             res = out["infeasible"]
             info = SolveInfo(_route_solver(last), "infeasible", st["iters"], st["setup"], st["solve_time"], 0.0,
                              None, attempts)
-            weights = []
-            for L, Z in zip(self._lmis, res.duals or []):
-                w = float(np.trace(Z)) if Z is not None else 0.0
-                weights.append((f"{L.family} [{L.label}]", abs(w)))
+            cert = res.extra["certificate"]
+            weights = [(f"{L.family} [{L.label}]", w) for L, w in zip(self._lmis, cert.weights)]
             total = sum(w for _, w in weights) or 1.0
             weights = sorted(((f, w / total) for f, w in weights if w > 0), key=lambda t: -t[1])
             for v in self._vars.values():
                 v.value = None
             if raise_on_fail:
-                raise InfeasibleDesign(self.theorem, f"infeasible ({res.raw_status})", _group(weights))
+                raise InfeasibleDesign(self.theorem, f"infeasible ({res.raw_status})", _group(weights), cert)
             return Solution({k: None for k in self._vars}, info, VerificationReport(()))
         status = "unbounded" if out["unbounded"] is not None else \
             "not_verified" if out["unverified"] is not None else "solver_error"
@@ -297,10 +304,10 @@ class _SolveMixin:
             report, values, _ = out["unverified"]
             self._set_values_from(values)
             if raise_on_fail:
-                raise NotVerified(self.theorem, report, tried)
+                raise NotVerified(self.theorem, report, tried, out.get("certificate"))
             return Solution(values, info, report)
         for v in self._vars.values():
             v.value = None
         if raise_on_fail:
-            raise SolverFailure(self.theorem, status, f"tried {tried}")
+            raise SolverFailure(self.theorem, status, f"tried {tried}", out.get("certificate"))
         return Solution({k: None for k in self._vars}, info, VerificationReport(()))

@@ -1,0 +1,369 @@
+"""Infeasibility certificates checked in numpy (the dual side of ``verify.py``).
+
+For LMIs  F_b(x) = F_b0 + sum_k x_k F_bk  whose numpy check (``verify``) asks
+lambda_max(F_b(x)) <= theta_b  (theta_b = -delta_b/2 for a strict LMI, +tol*scale for a non-strict
+one), a *Farkas certificate* is a set of matrices Z_b >= 0 (normalized: sum_b tr Z_b = 1) with
+
+    value     v   = sum_b <F_b0 - theta_b I, Z_b>  >  0,
+    residual  r_k = sum_b <F_bk, Z_b>              =  0   for every scalar variable x_k.
+
+Then for every x, sum_b <F_b(x) - theta_b I, Z_b> = v + r'x, and a point that passed the check
+would make the left side <= 0: so r'x <= -v, and no x with  sum_k |r_k x_k| < v  passes it.  In
+double precision r is never exactly 0; with the variables measured by the size of their terms,
+x~_k = c_k x_k, c_k = (sum_b ||F_bk||_F^2)^(1/2), and r~_k = r_k / c_k, the certificate excludes
+every point with ||x~||_1 < R = v / ||r~||_inf (the *radius*).  A certificate is accepted when
+
+* Z_b >= 0 (eigenvalues, after the refinement below, clipped only at rounding level),
+* v >= VALUE_REL * sum_b ||F_b0 - theta_b I||_2 tr Z_b (a relative margin, not rounding noise),
+* R >= horizon = min_b |theta_b| / (K eps), K - 1 the most variables of one block: the numpy
+  check evaluates each entry of F_b(x) as a sum of K terms, whose rounding is bounded by
+  K eps ||x~||_1 (the standard bound of a floating-point sum), so beyond the horizon the check
+  cannot resolve its own margins theta_b and an accepted certificate proves that no point it
+  could accept in double precision exists.  (Beyond the horizon exact solutions may exist, e.g.
+  a Lyapunov matrix with condition number 1e16: no double-precision check can tell.)
+
+Solvers return certificates (or, when they stall, dual iterates) that satisfy r = 0 only to their
+tolerance, so ``certify`` first *refines* them: with R_b = Z_b^(1/2) it finds the least-norm E
+with sum_b <R_b F_bk R_b, E_b> = -r_k (a least-squares solve with the Schur matrix
+H_kl = sum_b tr(F_bk Z_b F_bl Z_b), the same matrix an interior-point step uses) and replaces Z_b
+by R_b (I + a E_b) R_b, which stays >= 0 for a <= 1 / max(-lambda_min(E_b)); a = 1 removes the
+residual up to rounding.  A few such steps, each renormalized, end at a certificate exact to
+rounding, or show that the dual point is no certificate (the step shrinks, v turns <= 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .backends import Block
+
+__all__ = ["Certificate", "certify", "VALUE_REL", "EPS"]
+
+#: Relative value margin of an accepted certificate.
+VALUE_REL = 1e-9
+EPS = float(np.finfo(float).eps)
+#: The kernel solve's cone slack (Z_b >= -SLACK I, sum tr Z_b <= 1): an interior for the
+#: interior-point method even when every certificate is singular; the clip to Z_b >= 0 then
+#: moves the residual by about SLACK.
+SLACK = 1e-15
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A Farkas certificate checked in numpy (see the module docstring)."""
+
+    passed: bool
+    value: float                 # v = sum <F_b0 - theta_b I, Z_b>, sum tr Z_b = 1
+    value_relative: float        # v / sum ||F_b0 - theta_b I||_2 tr Z_b
+    value_nonstrict: float       # sum <F_b0, Z_b>: > 0 proves infeasibility without any margin
+    residual: float              # ||r~||_inf
+    radius: float                # R = v / ||r~||_inf
+    horizon: float               # min |theta_b| / (K eps)
+    min_eig: float               # min_b lambda_min(Z_b) before the final clip, relative to max tr
+    weights: tuple = ()          # tr Z_b per block (None blocks: 0)
+    reason: str = ""
+    duals: tuple = ()            # the refined Z_b (None where a block carries none)
+
+    def summary(self) -> str:
+        state = "verified" if self.passed else f"NOT verified ({self.reason})"
+        return (f"certificate {state}: value {self.value:.3g} (relative {self.value_relative:.2g}), "
+                f"residual {self.residual:.2g}, radius {self.radius:.3g} (needs >= {self.horizon:.3g})")
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("passed", "value", "value_relative", "value_nonstrict", "residual",
+                                              "radius", "horizon", "min_eig", "reason")}
+
+
+def _fail(reason, n_blocks=0, **kw) -> Certificate:
+    base = dict(passed=False, value=float("nan"), value_relative=float("nan"), value_nonstrict=float("nan"),
+                residual=float("nan"), radius=0.0, horizon=float("nan"), min_eig=float("nan"))
+    base.update(kw)
+    return Certificate(reason=reason, weights=(0.0,) * n_blocks, **base)
+
+
+def _sym(Z):
+    Z = np.asarray(Z, dtype=float)
+    return 0.5 * (Z + Z.T)
+
+
+def _psd_clip(Z):
+    w, V = np.linalg.eigh(Z)
+    return (V * np.maximum(w, 0.0)) @ V.T, float(w[0])
+
+
+def _residual(blocks, Z, n):
+    r = np.zeros(n)
+    for b, Zb in zip(blocks, Z):
+        if b is None or Zb is None or b.idx.size == 0:
+            continue
+        r += np.bincount(b.idx, np.einsum("kij,ij->k", b.F, Zb), minlength=n)
+    return r
+
+
+def _normalize(Z):
+    tot = sum(float(np.trace(Zb)) for Zb in Z if Zb is not None)
+    if not tot > 0 or not np.isfinite(tot):
+        return None
+    return [None if Zb is None else Zb / tot for Zb in Z]
+
+
+def _schur(blocks, Z, n):
+    """R_b = Z_b^(1/2), T_bk = R_b F_bk R_b and H_kl = sum_b <T_bk, T_bl> (the interior-point Schur matrix)."""
+    Rs, Ts = [], []
+    H = np.zeros((n, n))
+    for b, Zb in zip(blocks, Z):
+        if b is None or Zb is None or b.idx.size == 0:
+            Rs.append(None)
+            Ts.append(None)
+            continue
+        w, V = np.linalg.eigh(Zb)
+        R = (V * np.sqrt(np.maximum(w, 0.0))) @ V.T
+        T = R @ b.F @ R
+        Tm = T.reshape(T.shape[0], -1)
+        H[np.ix_(b.idx, b.idx)] += Tm @ Tm.T
+        Rs.append(R)
+        Ts.append(T)
+    return H, Rs, Ts
+
+
+def _face_reduce(blocks, Z, dirs, rel=1e-9):
+    """Facial reduction: for a direction d of the variables whose linear part
+    G_b = sum_k d_k F_bk is semidefinite (one sign over all blocks), every certificate has
+    <G_b, Z_b> = 0, i.e. Z_b lives in the null space of G_b; project Z_b = P_b Z_b P_b there.
+    ``dirs`` (n, q): candidate directions (those the dual barely sees).  Returns the new Z or None."""
+    changed = False
+    Z = list(Z)
+    for d in dirs.T:
+        G = [None if b is None or Zb is None or b.idx.size == 0 else
+             _sym(np.tensordot(d[b.idx], b.F, axes=(0, 0))) for b, Zb in zip(blocks, Z)]
+        eig = [np.linalg.eigh(g) if g is not None else None for g in G]
+        vals = np.concatenate([e[0] for e in eig if e is not None] or [np.zeros(1)])
+        gmax = np.abs(vals).max()
+        if gmax == 0 or not (vals.min() >= -rel * gmax or vals.max() <= rel * gmax):
+            continue
+        for i, e in enumerate(eig):
+            if e is None:
+                continue
+            w, V = e
+            P = V[:, np.abs(w) <= rel * gmax]
+            if P.shape[1] < w.size:
+                Z[i] = _sym(P @ (P.T @ Z[i] @ P) @ P.T)
+                changed = True
+    return _normalize(Z) if changed else None
+
+
+def _refine(blocks, Z, n, colnorm, steps=12):
+    """Weighted projections of Z onto {r = 0} that keep every Z_b >= 0, with facial reduction
+    along the directions the dual barely sees (module docstring)."""
+    for _ in range(steps):
+        r = _residual(blocks, Z, n)
+        if np.max(np.abs(r) / colnorm) <= 4 * EPS:
+            break
+        H, Rs, Ts = _schur(blocks, Z, n)
+        d = np.sqrt(np.maximum(np.diag(H), 1e-300))
+        w, V = np.linalg.eigh(H / d[:, None] / d[None, :])
+        keep = w > 1e-14 * max(w[-1], 1e-300)
+        lam = (V[:, keep] / w[keep]) @ (V[:, keep].T @ (r / d)) / d
+        Es = []
+        emin = 0.0
+        for b, T in zip(blocks, Ts):
+            if T is None:
+                Es.append(None)
+                continue
+            E = _sym(-np.tensordot(lam[b.idx], T, axes=(0, 0)))
+            Es.append(E)
+            emin = min(emin, float(np.linalg.eigvalsh(E)[0]))
+        a = 1.0 if emin >= -1.0 else 1.0 / -emin       # I + a E >= 0 (a zero eigenvalue: a face)
+        newZ = []
+        for Zb, R, E in zip(Z, Rs, Es):
+            newZ.append(Zb if E is None else _sym(R @ (np.eye(R.shape[0]) + a * E) @ R))
+        Z = _normalize(newZ)
+        if Z is None:
+            return None
+    return Z
+
+
+def _svec_basis(s: int):
+    """Orthonormal basis of the symmetric s x s matrices: (rows, cols, weights) of svec."""
+    r, c = np.triu_indices(s)
+    return r, c, np.where(r == c, 1.0, np.sqrt(2.0))
+
+
+def _face_blocks(blocks, Z, supp, face_rel):
+    """Blocks restricted to the face of Z: F_bk -> U_b' F_bk U_b with U_b the eigenvectors of
+    Z_b above face_rel * max eigenvalue (all of them for face_rel None)."""
+    lam_top = max(np.linalg.eigvalsh(Z[i])[-1] for i in supp)
+    out, Us = [], []
+    for i in supp:
+        b = blocks[i]
+        if face_rel is None:
+            U = np.eye(b.size)
+        else:
+            w, V = np.linalg.eigh(Z[i])
+            U = V[:, w > face_rel * lam_top]
+        if U.shape[1] == 0:
+            out.append(None)
+            Us.append(None)
+            continue
+        F = np.einsum("ia,kij,jb->kab", U, b.F, U) if b.idx.size else np.zeros((0, U.shape[1], U.shape[1]))
+        out.append(Block(b.idx, F, U.T @ b.F0 @ U, b.delta))
+        Us.append(U)
+    return out, Us
+
+
+def _kernel_certificate(blocks, Z, thresholds, n, colnorm, face_rel=None, slack=0.0, max_entries=1500):
+    """The best certificate on the support of ``Z`` (its blocks carrying weight; within the face
+    of Z's eigenvectors above ``face_rel`` of its top eigenvalue, or the whole cones for None),
+    solved over an exact basis of {r = 0}: Z_b(y) = U_b smat(N_b y) U_b' with N a null-space
+    basis (SVD) of the map Z -> r, then max v(y) s.t. Z_b(y) >= -slack I, sum tr Z_b(y) <= 1.
+    Returns the list of Z_b, or None (support too large, no null space, no point returned)."""
+    from .backends import solve_cvxopt
+
+    wmax = max((float(np.trace(Zb)) for Zb in Z if Zb is not None), default=0.0)
+    supp = [i for i, (b, Zb) in enumerate(zip(blocks, Z))
+            if b is not None and Zb is not None and np.trace(Zb) > 1e-9 * wmax]
+    if not supp:
+        return None
+    red, Us = _face_blocks(blocks, Z, supp, face_rel)
+    keep = [j for j, rb in enumerate(red) if rb is not None]
+    bases = {red[j].size: _svec_basis(red[j].size) for j in keep}
+    m = sum(bases[red[j].size][0].size for j in keep)
+    if m > max_entries or not keep:
+        return None
+    cols, offs = [], [0]
+    for j in keep:
+        b = red[j]
+        rr, cc, w = bases[b.size]
+        Ai = np.zeros((n, rr.size))
+        if b.idx.size:
+            np.add.at(Ai, b.idx, b.F[:, rr, cc] * w)
+        cols.append(Ai)
+        offs.append(offs[-1] + rr.size)
+    A = np.hstack(cols) / colnorm[:, None]
+    _, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    tol = max(A.shape) * EPS * (sv[0] if sv.size else 1.0)
+    N = Vt[int(np.sum(sv > tol)):].T                       # (m, p), A N = 0 to rounding
+    p = N.shape[1]
+    if p == 0:
+        return None
+    yb, c, tr = [], np.zeros(p), np.zeros(p)
+    for q, j in enumerate(keep):
+        b = red[j]
+        rr, cc, w = bases[b.size]
+        Nb = N[offs[q]:offs[q + 1]] / w[:, None]           # smat coefficients of S_b per y
+        Mats = np.zeros((p, b.size, b.size))
+        Mats[:, rr, cc] = Nb.T
+        Mats[:, cc, rr] = Nb.T
+        yb.append(Block(np.arange(p), -Mats, np.zeros((b.size, b.size)), -slack))     # S_b(y) >= -slack I
+        c -= np.einsum("kij,ij->k", Mats, b.F0 - thresholds[supp[j]] * np.eye(b.size))
+        tr += np.trace(Mats, axis1=1, axis2=2)
+    yb.append(Block(np.arange(p), tr[:, None, None], -np.ones((1, 1)), 0.0))            # sum tr <= 1
+    res = solve_cvxopt(yb, c, refinement=2, maxiters=60)
+    if res.x is None or not np.all(np.isfinite(res.x)):
+        return None
+    out = [None] * len(blocks)
+    for q, j in enumerate(keep):
+        U = Us[j]
+        out[supp[j]] = _sym(U @ (-yb[q].value(res.x)) @ U.T)
+    return out
+
+
+def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certificate:
+    """Check (after refining) the dual matrices ``duals`` as an infeasibility certificate of
+    ``blocks`` (``backends.Block``, None for LMIs left out) against the check thresholds
+    ``thresholds`` (theta_b per block); ``n`` = number of scalar variables."""
+    nb = len(blocks)
+    if duals is None:
+        return _fail("no dual matrices", nb)
+    Z = []
+    for b, Zb in zip(blocks, list(duals) + [None] * (nb - len(duals))):
+        if b is None or Zb is None:
+            Z.append(None)
+            continue
+        Zb = _sym(Zb)
+        if Zb.shape != (b.size, b.size) or not np.all(np.isfinite(Zb)):
+            return _fail("dual matrix of the wrong shape or not finite", nb)
+        Z.append(_psd_clip(Zb)[0])
+    Z = _normalize(Z)
+    if Z is None:
+        return _fail("zero dual", nb)
+    sq = np.zeros(n)
+    for b in blocks:
+        if b is not None and b.idx.size:
+            sq += np.bincount(b.idx, np.einsum("kij,kij->k", b.F, b.F), minlength=n)
+    colnorm = np.sqrt(sq)
+    colnorm[colnorm == 0] = 1.0
+    if not refine:
+        return _check(blocks, Z, thresholds, n, colnorm)
+    Zr = _refine(blocks, Z, n, colnorm)
+    best = _check(blocks, Zr, thresholds, n, colnorm) if Zr is not None else _fail("refinement lost the dual", nb)
+    if best.passed or (Zr is not None and not (best.value > 0 and best.value_relative >= VALUE_REL)):
+        return best
+    # the residual is above rounding (typically a singular problem: a direction of the variables
+    # the dual barely sees): the best certificate on the same support over an exact basis of
+    # {r = 0}, first within the face of the dual, then on the whole cones, then with a slack
+    # that gives the interior-point method an interior, and on the face that one finds
+    base = Zr if Zr is not None else Z
+    for face_rel, slack, start in ((1e-10, 0.0, base), (None, 0.0, base), (None, SLACK, base)):
+        Zk = _kernel_certificate(blocks, start, thresholds, n, colnorm, face_rel=face_rel, slack=slack)
+        Zk = None if Zk is None else _normalize(Zk)
+        if Zk is None:
+            continue
+        if slack:
+            Zf = _kernel_certificate(blocks, Zk, thresholds, n, colnorm, face_rel=1e-8)
+            Zk = Zk if Zf is None else (_normalize(Zf) or Zk)
+        cert = _check(blocks, Zk, thresholds, n, colnorm)
+        if cert.passed:
+            return cert
+        if cert.radius > best.radius:
+            best = cert
+    return best
+
+
+def _check(blocks, Z, thresholds, n, colnorm) -> Certificate:
+    """The acceptance test of the module docstring on given Z_b (clipped to >= 0 first)."""
+    nb = len(blocks)
+    min_eig = 0.0
+    out = []
+    for Zb in Z:
+        if Zb is None:
+            out.append(None)
+            continue
+        Zc, lo = _psd_clip(Zb)
+        min_eig = min(min_eig, lo)
+        out.append(Zc)
+    Z = _normalize(out)
+    if Z is None:
+        return _fail("zero dual after clipping", nb)
+    r = _residual(blocks, Z, n)
+    res = float(np.max(np.abs(r) / colnorm)) if n else 0.0
+    v = v0 = denom = 0.0
+    thr_pos, terms = [], 1
+    for b, Zb, th in zip(blocks, Z, thresholds):
+        if b is None or Zb is None:
+            continue
+        M = b.F0 - th * np.eye(b.size)
+        v += float(np.sum(M * Zb))
+        v0 += float(np.sum(b.F0 * Zb))
+        tz = float(np.trace(Zb))
+        if tz > 0:
+            denom += max(np.abs(np.linalg.eigvalsh(_sym(M)))) * tz
+            terms = max(terms, b.idx.size + 1)
+            if th != 0:
+                thr_pos.append(abs(th))
+    # without margins or tolerances (all theta_b = 0) the horizon falls back to 1e-7 of the data
+    floor = 1e-7 * max((np.abs(b.F0).max() for b in blocks if b is not None and b.F0.size), default=1.0)
+    horizon = (min(thr_pos) if thr_pos else max(floor, EPS)) / (terms * EPS)
+    radius = v / res if res > 0 else (np.inf if v > 0 else 0.0)
+    rel = v / denom if denom > 0 else (np.inf if v > 0 else 0.0)
+    weights = tuple(0.0 if Zb is None else float(np.trace(Zb)) for Zb in Z)
+    reason = ""
+    if not v > 0:
+        reason = "value <= 0"
+    elif rel < VALUE_REL:
+        reason = f"relative value {rel:.2g} < {VALUE_REL:g}"
+    elif radius < horizon:
+        reason = f"radius {radius:.3g} < horizon {horizon:.3g}"
+    return Certificate(not reason, float(v), float(rel), float(v0), res, float(radius), float(horizon),
+                       float(min_eig), weights, reason, tuple(Z))
