@@ -7,28 +7,31 @@ one), a *Farkas certificate* is a set of matrices Z_b >= 0 (normalized: sum_b tr
     value     v   = sum_b <F_b0 - theta_b I, Z_b>  >  0,
     residual  r_k = sum_b <F_bk, Z_b>              =  0   for every scalar variable x_k.
 
-Then for every x, sum_b <F_b(x) - theta_b I, Z_b> = v + r'x, and a point that passed the check
-would make the left side <= 0: so r'x <= -v, and no x with  sum_k |r_k x_k| < v  passes it.  In
-double precision r is never exactly 0; with the variables measured by the size of their terms,
-x~_k = c_k x_k, c_k = (sum_b ||F_bk||_F^2)^(1/2), and r~_k = r_k / c_k, the certificate excludes
-every point with ||x~||_1 < R = v / ||r~||_inf (the *radius*).  A certificate is accepted when
+Then for every x, sum_b <F_b(x) - theta_b I, Z_b> = v + r'x > 0, while a point that passed the check
+would make the left side <= 0: no point passes it.  In double precision r is never exactly 0, so a
+certificate is accepted when
 
-* Z_b >= 0 (eigenvalues, after the refinement below, clipped only at rounding level),
-* v >= VALUE_REL * sum_b ||F_b0 - theta_b I||_2 tr Z_b (a relative margin, not rounding noise),
-* R >= horizon = min_b |theta_b| / (K eps), K - 1 the most variables of one block: the numpy
-  check evaluates each entry of F_b(x) as a sum of K terms, whose rounding is bounded by
-  K eps ||x~||_1 (the standard bound of a floating-point sum), so beyond the horizon the check
-  cannot resolve its own margins theta_b and an accepted certificate proves that no point it
-  could accept in double precision exists.  (Beyond the horizon exact solutions may exist, e.g.
-  a Lyapunov matrix with condition number 1e16: no double-precision check can tell.)
+* Z_b >= 0 (eigenvalues; after the refinement below only rounding-level negatives are clipped),
+* v >= VALUE_REL * sum_b ||F_b0 - theta_b I||_2 tr Z_b (a relative margin, far above rounding),
+* its *backward error* max_k |r_k| / c_k, c_k = sum_b ||F_bk||_F ||Z_b||_F, is at most
+  RESIDUAL_REL = 1e4 eps: then Z is an exact certificate for coefficient matrices F_bk moved by at
+  most that fraction of their norms (subtract r_k ||F_bk|| ||Z_b|| / c_k * Z_b / ||Z_b||^2 from
+  each), i.e. the LMIs are infeasible up to a perturbation of the data at rounding level.
+
+Both tests are invariant under any scaling of the variables and of the LMIs, so the verdict does
+not depend on the units of the data.  What double precision cannot decide is left undecided: a
+problem whose only solutions need, e.g., a Lyapunov matrix of condition number 1e16 is within
+rounding of an infeasible one.
 
 Solvers return certificates (or, when they stall, dual iterates) that satisfy r = 0 only to their
 tolerance, so ``certify`` first *refines* them: with R_b = Z_b^(1/2) it finds the least-norm E
 with sum_b <R_b F_bk R_b, E_b> = -r_k (a least-squares solve with the Schur matrix
-H_kl = sum_b tr(F_bk Z_b F_bl Z_b), the same matrix an interior-point step uses) and replaces Z_b
-by R_b (I + a E_b) R_b, which stays >= 0 for a <= 1 / max(-lambda_min(E_b)); a = 1 removes the
-residual up to rounding.  A few such steps, each renormalized, end at a certificate exact to
-rounding, or show that the dual point is no certificate (the step shrinks, v turns <= 0).
+H_kl = sum_b tr(F_bk Z_b F_bl Z_b), the one an interior-point step uses) and replaces Z_b by
+R_b (I + a E_b) R_b, which stays >= 0 for a <= 1 / max(-lambda_min(E_b)).  When that stalls
+(singular problems, whose certificates lie on a face of the cone that a direction of the
+variables -- an unbounded gain -- makes the dual nearly blind to), the best certificate on the
+same support is solved for over an exact null-space basis of {r = 0} (SVD), within the face of
+the dual, then on the whole cones, then with a small slack and on the face that one finds.
 """
 from __future__ import annotations
 
@@ -38,11 +41,13 @@ import numpy as np
 
 from .backends import Block
 
-__all__ = ["Certificate", "certify", "VALUE_REL", "EPS"]
+__all__ = ["Certificate", "certify", "better_certificate", "VALUE_REL", "RESIDUAL_REL", "EPS"]
 
+EPS = float(np.finfo(float).eps)
 #: Relative value margin of an accepted certificate.
 VALUE_REL = 1e-9
-EPS = float(np.finfo(float).eps)
+#: Largest accepted backward error of a certificate (module docstring).
+RESIDUAL_REL = 1e4 * EPS
 #: The kernel solve's cone slack (Z_b >= -SLACK I, sum tr Z_b <= 1): an interior for the
 #: interior-point method even when every certificate is singular; the clip to Z_b >= 0 then
 #: moves the residual by about SLACK.
@@ -57,27 +62,25 @@ class Certificate:
     value: float                 # v = sum <F_b0 - theta_b I, Z_b>, sum tr Z_b = 1
     value_relative: float        # v / sum ||F_b0 - theta_b I||_2 tr Z_b
     value_nonstrict: float       # sum <F_b0, Z_b>: > 0 proves infeasibility without any margin
-    residual: float              # ||r~||_inf
-    radius: float                # R = v / ||r~||_inf
-    horizon: float               # min |theta_b| / (K eps)
-    min_eig: float               # min_b lambda_min(Z_b) before the final clip, relative to max tr
-    weights: tuple = ()          # tr Z_b per block (None blocks: 0)
+    backward_error: float        # max_k |r_k| / c_k
+    min_eig: float               # min_b lambda_min(Z_b) before the final clip
+    weights: tuple = ()          # tr Z_b per block (0 for blocks without a dual)
     reason: str = ""
-    duals: tuple = ()            # the refined Z_b (None where a block carries none)
+    duals: tuple = ()            # the checked Z_b (None where a block carries none)
 
     def summary(self) -> str:
         state = "verified" if self.passed else f"NOT verified ({self.reason})"
         return (f"certificate {state}: value {self.value:.3g} (relative {self.value_relative:.2g}), "
-                f"residual {self.residual:.2g}, radius {self.radius:.3g} (needs >= {self.horizon:.3g})")
+                f"backward error {self.backward_error:.2g} (accepted <= {RESIDUAL_REL:.2g})")
 
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("passed", "value", "value_relative", "value_nonstrict", "residual",
-                                              "radius", "horizon", "min_eig", "reason")}
+        return {k: getattr(self, k) for k in ("passed", "value", "value_relative", "value_nonstrict",
+                                              "backward_error", "min_eig", "reason")}
 
 
 def _fail(reason, n_blocks=0, **kw) -> Certificate:
     base = dict(passed=False, value=float("nan"), value_relative=float("nan"), value_nonstrict=float("nan"),
-                residual=float("nan"), radius=0.0, horizon=float("nan"), min_eig=float("nan"))
+                backward_error=float("inf"), min_eig=float("nan"))
     base.update(kw)
     return Certificate(reason=reason, weights=(0.0,) * n_blocks, **base)
 
@@ -127,39 +130,12 @@ def _schur(blocks, Z, n):
     return H, Rs, Ts
 
 
-def _face_reduce(blocks, Z, dirs, rel=1e-9):
-    """Facial reduction: for a direction d of the variables whose linear part
-    G_b = sum_k d_k F_bk is semidefinite (one sign over all blocks), every certificate has
-    <G_b, Z_b> = 0, i.e. Z_b lives in the null space of G_b; project Z_b = P_b Z_b P_b there.
-    ``dirs`` (n, q): candidate directions (those the dual barely sees).  Returns the new Z or None."""
-    changed = False
-    Z = list(Z)
-    for d in dirs.T:
-        G = [None if b is None or Zb is None or b.idx.size == 0 else
-             _sym(np.tensordot(d[b.idx], b.F, axes=(0, 0))) for b, Zb in zip(blocks, Z)]
-        eig = [np.linalg.eigh(g) if g is not None else None for g in G]
-        vals = np.concatenate([e[0] for e in eig if e is not None] or [np.zeros(1)])
-        gmax = np.abs(vals).max()
-        if gmax == 0 or not (vals.min() >= -rel * gmax or vals.max() <= rel * gmax):
-            continue
-        for i, e in enumerate(eig):
-            if e is None:
-                continue
-            w, V = e
-            P = V[:, np.abs(w) <= rel * gmax]
-            if P.shape[1] < w.size:
-                Z[i] = _sym(P @ (P.T @ Z[i] @ P) @ P.T)
-                changed = True
-    return _normalize(Z) if changed else None
-
-
-def _refine(blocks, Z, n, colnorm, steps=12):
-    """Weighted projections of Z onto {r = 0} that keep every Z_b >= 0, with facial reduction
-    along the directions the dual barely sees (module docstring)."""
+def _refine(blocks, Z, n, steps=12):
+    """Weighted projections of Z onto {r = 0} that keep every Z_b >= 0 (module docstring)."""
     for _ in range(steps):
-        r = _residual(blocks, Z, n)
-        if np.max(np.abs(r) / colnorm) <= 4 * EPS:
+        if _backward(blocks, Z, n) <= 4 * EPS:
             break
+        r = _residual(blocks, Z, n)
         H, Rs, Ts = _schur(blocks, Z, n)
         d = np.sqrt(np.maximum(np.diag(H), 1e-300))
         w, V = np.linalg.eigh(H / d[:, None] / d[None, :])
@@ -212,7 +188,7 @@ def _face_blocks(blocks, Z, supp, face_rel):
     return out, Us
 
 
-def _kernel_certificate(blocks, Z, thresholds, n, colnorm, face_rel=None, slack=0.0, max_entries=1500):
+def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_entries=1500):
     """The best certificate on the support of ``Z`` (its blocks carrying weight; within the face
     of Z's eigenvectors above ``face_rel`` of its top eigenvalue, or the whole cones for None),
     solved over an exact basis of {r = 0}: Z_b(y) = U_b smat(N_b y) U_b' with N a null-space
@@ -240,7 +216,9 @@ def _kernel_certificate(blocks, Z, thresholds, n, colnorm, face_rel=None, slack=
             np.add.at(Ai, b.idx, b.F[:, rr, cc] * w)
         cols.append(Ai)
         offs.append(offs[-1] + rr.size)
-    A = np.hstack(cols) / colnorm[:, None]
+    A = np.hstack(cols)
+    rn = np.linalg.norm(A, axis=1)
+    A = A[rn > 0] / rn[rn > 0, None]                       # rows: variables the support touches
     _, sv, Vt = np.linalg.svd(A, full_matrices=True)
     tol = max(A.shape) * EPS * (sv[0] if sv.size else 1.0)
     N = Vt[int(np.sum(sv > tol)):].T                       # (m, p), A N = 0 to rounding
@@ -269,6 +247,22 @@ def _kernel_certificate(blocks, Z, thresholds, n, colnorm, face_rel=None, slack=
     return out
 
 
+def _backward(blocks, Z, n):
+    """max_k |r_k| / c_k with c_k = sum_b ||F_bk||_F ||Z_b||_F (module docstring)."""
+    if n == 0:
+        return 0.0
+    r = _residual(blocks, Z, n)
+    c = np.zeros(n)
+    for b, Zb in zip(blocks, Z):
+        if b is None or Zb is None or b.idx.size == 0:
+            continue
+        c += np.bincount(b.idx, np.sqrt(np.einsum("kij,kij->k", b.F, b.F)) * np.linalg.norm(Zb), minlength=n)
+    used = c > 0
+    if np.any(np.abs(r[~used]) > 0):
+        return float("inf")
+    return float(np.max(np.abs(r[used]) / c[used])) if used.any() else 0.0
+
+
 def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certificate:
     """Check (after refining) the dual matrices ``duals`` as an infeasibility certificate of
     ``blocks`` (``backends.Block``, None for LMIs left out) against the check thresholds
@@ -288,40 +282,46 @@ def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certif
     Z = _normalize(Z)
     if Z is None:
         return _fail("zero dual", nb)
-    sq = np.zeros(n)
-    for b in blocks:
-        if b is not None and b.idx.size:
-            sq += np.bincount(b.idx, np.einsum("kij,kij->k", b.F, b.F), minlength=n)
-    colnorm = np.sqrt(sq)
-    colnorm[colnorm == 0] = 1.0
-    if not refine:
-        return _check(blocks, Z, thresholds, n, colnorm)
-    Zr = _refine(blocks, Z, n, colnorm)
-    best = _check(blocks, Zr, thresholds, n, colnorm) if Zr is not None else _fail("refinement lost the dual", nb)
-    if best.passed or (Zr is not None and not (best.value > 0 and best.value_relative >= VALUE_REL)):
+    best = _check(blocks, Z, thresholds, n)
+    if best.passed or not refine:
         return best
-    # the residual is above rounding (typically a singular problem: a direction of the variables
-    # the dual barely sees): the best certificate on the same support over an exact basis of
-    # {r = 0}, first within the face of the dual, then on the whole cones, then with a slack
-    # that gives the interior-point method an interior, and on the face that one finds
+    Zr = _refine(blocks, Z, n)
+    if Zr is not None:
+        cert = _check(blocks, Zr, thresholds, n)
+        if cert.passed:
+            return cert
+        best = better_certificate(best, cert)
+    # the refinement stalled (a singular problem): solve for the certificate over an exact basis
+    # of {r = 0}, within the face of the dual, on the whole cones, then with a slack and on the
+    # face that one finds (module docstring)
     base = Zr if Zr is not None else Z
-    for face_rel, slack, start in ((1e-10, 0.0, base), (None, 0.0, base), (None, SLACK, base)):
-        Zk = _kernel_certificate(blocks, start, thresholds, n, colnorm, face_rel=face_rel, slack=slack)
+    for face_rel, slack in ((1e-10, 0.0), (None, 0.0), (None, SLACK)):
+        Zk = _kernel_certificate(blocks, base, thresholds, n, face_rel=face_rel, slack=slack)
         Zk = None if Zk is None else _normalize(Zk)
         if Zk is None:
             continue
-        if slack:
-            Zf = _kernel_certificate(blocks, Zk, thresholds, n, colnorm, face_rel=1e-8)
-            Zk = Zk if Zf is None else (_normalize(Zf) or Zk)
-        cert = _check(blocks, Zk, thresholds, n, colnorm)
+        cert = _check(blocks, Zk, thresholds, n)
+        # the interior-point iterate is feasible only to the solver's tolerance (and the slack
+        # lets it below 0): the clip to >= 0 leaves a residual, which the refinement removes
+        Zf = _refine(blocks, list(cert.duals), n) if cert.duals else None
+        if Zf is not None:
+            cert_f = _check(blocks, Zf, thresholds, n)
+            if cert_f.passed and (not cert.passed or cert_f.backward_error < cert.backward_error):
+                cert = cert_f
         if cert.passed:
             return cert
-        if cert.radius > best.radius:
-            best = cert
+        best = better_certificate(best, cert)
     return best
 
 
-def _check(blocks, Z, thresholds, n, colnorm) -> Certificate:
+def better_certificate(a: Certificate, b: Certificate) -> Certificate:
+    """The more convincing of two failed certificates (positive value first, then backward error)."""
+    ka = (a.value > 0 and a.value_relative >= VALUE_REL, -a.backward_error)
+    kb = (b.value > 0 and b.value_relative >= VALUE_REL, -b.backward_error)
+    return b if kb > ka else a
+
+
+def _check(blocks, Z, thresholds, n) -> Certificate:
     """The acceptance test of the module docstring on given Z_b (clipped to >= 0 first)."""
     nb = len(blocks)
     min_eig = 0.0
@@ -336,26 +336,15 @@ def _check(blocks, Z, thresholds, n, colnorm) -> Certificate:
     Z = _normalize(out)
     if Z is None:
         return _fail("zero dual after clipping", nb)
-    r = _residual(blocks, Z, n)
-    res = float(np.max(np.abs(r) / colnorm)) if n else 0.0
+    bwd = _backward(blocks, Z, n)
     v = v0 = denom = 0.0
-    thr_pos, terms = [], 1
     for b, Zb, th in zip(blocks, Z, thresholds):
         if b is None or Zb is None:
             continue
         M = b.F0 - th * np.eye(b.size)
         v += float(np.sum(M * Zb))
         v0 += float(np.sum(b.F0 * Zb))
-        tz = float(np.trace(Zb))
-        if tz > 0:
-            denom += max(np.abs(np.linalg.eigvalsh(_sym(M)))) * tz
-            terms = max(terms, b.idx.size + 1)
-            if th != 0:
-                thr_pos.append(abs(th))
-    # without margins or tolerances (all theta_b = 0) the horizon falls back to 1e-7 of the data
-    floor = 1e-7 * max((np.abs(b.F0).max() for b in blocks if b is not None and b.F0.size), default=1.0)
-    horizon = (min(thr_pos) if thr_pos else max(floor, EPS)) / (terms * EPS)
-    radius = v / res if res > 0 else (np.inf if v > 0 else 0.0)
+        denom += float(np.abs(np.linalg.eigvalsh(M)).max()) * float(np.trace(Zb))
     rel = v / denom if denom > 0 else (np.inf if v > 0 else 0.0)
     weights = tuple(0.0 if Zb is None else float(np.trace(Zb)) for Zb in Z)
     reason = ""
@@ -363,7 +352,6 @@ def _check(blocks, Z, thresholds, n, colnorm) -> Certificate:
         reason = "value <= 0"
     elif rel < VALUE_REL:
         reason = f"relative value {rel:.2g} < {VALUE_REL:g}"
-    elif radius < horizon:
-        reason = f"radius {radius:.3g} < horizon {horizon:.3g}"
-    return Certificate(not reason, float(v), float(rel), float(v0), res, float(radius), float(horizon),
-                       float(min_eig), weights, reason, tuple(Z))
+    elif not bwd <= RESIDUAL_REL:
+        reason = f"backward error {bwd:.2g} > {RESIDUAL_REL:.2g}"
+    return Certificate(not reason, float(v), float(rel), float(v0), bwd, float(min_eig), weights, reason, tuple(Z))

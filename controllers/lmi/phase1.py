@@ -9,7 +9,7 @@ import numpy as np
 
 from .attempts import _defaults
 from .backends import Block, ConicResult, single_thread
-from .certificate import Certificate, certify
+from .certificate import Certificate, better_certificate, certify
 
 
 class _Phase1Mixin:
@@ -30,8 +30,7 @@ class _Phase1Mixin:
     def _keep_best(out, cert: Certificate):
         """Remember the best certificate that did not pass (reported with the failure)."""
         old = out.get("certificate")
-        if old is None or (cert.value > 0 and not (old.value > 0 and old.radius >= cert.radius)):
-            out["certificate"] = cert
+        out["certificate"] = cert if old is None else better_certificate(old, cert)
 
     def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
         """Phase 1 (infeasibility certificate or a feasible point), then bisection on the

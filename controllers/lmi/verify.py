@@ -73,6 +73,22 @@ class VerificationReport:
         return cls(tuple(LMICheck(**c) for c in d["checks"]))
 
 
+def _term_size(b, x) -> float:
+    """||F_0||_F + sum_k |x_k| ||F_k||_F: the size of the terms the check of one LMI sums.  A
+    non-strict LMI passes with lambda_max <= tol * min(scale, this size): never a tolerance
+    larger than tol relative to the LMI's own terms (with ||A|| = 1e8, tol * scale = 10 let
+    Y >= I pass with an indefinite Y)."""
+    size = float(np.linalg.norm(b.F0))
+    if b.idx.size:
+        if b._sparse is not None:
+            import scipy.sparse as sp
+            norms = np.sqrt(np.asarray(b._sparse.multiply(b._sparse).sum(axis=1)).ravel())
+        else:
+            norms = np.sqrt(np.einsum("kij,kij->k", b.F, b.F))
+        size += float(np.abs(x[b.idx]) @ norms)
+    return size
+
+
 def _violation(report: VerificationReport) -> float:
     return max((c.lambda_max - c.threshold for c in report.checks), default=np.inf)
 
@@ -96,7 +112,7 @@ class _VerifyMixin:
                 continue
             F = b.value(x)
             lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
-            thr = -0.5 * L.delta if L.strict else self.tol * self.scale
+            thr = -0.5 * L.delta if L.strict else self.tol * min(self.scale, _term_size(b, x))
             ok = lam <= thr
             if L.report or not ok:
                 checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok))
