@@ -250,6 +250,27 @@ def gain_limit(prob: LMIProblem, Y, Xs, a1: float, a2: float, eq: str = "(4.77)-
         prob.lmi(f"{eq} ||X_j|| limit", f"j={j + 1}", [[-a2 * np.eye(m)], [X.T, -np.eye(X.shape[1])]], sense="<")
 
 
+#: Input scaling is applied only when ||A|| / ||B_:j|| leaves [1 / INPUT_SCALE_RANGE, INPUT_SCALE_RANGE]:
+#: the library models lie within [0.03, 102], so their designs are untouched.
+INPUT_SCALE_RANGE = 1e4
+
+
+def input_scaling(model: TSModel) -> np.ndarray:
+    """Diagonal input scaling S (m,), powers of 2, for a badly scaled model: the gain variables are
+    then written X_j = diag(S) Xh_j with Xh_j the solver's variables (an exact change of variables:
+    every LMI keeps its meaning, only the solver's data are better scaled, as with the input
+    scaling u = diag(S) v of the model).  S_j = 2^round(log2(max_i ||A_i|| / max_i ||B_i[:, j]||)) when
+    that ratio is outside [1e-4, 1e4] (x' = 1e8 [[0, 1], [2, 0]] x + [0; 1] u needs gains ~1e8 against
+    a Lyapunov matrix ~1), else 1."""
+    a = problem_scale(model)
+    S = np.ones(model.n_inputs)
+    for j in range(model.n_inputs):
+        b = max(float(np.linalg.norm(B[:, j])) for B in model.B)
+        if b > 0 and not (1.0 / INPUT_SCALE_RANGE <= a / b <= INPUT_SCALE_RANGE):
+            S[j] = 2.0 ** np.round(np.log2(a / b))
+    return S
+
+
 def gains_from(Xs, Y) -> np.ndarray:
     """K_j = X_j Y^-1 for all j (solved, not inverted)."""
     Y = 0.5 * (Y + Y.T)

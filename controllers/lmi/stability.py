@@ -30,8 +30,8 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, model_terms, psd_sqrt,
-                     rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
+from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, gains_from, input_scaling, model_terms,
+                     psd_sqrt, rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
 from .blocks import operating_point as _operating_point
 from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
 from .relax import add_double_sum
@@ -60,11 +60,14 @@ def default_decay_rate(model: TSModel) -> float:
 
 
 def _stab_problem(model: TSModel, relaxation: str, theorem: str, alpha=None, input_bound=None,
-                  gain_limits=None, margin=1e-6, robust: bool = False, normalize: str = "Y >= I"):
+                  gain_limits=None, margin=1e-6, robust: bool = False, normalize: str = "Y >= I", S=None):
+    """The common-P problem; ``S`` (m,): input scaling, X_j = diag(S) Xh_j (``blocks.input_scaling``)."""
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     X = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
+    if S is not None:
+        X = [np.diag(S) @ Xj for Xj in X]
     if input_bound is not None:
         mu, phi0 = input_bound
         prob.lmi("Y >= phi^2 I (||x(0)|| <= phi)", "Y", Y - phi0 ** 2 * np.eye(n), sense=">=")
@@ -145,30 +148,36 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
         theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
     op = None if operating_point is None else _operating_point(model, operating_point)
     n, m, r = model.n_states, model.n_inputs, model.n_rules
+    S = input_scaling(model)
+    scaled = bool(np.any(S != 1.0))
     prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=alpha, gain_limits=gain_limits, margin=margin,
-                               robust=robust, normalize="Y >= I" if objective == "min_gain" else "Y <= I")
+                               robust=robust, normalize="Y >= I" if objective == "min_gain" else "Y <= I",
+                               S=S if scaled else None)
     bound = {"kind": "decay_rate", "value": alpha}
     if objective == "min_gain":
-        tk = prob.scalar("gain_bound")
+        th = prob.scalar("gain_bound")
+        tk = float(S.max()) * th if scaled else th          # t in the units of X_j
         for j, Xj in enumerate(X):
             prob.lmi("||X_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Xj.T, tk * np.eye(n)]], sense=">=")
-        prob.minimize(tk)
+        prob.minimize(th)
     else:
         V = prob.sym("V", n)
         prob.lmi("[[V, I], [I, Y]] >= 0 (V >= P, seed 001 step 1)", "V", [[V], [np.eye(n), Y]], sense=">=")
         prob.minimize(trace_of(V))
     sol = prob.solve(solver)
     if objective == "min_gain":
-        bound["gain_bound"] = float(sol["gain_bound"])
+        bound["gain_bound"] = float(sol["gain_bound"]) * (float(S.max()) if scaled else 1.0)
     else:
         bound["trace_P"] = float(np.trace(np.linalg.inv(sol["Y"])))
     law, extras = _op_extras(model, op)
     if op is not None and robust:
         bound["uncertain_offset"] = _uncertain_offset(model, op)
-    return finish(sol, model, theorem=theorem, method="stabilize", law=law, bound=bound,
+    gains = {"K": gains_from([Xj.value for Xj in X], sol["Y"])} if scaled else None
+    return finish(sol, model, theorem=theorem, method="stabilize", law=law, bound=bound, gains=gains,
                   params={"objective": objective, "decay_rate": alpha, "robust": robust, "relaxation": relaxation,
                           "gain_limits": gain_limits, "margin": margin,
-                          "operating_point": None if op is None else op["x_d"]},
+                          "operating_point": None if op is None else op["x_d"],
+                          **({"input_scaling": S.tolist()} if scaled else {})},
                   eps=epsilon_names(model, False) if robust else None, extras=extras)
 
 

@@ -13,6 +13,7 @@ import scipy.linalg as sl
 
 from tsfuzzy.controllers.lmi import (InfeasibleDesign, SolverFailure, hinf_stabilize, max_decay_rate,
                              quadratic_cost_regulation)
+from tsfuzzy.controllers.lmi.attempts import SOLVER_DEFAULTS
 from tsfuzzy.controllers.lmi.core import LMIProblem, Parameter, SolveInfo, assemble, he, problem_scale, trace
 from tsfuzzy.controllers.lmi.relax import add_double_sum, max_coactive
 from tsfuzzy.controllers.lmi.search import bisect_max, probe_solution
@@ -164,12 +165,61 @@ def test_singular_hinf_minimum_within_2_percent_of_riccati_and_gain_certified():
     assert res.bound["gain_norm"] == pytest.approx(np.linalg.norm(res.gains["K"][0], 2)) and res.bound["gain_norm"] > 1e3
     Acl = A_S + B_S @ res.gains["K"][0]
     assert hinf_norm2(Acl, D_S, sl.sqrtm(Q_S).real) <= g2 * (1 + 1e-6)
-    # a fixed level 3 % above the infimum is certified, one 3 % below is proven infeasible
+    # a fixed level 3 % above the infimum is certified, one 3 % below is proven infeasible by a
+    # Farkas certificate that passes the engine's numpy check and the independent one here
     fixed = hinf_stabilize(m, Q_S, gamma2=1.03 * ric)
     assert fixed.verified and hinf_norm2(A_S + B_S @ fixed.gains["K"][0], D_S, sl.sqrtm(Q_S).real) <= 1.03 * ric
+    check_hinf_certificate(m, 0.97 * ric)
+
+
+def check_hinf_certificate(m, gamma2):
+    """Thm 4.4 at a level below the infimum: never a verified design; ``InfeasibleDesign`` with a
+    certificate (Z_Y, Z_phi) that makes <-Y - theta I, Z_Y> + <Phi(Y, W) - theta I, Z_phi> the same
+    positive number for every (Y, W) (theta = -delta/2, the numpy check's threshold), so no (Y, W)
+    passes the check.  The singular problem's certificate is exact only up to rounding: the
+    constant is checked to a relative 1e-6 of the terms at |Y|, |W| ~ 1e3."""
     with pytest.raises(InfeasibleDesign) as exc:
-        hinf_stabilize(m, Q_S, gamma2=0.97 * ric)
+        hinf_stabilize(m, Q_S, gamma2=gamma2)
     assert any(f.startswith("(4.34)") for f, _ in exc.value.families)
+    cert = exc.value.certificate
+    assert cert.passed and cert.value > 0
+    ZY, Zphi = cert.duals[:2]
+    assert ZY.shape == (3, 3) and Zphi.shape == (7, 7)
+    assert min(np.linalg.eigvalsh(ZY)[0], np.linalg.eigvalsh(Zphi)[0]) >= -1e-14
+    theta = -0.5 * 1e-6 * problem_scale(m)
+    Sq = sl.sqrtm(Q_S).real
+
+    def combination(Y, W):
+        phi = np.block([[he(A_S @ Y + B_S @ W), D_S, Y @ Sq.T], [D_S.T, -gamma2 * np.eye(1), np.zeros((1, 3))],
+                        [Sq @ Y, np.zeros((3, 1)), -np.eye(3)]])
+        return float(np.sum((-Y - theta * np.eye(3)) * ZY) + np.sum((phi - theta * np.eye(7)) * Zphi))
+
+    v0 = combination(np.zeros((3, 3)), np.zeros((1, 3)))
+    assert v0 == pytest.approx(cert.value, rel=1e-6) and v0 > 0
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        G = rng.normal(size=(3, 3))
+        Y, W = 1e3 * (G + G.T), 1e3 * rng.normal(size=(1, 3))
+        assert abs(combination(Y, W) - v0) <= 1e-6 * 1e3 * (np.abs(Zphi).sum() + np.abs(ZY).sum()) + 1e-3 * v0
+
+
+# the outcome below the infimum must not hinge on the solvers' last digits (issue 21, item 3)
+TOLERANCES = {
+    "loose": ({"feastol": 1e-6, "abstol": 1e-6, "reltol": 1e-5}, {"tol_feas": 1e-6, "tol_gap_abs": 1e-6,
+                                                                  "tol_gap_rel": 1e-6}),
+    "tight": ({"feastol": 1e-9, "abstol": 1e-9, "reltol": 1e-8}, {"tol_feas": 1e-10, "tol_gap_abs": 1e-10,
+                                                                  "tol_gap_rel": 1e-10}),
+    "few iterations": ({"feastol": 3e-8, "maxiters": 40}, {"max_iter": 30}),
+}
+
+
+@pytest.mark.parametrize("tol", list(TOLERANCES))
+def test_singular_hinf_below_the_infimum_is_infeasible_under_perturbed_solver_tolerances(tol, monkeypatch):
+    cv, cl = TOLERANCES[tol]
+    monkeypatch.setitem(SOLVER_DEFAULTS, "CVXOPT", {"refinement": 2, **cv})
+    monkeypatch.setitem(SOLVER_DEFAULTS, "CLARABEL", dict(cl))
+    m = one_rule(A_S, B_S, D=D_S[None], C=np.eye(3)[None])
+    check_hinf_certificate(m, 0.97 * 4.7816)
 
 
 def test_decay_rate_of_x_dot_equals_x_plus_u():
