@@ -337,12 +337,13 @@ def solve_scs(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
     import scs
 
     n = c.size
-    data_r, data_c, data_v, bvec, sizes = [], [], [], [], []
+    data_r, data_c, data_v, bvec, sizes, meta = [], [], [], [], [], []
     off = 0
     for b in blocks:
         s = b.size
         cols, rows = np.triu_indices(s)              # lower triangle by columns
         w = np.where(rows == cols, 1.0, np.sqrt(2.0))
+        meta.append((off, rows, cols, w))
         Fv = b.F[:, rows, cols] * w
         kk, ii = np.nonzero(Fv)
         data_r.append(off + ii)
@@ -365,7 +366,15 @@ def solve_scs(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
         x = np.array(sol["x"])
         return ConicResult("optimal", x, iterations=it, solve_time=dt, raw_status=st, objective=float(c @ x))
     if st.startswith("infeasible"):
-        return ConicResult("infeasible", None, duals=None, iterations=it, solve_time=dt, raw_status=st)
+        y = np.array(sol["y"]) if sol.get("y") is not None else None
+        duals = None
+        if y is not None and y.size == off:          # the certificate y >= 0, A'y = 0, b'y < 0
+            duals = []
+            for (o, rows, cols, w), b in zip(meta, blocks):
+                Z = np.zeros((b.size, b.size))
+                Z[rows, cols] = y[o:o + rows.size] / w
+                duals.append(Z + np.tril(Z, -1).T)
+        return ConicResult("infeasible", None, duals=duals, iterations=it, solve_time=dt, raw_status=st)
     if st.startswith("unbounded"):
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = np.array(sol["x"]) if sol.get("x") is not None else None

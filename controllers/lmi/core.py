@@ -26,7 +26,10 @@ Solving (``solve(solver="auto")``).  Route, in order, until one gives a verified
 ``"SCS"`` is SCS through its own API, ``"CVXPY_CLARABEL"`` / ``"CVXPY_SCS"`` go through cvxpy
 (imported only then), ``"CVXOPT_GENERIC"`` is CVXOPT with its own KKT solver (benchmarks).
 When no attempt verifies: a phase-1 problem (infeasibility certificate or a feasible point), then
-for a minimization a bisection on the objective level (see ``solve``).  ``add_completion``: a
+for a minimization a bisection on the objective level (see ``solve``).  No solver's "infeasible" is
+taken on trust: a claim (a solver status, a phase-1 dual) becomes a verdict only with a Farkas
+certificate that passes the numpy check of ``certificate.py`` (scale-invariant: relative value,
+backward error <= 1e4 eps); otherwise the chain goes on to the next attempt.  ``add_completion``: a
 relaxation may supply a short cut that solves a reduced problem and completes its own variables
 in closed form (Liu-Zhang slacks, ``relax.py``), accepted only when verified and optimal by a
 lower bound.  Every attempt is listed in ``SolveInfo.attempts`` as (route, status, seconds);
@@ -37,14 +40,16 @@ entries, e.g. the Liu-Zhang slack matrix) are stored sparse.
 Verification.  After the solver returns, every LMI is evaluated in numpy at the solution and
 its extreme eigenvalue compared with the margin: a strict LMI passes if
 lambda_max(F) <= -delta/2 (so it holds strictly, with half its margin to spare), a non-strict one
-if lambda_max(F) <= tol * scale.  A design is *verified* only if every LMI passes; the report
+if lambda_max(F) <= tol * min(scale, ||F_0|| + sum_k |x_k| ||F_k||) (never more than tol relative to
+the LMI's own terms).  A design is *verified* only if every LMI passes; the report
 names the worst LMI and its margin.  LMIs added with ``report=False`` (e.g. the epigraph of an
 objective) are solved and checked but left out of the report.
 
 Outcomes.  A verified solution; ``InfeasibleDesign`` (the theorem, the LMI families that carry
-the solver's infeasibility certificate, weight = trace of the dual matrix, and the status);
-``SolverFailure`` listing every attempt (``NotVerified``, a subclass, when the solvers returned
-points that fail the numpy check).  A point that verifies although its solver stopped short of
+the checked infeasibility certificate, weight = trace of its matrix, the status, and the
+``certificate``); ``SolverFailure`` listing every attempt (``NotVerified``, a subclass, when the
+solvers returned points that fail the numpy check), with the best certificate tried, not verified:
+neither a verified point nor a verified certificate -- "not verifiable at this precision".  A point that verifies although its solver stopped short of
 optimality is returned with status "inaccurate" (the certificate holds; the objective may not
 be minimal).
 
@@ -53,8 +58,9 @@ are mixins in sibling modules, and every name below stays importable from here:
 ``assemble.py`` (``he``, ``assemble``, sparse assembly), ``compiled.py`` (coefficient data),
 ``attempts.py`` (plans, one back-end call, the active set, ``SOLVER_DEFAULTS``), ``solve.py``
 (``solve``: the fallback chain, centring, outcomes; ``solve_options``, ``SolveInfo``,
-``Solution``), ``phase1.py`` (phase 1 and the level bisection), ``verify.py`` (``LMICheck``,
-``VerificationReport``, ``verify``), ``errors.py`` (``LMIError`` and its subclasses).
+``Solution``), ``phase1.py`` (phase 1, the level bisection, ``_certify``), ``certificate.py``
+(Farkas certificates checked in numpy), ``verify.py`` (``LMICheck``, ``VerificationReport``,
+``verify``), ``errors.py`` (``LMIError`` and its subclasses).
 """
 from __future__ import annotations
 

@@ -103,9 +103,9 @@ class _SolveMixin:
 
         ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
         ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
-        problem min t s.t. F_b(x) <= (t - delta_b) I decides: t* > 0 is an infeasibility
-        certificate (``InfeasibleDesign``), a point with t* <= delta/2 is a verified feasible
-        point; (2) with an objective, the minimum is then bracketed by bisection on the level
+        problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
+        certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with
+        t* <= delta/2 as a feasible point (``verify``); (2) with an objective, the minimum is then bracketed by bisection on the level
         L of c'x <= L over feasibility problems (status "bisection": verified, within
         ``level_rel_tol`` = 1e-3 of the best level the solvers could certify).
         ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of

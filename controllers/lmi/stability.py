@@ -263,7 +263,10 @@ def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: fl
     try:
         res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=max_hi)
     except NotCertifiedAtStart as exc:
-        raise InfeasibleDesign(prob.theorem, exc.probes[-1][1] if exc.probes else "not certified",
+        last = exc.probes[-1][1] if exc.probes else "not certified"
+        if not str(last).startswith("InfeasibleDesign"):      # a numerical failure proves nothing
+            raise SolverFailure(prob.theorem, "not_certified", f"lower bracket alpha = {lo}: {last}") from None
+        raise InfeasibleDesign(prob.theorem, last,
                                [(f"conditions at the lower bracket alpha = {lo}", 1.0)]) from None
     except Unbounded as exc:
         raise SolverFailure(prob.theorem, "unbounded", f"decay rate certified beyond {exc.level:.3g}; "
