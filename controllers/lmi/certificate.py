@@ -35,7 +35,7 @@ the dual, then on the whole cones, then with a small slack and on the face that 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -282,6 +282,26 @@ def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certif
     Z = _normalize(Z)
     if Z is None:
         return _fail("zero dual", nb)
+    # work on the support (blocks with a dual, the variables they touch): blocks without weight
+    # add nothing to the value or the residual
+    supp = [i for i, Zb in enumerate(Z) if Zb is not None and np.trace(Zb) > 0]
+    used = np.unique(np.concatenate([blocks[i].idx for i in supp])).astype(int)
+    pos = np.zeros(max(n, 1), dtype=int)
+    pos[used] = np.arange(used.size)
+    sub = [Block(pos[blocks[i].idx], blocks[i].F, blocks[i].F0, blocks[i].delta) for i in supp]
+    cert = _certify_support(sub, [Z[i] for i in supp], [thresholds[i] for i in supp], int(used.size), refine)
+    full = [None] * nb
+    weights = [0.0] * nb
+    for j, i in enumerate(supp):
+        if cert.duals:
+            full[i] = cert.duals[j]
+        if cert.weights:
+            weights[i] = cert.weights[j]
+    return replace(cert, duals=tuple(full), weights=tuple(weights))
+
+
+def _certify_support(blocks, Z, thresholds, n, refine) -> Certificate:
+    """``certify`` on the support: the check, then the refinements of the module docstring."""
     best = _check(blocks, Z, thresholds, n)
     if best.passed or not refine:
         return best
