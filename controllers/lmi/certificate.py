@@ -188,7 +188,7 @@ def _face_blocks(blocks, Z, supp, face_rel):
     return out, Us
 
 
-def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_entries=1500):
+def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_entries=600):
     """The best certificate on the support of ``Z`` (its blocks carrying weight; within the face
     of Z's eigenvectors above ``face_rel`` of its top eigenvalue, or the whole cones for None),
     solved over an exact basis of {r = 0}: Z_b(y) = U_b smat(N_b y) U_b' with N a null-space
@@ -311,6 +311,8 @@ def _certify_support(blocks, Z, thresholds, n, refine) -> Certificate:
         if cert.passed:
             return cert
         best = better_certificate(best, cert)
+        if cert.backward_error <= RESIDUAL_REL:
+            return best          # exact to rounding, and its value is no margin: no certificate here
     # the refinement stalled (a singular problem): solve for the certificate over an exact basis
     # of {r = 0}, within the face of the dual, on the whole cones, then with a slack and on the
     # face that one finds (module docstring)

@@ -15,16 +15,19 @@ from .certificate import Certificate, better_certificate, certify
 class _Phase1Mixin:
     """``LMIProblem``'s fallback (uses ``_call``, ``_chain``, ``verify``, ``_set_values``)."""
 
-    def _thresholds(self, nblocks: int) -> list[float]:
+    def _thresholds(self, blocks) -> list[float]:
         """theta_b of the numpy check per block (``verify``): -delta/2 (strict), tol * scale
-        (non-strict); 0 for blocks beyond the problem's LMIs (a bisection's level c'x <= L)."""
+        (non-strict: the largest tolerance the check grants); for a block beyond the problem's
+        LMIs (the level c'x - L <= 0 of a bisection or centring) the 1e-9 max(1, |L|) its probe allows."""
         th = [-0.5 * L.delta if L.strict else self.tol * self.scale for L in self._lmis]
-        return (th + [0.0] * nblocks)[:nblocks]
+        for b in blocks[len(th):]:
+            th.append(0.0 if b is None else 1e-9 * max(1.0, float(np.abs(b.F0).max(initial=0.0))))
+        return th[:len(blocks)]
 
     def _certify(self, blocks, duals) -> Certificate:
         """Check dual matrices as an infeasibility certificate of ``blocks`` (``certificate.certify``)."""
         with single_thread():
-            return certify(blocks, duals, self._thresholds(len(blocks)), self._nvar)
+            return certify(blocks, duals, self._thresholds(blocks), self._nvar)
 
     @staticmethod
     def _keep_best(out, cert: Certificate):
@@ -32,12 +35,13 @@ class _Phase1Mixin:
         old = out.get("certificate")
         out["certificate"] = cert if old is None else better_certificate(old, cert)
 
-    def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
-        """Phase 1 (infeasibility certificate or a feasible point), then bisection on the
-        objective level (see ``solve``).  Phase 1 is min t s.t. F_b(x) <= (t - delta_b) I, t >= -1:
-        its dual is the best normalized Farkas certificate (its value is t*), so every route's dual
-        (even from a stalled solve: singular problems have no primal minimizer) is checked with
-        ``_certify``; a point with t* <= delta/2 is checked with ``verify``."""
+    def _phase1(self, plan, blocks, solver_opts, st, out):
+        """Phase 1 on the routes of ``plan``: min t s.t. F_b(x) <= (t - delta_b) I, t >= -1.  Its
+        dual is the best normalized Farkas certificate (value t*), so every route's dual (even
+        from a stalled solve: singular problems have no primal minimizer) is checked with
+        ``_certify``; a pass sets ``out["infeasible"]``.  Returns the first optimal result with
+        t* <= delta/2 (a candidate feasible point), else None.  Routes already tried (by the chain,
+        after a solver's claim) are skipped."""
         n = self._nvar
         pb = [None if b is None else Block(np.append(b.idx, n), np.concatenate([b.F, -np.eye(b.size)[None]]),
                                            b.F0, b.delta) for b in blocks]
@@ -45,8 +49,12 @@ class _Phase1Mixin:
         cp1 = np.zeros(n + 1)
         cp1[n] = 1.0
         delta_min = min([b.delta for b in blocks if b is not None and b.delta > 0] or [self.margin * self.scale])
-        p1 = None
+        done = st.setdefault("phase1_done", {})
         for route, backend, opts in plan:
+            if route in done:
+                if done[route] is not None:
+                    return done[route]
+                continue
             opts = {**_defaults(backend), **opts, **solver_opts}
             equil = opts.pop("equilibrate", False)
             t1 = time.perf_counter()
@@ -58,8 +66,9 @@ class _Phase1Mixin:
             status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
             if res.status == "optimal" and tval <= 0.5 * delta_min:
                 st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
-                p1 = res
-                break
+                done[route] = res
+                return res
+            done[route] = None
             if res.duals is not None:
                 t2 = time.perf_counter()
                 cert = self._certify(blocks, res.duals[:len(blocks)])
@@ -70,10 +79,17 @@ class _Phase1Mixin:
                                                     raw_status=f"phase 1 via {route}, t* = "
                                                     + ("n/a" if tval is None else f"{tval:.3g}"),
                                                     extra={"certificate": cert})
-                    return
+                    return None
                 self._keep_best(out, cert)
                 dt += time.perf_counter() - t2
             st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
+        return None
+
+    def _fallback(self, plan, blocks, c, c0, solver_opts, st, out):
+        """Phase 1 (``_phase1``: infeasibility certificate or a feasible point), then bisection on
+        the objective level (see ``solve``)."""
+        n = self._nvar
+        p1 = self._phase1(plan, blocks, solver_opts, st, out)
         if p1 is None:
             return
         x1 = p1.x[:n]

@@ -215,6 +215,12 @@ class _SolveMixin:
                     return out
                 st["attempts"].append((label, f"infeasible claimed, {cert.summary()}", round(dt, 4)))
                 self._keep_best(out, cert)
+                # the claim's own dual is no certificate: phase 1 on the same route, whose dual is
+                # the strongest one (or whose point says the problem is feasible: go on)
+                if verify and backend.partition(":")[0] in ("CVXOPT", "CLARABEL"):
+                    self._phase1([(route, backend, plan[n_try][2])], blocks, solver_opts, st, out)
+                    if out["infeasible"] is not None:
+                        return out
                 continue
             if res.status == "unbounded":
                 st["attempts"].append((label, "unbounded", round(dt, 4)))

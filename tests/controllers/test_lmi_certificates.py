@@ -89,7 +89,7 @@ def test_a_solver_claim_without_a_valid_certificate_is_not_infeasible():
     prob.lmi("A Y + Y A' < 0", "A", A @ Y + Y @ A.T, sense="<")
     blocks = prob._blocks()
     fake = [np.eye(2), np.diag([1.0, 0.0])]            # linear terms do not cancel
-    cert = certify(blocks, fake, prob._thresholds(2), prob._nvar)
+    cert = certify(blocks, fake, prob._thresholds(blocks), prob._nvar)
     assert not cert.passed
     assert prob.solve().report.passed                  # and the engine finds the feasible point
 
