@@ -14,14 +14,22 @@ certificate is accepted when
 * Z_b >= 0 (eigenvalues; after the refinement below only rounding-level negatives are clipped),
 * v >= VALUE_REL * sum_b ||F_b0 - theta_b I||_2 tr Z_b (a relative margin, far above rounding),
 * its *backward error* max_k |r_k| / c_k, c_k = sum_b ||F_bk||_F ||Z_b||_F, is at most
-  RESIDUAL_REL = 1e4 eps: then Z is an exact certificate for coefficient matrices F_bk moved by at
+  RESIDUAL_REL = 1e-9: then Z is an exact certificate for coefficient matrices F_bk moved by at
   most that fraction of their norms (subtract r_k ||F_bk|| ||Z_b|| / c_k * Z_b / ||Z_b||^2 from
-  each), i.e. the LMIs are infeasible up to a perturbation of the data at rounding level.
+  each), i.e. the LMIs are infeasible up to a perturbation of the data 100 times below the
+  tolerance (tol = 1e-7 relative) with which the numpy check accepts non-strict LMIs.  Refined
+  certificates of the tests reach 1e-16 to 1e-12; the false claims of badly scaled problems have
+  backward errors of 0.5 to 1.
 
 Both tests are invariant under any scaling of the variables and of the LMIs, so the verdict does
-not depend on the units of the data.  What double precision cannot decide is left undecided: a
-problem whose only solutions need, e.g., a Lyapunov matrix of condition number 1e16 is within
-rounding of an infeasible one.
+not depend on the units of the data.  The certificate also bounds the solutions of the given data:
+a passing point x has sum_k |r_k x_k| >= v, so some variable's terms |x_k| c_k exceed
+R * (v / v_relative) with the *radius* R = v_relative / sum_k |r_k| / c_k -- any solution would
+need terms R times the size of the data (reported: 1e8 to 1e15 for the certificates of the tests).  The verdict is a backward one, as it must be in double
+precision: a problem whose only solutions need, e.g., a Lyapunov matrix of condition number 1e16
+is within rounding of an infeasible one, and may get a certificate in this sense (the data moved
+by <= 1e-9 of their norms are infeasible; its radius, below, tells how large any solution of the
+given data would have to be); what it never gets is a false verified design.
 
 Solvers return certificates (or, when they stall, dual iterates) that satisfy r = 0 only to their
 tolerance, so ``certify`` first *refines* them: with R_b = Z_b^(1/2) it finds the least-norm E
@@ -30,8 +38,9 @@ H_kl = sum_b tr(F_bk Z_b F_bl Z_b), the one an interior-point step uses) and rep
 R_b (I + a E_b) R_b, which stays >= 0 for a <= 1 / max(-lambda_min(E_b)).  When that stalls
 (singular problems, whose certificates lie on a face of the cone that a direction of the
 variables -- an unbounded gain -- makes the dual nearly blind to), the best certificate on the
-same support is solved for over an exact null-space basis of {r = 0} (SVD), within the face of
-the dual, then on the whole cones, then with a small slack and on the face that one finds.
+same support (at most 600 matrix entries) is solved for over an exact null-space basis of
+{r = 0} (SVD): within the face of the dual, then on the whole cones, then with a small slack
+that gives the interior-point method an interior; each result is refined once more.
 """
 from __future__ import annotations
 
@@ -46,8 +55,10 @@ __all__ = ["Certificate", "certify", "better_certificate", "VALUE_REL", "RESIDUA
 EPS = float(np.finfo(float).eps)
 #: Relative value margin of an accepted certificate.
 VALUE_REL = 1e-9
-#: Largest accepted backward error of a certificate (module docstring).
-RESIDUAL_REL = 1e4 * EPS
+#: Largest accepted backward error of a certificate (module docstring): 100 x below the check's tol.
+RESIDUAL_REL = 1e-9
+#: A backward error at rounding level: the refinements stop there.
+STRONG = 1e4 * EPS
 #: The kernel solve's cone slack (Z_b >= -SLACK I, sum tr Z_b <= 1): an interior for the
 #: interior-point method even when every certificate is singular; the clip to Z_b >= 0 then
 #: moves the residual by about SLACK.
@@ -63,6 +74,7 @@ class Certificate:
     value_relative: float        # v / sum ||F_b0 - theta_b I||_2 tr Z_b
     value_nonstrict: float       # sum <F_b0, Z_b>: > 0 proves infeasibility without any margin
     backward_error: float        # max_k |r_k| / c_k
+    radius: float                # value_relative / sum_k |r_k| / c_k (module docstring)
     min_eig: float               # min_b lambda_min(Z_b) before the final clip
     weights: tuple = ()          # tr Z_b per block (0 for blocks without a dual)
     reason: str = ""
@@ -71,16 +83,18 @@ class Certificate:
     def summary(self) -> str:
         state = "verified" if self.passed else f"NOT verified ({self.reason})"
         return (f"certificate {state}: value {self.value:.3g} (relative {self.value_relative:.2g}), "
-                f"backward error {self.backward_error:.2g} (accepted <= {RESIDUAL_REL:.2g})")
+                f"backward error {self.backward_error:.2g} (accepted <= {RESIDUAL_REL:.2g}), "
+                f"radius {self.radius:.2g}" + (" (a solution of these data, if any, needs terms that many "
+                                               "times the data)" if self.passed else ""))
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("passed", "value", "value_relative", "value_nonstrict",
-                                              "backward_error", "min_eig", "reason")}
+                                              "backward_error", "radius", "min_eig", "reason")}
 
 
 def _fail(reason, n_blocks=0, **kw) -> Certificate:
     base = dict(passed=False, value=float("nan"), value_relative=float("nan"), value_nonstrict=float("nan"),
-                backward_error=float("inf"), min_eig=float("nan"))
+                backward_error=float("inf"), radius=0.0, min_eig=float("nan"))
     base.update(kw)
     return Certificate(reason=reason, weights=(0.0,) * n_blocks, **base)
 
@@ -130,10 +144,13 @@ def _schur(blocks, Z, n):
     return H, Rs, Ts
 
 
-def _refine(blocks, Z, n, steps=12):
-    """Weighted projections of Z onto {r = 0} that keep every Z_b >= 0 (module docstring)."""
+def _refine(blocks, Z, n, steps=30):
+    """Weighted projections of Z onto {r = 0} that keep every Z_b >= 0 (module docstring); the
+    step is damped to keep Z_b inside the cone (a <= 0.9 / max(-lambda_min(E_b))), and the iterate
+    with the smallest backward error is returned."""
+    best, best_b = Z, _backward(blocks, Z, n)
     for _ in range(steps):
-        if _backward(blocks, Z, n) <= 4 * EPS:
+        if best_b <= 4 * EPS:
             break
         r = _residual(blocks, Z, n)
         H, Rs, Ts = _schur(blocks, Z, n)
@@ -150,14 +167,17 @@ def _refine(blocks, Z, n, steps=12):
             E = _sym(-np.tensordot(lam[b.idx], T, axes=(0, 0)))
             Es.append(E)
             emin = min(emin, float(np.linalg.eigvalsh(E)[0]))
-        a = 1.0 if emin >= -1.0 else 1.0 / -emin       # I + a E >= 0 (a zero eigenvalue: a face)
+        a = 1.0 if emin >= -0.9 else 0.9 / -emin
         newZ = []
         for Zb, R, E in zip(Z, Rs, Es):
             newZ.append(Zb if E is None else _sym(R @ (np.eye(R.shape[0]) + a * E) @ R))
         Z = _normalize(newZ)
         if Z is None:
-            return None
-    return Z
+            break
+        bz = _backward(blocks, Z, n)
+        if bz < best_b:
+            best, best_b = Z, bz
+    return best
 
 
 def _svec_basis(s: int):
@@ -247,8 +267,9 @@ def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_
     return out
 
 
-def _backward(blocks, Z, n):
-    """max_k |r_k| / c_k with c_k = sum_b ||F_bk||_F ||Z_b||_F (module docstring)."""
+def _backward(blocks, Z, n, total=False):
+    """max_k |r_k| / c_k with c_k = sum_b ||F_bk||_F ||Z_b||_F (module docstring); the sum over k
+    with ``total``."""
     if n == 0:
         return 0.0
     r = _residual(blocks, Z, n)
@@ -260,7 +281,10 @@ def _backward(blocks, Z, n):
     used = c > 0
     if np.any(np.abs(r[~used]) > 0):
         return float("inf")
-    return float(np.max(np.abs(r[used]) / c[used])) if used.any() else 0.0
+    if not used.any():
+        return 0.0
+    q = np.abs(r[used]) / c[used]
+    return float(q.sum() if total else q.max())
 
 
 def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certificate:
@@ -301,21 +325,20 @@ def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certif
 
 
 def _certify_support(blocks, Z, thresholds, n, refine) -> Certificate:
-    """``certify`` on the support: the check, then the refinements of the module docstring."""
+    """``certify`` on the support: the check, then the refinements of the module docstring, until
+    a certificate passes with a backward error at rounding level (STRONG); the best one otherwise
+    (which passes if its backward error is within RESIDUAL_REL)."""
     best = _check(blocks, Z, thresholds, n)
-    if best.passed or not refine:
+    if not refine or (best.passed and best.backward_error <= STRONG):
         return best
     Zr = _refine(blocks, Z, n)
     if Zr is not None:
         cert = _check(blocks, Zr, thresholds, n)
-        if cert.passed:
-            return cert
         best = better_certificate(best, cert)
-        if cert.backward_error <= RESIDUAL_REL:
-            return best          # exact to rounding, and its value is no margin: no certificate here
+        if cert.backward_error <= STRONG:
+            return best      # exact to rounding: it passed, or its value is no margin (no certificate)
     # the refinement stalled (a singular problem): solve for the certificate over an exact basis
-    # of {r = 0}, within the face of the dual, on the whole cones, then with a slack and on the
-    # face that one finds (module docstring)
+    # of {r = 0}, within the face of the dual, on the whole cones, then with a slack (module docstring)
     base = Zr if Zr is not None else Z
     for face_rel, slack in ((1e-10, 0.0), (None, 0.0), (None, SLACK)):
         Zk = _kernel_certificate(blocks, base, thresholds, n, face_rel=face_rel, slack=slack)
@@ -327,19 +350,18 @@ def _certify_support(blocks, Z, thresholds, n, refine) -> Certificate:
         # lets it below 0): the clip to >= 0 leaves a residual, which the refinement removes
         Zf = _refine(blocks, list(cert.duals), n) if cert.duals else None
         if Zf is not None:
-            cert_f = _check(blocks, Zf, thresholds, n)
-            if cert_f.passed and (not cert.passed or cert_f.backward_error < cert.backward_error):
-                cert = cert_f
-        if cert.passed:
-            return cert
+            cert = better_certificate(cert, _check(blocks, Zf, thresholds, n))
         best = better_certificate(best, cert)
+        if best.passed and best.backward_error <= STRONG:
+            return best
     return best
 
 
 def better_certificate(a: Certificate, b: Certificate) -> Certificate:
-    """The more convincing of two failed certificates (positive value first, then backward error)."""
-    ka = (a.value > 0 and a.value_relative >= VALUE_REL, -a.backward_error)
-    kb = (b.value > 0 and b.value_relative >= VALUE_REL, -b.backward_error)
+    """The more convincing of two certificates: passed first, then a positive value with its
+    margin, then the smaller backward error."""
+    ka = (a.passed, a.value > 0 and a.value_relative >= VALUE_REL, -a.backward_error)
+    kb = (b.passed, b.value > 0 and b.value_relative >= VALUE_REL, -b.backward_error)
     return b if kb > ka else a
 
 
@@ -368,6 +390,8 @@ def _check(blocks, Z, thresholds, n) -> Certificate:
         v0 += float(np.sum(b.F0 * Zb))
         denom += float(np.abs(np.linalg.eigvalsh(M)).max()) * float(np.trace(Zb))
     rel = v / denom if denom > 0 else (np.inf if v > 0 else 0.0)
+    bsum = _backward(blocks, Z, n, total=True)
+    radius = rel / bsum if bsum > 0 else np.inf
     weights = tuple(0.0 if Zb is None else float(np.trace(Zb)) for Zb in Z)
     reason = ""
     if not v > 0:
@@ -376,4 +400,5 @@ def _check(blocks, Z, thresholds, n) -> Certificate:
         reason = f"relative value {rel:.2g} < {VALUE_REL:g}"
     elif not bwd <= RESIDUAL_REL:
         reason = f"backward error {bwd:.2g} > {RESIDUAL_REL:.2g}"
-    return Certificate(not reason, float(v), float(rel), float(v0), bwd, float(min_eig), weights, reason, tuple(Z))
+    return Certificate(not reason, float(v), float(rel), float(v0), bwd, float(radius), float(min_eig), weights,
+                       reason, tuple(Z))

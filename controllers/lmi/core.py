@@ -29,7 +29,7 @@ When no attempt verifies: a phase-1 problem (infeasibility certificate or a feas
 for a minimization a bisection on the objective level (see ``solve``).  No solver's "infeasible" is
 taken on trust: a claim (a solver status, a phase-1 dual) becomes a verdict only with a Farkas
 certificate that passes the numpy check of ``certificate.py`` (scale-invariant: relative value,
-backward error <= 1e4 eps); otherwise the chain goes on to the next attempt.  ``add_completion``: a
+backward error <= 1e-9); otherwise the chain goes on to the next attempt.  ``add_completion``: a
 relaxation may supply a short cut that solves a reduced problem and completes its own variables
 in closed form (Liu-Zhang slacks, ``relax.py``), accepted only when verified and optimal by a
 lower bound.  Every attempt is listed in ``SolveInfo.attempts`` as (route, status, seconds);

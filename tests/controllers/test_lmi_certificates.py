@@ -65,7 +65,7 @@ def test_infeasibility_certificate_is_checked_and_the_verdict_is_scale_invariant
     with pytest.raises(InfeasibleDesign) as exc:
         prob.solve()
     cert = exc.value.certificate
-    assert cert is not None and cert.passed and cert.backward_error <= RESIDUAL_REL
+    assert cert is not None and cert.passed and cert.backward_error <= min(RESIDUAL_REL, 1e-12)
     assert cert.value_relative > 1e-3            # a plain infeasibility, not a marginal one
     delta = prob.margin * prob.scale
     theta = [-0.5 * delta, -0.5 * delta]
@@ -157,3 +157,21 @@ def test_input_scaling_leaves_well_scaled_models_alone():
         assert np.all(input_scaling(get_model(name)) == 1.0)
     d = stabilize(get_model("lee4_4rule"))
     assert "input_scaling" not in d.params
+
+
+def test_a_problem_within_rounding_of_infeasible_is_reported_with_its_radius():
+    """x' = diag(1, 2) x + [1; 1e-6] u is stabilizable, but only with gains ~4e6 on x2 and a
+    Lyapunov matrix of condition number ~6e15 (independent pole placement + Lyapunov): within
+    rounding of an uncontrollable pair.  The engine's verdict is the backward one -- infeasible
+    for data moved by <= 1e-9 -- and its radius says how large a solution of the given data
+    would have to be; it never returns a design that fails the check."""
+    A, B = np.diag([1.0, 2.0]), np.array([[1.0], [1e-6]])
+    model = TSModel.linear(A, B)
+    alpha = default_decay_rate(model)
+    K0 = -ss.place_poles(A, B, [-2 * alpha, -3 * alpha]).gain_matrix
+    P0 = sl.solve_continuous_lyapunov((A + B @ K0 + alpha * np.eye(2)).T, -np.eye(2))
+    assert np.linalg.cond(P0) > 1e15
+    with pytest.raises(InfeasibleDesign) as exc:
+        stabilize(model)
+    cert = exc.value.certificate
+    assert cert.passed and cert.radius > 1e12 and "radius" in str(exc.value)
