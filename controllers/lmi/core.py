@@ -40,8 +40,10 @@ entries, e.g. the Liu-Zhang slack matrix) are stored sparse.
 Verification.  After the solver returns, every LMI is evaluated in numpy at the solution and
 its extreme eigenvalue compared with the margin: a strict LMI passes if
 lambda_max(F) <= -delta/2 (so it holds strictly, with half its margin to spare), a non-strict one
-if lambda_max(F) <= tol * min(scale, ||F_0|| + sum_k |x_k| ||F_k||) (never more than tol relative to
-the LMI's own terms).  A design is *verified* only if every LMI passes; the report
+if lambda_max(F) <= tol * min(scale, max(1, ||F_0|| + sum_k |x_k| ||F_k||)) (never more than tol
+relative to the LMI's own terms when they exceed 1), both with lambda_max raised by the rounding
+bound (K + 1) eps (||F_0|| + sum_k |x_k| ||F_k||) of the K-term sums (a point of size 1e21 cannot pass
+by rounding).  A design is *verified* only if every LMI passes; the report
 names the worst LMI and its margin.  LMIs added with ``report=False`` (e.g. the epigraph of an
 objective) are solved and checked but left out of the report.
 

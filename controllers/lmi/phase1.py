@@ -29,6 +29,13 @@ class _Phase1Mixin:
         with single_thread():
             return certify(blocks, duals, self._thresholds(blocks), self._nvar)
 
+    def _passes(self, x) -> bool:
+        """Whether the point x passes the numpy check (``verify``)."""
+        if not np.all(np.isfinite(x)):
+            return False
+        self._set_values(x)
+        return self.verify().passed
+
     @staticmethod
     def _keep_best(out, cert: Certificate):
         """Remember the best certificate that did not pass (reported with the failure)."""
@@ -64,7 +71,8 @@ class _Phase1Mixin:
             st["iters"] += int(res.iterations or 0)
             tval = None if res.x is None else float(res.x[n])
             status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
-            if res.status == "optimal" and tval <= 0.5 * delta_min:
+            if tval is not None and tval <= 0.5 * delta_min and (res.status == "optimal" or self._passes(res.x[:n])):
+                # a feasible point: optimal, or any iterate (a stalled solve too) that passes the check
                 st["attempts"].append((f"phase 1 via {route}", status, round(dt, 4)))
                 done[route] = res
                 return res

@@ -9,6 +9,8 @@ import numpy as np
 
 __all__ = ["LMICheck", "VerificationReport"]
 
+EPS = float(np.finfo(float).eps)
+
 
 @dataclass(frozen=True)
 class LMICheck:
@@ -22,6 +24,7 @@ class LMICheck:
     lambda_max: float
     threshold: float
     passed: bool
+    rounding: float = 0.0      # bound on the rounding of lambda_max (set when it decided the check)
 
     @property
     def margin(self) -> float:
@@ -29,9 +32,12 @@ class LMICheck:
         return -self.lambda_max
 
     def to_dict(self) -> dict:
-        return {"family": self.family, "label": self.label, "size": self.size, "strict": self.strict,
-                "delta": self.delta, "lambda_max": self.lambda_max, "threshold": self.threshold,
-                "passed": self.passed}
+        d = {"family": self.family, "label": self.label, "size": self.size, "strict": self.strict,
+             "delta": self.delta, "lambda_max": self.lambda_max, "threshold": self.threshold,
+             "passed": self.passed}
+        if self.rounding:
+            d["rounding"] = self.rounding
+        return d
 
 
 @dataclass(frozen=True)
@@ -75,9 +81,9 @@ class VerificationReport:
 
 def _term_size(b, x) -> float:
     """||F_0||_F + sum_k |x_k| ||F_k||_F: the size of the terms the check of one LMI sums.  A
-    non-strict LMI passes with lambda_max <= tol * min(scale, this size): never a tolerance
-    larger than tol relative to the LMI's own terms (with ||A|| = 1e8, tol * scale = 10 let
-    Y >= I pass with an indefinite Y)."""
+    non-strict LMI passes with lambda_max <= tol * min(scale, max(1, this size)): never a
+    tolerance larger than tol relative to the LMI's own terms when they exceed 1 (with
+    ||A|| = 1e8, tol * scale = 10 let Y >= I pass with an indefinite Y), and never below tol."""
     size = float(np.linalg.norm(b.F0))
     if b.idx.size:
         if b._sparse is not None:
@@ -112,10 +118,14 @@ class _VerifyMixin:
                 continue
             F = b.value(x)
             lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
-            thr = -0.5 * L.delta if L.strict else self.tol * min(self.scale, _term_size(b, x))
-            ok = lam <= thr
+            size = _term_size(b, x)
+            thr = -0.5 * L.delta if L.strict else self.tol * min(self.scale, max(1.0, size))
+            # the entries of F are sums of K + 1 terms: their rounding is bounded by (K + 1) eps size
+            err = (b.idx.size + 1) * EPS * size
+            ok = lam + err <= thr
             if L.report or not ok:
-                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok))
+                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok,
+                                       err if (lam <= thr and not ok) else 0.0))
         return VerificationReport(tuple(checks))
 
     def _current_x(self):
