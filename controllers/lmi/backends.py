@@ -249,7 +249,8 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     if st == "dual infeasible":
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = None if sol.get("x") is None else np.array(sol["x"]).reshape(-1)
-    return ConicResult("failed", x, iterations=it, solve_time=dt, raw_status=st,
+    z = None if sol.get("z") is None else duals_of(sol["z"])     # the last dual iterate: a candidate certificate
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st,
                        detail=f"primal infeasibility {sol.get('primal infeasibility')}, "
                               f"dual infeasibility {sol.get('dual infeasibility')}, gap {sol.get('gap')}")
 
@@ -325,7 +326,8 @@ def solve_clarabel(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
     if st in ("DualInfeasible", "AlmostDualInfeasible"):
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = np.array(sol.x) if sol.x is not None and len(sol.x) == n else None
-    return ConicResult("failed", x, iterations=it, solve_time=dt, raw_status=st)
+    z = duals_of(sol.z) if sol.z is not None and len(sol.z) == off else None
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st)
 
 
 # --------------------------------------------------------------------------- SCS
@@ -335,12 +337,13 @@ def solve_scs(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
     import scs
 
     n = c.size
-    data_r, data_c, data_v, bvec, sizes = [], [], [], [], []
+    data_r, data_c, data_v, bvec, sizes, meta = [], [], [], [], [], []
     off = 0
     for b in blocks:
         s = b.size
         cols, rows = np.triu_indices(s)              # lower triangle by columns
         w = np.where(rows == cols, 1.0, np.sqrt(2.0))
+        meta.append((off, rows, cols, w))
         Fv = b.F[:, rows, cols] * w
         kk, ii = np.nonzero(Fv)
         data_r.append(off + ii)
@@ -363,7 +366,15 @@ def solve_scs(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
         x = np.array(sol["x"])
         return ConicResult("optimal", x, iterations=it, solve_time=dt, raw_status=st, objective=float(c @ x))
     if st.startswith("infeasible"):
-        return ConicResult("infeasible", None, duals=None, iterations=it, solve_time=dt, raw_status=st)
+        y = np.array(sol["y"]) if sol.get("y") is not None else None
+        duals = None
+        if y is not None and y.size == off:          # the certificate y >= 0, A'y = 0, b'y < 0
+            duals = []
+            for (o, rows, cols, w), b in zip(meta, blocks):
+                Z = np.zeros((b.size, b.size))
+                Z[rows, cols] = y[o:o + rows.size] / w
+                duals.append(Z + np.tril(Z, -1).T)
+        return ConicResult("infeasible", None, duals=duals, iterations=it, solve_time=dt, raw_status=st)
     if st.startswith("unbounded"):
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = np.array(sol["x"]) if sol.get("x") is not None else None

@@ -9,6 +9,8 @@ import numpy as np
 
 __all__ = ["LMICheck", "VerificationReport"]
 
+EPS = float(np.finfo(float).eps)
+
 
 @dataclass(frozen=True)
 class LMICheck:
@@ -22,6 +24,7 @@ class LMICheck:
     lambda_max: float
     threshold: float
     passed: bool
+    rounding: float = 0.0      # bound on the rounding of lambda_max (set when it decided the check)
 
     @property
     def margin(self) -> float:
@@ -29,9 +32,12 @@ class LMICheck:
         return -self.lambda_max
 
     def to_dict(self) -> dict:
-        return {"family": self.family, "label": self.label, "size": self.size, "strict": self.strict,
-                "delta": self.delta, "lambda_max": self.lambda_max, "threshold": self.threshold,
-                "passed": self.passed}
+        d = {"family": self.family, "label": self.label, "size": self.size, "strict": self.strict,
+             "delta": self.delta, "lambda_max": self.lambda_max, "threshold": self.threshold,
+             "passed": self.passed}
+        if self.rounding:
+            d["rounding"] = self.rounding
+        return d
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,22 @@ class VerificationReport:
         return cls(tuple(LMICheck(**c) for c in d["checks"]))
 
 
+def _term_size(b, x) -> float:
+    """||F_0||_F + sum_k |x_k| ||F_k||_F: the size of the terms the check of one LMI sums.  A
+    non-strict LMI passes with lambda_max <= tol * min(scale, max(1, this size)): never a
+    tolerance larger than tol relative to the LMI's own terms when they exceed 1 (with
+    ||A|| = 1e8, tol * scale = 10 let Y >= I pass with an indefinite Y), and never below tol."""
+    size = float(np.linalg.norm(b.F0))
+    if b.idx.size:
+        if b._sparse is not None:
+            import scipy.sparse as sp
+            norms = np.sqrt(np.asarray(b._sparse.multiply(b._sparse).sum(axis=1)).ravel())
+        else:
+            norms = np.sqrt(np.einsum("kij,kij->k", b.F, b.F))
+        size += float(np.abs(x[b.idx]) @ norms)
+    return size
+
+
 def _violation(report: VerificationReport) -> float:
     return max((c.lambda_max - c.threshold for c in report.checks), default=np.inf)
 
@@ -96,10 +118,14 @@ class _VerifyMixin:
                 continue
             F = b.value(x)
             lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
-            thr = -0.5 * L.delta if L.strict else self.tol * self.scale
-            ok = lam <= thr
+            size = _term_size(b, x)
+            thr = -0.5 * L.delta if L.strict else self.tol * min(self.scale, max(1.0, size))
+            # the entries of F are sums of K + 1 terms: their rounding is bounded by (K + 1) eps size
+            err = (b.idx.size + 1) * EPS * size
+            ok = lam + err <= thr
             if L.report or not ok:
-                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok))
+                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok,
+                                       err if (lam <= thr and not ok) else 0.0))
         return VerificationReport(tuple(checks))
 
     def _current_x(self):
