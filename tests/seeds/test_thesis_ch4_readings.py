@@ -127,9 +127,12 @@ def test_lee4_thesis_factor_does_not_cover_the_d1_term():
 
 def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
     """Fig. 4.1 at (a_d1, a_d2) = (1.6, 1.2): Thm 4.1 (constant LF, the project's default decay
-    rate) is infeasible, Algorithm 4.1 with Thm 4.3 passes (Step 3 first feasible at factor 0.85).
-    The full 11 x 11 map (scripts/thesis_ch4.py --parts map --full-map): PLF 25/121 points,
-    constant LF 9/121, every constant-LF point also PLF-feasible (16 PLF-only, 0 fixed-only)."""
+    rate) is infeasible, Algorithm 4.1 with Thm 4.3 passes (Step 3 first feasible at factor 0.9:
+    an infeasibility verdict now needs a Farkas certificate checked in numpy, and at 0.9 the
+    earlier engine's "infeasible" was false -- a phase-1 iterate there passes the numpy check; it
+    reported 0.85).  The full 11 x 11 map (scripts/thesis_ch4.py --parts map --full-map), measured
+    with that earlier engine: PLF 25/121 points, constant LF 9/121, every constant-LF point also
+    PLF-feasible (16 PLF-only, 0 fixed-only); the counts may differ with the certified verdicts (rerun)."""
     from tsfuzzy.controllers.lmi import InfeasibleDesign, robust_stabilize
     from tsfuzzy.controllers.lmi.parametric import plf_stabilize
     from tsfuzzy.models.library import get_model
@@ -138,5 +141,5 @@ def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
         robust_stabilize(m)
     d = plf_stabilize(m, mode="first", n_samples=100)
     assert d.verified and d.extras["sample_check"]["passed"]
-    assert [h["factor"] for h in d.extras["ilmi"]] == [1.0, 0.95, 0.9, 0.85]
+    assert [h["factor"] for h in d.extras["ilmi"]] == [1.0, 0.95, 0.9]
     assert d.extras["ilmi"][-1]["plf_status"] == "feasible"
