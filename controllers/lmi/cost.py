@@ -159,9 +159,9 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     reference_channel : "thesis" keeps the I/a^2 of eq. (3.13) on all 2n augmented states;
         "reference" uses only the reference-input channel [0; I] (tighter, same proof).
     gain_limits : optional (a1, a2) of Remark 4.1.
-    u_max : optional input bounds (m,) [input units], an addition to the thesis: |u_k| <= u_max_k
+    u_max : optional input bounds (m,) [input units], an addition to the thesis: ``|u_k| <= u_max_k``
         over the horizon or on an invariant set (module docstring, "Input bounds").
-    u_bound : "horizon" (|u_k| <= u_max_k for 0 <= t <= tf) or "invariant" (for all t >= 0, and the
+    u_bound : "horizon" (``|u_k| <= u_max_k`` for 0 <= t <= tf) or "invariant" (for all t >= 0, and the
         state inside the model's domain box), both in the module docstring.
     r_peak : sup_t r(t)' r(t) of the reference input (needed by ``u_bound="invariant"``; 64 for eq. 3.55).
     inv_rate : lambda of the invariance condition (``u_bound="invariant"``), > 0.

@@ -111,13 +111,16 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
               gain_limits=None, solver: str = "auto", margin: float = 1e-6) -> DesignResult:
     """PDC stabilization with a common quadratic Lyapunov function and a required decay rate.
 
-    Conditions (Tanaka-Wang Thm 2.2 in LMI form, Y = P^-1, X_j = K_j Y; seed 001 eq. (10)-(11)):
+    Conditions (Tanaka-Wang Thm 2.2 in LMI form, Y = P^-1, X_j = K_j Y; seed 001 eq. (10)-(11))::
+
         He(A_i Y + B_i X_j) + 2 alpha Y < 0   (relaxed),   so  V' <= -2 alpha V,  ||x(t)|| <= c e^(-alpha t).
+
     ``decay_rate`` alpha (default ``default_decay_rate``: 0.02 max(1, max_i ||A_i||)) keeps the loop a
     stated distance from the stability boundary: without it the minimum-gain objective drives the
     closed loop onto the boundary (x' = x + u gave K = -1.0000005, eigenvalue -5e-7).
 
     objective:
+
     * "min_gain" (default) -- Y >= I (the LMIs are homogeneous in (Y, X)) and minimize t with
       ||X_j|| <= t, a bound on max_j ||K_j|| (since ||Y^-1|| <= 1); the optimum has the slowest
       closed-loop mode at about -alpha.
@@ -196,7 +199,7 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
                               relaxation: str = "tanaka_wang", gain_limits=None, solver: str = "auto",
                               margin: float = 1e-6) -> DesignResult:
     """Guaranteed quadratic cost for regulation (Theorem 3.2 with x_r = 0, r = 0; Theorem 3.4 rows with
-    norm-bounded uncertainty): J = int_0^inf x'Qx + u'Ru dt <= x(0)' P x(0) for u = sum mu_j K_j x, from
+    norm-bounded uncertainty): J = int_0^inf x'Qx + u'Ru dt <= x(0)' P x(0) for u = sum mu_j K_j x, from::
 
         [[He(A_i Y + B_i X_j), *, *], [Q^(1/2) Y, -I, *], [R^(1/2) X_j, 0, -I]] < 0  (relaxed)
 

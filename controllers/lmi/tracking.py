@@ -158,14 +158,14 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
     model : T-S model (A_i, B_i, optional a0_i); its domain bounds the tube around the reference.
     Ar, Dr, reference, xr0 : the reference model x_r' = A_r x_r + D_r r(t) (A_r Hurwitz), r a
         callable of t, x_r(0); ``Ar=None`` is regulation (x_r = 0).
-    u_max : (m,) input limits |u_k| <= u_max,k of the actuators (the law saturates there).
+    u_max : (m,) input limits ``|u_k| <= u_max,k`` of the actuators (the law saturates there).
     x0 : the plant's x(0); e(0) = x(0) - x_r(0) must lie in the certified ellipsoid (objective
         "precision"), or gives the direction of the region to maximize ("region").  None: no
         containment (the funnel then starts wherever the run starts, checked on the run).
     t_final : horizon of the reference samples (s): the feed-forward bound and the domain margins
         hold on [0, t_final].
     decay : lam > 0, the rate of V in V' <= -lam (V - 1) (the error's envelope decays at lam / 2).
-    mismatch : (m,) bound dbar on the torque-equivalent mismatch |delta_k| (0: none assumed).
+    mismatch : (m,) bound dbar on the torque-equivalent mismatch ``|delta_k|`` (0: none assumed).
     tube : (n,) half-widths of the tube around x_r(t) on the premise states over which u_ff is
         bounded and in which the funnel must stay (default: the domain margins rho).
     objective : "precision" or "region" (module docstring).
@@ -186,7 +186,7 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
 
     Examples
     --------
-    x' = x + sat(u) with u = -2 x (exact region of attraction |x| < 1)::
+    x' = x + sat(u) with u = -2 x (exact region of attraction ``|x| < 1``)::
 
         >>> m = TSModel.linear([[1.0]], [[1.0]])
         >>> d = saturated_tracking(m, u_max=[1.0], x0=[1.0], gains=[[[-2.0]]], objective="region", decay=1e-3)
