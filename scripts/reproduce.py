@@ -3,7 +3,8 @@
 
     python scripts/reproduce.py [--only ID|SECTION ...] [--quick] [--out runs/reproduce]
 
-Writes OUT/report.md (one table: item, published, ours, tolerance, verdict, run time; then the
+Writes OUT/report.md (counts per verdict -- reproduced, explained, differs, not applicable, error --,
+one table: item, published, ours, tolerance, verdict, run time; then the
 explanations and the figures, which lie beside it in OUT) and OUT/report.json (the same rows as
 data).  Items are the functions of the package scripts/reproduce_items/ (one per number or figure,
 one module per chapter or seed); ``--only`` selects items by id or by a substring of their section
@@ -40,6 +41,8 @@ def _load_items():
 
 
 R = _load_items()
+#: The verdicts in the order the report counts them (scripts/reproduce_items/core.py defines them).
+VERDICTS = ("reproduced", "explained", "differs", "not applicable", "error")
 
 
 def _fmt(v) -> str:
@@ -86,11 +89,12 @@ def run(items, out: Path, log=print) -> list[dict]:
             v = R.verdict(res)
             row = {"id": it.id, "section": it.section, "title": it.title, "published": res.published,
                    "ours": res.ours, "tolerance": _tol(res.compare), "verdict": v,
-                   "explanation": res.explanation if v != "reproduced" or res.explanation else "",
+                   "explanation": res.explanation + (f" (shown by {res.shown_by})" if res.shown_by else ""),
+                   "shown_by": res.shown_by,
                    "figures": res.figures, "details": res.details}
         except Exception as exc:  # noqa: BLE001 - one failing item must not hide the others
             row = {"id": it.id, "section": it.section, "title": it.title, "published": None, "ours": None,
-                   "tolerance": "", "verdict": "error", "explanation": f"{type(exc).__name__}: {exc}",
+                   "tolerance": "", "verdict": "error", "explanation": f"{type(exc).__name__}: {exc}", "shown_by": "",
                    "figures": [], "details": {"traceback": traceback.format_exc(limit=3)}}
         row["run_s"] = time.perf_counter() - t0
         log(f"    {row['verdict']}: published {_fmt(row['published'])}, ours {_fmt(row['ours'])} "
@@ -103,7 +107,7 @@ def write_report(rows, out: Path, quick: bool) -> Path:
     L = ["# Reproduction report", "",
          f"{len(rows)} items{' (--quick)' if quick else ''}; "
          + ", ".join(f"{sum(r['verdict'] == v for r in rows)} {v}"
-                     for v in ("reproduced", "differs", "not applicable", "error")), "",
+                     for v in VERDICTS), "",
          "| id | item | published | ours | tolerance | verdict | run time (s) |",
          "|---|---|---|---|---|---|---|"]
     for r in rows:

@@ -49,7 +49,7 @@ _LAZY = {
     "NotVerified": "controllers.lmi",
     "stabilize": "controllers.lmi", "max_decay_rate": "controllers.lmi", "robust_stabilize": "controllers.lmi",
     "quadratic_cost_regulation": "controllers.lmi", "guaranteed_cost_tracking": "controllers.lmi",
-    "reference_energy": "controllers.lmi",
+    "reference_energy": "controllers.lmi", "guaranteed_cost_of_gains": "controllers.lmi",
     "hinf_stabilize": "controllers.lmi", "hinf_tracking": "controllers.lmi", "delay_hinf_tracking": "controllers.lmi",
     "plf_stabilize": "controllers.lmi", "plf_hinf": "controllers.lmi", "plf_hinf_tracking": "controllers.lmi",
     "analyze_quadratic": "controllers.lmi", "analyze_slack": "controllers.lmi",

@@ -6,7 +6,7 @@ solves with Clarabel (SCS selectable) and checks each LMI in numpy before return
 to the functions.
 """
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
-from .cost import guaranteed_cost_tracking, reference_energy
+from .cost import GainCostBound, guaranteed_cost_of_gains, guaranteed_cost_tracking, reference_energy
 from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
@@ -42,6 +42,7 @@ __all__ = [
     "METHODS", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
+    "guaranteed_cost_of_gains", "GainCostBound",
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
     "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged", "observer_pdc", "design_nerve_fibre",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",

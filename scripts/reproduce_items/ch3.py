@@ -27,15 +27,17 @@ def _thm32(ctx):
     return Result(SEC351["J0"], float(d.bound["value"]), ("rel", 0.05),
                   "ours is 3.2x lower: the printed solution (a, alpha, P of p. 59) satisfies Thm 3.2 but its J0 is "
                   "not alpha + a^2 int r'r (that is 6.489e9), and the printed gains certify 1.96e8 at best "
-                  f"(fixed-gain analysis); the printed point is feasible, not optimal ({REF}::test_sec351_*)",
-                  details={"alpha": d.bound["alpha"], "a": d.bound["a"]})
+                  f"(fixed-gain analysis); the printed point is feasible, not optimal",
+                  details={"alpha": d.bound["alpha"], "a": d.bound["a"]},
+                  shown_by=f"{REF}::test_sec351_printed_solution_satisfies_thm_3_2_but_its_J0_is_not_alpha_plus_a2_int_rr")
 
 
 @item("thm3.2-a", "thesis Sec. 3.5.1", "Theorem 3.2, manipulator, case 1: attenuation a")
 def _thm32_a(ctx):
     return Result(SEC351["a"], float(_gc351(ctx).bound["a"]), ("rel", 0.05),
                   "a different point of the same LMIs: ours minimizes J0 = alpha + a^2 int r'r; the printed a and "
-                  f"alpha satisfy Thm 3.2 to print precision but are not its minimizer ({REF})")
+                  "alpha satisfy Thm 3.2 to print precision but are not its minimizer: the printed gains certify "
+                  "1.96e8 at best, ours 9.74e7", shown_by=_CASE1_GAINS_TEST)
 
 
 @item("thm3.2-alpha", "thesis Sec. 3.5.1", "Theorem 3.2, manipulator, case 1: alpha >= x_bar0' P x_bar0")
@@ -43,7 +45,10 @@ def _thm32_alpha(ctx):
     return Result(SEC351["alpha"], float(_gc351(ctx).bound["alpha"]), ("rel", 0.05),
                   "as for a: ours trades a larger alpha for a 8x smaller a; the printed P gives "
                   "x_bar0' P x_bar0 = 50968, "
-                  f"consistent with the printed alpha ({REF})")
+                  "consistent with the printed alpha; not the minimizer (item thm3.2-a)", shown_by=_CASE1_GAINS_TEST)
+
+
+_CASE1_GAINS_TEST = f"{REF}::test_sec351_printed_gains_certify_no_lower_bound_than_our_optimum"
 
 
 def _gc351_case2(ctx):
@@ -63,9 +68,38 @@ def _gc351_case2(ctx):
 def _thm32b(ctx):
     d = _gc351_case2(ctx)
     return Result(SEC351["case2_J0"], float(d.bound["value"]), ("rel", 0.05),
-                  "ours is lower, as in case 1: the printed J0 is an upper bound from a non-optimal solution "
-                  "(the thesis prints alpha and J0 only for this case; a and P not printed, 3 of 9 gains)",
-                  details={"alpha": d.bound["alpha"], "printed_alpha": SEC351["case2_alpha"]})
+                  "ours is lower; the printed J0 does not follow from the printed gains and alpha: with alpha = "
+                  "2.1e4 the vertex conditions of the printed rules 1, 5, 9 alone need J0 >= 5.98e8 (item "
+                  "thm3.2-case2-printed)",
+                  details={"alpha": d.bound["alpha"], "printed_alpha": SEC351["case2_alpha"]}, shown_by=_CASE2_TEST)
+
+
+_CASE2_TEST = f"{REF}::test_sec351_case2_printed_alpha_and_J0_cannot_hold_with_the_printed_gains"
+
+
+@item("thm3.2-case2-printed", "thesis Sec. 3.5.1", "Theorem 3.2 case 2: the least J0 that the printed gains of "
+      "rules 1, 5, 9 (any completion) certify with the printed alpha = 2.1e4 (vertex conditions, int r'r = 1920)",
+      quick=True)
+def _thm32b_printed(ctx):
+    from tsfuzzy.controllers.examples import A_R_354
+    from tsfuzzy.controllers.lmi import guaranteed_cost_of_gains
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.printed import thesis_3_5_1 as T
+    args = (get_model("two_link_9rule"), T.CASE2_K1, T.CASE2_K2, T.CASE2_Q * np.eye(4), T.CASE2_R * np.eye(2),
+            A_R_354, [0.5, 0.0, -0.5, 0.0], [-0.5, 0.0, 0.5, 0.0])
+    fixed = guaranteed_cost_of_gains(*args, 1920.0, rules=T.CASE2_RULES, alpha=T.CASE2_ALPHA)
+    free = guaranteed_cost_of_gains(*args, 1920.0, rules=T.CASE2_RULES)
+    low = guaranteed_cost_of_gains(*args, 91.9, rules=T.CASE2_RULES, alpha=T.CASE2_ALPHA)
+    implied_a2 = (T.CASE2_J0 - T.CASE2_ALPHA) / 1920.0
+    return Result(T.CASE2_J0, fixed.J0, ("rel", 0.05),
+                  f"the printed alpha and J0 cannot both hold for the printed gains: at mu = e_i the double sum is "
+                  f"Phi_ii, so the vertex conditions of rules 1, 5, 9 bound every completion of the gains from below "
+                  f"(controllers.lmi.guaranteed_cost_of_gains, rules=...); with x_bar0' P x_bar0 <= 2.1e4 they need "
+                  f"a^2 >= {fixed.a2:.4g}, the printed pair implies a^2 = {implied_a2:.4g}.  With alpha free the "
+                  f"least J0 is {free.J0:.4g} (alpha {free.alpha:.3g}) < 1.2716e8; read with int r'r = 91.9 (what "
+                  f"case 1's printed a, alpha, J0 imply) the printed pair is possible (J0 >= {low.J0:.4g})",
+                  details={"a2_needed": fixed.a2, "a2_implied": implied_a2, "J0_alpha_free": free.J0,
+                           "alpha_free": free.alpha, "J0_int_rr_91.9": low.J0}, shown_by=_CASE2_TEST)
 
 
 def _gc352(ctx, q, r):
@@ -82,12 +116,13 @@ def _gc352(ctx, q, r):
 _T31_EXPL = ("Table 3.1's gains are near-optimal for Thm 3.4: the best J0 they certify (fixed-gain analysis, P, a, "
              "eps free) is 5.32e7 / 2.77e7, within 1.2 % of our optimum -- the printed J0 is 24x what its own gains "
              f"certify and does not follow from (3.44)-(3.47) "
-             f"({REF}::test_table_3_1_gains_against_their_own_best_bound)")
+             "")
+_T31_TEST = f"{REF}::test_table_3_1_gains_against_their_own_best_bound"
 
 for _q, _r, _case, _ql in ((1e5, 1.0, 1, "1e5"), (5e4, 2.0, 2, "5e4")):
     def _j0(ctx, q=_q, r=_r):
         d = _gc352(ctx, q, r)
-        return Result(TABLE31_J0[(q, r)], float(d.bound["value"]), ("rel", 0.05), _T31_EXPL)
+        return Result(TABLE31_J0[(q, r)], float(d.bound["value"]), ("rel", 0.05), _T31_EXPL, shown_by=_T31_TEST)
 
     def _k11(ctx, q=_q, r=_r):
         d = _gc352(ctx, q, r)
@@ -96,7 +131,7 @@ for _q, _r, _case, _ql in ((1e5, 1.0, 1, "1e5"), (5e4, 2.0, 2, "5e4")):
         return Result(TABLE31_K11[(q, r)], column(ours), ("rel", 0.1),
                       f"not identifiable: the optimum of Thm 3.4 is flat in K (ours K11 = {ratio.min():.2f}-"
                       f"{ratio.max():.2f} x the printed at a lower J0; the printed gains certify within 1.2 % of our "
-                      f"optimum) ({REF})", details={"ratio_ours_over_printed": column(ratio)})
+                      f"optimum)", details={"ratio_ours_over_printed": column(ratio)}, shown_by=_T31_TEST)
 
     item(f"thm3.4-J0-case{_case}", "thesis Sec. 3.5.2",
          f"Theorem 3.4, cart-pole, Table 3.1 weights Q = {_ql} I, R = {_r:g}: J0")(_j0)

@@ -13,6 +13,13 @@ verdict is computed here from ``compare``:
 * ``("below", bound)`` / ``("above", bound)``: ours < bound / ours > bound (a published claim
   such as "does not converge" stated as a bound on a measured quantity);
 * ``("na", None)``: not applicable (the seed prints no comparable number; ours is reported).
+
+A comparison that fails is "differs", or "explained" when ``shown_by`` names the test
+(``tests/...py::test_name``) whose independent computation -- not the synthesis under test --
+shows why the published value cannot follow from the seed's printed equations and data (a
+bound any solution must meet, the printed point evaluated in numpy, a closed form); the
+explanation then states that computation's numbers.  "differs" is left for differences the
+project has not traced to such a computation.
 """
 from __future__ import annotations
 
@@ -32,6 +39,7 @@ class Result:
     explanation: str = ""          # why it differs (or how the comparison is read)
     figures: list = field(default_factory=list)
     details: dict = field(default_factory=dict)
+    shown_by: str = ""             # the test whose independent computation shows why it cannot follow
 
 
 @dataclass
@@ -61,7 +69,8 @@ def _arr(v) -> np.ndarray:
 
 
 def verdict(res: Result) -> str:
-    """"reproduced", "differs" or "not applicable" from ``res.compare`` (module docstring)."""
+    """"reproduced", "explained", "differs" or "not applicable" from ``res.compare`` and ``res.shown_by``
+    (module docstring)."""
     kind, tol = res.compare
     p, o = res.published, res.ours
     if kind == "na":
@@ -79,7 +88,9 @@ def verdict(res: Result) -> str:
         ok = bool(np.all(_arr(o) > float(tol)))
     else:
         raise ValueError(f"unknown comparison {kind!r}")
-    return "reproduced" if ok else "differs"
+    if ok:
+        return "reproduced"
+    return "explained" if res.shown_by else "differs"
 
 
 def cached(ctx, key: str, fn: Callable):

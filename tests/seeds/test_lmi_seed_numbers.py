@@ -5,7 +5,8 @@ Independent computations used here, none of which runs the synthesis code under 
 * the printed solution (P, K, a, alpha) evaluated in the theorem's matrix inequality in numpy;
 * fixed-gain analysis LMIs (the printed gains K given, P and the multipliers free) that give the best
   bound the printed gains can certify under a reading of the model -- a different LMI from the synthesis
-  one (solved with the project's LMIProblem as a plain SDP solver).
+  one (solved with the project's LMIProblem as a plain SDP solver); the guaranteed-cost one is the
+  library's ``controllers.lmi.guaranteed_cost_of_gains`` (Thm 3.1 / 3.3 analysis, P coordinates).
 """
 import math
 
@@ -14,6 +15,7 @@ import pytest
 import scipy.linalg as sl
 
 from tsfuzzy.controllers.lmi import delay_hinf_tracking, guaranteed_cost_tracking, hinf_stabilize, hinf_tracking
+from tsfuzzy.controllers.lmi import guaranteed_cost_of_gains
 from tsfuzzy.controllers.lmi import reference_energy
 from tsfuzzy.controllers.lmi.core import InfeasibleDesign, LMIProblem, assemble, he
 from tsfuzzy.controllers.lmi.relax import add_double_sum
@@ -30,52 +32,6 @@ E_355 = 64.0 * 30.0        # int_0^30 |[0, 8 sin t, 0, 8 cos t]|^2 dt, eq. (3.55
 
 
 # --------------------------------------------------------------- independent analysis LMIs
-def gc_fixed_gain_bound(model, K1, K2, Q, R, Ar, x0, xr0, r_energy, robust, relaxation="tuan"):
-    """Smallest alpha + a^2 int r'r that the given gains certify (Thm 3.2/3.4 in P coordinates, K fixed):
-    [[He(P Acl_ij) + Qbar + K_j' R K_j (+ eps N'N), P D, (P M)], [D'P, -a^2 I], ...] <= 0 relaxed by Lemma A.1,
-    alpha >= x_bar0' P x_bar0, D = I_2n (the thesis's I/a^2 channel of eq. 3.13)."""
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
-    N = 2 * n
-    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))   # normalize: P, a^2, J0 scale by s
-    Q, R = Q / s, R / s
-    prob = LMIProblem("fixed-gain guaranteed-cost analysis", margin=1e-9)
-    P = prob.sym("P", N)
-    h = prob.scalar("a2")
-    al = prob.scalar("alpha")
-    prob.lmi("P > 0", "P", P, sense=">")
-    xb = np.concatenate([x0, xr0]).reshape(-1, 1)
-    prob.lmi("alpha >= x0' P x0", "x0", [[al - xb.T @ P @ xb]], sense=">=")
-    Qb = np.block([[Q, -Q], [-Q, Q]])
-    nb = model.norm_bounded if robust else None
-    L = 0 if nb is None else nb.n_terms
-    eps = [[prob.scalar(f"e{i}_{l}") for l in range(L)] for i in range(r)]
-    for i in range(r):
-        for l in range(L):
-            prob.lmi("eps > 0", f"{i},{l}", [[eps[i][l]]], sense=">")
-
-    def phi(i, j):
-        Kb = np.hstack([K1[j], K2[j]])
-        Ab = sl.block_diag(model.A[i], Ar)
-        Bb = np.vstack([model.B[i], np.zeros((n, m))])
-        F = he(P @ (Ab + Bb @ Kb)) + Qb + Kb.T @ R @ Kb
-        rows_M = []
-        for l in range(L):
-            Nl = np.hstack([nb.N1[l][i] + nb.N2[l][i] @ K1[j], nb.N2[l][i] @ K2[j]])
-            F = F + eps[i][l] * (Nl.T @ Nl)
-            rows_M.append(np.vstack([nb.M[l][i], np.zeros((n, nb.M[l].shape[2]))]))
-        rows = [[F], [P, -h * np.eye(N)]]
-        for l, Mb in enumerate(rows_M):
-            rows.append([Mb.T @ P] + [None] * (len(rows) - 1) + [-eps[i][l] * np.eye(Mb.shape[1])])
-        return assemble(rows)
-
-    add_double_sum(prob, r, phi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs())
-    prob.minimize(al + h * r_energy)
-    sol = prob.solve(raise_on_fail=False)
-    if sol["alpha"] is None:
-        return math.inf, sol.info.status
-    return s * (float(sol["alpha"]) + float(sol["a2"]) * r_energy), sol.info.status
-
-
 def hinf_fixed_gain_min_gamma2(model, K):
     """Smallest gamma^2 of Thm 4.4 (eq. 4.34-4.35) that the given gains certify (P coordinates, K fixed):
     [[He(P Acl_ij) + C'C + sum_l eps_l N_l'N_l, *, *], [D'P, -gamma^2 I, *], [M_l'P, 0, -eps_l I]] < 0."""
@@ -197,12 +153,45 @@ def test_sec351_printed_gains_certify_no_lower_bound_than_our_optimum(manipulato
     """Fixed-gain analysis (Tanaka-Wang pairs, as our design): the best J0 the printed gains can certify
     (P, a free) is 1.96e8, between our optimum 9.74e7 and the printed solution's own bound 6.489e9 -- the
     printed point is feasible but not the optimum, and the printed J0 = 3.108e8 is not its bound either."""
-    j0, status = gc_fixed_gain_bound(manipulator, S.SEC351_K1, S.SEC351_K2, 25e3 * np.eye(4), np.diag([0.5, 0.5]),
-                                     AR_354, X0_351, XR0_351, E_355, robust=False, relaxation="tanaka_wang")
+    b = guaranteed_cost_of_gains(manipulator, S.SEC351_K1, S.SEC351_K2, 25e3 * np.eye(4), np.diag([0.5, 0.5]),
+                                 AR_354, X0_351, XR0_351, E_355, robust=False, relaxation="tanaka_wang")
+    j0, status = b.J0, b.status
     assert j0 == pytest.approx(1.956e8, rel=0.01)
     print(f"\nSec. 3.5.1 printed gains: best certified J0 = {j0:.4g} ({status}); ours {gc351.bound['value']:.4g}")
     assert gc351.bound["value"] <= j0 * (1 + 1e-3)
     assert j0 <= (S.SEC351_ALPHA + S.SEC351_A ** 2 * E_355) * (1 + 1e-3)
+
+
+def test_sec351_case2_printed_alpha_and_J0_cannot_hold_with_the_printed_gains(manipulator):
+    """Case 2 (Q = 10e3 I, R = diag(2, 2)) prints alpha = 2.1e4, J0 = 1.2716e8 and the gains of rules 1, 5,
+    9 only.  At mu = e_i the double sum is Phi_ii, so the vertex conditions of those three rules bound from
+    below what *any* completion of the gains certifies (``guaranteed_cost_of_gains(rules=...)``).  With
+    int r'r = 1920 (eq. 3.55) the lowest J0 is 7.92e7 (below the printed 1.2716e8: no contradiction), but
+    with the printed alpha = x_bar0' P x_bar0 <= 2.1e4 the vertices need a^2 >= 3.12e5, so J0 >= 5.98e8
+    = 4.7x the printed value: the printed (alpha, J0) pair cannot come from these gains.  Read with
+    int r'r = 91.9 (what case 1's printed numbers imply, test above) it can: J0 >= 2.87e7."""
+    from tsfuzzy.models.printed import thesis_3_5_1 as T
+    args = (manipulator, T.CASE2_K1, T.CASE2_K2, T.CASE2_Q * np.eye(4), T.CASE2_R * np.eye(2), AR_354,
+            X0_351, XR0_351)
+    free = guaranteed_cost_of_gains(*args, E_355, rules=T.CASE2_RULES)
+    fixed = guaranteed_cost_of_gains(*args, E_355, rules=T.CASE2_RULES, alpha=T.CASE2_ALPHA)
+    assert free.feasible and fixed.feasible and free.conditions == "vertices 1, 5, 9"
+    assert free.J0 == pytest.approx(7.92e7, rel=0.02) and free.J0 < T.CASE2_J0
+    assert fixed.a2 == pytest.approx(3.116e5, rel=0.02)
+    assert fixed.J0 == pytest.approx(5.98e8, rel=0.02) and fixed.J0 > 4.5 * T.CASE2_J0
+    # the a^2 the printed pair implies, (J0 - alpha) / int r'r = 6.62e4, is below what the vertices need
+    assert (T.CASE2_J0 - T.CASE2_ALPHA) / E_355 < fixed.a2 / 4
+    # a posteriori (numpy): the returned P satisfies x_bar0' P x_bar0 <= alpha and Phi_ii <= 0 at the vertices
+    xb = np.concatenate([X0_351, XR0_351])
+    assert xb @ fixed.P @ xb <= T.CASE2_ALPHA * (1 + 1e-6)
+    Qb = np.kron(np.array([[1, -1], [-1, 1]]), T.CASE2_Q * np.eye(4))
+    for k, i in enumerate(T.CASE2_RULES):
+        Kb = np.hstack([T.CASE2_K1[k], T.CASE2_K2[k]])
+        Acl = sl.block_diag(manipulator.A[i], AR_354) + np.vstack([manipulator.B[i], np.zeros((4, 2))]) @ Kb
+        M = Acl.T @ fixed.P + fixed.P @ Acl + Qb + Kb.T @ (T.CASE2_R * np.eye(2)) @ Kb + fixed.P @ fixed.P / fixed.a2
+        assert np.linalg.eigvalsh(M)[-1] <= 1e-6 * np.abs(M).max()
+    low = guaranteed_cost_of_gains(*args, 91.9, rules=T.CASE2_RULES, alpha=T.CASE2_ALPHA)
+    assert low.J0 == pytest.approx(2.87e7, rel=0.02) and low.J0 < T.CASE2_J0
 
 
 # ------------------------------------------------- Theorem 3.4, Table 3.1
@@ -216,8 +205,8 @@ def test_table_3_1_gains_against_their_own_best_bound(q, r_w):
     K2 = np.stack([Kt[2:4, i][None] for i in range(5)])
     E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
     x0, xr0 = np.array([math.pi / 3, 0.0]), np.zeros(2)
-    j0_fixed, status = gc_fixed_gain_bound(m, K1, K2, q * np.eye(2), np.array([[r_w]]), AR_359, x0, xr0, E,
-                                           robust=True)
+    b = guaranteed_cost_of_gains(m, K1, K2, q * np.eye(2), np.array([[r_w]]), AR_359, x0, xr0, E, robust=True)
+    j0_fixed, status = b.J0, b.status
     ours = guaranteed_cost_tracking(m, q * np.eye(2), r_w, AR_359, x0, xr0, E)
     print(f"\nTable 3.1, Q = {q:g} I, R = {r_w:g}: printed J0 = {j0_printed:.4g}; best J0 of the printed gains = "
           f"{j0_fixed:.4g} ({status}); our optimum {ours.bound['value']:.4g}, K11 ours "
