@@ -4,7 +4,7 @@ them in this order).  ``core`` holds ``Result``, ``item`` and the verdict rule (
 before adding an item).  scripts/ is not a package: reproduce.py loads this folder by path."""
 from __future__ import annotations
 
-from . import ch2, ch3, ch4, ch5, seed001, seed002, seed003  # noqa: F401  (registration order: the report lists them so)
+from . import ch2, ch2_closed_loop, ch3, ch4, ch5, seed001, seed002, seed003  # noqa: F401  (registration order: the report lists them so)
 from .core import ITEMS, Item, Result, cached, column, item, verdict
 
 __all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column"]

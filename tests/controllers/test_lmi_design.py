@@ -14,6 +14,7 @@ import scipy.linalg as sl
 from tsfuzzy.controllers.lmi import (InfeasibleDesign, analyze_quadratic, analyze_slack, delay_hinf_tracking,
                              guaranteed_cost_tracking, hinf_stabilize, hinf_tracking, max_decay_rate,
                              quadratic_cost_regulation, reference_energy, robust_stabilize, stabilize)
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.ts_model import TSModel
@@ -248,7 +249,7 @@ def test_theorem_a1_accepts_the_thesis_buck_gains():
     """Thesis Sec. 2.5.2 / eq. (2.51): K1 = [0.0541 -0.0298], K2 = [0.0878 -0.0339] from Thm A.1
     (sign convention tau = -sum mu_i K_i x of eq. A.7, hence K = -K_thesis here)."""
     m = get_model("buck_2rule")
-    K = -np.array([[[0.0541, -0.0298]], [[0.0878, -0.0339]]])
+    K = -BUCK_K
     xd = [2.0, 12.0]           # the virtual desired state of eq. (A.7)/(2.51); Thm A.1 is for the nominal model
     assert analyze_slack(m, K, robust=False, operating_point=xd).verified
     with pytest.raises(InfeasibleDesign):

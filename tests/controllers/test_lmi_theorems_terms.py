@@ -13,6 +13,7 @@ from tsfuzzy.controllers.lmi import (analyze_quadratic, analyze_slack, delay_hin
                              robust_stabilize, stabilize)
 from tsfuzzy.controllers.lmi.blocks import feedforward, operating_point
 from tsfuzzy.controllers.lmi.stability import default_decay_rate
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.ts_model import TSModel
@@ -108,7 +109,7 @@ def test_buck_affine_model_needs_an_operating_point_and_gets_the_feedforward_of_
         Km = np.einsum("r,rij->ij", mu, res.gains["K"])
         assert np.linalg.eigvals(Am + Bm @ Km).real.max() <= -alpha * (1 - 1e-6)
     # Theorem A.1 (the thesis's own check of its eq. 2.51 gains, sign u = +K x here) about the same x_d
-    K = -np.array([[[0.0541, -0.0298]], [[0.0878, -0.0339]]])
+    K = -BUCK_K
     assert analyze_slack(m, K, robust=False, operating_point=xd).verified
     with pytest.raises(ValueError, match="cannot be held"):
         operating_point(m, [1.0, 12.0])          # x1d != x2d / R: no duty ratio holds it

@@ -12,6 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from scipy.integrate import solve_ivp
 
+from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 from tsfuzzy import envs
 from tsfuzzy.envs import presets
 from tsfuzzy.envs.specs import DelaySpec, DisturbanceSpec, NoiseSpec, PerturbationSpec
@@ -501,7 +502,7 @@ def test_thesis_gain_tracks_reference_on_mujoco_cartpole():
     """End-to-end sign check: the rule-1 gain of thesis Table 2.2, u = K (x - x_r), stabilizes the
     MuJoCo cart-pole from x(0) = [pi/3, 0] under the Sec. 2.5.1 mass schedule and tracks eq. (2.49)."""
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_2.5.1").unwrapped
-    K = np.array([780.0632, 244.1326])
+    K = TABLE_2_2_K[0, 0]          # thesis Table 2.2, rule 1
     out = envs.run_episode(env, lambda o: np.array([K @ (o[:2] - o[4:6])]), seed=0)
     assert out["termination"] == "" and out["t"][-1] == pytest.approx(20.0)
     late = out["t"] > 10.0

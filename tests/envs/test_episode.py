@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 from tsfuzzy import envs
 from tsfuzzy.envs.episode import run_episode
 
@@ -99,7 +100,7 @@ def test_max_steps_and_early_termination():
 
 def test_agrees_with_stepping_a_real_env_by_hand():
     env = envs.make_env("TSFuzzy/CartPole-v0", scenario="thesis_2.5.1", t_final=0.5).unwrapped
-    K = np.array([780.0632, 244.1326])
+    K = TABLE_2_2_K[0, 0]          # thesis Table 2.2, rule 1
     pol = lambda o: np.array([K @ (o[:2] - o[4:6])])  # noqa: E731
     tr = run_episode(env, pol, seed=3)
     obs, info = env.reset(seed=3)

@@ -1,0 +1,264 @@
+"""Thesis Chapter 2's closed loops on the testbed: Sec. 2.5.1's Table 2.2 PDC on the MuJoCo cart-pole in
+the scenarios of Fig. 2.6 (fixed masses, time-varying masses, the gravity disturbance), a robust
+H-infinity tracking design on the Table 2.1 interval model, the printed TORA gains on MuJoCo (Fig. 2.10)
+and the buck converter's eq. (2.51) over V_in in [27, 33] V (Fig. 2.8).  Printed gains:
+``models.printed.thesis_2_5``; the tests: tests/seeds/test_thesis_ch2_closed_loop.py."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .core import Result, cached, column, item
+
+REF = "tests/seeds/test_thesis_ch2_closed_loop.py"
+AMP_249 = 1.0 / abs(complex(3.0, 3.0))    # |x_r1| of eq. (2.49) in steady state: 1 / |4 - w^2 + 3 j w| at w = 1
+G_LITERAL = 9.8 + 9.8 * 6370e3 / (6370e3 + 100.0)    # scenario thesis_2.5.1_dg (dg as printed, H = 100)
+
+
+def linear_error_amplitude(K, m: float, M: float, g: float = 9.8, l: float = 0.5) -> float:
+    """Steady-state |e1| of u = K (x - x_r) on eq. (2.47) linearized at x = 0 with masses m, M and gravity
+    g, tracking eq. (2.49) (r = sin t): e'' = (A21 + B K1) e + B K2 e' + (A21 + 1) x_r, so
+    |e1| = (A21 + 1) |x_r1| / |1 + A21 + B K1 + j B K2|, A21 = g / d, B = -a / d, d = 4l/3 - a m l,
+    a = 1 / (m + M).  An independent closed form (no simulation, no T-S model)."""
+    a = 1.0 / (m + M)
+    d = 4.0 * l / 3.0 - a * m * l
+    A21, B = g / d, -a / d
+    k1, k2 = np.ravel(K)[:2]
+    return float((A21 + 1.0) * AMP_249 / abs(complex(1.0 + A21 + B * k1, B * k2)))
+
+
+def _cartpole_run(policy, scenario: str, **kw) -> dict:
+    """One 20 s episode on TSFuzzy/CartPole-v0 (1 ms physics, 5 ms control): max |e1| after 10 s, min x2,
+    max |u|, saturated steps, termination."""
+    from tsfuzzy import envs
+    env = envs.make_env("TSFuzzy/CartPole-v0", scenario=scenario, **kw).unwrapped
+    try:
+        out = envs.run_episode(env, policy, seed=0)
+    finally:
+        env.close()
+    t, x, xr, u = out["t"], out["x"], out["x_r"], out["u"]
+    late = t > 10.0
+    done = out["termination"] == "" and t[-1] >= 20.0 - 1e-9
+    return {"late_error": float(np.abs(x[late, 0] - xr[late, 0]).max()) if done else math.inf,
+            "min_x2": float(x[:, 1].min()), "max_abs_u": float(np.abs(u).max()),
+            "saturated_steps": int(np.count_nonzero(np.abs(u[:, 0]) >= 1000.0 - 1e-9)),
+            "termination": out["termination"], "x1": x[:, 0], "t": t}
+
+
+def printed_policy():
+    """Table 2.2's gains as the PDC u = sum_j mu_j K_j (x - x_r) on the cart-pole's observation."""
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
+    return PDCPolicy(get_model("cartpole_5rule").rule_base, "tracking_e", K1=TABLE_2_2_K,
+                     K2=np.zeros_like(TABLE_2_2_K), state_index=[0, 1], reference_index=[4, 5])
+
+
+def _printed_runs(ctx):
+    def make():
+        pol = printed_policy()
+        return {sc: _cartpole_run(pol, sc) for sc in ("thesis_2.5.1_m2_M8", "thesis_2.5.1_m3_M10", "thesis_2.5.1",
+                                                      "thesis_2.5.1_dg")}
+    return cached(ctx, "ch2-fig2.6-printed", make)
+
+
+_TRACKS = f"'tracks' read as |e1| after 10 s below 10 % of the reference amplitude {AMP_249:.4f} rad"
+
+
+@item("ch2-fig2.6-masses", "thesis Fig. 2.6", "Table 2.2 PDC on MuJoCo, x(0) = [pi/3, 0], eq. (2.49), 20 s, fixed "
+      "masses m = 2 / M = 8 and m = 3 / M = 10: max |e1| after 10 s [rad]", quick=True)
+def _fig26_masses(ctx):
+    from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
+    runs = _printed_runs(ctx)
+    a, b = runs["thesis_2.5.1_m2_M8"], runs["thesis_2.5.1_m3_M10"]
+    pred = [linear_error_amplitude(TABLE_2_2_K[0], 2.0, 8.0), linear_error_amplitude(TABLE_2_2_K[0], 3.0, 10.0)]
+    gap = float(np.abs(a["x1"] - b["x1"]).max())
+    return Result("tracks (Fig. 2.6)", column([a["late_error"], b["late_error"]]), ("below", 0.1 * AMP_249),
+                  f"{_TRACKS}.  The printed law u = K (x - x_r) has no feed-forward of x_r: its steady-state error "
+                  f"is that of the linear loop at x = 0 with rule 1's gain, (A21 + 1)|x_r1| / |1 + A21 + B K1 + j B K2| "
+                  f"= {pred[0]:.4f} / {pred[1]:.4f} rad for the two mass sets (closed form), which the MuJoCo runs "
+                  f"meet; at Fig. 2.6's scale (x1 axis -0.2..1) that error is 3-4 % of the axis, the figure's "
+                  f"'tracking'.  Both runs converge from pi/3 (min x2 {a['min_x2']:.2f} / {b['min_x2']:.2f} rad/s, "
+                  f"the figure's axis reaches -2.5), the two curves differ by at most {gap:.3f} rad; |u| reaches the "
+                  f"1000 N bound in {a['saturated_steps']} / {b['saturated_steps']} of 4001 steps (the start)",
+                  details={"predicted": pred, "min_x2": [a["min_x2"], b["min_x2"]], "max_gap_x1": gap,
+                           "saturated_steps": [a["saturated_steps"], b["saturated_steps"]]},
+                  shown_by=f"{REF}::test_table_2_2_gains_track_within_their_linear_error_band")
+
+
+@item("ch2-fig2.6-schedule", "thesis Sec. 2.5.1", "Table 2.2 PDC on MuJoCo with m = 2.5 + 0.5 sin 5t, M = 9 + sin 4t "
+      "(scenario thesis_2.5.1): max |e1| after 10 s [rad]", quick=True)
+def _fig26_schedule(ctx):
+    from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
+    r = _printed_runs(ctx)["thesis_2.5.1"]
+    band = [linear_error_amplitude(TABLE_2_2_K[0], m, M) for m, M in ((2.0, 8.0), (3.0, 10.0), (2.0, 10.0),
+                                                                      (3.0, 8.0))]
+    return Result("tracks (Sec. 2.5.1, text)", r["late_error"], ("below", 0.1 * AMP_249),
+                  f"{_TRACKS}; with the masses varying the error stays within the frozen linear loop's range over "
+                  f"the mass box, {min(band):.4f}-{max(band):.4f} rad (closed form)",
+                  details={"frozen_band": band, "min_x2": r["min_x2"]},
+                  shown_by=f"{REF}::test_table_2_2_gains_track_within_their_linear_error_band")
+
+
+@item("ch2-fig2.6-gravity", "thesis Sec. 2.5.1", "Table 2.2 PDC on MuJoCo with the gravity disturbance dg read as "
+      "printed (g -> g + g R/(R + H), H = 100; scenario thesis_2.5.1_dg) and the mass schedule: max |e1| after 10 s "
+      "[rad]", quick=True)
+def _fig26_gravity(ctx):
+    from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
+    r = _printed_runs(ctx)["thesis_2.5.1_dg"]
+    pred = linear_error_amplitude(TABLE_2_2_K[0], 2.5, 9.0, g=G_LITERAL)
+    return Result("tracks with dg (Sec. 2.5.1, text)", r["late_error"], ("below", 0.1 * AMP_249),
+                  f"{_TRACKS}.  dg = g (6370e3 / 6370e3 + H) read literally is g R/(R + H) = {G_LITERAL - 9.8:.4f} "
+                  f"m/s^2 (gravity doubled; realized as the MJCF gravity, which is exactly the w = [0, dg sin x1 / "
+                  f"(4l/3 - a m l cos^2 x1)] of the text): the loop stays stable and its error doubles to the linear "
+                  f"prediction at g + dg, {pred:.4f} rad (closed form).  Read physically, dg = g (R/(R + H))^2 - g is "
+                  f"-3.1e-4 m/s^2 (H in m) or -0.30 m/s^2 (H in km): no visible change (test)",
+                  details={"predicted": pred, "g": G_LITERAL, "min_x2": r["min_x2"]},
+                  shown_by=f"{REF}::test_table_2_2_gains_track_within_their_linear_error_band")
+
+
+def _hinf_design(ctx):
+    """Theorem 4.6 (robust H-infinity tracking, the thesis's form of [66]'s concept) on the Table 2.1 interval
+    model with the disturbance channel D = [0; 1] of the dg term, reference (2.49), with Sec. 4.5.2's weights
+    for the same plant and reference (Q = 100 I, gain limits a1 = 1e-3, a2 = 10): Sec. 2.5.1 prints none."""
+    def make():
+        from tsfuzzy.controllers.lmi import hinf_tracking
+        from tsfuzzy.models.library import get_model
+        m = get_model("cartpole_5rule").with_(D=np.tile([[[0.0], [1.0]]], (5, 1, 1)))
+        return hinf_tracking(m, np.array([[0.0, 1.0], [-4.0, -3.0]]), 100 * np.eye(2), Dr=np.array([[0.0], [1.0]]),
+                             robust=True, gain_limits=(0.001, 10.0))
+    return cached(ctx, "ch2-2.5.1-hinf", make)
+
+
+@item("ch2-t2.2-design", "thesis Table 2.2", "robust H-infinity tracking (Thm 4.6, uncertain model of Table 2.1, "
+      "D = [0; 1], Q = 100 I, a1 = 1e-3, a2 = 10): K_i1 of rules 1-5", quick=True)
+def _t22_design(ctx):
+    from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
+    d = _hinf_design(ctx)
+    return Result(column(TABLE_2_2_K[:, 0, 0]), column(d.gains["K1"][:, 0, 0]), ("na", None),
+                  f"no comparable number: Sec. 2.5.1 prints neither Q nor the attenuation level, and [66]'s law "
+                  f"u = K (x - x_r) has no gain on x_r, while Thm 4.6's u = K1 e + K2 x_r does (ours K2_1 = "
+                  f"{np.round(d.gains['K2'][0, 0], 1).tolist()}); min rho^2 = {d.bound['value']:.4g}, the same order of "
+                  f"gains as Table 2.2 (K_i2: ours {np.round(d.gains['K1'][:, 0, 1], 1).tolist()})",
+                  details={"rho2": float(d.bound["value"]), "K1": d.gains["K1"].tolist(), "K2": d.gains["K2"].tolist()})
+
+
+@item("ch2-t2.2-design-mujoco", "thesis Fig. 2.6", "our Thm 4.6 design (item ch2-t2.2-design) on MuJoCo, scenario "
+      "thesis_2.5.1 (time-varying masses): max |e1| after 10 s [rad]", quick=True)
+def _t22_design_mujoco(ctx):
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    d = _hinf_design(ctx)
+    r = _cartpole_run(PDCPolicy.from_design(d, state_index=[0, 1], reference_index=[4, 5]), "thesis_2.5.1")
+    printed = _printed_runs(ctx)["thesis_2.5.1"]["late_error"]
+    return Result("tracks (Fig. 2.6)", r["late_error"], ("below", 0.1 * AMP_249),
+                  f"{_TRACKS}; ours tracks worse than the printed gains ({printed:.4f} rad): its x_r gain K2 is what "
+                  f"minimizes rho^2 with r as a worst-case input and the uncertainty acting on x = e + x_r, not the "
+                  f"feed-forward that cancels (A_i - A_r) x_r; the thesis's form with a fixed gain on e only is not "
+                  f"a theorem of the project",
+                  details={"printed_late_error": printed, "min_x2": r["min_x2"], "saturated_steps": r["saturated_steps"]})
+
+
+# ------------------------------------------------------------------ TORA, Sec. 2.5.3 / Fig. 2.10
+def tora_policy(K):
+    """u = sum_i mu_i K_i z on the transformed state z = transform(x) of eq. (2.53)-(2.54) (memberships of
+    ``tora_4rule`` at z), applied as the rotor torque ``torque_from_v(x, v)`` (unit scales: SI = normalized)."""
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.plants.tora import torque_from_v, transform
+    pdc = PDCPolicy(get_model("tora_4rule").rule_base, "regulation", K=K)
+
+    def policy(obs):
+        x = np.asarray(obs, dtype=float)[:4]
+        return np.array([torque_from_v(x, float(pdc(transform(x))[0]))])
+    return policy
+
+
+def tora_run(K, t_final: float = 100.0) -> dict:
+    """TSFuzzy/TORA-v0, scenario thesis_2.5.3 (x(0) = [1, 0, 0, 0]), 1 ms physics, 5 ms control."""
+    from tsfuzzy import envs
+    env = envs.make_env("TSFuzzy/TORA-v0", scenario="thesis_2.5.3", t_final=t_final).unwrapped
+    try:
+        out = envs.run_episode(env, tora_policy(K), seed=0)
+    finally:
+        env.close()
+    x = out["x"][:, :4]
+    return {"termination": out["termination"], "t_end": float(out["t"][-1]), "x_final": x[-1],
+            "peak": np.abs(x).max(axis=0), "min_x2": float(x[:, 1].min()), "max_abs_u": float(np.abs(out["u"]).max())}
+
+
+@item("ch2-fig2.10", "thesis Fig. 2.10", "printed TORA gains K1..K4 on MuJoCo (x(0) = [1 0 0 0], 100 s): ||x(100 s)||")
+def _fig210(ctx):
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.printed.thesis_2_5 import TORA_K
+    r = tora_run(TORA_K)
+    m = get_model("tora_4rule")
+    slow = max(float(np.linalg.eigvals(m.A[i] + m.B[i] @ TORA_K[i]).real.max()) for i in range(4))
+    ok = r["termination"] == "" and r["t_end"] >= 100.0 - 1e-9
+    return Result("regulated to 0 (Fig. 2.10)", float(np.linalg.norm(r["x_final"])) if ok else math.inf,
+                  ("below", 0.01),
+                  f"'regulated' read as ||x(100 s)|| below 1 % of ||x(0)||; peaks |x1..x4| = "
+                  f"{np.round(r['peak'], 3).tolist()} against Fig. 2.10's axes 1, 1 (x2 in [-1, 0.5]), 1.5, 1.5 (x3, x4 "
+                  f"peak within 3 % of the axis limit); min x2 {r['min_x2']:.3f}; peak torque {r['max_abs_u']:.1f} N m. "
+                  f"The local loops are Hurwitz with slow oscillatory modes (largest real part {slow:.4f} at rule 1, "
+                  f"the rotor far from 0), hence the 100 s horizon",
+                  details={"peak": column(r["peak"]), "x_final": column(r["x_final"]), "slowest_local_mode": slow})
+
+
+# ------------------------------------------------------------------ buck converter, Sec. 2.5.2 / Fig. 2.8
+X_D_BUCK = np.array([2.0, 12.0])     # x_d read off Fig. 2.8 (scenario thesis_2.5.2)
+
+
+def buck_printed_policy(v_in: float):
+    """Eq. (2.51) with the printed K1, K2: u = -sum_i mu_i K_i (x - x_d) + (x2d + V_D) / (v_in + V_D - R_M x1);
+    the printed denominator "V_in + V_D + R_M x1" has lost its minus sign (the equilibrium of eq. 2.50 gives -)."""
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
+    from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
+    m = get_model("buck_2rule")
+    p, K = m.meta["params"], -BUCK_K
+
+    def u_ff(obs):
+        mu = m.rule_base.memberships(np.asarray(obs, dtype=float)[:2])
+        return np.array([(X_D_BUCK[1] + p["VD"]) / (v_in + p["VD"] - p["RM"] * obs[0])]) - mu @ (K @ X_D_BUCK)
+    return PDCPolicy(m.rule_base, "regulation", K=K, feedforward=u_ff)
+
+
+def buck_run(policy, v_in: float) -> dict:
+    """TSFuzzy/Buck-v0, scenario thesis_2.5.2 with V_in fixed (20 ms, RK4 1 us)."""
+    from tsfuzzy import envs
+    env = envs.make_env("TSFuzzy/Buck-v0", scenario="thesis_2.5.2", perturbation={"scale": {"V_in": v_in / 30.0}})
+    env = env.unwrapped
+    try:
+        out = envs.run_episode(env, policy, seed=0)
+    finally:
+        env.close()
+    return {"termination": out["termination"], "t_end": float(out["t"][-1]), "x_final": out["x"][-1, :2],
+            "peak_iL": float(out["x"][:, 0].max())}
+
+
+@item("ch2-fig2.8", "thesis Fig. 2.8", "eq. (2.51) with the printed K1, K2 on the buck env (x(0) = 0, 20 ms), V_in = "
+      "27 / 30 / 33 V, V_in in the feed-forward: v_C(20 ms) [V]")
+def _fig28(ctx):
+    from tsfuzzy.controllers.lmi import robust_stabilize
+    from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.models.library import get_model
+    vins = (27.0, 30.0, 33.0)
+    actual = {v: buck_run(buck_printed_policy(v), v) for v in vins}
+    nominal = {v: buck_run(buck_printed_policy(30.0), v) for v in (27.0, 33.0)}
+    d = robust_stabilize(get_model("buck_2rule"), epsilon="per_rule", operating_point=list(X_D_BUCK), decay_rate=2000.0)
+    ours = buck_run(PDCPolicy.from_design(d), 30.0)
+    vc = [float(actual[v]["x_final"][1]) for v in vins]
+    return Result([12.0, 12.0, 12.0], column(vc), ("abs", 0.12),
+                  f"x_d = [2 A, 12 V] read off Fig. 2.8 (not printed); 'regulated' read as |v_C(20 ms) - 12| <= 1 %; "
+                  f"(2.51)'s V_in read as the measured input voltage (the law prints it).  With the nominal 30 V in "
+                  f"the feed-forward instead the V_in mismatch goes through the weak voltage gain (0.03 per V) to "
+                  f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 V.  "
+                  f"Peak i_L {max(actual[v]['peak_iL'] for v in vins):.2f} A.  Our Thm 2.1 design with the "
+                  f"uncertainty terms (robust_stabilize, per-rule eps, operating point x_d, decay rate 2000) has "
+                  f"max |K| = {np.abs(d.gains['K']).max():.4f} and ends '{ours['termination']}' at "
+                  f"t = {ours['t_end'] * 1e6:.0f} us (the start-up inrush from x = 0; dB u_d offset "
+                  f"{d.bound['uncertain_offset']:.0f} A/s is not covered by Thm 2.1) ({REF})",
+                  details={"vc_nominal_vin": [float(nominal[v]["x_final"][1]) for v in (27.0, 33.0)],
+                           "peak_iL": [actual[v]["peak_iL"] for v in vins], "ours_termination": ours["termination"],
+                           "ours_K": d.gains["K"].tolist()})
