@@ -97,37 +97,69 @@ def _reading_a(model, sysd, fixed, gain_of=None):
 _READINGS = "tests/seeds/test_thesis_ch4_readings.py"
 
 
-@item("thm4.5-plf-gamma2", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30): Algorithm 4.2 run at a given level "
-      "(reading A), exact factors; bisection to 2 %")
+def _reading_b(sysd, fixed, K):
+    """Reading (B), reported beside reading (A): Step 4 *minimizing* the level for the gains K of the fixed-LF
+    minimum design (one factor), with a sampled check off the vertices."""
+    from tsfuzzy.controllers.lmi.parametric import check_plf, plf_analysis
+    an = plf_analysis(sysd, K)
+    return float(an.gamma2), bool(check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)["passed"])
+
+
+_READING_A = ("reading A, the one used for every PLF minimum of Ch. 4: Algorithm 4.2 as printed is run at a "
+              "given level (Step 3 fixed-LF gains on the box shrunk by 1 - c sigma, Step 4 the PLF theorem at the "
+              "same level) and the minimum is the smallest level that passes (bisection to 2 %)")
+
+
+@item("thm4.5-plf-gamma2", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30), exact factors (reading A: "
+      "Algorithm 4.2 run at a given level)")
 def _thm45a(ctx):
+    from tsfuzzy.controllers.lmi.hinf import hinf_stabilize
     m, sysd = _lee4(ctx)
     s, fixed_min = _reading_a(m, sysd, _lee4_fixed)
-    return Result(PUBLISHED["plf_gamma2"], s.value, ("rel", 0.05),
-                  f"not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] (Step-3 lower "
-                  f"bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) but above "
-                  f"0.076; "
-                  f"with the thesis's rank-one d1 factor (fixed-LF 0.0896 = 0.087 to 3 %) Step 4 fails at 0.09 -- that "
-                  f"factor's uncertainty set does not contain the model's d1-term, so the printed ordering PLF < fixed "
-                  f"cannot be obtained under it ({_READINGS})",
-                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
-                           "factor": s.best.factor, "probes": len(s.probes)})
-
-
-@item("thm4.5-plf-gamma2-B", "thesis Sec. 4.5.1", "PLF min gamma^2, example (4.30), reading B: Step 4 minimizing "
-      "gamma^2 for the gains of the fixed-LF minimum design")
-def _thm45b(ctx):
-    from tsfuzzy.controllers.lmi.hinf import hinf_stabilize
-    from tsfuzzy.controllers.lmi.parametric import check_plf, plf_analysis
-    m, sysd = _lee4(ctx)
     fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
-    an = plf_analysis(sysd, fixed.gains["K"])
-    chk = check_plf(sysd, fixed.gains["K"], an.P0, an.Pl, an.gamma2, n_samples=300)
-    return Result(PUBLISHED["plf_gamma2"], float(an.gamma2), ("rel", 0.05),
-                  f"the number matches, but reading B is not the thesis's procedure: on the pendulum it gives 2.3e-4 "
-                  f"against the printed 0.01 (item thm4.7-plf-rho2-B), so this match is not evidence for it; below the "
-                  f"fixed-LF {fixed.bound['value']:.4f} of the same design; sampled check off the vertices "
-                  f"{'passed' if chk['passed'] else 'FAILED'} ({REF})",
-                  details={"fixed_gamma2": float(fixed.bound["value"]), "sample_check_passed": bool(chk["passed"])})
+    b, b_ok = _reading_b(sysd, fixed, fixed.gains["K"])
+    return Result(PUBLISHED["plf_gamma2"], s.value, ("rel", 0.05),
+                  f"{_READING_A}.  Not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] "
+                  f"(Step-3 lower bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) "
+                  f"but 14 % above 0.076.  Beside it, reading B (Step 4 minimizing gamma^2 for the gains of the "
+                  f"fixed-LF minimum design) gives {b:.4f} (sampled check {'passed' if b_ok else 'FAILED'}): near "
+                  f"0.076, but the same reading gives 2.3e-4 against the printed 0.01 on the pendulum (item "
+                  f"thm4.7-plf-rho2), so it is not the thesis's procedure and its match here is a coincidence.  With "
+                  f"the thesis's rank-one d1 factor (fixed-LF 0.0896 = 0.087 to 3 %) reading A fails at 0.09: that "
+                  f"factor's uncertainty set does not contain the model's d1-term ({_READINGS})",
+                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
+                           "factor": s.best.factor, "probes": len(s.probes), "reading_B": b,
+                           "reading_B_sample_check": b_ok})
+
+
+def _steps(hist) -> str:
+    return "; ".join(f"({f:.2f}, {a.replace('InfeasibleDesign', 'infeasible')}, "
+                     f"{b.replace('InfeasibleDesign', 'infeasible') or '-'})" for f, a, b in hist)
+
+
+@item("thm4.5-c-sigma", "thesis Sec. 4.5.1", "Algorithm 4.2 as printed (Steps 3-6) at gamma^2 = 0.1, example (4.30): "
+      "c sigma of the returned gains (exact factors; thesis factor beside)")
+def _thm45_csigma(ctx):
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf
+    from tsfuzzy.models.library import get_model
+    out = {}
+    for f in ("exact", "thesis"):
+        d = plf_hinf(get_model("lee4_4rule", d1_factor=f), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis",
+                     n_samples=50)
+        passed = [h["factor"] for h in d.extras["ilmi"] if h["plf_status"] == "feasible"]
+        out[f] = (round(1.0 - passed[-1], 10), [(h["factor"], h["fixed_status"], h["plf_status"])
+                                                 for h in d.extras["ilmi"]])
+    return Result(0.9, out["exact"][0], ("abs", 0.025),
+                  f"the thesis: 'a feasible solution is obtained with c sigma = 0.9' (Step 3 on 10 % of the box).  "
+                  f"Ours, Steps 3-6 as printed (a passing Step 4 goes on shrinking; the first Step-4 failure stops "
+                  f"with the latest pass): exact factors, (factor, Step 3, Step 4) = {_steps(out['exact'][1])} "
+                  f"(c sigma {out['exact'][0]:.2f}); with the thesis's rank-one d1 factor "
+                  f"Step 3 is feasible on the full box (its fixed-LF minimum 0.0896 < 0.1, the printed 0.087 < 0.1 "
+                  f"too) and Step 4 fails at 0.95 (c sigma {out['thesis'][0]:.2f}).  The printed 0.9 needs Step 4 to "
+                  f"pass from the first feasible factor down to 0.1 and fail at 0.05 (tests/seeds/test_thesis_ch4_"
+                  f"readings.py)",
+                  details={"exact": out["exact"][1], "thesis_factor": out["thesis"][1],
+                           "c_sigma_thesis_factor": out["thesis"][0]})
 
 
 @item("table4.1-flf", "thesis Table 4.1", "printed fixed-LF gains: min gamma^2 under Thm 4.5 (designed for 0.1)")
@@ -194,37 +226,26 @@ def _thm46(ctx):
                   details={"beta_70": vals[70.0], "beta_80": vals[80.0]})
 
 
-@item("thm4.7-plf-rho2", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81): Algorithm 4.2 run at a given level "
-      "(reading A); bisection to 2 %")
+@item("thm4.7-plf-rho2", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81) (reading A: Algorithm 4.2 run at a "
+      "given level)")
 def _thm47a(ctx):
+    from tsfuzzy.controllers.lmi import hinf_tracking
     m, sysd = _pend(ctx)
     s, fixed_min = _reading_a(m, sysd, _pend_fixed, gain_of=_tracking_gains)
-    return Result(PUBLISHED["plf_rho2"], s.value, ("abs", 0.005),
-                  f"to the printed one digit: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] and "
-                  f"no level below the Step-3 lower bound {s.lower_bound:.4g} (fixed-LF minimum on the factor-0.05 "
-                  f"box) "
-                  f"can pass; fixed-LF on the full box {fixed_min:.4f} ({_READINGS})",
-                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
-                           "factor": s.best.factor, "probes": len(s.probes)})
-
-
-@item("thm4.7-plf-rho2-B", "thesis Sec. 4.5.2", "PLF min rho^2, pendulum (4.81), reading B: Step 4 minimizing rho^2 "
-      "for the gains of the fixed-LF minimum design")
-def _thm47b(ctx):
-    from tsfuzzy.controllers.lmi import hinf_tracking
-    from tsfuzzy.controllers.lmi.parametric import check_plf, plf_analysis
-    m, sysd = _pend(ctx)
     fixed = hinf_tracking(m, AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
     K = _tracking_gains(fixed)
-    an = plf_analysis(sysd, K)
-    chk = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=300)
-    return Result(PUBLISHED["plf_rho2"], float(an.gamma2), ("rel", 0.05),
-                  f"a real property of those gains, not the thesis's procedure: they sit on the gain limit (max |K| = "
-                  f"{np.abs(K).max():.0f}) and their frozen-parameter H-infinity norm^2 alone is ~2.3e-4, so a "
-                  f"P(theta) "
-                  f"certifies far below 0.01 (sampled check {'passed' if chk['passed'] else 'FAILED'}); reading A "
-                  f"(item thm4.7-plf-rho2) gives the printed value ({_READINGS})",
-                  details={"fixed_rho2": float(fixed.bound["value"])})
+    b, b_ok = _reading_b(sysd, fixed, K)
+    return Result(PUBLISHED["plf_rho2"], s.value, ("abs", 0.005),
+                  f"{_READING_A}.  To the printed one digit: the smallest passing level is in ({s.bracket[1]:.4g}, "
+                  f"{s.value:.4g}] and no level below the Step-3 lower bound {s.lower_bound:.4g} (fixed-LF minimum on "
+                  f"the factor-0.05 box) can pass; fixed-LF on the full box {fixed_min:.4f}.  Beside it, reading B "
+                  f"(Step 4 minimizing rho^2 for the gains of the fixed-LF minimum design) gives {b:.3g} (sampled "
+                  f"check {'passed' if b_ok else 'FAILED'}): those gains sit on the gain limit (max |K| = "
+                  f"{np.abs(K).max():.0f}) and their frozen-parameter H-infinity norm^2 alone is ~2.3e-4, a real "
+                  f"property of them, 40x below the printed 0.01 ({_READINGS})",
+                  details={"bracket": list(s.bracket), "lower_bound": s.lower_bound, "fixed_min": fixed_min,
+                           "factor": s.best.factor, "probes": len(s.probes), "reading_B": b,
+                           "reading_B_sample_check": b_ok})
 
 
 @item("table4.2-plf", "thesis Table 4.2", "printed PLF gains: min rho^2 under Thm 4.7 (designed for 0.05)", quick=True)

@@ -140,3 +140,20 @@ def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
     assert d.verified and d.extras["sample_check"]["passed"]
     assert [h["factor"] for h in d.extras["ilmi"]] == [1.0, 0.95, 0.9, 0.85]
     assert d.extras["ilmi"][-1]["plf_status"] == "feasible"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor, c_sigma, history", [
+    ("exact", 0.25, [("InfeasibleDesign", "")] * 3 + [("feasible", "feasible")] * 3 + [("feasible", "InfeasibleDesign")]),
+    ("thesis", 0.0, [("feasible", "feasible"), ("feasible", "InfeasibleDesign")])])
+def test_lee4_algorithm_4_2_as_printed_at_0_1_gives_c_sigma(factor, c_sigma, history):
+    """Sec. 4.5.1: 'a feasible solution is obtained with c sigma = 0.9' at gamma^2 = 0.1.  Steps 3-6 as printed
+    (``mode="thesis"``: a passing Step 4 goes on to Step 5; the first Step-4 failure returns the latest pass):
+    exact factors end at factor 0.75 (c sigma 0.25), the thesis's rank-one factor at 1.0 (c sigma 0: its
+    full-box fixed-LF minimum 0.0896 is below 0.1, as the printed 0.087 is).  Neither gives 0.9."""
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf
+    d = plf_hinf(D.lee4(factor), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis", n_samples=50)
+    h = d.extras["ilmi"]
+    assert [(x["fixed_status"], x["plf_status"]) for x in h] == history
+    assert 1.0 - [x["factor"] for x in h if x["plf_status"] == "feasible"][-1] == pytest.approx(c_sigma)
+    assert d.extras["sample_check"]["passed"]
