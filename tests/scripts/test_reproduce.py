@@ -176,10 +176,13 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
     assert float(t["003-fig3"][3]) == pytest.approx(1.11, rel=0.01) and t["003-fig3"][5] == "reproduced"
-    # seed 001 labels (test_printed_labels_cannot_stabilize_rule_1_...): 1.3609, verdict "differs";
+    # seed 001 labels (test_printed_labels_cannot_stabilize_rule_1_...): 1.3609, verdict "explained";
     # the swapped labels' nonlinear loop converges (test_nonlinear_loop_from_x0_converges_only_with_swapped_labels)
-    assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "differs"
-    assert float(t["001-swapped-nonlinear"][3]) < 0.05 and t["001-swapped-nonlinear"][5] == "reproduced"
+    assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "explained"
+    assert float(t["001-nonlinear"][3]) < 0.1 and t["001-nonlinear"][5] == "reproduced"
+    # the reading the common P decides (test_one_change_readings_and_the_common_P_that_decides)
+    assert t["001-common-P"][3] == "K1 = -[21.4222, 2.287]" and t["001-common-P"][5] == "not applicable"
+    assert float(t["001-printed-P"][3]) > 160 and t["001-printed-P"][5] == "explained"
     # every row's verdict is the one its published value, ours and tolerance give
     rows = {r["id"]: r for r in json.loads((quick / "report.json").read_text())}
     for i, r in rows.items():

@@ -3,16 +3,27 @@
 Printed data (signs lost in extraction; Table I row 8 prints them negative):
     partial-state K1 = [2.4222 2.287 0 0], K2 = [24.7666 2.548 0 0], N = 8, 8 iterations (Table I).
 
-Label resolution.  The model's rule 1 is sin x1/x1 = 1 (mu1 = sin x1/x1, Fig. 2; A1 carries the
-gravity column 7.35 / 73.5).  For K = [k1, k2, 0, 0] the characteristic polynomial of A1 + B K has
-the constant term det(-(A1 + B K)) = -150 (k1 + 9.8) (B = [0, 0, 0, -10]): rule 1 needs
-k1 < -m g l = -9.8 N m/rad (the loop must out-stiffen gravity), whatever k2.  |2.4222| < 9.8, so
-no sign choice makes rule 1 Hurwitz with the gains as labelled (best max Re = +1.3609), and the
-nonlinear loop from x0 = [1, 0, 0, 0] does not converge; with the labels swapped (K1 <-> K2, the
-signs of Table I row 8) both local loops are Hurwitz and the loop converges.  Our own homotopy
-design satisfies rule 1's condition too (k1 = -19.2).  The printed digits still admit no common P under (6)-(7)
-(a common-P analysis fails for either labelling), while a lost leading "1" (12.4222, the extraction
-drops every digit 1) with the swap has one -- the printed gains are not exactly a certificate.
+Readings of the printed gains.  The model's rule 1 is sin x1/x1 = 1 (mu1 = sin x1/x1, Fig. 2; A1
+carries the gravity column 7.35 / 73.5).  For K = [k1, k2, 0, 0] the characteristic polynomial of
+A1 + B K has the constant term det(-(A1 + B K)) = -150 (k1 + 9.8) (B = [0, 0, 0, -10]): rule 1
+needs k1 < -m g l = -9.8 N m/rad (the loop must out-stiffen gravity), whatever k2.  |2.4222| < 9.8,
+so no sign choice makes rule 1 Hurwitz with the digits as extracted (best max Re = +1.3609).  Two
+one-change readings repair that (signs of Table I row 8):
+
+(a) labels swapped (K1 <-> K2): both local loops Hurwitz (-0.559, -0.492), the nonlinear loop from
+    x0 = [1, 0, 0, 0] converges -- but no common P satisfies (6)-(7);
+(b) one lost digit "1" (the extraction drops every "1"), labels as printed: K1 = [-12.4222, -2.287]
+    (local loops -0.502, -0.555, converges, no common P) or K1 = [-21.4222, -2.287] (-0.502, -0.555,
+    converges, and a common P exists).
+
+The check that decides is the seed's own claim, "with the common matrix P": only (b) with 21.4222
+passes it among the one-change readings ((a) with a lost "1" as well, two changes, passes too).  It is
+also the reading closest to our homotopy design (rule 1 k1 = -19.2), and the printed full-state gains
+K1*, K2* of Step 1 are consistent with the printed labels (with the signs that make each local loop
+Hurwitz, a common P of (10)-(11) exists; they need no swap).  The printed P itself (extracted digits,
+leading zeros restored) is not a certificate under any reading: no choice of its six off-diagonal
+signs and lost leading "1"s on its diagonal makes (6)-(7) hold (best lambda_max > 160).  So the
+project settles on reading (b), K1 = [-21.4222, -2.287], K2 = [-24.7666, -2.548].
 
 Table I's iterates are one feasible point each of LMIs with infinitely many solutions (the
 seed's solver picks one); what is reproduced is the run: N = 8, lambda_k = k/8, 8 iterations,
@@ -33,8 +44,8 @@ from tsfuzzy.controllers.pdc import PDCPolicy
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.flexjoint import FlexJointParams, dynamics, ts_matrices
 
-K1_PRINTED = np.array([2.4222, 2.287])
-K2_PRINTED = np.array([24.7666, 2.548])
+from tsfuzzy.models.printed.seed001 import (K1_FULL_PRINTED, K1_PRINTED, K2_FULL_PRINTED, K2_PRINTED,
+                                            P_PRINTED)
 
 
 @pytest.fixture(scope="module")
@@ -133,6 +144,62 @@ def test_printed_digits_are_not_a_common_P_certificate_but_a_lost_leading_1_is(m
             analyze_quadratic(model, K)
     d = analyze_quadratic(model, _K(-K2_PRINTED, -np.array([12.4222, 2.287])))
     assert d.verified
+
+
+READINGS = {"swapped": (-K2_PRINTED, -K1_PRINTED), "lost 1: 12.4222": (-np.array([12.4222, 2.287]), -K2_PRINTED),
+            "lost 1: 21.4222": (-np.array([21.4222, 2.287]), -K2_PRINTED)}
+
+
+def _common_P(model, K):
+    try:
+        return analyze_quadratic(model, K, relaxation="tanaka_wang").verified
+    except (InfeasibleDesign, NotVerified):
+        return False
+
+
+def test_one_change_readings_and_the_common_P_that_decides(model):
+    A1, A2, B = model.A[0], model.A[1], model.B[0]
+    expected = {"swapped": (-0.5590, -0.4918, False), "lost 1: 12.4222": (-0.5021, -0.5553, False),
+                "lost 1: 21.4222": (-0.5016, -0.5553, True)}
+    for name, (k1, k2) in READINGS.items():
+        r1, r2, common = expected[name]
+        assert _max_re(A1, B, k1) == pytest.approx(r1, abs=1e-3) and _max_re(A2, B, k2) == pytest.approx(r2, abs=1e-3)
+        assert np.linalg.norm(_nonlinear(_K(k1, k2)[:, 0, :])) < 0.1, name        # converges from ||x0|| = 1
+        assert _common_P(model, _K(k1, k2)) is common, name
+    # the settled reading is the closest to our own homotopy gain on rule 1 (k1 = -19.2)
+    assert abs(-21.4222 - (-19.21)) < abs(-12.4222 - (-19.21))
+
+
+def test_printed_full_state_gains_are_consistent_with_the_printed_labels(model):
+    """Step 1's K1*, K2* (signs lost): the sign choices that make A_i + B K_i* Hurwitz include all-negative K1*
+    and K2* = -[6.8366, 27.489, 6.85, -4.2573]; with those (labels as printed) a common P of (10)-(11) exists."""
+    A1, A2, B = model.A[0], model.A[1], model.B[0]
+    k1, k2 = -K1_FULL_PRINTED, -K2_FULL_PRINTED * np.array([1, 1, 1, -1])
+    assert np.linalg.eigvals(A1 + B @ k1[None]).real.max() < 0 and np.linalg.eigvals(A2 + B @ k2[None]).real.max() < 0
+    K = np.stack([k1[None], k2[None]])
+    assert _common_P(model, K)
+    # with the signs that make rule 2 Hurwitz only one way: (+, -, -, +) on K1* breaks the common P
+    assert not _common_P(model, np.stack([(K1_FULL_PRINTED * np.array([1, -1, -1, 1]))[None], k2[None]]))
+
+
+def test_printed_P_is_no_certificate_under_any_sign_or_lost_leading_one(model):
+    k1, k2 = READINGS["lost 1: 21.4222"]
+    K = _K(k1, k2)
+    G = lambda i, j: model.A[i] + model.B[i] @ K[j]          # noqa: E731
+    best = np.inf
+    for diag in itertools.product((0.0, 1.0), repeat=4):
+        for signs in itertools.product((1, -1), repeat=6):
+            P = P_PRINTED.copy()
+            P[np.diag_indices(4)] += diag
+            iu = np.triu_indices(4, 1)
+            P[iu] *= signs
+            P[(iu[1], iu[0])] = P[iu]
+            if np.linalg.eigvalsh(P)[0] <= 0:
+                continue
+            F = (G(0, 0).T @ P + P @ G(0, 0), G(1, 1).T @ P + P @ G(1, 1),
+                 (G(0, 1) + G(1, 0)).T @ P + P @ (G(0, 1) + G(1, 0)))
+            best = min(best, max(np.linalg.eigvalsh(f)[-1] for f in F))
+    assert 160 < best < np.inf          # positive definite variants exist; none satisfies (6)-(7)
 
 
 @pytest.fixture(scope="module")
