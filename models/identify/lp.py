@@ -133,19 +133,37 @@ class IntervalFit:
         return np.einsum("jr,jr->j", np.atleast_2d(mu), X @ self.theta.T + np.abs(X) @ self.dtheta.T)
 
 
-def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | None = "band") -> IntervalFit:
+def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | None = "band",
+                      fixed=None) -> IntervalFit:
     """The interval fuzzy identification LP of thesis eq. (2.17).
 
     V : (N, nv) samples of the consequent variables; g_lo, g_hi : (N,) bounds of the uncertain
-    function there; mu : (N, r) normalized memberships.  Returns ``IntervalFit``.  Raises
+    function there; mu : (N, r) normalized memberships.  ``fixed`` (optional): a mapping
+    ``{("theta" | "delta", rule, column): value}`` holding entries of the nominal parameters or of
+    their half-widths at given values (columns in the order of ``regressors``: v, then 1 if affine)
+    -- e.g. a printed table's entries, to test whether they lie on the optimal face (the least
+    lambda with them equals the free optimum's).  Returns ``IntervalFit``.  Raises
     ValueError for a degenerate premise (a rule that fires on no sample), for condition (2.31)
     violated by the homogeneous form (g_lo(0) > 0 or g_hi(0) < 0 at a sample with v = 0: no
-    homogeneous model can pass through it) and for an LP that HiGHS reports infeasible.
+    homogeneous model can pass through it), for a bad ``fixed`` entry and for an LP that HiGHS
+    reports infeasible.
     """
     V, g_lo, g_hi, mu = _check(V, g_lo, g_hi, mu)
     X = regressors(V, affine)
     N, nv = X.shape
     r = mu.shape[1]
+    pinned = {}
+    for key, value in dict(fixed or {}).items():
+        try:
+            kind, i, k = key
+            i, k, value = int(i), int(k), float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"fixed entries are (kind, rule, column) -> value, got {key!r}: {value!r}") from None
+        if kind not in ("theta", "delta") or not (0 <= i < r and 0 <= k < nv) or not np.isfinite(value) \
+                or (kind == "delta" and value < 0):
+            raise ValueError(f"bad fixed entry {key!r} = {value!r} (kind theta/delta, rule < {r}, column < {nv}, "
+                             "a half-width >= 0)")
+        pinned[(0 if kind == "theta" else r * nv) + i * nv + k] = value
     A = np.abs(X)
     zero = ~np.any(A > 0, axis=1)
     bad = zero & ((g_lo > 0) | (g_hi < 0))
@@ -165,6 +183,8 @@ def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | 
     ]).tocsr()
     b_ub = np.concatenate([g_hi - g_lo, g_lo, -g_hi])
     bounds = [(None, None)] * nz + [(0, None)] * nz + [(None, None)]
+    for j, value in pinned.items():
+        bounds[j] = (value, value)
     c = np.zeros(2 * nz + 1)
     c[-1] = 1.0
     res, dt = _solve(c, A_ub, b_ub, bounds, "interval identification (eq. 2.17)")

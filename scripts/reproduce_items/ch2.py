@@ -136,17 +136,32 @@ def _t21_db21(ctx):
 
 @item("ch2-t2.1-da21", "thesis Table 2.1", "cart-pole interval model: delta a21, rules 1-5", quick=True)
 def _t21_da21(ctx):
-    return Result(column(TABLE_2_1[:, 3]), column(_t21(ctx).dtheta[:, 0]), ("rel", 0.12),
-                  "rules 2-4 within 3 %, rules 1 and 5 within 12 % (measured 6 %, 11 %): the optimum of the min-max "
-                  f"LP (2.17) is a face, not a point; SeDuMi returns an interior point, HiGHS a vertex ({REF})")
+    return Result(column(TABLE_2_1[:, 3]), column(_t21(ctx).dtheta[:, 0]), ("rel", 0.03),
+                  "rules 2-4 within 3 %, rules 1 and 5 6 % / 11 % off: the optimum of the min-max LP (2.17) is a "
+                  f"face, not a point; {_on_face(ctx, 0)}; SeDuMi returns an interior point, HiGHS a vertex",
+                  shown_by=_FACE_TEST)
 
 
 @item("ch2-t2.1-da22", "thesis Table 2.1", "cart-pole interval model: delta a22, rules 1-5", quick=True)
 def _t21_da22(ctx):
     return Result(column(TABLE_2_1[:, 4]), column(_t21(ctx).dtheta[:, 1]), ("abs", 0.0011),
                   "rules 2-4 within 0.0011; rules 1 and 5 give 0 against the printed 0.0062 / 0.0040: the weakly "
-                  "excited a22 half-widths are not pinned by the min-max objective (the optimal face of (2.17) is "
-                  f"large; both ~1e-2 against a21's ~1), so the thesis's interior point cannot be recovered ({REF})")
+                  "excited a22 half-widths are not pinned by the min-max objective (both ~1e-2 against a21's ~1); "
+                  f"{_on_face(ctx, 1)}, so the thesis's interior point cannot be recovered", shown_by=_FACE_TEST)
+
+
+_FACE_TEST = f"{REF}::test_table_2_1_printed_half_widths_lie_on_the_optimal_face"
+
+
+def _on_face(ctx, col: int) -> str:
+    """The LP (2.17) with the printed half-width of column ``col`` of rule 1 (then rule 5) held: its least lambda
+    against the free optimum's (equal: the printed entry is an optimal point too)."""
+    from tsfuzzy.models.identify import identify_interval
+    d, free = _cartpole(ctx), _t21(ctx).lam
+    held = [identify_interval(d["G"], d["lo"], d["hi"], d["mu"], fixed={("delta", i, col): TABLE_2_1[i, 3 + col]}).lam
+            for i in (0, 4)]
+    return (f"with the printed entry of rule 1 (rule 5) held the least lambda is {held[0]:.7g} ({held[1]:.7g}), the "
+            f"free optimum's {free:.7g}: each printed entry lies on the optimal face")
 
 
 @item("ch2-t2.1-bb-time", "thesis Sec. 2.5.1", "branch-and-bound bounds of (2.48) on 775 samples: run time [s]",
@@ -207,10 +222,17 @@ def _t23_band(ctx):
 
 @item("ch2-t2.3-da20", "thesis Table 2.3", "affine model: delta a20 (the split of the band), rules 1-5")
 def _t23_da20(ctx):
-    return Result(column(TABLE_2_3[:, 4]), column(_fit(ctx, "affine", affine=True).dtheta[:, 3]), ("rel", 0.05),
-                  "with the constant 1 among the regressors the band at |x1| ~ 0 can be carried by d a20 or d a21: "
-                  "the optimal face is large and only the pinned sum (previous item) follows from (2.17); the "
-                  f"thesis's interior-point split is not reproducible from (2.17) alone ({REF})")
+    from tsfuzzy.models.identify import identify_interval
+    d, T = _cartpole(ctx), TABLE_2_3
+    fixed = {**{("delta", i, 3): T[i, 4] for i in range(5)}, **{("delta", i, 0): T[i, 5] for i in range(5)}}
+    held = identify_interval(d["G"], d["lo"], d["hi"], d["mu"], affine=True, fixed=fixed).lam
+    free = _fit(ctx, "affine", affine=True).lam
+    return Result(column(T[:, 4]), column(_fit(ctx, "affine", affine=True).dtheta[:, 3]), ("rel", 0.05),
+                  "with the constant 1 among the regressors the band at |x1| ~ 0 can be carried by d a20 or d a21; "
+                  f"but the printed split is not an optimum of (2.17): with its d a20 and d a21 held the least lambda "
+                  f"is {held:.5g}, {100 * (held / free - 1):.1f} % above the free optimum {free:.5g}; only the pinned "
+                  "sum (previous item) agrees", details={"lambda_printed_split": held, "lambda_free": free},
+                  shown_by=f"{REF}::test_table_2_3_printed_split_is_not_on_the_optimal_face")
 
 
 @item("ch2-t2.4-a21", "thesis Table 2.4", "affine lower/upper models of Skrjanc et al. (l1): a21 of the upper model")
@@ -302,8 +324,15 @@ def _tora(ctx):
 
 _TORA_EXPL = ("the thesis takes the premises 'as defined in [8]' and states no domain; with the library's sets and "
               "the domain z1, z2, y2, u in [-1, 1], y1 in [-pi, pi] the tolerance is set by that unknown")
-for _k, (_name, _tol) in enumerate((("a23", 0.02), ("a41", 0.01), ("a43", 0.035), ("b41", 0.005))):
+_A43_EXPL = ("rules 1-3 within 0.007; rule 4 ('y2 about +-a') -0.031 against -0.0627: its a43 carries the x4'-term "
+             "eps^2 (1 + y2^2) sin y1 cos y1 / (1 - eps^2 cos^2 y1) and grows with the y2 range that the unprinted set "
+             "a and domain give: -0.031 (a = 1 on |y2| <= 1, the library's), -0.048 (1.5), -0.071 (2); the printed "
+             "value lies inside that range")
+for _k, (_name, _tol) in enumerate((("a23", 0.02), ("a41", 0.01), ("a43", 0.01), ("b41", 0.005))):
     def _tora_item(ctx, k=_k, tol=_tol):
+        if k == 2:
+            return Result(column(TABLE_2_5[:, k]), column(_tora(ctx)[:, k]), ("abs", tol), _A43_EXPL,
+                          shown_by=f"{REF}::test_table_2_5_a43_of_rule_4_is_set_by_the_unprinted_y2_set")
         return Result(column(TABLE_2_5[:, k]), column(_tora(ctx)[:, k]), ("abs", tol), _TORA_EXPL)
     item(f"ch2-t2.5-{_name}", "thesis Table 2.5", f"TORA model (2.52)/(2.54): {_name}, rules 1-4",
          quick=True)(_tora_item)

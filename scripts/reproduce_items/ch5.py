@@ -25,15 +25,21 @@ def _printed(ctx):
     from tsfuzzy.models.descriptor import descriptor_1dof
     K1, K2 = printed_gains()
     c = check_descriptor_lmis(descriptor_1dof(), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)
-    phis = np.round(np.arange(3.0, 4.001, 0.01), 3)
-    ok = [float(p) for p in phis if check_descriptor_lmis(descriptor_1dof(phi=p), AR_5, 0.1, DR_5, 0.01, X_PRINTED,
-                                                          K1, K2)["max_condition"] < 0]
-    rng = f"[{min(ok):.2f}, {max(ok):.2f}]" if ok else "no phi in [3, 4]"
+    def worst(phi):
+        return check_descriptor_lmis(descriptor_1dof(phi=phi), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)["max_condition"]
+
+    def edge(inside, outside):          # bisection of the feasible sector's end to 1e-4
+        for _ in range(14):
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if worst(mid) < 0 else (inside, mid)
+        return inside
+    lo, hi = edge(3.5, 3.0), edge(3.5, 4.0)
     return Result("satisfies Thm 5.2", float(c["max_condition"]), ("below", 0.0),
                   f"with the printed phi = 4 the i = 1 conditions fail (the i = 2 ones hold); not the 3-digit "
-                  f"rounding of X31/X33; the printed point satisfies every condition for phi in {rng} (scan step "
-                  f"0.01): it was computed for a smaller cubic-term sector than the printed phi = 4 ({REF})",
-                  details={"phi_range": [min(ok), max(ok)] if ok else None, "min_eig_S": float(c["min_eig_S"])})
+                  f"rounding of X31/X33; the printed point satisfies every condition for phi in [{lo:.4f}, {hi:.4f}] "
+                  f"(bisected to 1e-4): it was computed for a smaller cubic-term sector than the printed phi = 4",
+                  details={"phi_range": [lo, hi], "min_eig_S": float(c["min_eig_S"])},
+                  shown_by=f"{REF}::test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector")
 
 
 @item("ch5-ex5.23-design", "thesis Sec. 5.3.3", "Theorem 5.2 on (5.23)/(5.24), Q = 0.1 I: feasible at rho^2 = 0.01",

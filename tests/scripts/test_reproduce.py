@@ -124,15 +124,15 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     T21 = ch2.TABLE_2_1
     # Example 2.3.2: the counts test_ex232_constraint_counts asserts
     assert t["ch2-ex232-constraints"][2:6] == ["293 / 292 / 382", "293 / 292 / 382", "equal", "reproduced"]
-    # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 12 % (rules 2-4: 3 %),
-    # delta a22 of rules 2-4 within 0.0011 (rules 1, 5 are 0: "differs")
+    # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 3 % (rules 1, 5 on the optimal face:
+    # rules 1, 5 on the optimal face, "explained"), delta a22 of rules 2-4 within 0.0011 (rules 1, 5: 0, "explained")
     a21 = check("ch2-t2.1-a21", T21[:, 0], "rel 0.007", "reproduced")
     np.testing.assert_allclose(a21, T21[:, 0], rtol=0.007)
     np.testing.assert_allclose(check("ch2-t2.1-b21", T21[:, 2], "abs 0.00012", "reproduced"), T21[:, 2], atol=1.2e-4)
     np.testing.assert_allclose(check("ch2-t2.1-db21", T21[:, 5], "abs 0.00012", "reproduced"), T21[:, 5], atol=1.2e-4)
-    da21 = check("ch2-t2.1-da21", T21[:, 3], "rel 0.12", "reproduced")
+    da21 = check("ch2-t2.1-da21", T21[:, 3], "rel 0.03", "explained")
     np.testing.assert_allclose(da21[1:4], T21[1:4, 3], rtol=0.03)
-    da22 = check("ch2-t2.1-da22", T21[:, 4], "abs 0.0011", "differs")
+    da22 = check("ch2-t2.1-da22", T21[:, 4], "abs 0.0011", "explained")
     np.testing.assert_allclose(da22[1:4], T21[1:4, 4], atol=0.0011)
     assert da22[0] == da22[4] == 0.0
     assert t["ch2-t2.1-bb-time"][5] == "not applicable" and float(t["ch2-t2.1-bb-time"][3]) > 0
@@ -142,8 +142,9 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     L = 0.09858e-3
     np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "differs"), 3.0 / L, rtol=1e-4)
     # Table 2.5 (test_table_2_5_tora): its absolute tolerances per column
-    for col, tol in (("a23", "abs 0.02"), ("a41", "abs 0.01"), ("a43", "abs 0.035"), ("b41", "abs 0.005")):
-        assert t[f"ch2-t2.5-{col}"][4:6] == [tol, "reproduced"]
+    for col, tol, v in (("a23", "abs 0.02", "reproduced"), ("a41", "abs 0.01", "reproduced"),
+                        ("a43", "abs 0.01", "explained"), ("b41", "abs 0.005", "reproduced")):
+        assert t[f"ch2-t2.5-{col}"][4:6] == [tol, v]
     # Thm 4.4 (test_thm_4_4_min_gamma2_...): 0.087 within 5 %; Thm 4.6 (test_thm_4_6_...): 0.0286, not 0.0326
     g2 = check("thm4.4-gamma2", 0.087, "rel 0.05", "reproduced")
     assert g2 == pytest.approx(0.087, rel=0.05)
@@ -156,7 +157,7 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     assert check("table4.2-printed-P", "P(theta) certifies 0.05", "< 0", "differs") > 0
     # Ch. 5 (test_thesis_ch5.py): the printed point fails at phi = 4 (lambda_max 13.46), Fig. 5.1 tracks,
     # Table 5.4's dE makes E singular
-    lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "differs")
+    lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "explained")
     assert lam == pytest.approx(13.46, abs=0.05)
     assert t["ch5-ex5.23-design"][2:6] == ["feasible", "feasible", "equal", "reproduced"]
     assert t["ch5-fig5.1"][5] == "reproduced" and float(t["ch5-fig5.1"][3]) < 0.03

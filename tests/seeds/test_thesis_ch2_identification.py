@@ -139,8 +139,8 @@ def test_cartpole_bounds_enclose_family(cartpole_data):
 def test_table_2_1(cartpole_data):
     """Table 2.1 from eq. (2.48) with branch-and-bound bounds: b21 and delta b21 to the printed
     4 decimals (1e-4), a21 within 0.7 %, a22 = 0, delta a22 of rules 2-4 within 0.0011 (rules
-    1, 5: 0 against 0.0062, 0.0040), delta a21 of rules 2-4 within 3 %, of rules 1 and 5 within
-    12 % (measured 6 %, 11 %).
+    1, 5: 0 against 0.0062, 0.0040), delta a21 of rules 2-4 within 3 % (rules 1 and 5: 6 %, 11 %;
+    their printed values lie on the optimal face, next test).
     The optimum of (2.17) is a min-max whose optimal face is not a point: SeDuMi (the thesis)
     returns an interior point of it, HiGHS a vertex refined to the least mean band; entries
     that only the worst samples pin (a21, b21) agree closely, the half-widths of the weakly
@@ -160,8 +160,8 @@ def test_table_2_1(cartpole_data):
     assert np.allclose(a22, 0.0, atol=1e-9)
     assert np.allclose(b21, T[:, 2], atol=1.2e-4)
     assert np.allclose(db21, T[:, 5], atol=1.2e-4)
-    assert np.allclose(da21[1:4], T[1:4, 3], rtol=0.03) and np.allclose(da21, T[:, 3], rtol=0.12)
-    assert np.allclose(da22[1:4], T[1:4, 4], atol=0.0011) and np.allclose(da22, T[:, 4], atol=0.0063)
+    assert np.allclose(da21[1:4], T[1:4, 3], rtol=0.03)
+    assert np.allclose(da22[1:4], T[1:4, 4], atol=0.0011)
     assert fit.lam == pytest.approx(2.14084, abs=1e-4)
     # the norm-bounded form of eq. (2.35)-(2.40) spans exactly the identified intervals
     model = identify_ts("cp", cartpole_5rule().rule_base, G[:, :2], G[:, 2:],
@@ -170,6 +170,29 @@ def test_table_2_1(cartpole_data):
     dA, dB = nb.delta_matrices([1.0] * nb.n_terms)
     assert np.allclose(dA[:, 1, 0], da21, atol=1e-6) and np.allclose(dB[:, 1, 0], db21, atol=1e-6)
     assert np.allclose(model.A[:, 0], [[0.0, 1.0]] * 5, atol=1e-9)          # x1' = x2 exactly
+
+
+def test_table_2_1_printed_half_widths_lie_on_the_optimal_face(cartpole_data):
+    """The optimum of (2.17) is not unique, shown on the printed entries that differ from ours: the LP with
+    delta a21 (or delta a22) of rule 1 or 5 held at its printed value reaches the free optimum lambda* =
+    2.140843 (to 1e-9): each printed entry is on the optimal face, so ours (a vertex) and the thesis's
+    (SeDuMi's interior point) are both optimal and the entry is not identifiable.  Held together, the printed
+    delta a21 and delta a22 of all rules give lambda 0.09 % above lambda*; with delta b21 too the LP is
+    infeasible (4-decimal rounding times |u| = 1000 cuts the band)."""
+    G, lo, hi, mu = cartpole_data
+    free = identify_interval(G, lo, hi, mu).lam
+    T = TABLE_2_1
+    for rule in (0, 4):
+        for col in (0, 1):
+            fit = identify_interval(G, lo, hi, mu, fixed={("delta", rule, col): T[rule, 3 + col]})
+            assert fit.lam == pytest.approx(free, rel=1e-9), (rule, col)
+            assert fit.dtheta[rule, col] == pytest.approx(T[rule, 3 + col], abs=1e-12)
+    both = identify_interval(G, lo, hi, mu, fixed={("delta", i, k): T[i, 3 + k] for i in range(5) for k in (0, 1)})
+    assert both.lam == pytest.approx(free * 1.00085, rel=2e-4)
+    with pytest.raises(ValueError, match="infeasible"):
+        identify_interval(G, lo, hi, mu, fixed={("delta", i, k): T[i, 3 + k] for i in range(5) for k in range(3)})
+    with pytest.raises(ValueError, match="bad fixed entry"):
+        identify_interval(G, lo, hi, mu, fixed={("delta", 5, 0): 1.0})
 
 
 def test_skrjanc_homogeneous_cartpole_infeasible(cartpole_data):
@@ -233,6 +256,19 @@ def test_tables_2_3_2_4_affine(cartpole_data):
     assert min(np.min(printed_hi - hi), np.min(lo - printed_lo)) < -0.05
     assert sk.objective < np.sum(printed_hi - hi) + np.sum(lo - printed_lo)
     assert np.all(sk.upper(G, mu) >= hi - 1e-9) and np.all(sk.lower(G, mu) <= lo + 1e-9)
+
+
+def test_table_2_3_printed_split_is_not_on_the_optimal_face(cartpole_data):
+    """The printed delta a20 / delta a21 split of Table 2.3 cannot come from (2.17): with those ten entries held
+    at their printed values the least lambda is 2.2527, 6.4 % above the free optimum 2.1163 -- the split is
+    not one of the optimal points (the pinned half-band sum at the rule centres still agrees to 5 %)."""
+    G, lo, hi, mu = cartpole_data
+    free = identify_interval(G, lo, hi, mu, affine=True).lam
+    T = TABLE_2_3            # our columns: a21, a22, b21, 1 (affine last)
+    fixed = {**{("delta", i, 3): T[i, 4] for i in range(5)}, **{("delta", i, 0): T[i, 5] for i in range(5)}}
+    held = identify_interval(G, lo, hi, mu, affine=True, fixed=fixed).lam
+    assert free == pytest.approx(2.1163, abs=1e-3) and held == pytest.approx(2.2527, abs=1e-3)
+    assert held > 1.06 * free
 
 
 # ------------------------------------------------------------------ buck converter, Sec. 2.5.2
@@ -302,6 +338,31 @@ def test_table_2_5_tora():
     # every sample inside the interval model (training coverage by construction of (2.17))
     from tsfuzzy.models.identify.mujoco import validate_coverage
     assert validate_coverage(model, G[:, :4], G[:, 4:], F, F, tol=1e-7)["coverage"] == 1.0
+
+
+def _tora_fit(a, y2_max):
+    eps = 0.1
+    G = np.array(list(itertools.product(np.linspace(-1, 1, 3), np.linspace(-1, 1, 3), np.linspace(-PI, PI, 37),
+                                        np.linspace(-y2_max, y2_max, 9), np.linspace(-1, 1, 3))))
+    z1, z2, y1, y2, u = G.T
+    f4 = (eps * np.cos(y1) * (z1 - (1 + y2 ** 2) * eps * np.sin(y1)) + u) / (1 - eps ** 2 * np.cos(y1) ** 2)
+    F = np.c_[z2, -z1 + eps * np.sin(y1), y2, f4]
+    m = identify_ts("tora", tora_4rule(a).rule_base, G[:, :4], G[:, 4:], F, F,
+                    rows={0: [0, 1, 0, 0, 0], 2: [0, 0, 0, 1, 0]})
+    return np.c_[m.A[:, 1, 2], m.A[:, 3, 0], m.A[:, 3, 2], m.B[:, 3, 0]]
+
+
+@pytest.mark.slow
+def test_table_2_5_a43_of_rule_4_is_set_by_the_unprinted_y2_set():
+    """Rule 4 ("y2 about +-a") carries the x2'-term eps^2 (1 + y2^2) sin y1 cos y1 / (1 - eps^2 cos^2): its a43
+    grows with the y2 range that the unprinted set a and domain give (the thesis: "as defined in [8]").
+    a = 1 rad/s on |y2| <= 1 (the library's choice): -0.031; a = 1.5 on 1.5: -0.048; a = 2 on 2: -0.071 --
+    the printed -0.0627 lies inside that range, and at a = 2 every a43 is within 0.008 of the table."""
+    a43 = {a: _tora_fit(a, a)[3, 2] for a in (1.0, 1.5, 2.0)}
+    assert a43[1.0] == pytest.approx(-0.0314, abs=5e-4) and a43[1.5] == pytest.approx(-0.0484, abs=5e-4)
+    assert a43[2.0] == pytest.approx(-0.0707, abs=5e-4)
+    assert a43[2.0] < -0.0627 < a43[1.5]
+    assert np.abs(_tora_fit(2.0, 2.0)[:, 2] - np.array([0.0012, 0.0061, -0.0127, -0.0627])).max() < 0.009
 
 
 def test_identified_cartpole_feeds_theorem_2_1(cartpole_data):

@@ -6,7 +6,7 @@ Printed matrices (independent check, ``check_descriptor_lmis``): with the model 
 (lambda_max -0.0026 and -0.0066) but the i = 1 conditions fail (lambda_max +10.4 and +13.5); the
 failure does not come from the 3-digit rounding of X31/X33 = -/+4.92e8 (moving those entries
 over their rounding interval leaves lambda_max at 13.46).  Scanning phi, the printed point
-satisfies every condition of Thm 5.2 exactly for phi in [3.18, 3.77] (b phi^2 in [10.1, 14.2]):
+satisfies every condition of Thm 5.2 exactly for phi in [3.1717, 3.7741] (b phi^2 in [10.1, 14.2]):
 the printed X and K were computed for a smaller cubic-term sector than the printed phi = 4.
 The mu_1 = "x2^2/2" of the extraction is x2^2/phi^2 (phi's symbol lost), see
 models.descriptor.descriptor_1dof.
@@ -26,9 +26,10 @@ def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
     assert c["min_eig_S"] > 0
     assert vals[(2, 2, 1)] == pytest.approx(-0.0026, abs=2e-4) and vals[(2, 2, 2)] == pytest.approx(-0.0066, abs=2e-4)
     assert vals[(1, 1, 1)] == pytest.approx(10.41, abs=0.05) and vals[(1, 1, 2)] == pytest.approx(13.46, abs=0.05)
-    for phi in (3.2, 3.5, 3.75):
+    # the feasible sector of the printed point, bisected: phi in [3.1717, 3.7741] (the ends to 5e-4)
+    for phi in (3.1722, 3.2, 3.5, 3.75, 3.7736):
         assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] < 0
-    for phi in (3.1, 3.8):
+    for phi in (3.1712, 3.7746):
         assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] > 0
 
 
