@@ -186,8 +186,9 @@ def _t41_plf(ctx):
                   f"frozen-parameter closed loops of the printed PLF gains have H-infinity norm^2 {frozen:.3f} > 0.1 "
                   f"at "
                   f"a vertex of the theta box (numpy frequency grid); the nominal model theta = 0 needs only "
-                  f"{nominal:.4f}; the printed P0, P1, P2 violate (4.38) at samples of the box ({REF})",
-                  details={"nominal_gamma2": nominal, "frozen_hinf2": frozen})
+                  f"{nominal:.4f}; the printed P0, P1, P2 violate (4.38) at samples of the box",
+                  details={"nominal_gamma2": nominal, "frozen_hinf2": frozen},
+                  shown_by=f"{REF}::test_table_4_1_printed_plf_gains_cannot_reach_0_1")
 
 
 def _frozen_hinf2(m, K, omegas=np.logspace(-3, 4, 1500)):
@@ -292,12 +293,17 @@ for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38
         _, sysd = system(ctx)
         c = check_plf(sysd, K, P[0], np.stack(P[1:]), level, n_samples=100)
         extra = ("; the worst vertex (theta = (1, 1, 1), rate (-4, -4, -4), rule 2) reaches +5.7, and our own "
-                 "certificate for the same gains rounded to 3 digits keeps its margin: not a rounding effect"
-                 if tab == "4.2" else "")
+                 "certificate for the same gains rounded to 3 digits keeps its margin: not a rounding effect.  Thm "
+                 "4.7 prints the rate term as '- (P(omega) - P0)', the proof (4.74) as + dP/dt (the code's): on the "
+                 "symmetric rate box {-4, 4}^3 the two are the same conditions with omega -> -omega, and the printed "
+                 "P fails the printed form by the same +5.72 at rate (4, 4, 4)" if tab == "4.2" else "")
+        test = ("test_thesis_ch4.py::test_table_4_2_printed_P_fails_the_printed_minus_rate_form_too" if tab == "4.2"
+                else "test_thesis_ch4.py::test_table_4_1_printed_plf_gains_cannot_reach_0_1")
         return Result(f"P(theta) certifies {level:g}", float(c["max_eig_condition"]), ("below", 0.0),
                       f"the printed P(theta) with the printed PLF gains violates {eq} at sampled points of the box "
-                      f"(P(theta) > 0 holds: lambda_min {c['min_eig_P']:.3g}){extra} ({REF})",
-                      details={"min_eig_P": float(c["min_eig_P"]), "n_samples": int(c["n_samples"])})
+                      f"(P(theta) > 0 holds: lambda_min {c['min_eig_P']:.3g}){extra}",
+                      details={"min_eig_P": float(c["min_eig_P"]), "n_samples": int(c["n_samples"])},
+                      shown_by=f"tests/seeds/{test}")
     item(f"table{_tab}-printed-P", f"thesis Table {_tab}", f"printed P0..P{len(_P) - 1} with the printed PLF gains at "
          f"level {_level:g}: largest lambda_max of the blended condition (numpy, 100 samples + vertices)",
          quick=True)(_printed_P)

@@ -153,8 +153,8 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     # Table 4.2 printed PLF gains (test_table_4_2_printed_plf_gains_pass_thm_4_7_at_0_05): 0.0412 < 0.05
     assert check("table4.2-plf", 0.05, "< 0.05", "reproduced") == pytest.approx(0.0412, rel=0.03)
     # the printed P(theta) of Tables 4.1 / 4.2 violate (4.38) / (4.69) (test_table_4_1_printed_plf_gains_...: > 0.05)
-    assert check("table4.1-printed-P", "P(theta) certifies 0.1", "< 0", "differs") > 0.05
-    assert check("table4.2-printed-P", "P(theta) certifies 0.05", "< 0", "differs") > 0
+    assert check("table4.1-printed-P", "P(theta) certifies 0.1", "< 0", "explained") > 0.05
+    assert check("table4.2-printed-P", "P(theta) certifies 0.05", "< 0", "explained") > 0
     # Ch. 5 (test_thesis_ch5.py): the printed point fails at phi = 4 (lambda_max 13.46), Fig. 5.1 tracks,
     # Table 5.4's dE makes E singular
     lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "explained")

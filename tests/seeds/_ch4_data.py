@@ -78,16 +78,18 @@ def pendulum_augmented(theta, i, Dr=DR_482):
     return At, Bt, Dt
 
 
-def pendulum_vertex_worst(K, P0, Pl, rho2, Q=Q_452):
+def pendulum_vertex_worst(K, P0, Pl, rho2, Q=Q_452, rate_sign=1.0):
     """max lambda_max over the vertex LMIs (4.69)-(4.70) of Thm 4.7 at theta in {-1, 1}^3,
-    rate in {-4, 4}^3, for K (2, 4) and P(theta) = P0 + sum theta_l P_l; returns (value, where)."""
+    rate in {-4, 4}^3, for K (2, 4) and P(theta) = P0 + sum theta_l P_l; returns (value, where).
+    ``rate_sign`` +1: the rate term + dP/dt = + sum w_l P_l of the proof (eq. 4.74); -1: the
+    printed Lambda's "- (P(omega) - P0)" of Theorem 4.7."""
     Qb = np.zeros((4, 4))
     Qb[:2, :2] = Q
     worst = (-np.inf, None)
     for v in itertools.product([-1.0, 1.0], repeat=3):
         P = P0 + np.tensordot(v, Pl, axes=1)
         for w in itertools.product([-4.0, 4.0], repeat=3):
-            dP = np.tensordot(w, Pl, axes=1)
+            dP = rate_sign * np.tensordot(w, Pl, axes=1)
             G = {}
             for i in range(2):
                 At, Bt, Dt = pendulum_augmented(np.array(v), i)

@@ -109,6 +109,17 @@ def test_table_4_2_printed_plf_gains_pass_thm_4_7_at_0_05():
     assert D.pendulum_vertex_worst(K42_PLF[:, 0], r3[0], r3[1], 0.05)[0] < -1e-4
 
 
+def test_table_4_2_printed_P_fails_the_printed_minus_rate_form_too():
+    """Theorem 4.7 prints Lambda = ... - (P(omega) - P0) + Q, the proof (4.74) + dP/dt (what the code
+    implements).  The rate box {-4, 4}^3 is symmetric, so the printed form over all rate vertices is the same
+    set of conditions with omega -> -omega: the printed P0..P3 fail it by the same +5.72, now at the rate vertex
+    (4, 4, 4).  The printed P cannot follow from Thm 4.7 under either sign."""
+    worst, where = D.pendulum_vertex_worst(K42_PLF[:, 0], D.P42[0], np.stack(D.P42[1:]), 0.05, rate_sign=-1.0)
+    plus, _ = D.pendulum_vertex_worst(K42_PLF[:, 0], D.P42[0], np.stack(D.P42[1:]), 0.05)
+    assert worst == pytest.approx(plus, rel=1e-12) and worst == pytest.approx(5.72, rel=0.01)
+    assert where == ((1.0, 1.0, 1.0), (4.0, 4.0, 4.0), "ii,i=2")
+
+
 # ------------------------------------------------ the printed gains on the ODE / MuJoCo plants
 def _run_regulation(env, model, K, clip):
     obs, _ = env.reset(seed=0)
