@@ -24,9 +24,27 @@ def _s002_rho0(ctx):
 
     b = tracking_lower_bound(_printed(10), weight="dx", omegas=np.array([0.0, 0.1, 1.0, 10.0, 100.0]))["bound"]
     return Result(SEED["rho0"], b, ("rel", 0.05),
-                  "ours is a lower bound on any rho satisfying (27), hence (36)-(37), for any gains (R1 = R2 = 1; "
-                  f"the seed prints neither): 0.0440 would need R1 <= {SEED['rho0'] / b:.3f}; Theorem 5 itself gives "
-                  f"rho = 44.5 at N = 10 ({REF})")
+                  "reading A, rho0 = 0.0440 (as printed, 'rho0 = 0.0440'): ours is a gain-independent lower bound on "
+                  "any rho satisfying (27), hence (36)-(37) (R1 = R2 = 1; the seed prints neither): 0.0440 would need "
+                  f"R1 <= {SEED['rho0'] / b:.3f}, and the printed simulated ratio 0.01712 would exceed rho0^2 = "
+                  f"0.001936 by 8.8x.  Reading B (item 002-rho0-squared) removes both conflicts; Theorem 5 itself "
+                  f"gives rho = 44.5 at N = 10",
+                  shown_by=f"{REF}::test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27")
+
+
+@item("002-rho0-squared", "seed 002 Sec. V", "HH cable, reading B: (37) minimizes rho^2, so the printed 0.0440 is "
+      "rho0^2 (rho0 = 0.2098): the gain-independent lower bound on rho against 0.2098", quick=True)
+def _s002_rho0_sq(ctx):
+    from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
+
+    b = tracking_lower_bound(_printed(10), weight="dx", omegas=np.array([0.0, 0.1, 1.0, 10.0, 100.0]))["bound"]
+    rho0 = float(np.sqrt(SEED["rho0"]))
+    return Result(f"rho0 = sqrt(0.0440) = {rho0:.4f} is achievable", b, ("below", rho0),
+                  f"reading B: the constrained optimization (37) is over rho^2, and the printed 'rho0 = 0.0440' is its "
+                  f"value: rho0 = {rho0:.4f}.  Then the gain-independent lower bound {b:.4f} (R1 = R2 = 1, weight dx) "
+                  f"is met, and the printed simulated ratio 0.01712 < 0.0440 = rho0^2 holds (the text's '0.01712 < "
+                  f"rho0^2 = 0.0440^2' is false as printed: 0.0440^2 = 0.001936).  The project settles on reading B",
+                  details={"rho0": rho0, "lower_bound": b, "ratio_printed": 0.01712})
 
 
 @item("002-A1", "seed 002 eq. (12)", "HH cable: local linear model A1", quick=True)
@@ -45,7 +63,8 @@ def _s002_a2(ctx):
     y_star = brentq(lambda y: ionic_current(y) / y - SEED["A2"], 5.0, 9.9)
     return Result(SEED["A2"], float(secant_models()[1]), ("abs", 5e-5),
                   f"cannot follow from the printed f: the secant at 30 mV is the value here; -2.6473 is the secant "
-                  f"at {y_star:.3f} mV, not an operating point of the seed ({REF})", details={"y_star_mV": y_star})
+                  f"at {y_star:.3f} mV, not an operating point of the seed", details={"y_star_mV": y_star},
+                  shown_by=f"{REF}::test_local_model_A1_reproduced_A2_and_sigma_inconsistent_with_printed_f")
 
 
 @item("002-sigma", "seed 002 Sec. V", "HH cable: approximation bound sigma of the printed A1, A2 (Theorem 1)",
@@ -55,8 +74,9 @@ def _s002_sigma(ctx):
     b = approximation_bound([SEED["A1"], SEED["A2"]])
     return Result(SEED["sigma"], float(b["sigma"]), ("rel", 0.05),
                   f"cannot follow from the printed f: with the printed A1, A2 no membership in [0, 1] brings the "
-                  f"fuzzy model within {b['sigma']:.2f} |y| of f at y = {b['argmax_y']:g} mV ({REF})",
-                  details={"argmax_y": float(b["argmax_y"])})
+                  f"fuzzy model within {b['sigma']:.2f} |y| of f at y = {b['argmax_y']:g} mV",
+                  details={"argmax_y": float(b["argmax_y"])},
+                  shown_by=f"{REF}::test_local_model_A1_reproduced_A2_and_sigma_inconsistent_with_printed_f")
 
 
 @item("002-theorem5", "seed 002 Theorem 5", "Theorem 5 (36)-(37) with Appendix B's printed Xi, printed model, N = 3, "

@@ -170,10 +170,11 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     assert mc == pytest.approx(-3.81e4, rel=0.01)
     # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
     assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
-    assert float(check("002-A2", -2.6473, "abs 5e-05", "differs")) == pytest.approx(-11.9012, abs=1e-3)
-    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "differs")) >= 9.25
+    assert float(check("002-A2", -2.6473, "abs 5e-05", "explained")) == pytest.approx(-11.9012, abs=1e-3)
+    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "explained")) >= 9.25
     # seed 002 rho0 (test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27): bound 0.088568
-    assert float(check("002-rho0", 0.0440, "rel 0.05", "differs")) == pytest.approx(0.088568, rel=1e-4)
+    assert float(check("002-rho0", 0.0440, "rel 0.05", "explained")) == pytest.approx(0.088568, rel=1e-4)
+    assert t["002-rho0-squared"][4:6] == ["< 0.209762", "reproduced"]
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
     assert float(t["003-fig3"][3]) == pytest.approx(1.11, rel=0.01) and t["003-fig3"][5] == "reproduced"

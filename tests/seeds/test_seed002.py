@@ -218,6 +218,18 @@ def test_seed_simulated_ratio_0_01712_is_not_below_rho0_squared():
     assert math.sqrt(0.01712) == pytest.approx(0.13084, abs=1e-5)
 
 
+def test_reading_B_printed_0_0440_is_rho0_squared_and_consistent():
+    """Reading B (the project's): (37) minimizes rho^2, so the printed "rho0 = 0.0440" is rho0^2, rho0 = 0.2098.
+    Then the gain-independent lower bound 0.0886 (R1 = R2 = 1, weight dx) is met (0.2098 > 0.0886) and the
+    printed simulated ratio 0.01712 < 0.0440 holds; reading A (rho0 = 0.0440) breaks both."""
+    from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
+    b = tracking_lower_bound(_printed(), weight="dx", omegas=_OM)["bound"]
+    rho0_b = math.sqrt(0.0440)
+    assert rho0_b == pytest.approx(0.20976, abs=1e-5)
+    assert b < rho0_b and 0.01712 < rho0_b ** 2                # reading B: consistent
+    assert not (b < 0.0440) and not (0.01712 < 0.0440 ** 2)    # reading A: neither holds
+
+
 def test_lower_bound_holds_for_concrete_gains_and_the_alternating_design(small_design):
     """Independent check of the bound: the frozen closed loop of (22) with any stabilizing gains has
     ||R (jw - A)^-1 [I, B_v]|| >= the bound at the same w and vertex; and the alternating design's
