@@ -143,7 +143,8 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                              u_max=None, u_level: float | None = None, u_search: int = 12,
                              u_bound: str = "horizon", r_peak: float | None = None, inv_rate: float = 3.0,
                              u_refine: int = 5, center: float | None = None, solver: str = "auto",
-                             margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+                             margin: float = 1e-6, uncertainty_pairs: str = "sound",
+                             initial_vertices=None) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -175,6 +176,11 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         are less fragile on physics (see ``CENTER``).
     uncertainty_pairs : "sound" (default) or the printed pair form "thesis" of the robust pair
         conditions (``relax.add_double_sum``; Theorem 3.4 only).
+    initial_vertices : optional (k, 2n) array of further initial pairs x_bar(0) = (x(0), x_r(0)).  Remark 3.1:
+        the design depends on the initial state through alpha >= x_bar0' P x_bar0 (3.26); imposing (3.26) at
+        every vertex makes alpha (hence J0) hold for every initial state in the convex hull of the vertices and
+        (x0, xr0) -- the quadratic is convex, so its maximum over the hull is at a vertex -- one design for an
+        unknown initial state in a polytope (an addition to the thesis; ``bound["x0_P_x0"]`` is then the max).
     """
     st = _setup(model, Q, R, Ar, x0, xr0, r_energy, robust=robust, relaxation=relaxation,
                 reference_channel=reference_channel, gain_limits=gain_limits, u_max=u_max, u_level=u_level,
@@ -183,6 +189,13 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     if uncertainty_pairs not in UNCERTAINTY_PAIRS:
         raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
     st.uncertainty_pairs = uncertainty_pairs
+    if initial_vertices is not None:
+        V = np.atleast_2d(np.asarray(initial_vertices, dtype=float))
+        if V.ndim != 2 or V.shape[1] != 2 * model.n_states or not np.all(np.isfinite(V)):
+            raise ValueError(f"initial_vertices must be a finite (k, {2 * model.n_states}) array of (x(0), x_r(0)) "
+                             f"pairs, got shape {V.shape}")
+        st.xbar0_extra = V
+        st.xi0_extra = V @ st.T.T
     if st.robust and uncertainty_pairs == "thesis":
         st.theorem += ", printed pair form"
     sol, level, search = _solve_levels(st, solver, center, u_level, u_search, u_refine)
@@ -223,6 +236,12 @@ class _Setup:
     Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
     dom_rows: list
     uncertainty_pairs: str = "sound"  # relax.add_double_sum (Theorem 3.4)
+    xi0_extra: np.ndarray | None = None      # Remark 3.1: further initial vertices (xi coordinates)
+    xbar0_extra: np.ndarray | None = None    # the same in x_bar = (x, x_r) coordinates
+
+    def xi0_all(self) -> list:
+        """xi(0) and the further initial vertices (Remark 3.1)."""
+        return [self.xi0] + ([] if self.xi0_extra is None else list(self.xi0_extra))
 
 
 def _setup(model, Q, R, Ar, x0, xr0, r_energy, *, robust, relaxation, reference_channel, gain_limits, u_max,
@@ -316,8 +335,9 @@ def _build(st: _Setup, level) -> LMIProblem:
 
     add_double_sum(prob, r, phi, relaxation=st.relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
                    pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=st.uncertainty_pairs)
-    prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
-             [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
+    for k, v0 in enumerate(st.xi0_all()):
+        prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0" if k == 0 else f"x0 vertex {k}",
+                 [[-alpha * np.ones((1, 1))], [v0.reshape(-1, 1), -Y]], sense="<")
     if st.gain_limits is not None:
         gain_limit(prob, Y, X, *st.gain_limits, eq="(4.79)-(4.80)")
     if level is not None and invariant:
@@ -332,8 +352,9 @@ def _build(st: _Setup, level) -> LMIProblem:
         add_double_sum(prob, r, psi, relaxation=st.relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
                        eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
                        pairs=model.rule_base.coactive_pairs())
-        prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0",
-                 [[lv * np.ones((1, 1))], [xi0.reshape(-1, 1), Y]], sense=">=")
+        for k, v0 in enumerate(st.xi0_all()):
+            prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0" if k == 0 else f"x0 vertex {k}",
+                     [[lv * np.ones((1, 1))], [v0.reshape(-1, 1), Y]], sense=">=")
         for i, c_i, d_i in st.dom_rows:
             prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
                      [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
@@ -364,7 +385,7 @@ def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: 
     J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
     Yf = 0.5 * (free["Y"] + free["Y"].T)
     # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
-    start = s * float(xi0 @ np.linalg.solve(Yf, xi0)) if invariant else J0_free
+    start = max(s * float(v @ np.linalg.solve(Yf, v)) for v in st.xi0_all()) if invariant else J0_free
     probe_center = None if invariant else center     # invariant form: centre the chosen level only
     tried, sol, level, lo = [], None, None, None
 
@@ -422,6 +443,8 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
                  lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if st.robust else None,
                  bound={}, params={})
     quad0 = float(xb0 @ res.lyapunov["P"] @ xb0)
+    if st.xbar0_extra is not None:     # Remark 3.1: the largest over the initial vertices
+        quad0 = max([quad0] + [float(v @ res.lyapunov["P"] @ v) for v in st.xbar0_extra])
     res.bound.update({"kind": "J0", "value": alpha_v + a2 * r_energy, "alpha": alpha_v, "a2": a2,
                       "a": float(np.sqrt(a2)), "x0_P_x0": quad0, "J0_tight": quad0 + a2 * r_energy,
                       "r_energy": float(r_energy)})
@@ -445,7 +468,8 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
                        "u_level": None if level is None else float(level),
                        "u_bound": None if umax is None else st.u_bound,
                        "r_peak": None if not invariant else float(st.r_peak),
-                       "inv_rate": None if not invariant else st.inv_rate})
+                       "inv_rate": None if not invariant else st.inv_rate,
+                       **({} if st.xbar0_extra is None else {"initial_vertices": st.xbar0_extra})})
     return res
 
 

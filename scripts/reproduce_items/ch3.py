@@ -203,3 +203,21 @@ def _fig39(ctx):
                   "so the certificate holds but does not apply (tests/seeds/test_e2e_thesis.py)",
                   ["fig3_9/trajectory.png"],
                   details={"per_state": out["metrics"]["error_after_transient_per_state"]})
+
+
+# ------------------------------------------------------------------ Fig. 3.7: reference (3.56)-(3.57)
+@item("fig3.7", "thesis Fig. 3.7", "Thm 3.2 (Q = 25e3 I, R = 0.5 I) with the reference (3.56)/(3.57) on MuJoCo "
+      "(scenario thesis_3.5.1_eq3.56, 30 s, limits 25/15 N m): max |e_angle| after 7.5 s [rad]")
+def _fig37(ctx):
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from tsfuzzy.controllers.lmi.cost import CENTER
+    from tsfuzzy.envs.presets import REFERENCES
+    from tsfuzzy.models.library import get_model
+    ref = REFERENCES["eq3.56"].spec          # A_r of (3.56), r(t) = [0, 0.5 sin 2t, 0, 2 cos 2t] of (3.57)
+    d = guaranteed_cost_tracking(get_model("two_link_9rule"), 25e3 * np.eye(4), np.diag([0.5, 0.5]), ref.A_r,
+                                 [0.5, 0.0, -0.5, 0.0], list(ref.x0), reference_energy(ref.r, 30.0), center=CENTER)
+    res = _fig34_run(ctx, d, "fig3_7", "thesis Fig. 3.7: Thm 3.2 with eq. (3.56)/(3.57) on MuJoCo",
+                     ref="tests/seeds/test_e2e_thesis.py::test_fig_3_7_reference_3_56_tracks_on_mujoco, marked long")
+    res.published = "closely tracks (Fig. 3.7)"
+    res.details["J0"] = float(d.bound["value"])
+    return res

@@ -133,3 +133,27 @@ def test_sec_3_5_2_cartpole_robust_design_tracks_eq_3_59_under_mass_schedule(car
                                                 extra={"domain": model_domain}), d)
     assert traj2["termination"].startswith("domain: x2") and traj2["t"][-1] < 0.1
     assert met2["diverged"] and met2["divergence_reason"].startswith("domain")
+
+
+@pytest.mark.long
+def test_fig_3_7_reference_3_56_tracks_on_mujoco(episode):
+    """Fig. 3.7: Theorem 3.2 (Q = 25e3 I, R = diag(0.5, 0.5)) designed for the reference model (3.56)/(3.57)
+    (preset eq3.56, x_r(0) of Sec. 3.5.1), on MuJoCo under the 25/15 N m limits, 30 s at 1 ms: the angles
+    track within 10 % of the reference amplitude after 7.5 s (measured 0.054 / 0.068 rad against amplitudes
+    1.25 / 0.80) and the measured cost stays below J0 (6.0e4 against 6.2e6).  About 3 min (the design)."""
+    from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.controllers.lmi import guaranteed_cost_tracking, reference_energy
+    from tsfuzzy.controllers.lmi.cost import CENTER
+    from tsfuzzy.envs.presets import REFERENCES
+    from tsfuzzy.models.library import get_model
+    ref = REFERENCES["eq3.56"].spec
+    d = guaranteed_cost_tracking(get_model("two_link_9rule"), 25e3 * np.eye(4), np.diag([0.5, 0.5]), ref.A_r,
+                                 [0.5, 0.0, -0.5, 0.0], list(ref.x0), reference_energy(ref.r, 30.0), center=CENTER)
+    assert d.verified
+    traj, metrics = episode(EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1_eq3.56"), load_source(d))
+    assert traj["termination"] == ""
+    late = np.asarray(metrics["error_after_transient_per_state"])
+    amp = np.abs(traj["x_r"]).max(axis=0)
+    assert late[0] < 0.1 * amp[0] and late[2] < 0.1 * amp[2]
+    c = metrics["certificate"]
+    assert c["measured"] <= c["bound"]
