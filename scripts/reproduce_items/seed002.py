@@ -92,3 +92,31 @@ def _s002_thm5(ctx):
                   f"grid; the identity form of Lemma 3 is infeasible for M >= 2); 0.0440 is below the lower bound at "
                   f"N = 10 (item 002-rho0) ({REF})",
                   details={"xi": float(d["xi"]), "xi2": float(d["xi2"]), "lower_bound": lb})
+
+
+@item("002-fig3", "seed 002 Fig. 3", "HH cable closed loop on TSFuzzy/NerveHH-v0 (N = 10, n(t) = d(t) = sin t, "
+      "reference (40), 30 ms) under our observer-based design: int ||R ybar||^2 / int ||v||^2 (several minutes)")
+def _s002_fig3(ctx):
+    import importlib.util
+    import json
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location("_reproduce_seed002_nerve",
+                                                  Path(__file__).resolve().parents[1] / "seed002_nerve.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = ctx.out / "seed002_fig3"
+    if mod.main(["--out", str(out)]) != 0:
+        raise RuntimeError("scripts/seed002_nerve.py failed")
+    m = json.loads((out / "metrics.json").read_text())
+    ratio2 = float(m["ratio"]) ** 2
+    return Result(0.01712, ratio2, ("rel", 0.05),
+                  f"the printed set-up (grid dx = 1/9, N = 10; sensors at 0.2..0.8 with n(t) = sin t on sensors 2 and "
+                  f"4; d(t) = sin t at 0.5; y(x, 0) = 0; reference (40)) with our observer-based design on the printed "
+                  f"model: certified rho = {m['rho']:.3f} (rho^2 = {m['rho'] ** 2:.4g}), measured ratio {ratio2:.4g} "
+                  f"<= rho^2 (the certificate's own claim, from y(0) = 0), against the printed 0.01712 < 0.0440 = "
+                  f"rho0^2 (reading B, item 002-rho0-squared).  Not reproduced: our certified level is "
+                  f"{m['rho'] / np.sqrt(0.0440):.0f}x reading B's rho0, and the seed's Theorem 5 form gives 44.5 "
+                  f"(R1, R2 and the design's gains are not printed); Fig. 3 analogue: seed002_fig3/fig3.png",
+                  figures=["seed002_fig3/fig3.png"],
+                  details={"rho": m["rho"], "ratio_sqrt": m["ratio"], "terminated": m["terminated"],
+                           "max_abs_u": m["max_abs_u"]})
