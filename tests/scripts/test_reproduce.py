@@ -90,6 +90,8 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
     for k in ("PLF_K1", "PLF_K2", "FLF_K1", "FLF_K2"):       # Sec. 5.7.1's printed PLF and fixed-LF gains
         assert getattr(R.ch5, k) is getattr(thesis_5_7_1, k)
         assert getattr(seed["_thesis_ch5_printed"], k) is getattr(thesis_5_7_1, k)
+    from tsfuzzy.models.printed import seed001 as printed001
+    assert R.seed001.K1_PRINTED is printed001.K1_PRINTED and R.seed001.K2_PRINTED is printed001.K2_PRINTED
     s001 = seed["test_seed001"]
     np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
     np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)
