@@ -5,6 +5,9 @@
   full F_i(t)).  A diagonal F as in eq. (2.36) is the special case of one scalar term per
   nonzero entry, which is what ``NormBounded.from_interval_bounds`` builds (eq. 2.35-2.40 with
   m = n = sqrt(delta)).
+* ``ChannelNormBounded``: the same form for one whole channel of eq. (1.1)/(2.2)-(2.4) over the
+  variables v = [x, u, w]: [dC_i dDu_i dDw_i] = sum_l My_il F_il Ny_il (the output half, eq. 2.34's
+  theta_y) or [dA_i dBu_i dBw_i] with the disturbance column dB_w that ``NormBounded`` has no slot for.
 * ``Parametric``: A_i(theta) = A_i0 + sum_l theta_l A_il, B_i(theta) likewise (eq. 4.7), with a
   parameter box theta_l in [lo_l, hi_l] (eq. 4.17) and a rate box dtheta_l/dt in [v_l, V_l]
   (eq. 4.18).  The nominal A_i0, B_i0 are the model's own A_i, B_i.
@@ -15,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NormBounded", "Parametric", "interval_hull"]
+__all__ = ["NormBounded", "ChannelNormBounded", "Parametric", "interval_hull"]
 
 
 def _arr(name: str, value, ndim: int) -> np.ndarray:
@@ -205,3 +208,67 @@ class Parametric:
     @classmethod
     def from_dict(cls, d) -> "Parametric":
         return cls(np.array(d["A"]), np.array(d["B"]), np.array(d["theta_box"]), np.array(d["rate_box"]))
+
+
+@dataclass(frozen=True)
+class ChannelNormBounded:
+    """Norm-bounded uncertainty of one channel over v = [x, u, w] (thesis eq. 2.4, 2.34-2.40): per term l,
+    M[l] (r, k, p_l) and N[l] (r, p_l, n + m + nw), so that dTheta_i = sum_l M_il F_il N_il, ||F_il|| <= 1, with
+    dTheta_i = [dC_i dDu_i dDw_i] (k = q outputs, the M_y, N_y of eq. 2.4) or [dA_i dBu_i dBw_i] (k = n).
+    ``split`` = (n, m, nw) names the column blocks."""
+
+    M: tuple
+    N: tuple
+    split: tuple
+
+    def __post_init__(self):
+        if len(self.M) != len(self.N) or not self.M:
+            raise ValueError("channel uncertainty needs the same positive number of M and N terms")
+        M = tuple(_arr(f"term {l + 1}: M", a, 3) for l, a in enumerate(self.M))
+        N = tuple(_arr(f"term {l + 1}: N", a, 3) for l, a in enumerate(self.N))
+        n, m, nw = (int(v) for v in self.split)
+        r, k = M[0].shape[:2]
+        for l, (Ml, Nl) in enumerate(zip(M, N), start=1):
+            if Ml.shape[:2] != (r, k) or Nl.shape != (r, Ml.shape[2], n + m + nw):
+                raise ValueError(f"term {l}: M {Ml.shape} and N {Nl.shape} do not fit (r={r}, rows={k}, "
+                                 f"columns n + m + nw = {n + m + nw})")
+        object.__setattr__(self, "M", M)
+        object.__setattr__(self, "N", N)
+        object.__setattr__(self, "split", (n, m, nw))
+
+    @property
+    def n_terms(self) -> int:
+        return len(self.M)
+
+    @classmethod
+    def from_interval_bounds(cls, dTheta, split) -> "ChannelNormBounded":
+        """Eq. (2.35)-(2.40) for a channel: |dTheta_i[j, k]| <= dTheta[i, j, k] ((r, rows, n + m + nw)), one
+        scalar term per entry nonzero in some rule, m_ijk = n_ijk = sqrt(delta_ijk)."""
+        T = _arr("dTheta", dTheta, 3)
+        if (T < 0).any():
+            raise ValueError("interval bounds must be non-negative")
+        r, k, c = T.shape
+        if sum(int(v) for v in split) != c:
+            raise ValueError(f"split {tuple(split)} does not add up to the {c} columns of dTheta")
+        Ms, Ns = [], []
+        for j, col in zip(*np.nonzero(T.max(axis=0))):
+            s = np.sqrt(T[:, j, col])
+            M = np.zeros((r, k, 1))
+            M[:, j, 0] = s
+            N = np.zeros((r, 1, c))
+            N[:, 0, col] = s
+            Ms.append(M)
+            Ns.append(N)
+        if not Ms:
+            raise ValueError("all interval bounds are zero: there is no uncertainty to describe")
+        return cls(tuple(Ms), tuple(Ns), tuple(split))
+
+    def delta_matrices(self, deltas):
+        """(dX, dU, dW) blocks (r, rows, n), (r, rows, m), (r, rows, nw) for given F_l (matrices, or scalars when
+        p_l = 1)."""
+        r, k = self.M[0].shape[:2]
+        T = np.zeros((r, k, sum(self.split)))
+        for Ml, Nl, D in zip(self.M, self.N, deltas):
+            T += Ml @ np.atleast_2d(np.asarray(D, dtype=float)) @ Nl
+        n, m, _ = self.split
+        return T[:, :, :n], T[:, :, n:n + m], T[:, :, n + m:]

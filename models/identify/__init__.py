@@ -12,11 +12,11 @@
 Bounds of uncertain functions by interval arithmetic are in ``models.interval``.
 """
 from .lp import (IntervalFit, SkrjancFit, identify_interval, skrjanc_interval, fit_weighted_ls,
-                 cover_residual, identify_ts, regressors)
+                 cover_residual, identify_ts, identify_channel, regressors)
 from .partition import uniform_triangular, uniform_premise
 
 __all__ = ["IntervalFit", "SkrjancFit", "identify_interval", "skrjanc_interval", "fit_weighted_ls",
-           "cover_residual", "identify_ts", "regressors", "uniform_triangular", "uniform_premise",
+           "cover_residual", "identify_ts", "identify_channel", "regressors", "uniform_triangular", "uniform_premise",
            "identify_mujoco", "linearize", "find_equilibrium", "MujocoSystem"]
 
 

@@ -437,3 +437,29 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
         info["delta_a0"] = dtheta[:, :, -1].T.tolist()
     return TSModel(name=name, rule_base=rule_base, A=A, B=B, a0=a0, norm_bounded=nb, domain=domain,
                    state_names=tuple(state_names), input_names=tuple(input_names), source=source, meta=info)
+
+
+def identify_channel(rule_base, X, U, W, g_lo, g_hi) -> dict:
+    """The other half of eq. (2.29)-(2.34): a channel whose rows depend on v = [x, u, w] -- the outputs
+    y = g_y(x, u, w, gamma), giving [C_i Du_i Dw_i] and [dC_i dDu_i dDw_i] (eq. 2.34's theta_y), or state rows
+    with a disturbance column.  Each row l is one LP (2.17) (homogeneous: condition 2.31 g_l(0) = 0) on the
+    samples v_j = [x_j, u_j, w_j] with the memberships of ``rule_base`` at x_j; the half-widths become the
+    norm-bounded form of eq. (2.35)-(2.40) (``ChannelNormBounded.from_interval_bounds``).
+
+    X (N, n), U (N, m), W (N, nw) (nw may be 0), g_lo, g_hi (N, k).  Returns {"C": (r, k, n), "Du": (r, k, m),
+    "Dw": (r, k, nw), "uncertainty": ChannelNormBounded or None (no uncertainty), "lam": per-row lambda}."""
+    from ..uncertainty import ChannelNormBounded
+    X, U, W = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (X, U, W))
+    g_lo, g_hi = (np.asarray(a, dtype=float).reshape(len(X), -1) for a in (g_lo, g_hi))
+    if not (len(X) == len(U) == len(W) == len(g_lo) == len(g_hi)):
+        raise ValueError(f"X, U, W, g_lo, g_hi need one row per sample, got {len(X)}, {len(U)}, {len(W)}, "
+                         f"{len(g_lo)}, {len(g_hi)}")
+    n, m, nw = X.shape[1], U.shape[1], W.shape[1]
+    V = np.hstack([X, U, W])
+    mu = rule_base.memberships(X)
+    fits = [identify_interval(V, g_lo[:, l], g_hi[:, l], mu) for l in range(g_lo.shape[1])]
+    theta = np.stack([f.theta for f in fits], axis=1)          # (r, k, n + m + nw)
+    dtheta = np.stack([f.dtheta for f in fits], axis=1)
+    unc = ChannelNormBounded.from_interval_bounds(dtheta, (n, m, nw)) if np.any(dtheta > 0) else None
+    return {"C": theta[:, :, :n], "Du": theta[:, :, n:n + m], "Dw": theta[:, :, n + m:], "uncertainty": unc,
+            "lam": [f.lam for f in fits]}
