@@ -121,6 +121,7 @@ def test_buck_eq_2_51_regulates_with_the_measured_input_voltage(v_in, ff_vin, vc
         assert out["x"][-1, 0] == pytest.approx(2.0, abs=0.01) and out["x"][:, 0].max() < 4.0
 
 
+@pytest.mark.slow
 def test_theorem_4_6_design_on_the_table_2_1_model():
     """Robust H-infinity tracking on the interval model with the dg channel D = [0; 1], Sec. 4.5.2's weights:
     verified, min rho^2 = 5.10, K_i1 within x0.75-1.35 of Table 2.2's (same order; no weights printed)."""
