@@ -259,7 +259,7 @@ def _t24_a20(ctx):
                   f"rules 1-2 within 4 %, rules 3-5 smaller here.  Independent check: the printed model does not "
                   f"enclose the bounds of (2.48) (it cuts the band by {-cut:.3f} rad/s^2 at some samples), and ours, "
                   f"which does, has the smaller objective (2.18) ({sk.objective:.1f} vs {obj_printed:.1f}): the "
-                  f"printed a20 is not the l1 optimum for (2.48) ({REF})",
+                  f"printed a20 is not the l1 optimum for (2.48)", shown_by=f"{REF}::test_tables_2_3_2_4_affine",
                   details={"printed_cut": cut, "objective_ours": sk.objective, "objective_printed": obj_printed})
 
 
@@ -302,7 +302,8 @@ def _buck_dB(ctx):
     return Result([211.5, 209.9], column(dB), ("rel", 0.05),
                   f"cannot follow from (2.50): the u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by exactly "
                   f"+-3 V / L = {3.0 / L:.5g}, so any interval model containing the family needs delta B >= that "
-                  f"(ours: equal) ({REF})", details={"lower_bound_3V_over_L": 3.0 / L})
+                  f"(ours: equal)", details={"lower_bound_3V_over_L": 3.0 / L},
+                  shown_by=f"{REF}::test_buck_sec_2_5_2")
 
 
 # ------------------------------------------------------------------ TORA, Sec. 2.5.3

@@ -84,7 +84,8 @@ def _t54(ctx):
                   f"independent computation: with |dE_24| = |dE_42| <= {dE:.3f} the velocity block of E_5 (theta = 0, "
                   f"det {np.linalg.det(Ev):.3f}) reaches det {det:.3f} < 0, so E + dE is singular inside the "
                   f"uncertainty "
-                  f"set and no robust certificate with the exact dE term exists; the designs here use dA only ({REF})")
+                  f"set and no robust certificate with the exact dE term exists; the designs here use dA only",
+                  shown_by=f"{REF}::test_table_5_4_delta_E_makes_E_singular")
 
 
 @item("ch5-fig5.6", "thesis Figs. 5.6-5.8", "printed PLF gains on MuJoCo (scenario thesis_5.7.1_x0, 0.5 ms step, 3 s, "
@@ -194,7 +195,8 @@ def _s571_multiconvex(ctx):
     return Result("Pi_li >= 0 (Thm 5.8)", max(mins), ("above", 0.0),
                   f"fails for every l, i (worst {min(mins):.3g}): the printed X1, X2 cannot be a solution of Theorem "
                   f"5.8 as printed, although the inequality it certifies holds on the sampled box (previous item) "
-                  f"({REF571})", details={"worst": min(mins)})
+                  "(numpy evaluation of the printed X)", details={"worst": min(mins)},
+                  shown_by=f"{REF571}::test_printed_X_slopes_violate_multiconvexity_5_79")
 
 
 @item("ch5-fig5.3", "thesis Figs. 5.3-5.5", "printed PLF gains on MuJoCo (scenario thesis_5.7.1: zero start, 0.5 ms, "

@@ -142,7 +142,7 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     check("ch2-buck-B", [301.68e3, 312.64e3], "rel 2e-05", "reproduced")
     check("ch2-buck-A12", [-10.14e3] * 2, "rel 0.0005", "reproduced")
     L = 0.09858e-3
-    np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "differs"), 3.0 / L, rtol=1e-4)
+    np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "explained"), 3.0 / L, rtol=1e-4)
     # Table 2.5 (test_table_2_5_tora): its absolute tolerances per column
     for col, tol, v in (("a23", "abs 0.02", "reproduced"), ("a41", "abs 0.01", "reproduced"),
                         ("a43", "abs 0.01", "explained"), ("b41", "abs 0.005", "reproduced")):
@@ -163,12 +163,12 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     assert lam == pytest.approx(13.46, abs=0.05)
     assert t["ch5-ex5.23-design"][2:6] == ["feasible", "feasible", "equal", "reproduced"]
     assert t["ch5-fig5.1"][5] == "reproduced" and float(t["ch5-fig5.1"][3]) < 0.03
-    assert t["ch5-t5.4-dE"][5] == "differs" and float(t["ch5-t5.4-dE"][3]) < 0
+    assert t["ch5-t5.4-dE"][5] == "explained" and float(t["ch5-t5.4-dE"][3]) < 0
     # Sec. 5.7.1 (test_thesis_ch5_uncertain.py): the printed PLF point holds at 1e-3 (max eig -9.84e-4), the
     # multiconvexity conditions (5.79) fail (largest lambda_min -3.81e4)
     lev = check("ch5-5.7.1-plf-level", "certifies rho^2 = 0.001", "< 0", "reproduced")
     assert lev == pytest.approx(-9.84e-4, abs=1e-5)
-    mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "differs")
+    mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "explained")
     assert mc == pytest.approx(-3.81e4, rel=0.01)
     # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
     assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
