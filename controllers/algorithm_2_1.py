@@ -60,4 +60,5 @@ def algorithm_2_1(X, U, f_lo, f_hi, candidates: Sequence[dict], design: Callable
         history.append({"candidate": k, "step": 7, "outcome": "feasible"})
         return Algorithm21Result(k, model, d, history)
     raise ValueError("Algorithm 2.1: no candidate gives a feasible design; "
-                     + "; ".join(f"candidate {h['candidate']} (step {h['step']}): {h['outcome'][:160]}" for h in history))
+                     + "; ".join(f"candidate {h['candidate']} (step {h['step']}): {h['outcome'][:160]}"
+                                 for h in history))

@@ -10,14 +10,20 @@ from .cost import GainCostBound, guaranteed_cost_of_gains, guaranteed_cost_track
 from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
-from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
 from .observer import design_nerve_fibre, observer_pdc
+from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
-from .stability import (analyze_quadratic, analyze_slack, max_decay_rate, max_decay_rate_analysis,
-                        quadratic_cost_regulation, stabilize)
+from .stability import (
+                        analyze_quadratic,
+                        analyze_slack,
+                        max_decay_rate,
+                        max_decay_rate_analysis,
+                        quadratic_cost_regulation,
+                        stabilize,
+)
 
 METHODS = {
     "stabilize": stabilize,

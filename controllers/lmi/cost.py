@@ -303,7 +303,7 @@ def _build(st: _Setup, level) -> LMIProblem:
     model, r_energy, umax, invariant = st.model, st.r_energy, st.umax, st.invariant
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     N = 2 * n
-    Ax, Bx, s, xi0, Dr = st.Ax, st.Bx, st.s, st.xi0, st.Dr
+    Ax, Bx, s, Dr = st.Ax, st.Bx, st.s, st.Dr
     eq_ii, eq_ij, eq_x0 = st.eqs
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
     DDt = st.D @ st.D.T
@@ -375,7 +375,7 @@ def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: 
     """(solution, level L or None, search record or None): one solve without input bounds or at
     ``u_level``, otherwise the level search of the module docstring (doubling from J0_free --
     horizon form -- or from x0'P x0 of the free design -- invariant form --, then bisection)."""
-    s, r_energy, xi0, umax, invariant = st.s, st.r_energy, st.xi0, st.umax, st.invariant
+    s, r_energy, umax, invariant = st.s, st.r_energy, st.umax, st.invariant
     if umax is None:
         return _build(st, None).solve(solver, center=center), None, None
     if u_level is not None:

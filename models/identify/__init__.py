@@ -11,9 +11,18 @@
 
 Bounds of uncertain functions by interval arithmetic are in ``models.interval``.
 """
-from .lp import (IntervalFit, SkrjancFit, identify_interval, skrjanc_interval, fit_weighted_ls,
-                 cover_residual, identify_ts, identify_channel, regressors)
-from .partition import uniform_triangular, uniform_premise
+from .lp import (
+    IntervalFit,
+    SkrjancFit,
+    cover_residual,
+    fit_weighted_ls,
+    identify_channel,
+    identify_interval,
+    identify_ts,
+    regressors,
+    skrjanc_interval,
+)
+from .partition import uniform_premise, uniform_triangular
 
 __all__ = ["IntervalFit", "SkrjancFit", "identify_interval", "skrjanc_interval", "fit_weighted_ls",
            "cover_residual", "identify_ts", "identify_channel", "regressors", "uniform_triangular", "uniform_premise",

@@ -76,7 +76,8 @@ def _fig26_masses(ctx):
     gap = float(np.abs(a["x1"] - b["x1"]).max())
     return Result("tracks (Fig. 2.6)", column([a["late_error"], b["late_error"]]), ("below", 0.1 * AMP_249),
                   f"{_TRACKS}.  The printed law u = K (x - x_r) has no feed-forward of x_r: its steady-state error "
-                  f"is that of the linear loop at x = 0 with rule 1's gain, (A21 + 1)|x_r1| / |1 + A21 + B K1 + j B K2| "
+                  f"is that of the linear loop at x = 0 with rule 1's gain, (A21 + 1)|x_r1| / |1 + A21 + B K1 + j B K2|"
+                  " "
                   f"= {pred[0]:.4f} / {pred[1]:.4f} rad for the two mass sets (closed form), which the MuJoCo runs "
                   f"meet; at Fig. 2.6's scale (x1 axis -0.2..1) that error is 3-4 % of the axis, the figure's "
                   f"'tracking'.  Both runs converge from pi/3 (min x2 {a['min_x2']:.2f} / {b['min_x2']:.2f} rad/s, "
@@ -139,7 +140,8 @@ def _t22_design(ctx):
     return Result(column(TABLE_2_2_K[:, 0, 0]), column(d.gains["K1"][:, 0, 0]), ("na", None),
                   f"no comparable number: Sec. 2.5.1 prints neither Q nor the attenuation level, and [66]'s law "
                   f"u = K (x - x_r) has no gain on x_r, while Thm 4.6's u = K1 e + K2 x_r does (ours K2_1 = "
-                  f"{np.round(d.gains['K2'][0, 0], 1).tolist()}); min rho^2 = {d.bound['value']:.4g}, the same order of "
+                  f"{np.round(d.gains['K2'][0, 0], 1).tolist()}); min rho^2 = {d.bound['value']:.4g}, the same order "
+                  f"of "
                   f"gains as Table 2.2 (K_i2: ours {np.round(d.gains['K1'][:, 0, 1], 1).tolist()})",
                   details={"rho2": float(d.bound["value"]), "K1": d.gains["K1"].tolist(), "K2": d.gains["K2"].tolist()})
 
@@ -156,7 +158,8 @@ def _t22_design_mujoco(ctx):
                   f"minimizes rho^2 with r as a worst-case input and the uncertainty acting on x = e + x_r, not the "
                   f"feed-forward that cancels (A_i - A_r) x_r; the thesis's form with a fixed gain on e only is not "
                   f"a theorem of the project",
-                  details={"printed_late_error": printed, "min_x2": r["min_x2"], "saturated_steps": r["saturated_steps"]})
+                  details={"printed_late_error": printed, "min_x2": r["min_x2"],
+                           "saturated_steps": r["saturated_steps"]})
 
 
 # ------------------------------------------------------------------ TORA, Sec. 2.5.3 / Fig. 2.10
@@ -198,8 +201,9 @@ def _fig210(ctx):
     return Result("regulated to 0 (Fig. 2.10)", float(np.linalg.norm(r["x_final"])) if ok else math.inf,
                   ("below", 0.01),
                   f"'regulated' read as ||x(100 s)|| below 1 % of ||x(0)||; peaks |x1..x4| = "
-                  f"{np.round(r['peak'], 3).tolist()} against Fig. 2.10's axes 1, 1 (x2 in [-1, 0.5]), 1.5, 1.5 (x3, x4 "
-                  f"peak within 3 % of the axis limit); min x2 {r['min_x2']:.3f}; peak torque {r['max_abs_u']:.1f} N m. "
+                  f"{np.round(r['peak'], 3).tolist()} against Fig. 2.10's axes 1, 1 (x2 in [-1, 0.5]), 1.5, 1.5 "
+                  f"(x3, x4 peak within 3 % of the axis limit); min x2 {r['min_x2']:.3f}; peak torque "
+                  f"{r['max_abs_u']:.1f} N m. "
                   f"The local loops are Hurwitz with slow oscillatory modes (largest real part {slow:.4f} at rule 1, "
                   f"the rotor far from 0), hence the 100 s horizon",
                   details={"peak": column(r["peak"]), "x_final": column(r["x_final"]), "slowest_local_mode": slow})
@@ -253,7 +257,8 @@ def _fig28(ctx):
                   f"x_d = [2 A, 12 V] read off Fig. 2.8 (not printed); 'regulated' read as |v_C(20 ms) - 12| <= 1 %; "
                   f"(2.51)'s V_in read as the measured input voltage (the law prints it).  With the nominal 30 V in "
                   f"the feed-forward instead the V_in mismatch goes through the weak voltage gain (0.03 per V) to "
-                  f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 V.  "
+                  f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 "
+                  "V.  "
                   f"Peak i_L {max(actual[v]['peak_iL'] for v in vins):.2f} A.  Our Thm 2.1 design with the "
                   f"uncertainty terms (robust_stabilize, per-rule eps, operating point x_d, decay rate 2000) has "
                   f"max |K| = {np.abs(d.gains['K']).max():.4f} and ends '{ours['termination']}' at "

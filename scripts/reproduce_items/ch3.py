@@ -27,7 +27,7 @@ def _thm32(ctx):
     return Result(SEC351["J0"], float(d.bound["value"]), ("rel", 0.05),
                   "ours is 3.2x lower: the printed solution (a, alpha, P of p. 59) satisfies Thm 3.2 but its J0 is "
                   "not alpha + a^2 int r'r (that is 6.489e9), and the printed gains certify 1.96e8 at best "
-                  f"(fixed-gain analysis); the printed point is feasible, not optimal",
+                  "(fixed-gain analysis); the printed point is feasible, not optimal",
                   details={"alpha": d.bound["alpha"], "a": d.bound["a"]},
                   shown_by=f"{REF}::test_sec351_printed_solution_satisfies_thm_3_2_but_its_J0_is_not_alpha_plus_a2_int_rr")
 
@@ -115,7 +115,7 @@ def _gc352(ctx, q, r):
 
 _T31_EXPL = ("Table 3.1's gains are near-optimal for Thm 3.4: the best J0 they certify (fixed-gain analysis, P, a, "
              "eps free) is 5.32e7 / 2.77e7, within 1.2 % of our optimum -- the printed J0 is 24x what its own gains "
-             f"certify and does not follow from (3.44)-(3.47) "
+             "certify and does not follow from (3.44)-(3.47) "
              "")
 _T31_TEST = f"{REF}::test_table_3_1_gains_against_their_own_best_bound"
 

@@ -119,7 +119,8 @@ def _thm45a(ctx):
     fixed = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
     b, b_ok = _reading_b(sysd, fixed, fixed.gains["K"])
     return Result(PUBLISHED["plf_gamma2"], s.value, ("rel", 0.05),
-                  f"{_READING_A}.  Not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, {s.value:.4g}] "
+                  f"{_READING_A}.  Not reproduced: the smallest passing level is in ({s.bracket[1]:.4g}, "
+                  f"{s.value:.4g}] "
                   f"(Step-3 lower bound {s.lower_bound:.4g}), below our fixed-LF {fixed_min:.4f} (PLF < fixed holds) "
                   f"but 14 % above 0.076.  Beside it, reading B (Step 4 minimizing gamma^2 for the gains of the "
                   f"fixed-LF minimum design) gives {b:.4f} (sampled check {'passed' if b_ok else 'FAILED'}): near "

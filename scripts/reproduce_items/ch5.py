@@ -26,7 +26,8 @@ def _printed(ctx):
     K1, K2 = printed_gains()
     c = check_descriptor_lmis(descriptor_1dof(), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)
     def worst(phi):
-        return check_descriptor_lmis(descriptor_1dof(phi=phi), AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)["max_condition"]
+        m = descriptor_1dof(phi=phi)
+        return check_descriptor_lmis(m, AR_5, 0.1, DR_5, 0.01, X_PRINTED, K1, K2)["max_condition"]
 
     def edge(inside, outside):          # bisection of the feasible sector's end to 1e-4
         for _ in range(14):

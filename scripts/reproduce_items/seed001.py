@@ -8,9 +8,10 @@ import math
 
 import numpy as np
 
-from tsfuzzy.models.printed.seed001 import K1_PRINTED, K2_PRINTED    # signs lost in extraction
+from tsfuzzy.models.printed.seed001 import K1_PRINTED, K2_PRINTED  # signs lost in extraction
 
 from .core import Result, cached, item
+
 REF = "tests/seeds/test_seed001.py"
 
 
@@ -77,8 +78,8 @@ def _s001_labels(ctx):
 def _s001_common(ctx):
     from tsfuzzy.models.library import get_model
     m = get_model("flexjoint_2rule")
-    readings = {"labels swapped": _K(-K2_PRINTED, -K1_PRINTED), "K1 = -[12.4222, 2.287]": _K(-np.array([12.4222, 2.287]),
-                                                                                              READ_K2),
+    readings = {"labels swapped": _K(-K2_PRINTED, -K1_PRINTED),
+                "K1 = -[12.4222, 2.287]": _K(-np.array([12.4222, 2.287]), READ_K2),
                 "K1 = -[21.4222, 2.287]": _K(READ_K1, READ_K2)}
     ok = {k: _common_P(m, K) for k, K in readings.items()}
     passing = [k for k, v in ok.items() if v]

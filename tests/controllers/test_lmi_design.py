@@ -11,12 +11,23 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from tsfuzzy.controllers.lmi import (InfeasibleDesign, analyze_quadratic, analyze_slack, delay_hinf_tracking,
-                             guaranteed_cost_tracking, hinf_stabilize, hinf_tracking, max_decay_rate,
-                             quadratic_cost_regulation, reference_energy, robust_stabilize, stabilize)
-from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
+from tsfuzzy.controllers.lmi import (
+    InfeasibleDesign,
+    analyze_quadratic,
+    analyze_slack,
+    delay_hinf_tracking,
+    guaranteed_cost_tracking,
+    hinf_stabilize,
+    hinf_tracking,
+    max_decay_rate,
+    quadratic_cost_regulation,
+    reference_energy,
+    robust_stabilize,
+    stabilize,
+)
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.ts_model import TSModel
 
 PI = math.pi

@@ -8,14 +8,23 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import tsfuzzy.controllers.lmi as lmi
-from tsfuzzy.controllers.lmi import (analyze_quadratic, analyze_slack, delay_hinf_tracking, guaranteed_cost_tracking,
-                             hinf_stabilize, hinf_tracking, max_decay_rate, quadratic_cost_regulation,
-                             robust_stabilize, stabilize)
+from tsfuzzy.controllers.lmi import (
+    analyze_quadratic,
+    analyze_slack,
+    delay_hinf_tracking,
+    guaranteed_cost_tracking,
+    hinf_stabilize,
+    hinf_tracking,
+    max_decay_rate,
+    quadratic_cost_regulation,
+    robust_stabilize,
+    stabilize,
+)
 from tsfuzzy.controllers.lmi.blocks import feedforward, operating_point
 from tsfuzzy.controllers.lmi.stability import default_decay_rate
-from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.ts_model import TSModel
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)

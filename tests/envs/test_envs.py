@@ -12,12 +12,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from scipy.integrate import solve_ivp
 
-from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 from tsfuzzy import envs
 from tsfuzzy.envs import presets
 from tsfuzzy.envs.specs import DelaySpec, DisturbanceSpec, NoiseSpec, PerturbationSpec
 from tsfuzzy.models.plants import cartpole as cp_mod
 from tsfuzzy.models.plants import lee4 as lee4_mod
+from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 
 ALL_IDS = sorted(envs.ENV_IDS)
 MUJOCO_IDS = ["TSFuzzy/CartPole-v0", "TSFuzzy/FlexJoint-v0", "TSFuzzy/TORA-v0", "TSFuzzy/TwoLink-v0"]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 from tsfuzzy import envs
 from tsfuzzy.envs.episode import run_episode
+from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K
 
 
 class _Integrator:

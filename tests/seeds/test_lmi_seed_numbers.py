@@ -14,10 +14,15 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from tsfuzzy.controllers.lmi import delay_hinf_tracking, guaranteed_cost_tracking, hinf_stabilize, hinf_tracking
-from tsfuzzy.controllers.lmi import guaranteed_cost_of_gains
-from tsfuzzy.controllers.lmi import reference_energy
-from tsfuzzy.controllers.lmi.core import InfeasibleDesign, LMIProblem, assemble, he
+from tsfuzzy.controllers.lmi import (
+    delay_hinf_tracking,
+    guaranteed_cost_of_gains,
+    guaranteed_cost_tracking,
+    hinf_stabilize,
+    hinf_tracking,
+    reference_energy,
+)
+from tsfuzzy.controllers.lmi.core import LMIProblem, assemble, he
 from tsfuzzy.controllers.lmi.relax import add_double_sum
 from tsfuzzy.models.library import get_model
 

@@ -43,9 +43,7 @@ from tsfuzzy.controllers.observer_policy import partial_state_policy
 from tsfuzzy.controllers.pdc import PDCPolicy
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.flexjoint import FlexJointParams, dynamics, ts_matrices
-
-from tsfuzzy.models.printed.seed001 import (K1_FULL_PRINTED, K1_PRINTED, K2_FULL_PRINTED, K2_PRINTED,
-                                            P_PRINTED)
+from tsfuzzy.models.printed.seed001 import K1_FULL_PRINTED, K1_PRINTED, K2_FULL_PRINTED, K2_PRINTED, P_PRINTED
 
 
 @pytest.fixture(scope="module")

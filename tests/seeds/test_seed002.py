@@ -20,9 +20,19 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from tsfuzzy.models.plants.nerve_hh import (NerveHH, NerveHHParams, approximation_bound, grid, ionic_current, laplacian,
-                                    patch_influence, point_sampling, secant_models, spatial_model,
-                                    truncation_check)
+from tsfuzzy.models.plants.nerve_hh import (
+    NerveHH,
+    NerveHHParams,
+    approximation_bound,
+    grid,
+    ionic_current,
+    laplacian,
+    patch_influence,
+    point_sampling,
+    secant_models,
+    spatial_model,
+    truncation_check,
+)
 
 
 def test_local_model_A1_reproduced_A2_and_sigma_inconsistent_with_printed_f():

@@ -144,7 +144,8 @@ def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("factor, c_sigma, history", [
-    ("exact", 0.25, [("InfeasibleDesign", "")] * 3 + [("feasible", "feasible")] * 3 + [("feasible", "InfeasibleDesign")]),
+    ("exact", 0.25, [("InfeasibleDesign", "")] * 3 + [("feasible", "feasible")] * 3
+     + [("feasible", "InfeasibleDesign")]),
     ("thesis", 0.0, [("feasible", "feasible"), ("feasible", "InfeasibleDesign")])])
 def test_lee4_algorithm_4_2_as_printed_at_0_1_gives_c_sigma(factor, c_sigma, history):
     """Sec. 4.5.1: 'a feasible solution is obtained with c sigma = 0.9' at gamma^2 = 0.1.  Steps 3-6 as printed

@@ -18,6 +18,7 @@ from tsfuzzy.controllers.lmi.descriptor import DescriptorDesign, check_descripto
 from tsfuzzy.models.descriptor import descriptor_1dof, simulate
 from tsfuzzy.models.printed.thesis_5_3_3 import AR, DR, X_PRINTED, printed_gains
 
+
 def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
     K1, K2 = printed_gains()
     c = check_descriptor_lmis(descriptor_1dof(), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)
@@ -27,10 +28,10 @@ def test_printed_X_and_K_satisfy_thm_5_2_only_for_a_smaller_sector():
     assert vals[(2, 2, 1)] == pytest.approx(-0.0026, abs=2e-4) and vals[(2, 2, 2)] == pytest.approx(-0.0066, abs=2e-4)
     assert vals[(1, 1, 1)] == pytest.approx(10.41, abs=0.05) and vals[(1, 1, 2)] == pytest.approx(13.46, abs=0.05)
     # the feasible sector of the printed point, bisected: phi in [3.1717, 3.7741] (the ends to 5e-4)
-    for phi in (3.1722, 3.2, 3.5, 3.75, 3.7736):
-        assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] < 0
-    for phi in (3.1712, 3.7746):
-        assert check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"] > 0
+    def worst(phi):
+        return check_descriptor_lmis(descriptor_1dof(phi=phi), AR, 0.1, DR, 0.01, X_PRINTED, K1, K2)["max_condition"]
+    assert all(worst(phi) < 0 for phi in (3.1722, 3.2, 3.5, 3.75, 3.7736))
+    assert all(worst(phi) > 0 for phi in (3.1712, 3.7746))
 
 
 def test_fig_5_1_printed_gains_track_short_horizon():
