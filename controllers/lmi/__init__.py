@@ -6,13 +6,13 @@ solves with Clarabel (SCS selectable) and checks each LMI in numpy before return
 to the functions.
 """
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
-from .cost import guaranteed_cost_tracking, reference_energy
+from .cost import GainCostBound, guaranteed_cost_of_gains, guaranteed_cost_tracking, reference_energy
 from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
-from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
 from .observer import design_nerve_fibre, observer_pdc
+from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .relax import RELAXATIONS
 from .result import DesignResult
 from .robust import robust_stabilize
@@ -29,6 +29,7 @@ __all__ = [
     "METHODS", "REGISTRY", "RELAXATIONS", "DesignResult", "LMIProblem", "VerificationReport",
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
     "stabilize", "max_decay_rate", "robust_stabilize", "guaranteed_cost_tracking", "reference_energy",
+    "guaranteed_cost_of_gains", "GainCostBound",
     "hinf_stabilize", "hinf_tracking", "delay_hinf_tracking", "plf_stabilize", "plf_hinf", "plf_hinf_tracking",
     "partial_state_homotopy", "full_state_min_trace", "HomotopyNotConverged", "observer_pdc", "design_nerve_fibre",
     "quadratic_cost_regulation", "analyze_quadratic", "analyze_slack", "max_decay_rate_analysis",
