@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .backends import Block
+from .conic import Block
 
 __all__ = ["Certificate", "certify", "better_certificate", "VALUE_REL", "RESIDUAL_REL", "EPS"]
 
@@ -214,7 +214,7 @@ def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_
     solved over an exact basis of {r = 0}: Z_b(y) = U_b smat(N_b y) U_b' with N a null-space
     basis (SVD) of the map Z -> r, then max v(y) s.t. Z_b(y) >= -slack I, sum tr Z_b(y) <= 1.
     Returns the list of Z_b, or None (support too large, no null space, no point returned)."""
-    from .backends import solve_cvxopt
+    from .backends.cvxopt import solve_cvxopt
 
     wmax = max((float(np.trace(Zb)) for Zb in Z if Zb is not None), default=0.0)
     supp = [i for i, (b, Zb) in enumerate(zip(blocks, Z))
@@ -289,7 +289,7 @@ def _backward(blocks, Z, n, total=False):
 
 def certify(blocks, duals, thresholds, n: int, *, refine: bool = True) -> Certificate:
     """Check (after refining) the dual matrices ``duals`` as an infeasibility certificate of
-    ``blocks`` (``backends.Block``, None for LMIs left out) against the check thresholds
+    ``blocks`` (``conic.Block``, None for LMIs left out) against the check thresholds
     ``thresholds`` (theta_b per block); ``n`` = number of scalar variables."""
     nb = len(blocks)
     if duals is None:

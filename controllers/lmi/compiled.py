@@ -1,5 +1,5 @@
 """Coefficient data of the LMIs: each LMI compiled once into F(x) = F0 + sum_k x_k F_k over the
-scalar variables it touches (``backends.Block``); parameter terms re-evaluated per solve."""
+scalar variables it touches (``conic.Block``); parameter terms re-evaluated per solve."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -8,7 +8,7 @@ import numpy as np
 
 from .affine import Affine
 from .assemble import _SparseAffine
-from .backends import Block
+from .conic import Block
 
 
 @dataclass

@@ -55,14 +55,18 @@ neither a verified point nor a verified certificate -- "not verifiable at this p
 optimality is returned with status "inaccurate" (the certificate holds; the objective may not
 be minimal).
 
-Modules.  This file holds ``LMIProblem``'s building API and ``problem_scale``; its other parts
-are mixins in sibling modules, and every name below stays importable from here:
-``assemble.py`` (``he``, ``assemble``, sparse assembly), ``compiled.py`` (coefficient data),
-``attempts.py`` (plans, one back-end call, the active set, ``SOLVER_DEFAULTS``), ``solve.py``
-(``solve``: the fallback chain, centring, outcomes; ``solve_options``, ``SolveInfo``,
-``Solution``), ``phase1.py`` (phase 1, the level bisection, ``_certify``), ``certificate.py``
-(Farkas certificates checked in numpy), ``verify.py`` (``LMICheck``, ``VerificationReport``,
-``verify``), ``errors.py`` (``LMIError`` and its subclasses).
+Modules (the pipeline; no module imports one above it, ``tests/controllers/test_engine_structure.py``).
+This file holds ``LMIProblem``'s building API and ``problem_scale``; every name below stays
+importable from here.  Build: ``affine.py`` (expressions), ``assemble.py`` (``he``, ``assemble``,
+sparse assembly); compile: ``compiled.py`` (coefficient data, ``conic.Block``); check: ``verify.py``
+(``LMICheck``, ``VerificationReport``, ``verify``, the check's thresholds), ``certificate.py``
+(Farkas certificates checked in numpy); solve: ``solve.py`` (the pipeline: route, completions,
+chain, centring, fallback, outcome), ``plan.py`` (``Route`` and its plan of ``Attempt``; ``SOLVERS``),
+``options.py`` (``SolveOptions``, ``solve_options``), ``backends/`` (the ``Backend`` registry, one
+module per solver, ``SOLVER_DEFAULTS``), ``attempts.py`` (one back-end call, the active set),
+``chain.py`` (the attempts of a plan until one verifies), ``phase1.py`` (phase 1, ``certify_claim``),
+``search.py`` (bisection); outcomes: ``outcome.py`` (``Point``, ``Outcome``, ``Trace``, ``SolveInfo``,
+``Solution``), ``errors.py`` (``LMIError`` and its subclasses).
 """
 from __future__ import annotations
 
@@ -75,11 +79,13 @@ from tsfuzzy.models.validate import nonnegative, positive
 
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he
-from .attempts import SOLVER_DEFAULTS, _AttemptsMixin
+from .backends import SOLVER_DEFAULTS
 from .compiled import _LMI, _Compiled, _CompileMixin
 from .errors import InfeasibleDesign, LMIError, NotVerified, SolverFailure
-from .phase1 import _Phase1Mixin
-from .solve import DEFAULT_SOLVER, SOLVERS, Solution, SolveInfo, _SolveMixin, solve_options
+from .options import default_options, solve_options
+from .outcome import Solution, SolveInfo
+from .plan import DEFAULT_SOLVER, SOLVERS
+from .solve import solve as _solve
 from .verify import LMICheck, VerificationReport, _VerifyMixin
 
 __all__ = [
@@ -101,7 +107,7 @@ def problem_scale(model, *extra) -> float:
     return float(max([1.0] + norms))
 
 
-class LMIProblem(_SolveMixin, _Phase1Mixin, _AttemptsMixin, _CompileMixin, _VerifyMixin):
+class LMIProblem(_CompileMixin, _VerifyMixin):
     """Collects variables and block LMIs of one theorem, then solves and verifies them.
 
     Parameters
@@ -209,6 +215,36 @@ class LMIProblem(_SolveMixin, _Phase1Mixin, _AttemptsMixin, _CompileMixin, _Veri
         if e.size != 1:
             raise ValueError(f"the objective must be a scalar, got shape {e.shape}")
         self._objective = e.reshape(())
+
+    # ---------------------------------------------------------------- solve
+    def solve(self, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_fail: bool = True,
+              active_set: bool | None = None, fallback: bool = True, center: float | None = None,
+              **solver_opts) -> Solution:
+        """Solve (route of the module docstring), check every LMI in numpy, and return values,
+        solver info (with every attempt) and the report.
+
+        ``solver``: a route of ``plan.ROUTES`` ("auto", "CVXOPT", "CLARABEL", "SCS",
+        "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"; case-insensitive); ``solver_opts`` go to
+        every back-end call over its defaults.  The overrides of an enclosing ``solve_options``
+        apply (``options.SolveOptions``, passed down the pipeline explicitly).
+        ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
+        ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
+        problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
+        certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with
+        t* <= delta/2 as a feasible point (``verify``); (2) with an objective, the minimum is then
+        bracketed by bisection on the level L of c'x <= L over feasibility problems (status
+        "bisection": verified, within ``level_rel_tol`` = 1e-3 of the best level the solvers could
+        certify).
+        ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of
+        {LMIs, c'x <= J* + center |J*|} (a feasibility solve: the interior-point method ends
+        near that set's analytic centre).  For objectives that are flat in most variables (the
+        guaranteed-cost bound barely depends on the gains) the exact optimum sits on a face
+        with fragile gains; the central point certifies a bound within ``center`` of J*.
+        ``raise_on_fail=False`` returns a Solution whatever the outcome (status "infeasible",
+        "unbounded", "solver_error", or "not_verified"), for searches that probe many levels.
+        """
+        return _solve(self, solver, verify=verify, raise_on_fail=raise_on_fail, active_set=active_set,
+                      fallback=fallback, center=center, options=default_options(), **solver_opts)
 
     @property
     def n_lmis(self) -> int:

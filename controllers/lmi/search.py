@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .core import LMIError
+from .errors import LMIError
 
 __all__ = ["SearchResult", "bisect_max", "bisect_min", "probe_solution"]
 

@@ -128,6 +128,15 @@ class _VerifyMixin:
                                        err if (lam <= thr and not ok) else 0.0))
         return VerificationReport(tuple(checks))
 
+    def _thresholds(self, blocks) -> list[float]:
+        """theta_b of the numpy check per block (``verify``): -delta/2 (strict), tol * scale
+        (non-strict: the largest tolerance the check grants); for a block beyond the problem's
+        LMIs (the level c'x - L <= 0 of a bisection or centring) the 1e-9 max(1, |L|) its probe allows."""
+        th = [-0.5 * L.delta if L.strict else self.tol * self.scale for L in self._lmis]
+        for b in blocks[len(th):]:
+            th.append(0.0 if b is None else 1e-9 * max(1.0, float(np.abs(b.F0).max(initial=0.0))))
+        return th[:len(blocks)]
+
     def _current_x(self):
         x = np.zeros(self._nvar)
         for v in self._vars.values():

@@ -1,0 +1,178 @@
+"""CVXOPT's cone solver with a structured KKT step (or its generic one); see the package docstring."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..conic import Block, ConicResult, single_thread
+
+__all__ = ["solve_cvxopt"]
+
+
+def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True, **opts) -> ConicResult:
+    """CVXOPT conelp; ``opts``: abstol, reltol, feastol, maxiters, refinement (CVXOPT's defaults).
+
+    The structured route orders the blocks by (size, number of variables) and does every
+    per-block operation batched over the blocks of one such group.  Longer than 80 lines on
+    purpose: the KKT solver is a closure over the batched block data (CVXOPT's ``kktsolver`` API
+    calls it with the scaling of each iteration), and the groups' index arrays are shared by it."""
+    import cvxopt
+    from cvxopt import solvers
+
+    n = c.size
+    order = sorted(range(len(blocks)), key=lambda i: (blocks[i].size, blocks[i].idx.size))
+    bl = [blocks[i] for i in order]
+    sizes = [b.size for b in bl]
+    offs = np.concatenate([[0], np.cumsum([s * s for s in sizes])]).astype(int)
+    h = np.concatenate([(-b.delta * np.eye(b.size) - b.F0).reshape(-1, order="F") for b in bl])
+    dims = {"l": 0, "q": [], "s": sizes}
+    options = {"show_progress": False}
+    options.update(opts)
+
+    if structured:
+        groups = []      # (first block, last block + 1, s, offset, idx (g, K), Fm (g, K, s*s), F (g, K, s, s))
+        i0 = 0
+        while i0 < len(bl):
+            i1 = i0
+            key = (bl[i0].size, bl[i0].idx.size)
+            while i1 < len(bl) and (bl[i1].size, bl[i1].idx.size) == key:
+                i1 += 1
+            s = key[0]
+            F = np.stack([b.F for b in bl[i0:i1]])
+            groups.append((i0, i1, s, int(offs[i0]), np.stack([b.idx for b in bl[i0:i1]]),
+                           F.reshape(i1 - i0, key[1], s * s), F))
+            i0 = i1
+        masks = {s: (np.triu(np.ones((s, s))), np.triu(np.ones((s, s)), 1)) for s in set(sizes)}
+        svecs = {}
+        for s in set(sizes):
+            r_, c_ = np.tril_indices(s)
+            svecs[s] = (r_, c_, np.where(r_ == c_, 1.0, np.sqrt(2.0)))
+
+        def symz(zv, g):
+            """The group's blocks of a vector in V as symmetric matrices (from the 'L' storage)."""
+            i0, i1, s, o, *_ = g
+            A = zv[o:o + (i1 - i0) * s * s].reshape(i1 - i0, s, s)    # C-order view = transposes
+            Mu, Mu1 = masks[s]
+            return A * Mu + np.swapaxes(A * Mu1, 1, 2)
+
+        def G(x, y, trans="N", alpha=1.0, beta=0.0):
+            xv, yv = np.asarray(x)[:, 0], np.asarray(y)[:, 0]
+            if trans == "N":
+                out = np.empty(offs[-1])
+                for g in groups:
+                    i0, i1, s, o, idx, Fm, _ = g
+                    out[o:o + (i1 - i0) * s * s] = (xv[idx][:, None, :] @ Fm).reshape(-1)
+            else:
+                out = np.zeros(n)
+                for g in groups:
+                    i0, i1, s, o, idx, Fm, _ = g
+                    Z = symz(xv, g).reshape(i1 - i0, s * s, 1)
+                    out += np.bincount(idx.reshape(-1), (Fm @ Z).reshape(-1), minlength=n)
+            if beta:
+                yv *= beta
+                yv += alpha * out
+            else:
+                yv[:] = alpha * out
+
+        def kktsolver(W):
+            import scipy.linalg as sl
+            H = np.zeros(n * n)
+            Ts, Rs = [], []
+            for g in groups:
+                i0, i1, s, o, idx, Fm, F = g
+                nb, K = idx.shape
+                R = np.stack([np.asarray(W["rti"][b]) for b in range(i0, i1)])
+                RT = np.swapaxes(R, 1, 2)
+                # T_k = R' F_k R as two tall batched products: (F_k R)' R, F_k symmetric
+                X = (F.reshape(nb, K * s, s) @ R).reshape(nb, K, s, s)
+                T = (np.swapaxes(X, 2, 3).reshape(nb, K * s, s) @ R).reshape(nb, K, s * s)
+                rows, cols, w = svecs[s]
+                Tsv = T.reshape(nb, K, s, s)[:, :, rows, cols] * w            # <A, B> = svec(A).svec(B)
+                HH = Tsv @ np.swapaxes(Tsv, 1, 2)
+                H += np.bincount((idx[:, :, None] * n + idx[:, None, :]).reshape(-1), HH.reshape(-1),
+                                 minlength=n * n)
+                Ts.append(T)
+                Rs.append((R, RT))
+            H = H.reshape(n, n)
+            try:
+                L = sl.cho_factor(H, lower=True, check_finite=False)
+            except (np.linalg.LinAlgError, sl.LinAlgError):
+                # rank-deficient Schur complement (a variable the blocks barely touch): regularize
+                # minimally rather than abandon the solve
+                L = sl.cho_factor(H + 1e-12 * max(1.0, np.abs(H).max()) * np.eye(n), lower=True)
+
+            def solve(x, y, z):
+                xv, zv = np.asarray(x)[:, 0], np.asarray(z)[:, 0]
+                rhs = xv.copy()
+                Vs = []
+                for g, T, (R, RT) in zip(groups, Ts, Rs):
+                    i0, i1, s, o, idx, *_ = g
+                    V = (RT @ symz(zv, g) @ R).reshape(i1 - i0, s * s)        # W^-T bz
+                    Vs.append(V)
+                    rhs += np.bincount(idx.reshape(-1), (T @ V[:, :, None]).reshape(-1), minlength=n)
+                u = sl.cho_solve(L, rhs, check_finite=False)
+                xv[:] = u
+                for g, T, V in zip(groups, Ts, Vs):
+                    i0, i1, s, o, idx, *_ = g
+                    zv[o:o + (i1 - i0) * s * s] = ((u[idx][:, None, :] @ T)[:, 0] - V).reshape(-1)
+            return solve
+
+        Garg, kkt = G, kktsolver
+    else:
+        rows, cols, vals = [], [], []
+        for b, o0 in zip(bl, offs[:-1]):
+            Fm = b.F.reshape(b.F.shape[0], -1)
+            for k, var in enumerate(b.idx):
+                nz = np.flatnonzero(Fm[k])
+                rows.append(o0 + nz)
+                cols.append(np.full(nz.size, var))
+                vals.append(Fm[k][nz])
+        rows, cols, vals = (np.concatenate(a) if a else np.zeros(0) for a in (rows, cols, vals))
+        Garg = cvxopt.spmatrix(vals.tolist(), rows.astype(int).tolist(), cols.astype(int).tolist(), (int(offs[-1]), n))
+        kkt = None
+    t0 = time.perf_counter()
+    old = dict(solvers.options)
+    try:
+        solvers.options.clear()
+        solvers.options.update(options)
+        with single_thread():
+            if kkt is not None:
+                sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims, kktsolver=kkt)
+            else:
+                sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        return ConicResult("failed", None, solve_time=time.perf_counter() - t0, raw_status="error",
+                           detail=f"{type(exc).__name__}: {exc}")
+    finally:
+        solvers.options.clear()
+        solvers.options.update(old)
+    dt = time.perf_counter() - t0
+    st = sol["status"]
+    it = sol.get("iterations")
+    def duals_of(z):
+        z = np.array(z).reshape(-1)
+        duals = [None] * len(blocks)
+        for k, (s, o0, o1) in enumerate(zip(sizes, offs[:-1], offs[1:])):
+            duals[order[k]] = _sym_lower(z[o0:o1].reshape(s, s, order="F"))
+        return duals
+
+    if st == "optimal":
+        x = np.array(sol["x"]).reshape(-1)
+        return ConicResult("optimal", x, duals=duals_of(sol["z"]), iterations=it, solve_time=dt, raw_status=st,
+                           objective=float(c @ x))
+    if st == "primal infeasible":
+        return ConicResult("infeasible", None, duals=duals_of(sol["z"]), iterations=it, solve_time=dt, raw_status=st)
+    if st == "dual infeasible":
+        return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
+    x = None if sol.get("x") is None else np.array(sol["x"]).reshape(-1)
+    z = None if sol.get("z") is None else duals_of(sol["z"])     # the last dual iterate: a candidate certificate
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st,
+                       detail=f"primal infeasibility {sol.get('primal infeasibility')}, "
+                              f"dual infeasibility {sol.get('dual infeasibility')}, gap {sol.get('gap')}")
+
+
+def _sym_lower(M: np.ndarray) -> np.ndarray:
+    """Symmetric matrix from the lower triangle of M (BLAS 'L' storage)."""
+    L = np.tril(M)
+    return L + np.tril(M, -1).T
