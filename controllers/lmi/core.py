@@ -51,7 +51,8 @@ Outcomes.  A verified solution; ``InfeasibleDesign`` (the theorem, the LMI famil
 the checked infeasibility certificate, weight = trace of its matrix, the status, and the
 ``certificate``); ``SolverFailure`` listing every attempt (``NotVerified``, a subclass, when the
 solvers returned points that fail the numpy check), with the best certificate tried, not verified:
-neither a verified point nor a verified certificate -- "not verifiable at this precision".  A point that verifies although its solver stopped short of
+neither a verified point nor a verified certificate -- "not verifiable at this precision".
+A point that verifies although its solver stopped short of
 optimality is returned with status "inaccurate" (the certificate holds; the objective may not
 be minimal).
 

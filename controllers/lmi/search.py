@@ -4,7 +4,8 @@ A *probe* solves the LMIs at one level and says whether that level is certified 
 in a verified point).  A probe that raises an ``LMIError`` (infeasible, solver failure, not
 verified) is "not certified" -- the search goes on; it never aborts because one level gave a
 numerical failure, and after a failure that proves nothing (anything but an infeasibility
-certificate) it probes once beyond it before narrowing the bracket.  The result is the best certified level, its solution, and the bracket
+certificate) it probes once beyond it before narrowing the bracket.  The result is the best
+certified level, its solution, and the bracket
 [certified, not certified] around the true threshold.
 
     from tsfuzzy.controllers.lmi.search import bisect_max, bisect_min

@@ -47,7 +47,8 @@ def solve_cvxpy(blocks: list[Block], c: np.ndarray, solver: str = "CLARABEL", **
         duals = []
         for con, b in zip(cons, blocks):
             dv = con.dual_value
-            duals.append(np.zeros((b.size, b.size)) if dv is None else np.atleast_2d(np.asarray(dv, float)).reshape(b.size, b.size))
+            duals.append(np.zeros((b.size, b.size)) if dv is None
+                         else np.atleast_2d(np.asarray(dv, float)).reshape(b.size, b.size))
         return ConicResult("infeasible", None, duals=duals, iterations=it, solve_time=solve_time, raw_status=st,
                            extra=extra)
     if st in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE):
