@@ -1,5 +1,7 @@
 """Coefficient data of the LMIs: each LMI compiled once into F(x) = F0 + sum_k x_k F_k over the
-scalar variables it touches (``conic.Block``); parameter terms re-evaluated per solve."""
+scalar variables it touches (``conic.Block``); parameter terms re-evaluated per solve.  Functions of
+the data (``offsets``: each variable's first index in the flat vector); ``LMIProblem`` keeps the
+compiled list and calls them (``_compile``, ``_blocks``, ``_objective_vector``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,109 +36,108 @@ class _Compiled:
     pterms: list       # [(Parameter, F_p (K, s, s), F0_p (s, s))]
 
 
-class _CompileMixin:
-    """``LMIProblem``'s compilation (uses its ``_vars``, ``_lmis``, ``_objective``, ``_offsets``,
-    ``_compiled``, ``_nvar``)."""
+def layout(variables) -> tuple[dict, int]:
+    """Offsets of the variables (in the order defined) in the flat vector x, and its length."""
+    off = 0
+    offsets = {}
+    for v in variables:
+        offsets[v] = off
+        off += v.nfree
+    return offsets, off
 
-    def _compile(self):
-        """Coefficient data of every LMI (incremental: LMIs added since the last call)."""
-        if len(self._offsets) != len(self._vars):
-            off = 0
-            self._offsets = {}
-            for v in self._vars.values():
-                self._offsets[v] = off
-                off += v.nfree
-            self._nvar = off
-            self._compiled = []
-        for L in self._lmis[len(self._compiled):]:
-            self._compiled.append(self._compile_one(L.expr, L.sign, f"{L.family} [{L.label}]"))
 
-    def _compile_one(self, expr: Affine, sign: float, where: str) -> _Compiled:
-        s = expr.shape[0] if expr.shape else 1
-        if isinstance(expr, _SparseAffine):
-            return self._compile_sparse(expr, sign, where)
-        varkeys = []
-        for (p, v) in expr.terms:
-            if v is not None and v not in varkeys:
-                if v not in self._offsets:
-                    raise ValueError(f"{self.theorem}: {where} uses variable {v.name()!r} of another problem")
-                varkeys.append(v)
-        varkeys.sort(key=lambda v: self._offsets[v])
-        pos, idx, k = {}, [], 0
-        for v in varkeys:
-            pos[v] = k
-            idx.append(np.arange(self._offsets[v], self._offsets[v] + v.nfree))
-            k += v.nfree
-        idx = np.concatenate(idx) if idx else np.zeros(0, dtype=int)
-        F = np.zeros((k, s, s))
-        F0 = np.zeros((s, s))
-        pt: dict = {}
-        for (p, v), C in expr.terms.items():
-            C = sign * np.asarray(C, dtype=float).reshape(C.shape[0], s, s)
-            if p is None:
-                if v is None:
-                    F0 += C[0]
-                else:
-                    F[pos[v]:pos[v] + v.nfree] += C
-            else:
-                Fp, F0p = pt.setdefault(p, [np.zeros((k, s, s)), np.zeros((s, s))])
-                if v is None:
-                    F0p += C[0]
-                else:
-                    Fp[pos[v]:pos[v] + v.nfree] += C
-        arrays = [F, F0[None]] + [a for Fp, F0p in pt.values() for a in (Fp, F0p[None])]
-        for A in arrays:
-            asym = np.abs(A - np.swapaxes(A, 1, 2)).max() if A.size else 0.0
-            if asym > 1e-9 * max(1.0, np.abs(A).max()):
-                raise ValueError(f"{self.theorem}: {where} is not symmetric (asymmetry {asym:.3g})")
-        def sym(A):
-            return 0.5 * (A + np.swapaxes(A, -1, -2))
-
-        return _Compiled(idx, sym(F), sym(F0), [(p, sym(Fp), sym(F0p)) for p, (Fp, F0p) in pt.items()])
-
-    def _compile_sparse(self, expr, sign, where) -> _Compiled:
-        import scipy.sparse as sp
-
-        s = expr.shape[0]
-        varkeys = sorted({v for (_, v) in expr.terms if v is not None}, key=lambda v: self._offsets[v])
-        if any(p is not None for (p, _) in expr.terms):
-            raise ValueError(f"{self.theorem}: {where}: parameters are not supported in large LMIs")
-        for v in varkeys:
-            if v not in self._offsets:
-                raise ValueError(f"{self.theorem}: {where} uses variable {v.name()!r} of another problem")
-        mats = [sign * expr.terms[(None, v)] for v in varkeys]
-        idx = np.concatenate([np.arange(self._offsets[v], self._offsets[v] + v.nfree) for v in varkeys]) \
-            if varkeys else np.zeros(0, dtype=int)
-        F = sp.vstack(mats).tocsr() if mats else sp.csr_matrix((0, s * s))
-        F0 = sign * np.asarray(expr.terms[(None, None)].toarray()).reshape(s, s) if (None, None) in expr.terms \
-            else np.zeros((s, s))
-        return _Compiled(idx, F, 0.5 * (F0 + F0.T), [])
-
-    def _blocks(self) -> list[Block]:
-        self._compile()
-        out = []
-        for L, C in zip(self._lmis, self._compiled):
-            F, F0 = C.F, C.F0
-            if C.pterms:
-                F, F0 = F.copy(), F0.copy()
-                for p, Fp, F0p in C.pterms:
-                    F += p._get() * Fp
-                    F0 += p._get() * F0p
-            out.append(Block(C.idx, F, F0, L.delta))      # F may be sparse (large LMIs)
-        return out
-
-    def _objective_vector(self):
-        c = np.zeros(self._nvar)
-        c0 = 0.0
-        if self._objective is None:
-            return c, c0
-        for (p, v), C in self._objective.terms.items():
-            w = 1.0 if p is None else p._get()
+def compile_lmi(expr: Affine, sign: float, offsets: dict, where: str, theorem: str) -> _Compiled:
+    """Coefficient data of one LMI ``sign * expr`` (``where`` and ``theorem`` name it in errors)."""
+    s = expr.shape[0] if expr.shape else 1
+    if isinstance(expr, _SparseAffine):
+        return _compile_sparse(expr, sign, offsets, where, theorem)
+    varkeys = []
+    for (p, v) in expr.terms:
+        if v is not None and v not in varkeys:
+            if v not in offsets:
+                raise ValueError(f"{theorem}: {where} uses variable {v.name()!r} of another problem")
+            varkeys.append(v)
+    varkeys.sort(key=lambda v: offsets[v])
+    pos, idx, k = {}, [], 0
+    for v in varkeys:
+        pos[v] = k
+        idx.append(np.arange(offsets[v], offsets[v] + v.nfree))
+        k += v.nfree
+    idx = np.concatenate(idx) if idx else np.zeros(0, dtype=int)
+    F = np.zeros((k, s, s))
+    F0 = np.zeros((s, s))
+    pt: dict = {}
+    for (p, v), C in expr.terms.items():
+        C = sign * np.asarray(C, dtype=float).reshape(C.shape[0], s, s)
+        if p is None:
             if v is None:
-                c0 += w * float(C[0])
+                F0 += C[0]
             else:
-                if v not in self._offsets:
-                    raise ValueError(f"{self.theorem}: the objective uses variable {v.name()!r} of another problem")
-                o = self._offsets[v]
-                c[o:o + v.nfree] += w * np.asarray(C, dtype=float).reshape(-1)
+                F[pos[v]:pos[v] + v.nfree] += C
+        else:
+            Fp, F0p = pt.setdefault(p, [np.zeros((k, s, s)), np.zeros((s, s))])
+            if v is None:
+                F0p += C[0]
+            else:
+                Fp[pos[v]:pos[v] + v.nfree] += C
+    arrays = [F, F0[None]] + [a for Fp, F0p in pt.values() for a in (Fp, F0p[None])]
+    for A in arrays:
+        asym = np.abs(A - np.swapaxes(A, 1, 2)).max() if A.size else 0.0
+        if asym > 1e-9 * max(1.0, np.abs(A).max()):
+            raise ValueError(f"{theorem}: {where} is not symmetric (asymmetry {asym:.3g})")
+
+    def sym(A):
+        return 0.5 * (A + np.swapaxes(A, -1, -2))
+
+    return _Compiled(idx, sym(F), sym(F0), [(p, sym(Fp), sym(F0p)) for p, (Fp, F0p) in pt.items()])
+
+
+def _compile_sparse(expr, sign, offsets, where, theorem) -> _Compiled:
+    import scipy.sparse as sp
+
+    s = expr.shape[0]
+    varkeys = sorted({v for (_, v) in expr.terms if v is not None}, key=lambda v: offsets[v])
+    if any(p is not None for (p, _) in expr.terms):
+        raise ValueError(f"{theorem}: {where}: parameters are not supported in large LMIs")
+    for v in varkeys:
+        if v not in offsets:
+            raise ValueError(f"{theorem}: {where} uses variable {v.name()!r} of another problem")
+    mats = [sign * expr.terms[(None, v)] for v in varkeys]
+    idx = np.concatenate([np.arange(offsets[v], offsets[v] + v.nfree) for v in varkeys]) \
+        if varkeys else np.zeros(0, dtype=int)
+    F = sp.vstack(mats).tocsr() if mats else sp.csr_matrix((0, s * s))
+    F0 = sign * np.asarray(expr.terms[(None, None)].toarray()).reshape(s, s) if (None, None) in expr.terms \
+        else np.zeros((s, s))
+    return _Compiled(idx, F, 0.5 * (F0 + F0.T), [])
+
+
+def blocks_of(lmis, compiled) -> list[Block]:
+    """The ``Block`` of every LMI at the parameters' current values."""
+    out = []
+    for L, C in zip(lmis, compiled):
+        F, F0 = C.F, C.F0
+        if C.pterms:
+            F, F0 = F.copy(), F0.copy()
+            for p, Fp, F0p in C.pterms:
+                F += p._get() * Fp
+                F0 += p._get() * F0p
+        out.append(Block(C.idx, F, F0, L.delta))      # F may be sparse (large LMIs)
+    return out
+
+
+def objective_vector(objective, offsets: dict, nvar: int, theorem: str):
+    """(c, c0) of a linear objective c'x + c0 (zeros without one)."""
+    c = np.zeros(nvar)
+    c0 = 0.0
+    if objective is None:
         return c, c0
+    for (p, v), C in objective.terms.items():
+        w = 1.0 if p is None else p._get()
+        if v is None:
+            c0 += w * float(C[0])
+        else:
+            if v not in offsets:
+                raise ValueError(f"{theorem}: the objective uses variable {v.name()!r} of another problem")
+            o = offsets[v]
+            c[o:o + v.nfree] += w * np.asarray(C, dtype=float).reshape(-1)
+    return c, c0

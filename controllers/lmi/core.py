@@ -81,13 +81,13 @@ from tsfuzzy.models.validate import nonnegative, positive
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he
 from .backends import SOLVER_DEFAULTS
-from .compiled import _LMI, _Compiled, _CompileMixin
+from .compiled import _LMI, _Compiled, blocks_of, compile_lmi, layout, objective_vector
 from .errors import InfeasibleDesign, LMIError, NotVerified, SolverFailure
 from .options import default_options, solve_options
 from .outcome import Solution, SolveInfo
 from .plan import DEFAULT_SOLVER, SOLVERS
 from .solve import solve as _solve
-from .verify import LMICheck, VerificationReport, _VerifyMixin
+from .verify import LMICheck, VerificationReport, check, flat_point, set_point, thresholds
 
 __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
@@ -108,7 +108,7 @@ def problem_scale(model, *extra) -> float:
     return float(max([1.0] + norms))
 
 
-class LMIProblem(_CompileMixin, _VerifyMixin):
+class LMIProblem:
     """Collects variables and block LMIs of one theorem, then solves and verifies them.
 
     Parameters
@@ -216,6 +216,46 @@ class LMIProblem(_CompileMixin, _VerifyMixin):
         if e.size != 1:
             raise ValueError(f"the objective must be a scalar, got shape {e.shape}")
         self._objective = e.reshape(())
+
+    # ------------------------------------------------------ compile and check
+    def _compile(self):
+        """Coefficient data of every LMI (incremental: LMIs added since the last call)."""
+        if len(self._offsets) != len(self._vars):
+            self._offsets, self._nvar = layout(self._vars.values())
+            self._compiled = []
+        for L in self._lmis[len(self._compiled):]:
+            self._compiled.append(compile_lmi(L.expr, L.sign, self._offsets, f"{L.family} [{L.label}]", self.theorem))
+
+    def _blocks(self) -> list:
+        """Every LMI as a ``conic.Block`` at the parameters' current values."""
+        self._compile()
+        return blocks_of(self._lmis, self._compiled)
+
+    def _objective_vector(self):
+        return objective_vector(self._objective, self._offsets, self._nvar, self.theorem)
+
+    def verify(self) -> VerificationReport:
+        """Evaluate every LMI at the current variable values and check it in numpy (LMIs added
+        with ``report=False`` are checked too; a failing one is reported)."""
+        if any(v.value is None for v in self._vars.values()):
+            return VerificationReport(())
+        self._compile()
+        x = flat_point(self._vars.values(), self._offsets, self._nvar)
+        return check(self._lmis, self._blocks(), x, self.tol, self.scale)
+
+    def _thresholds(self, blocks) -> list[float]:
+        """theta_b of the numpy check per block (``verify.thresholds``)."""
+        return thresholds(self._lmis, blocks, self.tol, self.scale)
+
+    def _current_x(self):
+        return flat_point(self._vars.values(), self._offsets, self._nvar)
+
+    def _set_values(self, x) -> dict:
+        return set_point(self._vars, self._offsets, x)
+
+    def _set_values_from(self, values: dict):
+        for name, v in self._vars.items():
+            v.value = values[name]
 
     # ---------------------------------------------------------------- solve
     def solve(self, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_fail: bool = True,

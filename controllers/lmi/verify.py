@@ -1,6 +1,6 @@
 """A-posteriori verification of an LMI solution in numpy (see the ``core.py`` docstring,
-"Verification"): the per-LMI check, the report, and the problem's ``verify`` method with the
-helpers that move a flat solution vector in and out of the variables."""
+"Verification"): the per-LMI check (``check``), its thresholds, the report, and the helpers that
+move a flat solution vector in and out of the variables (``LMIProblem.verify`` calls them)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -98,59 +98,50 @@ def _violation(report: VerificationReport) -> float:
     return max((c.lambda_max - c.threshold for c in report.checks), default=np.inf)
 
 
-class _VerifyMixin:
-    """``LMIProblem``'s check in numpy (uses its ``_vars``, ``_offsets``, ``_lmis``, ``_blocks``)."""
+def check(lmis, blocks, x: np.ndarray, tol: float, scale: float) -> VerificationReport:
+    """Evaluate every LMI at the point x and check it in numpy (LMIs added with ``report=False``
+    are checked too; a failing one is reported; ``shadow`` LMIs are left out)."""
+    checks = []
+    for L, b in zip(lmis, blocks):
+        if L.shadow:
+            continue
+        F = b.value(x)
+        lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
+        size = _term_size(b, x)
+        thr = -0.5 * L.delta if L.strict else tol * min(scale, max(1.0, size))
+        # the entries of F are sums of K + 1 terms: their rounding is bounded by (K + 1) eps size
+        err = (b.idx.size + 1) * EPS * size
+        ok = lam + err <= thr
+        if L.report or not ok:
+            checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok,
+                                   err if (lam <= thr and not ok) else 0.0))
+    return VerificationReport(tuple(checks))
 
-    def verify(self) -> VerificationReport:
-        """Evaluate every LMI at the current variable values and check it in numpy (LMIs added
-        with ``report=False`` are checked too; a failing one is reported)."""
-        if any(v.value is None for v in self._vars.values()):
-            return VerificationReport(())
-        self._compile()
-        x = np.zeros(self._nvar)
-        for v in self._vars.values():
-            o = self._offsets[v]
-            x[o:o + v.nfree] = v._flat_value()
-        checks = []
-        for L, b in zip(self._lmis, self._blocks()):
-            if L.shadow:
-                continue
-            F = b.value(x)
-            lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
-            size = _term_size(b, x)
-            thr = -0.5 * L.delta if L.strict else self.tol * min(self.scale, max(1.0, size))
-            # the entries of F are sums of K + 1 terms: their rounding is bounded by (K + 1) eps size
-            err = (b.idx.size + 1) * EPS * size
-            ok = lam + err <= thr
-            if L.report or not ok:
-                checks.append(LMICheck(L.family, L.label, L.size, L.strict, L.delta, lam, thr, ok,
-                                       err if (lam <= thr and not ok) else 0.0))
-        return VerificationReport(tuple(checks))
 
-    def _thresholds(self, blocks) -> list[float]:
-        """theta_b of the numpy check per block (``verify``): -delta/2 (strict), tol * scale
-        (non-strict: the largest tolerance the check grants); for a block beyond the problem's
-        LMIs (the level c'x - L <= 0 of a bisection or centring) the 1e-9 max(1, |L|) its probe allows."""
-        th = [-0.5 * L.delta if L.strict else self.tol * self.scale for L in self._lmis]
-        for b in blocks[len(th):]:
-            th.append(0.0 if b is None else 1e-9 * max(1.0, float(np.abs(b.F0).max(initial=0.0))))
-        return th[:len(blocks)]
+def thresholds(lmis, blocks, tol: float, scale: float) -> list[float]:
+    """theta_b of the numpy check per block (``check``): -delta/2 (strict), tol * scale
+    (non-strict: the largest tolerance the check grants); for a block beyond the problem's
+    LMIs (the level c'x - L <= 0 of a bisection or centring) the 1e-9 max(1, |L|) its probe allows."""
+    th = [-0.5 * L.delta if L.strict else tol * scale for L in lmis]
+    for b in blocks[len(th):]:
+        th.append(0.0 if b is None else 1e-9 * max(1.0, float(np.abs(b.F0).max(initial=0.0))))
+    return th[:len(blocks)]
 
-    def _current_x(self):
-        x = np.zeros(self._nvar)
-        for v in self._vars.values():
-            o = self._offsets[v]
-            x[o:o + v.nfree] = v._flat_value()
-        return x
 
-    def _set_values(self, x: np.ndarray) -> dict:
-        vals = {}
-        for name, v in self._vars.items():
-            o = self._offsets[v]
-            v.value = v._from_flat(x[o:o + v.nfree])
-            vals[name] = np.array(v.value, dtype=float)
-        return vals
+def flat_point(variables, offsets: dict, nvar: int) -> np.ndarray:
+    """The flat vector x of the variables' current values."""
+    x = np.zeros(nvar)
+    for v in variables:
+        o = offsets[v]
+        x[o:o + v.nfree] = v._flat_value()
+    return x
 
-    def _set_values_from(self, values: dict):
-        for name, v in self._vars.items():
-            v.value = values[name]
+
+def set_point(variables: dict, offsets: dict, x: np.ndarray) -> dict:
+    """Set the variables (name -> Variable) from the flat vector x; returns their values."""
+    vals = {}
+    for name, v in variables.items():
+        o = offsets[v]
+        v.value = v._from_flat(x[o:o + v.nfree])
+        vals[name] = np.array(v.value, dtype=float)
+    return vals
