@@ -83,7 +83,7 @@ from .assemble import assemble, he
 from .backends import SOLVER_DEFAULTS
 from .compiled import _LMI, _Compiled, blocks_of, compile_lmi, layout, objective_vector
 from .errors import InfeasibleDesign, LMIError, NotVerified, SolverFailure
-from .options import default_options, solve_options
+from .options import SolveOptions, default_options, solve_options
 from .outcome import Solution, SolveInfo
 from .plan import DEFAULT_SOLVER, SOLVERS
 from .solve import solve as _solve
@@ -260,14 +260,15 @@ class LMIProblem:
     # ---------------------------------------------------------------- solve
     def solve(self, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_fail: bool = True,
               active_set: bool | None = None, fallback: bool = True, center: float | None = None,
-              **solver_opts) -> Solution:
+              options: SolveOptions | None = None, **solver_opts) -> Solution:
         """Solve (route of the module docstring), check every LMI in numpy, and return values,
         solver info (with every attempt) and the report.
 
         ``solver``: a route of ``plan.ROUTES`` ("auto", "CVXOPT", "CLARABEL", "SCS",
         "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"; case-insensitive); ``solver_opts`` go to
-        every back-end call over its defaults.  The overrides of an enclosing ``solve_options``
-        apply (``options.SolveOptions``, passed down the pipeline explicitly).
+        every back-end call over its defaults.  ``options`` (``options.SolveOptions``): overrides
+        of these arguments, passed down the pipeline explicitly; default: those of an enclosing
+        ``solve_options`` (none outside one).
         ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
         ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
         problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
@@ -285,7 +286,8 @@ class LMIProblem:
         "unbounded", "solver_error", or "not_verified"), for searches that probe many levels.
         """
         return _solve(self, solver, verify=verify, raise_on_fail=raise_on_fail, active_set=active_set,
-                      fallback=fallback, center=center, options=default_options(), **solver_opts)
+                      fallback=fallback, center=center,
+                      options=default_options() if options is None else options, **solver_opts)
 
     @property
     def n_lmis(self) -> int:

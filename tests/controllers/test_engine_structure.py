@@ -114,3 +114,29 @@ def test_a_route_runs_its_plan_in_order():
         labels = {a.label for a in plan.get_route(solver).plan}
         assert all(lab.split(" (")[0] in labels for lab, _, _ in sol.info.attempts)
     assert Outcome().kind == "failed" and not Outcome().decided
+
+
+def test_options_are_explicit_and_solve_options_is_a_default():
+    """``SolveOptions`` passed to ``solve`` override its arguments; ``solve_options`` sets the default
+    inside its block only."""
+    import numpy as np
+
+    from tsfuzzy.controllers.lmi.core import solve_options
+    from tsfuzzy.controllers.lmi.options import SolveOptions, default_options
+
+    def toy():
+        prob = LMIProblem("stable")
+        Y = prob.sym("Y", 2)
+        prob.lmi("Y > 0", "Y", Y, sense=">")
+        prob.lmi("AY + YA' < 0", "A", -2.0 * Y, sense="<")
+        return prob
+
+    assert toy().solve().info.attempts[0][0] == "CVXOPT"
+    assert toy().solve(options=SolveOptions(solver="CLARABEL")).info.attempts[0][0] == "CLARABEL"
+    with solve_options(solver="CLARABEL"):
+        assert default_options() == SolveOptions(solver="CLARABEL")
+        sol = toy().solve()
+        assert sol.info.attempts[0][0] == "CLARABEL" and sol.report.passed
+        assert np.all(np.linalg.eigvalsh(sol["Y"]) > 0)
+        assert toy().solve(options=SolveOptions()).info.attempts[0][0] == "CVXOPT"    # explicit wins
+    assert default_options() == SolveOptions()
