@@ -145,7 +145,7 @@ def _fallback(prob, plan, blocks, c, solver_opts, tr: Trace, out: Outcome):
     known_level = float(c @ x1)
     est = out.estimate if out.estimate is not None else known_level
     lo = min(est, known_level) - 1e-3 * max(abs(known_level), 1e-12)
-    fplan = [a for a in plan if "equilibrated" not in a.label] or plan
+    fplan = [a for a in plan if not a.options.get("equilibrate")] or plan     # the probes: unscaled data
 
     def probe(level):
         sub = Trace()
