@@ -122,7 +122,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     objective:
 
     * "min_gain" (default) -- Y >= I (the LMIs are homogeneous in (Y, X)) and minimize t with
-      ||X_j|| <= t, a bound on max_j ||K_j|| (since ||Y^-1|| <= 1); the optimum has the slowest
+      ``||X_j|| <= t``, a bound on max_j ``||K_j||`` (since ``||Y^-1|| <= 1``); the optimum has the slowest
       closed-loop mode at about -alpha.
     * "min_trace_P" -- seed 001's start point (Algorithm step 1): min trace(V) with
       [[V, I], [I, Y]] >= 0, i.e. V >= Y^-1 = P.  Homogeneity makes inf trace(P) = 0 as Y -> inf, so the
@@ -136,6 +136,68 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     (A_i, B_i) under u = sum mu_j K_j e + u_d(mu).  With uncertainty the feedforward is nominal, so
     dA x_d + dB u_d enters the error dynamics as a bounded offset that the certificate does not cover
     (its bound is reported as ``bound["uncertain_offset"]``).
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules): A_i, B_i; optional norm-bounded uncertainty
+        (used by default) and affine terms a0_i (then ``operating_point`` is required).  Descriptor
+        models (E_i) are refused.
+    objective : {"min_gain", "min_trace_P"}, optional
+        What the feasible set is optimized for (above); default "min_gain".
+    decay_rate : float, optional
+        The required decay rate alpha > 0 [1/s] of the term 2 alpha Y; default
+        ``default_decay_rate(model)`` = 0.02 max(1, max_i ``||A_i||_2``).
+    robust : bool, optional
+        None (default): add the rows of Thm 4.1 (eq. 4.5) when the model has norm-bounded
+        uncertainty; False: design for the nominal model; True: require the uncertainty.
+    operating_point : array_like, optional
+        x_d, shape (n,): regulate e = x - x_d with the feedforward u_d(mu) of Appendix A (eq. A.7).
+    relaxation : str, optional
+        The double-sum relaxation of the pair conditions (``relax.RELAXATIONS``); default
+        "tanaka_wang" (Tanaka-Wang Thm 2.2).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 (eq. 4.77-4.78): Y > a1 I and ``||X_j||^2 < a2``, hence
+        ``||K_j|| < sqrt(a2) / a1``.  Default: none.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route; "auto" is CVXOPT with Clarabel as fallback.
+    margin : float, optional
+        Relative strictness margin: F < 0 is imposed as F <= -margin * scale I (``LMIProblem``).
+
+    Returns
+    -------
+    DesignResult
+        ``method="stabilize"``, law ``"regulation"`` (``"operating_point"`` with ``operating_point``,
+        x_d and u_d in ``extras["operating_point"]``); ``gains["K"]`` of shape (r, m, n);
+        ``lyapunov["P"]`` (n, n) = Y^-1 (and ``lyapunov["eps"]``, the multipliers, when robust);
+        ``bound`` of kind ``"decay_rate"``: ``value`` = alpha and ``gain_bound`` (objective
+        "min_gain", a bound on max_j ``||K_j||``) or ``trace_P`` ("min_trace_P"), plus
+        ``uncertain_offset`` for a robust design about an operating point.
+
+    Raises
+    ------
+    InfeasibleDesign
+        The LMIs have no solution at this decay rate (with its numpy-checked Farkas certificate).
+    NotVerified
+        The solvers returned points that fail the numpy check, and no infeasibility certificate passed.
+    ValueError
+        An unknown ``objective``, a non-positive ``decay_rate``, a descriptor model, an affine
+        model without ``operating_point``, or ``robust=True`` without norm-bounded uncertainty.
+
+    Examples
+    --------
+    The 2-rule inverted pendulum of eq. (4.81), nominal model:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, stabilize
+    >>> m = get_model("pendulum_2rule")
+    >>> d = stabilize(m, decay_rate=0.5, robust=False)
+    >>> d.verified, d.law, d.gains["K"].shape, d.bound["kind"], d.bound["value"]
+    (True, 'regulation', (2, 1, 2), 'decay_rate', 0.5)
+    >>> P, K = d.lyapunov["P"], d.gains["K"]
+    >>> G = m.A[0] + m.B[0] @ K[0]          # the rule-1 closed loop decays at the rate 0.5 at least
+    >>> bool(np.linalg.eigvalsh(G.T @ P + P @ G + 2 * 0.5 * P).max() < 0)
+    True
     """
     if objective not in STABILIZE_OBJECTIVES:
         raise ValueError(f"objective must be one of {STABILIZE_OBJECTIVES}, got {objective!r}")
@@ -209,6 +271,64 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
     default, the identity, minimizes trace(P), whose minimizer for one rule is the Riccati solution
     (the LQR cross-check of the tests).  Models with affine terms or E are refused; an uncertain model
     is designed robustly unless ``robust=False``.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules); optional norm-bounded uncertainty (used by
+        default).  Affine terms a0_i and descriptor matrices E_i are refused.
+    Q, R : float or array_like
+        Weights of the cost J (eq. 3.6 with x_r = 0), n x n and m x m symmetric positive definite;
+        a scalar is a multiple of I, a vector a diagonal.  They enter the Schur rows Q^(1/2) Y and
+        R^(1/2) X_j.
+    x0 : array_like, optional
+        The initial state(s) whose bound x0' P x0 is minimized: shape (n,) for one state, (n, K)
+        for K states (their sum is minimized).  Default: the identity (K = n columns), i.e.
+        minimize trace(P).
+    robust : bool, optional
+        None (default): use the model's norm-bounded uncertainty (Thm 3.4 rows, eq. 3.45, one eps
+        per rule); False: the nominal model.
+    relaxation : str, optional
+        Double-sum relaxation of the pair conditions (default "tanaka_wang").
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1: Y > a1 I and ``||X_j||^2 < a2``.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+
+    Returns
+    -------
+    DesignResult
+        ``method="quadratic-cost"``, law ``"regulation"``, ``gains["K"]`` (r, m, n);
+        ``lyapunov["P"]`` (n, n) (the cost matrix: J <= x(0)' P x(0)) and ``lyapunov["eps"]`` when
+        robust; ``bound`` of kind ``"J0"`` (one x0) or ``"sum_J0"`` (several): ``value`` =
+        sum_k x0_k' P x0_k and ``per_x0``, the bound of each column.
+
+    Raises
+    ------
+    InfeasibleDesign
+        No common P satisfies the cost LMIs (with the checked Farkas certificate).
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        Q or R not positive definite or of the wrong size, an affine or descriptor model, or
+        ``robust=True`` without norm-bounded uncertainty.
+
+    Examples
+    --------
+    For one rule the minimum trace(P) is the Riccati solution (the LQR cost matrix):
+
+    >>> import numpy as np
+    >>> from scipy.linalg import solve_continuous_are
+    >>> from tsfuzzy import TSModel, get_model, quadratic_cost_regulation
+    >>> A, B = get_model("pendulum_2rule").A[0], get_model("pendulum_2rule").B[0]
+    >>> d = quadratic_cost_regulation(TSModel.linear(A, B), 1.0, 1.0)
+    >>> d.verified, d.bound["kind"], d.gains["K"].shape
+    (True, 'sum_J0', (1, 1, 2))
+    >>> P_lqr = solve_continuous_are(A, B, np.eye(2), np.eye(1))
+    >>> bool(abs(d.bound["value"] - np.trace(P_lqr)) < 1e-3 * np.trace(P_lqr))
+    True
     """
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     theorem = "Quadratic-cost PDC regulation (Thm 3.2 with x_r = 0)"
@@ -280,10 +400,69 @@ def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: fl
 def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, robust: bool | None = None,
                    relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, gain_limits=None, solver: str = "auto",
                    max_rate: float = 1e6, margin: float = 1e-6) -> DesignResult:
-    """Maximum decay rate alpha with ||u|| <= mu for ||x(0)|| <= phi (bisection on alpha).
+    """Maximum decay rate alpha with ``||u|| <= mu`` for ``||x(0)|| <= phi`` (bisection on alpha).
 
-    Norm-bounded uncertainty is used (the rows of Thm 4.1, eq. 4.5) unless ``robust=False``;
-    affine terms and descriptor matrices are refused."""
+    The generalized-eigenvalue problem of Tanaka & Wang (2001): the largest alpha with::
+
+        He(A_i Y + B_i X_j) + 2 alpha Y < 0   (relaxed),   Y >= phi^2 I,   [[Y, X_j'], [X_j, mu^2 I]] >= 0,
+
+    so V' <= -2 alpha V and ``||u(t)|| <= mu`` for every ``||x(0)|| <= phi`` (the input constraint keeps
+    the rate finite).  Solved by bisection on alpha over one compiled problem.  Norm-bounded
+    uncertainty is used (the rows of Thm 4.1, eq. 4.5) unless ``robust=False``; affine terms and
+    descriptor matrices are refused.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules); optional norm-bounded uncertainty.
+    mu : float
+        The input bound ``||u(t)|| <= mu`` (input units), > 0; required.
+    phi : float
+        The radius of the initial states ``||x(0)|| <= phi`` (state units), > 0; required.
+    robust : bool, optional
+        None (default): add the rows of Thm 4.1 when the model has norm-bounded uncertainty;
+        False: the nominal model.
+    relaxation : str, optional
+        Double-sum relaxation (default "tanaka_wang").
+    rel_tol : float, optional
+        Relative width of the final bisection bracket (default 1e-3).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    max_rate : float, optional
+        The bracket grows (doubling from 1) up to this rate; beyond it the rate counts as
+        unbounded (SolverFailure).  Default 1e6.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+
+    Returns
+    -------
+    DesignResult
+        ``method="decay"``, law ``"regulation"``, ``gains["K"]`` (r, m, n) at the certified rate;
+        ``lyapunov["P"]`` (n, n) (``lyapunov["eps"]`` when robust); ``bound`` of kind
+        ``"decay_rate"``: ``value`` = the largest certified alpha, ``infeasible_above`` (the
+        lowest probed rate not certified), ``mu`` and ``phi``.
+
+    Raises
+    ------
+    InfeasibleDesign
+        Not even alpha = 0 is certified (with the infeasibility certificate of that probe).
+    SolverFailure
+        The lower bracket failed numerically, or the rate is certified beyond ``max_rate``.
+    ValueError
+        ``mu`` or ``phi`` missing or not positive, an affine or descriptor model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, max_decay_rate
+    >>> d = max_decay_rate(get_model("pendulum_2rule"), 10.0, 1.0, robust=False, rel_tol=0.01)
+    >>> d.verified, d.bound["kind"], bool(0 < d.bound["value"] < d.bound["infeasible_above"])
+    (True, 'decay_rate', True)
+    >>> bool(np.linalg.norm(d.gains["K"], 2, axis=(1, 2)).max() <= 10.0 / 1.0)   # ||K_j|| <= mu / phi
+    True
+    """
     if mu is None or phi is None:
         raise ValueError("the maximum decay rate needs an input constraint: give mu (input bound) "
                          "and phi (initial-state radius)")
