@@ -76,7 +76,72 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
                    relaxation: str = "tuan", gain_limits=None, solver: str = "auto",
                    margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
     """Theorem 4.4: robust H-infinity stabilization, minimum gamma^2 unless ``gamma2`` is given.
-    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum)."""
+
+    Thesis Theorem 4.4 (eq. 4.34-4.35, module docstring) for the system (4.33) with the PDC law
+    u = sum mu_j K_j x: Phi_ii < 0 (4.34) and the pair conditions (4.35) in Y = P^-1, W_j = K_j Y
+    certify ``int y'Qy dt <= gamma^2 int w'w dt`` from x(0) = 0 (4.32) for every admissible
+    norm-bounded uncertainty, and V = x' P x decreasing for w = 0.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules) with disturbance matrices D_i (n, n_w) and output
+        matrices C_i (q, n); optional norm-bounded uncertainty [dA_i dB_i] = M Delta [N1 N2] (4.33).
+        Affine terms and descriptor matrices are refused.
+    Q : float or array_like, optional
+        The output weight of (4.32), q x q positive definite (scalar: a multiple of I; default 1);
+        it enters as the Schur row Q^(1/2) C_i Y against -I.
+    gamma2 : float, optional
+        A given level gamma^2 > 0 to certify; default None minimizes gamma^2.
+    robust : bool, optional
+        None (default): the eps_l rows of (4.34) when the model has norm-bounded uncertainty
+        (shared eps_l over the rules); False: the nominal model; True: require the uncertainty.
+    relaxation : str, optional
+        Double-sum relaxation; default "tuan" (Lemma A.1, the form of eq. 4.35).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 (eq. 4.77-4.78): Y > a1 I, ``||W_j||^2 < a2``, so ``||K_j|| < sqrt(a2)/a1``
+        (the thesis uses a1 = 0.001, a2 = 100 or 10, Sec. 4.5).  Without them the minimum
+        gamma^2 of a singular problem is approached with unbounded gains.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+    uncertainty_pairs : {"sound", "thesis"}, optional
+        "sound" (default) keeps the S-procedure rows of (i, j) and (j, i) apart; "thesis" sums
+        them as printed in (4.35) (``relax.add_double_sum``; not sufficient in general).
+
+    Returns
+    -------
+    DesignResult
+        ``method="hinf"``, law ``"regulation"``, ``gains["K"]`` (r, m, n); ``lyapunov["P"]``
+        (n, n) = Y^-1 and ``lyapunov["eps"]`` (the multipliers eps_l, empty for a nominal design);
+        ``bound`` of kind ``"gamma2"``: ``value`` (the minimum or the given gamma^2),
+        ``minimized``, ``search`` (the solver status; "bisection" when the infimum is bracketed)
+        and ``gain_norm`` = max_j ``||K_j||_2``.
+
+    Raises
+    ------
+    InfeasibleDesign
+        No design reaches the given ``gamma2`` (or none exists), with the checked Farkas certificate.
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        A model without D_i or C_i, a non-positive ``gamma2``, a bad Q, an unknown
+        ``uncertainty_pairs``, or an affine or descriptor model.
+
+    Examples
+    --------
+    The uncertain 2-rule pendulum of eq. (4.81) with the gain limits of Sec. 4.5.2:
+
+    >>> from tsfuzzy import get_model, hinf_stabilize
+    >>> d = hinf_stabilize(get_model("pendulum_2rule"), gain_limits=(0.001, 10))
+    >>> d.verified, d.bound["kind"], d.bound["minimized"], round(d.bound["value"], 3)
+    (True, 'gamma2', True, 0.005)
+    >>> bool(d.bound["gain_norm"] < 10 ** 0.5 / 0.001)       # ||K_j|| < sqrt(a2) / a1
+    True
+    >>> hinf_stabilize(get_model("pendulum_2rule"), gamma2=0.1).bound["value"]
+    0.1
+    """
     _pairs_arg(uncertainty_pairs)
     if model.D is None:
         raise ValueError(f"H-infinity design needs disturbance matrices D_i; model {model.name!r} has none")
@@ -126,16 +191,86 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
                   margin: float = 1e-6, uncertainty_pairs: str = "sound", feedforward: bool = False,
                   reference=None, xr0=None, t_final: float | None = None) -> DesignResult:
     """Theorem 4.6: robust H-infinity tracking (fixed Lyapunov), minimum rho^2 unless given.
-    ``uncertainty_pairs``: "sound" (default) or the printed pair form "thesis" (relax.add_double_sum).
+
+    Thesis Theorem 4.6 (eq. 4.55-4.56, module docstring): for the reference model
+    x_r' = A_r x_r + D_r r (4.48) and the law u = sum mu_j (K1_j e + K2_j x_r), e = x - x_r (4.52),
+    the conditions on the augmented system x_tilde = (e, x_r) (4.54) certify
+    ``int e'Qe dt <= rho^2 int (w'w + r'r) dt`` from zero initial state (4.50).
 
     ``feedforward``: the two-DOF law u = sum mu_j K_j e + u_ff with the model-matching feed-forward
-    (an addition, ``lmi.feedforward``): Theorem 4.4 on the error system, int e'Qe <= rho^2 int w'w
+    (an addition, ``lmi.feedforward``): Theorem 4.4 on the error system, ``int e'Qe <= rho^2 int w'w``
     from e(0) = 0 (r is cancelled); ``reference``, ``xr0``, ``t_final`` give the feed-forward budget.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules) with disturbance matrices D_i; optional
+        norm-bounded uncertainty (4.33).  Affine terms and descriptor matrices are refused.
+    Ar : array_like
+        The reference-model matrix A_r (n, n) of (4.48), Hurwitz.
+    Q : float or array_like
+        The tracking-error weight of (4.50), n x n positive definite (scalar: a multiple of I);
+        it enters as the Schur row Q^(1/2) [I 0] Y.
+    Dr : array_like, optional
+        D_r (n, n_r) of (4.48): the channels through which r drives x_r (default I_n).  Only the
+        channels that carry r belong here: a zero channel counts as a disturbance and raises rho^2.
+    rho2 : float, optional
+        A given level rho^2 > 0; default None minimizes rho^2.
+    robust : bool, optional
+        None (default): the eps_il rows of (4.55) (one eps per rule) when the model has norm-bounded
+        uncertainty; False: the nominal model.
+    relaxation : str, optional
+        Double-sum relaxation; default "tuan" (Lemma A.1, eq. 4.56).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 (eq. 4.79-4.80) on Y and X_j = [X1_j, X2_j].
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+    uncertainty_pairs : {"sound", "thesis"}, optional
+        Pair form of the S-procedure rows (as in ``hinf_stabilize``).
+    feedforward : bool, optional
+        False (default): Theorem 4.6.  True: the two-DOF form above (needs B_i-matched reference
+        dynamics, ``feedforward.check_matched``).
+    reference : callable, optional
+        t -> r(t) for the feed-forward budget (``feedforward=True`` only).
+    xr0 : array_like, optional
+        x_r(0) (n,) of the reference trajectory for the feed-forward budget (default 0).
+    t_final : float, optional
+        The horizon [s] over which the feed-forward bound is sampled.
 
     Returns
     -------
-    DesignResult: law ``tracking_e`` (eq. 4.52; ``two_dof`` with ``feedforward``), bound of kind
-    ``"rho2"`` (minimum rho^2 or the given level).
+    DesignResult
+        ``method="hinf-tracking"``, law ``"tracking_e"`` (eq. 4.52): ``gains["K1"]`` (r, m, n) on
+        e and ``gains["K2"]`` (r, m, n) on x_r; ``lyapunov["P"]`` (2n, 2n) on (e, x_r) and
+        ``lyapunov["eps"]`` (r, number of uncertainty terms) when robust; ``bound`` of kind
+        ``"rho2"``: ``value``, ``minimized``, ``search``, ``gain_norm`` = max_j
+        ``||[K1_j, K2_j]||_2``.  With ``feedforward``: law ``"two_dof"``, ``gains["K"]`` and the
+        feed-forward bounds in ``bound`` (``lmi.feedforward``).
+
+    Raises
+    ------
+    InfeasibleDesign
+        No design reaches the given ``rho2`` (with the checked Farkas certificate).
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        A model without D_i, A_r not Hurwitz or of the wrong size, D_r without n rows, a bad Q,
+        a non-positive ``rho2``, or an affine or descriptor model.
+
+    Examples
+    --------
+    The pendulum of eq. (4.81) tracking the reference model of eq. (4.82), r on x_r,2:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, hinf_tracking
+    >>> Ar, Dr = np.array([[0.0, 1.0], [-4.0, -3.0]]), np.array([[0.0], [1.0]])
+    >>> d = hinf_tracking(get_model("pendulum_2rule"), Ar, 100.0, Dr=Dr, gain_limits=(0.001, 10))
+    >>> d.verified, d.law, d.gains["K1"].shape, d.gains["K2"].shape, d.lyapunov["P"].shape
+    (True, 'tracking_e', (2, 1, 2), (2, 1, 2), (4, 4))
+    >>> d.bound["kind"], round(d.bound["value"], 3)
+    ('rho2', 0.029)
     """
     _pairs_arg(uncertainty_pairs)
     if feedforward:
