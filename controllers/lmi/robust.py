@@ -42,6 +42,11 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
                      solver: str = "auto", margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
     """Theorem 4.1 (``epsilon="shared"``) or Theorem 2.1 (``epsilon="per_rule"``).
 
+    Robust PDC stabilization of the norm-bounded model (4.2)/(2.43) with a common P: the conditions
+    Phi_ii < 0 and the pair conditions of eq. (4.5)-(4.6) (Thm 4.1, multipliers eps_l shared over the
+    rules) or eq. (2.46) (Thm 2.1, one eps per rule), in Y = P^-1, W_j = K_j Y (module docstring),
+    prove V = x' P x decreasing for every ``||Delta(t)|| <= 1``.
+
     ``uncertainty_pairs``: "sound" (default, pair rows kept apart) or "thesis" (printed eq. 4.6/2.46,
     not sufficient for rule-dependent uncertainty; see the module docstring).
 
@@ -50,7 +55,63 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     the stability boundary.  ``operating_point`` = x_d (needed for affine models such as the buck
     converter of Sec. 2.5.2): regulation about a virtual desired state (Appendix A, eq. A.4-A.8); the
     nominal feedforward leaves the offset dA x_d + dB u_d, whose bound is reported in
-    ``bound["uncertain_offset"]`` and is not covered by the certificate."""
+    ``bound["uncertain_offset"]`` and is not covered by the certificate.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules) with norm-bounded uncertainty (required);
+        affine terms a0_i need ``operating_point``; descriptor models are refused.
+    epsilon : {"shared", "per_rule"}, optional
+        "shared" (default): Theorem 4.1, one eps_l per uncertainty term; "per_rule": Theorem 2.1,
+        eps_il per rule.
+    decay_rate : float, optional
+        The required decay rate alpha > 0 [1/s] (the term 2 alpha Y); default
+        ``default_decay_rate(model)``.
+    operating_point : array_like, optional
+        x_d (n,): regulate e = x - x_d with the nominal feedforward of Appendix A (eq. A.7).
+    relaxation : str, optional
+        Double-sum relaxation; default "tuan" (Lemma A.1).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1: Y > a1 I, ``||W_j||^2 < a2``.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+    uncertainty_pairs : {"sound", "thesis"}, optional
+        The pair form (above); default "sound".
+
+    Returns
+    -------
+    DesignResult
+        ``method="robust"``, law ``"regulation"`` (``"operating_point"`` with ``operating_point``);
+        ``gains["K"]`` (r, m, n); ``lyapunov["P"]`` (n, n) and ``lyapunov["eps"]`` (the
+        multipliers: one per term, or (r, terms) for "per_rule"); ``bound`` of kind
+        ``"decay_rate"``: ``value`` = alpha, ``gain_bound`` (the minimized bound on max_j
+        ``||W_j||``), and ``uncertain_offset`` about an operating point.
+
+    Raises
+    ------
+    InfeasibleDesign
+        No common P exists at this decay rate (with the checked Farkas certificate).
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        A model without norm-bounded uncertainty, an unknown ``epsilon`` or ``uncertainty_pairs``,
+        a non-positive ``decay_rate``, a descriptor model, or an affine model without
+        ``operating_point``.
+
+    Examples
+    --------
+    >>> from tsfuzzy import get_model, robust_stabilize
+    >>> m = get_model("pendulum_2rule")             # eq. (4.81), three norm-bounded terms
+    >>> d = robust_stabilize(m, decay_rate=0.5)
+    >>> d.verified, d.theorem, d.gains["K"].shape, d.lyapunov["eps"].shape
+    (True, 'Theorem 4.1 (eq. 4.5-4.6)', (2, 1, 2), (3,))
+    >>> d2 = robust_stabilize(m, epsilon="per_rule", decay_rate=0.5)
+    >>> d2.verified, d2.theorem, d2.lyapunov["eps"].shape
+    (True, 'Theorem 2.1 (eq. 2.46)', (2, 3))
+    """
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
     if uncertainty_pairs not in UNCERTAINTY_PAIRS:
