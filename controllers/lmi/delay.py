@@ -47,24 +47,89 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
                         solver: str = "auto", margin: float = 1e-6) -> DesignResult:
     """Seed 003 eq. (17)-(22): delay-dependent H-infinity tracking design.
 
-    Parameters
-    ----------
-    model : T-S model (A_i, B_i); its rule base gives h_i.
-    Ar : reference model (5), Hurwitz.
-    C_bar : tracking-error output e = C_bar x_bar, shape (ne, 2n) (seed: rows [10 e_1, -10 e_1]...).
-    tau_bar : upper bound of the input delay [s]; d2, d3, d4 : the seed's free scalars.
-    E : disturbance matrix of (3), n x n (default I_n, w on every state as in (2)).
-    gamma2 : given H-infinity level gamma^2, or None to minimize it.
-    gains : "pdc" (one gain per rule) or "common" (one gain, vertices of the polytope).
-    relaxation : "tanaka_wang" (eq. 19-20 as printed) or "all_pairs".
-    gain_limits : optional (a1, a2): He(Q) >= 2 a1 I (so sigma_min(Q) >= a1) and ||Kb_j||^2 < a2,
-        hence ||K_j|| < sqrt(a2)/a1 (the analogue of Remark 4.1 for the non-symmetric Q).
-    robust : the seed's conditions have no uncertainty terms: a model with norm-bounded or
-        parametric uncertainty is refused unless ``robust=False`` (design for the nominal model);
-        affine terms and descriptor matrices are refused.
+    For x' = sum_i h_i (A_i x + B_i u(t - tau) + E w), 0 <= tau <= tau_bar, the reference model
+    x_r' = A_r x_r + r (5) and the law u = sum_j h_j (K1_j x + K2_j x_r) (7), the conditions
+    Xi_ii < 0 (19), Xi_ij + Xi_ji < 0 (20) and (21) (module docstring) on the Lyapunov-Krasovskii
+    functional (11) certify ``||e||_2 < gamma ||v_bar||_2`` (9) under zero initial conditions,
+    e = C_bar x_bar, v_bar = (w, r), for every delay in [0, tau_bar]; the gains are
+    K_j = Kb_j (Q^T)^-1 (22).
 
     Longer than 80 lines on purpose: the body is the seed's conditions (17)-(22) written out block by
     block in the printed order, so that each block can be checked against the paper side by side.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (A_i, B_i), n states, m inputs, r rules; its rule base gives h_i.  Models
+        with uncertainty need ``robust=False``; affine terms and descriptor matrices are refused.
+    Ar : array_like
+        The reference-model matrix A_r (n, n) of (5), Hurwitz.
+    C_bar : array_like
+        The tracking-error output e = C_bar x_bar, shape (ne, 2n) on x_bar = (x, x_r) (seed: rows
+        [10 e_1, -10 e_1] and [10 e_3, -10 e_3]); it enters the last block row of (18).
+    tau_bar : float
+        The upper bound of the input delay [s], > 0 (seed: 0.030); t^2 in (18).
+    d2 : float
+        The free scalar of T2 = d2 T1 in (13)-(14) (seed: 0.1).
+    d3 : float
+        The free scalar of T3 = d3 T1 (seed: 0.1).
+    d4 : float
+        The free scalar of the weighting d4 I on v_bar in (13) (seed: 0.1).
+    E : array_like, optional
+        The disturbance matrix of (3), n x n (default I_n, w on every state as in (2)).
+    gamma2 : float, optional
+        A given H-infinity level gamma^2 > 0, or None (default) to minimize it.
+    gains : {"pdc", "common"}, optional
+        "pdc" (default): one gain per rule; "common": one gain for all rules, Xi_i < 0 at every
+        vertex of the polytope (the seed's "one-rule robust" controller).
+    relaxation : {"tanaka_wang", "all_pairs"}, optional
+        "tanaka_wang" (default): eq. (19)-(20) as printed; "all_pairs": Xi_ij < 0 for every
+        ordered pair, which the proof needs when h_i(t) and h_j(t - tau) differ.
+    gain_limits : tuple of float, optional
+        (a1, a2): He(Q) >= 2 a1 I (so sigma_min(Q) >= a1) and ``||Kb_j||^2 < a2``, hence
+        ``||K_j|| < sqrt(a2)/a1`` (the analogue of Remark 4.1 for the non-symmetric Q).
+    robust : bool, optional
+        The seed's conditions have no uncertainty terms: a model with norm-bounded or parametric
+        uncertainty is refused unless ``robust=False`` (design for the nominal model).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+
+    Returns
+    -------
+    DesignResult
+        ``method="delay-hinf-tracking"``, law ``"tracking_x"`` (u = sum_j h_j (K1_j x + K2_j x_r),
+        eq. 3.10 form): ``gains["K1"]`` (r, m, n), ``gains["K2"]`` (r, m, n); ``lyapunov`` holds
+        the LKF matrices ``"P_bar"``, ``"S11"``, ``"S12"``, ``"S22"`` (2n, 2n) and the
+        non-symmetric ``"Q"`` = T1^-1 (2n, 2n); ``bound`` of kind ``"gamma2"``: ``value``,
+        ``minimized`` and ``tau_bar``.
+
+    Raises
+    ------
+    InfeasibleDesign
+        No LKF certifies the delay bound (or the given ``gamma2``), with the checked Farkas
+        certificate.
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        A non-positive ``tau_bar`` or ``gamma2``, non-finite d2, d3, d4, C_bar without 2n columns,
+        E not n x n, an unknown ``gains`` or ``relaxation``, bad ``gain_limits``, an uncertain
+        model without ``robust=False``, or an affine or descriptor model.
+
+    Examples
+    --------
+    The nominal 2-rule pendulum tracking x_r' = -x_r + r with a 10 ms input delay, e = x - x_r:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, delay_hinf_tracking
+    >>> C_bar = np.hstack([np.eye(2), -np.eye(2)])
+    >>> d = delay_hinf_tracking(get_model("pendulum_2rule"), -np.eye(2), C_bar, 0.01, 0.1, 0.1, 0.1,
+    ...                         robust=False)
+    >>> d.verified, d.law, d.gains["K1"].shape, sorted(d.lyapunov)
+    (True, 'tracking_x', (2, 1, 2), ['P_bar', 'Q', 'S11', 'S12', 'S22'])
+    >>> d.bound["kind"], d.bound["tau_bar"], round(d.bound["value"], 1)
+    ('gamma2', 0.01, 2.0)
     """
     model_terms(model, "Seed 003 delay-dependent H-inf tracking (eq. 17-22)", robust=robust, can_robust=False)
     n, m, r = model.n_states, model.n_inputs, model.n_rules
