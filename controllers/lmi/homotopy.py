@@ -451,9 +451,75 @@ def partial_state_homotopy(model: TSModel, *, measured=None, mask=None, N: int =
     """Seed 001 Algorithm 1: structured PDC gains (only ``measured`` states, or a general ``mask``)
     with a common P, by homotopy from the min-trace(P) full-state design (LMIs (10)-(11)).
 
-    Raises ``HomotopyNotConverged`` (history, lambda reached, last feasible point) when the grid
-    exceeds ``N_max``; ``ValueError`` for a mask without any free entry.  The design's ``extras``
-    hold the full-state gains, the mask and the homotopy history.
+    The BMI of seed 001 eq. (6)-(7) with the zero pattern of eq. (12) (K_i = [Kbar_i, 0]) is
+    followed along L(K, P, lambda) = F((1 - lambda) K* + lambda K, P), lambda_k = k / N
+    (eq. 13-16): at each step a K-step (P fixed) or else a P-step (K fixed), each an LMI, and the
+    grid doubles when both fail (module docstring).  The final point is checked in numpy at
+    lambda = 1 with the structured gains.
+
+    Parameters
+    ----------
+    model : TSModel
+        The nominal T-S model (A_i, B_i), n states, m inputs, r rules.
+    measured : sequence of int, optional
+        Indices (0-based) of the states that may be fed back, e.g. ``[0, 1]`` for seed 001's
+        K_i = [Kbar_i, 0] (eq. 12).  Exactly one of ``measured`` and ``mask``.
+    mask : array_like, optional
+        The allowed-entry pattern of the gains, (m, n) for every rule or (r, m, n); 1/True = free
+        entry, 0/False = structural zero (``structure_mask``).
+    N : int, optional
+        The initial grid lambda_k = k / N (default 8).
+    N_max : int, optional
+        The largest grid before giving up (default 256); the run fails when N doubles past it.
+    relaxation : {"tanaka_wang", "tuan", "all_pairs"}, optional
+        The pair conditions; default "tanaka_wang" (seed 001 eq. 6-7).
+    start : DesignResult, optional
+        The full-state start point (gains K* and P of Step 1); default ``full_state_min_trace``
+        (LMIs (10)-(11), min trace(P) with P >= I).
+    gain_bound : float, optional
+        Bound on ``||Kbar_j||_2`` in the K-steps (default 100 max(1, ``||K*||``)).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route of every step.
+    margin : float, optional
+        Relative strictness margin: a step is accepted when its margin t < -margin * scale ``||P||``.
+
+    Returns
+    -------
+    DesignResult
+        ``method="partial-state"``, law ``"regulation"``: ``gains["K"]`` (r, m, n) with the zero
+        pattern and ``gains["K_full"]`` (r, m, n), the full-state start gains K*;
+        ``lyapunov["P"]`` (n, n); ``bound`` of kind ``"stable"`` (``value`` nan, ``lambda`` = 1,
+        ``iterations`` accepted steps, ``N_final`` the last grid); ``params`` hold ``measured``
+        (the fed-back states) and ``mask``; ``extras["homotopy"]`` the whole history.
+
+    Raises
+    ------
+    HomotopyNotConverged
+        The grid exceeded ``N_max`` before lambda = 1; carries the history, the lambda reached and
+        the last feasible point (``last_feasible``).
+    InfeasibleDesign
+        The full-state start (Step 1) is infeasible (with the checked Farkas certificate).
+    ValueError
+        Neither or both of ``measured`` and ``mask``, indices outside 0..n-1, a mask of the wrong
+        shape or without any free entry, a bad ``N``, ``N_max`` or ``relaxation``.
+
+    Examples
+    --------
+    Seed 001's flexible-joint pendulum (eq. 19-22) with only x1 and x2 fed back:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model
+    >>> from tsfuzzy.controllers.lmi import partial_state_homotopy
+    >>> m = get_model("flexjoint_2rule")
+    >>> d = partial_state_homotopy(m, measured=[0, 1], N=4)
+    >>> d.verified, d.bound["lambda"], d.gains["K"].shape, d.params["measured"]
+    (True, 1.0, (2, 1, 4), [0, 1])
+    >>> bool(np.all(d.gains["K"][:, :, 2:] == 0))          # x3, x4 not fed back
+    True
+    >>> K, P = d.gains["K"], d.lyapunov["P"]
+    >>> G = m.A[0] + m.B[0] @ K[0]                          # eq. (6), rule 1, checked in numpy
+    >>> bool(np.linalg.eigvalsh(G.T @ P + P @ G).max() < 0)
+    True
     """
     M = structure_mask(model, mask, measured=measured)
     if start is None:
