@@ -126,7 +126,64 @@ def _tuan(relaxation):
 
 def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None, mode: str = "first",
                   solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
-    """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1."""
+    """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1.
+
+    Stabilization with the parametric Lyapunov function V = x' P(theta) x, P(theta) = P0 +
+    sum_l theta_l P_l (4.9): P(nu) > 0 (4.21), the relaxed Gamma_ij(nu, w) < 0 (4.22)-(4.23) and the
+    multiconvexity conditions Pi_lij >= 0 (4.24)-(4.25) at the vertices of the parameter and rate
+    boxes, for gains from Theorem 4.1 (``robust_stabilize``) on the box shrunk by 1 - c sigma
+    (Algorithm 4.1, package docstring).
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model with parametric uncertainty A_i(theta), B_i(theta), its parameter box (4.17)
+        and rate box (4.18), and the norm-bounded form (eq. 4.3) the fixed-LF step uses.
+    sigma : float, optional
+        The shrink step of Algorithm 4.1: factors 1, 1 - sigma, 1 - 2 sigma, ... (default 0.05).
+    relaxation : str, optional
+        Only "tuan" (Lemma A.1), the relaxation the theorems are stated with.
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 for the fixed-LF step (Theorem 4.1).
+    mode : {"first", "best", "thesis"}, optional
+        "first" (default): stop at the first factor whose gains pass; "best": every factor (no
+        level here: the first pass is kept); "thesis": Steps 3-6 as printed (``ilmi``).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route of both steps.
+    margin : float, optional
+        Relative strictness margin of the PLF conditions.
+    n_samples : int, optional
+        Random points of the boxes and the membership simplex in ``extras["sample_check"]``
+        (default 500; the vertices are always included).
+
+    Returns
+    -------
+    DesignResult
+        ``method="plf-stabilize"``, law ``"regulation"``, ``gains["K"]`` (r, m, n);
+        ``lyapunov["P0"]`` (n, n) and ``lyapunov["Pl"]`` (L, n, n), P(theta) = P0 + sum_l theta_l
+        P_l; ``bound`` of kind ``"stable"`` (``value`` nan); ``extras["ilmi"]`` the iteration history (factor, fixed-LF and PLF status, times),
+        ``extras["sample_check"]`` the numpy check of the blended condition off the vertices
+        (``check_plf``), ``extras["fixed_lf_gains"]`` and ``extras["fixed_lf_bound"]``.
+
+    Raises
+    ------
+    ILMIFailed
+        No factor 1 - c sigma > 0 gives gains that pass the PLF conditions; carries the history.
+    ValueError
+        A model without parametric uncertainty (eq. 4.7) or with an empty rate box, a relaxation
+        other than "tuan", ``sigma`` outside (0, 1), or an unknown ``mode``.
+
+    Examples
+    --------
+    The pendulum of eq. (4.81): three parameters, rates in [-4, 4]:
+
+    >>> from tsfuzzy import get_model, plf_stabilize
+    >>> d = plf_stabilize(get_model("pendulum_2rule"))
+    >>> d.verified, d.extras["sample_check"]["passed"], d.bound["kind"]
+    (True, True, 'stable')
+    >>> d.gains["K"].shape, d.lyapunov["P0"].shape, d.lyapunov["Pl"].shape
+    ((2, 1, 2), (2, 2), (3, 2, 2))
+    """
     from ..robust import robust_stabilize
     _tuan(relaxation)
     sysd = plf_system(model, "stability")
@@ -141,10 +198,70 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
              margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
 
+    H-infinity stabilization with the parametric Lyapunov function P(theta) (4.9): the vertex
+    conditions (4.37)-(4.41) with Gamma_ij = [[Lambda_ij, *], [D_i' P(nu), -gamma^2 I]] certify
+    ``int y'Qy dt <= gamma^2 int w'w dt`` from x(0) = 0 (4.32) over the whole parameter and rate box,
+    for gains from Theorem 4.4 (``hinf_stabilize``, robust) on the shrunk box (Algorithm 4.2).
+
     ``gamma2`` given: Step 3 designs at that level (``fixed_gamma2`` overrides it) and Step 4
     checks it; the loop stops at the first passing factor (``mode="first"``).  ``gamma2=None``:
     Step 3 minimizes the fixed-LF gamma^2 on the shrunk box, Step 4 minimizes the PLF gamma^2
-    with those gains, over every factor (``mode="best"``)."""
+    with those gains, over every factor (``mode="best"``).
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model with parametric uncertainty (its boxes (4.17)-(4.18)) and its norm-bounded
+        form, disturbance matrices D_i and output matrices C_i.
+    Q : float or array_like, optional
+        The output weight of (4.32), q x q positive definite (default 1: I); it enters Lambda_ij
+        as C_i' Q C_i.
+    gamma2 : float, optional
+        A given level gamma^2 > 0 (both steps), or None (default) to minimize it.
+    sigma : float, optional
+        The shrink step of Algorithm 4.2 (default 0.05).
+    relaxation : str, optional
+        Only "tuan" (Lemma A.1).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 for the fixed-LF step (eq. 4.77-4.78).
+    mode : {"first", "best", "thesis"}, optional
+        The iteration's stopping rule (``ilmi``); default "first" with ``gamma2``, "best" without.
+    fixed_gamma2 : float, optional
+        The level of the fixed-LF step (Step 3) when it should differ from ``gamma2``.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route of both steps.
+    margin : float, optional
+        Relative strictness margin of the PLF conditions.
+    n_samples : int, optional
+        Random points of the off-vertex check ``extras["sample_check"]`` (default 500).
+
+    Returns
+    -------
+    DesignResult
+        ``method="plf-hinf"``, law ``"regulation"``, ``gains["K"]`` (r, m, n); ``lyapunov["P0"]``
+        (n, n), ``lyapunov["Pl"]`` (L, n, n); ``bound`` of kind ``"gamma2"``: ``value`` (the PLF
+        level) and ``minimized``; ``extras["ilmi"]`` the iteration history (factor, fixed-LF and PLF status, times),
+        ``extras["sample_check"]`` the numpy check of the blended condition off the vertices
+        (``check_plf``), ``extras["fixed_lf_gains"]`` and ``extras["fixed_lf_bound"]``.
+
+    Raises
+    ------
+    ILMIFailed
+        No factor 1 - c sigma > 0 gives gains that pass the PLF conditions; carries the history.
+    ValueError
+        A model without parametric uncertainty (eq. 4.7) or with an empty rate box, a relaxation
+        other than "tuan", ``sigma`` outside (0, 1), or an unknown ``mode``.
+        Also: a non-positive ``gamma2``, or a model without D_i or C_i.
+
+    Examples
+    --------
+    >>> from tsfuzzy import get_model, plf_hinf
+    >>> d = plf_hinf(get_model("pendulum_2rule"), gamma2=0.1)
+    >>> d.verified, d.extras["sample_check"]["passed"], d.bound["kind"], d.bound["value"]
+    (True, True, 'gamma2', 0.1)
+    >>> d.theorem, d.extras["ilmi"][0]["factor"]
+    ('Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2', 1.0)
+    """
     from ..hinf import hinf_stabilize
     _tuan(relaxation)
     if gamma2 is not None and not gamma2 > 0:
@@ -163,7 +280,76 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
 def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
                       gain_limits=None, mode: str | None = None, fixed_rho2: float | None = None,
                       solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
-    """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6."""
+    """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6.
+
+    H-infinity tracking with the parametric Lyapunov function P(theta) on the augmented system
+    (4.67) in x~ = (e, x_r), w~ = (w, r), for the reference model x_r' = A_r x_r + D_r r (4.48) and
+    u = sum mu_j (K1_j e + K2_j x_r) (4.52): the vertex conditions (4.68)-(4.72) certify
+    ``int e'Qe dt <= rho^2 int (w'w + r'r) dt`` from zero initial state (4.50) over the whole box,
+    for gains from Theorem 4.6 (``hinf_tracking``, robust) on the shrunk box.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model with parametric uncertainty (boxes (4.17)-(4.18)), its norm-bounded form and
+        disturbance matrices D_i.
+    Ar : array_like
+        The reference-model matrix A_r (n, n) of (4.48), Hurwitz.
+    Q : float or array_like
+        The tracking-error weight of (4.50), n x n positive definite (scalar: a multiple of I).
+    Dr : array_like, optional
+        D_r (n, n_r): the channels of r in (4.48) (default I_n).
+    rho2 : float, optional
+        A given level rho^2 > 0, or None (default) to minimize it.
+    sigma : float, optional
+        The shrink step of the iteration (default 0.05).
+    relaxation : str, optional
+        Only "tuan" (Lemma A.1).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 for the fixed-LF step (eq. 4.79-4.80).
+    mode : {"first", "best", "thesis"}, optional
+        The iteration's stopping rule (``ilmi``); default "first" with ``rho2``, "best" without.
+    fixed_rho2 : float, optional
+        The level of the fixed-LF step when it should differ from ``rho2``.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route of both steps.
+    margin : float, optional
+        Relative strictness margin of the PLF conditions.
+    n_samples : int, optional
+        Random points of the off-vertex check ``extras["sample_check"]`` (default 500).
+
+    Returns
+    -------
+    DesignResult
+        ``method="plf-hinf-tracking"``, law ``"tracking_e"``: ``gains["K1"]`` (r, m, n) on e,
+        ``gains["K2"]`` (r, m, n) on x_r; ``lyapunov["P0"]`` (2n, 2n), ``lyapunov["Pl"]``
+        (L, 2n, 2n) on (e, x_r); ``bound`` of kind ``"rho2"``: ``value`` and ``minimized``;
+        ``extras["ilmi"]`` the iteration history (factor, fixed-LF and PLF status, times),
+        ``extras["sample_check"]`` the numpy check of the blended condition off the vertices
+        (``check_plf``), ``extras["fixed_lf_gains"]`` and ``extras["fixed_lf_bound"]``.
+
+    Raises
+    ------
+    ILMIFailed
+        No factor 1 - c sigma > 0 gives gains that pass the PLF conditions; carries the history.
+    ValueError
+        A model without parametric uncertainty (eq. 4.7) or with an empty rate box, a relaxation
+        other than "tuan", ``sigma`` outside (0, 1), or an unknown ``mode``.
+        Also: a non-positive ``rho2``, a model without D_i, A_r not Hurwitz, D_r without n rows.
+
+    Examples
+    --------
+    Table 4.2's level on the pendulum (4.81) with the reference of eq. (4.82), Sec. 4.5.2:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, plf_hinf_tracking
+    >>> Ar, Dr = np.array([[0.0, 1.0], [-4.0, -3.0]]), np.array([[0.0], [1.0]])
+    >>> d = plf_hinf_tracking(get_model("pendulum_2rule"), Ar, 100.0, Dr=Dr, rho2=0.05, gain_limits=(0.001, 10))
+    >>> d.verified, d.extras["sample_check"]["passed"], d.bound["kind"], d.bound["value"]
+    (True, True, 'rho2', 0.05)
+    >>> d.gains["K1"].shape, d.lyapunov["P0"].shape, d.lyapunov["Pl"].shape
+    ((2, 1, 2), (4, 4), (3, 4, 4))
+    """
     from ..hinf import hinf_tracking
     _tuan(relaxation)
     if rho2 is not None and not rho2 > 0:
