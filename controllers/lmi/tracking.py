@@ -174,6 +174,8 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
     gains : optional fixed (r, m, n) K_j (analysis: only W, G_j, S are sought).
     robust : None refuses a model with norm-bounded or parametric uncertainty (not used here: give its
         effect as ``mismatch``); False designs for the nominal model.
+    sample_dt : step [s] of the reference samples on [0, t_final] (``reference_trajectory``) over which
+        the feed-forward bound and the domain margins are taken (default 0.01).
     relaxation, solver, margin : as for the other theorems (Tanaka-Wang on the co-active pairs).
 
     Returns
@@ -188,6 +190,8 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
     --------
     x' = x + sat(u) with u = -2 x (exact region of attraction ``|x| < 1``)::
 
+        >>> from tsfuzzy import TSModel
+        >>> from tsfuzzy.controllers.lmi.tracking import saturated_tracking
         >>> m = TSModel.linear([[1.0]], [[1.0]])
         >>> d = saturated_tracking(m, u_max=[1.0], x0=[1.0], gains=[[[-2.0]]], objective="region", decay=1e-3)
         >>> round(d.bound["region_scale"], 3)     # the certified region |x| <= 0.999...
