@@ -199,7 +199,7 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
     """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
 
     H-infinity stabilization with the parametric Lyapunov function P(theta) (4.9): the vertex
-    conditions (4.37)-(4.41) with Gamma_ij = [[Lambda_ij, *], [D_i' P(nu), -gamma^2 I]] certify
+    conditions (4.37)-(4.41) with ``Gamma_ij = [[Lambda_ij, *], [D_i' P(nu), -gamma^2 I]]`` certify
     ``int y'Qy dt <= gamma^2 int w'w dt`` from x(0) = 0 (4.32) over the whole parameter and rate box,
     for gains from Theorem 4.4 (``hinf_stabilize``, robust) on the shrunk box (Algorithm 4.2).
 
