@@ -209,9 +209,9 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         ),
         # Fig. 2.6's two curves: the fixed masses of the caption (dashed m = 2, M = 8; solid m = 3, M = 10)
         "thesis_2.5.1_m2_M8": dict(params=dict(m=2.0, M=8.0), reference="eq2.49", x0=[_PI3, 0.0], init_noise=0.0,
-                                   t_final=20.0),
+                                   t_final=20.0, rail=False),
         "thesis_2.5.1_m3_M10": dict(params=dict(m=3.0, M=10.0), reference="eq2.49", x0=[_PI3, 0.0], init_noise=0.0,
-                                    t_final=20.0),
+                                    t_final=20.0, rail=False),
         # the gravity disturbance of Sec. 2.5.1, w = [0, dg sin x1 / (4l/3 - a m l cos^2 x1)]: exactly the
         # dg-term of eq. (2.47), so it is realized as the plant's gravity g + dg (the MJCF option); dg as
         # printed, "g (6370e3 / 6370e3 + H)", H = 100, read literally dg = g R/(R + H) (gravity ~doubled;
@@ -219,7 +219,7 @@ SCENARIOS: dict[str, dict[str, dict[str, Any]]] = {
         # with the time-varying masses of the text
         "thesis_2.5.1_dg": dict(
             params=dict(g=9.8 + 9.8 * 6370e3 / (6370e3 + 100.0)), perturbation="thesis_2.5.1", reference="eq2.49",
-            x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0,
+            x0=[_PI3, 0.0], init_noise=0.0, t_final=20.0, rail=False,
         ),
         # The eq. (3.59) reference swings to +-1.18 rad, beyond the model's domain |x1| <= pi/3
         # (and the transient from pi/3 reaches |x2| > 4): the thesis's Fig. 3.9 runs outside the
