@@ -11,7 +11,8 @@ from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
-from .observer import design_nerve_fibre, observer_pdc
+from .observer import observer_pdc
+from .observer_hinf import design_nerve_fibre
 from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .relax import RELAXATIONS
 from .result import DesignResult
