@@ -47,7 +47,7 @@ def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
     (whl,) = tmp_path.glob("*.whl")
     names = set(zipfile.ZipFile(whl).namelist())
     for f in ("envs/testbed.py", "envs/sweep.py", "envs/episode.py", "envs/config.py", "envs/grid.py",
-              "envs/plots.py", "envs/rendering.py", "controllers/evaluation.py", "controllers/baselines.py",
+              "envs/plots.py", "envs/rendering.py", "controllers/evaluation/__init__.py", "controllers/baselines.py",
               "controllers/certificate/__init__.py", "models/io.py", "models/mjcf/two_link.xml", "__init__.py"):
         assert "tsfuzzy/" + f in names, f
     assert all(n.startswith(("tsfuzzy/", "tsfuzzy_testbed-")) for n in names), sorted(names)[:5]
