@@ -6,7 +6,8 @@ solves with Clarabel (SCS selectable) and checks each LMI in numpy before return
 to the functions.
 """
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
-from .cost import GainCostBound, guaranteed_cost_of_gains, guaranteed_cost_tracking, reference_energy
+from .cost import guaranteed_cost_tracking, reference_energy
+from .cost_of_gains import GainCostBound, guaranteed_cost_of_gains
 from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking

@@ -59,32 +59,21 @@ actuator limits are never reached and the certificate's hypotheses hold:
 
 :func:`guaranteed_cost_tracking` runs in named steps: ``_setup`` (checks and the transcription's
 constants), ``_build`` (the LMI problem at an input-bound level), ``_solve_levels`` (the level
-search) and ``_result`` (the certificate in original units).
+search) -- these three in :mod:`controllers.lmi.cost_transcription` -- and ``_result`` (the
+certificate in original units).  The fixed-gain analysis :func:`guaranteed_cost_of_gains` is
+:mod:`controllers.lmi.cost_of_gains` (re-exported here).
 """
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import quad
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (
-    UncertainPhi,
-    epsilon_names,
-    epsilon_vars,
-    gain_limit,
-    hurwitz,
-    model_terms,
-    psd_sqrt,
-    tracking_augmentation,
-    uncertain_phi,
-    uncertainty_terms,
-    weight,
-)
-from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
-from .relax import UNCERTAINTY_PAIRS, add_double_sum
+from .blocks import epsilon_names
+from .cost_of_gains import GainCostBound, guaranteed_cost_of_gains
+from .cost_transcription import _Setup, _setup, _solve_levels
+from .relax import UNCERTAINTY_PAIRS
 from .result import DesignResult, finish
 
 __all__ = ["guaranteed_cost_tracking", "reference_energy", "guaranteed_cost_of_gains", "GainCostBound"]
@@ -104,37 +93,6 @@ def reference_energy(r, tf: float, t0: float = 0.0) -> float:
     val, err = quad(lambda t: float(np.dot(np.ravel(r(t)), np.ravel(r(t)))), t0, tf, limit=500)
     return float(val)
 
-
-def _u_max(u_max, m: int):
-    if u_max is None:
-        return None
-    u = np.atleast_1d(np.asarray(u_max, dtype=float)).reshape(-1)
-    if u.size == 1 and m > 1:
-        u = np.repeat(u, m)
-    if u.size != m or not np.all(np.isfinite(u)) or not np.all(u > 0):
-        raise ValueError(f"u_max must be {m} positive finite bounds (one per input), got {np.ravel(u_max).tolist()}")
-    return u
-
-
-def _domain_rows(model: TSModel) -> list:
-    """(i, c_i (1, 2n), d_i) for every state the model's domain bounds: x_i = c_i xi with xi = (e, x_r),
-    |x_i| <= d_i = min(-lo_i, hi_i) (a centred ellipsoid fits only the symmetric part of the box)."""
-    dom = model.domain
-    if dom is None or dom.state is None:
-        return []
-    n = model.n_states
-    rows = []
-    for i, (lo, hi) in enumerate(dom.state):
-        d = min(-float(lo), float(hi))
-        if not np.isfinite(d):
-            continue
-        if d <= 0:
-            raise ValueError(f"model {model.name!r}: the domain of x{i + 1} [{lo}, {hi}] does not contain 0; "
-                             "the invariant input bound needs the origin inside the domain")
-        c = np.zeros((1, 2 * n))
-        c[0, i] = c[0, n + i] = 1.0
-        rows.append((i, c, d))
-    return rows
 
 
 def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float, *,
@@ -223,48 +181,6 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     return _result(st, sol, level, search, center)
 
 
-@dataclass
-class _Setup:
-    """The checked inputs of :func:`guaranteed_cost_tracking` and the constants of its transcription
-    (module docstring): xi = (e, x_r) coordinates, the cost normalization s and the Schur factors."""
-    model: TSModel
-    Q: np.ndarray
-    R: np.ndarray
-    Ar: np.ndarray
-    x0: np.ndarray
-    xr0: np.ndarray
-    r_energy: float
-    robust: bool
-    relaxation: str
-    reference_channel: str
-    gain_limits: tuple | None
-    umax: np.ndarray | None
-    u_bound: str
-    invariant: bool
-    r_peak: float | None
-    inv_rate: float
-    margin: float
-    theorem: str
-    eqs: tuple                # (eq_ii, eq_ij, eq_x0) labels
-    s: float                  # cost normalization max(lambda_max(Q), lambda_max(R))
-    Sq: np.ndarray
-    Sr: np.ndarray
-    Ax: np.ndarray
-    Bx: np.ndarray
-    T: np.ndarray
-    D: np.ndarray             # the I/a^2 channel (all of xi, or the reference input's)
-    xi0: np.ndarray
-    Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
-    dom_rows: list
-    uncertainty_pairs: str = "sound"  # relax.add_double_sum (Theorem 3.4)
-    xi0_extra: np.ndarray | None = None      # Remark 3.1: further initial vertices (xi coordinates)
-    xbar0_extra: np.ndarray | None = None    # the same in x_bar = (x, x_r) coordinates
-
-    def xi0_all(self) -> list:
-        """xi(0) and the further initial vertices (Remark 3.1)."""
-        return [self.xi0] + ([] if self.xi0_extra is None else list(self.xi0_extra))
-
-
 def _with_feedforward(model, Q, R, Ar, x0, xr0, *, robust, relaxation, gain_limits, u_max, solver, margin,
                       reference, t_final):
     """Theorem 3.2 / 3.4 with the feed-forward: quadratic-cost regulation of e from e(0) = x0 - xr0."""
@@ -284,190 +200,6 @@ def _with_feedforward(model, Q, R, Ar, x0, xr0, *, robust, relaxation, gain_limi
     d = with_feedforward(base, model, Ar, reference=reference, xr0=xr0_, x0=x0_, t_final=t_final)
     d.method = "guaranteed-cost"
     return d
-
-
-def _setup(model, Q, R, Ar, x0, xr0, r_energy, *, robust, relaxation, reference_channel, gain_limits, u_max,
-           u_level, u_search, u_bound, r_peak, inv_rate, u_refine, margin) -> _Setup:
-    """Check the arguments of :func:`guaranteed_cost_tracking` (ValueError naming the value) and
-    compute the constants of the transcription."""
-    n, m = model.n_states, model.n_inputs
-    if robust is None and model.norm_bounded is None and model.parametric is not None:
-        raise ValueError(f"Theorem 3.4 needs norm-bounded uncertainty; model {model.name!r} has only parametric "
-                         "uncertainty (convert it with parametric_to_norm_bounded, or pass robust=False)")
-    robust = model_terms(model, "Theorem 3.2/3.4 guaranteed-cost tracking", robust=robust)
-    Q = weight("Q", Q, n)
-    R = weight("R", R, m)
-    Ar = hurwitz("A_r", Ar, n)
-    x0 = np.asarray(x0, dtype=float).reshape(-1)
-    xr0 = np.asarray(xr0, dtype=float).reshape(-1)
-    if x0.size != n or xr0.size != n:
-        raise ValueError(f"x0 and xr0 must have {n} entries, got {x0.size} and {xr0.size}")
-    if not (np.isfinite(r_energy) and r_energy >= 0):
-        raise ValueError(f"r_energy must be a non-negative number, got {r_energy!r}")
-    if reference_channel not in ("thesis", "reference"):
-        raise ValueError(f"reference_channel must be 'thesis' or 'reference', got {reference_channel!r}")
-    umax = _u_max(u_max, m)
-    if u_level is not None and (umax is None or not (np.isfinite(u_level) and u_level > 0)):
-        raise ValueError(f"u_level needs u_max and must be a positive number, got {u_level!r}")
-    if not (isinstance(u_search, int) and u_search >= 1):
-        raise ValueError(f"u_search must be a positive integer, got {u_search!r}")
-    if not (isinstance(u_refine, int) and u_refine >= 0):
-        raise ValueError(f"u_refine must be a non-negative integer, got {u_refine!r}")
-    if u_bound not in ("horizon", "invariant"):
-        raise ValueError(f"u_bound must be 'horizon' or 'invariant', got {u_bound!r}")
-    invariant = umax is not None and u_bound == "invariant"
-    if invariant:
-        if r_peak is None or not (np.isfinite(r_peak) and r_peak > 0):
-            raise ValueError(f"u_bound='invariant' needs r_peak = sup r(t)'r(t) > 0, got {r_peak!r}")
-        if not (np.isfinite(inv_rate) and inv_rate > 0):
-            raise ValueError(f"inv_rate must be a positive number, got {inv_rate!r}")
-        if robust:
-            raise ValueError("u_bound='invariant' is for the nominal Theorem 3.2 (pass robust=False)")
-    theorem = "Theorem 3.4 (eq. 3.44-3.47)" if robust else "Theorem 3.2 (eq. 3.23-3.26)"
-    eqs = (("(3.45) phi_ii < 0", "(3.46) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.47)")
-           if robust else ("(3.24) phi_ii < 0", "(3.25) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", "(3.26)"))
-
-    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))
-    Sq, Sr = psd_sqrt(Q / s), psd_sqrt(R / s)
-    Ax, Bx, T = tracking_augmentation(model, Ar)
-    D = T if reference_channel == "thesis" else T @ np.vstack([np.zeros((n, n)), np.eye(n)])
-    xi0 = T @ np.concatenate([x0, xr0])
-    Dr = T @ np.vstack([np.zeros((n, n)), np.eye(n)])
-    dom_rows = _domain_rows(model) if invariant else []
-    return _Setup(model, Q, R, Ar, x0, xr0, r_energy, robust, relaxation, reference_channel, gain_limits, umax,
-                  u_bound, invariant, r_peak, inv_rate, margin, theorem, eqs, s, Sq, Sr, Ax, Bx, T, D, xi0, Dr,
-                  dom_rows)
-
-
-def _build(st: _Setup, level) -> LMIProblem:
-    """The LMI problem of :func:`guaranteed_cost_tracking`: the thesis's conditions, and at an
-    input-bound ``level`` L (None: none) the horizon or invariant-set input bounds (module docstring)."""
-    model, r_energy, umax, invariant = st.model, st.r_energy, st.umax, st.invariant
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
-    N = 2 * n
-    Ax, Bx, s, Dr = st.Ax, st.Bx, st.s, st.Dr
-    eq_ii, eq_ij, eq_x0 = st.eqs
-    Ie = np.hstack([np.eye(n), np.zeros((n, n))])
-    DDt = st.D @ st.D.T
-    Em = np.eye(m)
-    theorem = st.theorem
-    name = theorem if level is None else theorem + (" with input bounds |u_k| <= u_max_k on an invariant set "
-                                                    "(addition)" if invariant else
-                                                    " with input bounds |u_k| <= u_max_k (addition)")
-    prob = LMIProblem(name, scale=problem_scale(model, st.Ar), margin=st.margin)
-    Y = prob.sym("Y", N)
-    X = [prob.var(f"X{j + 1}", (m, N)) for j in range(r)]
-    g = prob.scalar("inv_a2")      # 1/a^2
-    t = prob.scalar("a2_bound")    # t >= a^2
-    alpha = prob.scalar("alpha")
-    prob.lmi("Y > 0", "Y", Y, sense=">")
-    # epigraph of the objective (t >= a^2 = 1/g), strict so that it passes the numpy check; the
-    # certificate uses a^2 = 1/g itself
-    prob.lmi("[[t, 1], [1, 1/a^2]] > 0 (objective epigraph t >= a^2)", "t", [[t], [1.0, g]], sense=">")
-    prob.lmi("1/a^2 > 0", "inv_a2", [[g]], sense=">")
-    robust = st.robust
-    eps = epsilon_vars(prob, model, per_rule=True, eq="(3.45)") if robust else None
-
-    def phi(i, j):
-        H = he(Ax[i] @ Y + Bx[i] @ X[j]) + g * DDt
-        rows = [[H], [st.Sq @ Ie @ Y, -np.eye(n)], [st.Sr @ X[j], None, -np.eye(m)]]
-        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
-            return uncertain_phi(rows, model, i, eps[i], Y, X[j], n_aug=N, repeat_n1=True)
-        return assemble(rows)
-
-    add_double_sum(prob, r, phi, relaxation=st.relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
-                   pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=st.uncertainty_pairs)
-    for k, v0 in enumerate(st.xi0_all()):
-        prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0" if k == 0 else f"x0 vertex {k}",
-                 [[-alpha * np.ones((1, 1))], [v0.reshape(-1, 1), -Y]], sense="<")
-    if st.gain_limits is not None:
-        gain_limit(prob, Y, X, *st.gain_limits, eq="(4.79)-(4.80)")
-    if level is not None and invariant:
-        lv = level / s
-        qd = Dr.shape[1]
-        inv_rate, r_peak = st.inv_rate, st.r_peak
-
-        def psi(i, j):
-            return assemble([[he(Ax[i] @ Y + Bx[i] @ X[j]) + inv_rate * Y],
-                             [Dr.T, -(inv_rate * lv / r_peak) * np.eye(qd)]])
-
-        add_double_sum(prob, r, psi, relaxation=st.relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
-                       eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
-                       pairs=model.rule_base.coactive_pairs())
-        for k, v0 in enumerate(st.xi0_all()):
-            prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0" if k == 0 else f"x0 vertex {k}",
-                     [[lv * np.ones((1, 1))], [v0.reshape(-1, 1), Y]], sense=">=")
-        for i, c_i, d_i in st.dom_rows:
-            prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
-                     [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
-    elif level is not None:
-        lv = level / s
-        prob.lmi("alpha + t int r'r <= L/s (input-bound level)", "level",
-                 [[lv - alpha - t * r_energy]], sense=">=")
-    if level is not None:
-        for j in range(r):
-            for k in range(m):
-                prob.lmi("[[u_max_k^2 s/L, X_jk], [X_jk', Y]] > 0 (|u_k| <= u_max_k)", f"j={j + 1},k={k + 1}",
-                         [[umax[k] ** 2 / lv * np.ones((1, 1))], [(Em[k:k + 1] @ X[j]).T, Y]], sense=">")
-    prob.minimize(alpha + t * r_energy)
-    return prob
-
-
-def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: int):
-    """(solution, level L or None, search record or None): one solve without input bounds or at
-    ``u_level``, otherwise the level search of the module docstring (doubling from J0_free --
-    horizon form -- or from x0'P x0 of the free design -- invariant form --, then bisection)."""
-    s, r_energy, umax, invariant = st.s, st.r_energy, st.umax, st.invariant
-    if umax is None:
-        return _build(st, None).solve(solver, center=center), None, None
-    if u_level is not None:
-        level = float(u_level)
-        return _build(st, level).solve(solver, center=center), level, None
-    free = _build(st, None).solve(solver, center=center)
-    J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
-    Yf = 0.5 * (free["Y"] + free["Y"].T)
-    # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
-    start = max(s * float(v @ np.linalg.solve(Yf, v)) for v in st.xi0_all()) if invariant else J0_free
-    probe_center = None if invariant else center     # invariant form: centre the chosen level only
-    tried, sol, level, lo = [], None, None, None
-
-    def probe(L):
-        """The design at level L, or None when it fails (outcome recorded in ``tried``)."""
-        try:
-            cand = _build(st, L).solve(solver, center=probe_center)
-        except LMIError as exc:
-            tried.append((L, type(exc).__name__))
-            return None
-        tried.append((L, "feasible"))
-        return cand
-
-    for k in range(u_search):
-        L = start * 2.0 ** k
-        cand = probe(L)
-        if cand is None:
-            lo = L
-            continue
-        sol, level = cand, L
-        break
-    if sol is None:
-        form = "invariant set" if invariant else "level set"
-        raise InfeasibleDesign(st.theorem + " with input bounds", "infeasible",
-                               [(f"|u_k| <= {umax.tolist()} on the {form} L in [{start:.4g}, "
-                                 f"{start * 2.0 ** (u_search - 1):.4g}] ({'x0_P_x0' if invariant else 'J0_free'}"
-                                 f" * 2^k; outcomes {sorted(set(o for _, o in tried))})", 1.0)])
-    if lo is not None:
-        hi = level
-        for _ in range(u_refine):
-            mid = float(np.sqrt(lo * hi))
-            cand = probe(mid)
-            if cand is None:
-                lo = mid
-                continue
-            sol, level, hi = cand, mid, mid
-    if invariant and center is not None:
-        sol = _build(st, level).solve(solver, center=center)
-    search = {"J0_free": J0_free, "start": start, "levels_tried": [[float(L), o] for L, o in tried]}
-    return sol, level, search
 
 
 def _result(st: _Setup, sol, level, search, center) -> DesignResult:
@@ -516,133 +248,7 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
 
 
 # ----------------------------------------------------------------- fixed-gain analysis (Thm 3.1 / 3.3)
-@dataclass
-class GainCostBound:
-    """What :func:`guaranteed_cost_of_gains` certifies for given gains (original units of J).
 
-    ``J0 = alpha + a2 * r_energy`` (eq. 3.30) with ``alpha >= x_bar0' P x_bar0``; ``P`` in
-    x_bar = (x, x_r) coordinates; ``feasible`` False (and J0 = inf) when no P, a^2 exist;
-    ``conditions`` names what was imposed ("relaxation tuan", or "vertices 1, 5, 9" -- a necessary
-    condition, so a lower bound of what any completion of the gains certifies)."""
-    J0: float
-    alpha: float
-    a2: float
-    P: np.ndarray | None
-    feasible: bool
-    status: str
-    conditions: str
-    details: dict = field(default_factory=dict)
-
-
-def guaranteed_cost_of_gains(model: TSModel, K1, K2, Q, R, Ar, x0, xr0, r_energy: float, *,
-                             robust: bool | None = None, relaxation: str = "tuan", rules=None,
-                             alpha: float | None = None, uncertainty_pairs: str = "sound",
-                             solver: str = "auto", margin: float = 1e-9) -> GainCostBound:
-    """Fixed-gain analysis of Theorem 3.1 (nominal) / 3.3 (robust): the smallest guaranteed-cost bound
-    J0 = alpha + a^2 int r'r (eq. 3.30) that the *given* gains u = sum_j mu_j (K1_j x + K2_j x_r) (3.10)
-    certify, P, a^2 (and eps) free.
-
-    With K fixed, eq. (3.13) (resp. its robust form (3.33)) is linear in P, a^2 and eps in the
-    coordinates x_bar = (x, x_r) of eq. (3.12):
-
-        Phi_ij = [[He(P (A_bar_i + B_bar_i K_j)) + Q_bar + K_j' R K_j (+ sum_l eps_il N_ijl' N_ijl), *],
-                  [P, -a^2 I]  (+ one S-procedure row M_bar_il' P over -eps_il I per term)] <= 0,
-        Q_bar = [[Q, -Q], [-Q, Q]], K_j = [K1_j, K2_j], N_ijl = [N1_il + N2_il K1_j, N2_il K2_j],
-
-    relaxed over the rules by ``relaxation`` (Lemma A.1, "tuan", as the thesis), and
-    alpha >= x_bar0' P x_bar0 (3.26); minimized: alpha + a^2 r_energy (or a^2 alone when ``alpha`` is
-    given, e.g. a printed value: the smallest J0 with that alpha).  The I/a^2 channel on all 2n
-    augmented states is eq. (3.13)'s (``reference_channel="thesis"`` of
-    :func:`guaranteed_cost_tracking`).  Any design of that function has J0 >= this bound for its own gains.
-
-    Parameters
-    ----------
-    K1, K2 : (r, m, n) gains on x and x_r (K2_j = -K1_j for the law u = K_j (x - x_r) of [92]).
-    rules : optional rule indices (0-based).  Then only the vertex conditions Phi_ii <= 0 of those
-        rules are imposed and K1, K2 hold their gains only, ``(len(rules), m, n)``: at mu = e_i the
-        double sum is Phi_ii, so every relaxation implies them -- the result is a *lower bound* of what
-        any completion of the gains (e.g. the rules a text does not print) can certify.
-    alpha : optional fixed alpha (> 0): minimize a^2 subject to x_bar0' P x_bar0 <= alpha.
-    uncertainty_pairs : "sound" (each pair term keeps its S-procedure row) or the printed "thesis" form.
-
-    Returns
-    -------
-    GainCostBound: a certified bound (its P passed the engine's numpy check of every LMI), the minimum to
-    the engine's accuracy (within 1e-3 when it falls back to level bisection); J0 = inf and ``feasible``
-    False when the LMIs are infeasible or no point passes the check.
-    """
-    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
-        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
-    robust = model_terms(model, "Theorem 3.1/3.3 fixed-gain analysis", robust=robust)
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
-    Q, R, Ar = weight("Q", Q, n), weight("R", R, m), hurwitz("A_r", Ar, n)
-    idx = list(range(r)) if rules is None else [int(i) for i in rules]
-    if rules is not None and (len(idx) == 0 or len(set(idx)) != len(idx) or min(idx) < 0 or max(idx) >= r):
-        raise ValueError(f"rules must be distinct indices in 0..{r - 1}, got {rules!r}")
-    K1, K2 = (np.asarray(K, dtype=float) for K in (K1, K2))
-    for name, K in (("K1", K1), ("K2", K2)):
-        if K.shape != (len(idx), m, n) or not np.all(np.isfinite(K)):
-            raise ValueError(f"{name} must be finite of shape {(len(idx), m, n)}, got {K.shape}")
-    x0, xr0 = (np.asarray(v, dtype=float).reshape(-1) for v in (x0, xr0))
-    if x0.size != n or xr0.size != n:
-        raise ValueError(f"x0 and xr0 must have {n} entries, got {x0.size} and {xr0.size}")
-    if not (np.isfinite(r_energy) and r_energy >= 0):
-        raise ValueError(f"r_energy must be a non-negative number, got {r_energy!r}")
-    if alpha is not None and not (np.isfinite(alpha) and alpha > 0):
-        raise ValueError(f"alpha must be a positive number, got {alpha!r}")
-    N = 2 * n
-    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))   # P, a^2, J0 scale by s
-    Qs, Rs = Q / s, R / s
-    theorem = f"{'Theorem 3.3' if robust else 'Theorem 3.1'} fixed-gain guaranteed-cost analysis"
-    prob = LMIProblem(theorem, margin=margin)
-    P = prob.sym("P", N)
-    a2 = prob.scalar("a2")
-    prob.lmi("P > 0", "P", P, sense=">")
-    xb = np.concatenate([x0, xr0]).reshape(-1, 1)
-    al = prob.scalar("alpha") if alpha is None else alpha / s
-    prob.lmi("(3.26) alpha >= x_bar0' P x_bar0", "x0", [[al - xb.T @ P @ xb]], sense=">=")
-    Qb = np.block([[Qs, -Qs], [-Qs, Qs]])
-    L = model.norm_bounded.n_terms if robust else 0
-    eps = [[prob.scalar(f"eps_{i + 1}_{l + 1}") for l in range(L)] for i in range(r)]
-    for i in idx:
-        for l in range(L):
-            prob.lmi("eps > 0", f"{i + 1},{l + 1}", [[eps[i][l]]], sense=">")
-    pos = {i: k for k, i in enumerate(idx)}
-
-    def phi(i, j):
-        Kb = np.hstack([K1[pos[j]], K2[pos[j]]])
-        Ab = np.block([[model.A[i], np.zeros((n, n))], [np.zeros((n, n)), Ar]])
-        Bb = np.vstack([model.B[i], np.zeros((n, m))])
-        F = he(P @ (Ab + Bb @ Kb)) + Qb + Kb.T @ Rs @ Kb
-        rows = []
-        for l, (M, N1, N2) in enumerate(uncertainty_terms(model, i) if robust else []):
-            Nl = np.hstack([N1 + N2 @ K1[pos[j]], N2 @ K2[pos[j]]])
-            F = F + eps[i][l] * (Nl.T @ Nl)
-            rows.append((None, np.vstack([M, np.zeros((n, M.shape[1]))]).T @ P, eps[i][l], M.shape[1]))
-        head = [[F], [P, -a2 * np.eye(N)]]
-        return UncertainPhi(head, rows) if robust else assemble(head)
-
-    if rules is None:
-        add_double_sum(prob, r, phi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs(),
-                       uncertainty_pairs=uncertainty_pairs)
-        conditions = f"relaxation {relaxation}"
-    else:
-        for i in idx:
-            c = phi(i, i)
-            prob.lmi("Phi_ii <= 0 (vertex)", f"i={i + 1}", c.matrix() if robust else c, sense="<=")
-        conditions = "vertices " + ", ".join(str(i + 1) for i in idx)
-    prob.minimize(al + a2 * r_energy if alpha is None else a2)
-    sol = prob.solve(solver, raise_on_fail=False)
-    if sol["a2"] is None or not sol.report.passed:      # infeasible, or no point passing the numpy check
-        return GainCostBound(np.inf, np.nan, np.nan, None, False, sol.info.status, conditions)
-    alpha_v = s * (float(sol["alpha"]) if alpha is None else alpha / s)
-    a2_v = s * float(sol["a2"])
-    Pv = s * np.asarray(sol["P"])
-    return GainCostBound(alpha_v + a2_v * r_energy, alpha_v, a2_v, Pv, True, sol.info.status, conditions,
-                         {"x0_P_x0": float((xb.T @ Pv @ xb).item()), "cost_scale": s})
-
-
-# ------------------------------------------------------------------ design record (lmi.registry)
 from .registry import COMMON, Theorem, register  # noqa: E402
 
 
