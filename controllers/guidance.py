@@ -248,7 +248,8 @@ def sampled_report(design, control_dt: float, delay: float = 0.0) -> dict:
     (``zoh_check``, necessary) and the sampled-data certificate (``certified_period``,
     sufficient).  Returns {"control_dt", "delay", "spectral_radius", "stable", "necessary_period",
     "certified_period", "certified" (control_dt <= certified period), "text"}."""
-    from .sampled import certified_period, control_period_hypothesis, zoh_check
+    from .sampled import certified_period, control_period_hypothesis
+    from .zoh import zoh_check
 
     robust = False if (design.params or {}).get("robust") is False else None
     z = zoh_check(design.model, design.gains, design.law, float(control_dt), float(delay), robust=robust)
