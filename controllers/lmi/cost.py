@@ -144,15 +144,50 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         addition, ``lmi.feedforward``): the theorem on the error system, J = int e'Qe + v'Rv <=
         e(0)'P e(0) for the feedback part v (``r_energy`` unused); ``reference`` r(t) and ``t_final``
         give the feed-forward budget along the reference (``bound["u_ff_max"]``, ``u_fb_max``).
+    reference : callable t -> r(t) (n,), optional
+        The reference input D_r r(t) of eq. (3.4) in state coordinates; used only with ``feedforward``
+        (the feed-forward u_ff(t) = B^+ (x_r' - A x_r) is evaluated along it).
+    t_final : float, optional
+        Horizon [s] over which the feed-forward budget is computed (``feedforward`` only).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route; "auto" is CVXOPT with Clarabel as fallback.
+    margin : float, optional
+        Relative strictness margin: F < 0 is imposed as F <= -margin * scale I (``LMIProblem``).
 
     Returns
     -------
-    DesignResult: law ``tracking_x`` (eq. 3.10; ``two_dof`` with ``feedforward``), gains K1, K2 (K),
-    ``lyapunov["P"]`` on (x, x_r) (on e), bound of kind ``"J0"``.
+    DesignResult
+        ``method`` "guaranteed-cost", law ``tracking_x`` (eq. 3.10: u = sum mu_j (K1_j x + K2_j x_r);
+        ``two_dof`` with ``feedforward``); gains ``K1``, ``K2`` (r, m, n) (``K`` (r, m, n) on e with
+        ``feedforward``); ``lyapunov["P"]`` (2n, 2n) on x_bar = (x, x_r) (n x n on e); ``bound`` of
+        kind ``"J0"`` with ``value`` = J0 = alpha + a^2 r_energy (eq. 3.30), ``alpha``, ``a2`` and
+        ``x0_P_x0``; input-bound keys (``u_level``, ``u_bound``) when ``u_max`` is given.
+
+    Raises
+    ------
+    InfeasibleDesign
+        The LMIs (3.23)-(3.26) (or (3.44)-(3.47)) have no solution, with a checked certificate.
+    NotVerified
+        The solver's point fails the numpy check and infeasibility is not certified either.
+    ValueError
+        Shapes, a non-Hurwitz ``Ar``, unknown ``relaxation`` / ``reference_channel`` /
+        ``uncertainty_pairs`` / ``u_bound``, a model with affine terms, ``initial_vertices`` with
+        ``feedforward``.
 
     Examples
     --------
-    The thesis's 9-rule example: ``controllers.examples.design_manipulator_gc``.
+    The thesis's 9-rule example is ``controllers.examples.design_manipulator_gc``; a small one:
+
+    >>> import numpy as np
+    >>> from tsfuzzy.models.library import get_model
+    >>> from tsfuzzy.controllers.lmi import guaranteed_cost_tracking
+    >>> d = guaranteed_cost_tracking(get_model("pendulum_2rule"), np.eye(2), np.eye(1),
+    ...                              np.array([[0.0, 1.0], [-4.0, -3.0]]), x0=[0.2, 0.0], xr0=[0.0, 0.0],
+    ...                              r_energy=1.0)
+    >>> d.law, sorted(d.gains), d.bound["kind"], d.report.passed
+    ('tracking_x', ['K1', 'K2'], 'J0', True)
+    >>> bool(d.bound["value"] >= d.bound["x0_P_x0"])
+    True
     """
     if feedforward:
         if initial_vertices is not None:

@@ -177,10 +177,58 @@ def observer_gains(model: TSModel, C, *, alpha: float = 0.0, relaxation: str = "
 def observer_pdc(model: TSModel, *, C=None, measured=None, controller: DesignResult | None = None,
                  alpha: float = 1.0, relaxation: str = "tanaka_wang", solver: str = "CLARABEL",
                  margin: float = 1e-6) -> DesignResult:
-    """Observer-based PDC by separation: K from ``controller`` (default: the nominal common-P PDC of
-    seed 001 Step 1, ``homotopy.full_state_min_trace``), L from
-    ``observer_gains`` with decay rate ``alpha``.  Gains {"K", "L"}; law "regulation" is the law on
-    the estimate (``ObserverPDCPolicy``); ``extras["observer"]`` holds C and the measured states."""
+    """Observer-based PDC by separation (thesis Ch. 1 eq. 1.22-1.24, case (i): premises measured).
+
+    The controller gains K_j come from ``controller`` (default: the nominal common-P PDC of seed 001
+    Step 1, ``homotopy.full_state_min_trace``); the observer gains L_j from the observer LMIs
+    He(P_o A_i - W_j C_i) + 2 alpha P_o < 0, L_j = P_o^-1 W_j (``observer_gains``), relaxed over the
+    rule pairs.  By the separation principle of the fuzzy observer with measured premises, the
+    closed loop on (x, x - x_hat) is stable when both designs are.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (r rules, n states, m inputs); affine terms and descriptor forms are refused.
+    C : array_like, optional
+        Output matrix (q, n), or one per rule (r, q, n).  Default: rows of the identity for
+        ``measured``, else the model's own C.
+    measured : sequence of int, optional
+        Indices of the measured states (y = x[measured]); used when ``C`` is not given.
+    controller : DesignResult, optional
+        A regulation design whose gains K are used (law "regulation"); default
+        ``full_state_min_trace(model)``.
+    alpha : float, optional
+        Decay rate of the observer error, 1/s (the 2 alpha P_o term).
+    relaxation : str, optional
+        Double-sum relaxation of the observer conditions (``relax.RELAXATIONS``).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+
+    Returns
+    -------
+    DesignResult
+        ``method`` "observer-pdc", law "regulation" (applied to the estimate by
+        ``ObserverPDCPolicy``); gains ``K`` (r, m, n) and ``L`` (r, n, q); ``lyapunov`` ``P``
+        (the controller's) and ``P_o`` (n, n); ``bound`` of kind ``"decay_rate"`` with the observer's
+        ``alpha``; ``extras["C"]`` the output matrices and ``extras["observer"]`` the measured states.
+
+    Raises
+    ------
+    InfeasibleDesign
+        The observer LMIs (or the default controller's) have no solution.
+    ValueError
+        ``measured`` indices out of range, a controller whose law is not "regulation", shapes.
+
+    Examples
+    --------
+    >>> from tsfuzzy.models.library import get_model
+    >>> from tsfuzzy.controllers.lmi import observer_pdc
+    >>> d = observer_pdc(get_model("flexjoint_2rule"), measured=[0, 1], alpha=1.0)
+    >>> d.method, d.gains["K"].shape, d.gains["L"].shape, d.report.passed
+    ('observer-pdc', (2, 1, 4), (2, 4, 2), True)
+    """
     from .homotopy import full_state_min_trace
     Cm = output_matrix(model, C, measured)
     ctrl = controller if controller is not None else full_state_min_trace(model, relaxation=relaxation, solver=solver)

@@ -343,9 +343,49 @@ class SpatialDesign(dict):
 
 def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: int = 3, k0: float = 20.0,
                        gain_bound: float | None = 200.0, solver: str = "CLARABEL") -> SpatialDesign:
-    """Seed 002 Sec. V design on the fibre: ``model="printed"`` uses A_1 = -0.8089, A_2 = -2.6473,
-    sigma = 1.67e-2 as printed; ``"secant"`` the secants of the printed f at -5 and 30 mV and
-    their Theorem 1 bound (``models.plants.nerve_hh``)."""
+    """Seed 002 Sec. V: the observer-based H-infinity tracking design on the nerve fibre.
+
+    Builds the fuzzy-spatial model of the Hodgkin-Huxley fibre on a ``grid``-node discretization
+    (``models.plants.nerve_hh.spatial_model``) and solves Theorems 3-4 (eq. 22-31) with
+    :func:`observer_hinf_tracking`, minimizing rho (37) by alternating LMIs.
+
+    Parameters
+    ----------
+    grid : int, optional
+        Number of spatial nodes N of the discretization (the seed's Fig. 3 uses 10).
+    model : {"printed", "secant"}, optional
+        "printed": A_1 = -0.8089, A_2 = -2.6473 and sigma = 1.67e-2 as printed; "secant": the
+        secants of the printed f at -5 and 30 mV with their Theorem 1 approximation bound.
+    iterations : int, optional
+        Alternations of the two LMIs (P for fixed gains, gains for fixed P); rho never increases.
+    k0 : float, optional
+        The collocated high-gain start K_i = -k0 B', G_i = -k0 C' (>= 0; the fibre is open-loop
+        stable, so every k0 >= 0 is feasible).
+    gain_bound : float, optional
+        Bound on the gains' norms during the alternation (None: unbounded).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+
+    Returns
+    -------
+    SpatialDesign
+        A dict record (not a DesignResult: the fibre's gains are node-wise, eq. 18-20) with ``K``
+        (M, p, N), ``G`` (M, N, q), ``P``, ``xi``, ``rho`` and ``rho2`` (the certified H-infinity
+        level of eq. 37), ``history`` (rho per iteration), ``report`` (the numpy check), and
+        ``spatial_params``, ``A_local``, ``sigma``, ``grid`` that rebuild the model.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``model``, ``k0 < 0``.
+
+    Examples
+    --------
+    >>> from tsfuzzy.controllers.lmi import design_nerve_fibre
+    >>> d = design_nerve_fibre(grid=3, iterations=1)
+    >>> d["grid"], d["K"].shape[0], bool(d["rho"] > 0)
+    (3, 2, True)
+    """
     import dataclasses as _dc
 
     from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model

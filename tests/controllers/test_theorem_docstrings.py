@@ -10,16 +10,14 @@ import pytest
 
 from tsfuzzy.controllers.lmi.registry import REGISTRY
 
-#: documented later by the lead (controllers/lmi/observer.py is being split meanwhile)
-NOT_YET = {"observer_pdc", "design_nerve_fibre"}
+#: registered functions not checked here (none left)
+NOT_YET: set[str] = set()
 
 THEOREMS = {rec.function.__name__: rec.function for rec in REGISTRY.values()
             if rec.function.__name__ not in NOT_YET}
 
-#: known gaps in files this change could not touch (controllers/lmi/cost.py is being split): strict
-#: xfail, so the test turns red as a reminder once the docstring is complete
-PENDING = {"guaranteed_cost_tracking": "cost.py: Examples has no >>> lines; solver, margin, reference, "
-                                       "t_final not in Parameters"}
+#: known gaps (name -> reason), run as strict xfail so the test turns red once a docstring is complete
+PENDING: dict[str, str] = {}
 
 
 def _cases():
