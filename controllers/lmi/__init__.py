@@ -6,12 +6,14 @@ solves with Clarabel (SCS selectable) and checks each LMI in numpy before return
 to the functions.
 """
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
-from .cost import GainCostBound, guaranteed_cost_of_gains, guaranteed_cost_tracking, reference_energy
+from .cost import guaranteed_cost_tracking, reference_energy
+from .cost_of_gains import GainCostBound, guaranteed_cost_of_gains
 from .delay import delay_hinf_tracking
 from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .hinf import hinf_stabilize, hinf_tracking
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
-from .observer import design_nerve_fibre, observer_pdc
+from .observer import observer_pdc
+from .observer_hinf import design_nerve_fibre
 from .parametric import plf_hinf, plf_hinf_tracking, plf_stabilize
 from .relax import RELAXATIONS
 from .result import DesignResult
