@@ -154,7 +154,6 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         raise ValueError(f"relaxation must be 'tanaka_wang' (eq. 19-20) or 'all_pairs', got {relaxation!r}")
     if gamma2 is not None and not gamma2 > 0:
         raise ValueError(f"gamma2 must be positive, got {gamma2!r}")
-    ne = Cb.shape[0]
     Eb = np.zeros((N, N))
     Eb[:n, :n] = E
     Eb[n:, n:] = np.eye(n)
@@ -163,10 +162,32 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     Ab[:, n:, n:] = Ar
     Bh = np.zeros((r, N, m))
     Bh[:, :n, :] = model.B
-    t2 = float(tau_bar) ** 2
-
     theorem = "Seed 003 delay-dependent H-inf tracking (eq. 17-22)"
-    prob = LMIProblem(theorem, scale=problem_scale(model, Ar), margin=margin)
+    sol, Ks = _lkf_design(theorem, Ab, Bh, Eb, Cb, tau_bar, d2, d3, d4, gamma2=gamma2, gains=gains,
+                          relaxation=relaxation, gain_limits=gain_limits, solver=solver, margin=margin,
+                          scale=problem_scale(model, Ar))
+    g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
+    return finish(
+        sol, model, theorem=theorem, method="delay-hinf-tracking", law="tracking_x", Y=None,
+        gains={"K1": Ks[:, :, :n], "K2": Ks[:, :, n:]},
+        lyapunov={"P_bar": sol["P"], "Q": sol["Q"], "S11": sol["S11"], "S12": sol["S12"], "S22": sol["S22"]},
+        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "tau_bar": float(tau_bar)},
+        params={"Ar": Ar, "C_bar": Cb, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
+                "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits})
+
+
+def _lkf_design(theorem: str, Ab, Bh, Eb, Cb, tau_bar: float, d2: float, d3: float, d4: float, *, gamma2, gains: str,
+                relaxation: str, gain_limits, solver: str, margin: float, scale):
+    """Seed 003 LMIs (18)-(21) for a delayed T-S system z' = sum_i sum_j h_i h_j(t - tau) (A_i z +
+    B_i K_j z(t - tau)) + E_bar v, output C_bar z: the one block layout of Xi_ij (module docstring)
+    for given ``Ab`` (r, N, N) = A_bar_i, ``Bh`` (r, N, m) = B_hat_i, ``Eb`` (N, N) = E_bar and
+    ``Cb`` (ne, N) = C_bar.  Returns (the solution, the gains K_j = Kb_j (Q^T)^-1 of (22), (r, m, N))."""
+    r, N, m = Bh.shape
+    ne = Cb.shape[0]
+    if gain_limits is not None and not (gain_limits[0] > 0 and gain_limits[1] > 0):
+        raise ValueError(f"gain limits need a1 > 0 and a2 > 0, got {gain_limits!r}")
+    t2 = float(tau_bar) ** 2
+    prob = LMIProblem(theorem, scale=scale, margin=margin)
     Qv = prob.var("Q", (N, N))
     P = prob.sym("P", N)
     S11 = prob.sym("S11", N)
@@ -199,8 +220,6 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         add_double_sum(prob, r, xi, relaxation=relaxation, eq_ii="(19) Xi_ii < 0", eq_ij="(20) Xi_ij + Xi_ji < 0")
     if gain_limits is not None:
         a1, a2 = gain_limits
-        if not (a1 > 0 and a2 > 0):
-            raise ValueError(f"gain limits need a1 > 0 and a2 > 0, got {gain_limits!r}")
         prob.lmi("He(Q) >= 2 a1 I", "Q", he(Qv) - 2 * a1 * np.eye(N), sense=">=")
         for j, K in enumerate(Kb):
             prob.lmi("||Kb_j||^2 < a2", f"j={j + 1}", [[-a2 * np.eye(m)], [K.T, -np.eye(N)]], sense="<")
@@ -211,14 +230,7 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     Ks = np.stack([np.linalg.solve(QT.T, sol[f"Kb{j + 1}"].T).T for j in range(len(Kb))])  # Kb (Q^T)^-1
     if gains == "common":
         Ks = np.repeat(Ks, r, axis=0)
-    g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
-    return finish(
-        sol, model, theorem=theorem, method="delay-hinf-tracking", law="tracking_x", Y=None,
-        gains={"K1": Ks[:, :, :n], "K2": Ks[:, :, n:]},
-        lyapunov={"P_bar": sol["P"], "Q": sol["Q"], "S11": sol["S11"], "S12": sol["S12"], "S22": sol["S22"]},
-        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "tau_bar": float(tau_bar)},
-        params={"Ar": Ar, "C_bar": Cb, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
-                "gains": gains, "relaxation": relaxation, "gain_limits": gain_limits})
+    return sol, Ks
 
 
 # ------------------------------------------------------------------ design record (lmi.registry)
