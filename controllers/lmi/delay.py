@@ -26,6 +26,24 @@ membership values, so the symmetric pairing of (19)-(20) ("tanaka_wang", as prin
 implied by the proof; ``relaxation="all_pairs"`` imposes Xi_ij < 0 for every ordered pair, which
 is.  ``gains="common"`` designs one gain for all rules (the "one-rule robust" controller of the
 seed's Sec. 4, the 9-rule model as a polytope): then Xi_i < 0 at every vertex suffices.
+
+With the feed-forward (``feedforward=True``, an addition; ``lmi.feedforward``).  The two-DOF law
+u(t) = sum_j h_j K_j e + u_ff(t), e = x - x_r, u_ff(t) = B_h^+ (x_r' - A_h x_r) (memberships h at the
+plant state x(t), :meth:`TSModel.matching_input`; B_h u_ff = x_r' - A_h x_r exactly when the model
+is matched, ``feedforward.check_matched``).  The actuator applies u(t - tau), so the feed-forward
+arrives late too:
+
+  e' = x' - x_r' = A_h x + B_h u(t - tau) + E w - x_r'
+     = A_h e + B_h sum_j h_j(t - tau) K_j e(t - tau) + B_h (u_ff(t - tau) - u_ff(t)) + E w
+     = sum_i sum_j h_i h_j(t - tau) (A_i e + B_i K_j e(t - tau)) + E v,   v = w + E^-1 B_h delta,
+
+with the lag delta(t) = u_ff(t - tau) - u_ff(t) (u_ff held at u_ff(0) before t = 0), an unknown
+signal (along the reference, |delta_k| <= tau_bar max |u_ff,k'|).  This is system (8) on the n-dimensional e, so the
+same conditions (18)-(21) with A_bar_i = A_i, B_hat_i = B_i, E_bar = E (square and invertible),
+C_bar = C on e certify ||C e||_2 < gamma ||v||_2 from e = 0 on [-tau_bar, 0], for every constant
+delay in [0, tau_bar]; the reference input r no longer enters, only the lag does.  The lag is
+bounded along the reference (``feedforward_lag_bound``: ``ff_lag_max``, and ``ff_lag_energy`` >=
+int delta'delta, ``lag_gain`` = max_i ||E^-1 B_i||).
 """
 from __future__ import annotations
 
@@ -38,13 +56,14 @@ from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
 
-__all__ = ["delay_hinf_tracking"]
+__all__ = ["delay_hinf_tracking", "feedforward_lag_bound"]
 
 
 def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3: float, d4: float, *,
                         E=None, gamma2: float | None = None, gains: str = "pdc", relaxation: str = "tanaka_wang",
                         gain_limits: tuple[float, float] | None = None, robust: bool | None = None,
-                        solver: str = "auto", margin: float = 1e-6) -> DesignResult:
+                        solver: str = "auto", margin: float = 1e-6, feedforward: bool = False, reference=None,
+                        xr0=None, t_final: float | None = None) -> DesignResult:
     """Seed 003 eq. (17)-(22): delay-dependent H-infinity tracking design.
 
     For x' = sum_i h_i (A_i x + B_i u(t - tau) + E w), 0 <= tau <= tau_bar, the reference model
@@ -95,6 +114,20 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.
+    feedforward : bool, optional
+        False (default): the seed's law on x_bar = (x, x_r).  True: the two-DOF law
+        u = sum_j h_j K_j e + u_ff with the model-matching feed-forward (an addition, module
+        docstring "With the feed-forward"): (18)-(21) on the error system e = x - x_r with the
+        feed-forward lag as disturbance, ``||C e||_2 < gamma ||w + E^-1 B_h delta||_2``.  Needs a
+        matched model (``feedforward.check_matched``), E invertible, ``reference`` and ``t_final``;
+        ``C_bar`` is then C on e, (ne, n), or the seed's (ne, 2n) form [C, -C].
+    reference : callable, optional
+        t -> r(t) (n,) of the reference model x_r' = A_r x_r + r(t) (5) (``feedforward`` only): the
+        feed-forward budget and the lag bound are computed along it.
+    xr0 : array_like, optional
+        x_r(0) (n,) of the reference trajectory (``feedforward`` only; default 0).
+    t_final : float, optional
+        The horizon [s] of the feed-forward budget and the lag bound (``feedforward`` only).
 
     Returns
     -------
@@ -103,7 +136,10 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         eq. 3.10 form): ``gains["K1"]`` (r, m, n), ``gains["K2"]`` (r, m, n); ``lyapunov`` holds
         the LKF matrices ``"P_bar"``, ``"S11"``, ``"S12"``, ``"S22"`` (2n, 2n) and the
         non-symmetric ``"Q"`` = T1^-1 (2n, 2n); ``bound`` of kind ``"gamma2"``: ``value``,
-        ``minimized`` and ``tau_bar``.
+        ``minimized`` and ``tau_bar``.  With ``feedforward``: law ``"two_dof"``, ``gains["K"]`` (r, m, n)
+        on e, the LKF matrices n x n, and in ``bound`` also ``feedforward``, ``u_ff_max``, ``horizon``
+        (``lmi.feedforward``) and ``ff_rate_max``, ``ff_lag_max``, ``ff_lag_energy``, ``lag_gain``
+        (:func:`feedforward_lag_bound`).
 
     Raises
     ------
@@ -115,7 +151,10 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     ValueError
         A non-positive ``tau_bar`` or ``gamma2``, non-finite d2, d3, d4, C_bar without 2n columns,
         E not n x n, an unknown ``gains`` or ``relaxation``, bad ``gain_limits``, an uncertain
-        model without ``robust=False``, or an affine or descriptor model.
+        model without ``robust=False``, or an affine or descriptor model.  With ``feedforward``: an
+        unmatched model (a rule's B without full column rank on the actuated rows, or a reference
+        that moves unactuated states differently from the model), a missing ``reference`` or
+        ``t_final``, a singular E, or C_bar without n columns (or 2n as [C, -C]).
 
     Examples
     --------
@@ -130,13 +169,24 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     (True, 'tracking_x', (2, 1, 2), ['P_bar', 'Q', 'S11', 'S12', 'S22'])
     >>> d.bound["kind"], d.bound["tau_bar"], round(d.bound["value"], 1)
     ('gamma2', 0.01, 2.0)
+
+    The two-DOF form on the error system, x_r' = A_r x_r + (0, 2 sin t), tau_bar = 30 ms:
+
+    >>> Ar = np.array([[0.0, 1.0], [-4.0, -3.0]])
+    >>> d = delay_hinf_tracking(get_model("pendulum_2rule"), Ar, np.eye(2), 0.03, 0.1, 0.1, 0.1, robust=False,
+    ...                         gains="common", feedforward=True, reference=lambda t: [0.0, 2 * np.sin(t)],
+    ...                         t_final=10.0)
+    >>> d.verified, d.law, d.gains["K"].shape, round(d.bound["value"], 2), round(d.bound["ff_lag_max"][0], 4)
+    (True, 'two_dof', (2, 1, 2), 1.67, 0.0015)
     """
     model_terms(model, "Seed 003 delay-dependent H-inf tracking (eq. 17-22)", robust=robust, can_robust=False)
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     Ar = hurwitz("A_r", Ar, n)
     N = 2 * n
     Cb = np.atleast_2d(np.asarray(C_bar, dtype=float))
-    if Cb.shape[1] != N:
+    if feedforward:
+        Cb = _error_output(Cb, n)
+    elif Cb.shape[1] != N:
         raise ValueError(f"C_bar must have {N} columns (x and x_r), got shape {Cb.shape}")
     E = np.eye(n) if E is None else np.atleast_2d(np.asarray(E, dtype=float))
     if E.shape != (n, n):
@@ -154,6 +204,11 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
         raise ValueError(f"relaxation must be 'tanaka_wang' (eq. 19-20) or 'all_pairs', got {relaxation!r}")
     if gamma2 is not None and not gamma2 > 0:
         raise ValueError(f"gamma2 must be positive, got {gamma2!r}")
+    lkf = dict(gamma2=gamma2, gains=gains, relaxation=relaxation, gain_limits=gain_limits, solver=solver,
+               margin=margin, scale=problem_scale(model, Ar))
+    if feedforward:
+        return _error_system_design(model, Ar, Cb, E, tau_bar, d2, d3, d4, reference=reference, xr0=xr0,
+                                    t_final=t_final, **lkf)
     Eb = np.zeros((N, N))
     Eb[:n, :n] = E
     Eb[n:, n:] = np.eye(n)
@@ -163,9 +218,7 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     Bh = np.zeros((r, N, m))
     Bh[:, :n, :] = model.B
     theorem = "Seed 003 delay-dependent H-inf tracking (eq. 17-22)"
-    sol, Ks = _lkf_design(theorem, Ab, Bh, Eb, Cb, tau_bar, d2, d3, d4, gamma2=gamma2, gains=gains,
-                          relaxation=relaxation, gain_limits=gain_limits, solver=solver, margin=margin,
-                          scale=problem_scale(model, Ar))
+    sol, Ks = _lkf_design(theorem, Ab, Bh, Eb, Cb, tau_bar, d2, d3, d4, **lkf)
     g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
     return finish(
         sol, model, theorem=theorem, method="delay-hinf-tracking", law="tracking_x", Y=None,
@@ -233,6 +286,77 @@ def _lkf_design(theorem: str, Ab, Bh, Eb, Cb, tau_bar: float, d2: float, d3: flo
     return sol, Ks
 
 
+def _error_output(Cb: np.ndarray, n: int) -> np.ndarray:
+    """C_bar of the error system: (ne, n) on e, or the seed's (ne, 2n) form [C, -C] on x_bar, read as C."""
+    if Cb.shape[1] == n:
+        return Cb
+    if Cb.shape[1] == 2 * n and np.array_equal(Cb[:, n:], -Cb[:, :n]):
+        return Cb[:, :n].copy()
+    raise ValueError(f"C_bar of the feed-forward form is the output C e on e = x - x_r: {n} columns, or {2 * n} "
+                     f"columns [C, -C] on (x, x_r); got shape {Cb.shape}")
+
+
+def _error_system_design(model: TSModel, Ar, Ce, E, tau_bar, d2, d3, d4, *, reference, xr0, t_final,
+                         **lkf) -> DesignResult:
+    """The two-DOF form of :func:`delay_hinf_tracking`: seed 003's (18)-(22) on the error system (module
+    docstring, "With the feed-forward"), then the feed-forward budget and the lag bound."""
+    from .feedforward import check_matched, with_feedforward
+
+    theorem = "Seed 003 delay-dependent H-inf tracking (eq. 17-22)"
+    n = model.n_states
+    check_matched(model, Ar, None, theorem + " with the feed-forward")
+    if reference is None or not callable(reference):
+        raise ValueError(f"{theorem} with the feed-forward needs reference= (t -> r(t), n values: x_r' = A_r x_r + "
+                         f"r(t)), got {reference!r}")
+    if t_final is None:
+        raise ValueError(f"{theorem} with the feed-forward needs t_final= (the horizon [s] of the feed-forward "
+                         "budget and lag bound)")
+    if np.linalg.matrix_rank(E) < n:
+        raise ValueError(f"{theorem} with the feed-forward: the lag B_mu (u_ff(t - tau) - u_ff(t)) enters through "
+                         f"E, which must be invertible; got rank {np.linalg.matrix_rank(E)} < {n}")
+    A = np.asarray(model.A, dtype=float)
+    B = np.asarray(model.B, dtype=float)
+    sol, Ks = _lkf_design(theorem, A, B, E, Ce, tau_bar, d2, d3, d4, **lkf)
+    gamma2 = lkf["gamma2"]
+    g2v = float(sol["gamma2"]) if gamma2 is None else float(gamma2)
+    base = finish(
+        sol, model, theorem=theorem, method="delay-hinf-tracking", law="regulation", Y=None, gains={"K": Ks},
+        lyapunov={"P_bar": sol["P"], "Q": sol["Q"], "S11": sol["S11"], "S12": sol["S12"], "S22": sol["S22"]},
+        bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "tau_bar": float(tau_bar)},
+        params={"C_bar": Ce, "E": E, "tau_bar": tau_bar, "d2": d2, "d3": d3, "d4": d4, "gamma2": gamma2,
+                "gains": lkf["gains"], "relaxation": lkf["relaxation"], "gain_limits": lkf["gain_limits"]})
+    d = with_feedforward(base, model, Ar, reference=reference, xr0=xr0, t_final=t_final)
+    d.method = "delay-hinf-tracking"
+    d.bound.update(feedforward_lag_bound(model, Ar, reference, d.params["xr0"], float(t_final), float(tau_bar), E))
+    return d
+
+
+def feedforward_lag_bound(model: TSModel, Ar, reference, xr0, t_final: float, tau_bar: float, E=None) -> dict:
+    """The feed-forward lag delta(t) = u_ff(t - tau) - u_ff(t) along the reference (e = 0, memberships
+    at x_r) for every delay tau in [0, tau_bar], from the reference model x_r' = A_r x_r + r(t) on
+    [0, t_final] (u_ff held at u_ff(0) before t = 0):
+
+    * ``ff_rate_max`` = max_t |u_ff,k'| (central differences on a grid of step <= tau_bar / 4);
+    * ``ff_lag_max`` = tau_bar ``ff_rate_max`` >= |delta_k(t)|;
+    * ``ff_lag_energy`` = tau_bar^2 int_0^T |u_ff'|^2 dt >= int_0^T |delta|^2 dt (Cauchy-Schwarz:
+      |delta(t)|^2 <= tau int_(t-tau)^t |u_ff'|^2);
+    * ``lag_gain`` = max_i ||E^-1 B_i||_2, so the disturbance v = E^-1 B_mu delta of the error system
+      has int v'v <= lag_gain^2 ``ff_lag_energy``.
+    """
+    from .tracking import reference_trajectory
+
+    n = model.n_states
+    E = np.eye(n) if E is None else np.asarray(E, dtype=float)
+    t, xr, xrd = reference_trajectory(Ar, None, reference, xr0, t_final, dt=min(0.01, tau_bar / 4))
+    uff = np.atleast_2d(model.matching_input(xr, xrd, np.atleast_2d(model.rule_base.memberships(xr))))
+    rate = np.gradient(uff, t, axis=0)
+    sq = np.sum(rate ** 2, axis=1)
+    energy = float(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(t)))
+    gain = max(float(np.linalg.norm(np.linalg.solve(E, Bi), 2)) for Bi in model.B)
+    return {"ff_rate_max": np.abs(rate).max(axis=0).tolist(), "ff_lag_max": (tau_bar * np.abs(rate).max(axis=0)).tolist(),
+            "ff_lag_energy": tau_bar ** 2 * energy, "lag_gain": gain}
+
+
 # ------------------------------------------------------------------ design record (lmi.registry)
 from .registry import Theorem, register  # noqa: E402
 
@@ -245,12 +369,21 @@ def _design_call(inp):
             raise ValueError("the default --cbar is seed 003's (4 states); give --cbar for this model")
         cbar = np.zeros((2, 2 * n))
         cbar[0, 0], cbar[0, 4], cbar[1, 2], cbar[1, 6] = 10, -10, 10, -10
+    kw = {}
+    if inp.get("feedforward"):
+        ref = inp.reference
+        Drm = np.eye(n) if ref.D_r is None else ref.D_r
+        r = ref.signal()
+        kw = dict(feedforward=True, reference=(lambda t: np.zeros(n)) if r is None else (lambda t: Drm @ r(t)),
+                  xr0=ref.initial(inp.get("xr0")), t_final=inp.get("tf"))
     return delay_hinf_tracking(inp.model, inp.reference.A_r, cbar, inp.get("tau_bar"), *inp.get("d"),
-                               gains=inp.get("gains"), **inp.common(robust=False), **inp.kwargs("gamma2"))
+                               gains=inp.get("gains"), **inp.common(robust=False), **inp.kwargs("gamma2"), **kw)
 
 
 register(Theorem(
     method="delay-hinf-tracking", function=delay_hinf_tracking, bound="gamma2", law="tracking_x",
-    cite="seed 003 eq. (17)-(22)", summary="input-delay H-infinity tracking (Lyapunov-Krasovskii), min gamma^2",
-    flags=("tau_bar", "d", "cbar", "gains", "gamma2", "relaxation", "gain_limits", "solver"),
+    cite="seed 003 eq. (17)-(22); the feed-forward form: an addition",
+    summary="input-delay H-infinity tracking (Lyapunov-Krasovskii), min gamma^2 (--feedforward two-DOF law)",
+    flags=("tau_bar", "d", "cbar", "gains", "gamma2", "feedforward", "xr0", "tf", "relaxation", "gain_limits",
+           "solver"),
     needs=("reference", "tau_bar"), call=_design_call))

@@ -69,7 +69,6 @@ def with_feedforward(base: DesignResult, model: TSModel, Ar, *, reference=None, 
     Ar_ = hurwitz("Ar", Ar, n)
     xr0_ = np.zeros(n) if xr0 is None else np.asarray(xr0, dtype=float).reshape(n)
     K = np.asarray(base.gains["K"], dtype=float)
-    P = np.asarray(base.lyapunov["P"], dtype=float)
     bound = dict(base.bound, feedforward=True)
     if t_final is not None:
         _, xr, xrd = reference_trajectory(Ar_, Dr, reference, xr0_, float(t_final))
@@ -88,7 +87,7 @@ def with_feedforward(base: DesignResult, model: TSModel, Ar, *, reference=None, 
         if bound.get("kind") == "J0":
             level = float(bound["value"]) if x0 is not None else None
             if level is not None and level > 0:
-                Pi = np.linalg.inv(P)
+                Pi = np.linalg.inv(np.asarray(base.lyapunov["P"], dtype=float))
                 ufb = np.sqrt(level * np.einsum("jkn,nm,jkm->jk", K, Pi, K).max(axis=0))
                 bound["u_fb_max"] = ufb.tolist()
                 bound["u_total_max"] = (uff + ufb).tolist()

@@ -66,8 +66,8 @@ FLAGS: dict[str, Flag] = {f.dest: f for f in (
                               "an addition; saturated tracking: the actuator limits)"),
     Flag("reference_channel", "choice", "guaranteed-cost: I/a^2 on all augmented states (thesis, default) or on r "
                                         "only", choices=("thesis", "reference")),
-    Flag("feedforward", "tristate", "guaranteed-cost / hinf-tracking: the two-DOF law with the model-matching "
-                                    "feed-forward, the theorem on the error system (an addition)"),
+    Flag("feedforward", "tristate", "guaranteed-cost / hinf-tracking / delay-hinf-tracking: the two-DOF law with "
+                                    "the model-matching feed-forward, the theorem on the error system (an addition)"),
     Flag("decay_rate", "float", "required decay rate [1/s] (stabilize/robust: default 0.02 max ||A_i||; "
                                 "saturated-tracking: lam of V, default 1)"),
     Flag("objective", "choice", "stabilize: min_gain (default) or min_trace_P; saturated-tracking: precision "
