@@ -309,8 +309,8 @@ def _error_system_design(model: TSModel, Ar, Ce, E, tau_bar, d2, d3, d4, *, refe
         raise ValueError(f"{theorem} with the feed-forward needs reference= (t -> r(t), n values: x_r' = A_r x_r + "
                          f"r(t)), got {reference!r}")
     if t_final is None:
-        raise ValueError(f"{theorem} with the feed-forward needs t_final= (the horizon [s] of the feed-forward "
-                         "budget and lag bound)")
+        raise ValueError(f"{theorem} with the feed-forward needs t_final= (design.py --tf: the horizon [s] of "
+                         "the feed-forward budget and lag bound)")
     if np.linalg.matrix_rank(E) < n:
         raise ValueError(f"{theorem} with the feed-forward: the lag B_mu (u_ff(t - tau) - u_ff(t)) enters through "
                          f"E, which must be invertible; got rank {np.linalg.matrix_rank(E)} < {n}")
@@ -353,7 +353,8 @@ def feedforward_lag_bound(model: TSModel, Ar, reference, xr0, t_final: float, ta
     sq = np.sum(rate ** 2, axis=1)
     energy = float(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(t)))
     gain = max(float(np.linalg.norm(np.linalg.solve(E, Bi), 2)) for Bi in model.B)
-    return {"ff_rate_max": np.abs(rate).max(axis=0).tolist(), "ff_lag_max": (tau_bar * np.abs(rate).max(axis=0)).tolist(),
+    peak = np.abs(rate).max(axis=0)
+    return {"ff_rate_max": peak.tolist(), "ff_lag_max": (tau_bar * peak).tolist(),
             "ff_lag_energy": tau_bar ** 2 * energy, "lag_gain": gain}
 
 
