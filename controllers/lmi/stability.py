@@ -1,4 +1,4 @@
-"""Common-Lyapunov stabilization, decay rate, and closed-loop analysis of given gains.
+"""Common-Lyapunov PDC stabilization and guaranteed-cost regulation.
 
 Synthesis (Y = P^-1, X_j = K_j Y):
 * ``stabilize`` -- PDC stabilization (Tanaka & Wang 2001, Thm 2.2 in LMI form) with a required
@@ -8,21 +8,10 @@ Synthesis (Y = P^-1, X_j = K_j Y):
   stability boundary.  ``objective="min_trace_P"`` instead minimizes trace(P) (seed 001, step 1)
   with P >= I.  Norm-bounded uncertainty adds the rows of Thm 4.1; affine models need an
   ``operating_point`` (thesis Appendix A).
-* ``max_decay_rate`` -- the largest alpha with He(A_i Y + B_i X_j) + 2 alpha Y < 0 (so
-  ||x(t)|| <= c e^(-alpha t) ||x(0)||), a generalized-eigenvalue problem solved by bisection on a
-  compiled problem (alpha an engine Parameter), together with the input constraint of Tanaka &
-  Wang (2001, Thm 3.? "constraint on the control input"): Y >= phi^2 I and
-  [[Y, X_i^T], [X_i, mu^2 I]] >= 0 give ||u(t)|| <= mu for every ||x(0)|| <= phi; without it the
-  rate is unbounded for controllable local models.
+* ``quadratic_cost_regulation`` -- thesis Thm 3.2 with x_r = 0 (rows of Thm 3.4 with uncertainty).
 
-Analysis of given gains u = sum_j mu_j K_j x (G_ij = A_i + B_i K_j):
-* ``analyze_quadratic`` -- common P > 0 with G_ij^T P + P G_ij < 0 (relaxed); optional decay
-  rate alpha (adds 2 alpha P), and ``max_decay_rate_analysis`` bisects it.
-* ``analyze_slack`` -- thesis Theorem A.1 (eq. A.9-A.11): P > 0, symmetric Q_ij with
-  Lambda_ii^T P + P Lambda_ii + Q_ii + D P D < 0, Lambda_ij^T P + P Lambda_ij + Q_ij <= 0 (i < j),
-  [Q_ij] > 0, Lambda_ii = G_ii, Lambda_ij = (G_ij + G_ji)/2.  The thesis writes
-  tau = -sum mu_i K_i x, G_ij = A_i - B_i K_j; with this package's sign u = +K x it is
-  A_i + B_i K_j.  D is a given matrix (default none).
+The maximum decay rate with an input constraint is ``decay.max_decay_rate``; the analysis of
+given gains (``analyze_quadratic``, ``max_decay_rate_analysis``, ``analyze_slack``) is ``analysis``.
 """
 from __future__ import annotations
 
@@ -30,16 +19,25 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, gains_from, input_scaling, model_terms,
-                     psd_sqrt, rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
+from .blocks import (
+    epsilon_names,
+    epsilon_vars,
+    gain_limit,
+    gains_from,
+    input_scaling,
+    model_terms,
+    psd_sqrt,
+    trace_of,
+    uncertain_phi,
+    uncertainty_terms,
+    weight,
+)
 from .blocks import operating_point as _operating_point
-from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
+from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
-from .search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
 
-__all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_quadratic",
-           "max_decay_rate_analysis", "analyze_slack"]
+__all__ = ["stabilize", "quadratic_cost_regulation", "default_decay_rate"]
 
 
 def _scale(model: TSModel) -> float:
@@ -371,240 +369,6 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
                   eps=epsilon_names(model, True) if robust else None)
 
 
-def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: float):
-    """Largest alpha in [lo, hi] for which build()'s problem, with its parameter set to alpha, is
-    certified; grows hi while certified.  The problem is built once (``build`` returns it and its
-    ``Parameter``) and re-solved per probe; a probe that fails numerically counts as "not
-    certified" and the search goes on (``search.bisect_max``).  Returns ((alpha, solution),
-    lowest probed level not certified, problem, parameter, search result)."""
-    prob, par = build()
-
-    def probe(a):
-        par.value = a
-        return probe_solution(lambda: prob.solve(solver))
-
-    try:
-        res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=max_hi)
-    except NotCertifiedAtStart as exc:
-        last = exc.probes[-1][1] if exc.probes else "not certified"
-        if not str(last).startswith("InfeasibleDesign"):      # a numerical failure proves nothing
-            raise SolverFailure(prob.theorem, "not_certified", f"lower bracket alpha = {lo}: {last}") from None
-        raise InfeasibleDesign(prob.theorem, last,
-                               [(f"conditions at the lower bracket alpha = {lo}", 1.0)]) from None
-    except Unbounded as exc:
-        raise SolverFailure(prob.theorem, "unbounded", f"decay rate certified beyond {exc.level:.3g}; "
-                            "add an input constraint (mu, phi)") from None
-    return (res.value, res.solution), res.bracket[1], prob, par, res
-
-
-def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, robust: bool | None = None,
-                   relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, gain_limits=None, solver: str = "auto",
-                   max_rate: float = 1e6, margin: float = 1e-6) -> DesignResult:
-    """Maximum decay rate alpha with ``||u|| <= mu`` for ``||x(0)|| <= phi`` (bisection on alpha).
-
-    The generalized-eigenvalue problem of Tanaka & Wang (2001): the largest alpha with::
-
-        He(A_i Y + B_i X_j) + 2 alpha Y < 0   (relaxed),   Y >= phi^2 I,   [[Y, X_j'], [X_j, mu^2 I]] >= 0,
-
-    so V' <= -2 alpha V and ``||u(t)|| <= mu`` for every ``||x(0)|| <= phi`` (the input constraint keeps
-    the rate finite).  Solved by bisection on alpha over one compiled problem.  Norm-bounded
-    uncertainty is used (the rows of Thm 4.1, eq. 4.5) unless ``robust=False``; affine terms and
-    descriptor matrices are refused.
-
-    Parameters
-    ----------
-    model : TSModel
-        The T-S model (n states, m inputs, r rules); optional norm-bounded uncertainty.
-    mu : float
-        The input bound ``||u(t)|| <= mu`` (input units), > 0; required.
-    phi : float
-        The radius of the initial states ``||x(0)|| <= phi`` (state units), > 0; required.
-    robust : bool, optional
-        None (default): add the rows of Thm 4.1 when the model has norm-bounded uncertainty;
-        False: the nominal model.
-    relaxation : str, optional
-        Double-sum relaxation (default "tanaka_wang").
-    rel_tol : float, optional
-        Relative width of the final bisection bracket (default 1e-3).
-    gain_limits : tuple of float, optional
-        (a1, a2) of Remark 4.1.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
-        The SDP route.
-    max_rate : float, optional
-        The bracket grows (doubling from 1) up to this rate; beyond it the rate counts as
-        unbounded (SolverFailure).  Default 1e6.
-    margin : float, optional
-        Relative strictness margin of the strict LMIs.
-
-    Returns
-    -------
-    DesignResult
-        ``method="decay"``, law ``"regulation"``, ``gains["K"]`` (r, m, n) at the certified rate;
-        ``lyapunov["P"]`` (n, n) (``lyapunov["eps"]`` when robust); ``bound`` of kind
-        ``"decay_rate"``: ``value`` = the largest certified alpha, ``infeasible_above`` (the
-        lowest probed rate not certified), ``mu`` and ``phi``.
-
-    Raises
-    ------
-    InfeasibleDesign
-        Not even alpha = 0 is certified (with the infeasibility certificate of that probe).
-    SolverFailure
-        The lower bracket failed numerically, or the rate is certified beyond ``max_rate``.
-    ValueError
-        ``mu`` or ``phi`` missing or not positive, an affine or descriptor model.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tsfuzzy import get_model, max_decay_rate
-    >>> d = max_decay_rate(get_model("pendulum_2rule"), 10.0, 1.0, robust=False, rel_tol=0.01)
-    >>> d.verified, d.bound["kind"], bool(0 < d.bound["value"] < d.bound["infeasible_above"])
-    (True, 'decay_rate', True)
-    >>> bool(np.linalg.norm(d.gains["K"], 2, axis=(1, 2)).max() <= 10.0 / 1.0)   # ||K_j|| <= mu / phi
-    True
-    """
-    if mu is None or phi is None:
-        raise ValueError("the maximum decay rate needs an input constraint: give mu (input bound) "
-                         "and phi (initial-state radius)")
-    if not (mu > 0 and phi > 0):
-        raise ValueError(f"mu and phi must be positive, got mu={mu!r}, phi={phi!r}")
-    theorem = "Maximum decay rate with input constraint (Tanaka-Wang, GEVP by bisection)"
-    robust = model_terms(model, theorem, robust=robust)
-    if robust:
-        theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
-
-    def build():
-        a = Parameter("alpha")
-        prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=a, input_bound=(mu, phi),
-                                   gain_limits=gain_limits, margin=margin, robust=robust)
-        return prob, a
-
-    (alpha, sol), hi, prob, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    return finish(sol, model, theorem=theorem, method="decay",
-                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi),
-                         "mu": float(mu), "phi": float(phi)},
-                  params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol, "robust": robust,
-                          "gain_limits": gain_limits},
-                  eps=epsilon_names(model, False) if robust else None)
-
-
-def _closed_loop(model: TSModel, K) -> np.ndarray:
-    K = np.asarray(K, dtype=float)
-    if K.shape != (model.n_rules, model.n_inputs, model.n_states):
-        raise ValueError(f"gains must have shape {(model.n_rules, model.n_inputs, model.n_states)}, got {K.shape}")
-    return model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, K)   # G[i, j] = A_i + B_i K_j
-
-
-def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6, robust=False):
-    G = _closed_loop(model, K)
-    K = np.asarray(K, dtype=float)
-    n, r = model.n_states, model.n_rules
-    prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
-    P = prob.sym("P", n)
-    prob.lmi("P >= I (normalization)", "P", P - np.eye(n), sense=">=")
-    eps = epsilon_vars(prob, model, per_rule=False, eq="(A.13)") if robust else None
-
-    def phi(i, j):
-        F = he(G[i, j].T @ P)
-        if alpha is not None:
-            F = F + 2 * alpha * P
-        if not robust:
-            return F
-        # He(P M Delta N) <= eps N'N + P M M' P / eps (Appendix A, eq. A.13-A.14), by a Schur complement
-        terms = uncertainty_terms(model, i)
-        for (M, N1, N2), e in zip(terms, eps):
-            Nij = N1 + N2 @ K[j]
-            F = F + e * (Nij.T @ Nij)
-        # rows M_il^T P kept per (i, j) in the pair conditions (relax.add_double_sum); summed only for
-        # an M_l common to the rules (then the summed row is exact)
-        common = rule_independent_terms(model, "M")
-        return UncertainPhi([[F]], [(("M", l) if common[l] else None, M.T @ P, e, M.shape[1])
-                                    for l, ((M, _, _), e) in enumerate(zip(terms, eps))])
-
-    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="G_ii' P + P G_ii < 0",
-                   eq_ij="G_ij' P + P G_ij pair condition", pairs=model.rule_base.coactive_pairs())
-    return prob
-
-
-def _analysis_terms(model, theorem, robust, operating_point, can_robust=True):
-    robust = model_terms(model, theorem, robust=robust, can_robust=can_robust, affine=True,
-                         operating_point=operating_point)
-    op = None if operating_point is None else _operating_point(model, operating_point)
-    law, extras = _op_extras(model, op)
-    return robust, op, law, extras
-
-
-def analyze_quadratic(model: TSModel, K, *, alpha: float | None = None, robust: bool | None = None,
-                      operating_point=None, relaxation: str = "tanaka_wang", solver: str = "auto") -> DesignResult:
-    """Is there a common P proving stability (decay rate ``alpha`` if given) of given gains?
-
-    Norm-bounded uncertainty is included (S-procedure, eq. A.13-A.14) unless ``robust=False``; an
-    ``operating_point`` x_d (required for affine models) analyses the error e = x - x_d of
-    Appendix A (eq. A.8)."""
-    theorem = "Quadratic stability analysis (common P)" + ("" if alpha is None else f", decay rate {alpha}")
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
-    sol = _analysis_problem(model, K, relaxation, theorem, alpha=alpha, robust=robust).solve(solver)
-    return finish(sol, model, theorem=theorem + (", robust" if robust else ""), method="analysis", law=law,
-                  gains={"K": np.asarray(K, float)}, Y=None, lyapunov={"P": sol["P"]},
-                  bound={"kind": "decay_rate" if alpha else "stable", "value": float(alpha or 0.0)},
-                  params={"relaxation": relaxation, "alpha": alpha, "robust": robust},
-                  eps=epsilon_names(model, False) if robust else None, extras=extras)
-
-
-def max_decay_rate_analysis(model: TSModel, K, *, robust: bool | None = None, operating_point=None,
-                            relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, solver: str = "auto",
-                            max_rate: float = 1e6) -> DesignResult:
-    """Largest decay rate a common P certifies for given gains (bisection)."""
-    theorem = "Decay-rate analysis of given gains (common P, bisection)"
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
-
-    def build():
-        a = Parameter("alpha")
-        return _analysis_problem(model, K, relaxation, theorem, alpha=a, robust=robust), a
-
-    (alpha, sol), hi, _, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    return finish(sol, model, theorem=theorem, method="analysis-decay", law=law, gains={"K": np.asarray(K, float)},
-                  Y=None, lyapunov={"P": sol["P"]},
-                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi)},
-                  params={"relaxation": relaxation, "rel_tol": rel_tol, "robust": robust},
-                  eps=epsilon_names(model, False) if robust else None, extras=extras)
-
-
-def analyze_slack(model: TSModel, K, *, D=None, robust: bool | None = None, operating_point=None,
-                  solver: str = "auto") -> DesignResult:
-    """Thesis Theorem A.1 (eq. A.9-A.11) for given gains (slack matrices Q_ij).
-
-    Theorem A.1 is stated for the nominal error system (A.8): an uncertain model needs
-    ``robust=False`` (analysis of the nominal model, recorded in the result); affine models need the
-    ``operating_point`` x_d of eq. (A.7)."""
-    theorem = "Theorem A.1 (eq. A.9-A.11)"
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point, can_robust=False)
-    G = _closed_loop(model, K)
-    n, r = model.n_states, model.n_rules
-    prob = LMIProblem(theorem, scale=_scale(model))
-    P = prob.sym("P", n)
-    prob.lmi("P >= I (normalization)", "P", P - np.eye(n), sense=">=")
-    Qs = {(i, j): prob.sym(f"Q{i + 1}{j + 1}", n) for i in range(r) for j in range(i, r)}
-    Dm = None if D is None else np.asarray(D, dtype=float)
-    for i in range(r):
-        F = he(G[i, i].T @ P) + Qs[(i, i)]
-        if Dm is not None:
-            F = F + Dm @ P @ Dm
-        prob.lmi("(A.9) Lambda_ii' P + P Lambda_ii + Q_ii + DPD < 0", f"i={i + 1}", F, sense="<")
-        for j in range(i + 1, r):
-            Lam = 0.5 * (G[i, j] + G[j, i])
-            prob.lmi("(A.10) Lambda_ij' P + P Lambda_ij + Q_ij <= 0", f"i={i + 1},j={j + 1}",
-                     he(Lam.T @ P) + Qs[(i, j)], sense="<=")
-    big = [[Qs[(min(i, j), max(i, j))] for j in range(i + 1)] for i in range(r)]
-    prob.lmi("(A.11) [Q_ij] > 0", "all", big, sense=">")
-    sol = prob.solve(solver)
-    return finish(sol, model, theorem=theorem + ("" if model.norm_bounded is None and model.parametric is None
-                                                 else " (nominal model)"),
-                  method="analysis-slack", law=law, gains={"K": np.asarray(K, float)}, Y=None,
-                  lyapunov={"P": sol["P"]}, bound={"kind": "stable", "value": float("nan")},
-                  params={"D": Dm, "robust": False}, extras=extras)
-
-
 # ------------------------------------------------------------------ design records (lmi.registry)
 from .registry import COMMON, Theorem, register  # noqa: E402  (records after the functions they name)
 
@@ -614,12 +378,6 @@ register(Theorem(
     summary="PDC stabilization, common P, required decay rate (min gain bound or min trace P)",
     flags=("decay_rate", "objective", "operating_point", *COMMON),
     call=lambda inp: stabilize(inp.model, **inp.common(), **inp.kwargs("decay_rate", "objective", "operating_point"))))
-register(Theorem(
-    method="decay", function=max_decay_rate, bound="decay_rate", law="regulation",
-    cite="Tanaka & Wang 2001 (decay rate, input constraint)",
-    summary="maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi",
-    flags=("mu", "phi", *COMMON),
-    call=lambda inp: max_decay_rate(inp.model, inp.get("mu"), inp.get("phi"), **inp.common())))
 register(Theorem(
     method="quadratic-cost", function=quadratic_cost_regulation, bound="J0", law="regulation",
     cite="thesis Thm 3.2 with x_r = 0 (Thm 3.4 rows with uncertainty)",

@@ -219,7 +219,7 @@ def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
     from tsfuzzy.controllers.lmi.blocks import UncertainPhi
     from tsfuzzy.controllers.lmi.core import LMIProblem, he
     from tsfuzzy.controllers.lmi.relax import add_double_sum
-    from tsfuzzy.controllers.lmi.stability import analyze_quadratic
+    from tsfuzzy.controllers.lmi.analysis import analyze_quadratic
 
     model, K = _transposed_model()
     Acl = closed_loop(model, K, np.array([0.5, 0.5]), np.array([[-1.0], [1.0]]))
