@@ -62,7 +62,8 @@ def design_manipulator_gc_limited(relaxation: str = "tanaka_wang", x0=(0.5, 0.0,
     ``inv_rate`` = 3 (lambda of the invariance LMI), measured here with the 30 s scenario on
     MuJoCo: no saturation, the arm stays in the domain (|q| <= 0.54 rad), the certificate applies
     and holds, but the low-gain loop (max |K1| = 27) does not track (error after the transient
-    1.65 rad; lambda = 1 with the bisected level: 1.38 rad, also in the domain).  ``u_refine`` = 0: the level is the first feasible one
+    1.65 rad; lambda = 1 with the bisected level: 1.38 rad, also in the domain).
+    ``u_refine`` = 0: the level is the first feasible one
     of the doubling search (within a factor 2 of the smallest; bisection costs one solve per step).
     Further keywords go to the theorem."""
     kw.setdefault("reference_channel", "reference")

@@ -10,8 +10,8 @@ E(P) = {V <= 1}, for the disturbance channels d = (delta, w) and the weights Gam
 
 * the funnel stays inside E(P): v(t) <= 1 (so V(e(0)) <= 1 and the mismatch's effect bounded;
   with |delta_k| <= dbar_k all along, v(t) <= 1 is guaranteed by the design);
-* the matched mismatch is ``delta = B_mu,act^-1 (x'_run - A_mu x - B_mu u_law - a0_mu)`` on the actuated rows (those where
-  some B_i is non-zero), x'_run the run's derivative (the forward difference of the samples: for
+* the matched mismatch is ``delta = B_mu,act^-1 (x'_run - A_mu x - B_mu u_law - a0_mu)`` on the actuated rows
+  (those where some B_i is non-zero), x'_run the run's derivative (the forward difference of the samples: for
   MuJoCo's semi-implicit Euler at one control step per physics step it is exactly the
   acceleration MuJoCo integrated) and u_law = sat(sum mu_j K_j e + u_ff) the law's input at the
   true state.  A delay, a longer zero-order hold, measurement noise, disturbances and perturbed
@@ -168,7 +168,8 @@ def check_funnel(design, run) -> dict[str, Any]:
         dk = np.abs(delta[:k + 1]).max(axis=0)
         run.reasons.append(f"model mismatch above what the certificate absorbs: the funnel level reaches "
                            f"{v.max():.4g} > 1 (first at t = {t[k]:.4g} s; max |delta| so far "
-                           f"{', '.join(f'{d:.3g}' for d in dk)} against the design's {', '.join(f'{d:.3g}' for d in b['mismatch'])})")
+                           f"{', '.join(f'{d:.3g}' for d in dk)} against the design's "
+                           f"{', '.join(f'{d:.3g}' for d in b['mismatch'])})")
     ffmax = np.asarray(b["u_ff_max"], dtype=float)
     why = _first_above(uff, ffmax, t, "feed-forward u_ff", "")
     if why:

@@ -197,7 +197,8 @@ def certified_delay_margin(model: TSModel, K, *, d2: float = 0.1, d3: float = 0.
         try:
             res = bisect_max(probe, 0.0, hi, rel_tol=rel_tol, max_hi=max_tau)
             cm = CertifiedMargin("delay_s", theorem, res.value, res.bracket,
-                                 f"certified up to tau_bar = {res.value * 1e3:.4g} ms, not at {res.bracket[1] * 1e3:.4g} ms",
+                                 f"certified up to tau_bar = {res.value * 1e3:.4g} ms, "
+                                 f"not at {res.bracket[1] * 1e3:.4g} ms",
                                  res.probes, settings)
         except NotCertifiedAtStart as exc:
             cm = CertifiedMargin("delay_s", theorem, None, (None, 0.0),

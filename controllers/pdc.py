@@ -154,7 +154,8 @@ class PDCPolicy:
     def __call__(self, obs) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
         if obs.ndim != 1 or obs.shape[0] < self._min_obs:
-            raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, got shape {obs.shape}")
+            raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, "
+                             f"got shape {obs.shape}")
         dev = obs
         if self._obs_offset is not None:
             dev = obs.copy()

@@ -157,7 +157,7 @@ class SampledDataCertificate:
 
 def _lkf_problem(model, K, h: float, tau: float, *, robust: bool, sawtooth: bool, margin: float) -> LMIProblem:
     """The LMIs of the module docstring at (h, tau) for gains K (r, m, n)."""
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    n, r = model.n_states, model.n_rules
     delayed = tau > 0
     verts = [("nominal", model.A, model.B)]
     if robust and model.parametric is not None:
@@ -399,7 +399,10 @@ def control_period_hypothesis(design, control_dt: float, delay: float = 0.0, *,
     message saying that no sampled-data certificate exists for it."""
     positive("control_dt", control_dt, "a positive control period [s]")
     nonnegative("delay", delay, "a non-negative delay [s]")
-    ms = lambda s: f"{s * 1e3:.4g} ms"
+
+    def ms(s):
+        return f"{s * 1e3:.4g} ms"
+
     why = _not_covered(design)
     if why is not None:
         if physics_dt is not None and control_dt <= float(physics_dt) * (1 + 1e-9):

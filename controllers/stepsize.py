@@ -101,7 +101,8 @@ def check_integrator_step(model, gains: dict, step: float, *, law: str = "regula
     return rep
 
 
-def step_requirement(model, gains: dict, law: str = "regulation", integrator: str = "semi_implicit_euler") -> dict | None:
+def step_requirement(model, gains: dict, law: str = "regulation",
+                     integrator: str = "semi_implicit_euler") -> dict | None:
     """What the testbed needs to pick a physics step: ``{"max_step": required_step(...),
     "lambda_max", "bound", "integrator", "rules", "eigenvalue" [re, im]}``; None when the gains are not
     state feedback of the model's size (nothing to resolve)."""

@@ -116,7 +116,10 @@ def _lift(Phi, G0, G1, d: int, K) -> np.ndarray:
     N = n + m * (d + 1)
     F = np.zeros(shape + (N, N))
     Kb = np.broadcast_to(K, shape + K.shape[-2:])
-    slot = lambda s: slice(n + m * (s - 1), n + m * s)   # slot s holds u_{k-s}, s = 1..d+1
+
+    def slot(s):   # slot s holds u_{k-s}, s = 1..d+1
+        return slice(n + m * (s - 1), n + m * s)
+
     if d == 0:
         F[..., :n, :n] = Phi + G0 @ Kb
     else:

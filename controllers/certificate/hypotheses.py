@@ -36,7 +36,7 @@ _ABSORBED_BY_MISMATCH = ("funnel",)
 
 def hypotheses(design, run: _Run) -> list[str]:
     """The theorem's hypotheses this run broke (empty: the certificate applies)."""
-    cond, b, params = run.cond, dict(design.bound or {}), design.params or {}
+    cond, b = run.cond, dict(design.bound or {})
     kind = b.get("kind", "none")
     if kind in _ABSORBED_BY_MISMATCH:
         return _funnel_hypotheses(design, run)

@@ -53,7 +53,8 @@ def check_compatible(design, env, label: str = "design") -> None:
     full = _full_state_model(m, env)
     if full and design.law != "regulation":
         raise ValueError(f"{label}: model {m.name!r} has the plant's extra states too ({m.n_states} = {u.n_x} + "
-                         f"{u.n_extra}); only regulation laws are run on such models (the reference has {u.n_x} states)")
+                         f"{u.n_extra}); only regulation laws are run on such models "
+                         f"(the reference has {u.n_x} states)")
     r = m.rule_base.n_rules
     n = m.n_states if full else u.n_x
     for k in ("K", "K1", "K2"):

@@ -5,11 +5,13 @@ solves with Clarabel (SCS selectable) and checks each LMI in numpy before return
 ``DesignResult`` (``result``).  ``METHODS`` maps the design-method names used by the scripts
 to the functions.
 """
+# ruff: noqa: I001 -- the import order below is the theorem-registration order (METHODS, listed by the CLI and docs)
 from .core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolverFailure, VerificationReport
 from .cost import guaranteed_cost_tracking, reference_energy
 from .cost_of_gains import GainCostBound, guaranteed_cost_of_gains
 from .delay import delay_hinf_tracking
-from .descriptor import descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
+from .descriptor import (  # noqa: F401  (imported only to register the two descriptor theorems)
+    descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking)
 from .hinf import hinf_stabilize, hinf_tracking
 from .homotopy import HomotopyNotConverged, full_state_min_trace, partial_state_homotopy
 from .observer import observer_pdc

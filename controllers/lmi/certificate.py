@@ -25,7 +25,8 @@ Both tests are invariant under any scaling of the variables and of the LMIs, so 
 not depend on the units of the data.  The certificate also bounds the solutions of the given data:
 a passing point x has sum_k |r_k x_k| >= v, so some variable's terms |x_k| c_k exceed
 R * (v / v_relative) with the *radius* R = v_relative / sum_k |r_k| / c_k -- any solution would
-need terms R times the size of the data (reported: 1e8 to 1e15 for the certificates of the tests).  The verdict is a backward one, as it must be in double
+need terms R times the size of the data (reported: 1e8 to 1e15 for the certificates of the tests).
+The verdict is a backward one, as it must be in double
 precision: a problem whose only solutions need, e.g., a Lyapunov matrix of condition number 1e16
 is within rounding of an infeasible one, and may get a certificate in this sense (the data moved
 by <= 1e-9 of their norms are infeasible; its radius, below, tells how large any solution of the

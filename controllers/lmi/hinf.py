@@ -34,8 +34,17 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (epsilon_names, epsilon_vars, gain_limit, hurwitz, model_terms, psd_sqrt,
-                     tracking_augmentation, uncertain_phi, weight)
+from .blocks import (
+    epsilon_names,
+    epsilon_vars,
+    gain_limit,
+    hurwitz,
+    model_terms,
+    psd_sqrt,
+    tracking_augmentation,
+    uncertain_phi,
+    weight,
+)
 from .core import LMIProblem, assemble, he, problem_scale
 from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish

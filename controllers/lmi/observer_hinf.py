@@ -187,8 +187,10 @@ def _tracking_step(sm, *, P=None, K=None, G=None, R1=1.0, R2=1.0, margin=1e-7, s
         Gv = [prob.var(f"G{i + 1}", (N, q)) for i in range(M)]
         if gain_bound is not None:
             for i in range(M):
-                prob.lmi("||K_i|| <= gain_bound", f"i={i + 1}", [[gain_bound * np.eye(p)], [Kv[i].T, gain_bound * np.eye(N)]], sense=">=")
-                prob.lmi("||G_i|| <= gain_bound", f"i={i + 1}", [[gain_bound * np.eye(N)], [Gv[i].T, gain_bound * np.eye(q)]], sense=">=")
+                prob.lmi("||K_i|| <= gain_bound", f"i={i + 1}",
+                         [[gain_bound * np.eye(p)], [Kv[i].T, gain_bound * np.eye(N)]], sense=">=")
+                prob.lmi("||G_i|| <= gain_bound", f"i={i + 1}",
+                         [[gain_bound * np.eye(N)], [Gv[i].T, gain_bound * np.eye(q)]], sense=">=")
     X1 = _diag_var(prob, "Xd", 3 * N)
     X2 = _diag_var(prob, "Xdh", 3 * N)
     prob.lmi("X > 0 (membership relaxation)", "X_d", X1, sense=">")
@@ -269,8 +271,7 @@ def observer_hinf_tracking(sm, *, R1: float = 1.0, R2: float = 1.0, iterations: 
 
     Returns a dict: K (M, p, N), G (M, N, q), P, xi, rho (= sqrt(rho^2)), history of rho, solver infos.
     """
-    N, M = sm.N, len(sm.A_local)
-    p, q = sm.B.shape[1], sm.C.shape[0]
+    M = len(sm.A_local)
     if len(sm.A_local) != 2:
         raise ValueError(f"observer_hinf_tracking handles the two-rule model of seed 002, got {len(sm.A_local)} rules")
     if not k0 >= 0:

@@ -219,7 +219,8 @@ def theorem5_lmi(sm, *, varsigma: float = 1.0, R1: float = 1.0, R2: float = 1.0,
     of the proof of Lemma 3 needs for M' Xi M = 0.  Then every term of (31) and of (36) vanishes or is
     positive on the subspace {u_0 = 0, sum_k u_k = 0} of the lifted vector (the A, K, G blocks sit in
     the first block row/column, Xi's form is zero there), so (36) is infeasible for M >= 2 whatever
-    the data (tests/seeds/test_seed002.py checks the vanishing in numpy).  "printed" -- -Xi_3 only in the diagonal blocks,
+    the data (tests/seeds/test_seed002.py checks the vanishing in numpy).
+    "printed" -- -Xi_3 only in the diagonal blocks,
     as Appendix B prints the matrix; M' Xi M = He(Xi_3) - sum_k M_k He(Xi_3) M_k is then >= 0 when
     He(Xi_3) >= 0 commutes with the memberships (2 x 2 diagonal sub-blocks: imposed), so (36) still
     implies (27) (an inequality instead of Lemma 3's equality) and can be feasible.

@@ -30,8 +30,21 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, gains_from, input_scaling, model_terms,
-                     psd_sqrt, rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
+from .blocks import (
+    UncertainPhi,
+    epsilon_names,
+    epsilon_vars,
+    gain_limit,
+    gains_from,
+    input_scaling,
+    model_terms,
+    psd_sqrt,
+    rule_independent_terms,
+    trace_of,
+    uncertain_phi,
+    uncertainty_terms,
+    weight,
+)
 from .blocks import operating_point as _operating_point
 from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
 from .relax import add_double_sum
@@ -212,7 +225,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     if robust:
         theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
     op = None if operating_point is None else _operating_point(model, operating_point)
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    n, m = model.n_states, model.n_inputs
     S = input_scaling(model)
     scaled = bool(np.any(S != 1.0))
     prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=alpha, gain_limits=gain_limits, margin=margin,

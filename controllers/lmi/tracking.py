@@ -212,7 +212,8 @@ def saturated_tracking(model: TSModel, Ar=None, *, u_max, reference=None, Dr=Non
     umax = _positive_vector("u_max", u_max, m)
     dbar = np.broadcast_to(np.asarray(mismatch, dtype=float), (m,)).copy()
     if not np.all(np.isfinite(dbar)) or np.any(dbar < 0):
-        raise ValueError(f"mismatch must be {m} non-negative finite numbers (N m or the input's unit), got {mismatch!r}")
+        raise ValueError(f"mismatch must be {m} non-negative finite numbers (N m or the input's unit), "
+                         f"got {mismatch!r}")
     # ---- the reference and what the feed-forward needs along it
     if Ar is None:
         Ar_ = np.zeros((n, n))

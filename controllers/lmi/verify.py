@@ -87,7 +87,6 @@ def _term_size(b, x) -> float:
     size = float(np.linalg.norm(b.F0))
     if b.idx.size:
         if b._sparse is not None:
-            import scipy.sparse as sp
             norms = np.sqrt(np.asarray(b._sparse.multiply(b._sparse).sum(axis=1)).ravel())
         else:
             norms = np.sqrt(np.einsum("kij,kij->k", b.F, b.F))

@@ -12,8 +12,13 @@ from .ilmi import descriptor_ilmi
 from .methods import descriptor_design_result, descriptor_hinf_tracking_method, plf_descriptor_hinf_tracking
 from .nominal import DescriptorDesign, check_descriptor_lmis, descriptor_control, descriptor_hinf_tracking
 from .parametric import descriptor_fastest_mode, descriptor_fixed_analysis, descriptor_plf_analysis
-from .uncertain import (UncertainDescriptor, check_descriptor_robust, descriptor_pairs, descriptor_robust_fixed,
-                        uncertain_descriptor_data)
+from .uncertain import (
+    UncertainDescriptor,
+    check_descriptor_robust,
+    descriptor_pairs,
+    descriptor_robust_fixed,
+    uncertain_descriptor_data,
+)
 
 __all__ = ["descriptor_hinf_tracking", "DescriptorDesign", "descriptor_control", "check_descriptor_lmis",
            "descriptor_robust_fixed", "descriptor_plf_analysis", "uncertain_descriptor_data", "descriptor_ilmi",

@@ -60,7 +60,8 @@ def descriptor_ilmi(model: DescriptorModel, Ar, Q, *, Dr=None, dE=None, rho2: fl
             continue
         h["fixed_time"] = time.perf_counter() - t0
         h["K_max"] = float(np.abs(fixed.K1).max())
-        theorem = f"Algorithm 5.1 ({fixed.theorem.split(' (')[0]} -> Theorem 5.{'8' if fixed.theorem.startswith('Theorem 5.6') else '7'})"
+        step_theorem = "5.8" if fixed.theorem.startswith("Theorem 5.6") else "5.7"
+        theorem = f"Algorithm 5.1 ({fixed.theorem.split(' (')[0]} -> Theorem {step_theorem})"
         t1 = time.perf_counter()
         try:
             an = descriptor_plf_analysis(model, fixed.K1, fixed.K2, Ar, Q, Dr=Dr, dE=dE, rho2=rho2,

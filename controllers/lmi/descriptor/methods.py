@@ -266,6 +266,7 @@ register(Theorem(
     call=_descriptor_call(descriptor_hinf_tracking_method, False)))
 register(Theorem(
     method="plf-descriptor-hinf-tracking", function=plf_descriptor_hinf_tracking, bound="rho2", law="tracking_e",
-    cite="thesis Thm 5.7/5.8 with Algorithm 5.1", summary="PLF H-infinity tracking on a descriptor MODEL (--rho2, --sigma)",
+    cite="thesis Thm 5.7/5.8 with Algorithm 5.1",
+    summary="PLF H-infinity tracking on a descriptor MODEL (--rho2, --sigma)",
     flags=("Q", "rho2", "sigma", "robust", "solver"), needs=("reference",), model="descriptor",
     call=_descriptor_call(plf_descriptor_hinf_tracking, True)))

@@ -173,7 +173,8 @@ def descriptor_fixed_analysis(model: DescriptorModel, K1, K2, Ar, Q, *, Dr=None,
                     cache[(i, k, g)] = phi_parts(data, i, k, v, None, X, None, _Kstar(K1, K2, gs, m, n), Ar, Dr, Sq,
                                                  ea, ee, True)
                 parts.append((c, cache[(i, k, g)]))
-            prob.lmi(f"{fam}(nu) < 0", f"{label},nu={np.round(v, 4).tolist()}", combine(parts, g2), sense="<", lazy=lazy)
+            prob.lmi(f"{fam}(nu) < 0", f"{label},nu={np.round(v, 4).tolist()}", combine(parts, g2), sense="<",
+                     lazy=lazy)
     if rho2 is None:
         prob.lmi("rho^2 > 0", "rho2", [[g2]], sense=">")
         prob.minimize(g2)

@@ -140,7 +140,8 @@ def descriptor_pairs(model: DescriptorModel, pairing: str, common_B: bool):
         if common_B:
             return [("phi*_ik", f"i={i + 1},k={k + 1}", [(1.0, (i, k, (i, k)))], False)
                     for i in range(r) for k in range(re)]
-        out = [("phi*_iik", f"i={i + 1},k={k + 1}", [(1.0, (i, k, (i, k)))], False) for k in range(re) for i in range(r)]
+        out = [("phi*_iik", f"i={i + 1},k={k + 1}", [(1.0, (i, k, (i, k)))], False)
+               for k in range(re) for i in range(r)]
         out += [("phi*_iik/(r-1) + (phi*_ijk + phi*_jik)/2", f"i={i + 1},j={j + 1},k={k + 1}",
                  [(1.0 / (r - 1), (i, k, (i, k))), (0.5, (i, k, (j, k))), (0.5, (j, k, (i, k)))], True)
                 for k in range(re) for i in range(r) for j in range(r) if i != j]
@@ -293,7 +294,8 @@ def combine(parts: list, g2) -> object:
 
 def xvars(prob, n, tag):
     return {"X11": prob.sym(f"X11{tag}", n), "X21": prob.var(f"X21{tag}", (n, n)), "X22": prob.sym(f"X22{tag}", n),
-            "X31": prob.var(f"X31{tag}", (n, n)), "X32": prob.var(f"X32{tag}", (n, n)), "X33": prob.var(f"X33{tag}", (n, n))}
+            "X31": prob.var(f"X31{tag}", (n, n)), "X32": prob.var(f"X32{tag}", (n, n)),
+            "X33": prob.var(f"X33{tag}", (n, n))}
 
 
 def eps_vars(prob, data, rules, erules):
@@ -373,7 +375,8 @@ def descriptor_robust_fixed(model: DescriptorModel, Ar, Q, *, Dr=None, dE=None, 
                 if (i, k, g) not in cache:
                     cache[(i, k, g)] = phi_parts(data, i, k, v, None, X, None, W[g], Ar, Dr, Sq, ea, ee, False)
                 parts.append((c, cache[(i, k, g)]))
-            prob.lmi(f"{fam}(nu) < 0", f"{label},nu={np.round(v, 4).tolist()}", combine(parts, g2), sense="<", lazy=lazy)
+            prob.lmi(f"{fam}(nu) < 0", f"{label},nu={np.round(v, 4).tolist()}", combine(parts, g2), sense="<",
+                     lazy=lazy)
     if rho2 is None:
         prob.lmi("rho^2 > 0", "rho2", [[g2]], sense=">")
         prob.minimize(g2)

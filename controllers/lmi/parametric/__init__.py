@@ -37,8 +37,17 @@ sample of the theta box, the rate box and the membership simplex (the multiconve
 says the vertex LMIs imply it; the sample is an independent check of that argument and of the
 assembly).
 """
-from .conditions import (PLFAnalysis, PLFLevelCheck, PLFSystem, box_vertices, check_plf, plf_analysis, plf_system,
-                         shrink_box, shrunk_model)
+from .conditions import (
+    PLFAnalysis,
+    PLFLevelCheck,
+    PLFSystem,
+    box_vertices,
+    check_plf,
+    plf_analysis,
+    plf_system,
+    shrink_box,
+    shrunk_model,
+)
 from .ilmi import ILMIFailed, ilmi, plf_hinf, plf_hinf_tracking, plf_stabilize
 
 __all__ = ["ILMIFailed", "PLFAnalysis", "PLFLevelCheck", "PLFSystem", "box_vertices", "check_plf", "ilmi",

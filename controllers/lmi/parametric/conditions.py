@@ -324,7 +324,7 @@ def check_plf(sysd: PLFSystem, K, P0, Pl, gamma2: float | None = None, *, n_samp
     vlo, vhi = sysd.rate_box.T
     thetas = np.vstack([box_vertices(sysd.theta_box), lo + (hi - lo) * rng.random((n_samples, sysd.L))])
     rates = np.vstack([box_vertices(sysd.rate_box), vlo + (vhi - vlo) * rng.random((n_samples, sysd.L))])
-    r, N = sysd.r, sysd.n
+    r = sysd.r
     worst_gamma, worst_P = -np.inf, np.inf
     for k in range(max(len(thetas), len(rates))):
         th = thetas[k % len(thetas)]

@@ -113,7 +113,8 @@ def _result(method, law, gains, an: PLFAnalysis, sysd, history, fixed, model, pa
               "ilmi_time_s": float(sum(h["fixed_time"] + h["plf_time"] for h in history)),
               "final_iteration_time_s": float(history[-1]["fixed_time"] + history[-1]["plf_time"]) if history else 0.0,
               "fixed_lf_bound": fixed.bound.get("value"), "fixed_lf_gains": {k: v for k, v in fixed.gains.items()}}
-    return DesignResult(theorem=_EQS[sysd.kind][-1] + " with Algorithm " + ("4.1" if sysd.kind == "stability" else "4.2"),
+    return DesignResult(theorem=(_EQS[sysd.kind][-1] + " with Algorithm "
+                                 + ("4.1" if sysd.kind == "stability" else "4.2")),
                         method=method, law=law, gains=gains, lyapunov=lyap, bound=bound, params=params,
                         info=an.info, report=an.report, model=model, extras=extras)
 
@@ -124,8 +125,9 @@ def _tuan(relaxation):
                          f"relaxation={relaxation!r} is not implemented for them")
 
 
-def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None, mode: str = "first",
-                  solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
+def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None,
+                  mode: str = "first", solver: str = "auto", margin: float = 1e-6,
+                  n_samples: int = 500) -> DesignResult:
     """Theorem 4.3 (eq. 4.21-4.25) with Algorithm 4.1; fixed-LF step: Theorem 4.1.
 
     Stabilization with the parametric Lyapunov function V = x' P(theta) x, P(theta) = P0 +
@@ -161,7 +163,8 @@ def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tua
     DesignResult
         ``method="plf-stabilize"``, law ``"regulation"``, ``gains["K"]`` (r, m, n);
         ``lyapunov["P0"]`` (n, n) and ``lyapunov["Pl"]`` (L, n, n), P(theta) = P0 + sum_l theta_l
-        P_l; ``bound`` of kind ``"stable"`` (``value`` nan); ``extras["ilmi"]`` the iteration history (factor, fixed-LF and PLF status, times),
+        P_l; ``bound`` of kind ``"stable"`` (``value`` nan); ``extras["ilmi"]`` the iteration history
+        (factor, fixed-LF and PLF status, times),
         ``extras["sample_check"]`` the numpy check of the blended condition off the vertices
         (``check_plf``), ``extras["fixed_lf_gains"]`` and ``extras["fixed_lf_bound"]``.
 
@@ -193,8 +196,8 @@ def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tua
                    {"sigma": sigma, "gain_limits": gain_limits, "mode": mode}, "stable", n_samples)
 
 
-def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan", gain_limits=None,
-             mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "auto",
+def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
+             gain_limits=None, mode: str | None = None, fixed_gamma2: float | None = None, solver: str = "auto",
              margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
     """Theorem 4.5 (eq. 4.37-4.41) with Algorithm 4.2; fixed-LF step: Theorem 4.4.
 
@@ -277,9 +280,10 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
                     "fixed_gamma2": fg2}, "gamma2", n_samples)
 
 
-def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05, relaxation: str = "tuan",
-                      gain_limits=None, mode: str | None = None, fixed_rho2: float | None = None,
-                      solver: str = "auto", margin: float = 1e-6, n_samples: int = 500) -> DesignResult:
+def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, sigma: float = 0.05,
+                      relaxation: str = "tuan", gain_limits=None, mode: str | None = None,
+                      fixed_rho2: float | None = None, solver: str = "auto", margin: float = 1e-6,
+                      n_samples: int = 500) -> DesignResult:
     """Theorem 4.7 (eq. 4.67-4.72) with the Algorithm 4.2 iteration; fixed-LF step: Theorem 4.6.
 
     H-infinity tracking with the parametric Lyapunov function P(theta) on the augmented system
@@ -374,7 +378,8 @@ _PLF = ("sigma", "relaxation", "gain_limits", "solver")
 
 register(Theorem(
     method="plf-stabilize", function=plf_stabilize, bound="stable", law="regulation",
-    cite="thesis Thm 4.3 (eq. 4.21-4.25) with Algorithm 4.1", summary="parametric Lyapunov function stabilization (ILMI)",
+    cite="thesis Thm 4.3 (eq. 4.21-4.25) with Algorithm 4.1",
+    summary="parametric Lyapunov function stabilization (ILMI)",
     flags=_PLF, call=lambda inp: plf_stabilize(inp.model, sigma=inp.get("sigma"), **inp.common(robust=False))))
 register(Theorem(
     method="plf-hinf", function=plf_hinf, bound="gamma2", law="regulation",
