@@ -54,7 +54,8 @@ _LAZY = {
     "plf_stabilize": "controllers.lmi", "plf_hinf": "controllers.lmi", "plf_hinf_tracking": "controllers.lmi",
     "analyze_quadratic": "controllers.lmi", "analyze_slack": "controllers.lmi",
     "max_decay_rate_analysis": "controllers.lmi", "saturated_tracking": "controllers.lmi",
-    "check_certificate": "controllers.certificate", "verdict": "controllers.certificate", "load_source": "controllers.evaluation",
+    "check_certificate": "controllers.certificate", "verdict": "controllers.certificate",
+    "load_source": "controllers.evaluation",
     "DesignSource": "controllers.evaluation",
     # envs
     "make_env": "envs", "ENV_IDS": "envs", "EpisodeConfig": "envs.config", "rollout": "envs.testbed",
