@@ -288,7 +288,8 @@ def simulate(model: DescriptorModel, control: Callable, x0, t_final: float, dt: 
     return {"t": np.array(ts), "x": np.array(xs), "x_r": None if xr is None else np.array(xrs), "u": np.array(us)}
 
 
-def descriptor_1dof(a: float = 0.2, b: float = 1.0, c: float = -1.0, d: float = 10.0, phi: float = 4.0) -> DescriptorModel:
+def descriptor_1dof(a: float = 0.2, b: float = 1.0, c: float = -1.0, d: float = 10.0,
+                    phi: float = 4.0) -> DescriptorModel:
     """Thesis example (5.23)/(5.24) (Sec. 5.3.3, from [86]):
 
         (1 + a cos theta) theta'' = -b theta'^3 + c theta + d u + 0.1 w,   x = [theta, theta'].
@@ -434,7 +435,8 @@ def two_link_descriptor_9rule() -> DescriptorModel:
     rb = RuleBase((Premise("x1", 0, sets, domain=(-c, c)), Premise("x3", 2, sets, domain=(-c, c))))
     plant = TSModel(name="two_link_descriptor_9rule", rule_base=rb, A=A0, B=B, D=B.copy(),
                     C=np.tile(np.array([[0.0, 1, 0, 0], [0, 0, 0, 1]]), (r, 1, 1)), parametric=par, norm_bounded=nb,
-                    domain=Domain(state=((-c, c), (-5.0, 5.0), (-c, c), (-5.0, 5.0)), input=((-25.0, 25.0), (-15.0, 15.0))),
+                    domain=Domain(state=((-c, c), (-5.0, 5.0), (-c, c), (-5.0, 5.0)),
+                                  input=((-25.0, 25.0), (-15.0, 15.0))),
                     state_names=("q1 [rad]", "q1dot [rad/s]", "q2 [rad]", "q2dot [rad/s]"),
                     input_names=("tau1 [N m]", "tau2 [N m]"),
                     source="thesis Sec. 5.7.1, Tables 5.1-5.4 (descriptor model, masses +-5 %)",

@@ -20,9 +20,9 @@ raises ``ValueError`` naming the state instead of dividing by zero.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from itertools import product
-import math
 from typing import Callable, Mapping, Sequence
 
 import numpy as np

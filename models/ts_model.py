@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
@@ -296,7 +296,8 @@ class TSModel:
         B = np.asarray(B, dtype=float)
         if B.ndim == 1:
             B = B[:, None]
-        opt = {k: (None if v is None else np.asarray(v, dtype=float)[None]) for k, v in (("C", C), ("D", D), ("a0", a0))}
+        opt = {k: (None if v is None else np.asarray(v, dtype=float)[None])
+               for k, v in (("C", C), ("D", D), ("a0", a0))}
         if (x_eq is None) != (u_eq is None):
             raise ValueError("an operating point needs both x_eq and u_eq")
         return cls(name=name, rule_base=RuleBase(premises=(), rules=({},)), A=A[None], B=B[None], **opt,
@@ -360,7 +361,8 @@ class TSModel:
                 return np.linalg.lstsq(B, f, rcond=None)[0]
         MU = np.atleast_2d(mu)
         XR = np.asarray(x_r, dtype=float).reshape(MU.shape[0], -1)
-        F = np.asarray(xr_dot, dtype=float).reshape(MU.shape[0], -1) - np.einsum("kij,kj->ki", np.tensordot(MU, self.A, 1), XR)
+        F = (np.asarray(xr_dot, dtype=float).reshape(MU.shape[0], -1)
+             - np.einsum("kij,kj->ki", np.tensordot(MU, self.A, 1), XR))
         if self.a0 is not None:
             F = F - MU @ self.a0
         B = np.tensordot(MU, self.B, 1)                       # (N, n, m)

@@ -344,7 +344,8 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
     f_lo, f_hi : (N, n) bounds of xdot at the samples (equal for a certain system).
     method : "interval" (LP 2.17 per row), "ls" (membership-weighted least squares, the
     residual covered by ``cover_residual``) or "skrjanc" (the baseline of [1], eq. 2.18-2.24:
-    nominal = mean of its lower and upper models, half-widths = half their difference).  rows : optional dict {row: (n + m [+1],) vector}
+    nominal = mean of its lower and upper models, half-widths = half their difference).
+    rows : optional dict {row: (n + m [+1],) vector}
     of rows known exactly (Remark 2.3, e.g. x1' = x2); they are not identified.  With
     ``auto_linear`` a row whose samples are certain (f_lo = f_hi) and exactly linear in v (least
     squares residual below 1e-10 of its scale, e.g. q' = v of a MuJoCo state) is written

@@ -65,8 +65,9 @@ def sample_domain(state_box, input_box, n: int | None = None, *, sampler: str = 
             raise ValueError(f"a Sobol sample needs a positive number of samples, got {n!r}")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # balance warning for n not a power of 2
-            P = qmc.scale(qmc.Sobol(d, scramble=True, seed=seed).random(int(n)), box[:, 0],
-                          np.where(box[:, 1] > box[:, 0], box[:, 1], box[:, 0] + 1e-300)) if d else np.zeros((int(n), 0))
+            P = (qmc.scale(qmc.Sobol(d, scramble=True, seed=seed).random(int(n)), box[:, 0],
+                           np.where(box[:, 1] > box[:, 0], box[:, 1], box[:, 0] + 1e-300))
+                 if d else np.zeros((int(n), 0)))
     else:
         raise ValueError(f"sampler must be 'sobol' or 'grid', got {sampler!r}")
     return P[:, :sb.shape[0]], P[:, sb.shape[0]:]
@@ -341,13 +342,14 @@ def identify_mujoco(mjcf_or_model, *, state: Sequence[str], inputs: Sequence[str
     t_sample = time.perf_counter() - t0
     n_sampled = system.n_evals - n_before
     Xd, Ud = (X, U) if x_eq is None else (X - x_eq, U - u_eq)
+    fit = {"interval": "LP eq. 2.17", "ls": "weighted least squares"}.get(method, "Skrjanc et al. LP")
     try:
         model = identify_ts(name, rb, Xd, Ud, f_lo, f_hi, affine=affine, method=method, rows=known_rows,
                             state_names=system.state_names, input_names=system.input_names,
                             domain=Domain(state=tuple(map(tuple, sb - (0 if x_eq is None else x_eq[:, None]))),
                                           input=tuple(map(tuple, ib - (0 if u_eq is None else u_eq[:, None])))),
                             source=f"identified from MuJoCo ({system.source}), thesis Ch. 2 "
-                                   f"({ {'interval': 'LP eq. 2.17', 'ls': 'weighted least squares'}.get(method, 'Skrjanc et al. LP') })")
+                                   f"({fit})")
     except ValueError as exc:
         raise ValueError(f"identification of {system.source}: {exc}") from None
     if inflate > 0 and model.norm_bounded is not None:

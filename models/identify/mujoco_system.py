@@ -196,10 +196,12 @@ class MujocoSystem:
         m = self.model
         sb = np.asarray(state_box, dtype=float)
         if sb.shape != (self.n, 2) or np.any(sb[:, 0] > sb[:, 1]) or not np.all(np.isfinite(sb)):
-            raise ValueError(f"state domain must be {self.n} finite [lo, hi] pairs, got {np.asarray(state_box).tolist()}")
+            raise ValueError(f"state domain must be {self.n} finite [lo, hi] pairs, "
+                             f"got {np.asarray(state_box).tolist()}")
         ib = np.asarray(input_box, dtype=float).reshape(-1, 2) if self.m else np.zeros((0, 2))
         if ib.shape != (self.m, 2) or np.any(ib[:, 0] > ib[:, 1]) or not np.all(np.isfinite(ib)):
-            raise ValueError(f"input domain must be {self.m} finite [lo, hi] pairs, got {np.asarray(input_box).tolist()}")
+            raise ValueError(f"input domain must be {self.m} finite [lo, hi] pairs, "
+                             f"got {np.asarray(input_box).tolist()}")
         corners = np.array(list(itertools.product(*sb)))
         raw = corners @ self.Tinv.T
         for k, (kind, jname, _, _, j) in enumerate(self.raw):
@@ -207,7 +209,8 @@ class MujocoSystem:
                 lo, hi = map(float, m.jnt_range[j])
                 if raw[:, k].min() < lo - 1e-12 or raw[:, k].max() > hi + 1e-12:
                     raise ValueError(f"the domain reaches joint {jname!r} positions "
-                                     f"[{raw[:, k].min():.6g}, {raw[:, k].max():.6g}] outside its range [{lo:.6g}, {hi:.6g}]")
+                                     f"[{raw[:, k].min():.6g}, {raw[:, k].max():.6g}] "
+                                     f"outside its range [{lo:.6g}, {hi:.6g}]")
         for name, rng, (lo, hi) in zip(self.input_names, self.input_ranges(), ib):
             if rng is not None and (lo < rng[0] - 1e-12 or hi > rng[1] + 1e-12):
                 raise ValueError(f"the input domain [{lo:.6g}, {hi:.6g}] of actuator {name!r} is outside its "
