@@ -7,8 +7,12 @@ rates, memberships and Delta vertices)."""
 import numpy as np
 import pytest
 
-from tsfuzzy.controllers.lmi.descriptor import (check_descriptor_robust, descriptor_ilmi, descriptor_plf_analysis,
-                                        descriptor_robust_fixed)
+from tsfuzzy.controllers.lmi.descriptor import (
+    check_descriptor_robust,
+    descriptor_ilmi,
+    descriptor_plf_analysis,
+    descriptor_robust_fixed,
+)
 from tsfuzzy.controllers.lmi.parametric import ILMIFailed
 from tsfuzzy.models.descriptor import descriptor_1dof_uncertain
 

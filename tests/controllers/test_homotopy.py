@@ -4,8 +4,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tsfuzzy.controllers.lmi.homotopy import (HomotopyNotConverged, check_structured, full_state_min_trace,
-                                      homotopy_path, partial_state_homotopy, structure_mask)
+from tsfuzzy.controllers.lmi.homotopy import (
+    HomotopyNotConverged,
+    check_structured,
+    full_state_min_trace,
+    homotopy_path,
+    partial_state_homotopy,
+    structure_mask,
+)
 from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.ts_model import TSModel
@@ -47,7 +53,10 @@ def test_general_mask_zero_pattern_is_kept_and_certified(toy):
     assert np.all(K[:, :, 1] == 0.0) and np.all(np.abs(K[:, :, [0, 2]]) > 0)
     # independent numpy check of (6)-(7) with the returned P
     P = d.lyapunov["P"]
-    G = lambda i, j: toy.A[i] + toy.B[i] @ K[j]
+
+    def G(i, j):
+        return toy.A[i] + toy.B[i] @ K[j]
+
     for F in (G(0, 0).T @ P + P @ G(0, 0), G(1, 1).T @ P + P @ G(1, 1),
               (G(0, 1) + G(1, 0)).T @ P + P @ (G(0, 1) + G(1, 0))):
         assert np.linalg.eigvalsh(F)[-1] < 0

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from tsfuzzy.controllers.lmi import DesignResult, NotVerified, quadratic_cost_regulation, stabilize
+from tsfuzzy.controllers.lmi import DesignResult, quadratic_cost_regulation, stabilize
 from tsfuzzy.controllers.lmi.core import LMIProblem, assemble
 from tsfuzzy.controllers.pdc import PDCPolicy, load_policy
 from tsfuzzy.models.library import get_model

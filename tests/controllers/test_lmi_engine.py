@@ -11,10 +11,15 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from tsfuzzy.controllers.lmi import (InfeasibleDesign, SolverFailure, hinf_stabilize, max_decay_rate,
-                             quadratic_cost_regulation)
+from tsfuzzy.controllers.lmi import (
+    InfeasibleDesign,
+    SolverFailure,
+    hinf_stabilize,
+    max_decay_rate,
+    quadratic_cost_regulation,
+)
 from tsfuzzy.controllers.lmi.attempts import SOLVER_DEFAULTS
-from tsfuzzy.controllers.lmi.core import LMIProblem, Parameter, SolveInfo, assemble, he, problem_scale, trace
+from tsfuzzy.controllers.lmi.core import LMIProblem, SolveInfo, assemble, he, problem_scale, trace
 from tsfuzzy.controllers.lmi.relax import add_double_sum, max_coactive
 from tsfuzzy.controllers.lmi.search import bisect_max, probe_solution
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
@@ -162,7 +167,8 @@ def test_singular_hinf_minimum_within_2_percent_of_riccati_and_gain_certified():
     print(f"\nsingular H-inf: LMI gamma^2 = {g2:.5f}, Riccati infimum {ric:.5f}, status {res.info.status}, "
           f"||K|| = {np.linalg.norm(res.gains['K'][0]):.3g}")
     assert res.verified and ric * (1 - 1e-3) <= g2 <= 1.02 * ric
-    assert res.bound["gain_norm"] == pytest.approx(np.linalg.norm(res.gains["K"][0], 2)) and res.bound["gain_norm"] > 1e3
+    assert res.bound["gain_norm"] == pytest.approx(np.linalg.norm(res.gains["K"][0], 2))
+    assert res.bound["gain_norm"] > 1e3
     Acl = A_S + B_S @ res.gains["K"][0]
     assert hinf_norm2(Acl, D_S, sl.sqrtm(Q_S).real) <= g2 * (1 + 1e-6)
     # a fixed level 3 % above the infimum is certified, one 3 % below is proven infeasible by a

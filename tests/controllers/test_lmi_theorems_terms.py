@@ -236,7 +236,10 @@ def test_input_bound_on_a_linear_plant_holds_along_the_trajectory():
     B = np.array([[0.0], [1.0]])
     m = one_rule(A, B)
     Ar = np.array([[0.0, 1.0], [-4.0, -3.0]])
-    r = lambda t: np.array([0.0, 2.0 * math.sin(t)])
+
+    def r(t):
+        return np.array([0.0, 2.0 * math.sin(t)])
+
     x0, xr0, tf = np.array([0.5, 0.0]), np.zeros(2), 10.0
     E = lmi.reference_energy(r, tf)
     free = guaranteed_cost_tracking(m, 100 * np.eye(2), 0.1, Ar, x0, xr0, E, reference_channel="reference")
@@ -265,6 +268,9 @@ def test_manipulator_input_bounded_design_respects_the_torque_limits_on_the_mode
                                    [-0.5, 0, 0.5, 0], 64 * 30, relaxation="tanaka_wang",
                                    reference_channel="reference", u_max=[25, 15], u_level=9.01e7)
     assert res.verified and all(b <= u for b, u in zip(res.bound["u_bound"], (25, 15)))
-    r = lambda t: np.array([0, 8 * math.sin(t), 0, 8 * math.cos(t)])
+
+    def r(t):
+        return np.array([0, 8 * math.sin(t), 0, 8 * math.cos(t)])
+
     u = _simulate_tracking(m, res, np.array([0.5, 0, -0.5, 0]), np.array([-0.5, 0, 0.5, 0]), AR_354, r, 30.0)
     assert np.abs(u[:, 0]).max() <= 25 and np.abs(u[:, 1]).max() <= 15

@@ -4,8 +4,17 @@ import numpy as np
 import pytest
 
 from tsfuzzy.controllers.lmi import InfeasibleDesign
-from tsfuzzy.controllers.lmi.parametric import (ILMIFailed, PLFSystem, box_vertices, check_plf, plf_analysis, plf_stabilize,
-                                        plf_system, shrink_box, shrunk_model)
+from tsfuzzy.controllers.lmi.parametric import (
+    ILMIFailed,
+    PLFSystem,
+    box_vertices,
+    check_plf,
+    plf_analysis,
+    plf_stabilize,
+    plf_system,
+    shrink_box,
+    shrunk_model,
+)
 from tsfuzzy.models.fuzzy import Premise, RuleBase, SectorWeight
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.ts_model import TSModel
@@ -21,7 +30,8 @@ def _scalar_system(lo, hi, rate=0.5):
 
 def _one_rule_model(a0=1.0, b=0.0, rate=((-0.1, 0.1),)):
     rb = RuleBase((Premise("x", 0, {"all": SectorWeight(-10.0, 10.0)}),))
-    par = Parametric(np.array([[[[0.5]]]]), np.zeros((1, 1, 1, 1)), np.array([[-1.0, 1.0]]), np.array(rate, float).reshape(-1, 2))
+    par = Parametric(np.array([[[[0.5]]]]), np.zeros((1, 1, 1, 1)), np.array([[-1.0, 1.0]]),
+                     np.array(rate, float).reshape(-1, 2))
     return TSModel(name="scalar", rule_base=rb, A=np.array([[[a0]]]), B=np.array([[[b]]]), parametric=par)
 
 

@@ -43,7 +43,10 @@ def test_custom_observation_layout_and_feedforward(gains):
     m = get_model("cartpole_5rule")
     K1 = np.arange(10.0).reshape(5, 1, 2)
     K2 = -K1
-    ff = lambda obs: np.array([0.5])
+
+    def ff(obs):
+        return np.array([0.5])
+
     pol = PDCPolicy(m.rule_base, "tracking_x", K1=K1, K2=K2, state_index=[0, 1], reference_index=[4, 5],
                     feedforward=ff)
     obs = np.array([0.3, -0.1, 9.0, 9.0, 0.1, 0.2])

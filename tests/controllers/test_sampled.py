@@ -9,8 +9,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tsfuzzy.controllers import sampled
-from tsfuzzy.controllers.sampled import (control_period_hypothesis, frozen_loops, sampled_data_certificate,
-                                         zoh_check, zoh_max_delay, zoh_max_period, zoh_spectral_radius)
+from tsfuzzy.controllers.sampled import (
+    control_period_hypothesis,
+    frozen_loops,
+    sampled_data_certificate,
+    zoh_check,
+    zoh_max_delay,
+    zoh_max_period,
+    zoh_spectral_radius,
+)
 from tsfuzzy.controllers.stepsize import check_integrator_step
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.ts_model import TSModel

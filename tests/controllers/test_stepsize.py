@@ -58,8 +58,9 @@ def test_feasibility_map_grid_parallel_and_plot(tmp_path):
 
 
 def test_certificate_reports_an_unresolved_step_as_a_broken_hypothesis():
-    from tsfuzzy.controllers.certificate import hypotheses, _run_of
     from types import SimpleNamespace
+
+    from tsfuzzy.controllers.certificate import _run_of, hypotheses
     m = get_model("pendulum_2rule")
     d = SimpleNamespace(model=m, gains=_g(K42_FLF), law="tracking_e", bound={"kind": "rho2", "value": 0.05},
                         params={})

@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 
 from tsfuzzy.models.fuzzy import RuleBase
-from tsfuzzy.models.identify import (cover_residual, fit_weighted_ls, identify_interval, identify_ts, skrjanc_interval,
-                             uniform_premise, uniform_triangular)
+from tsfuzzy.models.identify import (
+    cover_residual,
+    fit_weighted_ls,
+    identify_interval,
+    identify_ts,
+    skrjanc_interval,
+    uniform_premise,
+    uniform_triangular,
+)
 from tsfuzzy.models.ts_model import TSModel
 
 

@@ -61,7 +61,7 @@ def test_parametric_to_norm_bounded_reproduces_the_parametric_terms():
     rng = np.random.default_rng(0)
     for _ in range(5):
         delta = rng.uniform(-1, 1, 2)
-        counts, deltas = [], []
+        deltas = []
         for l in range(2):
             stacked = np.concatenate([m.parametric.A[l], m.parametric.B[l]], axis=2)
             rank = max(np.linalg.matrix_rank(s) for s in stacked)

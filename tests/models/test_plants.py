@@ -20,7 +20,6 @@ from tsfuzzy.models.plants import (
     MUJOCO_PLANTS,
     Buck,
     CartPole,
-    FlexJoint,
     Lee4,
     Tora,
     ToraParams,
