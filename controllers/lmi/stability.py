@@ -210,7 +210,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     if robust:
         theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
     op = None if operating_point is None else _operating_point(model, operating_point)
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    n, m = model.n_states, model.n_inputs
     S = input_scaling(model)
     scaled = bool(np.any(S != 1.0))
     prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=alpha, gain_limits=gain_limits, margin=margin,
