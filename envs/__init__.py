@@ -33,6 +33,7 @@ import gymnasium as gym
 from tsfuzzy.models.lazy import lazy_exports
 
 from .specs import (
+    SPEC_KINDS,
     DelaySpec,
     DisturbanceSpec,
     MassSpec,
@@ -40,8 +41,8 @@ from .specs import (
     PerturbationSpec,
     ReferenceSpec,
     Sinusoids,
+    Spec,
     coerce_spec,
-    spec_from_dict,
 )
 
 #: Registered id -> entry point.
@@ -132,7 +133,7 @@ __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 from .sweep import sweep  # noqa: E402, F401 (exported through _LAZY in __all__)
 
 __all__ = [
-    "ENV_IDS", "DEFAULT_MAX_EPISODE_STEPS", "make_env", "align_time_limit", "spec_from_dict", "coerce_spec",
+    "ENV_IDS", "DEFAULT_MAX_EPISODE_STEPS", "make_env", "align_time_limit", "coerce_spec", "Spec", "SPEC_KINDS",
     "PerturbationSpec", "MassSpec", "DelaySpec", "DisturbanceSpec", "NoiseSpec", "ReferenceSpec",
     "Sinusoids", *_LAZY,
 ]

@@ -25,7 +25,6 @@ import argparse
 import json
 import signal
 import sys
-import warnings
 from typing import Callable
 
 import numpy as np
@@ -103,7 +102,7 @@ def run_main(main: Callable[[], int | None], errors: tuple[type[BaseException], 
         sys.exit(2)
     except MemoryError as exc:
         detail = " ".join(str(exc).split())
-        print(f"error: out of memory{': ' + detail if detail else ''} (shorten --duration or use fewer --workers)",
+        print(f"error: out of memory{': ' + detail if detail else ''} (shorten --t-final or use fewer --workers)",
               file=sys.stderr)
         sys.exit(2)
     finally:
@@ -168,11 +167,6 @@ def matrix(text: str | None, n: int, name: str) -> np.ndarray | None:
     return _finite_array(M, text, name)
 
 
-#: Deprecated set-up flag -> (flag, factor to its unit): ``--delay-ms 30`` is ``--delay 0.03``.
-_RENAMED_FLAGS = {"--delay-ms": ("--delay", 1e3), "--noise-std": ("--noise", 1.0), "--duration": ("--t-final", 1.0),
-                  "--control-dt-ms": ("--control-dt", 1e3), "--physics-dt-ms": ("--physics-dt", 1e3)}
-
-
 def add_env_arg(p: argparse.ArgumentParser) -> None:
     from .targets import describe_targets
 
@@ -200,10 +194,6 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--control-dt", type=float, metavar="S",
                    help="control period (zero-order hold), s; default: one physics step (1 ms on MuJoCo)")
     g.add_argument("--physics-dt", type=float, metavar="S", help="physics step, s (default: the env's, 1 ms on MuJoCo)")
-    for old, (new, factor) in _RENAMED_FLAGS.items():  # deprecated spellings (envs.config module table)
-        unit = "S" if factor == 1.0 else "MS"
-        g.add_argument(old, type=float, metavar=unit, dest=old[2:].replace("-", "_"),
-                       help=f"deprecated: {new}" + ("" if factor == 1.0 else " in seconds (this flag: ms)"))
     g.add_argument("--x0", metavar="V,V,..",
                    help="initial seed state (default: scenario's, else the design's x0, else 0)")
     g.add_argument("--init-noise", type=float, metavar="W", help="uniform noise of half-width W on x(0) (default 0)")
@@ -274,21 +264,11 @@ def config_from_args(args):
     if "*" in params:
         bad = next(it for it in args.param if "=" not in it)
         raise CLIError(f"--param needs NAME=VALUE, got {bad!r}")
-    times = {}
-    for old, (new, factor) in _RENAMED_FLAGS.items():
-        name = new[2:].replace("-", "_")
-        v, v_old = getattr(args, name, None), getattr(args, old[2:].replace("-", "_"), None)
-        if v_old is not None:
-            if v is not None:
-                raise CLIError(f"{old} and {new} give the same quantity: use {new} only")
-            warnings.warn(f"{old} is deprecated: use {new}" + ("" if factor == 1.0 else f" {v_old / factor:g} (s)"),
-                          DeprecationWarning, stacklevel=1)  # hidden by default: scripts' stderr stays one line
-            v = v_old if factor == 1.0 else v_old / factor
-        times[name] = v
     return EpisodeConfig(
         env_id=args.env_id, scenario=args.scenario, mass_scale=pairs(args.mass_scale, "--mass-scale"),
         mass_schedule=args.mass_schedule, disturbance=args.disturbance, disturbance_gain=args.disturbance_gain,
-        reference=args.reference, **times,
+        reference=args.reference, noise=args.noise, delay=args.delay, t_final=args.t_final,
+        control_dt=args.control_dt, physics_dt=args.physics_dt,
         x0=None if args.x0 is None else vector(args.x0, name="--x0").tolist(), init_noise=args.init_noise,
         params=params, domain=not args.no_domain, seed=args.seed, extra=_rail(args))
 

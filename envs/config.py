@@ -31,13 +31,6 @@ env keyword         EpisodeConfig field   CLI flag                grid field    
 
 (``gym.make``'s times and ``init_noise`` are the plant's defaults, e.g. 5 ms control on MuJoCo.)
 
-Older spellings, still accepted as deprecated aliases (a ``DeprecationWarning``; the value is
-converted once, so results are unchanged): the config fields ``delay_ms``, ``noise_std``,
-``duration``, ``control_dt_ms``, ``physics_dt_ms`` (:data:`RENAMED`; readable as properties),
-the CLI flags ``--delay-ms``, ``--noise-std``, ``--duration``, ``--control-dt-ms``,
-``--physics-dt-ms``, and the grid fields ``delay_ms``, ``noise_std``, ``duration``,
-``control_dt_ms``, ``param.<name>`` (a grid column keeps the name the sweep was given).
-
 The testbed's defaults differ from ``gym.make``'s in three places, for these reasons:
 ``control_dt`` is one physics step because the LMI designs are continuous-time (a 20 ms
 zero-order hold destabilizes the 9-rule manipulator design; 5 ms is a reasonable RL step);
@@ -50,23 +43,16 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-import inspect
-import warnings
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
-__all__ = ["EpisodeConfig", "env_kwargs", "plant_info", "make_env", "normalize_spec", "SPEC_KINDS", "RENAMED"]
+from .specs import SPEC_KINDS, coerce_spec
 
-SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
-
-
-#: Deprecated EpisodeConfig field -> (field, factor to its unit): ``delay_ms=30`` is ``delay=30 / 1e3``.
-RENAMED = {"delay_ms": ("delay", 1e3), "noise_std": ("noise", 1.0), "duration": ("t_final", 1.0),
-           "control_dt_ms": ("control_dt", 1e3), "physics_dt_ms": ("physics_dt", 1e3)}
+__all__ = ["EpisodeConfig", "env_kwargs", "plant_info", "make_env"]
 
 
 @dataclass
-class _Fields:
+class EpisodeConfig:
     """One episode's set-up, with the fields of the module table.
 
     Attributes
@@ -116,44 +102,6 @@ class _Fields:
         return d
 
 
-class EpisodeConfig(_Fields):
-    __doc__ = _Fields.__doc__ + """
-    The deprecated field names of :data:`RENAMED` are accepted as keywords (converted, with a
-    ``DeprecationWarning``; given with the new name as well, the old one wins, so that
-    ``dataclasses.replace(cfg, duration=2.0)`` works; ``None`` sets nothing) and read back as
-    properties.
-    """
-
-    def __init__(self, *args: Any, **kw: Any) -> None:
-        for old, (new, factor) in RENAMED.items():
-            if old in kw:
-                v = kw.pop(old)
-                if v is None:  # passed through from a signature: sets nothing
-                    continue
-                warnings.warn(f"EpisodeConfig({old}=...) is deprecated: use {new}="
-                              + ("..." if factor == 1.0 else f"... (s; {old} / {factor:g})"),
-                              DeprecationWarning, stacklevel=2)
-                w = kw.get(new)
-                if not (w is not None and v is not None and w * factor == v):  # else: a read-back, kept exact
-                    kw[new] = v if v is None or factor == 1.0 else float(v) / factor
-        super().__init__(*args, **kw)
-
-
-def _old_name(old: str) -> property:
-    new, factor = RENAMED[old]
-
-    def get(self):
-        v = getattr(self, new)
-        return v if v is None or factor == 1.0 else v * factor
-
-    return property(get, doc=f"Deprecated: ``{new}``" + ("" if factor == 1.0 else f" x {factor:g}") + ".")
-
-
-for _old in RENAMED:
-    setattr(EpisodeConfig, _old, _old_name(_old))
-EpisodeConfig.__signature__ = inspect.signature(_Fields)  # help() and IDEs show the fields, not (*args, **kw)
-
-
 def make_env(env_id: str, kwargs: Mapping[str, Any], **extra):
     """:func:`envs.make_env` with every user error a ValueError (unknown id, keyword or parameter)."""
     from . import make_env as _make
@@ -186,27 +134,6 @@ def plant_info(env_id: str) -> dict:
     return dict(_plant_info(env_id))
 
 
-def normalize_spec(kind: str, value: Any) -> Any:
-    """Spec shorthands -> dicts of fields, so grid paths can set fields inside them."""
-    if value is None or isinstance(value, Mapping):
-        return None if value is None else copy.deepcopy(dict(value))
-    if dataclasses.is_dataclass(value):
-        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
-    if kind == "perturbation" and isinstance(value, str):
-        return {"schedule": value}
-    if kind == "delay" and isinstance(value, (int, float)):
-        return {"tau": float(value)}
-    if kind == "disturbance" and isinstance(value, str):
-        return {"preset": value}
-    if kind == "disturbance" and callable(value):
-        return {"signal": value}
-    if kind == "noise" and not isinstance(value, str):
-        return {"std": value}
-    if kind == "reference" and isinstance(value, str):
-        return {"preset": value}
-    return value
-
-
 def _perturbation(cfg: EpisodeConfig, plant: Mapping[str, Any]) -> dict[str, Any]:
     pert: dict[str, Any] = {}
     if cfg.mass_scale:
@@ -236,8 +163,6 @@ def _perturbation(cfg: EpisodeConfig, plant: Mapping[str, Any]) -> dict[str, Any
 
 def _has_reference(kw: Mapping[str, Any]) -> bool:
     """True if the env keywords ``kw`` define a reference model."""
-    from .specs import coerce_spec
-
     return coerce_spec("reference", kw.get("reference")).active
 
 
@@ -256,14 +181,11 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
     kw: dict[str, Any] = {}
     if cfg.mass_scale or cfg.mass_schedule:
         kw["perturbation"] = _perturbation(cfg, plant)
-    if cfg.delay is not None:
-        kw["delay"] = {"tau": float(cfg.delay)}
-    if cfg.disturbance is not None:
-        kw["disturbance"] = {"preset": cfg.disturbance}
-    if cfg.reference is not None:
-        kw["reference"] = {"preset": cfg.reference}
-    if cfg.noise is not None:
-        kw["noise"] = {"std": float(cfg.noise)}
+    # the config's spec fields are the specs' shorthands (envs.specs): one translation
+    for kind, value in (("delay", cfg.delay), ("disturbance", cfg.disturbance), ("reference", cfg.reference),
+                        ("noise", cfg.noise)):
+        if value is not None:
+            kw[kind] = coerce_spec(kind, float(value) if kind in ("delay", "noise") else value).to_dict()
     if cfg.t_final is not None:
         kw["t_final"] = float(cfg.t_final)
     if cfg.physics_dt is not None:
@@ -284,11 +206,11 @@ def env_kwargs(cfg: EpisodeConfig, *, defaults: Mapping[str, Any] | None = None,
     if cfg.disturbance_gain is not None:
         if kw.get("disturbance") is None:
             raise ValueError("a disturbance gain needs a disturbance (--disturbance PRESET or a scenario with one)")
-        kw["disturbance"] = normalize_spec("disturbance", kw["disturbance"])
+        kw["disturbance"] = coerce_spec("disturbance", kw["disturbance"]).to_dict()
         kw["disturbance"]["gain"] = float(cfg.disturbance_gain)
-    for kind in SPEC_KINDS:
+    for kind in SPEC_KINDS:     # every spec as plain data (a grid path sets fields inside it)
         if kind in kw:
-            kw[kind] = normalize_spec(kind, kw[kind])
+            kw[kind] = coerce_spec(kind, kw[kind]).to_dict()
     for k, v in (defaults or {}).items():
         if k == "reference_rate" and not _has_reference(kw):
             continue  # x_r' exists only with a reference model (a regulation set-up has none)

@@ -56,11 +56,10 @@ from . import presets
 from .delay import DelayLine
 from .injection import Disturbance, MeasurementNoise, ParameterSchedule
 from .reference import ReferenceModel
-from .specs import DelaySpec, ReferenceSpec, coerce_spec
+from .specs import SPEC_KINDS, DelaySpec, ReferenceSpec, coerce_spec
 
-__all__ = ["TSFuzzyEnv", "SPEC_KINDS", "RESET_OPTIONS"]
+__all__ = ["TSFuzzyEnv", "RESET_OPTIONS"]
 
-SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
 RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
 

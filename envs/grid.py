@@ -11,12 +11,12 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import warnings
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .config import SPEC_KINDS, make_env, normalize_spec
+from .config import make_env
+from .specs import SPEC_KINDS, coerce_spec
 
 __all__ = ["GRID_FIELDS", "parse_values", "parse_grid", "apply_field", "validate_grid", "check_field"]
 
@@ -36,12 +36,6 @@ GRID_FIELDS = {
     "<kind>.<field>[.<key>]": "any field of a spec: perturbation, delay, disturbance, noise, reference "
                               "(e.g. delay.tau, disturbance.gain, perturbation.scale.link2)",
 }
-
-#: Deprecated grid fields -> the field they stand for (``delay_ms`` in ms); still accepted, with a
-#: ``DeprecationWarning``, and the results.csv column keeps the name given.
-GRID_ALIASES = {"delay_ms": "delay", "noise_std": "noise", "duration": "t_final", "control_dt_ms": "control_dt",
-                "param.<name>": "params.<name>"}
-
 
 def parse_values(text: str) -> list[float]:
     """``lo:hi:n`` (n points, ends included), ``a,b,c`` or one number."""
@@ -64,16 +58,6 @@ def parse_values(text: str) -> list[float]:
     return [float(v) for v in vals]
 
 
-def warn_deprecated_field(name: str, stacklevel: int = 3) -> None:
-    """DeprecationWarning for an older spelling of a grid field (:data:`GRID_ALIASES`, ``param.*``),
-    shared by the grid parser, margin searches and worst-case boxes."""
-    kind = name if name in GRID_ALIASES else name.split(".", 1)[0]
-    if kind in GRID_ALIASES or kind == "param":
-        canon = GRID_ALIASES.get(kind, "params.<name>")
-        warnings.warn(f"grid field {name!r} is deprecated: use {canon!r}" +
-                      (" in seconds" if kind.endswith("_ms") else ""), DeprecationWarning, stacklevel=stacklevel)
-
-
 def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
     """``["mass=0.8:1.2:5", "delay=0,0.024,0.03"]`` -> [(field, values), ...] (fields checked
     syntactically here, against the env by :func:`validate_grid`)."""
@@ -84,7 +68,6 @@ def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
         name, spec = it.split("=", 1)
         name = name.strip()
         _field_kind(name)  # syntax check: ValueError for an unknown field
-        warn_deprecated_field(name, stacklevel=3)
         if any(a == name for a, _ in axes):
             raise ValueError(f"grid field {name!r} given twice")
         axes.append((name, parse_values(spec)))
@@ -92,19 +75,17 @@ def parse_grid(items: Iterable[str]) -> list[tuple[str, list[float]]]:
 
 
 def _field_kind(name: str) -> str:
-    simple = {"mass", "delay_ms", "delay", "noise_std", "noise", "disturbance_gain", "control_dt_ms", "control_dt",
-              "duration", "t_final", "init_noise"}
+    simple = {"mass", "delay", "noise", "disturbance_gain", "control_dt", "t_final", "init_noise"}
     if name in simple:
         return name
     head, _, rest = name.partition(".")
-    if rest and head in ("mass", "x0", "param", "params") or (rest and head in SPEC_KINDS):
+    if rest and head in ("mass", "x0", "params") or (rest and head in SPEC_KINDS):
         return head
-    raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS)
-                     + " (deprecated: " + ", ".join(GRID_ALIASES) + ")")
+    raise ValueError(f"unknown grid field {name!r}; fields: " + ", ".join(GRID_FIELDS))
 
 
 def check_field(name: str) -> str:
-    """``name`` if it is a grid field (:data:`GRID_FIELDS`, or a deprecated alias), else a
+    """``name`` if it is a grid field (:data:`GRID_FIELDS`), else a
     ValueError naming it and the fields (for searches over one field: ``envs.margins``)."""
     _field_kind(name)
     return name
@@ -114,7 +95,7 @@ def _set_path(d: dict, path: Sequence[str], value) -> None:
     for k in path[:-1]:
         nxt = d.get(k)
         if not isinstance(nxt, dict):
-            nxt = {} if nxt is None else normalize_spec(k, nxt) if k in SPEC_KINDS else {}
+            nxt = coerce_spec(k, nxt).to_dict() if k in SPEC_KINDS and nxt is not None else {}
             d[k] = nxt
         d = nxt
     d[path[-1]] = value
@@ -132,7 +113,7 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
             if b not in plant["perturbable"]:
                 raise ValueError(f"grid field {name!r}: {plant['plant']} has no perturbable {b!r}; "
                                  f"names: {', '.join(plant['perturbable'])}")
-        pert = normalize_spec("perturbation", kw.get("perturbation")) or {}
+        pert = coerce_spec("perturbation", kw.get("perturbation")).to_dict()
         sched = pert.get("schedule")
         scheduled = set()
         if isinstance(sched, str):
@@ -151,19 +132,17 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
             scale[b] = v
         pert["scale"] = scale
         kw["perturbation"] = pert
-    elif head in ("delay_ms", "delay") and not rest:
-        d = normalize_spec("delay", kw.get("delay")) or {}
-        d["tau"] = v / 1e3 if head == "delay_ms" else v
-        kw["delay"] = d
-    elif head in ("noise_std", "noise") and not rest:
-        kw["noise"] = {**(normalize_spec("noise", kw.get("noise")) or {}), "std": v}
+    elif head == "delay" and not rest:
+        kw["delay"] = {**coerce_spec("delay", kw.get("delay")).to_dict(), "tau": v}
+    elif head == "noise" and not rest:
+        kw["noise"] = {**coerce_spec("noise", kw.get("noise")).to_dict(), "std": v}
     elif head == "disturbance_gain" and not rest:
         if kw.get("disturbance") is None:
             raise ValueError("grid field 'disturbance_gain' needs a disturbance (--disturbance PRESET)")
-        kw["disturbance"] = {**normalize_spec("disturbance", kw["disturbance"]), "gain": v}
-    elif head in ("control_dt_ms", "control_dt"):
-        kw["control_dt"] = v / 1e3 if head == "control_dt_ms" else v
-    elif head in ("duration", "t_final"):
+        kw["disturbance"] = {**coerce_spec("disturbance", kw["disturbance"]).to_dict(), "gain": v}
+    elif head == "control_dt":
+        kw["control_dt"] = v
+    elif head == "t_final":
         kw["t_final"] = v
     elif head == "init_noise":
         kw["init_noise"] = v
@@ -177,7 +156,7 @@ def apply_field(kw: dict, name: str, value: float, plant: Mapping[str, Any]) -> 
             raise ValueError(f"grid field {name!r}: x0 has {len(x0)} entries")
         x0[i] = v
         kw["x0"] = x0
-    elif head in ("param", "params"):
+    elif head == "params":
         if rest not in plant["params_fields"]:
             raise ValueError(f"grid field {name!r}: {plant['plant']} has no parameter {rest!r}; "
                              f"parameters: {', '.join(plant['params_fields'])}")

@@ -50,7 +50,7 @@ from tsfuzzy.models.io import to_jsonable
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
 from .criteria import criterion, envelope_ratio, performance
 from .episode import run_episode
-from .grid import apply_field, warn_deprecated_field
+from .grid import apply_field
 from .worst_case import WORST_CASE_METHODS, WorstCaseResult, worst_case
 
 __all__ = ["MarginResult", "WorstCaseResult", "EnvProbe", "FactoryProbe", "criterion", "performance", "margin",
@@ -188,10 +188,8 @@ def _lattice(parameter: str, start: float, limit: float, resolution: float | Non
             raise ValueError(f"margin {name} must be a finite number, got {v!r}")
     if start == limit:
         raise ValueError(f"empty search interval: start = limit = {start!r}")
-    is_delay = parameter in ("delay_ms", "delay", "delay.tau")
-    unit = None
-    if is_delay and physics_dt:
-        unit = physics_dt * (1e3 if parameter == "delay_ms" else 1.0)
+    is_delay = parameter in ("delay", "delay.tau")
+    unit = physics_dt if is_delay and physics_dt else None
     if resolution is None:
         resolution = unit if unit is not None else 1e-3 * abs(limit - start)
     if not (resolution > 0 and math.isfinite(resolution)):
@@ -201,7 +199,7 @@ def _lattice(parameter: str, start: float, limit: float, resolution: float | Non
             q = v / unit
             if abs(q - round(q)) > 1e-9 * max(1.0, abs(q)):
                 raise ValueError(f"delay {name}={v!r} must be a multiple of the physics step "
-                                 f"({unit:g} {'ms' if parameter == 'delay_ms' else 's'})")
+                                 f"({unit:g} s)")
     if is_delay and min(start, limit) < 0:
         raise ValueError(f"delays are >= 0, got the interval [{start!r}, {limit!r}]")
     span = abs(limit - start)
@@ -235,7 +233,6 @@ def margin(probe: Callable[[Sequence[Mapping[str, float]]], list], parameter: st
     cname, ok = globals()["criterion"](criterion)
     if int(points_per_round) < 1:
         raise ValueError(f"points_per_round must be >= 1, got {points_per_round!r}")
-    warn_deprecated_field(parameter)
     res, K, val = _lattice(parameter, float(start), float(limit), resolution, getattr(probe, "physics_dt", None))
     fixed = dict(fixed or {})
     if parameter in fixed:

@@ -3,7 +3,9 @@
 Each spec is a small frozen dataclass: *what* is perturbed, its *schedule* and its *range*, in
 the spirit of the Real-World RL suite.  Every environment accepts each spec as a constructor
 keyword and through ``reset(options={...})``, either as the dataclass, as a ``dict`` of its
-fields, or through a shorthand:
+fields, or through a shorthand -- one translation, :meth:`Spec.from_any`, used by the env, the
+testbed's configuration (the CLI's flags) and the sweep's grid; :meth:`Spec.to_dict` is the
+plain-data form they pass around (the fields that differ from their defaults):
 
 =================  =======================================  ================================
 keyword            dataclass                                shorthands
@@ -15,7 +17,8 @@ keyword            dataclass                                shorthands
 ``reference``      :class:`ReferenceSpec`                    preset name
 =================  =======================================  ================================
 
-Presets live in :mod:`envs.presets`.  Checks that need no plant (signs, types) happen here and
+:data:`SPEC_KINDS` lists the keywords (:data:`SPEC_TYPES` their classes).  Presets live in
+:mod:`envs.presets`.  Checks that need no plant (signs, types) happen here and
 raise ``ValueError`` naming the offending value; checks against the plant (body names, shapes,
 delay versus physics step and episode length) happen when the environment takes the spec.
 """
@@ -24,11 +27,12 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import numpy as np
 
 __all__ = [
+    "Spec",
     "PerturbationSpec",
     "MassSpec",
     "DelaySpec",
@@ -37,7 +41,7 @@ __all__ = [
     "ReferenceSpec",
     "Sinusoids",
     "SPEC_TYPES",
-    "spec_from_dict",
+    "SPEC_KINDS",
     "coerce_spec",
 ]
 
@@ -49,6 +53,67 @@ def _as_vector(name: str, value: Any) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return arr
+
+
+def _plain(value: Any) -> Any:
+    """Mappings as plain (nested) dicts, so that a grid path can set a key inside them."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def _is_default(value: Any, default: Any) -> bool:
+    if value is default:
+        return True
+    if isinstance(value, np.ndarray) or callable(value) or isinstance(default, np.ndarray):
+        return False
+    try:
+        return type(value) is type(default) and bool(value == default)
+    except (TypeError, ValueError):   # e.g. a sequence against a number
+        return False
+
+
+class Spec:
+    """Base of the spec dataclasses: the one translation of a spec keyword's value.
+
+    ``Cls.from_any(value)`` takes the dataclass itself, a ``dict`` of its fields, ``None`` (the
+    default, nothing injected) or the class's shorthand (module table); anything else is a
+    ``ValueError`` naming the value.  ``spec.to_dict()`` gives the fields that differ from their
+    defaults (mappings as plain dicts), so that ``Cls.from_any(spec.to_dict()) == spec``.
+    """
+
+    kind: ClassVar[str] = ""
+
+    @classmethod
+    def from_any(cls, value: Any) -> "Spec":
+        if value is None:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, Mapping):
+            names = {f.name for f in dataclasses.fields(cls)}
+            unknown = set(value) - names
+            if unknown:
+                raise ValueError(f"unknown field(s) {sorted(unknown)} for {cls.__name__}; fields: {sorted(names)}")
+            return cls(**value)
+        spec = cls._shorthand(value)
+        if spec is None:
+            raise ValueError(f"cannot make a {cls.__name__} from {value!r}")
+        return spec
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "Spec | None":
+        """The spec a shorthand stands for, or None (not a shorthand of this kind)."""
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+            if not _is_default(v, default):
+                out[f.name] = _plain(v)
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,7 +166,7 @@ class Sinusoids:
 
 
 @dataclass(frozen=True)
-class PerturbationSpec:
+class PerturbationSpec(Spec):
     """Perturbation of masses (MuJoCo plants) or named parameters (ODE plants).
 
     Keys are the environment's perturbable names: for rigid bodies the MJCF body names
@@ -124,9 +189,14 @@ class PerturbationSpec:
         control step; scalar-only callables are detected and evaluated per element).
     """
 
+    kind: ClassVar[str] = "perturbation"
     scale: Mapping[str, float] = field(default_factory=dict)
     scale_range: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     schedule: str | Mapping[str, Callable[[Any], Any]] | None = None
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "PerturbationSpec | None":
+        return cls(schedule=value) if isinstance(value, str) else None
 
     def __post_init__(self) -> None:
         if not isinstance(self.scale, Mapping):
@@ -168,7 +238,7 @@ MassSpec = PerturbationSpec
 
 
 @dataclass(frozen=True)
-class DelaySpec:
+class DelaySpec(Spec):
     """Constant input (actuator) delay, realized by a FIFO at physics resolution.
 
     The input applied at time t is the command of time ``t - tau`` exactly (``tau`` must be a
@@ -184,8 +254,15 @@ class DelaySpec:
         ``t in [-tau, 0)``.  Zero by default.
     """
 
+    kind: ClassVar[str] = "delay"
     tau: float = 0.0
     history: float | Sequence[float] | Callable[[float], Any] = 0.0
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "DelaySpec | None":
+        if isinstance(value, (int, float, np.floating)) and not isinstance(value, bool):
+            return cls(tau=float(value))
+        return None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.tau, (int, float, np.floating)) and np.isfinite(self.tau)):
@@ -203,7 +280,7 @@ DISTURBANCE_ENTRIES = ("input", "state")
 
 
 @dataclass(frozen=True)
-class DisturbanceSpec:
+class DisturbanceSpec(Spec):
     """External disturbance ``w(t)``.
 
     Either ``preset`` (a name of :data:`envs.presets.DISTURBANCES`, which fixes signal, entry and
@@ -227,11 +304,18 @@ class DisturbanceSpec:
         Multiplies w (for sweeps of the disturbance level); 1 by default.
     """
 
+    kind: ClassVar[str] = "disturbance"
     preset: str | None = None
     signal: Callable[[Any], Any] | None = None
     entry: str = "input"
     D: Any = None
     gain: float = 1.0
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "DisturbanceSpec | None":
+        if isinstance(value, str):
+            return cls(preset=value)
+        return cls(signal=value) if callable(value) else None
 
     def __post_init__(self) -> None:
         if self.preset is not None and not isinstance(self.preset, str):
@@ -256,7 +340,7 @@ class DisturbanceSpec:
 
 
 @dataclass(frozen=True)
-class NoiseSpec:
+class NoiseSpec(Spec):
     """Additive Gaussian measurement noise on the plant part of the observation (seeded).
 
     Attributes
@@ -266,7 +350,12 @@ class NoiseSpec:
         The reference part of the observation and ``info["x"]`` are noise-free.
     """
 
+    kind: ClassVar[str] = "noise"
     std: float | Sequence[float] = 0.0
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "NoiseSpec | None":
+        return None if isinstance(value, (str, bool)) else cls(std=value)
 
     def __post_init__(self) -> None:
         std = _as_vector("noise std", self.std)
@@ -275,7 +364,7 @@ class NoiseSpec:
 
 
 @dataclass(frozen=True)
-class ReferenceSpec:
+class ReferenceSpec(Spec):
     """Reference model ``x_r' = A_r x_r + D_r r(t)``, integrated exactly per control step.
 
     Either ``preset`` (a name of :data:`envs.presets.REFERENCES`) or ``A_r`` with ``r``.  ``x0``
@@ -295,11 +384,16 @@ class ReferenceSpec:
         Initial reference state; zero if omitted (or the preset's).
     """
 
+    kind: ClassVar[str] = "reference"
     preset: str | None = None
     A_r: Any = None
     r: Any = None
     D_r: Any = None
     x0: Any = None
+
+    @classmethod
+    def _shorthand(cls, value: Any) -> "ReferenceSpec | None":
+        return cls(preset=value) if isinstance(value, str) else None
 
     def __post_init__(self) -> None:
         if self.preset is not None and not isinstance(self.preset, str):
@@ -322,52 +416,16 @@ class ReferenceSpec:
 
 
 #: Spec keyword -> dataclass.
-SPEC_TYPES: dict[str, type] = {
-    "perturbation": PerturbationSpec,
-    "delay": DelaySpec,
-    "disturbance": DisturbanceSpec,
-    "noise": NoiseSpec,
-    "reference": ReferenceSpec,
-}
+SPEC_TYPES: dict[str, type[Spec]] = {cls.kind: cls for cls in (PerturbationSpec, DelaySpec, DisturbanceSpec, NoiseSpec,
+                                                             ReferenceSpec)}
+#: The spec keywords, in the order the env takes them.
+SPEC_KINDS: tuple[str, ...] = tuple(SPEC_TYPES)
 
 
-def spec_from_dict(kind: str, fields: Mapping[str, Any]):
-    """Build the spec named ``kind`` (a key of :data:`SPEC_TYPES`) from a dict of its fields.
-
-    Unknown kinds or field names raise ``ValueError``.
-    """
-    if kind not in SPEC_TYPES:
-        raise ValueError(f"unknown spec kind {kind!r}; kinds: {sorted(SPEC_TYPES)}")
-    cls = SPEC_TYPES[kind]
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = set(fields) - names
-    if unknown:
-        raise ValueError(f"unknown field(s) {sorted(unknown)} for {cls.__name__}; fields: {sorted(names)}")
-    return cls(**fields)
-
-
-def coerce_spec(kind: str, value: Any):
-    """Turn a spec keyword's value (dataclass, dict, shorthand or None) into the dataclass."""
+def coerce_spec(kind: str, value: Any) -> Spec:
+    """``SPEC_TYPES[kind].from_any(value)``: the spec of keyword ``kind`` (:meth:`Spec.from_any`);
+    an unknown kind is a ``ValueError`` naming the kinds."""
     cls = SPEC_TYPES.get(kind)
     if cls is None:
         raise ValueError(f"unknown spec kind {kind!r}; kinds: {sorted(SPEC_TYPES)}")
-    if value is None:
-        return cls()
-    if isinstance(value, cls):
-        return value
-    if isinstance(value, Mapping):
-        return spec_from_dict(kind, value)
-    if kind == "perturbation" and isinstance(value, str):
-        return PerturbationSpec(schedule=value)
-    if kind == "delay" and isinstance(value, (int, float, np.floating)) and not isinstance(value, bool):
-        return DelaySpec(tau=float(value))
-    if kind == "disturbance":
-        if isinstance(value, str):
-            return DisturbanceSpec(preset=value)
-        if callable(value):
-            return DisturbanceSpec(signal=value)
-    if kind == "noise" and not isinstance(value, (str, bool)):
-        return NoiseSpec(std=value)
-    if kind == "reference" and isinstance(value, str):
-        return ReferenceSpec(preset=value)
-    raise ValueError(f"cannot make a {cls.__name__} from {value!r}")
+    return cls.from_any(value)

@@ -287,10 +287,9 @@ def _check_run(cfg: EpisodeConfig, base_kw, axes, transient, converge_tol, worke
     env = make_env(cfg.env_id, base_kw)
     try:
         u = env.unwrapped
-        durations = [u.t_final] + [v for a, vals in axes if a in ("duration", "t_final") for v in vals]
+        durations = [u.t_final] + [v for a, vals in axes if a == "t_final" for v in vals]
         check_measure_options(transient, converge_tol, durations)
-        periods = [u.control_dt] + [v / 1e3 if a == "control_dt_ms" else v
-                                    for a, vals in axes if a in ("control_dt_ms", "control_dt") for v in vals]
+        periods = [u.control_dt] + [v for a, vals in axes if a == "control_dt" for v in vals]
         need, how = episode_bytes(env, t_final=max(durations), control_dt=min(p for p in periods if p > 0))
     finally:
         env.close()

@@ -12,7 +12,6 @@ import numpy as np
 from tsfuzzy.models.io import to_jsonable
 
 from .criteria import performance as _performance
-from .grid import warn_deprecated_field
 
 __all__ = ["WorstCaseResult", "worst_case", "WORST_CASE_METHODS"]
 
@@ -62,7 +61,7 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
 
     at most ``max_evals`` further evaluations for the scipy methods (``levels`` is theirs
     unused).  Every point is clipped to the box and delays are snapped to ``steps[field]``
-    (default one physics step for ``delay``, s, or ``delay_ms``); repeated points are evaluated once.  A diverged
+    (default one physics step for ``delay``, s); repeated points are evaluated once.  A diverged
     point (+inf) is seen by the optimizers as -1e30 and recorded as inf.  Deterministic for a
     seed: the points depend only on the box, the settings and the values found.  ``nominal``
     (a point) is evaluated too, for the ratio worst / nominal.
@@ -72,8 +71,6 @@ def worst_case(probe: Callable[[Sequence[Mapping[str, float]]], list], box: Mapp
         raise ValueError(f"unknown worst-case method {method!r}; methods: {', '.join(WORST_CASE_METHODS)}")
     if int(max_evals) < 1:
         raise ValueError(f"max_evals must be >= 1, got {max_evals!r}")
-    for name in box:
-        warn_deprecated_field(name)
     axes = _box_axes(box)
     if int(mesh) < 2:
         raise ValueError(f"mesh must be >= 2 points per axis, got {mesh!r}")
@@ -138,12 +135,12 @@ def _box_axes(box: Mapping[str, Sequence[float]]) -> list[tuple[str, float, floa
 
 def _snapper(axes, steps: Mapping[str, float] | None, h: float | None) -> Callable:
     """``snap(name, v, lo, hi)``: v clipped to [lo, hi], and on a field with a step (``steps``;
-    a delay defaults to the physics step ``h``, s, or ms for ``delay_ms``) rounded to the
+    a delay defaults to the physics step ``h``, s) rounded to the
     multiples of the step inside the box."""
     steps = dict(steps or {})
     for name, _, _ in axes:
-        if name in ("delay", "delay_ms") and name not in steps and h:
-            steps[name] = h * (1e3 if name == "delay_ms" else 1.0)
+        if name == "delay" and name not in steps and h:
+            steps[name] = h
 
     def snap(name, v, lo, hi):
         v = min(max(v, lo), hi)

@@ -24,8 +24,7 @@ def main(argv=None) -> int:
 
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--design", help="a 9-rule manipulator design file (default: design one, ~2 s)")
-    p.add_argument("--t-final", "--duration", dest="t_final", type=float, default=20.0,
-                   help="episode length, s (default 20; --duration: the older spelling)")
+    p.add_argument("--t-final", dest="t_final", type=float, default=20.0, help="episode length, s (default 20)")
     p.add_argument("--repeats", type=int, default=3, help="timing rounds, best kept (default 3)")
     p.add_argument("--sweep-episodes", type=int, default=8, help="episodes per sweep timing (default 8)")
     p.add_argument("--frames", type=int, default=60, help="video frames timed (default 60)")

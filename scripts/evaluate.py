@@ -11,8 +11,6 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
   disturbance_gain     disturbance gain (needs --disturbance)     control_dt    control period, s
   t_final              episode length, s                          init_noise    x(0) noise
   x0.<i>               initial-state component i                  params.<name> plant parameter
-  (the older spellings delay_ms, noise_std, control_dt_ms, duration, param.<name> still work,
-  with a DeprecationWarning: envs/config.py has the table)
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
 Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up

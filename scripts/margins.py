@@ -15,7 +15,7 @@ given once for all or once per parameter), the furthest value from --start towar
 which the criterion holds, on a lattice of --resolution (one physics step for delays by default),
 with the bracket [held, failed].  A --limit below --start searches downwards (lighter masses).
 Certified (controllers.margins), with the design's gains fixed (K1 for a tracking law):
-delay (s; the deprecated spelling delay_ms is in ms, as in --grid) -- the largest tau_bar of seed 003
+delay (s, as in --grid) -- the largest tau_bar of seed 003
 eq. (18) (rows 1-4, (21)), best over a few (d2, d3);
 mass -- every mass times s in [1, s] (or [s, 1]): quadratic stability of the B_i / s models
 (--theorem quadratic) and Thm 4.1 over the box as norm-bounded uncertainty (robust);
@@ -126,8 +126,7 @@ def _certified(parameter, certs, start, limit, *, theorem="both", energy_bound=N
     model = certs.model
 
     sampled = design is not None and hold is not None and step is not None and hold > step * (1 + 1e-9)
-    if parameter in ("delay", "delay_ms"):
-        to_s = 1e-3 if parameter == "delay_ms" else 1.0  # the search's unit -> s
+    if parameter == "delay":
         # a hold longer than the physics step breaks the continuous-time theorem's hypothesis: the
         # sampled-data certificate at the run's control period replaces it
         if sampled:
@@ -139,7 +138,7 @@ def _certified(parameter, certs, start, limit, *, theorem="both", energy_bound=N
         out = []
         for d in cands:
             d["value_ms"] = None if d["value"] is None else d["value"] * 1e3
-            d["value_in_unit"] = None if d["value"] is None else d["value"] / to_s  # in the searched unit
+            d["value_in_unit"] = d["value"]  # in the searched unit (s)
             out.append(d)
         return out
     if (parameter == "mass" or parameter.startswith("mass.")) and design is not None and is_mjcf_model(model):

@@ -93,8 +93,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="runs/seed001")
     ap.add_argument("--N", type=int, default=8)
-    ap.add_argument("--t-final", "--duration", dest="t_final", type=float, default=10.0,
-                    help="episode length, s (default 10; --duration: the older spelling)")
+    ap.add_argument("--t-final", dest="t_final", type=float, default=10.0, help="episode length, s (default 10)")
     ap.add_argument("--u-max", type=float, default=200.0)
     args = ap.parse_args(argv)
     out = Path(args.out)

@@ -396,7 +396,7 @@ def test_make_env_from_plain_dicts_and_reset_options():
     assert info["delay"] == pytest.approx(0.024) and info["x"][0] == 0.1
     _, info = env.reset()
     assert info["delay"] == pytest.approx(0.024) and info["x"][0] == 0.5  # specs persist, x0 does not
-    assert envs.spec_from_dict("delay", {"tau": 0.01}) == DelaySpec(tau=0.01)
+    assert DelaySpec.from_any({"tau": 0.01}) == DelaySpec(tau=0.01) == envs.coerce_spec("delay", 0.01)
 
 
 @pytest.mark.parametrize("plant, scenarios", sorted(presets.SCENARIOS.items()))
@@ -468,9 +468,9 @@ def test_bad_step_and_reset_input():
     with pytest.raises(ValueError, match="x_r0"):
         make("TSFuzzy/TwoLink-v0", reference="eq3.54").reset(options={"x_r0": [1.0]})
     with pytest.raises(ValueError, match="no_kind"):
-        envs.spec_from_dict("no_kind", {})
+        envs.coerce_spec("no_kind", {})
     with pytest.raises(ValueError, match="taux"):
-        envs.spec_from_dict("delay", {"taux": 1.0})
+        DelaySpec.from_any({"taux": 1.0})
     with pytest.raises(ValueError, match=r"\(1, 1\)"):
         NoiseSpec(std=[[5.0]])
     with pytest.raises(ValueError, match="no/such"):
