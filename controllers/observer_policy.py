@@ -50,8 +50,9 @@ def partial_state_policy(design: DesignResult, obs_index: Sequence[int] | None =
 
     ``measured``: the plant states the gains may use (default: the design's ``params["measured"]``,
     else the states with a nonzero gain column).  ``obs_index``: where those states sit in the
-    observation (default: the same indices, the layout of the full-state observation; with a
-    measurement wrapper that returns only the measured entries pass ``range(len(measured))``).
+    observation (default: the same indices, the layout of the full-state observation; with an
+    env that measures only those entries -- a noise spec with an ``output`` map -- pass
+    ``range(len(measured))``).
     """
     if design.law != "regulation":
         raise ValueError(f"partial_state_policy needs a regulation design, got law {design.law!r}")

@@ -12,6 +12,9 @@ Conventions
 * Observation: ``[x, extras, x_r]`` -- the seed's state vector, then the simulation's extra
   states (e.g. cart position), then the reference state when a reference model is set.
   ``env.obs_slices`` gives the three slices.  Measurement noise affects ``x, extras`` only.
+  A noise spec with an ``output`` map (:class:`envs.specs.NoiseSpec`) measures ``y = C x + n``
+  instead (seed states; ``C`` selection rows for indices): the observation is ``[y, x_r]``
+  (slices ``"y"``, ``"x_r"``; ``"x"`` and ``"extra"`` empty) and the true state stays in ``info["x"]``.
   With ``reference_rate=True`` (and a reference model) ``x_r' = A_r x_r + D_r r(t)`` follows x_r
   (slice ``"xr_dot"``): what a two-degree-of-freedom tracking law needs for its feed-forward.
 * Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
@@ -20,7 +23,8 @@ Conventions
   limits must be finite); ``info["u"]``/``["u_cmd"]`` stay physical.
 * Reward: ``-(e' Q e dt + sum_j u_j' R u_j h)``: the guaranteed-cost integrand over the control
   period ``dt``, with ``e = x - x_r`` (``x_r = 0`` without reference) at the end of the step and
-  the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input).
+  the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input;
+  :class:`envs.judgement.StageCost`, shared with the vector env).
   Its scale is physical, not normalized: with the default ``Q = I``, ``R = I`` the input term
   dominates for large actuator ranges -- on ``TSFuzzy/CartPole-v0`` (|u| <= 1000 N, 5 ms) a
   uniformly random action costs E[u^2] dt = 1000^2/3 x 0.005 = 1667 per step, so a random episode
@@ -29,11 +33,16 @@ Conventions
 * ``info``: ``t`` (time at the end of the step, s), ``x`` (true full state, noise-free),
   ``x_r``, ``e``, ``u`` (input applied at the last physics step, after delay and clipping),
   ``u_cmd`` (the clipped command), ``w`` (disturbance at the last physics step), ``masses``
-  (current masses / perturbed parameter values), ``delay`` (s), ``cost`` (= -reward) and
-  ``termination`` ("" or the reason: "domain: x1=..." or "instability: ...").
+  (current masses / perturbed parameter values), ``delay`` (s), ``cost`` (= -reward),
+  ``termination`` ("" or the reason: "domain: x1=..." or "instability: ...") and ``saturated``
+  (the action was clipped: to the input limits, or to [-1, 1] with ``normalize_actions``).
 * Episode end: terminated outside the domain or when the simulation becomes unstable
   (non-finite or overflowing state, cost or observation; the observation returned is then the
-  last finite one and ``step`` never raises for it); truncated at ``t_final``.
+  last finite one and ``step`` never raises for it); truncated at ``t_final``
+  (:class:`envs.judgement.Domain`, :func:`envs.judgement.end_reason`).
+* ``env.layout`` (:class:`EnvLayout`) is what the env fixes when it is built and
+  ``env.runtime`` (:class:`EnvRuntime`) a view of the episode in progress: what other code
+  (the vector env, the testbed) reads instead of the env's private members.
 
 Defaults.  ``gym.make`` uses the plant's control period (5 ms on MuJoCo) and ``init_noise =
 0.01``; the testbed (:mod:`envs.config`, the CLIs) uses one physics step and 0 -- the reasons
@@ -43,6 +52,9 @@ are in the table of :mod:`envs.config`.
 from __future__ import annotations
 
 import math
+import types
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Mapping
 
 import gymnasium as gym
@@ -55,13 +67,172 @@ from tsfuzzy.models.validate import nonnegative, positive, weight_matrix
 from . import presets
 from .delay import DelayLine
 from .injection import Disturbance, MeasurementNoise, ParameterSchedule
+from .judgement import NOISE_OVERFLOW, Domain, StageCost, end_reason
 from .reference import ReferenceModel
 from .specs import SPEC_KINDS, DelaySpec, ReferenceSpec, coerce_spec
 
-__all__ = ["TSFuzzyEnv", "RESET_OPTIONS"]
+__all__ = ["TSFuzzyEnv", "EnvLayout", "EnvRuntime", "RESET_OPTIONS"]
 
 RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
+
+
+@dataclass(frozen=True)
+class EnvLayout:
+    """What an env fixes when it is built (``env.layout``), read-only: sizes, time grid, the
+    observation's layout, the input limits and the per-step judgement (the cost and the domain,
+    :mod:`envs.judgement`).  The vector env checks that its sub-envs share one layout and steps
+    them with it.
+
+    Attributes
+    ----------
+    plant : the plant's name; ``plant_type`` its class.
+    n_x, n_extra, n_u, n_state, n_obs : seed states, extra states, inputs, n_x + n_extra, observation size.
+    physics_dt, control_dt, frame_skip, t_final, max_steps : the time grid (s, s, physics steps per
+        control step, s, control steps per episode).
+    obs_slices : the observation's slices (read-only mapping; module docstring).
+    u_low, u_high : the physical input limits (read-only arrays).
+    cost, domain : the reward's :class:`~envs.judgement.StageCost` and the :class:`~envs.judgement.Domain`.
+    has_reference, reference_rate, normalize_actions, measured : a reference model is set; x_r' is
+        observed; actions are scaled from [-1, 1]; a measured output y = C x is observed.
+    own_observation : the observation is more than ``[x (+ noise), x_r]`` of the state: a
+        plant's own measurement, x_r' (needs the env's time) or a measured output -- what a
+        vector env must ask the sub-env for, row by row (:meth:`EnvRuntime.observe`).
+    extra_termination : the env ends episodes by a rule of its own beyond the domain.
+    """
+
+    plant: str
+    plant_type: type
+    n_x: int
+    n_extra: int
+    n_u: int
+    n_state: int
+    n_obs: int
+    physics_dt: float
+    control_dt: float
+    frame_skip: int
+    t_final: float
+    max_steps: int
+    obs_slices: Mapping[str, slice]
+    u_low: np.ndarray
+    u_high: np.ndarray
+    cost: StageCost
+    domain: Domain
+    has_reference: bool
+    reference_rate: bool
+    normalize_actions: bool
+    measured: bool
+    own_observation: bool
+    extra_termination: bool
+
+    def differences(self, other: "EnvLayout") -> list[str]:
+        """The attributes in which ``other`` differs from this layout (a vector env needs one time
+        grid, one observation/action layout and one plant), in words."""
+        out = []
+        for name in ("plant", "plant_type", "n_x", "n_extra", "n_u", "n_obs", "physics_dt", "frame_skip", "max_steps",
+                     "has_reference", "reference_rate", "normalize_actions", "measured"):
+            if getattr(self, name) != getattr(other, name):
+                out.append(f"{name} = {getattr(other, name)!r} differs from env 0's {getattr(self, name)!r}")
+        if not (np.array_equal(self.u_low, other.u_low) and np.array_equal(self.u_high, other.u_high)):
+            out.append(f"input limits {other.u_low.tolist()} .. {other.u_high.tolist()} differ from env 0's "
+                       f"{self.u_low.tolist()} .. {self.u_high.tolist()}")
+        return out
+
+
+class EnvRuntime:
+    """A view of an env's episode in progress (``env.runtime``): read-only state, and the steps
+    of the backend protocol that a vector env drives on its sub-envs (:mod:`envs.vector`) --
+    what it uses instead of the env's private members.
+
+    State: ``k`` / ``kphys`` (control / physics steps taken), ``masses`` (current masses or
+    parameter values, a copy), ``w_last`` (disturbance at the last physics step), ``scheduled``
+    (a time-varying mass schedule is in force), ``disturbed`` (a disturbance is), ``noise`` (the
+    :class:`~envs.injection.MeasurementNoise` in force, ``std`` None when off), ``reference``
+    (the reference model or None), ``delay_steps`` and ``delay_history`` (the delay line's
+    constant initial history, None for a callable one).
+
+    Steps: :meth:`stage_reset` / :meth:`start` (a reset in two phases, so that a vector env
+    validates every row before it starts any), :meth:`push_delay`, :meth:`advance`,
+    :meth:`read_state`, :meth:`observe` and :meth:`render`.
+    """
+
+    __slots__ = ("_env",)
+
+    def __init__(self, env: "TSFuzzyEnv") -> None:
+        self._env = env
+
+    # ---- state
+    @property
+    def k(self) -> int:
+        return self._env._k
+
+    @property
+    def kphys(self) -> int:
+        return self._env._kphys
+
+    @property
+    def masses(self) -> dict[str, float]:
+        return dict(self._env._current)
+
+    @property
+    def w_last(self) -> np.ndarray:
+        return self._env._w_last
+
+    @property
+    def scheduled(self) -> bool:
+        return bool(self._env._pert.sched)
+
+    @property
+    def disturbed(self) -> bool:
+        return self._env._dist.mode is not None
+
+    @property
+    def noise(self) -> MeasurementNoise:
+        return self._env._noise
+
+    @property
+    def reference(self) -> ReferenceModel | None:
+        return self._env.reference
+
+    @property
+    def delay_steps(self) -> int:
+        return self._env.delay_line.n_delay
+
+    @property
+    def delay_history(self) -> np.ndarray | None:
+        return self._env.delay_line.constant_history
+
+    # ---- the steps a vector env drives
+    def stage_reset(self, options: Mapping[str, Any] | None) -> tuple:
+        """Validate reset ``options`` and build what they set, changing nothing (``env.reset``'s first half)."""
+        return self._env._stage_reset(options)
+
+    def start(self, seed: int | None, staged: tuple):
+        """Apply a staged reset and start the episode: (obs, info) (``env.reset``'s second half)."""
+        return self._env._start(seed, staged)
+
+    def push_delay(self, u: np.ndarray, count: int) -> list:
+        """The delay line's runs of the applied input for command ``u`` held ``count`` physics steps."""
+        return self._env.delay_line.push(u, count)
+
+    def advance(self, runs, k0: int) -> str | None:
+        """Advance the physics over ``runs`` from physics step ``k0``: None or the problem."""
+        return self._env._advance(runs, k0)
+
+    def read_state(self) -> np.ndarray:
+        return self._env._read_state()
+
+    def observe(self, x: np.ndarray, x_r: np.ndarray, kphys: int) -> np.ndarray:
+        """The env's own observation of state ``x`` with reference state ``x_r`` at physics step
+        ``kphys`` (the env's clock and reference state are set to them first)."""
+        e = self._env
+        e._xr, e._kphys = x_r, int(kphys)
+        return e._observe(x)
+
+    def render(self, x_r: np.ndarray):
+        """The env's frame with the reference ghost at ``x_r`` (the env's reference state is set to it)."""
+        self._env._xr = np.array(x_r, dtype=float)
+        return self._env.render()
 
 
 class TSFuzzyEnv(gym.Env):
@@ -124,9 +295,7 @@ class TSFuzzyEnv(gym.Env):
         self._init_time_grid(physics_dt, control_dt, t_final)
         self.Q = weight_matrix("Q", 1.0 if Q is None else Q, self.n_x)
         self.R = weight_matrix("R", 1.0 if R is None else R, self.n_u)
-        qd, rd = np.diag(self.Q), np.diag(self.R)
-        self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
-        self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
+        self._stage_cost = StageCost(self.Q, self.R, self.control_dt, self.physics_dt)
         self._init_domain(domain, rail)
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else nonnegative("init_noise", float(init_noise))
@@ -189,13 +358,7 @@ class TSFuzzyEnv(gym.Env):
             raise ValueError(f"domain must be an ({self.n_x}, 2) array of [low, high] rows, got {domain!r}")
         self.domain = dom
         self.rail = self._init_rail(rail)
-        full = np.vstack([dom, np.tile([-np.inf, np.inf], (self.n_extra, 1))]) if self.rail else dom
-        if self.rail:                            # the rail bounds the cart position (an extra state)
-            full[self.rail[0]] = (-self.rail[1], self.rail[1])
-        self._dom_lo = full[:, 0].copy()        # the checked bounds: seed states (then extras with a rail)
-        self._dom_hi = full[:, 1].copy()
-        self._dom_lo_l = self._dom_lo.tolist()
-        self._dom_hi_l = self._dom_hi.tolist()
+        self._domain = Domain(dom, self.n_x, self.n_extra, self.rail)
 
     def _init_spaces(self) -> None:
         lo = np.asarray(self.plant.u_low, dtype=np.float64)
@@ -209,14 +372,16 @@ class TSFuzzyEnv(gym.Env):
             self._a_mid, self._a_half = ((hi + lo) / 2).tolist(), ((hi - lo) / 2).tolist()
         self._u_lo, self._u_hi = lo.copy(), hi.copy()
         self._u_lo_l, self._u_hi_l = lo.tolist(), hi.tolist()
-        n_ref = self.n_state + (self.n_x if self._has_reference else 0)
+        q = self._noise.n_out
+        n_plant = self.n_state if q is None else q
+        n_ref = n_plant + (self.n_x if self._has_reference else 0)
         n_obs = n_ref + (self.n_x if self._reference_rate else 0)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
-        self.obs_slices = {
-            "x": slice(0, self.n_x),
-            "extra": slice(self.n_x, self.n_state),
-            "x_r": slice(self.n_state, n_ref),
-        }
+        if q is None:
+            self.obs_slices = {"x": slice(0, self.n_x), "extra": slice(self.n_x, self.n_state),
+                               "x_r": slice(self.n_state, n_ref)}
+        else:   # a measured output y = C x: the plant part of the observation is y alone
+            self.obs_slices = {"y": slice(0, q), "x": slice(0, 0), "extra": slice(0, 0), "x_r": slice(q, n_ref)}
         if self._reference_rate:
             self.obs_slices["xr_dot"] = slice(n_ref, n_obs)
         self._u_shape = (self.n_u,)
@@ -254,6 +419,28 @@ class TSFuzzyEnv(gym.Env):
         """Nominal mass (kg) / parameter value for each perturbable name."""
         raise NotImplementedError
 
+    @cached_property
+    def layout(self) -> EnvLayout:
+        """What the env fixes when it is built (:class:`EnvLayout`)."""
+        lo, hi = self._u_lo.copy(), self._u_hi.copy()
+        lo.setflags(write=False)
+        hi.setflags(write=False)
+        measured = self._noise.n_out is not None
+        return EnvLayout(
+            plant=self.plant.name, plant_type=type(self.plant), n_x=self.n_x, n_extra=self.n_extra, n_u=self.n_u,
+            n_state=self.n_state, n_obs=int(self.observation_space.shape[0]), physics_dt=self.physics_dt,
+            control_dt=self.control_dt, frame_skip=self.frame_skip, t_final=self.t_final, max_steps=self.max_steps,
+            obs_slices=types.MappingProxyType(dict(self.obs_slices)), u_low=lo, u_high=hi, cost=self._stage_cost,
+            domain=self._domain, has_reference=self._has_reference, reference_rate=self._reference_rate,
+            normalize_actions=self.normalize_actions, measured=measured,
+            own_observation=type(self)._observe is not TSFuzzyEnv._observe or self._reference_rate or measured,
+            extra_termination=bool(getattr(self, "extra_termination", False)))
+
+    @cached_property
+    def runtime(self) -> EnvRuntime:
+        """A view of the episode in progress (:class:`EnvRuntime`)."""
+        return EnvRuntime(self)
+
     @property
     def specs(self) -> dict[str, Any]:
         """The resolved specs in force, by kind (read-only copies are cheap: they are frozen)."""
@@ -271,7 +458,11 @@ class TSFuzzyEnv(gym.Env):
             dist = Disturbance.build(spec, self.plant.name, self.n_x, self.n_u, self.control_dt)
             rt = (dist, self._backend_disturbance(dist) if dist.mode is not None else None)
         elif kind == "noise":
-            rt = MeasurementNoise.build(spec, self.n_state)
+            rt = MeasurementNoise.build(spec, self.n_state, self.n_x)
+            old = getattr(self, "_noise", None)
+            if old is not None and old.n_out != rt.n_out:
+                raise ValueError("a noise spec's output map cannot change after construction (it changes the "
+                                 f"observation space); got {spec!r}")
         else:
             rt = self._build_reference(spec)
         return spec, rt
@@ -291,7 +482,7 @@ class TSFuzzyEnv(gym.Env):
                 self.reference = rt
                 self._on_reference(rt)
             self._specs[kind] = spec
-        self._plain_obs = self._noise.std is None and not self._has_reference
+        self._plain_obs = self._noise.std is None and self._noise.n_out is None and not self._has_reference
 
     def _build_delay(self, spec: DelaySpec) -> tuple[DelayLine, float]:
         h = self.physics_dt
@@ -404,10 +595,13 @@ class TSFuzzyEnv(gym.Env):
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
         al = a.tolist()
+        sat = False
         if self.normalize_actions:   # [-1, 1] -> the input limits (clipped to [-1, 1] first)
             for v in al:
                 if v - v != 0.0:
                     raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
+                if v > 1.0 or v < -1.0:
+                    sat = True
             al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v) for v, c, h in zip(al, self._a_mid, self._a_half)]
             a = np.array(al)
         ul = []
@@ -416,7 +610,10 @@ class TSFuzzyEnv(gym.Env):
                 raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
             ul.append(hi if v > hi else lo if v < lo else v)
         # clipped to the action space; a fresh array (never the caller's), owned by the delay line
-        u = a.copy() if ul == al else np.array(ul)
+        if ul == al:
+            u = a.copy()
+        else:
+            u, sat = np.array(ul), True
         n_f = self.frame_skip
         runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
         k0 = self._kphys
@@ -436,10 +633,8 @@ class TSFuzzyEnv(gym.Env):
             xr = self._xr
             e = x.copy() if self.n_extra == 0 else x[:n].copy()
             el = xl
-        cost = self._cost(e, el, runs)
-        reason = f"instability: {problem}" if problem is not None else self._domain_reason(x, xl)
-        if not reason and not math.isfinite(cost):
-            reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
+        cost = self._stage_cost.one(el, runs)
+        reason = end_reason(problem, "" if problem is not None else self._outside(x, xl), cost, x)
         if problem is not None:
             obs = None
         elif self._plain_obs:
@@ -447,7 +642,7 @@ class TSFuzzyEnv(gym.Env):
         else:
             obs = self._observe(x)
             if self._noise.std is not None and not reason and not np.all(np.isfinite(obs)):
-                reason = "instability: non-finite observation (measurement noise overflows)"
+                reason = NOISE_OVERFLOW
         if reason:
             self._terminated = True
             if obs is None or not np.all(np.isfinite(obs)):
@@ -459,62 +654,20 @@ class TSFuzzyEnv(gym.Env):
         # u_cmd: without a delay line nothing else holds u (self._u_applied is only read at reset)
         info = {"t": self._kphys * self.physics_dt, "x": x, "x_r": xr.copy(), "e": e, "u": u_app.copy(),
                 "u_cmd": u.copy() if self._delayed else u, "w": self._w_last, "masses": dict(self._current),
-                "delay": self.tau, "cost": cost, "termination": reason}
+                "delay": self.tau, "cost": cost, "termination": reason, "saturated": sat}
         return obs, -cost, self._terminated, truncated, info
 
-    def _cost(self, e: np.ndarray, el: list, runs) -> float:
-        """e'Qe dt + sum_j u_j'R u_j h: right-endpoint rule for e (``el`` = ``e.tolist()``), exact
-        for the piecewise-constant applied input.  Diagonal Q and scalar R (the usual case) in
-        plain Python floats: measured with ``scripts/bench_env.py``-style timing, two numpy
-        quadratic forms on 4-vectors cost about as much as the rest of a MuJoCo step (71 vs 147 us
-        per 1 ms step here, loaded machine)."""
-        h = self.physics_dt
-        qd = self._Q_diag
-        if qd is not None:
-            c = 0.0
-            for q, v in zip(qd, el):
-                c += q * v * v
-        else:
-            c = float(e @ self.Q @ e)
-        cost = c * self.control_dt
-        rs = self._R_scalar
-        for v, cnt in runs:
-            if rs is not None:
-                uu = 0.0
-                for a in v.tolist():
-                    uu += a * a
-                cost += rs * h * cnt * uu
-            else:
-                cost += h * cnt * float(v @ self.R @ v)
-        return cost
-
-    def _domain_reason(self, x: np.ndarray, xl: list | None = None) -> str:
-        """"" inside the domain; else why not (NaN compares False, so it is caught here too).
-        ``xl``: ``x.tolist()`` if the caller has it."""
-        if xl is None:
-            xl = x.tolist()
-        for lo, v, hi in zip(self._dom_lo_l, xl, self._dom_hi_l):  # the seed states (and the rail's)
-            if not (lo <= v <= hi):
-                break
-        else:
-            for v in xl:  # finite (an infinite domain admits +-inf): v - v is NaN for +-inf and NaN
-                if v - v != 0.0:
-                    break
-            else:
-                return ""
-        if not np.all(np.isfinite(x)):
-            return f"instability: non-finite state {x!r}"
-        for i in range(self.n_x):
-            if not (self._dom_lo[i] <= x[i] <= self._dom_hi[i]):
-                return f"domain: x{i + 1}={x[i]:.6g} outside [{self._dom_lo[i]:.6g}, {self._dom_hi[i]:.6g}]"
-        if self.rail and not abs(x[self.rail[0]]) <= self.rail[1]:
-            return f"rail: cart at x = {x[self.rail[0]]:.4g} m beyond the end of the rail at +-{self.rail[1]:g} m"
-        return "domain"
+    def _outside(self, x: np.ndarray, xl: list) -> str:
+        """"" inside the domain, else why not (:meth:`envs.judgement.Domain.reason`); ``xl`` is
+        ``x.tolist()``.  Backend hook: an env with a termination rule of its own adds it."""
+        return "" if self._domain.inside(xl) else self._domain.reason(x)
 
     def _observe(self, x: np.ndarray) -> np.ndarray:
         if self._plain_obs:
             return x.copy()
-        if self._noise.std is not None:
+        if self._noise.n_out is not None:
+            x = self._noise.measure(x, self.np_random)
+        elif self._noise.std is not None:
             x = self._noise.apply(x, self.np_random)
         if self._reference_rate:
             return np.concatenate((x, self._xr, self.reference.rate(self._xr, self._kphys * self.physics_dt)))
@@ -526,7 +679,7 @@ class TSFuzzyEnv(gym.Env):
         return {
             "t": self._kphys * self.physics_dt, "x": x.copy(), "x_r": self._xr.copy(), "e": x[: self.n_x] - self._xr,
             "u": self._u_applied.copy(), "u_cmd": u_cmd.copy(), "w": self._w_last, "masses": dict(self._current),
-            "delay": self.tau, "cost": cost, "termination": reason,
+            "delay": self.tau, "cost": cost, "termination": reason, "saturated": False,
         }
 
     # ---- convenience for scripts

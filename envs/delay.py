@@ -67,6 +67,14 @@ class DelayLine:
             )
         return v
 
+    @property
+    def constant_history(self) -> np.ndarray | None:
+        """The initial history as one input vector when it is constant (a copy), else None (a
+        callable history, or no delay)."""
+        if self.n_delay == 0 or callable(self._history):
+            return None
+        return self._initial[0][0].copy()
+
     def reset(self) -> None:
         """Refill the line with the initial history."""
         self._runs = deque([v.copy(), c] for v, c in self._initial)

@@ -22,6 +22,16 @@ steps         int                  control steps taken (N), ``max_steps`` the en
 wall_s        float                wall-clock seconds of the loop
 ============  ===================  ===============================================================
 
+Wrappers.  The loop honours every wrapper around the env: it resets and steps the wrapped env
+as given, so a user's observation, action or reward wrapper acts as it would in any gymnasium
+loop (``u_raw`` is the policy's output, in the wrapper's units; ``saturated`` and ``reward``
+are what the env and the wrappers report).  Only gymnasium's own ``TimeLimit``,
+``OrderEnforcing`` and ``PassiveEnvChecker``, which change nothing the loop records, are stepped
+through for speed (the ``TimeLimit``'s limit is applied by the loop itself).  Refused with a
+``ValueError`` naming the wrapper: a wrapper that changes the action's shape (``u_raw`` is
+recorded beside the input) or that drops the ``info`` keys the trajectory is made of (checked at
+the reset and the first step of a wrapped env, or of an env that is not one of the testbed's).
+
 Stateful policies (output feedback, observers).  If the policy has a ``reset()`` method it is
 called once at the start of every episode, after ``env.reset``.  If it has an ``estimate``
 attribute (an array, e.g. an observer's state estimate), it is read after every policy call:
@@ -36,19 +46,47 @@ from typing import Any, Callable, Mapping
 import gymnasium as gym
 import numpy as np
 
+from .core import TSFuzzyEnv
+
 __all__ = ["run_episode"]
 
 
-def _stepper(env):
-    """What the loop resets and steps: the bare env (no per-step wrapper overhead) unless a wrapper
-    changes what the policy observes (an ``ObservationWrapper`` such as
-    :class:`envs.measurement.MeasuredObservation`), in which case the whole wrapped env."""
-    e = env
+#: gymnasium's wrappers that change nothing the loop records: stepped through (the bare env is faster)
+_TRANSPARENT = (gym.wrappers.TimeLimit, gym.wrappers.OrderEnforcing, gym.wrappers.PassiveEnvChecker)
+
+#: the ``info`` keys a trajectory is made of
+_INFO_KEYS = ("t", "x", "x_r", "u", "u_cmd", "w", "masses", "termination", "saturated")
+
+
+def _wrappers(env) -> list:
+    out, e = [], env
     while isinstance(e, gym.Wrapper):
-        if isinstance(e, gym.ObservationWrapper):
-            return env
+        out.append(e)
         e = e.env
-    return env.unwrapped
+    return out
+
+
+def _stepper(env):
+    """What the loop resets and steps: the bare env when every wrapper is one of
+    :data:`_TRANSPARENT`, else the whole wrapped env (module docstring); ValueError for a
+    wrapper the loop cannot honour."""
+    u = env.unwrapped
+    own = [w for w in _wrappers(env) if type(w) not in _TRANSPARENT]
+    if not own:
+        return u
+    shape = getattr(env.action_space, "shape", None)
+    if shape != (u.n_u,):
+        names = ", ".join(type(w).__name__ for w in own)
+        raise ValueError(f"run_episode records the policy's action beside the env's {u.n_u} inputs; the wrapper(s) "
+                         f"{names} change the action space to {env.action_space}: wrap the policy instead")
+    return env
+
+
+def _check_info(info, env) -> None:
+    missing = [k for k in _INFO_KEYS if k not in info]
+    if missing:
+        names = ", ".join(type(w).__name__ for w in _wrappers(env)) or type(env).__name__
+        raise ValueError(f"run_episode records info {missing} of the env's step; the wrapper(s) {names} drop them")
 
 
 def _time_limit(env) -> int | None:
@@ -75,8 +113,11 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     """
     u = env.unwrapped
     top = _stepper(env)
+    checked = isinstance(top, TSFuzzyEnv)     # the testbed's own env: its info has every key
     t0 = time.perf_counter()
     obs, info = top.reset(seed=seed, options=options)
+    if not checked:
+        _check_info(info, env)
     if callable(getattr(policy, "reset", None)):
         policy.reset()
     N = u.max_steps if max_steps is None else min(int(max_steps), u.max_steps)
@@ -120,17 +161,19 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
             termination = f"policy: {' '.join(str(exc).split())}"
             break
         k += 1
+        if k == 1 and not checked:
+            _check_info(info, env)
         T[k], X[k], XR[k], U[k], UC[k], UR[k], W[k], RW[k] = (info["t"], info["x"], info["x_r"], info["u"],
                                                               info["u_cmd"], a, info["w"], r)
         ms = info["masses"]
         M[k] = [ms[b] for b in names]
+        SAT[k] = info["saturated"]
         if recorder is not None:
             recorder.on_step(k, info)
         if term or trunc:
             termination = info["termination"]
             break
     s = slice(0, k + 1)
-    SAT[1 : k + 1] = np.any(UC[1 : k + 1] != UR[1 : k + 1], axis=1)
     out = {"t": T[s], "x": X[s], "x_r": XR[s], "u": U[s], "u_cmd": UC[s], "u_raw": UR[s], "w": W[s],
            "reward": RW[s], "masses": M[s], "mass_names": names, "saturated": SAT[s], "termination": termination,
            "steps": k, "max_steps": N, "wall_s": time.perf_counter() - t0}

@@ -208,8 +208,8 @@ class GymMujocoEnv(MjcfEnv):
             x[: self.n_x] = self._map.decode(self.gym_env._get_obs())
         return super()._observe(x)
 
-    def _domain_reason(self, x, xl=None) -> str:
-        reason = super()._domain_reason(x, xl)
+    def _outside(self, x, xl) -> str:
+        reason = super()._outside(x, xl)
         return reason or (self._target.terminated(self.gym_env) if self.extra_termination else "")
 
     def close(self) -> None:

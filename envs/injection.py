@@ -167,21 +167,49 @@ class Disturbance:
 
 @dataclass
 class MeasurementNoise:
-    """Gaussian noise of standard deviation ``std`` (per full state) on the observation; None: off."""
+    """The measurement model of a :class:`~envs.specs.NoiseSpec`: Gaussian noise of standard
+    deviation ``std`` (None: off) on the full plant state, or -- with an output map -- the
+    measured output ``y = C x + n`` of the seed states (``index``: the rows of C select states).
+    ``n_out``: the number of measured outputs (None: the full state is observed)."""
 
     std: np.ndarray | None = None
+    C: np.ndarray | None = None
+    index: list | None = None
+    n_out: int | None = None
 
     @classmethod
-    def build(cls, spec: NoiseSpec, n_state: int) -> "MeasurementNoise":
+    def build(cls, spec: NoiseSpec, n_state: int, n_x: int) -> "MeasurementNoise":
+        C = index = q = None
+        if spec.output is not None:
+            out = np.asarray(spec.output, dtype=float)
+            if out.ndim == 1:
+                index = [int(i) for i in out]
+                if any(not 0 <= i < n_x for i in index):
+                    raise ValueError(f"noise output indices must lie in 0..{n_x - 1} (the seed states), got "
+                                     f"{np.asarray(spec.output).tolist()}")
+                q = len(index)
+            else:
+                if out.shape[1] != n_x:
+                    raise ValueError(f"noise output matrix C must have {n_x} columns (the seed states), got shape "
+                                     f"{out.shape}")
+                C, q = out, out.shape[0]
+        n = n_state if q is None else q
         std = np.asarray(spec.std, dtype=float)
         if std.ndim == 0:
-            std = np.full(n_state, float(std))
-        if std.shape != (n_state,):
-            raise ValueError(f"noise std must be a scalar or have length {n_state}, got {spec.std!r}")
-        return cls(std if np.any(std > 0) else None)
+            std = np.full(n, float(std))
+        if std.shape != (n,):
+            what = "plant states" if q is None else "measured outputs"
+            raise ValueError(f"noise std must be a scalar or have length {n} (the {what}), got {spec.std!r}")
+        return cls(std if np.any(std > 0) else None, C, index, q)
 
     def apply(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The noisy full state ``x + std n`` (no output map)."""
         return x + self.std * rng.standard_normal(x.shape[0])
+
+    def measure(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The measured output ``y = C x + std n`` of the full state ``x`` (an output map)."""
+        y = x[self.index] if self.index is not None else self.C @ x[: self.C.shape[1]]
+        return y if self.std is None else y + self.std * rng.standard_normal(y.shape[0])
 
 
 class Window:

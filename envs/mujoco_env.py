@@ -27,7 +27,23 @@ from .injection import Disturbance, Window
 from .reference import ReferenceModel
 from .rendering import OffscreenRenderer
 
-__all__ = ["MujocoPlantEnv", "MujocoDisturbance"]
+__all__ = ["MujocoPlantEnv", "MujocoDisturbance", "MujocoPhysics"]
+
+
+@dataclass(frozen=True)
+class MujocoPhysics:
+    """The MuJoCo side of an env (``env.physics``), read-only references for the vector env:
+    ``model`` and ``data``, ``S`` (the plant's state ``x = S [qpos; qvel]``), ``nq`` and the
+    ``qpos`` / ``qvel`` views into ``data``; ``rollout_twin``: whether ``mujoco.rollout`` may
+    step the env on a twin of its model (one control per actuator)."""
+
+    model: Any
+    data: Any
+    S: np.ndarray
+    nq: int
+    qpos: np.ndarray
+    qvel: np.ndarray
+    rollout_twin: bool
 
 _BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
 _BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -149,6 +165,13 @@ class MujocoPlantEnv(TSFuzzyEnv):
 
     #: the vector env may step this env with ``mujoco.rollout`` on a twin of its model
     rollout_twin = True
+
+    @property
+    def physics(self) -> MujocoPhysics:
+        """The MuJoCo model, data and state map (:class:`MujocoPhysics`)."""
+        S = np.asarray(self._S, dtype=float)
+        S.setflags(write=False)
+        return MujocoPhysics(self.model, self.data, S, int(self._nq), self._qpos, self._qvel, bool(self.rollout_twin))
 
     @property
     def perturbable(self) -> tuple[str, ...]:

@@ -74,7 +74,7 @@ def plot_trajectory(traj: Mapping[str, Any], env, path: str | Path, *, title: st
         if i == 0:
             ax.set_title("tracking error e(t) = x(t) - x_r(t)" if has_ref else "state x(t) (regulation error)",
                          fontsize=9, loc="left")
-    lo, hi = u._u_lo, u._u_hi
+    lo, hi = u.layout.u_low, u.layout.u_high
     for j in range(m):
         ax = panel(2 * rows_x + j // cols, j % cols)
         ax.plot(t[1:], ua[1:, j], "-", color="C2", lw=1.0, label="applied")

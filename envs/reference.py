@@ -9,6 +9,7 @@ and end of the step and that polynomial input is integrated exactly (error O(dt^
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -85,6 +86,21 @@ class ReferenceModel:
         self.t = 0.0
         self._k = 0
         return self.x
+
+    def signature(self) -> tuple:
+        """What the model's trajectory depends on besides its state and step (matrices, input):
+        models with equal signatures, states and steps step identically (the vector env steps
+        such a group once)."""
+        return (self._mode, self._Phi.tobytes(), getattr(self, "_Psi", np.zeros(0)).tobytes(),
+                getattr(self, "_omega", np.zeros(0)).tobytes(), id(self.r) if self._mode == "poly" else 0)
+
+    def at(self, x: np.ndarray, k: int) -> "ReferenceModel":
+        """A copy of the model at state ``x`` after ``k`` steps."""
+        other = copy.deepcopy(self)
+        other.x = np.asarray(x, dtype=float).copy()
+        other._k = int(k)
+        other.t = other._k * other.dt
+        return other
 
     def rate(self, x_r: np.ndarray, t: float) -> np.ndarray:
         """``x_r' = A_r x_r + D_r r(t)`` (what a model-matching feed-forward needs besides x_r)."""

@@ -341,17 +341,25 @@ class DisturbanceSpec(Spec):
 
 @dataclass(frozen=True)
 class NoiseSpec(Spec):
-    """Additive Gaussian measurement noise on the plant part of the observation (seeded).
+    """The measurement: additive Gaussian noise on the plant part of the observation (seeded by
+    the env's ``reset(seed=...)``), optionally of a measured output ``y = C x``.
 
     Attributes
     ----------
     std : float or sequence
-        Standard deviation, scalar or one per observed plant state (seed states then extras).
-        The reference part of the observation and ``info["x"]`` are noise-free.
+        Standard deviation, scalar or one per observed entry: per plant state (seed states then
+        extras), or per measured output with ``output``.  The reference part of the observation
+        and ``info["x"]`` are noise-free.
+    output : sequence of int or matrix, optional
+        What is measured: None (default) the full plant state; indices of seed states (``[0, 2]``:
+        y = (x1, x3)); or an output matrix C (q, n_x) on the seed states.  The observation is
+        then ``[y + noise, x_r, ...]``; the output map is fixed when the env is built (it sets
+        the observation space), a reset may change ``std`` only.
     """
 
     kind: ClassVar[str] = "noise"
     std: float | Sequence[float] = 0.0
+    output: Any = None
 
     @classmethod
     def _shorthand(cls, value: Any) -> "NoiseSpec | None":
@@ -361,6 +369,15 @@ class NoiseSpec(Spec):
         std = _as_vector("noise std", self.std)
         if np.any(std < 0):
             raise ValueError(f"noise std must be >= 0, got {self.std!r}")
+        if self.output is not None:
+            try:
+                out = np.asarray(self.output, dtype=float)
+            except (TypeError, ValueError):
+                out = np.zeros((0, 0, 0))
+            if out.ndim not in (1, 2) or out.size == 0 or not np.all(np.isfinite(out)) or (
+                    out.ndim == 1 and not np.array_equal(out, np.round(out))):
+                raise ValueError(f"noise output must be state indices ([0, 2]) or a finite matrix C, "
+                                 f"got {self.output!r}")
 
 
 @dataclass(frozen=True)

@@ -2,13 +2,11 @@
 :mod:`envs.vector.stepping`, its physics plans in :mod:`envs.vector.physics`."""
 from __future__ import annotations
 
-import copy
 from typing import Any, Mapping, Sequence
 
 import gymnasium as gym
 import numpy as np
 
-from ..core import TSFuzzyEnv
 from .physics import VectorPhysics
 from .stepping import VectorStepping
 
@@ -57,38 +55,48 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._closed = False
 
     def _init_layout(self) -> None:
-        """Layout, spaces, limits, domain and cost weights, from env 0 (one layout: ``_check_layout``)."""
+        """Layout, spaces, limits and the judgement (cost, domain), from env 0's ``layout`` (one
+        layout for all: ``_check_layout``); the sub-envs' runtime views."""
         envs = self.envs
         e0 = envs[0]
+        L = self.layout = e0.layout
         N = self.num_envs
+        self._rt = [e.runtime for e in envs]
         self.render_mode = e0.render_mode
         self.metadata = dict(type(self).metadata, render_modes=list(e0.metadata.get("render_modes", [])),
                              render_fps=e0.metadata.get("render_fps"))
-        self.n_x, self.n_extra, self.n_u = e0.n_x, e0.n_extra, e0.n_u
-        self.n_state = e0.n_state
-        self.physics_dt, self.frame_skip, self.control_dt = e0.physics_dt, e0.frame_skip, e0.control_dt
-        self.max_steps, self.t_final = e0.max_steps, e0.t_final
-        self.obs_slices = dict(e0.obs_slices)
+        self.n_x, self.n_extra, self.n_u, self.n_state = L.n_x, L.n_extra, L.n_u, L.n_state
+        self.physics_dt, self.frame_skip, self.control_dt = L.physics_dt, L.frame_skip, L.control_dt
+        self.max_steps, self.t_final = L.max_steps, L.t_final
+        self.obs_slices = dict(L.obs_slices)
         self.single_observation_space = e0.observation_space
         self.single_action_space = e0.action_space
         self.observation_space = gym.vector.utils.batch_space(e0.observation_space, N)
         self.action_space = gym.vector.utils.batch_space(e0.action_space, N)
-        self._lo, self._hi = e0._u_lo.copy(), e0._u_hi.copy()
-        self._n_obs = e0.observation_space.shape[0]
-        self.mass_names = tuple(e0._current) if e0._current else tuple(e0.nominal_values())
+        self._lo, self._hi = L.u_low, L.u_high
+        self._n_obs = L.n_obs
+        self.mass_names = tuple(self._rt[0].masses) or tuple(e0.nominal_values())
         self.info_names = {"masses": self.mass_names}
-        # the env's own observation per row: a subclass's, or x_r' after x_r (needs each row's time)
-        self._custom_obs = type(e0)._observe is not TSFuzzyEnv._observe or e0._reference_rate
-        self._same_domain = [bool(np.array_equal(e._dom_lo, e0._dom_lo) and np.array_equal(e._dom_hi, e0._dom_hi))
-                             for e in envs]
-        self._dom = (e0._dom_lo, e0._dom_hi)
-        self._Q = np.stack([e.Q for e in envs])
-        self._R = np.stack([e.R for e in envs])
-        q0, r0 = e0.Q, e0.R
-        self._qr_diag = None
-        if all(np.array_equal(e.Q, q0) and np.array_equal(e.R, r0) for e in envs) and \
-                np.array_equal(q0, np.diag(np.diag(q0))) and np.array_equal(r0, np.diag(np.diag(r0))):
-            self._qr_diag = (np.diag(q0).copy(), np.diag(r0).copy())
+        self._custom_obs = L.own_observation      # the env's own observation per row
+        # rows judged with env 0's domain / cost in whole-array operations; the others row by row
+        self._same_domain = [bool(e.layout.domain == L.domain) for e in envs]
+        self._same_cost = all(e.layout.cost == L.cost for e in envs)
+
+    def _check_layout(self) -> None:
+        """One time grid, one observation/action layout, one plant type and actuator limits."""
+        e0 = self.envs[0]
+        L = e0.layout
+        if L.normalize_actions:
+            raise ValueError("the vector env takes physical actions: build it without normalize_actions=True")
+        if L.extra_termination:
+            raise ValueError(f"{L.plant}: the env ends episodes by a rule of its own beyond the domain box "
+                             "(a gymnasium termination), which the vector env does not evaluate: use single envs")
+        for i, e in enumerate(self.envs[1:], 1):
+            diff = L.differences(e.layout)
+            if e.render_mode != e0.render_mode:
+                diff.append(f"render_mode = {e.render_mode!r} differs from env 0's {e0.render_mode!r}")
+            if diff:
+                raise ValueError(f"env {i}: {diff[0]}; a vector env needs one time grid, one layout and one plant")
 
     def _init_state_arrays(self) -> None:
         """The per-env state arrays the step updates (the single envs' state, batched)."""
@@ -108,24 +116,6 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._ref_groups: list = []
         self._ref_all = None                      # the one reference group, when it holds every env
         self._reason = [""] * N
-
-    def _check_layout(self) -> None:
-        """One time grid, one observation/action layout, one plant type and actuator limits."""
-        e0 = self.envs[0]
-        if e0.normalize_actions:
-            raise ValueError("the vector env takes physical actions: build it without normalize_actions=True")
-        if getattr(e0, "extra_termination", False):
-            raise ValueError(f"{e0.plant.name}: the env ends episodes by a rule of its own beyond the domain box "
-                             "(a gymnasium termination), which the vector env does not evaluate: use single envs")
-        for i, e in enumerate(self.envs[1:], 1):
-            for attr in ("n_x", "n_extra", "n_u", "physics_dt", "frame_skip", "max_steps", "_has_reference",
-                         "_reference_rate", "render_mode"):
-                if getattr(e, attr) != getattr(e0, attr):
-                    raise ValueError(f"env {i}: {attr} = {getattr(e, attr)!r} differs from env 0's "
-                                     f"{getattr(e0, attr)!r}; a vector env needs one time grid and one layout")
-            if type(e.plant) is not type(e0.plant) or e.plant.name != e0.plant.name or not (np.array_equal(e._u_lo, e0._u_lo)
-                                                           and np.array_equal(e._u_hi, e0._u_hi)):
-                raise ValueError(f"env {i}: another plant or other actuator limits than env 0")
 
     # ------------------------------------------------------------------ reset
     def _seeds(self, seed) -> list:
@@ -167,12 +157,11 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         staged = []
         for j, i in enumerate(idx):
             try:
-                staged.append(self.envs[i]._stage_reset(opts[j]))
+                staged.append(self._rt[i].stage_reset(opts[j]))
             except ValueError as exc:
                 raise ValueError(f"env {i}: {exc}") from None
         for j, i in enumerate(idx):
-            e = self.envs[i]
-            obs, info = e._start(seeds[j], staged[j])
+            obs, info = self._rt[i].start(seeds[j], staged[j])
             self._obs[i] = obs
             if self._roller is not None:
                 self._capture(i)
@@ -192,18 +181,14 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         share one model (a copy of the first one's), stepped once for the group."""
         groups: dict[tuple, list] = {}
         self._ref_groups, self._ref_all = [], None
-        if not self.envs[0]._has_reference:
+        if not self.layout.has_reference:
             return
-        for i, e in enumerate(self.envs):
-            ref = e.reference
-            key = (ref._mode, ref._Phi.tobytes(), getattr(ref, "_Psi", np.zeros(0)).tobytes(),
-                   getattr(ref, "_omega", np.zeros(0)).tobytes(), id(ref.r) if ref._mode == "poly" else 0,
-                   self._XR[i].tobytes(), int(self._k[i]))
+        for i, rt in enumerate(self._rt):
+            key = (rt.reference.signature(), self._XR[i].tobytes(), int(self._k[i]))
             groups.setdefault(key, []).append(i)
         for key, members in groups.items():
-            lead = copy.deepcopy(self.envs[members[0]].reference)
-            lead.x = self._XR[members[0]].copy()
-            lead._k = int(self._k[members[0]])
+            i0 = members[0]
+            lead = self._rt[i0].reference.at(self._XR[i0], int(self._k[i0]))
             self._ref_groups.append((np.array(members), lead))
         if len(self._ref_groups) == 1:
             self._ref_all = self._ref_groups[0][1]
@@ -216,9 +201,9 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
             "cost": np.asarray(cost, dtype=float).copy(), "delay": np.array([e.tau for e in self.envs]),
             "masses": self._masses.copy(), "termination": np.array(self._reason, dtype=object),
         }
-        nw = [np.asarray(e._w_last).size for e in self.envs]
-        if len(set(nw)) == 1:
-            info["w"] = np.array([np.asarray(e._w_last, dtype=float).reshape(-1) for e in self.envs]).reshape(N, nw[0])
+        w = [np.asarray(rt.w_last, dtype=float).reshape(-1) for rt in self._rt]
+        if len({v.size for v in w}) == 1:
+            info["w"] = np.array(w).reshape(N, w[0].size)
         for k in list(info):
             info[f"_{k}"] = np.ones(N, dtype=bool)
         return info
@@ -233,9 +218,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
             gym.logger.warn("render() called on a vector env made without render_mode; returns None")
             return None
         self.sync()
-        for i, e in enumerate(self.envs):
-            e._xr = self._XR[i].copy()
-        return tuple(e.render() for e in self.envs)
+        return tuple(rt.render(self._XR[i]) for i, rt in enumerate(self._rt))
 
     def close(self, **kwargs):
         if not self._closed:

@@ -166,8 +166,8 @@ class _Records:
         if nw:
             self.W[:, 0] = info["w"]
         self.M[:, 0] = info["masses"]
-        self.sched = [i for i, e in enumerate(venv.envs) if e._pert.sched]
-        self.dist = [i for i, e in enumerate(venv.envs) if e._dist.mode is not None]
+        self.sched = [i for i, rt in enumerate(venv._rt) if rt.scheduled]
+        self.dist = [i for i, rt in enumerate(venv._rt) if rt.disturbed]
 
     def write(self, kk: int, idx, A, cost, uc, nonfinite) -> None:
         """Column kk after a step of the envs ``idx`` (rows with a non-finite action did not step)."""
@@ -195,7 +195,7 @@ class _Records:
         if self.nw and self.dist:
             self.W[:, kk] = self.W[:, kk - 1]
             for i in self.dist:
-                self.W[i, kk] = venv.envs[i]._w_last
+                self.W[i, kk] = venv._rt[i].w_last
 
     def trajectories(self, steps, term_reason: list, wall: float) -> list[dict]:
         """One trajectory per env, its first ``steps[i]`` steps."""

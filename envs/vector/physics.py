@@ -40,12 +40,14 @@ class VectorPhysics:
         self._mujoco = all(isinstance(e, MujocoPlantEnv) for e in envs)
         self._roller = None
         if self._mujoco:
-            self._S = np.asarray(e0._S, dtype=float)
+            ph = [e.physics for e in envs]
+            self._S = np.asarray(ph[0].S, dtype=float)
             self._ST_T = np.ascontiguousarray(self._S.T)
-            self._nq = e0._nq
-            self._QV = np.zeros((N, e0._S.shape[1]))
-            self._qpos = [e._qpos for e in envs]
-            self._qvel = [e._qvel for e in envs]
+            self._nq = ph[0].nq
+            self._QV = np.zeros((N, self._S.shape[1]))
+            self._qpos = [p.qpos for p in ph]
+            self._qvel = [p.qvel for p in ph]
+            self._twin = [p.rollout_twin for p in ph]
             self._spec = _SPEC
             m0 = e0.model
             self._nst = mujoco.mj_stateSize(m0, _SPEC)
@@ -76,16 +78,15 @@ class VectorPhysics:
         """Per-env plans after a reset of the envs ``idx`` (module docstring)."""
         N = self.num_envs
         for i in idx:
-            e = self.envs[i]
-            self._fast[i] = (isinstance(e, MujocoPlantEnv) and e.rollout_twin and not e._pert.sched
-                             and e._dist.mode is None)
+            rt = self._rt[i]
+            self._fast[i] = self._mujoco and self._twin[i] and not rt.scheduled and not rt.disturbed
             # nothing in the observation but the state (and reference), a domain like env 0's
-            self._plain[i] = e._noise.std is None and self._same_domain[i]
-            dl = e.delay_line
-            self._nd[i] = dl.n_delay
-            ok = self.frame_skip == 1 and not callable(dl._history)
+            self._plain[i] = rt.noise.std is None and self._same_domain[i]
+            nd, hist = rt.delay_steps, rt.delay_history
+            self._nd[i] = nd
+            ok = self.frame_skip == 1 and (nd == 0 or hist is not None)   # a constant initial history
             self._ring_ok[i] = ok
-            self._hist[i] = dl._initial[0][0] if (ok and dl.n_delay > 0) else 0.0
+            self._hist[i] = hist if (ok and nd > 0) else 0.0
         L = int(self._nd.max()) + 1
         if self._ring.shape[1] < L:
             self._ring = np.zeros((N, L, self.n_u))
@@ -95,7 +96,7 @@ class VectorPhysics:
         self._slow_list = [i for i in range(N) if not self._simple[i]]
         self._fast_models = [self._roll_models[i] for i in self._fast_list] if self._roller is not None else []
         self._fast_arr = np.array(self._fast_list, dtype=np.intp)
-        self._sched_any = any(bool(e._pert.sched) for e in self.envs)
+        self._sched_any = any(rt.scheduled for rt in self._rt)
         # every env on the rollout path, nothing per env after it (the step's streamlined case)
         self._all_simple = bool(self._roller is not None and len(self._fast_list) == N and self._plain.all()
                                 and not self._custom_obs and self._small_limits
@@ -198,7 +199,7 @@ class VectorPhysics:
             e = self.envs[i]
             mujoco.mj_setState(e.model, e.data, st0[k], _SPEC)
             e.data.warning.number[:] = 0
-            problems[r] = e._advance(((Uapp[r].copy(), n_f),), int(self._kphys[i]))
+            problems[r] = self._rt[i].advance(((Uapp[r].copy(), n_f),), int(self._kphys[i]))
             mujoco.mj_getState(e.model, e.data, self._ST[i], _SPEC)
         return len(bad)
 
@@ -207,7 +208,7 @@ class VectorPhysics:
         e = self.envs[i]
         if not self._insync[i]:
             mujoco.mj_setState(e.model, e.data, self._ST[i], _SPEC)
-        problems[j] = e._advance(((u.copy(), self.frame_skip),), int(self._kphys[i]))
+        problems[j] = self._rt[i].advance(((u.copy(), self.frame_skip),), int(self._kphys[i]))
         mujoco.mj_getState(e.model, e.data, self._ST[i], _SPEC)
         self._insync[i] = True
 

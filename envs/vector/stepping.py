@@ -1,12 +1,13 @@
 """The vector env's step (a mixin of :class:`envs.vector.env.TSFuzzyVectorEnv`; package
 docstring of :mod:`envs.vector`): the whole-array step when every env is on the rollout path
-(``_step_all``), the general step in named parts otherwise (``_step_general``), the cost and
-the termination checks (``_finish``)."""
+(``_step_all``), the general step in named parts otherwise (``_step_general``) and the
+termination checks (``_finish``).  The cost, the domain and the termination reasons are the
+single env's own (:mod:`envs.judgement`): a row is judged bit for bit as its single env."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
+from ..judgement import NOISE_OVERFLOW, end_reason
 
 __all__ = ["VectorStepping"]
 
@@ -57,18 +58,13 @@ class VectorStepping:
         return self._step_general(idx, A)
 
     def _cost(self, E, Uapp, idx):
-        """e'Qe dt + u'R u h n_f per row: right-endpoint rule for e, the applied input held."""
-        h = self.physics_dt * self.frame_skip
-        if self._qr_diag is not None:            # one diagonal Q and R for every env
-            qd, rd = self._qr_diag
-            cost = ((E * E) @ qd) * self.control_dt
-            cost += h * ((Uapp * Uapp) @ rd)
-            return cost
-        Q = self._Q if idx is None else self._Q[idx]
-        R = self._R if idx is None else self._R[idx]
-        cost = np.einsum("ni,nij,nj->n", E, Q, E) * self.control_dt
-        cost += h * np.einsum("ni,nij,nj->n", Uapp, R, Uapp)
-        return cost
+        """The rows' :class:`~envs.judgement.StageCost` (the applied input held ``frame_skip``
+        physics steps): one call for all when the envs share one cost, else row by row."""
+        n_f = self.frame_skip
+        if self._same_cost:
+            return self.layout.cost.rows(E, Uapp, n_f)
+        il = range(len(E)) if idx is None else idx.tolist()
+        return np.array([self.envs[i].layout.cost.one(E[j].tolist(), ((Uapp[j], n_f),)) for j, i in enumerate(il)])
 
     def _step_all(self, A: np.ndarray):
         """:meth:`_step_idx` for every env when all are on the rollout path with plain
@@ -101,12 +97,9 @@ class VectorStepping:
         with np.errstate(over="ignore", invalid="ignore"):
             E = Xn[:, :n] - XR
             cost = self._cost(E, Uapp, None)
-        lo, hi = self._dom
-        Xs = Xn[:, :lo.size]                     # seed states (and the cart position on a rail)
-        ok = (not nbad and bool((Xs >= lo).all()) and bool((Xs <= hi).all()) and bool(np.isfinite(cost).all())
-              and (self.n_extra == 0 or bool(np.isfinite(Xn[:, n:]).all())))
+        ok = not nbad and bool(self.layout.domain.inside_rows(Xn).all()) and bool(np.isfinite(cost).all())
         if not ok:
-            obs_rows = np.concatenate((Xn, XR), axis=1) if self.envs[0]._has_reference else Xn.copy()
+            obs_rows = np.concatenate((Xn, XR), axis=1) if self.layout.has_reference else Xn.copy()
             term = self._finish(self._all_idx, A, Xn, obs_rows, cost, np.ones(N, dtype=bool), problems)
             self._obs[:] = obs_rows
         else:
@@ -156,9 +149,10 @@ class VectorStepping:
         term = self._finish(idx, A, Xn, obs_rows, cost, finite, problems)
         if self._sched_any:
             for i in il:
-                e = self.envs[i]
-                if e._pert.sched:
-                    self._masses[i] = [e._current[b] for b in self.mass_names]
+                rt = self._rt[i]
+                if rt.scheduled:
+                    ms = rt.masses
+                    self._masses[i] = [ms[b] for b in self.mass_names]
         self._Xinfo[idx] = Xn
         self._obs[idx] = obs_rows
         self._U_app[idx] = Uapp
@@ -189,17 +183,17 @@ class VectorStepping:
         simple = self._simple
         for j in slow_rows:
             i = il[j]
-            e = self.envs[i]
+            rt = self._rt[i]
             if simple[i]:                        # a fast-path env this step on its own data
                 self._own_step(j, i, Uapp[j], problems)
             elif self._nd[i] == 0 or self._ring_ok[i]:
-                problems[j] = e._advance(((Uapp[j].copy(), n_f),), int(self._kphys[i]))
+                problems[j] = rt.advance(((Uapp[j].copy(), n_f),), int(self._kphys[i]))
             else:
-                runs = e.delay_line.push(U[j].copy(), n_f)   # the line keeps the array
+                runs = rt.push_delay(U[j].copy(), n_f)   # the line keeps the array
                 Uapp[j] = runs[-1][0]
                 if len(runs) > 1:
                     multi[j] = [(v.copy(), c) for v, c in runs]
-                problems[j] = e._advance(runs, int(self._kphys[i]))
+                problems[j] = rt.advance(runs, int(self._kphys[i]))
         return multi
 
     def _read_states(self, idx, il: list, fast_rows: list, slow_rows: list, finite, problems: list) -> np.ndarray:
@@ -219,7 +213,7 @@ class VectorStepping:
             Xn = self._X[idx].copy()
             for j, i in enumerate(il):
                 if finite[j]:
-                    Xn[j] = self.envs[i]._read_state()
+                    Xn[j] = self._rt[i].read_state()
         for j, p in enumerate(problems):
             if p is not None or not finite[j]:
                 Xn[j] = self._X[idx[j]]
@@ -237,40 +231,31 @@ class VectorStepping:
 
     def _general_cost(self, idx, Xn, XR, Uapp, multi: dict) -> np.ndarray:
         """:meth:`_cost` of the rows, each run of the applied input counted where it changed
-        within the step."""
+        within the step (the delay line's runs, as the single env counts them)."""
         with np.errstate(over="ignore", invalid="ignore"):
-            cost = self._cost(Xn[:, : self.n_x] - XR, Uapp, idx)
-            h = self.physics_dt
+            E = Xn[:, : self.n_x] - XR
+            cost = self._cost(E, Uapp, idx)
             for j, runs in multi.items():        # the applied input changed within the step
-                R = self._R[idx[j]]
-                E = Xn[j, : self.n_x] - XR[j]
-                c = float(E @ self._Q[idx[j]] @ E) * self.control_dt
-                for v, cnt in runs:
-                    c += h * cnt * float(v @ R @ v)
-                cost[j] = c
+                cost[j] = self.envs[idx[j]].layout.cost.one(E[j].tolist(), runs)
         return cost
 
     def _observe_rows(self, il: list, Xn, XR, finite, problems: list) -> np.ndarray:
         """The observations of the rows (the env's own where it defines one; the last one where
         the row did not advance or its physics reported a problem)."""
-        envs = self.envs
         if self._custom_obs:
             obs_rows = np.empty((len(il), self._n_obs))
             for j, i in enumerate(il):
-                e = envs[i]
-                e._xr = XR[j]
-                e._kphys = int(self._kphys[i])
-                obs_rows[j] = e._observe(Xn[j]) if (finite[j] and problems[j] is None) else self._obs[i]
+                obs_rows[j] = (self._rt[i].observe(Xn[j], XR[j], self._kphys[i]) if (finite[j] and problems[j] is None)
+                               else self._obs[i])
             return obs_rows
-        return np.concatenate((Xn, XR), axis=1) if envs[0]._has_reference else Xn.copy()
+        return np.concatenate((Xn, XR), axis=1) if self.layout.has_reference else Xn.copy()
 
     def _finish(self, idx, A, Xn, obs_rows, cost, finite, problems) -> np.ndarray:
         """Termination of the rows ``idx``: the single env's reasons (non-finite action, physics
-        problem, domain, cost overflow, noisy observation overflow), measurement noise drawn
-        from each env's own generator, the kept state updated; returns terminated (len(idx),)."""
-        envs, n = self.envs, self.n_x
-        lo, hi = self._dom
-        inside = np.all((Xn[:, :lo.size] >= lo) & (Xn[:, :lo.size] <= hi), axis=1) & np.all(np.isfinite(Xn), axis=1)
+        problem, domain, cost overflow, noisy observation overflow: :func:`envs.judgement.end_reason`),
+        measurement noise drawn from each env's own generator, the kept state updated; returns
+        terminated (len(idx),)."""
+        inside = self.layout.domain.inside_rows(Xn)
         plain = inside & np.isfinite(cost) & self._plain[idx] & finite
         plain &= np.array([p is None for p in problems], dtype=bool)
         term = np.zeros(len(idx), dtype=bool)
@@ -280,27 +265,21 @@ class VectorStepping:
         il = idx.tolist()
         for j in np.flatnonzero(~plain).tolist():
             i = il[j]
-            e = envs[i]
             if not finite[j]:
                 self._reason[i] = f"policy: action must be finite (NaN and +-inf are rejected), got {A[j]!r}"
                 term[j] = True
                 obs_rows[j] = self._obs[i]
                 cost[j] = 0.0
                 continue
-            p = problems[j]
-            x = Xn[j]
-            if p is not None:
-                reason = f"instability: {p}"
-            elif inside[j] and self._same_domain[i]:
-                reason = ""
-            else:
-                reason = e._domain_reason(x)
-            if not reason and not math.isfinite(cost[j]):
-                reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
-            if p is None and e._noise.std is not None and not self._custom_obs:
-                obs_rows[j, : self.n_state] = e._noise.apply(x, e.np_random)
-            if p is None and not reason and not np.all(np.isfinite(obs_rows[j])):
-                reason = "instability: non-finite observation (measurement noise overflows)"
+            p, x, rt = problems[j], Xn[j], self._rt[i]
+            outside = "" if p is not None or (inside[j] and self._same_domain[i]) else \
+                self.envs[i].layout.domain.reason(x)
+            reason = end_reason(p, outside, cost[j], x)
+            noisy = p is None and rt.noise.std is not None
+            if noisy and not self._custom_obs:
+                obs_rows[j, : self.n_state] = rt.noise.apply(x, self.envs[i].np_random)
+            if noisy and not reason and not np.all(np.isfinite(obs_rows[j])):
+                reason = NOISE_OVERFLOW
             if reason:
                 term[j] = True
                 if p is not None or not np.all(np.isfinite(obs_rows[j])):

@@ -1,5 +1,5 @@
 """Stateful observer-based PDC (controllers/observer_policy.py, controllers/lmi/observer.py) in a plain
-loop over env.step, with the measurement wrapper envs/measurement.py (position-only outputs + noise)."""
+loop over env.step, with the env's measurement (noise spec with an output map: position-only outputs + noise)."""
 from __future__ import annotations
 
 import numpy as np
@@ -42,10 +42,9 @@ def test_observer_lmis_hold_in_numpy(flex):
 
 def _episode(design, seed=0, t_final=10.0, x_hat0=None):
     from tsfuzzy.envs import make_env
-    from tsfuzzy.envs.measurement import MeasuredObservation
-    env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
-                                       params=FlexJointParams(u_max=200.0)), index=[0, 2], noise_std=NOISE)
-    pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the wrapper's y
+    env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
+                   params=FlexJointParams(u_max=200.0), noise={"std": NOISE, "output": [0, 2]})
+    pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the measured y
     obs, _ = env.reset(seed=seed)
     assert obs.shape == (2,)                  # the policy sees x1 and x3 (+ noise) only
     pol.reset(x_hat0)

@@ -64,7 +64,8 @@ def test_observation_layout_and_info_keys():
     assert obs.shape == (6,)
     assert env.obs_slices == {"x": slice(0, 2), "extra": slice(2, 4), "x_r": slice(4, 6)}
     obs, r, term, trunc, info = env.step(np.array([1.0]))
-    assert set(info) == {"t", "x", "x_r", "e", "u", "u_cmd", "w", "masses", "delay", "cost", "termination"}
+    assert set(info) == {"t", "x", "x_r", "e", "u", "u_cmd", "w", "masses", "delay", "cost", "termination",
+                         "saturated"}
     np.testing.assert_array_equal(obs[:4], info["x"])
     np.testing.assert_array_equal(obs[4:], info["x_r"])
     np.testing.assert_array_equal(info["e"], info["x"][:2] - info["x_r"])

@@ -19,7 +19,7 @@ class _Integrator:
     def _info(self):
         return {"t": self.k * 0.1, "x": np.array([self.x]), "x_r": np.zeros(1), "u": np.array([self.u]),
                 "u_cmd": np.array([min(self.u, 1.0)]), "w": np.zeros(0), "masses": {"m": 1.0 + self.k},
-                "termination": "done" if self.x > 10 else ""}
+                "termination": "done" if self.x > 10 else "", "saturated": self.u > 1.0}
 
     def reset(self, seed=None, options=None):
         self.k, self.x, self.u = 0, 1.0, 0.0

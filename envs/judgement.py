@@ -1,0 +1,204 @@
+"""The per-step judgement of an episode: its cost, its operating domain and why it ends.
+
+One owner for what the single env (:class:`envs.core.TSFuzzyEnv`) and the vector env
+(:mod:`envs.vector`) decide at every step.  The single env judges one state in Python floats
+(a numpy call costs about 1 us, a MuJoCo step 2-3 us: ``scripts/bench_env.py``), the vector env
+N states as arrays; each judgement below gives both forms side by side, and they perform the
+same IEEE-754 operations in the same order, so a row of the vector env is judged bit for bit as
+the single env judges it (``tests/envs/test_env_concerns.py``).  Comparisons are exact, so the
+domain's two forms agree by construction; the cost's agree because every sum runs over the
+same terms in the same order (no BLAS product, whose rounding depends on the array's shape).
+
+* :class:`StageCost` -- the reward's integrand over one control period (the guaranteed-cost
+  integrand of the theorems, e.g. thesis eq. 3.22): ``e'Qe dt + sum_j u_j'R u_j h``, the
+  right-endpoint rule for e and exact for the piecewise-constant applied input ``u_j`` held
+  over ``count_j`` physics steps of length h.
+* :class:`Domain` -- the operating domain: the box of seed states the model is valid in and the
+  end of a cart's rail; a state outside it, or not finite, ends the episode.
+* :func:`end_reason` -- why a step ends the episode, in one order for both envs.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["StageCost", "Domain", "end_reason", "NOISE_OVERFLOW"]
+
+#: The reason an episode ends when the measurement noise makes the observation non-finite.
+NOISE_OVERFLOW = "instability: non-finite observation (measurement noise overflows)"
+
+
+def _readonly(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+class StageCost:
+    """``e'Qe dt + sum_j u_j'R u_j h count_j`` (module docstring) for weights ``Q`` (n_x, n_x),
+    ``R`` (n_u, n_u), control period ``control_dt`` and physics step ``physics_dt``.
+
+    Sums run in index order: a diagonal Q gives ``sum_i (q_i e_i) e_i``, a full one
+    ``sum_i e_i (sum_j Q_ij e_j)``; a scalar R (``r I``) gives ``((r h) count) sum_k u_k u_k``, a
+    full one ``(h count) sum_k u_k (sum_l R_kl u_l)``.  :meth:`one` evaluates it on Python floats,
+    :meth:`rows` on N rows at once; both give the same bits.
+    """
+
+    def __init__(self, Q: np.ndarray, R: np.ndarray, control_dt: float, physics_dt: float) -> None:
+        self.Q, self.R = _readonly(Q), _readonly(R)
+        qd, rd = np.diag(self.Q), np.diag(self.R)
+        self._q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
+        self._q_rows = self.Q.tolist()
+        self._r_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(len(rd))) else None
+        self._r_rows = self.R.tolist()
+        self.control_dt, self.physics_dt = float(control_dt), float(physics_dt)
+
+    def __eq__(self, other) -> bool:
+        return (isinstance(other, StageCost) and np.array_equal(self.Q, other.Q) and np.array_equal(self.R, other.R)
+                and self.control_dt == other.control_dt and self.physics_dt == other.physics_dt)
+
+    __hash__ = None  # mutable-looking; compared by value
+
+    # ---- one state (Python floats)
+    def one(self, e: Sequence[float], runs) -> float:
+        """The cost of one step: ``e`` the tracking error as floats (``e.tolist()``), ``runs`` the
+        applied input as ``[(u (n_u,) array, count), ...]`` (the delay line's runs)."""
+        qd = self._q_diag
+        c = 0.0
+        if qd is not None:
+            for q, v in zip(qd, e):
+                c += q * v * v
+        else:
+            for row, v in zip(self._q_rows, e):
+                s = 0.0
+                for a, w in zip(row, e):
+                    s += a * w
+                c += v * s
+        cost = c * self.control_dt
+        h, rs = self.physics_dt, self._r_scalar
+        for u, cnt in runs:
+            ul = u.tolist()
+            if rs is not None:
+                uu = 0.0
+                for a in ul:
+                    uu += a * a
+                cost += rs * h * cnt * uu
+            else:
+                uu = 0.0
+                for row, a in zip(self._r_rows, ul):
+                    s = 0.0
+                    for b, w in zip(row, ul):
+                        s += b * w
+                    uu += a * s
+                cost += h * cnt * uu
+        return cost
+
+    # ---- N states (arrays): the same operations on columns
+    def rows(self, E: np.ndarray, U: np.ndarray, count: int) -> np.ndarray:
+        """The costs of N steps: ``E`` (N, n_x) the errors, ``U`` (N, n_u) the applied inputs, each
+        held ``count`` physics steps; :meth:`one` of each row, bit for bit."""
+        qd = self._q_diag
+        with np.errstate(over="ignore", invalid="ignore"):
+            if qd is not None:
+                T = E * np.asarray(qd)              # (q_i e_i) e_i, column by column
+                T *= E
+                c = 0.0
+                for i in range(T.shape[1]):
+                    c = c + T[:, i]
+            else:
+                c = 0.0
+                for i, row in enumerate(self._q_rows):
+                    s = 0.0
+                    for j, a in enumerate(row):
+                        s = s + a * E[:, j]
+                    c = c + E[:, i] * s
+            cost = c * self.control_dt
+            h, rs = self.physics_dt, self._r_scalar
+            uu = 0.0
+            if rs is not None:
+                P = U * U
+                for k in range(P.shape[1]):
+                    uu = uu + P[:, k]
+                cost = cost + (rs * h * count) * uu
+            else:
+                for k, row in enumerate(self._r_rows):
+                    s = 0.0
+                    for j, b in enumerate(row):
+                        s = s + b * U[:, j]
+                    uu = uu + U[:, k] * s
+                cost = cost + (h * count) * uu
+        return np.asarray(cost, dtype=float).reshape(len(E))
+
+
+class Domain:
+    """The operating domain: seed states inside ``box`` ((n_x, 2) rows [low, high]), the cart of
+    a plant with a rail within ``+-rail[1]`` m (``rail = (full-state index, half-length)`` or
+    None), and every state finite.
+
+    :meth:`inside` judges one state given as floats, :meth:`inside_rows` N states; :meth:`reason`
+    says why a state is outside (the text both envs record as the termination).
+    """
+
+    def __init__(self, box: np.ndarray, n_x: int, n_extra: int, rail: tuple[int, float] | None) -> None:
+        self.n_x, self.rail = int(n_x), rail
+        full = np.vstack([box, np.tile([-np.inf, np.inf], (n_extra, 1))]) if rail else np.asarray(box, dtype=float)
+        if rail:                                   # the rail bounds the cart position (an extra state)
+            full[rail[0]] = (-rail[1], rail[1])
+        self.low, self.high = _readonly(full[:, 0]), _readonly(full[:, 1])   # the checked bounds
+        self._lo_l, self._hi_l = self.low.tolist(), self.high.tolist()
+
+    def __eq__(self, other) -> bool:
+        return (isinstance(other, Domain) and self.rail == other.rail and np.array_equal(self.low, other.low)
+                and np.array_equal(self.high, other.high))
+
+    __hash__ = None
+
+    def inside(self, xl: Sequence[float]) -> bool:
+        """True if the state ``xl`` (floats: the full state's ``tolist()``) is inside and finite."""
+        for lo, v, hi in zip(self._lo_l, xl, self._hi_l):   # the seed states (and the rail's)
+            if not (lo <= v <= hi):
+                return False
+        for v in xl:   # finite (an infinite domain admits +-inf): v - v is NaN for +-inf and NaN
+            if v - v != 0.0:
+                return False
+        return True
+
+    def inside_rows(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`inside` of every row of ``X`` (N, n_state): a boolean (N,) array."""
+        k = self.low.size
+        with np.errstate(invalid="ignore"):
+            Xs = X[:, :k]
+            ok = np.all((Xs >= self.low) & (Xs <= self.high), axis=1)
+            ok &= np.all(np.isfinite(X), axis=1)
+        return ok
+
+    def reason(self, x: np.ndarray) -> str:
+        """Why the state ``x`` is outside ("" if it is inside): "instability: non-finite state ...",
+        "domain: x<i>=... outside [...]" or "rail: cart at x = ... m beyond ..."."""
+        if self.inside(x.tolist()):
+            return ""
+        if not np.all(np.isfinite(x)):
+            return f"instability: non-finite state {x!r}"
+        lo, hi = self.low, self.high
+        for i in range(self.n_x):
+            if not (lo[i] <= x[i] <= hi[i]):
+                return f"domain: x{i + 1}={x[i]:.6g} outside [{lo[i]:.6g}, {hi[i]:.6g}]"
+        if self.rail and not abs(x[self.rail[0]]) <= self.rail[1]:
+            return f"rail: cart at x = {x[self.rail[0]]:.4g} m beyond the end of the rail at +-{self.rail[1]:g} m"
+        return "domain"
+
+
+def end_reason(problem: str | None, outside: str, cost: float, x: np.ndarray) -> str:
+    """Why this step ends the episode ("" if it does not), in this order: the physics reported
+    ``problem`` ("instability: <problem>"); the state is outside the domain or not finite
+    (``outside``, :meth:`Domain.reason`); the cost overflows.  (A non-finite noisy observation,
+    checked once the observation is drawn, is :data:`NOISE_OVERFLOW`.)"""
+    if problem is not None:
+        return f"instability: {problem}"
+    if outside:
+        return outside
+    if not math.isfinite(cost):
+        return f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
+    return ""
