@@ -21,8 +21,8 @@ env in Python there remain the delay-line push, the backend call and, when set, 
 noise draw (each env's own generator, so the noise sequences equal the single env's).
 
 Equivalence.  For the same per-env settings, seeds and actions the physics, states and
-observations are the single env's bit for bit (the same MuJoCo calls on the same inputs);
-rewards agree to rounding (batched products; relative 1e-15).  :func:`run_episodes` runs
+observations are the single env's bit for bit (the same MuJoCo calls on the same inputs), and
+so are the rewards and terminations (the single env's own judgement, :mod:`envs.judgement`).  :func:`run_episodes` runs
 policies on it and returns per-env trajectories in the format of :func:`envs.run_episode`.
 
 Semantics.  Gymnasium's vector API with ``AutoresetMode.NEXT_STEP`` (its default): after an env

@@ -33,7 +33,10 @@ def _assert_same(a, b, *, exact=True, atol=1e-12):
             assert np.array_equal(a[k], b[k]), k
         else:
             np.testing.assert_allclose(a[k], b[k], rtol=0, atol=atol, err_msg=k)
-    np.testing.assert_allclose(a["reward"], b["reward"], rtol=1e-12, atol=1e-15)
+    if exact:    # one cost function for both envs (envs.judgement.StageCost): the same bits
+        assert np.array_equal(a["reward"], b["reward"])
+    else:
+        np.testing.assert_allclose(a["reward"], b["reward"], rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("env_id", sorted(envs.ENV_IDS))
@@ -52,7 +55,7 @@ def test_make_vec_with_the_vector_entry_point(env_id):
 
 def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_bit():
     """Seed 003 K(23), 0.6 s, per env: link-2 mass, delay, x(0).  Per-row policy calls: states,
-    inputs, masses are the single env's exactly; rewards to rounding."""
+    inputs, masses and rewards are the single env's exactly."""
     pol = regulation_policy(K23)
     common = dict(scenario="seed003_stabilization", control_dt=0.001, t_final=0.6)
     per = [{"delay": 0.0}, {"delay": 0.012, "perturbation": {"scale": {"link2": 1.2}}},
