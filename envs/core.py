@@ -12,9 +12,8 @@ Conventions
 * Observation: ``[x, extras, x_r]`` -- the seed's state vector, then the simulation's extra
   states (e.g. cart position), then the reference state when a reference model is set.
   ``env.obs_slices`` gives the three slices.  Measurement noise affects ``x, extras`` only.
-  A noise spec with an ``output`` map (:class:`envs.specs.NoiseSpec`) measures ``y = C x + n``
-  instead (seed states; ``C`` selection rows for indices): the observation is ``[y, x_r]``
-  (slices ``"y"``, ``"x_r"``; ``"x"`` and ``"extra"`` empty) and the true state stays in ``info["x"]``.
+  A noise spec with an ``output`` map (:class:`envs.specs.NoiseSpec`) observes ``[y, x_r]``,
+  ``y = C x + n`` (slices ``"y"``, ``"x_r"``; ``"x"``, ``"extra"`` empty; ``info["x"]`` true).
   With ``reference_rate=True`` (and a reference model) ``x_r' = A_r x_r + D_r r(t)`` follows x_r
   (slice ``"xr_dot"``): what a two-degree-of-freedom tracking law needs for its feed-forward.
 * Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
@@ -38,11 +37,9 @@ Conventions
   (the action was clipped: to the input limits, or to [-1, 1] with ``normalize_actions``).
 * Episode end: terminated outside the domain or when the simulation becomes unstable
   (non-finite or overflowing state, cost or observation; the observation returned is then the
-  last finite one and ``step`` never raises for it); truncated at ``t_final``
-  (:class:`envs.judgement.Domain`, :func:`envs.judgement.end_reason`).
-* ``env.layout`` (:class:`EnvLayout`) is what the env fixes when it is built and
-  ``env.runtime`` (:class:`EnvRuntime`) a view of the episode in progress: what other code
-  (the vector env, the testbed) reads instead of the env's private members.
+  last finite one and ``step`` never raises for it); truncated at ``t_final`` (:mod:`envs.judgement`).
+* ``env.layout`` / ``env.runtime`` (:mod:`envs.layout`): what other code reads instead of the
+  env's private members (what the env fixes when built; a view of the episode in progress).
 
 Defaults.  ``gym.make`` uses the plant's control period (5 ms on MuJoCo) and ``init_noise =
 0.01``; the testbed (:mod:`envs.config`, the CLIs) uses one physics step and 0 -- the reasons
@@ -52,8 +49,6 @@ are in the table of :mod:`envs.config`.
 from __future__ import annotations
 
 import math
-import types
-from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Mapping
 
@@ -64,175 +59,17 @@ from gymnasium import spaces
 from tsfuzzy.models.plants.common import Plant
 from tsfuzzy.models.validate import nonnegative, positive, weight_matrix
 
-from . import presets
 from .delay import DelayLine
 from .injection import Disturbance, MeasurementNoise, ParameterSchedule
 from .judgement import NOISE_OVERFLOW, Domain, StageCost, end_reason
+from .layout import EnvLayout, EnvRuntime
 from .reference import ReferenceModel
-from .specs import SPEC_KINDS, DelaySpec, ReferenceSpec, coerce_spec
+from .specs import SPEC_KINDS, ReferenceSpec, coerce_spec
 
-__all__ = ["TSFuzzyEnv", "EnvLayout", "EnvRuntime", "RESET_OPTIONS"]
+__all__ = ["TSFuzzyEnv", "RESET_OPTIONS"]
 
 RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
-
-
-@dataclass(frozen=True)
-class EnvLayout:
-    """What an env fixes when it is built (``env.layout``), read-only: sizes, time grid, the
-    observation's layout, the input limits and the per-step judgement (the cost and the domain,
-    :mod:`envs.judgement`).  The vector env checks that its sub-envs share one layout and steps
-    them with it.
-
-    Attributes
-    ----------
-    plant : the plant's name; ``plant_type`` its class.
-    n_x, n_extra, n_u, n_state, n_obs : seed states, extra states, inputs, n_x + n_extra, observation size.
-    physics_dt, control_dt, frame_skip, t_final, max_steps : the time grid (s, s, physics steps per
-        control step, s, control steps per episode).
-    obs_slices : the observation's slices (read-only mapping; module docstring).
-    u_low, u_high : the physical input limits (read-only arrays).
-    cost, domain : the reward's :class:`~envs.judgement.StageCost` and the :class:`~envs.judgement.Domain`.
-    has_reference, reference_rate, normalize_actions, measured : a reference model is set; x_r' is
-        observed; actions are scaled from [-1, 1]; a measured output y = C x is observed.
-    own_observation : the observation is more than ``[x (+ noise), x_r]`` of the state: a
-        plant's own measurement, x_r' (needs the env's time) or a measured output -- what a
-        vector env must ask the sub-env for, row by row (:meth:`EnvRuntime.observe`).
-    extra_termination : the env ends episodes by a rule of its own beyond the domain.
-    """
-
-    plant: str
-    plant_type: type
-    n_x: int
-    n_extra: int
-    n_u: int
-    n_state: int
-    n_obs: int
-    physics_dt: float
-    control_dt: float
-    frame_skip: int
-    t_final: float
-    max_steps: int
-    obs_slices: Mapping[str, slice]
-    u_low: np.ndarray
-    u_high: np.ndarray
-    cost: StageCost
-    domain: Domain
-    has_reference: bool
-    reference_rate: bool
-    normalize_actions: bool
-    measured: bool
-    own_observation: bool
-    extra_termination: bool
-
-    def differences(self, other: "EnvLayout") -> list[str]:
-        """The attributes in which ``other`` differs from this layout (a vector env needs one time
-        grid, one observation/action layout and one plant), in words."""
-        out = []
-        for name in ("plant", "plant_type", "n_x", "n_extra", "n_u", "n_obs", "physics_dt", "frame_skip", "max_steps",
-                     "has_reference", "reference_rate", "normalize_actions", "measured"):
-            if getattr(self, name) != getattr(other, name):
-                out.append(f"{name} = {getattr(other, name)!r} differs from env 0's {getattr(self, name)!r}")
-        if not (np.array_equal(self.u_low, other.u_low) and np.array_equal(self.u_high, other.u_high)):
-            out.append(f"input limits {other.u_low.tolist()} .. {other.u_high.tolist()} differ from env 0's "
-                       f"{self.u_low.tolist()} .. {self.u_high.tolist()}")
-        return out
-
-
-class EnvRuntime:
-    """A view of an env's episode in progress (``env.runtime``): read-only state, and the steps
-    of the backend protocol that a vector env drives on its sub-envs (:mod:`envs.vector`) --
-    what it uses instead of the env's private members.
-
-    State: ``k`` / ``kphys`` (control / physics steps taken), ``masses`` (current masses or
-    parameter values, a copy), ``w_last`` (disturbance at the last physics step), ``scheduled``
-    (a time-varying mass schedule is in force), ``disturbed`` (a disturbance is), ``noise`` (the
-    :class:`~envs.injection.MeasurementNoise` in force, ``std`` None when off), ``reference``
-    (the reference model or None), ``delay_steps`` and ``delay_history`` (the delay line's
-    constant initial history, None for a callable one).
-
-    Steps: :meth:`stage_reset` / :meth:`start` (a reset in two phases, so that a vector env
-    validates every row before it starts any), :meth:`push_delay`, :meth:`advance`,
-    :meth:`read_state`, :meth:`observe` and :meth:`render`.
-    """
-
-    __slots__ = ("_env",)
-
-    def __init__(self, env: "TSFuzzyEnv") -> None:
-        self._env = env
-
-    # ---- state
-    @property
-    def k(self) -> int:
-        return self._env._k
-
-    @property
-    def kphys(self) -> int:
-        return self._env._kphys
-
-    @property
-    def masses(self) -> dict[str, float]:
-        return dict(self._env._current)
-
-    @property
-    def w_last(self) -> np.ndarray:
-        return self._env._w_last
-
-    @property
-    def scheduled(self) -> bool:
-        return bool(self._env._pert.sched)
-
-    @property
-    def disturbed(self) -> bool:
-        return self._env._dist.mode is not None
-
-    @property
-    def noise(self) -> MeasurementNoise:
-        return self._env._noise
-
-    @property
-    def reference(self) -> ReferenceModel | None:
-        return self._env.reference
-
-    @property
-    def delay_steps(self) -> int:
-        return self._env.delay_line.n_delay
-
-    @property
-    def delay_history(self) -> np.ndarray | None:
-        return self._env.delay_line.constant_history
-
-    # ---- the steps a vector env drives
-    def stage_reset(self, options: Mapping[str, Any] | None) -> tuple:
-        """Validate reset ``options`` and build what they set, changing nothing (``env.reset``'s first half)."""
-        return self._env._stage_reset(options)
-
-    def start(self, seed: int | None, staged: tuple):
-        """Apply a staged reset and start the episode: (obs, info) (``env.reset``'s second half)."""
-        return self._env._start(seed, staged)
-
-    def push_delay(self, u: np.ndarray, count: int) -> list:
-        """The delay line's runs of the applied input for command ``u`` held ``count`` physics steps."""
-        return self._env.delay_line.push(u, count)
-
-    def advance(self, runs, k0: int) -> str | None:
-        """Advance the physics over ``runs`` from physics step ``k0``: None or the problem."""
-        return self._env._advance(runs, k0)
-
-    def read_state(self) -> np.ndarray:
-        return self._env._read_state()
-
-    def observe(self, x: np.ndarray, x_r: np.ndarray, kphys: int) -> np.ndarray:
-        """The env's own observation of state ``x`` with reference state ``x_r`` at physics step
-        ``kphys`` (the env's clock and reference state are set to them first)."""
-        e = self._env
-        e._xr, e._kphys = x_r, int(kphys)
-        return e._observe(x)
-
-    def render(self, x_r: np.ndarray):
-        """The env's frame with the reference ghost at ``x_r`` (the env's reference state is set to it)."""
-        self._env._xr = np.array(x_r, dtype=float)
-        return self._env.render()
 
 
 class TSFuzzyEnv(gym.Env):
@@ -296,7 +133,8 @@ class TSFuzzyEnv(gym.Env):
         self.Q = weight_matrix("Q", 1.0 if Q is None else Q, self.n_x)
         self.R = weight_matrix("R", 1.0 if R is None else R, self.n_u)
         self._stage_cost = StageCost(self.Q, self.R, self.control_dt, self.physics_dt)
-        self._init_domain(domain, rail)
+        self._domain = Domain.of_plant(plant, domain, rail)
+        self.domain, self.rail = self._domain.box, self._domain.rail
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else nonnegative("init_noise", float(init_noise))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -331,34 +169,6 @@ class TSFuzzyEnv(gym.Env):
         self.t_final = float(tf)
         self.max_steps = max(1, math.ceil(self.t_final / self.control_dt - 1e-9))
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.control_dt)))
-
-    def _init_rail(self, rail) -> tuple[int, float] | None:
-        """(full-state index of the cart position, half-length in m) of the plant's rail, or None:
-        ``rail`` None is the plant's (``plant.rail_half_length``, on its ``rail_state``), False
-        none, a number > 0 that half-length.  Its end ends the episode ("rail: ...")."""
-        index = getattr(self.plant, "rail_state", None)
-        if rail is None:
-            rail = getattr(self.plant, "rail_half_length", None)
-        if rail is None or rail is False:
-            return None
-        if index is None:
-            raise ValueError(f"plant {self.plant.name!r} has no cart on a rail: rail={rail!r} needs one")
-        if isinstance(rail, bool) or not (isinstance(rail, (int, float)) and 0 < float(rail) < math.inf):
-            raise ValueError(f"rail must be a half-length > 0 in m, or False (no rail), got {rail!r}")
-        return int(index), float(rail)
-
-    def _init_domain(self, domain, rail=None) -> None:
-        if domain is None:
-            dom = self.plant.domain
-        elif domain is False:
-            dom = np.tile([-np.inf, np.inf], (self.n_x, 1))
-        else:
-            dom = np.asarray(domain, dtype=float)
-        if dom.shape != (self.n_x, 2) or np.any(dom[:, 0] > dom[:, 1]) or np.any(np.isnan(dom)):
-            raise ValueError(f"domain must be an ({self.n_x}, 2) array of [low, high] rows, got {domain!r}")
-        self.domain = dom
-        self.rail = self._init_rail(rail)
-        self._domain = Domain(dom, self.n_x, self.n_extra, self.rail)
 
     def _init_spaces(self) -> None:
         lo = np.asarray(self.plant.u_low, dtype=np.float64)
@@ -421,20 +231,9 @@ class TSFuzzyEnv(gym.Env):
 
     @cached_property
     def layout(self) -> EnvLayout:
-        """What the env fixes when it is built (:class:`EnvLayout`)."""
-        lo, hi = self._u_lo.copy(), self._u_hi.copy()
-        lo.setflags(write=False)
-        hi.setflags(write=False)
-        measured = self._noise.n_out is not None
-        return EnvLayout(
-            plant=self.plant.name, plant_type=type(self.plant), n_x=self.n_x, n_extra=self.n_extra, n_u=self.n_u,
-            n_state=self.n_state, n_obs=int(self.observation_space.shape[0]), physics_dt=self.physics_dt,
-            control_dt=self.control_dt, frame_skip=self.frame_skip, t_final=self.t_final, max_steps=self.max_steps,
-            obs_slices=types.MappingProxyType(dict(self.obs_slices)), u_low=lo, u_high=hi, cost=self._stage_cost,
-            domain=self._domain, has_reference=self._has_reference, reference_rate=self._reference_rate,
-            normalize_actions=self.normalize_actions, measured=measured,
-            own_observation=type(self)._observe is not TSFuzzyEnv._observe or self._reference_rate or measured,
-            extra_termination=bool(getattr(self, "extra_termination", False)))
+        """What the env fixes when it is built (:class:`envs.layout.EnvLayout`)."""
+        own = type(self)._observe is not TSFuzzyEnv._observe      # a backend's own observation
+        return EnvLayout.of(self, own_observation=own)
 
     @cached_property
     def runtime(self) -> EnvRuntime:
@@ -453,7 +252,7 @@ class TSFuzzyEnv(gym.Env):
         if kind == "perturbation":
             rt = ParameterSchedule.build(spec, self.plant.name, self.perturbable, self.nominal_values(), self.t_final)
         elif kind == "delay":
-            rt = self._build_delay(spec)
+            rt = DelayLine.from_spec(spec, self.physics_dt, self.n_u, self.t_final)
         elif kind == "disturbance":
             dist = Disturbance.build(spec, self.plant.name, self.n_x, self.n_u, self.control_dt)
             rt = (dist, self._backend_disturbance(dist) if dist.mode is not None else None)
@@ -484,48 +283,13 @@ class TSFuzzyEnv(gym.Env):
             self._specs[kind] = spec
         self._plain_obs = self._noise.std is None and self._noise.n_out is None and not self._has_reference
 
-    def _build_delay(self, spec: DelaySpec) -> tuple[DelayLine, float]:
-        h = self.physics_dt
-        n_d = round(spec.tau / h)
-        if abs(n_d * h - spec.tau) > 1e-9 * max(spec.tau, h):
-            raise ValueError(f"delay tau={spec.tau!r} must be a multiple of physics_dt={h!r}")
-        if spec.tau >= self.t_final:
-            raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={self.t_final!r}")
-        return DelayLine(n_d, self.n_u, spec.history, h), n_d * h
-
     def _build_reference(self, spec: ReferenceSpec) -> ReferenceModel | None:
         if spec.active != self._has_reference:
             raise ValueError(
                 "a reference model cannot be added or removed after construction (it changes the "
                 f"observation space); got {spec!r}"
             )
-        if not spec.active:
-            return None
-        x0_override = spec.x0
-        if spec.preset is not None:
-            preset = presets.REFERENCES.get(spec.preset)
-            if preset is None:
-                raise ValueError(f"unknown reference preset {spec.preset!r}; presets: {sorted(presets.REFERENCES)}")
-            spec = preset.spec
-        A = np.asarray(spec.A_r, dtype=float)
-        n = self.n_x
-        if A.shape != (n, n):
-            raise ValueError(f"reference A_r must be ({n}, {n}) for {self.plant.name}, got {A.shape}")
-        if spec.r is not None:
-            r0 = np.asarray(spec.r(0.0), dtype=float).reshape(-1)
-            n_r = r0.shape[0]
-            if not np.all(np.isfinite(r0)):
-                raise ValueError(f"reference input must be finite, got r(0)={r0!r}")
-        else:
-            n_r = n
-        D_r = np.eye(n, n_r) if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
-        if D_r.shape != (n, n_r):
-            raise ValueError(f"reference D_r must have shape ({n}, {n_r}), got {D_r.shape}")
-        x0 = spec.x0 if x0_override is None else x0_override
-        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
-        if x0.shape != (n,):
-            raise ValueError(f"reference x0 must have length {n}, got {x0.shape}")
-        return ReferenceModel(A, D_r, spec.r, x0, self.control_dt)
+        return ReferenceModel.from_spec(spec, self.n_x, self.control_dt, self.plant.name) if spec.active else None
 
     # ================================================================= gym API
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
@@ -602,7 +366,8 @@ class TSFuzzyEnv(gym.Env):
                     raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
                 if v > 1.0 or v < -1.0:
                     sat = True
-            al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v) for v, c, h in zip(al, self._a_mid, self._a_half)]
+            al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v)
+                  for v, c, h in zip(al, self._a_mid, self._a_half)]
             a = np.array(al)
         ul = []
         for v, lo, hi in zip(al, self._u_lo_l, self._u_hi_l):

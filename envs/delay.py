@@ -30,6 +30,17 @@ class DelayLine:
         Physics step, s.
     """
 
+    @classmethod
+    def from_spec(cls, spec, h: float, n_u: int, t_final: float) -> "tuple[DelayLine, float]":
+        """(line, tau) of a :class:`~envs.specs.DelaySpec` on physics step ``h``; ValueError when
+        tau is not a multiple of h or not shorter than the episode ``t_final``."""
+        n_d = round(spec.tau / h)
+        if abs(n_d * h - spec.tau) > 1e-9 * max(spec.tau, h):
+            raise ValueError(f"delay tau={spec.tau!r} must be a multiple of physics_dt={h!r}")
+        if spec.tau >= t_final:
+            raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={t_final!r}")
+        return cls(n_d, n_u, spec.history, h), n_d * h
+
     def __init__(self, n_delay: int, n_u: int, history: Any, h: float) -> None:
         self.n_delay = int(n_delay)
         self.n_u = int(n_u)

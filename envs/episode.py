@@ -139,7 +139,8 @@ def run_episode(env, policy: Callable, *, seed: int | None = None, options: Mapp
     M = np.empty((N + 1, len(names)))
     SAT = np.zeros(N + 1, dtype=bool)
     XH = None
-    T[0], X[0], XR[0], U[0], UC[0], UR[0], W[0] = info["t"], info["x"], info["x_r"], info["u"], info["u_cmd"], 0.0, info["w"]
+    T[0], X[0], XR[0], U[0], UC[0], UR[0], W[0] = (info["t"], info["x"], info["x_r"], info["u"], info["u_cmd"], 0.0,
+                                                   info["w"])
     M[0] = [info["masses"][k] for k in names]
     if recorder is not None:
         recorder.on_step(0, info)

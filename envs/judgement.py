@@ -143,11 +143,38 @@ class Domain:
 
     def __init__(self, box: np.ndarray, n_x: int, n_extra: int, rail: tuple[int, float] | None) -> None:
         self.n_x, self.rail = int(n_x), rail
+        self.box = _readonly(box)                  # the seed states' [low, high] rows
         full = np.vstack([box, np.tile([-np.inf, np.inf], (n_extra, 1))]) if rail else np.asarray(box, dtype=float)
         if rail:                                   # the rail bounds the cart position (an extra state)
             full[rail[0]] = (-rail[1], rail[1])
         self.low, self.high = _readonly(full[:, 0]), _readonly(full[:, 1])   # the checked bounds
         self._lo_l, self._hi_l = self.low.tolist(), self.high.tolist()
+
+    @classmethod
+    def of_plant(cls, plant, domain=None, rail=None) -> "Domain":
+        """The domain of an env on ``plant`` (its ``n_x``, ``n_extra``, ``domain``, ``name`` and,
+        for a cart, ``rail_state`` / ``rail_half_length``).  ``domain``: None the plant's box,
+        False none, else an (n_x, 2) array of [low, high] rows.  ``rail``: None the plant's,
+        False none, a half-length > 0 in m (plants without a cart refuse a number)."""
+        n_x = plant.n_x
+        if domain is None:
+            box = plant.domain
+        elif domain is False:
+            box = np.tile([-np.inf, np.inf], (n_x, 1))
+        else:
+            box = np.asarray(domain, dtype=float)
+        if box.shape != (n_x, 2) or np.any(box[:, 0] > box[:, 1]) or np.any(np.isnan(box)):
+            raise ValueError(f"domain must be an ({n_x}, 2) array of [low, high] rows, got {domain!r}")
+        index = getattr(plant, "rail_state", None)
+        if rail is None:
+            rail = getattr(plant, "rail_half_length", None)
+        if rail is None or rail is False:
+            return cls(box, n_x, plant.n_extra, None)
+        if index is None:
+            raise ValueError(f"plant {plant.name!r} has no cart on a rail: rail={rail!r} needs one")
+        if isinstance(rail, bool) or not (isinstance(rail, (int, float)) and 0 < float(rail) < math.inf):
+            raise ValueError(f"rail must be a half-length > 0 in m, or False (no rail), got {rail!r}")
+        return cls(box, n_x, plant.n_extra, (int(index), float(rail)))
 
     def __eq__(self, other) -> bool:
         return (isinstance(other, Domain) and self.rail == other.rail and np.array_equal(self.low, other.low)

@@ -31,6 +31,39 @@ class ReferenceModel:
         Step of :meth:`step`, s (the control period).
     """
 
+    @classmethod
+    def from_spec(cls, spec, n_x: int, dt: float, plant: str = "the plant") -> "ReferenceModel":
+        """The model of an active :class:`~envs.specs.ReferenceSpec` (a preset of
+        :data:`envs.presets.REFERENCES` or ``A_r``, ``D_r``, ``r``, ``x0``) for ``n_x`` states on
+        the control period ``dt``; ValueError names what does not fit."""
+        from . import presets
+
+        x0_override = spec.x0
+        if spec.preset is not None:
+            preset = presets.REFERENCES.get(spec.preset)
+            if preset is None:
+                raise ValueError(f"unknown reference preset {spec.preset!r}; presets: {sorted(presets.REFERENCES)}")
+            spec = preset.spec
+        A = np.asarray(spec.A_r, dtype=float)
+        n = n_x
+        if A.shape != (n, n):
+            raise ValueError(f"reference A_r must be ({n}, {n}) for {plant}, got {A.shape}")
+        if spec.r is not None:
+            r0 = np.asarray(spec.r(0.0), dtype=float).reshape(-1)
+            n_r = r0.shape[0]
+            if not np.all(np.isfinite(r0)):
+                raise ValueError(f"reference input must be finite, got r(0)={r0!r}")
+        else:
+            n_r = n
+        D_r = np.eye(n, n_r) if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
+        if D_r.shape != (n, n_r):
+            raise ValueError(f"reference D_r must have shape ({n}, {n_r}), got {D_r.shape}")
+        x0 = spec.x0 if x0_override is None else x0_override
+        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (n,):
+            raise ValueError(f"reference x0 must have length {n}, got {x0.shape}")
+        return cls(A, D_r, spec.r, x0, dt)
+
     def __init__(self, A_r: np.ndarray, D_r: np.ndarray, r: Any, x0: np.ndarray, dt: float) -> None:
         self.A_r = np.asarray(A_r, dtype=float)
         self.D_r = np.asarray(D_r, dtype=float)
