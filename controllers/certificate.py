@@ -271,15 +271,20 @@ def _hold_hypothesis(design, cond: Mapping, kind: str, delay: float) -> list[str
 
 
 def _step_hypothesis(design, cond: Mapping) -> list[str]:
-    """The physics step must resolve the fastest closed-loop mode (controllers.stepsize)."""
+    """The physics step must resolve the fastest closed-loop mode (controllers.stepsize):
+    ``cond["step_requirement"]`` when the caller has it (a design source computes it once, for
+    the testbed's choice of step and for this check), else computed here."""
     step = cond.get("physics_dt")
     if step is None:
         return []
-    from .stepsize import design_step_requirement
-    try:
-        req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
-    except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
-        req = None
+    if "step_requirement" in cond:
+        req = cond["step_requirement"]
+    else:
+        from .stepsize import design_step_requirement
+        try:
+            req = design_step_requirement(design, str(cond.get("integrator", "semi_implicit_euler")))
+        except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
+            req = None
     if req is not None and float(step) > req["max_step"]:
         return [f"physics step {float(step) * 1e3:g} ms does not resolve the fastest closed-loop mode "
                 f"|lambda| = {req['lambda_max']:.4g} 1/s (h |lambda| = {float(step) * req['lambda_max']:.3g} > "

@@ -269,6 +269,8 @@ class DesignSource:
     integrity: str = ""
     margin_d_grid: Any = None
     margins: Any = None
+    #: the step requirement by integrator, computed once (:meth:`step_requirement`)
+    _step_reqs: dict = dataclasses.field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.label is None:
@@ -359,7 +361,9 @@ class DesignSource:
         state-feedback gains."""
         from .stepsize import design_step_requirement
 
-        return design_step_requirement(self.design, integrator)
+        if integrator not in self._step_reqs:     # once per source: the testbed's step and the certificate
+            self._step_reqs[integrator] = design_step_requirement(self.design, integrator)
+        return self._step_reqs[integrator]
 
     def margin_certificates(self):
         """The design's :class:`controllers.coverage.MarginCertificates` (nothing is solved until
@@ -407,6 +411,11 @@ class DesignSource:
         if plant is not None:
             cond["coverage"] = self.coverage(plant, nominal, traj["masses"], traj["mass_names"],
                                              float(cond.get("delay", 0.0) or 0.0))
+        if cond.get("physics_dt") is not None:    # the requirement the testbed chose the step by
+            try:
+                cond["step_requirement"] = self.step_requirement(str(cond.get("integrator", "semi_implicit_euler")))
+            except (AttributeError, KeyError, TypeError, ValueError):   # no gains / a model without them
+                cond["step_requirement"] = None
         out = check_certificate(self.design, _model_states(self.design, traj), cond)
         if self.integrity:   # the file's verification is not evidence for these gains
             out["reasons"] = [f"design integrity check failed: {self.integrity} (loaded with --trust-design); "

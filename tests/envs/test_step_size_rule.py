@@ -92,6 +92,29 @@ def test_forced_coarse_step_is_refused_or_reported(fast_design):
     assert any("physics step 1 ms does not resolve the fastest closed-loop mode" in r for r in cert["reasons"])
 
 
+def test_the_step_requirement_is_computed_once_for_the_step_and_the_certificate(fast_design, monkeypatch):
+    """The testbed's choice of step and the certificate's step hypothesis read one requirement:
+    the design source computes it once (for the integrator in force) and the certificate uses it."""
+    from tsfuzzy.controllers import stepsize
+
+    calls = []
+    real = stepsize.design_step_requirement
+
+    def counted(design, integrator):
+        calls.append(integrator)
+        return real(design, integrator)
+
+    monkeypatch.setattr(stepsize, "design_step_requirement", counted)
+    src = DesignSource(fast_design, "fixed_lf")
+    res = rollout(_cfg(scenario="thesis_4.5.2", t_final=0.02, physics_dt=1e-3), src, plot=False,
+                  allow_coarse_step=True)
+    assert calls == ["semi_implicit_euler"]
+    req = src.step_requirement("semi_implicit_euler")
+    assert res["metrics"]["physics_step"]["required_max_step"] == req["max_step"]
+    assert any(f"a step of at most {req['max_step'] * 1e3:.3g} ms is needed" in r
+               for r in res["metrics"]["certificate"]["reasons"])
+
+
 def test_resolved_step_changes_nothing(gc_design):
     """The Sec. 3.5.1 design's fastest mode (|lambda| ~ 7e2 1/s) is resolved at 1 ms: config as given."""
     cfg0 = _cfg("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
