@@ -15,7 +15,7 @@ A *source* is the design side of an episode.  It satisfies the duck-typed protoc
   (:func:`controllers.certificate.check_certificate` for designs, "no certificate" otherwise);
 * optional ``step_requirement(integrator) -> dict | None`` -- the largest physics step that
   resolves the loop (designs: :func:`controllers.stepsize.step_requirement`); the testbed picks
-  or refuses the step with it (``envs.testbed.resolve_step``).
+  or refuses the step with it (``envs.physics_step.resolve_step``).
 
 :func:`load_source` turns a design file, a :class:`~controllers.lmi.result.DesignResult`, a
 baseline name or a callable into a source.

@@ -11,7 +11,7 @@ with the bounds set at three quarters of the integrator's stability limit on the
 (explicit / semi-implicit Euler: limit 2, bound 1.5; classical RK4: limit 2.785, bound 2.0).
 ``check_integrator_step`` raises a ValueError naming the step needed (or returns the report when
 the step resolves the mode); ``step_requirement`` is what a design source hands the testbed
-(``envs.testbed.resolve_step`` picks a step h0 / k that meets it, or refuses a coarser step the
+(``envs.physics_step.resolve_step`` picks a step h0 / k that meets it, or refuses a coarser step the
 user forced).
 
 Scope: this is a rule for the *integration step of the simulated plant* (a numerical method

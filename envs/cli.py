@@ -210,7 +210,7 @@ def add_episode_args(p: argparse.ArgumentParser) -> None:
 
 def add_step_arg(p: argparse.ArgumentParser) -> None:
     """``--allow-coarse-step``: run a physics step the design's fastest closed-loop mode needs
-    smaller (``envs.testbed.resolve_step``; without the flag such a step is refused, and an
+    smaller (``envs.physics_step.resolve_step``; without the flag such a step is refused, and an
     unset step is refined automatically)."""
     p.add_argument("--allow-coarse-step", action="store_true",
                    help="run the physics step given even if it does not resolve the design's fastest closed-loop "

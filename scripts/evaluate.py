@@ -14,7 +14,7 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
 Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up
-follows the designs' fastest closed-loop modes (the smallest requirement; envs.testbed.resolve_step,
+follows the designs' fastest closed-loop modes (the smallest requirement; envs.physics_step.resolve_step,
 --allow-coarse-step to keep a coarser physics step given; grid axes are not re-checked).  --backend ray [--address auto]
 runs the same episodes as Ray tasks (a local Ray, or a cluster); an episode that fails there is a
 failed row, not a crash.  A worker process that dies (OOM
@@ -78,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from tsfuzzy.envs.sweep import sweep
-    from tsfuzzy.envs.testbed import resolve_step
+    from tsfuzzy.envs.physics_step import resolve_step
 
     args = build_parser().parse_args(argv)
     sources = sources_from_args(args, *lqr_weights(args))

@@ -16,7 +16,7 @@ earlier run's folder is replaced as a whole, a folder with other files is refuse
 The control period defaults to one physics step (1 ms on MuJoCo): the designs are continuous-time
 (the 9-rule manipulator design goes unstable with a 20 ms zero-order hold).  The physics step is
 refined (1 ms / k) when the design's fastest closed-loop mode needs it; a physics step given that is too
-coarse is refused with the step needed unless --allow-coarse-step (envs.testbed.resolve_step).  Example (thesis
+coarse is refused with the step needed unless --allow-coarse-step (envs.physics_step.resolve_step).  Example (thesis
 Sec. 3.5.1):
     python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 --Q 25e3 --R 0.5 \\
         --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json

@@ -1,5 +1,5 @@
 """The testbed picks or refuses the physics step a design's fastest closed-loop mode needs
-(envs.testbed.resolve_step, controllers.stepsize.step_requirement, rollout.py --allow-coarse-step).
+(envs.physics_step.resolve_step, controllers.stepsize.step_requirement, rollout.py --allow-coarse-step).
 
 The design: fixed-LF H-infinity tracking (Thm 4.6) for the pendulum (4.81) at rho^2 = 0.05 with
 the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains diverge at 1 ms).
@@ -16,7 +16,8 @@ from tsfuzzy.controllers.evaluation import DesignSource
 from tsfuzzy.controllers.lmi import hinf_tracking
 from tsfuzzy.controllers.stepsize import STEP_BOUNDS
 from tsfuzzy.envs.config import EpisodeConfig
-from tsfuzzy.envs.testbed import _steps, integrator_of, resolve_step, rollout
+from tsfuzzy.envs.physics_step import _steps, integrator_of, resolve_step
+from tsfuzzy.envs.testbed import rollout
 from tsfuzzy.models.library import get_model
 
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
