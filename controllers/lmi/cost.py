@@ -63,7 +63,7 @@ search) and ``_result`` (the certificate in original units).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import quad
@@ -71,6 +71,7 @@ from scipy.integrate import quad
 from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import (
+    UncertainPhi,
     epsilon_names,
     epsilon_vars,
     gain_limit,
@@ -79,13 +80,14 @@ from .blocks import (
     psd_sqrt,
     tracking_augmentation,
     uncertain_phi,
+    uncertainty_terms,
     weight,
 )
 from .core import InfeasibleDesign, LMIError, LMIProblem, assemble, he, problem_scale
 from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish
 
-__all__ = ["guaranteed_cost_tracking", "reference_energy"]
+__all__ = ["guaranteed_cost_tracking", "reference_energy", "guaranteed_cost_of_gains", "GainCostBound"]
 
 #: Suggested ``center`` for designs that go to physics: the guaranteed-cost bound is flat in most
 #: directions of the gains, so the exact optimum lies on a face whose gains can be fragile (on MuJoCo
@@ -142,7 +144,8 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
                              u_bound: str = "horizon", r_peak: float | None = None, inv_rate: float = 3.0,
                              u_refine: int = 5, center: float | None = None, solver: str = "auto",
                              margin: float = 1e-6, uncertainty_pairs: str = "sound", feedforward: bool = False,
-                             reference=None, t_final: float | None = None) -> DesignResult:
+                             reference=None, t_final: float | None = None,
+                             initial_vertices=None) -> DesignResult:
     """Theorem 3.2 (nominal) or 3.4 (robust, norm-bounded uncertainty) guaranteed-cost tracking.
 
     Parameters
@@ -159,9 +162,9 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     reference_channel : "thesis" keeps the I/a^2 of eq. (3.13) on all 2n augmented states;
         "reference" uses only the reference-input channel [0; I] (tighter, same proof).
     gain_limits : optional (a1, a2) of Remark 4.1.
-    u_max : optional input bounds (m,) [input units], an addition to the thesis: |u_k| <= u_max_k
+    u_max : optional input bounds (m,) [input units], an addition to the thesis: ``|u_k| <= u_max_k``
         over the horizon or on an invariant set (module docstring, "Input bounds").
-    u_bound : "horizon" (|u_k| <= u_max_k for 0 <= t <= tf) or "invariant" (for all t >= 0, and the
+    u_bound : "horizon" (``|u_k| <= u_max_k`` for 0 <= t <= tf) or "invariant" (for all t >= 0, and the
         state inside the model's domain box), both in the module docstring.
     r_peak : sup_t r(t)' r(t) of the reference input (needed by ``u_bound="invariant"``; 64 for eq. 3.55).
     inv_rate : lambda of the invariance condition (``u_bound="invariant"``), > 0.
@@ -174,6 +177,11 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         are less fragile on physics (see ``CENTER``).
     uncertainty_pairs : "sound" (default) or the printed pair form "thesis" of the robust pair
         conditions (``relax.add_double_sum``; Theorem 3.4 only).
+    initial_vertices : optional (k, 2n) array of further initial pairs x_bar(0) = (x(0), x_r(0)).  Remark 3.1:
+        the design depends on the initial state through alpha >= x_bar0' P x_bar0 (3.26); imposing (3.26) at
+        every vertex makes alpha (hence J0) hold for every initial state in the convex hull of the vertices and
+        (x0, xr0) -- the quadratic is convex, so its maximum over the hull is at a vertex -- one design for an
+        unknown initial state in a polytope (an addition to the thesis; ``bound["x0_P_x0"]`` is then the max).
     feedforward : the two-DOF law u = sum mu_j K_j e + u_ff with the model-matching feed-forward (an
         addition, ``lmi.feedforward``): the theorem on the error system, J = int e'Qe + v'Rv <=
         e(0)'P e(0) for the feedback part v (``r_energy`` unused); ``reference`` r(t) and ``t_final``
@@ -189,6 +197,9 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     The thesis's 9-rule example: ``controllers.examples.design_manipulator_gc``.
     """
     if feedforward:
+        if initial_vertices is not None:
+            raise ValueError("initial_vertices (Remark 3.1) are not part of the feed-forward form: its bound is "
+                             "e(0)'P e(0) for the one e(0) = x0 - xr0")
         return _with_feedforward(model, Q, R, Ar, x0, xr0, robust=robust, relaxation=relaxation,
                                  gain_limits=gain_limits, u_max=u_max, solver=solver, margin=margin,
                                  reference=reference, t_final=t_final)
@@ -199,6 +210,13 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
     if uncertainty_pairs not in UNCERTAINTY_PAIRS:
         raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
     st.uncertainty_pairs = uncertainty_pairs
+    if initial_vertices is not None:
+        V = np.atleast_2d(np.asarray(initial_vertices, dtype=float))
+        if V.ndim != 2 or V.shape[1] != 2 * model.n_states or not np.all(np.isfinite(V)):
+            raise ValueError(f"initial_vertices must be a finite (k, {2 * model.n_states}) array of (x(0), x_r(0)) "
+                             f"pairs, got shape {V.shape}")
+        st.xbar0_extra = V
+        st.xi0_extra = V @ st.T.T
     if st.robust and uncertainty_pairs == "thesis":
         st.theorem += ", printed pair form"
     sol, level, search = _solve_levels(st, solver, center, u_level, u_search, u_refine)
@@ -239,6 +257,12 @@ class _Setup:
     Dr: np.ndarray            # r enters xi' = A_xi xi + B_xi u + D_r r
     dom_rows: list
     uncertainty_pairs: str = "sound"  # relax.add_double_sum (Theorem 3.4)
+    xi0_extra: np.ndarray | None = None      # Remark 3.1: further initial vertices (xi coordinates)
+    xbar0_extra: np.ndarray | None = None    # the same in x_bar = (x, x_r) coordinates
+
+    def xi0_all(self) -> list:
+        """xi(0) and the further initial vertices (Remark 3.1)."""
+        return [self.xi0] + ([] if self.xi0_extra is None else list(self.xi0_extra))
 
 
 def _with_feedforward(model, Q, R, Ar, x0, xr0, *, robust, relaxation, gain_limits, u_max, solver, margin,
@@ -321,7 +345,7 @@ def _build(st: _Setup, level) -> LMIProblem:
     model, r_energy, umax, invariant = st.model, st.r_energy, st.umax, st.invariant
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     N = 2 * n
-    Ax, Bx, s, xi0, Dr = st.Ax, st.Bx, st.s, st.xi0, st.Dr
+    Ax, Bx, s, Dr = st.Ax, st.Bx, st.s, st.Dr
     eq_ii, eq_ij, eq_x0 = st.eqs
     Ie = np.hstack([np.eye(n), np.zeros((n, n))])
     DDt = st.D @ st.D.T
@@ -353,8 +377,9 @@ def _build(st: _Setup, level) -> LMIProblem:
 
     add_double_sum(prob, r, phi, relaxation=st.relaxation, eq_ii=eq_ii, eq_ij=eq_ij,
                    pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=st.uncertainty_pairs)
-    prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0",
-             [[-alpha * np.ones((1, 1))], [xi0.reshape(-1, 1), -Y]], sense="<")
+    for k, v0 in enumerate(st.xi0_all()):
+        prob.lmi(f"{eq_x0} [[-alpha, x0'], [x0, -Y]] < 0", "x0" if k == 0 else f"x0 vertex {k}",
+                 [[-alpha * np.ones((1, 1))], [v0.reshape(-1, 1), -Y]], sense="<")
     if st.gain_limits is not None:
         gain_limit(prob, Y, X, *st.gain_limits, eq="(4.79)-(4.80)")
     if level is not None and invariant:
@@ -369,8 +394,9 @@ def _build(st: _Setup, level) -> LMIProblem:
         add_double_sum(prob, r, psi, relaxation=st.relaxation, eq_ii="Psi_ii < 0 (invariant level set, addition)",
                        eq_ij="Psi_ii/(r-1) + (Psi_ij + Psi_ji)/2 < 0 (invariant level set, addition)",
                        pairs=model.rule_base.coactive_pairs())
-        prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0",
-                 [[lv * np.ones((1, 1))], [xi0.reshape(-1, 1), Y]], sense=">=")
+        for k, v0 in enumerate(st.xi0_all()):
+            prob.lmi("[[L/s, xi0'], [xi0, Y]] >= 0 (xi(0) in the invariant set)", "x0" if k == 0 else f"x0 vertex {k}",
+                     [[lv * np.ones((1, 1))], [v0.reshape(-1, 1), Y]], sense=">=")
         for i, c_i, d_i in st.dom_rows:
             prob.lmi("L/s c_i'Y c_i <= d_i^2 (invariant set inside the domain)", f"x{i + 1}",
                      [[d_i ** 2 / lv - c_i @ Y @ c_i.T]], sense=">=")
@@ -391,7 +417,7 @@ def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: 
     """(solution, level L or None, search record or None): one solve without input bounds or at
     ``u_level``, otherwise the level search of the module docstring (doubling from J0_free --
     horizon form -- or from x0'P x0 of the free design -- invariant form --, then bisection)."""
-    s, r_energy, xi0, umax, invariant = st.s, st.r_energy, st.xi0, st.umax, st.invariant
+    s, r_energy, umax, invariant = st.s, st.r_energy, st.umax, st.invariant
     if umax is None:
         return _build(st, None).solve(solver, center=center), None, None
     if u_level is not None:
@@ -401,7 +427,7 @@ def _solve_levels(st: _Setup, solver, center, u_level, u_search: int, u_refine: 
     J0_free = s * (float(free["alpha"]) + float(free["a2_bound"]) * r_energy)
     Yf = 0.5 * (free["Y"] + free["Y"].T)
     # horizon form: L >= J0 >= J0_free; invariant form: L >= xi0'P xi0, from the free design's value up
-    start = s * float(xi0 @ np.linalg.solve(Yf, xi0)) if invariant else J0_free
+    start = max(s * float(v @ np.linalg.solve(Yf, v)) for v in st.xi0_all()) if invariant else J0_free
     probe_center = None if invariant else center     # invariant form: centre the chosen level only
     tried, sol, level, lo = [], None, None, None
 
@@ -459,6 +485,8 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
                  lyapunov={"Y_xi": sol["Y"]}, eps=epsilon_names(model, True) if st.robust else None,
                  bound={}, params={})
     quad0 = float(xb0 @ res.lyapunov["P"] @ xb0)
+    if st.xbar0_extra is not None:     # Remark 3.1: the largest over the initial vertices
+        quad0 = max([quad0] + [float(v @ res.lyapunov["P"] @ v) for v in st.xbar0_extra])
     res.bound.update({"kind": "J0", "value": alpha_v + a2 * r_energy, "alpha": alpha_v, "a2": a2,
                       "a": float(np.sqrt(a2)), "x0_P_x0": quad0, "J0_tight": quad0 + a2 * r_energy,
                       "r_energy": float(r_energy)})
@@ -482,8 +510,136 @@ def _result(st: _Setup, sol, level, search, center) -> DesignResult:
                        "u_level": None if level is None else float(level),
                        "u_bound": None if umax is None else st.u_bound,
                        "r_peak": None if not invariant else float(st.r_peak),
-                       "inv_rate": None if not invariant else st.inv_rate})
+                       "inv_rate": None if not invariant else st.inv_rate,
+                       **({} if st.xbar0_extra is None else {"initial_vertices": st.xbar0_extra})})
     return res
+
+
+# ----------------------------------------------------------------- fixed-gain analysis (Thm 3.1 / 3.3)
+@dataclass
+class GainCostBound:
+    """What :func:`guaranteed_cost_of_gains` certifies for given gains (original units of J).
+
+    ``J0 = alpha + a2 * r_energy`` (eq. 3.30) with ``alpha >= x_bar0' P x_bar0``; ``P`` in
+    x_bar = (x, x_r) coordinates; ``feasible`` False (and J0 = inf) when no P, a^2 exist;
+    ``conditions`` names what was imposed ("relaxation tuan", or "vertices 1, 5, 9" -- a necessary
+    condition, so a lower bound of what any completion of the gains certifies)."""
+    J0: float
+    alpha: float
+    a2: float
+    P: np.ndarray | None
+    feasible: bool
+    status: str
+    conditions: str
+    details: dict = field(default_factory=dict)
+
+
+def guaranteed_cost_of_gains(model: TSModel, K1, K2, Q, R, Ar, x0, xr0, r_energy: float, *,
+                             robust: bool | None = None, relaxation: str = "tuan", rules=None,
+                             alpha: float | None = None, uncertainty_pairs: str = "sound",
+                             solver: str = "auto", margin: float = 1e-9) -> GainCostBound:
+    """Fixed-gain analysis of Theorem 3.1 (nominal) / 3.3 (robust): the smallest guaranteed-cost bound
+    J0 = alpha + a^2 int r'r (eq. 3.30) that the *given* gains u = sum_j mu_j (K1_j x + K2_j x_r) (3.10)
+    certify, P, a^2 (and eps) free.
+
+    With K fixed, eq. (3.13) (resp. its robust form (3.33)) is linear in P, a^2 and eps in the
+    coordinates x_bar = (x, x_r) of eq. (3.12):
+
+        Phi_ij = [[He(P (A_bar_i + B_bar_i K_j)) + Q_bar + K_j' R K_j (+ sum_l eps_il N_ijl' N_ijl), *],
+                  [P, -a^2 I]  (+ one S-procedure row M_bar_il' P over -eps_il I per term)] <= 0,
+        Q_bar = [[Q, -Q], [-Q, Q]], K_j = [K1_j, K2_j], N_ijl = [N1_il + N2_il K1_j, N2_il K2_j],
+
+    relaxed over the rules by ``relaxation`` (Lemma A.1, "tuan", as the thesis), and
+    alpha >= x_bar0' P x_bar0 (3.26); minimized: alpha + a^2 r_energy (or a^2 alone when ``alpha`` is
+    given, e.g. a printed value: the smallest J0 with that alpha).  The I/a^2 channel on all 2n
+    augmented states is eq. (3.13)'s (``reference_channel="thesis"`` of
+    :func:`guaranteed_cost_tracking`).  Any design of that function has J0 >= this bound for its own gains.
+
+    Parameters
+    ----------
+    K1, K2 : (r, m, n) gains on x and x_r (K2_j = -K1_j for the law u = K_j (x - x_r) of [92]).
+    rules : optional rule indices (0-based).  Then only the vertex conditions Phi_ii <= 0 of those
+        rules are imposed and K1, K2 hold their gains only, ``(len(rules), m, n)``: at mu = e_i the
+        double sum is Phi_ii, so every relaxation implies them -- the result is a *lower bound* of what
+        any completion of the gains (e.g. the rules a text does not print) can certify.
+    alpha : optional fixed alpha (> 0): minimize a^2 subject to x_bar0' P x_bar0 <= alpha.
+    uncertainty_pairs : "sound" (each pair term keeps its S-procedure row) or the printed "thesis" form.
+
+    Returns
+    -------
+    GainCostBound: a certified bound (its P passed the engine's numpy check of every LMI), the minimum to
+    the engine's accuracy (within 1e-3 when it falls back to level bisection); J0 = inf and ``feasible``
+    False when the LMIs are infeasible or no point passes the check.
+    """
+    if uncertainty_pairs not in UNCERTAINTY_PAIRS:
+        raise ValueError(f"uncertainty_pairs must be one of {UNCERTAINTY_PAIRS}, got {uncertainty_pairs!r}")
+    robust = model_terms(model, "Theorem 3.1/3.3 fixed-gain analysis", robust=robust)
+    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    Q, R, Ar = weight("Q", Q, n), weight("R", R, m), hurwitz("A_r", Ar, n)
+    idx = list(range(r)) if rules is None else [int(i) for i in rules]
+    if rules is not None and (len(idx) == 0 or len(set(idx)) != len(idx) or min(idx) < 0 or max(idx) >= r):
+        raise ValueError(f"rules must be distinct indices in 0..{r - 1}, got {rules!r}")
+    K1, K2 = (np.asarray(K, dtype=float) for K in (K1, K2))
+    for name, K in (("K1", K1), ("K2", K2)):
+        if K.shape != (len(idx), m, n) or not np.all(np.isfinite(K)):
+            raise ValueError(f"{name} must be finite of shape {(len(idx), m, n)}, got {K.shape}")
+    x0, xr0 = (np.asarray(v, dtype=float).reshape(-1) for v in (x0, xr0))
+    if x0.size != n or xr0.size != n:
+        raise ValueError(f"x0 and xr0 must have {n} entries, got {x0.size} and {xr0.size}")
+    if not (np.isfinite(r_energy) and r_energy >= 0):
+        raise ValueError(f"r_energy must be a non-negative number, got {r_energy!r}")
+    if alpha is not None and not (np.isfinite(alpha) and alpha > 0):
+        raise ValueError(f"alpha must be a positive number, got {alpha!r}")
+    N = 2 * n
+    s = float(max(np.linalg.eigvalsh(Q)[-1], np.linalg.eigvalsh(R)[-1]))   # P, a^2, J0 scale by s
+    Qs, Rs = Q / s, R / s
+    theorem = f"{'Theorem 3.3' if robust else 'Theorem 3.1'} fixed-gain guaranteed-cost analysis"
+    prob = LMIProblem(theorem, margin=margin)
+    P = prob.sym("P", N)
+    a2 = prob.scalar("a2")
+    prob.lmi("P > 0", "P", P, sense=">")
+    xb = np.concatenate([x0, xr0]).reshape(-1, 1)
+    al = prob.scalar("alpha") if alpha is None else alpha / s
+    prob.lmi("(3.26) alpha >= x_bar0' P x_bar0", "x0", [[al - xb.T @ P @ xb]], sense=">=")
+    Qb = np.block([[Qs, -Qs], [-Qs, Qs]])
+    L = model.norm_bounded.n_terms if robust else 0
+    eps = [[prob.scalar(f"eps_{i + 1}_{l + 1}") for l in range(L)] for i in range(r)]
+    for i in idx:
+        for l in range(L):
+            prob.lmi("eps > 0", f"{i + 1},{l + 1}", [[eps[i][l]]], sense=">")
+    pos = {i: k for k, i in enumerate(idx)}
+
+    def phi(i, j):
+        Kb = np.hstack([K1[pos[j]], K2[pos[j]]])
+        Ab = np.block([[model.A[i], np.zeros((n, n))], [np.zeros((n, n)), Ar]])
+        Bb = np.vstack([model.B[i], np.zeros((n, m))])
+        F = he(P @ (Ab + Bb @ Kb)) + Qb + Kb.T @ Rs @ Kb
+        rows = []
+        for l, (M, N1, N2) in enumerate(uncertainty_terms(model, i) if robust else []):
+            Nl = np.hstack([N1 + N2 @ K1[pos[j]], N2 @ K2[pos[j]]])
+            F = F + eps[i][l] * (Nl.T @ Nl)
+            rows.append((None, np.vstack([M, np.zeros((n, M.shape[1]))]).T @ P, eps[i][l], M.shape[1]))
+        head = [[F], [P, -a2 * np.eye(N)]]
+        return UncertainPhi(head, rows) if robust else assemble(head)
+
+    if rules is None:
+        add_double_sum(prob, r, phi, relaxation=relaxation, pairs=model.rule_base.coactive_pairs(),
+                       uncertainty_pairs=uncertainty_pairs)
+        conditions = f"relaxation {relaxation}"
+    else:
+        for i in idx:
+            c = phi(i, i)
+            prob.lmi("Phi_ii <= 0 (vertex)", f"i={i + 1}", c.matrix() if robust else c, sense="<=")
+        conditions = "vertices " + ", ".join(str(i + 1) for i in idx)
+    prob.minimize(al + a2 * r_energy if alpha is None else a2)
+    sol = prob.solve(solver, raise_on_fail=False)
+    if sol["a2"] is None or not sol.report.passed:      # infeasible, or no point passing the numpy check
+        return GainCostBound(np.inf, np.nan, np.nan, None, False, sol.info.status, conditions)
+    alpha_v = s * (float(sol["alpha"]) if alpha is None else alpha / s)
+    a2_v = s * float(sol["a2"])
+    Pv = s * np.asarray(sol["P"])
+    return GainCostBound(alpha_v + a2_v * r_energy, alpha_v, a2_v, Pv, True, sol.info.status, conditions,
+                         {"x0_P_x0": float((xb.T @ Pv @ xb).item()), "cost_scale": s})
 
 
 # ------------------------------------------------------------------ design record (lmi.registry)

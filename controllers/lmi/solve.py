@@ -103,9 +103,9 @@ class _SolveMixin:
 
         ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
         ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
-        problem min t s.t. F_b(x) <= (t - delta_b) I decides: t* > 0 is an infeasibility
-        certificate (``InfeasibleDesign``), a point with t* <= delta/2 is a verified feasible
-        point; (2) with an objective, the minimum is then bracketed by bisection on the level
+        problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
+        certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with
+        t* <= delta/2 as a feasible point (``verify``); (2) with an objective, the minimum is then bracketed by bisection on the level
         L of c'x <= L over feasibility problems (status "bisection": verified, within
         ``level_rel_tol`` = 1e-3 of the best level the solvers could certify).
         ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of
@@ -192,7 +192,7 @@ class _SolveMixin:
     def _chain(self, plan, blocks, c, lazy, verify, solver_opts, st, extra_ok=None, start=()):
         """Run the attempts of ``plan`` until one gives a verified optimal point."""
         out = {"final": None, "infeasible": None, "unbounded": None, "unverified": None, "fallback": None,
-               "estimate": None}
+               "estimate": None, "certificate": None}
         for n_try, (route, backend, opts) in enumerate(plan):
             opts = {**_defaults(backend), **opts, **solver_opts}
             t1 = time.perf_counter()
@@ -204,9 +204,24 @@ class _SolveMixin:
             st["iters"] += int(res.iterations or 0)
             label = route + (f" ({note})" if note else "")
             if res.status == "infeasible":
-                st["attempts"].append((label, "infeasible", round(dt, 4)))
-                out["infeasible"] = res
-                return out
+                # a solver's claim: accepted only with a certificate that passes the numpy check
+                t2 = time.perf_counter()
+                cert = self._certify(blocks, res.duals)
+                dt += time.perf_counter() - t2
+                if cert.passed:
+                    st["attempts"].append((label, f"infeasible, {cert.summary()}", round(dt, 4)))
+                    res.extra["certificate"] = cert
+                    out["infeasible"] = res
+                    return out
+                st["attempts"].append((label, f"infeasible claimed, {cert.summary()}", round(dt, 4)))
+                self._keep_best(out, cert)
+                # the claim's own dual is no certificate: phase 1 on the same route, whose dual is
+                # the strongest one (or whose point says the problem is feasible: go on)
+                if verify and backend.partition(":")[0] in ("CVXOPT", "CLARABEL"):
+                    self._phase1([(route, backend, plan[n_try][2])], blocks, solver_opts, st, out)
+                    if out["infeasible"] is not None:
+                        return out
+                continue
             if res.status == "unbounded":
                 st["attempts"].append((label, "unbounded", round(dt, 4)))
                 out["unbounded"] = res
@@ -279,16 +294,14 @@ class _SolveMixin:
             res = out["infeasible"]
             info = SolveInfo(_route_solver(last), "infeasible", st["iters"], st["setup"], st["solve_time"], 0.0,
                              None, attempts)
-            weights = []
-            for L, Z in zip(self._lmis, res.duals or []):
-                w = float(np.trace(Z)) if Z is not None else 0.0
-                weights.append((f"{L.family} [{L.label}]", abs(w)))
+            cert = res.extra["certificate"]
+            weights = [(f"{L.family} [{L.label}]", w) for L, w in zip(self._lmis, cert.weights)]
             total = sum(w for _, w in weights) or 1.0
             weights = sorted(((f, w / total) for f, w in weights if w > 0), key=lambda t: -t[1])
             for v in self._vars.values():
                 v.value = None
             if raise_on_fail:
-                raise InfeasibleDesign(self.theorem, f"infeasible ({res.raw_status})", _group(weights))
+                raise InfeasibleDesign(self.theorem, f"infeasible ({res.raw_status})", _group(weights), cert)
             return Solution({k: None for k in self._vars}, info, VerificationReport(()))
         status = "unbounded" if out["unbounded"] is not None else \
             "not_verified" if out["unverified"] is not None else "solver_error"
@@ -297,10 +310,10 @@ class _SolveMixin:
             report, values, _ = out["unverified"]
             self._set_values_from(values)
             if raise_on_fail:
-                raise NotVerified(self.theorem, report, tried)
+                raise NotVerified(self.theorem, report, tried, out.get("certificate"))
             return Solution(values, info, report)
         for v in self._vars.values():
             v.value = None
         if raise_on_fail:
-            raise SolverFailure(self.theorem, status, f"tried {tried}")
+            raise SolverFailure(self.theorem, status, f"tried {tried}", out.get("certificate"))
         return Solution({k: None for k in self._vars}, info, VerificationReport(()))

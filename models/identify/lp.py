@@ -133,19 +133,37 @@ class IntervalFit:
         return np.einsum("jr,jr->j", np.atleast_2d(mu), X @ self.theta.T + np.abs(X) @ self.dtheta.T)
 
 
-def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | None = "band") -> IntervalFit:
+def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | None = "band",
+                      fixed=None) -> IntervalFit:
     """The interval fuzzy identification LP of thesis eq. (2.17).
 
     V : (N, nv) samples of the consequent variables; g_lo, g_hi : (N,) bounds of the uncertain
-    function there; mu : (N, r) normalized memberships.  Returns ``IntervalFit``.  Raises
+    function there; mu : (N, r) normalized memberships.  ``fixed`` (optional): a mapping
+    ``{("theta" | "delta", rule, column): value}`` holding entries of the nominal parameters or of
+    their half-widths at given values (columns in the order of ``regressors``: v, then 1 if affine)
+    -- e.g. a printed table's entries, to test whether they lie on the optimal face (the least
+    lambda with them equals the free optimum's).  Returns ``IntervalFit``.  Raises
     ValueError for a degenerate premise (a rule that fires on no sample), for condition (2.31)
     violated by the homogeneous form (g_lo(0) > 0 or g_hi(0) < 0 at a sample with v = 0: no
-    homogeneous model can pass through it) and for an LP that HiGHS reports infeasible.
+    homogeneous model can pass through it), for a bad ``fixed`` entry and for an LP that HiGHS
+    reports infeasible.
     """
     V, g_lo, g_hi, mu = _check(V, g_lo, g_hi, mu)
     X = regressors(V, affine)
     N, nv = X.shape
     r = mu.shape[1]
+    pinned = {}
+    for key, value in dict(fixed or {}).items():
+        try:
+            kind, i, k = key
+            i, k, value = int(i), int(k), float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"fixed entries are (kind, rule, column) -> value, got {key!r}: {value!r}") from None
+        if kind not in ("theta", "delta") or not (0 <= i < r and 0 <= k < nv) or not np.isfinite(value) \
+                or (kind == "delta" and value < 0):
+            raise ValueError(f"bad fixed entry {key!r} = {value!r} (kind theta/delta, rule < {r}, column < {nv}, "
+                             "a half-width >= 0)")
+        pinned[(0 if kind == "theta" else r * nv) + i * nv + k] = value
     A = np.abs(X)
     zero = ~np.any(A > 0, axis=1)
     bad = zero & ((g_lo > 0) | (g_hi < 0))
@@ -165,6 +183,8 @@ def identify_interval(V, g_lo, g_hi, mu, *, affine: bool = False, refine: str | 
     ]).tocsr()
     b_ub = np.concatenate([g_hi - g_lo, g_lo, -g_hi])
     bounds = [(None, None)] * nz + [(0, None)] * nz + [(None, None)]
+    for j, value in pinned.items():
+        bounds[j] = (value, value)
     c = np.zeros(2 * nz + 1)
     c[-1] = 1.0
     res, dt = _solve(c, A_ub, b_ub, bounds, "interval identification (eq. 2.17)")
@@ -417,3 +437,29 @@ def identify_ts(name: str, rule_base, X, U, f_lo, f_hi, *, affine: bool = False,
         info["delta_a0"] = dtheta[:, :, -1].T.tolist()
     return TSModel(name=name, rule_base=rule_base, A=A, B=B, a0=a0, norm_bounded=nb, domain=domain,
                    state_names=tuple(state_names), input_names=tuple(input_names), source=source, meta=info)
+
+
+def identify_channel(rule_base, X, U, W, g_lo, g_hi) -> dict:
+    """The other half of eq. (2.29)-(2.34): a channel whose rows depend on v = [x, u, w] -- the outputs
+    y = g_y(x, u, w, gamma), giving [C_i Du_i Dw_i] and [dC_i dDu_i dDw_i] (eq. 2.34's theta_y), or state rows
+    with a disturbance column.  Each row l is one LP (2.17) (homogeneous: condition 2.31 g_l(0) = 0) on the
+    samples v_j = [x_j, u_j, w_j] with the memberships of ``rule_base`` at x_j; the half-widths become the
+    norm-bounded form of eq. (2.35)-(2.40) (``ChannelNormBounded.from_interval_bounds``).
+
+    X (N, n), U (N, m), W (N, nw) (nw may be 0), g_lo, g_hi (N, k).  Returns {"C": (r, k, n), "Du": (r, k, m),
+    "Dw": (r, k, nw), "uncertainty": ChannelNormBounded or None (no uncertainty), "lam": per-row lambda}."""
+    from ..uncertainty import ChannelNormBounded
+    X, U, W = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (X, U, W))
+    g_lo, g_hi = (np.asarray(a, dtype=float).reshape(len(X), -1) for a in (g_lo, g_hi))
+    if not (len(X) == len(U) == len(W) == len(g_lo) == len(g_hi)):
+        raise ValueError(f"X, U, W, g_lo, g_hi need one row per sample, got {len(X)}, {len(U)}, {len(W)}, "
+                         f"{len(g_lo)}, {len(g_hi)}")
+    n, m, nw = X.shape[1], U.shape[1], W.shape[1]
+    V = np.hstack([X, U, W])
+    mu = rule_base.memberships(X)
+    fits = [identify_interval(V, g_lo[:, l], g_hi[:, l], mu) for l in range(g_lo.shape[1])]
+    theta = np.stack([f.theta for f in fits], axis=1)          # (r, k, n + m + nw)
+    dtheta = np.stack([f.dtheta for f in fits], axis=1)
+    unc = ChannelNormBounded.from_interval_bounds(dtheta, (n, m, nw)) if np.any(dtheta > 0) else None
+    return {"C": theta[:, :, :n], "Du": theta[:, :, n:n + m], "Dw": theta[:, :, n + m:], "uncertainty": unc,
+            "lam": [f.lam for f in fits]}

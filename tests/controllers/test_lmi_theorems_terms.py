@@ -8,13 +8,23 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import tsfuzzy.controllers.lmi as lmi
-from tsfuzzy.controllers.lmi import (analyze_quadratic, analyze_slack, delay_hinf_tracking, guaranteed_cost_tracking,
-                             hinf_stabilize, hinf_tracking, max_decay_rate, quadratic_cost_regulation,
-                             robust_stabilize, stabilize)
+from tsfuzzy.controllers.lmi import (
+    analyze_quadratic,
+    analyze_slack,
+    delay_hinf_tracking,
+    guaranteed_cost_tracking,
+    hinf_stabilize,
+    hinf_tracking,
+    max_decay_rate,
+    quadratic_cost_regulation,
+    robust_stabilize,
+    stabilize,
+)
 from tsfuzzy.controllers.lmi.blocks import feedforward, operating_point
 from tsfuzzy.controllers.lmi.stability import default_decay_rate
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
 from tsfuzzy.models.ts_model import TSModel
 
 AR_354 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)
@@ -108,7 +118,7 @@ def test_buck_affine_model_needs_an_operating_point_and_gets_the_feedforward_of_
         Km = np.einsum("r,rij->ij", mu, res.gains["K"])
         assert np.linalg.eigvals(Am + Bm @ Km).real.max() <= -alpha * (1 - 1e-6)
     # Theorem A.1 (the thesis's own check of its eq. 2.51 gains, sign u = +K x here) about the same x_d
-    K = -np.array([[[0.0541, -0.0298]], [[0.0878, -0.0339]]])
+    K = -BUCK_K
     assert analyze_slack(m, K, robust=False, operating_point=xd).verified
     with pytest.raises(ValueError, match="cannot be held"):
         operating_point(m, [1.0, 12.0])          # x1d != x2d / R: no duty ratio holds it

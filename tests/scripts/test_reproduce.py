@@ -90,6 +90,8 @@ def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
     for k in ("PLF_K1", "PLF_K2", "FLF_K1", "FLF_K2"):       # Sec. 5.7.1's printed PLF and fixed-LF gains
         assert getattr(R.ch5, k) is getattr(thesis_5_7_1, k)
         assert getattr(seed["_thesis_ch5_printed"], k) is getattr(thesis_5_7_1, k)
+    from tsfuzzy.models.printed import seed001 as printed001
+    assert R.seed001.K1_PRINTED is printed001.K1_PRINTED and R.seed001.K2_PRINTED is printed001.K2_PRINTED
     s001 = seed["test_seed001"]
     np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
     np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)
@@ -124,15 +126,15 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     T21 = ch2.TABLE_2_1
     # Example 2.3.2: the counts test_ex232_constraint_counts asserts
     assert t["ch2-ex232-constraints"][2:6] == ["293 / 292 / 382", "293 / 292 / 382", "equal", "reproduced"]
-    # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 12 % (rules 2-4: 3 %),
-    # delta a22 of rules 2-4 within 0.0011 (rules 1, 5 are 0: "differs")
+    # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 3 % (rules 1, 5 on the optimal face:
+    # rules 1, 5 on the optimal face, "explained"), delta a22 of rules 2-4 within 0.0011 (rules 1, 5: 0, "explained")
     a21 = check("ch2-t2.1-a21", T21[:, 0], "rel 0.007", "reproduced")
     np.testing.assert_allclose(a21, T21[:, 0], rtol=0.007)
     np.testing.assert_allclose(check("ch2-t2.1-b21", T21[:, 2], "abs 0.00012", "reproduced"), T21[:, 2], atol=1.2e-4)
     np.testing.assert_allclose(check("ch2-t2.1-db21", T21[:, 5], "abs 0.00012", "reproduced"), T21[:, 5], atol=1.2e-4)
-    da21 = check("ch2-t2.1-da21", T21[:, 3], "rel 0.12", "reproduced")
+    da21 = check("ch2-t2.1-da21", T21[:, 3], "rel 0.03", "explained")
     np.testing.assert_allclose(da21[1:4], T21[1:4, 3], rtol=0.03)
-    da22 = check("ch2-t2.1-da22", T21[:, 4], "abs 0.0011", "differs")
+    da22 = check("ch2-t2.1-da22", T21[:, 4], "abs 0.0011", "explained")
     np.testing.assert_allclose(da22[1:4], T21[1:4, 4], atol=0.0011)
     assert da22[0] == da22[4] == 0.0
     assert t["ch2-t2.1-bb-time"][5] == "not applicable" and float(t["ch2-t2.1-bb-time"][3]) > 0
@@ -140,10 +142,11 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     check("ch2-buck-B", [301.68e3, 312.64e3], "rel 2e-05", "reproduced")
     check("ch2-buck-A12", [-10.14e3] * 2, "rel 0.0005", "reproduced")
     L = 0.09858e-3
-    np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "differs"), 3.0 / L, rtol=1e-4)
+    np.testing.assert_allclose(check("ch2-buck-dB", [211.5, 209.9], "rel 0.05", "explained"), 3.0 / L, rtol=1e-4)
     # Table 2.5 (test_table_2_5_tora): its absolute tolerances per column
-    for col, tol in (("a23", "abs 0.02"), ("a41", "abs 0.01"), ("a43", "abs 0.035"), ("b41", "abs 0.005")):
-        assert t[f"ch2-t2.5-{col}"][4:6] == [tol, "reproduced"]
+    for col, tol, v in (("a23", "abs 0.02", "reproduced"), ("a41", "abs 0.01", "reproduced"),
+                        ("a43", "abs 0.01", "explained"), ("b41", "abs 0.005", "reproduced")):
+        assert t[f"ch2-t2.5-{col}"][4:6] == [tol, v]
     # Thm 4.4 (test_thm_4_4_min_gamma2_...): 0.087 within 5 %; Thm 4.6 (test_thm_4_6_...): 0.0286, not 0.0326
     g2 = check("thm4.4-gamma2", 0.087, "rel 0.05", "reproduced")
     assert g2 == pytest.approx(0.087, rel=0.05)
@@ -152,34 +155,38 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     # Table 4.2 printed PLF gains (test_table_4_2_printed_plf_gains_pass_thm_4_7_at_0_05): 0.0412 < 0.05
     assert check("table4.2-plf", 0.05, "< 0.05", "reproduced") == pytest.approx(0.0412, rel=0.03)
     # the printed P(theta) of Tables 4.1 / 4.2 violate (4.38) / (4.69) (test_table_4_1_printed_plf_gains_...: > 0.05)
-    assert check("table4.1-printed-P", "P(theta) certifies 0.1", "< 0", "differs") > 0.05
-    assert check("table4.2-printed-P", "P(theta) certifies 0.05", "< 0", "differs") > 0
+    assert check("table4.1-printed-P", "P(theta) certifies 0.1", "< 0", "explained") > 0.05
+    assert check("table4.2-printed-P", "P(theta) certifies 0.05", "< 0", "explained") > 0
     # Ch. 5 (test_thesis_ch5.py): the printed point fails at phi = 4 (lambda_max 13.46), Fig. 5.1 tracks,
     # Table 5.4's dE makes E singular
-    lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "differs")
+    lam = check("ch5-ex5.23-printed", "satisfies Thm 5.2", "< 0", "explained")
     assert lam == pytest.approx(13.46, abs=0.05)
     assert t["ch5-ex5.23-design"][2:6] == ["feasible", "feasible", "equal", "reproduced"]
     assert t["ch5-fig5.1"][5] == "reproduced" and float(t["ch5-fig5.1"][3]) < 0.03
-    assert t["ch5-t5.4-dE"][5] == "differs" and float(t["ch5-t5.4-dE"][3]) < 0
+    assert t["ch5-t5.4-dE"][5] == "explained" and float(t["ch5-t5.4-dE"][3]) < 0
     # Sec. 5.7.1 (test_thesis_ch5_uncertain.py): the printed PLF point holds at 1e-3 (max eig -9.84e-4), the
     # multiconvexity conditions (5.79) fail (largest lambda_min -3.81e4)
     lev = check("ch5-5.7.1-plf-level", "certifies rho^2 = 0.001", "< 0", "reproduced")
     assert lev == pytest.approx(-9.84e-4, abs=1e-5)
-    mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "differs")
+    mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "explained")
     assert mc == pytest.approx(-3.81e4, rel=0.01)
     # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
     assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
-    assert float(check("002-A2", -2.6473, "abs 5e-05", "differs")) == pytest.approx(-11.9012, abs=1e-3)
-    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "differs")) >= 9.25
+    assert float(check("002-A2", -2.6473, "abs 5e-05", "explained")) == pytest.approx(-11.9012, abs=1e-3)
+    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "explained")) >= 9.25
     # seed 002 rho0 (test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27): bound 0.088568
-    assert float(check("002-rho0", 0.0440, "rel 0.05", "differs")) == pytest.approx(0.088568, rel=1e-4)
+    assert float(check("002-rho0", 0.0440, "rel 0.05", "explained")) == pytest.approx(0.088568, rel=1e-4)
+    assert t["002-rho0-squared"][4:6] == ["< 0.209762", "reproduced"]
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
     assert float(t["003-fig3"][3]) == pytest.approx(1.11, rel=0.01) and t["003-fig3"][5] == "reproduced"
-    # seed 001 labels (test_printed_labels_cannot_stabilize_rule_1_...): 1.3609, verdict "differs";
+    # seed 001 labels (test_printed_labels_cannot_stabilize_rule_1_...): 1.3609, verdict "explained";
     # the swapped labels' nonlinear loop converges (test_nonlinear_loop_from_x0_converges_only_with_swapped_labels)
-    assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "differs"
-    assert float(t["001-swapped-nonlinear"][3]) < 0.05 and t["001-swapped-nonlinear"][5] == "reproduced"
+    assert float(t["001-labels"][3]) == pytest.approx(1.3609, abs=1e-3) and t["001-labels"][5] == "explained"
+    assert float(t["001-nonlinear"][3]) < 0.1 and t["001-nonlinear"][5] == "reproduced"
+    # the reading the common P decides (test_one_change_readings_and_the_common_P_that_decides)
+    assert t["001-common-P"][3] == "K1 = -[21.4222, 2.287]" and t["001-common-P"][5] == "not applicable"
+    assert float(t["001-printed-P"][3]) > 160 and t["001-printed-P"][5] == "explained"
     # every row's verdict is the one its published value, ours and tolerance give
     rows = {r["id"]: r for r in json.loads((quick / "report.json").read_text())}
     for i, r in rows.items():

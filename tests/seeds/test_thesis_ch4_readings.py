@@ -127,9 +127,12 @@ def test_lee4_thesis_factor_does_not_cover_the_d1_term():
 
 def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
     """Fig. 4.1 at (a_d1, a_d2) = (1.6, 1.2): Thm 4.1 (constant LF, the project's default decay
-    rate) is infeasible, Algorithm 4.1 with Thm 4.3 passes (Step 3 first feasible at factor 0.85).
-    The full 11 x 11 map (scripts/thesis_ch4.py --parts map --full-map): PLF 25/121 points,
-    constant LF 9/121, every constant-LF point also PLF-feasible (16 PLF-only, 0 fixed-only)."""
+    rate) is infeasible, Algorithm 4.1 with Thm 4.3 passes (Step 3 first feasible at factor 0.9:
+    an infeasibility verdict now needs a Farkas certificate checked in numpy, and at 0.9 the
+    earlier engine's "infeasible" was false -- a phase-1 iterate there passes the numpy check; it
+    reported 0.85).  The full 11 x 11 map (scripts/thesis_ch4.py --parts map --full-map), measured
+    with that earlier engine: PLF 25/121 points, constant LF 9/121, every constant-LF point also
+    PLF-feasible (16 PLF-only, 0 fixed-only); the counts may differ with the certified verdicts (rerun)."""
     from tsfuzzy.controllers.lmi import InfeasibleDesign, robust_stabilize
     from tsfuzzy.controllers.lmi.parametric import plf_stabilize
     from tsfuzzy.models.library import get_model
@@ -138,5 +141,23 @@ def test_fig_4_1_a_point_where_only_the_plf_stabilizes():
         robust_stabilize(m)
     d = plf_stabilize(m, mode="first", n_samples=100)
     assert d.verified and d.extras["sample_check"]["passed"]
-    assert [h["factor"] for h in d.extras["ilmi"]] == [1.0, 0.95, 0.9, 0.85]
+    assert [h["factor"] for h in d.extras["ilmi"]] == [1.0, 0.95, 0.9]
     assert d.extras["ilmi"][-1]["plf_status"] == "feasible"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor, c_sigma, history", [
+    ("exact", 0.25, [("InfeasibleDesign", "")] * 3 + [("feasible", "feasible")] * 3
+     + [("feasible", "InfeasibleDesign")]),
+    ("thesis", 0.0, [("feasible", "feasible"), ("feasible", "InfeasibleDesign")])])
+def test_lee4_algorithm_4_2_as_printed_at_0_1_gives_c_sigma(factor, c_sigma, history):
+    """Sec. 4.5.1: 'a feasible solution is obtained with c sigma = 0.9' at gamma^2 = 0.1.  Steps 3-6 as printed
+    (``mode="thesis"``: a passing Step 4 goes on to Step 5; the first Step-4 failure returns the latest pass):
+    exact factors end at factor 0.75 (c sigma 0.25), the thesis's rank-one factor at 1.0 (c sigma 0: its
+    full-box fixed-LF minimum 0.0896 is below 0.1, as the printed 0.087 is).  Neither gives 0.9."""
+    from tsfuzzy.controllers.lmi.parametric import plf_hinf
+    d = plf_hinf(D.lee4(factor), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis", n_samples=50)
+    h = d.extras["ilmi"]
+    assert [(x["fixed_status"], x["plf_status"]) for x in h] == history
+    assert 1.0 - [x["factor"] for x in h if x["plf_status"] == "feasible"][-1] == pytest.approx(c_sigma)
+    assert d.extras["sample_check"]["passed"]
