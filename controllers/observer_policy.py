@@ -247,8 +247,8 @@ class ObserverPDCPolicy:
             raise ValueError("the design names no output matrix C (extras['C'] or the model's C)")
         meas = design.extras.get("observer", {}).get("measured_index")
         if meas is not None and kwargs.get("measured_index") is None:
-            # default: the measured states' entries of a full-state observation (a measurement
-            # wrapper that returns only y needs measured_index=range(q))
+            # default: the measured states' entries of a full-state observation (an env that
+            # measures only y -- a noise spec with an output map -- needs measured_index=range(q))
             kwargs["measured_index"] = list(meas)
         if design.extras.get("observer", {}).get("tracking") and kwargs.get("reference_index") is None:
             raise ValueError("a tracking observer design needs reference_index= (where x_r sits in the observation)")
