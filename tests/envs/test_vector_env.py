@@ -79,6 +79,8 @@ def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_b
     ("TSFuzzy/CartPole-v0", dict(scenario="thesis_3.5.2", t_final=0.4, control_dt=0.005), [{}, {"delay": 0.012}]),
     ("TSFuzzy/Lee4-v0", dict(scenario="thesis_4.5.1", t_final=0.4), [{}, {"delay": 0.02, "noise": 0.01}]),
     ("TSFuzzy/NerveHH-v0", dict(t_final=0.01), [{}, {"noise": 0.01}]),       # its own observation
+    ("TSFuzzy/Lee4-v0", dict(t_final=0.2, noise={"std": 0.01, "output": [0, 2]}),      # a measured output y
+     [{}, {"delay": 0.02}, {"noise": {"std": 0.0, "output": [1, 3]}}]),
 ])
 def test_disturbances_noise_schedules_references_and_ode_plants_equal_the_single_env(env_id, common, per):
     """The per-env (slow) paths: disturbances, measurement noise (each env's own generator),
