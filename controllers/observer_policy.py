@@ -50,8 +50,9 @@ def partial_state_policy(design: DesignResult, obs_index: Sequence[int] | None =
 
     ``measured``: the plant states the gains may use (default: the design's ``params["measured"]``,
     else the states with a nonzero gain column).  ``obs_index``: where those states sit in the
-    observation (default: the same indices, the layout of the full-state observation; with a
-    measurement wrapper that returns only the measured entries pass ``range(len(measured))``).
+    observation (default: the same indices, the layout of the full-state observation; with an
+    env that measures only those entries -- a noise spec with an ``output`` map -- pass
+    ``range(len(measured))``).
     """
     if design.law != "regulation":
         raise ValueError(f"partial_state_policy needs a regulation design, got law {design.law!r}")
@@ -246,8 +247,8 @@ class ObserverPDCPolicy:
             raise ValueError("the design names no output matrix C (extras['C'] or the model's C)")
         meas = design.extras.get("observer", {}).get("measured_index")
         if meas is not None and kwargs.get("measured_index") is None:
-            # default: the measured states' entries of a full-state observation (a measurement
-            # wrapper that returns only y needs measured_index=range(q))
+            # default: the measured states' entries of a full-state observation (an env that
+            # measures only y -- a noise spec with an output map -- needs measured_index=range(q))
             kwargs["measured_index"] = list(meas)
         if design.extras.get("observer", {}).get("tracking") and kwargs.get("reference_index") is None:
             raise ValueError("a tracking observer design needs reference_index= (where x_r sits in the observation)")

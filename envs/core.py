@@ -12,6 +12,8 @@ Conventions
 * Observation: ``[x, extras, x_r]`` -- the seed's state vector, then the simulation's extra
   states (e.g. cart position), then the reference state when a reference model is set.
   ``env.obs_slices`` gives the three slices.  Measurement noise affects ``x, extras`` only.
+  A noise spec with an ``output`` map (:class:`envs.specs.NoiseSpec`) observes ``[y, x_r]``,
+  ``y = C x + n`` (slices ``"y"``, ``"x_r"``; ``"x"``, ``"extra"`` empty; ``info["x"]`` true).
   With ``reference_rate=True`` (and a reference model) ``x_r' = A_r x_r + D_r r(t)`` follows x_r
   (slice ``"xr_dot"``): what a two-degree-of-freedom tracking law needs for its feed-forward.
 * Action: the physical input (force/torque/duty ratio), clipped to the actuator limits; a
@@ -20,7 +22,8 @@ Conventions
   limits must be finite); ``info["u"]``/``["u_cmd"]`` stay physical.
 * Reward: ``-(e' Q e dt + sum_j u_j' R u_j h)``: the guaranteed-cost integrand over the control
   period ``dt``, with ``e = x - x_r`` (``x_r = 0`` without reference) at the end of the step and
-  the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input).
+  the applied input ``u_j`` over each physics step ``h`` (exact for the piecewise-constant input;
+  :class:`envs.judgement.StageCost`, shared with the vector env).
   Its scale is physical, not normalized: with the default ``Q = I``, ``R = I`` the input term
   dominates for large actuator ranges -- on ``TSFuzzy/CartPole-v0`` (|u| <= 1000 N, 5 ms) a
   uniformly random action costs E[u^2] dt = 1000^2/3 x 0.005 = 1667 per step, so a random episode
@@ -29,11 +32,14 @@ Conventions
 * ``info``: ``t`` (time at the end of the step, s), ``x`` (true full state, noise-free),
   ``x_r``, ``e``, ``u`` (input applied at the last physics step, after delay and clipping),
   ``u_cmd`` (the clipped command), ``w`` (disturbance at the last physics step), ``masses``
-  (current masses / perturbed parameter values), ``delay`` (s), ``cost`` (= -reward) and
-  ``termination`` ("" or the reason: "domain: x1=..." or "instability: ...").
+  (current masses / perturbed parameter values), ``delay`` (s), ``cost`` (= -reward),
+  ``termination`` ("" or the reason: "domain: x1=..." or "instability: ...") and ``saturated``
+  (the action was clipped: to the input limits, or to [-1, 1] with ``normalize_actions``).
 * Episode end: terminated outside the domain or when the simulation becomes unstable
   (non-finite or overflowing state, cost or observation; the observation returned is then the
-  last finite one and ``step`` never raises for it); truncated at ``t_final``.
+  last finite one and ``step`` never raises for it); truncated at ``t_final`` (:mod:`envs.judgement`).
+* ``env.layout`` / ``env.runtime`` (:mod:`envs.layout`): what other code reads instead of the
+  env's private members (what the env fixes when built; a view of the episode in progress).
 
 Defaults.  ``gym.make`` uses the plant's control period (5 ms on MuJoCo) and ``init_noise =
 0.01``; the testbed (:mod:`envs.config`, the CLIs) uses one physics step and 0 -- the reasons
@@ -43,6 +49,7 @@ are in the table of :mod:`envs.config`.
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Any, Mapping
 
 import gymnasium as gym
@@ -52,15 +59,15 @@ from gymnasium import spaces
 from tsfuzzy.models.plants.common import Plant
 from tsfuzzy.models.validate import nonnegative, positive, weight_matrix
 
-from . import presets
 from .delay import DelayLine
 from .injection import Disturbance, MeasurementNoise, ParameterSchedule
+from .judgement import NOISE_OVERFLOW, Domain, StageCost, end_reason
+from .layout import EnvLayout, EnvRuntime
 from .reference import ReferenceModel
-from .specs import DelaySpec, ReferenceSpec, coerce_spec
+from .specs import SPEC_KINDS, ReferenceSpec, coerce_spec
 
-__all__ = ["TSFuzzyEnv", "SPEC_KINDS", "RESET_OPTIONS"]
+__all__ = ["TSFuzzyEnv", "RESET_OPTIONS"]
 
-SPEC_KINDS = ("perturbation", "delay", "disturbance", "noise", "reference")
 RESET_OPTIONS = frozenset(SPEC_KINDS) | {"x0", "x_r0"}
 _EMPTY = np.zeros(0)
 
@@ -125,10 +132,9 @@ class TSFuzzyEnv(gym.Env):
         self._init_time_grid(physics_dt, control_dt, t_final)
         self.Q = weight_matrix("Q", 1.0 if Q is None else Q, self.n_x)
         self.R = weight_matrix("R", 1.0 if R is None else R, self.n_u)
-        qd, rd = np.diag(self.Q), np.diag(self.R)
-        self._Q_diag = qd.tolist() if np.array_equal(self.Q, np.diag(qd)) else None
-        self._R_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(self.n_u)) else None
-        self._init_domain(domain, rail)
+        self._stage_cost = StageCost(self.Q, self.R, self.control_dt, self.physics_dt)
+        self._domain = Domain.of_plant(plant, domain, rail)
+        self.domain, self.rail = self._domain.box, self._domain.rail
         self.x0 = self._full_state(plant.default_x0() if x0 is None else x0, "x0")
         self.init_noise = 0.01 if init_noise is None else nonnegative("init_noise", float(init_noise))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -164,40 +170,6 @@ class TSFuzzyEnv(gym.Env):
         self.max_steps = max(1, math.ceil(self.t_final / self.control_dt - 1e-9))
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self.control_dt)))
 
-    def _init_rail(self, rail) -> tuple[int, float] | None:
-        """(full-state index of the cart position, half-length in m) of the plant's rail, or None:
-        ``rail`` None is the plant's (``plant.rail_half_length``, on its ``rail_state``), False
-        none, a number > 0 that half-length.  Its end ends the episode ("rail: ...")."""
-        index = getattr(self.plant, "rail_state", None)
-        if rail is None:
-            rail = getattr(self.plant, "rail_half_length", None)
-        if rail is None or rail is False:
-            return None
-        if index is None:
-            raise ValueError(f"plant {self.plant.name!r} has no cart on a rail: rail={rail!r} needs one")
-        if isinstance(rail, bool) or not (isinstance(rail, (int, float)) and 0 < float(rail) < math.inf):
-            raise ValueError(f"rail must be a half-length > 0 in m, or False (no rail), got {rail!r}")
-        return int(index), float(rail)
-
-    def _init_domain(self, domain, rail=None) -> None:
-        if domain is None:
-            dom = self.plant.domain
-        elif domain is False:
-            dom = np.tile([-np.inf, np.inf], (self.n_x, 1))
-        else:
-            dom = np.asarray(domain, dtype=float)
-        if dom.shape != (self.n_x, 2) or np.any(dom[:, 0] > dom[:, 1]) or np.any(np.isnan(dom)):
-            raise ValueError(f"domain must be an ({self.n_x}, 2) array of [low, high] rows, got {domain!r}")
-        self.domain = dom
-        self.rail = self._init_rail(rail)
-        full = np.vstack([dom, np.tile([-np.inf, np.inf], (self.n_extra, 1))]) if self.rail else dom
-        if self.rail:                            # the rail bounds the cart position (an extra state)
-            full[self.rail[0]] = (-self.rail[1], self.rail[1])
-        self._dom_lo = full[:, 0].copy()        # the checked bounds: seed states (then extras with a rail)
-        self._dom_hi = full[:, 1].copy()
-        self._dom_lo_l = self._dom_lo.tolist()
-        self._dom_hi_l = self._dom_hi.tolist()
-
     def _init_spaces(self) -> None:
         lo = np.asarray(self.plant.u_low, dtype=np.float64)
         hi = np.asarray(self.plant.u_high, dtype=np.float64)
@@ -210,14 +182,16 @@ class TSFuzzyEnv(gym.Env):
             self._a_mid, self._a_half = ((hi + lo) / 2).tolist(), ((hi - lo) / 2).tolist()
         self._u_lo, self._u_hi = lo.copy(), hi.copy()
         self._u_lo_l, self._u_hi_l = lo.tolist(), hi.tolist()
-        n_ref = self.n_state + (self.n_x if self._has_reference else 0)
+        q = self._noise.n_out
+        n_plant = self.n_state if q is None else q
+        n_ref = n_plant + (self.n_x if self._has_reference else 0)
         n_obs = n_ref + (self.n_x if self._reference_rate else 0)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
-        self.obs_slices = {
-            "x": slice(0, self.n_x),
-            "extra": slice(self.n_x, self.n_state),
-            "x_r": slice(self.n_state, n_ref),
-        }
+        if q is None:
+            self.obs_slices = {"x": slice(0, self.n_x), "extra": slice(self.n_x, self.n_state),
+                               "x_r": slice(self.n_state, n_ref)}
+        else:   # a measured output y = C x: the plant part of the observation is y alone
+            self.obs_slices = {"y": slice(0, q), "x": slice(0, 0), "extra": slice(0, 0), "x_r": slice(q, n_ref)}
         if self._reference_rate:
             self.obs_slices["xr_dot"] = slice(n_ref, n_obs)
         self._u_shape = (self.n_u,)
@@ -255,6 +229,17 @@ class TSFuzzyEnv(gym.Env):
         """Nominal mass (kg) / parameter value for each perturbable name."""
         raise NotImplementedError
 
+    @cached_property
+    def layout(self) -> EnvLayout:
+        """What the env fixes when it is built (:class:`envs.layout.EnvLayout`)."""
+        own = type(self)._observe is not TSFuzzyEnv._observe      # a backend's own observation
+        return EnvLayout.of(self, own_observation=own)
+
+    @cached_property
+    def runtime(self) -> EnvRuntime:
+        """A view of the episode in progress (:class:`EnvRuntime`)."""
+        return EnvRuntime(self)
+
     @property
     def specs(self) -> dict[str, Any]:
         """The resolved specs in force, by kind (read-only copies are cheap: they are frozen)."""
@@ -267,12 +252,16 @@ class TSFuzzyEnv(gym.Env):
         if kind == "perturbation":
             rt = ParameterSchedule.build(spec, self.plant.name, self.perturbable, self.nominal_values(), self.t_final)
         elif kind == "delay":
-            rt = self._build_delay(spec)
+            rt = DelayLine.from_spec(spec, self.physics_dt, self.n_u, self.t_final)
         elif kind == "disturbance":
             dist = Disturbance.build(spec, self.plant.name, self.n_x, self.n_u, self.control_dt)
             rt = (dist, self._backend_disturbance(dist) if dist.mode is not None else None)
         elif kind == "noise":
-            rt = MeasurementNoise.build(spec, self.n_state)
+            rt = MeasurementNoise.build(spec, self.n_state, self.n_x)
+            old = getattr(self, "_noise", None)
+            if old is not None and old.n_out != rt.n_out:
+                raise ValueError("a noise spec's output map cannot change after construction (it changes the "
+                                 f"observation space); got {spec!r}")
         else:
             rt = self._build_reference(spec)
         return spec, rt
@@ -292,16 +281,7 @@ class TSFuzzyEnv(gym.Env):
                 self.reference = rt
                 self._on_reference(rt)
             self._specs[kind] = spec
-        self._plain_obs = self._noise.std is None and not self._has_reference
-
-    def _build_delay(self, spec: DelaySpec) -> tuple[DelayLine, float]:
-        h = self.physics_dt
-        n_d = round(spec.tau / h)
-        if abs(n_d * h - spec.tau) > 1e-9 * max(spec.tau, h):
-            raise ValueError(f"delay tau={spec.tau!r} must be a multiple of physics_dt={h!r}")
-        if spec.tau >= self.t_final:
-            raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={self.t_final!r}")
-        return DelayLine(n_d, self.n_u, spec.history, h), n_d * h
+        self._plain_obs = self._noise.std is None and self._noise.n_out is None and not self._has_reference
 
     def _build_reference(self, spec: ReferenceSpec) -> ReferenceModel | None:
         if spec.active != self._has_reference:
@@ -309,33 +289,7 @@ class TSFuzzyEnv(gym.Env):
                 "a reference model cannot be added or removed after construction (it changes the "
                 f"observation space); got {spec!r}"
             )
-        if not spec.active:
-            return None
-        x0_override = spec.x0
-        if spec.preset is not None:
-            preset = presets.REFERENCES.get(spec.preset)
-            if preset is None:
-                raise ValueError(f"unknown reference preset {spec.preset!r}; presets: {sorted(presets.REFERENCES)}")
-            spec = preset.spec
-        A = np.asarray(spec.A_r, dtype=float)
-        n = self.n_x
-        if A.shape != (n, n):
-            raise ValueError(f"reference A_r must be ({n}, {n}) for {self.plant.name}, got {A.shape}")
-        if spec.r is not None:
-            r0 = np.asarray(spec.r(0.0), dtype=float).reshape(-1)
-            n_r = r0.shape[0]
-            if not np.all(np.isfinite(r0)):
-                raise ValueError(f"reference input must be finite, got r(0)={r0!r}")
-        else:
-            n_r = n
-        D_r = np.eye(n, n_r) if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
-        if D_r.shape != (n, n_r):
-            raise ValueError(f"reference D_r must have shape ({n}, {n_r}), got {D_r.shape}")
-        x0 = spec.x0 if x0_override is None else x0_override
-        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
-        if x0.shape != (n,):
-            raise ValueError(f"reference x0 must have length {n}, got {x0.shape}")
-        return ReferenceModel(A, D_r, spec.r, x0, self.control_dt)
+        return ReferenceModel.from_spec(spec, self.n_x, self.control_dt, self.plant.name) if spec.active else None
 
     # ================================================================= gym API
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
@@ -405,11 +359,15 @@ class TSFuzzyEnv(gym.Env):
                 raise ValueError(f"action must have shape ({self.n_u},), got {np.shape(action)}")
             a = a.reshape(self.n_u)
         al = a.tolist()
+        sat = False
         if self.normalize_actions:   # [-1, 1] -> the input limits (clipped to [-1, 1] first)
             for v in al:
                 if v - v != 0.0:
                     raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
-            al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v) for v, c, h in zip(al, self._a_mid, self._a_half)]
+                if v > 1.0 or v < -1.0:
+                    sat = True
+            al = [c + h * (1.0 if v > 1.0 else -1.0 if v < -1.0 else v)
+                  for v, c, h in zip(al, self._a_mid, self._a_half)]
             a = np.array(al)
         ul = []
         for v, lo, hi in zip(al, self._u_lo_l, self._u_hi_l):
@@ -417,7 +375,10 @@ class TSFuzzyEnv(gym.Env):
                 raise ValueError(f"action must be finite (NaN and +-inf are rejected), got {action!r}")
             ul.append(hi if v > hi else lo if v < lo else v)
         # clipped to the action space; a fresh array (never the caller's), owned by the delay line
-        u = a.copy() if ul == al else np.array(ul)
+        if ul == al:
+            u = a.copy()
+        else:
+            u, sat = np.array(ul), True
         n_f = self.frame_skip
         runs = self.delay_line.push(u, n_f) if self._delayed else ((u, n_f),)
         k0 = self._kphys
@@ -437,10 +398,8 @@ class TSFuzzyEnv(gym.Env):
             xr = self._xr
             e = x.copy() if self.n_extra == 0 else x[:n].copy()
             el = xl
-        cost = self._cost(e, el, runs)
-        reason = f"instability: {problem}" if problem is not None else self._domain_reason(x, xl)
-        if not reason and not math.isfinite(cost):
-            reason = f"instability: the cost overflows (|x|_inf = {np.abs(x).max():.6g})"
+        cost = self._stage_cost.one(el, runs)
+        reason = end_reason(problem, "" if problem is not None else self._outside(x, xl), cost, x)
         if problem is not None:
             obs = None
         elif self._plain_obs:
@@ -448,7 +407,7 @@ class TSFuzzyEnv(gym.Env):
         else:
             obs = self._observe(x)
             if self._noise.std is not None and not reason and not np.all(np.isfinite(obs)):
-                reason = "instability: non-finite observation (measurement noise overflows)"
+                reason = NOISE_OVERFLOW
         if reason:
             self._terminated = True
             if obs is None or not np.all(np.isfinite(obs)):
@@ -460,62 +419,20 @@ class TSFuzzyEnv(gym.Env):
         # u_cmd: without a delay line nothing else holds u (self._u_applied is only read at reset)
         info = {"t": self._kphys * self.physics_dt, "x": x, "x_r": xr.copy(), "e": e, "u": u_app.copy(),
                 "u_cmd": u.copy() if self._delayed else u, "w": self._w_last, "masses": dict(self._current),
-                "delay": self.tau, "cost": cost, "termination": reason}
+                "delay": self.tau, "cost": cost, "termination": reason, "saturated": sat}
         return obs, -cost, self._terminated, truncated, info
 
-    def _cost(self, e: np.ndarray, el: list, runs) -> float:
-        """e'Qe dt + sum_j u_j'R u_j h: right-endpoint rule for e (``el`` = ``e.tolist()``), exact
-        for the piecewise-constant applied input.  Diagonal Q and scalar R (the usual case) in
-        plain Python floats: measured with ``scripts/bench_env.py``-style timing, two numpy
-        quadratic forms on 4-vectors cost about as much as the rest of a MuJoCo step (71 vs 147 us
-        per 1 ms step here, loaded machine)."""
-        h = self.physics_dt
-        qd = self._Q_diag
-        if qd is not None:
-            c = 0.0
-            for q, v in zip(qd, el):
-                c += q * v * v
-        else:
-            c = float(e @ self.Q @ e)
-        cost = c * self.control_dt
-        rs = self._R_scalar
-        for v, cnt in runs:
-            if rs is not None:
-                uu = 0.0
-                for a in v.tolist():
-                    uu += a * a
-                cost += rs * h * cnt * uu
-            else:
-                cost += h * cnt * float(v @ self.R @ v)
-        return cost
-
-    def _domain_reason(self, x: np.ndarray, xl: list | None = None) -> str:
-        """"" inside the domain; else why not (NaN compares False, so it is caught here too).
-        ``xl``: ``x.tolist()`` if the caller has it."""
-        if xl is None:
-            xl = x.tolist()
-        for lo, v, hi in zip(self._dom_lo_l, xl, self._dom_hi_l):  # the seed states (and the rail's)
-            if not (lo <= v <= hi):
-                break
-        else:
-            for v in xl:  # finite (an infinite domain admits +-inf): v - v is NaN for +-inf and NaN
-                if v - v != 0.0:
-                    break
-            else:
-                return ""
-        if not np.all(np.isfinite(x)):
-            return f"instability: non-finite state {x!r}"
-        for i in range(self.n_x):
-            if not (self._dom_lo[i] <= x[i] <= self._dom_hi[i]):
-                return f"domain: x{i + 1}={x[i]:.6g} outside [{self._dom_lo[i]:.6g}, {self._dom_hi[i]:.6g}]"
-        if self.rail and not abs(x[self.rail[0]]) <= self.rail[1]:
-            return f"rail: cart at x = {x[self.rail[0]]:.4g} m beyond the end of the rail at +-{self.rail[1]:g} m"
-        return "domain"
+    def _outside(self, x: np.ndarray, xl: list) -> str:
+        """"" inside the domain, else why not (:meth:`envs.judgement.Domain.reason`); ``xl`` is
+        ``x.tolist()``.  Backend hook: an env with a termination rule of its own adds it."""
+        return "" if self._domain.inside(xl) else self._domain.reason(x)
 
     def _observe(self, x: np.ndarray) -> np.ndarray:
         if self._plain_obs:
             return x.copy()
-        if self._noise.std is not None:
+        if self._noise.n_out is not None:
+            x = self._noise.measure(x, self.np_random)
+        elif self._noise.std is not None:
             x = self._noise.apply(x, self.np_random)
         if self._reference_rate:
             return np.concatenate((x, self._xr, self.reference.rate(self._xr, self._kphys * self.physics_dt)))
@@ -527,7 +444,7 @@ class TSFuzzyEnv(gym.Env):
         return {
             "t": self._kphys * self.physics_dt, "x": x.copy(), "x_r": self._xr.copy(), "e": x[: self.n_x] - self._xr,
             "u": self._u_applied.copy(), "u_cmd": u_cmd.copy(), "w": self._w_last, "masses": dict(self._current),
-            "delay": self.tau, "cost": cost, "termination": reason,
+            "delay": self.tau, "cost": cost, "termination": reason, "saturated": False,
         }
 
     # ---- convenience for scripts

@@ -10,8 +10,6 @@ FOLDERS = ("models", "controllers", "envs", "scripts", "tsfuzzy", "reproduction"
 #: still be over the limit (the second test fails for a stale entry): the lead removes them as
 #: those branches are merged, until the list is empty.
 ALLOWED = {
-    "envs/core.py",
-    "envs/testbed.py",
     "scripts/thesis_ch4.py",
 }
 
