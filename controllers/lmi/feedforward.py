@@ -43,7 +43,6 @@ def check_matched(model: TSModel, Ar, Dr, theorem: str) -> None:
     column rank on its non-zero rows, and the rows no input reaches move with the model (the
     rows of A_r and every A_i agree there, no a0 there; the reference input on those rows is
     checked along the reference by :func:`with_feedforward`)."""
-    n = model.n_states
     act = np.any(model.B != 0, axis=(0, 2))
     for i, B in enumerate(model.B):
         if np.linalg.matrix_rank(B[act]) < model.n_inputs:
