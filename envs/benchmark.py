@@ -124,8 +124,9 @@ def report(res: dict[str, float], env_id: str, size: int = 480) -> str:
     row("env.step, 30 ms delay + time-varying masses", res["env_step_delay_sched"], fs)
     row("env.step, control_dt = physics_dt", res["env_step_fs1"], 1)
     ip_fs = int(res["ip_frame_skip"])
+    ip_label = f"InvertedPendulum-v5 step (RK4, {ip_fs} x {format(res['ip_dt'] / ip_fs * 1e3, 'g')} ms)"
     lines.append(
-        f"{'InvertedPendulum-v5 step (RK4, ' + str(ip_fs) + ' x ' + format(res['ip_dt'] / ip_fs * 1e3, 'g') + ' ms)':48s} "
+        f"{ip_label:48s} "
         f"{res['ip_step'] * us:9.2f} {res['ip_step'] / ip_fs * us:16.2f} {'':>7s} {1 / res['ip_step']:10.0f}"
     )
     lines.append(f"render {size}x{size} (rgb_array, off-screen): {res['render_fps']:.1f} frames/s")

@@ -29,9 +29,9 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "json_array", "add_env_arg", "add_episode_args",
-           "add_measure_args", "add_video_args", "add_step_arg", "config_from_args", "pairs", "lqr_weights",
-           "OUT_DIR_HELP"]
+__all__ = ["CLIError", "Parser", "Terminated", "run_main", "vector", "matrix", "json_array", "add_env_arg",
+           "add_episode_args", "add_measure_args", "add_video_args", "add_step_arg", "config_from_args", "pairs",
+           "lqr_weights", "OUT_DIR_HELP"]
 
 #: What ``--out DIR`` does with an existing folder (:class:`models.io.StagingDir`).
 OUT_DIR_HELP = ("output folder; it holds exactly this run afterwards: an earlier run's folder there is replaced "

@@ -80,8 +80,8 @@ def criterion(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], bool]]:
                                  f"{c.get('kind')!r}")
             return bool(m.get("completed", True)) and e is not None and math.isfinite(e) and e <= bound
         return s, energy
-    raise ValueError(f"unknown criterion {spec!r}; criteria: converged, not_diverged, decaying, certificate, certified, "
-                     "error<=B, energy<=B, or a callable metrics -> bool")
+    raise ValueError(f"unknown criterion {spec!r}; criteria: converged, not_diverged, decaying, certificate, "
+                     "certified, error<=B, energy<=B, or a callable metrics -> bool")
 
 
 def performance(spec: Any) -> tuple[str, Callable[[Mapping[str, Any]], float]]:

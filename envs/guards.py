@@ -1,16 +1,16 @@
 """Checks a run passes before it starts: the metric options, the worker count (capped at the
-CPU count), the grid's size and the memory the episodes need (:mod:`models.resources`).  Each raises ValueError naming the offending value (the CLIs
-report it as one line, exit status 2).
+CPU count), the grid's size and the memory the episodes need (:mod:`models.resources`).  Each
+raises ValueError naming the offending value (the CLIs report it as one line, exit status 2).
 """
 from __future__ import annotations
 
 import math
 
-from tsfuzzy.models.resources import available_memory, cpu_count, fmt_bytes, resident_bytes
+from tsfuzzy.models.resources import available_memory, cpu_count, fmt_bytes
 from tsfuzzy.models.resources import check_memory as _check_memory
 
-__all__ = ["check_measure_options", "check_workers", "cap_workers", "check_task_timeout", "check_grid_size", "MAX_EPISODES",
-           "episode_bytes", "available_memory", "check_memory", "fmt_bytes"]
+__all__ = ["check_measure_options", "check_workers", "cap_workers", "check_task_timeout", "check_grid_size",
+           "MAX_EPISODES", "episode_bytes", "available_memory", "check_memory", "fmt_bytes"]
 
 #: Sweeps with more episodes than this need ``yes=True`` (CLI ``--yes``).
 MAX_EPISODES = 100_000

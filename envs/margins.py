@@ -25,11 +25,11 @@ certificates of its gains cover the run, :mod:`controllers.coverage` -- and hold
 "certified"), ``"energy<=B"`` (the run completed, not ended early, and the H-infinity
 certificate's measured output / error energy, int z'Qz dt, is at most B -- the quantity
 :func:`controllers.margins.certified_disturbance_margin` certifies), ``"decaying"`` (the peak of
-max_i |e_i| over the last quarter of the run is below that over the second quarter: the loop is asymptotically stable however slowly, the
-criterion a closed-form stability margin refers to), ``"not_diverged"``, or a callable
-``metrics -> bool``.  Performance measures (``performance=``): ``"J_ratio"`` (the certificate's
-measured value over its bound: J/J0 for a guaranteed-cost design, the H-infinity ratio over
-gamma^2), any scalar metric name, or a callable ``metrics -> float`` (larger = worse).
+max_i |e_i| over the last quarter of the run is below that over the second quarter: the loop is
+asymptotically stable however slowly, the criterion a closed-form stability margin refers to),
+``"not_diverged"``, or a callable ``metrics -> bool``.  Performance measures (``performance=``):
+``"J_ratio"`` (the certificate's measured value over its bound: J/J0 for a guaranteed-cost design,
+the H-infinity ratio over gamma^2), any scalar metric name, or a callable ``metrics -> float`` (larger = worse).
 
 A *probe* evaluates a list of parameter points (dicts ``{field: value}``, fields of
 :mod:`envs.grid`) and returns their metrics; :class:`EnvProbe` builds the envs from an

@@ -204,7 +204,8 @@ def trajectory_metrics(t, x, x_r=None, u=None, *, Q=None, R=None, transient: flo
             "ise": float(sum(ise_ps)),
             "iae": integrate_abs(t, e) if finite else math.inf,
             "control_energy": integrate_hold(t, u) if m else 0.0,
-            "cost_J": (integrate_quadratic(t, e, Qm) + (integrate_hold(t, u, Rm) if m else 0.0)) if finite else math.inf,
+            "cost_J": ((integrate_quadratic(t, e, Qm) + (integrate_hold(t, u, Rm) if m else 0.0)) if finite
+                       else math.inf),
             "max_abs_u": float(np.abs(u[1:]).max()) if (m and N1 > 1) else 0.0,
             "final_error": float(enorm[-1]),
             "final_error_inf": float(einf[-1]),

@@ -25,7 +25,7 @@ from typing import Any, Callable
 import numpy as np
 from gymnasium import spaces
 
-from tsfuzzy.models.plants.nerve_hh import NerveHH, NerveHHParams, grid, laplacian, patch_influence, reference_input
+from tsfuzzy.models.plants.nerve_hh import NerveHH, grid, laplacian, patch_influence, reference_input
 
 from .ode import OdePlantEnv
 

@@ -141,7 +141,8 @@ def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric:
             if not cell:
                 continue
             vals = [r.get(metric) for r in cell]
-            vals = [float(v) for v in vals if isinstance(v, (int, float)) and math.isfinite(float(v))]  # bools: fraction
+            # bools count as 0/1: their mean is the fraction
+            vals = [float(v) for v in vals if isinstance(v, (int, float)) and math.isfinite(float(v))]
             if vals:
                 Z[iy, ix] = float(np.mean(vals))
             marks[iy][ix] = _cell_mark(cell)
@@ -150,8 +151,9 @@ def plot_heatmap(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], metric:
         log = bool(finite.size) and finite.min() > 0 and finite.max() / finite.min() > 100
     norm = None
     if finite.size:
+        vmax = finite.max() if finite.max() > finite.min() else finite.min() + 1
         norm = (LogNorm(vmin=finite.min(), vmax=finite.max()) if log and finite.min() > 0
-                else Normalize(vmin=finite.min(), vmax=finite.max() if finite.max() > finite.min() else finite.min() + 1))
+                else Normalize(vmin=finite.min(), vmax=vmax))
     fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(xv) + 1.5, 1.2 + 0.6 * len(yv) + 0.8), constrained_layout=True)
     im = ax.imshow(np.ma.masked_invalid(Z), origin="lower", aspect="auto", cmap="viridis", norm=norm)
     ax.set_xticks(range(len(xv)), [f"{v:g}" for v in xv])

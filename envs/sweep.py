@@ -19,6 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from tsfuzzy.models.io import StagingDir, to_jsonable
+from tsfuzzy.models.resources import resident_bytes
 
 from . import metrics as _metrics
 from .config import EpisodeConfig, env_kwargs, make_env, plant_info
@@ -33,7 +34,6 @@ from .guards import (
     check_workers,
     episode_bytes,
     fmt_bytes,
-    resident_bytes,
 )
 from .pool import TaskError, run_pool
 from .results import _row, _write_csv, summarize

@@ -266,8 +266,9 @@ def env_bytes(e, measured: float | None) -> int:
 
 def _check_env_memory(envs: list, N: int, rss0: int | None) -> None:
     """ValueError with the figure when N envs like the first ones would not fit in memory."""
-    from ..guards import available_memory
     from tsfuzzy.models.resources import check_memory, fmt_bytes, resident_bytes
+
+    from ..guards import available_memory
 
     k = len(envs)
     rss = resident_bytes()
@@ -281,8 +282,9 @@ def _make_envs(env_id: str, N: int, per_env: list | None, kwargs: Mapping[str, A
     """The N unwrapped single envs (common ``kwargs`` updated by ``per_env[i]``); the envs made
     so far are closed when one fails.  After the first :data:`_MEASURED_ENVS` the memory of
     the rest is estimated and refused with the figure if it is not available."""
-    from .. import make_env
     from tsfuzzy.models.resources import resident_bytes
+
+    from .. import make_env
 
     envs = []
     rss0 = None

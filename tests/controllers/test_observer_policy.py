@@ -30,7 +30,9 @@ def test_observer_lmis_hold_in_numpy(flex):
     L, Po = d.gains["L"], d.lyapunov["P_o"]
     C = output_matrix(m, measured=[0, 2])
     a = d.bound["observer_decay_rate"]
-    F = lambda i, j: Po @ (m.A[i] - L[j] @ C[i])
+    def F(i, j):
+        return Po @ (m.A[i] - L[j] @ C[i])
+
     for i in range(2):
         assert np.linalg.eigvalsh(F(i, i) + F(i, i).T + 2 * a * Po)[-1] < 0
     S = F(0, 1) + F(1, 0)
@@ -84,7 +86,7 @@ def test_estimation_error_converges_on_mujoco_within_the_noise_bound(flex):
     # reset() starts a new episode from the given estimate
     pol.reset([1.0, 0, 0, 0])
     assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and pol.n_calls == 0
-    x_next = pol(np.array([1.0, 0.0]))                 # estimate: the one u came from (wrapper layout)
+    pol(np.array([1.0, 0.0]))                          # estimate: the one u came from (wrapper layout)
     assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and not np.array_equal(pol.estimate_next, pol.estimate)
 
 
@@ -189,8 +191,8 @@ def test_manipulator_joint_angles_only_with_noise_and_30ms_delay_vs_state_feedba
     rule-5 centre |e_ob - e_sf|_inf <= G |K1 eps|_inf with G the loop's peak-to-peak gain
     (``_l1_norm_delayed_loop``); after the transient (t >= 10 s) the test asserts
     max |e_ob| <= max |e_sf| + G max |K1 eps| per state."""
-    from tsfuzzy.envs import make_env, run_episode
     from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.envs import make_env, run_episode
     m = get_model("two_link_9rule")
     C = output_matrix(m)
     L, Po, _ = observer_gains(m, C, alpha=10.0, solver="CLARABEL")

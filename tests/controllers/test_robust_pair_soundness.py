@@ -216,10 +216,10 @@ def _transposed_model():
 
 
 def test_fixed_gain_analysis_in_p_coordinates_is_sound_too():
+    from tsfuzzy.controllers.lmi.analysis import analyze_quadratic
     from tsfuzzy.controllers.lmi.blocks import UncertainPhi
     from tsfuzzy.controllers.lmi.core import LMIProblem, he
     from tsfuzzy.controllers.lmi.relax import add_double_sum
-    from tsfuzzy.controllers.lmi.analysis import analyze_quadratic
 
     model, K = _transposed_model()
     Acl = closed_loop(model, K, np.array([0.5, 0.5]), np.array([[-1.0], [1.0]]))

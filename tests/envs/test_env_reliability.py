@@ -181,7 +181,8 @@ def test_step_before_reset_is_a_clear_runtime_error():
 @pytest.mark.parametrize("bad", [[1, 2], "x0", 3.0])
 def test_reset_options_that_are_not_a_dict_name_the_value(bad):
     e = envs.make_env("TSFuzzy/Lee4-v0").unwrapped
-    with pytest.raises(ValueError, match=rf"options must be a dict of reset options \(.*\), got {re.escape(repr(bad))}"):
+    msg = rf"options must be a dict of reset options \(.*\), got {re.escape(repr(bad))}"
+    with pytest.raises(ValueError, match=msg):
         e.reset(options=bad)
     e.reset(seed=0)                                                   # nothing changed: still usable
     v = _venv(env_id="TSFuzzy/Lee4-v0")

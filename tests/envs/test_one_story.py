@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from tsfuzzy.controllers.evaluation import DesignSource
@@ -82,7 +81,7 @@ def test_mass_cells_inside_the_certified_box_are_certified_and_hold(tmp_path, cf
     assert 1.2 < s_up < 1.5
     d, cells = _cells(res["summary"])
     assert d["certified_at"] == [{"mass": 1.2}] and d["not_covered_at"] == [{"mass": 1.5}]
-    assert cells[(1.2,)]["covered_by"][0].startswith(f"mass scale 1.2 within the certified")
+    assert cells[(1.2,)]["covered_by"][0].startswith("mass scale 1.2 within the certified")
     assert any(r.startswith(f"not covered: mass scale 1.5 exceeds the certified {s_up:.4g}")
                for r in cells[(1.5,)]["reasons_not_applicable"])
     rows = {r["mass"]: r for r in res["rows"]}

@@ -111,7 +111,7 @@ def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT), RAY_USAGE_STATS_ENABLED="0", OMP_NUM_THREADS="1")
     nodes = []
     try:
-        head = _ray_start([f"--head", f"--port={port}", "--num-cpus=1", "--include-dashboard=false",
+        head = _ray_start(["--head", f"--port={port}", "--num-cpus=1", "--include-dashboard=false",
                            f"--temp-dir={temp}"], tmp_path / "head.log", env)
         nodes.append(head)
         _wait_log(tmp_path / "head.log", "Ray runtime started", head)

@@ -11,9 +11,10 @@ import time
 
 import pytest
 
-sw = importlib.import_module("tsfuzzy.envs.sweep")   # envs.sweep is also the name of the function in envs
 from tsfuzzy.envs.config import EpisodeConfig
 from tsfuzzy.envs.guards import MAX_EPISODES, check_memory
+
+sw = importlib.import_module("tsfuzzy.envs.sweep")   # envs.sweep is also the name of the function in envs
 
 FAST = EpisodeConfig("TSFuzzy/Lee4-v0", t_final=0.3)
 DUMMY_INIT = (None,) * 7
@@ -156,7 +157,8 @@ def test_huge_grids_are_refused_at_once_without_yes(tmp_path):
     from tsfuzzy.controllers.evaluation import load_source
 
     t0 = time.monotonic()
-    with pytest.raises(ValueError, match=r"has 1000000 grid point\(s\) x 1 design\(s\) x 1 episode\(s\) = 1000000 episodes"):
+    msg = r"has 1000000 grid point\(s\) x 1 design\(s\) x 1 episode\(s\) = 1000000 episodes"
+    with pytest.raises(ValueError, match=msg):
         sw.sweep(FAST, [load_source("zero")], ["x0.0=0:1:1000", "x0.1=0:1:1000"], out_dir=tmp_path / "o",
                  progress=False)
     assert time.monotonic() - t0 < 2 and MAX_EPISODES == 100_000

@@ -178,7 +178,8 @@ def test_mujoco_instability_reports_equal_the_single_env():
         singles = [_single("TSFuzzy/TwoLink-v0", {**kw, **p}, pol, i) for i, p in enumerate(per)]
     for a, b in zip(trajs, singles):
         _assert_same(a, b)
-    assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == "" and "bad qacc" in trajs[2]["termination"]
+    assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == ""
+    assert "bad qacc" in trajs[2]["termination"]
 
 
 def test_mujoco_instability_on_the_whole_array_step_equals_the_single_env():
