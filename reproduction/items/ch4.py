@@ -5,35 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from tsfuzzy.models.printed import thesis_4 as printed
+
 from .core import Result, cached, item
 
-AR_482, DR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]]), np.array([[0.0], [1.0]])
-# Table 4.1 (gamma^2 = 0.1): K_i = [K1i .. K4i], parametric and fixed Lyapunov function
-K41_PLF = np.array([[-41.87, -379.3, 135.8, 26.85], [-42.09, -381.6, 136.7, 27.02],
-                    [-34.73, -310.3, 110.0, 21.76], [-35.12, -314.1, 111.4, 22.06]])[:, None, :]
-K41_FLF = np.array([[-124.7, -1472, 604.2, 99.60], [-124.5, -1469, 603.3, 99.44],
-                    [-105.4, -1238, 506.7, 83.60], [-107.6, -1265, 517.7, 85.42]])[:, None, :]
-# Table 4.2 (rho^2 = 0.05), PLF: [K1i | K2i] per rule
-K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
-def sym(rows):
-    """Symmetric matrix from its printed lower triangle."""
-    n = len(rows)
-    M = np.zeros((n, n))
-    for i, row in enumerate(rows):
-        for j, v in enumerate(row):
-            M[i, j] = M[j, i] = v
-    return M
-
-
-# Table 4.1 text, p. 88: P(theta) of the PLF design at gamma^2 = 0.1
-P41 = (sym([[0.1814], [1.6846, 23.09], [-0.6131, -9.4643, 4.2464], [-0.1211, -1.873, 0.8597, 0.263]]),
-       1e-6 * sym([[-0.743], [-7.247, 25.319], [3.6347, 20.19, 93.15], [0.5971, -0.992, 10.07, 5004]]),
-       sym([[0.0202], [0.2603, 3.0825], [-0.0986, -1.3846, 0.6414], [-0.0196, -0.2604, 0.12, 0.0191]]))
-# Table 4.2 text, p. 94: P(theta) of the PLF tracking design at rho^2 = 0.05
-P42 = (sym([[791.26], [2.5845, 0.9442], [-0.4872, 0.0088, 0.3973], [1.7213, 0.00528, 0.0843, 0.1047]]),
-       sym([[-19.747], [-0.00658, 0], [-1.6611, -0.00658, 0.01407], [0.03455, 0, -0.00262, 0.00297]]),
-       sym([[4.9563], [0, -0.00216], [-0.3686, 0, -0.0002], [-0.4591, -0.00216, -0.00024, -0.00103]]),
-       sym([[-119.09], [0, 0], [-0.8038, 0, 0.0155], [-0.3571, 0, -0.0014, 0.001275]]))
+AR_482, DR_482 = printed.AR_482, printed.DR_482
+# Tables 4.1 / 4.2 as printed (models.printed.thesis_4): gains (r, 1, n), P(theta) = P0 + sum theta_l P_l
+K41_PLF, K41_FLF = (np.array(K, float)[:, None, :] for K in (printed.K41_PLF, printed.K41_FLF))
+K42_PLF = np.array(printed.K42_PLF, float)[:, None, :]
+P41, P42 = printed.P41, printed.P42
 PUBLISHED = {"fixed_gamma2": 0.087, "plf_gamma2": 0.076, "fixed_rho2": 0.0326, "plf_rho2": 0.01,
              "table41_gamma2": 0.1, "table42_rho2": 0.05}
 REF = "tests/seeds/test_thesis_ch4.py"
@@ -310,22 +290,12 @@ for _tab, _sys, _P, _K, _level, _eq in (("4.1", _lee4, P41, K41_PLF, 0.1, "(4.38
          quick=True)(_printed_P)
 
 
-def _thesis_ch4():
-    """scripts/thesis_ch4.py's scenario runners (loaded by path, as the seed tests do)."""
-    import importlib.util
-    from pathlib import Path
-    spec = importlib.util.spec_from_file_location("_reproduce_thesis_ch4",
-                                                  Path(__file__).resolve().parents[1] / "thesis_ch4.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @item("fig4.2", "thesis Figs. 4.2-4.3", "printed Table 4.1 fixed-LF gains on the (4.30) ODE env (scenario "
       "thesis_4.5.1: x(0) = 0, square waves, RK4 1 ms, 15 s): int z'z / int w'w against gamma^2 = 0.1")
 def _fig42(ctx):
-    ch4 = _thesis_ch4()
-    r = ch4.lee4_run(np.array(ch4.K41_FLF, float)[:, None, :], scenario="thesis_4.5.1", t_final=15.0,
+    from ..thesis_ch4_figs import lee4_run
+
+    r = lee4_run(K41_FLF, scenario="thesis_4.5.1", t_final=15.0,
                      physics_dt=1e-3)
     ratio = float(r["ratio"]) if r["completed"] else float("inf")
     return Result("int z'z / int w'w <= gamma^2 = 0.1 (x(0) = 0)", ratio, ("below", 0.1),

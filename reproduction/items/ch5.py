@@ -203,14 +203,9 @@ def _s571_multiconvex(ctx):
 @item("ch5-fig5.3", "thesis Figs. 5.3-5.5", "printed PLF gains on MuJoCo (scenario thesis_5.7.1: zero start, 0.5 ms, "
       "2 s): int e'Qe / int (w'w + r'r) against rho^2 = 0.001")
 def _fig53(ctx):
-    # the scenario runner of scripts/thesis_ch5.py (loaded by path, as tests/seeds/test_thesis_ch5_figs_3_5.py does)
-    import importlib.util
-    from pathlib import Path
-    spec = importlib.util.spec_from_file_location("_reproduce_thesis_ch5",
-                                                  Path(__file__).resolve().parents[1] / "thesis_ch5.py")
-    ch5 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ch5)
-    r = ch5.run_5_7_1(np.array(PLF_K1), np.array(PLF_K2), t_final=2.0, physics_dt=5e-4, transient=1.0,
+    from ..thesis_ch5 import run_5_7_1
+
+    r = run_5_7_1(np.array(PLF_K1), np.array(PLF_K2), t_final=2.0, physics_dt=5e-4, transient=1.0,
                       scenario="thesis_5.7.1")
     ratio = float(r["ratio"]) if r["completed"] else float("inf")
     return Result("ratio <= rho^2 = 0.001 (V(0) = 0)", ratio, ("below", 1e-3),

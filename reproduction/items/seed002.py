@@ -97,15 +97,12 @@ def _s002_thm5(ctx):
 @item("002-fig3", "seed 002 Fig. 3", "HH cable closed loop on TSFuzzy/NerveHH-v0 (N = 10, n(t) = d(t) = sin t, "
       "reference (40), 30 ms) under our observer-based design: int ||R ybar||^2 / int ||v||^2 (several minutes)")
 def _s002_fig3(ctx):
-    import importlib.util
     import json
-    from pathlib import Path
-    spec = importlib.util.spec_from_file_location("_reproduce_seed002_nerve",
-                                                  Path(__file__).resolve().parents[1] / "seed002_nerve.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+
+    from .. import seed002_nerve
+
     out = ctx.out / "seed002_fig3"
-    if mod.main(["--out", str(out)]) != 0:
+    if seed002_nerve.main(["--out", str(out)]) != 0:
         raise RuntimeError("scripts/seed002_nerve.py failed")
     m = json.loads((out / "metrics.json").read_text())
     ratio2 = float(m["ratio"]) ** 2
