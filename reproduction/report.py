@@ -28,7 +28,6 @@ from tsfuzzy.models.ts_model import dumps_json
 
 from . import items as R
 
-
 #: The verdicts in the order the report counts them (reproduction/items/core.py defines them).
 VERDICTS = ("reproduced", "explained", "differs", "not applicable", "error")
 

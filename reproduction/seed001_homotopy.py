@@ -24,17 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
+from tsfuzzy.models.printed.seed001 import K1_FULL_PRINTED, K2_FULL_PRINTED, TABLE_I
 from tsfuzzy.models.ts_model import dumps_json
 
-
-#: Seed 001 as printed (signs as in Table I row 8; digits as extracted).
-PRINTED_FULL = {"K1": [4.593, 8.4985, 3.9974, 2.927], "K2": [6.8366, 27.489, 6.85, 4.2573]}
-PRINTED_PARTIAL = {"K1": [-2.4222, -2.287], "K2": [-24.7666, -2.548]}
-PRINTED_TABLE_I = [
-    ([2.737, 3.6569], [0.93, 6.684]), ([22.33, 42.358], [98.5489, 3.722]), ([-8.223, -98.62], [6.59, 22.6768]),
-    ([-26.469, 76.8439], [-5.565, -44.358]), ([-0.675, -63.4798], [55.23, 9.368]),
-    ([-23.3796, 4.8496], [-5.4642, -9.974]), ([-2.38, -4.6634], [-2.9667, -0.47]),
-    ([-2.4222, -2.287], [-24.7666, -2.548])]
+#: Seed 001 as printed (models.printed.seed001; signs as in Table I row 8; digits as extracted).
+PRINTED_FULL = {"K1": K1_FULL_PRINTED.tolist(), "K2": K2_FULL_PRINTED.tolist()}
+PRINTED_TABLE_I = TABLE_I
+PRINTED_PARTIAL = {"K1": TABLE_I[-1][0], "K2": TABLE_I[-1][1]}
 
 
 def local_eigs(model, k_rule1, k_rule2):

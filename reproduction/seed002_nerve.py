@@ -33,9 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
+from tsfuzzy.models.printed.seed002 import PRINTED
 from tsfuzzy.models.ts_model import dumps_json
 
-SEED = {"A1": -0.8089, "A2": -2.6473, "sigma": 1.67e-2, "rho0": 0.0440, "ratio": 0.01712}
+SEED = PRINTED         # A1, A2, sigma, rho0, ratio as printed (models.printed.seed002)
 
 
 def _delta_reading(sm):

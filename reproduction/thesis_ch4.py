@@ -57,7 +57,6 @@ from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482, K41_FLF, K41_PLF, K4
 from .thesis_ch4_figs import figs_4_2_5_part, figs_4_6_8_part
 
 
-
 def _j(v):
     if isinstance(v, np.ndarray):
         return v.tolist()

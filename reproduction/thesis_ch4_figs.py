@@ -11,7 +11,6 @@ import numpy as np
 
 from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482, K41_FLF, K41_PLF
 
-
 # --------------------------------------------------------------------------- Figs. 4.2-4.5
 #: the physics steps tried, largest first; the first that the design's fastest mode allows is used
 STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5)

@@ -76,8 +76,12 @@ def _j(v):
 
 
 def example_5_23(out: Path):
-    from tsfuzzy.controllers.lmi.descriptor import (DescriptorDesign, check_descriptor_lmis, descriptor_control,
-                                            descriptor_hinf_tracking)
+    from tsfuzzy.controllers.lmi.descriptor import (
+        DescriptorDesign,
+        check_descriptor_lmis,
+        descriptor_control,
+        descriptor_hinf_tracking,
+    )
     from tsfuzzy.models.descriptor import descriptor_1dof, simulate
     from tsfuzzy.models.printed import thesis_5_3_3 as ch5
     m = descriptor_1dof()

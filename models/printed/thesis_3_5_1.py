@@ -1,8 +1,56 @@
-"""Thesis Sec. 3.5.1 (Theorem 3.2 on the 9-rule two-link manipulator), printed numbers, case 2:
-Q = 10e3 I, R = diag(2, 2) (p. 61).  The thesis prints alpha and J0 and "some of the obtained
-controller parameters": the gains of rules 1, 5 and 9 only (K1_j on x, K2_j on x_r), not a or P.
-(Case 1's a, alpha, J0, P and all nine gains are in tests/seeds/_lmi_seed_data.py.)"""
+"""Thesis Sec. 3.5.1 (Theorem 3.2 on the 9-rule two-link manipulator), printed numbers.
+
+* Case 1, Q = 25e3 I, R = diag(0.5, 0.5): the attenuation a, alpha, J0, the common P (8 x 8, from
+  its printed blocks P11, P12, P22) and the gains of all nine rules (K1_j on x, K2_j on x_r).
+* Case 2, Q = 10e3 I, R = diag(2, 2) (p. 61): alpha and J0 and "some of the obtained controller
+  parameters": the gains of rules 1, 5 and 9 only, not a or P.
+
+Data only: numpy, no imports of the project.
+"""
 import numpy as np
+
+
+def _lower(v):
+    """Symmetric 4 x 4 matrix from its lower triangle printed row by row."""
+    P = np.zeros((4, 4))
+    k = 0
+    for i in range(4):
+        for j in range(i + 1):
+            P[i, j] = P[j, i] = v[k]
+            k += 1
+    return P
+
+
+# case 1: a, alpha, J0, P (p. 59) and all nine K1_j, K2_j (pp. 59-61)
+CASE1_Q, CASE1_R = 25e3, 0.5                     # Q = 25e3 I, R = diag(0.5, 0.5)
+CASE1_A, CASE1_ALPHA, CASE1_J0 = 1838.4, 5.1e4, 3.108e8
+_P11 = _lower([110773, 4195.4, 854.46, 85109, 3847.5, 110482, 3512.9, 496.54, 3748.6, 723.8])
+_P22 = _lower([110195, 4036.7, 825.7, 84735, 3719, 110242, 3448.8, 490.1, 3685.5, 712.3])
+_P12 = np.array([[-110414, -4031.8, -84981, -3456.2], [-4141.3, -824.6, -3833.2, -493.49],
+                 [-84834, -3716.7, -110336, -3682.9], [-3491.5, -488.38, -3726.9, -710.59]])
+CASE1_P = np.block([[_P11, _P12], [_P12.T, _P22]])
+CASE1_K1 = np.array([
+    [[-2098, -713.1, -1236, 153.7], [-4640, -456.7, -5429, -1236]],
+    [[-4614, -938.6, -4233, -547.4], [-5185, -728.4, -5545, -1074]],
+    [[-9965, -1788, -9719, -1519], [-7363, -1154, -7590, -1359]],
+    [[-4474, -901.8, -4126, -542.8], [-4828, -702, -5110, -968.3]],
+    [[-2389, -684.8, -1712, -3.43], [-3948, -436.1, -4507, -985]],
+    [[-4398, -892.2, -4041, -525.5], [-4755, -681.9, -5053, -966.4]],
+    [[-8334, -1513, -8084, -1245], [-6016, -926.6, -6241, -1133]],
+    [[-4488, -911.2, -4121, -534.9], [-4733, -666.9, -5057, -978.3]],
+    [[-2700, -698.3, -2118, -110.6], [-4282, -495.6, -4831, -1036]]], float)
+CASE1_K2 = np.array([
+    [[2040, 676.3, 1242, -141.3], [4632, 461.1, 5391, 1209]],
+    [[4554, 906, 4217, 544], [5155, 716.8, 5512, 1055]],
+    [[9862, 1736, 9674, 1500], [7308, 1128, 7548, 1337]],
+    [[4417, 870.8, 4110, 539.1], [4799, 689.3, 5079, 951.0]],
+    [[2335, 652.7, 1713, 11.34], [3937, 436.3, 4477, 964.3]],
+    [[4342, 861.2, 4027, 522.1], [4726, 670.1, 5023, 949]],
+    [[8246, 1468, 8048, 1230], [5974, 906.8, 6206, 1114]],
+    [[4430, 879.5, 4106, 531.5], [4705, 656.1, 5027, 960.4]],
+    [[2648, 667.8, 2116, 115.8], [4266, 494, 4800, 1015]]], float)
+
+# case 2
 
 CASE2_Q, CASE2_R = 10e3, 2.0                     # Q = 10e3 I, R = diag(2, 2)
 CASE2_ALPHA, CASE2_J0 = 2.1e4, 1.2716e8

@@ -6,13 +6,16 @@ import math
 
 import numpy as np
 
+from tsfuzzy.models.printed import thesis_3_5_1 as P351
+from tsfuzzy.models.printed.thesis_3_5_2 import TABLE31_J0, TABLE31_K
+
 from .core import Result, cached, column, item
 
 AR_359 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 # Table 3.1 K11 (rules 1..5) and J0 for the two weight sets (Q, R)
-TABLE31_K11 = {(1e5, 1.0): [15213, 15862, 14646, 12155, 5978.4], (5e4, 2.0): [5382.8, 5611.4, 5180.7, 4300.6, 2187.1]}
-TABLE31_J0 = {(1e5, 1.0): 1.26e9, (5e4, 2.0): 6.65e8}
-SEC351 = {"a": 1838.4, "alpha": 5.1e4, "J0": 3.108e8, "case2_alpha": 2.1e4, "case2_J0": 1.2716e8}
+TABLE31_K11 = {qr: K[0] for qr, K in TABLE31_K.items()}
+SEC351 = {"a": P351.CASE1_A, "alpha": P351.CASE1_ALPHA, "J0": P351.CASE1_J0, "case2_alpha": P351.CASE2_ALPHA,
+          "case2_J0": P351.CASE2_J0}
 REF = "tests/seeds/test_lmi_seed_numbers.py"
 
 

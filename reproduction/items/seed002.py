@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from tsfuzzy.models.printed.seed002 import PRINTED
+
 from .core import Result, item
 
-SEED = {"A1": -0.8089, "A2": -2.6473, "sigma": 1.67e-2, "rho0": 0.0440}
+SEED = PRINTED         # A1, A2, sigma, rho0, ratio as printed (models.printed.seed002)
 REF = "tests/seeds/test_seed002.py"
 
 
@@ -44,7 +46,7 @@ def _s002_rho0_sq(ctx):
                   f"value: rho0 = {rho0:.4f}.  Then the gain-independent lower bound {b:.4f} (R1 = R2 = 1, weight dx) "
                   f"is met, and the printed simulated ratio 0.01712 < 0.0440 = rho0^2 holds (the text's '0.01712 < "
                   f"rho0^2 = 0.0440^2' is false as printed: 0.0440^2 = 0.001936).  The project settles on reading B",
-                  details={"rho0": rho0, "lower_bound": b, "ratio_printed": 0.01712})
+                  details={"rho0": rho0, "lower_bound": b, "ratio_printed": SEED["ratio"]})
 
 
 @item("002-A1", "seed 002 eq. (12)", "HH cable: local linear model A1", quick=True)
@@ -106,13 +108,13 @@ def _s002_fig3(ctx):
         raise RuntimeError("scripts/seed002_nerve.py failed")
     m = json.loads((out / "metrics.json").read_text())
     ratio2 = float(m["ratio"]) ** 2
-    return Result(0.01712, ratio2, ("rel", 0.05),
+    return Result(SEED["ratio"], ratio2, ("rel", 0.05),
                   f"the printed set-up (grid dx = 1/9, N = 10; sensors at 0.2..0.8 with n(t) = sin t on sensors 2 and "
                   f"4; d(t) = sin t at 0.5; y(x, 0) = 0; reference (40)) with our observer-based design on the printed "
                   f"model: certified rho = {m['rho']:.3f} (rho^2 = {m['rho'] ** 2:.4g}), measured ratio {ratio2:.4g} "
                   f"<= rho^2 (the certificate's own claim, from y(0) = 0), against the printed 0.01712 < 0.0440 = "
                   f"rho0^2 (reading B, item 002-rho0-squared).  Not reproduced: our certified level is "
-                  f"{m['rho'] / np.sqrt(0.0440):.0f}x reading B's rho0, and the seed's Theorem 5 form gives 44.5 "
+                  f"{m['rho'] / np.sqrt(SEED['rho0']):.0f}x reading B's rho0, and the seed's Theorem 5 form gives 44.5 "
                   f"(R1, R2 and the design's gains are not printed); Fig. 3 analogue: seed002_fig3/fig3.png",
                   figures=["seed002_fig3/fig3.png"],
                   details={"rho": m["rho"], "ratio_sqrt": m["ratio"], "terminated": m["terminated"],

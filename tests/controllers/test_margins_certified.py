@@ -15,10 +15,9 @@ import pytest
 
 from tsfuzzy.controllers.margins import certified_delay_margin, certified_mass_margin, delay_stability, gains_of
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.seed003 import K23 as SEED003_K23
 from tsfuzzy.models.ts_model import TSModel
 
-SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
-                        [14.6547, -3.4203, -62.7788, -22.1846]])
 TAU_STAR = math.acos(1 / 20) / math.sqrt(399)
 
 

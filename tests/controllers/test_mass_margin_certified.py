@@ -21,10 +21,8 @@ from tsfuzzy.controllers.lmi.robust import robust_stability_of_gains
 from tsfuzzy.controllers.margins import certified_mass_margin, mass_box_model, mass_box_stability, mass_scaled_matrices
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.two_link import TwoLinkParams, mass_matrix
+from tsfuzzy.models.printed.seed003 import K23 as SEED003_K23
 from tsfuzzy.models.ts_model import TSModel
-
-SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
-                        [14.6547, -3.4203, -62.7788, -22.1846]])
 
 
 def _linear(A, B, plant="two_link"):

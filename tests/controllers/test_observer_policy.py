@@ -12,6 +12,7 @@ from tsfuzzy.controllers.lmi.observer import observer_gains, observer_pdc, outpu
 from tsfuzzy.controllers.observer_policy import ObserverPDCPolicy
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.flexjoint import FlexJointParams
+from tsfuzzy.models.printed.seed003 import K24  # seed 003 eq. (24): u = K [x; x_r] (one gain for all rules)
 
 DT = 1e-3
 NOISE = 1e-3
@@ -159,11 +160,6 @@ def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
     assert err[0].max() > 0.9 and err[-1000:].max() < 0.05
 
 
-#: seed 003 eq. (24), printed: u = K [x; x_r] (one gain for all rules)
-K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
-                [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
-
-
 def _l1_norm_delayed_loop(A, B, K1, tau_steps, dt, T=20.0):
     """Peak-to-peak gain max_i sum_j int |h_ij| of delta_u -> x for x' = A x + B (K1 x + delta_u)(t - tau)
     (Euler at dt, the env's step), i.e. ||x_ob - x_sf||_inf <= this * ||K1 eps||_inf for the linear loop."""
@@ -190,8 +186,8 @@ def test_manipulator_joint_angles_only_with_noise_and_30ms_delay_vs_state_feedba
     rule-5 centre |e_ob - e_sf|_inf <= G |K1 eps|_inf with G the loop's peak-to-peak gain
     (``_l1_norm_delayed_loop``); after the transient (t >= 10 s) the test asserts
     max |e_ob| <= max |e_sf| + G max |K1 eps| per state."""
-    from tsfuzzy.envs import make_env, run_episode
     from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.envs import make_env, run_episode
     m = get_model("two_link_9rule")
     C = output_matrix(m)
     L, Po, _ = observer_gains(m, C, alpha=10.0, solver="CLARABEL")

@@ -20,6 +20,7 @@ import pytest
 from tsfuzzy.envs.margins import FactoryProbe, criterion, margin, performance, worst_case
 from tsfuzzy.envs.ode import OdePlantEnv
 from tsfuzzy.models.plants.common import OdePlant
+from tsfuzzy.models.printed.seed003 import K23 as SEED003_K23
 
 A, B, K = 1.0, 1.0, 20.0
 TAU_STAR = math.acos(A / (B * K)) / math.sqrt((B * K) ** 2 - A ** 2)   # 0.076134 s
@@ -141,11 +142,6 @@ def test_worst_case_on_the_physics_is_the_largest_delay_and_gain_corner():
     r = worst_case(probe, {"delay": (0.0, 0.040), "b_scale": (0.8, 1.2)}, performance="cost_J", mesh=3,
                    levels=1, top_k=1)
     assert r.worst == {"delay": 0.040, "b_scale": 1.2}
-
-
-#: seed 003 eq. (23), u = K x
-SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
-                        [14.6547, -3.4203, -62.7788, -22.1846]])
 
 
 #: measured here (10 s episodes, 1 ms physics and control): held at 21 ms, not at 22 ms (s)

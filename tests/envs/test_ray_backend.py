@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import builtins
 
-import numpy as np
 import pytest
 
 from tsfuzzy.controllers.baselines import regulation_policy
 from tsfuzzy.controllers.evaluation import load_source
 from tsfuzzy.envs.config import EpisodeConfig
 from tsfuzzy.envs.sweep import sweep
+from tsfuzzy.models.printed.seed003 import K23
 
 GRID = ["mass=0.9,1.1", "delay=0,0.024"]
-K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
 
 
 class Fragile:

@@ -13,8 +13,8 @@ from tsfuzzy.controllers.pdc import PDCPolicy
 from tsfuzzy.envs.episode import run_episode
 from tsfuzzy.envs.vector import TSFuzzyVectorEnv, run_episodes
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.seed003 import K23
 
-K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
 KEYS = ("t", "x", "x_r", "u", "u_cmd", "u_raw", "w", "masses", "saturated")
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-K23 = "[[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]]"
+K23 = json.dumps(K23_PRINTED.tolist())       # the seed 003 gain (23) on the command line
 
 
 @pytest.fixture(scope="module")

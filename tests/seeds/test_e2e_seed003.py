@@ -14,15 +14,13 @@ import pytest
 
 from tsfuzzy.controllers.baselines import regulation_policy
 from tsfuzzy.envs.config import EpisodeConfig
+from tsfuzzy.models.printed.seed003 import K23 as SEED003_K23
+from tsfuzzy.models.printed.seed003 import K24 as SEED003_K24
 
 #: seed 003 eq. (23): the one-rule "robust" gain of Sun et al. 2007, u = K x
-SEED003_K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453],
-                        [14.6547, -3.4203, -62.7788, -22.1846]])
 
 UNSATURATED = {"u1_max": 1e6, "u2_max": 1e6}
 #: seed 003 eq. (24), printed: u = K [x; x_r]
-SEED003_K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
-                        [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
 
 
 @pytest.fixture

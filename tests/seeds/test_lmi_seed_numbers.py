@@ -25,8 +25,13 @@ from tsfuzzy.controllers.lmi import (
 from tsfuzzy.controllers.lmi.core import LMIProblem, assemble, he
 from tsfuzzy.controllers.lmi.relax import add_double_sum
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed import seed003 as P003
+from tsfuzzy.models.printed import thesis_3_5_1 as P351
+from tsfuzzy.models.printed import thesis_3_5_2 as P352
+from tsfuzzy.models.printed import thesis_4 as P4
 
-from . import _lmi_seed_data as S
+K41_FLF = np.array(P4.K41_FLF, float)[:, None, :]        # Table 4.1 fixed-LF gains (r, 1, n)
+K42_FLF = np.array(P4.K42_FLF, float)[:, None, :]        # Table 4.2 fixed-LF gains [K1i | K2i]
 
 pytestmark = pytest.mark.seeds
 
@@ -128,25 +133,26 @@ def test_sec351_printed_solution_satisfies_thm_3_2_but_its_J0_is_not_alpha_plus_
     (that would need int_0^30 r'r = 91.9 instead of the 1920 of eq. 3.55).  Our optimum over the same LMIs
     is below the printed solution's own bound, as it must be."""
     xb = np.concatenate([X0_351, XR0_351])
-    P, a = S.SEC351_P, S.SEC351_A
-    assert xb @ P @ xb == pytest.approx(S.SEC351_ALPHA, rel=1e-3)
+    P, a = P351.CASE1_P, P351.CASE1_A
+    assert xb @ P @ xb == pytest.approx(P351.CASE1_ALPHA, rel=1e-3)
     Q, R = 25e3 * np.eye(4), np.diag([0.5, 0.5])
     Qb = np.block([[Q, -Q], [-Q, Q]])
     worst = -np.inf
     for i in range(9):
         Ab = sl.block_diag(manipulator.A[i], AR_354)
         Bb = np.vstack([manipulator.B[i], np.zeros((4, 2))])
-        K = np.hstack([S.SEC351_K1[i], S.SEC351_K2[i]])
+        K = np.hstack([P351.CASE1_K1[i], P351.CASE1_K2[i]])
         Acl = Ab + Bb @ K
         M = Acl.T @ P + P @ Acl + Qb + K.T @ R @ K + P @ P / a ** 2
         worst = max(worst, np.linalg.eigvalsh(M)[-1] / np.linalg.norm(Acl.T @ P, 2))
     assert worst < 1e-8                                     # feasible up to the printed digits
-    j0_printed_solution = S.SEC351_ALPHA + a ** 2 * E_355
+    j0_printed_solution = P351.CASE1_ALPHA + a ** 2 * E_355
     assert j0_printed_solution == pytest.approx(6.489e9, rel=1e-3)
-    assert j0_printed_solution / S.SEC351_J0 > 20           # the printed J0 is not its own bound
-    assert (S.SEC351_J0 - S.SEC351_ALPHA) / a ** 2 == pytest.approx(91.9, rel=1e-3)
+    assert j0_printed_solution / P351.CASE1_J0 > 20           # the printed J0 is not its own bound
+    assert (P351.CASE1_J0 - P351.CASE1_ALPHA) / a ** 2 == pytest.approx(91.9, rel=1e-3)
     b = gc351.bound
-    print(f"\nSec. 3.5.1: printed a = {a}, alpha = {S.SEC351_ALPHA:.4g}, J0 = {S.SEC351_J0:.4g}; printed solution's "
+    print(f"\nSec. 3.5.1: printed a = {a}, alpha = {P351.CASE1_ALPHA:.4g}, J0 = {P351.CASE1_J0:.4g}; "
+          f"printed solution's "
           f"alpha + a^2 int r'r = {j0_printed_solution:.4g}; ours: a = {b['a']:.4g}, alpha = {b['alpha']:.4g}, "
           f"J0 = {b['value']:.4g}")
     assert gc351.verified and b["value"] < j0_printed_solution
@@ -158,13 +164,13 @@ def test_sec351_printed_gains_certify_no_lower_bound_than_our_optimum(manipulato
     """Fixed-gain analysis (Tanaka-Wang pairs, as our design): the best J0 the printed gains can certify
     (P, a free) is 1.96e8, between our optimum 9.74e7 and the printed solution's own bound 6.489e9 -- the
     printed point is feasible but not the optimum, and the printed J0 = 3.108e8 is not its bound either."""
-    b = guaranteed_cost_of_gains(manipulator, S.SEC351_K1, S.SEC351_K2, 25e3 * np.eye(4), np.diag([0.5, 0.5]),
+    b = guaranteed_cost_of_gains(manipulator, P351.CASE1_K1, P351.CASE1_K2, 25e3 * np.eye(4), np.diag([0.5, 0.5]),
                                  AR_354, X0_351, XR0_351, E_355, robust=False, relaxation="tanaka_wang")
     j0, status = b.J0, b.status
     assert j0 == pytest.approx(1.956e8, rel=0.01)
     print(f"\nSec. 3.5.1 printed gains: best certified J0 = {j0:.4g} ({status}); ours {gc351.bound['value']:.4g}")
     assert gc351.bound["value"] <= j0 * (1 + 1e-3)
-    assert j0 <= (S.SEC351_ALPHA + S.SEC351_A ** 2 * E_355) * (1 + 1e-3)
+    assert j0 <= (P351.CASE1_ALPHA + P351.CASE1_A ** 2 * E_355) * (1 + 1e-3)
 
 
 def test_sec351_case2_printed_alpha_and_J0_cannot_hold_with_the_printed_gains(manipulator):
@@ -205,7 +211,7 @@ def test_table_3_1_gains_against_their_own_best_bound(q, r_w):
     """Table 3.1 prints gains and J0 but not P or a.  Independent: the best J0 that the printed gains
     certify under Thm 3.4 (K fixed, P, a, eps free) compared with the printed J0, and with our optimum."""
     m = get_model("cartpole_5rule")
-    Kt, j0_printed = S.TABLE31[(q, r_w)]
+    Kt, j0_printed = np.array(P352.TABLE31_K[(q, r_w)], float), P352.TABLE31_J0[(q, r_w)]
     K1 = np.stack([Kt[0:2, i][None] for i in range(5)])
     K2 = np.stack([Kt[2:4, i][None] for i in range(5)])
     E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)
@@ -245,8 +251,8 @@ def test_table_4_1_fixed_lyapunov_gains_certify_0_1_only_with_the_thesis_factor(
     """Table 4.1's fixed-Lyapunov gains (designed at gamma^2 = 0.1): the best gamma^2 they certify under
     Thm 4.4 is 0.076 <= 0.1 with the thesis's factors, but 0.375 > 0.1 with the exact factorization --
     a second, independent sign that the thesis used its printed rank-one factor."""
-    g_thesis, st1 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule", d1_factor="thesis"), S.TABLE41_FLF)
-    g_exact, st2 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule"), S.TABLE41_FLF)
+    g_thesis, st1 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule", d1_factor="thesis"), K41_FLF)
+    g_exact, st2 = hinf_fixed_gain_min_gamma2(get_model("lee4_4rule"), K41_FLF)
     print(f"\nTable 4.1 FLF gains: best gamma^2 {g_thesis:.4f} ({st1}) with the thesis factor, {g_exact:.4f} ({st2}) "
           "exact")
     assert g_thesis <= 0.1 and g_thesis == pytest.approx(0.0758, rel=0.02)
@@ -278,7 +284,7 @@ def test_thm_4_6_min_rho2_pendulum_4_81_not_reproduced_but_within_the_beta_sensi
 def test_table_4_2_fixed_lyapunov_gains_certify_0_05():
     """Table 4.2's fixed-Lyapunov gains (designed at rho^2 = 0.05) certify rho^2 <= 0.05 under Thm 4.6 with
     our model of (4.81) (fixed-gain analysis, no gain limits): the printed gains are consistent."""
-    r2, status = hinf_tracking_fixed_gain_min_rho2(get_model("pendulum_2rule"), S.TABLE42_FLF_K1, S.TABLE42_FLF_K2,
+    r2, status = hinf_tracking_fixed_gain_min_rho2(get_model("pendulum_2rule"), K42_FLF[:, :, :2], K42_FLF[:, :, 2:],
                                                    AR_482, DR_482, 100 * np.eye(2))
     print(f"\nTable 4.2 FLF gains: best rho^2 = {r2:.4g} ({status})")
     assert r2 <= 0.05
@@ -298,7 +304,7 @@ def test_seed003_common_gain_24_within_9_percent(delay_design):
     gamma nor an objective ("the LMIs (19-21) are feasible to find a solution"), so its gain is one point of
     a feasible set; our min-gamma^2 design (gamma^2 = 45.1) is 8.3 % (Frobenius) from it."""
     K = np.concatenate([delay_design.gains["K1"], delay_design.gains["K2"]], axis=2)
-    err = _rel(K[0], S.SEED003_K24)
+    err = _rel(K[0], P003.K24)
     print(f"\nseed 003 K(24): ours gamma^2 = {delay_design.bound['value']:.4g}, relative distance {err:.3f}")
     assert delay_design.verified and np.allclose(K, K[0])
     assert err < 0.09
@@ -313,7 +319,7 @@ def test_seed003_pdc_gains_K1_to_K9(manipulator):
     distance to one feasible point, asserted at 7.5 %."""
     res = delay_hinf_tracking(manipulator, AR_354, C_BAR, 0.030, 0.1, 0.1, 0.1, gains="pdc")
     K = np.concatenate([res.gains["K1"], res.gains["K2"]], axis=2)
-    err = np.array([_rel(K[j], S.SEED003_K[j]) for j in range(9)])
+    err = np.array([_rel(K[j], P003.K_PDC[j]) for j in range(9)])
     print(f"\nseed 003 K_1..K_9: gamma^2 = {res.bound['value']:.4g}, relative distances {np.round(err, 3).tolist()}")
     assert res.verified
     assert np.all(err < 0.075)

@@ -33,17 +33,18 @@ from tsfuzzy.models.plants.nerve_hh import (
     spatial_model,
     truncation_check,
 )
+from tsfuzzy.models.printed.seed002 import PRINTED as S002
 
 
 def test_local_model_A1_reproduced_A2_and_sigma_inconsistent_with_printed_f():
     A = secant_models()
-    assert A[0] == pytest.approx(-0.8089, abs=5e-5)
+    assert A[0] == pytest.approx(S002["A1"], abs=5e-5)
     assert A[1] == pytest.approx(-11.9012, abs=1e-3)
-    y_star = brentq(lambda y: ionic_current(y) / y + 2.6473, 5.0, 9.9)
+    y_star = brentq(lambda y: ionic_current(y) / y - S002["A2"], 5.0, 9.9)
     assert y_star == pytest.approx(9.665, abs=2e-3)          # where the printed A2 is a secant
-    b = approximation_bound([-0.8089, -2.6473])
+    b = approximation_bound([S002["A1"], S002["A2"]])
     assert b["sigma"] >= 9.25 and b["argmax_y"] == pytest.approx(30.0)
-    assert b["sigma"] / 1.67e-2 > 500
+    assert b["sigma"] / S002["sigma"] > 500
     # f(0, 0) = 0 of eq. (1) holds up to the rounding of V_leak
     assert abs(ionic_current(0.0)) == pytest.approx(4.22e-3, abs=1e-4)
 
@@ -97,8 +98,8 @@ def test_influence_functions():
 @pytest.fixture(scope="module")
 def small_design():
     from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking
-    sm = spatial_model(NerveHHParams(n_grid=4), A_local=[-0.8089, -2.6473])
-    sm.sigma = 1.67e-2
+    sm = spatial_model(NerveHHParams(n_grid=4), A_local=[S002["A1"], S002["A2"]])
+    sm.sigma = S002["sigma"]
     return sm, observer_hinf_tracking(sm, iterations=1, k0=20.0, gain_bound=200.0)
 
 
@@ -174,8 +175,8 @@ def test_state_delay_terms_of_eq_27_are_certified():
     """The fibre has no delayed term; with A_tau,i = (-0.2, -0.4) and sigma_tau = 0.01 the design
     adds the Lyapunov-Krasovskii Q of eq. (26) and the check of (27) with its delay blocks holds."""
     from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking, tracking_condition
-    sm = spatial_model(NerveHHParams(n_grid=3), A_local=[-0.8089, -2.6473])
-    sm.sigma, sm.A_delay, sm.sigma_tau = 1.67e-2, np.array([-0.2, -0.4]), 0.01
+    sm = spatial_model(NerveHHParams(n_grid=3), A_local=[S002["A1"], S002["A2"]])
+    sm.sigma, sm.A_delay, sm.sigma_tau = S002["sigma"], np.array([-0.2, -0.4]), 0.01
     d = observer_hinf_tracking(sm, iterations=0, k0=20.0, gain_bound=200.0)
     assert d["Q"] is not None and np.linalg.eigvalsh(d["Q"])[0] > 0
     rng = np.random.default_rng(5)
@@ -194,8 +195,8 @@ _OM = np.array([0.0, 0.1, 1.0, 10.0, 100.0])
 
 
 def _printed(n=10):
-    sm = spatial_model(NerveHHParams(n_grid=n), A_local=[-0.8089, -2.6473])
-    sm.sigma = 1.67e-2
+    sm = spatial_model(NerveHHParams(n_grid=n), A_local=[S002["A1"], S002["A2"]])
+    sm.sigma = S002["sigma"]
     return sm
 
 
@@ -206,9 +207,9 @@ def test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27():
     assert b["bound"] == pytest.approx(0.088568, rel=1e-4)
     assert b["reference"]["membership"] == [0.0, 1.0] and b["reference"]["omega"] == 0.0
     assert b["estimation"]["value"] == pytest.approx(3.9597e-3, rel=1e-3)   # the e channel is weak
-    assert b["bound"] > 2.0 * 0.0440                   # printed rho0 cannot satisfy (27), hence not (36)
+    assert b["bound"] > 2.0 * S002["rho0"]                   # printed rho0 cannot satisfy (27), hence not (36)
     # rho0 = 0.0440 would need R_1 <= 0.0440 / 0.08857 = 0.497 (R_1, R_2 are not printed)
-    assert 0.0440 / b["bound"] == pytest.approx(0.4968, abs=1e-3)
+    assert S002["rho0"] / b["bound"] == pytest.approx(0.4968, abs=1e-3)
     # with the 1-D Riemann weight sqrt(dx) (observer._weights) and on the secant model (A_2 = -11.90)
     assert tracking_lower_bound(sm, weight="sqrt_dx", omegas=_OM)["bound"] == pytest.approx(0.26570, rel=1e-4)
     assert tracking_lower_bound(spatial_model(NerveHHParams(n_grid=10)), omegas=_OM)["bound"] == \
@@ -223,9 +224,9 @@ def test_seed_simulated_ratio_0_01712_is_not_below_rho0_squared():
     0.001936, so the printed ratio exceeds the certified bound (24) by 8.8x (y(0) = 0: V(0) = 0);
     it would need the truncation energy int ||O(dx^2)||^2 >= 7.8 int ||v||^2.  The printed ratio alone
     implies rho >= 0.1308, itself above 0.0440 and consistent with the lower bound 0.0886."""
-    assert 0.0440 ** 2 == pytest.approx(1.936e-3)
-    assert 0.01712 / 0.0440 ** 2 == pytest.approx(8.843, abs=1e-3)
-    assert math.sqrt(0.01712) == pytest.approx(0.13084, abs=1e-5)
+    assert S002["rho0"] ** 2 == pytest.approx(1.936e-3)
+    assert S002["ratio"] / S002["rho0"] ** 2 == pytest.approx(8.843, abs=1e-3)
+    assert math.sqrt(S002["ratio"]) == pytest.approx(0.13084, abs=1e-5)
 
 
 def test_reading_B_printed_0_0440_is_rho0_squared_and_consistent():
@@ -234,10 +235,10 @@ def test_reading_B_printed_0_0440_is_rho0_squared_and_consistent():
     printed simulated ratio 0.01712 < 0.0440 holds; reading A (rho0 = 0.0440) breaks both."""
     from tsfuzzy.controllers.lmi.spatial_tracking import tracking_lower_bound
     b = tracking_lower_bound(_printed(), weight="dx", omegas=_OM)["bound"]
-    rho0_b = math.sqrt(0.0440)
+    rho0_b = math.sqrt(S002["rho0"])
     assert rho0_b == pytest.approx(0.20976, abs=1e-5)
-    assert b < rho0_b and 0.01712 < rho0_b ** 2                # reading B: consistent
-    assert not (b < 0.0440) and not (0.01712 < 0.0440 ** 2)    # reading A: neither holds
+    assert b < rho0_b and S002["ratio"] < rho0_b ** 2                # reading B: consistent
+    assert not (b < S002["rho0"]) and not (S002["ratio"] < S002["rho0"] ** 2)    # reading A: neither holds
 
 
 def test_lower_bound_holds_for_concrete_gains_and_the_alternating_design(small_design):
