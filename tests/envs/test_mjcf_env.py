@@ -6,7 +6,7 @@ disturbances, noise and delay; every bad plant spec of issue 18 is one line nami
 exit status 2, through the scripts."""
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import math
 from pathlib import Path
@@ -161,9 +161,7 @@ def _bad_specs(tmp_path) -> list[tuple[dict, str]]:
 def _run_script(name, argv, capsys):
     from tsfuzzy.controllers.cli import user_errors
 
-    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / f"scripts/{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = importlib.import_module(f"tsfuzzy.scripts.{name}")
     with pytest.raises(SystemExit) as exc:
         mod.run_main(lambda: mod.main(argv), user_errors())
     return exc.value.code, capsys.readouterr()

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from tsfuzzy.controllers.evaluation import DesignSource
@@ -47,14 +46,7 @@ def _cells(summary):
 
 
 def test_delay_cells_inside_the_certified_margin_are_certified_and_hold(tmp_path, cfg, source):
-    import importlib.util
-    from pathlib import Path
-
-    spec = importlib.util.spec_from_file_location("_one_story_margins",
-                                                  Path(__file__).resolve().parents[2] / "scripts" / "margins.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)          # (no sys.path entry: other tests check that none is left)
-    _certified = mod._certified
+    from tsfuzzy.scripts.margins import _certified
 
     res = sweep(cfg, [source], ["delay=0,0.05,0.12"], out_dir=tmp_path / "local", workers=1, progress=False)
     tau = source.margins.delay(False)["value"]

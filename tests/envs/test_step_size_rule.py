@@ -6,9 +6,6 @@ the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains
 """
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -102,12 +99,9 @@ def test_resolved_step_changes_nothing(gc_design):
 def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
     path = tmp_path / "fast.json"
     fast_design.save(path)
-    spec = importlib.util.spec_from_file_location(
-        "_script_rollout_step", Path(__file__).resolve().parents[2] / "scripts" / "rollout.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     from tsfuzzy.controllers.cli import user_errors
     from tsfuzzy.envs.cli import run_main
+    from tsfuzzy.scripts import rollout as mod
 
     out = tmp_path / "run"
     argv = [ENV, "--design", str(path), "--t-final", "0.02", "--physics-dt", "0.001", "--out", str(out), "--no-plot"]
@@ -123,12 +117,9 @@ def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
 def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys):
     path = tmp_path / "fast.json"
     fast_design.save(path)
-    spec = importlib.util.spec_from_file_location(
-        "_script_evaluate_step", Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     from tsfuzzy.controllers.cli import user_errors
     from tsfuzzy.envs.cli import run_main
+    from tsfuzzy.scripts import evaluate as mod
 
     base = [ENV, "--design", str(path), "--t-final", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
     with pytest.raises(SystemExit) as ex:

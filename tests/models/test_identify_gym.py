@@ -104,12 +104,8 @@ def test_cli_identify_design_run(tmp_path):
 
 def _cli_in_process(argv, capsys):
     """scripts/identify.py's main under its own error wrapper, in this process (fast)."""
-    import importlib.util
-
     from tsfuzzy.controllers.cli import user_errors
-    spec = importlib.util.spec_from_file_location("identify_cli", ROOT / "scripts/identify.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    from tsfuzzy.scripts import identify as mod
     with pytest.raises(SystemExit) as exc:
         mod.run_main(lambda: mod.main(argv), user_errors())
     return exc.value.code, capsys.readouterr()

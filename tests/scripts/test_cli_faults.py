@@ -4,7 +4,7 @@ that must be refused -- one line on stderr, a fixed exit status, nothing half-wr
 from __future__ import annotations
 
 import errno
-import importlib.util
+import importlib
 import json
 import os
 import signal
@@ -25,10 +25,8 @@ LEE4 = "TSFuzzy/Lee4-v0"
 
 
 def _load(name: str):
-    spec = importlib.util.spec_from_file_location(f"_faults_{name}", SCRIPTS / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """scripts/<name>.py, imported (tsfuzzy.scripts.<name>)."""
+    return importlib.import_module(f"tsfuzzy.scripts.{name}")
 
 
 rollout, evaluate, design_cli = _load("rollout"), _load("evaluate"), _load("design")

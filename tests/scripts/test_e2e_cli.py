@@ -11,24 +11,8 @@ import pytest
 from tsfuzzy.controllers.cli import user_errors
 from tsfuzzy.controllers.evaluation import load_source
 from tsfuzzy.envs.cli import run_main as _envs_run_main
-
-import importlib.util
-from pathlib import Path
-
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
-
-
-def load_script(name: str):
-    """Import scripts/<name>.py as a module (the scripts import only the installed packages)."""
-    spec = importlib.util.spec_from_file_location(f"_script_{name}", SCRIPTS / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-evaluate = load_script("evaluate")
-quickstart_cli = load_script("quickstart")
-rollout = load_script("rollout")
-video = load_script("video")
+from tsfuzzy.scripts import evaluate, rollout, video
+from tsfuzzy.scripts import quickstart as quickstart_cli
 
 
 def run_main(fn):

@@ -1,22 +1,19 @@
 """scripts/margins.py: JSON + plot of measured and certified margins; bad input is one error."""
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tsfuzzy.models.printed.seed003 import K23 as K23_PRINTED
+
 K23 = json.dumps(K23_PRINTED.tolist())       # the seed 003 gain (23) on the command line
 
 
 @pytest.fixture(scope="module")
 def margins_cli():
-    spec = importlib.util.spec_from_file_location("margins_script", ROOT / "scripts" / "margins.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from tsfuzzy.scripts import margins
+    return margins
 
 
 def test_margins_cli_writes_measured_certified_and_worst_case(margins_cli, tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import glob
+import os
 import shutil
 import subprocess
 import sys
@@ -40,7 +41,7 @@ def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
-    for pkg in ("tsfuzzy", "models", "controllers", "envs"):
+    for pkg in ("tsfuzzy", "models", "controllers", "envs", "reproduction", "scripts"):
         shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "-w", str(tmp_path), "--no-deps",
                     "-q"], check=True, capture_output=True, timeout=300)
@@ -48,15 +49,35 @@ def test_wheel_contains_the_testbed_and_imports_outside_the_checkout(tmp_path):
     names = set(zipfile.ZipFile(whl).namelist())
     for f in ("envs/testbed.py", "envs/sweep.py", "envs/episode.py", "envs/config.py", "envs/grid.py",
               "envs/plots.py", "envs/rendering.py", "controllers/evaluation.py", "controllers/baselines.py",
-              "controllers/certificate.py", "models/io.py", "models/mjcf/two_link.xml", "__init__.py"):
+              "controllers/certificate.py", "models/io.py", "models/mjcf/two_link.xml", "__init__.py",
+              "models/printed/thesis_4.py", "reproduction/report.py", "reproduction/items/core.py",
+              "reproduction/thesis_ch4_figs.py", "scripts/rollout.py"):
         assert "tsfuzzy/" + f in names, f
     assert all(n.startswith(("tsfuzzy/", "tsfuzzy_testbed-")) for n in names), sorted(names)[:5]
     site = tmp_path / "site"
     with zipfile.ZipFile(whl) as z:
         z.extractall(site)
     code = ("import tsfuzzy as ts; from tsfuzzy import envs, controllers; from tsfuzzy.envs import rollout, sweep, "
-            "run_episode; assert envs.__file__.startswith(%r), envs.__file__; ts.get_model('two_link_9rule'); "
-            "ts.make_env('TSFuzzy/TwoLink-v0').close(); print('ok')" % str(site))
+            "run_episode; from tsfuzzy.reproduction import items; "
+            "assert items.__file__.startswith(%r), items.__file__; "
+            "assert envs.__file__.startswith(%r), envs.__file__; ts.get_model('two_link_9rule'); "
+            "ts.make_env('TSFuzzy/TwoLink-v0').close(); print('ok')" % (str(site), str(site)))
     out = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(site)!r}); {code}"],
                          capture_output=True, text=True, timeout=120, cwd=str(tmp_path))
     assert out.stdout.strip() == "ok", out.stderr
+
+
+def test_checkout_on_the_path_finds_the_reproduction_and_the_scripts(tmp_path):
+    """Without installing (PYTHONPATH=<checkout>), tsfuzzy's __path__ fallback finds reproduction/ and
+    scripts/ as tsfuzzy.reproduction and tsfuzzy.scripts, from a folder with its own scripts/."""
+    (tmp_path / "scripts").mkdir()
+    (tmp_path / "scripts" / "__init__.py").write_text("raise ImportError('the local folder was imported')\n")
+    code = ("import tsfuzzy.reproduction.items as R, tsfuzzy.scripts.reproduce as s; "
+            "print(R.__file__); print(s.__file__); print(len(R.ITEMS))")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         cwd=str(tmp_path), env=env)
+    assert out.returncode == 0, out.stderr
+    items, script, n = out.stdout.split()
+    assert Path(items) == ROOT / "reproduction" / "items" / "__init__.py"
+    assert Path(script) == ROOT / "scripts" / "reproduce.py" and int(n) >= 60

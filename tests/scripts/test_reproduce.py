@@ -1,47 +1,27 @@
-"""scripts/reproduce.py: the --quick report's table carries the numbers the seed tests assert
-(tests/seeds/), with verdicts computed from them; the published values of the items are the seed
-tests' printed constants (imported from those test modules, not retyped here); --only selects;
-figures lie beside the report."""
+"""scripts/reproduce.py (tsfuzzy.reproduction.report): the --quick report's table carries the numbers
+the seed tests assert (tests/seeds/), with verdicts computed from them; the published values are read
+from models.printed, where the printed data lives once; --only selects; figures lie beside the report."""
 from __future__ import annotations
 
-import importlib.util
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tsfuzzy.models.printed import thesis_2_models
+from tsfuzzy.models.printed.seed002 import PRINTED as S002
+from tsfuzzy.reproduction import report
+
 ROOT = Path(__file__).resolve().parents[2]
-SEEDS = ROOT / "tests" / "seeds"
-
-
-def _load(name: str, path: Path):
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")
 def reproduce():
-    return _load("reproduce_script", ROOT / "scripts" / "reproduce.py")
-
-
-@pytest.fixture(scope="module")
-def seed():
-    """The seed test modules whose printed constants the items must carry."""
-    names = ("_lmi_seed_data", "test_thesis_ch2_identification", "test_thesis_ch4", "test_thesis_ch5",
-             "_thesis_ch5_printed", "test_seed001", "test_e2e_seed003", "_ch4_data")
-    return {n: _load(f"_reproduce_seed_{n}", SEEDS / f"{n}.py") for n in names if (SEEDS / f"{n}.py").is_file()}
-
-
-def _const(seed, name, *modules):
-    """``name`` from the first of ``modules`` that defines it (the Ch. 4 data may move to _ch4_data.py)."""
-    for m in modules:
-        if m in seed and hasattr(seed[m], name):
-            return getattr(seed[m], name)
-    raise AssertionError(f"no seed test module of {modules} defines {name}")
+    return report
 
 
 @pytest.fixture(scope="module")
@@ -65,45 +45,8 @@ def _num(cell: str) -> np.ndarray:
     return np.array([float(x) for x in cell.strip("[]").split(",")])
 
 
-def test_items_carry_the_seed_tests_printed_constants(reproduce, seed):
-    """One source of truth: the printed tables in the items equal the seed tests' constants."""
-    R, S = reproduce.R, seed["_lmi_seed_data"]
-    ch2 = seed["test_thesis_ch2_identification"]
-    np.testing.assert_array_equal(R.ch2.TABLE_2_1, ch2.TABLE_2_1)
-    np.testing.assert_array_equal(R.ch2.TABLE_2_3, ch2.TABLE_2_3)
-    np.testing.assert_array_equal(R.ch2.TABLE_2_4_UPPER, ch2.TABLE_2_4_UPPER)
-    for (q, r), (Kt, j0) in S.TABLE31.items():
-        assert R.ch3.TABLE31_K11[(q, r)] == Kt[0].tolist() and R.ch3.TABLE31_J0[(q, r)] == j0
-    assert (R.ch3.SEC351["a"], R.ch3.SEC351["alpha"], R.ch3.SEC351["J0"]) == (S.SEC351_A, S.SEC351_ALPHA, S.SEC351_J0)
-    assert (R.ch3.SEC351["case2_alpha"], R.ch3.SEC351["case2_J0"]) == (S.SEC351_CASE2_ALPHA, S.SEC351_CASE2_J0)
-    for k in ("K41_PLF", "K41_FLF", "K42_PLF"):
-        np.testing.assert_array_equal(getattr(R.ch4, k), _const(seed, k, "test_thesis_ch4", "_ch4_data"))
-    np.testing.assert_array_equal(R.ch4.K41_FLF, S.TABLE41_FLF)
-    for k in ("P41", "P42"):            # the printed P(theta) of Tables 4.1 / 4.2
-        for ours, theirs in zip(getattr(R.ch4, k), _const(seed, k, "_ch4_data"), strict=True):
-            np.testing.assert_array_equal(ours, theirs)
-    # Ch. 5: the items read the printed numbers from models.printed, as the seed tests do (one copy)
-    from tsfuzzy.models.printed import thesis_5_3_3, thesis_5_7_1
-    assert R.ch5.X_PRINTED is thesis_5_3_3.X_PRINTED and R.ch5.printed_gains is thesis_5_3_3.printed_gains
-    assert seed["test_thesis_ch5"].X_PRINTED is thesis_5_3_3.X_PRINTED
-    assert R.ch5.X571_PRINTED is thesis_5_7_1.X_PRINTED and R.ch5._per_rule is thesis_5_7_1.per_rule
-    for k in ("PLF_K1", "PLF_K2", "FLF_K1", "FLF_K2"):       # Sec. 5.7.1's printed PLF and fixed-LF gains
-        assert getattr(R.ch5, k) is getattr(thesis_5_7_1, k)
-        assert getattr(seed["_thesis_ch5_printed"], k) is getattr(thesis_5_7_1, k)
-    from tsfuzzy.models.printed import seed001 as printed001
-    assert R.seed001.K1_PRINTED is printed001.K1_PRINTED and R.seed001.K2_PRINTED is printed001.K2_PRINTED
-    s001 = seed["test_seed001"]
-    np.testing.assert_array_equal(R.seed001.K1_PRINTED, s001.K1_PRINTED)
-    np.testing.assert_array_equal(R.seed001.K2_PRINTED, s001.K2_PRINTED)
-    e2e = seed["test_e2e_seed003"]
-    np.testing.assert_array_equal(R.seed003.K23, e2e.SEED003_K23)
-    np.testing.assert_array_equal(R.seed003.K24, e2e.SEED003_K24)
-    np.testing.assert_array_equal(R.seed003.K24, S.SEED003_K24)
-    np.testing.assert_array_equal(R.seed003.K_PDC, S.SEED003_K)
-
-
 @pytest.mark.slow
-def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
+def test_quick_report_table_matches_the_seed_tests(quick, reproduce):
     md = (quick / "report.md").read_text()
     t = _table(md)
     R = reproduce.R
@@ -122,8 +65,7 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
             return c[3]
         return _num(c[3]) if c[3].startswith("[") else float(c[3])
 
-    ch2 = seed["test_thesis_ch2_identification"]
-    T21 = ch2.TABLE_2_1
+    T21 = thesis_2_models.TABLE_2_1
     # Example 2.3.2: the counts test_ex232_constraint_counts asserts
     assert t["ch2-ex232-constraints"][2:6] == ["293 / 292 / 382", "293 / 292 / 382", "equal", "reproduced"]
     # Table 2.1 (test_table_2_1): a21 0.7 %, b21 and delta b21 1.2e-4, delta a21 3 % (rules 1, 5 on the optimal face:
@@ -171,11 +113,11 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce, seed):
     mc = check("ch5-5.7.1-multiconvexity", "Pi_li >= 0 (Thm 5.8)", "> 0", "explained")
     assert mc == pytest.approx(-3.81e4, rel=0.01)
     # seed 002 A1 = -0.8089 at 5e-5, A2 = -11.9012 (the secant at 30 mV), sigma >= 9.25 (test_local_model_A1_...)
-    assert float(check("002-A1", -0.8089, "abs 5e-05", "reproduced")) == pytest.approx(-0.8089, abs=5e-5)
-    assert float(check("002-A2", -2.6473, "abs 5e-05", "explained")) == pytest.approx(-11.9012, abs=1e-3)
-    assert float(check("002-sigma", 1.67e-2, "rel 0.05", "explained")) >= 9.25
+    assert float(check("002-A1", S002["A1"], "abs 5e-05", "reproduced")) == pytest.approx(S002["A1"], abs=5e-5)
+    assert float(check("002-A2", S002["A2"], "abs 5e-05", "explained")) == pytest.approx(-11.9012, abs=1e-3)
+    assert float(check("002-sigma", S002["sigma"], "rel 0.05", "explained")) >= 9.25
     # seed 002 rho0 (test_rho0_0440_is_below_a_gain_independent_lower_bound_of_27): bound 0.088568
-    assert float(check("002-rho0", 0.0440, "rel 0.05", "explained")) == pytest.approx(0.088568, rel=1e-4)
+    assert float(check("002-rho0", S002["rho0"], "rel 0.05", "explained")) == pytest.approx(0.088568, rel=1e-4)
     assert t["002-rho0-squared"][4:6] == ["< 0.209762", "reproduced"]
     # seed 003 Figs. 2/3 (test_gain_23_*): ||x(10 s)|| = 4.7e-10 and 1.11 (limits 25/15 N m)
     assert float(t["003-fig2"][3]) == pytest.approx(4.7e-10, rel=0.05) and t["003-fig2"][5] == "reproduced"
@@ -221,14 +163,36 @@ def test_verdicts_and_selection(reproduce):
 
 
 def test_registry_is_a_package_of_small_modules(reproduce):
-    """scripts/reproduce_items/ is loaded by path (no sys.path entry); ids are unique; each module stays small."""
-    import sys
+    """The items are the installed package tsfuzzy.reproduction.items (imported, not loaded by path); ids
+    are unique; each module of the reproduction package and each script stays under 500 lines."""
     R = reproduce.R
-    assert R.__name__ == "reproduce_items" and sys.modules["reproduce_items"] is R
-    assert str(ROOT / "scripts") not in sys.path
+    assert R.__name__ == "tsfuzzy.reproduction.items"
+    assert Path(R.__file__).resolve() == ROOT / "reproduction" / "items" / "__init__.py"
     ids = [it.id for it in R.ITEMS]
     assert len(ids) == len(set(ids)) and len(ids) >= 60
-    for f in (ROOT / "scripts" / "reproduce_items").glob("*.py"):
+    files = [*(ROOT / "reproduction").rglob("*.py"), *(ROOT / "scripts").glob("*.py")]
+    assert len(files) > 20
+    for f in files:
         assert len(f.read_text().splitlines()) < 500, f
     with pytest.raises(ValueError, match="duplicate reproduce item id"):
         R.item("003-fig2", "x", "y")
+
+
+def test_no_test_loads_a_module_by_path():
+    """Tests import the package (or run a script as a program); none executes a file by its path."""
+    loaders = ("spec_from_file_" + "location", "run" + "py.", "Source" + "FileLoader", "exec(open(")
+    for f in (ROOT / "tests").rglob("*.py"):
+        text = f.read_text()
+        assert not any(x in text for x in loaders), f
+
+
+def test_script_is_a_front_end_with_the_same_exit_codes(tmp_path):
+    """scripts/reproduce.py runs the package's main: --list exits 0 with every item, a bad --only is
+    exit status 2 with one line and nothing written."""
+    run = lambda *a: subprocess.run([sys.executable, str(ROOT / "scripts" / "reproduce.py"), *a],  # noqa: E731
+                                    capture_output=True, text=True, timeout=120, cwd=ROOT)
+    out = run("--list")
+    assert out.returncode == 0 and len(out.stdout.splitlines()) == len(report.R.ITEMS)
+    bad = run("--only", "nothing-like-this", "--out", str(tmp_path / "r"))
+    assert bad.returncode == 2 and "matches no item" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "r").exists()

@@ -1,5 +1,6 @@
-"""Thesis Chapter 4: printed data, designs shared by the Ch. 4 test files (computed once per
-session, ``functools.cache``), and numpy evaluators independent of controllers/lmi/parametric."""
+"""Thesis Chapter 4: the printed data (models.printed.thesis_4, re-exported for the Ch. 4 test files),
+designs shared by those files (computed once per session, ``functools.cache``), and numpy evaluators
+independent of controllers/lmi/parametric."""
 from __future__ import annotations
 
 import functools
@@ -7,30 +8,9 @@ import itertools
 
 import numpy as np
 
-AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
-DR_482 = np.array([[0.0], [1.0]])
+from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482, P41, P42, sym  # noqa: F401  (the printed data)
+
 Q_452 = 100 * np.eye(2)
-
-
-def sym(rows):
-    """Symmetric matrix from its printed lower triangle."""
-    n = len(rows)
-    M = np.zeros((n, n))
-    for i, row in enumerate(rows):
-        for j, v in enumerate(row):
-            M[i, j] = M[j, i] = v
-    return M
-
-
-# Table 4.1 text, p. 88: P(theta) of the PLF design at gamma^2 = 0.1
-P41 = (sym([[0.1814], [1.6846, 23.09], [-0.6131, -9.4643, 4.2464], [-0.1211, -1.873, 0.8597, 0.263]]),
-       1e-6 * sym([[-0.743], [-7.247, 25.319], [3.6347, 20.19, 93.15], [0.5971, -0.992, 10.07, 5004]]),
-       sym([[0.0202], [0.2603, 3.0825], [-0.0986, -1.3846, 0.6414], [-0.0196, -0.2604, 0.12, 0.0191]]))
-# Table 4.2 text, p. 94: P(theta) of the PLF tracking design at rho^2 = 0.05
-P42 = (sym([[791.26], [2.5845, 0.9442], [-0.4872, 0.0088, 0.3973], [1.7213, 0.00528, 0.0843, 0.1047]]),
-       sym([[-19.747], [-0.00658, 0], [-1.6611, -0.00658, 0.01407], [0.03455, 0, -0.00262, 0.00297]]),
-       sym([[4.9563], [0, -0.00216], [-0.3686, 0, -0.0002], [-0.4591, -0.00216, -0.00024, -0.00103]]),
-       sym([[-119.09], [0, 0], [-0.8038, 0, 0.0155], [-0.3571, 0, -0.0014, 0.001275]]))
 
 
 # --------------------------------------------------------------------------- shared designs

@@ -14,6 +14,7 @@ from tsfuzzy.models.fuzzy import RuleBase
 from tsfuzzy.models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
 from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
 from tsfuzzy.models.library import buck_2rule, cartpole_5rule, tora_4rule
+from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
 
 PI = math.pi
 
@@ -99,12 +100,6 @@ def g248(v, p):
         4 * l / 3 - m * a * l * cos(x1) ** 2)
 
 
-TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
-    (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195),
-    (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-    (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158),
-    (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-    (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
 
 
 @pytest.fixture(scope="module")
@@ -202,15 +197,6 @@ def test_skrjanc_homogeneous_cartpole_infeasible(cartpole_data):
         skrjanc_interval(G, lo, hi, mu, norm="l1")
 
 
-TABLE_2_3 = np.array([  # a20, a21, a22, b21, d a20, d a21, d a22, d b21
-    (0, 16.1512, 0, -0.159, 0.9193, 2.2547, 0.00795, 0.01851),
-    (0, 15.6940, 0, -0.1516, 0.8973, 0.5043, 0.00119, 0.01780),
-    (0, 14.8059, 0, -0.1313, 0.7528, 0.6499, 0.00320, 0.01577),
-    (0, 13.5023, 0, -0.1022, 0.5162, 0.7425, 0.00173, 0.01257),
-    (0, 12.1046, 0, -0.0692, 0.4747, 0.5381, 0.01352, 0.00874)])
-TABLE_2_4_UPPER = np.array([  # a20, a21, a22, b21 of the upper model of [1] (lower: -a20, same rest)
-    (19.2785, 15.7798, 0, -0.1588), (18.9953, 15.4289, 0, -0.1520), (18.6558, 14.9082, 0, -0.1292),
-    (16.4215, 13.4449, 0, -0.1031), (14.6018, 12.1523, 0, -0.0689)])
 
 
 def test_tables_2_3_2_4_affine(cartpole_data):
@@ -323,8 +309,7 @@ def test_table_2_5_tora():
     # rows 1 and 3 are linear (z1' = z2, y1' = y2): written directly (Remark 2.3)
     model = identify_ts("tora", tora_4rule().rule_base, G[:, :4], G[:, 4:], F, F,
                         rows={0: [0, 1, 0, 0, 0], 2: [0, 0, 0, 1, 0]})
-    T = np.array([(0.0047, -0.1140, 0.0012, 1.0095), (0.0663, 0.0041, 0.0061, 0.9993),
-                  (0.1116, 0.1132, -0.0127, 1.0112), (0.0982, 0.1114, -0.0627, 1.0076)])
+    T = TABLE_2_5
     ours = np.c_[model.A[:, 1, 2], model.A[:, 3, 0], model.A[:, 3, 2], model.B[:, 3, 0]]
     print("\nTable 2.5 (a23, a41, a43, b41) ours\n", ours.round(4), "\nthesis\n", T)
     assert np.allclose(ours[:, 0], T[:, 0], atol=0.02)

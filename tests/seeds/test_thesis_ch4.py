@@ -26,23 +26,13 @@ import pytest
 
 from tsfuzzy.controllers.lmi.parametric import PLFLevelCheck, check_plf, plf_analysis, plf_system
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed import thesis_4 as printed
 
-try:
-    from . import _ch4_data as D
-except ImportError:   # loaded by path (tests/scripts/test_reproduce.py reads the printed constants)
-    import importlib.util
-    from pathlib import Path
-    _spec = importlib.util.spec_from_file_location("_ch4_data", Path(__file__).with_name("_ch4_data.py"))
-    D = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(D)
+from . import _ch4_data as D
 
-K41_PLF = np.array([[-41.87, -379.3, 135.8, 26.85], [-42.09, -381.6, 136.7, 27.02],
-                    [-34.73, -310.3, 110.0, 21.76], [-35.12, -314.1, 111.4, 22.06]])[:, None, :]
-K41_FLF = np.array([[-124.7, -1472, 604.2, 99.60], [-124.5, -1469, 603.3, 99.44],
-                    [-105.4, -1238, 506.7, 83.60], [-107.6, -1265, 517.7, 85.42]])[:, None, :]
-K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
-AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
-DR_482 = np.array([[0.0], [1.0]])
+K41_PLF, K41_FLF = (np.array(K, float)[:, None, :] for K in (printed.K41_PLF, printed.K41_FLF))   # Table 4.1
+K42_PLF = np.array(printed.K42_PLF, float)[:, None, :]                                            # Table 4.2
+AR_482, DR_482 = printed.AR_482, printed.DR_482
 
 
 @pytest.fixture(scope="module")

@@ -20,16 +20,11 @@ gamma^2 = 0.08 (the thesis's dashed curve) is below our minimum (0.0853, 0.0866]
 (tests/seeds/test_thesis_ch4_readings.py): Algorithm 4.2 refuses it with its iteration history.
 Full-horizon runs and plots: ``python scripts/thesis_ch4.py --parts figs_4_2_5``.
 """
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-_spec = importlib.util.spec_from_file_location("thesis_ch4_script",
-                                               Path(__file__).resolve().parents[2] / "scripts" / "thesis_ch4.py")
-ch4 = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(ch4)
+from tsfuzzy.models.printed.thesis_4 import K41_FLF
+from tsfuzzy.reproduction import thesis_ch4_figs as ch4
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +39,7 @@ def designs():
         d = plf_hinf(m, 1.0, gamma2=g, gain_limits=(0.001, 100.0), n_samples=50)
         assert d.verified and d.extras["sample_check"]["passed"]
         out[g] = (d.gains["K"], d.lyapunov["P0"], d.lyapunov["Pl"], d.extras["ilmi"][-1]["factor"])
-    K = np.array(ch4.K41_FLF, float)[:, None, :]
+    K = np.array(K41_FLF, float)[:, None, :]
     an = plf_analysis(plf_system(m, "hinf", Q=1.0), K, gamma2=0.1)
     assert an.report.passed
     out["printed_flf"] = (K, an.P0, an.Pl, None)

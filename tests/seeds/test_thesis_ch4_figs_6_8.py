@@ -14,16 +14,11 @@ episode outside the domain), the certificate's integrated bound
 inside Fig. 4.7's axes (|e1| <= 0.01 rad, |e2| <= 0.03 rad/s).
 Full horizon (15 s) and plots: ``python scripts/thesis_ch4.py --parts figs_4_6_8``.
 """
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-_spec = importlib.util.spec_from_file_location("thesis_ch4_script_68",
-                                               Path(__file__).resolve().parents[2] / "scripts" / "thesis_ch4.py")
-ch4 = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(ch4)
+from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482
+from tsfuzzy.reproduction import thesis_ch4_figs as ch4
 
 
 def test_rho2_0_01_is_refused_with_the_ilmi_history():
@@ -31,7 +26,7 @@ def test_rho2_0_01_is_refused_with_the_ilmi_history():
     from tsfuzzy.controllers.lmi.parametric.ilmi import ILMIFailed
     from tsfuzzy.models.library import get_model
     with pytest.raises(ILMIFailed, match="did not converge in 20 iterations") as exc:
-        plf_hinf_tracking(get_model("pendulum_2rule"), ch4.AR_482, 100 * np.eye(2), Dr=ch4.DR_482, rho2=0.01,
+        plf_hinf_tracking(get_model("pendulum_2rule"), AR_482, 100 * np.eye(2), Dr=DR_482, rho2=0.01,
                           gain_limits=(0.001, 10.0), n_samples=20)
     # Step 3 (Thm 4.6) fails on every box down to factor 0.05, whose minimum is 0.01078 > 0.01
     assert all(h["fixed_status"] == "InfeasibleDesign" for h in exc.value.history)

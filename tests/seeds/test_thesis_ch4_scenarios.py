@@ -19,14 +19,7 @@ import pytest
 from tsfuzzy.controllers.lmi import hinf_tracking
 from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_system, shrunk_model
 
-try:
-    from . import _ch4_data as D
-except ImportError:   # loaded by path
-    import importlib.util
-    from pathlib import Path
-    _spec = importlib.util.spec_from_file_location("_ch4_data", Path(__file__).with_name("_ch4_data.py"))
-    D = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(D)
+from . import _ch4_data as D
 
 
 def _gains_at(factor):

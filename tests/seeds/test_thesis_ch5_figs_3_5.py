@@ -16,17 +16,14 @@ the inputs inside the scenario's 25/15 N m limits (no saturation: the hypothesis
 holds).  Measured ratios are 1e-7 to 5e-10, four to seven decades below the levels.
 Full horizon (20 s) and plots: ``python scripts/thesis_ch5.py --skip-example --figs-5-3-5``.
 """
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-_spec = importlib.util.spec_from_file_location("thesis_ch5_script_35",
-                                               Path(__file__).resolve().parents[2] / "scripts" / "thesis_ch5.py")
-ch5 = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(ch5)
+from tsfuzzy.reproduction import thesis_ch5 as ch5
+
 pr = ch5._printed()
 
 

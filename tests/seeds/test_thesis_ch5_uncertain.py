@@ -23,8 +23,14 @@ tests/seeds/test_thesis_ch5.py), with D_r on the velocity rows (r = [0, 7 sin t,
 import numpy as np
 import pytest
 
-from tsfuzzy.controllers.lmi.descriptor import (check_descriptor_robust, descriptor_fastest_mode, descriptor_fixed_analysis,
-                                        descriptor_hinf_tracking, descriptor_plf_analysis, descriptor_robust_fixed)
+from tsfuzzy.controllers.lmi.descriptor import (
+    check_descriptor_robust,
+    descriptor_fastest_mode,
+    descriptor_fixed_analysis,
+    descriptor_hinf_tracking,
+    descriptor_plf_analysis,
+    descriptor_robust_fixed,
+)
 from tsfuzzy.controllers.lmi.descriptor.uncertain import _full_X, uncertain_descriptor_data
 from tsfuzzy.controllers.stepsize import required_step
 from tsfuzzy.models.descriptor import two_link_descriptor_9rule, two_link_descriptor_dE
@@ -123,13 +129,10 @@ def test_singular_E_and_empty_boxes_refused():
 
 # ------------------------------------------------- Figs. 5.6-5.8: two_link/thesis_5.7.1_x0 on MuJoCo
 def _runner():
-    import importlib.util
-    from pathlib import Path
-    spec = importlib.util.spec_from_file_location("thesis_ch5_script",
-                                                  Path(__file__).resolve().parents[2] / "scripts/thesis_ch5.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The scenario runners of scripts/thesis_ch5.py (tsfuzzy.reproduction.thesis_ch5)."""
+    from tsfuzzy.reproduction import thesis_ch5
+
+    return thesis_ch5
 
 
 @pytest.fixture(scope="module")
