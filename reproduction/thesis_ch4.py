@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482, K41_FLF, K41_PLF, K42_FLF, K42_PLF
+from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482, K41_FLF, K41_PLF, K42_FLF, K42_PLF, MIN_LEVELS
 
 from .thesis_ch4_figs import figs_4_2_5_part, figs_4_6_8_part
 
@@ -109,12 +109,13 @@ def lee4_part():
         mf = get_model("lee4_4rule", d1_factor=fac)
         t = time.perf_counter()
         fixed = hinf_stabilize(mf, 1.0, gain_limits=(0.001, 100.0))
-        o = {"fixed_min_gamma2": {"seed": 0.087, "ours": fixed.bound["value"], "time_s": time.perf_counter() - t}}
+        o = {"fixed_min_gamma2": {"seed": MIN_LEVELS["fixed_gamma2"], "ours": fixed.bound["value"],
+                                  "time_s": time.perf_counter() - t}}
         t = time.perf_counter()
         b = _try(lambda: plf_analysis(sysd, fixed.gains["K"]).gamma2)
-        o["plf_min_gamma2_reading_B"] = {"seed": 0.076, "ours": b, "time_s": time.perf_counter() - t}
+        o["plf_min_gamma2_reading_B"] = {"seed": MIN_LEVELS["plf_gamma2"], "ours": b, "time_s": time.perf_counter() - t}
         t = time.perf_counter()
-        o["plf_min_gamma2_reading_A"] = {"seed": 0.076, "time_s": None, **_try(lambda: _reading_a(
+        o["plf_min_gamma2_reading_A"] = {"seed": MIN_LEVELS["plf_gamma2"], "time_s": None, **_try(lambda: _reading_a(
             lambda mm, lv: hinf_stabilize(mm, 1.0, gamma2=lv, robust=True, gain_limits=(0.001, 100.0)),
             lambda mm: hinf_stabilize(mm, 1.0, robust=True, gain_limits=(0.001, 100.0)), sysd, mf, 0.1))}
         o["plf_min_gamma2_reading_A"]["time_s"] = time.perf_counter() - t
@@ -153,12 +154,14 @@ def pendulum_part():
     out = {}
     t = time.perf_counter()
     fixed = hinf_tracking(m, AR_482, Q, Dr=DR_482, gain_limits=gl)
-    out["fixed_min_rho2"] = {"seed": 0.0326, "ours": fixed.bound["value"], "time_s": time.perf_counter() - t}
+    out["fixed_min_rho2"] = {"seed": MIN_LEVELS["fixed_rho2"], "ours": fixed.bound["value"],
+                             "time_s": time.perf_counter() - t}
     t = time.perf_counter()
-    out["plf_min_rho2_reading_B"] = {"seed": 0.01, "ours": _try(lambda: plf_analysis(sysd, gain_of(fixed)).gamma2),
+    out["plf_min_rho2_reading_B"] = {"seed": MIN_LEVELS["plf_rho2"],
+                                     "ours": _try(lambda: plf_analysis(sysd, gain_of(fixed)).gamma2),
                                      "time_s": time.perf_counter() - t}
     t = time.perf_counter()
-    out["plf_min_rho2_reading_A"] = {"seed": 0.01, **_try(lambda: _reading_a(
+    out["plf_min_rho2_reading_A"] = {"seed": MIN_LEVELS["plf_rho2"], **_try(lambda: _reading_a(
         lambda mm, lv: hinf_tracking(mm, AR_482, Q, Dr=DR_482, rho2=lv, robust=True, gain_limits=gl),
         lambda mm: hinf_tracking(mm, AR_482, Q, Dr=DR_482, robust=True, gain_limits=gl), sysd, m, 0.05, gain_of))}
     out["plf_min_rho2_reading_A"]["time_s"] = time.perf_counter() - t

@@ -3,6 +3,9 @@
 * Table 4.1 (example (4.30), Sec. 4.5.1, gamma^2 = 0.1): the gains K_i = [K1i K2i K3i K4i],
   i = 1..4, of the parametric-LF design (Algorithm 4.2) and of the fixed-LF design (Thm 4.4), and
   the printed P(theta) = P0 + theta_1 P1 + theta_2 P2 of the PLF design (text, p. 88).
+* The minimum levels printed in Secs. 4.5.1 / 4.5.2: min gamma^2 of example (4.30) with the fixed
+  LF (Thm 4.4) and the PLF (Algorithm 4.2), min rho^2 of the pendulum with the fixed LF (Thm 4.6)
+  and the PLF; the levels at which Tables 4.1 and 4.2 are designed.
 * The reference model (4.82) of the pendulum's tracking examples: x_r' = A_r x_r + D_r r.
 * Table 4.2 (pendulum (4.81), Sec. 4.5.2, rho^2 = 0.05): the tracking gains [K1i | K2i] (on e and
   x_r), i = 1, 2, of the PLF and the fixed-LF design, and the printed P0..P3 (text, p. 94).
@@ -12,6 +15,9 @@ is the (r, m = 1, n) gain array of the PDC law.  Data only: numpy, no imports of
 """
 import numpy as np
 
+# Secs. 4.5.1 / 4.5.2: the printed minimum levels and the levels of Tables 4.1 / 4.2
+MIN_LEVELS = {"fixed_gamma2": 0.087, "plf_gamma2": 0.076, "fixed_rho2": 0.0326, "plf_rho2": 0.01}
+TABLE41_GAMMA2, TABLE42_RHO2 = 0.1, 0.05
 # reference model (4.82)
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
 DR_482 = np.array([[0.0], [1.0]])

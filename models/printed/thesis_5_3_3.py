@@ -1,6 +1,6 @@
 """Printed numbers of thesis Sec. 5.3.3, example (5.23)/(5.24) (Q = 0.1 I, rho^2 = 0.01, phi = 4):
 the reference model A_r, D_r, the X blocks of Theorem 5.2 and the gains K1_ik, K2_ik.  Data only;
-used by tests/seeds/test_thesis_ch5.py, scripts/thesis_ch5.py and scripts/reproduce_items/ch5.py."""
+used by tests/seeds/test_thesis_ch5.py, tsfuzzy.reproduction.thesis_ch5 and tsfuzzy.reproduction.items.ch5."""
 import numpy as np
 
 AR = np.array([[0.0, 1.0], [-2.0, -3.0]])

@@ -2,7 +2,7 @@
 the parametric-LF matrices X0, X1, X2 (eq. 5.57, blocks X_ab of (5.35); "X110" of the thesis is
 block 11 of X0, "X111" block 11 of X1, ...; blocks printed with "*" are symmetric), the PLF gains
 K1_i, K2_i and the fixed-LF gains K1_i, K2_i, i = 1..9 (Table 5.1's rule order).  Data only; used by
-tests/seeds (test_thesis_ch5_*), scripts/thesis_ch5.py and scripts/reproduce_items/ch5.py."""
+tests/seeds (test_thesis_ch5_*), tsfuzzy.reproduction.thesis_ch5 and tsfuzzy.reproduction.items.ch5."""
 import numpy as np
 
 

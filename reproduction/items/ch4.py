@@ -14,8 +14,7 @@ AR_482, DR_482 = printed.AR_482, printed.DR_482
 K41_PLF, K41_FLF = (np.array(K, float)[:, None, :] for K in (printed.K41_PLF, printed.K41_FLF))
 K42_PLF = np.array(printed.K42_PLF, float)[:, None, :]
 P41, P42 = printed.P41, printed.P42
-PUBLISHED = {"fixed_gamma2": 0.087, "plf_gamma2": 0.076, "fixed_rho2": 0.0326, "plf_rho2": 0.01,
-             "table41_gamma2": 0.1, "table42_rho2": 0.05}
+PUBLISHED = {**printed.MIN_LEVELS, "table41_gamma2": printed.TABLE41_GAMMA2, "table42_rho2": printed.TABLE42_RHO2}
 REF = "tests/seeds/test_thesis_ch4.py"
 
 

@@ -28,6 +28,7 @@ from tsfuzzy.controllers.lmi import (
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
+from tsfuzzy.models.printed.thesis_3_5_2 import TABLE31_J0, TABLE31_K
 from tsfuzzy.models.ts_model import TSModel
 
 PI = math.pi
@@ -127,11 +128,9 @@ def test_guaranteed_cost_manipulator_second_weights_give_smaller_gains(gc_q1):
 
 
 # ---------------------------------------------- Theorem 3.4, thesis Sec. 3.5.2
-@pytest.mark.parametrize("q, r_w, j0_thesis, k11_thesis", [
-    (1e5, 1.0, 1.26e9, [15213, 15862, 14646, 12155, 5978.4]),
-    (5e4, 2.0, 6.65e8, [5382.8, 5611.4, 5180.7, 4300.6, 2187.1]),
-])
-def test_robust_guaranteed_cost_cartpole_table_3_1(q, r_w, j0_thesis, k11_thesis):
+@pytest.mark.parametrize("q, r_w", list(TABLE31_J0))
+def test_robust_guaranteed_cost_cartpole_table_3_1(q, r_w):
+    j0_thesis, k11_thesis = TABLE31_J0[q, r_w], TABLE31_K[q, r_w][0]        # Table 3.1 as printed
     m = get_model("cartpole_5rule")
     Ar = np.array([[0.0, 1.0], [-4.0, -3.0]])                        # eq. (3.59)
     E = reference_energy(lambda t: np.array([0.0, 5.0 * np.sin(t)]), 20.0)

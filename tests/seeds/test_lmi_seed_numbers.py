@@ -243,7 +243,7 @@ def test_thm_4_4_min_gamma2_is_reproduced_with_the_thesis_rank_one_factor():
     print(f"\nThm 4.4 min gamma^2: thesis factor {thesis.bound['value']:.4f}, exact factor {exact.bound['value']:.4f} "
           "(printed 0.087)")
     assert thesis.verified and exact.verified
-    assert thesis.bound["value"] == pytest.approx(0.087, rel=0.05)
+    assert thesis.bound["value"] == pytest.approx(P4.MIN_LEVELS["fixed_gamma2"], rel=0.05)
     assert exact.bound["value"] == pytest.approx(0.1554, rel=0.01)
 
 
@@ -278,7 +278,7 @@ def test_thm_4_6_min_rho2_pendulum_4_81_not_reproduced_but_within_the_beta_sensi
     print(f"\nThm 4.6 min rho^2: ours {ours.bound['value']:.4f} (printed 0.0326); beta 70 deg "
           f"{lo.bound['value']:.4f}, 80 deg {hi.bound['value']:.4f}")
     assert ours.verified and ours.bound["value"] == pytest.approx(0.0286, rel=0.02)
-    assert lo.bound["value"] < 0.0326 < hi.bound["value"]
+    assert lo.bound["value"] < P4.MIN_LEVELS["fixed_rho2"] < hi.bound["value"]
 
 
 def test_table_4_2_fixed_lyapunov_gains_certify_0_05():

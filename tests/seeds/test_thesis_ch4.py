@@ -62,7 +62,7 @@ def test_plf_reading_B_example_4_30_below_fixed(lee4):
     check = check_plf(sysd, K, an.P0, an.Pl, 0.0735, n_samples=300)
     assert an.report.passed and check["passed"]
     assert not chk.passes(0.0725)
-    assert 0.0735 == pytest.approx(0.076, rel=0.04)
+    assert 0.0735 == pytest.approx(printed.MIN_LEVELS["plf_gamma2"], rel=0.04)
     assert 0.0735 < fixed.bound["value"] == pytest.approx(0.1555, rel=0.01)
     assert _lee4_frozen_hinf2(m, K) == pytest.approx(0.0620, rel=0.03)     # < 0.0725: consistent
 

@@ -35,6 +35,7 @@ import pytest
 from tsfuzzy.controllers.lmi import hinf_stabilize, hinf_tracking
 from tsfuzzy.controllers.lmi.parametric import PLFLevelCheck, plf_system, shrunk_model
 from tsfuzzy.controllers.lmi.parametric.level import ilmi_level_probe, step3_lower_bound
+from tsfuzzy.models.printed.thesis_4 import MIN_LEVELS
 
 from . import _ch4_data as D
 
@@ -104,7 +105,7 @@ def test_lee4_reading_A_exact_factors_fails_just_below():
 def test_lee4_thesis_factor_reading_cannot_give_plf_below_fixed():
     mt = D.lee4("thesis")
     fixed = D.lee4_fixed_min("thesis")
-    assert fixed.bound["value"] == pytest.approx(0.087, rel=0.035)
+    assert fixed.bound["value"] == pytest.approx(MIN_LEVELS["fixed_gamma2"], rel=0.035)
     # (A) at 0.09 > 0.0896: Step 3 feasible on the full box, its gains fail Thm 4.5 on (4.30)
     p = ilmi_level_probe(_lee4_fixed, plf_system(D.lee4(), "hinf", Q=1.0), mt, 0.090)
     assert p.factor == 1.0 and not p.passed and p.plf_status == "InfeasibleDesign"
