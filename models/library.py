@@ -437,10 +437,12 @@ def buck_2rule(Vin: float = 30.0) -> TSModel:
     Vin = 30 V gives x1 = 4.0 A for B_1 and x1 = 0 for B_2, so [x1_min, x1_max] = [0, 4] A.
     """
     L, RM, VD = 0.09858e-3, 0.27, 0.82
-    x1_max = (Vin + VD - 301.68e3 * L) / RM
-    A = np.tile(1e3 * np.array([[0.0, -10.14], [4.938, -0.823]]), (2, 1, 1))
-    B = np.array([[[301.68e3], [0.0]], [[312.64e3], [0.0]]])
-    nb = NormBounded.from_interval_bounds(np.zeros((2, 2, 2)), np.array([[[211.5], [0.0]], [[209.9], [0.0]]]))
+    from .printed.thesis_2_5 import BUCK_A, BUCK_B, BUCK_DB  # eq. (2.50) as printed
+
+    x1_max = (Vin + VD - BUCK_B[0] * L) / RM
+    A = np.tile(BUCK_A, (2, 1, 1))
+    B = np.array([[[BUCK_B[0]], [0.0]], [[BUCK_B[1]], [0.0]]])
+    nb = NormBounded.from_interval_bounds(np.zeros((2, 2, 2)), np.array([[[BUCK_DB[0]], [0.0]], [[BUCK_DB[1]], [0.0]]]))
     sets = {"N1": SectorWeight(0.0, x1_max), "N2": SectorWeight(0.0, x1_max, complement=True)}
     rb = RuleBase((Premise("iL", 0, sets, domain=(0.0, x1_max)),))
     return TSModel(

@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B, BUCK_DB
 from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
 
 from .core import Result, cached, column, item
@@ -271,20 +272,20 @@ def _buck(ctx):
 @item("ch2-buck-B", "thesis Sec. 2.5.2", "buck converter (2.50), V_in in [27, 33] V: B_1, B_2", quick=True)
 def _buck_B(ctx):
     model, _ = _buck(ctx)
-    return Result([301.68e3, 312.64e3], column(model.B[:, 0, 0]), ("rel", 2e-5), "to the printed 5 digits")
+    return Result(list(BUCK_B), column(model.B[:, 0, 0]), ("rel", 2e-5), "to the printed 5 digits")
 
 
 @item("ch2-buck-A12", "thesis Sec. 2.5.2", "buck converter: A_i(1,2), rules 1-2", quick=True)
 def _buck_A12(ctx):
     model, _ = _buck(ctx)
-    return Result([-10.14e3, -10.14e3], column(model.A[:, 0, 1]), ("rel", 5e-4), "-1/L to the printed 4 digits")
+    return Result([float(BUCK_A[0, 1])] * 2, column(model.A[:, 0, 1]), ("rel", 5e-4), "-1/L to the printed 4 digits")
 
 
 @item("ch2-buck-dB", "thesis Sec. 2.5.2", "buck converter: delta B_1, delta B_2", quick=True)
 def _buck_dB(ctx):
     model, L = _buck(ctx)
     dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
-    return Result([211.5, 209.9], column(dB), ("rel", 0.05),
+    return Result(list(BUCK_DB), column(dB), ("rel", 0.05),
                   f"cannot follow from (2.50): the u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by exactly "
                   f"+-3 V / L = {3.0 / L:.5g}, so any interval model containing the family needs delta B >= that "
                   f"(ours: equal)", details={"lower_bound_3V_over_L": 3.0 / L},

@@ -10,6 +10,7 @@ from tsfuzzy.controllers.algorithm_2_1 import algorithm_2_1
 from tsfuzzy.controllers.lmi import robust_stabilize
 from tsfuzzy.models.interval import bounds
 from tsfuzzy.models.library import buck_2rule
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_B
 
 L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
 
@@ -37,7 +38,7 @@ def test_step_6_moves_from_the_homogeneous_to_the_affine_model():
     assert [h["step"] for h in res.history] == [3, 7] and "2.31" in res.history[0]["outcome"]
     # the affine model found is the thesis's: B_1, B_2 = 301.68e3, 312.64e3 (to 5 digits), and the blended model
     # is eq. (2.50) at V_in = 30 V (the a0 / x1-column split is not unique with the sector premise)
-    np.testing.assert_allclose(res.model.B[:, 0, 0], [301.68e3, 312.64e3], rtol=2e-5)
+    np.testing.assert_allclose(res.model.B[:, 0, 0], BUCK_B, rtol=2e-5)
     mid = 0.5 * (lo[:, 0] + hi[:, 0])
     np.testing.assert_allclose(res.model.rhs(X, U)[:, 0], mid, atol=1e-6 * np.abs(mid).max())
 

@@ -14,6 +14,7 @@ from tsfuzzy.models.fuzzy import RuleBase
 from tsfuzzy.models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
 from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
 from tsfuzzy.models.library import buck_2rule, cartpole_5rule, tora_4rule
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B
 from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
 
 PI = math.pi
@@ -280,9 +281,9 @@ def test_buck_sec_2_5_2():
     # Remark 2.3: the linear row x2' = x1/C - x2/(RC) is written directly, not identified
     model = identify_ts("buck", b.rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2], affine=True,
                         rows={1: [1 / C, -1 / (R * C), 0.0]})
-    assert model.B[:, 0, 0] == pytest.approx([301.68e3, 312.64e3], rel=2e-5)
-    assert np.allclose(model.A[:, 1], 1e3 * np.array([4.938, -0.823]), rtol=2e-4)   # printed, 4 digits
-    assert np.allclose(model.A[:, 0, 1], -10.14e3, rtol=5e-4)                       # -1/L = -10144.05
+    assert model.B[:, 0, 0] == pytest.approx(BUCK_B, rel=2e-5)
+    assert np.allclose(model.A[:, 1], BUCK_A[1], rtol=2e-4)                        # printed, 4 digits
+    assert np.allclose(model.A[:, 0, 1], BUCK_A[0, 1], rtol=5e-4)                   # -1/L = -10144.05
     dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
     assert dB == pytest.approx([3.0 / L] * 2, rel=1e-6)            # ours; printed 211.5, 209.9
     assert 3.0 / L == pytest.approx(30432.1, rel=1e-5)
