@@ -125,13 +125,8 @@ def cartpole_5rule() -> TSModel:
     (2.40) with m = n = sqrt(delta): one scalar term per uncertain entry.  Masses m in [2, 3] kg,
     M in [8, 10] kg; domain x1 in [-pi/3, pi/3], x2 in [-4, 4], u in [-1000, 1000].
     """
-    table = [  # a21, a22, b21, delta a21, delta a22, delta b21
-        (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195),
-        (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-        (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158),
-        (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-        (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087),
-    ]
+    from .printed.thesis_2_models import TABLE_2_1 as table  # a21, a22, b21, delta a21, delta a22, delta b21
+
     A = np.array([[[0.0, 1.0], [a21, a22]] for a21, a22, *_ in table])
     B = np.array([[[0.0], [b]] for _, _, b, *_ in table])
     dA = np.array([[[0.0, 0.0], [da21, da22]] for *_, da21, da22, _ in table])
@@ -219,12 +214,8 @@ def tora_4rule(a: float = 1.0) -> TSModel:
     """
     if not a > 0:
         raise ValueError(f"a must be positive, got {a!r}")
-    table = [  # a23, a41, a43, b41, d a23, d a41, d a43, d a44, d b41
-        (0.0047, -0.1140, 0.0012, 1.0095, 0.0006, 0.0, 0.0055, 0.0, 0.0),
-        (0.0663, 0.0041, 0.0061, 0.9993, 0.0007, 0.0038, 0.0064, 0.0015, 0.0007),
-        (0.1116, 0.1132, -0.0127, 1.0112, 0.0048, 0.0105, 0.0185, 0.0110, 0.0027),
-        (0.0982, 0.1114, -0.0627, 1.0076, 0.0001, 0.0004, 0.0040, 0.0006, 0.0006),
-    ]
+    from .printed.thesis_2_models import TABLE_2_5 as table  # a23, a41, a43, b41, d a23, d a41, d a43, d a44, d b41
+
     A, B, dA, dB = [], [], [], []
     for a23, a41, a43, b41, d23, d41, d43, d44, db41 in table:
         A.append([[0, 1, 0, 0], [-1, 0, a23, 0], [0, 0, 0, 1], [a41, 0, a43, 0]])

@@ -536,12 +536,13 @@ def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: in
     import dataclasses as _dc
 
     from tsfuzzy.models.plants.nerve_hh import NerveHHParams, spatial_model
+    from tsfuzzy.models.printed.seed002 import PRINTED
     if model not in ("printed", "secant"):
         raise ValueError(f"model must be 'printed' or 'secant', got {model!r}")
     p = NerveHHParams(n_grid=grid)
     if model == "printed":
-        sm = spatial_model(p, A_local=[-0.8089, -2.6473])
-        sm.sigma = 1.67e-2
+        sm = spatial_model(p, A_local=[PRINTED["A1"], PRINTED["A2"]])
+        sm.sigma = PRINTED["sigma"]
     else:
         sm = spatial_model(p)
     d = observer_hinf_tracking(sm, iterations=iterations, k0=k0, gain_bound=gain_bound, solver=solver)

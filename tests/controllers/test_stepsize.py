@@ -6,9 +6,9 @@ import pytest
 from tsfuzzy.controllers.lmi.feasibility_map import design_check, feasibility_map, plot_feasibility_map
 from tsfuzzy.controllers.stepsize import STEP_BOUNDS, check_integrator_step, fastest_mode, required_step
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed import thesis_4 as printed
 
-K42_FLF = np.array([[[58.624, 27.700, 0.2215, 0.2055]], [[63.365, 29.703, 0.4579, 0.2542]]])
-K42_PLF = np.array([[[10.139, 2.4517, 0.1307, 0.0123]], [[9.3189, 3.0388, 0.2819, 0.0627]]])
+K42_FLF, K42_PLF = (np.array(K, float)[:, None, :] for K in (printed.K42_FLF, printed.K42_PLF))   # Table 4.2
 
 
 def _g(K):
@@ -58,8 +58,9 @@ def test_feasibility_map_grid_parallel_and_plot(tmp_path):
 
 
 def test_certificate_reports_an_unresolved_step_as_a_broken_hypothesis():
-    from tsfuzzy.controllers.certificate import hypotheses, _run_of
     from types import SimpleNamespace
+
+    from tsfuzzy.controllers.certificate import _run_of, hypotheses
     m = get_model("pendulum_2rule")
     d = SimpleNamespace(model=m, gains=_g(K42_FLF), law="tracking_e", bound={"kind": "rho2", "value": 0.05},
                         params={})

@@ -18,6 +18,7 @@ from tsfuzzy.models.plants.cartpole import CartPoleParams
 from tsfuzzy.models.plants.cartpole import mjcf as cartpole_mjcf
 from tsfuzzy.models.plants.two_link import TwoLinkParams
 from tsfuzzy.models.plants.two_link import mjcf as two_link_mjcf
+from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1  # a21, a22, b21, delta a21, delta a22, delta b21
 
 PI = math.pi
 gymnasium = pytest.importorskip("gymnasium")
@@ -83,11 +84,6 @@ def test_linearize_cartpole_mjcf_matches_eq_2_47():
     assert np.allclose(lin.B[0], [[0], [-a / den]], rtol=1e-6, atol=1e-10)
     assert np.allclose(lin.x_eq, 0, atol=1e-12) and np.allclose(lin.u_eq, 0, atol=1e-12)
 
-
-TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
-    (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195), (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-    (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158), (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-    (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
 
 
 def test_cartpole_mjcf_identified_against_table_2_1():

@@ -28,9 +28,11 @@ def test_cartpole_interval_bounds_become_M_N_with_sqrt_delta():
     nb = m.norm_bounded
     assert nb.n_terms == 3
     dA, dB = nb.delta_matrices([1.0, 1.0, 1.0])
-    np.testing.assert_allclose(dA[:, 1, 0], [5.6613, 3.3232, 1.7417, 1.2361, 0.811], atol=1e-12)
-    np.testing.assert_allclose(dA[:, 1, 1], [0.0062, 0.0076, 0.0204, 0.0090, 0.0040], atol=1e-12)
-    np.testing.assert_allclose(dB[:, 1, 0], [0.0195, 0.0179, 0.0158, 0.0127, 0.0087], atol=1e-12)
+    from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1
+
+    np.testing.assert_allclose(dA[:, 1, 0], TABLE_2_1[:, 3], atol=1e-12)
+    np.testing.assert_allclose(dA[:, 1, 1], TABLE_2_1[:, 4], atol=1e-12)
+    np.testing.assert_allclose(dB[:, 1, 0], TABLE_2_1[:, 5], atol=1e-12)
     assert np.all(dA[:, 0] == 0)
     # rule 1 is "about 0", rule 5 "about +-pi/3" (|x1| premise)
     np.testing.assert_allclose(m.memberships(np.array([-PI / 3, 0.0])), [0, 0, 0, 0, 1])
