@@ -181,7 +181,7 @@ def test_registry_is_a_package_of_small_modules(reproduce):
 
 def test_no_test_loads_a_module_by_path():
     """Tests import the package (or run a script as a program); none executes a file by its path."""
-    loaders = ("spec_from_file_" + "location", "run" + "py.", "Source" + "FileLoader", "exec(open(")
+    loaders = ("spec_from_file_" + "location", "run" + "py.", "Source" + "FileLoader", "exec(" + "open(")
     for f in (ROOT / "tests").rglob("*.py"):
         text = f.read_text()
         assert not any(x in text for x in loaders), f
