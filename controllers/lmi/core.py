@@ -51,18 +51,23 @@ Outcomes.  A verified solution; ``InfeasibleDesign`` (the theorem, the LMI famil
 the checked infeasibility certificate, weight = trace of its matrix, the status, and the
 ``certificate``); ``SolverFailure`` listing every attempt (``NotVerified``, a subclass, when the
 solvers returned points that fail the numpy check), with the best certificate tried, not verified:
-neither a verified point nor a verified certificate -- "not verifiable at this precision".  A point that verifies although its solver stopped short of
+neither a verified point nor a verified certificate -- "not verifiable at this precision".
+A point that verifies although its solver stopped short of
 optimality is returned with status "inaccurate" (the certificate holds; the objective may not
 be minimal).
 
-Modules.  This file holds ``LMIProblem``'s building API and ``problem_scale``; its other parts
-are mixins in sibling modules, and every name below stays importable from here:
-``assemble.py`` (``he``, ``assemble``, sparse assembly), ``compiled.py`` (coefficient data),
-``attempts.py`` (plans, one back-end call, the active set, ``SOLVER_DEFAULTS``), ``solve.py``
-(``solve``: the fallback chain, centring, outcomes; ``solve_options``, ``SolveInfo``,
-``Solution``), ``phase1.py`` (phase 1, the level bisection, ``_certify``), ``certificate.py``
-(Farkas certificates checked in numpy), ``verify.py`` (``LMICheck``, ``VerificationReport``,
-``verify``), ``errors.py`` (``LMIError`` and its subclasses).
+Modules (the pipeline; no module imports one above it, ``tests/controllers/test_engine_structure.py``).
+This file holds ``LMIProblem``'s building API and ``problem_scale``; every name below stays
+importable from here.  Build: ``affine.py`` (expressions), ``assemble.py`` (``he``, ``assemble``,
+sparse assembly); compile: ``compiled.py`` (coefficient data, ``conic.Block``); check: ``verify.py``
+(``LMICheck``, ``VerificationReport``, ``verify``, the check's thresholds), ``certificate.py``
+(Farkas certificates checked in numpy); solve: ``solve.py`` (the pipeline: route, completions,
+chain, centring, fallback, outcome), ``plan.py`` (``Route`` and its plan of ``Attempt``; ``SOLVERS``),
+``options.py`` (``SolveOptions``, ``solve_options``), ``backends/`` (the ``Backend`` registry, one
+module per solver, ``SOLVER_DEFAULTS``), ``attempts.py`` (one back-end call, the active set),
+``chain.py`` (the attempts of a plan until one verifies), ``phase1.py`` (phase 1, ``certify_claim``),
+``search.py`` (bisection); outcomes: ``outcome.py`` (``Point``, ``Outcome``, ``Trace``, ``SolveInfo``,
+``Solution``), ``errors.py`` (``LMIError`` and its subclasses).
 """
 from __future__ import annotations
 
@@ -75,12 +80,14 @@ from tsfuzzy.models.validate import nonnegative, positive
 
 from .affine import Affine, Parameter, Variable, as_affine, trace
 from .assemble import assemble, he
-from .attempts import SOLVER_DEFAULTS, _AttemptsMixin
-from .compiled import _LMI, _Compiled, _CompileMixin
+from .backends import SOLVER_DEFAULTS
+from .compiled import _LMI, _Compiled, blocks_of, compile_lmi, layout, objective_vector
 from .errors import InfeasibleDesign, LMIError, NotVerified, SolverFailure
-from .phase1 import _Phase1Mixin
-from .solve import DEFAULT_SOLVER, SOLVERS, Solution, SolveInfo, _SolveMixin, solve_options
-from .verify import LMICheck, VerificationReport, _VerifyMixin
+from .options import SolveOptions, default_options, solve_options
+from .outcome import Solution, SolveInfo
+from .plan import DEFAULT_SOLVER, SOLVERS
+from .solve import solve as _solve
+from .verify import LMICheck, VerificationReport, check, flat_point, set_point, thresholds
 
 __all__ = [
     "LMIError", "InfeasibleDesign", "SolverFailure", "NotVerified",
@@ -101,7 +108,7 @@ def problem_scale(model, *extra) -> float:
     return float(max([1.0] + norms))
 
 
-class LMIProblem(_SolveMixin, _Phase1Mixin, _AttemptsMixin, _CompileMixin, _VerifyMixin):
+class LMIProblem:
     """Collects variables and block LMIs of one theorem, then solves and verifies them.
 
     Parameters
@@ -209,6 +216,78 @@ class LMIProblem(_SolveMixin, _Phase1Mixin, _AttemptsMixin, _CompileMixin, _Veri
         if e.size != 1:
             raise ValueError(f"the objective must be a scalar, got shape {e.shape}")
         self._objective = e.reshape(())
+
+    # ------------------------------------------------------ compile and check
+    def _compile(self):
+        """Coefficient data of every LMI (incremental: LMIs added since the last call)."""
+        if len(self._offsets) != len(self._vars):
+            self._offsets, self._nvar = layout(self._vars.values())
+            self._compiled = []
+        for L in self._lmis[len(self._compiled):]:
+            self._compiled.append(compile_lmi(L.expr, L.sign, self._offsets, f"{L.family} [{L.label}]", self.theorem))
+
+    def _blocks(self) -> list:
+        """Every LMI as a ``conic.Block`` at the parameters' current values."""
+        self._compile()
+        return blocks_of(self._lmis, self._compiled)
+
+    def _objective_vector(self):
+        return objective_vector(self._objective, self._offsets, self._nvar, self.theorem)
+
+    def verify(self) -> VerificationReport:
+        """Evaluate every LMI at the current variable values and check it in numpy (LMIs added
+        with ``report=False`` are checked too; a failing one is reported)."""
+        if any(v.value is None for v in self._vars.values()):
+            return VerificationReport(())
+        self._compile()
+        x = flat_point(self._vars.values(), self._offsets, self._nvar)
+        return check(self._lmis, self._blocks(), x, self.tol, self.scale)
+
+    def _thresholds(self, blocks) -> list[float]:
+        """theta_b of the numpy check per block (``verify.thresholds``)."""
+        return thresholds(self._lmis, blocks, self.tol, self.scale)
+
+    def _current_x(self):
+        return flat_point(self._vars.values(), self._offsets, self._nvar)
+
+    def _set_values(self, x) -> dict:
+        return set_point(self._vars, self._offsets, x)
+
+    def _set_values_from(self, values: dict):
+        for name, v in self._vars.items():
+            v.value = values[name]
+
+    # ---------------------------------------------------------------- solve
+    def solve(self, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_fail: bool = True,
+              active_set: bool | None = None, fallback: bool = True, center: float | None = None,
+              options: SolveOptions | None = None, **solver_opts) -> Solution:
+        """Solve (route of the module docstring), check every LMI in numpy, and return values,
+        solver info (with every attempt) and the report.
+
+        ``solver``: a route of ``plan.ROUTES`` ("auto", "CVXOPT", "CLARABEL", "SCS",
+        "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"; case-insensitive); ``solver_opts`` go to
+        every back-end call over its defaults.  ``options`` (``options.SolveOptions``): overrides
+        of these arguments, passed down the pipeline explicitly; default: those of an enclosing
+        ``solve_options`` (none outside one).
+        ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
+        ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
+        problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
+        certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with
+        t* <= delta/2 as a feasible point (``verify``); (2) with an objective, the minimum is then
+        bracketed by bisection on the level L of c'x <= L over feasibility problems (status
+        "bisection": verified, within ``level_rel_tol`` = 1e-3 of the best level the solvers could
+        certify).
+        ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of
+        {LMIs, c'x <= J* + center |J*|} (a feasibility solve: the interior-point method ends
+        near that set's analytic centre).  For objectives that are flat in most variables (the
+        guaranteed-cost bound barely depends on the gains) the exact optimum sits on a face
+        with fragile gains; the central point certifies a bound within ``center`` of J*.
+        ``raise_on_fail=False`` returns a Solution whatever the outcome (status "infeasible",
+        "unbounded", "solver_error", or "not_verified"), for searches that probe many levels.
+        """
+        return _solve(self, solver, verify=verify, raise_on_fail=raise_on_fail, active_set=active_set,
+                      fallback=fallback, center=center,
+                      options=default_options() if options is None else options, **solver_opts)
 
     @property
     def n_lmis(self) -> int:

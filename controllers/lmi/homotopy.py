@@ -42,7 +42,8 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .core import InfeasibleDesign, LMICheck, LMIError, LMIProblem, SolveInfo, VerificationReport, he
+from .core import InfeasibleDesign, LMIError, LMIProblem, SolveInfo, he
+from .homotopy_structure import _conditions, _scale, _structured, _value, check_structured, structure_mask
 from .relax import RELAXATIONS, add_double_sum
 from .result import DesignResult
 
@@ -50,130 +51,6 @@ __all__ = ["full_state_min_trace", "structure_mask", "partial_state_homotopy", "
            "HomotopyRun", "HomotopyStep", "HomotopyNotConverged", "check_structured"]
 
 THEOREM = "Seed 001 Algorithm 1 (homotopy, eq. (12)-(16))"
-
-
-def _scale(model: TSModel) -> float:
-    return float(max(1.0, max(np.linalg.norm(a, 2) for a in model.A)))
-
-
-# ----------------------------------------------------------------------------- the mask
-def structure_mask(model: TSModel, mask=None, *, measured=None) -> np.ndarray:
-    """Boolean allowed-entry pattern (r, m, n) of the structured gains.
-
-    ``measured``: indices of the states that may be fed back (seed 001 eq. (12): K_i = [Kbar_i, 0]
-    with ``measured = [0, 1]``).  ``mask``: an explicit pattern (m, n) shared by all rules or
-    (r, m, n), true/1 = free entry, false/0 = structural zero.  Exactly one of the two.
-    """
-    r, m, n = model.n_rules, model.n_inputs, model.n_states
-    if (mask is None) == (measured is None):
-        raise ValueError("give exactly one of mask= (allowed gain entries) or measured= (fed-back states)")
-    if measured is not None:
-        idx = [int(i) for i in np.atleast_1d(measured)]
-        bad = [i for i in idx if not 0 <= i < n]
-        if bad:
-            raise ValueError(f"measured state indices {bad} are outside 0..{n - 1}")
-        if not idx:
-            raise ValueError("measured= is empty: no state may be fed back")
-        M = np.zeros((r, m, n), dtype=bool)
-        M[:, :, idx] = True
-    else:
-        a = np.asarray(mask)
-        if a.shape == (m, n):
-            a = np.broadcast_to(a, (r, m, n))
-        if a.shape != (r, m, n):
-            raise ValueError(f"mask must have shape {(m, n)} or {(r, m, n)}, got {a.shape}")
-        if not np.all(np.isin(a, (0, 1, True, False))):
-            raise ValueError("mask entries must be 0/1 or booleans (1 = free gain entry)")
-        M = a.astype(bool).copy()
-    if not M.any():
-        raise ValueError("the mask removes every gain entry of every input channel: u = 0 is the only "
-                         "structured controller; free at least one entry")
-    for i in range(r):
-        if not M[i].any():
-            raise ValueError(f"the mask removes every input channel of rule {i + 1}: its structured gain "
-                             "would be zero")
-    return M
-
-
-def _structured(prob: LMIProblem, mask_i: np.ndarray, name: str):
-    """Expression sum_a e_a (v_a S_a) with v_a the free entries of row a (a structured gain)."""
-    m, n = mask_i.shape
-    terms, var_rows = [], []
-    for a in range(m):
-        cols = np.flatnonzero(mask_i[a])
-        if cols.size == 0:
-            var_rows.append(None)
-            continue
-        v = prob.var(f"{name}_row{a + 1}", (1, cols.size))
-        S = np.zeros((cols.size, n))
-        S[np.arange(cols.size), cols] = 1.0
-        e = np.zeros((m, 1))
-        e[a, 0] = 1.0
-        terms.append(e @ (v @ S))
-        var_rows.append((f"{name}_row{a + 1}", cols))
-    return sum(terms[1:], terms[0]), var_rows
-
-
-def _value(sol, m: int, n: int, rows) -> np.ndarray:
-    K = np.zeros((m, n))
-    for a, rc in enumerate(rows):
-        if rc is not None:
-            name, cols = rc
-            K[a, cols] = np.asarray(sol[name]).reshape(-1)
-    return K
-
-
-# ------------------------------------------------------------------- numpy conditions
-def _conditions(model: TSModel, K: np.ndarray, P: np.ndarray, relaxation: str):
-    """[(family, label, F)] of the chosen relaxation for gains K (r, m, n) and a fixed P (numpy)."""
-    A, B, r = model.A, model.B, model.n_rules
-
-    def phi(i, j):
-        return he(P @ (A[i] + B[i] @ K[j]))
-
-    out = []
-    pairs = model.rule_base.coactive_pairs()
-    if relaxation == "all_pairs":
-        return [("(6)-(7) F_ij < 0 (all pairs)", f"i={i + 1},j={j + 1}", phi(i, j))
-                for i in range(r) for j in range(r)]
-    for i in range(r):
-        out.append(("(6) F_ii < 0", f"i={i + 1}", phi(i, i)))
-    if relaxation == "tanaka_wang":
-        for i in range(r):
-            for j in range(i + 1, r):
-                if (i, j) in pairs:
-                    out.append(("(7) F_ij < 0", f"i={i + 1},j={j + 1}", phi(i, j) + phi(j, i)))
-    elif relaxation == "tuan" and r > 1:
-        for i in range(r):
-            for j in range(r):
-                if i != j:
-                    out.append(("(Lemma A.1) pair", f"i={i + 1},j={j + 1}",
-                                phi(i, i) / (r - 1) + 0.5 * (phi(i, j) + phi(j, i))))
-    elif relaxation == "liu_zhang":
-        raise ValueError("the homotopy checks its conditions without slack variables: use relaxation "
-                         "'tanaka_wang', 'tuan' or 'all_pairs'")
-    return out
-
-
-def check_structured(model: TSModel, K, P, *, relaxation: str = "tanaka_wang", margin: float = 1e-6,
-                     mask=None) -> VerificationReport:
-    """Numpy check of (6)-(7) (or the chosen relaxation) for given gains and P, plus P > 0 (strict:
-    lambda_max <= -margin * scale * ||P|| / 2).  With ``mask``, a gain on a masked entry is a
-    ValueError (the structure (12) is exact by construction, not a margin)."""
-    K = np.asarray(K, dtype=float)
-    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
-    delta = margin * _scale(model) * float(np.linalg.norm(P, 2))
-    checks = []
-    lamP = float(np.linalg.eigvalsh(-P)[-1])
-    checks.append(LMICheck("P > 0", "P", P.shape[0], True, delta, lamP, -0.5 * delta, lamP <= -0.5 * delta))
-    for fam, lab, F in _conditions(model, K, P, relaxation):
-        lam = float(np.linalg.eigvalsh(0.5 * (F + F.T))[-1])
-        checks.append(LMICheck(fam, lab, F.shape[0], True, delta, lam, -0.5 * delta, lam <= -0.5 * delta))
-    if mask is not None:
-        off = float(np.abs(K[~np.asarray(mask, bool)]).max(initial=0.0))
-        if off != 0.0:
-            raise ValueError(f"the gains violate the structure (12): max |K| on a masked entry is {off:.3g}")
-    return VerificationReport(tuple(checks))
 
 
 # ---------------------------------------------------------------- Step 1: full state
@@ -451,9 +328,75 @@ def partial_state_homotopy(model: TSModel, *, measured=None, mask=None, N: int =
     """Seed 001 Algorithm 1: structured PDC gains (only ``measured`` states, or a general ``mask``)
     with a common P, by homotopy from the min-trace(P) full-state design (LMIs (10)-(11)).
 
-    Raises ``HomotopyNotConverged`` (history, lambda reached, last feasible point) when the grid
-    exceeds ``N_max``; ``ValueError`` for a mask without any free entry.  The design's ``extras``
-    hold the full-state gains, the mask and the homotopy history.
+    The BMI of seed 001 eq. (6)-(7) with the zero pattern of eq. (12) (K_i = [Kbar_i, 0]) is
+    followed along L(K, P, lambda) = F((1 - lambda) K* + lambda K, P), lambda_k = k / N
+    (eq. 13-16): at each step a K-step (P fixed) or else a P-step (K fixed), each an LMI, and the
+    grid doubles when both fail (module docstring).  The final point is checked in numpy at
+    lambda = 1 with the structured gains.
+
+    Parameters
+    ----------
+    model : TSModel
+        The nominal T-S model (A_i, B_i), n states, m inputs, r rules.
+    measured : sequence of int, optional
+        Indices (0-based) of the states that may be fed back, e.g. ``[0, 1]`` for seed 001's
+        K_i = [Kbar_i, 0] (eq. 12).  Exactly one of ``measured`` and ``mask``.
+    mask : array_like, optional
+        The allowed-entry pattern of the gains, (m, n) for every rule or (r, m, n); 1/True = free
+        entry, 0/False = structural zero (``structure_mask``).
+    N : int, optional
+        The initial grid lambda_k = k / N (default 8).
+    N_max : int, optional
+        The largest grid before giving up (default 256); the run fails when N doubles past it.
+    relaxation : {"tanaka_wang", "tuan", "all_pairs"}, optional
+        The pair conditions; default "tanaka_wang" (seed 001 eq. 6-7).
+    start : DesignResult, optional
+        The full-state start point (gains K* and P of Step 1); default ``full_state_min_trace``
+        (LMIs (10)-(11), min trace(P) with P >= I).
+    gain_bound : float, optional
+        Bound on ``||Kbar_j||_2`` in the K-steps (default 100 max(1, ``||K*||``)).
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route of every step.
+    margin : float, optional
+        Relative strictness margin: a step is accepted when its margin t < -margin * scale ``||P||``.
+
+    Returns
+    -------
+    DesignResult
+        ``method="partial-state"``, law ``"regulation"``: ``gains["K"]`` (r, m, n) with the zero
+        pattern and ``gains["K_full"]`` (r, m, n), the full-state start gains K*;
+        ``lyapunov["P"]`` (n, n); ``bound`` of kind ``"stable"`` (``value`` nan, ``lambda`` = 1,
+        ``iterations`` accepted steps, ``N_final`` the last grid); ``params`` hold ``measured``
+        (the fed-back states) and ``mask``; ``extras["homotopy"]`` the whole history.
+
+    Raises
+    ------
+    HomotopyNotConverged
+        The grid exceeded ``N_max`` before lambda = 1; carries the history, the lambda reached and
+        the last feasible point (``last_feasible``).
+    InfeasibleDesign
+        The full-state start (Step 1) is infeasible (with the checked Farkas certificate).
+    ValueError
+        Neither or both of ``measured`` and ``mask``, indices outside 0..n-1, a mask of the wrong
+        shape or without any free entry, a bad ``N``, ``N_max`` or ``relaxation``.
+
+    Examples
+    --------
+    Seed 001's flexible-joint pendulum (eq. 19-22) with only x1 and x2 fed back:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model
+    >>> from tsfuzzy.controllers.lmi import partial_state_homotopy
+    >>> m = get_model("flexjoint_2rule")
+    >>> d = partial_state_homotopy(m, measured=[0, 1], N=4)
+    >>> d.verified, d.bound["lambda"], d.gains["K"].shape, d.params["measured"]
+    (True, 1.0, (2, 1, 4), [0, 1])
+    >>> bool(np.all(d.gains["K"][:, :, 2:] == 0))          # x3, x4 not fed back
+    True
+    >>> K, P = d.gains["K"], d.lyapunov["P"]
+    >>> G = m.A[0] + m.B[0] @ K[0]                          # eq. (6), rule 1, checked in numpy
+    >>> bool(np.linalg.eigvalsh(G.T @ P + P @ G).max() < 0)
+    True
     """
     M = structure_mask(model, mask, measured=measured)
     if start is None:

@@ -1,4 +1,4 @@
-"""Common-Lyapunov stabilization, decay rate, and closed-loop analysis of given gains.
+"""Common-Lyapunov PDC stabilization and guaranteed-cost regulation.
 
 Synthesis (Y = P^-1, X_j = K_j Y):
 * ``stabilize`` -- PDC stabilization (Tanaka & Wang 2001, Thm 2.2 in LMI form) with a required
@@ -8,21 +8,10 @@ Synthesis (Y = P^-1, X_j = K_j Y):
   stability boundary.  ``objective="min_trace_P"`` instead minimizes trace(P) (seed 001, step 1)
   with P >= I.  Norm-bounded uncertainty adds the rows of Thm 4.1; affine models need an
   ``operating_point`` (thesis Appendix A).
-* ``max_decay_rate`` -- the largest alpha with He(A_i Y + B_i X_j) + 2 alpha Y < 0 (so
-  ||x(t)|| <= c e^(-alpha t) ||x(0)||), a generalized-eigenvalue problem solved by bisection on a
-  compiled problem (alpha an engine Parameter), together with the input constraint of Tanaka &
-  Wang (2001, Thm 3.? "constraint on the control input"): Y >= phi^2 I and
-  [[Y, X_i^T], [X_i, mu^2 I]] >= 0 give ||u(t)|| <= mu for every ||x(0)|| <= phi; without it the
-  rate is unbounded for controllable local models.
+* ``quadratic_cost_regulation`` -- thesis Thm 3.2 with x_r = 0 (rows of Thm 3.4 with uncertainty).
 
-Analysis of given gains u = sum_j mu_j K_j x (G_ij = A_i + B_i K_j):
-* ``analyze_quadratic`` -- common P > 0 with G_ij^T P + P G_ij < 0 (relaxed); optional decay
-  rate alpha (adds 2 alpha P), and ``max_decay_rate_analysis`` bisects it.
-* ``analyze_slack`` -- thesis Theorem A.1 (eq. A.9-A.11): P > 0, symmetric Q_ij with
-  Lambda_ii^T P + P Lambda_ii + Q_ii + D P D < 0, Lambda_ij^T P + P Lambda_ij + Q_ij <= 0 (i < j),
-  [Q_ij] > 0, Lambda_ii = G_ii, Lambda_ij = (G_ij + G_ji)/2.  The thesis writes
-  tau = -sum mu_i K_i x, G_ij = A_i - B_i K_j; with this package's sign u = +K x it is
-  A_i + B_i K_j.  D is a given matrix (default none).
+The maximum decay rate with an input constraint is ``decay.max_decay_rate``; the analysis of
+given gains (``analyze_quadratic``, ``max_decay_rate_analysis``, ``analyze_slack``) is ``analysis``.
 """
 from __future__ import annotations
 
@@ -30,16 +19,25 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import (UncertainPhi, epsilon_names, epsilon_vars, gain_limit, gains_from, input_scaling, model_terms,
-                     psd_sqrt, rule_independent_terms, trace_of, uncertain_phi, uncertainty_terms, weight)
+from .blocks import (
+    epsilon_names,
+    epsilon_vars,
+    gain_limit,
+    gains_from,
+    input_scaling,
+    model_terms,
+    psd_sqrt,
+    trace_of,
+    uncertain_phi,
+    uncertainty_terms,
+    weight,
+)
 from .blocks import operating_point as _operating_point
-from .core import InfeasibleDesign, LMIProblem, Parameter, SolverFailure, assemble, he, problem_scale
+from .core import LMIProblem, assemble, he, problem_scale
 from .relax import add_double_sum
 from .result import DesignResult, finish
-from .search import NotCertifiedAtStart, Unbounded, bisect_max, probe_solution
 
-__all__ = ["stabilize", "max_decay_rate", "quadratic_cost_regulation", "analyze_quadratic",
-           "max_decay_rate_analysis", "analyze_slack"]
+__all__ = ["stabilize", "quadratic_cost_regulation", "default_decay_rate"]
 
 
 def _scale(model: TSModel) -> float:
@@ -122,7 +120,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     objective:
 
     * "min_gain" (default) -- Y >= I (the LMIs are homogeneous in (Y, X)) and minimize t with
-      ||X_j|| <= t, a bound on max_j ||K_j|| (since ||Y^-1|| <= 1); the optimum has the slowest
+      ``||X_j|| <= t``, a bound on max_j ``||K_j||`` (since ``||Y^-1|| <= 1``); the optimum has the slowest
       closed-loop mode at about -alpha.
     * "min_trace_P" -- seed 001's start point (Algorithm step 1): min trace(V) with
       [[V, I], [I, Y]] >= 0, i.e. V >= Y^-1 = P.  Homogeneity makes inf trace(P) = 0 as Y -> inf, so the
@@ -136,6 +134,68 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     (A_i, B_i) under u = sum mu_j K_j e + u_d(mu).  With uncertainty the feedforward is nominal, so
     dA x_d + dB u_d enters the error dynamics as a bounded offset that the certificate does not cover
     (its bound is reported as ``bound["uncertain_offset"]``).
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules): A_i, B_i; optional norm-bounded uncertainty
+        (used by default) and affine terms a0_i (then ``operating_point`` is required).  Descriptor
+        models (E_i) are refused.
+    objective : {"min_gain", "min_trace_P"}, optional
+        What the feasible set is optimized for (above); default "min_gain".
+    decay_rate : float, optional
+        The required decay rate alpha > 0 [1/s] of the term 2 alpha Y; default
+        ``default_decay_rate(model)`` = 0.02 max(1, max_i ``||A_i||_2``).
+    robust : bool, optional
+        None (default): add the rows of Thm 4.1 (eq. 4.5) when the model has norm-bounded
+        uncertainty; False: design for the nominal model; True: require the uncertainty.
+    operating_point : array_like, optional
+        x_d, shape (n,): regulate e = x - x_d with the feedforward u_d(mu) of Appendix A (eq. A.7).
+    relaxation : str, optional
+        The double-sum relaxation of the pair conditions (``relax.RELAXATIONS``); default
+        "tanaka_wang" (Tanaka-Wang Thm 2.2).
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1 (eq. 4.77-4.78): Y > a1 I and ``||X_j||^2 < a2``, hence
+        ``||K_j|| < sqrt(a2) / a1``.  Default: none.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route; "auto" is CVXOPT with Clarabel as fallback.
+    margin : float, optional
+        Relative strictness margin: F < 0 is imposed as F <= -margin * scale I (``LMIProblem``).
+
+    Returns
+    -------
+    DesignResult
+        ``method="stabilize"``, law ``"regulation"`` (``"operating_point"`` with ``operating_point``,
+        x_d and u_d in ``extras["operating_point"]``); ``gains["K"]`` of shape (r, m, n);
+        ``lyapunov["P"]`` (n, n) = Y^-1 (and ``lyapunov["eps"]``, the multipliers, when robust);
+        ``bound`` of kind ``"decay_rate"``: ``value`` = alpha and ``gain_bound`` (objective
+        "min_gain", a bound on max_j ``||K_j||``) or ``trace_P`` ("min_trace_P"), plus
+        ``uncertain_offset`` for a robust design about an operating point.
+
+    Raises
+    ------
+    InfeasibleDesign
+        The LMIs have no solution at this decay rate (with its numpy-checked Farkas certificate).
+    NotVerified
+        The solvers returned points that fail the numpy check, and no infeasibility certificate passed.
+    ValueError
+        An unknown ``objective``, a non-positive ``decay_rate``, a descriptor model, an affine
+        model without ``operating_point``, or ``robust=True`` without norm-bounded uncertainty.
+
+    Examples
+    --------
+    The 2-rule inverted pendulum of eq. (4.81), nominal model:
+
+    >>> import numpy as np
+    >>> from tsfuzzy import get_model, stabilize
+    >>> m = get_model("pendulum_2rule")
+    >>> d = stabilize(m, decay_rate=0.5, robust=False)
+    >>> d.verified, d.law, d.gains["K"].shape, d.bound["kind"], d.bound["value"]
+    (True, 'regulation', (2, 1, 2), 'decay_rate', 0.5)
+    >>> P, K = d.lyapunov["P"], d.gains["K"]
+    >>> G = m.A[0] + m.B[0] @ K[0]          # the rule-1 closed loop decays at the rate 0.5 at least
+    >>> bool(np.linalg.eigvalsh(G.T @ P + P @ G + 2 * 0.5 * P).max() < 0)
+    True
     """
     if objective not in STABILIZE_OBJECTIVES:
         raise ValueError(f"objective must be one of {STABILIZE_OBJECTIVES}, got {objective!r}")
@@ -150,7 +210,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     if robust:
         theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
     op = None if operating_point is None else _operating_point(model, operating_point)
-    n, m, r = model.n_states, model.n_inputs, model.n_rules
+    n, m = model.n_states, model.n_inputs
     S = input_scaling(model)
     scaled = bool(np.any(S != 1.0))
     prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=alpha, gain_limits=gain_limits, margin=margin,
@@ -209,6 +269,64 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
     default, the identity, minimizes trace(P), whose minimizer for one rule is the Riccati solution
     (the LQR cross-check of the tests).  Models with affine terms or E are refused; an uncertain model
     is designed robustly unless ``robust=False``.
+
+    Parameters
+    ----------
+    model : TSModel
+        The T-S model (n states, m inputs, r rules); optional norm-bounded uncertainty (used by
+        default).  Affine terms a0_i and descriptor matrices E_i are refused.
+    Q, R : float or array_like
+        Weights of the cost J (eq. 3.6 with x_r = 0), n x n and m x m symmetric positive definite;
+        a scalar is a multiple of I, a vector a diagonal.  They enter the Schur rows Q^(1/2) Y and
+        R^(1/2) X_j.
+    x0 : array_like, optional
+        The initial state(s) whose bound x0' P x0 is minimized: shape (n,) for one state, (n, K)
+        for K states (their sum is minimized).  Default: the identity (K = n columns), i.e.
+        minimize trace(P).
+    robust : bool, optional
+        None (default): use the model's norm-bounded uncertainty (Thm 3.4 rows, eq. 3.45, one eps
+        per rule); False: the nominal model.
+    relaxation : str, optional
+        Double-sum relaxation of the pair conditions (default "tanaka_wang").
+    gain_limits : tuple of float, optional
+        (a1, a2) of Remark 4.1: Y > a1 I and ``||X_j||^2 < a2``.
+    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+        The SDP route.
+    margin : float, optional
+        Relative strictness margin of the strict LMIs.
+
+    Returns
+    -------
+    DesignResult
+        ``method="quadratic-cost"``, law ``"regulation"``, ``gains["K"]`` (r, m, n);
+        ``lyapunov["P"]`` (n, n) (the cost matrix: J <= x(0)' P x(0)) and ``lyapunov["eps"]`` when
+        robust; ``bound`` of kind ``"J0"`` (one x0) or ``"sum_J0"`` (several): ``value`` =
+        sum_k x0_k' P x0_k and ``per_x0``, the bound of each column.
+
+    Raises
+    ------
+    InfeasibleDesign
+        No common P satisfies the cost LMIs (with the checked Farkas certificate).
+    NotVerified
+        The returned point fails the numpy check and no infeasibility certificate passed.
+    ValueError
+        Q or R not positive definite or of the wrong size, an affine or descriptor model, or
+        ``robust=True`` without norm-bounded uncertainty.
+
+    Examples
+    --------
+    For one rule the minimum trace(P) is the Riccati solution (the LQR cost matrix):
+
+    >>> import numpy as np
+    >>> from scipy.linalg import solve_continuous_are
+    >>> from tsfuzzy import TSModel, get_model, quadratic_cost_regulation
+    >>> A, B = get_model("pendulum_2rule").A[0], get_model("pendulum_2rule").B[0]
+    >>> d = quadratic_cost_regulation(TSModel.linear(A, B), 1.0, 1.0)
+    >>> d.verified, d.bound["kind"], d.gains["K"].shape
+    (True, 'sum_J0', (1, 1, 2))
+    >>> P_lqr = solve_continuous_are(A, B, np.eye(2), np.eye(1))
+    >>> bool(abs(d.bound["value"] - np.trace(P_lqr)) < 1e-3 * np.trace(P_lqr))
+    True
     """
     n, m, r = model.n_states, model.n_inputs, model.n_rules
     theorem = "Quadratic-cost PDC regulation (Thm 3.2 with x_r = 0)"
@@ -251,181 +369,6 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
                   eps=epsilon_names(model, True) if robust else None)
 
 
-def _bisect(build, lo: float, hi: float, rel_tol: float, solver: str, max_hi: float):
-    """Largest alpha in [lo, hi] for which build()'s problem, with its parameter set to alpha, is
-    certified; grows hi while certified.  The problem is built once (``build`` returns it and its
-    ``Parameter``) and re-solved per probe; a probe that fails numerically counts as "not
-    certified" and the search goes on (``search.bisect_max``).  Returns ((alpha, solution),
-    lowest probed level not certified, problem, parameter, search result)."""
-    prob, par = build()
-
-    def probe(a):
-        par.value = a
-        return probe_solution(lambda: prob.solve(solver))
-
-    try:
-        res = bisect_max(probe, lo, hi, rel_tol=rel_tol, max_hi=max_hi)
-    except NotCertifiedAtStart as exc:
-        last = exc.probes[-1][1] if exc.probes else "not certified"
-        if not str(last).startswith("InfeasibleDesign"):      # a numerical failure proves nothing
-            raise SolverFailure(prob.theorem, "not_certified", f"lower bracket alpha = {lo}: {last}") from None
-        raise InfeasibleDesign(prob.theorem, last,
-                               [(f"conditions at the lower bracket alpha = {lo}", 1.0)]) from None
-    except Unbounded as exc:
-        raise SolverFailure(prob.theorem, "unbounded", f"decay rate certified beyond {exc.level:.3g}; "
-                            "add an input constraint (mu, phi)") from None
-    return (res.value, res.solution), res.bracket[1], prob, par, res
-
-
-def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, robust: bool | None = None,
-                   relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, gain_limits=None, solver: str = "auto",
-                   max_rate: float = 1e6, margin: float = 1e-6) -> DesignResult:
-    """Maximum decay rate alpha with ||u|| <= mu for ||x(0)|| <= phi (bisection on alpha).
-
-    Norm-bounded uncertainty is used (the rows of Thm 4.1, eq. 4.5) unless ``robust=False``;
-    affine terms and descriptor matrices are refused."""
-    if mu is None or phi is None:
-        raise ValueError("the maximum decay rate needs an input constraint: give mu (input bound) "
-                         "and phi (initial-state radius)")
-    if not (mu > 0 and phi > 0):
-        raise ValueError(f"mu and phi must be positive, got mu={mu!r}, phi={phi!r}")
-    theorem = "Maximum decay rate with input constraint (Tanaka-Wang, GEVP by bisection)"
-    robust = model_terms(model, theorem, robust=robust)
-    if robust:
-        theorem += ", robust rows of Thm 4.1 (eq. 4.5)"
-
-    def build():
-        a = Parameter("alpha")
-        prob, Y, X = _stab_problem(model, relaxation, theorem, alpha=a, input_bound=(mu, phi),
-                                   gain_limits=gain_limits, margin=margin, robust=robust)
-        return prob, a
-
-    (alpha, sol), hi, prob, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    return finish(sol, model, theorem=theorem, method="decay",
-                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi),
-                         "mu": float(mu), "phi": float(phi)},
-                  params={"relaxation": relaxation, "mu": mu, "phi": phi, "rel_tol": rel_tol, "robust": robust,
-                          "gain_limits": gain_limits},
-                  eps=epsilon_names(model, False) if robust else None)
-
-
-def _closed_loop(model: TSModel, K) -> np.ndarray:
-    K = np.asarray(K, dtype=float)
-    if K.shape != (model.n_rules, model.n_inputs, model.n_states):
-        raise ValueError(f"gains must have shape {(model.n_rules, model.n_inputs, model.n_states)}, got {K.shape}")
-    return model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, K)   # G[i, j] = A_i + B_i K_j
-
-
-def _analysis_problem(model, K, relaxation, theorem, alpha=None, margin=1e-6, robust=False):
-    G = _closed_loop(model, K)
-    K = np.asarray(K, dtype=float)
-    n, r = model.n_states, model.n_rules
-    prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
-    P = prob.sym("P", n)
-    prob.lmi("P >= I (normalization)", "P", P - np.eye(n), sense=">=")
-    eps = epsilon_vars(prob, model, per_rule=False, eq="(A.13)") if robust else None
-
-    def phi(i, j):
-        F = he(G[i, j].T @ P)
-        if alpha is not None:
-            F = F + 2 * alpha * P
-        if not robust:
-            return F
-        # He(P M Delta N) <= eps N'N + P M M' P / eps (Appendix A, eq. A.13-A.14), by a Schur complement
-        terms = uncertainty_terms(model, i)
-        for (M, N1, N2), e in zip(terms, eps):
-            Nij = N1 + N2 @ K[j]
-            F = F + e * (Nij.T @ Nij)
-        # rows M_il^T P kept per (i, j) in the pair conditions (relax.add_double_sum); summed only for
-        # an M_l common to the rules (then the summed row is exact)
-        common = rule_independent_terms(model, "M")
-        return UncertainPhi([[F]], [(("M", l) if common[l] else None, M.T @ P, e, M.shape[1])
-                                    for l, ((M, _, _), e) in enumerate(zip(terms, eps))])
-
-    add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="G_ii' P + P G_ii < 0",
-                   eq_ij="G_ij' P + P G_ij pair condition", pairs=model.rule_base.coactive_pairs())
-    return prob
-
-
-def _analysis_terms(model, theorem, robust, operating_point, can_robust=True):
-    robust = model_terms(model, theorem, robust=robust, can_robust=can_robust, affine=True,
-                         operating_point=operating_point)
-    op = None if operating_point is None else _operating_point(model, operating_point)
-    law, extras = _op_extras(model, op)
-    return robust, op, law, extras
-
-
-def analyze_quadratic(model: TSModel, K, *, alpha: float | None = None, robust: bool | None = None,
-                      operating_point=None, relaxation: str = "tanaka_wang", solver: str = "auto") -> DesignResult:
-    """Is there a common P proving stability (decay rate ``alpha`` if given) of given gains?
-
-    Norm-bounded uncertainty is included (S-procedure, eq. A.13-A.14) unless ``robust=False``; an
-    ``operating_point`` x_d (required for affine models) analyses the error e = x - x_d of
-    Appendix A (eq. A.8)."""
-    theorem = "Quadratic stability analysis (common P)" + ("" if alpha is None else f", decay rate {alpha}")
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
-    sol = _analysis_problem(model, K, relaxation, theorem, alpha=alpha, robust=robust).solve(solver)
-    return finish(sol, model, theorem=theorem + (", robust" if robust else ""), method="analysis", law=law,
-                  gains={"K": np.asarray(K, float)}, Y=None, lyapunov={"P": sol["P"]},
-                  bound={"kind": "decay_rate" if alpha else "stable", "value": float(alpha or 0.0)},
-                  params={"relaxation": relaxation, "alpha": alpha, "robust": robust},
-                  eps=epsilon_names(model, False) if robust else None, extras=extras)
-
-
-def max_decay_rate_analysis(model: TSModel, K, *, robust: bool | None = None, operating_point=None,
-                            relaxation: str = "tanaka_wang", rel_tol: float = 1e-3, solver: str = "auto",
-                            max_rate: float = 1e6) -> DesignResult:
-    """Largest decay rate a common P certifies for given gains (bisection)."""
-    theorem = "Decay-rate analysis of given gains (common P, bisection)"
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point)
-
-    def build():
-        a = Parameter("alpha")
-        return _analysis_problem(model, K, relaxation, theorem, alpha=a, robust=robust), a
-
-    (alpha, sol), hi, _, _, search = _bisect(build, 0.0, 1.0, rel_tol, solver, max_rate)
-    return finish(sol, model, theorem=theorem, method="analysis-decay", law=law, gains={"K": np.asarray(K, float)},
-                  Y=None, lyapunov={"P": sol["P"]},
-                  bound={"kind": "decay_rate", "value": float(alpha), "infeasible_above": float(hi)},
-                  params={"relaxation": relaxation, "rel_tol": rel_tol, "robust": robust},
-                  eps=epsilon_names(model, False) if robust else None, extras=extras)
-
-
-def analyze_slack(model: TSModel, K, *, D=None, robust: bool | None = None, operating_point=None,
-                  solver: str = "auto") -> DesignResult:
-    """Thesis Theorem A.1 (eq. A.9-A.11) for given gains (slack matrices Q_ij).
-
-    Theorem A.1 is stated for the nominal error system (A.8): an uncertain model needs
-    ``robust=False`` (analysis of the nominal model, recorded in the result); affine models need the
-    ``operating_point`` x_d of eq. (A.7)."""
-    theorem = "Theorem A.1 (eq. A.9-A.11)"
-    robust, op, law, extras = _analysis_terms(model, theorem, robust, operating_point, can_robust=False)
-    G = _closed_loop(model, K)
-    n, r = model.n_states, model.n_rules
-    prob = LMIProblem(theorem, scale=_scale(model))
-    P = prob.sym("P", n)
-    prob.lmi("P >= I (normalization)", "P", P - np.eye(n), sense=">=")
-    Qs = {(i, j): prob.sym(f"Q{i + 1}{j + 1}", n) for i in range(r) for j in range(i, r)}
-    Dm = None if D is None else np.asarray(D, dtype=float)
-    for i in range(r):
-        F = he(G[i, i].T @ P) + Qs[(i, i)]
-        if Dm is not None:
-            F = F + Dm @ P @ Dm
-        prob.lmi("(A.9) Lambda_ii' P + P Lambda_ii + Q_ii + DPD < 0", f"i={i + 1}", F, sense="<")
-        for j in range(i + 1, r):
-            Lam = 0.5 * (G[i, j] + G[j, i])
-            prob.lmi("(A.10) Lambda_ij' P + P Lambda_ij + Q_ij <= 0", f"i={i + 1},j={j + 1}",
-                     he(Lam.T @ P) + Qs[(i, j)], sense="<=")
-    big = [[Qs[(min(i, j), max(i, j))] for j in range(i + 1)] for i in range(r)]
-    prob.lmi("(A.11) [Q_ij] > 0", "all", big, sense=">")
-    sol = prob.solve(solver)
-    return finish(sol, model, theorem=theorem + ("" if model.norm_bounded is None and model.parametric is None
-                                                 else " (nominal model)"),
-                  method="analysis-slack", law=law, gains={"K": np.asarray(K, float)}, Y=None,
-                  lyapunov={"P": sol["P"]}, bound={"kind": "stable", "value": float("nan")},
-                  params={"D": Dm, "robust": False}, extras=extras)
-
-
 # ------------------------------------------------------------------ design records (lmi.registry)
 from .registry import COMMON, Theorem, register  # noqa: E402  (records after the functions they name)
 
@@ -435,12 +378,6 @@ register(Theorem(
     summary="PDC stabilization, common P, required decay rate (min gain bound or min trace P)",
     flags=("decay_rate", "objective", "operating_point", *COMMON),
     call=lambda inp: stabilize(inp.model, **inp.common(), **inp.kwargs("decay_rate", "objective", "operating_point"))))
-register(Theorem(
-    method="decay", function=max_decay_rate, bound="decay_rate", law="regulation",
-    cite="Tanaka & Wang 2001 (decay rate, input constraint)",
-    summary="maximum decay rate with ||u|| <= --mu for ||x(0)|| <= --phi",
-    flags=("mu", "phi", *COMMON),
-    call=lambda inp: max_decay_rate(inp.model, inp.get("mu"), inp.get("phi"), **inp.common())))
 register(Theorem(
     method="quadratic-cost", function=quadratic_cost_regulation, bound="J0", law="regulation",
     cite="thesis Thm 3.2 with x_r = 0 (Thm 3.4 rows with uncertainty)",

@@ -165,16 +165,12 @@ def test_verdicts_and_selection(reproduce):
 
 def test_registry_is_a_package_of_small_modules(reproduce):
     """The items are the installed package tsfuzzy.reproduction.items (imported, not loaded by path); ids
-    are unique; each module of the reproduction package and each script stays under 500 lines."""
+    are unique (module sizes: tests/test_module_size.py)."""
     R = reproduce.R
     assert R.__name__ == "tsfuzzy.reproduction.items"
     assert Path(R.__file__).resolve() == ROOT / "reproduction" / "items" / "__init__.py"
     ids = [it.id for it in R.ITEMS]
     assert len(ids) == len(set(ids)) and len(ids) >= 60
-    files = [*(ROOT / "reproduction").rglob("*.py"), *(ROOT / "scripts").glob("*.py")]
-    assert len(files) > 20
-    for f in files:
-        assert len(f.read_text().splitlines()) < 500, f
     with pytest.raises(ValueError, match="duplicate reproduce item id"):
         R.item("003-fig2", "x", "y")
 
