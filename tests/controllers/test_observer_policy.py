@@ -12,6 +12,7 @@ from tsfuzzy.controllers.lmi.observer import observer_gains, observer_pdc, outpu
 from tsfuzzy.controllers.observer_policy import ObserverPDCPolicy
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.flexjoint import FlexJointParams
+from tsfuzzy.models.printed.seed003 import K24  # seed 003 eq. (24): u = K [x; x_r] (one gain for all rules)
 
 DT = 1e-3
 NOISE = 1e-3
@@ -158,11 +159,6 @@ def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
     assert np.array_equal(out["x_hat"][0], np.zeros(4))
     err = np.abs(out["x"][:, :4] - out["x_hat"])
     assert err[0].max() > 0.9 and err[-1000:].max() < 0.05
-
-
-#: seed 003 eq. (24), printed: u = K [x; x_r] (one gain for all rules)
-K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
-                [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
 
 
 def _l1_norm_delayed_loop(A, B, K1, tau_steps, dt, T=20.0):
