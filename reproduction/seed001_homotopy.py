@@ -77,7 +77,9 @@ def rollout(policy, u_max, duration):
     while True:
         u = policy(obs)
         obs, _, term, trunc, info = env.step(u)
-        T.append(info["t"]); X.append(np.asarray(info["x"])[:4]); U.append(np.asarray(info["u"]).reshape(-1))
+        T.append(info["t"])
+        X.append(np.asarray(info["x"])[:4])
+        U.append(np.asarray(info["u"]).reshape(-1))
         if term or trunc:
             break
     env.close()
@@ -136,7 +138,8 @@ def main(argv=None) -> int:
         lines.append(f"printed partial gains, labels {lab}: best signs {s}, max Re eig rule 1 {e[0]:+.4f}, "
                      f"rule 2 {e[1]:+.4f}; nonlinear loop x(10 s) = {np.round(y[:, -1], 4).tolist()}; "
                      f"common P (Tanaka-Wang): {commonP}")
-    lines.append("rule 1 (sin x1/x1 = 1) static condition: det(A1 + B K) = -150 (k1 + 9.8) > 0  <=>  k1 < -m g l = -9.8")
+    lines.append("rule 1 (sin x1/x1 = 1) static condition: det(A1 + B K) = -150 (k1 + 9.8) > 0  <=>  "
+                 "k1 < -m g l = -9.8")
     (out / "table_I.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -27,7 +27,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -112,7 +111,8 @@ def bound_report(grid: int) -> tuple[list[str], dict]:
                 res[f"{name}/{infl}/{w}"] = b
                 lines.append(f"  {name:7s} model, {infl} influences, weight {w:7s}: rho > {b['bound']:.4f} "
                              f"(reference channel at mu = {b['reference']['membership']}, w = "
-                             f"{b['reference']['omega']:.3g} rad/ms; estimation channel {b['estimation']['value']:.4g}); "
+                             f"{b['reference']['omega']:.3g} rad/ms; estimation channel "
+                             f"{b['estimation']['value']:.4g}); "
                              f"rho_0 = {SEED['rho0']} needs R_1 <= {SEED['rho0'] / b['reference']['value']:.3g}")
     lines.append(f"seed's simulated ratio {SEED['ratio']} vs rho_0^2 = {SEED['rho0'] ** 2:.6f}: "
                  f"{SEED['ratio'] / SEED['rho0'] ** 2:.2f}x above the certified bound (24); it implies rho >= "
@@ -156,9 +156,9 @@ def main(argv=None) -> int:
     if args.bound_only:
         return 0
 
-    from tsfuzzy import envs  # noqa: F401  (registers the ids)
     import gymnasium as gym
 
+    from tsfuzzy import envs  # noqa: F401  (registers the ids)
     from tsfuzzy.controllers.lmi.observer import observer_hinf_tracking, tracking_condition
     from tsfuzzy.controllers.observer_policy import SpatialObserverPolicy
     from tsfuzzy.models.plants.nerve_hh import NerveHHParams, approximation_bound, secant_models, spatial_model
@@ -200,11 +200,14 @@ def main(argv=None) -> int:
                                 saturation=(env.action_space.low, env.action_space.high))
     obs, info = env.reset(seed=0)
     pol.reset()
-    T, Y, YR, YH, U, V = [0.0], [info["x"]], [info["x_r"]], [pol.estimate.copy()], [], []
+    T, Y, YR, YH, U = [0.0], [info["x"]], [info["x_r"]], [pol.estimate.copy()], []
     while True:
         u = pol(obs)
         obs, _, term, trunc, info = env.step(u)
-        T.append(info["t"]); Y.append(info["x"]); YR.append(info["x_r"]); YH.append(pol.estimate_next.copy())
+        T.append(info["t"])
+        Y.append(info["x"])
+        YR.append(info["x_r"])
+        YH.append(pol.estimate_next.copy())
         U.append(info["u"])
         if term or trunc:
             break

@@ -89,12 +89,14 @@ def example_5_23(out: Path):
     res = {"printed_check_phi4": check_descriptor_lmis(m, AR_5, 0.1, DR_5, 0.01, ch5.X_PRINTED, K1p, K2p)}
     scan = {}
     for phi in np.round(np.arange(2.5, 4.51, 0.05), 3):
-        scan[float(phi)] = check_descriptor_lmis(descriptor_1dof(phi=phi), AR_5, 0.1, DR_5, 0.01, ch5.X_PRINTED, K1p, K2p)["max_condition"]
+        chk = check_descriptor_lmis(descriptor_1dof(phi=phi), AR_5, 0.1, DR_5, 0.01, ch5.X_PRINTED, K1p, K2p)
+        scan[float(phi)] = chk["max_condition"]
     ok = [p for p, v in scan.items() if v < 0]
     res["printed_feasible_phi_range"] = [min(ok), max(ok)] if ok else None
     t = time.perf_counter()
     ours = descriptor_hinf_tracking(m, AR_5, 0.1 * np.eye(2), Dr=DR_5, rho2=0.01)
-    res["ours"] = {"time_s": time.perf_counter() - t, "verified": ours.verified, "K1": ours.K1, "K2": ours.K2, "X": ours.X}
+    res["ours"] = {"time_s": time.perf_counter() - t, "verified": ours.verified, "K1": ours.K1, "K2": ours.K2,
+                   "X": ours.X}
     res["printed"] = {"K1": K1p, "K2": K2p}
     mn = descriptor_hinf_tracking(m, AR_5, 0.1 * np.eye(2), Dr=DR_5)
     res["min_rho2"] = {"ours": mn.rho2, "note": "unbounded below up to the |X3.| <= 1e9 bound"}
@@ -107,7 +109,8 @@ def example_5_23(out: Path):
         e = s["x"] - s["x_r"]
         late = s["t"] > 10
         sims[name] = {"wall_s": time.perf_counter() - t, "max_abs_e_after_10s": np.abs(e[late]).max(axis=0),
-                      "max_abs_u": float(np.abs(s["u"]).max()), "t": s["t"][::50], "x": s["x"][::50], "x_r": s["x_r"][::50]}
+                      "max_abs_u": float(np.abs(s["u"]).max()), "t": s["t"][::50], "x": s["x"][::50],
+                      "x_r": s["x_r"][::50]}
     res["fig_5_1"] = sims
     try:
         import matplotlib
@@ -394,7 +397,8 @@ def _plot_5_6_8(res, out: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(3, 4, figsize=(13, 8))
-    for name, st in (("printed_plf/unsaturated", "--"), ("printed_flf/unsaturated", ":"), ("ours_plf/unsaturated", "-.")):
+    styles = (("printed_plf/unsaturated", "--"), ("printed_flf/unsaturated", ":"), ("ours_plf/unsaturated", "-."))
+    for name, st in styles:
         if name not in res:
             continue
         s = res[name]["series"]

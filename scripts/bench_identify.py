@@ -16,10 +16,10 @@ import warnings
 
 import numpy as np
 
-from tsfuzzy.models.ts_model import dumps_json
 from tsfuzzy.controllers.cli import user_errors
 from tsfuzzy.envs.cli import run_main
 from tsfuzzy.models.io import atomic_write
+from tsfuzzy.models.ts_model import dumps_json
 
 THESIS_S = {"ex232_set_I_lp": 3.12, "ex232_set_II_lp": 3.04, "ex232_skrjanc_linf_set_I": 3.35,
             "ex232_skrjanc_linf_set_II": 3.32, "cartpole_bounds": 69.29, "cartpole_lp": 33.25}

@@ -105,7 +105,8 @@ def vector_benchmark(src, sizes, duration, repeats, log) -> dict:
             _, trs = run_episodes(venv, None, src, seeds=[0] * N)
             best[f"vec{N}"] = min(best[f"vec{N}"], (time.process_time() - t) / N)
             steps[f"vec{N}"] = trs[0]["steps"]
-            diff["batched"] = float(np.max(np.abs(trs[0]["x"] - tr["x"]))) if trs[0]["x"].shape == tr["x"].shape else None
+            same = trs[0]["x"].shape == tr["x"].shape
+            diff["batched"] = float(np.max(np.abs(trs[0]["x"] - tr["x"]))) if same else None
             venv.close()
         venv = TSFuzzyVectorEnv(cfg.env_id, n_row, **kw)
         t = time.process_time()
@@ -146,9 +147,8 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
     import tempfile
     import time
 
-    from tsfuzzy.envs.sweep import sweep
-
     from tsfuzzy.envs.ray_backend import require_ray
+    from tsfuzzy.envs.sweep import sweep
 
     ray = require_ray()
     cfg = _cfg(duration)
@@ -175,7 +175,8 @@ def ray_benchmark(src, episodes, duration, log) -> dict:
 def ray_report(res) -> str:
     r = res["rows"]
     L = [f"sweep of {res['episodes']} episodes (rollout + metrics + certificate): local processes vs Ray "
-         f"(a local 2-CPU Ray started once, {res['ray_start_s']:.1f} s, workers warmed up) vs the vector env", f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
+         f"(a local 2-CPU Ray started once, {res['ray_start_s']:.1f} s, workers warmed up) vs the vector env",
+         f"{'backend':10s} {'workers':>7s} {'episodes/s':>11s} {'run s':>7s} "
          f"{'total s':>8s}"]
     for (b, w), v in r.items():
         L.append(f"{b:10s} {w:7d} {v['eps']:11.3f} {v['run_s']:7.2f} {v['wall_s']:8.2f}")

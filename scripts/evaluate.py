@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Sweep designs over a grid of perturbations: episodes in parallel, certificate vs. measured.
 
-    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr] [--baseline computed-torque]
+    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr]
+                               [--baseline computed-torque]
                                --grid mass=0.8:1.2:5 --grid delay=0:0.04:5 [--episodes N]
                                [--workers W] --out DIR [set-up flags]
 
@@ -34,8 +35,17 @@ import argparse
 import sys
 
 from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
-from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
-                      config_from_args, lqr_weights, run_main)
+from tsfuzzy.envs.cli import (
+    OUT_DIR_HELP,
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_measure_args,
+    add_step_arg,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,8 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from tsfuzzy.envs.sweep import sweep
     from tsfuzzy.envs.physics_step import resolve_step
+    from tsfuzzy.envs.sweep import sweep
 
     args = build_parser().parse_args(argv)
     sources = sources_from_args(args, *lqr_weights(args))

@@ -89,7 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "first value is negative, or the shell word reads as an option")
     p.add_argument("--input-domain", metavar="LO:HI,...",
                    help="input box lo:hi per input (default: actuator ctrlrange); --input-domain=-5:5 when negative")
-    p.add_argument("--premise", action="append", default=[], help="STATE:K, STATE:abs:K or STATE:c1,c2,... (repeatable)")
+    p.add_argument("--premise", action="append", default=[],
+                   help="STATE:K, STATE:abs:K or STATE:c1,c2,... (repeatable)")
     p.add_argument("--method", choices=("interval", "ls", "skrjanc"), default="interval",
                    help="LP (2.17), weighted least squares, or the Skrjanc et al. baseline")
     p.add_argument("--affine", action="store_true", help="affine consequents (constant term)")
@@ -120,6 +121,7 @@ def identify(args, method=None):
     """The model of the flags (``method`` overrides --method: the advice's second fit), and the
     MuJoCo system it was sampled from."""
     from pathlib import Path
+
     from tsfuzzy.models.identify.mujoco import MujocoSystem, identify_mujoco, linearize
     state = _list(args.state)
     inputs = _list(args.inputs)
@@ -272,7 +274,8 @@ def main(argv=None) -> int:
     write_json(args.out, model.to_dict())
     spec.save(plant_out)
     print(f"wrote {args.out} (model: the MODEL of scripts/design.py)")
-    print(f"wrote {plant_out} (plant spec, control period {spec.control_dt or system.model.opt.timestep:g} s: the ENV_ID "
+    period = spec.control_dt or system.model.opt.timestep
+    print(f"wrote {plant_out} (plant spec, control period {period:g} s: the ENV_ID "
           "of scripts/rollout.py, evaluate.py, margins.py, video.py)")
     return 0
 

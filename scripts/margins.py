@@ -26,10 +26,10 @@ the identified mass ranges when the model was identified over them (--mass BODY=
 design's bands contain them), else the MuJoCo mass box (Jacobians at the rule centres) under
 Thm 4.1 and, for a control period longer than the physics step, under the sampled-data
 certificate at that period; the delay margin of such a held loop is the sampled-data
-certificate's (the continuous-time eq. (18) does not cover the hold); disturbance_gain -- for an H-infinity design (Thm 4.4 / 4.6) the gain up
-to which the energy bound --energy-bound B on int z'Qz dt and the model's domain are certified
-by the dissipation inequality (E_w measured from the run at gain 1; use --criterion energy<=B
-for the measured side).  Worst case (envs.margins.worst_case): a mesh over the box, then
+certificate's (the continuous-time eq. (18) does not cover the hold); disturbance_gain -- for an
+H-infinity design (Thm 4.4 / 4.6) the gain up to which the energy bound --energy-bound B on
+int z'Qz dt and the model's domain are certified by the dissipation inequality (E_w measured from
+the run at gain 1; use --criterion energy<=B for the measured side).  Worst case (envs.margins.worst_case): a mesh over the box, then
 adaptive subdivision or a scipy.optimize refinement (--worst-method, --max-evals, --seed).
 --vector runs each round's points in lockstep on the vector env (envs.vector).  Writes
 DIR/margins.json and DIR/margins.png; prints the table "certified vs measured" (one row per
@@ -45,7 +45,16 @@ from pathlib import Path
 import numpy as np
 
 from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
-from tsfuzzy.envs.cli import Parser, add_env_arg, add_episode_args, add_measure_args, config_from_args, lqr_weights, run_main
+from tsfuzzy.envs.cli import (
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_measure_args,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -120,8 +129,11 @@ def _certified(parameter, certs, start, limit, *, theorem="both", energy_bound=N
     control period and physics step (a longer hold: the sampled-data margins of a design,
     controllers.mjcf_margins); a model identified from an MJCF: its MuJoCo mass box."""
     from tsfuzzy.controllers.margins import certified_disturbance_margin
-    from tsfuzzy.controllers.mjcf_margins import (certified_mjcf_mass_margin, certified_sampled_delay_margin,
-                                                  is_mjcf_model)
+    from tsfuzzy.controllers.mjcf_margins import (
+        certified_mjcf_mass_margin,
+        certified_sampled_delay_margin,
+        is_mjcf_model,
+    )
 
     model = certs.model
 
@@ -222,10 +234,9 @@ def main(argv=None) -> int:
     from tsfuzzy.controllers.baselines import regulation_policy
     from tsfuzzy.controllers.cli import load_model
     from tsfuzzy.controllers.evaluation import load_source
+    from tsfuzzy.envs.grid import check_field
     from tsfuzzy.envs.margins import EnvProbe, margin, worst_case
     from tsfuzzy.models.io import StagingDir, to_jsonable
-
-    from tsfuzzy.envs.grid import check_field
 
     args = build_parser().parse_args(argv)
     for name in args.parameter:          # every value checked before any episode runs

@@ -150,7 +150,8 @@ def main(argv=None) -> int:
     fifo = tmp / "fifo"
     os.mkfifo(fifo)
     rc, _, err = P.run("design.py", "pendulum_2rule", "stabilize", "--out", fifo)
-    row("design.py --out <FIFO>", f"exit {rc}, {'still a FIFO' if stat.S_ISFIFO(os.lstat(fifo).st_mode) else 'REPLACED'}")
+    kept = "still a FIFO" if stat.S_ISFIFO(os.lstat(fifo).st_mode) else "REPLACED"
+    row("design.py --out <FIFO>", f"exit {rc}, {kept}")
     real, link = tmp / "real.json", tmp / "link.json"
     real.write_text("{}")
     link.symlink_to(real)

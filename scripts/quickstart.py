@@ -175,8 +175,9 @@ def quickstart(out_dir, *, t_final=None, fps=30.0, width=480, height=480, compar
     des = design_manipulator_certified(x0=x0_design)
     b = des.bound
     log(des.summary())
-    log(f"  certified on the run's hypotheses: |q_i - q_r,i| <= {b['error_bound'][0]:.3g} / {b['error_bound'][2]:.3g} rad, "
-        f"feed-forward <= {b['u_ff_max'][0]:.1f} / {b['u_ff_max'][1]:.1f} N m ({b['u0'][0]:.1f} / {b['u0'][1]:.1f} left "
+    eb, uff, u0 = b["error_bound"], b["u_ff_max"], b["u0"]
+    log(f"  certified on the run's hypotheses: |q_i - q_r,i| <= {eb[0]:.3g} / {eb[2]:.3g} rad, "
+        f"feed-forward <= {uff[0]:.1f} / {uff[1]:.1f} N m ({u0[0]:.1f} / {u0[1]:.1f} left "
         f"for feedback), model mismatch absorbed: {b['mismatch'][0]:g} N m per joint")
     t1 = time.perf_counter()
     cfg = _config(t_final, x0)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Run one headless episode of a design (or a baseline) on a testbed env and write the results.
 
-    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque}) [set-up flags]
+    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque})
+                              [set-up flags]
                               [--out DIR] [--video out.mp4]
 
 Writes to DIR (default runs/rollout), all or nothing; DIR holds exactly this run afterwards (an
@@ -29,8 +30,18 @@ import argparse
 import sys
 
 from tsfuzzy.controllers.cli import add_policy_args, source_from_args, user_errors
-from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
-                      add_video_args, config_from_args, lqr_weights, run_main)
+from tsfuzzy.envs.cli import (
+    OUT_DIR_HELP,
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_measure_args,
+    add_step_arg,
+    add_video_args,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

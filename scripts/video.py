@@ -16,7 +16,15 @@ import argparse
 import sys
 
 from tsfuzzy.controllers.cli import add_policy_args, source_from_args, user_errors
-from tsfuzzy.envs.cli import Parser, add_env_arg, add_episode_args, add_video_args, config_from_args, lqr_weights, run_main
+from tsfuzzy.envs.cli import (
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_video_args,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

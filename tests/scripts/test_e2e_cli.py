@@ -68,8 +68,8 @@ def test_lqr_and_zero_baselines_on_the_cartpole(tmp_path, capsys):
     env's +-2.4 m rail), LQR with Q = 1e5 I, R = 1 on the analytic linearization at the
     origin.  Measured: the LQR regulates the pole (late |e1| = 0.145 rad) but loses the eq. 3.59
     reference, whose +-1.18 rad swing is far outside its linear region (it falls: error 60 rad);
-    the zero input lets the pole fall (it then swings about the hanging position).  The robust guaranteed-cost design tracks the same reference
-    within 0.071 rad (test_e2e_thesis)."""
+    the zero input lets the pole fall (it then swings about the hanging position).  The robust
+    guaranteed-cost design tracks the same reference within 0.071 rad (test_e2e_thesis)."""
     def run(name, *argv):
         out = tmp_path / name
         code, _, err = _run_main(capsys, rollout.main, ["TSFuzzy/CartPole-v0", *argv, "--no-domain", "--no-rail",
@@ -161,15 +161,18 @@ def test_bad_input_one_line_error_nothing_written(tmp_path, capsys, saved, gc_de
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(tampered)], "corrupt"),
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(cart)], "is for model 'cartpole_5rule'"),
         (rollout.main, ["TSFuzzy/CartPole-v0", "--design", str(good)], "2 states"),
-        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--mass-scale", "foot=2"], "no perturbable 'foot'"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--mass-scale", "foot=2"],
+         "no perturbable 'foot'"),
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--param", "nope=1"], "no parameter 'nope'"),
-        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--reference", "eq9.99"], "unknown reference preset"),
+        (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--reference", "eq9.99"],
+         "unknown reference preset"),
         (rollout.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--delay", "0.0005"], "multiple of physics_dt"),
         (video.main, ["TSFuzzy/Buck-v0", "--baseline", "zero", "--out", str(out / "v.mp4")], "no renderer"),
         (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "bogus=1:2:3"],
          "unknown grid field 'bogus'"),
         (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(cart), "--grid", "mass=1,2"], "cartpole_5rule"),
-        (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "mass.arm=1,2"], "no perturbable 'arm'"),
+        (evaluate.main, ["TSFuzzy/TwoLink-v0", "--design", str(good), "--grid", "mass.arm=1,2"],
+         "no perturbable 'arm'"),
     ]
     for fn, argv, pattern in cases:
         if "--out" not in argv:
@@ -181,7 +184,8 @@ def test_bad_input_one_line_error_nothing_written(tmp_path, capsys, saved, gc_de
 
 
 def test_cli_exit_status_in_a_real_process(tmp_path, run_cli):
-    r = run_cli("evaluate.py", "TSFuzzy/TwoLink-v0", "--baseline", "zero", "--grid", "speed=1,2", "--out", tmp_path / "o")
+    r = run_cli("evaluate.py", "TSFuzzy/TwoLink-v0", "--baseline", "zero", "--grid", "speed=1,2", "--out",
+                tmp_path / "o")
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0
     assert r.stderr.startswith("error: unknown grid field 'speed'")
     assert not (tmp_path / "o").exists()

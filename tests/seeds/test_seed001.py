@@ -87,7 +87,9 @@ def test_table_I_run_8_iterations_at_N_8_and_verified_partial_gains(designs, mod
     K, P = d.gains["K"], d.lyapunov["P"]
     assert np.all(K[:, :, 2:] == 0.0)                                                   # (12)
     # independent numpy check of (6)-(7) at lambda = 1
-    G = lambda i, j: model.A[i] + model.B[i] @ K[j]
+    def G(i, j):
+        return model.A[i] + model.B[i] @ K[j]
+
     for F in (G(0, 0).T @ P + P @ G(0, 0), G(1, 1).T @ P + P @ G(1, 1),
               (G(0, 1) + G(1, 0)).T @ P + P @ (G(0, 1) + G(1, 0))):
         assert np.linalg.eigvalsh(F)[-1] < -1e-6

@@ -262,10 +262,10 @@ def test_table_2_3_printed_split_is_not_on_the_optimal_face(cartpole_data):
 def test_buck_sec_2_5_2():
     """Eq. (2.50) with V_in in [27, 33] V, premise N1 = x1/4 A (library ``buck_2rule``).
     B_1 = 301.68e3 and B_2 = 312.64e3 are reproduced to 5 digits and A(1,2) = -10.14e3 to the
-    printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it cannot follow from (2.50): the printed
-    delta B_i = 211.5 / 209.9.  The u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by
-    exactly +-3 V / L = +-30.43e3 (computed independently below), so any interval model that
-    contains the family needs delta B >= 30.43e3 (ours: equal).  The affine term: (2.50) has
+    printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it
+    cannot follow from (2.50): the printed delta B_i = 211.5 / 209.9.  The u-coefficient
+    (V_in + V_D - R_M x1)/L varies with V_in by exactly +-3 V / L = +-30.43e3 (computed independently
+    below), so any interval model that contains the family needs delta B >= 30.43e3 (ours: equal).  The affine term: (2.50) has
     a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
     column are interchangeable, so we check the blended model, not the split."""
     b = buck_2rule()
