@@ -29,8 +29,8 @@ certificate at that period; the delay margin of such a held loop is the sampled-
 certificate's (the continuous-time eq. (18) does not cover the hold); disturbance_gain -- for an
 H-infinity design (Thm 4.4 / 4.6) the gain up to which the energy bound --energy-bound B on
 int z'Qz dt and the model's domain are certified by the dissipation inequality (E_w measured from
-the run at gain 1; use --criterion energy<=B for the measured side).  Worst case (envs.margins.worst_case): a mesh over the box, then
-adaptive subdivision or a scipy.optimize refinement (--worst-method, --max-evals, --seed).
+the run at gain 1; use --criterion energy<=B for the measured side).  Worst case (envs.margins.worst_case): a
+mesh over the box, then adaptive subdivision or a scipy.optimize refinement (--worst-method, --max-evals, --seed).
 --vector runs each round's points in lockstep on the vector env (envs.vector).  Writes
 DIR/margins.json and DIR/margins.png; prints the table "certified vs measured" (one row per
 design and parameter).

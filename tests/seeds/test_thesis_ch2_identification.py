@@ -265,8 +265,8 @@ def test_buck_sec_2_5_2():
     printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it
     cannot follow from (2.50): the printed delta B_i = 211.5 / 209.9.  The u-coefficient
     (V_in + V_D - R_M x1)/L varies with V_in by exactly +-3 V / L = +-30.43e3 (computed independently
-    below), so any interval model that contains the family needs delta B >= 30.43e3 (ours: equal).  The affine term: (2.50) has
-    a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
+    below), so any interval model that contains the family needs delta B >= 30.43e3 (ours: equal).  The
+    affine term: (2.50) has a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
     column are interchangeable, so we check the blended model, not the split."""
     b = buck_2rule()
     L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
