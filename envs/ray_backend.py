@@ -321,13 +321,15 @@ def _run_in_child(tasks, workers, initargs, *, address, task_timeout, retries, e
                 break
             elif not connected and time.monotonic() > deadline:
                 raise RayFailure(f"{where} did not answer within {connect_timeout:g} s"
-                                 + (f" ({_log_reason(log_path)})" if _log_reason(log_path) else ""))
+                                 + (f" ({_log_reason(log_path)})" if _log_reason(log_path) else "")
+                                 + "; nothing written")
         proc.join(timeout=30)
         if result is not None:
             return result
         reason = _log_reason(log_path)
         if error is not None:
-            raise RayFailure(f"{where} failed: {error}" + (f" ({reason})" if reason and reason not in error else ""))
+            raise RayFailure(f"{where} failed: {error}" + (f" ({reason})" if reason and reason not in error else "")
+                             + "; nothing written")
         code = proc.exitcode
         how = f"exit status {code}" if code is None or code >= 0 else f"signal {signal.Signals(-code).name}"
         raise RayFailure(f"the Ray driver of {where} died ({how}) during the sweep"

@@ -168,7 +168,10 @@ def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
             p.communicate()
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     assert p.returncode == 2 and len(lines) == 1, stderr
-    assert lines[0].startswith("error: the Ray driver of a local Ray died (exit status 1) during the sweep")
+    # the agent killed while the episodes run ends the driver; on a loaded machine the kill can land
+    # while the local Ray is still starting, which Ray reports as a failed start: one line either way
+    assert (lines[0].startswith("error: the Ray driver of a local Ray died (exit status 1) during the sweep")
+            or lines[0].startswith("error: a local Ray failed: ")), lines[0]
     assert lines[0].endswith("; nothing written")
     assert list(tmp_path.iterdir()) == []
     root = str(Path(session).parent)
