@@ -140,3 +140,33 @@ def test_options_are_explicit_and_solve_options_is_a_default():
         assert np.all(np.linalg.eigvalsh(sol["Y"]) > 0)
         assert toy().solve(options=SolveOptions()).info.attempts[0][0] == "CVXOPT"    # explicit wins
     assert default_options() == SolveOptions()
+
+
+def test_auto_picks_its_order_from_the_largest_block():
+    """``plan.LARGE_BLOCK`` rows or more: "auto" tries Clarabel first (CVXOPT stalls on the 42 x 42
+    blocks of the delay theorem, ``plan.py``), smaller blocks keep CVXOPT first; either order gives
+    the closed-form optimum min t s.t. A - t I <= 0, t = lambda_max(A), and the same one to 1e-6
+    as the fixed CVXOPT route."""
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    auto = plan.get_route("auto")
+    assert [a.backend for a in auto.large_plan] == ["CLARABEL", "CVXOPT", "CVXOPT"]
+    for s, first in ((plan.LARGE_BLOCK - 1, "CVXOPT"), (plan.LARGE_BLOCK, "CLARABEL"), (42, "CLARABEL")):
+        M = rng.normal(size=(s, s))
+        A = (M + M.T) / 2
+
+        def solved(solver):
+            prob = LMIProblem("lambda_max")
+            t = prob.scalar("t")
+            prob.lmi("A - t I <= 0", "A", [[A - t * np.eye(s)]], sense="<=")
+            prob.minimize(t)
+            sol = prob.solve(solver)
+            return float(sol["t"]), sol.info.attempts
+
+        t_auto, attempts = solved("auto")
+        t_cvx, _ = solved("CVXOPT")
+        assert attempts[0][0].split(" (")[0] == first
+        lam = np.linalg.eigvalsh(A)[-1]
+        assert t_auto == pytest.approx(lam, rel=1e-6) and t_auto == pytest.approx(t_cvx, rel=1e-6)
+    assert auto.plan_for([None]) == auto.plan and plan.get_route("CVXOPT").plan_for([]) == plan.get_route("CVXOPT").plan
