@@ -23,9 +23,23 @@ solver time, total wall time (best of --repeat rounds, routes interleaved), iter
 speed-up of the total against the cvxpy+clarabel route of the same case in this run.
 
     python scripts/bench_lmi.py [--repeat 2] [--quick] [--scs] [--relaxations tuan,tanaka_wang]
+    python scripts/bench_lmi.py --base /tmp/base [--versus k24,gc,plf,infeas] [--versus-only]
 
 ``--quick`` skips the Liu-Zhang case on the routes that solve the whole Liu-Zhang problem
 (hundreds of seconds); BLAS is limited to one thread inside every solve.
+
+``--base DIR``: the issue-19 cases side by side with a checkout of the reference code (``git
+worktree add /tmp/base 90cf35d``), each run in a fresh interpreter (``PYTHONPATH=DIR``; before the
+``tsfuzzy`` namespace the packages were the top-level ``controllers`` and ``models``), the two
+codes interleaved round after round (``--repeat``), the median wall time of each reported with
+their ratio, the target of the issue, whether both are verified and the relative difference of
+the optima (asserted <= 1e-4 by the tests of the routes).  Cases (``--versus``): ``k24`` seed 003
+common delay gain K(24) (``delay_hinf_tracking(..., gains="common")``, eq. 17-22, tau_bar = 30 ms,
+d2 = d3 = d4 = 0.1), ``k1-k9`` the 9-rule PDC delay design (several minutes; not in the default
+list), ``gc`` the 9-rule guaranteed-cost default ``controllers.examples.design_manipulator_gc()``,
+``plf`` one PLF solve of Ch. 4 (Thm 4.5 min gamma^2 for the printed fixed-LF gains of Table 4.1,
+``plf_analysis``), ``infeas`` one infeasibility proof (Thm 4.5 at gamma^2 = 0.1 for the printed
+PLF gains of Table 4.1: infeasible, certified).
 """
 from __future__ import annotations
 
@@ -86,6 +100,106 @@ def run_once(fn, route):
             "bound": res.bound["value"], "route": res.info.attempts[-1][0] if res.info.attempts else ""}
 
 
+#: the issue-19 cases: (title, target "ratio >= x" or "seconds <= y", code run in a fresh interpreter; ``P``
+#: is the import prefix of the code under test, ``K41_FLF`` / ``K41_PLF`` the printed Table 4.1 gains)
+VERSUS = {
+    "k24": ("seed 003 K(24), common delay gain", (10.0, 8.0),
+            "d = delay_hinf_tracking(get_model('two_link_9rule'), AR, CBAR, 0.030, 0.1, 0.1, 0.1, gains='common')\n"
+            "value = d.bound['value']"),
+    "k1-k9": ("seed 003 K1..K9, 9-rule PDC delay", (10.0, 28.0),
+              "d = delay_hinf_tracking(get_model('two_link_9rule'), AR, CBAR, 0.030, 0.1, 0.1, 0.1, gains='pdc')\n"
+              "value = d.bound['value']"),
+    "gc": ("9-rule GC default (Lemma A.1)", (None, 0.3),
+           "d = design_manipulator_gc()\nvalue = d.bound['value']"),
+    "plf": ("Ch. 4 PLF solve, Thm 4.5 min gamma^2", (5.0, None),
+            "d = plf_analysis(plf_system(get_model('lee4_4rule'), 'hinf', Q=1.0), K41_FLF)\n"
+            "value = d.gamma2"),
+    "infeas": ("Ch. 4 infeasibility proof, Thm 4.5", (5.0, None),
+               "try:\n    d = plf_analysis(plf_system(get_model('lee4_4rule'), 'hinf', Q=1.0), K41_PLF, gamma2=0.1)\n"
+               "    value = 'feasible'\nexcept InfeasibleDesign:\n    value = 'infeasible'\n    d = None"),
+}
+VERSUS_DEFAULT = "k24,gc,plf,infeas"
+
+_WORKER = """
+import json, sys, time
+import numpy as np
+P = sys.argv[1]
+ns = {}
+exec(f"from {P}controllers.lmi import delay_hinf_tracking, InfeasibleDesign", ns)
+exec(f"from {P}controllers.lmi.parametric import plf_analysis, plf_system", ns)
+exec(f"from {P}controllers.examples import design_manipulator_gc", ns)
+exec(f"from {P}models.library import get_model", ns)
+data = json.loads(sys.argv[2])
+ns.update(AR=np.array(data['AR']), CBAR=np.array(data['CBAR']), K41_FLF=np.array(data['K41_FLF']),
+          K41_PLF=np.array(data['K41_PLF']))
+t0 = time.perf_counter()
+exec(data['code'], ns)
+total = time.perf_counter() - t0
+d = ns['d']
+info = getattr(d, 'info', None)
+print('RESULT ' + json.dumps({'total': total, 'value': ns['value'] if isinstance(ns['value'], str) else float(ns['value']),
+      'verified': bool(getattr(d, 'verified', d is None or getattr(d, 'passed', True))),
+      'attempts': [list(a[:2]) + [round(a[2], 2)] for a in info.attempts] if info is not None else []}))
+"""
+
+
+def _versus_once(root: str, prefix: str, code: str) -> dict:
+    """One case in a fresh interpreter on the code at ``root`` (import prefix ``prefix``)."""
+    import json
+    import os
+    import subprocess
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from reproduce_items.ch4 import K41_FLF, K41_PLF
+
+    cbar = np.zeros((2, 8))
+    cbar[0, 0], cbar[0, 4], cbar[1, 2], cbar[1, 6] = 10, -10, 10, -10
+    data = {"AR": AR_354.tolist(), "CBAR": cbar.tolist(), "K41_FLF": K41_FLF.tolist(), "K41_PLF": K41_PLF.tolist(),
+            "code": code}
+    env = {**os.environ, "PYTHONPATH": root, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
+    out = subprocess.run([sys.executable, "-c", _WORKER, prefix, json.dumps(data)], capture_output=True, text=True,
+                         env=env, cwd=root)
+    for line in out.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[7:])
+    return {"error": (out.stderr.strip().splitlines() or ["no output"])[-1][:110]}
+
+
+def versus(base: str, names: list[str], repeat: int) -> None:
+    """The issue-19 cases, this checkout against the reference checkout ``base``, side by side."""
+    from pathlib import Path
+
+    ours = str(Path(__file__).resolve().parents[1])
+    hdr = (f"{'case':38s} {'90cf35d s':>10s} {'now s':>8s} {'ratio':>7s} {'target':>12s} {'met':>4s} "
+           f"{'verified':>9s} {'rel. diff':>9s}  now: attempts")
+    print(hdr)
+    print("-" * len(hdr))
+    for name in names:
+        title, (ratio_t, secs_t), code = VERSUS[name]
+        runs = {"base": [], "now": []}
+        for _ in range(repeat):          # interleaved, so that a load change hits both alike
+            runs["base"].append(_versus_once(base, "", code))
+            runs["now"].append(_versus_once(ours, "tsfuzzy.", code))
+        bad = [r["error"] for k in runs for r in runs[k] if "error" in r]
+        if bad:
+            print(f"{title:38s} FAILED: {bad[0]}")
+            continue
+        tb = float(np.median([r["total"] for r in runs["base"]]))
+        tn = float(np.median([r["total"] for r in runs["now"]]))
+        vb, vn = runs["base"][-1]["value"], runs["now"][-1]["value"]
+        diff = (("same" if vb == vn else "DIFFERS") if isinstance(vb, str) else
+                f"{abs(vn - vb) / max(abs(vb), 1e-300):9.1e}")
+        met = ((ratio_t is None or tb / tn >= ratio_t) and (secs_t is None or tn <= secs_t))
+        target = " and ".join(t for t in ((f">={ratio_t:g}x" if ratio_t else ""), (f"<={secs_t:g} s" if secs_t else ""))
+                              if t)
+        ok = all(r["verified"] for k in runs for r in runs[k])
+        att = "; ".join(f"{a[0]}: {a[1]} {a[2]:.1f} s" for a in runs["now"][-1]["attempts"])
+        print(f"{title:38s} {tb:10.2f} {tn:8.2f} {tb / tn:6.2f}x {target:>12s} {'yes' if met else 'no':>4s} "
+              f"{'yes' if ok else 'NO':>9s} {diff:>9s}  {att}")
+        sys.stdout.flush()
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeat", type=int, default=2, help="runs per fast route; the fastest is reported (noisy machine)")
@@ -93,7 +207,23 @@ def main(argv=None) -> int:
     p.add_argument("--scs", action="store_true", help="add the SCS route (slow)")
     p.add_argument("--relaxations", default="tuan,tuan_coactive,tanaka_wang,liu_zhang",
                    help="relaxations for the guaranteed-cost case (comma list)")
+    p.add_argument("--base", help="a checkout of the reference commit (git worktree add /tmp/base 90cf35d): "
+                   "the issue-19 cases side by side with it")
+    p.add_argument("--versus", default=VERSUS_DEFAULT, help=f"issue-19 cases (comma list of {', '.join(VERSUS)})")
+    p.add_argument("--versus-only", action="store_true", help="with --base: only the side-by-side cases")
     args = p.parse_args(argv)
+    if args.base:
+        from pathlib import Path
+        names = args.versus.split(",")
+        unknown = [n for n in names if n not in VERSUS]
+        if unknown:
+            raise ValueError(f"unknown --versus case {unknown[0]!r}; choose from {', '.join(VERSUS)}")
+        if not (Path(args.base) / "controllers" / "lmi").is_dir():
+            raise ValueError(f"--base {args.base!r} is no checkout of the project (no controllers/lmi)")
+        versus(args.base, names, max(1, args.repeat))
+        if args.versus_only:
+            return 0
+        print()
     routes = [r for r in ROUTES if r != "scs" or args.scs]
     hdr = (f"{'case':34s} {'route':15s} {'set-up s':>9s} {'solve s':>9s} {'total s':>8s} {'iters':>6s} "
            f"{'verified':>8s} {'J0 / objective':>15s} {'speed-up':>8s}  status")

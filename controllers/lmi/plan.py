@@ -5,8 +5,8 @@ back end of ``backends.BACKENDS``, options over the back end's defaults) and the
 pipeline it takes part in (the active set, completions, the phase-1/bisection fallback).  The
 default route "auto" picks its order from the problem's shape (``Route.plan_for``): CVXOPT with a
 structured KKT step, CVXOPT on equilibrated data, then Clarabel; Clarabel first when the largest
-LMI block has ``LARGE_BLOCK`` rows or more (see the ``core.py`` docstring, "Solving").  A new
-route is one record in ``ROUTES``.
+LMI block has ``LARGE_BLOCK`` rows or more and no active set over lazy LMIs runs (see the
+``core.py`` docstring, "Solving").  A new route is one record in ``ROUTES``.
 
 The shape rule, measured side by side on the benchmark cases (``scripts/bench_lmi.py``, 2 shared
 cores, seconds of the whole theorem):
@@ -15,6 +15,10 @@ cores, seconds of the whole theorem):
   100-iteration limit ("unknown") on the plain and on the equilibrated data (0.6 s an iteration),
   Clarabel solves it in 29 iterations: CVXOPT-first 80-220 s, Clarabel alone 30-47 s, the same
   point (Clarabel's, which the CVXOPT-first chain returned last).
+* seed 003 K1..K9 (9-rule PDC, the same 42 x 42 blocks, 45 of them, the pair conditions lazy):
+  the CVXOPT-first chain (active set over the pairs) gives gains 2.4-6.5 % from the printed ones
+  (tests/seeds/test_lmi_seed_numbers.py); Clarabel on the whole problem stops "AlmostSolved"
+  (135 s, verified) with gains 17 % from them.  An active set keeps CVXOPT first.
 * the 9-rule guaranteed-cost design (blocks <= 14, 183 variables): CVXOPT 3 s, Clarabel 61 s.
 * a Ch. 4 PLF minimum (293 blocks <= 6, 31 variables): CVXOPT reaches gamma^2 = 0.09630 (its
   iteration limit, verified), Clarabel stops early at 0.09790: CVXOPT first keeps the lower one.
@@ -30,7 +34,7 @@ __all__ = ["Attempt", "Route", "ROUTES", "SOLVERS", "DEFAULT_SOLVER", "LARGE_BLO
 DEFAULT_SOLVER = "auto"
 
 #: Rows of the largest LMI block from which a route's ``large_plan`` is used (module docstring:
-#: CVXOPT stalls on the 42 x 42 blocks of the delay theorem, wins up to 19 x 19).
+#: CVXOPT stalls on the 42 x 42 blocks of the common-gain delay theorem, wins up to 19 x 19).
 LARGE_BLOCK = 32
 
 
@@ -63,10 +67,12 @@ class Route:
     fallback: bool = False
     large_plan: tuple[Attempt, ...] | None = None
 
-    def plan_for(self, blocks) -> tuple[Attempt, ...]:
+    def plan_for(self, blocks, active_set: bool = False) -> tuple[Attempt, ...]:
         """The attempts for the problem of ``blocks`` (``conic.Block`` or None, as ``solve`` holds
-        them): ``large_plan`` when one block has ``LARGE_BLOCK`` rows or more, else ``plan``."""
-        if self.large_plan is not None and max((b.size for b in blocks if b is not None), default=0) >= LARGE_BLOCK:
+        them): ``large_plan`` when one block has ``LARGE_BLOCK`` rows or more and no active set
+        over lazy LMIs runs (``active_set``: it would on the first attempt), else ``plan``."""
+        if (self.large_plan is not None and not active_set
+                and max((b.size for b in blocks if b is not None), default=0) >= LARGE_BLOCK):
             return self.large_plan
         return self.plan
 

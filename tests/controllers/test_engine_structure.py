@@ -144,7 +144,8 @@ def test_options_are_explicit_and_solve_options_is_a_default():
 
 def test_auto_picks_its_order_from_the_largest_block():
     """``plan.LARGE_BLOCK`` rows or more: "auto" tries Clarabel first (CVXOPT stalls on the 42 x 42
-    blocks of the delay theorem, ``plan.py``), smaller blocks keep CVXOPT first; either order gives
+    blocks of the delay theorem, ``plan.py``) unless an active set runs, smaller blocks keep CVXOPT
+    first; either order gives
     the closed-form optimum min t s.t. A - t I <= 0, t = lambda_max(A), and the same one to 1e-6
     as the fixed CVXOPT route."""
     import numpy as np
@@ -170,3 +171,7 @@ def test_auto_picks_its_order_from_the_largest_block():
         lam = np.linalg.eigvalsh(A)[-1]
         assert t_auto == pytest.approx(lam, rel=1e-6) and t_auto == pytest.approx(t_cvx, rel=1e-6)
     assert auto.plan_for([None]) == auto.plan and plan.get_route("CVXOPT").plan_for([]) == plan.get_route("CVXOPT").plan
+
+    class Large:
+        size = plan.LARGE_BLOCK
+    assert auto.plan_for([Large()]) == auto.large_plan and auto.plan_for([Large()], active_set=True) == auto.plan

@@ -32,6 +32,7 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
 
     if structured:
         groups = []      # (first block, last block + 1, s, offset, idx (g, K), Fm (g, K, s*s), F (g, K, s, s))
+        scatter = []     # per group: (idx flattened, its pairs' flat positions in H)
         i0 = 0
         while i0 < len(bl):
             i1 = i0
@@ -40,8 +41,10 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
                 i1 += 1
             s = key[0]
             F = np.stack([b.F for b in bl[i0:i1]])
-            groups.append((i0, i1, s, int(offs[i0]), np.stack([b.idx for b in bl[i0:i1]]),
-                           F.reshape(i1 - i0, key[1], s * s), F))
+            idx = np.stack([b.idx for b in bl[i0:i1]])
+            groups.append((i0, i1, s, int(offs[i0]), idx, F.reshape(i1 - i0, key[1], s * s), F))
+            # the scatter indices of the group's variables into x and into H (n x n), made once
+            scatter.append((idx.reshape(-1), (idx[:, :, None] * n + idx[:, None, :]).reshape(-1)))
             i0 = i1
         masks = {s: (np.triu(np.ones((s, s))), np.triu(np.ones((s, s)), 1)) for s in set(sizes)}
         svecs = {}
@@ -65,10 +68,10 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
                     out[o:o + (i1 - i0) * s * s] = (xv[idx][:, None, :] @ Fm).reshape(-1)
             else:
                 out = np.zeros(n)
-                for g in groups:
+                for g, (flat, _) in zip(groups, scatter):
                     i0, i1, s, o, idx, Fm, _ = g
                     Z = symz(xv, g).reshape(i1 - i0, s * s, 1)
-                    out += np.bincount(idx.reshape(-1), (Fm @ Z).reshape(-1), minlength=n)
+                    out += np.bincount(flat, (Fm @ Z).reshape(-1), minlength=n)
             if beta:
                 yv *= beta
                 yv += alpha * out
@@ -76,10 +79,9 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
                 yv[:] = alpha * out
 
         def kktsolver(W):
-            import scipy.linalg as sl
             H = np.zeros(n * n)
             Ts, Rs = [], []
-            for g in groups:
+            for g, (_, hpos) in zip(groups, scatter):
                 i0, i1, s, o, idx, Fm, F = g
                 nb, K = idx.shape
                 R = np.stack([np.asarray(W["rti"][b]) for b in range(i0, i1)])
@@ -90,34 +92,39 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
                 rows, cols, w = svecs[s]
                 Tsv = T.reshape(nb, K, s, s)[:, :, rows, cols] * w            # <A, B> = svec(A).svec(B)
                 HH = Tsv @ np.swapaxes(Tsv, 1, 2)
-                H += np.bincount((idx[:, :, None] * n + idx[:, None, :]).reshape(-1), HH.reshape(-1),
-                                 minlength=n * n)
+                H += np.bincount(hpos, HH.reshape(-1), minlength=n * n)
                 Ts.append(T)
                 Rs.append((R, RT))
             H = H.reshape(n, n)
-            try:
-                L = sl.cho_factor(H, lower=True, check_finite=False)
-            except (np.linalg.LinAlgError, sl.LinAlgError):
+            # LAPACK's potrf / potrs called directly: what scipy's cho_factor / cho_solve call, less
+            # their per-call checks (hundreds of calls a solve)
+            L, info = potrf(H, lower=1, overwrite_a=0, clean=0)
+            if info != 0:
                 # rank-deficient Schur complement (a variable the blocks barely touch): regularize
                 # minimally rather than abandon the solve
-                L = sl.cho_factor(H + 1e-12 * max(1.0, np.abs(H).max()) * np.eye(n), lower=True)
+                L, info = potrf(H + 1e-12 * max(1.0, np.abs(H).max()) * np.eye(n), lower=1, overwrite_a=0, clean=0)
+                if info != 0:
+                    raise ArithmeticError(f"Schur complement not positive definite (potrf info {info})")
 
             def solve(x, y, z):
                 xv, zv = np.asarray(x)[:, 0], np.asarray(z)[:, 0]
                 rhs = xv.copy()
                 Vs = []
-                for g, T, (R, RT) in zip(groups, Ts, Rs):
+                for g, T, (R, RT), (flat, _) in zip(groups, Ts, Rs, scatter):
                     i0, i1, s, o, idx, *_ = g
                     V = (RT @ symz(zv, g) @ R).reshape(i1 - i0, s * s)        # W^-T bz
                     Vs.append(V)
-                    rhs += np.bincount(idx.reshape(-1), (T @ V[:, :, None]).reshape(-1), minlength=n)
-                u = sl.cho_solve(L, rhs, check_finite=False)
+                    rhs += np.bincount(flat, (T @ V[:, :, None]).reshape(-1), minlength=n)
+                u, info = potrs(L, rhs, lower=1, overwrite_b=0)
+                if info != 0:
+                    raise ValueError(f"illegal value in argument {-info} of potrs")
                 xv[:] = u
                 for g, T, V in zip(groups, Ts, Vs):
                     i0, i1, s, o, idx, *_ = g
                     zv[o:o + (i1 - i0) * s * s] = ((u[idx][:, None, :] @ T)[:, 0] - V).reshape(-1)
             return solve
 
+        from scipy.linalg.lapack import dpotrf as potrf, dpotrs as potrs
         Garg, kkt = G, kktsolver
     else:
         rows, cols, vals = [], [], []
