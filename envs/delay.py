@@ -30,6 +30,17 @@ class DelayLine:
         Physics step, s.
     """
 
+    @classmethod
+    def from_spec(cls, spec, h: float, n_u: int, t_final: float) -> "tuple[DelayLine, float]":
+        """(line, tau) of a :class:`~envs.specs.DelaySpec` on physics step ``h``; ValueError when
+        tau is not a multiple of h or not shorter than the episode ``t_final``."""
+        n_d = round(spec.tau / h)
+        if abs(n_d * h - spec.tau) > 1e-9 * max(spec.tau, h):
+            raise ValueError(f"delay tau={spec.tau!r} must be a multiple of physics_dt={h!r}")
+        if spec.tau >= t_final:
+            raise ValueError(f"delay tau={spec.tau!r} is not shorter than the episode t_final={t_final!r}")
+        return cls(n_d, n_u, spec.history, h), n_d * h
+
     def __init__(self, n_delay: int, n_u: int, history: Any, h: float) -> None:
         self.n_delay = int(n_delay)
         self.n_u = int(n_u)
@@ -66,6 +77,14 @@ class DelayLine:
                 f"delay history must be a finite scalar or a vector of length {self.n_u}, got {value!r}"
             )
         return v
+
+    @property
+    def constant_history(self) -> np.ndarray | None:
+        """The initial history as one input vector when it is constant (a copy), else None (a
+        callable history, or no delay)."""
+        if self.n_delay == 0 or callable(self._history):
+            return None
+        return self._initial[0][0].copy()
 
     def reset(self) -> None:
         """Refill the line with the initial history."""

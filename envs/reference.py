@@ -9,6 +9,7 @@ and end of the step and that polynomial input is integrated exactly (error O(dt^
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,39 @@ class ReferenceModel:
     dt : float
         Step of :meth:`step`, s (the control period).
     """
+
+    @classmethod
+    def from_spec(cls, spec, n_x: int, dt: float, plant: str = "the plant") -> "ReferenceModel":
+        """The model of an active :class:`~envs.specs.ReferenceSpec` (a preset of
+        :data:`envs.presets.REFERENCES` or ``A_r``, ``D_r``, ``r``, ``x0``) for ``n_x`` states on
+        the control period ``dt``; ValueError names what does not fit."""
+        from . import presets
+
+        x0_override = spec.x0
+        if spec.preset is not None:
+            preset = presets.REFERENCES.get(spec.preset)
+            if preset is None:
+                raise ValueError(f"unknown reference preset {spec.preset!r}; presets: {sorted(presets.REFERENCES)}")
+            spec = preset.spec
+        A = np.asarray(spec.A_r, dtype=float)
+        n = n_x
+        if A.shape != (n, n):
+            raise ValueError(f"reference A_r must be ({n}, {n}) for {plant}, got {A.shape}")
+        if spec.r is not None:
+            r0 = np.asarray(spec.r(0.0), dtype=float).reshape(-1)
+            n_r = r0.shape[0]
+            if not np.all(np.isfinite(r0)):
+                raise ValueError(f"reference input must be finite, got r(0)={r0!r}")
+        else:
+            n_r = n
+        D_r = np.eye(n, n_r) if spec.D_r is None else np.asarray(spec.D_r, dtype=float)
+        if D_r.shape != (n, n_r):
+            raise ValueError(f"reference D_r must have shape ({n}, {n_r}), got {D_r.shape}")
+        x0 = spec.x0 if x0_override is None else x0_override
+        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (n,):
+            raise ValueError(f"reference x0 must have length {n}, got {x0.shape}")
+        return cls(A, D_r, spec.r, x0, dt)
 
     def __init__(self, A_r: np.ndarray, D_r: np.ndarray, r: Any, x0: np.ndarray, dt: float) -> None:
         self.A_r = np.asarray(A_r, dtype=float)
@@ -85,6 +119,21 @@ class ReferenceModel:
         self.t = 0.0
         self._k = 0
         return self.x
+
+    def signature(self) -> tuple:
+        """What the model's trajectory depends on besides its state and step (matrices, input):
+        models with equal signatures, states and steps step identically (the vector env steps
+        such a group once)."""
+        return (self._mode, self._Phi.tobytes(), getattr(self, "_Psi", np.zeros(0)).tobytes(),
+                getattr(self, "_omega", np.zeros(0)).tobytes(), id(self.r) if self._mode == "poly" else 0)
+
+    def at(self, x: np.ndarray, k: int) -> "ReferenceModel":
+        """A copy of the model at state ``x`` after ``k`` steps."""
+        other = copy.deepcopy(self)
+        other.x = np.asarray(x, dtype=float).copy()
+        other._k = int(k)
+        other.t = other._k * other.dt
+        return other
 
     def rate(self, x_r: np.ndarray, t: float) -> np.ndarray:
         """``x_r' = A_r x_r + D_r r(t)`` (what a model-matching feed-forward needs besides x_r)."""

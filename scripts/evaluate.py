@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Sweep designs over a grid of perturbations: episodes in parallel, certificate vs. measured.
 
-    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr] [--baseline computed-torque]
+    python scripts/evaluate.py ENV_ID --design a.json [--design b.json ...] [--baseline lqr]
+                               [--baseline computed-torque]
                                --grid mass=0.8:1.2:5 --grid delay=0:0.04:5 [--episodes N]
                                [--workers W] --out DIR [set-up flags]
 
@@ -11,12 +12,10 @@ Grid fields (FIELD=lo:hi:n, FIELD=a,b,c or FIELD=value), applied over the set-up
   disturbance_gain     disturbance gain (needs --disturbance)     control_dt    control period, s
   t_final              episode length, s                          init_noise    x(0) noise
   x0.<i>               initial-state component i                  params.<name> plant parameter
-  (the older spellings delay_ms, noise_std, control_dt_ms, duration, param.<name> still work,
-  with a DeprecationWarning: envs/config.py has the table)
   <kind>.<field>[.<key>]  any spec field: perturbation.scale.link2, delay.tau, disturbance.gain, ...
 
 Episode k of every grid point and design uses seed --seed + k.  The physics step of the set-up
-follows the designs' fastest closed-loop modes (the smallest requirement; envs.testbed.resolve_step,
+follows the designs' fastest closed-loop modes (the smallest requirement; envs.physics_step.resolve_step,
 --allow-coarse-step to keep a coarser physics step given; grid axes are not re-checked).  --backend ray [--address auto]
 runs the same episodes as Ray tasks (a local Ray, or a cluster); an episode that fails there is a
 failed row, not a crash.  A worker process that dies (OOM
@@ -36,8 +35,17 @@ import argparse
 import sys
 
 from tsfuzzy.controllers.cli import add_policy_args, sources_from_args, user_errors
-from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
-                      config_from_args, lqr_weights, run_main)
+from tsfuzzy.envs.cli import (
+    OUT_DIR_HELP,
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_measure_args,
+    add_step_arg,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -79,8 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from tsfuzzy.envs.physics_step import resolve_step
     from tsfuzzy.envs.sweep import sweep
-    from tsfuzzy.envs.testbed import resolve_step
 
     args = build_parser().parse_args(argv)
     sources = sources_from_args(args, *lqr_weights(args))

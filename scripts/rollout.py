@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Run one headless episode of a design (or a baseline) on a testbed env and write the results.
 
-    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque}) [set-up flags]
+    python scripts/rollout.py ENV_ID (--design design.json | --baseline {zero,lqr,lqr-ff,computed-torque})
+                              [set-up flags]
                               [--out DIR] [--video out.mp4]
 
 Writes to DIR (default runs/rollout), all or nothing; DIR holds exactly this run afterwards (an
@@ -16,7 +17,7 @@ earlier run's folder is replaced as a whole, a folder with other files is refuse
 The control period defaults to one physics step (1 ms on MuJoCo): the designs are continuous-time
 (the 9-rule manipulator design goes unstable with a 20 ms zero-order hold).  The physics step is
 refined (1 ms / k) when the design's fastest closed-loop mode needs it; a physics step given that is too
-coarse is refused with the step needed unless --allow-coarse-step (envs.testbed.resolve_step).  Example (thesis
+coarse is refused with the step needed unless --allow-coarse-step (envs.physics_step.resolve_step).  Example (thesis
 Sec. 3.5.1):
     python scripts/design.py two_link_9rule guaranteed-cost --reference eq3.54 --Q 25e3 --R 0.5 \\
         --x0 0.5,0,-0.5,0 --tf 30 --out runs/gc.json
@@ -29,8 +30,18 @@ import argparse
 import sys
 
 from tsfuzzy.controllers.cli import add_policy_args, source_from_args, user_errors
-from tsfuzzy.envs.cli import (OUT_DIR_HELP, Parser, add_env_arg, add_episode_args, add_measure_args, add_step_arg,
-                      add_video_args, config_from_args, lqr_weights, run_main)
+from tsfuzzy.envs.cli import (
+    OUT_DIR_HELP,
+    Parser,
+    add_env_arg,
+    add_episode_args,
+    add_measure_args,
+    add_step_arg,
+    add_video_args,
+    config_from_args,
+    lqr_weights,
+    run_main,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -23,13 +23,8 @@ def cartpole_5rule() -> TSModel:
     (2.40) with m = n = sqrt(delta): one scalar term per uncertain entry.  Masses m in [2, 3] kg,
     M in [8, 10] kg; domain x1 in [-pi/3, pi/3], x2 in [-4, 4], u in [-1000, 1000].
     """
-    table = [  # a21, a22, b21, delta a21, delta a22, delta b21
-        (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195),
-        (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-        (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158),
-        (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-        (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087),
-    ]
+    from ..printed.thesis_2_models import TABLE_2_1 as table  # a21, a22, b21, delta a21, delta a22, delta b21
+
     A = np.array([[[0.0, 1.0], [a21, a22]] for a21, a22, *_ in table])
     B = np.array([[[0.0], [b]] for _, _, b, *_ in table])
     dA = np.array([[[0.0, 0.0], [da21, da22]] for *_, da21, da22, _ in table])

@@ -1,5 +1,5 @@
 """Stateful observer-based PDC (controllers/observer_policy.py, controllers/lmi/observer.py) in a plain
-loop over env.step, with the measurement wrapper envs/measurement.py (position-only outputs + noise)."""
+loop over env.step, with the env's measurement (noise spec with an output map: position-only outputs + noise)."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,6 +12,7 @@ from tsfuzzy.controllers.lmi.observer import observer_gains, observer_pdc, outpu
 from tsfuzzy.controllers.observer_policy import ObserverPDCPolicy
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.plants.flexjoint import FlexJointParams
+from tsfuzzy.models.printed.seed003 import K24  # seed 003 eq. (24): u = K [x; x_r] (one gain for all rules)
 
 DT = 1e-3
 NOISE = 1e-3
@@ -30,7 +31,9 @@ def test_observer_lmis_hold_in_numpy(flex):
     L, Po = d.gains["L"], d.lyapunov["P_o"]
     C = output_matrix(m, measured=[0, 2])
     a = d.bound["observer_decay_rate"]
-    F = lambda i, j: Po @ (m.A[i] - L[j] @ C[i])
+    def F(i, j):
+        return Po @ (m.A[i] - L[j] @ C[i])
+
     for i in range(2):
         assert np.linalg.eigvalsh(F(i, i) + F(i, i).T + 2 * a * Po)[-1] < 0
     S = F(0, 1) + F(1, 0)
@@ -42,10 +45,9 @@ def test_observer_lmis_hold_in_numpy(flex):
 
 def _episode(design, seed=0, t_final=10.0, x_hat0=None):
     from tsfuzzy.envs import make_env
-    from tsfuzzy.envs.measurement import MeasuredObservation
-    env = MeasuredObservation(make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
-                                       params=FlexJointParams(u_max=200.0)), index=[0, 2], noise_std=NOISE)
-    pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the wrapper's y
+    env = make_env("TSFuzzy/FlexJoint-v0", scenario="seed001", control_dt=DT, t_final=t_final,
+                   params=FlexJointParams(u_max=200.0), noise={"std": NOISE, "output": [0, 2]})
+    pol = ObserverPDCPolicy.from_design(design, dt=DT, measured_index=[0, 1])   # the measured y
     obs, _ = env.reset(seed=seed)
     assert obs.shape == (2,)                  # the policy sees x1 and x3 (+ noise) only
     pol.reset(x_hat0)
@@ -85,7 +87,7 @@ def test_estimation_error_converges_on_mujoco_within_the_noise_bound(flex):
     # reset() starts a new episode from the given estimate
     pol.reset([1.0, 0, 0, 0])
     assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and pol.n_calls == 0
-    x_next = pol(np.array([1.0, 0.0]))                 # estimate: the one u came from (wrapper layout)
+    pol(np.array([1.0, 0.0]))                          # estimate: the one u came from (wrapper layout)
     assert np.array_equal(pol.estimate, [1.0, 0, 0, 0]) and not np.array_equal(pol.estimate_next, pol.estimate)
 
 
@@ -159,11 +161,6 @@ def test_episode_loop_resets_the_observer_and_records_x_hat(flex):
     assert err[0].max() > 0.9 and err[-1000:].max() < 0.05
 
 
-#: seed 003 eq. (24), printed: u = K [x; x_r] (one gain for all rules)
-K24 = np.array([[-52.5581, -14.8674, 0.7159, -0.0785, 33.3479, 5.8168, -5.0603, -0.6409],
-                [-0.6312, -0.5382, -31.8608, -8.5689, -1.9704, -0.2084, 22.7118, 3.7215]])
-
-
 def _l1_norm_delayed_loop(A, B, K1, tau_steps, dt, T=20.0):
     """Peak-to-peak gain max_i sum_j int |h_ij| of delta_u -> x for x' = A x + B (K1 x + delta_u)(t - tau)
     (Euler at dt, the env's step), i.e. ||x_ob - x_sf||_inf <= this * ||K1 eps||_inf for the linear loop."""
@@ -190,8 +187,8 @@ def test_manipulator_joint_angles_only_with_noise_and_30ms_delay_vs_state_feedba
     rule-5 centre |e_ob - e_sf|_inf <= G |K1 eps|_inf with G the loop's peak-to-peak gain
     (``_l1_norm_delayed_loop``); after the transient (t >= 10 s) the test asserts
     max |e_ob| <= max |e_sf| + G max |K1 eps| per state."""
-    from tsfuzzy.envs import make_env, run_episode
     from tsfuzzy.controllers.pdc import PDCPolicy
+    from tsfuzzy.envs import make_env, run_episode
     m = get_model("two_link_9rule")
     C = output_matrix(m)
     L, Po, _ = observer_gains(m, C, alpha=10.0, solver="CLARABEL")

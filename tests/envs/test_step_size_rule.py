@@ -1,13 +1,10 @@
 """The testbed picks or refuses the physics step a design's fastest closed-loop mode needs
-(envs.testbed.resolve_step, controllers.stepsize.step_requirement, rollout.py --allow-coarse-step).
+(envs.physics_step.resolve_step, controllers.stepsize.step_requirement, rollout.py --allow-coarse-step).
 
 The design: fixed-LF H-infinity tracking (Thm 4.6) for the pendulum (4.81) at rho^2 = 0.05 with
 the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains diverge at 1 ms).
 """
 from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +13,8 @@ from tsfuzzy.controllers.evaluation import DesignSource
 from tsfuzzy.controllers.lmi import hinf_tracking
 from tsfuzzy.controllers.stepsize import STEP_BOUNDS
 from tsfuzzy.envs.config import EpisodeConfig
-from tsfuzzy.envs.testbed import _steps, integrator_of, resolve_step, rollout
+from tsfuzzy.envs.physics_step import _steps, integrator_of, resolve_step
+from tsfuzzy.envs.testbed import rollout
 from tsfuzzy.models.library import get_model
 
 AR_482 = np.array([[0.0, 1.0], [-4.0, -3.0]])
@@ -92,6 +90,29 @@ def test_forced_coarse_step_is_refused_or_reported(fast_design):
     assert any("physics step 1 ms does not resolve the fastest closed-loop mode" in r for r in cert["reasons"])
 
 
+def test_the_step_requirement_is_computed_once_for_the_step_and_the_certificate(fast_design, monkeypatch):
+    """The testbed's choice of step and the certificate's step hypothesis read one requirement:
+    the design source computes it once (for the integrator in force) and the certificate uses it."""
+    from tsfuzzy.controllers import stepsize
+
+    calls = []
+    real = stepsize.design_step_requirement
+
+    def counted(design, integrator):
+        calls.append(integrator)
+        return real(design, integrator)
+
+    monkeypatch.setattr(stepsize, "design_step_requirement", counted)
+    src = DesignSource(fast_design, "fixed_lf")
+    res = rollout(_cfg(scenario="thesis_4.5.2", t_final=0.02, physics_dt=1e-3), src, plot=False,
+                  allow_coarse_step=True)
+    assert calls == ["semi_implicit_euler"]
+    req = src.step_requirement("semi_implicit_euler")
+    assert res["metrics"]["physics_step"]["required_max_step"] == req["max_step"]
+    assert any(f"a step of at most {req['max_step'] * 1e3:.3g} ms is needed" in r
+               for r in res["metrics"]["certificate"]["reasons"])
+
+
 def test_resolved_step_changes_nothing(gc_design):
     """The Sec. 3.5.1 design's fastest mode (|lambda| ~ 7e2 1/s) is resolved at 1 ms: config as given."""
     cfg0 = _cfg("TSFuzzy/TwoLink-v0", scenario="thesis_3.5.1")
@@ -102,12 +123,9 @@ def test_resolved_step_changes_nothing(gc_design):
 def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
     path = tmp_path / "fast.json"
     fast_design.save(path)
-    spec = importlib.util.spec_from_file_location(
-        "_script_rollout_step", Path(__file__).resolve().parents[2] / "scripts" / "rollout.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     from tsfuzzy.controllers.cli import user_errors
     from tsfuzzy.envs.cli import run_main
+    from tsfuzzy.scripts import rollout as mod
 
     out = tmp_path / "run"
     argv = [ENV, "--design", str(path), "--t-final", "0.02", "--physics-dt", "0.001", "--out", str(out), "--no-plot"]
@@ -123,12 +141,9 @@ def test_rollout_cli_refuses_a_coarse_step(fast_design, tmp_path, capsys):
 def test_evaluate_cli_refines_or_refuses_the_step(fast_design, tmp_path, capsys):
     path = tmp_path / "fast.json"
     fast_design.save(path)
-    spec = importlib.util.spec_from_file_location(
-        "_script_evaluate_step", Path(__file__).resolve().parents[2] / "scripts" / "evaluate.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
     from tsfuzzy.controllers.cli import user_errors
     from tsfuzzy.envs.cli import run_main
+    from tsfuzzy.scripts import evaluate as mod
 
     base = [ENV, "--design", str(path), "--t-final", "0.02", "--grid", "mass=1.0", "--workers", "1", "--no-progress"]
     with pytest.raises(SystemExit) as ex:

@@ -13,8 +13,8 @@ from tsfuzzy.controllers.pdc import PDCPolicy
 from tsfuzzy.envs.episode import run_episode
 from tsfuzzy.envs.vector import TSFuzzyVectorEnv, run_episodes
 from tsfuzzy.models.library import get_model
+from tsfuzzy.models.printed.seed003 import K23
 
-K23 = np.array([[-115.6439, -49.9782, -13.4219, -3.7453], [14.6547, -3.4203, -62.7788, -22.1846]])
 KEYS = ("t", "x", "x_r", "u", "u_cmd", "u_raw", "w", "masses", "saturated")
 
 
@@ -33,7 +33,10 @@ def _assert_same(a, b, *, exact=True, atol=1e-12):
             assert np.array_equal(a[k], b[k]), k
         else:
             np.testing.assert_allclose(a[k], b[k], rtol=0, atol=atol, err_msg=k)
-    np.testing.assert_allclose(a["reward"], b["reward"], rtol=1e-12, atol=1e-15)
+    if exact:    # one cost function for both envs (envs.judgement.StageCost): the same bits
+        assert np.array_equal(a["reward"], b["reward"])
+    else:
+        np.testing.assert_allclose(a["reward"], b["reward"], rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("env_id", sorted(envs.ENV_IDS))
@@ -52,7 +55,7 @@ def test_make_vec_with_the_vector_entry_point(env_id):
 
 def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_bit():
     """Seed 003 K(23), 0.6 s, per env: link-2 mass, delay, x(0).  Per-row policy calls: states,
-    inputs, masses are the single env's exactly; rewards to rounding."""
+    inputs, masses and rewards are the single env's exactly."""
     pol = regulation_policy(K23)
     common = dict(scenario="seed003_stabilization", control_dt=0.001, t_final=0.6)
     per = [{"delay": 0.0}, {"delay": 0.012, "perturbation": {"scale": {"link2": 1.2}}},
@@ -76,6 +79,8 @@ def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_b
     ("TSFuzzy/CartPole-v0", dict(scenario="thesis_3.5.2", t_final=0.4, control_dt=0.005), [{}, {"delay": 0.012}]),
     ("TSFuzzy/Lee4-v0", dict(scenario="thesis_4.5.1", t_final=0.4), [{}, {"delay": 0.02, "noise": 0.01}]),
     ("TSFuzzy/NerveHH-v0", dict(t_final=0.01), [{}, {"noise": 0.01}]),       # its own observation
+    ("TSFuzzy/Lee4-v0", dict(t_final=0.2, noise={"std": 0.01, "output": [0, 2]}),      # a measured output y
+     [{}, {"delay": 0.02}, {"noise": {"std": 0.0, "output": [1, 3]}}]),
 ])
 def test_disturbances_noise_schedules_references_and_ode_plants_equal_the_single_env(env_id, common, per):
     """The per-env (slow) paths: disturbances, measurement noise (each env's own generator),
@@ -173,7 +178,8 @@ def test_mujoco_instability_reports_equal_the_single_env():
         singles = [_single("TSFuzzy/TwoLink-v0", {**kw, **p}, pol, i) for i, p in enumerate(per)]
     for a, b in zip(trajs, singles):
         _assert_same(a, b)
-    assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == "" and "bad qacc" in trajs[2]["termination"]
+    assert "bad ctrl" in trajs[0]["termination"] and trajs[1]["termination"] == ""
+    assert "bad qacc" in trajs[2]["termination"]
 
 
 def test_mujoco_instability_on_the_whole_array_step_equals_the_single_env():

@@ -14,6 +14,8 @@ from tsfuzzy.models.fuzzy import RuleBase
 from tsfuzzy.models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
 from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
 from tsfuzzy.models.library import buck_2rule, cartpole_5rule, tora_4rule
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B
+from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
 
 PI = math.pi
 
@@ -99,12 +101,6 @@ def g248(v, p):
         4 * l / 3 - m * a * l * cos(x1) ** 2)
 
 
-TABLE_2_1 = np.array([  # a21, a22, b21, delta a21, delta a22, delta b21
-    (16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195),
-    (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-    (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158),
-    (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-    (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
 
 
 @pytest.fixture(scope="module")
@@ -202,15 +198,6 @@ def test_skrjanc_homogeneous_cartpole_infeasible(cartpole_data):
         skrjanc_interval(G, lo, hi, mu, norm="l1")
 
 
-TABLE_2_3 = np.array([  # a20, a21, a22, b21, d a20, d a21, d a22, d b21
-    (0, 16.1512, 0, -0.159, 0.9193, 2.2547, 0.00795, 0.01851),
-    (0, 15.6940, 0, -0.1516, 0.8973, 0.5043, 0.00119, 0.01780),
-    (0, 14.8059, 0, -0.1313, 0.7528, 0.6499, 0.00320, 0.01577),
-    (0, 13.5023, 0, -0.1022, 0.5162, 0.7425, 0.00173, 0.01257),
-    (0, 12.1046, 0, -0.0692, 0.4747, 0.5381, 0.01352, 0.00874)])
-TABLE_2_4_UPPER = np.array([  # a20, a21, a22, b21 of the upper model of [1] (lower: -a20, same rest)
-    (19.2785, 15.7798, 0, -0.1588), (18.9953, 15.4289, 0, -0.1520), (18.6558, 14.9082, 0, -0.1292),
-    (16.4215, 13.4449, 0, -0.1031), (14.6018, 12.1523, 0, -0.0689)])
 
 
 def test_tables_2_3_2_4_affine(cartpole_data):
@@ -275,11 +262,11 @@ def test_table_2_3_printed_split_is_not_on_the_optimal_face(cartpole_data):
 def test_buck_sec_2_5_2():
     """Eq. (2.50) with V_in in [27, 33] V, premise N1 = x1/4 A (library ``buck_2rule``).
     B_1 = 301.68e3 and B_2 = 312.64e3 are reproduced to 5 digits and A(1,2) = -10.14e3 to the
-    printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it cannot follow from (2.50): the printed
-    delta B_i = 211.5 / 209.9.  The u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by
-    exactly +-3 V / L = +-30.43e3 (computed independently below), so any interval model that
-    contains the family needs delta B >= 30.43e3 (ours: equal).  The affine term: (2.50) has
-    a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
+    printed 4 (A's second row is linear and written directly, Remark 2.3).  Not reproduced, because it
+    cannot follow from (2.50): the printed delta B_i = 211.5 / 209.9.  The u-coefficient
+    (V_in + V_D - R_M x1)/L varies with V_in by exactly +-3 V / L = +-30.43e3 (computed independently
+    below), so any interval model that contains the family needs delta B >= 30.43e3 (ours: equal).  The
+    affine term: (2.50) has a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
     column are interchangeable, so we check the blended model, not the split."""
     b = buck_2rule()
     L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
@@ -294,9 +281,9 @@ def test_buck_sec_2_5_2():
     # Remark 2.3: the linear row x2' = x1/C - x2/(RC) is written directly, not identified
     model = identify_ts("buck", b.rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2], affine=True,
                         rows={1: [1 / C, -1 / (R * C), 0.0]})
-    assert model.B[:, 0, 0] == pytest.approx([301.68e3, 312.64e3], rel=2e-5)
-    assert np.allclose(model.A[:, 1], 1e3 * np.array([4.938, -0.823]), rtol=2e-4)   # printed, 4 digits
-    assert np.allclose(model.A[:, 0, 1], -10.14e3, rtol=5e-4)                       # -1/L = -10144.05
+    assert model.B[:, 0, 0] == pytest.approx(BUCK_B, rel=2e-5)
+    assert np.allclose(model.A[:, 1], BUCK_A[1], rtol=2e-4)                        # printed, 4 digits
+    assert np.allclose(model.A[:, 0, 1], BUCK_A[0, 1], rtol=5e-4)                   # -1/L = -10144.05
     dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
     assert dB == pytest.approx([3.0 / L] * 2, rel=1e-6)            # ours; printed 211.5, 209.9
     assert 3.0 / L == pytest.approx(30432.1, rel=1e-5)
@@ -323,8 +310,7 @@ def test_table_2_5_tora():
     # rows 1 and 3 are linear (z1' = z2, y1' = y2): written directly (Remark 2.3)
     model = identify_ts("tora", tora_4rule().rule_base, G[:, :4], G[:, 4:], F, F,
                         rows={0: [0, 1, 0, 0, 0], 2: [0, 0, 0, 1, 0]})
-    T = np.array([(0.0047, -0.1140, 0.0012, 1.0095), (0.0663, 0.0041, 0.0061, 0.9993),
-                  (0.1116, 0.1132, -0.0127, 1.0112), (0.0982, 0.1114, -0.0627, 1.0076)])
+    T = TABLE_2_5
     ours = np.c_[model.A[:, 1, 2], model.A[:, 3, 0], model.A[:, 3, 2], model.B[:, 3, 0]]
     print("\nTable 2.5 (a23, a41, a43, b41) ours\n", ours.round(4), "\nthesis\n", T)
     assert np.allclose(ours[:, 0], T[:, 0], atol=0.02)

@@ -9,27 +9,13 @@ import time
 
 import numpy as np
 
+from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B, BUCK_DB
+from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
+
 from .core import Result, cached, column, item
 
 PI = math.pi
 
-# Table 2.1 (printed): a21, a22, b21, delta a21, delta a22, delta b21 for rules 1..5
-TABLE_2_1 = np.array([(16.2703, 0.0, -0.1590, 5.6613, 0.0062, 0.0195), (15.5785, 0.0, -0.1516, 3.3232, 0.0076, 0.0179),
-                      (14.9298, 0.0, -0.1313, 1.7417, 0.0204, 0.0158), (13.5178, 0.0, -0.1022, 1.2361, 0.0090, 0.0127),
-                      (12.1137, 0.0, -0.0692, 0.811, 0.0040, 0.0087)])
-# Table 2.3 (printed): a20, a21, a22, b21, d a20, d a21, d a22, d b21
-TABLE_2_3 = np.array([(0, 16.1512, 0, -0.159, 0.9193, 2.2547, 0.00795, 0.01851),
-                      (0, 15.6940, 0, -0.1516, 0.8973, 0.5043, 0.00119, 0.01780),
-                      (0, 14.8059, 0, -0.1313, 0.7528, 0.6499, 0.00320, 0.01577),
-                      (0, 13.5023, 0, -0.1022, 0.5162, 0.7425, 0.00173, 0.01257),
-                      (0, 12.1046, 0, -0.0692, 0.4747, 0.5381, 0.01352, 0.00874)])
-# Table 2.4 (printed), upper model of Skrjanc et al.: a20, a21, a22, b21 (lower: -a20, the rest equal)
-TABLE_2_4_UPPER = np.array([(19.2785, 15.7798, 0, -0.1588), (18.9953, 15.4289, 0, -0.1520),
-                            (18.6558, 14.9082, 0, -0.1292), (16.4215, 13.4449, 0, -0.1031),
-                            (14.6018, 12.1523, 0, -0.0689)])
-# Table 2.5 (printed): a23, a41, a43, b41 for rules 1..4
-TABLE_2_5 = np.array([(0.0047, -0.1140, 0.0012, 1.0095), (0.0663, 0.0041, 0.0061, 0.9993),
-                      (0.1116, 0.1132, -0.0127, 1.0112), (0.0982, 0.1114, -0.0627, 1.0076)])
 REF = "tests/seeds/test_thesis_ch2_identification.py"
 
 
@@ -286,20 +272,20 @@ def _buck(ctx):
 @item("ch2-buck-B", "thesis Sec. 2.5.2", "buck converter (2.50), V_in in [27, 33] V: B_1, B_2", quick=True)
 def _buck_B(ctx):
     model, _ = _buck(ctx)
-    return Result([301.68e3, 312.64e3], column(model.B[:, 0, 0]), ("rel", 2e-5), "to the printed 5 digits")
+    return Result(list(BUCK_B), column(model.B[:, 0, 0]), ("rel", 2e-5), "to the printed 5 digits")
 
 
 @item("ch2-buck-A12", "thesis Sec. 2.5.2", "buck converter: A_i(1,2), rules 1-2", quick=True)
 def _buck_A12(ctx):
     model, _ = _buck(ctx)
-    return Result([-10.14e3, -10.14e3], column(model.A[:, 0, 1]), ("rel", 5e-4), "-1/L to the printed 4 digits")
+    return Result([float(BUCK_A[0, 1])] * 2, column(model.A[:, 0, 1]), ("rel", 5e-4), "-1/L to the printed 4 digits")
 
 
 @item("ch2-buck-dB", "thesis Sec. 2.5.2", "buck converter: delta B_1, delta B_2", quick=True)
 def _buck_dB(ctx):
     model, L = _buck(ctx)
     dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
-    return Result([211.5, 209.9], column(dB), ("rel", 0.05),
+    return Result(list(BUCK_DB), column(dB), ("rel", 0.05),
                   f"cannot follow from (2.50): the u-coefficient (V_in + V_D - R_M x1)/L varies with V_in by exactly "
                   f"+-3 V / L = {3.0 / L:.5g}, so any interval model containing the family needs delta B >= that "
                   f"(ours: equal)", details={"lower_bound_3V_over_L": 3.0 / L},
