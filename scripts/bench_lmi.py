@@ -19,8 +19,8 @@ limits of Sec. 4.5.1).  Routes:
   scs            SCS through its own API (only with --scs: slow, and it does not verify the GC case)
 
 For each: set-up (building the LMIs and their data; cvxpy compilation for the cvxpy route),
-solver time, total wall time (best of --repeat rounds, routes interleaved), iterations, verified, J0 / objective, and the
-speed-up of the total against the cvxpy+clarabel route of the same case in this run.
+solver time, total wall time (best of --repeat rounds, routes interleaved), iterations, verified, J0 / objective,
+and the speed-up of the total against the cvxpy+clarabel route of the same case in this run.
 
     python scripts/bench_lmi.py [--repeat 2] [--quick] [--scs] [--relaxations tuan,tanaka_wang]
     python scripts/bench_lmi.py --base /tmp/base [--versus k24,gc,plf,infeas] [--versus-only]
@@ -140,7 +140,8 @@ exec(data['code'], ns)
 total = time.perf_counter() - t0
 d = ns['d']
 info = getattr(d, 'info', None)
-print('RESULT ' + json.dumps({'total': total, 'value': ns['value'] if isinstance(ns['value'], str) else float(ns['value']),
+value = ns['value'] if isinstance(ns['value'], str) else float(ns['value'])
+print('RESULT ' + json.dumps({'total': total, 'value': value,
       'verified': bool(getattr(d, 'verified', d is None or getattr(d, 'passed', True))),
       'attempts': [list(a[:2]) + [round(a[2], 2)] for a in info.attempts] if info is not None else []}))
 """
@@ -242,7 +243,8 @@ def main(argv=None) -> int:
                 if rnd > 0 and slow:
                     continue
                 r = run_once(fn, route)
-                if route not in rows or ("error" not in r and ("error" in rows[route] or r["total"] < rows[route]["total"])):
+                old = rows.get(route)
+                if old is None or ("error" not in r and ("error" in old or r["total"] < old["total"])):
                     rows[route] = r
         ref = rows.get(REFERENCE)
         for route, r in rows.items():

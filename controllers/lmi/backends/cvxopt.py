@@ -124,7 +124,8 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
                     zv[o:o + (i1 - i0) * s * s] = ((u[idx][:, None, :] @ T)[:, 0] - V).reshape(-1)
             return solve
 
-        from scipy.linalg.lapack import dpotrf as potrf, dpotrs as potrs
+        from scipy.linalg.lapack import dpotrf as potrf
+        from scipy.linalg.lapack import dpotrs as potrs
         Garg, kkt = G, kktsolver
     else:
         rows, cols, vals = [], [], []
