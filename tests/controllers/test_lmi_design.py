@@ -28,7 +28,9 @@ from tsfuzzy.controllers.lmi import (
 from tsfuzzy.models.fuzzy import Premise, RuleBase, Triangular
 from tsfuzzy.models.library import get_model
 from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
+from tsfuzzy.models.printed.thesis_3_5_1 import CASE1_A, CASE1_ALPHA, CASE1_J0, CASE2_ALPHA, CASE2_J0
 from tsfuzzy.models.printed.thesis_3_5_2 import TABLE31_J0, TABLE31_K
+from tsfuzzy.models.printed.thesis_4 import MIN_LEVELS
 from tsfuzzy.models.ts_model import TSModel
 
 PI = math.pi
@@ -102,8 +104,8 @@ def gc_q1():
 def test_guaranteed_cost_manipulator_thesis_weights(gc_q1):
     m, res = gc_q1
     b = res.bound
-    print(f"\nThm 3.2, Q = 25e3 I, R = diag(0.5, 0.5): alpha = {b['alpha']:.4g} (thesis 5.1e4), "
-          f"a = {b['a']:.4g} (thesis 1838.4), J0 = {b['value']:.4g} (thesis 3.108e8)")
+    print(f"\nThm 3.2, Q = 25e3 I, R = diag(0.5, 0.5): alpha = {b['alpha']:.4g} (thesis {CASE1_ALPHA:g}), "
+          f"a = {b['a']:.4g} (thesis {CASE1_A:g}), J0 = {b['value']:.4g} (thesis {CASE1_J0:g})")
     assert res.info.solver == "CVXOPT" and res.info.status == "optimal"     # the default route
     assert res.verified
     # the published numbers are checked in tests/seeds/test_lmi_seed_numbers.py
@@ -118,8 +120,8 @@ def test_guaranteed_cost_manipulator_thesis_weights(gc_q1):
 def test_guaranteed_cost_manipulator_second_weights_give_smaller_gains(gc_q1):
     m, res1 = gc_q1
     res2 = guaranteed_cost_tracking(m, 10e3 * np.eye(4), np.diag([2.0, 2.0]), AR_354, X0_351, XR0_351, E_355)
-    print(f"\nThm 3.2, Q = 10e3 I, R = diag(2, 2): alpha = {res2.bound['alpha']:.4g} (thesis 2.1e4), "
-          f"J0 = {res2.bound['value']:.4g} (thesis 1.2716e8)")
+    print(f"\nThm 3.2, Q = 10e3 I, R = diag(2, 2): alpha = {res2.bound['alpha']:.4g} (thesis {CASE2_ALPHA:g}), "
+          f"J0 = {res2.bound['value']:.4g} (thesis {CASE2_J0:g})")
     assert res2.verified and res2.info.status == "optimal"
     # thesis: a larger weight on u lowers the gains
     for k in ("K1", "K2"):
@@ -151,7 +153,8 @@ def test_robust_hinf_example_4_30_with_gain_limits():
     res = hinf_stabilize(m, 1.0, gain_limits=(0.001, 100.0))
     free = hinf_stabilize(m, 1.0)
     g2 = res.bound["value"]
-    print(f"\nThm 4.4 on (4.30), a1 = 0.001, a2 = 100: min gamma^2 = {g2:.4f} (thesis fixed Lyapunov 0.087); "
+    print(f"\nThm 4.4 on (4.30), a1 = 0.001, a2 = 100: min gamma^2 = {g2:.4f} "
+          f"(thesis fixed Lyapunov {MIN_LEVELS['fixed_gamma2']:g}); "
           f"without gain limits {free.bound['value']:.4f}")
     assert res.verified and free.verified
     assert free.bound["value"] <= g2 + 1e-6                # extra constraints cannot lower the minimum
@@ -179,7 +182,7 @@ def test_robust_hinf_tracking_pendulum_4_81():
     res = hinf_tracking(m, np.array([[0.0, 1.0], [-4.0, -3.0]]), 100 * np.eye(2), Dr=np.array([[0.0], [1.0]]),
                         gain_limits=(0.001, 10.0))
     print(f"\nThm 4.6 on (4.81), Q = 100 I, a1 = 0.001, a2 = 10: min rho^2 = {res.bound['value']:.4f} "
-          "(thesis fixed Lyapunov 0.0326)")
+          f"(thesis fixed Lyapunov {MIN_LEVELS['fixed_rho2']:g})")
     assert res.verified and res.law == "tracking_e"
     # a posteriori: the bounded-real condition of (4.50) in x_tilde = (e, x_r) at sampled memberships
     # and uncertainty vertices (eq. 4.54); the rho^2 value itself: tests/seeds/test_lmi_seed_numbers.py
