@@ -26,10 +26,11 @@ from pathlib import Path
 
 import pytest
 
+from ._procs import cmdline, descendants
+
 ROOT = Path(__file__).resolve().parents[2]
 LEE4 = "TSFuzzy/Lee4-v0"
 GRID = "x0.0=0.1:0.6:6"          # 6 episodes of 40 s (about 4 s of work each here)
-
 
 
 def _free_port() -> int:
@@ -38,36 +39,10 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
-            out += [int(c) for c in (task / "children").read_text().split()]
-        except OSError:
-            pass
-    return out
-
-
-def _descendants(pid: int) -> list[int]:
-    out, todo = [], [pid]
-    while todo:
-        kids = _children(todo.pop())
-        out += kids
-        todo += kids
-    return out
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:
-        return ""
-
-
 def _kill_tree(proc: subprocess.Popen) -> None:
     """SIGKILL a node: the `ray start --block` process, its group and every process below it
     (Ray's workers run in their own process groups)."""
-    pids = _descendants(proc.pid)
+    pids = descendants(proc.pid)
     for sig_target in [proc.pid] + pids:
         try:
             os.kill(sig_target, signal.SIGKILL)
@@ -130,7 +105,7 @@ def test_a_sweep_across_two_nodes_survives_losing_one(tmp_path):
             t0 = time.monotonic()
             busy = []
             while not busy and time.monotonic() - t0 < 120:
-                busy = [p for p in _descendants(second.pid) if "_ray_task" in _cmdline(p)]
+                busy = [p for p in descendants(second.pid) if "_ray_task" in cmdline(p)]
                 assert sweep.poll() is None, sweep.communicate()
                 time.sleep(0.1)
             assert busy, "no episode ever ran on the second node"

@@ -20,6 +20,8 @@ from tsfuzzy.controllers.evaluation import load_source
 from tsfuzzy.envs.config import EpisodeConfig
 from tsfuzzy.envs.sweep import sweep
 
+from ._procs import cmdline, descendants
+
 ROOT = Path(__file__).resolve().parents[2]
 LEE4 = "TSFuzzy/Lee4-v0"
 
@@ -30,32 +32,6 @@ def no_ray_in_this_process():
     if ray.is_initialized():
         pytest.skip("a Ray of this test process is running: the backend would drive it in here")
     yield
-
-
-def _children(pid: int) -> list[int]:
-    out = []
-    for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
-            out += [int(c) for c in (task / "children").read_text().split()]
-        except OSError:
-            pass
-    return out
-
-
-def _descendants(pid: int) -> list[int]:
-    out, todo = [], [pid]
-    while todo:
-        kids = _children(todo.pop())
-        out += kids
-        todo += kids
-    return out
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:
-        return ""
 
 
 def _listening_socket():
@@ -150,9 +126,9 @@ def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
         t0 = time.monotonic()
         agent, session = None, None
         while agent is None and time.monotonic() - t0 < 120:
-            kids = _descendants(p.pid)
-            agent = next((k for k in kids if _cmdline(k).startswith("ray::DashboardAgent")), None)
-            raylet = next((_cmdline(k) for k in kids if "/raylet " in _cmdline(k)), "")
+            kids = descendants(p.pid)
+            agent = next((k for k in kids if cmdline(k).startswith("ray::DashboardAgent")), None)
+            raylet = next((cmdline(k) for k in kids if "/raylet " in cmdline(k)), "")
             if "--session_dir=" in raylet:
                 session = raylet.split("--session_dir=", 1)[1].split()[0]
             assert p.poll() is None, p.communicate()
@@ -178,8 +154,8 @@ def test_a_killed_ray_system_process_is_one_line_and_leaves_nothing(tmp_path):
     assert not os.path.exists(root)
     t0 = time.monotonic()                        # the local Ray's processes end (workers follow their raylet)
     while time.monotonic() - t0 < 60:
-        left = [pid for pid in map(int, filter(str.isdigit, os.listdir("/proc"))) if root in _cmdline(pid)]
+        left = [pid for pid in map(int, filter(str.isdigit, os.listdir("/proc"))) if root in cmdline(pid)]
         if not left:
             break
         time.sleep(0.5)
-    assert not left, [_cmdline(q) for q in left]
+    assert not left, [cmdline(q) for q in left]
