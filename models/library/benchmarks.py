@@ -22,8 +22,11 @@ def buck_2rule(Vin: float = 30.0) -> TSModel:
     N2 = 1 - N1.  The bounds of x1 are not printed: B_i = (Vin + V_D - R_M x1)/L at
     Vin = 30 V gives x1 = 4.0 A for B_1 and x1 = 0 for B_2, so [x1_min, x1_max] = [0, 4] A.
     """
-    L, RM, VD = 0.09858e-3, 0.27, 0.82
+    from ..plants.buck import BuckParams
     from ..printed.thesis_2_5 import BUCK_A, BUCK_B, BUCK_DB  # eq. (2.50) as printed
+
+    p = BuckParams()
+    L, RM, VD = p.L, p.R_M, p.V_D
 
     x1_max = (Vin + VD - BUCK_B[0] * L) / RM
     A = np.tile(BUCK_A, (2, 1, 1))
@@ -37,7 +40,7 @@ def buck_2rule(Vin: float = 30.0) -> TSModel:
         domain=Domain(state=((0.0, x1_max), (0.0, 40.0)), input=((0.0, 1.0),)),
         state_names=("i_L [A]", "v_C [V]"), input_names=("duty [-]",),
         source="thesis eq. (2.50), Sec. 2.5.2 (identified model, Vin in [27, 33] V)",
-        meta={"plant": "buck", "params": {"L": L, "C": 0.2025e-3, "R": 6.0, "RM": RM, "VD": VD,
+        meta={"plant": "buck", "params": {"L": L, "C": p.C, "R": p.R, "RM": RM, "VD": VD,
                                            "Vin": Vin, "Vin_range": [27.0, 33.0]}})
 
 

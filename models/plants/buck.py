@@ -52,6 +52,28 @@ def dynamics(x: np.ndarray, u: float, p: BuckParams = BuckParams()) -> np.ndarra
     )
 
 
+def identification_data(p: BuckParams = BuckParams(), v_in: tuple[float, float] = (27.0, 33.0),
+                        n: tuple[int, int, int] = (9, 9, 11)) -> tuple[np.ndarray, ...]:
+    """The identification data of Sec. 2.5.2: a grid of ``n`` points of (i_L, v_C, u) over
+    [0, i_max] x [0, v_max] x [0, 1], the enclosure of i_L' of eq. (2.50) over ``V_in`` in ``v_in``
+    (``models.interval.bounds``) and v_C' (no uncertain parameter: its bounds coincide).  Returns
+    ``(X, U, lo, hi)``: X (N, 2), U (N, 1), lo and hi (N, 2), the input of ``identify_ts``."""
+    import itertools
+
+    from ..interval import bounds
+
+    G = np.array(list(itertools.product(np.linspace(0, p.i_max, n[0]), np.linspace(0, p.v_max, n[1]),
+                                        np.linspace(0, 1, n[2]))))
+
+    def g1(v, par):
+        (x1, x2, u), (vin,) = v, par
+        return -x2 / p.L - (p.R_M * x1 - vin - p.V_D) * u / p.L - p.V_D / p.L
+
+    lo, hi = bounds(g1, G.T, [v_in])
+    f2 = G[:, 0] / p.C - G[:, 1] / (p.R * p.C)
+    return G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2]
+
+
 def feedforward_duty(x_d: np.ndarray, x: np.ndarray, p: BuckParams = BuckParams()) -> float:
     """Feed-forward term of eq. (2.51): ``(x2d + V_D)/(V_in + V_D + R_M x1)`` as printed.
 

@@ -253,19 +253,12 @@ def _t24_a20(ctx):
 def _buck(ctx):
     def make():
         from tsfuzzy.models.identify import identify_ts
-        from tsfuzzy.models.interval import bounds
         from tsfuzzy.models.library import buck_2rule
-        L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
-        G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
-
-        def g1(v, p):
-            (x1, x2, u), (vin,) = v, p
-            return -x2 / L - (RM * x1 - vin - VD) * u / L - VD / L
-
-        lo, hi = bounds(g1, G.T, [(27.0, 33.0)])
-        f2 = G[:, 0] / C - G[:, 1] / (R * C)
-        return identify_ts("buck", buck_2rule().rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2],
-                           affine=True, rows={1: [1 / C, -1 / (R * C), 0.0]}), L
+        from tsfuzzy.models.plants.buck import BuckParams, identification_data
+        p = BuckParams()
+        X, U, lo, hi = identification_data(p)
+        return identify_ts("buck", buck_2rule().rule_base, X, U, lo, hi,
+                           affine=True, rows={1: [1 / p.C, -1 / (p.R * p.C), 0.0]}), p.L
     return cached(ctx, "ch2-buck", make)
 
 

@@ -1,30 +1,21 @@
 """Thesis Algorithm 2.1 with its Step 6 loop (controllers.algorithm_2_1) on the buck converter of
 Sec. 2.5.2: the homogeneous form violates (2.31) (g(0) = -V_D/L != 0), so Step 3 fails and Step 6 moves to
 the affine model, whose Theorem 2.1 design (operating point x_d) is feasible."""
-import itertools
-
 import numpy as np
 import pytest
 
 from tsfuzzy.controllers.algorithm_2_1 import algorithm_2_1
 from tsfuzzy.controllers.lmi import robust_stabilize
-from tsfuzzy.models.interval import bounds
 from tsfuzzy.models.library import buck_2rule
+from tsfuzzy.models.plants.buck import BuckParams, identification_data
 from tsfuzzy.models.printed.thesis_2_5 import BUCK_B
 
-L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
+P = BuckParams()
+C, R = P.C, P.R
 
 
 def _data():
-    G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
-
-    def g1(v, p):
-        (x1, x2, u), (vin,) = v, p
-        return -x2 / L - (RM * x1 - vin - VD) * u / L - VD / L
-
-    lo, hi = bounds(g1, G.T, [(27.0, 33.0)])
-    f2 = G[:, 0] / C - G[:, 1] / (R * C)
-    return G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2]
+    return identification_data(P)
 
 
 def test_step_6_moves_from_the_homogeneous_to_the_affine_model():

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tsfuzzy.models.plants.buck import BuckParams
 from tsfuzzy.models.printed import thesis_2_models
 from tsfuzzy.models.printed.seed002 import PRINTED as S002
 from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B, BUCK_DB
@@ -84,7 +85,7 @@ def test_quick_report_table_matches_the_seed_tests(quick, reproduce):
     # buck (test_buck_sec_2_5_2): B to 2e-5, A12 = -1/L, delta B = 3 V / L against the printed 211.5 / 209.9
     check("ch2-buck-B", BUCK_B, "rel 2e-05", "reproduced")
     check("ch2-buck-A12", [BUCK_A[0, 1]] * 2, "rel 0.0005", "reproduced")
-    L = 0.09858e-3
+    L = BuckParams().L
     np.testing.assert_allclose(check("ch2-buck-dB", BUCK_DB, "rel 0.05", "explained"), 3.0 / L, rtol=1e-4)
     # Table 2.5 (test_table_2_5_tora): its absolute tolerances per column
     for col, tol, v in (("a23", "abs 0.02", "reproduced"), ("a41", "abs 0.01", "reproduced"),

@@ -14,6 +14,7 @@ from tsfuzzy.models.fuzzy import RuleBase
 from tsfuzzy.models.identify import identify_interval, identify_ts, skrjanc_interval, uniform_premise
 from tsfuzzy.models.interval import bounds, bounds_bb, cos, sin
 from tsfuzzy.models.library import buck_2rule, cartpole_5rule, tora_4rule
+from tsfuzzy.models.plants.buck import BuckParams, identification_data
 from tsfuzzy.models.printed.thesis_2_5 import BUCK_A, BUCK_B
 from tsfuzzy.models.printed.thesis_2_models import TABLE_2_1, TABLE_2_3, TABLE_2_4_UPPER, TABLE_2_5
 
@@ -269,26 +270,19 @@ def test_buck_sec_2_5_2():
     affine term: (2.50) has a0 = [-V_D/L, 0] in both rules; with the sector premise x1 = 4 mu_1 the constant and the x1
     column are interchangeable, so we check the blended model, not the split."""
     b = buck_2rule()
-    L, C, R, RM, VD = 0.09858e-3, 0.2025e-3, 6.0, 0.27, 0.82
-    G = np.array(list(itertools.product(np.linspace(0, 4, 9), np.linspace(0, 40, 9), np.linspace(0, 1, 11))))
-
-    def g1(v, p):
-        (x1, x2, u), (vin,) = v, p
-        return -x2 / L - (RM * x1 - vin - VD) * u / L - VD / L
-
-    lo, hi = bounds(g1, G.T, [(27.0, 33.0)])
-    f2 = G[:, 0] / C - G[:, 1] / (R * C)
+    p = BuckParams()
+    L, C, R = p.L, p.C, p.R
+    X, U, lo, hi = identification_data(p)
     # Remark 2.3: the linear row x2' = x1/C - x2/(RC) is written directly, not identified
-    model = identify_ts("buck", b.rule_base, G[:, :2], G[:, 2:], np.c_[lo, f2], np.c_[hi, f2], affine=True,
-                        rows={1: [1 / C, -1 / (R * C), 0.0]})
+    model = identify_ts("buck", b.rule_base, X, U, lo, hi, affine=True, rows={1: [1 / C, -1 / (R * C), 0.0]})
     assert model.B[:, 0, 0] == pytest.approx(BUCK_B, rel=2e-5)
     assert np.allclose(model.A[:, 1], BUCK_A[1], rtol=2e-4)                        # printed, 4 digits
     assert np.allclose(model.A[:, 0, 1], BUCK_A[0, 1], rtol=5e-4)                   # -1/L = -10144.05
     dB = np.array(model.meta["identification"]["delta_B"])[:, 0, 0]
     assert dB == pytest.approx([3.0 / L] * 2, rel=1e-6)            # ours; printed 211.5, 209.9
     assert 3.0 / L == pytest.approx(30432.1, rel=1e-5)
-    mid = 0.5 * (lo + hi)
-    blended = model.rhs(G[:, :2], G[:, 2:])[:, 0]
+    mid = 0.5 * (lo[:, 0] + hi[:, 0])
+    blended = model.rhs(X, U)[:, 0]
     assert np.allclose(blended, mid, atol=1e-6 * np.abs(mid).max())   # = (2.50) at V_in = 30 V
 
 
