@@ -13,10 +13,10 @@ Strictness.  A strict LMI F < 0 is imposed as F <= -delta I with delta = margin 
 norm of the model's A_i, at least 1) when the theorem passes ``model=``, else what it passes
 (default 1 for data normalized to O(1)).  Non-strict LMIs get delta = 0.
 
-Solving (``solve(solver="auto")``).  Route, in order, until one gives a verified point (when
-the largest LMI block has ``plan.LARGE_BLOCK`` = 32 rows or more and no lazy LMIs take part: 3,
-then 1-2 on the whole problem; ``plan.py`` has the measurements):
-  1. CVXOPT's cone solver with a structured KKT step (``backends.solve_cvxopt``), with an
+Solving (``solve(solver="auto")``).  Route, in order, until one gives a verified point
+(``plan.py`` has the measurements):
+  1. CVXOPT's cone solver with a structured KKT step (``backends.solve_cvxopt``; a run that its
+     Schur complement's singularity ends near the optimum gives that optimum, ``NEAR_OPTIMAL``), with an
      *active set* over the LMIs marked ``lazy`` (the pair conditions of the double-sum
      relaxations): solve without them, add every lazy LMI the point violates (lambda_max above
      -0.9 delta), re-solve, until none is violated -- then the point satisfies every LMI, so it

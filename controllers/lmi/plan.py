@@ -3,25 +3,24 @@
 A *route* (``Route``) is what a ``solver=`` string names: its plan (a list of ``Attempt``: label,
 back end of ``backends.BACKENDS``, options over the back end's defaults) and the stages of the
 pipeline it takes part in (the active set, completions, the phase-1/bisection fallback).  The
-default route "auto" picks its order from the problem's shape (``Route.plan_for``): CVXOPT with a
-structured KKT step, CVXOPT on equilibrated data, then Clarabel; Clarabel first when the largest
-LMI block has ``LARGE_BLOCK`` rows or more and no active set over lazy LMIs runs (see the
-``core.py`` docstring, "Solving").  A new route is one record in ``ROUTES``.
+default route "auto": CVXOPT with a structured KKT step, CVXOPT on equilibrated data, then
+Clarabel.  A new route is one record in ``ROUTES``.
 
-The shape rule, measured side by side on the benchmark cases (``scripts/bench_lmi.py``, 2 shared
+The order, measured side by side on the benchmark cases (``scripts/bench_lmi.py``, 2 shared
 cores, seconds of the whole theorem):
 
-* seed 003 common delay gain K(24): 13 blocks, nine 42 x 42, 253 variables.  CVXOPT stops at its
-  100-iteration limit ("unknown") on the plain and on the equilibrated data (0.6 s an iteration),
-  Clarabel solves it in 29 iterations: CVXOPT-first 80-220 s, Clarabel alone 30-47 s, the same
-  point (Clarabel's, which the CVXOPT-first chain returned last).
+* seed 003 common delay gain K(24): 13 blocks, nine 42 x 42, 253 variables.  CVXOPT reaches the
+  optimum in 29 iterations, where its Schur complement turns singular; the run ends there with
+  the optimum (``backends/cvxopt.py``, ``NEAR_OPTIMAL``): 4-6 s.  Clarabel: 28-47 s, the same
+  optimum.  (Before that stop CVXOPT regularized and ran on to its 100-iteration limit, 55-80 s,
+  and a shape rule put Clarabel first for blocks of 32 rows or more; it is gone.)
 * seed 003 K1..K9 (9-rule PDC, the same 42 x 42 blocks, 45 of them, the pair conditions lazy):
-  the CVXOPT-first chain (active set over the pairs) gives gains 2.4-6.5 % from the printed ones
+  the CVXOPT chain (active set over the pairs) gives gains 2.4-6.5 % from the printed ones
   (tests/seeds/test_lmi_seed_numbers.py); Clarabel on the whole problem stops "AlmostSolved"
-  (135 s, verified) with gains 17 % from them.  An active set keeps CVXOPT first.
+  (135 s, verified) with gains 17 % from them.
 * the 9-rule guaranteed-cost design (blocks <= 14, 183 variables): CVXOPT 3 s, Clarabel 61 s.
-* a Ch. 4 PLF minimum (293 blocks <= 6, 31 variables): CVXOPT reaches gamma^2 = 0.09630 (its
-  iteration limit, verified), Clarabel stops early at 0.09790: CVXOPT first keeps the lower one.
+* a Ch. 4 PLF minimum (293 blocks <= 6, 31 variables): CVXOPT reaches gamma^2 = 0.09630,
+  Clarabel stops early at 0.09790: CVXOPT first keeps the lower one.
 * the (4.30) H-infinity design (blocks <= 19) and a Ch. 4 infeasibility proof (blocks <= 6): CVXOPT
   first, 0.4-0.7 s and 2-4 s.
 """
@@ -29,13 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Attempt", "Route", "ROUTES", "SOLVERS", "DEFAULT_SOLVER", "LARGE_BLOCK", "get_route"]
+__all__ = ["Attempt", "Route", "ROUTES", "SOLVERS", "DEFAULT_SOLVER", "get_route"]
 
 DEFAULT_SOLVER = "auto"
-
-#: Rows of the largest LMI block from which a route's ``large_plan`` is used (module docstring:
-#: CVXOPT stalls on the 42 x 42 blocks of the common-gain delay theorem, wins up to 19 x 19).
-LARGE_BLOCK = 32
 
 
 @dataclass(frozen=True)
@@ -56,8 +51,6 @@ class Route:
     active_set_default : the active set over lazy LMIs is on unless ``active_set=False``.
     completions : a relaxation's completion short cut (``add_completion``) is tried first.
     fallback : phase 1 and the level bisection run when no attempt gives a verified point.
-    large_plan : the plan for problems whose largest block has ``LARGE_BLOCK`` rows or more
-        (None: ``plan`` for every shape).
     """
 
     name: str
@@ -65,16 +58,6 @@ class Route:
     active_set_default: bool = False
     completions: bool = False
     fallback: bool = False
-    large_plan: tuple[Attempt, ...] | None = None
-
-    def plan_for(self, blocks, active_set: bool = False) -> tuple[Attempt, ...]:
-        """The attempts for the problem of ``blocks`` (``conic.Block`` or None, as ``solve`` holds
-        them): ``large_plan`` when one block has ``LARGE_BLOCK`` rows or more and no active set
-        over lazy LMIs runs (``active_set``: it would on the first attempt), else ``plan``."""
-        if (self.large_plan is not None and not active_set
-                and max((b.size for b in blocks if b is not None), default=0) >= LARGE_BLOCK):
-            return self.large_plan
-        return self.plan
 
 
 _CVXOPT = Attempt("CVXOPT", "CVXOPT")
@@ -83,8 +66,7 @@ _CLARABEL = Attempt("CLARABEL", "CLARABEL")
 
 #: Solver names accepted by ``LMIProblem.solve`` (case-insensitive), in this order.
 ROUTES: dict[str, Route] = {r.name: r for r in (
-    Route("AUTO", (_CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True, fallback=True,
-          large_plan=(_CLARABEL, _CVXOPT, _CVXOPT_EQ)),
+    Route("AUTO", (_CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True, fallback=True),
     Route("CVXOPT", (_CVXOPT, _CVXOPT_EQ), active_set_default=True, completions=True, fallback=True),
     Route("CLARABEL", (_CLARABEL, Attempt("CLARABEL equilibrated", "CLARABEL", {"equilibrate": True})),
           completions=True, fallback=True),

@@ -37,7 +37,7 @@ def solve(prob, solver: str = DEFAULT_SOLVER, *, verify: bool = True, raise_on_f
     prob._solves += 1
     lazy = np.array([L.lazy for L in prob._lmis], dtype=bool)
     use_active = lazy.any() and (active_set is True or (active_set is None and route.active_set_default))
-    plan = list(route.plan_for(blocks, bool(use_active)))
+    plan = list(route.plan)
     tr = Trace(setup=setup)
     if prob._completions and verify and route.completions and active_set is not False:
         done = _try_completions(prob, plan[0], blocks, c, c0, lazy, solver_opts, tr)

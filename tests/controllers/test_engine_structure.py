@@ -142,18 +142,17 @@ def test_options_are_explicit_and_solve_options_is_a_default():
     assert default_options() == SolveOptions()
 
 
-def test_auto_picks_its_order_from_the_largest_block():
-    """``plan.LARGE_BLOCK`` rows or more: "auto" tries Clarabel first (CVXOPT stalls on the 42 x 42
-    blocks of the delay theorem, ``plan.py``) unless an active set runs, smaller blocks keep CVXOPT
-    first; either order gives
-    the closed-form optimum min t s.t. A - t I <= 0, t = lambda_max(A), and the same one to 1e-6
-    as the fixed CVXOPT route."""
+def test_auto_tries_cvxopt_first_at_every_block_size():
+    """"auto" is CVXOPT, CVXOPT on equilibrated data, then Clarabel at every block size (the
+    former shape rule put Clarabel first from 32 rows, ``plan.py``), and gives the closed-form
+    optimum min t s.t. A - t I <= 0, t = lambda_max(A), on blocks up to 42 x 42, the same one to
+    1e-6 as the Clarabel route."""
     import numpy as np
 
     rng = np.random.default_rng(3)
     auto = plan.get_route("auto")
-    assert [a.backend for a in auto.large_plan] == ["CLARABEL", "CVXOPT", "CVXOPT"]
-    for s, first in ((plan.LARGE_BLOCK - 1, "CVXOPT"), (plan.LARGE_BLOCK, "CLARABEL"), (42, "CLARABEL")):
+    assert [a.backend for a in auto.plan] == ["CVXOPT", "CVXOPT", "CLARABEL"]
+    for s in (31, 32, 42):
         M = rng.normal(size=(s, s))
         A = (M + M.T) / 2
 
@@ -166,12 +165,7 @@ def test_auto_picks_its_order_from_the_largest_block():
             return float(sol["t"]), sol.info.attempts
 
         t_auto, attempts = solved("auto")
-        t_cvx, _ = solved("CVXOPT")
-        assert attempts[0][0].split(" (")[0] == first
+        t_cla, _ = solved("CLARABEL")
+        assert attempts[0][0] == "CVXOPT"
         lam = np.linalg.eigvalsh(A)[-1]
-        assert t_auto == pytest.approx(lam, rel=1e-6) and t_auto == pytest.approx(t_cvx, rel=1e-6)
-    assert auto.plan_for([None]) == auto.plan and plan.get_route("CVXOPT").plan_for([]) == plan.get_route("CVXOPT").plan
-
-    class Large:
-        size = plan.LARGE_BLOCK
-    assert auto.plan_for([Large()]) == auto.large_plan and auto.plan_for([Large()], active_set=True) == auto.plan
+        assert t_auto == pytest.approx(lam, rel=1e-6) and t_auto == pytest.approx(t_cla, rel=1e-6)

@@ -10,7 +10,9 @@ dual matrices Z_b >= 0 of the infeasibility certificate), "unbounded" or "failed
 * ``cvxopt.py`` -- CVXOPT's cone solver (``solvers.conelp``) with a structured KKT step: the
   Schur complement H = G' W^-1 W^-T G is summed block by block (block b touches only the
   variables idx_b, so its contribution is a dense |idx_b| x |idx_b| update), then factored by
-  Cholesky; G is applied block-wise too.  With ``structured=False`` CVXOPT's generic
+  Cholesky; G is applied block-wise too.  A Schur complement that is not positive definite ends
+  CVXOPT's run with its iterate, accepted as the optimum when its gaps are within
+  ``cvxopt.NEAR_OPTIMAL``, else the run is repeated with a minimal regularization.  With ``structured=False`` CVXOPT's generic
   Cholesky KKT solver on a sparse G (a cross-check and benchmark route).
 * ``clarabel.py`` -- Clarabel through its own API (PSD triangle cones), no cvxpy.
 * ``scs.py`` -- SCS through its own API.

@@ -30,6 +30,7 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     options = {"show_progress": False}
     options.update(opts)
 
+    singular, regularize = [0], [False]     # singular Schur complements met; regularize them (a rerun)
     if structured:
         groups = []      # (first block, last block + 1, s, offset, idx (g, K), Fm (g, K, s*s), F (g, K, s, s))
         scatter = []     # per group: (idx flattened, its pairs' flat positions in H)
@@ -100,6 +101,10 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
             # their per-call checks (hundreds of calls a solve)
             L, info = potrf(H, lower=1, overwrite_a=0, clean=0)
             if info != 0:
+                singular[0] += 1
+                if not regularize[0]:
+                    # CVXOPT ends the solve and returns the current iterate ("singular KKT matrix")
+                    raise ArithmeticError(f"Schur complement not positive definite (potrf info {info})")
                 # rank-deficient Schur complement (a variable the blocks barely touch): regularize
                 # minimally rather than abandon the solve
                 L, info = potrf(H + 1e-12 * max(1.0, np.abs(H).max()) * np.eye(n), lower=1, overwrite_a=0, clean=0)
@@ -145,10 +150,15 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
         solvers.options.clear()
         solvers.options.update(options)
         with single_thread():
-            if kkt is not None:
-                sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims, kktsolver=kkt)
-            else:
-                sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims)
+            while True:
+                if kkt is not None:
+                    sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims, kktsolver=kkt)
+                else:
+                    sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims)
+                if not singular[0] or regularize[0] or _near_optimal(sol):
+                    break
+                # a singular Schur complement ended the run away from the optimum: run again, regularized
+                regularize[0] = True
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         return ConicResult("failed", None, solve_time=time.perf_counter() - t0, raw_status="error",
                            detail=f"{type(exc).__name__}: {exc}")
@@ -157,6 +167,9 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
         solvers.options.update(old)
     dt = time.perf_counter() - t0
     st = sol["status"]
+    if st == "unknown" and singular[0] and not regularize[0]:     # ended near the optimum
+        st = "optimal"
+        sol["status"] = "optimal (singular KKT, relative gap %.1e)" % _relative_gap(sol)
     it = sol.get("iterations")
     def duals_of(z):
         z = np.array(z).reshape(-1)
@@ -167,7 +180,8 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
 
     if st == "optimal":
         x = np.array(sol["x"]).reshape(-1)
-        return ConicResult("optimal", x, duals=duals_of(sol["z"]), iterations=it, solve_time=dt, raw_status=st,
+        return ConicResult("optimal", x, duals=duals_of(sol["z"]), iterations=it, solve_time=dt,
+                           raw_status=sol["status"],
                            objective=float(c @ x))
     if st == "primal infeasible":
         return ConicResult("infeasible", None, duals=duals_of(sol["z"]), iterations=it, solve_time=dt, raw_status=st)
@@ -178,6 +192,31 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st,
                        detail=f"primal infeasibility {sol.get('primal infeasibility')}, "
                               f"dual infeasibility {sol.get('dual infeasibility')}, gap {sol.get('gap')}")
+
+
+#: when a singular Schur complement ends CVXOPT's iterations ("singular KKT matrix"), the iterate
+#: is accepted as the optimum if the difference of the primal and dual objectives and the
+#: complementarity s'z are both at most ``relative gap`` * |dual objective| and the dual residual
+#: is at most ``dual infeasibility`` (the engine states optima to 1e-4 relative).  Its primal
+#: point x is verified in numpy like every other, so CVXOPT's primal residual (of its slack s,
+#: not of x) is not asked for.
+NEAR_OPTIMAL = {"relative gap": 5e-5, "dual infeasibility": 1e-5}
+
+
+def _relative_gap(sol: dict) -> float:
+    """max(|primal - dual objective|, s'z) / |dual objective| of CVXOPT's result (inf if undefined)."""
+    p, d, gap = sol.get("primal objective"), sol.get("dual objective"), sol.get("gap")
+    if p is None or d is None or gap is None or not np.isfinite(p - d) or not np.isfinite(gap):
+        return float("inf")
+    num = max(abs(p - d), abs(gap))
+    return num / abs(d) if d != 0 else (0.0 if num == 0 else float("inf"))
+
+
+def _near_optimal(sol: dict) -> bool:
+    """Whether CVXOPT's result ``sol`` (status "unknown") meets ``NEAR_OPTIMAL``."""
+    dres = sol.get("dual infeasibility")
+    return (sol.get("x") is not None and dres is not None and dres <= NEAR_OPTIMAL["dual infeasibility"]
+            and _relative_gap(sol) <= NEAR_OPTIMAL["relative gap"])
 
 
 def _sym_lower(M: np.ndarray) -> np.ndarray:
