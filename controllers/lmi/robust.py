@@ -30,6 +30,7 @@ from tsfuzzy.models.ts_model import TSModel
 from .blocks import epsilon_names, epsilon_vars, gain_limit, model_terms, uncertain_phi
 from .blocks import operating_point as _operating_point
 from .core import LMIProblem, he
+from .ellipsoid import add_ellipsoid, ellipsoid_bound, ellipsoid_spec
 from .relax import UNCERTAINTY_PAIRS, add_double_sum
 from .result import DesignResult, finish
 from .stability import _op_extras, _scale, _uncertain_offset, default_decay_rate
@@ -39,7 +40,8 @@ __all__ = ["robust_stabilize", "robust_stability_of_gains"]
 
 def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: float | None = None,
                      operating_point=None, relaxation: str = "tuan", gain_limits=None,
-                     solver: str = "auto", margin: float = 1e-6, uncertainty_pairs: str = "sound") -> DesignResult:
+                     solver: str = "auto", margin: float = 1e-6, uncertainty_pairs: str = "sound",
+                     x0=None, u_max=None, state_bounds=None, objective: str = "min_gain") -> DesignResult:
     """Theorem 4.1 (``epsilon="shared"``) or Theorem 2.1 (``epsilon="per_rule"``).
 
     Robust PDC stabilization of the norm-bounded model (4.2)/(2.43) with a common P: the conditions
@@ -56,6 +58,13 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     converter of Sec. 2.5.2): regulation about a virtual desired state (Appendix A, eq. A.4-A.8); the
     nominal feedforward leaves the offset dA x_d + dB u_d, whose bound is reported in
     ``bound["uncertain_offset"]`` and is not covered by the certificate.
+
+    Invariant ellipsoid (``x0``, an addition; ``controllers.lmi.ellipsoid``): E = {e' P e <= 1} with
+    e(0) = x0 - x_d in E (or, ``objective="region"``, the largest s with s e(0) in E), inside the
+    domain box (|e_i| <= d_i) and with the feedback input |K_j e| <= ``u_max`` on E, which replace the
+    normalization Y >= I.  Then from every e(0) in E the state stays in the box, the input within
+    u_d +- u_max and V decays at 2 alpha: the certificate's hypotheses (the model holds, no
+    saturation) hold along the whole trajectory.
 
     Parameters
     ----------
@@ -80,6 +89,16 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
         Relative strictness margin of the strict LMIs.
     uncertainty_pairs : {"sound", "thesis"}, optional
         The pair form (above); default "sound".
+    x0 : array_like, optional
+        The initial state (n,) the invariant ellipsoid is built through (e(0) = x0 - x_d).
+    u_max : array_like, optional
+        (m,) bounds on the feedback part of the input, ``|(K_j e)_k| <= u_max_k`` on E (needs ``x0``).
+    state_bounds : array_like, optional
+        (n,) half-widths d_i of the box |e_i| <= d_i that holds E (``inf``: unbounded); default the
+        model's domain about x_d, d_i = min(x_d,i - lo_i, hi_i - x_d,i) (needs ``x0``).
+    objective : {"min_gain", "region"}, optional
+        "min_gain" (default): minimize the gain bound (with ``x0``: e(0) in E); "region": maximize s
+        with s e(0) in E, the largest certified fraction of the initial error (needs ``x0``).
 
     Returns
     -------
@@ -88,7 +107,10 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
         ``gains["K"]`` (r, m, n); ``lyapunov["P"]`` (n, n) and ``lyapunov["eps"]`` (the
         multipliers: one per term, or (r, terms) for "per_rule"); ``bound`` of kind
         ``"decay_rate"``: ``value`` = alpha, ``gain_bound`` (the minimized bound on max_j
-        ``||W_j||``), and ``uncertain_offset`` about an operating point.
+        ``||W_j||``; "min_gain" only), and ``uncertain_offset`` about an operating point; with ``x0``
+        also ``e0``, ``x0_P_x0``, ``state_bound`` (sqrt(Y_ii), the bound on |e_i| over E) and
+        ``state_limits``, ``u_bound`` (max over E of |sum_j mu_j K_jk e|) and ``u_max``,
+        ``region_scale`` ("region") and ``x0_certified``.
 
     Raises
     ------
@@ -99,7 +121,8 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     ValueError
         A model without norm-bounded uncertainty, an unknown ``epsilon`` or ``uncertainty_pairs``,
         a non-positive ``decay_rate``, a descriptor model, or an affine model without
-        ``operating_point``.
+        ``operating_point``; ellipsoid options without ``x0`` or with bad sizes, an unknown
+        ``objective``, "region" with e(0) = 0.
 
     Examples
     --------
@@ -111,6 +134,19 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     >>> d2 = robust_stabilize(m, epsilon="per_rule", decay_rate=0.5)
     >>> d2.verified, d2.theorem, d2.lyapunov["eps"].shape
     (True, 'Theorem 2.1 (eq. 2.46)', (2, 3))
+
+    The largest certified region of x' = x + (1 + 0.5 Delta) u, |u| <= 1, at decay rate 0.25 from
+    x(0) = 0.5: every input gain in [0.5, 1.5] needs K < -2 (1 + 0.25), so |K x| <= 1 holds for
+    |x| <= 0.4, i.e. s = 0.4 / 0.5 = 0.8 of x(0):
+
+    >>> import numpy as np
+    >>> from tsfuzzy import TSModel
+    >>> from tsfuzzy.models.uncertainty import NormBounded
+    >>> m1 = TSModel.linear([[1.0]], [[1.0]]).with_(norm_bounded=NormBounded(
+    ...     M=(np.array([[[0.5]]]),), N1=(np.zeros((1, 1, 1)),), N2=(np.ones((1, 1, 1)),)))
+    >>> d3 = robust_stabilize(m1, decay_rate=0.25, x0=[0.5], u_max=[1.0], objective="region")
+    >>> d3.verified, round(d3.bound["region_scale"], 4), round(float(d3.gains["K"][0, 0, 0]), 3)
+    (True, 0.8, -2.5)
     """
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
@@ -130,10 +166,17 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     op = None if operating_point is None else _operating_point(model, operating_point)
     eq = "(2.46)" if per_rule else "(4.5)"
     n, m, r = model.n_states, model.n_inputs, model.n_rules
+    spec = ellipsoid_spec(model, x0, u_max, state_bounds, objective, None if op is None else op["x_d"])
+    if spec is not None:
+        theorem += (", largest certified region along x(0)" if objective == "region" else
+                    ", invariant ellipsoid through x(0)") + " (addition)"
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
     W = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
-    prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    if spec is None:
+        prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    else:
+        add_ellipsoid(prob, spec, Y, W)
     eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
 
     def phi(i, j):
@@ -143,27 +186,38 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii=f"{eq} phi_ii + 2 alpha Y < 0",
                    eq_ij=f"{'(2.46)' if per_rule else '(4.6)'} pair condition",
                    pairs=model.rule_base.coactive_pairs(), uncertainty_pairs=uncertainty_pairs)
-    tk = prob.scalar("gain_bound")
-    for j, Wj in enumerate(W):
-        prob.lmi("||W_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Wj.T, tk * np.eye(n)]], sense=">=")
+    if objective == "min_gain":
+        tk = prob.scalar("gain_bound")
+        for j, Wj in enumerate(W):
+            prob.lmi("||W_j|| <= t", f"j={j + 1}", [[tk * np.eye(m)], [Wj.T, tk * np.eye(n)]], sense=">=")
+        prob.minimize(tk)
     if gain_limits is not None:
         gain_limit(prob, Y, W, *gain_limits)
-    prob.minimize(tk)
     sol = prob.solve(solver)
     law, extras = _op_extras(model, op)
-    bound = {"kind": "decay_rate", "value": alpha, "gain_bound": float(sol["gain_bound"])}
+    bound = {"kind": "decay_rate", "value": alpha}
+    if objective == "min_gain":
+        bound["gain_bound"] = float(sol["gain_bound"])
     if op is not None:
         bound["uncertain_offset"] = _uncertain_offset(model, op)
-    return finish(sol, model, theorem=theorem, method="robust", law=law, bound=bound,
-                  params={"epsilon": epsilon, "decay_rate": alpha, "relaxation": relaxation,
-                          "uncertainty_pairs": uncertainty_pairs,
-                          "gain_limits": gain_limits, "operating_point": None if op is None else op["x_d"]},
-                  eps=epsilon_names(model, per_rule), extras=extras)
+    res = finish(sol, model, theorem=theorem, method="robust", law=law, bound=bound,
+                 params={"epsilon": epsilon, "decay_rate": alpha, "relaxation": relaxation,
+                         "uncertainty_pairs": uncertainty_pairs,
+                         "gain_limits": gain_limits, "operating_point": None if op is None else op["x_d"],
+                         "x0": None if x0 is None else np.asarray(x0, dtype=float).reshape(n),
+                         "u_max": None if spec is None or spec.u_max is None else spec.u_max,
+                         "state_bounds": None if spec is None else [v if np.isfinite(v) else None for v in spec.d],
+                         "objective": objective},
+                 eps=epsilon_names(model, per_rule), extras=extras)
+    if spec is not None:
+        res.bound.update(ellipsoid_bound(spec, sol, sol["Y"], res.gains["K"]))
+    return res
 
 
 def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", relaxation: str = "tanaka_wang",
                               decay_rate: float = 0.0, solver: str = "auto", margin: float = 1e-7,
-                              uncertainty_pairs: str = "sound"):
+                              uncertainty_pairs: str = "sound", x0=None, u_max=None, state_bounds=None,
+                              objective: str = "min_gain"):
     """Fixed-gain analysis of Theorem 4.1 / 2.1: the given PDC gains K_j (``(r, m, n)``, or one
     ``(m, n)`` gain for every rule) keep the norm-bounded model (4.2) quadratically stable.
 
@@ -175,8 +229,10 @@ def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", rel
     which is exact); "thesis" sums them as printed (not sufficient in general).  With one gain for
     every rule Phi_ij = Phi_ii for all j, so the diagonal conditions suffice.  By the S-procedure
     of Appendix A (eq. A.14-A.20) this proves V = x^T Y^-1 x decreasing for every Delta(t) with
-    ||Delta|| <= 1.  Returns the verified Solution (``Y``, eps); raises the engine's LMIError when
-    not certified."""
+    ||Delta|| <= 1.  ``x0``, ``u_max``, ``state_bounds``, ``objective``: the invariant ellipsoid of
+    ``robust_stabilize`` (``controllers.lmi.ellipsoid``; e(0) = x0, the model's error coordinates)
+    in place of Y >= I; "region" maximizes s with s x0 in it (the Solution's ``region_scale``).
+    Returns the verified Solution (``Y``, eps); raises the engine's LMIError when not certified."""
     if epsilon not in ("shared", "per_rule"):
         raise ValueError(f"epsilon must be 'shared' (Thm 4.1) or 'per_rule' (Thm 2.1), got {epsilon!r}")
     if uncertainty_pairs not in UNCERTAINTY_PAIRS:
@@ -196,9 +252,13 @@ def robust_stability_of_gains(model: TSModel, K, *, epsilon: str = "shared", rel
     theorem = f"{'Theorem 2.1 (eq. 2.46)' if per_rule else 'Theorem 4.1 (eq. 4.5-4.6)'}, fixed gains (analysis)"
     if uncertainty_pairs == "thesis":
         theorem += ", printed pair form"
+    spec = ellipsoid_spec(model, x0, u_max, state_bounds, objective, None)
     prob = LMIProblem(theorem, scale=_scale(model), margin=margin)
     Y = prob.sym("Y", n)
-    prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    if spec is None:
+        prob.lmi("Y >= I (normalization)", "Y", Y - np.eye(n), sense=">=")
+    else:
+        add_ellipsoid(prob, spec, Y, [Kj @ Y for Kj in Ks])
     eps = epsilon_vars(prob, model, per_rule=per_rule, eq=eq)
     common = bool(np.all(Ks == Ks[0]))
 

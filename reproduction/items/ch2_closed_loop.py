@@ -210,60 +210,52 @@ def _fig210(ctx):
 
 
 # ------------------------------------------------------------------ buck converter, Sec. 2.5.2 / Fig. 2.8
-X_D_BUCK = np.array([2.0, 12.0])     # x_d read off Fig. 2.8 (scenario thesis_2.5.2)
-
-
-def buck_printed_policy(v_in: float):
-    """Eq. (2.51) with the printed K1, K2: u = -sum_i mu_i K_i (x - x_d) + (x2d + V_D) / (v_in + V_D - R_M x1);
-    the printed denominator "V_in + V_D + R_M x1" has lost its minus sign (the equilibrium of eq. 2.50 gives -)."""
-    from tsfuzzy.controllers.pdc import PDCPolicy
-    from tsfuzzy.models.library import get_model
-    from tsfuzzy.models.printed.thesis_2_5 import BUCK_K
-    m = get_model("buck_2rule")
-    p, K = m.meta["params"], -BUCK_K
-
-    def u_ff(obs):
-        mu = m.rule_base.memberships(np.asarray(obs, dtype=float)[:2])
-        return np.array([(X_D_BUCK[1] + p["VD"]) / (v_in + p["VD"] - p["RM"] * obs[0])]) - mu @ (K @ X_D_BUCK)
-    return PDCPolicy(m.rule_base, "regulation", K=K, feedforward=u_ff)
-
-
-def buck_run(policy, v_in: float) -> dict:
-    """TSFuzzy/Buck-v0, scenario thesis_2.5.2 with V_in fixed (20 ms, RK4 1 us)."""
-    from tsfuzzy import envs
-    env = envs.make_env("TSFuzzy/Buck-v0", scenario="thesis_2.5.2", perturbation={"scale": {"V_in": v_in / 30.0}})
-    env = env.unwrapped
-    try:
-        out = envs.run_episode(env, policy, seed=0)
-    finally:
-        env.close()
-    return {"termination": out["termination"], "t_end": float(out["t"][-1]), "x_final": out["x"][-1, :2],
-            "peak_iL": float(out["x"][:, 0].max())}
-
-
 @item("ch2-fig2.8", "thesis Fig. 2.8", "eq. (2.51) with the printed K1, K2 on the buck env (x(0) = 0, 20 ms), V_in = "
       "27 / 30 / 33 V, V_in in the feed-forward: v_C(20 ms) [V]")
 def _fig28(ctx):
-    from tsfuzzy.controllers.lmi import robust_stabilize
-    from tsfuzzy.controllers.pdc import PDCPolicy
-    from tsfuzzy.models.library import get_model
-    vins = (27.0, 30.0, 33.0)
-    actual = {v: buck_run(buck_printed_policy(v), v) for v in vins}
-    nominal = {v: buck_run(buck_printed_policy(30.0), v) for v in (27.0, 33.0)}
-    d = robust_stabilize(get_model("buck_2rule"), epsilon="per_rule", operating_point=list(X_D_BUCK), decay_rate=2000.0)
-    ours = buck_run(PDCPolicy.from_design(d), 30.0)
+    from tsfuzzy.reproduction import thesis_ch2_buck as buck
+    vins = buck.V_IN_RUNS
+    Kp = buck.printed_gains()
+    actual = {v: buck.run(Kp, v) for v in vins}
+    nominal = {v: buck.run(Kp, v, ff_vin=30.0) for v in (27.0, 33.0)}
+    alg = buck.identified()
+    d = alg.design
+    ours = {v: buck.run(d.gains["K"], v, P=d.lyapunov["P"]) for v in vins}
+    s_printed = buck.certified_region(d.model, Kp)
     vc = [float(actual[v]["x_final"][1]) for v in vins]
+
+    def each(runs, value, fmt=".2f"):
+        return " / ".join(format(value(runs[v]), fmt) for v in vins)
+
+    def ms(runs, key):
+        return each(runs, lambda r: r[key] * 1e3)
+
+    def amps(runs, key):
+        return each(runs, lambda r: r[key])
     return Result([12.0, 12.0, 12.0], column(vc), ("abs", 0.12),
                   f"x_d = [2 A, 12 V] read off Fig. 2.8 (not printed); 'regulated' read as |v_C(20 ms) - 12| <= 1 %; "
                   f"(2.51)'s V_in read as the measured input voltage (the law prints it).  With the nominal 30 V in "
                   f"the feed-forward instead the V_in mismatch goes through the weak voltage gain (0.03 per V) to "
                   f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 "
-                  "V.  "
-                  f"Peak i_L {max(actual[v]['peak_iL'] for v in vins):.2f} A.  Our Thm 2.1 design with the "
-                  f"uncertainty terms (robust_stabilize, per-rule eps, operating point x_d, decay rate 2000) has "
-                  f"max |K| = {np.abs(d.gains['K']).max():.4f} and ends '{ours['termination']}' at "
-                  f"t = {ours['t_end'] * 1e6:.0f} us (the start-up inrush from x = 0; dB u_d offset "
-                  f"{d.bound['uncertain_offset']:.0f} A/s is not covered by Thm 2.1) ({REF})",
+                  f"V.  Printed gains at 27 / 30 / 33 V: peak i_L {amps(actual, 'peak_iL')} A, 1 % settling "
+                  f"{ms(actual, 'settle')} ms.  Our Thm 2.1 design (per-rule eps, decay rate {buck.DECAY_RATE:.0f}/s) on "
+                  f"the Algorithm 2.1 model with the invariant ellipsoid through e(0) = (-2 A, -12 V) inside i_L in "
+                  f"[0, 4] A, v_C in [0, 40] V and |K e| <= {buck.feedback_margin():.3f} (duty ratio in [0, 1] for "
+                  f"V_in in [27, 33] V), largest certified region s = {d.bound['region_scale']:.3f} of e(0): K1 = "
+                  f"{np.round(d.gains['K'][0, 0], 4).tolist()}, K2 = {np.round(d.gains['K'][1, 0], 4).tolist()} "
+                  f"(printed, same sign: {np.round(Kp[0, 0], 4).tolist()}, {np.round(Kp[1, 0], 4).tolist()}, certify "
+                  f"s = {s_printed:.3f} at the same rate); on the env "
+                  f"v_C(20 ms) = {each(ours, lambda r: r['x_final'][1], '.3f')} V, peak i_L "
+                  f"{amps(ours, 'peak_iL')} A, 1 % settling {ms(ours, 'settle')} ms, inside the certified ellipsoid "
+                  f"from t = {each(ours, lambda r: r['t_in'] * 1e6, '.0f')} us.  e(0) itself "
+                  f"cannot be certified: it lies on the bound i_L = 0, and the largest s is 0.80 even at a decay rate "
+                  f"of 1/s (containing e(0) is infeasible with the engine's checked certificate) ({REF})",
                   details={"vc_nominal_vin": [float(nominal[v]["x_final"][1]) for v in (27.0, 33.0)],
-                           "peak_iL": [actual[v]["peak_iL"] for v in vins], "ours_termination": ours["termination"],
-                           "ours_K": d.gains["K"].tolist()})
+                           "peak_iL": [actual[v]["peak_iL"] for v in vins],
+                           "settle": [actual[v]["settle"] for v in vins],
+                           "ours_K": d.gains["K"].tolist(), "ours_region_scale": d.bound["region_scale"],
+                           "printed_region_scale": s_printed,
+                           "ours_vc": [float(ours[v]["x_final"][1]) for v in vins],
+                           "ours_peak_iL": [ours[v]["peak_iL"] for v in vins],
+                           "ours_settle": [ours[v]["settle"] for v in vins],
+                           "ours_termination": [ours[v]["termination"] for v in vins]})
