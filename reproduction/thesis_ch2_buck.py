@@ -91,7 +91,8 @@ def identified(p: BuckParams = BuckParams(), decay_rate: float = DECAY_RATE):
     X, U, lo, hi = identification_data(p)
     lib = buck_2rule()
     rows = {1: [1 / p.C, -1 / (p.R * p.C), 0.0]}
-    common = {"rule_base": lib.rule_base, "rows": rows, "domain": lib.domain}   # i_L in [0, 4] A, v_C in [0, 40] V, u in [0, 1]
+    # the domain i_L in [0, 4] A, v_C in [0, 40] V, u in [0, 1] (the library model's)
+    common = {"rule_base": lib.rule_base, "rows": rows, "domain": lib.domain}
     cands = [common, {**common, "affine": True}]
     return algorithm_2_1(X, U, lo, hi, cands, lambda m: design(law_2_51_model(m, X), decay_rate, "region", p),
                          name="buck")

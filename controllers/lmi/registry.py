@@ -63,7 +63,10 @@ FLAGS: dict[str, Flag] = {f.dest: f for f in (
          choices=("tanaka_wang", "tuan", "tuan_coactive", "liu_zhang", "all_pairs")),
     Flag("gain_limits", "pair", "Remark 4.1: Y > a1 I, ||X_j||^2 < a2", metavar="A1,A2"),
     Flag("u_max", "vector_m", "input bounds |u_k| <= u_max_k, e.g. 25,15 (guaranteed cost: certified on [0, tf], "
-                              "an addition; saturated tracking: the actuator limits)"),
+                              "an addition; saturated tracking: the actuator limits; robust: the feedback part "
+                              "|K e| on the ellipsoid through x(0))"),
+    Flag("state_bounds", "vector_n", "robust with --x0: half-widths |x_i - x_d,i| <= d_i of the box holding the "
+                                     "ellipsoid (inf: unbounded; default the model's domain about x_d)"),
     Flag("reference_channel", "choice", "guaranteed-cost: I/a^2 on all augmented states (thesis, default) or on r "
                                         "only", choices=("thesis", "reference")),
     Flag("feedforward", "tristate", "guaranteed-cost / hinf-tracking / delay-hinf-tracking: the two-DOF law with "
@@ -72,7 +75,8 @@ FLAGS: dict[str, Flag] = {f.dest: f for f in (
                                 "saturated-tracking: lam of V, default 1)"),
     Flag("objective", "choice", "stabilize: min_gain (default) or min_trace_P; saturated-tracking: precision "
                                 "(default, the certified error bound) or region (the largest certified region "
-                                "along x(0) - x_r(0))", choices=("min_gain", "min_trace_P", "precision", "region")),
+                                "along x(0) - x_r(0)); robust: min_gain (default) or region (with --x0)",
+         choices=("min_gain", "min_trace_P", "precision", "region")),
     Flag("operating_point", "vector_n", "virtual desired state x_d (needed for affine models), e.g. 2,12"),
     Flag("mu", "float", "input bound ||u|| <= mu"),
     Flag("phi", "float", "initial-state radius ||x(0)|| <= phi"),

@@ -282,7 +282,10 @@ from .registry import Theorem, register  # noqa: E402
 register(Theorem(
     method="robust", function=robust_stabilize, bound="decay_rate", law="regulation",
     cite="thesis Thm 4.1 (eq. 4.5-4.6, --epsilon shared), Thm 2.1 (eq. 2.46, --epsilon per_rule)",
-    summary="robust PDC stabilization with the norm-bounded uncertainty and a decay rate",
-    flags=("epsilon", "decay_rate", "operating_point", "relaxation", "gain_limits", "solver"),
+    summary="robust PDC stabilization with the norm-bounded uncertainty and a decay rate (--x0, --u-max, "
+            "--state-bounds, --objective region: an invariant ellipsoid through x(0), an addition)",
+    flags=("epsilon", "decay_rate", "operating_point", "x0", "u_max", "state_bounds", "objective", "relaxation",
+           "gain_limits", "solver"),
     call=lambda inp: robust_stabilize(inp.model, epsilon=inp.get("epsilon"), **inp.common(robust=False),
-                                      **inp.kwargs("decay_rate", "operating_point"))))
+                                      **inp.kwargs("decay_rate", "operating_point", "x0", "u_max", "state_bounds",
+                                                   "objective"))))

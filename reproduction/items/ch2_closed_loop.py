@@ -2,7 +2,8 @@
 the scenarios of Fig. 2.6 (fixed masses, time-varying masses, the gravity disturbance), a robust
 H-infinity tracking design on the Table 2.1 interval model, the printed TORA gains on MuJoCo (Fig. 2.10)
 and the buck converter's eq. (2.51) over V_in in [27, 33] V (Fig. 2.8).  Printed gains:
-``models.printed.thesis_2_5``; the tests: tests/seeds/test_thesis_ch2_closed_loop.py."""
+``models.printed.thesis_2_5``; the tests: tests/seeds/test_thesis_ch2_closed_loop.py (the buck converter:
+tests/seeds/test_thesis_ch2_buck.py, ``reproduction.thesis_ch2_buck``)."""
 from __future__ import annotations
 
 import math
@@ -222,6 +223,7 @@ def _fig28(ctx):
     d = alg.design
     ours = {v: buck.run(d.gains["K"], v, P=d.lyapunov["P"]) for v in vins}
     s_printed = buck.certified_region(d.model, Kp)
+    s_slow = buck.design(d.model, decay_rate=1.0).bound["region_scale"]
     vc = [float(actual[v]["x_final"][1]) for v in vins]
 
     def each(runs, value, fmt=".2f"):
@@ -232,29 +234,32 @@ def _fig28(ctx):
 
     def amps(runs, key):
         return each(runs, lambda r: r[key])
+    Kd = d.gains["K"]
+    printed = (f"Printed gains at 27 / 30 / 33 V: peak i_L {amps(actual, 'peak_iL')} A, 1 % settling "
+               f"{ms(actual, 'settle')} ms.")
+    design = (f"Our Thm 2.1 design (per-rule eps, decay rate {buck.DECAY_RATE:.0f}/s) on the Algorithm 2.1 model "
+              f"with the invariant ellipsoid through e(0) = (-2 A, -12 V) inside i_L in [0, 4] A, v_C in [0, 40] V "
+              f"and |K e| <= {buck.feedback_margin():.3f} (duty ratio in [0, 1] for V_in in [27, 33] V), largest "
+              f"certified region s = {d.bound['region_scale']:.3f} of e(0): K1 = {np.round(Kd[0, 0], 4).tolist()}, "
+              f"K2 = {np.round(Kd[1, 0], 4).tolist()} (printed, same sign: {np.round(Kp[0, 0], 4).tolist()}, "
+              f"{np.round(Kp[1, 0], 4).tolist()}, certify s = {s_printed:.3f} at the same rate).")
+    run = (f"On the env: v_C(20 ms) = {each(ours, lambda r: r['x_final'][1], '.3f')} V, peak i_L "
+           f"{amps(ours, 'peak_iL')} A, 1 % settling {ms(ours, 'settle')} ms, inside the certified ellipsoid "
+           f"from t = {each(ours, lambda r: r['t_in'] * 1e6, '.0f')} us.")
+    why = (f"e(0) itself cannot be certified: it lies on the bound i_L = 0, and the largest s is {s_slow:.3f} "
+           "even at a decay rate of 1/s (containing e(0) is infeasible with the engine's checked certificate) "
+           "(tests/seeds/test_thesis_ch2_buck.py)")
     return Result([12.0, 12.0, 12.0], column(vc), ("abs", 0.12),
                   f"x_d = [2 A, 12 V] read off Fig. 2.8 (not printed); 'regulated' read as |v_C(20 ms) - 12| <= 1 %; "
                   f"(2.51)'s V_in read as the measured input voltage (the law prints it).  With the nominal 30 V in "
                   f"the feed-forward instead the V_in mismatch goes through the weak voltage gain (0.03 per V) to "
                   f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 "
-                  f"V.  Printed gains at 27 / 30 / 33 V: peak i_L {amps(actual, 'peak_iL')} A, 1 % settling "
-                  f"{ms(actual, 'settle')} ms.  Our Thm 2.1 design (per-rule eps, decay rate {buck.DECAY_RATE:.0f}/s) on "
-                  f"the Algorithm 2.1 model with the invariant ellipsoid through e(0) = (-2 A, -12 V) inside i_L in "
-                  f"[0, 4] A, v_C in [0, 40] V and |K e| <= {buck.feedback_margin():.3f} (duty ratio in [0, 1] for "
-                  f"V_in in [27, 33] V), largest certified region s = {d.bound['region_scale']:.3f} of e(0): K1 = "
-                  f"{np.round(d.gains['K'][0, 0], 4).tolist()}, K2 = {np.round(d.gains['K'][1, 0], 4).tolist()} "
-                  f"(printed, same sign: {np.round(Kp[0, 0], 4).tolist()}, {np.round(Kp[1, 0], 4).tolist()}, certify "
-                  f"s = {s_printed:.3f} at the same rate); on the env "
-                  f"v_C(20 ms) = {each(ours, lambda r: r['x_final'][1], '.3f')} V, peak i_L "
-                  f"{amps(ours, 'peak_iL')} A, 1 % settling {ms(ours, 'settle')} ms, inside the certified ellipsoid "
-                  f"from t = {each(ours, lambda r: r['t_in'] * 1e6, '.0f')} us.  e(0) itself "
-                  f"cannot be certified: it lies on the bound i_L = 0, and the largest s is 0.80 even at a decay rate "
-                  f"of 1/s (containing e(0) is infeasible with the engine's checked certificate) ({REF})",
+                  f"V.  {printed}  {design}  {run}  {why}",
                   details={"vc_nominal_vin": [float(nominal[v]["x_final"][1]) for v in (27.0, 33.0)],
                            "peak_iL": [actual[v]["peak_iL"] for v in vins],
                            "settle": [actual[v]["settle"] for v in vins],
                            "ours_K": d.gains["K"].tolist(), "ours_region_scale": d.bound["region_scale"],
-                           "printed_region_scale": s_printed,
+                           "printed_region_scale": s_printed, "region_scale_at_rate_1": s_slow,
                            "ours_vc": [float(ours[v]["x_final"][1]) for v in vins],
                            "ours_peak_iL": [ours[v]["peak_iL"] for v in vins],
                            "ours_settle": [ours[v]["settle"] for v in vins],

@@ -17,8 +17,7 @@ gravity doubled) the loop still converges, error 0.091 rad (closed form); read p
 (g (R/(R+H))^2 - g: -3.1e-4 m/s^2 for H = 100 m, -0.30 for 100 km) nothing changes visibly.
 
 Sec. 2.5.3 / Fig. 2.10: the printed TORA K1..K4 on MuJoCo from x(0) = [1 0 0 0] regulate within
-100 s.  Sec. 2.5.2 / Fig. 2.8: eq. (2.51) regulates the buck converter to x_d = [2 A, 12 V] for
-V_in = 27..33 V when its V_in is the measured input voltage.
+100 s.  Sec. 2.5.2 / Fig. 2.8 (the buck converter): tests/seeds/test_thesis_ch2_buck.py.
 """
 import math
 
@@ -28,7 +27,7 @@ import pytest
 from tsfuzzy import envs
 from tsfuzzy.controllers.pdc import PDCPolicy
 from tsfuzzy.models.library import get_model
-from tsfuzzy.models.printed.thesis_2_5 import BUCK_K, TABLE_2_2_K, TORA_K
+from tsfuzzy.models.printed.thesis_2_5 import TABLE_2_2_K, TORA_K
 
 AMP = 1.0 / abs(complex(3.0, 3.0))      # steady |x_r1| of eq. (2.49) at w = 1
 R_EARTH, H = 6370e3, 100.0
@@ -98,27 +97,6 @@ def test_tora_printed_gains_regulate_on_mujoco_fig_2_10():
     m = get_model("tora_4rule")
     worst = max(np.linalg.eigvals(m.A[i] + m.B[i] @ TORA_K[i]).real.max() for i in range(4))
     assert -0.005 < worst < 0
-
-
-def _buck_policy(v_in):
-    m = get_model("buck_2rule")
-    p, K, xd = m.meta["params"], -BUCK_K, np.array([2.0, 12.0])
-
-    def u_ff(obs):      # eq. (2.51), the denominator's sign from the equilibrium of (2.50)
-        mu = m.rule_base.memberships(np.asarray(obs, dtype=float)[:2])
-        return np.array([(xd[1] + p["VD"]) / (v_in + p["VD"] - p["RM"] * obs[0])]) - mu @ (K @ xd)
-    return PDCPolicy(m.rule_base, "regulation", K=K, feedforward=u_ff)
-
-
-@pytest.mark.parametrize("v_in, ff_vin, vc", [(27.0, 27.0, 12.0), (33.0, 33.0, 12.0), (27.0, 30.0, 9.226)])
-def test_buck_eq_2_51_regulates_with_the_measured_input_voltage(v_in, ff_vin, vc):
-    env = envs.make_env("TSFuzzy/Buck-v0", scenario="thesis_2.5.2", perturbation={"scale": {"V_in": v_in / 30.0}})
-    out = envs.run_episode(env.unwrapped, _buck_policy(ff_vin), seed=0)
-    env.close()
-    assert out["termination"] == "" and out["t"][-1] == pytest.approx(0.02)
-    assert out["x"][-1, 1] == pytest.approx(vc, abs=0.02)
-    if ff_vin == v_in:
-        assert out["x"][-1, 0] == pytest.approx(2.0, abs=0.01) and out["x"][:, 0].max() < 4.0
 
 
 @pytest.mark.slow
