@@ -20,9 +20,11 @@ the loop above, the uncertainty term dB K e included (no uncertain offset: u_ff 
 V_in).
 
 Our design (:func:`design`): ``robust_stabilize`` (Thm 2.1, per-rule eps) with the invariant
-ellipsoid through the start-up e(0) = x(0) - x_d = (-2 A, -12 V), inside the domain i_L in [0, 4] A,
-v_C in [0, 40] V and with |K e| <= :func:`feedback_margin` (so u stays in [0, 1] for every V_in in
-[27, 33] V and i_L in the domain), objective "region" (the largest certified fraction s of e(0)).
+ellipsoid through the start-up e(0) = x(0) - x_d = (-2 A, -12 V), inside the domain's box about x_d,
+|i_L - 2| <= 2 A, |v_C - 12| <= 12 V (the domain i_L in [0, 4] A, v_C in [0, 40] V), and with
+|K e| <= :func:`feedback_margin` (so u stays in [0, 1] for every V_in in [27, 33] V and i_L in the
+domain), objective "region" (the largest certified fraction s of e(0); eq. (2.46) with the
+ellipsoid conditions of ``controllers.lmi.ellipsoid``, an addition to the thesis).
 """
 from __future__ import annotations
 

@@ -61,7 +61,7 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
 
     Invariant ellipsoid (``x0``, an addition; ``controllers.lmi.ellipsoid``): E = {e' P e <= 1} with
     e(0) = x0 - x_d in E (or, ``objective="region"``, the largest s with s e(0) in E), inside the
-    domain box (|e_i| <= d_i) and with the feedback input |K_j e| <= ``u_max`` on E, which replace the
+    domain box (``|e_i| <= d_i``) and with the feedback input ``|K_j e| <= u_max`` on E, which replace the
     normalization Y >= I.  Then from every e(0) in E the state stays in the box, the input within
     u_d +- u_max and V decays at 2 alpha: the certificate's hypotheses (the model holds, no
     saturation) hold along the whole trajectory.
@@ -94,7 +94,7 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     u_max : array_like, optional
         (m,) bounds on the feedback part of the input, ``|(K_j e)_k| <= u_max_k`` on E (needs ``x0``).
     state_bounds : array_like, optional
-        (n,) half-widths d_i of the box |e_i| <= d_i that holds E (``inf``: unbounded); default the
+        (n,) half-widths d_i of the box ``|e_i| <= d_i`` that holds E (``inf``: unbounded); default the
         model's domain about x_d, d_i = min(x_d,i - lo_i, hi_i - x_d,i) (needs ``x0``).
     objective : {"min_gain", "region"}, optional
         "min_gain" (default): minimize the gain bound (with ``x0``: e(0) in E); "region": maximize s
@@ -108,8 +108,8 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
         multipliers: one per term, or (r, terms) for "per_rule"); ``bound`` of kind
         ``"decay_rate"``: ``value`` = alpha, ``gain_bound`` (the minimized bound on max_j
         ``||W_j||``; "min_gain" only), and ``uncertain_offset`` about an operating point; with ``x0``
-        also ``e0``, ``x0_P_x0``, ``state_bound`` (sqrt(Y_ii), the bound on |e_i| over E) and
-        ``state_limits``, ``u_bound`` (max over E of |sum_j mu_j K_jk e|) and ``u_max``,
+        also ``e0``, ``x0_P_x0``, ``state_bound`` (sqrt(Y_ii), the bound on ``|e_i|`` over E) and
+        ``state_limits``, ``u_bound`` (max over E of ``|sum_j mu_j K_jk e|``) and ``u_max``,
         ``region_scale`` ("region") and ``x0_certified``.
 
     Raises
@@ -135,9 +135,9 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
     >>> d2.verified, d2.theorem, d2.lyapunov["eps"].shape
     (True, 'Theorem 2.1 (eq. 2.46)', (2, 3))
 
-    The largest certified region of x' = x + (1 + 0.5 Delta) u, |u| <= 1, at decay rate 0.25 from
-    x(0) = 0.5: every input gain in [0.5, 1.5] needs K < -2 (1 + 0.25), so |K x| <= 1 holds for
-    |x| <= 0.4, i.e. s = 0.4 / 0.5 = 0.8 of x(0):
+    The largest certified region of x' = x + (1 + 0.5 Delta) u, ``|u| <= 1``, at decay rate 0.25 from
+    x(0) = 0.5: every input gain in [0.5, 1.5] needs K < -2 (1 + 0.25), so ``|K x| <= 1`` holds for
+    ``|x| <= 0.4``, i.e. s = 0.4 / 0.5 = 0.8 of x(0):
 
     >>> import numpy as np
     >>> from tsfuzzy import TSModel

@@ -214,6 +214,7 @@ def _fig210(ctx):
 @item("ch2-fig2.8", "thesis Fig. 2.8", "eq. (2.51) with the printed K1, K2 on the buck env (x(0) = 0, 20 ms), V_in = "
       "27 / 30 / 33 V, V_in in the feed-forward: v_C(20 ms) [V]")
 def _fig28(ctx):
+    from tsfuzzy.controllers.lmi import robust_stabilize
     from tsfuzzy.reproduction import thesis_ch2_buck as buck
     vins = buck.V_IN_RUNS
     Kp = buck.printed_gains()
@@ -224,6 +225,8 @@ def _fig28(ctx):
     ours = {v: buck.run(d.gains["K"], v, P=d.lyapunov["P"]) for v in vins}
     s_printed = buck.certified_region(d.model, Kp)
     s_slow = buck.design(d.model, decay_rate=1.0).bound["region_scale"]
+    plain = robust_stabilize(d.model, epsilon="per_rule", operating_point=buck.X_D, decay_rate=buck.DECAY_RATE)
+    plain_run = buck.run(plain.gains["K"], 30.0)
     vc = [float(actual[v]["x_final"][1]) for v in vins]
 
     def each(runs, value, fmt=".2f"):
@@ -235,11 +238,17 @@ def _fig28(ctx):
     def amps(runs, key):
         return each(runs, lambda r: r[key])
     Kd = d.gains["K"]
+    dl = np.asarray(d.bound["state_limits"], dtype=float)      # the box x_d +- d holding the ellipsoid
+    (i_lo, v_lo), (i_hi, v_hi) = buck.X_D - dl, buck.X_D + dl
+    e0 = -buck.X_D
+    kv = np.abs(Kp[:, 0, 1])
     printed = (f"Printed gains at 27 / 30 / 33 V: peak i_L {amps(actual, 'peak_iL')} A, 1 % settling "
                f"{ms(actual, 'settle')} ms.")
     design = (f"Our Thm 2.1 design (per-rule eps, decay rate {buck.DECAY_RATE:.0f}/s) on the Algorithm 2.1 model "
-              f"with the invariant ellipsoid through e(0) = (-2 A, -12 V) inside i_L in [0, 4] A, v_C in [0, 40] V "
-              f"and |K e| <= {buck.feedback_margin():.3f} (duty ratio in [0, 1] for V_in in [27, 33] V), largest "
+              f"with the invariant ellipsoid through e(0) = ({e0[0]:g} A, {e0[1]:g} V) inside i_L in "
+              f"[{i_lo:g}, {i_hi:g}] A, v_C in [{v_lo:g}, {v_hi:g}] V (the domain's box about x_d) "
+              f"and |K e| <= {buck.feedback_margin():.3f} "
+              f"(duty ratio in [0, 1] for V_in in [{buck.V_IN_RANGE[0]:g}, {buck.V_IN_RANGE[1]:g}] V), largest "
               f"certified region s = {d.bound['region_scale']:.3f} of e(0): K1 = {np.round(Kd[0, 0], 4).tolist()}, "
               f"K2 = {np.round(Kd[1, 0], 4).tolist()} (printed, same sign: {np.round(Kp[0, 0], 4).tolist()}, "
               f"{np.round(Kp[1, 0], 4).tolist()}, certify s = {s_printed:.3f} at the same rate).")
@@ -248,11 +257,15 @@ def _fig28(ctx):
            f"from t = {each(ours, lambda r: r['t_in'] * 1e6, '.0f')} us.")
     why = (f"e(0) itself cannot be certified: it lies on the bound i_L = 0, and the largest s is {s_slow:.3f} "
            "even at a decay rate of 1/s (containing e(0) is infeasible with the engine's checked certificate) "
-           "(tests/seeds/test_thesis_ch2_buck.py)")
+           "(tests/seeds/test_thesis_ch2_buck.py).  Without the ellipsoid, Thm 2.1's min-gain design at the same "
+           f"rate has max |K| = {np.abs(plain.gains['K']).max():.4f} and at 30 V ends '{plain_run['termination']}' "
+           f"at t = {plain_run['t_end'] * 1e6:.0f} us (the start-up inrush).")
     return Result([12.0, 12.0, 12.0], column(vc), ("abs", 0.12),
-                  f"x_d = [2 A, 12 V] read off Fig. 2.8 (not printed); 'regulated' read as |v_C(20 ms) - 12| <= 1 %; "
+                  f"x_d = [{buck.X_D[0]:g} A, {buck.X_D[1]:g} V] read off Fig. 2.8 (not printed); 'regulated' read "
+                  f"as |v_C(20 ms) - {buck.X_D[1]:g}| <= {buck.SETTLE_TOL:.0%}; "
                   f"(2.51)'s V_in read as the measured input voltage (the law prints it).  With the nominal 30 V in "
-                  f"the feed-forward instead the V_in mismatch goes through the weak voltage gain (0.03 per V) to "
+                  f"the feed-forward instead the V_in mismatch goes through the weak voltage gain "
+                  f"(|K_v| = {kv.min():.4f} / {kv.max():.4f} per V) to "
                   f"v_C(20 ms) = {nominal[27.0]['x_final'][1]:.3f} / {nominal[33.0]['x_final'][1]:.3f} V at 27 / 33 "
                   f"V.  {printed}  {design}  {run}  {why}",
                   details={"vc_nominal_vin": [float(nominal[v]["x_final"][1]) for v in (27.0, 33.0)],
@@ -263,4 +276,7 @@ def _fig28(ctx):
                            "ours_vc": [float(ours[v]["x_final"][1]) for v in vins],
                            "ours_peak_iL": [ours[v]["peak_iL"] for v in vins],
                            "ours_settle": [ours[v]["settle"] for v in vins],
-                           "ours_termination": [ours[v]["termination"] for v in vins]})
+                           "ours_termination": [ours[v]["termination"] for v in vins],
+                           "ours_t_in": [ours[v]["t_in"] for v in vins],
+                           "min_gain_K": plain.gains["K"].tolist(), "min_gain_termination": plain_run["termination"],
+                           "min_gain_t_end": plain_run["t_end"]})

@@ -9,11 +9,14 @@ maximizing the certified fraction s of the start-up error e(0) = (-2 A, -12 V). 
 i_L = 0, so an ellipsoid through it must touch the bound there (and i_L = 4 A at -e(0)); with the V_in
 spread of the input gain no such ellipsoid exists (the engine's checked Farkas certificate), and the
 largest s is 0.80 even at a decay rate of 1/s, 0.668 at 500/s (the printed gains: 0.443 at 500/s).  The
-runs enter E within 0.35 ms, after which the domain and the duty-ratio range are certified.
+runs enter E at 250 / 270 / 340 us, after which the domain and the duty-ratio range are certified.  Without
+the ellipsoid, Thm 2.1's min-gain design at the same rate is practically the open loop (|K| < 0.002), and
+its start-up inrush leaves the domain i_L <= 4 A at 40 us (4.75 A).
 
 Measured (RK4 1 us, 10 us control, 20 ms), 27 / 30 / 33 V: ours peak i_L 2.28 / 2.00 / 2.00 A, 1 %
 settling of v_C 4.84 / 6.09 / 7.70 ms; printed 2.87 / 2.18 / 2.00 A, 3.91 / 5.15 / 6.80 ms.  Fig. 2.8 shows
-i_L on a 0-2 A axis settling to 2 A and v_C to 12 V within the 20 ms; both loops meet that.
+i_L on a 0-2 A axis settling to 2 A and v_C to 12 V within the 20 ms; both loops meet that.  With the
+nominal 30 V in the feed-forward instead of the measured V_in, v_C(20 ms) = 9.23 / 15.88 V at 27 / 33 V.
 """
 import numpy as np
 import pytest
@@ -23,8 +26,9 @@ from tsfuzzy.models.plants.buck import BuckParams
 from tsfuzzy.reproduction import thesis_ch2_buck as buck
 
 P = BuckParams()
-#: measured at 27 / 30 / 33 V: (peak i_L [A], min i_L after the start [A], 1 % settling [ms])
-OURS = {27.0: (2.277, 0.612, 4.84), 30.0: (2.000, 0.547, 6.09), 33.0: (2.000, 0.483, 7.70)}
+#: measured at 27 / 30 / 33 V: (peak i_L [A], min i_L after the start [A], 1 % settling [ms]; ours: the
+#: first time in the certified ellipsoid [us])
+OURS = {27.0: (2.277, 0.612, 4.84, 250), 30.0: (2.000, 0.547, 6.09, 270), 33.0: (2.000, 0.483, 7.70, 340)}
 PRINTED = {27.0: (2.871, 0.563, 3.91), 30.0: (2.178, 0.493, 5.15), 33.0: (2.000, 0.423, 6.80)}
 
 
@@ -87,11 +91,22 @@ def test_ours_and_the_printed_gains_regulate_on_buck_v0(alg, v_in):
         np.testing.assert_allclose(r["x_final"], buck.X_D, atol=2e-4)
         assert r["peak_iL"] == pytest.approx(meas[0], abs=0.005) and r["min_iL"] == pytest.approx(meas[1], abs=0.005)
         assert r["settle"] == pytest.approx(meas[2] * 1e-3, abs=0.1e-3) and r["settle"] < 8e-3
-        if P_ is not None:      # V = e'Pe never rises; the run is inside the certified ellipsoid from 0.35 ms on
-            assert r["V_rise"] <= 0 and r["V0"] == pytest.approx(1 / d.bound["region_scale"] ** 2, rel=1e-9)
-            assert r["t_in"] < 0.35e-3
+        if P_ is not None:      # V = e'Pe never rises (to rounding); in the certified ellipsoid from t_in on
+            assert r["V_rise"] <= 1e-9 * r["V0"]
+            assert r["V0"] == pytest.approx(1 / d.bound["region_scale"] ** 2, rel=1e-9)
+            assert r["t_in"] == pytest.approx(meas[3] * 1e-6, abs=10.5e-6)     # one 10 us control step
 
 
-def test_the_nominal_feed_forward_voltage_shifts_the_set_point():
-    r = buck.run(buck.printed_gains(), 27.0, ff_vin=30.0)      # V_in = 27 V, the law assumes 30 V
-    assert r["termination"] == "" and r["x_final"][1] == pytest.approx(9.226, abs=0.02)
+def test_the_min_gain_design_without_the_ellipsoid_leaves_the_domain_at_start_up(alg):
+    from tsfuzzy.controllers.lmi import robust_stabilize
+    d = robust_stabilize(alg.design.model, epsilon="per_rule", operating_point=buck.X_D, decay_rate=buck.DECAY_RATE)
+    assert d.verified and np.abs(d.gains["K"]).max() < 0.002      # Thm 2.1 alone: practically the open loop
+    r = buck.run(d.gains["K"], 30.0)
+    assert r["termination"].startswith("domain: x1=") and r["t_end"] == pytest.approx(40e-6)
+    assert r["peak_iL"] == pytest.approx(4.750, abs=0.005)
+
+
+@pytest.mark.parametrize("v_in, vc", [(27.0, 9.226), (33.0, 15.884)])
+def test_the_nominal_feed_forward_voltage_shifts_the_set_point(v_in, vc):
+    r = buck.run(buck.printed_gains(), v_in, ff_vin=30.0)      # the law assumes 30 V
+    assert r["termination"] == "" and r["x_final"][1] == pytest.approx(vc, abs=0.02)
