@@ -1,8 +1,10 @@
 """The T-S fuzzy model: local matrices per rule, memberships, uncertainty, domain, file format.
 
 Plant rule i (thesis eq. 1.1/2.1/4.33):  IF z_1 is N_i1 and ... THEN
-    E_i xdot = A_i x + B_i u + D_i w + a0_i,    y = C_i x
-(E_i only for descriptor models, Ch. 5; a0_i only for affine models, Table 2.3).
+    E_i xdot = A_i x + B_i u + D_i w + a0_i,    y = C_i x + Du_i u + Dw_i w
+(E_i only for descriptor models, Ch. 5; a0_i only for affine models, Table 2.3; the feed-through
+Du_i, Dw_i and the output-channel uncertainty [dC_i dDu_i dDw_i] = M_yi F_yi N_yi of eq. 1.1/2.4
+only where given).
 The blended model is xdot = sum_i mu_i(z) (A_i x + B_i u + D_i w + a0_i) (eq. 1.2).
 
 File format (JSON, ``format: "tsfuzzy-model/1"``) -- see README "Model files".  ``save`` and
@@ -18,7 +20,7 @@ from typing import Mapping
 import numpy as np
 
 from .fuzzy import RuleBase
-from .uncertainty import NormBounded, Parametric
+from .uncertainty import ChannelNormBounded, NormBounded, Parametric
 
 __all__ = ["TSModel", "Domain", "FORMAT", "read_json", "load_json_file", "dumps_json"]
 
@@ -197,6 +199,13 @@ class TSModel:
     domain : operating domain (states and inputs) on which the model is claimed valid.
     state_names, input_names : labels, SI units in brackets.
     source : citation of the seed section the data come from.
+    Du, Dw : optional feed-through of the output, (r, q, m) and (r, q, nw): the D_ui, D_wi of
+        eq. (1.1)/(2.1), y = C_i x + Du_i u + Dw_i w (they need C; Dw needs D).
+    output_uncertainty : optional ``ChannelNormBounded`` with q rows over v = [x, u, w]:
+        [dC_i dDu_i dDw_i] = sum_l M_yil F_yil N_yil, ||F_yil|| <= 1, the M_y, N_y = [N_y1 N_y2 N_y3]
+        of eq. (2.4) (``identify_output`` fills it from the LP of eq. 2.29-2.34; file key
+        ``"uncertainty": {"output": ...}``).  Used by ``hinf_stabilize`` (Thm 4.4 with the output
+        channel); written only when set, like Du and Dw.
     x_eq, u_eq : optional operating point (n,), (m,): the model is then in deviations,
         d/dt(x - x_eq) = sum_i mu_i(x - x_eq) (A_i (x - x_eq) + B_i (u - u_eq)), and PDC
         policies built from it act on x - x_eq and output u_eq + ... (file key
@@ -223,6 +232,9 @@ class TSModel:
     meta: Mapping = field(default_factory=dict)
     x_eq: np.ndarray | None = None
     u_eq: np.ndarray | None = None
+    Du: np.ndarray | None = None
+    Dw: np.ndarray | None = None
+    output_uncertainty: ChannelNormBounded | None = None
 
     def __post_init__(self):
         rb = self.rule_base
@@ -267,7 +279,8 @@ class TSModel:
         for key, names, size in (("state_names", self.state_names, n), ("input_names", self.input_names, m)):
             if names and len(names) != size:
                 raise ValueError(f"{key} has {len(names)} labels for {size} entries")
-        for k, v in (("A", A), ("B", B), ("D", D), ("C", C), ("a0", a0), ("E", E)):
+        Du, Dw = self._output_channel(r, n, m, D, C)
+        for k, v in (("A", A), ("B", B), ("D", D), ("C", C), ("a0", a0), ("E", E), ("Du", Du), ("Dw", Dw)):
             object.__setattr__(self, k, v)
         object.__setattr__(self, "state_names", tuple(self.state_names))
         object.__setattr__(self, "input_names", tuple(self.input_names))
@@ -283,10 +296,39 @@ class TSModel:
             object.__setattr__(self, "x_eq", xe)
             object.__setattr__(self, "u_eq", ue)
 
+    def _output_channel(self, r: int, n: int, m: int, D, C):
+        """Validated Du (r, q, m), Dw (r, q, nw) and the output uncertainty's sizes (eq. 1.1/2.4)."""
+        given = [k for k in ("Du", "Dw", "output_uncertainty") if getattr(self, k) is not None]
+        if given and C is None:
+            raise ValueError(f"{given[0]} is part of the output y = C_i x + Du_i u + Dw_i w; the model has no "
+                             "output matrices C_i")
+        q = None if C is None else C.shape[1]
+        nw = 0 if D is None else D.shape[2]
+        Du = None if self.Du is None else _stack("Du", self.Du, r, (q, m))
+        if self.Dw is not None and D is None:
+            raise ValueError("Dw (the feed-through of w) needs the disturbance matrices D_i; the model has none")
+        Dw = None if self.Dw is None else _stack("Dw", self.Dw, r, (q, nw))
+        ou = self.output_uncertainty
+        if ou is not None:
+            if not isinstance(ou, ChannelNormBounded):
+                raise ValueError(f"output_uncertainty must be a models.uncertainty.ChannelNormBounded, "
+                                 f"got {type(ou).__name__}")
+            if ou.n_rules != r or ou.n_rows != q or ou.split != (n, m, nw):
+                raise ValueError(f"output uncertainty is for {ou.n_rules} rules, {ou.n_rows} outputs and columns "
+                                 f"(n, m, nw) = {ou.split}; the model has {r} rules, {q} outputs and "
+                                 f"{(n, m, nw)}")
+        return Du, Dw
+
+    @property
+    def has_output_channel(self) -> bool:
+        """True when the output has more than y = C_i x: feed-through Du, Dw or output uncertainty."""
+        return self.Du is not None or self.Dw is not None or self.output_uncertainty is not None
+
     @classmethod
     def linear(cls, A, B, *, name: str = "linear", x_eq=None, u_eq=None, C=None, D=None, a0=None,
                norm_bounded: NormBounded | None = None, domain: "Domain | None" = None,
-               state_names=(), input_names=(), source: str = "", notes: str = "", meta=None) -> "TSModel":
+               state_names=(), input_names=(), source: str = "", notes: str = "", meta=None,
+               Du=None, Dw=None, output_uncertainty: ChannelNormBounded | None = None) -> "TSModel":
         """A one-rule (linear) model xdot = A x + B u (no premises; mu_1 = 1 everywhere).
 
         With ``x_eq``/``u_eq`` it is the linearization about that operating point, in deviations
@@ -297,13 +339,13 @@ class TSModel:
         if B.ndim == 1:
             B = B[:, None]
         opt = {k: (None if v is None else np.asarray(v, dtype=float)[None])
-               for k, v in (("C", C), ("D", D), ("a0", a0))}
+               for k, v in (("C", C), ("D", D), ("a0", a0), ("Du", Du), ("Dw", Dw))}
         if (x_eq is None) != (u_eq is None):
             raise ValueError("an operating point needs both x_eq and u_eq")
         return cls(name=name, rule_base=RuleBase(premises=(), rules=({},)), A=A[None], B=B[None], **opt,
                    norm_bounded=norm_bounded, domain=domain, state_names=tuple(state_names),
                    input_names=tuple(input_names), source=source, notes=notes, meta=dict(meta or {}),
-                   x_eq=x_eq, u_eq=u_eq)
+                   x_eq=x_eq, u_eq=u_eq, output_uncertainty=output_uncertainty)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -409,6 +451,28 @@ class TSModel:
         xdot = np.einsum("kr,kri->ki", mu, local)
         return xdot[0] if single else xdot
 
+    def output(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+        """Nominal blended output y = sum_i mu_i (C_i x + Du_i u + Dw_i w), eq. (1.2) (Du, Dw where
+        given).  Vectorized like ``rhs``: x (N, n), u (N, m), w (N, nw); a single state gives (q,)."""
+        if self.C is None:
+            raise ValueError(f"model {self.name!r} has no output matrices C_i")
+        single = np.ndim(x) == 1
+        X = np.atleast_2d(self._check_x(x))
+        mu = np.atleast_2d(self.rule_base.memberships(X))
+        local = np.einsum("rqn,kn->krq", self.C, X)
+        if self.Du is not None:
+            U = np.atleast_2d(np.asarray(u, dtype=float))
+            if U.shape != (X.shape[0], self.n_inputs):
+                raise ValueError(f"u must have shape ({X.shape[0]}, {self.n_inputs}), got {U.shape}")
+            local = local + np.einsum("rqm,km->krq", self.Du, U)
+        if self.Dw is not None and w is not None:
+            W = np.atleast_2d(np.asarray(w, dtype=float))
+            if W.shape != (X.shape[0], self.n_disturbances):
+                raise ValueError(f"w must have shape ({X.shape[0]}, {self.n_disturbances}), got {W.shape}")
+            local = local + np.einsum("rqw,kw->krq", self.Dw, W)
+        y = np.einsum("kr,krq->kq", mu, local)
+        return y[0] if single else y
+
     def _check_x(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if x.shape[-1] != self.n_states or x.ndim > 2:
@@ -444,6 +508,11 @@ class TSModel:
         }
         if self.x_eq is not None:  # only when set: files and fingerprints of other models unchanged
             d["operating_point"] = {"x": self.x_eq.tolist(), "u": self.u_eq.tolist()}
+        for k in ("Du", "Dw"):     # the output channel of eq. (1.1)/(2.4): likewise only when set
+            if getattr(self, k) is not None:
+                d[k] = getattr(self, k).tolist()
+        if self.output_uncertainty is not None:
+            d["uncertainty"]["output"] = self.output_uncertainty.to_dict()
         return d
 
     @classmethod
@@ -455,12 +524,13 @@ class TSModel:
             if key not in d:
                 raise ValueError(f"T-S model file lacks the required key {key!r}")
         unc = d.get("uncertainty") or {}
-        opt = {k: (None if d.get(k) is None else array_field(k, d[k])) for k in ("D", "C", "a0", "E")}
+        opt = {k: (None if d.get(k) is None else array_field(k, d[k])) for k in ("D", "C", "a0", "E", "Du", "Dw")}
         return cls(
             name=d["name"], rule_base=RuleBase.from_dict(d["rule_base"]),
             A=array_field("A", d["A"]), B=array_field("B", d["B"]), **opt,
             norm_bounded=None if unc.get("norm_bounded") is None else NormBounded.from_dict(unc["norm_bounded"]),
             parametric=None if unc.get("parametric") is None else Parametric.from_dict(unc["parametric"]),
+            output_uncertainty=None if unc.get("output") is None else ChannelNormBounded.from_dict(unc["output"]),
             domain=Domain.from_dict(d.get("domain")),
             state_names=tuple(d.get("state_names", ())), input_names=tuple(d.get("input_names", ())),
             source=d.get("source", ""), notes=d.get("notes", ""), meta=d.get("meta", {}),

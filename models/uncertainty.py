@@ -226,7 +226,10 @@ class ChannelNormBounded:
             raise ValueError("channel uncertainty needs the same positive number of M and N terms")
         M = tuple(_arr(f"term {l + 1}: M", a, 3) for l, a in enumerate(self.M))
         N = tuple(_arr(f"term {l + 1}: N", a, 3) for l, a in enumerate(self.N))
-        n, m, nw = (int(v) for v in self.split)
+        split = tuple(self.split)
+        if len(split) != 3 or any(int(v) != v or v < 0 for v in split) or int(split[0]) < 1:
+            raise ValueError(f"channel uncertainty split must be (n, m, nw) with n >= 1 and m, nw >= 0, got {split!r}")
+        n, m, nw = (int(v) for v in split)
         r, k = M[0].shape[:2]
         for l, (Ml, Nl) in enumerate(zip(M, N), start=1):
             if Ml.shape[:2] != (r, k) or Nl.shape != (r, Ml.shape[2], n + m + nw):
@@ -239,6 +242,40 @@ class ChannelNormBounded:
     @property
     def n_terms(self) -> int:
         return len(self.M)
+
+    @property
+    def n_rules(self) -> int:
+        return self.M[0].shape[0]
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of the channel: q outputs (the M_y, N_y of eq. 2.4) or n states."""
+        return self.M[0].shape[1]
+
+    def blocks(self, l: int, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M_il, N1_il, N2_il, N3_il) of term l in rule i: N split over [x, u, w] (eq. 2.4's
+        N_y1i, N_y2i, N_y3i)."""
+        n, m, _ = self.split
+        M, N = self.M[l][i], self.N[l][i]
+        return M, N[:, :n], N[:, n:n + m], N[:, n + m:]
+
+    def rule_independent(self) -> tuple[bool, ...]:
+        """Per term: True when M_il and N_il are the same in every rule (exact equality)."""
+        return tuple(all(np.array_equal(a[l][i], a[l][0]) for a in (self.M, self.N) for i in range(self.n_rules))
+                     for l in range(self.n_terms))
+
+    def to_dict(self) -> dict:
+        return {"M": [a.tolist() for a in self.M], "N": [a.tolist() for a in self.N], "split": list(self.split)}
+
+    @classmethod
+    def from_dict(cls, d) -> "ChannelNormBounded":
+        from .ts_model import array_field  # noqa: PLC0415 (ts_model imports this module)
+
+        if not isinstance(d.get("M"), list) or not isinstance(d.get("N"), list):
+            raise ValueError("channel uncertainty needs lists of M and N terms")
+        return cls(tuple(array_field(f"output uncertainty M[{l}]", a) for l, a in enumerate(d["M"])),
+                   tuple(array_field(f"output uncertainty N[{l}]", a) for l, a in enumerate(d["N"])),
+                   tuple(int(v) for v in d["split"]))
 
     @classmethod
     def from_interval_bounds(cls, dTheta, split) -> "ChannelNormBounded":

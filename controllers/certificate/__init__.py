@@ -11,6 +11,7 @@ kind           bound (recomputed for this run)                  measured
                the run's x(0), x_r(0), r(t) and horizon T;       J <= bound
                regulation (quadratic cost): x(0)' P x(0)
 ``gamma2``     gamma^2 (Thm 4.4, eq. 4.32)                       int y'Qy / int w'w, y = C x
+                                                                 (+ Du u + Dw w where given)
                seed-003 delay design (eq. 9), recognized by      int |C_bar x_bar|^2 / int (w'w + r'r)
                ``params["C_bar"]``
 ``rho2``       rho^2 (Thm 4.6, eq. 4.50)                         int e'Qe / int (w'w + r'r)

@@ -53,8 +53,9 @@ def _check_j0(design, run: _Run) -> dict[str, Any]:
 
 
 def _check_ratio(design, run: _Run) -> dict[str, Any]:
-    """L2-gain bounds from x(0) = 0: gamma^2 (Thm 4.4 output y = C x, or seed 003 eq. 9 with
-    ``params["C_bar"]``) and rho^2 (Thm 4.6, the tracking error)."""
+    """L2-gain bounds from x(0) = 0: gamma^2 (Thm 4.4 output y = C x; y = C x + Du u + Dw w, the nominal
+    output, for a model with feed-through; or seed 003 eq. 9 with ``params["C_bar"]``) and rho^2
+    (Thm 4.6, the tracking error)."""
     model, params, t = design.model, design.params or {}, run.t
     n = model.n_states
     out: dict[str, Any] = {"bound": float(design.bound["value"])}
@@ -67,7 +68,9 @@ def _check_ratio(design, run: _Run) -> dict[str, Any]:
     ww = _quad(t, run.w) if run.w.size else 0.0
     if design.bound["kind"] == "gamma2" and "C_bar" not in params:   # Thm 4.4: y = C x over w
         C = model.C if model.C is not None else np.eye(n)[None].repeat(model.n_rules, 0)
-        if np.allclose(C, C[0]):
+        if model.has_output_channel and run.finite:   # y = C x + Du u + Dw w (eq. 1.1), the nominal output
+            y = model.output(run.x, run.u, run.w if run.w.size else None)
+        elif np.allclose(C, C[0]):
             y = run.x @ C[0].T
         else:
             mu = model.rule_base.memberships(run.x)

@@ -11,7 +11,8 @@ from .core import LMIProblem, assemble, problem_scale
 
 __all__ = ["problem_scale", "psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
            "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "UncertainPhi",
-           "uncertain_phi", "rule_independent_terms", "gains_from",
+           "uncertain_phi", "rule_independent_terms", "gains_from", "output_epsilon_vars", "output_uncertainty_rows",
+           "refuse_output_channel",
            "model_terms", "operating_point", "feedforward", "trace_of"]
 
 
@@ -109,7 +110,8 @@ class UncertainPhi:
     * ``head``: the lower-triangular block list of the nominal condition, the linear parts of the
       S-procedure bounds included (eps_l M_il M_il^T in block (0, 0) in Y coordinates);
     * ``rows``: one S-procedure Schur row per uncertainty term, ``(key, R, e, p)``: R (p x k0, on the
-      first block column) over -e I_p.  The Schur complement is R^T R / e.
+      first k0 columns of the head: the first block column, or more for the output channel's
+      [N_y1 Y + N_y2 X, N_y3] over the x and w blocks) over -e I_p.  The Schur complement is R^T R / e.
 
     Each term mu_i mu_j He(M_i Delta_i N_ij) of the closed loop has its own bound
     eps M_i M_i^T + N_ij^T N_ij / eps (Appendix A, eq. A.14/A.19), so a pair condition
@@ -142,6 +144,14 @@ class UncertainPhi:
 
     def matrix(self):
         """The printed form: head with every row appended (Schur rows summed when phis are summed)."""
+        k0 = self.head[0][0].shape[0]
+        if any(R.shape[1] != k0 for _, R, _, _ in self.rows):   # rows wider than the first block column
+            k = self.head_size
+            blocks = [[self.head_matrix()]]
+            for _, R, e, p in self.rows:
+                Rk = R if R.shape[1] == k else R @ np.hstack([np.eye(R.shape[1]), np.zeros((R.shape[1], k - R.shape[1]))])
+                blocks.append([Rk] + [None] * (len(blocks) - 1) + [-e * np.eye(p)])
+            return assemble(blocks)
         blocks = [list(r) for r in self.head]
         for _, R, e, p in self.rows:
             blocks.append([R] + [None] * (len(blocks) - 1) + [-e * np.eye(p)])
@@ -204,6 +214,52 @@ def uncertain_phi(rows: list, model: TSModel, i: int, eps, Y, X, *, n_aug: int =
     unc = [(("rule-independent term", l) if common[l] else None, N1 @ Y + N2 @ X, e, M.shape[1])
            for l, ((M, N1, N2), e) in enumerate(zip(terms, eps))]
     return UncertainPhi(head, unc)
+
+
+def output_epsilon_vars(prob: LMIProblem, model: TSModel, eq: str) -> list:
+    """One multiplier eps_y_l > 0 per term of the model's output uncertainty (shared over the rules)."""
+    eps = [prob.scalar(f"eps_y_{l + 1}") for l in range(model.output_uncertainty.n_terms)]
+    for l, e in enumerate(eps):
+        prob.lmi(f"{eq} epsilon_y > 0", f"eps_y_{l + 1}", [[e]], sense=">")
+    return eps
+
+
+def output_uncertainty_rows(model: TSModel, i: int, eps_y, Y, X, Sq: np.ndarray):
+    """The S-procedure of the output channel's uncertainty for rule i in Y coordinates, for a head whose
+    block columns are [x, w, z] (the bounded-real form of Thm 4.4):
+
+    [dC_i + dDu_i K_j, dDw_i] = sum_l M_yil F_yil [N_y1il + N_y2il K_j, N_y3il] (eq. 1.1/2.4) enters the
+    z row as He(e_z Sq M_yil F_yil [N_y1il Y + N_y2il X_j, N_y3il, 0]), bounded (Petersen's lemma, as
+    Appendix A eq. A.14 bounds the state terms) by eps_y_l Sq M M^T Sq in block (z, z) plus
+    R^T R / eps_y_l with R = [N_y1il Y + N_y2il X_j, N_y3il].
+
+    Returns (the sum of the eps_y_l Sq M M^T Sq, to add to block (z, z); the rows ``(key, R, eps_y_l, p_l)``
+    of ``UncertainPhi``, keyed for terms whose M_y, N_y are the same in every rule)."""
+    ou = model.output_uncertainty
+    n, _, nw = ou.split
+    E1 = np.hstack([np.eye(n), np.zeros((n, nw))])
+    E2 = np.hstack([np.zeros((nw, n)), np.eye(nw)])
+    common = ou.rule_independent()
+    add, rows = 0.0, []
+    for l, e in enumerate(eps_y):
+        M, N1, N2, N3 = ou.blocks(l, i)
+        SM = Sq @ M
+        add = add + e * (SM @ SM.T)
+        R = N1 @ Y + N2 @ X
+        if nw:
+            R = R @ E1 + N3 @ E2
+        rows.append((("rule-independent output term", l) if common[l] else None, R, e, M.shape[1]))
+    return add, rows
+
+
+def refuse_output_channel(model: TSModel, theorem: str) -> None:
+    """ValueError for a theorem that reads y = C_i x and would drop the model's feed-through Du, Dw or output
+    uncertainty (eq. 1.1/2.4) without a word; ``hinf_stabilize`` is the theorem that uses them."""
+    if model.has_output_channel:
+        what = [k for k in ("Du", "Dw", "output_uncertainty") if getattr(model, k) is not None]
+        raise ValueError(f"{theorem}: model {model.name!r} has an output channel beyond y = C_i x ({', '.join(what)}) "
+                         "that this theorem does not use; hinf_stabilize (Thm 4.4 with the output channel) does, "
+                         "or drop them with model.with_(Du=None, Dw=None, output_uncertainty=None)")
 
 
 def epsilon_vars(prob: LMIProblem, model: TSModel, per_rule: bool, eq: str):
@@ -277,7 +333,7 @@ def trace_of(V):
 
 
 def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can_robust: bool = True,
-                affine: bool = False, operating_point=None) -> bool:
+                affine: bool = False, operating_point=None, output_channel: bool = False) -> bool:
     """Refuse every model term a theorem would otherwise drop without a word; return the resolved
     ``robust`` flag.
 
@@ -288,7 +344,9 @@ def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can
       a theorem without a robust form (``can_robust=False``) refuses an uncertain model unless the
       caller says ``robust=False`` (design for the nominal model, recorded in the result);
       ``robust=True`` needs norm-bounded data (parametric-only models must be converted with
-      ``models.library.parametric_to_norm_bounded`` first).
+      ``models.library.parametric_to_norm_bounded`` first);
+    * ``output_channel=True`` (a theorem that uses the output uncertainty M_y F_y N_y of eq. 2.4): that
+      uncertainty counts too, so ``robust=True`` needs norm-bounded or output uncertainty.
     """
     name = model.name
     if model.E is not None:
@@ -305,16 +363,17 @@ def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can
                              "possible with them -- give operating_point=x_d (the virtual desired state of "
                              "thesis Appendix A, eq. A.4-A.8)")
     has_nb, has_par = model.norm_bounded is not None, model.parametric is not None
+    has_out = output_channel and model.output_uncertainty is not None
     if robust is None:
         if (has_nb or has_par) and not can_robust:
             kind = "norm-bounded" if has_nb else "parametric"
             raise ValueError(f"{theorem}: model {name!r} carries {kind} uncertainty that this theorem does not "
                              "use; pass robust=False to design for the nominal model, or use a robust theorem")
-        robust = has_nb or has_par
+        robust = has_nb or has_par or has_out
     if robust:
         if not can_robust:
             raise ValueError(f"{theorem} has no robust form; robust=True is not available")
-        if not has_nb:
+        if not has_nb and (has_par or not has_out):
             what = "only parametric uncertainty (convert it with parametric_to_norm_bounded)" if has_par \
                 else "no uncertainty"
             raise ValueError(f"{theorem}: the robust form needs norm-bounded uncertainty; model {name!r} has {what}")

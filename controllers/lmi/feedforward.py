@@ -99,8 +99,10 @@ def with_feedforward(base: DesignResult, model: TSModel, Ar, *, reference=None, 
 
 
 def error_output_model(model: TSModel) -> TSModel:
-    """The model with output y = e (C_i = I): the H-infinity error system of the feed-forward law."""
+    """The model with output y = e (C_i = I, no feed-through or output uncertainty: the performance output
+    is the error, not the model's y): the H-infinity error system of the feed-forward law."""
     r, n = model.n_rules, model.n_states
-    return dataclasses.replace(model, C=np.repeat(np.eye(n)[None], r, axis=0))
+    return dataclasses.replace(model, C=np.repeat(np.eye(n)[None], r, axis=0), Du=None, Dw=None,
+                               output_uncertainty=None)
 
 

@@ -12,6 +12,17 @@
   (the thesis's -Q^-1 block is written as Q^(1/2) C_i Y with -I; the eps_l M^T rows are
   Schur-complemented into the (1,1) block, and the printed "N_i11^T + W_j^T N_i21^T" is read
   as N_i11 Y + N_i21 W_j, the only form the proof in Appendix A gives).
+
+  With the output channel of eq. (1.1)/(2.4), y = (C_i + dC_i) x + (Du_i + dDu_i) u + (Dw_i + dDw_i) w,
+  [dC_i dDu_i dDw_i] = M_yi F_yi [N_y1i N_y2i N_y3i] (``TSModel`` Du, Dw, ``output_uncertainty``), the
+  y row becomes [Q^(1/2) (C_i Y + Du_i W_j), Q^(1/2) Dw_i, -I + sum_l eps_yl Q^(1/2) M_yil M_yil^T Q^(1/2)]
+  with one more S-procedure row [N_y1il Y + N_y2il W_j, N_y3il] over -eps_yl I per output term.
+  The thesis states no theorem with these terms (Thm 2.1 / 4.4 have y = C_i x); this is derived
+  here: the bounded-real lemma of Thm 4.4 in Y coordinates with the closed-loop output matrices
+  C_i + Du_i K_j, Dw_i, and Petersen's lemma He(E F N) <= eps E E^T + N^T N / eps (Appendix A,
+  eq. A.14) applied to the output term E = [0; 0; Q^(1/2) M_yil], N = [N_y1il Y + N_y2il W_j, N_y3il, 0]
+  as to the state terms, one multiplier eps_yl per output term shared over the rules as Thm 4.4
+  shares eps_l.
 * ``hinf_tracking`` -- thesis Theorem 4.6 (eq. 4.55-4.56) for the reference model
   xr' = A_r xr + D_r r (4.48) and u = sum mu_j (K1_j e + K2_j xr) (4.52), certifying
   int e'Qe <= rho^2 int (w'w + r'r) from zero initial state (4.50).  In x_tilde = (e, xr),
@@ -35,11 +46,14 @@ import numpy as np
 from tsfuzzy.models.ts_model import TSModel
 
 from .blocks import (
+    UncertainPhi,
     epsilon_names,
     epsilon_vars,
     gain_limit,
     hurwitz,
     model_terms,
+    output_epsilon_vars,
+    output_uncertainty_rows,
     psd_sqrt,
     tracking_augmentation,
     uncertain_phi,
@@ -91,6 +105,13 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     certify ``int y'Qy dt <= gamma^2 int w'w dt`` from x(0) = 0 (4.32) for every admissible
     norm-bounded uncertainty, and V = x' P x decreasing for w = 0.
 
+    A model with the output channel of eq. (1.1)/(2.4) (feed-through ``Du``, ``Dw``; output
+    uncertainty ``output_uncertainty`` = M_y F_y N_y) has it in the performance output,
+    y = (C_i + dC_i) x + (Du_i + dDu_i) u + (Dw_i + dDw_i) w, with one more multiplier eps_y_l per output
+    term (module docstring: derived here, the thesis prints no theorem with these terms; the result
+    names it ``"... with the output channel of eq. 1.1/2.4"``).  Without them the conditions are
+    exactly Thm 4.4's.
+
     Parameters
     ----------
     model : TSModel
@@ -104,7 +125,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         A given level gamma^2 > 0 to certify; default None minimizes gamma^2.
     robust : bool, optional
         None (default): the eps_l rows of (4.34) when the model has norm-bounded uncertainty
-        (shared eps_l over the rules); False: the nominal model; True: require the uncertainty.
+        (shared eps_l over the rules), and the eps_y_l rows when it has output uncertainty; False: the
+        nominal model (feed-through Du, Dw kept); True: require one of the two.
     relaxation : str, optional
         Double-sum relaxation; default "tuan" (Lemma A.1, the form of eq. 4.35).
     gain_limits : tuple of float, optional
@@ -126,7 +148,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         (n, n) = Y^-1 and ``lyapunov["eps"]`` (the multipliers eps_l, empty for a nominal design);
         ``bound`` of kind ``"gamma2"``: ``value`` (the minimum or the given gamma^2),
         ``minimized``, ``search`` (the solver status; "bisection" when the infimum is bracketed)
-        and ``gain_norm`` = max_j ``||K_j||_2``.
+        and ``gain_norm`` = max_j ``||K_j||_2``.  With output uncertainty ``lyapunov["eps_y"]``
+        holds the eps_y_l.
 
     Raises
     ------
@@ -150,6 +173,19 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     True
     >>> hinf_stabilize(get_model("pendulum_2rule"), gamma2=0.1).bound["value"]
     0.1
+
+    The output channel of eq. (1.1)/(2.4): y = (1 + f) x with |f| <= 0.5 on x' = -x + w (no input
+    acting, b = 0) has the L2 gain max |1 + f| / 1 = 1.5, which the eps_y row reaches:
+
+    >>> import numpy as np
+    >>> from tsfuzzy.models import TSModel
+    >>> from tsfuzzy.models.uncertainty import ChannelNormBounded
+    >>> s = np.sqrt(0.5)
+    >>> dy = ChannelNormBounded((np.full((1, 1, 1), s),), (np.array([[[s, 0.0, 0.0]]]),), (1, 1, 1))
+    >>> m = TSModel.linear([[-1.0]], [[0.0]], C=[[1.0]], D=[[1.0]], output_uncertainty=dy)
+    >>> d = hinf_stabilize(m)
+    >>> d.theorem, round(d.bound["value"] ** 0.5, 4)
+    ('Theorem 4.4 (eq. 4.34-4.35) with the output channel of eq. 1.1/2.4', 1.5)
     """
     _pairs_arg(uncertainty_pairs)
     if model.D is None:
@@ -157,11 +193,15 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     if model.C is None:
         raise ValueError(f"H-infinity design needs output matrices C_i; model {model.name!r} has none")
     gamma2 = _level("gamma2", gamma2)
-    robust = model_terms(model, "Theorem 4.4 (eq. 4.34-4.35)", robust=robust)
+    robust = model_terms(model, "Theorem 4.4 (eq. 4.34-4.35)", robust=robust, output_channel=True)
     n, m, r, nw, q = model.n_states, model.n_inputs, model.n_rules, model.n_disturbances, model.C.shape[1]
     Q = weight("Q", Q, q)
     Sq = psd_sqrt(Q)
+    robust_x = robust and model.norm_bounded is not None          # [dA dB] = M F [N1 N2] (4.33)
+    robust_y = robust and model.output_uncertainty is not None    # [dC dDu dDw] = M_y F_y N_y (2.4)
     theorem = "Theorem 4.4 (eq. 4.34-4.35)"
+    if model.has_output_channel:
+        theorem += " with the output channel of eq. 1.1/2.4"
     if robust and uncertainty_pairs == "thesis":
         theorem += ", printed pair form"
     prob = LMIProblem(theorem, scale=problem_scale(model), margin=margin)
@@ -169,14 +209,26 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     W = [prob.var(f"X{j + 1}", (m, n)) for j in range(r)]
     prob.lmi("Y > 0", "Y", Y, sense=">")
     g2 = prob.scalar("gamma2") if gamma2 is None else gamma2
-    eps = epsilon_vars(prob, model, per_rule=False, eq="(4.34)") if robust else []
+    eps = epsilon_vars(prob, model, per_rule=False, eq="(4.34)") if robust_x else []
+    eps_y = output_epsilon_vars(prob, model, eq="(4.34) output channel") if robust_y else []
 
     def phi(i, j):
         H = he(model.A[i] @ Y + model.B[i] @ W[j])
-        rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ model.C[i] @ Y, None, -np.eye(q)]]
-        if robust:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
-            return uncertain_phi(rows, model, i, eps, Y, W[j])
-        return assemble(rows)
+        Cz = model.C[i] @ Y if model.Du is None else model.C[i] @ Y + model.Du[i] @ W[j]
+        Dz = None if model.Dw is None else Sq @ model.Dw[i]
+        Zz, extra = -np.eye(q), []
+        if robust_y:
+            add, extra = output_uncertainty_rows(model, i, eps_y, Y, W[j], Sq)
+            Zz = Zz + add
+        rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ Cz, Dz, Zz]]
+        if robust_x:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
+            v = uncertain_phi(rows, model, i, eps, Y, W[j])
+        elif robust_y:
+            v = UncertainPhi([list(rw) for rw in rows], [])
+        else:
+            return assemble(rows)
+        v.rows.extend(extra)
+        return v
 
     add_double_sum(prob, r, phi, relaxation=relaxation, eq_ii="(4.34) phi_ii < 0",
                    eq_ij="(4.35) phi_ii/(r-1) + (phi_ij + phi_ji)/2 < 0", pairs=model.rule_base.coactive_pairs(),
@@ -188,11 +240,12 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         prob.minimize(g2)
     sol = prob.solve(solver)
     g2v = float(sol["gamma2"]) if gamma2 is None else gamma2
+    lyap = {"eps_y": np.array([float(sol[f"eps_y_{l + 1}"]) for l in range(len(eps_y))])} if robust_y else None
     return _with_gain_norm(finish(sol, model, theorem=theorem, method="hinf",
                   bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "search": sol.info.status},
                   params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
                           "gain_limits": gain_limits, **_pairs_param(robust, uncertainty_pairs)},
-                  eps=epsilon_names(model, False) if robust else []))
+                  eps=epsilon_names(model, False) if robust_x else [], lyapunov=lyap))
 
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,
@@ -374,7 +427,9 @@ def _tracking_call(inp):
 
 register(Theorem(
     method="hinf", function=hinf_stabilize, bound="gamma2", law="regulation",
-    cite="thesis Thm 4.4 (eq. 4.34-4.35)", summary="robust H-infinity stabilization, min gamma^2 (or --gamma2)",
+    cite="thesis Thm 4.4 (eq. 4.34-4.35); with the output channel of eq. (1.1)/(2.4) (Du, Dw, M_y F_y N_y): "
+         "derived here (S-procedure, one eps_y per output term)",
+    summary="robust H-infinity stabilization, min gamma^2 (or --gamma2); y with feed-through and output uncertainty",
     flags=("Q", "gamma2", *COMMON), output_sized=("Q",),
     call=lambda inp: hinf_stabilize(inp.model, _q_weight(inp), **inp.common(), **inp.kwargs("gamma2"))))
 register(Theorem(

@@ -35,6 +35,7 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
+from .blocks import refuse_output_channel
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
@@ -59,6 +60,8 @@ def output_matrix(model: TSModel, C=None, measured=None) -> np.ndarray:
         C = np.eye(n)[idx]
     if C is None:
         C = model.C
+        if C is not None:
+            refuse_output_channel(model, "the fuzzy observer (y = C_i x)")
     if C is None:
         raise ValueError("an observer needs outputs: give C= or measured=, or a model with C")
     C = np.asarray(C, dtype=float)

@@ -464,3 +464,25 @@ def identify_channel(rule_base, X, U, W, g_lo, g_hi) -> dict:
     unc = ChannelNormBounded.from_interval_bounds(dtheta, (n, m, nw)) if np.any(dtheta > 0) else None
     return {"C": theta[:, :, :n], "Du": theta[:, :, n:n + m], "Dw": theta[:, :, n + m:], "uncertainty": unc,
             "lam": [f.lam for f in fits]}
+
+
+def identify_output(model: TSModel, X, U, W, g_lo, g_hi) -> TSModel:
+    """Algorithm 2.1 Steps 3-5 for the outputs (eq. 2.29-2.40): ``identify_channel`` on the model's own rule
+    base, its [C_i Du_i Dw_i] and M_y F_y N_y put into the model (``TSModel`` fields C, Du, Dw and
+    ``output_uncertainty``), so that the output channel goes into ``hinf_stabilize``.
+
+    ``W`` has one column per disturbance of the model (``model.D``'s columns; (N, 0) for a model without
+    w, and then Dw stays None).  The LP's lambda per output row is kept in
+    ``meta["output_identification"]``."""
+    X, U, W = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (X, U, W))
+    if X.shape[1] != model.n_states or U.shape[1] != model.n_inputs:
+        raise ValueError(f"X must have {model.n_states} and U {model.n_inputs} columns for model {model.name!r}, "
+                         f"got {X.shape[1]} and {U.shape[1]}")
+    if W.shape[1] != model.n_disturbances:
+        raise ValueError(f"W must have {model.n_disturbances} columns (the disturbances of model {model.name!r}), "
+                         f"got {W.shape[1]}")
+    out = identify_channel(model.rule_base, X, U, W, g_lo, g_hi)
+    meta = dict(model.meta)
+    meta["output_identification"] = {"n_samples": int(len(X)), "lambda": [float(v) for v in out["lam"]]}
+    return model.with_(C=out["C"], Du=out["Du"], Dw=out["Dw"] if W.shape[1] else None,
+                       output_uncertainty=out["uncertainty"], meta=meta)

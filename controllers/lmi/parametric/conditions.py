@@ -13,7 +13,7 @@ from tsfuzzy.models.library import parametric_to_norm_bounded
 from tsfuzzy.models.ts_model import TSModel
 from tsfuzzy.models.uncertainty import NormBounded, Parametric
 
-from ..blocks import hurwitz, weight
+from ..blocks import hurwitz, refuse_output_channel, weight
 from ..core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he
 
 __all__ = [
@@ -123,6 +123,7 @@ def plf_system(model: TSModel, kind: str = "stability", *, Q=None, Ar=None, Dr=N
     if kind == "hinf":
         if model.C is None:
             raise ValueError(f"H-infinity design needs output matrices C_i; model {model.name!r} has none")
+        refuse_output_channel(model, "Theorem 4.5 (PLF H-infinity)")
         q = model.C.shape[1]
         Qw = weight("Q", 1.0 if Q is None else Q, q)
         Qbar = np.einsum("iqn,qp,ipk->ink", model.C, Qw, model.C)
