@@ -68,7 +68,7 @@ def _check_ratio(design, run: _Run) -> dict[str, Any]:
     ww = _quad(t, run.w) if run.w.size else 0.0
     if design.bound["kind"] == "gamma2" and "C_bar" not in params:   # Thm 4.4: y = C x over w
         C = model.C if model.C is not None else np.eye(n)[None].repeat(model.n_rules, 0)
-        if model.has_output_channel and run.finite:   # y = C x + Du u + Dw w (eq. 1.1), the nominal output
+        if getattr(model, "has_output_channel", False) and run.finite:   # y = C x + Du u + Dw w (eq. 1.1), nominal
             y = model.output(run.x, run.u, run.w if run.w.size else None)
         elif np.allclose(C, C[0]):
             y = run.x @ C[0].T

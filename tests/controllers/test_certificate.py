@@ -110,6 +110,23 @@ def test_gamma2_of_thm_4_4_uses_the_output_y_equals_c_x_over_w():
     assert c["output_energy"] > 0 and c["holds"] is True and c["applies"], c["reasons"]
 
 
+def test_gamma2_with_feed_through_uses_y_equals_c_x_plus_du_u_plus_dw_w():
+    """A model with the output channel of eq. (1.1): y = 3 x + 2 u + w (the nominal output).  x = 0.1 after
+    t = 0, u = -0.2, w = 0.5: y = 0.3 - 0.4 + 0.5 = 0.4 for t > 0 and y(0) = -0.4 + 0.5 = 0.1, so with Q = 4
+    the trapezoid gives 4 (0.16 (2 - 0.0005) + 0.01 * 0.0005) / (0.25 * 2)."""
+    from types import SimpleNamespace
+
+    from tsfuzzy.models.ts_model import TSModel
+
+    m = TSModel.linear([[-1.0]], [[1.0]], C=[[3.0]], D=[[1.0]], Du=[[2.0]], Dw=[[1.0]])
+    d = SimpleNamespace(model=m, bound={"kind": "gamma2", "value": 3.0}, params={"Q": [[4.0]]}, law="regulation",
+                        lyapunov={})
+    x = np.where(T > 0, 0.1, 0.0)[:, None]
+    c = check_certificate(d, {"t": T, "x": x, "u": -0.2 * ONE, "w": 0.5 * ONE})
+    assert c["measured"] == pytest.approx(4 * (0.16 * (2 - 0.0005) + 0.01 * 0.0005) / 0.5, rel=1e-9)
+    assert c["holds"] is True
+
+
 def test_rho2_is_the_tracking_error_energy_over_w_and_r():
     d = _design("rho2", value=0.1, params={"Q": [[2.0]]})
     zero = np.zeros((len(T), 1))

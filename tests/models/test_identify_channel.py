@@ -48,3 +48,41 @@ def test_channel_uncertainty_shapes_are_checked():
         ChannelNormBounded.from_interval_bounds(np.ones((2, 1, 3)), (1, 1, 2))
     with pytest.raises(ValueError, match="do not fit"):
         ChannelNormBounded((np.ones((2, 1, 1)),), (np.ones((2, 1, 2)),), (1, 1, 1))
+
+
+def test_identify_output_fills_the_model_and_feeds_theorem_4_4():
+    """``identify_output``: the same LP result put into the model's C, Du, Dw and output_uncertainty (exactly
+    ``identify_channel``'s arrays), round-tripped through the file, and used by ``hinf_stabilize``: the
+    identified band dC = 0.1, dDw = 0.1 raises the certified gamma above the nominal-output design's."""
+    from tsfuzzy.controllers.lmi import hinf_stabilize
+    from tsfuzzy.models.identify import identify_output
+    from tsfuzzy.models.ts_model import TSModel
+
+    G = np.array(list(itertools.product(np.linspace(-1, 1, 5), np.linspace(-2, 2, 3), np.linspace(-1, 1, 3),
+                                        np.linspace(-1, 1, 3))))
+    X, U, W = G[:, :2], G[:, 2:3], G[:, 3:]
+
+    def gy(v, p):
+        (x1, x2, u, w), (g,) = v, p
+        return (1 + g) * x1 + 0.5 * u + (0.3 + g) * w + 0.0 * x2
+
+    lo, hi = bounds(gy, G.T, [(-0.1, 0.1)])
+    rb = RuleBase((uniform_premise("x1", 0, -1.0, 1.0, 3),))
+    A = np.array([[[0.0, 1.0], [a, -1.0]] for a in (-1.0, -2.0, -1.5)])
+    base = TSModel(name="plant", rule_base=rb, A=A, B=np.array([[[0.0], [1.0]]] * 3), D=np.array([[[0.0], [1.0]]] * 3))
+    m = identify_output(base, X, U, W, lo, hi)
+    out = identify_channel(rb, X, U, W, lo, hi)
+    for k in ("C", "Du", "Dw"):
+        np.testing.assert_array_equal(getattr(m, k), out[k])
+    for a, b in zip(m.output_uncertainty.M + m.output_uncertainty.N, out["uncertainty"].M + out["uncertainty"].N):
+        np.testing.assert_array_equal(a, b)
+    assert m.meta["output_identification"]["lambda"] == [float(v) for v in out["lam"]]
+    back = TSModel.from_dict(m.to_dict())
+    np.testing.assert_array_equal(back.output_uncertainty.N[0], m.output_uncertainty.N[0])
+    d = hinf_stabilize(back, gain_limits=(0.01, 10))
+    d0 = hinf_stabilize(back.with_(output_uncertainty=None), gain_limits=(0.01, 10))
+    assert d.verified and d.theorem.endswith("with the output channel of eq. 1.1/2.4")
+    assert d.lyapunov["eps_y"].shape == (m.output_uncertainty.n_terms,)
+    assert d.bound["value"] > d0.bound["value"] * 1.05
+    with pytest.raises(ValueError, match="W must have 1 columns"):
+        identify_output(base, X, U, np.zeros((len(X), 0)), lo, hi)
