@@ -174,8 +174,8 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     >>> hinf_stabilize(get_model("pendulum_2rule"), gamma2=0.1).bound["value"]
     0.1
 
-    The output channel of eq. (1.1)/(2.4): y = (1 + f) x with |f| <= 0.5 on x' = -x + w (no input
-    acting, b = 0) has the L2 gain max |1 + f| / 1 = 1.5, which the eps_y row reaches:
+    The output channel of eq. (1.1)/(2.4): y = (1 + f) x with f in [-0.5, 0.5] on x' = -x + w (no input
+    acting, b = 0) has the L2 gain max (1 + f) / 1 = 1.5, which the eps_y row reaches:
 
     >>> import numpy as np
     >>> from tsfuzzy.models import TSModel
