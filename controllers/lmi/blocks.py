@@ -149,7 +149,8 @@ class UncertainPhi:
             k = self.head_size
             blocks = [[self.head_matrix()]]
             for _, R, e, p in self.rows:
-                Rk = R if R.shape[1] == k else R @ np.hstack([np.eye(R.shape[1]), np.zeros((R.shape[1], k - R.shape[1]))])
+                k0 = R.shape[1]
+                Rk = R if k0 == k else R @ np.hstack([np.eye(k0), np.zeros((k0, k - k0))])
                 blocks.append([Rk] + [None] * (len(blocks) - 1) + [-e * np.eye(p)])
             return assemble(blocks)
         blocks = [list(r) for r in self.head]

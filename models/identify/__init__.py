@@ -26,7 +26,8 @@ from .lp import (
 from .partition import uniform_premise, uniform_triangular
 
 __all__ = ["IntervalFit", "SkrjancFit", "identify_interval", "skrjanc_interval", "fit_weighted_ls",
-           "cover_residual", "identify_ts", "identify_channel", "identify_output", "regressors", "uniform_triangular", "uniform_premise",
+           "cover_residual", "identify_ts", "identify_channel", "identify_output", "regressors", "uniform_triangular",
+           "uniform_premise",
            "identify_mujoco", "linearize", "find_equilibrium", "MujocoSystem"]
 
 

@@ -39,10 +39,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import sparse
 from scipy.optimize import linprog
+
+if TYPE_CHECKING:
+    from ..ts_model import TSModel
 
 __all__ = ["IntervalFit", "SkrjancFit", "regressors", "identify_interval", "skrjanc_interval",
            "fit_weighted_ls", "cover_residual", "identify_ts"]

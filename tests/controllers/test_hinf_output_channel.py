@@ -35,7 +35,8 @@ REL = 1e-4
 def sigma_max(A, B, C, D, ws):
     """Largest singular value of G(jw) = C (jwI - A)^-1 B + D at the frequencies ws (vectorized)."""
     n = A.shape[0]
-    G = C @ np.linalg.solve(1j * np.asarray(ws)[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (len(ws),) + B.shape))
+    ws = np.asarray(ws, dtype=float)
+    G = C @ np.linalg.solve(1j * ws[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (len(ws),) + B.shape))
     return np.linalg.svd(G + D, compute_uv=False)[:, 0]
 
 
@@ -44,7 +45,6 @@ def hinf_norm(A, B, C, D, rtol=1e-8):
     is an eigenvalue of the Hamiltonian [[A - B R^-1 D'C, -g B R^-1 B'], [g C' S^-1 C, -A' + C'D R^-1 B']],
     R = D'D - g^2 I, S = DD' - g^2 I (Boyd, Balakrishnan & Kabamba 1989); the start is a frequency sweep."""
     assert np.all(np.linalg.eigvals(A).real < 0)
-    n = A.shape[0]
     ws = np.concatenate([[0.0], np.logspace(-2, 2, 25)])
     lo = max(np.linalg.norm(D, 2), float(np.max(sigma_max(A, B, C, D, ws))))
 
@@ -203,7 +203,8 @@ def admissible_deltas(rng, k_random: int):
             a, b = rng.normal(size=2), rng.normal(size=2)
             F = np.outer(a / np.linalg.norm(a), b / np.linalg.norm(b)) if rng.random() < 0.5 else \
                 np.linalg.qr(rng.normal(size=(2, 2)))[0]
-            rules.append((rng.choice([-1.0, 1.0]), rng.uniform(-1, 1) if rng.random() < 0.3 else rng.choice([-1, 1]), F))
+            f1 = rng.uniform(-1, 1) if rng.random() < 0.3 else rng.choice([-1.0, 1.0])
+            rules.append((rng.choice([-1.0, 1.0]), f1, F))
         out.append(rules)
     for F in mats[2:]:
         out.append([(1.0, 1.0, F), (1.0, 1.0, F)])
@@ -280,7 +281,7 @@ def test_robust_flag_and_refusals():
     with pytest.raises(ValueError, match=r"output channel beyond y = C_i x \(Du, Dw, output_uncertainty\)"):
         observer_gains(m, None)
     par = Parametric(np.zeros((1, 2, 2, 2)), np.zeros((1, 2, 2, 1)), [[-1.0, 1.0]], [[-1.0, 1.0]])
-    with pytest.raises(ValueError, match=r"Theorem 4.5 \(PLF H-infinity\): .* output channel beyond y = C_i x \(Du, Dw"):
+    with pytest.raises(ValueError, match=r"Theorem 4.5 \(PLF H-infinity\): .* beyond y = C_i x \(Du, Dw"):
         plf_system(m.with_(parametric=par), "hinf")
     plf_system(m.with_(parametric=par, Du=None, Dw=None, output_uncertainty=None), "hinf")   # y = C x: accepted
 
