@@ -8,7 +8,7 @@ Main names (imported on first use, PEP 562)::
 
 Modules: :mod:`models.fuzzy` (memberships, rule bases), :mod:`models.ts_model` (the T-S model
 and its JSON format), :mod:`models.library` (the seeds' models), :mod:`models.uncertainty`
-(norm-bounded and parametric uncertainty), :mod:`models.plants` (analytic plants, generated
+(norm-bounded, output-channel and parametric uncertainty), :mod:`models.plants` (analytic plants, generated
 MJCF), :mod:`models.io` (atomic file writes), and the identification tools.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ _LAZY = {
     "TSModel": "ts_model", "Domain": "ts_model",
     "RuleBase": "fuzzy", "Premise": "fuzzy", "Triangular": "fuzzy", "Trapezoidal": "fuzzy",
     "SectorWeight": "fuzzy", "grid_rules": "fuzzy",
-    "NormBounded": "uncertainty", "Parametric": "uncertainty",
+    "NormBounded": "uncertainty", "Parametric": "uncertainty", "ChannelNormBounded": "uncertainty",
     "MODELS": "library", "get_model": "library",
     "atomic_write": "io", "to_jsonable": "io", "StagingDir": "io",
 }

@@ -40,8 +40,10 @@ _LAZY = {
     # models
     "TSModel": "models.ts_model", "RuleBase": "models.fuzzy", "Premise": "models.fuzzy",
     "Triangular": "models.fuzzy", "NormBounded": "models.uncertainty", "Parametric": "models.uncertainty",
+    "ChannelNormBounded": "models.uncertainty",
     "get_model": "models.library", "MODELS": "models.library",
     "identify_mujoco": "models.identify", "identify_ts": "models.identify", "linearize": "models.identify",
+    "identify_output": "models.identify",
     # controllers
     "PDCPolicy": "controllers.pdc", "load_policy": "controllers.pdc",
     "DesignResult": "controllers.lmi.result", "METHODS": "controllers.lmi",
