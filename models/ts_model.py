@@ -453,7 +453,8 @@ class TSModel:
 
     def output(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         """Nominal blended output y = sum_i mu_i (C_i x + Du_i u + Dw_i w), eq. (1.2) (Du, Dw where
-        given).  Vectorized like ``rhs``: x (N, n), u (N, m), w (N, nw); a single state gives (q,)."""
+        given; ``w`` None: w = 0).  Vectorized like ``rhs``: x (N, n), u (N, m), w (N, nw); a single state
+        gives (q,)."""
         if self.C is None:
             raise ValueError(f"model {self.name!r} has no output matrices C_i")
         single = np.ndim(x) == 1

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
@@ -271,11 +272,15 @@ class ChannelNormBounded:
     def from_dict(cls, d) -> "ChannelNormBounded":
         from .ts_model import array_field  # noqa: PLC0415 (ts_model imports this module)
 
-        if not isinstance(d.get("M"), list) or not isinstance(d.get("N"), list):
+        if not isinstance(d, Mapping) or not isinstance(d.get("M"), list) or not isinstance(d.get("N"), list):
             raise ValueError("channel uncertainty needs lists of M and N terms")
+        split = d.get("split")
+        if not isinstance(split, list) or not all(isinstance(v, int) and not isinstance(v, bool) for v in split):
+            raise ValueError(f"channel uncertainty needs its column split [n, m, nw] as a list of integers, "
+                             f"got {split!r}")
         return cls(tuple(array_field(f"output uncertainty M[{l}]", a) for l, a in enumerate(d["M"])),
                    tuple(array_field(f"output uncertainty N[{l}]", a) for l, a in enumerate(d["N"])),
-                   tuple(int(v) for v in d["split"]))
+                   tuple(split))
 
     @classmethod
     def from_interval_bounds(cls, dTheta, split) -> "ChannelNormBounded":

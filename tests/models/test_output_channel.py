@@ -129,7 +129,11 @@ def test_malformed_output_channel_in_a_file_is_one_clear_error(tmp_path):
     d = full().to_dict()
     del d["uncertainty"]["output"]["split"]
     p.write_text(dumps_json(d))
-    with pytest.raises(ValueError, match=r"bad.json' is malformed: KeyError 'split'"):
+    with pytest.raises(ValueError, match=r"column split \[n, m, nw\] as a list of integers, got None"):
+        TSModel.load(p)
+    d["uncertainty"]["output"]["split"] = [2, 1.5, 1]
+    p.write_text(dumps_json(d))
+    with pytest.raises(ValueError, match=r"got \[2, 1.5, 1\]"):
         TSModel.load(p)
 
 
