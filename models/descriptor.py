@@ -48,6 +48,9 @@ class DescriptorModel:
             raise ValueError("plant must be a models.ts_model.TSModel")
         if self.plant.E is not None:
             raise ValueError("give the E matrices to DescriptorModel (with their own premises), not to the plant")
+        if self.plant.state_channel_uncertainty is not None or self.plant.has_output_channel:
+            raise ValueError("the descriptor theorems (Ch. 5) have no place for the plant's output channel (Du, Dw, "
+                             "output_uncertainty) or state-channel uncertainty (dB_w); drop them from the plant")
         if not isinstance(self.e_rule_base, RuleBase):
             raise ValueError("e_rule_base must be a models.fuzzy.RuleBase")
         n = self.plant.n_states

@@ -206,6 +206,11 @@ class TSModel:
         of eq. (2.4) (``identify_output`` fills it from the LP of eq. 2.29-2.34; file key
         ``"uncertainty": {"output": ...}``).  Used by ``hinf_stabilize`` (Thm 4.4 with the output
         channel); written only when set, like Du and Dw.
+    state_channel_uncertainty : optional ``ChannelNormBounded`` with n rows over v = [x, u, w]:
+        [dA_i dB_i dB_wi] = sum_l M_il F_il N_il, ||F_il|| <= 1, the state equation's uncertainty with the
+        dB_w column of eq. (1.1)/(2.4) that ``NormBounded`` has no slot for (``identify_channel`` on the
+        state derivatives gives it); in addition to ``norm_bounded``.  Used by ``hinf_stabilize``; the
+        other theorems refuse it (file key ``"uncertainty": {"state_channel": ...}``, written only when set).
     x_eq, u_eq : optional operating point (n,), (m,): the model is then in deviations,
         d/dt(x - x_eq) = sum_i mu_i(x - x_eq) (A_i (x - x_eq) + B_i (u - u_eq)), and PDC
         policies built from it act on x - x_eq and output u_eq + ... (file key
@@ -235,6 +240,7 @@ class TSModel:
     Du: np.ndarray | None = None
     Dw: np.ndarray | None = None
     output_uncertainty: ChannelNormBounded | None = None
+    state_channel_uncertainty: ChannelNormBounded | None = None
 
     def __post_init__(self):
         rb = self.rule_base
@@ -317,6 +323,14 @@ class TSModel:
                 raise ValueError(f"output uncertainty is for {ou.n_rules} rules, {ou.n_rows} outputs and columns "
                                  f"(n, m, nw) = {ou.split}; the model has {r} rules, {q} outputs and "
                                  f"{(n, m, nw)}")
+        sc = self.state_channel_uncertainty
+        if sc is not None:
+            if not isinstance(sc, ChannelNormBounded):
+                raise ValueError(f"state_channel_uncertainty must be a models.uncertainty.ChannelNormBounded, "
+                                 f"got {type(sc).__name__}")
+            if sc.n_rules != r or sc.n_rows != n or sc.split != (n, m, nw):
+                raise ValueError(f"state-channel uncertainty is for {sc.n_rules} rules, {sc.n_rows} rows and columns "
+                                 f"(n, m, nw) = {sc.split}; the model has {r} rules, {n} states and {(n, m, nw)}")
         return Du, Dw
 
     @property
@@ -328,7 +342,8 @@ class TSModel:
     def linear(cls, A, B, *, name: str = "linear", x_eq=None, u_eq=None, C=None, D=None, a0=None,
                norm_bounded: NormBounded | None = None, domain: "Domain | None" = None,
                state_names=(), input_names=(), source: str = "", notes: str = "", meta=None,
-               Du=None, Dw=None, output_uncertainty: ChannelNormBounded | None = None) -> "TSModel":
+               Du=None, Dw=None, output_uncertainty: ChannelNormBounded | None = None,
+               state_channel_uncertainty: ChannelNormBounded | None = None) -> "TSModel":
         """A one-rule (linear) model xdot = A x + B u (no premises; mu_1 = 1 everywhere).
 
         With ``x_eq``/``u_eq`` it is the linearization about that operating point, in deviations
@@ -345,7 +360,8 @@ class TSModel:
         return cls(name=name, rule_base=RuleBase(premises=(), rules=({},)), A=A[None], B=B[None], **opt,
                    norm_bounded=norm_bounded, domain=domain, state_names=tuple(state_names),
                    input_names=tuple(input_names), source=source, notes=notes, meta=dict(meta or {}),
-                   x_eq=x_eq, u_eq=u_eq, output_uncertainty=output_uncertainty)
+                   x_eq=x_eq, u_eq=u_eq, output_uncertainty=output_uncertainty,
+                   state_channel_uncertainty=state_channel_uncertainty)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -514,6 +530,8 @@ class TSModel:
                 d[k] = getattr(self, k).tolist()
         if self.output_uncertainty is not None:
             d["uncertainty"]["output"] = self.output_uncertainty.to_dict()
+        if self.state_channel_uncertainty is not None:
+            d["uncertainty"]["state_channel"] = self.state_channel_uncertainty.to_dict()
         return d
 
     @classmethod
@@ -532,6 +550,8 @@ class TSModel:
             norm_bounded=None if unc.get("norm_bounded") is None else NormBounded.from_dict(unc["norm_bounded"]),
             parametric=None if unc.get("parametric") is None else Parametric.from_dict(unc["parametric"]),
             output_uncertainty=None if unc.get("output") is None else ChannelNormBounded.from_dict(unc["output"]),
+            state_channel_uncertainty=None if unc.get("state_channel") is None
+            else ChannelNormBounded.from_dict(unc["state_channel"]),
             domain=Domain.from_dict(d.get("domain")),
             state_names=tuple(d.get("state_names", ())), input_names=tuple(d.get("input_names", ())),
             source=d.get("source", ""), notes=d.get("notes", ""), meta=d.get("meta", {}),

@@ -12,7 +12,7 @@ from .core import LMIProblem, assemble, problem_scale
 __all__ = ["problem_scale", "psd_sqrt", "weight", "hurwitz", "tracking_augmentation", "gain_limit",
            "uncertainty_terms", "epsilon_vars", "epsilon_names", "with_uncertainty", "UncertainPhi",
            "uncertain_phi", "rule_independent_terms", "gains_from", "output_epsilon_vars", "output_uncertainty_rows",
-           "refuse_output_channel",
+           "state_channel_epsilon_vars", "state_channel_rows", "refuse_output_channel", "refuse_state_channel",
            "model_terms", "operating_point", "feedforward", "trace_of"]
 
 
@@ -253,6 +253,50 @@ def output_uncertainty_rows(model: TSModel, i: int, eps_y, Y, X, Sq: np.ndarray)
     return add, rows
 
 
+def state_channel_epsilon_vars(prob: LMIProblem, model: TSModel, eq: str) -> list:
+    """One multiplier eps_s_l > 0 per term of the model's state-channel uncertainty (shared over the rules)."""
+    eps = [prob.scalar(f"eps_s_{l + 1}") for l in range(model.state_channel_uncertainty.n_terms)]
+    for l, e in enumerate(eps):
+        prob.lmi(f"{eq} epsilon_s > 0", f"eps_s_{l + 1}", [[e]], sense=">")
+    return eps
+
+
+def state_channel_rows(model: TSModel, i: int, eps_s, Y, X):
+    """The S-procedure of the state channel's uncertainty with the dB_w column for rule i in Y coordinates,
+    for a head whose block columns are [x, w, ...] (the bounded-real form of Thm 4.4):
+
+    [dA_i + dB_i K_j, dB_wi] = sum_l M_il F_il [N1_il + N2_il K_j, N3_il] (eq. 1.1/2.4) enters the head as
+    He(e_x M_il F_il [N1_il Y + N2_il X_j, N3_il, 0]) (block (x, x): dA Y + dB X_j; block (x, w): dB_w),
+    bounded (Petersen's lemma, Appendix A eq. A.14) by eps_s_l M M^T in block (x, x) plus R^T R / eps_s_l
+    with R = [N1_il Y + N2_il X_j, N3_il].
+
+    Returns (the sum of the eps_s_l M M^T, to add to block (x, x); the rows ``(key, R, eps_s_l, p_l)`` of
+    ``UncertainPhi``, keyed for terms whose M, N are the same in every rule)."""
+    sc = model.state_channel_uncertainty
+    n, _, nw = sc.split
+    E1 = np.hstack([np.eye(n), np.zeros((n, nw))])
+    E2 = np.hstack([np.zeros((nw, n)), np.eye(nw)])
+    common = sc.rule_independent()
+    add, rows = 0.0, []
+    for l, e in enumerate(eps_s):
+        M, N1, N2, N3 = sc.blocks(l, i)
+        add = add + e * (M @ M.T)
+        R = N1 @ Y + N2 @ X
+        if nw:
+            R = R @ E1 + N3 @ E2
+        rows.append((("rule-independent state-channel term", l) if common[l] else None, R, e, M.shape[1]))
+    return add, rows
+
+
+def refuse_state_channel(model: TSModel, theorem: str) -> None:
+    """ValueError for a theorem that would drop the model's state-channel uncertainty [dA dB dB_w] = M F N
+    (eq. 1.1/2.4, ``TSModel.state_channel_uncertainty``); ``hinf_stabilize`` is the theorem that uses it."""
+    if getattr(model, "state_channel_uncertainty", None) is not None:
+        raise ValueError(f"{theorem}: model {model.name!r} has state-channel uncertainty [dA dB dB_w] "
+                         "(state_channel_uncertainty) that this theorem does not use; hinf_stabilize does, or drop "
+                         "it with model.with_(state_channel_uncertainty=None)")
+
+
 def refuse_output_channel(model: TSModel, theorem: str) -> None:
     """ValueError for a theorem that reads y = C_i x and would drop the model's feed-through Du, Dw or output
     uncertainty (eq. 1.1/2.4) without a word; ``hinf_stabilize`` is the theorem that uses them."""
@@ -346,8 +390,10 @@ def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can
       caller says ``robust=False`` (design for the nominal model, recorded in the result);
       ``robust=True`` needs norm-bounded data (parametric-only models must be converted with
       ``models.library.parametric_to_norm_bounded`` first);
-    * ``output_channel=True`` (a theorem that uses the output uncertainty M_y F_y N_y of eq. 2.4): that
-      uncertainty counts too, so ``robust=True`` needs norm-bounded or output uncertainty.
+    * ``output_channel=True`` (a theorem that uses the output uncertainty M_y F_y N_y and the state-channel
+      uncertainty [dA dB dB_w] = M F N of eq. 2.4): those count too, so ``robust=True`` needs norm-bounded,
+      output or state-channel uncertainty; any other theorem refuses state-channel uncertainty unless the
+      caller says ``robust=False`` (it carries dB_w, which no other theorem has a place for).
     """
     name = model.name
     if model.E is not None:
@@ -365,16 +411,20 @@ def model_terms(model: TSModel, theorem: str, *, robust: bool | None = None, can
                              "thesis Appendix A, eq. A.4-A.8)")
     has_nb, has_par = model.norm_bounded is not None, model.parametric is not None
     has_out = output_channel and model.output_uncertainty is not None
+    has_sc = model.state_channel_uncertainty is not None
+    if has_sc and not output_channel and robust is not False:
+        refuse_state_channel(model, theorem)
+    has_sc = has_sc and output_channel
     if robust is None:
         if (has_nb or has_par) and not can_robust:
             kind = "norm-bounded" if has_nb else "parametric"
             raise ValueError(f"{theorem}: model {name!r} carries {kind} uncertainty that this theorem does not "
                              "use; pass robust=False to design for the nominal model, or use a robust theorem")
-        robust = has_nb or has_par or has_out
+        robust = has_nb or has_par or has_out or has_sc
     if robust:
         if not can_robust:
             raise ValueError(f"{theorem} has no robust form; robust=True is not available")
-        if not has_nb and (has_par or not has_out):
+        if not has_nb and (has_par or not (has_out or has_sc)):
             what = "only parametric uncertainty (convert it with parametric_to_norm_bounded)" if has_par \
                 else "no uncertainty"
             raise ValueError(f"{theorem}: the robust form needs norm-bounded uncertainty; model {name!r} has {what}")

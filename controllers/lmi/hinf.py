@@ -22,7 +22,10 @@
   C_i + Du_i K_j, Dw_i, and Petersen's lemma He(E F N) <= eps E E^T + N^T N / eps (Appendix A,
   eq. A.14) applied to the output term E = [0; 0; Q^(1/2) M_yil], N = [N_y1il Y + N_y2il W_j, N_y3il, 0]
   as to the state terms, one multiplier eps_yl per output term shared over the rules as Thm 4.4
-  shares eps_l.
+  shares eps_l.  The state equation's dB_w (``TSModel.state_channel_uncertainty``,
+  [dA_i dB_i dB_wi] = M_si F_si [N_s1i N_s2i N_s3i]) likewise: eps_sl M_sil M_sil^T in block (1,1) and
+  the row [N_s1il Y + N_s2il W_j, N_s3il] over -eps_sl I (E = [M_sil; 0; 0], N = [N_s1il Y + N_s2il W_j,
+  N_s3il, 0]: dA Y + dB W_j in block (1,1), dB_w in block (1,2)).
 * ``hinf_tracking`` -- thesis Theorem 4.6 (eq. 4.55-4.56) for the reference model
   xr' = A_r xr + D_r r (4.48) and u = sum mu_j (K1_j e + K2_j xr) (4.52), certifying
   int e'Qe <= rho^2 int (w'w + r'r) from zero initial state (4.50).  In x_tilde = (e, xr),
@@ -55,6 +58,8 @@ from .blocks import (
     output_epsilon_vars,
     output_uncertainty_rows,
     psd_sqrt,
+    state_channel_epsilon_vars,
+    state_channel_rows,
     tracking_augmentation,
     uncertain_phi,
     weight,
@@ -109,8 +114,9 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     uncertainty ``output_uncertainty`` = M_y F_y N_y) has it in the performance output,
     y = (C_i + dC_i) x + (Du_i + dDu_i) u + (Dw_i + dDw_i) w, with one more multiplier eps_y_l per output
     term (module docstring: derived here, the thesis prints no theorem with these terms; the result
-    names it ``"... with the output channel of eq. 1.1/2.4"``).  Without them the conditions are
-    exactly Thm 4.4's.
+    names it ``"... with the output channel of eq. 1.1/2.4"``).  The state equation's uncertainty with
+    the dB_w column (``state_channel_uncertainty``, [dA dB dB_w] = M_s F_s N_s) adds one eps_s_l per term
+    the same way.  Without them the conditions are exactly Thm 4.4's.
 
     Parameters
     ----------
@@ -149,7 +155,7 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         ``bound`` of kind ``"gamma2"``: ``value`` (the minimum or the given gamma^2),
         ``minimized``, ``search`` (the solver status; "bisection" when the infimum is bracketed)
         and ``gain_norm`` = max_j ``||K_j||_2``.  With output uncertainty ``lyapunov["eps_y"]``
-        holds the eps_y_l.
+        holds the eps_y_l; with state-channel uncertainty (dB_w) ``lyapunov["eps_s"]`` the eps_s_l.
 
     Raises
     ------
@@ -199,9 +205,12 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     Sq = psd_sqrt(Q)
     robust_x = robust and model.norm_bounded is not None          # [dA dB] = M F [N1 N2] (4.33)
     robust_y = robust and model.output_uncertainty is not None    # [dC dDu dDw] = M_y F_y N_y (2.4)
+    robust_s = robust and model.state_channel_uncertainty is not None   # [dA dB dB_w] = M_s F_s N_s (2.4)
     theorem = "Theorem 4.4 (eq. 4.34-4.35)"
     if model.has_output_channel:
         theorem += " with the output channel of eq. 1.1/2.4"
+    if model.state_channel_uncertainty is not None:
+        theorem += (" and" if model.has_output_channel else " with") + " the dB_w channel of eq. 1.1/2.4"
     if robust and uncertainty_pairs == "thesis":
         theorem += ", printed pair form"
     prob = LMIProblem(theorem, scale=problem_scale(model), margin=margin)
@@ -211,19 +220,25 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
     g2 = prob.scalar("gamma2") if gamma2 is None else gamma2
     eps = epsilon_vars(prob, model, per_rule=False, eq="(4.34)") if robust_x else []
     eps_y = output_epsilon_vars(prob, model, eq="(4.34) output channel") if robust_y else []
+    eps_s = state_channel_epsilon_vars(prob, model, eq="(4.34) state channel") if robust_s else []
 
     def phi(i, j):
         H = he(model.A[i] @ Y + model.B[i] @ W[j])
+        extra = []
+        if robust_s:
+            add_s, extra = state_channel_rows(model, i, eps_s, Y, W[j])
+            H = H + add_s
         Cz = model.C[i] @ Y if model.Du is None else model.C[i] @ Y + model.Du[i] @ W[j]
         Dz = None if model.Dw is None else Sq @ model.Dw[i]
-        Zz, extra = -np.eye(q), []
+        Zz = -np.eye(q)
         if robust_y:
-            add, extra = output_uncertainty_rows(model, i, eps_y, Y, W[j], Sq)
+            add, rows_y = output_uncertainty_rows(model, i, eps_y, Y, W[j], Sq)
             Zz = Zz + add
+            extra = extra + rows_y
         rows = [[H], [model.D[i].T, -g2 * np.eye(nw)], [Sq @ Cz, Dz, Zz]]
         if robust_x:   # S-procedure rows kept per (i, j) in the pair conditions (relax.add_double_sum)
             v = uncertain_phi(rows, model, i, eps, Y, W[j])
-        elif robust_y:
+        elif robust_y or robust_s:
             v = UncertainPhi([list(rw) for rw in rows], [])
         else:
             return assemble(rows)
@@ -240,12 +255,16 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         prob.minimize(g2)
     sol = prob.solve(solver)
     g2v = float(sol["gamma2"]) if gamma2 is None else gamma2
-    lyap = {"eps_y": np.array([float(sol[f"eps_y_{l + 1}"]) for l in range(len(eps_y))])} if robust_y else None
+    lyap = {}
+    if robust_y:
+        lyap["eps_y"] = np.array([float(sol[f"eps_y_{l + 1}"]) for l in range(len(eps_y))])
+    if robust_s:
+        lyap["eps_s"] = np.array([float(sol[f"eps_s_{l + 1}"]) for l in range(len(eps_s))])
     return _with_gain_norm(finish(sol, model, theorem=theorem, method="hinf",
                   bound={"kind": "gamma2", "value": g2v, "minimized": gamma2 is None, "search": sol.info.status},
                   params={"Q": Q, "gamma2": gamma2, "robust": robust, "relaxation": relaxation,
                           "gain_limits": gain_limits, **_pairs_param(robust, uncertainty_pairs)},
-                  eps=epsilon_names(model, False) if robust_x else [], lyapunov=lyap))
+                  eps=epsilon_names(model, False) if robust_x else [], lyapunov=lyap or None))
 
 
 def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, robust: bool | None = None,

@@ -35,7 +35,7 @@ import numpy as np
 
 from tsfuzzy.models.ts_model import TSModel
 
-from .blocks import refuse_output_channel
+from .blocks import refuse_output_channel, refuse_state_channel
 from .core import LMIProblem, assemble, he
 from .relax import add_double_sum
 from .result import DesignResult
@@ -51,6 +51,7 @@ def _scale(model: TSModel) -> float:
 def output_matrix(model: TSModel, C=None, measured=None) -> np.ndarray:
     """Output matrices (r, q, n): ``C`` (q, n) or (r, q, n), else rows of the identity for the
     ``measured`` states, else the model's C."""
+    refuse_state_channel(model, "the fuzzy observer")
     n, r = model.n_states, model.n_rules
     if C is None and measured is not None:
         idx = [int(i) for i in np.atleast_1d(measured)]

@@ -301,3 +301,102 @@ def test_the_norm_helper_against_a_dense_sweep_and_a_closed_form():
     assert peak * (1 - 1e-9) <= h <= peak * (1 + 1e-7)
     assert hinf_norm(np.array([[-2.0]]), np.array([[0.5]]), np.array([[0.5]]), np.array([[0.3]])) == \
         pytest.approx(0.425, rel=1e-7)
+
+
+# ----------------------------------------------------------------------------- (d) dB_w: the state channel
+def scalar_state_channel(M, N3) -> ChannelNormBounded:
+    """One scalar term [dA dB dB_w] = m f N on a 1-state, 1-input, 1-disturbance model."""
+    return ChannelNormBounded((np.full((1, 1, 1), M),), (np.asarray(N3, dtype=float).reshape(1, 1, 3),), (1, 1, 1))
+
+
+@pytest.mark.parametrize("a, d, c, delta", [(-1.0, 1.0, 1.0, 0.5), (-2.0, 0.5, 1.5, 0.3)])
+def test_uncertain_disturbance_matrix_closed_form(a, d, c, delta):
+    """x' = a x + (d + delta f) w, y = c x, |f| <= 1 (b = 0): the L2 gain is |c| (|d| + delta) / |a| (1.5 and 0.6),
+    which the eps_s row of dB_w reaches; with dA = delta f instead it is |c| |d| / (|a| - delta) (2.0, 0.44118);
+    with dB_w and dC = 0.2 f_y together (|c| + 0.2) (|d| + delta) / |a| (1.8, 0.68)."""
+    s, s2 = np.sqrt(delta), np.sqrt(0.2)
+    m = TSModel.linear([[a]], [[0.0]], C=[[c]], D=[[d]], state_channel_uncertainty=scalar_state_channel(s, [0, 0, s]))
+    res = hinf_stabilize(m)
+    assert res.verified and res.theorem == "Theorem 4.4 (eq. 4.34-4.35) with the dB_w channel of eq. 1.1/2.4"
+    assert res.lyapunov["eps_s"].shape == (1,) and res.lyapunov["eps"].size == 0
+    assert res.bound["value"] ** 0.5 == pytest.approx(abs(c) * (abs(d) + delta) / abs(a), rel=REL)
+    dA = m.with_(state_channel_uncertainty=scalar_state_channel(s, [s, 0, 0]))
+    assert hinf_stabilize(dA).bound["value"] ** 0.5 == pytest.approx(abs(c) * abs(d) / (abs(a) - delta), rel=REL)
+    both = m.with_(output_uncertainty=scalar_channel(s2, [s2, 0, 0]))
+    res = hinf_stabilize(both)
+    assert res.theorem.endswith("with the output channel of eq. 1.1/2.4 and the dB_w channel of eq. 1.1/2.4")
+    assert res.bound["value"] ** 0.5 == pytest.approx((abs(c) + 0.2) * (abs(d) + delta) / abs(a), rel=REL)
+
+
+def state_channel_model(size: float) -> TSModel:
+    """``sampled_model(1.0)`` plus [dA dB dB_w] = M_s F_s N_s: a rule-dependent scalar dB_w[0] (0.4 / 0.2 size)
+    and a rule-independent 1 x 2 row dB[1] + dB_w[1] = 0.3 size f [0, 0, 1, 1] (input and disturbance gain)."""
+    m = sampled_model(1.0)
+    M1 = np.zeros((2, 2, 1))
+    M1[:, 0, 0] = np.sqrt(size * np.array([0.4, 0.2]))
+    N1 = np.zeros((2, 1, 4))
+    N1[:, 0, 3] = M1[:, 0, 0]
+    M2 = np.zeros((2, 2, 1))
+    M2[:, 1, 0] = np.sqrt(0.3 * size)
+    N2 = np.zeros((2, 1, 4))
+    N2[:, 0, 2:] = np.sqrt(0.3 * size)
+    return m.with_(state_channel_uncertainty=ChannelNormBounded((M1, M2), (N1, N2), (2, 1, 1)))
+
+
+def test_sampled_disturbance_channel_stays_below_the_certified_gamma():
+    """The 2-rule model with dA, dC, dDu, dDw and the state channel's dB, dB_w: frozen closed loops with sign
+    vertices of the state-channel F_s (and the output-uncertainty samples of (b)) stay below the certified gamma;
+    the design without the state channel certifies less than they reach (certified 4.592 with it, 1.996
+    without; sampled worst 2.615 and 2.559: the rest is the conservatism of one common P, the gain limits and
+    the S-procedure against constant Delta)."""
+    rng = np.random.default_rng(3)
+    base = admissible_deltas(rng, 4)
+    m = state_channel_model(1.0)
+    sc = m.state_channel_uncertainty
+
+    def worst(K):
+        w = 0.0
+        for fs in itertools.product([-1.0, 1.0], repeat=4):
+            sA, sB, sW = sc.delta_matrices([fs[0], fs[1]])
+            sA2, sB2, sW2 = sc.delta_matrices([fs[2], fs[3]])
+            dA_s, dB_s, dW_s = [sA[0], sA2[1]], [sB[0], sB2[1]], [sW[0], sW2[1]]
+            for t in (0.0, 0.5, 1.0):
+                mu = np.array([t, 1 - t])
+                for delta in base[::6]:
+                    frozen = m.with_(A=m.A + np.stack(dA_s), B=m.B + np.stack(dB_s), D=m.D + np.stack(dW_s))
+                    w = max(w, frozen_norm(frozen, K, mu, delta))
+        return w
+
+    d = hinf_stabilize(m, gain_limits=GAIN_LIMITS)
+    g = d.bound["value"] ** 0.5
+    assert d.verified and d.lyapunov["eps_s"].shape == (2,) and d.lyapunov["eps_y"].shape == (2,)
+    w = worst(d.gains["K"])
+    assert w <= g * (1 + 1e-6), (w, g)
+    assert g == pytest.approx(4.5919, rel=1e-3) and w > 0.5 * g      # measured 2.6148 (0.57 of it)
+    d0 = hinf_stabilize(m.with_(state_channel_uncertainty=None), gain_limits=GAIN_LIMITS)
+    g0 = d0.bound["value"] ** 0.5
+    assert g0 == pytest.approx(1.9959, rel=1e-3)                      # sampled_model(1.0)'s gamma
+    assert worst(d0.gains["K"]) > g0 * 1.2                            # measured 2.5593 (1.28 g0)
+
+
+def test_state_channel_is_refused_where_it_would_be_dropped():
+    """Every theorem but hinf_stabilize refuses [dA dB dB_w] (it would drop dB_w) unless robust=False says
+    'nominal design'; the PLF theorems, the observer and descriptor models refuse it outright."""
+    from tsfuzzy.controllers.lmi import hinf_tracking, stabilize
+    from tsfuzzy.models.descriptor import DescriptorModel
+
+    m = state_channel_model(1.0).with_(norm_bounded=None, Du=None, Dw=None, output_uncertainty=None)
+    with pytest.raises(ValueError, match=r"Theorem 4.6 .* state-channel uncertainty \[dA dB dB_w\]"):
+        hinf_tracking(m, -np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match="state_channel_uncertainty"):
+        stabilize(m)
+    assert stabilize(m, robust=False).verified
+    with pytest.raises(ValueError, match=r"the fuzzy observer: .* state-channel uncertainty"):
+        observer_gains(m, None)
+    par = Parametric(np.zeros((1, 2, 2, 2)), np.zeros((1, 2, 2, 1)), [[-1.0, 1.0]], [[-1.0, 1.0]])
+    with pytest.raises(ValueError, match=r"PLF\): .* state-channel uncertainty"):
+        plf_system(m.with_(parametric=par), "hinf")
+    with pytest.raises(ValueError, match="descriptor theorems .* state-channel uncertainty"):
+        DescriptorModel(plant=m, e_rule_base=RB, E=np.repeat(np.eye(2)[None], 2, axis=0))
+    d = hinf_stabilize(m, gain_limits=GAIN_LIMITS, robust=False)     # nominal: the eps_s rows dropped, recorded
+    assert d.params["robust"] is False and "eps_s" not in d.lyapunov

@@ -143,3 +143,38 @@ def test_linear_model_takes_the_output_channel():
     m = TSModel.linear([[-1.0]], [[1.0]], C=[[1.0]], D=[[1.0]], Du=[[0.5]], Dw=[[0.1]], output_uncertainty=dy)
     assert m.Du.shape == (1, 1, 1) and m.Dw.shape == (1, 1, 1) and m.output_uncertainty is dy
     np.testing.assert_allclose(m.output(np.array([2.0]), np.array([1.0]), np.array([3.0])), [2.0 + 0.5 + 0.3])
+
+
+def state_channel(r=2, n=2, split=(2, 1, 1)) -> ChannelNormBounded:
+    T = np.zeros((r, n, sum(split)))
+    T[:, n - 1, 0] = [0.2, 0.1][:r]       # dA[1, 0]
+    if split[2]:
+        T[:, 0, split[0] + split[1]] = 0.3    # dB_w[0, 0]
+    return ChannelNormBounded.from_interval_bounds(T, split)
+
+
+def test_state_channel_uncertainty_field_round_trips_and_is_validated(tmp_path):
+    """[dA dB dB_w] = M F N (eq. 1.1/2.4, the dB_w that NormBounded has no slot for): written under
+    "uncertainty": {"state_channel": ...} only when set, read back exactly, spans the intervals it was built from,
+    and a wrong size is a ValueError naming it."""
+    m = two_rule(state_channel_uncertainty=state_channel())
+    d = m.to_dict()
+    assert set(d) == FILE_KEYS and set(d["uncertainty"]) == {"norm_bounded", "parametric", "state_channel"}
+    back = TSModel.load(m.save(tmp_path / "s.json"))
+    for a, b in zip(back.state_channel_uncertainty.M + back.state_channel_uncertainty.N,
+                    m.state_channel_uncertainty.M + m.state_channel_uncertainty.N):
+        np.testing.assert_array_equal(a, b)
+    assert model_fingerprint(back) == model_fingerprint(m) != model_fingerprint(two_rule())
+    assert model_fingerprint(m.with_(state_channel_uncertainty=None)) == model_fingerprint(two_rule())
+    dA, dB, dBw = back.state_channel_uncertainty.delta_matrices([1.0, 1.0])
+    np.testing.assert_allclose(dA[:, 1, 0], [0.2, 0.1])
+    np.testing.assert_allclose(dB, 0.0)
+    np.testing.assert_allclose(dBw[:, 0, 0], 0.3)
+    with pytest.raises(ValueError, match=r"state-channel uncertainty is for 2 rules, 1 rows .* 2 states"):
+        two_rule(state_channel_uncertainty=state_channel(n=1))
+    with pytest.raises(ValueError, match=r"state-channel uncertainty is for 1 rules"):
+        two_rule(state_channel_uncertainty=state_channel(r=1))
+    with pytest.raises(ValueError, match=r"\(n, m, nw\) = \(2, 1, 0\)"):
+        two_rule(state_channel_uncertainty=state_channel(split=(2, 1, 0)))
+    with pytest.raises(ValueError, match="state_channel_uncertainty must be a models.uncertainty.ChannelNormBounded"):
+        two_rule(state_channel_uncertainty=np.zeros((2, 2, 4)))

@@ -13,7 +13,7 @@ from tsfuzzy.models.library import parametric_to_norm_bounded
 from tsfuzzy.models.ts_model import TSModel
 from tsfuzzy.models.uncertainty import NormBounded, Parametric
 
-from ..blocks import hurwitz, refuse_output_channel, weight
+from ..blocks import hurwitz, refuse_output_channel, refuse_state_channel, weight
 from ..core import InfeasibleDesign, LMIError, LMIProblem, NotVerified, SolveInfo, SolverFailure, assemble, he
 
 __all__ = [
@@ -114,6 +114,7 @@ class PLFSystem:
 def plf_system(model: TSModel, kind: str = "stability", *, Q=None, Ar=None, Dr=None) -> PLFSystem:
     """Build the data of Thm 4.3 (``kind="stability"``), Thm 4.5 (``"hinf"``, weight Q on y = C x)
     or Thm 4.7 (``"tracking"``, augmented system (4.67) with reference A_r, D_r, weight Q on e)."""
+    refuse_state_channel(model, "Theorems 4.3/4.5/4.7 (PLF)")
     par = _par(model)
     n, r, m = model.n_states, model.n_rules, model.n_inputs
     if kind == "stability":
