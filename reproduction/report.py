@@ -1,6 +1,6 @@
 """Regenerate the seeds' reproduced tables, numbers and figures into one report.
 
-    python scripts/reproduce.py [--only ID|SECTION ...] [--quick] [--out runs/reproduce]
+    python scripts/reproduce.py [--only ID|SECTION ...] [--quick] [--workers N] [--out runs/reproduce]
 
 Writes OUT/report.md (counts per verdict -- reproduced, explained, differs, not applicable, error --,
 one table: item, published, ours, tolerance, verdict, run time; then the
@@ -12,7 +12,9 @@ item that raises is reported with verdict "error" and the message; the others st
 status 1 then).  OUT follows the other scripts' output rules (models.io.StagingDir): it holds exactly
 this report afterwards -- an earlier report there, with its figure folders, is replaced as a whole,
 a folder with other files is refused -- and nothing is written on an error or an interrupt (Ctrl-C:
-exit 130, SIGTERM: 143); a bad --only is exit status 2.
+exit 130, SIGTERM: 143); a bad --only is exit status 2.  ``--workers N`` (default: the CPUs
+available) runs the items in N processes, long items first, each shared design computed once;
+the report is the serial run's (``--workers 1``) but for the run times.
 """
 from __future__ import annotations
 
@@ -65,30 +67,114 @@ def select(only, quick: bool) -> list:
     return items
 
 
-def run(items, out: Path, log=print) -> list[dict]:
-    """Run ``items``; their figures go into ``out`` (an existing folder: main's staging folder)."""
-    ctx = SimpleNamespace(out=out, cache={})
-    rows = []
-    for it in items:
-        log(f"[{it.id}] {it.title} ...")
-        t0 = time.perf_counter()
+def _run_one(it, ctx) -> dict:
+    """One item as a report row (an item that raises is a row with verdict "error")."""
+    t0 = time.perf_counter()
+    try:
+        res = it.fn(ctx)
+        v = R.verdict(res)
+        row = {"id": it.id, "section": it.section, "title": it.title, "published": res.published,
+               "ours": res.ours, "tolerance": _tol(res.compare), "verdict": v,
+               "explanation": res.explanation + (f" (shown by {res.shown_by})" if res.shown_by else ""),
+               "shown_by": res.shown_by,
+               "figures": res.figures, "details": res.details}
+    except Exception as exc:  # noqa: BLE001 - one failing item must not hide the others
+        row = {"id": it.id, "section": it.section, "title": it.title, "published": None, "ours": None,
+               "tolerance": "", "verdict": "error", "explanation": f"{type(exc).__name__}: {exc}", "shown_by": "",
+               "figures": [], "details": {"traceback": traceback.format_exc(limit=3)}}
+    row["run_s"] = time.perf_counter() - t0
+    return row
+
+
+def _log_row(log, row) -> None:
+    log(f"    {row['verdict']}: published {_fmt(row['published'])}, ours {_fmt(row['ours'])} "
+        f"({row['run_s']:.1f} s)")
+
+
+_WORKER_CTX = None
+
+
+def _worker_init(out: str, cache_dir: str) -> None:
+    global _WORKER_CTX
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # the parent handles Ctrl-C and stops the workers
+    _WORKER_CTX = SimpleNamespace(out=Path(out), cache=R.SharedCache(cache_dir))
+
+
+def _worker_item(item_id: str) -> dict:
+    import pickle
+
+    it = next(i for i in R.ITEMS if i.id == item_id)
+    row = _run_one(it, _WORKER_CTX)
+    try:
+        pickle.dumps(row)
+    except Exception:  # noqa: BLE001 - a row the parent cannot receive is shown as text
+        row = {**row, "ours": _fmt(row["ours"]), "published": _fmt(row["published"]),
+               "details": {k: repr(v) for k, v in row["details"].items()}}
+    return row
+
+
+def default_workers() -> int:
+    """The CPUs this process may use (``--workers`` default)."""
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def run(items, out: Path, log=print, workers: int = 1) -> list[dict]:
+    """Run ``items``; their figures go into ``out`` (an existing folder: main's staging folder).
+
+    ``workers > 1``: the items run in that many processes (spawned), the long ones (not ``quick``)
+    handed out first; designs shared by several items are computed once (``items.SharedCache``);
+    the rows come back in the order of ``items``, with the same numbers and verdicts as the serial
+    run (only ``run_s`` differs).  A worker that dies (killed, out of memory) stops the report with
+    a CLIError naming the items it was running; an interrupt stops every worker."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers!r}")
+    items = list(items)
+    if workers == 1 or len(items) <= 1:
+        ctx = SimpleNamespace(out=out, cache={})
+        rows = []
+        for it in items:
+            log(f"[{it.id}] {it.title} ...")
+            rows.append(_run_one(it, ctx))
+            _log_row(log, rows[-1])
+        return rows
+    import multiprocessing as mp
+    import tempfile
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    order = sorted(range(len(items)), key=lambda k: (items[k].quick, k))     # long items first
+    rows: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="reproduce-cache-") as cache_dir:
+        ex = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=mp.get_context("spawn"),
+                                 initializer=_worker_init, initargs=(str(out), cache_dir))
         try:
-            res = it.fn(ctx)
-            v = R.verdict(res)
-            row = {"id": it.id, "section": it.section, "title": it.title, "published": res.published,
-                   "ours": res.ours, "tolerance": _tol(res.compare), "verdict": v,
-                   "explanation": res.explanation + (f" (shown by {res.shown_by})" if res.shown_by else ""),
-                   "shown_by": res.shown_by,
-                   "figures": res.figures, "details": res.details}
-        except Exception as exc:  # noqa: BLE001 - one failing item must not hide the others
-            row = {"id": it.id, "section": it.section, "title": it.title, "published": None, "ours": None,
-                   "tolerance": "", "verdict": "error", "explanation": f"{type(exc).__name__}: {exc}", "shown_by": "",
-                   "figures": [], "details": {"traceback": traceback.format_exc(limit=3)}}
-        row["run_s"] = time.perf_counter() - t0
-        log(f"    {row['verdict']}: published {_fmt(row['published'])}, ours {_fmt(row['ours'])} "
-            f"({row['run_s']:.1f} s)")
-        rows.append(row)
-    return rows
+            pending = {ex.submit(_worker_item, items[k].id): items[k] for k in order}
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    it = pending.pop(f)
+                    try:
+                        row = f.result()
+                    except BrokenProcessPool:
+                        from tsfuzzy.envs.cli import CLIError
+
+                        raise CLIError("a worker process died (killed or out of memory) while the report ran; "
+                                       f"unfinished items: {', '.join(i.id for i in [it, *pending.values()])}; "
+                                       "nothing written (rerun with fewer --workers)") from None
+                    rows[it.id] = row
+                    log(f"[{it.id}] {it.title} ...")
+                    _log_row(log, row)
+        finally:
+            ex.shutdown(wait=False, cancel_futures=True)
+            for p in mp.active_children():          # an interrupt or an error: no worker outlives the report
+                p.terminate()
+            for p in mp.active_children():
+                p.join(5)
+    return [rows[it.id] for it in items]
 
 
 def write_report(rows, out: Path, quick: bool) -> Path:
@@ -142,15 +228,23 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="only the quick items")
     p.add_argument("--out", default="runs/reproduce", help="report folder (default runs/reproduce); " + OUT_DIR_HELP)
     p.add_argument("--list", action="store_true", help="list the items and exit")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes running the items (default: the CPUs available, %d here); 1: serial, in "
+                        "this process" % default_workers())
     args = p.parse_args(argv)
     if args.list:
         for it in R.ITEMS:
             print(f"{it.id:24s} {'quick' if it.quick else '     '}  {it.section}: {it.title}")
         return 0
     items = select(args.only, args.quick)
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        from tsfuzzy.envs.cli import CLIError
+
+        raise CLIError(f"--workers must be >= 1, got {workers}")
     out = Path(args.out)
     with StagingDir(out, outputs=REPORT_OUTPUTS, folders=("*",)) as stage:   # refuses a foreign --out now
-        rows = run(items, stage.tmp, log=lambda s: print(s, file=sys.stderr))
+        rows = run(items, stage.tmp, log=lambda s: print(s, file=sys.stderr), workers=workers)
         write_report(rows, stage.tmp, args.quick)
     print(f"wrote {out / 'report.md'} ({len(rows)} items)")
     return 1 if any(r["verdict"] == "error" for r in rows) else 0

@@ -6,6 +6,6 @@ before adding an item)."""
 from __future__ import annotations
 
 from . import ch2, ch2_closed_loop, ch3, ch4, ch5, seed001, seed002, seed003  # noqa: F401  (registration order: the report lists them so)
-from .core import ITEMS, Item, Result, cached, column, item, verdict
+from .core import ITEMS, Item, Result, SharedCache, cached, column, item, verdict
 
-__all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column"]
+__all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column", "SharedCache"]

@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column"]
+__all__ = ["Result", "Item", "ITEMS", "item", "verdict", "cached", "column", "SharedCache"]
 
 
 @dataclass
@@ -94,10 +94,82 @@ def verdict(res: Result) -> str:
 
 
 def cached(ctx, key: str, fn: Callable):
-    """``ctx.cache[key]``, computed by ``fn()`` the first time (designs shared by several items)."""
-    if key not in ctx.cache:
-        ctx.cache[key] = fn()
-    return ctx.cache[key]
+    """``ctx.cache[key]``, computed by ``fn()`` the first time (designs shared by several items).
+
+    With ``--workers`` the cache is a :class:`SharedCache`: the first worker to ask computes the
+    value under the key's lock while the others wait, then every worker reads the same pickled
+    value (so each design is computed once and the numbers equal the serial run's)."""
+    lock = getattr(ctx.cache, "lock", None)
+    if lock is None:
+        if key not in ctx.cache:
+            ctx.cache[key] = fn()
+        return ctx.cache[key]
+    with lock(key):
+        if key not in ctx.cache:
+            ctx.cache[key] = fn()
+        return ctx.cache[key]
+
+
+class SharedCache:
+    """``ctx.cache`` shared by the worker processes of one report (``report.run(..., workers=n)``):
+    a folder of pickles, one per key, written atomically (temporary file, then ``os.replace``),
+    and one lock file per key (``fcntl.flock``) for :func:`cached`.  A value that cannot be
+    pickled stays in the process that computed it (another worker computes it again: the items
+    are deterministic, so the numbers are the same).  Values read are kept in memory."""
+
+    def __init__(self, folder):
+        from pathlib import Path
+
+        self.folder = Path(folder)
+        self._mem: dict = {}
+
+    def _path(self, key: str, ext: str):
+        import hashlib
+
+        return self.folder / (hashlib.sha1(key.encode()).hexdigest()[:20] + ext)
+
+    def __contains__(self, key) -> bool:
+        return key in self._mem or self._path(key, ".pkl").exists()
+
+    def __getitem__(self, key):
+        import pickle
+
+        if key not in self._mem:
+            try:
+                with open(self._path(key, ".pkl"), "rb") as fh:
+                    self._mem[key] = pickle.load(fh)
+            except FileNotFoundError:
+                raise KeyError(key) from None
+        return self._mem[key]
+
+    def __setitem__(self, key, value) -> None:
+        import os
+        import pickle
+
+        self._mem[key] = value
+        path = self._path(key, ".pkl")
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        try:
+            with open(tmp, "wb") as fh:
+                pickle.dump(value, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            tmp.unlink(missing_ok=True)      # not picklable: this process keeps it
+            return
+        os.replace(tmp, path)
+
+    def lock(self, key: str):
+        import contextlib
+        import fcntl
+
+        @contextlib.contextmanager
+        def held():
+            with open(self._path(key, ".lock"), "w") as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX)
+                try:
+                    yield
+                finally:
+                    fcntl.flock(fh, fcntl.LOCK_UN)
+        return held()
 
 
 def column(v) -> list:

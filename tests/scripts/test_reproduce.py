@@ -194,3 +194,28 @@ def test_script_is_a_front_end_with_the_same_exit_codes(tmp_path):
     bad = run("--only", "nothing-like-this", "--out", str(tmp_path / "r"))
     assert bad.returncode == 2 and "matches no item" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_workers_give_the_serial_report(tmp_path):
+    """--workers 2 (spawned processes, the shared design cache) gives the serial run's rows -- numbers,
+    verdicts, explanations, figures, in the report's order -- but for the run times: Table 2.1's items
+    share the cached branch-and-bound data and LP fits across the two workers; the measured-time items
+    (``ch2-t2.1-bb-time``, ``ch2-t2.1-lp-time``: ours is a run time) are compared by their kind only."""
+    sel = ["Table 2.1", "ch2-t2.1-bb-time", "ch2-t2.1-lp-time", "001-labels", "003-fig2"]
+    rows = {}
+    for w in (1, 2):
+        out = tmp_path / f"w{w}"
+        assert report.main(["--only", *sel, "--workers", str(w), "--out", str(out)]) == 0
+        rows[w] = json.loads((out / "report.json").read_text())
+    timed = {"ch2-t2.1-bb-time", "ch2-t2.1-lp-time"}
+    strip = lambda r: {k: v for k, v in r.items() if k != "run_s" and not (r["id"] in timed and k == "ours")}  # noqa: E731
+    assert [r["id"] for r in rows[2]] == [r["id"] for r in rows[1]] and len(rows[1]) == 9
+    assert [strip(r) for r in rows[2]] == [strip(r) for r in rows[1]]
+    assert all(isinstance(r["ours"], float) and r["ours"] > 0 for r in rows[2] if r["id"] in timed)
+    with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
+        report.run([], tmp_path, workers=0)
+    from tsfuzzy.envs.cli import CLIError
+
+    with pytest.raises(CLIError, match="--workers must be >= 1, got 0"):     # the CLI's exit status 2
+        report.main(["--only", "001-labels", "--workers", "0", "--out", str(tmp_path / "w0")])
+    assert not (tmp_path / "w0").exists()
