@@ -101,8 +101,9 @@ needs_two_cpus = pytest.mark.skipif(not _two_cpus(), reason="needs 2 CPUs (--wor
 @needs_two_cpus
 def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
     out = tmp_path / "sw"
-    # 100 s episodes (about 2 s of work each here): a worker is surely inside one when it is killed
-    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "100",
+    # 30 s episodes (about 2.5 s of work each on a loaded 2-core machine; 100 s took 8 s): a worker is given its
+    # first episode when it is created, so 0.5 s after both exist it is surely inside one
+    p = popen("evaluate.py", LEE4, "--baseline", "lqr", "--grid", "x0.0=0.1,0.2,0.3,0.4", "--t-final", "30",
               "--workers", "2", "--no-progress", "--out", out)
     try:
         kids = wait_for(lambda: len(children(p.pid)) >= 2 and children(p.pid))
