@@ -18,7 +18,6 @@ from tsfuzzy.controllers.lmi import (
     delay_hinf_tracking,
     guaranteed_cost_of_gains,
     guaranteed_cost_tracking,
-    hinf_stabilize,
     hinf_tracking,
     reference_energy,
 )
@@ -29,6 +28,8 @@ from tsfuzzy.models.printed import seed003 as P003
 from tsfuzzy.models.printed import thesis_3_5_1 as P351
 from tsfuzzy.models.printed import thesis_3_5_2 as P352
 from tsfuzzy.models.printed import thesis_4 as P4
+
+from . import _ch4_data as D
 
 K41_FLF = np.array(P4.K41_FLF, float)[:, None, :]        # Table 4.1 fixed-LF gains (r, 1, n)
 K42_FLF = np.array(P4.K42_FLF, float)[:, None, :]        # Table 4.2 fixed-LF gains [K1i | K2i]
@@ -238,8 +239,7 @@ def test_thm_4_4_min_gamma2_is_reproduced_with_the_thesis_rank_one_factor():
     norm-bounded factors of p. 75 (``d1_factor="thesis"``) Thm 4.4 gives 0.0896 (3 %); with the exact rank
     factorization of the d1-term 0.155.  The reading of the gain limit (4.78) is the printed LMI
     ||X_j||^2 < a2 (||X_j|| < a2, i.e. a2^2 in the LMI, gives 0.023 / 0.049)."""
-    thesis = hinf_stabilize(get_model("lee4_4rule", d1_factor="thesis"), 1.0, gain_limits=(0.001, 100.0))
-    exact = hinf_stabilize(get_model("lee4_4rule"), 1.0, gain_limits=(0.001, 100.0))
+    thesis, exact = D.lee4_fixed_min("thesis"), D.lee4_fixed_min()     # shared with the Ch. 4 files (cached)
     print(f"\nThm 4.4 min gamma^2: thesis factor {thesis.bound['value']:.4f}, exact factor {exact.bound['value']:.4f} "
           "(printed 0.087)")
     assert thesis.verified and exact.verified
@@ -270,7 +270,7 @@ def test_thm_4_6_min_rho2_pendulum_4_81_not_reproduced_but_within_the_beta_sensi
     uncertainty 8.9697 exceeds B_02).  The thesis does not define beta; min rho^2 moves from 0.019 to
     0.058 between beta = cos 70 and cos 80 deg, which brackets the printed value -- the gap is attributed
     to the undefined beta, not asserted away."""
-    ours = hinf_tracking(get_model("pendulum_2rule"), AR_482, 100 * np.eye(2), Dr=DR_482, gain_limits=(0.001, 10.0))
+    ours = D.pendulum_fixed_min()     # hinf_tracking(pendulum_2rule, AR_482, 100 I, Dr=DR_482, (0.001, 10)), cached
     lo = hinf_tracking(get_model("pendulum_2rule", beta_deg=70.0), AR_482, 100 * np.eye(2), Dr=DR_482,
                        gain_limits=(0.001, 10.0))
     hi = hinf_tracking(get_model("pendulum_2rule", beta_deg=80.0), AR_482, 100 * np.eye(2), Dr=DR_482,
