@@ -165,7 +165,12 @@ class FeedforwardLinearPolicy:
         xr_dot = self._zero if self.di is None else obs[self.di]
         if self.x_eq is not None:
             x, xr = x - self.x_eq, xr - self.x_eq
-        u = self.model.matching_input(xr, xr_dot, self.model.memberships(x))
+        if not np.all(np.isfinite(x)):
+            raise ValueError("state has non-finite entries")         # what TSModel.memberships says
+        # mu(x) on the rule base's per-step path (RuleBase.memberships_one: the values of
+        # TSModel.memberships to 1e-15, without its numpy calls on a one-row batch: 0.5 ms a step)
+        mu = np.array(self.model.rule_base.memberships_one(x))
+        u = self.model.matching_input(xr, xr_dot, mu)
         return u if self.u_eq is None else u + self.u_eq
 
     def __call__(self, obs):
