@@ -48,9 +48,15 @@ def test_singular_E_on_the_domain_is_an_error():
         descriptor_1dof(a=1.0)
 
 
-def test_thm_5_2_design_verified_and_independently_rechecked():
+@pytest.fixture(scope="module")
+def thm52():
+    """Theorem 5.2 on (5.23)/(5.24), Q = 0.1 I, rho^2 = 0.01: solved once for the tests that use it."""
     m = descriptor_1dof()
-    d = descriptor_hinf_tracking(m, AR, 0.1 * np.eye(2), Dr=DR, rho2=0.01)
+    return m, descriptor_hinf_tracking(m, AR, 0.1 * np.eye(2), Dr=DR, rho2=0.01)
+
+
+def test_thm_5_2_design_verified_and_independently_rechecked(thm52):
+    m, d = thm52
     assert d.verified and d.theorem.startswith("Theorem 5.2")
     c = check_descriptor_lmis(m, AR, 0.1, DR, 0.01, d.X, d.K1, d.K2)
     assert c["max_condition"] < 0 and c["min_eig_S"] > 0
@@ -65,9 +71,8 @@ def test_thm_5_1_general_B_equals_5_2_feasibility_on_common_B():
     assert d.K1.shape == (2, 2, 1, 2)
 
 
-def test_descriptor_closed_loop_tracks_short_horizon():
-    m = descriptor_1dof()
-    d = descriptor_hinf_tracking(m, AR, 0.1 * np.eye(2), Dr=DR, rho2=0.01)
+def test_descriptor_closed_loop_tracks_short_horizon(thm52):
+    m, d = thm52
     res = simulate(m, descriptor_control(d), [0.5, 0.0], 8.0, 4e-3, w=lambda t: [np.sin(5 * t)],
                    reference=(AR, DR, lambda t: [2 * np.sin(t / 2)], [0.0, 0.0]))
     e = res["x"] - res["x_r"]
