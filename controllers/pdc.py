@@ -23,10 +23,11 @@ Observation layout.  By default the first n entries of ``obs`` are x and, for tr
 next n are x_r (the layout of this package's environments with a reference model).  Pass
 ``state_index`` / ``reference_index`` for other layouts.
 
-The per-call path is allocation-light: memberships in pure Python on floats (an outer product
-for grid rule bases), then one stacked matrix-vector product.  For the 9-rule manipulator one
-call measured 6.6 us here, 2.6 us of it the memberships (``scripts/bench_lmi.py``; the rest is
-numpy's per-call overhead on 8-vectors).
+One implementation of the law (:mod:`.pdc_law`): a call is :meth:`PDCPolicy.batch` with one row,
+so a single env and a vector env compute every action bit for bit alike (issue 19 item 4).  The
+law is compiled once per batch size into a fixed sequence of elementwise numpy calls on
+preallocated arrays; for the 9-rule manipulator's tracking law one call takes about 19 us here
+and a batch of 64 rows about 29 us (``scripts/bench_rollout.py``).
 """
 from __future__ import annotations
 
@@ -36,10 +37,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from tsfuzzy.models.fuzzy import SCALAR_TRANSFORMS as SCALAR
 from tsfuzzy.models.fuzzy import RuleBase, grid_rules
 
 from .lmi.result import DesignResult
+from .pdc_law import Workspace, grid_plan
 
 __all__ = ["PDCPolicy", "load_policy"]
 
@@ -98,16 +99,12 @@ class PDCPolicy:
         if law == "two_dof":
             self._min_obs = max(self._min_obs, int(self._rate_index.max()) + 1)
         self._G = np.ascontiguousarray(G.reshape(r * m, -1))          # stacked (r m, nz)
-        # premise plan on observation indices (state k of the model -> obs[sidx[k]])
-        self._plan = tuple((sidx[k], tf, fns, users) for k, tf, fns, users in rule_base._splan)
-        # full grid rule base (e.g. 3 x 3 = 9 rules, first premise slowest): the firing strengths
-        # are the outer product of the per-premise membership vectors
-        self._grid = None
+        # a full grid rule base of triangular sets (e.g. 3 x 3 = 9 rules, first premise slowest):
+        # the firing strengths are the outer product of the per-premise membership vectors
+        self._spaces: dict[int, Workspace] = {}
+        self._batch_grid = None
         if list(rule_base.rules) == grid_rules(rule_base.premises) and len(rule_base.premises) in (1, 2):
-            self._grid = tuple((sidx[p.state], SCALAR[p.transform], tuple(mf.scalar for mf in p.sets.values()))
-                               for p in rule_base.premises)
-        # the batch path's vectorized plan (triangular grid rule bases)
-        self._batch_grid = None if self._grid is None else _batch_grid_plan(rule_base, sidx)
+            self._batch_grid = grid_plan(rule_base)
         self.feedforward = feedforward
         self.saturation = None
         if saturation is not None:
@@ -126,137 +123,109 @@ class PDCPolicy:
                                                                       law)
 
     def memberships(self, obs) -> list[float]:
-        """mu_i at this observation's plant state (pure Python)."""
-        if self._grid is not None:
-            if len(self._grid) == 1:
-                (k, tf, fns), = self._grid
-                z = tf(obs[k])
-                w = [f(z) for f in fns]
-            else:
-                (k1, tf1, f1), (k2, tf2, f2) = self._grid
-                z1, z2 = tf1(obs[k1]), tf2(obs[k2])
-                v2 = [f(z2) for f in f2]
-                w = [a * b for a in [f(z1) for f in f1] for b in v2]
-        else:
-            w = [1.0] * self.n_rules
-            for k, tf, fns, users in self._plan:
-                z = tf(obs[k])
-                vals = [f(z) for f in fns]
-                for i, slot in users:
-                    w[i] *= vals[slot]
-        total = math.fsum(w)
-        if not total > 0.0:
-            x = [float(obs[int(i)]) for i in self.obs_index[: self.n_states]]
-            raise ValueError(f"no rule fires at plant state {x}: outside the rule base's support "
-                             "(or the observation is not finite)")
-        return [v / total for v in w]
+        """mu_i at this observation's plant state: the law's own normalized memberships
+        (those :meth:`batch` computes for a row)."""
+        o = self._one_row(obs)
+        ws = self._workspace(1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ws.run(self._z(o))
+        if ws.no_rule()[0]:
+            raise ValueError(f"no rule fires at plant state {ws.ZT[: self.n_states, 0].tolist()}: outside the "
+                             "rule base's support (or the observation is not finite)")
+        return ws.W[:, 0].tolist()
 
     def __call__(self, obs) -> np.ndarray:
-        obs = np.asarray(obs, dtype=float)
-        if obs.ndim != 1 or obs.shape[0] < self._min_obs:
-            raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, "
-                             f"got shape {obs.shape}")
-        dev = obs
-        if self._obs_offset is not None:
-            dev = obs.copy()
-            dev[: self._min_obs] -= self._obs_offset
-        mu = self.memberships(dev.tolist())
-        z = dev[: self._nz] if self._contiguous else dev[self.obs_index]
-        u = np.dot(mu, (self._G @ z).reshape(self.n_rules, self.n_inputs))
-        if self._ff_model is not None:
-            u = u + self._u_ff(mu, dev)
-        if self.u_eq is not None:
-            u = u + self.u_eq
-        if self.feedforward is not None:
-            u = u + np.asarray(self.feedforward(obs), dtype=float)
-        if not math.isfinite(float(u.sum())):
-            raise ValueError(f"control is not finite ({u.tolist()}) at observation {obs.tolist()}")
-        self.n_calls += 1
-        if self.saturation is not None:
-            lo, hi = self.saturation
-            clipped = np.minimum(np.maximum(u, lo), hi)
-            if not np.array_equal(clipped, u):
-                self.n_saturated += 1
-            u = clipped
-        return u
+        """The law at one observation: :meth:`batch` with one row, so that a single env and a
+        vector env compute every action with the same operations (bit for bit)."""
+        return self._law(self._one_row(obs), True)[0]
 
     def batch(self, obs) -> np.ndarray:
         """The law for N observations at once: ``obs`` (N, >= n_obs) -> actions (N, m).
 
-        Memberships vectorized (``RuleBase.firing_strengths`` on the N plant states), then one
-        stacked product; the same values as N calls of the policy to rounding (the per-call
-        path sums the firing strengths with ``math.fsum``).  Saturation and feed-forward as in
-        ``__call__`` (the feed-forward is called per row); ``n_calls`` / ``n_saturated`` count rows.
-        A row where no rule fires or the control is not finite raises ValueError naming the row.
+        The one implementation of the law (``__call__`` is this with one row; :mod:`.pdc_law`):
+        row n's action is the same IEEE-754 operations on row n whatever N is, so a batch equals
+        N calls bit for bit.  Saturation and feed-forward as documented on the class (the
+        feed-forward is called per row); ``n_calls`` / ``n_saturated`` count rows.  A row where
+        no rule fires or the control is not finite raises ValueError naming the row.
         """
         O = np.asarray(obs, dtype=float)
         if O.ndim != 2 or O.shape[1] < self._min_obs:
             raise ValueError(f"observations must be an (N, >= {self._min_obs}) array, got shape {O.shape}")
-        D = O
+        return self._law(O, False)
+
+    def _one_row(self, obs) -> np.ndarray:
+        o = np.asarray(obs, dtype=float)
+        if o.ndim != 1 or o.shape[0] < self._min_obs:
+            raise ValueError(f"observation must be a vector with at least {self._min_obs} entries, "
+                             f"got shape {o.shape}")
+        return o.reshape(1, -1)
+
+    def _z(self, O: np.ndarray) -> np.ndarray:
+        """The rows' z (N, nz): x or (x, x_r), less the operating point (a view where it can)."""
         if self._obs_offset is not None:
-            D = O.copy()
-            D[:, : self._min_obs] -= self._obs_offset
-        Xs = None if self._batch_grid is not None else D[:, self.obs_index[: self.n_states]]
-        w = self._batch_firing(D) if Xs is None else self.rule_base.firing_strengths(Xs)
-        total = w.sum(axis=1)
-        if not (total > 0.0).all():
-            Xs = D[:, self.obs_index[: self.n_states]]
-            k = int(np.flatnonzero(~(total > 0.0))[0])
-            raise ValueError(f"row {k}: no rule fires at plant state {Xs[k].tolist()}: outside the rule base's "
-                             "support (or the observation is not finite)")
-        mu = w / total[:, None]
-        Z = D[:, : self._nz] if self._contiguous else D[:, self.obs_index]
-        GZ = (Z @ self._G.T).reshape(O.shape[0], self.n_rules, self.n_inputs)
-        u = np.einsum("nr,nrm->nm", mu, GZ)
+            O = O[:, : self._min_obs] - self._obs_offset
+        return O[:, : self._nz] if self._contiguous else O[:, self.obs_index]
+
+    def _workspace(self, N: int) -> Workspace:
+        ws = self._spaces.get(N)
+        if ws is None:
+            if len(self._spaces) >= 4:      # (a sweep's last, shorter batch; a single env's N = 1)
+                self._spaces.clear()
+            ws = self._spaces[N] = Workspace(self, N)
+        return ws
+
+    def __getstate__(self):                 # the workspaces are rebuilt where the policy goes
+        state = dict(self.__dict__)
+        state["_spaces"] = {}
+        return state
+
+    def _law(self, O: np.ndarray, one: bool) -> np.ndarray:
+        """u (N, m) for the observations ``O`` (N, >= n_obs); ``one``: a single call's messages."""
+        N = O.shape[0]
+        ws = self._spaces.get(N) or self._workspace(N)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # bad rows: _check below
+            ws.run(self._z(O))
+        u = ws.uT.T.copy()                            # (N, m), a fresh array
+        if self._ff_model is not None or self.feedforward is not None:
+            self._check(u, O, ws, one)                # (the feed-forward gets valid memberships)
         if self._ff_model is not None:
-            u = u + np.array([self._u_ff(mu[k], D[k]) for k in range(len(D))])
+            mu = np.ascontiguousarray(ws.W.T)
+            D = O if self._obs_offset is None else O[:, : self._min_obs] - self._obs_offset
+            u += np.array([self._u_ff(mu[k], D[k]) for k in range(N)]).reshape(N, self.n_inputs)
         if self.u_eq is not None:
-            u = u + self.u_eq
+            u += self.u_eq
         if self.feedforward is not None:
-            u = u + np.array([np.asarray(self.feedforward(o), dtype=float).reshape(self.n_inputs) for o in O])
-        if not np.isfinite(u).all():
-            k = int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])
-            raise ValueError(f"row {k}: control is not finite ({u[k].tolist()}) at observation {O[k].tolist()}")
-        self.n_calls += O.shape[0]
+            u += np.array([np.asarray(self.feedforward(o), dtype=float).reshape(self.n_inputs) for o in O])
+        self._check(u, O, ws, one)
+        self.n_calls += N
         if self.saturation is not None:
             lo, hi = self.saturation
             clipped = np.minimum(np.maximum(u, lo), hi)
-            self.n_saturated += int(np.any(clipped != u, axis=1).sum())
+            self.n_saturated += int(np.count_nonzero(np.any(clipped != u, axis=1)))
             u = clipped
         return u
+
+    def _check(self, u: np.ndarray, O: np.ndarray, ws: Workspace, one: bool) -> None:
+        """ValueError for the first row where no rule fires (its memberships and so its control
+        are not finite) or whose control is not finite; a finite sum of all the controls means
+        every row is fine."""
+        if math.isfinite(np.add.reduce(u, axis=None)):
+            return
+        no_rule = ws.no_rule()
+        bad = no_rule | ~np.isfinite(u).all(axis=1)
+        if not bad.any():                     # (the sum overflowed)
+            return
+        k = int(np.flatnonzero(bad)[0])
+        where = "" if one else f"row {k}: "
+        if no_rule[k]:
+            raise ValueError(f"{where}no rule fires at plant state {ws.ZT[: self.n_states, k].tolist()}: outside "
+                             "the rule base's support (or the observation is not finite)")
+        raise ValueError(f"{where}control is not finite ({u[k].tolist()}) at observation {O[k].tolist()}")
 
     def _u_ff(self, mu, dev) -> np.ndarray:
         """The two_dof feed-forward B_mu^+ (x_r' - A_mu x_r - a0_mu) at one (deviation) observation."""
         n = self.n_states
         return self._ff_model.matching_input(dev[self.obs_index[n:]], dev[self._rate_index], mu)
-
-    def _batch_firing(self, D: np.ndarray) -> np.ndarray:
-        """Firing strengths of a 1- or 2-premise grid rule base of triangular sets, all sets of
-        all premises in one pass: mu = min((z - l)/(c - l), (r - z)/(r - c)) clipped to [0, 1],
-        which is ``Triangular.scalar``'s value bit for bit (for z <= c the falling ramp is >= 1,
-        so the min is the rising quotient, 0 at or beyond the foot; symmetrically for z > c; a
-        missing side is -inf/+inf over a width of 1: its ramp is +inf); w = outer product of
-        the premise memberships (first premise slowest)."""
-        cols, ident, per, L, C, R, CL, RC, s1 = self._batch_grid
-        if ident:
-            Z = np.ascontiguousarray(D[:, cols])    # (column indexing gives a Fortran-ordered array)
-        else:
-            Z = np.empty((len(D), len(cols)))
-            j = 0
-            for k, tf, s in per:
-                Z[:, j: j + s] = tf(D[:, k])[:, None]
-                j += s
-        with np.errstate(invalid="ignore"):      # (an infinite z on a missing side: NaN)
-            mu = np.subtract(Z, L)
-            mu /= CL
-            down = np.subtract(R, Z)
-            down /= RC
-        np.minimum(mu, down, out=mu)
-        np.maximum(mu, 0.0, out=mu)
-        np.minimum(mu, 1.0, out=mu)
-        if len(per) == 1:
-            return mu
-        return (mu[:, :s1, None] * mu[:, None, s1:]).reshape(len(D), -1)
 
     def same_law(self, other) -> bool:
         """True if ``other`` is a PDC policy computing the same law (rule base, gains, layout,
@@ -342,28 +311,6 @@ def _observation_index(law: str, n: int, state_index, reference_index) -> tuple[
             raise ValueError(f"reference_index must list {n} observation entries, got {len(ridx)}")
         idx += ridx
     return sidx, idx
-
-
-def _batch_grid_plan(rule_base: RuleBase, sidx: list):
-    """The vectorized plan of :meth:`PDCPolicy.batch` for a grid rule base of triangular sets
-    (None for other sets): all sets of all premises side by side; a missing left (right) side is
-    -inf (+inf) over a width of 1, so that its ramp saturates at 1 (see ``_batch_firing``)."""
-    from tsfuzzy.models.fuzzy import TRANSFORMS, Triangular
-
-    sets = [list(p.sets.values()) for p in rule_base.premises]
-    if not all(isinstance(mf, Triangular) for ss in sets for mf in ss):
-        return None
-    flat = [mf for ss in sets for mf in ss]
-    L = np.array([-np.inf if mf.left is None else mf.left for mf in flat])
-    C = np.array([mf.center for mf in flat])
-    R = np.array([np.inf if mf.right is None else mf.right for mf in flat])
-    CL = np.array([1.0 if mf.left is None else mf.center - mf.left for mf in flat])
-    RC = np.array([1.0 if mf.right is None else mf.right - mf.center for mf in flat])
-    tfs = [TRANSFORMS[p.transform] for p in rule_base.premises]
-    cols = np.array([sidx[p.state] for p, ss in zip(rule_base.premises, sets) for _ in ss])
-    ident = all(p.transform == "identity" for p in rule_base.premises)
-    per = tuple((sidx[p.state], tf, len(ss)) for p, tf, ss in zip(rule_base.premises, tfs, sets))
-    return (cols, ident, per, L, C, R, CL, RC, len(sets[0]))
 
 
 def _operating_point(x_eq, u_eq, n: int, m: int, min_obs: int, sidx: list, idx: list, law: str):

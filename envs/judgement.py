@@ -54,6 +54,7 @@ class StageCost:
         self._r_scalar = float(rd[0]) if np.array_equal(self.R, rd[0] * np.eye(len(rd))) else None
         self._r_rows = self.R.tolist()
         self.control_dt, self.physics_dt = float(control_dt), float(physics_dt)
+        self._q_cache = None
 
     def __eq__(self, other) -> bool:
         return (isinstance(other, StageCost) and np.array_equal(self.Q, other.Q) and np.array_equal(self.R, other.R)
@@ -98,38 +99,49 @@ class StageCost:
     # ---- N states (arrays): the same operations on columns
     def rows(self, E: np.ndarray, U: np.ndarray, count: int) -> np.ndarray:
         """The costs of N steps: ``E`` (N, n_x) the errors, ``U`` (N, n_u) the applied inputs, each
-        held ``count`` physics steps; :meth:`one` of each row, bit for bit."""
+        held ``count`` physics steps; :meth:`one` of each row, bit for bit (each sum starts at
+        0.0 and adds the columns in index order, in place).  Floating-point warnings (an
+        overflowing cost) are the caller's: the vector env silences them for its whole step."""
         qd = self._q_diag
-        with np.errstate(over="ignore", invalid="ignore"):
-            if qd is not None:
-                T = E * np.asarray(qd)              # (q_i e_i) e_i, column by column
-                T *= E
-                c = 0.0
-                for i in range(T.shape[1]):
-                    c = c + T[:, i]
-            else:
-                c = 0.0
-                for i, row in enumerate(self._q_rows):
-                    s = 0.0
-                    for j, a in enumerate(row):
-                        s = s + a * E[:, j]
-                    c = c + E[:, i] * s
-            cost = c * self.control_dt
-            h, rs = self.physics_dt, self._r_scalar
-            uu = 0.0
-            if rs is not None:
-                P = U * U
-                for k in range(P.shape[1]):
-                    uu = uu + P[:, k]
-                cost = cost + (rs * h * count) * uu
-            else:
-                for k, row in enumerate(self._r_rows):
-                    s = 0.0
-                    for j, b in enumerate(row):
-                        s = s + b * U[:, j]
-                    uu = uu + U[:, k] * s
-                cost = cost + (h * count) * uu
-        return np.asarray(cost, dtype=float).reshape(len(E))
+        if qd is not None:
+            T = np.multiply(E, self._q_full(len(E)))     # (q_i e_i) e_i, column by column
+            T *= E
+            c = T[:, 0] + 0.0
+            for i in range(1, T.shape[1]):
+                c += T[:, i]
+        else:
+            c = np.zeros(len(E))
+            for i, row in enumerate(self._q_rows):
+                s = 0.0
+                for j, a in enumerate(row):
+                    s = s + a * E[:, j]
+                c += E[:, i] * s
+        c *= self.control_dt
+        h, rs = self.physics_dt, self._r_scalar
+        if rs is not None:
+            P = U * U
+            uu = P[:, 0] + 0.0
+            for k in range(1, P.shape[1]):
+                uu += P[:, k]
+            uu *= rs * h * count
+        else:
+            uu = np.zeros(len(E))
+            for k, row in enumerate(self._r_rows):
+                s = 0.0
+                for j, b in enumerate(row):
+                    s = s + b * U[:, j]
+                uu += U[:, k] * s
+            uu *= h * count
+        c += uu
+        return c
+
+    def _q_full(self, N: int) -> np.ndarray:
+        """The diagonal of Q as an (N, n_x) array (an operand of the rows' shape: numpy's cheapest
+        product), kept for the last N."""
+        q = self._q_cache
+        if q is None or len(q) != N:
+            q = self._q_cache = np.ascontiguousarray(np.broadcast_to(np.asarray(self._q_diag), (N, len(self._q_diag))))
+        return q
 
 
 class Domain:
@@ -149,6 +161,7 @@ class Domain:
             full[rail[0]] = (-rail[1], rail[1])
         self.low, self.high = _readonly(full[:, 0]), _readonly(full[:, 1])   # the checked bounds
         self._lo_l, self._hi_l = self.low.tolist(), self.high.tolist()
+        self._unbounded = bool(np.all(self.low == -np.inf) and np.all(self.high == np.inf))
 
     @classmethod
     def of_plant(cls, plant, domain=None, rail=None) -> "Domain":
@@ -200,6 +213,22 @@ class Domain:
             ok = np.all((Xs >= self.low) & (Xs <= self.high), axis=1)
             ok &= np.all(np.isfinite(X), axis=1)
         return ok
+
+    def all_inside(self, X: np.ndarray) -> bool:
+        """True only if every row of ``X`` (N, n_state) is inside and finite (then
+        ``inside_rows(X)`` is all True); False if some row may not be (``inside_rows`` says
+        which).  A whole-array test of a few numpy calls: the columns' extremes against the
+        bounds and one sum (a finite sum has only finite terms; an overflowing one just sends
+        the rows to ``inside_rows``)."""
+        if not math.isfinite(np.add.reduce(X, axis=None)):
+            return False
+        if self._unbounded:
+            return True
+        k = self.low.size
+        Xs = X[:, :k]
+        low, high = Xs.min(axis=0).tolist(), Xs.max(axis=0).tolist()
+        return (all(lo <= v for lo, v in zip(self._lo_l, low))
+                and all(v <= hi for v, hi in zip(high, self._hi_l)))
 
     def reason(self, x: np.ndarray) -> str:
         """Why the state ``x`` is outside ("" if it is inside): "instability: non-finite state ...",

@@ -102,11 +102,15 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         """The per-env state arrays the step updates (the single envs' state, batched)."""
         N = self.num_envs
         self._all_idx = np.arange(N)
-        self._no_term = np.zeros(N, dtype=bool)
+        self._no_term = np.zeros(N, dtype=bool)     # the whole-array step's `terminated` when nothing ended
+        self._no_term.flags.writeable = False
         self._X = np.zeros((N, self.n_state))       # the last state inside (the single env's _x)
         self._Xinfo = np.zeros((N, self.n_state))   # info["x"] of the last step
         self._XR = np.zeros((N, self.n_x))
         self._obs = np.zeros((N, self._n_obs))
+        ns = self.n_state      # the plain observation [x, x_r]: views written by the whole-array step
+        self._obs_x = self._obs[:, :ns]
+        self._obs_r = self._obs[:, ns:] if self._n_obs > ns else None
         self._k = np.zeros(N, dtype=np.int64)
         self._kphys = np.zeros(N, dtype=np.int64)
         self._done = np.zeros(N, dtype=bool)     # terminated or truncated: reset at the next step
@@ -114,7 +118,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._U_app = np.zeros((N, self.n_u))
         self._masses = np.zeros((N, len(self.mass_names)))
         self._ref_groups: list = []
-        self._ref_all = None                      # the one reference group, when it holds every env
+        self._ref_all = None                      # the one reference group, when there is one
         self._reason = [""] * N
 
     # ------------------------------------------------------------------ reset
@@ -178,7 +182,8 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
 
     def _group_references(self) -> None:
         """Envs with identical reference models (matrices, input, initial state) at the same step
-        share one model (a copy of the first one's), stepped once for the group."""
+        share one model (a copy of the first one's), stepped once for the group
+        (:class:`_ReferenceGroup`)."""
         groups: dict[tuple, list] = {}
         self._ref_groups, self._ref_all = [], None
         if not self.layout.has_reference:
@@ -186,12 +191,13 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         for i, rt in enumerate(self._rt):
             key = (rt.reference.signature(), self._XR[i].tobytes(), int(self._k[i]))
             groups.setdefault(key, []).append(i)
+        limit = self.max_steps if self.max_episode_steps is None else min(self.max_steps, self.max_episode_steps)
         for key, members in groups.items():
             i0 = members[0]
             lead = self._rt[i0].reference.at(self._XR[i0], int(self._k[i0]))
-            self._ref_groups.append((np.array(members), lead))
+            self._ref_groups.append(_ReferenceGroup(np.array(members), lead, limit - int(self._k[i0])))
         if len(self._ref_groups) == 1:
-            self._ref_all = self._ref_groups[0][1]
+            self._ref_all = self._ref_groups[0]
 
     def _info_all(self, cost, ucmd) -> dict:
         N = self.num_envs
@@ -276,6 +282,31 @@ def _check_env_memory(envs: list, N: int, rss0: int | None) -> None:
     per = env_bytes(envs[0], measured)
     check_memory((N - k) * per, f"{N - k} more envs x {fmt_bytes(per)} each, estimated from the first {k}",
                  f"a vector env of {N} envs", "use fewer envs (num_envs)", available_memory())
+
+
+class _ReferenceGroup:
+    """The envs ``members`` that share one reference model ``lead``: :meth:`next` is its next
+    state, the model stepped ahead in blocks of up to :attr:`BLOCK` steps (the same ``step()``
+    calls, in one tight loop; at most ``steps_left`` steps in all, the episode's rest)."""
+
+    BLOCK = 256
+
+    def __init__(self, members: np.ndarray, lead, steps_left: int) -> None:
+        self.members, self.lead, self.left = members, lead, int(steps_left)
+        self.buf = np.empty((0, lead.n))
+        self.j = 0
+
+    def next(self) -> np.ndarray:
+        j = self.j
+        if j == len(self.buf):
+            n = max(1, min(self.BLOCK, self.left))
+            buf = np.empty((n, self.lead.n))
+            step = self.lead.step
+            for k in range(n):
+                buf[k] = step()
+            self.buf, self.left, j = buf, self.left - n, 0
+        self.j = j + 1
+        return self.buf[j]
 
 
 def _make_envs(env_id: str, N: int, per_env: list | None, kwargs: Mapping[str, Any]) -> list:

@@ -3,6 +3,7 @@ trajectory in the format of :func:`envs.run_episode`) and :func:`run_tasks_vecto
 ``backend="vector"``)."""
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Mapping, Sequence
 
@@ -92,11 +93,15 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     active = np.ones(N, dtype=bool)
     n_active = N
     all_idx = np.arange(N)
+    no_term = venv._no_term
     k = 0
     while k < T and n_active:
         full = n_active == N
         idx = all_idx if full else np.flatnonzero(active)
-        O = venv._obs.copy() if full else venv._obs[idx]
+        if full:   # (the batched law reads the observations into arrays of its own)
+            O = venv._obs if batch is not None else venv._obs.copy()
+        else:
+            O = venv._obs[idx]
         A, fail = _actions(batch, policies, O, idx, venv.n_u)
         if fail:
             for j, msg in fail.items():
@@ -109,11 +114,14 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
             idx, A = idx[keep], A[keep]
             if idx.size == 0:
                 continue
-        fin = bool(np.isfinite(A).all())
+        fin = math.isfinite(np.add.reduce(A, axis=None)) or bool(np.isfinite(A).all())
         cost, te, tr, uc = venv._step_idx(idx, A, fin)
         kk = k + 1
         nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
         rec.write(kk, idx, A, cost, uc, nonfinite)
+        if nonfinite is None and te is no_term and not tr.any():
+            k += 1
+            continue
         done = te | tr
         if nonfinite is not None or done.any():
             if nonfinite is not None:
@@ -143,8 +151,9 @@ def _vector_env(env_id_or_venv, env_kwargs) -> TSFuzzyVectorEnv:
 
 
 class _Records:
-    """The records of :func:`run_episodes`, env-major (each trajectory contiguous; a step writes
-    column kk), and the trajectories cut from them in the format of :func:`envs.run_episode`."""
+    """The records of :func:`run_episodes`, env-major (a step writes column kk), and the
+    trajectories in the format of :func:`envs.run_episode`: views of each env's contiguous
+    rows (no copy at the end; the trajectories of one call share these arrays)."""
 
     def __init__(self, venv: TSFuzzyVectorEnv, info: Mapping[str, Any], T: int) -> None:
         self.venv, self.T = venv, T
@@ -173,7 +182,7 @@ class _Records:
         """Column kk after a step of the envs ``idx`` (rows with a non-finite action did not step)."""
         venv = self.venv
         tph = venv.physics_dt
-        if nonfinite is None and idx.size == venv.num_envs:  # every env stepped: whole blocks
+        if nonfinite is None and idx.size == venv.num_envs:  # every env stepped: whole columns
             np.multiply(venv._kphys, tph, out=self.Tt[:, kk])
             self.X[:, kk], self.XR[:, kk], self.U[:, kk] = venv._Xinfo, venv._XR, venv._U_app
             self.UC[:, kk], self.UR[:, kk] = uc, A
@@ -198,23 +207,21 @@ class _Records:
                 self.W[i, kk] = venv._rt[i].w_last
 
     def trajectories(self, steps, term_reason: list, wall: float) -> list[dict]:
-        """One trajectory per env, its first ``steps[i]`` steps."""
+        """One trajectory per env, its first ``steps[i]`` steps (views of its rows)."""
         if not self.sched:                       # masses constant over each episode
             self.M[:, 1:] = self.M[:, :1]
         if self.nw and not self.dist:            # no disturbance: w stays at its first value
             self.W[:, 1:] = self.W[:, :1]
+        SAT = np.zeros(self.RW.shape, dtype=bool)
+        np.any(self.UC[:, 1:] != self.UR[:, 1:], axis=2, out=SAT[:, 1:])
         trajs = []
         for i in range(self.venv.num_envs):
             n1 = int(steps[i]) + 1
-            uc_i, ur_i = self.UC[i, :n1], self.UR[i, :n1]
-            sat = np.zeros(n1, dtype=bool)
-            sat[1:] = np.any(uc_i[1:] != ur_i[1:], axis=1)
-            trajs.append({"t": self.Tt[i, :n1].copy(), "x": self.X[i, :n1].copy(), "x_r": self.XR[i, :n1].copy(),
-                          "u": self.U[i, :n1].copy(), "u_cmd": uc_i.copy(), "u_raw": ur_i.copy(),
-                          "w": self.W[i, :n1].copy(), "reward": self.RW[i, :n1].copy(),
-                          "masses": self.M[i, :n1].copy(), "mass_names": self.venv.mass_names,
-                          "saturated": sat, "termination": term_reason[i], "steps": n1 - 1, "max_steps": self.T,
-                          "wall_s": wall})
+            trajs.append({"t": self.Tt[i, :n1], "x": self.X[i, :n1], "x_r": self.XR[i, :n1], "u": self.U[i, :n1],
+                          "u_cmd": self.UC[i, :n1], "u_raw": self.UR[i, :n1], "w": self.W[i, :n1],
+                          "reward": self.RW[i, :n1], "masses": self.M[i, :n1], "mass_names": self.venv.mass_names,
+                          "saturated": SAT[i, :n1], "termination": term_reason[i], "steps": n1 - 1,
+                          "max_steps": self.T, "wall_s": wall})
         return trajs
 
 

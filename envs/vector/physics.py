@@ -53,6 +53,11 @@ class VectorPhysics:
             self._nst = mujoco.mj_stateSize(m0, _SPEC)
             self._ST = np.zeros((N, self._nst))       # physics states of the fast-path envs
             self._ST_spare = np.zeros((N, self._nst))  # rollout's output, swapped with _ST (n_f = 1)
+            S = self._S
+            select = bool(np.all(((S == 0) | (S == 1)).all(axis=1) & (np.count_nonzero(S, axis=1) == 1)))
+            #: the state as columns of the physics state where S selects coordinates (the single
+            #: env's own read, exact), else None (the product with S)
+            self._S_cols = (1 + np.argmax(S, axis=1)).astype(np.intp) if select else None
             self._roller = _rollout.Rollout(nthread=0)  # kept: no thread pool built per call
             self._roll_data = [mujoco.MjData(m0)]     # the one MjData rollout steps them with
             self._roll_out = None
@@ -149,7 +154,7 @@ class VectorPhysics:
         the step env by env on the envs' own data, for the per-env problem report in
         ``problems``; returns the number of such envs."""
         n_f = self.frame_skip
-        if rows is None:                         # every env (the streamlined step)
+        if rows is None:                         # every env (the whole-array step, n_f > 1)
             ii, il, models, U = None, None, self._fast_models, Uapp
         elif rows is self._fast_list:            # every fast env (the common case)
             ii, il, models, U = self._fast_arr, self._fast_list, self._fast_models, Uapp[rows]
@@ -164,20 +169,13 @@ class VectorPhysics:
         else:
             ctrl = np.repeat(U[:, None, :], n_f, axis=1)
         ctrl = np.ascontiguousarray(ctrl)
-        if ii is None and n_f == 1:              # output into the spare buffer, then swap
-            st0 = self._ST
-            out = self._ST_spare.reshape(M, 1, self._nst)
-        else:
-            st0 = self._ST.copy() if ii is None else self._ST[ii]
-            out = self._roll_out
-            if out is None or out.shape[0] < M:
-                out = self._roll_out = np.empty((self.num_envs, n_f, self._nst))
-            out = out[:M]
+        st0 = self._ST.copy() if ii is None else self._ST[ii]
+        out = self._roll_out
+        if out is None or out.shape[0] < M or out.shape[1] != n_f:
+            out = self._roll_out = np.empty((self.num_envs, n_f, self._nst))
+        out = out[:M]
         self._roller.rollout(models, self._roll_data, st0, ctrl, nstep=n_f, state=out, skip_checks=True)
-        if ii is None and n_f == 1:
-            self._ST, self._ST_spare = self._ST_spare, self._ST
-            self._insync[:] = False
-        elif ii is None:
+        if ii is None:
             self._ST[:] = out[:, -1, :]
             self._insync[:] = False
         else:
@@ -192,7 +190,30 @@ class VectorPhysics:
         tend = out[:, -1, 0]
         if (tend == t).all():
             return 0
-        bad = np.flatnonzero(tend != t)
+        return self._redo_bad(np.flatnonzero(tend != t), rows, il, st0, Uapp, problems)
+
+    def _rollout_all(self, U: np.ndarray, problems: list) -> int:
+        """:meth:`_rollout` for every env (all on the rollout path) at one physics step per
+        control step, the streamlined case: rollout writes into the spare state array, which
+        then becomes the kept one; the same check of the time, the same re-run of bad rows."""
+        N = self.num_envs
+        st0, out = self._ST, self._ST_spare
+        ctrl = U if U.flags.c_contiguous else np.ascontiguousarray(U)
+        self._roller.rollout(self._fast_models, self._roll_data, st0.reshape(N, 1, self._nst),
+                             ctrl.reshape(N, 1, self.n_u), nstep=1, state=out.reshape(N, 1, self._nst),
+                             skip_checks=True)
+        self._ST, self._ST_spare = out, st0
+        self._insync[:] = False
+        # (rollout reports no warnings; MuJoCo resets the data of a bad qpos/qvel/qacc: _rollout)
+        t = st0[:, 0] + self.physics_dt
+        if (out[:, 0] == t).all():
+            return 0
+        return self._redo_bad(np.flatnonzero(out[:, 0] != t), None, None, st0, U, problems)
+
+    def _redo_bad(self, bad, rows, il, st0, Uapp, problems) -> int:
+        """Rows ``bad`` of a rollout call whose physics reset: the step again on the env's own
+        data, for its problem report (``rows``/``il``: the call's rows and envs, None: all)."""
+        n_f = self.frame_skip
         for k in bad.tolist():
             r = k if rows is None else rows[k]
             i = k if il is None else il[k]
@@ -202,6 +223,12 @@ class VectorPhysics:
             problems[r] = self._rt[i].advance(((Uapp[r].copy(), n_f),), int(self._kphys[i]))
             mujoco.mj_getState(e.model, e.data, self._ST[i], _SPEC)
         return len(bad)
+
+    def _read_all(self) -> np.ndarray:
+        """The states (N, n_state) of every env from the kept physics states."""
+        if self._S_cols is not None:
+            return self._ST.take(self._S_cols, 1)
+        return self._ST[:, self._qv_slice] @ self._ST_T
 
     def _own_step(self, j: int, i: int, u: np.ndarray, problems: list) -> None:
         """Fast-path env ``i`` (row ``j``) stepped this once on its own MjData (e.g. huge inputs)."""

@@ -5,6 +5,8 @@ termination checks (``_finish``).  The cost, the domain and the termination reas
 single env's own (:mod:`envs.judgement`): a row is judged bit for bit as its single env."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..judgement import NOISE_OVERFLOW, end_reason
@@ -68,10 +70,10 @@ class VectorStepping:
 
     def _step_all(self, A: np.ndarray):
         """:meth:`_step_idx` for every env when all are on the rollout path with plain
-        observations (``_all_simple``) and every action is finite: whole-array operations, no
-        per-env Python; rows that leave the domain or whose physics reported a problem go to
-        :meth:`_finish` like the general path's."""
-        N, n = self.num_envs, self.n_x
+        observations (``_all_simple``) and every action is finite: whole-array operations on the
+        arrays kept between steps, no per-env Python; rows that leave the domain or whose
+        physics reported a problem go to :meth:`_finish` like the general path's."""
+        N = self.num_envs
         U = np.maximum(A, self._lo)
         np.minimum(U, self._hi, out=U)
         if self._any_delay:
@@ -80,45 +82,47 @@ class VectorStepping:
         else:
             Uapp = U
         problems = [None] * N
-        nbad = self._rollout(None, None, Uapp, problems)
-        Xn = self._ST[:, self._qv_slice] @ self._ST_T
+        nbad = self._rollout_all(Uapp, problems) if self.frame_skip == 1 else self._rollout(None, None, Uapp, problems)
+        Xn = self._read_all()
         if nbad:
             for j, p in enumerate(problems):
                 if p is not None:
                     Xn[j] = self._X[j]
         self._kphys += self.frame_skip
         self._k += 1
-        if self._ref_all is not None:
-            self._XR[:] = self._ref_all.step()
-        elif self._ref_groups:
-            for members, lead in self._ref_groups:
-                self._XR[members] = lead.step()
         XR = self._XR
+        if self._ref_all is not None:
+            XR[...] = self._ref_all.next()
+        else:
+            for g in self._ref_groups:
+                XR[g.members] = g.next()
+        domain = self.layout.domain
         with np.errstate(over="ignore", invalid="ignore"):
-            E = Xn[:, :n] - XR
+            E = np.subtract(Xn if self.n_extra == 0 else Xn[:, : self.n_x], XR)
             cost = self._cost(E, Uapp, None)
-        ok = not nbad and bool(self.layout.domain.inside_rows(Xn).all()) and bool(np.isfinite(cost).all())
-        if not ok:
+        ok = not nbad and domain.all_inside(Xn) and math.isfinite(np.add.reduce(cost, axis=None))
+        if not ok:   # (all_inside is exact when True; the rows decide otherwise)
             obs_rows = np.concatenate((Xn, XR), axis=1) if self.layout.has_reference else Xn.copy()
             term = self._finish(self._all_idx, A, Xn, obs_rows, cost, np.ones(N, dtype=bool), problems)
             self._obs[:] = obs_rows
+            ok = not term.any()
         else:
             term = self._no_term
             self._X[:] = Xn
-            ns = self.n_state
-            self._obs[:, :ns] = Xn
-            if self._obs.shape[1] > ns:
-                self._obs[:, ns:] = XR
+            self._obs_x[:] = Xn
+            if self._obs_r is not None:
+                self._obs_r[:] = XR
         self._Xinfo[:] = Xn
         self._U_app[:] = Uapp
-        self._terminated[:] = term
         if ok:                                   # nothing terminated
+            self._terminated[:] = False
             trunc = self._k >= self.max_steps
             if self.max_episode_steps is not None:
                 trunc |= self._k >= self.max_episode_steps
         else:
+            self._terminated[:] = term
             trunc = self._truncated(None, term)
-        return cost, term.copy(), trunc, U
+        return cost, term, trunc, U     # (term: the shared read-only _no_term when nothing ended)
 
     def _step_general(self, idx: np.ndarray, A: np.ndarray):
         """:meth:`_step_idx` for any rows: per-env paths where an env needs them (steps: inputs
@@ -224,10 +228,10 @@ class VectorStepping:
         if self._ref_groups:
             stepped = np.zeros(self.num_envs, dtype=bool)
             stepped[adv] = True
-            for members, lead in self._ref_groups:
-                sel = stepped[members]
+            for g in self._ref_groups:
+                sel = stepped[g.members]
                 if sel.any():                # (members not stepped have ended their episode)
-                    self._XR[members[sel]] = lead.step()
+                    self._XR[g.members[sel]] = g.next()
 
     def _general_cost(self, idx, Xn, XR, Uapp, multi: dict) -> np.ndarray:
         """:meth:`_cost` of the rows, each run of the applied input counted where it changed

@@ -65,12 +65,12 @@ def test_per_env_masses_delays_and_initial_states_equal_the_single_env_bit_for_b
     _, trajs = run_episodes(venv, None, lambda o: pol(o), seeds=[3, 4, 5, 6])
     for i, p in enumerate(per):
         _assert_same(trajs[i], _single("TSFuzzy/TwoLink-v0", {**common, **p}, pol, 3 + i))
-    # the batched PDC law (one call per step for all envs): the same to rounding
+    # the batched PDC law (one call per step for all envs; the single env's law is it with one
+    # row): the same bits
     venv2 = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 4, per_env=per, **common)
     _, trajs2 = run_episodes(venv2, None, pol, seeds=[3, 4, 5, 6])
     for a, b in zip(trajs, trajs2):
-        _assert_same(a, b, exact=False, atol=1e-10)
-        np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=1e-12)
+        _assert_same(a, b)
 
 
 @pytest.mark.parametrize("env_id, common, per", [
@@ -126,7 +126,7 @@ def test_batched_pdc_equals_the_per_call_law():
     O = rng.uniform(-1.5, 1.5, size=(200, 8))
     U = pol.batch(O)
     ref = np.array([pol(o) for o in O])
-    np.testing.assert_allclose(U, ref, rtol=1e-13, atol=1e-13)
+    assert np.array_equal(U, ref)          # one implementation of the law: the same bits
     assert pol.same_law(PDCPolicy(get_model("two_link_9rule").rule_base, "tracking_x", K1=gains[:, :, :4],
                                   K2=gains[:, :, 4:]))
     assert not pol.same_law(regulation_policy(K23))
@@ -226,10 +226,11 @@ def test_whole_array_step_equals_the_single_env_on_every_mujoco_plant(env_id):
         _assert_same(trajs[i], _single(env_id, {**common, **p}, pol, i))
 
 
-@pytest.mark.parametrize("name", ["two_link_9rule", "cartpole_5rule"])
+@pytest.mark.parametrize("name", ["two_link_9rule", "cartpole_5rule", "tora_si_3rule"])
 def test_batched_memberships_equal_the_scalar_sets_bit_for_bit(name):
-    """PDCPolicy.batch's firing strengths (all sets in one pass) against Triangular.scalar per set
-    and row, at every foot and centre, one ulp either side of them, and at random points."""
+    """The batched law's set memberships (all sets of all premises in one pass, controllers.pdc_law)
+    against Triangular.scalar per set and row, at every foot and centre, one ulp either side of
+    them, and at random points."""
     from tsfuzzy.models.fuzzy import TRANSFORMS
 
     m = get_model(name)
@@ -243,9 +244,10 @@ def test_batched_memberships_equal_the_scalar_sets_bit_for_bit(name):
     O = np.zeros((zs.size, m.n_states))
     for p in rb.premises:
         O[:, p.state] = rng.permutation(zs)
-    ref = []
-    for o in O:
-        vals = [[mf.scalar(float(TRANSFORMS[p.transform](o[p.state]))) for mf in p.sets.values()] for p in rb.premises]
-        ref.append(vals[0] if len(vals) == 1 else [a * b for a in vals[0] for b in vals[1]])
     assert pol._batch_grid is not None
-    assert np.array_equal(pol._batch_firing(O), np.array(ref))
+    got = pol._workspace(len(O)).set_memberships(O)
+    for j, p in enumerate(rb.premises):
+        for k, mf in enumerate(p.sets.values()):
+            ref = [mf.scalar(float(TRANSFORMS[p.transform](o[p.state]))) for o in O]
+            assert np.array_equal(got[k, j], ref), (p.name, k)
+    assert 0.0 < got.min() + 1 and got.max() == 1.0 and np.count_nonzero(got == 0.0) > 0
