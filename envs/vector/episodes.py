@@ -65,10 +65,11 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     ``env_id_or_venv``: an id (then ``env_kwargs`` lists the N envs' keywords) or a
     :class:`TSFuzzyVectorEnv`.  ``source_or_policies``: a source (``policy_for(env)`` per env),
     one callable for all, or N callables.  If every env's policy is the same PDC law with a
-    ``batch`` method it is called once per step for all live envs; otherwise each policy is
+    ``batch`` method it is called once per step for all live envs (its rows are the per-env calls
+    bit for bit: ``PDCPolicy.__call__`` is the batched law with one row); otherwise each policy is
     called per row (stateful policies: ``reset()`` at the start, as in ``run_episode``;
-    ``batch=False`` forces the per-row calls: then every trajectory is the single env's bit for
-    bit, not only to rounding).  A policy raising ValueError or returning a non-finite action
+    ``batch=False`` forces the per-row calls).  Either way every trajectory is the single env's
+    bit for bit.  A policy raising ValueError or returning a non-finite action
     ends that env's episode with termination "policy: <message>".  The episodes last at most
     the env's horizon, its ``max_episode_steps`` and ``max_steps``.
     """
@@ -229,9 +230,11 @@ class _Records:
 def run_tasks_vector(tasks: Sequence[Any], initargs: tuple, progress: bool = True, *, batch_size: int = 64,
                      log=None) -> list[dict[str, Any]]:
     """The sweep's tasks (:mod:`envs.sweep`, ``backend="vector"``) in lockstep batches of up to
-    ``batch_size`` episodes of one source and one time grid, in this process.  Policies are called
-    per row, so every episode is the single env's bit for bit and results.csv is byte-identical
-    to the local backend's.  A task whose env or policy cannot be built is a failed result."""
+    ``batch_size`` episodes of one source and one time grid, in this process.  A batch of one PDC
+    law is one call per step (``PDCPolicy.batch``, whose rows are the single env's calls bit for
+    bit: one implementation of the law), other policies are called per row; so every episode is
+    the single env's bit for bit and results.csv is byte-identical to the local backend's.  A
+    task whose env or policy cannot be built is a failed result."""
     import sys
 
     from tsfuzzy.models.io import to_jsonable
@@ -269,7 +272,7 @@ def run_tasks_vector(tasks: Sequence[Any], initargs: tuple, progress: bool = Tru
                     continue
                 try:
                     pols = [src.policy_for(e)[0] for e in venv.envs]
-                    subs, trajs = run_episodes(venv, None, pols, seeds=[t.seed for t in chunk], batch=False)
+                    subs, trajs = run_episodes(venv, None, pols, seeds=[t.seed for t in chunk])
                     for t, env, tr in zip(chunk, subs, trajs):
                         met = measure(tr, env, src, transient=transient, converge_tol=converge_tol)
                         results.append({"index": t.index, "source": t.source, "point": t.point, "seed": t.seed,

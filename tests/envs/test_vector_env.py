@@ -150,18 +150,27 @@ def test_bad_input_is_a_clear_error():
         venv.reset(seed=[1, 2, 3])
 
 
-def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path):
+def test_sweep_on_the_vector_backend_is_byte_identical_to_the_local_one(tmp_path, monkeypatch):
+    """The vector backend runs a PDC law batched (one call per step for the batch: issue 19 item
+    4), the single env calls it with one row: results.csv is byte-identical all the same."""
     from tsfuzzy.controllers.evaluation import load_source
     from tsfuzzy.envs.config import EpisodeConfig
     from tsfuzzy.envs.sweep import sweep
 
+    batched = []
+    batch = PDCPolicy.batch
+    monkeypatch.setattr(PDCPolicy, "batch", lambda self, O: batched.append(len(O)) or batch(self, O))
     cfg = EpisodeConfig("TSFuzzy/TwoLink-v0", scenario="seed003_stabilization", t_final=0.5)
-    srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero")]
+    K9 = np.stack([K23 * (1.0 + 0.04 * (i - 4)) for i in range(9)])     # 9 rules: the memberships matter
+    pdc9 = PDCPolicy(get_model("two_link_9rule").rule_base, "regulation", K=K9)
+    srcs = [load_source(regulation_policy(K23), "k23"), load_source("zero"), load_source(pdc9, "pdc9")]
     grid = ["mass=0.9,1.1", "delay=0,0.012"]
     sweep(cfg, srcs, grid, out_dir=tmp_path / "local", workers=1, progress=False)
+    assert not batched
     res = sweep(cfg, srcs, grid, out_dir=tmp_path / "vec", progress=False, backend="vector")
     assert (tmp_path / "local" / "results.csv").read_bytes() == (tmp_path / "vec" / "results.csv").read_bytes()
     assert res["summary"]["timing"]["backend"] == "vector"
+    assert len(batched) >= 2 * 500 and max(batched) == 4      # k23 and pdc9: 4 envs a batch, 500 steps
 
 
 def test_mujoco_instability_reports_equal_the_single_env():
