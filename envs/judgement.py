@@ -55,6 +55,7 @@ class StageCost:
         self._r_rows = self.R.tolist()
         self.control_dt, self.physics_dt = float(control_dt), float(physics_dt)
         self._q_cache = None
+        self._q_plus = self._q_diag is not None and not any(math.copysign(1.0, q) < 0 for q in self._q_diag)
 
     def __eq__(self, other) -> bool:
         return (isinstance(other, StageCost) and np.array_equal(self.Q, other.Q) and np.array_equal(self.R, other.R)
@@ -106,8 +107,10 @@ class StageCost:
         if qd is not None:
             T = np.multiply(E, self._q_full(len(E)))     # (q_i e_i) e_i, column by column
             T *= E
-            c = T[:, 0] + 0.0
-            for i in range(1, T.shape[1]):
+            # one's 0.0 + t is t unless t is -0.0, which (q e) e is not for q without a sign bit
+            two = self._q_plus and T.shape[1] > 1
+            c = T[:, 0] + T[:, 1] if two else T[:, 0] + 0.0
+            for i in range(2 if two else 1, T.shape[1]):
                 c += T[:, i]
         else:
             c = np.zeros(len(E))
@@ -119,9 +122,9 @@ class StageCost:
         c *= self.control_dt
         h, rs = self.physics_dt, self._r_scalar
         if rs is not None:
-            P = U * U
-            uu = P[:, 0] + 0.0
-            for k in range(1, P.shape[1]):
+            P = U * U                                     # (u u >= +0: no 0.0 + first term needed)
+            uu = P[:, 0] + P[:, 1] if P.shape[1] > 1 else P[:, 0] + 0.0
+            for k in range(2, P.shape[1]):
                 uu += P[:, k]
             uu *= rs * h * count
         else:

@@ -112,6 +112,12 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._obs_x = self._obs[:, :ns]
         self._obs_r = self._obs[:, ns:] if self._n_obs > ns else None
         self._k = np.zeros(N, dtype=np.int64)
+        self._k_max = 0                            # max of _k (kept by the steps and resets)
+        #: the step count at which an env's episode is truncated (its horizon, the time limit)
+        self._k_limit = self.max_steps if self.max_episode_steps is None else min(self.max_steps,
+                                                                                   self.max_episode_steps)
+        self._step_out = None                      # the whole-array step's (x, x_r, u applied), else None
+        self._bounds_all = (np.tile(self._lo, (N, 1)), np.tile(self._hi, (N, 1)))   # full-shape operands
         self._kphys = np.zeros(N, dtype=np.int64)
         self._done = np.zeros(N, dtype=bool)     # terminated or truncated: reset at the next step
         self._terminated = np.zeros(N, dtype=bool)
@@ -177,6 +183,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
             self._k[i] = self._kphys[i] = 0
             self._done[i] = self._terminated[i] = False
             self._reason[i] = ""
+        self._k_max = int(self._k.max())
         self._prepare_fast(list(idx))
         self._group_references()
 

@@ -120,7 +120,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
         kk = k + 1
         nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
         rec.write(kk, idx, A, cost, uc, nonfinite)
-        if nonfinite is None and te is no_term and not tr.any():
+        if nonfinite is None and te is no_term and (tr is no_term or not tr.any()):
             k += 1
             continue
         done = te | tr
@@ -178,10 +178,22 @@ class _Records:
         self.M[:, 0] = info["masses"]
         self.sched = [i for i, rt in enumerate(venv._rt) if rt.scheduled]
         self.dist = [i for i, rt in enumerate(venv._rt) if rt.disturbed]
+        self.pend: list = []                # whole-array steps not yet written: their own arrays
+        self.k0 = 0                         # the column of pend[0]
+        self.kphys0 = None                  # the physics step counts at column k0
 
     def write(self, kk: int, idx, A, cost, uc, nonfinite) -> None:
-        """Column kk after a step of the envs ``idx`` (rows with a non-finite action did not step)."""
+        """Column kk after a step of the envs ``idx`` (rows with a non-finite action did not step).
+        A whole-array step (``venv._step_out``: fresh arrays) is kept by reference and written
+        with the run of such steps it belongs to (:meth:`flush`): no per-step copies."""
         venv = self.venv
+        out = venv._step_out
+        if out is not None and nonfinite is None and not self.sched and not (self.nw and self.dist):
+            if not self.pend:
+                self.k0, self.kphys0 = kk, venv._kphys.copy()
+            self.pend.append(out + (uc, A.copy(), cost))
+            return
+        self.flush()
         tph = venv.physics_dt
         if nonfinite is None and idx.size == venv.num_envs:  # every env stepped: whole columns
             np.multiply(venv._kphys, tph, out=self.Tt[:, kk])
@@ -207,8 +219,30 @@ class _Records:
             for i in self.dist:
                 self.W[i, kk] = venv._rt[i].w_last
 
+    def flush(self) -> None:
+        """Write the pending whole-array steps, columns k0 .. k0 + len(pend) - 1 (every env
+        stepped in each: its physics step count grew by ``frame_skip`` a step)."""
+        if not self.pend:
+            return
+        venv, n = self.venv, len(self.pend)
+        cols = slice(self.k0, self.k0 + n)
+        X, XR, U, UC, UR, C = zip(*self.pend)
+        self.pend = []
+        kph = self.kphys0[:, None] + venv.frame_skip * np.arange(n)
+        np.multiply(kph, venv.physics_dt, out=self.Tt[:, cols])
+        np.stack(X, axis=1, out=self.X[:, cols])
+        if XR[0].ndim == 1:                 # one reference group: its rows, the same for every env
+            self.XR[:, cols] = np.stack(XR)
+        else:
+            np.stack(XR, axis=1, out=self.XR[:, cols])
+        np.stack(U, axis=1, out=self.U[:, cols])
+        np.stack(UC, axis=1, out=self.UC[:, cols])
+        np.stack(UR, axis=1, out=self.UR[:, cols])
+        np.negative(np.stack(C, axis=1), out=self.RW[:, cols])
+
     def trajectories(self, steps, term_reason: list, wall: float) -> list[dict]:
         """One trajectory per env, its first ``steps[i]`` steps (views of its rows)."""
+        self.flush()
         if not self.sched:                       # masses constant over each episode
             self.M[:, 1:] = self.M[:, :1]
         if self.nw and not self.dist:            # no disturbance: w stays at its first value

@@ -55,9 +55,13 @@ class VectorStepping:
         the state arrays; returns (cost, terminated, truncated, u_cmd) for those envs.  The same
         operations as :meth:`envs.core.TSFuzzyEnv.step`, batched where they do not depend on the env.
         ``finite``: whether every action is finite, if the caller knows."""
+        self._step_out = None
         if self._all_simple and len(idx) == self.num_envs and (np.isfinite(A).all() if finite is None else finite):
             return self._step_all(A)
-        return self._step_general(idx, A)
+        try:
+            return self._step_general(idx, A)
+        finally:
+            self._k_max = int(self._k.max())
 
     def _cost(self, E, Uapp, idx):
         """The rows' :class:`~envs.judgement.StageCost` (the applied input held ``frame_skip``
@@ -74,8 +78,9 @@ class VectorStepping:
         arrays kept between steps, no per-env Python; rows that leave the domain or whose
         physics reported a problem go to :meth:`_finish` like the general path's."""
         N = self.num_envs
-        U = np.maximum(A, self._lo)
-        np.minimum(U, self._hi, out=U)
+        lo, hi = self._bounds_all
+        U = np.maximum(A, lo)
+        np.minimum(U, hi, out=U)
         if self._any_delay:
             Uapp = U.copy()
             self._ring_delay(self._all_idx, U, Uapp)
@@ -90,12 +95,15 @@ class VectorStepping:
                     Xn[j] = self._X[j]
         self._kphys += self.frame_skip
         self._k += 1
+        self._k_max += 1
         XR = self._XR
         if self._ref_all is not None:
-            XR[...] = self._ref_all.next()
+            xr = self._ref_all.next()            # (a row of the group's block, never written again)
+            XR[...] = xr
         else:
             for g in self._ref_groups:
                 XR[g.members] = g.next()
+            xr = None
         domain = self.layout.domain
         with np.errstate(over="ignore", invalid="ignore"):
             E = np.subtract(Xn if self.n_extra == 0 else Xn[:, : self.n_x], XR)
@@ -112,17 +120,22 @@ class VectorStepping:
             self._obs_x[:] = Xn
             if self._obs_r is not None:
                 self._obs_r[:] = XR
+            # the step's own arrays, for run_episodes' records (fresh: nothing writes them again)
+            self._step_out = (Xn, XR.copy() if xr is None else xr, Uapp if Uapp is U else Uapp.copy())
         self._Xinfo[:] = Xn
         self._U_app[:] = Uapp
         if ok:                                   # nothing terminated
             self._terminated[:] = False
-            trunc = self._k >= self.max_steps
-            if self.max_episode_steps is not None:
-                trunc |= self._k >= self.max_episode_steps
+            if self._k_max < self._k_limit:      # no env at its horizon: the shared all-False array
+                trunc = self._no_term
+            else:
+                trunc = self._k >= self.max_steps
+                if self.max_episode_steps is not None:
+                    trunc |= self._k >= self.max_episode_steps
         else:
             self._terminated[:] = term
             trunc = self._truncated(None, term)
-        return cost, term, trunc, U     # (term: the shared read-only _no_term when nothing ended)
+        return cost, term, trunc, U     # (term, trunc: the shared read-only _no_term when nothing ended)
 
     def _step_general(self, idx: np.ndarray, A: np.ndarray):
         """:meth:`_step_idx` for any rows: per-env paths where an env needs them (steps: inputs
