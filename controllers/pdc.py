@@ -61,6 +61,9 @@ class PDCPolicy:
     x_eq, u_eq : optional operating point: the law acts on x - x_eq (x_r - x_eq) and adds u_eq.
     """
 
+    #: :meth:`batch` raises ValueError for a non-finite control (read by ``envs.vector.run_episodes``)
+    batch_checks_finite = True
+
     def __init__(self, rule_base: RuleBase, law: str, *, K=None, K1=None, K2=None,
                  state_index: Sequence[int] | None = None, reference_index: Sequence[int] | None = None,
                  feedforward: Callable[[np.ndarray], np.ndarray] | None = None, saturation=None,

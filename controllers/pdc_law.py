@@ -21,8 +21,10 @@ side is an infinite foot over a width of 1: its ramp is +inf, and the other one 
 the centre, hence the clip at 1, left out for rule bases without shoulders).  The falling ramp is computed as
 (z - r) / (-(r - c)), the same quotient exactly (rounding is sign-symmetric), so both ramps are
 one subtraction and one division.  The grid's normalization is per premise: mu_ab = (p_a / sum p)
-(q_b / sum q) = w_ab / sum w (eq. 2.3 for w_ab = p_a q_b); a premise with fewer sets than the
-other is padded with sets of membership 0.  Other rule bases: ``RuleBase.firing_strengths``
+(q_b / sum q) = w_ab / sum w (eq. 2.3 for w_ab = p_a q_b), and none where each premise's sets
+are a triangular partition of unity (shoulders at the ends, each foot at the neighbour's centre:
+the sums are 1, the division by them left out; the library's grids); a premise with fewer sets
+than the other is padded with sets of membership 0.  Other rule bases: ``RuleBase.firing_strengths``
 on the rows, normalized by their tree sum.  A rule base of one rule without premises has mu = 1.
 """
 from __future__ import annotations
@@ -60,10 +62,19 @@ def grid_plan(rule_base) -> dict | None:
     valid = None
     if P == 2 and len(sets[0]) != len(sets[1]):
         valid = np.array([a * s + b for a in range(len(sets[0])) for b in range(len(sets[1]))], dtype=np.intp)
-    return {"s": s, "P": P, "states": [p.state for p in rule_base.premises],
+    return {"s": s, "P": P, "states": [p.state for p in rule_base.premises], "partition": all(map(_partition, sets)),
             "tf": [None if p.transform == "identity" else TRANSFORMS[p.transform] for p in rule_base.premises],
             "L": L, "R": R, "CL": CL, "RC": RC, "valid": valid,
             "clip1": any(mf.left is None or mf.right is None for ss in sets for mf in ss)}
+
+
+def _partition(sets: list) -> bool:
+    """True if the triangular sets form a partition of unity: shoulders at both ends, each foot
+    at the neighbour's centre (then the memberships at any z sum to 1)."""
+    ss = sorted(sets, key=lambda mf: mf.center)
+    if ss[0].left is not None or ss[-1].right is not None:
+        return False
+    return all(a.right == b.center and b.left == a.center for a, b in zip(ss, ss[1:]))
 
 
 def _full(v: np.ndarray, N: int) -> np.ndarray:
@@ -127,15 +138,25 @@ class Workspace:
     def __init__(self, pol, N: int) -> None:
         nz, r, m = pol._nz, pol.n_rules, pol.n_inputs
         self.N = N
-        self.ZT = ZT = np.empty((nz, N))
-        ops: list = []
         plan = pol._batch_grid
+        # one take from the observations (transposed) fills z, the premise values of an identity
+        # grid (rows (ramp, set, premise)) and z_j repeated for each (rule, input): rows of B
+        ident = plan is not None and all(tf is None for tf in plan["tf"])
+        n2 = 2 * plan["s"] * plan["P"] if ident else 0
+        first = [np.arange(nz)]
+        if ident:
+            first.append(np.tile(np.asarray(plan["states"], dtype=np.intp), plan["s"] * 2))
+        first.append(np.repeat(np.arange(nz), r * m))
+        self.first = np.concatenate(first).astype(np.intp)
+        self.B = B = np.empty((self.first.size, N))
+        self.ZT = ZT = B[:nz]
+        ops: list = []
         self.rule_base = None
         if r == 1 and not pol.rule_base.premises:      # one rule: mu = 1 (no membership work)
             self.W = np.ones((1, N))
             self.total = np.ones(N)
         elif plan is not None:
-            self.W = self._grid_ops(plan, ZT, N, r, ops)
+            self.W = self._grid_ops(plan, ZT, B[nz: nz + n2] if ident else None, N, r, ops)
         else:                                           # any rule base: its own firing strengths
             self.rule_base, self.n_states = pol.rule_base, pol.n_states
             self.W = np.empty((r, N))
@@ -145,8 +166,7 @@ class Workspace:
             _take(ops, self.total.reshape(1, N), np.zeros(r), TOT)
             _ufunc(ops, np.divide, self.W, TOT, self.W)
         # G_i z: P[j, (i, k), n] = z_j[n] G_i[k, j], summed over j
-        P = np.empty((nz, r * m * N))
-        _take(ops, ZT.reshape(nz, 1, N), np.repeat(np.arange(nz), r * m), P.reshape(nz * r * m, 1, N))
+        P = B[nz + n2:].reshape(nz, r * m * N)
         _ufunc(ops, np.multiply, P, _full(pol._G.T, N).reshape(nz, r * m * N), P)
         GZ = _tree(P, ops).reshape(r, m * N)            # (r, m N)
         if r == 1:
@@ -158,18 +178,17 @@ class Workspace:
             self.uT = _tree(WR, ops).reshape(m, N)
         self.ops = tuple(ops)
 
-    def _grid_ops(self, plan: dict, ZT: np.ndarray, N: int, r: int, ops: list) -> np.ndarray:
-        """The grid's memberships (module docstring) on rows (ramp, set, premise) of N columns."""
+    def _grid_ops(self, plan: dict, ZT: np.ndarray, Z2, N: int, r: int, ops: list) -> np.ndarray:
+        """The grid's memberships (module docstring) on rows (ramp, set, premise) of N columns;
+        ``Z2`` the premise values on those rows (identity premises: filled by the first take)."""
         s, P = plan["s"], plan["P"]
-        if all(tf is None for tf in plan["tf"]):        # the premises are rows of z
-            src, rows = ZT, plan["states"]
-        else:                                           # their transformed values, one row each
-            src, rows = np.empty((P, N)), list(range(P))
+        S = s * P
+        if Z2 is None:                                  # transformed premise values, one row each
+            src = np.empty((P, N))
             for p, (k, tf) in enumerate(zip(plan["states"], plan["tf"])):
                 ops.append(partial(_transform, tf, ZT[k], src[p]))
-        S = s * P
-        Z2 = np.empty((2 * S, N))                       # rows (ramp, set, premise): the premise value
-        _take(ops, src, np.tile(np.asarray(rows, dtype=np.intp), 2 * s), Z2)
+            Z2 = np.empty((2 * S, N))
+            _take(ops, src, np.tile(np.arange(P), 2 * s), Z2)
         _ufunc(ops, np.subtract, Z2, _full(np.stack([plan["L"], plan["R"]]).reshape(-1), N), Z2)
         _ufunc(ops, np.divide, Z2, _full(np.stack([plan["CL"], -plan["RC"]]).reshape(-1), N), Z2)
         MU = np.empty((S, N))                           # rows (set, premise)
@@ -178,11 +197,14 @@ class Workspace:
         if plan["clip1"]:                               # a shoulder: its one ramp passes 1 beyond the centre
             _ufunc(ops, np.minimum, MU, np.ones((S, N)), MU)
         self.MU, self._n_set_ops = MU.reshape(s, P, N), len(ops)
-        MU3 = MU.reshape(s, P * N)
-        self.total = _tree(MU3, ops).reshape(P, N)      # each premise's sum
-        TOT = np.empty((s, P * N))
-        _take(ops, self.total.reshape(1, P * N), np.zeros(s), TOT)
-        _ufunc(ops, np.divide, MU3, TOT, MU3)
+        if plan["partition"]:                           # the sums are 1: nothing to divide by
+            self.total = None
+        else:
+            MU3 = MU.reshape(s, P * N)
+            self.total = _tree(MU3, ops).reshape(P, N)  # each premise's sum
+            TOT = np.empty((s, P * N))
+            _take(ops, self.total.reshape(1, P * N), np.zeros(s), TOT)
+            _ufunc(ops, np.divide, MU3, TOT, MU3)
         if P == 1:
             return MU
         ss = s * s                                      # rule (a, b): p_a q_b, first premise slowest
@@ -203,20 +225,22 @@ class Workspace:
 
     def run(self, Z: np.ndarray) -> None:
         """The law on the rows' z ``Z`` (N, nz) (a view of the observations is fine)."""
-        np.copyto(self.ZT, Z.T)
+        Z.T.take(self.first, 0, self.B, "wrap")
         for op in self.ops:
             op()
 
     def set_memberships(self, Z: np.ndarray) -> np.ndarray:
         """(s, P, N) the grid's set memberships at the rows' z ``Z`` (N, nz), before the
         normalization: set k of premise p at [k, p] (0 for a padding set)."""
-        np.copyto(self.ZT, Z.T)
+        Z.T.take(self.first, 0, self.B, "wrap")
         for op in self.ops[: self._n_set_ops]:
             op()
         return self.MU.copy()
 
     def no_rule(self) -> np.ndarray:
         """(N,) True where no rule fires (a normalizing sum is not > 0)."""
+        if self.total is None:                          # a partition: no rule fires only at a NaN
+            return ~(self.W.sum(axis=0) > 0.0)
         ok = self.total > 0.0
         return ~(ok if ok.ndim == 1 else ok.all(axis=0))
 

@@ -85,6 +85,8 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
             p.reset()
         seen.add(id(p))
     batch = _batch_policy(policies) if batch else None
+    # a batch that refuses non-finite controls (ValueError: the per-row calls then) returns finite ones
+    batch_finite = batch is not None and getattr(policies[0], "batch_checks_finite", False) is True
     T = venv.max_steps if max_steps is None else min(int(max_steps), venv.max_steps)
     if venv.max_episode_steps is not None:
         T = min(T, venv.max_episode_steps)
@@ -115,7 +117,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
             idx, A = idx[keep], A[keep]
             if idx.size == 0:
                 continue
-        fin = math.isfinite(np.add.reduce(A, axis=None)) or bool(np.isfinite(A).all())
+        fin = (batch_finite and not fail) or math.isfinite(np.add.reduce(A, axis=None)) or bool(np.isfinite(A).all())
         cost, te, tr, uc = venv._step_idx(idx, A, fin)
         kk = k + 1
         nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
