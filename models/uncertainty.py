@@ -19,6 +19,8 @@ from typing import Mapping
 
 import numpy as np
 
+from .jsonfile import array_field
+
 __all__ = ["NormBounded", "ChannelNormBounded", "Parametric", "interval_hull"]
 
 
@@ -270,7 +272,6 @@ class ChannelNormBounded:
 
     @classmethod
     def from_dict(cls, d) -> "ChannelNormBounded":
-        from .ts_model import array_field  # noqa: PLC0415 (ts_model imports this module)
 
         if not isinstance(d, Mapping) or not isinstance(d.get("M"), list) or not isinstance(d.get("N"), list):
             raise ValueError("channel uncertainty needs lists of M and N terms")
