@@ -144,7 +144,8 @@ def _fallback(prob, plan, blocks, c, solver_opts, tr: Trace, out: Outcome):
     zero = np.zeros(n)
     known_level = float(c @ x1)
     est = out.estimate if out.estimate is not None else known_level
-    lo = min(est, known_level) - 1e-3 * max(abs(known_level), 1e-12)
+    lo = min(est, known_level)
+    lo -= 1e-3 * max(abs(lo), 1e-12)     # just below the solvers' estimate (taken as not certified)
     fplan = [a for a in plan if not a.options.get("equilibrate")] or plan     # the probes: unscaled data
 
     def probe(level):
@@ -159,8 +160,18 @@ def _fallback(prob, plan, blocks, c, solver_opts, tr: Trace, out: Outcome):
         return False, None, f"level {level:.6g}: {what}"
 
     t1 = time.perf_counter()
-    res = bisect_min(probe, lo, known_level, rel_tol=1e-3, known=(known_level, replace(best, status="known")))
-    tr.add(f"bisection on the objective level, {len(res.probes)} probes",
+    known = (known_level, replace(best, status="known"))
+    first = 0
+    near = est + 1e-3 * max(abs(est), 1e-12)
+    if near < known_level:
+        # the solvers' own (unverified) optimum is mostly just short of passing the check: a level just
+        # above it, if verified, brackets the minimum at once (else the halving starts at phase 1's level)
+        first = 1
+        ok, sol, _ = probe(near)
+        if ok:
+            known = (near, sol)
+    res = bisect_min(probe, lo, known[0], rel_tol=1e-3, known=known)
+    tr.add(f"bisection on the objective level, {len(res.probes) + first} probes",
            f"best verified level {res.value:.6g}, not certified at {res.bracket[1]:.6g}", time.perf_counter() - t1)
     prob._set_values_from(res.solution.values)
     out.final = replace(res.solution, status="bisection", label="level bisection")
