@@ -1,10 +1,13 @@
-"""The chain of attempts: the attempts of a plan in order until one gives a verified optimal point,
-an infeasibility claim whose certificate passes the numpy check, or an unbounded problem (see the
-``core.py`` docstring, "Solving").  Returns an ``Outcome``; records every attempt in the ``Trace``."""
+"""The chain of attempts: the attempts of a plan in order until one gives a verified optimal point
+(for a feasibility problem, no objective: any verified point), an infeasibility claim whose
+certificate passes the numpy check, or an unbounded problem (see the ``core.py`` docstring,
+"Solving").  Returns an ``Outcome``; records every attempt in the ``Trace``."""
 from __future__ import annotations
 
 import time
 from dataclasses import replace
+
+import numpy as np
 
 from .attempts import run_attempt
 from .backends import get_backend
@@ -65,8 +68,11 @@ def run_chain(prob, plan: list[Attempt], blocks, c, lazy, verify: bool, solver_o
         report = prob.verify() if verify else VerificationReport(())
         ok = (not verify or report.passed) and (extra_ok is None or extra_ok(res.x))
         if ok:
-            if res.status == "optimal":
-                tr.add(label, "optimal, verified" if verify else "optimal", dt)
+            if res.status == "optimal" or (verify and not np.any(c)):
+                # with no objective (a feasibility problem) every verified point is a solution: a stalled
+                # solve's verified iterate ends the chain as an optimum would
+                tr.add(label, ("optimal, verified" if verify else "optimal") if res.status == "optimal" else
+                       f"{res.raw_status or res.status}, verified (a feasibility problem: solved)", dt)
                 out.final = Point("optimal", values, report, res.x, label)
                 return out
             tr.add(label, f"{res.raw_status}, verified", dt)

@@ -56,7 +56,8 @@ solvers returned points that fail the numpy check), with the best certificate tr
 neither a verified point nor a verified certificate -- "not verifiable at this precision".
 A point that verifies although its solver stopped short of
 optimality is returned with status "inaccurate" (the certificate holds; the objective may not
-be minimal).
+be minimal) -- except in a feasibility problem (no objective), where any verified point is a
+solution: it ends the chain with status "optimal".
 
 Modules (the pipeline; no module imports one above it, ``tests/controllers/test_engine_structure.py``).
 This file holds ``LMIProblem``'s building API and ``problem_scale``; every name below stays

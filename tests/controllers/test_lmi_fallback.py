@@ -53,3 +53,32 @@ def test_the_level_bisection_starts_at_the_solvers_estimate(monkeypatch):
     level = est * (1 + 1e-3)                                  # the certified level: c'x <= level
     assert OPTIMUM * (1 - 1e-9) <= value <= level * (1 + 1e-9) and calls["probes"] == 2
     assert sol.info.attempts[3][1] == f"best verified level {level:.6g}, not certified at {est:.6g}"
+
+
+def _stalled(monkeypatch, prob):
+    """Every attempt returns the real optimum as a stalled run ("unknown"), verified or not."""
+    real, calls = chain.run_attempt, []
+
+    def attempt(backend, opts, blocks, c, lazy, start=(), *, tol, scale):
+        res, note = real(backend, opts, blocks, c, lazy, start, tol=tol, scale=scale)
+        calls.append(backend)
+        return ConicResult("failed", res.x, raw_status="unknown"), note
+    monkeypatch.setattr(chain, "run_attempt", attempt)
+    return calls
+
+
+def test_a_feasibility_problem_ends_at_the_first_verified_point(monkeypatch):
+    """No objective: the first verified point of a stalled run solves the problem (status optimal, no
+    further attempt); a minimization goes on through its plan and returns the point as "inaccurate"."""
+    prob = LMIProblem("lyapunov feasibility")
+    P = prob.sym("P", 3)
+    prob.lmi("A'P + PA + I <= 0", "lyap", [[A.T @ P + P @ A + np.eye(3)]], sense="<=")
+    calls = _stalled(monkeypatch, prob)
+    sol = prob.solve("CVXOPT")
+    assert calls == ["CVXOPT"] and sol.info.status == "optimal" and sol.report.passed
+    assert sol.info.attempts[0][1] == "unknown, verified (a feasibility problem: solved)"
+    calls.clear()
+    sol = _problem().solve("CVXOPT")
+    assert calls == ["CVXOPT", "CVXOPT"] and sol.info.status == "inaccurate"     # plain, then equilibrated
+    assert [a[1] for a in sol.info.attempts] == ["unknown, verified"] * 2
+    assert float(np.trace(sol["P"])) == pytest.approx(OPTIMUM, rel=1e-6)
