@@ -167,7 +167,7 @@ class FeedforwardLinearPolicy:
             x, xr = x - self.x_eq, xr - self.x_eq
         if not np.all(np.isfinite(x)):
             raise ValueError("state has non-finite entries")         # what TSModel.memberships says
-        # mu(x) on the rule base's per-step path (RuleBase.memberships_one: the values of
+        # mu(x) by RuleBase.memberships_one (a single state: the values of
         # TSModel.memberships to 1e-15, without its numpy calls on a one-row batch: 0.5 ms a step)
         mu = np.array(self.model.rule_base.memberships_one(x))
         u = self.model.matching_input(xr, xr_dot, mu)

@@ -419,7 +419,8 @@ class RuleBase:
     def memberships_one(self, x: Sequence[float]) -> list[float]:
         """mu(x) for a single state as a Python list: the allocation-light per-step path.
 
-        Same values as ``memberships`` (tested); used by the PDC policies.
+        Same values as ``memberships`` (tested); used by the observer policy and the lqr-ff baseline
+        (the PDC policies evaluate their batched law, ``controllers.pdc_law``, with one row).
         """
         w = [1.0] * len(self.rules)
         for k, tf, fns, users in self._splan:
