@@ -276,12 +276,13 @@ class LMIProblem:
         ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
         problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
         certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with
-        t* <= delta/2 as a feasible point (``verify``); (2) with an objective, the minimum is then
-        bracketed by bisection on the level L of c'x <= L over feasibility problems (status
-        "bisection": verified, within ``level_rel_tol`` = 1e-3 of the best level the solvers could
-        certify; the bracket is [J_est - 1e-3 |J_est|, phase 1's level], J_est the first attempt's own
-        unverified objective, and its first probe J_est + 1e-3 |J_est|, which mostly ends it in two
-        more probes).
+        t* <= delta/2 as a feasible point (``verify``); a CVXOPT run stopped by a singular Schur
+        complement has its iterate's dual checked before the regularized rerun; (2) with an
+        objective, the minimum is then bracketed by bisection on the level L of c'x <= L over
+        feasibility problems (status "bisection": verified, within ``level_rel_tol`` = 1e-3 of the
+        best level the solvers could certify; the bracket is [J_est - 1e-3 |J_est|, phase 1's
+        level], J_est the first attempt's own unverified objective, and its first probe
+        J_est + 1e-3 |J_est|, which mostly ends it in two more probes).
         ``center`` (e.g. 1e-5): after the optimum J*, return instead a central point of
         {LMIs, c'x <= J* + center |J*|} (a feasibility solve: the interior-point method ends
         near that set's analytic centre).  For objectives that are flat in most variables (the

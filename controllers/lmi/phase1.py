@@ -60,31 +60,41 @@ def phase1(prob, plan: list[Attempt], blocks, solver_opts: dict, tr: Trace, out:
             continue
         opts = {**get_backend(a.backend).defaults(), **a.options, **solver_opts}
         equil = opts.pop("equilibrate", False)
-        t1 = time.perf_counter()
-        res = call_backend(a.backend, opts, pb, cp1, equil, tol=prob.tol, scale=prob.scale)
-        dt = time.perf_counter() - t1
-        tr.solve_time += res.solve_time or dt
-        tr.iters += int(res.iterations or 0)
-        tval = None if res.x is None else float(res.x[n])
-        status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
-        if tval is not None and tval <= 0.5 * delta_min and (res.status == "optimal" or passes(prob, res.x[:n])):
-            # a feasible point: optimal, or any iterate (a stalled solve too) that passes the check
-            tr.add(f"phase 1 via {route}", status, dt)
-            done[route] = res
-            return res
-        done[route] = None
-        if res.duals is not None:
-            t2 = time.perf_counter()
-            cert = certify_claim(prob, blocks, res.duals[:len(blocks)])
-            status += f"; {cert.summary()}"
-            if cert.passed:
-                tr.add(f"phase 1 via {route}", status, time.perf_counter() - t1)
-                out.infeasible = ConicResult("infeasible", None, duals=list(cert.duals),
-                                             raw_status=f"phase 1 via {route}, t* = "
-                                             + ("n/a" if tval is None else f"{tval:.3g}"),
-                                             extra={"certificate": cert})
-                return None
-            keep_best(out, cert)
-            dt += time.perf_counter() - t2
-        tr.add(f"phase 1 via {route}", status, dt)
+        # CVXOPT stalled by a singular Schur complement: its iterate's dual is checked first, and only
+        # if it does not certify is the run repeated regularized (near the boundary the stalled dual
+        # is the better certificate: example (4.30) at gamma^2 0.08 certifies at iteration 82, the
+        # regularized rerun's dual, after 100 iterations, misses the backward-error test)
+        modes = ["return", "regularize"] if a.backend == "CVXOPT" else [None]
+        for mode in modes:
+            t1 = time.perf_counter()
+            res = call_backend(a.backend, opts if mode is None else {**opts, "on_singular": mode}, pb, cp1, equil,
+                               tol=prob.tol, scale=prob.scale)
+            dt = time.perf_counter() - t1
+            tr.solve_time += res.solve_time or dt
+            tr.iters += int(res.iterations or 0)
+            tval = None if res.x is None else float(res.x[n])
+            label = f"phase 1 via {route}" + (" (singular KKT iterate)" if res.extra.get("singular_stop") else "")
+            status = f"{res.status}" + ("" if tval is None else f", t* = {tval:.3g}")
+            if tval is not None and tval <= 0.5 * delta_min and (res.status == "optimal" or passes(prob, res.x[:n])):
+                # a feasible point: optimal, or any iterate (a stalled solve too) that passes the check
+                tr.add(label, status, dt)
+                done[route] = res
+                return res
+            done[route] = None
+            if res.duals is not None:
+                t2 = time.perf_counter()
+                cert = certify_claim(prob, blocks, res.duals[:len(blocks)])
+                status += f"; {cert.summary()}"
+                if cert.passed:
+                    tr.add(label, status, time.perf_counter() - t1)
+                    out.infeasible = ConicResult("infeasible", None, duals=list(cert.duals),
+                                                 raw_status=f"phase 1 via {route}, t* = "
+                                                 + ("n/a" if tval is None else f"{tval:.3g}"),
+                                                 extra={"certificate": cert})
+                    return None
+                keep_best(out, cert)
+                dt += time.perf_counter() - t2
+            tr.add(label, status, dt)
+            if not res.extra.get("singular_stop"):
+                break
     return None

@@ -32,7 +32,7 @@ def _data():
     return blocks, c
 
 
-def _solve(monkeypatch, fail_at: int | None):
+def _solve(monkeypatch, fail_at: int | None, **opts):
     """The backend's result with ``dpotrf`` failing once at call ``fail_at``, and the calls made."""
     real, count = lapack.dpotrf, [0]
 
@@ -42,7 +42,7 @@ def _solve(monkeypatch, fail_at: int | None):
         return (L, 1) if count[0] == fail_at else (L, info)
     monkeypatch.setattr(lapack, "dpotrf", potrf)
     blocks, c = _data()
-    res = cvx.solve_cvxopt(blocks, c, refinement=2)
+    res = cvx.solve_cvxopt(blocks, c, refinement=2, **opts)
     monkeypatch.setattr(lapack, "dpotrf", real)
     return res, count[0]
 
@@ -74,3 +74,62 @@ def test_near_optimal_reads_objectives_complementarity_and_dual_residual():
     assert not cvx._near_optimal({**ok, "x": None})
     assert not cvx._near_optimal({**ok, "dual objective": None})
     assert cvx._relative_gap({"primal objective": 0.0, "dual objective": 0.0, "gap": 0.0}) == 0.0
+
+
+def test_on_singular_return_gives_the_stalled_iterate_and_regularize_the_rerun(monkeypatch):
+    """``on_singular="return"`` (phase 1: the stalled iterate's dual is checked first) ends with the
+    iterate, status "failed", ``extra["singular_stop"]``; ``"regularize"`` is the rerun alone."""
+    ref, calls = _solve(monkeypatch, None)
+    res, n = _solve(monkeypatch, 2, on_singular="return")
+    assert n == 2 and res.status == "failed" and res.extra["singular_stop"]
+    assert res.raw_status == "unknown (singular KKT)" and res.x is not None and len(res.duals) == 1
+    reg, m = _solve(monkeypatch, None, on_singular="regularize")
+    assert m == calls and not reg.extra.get("singular_stop")
+    np.testing.assert_array_equal(reg.x, ref.x)         # regularized from the start = the rerun above
+    with pytest.raises(ValueError, match="on_singular must be 'rerun', 'return' or 'regularize', got 'x'"):
+        cvx.solve_cvxopt(*_data(), on_singular="x")
+
+
+def test_phase1_checks_the_stalled_dual_then_reruns_regularized(monkeypatch):
+    """Phase 1 on an infeasible pair P >= I, P <= I/2: a singular Schur complement at the second
+    factorization stops the run with an iterate whose dual certifies (one run); at the first (CVXOPT's
+    starting point: no iterate, CVXOPT raises) the run is repeated regularized, whose dual certifies."""
+    from tsfuzzy.controllers.lmi.outcome import Outcome, Trace
+    from tsfuzzy.controllers.lmi.phase1 import phase1
+    from tsfuzzy.controllers.lmi.plan import Attempt
+
+    def run(fail_at):
+        prob = LMIProblem("infeasible pair")
+        P = prob.sym("P", 2)
+        prob.lmi("P >= I", "lo", [[P - np.eye(2)]], sense=">=")
+        prob.lmi("P <= I/2", "hi", [[0.5 * np.eye(2) - P]], sense=">=")
+        blocks = prob._blocks()
+        real, count = lapack.dpotrf, [0]
+
+        def potrf(a, *args, **kw):
+            count[0] += 1
+            L, info = real(a, *args, **kw)
+            return (L, 1) if count[0] == fail_at else (L, info)
+        monkeypatch.setattr(lapack, "dpotrf", potrf)
+        tr, out = Trace(), Outcome()
+        phase1(prob, [Attempt("CVXOPT", "CVXOPT")], blocks, {}, tr, out)
+        monkeypatch.setattr(lapack, "dpotrf", real)
+        return tr.attempts, out
+
+    att, out = run(None)
+    assert [a[0] for a in att] == ["phase 1 via CVXOPT"] and out.infeasible is not None
+    att, out = run(2)
+    assert [a[0] for a in att] == ["phase 1 via CVXOPT (singular KKT iterate)"] and "certificate verified" in att[0][1]
+    assert out.infeasible is not None and out.infeasible.extra["certificate"].passed
+    att, out = run(1)
+    assert [a[0] for a in att] == ["phase 1 via CVXOPT"] and "certificate verified" in att[0][1]
+    assert out.infeasible is not None and out.infeasible.extra["certificate"].passed
+
+
+def test_a_singular_start_runs_regularized(monkeypatch):
+    """The first factorization (CVXOPT's starting point) singular: CVXOPT raises, and the solve is the
+    regularized run, bit for bit the plain one (it failed with "Rank(A) < p" before)."""
+    ref, calls = _solve(monkeypatch, None)
+    res, n = _solve(monkeypatch, 1)
+    assert n == 1 + calls and res.status == "optimal"
+    np.testing.assert_array_equal(res.x, ref.x)

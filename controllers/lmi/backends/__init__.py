@@ -12,7 +12,8 @@ dual matrices Z_b >= 0 of the infeasibility certificate), "unbounded" or "failed
   variables idx_b, so its contribution is a dense |idx_b| x |idx_b| update), then factored by
   Cholesky; G is applied block-wise too.  A Schur complement that is not positive definite ends
   CVXOPT's run with its iterate, accepted as the optimum when its gaps are within
-  ``cvxopt.NEAR_OPTIMAL``, else the run is repeated with a minimal regularization.  With
+  ``cvxopt.NEAR_OPTIMAL``, else the run is repeated with a minimal regularization (phase 1 first
+  checks the stopped iterate's dual as a certificate: ``on_singular="return"``).  With
   ``structured=False`` CVXOPT's generic Cholesky KKT solver on a sparse G (a cross-check and benchmark route).
 * ``clarabel.py`` -- Clarabel through its own API (PSD triangle cones), no cvxpy.
 * ``scs.py`` -- SCS through its own API.

@@ -11,7 +11,11 @@ __all__ = ["solve_cvxopt"]
 
 
 def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True, **opts) -> ConicResult:
-    """CVXOPT conelp; ``opts``: abstol, reltol, feastol, maxiters, refinement (CVXOPT's defaults).
+    """CVXOPT conelp; ``opts``: abstol, reltol, feastol, maxiters, refinement (CVXOPT's defaults),
+    and ``on_singular`` (ours): what a singular Schur complement that ends the run away from the
+    optimum (``NEAR_OPTIMAL``) leads to -- "rerun" (default: the run again with the minimal
+    regularization), "return" (the iterate, status "failed", ``extra["singular_stop"]``: phase 1
+    checks its dual as a certificate first) or "regularize" (regularized from the start: that rerun).
 
     The structured route orders the blocks by (size, number of variables) and does every
     per-block operation batched over the blocks of one such group.  Longer than 80 lines on
@@ -27,10 +31,15 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
     offs = np.concatenate([[0], np.cumsum([s * s for s in sizes])]).astype(int)
     h = np.concatenate([(-b.delta * np.eye(b.size) - b.F0).reshape(-1, order="F") for b in bl])
     dims = {"l": 0, "q": [], "s": sizes}
+    on_singular = opts.pop("on_singular", "rerun")
+    if on_singular not in ("rerun", "return", "regularize"):
+        raise ValueError(f"on_singular must be 'rerun', 'return' or 'regularize', got {on_singular!r}")
     options = {"show_progress": False}
     options.update(opts)
 
-    singular, regularize = [0], [False]     # singular Schur complements met; regularize them (a rerun)
+    # singular Schur complements met; regularize them (from the start with on_singular="regularize")
+    singular, regularize = [0], [on_singular == "regularize"]
+    stalled = False             # a singular Schur complement ended the run away from the optimum
     if structured:
         groups = []      # (first block, last block + 1, s, offset, idx (g, K), Fm (g, K, s*s), F (g, K, s, s))
         scatter = []     # per group: (idx flattened, its pairs' flat positions in H)
@@ -151,11 +160,21 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
         solvers.options.update(options)
         with single_thread():
             while True:
-                if kkt is not None:
-                    sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims, kktsolver=kkt)
-                else:
-                    sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims)
+                try:
+                    if kkt is not None:
+                        sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims,
+                                             kktsolver=kkt)
+                    else:
+                        sol = solvers.conelp(cvxopt.matrix(c.astype(float)), Garg, cvxopt.matrix(h), dims)
+                except (ValueError, ArithmeticError):
+                    if not singular[0] or regularize[0]:
+                        raise
+                    regularize[0] = True        # singular at CVXOPT's starting point: no iterate, the rerun
+                    continue
                 if not singular[0] or regularize[0] or _near_optimal(sol):
+                    break
+                if on_singular == "return":     # the caller checks the iterate (a phase-1 dual) first
+                    stalled = True
                     break
                 # a singular Schur complement ended the run away from the optimum: run again, regularized
                 regularize[0] = True
@@ -167,7 +186,7 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
         solvers.options.update(old)
     dt = time.perf_counter() - t0
     st = sol["status"]
-    if st == "unknown" and singular[0] and not regularize[0]:     # ended near the optimum
+    if st == "unknown" and singular[0] and not regularize[0] and not stalled:     # ended near the optimum
         st = "optimal"
         sol["status"] = "optimal (singular KKT, relative gap %.1e)" % _relative_gap(sol)
     it = sol.get("iterations")
@@ -189,7 +208,8 @@ def solve_cvxopt(blocks: list[Block], c: np.ndarray, *, structured: bool = True,
         return ConicResult("unbounded", None, iterations=it, solve_time=dt, raw_status=st)
     x = None if sol.get("x") is None else np.array(sol["x"]).reshape(-1)
     z = None if sol.get("z") is None else duals_of(sol["z"])     # the last dual iterate: a candidate certificate
-    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt, raw_status=st,
+    return ConicResult("failed", x, duals=z, iterations=it, solve_time=dt,
+                       raw_status=st + (" (singular KKT)" if stalled else ""), extra={"singular_stop": stalled},
                        detail=f"primal infeasibility {sol.get('primal infeasibility')}, "
                               f"dual infeasibility {sol.get('dual infeasibility')}, gap {sol.get('gap')}")
 
