@@ -36,6 +36,18 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
+def _quadratic_rows(rows, X: np.ndarray) -> np.ndarray:
+    """x' A x per row of the batch X for a weight given by its rows (sums in a fixed order, elementwise:
+    every batch row rounds as the one-row batch does)."""
+    out = np.zeros(len(X))
+    for i, row in enumerate(rows):
+        s = 0.0
+        for j, a in enumerate(row):
+            s = s + a * X[:, j]
+        out += X[:, i] * s
+    return out
+
+
 class StageCost:
     """``e'Qe dt + sum_j u_j'R u_j h count_j`` (module docstring) for weights ``Q`` (n_x, n_x),
     ``R`` (n_u, n_u), control period ``control_dt`` and physics step ``physics_dt``.
@@ -113,12 +125,7 @@ class StageCost:
             for i in range(2 if two else 1, T.shape[1]):
                 c += T[:, i]
         else:
-            c = np.zeros(len(E))
-            for i, row in enumerate(self._q_rows):
-                s = 0.0
-                for j, a in enumerate(row):
-                    s = s + a * E[:, j]
-                c += E[:, i] * s
+            c = _quadratic_rows(self._q_rows, E)
         c *= self.control_dt
         h, rs = self.physics_dt, self._r_scalar
         if rs is not None:
@@ -128,12 +135,7 @@ class StageCost:
                 uu += P[:, k]
             uu *= rs * h * count
         else:
-            uu = np.zeros(len(E))
-            for k, row in enumerate(self._r_rows):
-                s = 0.0
-                for j, b in enumerate(row):
-                    s = s + b * U[:, j]
-                uu += U[:, k] * s
+            uu = _quadratic_rows(self._r_rows, U)
             uu *= h * count
         c += uu
         return c

@@ -224,23 +224,18 @@ class TSModel:
         if self.Dw is not None and D is None:
             raise ValueError("Dw (the feed-through of w) needs the disturbance matrices D_i; the model has none")
         Dw = None if self.Dw is None else _stack("Dw", self.Dw, r, (q, nw))
-        ou = self.output_uncertainty
-        if ou is not None:
-            if not isinstance(ou, ChannelNormBounded):
-                raise ValueError(f"output_uncertainty must be a models.uncertainty.ChannelNormBounded, "
-                                 f"got {type(ou).__name__}")
-            if ou.n_rules != r or ou.n_rows != q or ou.split != (n, m, nw):
-                raise ValueError(f"output uncertainty is for {ou.n_rules} rules, {ou.n_rows} outputs and columns "
-                                 f"(n, m, nw) = {ou.split}; the model has {r} rules, {q} outputs and "
+        for key, what, rows, unit, model_unit in (
+                ("output_uncertainty", "output uncertainty", q, "outputs", "outputs"),
+                ("state_channel_uncertainty", "state-channel uncertainty", n, "rows", "states")):
+            ch = getattr(self, key)
+            if ch is None:
+                continue
+            if not isinstance(ch, ChannelNormBounded):
+                raise ValueError(f"{key} must be a models.uncertainty.ChannelNormBounded, got {type(ch).__name__}")
+            if ch.n_rules != r or ch.n_rows != rows or ch.split != (n, m, nw):
+                raise ValueError(f"{what} is for {ch.n_rules} rules, {ch.n_rows} {unit} and columns "
+                                 f"(n, m, nw) = {ch.split}; the model has {r} rules, {rows} {model_unit} and "
                                  f"{(n, m, nw)}")
-        sc = self.state_channel_uncertainty
-        if sc is not None:
-            if not isinstance(sc, ChannelNormBounded):
-                raise ValueError(f"state_channel_uncertainty must be a models.uncertainty.ChannelNormBounded, "
-                                 f"got {type(sc).__name__}")
-            if sc.n_rules != r or sc.n_rows != n or sc.split != (n, m, nw):
-                raise ValueError(f"state-channel uncertainty is for {sc.n_rules} rules, {sc.n_rows} rows and columns "
-                                 f"(n, m, nw) = {sc.split}; the model has {r} rules, {n} states and {(n, m, nw)}")
         return Du, Dw
 
     @property

@@ -219,9 +219,14 @@ def uncertain_phi(rows: list, model: TSModel, i: int, eps, Y, X, *, n_aug: int =
 
 def output_epsilon_vars(prob: LMIProblem, model: TSModel, eq: str) -> list:
     """One multiplier eps_y_l > 0 per term of the model's output uncertainty (shared over the rules)."""
-    eps = [prob.scalar(f"eps_y_{l + 1}") for l in range(model.output_uncertainty.n_terms)]
+    return _channel_epsilons(prob, model.output_uncertainty, "y", eq)
+
+
+def _channel_epsilons(prob: LMIProblem, channel, tag: str, eq: str) -> list:
+    """One multiplier eps_<tag>_l > 0 per term of ``channel`` (a ``ChannelNormBounded``)."""
+    eps = [prob.scalar(f"eps_{tag}_{l + 1}") for l in range(channel.n_terms)]
     for l, e in enumerate(eps):
-        prob.lmi(f"{eq} epsilon_y > 0", f"eps_y_{l + 1}", [[e]], sense=">")
+        prob.lmi(f"{eq} epsilon_{tag} > 0", f"eps_{tag}_{l + 1}", [[e]], sense=">")
     return eps
 
 
@@ -236,29 +241,32 @@ def output_uncertainty_rows(model: TSModel, i: int, eps_y, Y, X, Sq: np.ndarray)
 
     Returns (the sum of the eps_y_l Sq M M^T Sq, to add to block (z, z); the rows ``(key, R, eps_y_l, p_l)``
     of ``UncertainPhi``, keyed for terms whose M_y, N_y are the same in every rule)."""
-    ou = model.output_uncertainty
-    n, _, nw = ou.split
+    return _channel_rows(model.output_uncertainty, i, eps_y, Y, X, Sq, "rule-independent output term")
+
+
+def _channel_rows(channel, i: int, eps, Y, X, left, key: str):
+    """The S-procedure terms of ``channel`` (a ``ChannelNormBounded`` over [x, u, w]) for rule i: the
+    sum of eps_l (L M)(L M)^T (``left`` L, None: the identity) and the rows (key, R, eps_l, p_l) with
+    R = [N1 Y + N2 X, N3] (the N3 column only when w is there)."""
+    n, _, nw = channel.split
     E1 = np.hstack([np.eye(n), np.zeros((n, nw))])
     E2 = np.hstack([np.zeros((nw, n)), np.eye(nw)])
-    common = ou.rule_independent()
+    common = channel.rule_independent()
     add, rows = 0.0, []
-    for l, e in enumerate(eps_y):
-        M, N1, N2, N3 = ou.blocks(l, i)
-        SM = Sq @ M
-        add = add + e * (SM @ SM.T)
+    for l, e in enumerate(eps):
+        M, N1, N2, N3 = channel.blocks(l, i)
+        LM = M if left is None else left @ M
+        add = add + e * (LM @ LM.T)
         R = N1 @ Y + N2 @ X
         if nw:
             R = R @ E1 + N3 @ E2
-        rows.append((("rule-independent output term", l) if common[l] else None, R, e, M.shape[1]))
+        rows.append(((key, l) if common[l] else None, R, e, M.shape[1]))
     return add, rows
 
 
 def state_channel_epsilon_vars(prob: LMIProblem, model: TSModel, eq: str) -> list:
     """One multiplier eps_s_l > 0 per term of the model's state-channel uncertainty (shared over the rules)."""
-    eps = [prob.scalar(f"eps_s_{l + 1}") for l in range(model.state_channel_uncertainty.n_terms)]
-    for l, e in enumerate(eps):
-        prob.lmi(f"{eq} epsilon_s > 0", f"eps_s_{l + 1}", [[e]], sense=">")
-    return eps
+    return _channel_epsilons(prob, model.state_channel_uncertainty, "s", eq)
 
 
 def state_channel_rows(model: TSModel, i: int, eps_s, Y, X):
@@ -272,20 +280,8 @@ def state_channel_rows(model: TSModel, i: int, eps_s, Y, X):
 
     Returns (the sum of the eps_s_l M M^T, to add to block (x, x); the rows ``(key, R, eps_s_l, p_l)`` of
     ``UncertainPhi``, keyed for terms whose M, N are the same in every rule)."""
-    sc = model.state_channel_uncertainty
-    n, _, nw = sc.split
-    E1 = np.hstack([np.eye(n), np.zeros((n, nw))])
-    E2 = np.hstack([np.zeros((nw, n)), np.eye(nw)])
-    common = sc.rule_independent()
-    add, rows = 0.0, []
-    for l, e in enumerate(eps_s):
-        M, N1, N2, N3 = sc.blocks(l, i)
-        add = add + e * (M @ M.T)
-        R = N1 @ Y + N2 @ X
-        if nw:
-            R = R @ E1 + N3 @ E2
-        rows.append((("rule-independent state-channel term", l) if common[l] else None, R, e, M.shape[1]))
-    return add, rows
+    return _channel_rows(model.state_channel_uncertainty, i, eps_s, Y, X, None,
+                         "rule-independent state-channel term")
 
 
 def refuse_state_channel(model: TSModel, theorem: str) -> None:

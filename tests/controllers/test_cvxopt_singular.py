@@ -32,8 +32,8 @@ def _data():
     return blocks, c
 
 
-def _solve(monkeypatch, fail_at: int | None, **opts):
-    """The backend's result with ``dpotrf`` failing once at call ``fail_at``, and the calls made."""
+def _failing_potrf(monkeypatch, fail_at: int | None) -> list:
+    """LAPACK's ``dpotrf`` reporting a singular matrix once, at call ``fail_at``; the call count."""
     real, count = lapack.dpotrf, [0]
 
     def potrf(a, *args, **kw):
@@ -41,6 +41,13 @@ def _solve(monkeypatch, fail_at: int | None, **opts):
         L, info = real(a, *args, **kw)
         return (L, 1) if count[0] == fail_at else (L, info)
     monkeypatch.setattr(lapack, "dpotrf", potrf)
+    return count
+
+
+def _solve(monkeypatch, fail_at: int | None, **opts):
+    """The backend's result with ``dpotrf`` failing once at call ``fail_at``, and the calls made."""
+    real = lapack.dpotrf
+    count = _failing_potrf(monkeypatch, fail_at)
     blocks, c = _data()
     res = cvx.solve_cvxopt(blocks, c, refinement=2, **opts)
     monkeypatch.setattr(lapack, "dpotrf", real)
@@ -104,13 +111,8 @@ def test_phase1_checks_the_stalled_dual_then_reruns_regularized(monkeypatch):
         prob.lmi("P >= I", "lo", [[P - np.eye(2)]], sense=">=")
         prob.lmi("P <= I/2", "hi", [[0.5 * np.eye(2) - P]], sense=">=")
         blocks = prob._blocks()
-        real, count = lapack.dpotrf, [0]
-
-        def potrf(a, *args, **kw):
-            count[0] += 1
-            L, info = real(a, *args, **kw)
-            return (L, 1) if count[0] == fail_at else (L, info)
-        monkeypatch.setattr(lapack, "dpotrf", potrf)
+        real = lapack.dpotrf
+        _failing_potrf(monkeypatch, fail_at)
         tr, out = Trace(), Outcome()
         phase1(prob, [Attempt("CVXOPT", "CVXOPT")], blocks, {}, tr, out)
         monkeypatch.setattr(lapack, "dpotrf", real)
