@@ -22,13 +22,14 @@ __all__ = ["run_chain"]
 def run_chain(prob, plan: list[Attempt], blocks, c, lazy, verify: bool, solver_opts: dict, tr: Trace,
               extra_ok=None, start=()) -> Outcome:
     """Run the attempts of ``plan`` until one gives a verified optimal point (the active set over
-    ``lazy`` on the first attempt only; ``extra_ok(x)``: a further test of a point, e.g. a level)."""
+    ``lazy`` on the first attempt and those marked ``active_set``; ``extra_ok(x)``: a further test of a
+    point, e.g. a level)."""
     out = Outcome()
     for n_try, a in enumerate(plan):
         backend = get_backend(a.backend)
         opts = {**backend.defaults(), **a.options, **solver_opts}
         t1 = time.perf_counter()
-        res, note = run_attempt(a.backend, opts, blocks, c, lazy if n_try == 0 else None, start,
+        res, note = run_attempt(a.backend, opts, blocks, c, lazy if n_try == 0 or a.active_set else None, start,
                                 tol=prob.tol, scale=prob.scale)
         dt = time.perf_counter() - t1
         tr.last_active = res.extra.get("active", ())

@@ -267,12 +267,12 @@ class LMIProblem:
         """Solve (route of the module docstring), check every LMI in numpy, and return values,
         solver info (with every attempt) and the report.
 
-        ``solver``: a route of ``plan.ROUTES`` ("auto", "CVXOPT", "CLARABEL", "SCS",
+        ``solver``: a route of ``plan.ROUTES`` ("auto", "IPM", "CVXOPT", "CLARABEL", "SCS",
         "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC"; case-insensitive); ``solver_opts`` go to
         every back-end call over its defaults.  ``options`` (``options.SolveOptions``): overrides
         of these arguments, passed down the pipeline explicitly; default: those of an enclosing
         ``solve_options`` (none outside one).
-        ``active_set``: None (default) = on for the CVXOPT routes when lazy LMIs exist.
+        ``active_set``: None (default) = on for the IPM and CVXOPT routes when lazy LMIs exist.
         ``fallback`` (default True): when no attempt gives a verified point, (1) a phase-1
         problem min t s.t. F_b(x) <= (t - delta_b) I: its dual is checked as an infeasibility
         certificate (``InfeasibleDesign`` only if it passes ``certificate.certify``), a point with

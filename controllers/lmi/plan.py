@@ -3,26 +3,30 @@
 A *route* (``Route``) is what a ``solver=`` string names: its plan (a list of ``Attempt``: label,
 back end of ``backends.BACKENDS``, options over the back end's defaults) and the stages of the
 pipeline it takes part in (the active set, completions, the phase-1/bisection fallback).  The
-default route "auto": CVXOPT with a structured KKT step, CVXOPT on equilibrated data, then
-Clarabel.  A new route is one record in ``ROUTES``.
+default route "auto": the project's IPM (``backends/ipm.py``), CVXOPT with a structured KKT
+step (with the active set too: it then sees the IPM's subproblems), CVXOPT on equilibrated data,
+then Clarabel.  A new route is one record in ``ROUTES``.
 
 The order, measured side by side on the benchmark cases (``scripts/bench_lmi.py``, 2 shared
-cores, seconds of the whole theorem):
+cores; the IPM's figures are in docs/lmi.md):
 
+* the IPM first: its iteration does the same Schur complement as CVXOPT's structured step but
+  no per-block Python, and it needs fewer iterations on the Ch. 4 PLF problems (35 against 91
+  for a Thm 4.5 minimum, 293 blocks <= 6): 0.4 s against 2.9 s; the 9-rule GC design 1.2 s against
+  1.6 s; an infeasibility proof 0.3 s against 0.7 s.  Its optima agree with CVXOPT's to 1e-6.  Its
+  infeasibility certificates are those of an infeasible-start method (no self-dual embedding):
+  where one does not pass the numpy check, CVXOPT follows on the same active set.
 * seed 003 common delay gain K(24): 13 blocks, nine 42 x 42, 253 variables.  CVXOPT reaches the
   optimum in 29 iterations, where its Schur complement turns singular; the run ends there with
   the optimum (``backends/cvxopt.py``, ``NEAR_OPTIMAL``): 4-6 s.  Clarabel: 28-47 s, the same
-  optimum.  (Before that stop CVXOPT regularized and ran on to its 100-iteration limit, 55-80 s,
-  and a shape rule put Clarabel first for blocks of 32 rows or more; it is gone.)
+  optimum.
 * seed 003 K1..K9 (9-rule PDC, the same 42 x 42 blocks, 45 of them, the pair conditions lazy):
-  the CVXOPT chain (active set over the pairs) gives gains 2.4-6.5 % from the printed ones
-  (tests/seeds/test_lmi_seed_numbers.py); Clarabel on the whole problem stops "AlmostSolved"
-  (135 s, verified) with gains 17 % from them.
-* the 9-rule guaranteed-cost design (blocks <= 14, 183 variables): CVXOPT 3 s, Clarabel 61 s.
-* a Ch. 4 PLF minimum (293 blocks <= 6, 31 variables): CVXOPT reaches gamma^2 = 0.09630,
-  Clarabel stops early at 0.09790: CVXOPT first keeps the lower one.
-* the (4.30) H-infinity design (blocks <= 19) and a Ch. 4 infeasibility proof (blocks <= 6): CVXOPT
-  first, 0.4-0.7 s and 2-4 s.
+  gains 2.4-9.3 % from the printed ones (tests/seeds/test_lmi_seed_numbers.py); Clarabel on the
+  whole problem stops "AlmostSolved" (135 s, verified) with gains 17 % from them.
+* a Ch. 4 PLF minimum: CVXOPT reaches gamma^2 = 0.09630, Clarabel stops early at 0.09790.
+
+Solutions that are not unique (a feasibility problem, a fixed gamma^2 level, a degenerate optimum)
+depend on the route: the IPM and CVXOPT end at different verified points of the same LMIs.
 """
 from __future__ import annotations
 
@@ -37,11 +41,13 @@ DEFAULT_SOLVER = "auto"
 class Attempt:
     """One solve of a plan: ``label`` (as listed in ``SolveInfo.attempts``), ``backend`` (a key of
     ``backends.BACKENDS``) and ``options`` over the back end's defaults (``equilibrate``: scale
-    variables and blocks to unit size first)."""
+    variables and blocks to unit size first).  The active set over lazy LMIs runs on a plan's first
+    attempt and on those with ``active_set`` (a later one that should see the same subproblems)."""
 
     label: str
     backend: str
     options: dict = field(default_factory=dict)
+    active_set: bool = False
 
 
 @dataclass(frozen=True)
@@ -60,13 +66,16 @@ class Route:
     fallback: bool = False
 
 
-_CVXOPT = Attempt("CVXOPT", "CVXOPT")
+_IPM = Attempt("IPM", "IPM")
+_CVXOPT = Attempt("CVXOPT", "CVXOPT", active_set=True)
 _CVXOPT_EQ = Attempt("CVXOPT equilibrated", "CVXOPT", {"equilibrate": True, "refinement": 3})
 _CLARABEL = Attempt("CLARABEL", "CLARABEL")
 
 #: Solver names accepted by ``LMIProblem.solve`` (case-insensitive), in this order.
 ROUTES: dict[str, Route] = {r.name: r for r in (
-    Route("AUTO", (_CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True, fallback=True),
+    Route("AUTO", (_IPM, _CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True, fallback=True),
+    Route("IPM", (_IPM, Attempt("IPM equilibrated", "IPM", {"equilibrate": True})), active_set_default=True,
+          completions=True, fallback=True),
     Route("CVXOPT", (_CVXOPT, _CVXOPT_EQ), active_set_default=True, completions=True, fallback=True),
     Route("CLARABEL", (_CLARABEL, Attempt("CLARABEL equilibrated", "CLARABEL", {"equilibrate": True})),
           completions=True, fallback=True),

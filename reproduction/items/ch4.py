@@ -120,12 +120,16 @@ def _steps(hist) -> str:
 @item("thm4.5-c-sigma", "thesis Sec. 4.5.1", "Algorithm 4.2 as printed (Steps 3-6) at gamma^2 = 0.1, example (4.30): "
       "c sigma of the returned gains (exact factors; thesis factor beside)")
 def _thm45_csigma(ctx):
+    from tsfuzzy.controllers.lmi.core import solve_options
     from tsfuzzy.controllers.lmi.parametric import plf_hinf
     from tsfuzzy.models.library import get_model
     out = {}
     for f in ("exact", "thesis"):
-        d = plf_hinf(get_model("lee4_4rule", d1_factor=f), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis",
-                     n_samples=50)
+        # on the CVXOPT route: Step 3 at a fixed gamma^2 has many solutions and Step 4's verdict depends
+        # on which one the solver returns (the IPM's gains fail Step 4 at factor 1.0)
+        with solve_options(solver="CVXOPT"):
+            d = plf_hinf(get_model("lee4_4rule", d1_factor=f), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0),
+                         mode="thesis", n_samples=50)
         passed = [h["factor"] for h in d.extras["ilmi"] if h["plf_status"] == "feasible"]
         out[f] = (round(1.0 - passed[-1], 10), [(h["factor"], h["fixed_status"], h["plf_status"])
                                                  for h in d.extras["ilmi"]])
@@ -137,7 +141,8 @@ def _thm45_csigma(ctx):
                   f"Step 3 is feasible on the full box (its fixed-LF minimum 0.0896 < 0.1, the printed 0.087 < 0.1 "
                   f"too) and Step 4 fails at 0.95 (c sigma {out['thesis'][0]:.2f}).  The printed 0.9 needs Step 4 to "
                   f"pass from the first feasible factor down to 0.1 and fail at 0.05 (tests/seeds/test_thesis_ch4_"
-                  f"readings.py)",
+                  f"readings.py).  Solved on the CVXOPT route: Step 3's LMIs at a fixed gamma^2 have many solutions, "
+                  f"and with the gains of the default route's IPM Step 4 already fails at factor 1.0",
                   details={"exact": out["exact"][1], "thesis_factor": out["thesis"][1],
                            "c_sigma_thesis_factor": out["thesis"][0]})
 

@@ -34,10 +34,13 @@ def ff_design():
 def test_augmented_form_unchanged_by_the_refactor(tag, kw):
     """The augmented (2n) form calls the shared assembler of Xi_ij: its gains, Q and gamma^2 equal
     those recorded from main before the refactor (PYTHONPATH=/work/main; bit-identical on the
-    recording machine, compared to 1e-7 here so that another BLAS passes)."""
+    recording machine, compared to 1e-7 here so that another BLAS passes).  Solved on the route
+    that recorded them, CVXOPT (the default route's IPM reaches other minimizers of these problems)."""
+    from tsfuzzy.controllers.lmi.core import solve_options
     b = np.load(BASELINE)
-    d = delay_hinf_tracking(get_model("pendulum_2rule"), -np.eye(2), np.hstack([np.eye(2), -np.eye(2)]), 0.01,
-                            0.1, 0.1, 0.1, robust=False, **kw)
+    with solve_options(solver="CVXOPT"):
+        d = delay_hinf_tracking(get_model("pendulum_2rule"), -np.eye(2), np.hstack([np.eye(2), -np.eye(2)]), 0.01,
+                                0.1, 0.1, 0.1, robust=False, **kw)
     assert d.verified and d.law == "tracking_x"
     for key, val in (("K1", d.gains["K1"]), ("K2", d.gains["K2"]), ("Q", d.lyapunov["Q"])):
         np.testing.assert_allclose(val, b[f"{tag}_{key}"], rtol=1e-7, atol=1e-9, err_msg=key)

@@ -77,10 +77,11 @@ def test_no_import_circle_among_the_engine_modules():
 
 
 def test_routes_name_registered_backends_and_the_solver_strings_stay():
-    assert SOLVERS == ("AUTO", "CVXOPT", "CLARABEL", "SCS", "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC")
+    assert SOLVERS == ("AUTO", "IPM", "CVXOPT", "CLARABEL", "SCS", "CVXPY_CLARABEL", "CVXPY_SCS", "CVXOPT_GENERIC")
     for route in plan.ROUTES.values():
         assert route.plan and all(a.backend in backends.BACKENDS for a in route.plan)
-    assert set(backends.BACKENDS) == {"CVXOPT", "CVXOPT:generic", "CLARABEL", "SCS", "CVXPY:CLARABEL", "CVXPY:SCS"}
+    assert set(backends.BACKENDS) == {"IPM", "CVXOPT", "CVXOPT:generic", "CLARABEL", "SCS", "CVXPY:CLARABEL",
+                                      "CVXPY:SCS"}
     with pytest.raises(ValueError, match="unknown solver 'MOSEK'"):
         plan.get_route("MOSEK")
     with pytest.raises(ValueError, match="unknown back end 'GUROBI'"):
@@ -98,12 +99,12 @@ def test_backend_defaults_are_read_at_each_call(monkeypatch):
 
 def test_a_route_runs_its_plan_in_order():
     """An infeasible toy on "CLARABEL": the claim of the first attempt is certified at once, so the
-    plan stops there; on "auto" it is CVXOPT's; every attempt label is a label of the route's plan."""
+    plan stops there; on "auto" it is the IPM's; every attempt label is a label of the route's plan."""
     import numpy as np
 
     from tsfuzzy.controllers.lmi.outcome import Outcome
 
-    for solver, first in (("CLARABEL", "CLARABEL"), ("auto", "CVXOPT")):
+    for solver, first in (("CLARABEL", "CLARABEL"), ("auto", "IPM")):
         prob = LMIProblem("unstable")
         Y = prob.sym("Y", 2)
         A = np.diag([1.0, -1.0])
@@ -131,27 +132,27 @@ def test_options_are_explicit_and_solve_options_is_a_default():
         prob.lmi("AY + YA' < 0", "A", -2.0 * Y, sense="<")
         return prob
 
-    assert toy().solve().info.attempts[0][0] == "CVXOPT"
+    assert toy().solve().info.attempts[0][0] == "IPM"
     assert toy().solve(options=SolveOptions(solver="CLARABEL")).info.attempts[0][0] == "CLARABEL"
     with solve_options(solver="CLARABEL"):
         assert default_options() == SolveOptions(solver="CLARABEL")
         sol = toy().solve()
         assert sol.info.attempts[0][0] == "CLARABEL" and sol.report.passed
         assert np.all(np.linalg.eigvalsh(sol["Y"]) > 0)
-        assert toy().solve(options=SolveOptions()).info.attempts[0][0] == "CVXOPT"    # explicit wins
+        assert toy().solve(options=SolveOptions()).info.attempts[0][0] == "IPM"    # explicit wins
     assert default_options() == SolveOptions()
 
 
-def test_auto_tries_cvxopt_first_at_every_block_size():
-    """"auto" is CVXOPT, CVXOPT on equilibrated data, then Clarabel at every block size (the
-    former shape rule put Clarabel first from 32 rows, ``plan.py``), and gives the closed-form
+def test_auto_tries_the_ipm_first_at_every_block_size():
+    """"auto" is the project's IPM, CVXOPT, CVXOPT on equilibrated data, then Clarabel at every block
+    size (a former shape rule put Clarabel first from 32 rows, ``plan.py``), and gives the closed-form
     optimum min t s.t. A - t I <= 0, t = lambda_max(A), on blocks up to 42 x 42, the same one to
     1e-6 as the Clarabel route."""
     import numpy as np
 
     rng = np.random.default_rng(3)
     auto = plan.get_route("auto")
-    assert [a.backend for a in auto.plan] == ["CVXOPT", "CVXOPT", "CLARABEL"]
+    assert [a.backend for a in auto.plan] == ["IPM", "CVXOPT", "CVXOPT", "CLARABEL"]
     for s in (31, 32, 42):
         M = rng.normal(size=(s, s))
         A = (M + M.T) / 2
@@ -166,6 +167,6 @@ def test_auto_tries_cvxopt_first_at_every_block_size():
 
         t_auto, attempts = solved("auto")
         t_cla, _ = solved("CLARABEL")
-        assert attempts[0][0] == "CVXOPT"
+        assert attempts[0][0] == "IPM"
         lam = np.linalg.eigvalsh(A)[-1]
         assert t_auto == pytest.approx(lam, rel=1e-6) and t_auto == pytest.approx(t_cla, rel=1e-6)

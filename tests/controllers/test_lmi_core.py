@@ -58,7 +58,7 @@ def test_design_file_round_trip_rebuilds_the_same_policy(tmp_path):
     obs = np.array([0.3, -0.2, 0.9, 0.1])
     np.testing.assert_array_equal(p1(obs), p2(obs))
     data = json.loads(path.read_text())
-    assert data["model"]["name"] == "two_link_9rule" and data["solver"]["solver"] == res.info.solver == "CVXOPT"
+    assert data["model"]["name"] == "two_link_9rule" and data["solver"]["solver"] == res.info.solver == "IPM"
     # corrupt: change the model but keep the fingerprint
     data["model"]["A"][0][1][0] = 99.0
     (tmp_path / "bad.json").write_text(json.dumps(data))
@@ -75,7 +75,7 @@ def test_solver_info_and_timings_are_reported():
     m = get_model("lee4_4rule")
     res = quadratic_cost_regulation(m, np.eye(4), 1.0, x0=[1.0, 0.0, 0.0, 0.0])
     i = res.info
-    assert i.solver == "CVXOPT" and i.status == "optimal" and i.iterations > 0
+    assert i.solver == "IPM" and i.status == "optimal" and i.iterations > 0
     assert i.attempts and i.attempts[-1][1] == "optimal, verified"
     assert i.solve_time > 0 and i.setup_time > 0
     assert res.report.worst_margin > 0

@@ -106,7 +106,7 @@ def test_guaranteed_cost_manipulator_thesis_weights(gc_q1):
     b = res.bound
     print(f"\nThm 3.2, Q = 25e3 I, R = diag(0.5, 0.5): alpha = {b['alpha']:.4g} (thesis {CASE1_ALPHA:g}), "
           f"a = {b['a']:.4g} (thesis {CASE1_A:g}), J0 = {b['value']:.4g} (thesis {CASE1_J0:g})")
-    assert res.info.solver == "CVXOPT" and res.info.status == "optimal"     # the default route
+    assert res.info.solver == "IPM" and res.info.status == "optimal"     # the default route
     assert res.verified
     # the published numbers are checked in tests/seeds/test_lmi_seed_numbers.py
     assert b["J0_tight"] <= b["value"]         # x0'Px0 + a^2 int r'r <= alpha + a^2 int r'r (3.30)

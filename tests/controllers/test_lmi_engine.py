@@ -223,6 +223,7 @@ TOLERANCES = {
 def test_singular_hinf_below_the_infimum_is_infeasible_under_perturbed_solver_tolerances(tol, monkeypatch):
     cv, cl = TOLERANCES[tol]
     monkeypatch.setitem(SOLVER_DEFAULTS, "CVXOPT", {"refinement": 2, **cv})
+    monkeypatch.setitem(SOLVER_DEFAULTS, "IPM", dict(cv))
     monkeypatch.setitem(SOLVER_DEFAULTS, "CLARABEL", dict(cl))
     m = one_rule(A_S, B_S, D=D_S[None], C=np.eye(3)[None])
     check_hinf_certificate(m, 0.97 * 4.7816)
@@ -278,7 +279,7 @@ def test_infeasible_lmis_give_families_from_the_fast_path():
     with pytest.raises(InfeasibleDesign):
         prob.solve("CLARABEL")
     sol = prob.solve(raise_on_fail=False)
-    assert sol.info.status == "infeasible" and sol.info.attempts[0][0].startswith("CVXOPT")
+    assert sol.info.status == "infeasible" and sol.info.attempts[0][0].startswith("IPM")
 
 
 def test_fast_path_equals_cvxpy_clarabel_and_active_set_equals_whole_problem():

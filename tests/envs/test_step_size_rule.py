@@ -6,6 +6,8 @@ the gain limits of Sec. 4.5.2 -- the high-gain case of Table 4.2 (fixed-LF gains
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -77,7 +79,9 @@ def test_explicit_control_period_stays_a_whole_number_of_steps(fast_design):
 def test_forced_coarse_step_is_refused_or_reported(fast_design):
     src = DesignSource(fast_design, "fixed_lf")
     cfg = _cfg(scenario="thesis_4.5.2", t_final=0.02, physics_dt=1e-3)
-    with pytest.raises(ValueError, match=r"fixed_lf needs a physics step of at most 0\.000510\d* s.*"
+    need = STEP_BOUNDS["semi_implicit_euler"] / _lambda_max(fast_design)      # below 1 ms: refused
+    assert need < 1e-3
+    with pytest.raises(ValueError, match=rf"fixed_lf needs a physics step of at most {re.escape(f'{need:.4g}')} s.*"
                                          r"physics step is 0.001 s \(set by the set-up's physics step\).*"
                                          r"--allow-coarse-step"):
         rollout(cfg, src, plot=False)

@@ -25,6 +25,9 @@ from tsfuzzy.controllers.lmi import InfeasibleDesign
 from tsfuzzy.models.plants.buck import BuckParams
 from tsfuzzy.reproduction import thesis_ch2_buck as buck
 
+#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+pytestmark = pytest.mark.usefixtures("recorded_route")
+
 P = BuckParams()
 #: measured at 27 / 30 / 33 V: (peak i_L [A], min i_L after the start [A], 1 % settling [ms]; ours: the
 #: first time in the certified ellipsoid [us])

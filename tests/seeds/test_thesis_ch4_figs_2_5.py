@@ -26,6 +26,9 @@ import pytest
 from tsfuzzy.models.printed.thesis_4 import K41_FLF
 from tsfuzzy.reproduction import thesis_ch4_figs as ch4
 
+#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+pytestmark = pytest.mark.usefixtures("recorded_route")
+
 
 @pytest.fixture(scope="module")
 def designs():

@@ -20,6 +20,9 @@ import pytest
 from tsfuzzy.models.printed.thesis_4 import AR_482, DR_482
 from tsfuzzy.reproduction import thesis_ch4_figs as ch4
 
+#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+pytestmark = pytest.mark.usefixtures("recorded_route")
+
 
 def test_rho2_0_01_is_refused_with_the_ilmi_history():
     from tsfuzzy.controllers.lmi.parametric import plf_hinf_tracking

@@ -155,9 +155,13 @@ def test_lee4_algorithm_4_2_as_printed_at_0_1_gives_c_sigma(factor, c_sigma, his
     """Sec. 4.5.1: 'a feasible solution is obtained with c sigma = 0.9' at gamma^2 = 0.1.  Steps 3-6 as printed
     (``mode="thesis"``: a passing Step 4 goes on to Step 5; the first Step-4 failure returns the latest pass):
     exact factors end at factor 0.75 (c sigma 0.25), the thesis's rank-one factor at 1.0 (c sigma 0: its
-    full-box fixed-LF minimum 0.0896 is below 0.1, as the printed 0.087 is).  Neither gives 0.9."""
+    full-box fixed-LF minimum 0.0896 is below 0.1, as the printed 0.087 is).  Neither gives 0.9.
+    On the CVXOPT route: Step 3 at a fixed gamma^2 has many solutions, and Step 4's verdict depends on
+    which gains it returns (with the IPM's, Step 4 fails at factor 1.0: tests/seeds/conftest.py)."""
+    from tsfuzzy.controllers.lmi.core import solve_options
     from tsfuzzy.controllers.lmi.parametric import plf_hinf
-    d = plf_hinf(D.lee4(factor), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis", n_samples=50)
+    with solve_options(solver="CVXOPT"):
+        d = plf_hinf(D.lee4(factor), 1.0, gamma2=0.1, gain_limits=(0.001, 100.0), mode="thesis", n_samples=50)
     h = d.extras["ilmi"]
     assert [(x["fixed_status"], x["plf_status"]) for x in h] == history
     assert 1.0 - [x["factor"] for x in h if x["plf_status"] == "feasible"][-1] == pytest.approx(c_sigma)

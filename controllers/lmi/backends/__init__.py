@@ -7,6 +7,10 @@ Every back end solves the same data: minimize c'x subject to, for each block b,
 (``conic.Block``), and returns a ``conic.ConicResult`` with status "optimal", "infeasible" (with the
 dual matrices Z_b >= 0 of the infeasibility certificate), "unbounded" or "failed".
 
+* ``ipm.py`` -- the project's own primal-dual interior-point method (Nesterov-Todd scaling, Mehrotra's
+  predictor-corrector), every per-block operation batched over the blocks of one shape, so its
+  Python work per iteration does not grow with the number of blocks (CVXOPT's does: 90 % of its
+  time on the Ch. 4 PLF problems, 293 blocks).  First on the default route.
 * ``cvxopt.py`` -- CVXOPT's cone solver (``solvers.conelp``) with a structured KKT step: the
   Schur complement H = G' W^-1 W^-T G is summed block by block (block b touches only the
   variables idx_b, so its contribution is a dense |idx_b| x |idx_b| update), then factored by
@@ -20,7 +24,7 @@ dual matrices Z_b >= 0 of the infeasibility certificate), "unbounded" or "failed
 * ``cvxpy.py`` -- the data as a cvxpy problem (``cp.Variable(n)``), for Clarabel or SCS through
   cvxpy; cvxpy is imported only there, on first use.
 
-``BACKENDS`` maps a back-end name ("CVXOPT", "CVXOPT:generic", "CLARABEL", "SCS", "CVXPY:CLARABEL",
+``BACKENDS`` maps a back-end name ("IPM", "CVXOPT", "CVXOPT:generic", "CLARABEL", "SCS", "CVXPY:CLARABEL",
 "CVXPY:SCS") to its ``Backend`` record: the solve function, its capabilities and its default
 options (``SOLVER_DEFAULTS``, read at each call so a caller may change them).  A new solver is one
 module here and one record below; the routes that use it are in ``plan.py``.
@@ -37,14 +41,16 @@ from ..conic import Block, ConicResult, single_thread
 from .clarabel import solve_clarabel
 from .cvxopt import solve_cvxopt
 from .cvxpy import solve_cvxpy
+from .ipm import solve_ipm
 from .scs import solve_scs
 
-__all__ = ["Block", "ConicResult", "solve_cvxopt", "solve_clarabel", "solve_scs", "solve_cvxpy", "single_thread",
-           "Backend", "BACKENDS", "SOLVER_DEFAULTS", "get_backend"]
+__all__ = ["Block", "ConicResult", "solve_ipm", "solve_cvxopt", "solve_clarabel", "solve_scs", "solve_cvxpy",
+           "single_thread", "Backend", "BACKENDS", "SOLVER_DEFAULTS", "get_backend"]
 
 #: Per-solver default options (a caller's explicit options win).  SCS is a first-order method:
 #: tight tolerances are needed for the margins of strict LMIs to survive the numpy check.
 SOLVER_DEFAULTS: dict[str, dict] = {
+    "IPM": {},
     "CVXOPT": {"refinement": 2},
     "CLARABEL": {},
     "CVXPY_CLARABEL": {},
@@ -93,6 +99,8 @@ def _cvxpy(solver: str):
 
 
 BACKENDS: dict[str, Backend] = {b.name: b for b in (
+    Backend("IPM", solve_ipm, "IPM", reruns_phase1=True,
+            feasibility_options={"abstol": 1e-3, "reltol": 1e-3}),
     Backend("CVXOPT", _cvxopt, "CVXOPT", reruns_phase1=True, feasibility_options={"abstol": 1e-3, "reltol": 1e-3}),
     Backend("CVXOPT:generic", _cvxopt_generic, "CVXOPT", reruns_phase1=True),
     Backend("CLARABEL", solve_clarabel, "CLARABEL", reruns_phase1=True),

@@ -1,0 +1,120 @@
+"""The project's batched interior-point method (``backends/ipm.py``): closed-form optima on mixed
+block shapes, the same optimum as CVXOPT on the benchmark problems, infeasibility with a
+certificate that passes the numpy check, unboundedness, the shared-variable Schur product equal
+to the scattered one, and its options."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_lyapunov
+
+from tsfuzzy.controllers.lmi import LMIProblem
+from tsfuzzy.controllers.lmi.backends import ipm
+from tsfuzzy.controllers.lmi.backends.cvxopt import solve_cvxopt
+from tsfuzzy.controllers.lmi.conic import Block
+
+
+def _lambda_max_blocks(mats):
+    """min t s.t. A_b - t I <= 0 for every b: t = max_b lambda_max(A_b); blocks of several sizes."""
+    blocks = [Block(np.array([0]), -np.eye(A.shape[0])[None], A, 0.0) for A in mats]
+    return blocks, np.array([1.0])
+
+
+@pytest.mark.parametrize("sizes", [(1, 3, 3, 6), (14, 14, 2), (42,)])
+def test_closed_form_lambda_max_on_mixed_shapes(sizes):
+    rng = np.random.default_rng(len(sizes))
+    mats = [(lambda M: (M + M.T) / 2)(rng.normal(size=(s, s))) for s in sizes]
+    blocks, c = _lambda_max_blocks(mats)
+    res = ipm.solve_ipm(blocks, c)
+    lam = max(np.linalg.eigvalsh(A)[-1] for A in mats)
+    assert res.status == "optimal"
+    assert res.x[0] == pytest.approx(lam, rel=1e-7, abs=1e-8)
+    # the duals: Z_b >= 0 with sum tr Z_b = 1 (stationarity in t) and complementary to the slack
+    assert sum(np.trace(Z) for Z in res.duals) == pytest.approx(1.0, abs=1e-7)
+    assert all(np.linalg.eigvalsh(Z)[0] > -1e-9 for Z in res.duals)
+
+
+def test_lyapunov_trace_minimum_equals_the_lyapunov_solution():
+    A = np.array([[-1.0, 2.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    prob = LMIProblem("lyapunov")
+    P = prob.sym("P", 3)
+    prob.lmi("A'P + PA + I <= 0", "lyap", [[A.T @ P + P @ A + np.eye(3)]], sense="<=")
+    prob.minimize(P[0, 0] + P[1, 1] + P[2, 2])
+    sol = prob.solve("IPM")
+    P_lyap = solve_continuous_lyapunov(A.T, -np.eye(3))
+    assert sol.info.attempts[0][0] == "IPM" and sol.report.passed
+    np.testing.assert_allclose(sol["P"], P_lyap, rtol=1e-6, atol=1e-7)
+
+
+def test_infeasible_problem_gives_a_certificate_that_passes_the_check():
+    """Y > 0 with A Y + Y A' < 0 for an unstable A: the IPM's claim is certified in numpy."""
+    prob = LMIProblem("unstable")
+    Y = prob.sym("Y", 2)
+    A = np.diag([1.0, -1.0])
+    prob.lmi("Y > 0", "Y", Y, sense=">")
+    prob.lmi("AY + YA' < 0", "A", A @ Y + Y @ A.T, sense="<")
+    sol = prob.solve("IPM", raise_on_fail=False)
+    assert sol.info.status == "infeasible"
+    assert sol.info.attempts[0][0] == "IPM" and "certificate verified" in sol.info.attempts[0][1]
+
+
+def test_unbounded_objective_is_reported():
+    """min -t s.t. -t <= 0 (t >= 0): unbounded below."""
+    blocks = [Block(np.array([0]), -np.ones((1, 1, 1)), np.zeros((1, 1)), 0.0)]
+    res = ipm.solve_ipm(blocks, np.array([-1.0]))
+    assert res.status == "unbounded"
+
+
+def test_same_optimum_as_cvxopt_on_a_random_multi_block_problem():
+    """min c'x over random LMIs (several groups, shared and scattered variables): the two back ends'
+    optima agree to 1e-6 relative and the IPM's point satisfies every block."""
+    rng = np.random.default_rng(7)
+    n, blocks = 12, []
+    for s, K, count, shared in ((6, 12, 40, True), (4, 5, 30, False), (1, 3, 5, False)):
+        common = rng.choice(n, K, replace=False)
+        for _ in range(count):
+            idx = common if shared else rng.choice(n, K, replace=False)
+            F = rng.normal(size=(K, s, s))
+            F = (F + np.swapaxes(F, 1, 2)) / 2
+            blocks.append(Block(idx, F, -(s + 5.0) * np.eye(s), 0.0))     # x = 0 strictly feasible
+    # a box |x_i| <= 1 keeps the problem bounded
+    for i in range(n):
+        blocks.append(Block(np.array([i]), np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+        blocks.append(Block(np.array([i]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+    c = rng.normal(size=n)
+    a, b = ipm.solve_ipm(blocks, c), solve_cvxopt(blocks, c)
+    assert a.status == b.status == "optimal"
+    assert a.objective == pytest.approx(b.objective, rel=1e-6)
+    assert max(np.linalg.eigvalsh(bl.value(a.x))[-1] for bl in blocks) < 1e-7
+
+
+def test_shared_variable_product_equals_the_scattered_one():
+    """A group whose blocks all use the same variables forms its Schur terms as one product; the
+    same blocks with the variable order of one block permuted (so scattered) give the same M."""
+    rng = np.random.default_rng(2)
+    n, s, K, g = 9, 5, 9, 6
+    F = rng.normal(size=(g, K, s, s))
+    F = (F + np.swapaxes(F, 2, 3)) / 2
+    idx = np.arange(K)
+    shared = [Block(idx, F[j], np.zeros((s, s)), 0.0) for j in range(g)]
+    perm = rng.permutation(K)
+    mixed = shared[:-1] + [Block(idx[perm], F[-1][perm], np.zeros((s, s)), 0.0)]
+    Q = rng.normal(size=(g, s, s))
+    out = []
+    for blocks in (shared, mixed):
+        (grp,) = ipm._groups(blocks, n)
+        M = np.zeros((n, n))
+        grp.schur_into(Q, M)
+        out.append((grp.shared, M))
+    assert out[0][0] and not out[1][0]
+    np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-12, atol=1e-12)
+
+
+def test_options():
+    blocks, c = _lambda_max_blocks([np.eye(2)])
+    with pytest.raises(ValueError, match="unknown option.*'tolerance'"):
+        ipm.solve_ipm(blocks, c, tolerance=1.0)
+    res = ipm.solve_ipm(blocks, c, refinement=2, on_singular="rerun")     # CVXOPT's, without effect
+    assert res.status == "optimal" and res.x[0] == pytest.approx(1.0, abs=1e-8)
+    res = ipm.solve_ipm(blocks, c, maxiters=1)
+    assert res.status == "failed" and res.iterations == 1 and "iteration limit" in res.raw_status
