@@ -39,7 +39,9 @@ d2 = d3 = d4 = 0.1), ``k1-k9`` the 9-rule PDC delay design (several minutes; not
 list), ``gc`` the 9-rule guaranteed-cost default ``controllers.examples.design_manipulator_gc()``,
 ``plf`` one PLF solve of Ch. 4 (Thm 4.5 min gamma^2 for the printed fixed-LF gains of Table 4.1,
 ``plf_analysis``), ``infeas`` one infeasibility proof (Thm 4.5 at gamma^2 = 0.1 for the printed
-PLF gains of Table 4.1: infeasible, certified).
+PLF gains of Table 4.1: infeasible, certified), ``alg51`` Algorithm 5.1 on the Sec. 5.7.1 two-link
+descriptor model at rho^2 = 0.001 (``descriptor_ilmi``: Thm 5.6, then Thm 5.8 with its gains; a
+feasibility design, so "value" is 1 when its analysis passed; the reference takes about 8 min).
 """
 from __future__ import annotations
 
@@ -118,6 +120,11 @@ VERSUS = {
     "infeas": ("Ch. 4 infeasibility proof, Thm 4.5", (5.0, None),
                "try:\n    d = plf_analysis(plf_system(get_model('lee4_4rule'), 'hinf', Q=1.0), K41_PLF, gamma2=0.1)\n"
                "    value = 'feasible'\nexcept InfeasibleDesign:\n    value = 'infeasible'\n    d = None"),
+    "alg51": ("Sec. 5.7.1 Algorithm 5.1 (Thm 5.6 -> Thm 5.8)", (10.0, None),
+              "AR5 = np.array([[0, 1, 0, 0], [-6, -5, 0, 0], [0, 0, 0, 1], [0, 0, -6, -5]], float)\n"
+              "DR5 = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)\n"
+              "out = descriptor_ilmi(two_link_descriptor_9rule(), AR5, 0.01 * np.eye(4), Dr=DR5, rho2=0.001)\n"
+              "d = None\nvalue = float(out['analysis']['report'].passed)"),
 }
 VERSUS_DEFAULT = "k24,gc,plf,infeas"
 
@@ -130,8 +137,10 @@ exec(f"from {P}controllers.lmi import delay_hinf_tracking, InfeasibleDesign", ns
 exec(f"from {P}controllers.lmi.parametric import plf_analysis, plf_system", ns)
 exec(f"from {P}controllers.examples import design_manipulator_gc", ns)
 exec(f"from {P}models.library import get_model", ns)
+exec(f"from {P}controllers.lmi.descriptor import descriptor_ilmi", ns)
+exec(f"from {P}models.descriptor import two_link_descriptor_9rule", ns)
 data = json.loads(sys.argv[2])
-ns.update(AR=np.array(data['AR']), CBAR=np.array(data['CBAR']), K41_FLF=np.array(data['K41_FLF']),
+ns.update(np=np, AR=np.array(data['AR']), CBAR=np.array(data['CBAR']), K41_FLF=np.array(data['K41_FLF']),
           K41_PLF=np.array(data['K41_PLF']))
 for name in ('two_link_9rule', 'lee4_4rule'):     # the model library's loading is not timed
     ns['get_model'](name)

@@ -3,9 +3,9 @@
 A *route* (``Route``) is what a ``solver=`` string names: its plan (a list of ``Attempt``: label,
 back end of ``backends.BACKENDS``, options over the back end's defaults) and the stages of the
 pipeline it takes part in (the active set, completions, the phase-1/bisection fallback).  The
-default route "auto": the project's IPM (``backends/ipm.py``), CVXOPT with a structured KKT
-step (with the active set too: it then sees the IPM's subproblems), CVXOPT on equilibrated data,
-then Clarabel.  A new route is one record in ``ROUTES``.
+default route "auto": the project's IPM (``backends/ipm.py``), the IPM on equilibrated data,
+CVXOPT with a structured KKT step (with the active set too: it then sees the IPM's subproblems),
+CVXOPT on equilibrated data, then Clarabel.  A new route is one record in ``ROUTES``.
 
 The order, measured side by side on the benchmark cases (``scripts/bench_lmi.py``, 2 shared
 cores; the IPM's figures are in docs/lmi.md):
@@ -16,6 +16,10 @@ cores; the IPM's figures are in docs/lmi.md):
   1.6 s; an infeasibility proof 0.3 s against 0.7 s.  Its optima agree with CVXOPT's to 1e-6.  Its
   infeasibility certificates are those of an infeasible-start method (no self-dual embedding):
   where one does not pass the numpy check, CVXOPT follows on the same active set.
+* the IPM on equilibrated data second: Thm 5.8's step of Algorithm 5.1 (220 blocks <= 28, 297
+  variables, a feasibility problem) ends at a point that does not pass the check on the
+  unscaled data (15 s) and at one that does on the equilibrated data (22 s); CVXOPT needs 100
+  iterations there (70-137 s).
 * seed 003 common delay gain K(24): 13 blocks, nine 42 x 42, 253 variables.  CVXOPT reaches the
   optimum in 29 iterations, where its Schur complement turns singular; the run ends there with
   the optimum (``backends/cvxopt.py``, ``NEAR_OPTIMAL``): 4-6 s.  Clarabel: 28-47 s, the same
@@ -67,15 +71,16 @@ class Route:
 
 
 _IPM = Attempt("IPM", "IPM")
+_IPM_EQ = Attempt("IPM equilibrated", "IPM", {"equilibrate": True})
 _CVXOPT = Attempt("CVXOPT", "CVXOPT", active_set=True)
 _CVXOPT_EQ = Attempt("CVXOPT equilibrated", "CVXOPT", {"equilibrate": True, "refinement": 3})
 _CLARABEL = Attempt("CLARABEL", "CLARABEL")
 
 #: Solver names accepted by ``LMIProblem.solve`` (case-insensitive), in this order.
 ROUTES: dict[str, Route] = {r.name: r for r in (
-    Route("AUTO", (_IPM, _CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True, fallback=True),
-    Route("IPM", (_IPM, Attempt("IPM equilibrated", "IPM", {"equilibrate": True})), active_set_default=True,
-          completions=True, fallback=True),
+    Route("AUTO", (_IPM, _IPM_EQ, _CVXOPT, _CVXOPT_EQ, _CLARABEL), active_set_default=True, completions=True,
+          fallback=True),
+    Route("IPM", (_IPM, _IPM_EQ), active_set_default=True, completions=True, fallback=True),
     Route("CVXOPT", (_CVXOPT, _CVXOPT_EQ), active_set_default=True, completions=True, fallback=True),
     Route("CLARABEL", (_CLARABEL, Attempt("CLARABEL equilibrated", "CLARABEL", {"equilibrate": True})),
           completions=True, fallback=True),

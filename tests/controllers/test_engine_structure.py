@@ -144,7 +144,7 @@ def test_options_are_explicit_and_solve_options_is_a_default():
 
 
 def test_auto_tries_the_ipm_first_at_every_block_size():
-    """"auto" is the project's IPM, CVXOPT, CVXOPT on equilibrated data, then Clarabel at every block
+    """"auto" is the project's IPM (plain, equilibrated), CVXOPT (plain, equilibrated), then Clarabel at every block
     size (a former shape rule put Clarabel first from 32 rows, ``plan.py``), and gives the closed-form
     optimum min t s.t. A - t I <= 0, t = lambda_max(A), on blocks up to 42 x 42, the same one to
     1e-6 as the Clarabel route."""
@@ -152,7 +152,7 @@ def test_auto_tries_the_ipm_first_at_every_block_size():
 
     rng = np.random.default_rng(3)
     auto = plan.get_route("auto")
-    assert [a.backend for a in auto.plan] == ["IPM", "CVXOPT", "CVXOPT", "CLARABEL"]
+    assert [a.backend for a in auto.plan] == ["IPM", "IPM", "CVXOPT", "CVXOPT", "CLARABEL"]
     for s in (31, 32, 42):
         M = rng.normal(size=(s, s))
         A = (M + M.T) / 2

@@ -118,3 +118,22 @@ def test_options():
     assert res.status == "optimal" and res.x[0] == pytest.approx(1.0, abs=1e-8)
     res = ipm.solve_ipm(blocks, c, maxiters=1)
     assert res.status == "failed" and res.iterations == 1 and "iteration limit" in res.raw_status
+
+
+def test_feasibility_problem_ends_at_a_point_that_meets_every_block():
+    """No objective: the first iterate whose x meets every block (margins delta_b included) ends
+    the run, fewer iterations than driving the duality gap to the tolerance."""
+    A = np.array([[-1.0, 2.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    prob = LMIProblem("lyapunov feasibility")
+    P = prob.sym("P", 3)
+    prob.lmi("P > 0", "P", P, sense=">")
+    prob.lmi("A'P + PA < 0", "lyap", [[A.T @ P + P @ A]], sense="<")
+    blocks = prob._blocks()
+    c = np.zeros(prob._nvar)
+    res = ipm.solve_ipm(blocks, c)
+    assert res.status == "optimal"
+    assert all(np.linalg.eigvalsh(b.value(res.x))[-1] <= -b.delta for b in blocks)
+    full = ipm.solve_ipm(blocks, np.full(c.size, 1e-12))       # a (negligible) objective: the full run
+    assert full.status == "optimal" and res.iterations < full.iterations
+    sol = prob.solve()
+    assert sol.report.passed and sol.info.attempts[0][0] == "IPM"

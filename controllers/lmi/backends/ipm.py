@@ -25,16 +25,20 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
   D solves lam o D = rhs (o the symmetrized product): D_ij = 2 rhs_ij / (lam_i + lam_j).
 * Mehrotra's predictor-corrector: the affine direction (rhs = -lam^2), sigma = (mu_aff / mu)^3, the
   corrector rhs = sigma mu I - lam^2 - dS_aff o dZ_aff on the same factorization; separate primal
-  and dual steps, 0.99 of the way to the boundary (largest eigenvalue steps, batched ``eigvalsh``).
-* The start of CVXOPT's ``conelp``: least-squares x and the least-norm Z, each shifted into the
-  cone by (1 + its most negative eigenvalue) I.
-* Stops (CVXOPT's tolerances and names): optimal when ||r_p|| <= feastol max(1, ||H||),
-  ||r_d|| <= feastol max(1, ||c||) and the gap <S, Z> <= abstol or <= reltol |objective|;
-  infeasible when Z / (-<H, Z>) is a Farkas certificate to feastol (||G'(Z)|| <= feastol
-  (-<H, Z>), <H, Z> < 0); unbounded when x / (-c'x) is a recession direction to feastol.  A
-  Schur complement that is not positive definite is regularized (1e-12 of its largest entry, then
-  1e-9); a block that leaves its cone by rounding ends the run with its last iterate ("failed"
-  unless the stop tests above already hold to ``NEAR_OPTIMAL`` of ``cvxopt.py``).
+  and dual steps, a fraction 0.9 + 0.09 min(alpha_p, alpha_d) (SDPT3's) of the way to the
+  boundary (largest steps from batched ``eigvalsh``).
+* SDPT3's start: x = 0, S_b = eta_b I, Z_b = xi_b I (sizes from the norms of F_bk, H_b and c).
+* Stops (CVXOPT's option names; tighter defaults, ``IPM_OPTIONS``): optimal when
+  ||r_p|| <= feastol max(1, ||H||), ||r_d|| <= feastol max(1, ||c||) and the gap <S, Z> <= abstol
+  or <= reltol |objective|; with no objective (c = 0, a feasibility problem) once ||r_p|| <= feastol
+  the steps are pure centring ones (sigma = 1: towards the analytic centre) until x itself meets
+  every block with the margin of the engine's check (``_meets``); infeasible
+  when Z / (-<H, Z>) is a Farkas certificate to feastol (||G'(Z)|| <= feastol (-<H, Z>),
+  <H, Z> < 0); unbounded when x / (-c'x) is a recession direction to feastol.  A Schur
+  complement that is not positive definite is regularized by 1e-12 (then 1e-9) of its own
+  diagonal; once an iterate meets ``NEAR_OPTIMAL`` of ``cvxopt.py`` a singular Schur complement,
+  a block that leaves its cone by rounding, or three steps below 1e-4 end the run with that
+  iterate as the optimum (else "failed" with the last one).
 
 Every point and certificate it returns is checked by the engine in numpy like any other back end's.
 """
@@ -67,6 +71,8 @@ class _Group:
         self.Fm = self.F.reshape(self.g, self.K, self.s * self.s)
         self.H = np.stack([-blocks[i].delta * np.eye(self.s) - blocks[i].F0 for i in members])
         self.idx = np.stack([blocks[i].idx for i in members])
+        self.Fnorm = np.sqrt(np.einsum("gkij,gkij->gk", self.F, self.F))        # ||F_bk||_F
+        self.F0norm = np.array([np.linalg.norm(blocks[i].F0) for i in members])
         self.flat = self.idx.reshape(-1)
         self.hpos = (self.idx[:, :, None] * n + self.idx[:, None, :]).reshape(-1)
         r, q = np.tril_indices(self.s)
@@ -140,9 +146,12 @@ def _cholesky(M):
     L, info = dpotrf(M, lower=1, overwrite_a=0, clean=0)
     if info == 0:
         return L, 0.0
-    scale = max(1.0, float(np.abs(M).max()))
+    # relative to each variable's own diagonal entry (their sizes span many decades: a shift scaled
+    # by the largest entry swamps the small ones, and the dual residual then grows)
+    d = np.diag(M)
+    d = np.maximum(d, 1e-14 * max(float(d.max()), 1e-300))
     for reg in (1e-12, 1e-9):
-        L, info = dpotrf(M + reg * scale * np.eye(M.shape[0]), lower=1, overwrite_a=0, clean=0)
+        L, info = dpotrf(M + np.diag(reg * d), lower=1, overwrite_a=0, clean=0)
         if info == 0:
             return L, reg
     raise np.linalg.LinAlgError("Schur complement not positive definite even regularized")
@@ -184,6 +193,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
     N = sum(g.s * g.g for g in groups)
     hnorm = max(1.0, np.sqrt(sum(_ip(g.H, g.H) for g in groups)))
     cnorm = max(1.0, float(np.linalg.norm(c)))
+    feasibility = not np.any(c)
 
     def Gt(Zs):
         return sum(g.Gt(Z, n) for g, Z in zip(groups, Zs))
@@ -218,8 +228,10 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
         relgap = gap / -pcost if pcost < 0 else (gap / -hz if hz < 0 else np.inf)
         info = {"primal objective": pcost, "dual objective": -hz, "gap": gap, "relative gap": relgap,
                 "primal infeasibility": pres, "dual infeasibility": dres, "iteration": it}
-        if pres <= feastol and dres <= feastol and (gap <= abstol or relgap <= reltol):
-            status = "optimal"
+        centring = feasibility and pres <= feastol
+        if pres <= feastol and (dres <= feastol and (gap <= abstol or relgap <= reltol)
+                                or centring and _meets(groups, x)):
+            status = "optimal"         # with no objective: the first iterate x that meets every block
             break
         if _near_optimal(info):
             best = (x.copy(), [B.copy() for B in Z], dict(info))
@@ -234,7 +246,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
             detail = "iteration limit"
             break
         try:
-            out = _step(groups, n, N, schur, x, S, Z, rp, rd, gap, best is not None)
+            out = _step(groups, n, N, schur, x, S, Z, rp, rd, gap, best is not None, centring)
         except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
             detail = f"{type(exc).__name__} at iteration {it}: {exc}"
             break
@@ -271,7 +283,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
 
 
 
-def _step(groups, n, N, schur, x, S, Z, rp, rd, gap, stop_if_singular):
+def _step(groups, n, N, schur, x, S, Z, rp, rd, gap, stop_if_singular, centring=False):
     """One predictor-corrector step from (x, S, Z): the new iterate and the steps taken,
     (x, S, Z, alpha_p, alpha_d, regularization), or None when the Schur complement is singular
     and ``stop_if_singular`` (a near-optimal iterate is kept).  LinAlgError when a block left its
@@ -310,17 +322,21 @@ def _step(groups, n, N, schur, x, S, Z, rp, rd, gap, stop_if_singular):
         return dx, dS, dSt, dZt, ap, ad
 
     mu = gap / N
-    # predictor (affine) direction: lam o D = -lam^2, D = -diag(lam)
-    _, _, dSt, dZt, ap, ad = direction([-L for L in Ls])
-    ap, ad = min(1.0, ap), min(1.0, ad)
-    mu_aff = sum(_ip(L + ap * A, L + ad * B) for L, A, B in zip(Ls, dSt, dZt)) / N
-    sigma = min(1.0, max(0.0, mu_aff / mu)) ** 3 if mu > 0 else 0.0
-    # corrector: lam o D = sigma mu I - lam^2 - dS_aff o dZ_aff, on the same factorization
-    rhs = []
-    for L, lam, A, B in zip(Ls, lams, dSt, dZt):
-        AB = A @ B
-        r = sigma * mu * np.eye(lam.shape[1]) - L * lam[:, :, None] - 0.5 * (AB + np.swapaxes(AB, 1, 2))
-        rhs.append(2.0 * r / (lam[:, :, None] + lam[:, None, :]))
+    if centring:
+        # a pure centring step (sigma = 1): lam o D = mu I - lam^2
+        rhs = [(mu - lam ** 2)[:, :, None] / lam[:, :, None] * np.eye(lam.shape[1]) for lam in lams]
+    else:
+        # predictor (affine) direction: lam o D = -lam^2, D = -diag(lam)
+        _, _, dSt, dZt, ap, ad = direction([-L for L in Ls])
+        ap, ad = min(1.0, ap), min(1.0, ad)
+        mu_aff = sum(_ip(L + ap * A, L + ad * B) for L, A, B in zip(Ls, dSt, dZt)) / N
+        sigma = min(1.0, max(0.0, mu_aff / mu)) ** 3 if mu > 0 else 0.0
+        # corrector: lam o D = sigma mu I - lam^2 - dS_aff o dZ_aff, on the same factorization
+        rhs = []
+        for L, lam, A, B in zip(Ls, lams, dSt, dZt):
+            AB = A @ B
+            r = sigma * mu * np.eye(lam.shape[1]) - L * lam[:, :, None] - 0.5 * (AB + np.swapaxes(AB, 1, 2))
+            rhs.append(2.0 * r / (lam[:, :, None] + lam[:, None, :]))
     dx, dS, _, dZt, ap, ad = direction(rhs)
     gam = 0.9 + 0.09 * min(ap, ad, 1.0)            # SDPT3's step-length factor
     ap, ad = min(1.0, gam * ap), min(1.0, gam * ad)
@@ -337,6 +353,18 @@ def _near_optimal(info: dict) -> bool:
     return (info["dual infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
             and info["primal infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
             and num <= NEAR_OPTIMAL["relative gap"] * max(abs(d), 1e-300))
+
+
+def _meets(groups, x) -> bool:
+    """Whether x itself meets every block with the margin the engine's numpy check asks for,
+    lambda_min(H_b - G_b(x)) >= (K + 1) eps size_b, size_b = ||F0_b|| + sum_k |x_k| ||F_bk||
+    (``verify.check``: the rounding bound of F_b(x)'s entries; the margins delta_b are in H_b)."""
+    eps = float(np.finfo(float).eps)
+    for g in groups:
+        size = g.F0norm + (np.abs(x[g.idx]) * g.Fnorm).sum(axis=1)
+        if not np.all(np.linalg.eigvalsh(_sym(g.H - g.G(x)))[:, 0] >= (g.K + 1) * eps * size):
+            return False
+    return True
 
 
 def _recedes(groups, x, tol) -> bool:
