@@ -1,7 +1,8 @@
 """The chain of attempts: the attempts of a plan in order until one gives a verified optimal point
 (for a feasibility problem, no objective: any verified point), an infeasibility claim whose
 certificate passes the numpy check, or an unbounded problem (see the ``core.py`` docstring,
-"Solving").  Returns an ``Outcome``; records every attempt in the ``Trace``."""
+"Solving").  After a back end's failure that marks a weak infeasibility certificate
+(``extra["weak_certificate"]``, the IPM's), that back end's later attempts are skipped.  Returns an ``Outcome``; records every attempt in the ``Trace``."""
 from __future__ import annotations
 
 import time
@@ -25,7 +26,11 @@ def run_chain(prob, plan: list[Attempt], blocks, c, lazy, verify: bool, solver_o
     ``lazy`` on the first attempt and those marked ``active_set``; ``extra_ok(x)``: a further test of a
     point, e.g. a level)."""
     out = Outcome()
+    weak = set()       # back ends whose dual indicated infeasibility without a certificate that would pass
     for n_try, a in enumerate(plan):
+        if a.backend in weak:
+            tr.add(a.label, "skipped (its back end's dual indicated infeasibility: the next solver's claim)", 0.0)
+            continue
         backend = get_backend(a.backend)
         opts = {**backend.defaults(), **a.options, **solver_opts}
         t1 = time.perf_counter()
@@ -62,6 +67,8 @@ def run_chain(prob, plan: list[Attempt], blocks, c, lazy, verify: bool, solver_o
             return out
         if res.x is None:
             tr.add(label, f"failed: {res.raw_status}", dt)
+            if res.extra.get("weak_certificate"):
+                weak.add(a.backend)
             continue
         if out.estimate is None:
             out.estimate = float(c @ res.x)

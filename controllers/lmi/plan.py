@@ -15,7 +15,10 @@ cores; the IPM's figures are in docs/lmi.md):
   for a Thm 4.5 minimum, 293 blocks <= 6): 0.4 s against 2.9 s; the 9-rule GC design 1.2 s against
   1.6 s; an infeasibility proof 0.3 s against 0.7 s.  Its optima agree with CVXOPT's to 1e-6.  Its
   infeasibility certificates are those of an infeasible-start method (no self-dual embedding):
-  where one does not pass the numpy check, CVXOPT follows on the same active set.
+  where one does not pass the numpy check, CVXOPT follows on the same active set; a claim whose
+  backward error is far above the check's (``ipm.WEAK_CERTIFICATE``: weakly infeasible problems,
+  e.g. Thm 4.1 over most of Fig. 4.1's map) is returned as a failure and the chain skips the other
+  IPM attempts (``chain.py``): the check's search for a better certificate cost about 1 s a claim.
 * the IPM on equilibrated data second: Thm 5.8's step of Algorithm 5.1 (220 blocks <= 28, 297
   variables, a feasibility problem) ends at a point that does not pass the check on the
   unscaled data (15 s) and at one that does on the equilibrated data (22 s); CVXOPT needs 100

@@ -137,3 +137,26 @@ def test_feasibility_problem_ends_at_a_point_that_meets_every_block():
     assert full.status == "optimal" and res.iterations < full.iterations
     sol = prob.solve()
     assert sol.report.passed and sol.info.attempts[0][0] == "IPM"
+
+
+def test_weak_infeasibility_is_left_to_cvxopt(monkeypatch):
+    """Thm 4.1 at (a_d1, a_d2) = (1.6, 1.2) (Fig. 4.1): infeasible only in the limit (a solution
+    would need terms ~1e11 times the data).  The IPM's dual points at infeasibility but its
+    certificate's backward error is far above what the engine's check accepts: it is returned as a
+    failure, the equilibrated IPM attempt is skipped, and CVXOPT's embedding certificate passes."""
+    from tsfuzzy.controllers.lmi import InfeasibleDesign, robust_stabilize
+    from tsfuzzy.controllers.lmi import solve as solve_mod
+    from tsfuzzy.models.library import get_model
+    traces, finish = [], solve_mod.finish
+
+    def recording(prob, out, tr, *args, **kw):
+        traces.append(list(tr.attempts))
+        return finish(prob, out, tr, *args, **kw)
+
+    monkeypatch.setattr(solve_mod, "finish", recording)
+    with pytest.raises(InfeasibleDesign, match="Theorem 4.1"):
+        robust_stabilize(get_model("lee4_4rule", ad1=1.6, ad2=1.2))
+    attempts = [(a[0].split(" (")[0], a[1]) for a in traces[-1]]
+    assert attempts[0][0] == "IPM" and attempts[0][1].startswith("failed: weak infeasibility certificate")
+    assert attempts[1][0] == "IPM equilibrated" and attempts[1][1].startswith("skipped")
+    assert attempts[2][0] == "CVXOPT" and "certificate verified" in attempts[2][1]

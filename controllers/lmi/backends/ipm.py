@@ -34,7 +34,10 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
   the steps are pure centring ones (sigma = 1: towards the analytic centre) until x itself meets
   every block with the margin of the engine's check (``_meets``); infeasible
   when Z / (-<H, Z>) is a Farkas certificate to feastol (||G'(Z)|| <= feastol (-<H, Z>),
-  <H, Z> < 0); unbounded when x / (-c'x) is a recession direction to feastol.  A Schur
+  <H, Z> < 0; returned as "failed" with ``extra["weak_certificate"]`` when its backward error, as
+  ``certificate.py`` measures it, exceeds ``WEAK_CERTIFICATE``: the chain then leaves the claim to
+  the next back end, CVXOPT, whose self-dual embedding finds the certificates of weakly infeasible
+  problems); unbounded when x / (-c'x) is a recession direction to feastol.  A Schur
   complement that is not positive definite is regularized by 1e-12 (then 1e-9) of its own
   diagonal; once an iterate meets ``NEAR_OPTIMAL`` of ``cvxopt.py`` a singular Schur complement,
   a block that leaves its cone by rounding, or three steps below 1e-4 end the run with that
@@ -57,6 +60,9 @@ __all__ = ["solve_ipm", "IPM_OPTIONS"]
 #: for the route "auto" go to every attempt of it)
 IPM_OPTIONS = {"abstol": 1e-9, "reltol": 1e-8, "feastol": 1e-8, "maxiters": 100}
 _CVXOPT_ONLY = ("refinement", "on_singular", "show_progress")
+#: an infeasibility claim whose certificate has a larger backward error is returned as "failed"
+#: (``extra["weak_certificate"]``): the engine's check accepts 1e-9 after its refinement
+WEAK_CERTIFICATE = 1e-6
 
 
 class _Group:
@@ -180,7 +186,8 @@ def solve_ipm(blocks: list[Block], c: np.ndarray, **opts) -> ConicResult:
                          f"it takes {sorted(IPM_OPTIONS)}")
     o = {**IPM_OPTIONS, **{k: v for k, v in opts.items() if k in IPM_OPTIONS}}
     t0 = time.perf_counter()
-    with single_thread():
+    # a diverging run overflows before it is stopped (below): the iterates are checked, not warned about
+    with single_thread(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         res = _run(blocks, np.asarray(c, dtype=float), float(o["abstol"]), float(o["reltol"]),
                    float(o["feastol"]), int(o["maxiters"]))
     res.solve_time = time.perf_counter() - t0
@@ -245,6 +252,10 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
         if it == maxiters:
             detail = "iteration limit"
             break
+        if not (np.isfinite(gap) and np.isfinite(hz) and np.isfinite(pres) and np.isfinite(dres)) \
+                or max(abs(gap), abs(hz), float(np.abs(x).max(initial=0.0))) > 1e30:
+            detail = f"diverged at iteration {it}"
+            break
         try:
             out = _step(groups, n, N, schur, x, S, Z, rp, rd, gap, best is not None, centring)
         except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
@@ -276,6 +287,13 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
     if status == "optimal":
         return ConicResult("optimal", x, duals=duals(Z), objective=float(c @ x), raw_status=raw, **common)
     if status == "infeasible":
+        be = _backward_error(groups, Z, n)
+        if be > WEAK_CERTIFICATE:
+            # the engine refines a certificate by orders of magnitude at most: this one would fail its
+            # check (and the search for a better one costs more than the next solver's own claim)
+            return ConicResult("failed", None, duals=duals(Z), raw_status=f"weak infeasibility certificate "
+                               f"(backward error {be:.1e})", extra={**common["extra"], "weak_certificate": True},
+                               iterations=it)
         return ConicResult("infeasible", None, duals=duals(Z), raw_status=raw, **common)
     if status == "unbounded":
         return ConicResult("unbounded", None, raw_status=raw, **common)
@@ -353,6 +371,19 @@ def _near_optimal(info: dict) -> bool:
     return (info["dual infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
             and info["primal infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
             and num <= NEAR_OPTIMAL["relative gap"] * max(abs(d), 1e-300))
+
+
+def _backward_error(groups, Z, n) -> float:
+    """The backward error of a candidate Farkas certificate Z as the engine measures it
+    (``certificate.py``): max_k |sum_b <F_bk, Z_b>| / sum_b ||F_bk|| ||Z_b||."""
+    r = np.zeros(n)
+    scale = np.zeros(n)
+    for g, B in zip(groups, Z):
+        r += g.Gt(B, n)
+        zn = np.sqrt(np.einsum("gij,gij->g", B, B))
+        scale += np.bincount(g.flat, (g.Fnorm * zn[:, None]).reshape(-1), minlength=n)
+    used = scale > 0
+    return float(np.max(np.abs(r[used]) / scale[used], initial=0.0))
 
 
 def _meets(groups, x) -> bool:
