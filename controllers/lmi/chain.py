@@ -2,7 +2,8 @@
 (for a feasibility problem, no objective: any verified point), an infeasibility claim whose
 certificate passes the numpy check, or an unbounded problem (see the ``core.py`` docstring,
 "Solving").  After a back end's failure that marks a weak infeasibility certificate
-(``extra["weak_certificate"]``, the IPM's), that back end's later attempts are skipped.  Returns an ``Outcome``; records every attempt in the ``Trace``."""
+(``extra["weak_certificate"]``, the IPM's), that back end's later attempts are skipped.  Returns an
+``Outcome``; records every attempt in the ``Trace``."""
 from __future__ import annotations
 
 import time
