@@ -50,9 +50,13 @@ def test_singular_E_on_the_domain_is_an_error():
 
 @pytest.fixture(scope="module")
 def thm52():
-    """Theorem 5.2 on (5.23)/(5.24), Q = 0.1 I, rho^2 = 0.01: solved once for the tests that use it."""
+    """Theorem 5.2 on (5.23)/(5.24), Q = 0.1 I, rho^2 = 0.01: solved once for the tests that use it,
+    on the CVXOPT route (a feasibility problem: the measured tracking below is that of its solution,
+    tests/conftest.py ``recorded_route``)."""
+    from tsfuzzy.controllers.lmi.core import solve_options
     m = descriptor_1dof()
-    return m, descriptor_hinf_tracking(m, AR, 0.1 * np.eye(2), Dr=DR, rho2=0.01)
+    with solve_options(solver="CVXOPT"):
+        return m, descriptor_hinf_tracking(m, AR, 0.1 * np.eye(2), Dr=DR, rho2=0.01)
 
 
 def test_thm_5_2_design_verified_and_independently_rechecked(thm52):

@@ -25,7 +25,7 @@ from tsfuzzy.controllers.lmi import InfeasibleDesign
 from tsfuzzy.models.plants.buck import BuckParams
 from tsfuzzy.reproduction import thesis_ch2_buck as buck
 
-#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+#: the numbers below belong to the CVXOPT route's solutions (tests/conftest.py)
 pytestmark = pytest.mark.usefixtures("recorded_route")
 
 P = BuckParams()

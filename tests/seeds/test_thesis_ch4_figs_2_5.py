@@ -26,7 +26,7 @@ import pytest
 from tsfuzzy.models.printed.thesis_4 import K41_FLF
 from tsfuzzy.reproduction import thesis_ch4_figs as ch4
 
-#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+#: the numbers below belong to the CVXOPT route's solutions (tests/conftest.py)
 pytestmark = pytest.mark.usefixtures("recorded_route")
 
 

@@ -157,7 +157,7 @@ def test_lee4_algorithm_4_2_as_printed_at_0_1_gives_c_sigma(factor, c_sigma, his
     exact factors end at factor 0.75 (c sigma 0.25), the thesis's rank-one factor at 1.0 (c sigma 0: its
     full-box fixed-LF minimum 0.0896 is below 0.1, as the printed 0.087 is).  Neither gives 0.9.
     On the CVXOPT route: Step 3 at a fixed gamma^2 has many solutions, and Step 4's verdict depends on
-    which gains it returns (with the IPM's, Step 4 fails at factor 1.0: tests/seeds/conftest.py)."""
+    which gains it returns (with the IPM's, Step 4 fails at factor 1.0: tests/conftest.py)."""
     from tsfuzzy.controllers.lmi.core import solve_options
     from tsfuzzy.controllers.lmi.parametric import plf_hinf
     with solve_options(solver="CVXOPT"):

@@ -21,7 +21,7 @@ from tsfuzzy.controllers.lmi.parametric import plf_analysis, plf_system, shrunk_
 
 from . import _ch4_data as D
 
-#: the numbers below belong to the CVXOPT route's solutions (tests/seeds/conftest.py)
+#: the numbers below belong to the CVXOPT route's solutions (tests/conftest.py)
 pytestmark = pytest.mark.usefixtures("recorded_route")
 
 

@@ -24,6 +24,9 @@ import pytest
 
 from tsfuzzy.reproduction import thesis_ch5 as ch5
 
+#: the numbers below belong to the CVXOPT route's solutions (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("recorded_route")
+
 pr = ch5._printed()
 
 
