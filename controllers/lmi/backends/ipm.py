@@ -21,7 +21,8 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
       G(dx) + dS = r_p,   G'(dZ) = -r_d,   Q dS Q' + R' dZ R = D,
   reduces to the Schur complement M dx = -r_d - sum_b T_b'(D_b - Q r_p Q'), with
   T_bk = Q F_bk Q' and M_ij = sum_b <T_bi, T_bj> (summed block by block into the variables idx_b,
-  as in ``cvxopt.py``); then R' dZ R = sum_k dx_k T_k + D - Q r_p Q' and Q dS Q' = D - R' dZ R.
+  as in ``cvxopt.py``; one step of iterative refinement); then R' dZ R = sum_k dx_k T_k + D - Q r_p Q'
+  and dS = r_p - G(dx) (the primal equation itself: no error grows in r_p).
   D solves lam o D = rhs (o the symmetrized product): D_ij = 2 rhs_ij / (lam_i + lam_j).
 * Mehrotra's predictor-corrector: the affine direction (rhs = -lam^2), sigma = (mu_aff / mu)^3, the
   corrector rhs = sigma mu I - lam^2 - dS_aff o dZ_aff on the same factorization; separate primal
@@ -55,7 +56,8 @@ from ..conic import Block, ConicResult, single_thread
 
 __all__ = ["solve_ipm", "IPM_OPTIONS"]
 
-#: the options of ``solve_ipm`` and their defaults (CVXOPT's names and values);
+#: the options of ``solve_ipm`` and their defaults (CVXOPT's names; 10-100x tighter than CVXOPT's
+#: defaults: without the embedding's extra accuracy, LQR's gains need them to 1e-4);
 #: ``refinement`` and ``on_singular`` are CVXOPT's and accepted without effect (a caller's options
 #: for the route "auto" go to every attempt of it)
 IPM_OPTIONS = {"abstol": 1e-9, "reltol": 1e-8, "feastol": 1e-8, "maxiters": 100}
@@ -84,7 +86,7 @@ class _Group:
         r, q = np.tril_indices(self.s)
         self.tri, self.w = r * self.s + q, np.where(r == q, 1.0, np.sqrt(2.0))
         # every block of the group on the same variables (the PLF vertex LMIs): one product for M
-        self.shared = bool(np.all(self.idx == self.idx[0]))
+        self.shared = bool(np.all(self.idx == self.idx[0])) and np.unique(self.idx[0]).size == self.K
         self.ix = np.ix_(self.idx[0], self.idx[0])
         # work arrays of the Schur complement, reused every iteration (fresh megabyte arrays each
         # iteration cost page faults: 2-4x the products themselves)
