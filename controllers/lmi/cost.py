@@ -149,7 +149,7 @@ def guaranteed_cost_tracking(model: TSModel, Q, R, Ar, x0, xr0, r_energy: float,
         (the feed-forward u_ff(t) = B^+ (x_r' - A x_r) is evaluated along it).
     t_final : float, optional
         Horizon [s] over which the feed-forward budget is computed (``feedforward`` only).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route; "auto" is CVXOPT with Clarabel as fallback.
     margin : float, optional
         Relative strictness margin: F < 0 is imposed as F <= -margin * scale I (``LMIProblem``).

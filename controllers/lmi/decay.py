@@ -75,7 +75,7 @@ def max_decay_rate(model: TSModel, mu: float | None, phi: float | None, *, robus
         Relative width of the final bisection bracket (default 1e-3).
     gain_limits : tuple of float, optional
         (a1, a2) of Remark 4.1.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     max_rate : float, optional
         The bracket grows (doubling from 1) up to this rate; beyond it the rate counts as

@@ -110,7 +110,7 @@ def delay_hinf_tracking(model: TSModel, Ar, C_bar, tau_bar: float, d2: float, d3
     robust : bool, optional
         The seed's conditions have no uncertainty terms: a model with norm-bounded or parametric
         uncertainty is refused unless ``robust=False`` (design for the nominal model).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.

@@ -139,7 +139,7 @@ def hinf_stabilize(model: TSModel, Q=1.0, *, gamma2: float | None = None, robust
         (a1, a2) of Remark 4.1 (eq. 4.77-4.78): Y > a1 I, ``||W_j||^2 < a2``, so ``||K_j|| < sqrt(a2)/a1``
         (the thesis uses a1 = 0.001, a2 = 100 or 10, Sec. 4.5).  Without them the minimum
         gamma^2 of a singular problem is approached with unbounded gains.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.
@@ -304,7 +304,7 @@ def hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = None, 
         Double-sum relaxation; default "tuan" (Lemma A.1, eq. 4.56).
     gain_limits : tuple of float, optional
         (a1, a2) of Remark 4.1 (eq. 4.79-4.80) on Y and X_j = [X1_j, X2_j].
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.

@@ -355,7 +355,7 @@ def partial_state_homotopy(model: TSModel, *, measured=None, mask=None, N: int =
         (LMIs (10)-(11), min trace(P) with P >= I).
     gain_bound : float, optional
         Bound on ``||Kbar_j||_2`` in the K-steps (default 100 max(1, ``||K*||``)).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route of every step.
     margin : float, optional
         Relative strictness margin: a step is accepted when its margin t < -margin * scale ``||P||``.

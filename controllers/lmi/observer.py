@@ -205,7 +205,7 @@ def observer_pdc(model: TSModel, *, C=None, measured=None, controller: DesignRes
         Decay rate of the observer error, 1/s (the 2 alpha P_o term).
     relaxation : str, optional
         Double-sum relaxation of the observer conditions (``relax.RELAXATIONS``).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.

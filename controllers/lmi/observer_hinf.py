@@ -364,7 +364,7 @@ def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: in
         stable, so every k0 >= 0 is feasible).
     gain_bound : float, optional
         Bound on the gains' norms during the alternation (None: unbounded).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
 
     Returns

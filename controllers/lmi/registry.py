@@ -101,8 +101,8 @@ FLAGS: dict[str, Flag] = {f.dest: f for f in (
                                  "(default 0)"),
     Flag("tube", "float", "half-width of the tube around the reference on the premise states over which the "
                           "feed-forward is bounded (default: the domain margin)"),
-    Flag("solver", "choice", "SDP route: auto = CVXOPT (structured, active set) with Clarabel as fallback",
-         choices=("auto", "CVXOPT", "CLARABEL", "SCS"), default="auto"),
+    Flag("solver", "choice", "SDP route: auto = the project's IPM (active set), then CVXOPT, then Clarabel",
+         choices=("auto", "IPM", "CVXOPT", "CLARABEL", "SCS"), default="auto"),
 )}
 
 #: the flags every LMI synthesis takes

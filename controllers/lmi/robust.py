@@ -83,7 +83,7 @@ def robust_stabilize(model: TSModel, *, epsilon: str = "shared", decay_rate: flo
         Double-sum relaxation; default "tuan" (Lemma A.1).
     gain_limits : tuple of float, optional
         (a1, a2) of Remark 4.1: Y > a1 I, ``||W_j||^2 < a2``.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.

@@ -157,7 +157,7 @@ def stabilize(model: TSModel, *, objective: str = "min_gain", decay_rate: float 
     gain_limits : tuple of float, optional
         (a1, a2) of Remark 4.1 (eq. 4.77-4.78): Y > a1 I and ``||X_j||^2 < a2``, hence
         ``||K_j|| < sqrt(a2) / a1``.  Default: none.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route; "auto" is CVXOPT with Clarabel as fallback.
     margin : float, optional
         Relative strictness margin: F < 0 is imposed as F <= -margin * scale I (``LMIProblem``).
@@ -290,7 +290,7 @@ def quadratic_cost_regulation(model: TSModel, Q, R, x0=None, *, robust: bool | N
         Double-sum relaxation of the pair conditions (default "tanaka_wang").
     gain_limits : tuple of float, optional
         (a1, a2) of Remark 4.1: Y > a1 I and ``||X_j||^2 < a2``.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.

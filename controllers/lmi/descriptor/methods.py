@@ -90,7 +90,7 @@ def descriptor_hinf_tracking_method(model: DescriptorModel, Ar, Q, *, Dr=None, r
         plant's) or "all" (every (i, k) pair, Theorems 5.3/5.4).
     common_B : bool, optional
         Use the common-B theorem (5.2, 5.4, 5.6); default: when all B_i (and dB = 0) allow it.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route.
     margin : float, optional
         Relative strictness margin of the strict LMIs.
@@ -183,7 +183,7 @@ def plf_descriptor_hinf_tracking(model: DescriptorModel, Ar, Q, *, Dr=None, rho2
         "same" (mu^e = mu; default when the E premises are the plant's) or "all".
     common_B : bool, optional
         Use the common-B theorems (5.4, 5.6, 5.8); default: when they apply.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route of both steps.
     max_iter : int, optional
         At most this many factors (default: all while 1 - c sigma > 0).

@@ -150,7 +150,7 @@ def plf_stabilize(model: TSModel, *, sigma: float = 0.05, relaxation: str = "tua
     mode : {"first", "best", "thesis"}, optional
         "first" (default): stop at the first factor whose gains pass; "best": every factor (no
         level here: the first pass is kept); "thesis": Steps 3-6 as printed (``ilmi``).
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route of both steps.
     margin : float, optional
         Relative strictness margin of the PLF conditions.
@@ -231,7 +231,7 @@ def plf_hinf(model: TSModel, Q=1.0, *, gamma2: float | None = None, sigma: float
         The iteration's stopping rule (``ilmi``); default "first" with ``gamma2``, "best" without.
     fixed_gamma2 : float, optional
         The level of the fixed-LF step (Step 3) when it should differ from ``gamma2``.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route of both steps.
     margin : float, optional
         Relative strictness margin of the PLF conditions.
@@ -315,7 +315,7 @@ def plf_hinf_tracking(model: TSModel, Ar, Q, *, Dr=None, rho2: float | None = No
         The iteration's stopping rule (``ilmi``); default "first" with ``rho2``, "best" without.
     fixed_rho2 : float, optional
         The level of the fixed-LF step when it should differ from ``rho2``.
-    solver : {"auto", "CVXOPT", "CLARABEL", "SCS"}, optional
+    solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
         The SDP route of both steps.
     margin : float, optional
         Relative strictness margin of the PLF conditions.
