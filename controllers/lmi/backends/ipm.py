@@ -204,9 +204,6 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
     cnorm = max(1.0, float(np.linalg.norm(c)))
     feasibility = not np.any(c)
 
-    def Gt(Zs):
-        return sum(g.Gt(Z, n) for g, Z in zip(groups, Zs))
-
     def schur(Qs):
         """T_bk = Q F_bk Q' per group (g, K, s*s) and the Schur complement M_ij = sum <T_bi, T_bj>."""
         M = np.zeros((n, n))
@@ -217,7 +214,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
     x = np.zeros(n)
     S, Z = [], []
     for g in groups:
-        fn = np.sqrt(np.einsum("gkij,gkij->gk", g.F, g.F))
+        fn = g.Fnorm
         floor = max(10.0, np.sqrt(g.s))
         xi = np.maximum(floor, g.s * ((1.0 + np.abs(c[g.idx])) / (1.0 + fn)).max(axis=1))
         eta = np.maximum(floor, np.maximum(fn.max(axis=1), np.sqrt(np.einsum("gij,gij->g", g.H, g.H))))
@@ -228,7 +225,8 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
     info, best, slow = {}, None, 0
     for it in range(maxiters + 1):
         rp = [g.H - g.G(x) - A for g, A in zip(groups, S)]
-        rd = c + Gt(Z)
+        gtz = sum(g.Gt(B, n) for g, B in zip(groups, Z))      # G'(Z)
+        rd = c + gtz
         gap = sum(_ip(A, B) for A, B in zip(S, Z))
         pcost = float(c @ x)
         hz = sum(_ip(g.H, B) for g, B in zip(groups, Z))
@@ -244,7 +242,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
             break
         if _near_optimal(info):
             best = (x.copy(), [B.copy() for B in Z], dict(info))
-        if hz < 0 and float(np.linalg.norm(Gt(Z))) <= feastol * -hz:
+        if hz < 0 and float(np.linalg.norm(gtz)) <= feastol * -hz:
             status = "infeasible"
             Z = [B / -hz for B in Z]
             break
@@ -366,13 +364,12 @@ def _step(groups, n, N, schur, x, S, Z, rp, rd, gap, stop_if_singular, centring=
     return x, S, Z, ap, ad, reg
 
 def _near_optimal(info: dict) -> bool:
-    """``cvxopt.NEAR_OPTIMAL`` on an iterate (and its primal residual within 1e-5 too)."""
-    from .cvxopt import NEAR_OPTIMAL
-    d = info["dual objective"]
-    num = max(abs(info["primal objective"] - d), abs(info["gap"]))
+    """``cvxopt.NEAR_OPTIMAL`` on an iterate (``info`` has CVXOPT's result keys), its primal
+    residual within the same 1e-5 too."""
+    from .cvxopt import NEAR_OPTIMAL, _relative_gap
     return (info["dual infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
             and info["primal infeasibility"] <= NEAR_OPTIMAL["dual infeasibility"]
-            and num <= NEAR_OPTIMAL["relative gap"] * max(abs(d), 1e-300))
+            and _relative_gap(info) <= NEAR_OPTIMAL["relative gap"])
 
 
 def _backward_error(groups, Z, n) -> float:
