@@ -29,11 +29,17 @@ def seed003_cbar() -> np.ndarray:
 
 
 def pytest_collection_modifyitems(config, items):
-    """Everything under tests/seeds/ carries the ``seeds`` marker."""
+    """Everything under tests/seeds/ carries the ``seeds`` marker; the files with a ``slow`` test
+    run first (a stable sort by file: each file's tests stay together and in order), so that the
+    parallel run (``-n auto --dist loadfile``, pyproject.toml) does not end on one long file."""
     seeds = ROOT / "tests" / "seeds"
+    slow_files = set()
     for item in items:
         if seeds in Path(str(item.fspath)).parents:
             item.add_marker(pytest.mark.seeds)
+        if item.get_closest_marker("slow") is not None:
+            slow_files.add(str(item.fspath))
+    items.sort(key=lambda item: str(item.fspath) not in slow_files)
 
 
 @pytest.fixture(scope="session")
@@ -118,4 +124,13 @@ def recorded_route():
     elsewhere."""
     from tsfuzzy.controllers.lmi.core import solve_options
     with solve_options(solver="CVXOPT"):
+        yield
+
+
+@pytest.fixture
+def default_route():
+    """The default route ("auto") for one test of a ``recorded_route`` module: for numbers that do
+    not depend on which solution a solver ends at (feasibility verdicts with their certificates, optima)."""
+    from tsfuzzy.controllers.lmi.core import solve_options
+    with solve_options(solver="auto"):
         yield

@@ -90,9 +90,12 @@ def test_fig_4_4_5_nonzero_start(designs, key, u0, umax):
     assert r["left_domain"] and r["max_abs_x"][0] > 1.9      # x1 leaves |x1| <= 0.8 (Fig. 4.4: to -2)
 
 
-@pytest.mark.slow
+@pytest.mark.usefixtures("default_route")
 def test_gamma2_0_08_is_refused_with_the_ilmi_history():
-    """Fig. 4.2's gamma^2 = 0.08 curve: no design of ours exists (min in (0.0853, 0.0866])."""
+    """Fig. 4.2's gamma^2 = 0.08 curve: no design of ours exists (min in (0.0853, 0.0866]).  Each
+    iteration's verdict is a feasibility fact with its certificate (a verified point or a checked
+    infeasibility certificate), not a choice among solutions: the default route (7 s; the recorded
+    CVXOPT route gives the same history in 22 s)."""
     r = ch4.lee4_refusal(0.08)
     assert r["refused"] and "ILMI did not converge in 20 iterations" in r["message"]
     h = r["history"]
