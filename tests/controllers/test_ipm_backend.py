@@ -110,6 +110,62 @@ def test_shared_variable_product_equals_the_scattered_one():
     np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-12, atol=1e-12)
 
 
+def _sparse_blocks(rng, n, s, K, count, lists):
+    """``count`` blocks of size s on ``lists`` variable lists (some with a variable twice), each
+    F_bk with 4 symmetric nonzeros, and H = (s + 5) I (x = 0 strictly feasible)."""
+    blocks = []
+    for j in range(count):
+        idx = lists[j % len(lists)]
+        F = np.zeros((K, s, s))
+        for k in range(K):
+            a, b = rng.integers(0, s, 2), rng.integers(0, s, 2)
+            F[k, a, b] += rng.normal(size=2)
+        F = (F + np.swapaxes(F, 1, 2)) / 2
+        blocks.append(Block(idx, F, -(s + 5.0) * np.eye(s), 0.0))
+    return blocks
+
+
+def test_sparse_path_equals_the_dense_one(monkeypatch):
+    """Blocks of at least SPARSE_MIN_SIZE rows with sparse F_bk: the Schur terms (block by block
+    from the sparse F, summed per variable list, a list with a repeated variable included), G and
+    G' equal the dense path's to rounding."""
+    rng = np.random.default_rng(3)
+    n, s, K = 30, ipm.SPARSE_MIN_SIZE + 2, 12
+    lists = [rng.choice(n, K, replace=False), rng.choice(n, K, replace=False)]
+    lists.append(np.concatenate((lists[0][:-1], lists[0][:1])))        # a variable twice
+    blocks = _sparse_blocks(rng, n, s, K, 9, lists)
+    (sp,) = ipm._groups(blocks, n)
+    monkeypatch.setattr(ipm, "SPARSE_MIN_SIZE", 10 ** 6)
+    (de,) = ipm._groups(blocks, n)
+    assert sp.sparse and not de.sparse and len(sp.lists) == 3
+    Q = rng.normal(size=(len(blocks), s, s))
+    M1, M2 = np.zeros((n, n)), np.zeros((n, n))
+    assert sp.schur_into(Q, M1) is None
+    de.schur_into(Q, M2)
+    np.testing.assert_allclose(M1, M2, rtol=1e-12, atol=1e-12 * np.abs(M2).max())
+    x, Z = rng.normal(size=n), rng.normal(size=(len(blocks), s, s))
+    np.testing.assert_allclose(sp.G(x), de.G(x), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(sp.Gt(Z, n), de.Gt(Z, n), rtol=1e-12, atol=1e-12)
+
+
+def test_sparse_path_gives_the_optimum_of_cvxopt():
+    """min c'x over sparse LMIs of SPARSE_MIN_SIZE + 2 rows (the sparse path) and a box: the same
+    optimum as CVXOPT to 1e-6 relative, the point inside every block."""
+    rng = np.random.default_rng(5)
+    n, s, K = 20, ipm.SPARSE_MIN_SIZE + 2, 10
+    lists = [rng.choice(n, K, replace=False) for _ in range(3)]
+    blocks = _sparse_blocks(rng, n, s, K, 12, lists)
+    assert ipm._groups(blocks, n)[0].sparse
+    for i in range(n):
+        blocks.append(Block(np.array([i]), np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+        blocks.append(Block(np.array([i]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+    c = rng.normal(size=n)
+    a, b = ipm.solve_ipm(blocks, c), solve_cvxopt(blocks, c)
+    assert a.status == b.status == "optimal"
+    assert a.objective == pytest.approx(b.objective, rel=1e-6)
+    assert max(np.linalg.eigvalsh(bl.value(a.x))[-1] for bl in blocks) < 1e-7
+
+
 def test_options():
     blocks, c = _lambda_max_blocks([np.eye(2)])
     with pytest.raises(ValueError, match="unknown option.*'tolerance'"):

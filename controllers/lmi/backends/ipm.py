@@ -65,6 +65,11 @@ _CVXOPT_ONLY = ("refinement", "on_singular", "show_progress")
 #: an infeasibility claim whose certificate has a larger backward error is returned as "failed"
 #: (``extra["weak_certificate"]``): the engine's check accepts 1e-9 after its refinement
 WEAK_CERTIFICATE = 1e-6
+#: a group of blocks of at least this size whose F_bk have at most this fraction of nonzeros takes
+#: the sparse Schur path (``_Group``): Thm 5.8's vertex LMIs (24-28 rows, 256-260 variables) have
+#: about 10 nonzeros per F_bk of 576-784 entries
+SPARSE_MIN_SIZE = 16
+SPARSE_MAX_DENSITY = 0.05
 
 
 class _Group:
@@ -95,10 +100,37 @@ class _Group:
         self.bX, self.bXt, self.bT = np.empty((g, K * s, s)), np.empty((g, K, s, s)), np.empty((g, K * s, s))
         self.bTv = np.empty((g, K, self.tri.size))
         self.bH = None if self.shared else np.empty((g, K, K))
+        self.sparse = s >= SPARSE_MIN_SIZE and np.count_nonzero(self.F) <= SPARSE_MAX_DENSITY * self.F.size
+        if self.sparse:
+            self._init_sparse(r, q, n)
+
+    def _init_sparse(self, r, q, n):
+        """The sparse path's data: per block the CSR matrix of rows (a, k) = row a of F_bk, so that
+        F Q' = [F_b1 Q' ... F_bK Q'] as one (s, K s) matrix; G and G' of the whole group as one CSR
+        matrix (g s s, n) and its transpose; the blocks grouped by their variable lists (the Schur
+        terms of a list are summed before they go into M).  The dense F is dropped."""
+        from scipy.sparse import coo_matrix, csr_matrix
+
+        g, K, s = self.g, self.K, self.s
+        self.bTv = self.bX = self.bXt = self.bT = self.bH = self.Fv = None   # (the dense path's arrays)
+        self.Fp = [csr_matrix(np.ascontiguousarray(F.transpose(1, 0, 2)).reshape(s * K, s)) for F in self.F]
+        gi, ki, ei = np.nonzero(self.Fm)
+        self.SG = coo_matrix((self.Fm[gi, ki, ei], (gi * (s * s) + ei, self.idx[gi, ki])),
+                             shape=(g * s * s, n)).tocsr()     # (repeated variables: entries summed)
+        self.SGt = self.SG.T.tocsr()
+        self.F = self.Fm = None
+        lists: dict[tuple, list[int]] = {}
+        for j, row in enumerate(self.idx.tolist()):
+            lists.setdefault(tuple(row), []).append(j)
+        self.lists = [(js, np.ix_(np.array(key), np.array(key)), len(set(key)) == K) for key, js in lists.items()]
+        self.r, self.q = r, q
 
     def schur_into(self, Q, M):
-        """T_bk = Q F_bk Q' of the group's blocks (g, K, s*s; a work array) and their terms of M (n x n)."""
+        """T_bk = Q F_bk Q' of the group's blocks (g, K, s*s; a work array) and their terms of M (n x n);
+        on the sparse path the terms alone (None: ``_step`` then applies T through G and G')."""
         g, K, s = self.g, self.K, self.s
+        if self.sparse:
+            return self._schur_sparse(Q, M)
         Qt = np.swapaxes(Q, 1, 2)
         np.matmul(self.Fv, Qt, out=self.bX)                                      # F_k Q'
         np.copyto(self.bXt, np.swapaxes(self.bX.reshape(g, K, s, s), 2, 3))       # (F_k Q')' = Q F_k
@@ -113,12 +145,39 @@ class _Group:
             M += np.bincount(self.hpos, self.bH.reshape(-1), minlength=M.size).reshape(M.shape)
         return T
 
+    def _schur_sparse(self, Q, M):
+        """M_ij += sum_b <T_bi, T_bj> block by block: F Q' from the sparse F (nnz s products), then
+        T = Q (F Q') as one (s, s) x (s, K s) product, its svec rows and their Gram matrix (syrk)."""
+        K, s, r, q, w = self.K, self.s, self.r, self.q, self.w[:, None]
+        for js, ix, unique in self.lists:
+            acc = None
+            for j in js:
+                Qj = Q[j]
+                X = self.Fp[j] @ Qj.T                          # rows (a, k): (F_k Q')[a, :]
+                T = (Qj @ X.reshape(s, K * s)).reshape(s, K, s)   # T[:, k, :] = Q F_k Q'
+                A = T[r, :, q]                                 # (t, K): svec(T_k) in column k
+                A *= w
+                H = A.T @ A
+                if acc is None:
+                    acc = H
+                else:
+                    acc += H
+            if unique:
+                M[ix] += acc
+            else:                                              # a variable twice in the list
+                np.add.at(M, ix, acc)
+        return None
+
     def G(self, x):
         """G_b(x) of every block of the group, (g, s, s)."""
+        if self.sparse:
+            return (self.SG @ x).reshape(self.g, self.s, self.s)
         return (x[self.idx][:, None, :] @ self.Fm).reshape(self.g, self.s, self.s)
 
     def Gt(self, Z, n):
         """sum over the group's blocks of G_b'(Z_b), an n-vector."""
+        if self.sparse:
+            return self.SGt @ Z.reshape(-1)
         v = self.Fm @ Z.reshape(self.g, self.s * self.s, 1)
         return np.bincount(self.flat, v.reshape(-1), minlength=n)
 
@@ -324,14 +383,17 @@ def _step(groups, n, N, schur, x, S, Z, rp, rd, gap, stop_if_singular, centring=
 
     def direction(Ds):
         """(dx, dS, Q dS Q', R' dZ R, the largest primal and dual steps) for the scaled rhs D."""
+        # <T_k, Y> = <F_k, Q' Y Q> and sum_k dx_k T_k = Q G(dx) Q' where T was not formed (sparse path)
         rhs = -rd - sum(np.bincount(g.flat, (T @ (D - q).reshape(g.g, -1, 1)).reshape(-1), minlength=n)
-                        for g, T, D, q in zip(groups, Ts, Ds, Qrp))
+                        if T is not None else g.Gt(np.swapaxes(Q, 1, 2) @ (D - q) @ Q, n)
+                        for g, T, D, q, Q in zip(groups, Ts, Ds, Qrp, Qs))
         dx = _cho_solve(Lm, rhs)
         dx += _cho_solve(Lm, rhs - M @ dx)          # one step of iterative refinement
         if not np.all(np.isfinite(dx)):
             raise np.linalg.LinAlgError("direction not finite")
-        dZt = [(dx[g.idx][:, None, :] @ T).reshape(g.g, g.s, g.s) + D - q
-               for g, T, D, q in zip(groups, Ts, Ds, Qrp)]
+        dZt = [((dx[g.idx][:, None, :] @ T).reshape(g.g, g.s, g.s) if T is not None
+                else Q @ g.G(dx) @ np.swapaxes(Q, 1, 2)) + D - q
+               for g, T, D, q, Q in zip(groups, Ts, Ds, Qrp, Qs)]
         # dS from the primal equation itself (G(dx) + dS = r_p to rounding), then scaled
         dS = [r - g.G(dx) for g, r in zip(groups, rp)]
         dSt = [Q @ A @ np.swapaxes(Q, 1, 2) for Q, A in zip(Qs, dS)]
