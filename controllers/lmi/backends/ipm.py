@@ -100,7 +100,7 @@ class _Group:
         self.bX, self.bXt, self.bT = np.empty((g, K * s, s)), np.empty((g, K, s, s)), np.empty((g, K * s, s))
         self.bTv = np.empty((g, K, self.tri.size))
         self.bH = None if self.shared else np.empty((g, K, K))
-        self.sparse = s >= SPARSE_MIN_SIZE and np.count_nonzero(self.F) <= SPARSE_MAX_DENSITY * self.F.size
+        self.sparse = bool(s >= SPARSE_MIN_SIZE and np.count_nonzero(self.F) <= SPARSE_MAX_DENSITY * self.F.size)
         if self.sparse:
             self._init_sparse(r, q, n)
 
