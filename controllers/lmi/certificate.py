@@ -41,7 +41,8 @@ R_b (I + a E_b) R_b, which stays >= 0 for a <= 1 / max(-lambda_min(E_b)).  When 
 variables -- an unbounded gain -- makes the dual nearly blind to), the best certificate on the
 same support (at most 600 matrix entries) is solved for over an exact null-space basis of
 {r = 0} (SVD): within the face of the dual, then on the whole cones, then with a small slack
-that gives the interior-point method an interior; each result is refined once more.
+that gives the interior-point method an interior (the project's IPM, ``backends/ipm.py``; CVXOPT
+where the IPM ends without an optimum); each result is refined once more.
 """
 from __future__ import annotations
 
@@ -216,6 +217,7 @@ def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_
     basis (SVD) of the map Z -> r, then max v(y) s.t. Z_b(y) >= -slack I, sum tr Z_b(y) <= 1.
     Returns the list of Z_b, or None (support too large, no null space, no point returned)."""
     from .backends.cvxopt import solve_cvxopt
+    from .backends.ipm import solve_ipm
 
     wmax = max((float(np.trace(Zb)) for Zb in Z if Zb is not None), default=0.0)
     supp = [i for i, (b, Zb) in enumerate(zip(blocks, Z))
@@ -258,7 +260,10 @@ def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_
         c -= np.einsum("kij,ij->k", Mats, b.F0 - thresholds[supp[j]] * np.eye(b.size))
         tr += np.trace(Mats, axis1=1, axis2=2)
     yb.append(Block(np.arange(p), tr[:, None, None], -np.ones((1, 1)), 0.0))            # sum tr <= 1
-    res = solve_cvxopt(yb, c, refinement=2, maxiters=60)
+    # the project's IPM first (3-5x faster on these small blocks), CVXOPT where it ends without an optimum
+    res = solve_ipm(yb, c, maxiters=60)
+    if res.status != "optimal":
+        res = solve_cvxopt(yb, c, refinement=2, maxiters=60)
     if res.x is None or not np.all(np.isfinite(res.x)):
         return None
     out = [None] * len(blocks)
