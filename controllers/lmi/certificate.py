@@ -42,7 +42,7 @@ variables -- an unbounded gain -- makes the dual nearly blind to), the best cert
 same support (at most 600 matrix entries) is solved for over an exact null-space basis of
 {r = 0} (SVD): within the face of the dual, then on the whole cones, then with a small slack
 that gives the interior-point method an interior (the project's IPM, ``backends/ipm.py``; CVXOPT
-where the IPM ends without an optimum); each result is refined once more.
+where the IPM returns no finite point); each result is refined once more.
 """
 from __future__ import annotations
 
@@ -260,9 +260,10 @@ def _kernel_certificate(blocks, Z, thresholds, n, face_rel=None, slack=0.0, max_
         c -= np.einsum("kij,ij->k", Mats, b.F0 - thresholds[supp[j]] * np.eye(b.size))
         tr += np.trace(Mats, axis1=1, axis2=2)
     yb.append(Block(np.arange(p), tr[:, None, None], -np.ones((1, 1)), 0.0))            # sum tr <= 1
-    # the project's IPM first (3-5x faster on these small blocks), CVXOPT where it ends without an optimum
+    # the project's IPM (3-5x faster on these small blocks; a stalled run's iterate is a candidate like an
+    # optimum's: the check and the refinement below decide), CVXOPT where it returns no finite point
     res = solve_ipm(yb, c, maxiters=60)
-    if res.status != "optimal":
+    if res.x is None or not np.all(np.isfinite(res.x)):
         res = solve_cvxopt(yb, c, refinement=2, maxiters=60)
     if res.x is None or not np.all(np.isfinite(res.x)):
         return None
