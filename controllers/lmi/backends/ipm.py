@@ -22,7 +22,10 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
   reduces to the Schur complement M dx = -r_d - sum_b T_b'(D_b - Q r_p Q'), with
   T_bk = Q F_bk Q' and M_ij = sum_b <T_bi, T_bj> (summed block by block into the variables idx_b,
   as in ``cvxopt.py``; one step of iterative refinement); then R' dZ R = sum_k dx_k T_k + D - Q r_p Q'
-  and dS = r_p - G(dx) (the primal equation itself: no error grows in r_p).
+  and dS = r_p - G(dx) (the primal equation itself: no error grows in r_p).  Groups of large
+  blocks with sparse F_bk (``SPARSE_MIN_SIZE``, ``SPARSE_MAX_DENSITY``) form the same M block by
+  block from CSR data (F Q' in nnz s products, then Q (F Q') and the svec Gram matrix by BLAS),
+  never store T, and apply it as <T_k, Y> = <F_k, Q' Y Q>, sum_k dx_k T_k = Q G(dx) Q'.
   D solves lam o D = rhs (o the symmetrized product): D_ij = 2 rhs_ij / (lam_i + lam_j).
 * Mehrotra's predictor-corrector: the affine direction (rhs = -lam^2), sigma = (mu_aff / mu)^3, the
   corrector rhs = sigma mu I - lam^2 - dS_aff o dZ_aff on the same factorization; separate primal
@@ -74,7 +77,8 @@ SPARSE_MAX_DENSITY = 0.05
 
 class _Group:
     """The blocks of one (size s, number of variables K) shape, stacked: F (g, K, s, s), H (g, s, s),
-    idx (g, K), and the scatter positions of their variable pairs in the n x n Schur complement."""
+    idx (g, K), and the scatter positions of their variable pairs in the n x n Schur complement
+    (or, for large sparse blocks, ``sparse``: the CSR data of ``_init_sparse``)."""
 
     def __init__(self, members: list[int], blocks: list[Block], n: int):
         b0 = blocks[members[0]]
