@@ -46,9 +46,17 @@ def one_line(code, err, pattern, status=2):
     return lines[0]
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def popen(script, *args, **kw):
+    """The script in a fresh interpreter, with SIGINT's default action whatever this process has (a
+    test run started in the background of a shell without job control inherits SIGINT ignored, and so
+    would the script: Python then installs no KeyboardInterrupt handler)."""
     return subprocess.Popen([sys.executable, str(SCRIPTS / script), *map(str, args)], cwd=str(ROOT),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint, **kw)
 
 
 def children(pid: int) -> list[int]:
