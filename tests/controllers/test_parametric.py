@@ -106,6 +106,7 @@ def test_plf_stabilize_scalar_design_verified_off_vertices():
     d = plf_stabilize(m)
     assert d.verified and d.extras["sample_check"]["passed"]
     assert d.extras["ilmi"][0]["factor"] == 1.0 and d.extras["ilmi"][0]["plf_status"] == "feasible"
+    assert d.bound["kind"] == "stable" and d.bound["minimized"] is False     # a stability design has no level
     K = d.gains["K"][0, 0, 0]
     assert 1 + 0.5 + K < 0      # closed loop stable at the worst frozen theta
 

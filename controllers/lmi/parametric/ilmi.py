@@ -108,7 +108,8 @@ def _result(method, law, gains, an: PLFAnalysis, sysd, history, fixed, model, pa
     check = check_plf(sysd, K, an.P0, an.Pl, an.gamma2, n_samples=n_samples)
     lyap = {"P0": an.P0, "Pl": an.Pl}
     bound = {"kind": bound_kind, "value": float("nan") if an.gamma2 is None else an.gamma2,
-             "minimized": params.get("gamma2", params.get("rho2")) is None}
+             # a level is minimized only by the designs that have one (not plf_stabilize's "stable")
+             "minimized": bound_kind != "stable" and params.get("gamma2", params.get("rho2")) is None}
     extras = {"ilmi": history, "sample_check": check,
               "ilmi_time_s": float(sum(h["fixed_time"] + h["plf_time"] for h in history)),
               "final_iteration_time_s": float(history[-1]["fixed_time"] + history[-1]["plf_time"]) if history else 0.0,
