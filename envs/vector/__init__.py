@@ -33,8 +33,9 @@ does it (``truncated`` also when the env terminated at that step).  A non-finite
 ends that env's episode (termination "policy: action must be finite ...", the reason
 :func:`envs.run_episode` records when the single env rejects it) without advancing it.
 ``info`` holds arrays over the envs: ``t``, ``x``, ``x_r``, ``e``, ``u``, ``u_cmd``, ``w``,
-``cost``, ``delay``, ``masses`` (columns ``info_names["masses"]``) and ``termination``
-(strings), with gymnasium's ``_<key>`` masks (all True).  Rendering (``render_mode="rgb_array"``):
+``cost``, ``delay``, ``masses`` (columns ``info_names["masses"]``), ``termination``
+(strings) and ``saturated`` (the action was clipped to the input limits, as the single env's),
+with gymnasium's ``_<key>`` masks (all True).  Rendering (``render_mode="rgb_array"``):
 ``render()`` returns a tuple of N frames, one per sub-env, gymnasium's ``VectorEnv.render``
 convention.
 

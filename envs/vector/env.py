@@ -159,7 +159,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
             raise ValueError(f"options must be one dict or a list of {N} dicts, got {options!r}")
         self._reset_envs(np.arange(N), seeds, opts)
         self._was_reset = True
-        return self._obs.copy(), self._info_all(np.zeros(N), np.zeros((N, self.n_u)))
+        return self._obs.copy(), self._info_all(np.zeros(N), np.zeros((N, self.n_u)), np.zeros(N, dtype=bool))
 
     def _reset_envs(self, idx, seeds, opts) -> None:
         """Reset the envs ``idx``: every row's options are validated first (a rejected row
@@ -206,13 +206,14 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         if len(self._ref_groups) == 1:
             self._ref_all = self._ref_groups[0]
 
-    def _info_all(self, cost, ucmd) -> dict:
+    def _info_all(self, cost, ucmd, saturated) -> dict:
         N = self.num_envs
         info = {
             "t": self._kphys * self.physics_dt, "x": self._Xinfo.copy(), "x_r": self._XR.copy(),
             "e": self._Xinfo[:, : self.n_x] - self._XR, "u": self._U_app.copy(), "u_cmd": np.asarray(ucmd).copy(),
             "cost": np.asarray(cost, dtype=float).copy(), "delay": np.array([e.tau for e in self.envs]),
             "masses": self._masses.copy(), "termination": np.array(self._reason, dtype=object),
+            "saturated": saturated,
         }
         w = [np.asarray(rt.w_last, dtype=float).reshape(-1) for rt in self._rt]
         if len({v.size for v in w}) == 1:

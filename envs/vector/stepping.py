@@ -35,12 +35,15 @@ class VectorStepping:
             self._reset_envs(restart, [None] * restart.size, [None] * restart.size)
         cost = np.zeros(N)
         ucmd = np.zeros((N, self.n_u))
+        sat = np.zeros(N, dtype=bool)
         if live.size:
             c, te, tr, uc = self._step_idx(live, A[live])
             cost[live], term[live], trunc[live], ucmd[live] = c, te, tr, uc
             rew[live] = -c
+            AL = A[live]          # the single env's info["saturated"]: a finite action clipped to the limits
+            sat[live] = np.any(uc != AL, axis=1) & np.isfinite(AL).all(axis=1)
         self._done = term | trunc
-        info = self._info_all(cost, ucmd)
+        info = self._info_all(cost, ucmd, sat)
         return self._obs.copy(), rew, term, trunc, info
 
     def _truncated(self, idx, term) -> np.ndarray:

@@ -119,6 +119,30 @@ def test_next_step_autoreset_and_non_finite_actions():
         venv.step(np.zeros(2))
 
 
+def test_info_saturated_equals_the_single_envs():
+    """info["saturated"] of step(): True where a finite action was clipped to the input limits, as
+    the single env's; False at reset, for an env that restarts, and for a rejected (NaN) action."""
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 3, t_final=0.003, control_dt=0.001)
+    single = envs.make_env("TSFuzzy/TwoLink-v0", t_final=0.003, control_dt=0.001)
+    try:
+        _, info = venv.reset(seed=0)
+        single.reset(seed=0)
+        assert info["saturated"].tolist() == [False] * 3
+        hi = single.action_space.high
+        A = np.array([[0.0, 0.0], [hi[0] + 1.0, 0.0], [0.0, -hi[1] - 1.0]])
+        _, _, _, _, info = venv.step(A)
+        assert info["saturated"].tolist() == [False, True, True]
+        for a, sat in zip(A, info["saturated"]):
+            single.reset(seed=0)
+            assert single.step(a)[4]["saturated"] == sat
+        A[0, 0] = np.nan
+        _, _, term, _, info = venv.step(A)
+        assert term[0] and info["saturated"].tolist() == [False, True, True]
+    finally:
+        venv.close()
+        single.close()
+
+
 def test_batched_pdc_equals_the_per_call_law():
     rng = np.random.default_rng(1)
     gains = rng.normal(size=(9, 2, 8))
