@@ -349,8 +349,9 @@ def run_report(doc: Mapping[str, Any]) -> dict[str, str]:
 
     out = {}
     tol = doc.get("tracking_tolerance")
-    out["tracks"] = (f"tracks: {'yes' if doc.get('tracks') else 'NO'} (error after the transient "
-                     f"{g(doc.get('error_after_transient'))} vs tolerance {g(tol)})")
+    # (over every state, velocities included: a task's own verdict, e.g. the main job's joint angles, may differ)
+    out["tracks"] = (f"tracks: {'yes' if doc.get('tracks') else 'NO'} (max_i |e_i| after the transient, all "
+                     f"states: {g(doc.get('error_after_transient'))} vs tolerance {g(tol)})")
     steps = (doc.get("run") or {}).get("steps")
     out["saturation"] = f"saturated steps: {doc.get('saturated_steps', 0)}" + (f" of {steps}" if steps else "")
     if doc.get("cart_max_abs_position") is not None:
