@@ -65,6 +65,20 @@ def test_unbounded_objective_is_reported():
     assert res.status == "unbounded"
 
 
+def _assert_optimum_of_cvxopt_in_a_box(rng, blocks, n):
+    """min c'x (random c) over ``blocks`` and the box |x_i| <= 1 (which keeps it bounded): the IPM's
+    optimum is CVXOPT's to 1e-6 relative and its point satisfies every block."""
+    blocks = list(blocks)
+    for i in range(n):
+        blocks.append(Block(np.array([i]), np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+        blocks.append(Block(np.array([i]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
+    c = rng.normal(size=n)
+    a, b = ipm.solve_ipm(blocks, c), solve_cvxopt(blocks, c)
+    assert a.status == b.status == "optimal"
+    assert a.objective == pytest.approx(b.objective, rel=1e-6)
+    assert max(np.linalg.eigvalsh(bl.value(a.x))[-1] for bl in blocks) < 1e-7
+
+
 def test_same_optimum_as_cvxopt_on_a_random_multi_block_problem():
     """min c'x over random LMIs (several groups, shared and scattered variables): the two back ends'
     optima agree to 1e-6 relative and the IPM's point satisfies every block."""
@@ -77,15 +91,7 @@ def test_same_optimum_as_cvxopt_on_a_random_multi_block_problem():
             F = rng.normal(size=(K, s, s))
             F = (F + np.swapaxes(F, 1, 2)) / 2
             blocks.append(Block(idx, F, -(s + 5.0) * np.eye(s), 0.0))     # x = 0 strictly feasible
-    # a box |x_i| <= 1 keeps the problem bounded
-    for i in range(n):
-        blocks.append(Block(np.array([i]), np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
-        blocks.append(Block(np.array([i]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
-    c = rng.normal(size=n)
-    a, b = ipm.solve_ipm(blocks, c), solve_cvxopt(blocks, c)
-    assert a.status == b.status == "optimal"
-    assert a.objective == pytest.approx(b.objective, rel=1e-6)
-    assert max(np.linalg.eigvalsh(bl.value(a.x))[-1] for bl in blocks) < 1e-7
+    _assert_optimum_of_cvxopt_in_a_box(rng, blocks, n)
 
 
 def test_shared_variable_product_equals_the_scattered_one():
@@ -156,14 +162,7 @@ def test_sparse_path_gives_the_optimum_of_cvxopt():
     lists = [rng.choice(n, K, replace=False) for _ in range(3)]
     blocks = _sparse_blocks(rng, n, s, K, 12, lists)
     assert ipm._groups(blocks, n)[0].sparse
-    for i in range(n):
-        blocks.append(Block(np.array([i]), np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
-        blocks.append(Block(np.array([i]), -np.ones((1, 1, 1)), -np.ones((1, 1)), 0.0))
-    c = rng.normal(size=n)
-    a, b = ipm.solve_ipm(blocks, c), solve_cvxopt(blocks, c)
-    assert a.status == b.status == "optimal"
-    assert a.objective == pytest.approx(b.objective, rel=1e-6)
-    assert max(np.linalg.eigvalsh(bl.value(a.x))[-1] for bl in blocks) < 1e-7
+    _assert_optimum_of_cvxopt_in_a_box(rng, blocks, n)
 
 
 def test_options():
