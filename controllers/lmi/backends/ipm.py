@@ -91,22 +91,23 @@ class _Group:
         self.Fnorm = np.sqrt(np.einsum("gkij,gkij->gk", self.F, self.F))        # ||F_bk||_F
         self.F0norm = np.array([np.linalg.norm(blocks[i].F0) for i in members])
         self.flat = self.idx.reshape(-1)
-        self.hpos = (self.idx[:, :, None] * n + self.idx[:, None, :]).reshape(-1)
         r, q = np.tril_indices(self.s)
         self.tri, self.w = r * self.s + q, np.where(r == q, 1.0, np.sqrt(2.0))
+        g, K, s = self.g, self.K, self.s
+        self.sparse = bool(s >= SPARSE_MIN_SIZE and np.count_nonzero(self.F) <= SPARSE_MAX_DENSITY * self.F.size)
+        if self.sparse:
+            self._init_sparse(r, q, n)
+            return
+        self.hpos = (self.idx[:, :, None] * n + self.idx[:, None, :]).reshape(-1)
         # every block of the group on the same variables (the PLF vertex LMIs): one product for M
         self.shared = bool(np.all(self.idx == self.idx[0])) and np.unique(self.idx[0]).size == self.K
         self.ix = np.ix_(self.idx[0], self.idx[0])
         # work arrays of the Schur complement, reused every iteration (fresh megabyte arrays each
         # iteration cost page faults: 2-4x the products themselves)
-        g, K, s = self.g, self.K, self.s
         self.Fv = self.F.reshape(g, K * s, s)
         self.bX, self.bXt, self.bT = np.empty((g, K * s, s)), np.empty((g, K, s, s)), np.empty((g, K * s, s))
         self.bTv = np.empty((g, K, self.tri.size))
         self.bH = None if self.shared else np.empty((g, K, K))
-        self.sparse = bool(s >= SPARSE_MIN_SIZE and np.count_nonzero(self.F) <= SPARSE_MAX_DENSITY * self.F.size)
-        if self.sparse:
-            self._init_sparse(r, q, n)
 
     def _init_sparse(self, r, q, n):
         """The sparse path's data: per block the CSR matrix of rows (a, k) = row a of F_bk, so that
@@ -116,7 +117,6 @@ class _Group:
         from scipy.sparse import coo_matrix, csr_matrix
 
         g, K, s = self.g, self.K, self.s
-        self.bTv = self.bX = self.bXt = self.bT = self.bH = self.Fv = None   # (the dense path's arrays)
         self.Fp = [csr_matrix(np.ascontiguousarray(F.transpose(1, 0, 2)).reshape(s * K, s)) for F in self.F]
         gi, ki, ei = np.nonzero(self.Fm)
         self.SG = coo_matrix((self.Fm[gi, ki, ei], (gi * (s * s) + ei, self.idx[gi, ki])),
