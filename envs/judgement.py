@@ -140,12 +140,32 @@ class StageCost:
         c += uu
         return c
 
+    def bound_coefficients(self, count: int) -> tuple[float, float] | None:
+        """(a, b) such that, when every input is held ``count`` physics steps, every row's cost in
+        :meth:`rows`, and every term, partial sum and product on the way, is at most
+        a e'e + b u'u over all rows' errors e and inputs u (diagonal Q >= 0, R = r I with r >= 0;
+        |q e| <= q for |e| < 1 and <= q e^2 beyond); None where there is no such bound."""
+        if not self._q_plus or self._r_scalar is None or not self._r_scalar >= 0 or not self._q_diag:
+            return None
+        rhc = self._r_scalar * self.physics_dt * count           # (the factor rows() multiplies by)
+        if not math.isfinite(rhc):
+            return None
+        return (max(max(self._q_diag), 1.0) + 1.0) * max(self.control_dt, 1.0), rhc + 1.0
+
+    def finite_bound(self, ssq_e: float, ssq_u: float, count: int) -> bool:
+        """True if every row's cost is surely finite when the squared errors of all rows sum to at
+        most ``ssq_e`` and the squared inputs to ``ssq_u`` (:meth:`bound_coefficients`)."""
+        ab = self.bound_coefficients(count)
+        return ab is not None and ab[0] * ssq_e + ab[1] * ssq_u < 1e300
+
     def _q_full(self, N: int) -> np.ndarray:
         """The diagonal of Q as an (N, n_x) array (an operand of the rows' shape: numpy's cheapest
         product), kept for the last N."""
         q = self._q_cache
         if q is None or len(q) != N:
-            q = self._q_cache = np.ascontiguousarray(np.broadcast_to(np.asarray(self._q_diag), (N, len(self._q_diag))))
+            q = np.ascontiguousarray(np.broadcast_to(np.asarray(self._q_diag), (N, len(self._q_diag))))
+            if N <= 4096:                # (not the records' runs of steps: a one-off)
+                self._q_cache = q
         return q
 
 

@@ -56,7 +56,7 @@ def weight_matrix(name: str, M: Any, n: int, *, definite: str = "semidefinite") 
         raise ValueError(f"{name} must be a scalar, a length-{n} vector or a finite ({n}, {n}) matrix, got {M!r}")
     if not np.allclose(A, A.T, rtol=1e-12, atol=1e-12 * max(1.0, float(np.abs(A).max()))):
         raise ValueError(f"{name} must be symmetric, got {M!r}")
-    lam = float(np.linalg.eigvalsh(0.5 * (A + A.T))[0])
+    lam = float(np.linalg.eigvalsh(0.5 * A + 0.5 * A.T)[0])      # (A + A' overflows for entries near 1.8e308)
     if definite == "positive" and lam <= 0:
         raise ValueError(f"{name} must be positive definite, smallest eigenvalue is {lam:.3g}")
     if definite == "semidefinite" and lam < -1e-12 * max(1.0, float(np.abs(A).max())):

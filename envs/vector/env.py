@@ -81,6 +81,7 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         # rows judged with env 0's domain / cost in whole-array operations; the others row by row
         self._same_domain = [bool(e.layout.domain == L.domain) for e in envs]
         self._same_cost = all(e.layout.cost == L.cost for e in envs)
+        self._cost_bound = L.cost.bound_coefficients(self.frame_skip) if self._same_cost else None
 
     def _check_layout(self) -> None:
         """One time grid, one observation/action layout, one plant type and actuator limits."""
@@ -117,6 +118,9 @@ class TSFuzzyVectorEnv(VectorStepping, VectorPhysics, gym.vector.VectorEnv):
         self._k_limit = self.max_steps if self.max_episode_steps is None else min(self.max_steps,
                                                                                    self.max_episode_steps)
         self._step_out = None                      # the whole-array step's (x, x_r, u applied), else None
+        #: set by run_episodes while its records compute the whole-array steps' costs themselves
+        #: (``_step_all`` then returns cost None where every row's cost is surely finite)
+        self._defer_cost = False
         self._bounds_all = (np.tile(self._lo, (N, 1)), np.tile(self._hi, (N, 1)))   # full-shape operands
         self._kphys = np.zeros(N, dtype=np.int64)
         self._done = np.zeros(N, dtype=bool)     # terminated or truncated: reset at the next step

@@ -91,6 +91,8 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     if venv.max_episode_steps is not None:
         T = min(T, venv.max_episode_steps)
     rec = _Records(venv, info, T)
+    # the records compute the costs of their runs of whole-array steps (one call for many steps)
+    venv._defer_cost = rec.pendable and venv._same_cost
     steps = np.zeros(N, dtype=np.int64)      # steps taken by the envs that ended (set at the end)
     term_reason = [""] * N
     active = np.ones(N, dtype=bool)
@@ -136,6 +138,7 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
                 steps[i] = k if (nonfinite is not None and nonfinite[j]) else kk
                 n_active -= 1
         k += 1
+    venv._defer_cost = False
     steps[active] = k
     venv.sync()
     wall = (time.perf_counter() - t0) / N
@@ -180,6 +183,8 @@ class _Records:
         self.M[:, 0] = info["masses"]
         self.sched = [i for i, rt in enumerate(venv._rt) if rt.scheduled]
         self.dist = [i for i, rt in enumerate(venv._rt) if rt.disturbed]
+        #: whole-array steps are kept by reference and written in runs (:meth:`write`)
+        self.pendable = not self.sched and not (nw and self.dist)
         self.pend: list = []                # whole-array steps not yet written: their own arrays
         self.k0 = 0                         # the column of pend[0]
         self.kphys0 = None                  # the physics step counts at column k0
@@ -190,7 +195,7 @@ class _Records:
         with the run of such steps it belongs to (:meth:`flush`): no per-step copies."""
         venv = self.venv
         out = venv._step_out
-        if out is not None and nonfinite is None and not self.sched and not (self.nw and self.dist):
+        if out is not None and nonfinite is None and self.pendable:
             if not self.pend:
                 self.k0, self.kphys0 = kk, venv._kphys.copy()
             self.pend.append(out + (uc, A.copy(), cost))
@@ -232,15 +237,34 @@ class _Records:
         self.pend = []
         kph = self.kphys0[:, None] + venv.frame_skip * np.arange(n)
         np.multiply(kph, venv.physics_dt, out=self.Tt[:, cols])
-        np.stack(X, axis=1, out=self.X[:, cols])
+        _put_run(self.X[:, cols], X)
         if XR[0].ndim == 1:                 # one reference group: its rows, the same for every env
-            self.XR[:, cols] = np.stack(XR)
+            self.XR[:, cols] = np.concatenate(XR).reshape(n, -1)
         else:
-            np.stack(XR, axis=1, out=self.XR[:, cols])
-        np.stack(U, axis=1, out=self.U[:, cols])
-        np.stack(UC, axis=1, out=self.UC[:, cols])
-        np.stack(UR, axis=1, out=self.UR[:, cols])
-        np.negative(np.stack(C, axis=1), out=self.RW[:, cols])
+            _put_run(self.XR[:, cols], XR)
+        _put_run(self.U[:, cols], U)
+        _put_run(self.UC[:, cols], UC)
+        _put_run(self.UR[:, cols], UR)
+        if any(c is None for c in C):   # costs left to the records: the rows' operations on the run's rows
+            self._run_costs(cols, n)
+        else:
+            _put_run(self.RW[:, cols], C)
+            np.negative(self.RW[:, cols], out=self.RW[:, cols])
+
+    def _run_costs(self, cols: slice, n: int) -> None:
+        """The stage costs of columns ``cols`` (n whole-array steps) from the records' x, x_r and
+        applied u: :meth:`~envs.judgement.StageCost.rows` on the (N n) rows, the same elementwise
+        operations as each step's own call (bit for bit), in chunks of at most 2^18 rows."""
+        venv = self.venv
+        N, nx = venv.num_envs, venv.n_x
+        cost = venv.layout.cost
+        step = max(1, (1 << 18) // N)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for a in range(cols.start, cols.start + n, step):
+                b = min(a + step, cols.start + n)
+                E = np.subtract(self.X[:, a:b, :nx], self.XR[:, a:b]).reshape(-1, nx)
+                U = self.U[:, a:b].reshape(-1, venv.n_u)
+                np.negative(cost.rows(E, U, venv.frame_skip).reshape(N, b - a), out=self.RW[:, a:b])
 
     def trajectories(self, steps, term_reason: list, wall: float) -> list[dict]:
         """One trajectory per env, its first ``steps[i]`` steps (views of its rows)."""
@@ -260,6 +284,13 @@ class _Records:
                           "saturated": SAT[i, :n1], "termination": term_reason[i], "steps": n1 - 1,
                           "max_steps": self.T, "wall_s": wall})
         return trajs
+
+
+def _put_run(dst: np.ndarray, arrays) -> None:
+    """``dst[:, k] = arrays[k]`` for a run of n steps' (N, ...) arrays into the (N, n, ...) view
+    ``dst``: one concatenation and one copy (np.stack's per-array views cost more than the data)."""
+    a = arrays[0]
+    dst[...] = np.concatenate(arrays).reshape((len(arrays),) + a.shape).swapaxes(0, 1)
 
 
 # ---------------------------------------------------------------------- sweeps

@@ -25,6 +25,8 @@ __all__ = ["VectorPhysics"]
 
 #: mjSTATE_FULLPHYSICS = [time, qpos, qvel, act, ...]
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+#: rollout's control specification (its default: the controls)
+_CTRL_SPEC = mujoco.mjtState.mjSTATE_CTRL.value
 
 
 class VectorPhysics:
@@ -59,6 +61,8 @@ class VectorPhysics:
             #: env's own read, exact), else None (the product with S)
             self._S_cols = (1 + np.argmax(S, axis=1)).astype(np.intp) if select else None
             self._roller = _rollout.Rollout(nthread=0)  # kept: no thread pool built per call
+            # its compiled call itself (what the wrapper's skip_checks=True calls, without the wrapper)
+            self._roll_call = self._roller.rollout_.rollout
             self._roll_data = [mujoco.MjData(m0)]     # the one MjData rollout steps them with
             self._roll_out = None
             self._qv_slice = slice(1, 1 + m0.nq + m0.nv)
@@ -199,9 +203,10 @@ class VectorPhysics:
         N = self.num_envs
         st0, out = self._ST, self._ST_spare
         ctrl = U if U.flags.c_contiguous else np.ascontiguousarray(U)
-        self._roller.rollout(self._fast_models, self._roll_data, st0.reshape(N, 1, self._nst),
-                             ctrl.reshape(N, 1, self.n_u), nstep=1, state=out.reshape(N, 1, self._nst),
-                             skip_checks=True)
+        # (model, data, nstep, control_spec, initial_state, initial_warmstart, control, state,
+        # sensordata, chunk_size): Rollout.rollout's skip_checks=True call
+        self._roll_call(self._fast_models, self._roll_data, 1, _CTRL_SPEC, st0.reshape(N, 1, self._nst), None,
+                        ctrl.reshape(N, 1, self.n_u), out.reshape(N, 1, self._nst), None, None)
         self._ST, self._ST_spare = out, st0
         self._insync[:] = False
         # (rollout reports no warnings; MuJoCo resets the data of a bad qpos/qvel/qacc: _rollout)

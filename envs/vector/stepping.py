@@ -108,10 +108,14 @@ class VectorStepping:
                 XR[g.members] = g.next()
             xr = None
         domain = self.layout.domain
-        with np.errstate(over="ignore", invalid="ignore"):
-            E = np.subtract(Xn if self.n_extra == 0 else Xn[:, : self.n_x], XR)
-            cost = self._cost(E, Uapp, None)
-        ok = not nbad and domain.all_inside(Xn) and math.isfinite(np.add.reduce(cost, axis=None))
+        ok = not nbad and domain.all_inside(Xn)
+        if ok and self._defer_cost and self._cost_surely_finite(Xn, XR if xr is None else xr, Uapp):
+            cost = None          # run_episodes' records compute it with the run of steps (bit for bit)
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                E = np.subtract(Xn if self.n_extra == 0 else Xn[:, : self.n_x], XR)
+                cost = self._cost(E, Uapp, None)
+            ok = ok and math.isfinite(np.add.reduce(cost, axis=None))
         if not ok:   # (all_inside is exact when True; the rows decide otherwise)
             obs_rows = np.concatenate((Xn, XR), axis=1) if self.layout.has_reference else Xn.copy()
             term = self._finish(self._all_idx, A, Xn, obs_rows, cost, np.ones(N, dtype=bool), problems)
@@ -139,6 +143,19 @@ class VectorStepping:
             self._terminated[:] = term
             trunc = self._truncated(None, term)
         return cost, term, trunc, U     # (term, trunc: the shared read-only _no_term when nothing ended)
+
+    def _cost_surely_finite(self, Xn, XR, Uapp) -> bool:
+        """Whether every row's cost of a whole-array step is finite, from sums of squares alone
+        (:meth:`~envs.judgement.StageCost.bound_coefficients`; e'e <= 2 x'x + 2 x_r'x_r): the
+        check of a step whose cost :func:`run_episodes` computes later, with its run of steps."""
+        ab = self._cost_bound
+        if ab is None:
+            return False
+        x, u, r = Xn.reshape(-1), Uapp.reshape(-1), XR.reshape(-1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            ssq = (2.0 * float(np.dot(x, x)) + 2.0 * float(np.dot(r, r)) * (self.num_envs if XR.ndim == 1 else 1),
+                   float(np.dot(u, u)))
+        return ab[0] * ssq[0] + ab[1] * ssq[1] < 1e300
 
     def _step_general(self, idx: np.ndarray, A: np.ndarray):
         """:meth:`_step_idx` for any rows: per-env paths where an env needs them (steps: inputs

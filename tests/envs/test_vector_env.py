@@ -236,6 +236,31 @@ def test_mujoco_instability_on_the_whole_array_step_equals_the_single_env():
     assert "bad qacc" in trajs[0]["termination"] and trajs[0]["steps"] == 2 and trajs[1]["steps"] == 10
 
 
+def test_records_costs_and_a_cost_that_overflows_equal_the_single_env():
+    """run_episodes leaves the cost of a whole-array step to its records (one call for a run of
+    steps) where the sums of squares bound every row's cost; with Q = 1e308 I a row's cost
+    overflows at a finite state (q e^2 at e = 2 rad): no bound then, the step's own costs decide,
+    and that row ends with the single env's reason ("the cost overflows") and rewards; the other
+    (e = 0.01 rad) runs on."""
+    kw = dict(control_dt=0.001, t_final=0.02, domain=False, Q=1e308 * np.eye(4))
+    per = [{"x0": [2.0, 0, 0, 0]}, {"x0": [0.01, 0, 0, 0]}]
+    venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=per, **kw)
+    venv.reset(seed=0)
+    cost = venv.layout.cost
+    assert venv._all_simple and cost.finite_bound(1e-9, 1.0, 1)
+    assert not cost.finite_bound(1e-7, 1.0, 1) and not cost.finite_bound(np.nan, 1.0, 1)
+
+    def pol(o):
+        return np.zeros(2)
+
+    _, trajs = run_episodes(venv, None, pol, seeds=[0, 1])
+    singles = [_single("TSFuzzy/TwoLink-v0", {**kw, **p}, pol, i) for i, p in enumerate(per)]
+    for a, b in zip(trajs, singles):
+        _assert_same(a, b)
+    assert trajs[0]["termination"].startswith("instability: the cost overflows") and trajs[0]["steps"] == 1
+    assert trajs[1]["termination"] == "" and trajs[1]["steps"] == 20 and np.all(np.isfinite(trajs[1]["reward"]))
+
+
 @pytest.mark.parametrize("env_id", ["TSFuzzy/CartPole-v0", "TSFuzzy/TwoLink-v0", "TSFuzzy/TORA-v0",
                                     "TSFuzzy/FlexJoint-v0"])
 def test_whole_array_step_equals_the_single_env_on_every_mujoco_plant(env_id):
