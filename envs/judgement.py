@@ -152,12 +152,6 @@ class StageCost:
             return None
         return (max(max(self._q_diag), 1.0) + 1.0) * max(self.control_dt, 1.0), rhc + 1.0
 
-    def finite_bound(self, ssq_e: float, ssq_u: float, count: int) -> bool:
-        """True if every row's cost is surely finite when the squared errors of all rows sum to at
-        most ``ssq_e`` and the squared inputs to ``ssq_u`` (:meth:`bound_coefficients`)."""
-        ab = self.bound_coefficients(count)
-        return ab is not None and ab[0] * ssq_e + ab[1] * ssq_u < 1e300
-
     def _q_full(self, N: int) -> np.ndarray:
         """The diagonal of Q as an (N, n_x) array (an operand of the rows' shape: numpy's cheapest
         product), kept for the last N."""

@@ -246,9 +246,9 @@ def test_records_costs_and_a_cost_that_overflows_equal_the_single_env():
     per = [{"x0": [2.0, 0, 0, 0]}, {"x0": [0.01, 0, 0, 0]}]
     venv = TSFuzzyVectorEnv("TSFuzzy/TwoLink-v0", 2, per_env=per, **kw)
     venv.reset(seed=0)
-    cost = venv.layout.cost
-    assert venv._all_simple and cost.finite_bound(1e-9, 1.0, 1)
-    assert not cost.finite_bound(1e-7, 1.0, 1) and not cost.finite_bound(np.nan, 1.0, 1)
+    a, b = venv.layout.cost.bound_coefficients(1)          # cost <= a e'e + b u'u over all rows
+    assert venv._all_simple and a == (1e308 + 1.0) * 1.0 and b == 1.0 * 0.001 * 1 + 1.0
+    assert a * 1e-9 < 1e300 < a * 1e-7
 
     def pol(o):
         return np.zeros(2)
