@@ -242,6 +242,14 @@ class ObserverPDCPolicy:
             raise ValueError(f"design {design.method!r} has no observer gains L (gains: {sorted(g)})")
         model = design.model
         C = design.extras.get("C")
+        if C is None and model.C is not None and model.has_output_channel:
+            # the observer reads y = C_i x: a feed-through Du u or Dw w of the model's output would be
+            # an unmodelled error in every innovation y - C x_hat, not the design's output
+            what = [k for k in ("Du", "Dw", "output_uncertainty") if getattr(model, k) is not None]
+            raise ValueError(f"the design names no output matrix C and its model {model.name!r} has an output "
+                             f"channel beyond y = C_i x ({', '.join(what)}) that the observer's y - C x_hat does "
+                             "not model: give the design's C (extras['C']) or drop them with "
+                             "model.with_(Du=None, Dw=None, output_uncertainty=None)")
         C = np.asarray(C, dtype=float) if C is not None else model.C
         if C is None:
             raise ValueError("the design names no output matrix C (extras['C'] or the model's C)")

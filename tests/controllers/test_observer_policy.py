@@ -2,6 +2,8 @@
 loop over env.step, with the env's measurement (noise spec with an output map: position-only outputs + noise)."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
@@ -111,6 +113,13 @@ def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
         ObserverPDCPolicy(m.rule_base, m.A, m.B, d.extras["C"], d.gains["K"], d.gains["L"][:, :, :1], dt=DT)
     with pytest.raises(ValueError, match="measured states"):
         output_matrix(m, measured=[0, 7])
+    # a design without its own C falls back to the model's, but not past an output feed-through
+    C = d.extras["C"]
+    bare = dataclasses.replace(d, extras={k: v for k, v in d.extras.items() if k != "C"}, model=m.with_(C=C))
+    assert np.array_equal(ObserverPDCPolicy.from_design(bare, dt=DT).C, np.broadcast_to(C, (2,) + C.shape))
+    fed = dataclasses.replace(bare, model=m.with_(C=C, Du=np.zeros((2, 2, 1))))
+    with pytest.raises(ValueError, match=r"output channel beyond y = C_i x \(Du\)"):
+        ObserverPDCPolicy.from_design(fed, dt=DT)
 
 
 def test_undetectable_outputs_are_an_infeasible_observer_design():

@@ -81,6 +81,32 @@ def children(pid: int) -> list[int]:
     return out
 
 
+def spawned_children(pid: int) -> list[int]:
+    """The spawned worker processes of ``pid`` (multiprocessing's "spawn" start method: children
+    running ``spawn_main``; its resource tracker is left out) from /proc."""
+    out = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            kids = [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            continue
+        for c in kids:
+            try:
+                if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes():
+                    out.append(c)
+            except OSError:
+                pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (exists and is no zombie)."""
+    try:
+        return "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+
+
 def wait_for(pred, timeout=60.0):
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
@@ -125,6 +151,28 @@ def test_sweep_survives_a_worker_killed_with_sigkill(tmp_path):
     lines = (out / "results.csv").read_text().splitlines()
     assert len(lines) == 5 and "failed" not in lines[0]          # the lost episode was re-run
     assert not leftovers(tmp_path) and "4 episodes in" in stdout
+
+
+@needs_two_cpus
+def test_reproduce_stops_with_one_line_when_a_worker_is_killed(tmp_path):
+    """reproduce.py --workers 2: a worker killed with SIGKILL (out of memory, a user's kill) while it
+    runs an item stops the report with one line naming the unfinished items (exit status 2), the
+    other worker is stopped, and nothing is written."""
+    out = tmp_path / "rep"
+    p = popen("reproduce.py", "--only", "fig3.7", "thm4.5-plf-gamma2", "--workers", "2", "--out", out)
+    try:
+        kids = wait_for(lambda: len(spawned_children(p.pid)) >= 2 and spawned_children(p.pid))
+        time.sleep(0.5)
+        os.kill(kids[0], signal.SIGKILL)
+        _, stderr = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    lines = stderr.strip().splitlines()
+    assert p.returncode == 2 and "a worker process died" in lines[-1], stderr
+    assert "unfinished items:" in lines[-1] and "nothing written" in lines[-1]
+    assert not any("Traceback" in ln for ln in lines)
+    assert not out.exists() and not leftovers(tmp_path)
+    assert not [k for k in kids if _alive(k)]            # the other worker was stopped too
 
 
 # ----------------------------------------------------------------- item 4: signals
