@@ -163,7 +163,7 @@ def _sym_P(prob, N, name="P"):
     return _vstack([_hstack([P11, P12, Z]), _hstack([P12, P22, Z]), _hstack([Z, Z, P33])])
 
 
-def _tracking_step(sm, *, P=None, K=None, G=None, R1=1.0, R2=1.0, margin=1e-7, solver="CLARABEL",
+def _tracking_step(sm, *, P=None, K=None, G=None, R1=1.0, R2=1.0, margin=1e-7, solver="auto",
                    gain_bound=None):
     """One LMI of the alternation: either P (and xi, rho^2) for fixed gains, or the gains for fixed P."""
     N, M = sm.N, len(sm.A_local)
@@ -252,7 +252,7 @@ def tracking_condition(sm, P, K, G, xi, rho2, mu, muhat, R1=1.0, R2=1.0, Q=None)
 
 
 def observer_hinf_tracking(sm, *, R1: float = 1.0, R2: float = 1.0, iterations: int = 20, rel_tol: float = 1e-3,
-                           k0: float = 100.0, gain_bound: float | None = None, solver: str = "CLARABEL",
+                           k0: float = 100.0, gain_bound: float | None = None, solver: str = "auto",
                            margin: float = 1e-7):
     """Seed 002 Theorems 3-4, eq. (22)-(31): fuzzy observer (18) and controller (19)-(20) gains for the
     fuzzy-spatial model ``sm`` (``models.plants.nerve_hh.SpatialModel``), minimizing rho (37).
@@ -343,7 +343,7 @@ class SpatialDesign(dict):
 
 
 def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: int = 3, k0: float = 20.0,
-                       gain_bound: float | None = 200.0, solver: str = "CLARABEL") -> SpatialDesign:
+                       gain_bound: float | None = 200.0, solver: str = "auto") -> SpatialDesign:
     """Seed 002 Sec. V: the observer-based H-infinity tracking design on the nerve fibre.
 
     Builds the fuzzy-spatial model of the Hodgkin-Huxley fibre on a ``grid``-node discretization

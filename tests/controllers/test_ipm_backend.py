@@ -9,7 +9,7 @@ import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
 from tsfuzzy.controllers.lmi import LMIProblem
-from tsfuzzy.controllers.lmi.backends import ipm
+from tsfuzzy.controllers.lmi.backends import ipm, ipm_sparse
 from tsfuzzy.controllers.lmi.backends.cvxopt import solve_cvxopt
 from tsfuzzy.controllers.lmi.conic import Block
 
@@ -162,6 +162,50 @@ def test_sparse_path_gives_the_optimum_of_cvxopt():
     lists = [rng.choice(n, K, replace=False) for _ in range(3)]
     blocks = _sparse_blocks(rng, n, s, K, 12, lists)
     assert ipm._groups(blocks, n)[0].sparse
+    _assert_optimum_of_cvxopt_in_a_box(rng, blocks, n)
+
+
+def _very_sparse_blocks(rng, n, s, K, count, lists):
+    """Blocks of ``s`` rows (far above SPARSE_MIN_SIZE) whose F_bk have 2 symmetric nonzeros, one
+    variable a multiple of the identity (s nonzeros) and one absent from every block (F = 0)."""
+    blocks = _sparse_blocks(rng, n, s, K, count, lists)
+    for b in blocks:
+        F = b.F
+        F[0] = np.eye(s) * 0.1
+        F[-1] = 0.0
+    return blocks
+
+
+def test_per_variable_schur_equals_the_dense_one(monkeypatch):
+    """Large blocks with few nonzeros per F_bk take the per-variable formula (W F_k W from the
+    nonzeros, in buckets of widths 2^j; Thm 5.8's 24-row LMIs do not: the products cost more
+    there): the Schur terms equal the dense path's to rounding, a variable list with a repeated
+    variable, an identity coefficient and an absent variable included."""
+    rng = np.random.default_rng(7)
+    n, s, K = 40, 60, 14
+    lists = [rng.choice(n, K, replace=False), rng.choice(n, K, replace=False)]
+    lists.append(np.concatenate((lists[0][:-1], lists[0][:1])))        # a variable twice
+    blocks = _very_sparse_blocks(rng, n, s, K, 5, lists)
+    (sp,) = ipm._groups(blocks, n)
+    assert sp.sparse and sp.nz is not None and len(sp.nz[0][0]) >= 2   # (two buckets at least)
+    monkeypatch.setattr(ipm, "SPARSE_MIN_SIZE", 10 ** 6)
+    (de,) = ipm._groups(blocks, n)
+    Q = rng.normal(size=(len(blocks), s, s))
+    M1, M2 = np.zeros((n, n)), np.zeros((n, n))
+    sp.schur_into(Q, M1)
+    de.schur_into(Q, M2)
+    np.testing.assert_allclose(M1, M2, rtol=1e-12, atol=1e-12 * np.abs(M2).max())
+    thm58_like = np.zeros((3, 256, 24, 24))
+    thm58_like[:, :, :2, :5] = 1.0                       # 10 nonzeros per F_bk
+    assert not ipm_sparse.per_variable_pays(thm58_like, 24, 256)
+
+
+def test_per_variable_schur_gives_the_optimum_of_cvxopt():
+    """min c'x over such blocks and a box: the same optimum as CVXOPT to 1e-6 relative."""
+    rng = np.random.default_rng(8)
+    n, s, K = 20, 60, 14
+    blocks = _very_sparse_blocks(rng, n, s, K, 3, [rng.choice(n, K, replace=False) for _ in range(2)])
+    assert ipm._groups(blocks, n)[0].nz is not None
     _assert_optimum_of_cvxopt_in_a_box(rng, blocks, n)
 
 

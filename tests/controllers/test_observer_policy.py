@@ -116,7 +116,7 @@ def test_design_file_round_trip_and_policy_errors(flex, tmp_path):
     # a design without its own C falls back to the model's, but not past an output feed-through
     C = d.extras["C"]
     bare = dataclasses.replace(d, extras={k: v for k, v in d.extras.items() if k != "C"}, model=m.with_(C=C))
-    assert np.array_equal(ObserverPDCPolicy.from_design(bare, dt=DT).C, np.broadcast_to(C, (2,) + C.shape))
+    assert np.array_equal(ObserverPDCPolicy.from_design(bare, dt=DT).C, C)      # (r, q, n), as the design's
     fed = dataclasses.replace(bare, model=m.with_(C=C, Du=np.zeros((2, 2, 1))))
     with pytest.raises(ValueError, match=r"output channel beyond y = C_i x \(Du\)"):
         ObserverPDCPolicy.from_design(fed, dt=DT)

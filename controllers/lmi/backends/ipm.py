@@ -25,7 +25,10 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
   and dS = r_p - G(dx) (the primal equation itself: no error grows in r_p).  Groups of large
   blocks with sparse F_bk (``SPARSE_MIN_SIZE``, ``SPARSE_MAX_DENSITY``) form the same M block by
   block from CSR data (F Q' in nnz s products, then Q (F Q') and the svec Gram matrix by BLAS),
-  never store T, and apply it as <T_k, Y> = <F_k, Q' Y Q>, sum_k dx_k T_k = Q G(dx) Q'.
+  never store T, and apply it as <T_k, Y> = <F_k, Q' Y Q>, sum_k dx_k T_k = Q G(dx) Q'.  Where the F_bk
+  have so few nonzeros that it costs less (``ipm_sparse.per_variable_pays``: seed 002's 174-row closed-loop LMI,
+  about 24 nonzeros per F_bk; not Thm 5.8's 24-row ones), M is formed per variable instead
+  (Fujisawa, Kojima and Nakata 1997): W F_k W with W = Q'Q from F_k's nonzeros, M_kl = <F_l, W F_k W>.
   D solves lam o D = rhs (o the symmetrized product): D_ij = 2 rhs_ij / (lam_i + lam_j).
 * Mehrotra's predictor-corrector: the affine direction (rhs = -lam^2), sigma = (mu_aff / mu)^3, the
   corrector rhs = sigma mu I - lam^2 - dS_aff o dZ_aff on the same factorization; separate primal
@@ -56,6 +59,7 @@ import time
 import numpy as np
 
 from ..conic import Block, ConicResult, single_thread
+from .ipm_sparse import per_variable_pays, per_variable_terms, variable_nonzeros
 
 __all__ = ["solve_ipm", "IPM_OPTIONS"]
 
@@ -117,6 +121,7 @@ class _Group:
         from scipy.sparse import coo_matrix, csr_matrix
 
         g, K, s = self.g, self.K, self.s
+        Fd = self.F
         self.Fp = [csr_matrix(np.ascontiguousarray(F.transpose(1, 0, 2)).reshape(s * K, s)) for F in self.F]
         gi, ki, ei = np.nonzero(self.Fm)
         self.SG = coo_matrix((self.Fm[gi, ki, ei], (gi * (s * s) + ei, self.idx[gi, ki])),
@@ -128,6 +133,7 @@ class _Group:
             lists.setdefault(tuple(row), []).append(j)
         self.lists = [(js, np.ix_(np.array(key), np.array(key)), len(set(key)) == K) for key, js in lists.items()]
         self.r, self.q = r, q
+        self.nz = [variable_nonzeros(F, K) for F in Fd] if per_variable_pays(Fd, s, K) else None
 
     def schur_into(self, Q, M):
         """T_bk = Q F_bk Q' of the group's blocks (g, K, s*s; a work array) and their terms of M (n x n);
@@ -157,11 +163,14 @@ class _Group:
             acc = None
             for j in js:
                 Qj = Q[j]
-                X = self.Fp[j] @ Qj.T                          # rows (a, k): (F_k Q')[a, :]
-                T = (Qj @ X.reshape(s, K * s)).reshape(s, K, s)   # T[:, k, :] = Q F_k Q'
-                A = T[r, :, q]                                 # (t, K): svec(T_k) in column k
-                A *= w
-                H = A.T @ A
+                if self.nz is not None:
+                    H = per_variable_terms(self.nz[j], Qj.T @ Qj, K)
+                else:
+                    X = self.Fp[j] @ Qj.T                          # rows (a, k): (F_k Q')[a, :]
+                    T = (Qj @ X.reshape(s, K * s)).reshape(s, K, s)   # T[:, k, :] = Q F_k Q'
+                    A = T[r, :, q]                                 # (t, K): svec(T_k) in column k
+                    A *= w
+                    H = A.T @ A
                 if acc is None:
                     acc = H
                 else:
