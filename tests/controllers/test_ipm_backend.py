@@ -238,6 +238,23 @@ def test_feasibility_problem_ends_at_a_point_that_meets_every_block():
     assert sol.report.passed and sol.info.attempts[0][0] == "IPM"
 
 
+def test_centring_that_never_meets_the_blocks_stops_after_the_limit(monkeypatch):
+    """A feasibility run whose x never meets the blocks' margins (here: the check made to refuse
+    every x; in the seed report, Step 4 of Algorithm 4.2 on the edge of feasibility) stops after
+    CENTRING_STALL centring steps ("failed", the next attempt's), not at the iteration limit."""
+    A = np.array([[-1.0, 2.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    prob = LMIProblem("lyapunov feasibility")
+    P = prob.sym("P", 3)
+    prob.lmi("P > 0", "P", P, sense=">")
+    prob.lmi("A'P + PA < 0", "lyap", [[A.T @ P + P @ A]], sense="<")
+    blocks = prob._blocks()
+    ok = ipm.solve_ipm(blocks, np.zeros(prob._nvar))
+    monkeypatch.setattr(ipm, "_meets", lambda groups, x: False)
+    res = ipm.solve_ipm(blocks, np.zeros(prob._nvar))
+    assert ok.status == "optimal" and res.status == "failed" and "centring stalled" in res.raw_status
+    assert res.iterations == ok.iterations + ipm.CENTRING_STALL
+
+
 def test_weak_infeasibility_is_left_to_cvxopt(monkeypatch):
     """Thm 4.1 at (a_d1, a_d2) = (1.6, 1.2) (Fig. 4.1): infeasible only in the limit (a solution
     would need terms ~1e11 times the data).  The IPM's dual points at infeasibility but its

@@ -39,7 +39,8 @@ Tutuncu, "On the Nesterov-Todd direction in semidefinite programming", SIAM J. O
   ||r_p|| <= feastol max(1, ||H||), ||r_d|| <= feastol max(1, ||c||) and the gap <S, Z> <= abstol
   or <= reltol |objective|; with no objective (c = 0, a feasibility problem) once ||r_p|| <= feastol
   the steps are pure centring ones (sigma = 1: towards the analytic centre) until x itself meets
-  every block with the margin of the engine's check (``_meets``); infeasible
+  every block with the margin of the engine's check (``_meets``; "failed" after ``CENTRING_STALL``
+  such steps without it: a set with no interior at the margins, the next attempt's); infeasible
   when Z / (-<H, Z>) is a Farkas certificate to feastol (||G'(Z)|| <= feastol (-<H, Z>),
   <H, Z> < 0; returned as "failed" with ``extra["weak_certificate"]`` when its backward error, as
   ``certificate.py`` measures it, exceeds ``WEAK_CERTIFICATE``: the chain then leaves the claim to
@@ -72,6 +73,10 @@ _CVXOPT_ONLY = ("refinement", "on_singular", "show_progress")
 #: an infeasibility claim whose certificate has a larger backward error is returned as "failed"
 #: (``extra["weak_certificate"]``): the engine's check accepts 1e-9 after its refinement
 WEAK_CERTIFICATE = 1e-6
+#: a feasibility run whose x meets no block's margin after this many centring steps stops ("failed"):
+#: in the full seed report every run that ends at such an x needs 1-4 of them, and the 15 that never
+#: get there spent 21-82 each (Step 4 of Algorithm 4.2 at levels on the edge of feasibility)
+CENTRING_STALL = 10
 #: a group of blocks of at least this size whose F_bk have at most this fraction of nonzeros takes
 #: the sparse Schur path (``_Group``): Thm 5.8's vertex LMIs (24-28 rows, 256-260 variables) have
 #: about 10 nonzeros per F_bk of 576-784 entries
@@ -294,6 +299,7 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
         Z.append(xi[:, None, None] * np.eye(g.s))
 
     status, it, detail, reg_used = "failed", 0, "", 0.0
+    n_centring = 0
     info, best, slow = {}, None, 0
     for it in range(maxiters + 1):
         rp = [g.H - g.G(x) - A for g, A in zip(groups, S)]
@@ -311,6 +317,11 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
         if pres <= feastol and (dres <= feastol and (gap <= abstol or relgap <= reltol)
                                 or centring and _meets(groups, x)):
             status = "optimal"         # with no objective: the first iterate x that meets every block
+            break
+        n_centring += centring
+        if n_centring > CENTRING_STALL:
+            detail = (f"centring stalled: no iterate meets every block after {CENTRING_STALL} centring steps "
+                      f"(iteration {it}; a feasible set without interior at the blocks' margins)")
             break
         if _near_optimal(info):
             best = (x.copy(), [B.copy() for B in Z], dict(info))
