@@ -93,52 +93,55 @@ def run_episodes(env_id_or_venv, env_kwargs: Sequence[Mapping[str, Any]] | None,
     rec = _Records(venv, info, T)
     # the records compute the costs of their runs of whole-array steps (one call for many steps)
     venv._defer_cost = rec.pendable and venv._same_cost
-    steps = np.zeros(N, dtype=np.int64)      # steps taken by the envs that ended (set at the end)
-    term_reason = [""] * N
-    active = np.ones(N, dtype=bool)
-    n_active = N
-    all_idx = np.arange(N)
-    no_term = venv._no_term
-    k = 0
-    while k < T and n_active:
-        full = n_active == N
-        idx = all_idx if full else np.flatnonzero(active)
-        if full:   # (the batched law reads the observations into arrays of its own)
-            O = venv._obs if batch is not None else venv._obs.copy()
-        else:
-            O = venv._obs[idx]
-        A, fail = _actions(batch, policies, O, idx, venv.n_u)
-        if fail:
-            for j, msg in fail.items():
-                i = int(idx[j])
-                term_reason[i] = msg
-                active[i] = False
-                steps[i] = k
-            n_active -= len(fail)
-            keep = np.array([j not in fail for j in range(idx.size)])
-            idx, A = idx[keep], A[keep]
-            if idx.size == 0:
+    try:
+        steps = np.zeros(N, dtype=np.int64)      # steps taken by the envs that ended (set at the end)
+        term_reason = [""] * N
+        active = np.ones(N, dtype=bool)
+        n_active = N
+        all_idx = np.arange(N)
+        no_term = venv._no_term
+        k = 0
+        while k < T and n_active:
+            full = n_active == N
+            idx = all_idx if full else np.flatnonzero(active)
+            if full:   # (the batched law reads the observations into arrays of its own)
+                O = venv._obs if batch is not None else venv._obs.copy()
+            else:
+                O = venv._obs[idx]
+            A, fail = _actions(batch, policies, O, idx, venv.n_u)
+            if fail:
+                for j, msg in fail.items():
+                    i = int(idx[j])
+                    term_reason[i] = msg
+                    active[i] = False
+                    steps[i] = k
+                n_active -= len(fail)
+                keep = np.array([j not in fail for j in range(idx.size)])
+                idx, A = idx[keep], A[keep]
+                if idx.size == 0:
+                    continue
+            fin = ((batch_finite and not fail) or math.isfinite(np.add.reduce(A, axis=None))
+                   or bool(np.isfinite(A).all()))
+            cost, te, tr, uc = venv._step_idx(idx, A, fin)
+            kk = k + 1
+            nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
+            rec.write(kk, idx, A, cost, uc, nonfinite)
+            if nonfinite is None and te is no_term and (tr is no_term or not tr.any()):
+                k += 1
                 continue
-        fin = (batch_finite and not fail) or math.isfinite(np.add.reduce(A, axis=None)) or bool(np.isfinite(A).all())
-        cost, te, tr, uc = venv._step_idx(idx, A, fin)
-        kk = k + 1
-        nonfinite = None if fin else ~np.isfinite(A).all(axis=1)
-        rec.write(kk, idx, A, cost, uc, nonfinite)
-        if nonfinite is None and te is no_term and (tr is no_term or not tr.any()):
+            done = te | tr
+            if nonfinite is not None or done.any():
+                if nonfinite is not None:
+                    done |= nonfinite
+                for j in np.flatnonzero(done).tolist():
+                    i = int(idx[j])
+                    term_reason[i] = venv._reason[i]
+                    active[i] = False
+                    steps[i] = k if (nonfinite is not None and nonfinite[j]) else kk
+                    n_active -= 1
             k += 1
-            continue
-        done = te | tr
-        if nonfinite is not None or done.any():
-            if nonfinite is not None:
-                done |= nonfinite
-            for j in np.flatnonzero(done).tolist():
-                i = int(idx[j])
-                term_reason[i] = venv._reason[i]
-                active[i] = False
-                steps[i] = k if (nonfinite is not None and nonfinite[j]) else kk
-                n_active -= 1
-        k += 1
-    venv._defer_cost = False
+    finally:               # (an interrupted run leaves the env's own step() computing its costs)
+        venv._defer_cost = False
     steps[active] = k
     venv.sync()
     wall = (time.perf_counter() - t0) / N

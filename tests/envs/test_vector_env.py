@@ -258,6 +258,20 @@ def test_records_costs_and_a_cost_that_overflows_equal_the_single_env():
     for a, b in zip(trajs, singles):
         _assert_same(a, b)
     assert trajs[0]["termination"].startswith("instability: the cost overflows") and trajs[0]["steps"] == 1
+
+    calls = []
+
+    def interrupted(o):
+        calls.append(1)
+        if len(calls) > 6:
+            raise KeyboardInterrupt
+        return np.zeros(2)
+
+    with pytest.raises(KeyboardInterrupt):         # an interrupted run: step() computes its own costs again
+        run_episodes(venv, None, interrupted, seeds=[0, 1])
+    venv.reset(seed=0)
+    _, rew, *_ = venv.step(np.zeros((2, 2)))
+    assert not venv._defer_cost and rew.shape == (2,) and rew[1] <= 0
     assert trajs[1]["termination"] == "" and trajs[1]["steps"] == 20 and np.all(np.isfinite(trajs[1]["reward"]))
 
 

@@ -318,11 +318,6 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
                                 or centring and _meets(groups, x)):
             status = "optimal"         # with no objective: the first iterate x that meets every block
             break
-        n_centring += centring
-        if n_centring > CENTRING_STALL:
-            detail = (f"centring stalled: no iterate meets every block after {CENTRING_STALL} centring steps "
-                      f"(iteration {it}; a feasible set without interior at the blocks' margins)")
-            break
         if _near_optimal(info):
             best = (x.copy(), [B.copy() for B in Z], dict(info))
         if hz < 0 and float(np.linalg.norm(gtz)) <= feastol * -hz:
@@ -331,6 +326,11 @@ def _run(blocks, c, abstol, reltol, feastol, maxiters) -> ConicResult:
             break
         if pcost < 0 and float(np.abs(x).max()) > 1e8 and _recedes(groups, x, feastol * -pcost):
             status = "unbounded"
+            break
+        n_centring += centring          # (a certificate or a recession direction above wins)
+        if n_centring > CENTRING_STALL:
+            detail = (f"centring stalled: no iterate meets every block after {CENTRING_STALL} centring steps "
+                      f"(iteration {it}; a feasible set without interior at the blocks' margins)")
             break
         if it == maxiters:
             detail = "iteration limit"
