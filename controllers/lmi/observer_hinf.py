@@ -365,7 +365,8 @@ def design_nerve_fibre(*, grid: int = 10, model: str = "printed", iterations: in
     gain_bound : float, optional
         Bound on the gains' norms during the alternation (None: unbounded).
     solver : {"auto", "IPM", "CVXOPT", "CLARABEL", "SCS"}, optional
-        The SDP route.
+        The SDP route (default the engine's, "auto": the IPM first; at N = 10 its per-variable Schur
+        formula for the 174-row closed-loop LMI makes the design 14 s against Clarabel's 57 s).
 
     Returns
     -------
