@@ -410,8 +410,9 @@ def test_every_scenario_builds_and_steps(plant, scenarios):
         obs, info = env.reset(seed=0)
         x0 = presets.SCENARIOS[plant][name]["x0"]
         np.testing.assert_array_equal(info["x"][: len(x0)], x0)
-        # a seeded draw: unseeded, 1 % of the Lee4 x(0) scenarios' draws (|u| ~ 280 of their +-1000) blow the
-        # state past 1e148 within the step (the env ends it at the domain with reward -inf: a failing run, not this test's)
+        # a seeded draw: unseeded, 1 % of the Lee4 x(0) scenarios' draws (|u| ~ 280 of their +-1000) blow
+        # the state past 1e148 within the step (the env ends it at the domain with reward -inf: a failing
+        # run, not this test's subject)
         env.action_space.seed(0)
         obs, r, term, trunc, info = env.step(env.action_space.sample())
         assert np.all(np.isfinite(obs)) and math.isfinite(r)
