@@ -127,9 +127,18 @@ class _Group:
 
         g, K, s = self.g, self.K, self.s
         Fd = self.F
-        self.Fp = [csr_matrix(np.ascontiguousarray(F.transpose(1, 0, 2)).reshape(s * K, s)) for F in self.F]
-        gi, ki, ei = np.nonzero(self.Fm)
-        self.SG = coo_matrix((self.Fm[gi, ki, ei], (gi * (s * s) + ei, self.idx[gi, ki])),
+        # one scan of the group's data (a boolean mask's flat indices: 5x np.nonzero of the 3-d float
+        # array, and the per-block dense-to-CSR scans it replaces), in row-major order: block, variable, entry
+        flat = np.flatnonzero(self.Fm.reshape(-1) != 0)
+        gi, rest = np.divmod(flat, K * s * s)
+        ki, ei = np.divmod(rest, s * s)
+        vals = self.Fm.reshape(-1)[flat]
+        a, b = np.divmod(ei, s)
+        cut = np.searchsorted(gi, np.arange(g + 1))
+        # block j's rows (a, k) = row a of F_jk, each row's columns increasing (the CSR of the dense rows)
+        self.Fp = [csr_matrix((vals[lo:hi], (a[lo:hi] * K + ki[lo:hi], b[lo:hi])), shape=(s * K, s))
+                   for lo, hi in zip(cut[:-1].tolist(), cut[1:].tolist())]
+        self.SG = coo_matrix((vals, (gi * (s * s) + ei, self.idx[gi, ki])),
                              shape=(g * s * s, n)).tocsr()     # (repeated variables: entries summed)
         self.SGt = self.SG.T.tocsr()
         self.F = self.Fm = None
