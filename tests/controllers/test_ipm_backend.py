@@ -219,15 +219,20 @@ def test_options():
     assert res.status == "failed" and res.iterations == 1 and "iteration limit" in res.raw_status
 
 
-def test_feasibility_problem_ends_at_a_point_that_meets_every_block():
-    """No objective: the first iterate whose x meets every block (margins delta_b included) ends
-    the run, fewer iterations than driving the duality gap to the tolerance."""
+def _lyapunov_feasibility():
+    """P > 0, A'P + PA < 0 for a stable 3 x 3 A, no objective: (problem, its blocks)."""
     A = np.array([[-1.0, 2.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
     prob = LMIProblem("lyapunov feasibility")
     P = prob.sym("P", 3)
     prob.lmi("P > 0", "P", P, sense=">")
     prob.lmi("A'P + PA < 0", "lyap", [[A.T @ P + P @ A]], sense="<")
-    blocks = prob._blocks()
+    return prob, prob._blocks()
+
+
+def test_feasibility_problem_ends_at_a_point_that_meets_every_block():
+    """No objective: the first iterate whose x meets every block (margins delta_b included) ends
+    the run, fewer iterations than driving the duality gap to the tolerance."""
+    prob, blocks = _lyapunov_feasibility()
     c = np.zeros(prob._nvar)
     res = ipm.solve_ipm(blocks, c)
     assert res.status == "optimal"
@@ -242,12 +247,7 @@ def test_centring_that_never_meets_the_blocks_stops_after_the_limit(monkeypatch)
     """A feasibility run whose x never meets the blocks' margins (here: the check made to refuse
     every x; in the seed report, Step 4 of Algorithm 4.2 on the edge of feasibility) stops after
     CENTRING_STALL centring steps ("failed", the next attempt's), not at the iteration limit."""
-    A = np.array([[-1.0, 2.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
-    prob = LMIProblem("lyapunov feasibility")
-    P = prob.sym("P", 3)
-    prob.lmi("P > 0", "P", P, sense=">")
-    prob.lmi("A'P + PA < 0", "lyap", [[A.T @ P + P @ A]], sense="<")
-    blocks = prob._blocks()
+    prob, blocks = _lyapunov_feasibility()
     ok = ipm.solve_ipm(blocks, np.zeros(prob._nvar))
     monkeypatch.setattr(ipm, "_meets", lambda groups, x: False)
     res = ipm.solve_ipm(blocks, np.zeros(prob._nvar))

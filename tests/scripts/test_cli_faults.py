@@ -59,14 +59,9 @@ def popen(script, *args, **kw):
                             preexec_fn=_default_sigint, **kw)
 
 
-def children(pid: int) -> list[int]:
-    """The forked worker processes of ``pid`` (children with its command line) from /proc
-    (no psutil; other short-lived children, e.g. of library imports, are left out)."""
+def _children_where(pid: int, keep) -> list[int]:
+    """The child processes of ``pid`` (from /proc, no psutil) whose command line passes ``keep``."""
     out = []
-    try:
-        me = Path(f"/proc/{pid}/cmdline").read_bytes()
-    except OSError:
-        return out
     for task in Path(f"/proc/{pid}/task").glob("*"):
         try:
             kids = [int(c) for c in (task / "children").read_text().split()]
@@ -74,29 +69,27 @@ def children(pid: int) -> list[int]:
             continue
         for c in kids:
             try:
-                if Path(f"/proc/{c}/cmdline").read_bytes() == me:
+                if keep(Path(f"/proc/{c}/cmdline").read_bytes()):
                     out.append(c)
             except OSError:
                 pass
     return out
+
+
+def children(pid: int) -> list[int]:
+    """The forked worker processes of ``pid`` (children with its command line; other short-lived
+    children, e.g. of library imports, are left out)."""
+    try:
+        me = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return []
+    return _children_where(pid, lambda cmd: cmd == me)
 
 
 def spawned_children(pid: int) -> list[int]:
     """The spawned worker processes of ``pid`` (multiprocessing's "spawn" start method: children
-    running ``spawn_main``; its resource tracker is left out) from /proc."""
-    out = []
-    for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
-            kids = [int(c) for c in (task / "children").read_text().split()]
-        except OSError:
-            continue
-        for c in kids:
-            try:
-                if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes():
-                    out.append(c)
-            except OSError:
-                pass
-    return out
+    running ``spawn_main``; its resource tracker is left out)."""
+    return _children_where(pid, lambda cmd: b"spawn_main" in cmd)
 
 
 def _alive(pid: int) -> bool:
