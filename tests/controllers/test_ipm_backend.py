@@ -195,9 +195,7 @@ def test_per_variable_schur_equals_the_dense_one(monkeypatch):
     sp.schur_into(Q, M1)
     de.schur_into(Q, M2)
     np.testing.assert_allclose(M1, M2, rtol=1e-12, atol=1e-12 * np.abs(M2).max())
-    thm58_like = np.zeros((3, 256, 24, 24))
-    thm58_like[:, :, :2, :5] = 1.0                       # 10 nonzeros per F_bk
-    assert not ipm_sparse.per_variable_pays(thm58_like, 24, 256)
+    assert not ipm_sparse.per_variable_pays(np.full((3, 256), 10), 24, 256)   # Thm 5.8's: 10 nonzeros per F_bk
 
 
 def test_per_variable_schur_gives_the_optimum_of_cvxopt():

@@ -126,7 +126,6 @@ class _Group:
         from scipy.sparse import coo_matrix, csr_matrix
 
         g, K, s = self.g, self.K, self.s
-        Fd = self.F
         # one scan of the group's data (a boolean mask's flat indices: 5x np.nonzero of the 3-d float
         # array, and the per-block dense-to-CSR scans it replaces), in row-major order: block, variable, entry
         flat = np.flatnonzero(self.Fm.reshape(-1) != 0)
@@ -147,7 +146,10 @@ class _Group:
             lists.setdefault(tuple(row), []).append(j)
         self.lists = [(js, np.ix_(np.array(key), np.array(key)), len(set(key)) == K) for key, js in lists.items()]
         self.r, self.q = r, q
-        self.nz = [variable_nonzeros(F, K) for F in Fd] if per_variable_pays(Fd, s, K) else None
+        per_k = np.bincount(gi * K + ki, minlength=g * K).reshape(g, K)     # nonzeros of each F_jk
+        self.nz = ([variable_nonzeros(ki[lo:hi], a[lo:hi], b[lo:hi], vals[lo:hi], K)
+                    for lo, hi in zip(cut[:-1].tolist(), cut[1:].tolist())]
+                   if per_variable_pays(per_k, s, K) else None)
 
     def schur_into(self, Q, M):
         """T_bk = Q F_bk Q' of the group's blocks (g, K, s*s; a work array) and their terms of M (n x n);

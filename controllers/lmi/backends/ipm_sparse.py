@@ -20,25 +20,23 @@ PER_VARIABLE_GATHER = 25.0
 PER_VARIABLE_CALL = 5000.0
 
 
-def per_variable_pays(F: np.ndarray, s: int, K: int) -> bool:
+def per_variable_pays(per_k: np.ndarray, s: int, K: int) -> bool:
     """Whether the per-variable formula (``per_variable_terms``) costs less than half the sparse
-    path's products for blocks with these F (g, K, s, s): the products W F_k W, K nnz gathered
-    entries and K calls (``PER_VARIABLE_*``, nnz the most nonzeros of one block's F) against s^3 K
-    for Q (F Q') and s^2 K^2 / 2 for the Gram matrix."""
-    per_k = np.count_nonzero(F.reshape(F.shape[0], K, -1), axis=2)
+    path's products for blocks of s rows and K variables whose F_jk have ``per_k`` (g, K) nonzeros:
+    the products W F_k W, K nnz gathered entries and K calls (``PER_VARIABLE_*``, nnz the most
+    nonzeros of one block's F) against s^3 K for Q (F Q') and s^2 K^2 / 2 for the Gram matrix."""
     nnz = float(per_k.sum(axis=1).max(initial=0))
     cost = PER_VARIABLE_FLOPS * s * s * nnz + PER_VARIABLE_GATHER * K * nnz + PER_VARIABLE_CALL * K
     return cost < 0.5 * (s ** 3 * K + 0.5 * s * s * K * K)
 
 
-def variable_nonzeros(F: np.ndarray, K: int) -> tuple:
-    """The nonzeros of one block's F (K, s, s) for ``per_variable_terms``: the variables in buckets
+def variable_nonzeros(k: np.ndarray, a: np.ndarray, b: np.ndarray, f: np.ndarray, K: int) -> tuple:
+    """The nonzeros (variable k, row a, column b, value f; in the order of k) of one block's F (K, s, s)
+    for ``per_variable_terms``: the variables in buckets
     of at most 2^j entries (one batched product each, padded with f = 0 to the bucket's width):
     per bucket its variables and their entries' rows, columns and values (nv, width); and all
     entries (a, b, f) in variable order with the first entry of each variable that has one
     (``starts``) and those variables (``owners``)."""
-    k, a, b = np.nonzero(F)                     # (sorted by k: np.nonzero is row-major)
-    f = F[k, a, b]
     counts = np.bincount(k, minlength=K)
     first = np.concatenate(([0], np.cumsum(counts)[:-1]))
     slot = np.arange(k.size) - first[k]
